@@ -1,0 +1,6 @@
+"""``python -m biped_ocp`` runs the command-line interface."""
+
+from biped_ocp.cli.main import main
+
+if __name__ == "__main__":
+    main()
