@@ -1,0 +1,249 @@
+"""Robot description -> Pinocchio model (and URDF), with the base joints of the motion.
+
+This module is the only place that builds Pinocchio models; :mod:`biped_ocp.model.rigid_body`
+turns the resulting tree into CasADi expressions.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+import pinocchio as pin
+
+from biped_ocp.spec.robot_schema import Box, Cylinder, Link, RobotDescription
+
+_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+def link_inertia(link: Link) -> tuple[np.ndarray, np.ndarray]:
+    """Centre of mass [m] and rotational inertia about it [kg m^2] of a uniform link.
+
+    Parameters
+    ----------
+    link : Link
+        Link with mass and shape.
+
+    Returns
+    -------
+    com : ndarray (3,)
+        Centre of mass in the link frame [m].
+    inertia : ndarray (3, 3)
+        Inertia tensor about the centre of mass, link-frame axes [kg m^2].
+    """
+    m = link.mass_kg
+    shape = link.shape
+    if isinstance(shape, Cylinder):
+        r, h = shape.radius_m, shape.length_m
+        axial = 0.5 * m * r**2
+        transverse = m * (3.0 * r**2 + h**2) / 12.0
+        a = np.asarray(shape.axis, dtype=float)
+        a = a / np.linalg.norm(a)
+        inertia = transverse * np.eye(3) + (axial - transverse) * np.outer(a, a)
+    elif isinstance(shape, Box):
+        x, y, z = shape.size_m
+        inertia = m / 12.0 * np.diag([y**2 + z**2, x**2 + z**2, x**2 + y**2])
+    else:  # pragma: no cover - schema guarantees the kinds
+        raise TypeError(type(shape))
+    return np.asarray(shape.center_m, dtype=float), inertia
+
+
+def _joint_model(kind: str, axis: np.ndarray) -> pin.JointModel:
+    a = axis / np.linalg.norm(axis)
+    for name, unit in _AXES.items():
+        if np.allclose(a, unit, atol=1e-12):
+            return (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ)["xyz".index(name)]() if kind == "revolute" \
+                else (pin.JointModelPX, pin.JointModelPY, pin.JointModelPZ)["xyz".index(name)]()
+    return pin.JointModelRevoluteUnaligned(a) if kind == "revolute" else pin.JointModelPrismaticUnaligned(a)
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """A Pinocchio model of the robot with named base, joint and contact layouts.
+
+    Attributes
+    ----------
+    description : RobotDescription
+        The validated description it was built from.
+    model : pinocchio.Model
+        The kinematic tree; configuration = velocity coordinates (no free flyer).
+    base_axes : tuple of str
+        Translational base coordinates (``("z",)`` or ``("x", "z")``), the first ``nq`` entries.
+    joint_names : tuple of str
+        The robot's own joints in configuration order, after the base coordinates.
+    contact_frames : tuple of str
+        Operational frames of the contact points.
+    contact_feet : tuple of str
+        Foot label of each contact frame.
+    """
+
+    description: RobotDescription
+    model: pin.Model
+    base_axes: tuple[str, ...]
+    joint_names: tuple[str, ...]
+    contact_frames: tuple[str, ...]
+    contact_feet: tuple[str, ...]
+
+    @property
+    def nq(self) -> int:
+        """Number of generalized coordinates (base + joints)."""
+        return self.model.nq
+
+    @property
+    def n_base(self) -> int:
+        """Number of base coordinates."""
+        return len(self.base_axes)
+
+    @property
+    def total_mass(self) -> float:
+        """Total mass [kg]."""
+        return float(sum(self.model.inertias[i].mass for i in range(self.model.njoints)))
+
+    def q_index(self, joint: str) -> int:
+        """Configuration index of a robot joint or base axis (``"base_z"``)."""
+        names = tuple(f"base_{a}" for a in self.base_axes) + self.joint_names
+        try:
+            return names.index(joint)
+        except ValueError:
+            raise KeyError(f"{joint!r} is not a coordinate; coordinates are {names}") from None
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        """Names of all coordinates in configuration order."""
+        return tuple(f"base_{a}" for a in self.base_axes) + self.joint_names
+
+    @property
+    def lower_limits(self) -> np.ndarray:
+        """Lower position limits [m or rad] (-inf for base coordinates)."""
+        return np.asarray(self.model.lowerPositionLimit, dtype=float)
+
+    @property
+    def upper_limits(self) -> np.ndarray:
+        """Upper position limits [m or rad] (+inf for base coordinates)."""
+        return np.asarray(self.model.upperPositionLimit, dtype=float)
+
+
+def build_robot_model(description: RobotDescription, base_axes: tuple[str, ...] = ()) -> RobotModel:
+    """Build the Pinocchio model of a robot moved by translational base joints.
+
+    Parameters
+    ----------
+    description : RobotDescription
+        Links, joints and contacts.
+    base_axes : tuple of {"x", "y", "z"}
+        World-frame prismatic joints, in order, that carry the base link (empty: fixed base).
+        Rotations of the base are held (e.g. the trunk pitch on a boom).
+
+    Returns
+    -------
+    RobotModel
+    """
+    model = pin.Model()
+    model.name = description.name
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))
+    links = {link.name: link for link in description.links}
+    link_joint: dict[str, int] = {}
+    parent = 0
+    big = 1e3
+    for axis in base_axes:
+        jm = _joint_model("prismatic", np.asarray(_AXES[axis]))
+        parent = model.addJoint(parent, jm, pin.SE3.Identity(), f"base_{axis}", np.array([big]), np.array([big]),
+                                np.array([-big]), np.array([big]))
+    link_joint[description.base_link] = parent
+
+    def add_inertia(joint_id: int, link: Link) -> None:
+        com, inertia = link_inertia(link)
+        model.appendBodyToJoint(joint_id, pin.Inertia(link.mass_kg, com, inertia), pin.SE3.Identity())
+
+    add_inertia(parent, links[description.base_link])
+    model.addFrame(pin.Frame(description.base_link, parent, 0, pin.SE3.Identity(), pin.FrameType.BODY))
+
+    pending = list(description.joints)
+    joint_names: list[str] = []
+    while pending:
+        progressed = False
+        for joint in list(pending):
+            if joint.parent not in link_joint:
+                continue
+            axis = np.asarray(joint.axis, dtype=float)
+            jm = _joint_model(joint.type, axis)
+            if joint.type == "revolute":
+                lo, hi = (math.radians(v) for v in (joint.range_deg or (-360.0, 360.0)))
+            else:
+                lo, hi = joint.range_m or (-big, big)
+            placement = pin.SE3(np.eye(3), np.asarray(joint.origin_m, dtype=float))
+            jid = model.addJoint(link_joint[joint.parent], jm, placement, joint.name, np.array([big]),
+                                 np.array([big]), np.array([lo]), np.array([hi]))
+            link_joint[joint.child] = jid
+            add_inertia(jid, links[joint.child])
+            model.addFrame(pin.Frame(joint.child, jid, 0, pin.SE3.Identity(), pin.FrameType.BODY))
+            joint_names.append(joint.name)
+            pending.remove(joint)
+            progressed = True
+        if not progressed:  # pragma: no cover - the schema rejects disconnected trees
+            raise ValueError(f"joints {[j.name for j in pending]} do not connect to the base link")
+    frames, feet = [], []
+    for c in description.contacts:
+        jid = link_joint[c.link]
+        model.addFrame(pin.Frame(c.name, jid, 0, pin.SE3(np.eye(3), np.asarray(c.position_m, dtype=float)),
+                                 pin.FrameType.OP_FRAME))
+        frames.append(c.name)
+        feet.append(c.foot)
+    # configuration order follows pinocchio's joint order
+    ordered = [model.names[i] for i in range(1, model.njoints) if not model.names[i].startswith("base_")]
+    return RobotModel(description=description, model=model, base_axes=tuple(base_axes),
+                      joint_names=tuple(ordered), contact_frames=tuple(frames), contact_feet=tuple(feet))
+
+
+def _xyz(v) -> str:
+    return " ".join(f"{float(x):.17g}" for x in v)
+
+
+def to_urdf(robot: RobotModel) -> str:
+    """URDF text of the model (base joints as prismatic joints between massless links).
+
+    Loading it with :func:`pinocchio.buildModelFromUrdf` gives the same mass matrix.
+    """
+    d = robot.description
+    out = ['<?xml version="1.0"?>', f"<robot name={quoteattr(d.name)}>"]
+    if robot.base_axes:
+        out.append('  <link name="world"/>')
+    parent = "world"
+    for axis in robot.base_axes:
+        name = f"base_{axis}_link"
+        out.append(f'  <link name="{name}"/>')
+        out.append(f'  <joint name="base_{axis}" type="prismatic"><parent link="{parent}"/><child link="{name}"/>'
+                   f'<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="{_xyz(_AXES[axis])}"/>'
+                   '<limit lower="-1000" upper="1000" effort="1000" velocity="1000"/></joint>')
+        parent = name
+    for link in d.links:
+        com, inertia = link_inertia(link)
+        out.append(f'  <link name={quoteattr(link.name)}><inertial><origin xyz="{_xyz(com)}" rpy="0 0 0"/>'
+                   f'<mass value="{link.mass_kg:.17g}"/><inertia ixx="{inertia[0, 0]:.17g}" ixy="{inertia[0, 1]:.17g}" '
+                   f'ixz="{inertia[0, 2]:.17g}" iyy="{inertia[1, 1]:.17g}" iyz="{inertia[1, 2]:.17g}" '
+                   f'izz="{inertia[2, 2]:.17g}"/></inertial></link>')
+    if robot.base_axes:
+        out.append(f'  <joint name="base_fixed" type="fixed"><parent link="{parent}"/><child link={quoteattr(d.base_link)}/>'
+                   '<origin xyz="0 0 0" rpy="0 0 0"/></joint>')
+    for joint in d.joints:
+        if joint.type == "revolute":
+            lo, hi = (math.radians(v) for v in (joint.range_deg or (-360.0, 360.0)))
+        else:
+            lo, hi = joint.range_m or (-1000.0, 1000.0)
+        axis = np.asarray(joint.axis, dtype=float)
+        axis = axis / np.linalg.norm(axis)
+        out.append(f'  <joint name={quoteattr(joint.name)} type="{joint.type}"><parent link={quoteattr(joint.parent)}/>'
+                   f'<child link={quoteattr(joint.child)}/><origin xyz="{_xyz(joint.origin_m)}" rpy="0 0 0"/>'
+                   f'<axis xyz="{_xyz(axis)}"/><limit lower="{lo:.17g}" upper="{hi:.17g}" effort="1000" velocity="1000"/></joint>')
+    out.append("</robot>")
+    return "\n".join(out) + "\n"
+
+
+def write_urdf(robot: RobotModel, path: str | Path) -> Path:
+    """Write :func:`to_urdf` to ``path`` and return it."""
+    path = Path(path)
+    path.write_text(to_urdf(robot), encoding="utf-8")
+    return path
