@@ -61,4 +61,4 @@ pipeline:
     kd: {hip: 5.0, knee: 5.0, ankle: 5.0}
   feedforward: true
   derivative_filter: {cutoff_hz: 40.0}
-  integrator: {method: cvodes, rtol: 1.0e-6, atol: 1.0e-8, output_step_s: 0.001}
+  integrator: {method: cvodes, rtol: 1.0e-4, atol: 1.0e-6, output_step_s: 0.001}

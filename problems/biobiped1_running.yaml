@@ -59,4 +59,4 @@ pipeline:
     kd: {hip: 2.0, knee: 2.0, ankle: 2.0}
   feedforward: true
   derivative_filter: {cutoff_hz: 40.0}
-  integrator: {method: cvodes, rtol: 1.0e-6, atol: 1.0e-8, output_step_s: 0.001}
+  integrator: {method: cvodes, rtol: 1.0e-4, atol: 1.0e-6, output_step_s: 0.001}

@@ -314,8 +314,8 @@ class Integrator(Frozen):
     """
 
     method: Literal["cvodes", "idas"] = "cvodes"
-    rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-6
-    atol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
+    rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-4
+    atol: Annotated[float, Field(gt=0, lt=1)] = 1e-6
     output_step_s: PositiveFloat = 1e-3
 
 
@@ -332,6 +332,8 @@ class Pipeline(Frozen):
         Step 3 motor PD gains (on theta_c, joint side, reflected).
     feedforward : bool
         Add tau_mc of eq. (5) as feedforward in step 3.
+    voltage_clip_smoothing_v : float
+        Corner rounding of the supply-voltage clip [V] (0: exact clip).
     derivative_filter : DerivativeFilter
         How dtheta_c and ddtheta_c are obtained.
     integrator : Integrator
@@ -342,6 +344,7 @@ class Pipeline(Frozen):
     stiff_pd: PDGains
     motor_pd: PDGains
     feedforward: StrictBool = True
+    voltage_clip_smoothing_v: NonNegativeFloat = 0.05
     derivative_filter: DerivativeFilter = DerivativeFilter()
     integrator: Integrator = Integrator()
 

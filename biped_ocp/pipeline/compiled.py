@@ -1,0 +1,80 @@
+"""Compile CasADi ODE right-hand sides to C once and cache the shared library on disk.
+
+The SX virtual machine costs about 15 us per right-hand side and 150 us per Jacobian of the
+elastic biped; compiled code is 3-5x faster. The library is keyed by a hash of the function's
+serialization, so a second run of the same problem (or a benchmark after warm-up) loads it in
+milliseconds. Without a C compiler, or with ``BIPED_OCP_NO_COMPILE=1``, the SX function is used as is.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+_LOADED: dict[str, ca.Function] = {}
+
+
+def cache_dir() -> Path:
+    """Where compiled libraries are kept (``$BIPED_OCP_CACHE`` or ``~/.cache/biped_ocp``)."""
+    root = os.environ.get("BIPED_OCP_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "biped_ocp")
+    path = Path(root)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def compiler() -> str | None:
+    """The C compiler used, or None when compilation is off or impossible."""
+    if os.environ.get("BIPED_OCP_NO_COMPILE", "") not in ("", "0"):
+        return None
+    return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+
+
+def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae") -> ca.Function:
+    """The DAE function ``(t, x, z, p, u) -> (ode, alg, quad, zero)`` an integrator takes, compiled if possible.
+
+    Parameters
+    ----------
+    t, x, p : casadi.SX
+        Time, state and parameter symbols.
+    ode : casadi.SX
+        Right-hand side.
+    name : str
+        Function name (a C identifier).
+
+    Returns
+    -------
+    casadi.Function
+        An external (compiled, with its Jacobian) or SX function.
+    """
+    e = ca.SX(0, 1)
+    dae = ca.Function(name, [t, x, e, p, e], [ode, e, e, e], ca.dyn_in(), ca.dyn_out())
+    cc = compiler()
+    if cc is None:
+        return dae
+    key = hashlib.sha256(dae.serialize().encode()).hexdigest()[:24]
+    if key in _LOADED:
+        return _LOADED[key]
+    lib = cache_dir() / f"{name}_{key}.so"
+    if not lib.exists():
+        with tempfile.TemporaryDirectory() as tmp:
+            cg = ca.CodeGenerator(f"{name}_{key}.c", {"with_header": False})
+            cg.add(dae)
+            cg.add(dae.jacobian())
+            cg.generate(tmp + os.sep)
+            src = Path(tmp) / f"{name}_{key}.c"
+            partial = lib.with_suffix(f".{os.getpid()}.tmp")
+            try:
+                subprocess.run([cc, "-O2", "-fPIC", "-shared", str(src), "-o", str(partial), "-lm"], check=True,
+                               capture_output=True, timeout=600)
+            except (subprocess.CalledProcessError, subprocess.TimeoutExpired, OSError):
+                return dae
+            os.replace(partial, lib)  # atomic: a crash never leaves a half-written library
+    fun = ca.external(name, str(lib))
+    _LOADED[key] = fun
+    return fun

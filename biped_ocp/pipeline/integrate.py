@@ -1,0 +1,113 @@
+"""The forward simulator shared by the pipeline steps: CasADi + SUNDIALS CVODES/IDAS (BDF).
+
+The contact makes the dynamics stiff, so a variable-order BDF method with an exact (AD) Jacobian
+is used instead of the paper's ode45. The right-hand side is a CasADi SX expression of the state
+and of time, so the whole integration runs in compiled code without Python callbacks.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from biped_ocp.results import StepStats
+from biped_ocp.spec.problem import Integrator
+
+
+@dataclass(frozen=True)
+class IntegrationResult:
+    """States on the output grid and integrator statistics.
+
+    Attributes
+    ----------
+    time : ndarray (N,)
+        Output times actually reached [s] (shorter than requested on failure).
+    states : ndarray (N, nx)
+        State at each output time.
+    stats : StepStats
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    stats: StepStats
+
+
+def integrate(x: ca.SX, t: ca.SX, ode: ca.SX, x0: np.ndarray, tgrid: np.ndarray, settings: Integrator,
+              p: ca.SX | None = None, p_value: np.ndarray | None = None, chunk: int = 250,
+              name: str = "dae") -> IntegrationResult:
+    """Integrate ``dx/dt = ode(x, t; p)`` from ``x0`` at ``tgrid[0]`` and record every grid time.
+
+    Parameters
+    ----------
+    x, t : casadi.SX
+        State and time symbols.
+    ode : casadi.SX
+        Right-hand side.
+    x0 : ndarray
+        Initial state.
+    tgrid : ndarray
+        Equally spaced output times [s], starting at the initial time.
+    settings : Integrator
+        Method and tolerances.
+    p, p_value : casadi.SX and ndarray, optional
+        Parameters of the right-hand side (e.g. sampled signals) and their values.
+    chunk : int
+        At most this many output points per integrator call; on failure the samples of completed
+        chunks are kept.
+    name : str
+        Name of the compiled right-hand side.
+
+    Returns
+    -------
+    IntegrationResult
+        ``stats.success`` is False when the integrator stopped early (message says why).
+    """
+    from biped_ocp.pipeline.compiled import dae_function
+
+    opts = {"abstol": settings.atol, "reltol": settings.rtol, "max_num_steps": 200000}
+    dt = float(tgrid[1] - tgrid[0])
+    n_out = len(tgrid) - 1
+    # largest divisor of the output count not above ``chunk``: no integration past the end
+    chunk = max(d for d in range(1, min(chunk, n_out) + 1) if n_out % d == 0)
+    if chunk < 20 and n_out > 20:
+        chunk = min(250, n_out)
+    # time as tau + t0 so that one integrator serves every chunk
+    t0 = ca.SX.sym("t0")
+    tau = ca.SX.sym("tau")
+    p = ca.SX(0, 1) if p is None else p
+    pv = np.zeros(0) if p_value is None else np.asarray(p_value, dtype=float).ravel()
+    ode_shift = ca.substitute(ode, t, tau + t0)
+    dae = dae_function(tau, x, ca.vertcat(t0, p), ode_shift, name=name)
+    fun = ca.integrator("sim", settings.method, dae, 0.0, np.arange(1, chunk + 1) * dt, opts)
+    n = len(tgrid)
+    states = np.empty((n, len(x0)))
+    states[0] = x0
+    xk = np.asarray(x0, dtype=float)
+    start = _time.perf_counter()
+    steps = fevals = 0
+    k = 0
+    ok, msg = True, ""
+    while k < n - 1:
+        m = min(chunk, n - 1 - k)
+        try:
+            out = fun(x0=xk, p=np.concatenate([[tgrid[k]], pv]))
+        except RuntimeError as exc:
+            ok, msg = False, f"integrator failed after t = {tgrid[k]:.4f} s: {str(exc).splitlines()[-1][:200]}"
+            break
+        xf = np.array(out["xf"]).T
+        if not np.all(np.isfinite(xf[:m])):
+            ok, msg = False, f"non-finite state after t = {tgrid[k]:.4f} s"
+            break
+        states[k + 1:k + 1 + m] = xf[:m]
+        st = fun.stats()
+        steps += int(st.get("nsteps", -1))
+        fevals += int(st.get("nfevals", -1))
+        xk = xf[m - 1]
+        k += m
+    wall = _time.perf_counter() - start
+    return IntegrationResult(time=tgrid[:k + 1], states=states[:k + 1],
+                             stats=StepStats(wall_time_s=wall, steps=steps, rhs_evaluations=fevals, success=ok,
+                                             message=msg))

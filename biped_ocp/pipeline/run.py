@@ -1,0 +1,122 @@
+"""Run the three-step pipeline on a validated problem."""
+
+from __future__ import annotations
+
+import time as _time
+
+import numpy as np
+
+from biped_ocp.model.biped import BipedModel, build_biped
+from biped_ocp.pipeline.steps import computed_motor_signals, elastic_layout, elastic_robot, stiff_robot
+from biped_ocp.reference import ReferenceMotion, hopping_reference, running_reference
+from biped_ocp.results import PipelineResult, Trajectory
+from biped_ocp.spec.loader import LoadedProblem
+from biped_ocp.spec.problem import HoppingReference
+
+_GROUP_ORDER = ("hip", "knee", "ankle")
+
+
+def _group_ranges(loaded: LoadedProblem) -> list[tuple[float, float]]:
+    ranges = {}
+    for j in loaded.problem.robot.joints:
+        if j.group and j.range_deg is not None:
+            ranges.setdefault(j.group, tuple(j.range_deg))
+    return [ranges.get(g, (-180.0, 180.0)) for g in _GROUP_ORDER]
+
+
+def build_reference(loaded: LoadedProblem, biped: BipedModel) -> ReferenceMotion:
+    """Desired joint trajectories of the problem, in the biped's actuated-joint order."""
+    ref = loaded.problem.reference
+    if tuple(biped.groups) != _GROUP_ORDER * 2:
+        raise NotImplementedError(f"the reference motions are defined for legs (hip, knee, ankle) x 2; "
+                                  f"this robot's actuated groups are {biped.groups}")
+    ranges = _group_ranges(loaded)
+    if isinstance(ref, HoppingReference):
+        kwargs = {}
+        if ref.harmonics is not None:
+            kwargs["n_harmonics"] = ref.harmonics
+        return hopping_reference([ref.q1_deg[g] for g in _GROUP_ORDER], [ref.q2_deg[g] for g in _GROUP_ORDER],
+                                 ref.cycle_s, start_at=ref.start, joint_ranges_deg=ranges, **kwargs)
+    path = loaded.resolve(ref.file) if ref.file else None
+    return running_reference(path, ref.cycle_s, clip_to_range=ref.clip_to_range, joint_ranges_deg=ranges)
+
+
+def initial_state(loaded: LoadedProblem, biped: BipedModel, reference: ReferenceMotion) -> np.ndarray:
+    """Initial (q, v) of the rigid robot: reference posture and rates, base at rest on the ground."""
+    q_d, dq_d, _ = reference.evaluate(np.array([0.0]))
+    q = np.zeros(biped.nq)
+    v = np.zeros(biped.nq)
+    q[biped.actuated_index] = q_d[0]
+    v[biped.actuated_index] = dq_d[0]
+    axes = biped.robot.base_axes
+    if "z" in axes:
+        q[axes.index("z")] = biped.standing_height(q[biped.n_base:], loaded.problem.motion.initial_clearance_m)
+    if "x" in axes:
+        v[axes.index("x")] = loaded.problem.motion.initial_speed_m_per_s
+    return np.concatenate([q, v])
+
+
+def output_grid(duration: float, step: float) -> np.ndarray:
+    """Output times 0, step, ..., duration [s]."""
+    n = int(round(duration / step))
+    return np.linspace(0.0, n * step, n + 1)
+
+
+def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
+                 reference: ReferenceMotion | None = None) -> PipelineResult:
+    """Steps 1-3 of the paper on the problem's robot, motion and actuators.
+
+    Parameters
+    ----------
+    loaded : LoadedProblem
+    biped : BipedModel, optional
+        Reuse an already built model (its CasADi functions are cached).
+    reference : ReferenceMotion, optional
+        Override the problem's reference.
+
+    Returns
+    -------
+    PipelineResult
+        ``status`` is ``"failed"`` if an integration stopped early; signals up to that time are kept.
+    """
+    start = _time.perf_counter()
+    p = loaded.problem
+    biped = biped or build_biped(loaded)
+    reference = reference or build_reference(loaded, biped)
+    settings = p.pipeline
+    tgrid = output_grid(settings.duration_s, settings.integrator.output_step_s)
+    x0 = initial_state(loaded, biped, reference)
+
+    stiff, res1 = stiff_robot(biped, reference, settings, x0, tgrid)
+    computed = computed_motor_signals(biped, stiff, settings)
+    lay = elastic_layout(biped)
+    x0e = np.zeros(lay.size)
+    x0e[lay["q"]] = x0[:biped.nq]
+    x0e[lay["v"]] = x0[biped.nq:]
+    x0e[lay["theta"]] = computed["theta_c"][0]
+    x0e[lay["dtheta"]] = computed["dtheta_c"][0]
+    if lay["current"].stop > lay["current"].start:
+        x0e[lay["current"]] = [computed["tau_mc"][0, i] / u.reflected_torque(u.motor.torque_constant)
+                               for i, u in enumerate(biped.units) if u.motor.inductance > 0]
+    elastic, res3 = elastic_robot(biped, computed, settings, x0e, computed.time)
+    q_d, dq_d, ddq_d = reference.evaluate(elastic.time)
+    refs = {"q_d": q_d, "dq_d": dq_d, "ddq_d": ddq_d}
+    vgrf = reference.human_vgrf_bw(elastic.time)
+    cols = {k: biped.actuated for k in refs}
+    if vgrf is not None:
+        refs["human_grf_z_bw"] = np.asarray(vgrf)
+        cols["human_grf_z_bw"] = ("right", "left") if np.ndim(vgrf) == 2 else ()
+    reference_traj = Trajectory(elastic.time, refs, cols)
+    ok = res1.stats.success and res3.stats.success
+    meta = {
+        "problem": p.name, "description": p.description, "motion": p.motion.kind,
+        "actuated": list(biped.actuated), "groups": list(biped.groups), "feet": sorted(set(biped.robot.contact_feet)),
+        "coordinates": list(biped.robot.coordinate_names), "mass_kg": biped.mass,
+        "supply_voltage_v": biped.supply_voltage, "reference": reference.description,
+        "duration_s": settings.duration_s, "integrator": settings.integrator.model_dump(),
+        "derivative_filter": settings.derivative_filter.model_dump(), "wall_time_s": _time.perf_counter() - start,
+        "messages": [m for m in (res1.stats.message, res3.stats.message) if m],
+    }
+    return PipelineResult(problem_name=p.name, status="ok" if ok else "failed", stiff=stiff, computed=computed,
+                          elastic=elastic, reference=reference_traj, stats={"stiff": res1.stats, "elastic": res3.stats},
+                          metadata=meta)
