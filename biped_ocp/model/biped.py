@@ -130,6 +130,56 @@ class BipedModel:
         f, tau = self.contact_expr(q, v)
         return ca.Function("contact_forces", [q, v], [f, tau], ["q", "v"], ["F", "tau_ext"])
 
+    @cached_property
+    def skeleton(self) -> tuple[ca.Function, tuple[str, ...], tuple[tuple[int, int], ...]]:
+        """Points of a stick figure: every joint origin, the trunk top and the contact points.
+
+        Returns
+        -------
+        function : casadi.Function
+            ``P = f(q)`` with P of shape (3, n_points) [m].
+        names : tuple of str
+            Point names.
+        edges : tuple of (int, int)
+            Point index pairs to draw as lines.
+        """
+        model = self.robot.model
+        q = ca.SX.sym("q", self.nq)
+        rots, poss = self.dynamics._world_poses(q)
+        names, pts, edges = [], [], []
+        index_of_joint = {}
+        for i in range(1, model.njoints):
+            if model.names[i].startswith("base_"):
+                continue
+            index_of_joint[i] = len(pts)
+            names.append(model.names[i])
+            pts.append(poss[i])
+        base_joint = self.n_base  # joint id carrying the trunk (0 for a fixed base)
+        base_pos = poss[base_joint]
+        names.append("base")
+        pts.append(base_pos)
+        base_idx = len(pts) - 1
+        trunk = next(link for link in self.robot.description.links if link.name == self.robot.description.base_link)
+        height = 2.0 * trunk.shape.center_m[2]
+        names.append("trunk_top")
+        pts.append(base_pos + rots[base_joint] @ ca.DM([0.0, 0.0, height]))
+        edges.append((base_idx, len(pts) - 1))
+        for i, k in index_of_joint.items():
+            parent = int(model.parents[i])
+            edges.append((index_of_joint.get(parent, base_idx), k))
+        for frame in self.robot.contact_frames:
+            names.append(frame)
+            pts.append(self.dynamics.frame_position_expr(q, frame))
+            jid = int(model.frames[model.getFrameId(frame)].parentJoint)
+            edges.append((index_of_joint.get(jid, base_idx), len(pts) - 1))
+        feet = {}
+        for frame, foot in zip(self.robot.contact_frames, self.robot.contact_feet):
+            feet.setdefault(foot, []).append(names.index(frame))
+        for idx in feet.values():
+            edges.extend((idx[k], idx[k + 1]) for k in range(len(idx) - 1))
+        fun = ca.Function("skeleton", [q], [ca.horzcat(*pts)], ["q"], ["points"])
+        return fun, tuple(names), tuple(edges)
+
     def passive_expr(self, q):
         """Generalized forces of the passive biarticular springs (nq,) as SX."""
         tau = ca.SX.zeros(self.nq)

@@ -32,11 +32,9 @@ def build_reference(loaded: LoadedProblem, biped: BipedModel) -> ReferenceMotion
                                   f"this robot's actuated groups are {biped.groups}")
     ranges = _group_ranges(loaded)
     if isinstance(ref, HoppingReference):
-        kwargs = {}
-        if ref.harmonics is not None:
-            kwargs["n_harmonics"] = ref.harmonics
         return hopping_reference([ref.q1_deg[g] for g in _GROUP_ORDER], [ref.q2_deg[g] for g in _GROUP_ORDER],
-                                 ref.cycle_s, start_at=ref.start, joint_ranges_deg=ranges, **kwargs)
+                                 ref.cycle_s, turnaround_s=ref.turnaround_s, start_at=ref.start,
+                                 joint_ranges_deg=ranges)
     path = loaded.resolve(ref.file) if ref.file else None
     return running_reference(path, ref.cycle_s, clip_to_range=ref.clip_to_range, joint_ranges_deg=ranges)
 
@@ -107,6 +105,13 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
         refs["human_grf_z_bw"] = np.asarray(vgrf)
         cols["human_grf_z_bw"] = ("right", "left") if np.ndim(vgrf) == 2 else ()
     reference_traj = Trajectory(elastic.time, refs, cols)
+    skel, point_names, edges = biped.skeleton
+    for traj in (stiff, elastic):
+        pts = np.array(skel.map(len(traj.time))(traj["q"].T)).reshape(3, -1, len(traj.time), order="F")
+        traj.signals["skeleton_x"] = pts[0].T
+        traj.signals["skeleton_z"] = pts[2].T
+        traj.columns["skeleton_x"] = point_names
+        traj.columns["skeleton_z"] = point_names
     ok = res1.stats.success and res3.stats.success
     meta = {
         "problem": p.name, "description": p.description, "motion": p.motion.kind,
@@ -115,6 +120,7 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
         "supply_voltage_v": biped.supply_voltage, "reference": reference.description,
         "duration_s": settings.duration_s, "integrator": settings.integrator.model_dump(),
         "derivative_filter": settings.derivative_filter.model_dump(), "wall_time_s": _time.perf_counter() - start,
+        "skeleton_edges": [list(e) for e in edges],
         "messages": [m for m in (res1.stats.message, res3.stats.message) if m],
     }
     return PipelineResult(problem_name=p.name, status="ok" if ok else "failed", stiff=stiff, computed=computed,

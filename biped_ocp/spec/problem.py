@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field, field_validator
+from pydantic import AllowInfNan, Field, Strict, field_validator
 
 from biped_ocp.spec.base import (
     FiniteFloat,
@@ -63,8 +63,9 @@ class HoppingReference(Frozen):
         Joint angles of the two configurations per actuator group [deg].
     cycle_s : float
         Duration of one oscillation q1 -> q2 -> q1 [s].
-    harmonics : int
-        Odd harmonics of the smoothed triangle-wave profile (higher = sharper turnarounds).
+    turnaround_s : float
+        Duration of each velocity reversal of the Gaussian-smoothed triangle-wave profile [s]
+        (shorter = closer to the paper's constant-speed profile, higher peak accelerations).
     start : {"q1", "q2"}
         Configuration at t = 0.
     """
@@ -73,7 +74,7 @@ class HoppingReference(Frozen):
     q1_deg: dict[str, FiniteFloat] = Field(default_factory=lambda: {"hip": 0.0, "knee": -10.0, "ankle": -35.0})
     q2_deg: dict[str, FiniteFloat] = Field(default_factory=lambda: {"hip": 20.0, "knee": -50.0, "ankle": 0.0})
     cycle_s: PositiveFloat = 0.32
-    harmonics: StrictInt | None = Field(default=None, ge=1, le=200)
+    turnaround_s: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=0.1)] = 0.006
     start: Literal["q1", "q2"] = "q1"
 
 
