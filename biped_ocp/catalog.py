@@ -1137,6 +1137,11 @@ class Catalog:
         """Number of (motor, compatible gearhead) pairs."""
         return sum(len(v) for v in self._compat.values())
 
+    def pairs(self) -> list[tuple[int, int]]:
+        """(motor index, gearhead index) into :attr:`motors` / :attr:`gearheads` of every compatible pair."""
+        gear_pos = {g.key: i for i, g in enumerate(self.gearheads)}
+        return [(i, gear_pos[k]) for i, m in enumerate(self.motors) for k in self._compat[m.key] if k in gear_pos]
+
     def motor(self, key: str | Motor) -> Motor:
         """Motor by key, alias or order number; unknown names raise :class:`CatalogError` with close matches."""
         if isinstance(key, Motor):

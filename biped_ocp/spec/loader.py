@@ -75,7 +75,7 @@ def _read_yaml(path: Path) -> Any:
     if data is None:
         raise SpecError([f"{path}: the file is empty; expected a YAML mapping of problem fields"])
     if not isinstance(data, dict):
-        raise SpecError([f"{path}:1: the top level must be a mapping of fields, got {type(data).__name__} {_short(data)}"])
+        raise SpecError([f"{path}:1: the top level must be a mapping of fields, got {_short(data)}"])
     return data
 
 
@@ -142,10 +142,11 @@ def _model_at(root: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
         nxt: list[Any] = []
         for tp in current:
             if isinstance(tp, type) and issubclass(tp, BaseModel):
-                if isinstance(key, str) and key in tp.model_fields:
+                if isinstance(key, str) and key in _TAGS and "kind" in tp.model_fields:
+                    if tp.model_fields["kind"].default == key:  # discriminated-union tag
+                        nxt.append(tp)
+                elif isinstance(key, str) and key in tp.model_fields:
                     nxt.extend(_unwrap(tp.model_fields[key].annotation))
-                elif isinstance(key, str) and key in ("hopping", "running", "cylinder", "box"):
-                    nxt.append(tp)  # discriminated-union tag inserted by pydantic
             else:
                 origin = typing.get_origin(tp)
                 args = typing.get_args(tp)
@@ -212,10 +213,15 @@ def _format_loc(loc: tuple) -> str:
     return "".join(parts) or "(top level)"
 
 
-def _clean_loc(loc: tuple) -> tuple:
-    """Drop pydantic's union-member tags (``float``, ``MotorParameters``...) from a location."""
-    out = []
+_TAGS = {"hopping", "running", "cylinder", "box"}
+
+
+def _clean_loc(loc: tuple, keep_tags: bool = False) -> tuple:
+    """Drop pydantic's union-member tags (``float``, ``MotorParameters``, ``hopping``...) from a location."""
+    out: list = []
     for key in loc:
+        if not keep_tags and key in _TAGS and out and out[-1] in ("reference", "shape"):
+            continue
         if isinstance(key, str) and (key[:1].isupper() or key in ("str", "float", "int", "bool")):
             continue
         if isinstance(key, str) and ("[" in key or key.startswith("function-")):
@@ -229,20 +235,20 @@ def _errors_to_messages(exc: ValidationError, data: Any, path: Path, root: type[
     messages = []
     seen = set()
     for err in exc.errors(include_url=False):
-        loc = _clean_loc(tuple(err["loc"]))
+        raw = tuple(err["loc"])
+        loc = _clean_loc(raw)
         full = prefix + loc
         if (full, err["type"]) in seen:
             continue
         seen.add((full, err["type"]))
         where = _where(path, data, loc, overrides, full)
-        value = err.get("input")
-        shown = "" if err["type"] == "missing" else f" value {_short(value)}:"
-        detail = err["msg"].replace("Value error, ", "")
-        if err["type"] in ("extra_forbidden", "missing") or err["type"] in _TYPE_WORDS or err["type"].endswith("_type"):
-            detail = ""
+        kind = err["type"]
+        value = "" if kind == "missing" else f" value {_short(err.get('input'))}:"
+        if kind == "value_error":
+            reason = err["msg"].replace("Value error, ", "")
         else:
-            detail = f" {detail};"
-        messages.append(f"{where}: {_format_loc(full)}:{shown}{detail} {_allowed(err, root, loc)}".replace(":;", ":"))
+            reason = _allowed(err, root, _clean_loc(raw, keep_tags=True))
+        messages.append(f"{where}: {_format_loc(full)}:{value} {reason}")
     return messages
 
 

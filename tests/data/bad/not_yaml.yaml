@@ -1,0 +1,2 @@
+just: [unclosed
+  - x: y
