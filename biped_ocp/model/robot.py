@@ -161,12 +161,13 @@ def build_robot_model(description: RobotDescription, base_axes: tuple[str, ...] 
     add_inertia(parent, links[description.base_link])
     model.addFrame(pin.Frame(description.base_link, parent, 0, pin.SE3.Identity(), pin.FrameType.BODY))
 
-    pending = list(description.joints)
+    # depth-first order, as the URDF parser does: Pinocchio's CRBA needs every subtree to occupy
+    # consecutive velocity indices
     joint_names: list[str] = []
-    while pending:
-        progressed = False
-        for joint in list(pending):
-            if joint.parent not in link_joint:
+
+    def add_children(link_name: str) -> None:
+        for joint in description.joints:
+            if joint.parent != link_name:
                 continue
             axis = np.asarray(joint.axis, dtype=float)
             jm = _joint_model(joint.type, axis)
@@ -181,10 +182,9 @@ def build_robot_model(description: RobotDescription, base_axes: tuple[str, ...] 
             add_inertia(jid, links[joint.child])
             model.addFrame(pin.Frame(joint.child, jid, 0, pin.SE3.Identity(), pin.FrameType.BODY))
             joint_names.append(joint.name)
-            pending.remove(joint)
-            progressed = True
-        if not progressed:  # pragma: no cover - the schema rejects disconnected trees
-            raise ValueError(f"joints {[j.name for j in pending]} do not connect to the base link")
+            add_children(joint.child)
+
+    add_children(description.base_link)
     frames, feet = [], []
     for c in description.contacts:
         jid = link_joint[c.link]

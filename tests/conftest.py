@@ -1,0 +1,38 @@
+"""Shared fixtures: the shipped problems, loaded once per session."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = ROOT / "problems"
+
+
+@pytest.fixture(scope="session")
+def hopping_loaded():
+    from biped_ocp.spec.loader import load_problem
+
+    return load_problem(PROBLEMS / "biobiped1_hopping.yaml")
+
+
+@pytest.fixture(scope="session")
+def running_loaded():
+    from biped_ocp.spec.loader import load_problem
+
+    return load_problem(PROBLEMS / "biobiped1_running.yaml")
+
+
+@pytest.fixture(scope="session")
+def hopping_biped(hopping_loaded):
+    from biped_ocp.model.biped import build_biped
+
+    return build_biped(hopping_loaded)
+
+
+@pytest.fixture(scope="session")
+def running_biped(running_loaded):
+    from biped_ocp.model.biped import build_biped
+
+    return build_biped(running_loaded)

@@ -1,0 +1,118 @@
+"""Problem files: the shipped ones validate; malformed ones get one clear paragraph each, exit 2."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from biped_ocp.cli.main import main
+from biped_ocp.errors import SpecError
+from biped_ocp.spec.loader import load_problem, load_robot
+
+ROOT = Path(__file__).resolve().parents[1]
+BAD = ROOT / "tests" / "data" / "bad"
+SHIPPED = sorted((ROOT / "problems").glob("*.yaml"))
+
+# file -> (field path or fragment the message must name, fragment of what is allowed/why)
+CASES = {
+    "misspelt_key.yaml": ("descripton", "did you mean 'description'"),
+    "unknown_key.yaml": ("motion.wobble", "allowed keys here: kind"),
+    "string_for_number.yaml": ("actuators.joints.hip.lever_ratio", "allowed: a number"),
+    "quoted_number.yaml": ("reference.cycle_s", "allowed: a number"),
+    "list_for_number.yaml": ("actuators.supply_voltage_v", "allowed: a number"),
+    "zero_stiffness.yaml": ("actuators.joints.knee.stiffness_nm_per_rad", "> 0"),
+    "negative_ratio.yaml": ("actuators.joints.hip.lever_ratio", "> 0"),
+    "nan_duration.yaml": ("pipeline.duration_s", "not NaN"),
+    "missing_pipeline.yaml": ("pipeline", "required field is missing"),
+    "missing_gain.yaml": ("pipeline.stiff_pd.kp", "exactly the groups"),
+    "bad_literal.yaml": ("actuators.joints.hip.sea", "'bidirectional' or 'unidirectional'"),
+    "reference_out_of_range.yaml": ("reference.q2_deg.knee", "-90.0 .. 0.0 deg"),
+    "missing_robot_file.yaml": ("robot", "robot file not found"),
+    "kind_mismatch.yaml": ("reference.q1_deg", "allowed keys here"),
+    "implausible_friction.yaml": ("contact.friction_coefficient", "0 < mu <= 3"),
+    "empty.yaml": ("", "the file is empty"),
+    "not_yaml.yaml": ("", "not valid YAML"),
+    "binary.yaml": ("", "not a text file"),
+    "top_level_list.yaml": ("", "must be a mapping"),
+}
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
+def test_shipped_problems_validate(path):
+    loaded = load_problem(path)
+    assert loaded.problem.name == path.stem
+
+
+def test_validate_cli_all_shipped(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["validate", *map(str, SHIPPED)])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert all(f"ok: {p}" in out for p in map(str, SHIPPED))
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_malformed_problem_message(name):
+    path = BAD / name
+    with pytest.raises(SpecError) as exc:
+        load_problem(path)
+    field, allowed = CASES[name]
+    text = str(exc.value)
+    first = [m for m in exc.value.problems if field in m and allowed in m]
+    assert first, f"no message names {field!r} and {allowed!r}:\n{text}"
+    msg = first[0]
+    assert msg.startswith(str(path)), msg  # names the file
+    if field:  # names the line and the value
+        assert re.match(rf"{re.escape(str(path))}:\d+: ", msg), f"no line number: {msg}"
+        assert field in msg and ("value" in msg or "missing" in msg), msg
+    assert "\n" not in msg and "Traceback" not in text
+
+
+def test_every_problem_reported_at_once():
+    with pytest.raises(SpecError) as exc:
+        load_problem(BAD / "negative_ratio.yaml")
+    assert len(exc.value.problems) == 3  # hip, knee and ankle lever ratios
+
+
+def test_robot_file_errors():
+    with pytest.raises(SpecError) as exc:
+        load_robot(BAD / "robot_inverted_range.yaml")
+    text = str(exc.value)
+    assert "links[1].mass_kg" in text and "> 0" in text
+    assert "joints[0]" in text and "inverted" in text, text
+
+
+def test_overrides_apply_and_are_validated():
+    base = ROOT / "problems" / "biobiped1_hopping.yaml"
+    loaded = load_problem(base, ["pipeline.duration_s=0.64", "actuators.joints.knee.lever_ratio=2.5",
+                                 "contact.friction_coefficient=0.6"])
+    p = loaded.problem
+    assert p.pipeline.duration_s == 0.64 and p.actuators.joints["knee"].lever_ratio == 2.5
+    assert p.contact.friction_coefficient == 0.6
+    with pytest.raises(SpecError) as exc:
+        load_problem(base, ["pipeline.duration_s=-1"])
+    assert "command-line override 'pipeline.duration_s=-1'" in str(exc.value)
+    with pytest.raises(SpecError) as exc:
+        load_problem(base, ["pipeline.durashun_s=1"])
+    assert "did you mean 'duration_s'" in str(exc.value)
+    with pytest.raises(SpecError):
+        load_problem(base, ["no_equals_sign"])
+
+
+def test_frozen_problem(hopping_loaded):
+    with pytest.raises(Exception):
+        hopping_loaded.problem.pipeline.duration_s = 3.0  # type: ignore[misc]
+
+
+def test_cli_exit_code_2_without_traceback():
+    proc = subprocess.run([sys.executable, "-m", "biped_ocp", "validate", str(BAD / "zero_stiffness.yaml")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr and "stiffness_nm_per_rad" in proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "biped_ocp", "run", str(BAD / "nope.yaml")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "file not found" in proc.stderr and "Traceback" not in proc.stderr
