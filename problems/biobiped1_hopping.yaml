@@ -13,6 +13,7 @@ reference:
   q1_deg: {hip: 0.0, knee: -10.0, ankle: -35.0}
   q2_deg: {hip: 20.0, knee: -50.0, ankle: 0.0}
   cycle_s: 0.32
+  turnaround_s: 0.010
 actuators:
   supply_voltage_v: 24.0
   joints:
@@ -48,7 +49,7 @@ actuators:
 contact:
   stiffness_n_per_m_pow: 2.0e6
   exponent: 1.5
-  damping_s_per_m: 1.0
+  damping_s_per_m: 3.0
   friction_coefficient: 0.8
   friction_velocity_m_per_s: 0.01
 pipeline:
@@ -60,5 +61,5 @@ pipeline:
     kp: {hip: 32.0, knee: 32.0, ankle: 32.0}
     kd: {hip: 5.0, knee: 5.0, ankle: 5.0}
   feedforward: true
-  derivative_filter: {cutoff_hz: 40.0}
+  derivative_filter: {cutoff_hz: 10.0}
   integrator: {method: cvodes, rtol: 1.0e-4, atol: 1.0e-6, output_step_s: 0.001}

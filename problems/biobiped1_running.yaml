@@ -46,7 +46,7 @@ actuators:
 contact:
   stiffness_n_per_m_pow: 2.0e6
   exponent: 1.5
-  damping_s_per_m: 1.0
+  damping_s_per_m: 3.0
   friction_coefficient: 0.8
   friction_velocity_m_per_s: 0.01
 pipeline:
@@ -58,5 +58,5 @@ pipeline:
     kp: {hip: 16.0, knee: 16.0, ankle: 16.0}
     kd: {hip: 2.0, knee: 2.0, ankle: 2.0}
   feedforward: true
-  derivative_filter: {cutoff_hz: 40.0}
+  derivative_filter: {cutoff_hz: 10.0}
   integrator: {method: cvodes, rtol: 1.0e-4, atol: 1.0e-6, output_step_s: 0.001}

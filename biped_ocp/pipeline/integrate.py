@@ -67,7 +67,8 @@ def integrate(x: ca.SX, t: ca.SX, ode: ca.SX, x0: np.ndarray, tgrid: np.ndarray,
     """
     from biped_ocp.pipeline.compiled import dae_function
 
-    opts = {"abstol": settings.atol, "reltol": settings.rtol, "max_num_steps": 200000}
+    opts = {"abstol": settings.atol, "reltol": settings.rtol, "max_num_steps": 100000,
+            "show_eval_warnings": False, "print_stats": False}
     dt = float(tgrid[1] - tgrid[0])
     n_out = len(tgrid) - 1
     # largest divisor of the output count not above ``chunk``: no integration past the end
