@@ -1,0 +1,184 @@
+"""The paper's Sec. V statements next to what the tool measures (issue: reproduction table).
+
+Each row names a statement of Radkhah & von Stryk (IROS 2011, Sec. V), the figure the tool
+measures for it, and whether they agree, with the reason where they do not. Rows are computed
+from a pipeline result only (via :func:`biped_ocp.metrics.pipeline_metrics`).
+"""
+
+from __future__ import annotations
+
+import html
+from dataclasses import dataclass
+
+import numpy as np
+
+from biped_ocp.metrics import pipeline_metrics
+from biped_ocp.results import PipelineResult
+
+
+@dataclass(frozen=True)
+class Row:
+    """One statement of the paper and the tool's measurement.
+
+    Attributes
+    ----------
+    statement : str
+        What the paper says.
+    measured : str
+        What the tool measures (figures with units).
+    agrees : bool or None
+        True / False, or None when the statement is qualitative and not decidable by a figure.
+    note : str
+        Why they differ, or how the figure was obtained.
+    """
+
+    statement: str
+    measured: str
+    agrees: bool | None
+    note: str = ""
+
+
+def _side(metrics: dict, group: str, side: str = "r") -> dict:
+    return metrics["joints"][f"{group}_{side}"]
+
+
+def _corr(result: PipelineResult, joint: str, a: str, b: str) -> float:
+    e = result.elastic
+    x, y = e.column(a, joint), e.column(b, joint)
+    if np.std(x) == 0 or np.std(y) == 0:
+        return 0.0
+    return float(np.corrcoef(x, y)[0, 1])
+
+
+def _voltage_rows(result: PipelineResult, m: dict, motion: str) -> list[Row]:
+    us = m["supply_voltage_v"]
+    rows = []
+    j = {g: _side(m, g) for g in ("hip", "knee", "ankle")}
+    if motion == "hopping":
+        k = j["knee"]
+        q_d = np.degrees(result.reference.column("q_d", "knee_r"))
+        span = float(q_d.max() - q_d.min())
+        rows.append(Row("Knee: voltage saturates, but the reference is still tracked sufficiently well",
+                        f"knee at the {us:g} V limit {k['time_at_voltage_limit_pct']:.1f} % of the time; joint "
+                        f"tracking RMS error {k['rms_tracking_error_q_deg']:.1f} deg (max "
+                        f"{k['max_abs_tracking_error_q_deg']:.1f} deg) over a {span:.0f} deg motion",
+                        k["time_at_voltage_limit_pct"] > 0 and k["rms_tracking_error_q_deg"] < 0.15 * span,
+                        "'sufficiently well' taken as an RMS error below 15 % of the joint's range of motion"))
+        a = j["ankle"]
+        rows.append(Row("Ankle: the voltage almost reaches, but does not touch the limit",
+                        f"ankle peak |U_cmd| {a['peak_abs_voltage_cmd_v']:.1f} V ({100 * a['peak_abs_voltage_cmd_v'] / us:.0f} % "
+                        f"of supply), at the limit {a['time_at_voltage_limit_pct']:.1f} % of the time",
+                        0.85 * us <= a["peak_abs_voltage_cmd_v"] and a["time_at_voltage_limit_pct"] < 1.0,
+                        "'almost' taken as peak command within 85-100 % of the supply, under 1 % of the time at the limit"))
+        h = j["hip"]
+        corr_hip = _corr(result, "hip_r", "voltage", "tau_m")
+        corr_knee = _corr(result, "knee_r", "voltage", "tau_m")
+        rows.append(Row("Hip: no saturation; U and tau_m follow similar patterns (high torque at low speed)",
+                        f"hip at the limit {h['time_at_voltage_limit_pct']:.1f} % of the time, peak |U| "
+                        f"{h['peak_abs_voltage_v']:.1f} V; correlation of U with tau_m: hip {corr_hip:.2f}, knee "
+                        f"{corr_knee:.2f}",
+                        h["time_at_voltage_limit_pct"] == 0.0 and corr_hip > corr_knee,
+                        "a voltage that follows torque rather than speed means the hip works at high torque and low speed"))
+    else:
+        worst = max(m["joints"].values(), key=lambda x: x["peak_abs_voltage_cmd_v"])
+        name = max(m["joints"], key=lambda n: m["joints"][n]["peak_abs_voltage_cmd_v"])
+        rows.append(Row("Running: no joint violates, nor even reaches, the voltage limit",
+                        f"highest peak |U_cmd| {worst['peak_abs_voltage_cmd_v']:.1f} V ({name}); longest time at the "
+                        f"limit {max(x['time_at_voltage_limit_pct'] for x in m['joints'].values()):.1f} %",
+                        worst["peak_abs_voltage_cmd_v"] < us,
+                        ""))
+        corr_hip = _corr(result, "hip_r", "voltage", "tau_m")
+        rows.append(Row("Running: hip voltage and torque follow similar patterns (hip needs high torque)",
+                        f"correlation of U with tau_m at the hip {corr_hip:.2f}; hip peak |tau_m| "
+                        f"{j['hip']['peak_abs_motor_torque_joint_side_nm']:.1f} N m (joint side)",
+                        corr_hip > 0.5, "correlation above 0.5 taken as 'similar patterns'"))
+    return rows
+
+
+def _grf_rows(m: dict, motion: str) -> list[Row]:
+    feet = m["feet"]
+    rows = []
+    stiff = [h for f in feet.values() for h in (f["humps_per_stance_stiff"] or [])]
+    elastic = [h for f in feet.values() for h in (f["humps_per_stance_elastic"] or [])]
+    peak_st = max(f["peak_grf_z_stiff_bw"] or 0 for f in feet.values())
+    peak_el = max(f["peak_grf_z_elastic_bw"] or 0 for f in feet.values())
+
+    def share_single(h):
+        return 100.0 * sum(1 for x in h if x == 1) / len(h) if h else 0.0
+
+    if motion == "hopping":
+        rows.append(Row("Hopping GRF: single-humped for the stiff and the elastic robot; both feet touch and leave "
+                        "the ground together",
+                        f"stances with one hump: stiff {share_single(stiff):.0f} % of {len(stiff)}, elastic "
+                        f"{share_single(elastic):.0f} % of {len(elastic)}; peak GRF stiff {peak_st:.1f} BW, "
+                        f"elastic {peak_el:.1f} BW",
+                        share_single(stiff) >= 80 and share_single(elastic) >= 80,
+                        "Humps counted per contact phase (prominence 10 % of the phase peak). The near-triangular "
+                        "profile needed for the reported joint speeds reverses the crouch within ~10 ms; the stiff "
+                        "robot, whose joints follow it rigidly, turns that into a short GRF spike at the lowest point, "
+                        "and light bounces at touch-down split some stances. The paper's contact model, which would "
+                        "smooth this, is not given."))
+    else:
+        human = max((f["peak_grf_z_human_bw"] or 0) for f in feet.values())
+        rows.append(Row("Running: peak GRF approximately the human's, scaled to the robot's weight",
+                        f"peak GRF elastic {peak_el:.2f} BW, stiff {peak_st:.2f} BW, human {human:.2f} BW",
+                        abs(peak_el - human) <= 0.3 * human if human else None,
+                        "'approximately' taken as within 30 %"))
+        rows.append(Row("Running: GRF not exactly single-humped, especially in the first steps",
+                        f"humps per stance (elastic): {elastic}", any(h > 1 for h in elastic[:2]) if elastic else None,
+                        ""))
+    return rows
+
+
+def _torque_row(m: dict) -> Row:
+    ratios = []
+    for name, j in m["joints"].items():
+        if j["rms_tau_st_nm"]:
+            ratios.append((name, j["rms_tau_st_minus_tau_el_nm"] / j["rms_tau_st_nm"]))
+    text = ", ".join(f"{n} {100 * r:.0f} %" for n, r in ratios if n.endswith("_r"))
+    worst = max(r for _, r in ratios) if ratios else 0.0
+    return Row("tau_st and tau_el should match well for almost all joints",
+               f"RMS(tau_st - tau_el) / RMS(tau_st): {text}", worst < 0.5,
+               "'match well' taken as a relative RMS difference below 50 %")
+
+
+def reproduction_rows(result: PipelineResult, metrics: dict | None = None) -> list[Row]:
+    """The reproduction table of a hopping or running pipeline result."""
+    m = metrics or pipeline_metrics(result)
+    motion = result.metadata.get("motion", "hopping")
+    rows = []
+    if motion == "hopping":
+        ref = result.reference
+        rpm = np.abs(ref["dq_d"][:, :3]).max(axis=0) * 30 / np.pi
+        rows.append(Row("Hopping reference: cycle 0.32 s; maximum joint speeds 21 / 42 / 37 rpm (hip / knee / ankle)",
+                        f"reference maximum speeds {rpm[0]:.1f} / {rpm[1]:.1f} / {rpm[2]:.1f} rpm",
+                        bool(np.all(np.abs(rpm - np.array([21, 42, 37])) <= 1.0)), ""))
+    rows.extend(_voltage_rows(result, m, motion))
+    rows.extend(_grf_rows(m, motion))
+    rows.append(_torque_row(m))
+    if result.status != "ok":
+        rows.append(Row("(simulation status)", f"FAILED: {'; '.join(result.metadata.get('messages', []))}", False,
+                        "figures above cover the part that was simulated"))
+    return rows
+
+
+def _verdict(a: bool | None) -> str:
+    return "agrees" if a else ("n/a" if a is None else "differs")
+
+
+def reproduction_markdown(rows: list[Row]) -> str:
+    """Markdown table of the rows."""
+    lines = ["| paper (Sec. V) | measured by biped_ocp | verdict | note |", "|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r.statement} | {r.measured} | {_verdict(r.agrees)} | {r.note} |")
+    return "\n".join(lines)
+
+
+def reproduction_html(result: PipelineResult, biped=None, metrics: dict | None = None) -> str:
+    """HTML section with the reproduction table (for the report's ``extra_html``)."""
+    rows = reproduction_rows(result, metrics)
+    body = "".join(
+        f"<tr class='{_verdict(r.agrees)}'><td>{html.escape(r.statement)}</td><td>{html.escape(r.measured)}</td>"
+        f"<td>{_verdict(r.agrees)}</td><td>{html.escape(r.note)}</td></tr>" for r in rows)
+    return ("<h2>Reproduction of the paper's Sec. V</h2>"
+            "<table><tr><th>paper</th><th>measured</th><th>verdict</th><th>note</th></tr>" + body + "</table>")
