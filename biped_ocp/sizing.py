@@ -17,10 +17,10 @@ the paper's relations (Radkhah and von Stryk, IROS 2011, eqs. 1-5) over the whol
 
 Each signal is a linear combination of five joint-level basis signals (ddtheta_c*, dtheta_c*,
 tau while driving, tau while driven back, sgn(omega)) with per-candidate coefficients, so RMS values
-and cycle energies are exact quadratic forms of a 5x5 Gram matrix, and peaks are found exactly by a
-branch-and-bound over time blocks (interval bounds per block, exact evaluation of the blocks that
-may hold the maximum). This keeps the whole MGDB catalog (60 000 pairs x 10 n_p x 3 joints, 1.8
-million candidates of 1000 samples) within seconds.
+and cycle energies are exact quadratic forms of a 5x5 Gram matrix, and a peak is one matrix product
+(M x 5) @ (5 x N) searched in single precision with the value at the peak sample recomputed in
+double precision (:func:`peak_abs`). The whole MGDB catalog (60 000 pairs x 10 n_p x 3 joints,
+1.8 million candidates of 1000 samples) screens in seconds.
 
 Checks (utilization = demand / limit; feasible when every utilization <= 1; margin = 1 - max):
 
@@ -226,8 +226,6 @@ class SizingOptions:
         Viscous damping added on the motor side [N m s/rad] to the catalog's d_m + d_g (unknown
         catalog damping counts as 0; Table I uses 1e-5 for the gearbox).
     derivative_filter : DerivativeFilter
-    block_size : int
-        Samples per time block of the exact peak search (performance only).
     chunk_size : int
         Candidates evaluated at once (memory only).
     """
@@ -241,7 +239,6 @@ class SizingOptions:
     include_inductance: bool = False
     added_damping: float = 0.0
     derivative_filter: DerivativeFilter = field(default_factory=DerivativeFilter)
-    block_size: int = 16
     chunk_size: int = 32768
 
     def __post_init__(self) -> None:
@@ -251,8 +248,8 @@ class SizingOptions:
             raise ValueError(f"current_limit must be > 0 [A] or None, got {self.current_limit!r}")
         if self.efficiency_model not in ("driving", "both", "none"):
             raise ValueError(f"efficiency_model must be 'driving', 'both' or 'none', got {self.efficiency_model!r}")
-        if self.block_size < 1 or self.chunk_size < 1:
-            raise ValueError("block_size and chunk_size must be >= 1")
+        if self.chunk_size < 1:
+            raise ValueError("chunk_size must be >= 1")
 
     @classmethod
     def paper(cls, **changes: Any) -> SizingOptions:
@@ -522,51 +519,48 @@ def _coefficients(c: _Candidates, options: SizingOptions) -> tuple[np.ndarray, n
 
 
 # ---------------------------------------------------------------------------------------------
-# Exact peaks by branch-and-bound over time blocks
+# Peaks: single-precision search for the peak sample, double-precision value there
 # ---------------------------------------------------------------------------------------------
+
+#: Unit round-off of float32.
+_U32 = 2.0**-24
 
 
 @dataclass(frozen=True)
-class _Blocks:
-    """Basis signals cut into blocks of B samples with their per-block ranges."""
+class _Basis:
+    """Basis signals (K, N) in double and single precision, with each row's peak magnitude."""
 
-    values: np.ndarray  # (nb, K, B), last block padded with its last sample
-    lo: np.ndarray  # (nb, K)
-    hi: np.ndarray  # (nb, K)
+    phi: np.ndarray
+    phi32: np.ndarray
+    row_peak: np.ndarray
 
-
-def _blocks(phi: np.ndarray, block: int) -> _Blocks:
-    k, n = phi.shape
-    nb = -(-n // block)
-    padded = np.concatenate([phi, np.repeat(phi[:, -1:], nb * block - n, axis=1)], axis=1)
-    values = np.ascontiguousarray(padded.reshape(k, nb, block).transpose(1, 0, 2))
-    return _Blocks(values, values.min(axis=2), values.max(axis=2))
+    @classmethod
+    def of(cls, phi: np.ndarray) -> _Basis:
+        return cls(phi, phi.astype(np.float32), np.abs(phi).max(axis=1))
 
 
-def peak_abs(coef: np.ndarray, blocks: _Blocks) -> np.ndarray:
-    """Exact max over time of |coef @ phi(t)| for every row of ``coef`` (M, K).
+def peak_abs(coef: np.ndarray, basis: _Basis, chunk: int = 4096) -> np.ndarray:
+    """Peak over time of |coef @ phi(t)| for every row of ``coef`` (M, K).
 
-    Interval arithmetic bounds |y| on each time block (max(c hi, c lo) per basis row); the block
-    with the highest bound is evaluated exactly, and blocks are evaluated in order of their bound
-    until no remaining bound exceeds the best value found. The result equals the dense maximum up
-    to floating-point rounding (tested against it).
+    The peak sample is searched in single precision (one BLAS product and one pass over the
+    M x N values, the cost that dominates the screen) and the value there is recomputed in double
+    precision. The result is exact unless another sample lies within the single-precision error of
+    the peak; it is then low by at most 2 (K + 2) 2^-24 sum_k |c_k| max|phi_k| (about 1e-6 of the
+    peak; bound returned by :func:`peak_abs_error_bound`, tested against :func:`peak_abs_dense`).
     """
-    pos, neg = np.maximum(coef, 0.0), np.maximum(-coef, 0.0)
-    upper = pos @ blocks.hi.T - neg @ blocks.lo.T
-    lower = pos @ blocks.lo.T - neg @ blocks.hi.T
-    bound = np.maximum(upper, -lower)
-    best = np.full(coef.shape[0], -np.inf)
-    active = np.arange(coef.shape[0])
-    while active.size:
-        j = np.argmax(bound[active], axis=1)
-        left = bound[active, j] > best[active]
-        active, j = active[left], j[left]
-        if not active.size:
-            break
-        exact = np.einsum("mkb,mk->mb", blocks.values[j], coef[active])
-        best[active] = np.maximum(best[active], np.abs(exact).max(axis=1))
-        bound[active, j] = -np.inf
-    return best
+    out = np.empty(coef.shape[0])
+    for part in _chunks(coef.shape[0], chunk):
+        c = coef[part]
+        y = c.astype(np.float32) @ basis.phi32
+        np.abs(y, out=y)
+        at = y.argmax(axis=1)
+        out[part] = np.abs(np.einsum("mk,km->m", c, basis.phi[:, at]))
+    return out
+
+
+def peak_abs_error_bound(coef: np.ndarray, basis: _Basis) -> np.ndarray:
+    """Upper bound on (true peak - :func:`peak_abs`) for each row of ``coef``."""
+    return 2.0 * (coef.shape[1] + 2) * _U32 * (np.abs(coef) @ basis.row_peak)
 
 
 def peak_abs_dense(coef: np.ndarray, phi: np.ndarray) -> np.ndarray:
@@ -575,7 +569,8 @@ def peak_abs_dense(coef: np.ndarray, phi: np.ndarray) -> np.ndarray:
 
 
 def _quadratic(a: np.ndarray, gram: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.einsum("mk,kl,ml->m", a, gram, b)
+    """Row-wise a_m^T G b_m."""
+    return ((a @ gram) * b).sum(axis=1)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -620,7 +615,7 @@ def _chunks(n: int, size: int) -> Iterator[slice]:
         yield slice(start, min(n, start + size))
 
 
-def _evaluate(c: _Candidates, d: PreparedDemand, blocks: dict[str, _Blocks], gram: np.ndarray, options: SizingOptions) -> dict[str, np.ndarray]:
+def _evaluate(c: _Candidates, d: PreparedDemand, blocks: dict[str, _Basis], gram: np.ndarray, options: SizingOptions) -> dict[str, np.ndarray]:
     """Every value and utilization column for a block of candidates of one joint."""
     cur, torque, volt, induct = _coefficients(c, options)
     m, g, z = c.m, c.g, c.z
@@ -765,9 +760,9 @@ def _screen_joint(
     bar: Any,
 ) -> None:
     extended = np.vstack([d.basis, d.basis_rate])
-    blocks = {"basis": _blocks(d.basis, options.block_size)}
+    blocks = {"basis": _Basis.of(d.basis)}
     if options.include_inductance:
-        blocks["extended"] = _blocks(extended, options.block_size)
+        blocks["extended"] = _Basis.of(extended)
     gram = (extended * d.weights) @ extended.T
     motor_idx = np.repeat(pairs[:, 0], grid.size)
     gear_idx = np.repeat(pairs[:, 1], grid.size)

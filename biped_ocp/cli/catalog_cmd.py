@@ -1,0 +1,179 @@
+"""``biped-ocp catalog``: list, show, check the motor catalog and run the Sec. IV-B pre-selection.
+
+Argument parsing and printing only; the work is done by :mod:`biped_ocp.catalog` and
+:mod:`biped_ocp.preselect`. User mistakes raise :class:`biped_ocp.errors.CatalogError` /
+:class:`biped_ocp.errors.UserError` (printed by ``main``, exit code 2).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from biped_ocp.catalog import (
+    Catalog,
+    Gearhead,
+    Motor,
+    check_catalog,
+    format_findings,
+    gearhead_as_dict,
+    load_catalog_path,
+    motor_as_dict,
+)
+from biped_ocp.cli.main import app
+from biped_ocp.errors import CatalogError, UserError
+from biped_ocp.preselect import PAPER_DERATING, PAPER_SPEED_TARGETS_RPM, RPM, preselect
+
+catalog_app = typer.Typer(
+    help="Query and check the maxon motor/gearhead catalog; Sec. IV-B motor pre-selection.",
+    no_args_is_help=True,
+)
+app.add_typer(catalog_app, name="catalog")
+
+CatalogOpt = Annotated[
+    Optional[Path],
+    typer.Option("--catalog", help="catalog YAML (curated form), MGDB-format CSV or catalog directory; default: shipped"),
+]
+
+
+def _fmt(value: float, scale: float = 1.0, digits: int = 4) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    if math.isinf(value):
+        return "inf"
+    return f"{value * scale:.{digits}g}"
+
+
+@catalog_app.command("list")
+def list_motors(
+    family: Annotated[Optional[str], typer.Option(help="family, e.g. RE, DCX, 'EC flat', EC-4pole")] = None,
+    voltage: Annotated[Optional[float], typer.Option(help="nominal voltage [V]")] = None,
+    max_mass: Annotated[Optional[float], typer.Option(help="max. motor mass [kg]")] = None,
+    min_power: Annotated[Optional[float], typer.Option(help="min. continuous power tau_N omega_N [W]")] = None,
+    gearheads: Annotated[bool, typer.Option("--gearheads", help="list gearheads instead of motors")] = False,
+    catalog: CatalogOpt = None,
+) -> None:
+    """List motors (or gearheads) matching the filters."""
+    cat = load_catalog_path(catalog)
+    if gearheads:
+        _list_gearheads(cat, family)
+        return
+    motors = cat.filter_motors(family=family, voltage=voltage, max_mass=max_mass, min_power=min_power)
+    typer.echo(f"{'key':34} {'family':9} {'order':16} {'U [V]':>6} {'k_t [mNm/A]':>11} {'R [ohm]':>8} "
+               f"{'mass [g]':>8} {'P_N [W]':>8} {'gearheads':>9}")
+    for m in motors:
+        typer.echo(
+            f"{m.key:34} {m.family or '-':9} {m.order_number or '-':16} {_fmt(m.nominal_voltage):>6} "
+            f"{_fmt(m.torque_constant, 1e3):>11} {_fmt(m.resistance):>8} {_fmt(m.mass, 1e3):>8} "
+            f"{_fmt(m.nominal_power):>8} {len(cat.compatible_gearheads(m)):>9}"
+        )
+    typer.echo(f"{len(motors)} of {len(cat.motors)} motors")
+
+
+def _list_gearheads(cat: Catalog, family: str | None) -> None:
+    gears = [g for g in cat.gearheads if family is None or g.family.casefold() == family.strip().casefold()]
+    typer.echo(f"{'key':30} {'family':10} {'order':10} {'ratio':>9} {'stages':>6} {'eta':>5} {'cont [Nm]':>9} "
+               f"{'int [Nm]':>8} {'mass [g]':>8}")
+    for g in gears:
+        typer.echo(
+            f"{g.key:30} {g.family or '-':10} {g.order_number:10} {_fmt(g.ratio):>9} {g.stages or '-':>6} "
+            f"{_fmt(g.efficiency, 1, 2):>5} {_fmt(g.max_continuous_torque):>9} {_fmt(g.max_intermittent_torque):>8} "
+            f"{_fmt(g.mass, 1e3):>8}"
+        )
+    typer.echo(f"{len(gears)} of {len(cat.gearheads)} gearheads")
+
+
+def _find(cat: Catalog, key: str) -> Motor | Gearhead:
+    try:
+        return cat.motor(key)
+    except CatalogError as motor_error:
+        try:
+            return cat.gearhead(key)
+        except CatalogError:
+            raise motor_error from None
+
+
+@catalog_app.command("show")
+def show(
+    key: Annotated[str, typer.Argument(help="motor or gearhead key or order number")],
+    as_json: Annotated[bool, typer.Option("--json", help="print as JSON")] = False,
+    catalog: CatalogOpt = None,
+) -> None:
+    """Show every field of one motor or gearhead with its provenance."""
+    cat = load_catalog_path(catalog)
+    record = _find(cat, key)
+    data = motor_as_dict(record) if isinstance(record, Motor) else gearhead_as_dict(record)
+    if isinstance(record, Motor):
+        compatible = cat.compatible_gearheads(record)
+        data["compatible_gearheads"] = len(compatible)
+        data["compatible_families"] = sorted({g.family or "(unknown family)" for g in compatible})
+    if as_json:
+        typer.echo(json.dumps(data, indent=2))
+        return
+    provenance = data.pop("provenance")
+    for name, value in data.items():
+        mark = f"   [{provenance[name]}]" if name in provenance else ""
+        typer.echo(f"{name:38} {value}{mark}")
+
+
+@catalog_app.command("check")
+def check(
+    catalog: CatalogOpt = None,
+    strict: Annotated[bool, typer.Option("--strict", help="exit 2 if any row breaks a rule")] = False,
+) -> None:
+    """Check every motor and gearhead against the datasheet consistency rules; list the rows that break them."""
+    cat = load_catalog_path(catalog)
+    findings = check_catalog(cat)
+    if findings:
+        typer.echo(format_findings(findings))
+    typer.echo(f"{len(findings)} finding(s) in {len(cat.motors)} motors and {len(cat.gearheads)} gearheads")
+    if strict and findings:
+        raise CatalogError(f"{len(findings)} catalog row(s) break the consistency rules (listed above); --strict was given.")
+
+
+def _parse_speeds(items: list[str] | None) -> dict[str, float]:
+    if not items:
+        return {name: rpm * RPM for name, rpm in PAPER_SPEED_TARGETS_RPM.items()}
+    speeds = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            rpm = float(value)
+        except ValueError:
+            rpm = math.nan
+        if not sep or not name.strip() or not (math.isfinite(rpm) and rpm > 0):
+            raise UserError(f"--speed {item!r}: expected JOINT=RPM with a number > 0, e.g. --speed hip=16.")
+        speeds[name.strip()] = rpm * RPM
+    return speeds
+
+
+@catalog_app.command("preselect")
+def preselect_cmd(
+    motor: Annotated[Optional[str], typer.Option(help="motor key or order number (default: the paper's RE 30 310007)")] = None,
+    gearhead: Annotated[Optional[str], typer.Option(help="gearhead key or order number (default: GP 32 C 166940)")] = None,
+    speed: Annotated[Optional[list[str]], typer.Option(help="target joint speed JOINT=RPM (repeat); default hip=16 knee=33 ankle=33")] = None,
+    derating: Annotated[float, typer.Option(help="preventive derating of the no-load speed")] = PAPER_DERATING,
+    nominal_ratio: Annotated[bool, typer.Option("--nominal-ratio", help="use maxon's rounded ratio (66) instead of the exact one")] = False,
+    catalog: CatalogOpt = None,
+) -> None:
+    """Sec. IV-B pre-selection: derated motor speed and the lever ratio n_p for target joint speeds."""
+    cat = load_catalog_path(catalog)
+    ref = cat.reference_drive
+    if (motor is None or gearhead is None) and ref is None:
+        raise UserError("this catalog names no reference drive; give --motor and --gearhead.")
+    m = cat.motor(motor) if motor is not None else ref[0]  # type: ignore[index]
+    g = cat.gearhead(gearhead) if gearhead is not None else ref[1]  # type: ignore[index]
+    cat.require_fit(m, g)
+    result = preselect(m, g, _parse_speeds(speed), derating=derating, ratio="nominal" if nominal_ratio else "absolute")
+    typer.echo(f"motor {m.key}: no-load speed {result.no_load_speed / RPM:.0f} rpm, "
+               f"derated by {100 * derating:g} %: {result.derated_speed / RPM:.0f} rpm")
+    typer.echo(f"gearhead {g.key}: n_g = {result.gear_ratio:.4g} ({result.ratio})")
+    typer.echo(f"{'joint':8} {'target [rpm]':>12} {'n_p':>6} {'n_p ~':>6} {'joint speed [rpm]':>17} "
+               f"{'cont. torque [Nm]':>17} {'peak torque [Nm]':>16}")
+    for j in result.joints.values():
+        typer.echo(f"{j.joint:8} {j.target_speed / RPM:>12.1f} {j.lever_ratio:>6.2f} {j.lever_ratio_rounded:>6d} "
+                   f"{j.max_joint_speed / RPM:>17.1f} {j.continuous_torque:>17.2f} {j.peak_torque:>16.2f}")
