@@ -2,8 +2,10 @@
 # Choices the paper does not give (documented here, checked by the tests and the report):
 # - hopping profile: a sigma-smoothed triangle wave between q1 and q2 (constant joint speed with
 #   short turnarounds), which reproduces the reported peak joint speeds 21 / 42 / 37 rpm;
-# - contact: Hunt-Crossley, k = 2e6 N/m^1.5, c = 1 s/m, mu = 0.8 at heel and toe points;
-# - derivative filter: zero-phase 4th-order Butterworth at 40 Hz before differentiating theta_c.
+# - contact: Hunt-Crossley, k = 2e6 N/m^1.5, c = 3 s/m, mu = 0.8 at heel and toe points;
+# - derivative filter: zero-phase 4th-order Butterworth at 10 Hz before differentiating theta_c
+#   (the paper does not give it; at 40 Hz the feedforward makes every joint saturate, see README);
+# - turnaround of the profile 10 ms: peak reference speeds 21.4 / 42.7 / 37.4 rpm.
 description: "BioBiped1 hopping, 3.125 Hz, Table I settings, RE 30 310007 + GP 32 C 166940 (n_g = 66)"
 robot: robots/biobiped1.yaml
 motion:

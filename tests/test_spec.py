@@ -34,6 +34,8 @@ CASES = {
     "missing_robot_file.yaml": ("robot", "robot file not found"),
     "kind_mismatch.yaml": ("reference.q1_deg", "allowed keys here"),
     "implausible_friction.yaml": ("contact.friction_coefficient", "0 < mu <= 3"),
+    "unknown_motor_key.yaml": ("actuators.joints.knee.motor", "Close matches: 310009, 310007"),
+    "gearhead_does_not_fit.yaml": ("actuators.joints.ankle.gearhead", "does not fit motor"),
     "empty.yaml": ("", "the file is empty"),
     "not_yaml.yaml": ("", "not valid YAML"),
     "binary.yaml": ("", "not a text file"),

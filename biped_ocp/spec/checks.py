@@ -101,7 +101,8 @@ def _check_catalog_keys(loaded: "LoadedProblem") -> Problem:
         try:
             resolve_units(act, catalog_path=loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
         except UserError as exc:
-            field = "motor" if "motor" in str(exc).split(":")[0].lower() or isinstance(act.motor, str) else "gearhead"
+            head = str(exc)[:24].lower()
+            field = "motor" if "motor" in head else "gearhead"
             out.append((("actuators", "joints", g, field), str(exc)))
     return out
 
