@@ -103,7 +103,9 @@ def _check_catalog_keys(loaded: "LoadedProblem") -> Problem:
         except UserError as exc:
             head = str(exc)[:24].lower()
             field = "motor" if "motor" in head else "gearhead"
-            out.append((("actuators", "joints", g, field), str(exc)))
+            value = getattr(act, field)
+            shown = repr(value) if isinstance(value, str) else "explicit parameters"
+            out.append((("actuators", "joints", g, field), f"value {shown}: {exc}"))
     return out
 
 
