@@ -672,12 +672,21 @@ class _YamlLines:
 
 def _read_yaml(path: Path) -> tuple[Any, _YamlLines]:
     try:
-        text = path.read_text(encoding="utf-8")
+        stat = path.stat()
     except FileNotFoundError:
         raise CatalogError(
             f"catalog file {path} does not exist; give the path of a catalog YAML (curated form), an "
             f"MGDB-format CSV or a catalog directory holding {', '.join(CATALOG_FILES)}."
         ) from None
+    return _parse_yaml_cached(str(path), stat.st_mtime_ns, stat.st_size)
+
+
+@lru_cache(maxsize=8)
+def _parse_yaml_cached(name: str, mtime_ns: int, size: int) -> tuple[Any, _YamlLines]:
+    """Parse a catalog YAML once per content version (the 400 kB curated file takes ~2 s)."""
+    path = Path(name)
+    try:
+        text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise CatalogError(f"catalog file {path} cannot be read: {exc}.") from None
     try:

@@ -62,6 +62,7 @@ polynomial end fits.
 from __future__ import annotations
 
 import csv
+import gzip
 import json
 import math
 from collections.abc import Iterator, Mapping, Sequence
@@ -539,7 +540,13 @@ class _Basis:
         return cls(phi, phi.astype(np.float32), np.abs(phi).max(axis=1))
 
 
-def peak_abs(coef: np.ndarray, basis: _Basis, chunk: int = 4096) -> np.ndarray:
+def _peak_chunk(n_samples: int, n_basis: int) -> int:
+    """Rows per product: small enough to stay in cache and under BLAS's multithreading threshold
+    (about 1e6 multiply-adds; threaded small products were seen to run 50x slower on a busy machine)."""
+    return int(max(8, min(128, 600_000 // max(1, n_samples * n_basis))))
+
+
+def peak_abs(coef: np.ndarray, basis: _Basis, chunk: int | None = None) -> np.ndarray:
     """Peak over time of |coef @ phi(t)| for every row of ``coef`` (M, K).
 
     The peak sample is searched in single precision (one BLAS product and one pass over the
@@ -549,6 +556,7 @@ def peak_abs(coef: np.ndarray, basis: _Basis, chunk: int = 4096) -> np.ndarray:
     peak; bound returned by :func:`peak_abs_error_bound`, tested against :func:`peak_abs_dense`).
     """
     out = np.empty(coef.shape[0])
+    chunk = chunk or _peak_chunk(basis.phi.shape[1], basis.phi.shape[0])
     for part in _chunks(coef.shape[0], chunk):
         c = coef[part]
         y = c.astype(np.float32) @ basis.phi32
@@ -847,11 +855,7 @@ class SizingResult:
 
     def binding_name(self, row: int) -> str:
         """Name of the binding check of ``row``, or ``missing data: ...``."""
-        r = self.table[row]
-        missing = [c for i, c in enumerate(CHECKS) if int(r["missing"]) >> i & 1]
-        if missing:
-            return "missing data: " + "+".join(missing)
-        return CHECKS[int(r["binding"])]
+        return str(_binding_names(self.table[row : row + 1])[0])
 
     def ranked(self, objective: Objective = "mass", joint: str | None = None) -> np.ndarray:
         """Row indices sorted feasible first, then by ``objective``.
@@ -895,19 +899,22 @@ class SizingResult:
 
 
 def _rank_order(feasible: np.ndarray, mass: np.ndarray, energy: np.ndarray, margin: np.ndarray, objective: Objective) -> np.ndarray:
-    inf = np.inf
-    mass_key = np.where(np.isnan(mass), inf, mass)
-    energy_key = np.where(np.isnan(energy), inf, energy)
-    margin_key = np.where(np.isnan(margin), inf, -margin)
+    """Feasible first, ordered by ``objective``; then the infeasible ones, largest margin first
+    (closest to feasible). Ties: margin, then energy. Unknown values sort last."""
+    def last(x: np.ndarray) -> np.ndarray:
+        return np.where(np.isnan(x), np.inf, x)
+
+    by_margin = last(-margin)
     if objective == "mass":
-        keys = (energy_key, margin_key, mass_key)
+        primary = last(mass)
     elif objective == "energy":
-        keys = (mass_key, margin_key, energy_key)
+        primary = last(energy)
     elif objective == "margin":
-        keys = (energy_key, mass_key, margin_key)
+        primary = by_margin
     else:
         raise ValueError(f"unknown objective {objective!r}; allowed: mass, energy, margin")
-    return np.lexsort(keys + (~feasible,))
+    primary = np.where(feasible, primary, by_margin)
+    return np.lexsort((last(energy), by_margin, primary, ~feasible))
 
 
 def _json_number(value: Any) -> Any:
@@ -1144,45 +1151,50 @@ def unit_signals(
 CSV_TEXT_COLUMNS = ("joint", "motor", "gearhead", "binding")
 
 
-def write_candidates_csv(result: SizingResult, path: str | Path, rows: np.ndarray | None = None) -> Path:
+def write_candidates_csv(
+    result: SizingResult,
+    path: str | Path,
+    rows: np.ndarray | None = None,
+    *,
+    digits: int = 17,
+    columns: Sequence[str] | None = None,
+) -> Path:
     """Write candidate rows (all, or ``rows`` in that order) to CSV with names and units in the header.
 
-    Columns: joint, motor, gearhead, binding, then every numeric column of the table as
-    ``name [unit]`` (``feasible`` as 0/1). Non-finite values are written ``nan`` / ``inf``.
+    Columns: joint, motor, gearhead, binding, then the numeric columns of the table (all, or those
+    named in ``columns``) as ``name [unit]`` (``feasible`` as 0/1), with ``digits`` significant
+    digits (17: exact round trip). Non-finite values are written ``nan`` / ``inf`` / ``-inf``.
+    A path ending in ``.gz`` is written gzip-compressed.
     """
     path = Path(path)
     rows = np.arange(len(result)) if rows is None else np.asarray(rows)
     numeric = [n for n in result.table.dtype.names if n not in ("joint", "motor", "gearhead", "binding", "missing")]
+    if columns is not None:
+        numeric = [n for n in numeric if n in columns]
     header = list(CSV_TEXT_COLUMNS) + [f"{n} [{COLUMN_UNITS[n]}]" if n in COLUMN_UNITS else n for n in numeric]
     t = result.table[rows]
-    text = {
-        "joint": np.asarray(result.joints, dtype=object)[t["joint"]],
-        "motor": np.asarray(result.motors, dtype=object)[t["motor"]],
-        "gearhead": np.asarray(result.gearheads, dtype=object)[t["gearhead"]],
-        "binding": np.array([result.binding_name(int(r)) for r in rows], dtype=object) if rows.size < 5000 else _binding_names(result, t),
-    }
-    columns = [text[c] for c in CSV_TEXT_COLUMNS] + [t[n].astype(int) if n == "feasible" else t[n] for n in numeric]
-    with path.open("w", newline="", encoding="utf-8") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(header)
-        writer.writerows(zip(*[_csv_strings(c) for c in columns]))
+    values = [
+        np.asarray(result.joints, dtype=object)[t["joint"]].tolist(),
+        np.asarray(result.motors, dtype=object)[t["motor"]].tolist(),
+        np.asarray(result.gearheads, dtype=object)[t["gearhead"]].tolist(),
+        _binding_names(t).tolist(),
+    ]
+    values += [t[n].astype(int).tolist() if n == "feasible" else t[n].tolist() for n in numeric]
+    fmt = ",".join(["%s"] * len(CSV_TEXT_COLUMNS) + ["%d" if n == "feasible" else f"%.{digits}g" for n in numeric])
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "wt", encoding="utf-8", **({"compresslevel": 1} if path.suffix == ".gz" else {})) as handle:
+        handle.write(",".join(header) + "\n")
+        for part in _chunks(rows.size, 100_000):
+            lines = [fmt % row for row in zip(*(c[part] for c in values))]
+            handle.write("\n".join(lines) + "\n" if lines else "")
     return path
 
 
-def _binding_names(result: SizingResult, t: np.ndarray) -> np.ndarray:
+def _binding_names(t: np.ndarray) -> np.ndarray:
     names = np.asarray(CHECKS, dtype=object)[t["binding"]]
-    missing = t["missing"] != 0
-    for i in np.flatnonzero(missing):
+    for i in np.flatnonzero(t["missing"] != 0):
         names[i] = "missing data: " + "+".join(c for k, c in enumerate(CHECKS) if int(t["missing"][i]) >> k & 1)
     return names
-
-
-def _csv_strings(column: np.ndarray) -> list[str]:
-    if column.dtype == object:
-        return column.tolist()
-    if column.dtype.kind in "iub":
-        return column.astype(str).tolist()
-    return [repr(float(v)) if math.isfinite(v) else ("nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")) for v in column.tolist()]
 
 
 def save_sizing_result(result: SizingResult, directory: str | Path) -> tuple[Path, Path]:

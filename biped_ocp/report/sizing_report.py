@@ -1,0 +1,422 @@
+"""Sizing report: comparison tables (CSV, HTML) and figures of a catalog screen.
+
+Reads results only (:class:`biped_ocp.sizing.SizingResult`, unit summaries and the time series of
+the short-listed units, :class:`biped_ocp.sizing.CandidateSignals`) and writes ``out_dir``::
+
+    index.html              self-contained page (figures embedded), links to the CSVs
+    candidates.csv          every candidate, per joint, feasible first, ranked by the objective
+                            (candidates.csv.gz above 200 000 rows: the whole MGDB screen is 1.8 million)
+    units.csv               one motor-gear unit on all joints (best n_p per joint), ranked
+    summary.json            counts, options, the short list
+    torque_speed_<k>.png    torque-speed plane of short-listed unit k: continuous, intermittent and
+                            voltage limit lines, the motion's operating points per joint
+    voltage_current_<k>.png voltage and current over the cycle per joint
+    margins.png             utilization of every check for the best units; mass vs margin of all units
+
+The folder is written next to ``out_dir`` first and moved into place when complete, so a failed
+run never leaves a half-written report behind.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+import shutil
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter  # noqa: E402
+
+from biped_ocp.sizing import (  # noqa: E402
+    CHECKS,
+    CandidateSignals,
+    Objective,
+    SizingResult,
+    UnitSummary,
+    write_candidates_csv,
+)
+
+RPM = 2.0 * math.pi / 60.0
+#: Candidate tables longer than this are written gzip-compressed (candidates.csv.gz).
+COMPRESS_ABOVE = 200_000
+#: Numeric columns of the report's candidate table (the full table: biped_ocp.sizing.save_sizing_result).
+REPORT_COLUMNS = (
+    "n_p", "ratio", "mass", "feasible", "margin", *(f"util_{c}" for c in CHECKS),
+    "peak_voltage", "peak_current", "rms_torque", "winding_temperature", "peak_motor_speed", "energy", "joule_loss",
+)
+JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+
+
+@dataclass(frozen=True)
+class SizingReport:
+    """Paths written by :func:`write_sizing_report`."""
+
+    out_dir: Path
+    html: Path
+    candidates_csv: Path
+    units_csv: Path
+    summary_json: Path
+    figures: tuple[Path, ...]
+
+
+def write_sizing_report(
+    result: SizingResult,
+    out_dir: str | Path,
+    units: Sequence[UnitSummary],
+    shortlist: Sequence[Sequence[CandidateSignals]],
+    *,
+    objective: Objective = "mass",
+    title: str = "Actuator sizing",
+    top_n: int = 40,
+) -> SizingReport:
+    """Write the sizing report of a screen.
+
+    Parameters
+    ----------
+    result : SizingResult
+        The screen (:func:`biped_ocp.sizing.screen`).
+    out_dir : path
+        Folder to write, e.g. ``reports/<problem>/sizing`` (replaced if it exists).
+    units : sequence of UnitSummary
+        Ranked units (:func:`biped_ocp.sizing.summarize_units`), best first.
+    shortlist : sequence of sequence of CandidateSignals
+        For each of the first ``len(shortlist)`` units, its signals on every joint
+        (:func:`biped_ocp.sizing.unit_signals`).
+    objective : {"mass", "energy", "margin"}
+        Ranking used for the candidate table.
+    title : str
+        Page title (e.g. the problem's description).
+    top_n : int
+        Rows shown in the HTML tables (the CSVs hold every row).
+
+    Returns
+    -------
+    SizingReport
+    """
+    out_dir = Path(out_dir)
+    partial = out_dir.with_name(out_dir.name + ".partial")
+    if partial.exists():
+        shutil.rmtree(partial)
+    partial.mkdir(parents=True)
+    try:
+        report = _write_all(result, partial, units, shortlist, objective, title, top_n)
+    except BaseException:
+        shutil.rmtree(partial, ignore_errors=True)
+        raise
+    if out_dir.exists():
+        shutil.rmtree(out_dir)
+    partial.rename(out_dir)
+    return _moved(report, partial, out_dir)
+
+
+def _moved(report: SizingReport, old: Path, new: Path) -> SizingReport:
+    def move(path: Path) -> Path:
+        return new / path.relative_to(old)
+
+    return SizingReport(
+        out_dir=new,
+        html=move(report.html),
+        candidates_csv=move(report.candidates_csv),
+        units_csv=move(report.units_csv),
+        summary_json=move(report.summary_json),
+        figures=tuple(move(p) for p in report.figures),
+    )
+
+
+def _write_all(
+    result: SizingResult,
+    out: Path,
+    units: Sequence[UnitSummary],
+    shortlist: Sequence[Sequence[CandidateSignals]],
+    objective: Objective,
+    title: str,
+    top_n: int,
+) -> SizingReport:
+    order = np.concatenate([result.ranked(objective, joint) for joint in result.joints])
+    name = "candidates.csv.gz" if len(result) > COMPRESS_ABOVE else "candidates.csv"
+    candidates_csv = write_candidates_csv(result, out / name, order, digits=7, columns=REPORT_COLUMNS)
+    units_csv = _write_units_csv(units, result.joints, out / "units.csv")
+    figures: list[Path] = []
+    for k, signals in enumerate(shortlist, start=1):
+        figures.append(plot_torque_speed(signals, units[k - 1], out / f"torque_speed_{k}.png"))
+        figures.append(plot_voltage_current(signals, units[k - 1], out / f"voltage_current_{k}.png"))
+    if units:
+        figures.append(plot_margins(result, units, out / "margins.png"))
+    summary = _summary(result, units, objective, len(shortlist))
+    summary_json = out / "summary.json"
+    summary_json.write_text(json.dumps(summary, indent=2, default=str), encoding="utf-8")
+    page = _html_page(result, units, order, figures, summary, title, top_n)
+    html_path = out / "index.html"
+    html_path.write_text(page, encoding="utf-8")
+    return SizingReport(out, html_path, candidates_csv, units_csv, summary_json, tuple(figures))
+
+
+# ---------------------------------------------------------------------------------------------
+# Tables
+# ---------------------------------------------------------------------------------------------
+
+
+def _write_units_csv(units: Sequence[UnitSummary], joints: Sequence[str], path: Path) -> Path:
+    header = ["rank", "motor", "gearhead", "feasible", "mass [kg]", "energy [J]", "margin [1]", "binding"]
+    header += [f"n_p {j}" for j in joints]
+    lines = [",".join(header)]
+    for rank, u in enumerate(units, start=1):
+        row = [str(rank), u.motor, u.gearhead, str(int(u.feasible)), repr(u.mass), repr(u.energy), repr(u.margin), f'"{u.binding}"']
+        row += [repr(u.n_p[j]) for j in joints]
+        lines.append(",".join(row))
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def _summary(result: SizingResult, units: Sequence[UnitSummary], objective: Objective, n_short: int) -> dict:
+    per_joint = {}
+    for joint in result.joints:
+        rows = result.rows(joint)
+        best = result.ranked(objective, joint)[:1]
+        per_joint[joint] = {
+            "candidates": int(rows.size),
+            "feasible": int(result.table["feasible"][rows].sum()),
+            "best": result.candidate(int(best[0])) if best.size else None,
+        }
+    return {
+        "objective": objective,
+        "candidates": len(result),
+        "feasible": result.n_feasible,
+        "units": len(units),
+        "feasible_units": sum(u.feasible for u in units),
+        "joints": per_joint,
+        "shortlist": [asdict(u) for u in units[:n_short]],
+        "options": asdict(result.options),
+        "demands": list(result.demands),
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# Figures
+# ---------------------------------------------------------------------------------------------
+
+
+def _unit_title(unit: UnitSummary) -> str:
+    n_p = ", ".join(f"{j} {v:g}" for j, v in unit.n_p.items())
+    verdict = "feasible" if unit.feasible else "not feasible"
+    return f"{unit.motor} + {unit.gearhead}\nn_p: {n_p}; {verdict}, margin {unit.margin:.3g}, binding {unit.binding}"
+
+
+def plot_torque_speed(signals: Sequence[CandidateSignals], unit: UnitSummary, path: Path) -> Path:
+    """Motor torque-speed plane of one unit with its limits and the operating points of each joint.
+
+    Lines: continuous (+/- nominal torque), intermittent (+/- k_t times the peak current limit),
+    voltage (U = +/- U_supply: tau = k_t ((+/-U_supply - k_e omega) / R - I_0 sgn omega)) and the
+    max. speed. Points: (omega(t), tau_m(t)) of every joint over the cycle.
+    """
+    lim = signals[0].limits
+    fig, ax = plt.subplots(figsize=(8.0, 6.0), constrained_layout=True)
+    peak_speed = max(float(np.max(np.abs(s.motor_speed))) for s in signals)
+    speed_max = lim["max_speed"] if math.isfinite(lim["max_speed"]) else peak_speed
+    w = np.linspace(-1.15, 1.15, 400) * max(speed_max, peak_speed)
+    k_t, k_e, r = lim["torque_constant"], lim["back_emf_constant"], lim["resistance"]
+    for sign, label in ((1.0, f"voltage limit +/-{lim['supply_voltage']:g} V"), (-1.0, None)):
+        tau_u = k_t * ((sign * lim["supply_voltage"] - k_e * w) / r - lim["no_load_current"] * np.sign(w))
+        ax.plot(w / RPM, tau_u * 1e3, color="crimson", lw=1.6, label=label)
+    _hlines(ax, lim["nominal_torque"] * 1e3, "black", "--", f"continuous (nominal) {lim['nominal_torque'] * 1e3:.4g} mN m")
+    _hlines(ax, k_t * lim["current_limit"] * 1e3, "dimgray", ":", f"intermittent (k_t I_max, {lim['current_limit']:.3g} A)")
+    if math.isfinite(lim["max_speed"]):
+        for sign in (1, -1):
+            ax.axvline(sign * lim["max_speed"] / RPM, color="purple", ls="-.", lw=1.0, label="max. speed" if sign > 0 else None)
+    peak_torque = 0.0
+    for s, color in zip(signals, JOINT_COLORS):
+        ax.plot(s.motor_speed / RPM, s.motor_torque * 1e3, ".", ms=2.5, color=color, label=f"{s.joint} (n_p {s.n_p:g}, z {s.ratio:.4g})")
+        peak_torque = max(peak_torque, float(np.max(np.abs(s.motor_torque))))
+    y = 1.4 * max(peak_torque, lim["nominal_torque"] if math.isfinite(lim["nominal_torque"]) else 0.0) * 1e3
+    ax.set_ylim(-y, y)
+    ax.set_xlim(w[0] / RPM, w[-1] / RPM)
+    ax.axhline(0, color="0.8", lw=0.8)
+    ax.axvline(0, color="0.8", lw=0.8)
+    ax.set_xlabel("motor speed [rpm]")
+    ax.set_ylabel("motor torque [mN m]")
+    ax.set_title(_unit_title(unit), fontsize=9)
+    ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    ax.grid(alpha=0.3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _hlines(ax: plt.Axes, value: float, color: str, ls: str, label: str) -> None:
+    if not math.isfinite(value):
+        return
+    ax.axhline(value, color=color, ls=ls, lw=1.2, label=label)
+    ax.axhline(-value, color=color, ls=ls, lw=1.2)
+
+
+def plot_voltage_current(signals: Sequence[CandidateSignals], unit: UnitSummary, path: Path) -> Path:
+    """Voltage and current of each joint over the cycle, with the supply and peak-current limits."""
+    lim = signals[0].limits
+    fig, (ax_u, ax_i) = plt.subplots(2, 1, figsize=(8.0, 6.0), sharex=True, constrained_layout=True)
+    for s, color in zip(signals, JOINT_COLORS):
+        t = s.time - s.time[0]
+        ax_u.plot(t, s.voltage, color=color, label=f"{s.joint} (n_p {s.n_p:g})")
+        ax_i.plot(t, s.current, color=color, label=s.joint)
+    for sign in (1, -1):
+        ax_u.axhline(sign * lim["supply_voltage"], color="crimson", ls="--", lw=1.2, label="supply" if sign > 0 else None)
+        ax_i.axhline(sign * lim["current_limit"], color="dimgray", ls=":", lw=1.2, label="peak current limit" if sign > 0 else None)
+    peak_i = max(float(np.max(np.abs(s.current))) for s in signals)
+    ax_i.set_ylim(-1.3 * max(peak_i, 1e-9), 1.3 * max(peak_i, 1e-9))
+    if lim["current_limit"] < 1.3 * peak_i:
+        ax_i.set_ylim(-1.15 * lim["current_limit"], 1.15 * lim["current_limit"])
+    ax_u.set_ylabel("voltage U [V]")
+    ax_i.set_ylabel("current i [A]")
+    ax_i.set_xlabel("time in cycle [s]")
+    ax_u.set_title(_unit_title(unit), fontsize=9)
+    for ax in (ax_u, ax_i):
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8, ncol=2)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_margins(result: SizingResult, units: Sequence[UnitSummary], path: Path, n_units: int = 15) -> Path:
+    """Left: utilization (demand / limit, worst joint) of every check for the best units.
+    Right: total mass against margin for every unit (feasible ones in colour)."""
+    top = list(units[:n_units])
+    util = np.array([[_unit_utilization(result, u, c) for c in CHECKS] for u in top])
+    fig, (ax_h, ax_s) = plt.subplots(1, 2, figsize=(13.0, 0.38 * len(top) + 2.6), constrained_layout=True,
+                                     gridspec_kw={"width_ratios": [1.5, 1.0]})
+    shown = np.where(np.isnan(util), np.nan, np.clip(util, 0.0, 2.0))
+    image = ax_h.imshow(shown, cmap="RdYlGn_r", vmin=0.0, vmax=2.0, aspect="auto")
+    for (i, j), value in np.ndenumerate(util):
+        ax_h.text(j, i, "-" if np.isnan(value) else f"{value:.2f}", ha="center", va="center", fontsize=7)
+    ax_h.set_xticks(range(len(CHECKS)), [c.replace("_", "\n") for c in CHECKS], fontsize=7)
+    ax_h.set_yticks(range(len(top)), [f"{k + 1}. {u.motor} + {u.gearhead}" for k, u in enumerate(top)], fontsize=7)
+    ax_h.set_title("utilization (demand / limit, worst joint; > 1 fails)", fontsize=9)
+    fig.colorbar(image, ax=ax_h, shrink=0.8)
+    mass = np.array([u.mass for u in units])
+    margin = np.array([u.margin for u in units])
+    feasible = np.array([u.feasible for u in units])
+    ax_s.scatter(mass[~feasible], margin[~feasible], s=6, color="0.7", label="not feasible")
+    ax_s.scatter(mass[feasible], margin[feasible], s=10, color="tab:green", label="feasible")
+    ax_s.axhline(0.0, color="black", lw=0.8)
+    finite = margin[np.isfinite(margin)]
+    if finite.size:
+        ax_s.set_ylim(max(float(finite.min()), -3.0) - 0.1, float(finite.max()) + 0.1)
+    ax_s.set_xscale("log")
+    ax_s.xaxis.set_major_locator(FixedLocator([0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50]))
+    ax_s.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+    ax_s.xaxis.set_minor_formatter(NullFormatter())
+    ax_s.set_xlabel(f"mass of the units on {len(result.joints)} joints [kg]")
+    ax_s.set_ylabel("margin (1 - max utilization)")
+    ax_s.set_title(f"{len(units)} units, {int(feasible.sum())} feasible", fontsize=9)
+    ax_s.legend(fontsize=8)
+    ax_s.grid(alpha=0.3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _unit_utilization(result: SizingResult, unit: UnitSummary, check: str) -> float:
+    values = [result.table[f"util_{check}"][row] for row in unit.rows.values()]
+    values = [v for v in values if not np.isnan(v)]
+    return float(max(values)) if values else math.nan
+
+
+# ---------------------------------------------------------------------------------------------
+# HTML
+# ---------------------------------------------------------------------------------------------
+
+_STYLE = """
+body { font-family: sans-serif; margin: 1.5em; color: #222; }
+table { border-collapse: collapse; font-size: 12px; margin-bottom: 1em; }
+th, td { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }
+th { background: #eee; } td.t { text-align: left; }
+tr.ok td { background: #eefaee; } tr.no td { background: #fff3f3; }
+img { max-width: 100%; border: 1px solid #ddd; margin: 0.5em 0; }
+"""
+
+
+def _num(value: float, digits: int = 4) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    return f"{value:.{digits}g}"
+
+
+def _img(path: Path) -> str:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return f'<img alt="{html.escape(path.name)}" src="data:image/png;base64,{data}">'
+
+
+def _units_table(units: Sequence[UnitSummary], joints: Sequence[str], top_n: int) -> str:
+    head = "".join(f"<th>{h}</th>" for h in ["#", "motor", "gearhead", "feasible", "mass [kg]", "energy [J]", "margin", "binding"])
+    head += "".join(f"<th>n_p {html.escape(j)}</th>" for j in joints)
+    rows = []
+    for k, u in enumerate(units[:top_n], start=1):
+        cls = "ok" if u.feasible else "no"
+        cells = [str(k), u.motor, u.gearhead, "yes" if u.feasible else "no", _num(u.mass), _num(u.energy), _num(u.margin, 3), u.binding]
+        cells += [_num(u.n_p[j]) for j in joints]
+        rows.append(f'<tr class="{cls}">' + "".join(f'<td class="t">{html.escape(c)}</td>' if i in (1, 2, 7) else f"<td>{html.escape(c)}</td>" for i, c in enumerate(cells)) + "</tr>")
+    return f"<table><tr>{head}</tr>{''.join(rows)}</table>"
+
+
+_CANDIDATE_COLUMNS = (
+    ("n_p", 3), ("mass", 4), ("margin", 3), ("peak_voltage", 4), ("peak_current", 4), ("rms_torque", 4),
+    ("winding_temperature", 4), ("peak_motor_speed", 4), ("gear_peak_torque", 4), ("energy", 4),
+)
+
+
+def _candidates_table(result: SizingResult, rows: np.ndarray) -> str:
+    head = ["motor", "gearhead", "feasible", "binding"] + [c for c, _ in _CANDIDATE_COLUMNS]
+    units = {"mass": "kg", "peak_voltage": "V", "peak_current": "A", "rms_torque": "N m", "winding_temperature": "C",
+             "peak_motor_speed": "rad/s", "gear_peak_torque": "N m", "energy": "J"}
+    th = "".join(f"<th>{html.escape(h)}{' [' + units[h] + ']' if h in units else ''}</th>" for h in head)
+    out = []
+    for row in rows:
+        c = result.candidate(int(row))
+        cls = "ok" if c["feasible"] else "no"
+        cells = [f'<td class="t">{html.escape(c["motor"])}</td>', f'<td class="t">{html.escape(c["gearhead"])}</td>',
+                 f'<td>{"yes" if c["feasible"] else "no"}</td>', f'<td class="t">{html.escape(c["binding"])}</td>']
+        cells += [f"<td>{_num(c[name] if isinstance(c[name], float) else math.nan, d)}</td>" for name, d in _CANDIDATE_COLUMNS]
+        out.append(f'<tr class="{cls}">' + "".join(cells) + "</tr>")
+    return f"<table><tr>{th}</tr>{''.join(out)}</table>"
+
+
+def _html_page(
+    result: SizingResult,
+    units: Sequence[UnitSummary],
+    order: np.ndarray,
+    figures: Sequence[Path],
+    summary: dict,
+    title: str,
+    top_n: int,
+) -> str:
+    opts = result.options
+    csv_name = "candidates.csv.gz" if len(result) > COMPRESS_ABOVE else "candidates.csv"
+    parts = [
+        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",
+        f"<h1>{html.escape(title)}</h1>",
+        f"<p>{len(result)} candidates (joint x motor x compatible gearhead x n_p), {result.n_feasible} feasible; "
+        f"{summary['units']} motor-gear units on all joints, {summary['feasible_units']} feasible. "
+        f"Ranking: feasible first, then by {html.escape(summary['objective'])}. Supply {opts.supply_voltage:g} V, "
+        f"efficiency model '{opts.efficiency_model}', no-load current {'on' if opts.include_no_load_current else 'off'}, "
+        f"inductance {'on' if opts.include_inductance else 'off'}, ambient {opts.ambient_temperature:g} C.</p>",
+        "<p>Utilization = demand / limit; margin = 1 - the largest utilization; the binding limit is the check with "
+        f"the largest utilization. Full tables: <a href='{csv_name}'>{csv_name}</a> (every candidate), "
+        "<a href='units.csv'>units.csv</a>, <a href='summary.json'>summary.json</a>.</p>",
+        f"<h2>Motor-gear units (same unit on every joint, best n_p per joint), top {min(top_n, len(units))}</h2>",
+        _units_table(units, result.joints, top_n),
+    ]
+    for fig in figures:
+        parts.append(_img(fig))
+    for joint in result.joints:
+        rows = order[result.table["joint"][order] == result.joints.index(joint)][:top_n]
+        parts.append(f"<h2>Joint {html.escape(joint)}: top {rows.size} candidates</h2>")
+        parts.append(_candidates_table(result, rows))
+    parts.append("</body></html>")
+    return "\n".join(parts)
