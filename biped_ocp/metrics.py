@@ -40,7 +40,8 @@ _JOINT_KEYS: tuple[tuple[str, str, str], ...] = (
     ("time_at_voltage_limit_pct", "time at voltage limit [%]", "{:.1f}"),
     ("peak_motor_speed_rpm", "peak motor speed [rpm]", "{:.0f}"),
     ("peak_motor_speed_joint_side_rpm", "peak motor speed, joint side [rpm]", "{:.1f}"),
-    ("peak_joint_speed_rpm", "peak joint speed (elastic robot) [rpm]", "{:.1f}"),
+    ("peak_reference_speed_rpm", "peak joint speed, reference q_d [rpm]", "{:.1f}"),
+    ("peak_joint_speed_rpm", "peak joint speed, elastic robot [rpm]", "{:.1f}"),
     ("peak_abs_motor_torque_joint_side_nm", "peak |tau_m|, joint side [N m]", "{:.1f}"),
     ("rms_motor_torque_joint_side_nm", "RMS tau_m, joint side [N m]", "{:.2f}"),
     ("peak_abs_motor_torque_nm", "peak |tau_m|, motor side [N m]", "{:.3f}"),
@@ -339,6 +340,8 @@ def joint_metrics(result: PipelineResult, joint: str) -> dict[str, Any]:
     out["peak_motor_speed_rpm"] = _peak_abs(w_m) * RAD_PER_S_TO_RPM
     out["peak_motor_speed_joint_side_rpm"] = _peak_abs(dth) * RAD_PER_S_TO_RPM
     out["peak_joint_speed_rpm"] = _peak_abs(el.column("v", joint)) * RAD_PER_S_TO_RPM
+    out["peak_reference_speed_rpm"] = _peak_abs(ref.column("dq_d", joint)) * RAD_PER_S_TO_RPM \
+        if "dq_d" in ref.signals else None
     out["peak_abs_motor_torque_joint_side_nm"] = _peak_abs(tau_m)
     out["rms_motor_torque_joint_side_nm"] = time_rms(t, tau_m)
     ms = _motor_side(md, joint)
@@ -474,17 +477,28 @@ def pipeline_metrics(result: PipelineResult, verification: dict | None = None, c
         "motor_side_torque_available": all("peak_abs_motor_torque_nm" in m for m in joints.values()),
         "verification": verification,
     }
-    return _sanitize(out)
+    return json_ready(out)
 
 
-def _sanitize(obj: Any) -> Any:
-    """Convert numpy scalars/arrays to Python and non-finite floats to None (strict JSON)."""
+def json_ready(obj: Any) -> Any:
+    """Plain-Python copy of ``obj`` for strict JSON.
+
+    Parameters
+    ----------
+    obj : any
+        Nested dicts, lists, tuples, numpy arrays and scalars.
+
+    Returns
+    -------
+    any
+        Dicts with str keys, lists, bool, int, float, str, None; non-finite floats become None.
+    """
     if isinstance(obj, dict):
-        return {str(k): _sanitize(v) for k, v in obj.items()}
+        return {str(k): json_ready(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_sanitize(v) for v in obj]
+        return [json_ready(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return _sanitize(obj.tolist())
+        return json_ready(obj.tolist())
     if isinstance(obj, (bool, np.bool_)):
         return bool(obj)
     if isinstance(obj, (int, np.integer)):
@@ -500,10 +514,11 @@ def _sanitize(obj: Any) -> Any:
 def _fmt(value: Any, fmt: str) -> str:
     if value is None:
         return "-"
-    if isinstance(value, list):
+    if isinstance(value, list):  # humps per stance
         if not value:
             return "-"
-        return " ".join(str(v) for v in value)
+        single = sum(1 for v in value if v == 1)
+        return f"{single} of {len(value)} single-humped, max {max(value)}"
     try:
         return fmt.format(value)
     except (ValueError, TypeError):

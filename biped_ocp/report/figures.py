@@ -1,0 +1,694 @@
+"""Figures of a pipeline result in the style of the paper's Fig. 5, and stick-figure views.
+
+Every public function takes a :class:`~biped_ocp.results.PipelineResult` and an output path,
+draws on matplotlib's Agg canvas (no pyplot, no display, no global backend switch), writes the
+file and returns its path. Nothing here changes the result.
+
+Figures
+-------
+* :func:`grf_figure` - vertical GRF per foot in body weights: stiff robot, elastic robot and, when
+  the reference carries it, the human's (already scaled to body weight, Fig. 5 diagram 1).
+* :func:`angle_figure` - one joint group: desired q_d, elastic joint q_el, motor theta (elastic
+  robot) and computed motor angle theta_c, in degrees (Fig. 5 diagrams 2, 4, 6).
+* :func:`torque_voltage_figure` - one joint group: tau_st, tau_el, tau_m [N m] (left axis) and the
+  motor voltage U [V] (right axis) with the supply limits and the saturated intervals shaded
+  (Fig. 5 diagrams 3, 5, 7).
+* :func:`fig5_figure` - all of the above stacked on one time axis.
+* :func:`stick_animation` - a GIF of the stick figure, real time or slowed down (0.25x).
+* :func:`filmstrip_figure` - stick-figure snapshots over one motion cycle.
+
+Legs: by default the right leg is drawn; when the left leg's reference differs from the right's
+(running) the left leg is added dashed. Pass ``legs`` to choose.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal, Sequence
+
+import numpy as np
+from matplotlib import rc_context
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from PIL import Image
+
+from biped_ocp.metrics import GRAVITY
+from biped_ocp.results import PipelineResult, Trajectory
+
+Leg = Literal["right", "left"]
+Which = Literal["elastic", "stiff", "both"]
+
+GROUPS: tuple[str, ...] = ("hip", "knee", "ankle")
+
+_STYLE = {
+    "font.size": 9,
+    "axes.titlesize": 10,
+    "axes.labelsize": 9,
+    "legend.fontsize": 8,
+    "xtick.labelsize": 8,
+    "ytick.labelsize": 8,
+    "lines.linewidth": 1.2,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "legend.framealpha": 0.85,
+}
+
+# signal colours, shared by all figures
+_C = {
+    "stiff": "#1f77b4",
+    "elastic": "#d62728",
+    "human": "#555555",
+    "q_d": "#000000",
+    "q_el": "#1f77b4",
+    "theta": "#ff7f0e",
+    "theta_c": "#2ca02c",
+    "tau_st": "#000000",
+    "tau_el": "#1f77b4",
+    "tau_m": "#ff7f0e",
+    "U": "#d62728",
+    "right": "#d62728",
+    "left": "#1f77b4",
+    "trunk": "#333333",
+}
+_LEG_STYLE = {"right": "-", "left": "--"}
+
+
+# ------------------------------------------------------------------------------------------ helpers
+
+
+def _weight(result: PipelineResult) -> float:
+    return float(result.metadata["mass_kg"]) * GRAVITY
+
+
+def joint_name(result: PipelineResult, group: str, leg: Leg) -> str:
+    """Actuated joint of ``group`` on ``leg`` (name ending ``_r`` / ``_l``).
+
+    Parameters
+    ----------
+    result : PipelineResult
+    group : str
+        ``"hip"``, ``"knee"`` or ``"ankle"``.
+    leg : {"right", "left"}
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    KeyError
+        If the robot has no such joint.
+    """
+    suffix = "_" + leg[0]
+    for name, g in zip(result.metadata["actuated"], result.metadata["groups"]):
+        if g == group and name.endswith(suffix):
+            return name
+    raise KeyError(f"no actuated {group} joint on the {leg} leg in {result.metadata['actuated']}")
+
+
+def default_legs(result: PipelineResult) -> tuple[Leg, ...]:
+    """``("right",)`` when both legs follow the same reference (hopping), else ``("right", "left")``."""
+    ref = result.reference
+    try:
+        diff = max(float(np.max(np.abs(ref.column("q_d", joint_name(result, g, "right"))
+                                       - ref.column("q_d", joint_name(result, g, "left")))))
+                   for g in GROUPS)
+    except (KeyError, ValueError):
+        return ("right",)
+    return ("right",) if diff < 1e-9 else ("right", "left")
+
+
+def _t_end(result: PipelineResult) -> float:
+    ends = [float(tr.time[-1]) for tr in (result.stiff, result.elastic) if tr.time.size]
+    return max(ends) if ends else 1.0
+
+
+def _mark_failure(ax: Axes, result: PipelineResult) -> None:
+    """Vertical line where a failed elastic integration stopped."""
+    if result.status != "ok" and result.elastic.time.size and result.elastic.time[-1] < _t_end(result) - 1e-9:
+        ax.axvline(result.elastic.time[-1], color="k", lw=1.0, ls="-.", alpha=0.7)
+
+
+def _intervals(time: np.ndarray, flag: np.ndarray) -> list[tuple[float, float]]:
+    """Time intervals [s] where ``flag`` is true (each sample covers half a step either side)."""
+    f = np.asarray(flag) != 0
+    if not f.any():
+        return []
+    t = np.asarray(time, dtype=float)
+    edges = np.diff(np.concatenate([[0], f.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    half = 0.5 * (float(np.median(np.diff(t))) if t.size > 1 else 0.0)
+    return [(float(t[a]) - half, float(t[b]) + half) for a, b in zip(starts, stops)]
+
+
+def _new_figure(**kwargs: Any) -> Figure:
+    """A figure on its own Agg canvas: no pyplot, no global backend or figure registry."""
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, path: Path, dpi: int) -> Path:
+    path = Path(path)
+    fig.savefig(path, dpi=dpi)
+    return path
+
+
+# ------------------------------------------------------------------------------------------ panels
+
+
+def draw_grf(ax: Axes, result: PipelineResult) -> None:
+    """Draw the vertical GRF per foot [body weights] into ``ax`` (Fig. 5 diagram 1).
+
+    Stiff robot blue, elastic robot red, human grey; right foot solid, left foot dashed.
+
+    Parameters
+    ----------
+    ax : Axes
+    result : PipelineResult
+        Body weight from ``metadata["mass_kg"]`` [kg] and g = 9.81 m/s^2; the human GRF
+        (``reference["human_grf_z_bw"]``) is already in body weights.
+    """
+    w = _weight(result)
+    feet = list(result.metadata["feet"])
+    feet.sort(key=lambda f: 0 if f == "right" else 1)
+    ref = result.reference
+    human = "human_grf_z_bw" in ref.signals
+    for foot in feet:
+        ls = _LEG_STYLE.get(foot, "-")
+        tag = "fr" if foot == "right" else "fl" if foot == "left" else foot
+        if human and foot in ref.columns.get("human_grf_z_bw", ()):
+            ax.plot(ref.time, ref.column("human_grf_z_bw", foot), color=_C["human"], ls=ls, lw=1.6, alpha=0.7,
+                    label=f"{tag} (human)")
+        for name, traj in (("stiff", result.stiff), ("elastic", result.elastic)):
+            if traj.time.size:
+                ax.plot(traj.time, traj.column("grf_z", foot) / w, color=_C[name], ls=ls,
+                        label=f"{tag} ({name} robot)")
+    ax.set_ylabel("vertical GRF [BW]")
+    ax.set_ylim(bottom=-0.05 * max(ax.get_ylim()[1], 1.0))
+    title = "Ground reaction forces"
+    if "left" in feet and "right" in feet:
+        same = all(traj.time.size == 0 or np.allclose(traj.column("grf_z", "left"), traj.column("grf_z", "right"),
+                                                      rtol=0.0, atol=1e-4 * w)
+                   for traj in (result.stiff, result.elastic))
+        if same:
+            title += " (left and right foot coincide: fl dashed on fr)"
+    ax.set_title(title)
+    _mark_failure(ax, result)
+
+
+def draw_angles(ax: Axes, result: PipelineResult, group: str, legs: Sequence[Leg] | None = None) -> None:
+    """Draw q_d, q_el, theta and theta_c [deg] of one joint group into ``ax`` (Fig. 5 diagrams 2/4/6).
+
+    Parameters
+    ----------
+    ax : Axes
+    result : PipelineResult
+    group : str
+        ``"hip"``, ``"knee"`` or ``"ankle"``.
+    legs : sequence of {"right", "left"}, optional
+        Default :func:`default_legs`; the left leg is dashed.
+    """
+    legs = tuple(legs or default_legs(result))
+    el, ref, comp = result.elastic, result.reference, result.computed
+    for leg in legs:
+        j = joint_name(result, group, leg)
+        ls = _LEG_STYLE[leg]
+        tag = "" if len(legs) == 1 else f", {leg[0]}"
+        ax.plot(ref.time, np.degrees(ref.column("q_d", j)), color=_C["q_d"], ls=":" if leg == "right" else (0, (1, 3)),
+                lw=1.6, label=f"q_d desired{tag}")
+        if el.time.size:
+            ax.plot(el.time, np.degrees(el.column("q", j)), color=_C["q_el"], ls=ls, label=f"q_el joint, elastic{tag}")
+            ax.plot(el.time, np.degrees(el.column("theta", j)), color=_C["theta"], ls=ls,
+                    label=f"θ motor, elastic{tag}")
+        ax.plot(comp.time, np.degrees(comp.column("theta_c", j)), color=_C["theta_c"], ls=ls, lw=0.9, alpha=0.9,
+                label=f"θ_c computed motor{tag}")
+    ax.set_ylabel(f"{group} angle [deg]")
+    ax.set_title(f"{group.capitalize()} angles" + (" (right leg)" if legs == ("right",) else ""))
+    _mark_failure(ax, result)
+
+
+def draw_torque_voltage(ax: Axes, result: PipelineResult, group: str, legs: Sequence[Leg] | None = None) -> Axes:
+    """Draw tau_st, tau_el, tau_m [N m] and U [V] of one joint group (Fig. 5 diagrams 3/5/7).
+
+    Torques use ``ax``; the voltage uses a twin axis on the right with the +/- supply limit drawn
+    as horizontal lines and the intervals at the limit (``saturated``) shaded. Both axes are
+    symmetric about zero, so zero torque and zero voltage share a height.
+
+    Parameters
+    ----------
+    ax : Axes
+        Torque axis [N m].
+    result : PipelineResult
+    group : str
+        ``"hip"``, ``"knee"`` or ``"ankle"``.
+    legs : sequence of {"right", "left"}, optional
+        Default :func:`default_legs`; the left leg is dashed.
+
+    Returns
+    -------
+    Axes
+        The voltage axis.
+    """
+    legs = tuple(legs or default_legs(result))
+    st, el = result.stiff, result.elastic
+    supply = float(result.metadata["supply_voltage_v"])
+    ax_u = ax.twinx()
+    ax_u.grid(False)
+    ax.set_zorder(ax_u.get_zorder() + 1)  # torques drawn over the voltage
+    ax.patch.set_visible(False)
+    for leg in legs:
+        j = joint_name(result, group, leg)
+        ls = _LEG_STYLE[leg]
+        tag = "" if len(legs) == 1 else f", {leg[0]}"
+        if el.time.size and "saturated" in el.signals:
+            for a, b in _intervals(el.time, el.column("saturated", j)):
+                ax.axvspan(a, b, color=_C["U"], alpha=0.10 if leg == "right" else 0.05, lw=0)
+        if el.time.size:
+            ax.plot(el.time, el.column("tau_m", j), color=_C["tau_m"], ls=ls, lw=0.9, alpha=0.9,
+                    label=f"τ_m motor (joint side), elastic{tag}")
+        ax.plot(st.time, st.column("tau_st", j), color=_C["tau_st"], ls=ls, lw=1.3, label=f"τ_st joint, stiff{tag}")
+        if el.time.size:
+            ax.plot(el.time, el.column("tau_el", j), color=_C["tau_el"], ls=ls, lw=1.3, label=f"τ_el joint, elastic{tag}")
+            ax_u.plot(el.time, el.column("voltage", j), color=_C["U"], ls=ls, lw=0.9, alpha=0.75,
+                      label=f"U motor, elastic{tag}")
+    for k, s in enumerate((supply, -supply)):
+        ax_u.axhline(s, color=_C["U"], lw=0.8, ls=(0, (4, 2)), alpha=0.8,
+                     label=f"±{supply:g} V supply limit" if k == 0 else None)
+    ax_u.set_ylim(-1.6 * supply, 1.6 * supply)
+    ax_u.set_ylabel("voltage U [V]", color=_C["U"])
+    ax_u.tick_params(axis="y", colors=_C["U"])
+    lo, hi = ax.get_ylim()
+    m = max(abs(lo), abs(hi))
+    ax.set_ylim(-1.1 * m, 1.1 * m)  # zero on both axes at the same height
+    ax.set_ylabel("torque [N m]")
+    ax.set_title(f"{group.capitalize()} torques / voltage" + (" (right leg)" if legs == ("right",) else "")
+                 + f"; shaded: |U_cmd| ≥ {supply:g} V")
+    _mark_failure(ax, result)
+    return ax_u
+
+
+def _legend(ax: Axes, extra: Axes | None = None) -> None:
+    """Legend outside the axes on the right, merging a twin axis' entries."""
+    h, lab = ax.get_legend_handles_labels()
+    if extra is not None:
+        h2, l2 = extra.get_legend_handles_labels()
+        h, lab = h + h2, lab + l2
+    order = ("τ_st", "τ_el", "τ_m", "U ", "±")  # the paper's legend order; others keep theirs
+    rank = [next((k for k, p in enumerate(order) if text.startswith(p)), -1) for text in lab]
+    if all(r >= 0 for r in rank):
+        pairs = sorted(zip(rank, range(len(lab)), h, lab))
+        h, lab = [p[2] for p in pairs], [p[3] for p in pairs]
+    ax.legend(h, lab, loc="upper left", bbox_to_anchor=(1.07 if extra is not None else 1.01, 1.0),
+              borderaxespad=0.0)
+
+
+def _time_axis(ax: Axes, result: PipelineResult) -> None:
+    ax.set_xlim(0.0, _t_end(result))
+    ax.set_xlabel("time [s]")
+
+
+def _footer(fig: Figure, result: PipelineResult) -> None:
+    """Problem name and status as the figure's super-title (red when the result failed)."""
+    text = f"{result.problem_name}: status {result.status.upper()}"
+    if result.status != "ok":
+        text += f"; elastic robot integrated to t = {result.elastic.time[-1]:.3f} s (dash-dot line)" \
+            if result.elastic.time.size else "; elastic robot not integrated"
+    fig.suptitle(text, fontsize=8, color="k" if result.status == "ok" else "#b00000", x=0.01, ha="left")
+
+
+# ------------------------------------------------------------------------------------------ figures
+
+
+def grf_figure(result: PipelineResult, path: Path, dpi: int = 100) -> Path:
+    """Vertical GRF per foot in body weights vs time (stiff, elastic, human if present).
+
+    Parameters
+    ----------
+    result : PipelineResult
+    path : Path
+        Output PNG.
+    dpi : int
+        Resolution [dots per inch].
+
+    Returns
+    -------
+    Path
+    """
+    with rc_context(_STYLE):
+        fig = _new_figure(figsize=(10, 3.2), layout="constrained")
+        ax = fig.subplots()
+        draw_grf(ax, result)
+        _time_axis(ax, result)
+        _legend(ax)
+        _footer(fig, result)
+        return _save(fig, path, dpi)
+
+
+def angle_figure(result: PipelineResult, group: str, path: Path, legs: Sequence[Leg] | None = None,
+                 dpi: int = 100) -> Path:
+    """Fig. 5 angle panel of one joint group: q_d, q_el, theta, theta_c [deg] vs time.
+
+    Parameters
+    ----------
+    result : PipelineResult
+    group : str
+        ``"hip"``, ``"knee"`` or ``"ankle"``.
+    path : Path
+        Output PNG.
+    legs : sequence of {"right", "left"}, optional
+        Default :func:`default_legs`.
+    dpi : int
+        Resolution [dots per inch].
+
+    Returns
+    -------
+    Path
+    """
+    with rc_context(_STYLE):
+        fig = _new_figure(figsize=(10, 3.0), layout="constrained")
+        ax = fig.subplots()
+        draw_angles(ax, result, group, legs)
+        _time_axis(ax, result)
+        _legend(ax)
+        _footer(fig, result)
+        return _save(fig, path, dpi)
+
+
+def torque_voltage_figure(result: PipelineResult, group: str, path: Path, legs: Sequence[Leg] | None = None,
+                          dpi: int = 100) -> Path:
+    """Fig. 5 torque/voltage panel of one joint group: tau_st, tau_el, tau_m [N m] and U [V].
+
+    Parameters
+    ----------
+    result : PipelineResult
+    group : str
+        ``"hip"``, ``"knee"`` or ``"ankle"``.
+    path : Path
+        Output PNG.
+    legs : sequence of {"right", "left"}, optional
+        Default :func:`default_legs`.
+    dpi : int
+        Resolution [dots per inch].
+
+    Returns
+    -------
+    Path
+    """
+    with rc_context(_STYLE):
+        fig = _new_figure(figsize=(10, 3.0), layout="constrained")
+        ax = fig.subplots()
+        ax_u = draw_torque_voltage(ax, result, group, legs)
+        _time_axis(ax, result)
+        _legend(ax, ax_u)
+        _footer(fig, result)
+        return _save(fig, path, dpi)
+
+
+def fig5_figure(result: PipelineResult, path: Path, legs: Sequence[Leg] | None = None, dpi: int = 100) -> Path:
+    """Combined Fig.-5-style figure: GRF, then angle and torque/voltage rows per joint group.
+
+    Parameters
+    ----------
+    result : PipelineResult
+    path : Path
+        Output PNG.
+    legs : sequence of {"right", "left"}, optional
+        Default :func:`default_legs`.
+    dpi : int
+        Resolution [dots per inch].
+
+    Returns
+    -------
+    Path
+    """
+    with rc_context(_STYLE):
+        n = 1 + 2 * len(GROUPS)
+        fig = _new_figure(figsize=(11, 2.05 * n), layout="constrained")
+        axes = fig.subplots(n, 1, sharex=True)
+        draw_grf(axes[0], result)
+        _legend(axes[0])
+        for k, g in enumerate(GROUPS):
+            a_ang, a_tq = axes[1 + 2 * k], axes[2 + 2 * k]
+            draw_angles(a_ang, result, g, legs)
+            ax_u = draw_torque_voltage(a_tq, result, g, legs)
+            if k == 0:  # one legend per panel type, the signals are the same in every group
+                _legend(a_ang)
+                _legend(a_tq, ax_u)
+        for ax in axes[:-1]:
+            ax.tick_params(labelbottom=False)
+        _time_axis(axes[-1], result)
+        _footer(fig, result)
+        return _save(fig, path, dpi)
+
+
+# ------------------------------------------------------------------------------------------ stick figure
+
+
+def _edge_side(names: Sequence[str], edge: Sequence[int]) -> str:
+    for k in edge:
+        if names[k].endswith("_r"):
+            return "right"
+        if names[k].endswith("_l"):
+            return "left"
+    return "trunk"
+
+
+_EDGE_WIDTH = {"left": 4.5, "right": 2.0, "trunk": 6.0}
+_EDGE_ALPHA = {"left": 0.55, "right": 1.0, "trunk": 0.8}
+_EDGE_ORDER = {"left": 0, "trunk": 1, "right": 2}  # left underneath, so overlapping legs both show
+
+
+def _skeleton(traj: Trajectory, result: PipelineResult) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int, str]]]:
+    names = traj.columns["skeleton_x"]
+    edges = [(int(a), int(b)) for a, b in result.metadata["skeleton_edges"]]
+    typed = sorted(((a, b, _edge_side(names, (a, b))) for a, b in edges), key=lambda e: _EDGE_ORDER[e[2]])
+    return traj["skeleton_x"], traj["skeleton_z"], typed
+
+
+def _base_x(traj: Trajectory) -> np.ndarray:
+    names = traj.columns["skeleton_x"]
+    return traj["skeleton_x"][:, names.index("base")] if "base" in names else traj["skeleton_x"].mean(axis=1)
+
+
+def estimate_cycle(result: PipelineResult) -> float | None:
+    """Period of the reference motion [s], or None if it does not repeat within the record.
+
+    The period is the first lag at which the mean squared difference
+    ``d(L) = mean_i |q_d(t_i + L) - q_d(t_i)|^2`` has a local minimum below 5 % of ``2 var(q_d)``
+    (zero for an exactly periodic signal), refined by a parabola through the three samples
+    around it.
+
+    Parameters
+    ----------
+    result : PipelineResult
+
+    Returns
+    -------
+    float or None
+    """
+    ref = result.reference
+    n = ref.time.size
+    if n < 8:
+        return None
+    x = np.asarray(ref["q_d"], dtype=float)
+    scale = 2.0 * float(np.sum(np.var(x, axis=0)))
+    if scale <= 0:
+        return None
+    lags = np.arange(1, int(0.75 * n))
+    d = np.array([np.mean(np.sum((x[lag:] - x[:-lag]) ** 2, axis=1)) for lag in lags]) / scale
+    cand = np.flatnonzero((d[1:-1] <= d[:-2]) & (d[1:-1] <= d[2:]) & (d[1:-1] < 0.05)) + 1
+    if cand.size == 0:
+        return None
+    k = int(cand[0])
+    den = d[k - 1] - 2.0 * d[k] + d[k + 1]
+    shift = 0.5 * (d[k - 1] - d[k + 1]) / den if den > 0 else 0.0
+    dt = float(ref.time[1] - ref.time[0])
+    return float((lags[k] + shift) * dt)
+
+
+def _setup_stick_axes(ax: Axes, title: str, xlim: tuple[float, float], zmax: float) -> None:
+    ax.set_xlim(*xlim)
+    ax.set_ylim(-0.06, zmax)
+    ax.set_aspect("equal")
+    ax.grid(False)
+    ax.set_title(title)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+
+
+def stick_animation(result: PipelineResult, path: Path, which: Which = "both", speed: float = 1.0, fps: int = 25,
+                    dpi: int = 70, max_frames: int = 400) -> Path:
+    """Stick-figure animation as a GIF (matplotlib Agg frames, blitted, written by Pillow).
+
+    Right leg red, left leg blue (drawn wider underneath, so legs moving together both show),
+    trunk grey, ground line at z = 0 with ticks every 0.1 m; for a moving base the view follows
+    the trunk and the ticks show the progress.
+
+    Parameters
+    ----------
+    result : PipelineResult
+    path : Path
+        Output GIF.
+    which : {"both", "elastic", "stiff"}
+        Robot(s) to show; ``both`` puts them side by side.
+    speed : float
+        Playback speed relative to real time (1.0 real time, 0.25 slowed down four times).
+    fps : int
+        Frames per second of the GIF [1/s].
+    dpi : int
+        Resolution [dots per inch]; 60-80 keeps the file small.
+    max_frames : int
+        Upper bound on the number of frames (longer records are played faster than ``speed``).
+
+    Returns
+    -------
+    Path
+    """
+    trajs = [(n, t) for n, t in (("stiff", result.stiff), ("elastic", result.elastic))
+             if (which == "both" or which == n) and t.time.size and "skeleton_x" in t.signals]
+    if not trajs:
+        raise ValueError(f"no {which} trajectory with stick-figure points to animate")
+    t_end = max(float(t.time[-1]) for _, t in trajs)
+    step = speed / fps
+    if t_end / step > max_frames:
+        step = t_end / max_frames
+    frames = np.arange(0.0, t_end + 1e-12, step)
+    zmax = max(float(np.max(t["skeleton_z"])) for _, t in trajs) + 0.14
+    weight = _weight(result)
+    half_width = 0.55
+    with rc_context(_STYLE):
+        # fixed layout and fixed axis limits: the robot is drawn relative to the view centre, so no
+        # tick or layout recomputation per frame (a few ms per frame instead of ~0.4 s)
+        fig = _new_figure(figsize=(3.2 * len(trajs), 3.6))
+        axes = fig.subplots(1, len(trajs), squeeze=False)
+        fig.subplots_adjust(left=0.17 if len(trajs) == 1 else 0.09, right=0.98, bottom=0.16, top=0.92, wspace=0.25)
+        artists = []
+        for ax, (name, traj) in zip(axes[0], trajs):
+            sx, sz, edges = _skeleton(traj, result)
+            bx = _base_x(traj)
+            moving = float(np.ptp(bx)) > 0.2
+            _setup_stick_axes(ax, f"{name} robot", (-half_width, half_width), zmax)
+            ax.set_xlabel("x - x_trunk [m]" if moving else "x [m]")
+            ax.axhline(0.0, color="#6b4f2a", lw=1.5)
+            ticks, = ax.plot([], [], color="#6b4f2a", lw=0.8, ls="none", marker="|", ms=6)
+            lines = [ax.plot([], [], color=_C[side], lw=_EDGE_WIDTH[side], alpha=_EDGE_ALPHA[side],
+                             solid_capstyle="round")[0] for _, _, side in edges]
+            label = ax.text(0.03, 0.97, "", transform=ax.transAxes, va="top", fontsize=8)
+            artists.append((traj, sx, sz, edges, bx, moving, ticks, lines, label))
+        fig.legend(handles=[Line2D([], [], color=_C["right"], lw=2, label="right leg"),
+                            Line2D([], [], color=_C["left"], lw=4, alpha=0.55, label="left leg")],
+                   loc="lower center", ncol=2, fontsize=7, frameon=False)
+
+        # blitting by hand: the static background (axes, ground, legend) is rendered once, each frame
+        # only redraws the moving artists onto a copy of it (milliseconds per frame instead of a full
+        # figure redraw per frame, which is what PillowWriter does); Pillow writes the GIF
+        fig.set_dpi(dpi)
+        canvas = fig.canvas
+        canvas.draw()
+        background = canvas.copy_from_bbox(fig.bbox)
+        images = []
+        for t in frames:
+            canvas.restore_region(background)
+            for traj, sx, sz, edges, bx, moving, ticks, lines, label in artists:
+                i = min(int(np.searchsorted(traj.time, t)), traj.time.size - 1)
+                cx = float(bx[i]) if moving else 0.0
+                xt = np.arange(np.floor((cx - half_width) * 10) / 10, cx + half_width, 0.1)
+                ticks.set_data(xt - cx, np.full_like(xt, -0.02))
+                for line, (a, b, _) in zip(lines, edges):
+                    line.set_data([sx[i, a] - cx, sx[i, b] - cx], [sz[i, a], sz[i, b]])
+                stopped = " (stopped)" if t > traj.time[-1] + 1e-9 else ""
+                grf = " ".join(f"{f[0]} {g / weight:.1f}" for f, g in zip(traj.columns["grf_z"], traj["grf_z"][i]))
+                label.set_text(f"t = {traj.time[i]:.2f} s{stopped}, {speed:g}x\nGRF [BW] {grf}")
+                ax = ticks.axes
+                for artist in (ticks, *lines, label):
+                    ax.draw_artist(artist)
+            rgba = np.asarray(canvas.buffer_rgba())
+            images.append(Image.fromarray(rgba[..., :3].copy()))
+    palette = images[0].quantize(colors=48, method=Image.Quantize.MEDIANCUT)
+    frames_p = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
+    path = Path(path)
+    frames_p[0].save(path, format="GIF", save_all=True, append_images=frames_p[1:],
+                     duration=int(round(1000.0 / fps)), loop=0, optimize=False, disposal=1)
+    return path
+
+
+def filmstrip_figure(result: PipelineResult, path: Path, which: Literal["elastic", "stiff"] = "elastic",
+                     n_snapshots: int = 8, cycle_s: float | None = None, dpi: int = 100) -> Path:
+    """Stick-figure snapshots over the last complete motion cycle, side by side.
+
+    Each snapshot is shifted so its trunk sits at a fixed spacing; feet in contact (vertical GRF
+    above 1 % of body weight) are marked with a triangle on the ground.
+
+    Parameters
+    ----------
+    result : PipelineResult
+    path : Path
+        Output PNG.
+    which : {"elastic", "stiff"}
+        Robot to show; a failed elastic record falls back to the stiff robot.
+    n_snapshots : int
+        Snapshots per cycle.
+    cycle_s : float, optional
+        Cycle time [s]; default :func:`estimate_cycle`, or the whole record.
+    dpi : int
+        Resolution [dots per inch].
+
+    Returns
+    -------
+    Path
+    """
+    traj = result.elastic if which == "elastic" else result.stiff
+    if which == "elastic" and result.elastic.time.size < 2:
+        traj, which = result.stiff, "stiff"
+    t = traj.time
+    cycle = cycle_s or estimate_cycle(result)
+    span = "one cycle"
+    if cycle is None or cycle > float(t[-1] - t[0]):
+        cycle, span = float(t[-1] - t[0]), "the whole record"
+    t0 = float(t[-1]) - cycle
+    times = t0 + cycle * np.arange(n_snapshots) / n_snapshots
+    idx = np.minimum(np.searchsorted(t, times), t.size - 1)
+    sx, sz, edges = _skeleton(traj, result)
+    bx = _base_x(traj)
+    names = traj.columns["skeleton_x"]
+    feet = list(traj.columns["grf_z"])
+    thr = 0.01 * _weight(result)
+    rel = sx[idx] - bx[idx, None]  # points relative to the trunk [m]
+    spacing = float(np.max(rel.max(axis=1) - rel.min(axis=1))) + 0.08
+    zmax = float(np.max(sz[idx])) + 0.12
+    x_lo = float(rel.min()) - 0.05
+    x_hi = spacing * (n_snapshots - 1) + float(rel.max()) + 0.05
+    z_lo = -0.07
+    ax_h = 2.4  # axes height [in]; the width follows from the equal aspect ratio
+    ax_w = ax_h * (x_hi - x_lo) / (zmax - z_lo)
+    if ax_w > 13.0:
+        ax_h, ax_w = ax_h * 13.0 / ax_w, 13.0
+    fig_w, fig_h = max(ax_w + 0.75, 6.0), ax_h + 0.65
+    with rc_context(_STYLE):
+        fig = _new_figure(figsize=(fig_w, fig_h))
+        ax = fig.add_axes((0.5 * (fig_w - ax_w + 0.45) / fig_w, 0.1 / fig_h, ax_w / fig_w, ax_h / fig_h))
+        for k, i in enumerate(idx):
+            off = k * spacing - float(bx[i])
+            for a, b, side in edges:
+                ax.plot([sx[i, a] + off, sx[i, b] + off], [sz[i, a], sz[i, b]], color=_C[side],
+                        lw=_EDGE_WIDTH[side] * 0.8, alpha=_EDGE_ALPHA[side], solid_capstyle="round")
+            for foot in feet:
+                if traj.column("grf_z", foot)[i] > thr:
+                    tag = "_" + foot[0]
+                    pts = [n for n, nm in enumerate(names) if nm.endswith(tag) and ("toe" in nm or "heel" in nm)]
+                    if pts:
+                        ax.plot(float(np.mean(sx[i, pts])) + off, -0.03, marker="^", color=_C[foot], ms=6)
+            ax.text(k * spacing, zmax - 0.04, f"{t[i]:.3f} s", ha="center", fontsize=8)
+        ax.axhline(0.0, color="#6b4f2a", lw=1.5)
+        ax.set_xlim(x_lo, x_hi)
+        ax.set_ylim(z_lo, zmax)
+        ax.set_aspect("equal")
+        ax.grid(False)
+        ax.set_xticks([])
+        ax.set_ylabel("z [m]")
+        ax.set_title(f"{which} robot over {span} ({cycle:.3f} s from t = {t0:.3f} s)\n"
+                     "red: right leg, blue: left leg (drawn underneath), ▲ foot in contact", fontsize=9)
+        return _save(fig, path, dpi)
