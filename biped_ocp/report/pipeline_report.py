@@ -75,6 +75,8 @@ figure{margin:10px 0 18px}figure img{max-width:100%;border:1px solid #ddd}
 figcaption{font-size:.85em;color:#555}
 .note{color:#666;font-size:.88em}.missing{color:#c62828}
 nav a{margin-right:12px}
+#reproduction-body td{text-align:left}
+tr.agrees td{background:#eef7ee}tr.differs td{background:#fff3e0}tr.fails td,tr.disagrees td{background:#fdecea}
 """
 
 
@@ -233,8 +235,8 @@ def _index_html(result: PipelineResult, metrics: dict[str, Any], drawn: dict[str
         parts.append(f"<h3>{_e(tab.title)}</h3>" + _table(tab.header, tab.rows))
 
     parts.append('<h2 id="reproduction">Reproduction of the paper</h2>')
-    parts.append(extra_html if extra_html.strip() else
-                 '<p class="note">No reproduction table was supplied with this report.</p>')
+    parts.append('<div id="reproduction-body">' + (extra_html if extra_html.strip() else
+                 '<p class="note">No reproduction table was supplied with this report.</p>') + "</div>")
 
     parts.append('<h2 id="figures">Figures</h2>')
     parts.append(_figure_html("fig5.png", "Fig. 5 style: GRF; per joint group the angles (q_d, q_el, θ, θ_c) and "
