@@ -98,6 +98,9 @@ THERMAL_CHECKS: tuple[str, ...] = ("rms_torque", "winding_temperature")
 BASIS: tuple[str, ...] = ("ddtheta_c", "dtheta_c", "tau_driving", "tau_driven", "sign_omega")
 #: Temperature coefficient of copper resistance [1/K].
 COPPER_ALPHA = 0.0039
+#: Joint-side speeds below this [rad/s] count as standing still (direction of power flow and the
+#: sign of the no-load friction are then taken as "driving" and 0; filter round-off is ~1e-15).
+SPEED_FLOOR = 1e-9
 
 
 class DemandError(ValueError):
@@ -421,9 +424,10 @@ def prepare_demand(demand: JointDemand, options: SizingOptions | None = None) ->
     dt = float(t[1] - t[0])
     theta_c = q + _spring_deflection(tau, demand.stiffness, demand.damping, dt, periodic)
     _, dtheta, ddtheta = _derivatives(theta_c, dt, periodic, options.derivative_filter)
-    driving = tau * dtheta >= 0.0
+    still = np.abs(dtheta) < SPEED_FLOOR
+    driving = (tau * dtheta >= 0.0) | still
     scale = 1e-3 * float(np.max(np.abs(dtheta)))
-    sign = np.tanh(dtheta / scale) if scale > 0 else np.zeros_like(dtheta)
+    sign = np.where(still, 0.0, np.tanh(dtheta / scale)) if scale >= SPEED_FLOOR else np.zeros_like(dtheta)
     basis = np.vstack([ddtheta, dtheta, np.where(driving, tau, 0.0), np.where(driving, 0.0, tau), sign])
     if options.include_inductance:
         rate = np.vstack([_rate(row, dt, periodic, options.derivative_filter) for row in basis])

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -314,3 +316,11 @@ def test_cli_check_exit_codes(capsys: pytest.CaptureFixture[str]) -> None:
 def test_cli_bad_user_catalog_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code, _, err = _run_cli(["catalog", "list", "--catalog", str(tmp_path / "missing.yaml")], capsys)
     assert code == 2 and "does not exist" in err and "Traceback" not in err, err
+
+
+def test_cli_subprocess_check() -> None:
+    proc = subprocess.run([sys.executable, "-m", "biped_ocp", "catalog", "check"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[-1].startswith("17 finding(s) in 651 motors and 1899 gearheads"), lines[-1]
+    assert "\n".join(lines[:-1]) + "\n" == "".join(GOLDEN.read_text().splitlines(keepends=True)[2:]), proc.stdout
