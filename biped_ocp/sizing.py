@@ -65,7 +65,9 @@ import csv
 import gzip
 import json
 import math
+import os
 from collections.abc import Iterator, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -231,7 +233,9 @@ class SizingOptions:
         catalog damping counts as 0; Table I uses 1e-5 for the gearbox).
     derivative_filter : DerivativeFilter
     chunk_size : int
-        Candidates evaluated at once (memory only).
+        Candidates evaluated at once per worker (memory only).
+    workers : int
+        Threads evaluating chunks in parallel (0: one per CPU core).
     """
 
     supply_voltage: float = 24.0
@@ -243,7 +247,8 @@ class SizingOptions:
     include_inductance: bool = False
     added_damping: float = 0.0
     derivative_filter: DerivativeFilter = field(default_factory=DerivativeFilter)
-    chunk_size: int = 32768
+    chunk_size: int = 16384
+    workers: int = 0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.supply_voltage) and self.supply_voltage > 0):
@@ -252,8 +257,8 @@ class SizingOptions:
             raise ValueError(f"current_limit must be > 0 [A] or None, got {self.current_limit!r}")
         if self.efficiency_model not in ("driving", "both", "none"):
             raise ValueError(f"efficiency_model must be 'driving', 'both' or 'none', got {self.efficiency_model!r}")
-        if self.chunk_size < 1:
-            raise ValueError("chunk_size must be >= 1")
+        if self.chunk_size < 1 or self.workers < 0:
+            raise ValueError("chunk_size must be >= 1 and workers >= 0")
 
     @classmethod
     def paper(cls, **changes: Any) -> SizingOptions:
@@ -537,11 +542,12 @@ class _Basis:
 
     phi: np.ndarray
     phi32: np.ndarray
+    phi_t: np.ndarray  # (N, K) contiguous, for gathering the peak samples
     row_peak: np.ndarray
 
     @classmethod
     def of(cls, phi: np.ndarray) -> _Basis:
-        return cls(phi, phi.astype(np.float32), np.abs(phi).max(axis=1))
+        return cls(phi, phi.astype(np.float32), np.ascontiguousarray(phi.T), np.abs(phi).max(axis=1))
 
 
 def _peak_chunk(n_samples: int, n_basis: int) -> int:
@@ -559,15 +565,17 @@ def peak_abs(coef: np.ndarray, basis: _Basis, chunk: int | None = None) -> np.nd
     the peak; it is then low by at most 2 (K + 2) 2^-24 sum_k |c_k| max|phi_k| (about 1e-6 of the
     peak; bound returned by :func:`peak_abs_error_bound`, tested against :func:`peak_abs_dense`).
     """
-    out = np.empty(coef.shape[0])
+    m = coef.shape[0]
     chunk = chunk or _peak_chunk(basis.phi.shape[1], basis.phi.shape[0])
-    for part in _chunks(coef.shape[0], chunk):
-        c = coef[part]
-        y = c.astype(np.float32) @ basis.phi32
+    coef32 = coef.astype(np.float32)
+    buffer = np.empty((chunk, basis.phi.shape[1]), dtype=np.float32)
+    at = np.empty(m, dtype=np.intp)
+    for part in _chunks(m, chunk):
+        y = buffer[: part.stop - part.start]
+        np.matmul(coef32[part], basis.phi32, out=y)
         np.abs(y, out=y)
-        at = y.argmax(axis=1)
-        out[part] = np.abs(np.einsum("mk,km->m", c, basis.phi[:, at]))
-    return out
+        y.argmax(axis=1, out=at[part])
+    return np.abs(np.sum(coef * basis.phi_t[at], axis=1))
 
 
 def peak_abs_error_bound(coef: np.ndarray, basis: _Basis) -> np.ndarray:
@@ -614,6 +622,50 @@ TABLE_DTYPE = np.dtype(
 )
 
 
+class ColumnTable(Mapping[str, np.ndarray]):
+    """Columns of equal length (name -> 1-D array), indexed like a NumPy structured array.
+
+    ``table["margin"]`` is a column; ``table[rows]`` (int array, slice or list) is a new table of those
+    rows; ``table[i]`` is one row as a dict of scalars. Columns are contiguous, which keeps filling and
+    reading them fast for millions of candidates.
+    """
+
+    def __init__(self, columns: Mapping[str, np.ndarray]):
+        self._columns = {name: np.asarray(values) for name, values in columns.items()}
+        sizes = {v.shape for v in self._columns.values()}
+        if len(sizes) > 1:
+            raise ValueError(f"columns of different lengths: {sizes}")
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Column names, in order."""
+        return tuple(self._columns)
+
+    @property
+    def size(self) -> int:
+        """Number of rows."""
+        return int(next(iter(self._columns.values())).size) if self._columns else 0
+
+    def __len__(self) -> int:
+        return len(self._columns)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._columns)
+
+    def __getitem__(self, key: Any) -> Any:
+        if isinstance(key, str):
+            return self._columns[key]
+        if isinstance(key, (int, np.integer)):
+            return {name: values[key] for name, values in self._columns.items()}
+        index = np.asarray(key) if isinstance(key, list) else key
+        return ColumnTable({name: values[index] for name, values in self._columns.items()})
+
+
+def empty_table(n: int) -> ColumnTable:
+    """A table of :data:`TABLE_DTYPE` columns with ``n`` uninitialized rows."""
+    return ColumnTable({name: np.empty(n, dtype=TABLE_DTYPE[name]) for name in TABLE_DTYPE.names})
+
+
 def _joint_grid(n_p_grid: Sequence[float] | Mapping[str, Sequence[float]], joint: str) -> np.ndarray:
     values = n_p_grid[joint] if isinstance(n_p_grid, Mapping) else n_p_grid
     grid = np.asarray(values, dtype=float).ravel()
@@ -635,15 +687,15 @@ def _evaluate(c: _Candidates, d: PreparedDemand, blocks: dict[str, _Basis], gram
     if options.include_inductance:
         volt_ext, cur_ext = np.hstack([volt, induct]), np.hstack([cur, np.zeros_like(cur)])
         out["peak_voltage"] = peak_abs(volt_ext, blocks["extended"])
+        out["energy"] = _quadratic(volt_ext, gram, cur_ext)
     else:
-        volt_ext, cur_ext = np.hstack([volt, np.zeros_like(volt)]), np.hstack([cur, np.zeros_like(cur)])
         out["peak_voltage"] = peak_abs(volt, blocks["basis"])
+        out["energy"] = _quadratic(volt, gram[:5, :5], cur)
     out["peak_current"] = peak_abs(cur, blocks["basis"])
     g5 = gram[:5, :5]
     mean_i2 = _quadratic(cur, g5, cur) / d.duration
     out["rms_current"] = np.sqrt(np.maximum(mean_i2, 0.0))
     out["rms_torque"] = np.sqrt(np.maximum(_quadratic(torque, g5, torque), 0.0) / d.duration)
-    out["energy"] = _quadratic(volt_ext, gram, cur_ext)
     out["joule_loss"] = m["R"] * mean_i2 * d.duration
     speed_peak, speed_rms = float(np.max(np.abs(d.dtheta_c))), d.rms(d.dtheta_c)
     out["peak_motor_speed"] = z * speed_peak
@@ -732,13 +784,14 @@ def screen(
     pairs = np.array(catalog.pairs(), dtype=np.int64).reshape(-1, 2)
     motors, gears = _motor_arrays(catalog.motors, options), _gear_arrays(catalog.gearheads)
     grids = [_joint_grid(n_p_grid, n) for n in names]
-    table = np.zeros(sum(len(pairs) * g.size for g in grids), dtype=TABLE_DTYPE)
-    bar = _progress_bar(table.size, progress)
+    n_rows = [len(pairs) * g.size for g in grids]
+    table = empty_table(sum(n_rows))
+    bar = _progress_bar(sum(n_rows), progress)
     offset = 0
     for j, (d, grid) in enumerate(zip(prepared, grids)):
-        n_j = len(pairs) * grid.size
-        _screen_joint(table[offset : offset + n_j], j, d, grid, pairs, motors, gears, options, bar)
-        offset += n_j
+        part = slice(offset, offset + n_rows[j])
+        _screen_joint({k: table[k][part] for k in table.names}, j, d, grid, pairs, motors, gears, options, bar)
+        offset = part.stop
     if bar is not None:
         bar.close()
     return SizingResult(
@@ -761,7 +814,7 @@ def _progress_bar(total: int, enabled: bool) -> Any:
 
 
 def _screen_joint(
-    out: np.ndarray,
+    out: dict[str, np.ndarray],
     joint: int,
     d: PreparedDemand,
     grid: np.ndarray,
@@ -771,6 +824,7 @@ def _screen_joint(
     options: SizingOptions,
     bar: Any,
 ) -> None:
+    """Fill ``out`` (column name -> contiguous array of this joint's rows), chunks in parallel."""
     extended = np.vstack([d.basis, d.basis_rate])
     blocks = {"basis": _Basis.of(d.basis)}
     if options.include_inductance:
@@ -779,19 +833,27 @@ def _screen_joint(
     motor_idx = np.repeat(pairs[:, 0], grid.size)
     gear_idx = np.repeat(pairs[:, 1], grid.size)
     n_p = np.tile(grid, len(pairs))
-    for part in _chunks(out.size, options.chunk_size):
+
+    def run(part: slice) -> None:
         mi, gi = motor_idx[part], gear_idx[part]
         cand = _Candidates(mi, gi, n_p[part], {k: v[mi] for k, v in motors.items()}, {k: v[gi] for k, v in gears.items()})
         cols = _evaluate(cand, d, blocks, gram, options)
-        feasible, margin, binding, missing = _verdict(cols)
-        rows = out[part]
-        rows["joint"], rows["motor"], rows["gearhead"], rows["n_p"] = joint, mi, gi, cand.n_p
-        rows["ratio"], rows["mass"] = cand.z, cand.m["mass"] + cand.g["mass"]
-        rows["feasible"], rows["margin"], rows["binding"], rows["missing"] = feasible, margin, binding, missing
+        cols["feasible"], cols["margin"], cols["binding"], cols["missing"] = _verdict(cols)
+        cols.update(joint=joint, motor=mi, gearhead=gi, n_p=cand.n_p, ratio=cand.z, mass=cand.m["mass"] + cand.g["mass"])
         for name, values in cols.items():
-            rows[name] = values
+            out[name][part] = values
         if bar is not None:
             bar.update(part.stop - part.start)
+
+    parts = list(_chunks(motor_idx.size, options.chunk_size))
+    workers = options.workers or os.cpu_count() or 1
+    if workers == 1 or len(parts) == 1:
+        for part in parts:
+            run(part)
+        return
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        for done in pool.map(run, parts):  # numpy releases the GIL in the products and reductions
+            del done
 
 
 def _demand_summary(d: PreparedDemand) -> dict[str, Any]:
@@ -820,7 +882,7 @@ class SizingResult:
     ----------
     joints, motors, gearheads : tuple of str
         Names; the table's ``joint``, ``motor`` and ``gearhead`` columns index them.
-    table : numpy structured array
+    table : ColumnTable
         Columns (:data:`TABLE_DTYPE`, units in :data:`COLUMN_UNITS`): ``n_p``, ``ratio`` (z),
         ``mass`` (motor + gearhead) [kg], ``feasible``, ``margin`` (1 - max utilization),
         ``binding`` (index into :data:`CHECKS` of the highest utilization), ``missing`` (bit i set:
@@ -838,7 +900,7 @@ class SizingResult:
     joints: tuple[str, ...]
     motors: tuple[str, ...]
     gearheads: tuple[str, ...]
-    table: np.ndarray
+    table: ColumnTable
     options: SizingOptions
     demands: tuple[dict[str, Any], ...] = ()
     catalog_description: str = ""
@@ -881,7 +943,7 @@ class SizingResult:
             "gearhead": self.gearheads[int(r["gearhead"])],
             "binding": self.binding_name(row),
         }
-        for name in self.table.dtype.names:
+        for name in self.table.names:
             if name in ("joint", "motor", "gearhead", "binding", "missing"):
                 continue
             value = r[name].item()
@@ -1172,7 +1234,7 @@ def write_candidates_csv(
     """
     path = Path(path)
     rows = np.arange(len(result)) if rows is None else np.asarray(rows)
-    numeric = [n for n in result.table.dtype.names if n not in ("joint", "motor", "gearhead", "binding", "missing")]
+    numeric = [n for n in result.table.names if n not in ("joint", "motor", "gearhead", "binding", "missing")]
     if columns is not None:
         numeric = [n for n in numeric if n in columns]
     header = list(CSV_TEXT_COLUMNS) + [f"{n} [{COLUMN_UNITS[n]}]" if n in COLUMN_UNITS else n for n in numeric]
@@ -1194,7 +1256,7 @@ def write_candidates_csv(
     return path
 
 
-def _binding_names(t: np.ndarray) -> np.ndarray:
+def _binding_names(t: ColumnTable) -> np.ndarray:
     names = np.asarray(CHECKS, dtype=object)[t["binding"]]
     for i in np.flatnonzero(t["missing"] != 0):
         names[i] = "missing data: " + "+".join(c for k, c in enumerate(CHECKS) if int(t["missing"][i]) >> k & 1)
@@ -1234,16 +1296,16 @@ def load_sizing_result(directory: str | Path) -> SizingResult:
         reader = csv.reader(handle)
         header = [h.split(" [")[0] for h in next(reader)]
         rows = list(reader)
-    table = np.zeros(len(rows), dtype=TABLE_DTYPE)
+    table = empty_table(len(rows))
     cols = list(zip(*rows)) if rows else [[] for _ in header]
     for name, values in zip(header, cols):
         if name in result_names:
             lookup = {n: i for i, n in enumerate(result_names[name])}
-            table[name] = [lookup[v] for v in values]
+            table[name][:] = [lookup[v] for v in values]
         elif name == "binding":
-            table["binding"], table["missing"] = _parse_binding(values)
+            table["binding"][:], table["missing"][:] = _parse_binding(values)
         else:
-            table[name] = np.array(values, dtype=float)
+            table[name][:] = np.array(values, dtype=float)
     return SizingResult(
         joints=tuple(meta["joints"]),
         motors=tuple(meta["motors"]),

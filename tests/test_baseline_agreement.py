@@ -18,6 +18,7 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+import pinocchio as pin
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -99,8 +100,6 @@ def test_baseline_rhs_equals_project_rhs(motion, request, monkeypatch):
         n_contact_checked += int(np.abs(forces[2]).max() > 1.0)
         # and the rigid-body dynamics alone: pin.aba vs the CasADi forward dynamics
         tau = rng.normal(scale=10.0, size=biped.nq)
-        import pinocchio as pin
-
         _assert_close("forward dynamics", pin.aba(rhs.model, rhs.data, q, v, tau),
                       biped.dynamics.forward_dynamics(q, v, tau))
     assert n_contact_checked >= 2, "the states must load the contact for the comparison to mean anything"

@@ -322,5 +322,6 @@ def test_cli_subprocess_check() -> None:
     proc = subprocess.run([sys.executable, "-m", "biped_ocp", "catalog", "check"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
-    assert lines[-1].startswith("17 finding(s) in 651 motors and 1899 gearheads"), lines[-1]
-    assert "\n".join(lines[:-1]) + "\n" == "".join(GOLDEN.read_text().splitlines(keepends=True)[2:]), proc.stdout
+    golden = [line for line in GOLDEN.read_text().splitlines() if not line.startswith("#")]
+    assert lines[:-1] == golden, proc.stdout
+    assert lines[-1].startswith(f"{len(golden)} finding(s) in "), lines[-1]

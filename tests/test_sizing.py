@@ -274,7 +274,7 @@ def test_save_and_load_round_trip(tmp_path: Path, hopping_result) -> None:
     save_sizing_result(result, tmp_path)
     loaded = load_sizing_result(tmp_path)
     assert loaded.joints == result.joints and loaded.motors == result.motors and loaded.options == result.options
-    for name in result.table.dtype.names:
+    for name in result.table.names:
         a, b = result.table[name], loaded.table[name]
         same = (a == b) | (np.isnan(a) & np.isnan(b)) if a.dtype.kind == "f" else a == b
         assert np.all(same), f"column {name} differs after CSV round trip"
