@@ -125,7 +125,7 @@ def _as_vector(name: str, joint: str, value: Any) -> np.ndarray:
     return array
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class JointDemand:
     """What a motion asks of one joint.
 
@@ -274,7 +274,7 @@ class SizingOptions:
 # ---------------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PreparedDemand:
     """A joint demand on a uniform grid with theta_c*, its derivatives and the basis signals.
 
@@ -1099,7 +1099,7 @@ def _unit(result: SizingResult, rows: np.ndarray, feasible: bool, mass: float, e
 # ---------------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class CandidateSignals:
     """Motor-side signals of one candidate over the demand, with the unit's limits.
 
