@@ -775,6 +775,18 @@ def screen(
     -------
     SizingResult
         One row per (joint, motor, gearhead, n_p), in that nesting order.
+
+    Examples
+    --------
+    From the stiff-robot step of a pipeline result (q_st, tau_st per joint, one hopping cycle):
+
+    >>> demands = [JointDemand(name, t, q_st[:, i], tau_st[:, i], stiffness=k[name], damping=0.05,
+    ...                        period_s=0.32) for i, name in enumerate(("hip", "knee", "ankle"))]
+    >>> catalog = load_catalog()                       # doctest: +SKIP
+    >>> result = screen(demands, catalog, range(1, 11), SizingOptions(supply_voltage=24.0))  # doctest: +SKIP
+    >>> units = summarize_units(result, "mass")        # one unit type on all joints, ranked  # doctest: +SKIP
+    >>> shortlist = [unit_signals(u, demands, catalog) for u in units[:3]]  # doctest: +SKIP
+    >>> write_sizing_report(result, "reports/hopping/sizing", units, shortlist)  # doctest: +SKIP
     """
     options = options or SizingOptions()
     names = [d.name for d in demands]
@@ -1044,6 +1056,8 @@ def summarize_units(result: SizingResult, objective: Objective = "mass", *, limi
         Feasible units first, then by objective.
     """
     t = result.table
+    if t.size == 0:
+        return []
     pair_id = t["motor"].astype(np.int64) * (len(result.gearheads) + 1) + t["gearhead"]
     per_joint = [_best_rows_per_pair(result, j, pair_id, objective) for j in range(len(result.joints))]
     common = set(per_joint[0])

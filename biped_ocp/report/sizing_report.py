@@ -218,7 +218,7 @@ def plot_torque_speed(signals: Sequence[CandidateSignals], unit: UnitSummary, pa
     max. speed. Points: (omega(t), tau_m(t)) of every joint over the cycle.
     """
     lim = signals[0].limits
-    fig, ax = plt.subplots(figsize=(8.0, 6.0), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(10.5, 6.0), constrained_layout=True)
     peak_speed = max(float(np.max(np.abs(s.motor_speed))) for s in signals)
     speed_max = lim["max_speed"] if math.isfinite(lim["max_speed"]) else peak_speed
     w = np.linspace(-1.15, 1.15, 400) * max(speed_max, peak_speed)
@@ -226,16 +226,19 @@ def plot_torque_speed(signals: Sequence[CandidateSignals], unit: UnitSummary, pa
     for sign, label in ((1.0, f"voltage limit +/-{lim['supply_voltage']:g} V"), (-1.0, None)):
         tau_u = k_t * ((sign * lim["supply_voltage"] - k_e * w) / r - lim["no_load_current"] * np.sign(w))
         ax.plot(w / RPM, tau_u * 1e3, color="crimson", lw=1.6, label=label)
-    _hlines(ax, lim["nominal_torque"] * 1e3, "black", "--", f"continuous (nominal) {lim['nominal_torque'] * 1e3:.4g} mN m")
-    _hlines(ax, k_t * lim["current_limit"] * 1e3, "dimgray", ":", f"intermittent (k_t I_max, {lim['current_limit']:.3g} A)")
+    peak_torque = max(float(np.max(np.abs(s.motor_torque))) for s in signals)
+    y = 1.4 * max(peak_torque, lim["nominal_torque"] if math.isfinite(lim["nominal_torque"]) else 0.0) * 1e3
+    for value, color, ls, text in (
+        (lim["nominal_torque"] * 1e3, "black", "--", "continuous (nominal)"),
+        (k_t * lim["current_limit"] * 1e3, "dimgray", ":", f"intermittent (k_t I_max, I_max {lim['current_limit']:.3g} A)"),
+    ):
+        off = " - off scale" if math.isfinite(value) and value > y else ""
+        _hlines(ax, value, color, ls, f"{text} {value:.4g} mN m{off}")
     if math.isfinite(lim["max_speed"]):
         for sign in (1, -1):
             ax.axvline(sign * lim["max_speed"] / RPM, color="purple", ls="-.", lw=1.0, label="max. speed" if sign > 0 else None)
-    peak_torque = 0.0
     for s, color in zip(signals, JOINT_COLORS):
         ax.plot(s.motor_speed / RPM, s.motor_torque * 1e3, ".", ms=2.5, color=color, label=f"{s.joint} (n_p {s.n_p:g}, z {s.ratio:.4g})")
-        peak_torque = max(peak_torque, float(np.max(np.abs(s.motor_torque))))
-    y = 1.4 * max(peak_torque, lim["nominal_torque"] if math.isfinite(lim["nominal_torque"]) else 0.0) * 1e3
     ax.set_ylim(-y, y)
     ax.set_xlim(w[0] / RPM, w[-1] / RPM)
     ax.axhline(0, color="0.8", lw=0.8)
@@ -243,7 +246,7 @@ def plot_torque_speed(signals: Sequence[CandidateSignals], unit: UnitSummary, pa
     ax.set_xlabel("motor speed [rpm]")
     ax.set_ylabel("motor torque [mN m]")
     ax.set_title(_unit_title(unit), fontsize=9)
-    ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     ax.grid(alpha=0.3)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -260,25 +263,27 @@ def _hlines(ax: plt.Axes, value: float, color: str, ls: str, label: str) -> None
 def plot_voltage_current(signals: Sequence[CandidateSignals], unit: UnitSummary, path: Path) -> Path:
     """Voltage and current of each joint over the cycle, with the supply and peak-current limits."""
     lim = signals[0].limits
-    fig, (ax_u, ax_i) = plt.subplots(2, 1, figsize=(8.0, 6.0), sharex=True, constrained_layout=True)
+    fig, (ax_u, ax_i) = plt.subplots(2, 1, figsize=(10.0, 6.0), sharex=True, constrained_layout=True)
     for s, color in zip(signals, JOINT_COLORS):
         t = s.time - s.time[0]
         ax_u.plot(t, s.voltage, color=color, label=f"{s.joint} (n_p {s.n_p:g})")
         ax_i.plot(t, s.current, color=color, label=s.joint)
-    for sign in (1, -1):
-        ax_u.axhline(sign * lim["supply_voltage"], color="crimson", ls="--", lw=1.2, label="supply" if sign > 0 else None)
-        ax_i.axhline(sign * lim["current_limit"], color="dimgray", ls=":", lw=1.2, label="peak current limit" if sign > 0 else None)
     peak_i = max(float(np.max(np.abs(s.current))) for s in signals)
-    ax_i.set_ylim(-1.3 * max(peak_i, 1e-9), 1.3 * max(peak_i, 1e-9))
-    if lim["current_limit"] < 1.3 * peak_i:
-        ax_i.set_ylim(-1.15 * lim["current_limit"], 1.15 * lim["current_limit"])
+    i_lim = lim["current_limit"]
+    off = " - off scale" if i_lim > 1.3 * peak_i else ""
+    for sign in (1, -1):
+        ax_u.axhline(sign * lim["supply_voltage"], color="crimson", ls="--", lw=1.2,
+                     label=f"supply +/-{lim['supply_voltage']:g} V" if sign > 0 else None)
+        ax_i.axhline(sign * i_lim, color="dimgray", ls=":", lw=1.2, label=f"peak current limit {i_lim:.3g} A{off}" if sign > 0 else None)
+    top = 1.15 * i_lim if not off else 1.3 * max(peak_i, 1e-9)
+    ax_i.set_ylim(-top, top)
     ax_u.set_ylabel("voltage U [V]")
     ax_i.set_ylabel("current i [A]")
     ax_i.set_xlabel("time in cycle [s]")
     ax_u.set_title(_unit_title(unit), fontsize=9)
     for ax in (ax_u, ax_i):
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8, ncol=2)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
