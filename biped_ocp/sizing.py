@@ -724,6 +724,7 @@ def _winding_temperature(m: dict[str, np.ndarray], power_25: np.ndarray, cycle: 
     x = COPPER_ALPHA * rth * power_25
     with np.errstate(divide="ignore", invalid="ignore"):
         rise = np.where(x < 1.0, rth * power_25 * (1.0 + COPPER_ALPHA * (t_a - 25.0)) / (1.0 - x), np.inf)
+        rise = np.where(np.isnan(x), np.nan, rise)  # no thermal data: check skipped, not a runaway
         hot_power = power_25 * (1.0 + COPPER_ALPHA * (t_a + rise - 25.0))
         ripple = np.where(np.isfinite(m["tau_w"]), m["rth1"] * hot_power * cycle / m["tau_w"], 0.0)
     return t_a + rise + ripple

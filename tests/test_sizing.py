@@ -302,3 +302,26 @@ def test_report_is_written_completely(tmp_path: Path, catalog: Catalog, hopping_
     with pytest.raises(IndexError):
         write_sizing_report(result, tmp_path / "broken", [], shortlist)
     assert not (tmp_path / "broken").exists() and not (tmp_path / "broken.partial").exists()
+
+
+def test_missing_thermal_data_is_not_feasible(tmp_path: Path) -> None:
+    from biped_ocp.catalog import load_catalog_files
+
+    path = tmp_path / "mine.yaml"
+    path.write_text(
+        "motors:\n- id: NO_THERMAL\n  family: RE\n  nominal_voltage_v: 24.0\n  torque_constant_nm_per_a: 0.05\n"
+        "  terminal_resistance_ohm: 0.5\n  rotor_inertia_kg_m2: 5.0e-6\n"
+        "compatibility:\n  NO_THERMAL:\n    gearheads: ['166940']\n"
+    )
+    cat = load_catalog_files([path], include_default=True).subset(["NO_THERMAL"])
+    demand = JointDemand("hip", TIME, np.zeros(N), np.full(N, 0.5), 260.0, 0.0, period_s=T)
+    result = screen([demand], cat, [3.0])
+    row = result.candidate(0)
+    assert row["util_supply_voltage"] < 1 and row["util_peak_current"] < 1, row
+    assert not row["feasible"] and row["binding"] == "missing data: rms_torque+winding_temperature", row
+
+
+def test_motor_without_gearheads_gives_empty_result() -> None:
+    cat = load_catalog().subset(["RE35_90W_30V"])  # curated, no order number, no known gearhead
+    result = screen(_hopping_like(), cat)
+    assert len(result) == 0 and summarize_units(result) == [] and result.ranked("mass").size == 0
