@@ -76,6 +76,7 @@ import numpy as np
 from scipy import signal
 
 from biped_ocp.catalog import Catalog, Gearhead, Motor
+from biped_ocp.errors import UserError
 
 EfficiencyModel = Literal["driving", "both", "none"]
 Objective = Literal["mass", "energy", "margin"]
@@ -105,7 +106,11 @@ COPPER_ALPHA = 0.0039
 SPEED_FLOOR = 1e-9
 
 
-class DemandError(ValueError):
+class SizingError(UserError, ValueError):
+    """Sizing input that cannot be used (options, lever-ratio grid); the CLI prints it and exits 2."""
+
+
+class DemandError(SizingError):
     """A joint demand that cannot be screened (shapes, non-finite values, bad period)."""
 
 
@@ -252,13 +257,13 @@ class SizingOptions:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.supply_voltage) and self.supply_voltage > 0):
-            raise ValueError(f"supply_voltage must be > 0 [V], got {self.supply_voltage!r}")
+            raise SizingError(f"supply_voltage must be > 0 [V], got {self.supply_voltage!r}")
         if self.current_limit is not None and not (self.current_limit > 0):
-            raise ValueError(f"current_limit must be > 0 [A] or None, got {self.current_limit!r}")
+            raise SizingError(f"current_limit must be > 0 [A] or None, got {self.current_limit!r}")
         if self.efficiency_model not in ("driving", "both", "none"):
-            raise ValueError(f"efficiency_model must be 'driving', 'both' or 'none', got {self.efficiency_model!r}")
+            raise SizingError(f"efficiency_model must be 'driving', 'both' or 'none', got {self.efficiency_model!r}")
         if self.chunk_size < 1 or self.workers < 0:
-            raise ValueError("chunk_size must be >= 1 and workers >= 0")
+            raise SizingError("chunk_size must be >= 1 and workers >= 0")
 
     @classmethod
     def paper(cls, **changes: Any) -> SizingOptions:
@@ -370,10 +375,10 @@ def _derivatives(x: np.ndarray, dt: float, periodic: bool, flt: DerivativeFilter
     if flt.method == "savgol":
         return _savgol_derivatives(x, dt, periodic, flt)
     if flt.method != "butterworth":
-        raise ValueError(f"unknown derivative filter {flt.method!r}; allowed: butterworth, savgol")
+        raise SizingError(f"unknown derivative filter {flt.method!r}; allowed: butterworth, savgol")
     nyquist = 0.5 / dt
     if not (0.0 < flt.cutoff_hz < nyquist):
-        raise ValueError(f"derivative filter cut-off {flt.cutoff_hz} Hz must lie in (0, {nyquist:g}) Hz (half the sampling rate)")
+        raise SizingError(f"derivative filter cut-off {flt.cutoff_hz} Hz must lie in (0, {nyquist:g}) Hz (half the sampling rate)")
     if periodic:
         return _spectral_derivatives(x, dt, flt)
     b, a = signal.butter(flt.order, flt.cutoff_hz, fs=1.0 / dt)
@@ -401,7 +406,7 @@ def _spectral_derivatives(x: np.ndarray, dt: float, flt: DerivativeFilter) -> tu
 def _savgol_derivatives(x: np.ndarray, dt: float, periodic: bool, flt: DerivativeFilter) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     window = max(int(round(flt.savgol_window_s / dt)) | 1, flt.savgol_polyorder + 2 | 1)
     if window > x.size:
-        raise ValueError(f"Savitzky-Golay window of {window} samples is longer than the demand ({x.size} samples)")
+        raise SizingError(f"Savitzky-Golay window of {window} samples is longer than the demand ({x.size} samples)")
     mode = "wrap" if periodic else "interp"
     kw = dict(window_length=window, polyorder=flt.savgol_polyorder, delta=dt, mode=mode)
     return tuple(signal.savgol_filter(x, deriv=k, **kw) for k in (0, 1, 2))  # type: ignore[return-value]
@@ -667,10 +672,12 @@ def empty_table(n: int) -> ColumnTable:
 
 
 def _joint_grid(n_p_grid: Sequence[float] | Mapping[str, Sequence[float]], joint: str) -> np.ndarray:
+    if isinstance(n_p_grid, Mapping) and joint not in n_p_grid:
+        raise SizingError(f"lever ratio grid has no entry for joint {joint!r} (has: {', '.join(map(str, n_p_grid))})")
     values = n_p_grid[joint] if isinstance(n_p_grid, Mapping) else n_p_grid
     grid = np.asarray(values, dtype=float).ravel()
     if grid.size == 0 or not np.all(np.isfinite(grid)) or np.any(grid <= 0):
-        raise ValueError(f"lever ratio grid of joint {joint!r} must be non-empty, finite and > 0, got {values!r}")
+        raise SizingError(f"lever ratio grid of joint {joint!r} must be non-empty, finite and > 0, got {values!r}")
     return grid
 
 
@@ -792,7 +799,7 @@ def screen(
     options = options or SizingOptions()
     names = [d.name for d in demands]
     if len(set(names)) != len(names) or not names:
-        raise ValueError(f"joint demands need unique names, got {names}")
+        raise SizingError(f"joint demands need unique names, got {names}")
     prepared = [prepare_demand(d, options) for d in demands]
     pairs = np.array(catalog.pairs(), dtype=np.int64).reshape(-1, 2)
     motors, gears = _motor_arrays(catalog.motors, options), _gear_arrays(catalog.gearheads)
@@ -991,7 +998,7 @@ def _rank_order(feasible: np.ndarray, mass: np.ndarray, energy: np.ndarray, marg
     elif objective == "margin":
         primary = by_margin
     else:
-        raise ValueError(f"unknown objective {objective!r}; allowed: mass, energy, margin")
+        raise SizingError(f"unknown objective {objective!r}; allowed: mass, energy, margin")
     primary = np.where(feasible, primary, by_margin)
     return np.lexsort((last(energy), by_margin, primary, ~feasible))
 

@@ -325,3 +325,14 @@ def test_motor_without_gearheads_gives_empty_result() -> None:
     cat = load_catalog().subset(["RE35_90W_30V"])  # curated, no order number, no known gearhead
     result = screen(_hopping_like(), cat)
     assert len(result) == 0 and summarize_units(result) == [] and result.ranked("mass").size == 0
+
+
+def test_bad_grid_and_options_are_user_errors(catalog: Catalog) -> None:
+    from biped_ocp.errors import UserError
+
+    with pytest.raises(UserError, match="no entry for joint 'knee'"):
+        screen([sinusoid()], catalog, {"hip": [1.0]})
+    with pytest.raises(UserError, match="must be non-empty, finite and > 0"):
+        screen([sinusoid()], catalog, [0.0, 2.0])
+    with pytest.raises(UserError, match="supply_voltage"):
+        SizingOptions(supply_voltage=0.0)
