@@ -111,7 +111,7 @@ class Motor:
     stall_current : float
         Stall (starting) current at nominal voltage [A].
     max_speed : float
-        Max. permissible speed [rad/s] (``inf`` = no limit given).
+        Max. permissible speed [rad/s] (``nan`` where unknown: the speed check is then skipped).
     thermal_resistance_winding_housing : float
         R_th1 [K/W].
     thermal_resistance_housing_ambient : float
