@@ -35,10 +35,11 @@ class IntegrationResult:
     stats: StepStats
 
 
-def integrate(x: ca.SX, t: ca.SX, ode: ca.SX, x0: np.ndarray, tgrid: np.ndarray, settings: Integrator,
-              p: ca.SX | None = None, p_value: np.ndarray | None = None, chunk: int = 250,
-              name: str = "dae") -> IntegrationResult:
-    """Integrate ``dx/dt = ode(x, t; p)`` from ``x0`` at ``tgrid[0]`` and record every grid time.
+class Simulator:
+    """A compiled integrator for ``dx/dt = ode(x, t; p)`` on an equally spaced output grid.
+
+    Built once (code generation, compilation, integrator set-up) and run many times with
+    different initial states, start times and parameter values.
 
     Parameters
     ----------
@@ -46,69 +47,85 @@ def integrate(x: ca.SX, t: ca.SX, ode: ca.SX, x0: np.ndarray, tgrid: np.ndarray,
         State and time symbols.
     ode : casadi.SX
         Right-hand side.
-    x0 : ndarray
-        Initial state.
-    tgrid : ndarray
-        Equally spaced output times [s], starting at the initial time.
     settings : Integrator
         Method and tolerances.
-    p, p_value : casadi.SX and ndarray, optional
-        Parameters of the right-hand side (e.g. sampled signals) and their values.
+    dt : float
+        Output spacing [s].
+    n_out : int
+        Output points after the initial one.
+    p : casadi.SX, optional
+        Parameters of the right-hand side.
     chunk : int
         At most this many output points per integrator call; on failure the samples of completed
         chunks are kept.
     name : str
         Name of the compiled right-hand side.
+    """
+
+    def __init__(self, x: ca.SX, t: ca.SX, ode: ca.SX, settings: Integrator, dt: float, n_out: int,
+                 p: ca.SX | None = None, chunk: int = 250, name: str = "dae"):
+        from biped_ocp.pipeline.compiled import dae_function
+
+        opts = {"abstol": settings.atol, "reltol": settings.rtol, "max_num_steps": 100000,
+                "show_eval_warnings": False, "print_stats": False}
+        # largest divisor of the output count not above ``chunk``: no integration past the end
+        chunk = max(d for d in range(1, min(chunk, n_out) + 1) if n_out % d == 0)
+        if chunk < 20 and n_out > 20:
+            chunk = min(250, n_out)
+        self.chunk, self.dt, self.nx = chunk, dt, x.numel()
+        # time as tau + t0 so that one integrator serves every chunk
+        t0 = ca.SX.sym("t0")
+        tau = ca.SX.sym("tau")
+        p = ca.SX(0, 1) if p is None else p
+        ode_shift = ca.substitute(ode, t, tau + t0)
+        dae = dae_function(tau, x, ca.vertcat(t0, p), ode_shift, name=name)
+        self.fun = ca.integrator("sim", settings.method, dae, 0.0, np.arange(1, chunk + 1) * dt, opts)
+
+    def run(self, x0: np.ndarray, tgrid: np.ndarray, p_value: np.ndarray | None = None) -> IntegrationResult:
+        """Integrate from ``x0`` at ``tgrid[0]``; ``tgrid`` must have this simulator's spacing."""
+        pv = np.zeros(0) if p_value is None else np.asarray(p_value, dtype=float).ravel()
+        n = len(tgrid)
+        states = np.empty((n, self.nx))
+        states[0] = x0
+        xk = np.asarray(x0, dtype=float)
+        start = _time.perf_counter()
+        steps = fevals = 0
+        k = 0
+        ok, msg = True, ""
+        while k < n - 1:
+            m = min(self.chunk, n - 1 - k)
+            try:
+                out = self.fun(x0=xk, p=np.concatenate([[tgrid[k]], pv]))
+            except RuntimeError as exc:
+                ok, msg = False, f"integrator failed after t = {tgrid[k]:.4f} s: {str(exc).splitlines()[-1][:200]}"
+                break
+            xf = np.array(out["xf"]).T
+            if not np.all(np.isfinite(xf[:m])):
+                ok, msg = False, f"non-finite state after t = {tgrid[k]:.4f} s"
+                break
+            states[k + 1:k + 1 + m] = xf[:m]
+            st = self.fun.stats()
+            steps += int(st.get("nsteps", -1))
+            fevals += int(st.get("nfevals", -1))
+            xk = xf[m - 1]
+            k += m
+        wall = _time.perf_counter() - start
+        return IntegrationResult(time=tgrid[:k + 1], states=states[:k + 1],
+                                 stats=StepStats(wall_time_s=wall, steps=steps, rhs_evaluations=fevals, success=ok,
+                                                 message=msg))
+
+
+def integrate(x: ca.SX, t: ca.SX, ode: ca.SX, x0: np.ndarray, tgrid: np.ndarray, settings: Integrator,
+              p: ca.SX | None = None, p_value: np.ndarray | None = None, chunk: int = 250,
+              name: str = "dae") -> IntegrationResult:
+    """Integrate ``dx/dt = ode(x, t; p)`` from ``x0`` at ``tgrid[0]`` and record every grid time.
+
+    One-shot form of :class:`Simulator` (see there for the parameters).
 
     Returns
     -------
     IntegrationResult
         ``stats.success`` is False when the integrator stopped early (message says why).
     """
-    from biped_ocp.pipeline.compiled import dae_function
-
-    opts = {"abstol": settings.atol, "reltol": settings.rtol, "max_num_steps": 100000,
-            "show_eval_warnings": False, "print_stats": False}
-    dt = float(tgrid[1] - tgrid[0])
-    n_out = len(tgrid) - 1
-    # largest divisor of the output count not above ``chunk``: no integration past the end
-    chunk = max(d for d in range(1, min(chunk, n_out) + 1) if n_out % d == 0)
-    if chunk < 20 and n_out > 20:
-        chunk = min(250, n_out)
-    # time as tau + t0 so that one integrator serves every chunk
-    t0 = ca.SX.sym("t0")
-    tau = ca.SX.sym("tau")
-    p = ca.SX(0, 1) if p is None else p
-    pv = np.zeros(0) if p_value is None else np.asarray(p_value, dtype=float).ravel()
-    ode_shift = ca.substitute(ode, t, tau + t0)
-    dae = dae_function(tau, x, ca.vertcat(t0, p), ode_shift, name=name)
-    fun = ca.integrator("sim", settings.method, dae, 0.0, np.arange(1, chunk + 1) * dt, opts)
-    n = len(tgrid)
-    states = np.empty((n, len(x0)))
-    states[0] = x0
-    xk = np.asarray(x0, dtype=float)
-    start = _time.perf_counter()
-    steps = fevals = 0
-    k = 0
-    ok, msg = True, ""
-    while k < n - 1:
-        m = min(chunk, n - 1 - k)
-        try:
-            out = fun(x0=xk, p=np.concatenate([[tgrid[k]], pv]))
-        except RuntimeError as exc:
-            ok, msg = False, f"integrator failed after t = {tgrid[k]:.4f} s: {str(exc).splitlines()[-1][:200]}"
-            break
-        xf = np.array(out["xf"]).T
-        if not np.all(np.isfinite(xf[:m])):
-            ok, msg = False, f"non-finite state after t = {tgrid[k]:.4f} s"
-            break
-        states[k + 1:k + 1 + m] = xf[:m]
-        st = fun.stats()
-        steps += int(st.get("nsteps", -1))
-        fevals += int(st.get("nfevals", -1))
-        xk = xf[m - 1]
-        k += m
-    wall = _time.perf_counter() - start
-    return IntegrationResult(time=tgrid[:k + 1], states=states[:k + 1],
-                             stats=StepStats(wall_time_s=wall, steps=steps, rhs_evaluations=fevals, success=ok,
-                                             message=msg))
+    sim = Simulator(x, t, ode, settings, float(tgrid[1] - tgrid[0]), len(tgrid) - 1, p=p, chunk=chunk, name=name)
+    return sim.run(x0, tgrid, p_value)

@@ -16,7 +16,7 @@ from scipy.signal import butter, filtfilt
 
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.numeric import softplus
-from biped_ocp.pipeline.integrate import IntegrationResult, integrate
+from biped_ocp.pipeline.integrate import IntegrationResult, Simulator
 from biped_ocp.results import Trajectory
 from biped_ocp.spec.problem import Pipeline
 
@@ -94,21 +94,28 @@ def stiff_robot(biped: BipedModel, reference, settings: Pipeline, x0: np.ndarray
     """
     nq, na = biped.nq, biped.na
     lay = Layout.of(q=nq, v=nq)
-    x = ca.SX.sym("x", lay.size)
-    t = ca.SX.sym("t")
-    q, v = x[lay["q"]], x[lay["v"]]
-    qd, dqd, _ = reference.casadi(t)
-    idx = list(biped.actuated_index)
-    kp = ca.DM(biped.vector(settings.stiff_pd.kp))
-    kd = ca.DM(biped.vector(settings.stiff_pd.kd))
-    tau = kp * (qd - q[idx]) + kd * (dqd - v[idx])
-    forces, tau_ext = biped.contact_expr(q, v)
-    gen = ca.DM(biped.selection) @ tau + tau_ext + biped.passive_expr(q)
-    a = biped.dynamics.forward_dynamics_expr(q, v, gen)
-    ode = ca.vertcat(v, a)
-    res = integrate(x, t, ode, x0, tgrid, settings.integrator, name="stiff_robot")
-    out = ca.Function("stiff_out", [x, t], [a, tau, _per_foot(biped, forces)])
-    a_n, tau_n, feet_n = (np.array(o).T for o in out.map(len(res.time))(res.states.T, res.time))
+    dt, n_out = float(tgrid[1] - tgrid[0]), len(tgrid) - 1
+    key = ("stiff", id(reference), reference.period_s, settings.integrator, dt, n_out)
+    if key not in biped._cache:
+        x = ca.SX.sym("x", lay.size)
+        t = ca.SX.sym("t")
+        q, v = x[lay["q"]], x[lay["v"]]
+        qd, dqd, _ = reference.casadi(t)
+        idx = list(biped.actuated_index)
+        kp, kd = ca.SX.sym("kp", na), ca.SX.sym("kd", na)  # gains are inputs: no recompilation
+        tau = kp * (qd - q[idx]) + kd * (dqd - v[idx])
+        forces, tau_ext = biped.contact_expr(q, v)
+        gen = ca.DM(biped.selection) @ tau + tau_ext + biped.passive_expr(q)
+        a = biped.dynamics.forward_dynamics_expr(q, v, gen)
+        ode = ca.vertcat(v, a)
+        gains = ca.vertcat(kp, kd)
+        sim = Simulator(x, t, ode, settings.integrator, dt, n_out, p=gains, name="stiff_robot")
+        out = ca.Function("stiff_out", [x, t, gains], [a, tau, _per_foot(biped, forces)])
+        biped._cache[key] = (sim, out, reference)  # keep the reference alive: its id is in the key
+    sim, out, _ = biped._cache[key]
+    gains_value = np.concatenate([biped.vector(settings.stiff_pd.kp), biped.vector(settings.stiff_pd.kd)])
+    res = sim.run(x0, tgrid, gains_value)
+    a_n, tau_n, feet_n = (np.array(o).T for o in out.map(len(res.time))(res.states.T, res.time, gains_value))
     q_n, v_n = res.states[:, lay["q"]], res.states[:, lay["v"]]
     signals = {"q": q_n, "v": v_n, "a": a_n, "tau_st": tau_n, **_grf_signals(biped, feet_n)}
     cols = {"q": biped.robot.coordinate_names, "v": biped.robot.coordinate_names, "a": biped.robot.coordinate_names,
@@ -190,6 +197,45 @@ def elastic_layout(biped: BipedModel) -> Layout:
     return Layout.of(q=biped.nq, v=biped.nq, theta=biped.na, dtheta=biped.na, current=n_l)
 
 
+_UNIT_FIELDS = (("motor", ("torque_constant", "back_emf_constant", "resistance", "rotor_inertia", "inductance",
+                            "viscous_damping")),
+                ("gearhead", ("ratio", "inertia", "viscous_damping", "efficiency")),
+                ("transmission", ("lever_ratio", "stiffness", "damping")))
+
+
+def symbolic_units(units) -> tuple[list, ca.SX, np.ndarray]:
+    """Copies of the actuation units whose numeric parameters are CasADi symbols.
+
+    The compiled step-3 right-hand side then takes motor, gearhead and spring parameters as
+    inputs, so every candidate unit of a sizing or batch run reuses one compiled library.
+
+    Returns
+    -------
+    sym_units : list of ActuationUnit
+        Same structure (SEA kind, pull direction), symbolic numbers.
+    p : casadi.SX
+        The parameter vector.
+    p_value : ndarray
+        Its numeric value for ``units``.
+    """
+    from dataclasses import replace
+
+    syms, vals, out = [], [], []
+    for i, unit in enumerate(units):
+        parts = {}
+        for part, fields in _UNIT_FIELDS:
+            obj = getattr(unit, part)
+            changes = {}
+            for f in fields:
+                sym = ca.SX.sym(f"{part}_{f}_{i}")
+                syms.append(sym)
+                vals.append(float(getattr(obj, f)))
+                changes[f] = sym
+            parts[part] = replace(obj, **changes)
+        out.append(replace(unit, **parts))
+    return out, ca.vertcat(*syms), np.array(vals)
+
+
 def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x0: np.ndarray,
                   tgrid: np.ndarray) -> tuple[Trajectory, IntegrationResult]:
     """Step 3: forward dynamics of the elastic robot driven by voltage-limited motor PD control.
@@ -208,55 +254,21 @@ def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x
     """
     lay = elastic_layout(biped)
     na = biped.na
-    x = ca.SX.sym("x", lay.size)
-    t = ca.SX.sym("t")
-    q, v, th, dth = x[lay["q"]], x[lay["v"]], x[lay["theta"]], x[lay["dtheta"]]
-    cur = x[lay["current"]]
-    idx = list(biped.actuated_index)
-    # theta_c, dtheta_c and tau_mc enter as sampled parameters of a linear interpolant, so the
-    # compiled right-hand side does not depend on the data (one compilation per problem)
-    grid = [list(np.asarray(computed.time, dtype=float))]
     signals = np.hstack([computed["theta_c"], computed["dtheta_c"], computed["tau_mc"]])
-    table = ca.interpolant("computed_signals", "linear", grid, 3 * na)
-    data = ca.SX.sym("data", signals.size)
-    sig = ca.SX.sym("signals", 3 * na)
-    th_c, dth_c, tau_mc = sig[:na], sig[na:2 * na], sig[2 * na:]
-    kp = ca.DM(biped.vector(settings.motor_pd.kp))
-    kd = ca.DM(biped.vector(settings.motor_pd.kd))
-    ff = 1.0 if settings.feedforward else 0.0
-    tau_cmd = ff * tau_mc + kp * (th_c - th) + kd * (dth_c - dth)
-    us = biped.supply_voltage
-    u_cmd, u, tau_m, current, w_m, dcur = [], [], [], [], [], []
-    li = 0
-    for i, unit in enumerate(biped.units):
-        uc = unit.voltage(tau_cmd[i], dth[i])
-        ui = smooth_clip(uc, us, settings.voltage_clip_smoothing_v)
-        wi = unit.motor_speed(dth[i])
-        if unit.motor.inductance > 0:
-            ii = cur[li]
-            dcur.append(unit.motor.current_rate(ui, ii, wi))
-            li += 1
-        else:
-            ii = unit.motor.torque_from_voltage(ui, wi) / unit.motor.torque_constant
-        u_cmd.append(uc)
-        u.append(ui)
-        current.append(ii)
-        w_m.append(wi)
-        tau_m.append(unit.reflected_torque(unit.motor.torque_constant * ii))
-    u_cmd, u, current, w_m, tau_m = (ca.vertcat(*s) for s in (u_cmd, u, current, w_m, tau_m))
-    tau_el = biped.spring_torque_expr(th, q[idx], dth, v[idx])
-    ddth = (tau_m - tau_el - ca.DM(biped.reflected_damping) * dth) / ca.DM(biped.reflected_inertia)
-    forces, tau_ext = biped.contact_expr(q, v)
-    gen = ca.DM(biped.selection) @ tau_el + tau_ext + biped.passive_expr(q)
-    a = biped.dynamics.forward_dynamics_expr(q, v, gen)
-    ode = ca.vertcat(v, a, dth, ddth, *dcur)
-    data_value = signals.ravel(order="C")
-    ode_t = ca.substitute(ode, sig, table(t, data))
-    res = integrate(x, t, ode_t, x0, tgrid, settings.integrator, p=data, p_value=data_value, name="elastic_robot")
-    sat = ca.fabs(u_cmd) > us
-    out = ca.Function("elastic_out", [x, sig], [a, ddth, tau_el, tau_m, u, u_cmd, current, w_m, sat,
-                                              _per_foot(biped, forces), th_c, dth_c, tau_mc])
-    vals = [np.array(o).T for o in out.map(len(res.time))(res.states.T, signals[:len(res.time)].T)]
+    dt, n_out = float(tgrid[1] - tgrid[0]), len(tgrid) - 1
+    structure = tuple((u.motor.inductance > 0, u.transmission.kind, u.transmission.pull_direction)
+                      for u in biped.units)
+    key = ("elastic", structure, settings.feedforward, settings.voltage_clip_smoothing_v, settings.integrator, dt,
+           n_out, len(computed.time), float(computed.time[0]), float(computed.time[-1]))
+    if key not in biped._cache:
+        biped._cache[key] = _elastic_functions(biped, computed.time, settings, dt, n_out)
+    sim, out = biped._cache[key]
+    _, _, p_units_value = symbolic_units(biped.units)
+    p_ctrl_value = np.concatenate([biped.vector(settings.motor_pd.kp), biped.vector(settings.motor_pd.kd),
+                                   [biped.supply_voltage]])
+    params_value = np.concatenate([p_ctrl_value, p_units_value])
+    res = sim.run(x0, tgrid, np.concatenate([params_value, signals.ravel(order="C")]))
+    vals = [np.array(o).T for o in out.map(len(res.time))(res.states.T, signals[:len(res.time)].T, params_value)]
     a_n, ddth_n, tau_el_n, tau_m_n, u_n, uc_n, i_n, w_n, sat_n, feet_n, thc_n, dthc_n, taumc_n = vals
     names = biped.robot.coordinate_names
     signals = {"q": res.states[:, lay["q"]], "v": res.states[:, lay["v"]], "a": a_n,
@@ -270,3 +282,59 @@ def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x
                                              "tau_mc_used")})
     cols.update({"grf_x": _feet(biped), "grf_z": _feet(biped)})
     return Trajectory(res.time, signals, cols), res
+
+
+def _elastic_functions(biped: BipedModel, times: np.ndarray, settings: Pipeline, dt: float, n_out: int):
+    """Build (once per structure) the step-3 simulator and its output function."""
+    lay = elastic_layout(biped)
+    na = biped.na
+    x = ca.SX.sym("x", lay.size)
+    t = ca.SX.sym("t")
+    q, v, th, dth = x[lay["q"]], x[lay["v"]], x[lay["theta"]], x[lay["dtheta"]]
+    cur = x[lay["current"]]
+    idx = list(biped.actuated_index)
+    # theta_c, dtheta_c and tau_mc enter as sampled parameters of a linear interpolant, so the
+    # compiled right-hand side does not depend on the data (one compilation per problem)
+    grid = [list(np.asarray(times, dtype=float))]
+    table = ca.interpolant("computed_signals", "linear", grid, 3 * na)
+    data = ca.SX.sym("data", len(times) * 3 * na)
+    sig = ca.SX.sym("signals", 3 * na)
+    th_c, dth_c, tau_mc = sig[:na], sig[na:2 * na], sig[2 * na:]
+    # gains, supply and unit parameters are inputs too: one compiled library serves every candidate
+    units, p_units, _ = symbolic_units(biped.units)
+    kp, kd, us = ca.SX.sym("kp", na), ca.SX.sym("kd", na), ca.SX.sym("supply")
+    ff = 1.0 if settings.feedforward else 0.0
+    tau_cmd = ff * tau_mc + kp * (th_c - th) + kd * (dth_c - dth)
+    u_cmd, u, tau_m, current, w_m, dcur = [], [], [], [], [], []
+    li = 0
+    for i, unit in enumerate(units):
+        uc = unit.voltage(tau_cmd[i], dth[i])
+        ui = smooth_clip(uc, us, settings.voltage_clip_smoothing_v)
+        wi = unit.motor_speed(dth[i])
+        if biped.units[i].motor.inductance > 0:
+            ii = cur[li]
+            dcur.append(unit.motor.current_rate(ui, ii, wi))
+            li += 1
+        else:
+            ii = unit.motor.torque_from_voltage(ui, wi) / unit.motor.torque_constant
+        u_cmd.append(uc)
+        u.append(ui)
+        current.append(ii)
+        w_m.append(wi)
+        tau_m.append(unit.reflected_torque(unit.motor.torque_constant * ii))
+    u_cmd, u, current, w_m, tau_m = (ca.vertcat(*s) for s in (u_cmd, u, current, w_m, tau_m))
+    tau_el = ca.vertcat(*[u.transmission.torque(th[i], q[idx[i]], dth[i], v[idx[i]]) for i, u in enumerate(units)])
+    i_star = ca.vertcat(*[u.reflected_inertia for u in units])
+    d_star = ca.vertcat(*[u.reflected_damping for u in units])
+    ddth = (tau_m - tau_el - d_star * dth) / i_star
+    forces, tau_ext = biped.contact_expr(q, v)
+    gen = ca.DM(biped.selection) @ tau_el + tau_ext + biped.passive_expr(q)
+    a = biped.dynamics.forward_dynamics_expr(q, v, gen)
+    ode = ca.vertcat(v, a, dth, ddth, *dcur)
+    ode_t = ca.substitute(ode, sig, table(t, data))
+    params = ca.vertcat(kp, kd, us, p_units)
+    sim = Simulator(x, t, ode_t, settings.integrator, dt, n_out, p=ca.vertcat(params, data), name="elastic_robot")
+    sat = ca.fabs(u_cmd) > us
+    out = ca.Function("elastic_out", [x, sig, params], [a, ddth, tau_el, tau_m, u, u_cmd, current, w_m, sat,
+                                                         _per_foot(biped, forces), th_c, dth_c, tau_mc])
+    return sim, out
