@@ -1327,18 +1327,21 @@ def _load_directory_cached(directory: str) -> Catalog:
 
 
 def load_catalog(directory: str | Path | None = None) -> Catalog:
-    """Load the shipped catalog (or a directory of the same layout); cached per directory.
+    """Load the shipped catalog, a directory of the same layout, or the shipped one plus a user file.
 
     Parameters
     ----------
     directory : path, optional
-        Directory holding the five catalog files (see ``CATALOG_FILES``);
-        default :func:`biped_ocp.paths.catalog_dir` (``$BIPED_OCP_CATALOG_DIR`` overrides).
+        ``None``: the shipped catalog (:func:`biped_ocp.paths.catalog_dir`,
+        ``$BIPED_OCP_CATALOG_DIR`` overrides). A directory: the five catalog files there (see
+        ``CATALOG_FILES``). A file (curated-form YAML or MGDB-format CSV): the shipped catalog with
+        the file's records added (what a problem's ``catalog:`` entry means). Cached per path and
+        file version.
 
     Returns
     -------
     Catalog
-        Merged MGDB + curated catalog.
+        Merged MGDB + curated (+ user) catalog.
 
     Raises
     ------
@@ -1346,7 +1349,15 @@ def load_catalog(directory: str | Path | None = None) -> Catalog:
         A missing file or column, an unusable value, a duplicate key.
     """
     path = Path(directory) if directory is not None else catalog_dir()
+    if path.is_file():
+        stat = path.stat()
+        return _load_with_user_file_cached(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
     return _load_directory_cached(str(path.resolve()))
+
+
+@lru_cache(maxsize=4)
+def _load_with_user_file_cached(path: str, mtime_ns: int, size: int) -> Catalog:
+    return load_catalog_files([path], include_default=True)
 
 
 def load_catalog_files(paths: Sequence[str | Path], *, include_default: bool = False, strict: bool = False) -> Catalog:

@@ -325,3 +325,11 @@ def test_cli_subprocess_check() -> None:
     golden = [line for line in GOLDEN.read_text().splitlines() if not line.startswith("#")]
     assert lines[:-1] == golden, proc.stdout
     assert lines[-1].startswith(f"{len(golden)} finding(s) in "), lines[-1]
+
+
+def test_load_catalog_with_a_user_file_adds_to_the_shipped_one(tmp_path: Path) -> None:
+    path = tmp_path / "mine.yaml"
+    path.write_text(USER_YAML.format(stall=1.2))
+    cat = load_catalog(path)
+    assert cat.motor("MY_MOTOR").order_number == "999001" and cat.motor("310007").key == "RE30_60W_24V_310007"
+    assert load_catalog(path) is cat  # cached per file version
