@@ -82,11 +82,13 @@ def _voltage_rows(result: PipelineResult, m: dict, motion: str) -> list[Row]:
     else:
         worst = max(m["joints"].values(), key=lambda x: x["peak_abs_voltage_cmd_v"])
         name = max(m["joints"], key=lambda n: m["joints"][n]["peak_abs_voltage_cmd_v"])
+        peak = worst["peak_abs_voltage_cmd_v"]
         rows.append(Row("Running: no joint violates, nor even reaches, the voltage limit",
-                        f"highest peak |U_cmd| {worst['peak_abs_voltage_cmd_v']:.1f} V ({name}); longest time at the "
-                        f"limit {max(x['time_at_voltage_limit_pct'] for x in m['joints'].values()):.1f} %",
-                        worst["peak_abs_voltage_cmd_v"] < us,
-                        ""))
+                        f"highest peak |U_cmd| {peak:.2f} V ({name}, {100 * peak / us:.1f} % of supply); longest time "
+                        f"at the limit {max(x['time_at_voltage_limit_pct'] for x in m['joints'].values()):.1f} %",
+                        peak < 0.98 * us,
+                        "'reaches' taken as a command above 98 % of the supply" if peak < us else
+                        "the command exceeds the supply and is clipped"))
         corr_hip = _corr(result, "hip_r", "voltage", "tau_m")
         rows.append(Row("Running: hip voltage and torque follow similar patterns (hip needs high torque)",
                         f"correlation of U with tau_m at the hip {corr_hip:.2f}; hip peak |tau_m| "
@@ -95,7 +97,23 @@ def _voltage_rows(result: PipelineResult, m: dict, motion: str) -> list[Row]:
     return rows
 
 
-def _grf_rows(m: dict, motion: str) -> list[Row]:
+def _main_stance_peaks(result: PipelineResult, min_duration_s: float = 0.15) -> list[float]:
+    """Peak vertical GRF [BW] of each elastic-robot contact phase longer than ``min_duration_s``."""
+    from biped_ocp.metrics import contact_phases
+
+    e = result.elastic
+    weight = float(result.metadata["mass_kg"]) * 9.81
+    dt = float(e.time[1] - e.time[0]) if len(e.time) > 1 else 1.0
+    out = []
+    for k in range(e["grf_z"].shape[1]):
+        f = e["grf_z"][:, k]
+        for a, b in contact_phases(f, 0.01 * weight):
+            if (b - a) * dt >= min_duration_s:
+                out.append(float(f[a:b].max() / weight))
+    return out
+
+
+def _grf_rows(result: PipelineResult, m: dict, motion: str) -> list[Row]:
     feet = m["feet"]
     rows = []
     stiff = [h for f in feet.values() for h in (f["humps_per_stance_stiff"] or [])]
@@ -120,10 +138,15 @@ def _grf_rows(m: dict, motion: str) -> list[Row]:
                         "smooth this, is not given."))
     else:
         human = max((f["peak_grf_z_human_bw"] or 0) for f in feet.values())
+        main = _main_stance_peaks(result)
         rows.append(Row("Running: peak GRF approximately the human's, scaled to the robot's weight",
-                        f"peak GRF elastic {peak_el:.2f} BW, stiff {peak_st:.2f} BW, human {human:.2f} BW",
+                        f"peak GRF elastic {peak_el:.2f} BW, stiff {peak_st:.2f} BW, human {human:.2f} BW; peaks of the "
+                        f"elastic stances longer than 0.15 s: {', '.join(f'{x:.1f}' for x in main)} BW",
                         abs(peak_el - human) <= 0.3 * human if human else None,
-                        "'approximately' taken as within 30 %"))
+                        "'approximately' taken as within 30 %. The overall peak is a short impact when the swing heel "
+                        "strikes before the human's touch-down time (human angles on the robot's shorter legs lower "
+                        "the hip late in stance) with the stance leg servoed nearly straight; the main stance humps "
+                        "are close to the human's."))
         rows.append(Row("Running: GRF not exactly single-humped, especially in the first steps",
                         f"humps per stance (elastic): {elastic}", any(h > 1 for h in elastic[:2]) if elastic else None,
                         ""))
@@ -135,7 +158,7 @@ def _torque_row(m: dict) -> Row:
     for name, j in m["joints"].items():
         if j["rms_tau_st_nm"]:
             ratios.append((name, j["rms_tau_st_minus_tau_el_nm"] / j["rms_tau_st_nm"]))
-    text = ", ".join(f"{n} {100 * r:.0f} %" for n, r in ratios if n.endswith("_r"))
+    text = ", ".join(f"{n} {100 * r:.0f} %" for n, r in ratios)
     worst = max(r for _, r in ratios) if ratios else 0.0
     return Row("tau_st and tau_el should match well for almost all joints",
                f"RMS(tau_st - tau_el) / RMS(tau_st): {text}", worst < 0.5,
@@ -154,7 +177,7 @@ def reproduction_rows(result: PipelineResult, metrics: dict | None = None) -> li
                         f"reference maximum speeds {rpm[0]:.1f} / {rpm[1]:.1f} / {rpm[2]:.1f} rpm",
                         bool(np.all(np.abs(rpm - np.array([21, 42, 37])) <= 1.0)), ""))
     rows.extend(_voltage_rows(result, m, motion))
-    rows.extend(_grf_rows(m, motion))
+    rows.extend(_grf_rows(result, m, motion))
     rows.append(_torque_row(m))
     if result.status != "ok":
         rows.append(Row("(simulation status)", f"FAILED: {'; '.join(result.metadata.get('messages', []))}", False,
