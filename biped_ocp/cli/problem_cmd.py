@@ -95,3 +95,41 @@ def run(file: FileArg, overrides: Overrides = None,
         animation: Annotated[Optional[bool], typer.Option(help="write the stick-figure GIF")] = None) -> None:
     """The main job: validate, build the model, run and verify the pipeline, write the report."""
     _pipeline(file, overrides, out, animation, True)
+
+
+@app.command()
+def size(file: FileArg, overrides: Overrides = None,
+         out: Annotated[Optional[Path], typer.Option(help="report folder (default reports/<file stem>/sizing)")] = None,
+         ) -> None:
+    """Screen every catalog motor x compatible gearhead x n_p against the motion's demands."""
+    from biped_ocp import api
+    from biped_ocp.pipeline.run import run_pipeline
+    from biped_ocp.sizing_job import run_sizing, write_sizing
+
+    loaded = api.load(file, overrides or [])
+    biped = api.model(loaded)
+    _echo(f"demands: step 1 of the pipeline on {loaded.problem.pipeline.duration_s:g} s of {loaded.problem.motion.kind}")
+    result = run_pipeline(loaded, biped)
+    if not result.success:
+        typer.echo(f"warning: the pipeline stopped early ({'; '.join(result.metadata['messages'])}); "
+                   "the demands cover the part simulated", err=True)
+    outcome = run_sizing(loaded, biped, result, progress=sys.stderr.isatty())
+    res = outcome.screen
+    _echo(f"screened {len(res)} candidates ({res.n_feasible} feasible); {sum(u.feasible for u in outcome.units)} of "
+          f"{len(outcome.units)} unit types feasible on every joint")
+    for u in outcome.units[:5]:
+        n_p = ", ".join(f"{k} {v:g}" for k, v in u.n_p.items())
+        _echo(f"  {'ok ' if u.feasible else 'NO '} {u.motor} + {u.gearhead}: {u.mass:.2f} kg, margin {u.margin:.2f} "
+              f"(binding {u.binding}), n_p {n_p}")
+    for c in outcome.confirmations:
+        _echo(f"  step-3 check {c['motor']} + {c['gearhead']}: {'confirmed' if c['confirmed'] else 'NOT confirmed'}"
+              f" (joints at the limit: {', '.join(c['saturating_joints']) or 'none'})")
+    pu = outcome.problem_unit
+    if pu:
+        for r in pu["joints"]:
+            _echo(f"  problem unit, {r['group']}: screen voltage utilization {r['screen_voltage_utilization']:.2f} "
+                  f"(binding {r['screen_binding']}), step 3 at the limit {r['step3_time_at_limit_pct']:.1f} % -> "
+                  f"{'agree' if r['agree'] else 'DISAGREE'}")
+    folder = out if out is not None else api.report_dir(loaded) / "sizing"
+    report = write_sizing(outcome, folder, title=f"{loaded.problem.name}: actuator sizing")
+    _echo(f"report: {report.html}")

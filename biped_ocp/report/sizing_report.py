@@ -76,6 +76,8 @@ def write_sizing_report(
     objective: Objective = "mass",
     title: str = "Actuator sizing",
     top_n: int = 40,
+    extra_html: str = "",
+    extra_json: dict | None = None,
 ) -> SizingReport:
     """Write the sizing report of a screen.
 
@@ -96,6 +98,10 @@ def write_sizing_report(
         Page title (e.g. the problem's description).
     top_n : int
         Rows shown in the HTML tables (the CSVs hold every row).
+    extra_html : str
+        HTML inserted after the summary paragraph (e.g. confirmation by simulation).
+    extra_json : dict, optional
+        Entries added to summary.json.
 
     Returns
     -------
@@ -107,7 +113,7 @@ def write_sizing_report(
         shutil.rmtree(partial)
     partial.mkdir(parents=True)
     try:
-        report = _write_all(result, partial, units, shortlist, objective, title, top_n)
+        report = _write_all(result, partial, units, shortlist, objective, title, top_n, extra_html, extra_json)
     except BaseException:
         shutil.rmtree(partial, ignore_errors=True)
         raise
@@ -139,6 +145,8 @@ def _write_all(
     objective: Objective,
     title: str,
     top_n: int,
+    extra_html: str = "",
+    extra_json: dict | None = None,
 ) -> SizingReport:
     order = np.concatenate([result.ranked(objective, joint) for joint in result.joints])
     name = "candidates.csv.gz" if len(result) > COMPRESS_ABOVE else "candidates.csv"
@@ -151,9 +159,10 @@ def _write_all(
     if units:
         figures.append(plot_margins(result, units, out / "margins.png"))
     summary = _summary(result, units, objective, len(shortlist))
+    summary.update(extra_json or {})
     summary_json = out / "summary.json"
     summary_json.write_text(json.dumps(summary, indent=2, default=str), encoding="utf-8")
-    page = _html_page(result, units, order, figures, summary, title, top_n)
+    page = _html_page(result, units, order, figures, summary, title, top_n, extra_html)
     html_path = out / "index.html"
     html_path.write_text(page, encoding="utf-8")
     return SizingReport(out, html_path, candidates_csv, units_csv, summary_json, tuple(figures))
@@ -400,6 +409,7 @@ def _html_page(
     summary: dict,
     title: str,
     top_n: int,
+    extra_html: str = "",
 ) -> str:
     opts = result.options
     csv_name = "candidates.csv.gz" if len(result) > COMPRESS_ABOVE else "candidates.csv"
@@ -414,6 +424,7 @@ def _html_page(
         "<p>Utilization = demand / limit; margin = 1 - the largest utilization; the binding limit is the check with "
         f"the largest utilization. Full tables: <a href='{csv_name}'>{csv_name}</a> (every candidate), "
         "<a href='units.csv'>units.csv</a>, <a href='summary.json'>summary.json</a>.</p>",
+        extra_html,
         f"<h2>Motor-gear units (same unit on every joint, best n_p per joint), top {min(top_n, len(units))}</h2>",
         _units_table(units, result.joints, top_n),
     ]

@@ -375,6 +375,39 @@ class Solver(Frozen):
     print_level: StrictInt = Field(default=0, ge=0, le=12)
 
 
+class Sizing(Frozen):
+    """Catalog screen settings (``biped-ocp size``).
+
+    Attributes
+    ----------
+    lever_ratios : list of float
+        n_p grid tried for every joint group [1].
+    objective : {"mass", "energy", "margin"}
+        Ranking of the candidates.
+    efficiency_model : {"driving", "both", "none"}
+        How gearhead efficiency enters the screen (see :class:`biped_ocp.sizing.SizingOptions`).
+    motor_families : list of str
+        Restrict the screen to these motor families (empty: all).
+    current_limit_a : float, optional
+        Peak current of the motor driver [A] (default: the catalog's stall current).
+    ambient_temperature_c : float
+        Ambient temperature of the thermal model [C].
+    shortlist : int
+        Units drawn in the report's figures.
+    confirm : int
+        Best units re-checked by the full step-3 simulation.
+    """
+
+    lever_ratios: list[PositiveFloat] = Field(default_factory=lambda: [float(n) for n in range(1, 11)], min_length=1)
+    objective: Literal["mass", "energy", "margin"] = "mass"
+    efficiency_model: Literal["driving", "both", "none"] = "driving"
+    motor_families: list[str] = Field(default_factory=list)
+    current_limit_a: PositiveFloat | None = None
+    ambient_temperature_c: Annotated[float, Strict(), AllowInfNan(False), Field(ge=-40, le=80)] = 25.0
+    shortlist: StrictInt = Field(default=3, ge=0, le=10)
+    confirm: StrictInt = Field(default=3, ge=0, le=10)
+
+
 class Report(Frozen):
     """Report settings.
 
@@ -401,7 +434,7 @@ class Problem(Frozen):
         Free text.
     robot : RobotDescription
         The robot (a path to a robot file is resolved by the loader).
-    motion, reference, actuators, contact, pipeline, solver, report
+    motion, reference, actuators, contact, pipeline, solver, sizing, report
         See the respective classes.
     """
 
@@ -414,4 +447,5 @@ class Problem(Frozen):
     contact: Contact = Contact()
     pipeline: Pipeline
     solver: Solver = Solver()
+    sizing: Sizing = Sizing()
     report: Report = Report()

@@ -1,0 +1,236 @@
+"""``biped-ocp size``: demands of a motion -> catalog screen -> confirmation by full simulation.
+
+Data flow: pipeline result (step 1: q_st, tau_st) -> :class:`biped_ocp.sizing.JointDemand` per joint
+group -> :func:`biped_ocp.sizing.screen` over every catalog motor x compatible gearhead x n_p ->
+ranking -> the best units re-simulated by steps 2-3 of the pipeline with that unit on every joint.
+The problem's own unit is also screened at its n_p, so the analytic verdict per joint can be set
+against the step-3 result (which joints reach the voltage limit).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from biped_ocp.catalog import Catalog, load_catalog
+from biped_ocp.model.actuator import ActuationUnit, ElasticTransmission
+from biped_ocp.model.biped import BipedModel
+from biped_ocp.model.units import gearhead_from_catalog, motor_from_catalog
+from biped_ocp.results import PipelineResult
+from biped_ocp.sizing import DerivativeFilter, JointDemand, SizingOptions, SizingResult, UnitSummary, screen, \
+    summarize_units
+from biped_ocp.spec.loader import LoadedProblem
+
+#: Share of the record at the voltage limit above which a step-3 joint counts as saturating [1].
+SATURATION_SHARE = 0.005
+
+
+def demands_from_pipeline(result: PipelineResult, biped: BipedModel, side: str = "r") -> list[JointDemand]:
+    """Joint demands (q_st, tau_st of step 1) of one leg, one per actuator group."""
+    s = result.stiff
+    out = []
+    for i, (name, group) in enumerate(zip(biped.actuated, biped.groups)):
+        if not name.endswith(f"_{side}"):
+            continue
+        k = biped.actuated_index[i]
+        unit = biped.units[i]
+        out.append(JointDemand(group, np.asarray(s.time), np.asarray(s["q"][:, k]), np.asarray(s["tau_st"][:, i]),
+                               stiffness=float(unit.transmission.stiffness), damping=float(unit.transmission.damping)))
+    return out
+
+
+def sizing_options(loaded: LoadedProblem, paper_model: bool = False) -> SizingOptions:
+    """Screen settings from the problem (derivative filter as the pipeline's)."""
+    p = loaded.problem
+    flt = DerivativeFilter(method="butterworth", cutoff_hz=p.pipeline.derivative_filter.cutoff_hz)
+    common = dict(supply_voltage=p.actuators.supply_voltage_v, current_limit=p.sizing.current_limit_a,
+                  ambient_temperature=p.sizing.ambient_temperature_c, derivative_filter=flt)
+    if paper_model:
+        return SizingOptions.paper(**common)
+    return SizingOptions(efficiency_model=p.sizing.efficiency_model, **common)
+
+
+def with_unit(biped: BipedModel, catalog: Catalog, motor: str, gearhead: str, n_p: dict[str, float]) -> BipedModel:
+    """The biped with one catalog motor-gear unit on every joint, n_p per group, springs kept."""
+    m = motor_from_catalog(catalog.motor(motor))
+    g = gearhead_from_catalog(catalog.gearhead(gearhead))
+    units = []
+    for group, old in zip(biped.groups, biped.units):
+        tr = old.transmission
+        units.append(ActuationUnit(m, g, ElasticTransmission(lever_ratio=float(n_p[group]), stiffness=tr.stiffness,
+                                                             damping=tr.damping, kind=tr.kind,
+                                                             pull_direction=tr.pull_direction)))
+    return dataclasses.replace(biped, units=tuple(units))
+
+
+def _step3_summary(result: PipelineResult, biped: BipedModel) -> dict[str, Any]:
+    e = result.elastic
+    idx = biped.actuated_index
+    err = np.degrees(np.sqrt(np.mean((e["q"][:, idx] - result.reference["q_d"]) ** 2, axis=0)))
+    share = e["saturated"].mean(axis=0)
+    return {
+        "status": result.status,
+        "messages": result.metadata.get("messages", []),
+        "time_at_voltage_limit_pct": dict(zip(biped.actuated, (100 * share).tolist())),
+        "peak_abs_voltage_cmd_v": dict(zip(biped.actuated, np.abs(e["voltage_cmd"]).max(axis=0).tolist())),
+        "peak_abs_current_a": dict(zip(biped.actuated, np.abs(e["current"]).max(axis=0).tolist())),
+        "rms_tracking_error_deg": dict(zip(biped.actuated, err.tolist())),
+        "saturating_joints": [n for n, x in zip(biped.actuated, share) if x > SATURATION_SHARE],
+    }
+
+
+def confirm_units(loaded: LoadedProblem, biped: BipedModel, catalog: Catalog, units: list[UnitSummary],
+                  count: int) -> list[dict[str, Any]]:
+    """Re-simulate steps 2-3 with each of the first ``count`` feasible units on every joint."""
+    from biped_ocp.pipeline.run import run_pipeline
+
+    out = []
+    for unit in [u for u in units if u.feasible][:count]:
+        candidate = with_unit(biped, catalog, unit.motor, unit.gearhead, dict(unit.n_p))
+        res = run_pipeline(loaded, candidate)
+        summary = _step3_summary(res, candidate)
+        summary.update({"motor": unit.motor, "gearhead": unit.gearhead, "n_p": dict(unit.n_p),
+                        "screen_margin": unit.margin, "screen_binding": unit.binding,
+                        "confirmed": res.status == "ok" and not summary["saturating_joints"]})
+        out.append(summary)
+    return out
+
+
+def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
+                       catalog: Catalog) -> dict[str, Any]:
+    """Screen the problem's own unit at its n_p and set the verdict per joint against step 3.
+
+    Explicit (Table I) parameters are screened as the catalog's reference drive with the paper's
+    model (no efficiency or friction), catalog keys as themselves with the problem's model.
+    """
+    acts = loaded.problem.actuators.joints
+    keyed = all(isinstance(a.motor, str) and isinstance(a.gearhead, str) for a in acts.values())
+    if keyed:
+        motor = catalog.motor(next(iter(acts.values())).motor)
+        gear = catalog.gearhead(next(iter(acts.values())).gearhead)
+        options = sizing_options(loaded)
+    else:
+        ref = catalog.reference_drive
+        if ref is None:
+            return {}
+        motor, gear = ref
+        options = sizing_options(loaded, paper_model=True)
+    demands = demands_from_pipeline(result, biped)
+    n_p = {g: acts[g].lever_ratio for g in acts}
+    res = screen(demands, catalog.subset([motor]), {g: [n_p[g]] for g in n_p}, options)
+    step3 = _step3_summary(result, biped)
+    rows = []
+    for d in demands:
+        row = res.candidate(res.find(d.name, motor.key, gear.key, n_p[d.name]))
+        joint = f"{d.name}_r"
+        sat = step3["time_at_voltage_limit_pct"][joint]
+        screen_says = row["util_supply_voltage"] > 1.0
+        rows.append({"group": d.name, "n_p": n_p[d.name], "screen_peak_voltage_v": row["peak_voltage"],
+                     "screen_voltage_utilization": row["util_supply_voltage"], "screen_binding": row["binding"],
+                     "screen_margin": row["margin"], "screen_feasible": row["feasible"],
+                     "step3_time_at_limit_pct": sat,
+                     "step3_peak_voltage_cmd_v": step3["peak_abs_voltage_cmd_v"][joint],
+                     "agree": bool(screen_says == (sat > 100 * SATURATION_SHARE))})
+    return {"motor": motor.key, "gearhead": gear.key, "model": "catalog keys" if keyed else
+            "Table I parameters screened as the catalog reference drive with the paper's model", "joints": rows}
+
+
+@dataclass(frozen=True)
+class SizingOutcome:
+    """Result of ``biped-ocp size``.
+
+    Attributes
+    ----------
+    screen : SizingResult
+        Every candidate.
+    units : list of UnitSummary
+        Ranked unit types (one unit on all joints).
+    confirmations : list of dict
+        Step-3 re-simulations of the best units.
+    problem_unit : dict
+        Screen vs step-3 verdict for the problem's own unit.
+    demands : list of JointDemand
+    """
+
+    screen: SizingResult
+    units: list
+    confirmations: list
+    problem_unit: dict
+    demands: list
+
+
+def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult, progress: bool = False) -> SizingOutcome:
+    """Screen the catalog against the demands of ``result`` and confirm the best units."""
+    p = loaded.problem
+    catalog = load_catalog(loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
+    scope = catalog
+    if p.sizing.motor_families:
+        chosen = [m for fam in p.sizing.motor_families for m in catalog.filter_motors(family=fam)]
+        if not chosen:
+            from biped_ocp.errors import UserError
+
+            families = sorted({m.family for m in catalog.motors})
+            raise UserError(f"sizing.motor_families {p.sizing.motor_families}: no motor of these families in the "
+                            f"catalog; allowed: {', '.join(families)}")
+        scope = catalog.subset(chosen)
+    demands = demands_from_pipeline(result, biped)
+    res = screen(demands, scope, p.sizing.lever_ratios, sizing_options(loaded), progress=progress)
+    units = summarize_units(res, p.sizing.objective)
+    confirmations = confirm_units(loaded, biped, catalog, units, p.sizing.confirm)
+    check = problem_unit_check(loaded, biped, result, catalog)
+    return SizingOutcome(screen=res, units=units, confirmations=confirmations, problem_unit=check, demands=demands)
+
+
+def sizing_html(outcome: SizingOutcome) -> str:
+    """HTML sections: the problem's own unit (screen vs step 3) and the step-3 confirmations."""
+    import html
+
+    parts = []
+    pu = outcome.problem_unit
+    if pu:
+        parts.append(f"<h2>The problem's unit: analytic screen vs. step-3 simulation</h2><p>{html.escape(pu['motor'])} + "
+                     f"{html.escape(pu['gearhead'])} ({html.escape(pu['model'])}). A joint saturates in step 3 when it "
+                     f"is at the voltage limit more than {100 * SATURATION_SHARE:.1f} % of the time.</p>")
+        parts.append("<table><tr><th>joint</th><th>n_p</th><th>screen peak U [V]</th><th>voltage utilization</th>"
+                     "<th>binding limit</th><th>margin</th><th>step 3 peak U_cmd [V]</th><th>step 3 time at limit [%]</th>"
+                     "<th>verdicts agree</th></tr>")
+        for r in pu["joints"]:
+            parts.append(f"<tr><td>{r['group']}</td><td>{r['n_p']:g}</td><td>{r['screen_peak_voltage_v']:.1f}</td>"
+                         f"<td>{r['screen_voltage_utilization']:.2f}</td><td>{html.escape(r['screen_binding'])}</td>"
+                         f"<td>{r['screen_margin']:.2f}</td><td>{r['step3_peak_voltage_cmd_v']:.1f}</td>"
+                         f"<td>{r['step3_time_at_limit_pct']:.1f}</td><td>{'yes' if r['agree'] else 'NO'}</td></tr>")
+        parts.append("</table>")
+    if outcome.confirmations:
+        parts.append("<h2>Best units confirmed by the full step-3 simulation</h2><table><tr><th>motor</th>"
+                     "<th>gearhead</th><th>n_p</th><th>screen margin</th><th>screen binding</th><th>status</th>"
+                     "<th>joints at the limit</th><th>max RMS tracking error [deg]</th><th>confirmed</th></tr>")
+        for c in outcome.confirmations:
+            n_p = ", ".join(f"{k} {v:g}" for k, v in c["n_p"].items())
+            parts.append(f"<tr><td>{html.escape(c['motor'])}</td><td>{html.escape(c['gearhead'])}</td><td>{n_p}</td>"
+                         f"<td>{c['screen_margin']:.2f}</td><td>{html.escape(c['screen_binding'])}</td>"
+                         f"<td>{c['status']}</td><td>{', '.join(c['saturating_joints']) or 'none'}</td>"
+                         f"<td>{max(c['rms_tracking_error_deg'].values()):.1f}</td>"
+                         f"<td>{'yes' if c['confirmed'] else 'NO'}</td></tr>")
+        parts.append("</table>")
+    return "\n".join(parts)
+
+
+def write_sizing(outcome: SizingOutcome, out_dir, title: str) -> Any:
+    """Write reports/<problem>/sizing/ (tables, figures, confirmations)."""
+    from biped_ocp.report.sizing_report import write_sizing_report
+    from biped_ocp.sizing import unit_signals
+
+    catalog_units = outcome.units
+    shortlist = []
+    catalog = load_catalog()
+    for unit in catalog_units[:3]:
+        try:
+            shortlist.append(unit_signals(unit, outcome.demands, catalog, outcome.screen.options))
+        except KeyError:
+            break
+    extra = {"problem_unit": outcome.problem_unit, "confirmations": outcome.confirmations}
+    return write_sizing_report(outcome.screen, out_dir, catalog_units, shortlist, title=title,
+                               extra_html=sizing_html(outcome), extra_json=extra)
