@@ -26,6 +26,8 @@ from biped_ocp.spec.loader import LoadedProblem
 
 #: Share of the record at the voltage limit above which a step-3 joint counts as saturating [1].
 SATURATION_SHARE = 0.005
+#: Verdicts: "agree"; "borderline" when screen utilization and step-3 peak command are both within
+#: 5 % of the supply (closer than the two models agree with each other); else "disagree".
 
 
 def demands_from_pipeline(result: PipelineResult, biped: BipedModel, side: str = "r") -> list[JointDemand]:
@@ -127,13 +129,19 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
         row = res.candidate(res.find(d.name, motor.key, gear.key, n_p[d.name]))
         joint = f"{d.name}_r"
         sat = step3["time_at_voltage_limit_pct"][joint]
-        screen_says = row["util_supply_voltage"] > 1.0
+        util = row["util_supply_voltage"]
+        step3_ratio = step3["peak_abs_voltage_cmd_v"][joint] / options.supply_voltage
+        screen_says = util > 1.0
+        agree = bool(screen_says == (sat > 100 * SATURATION_SHARE))
+        # both within 5 % of the limit: the two models differ by less than their own accuracy
+        verdict = "agree" if agree else ("borderline" if abs(util - 1) < 0.05 and abs(step3_ratio - 1) < 0.05
+                                         else "disagree")
         rows.append({"group": d.name, "n_p": n_p[d.name], "screen_peak_voltage_v": row["peak_voltage"],
                      "screen_voltage_utilization": row["util_supply_voltage"], "screen_binding": row["binding"],
                      "screen_margin": row["margin"], "screen_feasible": row["feasible"],
                      "step3_time_at_limit_pct": sat,
                      "step3_peak_voltage_cmd_v": step3["peak_abs_voltage_cmd_v"][joint],
-                     "agree": bool(screen_says == (sat > 100 * SATURATION_SHARE))})
+                     "agree": agree, "verdict": verdict})
     return {"motor": motor.key, "gearhead": gear.key, "model": "catalog keys" if keyed else
             "Table I parameters screened as the catalog reference drive with the paper's model", "joints": rows}
 
@@ -196,12 +204,12 @@ def sizing_html(outcome: SizingOutcome) -> str:
                      f"is at the voltage limit more than {100 * SATURATION_SHARE:.1f} % of the time.</p>")
         parts.append("<table><tr><th>joint</th><th>n_p</th><th>screen peak U [V]</th><th>voltage utilization</th>"
                      "<th>binding limit</th><th>margin</th><th>step 3 peak U_cmd [V]</th><th>step 3 time at limit [%]</th>"
-                     "<th>verdicts agree</th></tr>")
+                     "<th>verdicts</th></tr>")
         for r in pu["joints"]:
             parts.append(f"<tr><td>{r['group']}</td><td>{r['n_p']:g}</td><td>{r['screen_peak_voltage_v']:.1f}</td>"
                          f"<td>{r['screen_voltage_utilization']:.2f}</td><td>{html.escape(r['screen_binding'])}</td>"
                          f"<td>{r['screen_margin']:.2f}</td><td>{r['step3_peak_voltage_cmd_v']:.1f}</td>"
-                         f"<td>{r['step3_time_at_limit_pct']:.1f}</td><td>{'yes' if r['agree'] else 'NO'}</td></tr>")
+                         f"<td>{r['step3_time_at_limit_pct']:.1f}</td><td>{r['verdict']}</td></tr>")
         parts.append("</table>")
     if outcome.confirmations:
         parts.append("<h2>Best units confirmed by the full step-3 simulation</h2><table><tr><th>motor</th>"

@@ -128,8 +128,9 @@ def size(file: FileArg, overrides: Overrides = None,
     if pu:
         for r in pu["joints"]:
             _echo(f"  problem unit, {r['group']}: screen voltage utilization {r['screen_voltage_utilization']:.2f} "
-                  f"(binding {r['screen_binding']}), step 3 at the limit {r['step3_time_at_limit_pct']:.1f} % -> "
-                  f"{'agree' if r['agree'] else 'DISAGREE'}")
+                  f"(binding {r['screen_binding']}), step 3 peak U_cmd {r['step3_peak_voltage_cmd_v']:.2f} V, at the "
+                  f"limit {r['step3_time_at_limit_pct']:.1f} % -> "
+                  f"{r['verdict']}")
     folder = out if out is not None else api.report_dir(loaded) / "sizing"
     report = write_sizing(outcome, folder, title=f"{loaded.problem.name}: actuator sizing")
     _echo(f"report: {report.html}")

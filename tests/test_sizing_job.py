@@ -1,0 +1,58 @@
+"""``biped-ocp size`` end to end: the paper's unit, screened analytically, gets the same per-joint
+voltage verdict as the step-3 simulation (issue 4, item 3); the best units are confirmed by step 3."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from biped_ocp.cli.main import main
+from biped_ocp.model.biped import build_biped
+from biped_ocp.pipeline.run import run_pipeline
+from biped_ocp.sizing_job import run_sizing
+from biped_ocp.spec.loader import load_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+FAST = ["sizing.motor_families=[RE]", "sizing.confirm=1", "sizing.lever_ratios=[1, 2, 3, 4, 6, 8]"]
+
+
+@pytest.mark.parametrize("name,allowed", [("biobiped1_hopping", {"agree"}),
+                                          ("biobiped1_running", {"agree", "borderline"})])
+def test_paper_unit_screen_agrees_with_step3(name, allowed):
+    loaded = load_problem(ROOT / "problems" / f"{name}.yaml", FAST)
+    biped = build_biped(loaded)
+    result = run_pipeline(loaded, biped)
+    assert result.status == "ok"
+    outcome = run_sizing(loaded, biped, result)
+    rows = outcome.problem_unit["joints"]
+    assert [r["group"] for r in rows] == ["hip", "knee", "ankle"]
+    for r in rows:
+        assert r["verdict"] in allowed, r
+        assert r["screen_binding"], r  # the binding limit is named
+    if name == "biobiped1_hopping":  # Sec. V-A: only the knee exceeds the supply
+        assert [r["screen_voltage_utilization"] > 1 for r in rows] == [False, True, False], rows
+    assert outcome.confirmations, "no feasible RE unit was confirmed"
+    best = outcome.confirmations[0]
+    assert best["status"] == "ok"
+    assert best["confirmed"] == (not best["saturating_joints"])
+
+
+def test_size_cli_writes_report(tmp_path):
+    out = tmp_path / "sizing"
+    with pytest.raises(SystemExit) as exc:
+        main(["size", str(ROOT / "problems" / "biobiped1_hopping.yaml"), *FAST, "pipeline.duration_s=0.64",
+              "--out", str(out)])
+    assert exc.value.code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["problem_unit"]["joints"] and "confirmations" in summary
+    page = (out / "index.html").read_text()
+    assert "analytic screen vs. step-3 simulation" in page and (out / "margins.png").exists()
+
+
+def test_unknown_family_is_a_user_error():
+    with pytest.raises(SystemExit) as exc:
+        main(["size", str(ROOT / "problems" / "biobiped1_hopping.yaml"), "sizing.motor_families=[XYZ]",
+              "pipeline.duration_s=0.32"])
+    assert exc.value.code == 2
