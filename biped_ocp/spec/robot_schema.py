@@ -16,6 +16,13 @@ from biped_ocp.spec.base import FiniteFloat, Frozen, PositiveFloat, Vec3
 JointType = Literal["revolute", "prismatic"]
 
 
+def _nonzero_axis(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Reject a zero axis vector."""
+    if math.hypot(*v) < 1e-9:
+        raise ValueError("axis must be a non-zero vector")
+    return v
+
+
 class Cylinder(Frozen):
     """Solid cylinder of uniform density.
 
@@ -37,12 +44,7 @@ class Cylinder(Frozen):
     axis: Vec3 = (0.0, 0.0, 1.0)
     center_m: Vec3 = (0.0, 0.0, 0.0)
 
-    @field_validator("axis")
-    @classmethod
-    def _axis_nonzero(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
-        if math.hypot(*v) < 1e-9:
-            raise ValueError("axis must be a non-zero vector")
-        return v
+    _axis_nonzero = field_validator("axis")(_nonzero_axis)
 
 
 class Box(Frozen):
@@ -113,12 +115,7 @@ class Joint(Frozen):
     range_m: tuple[FiniteFloat, FiniteFloat] | None = None
     group: str | None = None
 
-    @field_validator("axis")
-    @classmethod
-    def _axis_nonzero(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
-        if math.hypot(*v) < 1e-9:
-            raise ValueError("axis must be a non-zero vector")
-        return v
+    _axis_nonzero = field_validator("axis")(_nonzero_axis)
 
     @model_validator(mode="after")
     def _range_fits_type(self) -> "Joint":
