@@ -2,8 +2,8 @@
 
 - fast: the baseline's Python + Pinocchio right-hand sides of steps 1 and 3 (``pin.aba``, Pinocchio
   frame kinematics, the project's numeric contact and actuator methods) equal the right-hand sides the
-  project actually integrates (the CasADi expressions handed to ``integrate`` by
-  ``steps.stiff_robot`` / ``steps.elastic_robot``) at random seeded states with feet in the ground and
+  project actually integrates (the CasADi expressions and parameter values handed to the
+  ``Simulator`` by ``steps.stiff_robot`` / ``steps.elastic_robot``) at random seeded states with feet in the ground and
   saturated and unsaturated voltages, to 1e-9 relative;
 - slow: the two full pipelines on 0.32 s of hopping (one cycle) give the same voltages, GRF and base
   height within tolerances justified below.
@@ -27,6 +27,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from baseline_scipy import PinocchioBiped, run_baseline, smooth_clip_np  # noqa: E402
 
 import biped_ocp.pipeline.steps as steps  # noqa: E402
+from biped_ocp.model.biped import build_biped  # noqa: E402
 from biped_ocp.pipeline.run import build_reference, initial_state, output_grid  # noqa: E402
 from biped_ocp.results import Trajectory  # noqa: E402
 
@@ -34,18 +35,25 @@ RTOL = 1e-9
 
 
 class _Captured(Exception):
-    """Raised by the patched integrator once it has the right-hand side."""
+    """Raised by the stand-in simulator once it has the right-hand side and its parameter values."""
 
 
 def _capture_ode(monkeypatch, call):
-    """The (x, t, ode, p, p_value) a pipeline step hands to ``integrate``, without integrating."""
+    """The (x, t, ode, p, p_value) a pipeline step hands to its ``Simulator``, without integrating.
+
+    Call it with a freshly built model: the step caches the (stand-in) simulator in ``biped._cache``.
+    """
     seen = {}
 
-    def fake_integrate(x, t, ode, x0, tgrid, settings, p=None, p_value=None, **kw):
-        seen.update(x=x, t=t, ode=ode, p=p, p_value=p_value)
-        raise _Captured
+    class CapturingSimulator:
+        def __init__(self, x, t, ode, settings, dt, n_out, p=None, **kw):
+            seen.update(x=x, t=t, ode=ode, p=ca.SX(0, 1) if p is None else p)
 
-    monkeypatch.setattr(steps, "integrate", fake_integrate)
+        def run(self, x0, tgrid, p_value=None):
+            seen["p_value"] = np.zeros(0) if p_value is None else np.asarray(p_value, dtype=float).ravel()
+            raise _Captured
+
+    monkeypatch.setattr(steps, "Simulator", CapturingSimulator)
     with pytest.raises(_Captured):
         call()
     return seen
@@ -74,7 +82,7 @@ def _assert_close(name, base, proj):
 @pytest.mark.parametrize("motion", ["hopping", "running"])
 def test_baseline_rhs_equals_project_rhs(motion, request, monkeypatch):
     loaded = request.getfixturevalue(f"{motion}_loaded")
-    biped = request.getfixturevalue(f"{motion}_biped")
+    biped = build_biped(loaded)  # own instance: the stand-in simulator lands in its cache
     monkeypatch.setenv("BIPED_OCP_NO_COMPILE", "1")  # the SX function itself; nothing to compile
     settings = loaded.problem.pipeline
     reference = build_reference(loaded, biped)
@@ -85,13 +93,13 @@ def test_baseline_rhs_equals_project_rhs(motion, request, monkeypatch):
 
     # step 1: stiff robot, (q, v) -> (v, a)
     got = _capture_ode(monkeypatch, lambda: steps.stiff_robot(biped, reference, settings, x0, tgrid))
-    f1 = ca.Function("f1", [got["t"], got["x"]], [got["ode"]])
+    f1 = ca.Function("f1", [got["t"], got["x"], got["p"]], [got["ode"]])
     n_contact_checked = 0
     for depth in (1e-3, 3e-3, -0.02):  # in the ground, deeper, in the air
         q, v = _ground_state(biped, reference, rng, depth)
         t = float(rng.uniform(0.0, 0.3))
         x = np.concatenate([q, v])
-        _assert_close(f"step-1 rhs, depth {depth}", rhs.stiff_rhs(t, x), f1(t, x))
+        _assert_close(f"step-1 rhs, depth {depth}", rhs.stiff_rhs(t, x), f1(t, x, got["p_value"]))
         # the contact forces themselves, against the project's CasADi contact function
         forces, tau_ext = rhs.contact(q, v)
         f_ca, tau_ca = biped.contact_forces(q, v)
