@@ -29,7 +29,7 @@ baseline to compare at matched achieved accuracy instead.
 
 Usage::
 
-    python benchmarks/bench_pipeline.py [--motion hopping|running|both] [--repeats 5]
+    python -m benchmarks.bench_pipeline [--motion hopping|running|both] [--repeats 5]
         [--baseline-repeats 3] [--duration 1.5] [--baseline-method BDF|Radau]
         [--baseline-rtol R] [--baseline-atol A] [--no-reference-variant] [--no-tight] [--compare-methods]
 """
@@ -49,14 +49,13 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-sys.path.insert(0, str(HERE))
 
 import casadi  # noqa: E402
 import numpy as np  # noqa: E402
 import pinocchio  # noqa: E402
 import scipy  # noqa: E402
 
-from baseline_scipy import DEFAULT_METHOD, run_baseline  # noqa: E402
+from benchmarks.baseline_scipy import DEFAULT_METHOD, run_baseline  # noqa: E402
 from biped_ocp.model.biped import build_biped  # noqa: E402
 from biped_ocp.pipeline.run import run_pipeline  # noqa: E402
 from biped_ocp.spec.loader import load_problem  # noqa: E402

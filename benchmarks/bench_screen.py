@@ -11,7 +11,7 @@ per second, the CPU time of the process (all threads; the screen runs one thread
 load average (other processes on the machine inflate the wall time), and peak memory (resident set size from getrusage, and the traced Python/NumPy
 allocation peak of one extra run under tracemalloc).
 
-Run: ``/work/venv/bin/python benchmarks/bench_screen.py [--runs 5]``
+Run: ``python -m benchmarks.bench_screen [--runs 5]``
 """
 
 from __future__ import annotations

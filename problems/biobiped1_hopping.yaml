@@ -64,4 +64,4 @@ pipeline:
     kd: {hip: 5.0, knee: 5.0, ankle: 5.0}
   feedforward: true
   derivative_filter: {cutoff_hz: 10.0}
-  integrator: {method: cvodes, rtol: 1.0e-4, atol: 1.0e-6, output_step_s: 0.001}
+  integrator: {method: cvodes, rtol: 1.0e-5, atol: 1.0e-7, output_step_s: 0.001}

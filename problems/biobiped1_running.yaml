@@ -85,4 +85,4 @@ pipeline:
     kd: {hip: 2.0, knee: 2.0, ankle: 2.0}
   feedforward: true
   derivative_filter: {cutoff_hz: 20.0}
-  integrator: {method: cvodes, rtol: 1.0e-4, atol: 1.0e-6, output_step_s: 0.001}
+  integrator: {method: cvodes, rtol: 1.0e-5, atol: 1.0e-7, output_step_s: 0.001}

@@ -13,7 +13,6 @@ No timings are asserted (SPEC section 4: benchmarks print figures, tests do not 
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import casadi as ca
@@ -22,9 +21,8 @@ import pinocchio as pin
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from baseline_scipy import PinocchioBiped, run_baseline, smooth_clip_np  # noqa: E402
+from benchmarks.baseline_scipy import PinocchioBiped, run_baseline, smooth_clip_np  # noqa: E402
 
 import biped_ocp.pipeline.steps as steps  # noqa: E402
 from biped_ocp.model.biped import build_biped  # noqa: E402

@@ -66,7 +66,9 @@ class Simulator:
                  p: ca.SX | None = None, chunk: int = 250, name: str = "dae"):
         from biped_ocp.pipeline.compiled import dae_function
 
-        opts = {"abstol": settings.atol, "reltol": settings.rtol, "max_num_steps": 100000,
+        # csparse: the default "qr" linear solver returns NaN on near-singular pivots (entries ~1e-160
+        # from the contact softplus tails when a foot is in the air)
+        opts = {"abstol": settings.atol, "reltol": settings.rtol, "max_num_steps": 100000, "linear_solver": "csparse",
                 "show_eval_warnings": False, "print_stats": False}
         # largest divisor of the output count not above ``chunk``: no integration past the end
         chunk = max(d for d in range(1, min(chunk, n_out) + 1) if n_out % d == 0)

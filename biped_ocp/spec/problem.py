@@ -315,8 +315,8 @@ class Integrator(Frozen):
     """
 
     method: Literal["cvodes", "idas"] = "cvodes"
-    rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-4
-    atol: Annotated[float, Field(gt=0, lt=1)] = 1e-6
+    rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-5
+    atol: Annotated[float, Field(gt=0, lt=1)] = 1e-7
     output_step_s: PositiveFloat = 1e-3
 
 
