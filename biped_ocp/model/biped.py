@@ -248,6 +248,17 @@ class BipedModel:
         return "\n".join(lines)
 
 
+#: Compiled simulators shared by every model of the same structure (robot, base, contact, springs);
+#: actuator, gain and supply values are inputs of the compiled code, so they do not split it.
+_SHARED_CACHES: dict[str, dict] = {}
+
+
+def _structure_key(loaded: LoadedProblem) -> str:
+    p = loaded.problem
+    return "|".join([p.robot.model_dump_json(), ",".join(p.motion.base_axes), p.contact.model_dump_json(),
+                     "[" + ",".join(s.model_dump_json() for s in p.actuators.biarticular) + "]"])
+
+
 def build_biped(loaded: LoadedProblem) -> BipedModel:
     """Build the biped model of a validated problem."""
     p = loaded.problem
@@ -275,4 +286,4 @@ def build_biped(loaded: LoadedProblem) -> BipedModel:
                                              stiffness=s.stiffness_n_per_m, one_sided=s.one_sided))
     return BipedModel(robot=robot, dynamics=CasadiDynamics(robot.model), actuated=actuated, groups=groups,
                       units=units, contact=contact, supply_voltage=p.actuators.supply_voltage_v,
-                      biarticular=tuple(springs))
+                      biarticular=tuple(springs), _cache=_SHARED_CACHES.setdefault(_structure_key(loaded), {}))

@@ -70,6 +70,13 @@ def _grf_signals(biped: BipedModel, feet_forces: np.ndarray) -> dict[str, np.nda
 # ---------------------------------------------------------------------------------------- step 1
 
 
+def reference_key(reference) -> tuple:
+    """Hashable content of a reference motion (equal references share compiled simulators)."""
+    arrays = ("mean", "harmonics", "cos_coeffs", "sin_coeffs", "joint_ranges")
+    return (reference.period_s, reference.soft_limit_width,
+            *(np.ascontiguousarray(getattr(reference, a)).tobytes() for a in arrays))
+
+
 def stiff_robot(biped: BipedModel, reference, settings: Pipeline, x0: np.ndarray, tgrid: np.ndarray) -> \
         tuple[Trajectory, IntegrationResult]:
     """Step 1: forward dynamics of the rigid robot under PD joint control.
@@ -95,7 +102,7 @@ def stiff_robot(biped: BipedModel, reference, settings: Pipeline, x0: np.ndarray
     nq, na = biped.nq, biped.na
     lay = Layout.of(q=nq, v=nq)
     dt, n_out = float(tgrid[1] - tgrid[0]), len(tgrid) - 1
-    key = ("stiff", id(reference), reference.period_s, settings.integrator, dt, n_out)
+    key = ("stiff", reference_key(reference), settings.integrator, dt, n_out)
     if key not in biped._cache:
         x = ca.SX.sym("x", lay.size)
         t = ca.SX.sym("t")
@@ -111,8 +118,8 @@ def stiff_robot(biped: BipedModel, reference, settings: Pipeline, x0: np.ndarray
         gains = ca.vertcat(kp, kd)
         sim = Simulator(x, t, ode, settings.integrator, dt, n_out, p=gains, name="stiff_robot")
         out = ca.Function("stiff_out", [x, t, gains], [a, tau, _per_foot(biped, forces)])
-        biped._cache[key] = (sim, out, reference)  # keep the reference alive: its id is in the key
-    sim, out, _ = biped._cache[key]
+        biped._cache[key] = (sim, out)
+    sim, out = biped._cache[key]
     gains_value = np.concatenate([biped.vector(settings.stiff_pd.kp), biped.vector(settings.stiff_pd.kd)])
     res = sim.run(x0, tgrid, gains_value)
     a_n, tau_n, feet_n = (np.array(o).T for o in out.map(len(res.time))(res.states.T, res.time, gains_value))
