@@ -75,7 +75,10 @@ def actuator_residuals(biped: BipedModel, result: PipelineResult) -> dict[str, n
                           [sym["tau_mc"] - (unit.reflected_inertia * sym["ddthc"] + unit.reflected_damping * sym["dthc"]
                                             + sym["tau_st"])])
         k = biped.actuated_index[j]
-        col = lambda arr: arr[:, j]  # noqa: E731
+
+        def col(arr: np.ndarray, j: int = j) -> np.ndarray:
+            return arr[:, j]
+
         out["eq1"][:, j] = np.array(eq1.map(n)(col(e["voltage"]), col(e["current"]), col(e["motor_speed"]))).ravel()
         out["eq2"][:, j] = np.array(eq2.map(n)(col(e["tau_el"]), col(e["theta"]), e["q"][:, k], col(e["dtheta"]),
                                                e["v"][:, k])).ravel()

@@ -117,7 +117,7 @@ def simulate_block(push: float, duration: float, z0: float):
     ode = ca.vertcat(v, dyn.forward_dynamics_expr(q, v, gen))
     tgrid = np.linspace(0, duration, 201)
     res = integrate(x, t, ode, np.array([0.0, z0, 0.0, 0.0]), tgrid, Integrator(rtol=1e-8, atol=1e-10),
-                    name=f"block")
+                    name="block")
     assert res.stats.success, res.stats.message
     return res
 

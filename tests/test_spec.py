@@ -106,7 +106,9 @@ def test_overrides_apply_and_are_validated():
 
 
 def test_frozen_problem(hopping_loaded):
-    with pytest.raises(Exception):
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError, match="frozen"):
         hopping_loaded.problem.pipeline.duration_s = 3.0  # type: ignore[misc]
 
 

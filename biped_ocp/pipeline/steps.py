@@ -260,7 +260,6 @@ def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x
     IntegrationResult
     """
     lay = elastic_layout(biped)
-    na = biped.na
     signals = np.hstack([computed["theta_c"], computed["dtheta_c"], computed["tau_mc"]])
     dt, n_out = float(tgrid[1] - tgrid[0]), len(tgrid) - 1
     structure = tuple((u.motor.inductance > 0, u.transmission.kind, u.transmission.pull_direction)
