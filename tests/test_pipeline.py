@@ -100,3 +100,14 @@ def test_main_job_cli(tmp_path):
     assert summary["status"] == "ok"
     assert (out / "index.html").exists() and (out / "fig5.png").exists()
     assert "Reproduction" in (out / "index.html").read_text()
+
+
+def test_report_trajectories_reload_losslessly(tmp_path, hopping_outcome):
+    from biped_ocp.results import Trajectory
+
+    loaded = load_problem(HOPPING)
+    out = api.write_pipeline_report(loaded, hopping_outcome, tmp_path / "r", animation=False)
+    back = Trajectory.load_npz(out / "timeseries_elastic.npz")
+    e = hopping_outcome.result.elastic
+    assert np.array_equal(back.time, e.time)
+    assert np.array_equal(back["voltage"], e["voltage"]) and back.columns["voltage"] == e.columns["voltage"]
