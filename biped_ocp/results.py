@@ -136,19 +136,3 @@ class PipelineResult:
     def success(self) -> bool:
         """True when every step integrated to the end."""
         return self.status == "ok"
-
-
-def write_json(path: Path, data: Any) -> Path:
-    """Write JSON with numpy scalars and arrays converted."""
-
-    def default(o: Any) -> Any:
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        if isinstance(o, (np.floating, np.integer)):
-            return o.item()
-        if isinstance(o, np.bool_):
-            return bool(o)
-        raise TypeError(type(o))
-
-    path.write_text(json.dumps(data, indent=2, default=default, allow_nan=True), encoding="utf-8")
-    return path

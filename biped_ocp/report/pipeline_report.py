@@ -10,6 +10,7 @@ the verification residuals and an HTML fragment from the caller) and writes::
       timeseries_computed.csv    step 2
       timeseries_elastic.csv     step 3
       timeseries_reference.csv   q_d, dq_d, ddq_d (and the human GRF for running)
+      timeseries_*.npz           the same trajectories, lossless (``Trajectory.load_npz``)
       fig5.png                   combined Fig.-5-style figure
       grf.png, angles_<group>.png, torque_voltage_<group>.png, filmstrip.png
       animation.gif, animation_0.25x.gif   (when ``animation`` is true)
@@ -328,6 +329,8 @@ def write_pipeline_report(result: PipelineResult, out_dir: Path, verification: d
             name = f"timeseries_{step}.csv"
             write_timeseries_csv(traj, tmp / name)
             files.append(name)
+            traj.save_npz(tmp / f"timeseries_{step}.npz")  # lossless, for reloading with Trajectory.load_npz
+            files.append(f"timeseries_{step}.npz")
 
         drawn: dict[str, str | None] = {}
         _draw(drawn, tmp, "fig5.png", result, lambda p: figures.fig5_figure(result, p))
