@@ -120,3 +120,11 @@ def test_cli_exit_code_2_without_traceback():
     proc = subprocess.run([sys.executable, "-m", "biped_ocp", "run", str(BAD / "nope.yaml")],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "file not found" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("argv", [["pipeline"], ["run", "--bogus", "x"], ["nosuch"]])
+def test_cli_usage_errors_exit_2(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert "Traceback" not in capsys.readouterr().err

@@ -45,13 +45,11 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         sys.exit(130)
-    except Exception as exc:  # click usage errors
-        import click
-
-        if isinstance(exc, click.exceptions.ClickException):
+    except Exception as exc:  # usage errors of click (typer may vendor its own copy)
+        if hasattr(exc, "show") and hasattr(exc, "exit_code"):  # ClickException: bad usage
             exc.show()
             sys.exit(2)
-        if isinstance(exc, click.exceptions.Exit):
+        if type(exc).__name__ == "Exit" and hasattr(exc, "exit_code"):  # --help and the like
             sys.exit(exc.exit_code)
         raise
     sys.exit(0)
