@@ -128,3 +128,10 @@ def test_cli_usage_errors_exit_2(argv, capsys):
         main(argv)
     assert exc.value.code == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_cli_unwritable_output_is_a_user_error(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["model", str(ROOT / "problems" / "biobiped1_hopping.yaml"), "--urdf", "/nonexistent/dir/x.urdf"])
+    assert exc.value.code == 2
+    assert "No such file or directory: /nonexistent/dir/x.urdf" in capsys.readouterr().err
