@@ -33,7 +33,7 @@ CASES = {
     "reference_out_of_range.yaml": ("reference.q2_deg.knee", "-90.0 .. 0.0 deg"),
     "missing_robot_file.yaml": ("robot", "robot file not found"),
     "kind_mismatch.yaml": ("reference.q1_deg", "allowed keys here"),
-    "implausible_friction.yaml": ("contact.friction_coefficient", "0 < mu <= 3"),
+    "implausible_friction.yaml": ("contact.friction_coefficient", "allowed: a finite number <= 3.0"),
     "unknown_motor_key.yaml": ("actuators.joints.knee.motor", "Close matches: 310009, 310007"),
     "gearhead_does_not_fit.yaml": ("actuators.joints.ankle.gearhead", "does not fit motor"),
     "empty.yaml": ("", "the file is empty"),

@@ -262,16 +262,9 @@ class Contact(Frozen):
     stiffness_n_per_m_pow: PositiveFloat = 2.0e6
     exponent: Annotated[float, Field(ge=1.0, le=3.0)] = 1.5
     damping_s_per_m: NonNegativeFloat = 1.0
-    friction_coefficient: PositiveFloat = 0.8
+    friction_coefficient: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=3.0)] = 0.8
     friction_velocity_m_per_s: PositiveFloat = 0.01
     smoothing_m: PositiveFloat = 1.0e-4
-
-    @field_validator("friction_coefficient")
-    @classmethod
-    def _mu(cls, v: float) -> float:
-        if v > 3.0:
-            raise ValueError(f"friction coefficient {v} is implausible (allowed: 0 < mu <= 3)")
-        return v
 
 
 class PDGains(Frozen):
@@ -341,20 +334,13 @@ class Pipeline(Frozen):
         Integration settings.
     """
 
-    duration_s: PositiveFloat = 1.5
+    duration_s: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=60.0)] = 1.5
     stiff_pd: PDGains
     motor_pd: PDGains
     feedforward: StrictBool = True
     voltage_clip_smoothing_v: NonNegativeFloat = 0.05
     derivative_filter: DerivativeFilter = DerivativeFilter()
     integrator: Integrator = Integrator()
-
-    @field_validator("duration_s")
-    @classmethod
-    def _dur(cls, v: float) -> float:
-        if v > 60.0:
-            raise ValueError(f"duration {v} s is implausible for a pipeline run (allowed: 0 < t <= 60 s)")
-        return v
 
 
 class Solver(Frozen):
