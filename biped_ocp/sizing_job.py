@@ -161,6 +161,8 @@ class SizingOutcome:
     problem_unit : dict
         Screen vs step-3 verdict for the problem's own unit.
     demands : list of JointDemand
+    catalog : Catalog
+        The catalog screened (shipped or the problem's user catalog).
     """
 
     screen: SizingResult
@@ -168,6 +170,7 @@ class SizingOutcome:
     confirmations: list
     problem_unit: dict
     demands: list
+    catalog: Catalog
 
 
 def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult, progress: bool = False) -> SizingOutcome:
@@ -189,7 +192,8 @@ def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
     units = summarize_units(res, p.sizing.objective)
     confirmations = confirm_units(loaded, biped, catalog, units, p.sizing.confirm)
     check = problem_unit_check(loaded, biped, result, catalog)
-    return SizingOutcome(screen=res, units=units, confirmations=confirmations, problem_unit=check, demands=demands)
+    return SizingOutcome(screen=res, units=units, confirmations=confirmations, problem_unit=check, demands=demands,
+                         catalog=catalog)
 
 
 def sizing_html(outcome: SizingOutcome) -> str:
@@ -226,19 +230,14 @@ def sizing_html(outcome: SizingOutcome) -> str:
     return "\n".join(parts)
 
 
-def write_sizing(outcome: SizingOutcome, out_dir, title: str) -> Any:
-    """Write reports/<problem>/sizing/ (tables, figures, confirmations)."""
+def write_sizing(outcome: SizingOutcome, out_dir, title: str, shortlist_size: int = 3,
+                 objective: str = "mass") -> Any:
+    """Write reports/<problem>/sizing/ (tables, figures of the first ``shortlist_size`` units, confirmations)."""
     from biped_ocp.report.sizing_report import write_sizing_report
     from biped_ocp.sizing import unit_signals
 
-    catalog_units = outcome.units
-    shortlist = []
-    catalog = load_catalog()
-    for unit in catalog_units[:3]:
-        try:
-            shortlist.append(unit_signals(unit, outcome.demands, catalog, outcome.screen.options))
-        except KeyError:
-            break
+    shortlist = [unit_signals(unit, outcome.demands, outcome.catalog, outcome.screen.options)
+                 for unit in outcome.units[:shortlist_size]]
     extra = {"problem_unit": outcome.problem_unit, "confirmations": outcome.confirmations}
-    return write_sizing_report(outcome.screen, out_dir, catalog_units, shortlist, title=title,
+    return write_sizing_report(outcome.screen, out_dir, outcome.units, shortlist, objective=objective, title=title,
                                extra_html=sizing_html(outcome), extra_json=extra)

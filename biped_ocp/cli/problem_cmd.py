@@ -132,5 +132,6 @@ def size(file: FileArg, overrides: Overrides = None,
                   f"limit {r['step3_time_at_limit_pct']:.1f} % -> "
                   f"{r['verdict']}")
     folder = out if out is not None else api.report_dir(loaded) / "sizing"
-    report = write_sizing(outcome, folder, title=f"{loaded.problem.name}: actuator sizing")
+    report = write_sizing(outcome, folder, title=f"{loaded.problem.name}: actuator sizing",
+                          shortlist_size=loaded.problem.sizing.shortlist, objective=loaded.problem.sizing.objective)
     _echo(f"report: {report.html}")
