@@ -203,5 +203,5 @@ def reproduction_html(result: PipelineResult, biped=None, metrics: dict | None =
     body = "".join(
         f"<tr class='{_verdict(r.agrees)}'><td>{html.escape(r.statement)}</td><td>{html.escape(r.measured)}</td>"
         f"<td>{_verdict(r.agrees)}</td><td>{html.escape(r.note)}</td></tr>" for r in rows)
-    return ("<h2>Reproduction of the paper's Sec. V</h2>"
+    return ("<p>Each statement of the paper's Sec. V next to the figure measured here.</p>"
             "<table><tr><th>paper</th><th>measured</th><th>verdict</th><th>note</th></tr>" + body + "</table>")
