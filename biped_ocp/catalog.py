@@ -899,6 +899,9 @@ def _read_csv_file(path: Path, parts: _Parts, origin: str) -> None:
     if not rows:
         raise CatalogError(f"catalog file {path} is empty; an MGDB-format CSV has a header line (key,...) and one row per item.")
     header = [cell.strip() for cell in rows[0]]
+    if header and header[0] == "key" and not any(any(c.strip() for c in row) for row in rows[1:]):
+        raise CatalogError(f"catalog file {path} has a header (line 1) but no rows; allowed: one row per motor or "
+                           "gearhead below the header.")
     if header and header[0] == "key":
         if "k_t" in header:
             parts.motors += _parse_mgdb_motors(path, rows, origin)

@@ -36,6 +36,7 @@ CASES = {
     "implausible_friction.yaml": ("contact.friction_coefficient", "allowed: a finite number <= 3.0"),
     "unknown_motor_key.yaml": ("actuators.joints.knee.motor", "Close matches: 310009, 310007"),
     "gearhead_does_not_fit.yaml": ("actuators.joints.ankle.gearhead", "does not fit motor"),
+    "user_catalog_missing_column.yaml": ("actuators.catalog", "user_motors_missing_R.csv"),
     "empty.yaml": ("", "the file is empty"),
     "not_yaml.yaml": ("", "not valid YAML"),
     "binary.yaml": ("", "not a text file"),
@@ -135,3 +136,22 @@ def test_cli_unwritable_output_is_a_user_error(capsys):
         main(["model", str(ROOT / "problems" / "biobiped1_hopping.yaml"), "--urdf", "/nonexistent/dir/x.urdf"])
     assert exc.value.code == 2
     assert "No such file or directory: /nonexistent/dir/x.urdf" in capsys.readouterr().err
+
+
+def test_problem_with_user_catalog(tmp_path):
+    """A problem's ``actuators.catalog`` adds a user MGDB-format CSV to the shipped catalog."""
+    from biped_ocp.model.biped import build_biped
+
+    src = (ROOT / "catalogs" / "mgdb_maxon_motors.csv").read_text().splitlines()
+    (tmp_path / "mine.csv").write_text(src[0] + "\n" + src[1].replace("MM_597974,Maxon,597974", "MY_EC1,Maxon,999001")
+                                       + "\n")
+    text = (ROOT / "problems" / "biobiped1_hopping_catalog.yaml").read_text()
+    text = text.replace("robot: robots/", f"robot: {ROOT / 'problems' / 'robots'}/")
+    text = text.replace("  supply_voltage_v: 24.0\n", "  supply_voltage_v: 24.0\n  catalog: mine.csv\n", 1)
+    old = 'hip: {motor: "310007", gearhead: "166940"'
+    assert old in text
+    (tmp_path / "p.yaml").write_text(text.replace(old, "hip: {motor: MY_EC1, gearhead: {ratio: 66.0}"))
+    biped = build_biped(load_problem(tmp_path / "p.yaml"))
+    assert "999001" in biped.units[0].motor.name, biped.units[0].motor.name
+    assert biped.units[0].motor.torque_constant == pytest.approx(0.136)  # the user row's k_t
+    assert "310007" in biped.units[1].motor.name  # knee keeps the shipped catalog's RE 30

@@ -101,11 +101,14 @@ def _check_catalog_keys(loaded: "LoadedProblem") -> Problem:
         try:
             resolve_units(act, catalog_path=loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
         except UserError as exc:
-            head = str(exc)[:24].lower()
-            field = "motor" if "motor" in head else "gearhead"
+            text = str(exc)
+            if text.startswith("catalog file"):  # the catalog itself is unusable: say so once, at its key
+                out.append((("actuators", "catalog"), f"value {p.actuators.catalog!r}: {text}"))
+                break
+            field = "motor" if "motor" in text[:24].lower() else "gearhead"
             value = getattr(act, field)
             shown = repr(value) if isinstance(value, str) else "explicit parameters"
-            out.append((("actuators", "joints", g, field), f"value {shown}: {exc}"))
+            out.append((("actuators", "joints", g, field), f"value {shown}: {text}"))
     return out
 
 

@@ -1,0 +1,45 @@
+# Synchronous two-legged hopping of BioBiped1 with the actuators taken from the maxon catalog by key
+# (instead of the paper's rounded Table I values); everything else as in biobiped1_hopping.yaml.
+# Choices the paper does not give (documented here, checked by the tests and the report):
+# - hopping profile: a sigma-smoothed triangle wave between q1 and q2 (constant joint speed with
+#   short turnarounds), which reproduces the reported peak joint speeds 21 / 42 / 37 rpm;
+# - contact: Hunt-Crossley, k = 2e6 N/m^1.5, c = 3 s/m, mu = 0.8 at heel and toe points;
+# - derivative filter: zero-phase 4th-order Butterworth at 10 Hz before differentiating theta_c
+#   (the paper does not give it; at 40 Hz the feedforward makes every joint saturate, see README);
+# - turnaround of the profile 10 ms: peak reference speeds 21.4 / 42.7 / 37.4 rpm.
+description: "BioBiped1 hopping, 3.125 Hz, units from the maxon catalog (RE 30 310007 + GP 32 C 166940) instead of Table I"
+robot: ../../../problems/robots/biobiped1.yaml
+motion:
+  kind: hopping
+reference:
+  kind: hopping
+  q1_deg: {hip: 0.0, knee: -10.0, ankle: -35.0}
+  q2_deg: {hip: 20.0, knee: -50.0, ankle: 0.0}
+  cycle_s: 0.32
+  turnaround_s: 0.010
+actuators:
+  supply_voltage_v: 24.0
+  catalog: user_motors_missing_R.csv
+  joints:
+    # the same units as catalog entries: maxon RE 30 310007 and GP 32 C 166940 datasheet values
+    # (k_t 25.9 mN m/A, R 0.611 ohm, rotor 33.5 g cm^2, gearhead 66.22:1, 0.7 g cm^2, 70 % efficiency)
+    hip: {motor: "310007", gearhead: "166940", lever_ratio: 3.0, stiffness_nm_per_rad: 260.0, damping_nm_s_per_rad: 0.05}
+    knee: {motor: "310007", gearhead: "166940", lever_ratio: 3.0, stiffness_nm_per_rad: 100.0, damping_nm_s_per_rad: 0.05}
+    ankle: {motor: "310007", gearhead: "166940", lever_ratio: 3.0, stiffness_nm_per_rad: 290.0, damping_nm_s_per_rad: 0.05}
+contact:
+  stiffness_n_per_m_pow: 2.0e6
+  exponent: 1.5
+  damping_s_per_m: 3.0
+  friction_coefficient: 0.8
+  friction_velocity_m_per_s: 0.01
+pipeline:
+  duration_s: 1.5
+  stiff_pd:
+    kp: {hip: 200.0, knee: 60.0, ankle: 200.0}
+    kd: {hip: 50.0, knee: 13.0, ankle: 50.0}
+  motor_pd:
+    kp: {hip: 32.0, knee: 32.0, ankle: 32.0}
+    kd: {hip: 5.0, knee: 5.0, ankle: 5.0}
+  feedforward: true
+  derivative_filter: {cutoff_hz: 10.0}
+  integrator: {method: cvodes, rtol: 1.0e-4, atol: 1.0e-6, output_step_s: 0.001}
