@@ -322,6 +322,18 @@ def _footer(fig: Figure, result: PipelineResult) -> None:
 # ------------------------------------------------------------------------------------------ figures
 
 
+def _single_panel(result: PipelineResult, path: Path, dpi: int, height: float, draw) -> Path:
+    """One time-series panel (``draw(ax)`` may return a twin axis whose legend is merged)."""
+    with rc_context(_STYLE):
+        fig = _new_figure(figsize=(10, height), layout="constrained")
+        ax = fig.subplots()
+        twin = draw(ax)
+        _time_axis(ax, result)
+        _legend(ax, twin if isinstance(twin, Axes) else None)
+        _footer(fig, result)
+        return _save(fig, path, dpi)
+
+
 def grf_figure(result: PipelineResult, path: Path, dpi: int = 100) -> Path:
     """Vertical GRF per foot in body weights vs time (stiff, elastic, human if present).
 
@@ -337,14 +349,7 @@ def grf_figure(result: PipelineResult, path: Path, dpi: int = 100) -> Path:
     -------
     Path
     """
-    with rc_context(_STYLE):
-        fig = _new_figure(figsize=(10, 3.2), layout="constrained")
-        ax = fig.subplots()
-        draw_grf(ax, result)
-        _time_axis(ax, result)
-        _legend(ax)
-        _footer(fig, result)
-        return _save(fig, path, dpi)
+    return _single_panel(result, path, dpi, 3.2, lambda ax: draw_grf(ax, result))
 
 
 def angle_figure(result: PipelineResult, group: str, path: Path, legs: Sequence[Leg] | None = None,
@@ -367,14 +372,7 @@ def angle_figure(result: PipelineResult, group: str, path: Path, legs: Sequence[
     -------
     Path
     """
-    with rc_context(_STYLE):
-        fig = _new_figure(figsize=(10, 3.0), layout="constrained")
-        ax = fig.subplots()
-        draw_angles(ax, result, group, legs)
-        _time_axis(ax, result)
-        _legend(ax)
-        _footer(fig, result)
-        return _save(fig, path, dpi)
+    return _single_panel(result, path, dpi, 3.0, lambda ax: draw_angles(ax, result, group, legs))
 
 
 def torque_voltage_figure(result: PipelineResult, group: str, path: Path, legs: Sequence[Leg] | None = None,
@@ -397,14 +395,7 @@ def torque_voltage_figure(result: PipelineResult, group: str, path: Path, legs: 
     -------
     Path
     """
-    with rc_context(_STYLE):
-        fig = _new_figure(figsize=(10, 3.0), layout="constrained")
-        ax = fig.subplots()
-        ax_u = draw_torque_voltage(ax, result, group, legs)
-        _time_axis(ax, result)
-        _legend(ax, ax_u)
-        _footer(fig, result)
-        return _save(fig, path, dpi)
+    return _single_panel(result, path, dpi, 3.0, lambda ax: draw_torque_voltage(ax, result, group, legs))
 
 
 def fig5_figure(result: PipelineResult, path: Path, legs: Sequence[Leg] | None = None, dpi: int = 100) -> Path:
