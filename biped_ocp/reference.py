@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from biped_ocp.errors import ReferenceDataError
+from biped_ocp.model.numeric import softplus, tanh
 from biped_ocp.paths import DATA_DIR
 
 __all__ = [
@@ -406,7 +407,8 @@ class ReferenceMotion:
             for cols in self._kernel(t, np.cos, np.sin)
         )
         if self.soft_limit_width is not None:
-            q, dq, ddq = _soft_limit_numpy(q, dq, ddq, self.joint_ranges, self.soft_limit_width)
+            lo, hi = self.joint_ranges[:, 0], self.joint_ranges[:, 1]
+            q, dq, ddq = _soft_limit(q, dq, ddq, lo, hi, self.soft_limit_width)
         return q, dq, ddq
 
     # ---------------------------------------------------------------- symbolic evaluation
@@ -420,7 +422,8 @@ class ReferenceMotion:
         t = ca.SX.sym("t")
         qv, dqv, ddqv = (ca.vertcat(*[ca.SX(x) for x in cols]) for cols in self._kernel(t, ca.cos, ca.sin))
         if self.soft_limit_width is not None:
-            qv, dqv, ddqv = _soft_limit_casadi(qv, dqv, ddqv, self.joint_ranges, self.soft_limit_width)
+            lo, hi = ca.DM(self.joint_ranges[:, 0]), ca.DM(self.joint_ranges[:, 1])
+            qv, dqv, ddqv = _soft_limit(qv, dqv, ddqv, lo, hi, self.soft_limit_width)
         return ca.Function(f"reference_{self.name}", [t], [qv, dqv, ddqv], ["t"], ["q", "dq", "ddq"])
 
     def casadi(self, t: ca.SX | ca.MX) -> tuple[ca.SX | ca.MX, ca.SX | ca.MX, ca.SX | ca.MX]:
@@ -524,46 +527,16 @@ class ReferenceMotion:
 # --------------------------------------------------------------------------------------------
 
 
-def _softplus_np(z: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.maximum(z, 0.0) + np.log1p(np.exp(-np.abs(z)))
+def _soft_limit(x, dx, ddx, lower, upper, w: float):
+    """Smooth saturation y = x - w softplus((x - upper)/w) + w softplus((lower - x)/w), with its rates.
 
-
-def _sigmoid_np(z: NDArray[np.float64]) -> NDArray[np.float64]:
-    return 0.5 * (1.0 + np.tanh(0.5 * z))
-
-
-def _soft_limit_numpy(
-    x: NDArray[np.float64],
-    dx: NDArray[np.float64],
-    ddx: NDArray[np.float64],
-    ranges: NDArray[np.float64],
-    w: float,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    lower, upper = ranges[:, 0], ranges[:, 1]
+    Works on numpy arrays (x of shape (n, 6), limits (6,)) and CasADi columns (x (6, 1), limits DM)
+    alike, through :mod:`biped_ocp.model.numeric`.
+    """
     zu = (x - upper) / w
     zl = (lower - x) / w
-    y = x - w * _softplus_np(zu) + w * _softplus_np(zl)
-    su, sl = _sigmoid_np(zu), _sigmoid_np(zl)
-    dy_dx = 1.0 - su - sl
-    d2y_dx2 = (-su * (1.0 - su) + sl * (1.0 - sl)) / w
-    return y, dy_dx * dx, d2y_dx2 * dx * dx + dy_dx * ddx
-
-
-def _soft_limit_casadi(
-    x: ca.SX, dx: ca.SX, ddx: ca.SX, ranges: NDArray[np.float64], w: float
-) -> tuple[ca.SX, ca.SX, ca.SX]:
-    lower, upper = ca.DM(ranges[:, 0]), ca.DM(ranges[:, 1])
-
-    def softplus(z: ca.SX) -> ca.SX:
-        return ca.fmax(z, 0.0) + ca.log1p(ca.exp(-ca.fabs(z)))
-
-    def sigmoid(z: ca.SX) -> ca.SX:
-        return 0.5 * (1.0 + ca.tanh(0.5 * z))
-
-    zu = (x - upper) / w
-    zl = (lower - x) / w
-    y = x - w * softplus(zu) + w * softplus(zl)
-    su, sl = sigmoid(zu), sigmoid(zl)
+    y = x - w * softplus(zu, 1.0) + w * softplus(zl, 1.0)
+    su, sl = 0.5 * (1.0 + tanh(0.5 * zu)), 0.5 * (1.0 + tanh(0.5 * zl))
     dy_dx = 1.0 - su - sl
     d2y_dx2 = (-su * (1.0 - su) + sl * (1.0 - sl)) / w
     return y, dy_dx * dx, d2y_dx2 * dx * dx + dy_dx * ddx
