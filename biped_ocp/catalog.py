@@ -490,49 +490,50 @@ def _mgdb_order_number(row: list[str], index: Mapping[str, int], key: str) -> st
     return key[3:] if key.startswith("MM_") else key
 
 
-def _parse_mgdb_motors(path: Path, rows: list[list[str]], origin: str) -> list[_Raw]:
-    index = _header_index(path, rows[0], [c for c, spec in MGDB_MOTOR_COLUMNS.items() if spec[2]], "motor")
+def _parse_mgdb_items(path: Path, rows: list[list[str]], origin: str, kind: str, columns: Mapping[str, tuple],
+                      required_columns: list[str], finish) -> list[_Raw]:
+    """Rows of an MGDB-format motor or gearhead CSV -> raw records (numbers, order number, family).
+
+    ``finish(raw, row, index, line, key)`` adds the kind-specific fields.
+    """
+    index = _header_index(path, rows[0], required_columns, kind)
     seen: dict[str, int] = {}
     out = []
     for line, row in enumerate(rows[1:], start=2):
         if not any(cell.strip() for cell in row):
             continue
         key = _csv_key(path, row, index, line, seen)
-        raw = _Raw("motor", key, locations={origin: f"{path.name}:{line}"})
-        for column, (name, need, required, unit) in MGDB_MOTOR_COLUMNS.items():
+        raw = _Raw(kind, key, locations={origin: f"{path.name}:{line}"})
+        for column, (name, need, required, unit) in columns.items():
             if column not in index:
                 continue
             where = _Where(str(path), line, column, key)
             raw.set(name, _parse_number(_cell(row, index, column), where, required=required, need=need, unit=unit), "MGDB")
         raw.values["order_number"] = _mgdb_order_number(row, index, key)
-        raw.values["commutation"] = _cell(row, index, "type").strip()
         raw.values["family"] = _mgdb_family(key)
+        finish(raw, row, index, line, key)
         raw.aliases.append(raw.values["order_number"])
         out.append(raw)
     return out
+
+
+def _parse_mgdb_motors(path: Path, rows: list[list[str]], origin: str) -> list[_Raw]:
+    def finish(raw: _Raw, row: list[str], index: Mapping[str, int], line: int, key: str) -> None:
+        raw.values["commutation"] = _cell(row, index, "type").strip()
+
+    required = [c for c, spec in MGDB_MOTOR_COLUMNS.items() if spec[2]]
+    return _parse_mgdb_items(path, rows, origin, "motor", MGDB_MOTOR_COLUMNS, required, finish)
 
 
 def _parse_mgdb_gearheads(path: Path, rows: list[list[str]], origin: str) -> list[_Raw]:
-    index = _header_index(path, rows[0], list(MGDB_GEARHEAD_COLUMNS), "gearhead")
-    seen: dict[str, int] = {}
-    out = []
-    for line, row in enumerate(rows[1:], start=2):
-        if not any(cell.strip() for cell in row):
-            continue
-        key = _csv_key(path, row, index, line, seen)
-        raw = _Raw("gearhead", key, locations={origin: f"{path.name}:{line}"})
-        for column, (name, need, required, unit) in MGDB_GEARHEAD_COLUMNS.items():
-            where = _Where(str(path), line, column, key)
-            raw.set(name, _parse_number(_cell(row, index, column), where, required=required, need=need, unit=unit), "MGDB")
+    def finish(raw: _Raw, row: list[str], index: Mapping[str, int], line: int, key: str) -> None:
         if "stages" in index:
-            stages = _parse_number(_cell(row, index, "stages"), _Where(str(path), line, "stages", key), required=False, need="positive")
+            stages = _parse_number(_cell(row, index, "stages"), _Where(str(path), line, "stages", key), required=False,
+                                   need="positive")
             raw.set("stages", None if math.isnan(stages) else int(round(stages)), "MGDB")
-        raw.values["order_number"] = _mgdb_order_number(row, index, key)
         raw.values["kind"] = _cell(row, index, "type").strip()
-        raw.values["family"] = _mgdb_family(key)
-        raw.aliases.append(raw.values["order_number"])
-        out.append(raw)
-    return out
+
+    return _parse_mgdb_items(path, rows, origin, "gearhead", MGDB_GEARHEAD_COLUMNS, list(MGDB_GEARHEAD_COLUMNS), finish)
 
 
 def _parse_mgdb_compat(path: Path, rows: list[list[str]]) -> list[tuple[str, list[str], str]]:
