@@ -18,6 +18,7 @@ from biped_ocp.spec.base import (
     StrictBool,
     StrictInt,
 )
+from biped_ocp.spec.checks_schema import Checks
 from biped_ocp.spec.robot_schema import RobotDescription
 
 MotionKind = Literal["hopping", "running"]
@@ -435,3 +436,4 @@ class Problem(Frozen):
     solver: Solver = Solver()
     sizing: Sizing = Sizing()
     report: Report = Report()
+    checks: Checks = Checks()  # thresholds of the simulation status and design verdict
