@@ -1,0 +1,365 @@
+"""A scaled NLP with named variable blocks, named constraint groups and named cost terms.
+
+Every decision block is stored scaled (``physical = scale * stored``) and every constraint group
+divided by its scale, so IPOPT sees O(1) numbers; results are reported back in physical units.
+An infeasible or unconverged solve is a :class:`SolveResult` with IPOPT's status, iterations and
+the most violated named groups with where, not an exception.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass
+class _Block:
+    name: str
+    sym: ca.MX
+    shape: tuple[int, int]
+    lb: np.ndarray
+    ub: np.ndarray
+    scale: np.ndarray
+    guess: np.ndarray
+
+
+@dataclass
+class _Group:
+    name: str
+    expr: ca.MX  # physical
+    lb: np.ndarray
+    ub: np.ndarray
+    scale: np.ndarray
+    times: ca.MX | None
+    labels: tuple[str, ...]
+    description: str
+    relax: str  # which bound a unit relaxation moves: "upper", "lower", "both" (|g| <= b), "none"
+
+
+def _full(value, shape) -> np.ndarray:
+    return np.broadcast_to(np.asarray(value, dtype=float).reshape(
+        (-1, 1) if np.ndim(value) == 1 and np.size(value) == shape[0] and shape[0] != 1 else np.shape(value)),
+        shape).astype(float).copy()
+
+
+@dataclass(frozen=True)
+class GroupReport:
+    """One constraint group at the solution.
+
+    Attributes
+    ----------
+    name : str
+    description : str
+    size : int
+        Scalar constraints in the group.
+    max_violation : float
+        Largest bound violation [physical unit of the group].
+    where : str
+        Row label and time [s] of the largest violation (or of the largest multiplier if none).
+    active : int
+        Entries whose multiplier exceeds 1e-6 of the largest multiplier of all groups.
+    multiplier_sum : float
+        Sum of |multiplier| in physical units: the objective decrease per unit relaxation of every
+        bound of the group [objective unit per group unit].
+    multiplier_max : float
+        Largest |multiplier| of one entry.
+    where_active : str
+        Label and time of the largest multiplier.
+    """
+
+    name: str
+    description: str
+    size: int
+    max_violation: float
+    where: str
+    active: int
+    multiplier_sum: float
+    multiplier_max: float
+    where_active: str
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """Outcome of one IPOPT solve.
+
+    Attributes
+    ----------
+    status : str
+        IPOPT's return status (``Solve_Succeeded``, ``Infeasible_Problem_Detected``, ...).
+    success : bool
+        IPOPT reported success (including "solved to acceptable level").
+    iterations : int
+    objective : float
+        Objective value (physical units of the cost terms).
+    costs : dict of str -> float
+        Each weighted cost term.
+    groups : tuple of GroupReport
+        Every constraint group at the returned point.
+    values : dict of str -> ndarray
+        Decision blocks in physical units.
+    w : ndarray
+        Stored (scaled) primal solution, for warm starts.
+    lam_g, lam_x : ndarray
+        Multipliers (scaled), for warm starts.
+    history : dict of str -> list
+        Per-iteration ``obj``, ``inf_pr``, ``inf_du``.
+    timing : dict of str -> float
+        Wall times [s]: ``solve`` and IPOPT's ``t_wall_*`` statistics.
+    """
+
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    costs: dict[str, float]
+    groups: tuple[GroupReport, ...]
+    values: dict[str, np.ndarray]
+    w: np.ndarray
+    lam_g: np.ndarray
+    lam_x: np.ndarray
+    history: dict[str, list]
+    timing: dict[str, float]
+
+    def violated(self, tol: float = 1e-6, top: int = 5) -> list[GroupReport]:
+        """Groups violated by more than ``tol`` (relative to their scale), worst first."""
+        bad = [g for g in self.groups if g.max_violation > tol]
+        return sorted(bad, key=lambda g: -g.max_violation)[:top]
+
+    def group(self, name: str) -> GroupReport:
+        """A group report by name."""
+        return next(g for g in self.groups if g.name == name)
+
+
+class Nlp:
+    """Builder of a scaled NLP from named blocks, groups and cost terms.
+
+    Examples
+    --------
+    >>> nlp = Nlp()
+    >>> x = nlp.variable("x", (2, 1), lb=-10, ub=10)
+    >>> nlp.constrain("sum", x[0] + x[1], lb=1, ub=1)
+    >>> nlp.cost("norm", ca.sumsqr(x))
+    >>> res = nlp.solve()
+    >>> bool(abs(res.objective - 0.5) < 1e-6)
+    True
+    """
+
+    def __init__(self) -> None:
+        self._blocks: list[_Block] = []
+        self._groups: list[_Group] = []
+        self._costs: list[tuple[str, ca.MX, float]] = []
+        self._params: list[tuple[str, ca.MX, np.ndarray]] = []
+        self.objective_scale = 1.0
+        self._solver = None
+        self._solver_key = None
+        self.setup_time = 0.0
+
+    # ------------------------------------------------------------------ building
+    def variable(self, name: str, shape: tuple[int, int], lb=-np.inf, ub=np.inf, scale=1.0, guess=0.0) -> ca.MX:
+        """A decision block; returns its physical value (``scale * stored``).
+
+        ``lb``, ``ub``, ``scale`` and ``guess`` broadcast to ``shape`` (a vector of length
+        ``shape[0]`` is taken per row).
+        """
+        sym = ca.MX.sym(name, *shape)
+        sc = _full(scale, shape)
+        blk = _Block(name, sym, shape, _full(lb, shape), _full(ub, shape), sc, _full(guess, shape))
+        self._blocks.append(blk)
+        self._solver = None
+        return sym * ca.DM(sc)
+
+    def parameter(self, name: str, size: int, value) -> ca.MX:
+        """A numeric NLP parameter (changes without rebuilding), e.g. contact smoothing."""
+        sym = ca.MX.sym(name, size)
+        self._params.append((name, sym, np.asarray(value, dtype=float).reshape(size)))
+        return sym
+
+    def set_parameter(self, name: str, value) -> None:
+        """Change a parameter's value for the next solve."""
+        for i, (n, sym, _) in enumerate(self._params):
+            if n == name:
+                self._params[i] = (n, sym, np.asarray(value, dtype=float).reshape(sym.shape[0]))
+                return
+        raise KeyError(name)
+
+    def constrain(self, name: str, expr: ca.MX, lb=-np.inf, ub=np.inf, scale=1.0, times: ca.MX | None = None,
+                  labels: tuple[str, ...] = (), description: str = "", relax: str = "none") -> None:
+        """A named group ``lb <= expr <= ub`` (physical units), divided by ``scale`` for IPOPT.
+
+        Parameters
+        ----------
+        times : casadi.MX, optional
+            (1, columns) time of each column, to say where a violation is.
+        labels : tuple of str
+            One label per row.
+        relax : {"upper", "lower", "both", "none"}
+            Which bounds one unit of relaxation of the group's limit moves (for the cost of the group).
+        """
+        expr = ca.MX(expr) if not isinstance(expr, ca.MX) else expr
+        shape = (int(expr.shape[0]), int(expr.shape[1]))
+        if any(g.name == name for g in self._groups):
+            raise ValueError(f"constraint group {name!r} defined twice")
+        self._groups.append(_Group(name, expr, _full(lb, shape), _full(ub, shape), _full(scale, shape), times,
+                                   tuple(labels) or tuple(str(i) for i in range(shape[0])), description, relax))
+        self._solver = None
+
+    def cost(self, name: str, expr: ca.MX, weight: float = 1.0) -> None:
+        """A named scalar cost term (its weighted sum is the objective)."""
+        self._costs.append((name, expr, float(weight)))
+        self._solver = None
+
+    @property
+    def group_names(self) -> tuple[str, ...]:
+        """Names of the constraint groups in order."""
+        return tuple(g.name for g in self._groups)
+
+    def set_bounds(self, name: str, lb=None, ub=None) -> None:
+        """Change a group's bounds (physical) without rebuilding."""
+        g = next(g for g in self._groups if g.name == name)
+        shape = g.lb.shape
+        if lb is not None:
+            g.lb = _full(lb, shape)
+        if ub is not None:
+            g.ub = _full(ub, shape)
+
+    def set_guess(self, name: str, value) -> None:
+        """Initial guess of a block (physical units)."""
+        b = next(b for b in self._blocks if b.name == name)
+        b.guess = _full(value, b.shape)
+
+    # ------------------------------------------------------------------ vectors
+    def _w(self) -> ca.MX:
+        return ca.vertcat(*[ca.vec(b.sym) for b in self._blocks])
+
+    def _stack(self, attr: str) -> np.ndarray:
+        return np.concatenate([getattr(b, attr).ravel(order="F") for b in self._blocks])
+
+    def _g(self) -> ca.MX:
+        return ca.vertcat(*[ca.vec(g.expr / ca.DM(g.scale)) for g in self._groups])
+
+    def _gbounds(self) -> tuple[np.ndarray, np.ndarray]:
+        lb = np.concatenate([(g.lb / g.scale).ravel(order="F") for g in self._groups]) if self._groups else np.zeros(0)
+        ub = np.concatenate([(g.ub / g.scale).ravel(order="F") for g in self._groups]) if self._groups else np.zeros(0)
+        return lb, ub
+
+    def _p(self) -> ca.MX:
+        return ca.vertcat(*[s for _, s, _ in self._params]) if self._params else ca.MX(0, 1)
+
+    def _pval(self) -> np.ndarray:
+        return np.concatenate([v for *_, v in self._params]) if self._params else np.zeros(0)
+
+    def objective_expr(self) -> ca.MX:
+        """Weighted sum of the cost terms (physical)."""
+        return sum((w * e for _, e, w in self._costs), ca.MX(0))
+
+    # ------------------------------------------------------------------ solving
+    def build(self, options: dict | None = None) -> ca.Function:
+        """Create (once per structure and options) the IPOPT solver."""
+        key = repr(sorted((options or {}).items()))
+        if self._solver is not None and self._solver_key == key:
+            return self._solver
+        start = _time.perf_counter()
+        opts = {"ipopt.linear_solver": "mumps", "ipopt.hessian_approximation": "exact", "ipopt.print_level": 0,
+                "print_time": False, "ipopt.sb": "yes", "record_time": True}
+        opts.update(options or {})
+        nlp = {"x": self._w(), "f": self.objective_expr() / self.objective_scale, "g": self._g(), "p": self._p()}
+        self._solver = ca.nlpsol("ocp", "ipopt", nlp, opts)
+        self._solver_key = key
+        w, p = self._w(), self._p()
+        self._eval = ca.Function("nlp_eval", [w, p], [self._g(), *[e for _, e, _ in self._costs],
+                                                      *[g.times if g.times is not None else ca.MX(1, 0)
+                                                        for g in self._groups]])
+        self.setup_time = _time.perf_counter() - start
+        return self._solver
+
+    def solve(self, options: dict | None = None, warm: SolveResult | None = None) -> SolveResult:
+        """Solve with IPOPT (MUMPS, exact Hessian); ``warm`` starts from a previous result."""
+        solver = self.build(options)
+        lbx = self._stack("lb") / self._stack("scale")
+        ubx = self._stack("ub") / self._stack("scale")
+        x0 = self._stack("guess") / self._stack("scale") if warm is None else warm.w
+        lbg, ubg = self._gbounds()
+        kw = {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": self._pval()}
+        if warm is not None:
+            kw.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
+        start = _time.perf_counter()
+        sol = solver(**kw)
+        wall = _time.perf_counter() - start
+        st = solver.stats()
+        return self._result(sol, st, wall)
+
+    def evaluate(self, w: np.ndarray) -> dict[str, np.ndarray]:
+        """Decision blocks (physical) of a stored vector ``w``."""
+        out, k = {}, 0
+        for b in self._blocks:
+            n = b.shape[0] * b.shape[1]
+            out[b.name] = (w[k:k + n].reshape(b.shape, order="F") * b.scale)
+            k += n
+        return out
+
+    def function(self, name: str, exprs: list[ca.MX]) -> ca.Function:
+        """A Function of (stored w, parameters) -> ``exprs`` (to evaluate any expression at a solution)."""
+        return ca.Function(name, [self._w(), self._p()], exprs)
+
+    @property
+    def parameter_values(self) -> np.ndarray:
+        """Current parameter vector."""
+        return self._pval()
+
+    def _result(self, sol: dict, st: dict, wall: float) -> SolveResult:
+        w = sol["x"].full().ravel()
+        lam_g = sol["lam_g"].full().ravel()
+        lam_x = sol["lam_x"].full().ravel()
+        outs = self._eval(w, self._pval())
+        outs = outs if isinstance(outs, (list, tuple)) else [outs]
+        g_all = outs[0].full().ravel()
+        nc = len(self._costs)
+        costs = {name: weight * float(outs[1 + i]) for i, (name, _, weight) in enumerate(self._costs)}
+        times = outs[1 + nc:]
+        lbg, ubg = self._gbounds()
+        reports = []
+        k = 0
+        lam_scale_f = self.objective_scale
+        biggest = max(1e-300, float(np.max(np.abs(lam_g))) if lam_g.size else 0.0)
+        for gi, g in enumerate(self._groups):
+            rows, cols = g.lb.shape
+            n = rows * cols
+            gs = g_all[k:k + n].reshape((rows, cols), order="F") * g.scale
+            viol = np.maximum(np.maximum(g.lb - gs, gs - g.ub), 0.0)
+            viol[~np.isfinite(viol)] = 0.0
+            lam = lam_g[k:k + n].reshape((rows, cols), order="F") / g.scale * lam_scale_f
+            t = times[gi].full().ravel() if times[gi] is not None and times[gi].numel() else None
+            k += n
+
+            def where(idx: tuple[int, int], g=g, t=t) -> str:
+                lab = g.labels[idx[0]] if idx[0] < len(g.labels) else str(idx[0])
+                return f"{lab} at t = {t[idx[1]]:.4f} s" if t is not None and idx[1] < len(t) else lab
+
+            iv = np.unravel_index(int(np.argmax(viol)), viol.shape)
+            il = np.unravel_index(int(np.argmax(np.abs(lam))), lam.shape)
+            active = int(np.sum(np.abs(lam_g[k - n:k]) > 1e-6 * biggest))
+            reports.append(GroupReport(name=g.name, description=g.description, size=n,
+                                       max_violation=float(viol.max()) if n else 0.0,
+                                       where=where(iv) if n else "", active=active,
+                                       multiplier_sum=float(np.abs(lam).sum()),
+                                       multiplier_max=float(np.abs(lam).max()) if n else 0.0,
+                                       where_active=where(il) if n else ""))
+        it = st.get("iterations", {}) or {}
+        history = {key: list(map(float, it.get(key, []))) for key in ("obj", "inf_pr", "inf_du")}
+        if history["obj"]:
+            history["obj"] = [v * self.objective_scale for v in history["obj"]]
+        timing = {"solve": wall, "setup": self.setup_time}
+        timing.update({key: float(v) for key, v in st.items() if key.startswith("t_wall_")})
+        timing.update({key.replace("n_call_", "calls_"): float(v) for key, v in st.items() if key.startswith("n_call_")})
+        status = str(st.get("return_status", "unknown"))
+        return SolveResult(status=status, success=bool(st.get("success", False)),
+                           iterations=int(st.get("iter_count", -1)),
+                           objective=float(sol["f"]) * self.objective_scale, costs=costs, groups=tuple(reports),
+                           values=self.evaluate(w), w=w, lam_g=lam_g, lam_x=lam_x, history=history, timing=timing)
