@@ -32,7 +32,8 @@ from scipy.integrate import solve_ivp
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.numeric import softplus
 from biped_ocp.pipeline.run import build_reference, initial_state, output_grid
-from biped_ocp.pipeline.steps import computed_motor_signals, elastic_layout
+from biped_ocp.model.actuator import EFFICIENCY_SWITCH_POWER_W
+from biped_ocp.pipeline.steps import computed_motor_signals
 from biped_ocp.results import Trajectory
 
 #: scipy method used by default: on this model BDF (variable order 1-5, Jacobian reused across steps)
@@ -158,7 +159,7 @@ class PinocchioBiped:
         self.kp_m = biped.vector(settings.motor_pd.kp)
         self.kd_m = biped.vector(settings.motor_pd.kd)
         self.ff = 1.0 if settings.feedforward else 0.0
-        self.layout = elastic_layout(biped)
+        self.layout = biped.plant("voltage").x  # shares only the layout with the project's plant
         self.inductive = [i for i, u in enumerate(biped.units) if u.motor.inductance > 0]
         self._computed = None
 
@@ -239,35 +240,59 @@ class PinocchioBiped:
         tt, th, dth, tau = self._computed
         return tuple(np.array([np.interp(t, tt, s[:, i]) for i in range(self.na)]) for s in (th, dth, tau))
 
-    def elastic_terms(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
-        """Every signal of the elastic robot at one state (the right-hand side and the outputs)."""
+    @staticmethod
+    def _efficiency(power: float, unit) -> float:
+        """Gearhead torque factor: eta when motoring (power > 0), 1 / eta_back when back-driven, tanh-blended."""
+        s = 0.5 * (1.0 + np.tanh(power / EFFICIENCY_SWITCH_POWER_W))
+        return s * unit.gearhead.efficiency + (1.0 - s) / unit.gearhead.back_efficiency
+
+    def plant_terms(self, x: np.ndarray, u: np.ndarray) -> dict[str, np.ndarray]:
+        """The elastic plant at state ``x`` and motor voltages ``u`` [V], written with NumPy and pin.aba."""
         lay, biped = self.layout, self.biped
         q, v = x[lay["q"]], x[lay["v"]]
         th, dth, cur = x[lay["theta"]], x[lay["dtheta"]], x[lay["current"]]
-        th_c, dth_c, tau_mc = self.computed_at(t)
-        tau_cmd = self.ff * tau_mc + self.kp_m * (th_c - th) + self.kd_m * (dth_c - dth)
-        us, width = biped.supply_voltage, self.settings.voltage_clip_smoothing_v
         n = self.na
-        u_cmd, u, current, w_m, tau_m, tau_el = (np.zeros(n) for _ in range(6))
+        current, w_m, tau_m, tau_el = (np.zeros(n) for _ in range(4))
         dcur = np.zeros(len(self.inductive))
         li = 0
         for i, unit in enumerate(biped.units):
-            u_cmd[i] = unit.voltage(tau_cmd[i], dth[i])
-            u[i] = smooth_clip_np(u_cmd[i], us, width)
-            w_m[i] = unit.motor_speed(dth[i])
-            if unit.motor.inductance > 0:
+            m, z = unit.motor, unit.total_ratio
+            w_m[i] = z * dth[i]
+            if m.inductance > 0:
                 current[i] = cur[li]
-                dcur[li] = unit.motor.current_rate(u[i], current[i], w_m[i])
+                dcur[li] = (u[i] - m.resistance * current[i] - m.back_emf_constant * w_m[i]) / m.inductance
                 li += 1
             else:
-                current[i] = unit.motor.torque_from_voltage(u[i], w_m[i]) / unit.motor.torque_constant
-            tau_m[i] = unit.reflected_torque(unit.motor.torque_constant * current[i])
+                current[i] = (u[i] - m.back_emf_constant * w_m[i]) / m.resistance
+            torque = m.torque_constant * current[i]
+            tau_m[i] = z * torque * self._efficiency(torque * w_m[i], unit)
             j = self.idx[i]
             tau_el[i] = unit.transmission.torque(th[i], q[j], dth[i], v[j])
         ddth = (tau_m - tau_el - biped.reflected_damping * dth) / biped.reflected_inertia
         a, forces = self.forward_dynamics(q, v, tau_el)
-        return {"a": a, "ddtheta": ddth, "tau_el": tau_el, "tau_m": tau_m, "voltage": u, "voltage_cmd": u_cmd,
+        return {"a": a, "ddtheta": ddth, "tau_el": tau_el, "tau_m": tau_m, "voltage": np.asarray(u, dtype=float),
                 "current": current, "motor_speed": w_m, "dcurrent": dcur, "forces": forces}
+
+    def plant_rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """d/dt (q, v, theta, dtheta, [current]) of the plant for voltages ``u`` [V]."""
+        s = self.plant_terms(x, u)
+        lay = self.layout
+        return np.concatenate([x[lay["v"]], s["a"], x[lay["dtheta"]], s["ddtheta"], s["dcurrent"]])
+
+    def elastic_terms(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Every signal of the elastic robot at one state (controller + plant; the right-hand side and outputs)."""
+        lay, biped = self.layout, self.biped
+        th, dth = x[lay["theta"]], x[lay["dtheta"]]
+        th_c, dth_c, tau_mc = self.computed_at(t)
+        tau_cmd = self.ff * tau_mc + self.kp_m * (th_c - th) + self.kd_m * (dth_c - dth)
+        us, width = biped.supply_voltage, self.settings.voltage_clip_smoothing_v
+        u_cmd = np.zeros(self.na)
+        for i, unit in enumerate(biped.units):
+            z, m = unit.total_ratio, unit.motor
+            factor = self._efficiency(tau_cmd[i] * dth[i], unit)
+            u_cmd[i] = m.resistance / m.torque_constant * tau_cmd[i] / (z * factor) + m.back_emf_constant * z * dth[i]
+        u = smooth_clip_np(u_cmd, us, width)
+        return {**self.plant_terms(x, u), "voltage_cmd": u_cmd}
 
     def elastic_rhs(self, t: float, x: np.ndarray) -> np.ndarray:
         """d/dt (q, v, theta, dtheta, [current]) of the elastic robot."""

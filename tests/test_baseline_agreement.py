@@ -39,7 +39,7 @@ class _Captured(Exception):
 def _capture_ode(monkeypatch, call):
     """The (x, t, ode, p, p_value) a pipeline step hands to its ``Simulator``, without integrating.
 
-    Call it with a freshly built model: the step caches the (stand-in) simulator in ``biped._cache``.
+    Call it with a freshly built model: the step caches the (stand-in) simulator in ``biped.cache``.
     """
     seen = {}
 

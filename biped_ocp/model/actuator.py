@@ -15,7 +15,39 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from biped_ocp.model.numeric import fmax, softplus
+from biped_ocp.model.numeric import fmax, softplus, tanh
+
+#: Width [W] of the smooth switch between the motoring and back-driven efficiency of a gearhead.
+EFFICIENCY_SWITCH_POWER_W = 0.5
+
+
+def efficiency_factor(motor_power, efficiency, backdrive_efficiency, width: float = EFFICIENCY_SWITCH_POWER_W):
+    """Ratio of the gearhead's output torque to its lossless value, direction dependent and smooth.
+
+    Motoring (power flows from the motor to the load, ``motor_power > 0``) the output torque is
+    ``eta`` times the lossless one; back-driven (the load drives the motor) it is ``1 / eta_back``
+    times it, i.e. the motor torque needed is ``eta_back`` times the lossless one. The switch is a
+    tanh of the motor-side mechanical power, so the law is differentiable.
+
+    Parameters
+    ----------
+    motor_power : float, ndarray or casadi
+        Mechanical power at the motor shaft tau_motor * omega_motor [W].
+    efficiency : float or casadi
+        Forward efficiency eta in (0, 1].
+    backdrive_efficiency : float or casadi
+        Back-drive efficiency eta_back in (0, 1].
+    width : float
+        Switching power [W].
+
+    Returns
+    -------
+    float, ndarray or casadi
+        ``s eta + (1 - s) / eta_back`` with ``s = (1 + tanh(P / width)) / 2``; exactly 1 when
+        eta = eta_back = 1.
+    """
+    s = 0.5 * (1.0 + tanh(motor_power / width))
+    return s * efficiency + (1.0 - s) / backdrive_efficiency
 
 
 @dataclass(frozen=True)
@@ -98,9 +130,12 @@ class Gearhead:
     viscous_damping : float
         d_g at the input [N m s/rad].
     efficiency : float
-        Torque efficiency in (0, 1]: output torque = efficiency * n_g * input torque.
+        Forward (motoring) torque efficiency in (0, 1]: output torque = efficiency * n_g * input torque.
     name : str
         Label for reports.
+    backdrive_efficiency : float or None
+        Efficiency when the load drives the motor (input torque = efficiency * output torque / n_g).
+        None: equal to ``efficiency`` (maxon datasheets give one maximum efficiency figure).
     """
 
     ratio: float
@@ -108,6 +143,12 @@ class Gearhead:
     viscous_damping: float = 0.0
     efficiency: float = 1.0
     name: str = "gearhead"
+    backdrive_efficiency: float | None = None
+
+    @property
+    def back_efficiency(self) -> float:
+        """The back-drive efficiency in use (``efficiency`` when not given)."""
+        return self.efficiency if self.backdrive_efficiency is None else self.backdrive_efficiency
 
 
 SeaKind = Literal["bidirectional", "unidirectional"]

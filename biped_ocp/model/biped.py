@@ -7,18 +7,24 @@ are named slices (:class:`Layout`), never magic indices.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from biped_ocp.model.actuator import ActuationUnit, BiarticularSpring
+from biped_ocp.model.cache import BuildCache
 from biped_ocp.model.contact import HuntCrossleyContact
 from biped_ocp.model.rigid_body import CasadiDynamics
 from biped_ocp.model.robot import RobotModel, build_robot_model
 from biped_ocp.model.units import resolve_units
-from biped_ocp.spec.loader import LoadedProblem
+
+if TYPE_CHECKING:  # pragma: no cover
+    from biped_ocp.model.plant import Plant
+    from biped_ocp.spec.problem import Problem
 
 
 @dataclass(frozen=True)
@@ -43,6 +49,11 @@ class BipedModel:
         Voltage limit [V].
     biarticular : tuple of BiarticularSpring
         Passive springs (coordinate indices).
+    joints : tuple of ActuatedJoint
+        The joint map: group and leg of each actuated joint.
+    cache : BuildCache
+        Where compiled simulators built for this model are kept (shared with other models only
+        when the caller passes the same cache; keys are content hashes).
     """
 
     robot: RobotModel
@@ -53,7 +64,8 @@ class BipedModel:
     contact: HuntCrossleyContact
     supply_voltage: float
     biarticular: tuple[BiarticularSpring, ...] = ()
-    _cache: dict = field(default_factory=dict, compare=False, repr=False)
+    joints: tuple["ActuatedJoint", ...] = ()
+    cache: BuildCache = field(default_factory=BuildCache, compare=False, repr=False)
 
     # ------------------------------------------------------------------ layout
     @property
@@ -113,15 +125,41 @@ class BipedModel:
         """``p, dp, J = contact_points(q, v)`` for every contact frame."""
         return self.dynamics.points_function(self.robot.contact_frames)
 
-    def contact_expr(self, q, v):
-        """Contact forces (3, nc) [N] and their generalized forces (nq,) as SX."""
+    def contact_expr(self, q, v, contact: HuntCrossleyContact | None = None):
+        """Contact forces (3, nc) [N] and their generalized forces (nq,) as SX.
+
+        ``contact`` replaces the model's ground parameters (e.g. by symbols of a plant's ``p``).
+        """
+        contact = self.contact if contact is None else contact
         p, dp, jac = self.contact_points(q, v)
         cols = []
         for k in range(len(self.robot.contact_frames)):
-            fx, fy, fz = self.contact.force(p[2, k], dp[0, k], dp[1, k], dp[2, k])
+            fx, fy, fz = contact.force(p[2, k], dp[0, k], dp[1, k], dp[2, k])
             cols.append(ca.vertcat(fx, fy, fz))
         forces = ca.horzcat(*cols)
         return forces, jac.T @ ca.vec(forces)
+
+    @property
+    def feet(self) -> tuple[str, ...]:
+        """Foot names, sorted (the order of per-foot signals)."""
+        return tuple(sorted(set(self.robot.contact_feet)))
+
+    def per_foot(self, forces):
+        """Sum contact forces (3, nc) per foot -> (3 * n_feet,) ordered (fx, fy, fz) per foot."""
+        cols = []
+        for foot in self.feet:
+            idx = [k for k, f in enumerate(self.robot.contact_feet) if f == foot]
+            cols.append(sum((forces[:, k] for k in idx), ca.SX.zeros(3)))
+        return ca.vertcat(*cols)
+
+    def plant(self, control: str = "voltage") -> "Plant":
+        """The elastic plant f(x, u, p) of this model (built once per control kind)."""
+        from biped_ocp.model.plant import Plant
+
+        plants = self.__dict__.setdefault("_plants", {})
+        if control not in plants:
+            plants[control] = Plant(self, control)
+        return plants[control]
 
     @cached_property
     def contact_forces(self) -> ca.Function:
@@ -180,10 +218,15 @@ class BipedModel:
         fun = ca.Function("skeleton", [q], [ca.horzcat(*pts)], ["q"], ["points"])
         return fun, tuple(names), tuple(edges)
 
-    def passive_expr(self, q):
-        """Generalized forces of the passive biarticular springs (nq,) as SX."""
+    def passive_expr(self, q, stiffness=None):
+        """Generalized forces of the passive biarticular springs (nq,) as SX.
+
+        ``stiffness`` [N/m] per spring replaces the model's values (e.g. symbols of a plant's ``p``).
+        """
         tau = ca.SX.zeros(self.nq)
-        for s in self.biarticular:
+        for k, s in enumerate(self.biarticular):
+            if stiffness is not None:
+                s = replace(s, stiffness=stiffness[k])
             ta, tb = s.torques(q[s.joints[0]], q[s.joints[1]])
             tau[s.joints[0]] += ta
             tau[s.joints[1]] += tb
@@ -248,25 +291,85 @@ class BipedModel:
         return "\n".join(lines)
 
 
-#: Compiled simulators shared by every model of the same structure (robot, base, contact, springs);
-#: actuator, gain and supply values are inputs of the compiled code, so they do not split it.
-_SHARED_CACHES: dict[str, dict] = {}
+@dataclass(frozen=True)
+class ActuatedJoint:
+    """One entry of the joint map: where an actuated joint sits in the robot.
+
+    Attributes
+    ----------
+    name : str
+        Joint name (a coordinate of the model).
+    group : str
+        Actuator group (problem ``actuators.joints`` key: units, gains and references are per group).
+    leg : str or None
+        The foot (contact ``foot`` label) whose contact points lie below this joint in the tree,
+        None for a joint above no foot.
+    """
+
+    name: str
+    group: str
+    leg: str | None
 
 
-def _structure_key(loaded: LoadedProblem) -> str:
-    p = loaded.problem
-    return "|".join([p.robot.model_dump_json(), ",".join(p.motion.base_axes), p.contact.model_dump_json(),
-                     "[" + ",".join(s.model_dump_json() for s in p.actuators.biarticular) + "]"])
+def joint_map(description, actuated: tuple[str, ...]) -> tuple[ActuatedJoint, ...]:
+    """The joint map of a robot description, read from its tree (no name-suffix parsing).
+
+    Parameters
+    ----------
+    description : RobotDescription
+        Links, joints (with ``group``) and contact points (with ``foot``).
+    actuated : tuple of str
+        Actuated joint names in configuration order.
+    """
+    child_of = {j.name: j.child for j in description.joints}
+    group_of = {j.name: j.group for j in description.joints}
+    children: dict[str, list[str]] = {}
+    for j in description.joints:
+        children.setdefault(j.parent, []).append(j.child)
+
+    def below(link: str) -> set[str]:
+        out, stack = set(), [link]
+        while stack:
+            cur = stack.pop()
+            if cur in out:
+                continue
+            out.add(cur)
+            stack.extend(children.get(cur, ()))
+        return out
+
+    entries = []
+    for name in actuated:
+        links = below(child_of[name])
+        feet = sorted({c.foot for c in description.contacts if c.link in links and c.foot})
+        entries.append(ActuatedJoint(name=name, group=group_of[name], leg=feet[0] if len(feet) == 1 else None))
+    return tuple(entries)
 
 
-def build_biped(loaded: LoadedProblem) -> BipedModel:
-    """Build the biped model of a validated problem."""
-    p = loaded.problem
+def build_biped(problem: "Problem", base_dir: str | Path | None = None, *, cache: BuildCache | None = None) -> BipedModel:
+    """Build the biped model of a validated problem.
+
+    Parameters
+    ----------
+    problem : Problem
+        The validated problem (a ``LoadedProblem`` is accepted too, for its problem and directory).
+    base_dir : path, optional
+        Directory relative paths of the problem (user catalog) resolve against.
+    cache : BuildCache, optional
+        Where compiled simulators are kept; pass the same cache to models that should share them.
+    """
+    if base_dir is None and hasattr(problem, "problem"):
+        problem, base_dir = problem.problem, problem.base_dir
+    p = problem
+    base = Path(base_dir) if base_dir is not None else Path.cwd()
     robot = build_robot_model(p.robot, p.motion.base_axes)
     group_of = {j.name: j.group for j in p.robot.joints}
     actuated = tuple(n for n in robot.joint_names if group_of.get(n))
-    groups = tuple(group_of[n] for n in actuated)
-    catalog = loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None
+    jmap = joint_map(p.robot, actuated)
+    groups = tuple(e.group for e in jmap)
+    catalog = None
+    if p.actuators.catalog:
+        cat = Path(p.actuators.catalog).expanduser()
+        catalog = cat if cat.is_absolute() else base / cat
     by_group = {g: resolve_units(a, catalog) for g, a in p.actuators.joints.items()}
     units = tuple(by_group[g] for g in groups)
     c = p.contact
@@ -274,16 +377,17 @@ def build_biped(loaded: LoadedProblem) -> BipedModel:
                                   friction_coefficient=c.friction_coefficient,
                                   friction_velocity=c.friction_velocity_m_per_s, smoothing=c.smoothing_m)
     springs = []
+    legs = sorted({e.leg for e in jmap if e.leg is not None})
     for s in p.actuators.biarticular:
-        for side in sorted({n.rsplit("_", 1)[-1] for n in actuated}):
+        for leg in legs:
             try:
-                ia = next(robot.q_index(n) for n, g in zip(actuated, groups) if g == s.joints[0] and n.endswith(side))
-                ib = next(robot.q_index(n) for n, g in zip(actuated, groups) if g == s.joints[1] and n.endswith(side))
+                ia, ib = (next(robot.q_index(e.name) for e in jmap if e.group == g and e.leg == leg)
+                          for g in s.joints)
             except StopIteration:
                 continue
-            springs.append(BiarticularSpring(name=f"{s.name}_{side}", joints=(ia, ib), lever_arms=s.lever_arms_m,
+            springs.append(BiarticularSpring(name=f"{s.name}_{leg}", joints=(ia, ib), lever_arms=s.lever_arms_m,
                                              rest_angles=tuple(math.radians(a) for a in s.rest_angles_deg),
                                              stiffness=s.stiffness_n_per_m, one_sided=s.one_sided))
     return BipedModel(robot=robot, dynamics=CasadiDynamics(robot.model), actuated=actuated, groups=groups,
                       units=units, contact=contact, supply_voltage=p.actuators.supply_voltage_v,
-                      biarticular=tuple(springs), _cache=_SHARED_CACHES.setdefault(_structure_key(loaded), {}))
+                      biarticular=tuple(springs), joints=jmap, cache=cache if cache is not None else BuildCache())

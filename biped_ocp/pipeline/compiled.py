@@ -3,7 +3,10 @@
 The SX virtual machine costs about 15 us per right-hand side and 150 us per Jacobian of the
 elastic biped; compiled code is 3-5x faster. The library is keyed by a hash of the function's
 serialization, so a second run of the same problem (or a benchmark after warm-up) loads it in
-milliseconds. Without a C compiler, or with ``BIPED_OCP_NO_COMPILE=1``, the SX function is used as is.
+milliseconds. Without a C compiler, or with ``BIPED_OCP_NO_COMPILE=1``, the SX function is used as is
+(CasADi's virtual machine, 3-5x slower); a failed compilation warns once per cache and says so.
+Loaded libraries are kept in the caller's :class:`~biped_ocp.model.cache.BuildCache`, not in a
+module-level dictionary.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from pathlib import Path
 
 import casadi as ca
 
-_LOADED: dict[str, ca.Function] = {}
+from biped_ocp.model.cache import BuildCache
 
 
 def cache_dir() -> Path:
@@ -35,7 +38,8 @@ def compiler() -> str | None:
     return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
 
 
-def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae") -> ca.Function:
+def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae",
+                 cache: BuildCache | None = None) -> ca.Function:
     """The DAE function ``(t, x, z, p, u) -> (ode, alg, quad, zero)`` an integrator takes, compiled if possible.
 
     Parameters
@@ -46,6 +50,8 @@ def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae") ->
         Right-hand side.
     name : str
         Function name (a C identifier).
+    cache : BuildCache, optional
+        Keeps the loaded library (and remembers warnings); a fresh one when not given.
 
     Returns
     -------
@@ -57,9 +63,10 @@ def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae") ->
     cc = compiler()
     if cc is None:
         return dae
+    cache = cache if cache is not None else BuildCache()
     key = hashlib.sha256(dae.serialize().encode()).hexdigest()[:24]
-    if key in _LOADED:
-        return _LOADED[key]
+    if ("library", key) in cache:
+        return cache.get_or_build(("library", key), lambda: dae)
     lib = cache_dir() / f"{name}_{key}.so"
     if not lib.exists():
         with tempfile.TemporaryDirectory() as tmp:
@@ -72,9 +79,12 @@ def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae") ->
             try:
                 subprocess.run([cc, "-O2", "-fPIC", "-shared", str(src), "-o", str(partial), "-lm"], check=True,
                                capture_output=True, timeout=600)
-            except (subprocess.CalledProcessError, subprocess.TimeoutExpired, OSError):
+            except (subprocess.CalledProcessError, subprocess.TimeoutExpired, OSError) as exc:
+                detail = getattr(exc, "stderr", b"") or b""
+                detail = detail.decode(errors="replace").strip().splitlines()[-1:] if detail else [str(exc)]
+                cache.warn_once(f"compiling {name} with {cc} failed ({detail[0][:160] if detail else exc}); "
+                                f"falling back to CasADi's interpreted SX function (3-5x slower). "
+                                f"Set BIPED_OCP_NO_COMPILE=1 to skip compilation.")
                 return dae
             os.replace(partial, lib)  # atomic: a crash never leaves a half-written library
-    fun = ca.external(name, str(lib))
-    _LOADED[key] = fun
-    return fun
+    return cache.get_or_build(("library", key), lambda: ca.external(name, str(lib)))

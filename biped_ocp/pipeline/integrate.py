@@ -60,15 +60,27 @@ class Simulator:
         chunks are kept.
     name : str
         Name of the compiled right-hand side.
+    cache : BuildCache, optional
+        Where the loaded compiled library is kept (and compilation failures are warned about once).
+
+    Notes
+    -----
+    Limits: at most ``settings.max_steps`` integrator steps per output chunk and
+    ``settings.max_wall_time_s`` of wall time per run (checked between chunks), when the
+    integrator settings have these fields; a run that reaches one stops with ``success = False``
+    and says which limit it hit.
     """
 
     def __init__(self, x: ca.SX, t: ca.SX, ode: ca.SX, settings: Integrator, dt: float, n_out: int,
-                 p: ca.SX | None = None, chunk: int = 250, name: str = "dae"):
+                 p: ca.SX | None = None, chunk: int = 250, name: str = "dae", cache=None):
         from biped_ocp.pipeline.compiled import dae_function
 
         # csparse: the default "qr" linear solver returns NaN on near-singular pivots (entries ~1e-160
         # from the contact softplus tails when a foot is in the air)
-        opts = {"abstol": settings.atol, "reltol": settings.rtol, "max_num_steps": 100000, "linear_solver": "csparse",
+        self.max_steps = int(getattr(settings, "max_steps", None) or 100000)
+        self.max_wall_time = float(getattr(settings, "max_wall_time_s", None) or float("inf"))
+        opts = {"abstol": settings.atol, "reltol": settings.rtol, "max_num_steps": self.max_steps,
+                "linear_solver": "csparse",
                 "show_eval_warnings": False, "print_stats": False}
         # largest divisor of the output count not above ``chunk``: no integration past the end
         chunk = max(d for d in range(1, min(chunk, n_out) + 1) if n_out % d == 0)
@@ -80,7 +92,7 @@ class Simulator:
         tau = ca.SX.sym("tau")
         p = ca.SX(0, 1) if p is None else p
         ode_shift = ca.substitute(ode, t, tau + t0)
-        dae = dae_function(tau, x, ca.vertcat(t0, p), ode_shift, name=name)
+        dae = dae_function(tau, x, ca.vertcat(t0, p), ode_shift, name=name, cache=cache)
         self.fun = ca.integrator("sim", settings.method, dae, 0.0, np.arange(1, chunk + 1) * dt, opts)
 
     def run(self, x0: np.ndarray, tgrid: np.ndarray, p_value: np.ndarray | None = None) -> IntegrationResult:
@@ -96,10 +108,18 @@ class Simulator:
         ok, msg = True, ""
         while k < n - 1:
             m = min(self.chunk, n - 1 - k)
+            if _time.perf_counter() - start > self.max_wall_time:
+                ok, msg = False, (f"stopped at t = {tgrid[k]:.4f} s: wall-time limit of {self.max_wall_time:g} s "
+                                  f"reached (integrator.max_wall_time_s)")
+                break
             try:
                 out = self.fun(x0=xk, p=np.concatenate([[tgrid[k]], pv]))
             except RuntimeError as exc:
-                ok, msg = False, f"integrator failed after t = {tgrid[k]:.4f} s: {str(exc).splitlines()[-1][:200]}"
+                last = str(exc).splitlines()[-1][:200]
+                if "mxstep" in str(exc).lower() or "too much work" in str(exc).lower():
+                    last = (f"more than {self.max_steps} integrator steps in one output chunk (integrator.max_steps); "
+                            f"the dynamics are too stiff or too fast for this problem ({last})")
+                ok, msg = False, f"integrator failed after t = {tgrid[k]:.4f} s: {last}"
                 break
             xf = np.array(out["xf"]).T
             if not np.all(np.isfinite(xf[:m])):

@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time as _time
 
 import numpy as np
 
 from biped_ocp.model.biped import BipedModel, build_biped
-from biped_ocp.pipeline.steps import computed_motor_signals, elastic_layout, elastic_robot, stiff_robot
+from biped_ocp.pipeline.steps import computed_motor_signals, elastic_robot, stiff_robot
 from biped_ocp.reference import ReferenceMotion, hopping_reference, running_reference
-from biped_ocp.results import PipelineResult, Trajectory
+from biped_ocp.results import ActuatorInfo, PipelineResult, RunMetadata, Trajectory
 from biped_ocp.spec.loader import LoadedProblem
 from biped_ocp.spec.problem import HoppingReference
 
-_GROUP_ORDER = ("hip", "knee", "ankle")
+#: Joint groups the shipped reference motions define (per leg, in this order).
+REFERENCE_GROUPS = ("hip", "knee", "ankle")
 
 
 def _group_ranges(loaded: LoadedProblem) -> list[tuple[float, float]]:
@@ -21,22 +23,53 @@ def _group_ranges(loaded: LoadedProblem) -> list[tuple[float, float]]:
     for j in loaded.problem.robot.joints:
         if j.group and j.range_deg is not None:
             ranges.setdefault(j.group, tuple(j.range_deg))
-    return [ranges.get(g, (-180.0, 180.0)) for g in _GROUP_ORDER]
+    return [ranges.get(g, (-180.0, 180.0)) for g in REFERENCE_GROUPS]
+
+
+def _reference_rows(biped: BipedModel) -> list[int]:
+    """Row of the six-joint reference (hip, knee, ankle of leg 1, then of leg 2) for each actuated joint.
+
+    The legs are those of the joint map; "right" is leg 1 and "left" leg 2 when the feet are so
+    named (the running reference's left leg lags the right by half a cycle), else the sorted order.
+    """
+    from biped_ocp.errors import UserError
+
+    unknown = sorted({e.group for e in biped.joints} - set(REFERENCE_GROUPS))
+    if unknown:
+        raise UserError(f"the reference motions define the joint groups {', '.join(REFERENCE_GROUPS)}; this robot's "
+                        f"actuated groups include {', '.join(unknown)}: allowed groups are {', '.join(REFERENCE_GROUPS)}")
+    legs = sorted({e.leg for e in biped.joints if e.leg is not None}, key=lambda leg: (leg != "right", leg))
+    if len(legs) > 2 or any(e.leg is None for e in biped.joints):
+        raise UserError(f"the reference motions are for one or two legs whose actuated joints each lie above one foot; "
+                        f"this robot has legs {legs} and joints {[e.name for e in biped.joints if e.leg is None]} "
+                        f"above no single foot")
+    rows = [legs.index(e.leg) * len(REFERENCE_GROUPS) + REFERENCE_GROUPS.index(e.group) for e in biped.joints]
+    if len(set(rows)) != len(rows):
+        raise UserError("two actuated joints of one leg share a joint group; the reference gives one motion per group "
+                        "and leg")
+    return rows
 
 
 def build_reference(loaded: LoadedProblem, biped: BipedModel) -> ReferenceMotion:
-    """Desired joint trajectories of the problem, in the biped's actuated-joint order."""
+    """Desired joint trajectories of the problem, in the biped's actuated-joint order (via its joint map)."""
     ref = loaded.problem.reference
-    if tuple(biped.groups) != _GROUP_ORDER * 2:
-        raise NotImplementedError(f"the reference motions are defined for legs (hip, knee, ankle) x 2; "
-                                  f"this robot's actuated groups are {biped.groups}")
+    rows = _reference_rows(biped)
     ranges = _group_ranges(loaded)
     if isinstance(ref, HoppingReference):
-        return hopping_reference([ref.q1_deg[g] for g in _GROUP_ORDER], [ref.q2_deg[g] for g in _GROUP_ORDER],
+        defaults = HoppingReference()
+        full = hopping_reference([ref.q1_deg.get(g, defaults.q1_deg[g]) for g in REFERENCE_GROUPS],
+                                 [ref.q2_deg.get(g, defaults.q2_deg[g]) for g in REFERENCE_GROUPS],
                                  ref.cycle_s, turnaround_s=ref.turnaround_s, start_at=ref.start,
+                                 n_harmonics=getattr(ref, "n_harmonics", None),
                                  joint_ranges_deg=ranges)
-    path = loaded.resolve(ref.file) if ref.file else None
-    return running_reference(path, ref.cycle_s, clip_to_range=ref.clip_to_range, joint_ranges_deg=ranges)
+    else:
+        path = loaded.resolve(ref.file) if ref.file else None
+        full = running_reference(path, ref.cycle_s, clip_to_range=ref.clip_to_range, joint_ranges_deg=ranges)
+    if rows == list(range(len(full.joint_names))) and tuple(biped.actuated) == tuple(full.joint_names):
+        return full
+    return dataclasses.replace(full, mean=full.mean[rows], cos_coeffs=full.cos_coeffs[rows],
+                               sin_coeffs=full.sin_coeffs[rows], joint_ranges=full.joint_ranges[rows],
+                               joint_names=tuple(biped.actuated))
 
 
 def initial_state(loaded: LoadedProblem, biped: BipedModel, reference: ReferenceMotion) -> np.ndarray:
@@ -87,7 +120,7 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
 
     stiff, res1 = stiff_robot(biped, reference, settings, x0, tgrid)
     computed = computed_motor_signals(biped, stiff, settings)
-    lay = elastic_layout(biped)
+    lay = biped.plant("voltage").x
     x0e = np.zeros(lay.size)
     x0e[lay["q"]] = x0[:biped.nq]
     x0e[lay["v"]] = x0[biped.nq:]
@@ -113,25 +146,29 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
         traj.columns["skeleton_x"] = point_names
         traj.columns["skeleton_z"] = point_names
     ok = res1.stats.success and res3.stats.success
-    meta = {
-        "problem": p.name, "description": p.description, "motion": p.motion.kind,
-        "actuated": list(biped.actuated), "groups": list(biped.groups), "feet": sorted(set(biped.robot.contact_feet)),
-        "coordinates": list(biped.robot.coordinate_names), "mass_kg": biped.mass,
-        "supply_voltage_v": biped.supply_voltage, "reference": reference.description,
-        "duration_s": settings.duration_s, "integrator": settings.integrator.model_dump(),
-        "derivative_filter": settings.derivative_filter.model_dump(), "wall_time_s": _time.perf_counter() - start,
-        "skeleton_edges": [list(e) for e in edges],
-        "actuators": {name: {"group": g, "motor": u.motor.name, "gearhead": u.gearhead.name,
-                             "gear_ratio": u.gearhead.ratio, "lever_ratio": u.transmission.lever_ratio,
-                             "total_ratio": u.total_ratio, "efficiency": u.gearhead.efficiency,
-                             "torque_constant_nm_per_a": u.motor.torque_constant,
-                             "back_emf_constant_v_s_per_rad": u.motor.back_emf_constant,
-                             "resistance_ohm": u.motor.resistance, "stiffness_nm_per_rad": u.transmission.stiffness,
-                             "sea": u.transmission.kind, "reflected_inertia_kg_m2": u.reflected_inertia,
-                             "reflected_damping_nm_s_per_rad": u.reflected_damping}
-                      for name, g, u in zip(biped.actuated, biped.groups, biped.units)},
-        "messages": [m for m in (res1.stats.message, res3.stats.message) if m],
-    }
+    names = biped.robot.coordinate_names
+    lo, hi = biped.robot.lower_limits, biped.robot.upper_limits
+    meta = RunMetadata(
+        problem=p.name, description=p.description, motion=p.motion.kind,
+        actuated=tuple(biped.actuated), groups=tuple(biped.groups), feet=tuple(sorted(set(biped.robot.contact_feet))),
+        coordinates=tuple(names), mass_kg=biped.mass,
+        supply_voltage_v=biped.supply_voltage, reference=reference.description,
+        duration_s=settings.duration_s, integrator=settings.integrator.model_dump(),
+        derivative_filter=settings.derivative_filter.model_dump(), wall_time_s=_time.perf_counter() - start,
+        skeleton_edges=tuple((int(a), int(b)) for a, b in edges),
+        actuators={name: ActuatorInfo(
+            group=g, motor=u.motor.name, gearhead=u.gearhead.name, gear_ratio=u.gearhead.ratio,
+            lever_ratio=u.transmission.lever_ratio, total_ratio=u.total_ratio, efficiency=u.gearhead.efficiency,
+            torque_constant_nm_per_a=u.motor.torque_constant, back_emf_constant_v_s_per_rad=u.motor.back_emf_constant,
+            resistance_ohm=u.motor.resistance, stiffness_nm_per_rad=u.transmission.stiffness,
+            sea=u.transmission.kind, reflected_inertia_kg_m2=u.reflected_inertia,
+            reflected_damping_nm_s_per_rad=u.reflected_damping)
+            for name, g, u in zip(biped.actuated, biped.groups, biped.units)},
+        messages=tuple(m for m in (res1.stats.message, res3.stats.message) if m),
+        joint_limits_rad={n: (float(lo[k]), float(hi[k])) for k, n in enumerate(names) if k >= biped.n_base},
+        reference_penetration_m=float(biped.contact.static_penetration(biped.weight)),
+        overrides=tuple(loaded.overrides),
+    )
     return PipelineResult(problem_name=p.name, status="ok" if ok else "failed", stiff=stiff, computed=computed,
                           elastic=elastic, reference=reference_traj, stats={"stiff": res1.stats, "elastic": res3.stats},
                           metadata=meta)

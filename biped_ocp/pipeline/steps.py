@@ -8,57 +8,21 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import casadi as ca
 import numpy as np
 from scipy.signal import butter, filtfilt
 
 from biped_ocp.model.biped import BipedModel
+from biped_ocp.model.cache import expression_key
+from biped_ocp.model.layout import Layout
 from biped_ocp.model.numeric import softplus
 from biped_ocp.pipeline.integrate import IntegrationResult, Simulator
 from biped_ocp.results import Trajectory
 from biped_ocp.spec.problem import Pipeline
 
 
-@dataclass(frozen=True)
-class Layout:
-    """Named slices of a state vector.
-
-    Attributes
-    ----------
-    slices : dict of str -> slice
-    size : int
-    """
-
-    slices: dict[str, slice]
-    size: int
-
-    @classmethod
-    def of(cls, **sizes: int) -> "Layout":
-        """Consecutive blocks of the given sizes, in order."""
-        out, k = {}, 0
-        for name, n in sizes.items():
-            out[name] = slice(k, k + n)
-            k += n
-        return cls(out, k)
-
-    def __getitem__(self, name: str) -> slice:
-        return self.slices[name]
-
-
-def _per_foot(biped: BipedModel, forces: ca.SX) -> ca.SX:
-    """Sum contact forces (3, nc) per foot -> (3 * n_feet,) ordered (fx, fy, fz) per foot."""
-    feet = sorted(set(biped.robot.contact_feet))
-    cols = []
-    for foot in feet:
-        idx = [k for k, f in enumerate(biped.robot.contact_feet) if f == foot]
-        cols.append(sum((forces[:, k] for k in idx), ca.SX.zeros(3)))
-    return ca.vertcat(*cols)
-
-
 def _feet(biped: BipedModel) -> tuple[str, ...]:
-    return tuple(sorted(set(biped.robot.contact_feet)))
+    return biped.feet
 
 
 def _grf_signals(biped: BipedModel, feet_forces: np.ndarray) -> dict[str, np.ndarray]:
@@ -68,13 +32,6 @@ def _grf_signals(biped: BipedModel, feet_forces: np.ndarray) -> dict[str, np.nda
 
 
 # ---------------------------------------------------------------------------------------- step 1
-
-
-def reference_key(reference) -> tuple:
-    """Hashable content of a reference motion (equal references share compiled simulators)."""
-    arrays = ("mean", "harmonics", "cos_coeffs", "sin_coeffs", "joint_ranges")
-    return (reference.period_s, reference.soft_limit_width,
-            *(np.ascontiguousarray(getattr(reference, a)).tobytes() for a in arrays))
 
 
 def stiff_robot(biped: BipedModel, reference, settings: Pipeline, x0: np.ndarray, tgrid: np.ndarray) -> \
@@ -102,24 +59,27 @@ def stiff_robot(biped: BipedModel, reference, settings: Pipeline, x0: np.ndarray
     nq, na = biped.nq, biped.na
     lay = Layout.of(q=nq, v=nq)
     dt, n_out = float(tgrid[1] - tgrid[0]), len(tgrid) - 1
-    key = ("stiff", reference_key(reference), settings.integrator, dt, n_out)
-    if key not in biped._cache:
-        x = ca.SX.sym("x", lay.size)
-        t = ca.SX.sym("t")
-        q, v = x[lay["q"]], x[lay["v"]]
-        qd, dqd, _ = reference.casadi(t)
-        idx = list(biped.actuated_index)
-        kp, kd = ca.SX.sym("kp", na), ca.SX.sym("kd", na)  # gains are inputs: no recompilation
-        tau = kp * (qd - q[idx]) + kd * (dqd - v[idx])
-        forces, tau_ext = biped.contact_expr(q, v)
-        gen = ca.DM(biped.selection) @ tau + tau_ext + biped.passive_expr(q)
-        a = biped.dynamics.forward_dynamics_expr(q, v, gen)
-        ode = ca.vertcat(v, a)
-        gains = ca.vertcat(kp, kd)
-        sim = Simulator(x, t, ode, settings.integrator, dt, n_out, p=gains, name="stiff_robot")
-        out = ca.Function("stiff_out", [x, t, gains], [a, tau, _per_foot(biped, forces)])
-        biped._cache[key] = (sim, out)
-    sim, out = biped._cache[key]
+    x = ca.SX.sym("x", lay.size)
+    t = ca.SX.sym("t")
+    q, v = x[lay["q"]], x[lay["v"]]
+    qd, dqd, _ = reference.casadi(t)
+    idx = list(biped.actuated_index)
+    kp, kd = ca.SX.sym("kp", na), ca.SX.sym("kd", na)  # gains are inputs: no recompilation
+    tau = kp * (qd - q[idx]) + kd * (dqd - v[idx])
+    forces, tau_ext = biped.contact_expr(q, v)
+    gen = ca.DM(biped.selection) @ tau + tau_ext + biped.passive_expr(q)
+    a = biped.dynamics.forward_dynamics_expr(q, v, gen)
+    ode = ca.vertcat(v, a)
+    gains = ca.vertcat(kp, kd)
+    rhs = ca.Function("stiff_rhs", [x, t, gains], [ode])
+    key = ("stiff", expression_key(rhs), settings.integrator.model_dump_json(), dt, n_out)
+
+    def build():
+        sim = Simulator(x, t, ode, settings.integrator, dt, n_out, p=gains, name="stiff_robot", cache=biped.cache)
+        out = ca.Function("stiff_out", [x, t, gains], [a, tau, biped.per_foot(forces)])
+        return sim, out
+
+    sim, out = biped.cache.get_or_build(key, build)
     gains_value = np.concatenate([biped.vector(settings.stiff_pd.kp), biped.vector(settings.stiff_pd.kd)])
     res = sim.run(x0, tgrid, gains_value)
     a_n, tau_n, feet_n = (np.array(o).T for o in out.map(len(res.time))(res.states.T, res.time, gains_value))
@@ -199,58 +159,19 @@ def smooth_clip(x, limit: float, width: float):
 
 
 def elastic_layout(biped: BipedModel) -> Layout:
-    """State layout of the elastic robot: q, v, theta (reflected motor angles), dtheta, [current]."""
-    n_l = sum(1 for u in biped.units if u.motor.inductance > 0)
-    return Layout.of(q=biped.nq, v=biped.nq, theta=biped.na, dtheta=biped.na, current=n_l)
-
-
-_UNIT_FIELDS = (("motor", ("torque_constant", "back_emf_constant", "resistance", "rotor_inertia", "inductance",
-                            "viscous_damping")),
-                ("gearhead", ("ratio", "inertia", "viscous_damping", "efficiency")),
-                ("transmission", ("lever_ratio", "stiffness", "damping")))
-
-
-def symbolic_units(units) -> tuple[list, ca.SX, np.ndarray]:
-    """Copies of the actuation units whose numeric parameters are CasADi symbols.
-
-    The compiled step-3 right-hand side then takes motor, gearhead and spring parameters as
-    inputs, so every candidate unit of a sizing or batch run reuses one compiled library.
-
-    Returns
-    -------
-    sym_units : list of ActuationUnit
-        Same structure (SEA kind, pull direction), symbolic numbers.
-    p : casadi.SX
-        The parameter vector.
-    p_value : ndarray
-        Its numeric value for ``units``.
-    """
-    from dataclasses import replace
-
-    syms, vals, out = [], [], []
-    for i, unit in enumerate(units):
-        parts = {}
-        for part, fields in _UNIT_FIELDS:
-            obj = getattr(unit, part)
-            changes = {}
-            for f in fields:
-                sym = ca.SX.sym(f"{part}_{f}_{i}")
-                syms.append(sym)
-                vals.append(float(getattr(obj, f)))
-                changes[f] = sym
-            parts[part] = replace(obj, **changes)
-        out.append(replace(unit, **parts))
-    return out, ca.vertcat(*syms), np.array(vals)
+    """State layout of the elastic robot: the plant's (q, v, theta, dtheta, [current])."""
+    return biped.plant("voltage").x
 
 
 def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x0: np.ndarray,
                   tgrid: np.ndarray) -> tuple[Trajectory, IntegrationResult]:
-    """Step 3: forward dynamics of the elastic robot driven by voltage-limited motor PD control.
+    """Step 3: the elastic plant driven by voltage-limited motor PD control.
 
     The controller computes the joint-side motor torque command
     ``tau_cmd = tau_mc + kp (theta_c - theta) + kd (dtheta_c - dtheta)``, inverts eq. (1) for the
-    voltage ``U = R / k_t * tau_cmd / (eta z) + k_v z dtheta`` and clips it to +/- the supply.
-    With inductance, the current is a state (``L di/dt = U - R i - k_v w``).
+    voltage (:attr:`biped_ocp.model.plant.Plant.inverse_motor`: ``U = R / k_t * tau_cmd / (e z) + k_v z dtheta``
+    with the gearhead efficiency law e) and clips it to +/- the supply; the plant
+    (:attr:`~biped_ocp.model.plant.Plant.f`) does the rest. With inductance, the current is a state.
 
     Returns
     -------
@@ -259,20 +180,14 @@ def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x
         voltage_cmd, current, motor_speed [rad/s at the motor], saturated (0/1), grf_x, grf_z.
     IntegrationResult
     """
-    lay = elastic_layout(biped)
+    plant = biped.plant("voltage")
+    lay = plant.x
     signals = np.hstack([computed["theta_c"], computed["dtheta_c"], computed["tau_mc"]])
     dt, n_out = float(tgrid[1] - tgrid[0]), len(tgrid) - 1
-    structure = tuple((u.motor.inductance > 0, u.transmission.kind, u.transmission.pull_direction)
-                      for u in biped.units)
-    key = ("elastic", structure, settings.feedforward, settings.voltage_clip_smoothing_v, settings.integrator, dt,
-           n_out, len(computed.time), float(computed.time[0]), float(computed.time[-1]))
-    if key not in biped._cache:
-        biped._cache[key] = _elastic_functions(biped, computed.time, settings, dt, n_out)
-    sim, out = biped._cache[key]
-    _, _, p_units_value = symbolic_units(biped.units)
+    sim, out = _elastic_functions(biped, computed.time, settings, dt, n_out)
     p_ctrl_value = np.concatenate([biped.vector(settings.motor_pd.kp), biped.vector(settings.motor_pd.kd),
                                    [biped.supply_voltage]])
-    params_value = np.concatenate([p_ctrl_value, p_units_value])
+    params_value = np.concatenate([p_ctrl_value, plant.p_value()])
     res = sim.run(x0, tgrid, np.concatenate([params_value, signals.ravel(order="C")]))
     vals = [np.array(o).T for o in out.map(len(res.time))(res.states.T, signals[:len(res.time)].T, params_value)]
     a_n, ddth_n, tau_el_n, tau_m_n, u_n, uc_n, i_n, w_n, sat_n, feet_n, thc_n, dthc_n, taumc_n = vals
@@ -291,56 +206,42 @@ def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x
 
 
 def _elastic_functions(biped: BipedModel, times: np.ndarray, settings: Pipeline, dt: float, n_out: int):
-    """Build (once per structure) the step-3 simulator and its output function."""
-    lay = elastic_layout(biped)
+    """The step-3 simulator (plant + controller) and its output function, from the model's cache.
+
+    theta_c, dtheta_c and tau_mc enter as sampled parameters of a linear interpolant, gains,
+    supply and every plant parameter are inputs too: one compiled library serves every candidate
+    unit and every motion sampled on the same grid.
+    """
+    plant = biped.plant("voltage")
+    lay = plant.x
     na = biped.na
     x = ca.SX.sym("x", lay.size)
     t = ca.SX.sym("t")
-    q, v, th, dth = x[lay["q"]], x[lay["v"]], x[lay["theta"]], x[lay["dtheta"]]
-    cur = x[lay["current"]]
-    idx = list(biped.actuated_index)
-    # theta_c, dtheta_c and tau_mc enter as sampled parameters of a linear interpolant, so the
-    # compiled right-hand side does not depend on the data (one compilation per problem)
+    th, dth = x[lay["theta"]], x[lay["dtheta"]]
     grid = [list(np.asarray(times, dtype=float))]
     table = ca.interpolant("computed_signals", "linear", grid, 3 * na)
     data = ca.SX.sym("data", len(times) * 3 * na)
     sig = ca.SX.sym("signals", 3 * na)
     th_c, dth_c, tau_mc = sig[:na], sig[na:2 * na], sig[2 * na:]
-    # gains, supply and unit parameters are inputs too: one compiled library serves every candidate
-    units, p_units, _ = symbolic_units(biped.units)
+    p_plant = ca.SX.sym("p", plant.p.size)
     kp, kd, us = ca.SX.sym("kp", na), ca.SX.sym("kd", na), ca.SX.sym("supply")
     ff = 1.0 if settings.feedforward else 0.0
     tau_cmd = ff * tau_mc + kp * (th_c - th) + kd * (dth_c - dth)
-    u_cmd, u, tau_m, current, w_m, dcur = [], [], [], [], [], []
-    li = 0
-    for i, unit in enumerate(units):
-        uc = unit.voltage(tau_cmd[i], dth[i])
-        ui = smooth_clip(uc, us, settings.voltage_clip_smoothing_v)
-        wi = unit.motor_speed(dth[i])
-        if biped.units[i].motor.inductance > 0:
-            ii = cur[li]
-            dcur.append(unit.motor.current_rate(ui, ii, wi))
-            li += 1
-        else:
-            ii = unit.motor.torque_from_voltage(ui, wi) / unit.motor.torque_constant
-        u_cmd.append(uc)
-        u.append(ui)
-        current.append(ii)
-        w_m.append(wi)
-        tau_m.append(unit.reflected_torque(unit.motor.torque_constant * ii))
-    u_cmd, u, current, w_m, tau_m = (ca.vertcat(*s) for s in (u_cmd, u, current, w_m, tau_m))
-    tau_el = ca.vertcat(*[u.transmission.torque(th[i], q[idx[i]], dth[i], v[idx[i]]) for i, u in enumerate(units)])
-    i_star = ca.vertcat(*[u.reflected_inertia for u in units])
-    d_star = ca.vertcat(*[u.reflected_damping for u in units])
-    ddth = (tau_m - tau_el - d_star * dth) / i_star
-    forces, tau_ext = biped.contact_expr(q, v)
-    gen = ca.DM(biped.selection) @ tau_el + tau_ext + biped.passive_expr(q)
-    a = biped.dynamics.forward_dynamics_expr(q, v, gen)
-    ode = ca.vertcat(v, a, dth, ddth, *dcur)
-    ode_t = ca.substitute(ode, sig, table(t, data))
-    params = ca.vertcat(kp, kd, us, p_units)
-    sim = Simulator(x, t, ode_t, settings.integrator, dt, n_out, p=ca.vertcat(params, data), name="elastic_robot")
-    sat = ca.fabs(u_cmd) > us
-    out = ca.Function("elastic_out", [x, sig, params], [a, ddth, tau_el, tau_m, u, u_cmd, current, w_m, sat,
-                                                         _per_foot(biped, forces), th_c, dth_c, tau_mc])
-    return sim, out
+    u_cmd = plant.inverse_motor(tau_cmd, dth, p_plant)
+    u = smooth_clip(u_cmd, us, settings.voltage_clip_smoothing_v)
+    xdot = plant.f(x, u, p_plant)
+    outputs = dict(zip(plant.outputs.name_out(), plant.outputs(x, u, p_plant)))
+    ode_t = ca.substitute(xdot, sig, table(t, data))
+    params = ca.vertcat(kp, kd, us, p_plant)
+    out = ca.Function("elastic_out", [x, sig, params],
+                      [xdot[lay["v"]], xdot[lay["dtheta"]], outputs["spring_torque"], outputs["joint_motor_torque"],
+                       u, u_cmd, outputs["current"], outputs["motor_speed"], ca.fabs(u_cmd) > us, outputs["grf"],
+                       th_c, dth_c, tau_mc])
+    rhs = ca.Function("elastic_rhs", [x, t, params, data], [ode_t])
+    key = ("elastic", expression_key(rhs), settings.integrator.model_dump_json(), dt, n_out)
+
+    def build():
+        return Simulator(x, t, ode_t, settings.integrator, dt, n_out, p=ca.vertcat(params, data),
+                         name="elastic_robot", cache=biped.cache)
+
+    return biped.cache.get_or_build(key, build), out

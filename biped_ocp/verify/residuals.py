@@ -92,6 +92,48 @@ def actuator_residuals(biped: BipedModel, result: PipelineResult) -> dict[str, n
     return out
 
 
+def plant_residuals(biped: BipedModel, result: PipelineResult) -> dict:
+    """The plant's implicit residual r(x, xdot, U, p) along the step-3 trajectory.
+
+    Evaluated twice: with the state derivative the simulation recorded (q' = v, v' = a,
+    theta' = dtheta, dtheta' = ddtheta; checks the explicit forward dynamics the integrator used
+    against the implicit form the OCP uses: numerical precision) and with xdot differentiated from
+    the recorded states (checks the integration; largest at impacts). Only for motors without
+    inductance (with inductance di/dt is not recorded).
+
+    Returns
+    -------
+    dict
+        ``plant_rigid`` [N or N m, scale: body weight] and ``plant_motor`` [N m, scale: peak
+        joint-side motor torque], each with ``_fd`` variants.
+    """
+    plant = biped.plant("voltage")
+    if plant.x.block_size("current"):
+        return {}
+    e = result.elastic
+    lay = plant.x
+    n = len(e.time)
+    x = np.zeros((n, lay.size))
+    for k, sig in (("q", "q"), ("v", "v"), ("theta", "theta"), ("dtheta", "dtheta")):
+        x[:, lay[k]] = e[sig]
+    xdot = np.zeros_like(x)
+    xdot[:, lay["q"]], xdot[:, lay["v"]] = e["v"], e["a"]
+    xdot[:, lay["theta"]], xdot[:, lay["dtheta"]] = e["dtheta"], e["ddtheta"]
+    dt = float(e.time[1] - e.time[0])
+    xdot_fd = _central_difference(x, dt)
+    p = np.tile(plant.p_value(), (n, 1))
+    w = biped.weight
+    tau_scale = float(np.abs(e["tau_m"]).max()) or 1.0
+    rigid = slice(lay["v"].start, lay["v"].stop)
+    motor = slice(lay["dtheta"].start, lay["dtheta"].stop)
+    out = {}
+    for suffix, xd in (("", xdot), ("_fd", xdot_fd)):
+        r = _map(plant.residual, x, xd, e["voltage"], p)
+        out[f"plant_rigid{suffix}"] = {**_stat(r[:, rigid], max(w, 1.0)), "unit": "N or N m"}
+        out[f"plant_motor{suffix}"] = {**_stat(r[:, motor], tau_scale), "unit": "N m"}
+    return out
+
+
 def verify_pipeline(biped: BipedModel, result: PipelineResult) -> dict:
     """All residuals along the pipeline's trajectories, with maxima and scales (JSON-ready).
 
@@ -110,6 +152,8 @@ def verify_pipeline(biped: BipedModel, result: PipelineResult) -> dict:
     units = {"eq1": "V", "eq2": "N m", "eq3": "N m", "eq3_fd": "N m", "eq4": "rad", "eq5": "N m"}
     for key, res in act.items():
         out[key] = {**_stat(res, scales[key]), "unit": units[key]}
+    if len(e.time) >= 3:
+        out.update(plant_residuals(biped, result))
     for label, traj, tau in (("stiff", s, s["tau_st"]), ("elastic", e, e["tau_el"])):
         n = len(traj.time)
         if n < 3:
