@@ -12,7 +12,7 @@ import pytest
 from biped_ocp.catalog import load_catalog
 from biped_ocp.cli.main import main
 from biped_ocp.errors import UserError
-from biped_ocp.preselect import (
+from biped_ocp.sizing.preselect import (
     GRAVITY,
     PAPER_SPEED_TARGETS_RPM,
     RPM,

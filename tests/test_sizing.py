@@ -26,7 +26,6 @@ from biped_ocp.sizing import (
     DemandError,
     JointDemand,
     SizingOptions,
-    _Basis,
     candidate_signals,
     load_sizing_result,
     peak_abs,
@@ -38,6 +37,7 @@ from biped_ocp.sizing import (
     summarize_units,
     unit_signals,
 )
+from biped_ocp.sizing.screening import _Basis
 
 F = 3.125  # Hz, the paper's hopping frequency
 T = 1.0 / F

@@ -11,7 +11,7 @@ import pytest
 from biped_ocp.cli.main import main
 from biped_ocp.model.biped import build_biped
 from biped_ocp.pipeline.run import run_pipeline
-from biped_ocp.sizing_job import run_sizing
+from biped_ocp.sizing.job import run_sizing
 from biped_ocp.spec.loader import load_problem
 
 ROOT = Path(__file__).resolve().parents[1]

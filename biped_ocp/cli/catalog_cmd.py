@@ -1,7 +1,7 @@
 """``biped-ocp catalog``: list, show, check the motor catalog and run the Sec. IV-B pre-selection.
 
 Argument parsing and printing only; the work is done by :mod:`biped_ocp.catalog` and
-:mod:`biped_ocp.preselect`. User mistakes raise :class:`biped_ocp.errors.CatalogError` /
+:mod:`biped_ocp.sizing.preselect`. User mistakes raise :class:`biped_ocp.errors.CatalogError` /
 :class:`biped_ocp.errors.UserError` (printed by ``main``, exit code 2).
 """
 
@@ -26,7 +26,7 @@ from biped_ocp.catalog import (
 )
 from biped_ocp.cli.main import app
 from biped_ocp.errors import CatalogError, UserError
-from biped_ocp.preselect import PAPER_DERATING, PAPER_SPEED_TARGETS_RPM, RPM, preselect
+from biped_ocp.sizing.preselect import PAPER_DERATING, PAPER_SPEED_TARGETS_RPM, RPM, preselect
 
 catalog_app = typer.Typer(
     help="Query and check the maxon motor/gearhead catalog; Sec. IV-B motor pre-selection.",

@@ -104,7 +104,8 @@ def size(file: FileArg, overrides: Overrides = None,
     """Screen every catalog motor x compatible gearhead x n_p against the motion's demands."""
     from biped_ocp import api
     from biped_ocp.pipeline.run import run_pipeline
-    from biped_ocp.sizing_job import run_sizing, write_sizing
+    from biped_ocp.report.sizing_report import write_sizing
+    from biped_ocp.sizing.job import run_sizing
 
     loaded = api.load(file, overrides or [])
     biped = api.model(loaded)

@@ -1,7 +1,8 @@
 """Sizing report: comparison tables (CSV, HTML) and figures of a catalog screen.
 
-Reads results only (:class:`biped_ocp.sizing.SizingResult`, unit summaries and the time series of
-the short-listed units, :class:`biped_ocp.sizing.CandidateSignals`) and writes ``out_dir``::
+Reads results only (:mod:`biped_ocp.sizing.result`: :class:`SizingResult`, unit summaries, the time
+series of the short-listed units :class:`CandidateSignals`, and for ``biped-ocp size`` the whole
+:class:`SizingOutcome` with its confirmations) and writes ``out_dir``::
 
     index.html              self-contained page (figures embedded), links to the CSVs
     candidates.csv          every candidate, per joint, feasible first, ranked by the objective
@@ -35,13 +36,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter  # noqa: E402
 
-from biped_ocp.sizing import (  # noqa: E402
+from biped_ocp.sizing.io import write_candidates_csv  # noqa: E402
+from biped_ocp.sizing.result import (  # noqa: E402
     CHECKS,
+    SATURATION_SHARE,
     CandidateSignals,
     Objective,
+    SizingOutcome,
     SizingResult,
     UnitSummary,
-    write_candidates_csv,
 )
 
 RPM = 2.0 * math.pi / 60.0
@@ -436,3 +439,52 @@ def _html_page(
         parts.append(_candidates_table(result, rows))
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+# ---------------------------------------------------------------------------------------------
+# ``biped-ocp size``: the problem's own unit and the confirmations by simulation
+# ---------------------------------------------------------------------------------------------
+
+
+def sizing_html(outcome: SizingOutcome) -> str:
+    """HTML sections: the problem's own unit (screen vs step 3) and the step-3 confirmations."""
+    parts = []
+    pu = outcome.problem_unit
+    if pu is not None:
+        parts.append(f"<h2>The problem's unit: analytic screen vs. step-3 simulation</h2><p>{html.escape(pu.motor)} + "
+                     f"{html.escape(pu.gearhead)} ({html.escape(pu.model)}). A joint saturates in step 3 when it "
+                     f"is at the voltage limit more than {100 * SATURATION_SHARE:.1f} % of the time.</p>")
+        parts.append("<table><tr><th>joint</th><th>n_p</th><th>screen peak U [V]</th><th>voltage utilization</th>"
+                     "<th>binding limit</th><th>margin</th><th>step 3 peak U_cmd [V]</th><th>step 3 time at limit [%]</th>"
+                     "<th>verdicts</th></tr>")
+        for r in pu.joints:
+            parts.append(f"<tr><td>{r.group}</td><td>{r.n_p:g}</td><td>{r.screen_peak_voltage_v:.1f}</td>"
+                         f"<td>{r.screen_voltage_utilization:.2f}</td><td>{html.escape(r.screen_binding)}</td>"
+                         f"<td>{r.screen_margin:.2f}</td><td>{r.step3_peak_voltage_cmd_v:.1f}</td>"
+                         f"<td>{r.step3_time_at_limit_pct:.1f}</td><td>{r.verdict}</td></tr>")
+        parts.append("</table>")
+    if outcome.confirmations:
+        parts.append("<h2>Best units confirmed by the full step-3 simulation</h2><table><tr><th>motor</th>"
+                     "<th>gearhead</th><th>n_p</th><th>screen margin</th><th>screen binding</th><th>status</th>"
+                     "<th>joints at the limit</th><th>max RMS tracking error [deg]</th><th>confirmed</th></tr>")
+        for c in outcome.confirmations:
+            n_p = ", ".join(f"{k} {v:g}" for k, v in c.n_p.items())
+            parts.append(f"<tr><td>{html.escape(c.motor)}</td><td>{html.escape(c.gearhead)}</td><td>{n_p}</td>"
+                         f"<td>{c.screen_margin:.2f}</td><td>{html.escape(c.screen_binding)}</td>"
+                         f"<td>{c.status}</td><td>{', '.join(c.saturating_joints) or 'none'}</td>"
+                         f"<td>{max(c.rms_tracking_error_deg.values()):.1f}</td>"
+                         f"<td>{'yes' if c.confirmed else 'NO'}</td></tr>")
+        parts.append("</table>")
+    return "\n".join(parts)
+
+
+def write_sizing(outcome: SizingOutcome, out_dir: str | Path, title: str, shortlist_size: int = 3,
+                 objective: Objective = "mass") -> SizingReport:
+    """Write the report of ``biped-ocp size`` (tables, figures of the first ``shortlist_size`` units of
+    the outcome's short list, the problem's unit and the confirmations) to ``out_dir``."""
+    shortlist = outcome.shortlist[:shortlist_size]
+    pu = outcome.problem_unit
+    extra = {"problem_unit": pu.as_dict() if pu is not None else {},
+             "confirmations": [c.as_dict() for c in outcome.confirmations]}
+    return write_sizing_report(outcome.screen, out_dir, outcome.units, shortlist, objective=objective, title=title,
+                               extra_html=sizing_html(outcome), extra_json=extra)

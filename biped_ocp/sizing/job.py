@@ -1,5 +1,8 @@
 """``biped-ocp size``: demands of a motion -> catalog screen -> confirmation by full simulation.
 
+The sizing layer's top: it takes the pipeline's result type and runs the pipeline (a layer below)
+to confirm units; the report (a layer above) reads :class:`biped_ocp.sizing.result.SizingOutcome`.
+
 Data flow: pipeline result (step 1: q_st, tau_st) -> :class:`biped_ocp.sizing.JointDemand` per joint
 group -> :func:`biped_ocp.sizing.screen` over every catalog motor x compatible gearhead x n_p ->
 ranking -> the best units re-simulated by steps 2-3 of the pipeline with that unit on every joint.
@@ -10,7 +13,6 @@ against the step-3 result (which joints reach the voltage limit).
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -20,12 +22,20 @@ from biped_ocp.model.actuator import ActuationUnit, ElasticTransmission
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.units import gearhead_from_catalog, motor_from_catalog
 from biped_ocp.results import PipelineResult
-from biped_ocp.sizing import DerivativeFilter, JointDemand, SizingOptions, SizingResult, UnitSummary, screen, \
-    summarize_units
+from biped_ocp.sizing.demand import JointDemand
+from biped_ocp.sizing.options import DerivativeFilter, SizingOptions
+from biped_ocp.sizing.result import (
+    SATURATION_SHARE,
+    Confirmation,
+    JointVerdict,
+    ProblemUnitCheck,
+    SizingOutcome,
+    UnitSummary,
+    summarize_units,
+)
+from biped_ocp.sizing.screening import screen, unit_signals
 from biped_ocp.spec.loader import LoadedProblem
 
-#: Share of the record at the voltage limit above which a step-3 joint counts as saturating [1].
-SATURATION_SHARE = 0.005
 #: Verdicts: "agree"; "borderline" when screen utilization and step-3 peak command are both within
 #: 5 % of the supply (closer than the two models agree with each other); else "disagree".
 
@@ -68,24 +78,26 @@ def with_unit(biped: BipedModel, catalog: Catalog, motor: str, gearhead: str, n_
     return dataclasses.replace(biped, units=tuple(units))
 
 
-def _step3_summary(result: PipelineResult, biped: BipedModel) -> dict[str, Any]:
+def _step3_summary(result: PipelineResult, biped: BipedModel, **unit: Any) -> Confirmation:
+    """Step-3 figures of a pipeline run; ``unit``: the remaining :class:`Confirmation` fields."""
     e = result.elastic
     idx = biped.actuated_index
     err = np.degrees(np.sqrt(np.mean((e["q"][:, idx] - result.reference["q_d"]) ** 2, axis=0)))
     share = e["saturated"].mean(axis=0)
-    return {
-        "status": result.status,
-        "messages": result.metadata.get("messages", []),
-        "time_at_voltage_limit_pct": dict(zip(biped.actuated, (100 * share).tolist())),
-        "peak_abs_voltage_cmd_v": dict(zip(biped.actuated, np.abs(e["voltage_cmd"]).max(axis=0).tolist())),
-        "peak_abs_current_a": dict(zip(biped.actuated, np.abs(e["current"]).max(axis=0).tolist())),
-        "rms_tracking_error_deg": dict(zip(biped.actuated, err.tolist())),
-        "saturating_joints": [n for n, x in zip(biped.actuated, share) if x > SATURATION_SHARE],
-    }
+    return Confirmation(
+        status=result.status,
+        messages=list(result.metadata.get("messages", [])),
+        time_at_voltage_limit_pct=dict(zip(biped.actuated, (100 * share).tolist())),
+        peak_abs_voltage_cmd_v=dict(zip(biped.actuated, np.abs(e["voltage_cmd"]).max(axis=0).tolist())),
+        peak_abs_current_a=dict(zip(biped.actuated, np.abs(e["current"]).max(axis=0).tolist())),
+        rms_tracking_error_deg=dict(zip(biped.actuated, err.tolist())),
+        saturating_joints=[n for n, x in zip(biped.actuated, share) if x > SATURATION_SHARE],
+        **unit,
+    )
 
 
 def confirm_units(loaded: LoadedProblem, biped: BipedModel, catalog: Catalog, units: list[UnitSummary],
-                  count: int) -> list[dict[str, Any]]:
+                  count: int) -> list[Confirmation]:
     """Re-simulate steps 2-3 with each of the first ``count`` feasible units on every joint."""
     from biped_ocp.pipeline.run import run_pipeline
 
@@ -93,16 +105,14 @@ def confirm_units(loaded: LoadedProblem, biped: BipedModel, catalog: Catalog, un
     for unit in [u for u in units if u.feasible][:count]:
         candidate = with_unit(biped, catalog, unit.motor, unit.gearhead, dict(unit.n_p))
         res = run_pipeline(loaded, candidate)
-        summary = _step3_summary(res, candidate)
-        summary.update({"motor": unit.motor, "gearhead": unit.gearhead, "n_p": dict(unit.n_p),
-                        "screen_margin": unit.margin, "screen_binding": unit.binding,
-                        "confirmed": res.status == "ok" and not summary["saturating_joints"]})
-        out.append(summary)
+        summary = _step3_summary(res, candidate, motor=unit.motor, gearhead=unit.gearhead, n_p=dict(unit.n_p),
+                                 screen_margin=unit.margin, screen_binding=unit.binding)
+        out.append(dataclasses.replace(summary, confirmed=res.status == "ok" and not summary.saturating_joints))
     return out
 
 
 def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
-                       catalog: Catalog) -> dict[str, Any]:
+                       catalog: Catalog) -> ProblemUnitCheck | None:
     """Screen the problem's own unit at its n_p and set the verdict per joint against step 3.
 
     Explicit (Table I) parameters are screened as the catalog's reference drive with the paper's
@@ -117,7 +127,7 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
     else:
         ref = catalog.reference_drive
         if ref is None:
-            return {}
+            return None
         motor, gear = ref
         options = sizing_options(loaded, paper_model=True)
     demands = demands_from_pipeline(result, biped)
@@ -128,49 +138,23 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
     for d in demands:
         row = res.candidate(res.find(d.name, motor.key, gear.key, n_p[d.name]))
         joint = f"{d.name}_r"
-        sat = step3["time_at_voltage_limit_pct"][joint]
+        sat = step3.time_at_voltage_limit_pct[joint]
         util = row["util_supply_voltage"]
-        step3_ratio = step3["peak_abs_voltage_cmd_v"][joint] / options.supply_voltage
+        step3_ratio = step3.peak_abs_voltage_cmd_v[joint] / options.supply_voltage
         screen_says = util > 1.0
         agree = bool(screen_says == (sat > 100 * SATURATION_SHARE))
         # both within 5 % of the limit: the two models differ by less than their own accuracy
         verdict = "agree" if agree else ("borderline" if abs(util - 1) < 0.05 and abs(step3_ratio - 1) < 0.05
                                          else "disagree")
-        rows.append({"group": d.name, "n_p": n_p[d.name], "screen_peak_voltage_v": row["peak_voltage"],
-                     "screen_voltage_utilization": row["util_supply_voltage"], "screen_binding": row["binding"],
-                     "screen_margin": row["margin"], "screen_feasible": row["feasible"],
-                     "step3_time_at_limit_pct": sat,
-                     "step3_peak_voltage_cmd_v": step3["peak_abs_voltage_cmd_v"][joint],
-                     "agree": agree, "verdict": verdict})
-    return {"motor": motor.key, "gearhead": gear.key, "model": "catalog keys" if keyed else
-            "Table I parameters screened as the catalog reference drive with the paper's model", "joints": rows}
-
-
-@dataclass(frozen=True)
-class SizingOutcome:
-    """Result of ``biped-ocp size``.
-
-    Attributes
-    ----------
-    screen : SizingResult
-        Every candidate.
-    units : list of UnitSummary
-        Ranked unit types (one unit on all joints).
-    confirmations : list of dict
-        Step-3 re-simulations of the best units.
-    problem_unit : dict
-        Screen vs step-3 verdict for the problem's own unit.
-    demands : list of JointDemand
-    catalog : Catalog
-        The catalog screened (shipped or the problem's user catalog).
-    """
-
-    screen: SizingResult
-    units: list
-    confirmations: list
-    problem_unit: dict
-    demands: list
-    catalog: Catalog
+        rows.append(JointVerdict(group=d.name, n_p=n_p[d.name], screen_peak_voltage_v=row["peak_voltage"],
+                                 screen_voltage_utilization=row["util_supply_voltage"], screen_binding=row["binding"],
+                                 screen_margin=row["margin"], screen_feasible=row["feasible"],
+                                 step3_time_at_limit_pct=sat,
+                                 step3_peak_voltage_cmd_v=step3.peak_abs_voltage_cmd_v[joint],
+                                 agree=agree, verdict=verdict))
+    return ProblemUnitCheck(motor=motor.key, gearhead=gear.key, model="catalog keys" if keyed else
+                            "Table I parameters screened as the catalog reference drive with the paper's model",
+                            joints=rows)
 
 
 def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult, progress: bool = False) -> SizingOutcome:
@@ -192,52 +176,7 @@ def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
     units = summarize_units(res, p.sizing.objective)
     confirmations = confirm_units(loaded, biped, catalog, units, p.sizing.confirm)
     check = problem_unit_check(loaded, biped, result, catalog)
+    options = res.options
+    shortlist = [unit_signals(unit, demands, catalog, options) for unit in units[:p.sizing.shortlist]]
     return SizingOutcome(screen=res, units=units, confirmations=confirmations, problem_unit=check, demands=demands,
-                         catalog=catalog)
-
-
-def sizing_html(outcome: SizingOutcome) -> str:
-    """HTML sections: the problem's own unit (screen vs step 3) and the step-3 confirmations."""
-    import html
-
-    parts = []
-    pu = outcome.problem_unit
-    if pu:
-        parts.append(f"<h2>The problem's unit: analytic screen vs. step-3 simulation</h2><p>{html.escape(pu['motor'])} + "
-                     f"{html.escape(pu['gearhead'])} ({html.escape(pu['model'])}). A joint saturates in step 3 when it "
-                     f"is at the voltage limit more than {100 * SATURATION_SHARE:.1f} % of the time.</p>")
-        parts.append("<table><tr><th>joint</th><th>n_p</th><th>screen peak U [V]</th><th>voltage utilization</th>"
-                     "<th>binding limit</th><th>margin</th><th>step 3 peak U_cmd [V]</th><th>step 3 time at limit [%]</th>"
-                     "<th>verdicts</th></tr>")
-        for r in pu["joints"]:
-            parts.append(f"<tr><td>{r['group']}</td><td>{r['n_p']:g}</td><td>{r['screen_peak_voltage_v']:.1f}</td>"
-                         f"<td>{r['screen_voltage_utilization']:.2f}</td><td>{html.escape(r['screen_binding'])}</td>"
-                         f"<td>{r['screen_margin']:.2f}</td><td>{r['step3_peak_voltage_cmd_v']:.1f}</td>"
-                         f"<td>{r['step3_time_at_limit_pct']:.1f}</td><td>{r['verdict']}</td></tr>")
-        parts.append("</table>")
-    if outcome.confirmations:
-        parts.append("<h2>Best units confirmed by the full step-3 simulation</h2><table><tr><th>motor</th>"
-                     "<th>gearhead</th><th>n_p</th><th>screen margin</th><th>screen binding</th><th>status</th>"
-                     "<th>joints at the limit</th><th>max RMS tracking error [deg]</th><th>confirmed</th></tr>")
-        for c in outcome.confirmations:
-            n_p = ", ".join(f"{k} {v:g}" for k, v in c["n_p"].items())
-            parts.append(f"<tr><td>{html.escape(c['motor'])}</td><td>{html.escape(c['gearhead'])}</td><td>{n_p}</td>"
-                         f"<td>{c['screen_margin']:.2f}</td><td>{html.escape(c['screen_binding'])}</td>"
-                         f"<td>{c['status']}</td><td>{', '.join(c['saturating_joints']) or 'none'}</td>"
-                         f"<td>{max(c['rms_tracking_error_deg'].values()):.1f}</td>"
-                         f"<td>{'yes' if c['confirmed'] else 'NO'}</td></tr>")
-        parts.append("</table>")
-    return "\n".join(parts)
-
-
-def write_sizing(outcome: SizingOutcome, out_dir, title: str, shortlist_size: int = 3,
-                 objective: str = "mass") -> Any:
-    """Write reports/<problem>/sizing/ (tables, figures of the first ``shortlist_size`` units, confirmations)."""
-    from biped_ocp.report.sizing_report import write_sizing_report
-    from biped_ocp.sizing import unit_signals
-
-    shortlist = [unit_signals(unit, outcome.demands, outcome.catalog, outcome.screen.options)
-                 for unit in outcome.units[:shortlist_size]]
-    extra = {"problem_unit": outcome.problem_unit, "confirmations": outcome.confirmations}
-    return write_sizing_report(outcome.screen, out_dir, outcome.units, shortlist, objective=objective, title=title,
-                               extra_html=sizing_html(outcome), extra_json=extra)
+                         catalog=catalog, shortlist=shortlist)

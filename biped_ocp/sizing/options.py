@@ -1,0 +1,137 @@
+"""Settings, names of the checks and errors of the sizing screen."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from biped_ocp.errors import UserError
+
+EfficiencyModel = Literal["driving", "both", "none"]
+Objective = Literal["mass", "energy", "margin"]
+FilterMethod = Literal["butterworth", "savgol"]
+
+#: Names of the checks, in the order of the utilization columns.
+CHECKS: tuple[str, ...] = (
+    "supply_voltage",
+    "peak_current",
+    "rms_torque",
+    "winding_temperature",
+    "motor_speed",
+    "gearhead_input_speed",
+    "gearhead_peak_torque",
+    "gearhead_rms_torque",
+)
+#: Checks a feasible candidate must have data for.
+MANDATORY_CHECKS: tuple[str, ...] = ("supply_voltage", "peak_current", "gearhead_peak_torque", "gearhead_rms_torque")
+#: At least one of these thermal checks must have data.
+THERMAL_CHECKS: tuple[str, ...] = ("rms_torque", "winding_temperature")
+#: Joint-level basis signals; every motor-side signal is a linear combination of them.
+BASIS: tuple[str, ...] = ("ddtheta_c", "dtheta_c", "tau_driving", "tau_driven", "sign_omega")
+#: Temperature coefficient of copper resistance [1/K].
+COPPER_ALPHA = 0.0039
+#: Joint-side speeds below this [rad/s] count as standing still (direction of power flow and the
+#: sign of the no-load friction are then taken as "driving" and 0; filter round-off is ~1e-15).
+SPEED_FLOOR = 1e-9
+
+
+class SizingError(UserError, ValueError):
+    """Sizing input that cannot be used (options, lever-ratio grid); the CLI prints it and exits 2."""
+
+
+class DemandError(SizingError):
+    """A joint demand that cannot be screened (shapes, non-finite values, bad period)."""
+
+
+@dataclass(frozen=True)
+class DerivativeFilter:
+    """Zero-phase filter and differentiation of theta_c*.
+
+    Parameters
+    ----------
+    method : {"butterworth", "savgol"}
+        Butterworth low-pass applied forward and backward (periodic: in the frequency domain), or
+        Savitzky-Golay.
+    cutoff_hz : float
+        Butterworth cut-off [Hz] (default 40 Hz, as the shipped problems' pipeline filter).
+    order : int
+        Butterworth order (applied twice: forward and backward).
+    savgol_window_s : float
+        Savitzky-Golay window [s] (rounded to an odd number of samples).
+    savgol_polyorder : int
+        Savitzky-Golay polynomial order.
+    """
+
+    method: FilterMethod = "butterworth"
+    cutoff_hz: float = 40.0
+    order: int = 4
+    savgol_window_s: float = 0.015
+    savgol_polyorder: int = 3
+
+
+@dataclass(frozen=True)
+class SizingOptions:
+    """Settings of the screen.
+
+    Parameters
+    ----------
+    supply_voltage : float
+        Supply voltage U_supply [V] (BioBiped1: 24 V).
+    current_limit : float, optional
+        Peak current limit of the motor driver [A]; the catalog stall current is used when None
+        (and the smaller of the two when given).
+    ambient_temperature : float
+        Ambient temperature [C].
+    default_max_winding_temperature : float
+        Max. winding temperature [C] where the catalog lacks it (MGDB rows): 125 C, the lowest value
+        maxon gives for these families.
+    efficiency_model : {"driving", "both", "none"}
+        How the gearhead efficiency enters: 1/eta on the load torque while the motor drives and no
+        loss while driven back (``driving``, conservative), eta while driven back as well (``both``),
+        or not at all (``none``, as the paper's eq. 5).
+    include_no_load_current : bool
+        Add I_0 sgn(omega) to the current (no-load friction of motor and brushes).
+    include_inductance : bool
+        Add L di/dt to the voltage (the paper neglects it).
+    added_damping : float
+        Viscous damping added on the motor side [N m s/rad] to the catalog's d_m + d_g (unknown
+        catalog damping counts as 0; Table I uses 1e-5 for the gearbox).
+    derivative_filter : DerivativeFilter
+    chunk_size : int
+        Candidates evaluated at once per worker (memory only).
+    workers : int
+        Threads evaluating chunks in parallel (0: one per CPU core).
+    """
+
+    supply_voltage: float = 24.0
+    current_limit: float | None = None
+    ambient_temperature: float = 25.0
+    default_max_winding_temperature: float = 125.0
+    efficiency_model: EfficiencyModel = "driving"
+    include_no_load_current: bool = True
+    include_inductance: bool = False
+    added_damping: float = 0.0
+    derivative_filter: DerivativeFilter = field(default_factory=DerivativeFilter)
+    chunk_size: int = 16384
+    workers: int = 0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.supply_voltage) and self.supply_voltage > 0):
+            raise SizingError(f"supply_voltage must be > 0 [V], got {self.supply_voltage!r}")
+        if self.current_limit is not None and not (self.current_limit > 0):
+            raise SizingError(f"current_limit must be > 0 [A] or None, got {self.current_limit!r}")
+        if self.efficiency_model not in ("driving", "both", "none"):
+            raise SizingError(f"efficiency_model must be 'driving', 'both' or 'none', got {self.efficiency_model!r}")
+        if self.chunk_size < 1 or self.workers < 0:
+            raise SizingError("chunk_size must be >= 1 and workers >= 0")
+
+    @classmethod
+    def paper(cls, **changes: Any) -> SizingOptions:
+        """The paper's model: eqs. 1 and 5 without efficiency, friction or inductance; Table I's
+        gearbox viscous damping 1e-5 N m s/rad on the motor side."""
+        base = dict(efficiency_model="none", include_no_load_current=False, include_inductance=False, added_damping=1e-5)
+        base.update(changes)
+        return cls(**base)
+
+

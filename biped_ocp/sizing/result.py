@@ -1,0 +1,538 @@
+"""Result types of the sizing screen: the candidate table, ranked unit summaries, the time series of
+one candidate and the outcome of ``biped-ocp size`` (confirmations by simulation, the problem's own
+unit). Plain data only; the report imports this module and :mod:`biped_ocp.sizing.io`, nothing else of sizing."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Mapping
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+from biped_ocp.sizing.options import (
+    CHECKS,
+    Objective,
+    SizingError,
+    SizingOptions,
+)
+
+_VALUE_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("peak_voltage", "V"),
+    ("peak_current", "A"),
+    ("rms_current", "A"),
+    ("rms_torque", "N m"),
+    ("winding_temperature", "C"),
+    ("peak_motor_speed", "rad/s"),
+    ("rms_motor_speed", "rad/s"),
+    ("gear_peak_torque", "N m"),
+    ("gear_rms_torque", "N m"),
+    ("energy", "J"),
+    ("joule_loss", "J"),
+)
+#: Units of the value columns of :attr:`SizingResult.table`.
+COLUMN_UNITS: dict[str, str] = {"n_p": "1", "ratio": "1", "mass": "kg", "margin": "1", **dict(_VALUE_COLUMNS)}
+COLUMN_UNITS.update({f"util_{c}": "1" for c in CHECKS})
+
+TABLE_DTYPE = np.dtype(
+    [("joint", "i2"), ("motor", "i4"), ("gearhead", "i4"), ("n_p", "f8"), ("ratio", "f8"), ("mass", "f8"),
+     ("feasible", "?"), ("margin", "f8"), ("binding", "i1"), ("missing", "i2")]
+    + [(f"util_{c}", "f8") for c in CHECKS]
+    + [(name, "f8") for name, _ in _VALUE_COLUMNS]
+)
+
+
+class ColumnTable(Mapping[str, np.ndarray]):
+    """Columns of equal length (name -> 1-D array), indexed like a NumPy structured array.
+
+    ``table["margin"]`` is a column; ``table[rows]`` (int array, slice or list) is a new table of those
+    rows; ``table[i]`` is one row as a dict of scalars. Columns are contiguous, which keeps filling and
+    reading them fast for millions of candidates.
+    """
+
+    def __init__(self, columns: Mapping[str, np.ndarray]):
+        self._columns = {name: np.asarray(values) for name, values in columns.items()}
+        sizes = {v.shape for v in self._columns.values()}
+        if len(sizes) > 1:
+            raise ValueError(f"columns of different lengths: {sizes}")
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Column names, in order."""
+        return tuple(self._columns)
+
+    @property
+    def size(self) -> int:
+        """Number of rows."""
+        return int(next(iter(self._columns.values())).size) if self._columns else 0
+
+    def __len__(self) -> int:
+        return len(self._columns)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._columns)
+
+    def __getitem__(self, key: Any) -> Any:
+        if isinstance(key, str):
+            return self._columns[key]
+        if isinstance(key, (int, np.integer)):
+            return {name: values[key] for name, values in self._columns.items()}
+        index = np.asarray(key) if isinstance(key, list) else key
+        return ColumnTable({name: values[index] for name, values in self._columns.items()})
+
+
+def empty_table(n: int) -> ColumnTable:
+    """A table of :data:`TABLE_DTYPE` columns with ``n`` uninitialized rows."""
+    return ColumnTable({name: np.empty(n, dtype=TABLE_DTYPE[name]) for name in TABLE_DTYPE.names})
+
+
+
+def _chunks(n: int, size: int) -> Iterator[slice]:
+    for start in range(0, n, size):
+        yield slice(start, min(n, start + size))
+
+
+# ---------------------------------------------------------------------------------------------
+# Results, ranking, unit summaries
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SizingResult:
+    """Outcome of :func:`screen`: one row per (joint, motor, gearhead, n_p) candidate.
+
+    Attributes
+    ----------
+    joints, motors, gearheads : tuple of str
+        Names; the table's ``joint``, ``motor`` and ``gearhead`` columns index them.
+    table : ColumnTable
+        Columns (:data:`TABLE_DTYPE`, units in :data:`COLUMN_UNITS`): ``n_p``, ``ratio`` (z),
+        ``mass`` (motor + gearhead) [kg], ``feasible``, ``margin`` (1 - max utilization),
+        ``binding`` (index into :data:`CHECKS` of the highest utilization), ``missing`` (bit i set:
+        check i lacks data and is mandatory), ``util_<check>`` (demand / limit; NaN: skipped), and
+        the demands ``peak_voltage`` [V], ``peak_current`` [A], ``rms_current`` [A],
+        ``rms_torque`` [N m], ``winding_temperature`` [C], ``peak_motor_speed`` [rad/s],
+        ``rms_motor_speed`` [rad/s], ``gear_peak_torque`` [N m], ``gear_rms_torque`` [N m],
+        ``energy`` (electrical energy per cycle, integral of U i) [J], ``joule_loss`` [J].
+    options : SizingOptions
+    demands : tuple of dict
+        Summary of each prepared demand.
+    catalog_description : str
+    """
+
+    joints: tuple[str, ...]
+    motors: tuple[str, ...]
+    gearheads: tuple[str, ...]
+    table: ColumnTable
+    options: SizingOptions
+    demands: tuple[dict[str, Any], ...] = ()
+    catalog_description: str = ""
+
+    def __len__(self) -> int:
+        return int(self.table.size)
+
+    @property
+    def n_feasible(self) -> int:
+        """Number of feasible candidates."""
+        return int(self.table["feasible"].sum())
+
+    def rows(self, joint: str | None = None) -> np.ndarray:
+        """Indices of the rows of one joint (all rows if None)."""
+        if joint is None:
+            return np.arange(self.table.size)
+        return np.flatnonzero(self.table["joint"] == self.joints.index(joint))
+
+    def binding_name(self, row: int) -> str:
+        """Name of the binding check of ``row``, or ``missing data: ...``."""
+        return str(_binding_names(self.table[row : row + 1])[0])
+
+    def ranked(self, objective: Objective = "mass", joint: str | None = None) -> np.ndarray:
+        """Row indices sorted feasible first, then by ``objective``.
+
+        ``mass``: lightest first (unknown mass last), ties by larger margin; ``energy``: least
+        electrical energy per cycle first, ties by margin; ``margin``: largest margin first.
+        """
+        rows = self.rows(joint)
+        t = self.table[rows]
+        order = _rank_order(t["feasible"], t["mass"], t["energy"], t["margin"], objective)
+        return rows[order]
+
+    def candidate(self, row: int) -> dict[str, Any]:
+        """One row as a plain dict with names (for display and JSON)."""
+        r = self.table[row]
+        out: dict[str, Any] = {
+            "joint": self.joints[int(r["joint"])],
+            "motor": self.motors[int(r["motor"])],
+            "gearhead": self.gearheads[int(r["gearhead"])],
+            "binding": self.binding_name(row),
+        }
+        for name in self.table.names:
+            if name in ("joint", "motor", "gearhead", "binding", "missing"):
+                continue
+            value = r[name].item()
+            out[name] = _json_number(value)
+        return out
+
+    def find(self, joint: str, motor: str, gearhead: str, n_p: float) -> int:
+        """Row index of one candidate (KeyError if it was not screened)."""
+        t = self.table
+        hit = np.flatnonzero(
+            (t["joint"] == self.joints.index(joint))
+            & (t["motor"] == self.motors.index(motor))
+            & (t["gearhead"] == self.gearheads.index(gearhead))
+            & np.isclose(t["n_p"], n_p, rtol=1e-12, atol=0)
+        )
+        if hit.size == 0:
+            raise KeyError(f"candidate {joint}/{motor}/{gearhead}/n_p={n_p} was not screened")
+        return int(hit[0])
+
+
+def _rank_order(feasible: np.ndarray, mass: np.ndarray, energy: np.ndarray, margin: np.ndarray, objective: Objective) -> np.ndarray:
+    """Feasible first, ordered by ``objective``; then the infeasible ones, largest margin first
+    (closest to feasible). Ties: margin, then energy. Unknown values sort last."""
+    def last(x: np.ndarray) -> np.ndarray:
+        return np.where(np.isnan(x), np.inf, x)
+
+    by_margin = last(-margin)
+    if objective == "mass":
+        primary = last(mass)
+    elif objective == "energy":
+        primary = last(energy)
+    elif objective == "margin":
+        primary = by_margin
+    else:
+        raise SizingError(f"unknown objective {objective!r}; allowed: mass, energy, margin")
+    primary = np.where(feasible, primary, by_margin)
+    return np.lexsort((last(energy), by_margin, primary, ~feasible))
+
+
+def _json_number(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    return value
+
+
+@dataclass(frozen=True)
+class UnitSummary:
+    """One motor-gear unit used on every joint, each joint with its best n_p.
+
+    Attributes
+    ----------
+    motor, gearhead : str
+        Keys.
+    feasible : bool
+        Feasible on every joint.
+    mass : float
+        Total mass of the units on all joints [kg].
+    energy : float
+        Sum over joints of the electrical energy per cycle [J].
+    margin : float
+        Smallest margin over the joints [1].
+    binding : str
+        ``joint: check`` of the joint with the smallest margin.
+    n_p : Mapping[str, float]
+        Chosen lever ratio per joint.
+    rows : Mapping[str, int]
+        Table row per joint.
+    """
+
+    motor: str
+    gearhead: str
+    feasible: bool
+    mass: float
+    energy: float
+    margin: float
+    binding: str
+    n_p: Mapping[str, float]
+    rows: Mapping[str, int]
+
+
+def summarize_units(result: SizingResult, objective: Objective = "mass", *, limit: int | None = None) -> list[UnitSummary]:
+    """Rank motor-gear units as one choice for all joints (the paper's use: one unit type).
+
+    For each (motor, gearhead) pair and joint the best n_p is taken: among feasible n_p the best by
+    ``objective`` (for ``mass``, where n_p does not change the mass, the largest margin), otherwise
+    the one with the largest margin. A unit is feasible when it is feasible on every joint.
+
+    Parameters
+    ----------
+    result : SizingResult
+    objective : {"mass", "energy", "margin"}
+    limit : int, optional
+        Return only the first ``limit`` units.
+
+    Returns
+    -------
+    list of UnitSummary
+        Feasible units first, then by objective.
+    """
+    t = result.table
+    if t.size == 0:
+        return []
+    pair_id = t["motor"].astype(np.int64) * (len(result.gearheads) + 1) + t["gearhead"]
+    per_joint = [_best_rows_per_pair(result, j, pair_id, objective) for j in range(len(result.joints))]
+    common = set(per_joint[0])
+    for best in per_joint[1:]:
+        common &= set(best)
+    pairs = np.array(sorted(common), dtype=np.int64)
+    if pairs.size == 0:
+        return []
+    rows = np.array([[best[p] for p in pairs] for best in per_joint])  # (joints, units)
+    feasible = t["feasible"][rows].all(axis=0)
+    mass = t["mass"][rows].sum(axis=0)
+    energy = t["energy"][rows].sum(axis=0)
+    margins = t["margin"][rows]
+    worst_joint = np.argmin(np.where(np.isnan(margins), np.inf, margins), axis=0)
+    margin = margins[worst_joint, np.arange(pairs.size)]
+    order = _rank_order(feasible, mass, energy, margin, objective)
+    if limit is not None:
+        order = order[:limit]
+    return [_unit(result, rows[:, u], bool(feasible[u]), mass[u], energy[u], margin[u], int(worst_joint[u])) for u in order]
+
+
+def _best_rows_per_pair(result: SizingResult, joint: int, pair_id: np.ndarray, objective: Objective) -> dict[int, int]:
+    t = result.table
+    rows = np.flatnonzero(t["joint"] == joint)
+    sub = t[rows]
+    key = {"mass": -sub["margin"], "energy": sub["energy"], "margin": -sub["margin"]}[objective]
+    key = np.where(np.isnan(key), np.inf, key)
+    fallback = np.where(np.isnan(sub["margin"]), np.inf, -sub["margin"])
+    order = np.lexsort((fallback, key, ~sub["feasible"], pair_id[rows]))
+    ids = pair_id[rows][order]
+    first = np.r_[True, ids[1:] != ids[:-1]]
+    return dict(zip(ids[first].tolist(), rows[order][first].tolist()))
+
+
+def _unit(result: SizingResult, rows: np.ndarray, feasible: bool, mass: float, energy: float, margin: float, worst: int) -> UnitSummary:
+    t = result.table
+    first = t[int(rows[0])]
+    return UnitSummary(
+        motor=result.motors[int(first["motor"])],
+        gearhead=result.gearheads[int(first["gearhead"])],
+        feasible=feasible,
+        mass=float(mass),
+        energy=float(energy),
+        margin=float(margin),
+        binding=f"{result.joints[worst]}: {result.binding_name(int(rows[worst]))}",
+        n_p={name: float(t["n_p"][int(r)]) for name, r in zip(result.joints, rows)},
+        rows={name: int(r) for name, r in zip(result.joints, rows)},
+    )
+
+
+
+@dataclass(frozen=True, eq=False)
+class CandidateSignals:
+    """Motor-side signals of one candidate over the demand, with the unit's limits.
+
+    Attributes
+    ----------
+    joint, motor, gearhead : str
+    n_p, ratio : float
+        Lever ratio and total ratio z [1].
+    time : ndarray
+        [s]
+    motor_speed : ndarray
+        omega [rad/s].
+    motor_torque : ndarray
+        Shaft torque tau_m [N m] (without no-load friction).
+    current : ndarray
+        i [A].
+    voltage : ndarray
+        U [V].
+    gear_output_torque : ndarray
+        tau / n_p [N m].
+    limits : Mapping[str, float]
+        ``supply_voltage`` [V], ``torque_constant`` [N m/A], ``back_emf_constant`` [V s/rad],
+        ``resistance`` [ohm], ``no_load_current`` [A], ``nominal_torque`` [N m], ``current_limit`` [A],
+        ``max_speed`` [rad/s], ``gear_max_input_speed`` [rad/s], ``gear_continuous_torque`` [N m],
+        ``gear_intermittent_torque`` [N m] (NaN where unknown).
+    """
+
+    joint: str
+    motor: str
+    gearhead: str
+    n_p: float
+    ratio: float
+    time: np.ndarray
+    motor_speed: np.ndarray
+    motor_torque: np.ndarray
+    current: np.ndarray
+    voltage: np.ndarray
+    gear_output_torque: np.ndarray
+    limits: Mapping[str, float]
+
+
+
+def _binding_names(t: ColumnTable) -> np.ndarray:
+    names = np.asarray(CHECKS, dtype=object)[t["binding"]]
+    for i in np.flatnonzero(t["missing"] != 0):
+        names[i] = "missing data: " + "+".join(c for k, c in enumerate(CHECKS) if int(t["missing"][i]) >> k & 1)
+    return names
+
+
+
+
+# ---------------------------------------------------------------------------------------------
+# Outcome of ``biped-ocp size``: confirmations by simulation and the problem's own unit
+# ---------------------------------------------------------------------------------------------
+
+
+#: Share of the record at the voltage limit above which a step-3 joint counts as saturating [1].
+SATURATION_SHARE = 0.005
+
+
+class _Record:
+    """Read access by field name (``record["motor"]``) and conversion to a JSON-ready dict.
+
+    Item access keeps the string-keyed callers of the former ``dict`` results working; new code
+    uses the attributes.
+    """
+
+    def __getitem__(self, name: str) -> Any:
+        if name not in {f.name for f in fields(self)}:  # type: ignore[arg-type]
+            raise KeyError(name)
+        return getattr(self, name)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Fields as a plain dict (nested records converted too)."""
+        return asdict(self)  # type: ignore[call-overload]
+
+
+@dataclass(frozen=True)
+class Confirmation(_Record):
+    """Step 2-3 re-simulation of one unit on every joint (the screen's candidate confirmed or not).
+
+    Attributes
+    ----------
+    status : str
+        Status of the pipeline run (``ok`` or why it stopped).
+    messages : list of str
+        The run's warnings.
+    time_at_voltage_limit_pct : dict of str to float
+        Per actuated joint, share of the record at the supply-voltage limit [%].
+    peak_abs_voltage_cmd_v : dict of str to float
+        Per joint, peak |commanded voltage| before clipping [V].
+    peak_abs_current_a : dict of str to float
+        Per joint, peak |current| [A].
+    rms_tracking_error_deg : dict of str to float
+        Per joint, RMS of q - q_d [deg].
+    saturating_joints : list of str
+        Joints at the voltage limit more than :data:`SATURATION_SHARE` of the time.
+    motor, gearhead : str
+        Catalog keys.
+    n_p : dict of str to float
+        Lever ratio per joint group [1].
+    screen_margin : float
+        The screen's margin of the unit [1].
+    screen_binding : str
+        The screen's binding limit (``joint: check``).
+    confirmed : bool
+        Status ok and no joint saturating.
+    """
+
+    status: str
+    messages: list[str]
+    time_at_voltage_limit_pct: dict[str, float]
+    peak_abs_voltage_cmd_v: dict[str, float]
+    peak_abs_current_a: dict[str, float]
+    rms_tracking_error_deg: dict[str, float]
+    saturating_joints: list[str]
+    motor: str = ""
+    gearhead: str = ""
+    n_p: dict[str, float] = field(default_factory=dict)
+    screen_margin: float = math.nan
+    screen_binding: str = ""
+    confirmed: bool = False
+
+
+@dataclass(frozen=True)
+class JointVerdict(_Record):
+    """Screen vs step 3 on one joint group of the problem's own unit.
+
+    Attributes
+    ----------
+    group : str
+        Joint group (``hip``, ``knee``, ...).
+    n_p : float
+        Lever ratio [1].
+    screen_peak_voltage_v : float
+        The screen's peak |U| [V].
+    screen_voltage_utilization : float
+        Peak |U| / supply voltage [1].
+    screen_binding : str
+        The screen's binding check.
+    screen_margin : float
+        1 - max utilization [1].
+    screen_feasible : bool
+    step3_time_at_limit_pct : float
+        Share of the step-3 record at the voltage limit (right leg) [%].
+    step3_peak_voltage_cmd_v : float
+        Step-3 peak |commanded voltage| [V].
+    agree : bool
+        The screen's voltage verdict equals step 3's.
+    verdict : {"agree", "borderline", "disagree"}
+    """
+
+    group: str
+    n_p: float
+    screen_peak_voltage_v: float
+    screen_voltage_utilization: float
+    screen_binding: str
+    screen_margin: float
+    screen_feasible: bool
+    step3_time_at_limit_pct: float
+    step3_peak_voltage_cmd_v: float
+    agree: bool
+    verdict: str
+
+
+@dataclass(frozen=True)
+class ProblemUnitCheck(_Record):
+    """The problem's own unit screened at its n_p, per joint against step 3.
+
+    Attributes
+    ----------
+    motor, gearhead : str
+        Catalog keys screened.
+    model : str
+        Which model the screen used (catalog keys, or Table I parameters as the reference drive).
+    joints : list of JointVerdict
+    """
+
+    motor: str
+    gearhead: str
+    model: str
+    joints: list[JointVerdict]
+
+
+@dataclass(frozen=True)
+class SizingOutcome:
+    """Result of ``biped-ocp size``.
+
+    Attributes
+    ----------
+    screen : SizingResult
+        Every candidate.
+    units : list of UnitSummary
+        Ranked unit types (one unit on all joints).
+    confirmations : list of Confirmation
+        Step-3 re-simulations of the best units.
+    problem_unit : ProblemUnitCheck or None
+        Screen vs step-3 verdict for the problem's own unit (None: Table I parameters and no
+        catalog reference drive).
+    demands : list of JointDemand
+        The screened demands (right leg, one per joint group).
+    catalog : Catalog
+        The catalog screened (shipped or the problem's user catalog).
+    shortlist : list of list of CandidateSignals
+        Signals of the first units of :attr:`units` on every joint (for the report's figures).
+    """
+
+    screen: SizingResult
+    units: list[UnitSummary]
+    confirmations: list[Confirmation]
+    problem_unit: ProblemUnitCheck | None
+    demands: list[Any]
+    catalog: Any
+    shortlist: list[list[CandidateSignals]] = field(default_factory=list)

@@ -1,0 +1,531 @@
+"""Analytic sizing screen: motion demands x catalog -> feasibility, margins, binding limit, ranking.
+
+For every joint demand (joint angle q(t) and joint torque tau(t) of a motion, e.g. the stiff-robot
+step of the pipeline) and every motor x compatible gearhead x lever ratio n_p, the screen evaluates
+the paper's relations (Radkhah and von Stryk, IROS 2011, eqs. 1-5) over the whole profile:
+
+* spring (eq. 2, with transmission damping d_e): K (theta_c* - q) + d_e (dtheta_c* - dq) = tau,
+  solved for the joint-side motor angle theta_c* (eq. 4 for d_e = 0: theta_c* = q + tau / K);
+* total ratio z = n_g n_p; motor speed omega = z dtheta_c*, acceleration z ddtheta_c*;
+* motor torque (eq. 3/5 on the motor side):
+  tau_m = (I_m + I_g) z ddtheta_c* + (d_m + d_g) z dtheta_c* + f_eta tau / z, where f_eta = 1/eta
+  while the motor drives the load (tau dtheta_c* >= 0) and 1 (``efficiency_model="driving"``,
+  default), eta (``"both"``) or 1 (``"none"``, also 1 when driving) while the load drives back;
+* current i = tau_m / k_t (+ I_0 sgn(omega) with ``include_no_load_current``: the no-load current
+  as Coulomb friction, regularized over 0.1 % of the peak speed);
+* voltage (eq. 1) U = R i + k_e omega (+ L di/dt with ``include_inductance``).
+
+Each signal is a linear combination of five joint-level basis signals (ddtheta_c*, dtheta_c*,
+tau while driving, tau while driven back, sgn(omega)) with per-candidate coefficients, so RMS values
+and cycle energies are exact quadratic forms of a 5x5 Gram matrix, and a peak is one matrix product
+(M x 5) @ (5 x N) searched in single precision with the value at the peak sample recomputed in
+double precision (:func:`peak_abs`). The whole MGDB catalog (60 000 pairs x 10 n_p x 3 joints,
+1.8 million candidates of 1000 samples) screens in seconds.
+
+Checks (utilization = demand / limit; feasible when every utilization <= 1; margin = 1 - max):
+
+========================  =====================================================  ==================
+check                      demand                                                limit
+========================  =====================================================  ==================
+supply_voltage             peak |U|                                              supply voltage
+peak_current               peak |i|                                              stall current (or user limit)
+rms_torque                 RMS tau_m                                             nominal torque
+winding_temperature        periodic steady-state peak winding temperature rise   T_max - T_ambient
+motor_speed                peak |omega|                                          max. speed
+gearhead_input_speed       RMS |omega| (the rating is continuous)                max. cont. input speed
+gearhead_peak_torque       peak |tau| / n_p                                      max. intermittent torque
+gearhead_rms_torque        RMS tau / n_p                                         max. continuous torque
+========================  =====================================================  ==================
+
+Checks whose limit the catalog lacks are skipped (utilization NaN). Voltage, current, gearhead
+torques and at least one thermal check (RMS torque or winding temperature) are mandatory: a
+candidate that lacks one of them is not feasible ("missing data").
+
+Thermal model: two nodes (winding, housing), R_th1 winding-housing, R_th2 housing-ambient, the
+winding resistance rising with temperature (copper, 0.39 %/K). The demand is taken as repeated back
+to back (the motion's cycle). In periodic steady state the mean winding temperature rise is
+exactly R_th P_mean (solved with R(T)); the ripple within a cycle is bounded by
+R_th1 P_mean T_cycle / tau_w (the winding cannot store more than one cycle's losses), added where
+the winding time constant tau_w is known (it is 2-40 s for these motors against a 0.3-0.9 s cycle,
+so the bound adds a few %). The mean-power part needs only R_th1 + R_th2, which MGDB gives for all
+640 motors.
+
+Derivatives of theta_c*: zero-phase filter and differentiation (:class:`DerivativeFilter`):
+``butterworth`` (default, as the pipeline: 4th-order, 40 Hz, applied forward and backward) or
+``savgol`` (Savitzky-Golay, 15 ms window, cubic). For a periodic demand (``period_s`` given) both
+are periodic: the Butterworth filter is applied in the frequency domain with the forward-backward
+magnitude 1 / (1 + (f/f_c)^(2 n)) and differentiated spectrally; Savitzky-Golay wraps around.
+Otherwise ``filtfilt`` (odd padding) and second-order central differences, or Savitzky-Golay with
+polynomial end fits.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from biped_ocp.catalog import Catalog, Gearhead, Motor
+from biped_ocp.sizing.demand import JointDemand, PreparedDemand, prepare_demand
+from biped_ocp.sizing.options import (
+    CHECKS,
+    COPPER_ALPHA,
+    MANDATORY_CHECKS,
+    THERMAL_CHECKS,
+    SizingError,
+    SizingOptions,
+)
+from biped_ocp.sizing.result import (
+    CandidateSignals,
+    SizingResult,
+    UnitSummary,
+    _chunks,
+    empty_table,
+)
+
+# ---------------------------------------------------------------------------------------------
+# Catalog parameters as arrays
+# ---------------------------------------------------------------------------------------------
+
+
+def _motor_arrays(motors: Sequence[Motor], options: SizingOptions) -> dict[str, np.ndarray]:
+    def col(name: str) -> np.ndarray:
+        return np.array([getattr(m, name) for m in motors], dtype=float)
+
+    stall = col("stall_current")
+    if options.current_limit is not None:
+        stall = np.fmin(stall, options.current_limit)
+    t_max = col("max_winding_temperature")
+    return {
+        "k_t": col("torque_constant"),
+        "k_e": col("back_emf_constant"),
+        "R": col("resistance"),
+        "L": np.nan_to_num(col("inductance")),
+        "J": col("rotor_inertia"),
+        "d": np.nan_to_num(col("viscous_damping")),
+        "I0": np.nan_to_num(col("no_load_current")),
+        "current_limit": stall,
+        "nominal_torque": col("nominal_torque"),
+        "max_speed": col("max_speed"),
+        "rth1": col("thermal_resistance_winding_housing"),
+        "rth2": col("thermal_resistance_housing_ambient"),
+        "tau_w": col("thermal_time_constant_winding"),
+        "t_max": np.where(np.isnan(t_max), options.default_max_winding_temperature, t_max),
+        "mass": col("mass"),
+    }
+
+
+def _gear_arrays(gearheads: Sequence[Gearhead]) -> dict[str, np.ndarray]:
+    def col(name: str) -> np.ndarray:
+        return np.array([getattr(g, name) for g in gearheads], dtype=float)
+
+    return {
+        "ratio": col("ratio"),
+        "J": col("inertia"),
+        "eta": col("efficiency"),
+        "d": np.nan_to_num(col("viscous_damping")),
+        "cont": col("max_continuous_torque"),
+        "int": col("max_intermittent_torque"),
+        "max_speed": col("max_input_speed"),
+        "mass": col("mass"),
+    }
+
+
+@dataclass(frozen=True)
+class _Candidates:
+    """Parameters of a block of candidates (one joint), all arrays of length M."""
+
+    motor: np.ndarray
+    gear: np.ndarray
+    n_p: np.ndarray
+    m: dict[str, np.ndarray]
+    g: dict[str, np.ndarray]
+
+    @property
+    def z(self) -> np.ndarray:
+        return self.g["ratio"] * self.n_p
+
+
+def _coefficients(c: _Candidates, options: SizingOptions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Basis coefficients (M, 5) of current i [A], shaft torque tau_m [N m], voltage U [V], and the
+    inductive voltage coefficients on the basis rates (M, 5)."""
+    m, g, z = c.m, c.g, c.z
+    inertia = m["J"] + g["J"]
+    damping = m["d"] + g["d"] + options.added_damping
+    eta = g["eta"]
+    one = np.ones_like(eta)
+    f_drive = one if options.efficiency_model == "none" else 1.0 / eta
+    f_driven = eta if options.efficiency_model == "both" else one
+    torque = np.column_stack([inertia * z, damping * z, f_drive / z, f_driven / z, np.zeros_like(z)])
+    friction = m["I0"] if options.include_no_load_current else np.zeros_like(z)
+    current = torque / m["k_t"][:, None]
+    current[:, 4] = friction
+    voltage = m["R"][:, None] * current
+    voltage[:, 1] += m["k_e"] * z
+    inductive = m["L"][:, None] * current if options.include_inductance else np.zeros_like(current)
+    return current, torque, voltage, inductive
+
+
+# ---------------------------------------------------------------------------------------------
+# Peaks: single-precision search for the peak sample, double-precision value there
+# ---------------------------------------------------------------------------------------------
+
+#: Unit round-off of float32.
+_U32 = 2.0**-24
+
+
+@dataclass(frozen=True)
+class _Basis:
+    """Basis signals (K, N) in double and single precision, with each row's peak magnitude."""
+
+    phi: np.ndarray
+    phi32: np.ndarray
+    phi_t: np.ndarray  # (N, K) contiguous, for gathering the peak samples
+    row_peak: np.ndarray
+
+    @classmethod
+    def of(cls, phi: np.ndarray) -> _Basis:
+        return cls(phi, phi.astype(np.float32), np.ascontiguousarray(phi.T), np.abs(phi).max(axis=1))
+
+
+def _peak_chunk(n_samples: int, n_basis: int) -> int:
+    """Rows per product: small enough to stay in cache and under BLAS's multithreading threshold
+    (about 1e6 multiply-adds; threaded small products were seen to run 50x slower on a busy machine)."""
+    return int(max(8, min(128, 600_000 // max(1, n_samples * n_basis))))
+
+
+def peak_abs(coef: np.ndarray, basis: _Basis, chunk: int | None = None) -> np.ndarray:
+    """Peak over time of |coef @ phi(t)| for every row of ``coef`` (M, K).
+
+    The peak sample is searched in single precision (one BLAS product and one pass over the
+    M x N values, the cost that dominates the screen) and the value there is recomputed in double
+    precision. The result is exact unless another sample lies within the single-precision error of
+    the peak; it is then low by at most 2 (K + 2) 2^-24 sum_k |c_k| max|phi_k| (about 1e-6 of the
+    peak; bound returned by :func:`peak_abs_error_bound`, tested against :func:`peak_abs_dense`).
+    """
+    m = coef.shape[0]
+    chunk = chunk or _peak_chunk(basis.phi.shape[1], basis.phi.shape[0])
+    coef32 = coef.astype(np.float32)
+    buffer = np.empty((chunk, basis.phi.shape[1]), dtype=np.float32)
+    at = np.empty(m, dtype=np.intp)
+    for part in _chunks(m, chunk):
+        y = buffer[: part.stop - part.start]
+        np.matmul(coef32[part], basis.phi32, out=y)
+        np.abs(y, out=y)
+        y.argmax(axis=1, out=at[part])
+    return np.abs(np.sum(coef * basis.phi_t[at], axis=1))
+
+
+def peak_abs_error_bound(coef: np.ndarray, basis: _Basis) -> np.ndarray:
+    """Upper bound on (true peak - :func:`peak_abs`) for each row of ``coef``."""
+    return 2.0 * (coef.shape[1] + 2) * _U32 * (np.abs(coef) @ basis.row_peak)
+
+
+def peak_abs_dense(coef: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Reference for :func:`peak_abs`: max over time of |coef @ phi| by full evaluation."""
+    return np.abs(coef @ phi).max(axis=1)
+
+
+def _quadratic(a: np.ndarray, gram: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a_m^T G b_m."""
+    return ((a @ gram) * b).sum(axis=1)
+
+
+
+# ---------------------------------------------------------------------------------------------
+# The screen
+# ---------------------------------------------------------------------------------------------
+
+def _joint_grid(n_p_grid: Sequence[float] | Mapping[str, Sequence[float]], joint: str) -> np.ndarray:
+    if isinstance(n_p_grid, Mapping) and joint not in n_p_grid:
+        raise SizingError(f"lever ratio grid has no entry for joint {joint!r} (has: {', '.join(map(str, n_p_grid))})")
+    values = n_p_grid[joint] if isinstance(n_p_grid, Mapping) else n_p_grid
+    grid = np.asarray(values, dtype=float).ravel()
+    if grid.size == 0 or not np.all(np.isfinite(grid)) or np.any(grid <= 0):
+        raise SizingError(f"lever ratio grid of joint {joint!r} must be non-empty, finite and > 0, got {values!r}")
+    return grid
+
+
+
+def _evaluate(c: _Candidates, d: PreparedDemand, blocks: dict[str, _Basis], gram: np.ndarray, options: SizingOptions) -> dict[str, np.ndarray]:
+    """Every value and utilization column for a block of candidates of one joint."""
+    cur, torque, volt, induct = _coefficients(c, options)
+    m, g, z = c.m, c.g, c.z
+    out: dict[str, np.ndarray] = {}
+    if options.include_inductance:
+        volt_ext, cur_ext = np.hstack([volt, induct]), np.hstack([cur, np.zeros_like(cur)])
+        out["peak_voltage"] = peak_abs(volt_ext, blocks["extended"])
+        out["energy"] = _quadratic(volt_ext, gram, cur_ext)
+    else:
+        out["peak_voltage"] = peak_abs(volt, blocks["basis"])
+        out["energy"] = _quadratic(volt, gram[:5, :5], cur)
+    out["peak_current"] = peak_abs(cur, blocks["basis"])
+    g5 = gram[:5, :5]
+    mean_i2 = _quadratic(cur, g5, cur) / d.duration
+    out["rms_current"] = np.sqrt(np.maximum(mean_i2, 0.0))
+    out["rms_torque"] = np.sqrt(np.maximum(_quadratic(torque, g5, torque), 0.0) / d.duration)
+    out["joule_loss"] = m["R"] * mean_i2 * d.duration
+    speed_peak, speed_rms = float(np.max(np.abs(d.dtheta_c))), d.rms(d.dtheta_c)
+    out["peak_motor_speed"] = z * speed_peak
+    out["rms_motor_speed"] = z * speed_rms
+    out["gear_peak_torque"] = float(np.max(np.abs(d.tau))) / c.n_p
+    out["gear_rms_torque"] = d.rms(d.tau) / c.n_p
+    out["winding_temperature"] = _winding_temperature(m, out["joule_loss"] / d.duration, d.duration, options)
+    util = {
+        "supply_voltage": out["peak_voltage"] / options.supply_voltage,
+        "peak_current": out["peak_current"] / m["current_limit"],
+        "rms_torque": out["rms_torque"] / m["nominal_torque"],
+        "winding_temperature": (out["winding_temperature"] - options.ambient_temperature) / (m["t_max"] - options.ambient_temperature),
+        "motor_speed": out["peak_motor_speed"] / m["max_speed"],
+        "gearhead_input_speed": out["rms_motor_speed"] / g["max_speed"],
+        "gearhead_peak_torque": out["gear_peak_torque"] / g["int"],
+        "gearhead_rms_torque": out["gear_rms_torque"] / g["cont"],
+    }
+    out.update({f"util_{name}": value for name, value in util.items()})
+    return out
+
+
+def _winding_temperature(m: dict[str, np.ndarray], power_25: np.ndarray, cycle: float, options: SizingOptions) -> np.ndarray:
+    """Periodic steady-state peak winding temperature [C] of the two-node model (see module doc)."""
+    t_a = options.ambient_temperature
+    rth = m["rth1"] + m["rth2"]
+    x = COPPER_ALPHA * rth * power_25
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rise = np.where(x < 1.0, rth * power_25 * (1.0 + COPPER_ALPHA * (t_a - 25.0)) / (1.0 - x), np.inf)
+        rise = np.where(np.isnan(x), np.nan, rise)  # no thermal data: check skipped, not a runaway
+        hot_power = power_25 * (1.0 + COPPER_ALPHA * (t_a + rise - 25.0))
+        ripple = np.where(np.isfinite(m["tau_w"]), m["rth1"] * hot_power * cycle / m["tau_w"], 0.0)
+    return t_a + rise + ripple
+
+
+def _verdict(cols: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """feasible, margin (1 - max utilization), binding check index, missing-data bit mask."""
+    util = np.column_stack([cols[f"util_{c}"] for c in CHECKS])
+    known = ~np.isnan(util)
+    missing = np.zeros(util.shape[0], dtype=np.int16)
+    for i, name in enumerate(CHECKS):
+        if name in MANDATORY_CHECKS:
+            missing |= np.where(known[:, i], 0, 1 << i).astype(np.int16)
+    thermal = [CHECKS.index(c) for c in THERMAL_CHECKS]
+    no_thermal = ~known[:, thermal].any(axis=1)
+    for i in thermal:
+        missing |= np.where(no_thermal, 1 << i, 0).astype(np.int16)
+    filled = np.where(known, util, -np.inf)
+    binding = np.argmax(filled, axis=1).astype(np.int8)
+    worst = filled[np.arange(util.shape[0]), binding]
+    feasible = (worst <= 1.0) & (missing == 0)
+    return feasible, 1.0 - worst, binding, missing
+
+
+def screen(
+    demands: Sequence[JointDemand],
+    catalog: Catalog,
+    n_p_grid: Sequence[float] | Mapping[str, Sequence[float]] = tuple(range(1, 11)),
+    options: SizingOptions | None = None,
+    *,
+    progress: bool = False,
+) -> SizingResult:
+    """Screen every motor x compatible gearhead x n_p of ``catalog`` against each joint demand.
+
+    Parameters
+    ----------
+    demands : sequence of JointDemand
+        One per joint (names unique).
+    catalog : Catalog
+        Motors and gearheads to screen (restrict with :meth:`Catalog.subset` and
+        :meth:`Catalog.filter_motors`).
+    n_p_grid : sequence of float or Mapping[str, sequence of float]
+        Lever ratios n_p [1] to try, for all joints or per joint name (default 1..10).
+    options : SizingOptions, optional
+    progress : bool
+        Show a progress bar (tqdm) over candidate chunks.
+
+    Returns
+    -------
+    SizingResult
+        One row per (joint, motor, gearhead, n_p), in that nesting order.
+
+    Examples
+    --------
+    From the stiff-robot step of a pipeline result (q_st, tau_st per joint, one hopping cycle):
+
+    >>> demands = [JointDemand(name, t, q_st[:, i], tau_st[:, i], stiffness=k[name], damping=0.05,
+    ...                        period_s=0.32) for i, name in enumerate(("hip", "knee", "ankle"))]
+    >>> catalog = load_catalog()                       # doctest: +SKIP
+    >>> result = screen(demands, catalog, range(1, 11), SizingOptions(supply_voltage=24.0))  # doctest: +SKIP
+    >>> units = summarize_units(result, "mass")        # one unit type on all joints, ranked  # doctest: +SKIP
+    >>> shortlist = [unit_signals(u, demands, catalog) for u in units[:3]]  # doctest: +SKIP
+    >>> write_sizing_report(result, "reports/hopping/sizing", units, shortlist)  # doctest: +SKIP
+    """
+    options = options or SizingOptions()
+    names = [d.name for d in demands]
+    if len(set(names)) != len(names) or not names:
+        raise SizingError(f"joint demands need unique names, got {names}")
+    prepared = [prepare_demand(d, options) for d in demands]
+    pairs = np.array(catalog.pairs(), dtype=np.int64).reshape(-1, 2)
+    motors, gears = _motor_arrays(catalog.motors, options), _gear_arrays(catalog.gearheads)
+    grids = [_joint_grid(n_p_grid, n) for n in names]
+    n_rows = [len(pairs) * g.size for g in grids]
+    table = empty_table(sum(n_rows))
+    bar = _progress_bar(sum(n_rows), progress)
+    offset = 0
+    for j, (d, grid) in enumerate(zip(prepared, grids)):
+        part = slice(offset, offset + n_rows[j])
+        _screen_joint({k: table[k][part] for k in table.names}, j, d, grid, pairs, motors, gears, options, bar)
+        offset = part.stop
+    if bar is not None:
+        bar.close()
+    return SizingResult(
+        joints=tuple(names),
+        motors=tuple(m.key for m in catalog.motors),
+        gearheads=tuple(g.key for g in catalog.gearheads),
+        table=table,
+        options=options,
+        demands=tuple(_demand_summary(d) for d in prepared),
+        catalog_description=catalog.description,
+    )
+
+
+def _progress_bar(total: int, enabled: bool) -> Any:
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="cand", desc="sizing screen")
+
+
+def _screen_joint(
+    out: dict[str, np.ndarray],
+    joint: int,
+    d: PreparedDemand,
+    grid: np.ndarray,
+    pairs: np.ndarray,
+    motors: dict[str, np.ndarray],
+    gears: dict[str, np.ndarray],
+    options: SizingOptions,
+    bar: Any,
+) -> None:
+    """Fill ``out`` (column name -> contiguous array of this joint's rows), chunks in parallel."""
+    extended = np.vstack([d.basis, d.basis_rate])
+    blocks = {"basis": _Basis.of(d.basis)}
+    if options.include_inductance:
+        blocks["extended"] = _Basis.of(extended)
+    gram = (extended * d.weights) @ extended.T
+    motor_idx = np.repeat(pairs[:, 0], grid.size)
+    gear_idx = np.repeat(pairs[:, 1], grid.size)
+    n_p = np.tile(grid, len(pairs))
+
+    def run(part: slice) -> None:
+        mi, gi = motor_idx[part], gear_idx[part]
+        cand = _Candidates(mi, gi, n_p[part], {k: v[mi] for k, v in motors.items()}, {k: v[gi] for k, v in gears.items()})
+        cols = _evaluate(cand, d, blocks, gram, options)
+        cols["feasible"], cols["margin"], cols["binding"], cols["missing"] = _verdict(cols)
+        cols.update(joint=joint, motor=mi, gearhead=gi, n_p=cand.n_p, ratio=cand.z, mass=cand.m["mass"] + cand.g["mass"])
+        for name, values in cols.items():
+            out[name][part] = values
+        if bar is not None:
+            bar.update(part.stop - part.start)
+
+    parts = list(_chunks(motor_idx.size, options.chunk_size))
+    workers = options.workers or os.cpu_count() or 1
+    if workers == 1 or len(parts) == 1:
+        for part in parts:
+            run(part)
+        return
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        for done in pool.map(run, parts):  # numpy releases the GIL in the products and reductions
+            del done
+
+
+def _demand_summary(d: PreparedDemand) -> dict[str, Any]:
+    return {
+        "joint": d.name,
+        "samples": int(d.time.size),
+        "duration_s": d.duration,
+        "periodic": d.periodic,
+        "peak_joint_speed_rad_per_s": float(np.max(np.abs(np.gradient(d.q, d.dt)))),
+        "peak_motor_side_speed_rad_per_s": float(np.max(np.abs(d.dtheta_c))),
+        "peak_torque_nm": float(np.max(np.abs(d.tau))),
+        "rms_torque_nm": d.rms(d.tau),
+    }
+
+
+
+# ---------------------------------------------------------------------------------------------
+# Time series of one candidate (for reports and for confirming by simulation)
+# ---------------------------------------------------------------------------------------------
+
+
+def candidate_signals(
+    demand: JointDemand | PreparedDemand,
+    motor: Motor,
+    gearhead: Gearhead,
+    n_p: float,
+    options: SizingOptions | None = None,
+) -> CandidateSignals:
+    """Time series of one candidate, by the same formulas as :func:`screen`.
+
+    Parameters
+    ----------
+    demand : JointDemand or PreparedDemand
+    motor, gearhead : Motor, Gearhead
+    n_p : float
+        Lever ratio [1].
+    options : SizingOptions, optional
+
+    Returns
+    -------
+    CandidateSignals
+    """
+    options = options or SizingOptions()
+    d = demand if isinstance(demand, PreparedDemand) else prepare_demand(demand, options)
+    m, g = _motor_arrays([motor], options), _gear_arrays([gearhead])
+    cand = _Candidates(np.zeros(1, int), np.zeros(1, int), np.array([float(n_p)]), m, g)
+    cur, torque, volt, induct = _coefficients(cand, options)
+    z = float(cand.z[0])
+    voltage = volt[0] @ d.basis + (induct[0] @ d.basis_rate if options.include_inductance else 0.0)
+    limits = {
+        "supply_voltage": options.supply_voltage,
+        "torque_constant": motor.torque_constant,
+        "back_emf_constant": motor.back_emf_constant,
+        "resistance": motor.resistance,
+        "no_load_current": motor.no_load_current if options.include_no_load_current else 0.0,
+        "nominal_torque": motor.nominal_torque,
+        "current_limit": float(m["current_limit"][0]),
+        "max_speed": motor.max_speed,
+        "gear_max_input_speed": gearhead.max_input_speed,
+        "gear_continuous_torque": gearhead.max_continuous_torque,
+        "gear_intermittent_torque": gearhead.max_intermittent_torque,
+    }
+    return CandidateSignals(
+        joint=d.name,
+        motor=motor.key,
+        gearhead=gearhead.key,
+        n_p=float(n_p),
+        ratio=z,
+        time=d.time,
+        motor_speed=z * d.dtheta_c,
+        motor_torque=torque[0] @ d.basis,
+        current=cur[0] @ d.basis,
+        voltage=voltage,
+        gear_output_torque=d.tau / float(n_p),
+        limits=limits,
+    )
+
+
+def unit_signals(
+    unit: UnitSummary,
+    demands: Sequence[JointDemand | PreparedDemand],
+    catalog: Catalog,
+    options: SizingOptions | None = None,
+) -> list[CandidateSignals]:
+    """Signals of a unit on each joint at its chosen n_p (for the report's figures)."""
+    motor, gearhead = catalog.motor(unit.motor), catalog.gearhead(unit.gearhead)
+    by_name = {d.name: d for d in demands}
+    return [candidate_signals(by_name[j], motor, gearhead, n_p, options) for j, n_p in unit.n_p.items()]
+
+
