@@ -85,7 +85,7 @@ def test_robot_file_errors():
     with pytest.raises(SpecError) as exc:
         load_robot(BAD / "robot_inverted_range.yaml")
     text = str(exc.value)
-    assert "links[1].mass_kg" in text and "> 0" in text
+    assert "links[1].mass_kg" in text and ">= 0.001" in text
     assert "joints[0]" in text and "inverted" in text, text
 
 

@@ -1,25 +1,57 @@
 """Load problem and robot YAML files into validated, frozen objects.
 
 Every problem is reported at once, each as one paragraph naming the file, the line, the field
-path, the bad value and what is allowed. ``key=value`` overrides apply before validation.
+path, the bad value and what is allowed. ``key=value`` overrides apply before validation and
+errors they cause name the override instead of a file line.
+
+YAML is read defensively: alias expansion (``&anchor`` / ``*alias``) beyond
+:data:`MAX_YAML_VALUES` values, nesting deeper than :data:`MAX_YAML_DEPTH` levels and files
+larger than :data:`MAX_YAML_BYTES` are refused with the file and line, before anything is
+expanded or recursed into.
 """
 
 from __future__ import annotations
 
+import copy
 import difflib
+import re
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from pydantic import BaseModel, ValidationError
+from pydantic_core import PydanticUndefined
 from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.error import YAMLError
+from ruamel.yaml.events import (
+    AliasEvent,
+    CollectionEndEvent,
+    CollectionStartEvent,
+    ScalarEvent,
+)
 
 from biped_ocp.errors import SpecError
-from biped_ocp.spec.problem import Problem
+from biped_ocp.spec.base import FieldProblems
+from biped_ocp.spec.problem import Problem, folder_name_problem
 from biped_ocp.spec.robot_schema import RobotDescription
+
+#: Deepest nesting of mappings and lists in a YAML file. The deepest path of the schema is 6
+#: levels (``robot.links[0].shape.center_m[0]`` inside a problem); 32 leaves room for any sane file
+#: and stays far below Python's recursion limit (the YAML composer and the validation recurse about
+#: three frames per level; 500 levels raised RecursionError).
+MAX_YAML_DEPTH = 32
+#: Most values (scalars, mappings and lists) a YAML file may hold once its aliases are expanded.
+#: The shipped problem and robot files hold about 300 each; nine nested aliases of nine items
+#: each ("billion laughs") expand to 1e9 and hung the loader.
+MAX_YAML_VALUES = 100_000
+#: Largest YAML file read [bytes]: about 1000x the largest shipped problem or robot file.
+MAX_YAML_BYTES = 4 * 1024 * 1024
+#: Longest plain integer in a YAML file [digits] (Python refuses to convert more than 4300).
+MAX_INT_DIGITS = 4000
+
+_INT_RE = re.compile(r"[-+]?[0-9][0-9_]*")
 
 
 @dataclass(frozen=True)
@@ -33,7 +65,7 @@ class LoadedProblem:
     path : Path
         The problem file.
     overrides : tuple of str
-        The ``key=value`` overrides applied.
+        The ``key=value`` overrides applied (``robot.*`` ones to the robot file's content).
     """
 
     problem: Problem
@@ -52,26 +84,98 @@ class LoadedProblem:
 
 
 # --------------------------------------------------------------------------------------------
-# YAML with line numbers
+# YAML with line numbers, bounded
+
+
+def _check_events(text: str, where: Callable[[int | None], str]) -> None:
+    """Refuse deep nesting, alias bombs, recursive aliases and huge integers, from the event stream.
+
+    The parser produces events without recursing, so this runs before the (recursive) composer
+    and before any alias is expanded: the expanded size of every anchored node is counted once.
+    """
+    sizes: dict[str, int] = {}  # anchor -> number of values once expanded
+    stack: list[list] = []  # open collections: [anchor, expanded size so far]
+    total = 0
+    for event in YAML(typ="rt").parse(text):
+        line = event.start_mark.line + 1 if event.start_mark is not None else None
+        if isinstance(event, CollectionStartEvent):
+            if len(stack) >= MAX_YAML_DEPTH:
+                raise SpecError([f"{where(line)}: the YAML nests mappings and lists more than {MAX_YAML_DEPTH} levels "
+                                 f"deep; allowed: at most {MAX_YAML_DEPTH} levels (a problem file needs 6)"])
+            stack.append([event.anchor, 1])
+            total += 1
+        elif isinstance(event, CollectionEndEvent):
+            anchor, size = stack.pop()
+            if anchor is not None:
+                sizes[anchor] = size
+            if stack:
+                stack[-1][1] += size
+        elif isinstance(event, (ScalarEvent, AliasEvent)):
+            if isinstance(event, AliasEvent):
+                if any(anchor == event.anchor for anchor, _ in stack):
+                    raise SpecError([f"{where(line)}: the alias *{event.anchor} refers to a mapping or list that "
+                                     "contains it (a recursive structure); allowed: aliases of complete values"])
+                size = sizes.get(event.anchor, 1)  # an undefined alias is the composer's error below
+            else:
+                size = 1
+                if event.anchor is not None:
+                    sizes[event.anchor] = 1
+                value = event.value
+                if event.style is None and len(value) > MAX_INT_DIGITS and _INT_RE.fullmatch(value):
+                    raise SpecError([f"{where(line)}: an integer of {len(value)} digits; allowed: a number of at most "
+                                     f"{MAX_INT_DIGITS} digits"])
+            if stack:
+                stack[-1][1] += size
+            total += size
+        if total > MAX_YAML_VALUES:
+            why = f" once the alias *{event.anchor} is expanded" if isinstance(event, AliasEvent) else ""
+            raise SpecError([f"{where(line)}: the YAML holds more than {MAX_YAML_VALUES} values{why}; allowed: at "
+                             f"most {MAX_YAML_VALUES} values, aliases counted as often as they are used"])
+
+
+def _locate_bad_scalar(text: str) -> int | None:
+    """Line of the first plain scalar that cannot be constructed on its own (e.g. a date 2021-13-45)."""
+    try:
+        for event in YAML(typ="rt").parse(text):
+            if isinstance(event, ScalarEvent) and event.style is None:
+                try:
+                    YAML(typ="rt").load(event.value)
+                except (ValueError, OverflowError, TypeError, YAMLError):
+                    return event.start_mark.line + 1
+    except YAMLError:
+        return None
+    return None
+
+
+def _parse_yaml(text: str, where: Callable[[int | None], str]) -> Any:
+    """Parse YAML text within the bounds; ``where(line)`` names the source in messages."""
+    try:
+        _check_events(text, where)
+        return YAML(typ="rt").load(text)
+    except YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        what = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise SpecError([f"{where(mark.line + 1 if mark is not None else None)}: not valid YAML: {what}"]) from None
+    except (ValueError, OverflowError, TypeError) as exc:  # a scalar the constructor rejects (a bad date...)
+        raise SpecError([f"{where(_locate_bad_scalar(text))}: not valid YAML: {exc}"]) from None
+    except RecursionError:  # pragma: no cover - the depth bound above prevents it
+        raise SpecError([f"{where(None)}: the YAML nests too deeply; allowed: at most {MAX_YAML_DEPTH} levels"]) from None
 
 
 def _read_yaml(path: Path) -> Any:
+    """Read a YAML file that must hold a mapping (the line of every node is kept)."""
     if not path.exists():
         raise SpecError([f"{path}: file not found"])
     if path.is_dir():
         raise SpecError([f"{path}: is a directory, not a YAML file"])
+    size = path.stat().st_size
+    if size > MAX_YAML_BYTES:
+        raise SpecError([f"{path}: the file has {size} bytes; allowed: a YAML file of at most {MAX_YAML_BYTES} bytes"])
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise SpecError([f"{path}: not a text file ({exc.reason} at byte {exc.start}); expected YAML"]) from None
-    yaml = YAML(typ="rt")
-    try:
-        data = yaml.load(text)
-    except YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{path}:{mark.line + 1}" if mark is not None else f"{path}"
-        what = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise SpecError([f"{where}: not valid YAML: {what}"]) from None
+    data = _parse_yaml(text, lambda line: f"{path}:{line}" if line else f"{path}")
     if data is None:
         raise SpecError([f"{path}: the file is empty; expected a YAML mapping of problem fields"])
     if not isinstance(data, dict):
@@ -93,7 +197,7 @@ def _line_of(node: Any, loc: tuple) -> int | None:
                 cur = cur[key]
             else:
                 break
-        except (KeyError, AttributeError, TypeError):
+        except (KeyError, AttributeError, TypeError, IndexError):
             break
     if line is None and isinstance(node, CommentedMap) and node.lc.line is not None:
         line = node.lc.line + 1
@@ -103,10 +207,13 @@ def _line_of(node: Any, loc: tuple) -> int | None:
 def _short(value: Any, limit: int = 60) -> str:
     if isinstance(value, dict):
         text = "{" + ", ".join(str(k) for k in list(value)[:6]) + ("..." if len(value) > 6 else "") + "}"
-        return f"a mapping with keys {text}"
-    if isinstance(value, list):
+        return f"a mapping with keys {_clip(text, limit)}"
+    if isinstance(value, (list, tuple)):
         return f"a list of {len(value)} items"
-    text = repr(value)
+    return _clip(repr(value), limit)
+
+
+def _clip(text: str, limit: int) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
@@ -114,7 +221,7 @@ def _plain(value: Any) -> Any:
     """ruamel containers -> plain dict/list (pydantic validates these)."""
     if isinstance(value, dict):
         return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, list):
+    if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]
     return value
 
@@ -135,31 +242,43 @@ def _unwrap(tp: Any) -> list[Any]:
     return [tp]
 
 
+def _is_model(tp: Any) -> bool:
+    return isinstance(tp, type) and issubclass(tp, BaseModel)
+
+
 def _model_at(root: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
     """Schema model reached by following ``loc`` (for listing allowed keys)."""
     current: list[Any] = [root]
     for key in loc:
         nxt: list[Any] = []
         for tp in current:
-            if isinstance(tp, type) and issubclass(tp, BaseModel):
+            if _is_model(tp):
                 if isinstance(key, str) and key in _TAGS and "kind" in tp.model_fields:
                     if tp.model_fields["kind"].default == key:  # discriminated-union tag
                         nxt.append(tp)
                 elif isinstance(key, str) and key in tp.model_fields:
                     nxt.extend(_unwrap(tp.model_fields[key].annotation))
             else:
-                origin = typing.get_origin(tp)
-                args = typing.get_args(tp)
-                if origin in (list, tuple) and args:
-                    nxt.extend(_unwrap(args[0]))
-                elif origin is dict and len(args) == 2:
-                    nxt.extend(_unwrap(args[1]))
+                nxt.extend(_element_types(tp, key))
         current = nxt
-    models = [tp for tp in current if isinstance(tp, type) and issubclass(tp, BaseModel)]
-    if len(models) > 1:
-        # discriminated unions: pick the one whose tag matches is not knowable here; use the first
-        return models[0]
+    models = [tp for tp in current if _is_model(tp)]
+    # discriminated unions: which member the tag picks is not knowable here; use the first
     return models[0] if models else None
+
+
+def _element_types(tp: Any, key: Any) -> list[Any]:
+    """Types of item ``key`` of a list, tuple or dict type (empty for anything else)."""
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin is list and args:
+        return _unwrap(args[0])
+    if origin is tuple and args:
+        if len(args) == 2 and args[1] is Ellipsis:
+            return _unwrap(args[0])
+        return _unwrap(args[key]) if isinstance(key, int) and 0 <= key < len(args) else []
+    if origin is dict and len(args) == 2:
+        return _unwrap(args[1])
+    return []
 
 
 _TYPE_WORDS = {
@@ -182,9 +301,7 @@ def _allowed(err: dict, root: type[BaseModel], loc: tuple) -> str:
         model = _model_at(root, loc[:-1])
         if model is not None:
             names = list(model.model_fields)
-            close = difflib.get_close_matches(str(loc[-1]), names, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            return f"unknown key{hint}; allowed keys here: {', '.join(names)}"
+            return f"unknown key{_did_you_mean(loc[-1], names)}; allowed keys here: {', '.join(names)}"
         return "unknown key"
     if kind == "missing":
         return "this required field is missing"
@@ -203,10 +320,15 @@ def _allowed(err: dict, root: type[BaseModel], loc: tuple) -> str:
     return f"allowed: {err['msg'].replace('Value error, ', '')}"
 
 
+def _did_you_mean(key: Any, names: list[str]) -> str:
+    close = difflib.get_close_matches(str(key), [str(n) for n in names], n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
 def _format_loc(loc: tuple) -> str:
     parts: list[str] = []
     for key in loc:
-        if isinstance(key, int):
+        if isinstance(key, int) and not isinstance(key, bool):
             parts.append(f"[{key}]")
         else:
             parts.append(("." if parts else "") + str(key))
@@ -230,35 +352,94 @@ def _clean_loc(loc: tuple, keep_tags: bool = False) -> tuple:
     return tuple(out)
 
 
+@dataclass(frozen=True)
+class _Source:
+    """Where the values of one validated document came from.
+
+    Attributes
+    ----------
+    path : Path
+        The file.
+    data : Any
+        Its YAML (ruamel nodes with line numbers), overrides applied.
+    overrides : dict
+        Location set by each override -> the override's text.
+    override_prefix : tuple
+        Prefix of the document's locations in override paths (``("robot",)`` for a robot file).
+    """
+
+    path: Path
+    data: Any
+    overrides: dict[tuple, str]
+    override_prefix: tuple = ()
+
+    def override_at(self, loc: tuple) -> str | None:
+        """The override that set the value at ``loc`` or a value containing it."""
+        for key, text in self.overrides.items():
+            if loc[: len(key)] == key:
+                return text
+        return None
+
+    def where(self, loc: tuple, context: tuple | None = None) -> str:
+        """``file:line`` of ``loc``, or the override that set it.
+
+        ``context`` is the location of the section a cross-field check looked at (default
+        ``loc``): an override inside it is named after the file line.
+        """
+        text = self.override_at(loc)
+        if text is not None:
+            return f"command-line override {text!r}"
+        line = _line_of(self.data, loc)
+        at = f"{self.path}:{line}" if line else f"{self.path}"
+        context = loc if context is None else context
+        for key, text in self.overrides.items():
+            if context and key[: len(context)] == context:
+                return f"{at} (with command-line override {text!r})"
+        return at
+
+    def shown(self, loc: tuple) -> str:
+        """Field path as written: with ``override_prefix`` where an override set it."""
+        return _format_loc(self.override_prefix + loc if self.override_at(loc) is not None else loc)
+
+
 def _errors_to_messages(exc: ValidationError, data: Any, path: Path, root: type[BaseModel], prefix: tuple = (),
-                        overrides: dict[tuple, str] | None = None) -> list[str]:
+                        overrides: dict[tuple, str] | None = None, skip: tuple | None = None,
+                        override_prefix: tuple = ()) -> list[str]:
+    """One message per validation error: where (file:line or override), field path, value, what is allowed.
+
+    Errors at or below the location ``skip`` are left out.
+    """
+    source = _Source(path, data, dict(overrides or {}), override_prefix)
+
+    def show(loc: tuple) -> str:
+        return _format_loc(prefix + loc) if prefix else source.shown(loc)
+
     messages = []
     seen = set()
     for err in exc.errors(include_url=False):
         raw = tuple(err["loc"])
         loc = _clean_loc(raw)
-        full = prefix + loc
-        if (full, err["type"]) in seen:
+        if skip is not None and loc[: len(skip)] == skip:
             continue
-        seen.add((full, err["type"]))
-        where = _where(path, data, loc, overrides, full)
         kind = err["type"]
+        located = (err.get("ctx") or {}).get("error")
+        if kind == "value_error" and isinstance(located, FieldProblems):
+            for sub, text in located.items:
+                if (loc + sub, text) not in seen:
+                    seen.add((loc + sub, text))
+                    messages.append(f"{source.where(loc + sub, context=loc)}: {show(loc + sub)}: {text}")
+            continue
+        full = prefix + loc
+        if (full, kind) in seen:
+            continue
+        seen.add((full, kind))
         value = "" if kind == "missing" else f" value {_short(err.get('input'))}:"
         if kind == "value_error":
             reason = err["msg"].replace("Value error, ", "")
         else:
             reason = _allowed(err, root, _clean_loc(raw, keep_tags=True))
-        messages.append(f"{where}: {_format_loc(full)}:{value} {reason}")
+        messages.append(f"{source.where(loc)}: {show(loc)}:{value} {reason}")
     return messages
-
-
-def _where(path: Path, data: Any, loc: tuple, overrides: dict[tuple, str] | None, full: tuple) -> str:
-    if overrides:
-        for key, text in overrides.items():
-            if full[: len(key)] == key:
-                return f"command-line override {text!r}"
-    line = _line_of(data, loc)
-    return f"{path}:{line}" if line else f"{path}"
 
 
 # --------------------------------------------------------------------------------------------
@@ -266,43 +447,212 @@ def _where(path: Path, data: Any, loc: tuple, overrides: dict[tuple, str] | None
 
 
 def parse_override(text: str) -> tuple[tuple[str, ...], Any]:
-    """Split ``a.b.c=value`` into the key path and the YAML-parsed value."""
+    """Split ``a.b.c=value`` into the key path and the YAML-parsed value.
+
+    Raises
+    ------
+    SpecError
+        Without ``=``, with an empty field name, or with a value beyond the YAML bounds.
+    """
     if "=" not in text:
         raise SpecError([f"command-line override {text!r}: expected key=value, e.g. pipeline.duration_s=2.0"])
     key, raw = text.split("=", 1)
-    keys = tuple(k for k in key.strip().split("."))
+    keys = tuple(k.strip() for k in key.strip().split("."))
     if not key.strip() or any(not k for k in keys):
-        raise SpecError([f"command-line override {text!r}: empty field name in {key!r}"])
+        raise SpecError([f"command-line override {text!r}: empty field name in {key!r}; allowed: dotted field "
+                         "names such as actuators.joints.knee.lever_ratio"])
+    if not raw.strip():
+        return keys, ""
     try:
-        value = YAML(typ="safe").load(raw) if raw.strip() else ""
-    except YAMLError:
-        value = raw
+        value = _parse_yaml(raw, lambda line: f"command-line override {text!r}")
+    except SpecError as exc:
+        if "not valid YAML" not in str(exc):
+            raise
+        value = raw  # not YAML: the text itself (e.g. description=a: b)
     return keys, value
 
 
-def _apply_override(data: CommentedMap, keys: tuple[str, ...], value: Any, text: str) -> None:
-    node = data
-    for i, key in enumerate(keys[:-1]):
-        if isinstance(node, list):
-            try:
-                node = node[int(key)]
-                continue
-            except (ValueError, IndexError):
-                raise SpecError([f"command-line override {text!r}: {'.'.join(keys[:i + 1])} is a list; use an index 0..{len(node) - 1}"]) from None
-        if key not in node or not isinstance(node[key], (dict, list)):
-            node[key] = CommentedMap()
-        node = node[key]
-    if isinstance(node, list):
-        try:
-            node[int(keys[-1])] = value
-        except (ValueError, IndexError):
-            raise SpecError([f"command-line override {text!r}: bad list index {keys[-1]!r}"]) from None
+class _OverrideError(Exception):
+    def __init__(self, message: str):
+        super().__init__(message)
+        self.message = message
+
+
+def _types_word(types: list[Any]) -> str:
+    words = []
+    for tp in types:
+        if tp is float:
+            words.append("a number")
+        elif tp is int:
+            words.append("an integer")
+        elif tp is bool:
+            words.append("true or false")
+        elif tp is str or typing.get_origin(tp) is typing.Literal:
+            words.append("a string")
+    return " or ".join(dict.fromkeys(words)) or "a single value"
+
+
+def _pick_models(types: list[Any], node: Any) -> list[type[BaseModel]]:
+    models = [tp for tp in types if _is_model(tp)]
+    if isinstance(node, dict) and "kind" in node and len(models) > 1:
+        tagged = [m for m in models if "kind" in m.model_fields and m.model_fields["kind"].default == node["kind"]]
+        if tagged:
+            return tagged
+    return models
+
+
+def _unshare(node: Any, seen: set[int] | None = None) -> None:
+    """Give every use of a YAML alias its own copy, so that an override changes one place only.
+
+    (``knee: {motor: *re30}`` and ``hip: {motor: &re30 ...}`` are one object after loading;
+    ``actuators.joints.knee.motor.resistance_ohm=1`` would otherwise change the hip too.)
+    """
+    seen = set() if seen is None else seen
+    items = list(node.items()) if isinstance(node, dict) else list(enumerate(node))
+    for key, child in items:
+        if isinstance(child, (dict, list)):
+            if id(child) in seen:
+                child = copy.deepcopy(child)  # keeps the line numbers
+                node[key] = child
+            seen.add(id(child))
+            _unshare(child, seen)
+
+
+def _default_container(model: type[BaseModel], key: str) -> Any:
+    """The default of field ``key`` as YAML-like data (mapping or list), or None if it has none."""
+    info = model.model_fields[key]
+    if info.default_factory is not None:
+        value = info.default_factory()
+    elif info.default is not PydanticUndefined:
+        value = info.default
     else:
-        node[keys[-1]] = value
+        return None
+    if isinstance(value, BaseModel):
+        value = value.model_dump(mode="python")
+    return _plain(value) if isinstance(value, (dict, list, tuple)) else None
+
+
+def _apply_override(data: Any, keys: tuple[str, ...], value: Any, text: str,
+                    root: type[BaseModel] = Problem, shown_prefix: str = "") -> tuple:
+    """Set ``keys`` in ``data`` to ``value``, following the schema; returns the location set.
+
+    A key must be a field of the schema model at its place (else "did you mean"); under a mapping
+    of free keys (joint groups, gains) it must already exist; a list index must lie within the
+    list. Sections absent from the file are filled with their defaults on the way down.
+
+    Raises
+    ------
+    _OverrideError
+        Naming the override, the path and what is allowed there.
+    """
+    node = data
+    types: list[Any] = [root]
+    loc: list = []
+
+    def path(upto: list) -> str:
+        return shown_prefix + (_format_loc(tuple(upto)) if upto else "(top level)")
+
+    for i, key in enumerate(keys):
+        last = i == len(keys) - 1
+        here = path(loc)
+        if isinstance(node, list):
+            if not re.fullmatch(r"[0-9]+", key):
+                raise _OverrideError(f"{here}: is a list of {len(node)} items, so {key!r} is not a field; allowed: "
+                                     f"an index 0..{len(node) - 1}" if node else
+                                     f"{here}: is an empty list; allowed: give the whole list, {shown_prefix}{'.'.join(keys[:i])}=[...]")
+            index = int(key)
+            if index >= len(node):
+                allowed = f"an index 0..{len(node) - 1}" if node else "no index (the list is empty)"
+                raise _OverrideError(f"{here}: index {index} is out of range, the list has {len(node)} items; "
+                                     f"allowed: {allowed}, or the whole list, {shown_prefix}{'.'.join(keys[:i])}=[...]")
+            types = [t for tp in types for t in _element_types(tp, index)]
+            loc.append(index)
+            if last:
+                node[index] = value
+            else:
+                node = node[index]
+            continue
+        if not isinstance(node, dict):
+            raise _OverrideError(f"{here}: holds {_short(node)}, which has no field {key!r}; allowed: replace the "
+                                 f"whole value, {shown_prefix}{'.'.join(keys[:i])}=...")
+        models = _pick_models(types, node)
+        mappings = [tp for tp in types if typing.get_origin(tp) is dict]
+        if models:
+            fields = list(dict.fromkeys(f for m in models for f in m.model_fields))
+            if key not in fields:
+                raise _OverrideError(f"{path([*loc, key])}: unknown field{_did_you_mean(key, fields)}; allowed "
+                                     f"fields here: {', '.join(fields)}")
+            model = next(m for m in models if key in m.model_fields)
+            child_types = _unwrap(model.model_fields[key].annotation)
+            if not last and key not in node:
+                default = _default_container(model, key)
+                node[key] = default if default is not None else CommentedMap()
+        elif mappings:
+            if key not in node:
+                existing = [str(k) for k in node]
+                allowed = f"one of {', '.join(existing)}" if existing else "no keys (the mapping is empty)"
+                raise _OverrideError(f"{path([*loc, key])}: no such key in the file{_did_you_mean(key, existing)}; "
+                                     f"allowed: {allowed} (to add or remove keys give the whole mapping, "
+                                     f"{shown_prefix}{'.'.join(keys[:i]) or key}={{...}})")
+            child_types = [t for tp in mappings for t in _element_types(tp, key)]
+        elif types:
+            raise _OverrideError(f"{here}: holds {_types_word(types)}, which has no field {key!r}")
+        else:  # beyond what the schema describes
+            child_types = []
+            if not last and key not in node:
+                node[key] = CommentedMap()
+        loc.append(key)
+        if last:
+            node[key] = value
+            break
+        child = node[key]
+        if not isinstance(child, (dict, list)):
+            containers = [t for t in child_types if _is_model(t) or typing.get_origin(t) in (dict, list, tuple)]
+            if child is None and containers:
+                node[key] = child = CommentedMap() if not any(typing.get_origin(t) in (list, tuple)
+                                                              for t in containers) else CommentedSeq()
+            else:
+                shown = f"holds {_short(child)}" if child is not None else "is empty"
+                kind = ("; a catalog key cannot be changed field by field" if key in ("motor", "gearhead")
+                        and isinstance(child, str) else "")
+                raise _OverrideError(f"{path(loc)}: {shown}, which has no field {keys[i + 1]!r}{kind}; allowed: "
+                                     f"replace the whole value, {shown_prefix}{'.'.join(keys[:i + 1])}=...")
+        node = child
+        types = child_types
+    return tuple(loc)
 
 
 # --------------------------------------------------------------------------------------------
 # Public API
+
+
+def _load_robot(path: Path, overrides: list[tuple[str, tuple[str, ...], Any]] = ()
+                ) -> tuple[RobotDescription | None, list[str], _Source]:
+    """Robot file -> (description or None, problems, where its values came from).
+
+    ``overrides`` are (override text, keys below ``robot.``, value).
+    """
+    try:
+        data = _read_yaml(path)
+    except SpecError as exc:
+        return None, list(exc.problems), _Source(path, None, {})
+    problems = []
+    locs: dict[tuple, str] = {}
+    if overrides:
+        _unshare(data)
+    for text, keys, value in overrides:
+        try:
+            locs[_apply_override(data, keys, value, text, RobotDescription, shown_prefix="robot.")] = text
+        except _OverrideError as exc:
+            problems.append(f"command-line override {text!r}: {exc.message}")
+    source = _Source(path, data, locs, ("robot",))
+    if problems:
+        return None, problems, source
+    try:
+        return RobotDescription.model_validate(_plain(data)), [], source
+    except ValidationError as exc:
+        return None, _errors_to_messages(exc, data, path, RobotDescription, overrides=locs,
+                                         override_prefix=("robot",)), source
 
 
 def load_robot(path: str | Path) -> RobotDescription:
@@ -313,12 +663,19 @@ def load_robot(path: str | Path) -> RobotDescription:
     SpecError
         With every problem of the file, one paragraph each.
     """
-    path = Path(path)
-    data = _read_yaml(path)
-    try:
-        return RobotDescription.model_validate(_plain(data))
-    except ValidationError as exc:
-        raise SpecError(_errors_to_messages(exc, data, path, RobotDescription)) from None
+    robot, problems, _ = _load_robot(Path(path))
+    if problems or robot is None:
+        raise SpecError(problems)
+    return robot
+
+
+def default_name(stem: str) -> str:
+    """A problem name from a file stem: the stem itself unless it cannot name a folder."""
+    if folder_name_problem(stem) is None and stem:
+        return stem
+    cleaned = "".join(c if (c.isprintable() and c not in "/\\" and not 0xD800 <= ord(c) <= 0xDFFF) else "_"
+                      for c in stem).lstrip(".")
+    return cleaned or "problem"
 
 
 def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> LoadedProblem:
@@ -329,7 +686,10 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
     path : str or Path
         The problem YAML file.
     overrides : list of str
-        ``key=value`` strings, e.g. ``pipeline.duration_s=0.64``.
+        ``key=value`` strings, e.g. ``pipeline.duration_s=0.64``. Any field of the problem can be
+        set, list items by index (``sizing.lever_ratios.0=2``); ``robot.<field>=...`` sets a field
+        of the robot file the problem names (the file itself is not changed), ``robot=<file>``
+        replaces the robot file.
 
     Returns
     -------
@@ -338,49 +698,85 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
     Raises
     ------
     SpecError
-        Listing every problem found, each naming file, line, field path, value and what is allowed.
+        Listing every problem found, each naming file and line (or the override), field path,
+        value and what is allowed.
     """
     from biped_ocp.spec.checks import cross_field_problems
 
     path = Path(path)
     data = _read_yaml(path)
-    override_locs: dict[tuple, str] = {}
-    for text in overrides:
-        keys, value = parse_override(text)
-        _apply_override(data, keys, value, text)
-        override_locs[keys] = text
-
     problems: list[str] = []
+    parsed = []
+    for text in overrides:
+        try:
+            parsed.append((text, *parse_override(text)))
+        except SpecError as exc:
+            problems.extend(exc.problems)
+    override_locs: dict[tuple, str] = {}
+    if parsed:
+        _unshare(data)
+    into_robot = []
+    for text, keys, value in parsed:  # the problem's own fields (and robot=<file>) first
+        if keys[0] == "robot" and len(keys) > 1:
+            into_robot.append((text, keys, value))
+            continue
+        try:
+            override_locs[_apply_override(data, keys, value, text)] = text
+        except _OverrideError as exc:
+            problems.append(f"command-line override {text!r}: {exc.message}")
+    robot_ref = data.get("robot")
+    robot_file_overrides = []
+    for text, keys, value in into_robot:
+        if isinstance(robot_ref, str):
+            robot_file_overrides.append((text, keys[1:], value))
+            continue
+        try:
+            override_locs[_apply_override(data, keys, value, text)] = text
+        except _OverrideError as exc:
+            problems.append(f"command-line override {text!r}: {exc.message}")
+
     plain = _plain(data)
-    robot_ref = plain.get("robot")
+    robot_source: _Source | None = None  # set when the robot comes from its own file
+    robot_failed = False
     if isinstance(robot_ref, str):
-        robot_path = (path.parent / robot_ref) if not Path(robot_ref).is_absolute() else Path(robot_ref)
-        if not robot_path.exists():
-            line = _line_of(data, ("robot",))
-            problems.append(f"{path}:{line}: robot: value {robot_ref!r}: robot file not found at {robot_path}; "
-                            "allowed: a path (relative to the problem file) to a robot YAML, or an inline mapping")
-            plain.pop("robot")
+        robot_path = Path(robot_ref).expanduser()
+        robot_path = robot_path if robot_path.is_absolute() else path.parent / robot_path
+        if not robot_path.is_file():
+            what = "is a directory" if robot_path.is_dir() else "not found"
+            problems.append(f"{_Source(path, data, override_locs).where(('robot',))}: robot: value {robot_ref!r}: "
+                            f"robot file {what} at {robot_path}; allowed: a path (relative to the problem file) to a "
+                            "robot YAML, or an inline mapping")
+            robot_failed = True
         else:
-            try:
-                plain["robot"] = load_robot(robot_path)
-            except SpecError as exc:
-                problems.extend(exc.problems)
-                plain.pop("robot")
+            robot, robot_problems, robot_source = _load_robot(robot_path, robot_file_overrides)
+            if robot is None:
+                problems.extend(robot_problems)
+                robot_failed = True
+            else:
+                plain["robot"] = robot
+    if robot_failed:
+        plain.pop("robot", None)
     if not plain.get("name"):
-        plain["name"] = path.stem
+        plain["name"] = default_name(path.stem)
     try:
         problem = Problem.model_validate(plain)
     except ValidationError as exc:
-        msgs = _errors_to_messages(exc, data, path, Problem, overrides=override_locs)
-        if "robot" not in plain and robot_ref is not None:
-            msgs = [m for m in msgs if not m.split(": ", 2)[1].startswith("robot")]
-        problems.extend(msgs)
+        # if the robot file failed, its own problems are listed already; "robot is missing" would be noise
+        problems.extend(_errors_to_messages(exc, data, path, Problem, overrides=override_locs,
+                                            skip=("robot",) if robot_failed else None))
         raise SpecError(problems) from None
     if problems:
         raise SpecError(problems)
     loaded = LoadedProblem(problem=problem, path=path, overrides=tuple(overrides))
     cross = cross_field_problems(loaded)
     if cross:
-        msgs = [f"{_where(path, data, loc, override_locs, loc)}: {_format_loc(loc)}: {text}" for loc, text in cross]
+        source = _Source(path, data, override_locs)
+        msgs = []
+        for loc, text in cross:
+            if loc[:1] == ("robot",) and robot_source is not None:
+                where = robot_source.where(loc[1:])
+            else:
+                where = source.where(loc)
+            msgs.append(f"{where}: {_format_loc(loc)}: {text}")
         raise SpecError(msgs)
     return loaded

@@ -6,12 +6,14 @@ except where the key's suffix says otherwise (``*_deg``, ``*_rpm``); :mod:`biped
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
-from pydantic import AllowInfNan, Field, Strict, field_validator
+from pydantic import AllowInfNan, Field, Strict, field_validator, model_validator
 
 from biped_ocp.spec.base import (
     FiniteFloat,
+    FieldProblems,
     Frozen,
     NonNegativeFloat,
     PositiveFloat,
@@ -20,9 +22,49 @@ from biped_ocp.spec.base import (
 )
 from biped_ocp.spec.checks_schema import Checks
 from biped_ocp.spec.robot_schema import RobotDescription
+from biped_ocp.spec.ocp import Ocp
 
 MotionKind = Literal["hopping", "running"]
 SeaKind = Literal["bidirectional", "unidirectional"]
+
+#: Shortest motion cycle [s] (hopping oscillation or running stride): 20 Hz, several times the
+#: fastest hopping or stride frequency of legged robots (a few Hz; BioBiped1 hops at 3.1 Hz).
+#: A 1 ms cycle passed validation and the stiff integration then never finished.
+MIN_CYCLE_S = 0.05
+#: Most harmonics of a Fourier reference (the hopping profile stops at 1000 odd harmonics; more
+#: make the reference's CasADi expression, evaluated at every integrator step, needlessly long).
+MAX_HARMONICS = 1000
+#: Default harmonics of the running fit; equals :data:`biped_ocp.reference.RUNNING_N_HARMONICS`.
+RUNNING_HARMONICS = 12
+#: Most harmonics of the running fit: a gait CSV with one sample per percent of the cycle
+#: supports at most 49 (2 K + 1 <= 100 samples below 100 %).
+MAX_RUNNING_HARMONICS = 49
+#: Largest PD gain [N m/rad for kp, N m s/rad for kd]: 1000x the paper's largest kp (200, Table I).
+#: With kp = 2e5 N m/rad on a light link (about 1e-3 kg m^2 about its joint, a foot) the closed
+#: loop rings at sqrt(kp / I) = 1.4e4 rad/s, which the stiff integrator still resolves in some 1e5
+#: steps per simulated second; kp = 1e12 (3e7 rad/s) ran for more than 7 min.
+MAX_GAIN = 2.0e5
+#: Largest spring stiffness of an elastic transmission [N m/rad]: 1000x the paper's 100-290 N m/rad
+#: (Table I); a stiffer "spring" is a rigid transmission and makes step 3 as stiff as a 1e12 gain.
+MAX_SEA_STIFFNESS_NM_PER_RAD = 3.0e5
+#: Finest output step [s]: 1e-5 s is 300x finer than the fastest actuator dynamics (the
+#: reflected motor time constant, about 3 ms) and 100x finer than the default 1 ms; a finer grid
+#: records nothing new. 1e-9 s asked for an 11 GiB allocation.
+MIN_OUTPUT_STEP_S = 1.0e-5
+#: Most output samples per simulation (duration / output step): each sample holds a few hundred
+#: numbers per trajectory (states, signals, skeleton points); 200 000 samples (e.g. 2 s at 1e-5 s,
+#: or the 60 s longest duration at 0.3 ms) keep a run in a few hundred MB.
+MAX_OUTPUT_SAMPLES = 200_000
+#: Fewest output samples per simulation: step 2 differentiates theta_c after a zero-phase
+#: 4th-order Butterworth filter, whose forward-backward pass pads 15 samples at each end.
+MIN_OUTPUT_SAMPLES = 32
+#: Largest derivative-filter cut-off as a fraction of the Nyquist frequency 1 / (2 output_step):
+#: the digital Butterworth design needs a normalized cut-off below 1; 0.99 is where step 2 used to
+#: clamp a larger value silently.
+MAX_CUTOFF_FRACTION_OF_NYQUIST = 0.99
+
+_Gain = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=MAX_GAIN)]
+_Cycle = Annotated[float, Strict(), AllowInfNan(False), Field(ge=MIN_CYCLE_S)]
 
 
 def _key_to_str(v: object) -> object:
@@ -63,10 +105,15 @@ class HoppingReference(Frozen):
     q1_deg, q2_deg : dict
         Joint angles of the two configurations per actuator group [deg].
     cycle_s : float
-        Duration of one oscillation q1 -> q2 -> q1 [s].
+        Duration of one oscillation q1 -> q2 -> q1 [s], at least :data:`MIN_CYCLE_S`.
     turnaround_s : float
         Duration of each velocity reversal of the Gaussian-smoothed triangle-wave profile [s]
-        (shorter = closer to the paper's constant-speed profile, higher peak accelerations).
+        (shorter = closer to the paper's constant-speed profile, higher peak accelerations); at
+        most half the cycle, and long enough that the profile needs at most
+        :data:`MAX_HARMONICS` harmonics (about cycle_s / 400).
+    n_harmonics : int, optional
+        Odd harmonics of the profile; default as many as the 1e-13 truncation rule of
+        :func:`biped_ocp.reference.hopping_reference` needs.
     start : {"q1", "q2"}
         Configuration at t = 0.
     """
@@ -74,9 +121,54 @@ class HoppingReference(Frozen):
     kind: Literal["hopping"] = "hopping"
     q1_deg: dict[str, FiniteFloat] = Field(default_factory=lambda: {"hip": 0.0, "knee": -10.0, "ankle": -35.0})
     q2_deg: dict[str, FiniteFloat] = Field(default_factory=lambda: {"hip": 20.0, "knee": -50.0, "ankle": 0.0})
-    cycle_s: PositiveFloat = 0.32
+    cycle_s: _Cycle = 0.32
     turnaround_s: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=0.1)] = 0.006
+    n_harmonics: Annotated[int, Strict(), Field(ge=1, le=MAX_HARMONICS)] | None = None
     start: Literal["q1", "q2"] = "q1"
+
+    @model_validator(mode="after")
+    def _profile_fits(self) -> "HoppingReference":
+        if self.turnaround_s > 0.5 * self.cycle_s:
+            raise FieldProblems([(("turnaround_s",), f"value {self.turnaround_s:g} s is longer than half the cycle; "
+                                  f"allowed: at most cycle_s / 2 = {0.5 * self.cycle_s:g} s")])
+        if self.n_harmonics is None:
+            needed = hopping_harmonics_needed(self.cycle_s, self.turnaround_s)
+            if needed > MAX_HARMONICS:
+                shortest = shortest_hopping_turnaround_s(self.cycle_s)
+                raise FieldProblems([(("turnaround_s",), f"value {self.turnaround_s:g} s: the profile would need "
+                                      f"{needed} harmonics (more than {MAX_HARMONICS}); allowed: at least "
+                                      f"{shortest:.3g} s for cycle_s {self.cycle_s:g} s, or set n_harmonics")])
+        return self
+
+
+def hopping_harmonics_needed(cycle_s: float, turnaround_s: float) -> int:
+    """Odd harmonics the hopping profile needs for its 1e-13 truncation rule.
+
+    The same rule as :func:`biped_ocp.reference.hopping_reference`: the Gaussian factor
+    ``exp(-(k omega sigma)^2 / 2)`` (sigma = turnaround / 4, omega = 2 pi / cycle) of the first
+    neglected harmonic k falls below 1e-13.
+
+    Parameters
+    ----------
+    cycle_s, turnaround_s : float
+        Cycle and turnaround [s], both > 0.
+
+    Returns
+    -------
+    int
+        Number of odd harmonics (1, 3, ..., 2 n - 1).
+    """
+    return int(math.ceil((_highest_harmonic_times_turnaround(cycle_s) / turnaround_s + 1.0) / 2.0))
+
+
+def _highest_harmonic_times_turnaround(cycle_s: float) -> float:
+    omega = 2.0 * math.pi / cycle_s
+    return math.sqrt(2.0 * math.log(1.0e13)) / (omega * 0.25)
+
+
+def shortest_hopping_turnaround_s(cycle_s: float) -> float:
+    """Shortest turnaround [s] whose profile needs at most :data:`MAX_HARMONICS` harmonics (about cycle / 400)."""
+    return _highest_harmonic_times_turnaround(cycle_s) / (2 * MAX_HARMONICS - 1)
 
 
 class RunningReference(Frozen):
@@ -88,14 +180,18 @@ class RunningReference(Frozen):
         CSV of the shipped form (gait_cycle_pct, hip/knee/ankle columns); relative paths are
         relative to the problem file. Default: the shipped BMC-RIC mean cycle at 2.5 m/s.
     cycle_s : float
-        Stride (gait cycle) duration [s]; default the paper's 0.8621 s.
+        Stride (gait cycle) duration [s]; default the paper's 0.8621 s; at least :data:`MIN_CYCLE_S`.
+    n_harmonics : int
+        Harmonics of the least-squares Fourier fit of the gait cycle; the file needs at least
+        2 n_harmonics + 1 samples below 100 % of the cycle.
     clip_to_range : bool
         Smoothly limit the human angles to the robot's joint ranges.
     """
 
     kind: Literal["running"] = "running"
     file: str | None = None
-    cycle_s: PositiveFloat = 0.8621
+    cycle_s: _Cycle = 0.8621
+    n_harmonics: Annotated[int, Strict(), Field(ge=1, le=MAX_RUNNING_HARMONICS)] = RUNNING_HARMONICS
     clip_to_range: StrictBool = False
 
 
@@ -165,7 +261,7 @@ class JointActuator(Frozen):
     lever_ratio : float
         n_p, the cable lever-arm ratio of the elastic transmission (> 0).
     stiffness_nm_per_rad : float
-        Torsional spring stiffness K at the joint [N m/rad] (> 0).
+        Torsional spring stiffness K at the joint [N m/rad], in (0, :data:`MAX_SEA_STIFFNESS_NM_PER_RAD`].
     damping_nm_s_per_rad : float
         Transmission damping d_e [N m s/rad].
     sea : {"bidirectional", "unidirectional"}
@@ -177,7 +273,7 @@ class JointActuator(Frozen):
     motor: str | MotorParameters
     gearhead: str | GearheadParameters
     lever_ratio: PositiveFloat
-    stiffness_nm_per_rad: PositiveFloat
+    stiffness_nm_per_rad: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=MAX_SEA_STIFFNESS_NM_PER_RAD)]
     damping_nm_s_per_rad: NonNegativeFloat = 0.05
     sea: SeaKind = "bidirectional"
     pull_direction: Literal[1, -1] = 1
@@ -274,13 +370,13 @@ class PDGains(Frozen):
     Attributes
     ----------
     kp : dict
-        [N m/rad] per group.
+        [N m/rad] per group, in [0, :data:`MAX_GAIN`].
     kd : dict
-        [N m s/rad] per group.
+        [N m s/rad] per group, in [0, :data:`MAX_GAIN`].
     """
 
-    kp: dict[str, NonNegativeFloat]
-    kd: dict[str, NonNegativeFloat]
+    kp: dict[str, _Gain]
+    kd: dict[str, _Gain]
 
 
 class DerivativeFilter(Frozen):
@@ -305,13 +401,22 @@ class Integrator(Frozen):
     rtol, atol : float
         Relative and absolute tolerance.
     output_step_s : float
-        Sample period of the recorded signals [s].
+        Sample period of the recorded signals [s], at least :data:`MIN_OUTPUT_STEP_S`.
+    max_steps : int
+        Most integrator steps between two output chunks (SUNDIALS ``max_num_steps``); a
+        simulation that needs more stops with status failed and says so. The shipped problems
+        take a few hundred steps per chunk.
+    max_wall_time_s : float
+        Wall time after which a simulation stops with status failed [s]; default 120 s, about
+        100x what a shipped problem takes (about 1 s).
     """
 
     method: Literal["cvodes", "idas"] = "cvodes"
     rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-5
     atol: Annotated[float, Field(gt=0, lt=1)] = 1e-7
-    output_step_s: PositiveFloat = 1e-3
+    output_step_s: Annotated[float, Strict(), AllowInfNan(False), Field(ge=MIN_OUTPUT_STEP_S)] = 1e-3
+    max_steps: Annotated[int, Strict(), Field(ge=100, le=100_000_000)] = 100_000
+    max_wall_time_s: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=86_400.0)] = 120.0
 
 
 class Pipeline(Frozen):
@@ -342,6 +447,33 @@ class Pipeline(Frozen):
     voltage_clip_smoothing_v: NonNegativeFloat = 0.05
     derivative_filter: DerivativeFilter = DerivativeFilter()
     integrator: Integrator = Integrator()
+
+    @model_validator(mode="after")
+    def _sampling(self) -> "Pipeline":
+        step = self.integrator.output_step_s
+        where = ("integrator", "output_step_s")
+        n = self.duration_s / step
+        out = []
+        if n < MIN_OUTPUT_SAMPLES:
+            out.append((where, f"value {step:g} s gives {n:.3g} samples over duration_s {self.duration_s:g} s; "
+                        f"allowed: at most duration_s / {MIN_OUTPUT_SAMPLES} = {self.duration_s / MIN_OUTPUT_SAMPLES:.3g} s "
+                        f"(step 2 filters and differentiates the sampled signals and needs at least "
+                        f"{MIN_OUTPUT_SAMPLES} samples)"))
+        elif n > MAX_OUTPUT_SAMPLES:
+            out.append((where, f"value {step:g} s gives {n:.3g} samples over duration_s {self.duration_s:g} s; "
+                        f"allowed: at least duration_s / {MAX_OUTPUT_SAMPLES} = "
+                        f"{self.duration_s / MAX_OUTPUT_SAMPLES:.3g} s (at most {MAX_OUTPUT_SAMPLES} samples per "
+                        "simulation)"))
+        nyquist = 0.5 / step
+        highest = MAX_CUTOFF_FRACTION_OF_NYQUIST * nyquist
+        if self.derivative_filter.cutoff_hz > highest:
+            out.append((("derivative_filter", "cutoff_hz"),
+                        f"value {self.derivative_filter.cutoff_hz:g} Hz is at or above the Nyquist frequency "
+                        f"{nyquist:g} Hz of the output step {step:g} s (or within 1 % of it); allowed: at most "
+                        f"{highest:g} Hz, or a shorter output step"))
+        if out:
+            raise FieldProblems(out)
+        return self
 
 
 class Solver(Frozen):
@@ -410,13 +542,41 @@ class Report(Frozen):
     animation: StrictBool = True
 
 
+def folder_name_problem(name: str) -> str | None:
+    """Why ``name`` cannot name a report folder (None if it can).
+
+    Any letters (non-ASCII too), digits, spaces and punctuation are fine; refused are path
+    separators, control characters and a leading dot (hidden folders, ``.`` and ``..``).
+    """
+    if "/" in name or "\\" in name:
+        return "it contains a path separator"
+    if any(ord(c) < 32 or ord(c) == 127 for c in name):
+        return "it contains a control character"
+    if name.startswith("."):
+        return "it starts with a dot"
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        return "it is not valid Unicode text (undecodable bytes)"
+    return None
+
+
+def _check_folder_name(name: str) -> str:
+    why = folder_name_problem(name)
+    if why is not None:
+        raise ValueError(f"{why}; allowed: a name usable as a report folder (any letters, digits, spaces and "
+                         "punctuation except / and \\, not starting with a dot)")
+    return name
+
+
 class Problem(Frozen):
     """A complete problem file.
 
     Attributes
     ----------
     name : str
-        Problem name (default: the file stem); names the report folder.
+        Problem name (default: the file stem); names the report folder, so it may hold any letters,
+        digits, spaces and punctuation except path separators, and may not start with a dot.
     description : str
         Free text.
     robot : RobotDescription
@@ -425,7 +585,7 @@ class Problem(Frozen):
         See the respective classes.
     """
 
-    name: str = Field(default="", pattern=r"^[A-Za-z0-9_.\-]*$")
+    name: str = Field(default="", max_length=200)
     description: str = ""
     robot: RobotDescription
     motion: Motion
@@ -436,4 +596,7 @@ class Problem(Frozen):
     solver: Solver = Solver()
     sizing: Sizing = Sizing()
     report: Report = Report()
+
+    _folder_name = field_validator("name")(_check_folder_name)
     checks: Checks = Checks()  # thresholds of the simulation status and design verdict
+    ocp: Ocp | None = None  # optimal-control problem (biped-ocp optimize)

@@ -9,11 +9,18 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import AllowInfNan, Field, Strict, field_validator, model_validator
 
-from biped_ocp.spec.base import FiniteFloat, Frozen, PositiveFloat, Vec3
+from biped_ocp.spec.base import FiniteFloat, Frozen, Loc, PositiveFloat, Vec3, raise_problems
 
 JointType = Literal["revolute", "prismatic"]
+
+#: Plausible mass of one link [kg]. Lower bound 1 g: a lighter link adds nothing to a legged robot's
+#: dynamics but makes its mass matrix ill-conditioned next to the reflected rotor inertias
+#: (~1e-2 kg m^2 at the joint). Upper bound 500 kg: above the trunk of any legged robot this tool
+#: sizes maxon units for (BioBiped1's trunk is 4.7 kg, full-size humanoids weigh 50-150 kg in all);
+#: a 1e6 kg trunk passed validation and broke the report's figures.
+LINK_MASS_RANGE_KG: tuple[float, float] = (1.0e-3, 500.0)
 
 
 def _nonzero_axis(v: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -71,13 +78,14 @@ class Link(Frozen):
     name : str
         Unique link name.
     mass_kg : float
-        Mass [kg], strictly positive.
+        Mass [kg], within :data:`LINK_MASS_RANGE_KG` (1 g to 500 kg).
     shape : Cylinder or Box
         Geometry giving the centre of mass and the inertia tensor.
     """
 
     name: str = Field(min_length=1)
-    mass_kg: PositiveFloat
+    mass_kg: Annotated[float, Strict(), AllowInfNan(False),
+                       Field(ge=LINK_MASS_RANGE_KG[0], le=LINK_MASS_RANGE_KG[1])]
     shape: Annotated[Cylinder | Box, Field(discriminator="kind")]
 
 
@@ -177,36 +185,108 @@ class RobotDescription(Frozen):
 
     @model_validator(mode="after")
     def _tree(self) -> "RobotDescription":
-        names = [link.name for link in self.links]
-        dup = {n for n in names if names.count(n) > 1}
-        if dup:
-            raise ValueError(f"duplicate link names {sorted(dup)}")
-        jn = [j.name for j in self.joints]
-        dupj = {n for n in jn if jn.count(n) > 1}
-        if dupj:
-            raise ValueError(f"duplicate joint names {sorted(dupj)}")
-        if self.base_link not in names:
-            raise ValueError(f"base_link {self.base_link!r} is not a link; links are {names}")
-        children = {}
-        for j in self.joints:
-            if j.parent not in names:
-                raise ValueError(f"joint {j.name!r}: parent {j.parent!r} is not a link of {names}")
-            if j.child not in names:
-                raise ValueError(f"joint {j.name!r}: child {j.child!r} is not a link of {names}")
-            if j.child in children:
-                raise ValueError(f"link {j.child!r} is the child of two joints ({children[j.child]}, {j.name})")
-            if j.child == self.base_link:
-                raise ValueError(f"joint {j.name!r}: the base link {self.base_link!r} cannot be a child")
-            children[j.child] = j.name
-        orphans = [n for n in names if n != self.base_link and n not in children]
-        if orphans:
-            raise ValueError(f"links {orphans} are not connected to the base link by any joint")
-        for c in self.contacts:
-            if c.link not in names:
-                raise ValueError(f"contact {c.name!r}: link {c.link!r} is not a link of {names}")
+        raise_problems(tree_problems(self))
         return self
 
     @property
     def total_mass_kg(self) -> float:
         """Sum of link masses [kg]."""
         return float(sum(link.mass_kg for link in self.links))
+
+
+def _duplicates(names: list[str], what: str, key: str) -> list[tuple[Loc, str]]:
+    first: dict[str, int] = {}
+    out: list[tuple[Loc, str]] = []
+    for i, n in enumerate(names):
+        if n in first:
+            out.append(((key, i, "name"), f"value {n!r}: duplicate {what} name (also {key}[{first[n]}]); "
+                        f"allowed: a name no other {what} has"))
+        else:
+            first[n] = i
+    return out
+
+
+def tree_problems(robot: RobotDescription) -> list[tuple[Loc, str]]:
+    """Structural problems of a robot description, each at its field path.
+
+    Checks: unique link, joint and contact-point names; the base link exists; every joint
+    connects two known links; every link but the base is the child of exactly one joint; the
+    joints form a tree rooted at the base link (no loops, nothing disconnected); every contact
+    point sits on a known link.
+
+    Parameters
+    ----------
+    robot : RobotDescription
+        The description (field values already validated one by one).
+
+    Returns
+    -------
+    list of (field path, message)
+        Empty when the structure is sound.
+    """
+    out: list[tuple[Loc, str]] = []
+    names = [link.name for link in robot.links]
+    known = set(names)
+    out += _duplicates(names, "link", "links")
+    out += _duplicates([j.name for j in robot.joints], "joint", "joints")
+    out += _duplicates([c.name for c in robot.contacts], "contact point", "contacts")
+    if robot.base_link not in known:
+        out.append((("base_link",), f"value {robot.base_link!r} is not a link; allowed: one of {names}"))
+    parent_of: dict[str, str] = {}
+    joint_of: dict[str, int] = {}
+    for i, j in enumerate(robot.joints):
+        for end in ("parent", "child"):
+            link = getattr(j, end)
+            if link not in known:
+                out.append((("joints", i, end), f"value {link!r} is not a link; allowed: one of {names}"))
+        if j.child == robot.base_link:
+            out.append((("joints", i, "child"), f"value {j.child!r}: the base link cannot be a joint's child; "
+                        "allowed: any other link"))
+        elif j.child in joint_of:
+            out.append((("joints", i, "child"), f"value {j.child!r}: this link is already the child of joint "
+                        f"{robot.joints[joint_of[j.child]].name!r} (joints[{joint_of[j.child]}]); allowed: a link "
+                        "with no parent joint yet (the joints must form a tree)"))
+        elif j.parent == j.child:
+            out.append((("joints", i, "child"), f"value {j.child!r}: a joint cannot connect a link to itself"))
+        elif j.child in known:
+            parent_of[j.child] = j.parent
+            joint_of[j.child] = i
+    if robot.base_link in known:
+        children: dict[str, list[str]] = {}
+        for child, parent in parent_of.items():
+            children.setdefault(parent, []).append(child)
+        reached = {robot.base_link}
+        todo = [robot.base_link]
+        while todo:
+            for child in children.get(todo.pop(), []):
+                if child not in reached:
+                    reached.add(child)
+                    todo.append(child)
+        loops_seen: set[str] = set()
+        for n in names:
+            if n in reached or n in loops_seen:
+                continue
+            if n not in parent_of:
+                out.append((("links", names.index(n), "name"), f"value {n!r}: this link is not connected to the "
+                            f"base link {robot.base_link!r} by any joint; allowed: a link that is the child of a "
+                            "joint whose chain of parents reaches the base link"))
+                continue
+            path = [n]  # follow the parents; each link has at most one, so this ends at an orphan or in a loop
+            while path[-1] in parent_of and parent_of[path[-1]] not in path:
+                path.append(parent_of[path[-1]])
+            if path[-1] not in parent_of:
+                continue  # hangs below an unconnected link, which is reported itself
+            loop = path[path.index(parent_of[path[-1]]):]
+            if loops_seen.isdisjoint(loop):
+                loops_seen.update(loop)
+                first = min(loop, key=names.index)
+                chain = [first]
+                while len(chain) <= len(loop):
+                    chain.append(parent_of[chain[-1]])
+                out.append((("joints", joint_of[first], "parent"), f"value {parent_of[first]!r}: the joints form a "
+                            f"loop (child -> parent: {' -> '.join(chain)}) that never reaches the base link "
+                            f"{robot.base_link!r}; allowed: a tree rooted at the base link"))
+    for i, c in enumerate(robot.contacts):
+        if c.link not in known:
+            out.append((("contacts", i, "link"), f"value {c.link!r} is not a link; allowed: one of {names}"))
+    return out
