@@ -61,7 +61,8 @@ class PipelineOutcome:
 def pipeline(loaded: LoadedProblem, biped: BipedModel | None = None, convergence: bool = True) -> PipelineOutcome:
     """Run the three-step pipeline and verify it with the CasADi model."""
     from biped_ocp.pipeline.run import run_pipeline
-    from biped_ocp.verify import convergence_check, verify_pipeline
+    from biped_ocp.pipeline.tolerance import convergence_check
+    from biped_ocp.verify import verify_pipeline
 
     biped = biped or build_biped(loaded)
     result = run_pipeline(loaded, biped)

@@ -43,11 +43,12 @@ def efficiency_factor(motor_power, efficiency, backdrive_efficiency, width: floa
     Returns
     -------
     float, ndarray or casadi
-        ``s eta + (1 - s) / eta_back`` with ``s = (1 + tanh(P / width)) / 2``; exactly 1 when
+        ``s eta + (1 - s) / eta_back`` (evaluated as ``1/eta_back + s (eta - 1/eta_back)``) with ``s = (1 + tanh(P / width)) / 2``; exactly 1 when
         eta = eta_back = 1.
     """
     s = 0.5 * (1.0 + tanh(motor_power / width))
-    return s * efficiency + (1.0 - s) / backdrive_efficiency
+    back = 1.0 / backdrive_efficiency
+    return back + s * (efficiency - back)  # exactly 1.0 when eta = eta_back = 1, whatever s is
 
 
 @dataclass(frozen=True)

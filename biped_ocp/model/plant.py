@@ -186,7 +186,7 @@ class Plant:
                     dcur.append(m.current_rate(ui, ii, w))
                     li += 1
                 else:
-                    ii = (ui - m.back_emf_constant * w) / m.resistance
+                    ii = m.torque_from_voltage(ui, w) / m.torque_constant
             tm = m.torque_constant * ii
             factor = efficiency_factor(tm * w, unit.gearhead.efficiency, unit.gearhead.backdrive_efficiency)
             voltage.append(ui)

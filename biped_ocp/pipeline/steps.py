@@ -15,6 +15,7 @@ from scipy.signal import butter, filtfilt
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.cache import expression_key
 from biped_ocp.model.layout import Layout
+from biped_ocp.model.plant import CONTACT_PARAMETERS
 from biped_ocp.model.numeric import softplus
 from biped_ocp.pipeline.integrate import IntegrationResult, Simulator
 from biped_ocp.results import Trajectory
@@ -231,6 +232,12 @@ def _elastic_functions(biped: BipedModel, times: np.ndarray, settings: Pipeline,
     u = smooth_clip(u_cmd, us, settings.voltage_clip_smoothing_v)
     xdot = plant.f(x, u, p_plant)
     outputs = dict(zip(plant.outputs.name_out(), plant.outputs(x, u, p_plant)))
+    # the ground and biarticular-spring parameters are compiled in as constants (one compilation per
+    # ground model, as before the plant existed); motor, gear and SEA parameters stay inputs
+    fixed = [name for name, *_ in CONTACT_PARAMETERS] + ["biarticular_stiffness"]
+    p_fixed = ca.vertcat(*[p_plant[plant.p[name]] for name in fixed])
+    p_fixed_value = ca.vertcat(*[plant.p_value()[plant.p[name]] for name in fixed])
+    xdot = ca.substitute(xdot, p_fixed, p_fixed_value)
     ode_t = ca.substitute(xdot, sig, table(t, data))
     params = ca.vertcat(kp, kd, us, p_plant)
     out = ca.Function("elastic_out", [x, sig, params],
