@@ -1,20 +1,35 @@
-"""The Python API: the same verbs as the CLI, returning plain result objects.
+"""The Python API: the same verbs as the CLI, returning typed result objects.
 
 >>> from biped_ocp import api
 >>> loaded = api.load("problems/biobiped1_hopping.yaml", ["pipeline.duration_s=0.64"])
->>> outcome = api.pipeline(loaded)                       # doctest: +SKIP
->>> outcome.result.status                                # doctest: +SKIP
-'ok'
+>>> run = api.run(loaded)                                    # doctest: +SKIP
+>>> run.outcome.verdicts.status, run.outcome.verdicts.design  # doctest: +SKIP
+('ok', 'feasible')
+>>> run.report                                               # doctest: +SKIP
+PosixPath('reports/biobiped1_hopping__3f9c2a1b')
+
+Verbs: :func:`load`, :func:`validate`, :func:`model`, :func:`pipeline` (simulate + verify + verdicts),
+:func:`run` (the main job: pipeline, tolerance re-run, report), :func:`write_pipeline_report`,
+:func:`size` (catalog screen + sizing report), and the catalog queries :func:`catalog_load`,
+:func:`catalog_list`, :func:`catalog_show`, :func:`catalog_check`, :func:`catalog_preselect`.
 """
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from biped_ocp.model.biped import BipedModel, build_biped
-from biped_ocp.results import PipelineResult
+from biped_ocp import progress
+from biped_ocp.results import PipelineResult, Verdicts, Verification
 from biped_ocp.spec.loader import LoadedProblem, load_problem
+
+if TYPE_CHECKING:  # heavy modules are imported by the verbs that need them
+    from biped_ocp.catalog import Catalog, Gearhead, Motor
+    from biped_ocp.metrics import PipelineMetrics
+    from biped_ocp.model.biped import BipedModel
+    from biped_ocp.sizing import SizingOutcome
 
 
 def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> LoadedProblem:
@@ -38,53 +53,311 @@ def validate(paths: list[str | Path]) -> dict[str, list[str]]:
 
 def model(loaded: LoadedProblem) -> BipedModel:
     """Build the biped model (Pinocchio tree, CasADi dynamics, actuators, contact)."""
-    return build_biped(loaded)
+    from biped_ocp.model.biped import build_biped
+
+    with progress.stage("building the model"):
+        return build_biped(loaded)
 
 
 @dataclass(frozen=True)
 class PipelineOutcome:
-    """The pipeline result with its verification.
+    """The pipeline result with its verification and its two verdicts.
 
     Attributes
     ----------
     result : PipelineResult
-    verification : dict
-        Residuals of eqs. (1)-(5) and rigid-body dynamics, and the tolerance convergence check.
+    verification : Verification
+        Residuals of eqs. (1)-(5) and of the rigid-body dynamics, and (``run``) the tolerance re-run.
     biped : BipedModel
+    verdicts : Verdicts
+        Simulation status (ok / failed / implausible) and design verdict (feasible / infeasible),
+        every check named with its value and threshold.
+    metrics : PipelineMetrics
+        Key figures of the result.
     """
 
     result: PipelineResult
-    verification: dict
+    verification: Verification
     biped: BipedModel
+    verdicts: Verdicts
+    metrics: PipelineMetrics
+
+
+def simulate(loaded: LoadedProblem, biped: BipedModel | None = None) -> PipelineResult:
+    """The three-step pipeline only (no verification, no verdicts)."""
+    from biped_ocp.pipeline.run import run_pipeline
+
+    biped = biped or model(loaded)
+    with progress.stage(f"pipeline: {loaded.problem.pipeline.duration_s:g} s of {loaded.problem.motion.kind}"):
+        return run_pipeline(loaded, biped)
+
+
+def verify(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
+           convergence: bool = True) -> PipelineOutcome:
+    """Verification (residuals, optionally the tolerance re-run) and the two verdicts of a result."""
+    from biped_ocp.metrics import pipeline_metrics
+    from biped_ocp.verify import convergence_check, verify_pipeline
+    from biped_ocp.verify.plausibility import assess
+
+    data: dict[str, Any] = {}
+    if len(result.elastic.time) > 2:
+        with progress.stage("verification: residuals of eqs. (1)-(5) and of the rigid-body dynamics"):
+            data = verify_pipeline(biped, result)
+    if convergence and result.success:
+        with progress.stage("verification: tolerance re-run (tolerances / 100)"):
+            data["tolerance_convergence"] = convergence_check(loaded, biped, result)
+    verification = Verification.from_dict(data)
+    metrics = pipeline_metrics(result, verification)
+    verdicts = assess(result, verification, loaded.problem.checks, metrics)
+    return PipelineOutcome(result=result, verification=verification, biped=biped, verdicts=verdicts, metrics=metrics)
 
 
 def pipeline(loaded: LoadedProblem, biped: BipedModel | None = None, convergence: bool = True) -> PipelineOutcome:
-    """Run the three-step pipeline and verify it with the CasADi model."""
-    from biped_ocp.pipeline.run import run_pipeline
-    from biped_ocp.pipeline.tolerance import convergence_check
-    from biped_ocp.verify import verify_pipeline
+    """Run the three-step pipeline, verify it with the CasADi model and give its verdicts."""
+    biped = biped or model(loaded)
+    return verify(loaded, biped, simulate(loaded, biped), convergence)
 
-    biped = biped or build_biped(loaded)
-    result = run_pipeline(loaded, biped)
-    verification = verify_pipeline(biped, result) if len(result.elastic.time) > 2 else {}
-    if convergence and result.success:
-        verification["tolerance_convergence"] = convergence_check(loaded, biped, result)
-    return PipelineOutcome(result=result, verification=verification, biped=biped)
+
+def overrides_hash(overrides: tuple[str, ...] | list[str]) -> str:
+    """Short hash (8 hex digits) of the overrides, in the order given (a later one wins)."""
+    return hashlib.sha256("\n".join(overrides).encode("utf-8")).hexdigest()[:8]
 
 
 def report_dir(loaded: LoadedProblem, root: str | Path | None = None) -> Path:
-    """``<report.directory>/<problem file stem>`` (relative directories resolve against the CWD)."""
+    """Default report folder: ``<report.directory>/<file stem>``, with overrides ``<stem>__<hash>``.
+
+    A run with overrides never writes over the report of the problem as written; its folder name
+    carries :func:`overrides_hash` and its summary.json lists the overrides. Relative directories
+    resolve against the current directory.
+    """
     base = Path(root) if root is not None else Path(loaded.problem.report.directory)
-    return base / loaded.path.stem
+    stem = loaded.path.stem
+    if loaded.overrides:
+        stem = f"{stem}__{overrides_hash(loaded.overrides)}"
+    return base / stem
+
+
+def _reproduction(outcome: PipelineOutcome) -> str:
+    from biped_ocp.reproduction import reproduction_html
+
+    return reproduction_html(outcome.result, outcome.biped, outcome.metrics, outcome.verdicts)
 
 
 def write_pipeline_report(loaded: LoadedProblem, outcome: PipelineOutcome, out_dir: str | Path | None = None,
                           animation: bool | None = None) -> Path:
-    """Write the pipeline report folder; returns its path."""
-    from biped_ocp.report.pipeline_report import write_pipeline_report as write
-    from biped_ocp.reproduction import reproduction_html
+    """Write the pipeline report folder (only its own files are replaced); returns its path."""
+    from biped_ocp.report.pipeline_report import ReportWriter
 
     out = Path(out_dir) if out_dir is not None else report_dir(loaded)
     anim = loaded.problem.report.animation if animation is None else animation
-    extra = reproduction_html(outcome.result, outcome.biped)
-    return write(outcome.result, out, verification=outcome.verification, animation=anim, extra_html=extra)
+    with progress.stage(f"report: {out}"), ReportWriter(outcome.result, out, animation=anim) as writer:
+        return writer.finish(outcome.verification, outcome.verdicts, outcome.metrics, _reproduction(outcome))
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """What ``biped-ocp run`` produced.
+
+    Attributes
+    ----------
+    outcome : PipelineOutcome
+    report : Path
+        The report folder.
+    """
+
+    outcome: PipelineOutcome
+    report: Path
+
+
+def run(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | Path | None = None,
+        animation: bool | None = None, convergence: bool = True) -> RunOutcome:
+    """The main job: pipeline, verification with the tolerance re-run, verdicts, report.
+
+    The report's figures and time series are drawn in worker processes while this process verifies
+    the result (on one CPU, one after the other).
+
+    Parameters
+    ----------
+    loaded : LoadedProblem
+    biped : BipedModel, optional
+    out_dir : str or Path, optional
+        Default :func:`report_dir`.
+    animation : bool, optional
+        Write the GIFs; default the problem's ``report.animation``.
+    convergence : bool
+        Make the tolerance re-run (and its plausibility checks).
+
+    Returns
+    -------
+    RunOutcome
+    """
+    from biped_ocp.report.pipeline_report import ReportWriter
+
+    biped = biped or model(loaded)
+    result = simulate(loaded, biped)
+    out = Path(out_dir) if out_dir is not None else report_dir(loaded)
+    anim = loaded.problem.report.animation if animation is None else animation
+    with ReportWriter(result, out, animation=anim) as writer:
+        outcome = verify(loaded, biped, result, convergence)
+        with progress.stage(f"report: {out}"):
+            path = writer.finish(outcome.verification, outcome.verdicts, outcome.metrics, _reproduction(outcome))
+    return RunOutcome(outcome=outcome, report=path)
+
+
+# ------------------------------------------------------------------------------------------ sizing
+
+
+@dataclass(frozen=True)
+class SizeOutcome:
+    """What ``biped-ocp size`` produced.
+
+    Attributes
+    ----------
+    result : PipelineResult
+        Step 1-3 of the problem as written (the demands come from step 1).
+    sizing : SizingOutcome
+        Screen, ranked units, confirmations, the problem's own unit.
+    report : Path or None
+        The sizing report's page (None when not written).
+    """
+
+    result: PipelineResult
+    sizing: SizingOutcome
+    report: Path | None
+
+
+def sizing_report_dir(loaded: LoadedProblem, root: str | Path | None = None) -> Path:
+    """Default folder of the sizing report: ``<report folder>/sizing``."""
+    return report_dir(loaded, root) / "sizing"
+
+
+def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | Path | None = None,
+         write: bool = True, show_progress: bool = False) -> SizeOutcome:
+    """Screen every catalog motor x compatible gearhead x n_p against the motion's demands.
+
+    Parameters
+    ----------
+    loaded : LoadedProblem
+    biped : BipedModel, optional
+    out_dir : str or Path, optional
+        Sizing report folder (default :func:`sizing_report_dir`).
+    write : bool
+        Write the sizing report.
+    show_progress : bool
+        Progress bar of the screen.
+
+    Returns
+    -------
+    SizeOutcome
+    """
+    from biped_ocp.sizing.job import run_sizing
+
+    biped = biped or model(loaded)
+    result = simulate(loaded, biped)
+    with progress.stage("sizing: catalog screen and step-3 confirmations"):
+        outcome = run_sizing(loaded, biped, result, progress=show_progress)
+    report = None
+    if write:
+        from biped_ocp.report.sizing_report import write_sizing
+
+        folder = Path(out_dir) if out_dir is not None else sizing_report_dir(loaded)
+        p = loaded.problem
+        with progress.stage(f"sizing report: {folder}"):
+            report = write_sizing(outcome, folder, title=f"{p.name}: actuator sizing",
+                                  shortlist_size=p.sizing.shortlist, objective=p.sizing.objective).html
+    return SizeOutcome(result=result, sizing=outcome, report=report)
+
+
+# ------------------------------------------------------------------------------------------ catalog
+
+
+def catalog_load(path: str | Path | None = None) -> Catalog:
+    """The shipped catalog, or a catalog YAML / MGDB-format CSV / catalog directory."""
+    from biped_ocp.catalog import load_catalog_path
+
+    return load_catalog_path(Path(path) if path is not None else None)
+
+
+def catalog_list(catalog: Catalog | None = None, family: str | None = None, voltage_v: float | None = None,
+                 max_mass_kg: float | None = None, min_power_w: float | None = None,
+                 gearheads: bool = False) -> list[Motor] | list[Gearhead]:
+    """Motors matching the filters (or gearheads of a family when ``gearheads``).
+
+    Parameters
+    ----------
+    catalog : Catalog, optional
+        Default: the shipped catalog.
+    family : str, optional
+        Family, e.g. ``RE``, ``DCX``.
+    voltage_v : float, optional
+        Nominal voltage [V].
+    max_mass_kg : float, optional
+        Largest motor mass [kg].
+    min_power_w : float, optional
+        Smallest continuous power tau_N omega_N [W].
+    gearheads : bool
+        List gearheads instead of motors (only ``family`` applies).
+    """
+    cat = catalog or catalog_load()
+    if gearheads:
+        return [g for g in cat.gearheads if family is None or (g.family or "").casefold() == family.strip().casefold()]
+    return cat.filter_motors(family=family, voltage=voltage_v, max_mass=max_mass_kg, min_power=min_power_w)
+
+
+def catalog_show(key: str, catalog: Catalog | None = None) -> dict[str, Any]:
+    """Every field of one motor or gearhead (SI units) with its provenance; motors add compatible gearheads."""
+    from biped_ocp.catalog import Motor, gearhead_as_dict, motor_as_dict
+    from biped_ocp.errors import CatalogError
+
+    cat = catalog or catalog_load()
+    try:
+        record: Any = cat.motor(key)
+    except CatalogError as motor_error:
+        try:
+            record = cat.gearhead(key)
+        except CatalogError:
+            raise motor_error from None
+    data = motor_as_dict(record) if isinstance(record, Motor) else gearhead_as_dict(record)
+    if isinstance(record, Motor):
+        compatible = cat.compatible_gearheads(record)
+        data["compatible_gearheads"] = len(compatible)
+        data["compatible_families"] = sorted({g.family or "(unknown family)" for g in compatible})
+    return data
+
+
+def catalog_check(catalog: Catalog | None = None) -> list[Any]:
+    """Datasheet consistency findings of every motor and gearhead."""
+    from biped_ocp.catalog import check_catalog
+
+    return check_catalog(catalog or catalog_load())
+
+
+def catalog_preselect(motor: str | None = None, gearhead: str | None = None,
+                      speeds_rad_per_s: dict[str, float] | None = None, derating: float | None = None,
+                      nominal_ratio: bool = False, catalog: Catalog | None = None) -> Any:
+    """The paper's Sec. IV-B pre-selection: derated motor speed and n_p for target joint speeds.
+
+    Parameters
+    ----------
+    motor, gearhead : str, optional
+        Keys or order numbers (default: the catalog's reference drive, RE 30 310007 + GP 32 C 166940).
+    speeds_rad_per_s : dict of str -> float, optional
+        Target joint speeds [rad/s] (default: the paper's 16 / 33 / 33 rpm).
+    derating : float, optional
+        Preventive derating of the no-load speed (default the paper's 20 %).
+    nominal_ratio : bool
+        Use maxon's rounded ratio instead of the exact one.
+    """
+    from biped_ocp.errors import UserError
+    from biped_ocp.sizing.preselect import PAPER_DERATING, PAPER_SPEED_TARGETS_RPM, RPM, preselect
+
+    cat = catalog or catalog_load()
+    ref = cat.reference_drive
+    if (motor is None or gearhead is None) and ref is None:
+        raise UserError("this catalog names no reference drive; give the motor and the gearhead.")
+    m = cat.motor(motor) if motor is not None else ref[0]
+    g = cat.gearhead(gearhead) if gearhead is not None else ref[1]
+    cat.require_fit(m, g)
+    speeds = speeds_rad_per_s or {name: rpm * RPM for name, rpm in PAPER_SPEED_TARGETS_RPM.items()}
+    return preselect(m, g, speeds, derating=PAPER_DERATING if derating is None else derating,
+                     ratio="nominal" if nominal_ratio else "absolute")

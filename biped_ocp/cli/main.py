@@ -24,6 +24,7 @@ app = typer.Typer(
 def _register() -> None:
     # imported here so that each command module registers itself on ``app``
     from biped_ocp.cli import problem_cmd  # noqa: F401
+    from biped_ocp.cli import batch_cmd  # noqa: F401
 
     try:
         from biped_ocp.cli import catalog_cmd  # noqa: F401

@@ -1,0 +1,406 @@
+"""What one job runs, on whichever worker: the screen, the pipeline or the OCP of one design.
+
+:func:`run_job` is the only entry point the engines call. It takes a :class:`JobSpec` (plain data)
+and returns a plain dict (JSON-serializable): never raises for a failing design, so a local
+process, a Dask worker and the parent's warm-up run behave the same. Time limits are cooperative:
+the wall time is checked between the stages of a job, and where the job runs in the main thread
+of a process (local workers, the warm-up) a ``SIGALRM`` timer interrupts Python code in between
+compiled calls; the local engine additionally ends a worker process that overruns its limit.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import resource
+import signal
+import socket
+import threading
+import time
+import traceback
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator
+
+import numpy as np
+
+from biped_ocp.batch.plan import JobSpec
+from biped_ocp.errors import UserError
+from biped_ocp.spec.loader import LoadedProblem
+
+#: Job statuses: the job ran to its end (the design may still be infeasible), raised, or overran its limit.
+STATUSES = ("ok", "failed", "timeout")
+#: Share of the record at the voltage limit above which a step-3 joint counts as saturating [1]
+#: (as ``biped-ocp size`` confirms units).
+SATURATION_SHARE = 0.005
+
+
+class JobTimeout(Exception):
+    """The job exceeded its wall-time limit."""
+
+
+class JobError(UserError):
+    """A design that cannot be run as this kind of job (recorded as failed, with this message)."""
+
+
+Check = Callable[[str], None]
+_trapezoid = getattr(np, "trapezoid", None) or np.trapz
+
+
+@contextmanager
+def _wall_limit(seconds: float) -> Iterator[Check]:
+    """A ``check(stage)`` that raises :class:`JobTimeout` past the limit, plus SIGALRM where possible."""
+    start = time.perf_counter()
+
+    def check(stage: str) -> None:
+        elapsed = time.perf_counter() - start
+        if elapsed > seconds:
+            raise JobTimeout(f"time limit of {seconds:g} s exceeded after {elapsed:.1f} s (at: {stage})")
+
+    use_alarm = hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+    old = None
+    if use_alarm:
+        def on_alarm(signum: int, frame: Any) -> None:
+            raise JobTimeout(f"time limit of {seconds:g} s exceeded (interrupted)")
+
+        old = signal.signal(signal.SIGALRM, on_alarm)
+        signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield check
+    finally:
+        if use_alarm:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, old)
+
+
+def _rss_mb() -> float:
+    """Peak resident memory of this process [MB] (Linux reports kB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _num(x: Any) -> float | None:
+    """A JSON number (None for NaN/inf/None)."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _error_text(exc: BaseException) -> str:
+    if isinstance(exc, (UserError, JobTimeout)):
+        return f"{type(exc).__name__}: {exc}"
+    frames = traceback.extract_tb(exc.__traceback__)
+    where = f" (at {os.path.basename(frames[-1].filename)}:{frames[-1].lineno} in {frames[-1].name})" if frames else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+def run_job(spec: JobSpec) -> dict[str, Any]:
+    """Run one job and return its record (never raises for a failing design).
+
+    Returns
+    -------
+    dict
+        ``id``, ``status`` (``ok``, ``failed``, ``timeout``), ``feasible``, ``margin``,
+        ``binding``, ``mass_kg``, ``energy_j``, ``figures`` (dict), ``error``, ``wall_s``,
+        ``worker`` (host:pid), ``rss_mb`` (peak resident memory of the worker process).
+    """
+    start = time.perf_counter()
+    out: dict[str, Any] = {"id": spec.id, "status": "ok", "feasible": None, "margin": None, "binding": None,
+                           "mass_kg": None, "energy_j": None, "figures": {}, "error": None}
+    try:
+        with _wall_limit(spec.timeout_s) as check:
+            runner = _KINDS.get(spec.kind)
+            if runner is None:
+                raise JobError(f"unknown job kind {spec.kind!r}; allowed: {', '.join(_KINDS)}")
+            loaded = spec.loaded()
+            out.update(runner(loaded, spec, check))
+            check("end")
+    except JobTimeout as exc:
+        out.update(status="timeout", error=_error_text(exc))
+    except Exception as exc:  # a failing design is a record, not a crash of the sweep
+        out.update(status="failed", error=_error_text(exc))
+    out["wall_s"] = time.perf_counter() - start
+    out["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    out["rss_mb"] = _rss_mb()
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Pipeline jobs
+
+
+def _current_limits(loaded: LoadedProblem, biped: Any, catalog: Any) -> list[tuple[float | None, float | None]]:
+    """(peak, continuous) current limit per actuated joint [A]."""
+    p = loaded.problem
+    out = []
+    for group in biped.groups:
+        act = p.actuators.joints[group]
+        unit = biped.units[list(biped.groups).index(group)]
+        peak = p.sizing.current_limit_a
+        cont = unit.motor.nominal_current
+        if isinstance(act.motor, str) and catalog is not None:
+            rec = catalog.motor(act.motor)
+            peak = peak or _num(rec.stall_current)
+        peak = peak or p.actuators.supply_voltage_v / unit.motor.resistance
+        out.append((peak, cont))
+    return out
+
+
+def _actuator_mass(loaded: LoadedProblem, biped: Any, catalog: Any) -> float | None:
+    """Motor + gearhead mass over every actuated joint [kg] (None where a unit is not a catalog entry)."""
+    total = 0.0
+    acts = loaded.problem.actuators.joints
+    for group in biped.groups:
+        act = acts[group]
+        if not (isinstance(act.motor, str) and isinstance(act.gearhead, str)) or catalog is None:
+            return None
+        m, g = catalog.motor(act.motor).mass, catalog.gearhead(act.gearhead).mass
+        if not (math.isfinite(m) and math.isfinite(g)):
+            return None
+        total += m + g
+    return total
+
+
+def _catalog_of(loaded: LoadedProblem) -> Any:
+    from biped_ocp.catalog import load_catalog
+
+    p = loaded.problem
+    return load_catalog(loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
+
+
+def _unit_names(loaded: LoadedProblem, group: str) -> tuple[str, str]:
+    act = loaded.problem.actuators.joints[group]
+    motor = act.motor if isinstance(act.motor, str) else act.motor.name
+    gear = act.gearhead if isinstance(act.gearhead, str) else act.gearhead.name
+    return motor, gear
+
+
+def _summarize_joints(per_joint: dict[str, dict[str, Any]]) -> tuple[float | None, str | None]:
+    worst, binding = None, None
+    for group, j in per_joint.items():
+        if j["margin"] is not None and (worst is None or j["margin"] < worst):
+            worst, binding = j["margin"], f"{group}: {j['binding']}"
+    return worst, binding
+
+
+def pipeline_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any]:
+    """The three-step pipeline of a design; limits checked on the step-3 signals of every joint.
+
+    Utilizations (demand / limit) per joint group, the worse leg: ``supply_voltage`` (peak
+    commanded voltage / supply), ``peak_current`` (peak |i| / the problem's current limit, else
+    the catalog stall current, else U_s / R), ``rms_current`` (RMS i / nominal current, where
+    known), ``motor_speed`` (peak |omega| / max. speed, where known). Margin = 1 - the largest;
+    feasible when the simulation finished and every utilization is <= 1. Energy: electrical
+    energy drawn, the integral of sum(max(U i, 0)) over the simulated time [J].
+    """
+    from biped_ocp.model.biped import build_biped
+    from biped_ocp.pipeline.run import run_pipeline
+
+    biped = build_biped(loaded)
+    check("model")
+    result = run_pipeline(loaded, biped)
+    check("pipeline")
+    catalog = _catalog_of(loaded)
+    e = result.elastic
+    t = np.asarray(e.time)
+    supply = float(biped.supply_voltage)
+    limits = _current_limits(loaded, biped, catalog)
+    ok = result.status == "ok" and len(t) > 1
+    idx = biped.actuated_index
+    ref = result.reference
+    per_group: dict[str, dict[str, Any]] = {}
+    power = np.zeros_like(t)
+    for j, (name, group) in enumerate(zip(biped.actuated, biped.groups)):
+        unit = biped.units[j]
+        u_cmd = np.abs(e["voltage_cmd"][:, j])
+        cur = np.asarray(e["current"][:, j])
+        speed = np.abs(e["motor_speed"][:, j])
+        power += np.maximum(np.asarray(e["voltage"][:, j]) * cur, 0.0)
+        peak_lim, cont_lim = limits[j]
+        rms = float(np.sqrt(np.mean(cur ** 2))) if len(cur) else float("nan")
+        util = {
+            "supply_voltage": float(u_cmd.max()) / supply if len(u_cmd) else None,
+            "peak_current": float(np.abs(cur).max()) / peak_lim if len(cur) and peak_lim else None,
+            "rms_current": rms / cont_lim if cont_lim else None,
+            "motor_speed": float(speed.max()) / unit.motor.max_speed if unit.motor.max_speed and len(speed) else None,
+        }
+        err = float(np.degrees(np.sqrt(np.mean((e["q"][:, idx[j]] - ref["q_d"][:, j]) ** 2)))) if len(t) else None
+        row = {"util": util, "peak_voltage_cmd_v": float(u_cmd.max()) if len(u_cmd) else None,
+               "peak_current_a": float(np.abs(cur).max()) if len(cur) else None, "rms_current_a": _num(rms),
+               "time_at_voltage_limit_pct": float(100 * np.mean(e["saturated"][:, j])) if len(t) else None,
+               "rms_tracking_error_deg": err}
+        prev = per_group.get(group)
+        if prev is None:
+            per_group[group] = row
+        else:  # the worse leg
+            for k, v in row["util"].items():
+                if v is not None and (prev["util"][k] is None or v > prev["util"][k]):
+                    prev["util"][k] = v
+            for k in ("peak_voltage_cmd_v", "peak_current_a", "rms_current_a", "time_at_voltage_limit_pct",
+                      "rms_tracking_error_deg"):
+                if row[k] is not None and (prev[k] is None or row[k] > prev[k]):
+                    prev[k] = row[k]
+    joints = {}
+    for group, row in per_group.items():
+        known = {k: v for k, v in row["util"].items() if v is not None and math.isfinite(v)}
+        binding = max(known, key=known.get) if known else None
+        act = loaded.problem.actuators.joints[group]
+        motor, gear = _unit_names(loaded, group)
+        joints[group] = {"motor": motor, "gearhead": gear, "n_p": act.lever_ratio, "k": act.stiffness_nm_per_rad,
+                         "margin": _num(1.0 - known[binding]) if binding else None, "binding": binding,
+                         "feasible": bool(ok and known and max(known.values()) <= 1.0),
+                         **{f"util_{k}": _num(v) for k, v in row["util"].items()},
+                         **{k: _num(row[k]) for k in ("peak_voltage_cmd_v", "peak_current_a", "rms_current_a",
+                                                      "time_at_voltage_limit_pct", "rms_tracking_error_deg")}}
+    margin, binding = _summarize_joints(joints)
+    if not ok:
+        binding = "simulation stopped early: " + "; ".join(result.metadata.get("messages", [])) if result.status != "ok" \
+            else binding
+    energy = float(_trapezoid(power, t)) if len(t) > 1 else None
+    figures = _select(spec.record, {
+        "joints": {"joints": joints},
+        "peaks": {"peak_voltage_cmd_v": max((j["peak_voltage_cmd_v"] or 0.0) for j in joints.values()),
+                  "peak_current_a": max((j["peak_current_a"] or 0.0) for j in joints.values())},
+        "energy": {"energy_j": energy, "mean_power_w": energy / t[-1] if energy is not None and t[-1] > 0 else None},
+        "mass": {"actuator_mass_kg": _actuator_mass(loaded, biped, catalog), "robot_mass_kg": biped.mass},
+        "tracking": {"max_rms_tracking_error_deg": max((j["rms_tracking_error_deg"] or 0.0) for j in joints.values()),
+                     "saturating_joints": [g for g, j in joints.items()
+                                           if (j["time_at_voltage_limit_pct"] or 0) > 100 * SATURATION_SHARE]},
+    })
+    figures.update({"simulation_status": result.status, "simulated_s": float(t[-1]) if len(t) else 0.0})
+    return {"feasible": bool(ok and all(j["feasible"] for j in joints.values())), "margin": margin,
+            "binding": binding, "mass_kg": _actuator_mass(loaded, biped, catalog), "energy_j": _num(energy),
+            "figures": figures}
+
+
+def _select(groups: tuple[str, ...], available: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for g in groups:
+        out.update(available.get(g, {}))
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Screen jobs
+
+
+def _sizing_functions() -> tuple[Any, Any]:
+    try:
+        from biped_ocp.sizing.job import demands_from_pipeline, sizing_options
+    except ImportError:  # the module layout before the sizing package
+        from biped_ocp.sizing_job import demands_from_pipeline, sizing_options  # type: ignore[no-redef]
+    return demands_from_pipeline, sizing_options
+
+
+def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any]:
+    """The analytic screen of a design's motion demands (step 1 of the pipeline).
+
+    ``screen_scope="catalog"``: every catalog motor (the problem's ``sizing.motor_families``, if
+    given) x compatible gearhead x the problem's n_p grid, ranked by its ``sizing.objective``; the
+    record is the best unit (one unit type on all joints). ``"unit"``: the design's own unit on
+    each joint at its n_p (the motors and gearheads must be catalog keys).
+    """
+    from biped_ocp.model.biped import build_biped
+    from biped_ocp.pipeline.run import run_pipeline
+    from biped_ocp.sizing import screen, summarize_units
+
+    demands_from_pipeline, sizing_options = _sizing_functions()
+    p = loaded.problem
+    acts = p.actuators.joints
+    if spec.screen_scope == "unit" and not all(isinstance(a.motor, str) and isinstance(a.gearhead, str)
+                                               for a in acts.values()):
+        raise JobError("screen_scope 'unit' needs catalog keys for the motor and gearhead of every joint; this design "
+                       "gives explicit parameters (use screen_scope 'catalog', or a pipeline job)")
+    biped = build_biped(loaded)
+    check("model")
+    result = run_pipeline(loaded, biped)
+    check("pipeline")
+    demands = demands_from_pipeline(result, biped)
+    catalog = _catalog_of(loaded)
+    options = sizing_options(loaded)
+    if spec.screen_scope == "unit":
+        motors = list(dict.fromkeys(catalog.motor(a.motor).key for a in acts.values()))
+        grid = {d.name: [acts[d.name].lever_ratio] for d in demands}
+        res = screen(demands, catalog.subset(motors), grid, options)
+        check("screen")
+        joints = {}
+        for d in demands:
+            a = acts[d.name]
+            row = res.candidate(res.find(d.name, catalog.motor(a.motor).key, catalog.gearhead(a.gearhead).key,
+                                         a.lever_ratio))
+            joints[d.name] = {"motor": a.motor, "gearhead": a.gearhead, "n_p": a.lever_ratio,
+                              "k": a.stiffness_nm_per_rad, "margin": _num(row["margin"]), "binding": row["binding"],
+                              "feasible": bool(row["feasible"]), "mass_kg": _num(row["mass"]),
+                              "energy_j": _num(row["energy"]), "peak_voltage_v": _num(row["peak_voltage"]),
+                              "peak_current_a": _num(row["peak_current"])}
+        margin, binding = _summarize_joints(joints)
+        mass = sum(j["mass_kg"] for j in joints.values()) if all(j["mass_kg"] is not None for j in joints.values()) \
+            else None
+        energy = sum(j["energy_j"] or 0.0 for j in joints.values())
+        figures = _select(spec.record, {"joints": {"joints": joints}})
+        figures.update({"simulation_status": result.status})
+        return {"feasible": all(j["feasible"] for j in joints.values()), "margin": margin, "binding": binding,
+                "mass_kg": mass, "energy_j": energy, "figures": figures}
+    scope = catalog
+    if p.sizing.motor_families:
+        chosen = [m for fam in p.sizing.motor_families for m in catalog.filter_motors(family=fam)]
+        if not chosen:
+            raise JobError(f"sizing.motor_families {p.sizing.motor_families}: no motor of these families in the catalog")
+        scope = catalog.subset(chosen)
+    res = screen(demands, scope, p.sizing.lever_ratios, options)
+    check("screen")
+    units = summarize_units(res, p.sizing.objective)
+    best = units[0] if units else None
+    joints = {}
+    if best is not None:
+        for d in demands:
+            row = res.candidate(best.rows[d.name])
+            joints[d.name] = {"motor": best.motor, "gearhead": best.gearhead, "n_p": best.n_p[d.name],
+                              "k": acts[d.name].stiffness_nm_per_rad, "margin": _num(row["margin"]),
+                              "binding": row["binding"], "feasible": bool(row["feasible"])}
+    figures = _select(spec.record, {"joints": {"joints": joints}})
+    figures.update({"candidates": len(res), "feasible_candidates": res.n_feasible, "units": len(units),
+                    "feasible_units": sum(u.feasible for u in units),
+                    "best_unit": f"{best.motor}+{best.gearhead}" if best else None,
+                    "simulation_status": result.status})
+    return {"feasible": bool(best is not None and best.feasible), "margin": _num(best.margin) if best else None,
+            "binding": best.binding if best else None, "mass_kg": _num(best.mass) if best else None,
+            "energy_j": _num(best.energy) if best else None, "figures": figures}
+
+
+# --------------------------------------------------------------------------------------------
+# OCP jobs
+
+
+def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any]:
+    """The optimal-control problem of a design, through ``biped_ocp.ocp.run_ocp(loaded, biped)``.
+
+    Until :mod:`biped_ocp.ocp` provides it, the job fails with a message saying so (the sweep goes on).
+    """
+    try:
+        from biped_ocp import ocp
+    except ImportError as exc:
+        raise JobError(f"job kind 'ocp' needs biped_ocp.ocp, which is not available in this installation ({exc})") \
+            from None
+    solve = getattr(ocp, "run_ocp", None)
+    if solve is None:
+        raise JobError("job kind 'ocp' needs biped_ocp.ocp.run_ocp(loaded, biped), which this version of "
+                       "biped_ocp.ocp does not provide yet")
+    from biped_ocp.model.biped import build_biped
+
+    biped = build_biped(loaded)
+    check("model")
+    res = solve(loaded, biped)
+    check("ocp")
+    status = str(getattr(res, "status", "unknown"))
+    figures = {"ocp_status": status}
+    for name in ("objective", "iterations", "wall_time_s"):
+        value = getattr(res, name, None)
+        if isinstance(value, (int, float)):
+            figures[name] = _num(value)
+    return {"feasible": status == "ok", "margin": None, "binding": None if status == "ok" else f"ocp: {status}",
+            "figures": figures}
+
+
+_KINDS: dict[str, Callable[[LoadedProblem, JobSpec, Check], dict[str, Any]]] = {
+    "screen": screen_job, "pipeline": pipeline_job, "ocp": ocp_job,
+}

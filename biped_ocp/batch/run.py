@@ -1,0 +1,230 @@
+"""Drive a sweep: plan, skip what is recorded, warm up, fan out, commit each record, write the results.
+
+Output folder (default ``reports/<sweep name>/``): ``batch.sqlite`` (the records),
+``results.csv`` (and ``results.parquet`` with pyarrow), ``index.html`` with its figures, and
+``designs/<id>/`` full pipeline reports of the best designs.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from biped_ocp.batch.engines import DaskEngine, LocalEngine
+from biped_ocp.batch.export import write_csv, write_parquet
+from biped_ocp.batch.jobs import run_job
+from biped_ocp.batch.plan import JobSpec, plan_jobs
+from biped_ocp.batch.store import Store
+from biped_ocp.errors import UserError
+from biped_ocp.spec.sweep import LoadedSweep
+
+#: Name of the database file in the output folder.
+DB_NAME = "batch.sqlite"
+
+Event = Callable[..., None]
+
+
+@dataclass(frozen=True)
+class BatchOptions:
+    """How to run a sweep.
+
+    Attributes
+    ----------
+    workers : int, optional
+        Local worker processes (default: every core).
+    scheduler : str, optional
+        Dask scheduler address (``tcp://host:port``); local processes when None.
+    resume : bool
+        Continue a sweep whose database exists: run only the jobs without a record.
+    retry_failed : bool
+        Also re-run failed and timed-out jobs (implies ``resume``).
+    timeout_s : float, optional
+        Per-job wall-time limit [s] (default: the sweep's ``job.timeout_s``).
+    out_dir : Path, optional
+        Output folder (default ``reports/<sweep name>``).
+    warm : bool
+        Run the first pending job of each problem file in this process before fanning out, so
+        the compiled code is built once and the workers load it from the disk cache.
+    report : bool
+        Write the CSV/Parquet tables, the HTML report and the best designs' reports.
+    """
+
+    workers: int | None = None
+    scheduler: str | None = None
+    resume: bool = False
+    retry_failed: bool = False
+    timeout_s: float | None = None
+    out_dir: Path | None = None
+    warm: bool = True
+    report: bool = True
+
+
+@dataclass
+class BatchSummary:
+    """What a sweep run did.
+
+    Attributes
+    ----------
+    name : str
+    out_dir, database : Path
+    total : int
+        Jobs in the sweep.
+    skipped : int
+        Jobs already recorded (not run).
+    ran : int
+        Jobs run now.
+    counts : dict
+        Records of the sweep's jobs by status (``ok``, ``failed``, ``timeout``).
+    feasible : int
+        Feasible designs among the ``ok`` records.
+    wall_s : float
+        Wall time of this run [s].
+    engine : str
+    files : dict
+        ``csv``, ``parquet``, ``html`` paths written.
+    job_wall_s : float
+        Sum of the jobs' own wall times run now [s].
+    """
+
+    name: str
+    out_dir: Path
+    database: Path
+    total: int
+    skipped: int
+    ran: int = 0
+    counts: dict = field(default_factory=dict)
+    feasible: int = 0
+    wall_s: float = 0.0
+    engine: str = "local"
+    files: dict = field(default_factory=dict)
+    job_wall_s: float = 0.0
+
+
+def _pending(jobs: list[JobSpec], store: Store, retry_failed: bool) -> list[JobSpec]:
+    done = store.statuses(j.id for j in jobs)
+    return [j for j in jobs if j.id not in done or (retry_failed and done[j.id] != "ok")]
+
+
+def _warm_set(todo: list[JobSpec]) -> list[JobSpec]:
+    firsts: dict[str, JobSpec] = {}
+    for j in todo:
+        firsts.setdefault(j.problem_path, j)
+    return list(firsts.values())
+
+
+def run_sweep(sweep: LoadedSweep, options: BatchOptions = BatchOptions(), on_event: Event | None = None,
+              jobs: list[JobSpec] | None = None) -> BatchSummary:
+    """Run a validated sweep.
+
+    Parameters
+    ----------
+    sweep : LoadedSweep
+    options : BatchOptions
+    on_event : callable, optional
+        ``on_event(kind, **info)`` for progress: ``"start"`` (``total``, ``skipped``, ``todo``,
+        ``engine``), ``"result"`` (``spec``, ``outcome``, ``done``, ``todo``), ``"writing"``,
+        ``"end"`` (``summary``).
+    jobs : list of JobSpec, optional
+        The planned jobs (default: :func:`plan_jobs` of the sweep).
+
+    Returns
+    -------
+    BatchSummary
+
+    Raises
+    ------
+    UserError
+        The database exists and neither ``resume`` nor ``retry_failed`` is set, or the scheduler
+        cannot be reached.
+    """
+    emit = on_event or (lambda kind, **info: None)
+    start = time.perf_counter()
+    jobs = jobs if jobs is not None else plan_jobs(sweep, options.timeout_s)
+    out = Path(options.out_dir) if options.out_dir is not None else Path("reports") / sweep.name
+    db_path = out / DB_NAME
+    resume = options.resume or options.retry_failed
+    if db_path.exists() and not resume:
+        raise UserError(f"{db_path} exists (a previous run of this sweep); continue it with --resume (and "
+                        "--retry-failed to re-run its failed jobs), or choose another --out folder")
+    engine = DaskEngine(options.scheduler) if options.scheduler else \
+        LocalEngine(options.workers or os.cpu_count() or 1)
+    with Store(db_path) as store:
+        store.set_meta(sweep=sweep.name, file=str(sweep.path), description=sweep.sweep.description,
+                       jobs=len(jobs))
+        todo = _pending(jobs, store, options.retry_failed)
+        summary = BatchSummary(name=sweep.name, out_dir=out, database=db_path, total=len(jobs),
+                               skipped=len(jobs) - len(todo), engine=engine.name)
+        emit("start", total=len(jobs), skipped=summary.skipped, todo=len(todo), engine=engine.name)
+        state = {"done": 0}
+
+        def on_result(spec: JobSpec, outcome: dict[str, Any]) -> None:
+            store.record(spec, sweep.name, outcome)
+            state["done"] += 1
+            summary.ran += 1
+            summary.job_wall_s += outcome.get("wall_s") or 0.0
+            emit("result", spec=spec, outcome=outcome, done=state["done"], todo=len(todo))
+
+        warm = _warm_set(todo) if options.warm and todo else []
+        for spec in warm:
+            on_result(spec, run_job(spec))
+        rest = [j for j in todo if j not in warm]
+        if rest:
+            engine.run(rest, on_result)
+        rows = store.rows(j.id for j in jobs)
+    for r in rows:
+        summary.counts[r["status"]] = summary.counts.get(r["status"], 0) + 1
+    summary.feasible = sum(1 for r in rows if r["status"] == "ok" and r.get("feasible"))
+    if options.report:
+        emit("writing")
+        summary.files = write_results(sweep, rows, out, summary, jobs)
+    summary.wall_s = time.perf_counter() - start
+    emit("end", summary=summary)
+    return summary
+
+
+def _full_reports(sweep: LoadedSweep, rows: list[dict[str, Any]], out: Path, jobs: list[JobSpec]) -> dict[str, str]:
+    """Pipeline reports of the best designs (re-run here), job id -> relative link."""
+    from biped_ocp.pipeline.run import run_pipeline
+    from biped_ocp.report.batch_report import rank
+    from biped_ocp.report.pipeline_report import write_pipeline_report
+
+    s = sweep.sweep
+    if s.job.kind != "pipeline" or s.report.full_reports == 0:
+        return {}
+    by_id = {j.id: j for j in jobs}
+    links = {}
+    for r in rank(rows, s.report.objective)[:s.report.full_reports]:
+        spec = by_id.get(r["id"])
+        if spec is None:
+            continue
+        folder = out / "designs" / r["id"][:16]
+        result = run_pipeline(spec.loaded())
+        write_pipeline_report(result, folder, animation=False)
+        links[r["id"]] = f"designs/{r['id'][:16]}/index.html"
+    return links
+
+
+def write_results(sweep: LoadedSweep, rows: list[dict[str, Any]], out: Path, summary: BatchSummary,
+                  jobs: list[JobSpec]) -> dict[str, Path]:
+    """CSV, Parquet (with pyarrow), the best designs' reports and the HTML report of the sweep's records."""
+    from biped_ocp.report.batch_report import write_batch_report
+
+    files: dict[str, Path] = {"csv": write_csv(rows, out / "results.csv")}
+    parquet = write_parquet(rows, out / "results.parquet")
+    if parquet is not None:
+        files["parquet"] = parquet
+    links = _full_reports(sweep, rows, out, jobs)
+    s = sweep.sweep
+    listed = {"results (CSV)": "results.csv", "database (SQLite)": DB_NAME}
+    if parquet is not None:
+        listed["results (Parquet)"] = "results.parquet"
+    facts = {"sweep file": str(sweep.path), "job kind": s.job.kind, "engine": summary.engine,
+             "jobs run now": summary.ran, "already recorded": summary.skipped,
+             "job time [s]": round(summary.job_wall_s, 1)}
+    files["html"] = write_batch_report(rows, out, title=f"{sweep.name}: batch sweep", description=s.description,
+                                       objective=s.report.objective, best=s.report.best, links=links, files=listed,
+                                       summary=facts)
+    return files

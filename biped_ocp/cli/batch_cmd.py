@@ -1,0 +1,110 @@
+"""``biped-ocp batch``: run a sweep file with progress; exit 0 (every job ran), 1 (some failed), 2 (bad input).
+
+Ctrl-C or SIGTERM stop the sweep with the signal's exit code (130, 143); every job finished by
+then is in the database, and ``--resume`` runs the rest.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import typer
+
+from biped_ocp.cli.main import app
+
+
+class _Terminated(Exception):
+    """SIGTERM received."""
+
+
+def _on_term(signum: int, frame: Any) -> None:
+    raise _Terminated()
+
+
+class _Progress:
+    """tqdm bar on a terminal (counts, rate, ETA), one plain line per job otherwise."""
+
+    def __init__(self, tty: bool):
+        self.tty = tty
+        self.bar = None
+        self.start = time.perf_counter()
+        self.todo = 0
+        self.bad = 0
+
+    def __call__(self, kind: str, **info: Any) -> None:
+        if kind == "start":
+            self.todo = info["todo"]
+            typer.echo(f"{info['total']} jobs, {info['skipped']} already recorded, {info['todo']} to run "
+                       f"({info['engine']})", err=True)
+            if self.tty and self.todo:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=self.todo, unit="job", dynamic_ncols=True, file=sys.stderr)
+        elif kind == "result":
+            out = info["outcome"]
+            self.bad += out["status"] != "ok"
+            if self.bar is not None:
+                self.bar.set_postfix_str(f"failed {self.bad}", refresh=False)
+                self.bar.update(1)
+            else:
+                done, elapsed = info["done"], time.perf_counter() - self.start
+                rate = done / elapsed if elapsed > 0 else 0.0
+                eta = (self.todo - done) / rate if rate > 0 else float("nan")
+                verdict = out["status"] if out["status"] != "ok" else ("feasible" if out.get("feasible") else
+                                                                       "infeasible")
+                params = ", ".join(f"{k}={v}" for k, v in info["spec"].params.items())
+                typer.echo(f"[{done}/{self.todo}] {verdict} {out.get('wall_s', 0):.2f} s | {params} | "
+                           f"{rate * 60:.1f} jobs/min, ETA {eta:.0f} s", err=True)
+        elif kind == "writing":
+            self.close()
+            typer.echo("writing the results table and report ...", err=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+@app.command()
+def batch(sweep: Annotated[Path, typer.Argument(help="sweep YAML file", show_default=False)],
+          workers: Annotated[Optional[int], typer.Option(help="local worker processes (default: every core)")] = None,
+          scheduler: Annotated[Optional[str], typer.Option(help="Dask scheduler address, tcp://HOST:PORT")] = None,
+          resume: Annotated[bool, typer.Option(help="run only the jobs without a record")] = False,
+          retry_failed: Annotated[bool, typer.Option(help="also re-run failed and timed-out jobs")] = False,
+          timeout: Annotated[Optional[float], typer.Option(help="per-job wall-time limit [s]")] = None,
+          out: Annotated[Optional[Path], typer.Option(help="output folder (default reports/<sweep name>)")] = None,
+          ) -> None:
+    """Run a sweep of designs in parallel, each recorded in SQLite as it finishes; report at the end."""
+    from biped_ocp import api
+
+    if timeout is not None and not timeout > 0:
+        typer.echo(f"error: --timeout {timeout:g}: allowed: a number of seconds > 0", err=True)
+        sys.exit(2)
+    progress = _Progress(sys.stderr.isatty())
+    old = signal.signal(signal.SIGTERM, _on_term)
+    try:
+        summary = api.batch(sweep, workers=workers, scheduler=scheduler, resume=resume, retry_failed=retry_failed,
+                            timeout_s=timeout, out_dir=out, on_event=progress)
+    except (KeyboardInterrupt, _Terminated) as exc:
+        progress.close()
+        code = 143 if isinstance(exc, _Terminated) else 130
+        typer.echo("interrupted: every finished job is recorded; run again with --resume to finish the sweep",
+                   err=True)
+        sys.exit(code)
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    progress.close()
+    c = summary.counts
+    rate = 60 * summary.ran / summary.wall_s if summary.wall_s > 0 else 0.0
+    typer.echo(f"{summary.name}: {summary.total} jobs ({summary.ran} run now, {summary.skipped} already recorded) in "
+               f"{summary.wall_s:.1f} s ({rate:.1f} jobs/min, {summary.engine}); ok {c.get('ok', 0)}, failed "
+               f"{c.get('failed', 0)}, timed out {c.get('timeout', 0)}; feasible designs {summary.feasible}")
+    typer.echo(f"database: {summary.database}")
+    for label, path in summary.files.items():
+        typer.echo(f"{label}: {path}")
+    if c.get("failed", 0) or c.get("timeout", 0):
+        sys.exit(1)
