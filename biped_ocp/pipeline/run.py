@@ -8,7 +8,7 @@ import time as _time
 import numpy as np
 
 from biped_ocp.model.biped import BipedModel, build_biped
-from biped_ocp.pipeline.steps import computed_motor_signals, elastic_robot, stiff_robot
+from biped_ocp.pipeline.steps import DriverLimits, computed_motor_signals, elastic_robot, stiff_robot
 from biped_ocp.reference import ReferenceMotion, hopping_reference, running_reference
 from biped_ocp.results import ActuatorInfo, PipelineResult, RunMetadata, Trajectory
 from biped_ocp.spec.loader import LoadedProblem
@@ -94,7 +94,7 @@ def output_grid(duration: float, step: float) -> np.ndarray:
 
 
 def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
-                 reference: ReferenceMotion | None = None) -> PipelineResult:
+                 reference: ReferenceMotion | None = None, limits: DriverLimits | None = None) -> PipelineResult:
     """Steps 1-3 of the paper on the problem's robot, motion and actuators.
 
     Parameters
@@ -104,6 +104,9 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
         Reuse an already built model (its CasADi functions are cached).
     reference : ReferenceMotion, optional
         Override the problem's reference.
+    limits : DriverLimits, optional
+        What step 3's controller may apply (supply voltage, driver current limit); default the
+        problem's supply and driver. ``DriverLimits(supply_voltage=math.inf)`` lifts the clip.
 
     Returns
     -------
@@ -129,7 +132,7 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
     if lay["current"].stop > lay["current"].start:
         x0e[lay["current"]] = [computed["tau_mc"][0, i] / u.reflected_torque(u.motor.torque_constant)
                                for i, u in enumerate(biped.units) if u.motor.inductance > 0]
-    elastic, res3 = elastic_robot(biped, computed, settings, x0e, computed.time)
+    elastic, res3 = elastic_robot(biped, computed, settings, x0e, computed.time, limits)
     q_d, dq_d, ddq_d = reference.evaluate(elastic.time)
     refs = {"q_d": q_d, "dq_d": dq_d, "ddq_d": ddq_d}
     vgrf = reference.human_vgrf_bw(elastic.time)

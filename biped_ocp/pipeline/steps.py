@@ -8,6 +8,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 from scipy.signal import butter, filtfilt
@@ -164,8 +166,26 @@ def elastic_layout(biped: BipedModel) -> Layout:
     return biped.plant("voltage").x
 
 
+@dataclass(frozen=True)
+class DriverLimits:
+    """What the motor driver lets the step-3 controller apply.
+
+    Attributes
+    ----------
+    supply_voltage : float or None
+        Voltage limit [V]; None: the model's supply; ``math.inf``: no clipping (limits lifted).
+    peak_current : ndarray (na,) or None
+        Driver current limit per actuated joint [A]; None: no current limiting. The controller
+        keeps the commanded voltage within ``k_v w +/- R I_max`` (the steady-state current
+        window of eq. 1), rounded like the supply clip.
+    """
+
+    supply_voltage: float | None = None
+    peak_current: np.ndarray | None = None
+
+
 def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x0: np.ndarray,
-                  tgrid: np.ndarray) -> tuple[Trajectory, IntegrationResult]:
+                  tgrid: np.ndarray, limits: DriverLimits | None = None) -> tuple[Trajectory, IntegrationResult]:
     """Step 3: the elastic plant driven by voltage-limited motor PD control.
 
     The controller computes the joint-side motor torque command
@@ -178,35 +198,45 @@ def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x
     -------
     Trajectory
         q, v, a, theta, dtheta, ddtheta, tau_el (spring), tau_m (joint-side motor torque), voltage,
-        voltage_cmd, current, motor_speed [rad/s at the motor], saturated (0/1), grf_x, grf_z.
+        voltage_cmd, current, motor_speed [rad/s at the motor], saturated (0/1), grf_x, grf_z, and
+        with a driver current limit current_limited (0/1).
     IntegrationResult
     """
+    limits = limits or DriverLimits()
     plant = biped.plant("voltage")
     lay = plant.x
     signals = np.hstack([computed["theta_c"], computed["dtheta_c"], computed["tau_mc"]])
     dt, n_out = float(tgrid[1] - tgrid[0]), len(tgrid) - 1
-    sim, out = _elastic_functions(biped, computed.time, settings, dt, n_out)
+    current_limited = limits.peak_current is not None
+    sim, out = _elastic_functions(biped, computed.time, settings, dt, n_out, current_limited)
+    supply = biped.supply_voltage if limits.supply_voltage is None else limits.supply_voltage
+    supply = min(supply, 1e12)  # "lifted": far beyond any back-EMF, so the rounded clip is the identity
     p_ctrl_value = np.concatenate([biped.vector(settings.motor_pd.kp), biped.vector(settings.motor_pd.kd),
-                                   [biped.supply_voltage]])
+                                   [supply]])
+    if current_limited:
+        p_ctrl_value = np.concatenate([p_ctrl_value, np.broadcast_to(limits.peak_current, (biped.na,))])
     params_value = np.concatenate([p_ctrl_value, plant.p_value()])
     res = sim.run(x0, tgrid, np.concatenate([params_value, signals.ravel(order="C")]))
     vals = [np.array(o).T for o in out.map(len(res.time))(res.states.T, signals[:len(res.time)].T, params_value)]
-    a_n, ddth_n, tau_el_n, tau_m_n, u_n, uc_n, i_n, w_n, sat_n, feet_n, thc_n, dthc_n, taumc_n = vals
+    a_n, ddth_n, tau_el_n, tau_m_n, u_n, uc_n, i_n, w_n, sat_n, feet_n, thc_n, dthc_n, taumc_n = vals[:13]
     names = biped.robot.coordinate_names
     signals = {"q": res.states[:, lay["q"]], "v": res.states[:, lay["v"]], "a": a_n,
                "theta": res.states[:, lay["theta"]], "dtheta": res.states[:, lay["dtheta"]], "ddtheta": ddth_n,
                "tau_el": tau_el_n, "tau_m": tau_m_n, "voltage": u_n, "voltage_cmd": uc_n, "current": i_n,
                "motor_speed": w_n, "saturated": sat_n, **_grf_signals(biped, feet_n),
                "theta_c_used": thc_n, "dtheta_c_used": dthc_n, "tau_mc_used": taumc_n}
+    if current_limited:
+        signals["current_limited"] = vals[13]
     cols = {k: names for k in ("q", "v", "a")}
     cols.update({k: biped.actuated for k in ("theta", "dtheta", "ddtheta", "tau_el", "tau_m", "voltage", "voltage_cmd",
                                              "current", "motor_speed", "saturated", "theta_c_used", "dtheta_c_used",
-                                             "tau_mc_used")})
+                                             "tau_mc_used", "current_limited")})
     cols.update({"grf_x": _feet(biped), "grf_z": _feet(biped)})
     return Trajectory(res.time, signals, cols), res
 
 
-def _elastic_functions(biped: BipedModel, times: np.ndarray, settings: Pipeline, dt: float, n_out: int):
+def _elastic_functions(biped: BipedModel, times: np.ndarray, settings: Pipeline, dt: float, n_out: int,
+                       current_limited: bool = False):
     """The step-3 simulator (plant + controller) and its output function, from the model's cache.
 
     theta_c, dtheta_c and tau_mc enter as sampled parameters of a linear interpolant, gains,
@@ -229,7 +259,18 @@ def _elastic_functions(biped: BipedModel, times: np.ndarray, settings: Pipeline,
     ff = 1.0 if settings.feedforward else 0.0
     tau_cmd = ff * tau_mc + kp * (th_c - th) + kd * (dth_c - dth)
     u_cmd = plant.inverse_motor(tau_cmd, dth, p_plant)
-    u = smooth_clip(u_cmd, us, settings.voltage_clip_smoothing_v)
+    width = settings.voltage_clip_smoothing_v
+    extra_params, extra_out = [], []
+    u_drive = u_cmd
+    if current_limited:  # keep the steady-state current within the driver's limit
+        i_max = ca.SX.sym("peak_current", na)
+        r = p_plant[plant.p["resistance"]]
+        emf = p_plant[plant.p["back_emf_constant"]] * p_plant[plant.p["gear_ratio"]] * p_plant[plant.p["lever_ratio"]] * dth
+        window = r * i_max
+        u_drive = emf + ca.vertcat(*[smooth_clip(u_cmd[i] - emf[i], window[i], width) for i in range(na)])
+        extra_params.append(i_max)
+        extra_out.append(ca.fabs(u_cmd - emf) > window)
+    u = smooth_clip(u_drive, us, width)
     xdot = plant.f(x, u, p_plant)
     outputs = dict(zip(plant.outputs.name_out(), plant.outputs(x, u, p_plant)))
     # the ground and biarticular-spring parameters are compiled in as constants (one compilation per
@@ -239,11 +280,11 @@ def _elastic_functions(biped: BipedModel, times: np.ndarray, settings: Pipeline,
     p_fixed_value = ca.vertcat(*[plant.p_value()[plant.p[name]] for name in fixed])
     xdot = ca.substitute(xdot, p_fixed, p_fixed_value)
     ode_t = ca.substitute(xdot, sig, table(t, data))
-    params = ca.vertcat(kp, kd, us, p_plant)
+    params = ca.vertcat(kp, kd, us, *extra_params, p_plant)
     out = ca.Function("elastic_out", [x, sig, params],
                       [xdot[lay["v"]], xdot[lay["dtheta"]], outputs["spring_torque"], outputs["joint_motor_torque"],
                        u, u_cmd, outputs["current"], outputs["motor_speed"], ca.fabs(u_cmd) > us, outputs["grf"],
-                       th_c, dth_c, tau_mc])
+                       th_c, dth_c, tau_mc, *extra_out])
     rhs = ca.Function("elastic_rhs", [x, t, params, data], [ode_t])
     key = ("elastic", expression_key(rhs), settings.integrator.model_dump_json(), dt, n_out)
 
