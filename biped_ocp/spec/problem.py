@@ -21,6 +21,7 @@ from biped_ocp.spec.base import (
     StrictInt,
 )
 from biped_ocp.spec.checks_schema import Checks
+from biped_ocp.spec.driver import Driver
 from biped_ocp.spec.robot_schema import RobotDescription
 from biped_ocp.spec.ocp import Ocp
 
@@ -329,6 +330,7 @@ class Actuators(Frozen):
 
     supply_voltage_v: PositiveFloat = 24.0
     catalog: str | None = None
+    driver: Driver | None = None  # motor driver: current limits, PWM headroom (biped_ocp.spec.driver)
     joints: dict[str, JointActuator]
     biarticular: list[BiarticularSpring] = Field(default_factory=list)
 
