@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from typing import Any, Callable, Sequence
 
-from biped_ocp.batch.jobs import run_job
+from biped_ocp.batch.jobs import preload, run_job
 from biped_ocp.batch.plan import JobSpec
 from biped_ocp.errors import UserError
 
@@ -42,6 +42,11 @@ def _worker_main(conn: Connection) -> None:
     """Loop of a local worker process: receive a job, send its record back."""
     _die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the driving process handles Ctrl-C and ends the workers
+    preload()
+    try:
+        conn.send("ready")
+    except (BrokenPipeError, OSError):
+        return
     while True:
         try:
             spec = conn.recv()
@@ -61,6 +66,7 @@ class _Slot:
     conn: Connection
     spec: JobSpec | None = None
     started: float = 0.0
+    ready: bool = False
 
 
 def _failure(spec: JobSpec, status: str, error: str, wall: float, worker: str) -> dict[str, Any]:
@@ -117,13 +123,22 @@ class LocalEngine:
         try:
             while pending or any(s.spec is not None for s in slots):
                 for s in slots:
-                    if s.spec is None and pending:
+                    if s.ready and s.spec is None and pending:
                         s.spec, s.started = pending.pop(), time.perf_counter()
                         s.conn.send(s.spec)
-                busy = [s for s in slots if s.spec is not None]
-                ready = wait([s.conn for s in busy] + [s.process.sentinel for s in busy], timeout=0.5)
+                ready = wait([s.conn for s in slots] + [s.process.sentinel for s in slots], timeout=0.5)
                 now = time.perf_counter()
                 for i, s in enumerate(slots):
+                    if not s.ready:  # starting: imports the package, then says "ready"
+                        if s.conn in ready:
+                            try:
+                                s.ready = s.conn.recv() == "ready"
+                            except (EOFError, OSError):
+                                pass
+                        if not s.ready and (s.process.sentinel in ready or not s.process.is_alive()):
+                            raise RuntimeError(f"a local batch worker could not start (exit code "
+                                               f"{s.process.exitcode})")
+                        continue
                     if s.spec is None:
                         continue
                     spec, worker = s.spec, f"{os.uname().nodename}:{s.process.pid}"

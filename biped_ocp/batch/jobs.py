@@ -93,6 +93,17 @@ def _error_text(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}{where}"
 
 
+def preload() -> None:
+    """Import what the jobs need (CasADi, Pinocchio, the pipeline, the screen), so that a worker's start-up
+    is not counted against its first job's time limit."""
+    import biped_ocp.catalog  # noqa: F401
+    import biped_ocp.model.biped  # noqa: F401
+    import biped_ocp.pipeline.run  # noqa: F401
+    import biped_ocp.sizing  # noqa: F401
+
+    _sizing_functions()
+
+
 def run_job(spec: JobSpec) -> dict[str, Any]:
     """Run one job and return its record (never raises for a failing design).
 
@@ -299,17 +310,17 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
     record is the best unit (one unit type on all joints). ``"unit"``: the design's own unit on
     each joint at its n_p (the motors and gearheads must be catalog keys).
     """
-    from biped_ocp.model.biped import build_biped
-    from biped_ocp.pipeline.run import run_pipeline
-    from biped_ocp.sizing import screen, summarize_units
-
-    demands_from_pipeline, sizing_options = _sizing_functions()
     p = loaded.problem
     acts = p.actuators.joints
     if spec.screen_scope == "unit" and not all(isinstance(a.motor, str) and isinstance(a.gearhead, str)
                                                for a in acts.values()):
         raise JobError("screen_scope 'unit' needs catalog keys for the motor and gearhead of every joint; this design "
                        "gives explicit parameters (use screen_scope 'catalog', or a pipeline job)")
+    from biped_ocp.model.biped import build_biped
+    from biped_ocp.pipeline.run import run_pipeline
+    from biped_ocp.sizing import screen, summarize_units
+
+    demands_from_pipeline, sizing_options = _sizing_functions()
     biped = build_biped(loaded)
     check("model")
     result = run_pipeline(loaded, biped)
