@@ -173,10 +173,10 @@ def test_parameters_are_named_and_round_trip(catalog_biped):
 def test_no_state_leaks_between_models(hopping_loaded):
     """Stand-in simulators planted in one model's cache are used by that model only.
 
-    Model A (two legs) runs step 1 once, then every entry of its cache is replaced by a stand-in
-    that fails when used: A's next run hits the stand-in (the keys are what A looks up), while a
-    model B of the same problem built without A's cache, and a one-leg model C of another
-    structure sharing a cache with A, integrate normally.
+    Model A (two legs) runs step 1 once, then every step-1 entry of its cache is replaced by a
+    stand-in that fails when used: a model A2 of the same problem built with that cache hits the
+    stand-in (the keys are what it looks up), while a model B of the same problem built without
+    it, and a one-leg model C of another structure sharing the cache, integrate normally.
     """
     from biped_ocp.pipeline import steps
 
@@ -199,8 +199,9 @@ def test_no_state_leaks_between_models(hopping_loaded):
     for key in list(shared._store):
         if key[0] == "stiff":
             shared.put(key, (StandIn(), shared._store[key][1]))
+    a2 = build_biped(hopping_loaded.problem, hopping_loaded.base_dir, cache=shared)  # same cache, same code
     with pytest.raises(RuntimeError, match="stand-in"):
-        steps.stiff_robot(a, ref_a, settings, start(a), tgrid)
+        steps.stiff_robot(a2, ref_a, settings, start(a2), tgrid)
 
     b = build_biped(hopping_loaded.problem, hopping_loaded.base_dir)  # its own cache
     traj, res = steps.stiff_robot(b, build_reference(hopping_loaded, b), settings, start(b), tgrid)

@@ -152,6 +152,18 @@ class BipedModel:
             cols.append(sum((forces[:, k] for k in idx), ca.SX.zeros(3)))
         return ca.vertcat(*cols)
 
+    def memo(self, key, build):
+        """What ``build()`` returned the first time this model was asked for ``key``.
+
+        A per-model memo (the model is immutable, so nothing in it can go stale) that spares
+        rebuilding and re-hashing symbolic expressions on every run; sharing between models goes
+        through :attr:`cache`, keyed by content.
+        """
+        memo = self.__dict__.setdefault("_memo", {})
+        if key not in memo:
+            memo[key] = build()
+        return memo[key]
+
     def plant(self, control: str = "voltage") -> "Plant":
         """The elastic plant f(x, u, p) of this model (built once per control kind)."""
         from biped_ocp.model.plant import Plant

@@ -37,6 +37,41 @@ def _grf_signals(biped: BipedModel, feet_forces: np.ndarray) -> dict[str, np.nda
 # ---------------------------------------------------------------------------------------- step 1
 
 
+def _reference_content(reference) -> tuple:
+    """Hashable content of a reference motion (equal references give equal right-hand sides)."""
+    arrays = ("mean", "harmonics", "cos_coeffs", "sin_coeffs", "joint_ranges")
+    return (reference.period_s, reference.soft_limit_width, tuple(reference.joint_names),
+            *(np.ascontiguousarray(getattr(reference, a)).tobytes() for a in arrays))
+
+
+def _stiff_functions(biped: BipedModel, reference, settings: Pipeline, dt: float, n_out: int):
+    """The step-1 simulator (from the content-keyed build cache) and its output function."""
+    na = biped.na
+    lay = Layout.of(q=biped.nq, v=biped.nq)
+    x = ca.SX.sym("x", lay.size)
+    t = ca.SX.sym("t")
+    q, v = x[lay["q"]], x[lay["v"]]
+    qd, dqd, _ = reference.casadi(t)
+    idx = list(biped.actuated_index)
+    kp, kd = ca.SX.sym("kp", na), ca.SX.sym("kd", na)  # gains are inputs: no recompilation
+    tau = kp * (qd - q[idx]) + kd * (dqd - v[idx])
+    forces, tau_ext = biped.contact_expr(q, v)
+    gen = ca.DM(biped.selection) @ tau + tau_ext + biped.passive_expr(q)
+    a = biped.dynamics.forward_dynamics_expr(q, v, gen)
+    ode = ca.vertcat(v, a)
+    gains = ca.vertcat(kp, kd)
+    rhs = ca.Function("stiff_rhs", [x, t, gains], [ode])
+    key = ("stiff", expression_key(rhs), settings.integrator.model_dump_json(), dt, n_out)
+
+    def build():
+        sim = Simulator(x, t, ode, settings.integrator, dt, n_out, p=gains, name="stiff_robot", cache=biped.cache)
+        out = ca.Function("stiff_out", [x, t, gains], [a, tau, biped.per_foot(forces)])
+        return sim, out
+
+    sim, out = biped.cache.get_or_build(key, build)
+    return sim, out
+
+
 def stiff_robot(biped: BipedModel, reference, settings: Pipeline, x0: np.ndarray, tgrid: np.ndarray) -> \
         tuple[Trajectory, IntegrationResult]:
     """Step 1: forward dynamics of the rigid robot under PD joint control.
@@ -62,27 +97,8 @@ def stiff_robot(biped: BipedModel, reference, settings: Pipeline, x0: np.ndarray
     nq, na = biped.nq, biped.na
     lay = Layout.of(q=nq, v=nq)
     dt, n_out = float(tgrid[1] - tgrid[0]), len(tgrid) - 1
-    x = ca.SX.sym("x", lay.size)
-    t = ca.SX.sym("t")
-    q, v = x[lay["q"]], x[lay["v"]]
-    qd, dqd, _ = reference.casadi(t)
-    idx = list(biped.actuated_index)
-    kp, kd = ca.SX.sym("kp", na), ca.SX.sym("kd", na)  # gains are inputs: no recompilation
-    tau = kp * (qd - q[idx]) + kd * (dqd - v[idx])
-    forces, tau_ext = biped.contact_expr(q, v)
-    gen = ca.DM(biped.selection) @ tau + tau_ext + biped.passive_expr(q)
-    a = biped.dynamics.forward_dynamics_expr(q, v, gen)
-    ode = ca.vertcat(v, a)
-    gains = ca.vertcat(kp, kd)
-    rhs = ca.Function("stiff_rhs", [x, t, gains], [ode])
-    key = ("stiff", expression_key(rhs), settings.integrator.model_dump_json(), dt, n_out)
-
-    def build():
-        sim = Simulator(x, t, ode, settings.integrator, dt, n_out, p=gains, name="stiff_robot", cache=biped.cache)
-        out = ca.Function("stiff_out", [x, t, gains], [a, tau, biped.per_foot(forces)])
-        return sim, out
-
-    sim, out = biped.cache.get_or_build(key, build)
+    memo_key = ("stiff", _reference_content(reference), settings.integrator.model_dump_json(), dt, n_out)
+    sim, out = biped.memo(memo_key, lambda: _stiff_functions(biped, reference, settings, dt, n_out))
     gains_value = np.concatenate([biped.vector(settings.stiff_pd.kp), biped.vector(settings.stiff_pd.kd)])
     res = sim.run(x0, tgrid, gains_value)
     a_n, tau_n, feet_n = (np.array(o).T for o in out.map(len(res.time))(res.states.T, res.time, gains_value))
@@ -208,7 +224,10 @@ def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x
     signals = np.hstack([computed["theta_c"], computed["dtheta_c"], computed["tau_mc"]])
     dt, n_out = float(tgrid[1] - tgrid[0]), len(tgrid) - 1
     current_limited = limits.peak_current is not None
-    sim, out = _elastic_functions(biped, computed.time, settings, dt, n_out, current_limited)
+    times = np.ascontiguousarray(computed.time, dtype=float)
+    memo_key = ("elastic", times.tobytes(), settings.feedforward, settings.voltage_clip_smoothing_v,
+                settings.integrator.model_dump_json(), dt, n_out, current_limited)
+    sim, out = biped.memo(memo_key, lambda: _elastic_functions(biped, times, settings, dt, n_out, current_limited))
     supply = biped.supply_voltage if limits.supply_voltage is None else limits.supply_voltage
     supply = min(supply, 1e12)  # "lifted": far beyond any back-EMF, so the rounded clip is the identity
     p_ctrl_value = np.concatenate([biped.vector(settings.motor_pd.kp), biped.vector(settings.motor_pd.kd),
