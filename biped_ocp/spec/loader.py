@@ -25,16 +25,12 @@ from pydantic_core import PydanticUndefined
 from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.error import YAMLError
-from ruamel.yaml.events import (
-    AliasEvent,
-    CollectionEndEvent,
-    CollectionStartEvent,
-    ScalarEvent,
-)
+from ruamel.yaml.composer import Composer
+from ruamel.yaml.events import AliasEvent, ScalarEvent
 
 from biped_ocp.errors import SpecError
 from biped_ocp.spec.base import FieldProblems
-from biped_ocp.spec.problem import Problem, folder_name_problem
+from biped_ocp.spec.problem import MAX_NAME_BYTES, Problem, folder_name_problem
 from biped_ocp.spec.robot_schema import RobotDescription
 
 #: Deepest nesting of mappings and lists in a YAML file. The deepest path of the schema is 6
@@ -87,50 +83,60 @@ class LoadedProblem:
 # YAML with line numbers, bounded
 
 
-def _check_events(text: str, where: Callable[[int | None], str]) -> None:
-    """Refuse deep nesting, alias bombs, recursive aliases and huge integers, from the event stream.
+class _BoundedComposer(Composer):
+    """The YAML composer, refusing deep nesting, alias bombs, recursive aliases and huge integers.
 
-    The parser produces events without recursing, so this runs before the (recursive) composer
-    and before any alias is expanded: the expanded size of every anchored node is counted once.
+    It counts, while composing (before anything is expanded or recursed into further), how many
+    values the document would hold with every alias expanded: each anchored node's expanded size
+    is counted once and added at every use of its alias.
     """
-    sizes: dict[str, int] = {}  # anchor -> number of values once expanded
-    stack: list[list] = []  # open collections: [anchor, expanded size so far]
-    total = 0
-    for event in YAML(typ="rt").parse(text):
-        line = event.start_mark.line + 1 if event.start_mark is not None else None
-        if isinstance(event, CollectionStartEvent):
-            if len(stack) >= MAX_YAML_DEPTH:
-                raise SpecError([f"{where(line)}: the YAML nests mappings and lists more than {MAX_YAML_DEPTH} levels "
-                                 f"deep; allowed: at most {MAX_YAML_DEPTH} levels (a problem file needs 6)"])
-            stack.append([event.anchor, 1])
-            total += 1
-        elif isinstance(event, CollectionEndEvent):
-            anchor, size = stack.pop()
-            if anchor is not None:
-                sizes[anchor] = size
-            if stack:
-                stack[-1][1] += size
-        elif isinstance(event, (ScalarEvent, AliasEvent)):
-            if isinstance(event, AliasEvent):
-                if any(anchor == event.anchor for anchor, _ in stack):
-                    raise SpecError([f"{where(line)}: the alias *{event.anchor} refers to a mapping or list that "
-                                     "contains it (a recursive structure); allowed: aliases of complete values"])
-                size = sizes.get(event.anchor, 1)  # an undefined alias is the composer's error below
-            else:
-                size = 1
-                if event.anchor is not None:
-                    sizes[event.anchor] = 1
-                value = event.value
-                if event.style is None and len(value) > MAX_INT_DIGITS and _INT_RE.fullmatch(value):
-                    raise SpecError([f"{where(line)}: an integer of {len(value)} digits; allowed: a number of at most "
-                                     f"{MAX_INT_DIGITS} digits"])
-            if stack:
-                stack[-1][1] += size
-            total += size
-        if total > MAX_YAML_VALUES:
-            why = f" once the alias *{event.anchor} is expanded" if isinstance(event, AliasEvent) else ""
-            raise SpecError([f"{where(line)}: the YAML holds more than {MAX_YAML_VALUES} values{why}; allowed: at "
+
+    where: Callable[[int | None], str] = staticmethod(lambda line: f"line {line}")
+
+    def __init__(self, loader: Any = None):
+        super().__init__(loader=loader)
+        self._open: list[str | None] = []  # anchors of the collections being composed (None: no anchor)
+        self._sizes: dict[str, int] = {}  # anchor -> values once expanded
+        self._total = 0
+
+    def _count(self, n: int, line: int, alias: str | None = None) -> None:
+        self._total += n
+        if self._total > MAX_YAML_VALUES:
+            why = f" once the alias *{alias} is expanded" if alias is not None else ""
+            raise SpecError([f"{self.where(line)}: the YAML holds more than {MAX_YAML_VALUES} values{why}; allowed: at "
                              f"most {MAX_YAML_VALUES} values, aliases counted as often as they are used"])
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        event = self.parser.peek_event()
+        line = event.start_mark.line + 1 if event.start_mark is not None else None
+        if isinstance(event, AliasEvent):
+            if event.anchor in self._open:
+                raise SpecError([f"{self.where(line)}: the alias *{event.anchor} refers to a mapping or list that "
+                                 "contains it (a recursive structure); allowed: aliases of complete values"])
+            self._count(self._sizes.get(event.anchor, 1), line, event.anchor)  # undefined: the composer's error
+            return super().compose_node(parent, index)
+        if isinstance(event, ScalarEvent):
+            value = event.value
+            if event.style is None and len(value) > MAX_INT_DIGITS and _INT_RE.fullmatch(value):
+                raise SpecError([f"{self.where(line)}: an integer of {len(value)} digits; allowed: a number of at most "
+                                 f"{MAX_INT_DIGITS} digits"])
+            self._count(1, line)
+            if event.anchor is not None:
+                self._sizes[event.anchor] = 1
+            return super().compose_node(parent, index)
+        if len(self._open) >= MAX_YAML_DEPTH:
+            raise SpecError([f"{self.where(line)}: the YAML nests mappings and lists more than {MAX_YAML_DEPTH} levels "
+                             f"deep; allowed: at most {MAX_YAML_DEPTH} levels (a problem file needs 6)"])
+        before = self._total
+        self._count(1, line)
+        self._open.append(event.anchor)
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            self._open.pop()
+        if event.anchor is not None:
+            self._sizes[event.anchor] = self._total - before
+        return node
 
 
 def _locate_bad_scalar(text: str) -> int | None:
@@ -149,9 +155,10 @@ def _locate_bad_scalar(text: str) -> int | None:
 
 def _parse_yaml(text: str, where: Callable[[int | None], str]) -> Any:
     """Parse YAML text within the bounds; ``where(line)`` names the source in messages."""
+    yaml = YAML(typ="rt")
+    yaml.Composer = type("Composer", (_BoundedComposer,), {"where": staticmethod(where)})
     try:
-        _check_events(text, where)
-        return YAML(typ="rt").load(text)
+        return yaml.load(text)
     except YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         what = getattr(exc, "problem", None) or str(exc).splitlines()[0]
@@ -675,6 +682,8 @@ def default_name(stem: str) -> str:
         return stem
     cleaned = "".join(c if (c.isprintable() and c not in "/\\" and not 0xD800 <= ord(c) <= 0xDFFF) else "_"
                       for c in stem).lstrip(".")
+    while len(cleaned.encode("utf-8")) > MAX_NAME_BYTES:
+        cleaned = cleaned[:-1]
     return cleaned or "problem"
 
 

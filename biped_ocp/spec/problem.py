@@ -32,9 +32,12 @@ SeaKind = Literal["bidirectional", "unidirectional"]
 #: fastest hopping or stride frequency of legged robots (a few Hz; BioBiped1 hops at 3.1 Hz).
 #: A 1 ms cycle passed validation and the stiff integration then never finished.
 MIN_CYCLE_S = 0.05
-#: Most harmonics of a Fourier reference (the hopping profile stops at 1000 odd harmonics; more
-#: make the reference's CasADi expression, evaluated at every integrator step, needlessly long).
-MAX_HARMONICS = 1000
+#: Most harmonics of the hopping profile. The reference is compiled into the simulator's C code,
+#: and its size grows with the harmonics: measured on the 2-core development machine, the first
+#: (uncached) build took 34 s with 264 harmonics (turnaround 3 ms, cycle 0.32 s) and 180 s with
+#: 790 (0.8 ms); 300 keeps it under about a minute. In turnaround terms: at least about cycle / 120
+#: (2.6 ms for the paper's 0.32 s cycle); the shipped problems use 6-10 ms (80-130 harmonics).
+MAX_HARMONICS = 300
 #: Default harmonics of the running fit; equals :data:`biped_ocp.reference.RUNNING_N_HARMONICS`.
 RUNNING_HARMONICS = 12
 #: Most harmonics of the running fit: a gait CSV with one sample per percent of the cycle
@@ -111,7 +114,7 @@ class HoppingReference(Frozen):
         Duration of each velocity reversal of the Gaussian-smoothed triangle-wave profile [s]
         (shorter = closer to the paper's constant-speed profile, higher peak accelerations); at
         most half the cycle, and long enough that the profile needs at most
-        :data:`MAX_HARMONICS` harmonics (about cycle_s / 400).
+        :data:`MAX_HARMONICS` harmonics (about cycle_s / 120).
     n_harmonics : int, optional
         Odd harmonics of the profile; default as many as the 1e-13 truncation rule of
         :func:`biped_ocp.reference.hopping_reference` needs.
@@ -168,7 +171,7 @@ def _highest_harmonic_times_turnaround(cycle_s: float) -> float:
 
 
 def shortest_hopping_turnaround_s(cycle_s: float) -> float:
-    """Shortest turnaround [s] whose profile needs at most :data:`MAX_HARMONICS` harmonics (about cycle / 400)."""
+    """Shortest turnaround [s] whose profile needs at most :data:`MAX_HARMONICS` harmonics (about cycle / 120)."""
     return _highest_harmonic_times_turnaround(cycle_s) / (2 * MAX_HARMONICS - 1)
 
 
@@ -544,6 +547,11 @@ class Report(Frozen):
     animation: StrictBool = True
 
 
+#: Longest problem name [bytes of UTF-8]: file systems allow 255 bytes per folder name, and the
+#: report adds suffixes (an override hash, a temporary-folder tag) to it.
+MAX_NAME_BYTES = 120
+
+
 def folder_name_problem(name: str) -> str | None:
     """Why ``name`` cannot name a report folder (None if it can).
 
@@ -557,9 +565,11 @@ def folder_name_problem(name: str) -> str | None:
     if name.startswith("."):
         return "it starts with a dot"
     try:
-        name.encode("utf-8")
+        size = len(name.encode("utf-8"))
     except UnicodeEncodeError:
         return "it is not valid Unicode text (undecodable bytes)"
+    if size > MAX_NAME_BYTES:
+        return f"it is {size} bytes long in UTF-8"
     return None
 
 
@@ -567,7 +577,7 @@ def _check_folder_name(name: str) -> str:
     why = folder_name_problem(name)
     if why is not None:
         raise ValueError(f"{why}; allowed: a name usable as a report folder (any letters, digits, spaces and "
-                         "punctuation except / and \\, not starting with a dot)")
+                         f"punctuation except / and \\, not starting with a dot, at most {MAX_NAME_BYTES} bytes)")
     return name
 
 
@@ -587,7 +597,7 @@ class Problem(Frozen):
         See the respective classes.
     """
 
-    name: str = Field(default="", max_length=200)
+    name: str = ""
     description: str = ""
     robot: RobotDescription
     motion: Motion
