@@ -96,7 +96,8 @@ def verify(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
            convergence: bool = True) -> PipelineOutcome:
     """Verification (residuals, optionally the tolerance re-run) and the two verdicts of a result."""
     from biped_ocp.metrics import pipeline_metrics
-    from biped_ocp.verify import convergence_check, verify_pipeline
+    from biped_ocp.pipeline.tolerance import convergence_check
+    from biped_ocp.verify import verify_pipeline
     from biped_ocp.verify.plausibility import assess
 
     data: dict[str, Any] = {}
@@ -108,7 +109,7 @@ def verify(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
             data["tolerance_convergence"] = convergence_check(loaded, biped, result)
     verification = Verification.from_dict(data)
     metrics = pipeline_metrics(result, verification)
-    verdicts = assess(result, verification, loaded.problem.checks, metrics)
+    verdicts = assess(result, verification, metrics, loaded.problem.checks)
     return PipelineOutcome(result=result, verification=verification, biped=biped, verdicts=verdicts, metrics=metrics)
 
 
@@ -361,3 +362,41 @@ def catalog_preselect(motor: str | None = None, gearhead: str | None = None,
     speeds = speeds_rad_per_s or {name: rpm * RPM for name, rpm in PAPER_SPEED_TARGETS_RPM.items()}
     return preselect(m, g, speeds, derating=PAPER_DERATING if derating is None else derating,
                      ratio="nominal" if nominal_ratio else "absolute")
+
+
+# ------------------------------------------------------------------------------------------ batch
+
+
+def batch(sweep: str | Path, workers: int | None = None, scheduler: str | None = None, resume: bool = False,
+          retry_failed: bool = False, timeout_s: float | None = None, out_dir: str | Path | None = None,
+          on_event: Any = None) -> Any:
+    """Run a sweep file (:mod:`biped_ocp.batch`): jobs in parallel, each recorded in SQLite as it finishes.
+
+    Parameters
+    ----------
+    sweep : str or Path
+        Sweep YAML file.
+    workers : int, optional
+        Local worker processes (default: every core).
+    scheduler : str, optional
+        Dask scheduler address (``tcp://host:port``).
+    resume, retry_failed : bool
+        Run only the jobs without a record (and also the failed ones).
+    timeout_s : float, optional
+        Per-job wall-time limit [s].
+    out_dir : str or Path, optional
+        Output folder (default ``reports/<sweep name>``).
+    on_event : callable, optional
+        Progress callback ``on_event(kind, **info)`` (see :func:`biped_ocp.batch.run_sweep`).
+
+    Returns
+    -------
+    BatchSummary
+    """
+    from biped_ocp.batch import BatchOptions, run_sweep
+    from biped_ocp.spec.sweep import load_sweep
+
+    options = BatchOptions(workers=workers, scheduler=scheduler, resume=resume or retry_failed,
+                           retry_failed=retry_failed, timeout_s=timeout_s,
+                           out_dir=Path(out_dir) if out_dir is not None else None)
+    return run_sweep(load_sweep(sweep), options, on_event=on_event)

@@ -14,7 +14,14 @@ Definitions
 * Contact phase of a foot: a maximal run of samples with vertical GRF above
   ``contact_threshold_bw`` body weights. A GRF hump is a local maximum inside a contact phase whose
   height and prominence are both at least ``hump_fraction`` of that phase's peak
-  (``scipy.signal.find_peaks``; the phase is zero-padded so a maximum at its edge counts).
+  (:func:`find_peaks`, the same definition as ``scipy.signal.find_peaks(height=, prominence=)``,
+  checked against it in the tests; written here because importing ``scipy.signal`` costs about a
+  second of every ``biped-ocp run``). The phase is zero-padded so a maximum at its edge counts.
+
+The figures are typed (:class:`~biped_ocp.results.PipelineMetrics`, ``JointMetrics``, ``FootMetrics``,
+``GaitFigures``, ``FlightMetrics``, defined in :mod:`biped_ocp.results` with the other result types and
+re-exported here); :func:`biped_ocp.results.to_jsonable` turns them into JSON (non-finite numbers:
+``null`` plus a note).
 """
 
 from __future__ import annotations
@@ -24,9 +31,18 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.signal import find_peaks
 
-from biped_ocp.results import PipelineResult, Trajectory
+from biped_ocp.results import (  # the figure types live with the other result types
+    FlightMetrics,
+    FootMetrics,
+    GaitFigures,
+    JointMetrics,
+    PipelineMetrics,
+    PipelineResult,
+    RunMetadata,
+    Trajectory,
+    Verification,
+)
 
 #: Standard gravity [m/s^2], for body weights.
 GRAVITY = 9.81
@@ -57,17 +73,19 @@ _JOINT_KEYS: tuple[tuple[str, str, str], ...] = (
     ("rms_tau_st_nm", "RMS tau_st [N m]", "{:.2f}"),
 )
 
-_FOOT_KEYS: tuple[tuple[str, str, str], ...] = (
-    ("peak_grf_z_stiff_bw", "peak GRF, stiff robot [BW]", "{:.2f}"),
-    ("peak_grf_z_elastic_bw", "peak GRF, elastic robot [BW]", "{:.2f}"),
-    ("peak_grf_z_human_bw", "peak GRF, human [BW]", "{:.2f}"),
-    ("humps_per_stance_stiff", "GRF humps per stance, stiff", "{}"),
-    ("humps_per_stance_elastic", "GRF humps per stance, elastic", "{}"),
-    ("humps_per_stance_human", "GRF humps per stance, human", "{}"),
-    ("mean_contact_time_stiff_s", "mean contact time, stiff [s]", "{:.3f}"),
-    ("mean_contact_time_elastic_s", "mean contact time, elastic [s]", "{:.3f}"),
-    ("mean_swing_time_stiff_s", "mean time off the ground, stiff [s]", "{:.3f}"),
-    ("mean_swing_time_elastic_s", "mean time off the ground, elastic [s]", "{:.3f}"),
+
+_FOOT_KEYS: tuple[tuple[str, str, str, str], ...] = (
+    # source, attribute of GaitFigures, label, format
+    ("stiff", "peak_grf_z_bw", "peak GRF, stiff robot [BW]", "{:.2f}"),
+    ("elastic", "peak_grf_z_bw", "peak GRF, elastic robot [BW]", "{:.2f}"),
+    ("human", "peak_grf_z_bw", "peak GRF, human [BW]", "{:.2f}"),
+    ("stiff", "humps_per_stance", "GRF humps per stance, stiff", "{}"),
+    ("elastic", "humps_per_stance", "GRF humps per stance, elastic", "{}"),
+    ("human", "humps_per_stance", "GRF humps per stance, human", "{}"),
+    ("stiff", "mean_contact_time_s", "mean contact time, stiff [s]", "{:.3f}"),
+    ("elastic", "mean_contact_time_s", "mean contact time, elastic [s]", "{:.3f}"),
+    ("stiff", "mean_swing_time_s", "mean time off the ground, stiff [s]", "{:.3f}"),
+    ("elastic", "mean_swing_time_s", "mean time off the ground, elastic [s]", "{:.3f}"),
 )
 
 
@@ -90,11 +108,6 @@ class SummaryTable:
 
 
 # ------------------------------------------------------------------------------------------ helpers
-
-
-def _finite_or_none(x: float) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 def time_weights(time: np.ndarray) -> np.ndarray:
@@ -193,6 +206,61 @@ def contact_phases(force: np.ndarray, threshold: float) -> list[tuple[int, int]]
     return list(zip(starts.tolist(), stops.tolist()))
 
 
+def _local_maxima(x: np.ndarray) -> np.ndarray:
+    """Indices of local maxima; a flat peak counts once, at its middle (rounded down), as in scipy."""
+    n = x.size
+    out = []
+    i = 1
+    while i < n - 1:
+        if x[i - 1] < x[i]:
+            ahead = i + 1
+            while ahead < n - 1 and x[ahead] == x[i]:
+                ahead += 1
+            if x[ahead] < x[i]:
+                out.append((i + ahead - 1) // 2)
+                i = ahead
+        i += 1
+    return np.asarray(out, dtype=int)
+
+
+def _prominences(x: np.ndarray, peaks: np.ndarray) -> np.ndarray:
+    """Topographic prominence of each peak (the definition of ``scipy.signal.peak_prominences``)."""
+    out = np.empty(peaks.size)
+    for k, p in enumerate(peaks):
+        higher_left = np.flatnonzero(x[:p] > x[p])
+        lo = higher_left[-1] + 1 if higher_left.size else 0
+        higher_right = np.flatnonzero(x[p + 1:] > x[p])
+        hi = p + 1 + higher_right[0] if higher_right.size else x.size
+        out[k] = x[p] - max(float(np.min(x[lo:p + 1])), float(np.min(x[p:hi])))
+    return out
+
+
+def find_peaks(x: np.ndarray, height: float, prominence: float) -> np.ndarray:
+    """Local maxima of ``x`` with ``x >= height`` and prominence ``>= prominence``.
+
+    Same result as ``scipy.signal.find_peaks(x, height=height, prominence=prominence)[0]``
+    (tested against it); local maxima at the first and last sample do not count.
+
+    Parameters
+    ----------
+    x : ndarray (n,)
+        Samples [any unit].
+    height, prominence : float
+        Minimum height and prominence [unit of ``x``].
+
+    Returns
+    -------
+    ndarray of int
+        Peak indices, increasing.
+    """
+    x = np.asarray(x, dtype=float)
+    peaks = _local_maxima(x)
+    peaks = peaks[x[peaks] >= height] if peaks.size else peaks
+    if peaks.size:
+        peaks = peaks[_prominences(x, peaks) >= prominence]
+    return peaks
+
+
 def count_humps(force: np.ndarray, fraction: float = 0.1) -> int:
     """Number of humps of one contact phase's force profile.
 
@@ -217,8 +285,7 @@ def count_humps(force: np.ndarray, fraction: float = 0.1) -> int:
         return 0
     peak = float(np.max(f))
     padded = np.concatenate([[0.0], f, [0.0]])
-    idx, _ = find_peaks(padded, height=fraction * peak, prominence=fraction * peak)
-    return int(idx.size)
+    return int(find_peaks(padded, height=fraction * peak, prominence=fraction * peak).size)
 
 
 def gait_phases(time: np.ndarray, force: np.ndarray, threshold: float, hump_fraction: float) -> dict[str, Any]:
@@ -287,24 +354,19 @@ def _common_time(*trajs: Trajectory) -> np.ndarray:
     return t[t <= end + 1e-12]
 
 
-def _motor_side(metadata: dict[str, Any], joint: str) -> tuple[float, float] | None:
-    """(total ratio z, gear efficiency eta) of a joint's unit from ``metadata["actuators"]``, if present."""
-    act = metadata.get("actuators")
-    if not isinstance(act, dict) or joint not in act:
+def _motor_side(metadata: RunMetadata, joint: str) -> tuple[float, float] | None:
+    """(total ratio z, gear efficiency eta) of a joint's unit, if the metadata names it."""
+    rec = metadata.actuators.get(joint)
+    if rec is None:
         return None
-    rec = act[joint]
-    try:
-        z = float(rec["total_ratio"])
-        eta = float(rec.get("efficiency", 1.0))
-    except (KeyError, TypeError, ValueError):
-        return None
-    return (z, eta) if z > 0 and eta > 0 else None
+    z, eta = float(rec.total_ratio), float(rec.efficiency)
+    return (z, eta) if math.isfinite(z) and math.isfinite(eta) and z > 0 and eta > 0 else None
 
 
 # ------------------------------------------------------------------------------------------ metrics
 
 
-def joint_metrics(result: PipelineResult, joint: str) -> dict[str, Any]:
+def joint_metrics(result: PipelineResult, joint: str) -> JointMetrics:
     """Key figures of one actuated joint.
 
     Parameters
@@ -315,69 +377,71 @@ def joint_metrics(result: PipelineResult, joint: str) -> dict[str, Any]:
 
     Returns
     -------
-    dict
-        See the module docstring; keys listed in ``summary_table``. Motor-side torques are present
-        only when ``result.metadata["actuators"][joint]`` gives ``total_ratio`` (and ``efficiency``).
+    JointMetrics
+        Motor-side torques only when ``result.metadata.actuators[joint]`` gives the total ratio
+        and efficiency.
     """
     md = result.metadata
     el, st, ref = result.elastic, result.stiff, result.reference
     t = el.time
-    supply = float(md["supply_voltage_v"])
-    out: dict[str, Any] = {"group": md["groups"][list(md["actuated"]).index(joint)]}
-
+    supply = float(md.supply_voltage_v)
     u = el.column("voltage", joint)
     u_cmd = el.column("voltage_cmd", joint) if "voltage_cmd" in el.signals else u
     sat = el.column("saturated", joint) if "saturated" in el.signals else (np.abs(u_cmd) >= supply)
     tau_m = el.column("tau_m", joint)
-    cur = el.column("current", joint)
-    w_m = el.column("motor_speed", joint)
-    dth = el.column("dtheta", joint)
-    out["peak_abs_voltage_v"] = _peak_abs(u)
-    out["peak_abs_voltage_cmd_v"] = _peak_abs(u_cmd)
-    out["peak_abs_voltage_over_supply"] = _peak_abs(u) / supply
-    out["time_at_voltage_limit_pct"] = 100.0 * time_fraction(t, sat)
-    out["time_at_voltage_limit_s"] = time_fraction(t, sat) * float(t[-1] - t[0]) if t.size > 1 else 0.0
-    out["peak_motor_speed_rpm"] = _peak_abs(w_m) * RAD_PER_S_TO_RPM
-    out["peak_motor_speed_joint_side_rpm"] = _peak_abs(dth) * RAD_PER_S_TO_RPM
-    out["peak_joint_speed_rpm"] = _peak_abs(el.column("v", joint)) * RAD_PER_S_TO_RPM
-    out["peak_reference_speed_rpm"] = _peak_abs(ref.column("dq_d", joint)) * RAD_PER_S_TO_RPM \
-        if "dq_d" in ref.signals else None
-    out["peak_abs_motor_torque_joint_side_nm"] = _peak_abs(tau_m)
-    out["rms_motor_torque_joint_side_nm"] = time_rms(t, tau_m)
-    ms = _motor_side(md, joint)
-    if ms is not None:
-        z, eta = ms
-        out["total_ratio"] = z
-        out["gear_efficiency"] = eta
-        out["peak_abs_motor_torque_nm"] = _peak_abs(tau_m) / (eta * z)
-        out["rms_motor_torque_nm"] = time_rms(t, tau_m) / (eta * z)
-    out["peak_abs_current_a"] = _peak_abs(cur)
-    out["rms_current_a"] = time_rms(t, cur)
-
-    q_el = el.column("q", joint)
     q_d = _on_grid(ref, "q_d", joint, t)
-    err_q = np.degrees(q_el - q_d)
-    out["rms_tracking_error_q_deg"] = time_rms(t, err_q)
-    out["max_abs_tracking_error_q_deg"] = _peak_abs(err_q)
-    if "theta_c_used" in el.signals:
-        th_c = el.column("theta_c_used", joint)
-    else:
-        th_c = _on_grid(result.computed, "theta_c", joint, t)
+    err_q = np.degrees(el.column("q", joint) - q_d)
+    th_c = el.column("theta_c_used", joint) if "theta_c_used" in el.signals \
+        else _on_grid(result.computed, "theta_c", joint, t)
     err_th = np.degrees(el.column("theta", joint) - th_c)
-    out["rms_tracking_error_theta_deg"] = time_rms(t, err_th)
-
     tc = _common_time(st, el)
     tau_st = _on_grid(st, "tau_st", joint, tc)
     tau_el = _on_grid(el, "tau_el", joint, tc)
-    out["peak_abs_tau_st_nm"] = _peak_abs(st.column("tau_st", joint))
-    out["peak_abs_tau_el_nm"] = _peak_abs(el.column("tau_el", joint))
-    out["rms_tau_st_minus_tau_el_nm"] = time_rms(tc, tau_st - tau_el)
-    out["rms_tau_st_nm"] = time_rms(tc, tau_st)
-    return out
+    share = time_fraction(t, sat)
+    extra: dict[str, float] = {}
+    ms = _motor_side(md, joint)
+    if ms is not None:
+        z, eta = ms
+        extra = {"total_ratio": z, "gear_efficiency": eta, "peak_abs_motor_torque_nm": _peak_abs(tau_m) / (eta * z),
+                 "rms_motor_torque_nm": time_rms(t, tau_m) / (eta * z)}
+    return JointMetrics(
+        group=md.groups[list(md.actuated).index(joint)],
+        peak_abs_voltage_v=_peak_abs(u),
+        peak_abs_voltage_cmd_v=_peak_abs(u_cmd),
+        peak_abs_voltage_over_supply=_peak_abs(u) / supply,
+        time_at_voltage_limit_pct=100.0 * share,
+        time_at_voltage_limit_s=share * float(t[-1] - t[0]) if t.size > 1 else 0.0,
+        peak_motor_speed_rpm=_peak_abs(el.column("motor_speed", joint)) * RAD_PER_S_TO_RPM,
+        peak_motor_speed_joint_side_rpm=_peak_abs(el.column("dtheta", joint)) * RAD_PER_S_TO_RPM,
+        peak_joint_speed_rpm=_peak_abs(el.column("v", joint)) * RAD_PER_S_TO_RPM,
+        peak_reference_speed_rpm=_peak_abs(ref.column("dq_d", joint)) * RAD_PER_S_TO_RPM
+        if "dq_d" in ref.signals else None,
+        peak_abs_motor_torque_joint_side_nm=_peak_abs(tau_m),
+        rms_motor_torque_joint_side_nm=time_rms(t, tau_m),
+        peak_abs_current_a=_peak_abs(el.column("current", joint)),
+        rms_current_a=time_rms(t, el.column("current", joint)),
+        rms_tracking_error_q_deg=time_rms(t, err_q),
+        max_abs_tracking_error_q_deg=_peak_abs(err_q),
+        rms_tracking_error_theta_deg=time_rms(t, err_th),
+        peak_abs_tau_st_nm=_peak_abs(st.column("tau_st", joint)),
+        peak_abs_tau_el_nm=_peak_abs(el.column("tau_el", joint)),
+        rms_tau_st_minus_tau_el_nm=time_rms(tc, tau_st - tau_el),
+        rms_tau_st_nm=time_rms(tc, tau_st),
+        **extra,
+    )
+
+
+def _gait(time: np.ndarray, force_bw: np.ndarray, threshold: float, hump_fraction: float) -> GaitFigures:
+    ph = gait_phases(time, force_bw, threshold, hump_fraction)
+    return GaitFigures(peak_grf_z_bw=_peak_abs(force_bw) if force_bw.size else None, n_stances=ph["n_stances"],
+                       humps_per_stance=ph["humps_per_stance"], max_humps_per_stance=ph["max_humps_per_stance"],
+                       mean_contact_time_s=ph["mean_contact_time_s"], mean_swing_time_s=ph["mean_swing_time_s"],
+                       stance_start_times_s=ph["stance_start_times_s"], contact_times_s=ph["contact_times_s"],
+                       swing_times_s=ph["swing_times_s"])
 
 
 def foot_metrics(result: PipelineResult, foot: str, contact_threshold_bw: float = 0.01,
-                 hump_fraction: float = 0.1) -> dict[str, Any]:
+                 hump_fraction: float = 0.1) -> FootMetrics:
     """GRF peaks, humps and contact timing of one foot, for the stiff and elastic robot and the human.
 
     Parameters
@@ -392,45 +456,30 @@ def foot_metrics(result: PipelineResult, foot: str, contact_threshold_bw: float 
 
     Returns
     -------
-    dict
-        ``peak_grf_z_{stiff,elastic,human}_bw``, ``humps_per_stance_{...}`` (list per contact phase),
-        ``mean_contact_time_{...}_s``, ``mean_swing_time_{...}_s`` and the per-phase lists under
-        ``phases_{...}``. Human entries are ``None`` when the reference has no human GRF.
+    FootMetrics
+        ``human`` is None when the reference has no human GRF for this foot.
     """
-    weight = float(result.metadata["mass_kg"]) * GRAVITY
-    out: dict[str, Any] = {}
-    sources: list[tuple[str, np.ndarray, np.ndarray]] = []
-    for name, traj in (("stiff", result.stiff), ("elastic", result.elastic)):
-        sources.append((name, traj.time, traj.column("grf_z", foot) / weight))
+    weight = float(result.metadata.mass_kg) * GRAVITY
+    figs = {name: _gait(traj.time, traj.column("grf_z", foot) / weight, contact_threshold_bw, hump_fraction)
+            for name, traj in (("stiff", result.stiff), ("elastic", result.elastic))}
     ref = result.reference
+    human = None
     if "human_grf_z_bw" in ref.signals and foot in ref.columns.get("human_grf_z_bw", ()):
-        sources.append(("human", ref.time, ref.column("human_grf_z_bw", foot)))
-    for name in ("stiff", "elastic", "human"):
-        out[f"peak_grf_z_{name}_bw"] = None
-        out[f"humps_per_stance_{name}"] = None
-    for name, t, f in sources:
-        ph = gait_phases(t, f, contact_threshold_bw, hump_fraction)
-        out[f"peak_grf_z_{name}_bw"] = _peak_abs(f) if f.size else None
-        out[f"humps_per_stance_{name}"] = ph["humps_per_stance"]
-        out[f"max_humps_per_stance_{name}"] = ph["max_humps_per_stance"]
-        out[f"n_stances_{name}"] = ph["n_stances"]
-        out[f"mean_contact_time_{name}_s"] = ph["mean_contact_time_s"]
-        out[f"mean_swing_time_{name}_s"] = ph["mean_swing_time_s"]
-        out[f"phases_{name}"] = {k: ph[k] for k in ("stance_start_times_s", "contact_times_s", "swing_times_s")}
-    return out
+        human = _gait(ref.time, ref.column("human_grf_z_bw", foot), contact_threshold_bw, hump_fraction)
+    return FootMetrics(stiff=figs["stiff"], elastic=figs["elastic"], human=human)
 
 
-def pipeline_metrics(result: PipelineResult, verification: dict | None = None, contact_threshold_bw: float = 0.01,
-                     hump_fraction: float = 0.1) -> dict[str, Any]:
-    """Key figures of a pipeline result, JSON-ready, SI units with unit-suffixed keys.
+def pipeline_metrics(result: PipelineResult, verification: Verification | None = None,
+                     contact_threshold_bw: float = 0.01, hump_fraction: float = 0.1) -> PipelineMetrics:
+    """Key figures of a pipeline result, SI units with unit-suffixed names.
 
     Parameters
     ----------
     result : PipelineResult
         A result of :func:`biped_ocp.pipeline.run.run_pipeline`; a failed one is measured over the
         part that was integrated (``duration_s`` says how much).
-    verification : dict, optional
-        Residuals from :mod:`biped_ocp.verify`; included verbatim under ``"verification"``.
+    verification : Verification, optional
+        Residuals and the tolerance re-run, carried along for the summary.
     contact_threshold_bw : float
         Vertical GRF above which a foot is in contact [body weights].
     hump_fraction : float
@@ -438,81 +487,47 @@ def pipeline_metrics(result: PipelineResult, verification: dict | None = None, c
 
     Returns
     -------
-    dict
-        ``problem``, ``status``, ``duration_s`` (elastic record), ``duration_requested_s``,
-        ``supply_voltage_v``, ``mass_kg``, ``body_weight_n``, ``definitions``, ``joints``
-        (name -> :func:`joint_metrics`), ``feet`` (name -> :func:`foot_metrics`), ``flight``
-        (intervals with no foot on the ground, stiff and elastic), ``motor_side_torque_available``,
-        ``verification``. Non-finite numbers are replaced by ``None``.
+    PipelineMetrics
     """
     md = result.metadata
     el = result.elastic
-    weight = float(md["mass_kg"]) * GRAVITY
+    weight = float(md.mass_kg) * GRAVITY
     thr = contact_threshold_bw * weight
-    joints = {j: joint_metrics(result, j) for j in md["actuated"]}
-    feet = {f: foot_metrics(result, f, contact_threshold_bw, hump_fraction) for f in md["feet"]}
-    flight: dict[str, Any] = {}
-    for name, traj in (("stiff", result.stiff), ("elastic", el)):
-        ft = _flight_times(traj.time, traj["grf_z"], thr)
-        flight[f"flight_times_{name}_s"] = ft
-        flight[f"mean_flight_time_{name}_s"] = float(np.mean(ft)) if ft else None
-    out = {
-        "problem": result.problem_name,
-        "status": result.status,
-        "duration_s": float(el.time[-1] - el.time[0]) if el.time.size else 0.0,
-        "duration_requested_s": md.get("duration_s"),
-        "supply_voltage_v": float(md["supply_voltage_v"]),
-        "mass_kg": float(md["mass_kg"]),
-        "body_weight_n": weight,
-        "definitions": {
+    joints = {j: joint_metrics(result, j) for j in md.actuated}
+    feet = {f: foot_metrics(result, f, contact_threshold_bw, hump_fraction) for f in md.feet}
+    ft = {name: _flight_times(traj.time, traj["grf_z"], thr) for name, traj in (("stiff", result.stiff),
+                                                                                 ("elastic", el))}
+    flight = FlightMetrics(flight_times_stiff_s=ft["stiff"], flight_times_elastic_s=ft["elastic"],
+                           mean_flight_time_stiff_s=float(np.mean(ft["stiff"])) if ft["stiff"] else None,
+                           mean_flight_time_elastic_s=float(np.mean(ft["elastic"])) if ft["elastic"] else None)
+    return PipelineMetrics(
+        problem=result.problem_name,
+        status=result.status,
+        duration_s=float(el.time[-1] - el.time[0]) if el.time.size else 0.0,
+        duration_requested_s=md.duration_s,
+        supply_voltage_v=float(md.supply_voltage_v),
+        mass_kg=float(md.mass_kg),
+        body_weight_n=weight,
+        definitions={
             "contact_threshold_bw": contact_threshold_bw,
             "hump_fraction_of_phase_peak": hump_fraction,
             "time_average": "trapezoidal time integral / record duration",
             "time_at_voltage_limit": "share of the record with |U_cmd| >= supply (saturated flag)",
             "body_weight": f"mass_kg * {GRAVITY} m/s^2",
         },
-        "joints": joints,
-        "feet": feet,
-        "flight": flight,
-        "motor_side_torque_available": all("peak_abs_motor_torque_nm" in m for m in joints.values()),
-        "verification": verification,
-    }
-    return json_ready(out)
-
-
-def json_ready(obj: Any) -> Any:
-    """Plain-Python copy of ``obj`` for strict JSON.
-
-    Parameters
-    ----------
-    obj : any
-        Nested dicts, lists, tuples, numpy arrays and scalars.
-
-    Returns
-    -------
-    any
-        Dicts with str keys, lists, bool, int, float, str, None; non-finite floats become None.
-    """
-    if isinstance(obj, dict):
-        return {str(k): json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_ready(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return json_ready(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return _finite_or_none(obj)
-    return obj
+        joints=joints,
+        feet=feet,
+        flight=flight,
+        motor_side_torque_available=all(m.peak_abs_motor_torque_nm is not None for m in joints.values()),
+        verification=verification,
+    )
 
 
 # ------------------------------------------------------------------------------------------ tables
 
 
 def _fmt(value: Any, fmt: str) -> str:
-    if value is None:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "-"
     if isinstance(value, list):  # humps per stance
         if not value:
@@ -525,12 +540,12 @@ def _fmt(value: Any, fmt: str) -> str:
         return str(value)
 
 
-def summary_table(metrics: dict[str, Any]) -> list[SummaryTable]:
+def summary_table(metrics: PipelineMetrics) -> list[SummaryTable]:
     """Tables of the key figures for the HTML report.
 
     Parameters
     ----------
-    metrics : dict
+    metrics : PipelineMetrics
         Output of :func:`pipeline_metrics`.
 
     Returns
@@ -541,20 +556,28 @@ def summary_table(metrics: dict[str, Any]) -> list[SummaryTable]:
         missing for every column are left out.
     """
     tables = []
-    for title, block, keys in (("Joints", metrics["joints"], _JOINT_KEYS), ("Feet", metrics["feet"], _FOOT_KEYS)):
-        names = list(block)
-        rows = []
-        for key, label, fmt in keys:
-            cells = [_fmt(block[n].get(key), fmt) for n in names]
-            if all(c == "-" for c in cells):
-                continue
+    names = list(metrics.joints)
+    rows = []
+    for key, label, fmt in _JOINT_KEYS:
+        cells = [_fmt(getattr(metrics.joints[n], key), fmt) for n in names]
+        if not all(c == "-" for c in cells):
             rows.append((label, *cells))
-        tables.append(SummaryTable(title, ("quantity", *names), tuple(rows)))
-    fl = metrics.get("flight", {})
+    tables.append(SummaryTable("Joints", ("quantity", *names), tuple(rows)))
+    feet = list(metrics.feet)
+    rows = []
+    for source, key, label, fmt in _FOOT_KEYS:
+        cells = []
+        for f in feet:
+            g = metrics.feet[f].source(source)
+            cells.append(_fmt(getattr(g, key) if g is not None else None, fmt))
+        if not all(c == "-" for c in cells):
+            rows.append((label, *cells))
+    tables.append(SummaryTable("Feet", ("quantity", *feet), tuple(rows)))
+    fl = metrics.flight
     rows = []
     for name in ("stiff", "elastic"):
-        times = fl.get(f"flight_times_{name}_s") or []
-        rows.append((f"{name} robot", str(len(times)), _fmt(fl.get(f"mean_flight_time_{name}_s"), "{:.3f}"),
+        times = getattr(fl, f"flight_times_{name}_s") or []
+        rows.append((f"{name} robot", str(len(times)), _fmt(getattr(fl, f"mean_flight_time_{name}_s"), "{:.3f}"),
                      _fmt(max(times) if times else None, "{:.3f}")))
     tables.append(SummaryTable("Flight (no foot on the ground)", ("robot", "flight phases", "mean [s]", "longest [s]"),
                                tuple(rows)))

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from biped_ocp.metrics import pipeline_metrics
-from biped_ocp.results import PipelineResult
+from biped_ocp.metrics import JointMetrics, PipelineMetrics, pipeline_metrics
+from biped_ocp.results import PipelineResult, Verdicts
 
 
 @dataclass(frozen=True)
@@ -30,16 +30,19 @@ class Row:
         True / False, or None when the statement is qualitative and not decidable by a figure.
     note : str
         Why they differ, or how the figure was obtained.
+    comparable : bool
+        False when the simulation is failed or implausible: the row then says "not comparable".
     """
 
     statement: str
     measured: str
     agrees: bool | None
     note: str = ""
+    comparable: bool = True
 
 
-def _side(metrics: dict, group: str, side: str = "r") -> dict:
-    return metrics["joints"][f"{group}_{side}"]
+def _side(metrics: PipelineMetrics, group: str, side: str = "r") -> JointMetrics:
+    return metrics.joints[f"{group}_{side}"]
 
 
 def _corr(result: PipelineResult, joint: str, a: str, b: str) -> float:
@@ -50,8 +53,8 @@ def _corr(result: PipelineResult, joint: str, a: str, b: str) -> float:
     return float(np.corrcoef(x, y)[0, 1])
 
 
-def _voltage_rows(result: PipelineResult, m: dict, motion: str) -> list[Row]:
-    us = m["supply_voltage_v"]
+def _voltage_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> list[Row]:
+    us = m.supply_voltage_v
     rows = []
     j = {g: _side(m, g) for g in ("hip", "knee", "ankle")}
     if motion == "hopping":
@@ -59,40 +62,40 @@ def _voltage_rows(result: PipelineResult, m: dict, motion: str) -> list[Row]:
         q_d = np.degrees(result.reference.column("q_d", "knee_r"))
         span = float(q_d.max() - q_d.min())
         rows.append(Row("Knee: voltage saturates, but the reference is still tracked sufficiently well",
-                        f"knee at the {us:g} V limit {k['time_at_voltage_limit_pct']:.1f} % of the time; joint "
-                        f"tracking RMS error {k['rms_tracking_error_q_deg']:.1f} deg (max "
-                        f"{k['max_abs_tracking_error_q_deg']:.1f} deg) over a {span:.0f} deg motion",
-                        k["time_at_voltage_limit_pct"] > 0 and k["rms_tracking_error_q_deg"] < 0.15 * span,
+                        f"knee at the {us:g} V limit {k.time_at_voltage_limit_pct:.1f} % of the time; joint "
+                        f"tracking RMS error {k.rms_tracking_error_q_deg:.1f} deg (max "
+                        f"{k.max_abs_tracking_error_q_deg:.1f} deg) over a {span:.0f} deg motion",
+                        k.time_at_voltage_limit_pct > 0 and k.rms_tracking_error_q_deg < 0.15 * span,
                         "'sufficiently well' taken as an RMS error below 15 % of the joint's range of motion"))
         a = j["ankle"]
         rows.append(Row("Ankle: the voltage almost reaches, but does not touch the limit",
-                        f"ankle peak |U_cmd| {a['peak_abs_voltage_cmd_v']:.1f} V ({100 * a['peak_abs_voltage_cmd_v'] / us:.0f} % "
-                        f"of supply), at the limit {a['time_at_voltage_limit_pct']:.1f} % of the time",
-                        0.85 * us <= a["peak_abs_voltage_cmd_v"] and a["time_at_voltage_limit_pct"] < 1.0,
+                        f"ankle peak |U_cmd| {a.peak_abs_voltage_cmd_v:.1f} V ({100 * a.peak_abs_voltage_cmd_v / us:.0f} % "
+                        f"of supply), at the limit {a.time_at_voltage_limit_pct:.1f} % of the time",
+                        0.85 * us <= a.peak_abs_voltage_cmd_v and a.time_at_voltage_limit_pct < 1.0,
                         "'almost' taken as peak command within 85-100 % of the supply, under 1 % of the time at the limit"))
         h = j["hip"]
         corr_hip = _corr(result, "hip_r", "voltage", "tau_m")
         corr_knee = _corr(result, "knee_r", "voltage", "tau_m")
         rows.append(Row("Hip: no saturation; U and tau_m follow similar patterns (high torque at low speed)",
-                        f"hip at the limit {h['time_at_voltage_limit_pct']:.1f} % of the time, peak |U| "
-                        f"{h['peak_abs_voltage_v']:.1f} V; correlation of U with tau_m: hip {corr_hip:.2f}, knee "
+                        f"hip at the limit {h.time_at_voltage_limit_pct:.1f} % of the time, peak |U| "
+                        f"{h.peak_abs_voltage_v:.1f} V; correlation of U with tau_m: hip {corr_hip:.2f}, knee "
                         f"{corr_knee:.2f}",
-                        h["time_at_voltage_limit_pct"] == 0.0 and corr_hip > corr_knee,
+                        h.time_at_voltage_limit_pct == 0.0 and corr_hip > corr_knee,
                         "a voltage that follows torque rather than speed means the hip works at high torque and low speed"))
     else:
-        worst = max(m["joints"].values(), key=lambda x: x["peak_abs_voltage_cmd_v"])
-        name = max(m["joints"], key=lambda n: m["joints"][n]["peak_abs_voltage_cmd_v"])
-        peak = worst["peak_abs_voltage_cmd_v"]
+        worst = max(m.joints.values(), key=lambda x: x.peak_abs_voltage_cmd_v)
+        name = max(m.joints, key=lambda n: m.joints[n].peak_abs_voltage_cmd_v)
+        peak = worst.peak_abs_voltage_cmd_v
         rows.append(Row("Running: no joint violates, nor even reaches, the voltage limit",
                         f"highest peak |U_cmd| {peak:.2f} V ({name}, {100 * peak / us:.1f} % of supply); longest time "
-                        f"at the limit {max(x['time_at_voltage_limit_pct'] for x in m['joints'].values()):.1f} %",
+                        f"at the limit {max(x.time_at_voltage_limit_pct for x in m.joints.values()):.1f} %",
                         peak < 0.98 * us,
                         "'reaches' taken as a command above 98 % of the supply" if peak < us else
                         "the command exceeds the supply and is clipped"))
         corr_hip = _corr(result, "hip_r", "voltage", "tau_m")
         rows.append(Row("Running: hip voltage and torque follow similar patterns (hip needs high torque)",
                         f"correlation of U with tau_m at the hip {corr_hip:.2f}; hip peak |tau_m| "
-                        f"{j['hip']['peak_abs_motor_torque_joint_side_nm']:.1f} N m (joint side)",
+                        f"{j['hip'].peak_abs_motor_torque_joint_side_nm:.1f} N m (joint side)",
                         corr_hip > 0.5, "correlation above 0.5 taken as 'similar patterns'"))
     return rows
 
@@ -102,7 +105,7 @@ def _main_stance_peaks(result: PipelineResult, min_duration_s: float = 0.15) -> 
     from biped_ocp.metrics import contact_phases
 
     e = result.elastic
-    weight = float(result.metadata["mass_kg"]) * 9.81
+    weight = float(result.metadata.mass_kg) * 9.81
     dt = float(e.time[1] - e.time[0]) if len(e.time) > 1 else 1.0
     out = []
     for k in range(e["grf_z"].shape[1]):
@@ -113,13 +116,13 @@ def _main_stance_peaks(result: PipelineResult, min_duration_s: float = 0.15) -> 
     return out
 
 
-def _grf_rows(result: PipelineResult, m: dict, motion: str) -> list[Row]:
-    feet = m["feet"]
+def _grf_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> list[Row]:
+    feet = m.feet
     rows = []
-    stiff = [h for f in feet.values() for h in (f["humps_per_stance_stiff"] or [])]
-    elastic = [h for f in feet.values() for h in (f["humps_per_stance_elastic"] or [])]
-    peak_st = max(f["peak_grf_z_stiff_bw"] or 0 for f in feet.values())
-    peak_el = max(f["peak_grf_z_elastic_bw"] or 0 for f in feet.values())
+    stiff = [h for f in feet.values() for h in f.stiff.humps_per_stance]
+    elastic = [h for f in feet.values() for h in f.elastic.humps_per_stance]
+    peak_st = max(f.stiff.peak_grf_z_bw or 0 for f in feet.values())
+    peak_el = max(f.elastic.peak_grf_z_bw or 0 for f in feet.values())
 
     def share_single(h):
         return 100.0 * sum(1 for x in h if x == 1) / len(h) if h else 0.0
@@ -137,7 +140,7 @@ def _grf_rows(result: PipelineResult, m: dict, motion: str) -> list[Row]:
                         "and light bounces at touch-down split some stances. The paper's contact model, which would "
                         "smooth this, is not given."))
     else:
-        human = max((f["peak_grf_z_human_bw"] or 0) for f in feet.values())
+        human = max(((f.human.peak_grf_z_bw if f.human is not None else None) or 0) for f in feet.values())
         main = _main_stance_peaks(result)
         rows.append(Row("Running: peak GRF approximately the human's, scaled to the robot's weight",
                         f"peak GRF elastic {peak_el:.2f} BW, stiff {peak_st:.2f} BW, human {human:.2f} BW; peaks of the "
@@ -153,11 +156,11 @@ def _grf_rows(result: PipelineResult, m: dict, motion: str) -> list[Row]:
     return rows
 
 
-def _torque_row(m: dict) -> Row:
+def _torque_row(m: PipelineMetrics) -> Row:
     ratios = []
-    for name, j in m["joints"].items():
-        if j["rms_tau_st_nm"]:
-            ratios.append((name, j["rms_tau_st_minus_tau_el_nm"] / j["rms_tau_st_nm"]))
+    for name, j in m.joints.items():
+        if j.rms_tau_st_nm:
+            ratios.append((name, j.rms_tau_st_minus_tau_el_nm / j.rms_tau_st_nm))
     text = ", ".join(f"{n} {100 * r:.0f} %" for n, r in ratios)
     worst = max(r for _, r in ratios) if ratios else 0.0
     return Row("tau_st and tau_el should match well for almost all joints",
@@ -165,10 +168,24 @@ def _torque_row(m: dict) -> Row:
                "'match well' taken as a relative RMS difference below 50 %")
 
 
-def reproduction_rows(result: PipelineResult, metrics: dict | None = None) -> list[Row]:
-    """The reproduction table of a hopping or running pipeline result."""
+def reproduction_rows(result: PipelineResult, metrics: PipelineMetrics | None = None,
+                      verdicts: Verdicts | None = None) -> list[Row]:
+    """The reproduction table of a hopping or running pipeline result.
+
+    Parameters
+    ----------
+    result : PipelineResult
+    metrics : PipelineMetrics, optional
+    verdicts : Verdicts, optional
+        When the simulation status is not ``ok`` every row is "not comparable": a failed or
+        implausible simulation agrees or disagrees with nothing.
+
+    Returns
+    -------
+    list of Row
+    """
     m = metrics or pipeline_metrics(result)
-    motion = result.metadata.get("motion", "hopping")
+    motion = result.metadata.motion or "hopping"
     rows = []
     if motion == "hopping":
         ref = result.reference
@@ -179,29 +196,37 @@ def reproduction_rows(result: PipelineResult, metrics: dict | None = None) -> li
     rows.extend(_voltage_rows(result, m, motion))
     rows.extend(_grf_rows(result, m, motion))
     rows.append(_torque_row(m))
-    if result.status != "ok":
-        rows.append(Row("(simulation status)", f"FAILED: {'; '.join(result.metadata.get('messages', []))}", False,
-                        "figures above cover the part that was simulated"))
+    status = verdicts.status if verdicts is not None else result.status
+    if status != "ok":
+        why = (f"the simulation is {status}" + (f": {verdicts.status_reason}" if verdicts is not None else
+                                                f": {'; '.join(result.metadata.messages)}"))
+        rows = [Row(r.statement, r.measured, None, f"not comparable: {why}", comparable=False) for r in rows]
     return rows
 
 
-def _verdict(a: bool | None) -> str:
-    return "agrees" if a else ("n/a" if a is None else "differs")
+def _verdict(r: Row) -> str:
+    if not r.comparable:
+        return "not comparable"
+    return "agrees" if r.agrees else ("n/a" if r.agrees is None else "differs")
 
 
 def reproduction_markdown(rows: list[Row]) -> str:
     """Markdown table of the rows."""
     lines = ["| paper (Sec. V) | measured by biped_ocp | verdict | note |", "|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r.statement} | {r.measured} | {_verdict(r.agrees)} | {r.note} |")
+        lines.append(f"| {r.statement} | {r.measured} | {_verdict(r)} | {r.note} |")
     return "\n".join(lines)
 
 
-def reproduction_html(result: PipelineResult, biped=None, metrics: dict | None = None) -> str:
+def reproduction_html(result: PipelineResult, biped=None, metrics: PipelineMetrics | None = None,
+                      verdicts: Verdicts | None = None) -> str:
     """HTML section with the reproduction table (for the report's ``extra_html``)."""
-    rows = reproduction_rows(result, metrics)
+    rows = reproduction_rows(result, metrics, verdicts)
+    intro = "<p>Each statement of the paper's Sec. V next to the figure measured here.</p>"
+    if rows and not rows[0].comparable:
+        intro = ('<p class="missing">Not comparable: the simulation is not a result (see the verdict at the top); '
+                 "the figures are shown for diagnosis only.</p>")
     body = "".join(
-        f"<tr class='{_verdict(r.agrees)}'><td>{html.escape(r.statement)}</td><td>{html.escape(r.measured)}</td>"
-        f"<td>{_verdict(r.agrees)}</td><td>{html.escape(r.note)}</td></tr>" for r in rows)
-    return ("<p>Each statement of the paper's Sec. V next to the figure measured here.</p>"
-            "<table><tr><th>paper</th><th>measured</th><th>verdict</th><th>note</th></tr>" + body + "</table>")
+        f"<tr class='{_verdict(r).replace(' ', '')}'><td>{html.escape(r.statement)}</td>"
+        f"<td>{html.escape(r.measured)}</td><td>{_verdict(r)}</td><td>{html.escape(r.note)}</td></tr>" for r in rows)
+    return intro + "<table><tr><th>paper</th><th>measured</th><th>verdict</th><th>note</th></tr>" + body + "</table>"

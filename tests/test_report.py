@@ -24,7 +24,8 @@ from biped_ocp.metrics import (GRAVITY, RAD_PER_S_TO_RPM, count_humps, pipeline_
                                time_fraction, time_rms)
 from biped_ocp.report import pipeline_report
 from biped_ocp.report.pipeline_report import write_pipeline_report
-from biped_ocp.results import PipelineResult, StepStats, Trajectory
+from biped_ocp.results import (ActuatorInfo, PipelineResult, RunMetadata, StepStats, Trajectory, Verification,
+                               json_document, write_json)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -85,9 +86,10 @@ def synthetic_result(dt: float = 1e-4) -> PipelineResult:
     computed = Trajectory(t, {"theta_c": col(th_c)}, {"theta_c": ("knee_r",)})
     reference = Trajectory(t, {"q_d": col(q_d), "dq_d": col(0.3 * w * np.cos(w * t))},
                            {"q_d": ("knee_r",), "dq_d": ("knee_r",)})
-    meta = {"actuated": ["knee_r"], "groups": ["knee"], "feet": ["left", "right"], "mass_kg": MASS,
-            "supply_voltage_v": SUPPLY, "duration_s": 1.0,
-            "actuators": {"knee_r": {"total_ratio": Z, "efficiency": ETA}}}
+    meta = RunMetadata(problem="synthetic", actuated=("knee_r",), groups=("knee",), feet=("left", "right"),
+                       mass_kg=MASS, supply_voltage_v=SUPPLY, duration_s=1.0,
+                       actuators={"knee_r": ActuatorInfo(group="knee", motor="m", gearhead="g", gear_ratio=Z,
+                                                         lever_ratio=1.0, total_ratio=Z, efficiency=ETA)})
     return PipelineResult("synthetic", "ok", stiff, computed, elastic, reference, {"stiff": StepStats(0.0)}, meta)
 
 
@@ -97,17 +99,17 @@ def synthetic_metrics():
 
 
 def test_voltage_peak_and_time_at_limit(synthetic_metrics):
-    k = synthetic_metrics["joints"]["knee_r"]
-    assert abs(k["peak_abs_voltage_v"] - SUPPLY) < 1e-12, k["peak_abs_voltage_v"]
-    assert abs(k["peak_abs_voltage_cmd_v"] - 30.0) < 1e-12, k["peak_abs_voltage_cmd_v"]
+    k = synthetic_metrics.joints["knee_r"]
+    assert abs(k.peak_abs_voltage_v - SUPPLY) < 1e-12, k.peak_abs_voltage_v
+    assert abs(k.peak_abs_voltage_cmd_v - 30.0) < 1e-12, k.peak_abs_voltage_cmd_v
     exact = 100.0 * (1.0 - 2.0 / math.pi * math.asin(SUPPLY / 30.0))
     tol = 100.0 * 20 * 1e-4 / 2  # 20 crossings in 5 periods, half a step each
-    err = k["time_at_voltage_limit_pct"] - exact
-    assert abs(err) <= tol, f"time at limit {k['time_at_voltage_limit_pct']} % vs {exact} % (err {err})"
+    err = k.time_at_voltage_limit_pct - exact
+    assert abs(err) <= tol, f"time at limit {k.time_at_voltage_limit_pct} % vs {exact} % (err {err})"
 
 
 def test_rms_peaks_and_motor_side(synthetic_metrics):
-    k = synthetic_metrics["joints"]["knee_r"]
+    k = synthetic_metrics.joints["knee_r"]
     checks = {
         "rms_current_a": 8.0 / math.sqrt(2),
         "peak_abs_current_a": 8.0,
@@ -122,23 +124,24 @@ def test_rms_peaks_and_motor_side(synthetic_metrics):
         "rms_tau_st_minus_tau_el_nm": 1.5,
     }
     for key, exact in checks.items():
-        assert abs(k[key] - exact) <= 1e-12 * max(1.0, abs(exact)), f"{key}: {k[key]!r} vs {exact!r}"
-    assert synthetic_metrics["motor_side_torque_available"] is True
+        got = getattr(k, key)
+        assert abs(got - exact) <= 1e-12 * max(1.0, abs(exact)), f"{key}: {got!r} vs {exact!r}"
+    assert synthetic_metrics.motor_side_torque_available is True
 
 
 def test_grf_humps_peaks_and_timing(synthetic_metrics):
-    right = synthetic_metrics["feet"]["right"]
-    assert right["humps_per_stance_elastic"] == [2, 1], right["humps_per_stance_elastic"]
-    assert right["humps_per_stance_stiff"] == [2, 1]
-    assert abs(right["peak_grf_z_elastic_bw"] - 2.5) < 1e-12
-    assert right["peak_grf_z_human_bw"] is None and right["humps_per_stance_human"] is None
+    right = synthetic_metrics.feet["right"]
+    assert right.elastic.humps_per_stance == [2, 1], right.elastic.humps_per_stance
+    assert right.stiff.humps_per_stance == [2, 1]
+    assert abs(right.elastic.peak_grf_z_bw - 2.5) < 1e-12
+    assert right.human is None
     # contact = force above 1 % BW: the half-sine of 2 BW drops below it asin(0.005) / pi * 0.3 s
     # from each end; both stances are complete, so the mean is checked against their average
     cut_second = 2 * math.asin(0.01 / 2.0) / math.pi * 0.3
-    contact = right["phases_elastic"]["contact_times_s"]
+    contact = right.elastic.contact_times_s
     assert abs(contact[1] - (0.3 - cut_second)) < 2e-4, contact
-    assert synthetic_metrics["feet"]["left"]["humps_per_stance_elastic"] == []
-    flights = synthetic_metrics["flight"]["flight_times_elastic_s"]
+    assert synthetic_metrics.feet["left"].elastic.humps_per_stance == []
+    flights = synthetic_metrics.flight.flight_times_elastic_s
     assert len(flights) == 1 and abs(flights[0] - 0.2) < 0.01, flights
 
 
@@ -230,16 +233,16 @@ def test_summary_json(hop_report, hop_result):
     s = _strict_json(hop_report / "summary.json")
     assert s["status"] == "ok" and s["problem"] == hop_result.problem_name
     joints = s["metrics"]["joints"]
-    assert set(joints) == set(hop_result.metadata["actuated"])
+    assert set(joints) == set(hop_result.metadata.actuated)
     for name, j in joints.items():
         for key in JOINT_KEYS:
             assert key in j, f"{name}: {key} missing"
             assert isinstance(j[key], (int, float)) and math.isfinite(j[key]), f"{name}.{key} = {j[key]!r}"
-    for foot in hop_result.metadata["feet"]:
+    for foot in hop_result.metadata.feet:
         f = s["metrics"]["feet"][foot]
-        assert math.isfinite(f["peak_grf_z_stiff_bw"]) and math.isfinite(f["peak_grf_z_elastic_bw"])
-        assert isinstance(f["humps_per_stance_elastic"], list)
-    assert s["metrics"]["verification"]["eq1"]["max_abs"] == 1e-14
+        assert math.isfinite(f["stiff"]["peak_grf_z_bw"]) and math.isfinite(f["elastic"]["peak_grf_z_bw"])
+        assert isinstance(f["elastic"]["humps_per_stance"], list)
+    assert s["metrics"]["verification"]["residuals"]["eq1"]["max_abs"] == 1e-14
     assert set(s["stats"]) == set(hop_result.stats)
     assert s["metadata"]["supply_voltage_v"] == 24.0
     # peak |U| in the summary is the recorded one
@@ -274,7 +277,7 @@ def test_html_references(hop_report):
         if not href.startswith("#"):
             assert (hop_report / href).is_file(), href
     assert '<table id="repro">' in text, "extra_html not inserted"
-    assert ">OK<" in text and "FAILED" not in text
+    assert "simulation OK<" in text and "FAILED" not in text
 
 
 def test_failed_result_report(hop_result, tmp_path):
@@ -283,7 +286,7 @@ def test_failed_result_report(hop_result, tmp_path):
     msg = "integrator failed after t = 0.16 s: synthetic failure"
     failed = dataclasses.replace(hop_result, status="failed", elastic=cut(hop_result.elastic),
                                  reference=cut(hop_result.reference),
-                                 metadata={**hop_result.metadata, "messages": [msg]})
+                                 metadata=dataclasses.replace(hop_result.metadata, messages=(msg,)))
     out = write_pipeline_report(failed, tmp_path / "failed", animation=False)
     text = (out / "index.html").read_text(encoding="utf-8")
     assert "FAILED" in text and "synthetic failure" in text
@@ -312,3 +315,74 @@ def test_nothing_half_written_on_error(hop_result, tmp_path, monkeypatch):
         write_pipeline_report(hop_result, tmp_path / "new", animation=False)
     assert not (tmp_path / "new").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+
+
+# ------------------------------------------------------------------------------------------ helpers
+
+
+def test_find_peaks_matches_scipy():
+    """The hand-written peak finder (no scipy.signal import at run time) equals scipy's, seeded signals."""
+    from scipy.signal import find_peaks as scipy_find_peaks
+
+    from biped_ocp.metrics import find_peaks
+
+    rng = np.random.default_rng(20261216)
+    for case in range(300):
+        n = int(rng.integers(3, 400))
+        x = np.cumsum(rng.normal(size=n))
+        if case % 3 == 0:
+            x = np.round(x, 0)  # plateaus
+        if case % 5 == 0:
+            x = np.concatenate([[0.0], np.abs(x), [0.0]])
+        h, p = float(rng.uniform(x.min(), x.max())), float(rng.uniform(0, np.ptp(x) + 1e-9))
+        ref, _ = scipy_find_peaks(x, height=h, prominence=p)
+        got = find_peaks(x, height=h, prominence=p)
+        assert np.array_equal(ref, got), f"case {case}: scipy {ref.tolist()} vs {got.tolist()}"
+
+
+def test_json_non_finite_rule(tmp_path):
+    """One rule for NaN and inf: null in the value's place plus a note naming its path."""
+    doc = {"a": 1.0, "b": {"c": math.nan, "d": [0.0, math.inf, -math.inf]}, "e": np.float64(2.5)}
+    out = write_json(tmp_path / "x.json", doc)
+    data = _strict_json(out)
+    assert data["b"]["c"] is None and data["b"]["d"] == [0.0, None, None] and data["e"] == 2.5
+    assert data["non_finite"] == {"b.c": "nan", "b.d.1": "inf", "b.d.2": "-inf"}, data["non_finite"]
+    assert "non_finite" not in json_document({"a": 1.0})
+    assert not list(tmp_path.glob(".*.tmp")), "temporary file left behind"
+
+
+def test_report_replaces_only_its_own_files(hop_result, tmp_path):
+    """Another command's output (sizing/), the user's files and unknown names survive a new report;
+    an own file the new report does not write (an earlier run's animation) is removed."""
+    out = tmp_path / "biobiped1_hopping"
+    (out / "sizing").mkdir(parents=True)
+    (out / "sizing" / "index.html").write_text("sizing report")
+    (out / "notes.txt").write_text("mine")
+    (out / "animation.gif").write_bytes(b"GIF89a stale")
+    (out / "fig5.png").write_bytes(b"stale")
+    write_pipeline_report(hop_result, out, animation=False)
+    assert (out / "sizing" / "index.html").read_text() == "sizing report"
+    assert (out / "notes.txt").read_text() == "mine"
+    assert not (out / "animation.gif").exists(), "stale animation of an earlier run left in the report"
+    assert (out / "fig5.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["biobiped1_hopping"], "temporary folder left behind"
+
+
+def test_verdict_opens_the_page(hop_result, tmp_path):
+    from biped_ocp.metrics import pipeline_metrics
+    from biped_ocp.verify.plausibility import assess
+
+    m = pipeline_metrics(hop_result)
+    verdicts = assess(hop_result, Verification(), m)
+    out = write_pipeline_report(hop_result, tmp_path / "v", animation=False, verdicts=verdicts)
+    text = (out / "index.html").read_text(encoding="utf-8")
+    body = text[text.index("<body>"):]
+    assert body.index('id="verdict"') < body.index('id="summary"') < body.index('id="reproduction"')
+    assert "design FEASIBLE" in body and "simulation OK" in body
+    for j in hop_result.metadata.actuated:
+        assert f"<td>{j}</td>" in body[:body.index('id="summary"')], f"{j} missing from the verdict table"
+    s = _strict_json(out / "summary.json")
+    assert s["design"] == "feasible" and s["status"] == "ok" and s["solver_status"] == "ok"
+    names = {c["name"] for c in s["verdicts"]["plausibility"]} | {c["name"] for c in s["verdicts"]["design_checks"]}
+    assert {"ground_penetration", "joint_limits", "tolerance_rerun", "tracking_error", "voltage_saturation",
+            "stance", "peak_grf"} <= names, names

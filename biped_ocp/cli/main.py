@@ -1,12 +1,23 @@
-"""The ``biped-ocp`` command: argument parsing and exit codes only.
+"""The ``biped-ocp`` command: argument parsing, progress and exit codes only.
 
 Every sub-command lives in its own module and calls the Python API; user mistakes arrive here
 as :class:`biped_ocp.errors.UserError` and leave as one message on stderr and exit code 2.
+
+Exit codes
+----------
+0  done (for ``run``: the simulation is ok; an infeasible design is a valid result)
+1  the simulation failed or is implausible (one paragraph on stderr says why)
+2  bad input (the message names the file, line, field and what is allowed)
+3  ``--require-feasible`` and the design is infeasible
+130  interrupted by Ctrl-C (SIGINT); 143  terminated (SIGTERM). Either way nothing half-written is
+     left: temporary folders are removed and an earlier report stays as it was.
 """
 
 from __future__ import annotations
 
+import signal
 import sys
+from typing import Annotated, Optional
 
 import typer
 
@@ -21,10 +32,54 @@ app = typer.Typer(
 )
 
 
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM, raised in the main thread so that ``finally`` blocks clean up.
+
+    A BaseException of our own (not KeyboardInterrupt), so that nothing in between (click's own
+    Ctrl-C handling, a library's ``except KeyboardInterrupt``) swallows or reprints it.
+    """
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(signal.Signals(signum).name)
+
+    @property
+    def exit_code(self) -> int:
+        """128 + the signal number (130 for SIGINT, 143 for SIGTERM)."""
+        return 128 + self.signum
+
+
+def _on_signal(signum: int, frame: object) -> None:
+    # a second signal while cleaning up must not interrupt the cleanup
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    raise Interrupted(signum)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            v = version("biped_ocp")
+        except PackageNotFoundError:  # pragma: no cover - running from a source tree
+            from biped_ocp import __version__ as v
+        typer.echo(f"biped-ocp {v}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(version: Annotated[Optional[bool], typer.Option("--version", callback=_version, is_eager=True,
+                                                          help="print the version and exit")] = None) -> None:
+    """Trajectory optimization and actuator sizing for elastic legged robots."""
+
+
 def _register() -> None:
     # imported here so that each command module registers itself on ``app``
-    from biped_ocp.cli import problem_cmd  # noqa: F401
-    from biped_ocp.cli import batch_cmd  # noqa: F401
+    from biped_ocp.cli import (
+        batch_cmd,  # noqa: F401
+        problem_cmd,  # noqa: F401
+    )
 
     try:
         from biped_ocp.cli import catalog_cmd  # noqa: F401
@@ -33,28 +88,41 @@ def _register() -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Entry point of the console script; exits with 0 (ok), 1 (run failed) or 2 (bad input)."""
-    _register()
+    """Entry point of the console script; exits with the codes listed in the module docstring."""
+    signal.signal(signal.SIGINT, _on_signal)
+    signal.signal(signal.SIGTERM, _on_signal)
+    from biped_ocp import progress
+
+    progress.enable("auto")  # stderr: tqdm on a terminal, plain lines otherwise (CI, pipes)
+    code = 0
     try:
-        app(args=argv, standalone_mode=False)
+        _register()
+        rv = app(args=argv, standalone_mode=False)
+        code = rv if isinstance(rv, int) else 0
+    except Interrupted as exc:
+        what = "interrupted (Ctrl-C)" if exc.signum == signal.SIGINT else "terminated (SIGTERM)"
+        print(f"biped-ocp: {what}; nothing half-written was left", file=sys.stderr)
+        code = exc.exit_code
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        sys.exit(exc.exit_code)
+        code = exc.exit_code
     except OSError as exc:  # a path the user gave cannot be read or written
         where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
         print(f"error: {exc.strerror or exc}{where}", file=sys.stderr)
-        sys.exit(2)
+        code = 2
     except typer.Abort:
-        print("aborted", file=sys.stderr)
-        sys.exit(130)
+        print("biped-ocp: aborted", file=sys.stderr)
+        code = 130
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        sys.exit(130)
+        print("biped-ocp: interrupted (Ctrl-C); nothing half-written was left", file=sys.stderr)
+        code = 130
     except Exception as exc:  # usage errors of click (typer may vendor its own copy)
         if hasattr(exc, "show") and hasattr(exc, "exit_code"):  # ClickException: bad usage
             exc.show()
-            sys.exit(2)
-        if type(exc).__name__ == "Exit" and hasattr(exc, "exit_code"):  # --help and the like
-            sys.exit(exc.exit_code)
-        raise
-    sys.exit(0)
+            code = 2
+        elif type(exc).__name__ == "Exit" and hasattr(exc, "exit_code"):  # --help and the like
+            code = exc.exit_code
+        else:
+            raise
+    sys.stdout.flush()
+    sys.exit(code)

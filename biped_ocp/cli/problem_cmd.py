@@ -1,4 +1,4 @@
-"""Problem commands: validate, model, pipeline, run."""
+"""Problem commands: validate, model, pipeline, run, size (each through :mod:`biped_ocp.api`)."""
 
 from __future__ import annotations
 
@@ -52,69 +52,91 @@ def model(file: FileArg, overrides: Overrides = None,
         _echo(f"wrote {urdf}")
 
 
+def _print_verdicts(outcome) -> None:
+    from biped_ocp.report.pipeline_report import verdict_lines
+
+    for line in verdict_lines(outcome.verdicts, outcome.result.metadata.supply_voltage_v):
+        _echo(line)
+
+
+def _exit_code(outcome, require_feasible: bool) -> int:
+    """1 failed / implausible (reason on stderr), 3 infeasible with --require-feasible, else 0."""
+    v = outcome.verdicts
+    if v.status != "ok":
+        typer.echo(f"error: simulation {v.status}: {v.status_reason}", err=True)
+        return 1
+    if v.design == "infeasible" and require_feasible:
+        typer.echo(f"error: --require-feasible: {v.design_reason}", err=True)
+        return 3
+    return 0
+
+
 def _pipeline(file: Path, overrides: list[str] | None, out: Path | None, animation: bool | None,
-              convergence: bool) -> None:
+              convergence: bool, require_feasible: bool) -> int:
     from biped_ocp import api
 
     loaded = api.load(file, overrides or [])
     biped = api.model(loaded)
     _echo(biped.summary())
-    _echo(f"running the three-step pipeline on {loaded.problem.pipeline.duration_s:g} s of {loaded.problem.motion.kind} ...")
-    outcome = api.pipeline(loaded, biped, convergence=convergence)
+    where = out if out is not None else api.report_dir(loaded)
+    if out is None and loaded.overrides:
+        _echo(f"overrides {' '.join(loaded.overrides)}: the report goes to {where} (not the problem's own folder)")
+    run = api.run(loaded, biped, where, animation=animation, convergence=convergence)
+    outcome = run.outcome
     res = outcome.result
     st = res.stats
-    _echo(f"status {res.status}: step 1 {st['stiff'].wall_time_s:.3f} s ({st['stiff'].steps} steps), "
-          f"step 3 {st['elastic'].wall_time_s:.3f} s ({st['elastic'].steps} steps), total "
-          f"{res.metadata['wall_time_s']:.3f} s")
-    for msg in res.metadata.get("messages", []):
+    _echo(f"solver: {res.status}: step 1 {st['stiff'].wall_time_s:.3f} s ({st['stiff'].steps} steps), "
+          f"step 3 {st['elastic'].wall_time_s:.3f} s ({st['elastic'].steps} steps), pipeline "
+          f"{res.metadata.wall_time_s:.3f} s")
+    for msg in res.metadata.messages:
         typer.echo(f"warning: {msg}", err=True)
-    e = res.elastic
-    us = biped.supply_voltage
-    for j, name in enumerate(biped.actuated):
-        _echo(f"  {name:8s} peak |U| {abs(e['voltage'][:, j]).max():5.1f} V, at limit "
-              f"{100 * e['saturated'][:, j].mean():5.1f} % of the time (supply {us:g} V)")
-    path = api.write_pipeline_report(loaded, outcome, out, animation)
-    _echo(f"report: {path / 'index.html'}")
-    if not res.success:
-        sys.exit(1)
+    _print_verdicts(outcome)
+    _echo(f"report: {run.report / 'index.html'}")
+    return _exit_code(outcome, require_feasible)
+
+
+OutOpt = Annotated[Optional[Path], typer.Option(help="report folder (default reports/<file stem>, with overrides "
+                                                     "reports/<file stem>__<hash of the overrides>)")]
+AnimOpt = Annotated[Optional[bool], typer.Option(help="write the stick-figure GIFs (default: the problem's "
+                                                      "report.animation)")]
+FeasibleOpt = Annotated[bool, typer.Option("--require-feasible", help="exit 3 when the design is infeasible")]
 
 
 @app.command()
-def pipeline(file: FileArg, overrides: Overrides = None,
-             out: Annotated[Optional[Path], typer.Option(help="report folder (default reports/<file stem>)")] = None,
-             animation: Annotated[Optional[bool], typer.Option(help="write the stick-figure GIF")] = None,
+def pipeline(file: FileArg, overrides: Overrides = None, out: OutOpt = None, animation: AnimOpt = None,
              convergence: Annotated[bool, typer.Option(help="re-run at 100x tighter tolerance and compare")] = True,
-             ) -> None:
+             require_feasible: FeasibleOpt = False) -> int:
     """Run the paper's three-step pipeline, verify it and write the report."""
-    _pipeline(file, overrides, out, animation, convergence)
+    return _pipeline(file, overrides, out, animation, convergence, require_feasible)
 
 
 @app.command()
-def run(file: FileArg, overrides: Overrides = None,
-        out: Annotated[Optional[Path], typer.Option(help="report folder (default reports/<file stem>)")] = None,
-        animation: Annotated[Optional[bool], typer.Option(help="write the stick-figure GIF")] = None) -> None:
-    """The main job: validate, build the model, run and verify the pipeline, write the report."""
-    _pipeline(file, overrides, out, animation, True)
+def run(file: FileArg, overrides: Overrides = None, out: OutOpt = None, animation: AnimOpt = None,
+        require_feasible: FeasibleOpt = False) -> int:
+    """The main job: validate, build the model, run and verify the pipeline, give both verdicts, write the report.
+
+    Exit 0 when the simulation is ok (an infeasible design is a valid result), 1 when it failed or is
+    implausible, 3 with --require-feasible and an infeasible design.
+    """
+    return _pipeline(file, overrides, out, animation, True, require_feasible)
 
 
 @app.command()
 def size(file: FileArg, overrides: Overrides = None,
-         out: Annotated[Optional[Path], typer.Option(help="report folder (default reports/<file stem>/sizing)")] = None,
+         out: Annotated[Optional[Path], typer.Option(help="report folder (default <report folder>/sizing)")] = None,
          ) -> None:
     """Screen every catalog motor x compatible gearhead x n_p against the motion's demands."""
     from biped_ocp import api
-    from biped_ocp.pipeline.run import run_pipeline
-    from biped_ocp.report.sizing_report import write_sizing
-    from biped_ocp.sizing.job import run_sizing
 
     loaded = api.load(file, overrides or [])
     biped = api.model(loaded)
-    _echo(f"demands: step 1 of the pipeline on {loaded.problem.pipeline.duration_s:g} s of {loaded.problem.motion.kind}")
-    result = run_pipeline(loaded, biped)
-    if not result.success:
-        typer.echo(f"warning: the pipeline stopped early ({'; '.join(result.metadata['messages'])}); "
+    _echo(f"demands: step 1 of the pipeline on {loaded.problem.pipeline.duration_s:g} s of "
+          f"{loaded.problem.motion.kind}")
+    sized = api.size(loaded, biped, out, show_progress=sys.stderr.isatty())
+    if not sized.result.success:
+        typer.echo(f"warning: the pipeline stopped early ({'; '.join(sized.result.metadata.messages)}); "
                    "the demands cover the part simulated", err=True)
-    outcome = run_sizing(loaded, biped, result, progress=sys.stderr.isatty())
+    outcome = sized.sizing
     res = outcome.screen
     _echo(f"screened {len(res)} candidates ({res.n_feasible} feasible); {sum(u.feasible for u in outcome.units)} of "
           f"{len(outcome.units)} unit types feasible on every joint")
@@ -123,16 +145,12 @@ def size(file: FileArg, overrides: Overrides = None,
         _echo(f"  {'ok ' if u.feasible else 'NO '} {u.motor} + {u.gearhead}: {u.mass:.2f} kg, margin {u.margin:.2f} "
               f"(binding {u.binding}), n_p {n_p}")
     for c in outcome.confirmations:
-        _echo(f"  step-3 check {c['motor']} + {c['gearhead']}: {'confirmed' if c['confirmed'] else 'NOT confirmed'}"
-              f" (joints at the limit: {', '.join(c['saturating_joints']) or 'none'})")
+        _echo(f"  step-3 check {c.motor} + {c.gearhead}: {'confirmed' if c.confirmed else 'NOT confirmed'}"
+              f" (joints at the limit: {', '.join(c.saturating_joints) or 'none'})")
     pu = outcome.problem_unit
     if pu:
-        for r in pu["joints"]:
-            _echo(f"  problem unit, {r['group']}: screen voltage utilization {r['screen_voltage_utilization']:.2f} "
-                  f"(binding {r['screen_binding']}), step 3 peak U_cmd {r['step3_peak_voltage_cmd_v']:.2f} V, at the "
-                  f"limit {r['step3_time_at_limit_pct']:.1f} % -> "
-                  f"{r['verdict']}")
-    folder = out if out is not None else api.report_dir(loaded) / "sizing"
-    report = write_sizing(outcome, folder, title=f"{loaded.problem.name}: actuator sizing",
-                          shortlist_size=loaded.problem.sizing.shortlist, objective=loaded.problem.sizing.objective)
-    _echo(f"report: {report.html}")
+        for r in pu.joints:
+            _echo(f"  problem unit, {r.group}: screen voltage utilization {r.screen_voltage_utilization:.2f} "
+                  f"(binding {r.screen_binding}), step 3 peak U_cmd {r.step3_peak_voltage_cmd_v:.2f} V, at the "
+                  f"limit {r.step3_time_at_limit_pct:.1f} % -> {r.verdict}")
+    _echo(f"report: {sized.report}")

@@ -512,11 +512,7 @@ def _setup_stick_axes(ax: Axes, title: str, xlim: tuple[float, float], zmax: flo
 
 def stick_animation(result: PipelineResult, path: Path, which: Which = "both", speed: float = 1.0, fps: int = 25,
                     dpi: int = 70, max_frames: int = 400) -> Path:
-    """Stick-figure animation as a GIF (matplotlib Agg frames, blitted, written by Pillow).
-
-    Right leg red, left leg blue (drawn wider underneath, so legs moving together both show),
-    trunk grey, ground line at z = 0 with ticks every 0.1 m; for a moving base the view follows
-    the trunk and the ticks show the progress.
+    """Stick-figure animation as a GIF; see :func:`stick_animations` (one GIF).
 
     Parameters
     ----------
@@ -538,21 +534,63 @@ def stick_animation(result: PipelineResult, path: Path, which: Which = "both", s
     -------
     Path
     """
+    return stick_animations(result, {Path(path): speed}, which=which, fps=fps, dpi=dpi, max_frames=max_frames)[0]
+
+
+def _label_font(size_px: float):
+    """matplotlib's DejaVu Sans as a Pillow font (frame labels are drawn by Pillow: 20x cheaper per frame)."""
+    import matplotlib
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"),
+                                  max(8, round(size_px)))
+    except OSError:  # pragma: no cover - matplotlib always ships the font
+        return ImageFont.load_default()
+
+
+def stick_animations(result: PipelineResult, outputs: dict[Path, float], which: Which = "both", fps: int = 25,
+                     dpi: int = 70, max_frames: int = 400) -> list[Path]:
+    """Stick-figure animations as GIFs at several playback speeds, rendering each frame once.
+
+    Right leg red, left leg blue (drawn wider underneath, so legs moving together both show),
+    trunk grey, ground line at z = 0 with ticks every 0.1 m; for a moving base the view follows
+    the trunk and the ticks show the progress. Each frame shows the time and the vertical GRF per
+    foot; the playback speed is in the file's caption. A frame is rendered once per record sample
+    it shows, so a real-time GIF costs nothing next to a slowed-down one of the same record.
+
+    Parameters
+    ----------
+    result : PipelineResult
+    outputs : dict of Path -> float
+        GIF path -> playback speed relative to real time (1.0 real time, 0.25 four times slower).
+    which : {"both", "elastic", "stiff"}
+        Robot(s) to show; ``both`` puts them side by side.
+    fps : int
+        Frames per second of the GIFs [1/s].
+    dpi : int
+        Resolution [dots per inch]; 60-80 keeps the files small.
+    max_frames : int
+        Upper bound on the number of frames per GIF (longer records are played faster).
+
+    Returns
+    -------
+    list of Path
+        In the order of ``outputs``.
+    """
+    from PIL import ImageDraw
+
     trajs = [(n, t) for n, t in (("stiff", result.stiff), ("elastic", result.elastic))
              if (which == "both" or which == n) and t.time.size and "skeleton_x" in t.signals]
     if not trajs:
         raise ValueError(f"no {which} trajectory with stick-figure points to animate")
     t_end = max(float(t.time[-1]) for _, t in trajs)
-    step = speed / fps
-    if t_end / step > max_frames:
-        step = t_end / max_frames
-    frames = np.arange(0.0, t_end + 1e-12, step)
     zmax = max(float(np.max(t["skeleton_z"])) for _, t in trajs) + 0.14
     weight = _weight(result)
     half_width = 0.55
     with rc_context(_STYLE):
         # fixed layout and fixed axis limits: the robot is drawn relative to the view centre, so no
-        # tick or layout recomputation per frame (a few ms per frame instead of ~0.4 s)
+        # tick or layout recomputation per frame; one line per leg side (segments split by NaN)
         fig = _new_figure(figsize=(3.2 * len(trajs), 3.6))
         axes = fig.subplots(1, len(trajs), squeeze=False)
         fig.subplots_adjust(left=0.17 if len(trajs) == 1 else 0.09, right=0.98, bottom=0.16, top=0.92, wspace=0.25)
@@ -565,45 +603,70 @@ def stick_animation(result: PipelineResult, path: Path, which: Which = "both", s
             ax.set_xlabel("x - x_trunk [m]" if moving else "x [m]")
             ax.axhline(0.0, color="#6b4f2a", lw=1.5)
             ticks, = ax.plot([], [], color="#6b4f2a", lw=0.8, ls="none", marker="|", ms=6)
-            lines = [ax.plot([], [], color=_C[side], lw=_EDGE_WIDTH[side], alpha=_EDGE_ALPHA[side],
-                             solid_capstyle="round")[0] for _, _, side in edges]
-            label = ax.text(0.03, 0.97, "", transform=ax.transAxes, va="top", fontsize=8)
-            artists.append((traj, sx, sz, edges, bx, moving, ticks, lines, label))
+            sides = [side for side in _EDGE_ORDER if any(e[2] == side for e in edges)]
+            lines = {side: ax.plot([], [], color=_C[side], lw=_EDGE_WIDTH[side], alpha=_EDGE_ALPHA[side],
+                                   solid_capstyle="round")[0] for side in sides}
+            seg = {side: np.array([(a, b) for a, b, sd in edges if sd == side], dtype=int) for side in sides}
+            artists.append((ax, traj, sx, sz, bx, moving, ticks, lines, seg))
         fig.legend(handles=[Line2D([], [], color=_C["right"], lw=2, label="right leg"),
                             Line2D([], [], color=_C["left"], lw=4, alpha=0.55, label="left leg")],
                    loc="lower center", ncol=2, fontsize=7, frameon=False)
 
         # blitting by hand: the static background (axes, ground, legend) is rendered once, each frame
-        # only redraws the moving artists onto a copy of it (milliseconds per frame instead of a full
-        # figure redraw per frame, which is what PillowWriter does); Pillow writes the GIF
+        # only redraws the moving artists onto a copy of it; the labels are drawn by Pillow
         fig.set_dpi(dpi)
         canvas = fig.canvas
         canvas.draw()
         background = canvas.copy_from_bbox(fig.bbox)
-        images = []
-        for t in frames:
+        height = int(canvas.get_width_height()[1])
+        font = _label_font(7.5 * dpi / 72.0)
+        label_at = [ax.transAxes.transform((0.03, 0.97)) for ax, *_ in artists]
+        cache: dict[tuple[int, ...], Any] = {}
+
+        def frame(t: float):
+            idx = tuple(min(int(np.searchsorted(traj.time, t)), traj.time.size - 1) for _, traj, *_ in artists)
+            if idx in cache:
+                return cache[idx]
             canvas.restore_region(background)
-            for traj, sx, sz, edges, bx, moving, ticks, lines, label in artists:
-                i = min(int(np.searchsorted(traj.time, t)), traj.time.size - 1)
+            texts = []
+            for i, (ax, traj, sx, sz, bx, moving, ticks, lines, seg) in zip(idx, artists):
                 cx = float(bx[i]) if moving else 0.0
                 xt = np.arange(np.floor((cx - half_width) * 10) / 10, cx + half_width, 0.1)
                 ticks.set_data(xt - cx, np.full_like(xt, -0.02))
-                for line, (a, b, _) in zip(lines, edges):
-                    line.set_data([sx[i, a] - cx, sx[i, b] - cx], [sz[i, a], sz[i, b]])
+                for side, line in lines.items():
+                    ab = seg[side]
+                    xs = np.column_stack([sx[i, ab[:, 0]] - cx, sx[i, ab[:, 1]] - cx, np.full(len(ab), np.nan)])
+                    zs = np.column_stack([sz[i, ab[:, 0]], sz[i, ab[:, 1]], np.full(len(ab), np.nan)])
+                    line.set_data(xs.ravel(), zs.ravel())
                 stopped = " (stopped)" if t > traj.time[-1] + 1e-9 else ""
                 grf = " ".join(f"{f[0]} {g / weight:.1f}" for f, g in zip(traj.columns["grf_z"], traj["grf_z"][i]))
-                label.set_text(f"t = {traj.time[i]:.2f} s{stopped}, {speed:g}x\nGRF [BW] {grf}")
-                ax = ticks.axes
-                for artist in (ticks, *lines, label):
+                texts.append(f"t = {traj.time[i]:.2f} s{stopped}\nGRF [BW] {grf}")
+                for artist in (ticks, *lines.values()):
                     ax.draw_artist(artist)
             rgba = np.asarray(canvas.buffer_rgba())
-            images.append(Image.fromarray(rgba[..., :3].copy()))
-    palette = images[0].quantize(colors=48, method=Image.Quantize.MEDIANCUT)
-    frames_p = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
-    path = Path(path)
-    frames_p[0].save(path, format="GIF", save_all=True, append_images=frames_p[1:],
-                     duration=int(round(1000.0 / fps)), loop=0, optimize=False, disposal=1)
-    return path
+            im = Image.fromarray(rgba[..., :3].copy())
+            draw = ImageDraw.Draw(im)
+            for (x, y), text in zip(label_at, texts):
+                draw.multiline_text((float(x), height - float(y)), text, fill=(0, 0, 0), font=font, spacing=1)
+            cache[idx] = im
+            return im
+
+        sequences = []
+        for path, speed in outputs.items():
+            step = speed / fps
+            if t_end / step > max_frames:
+                step = t_end / max_frames
+            sequences.append((Path(path), [frame(float(t)) for t in np.arange(0.0, t_end + 1e-12, step)]))
+    first = next(iter(cache.values()))
+    palette = first.quantize(colors=48, method=Image.Quantize.MEDIANCUT)
+    quantized = {id(im): im.quantize(palette=palette, dither=Image.Dither.NONE) for im in cache.values()}
+    out = []
+    for path, images in sequences:
+        frames_p = [quantized[id(im)] for im in images]
+        frames_p[0].save(path, format="GIF", save_all=True, append_images=frames_p[1:],
+                         duration=int(round(1000.0 / fps)), loop=0, optimize=False, disposal=1)
+        out.append(path)
+    return out
 
 
 def filmstrip_figure(result: PipelineResult, path: Path, which: Literal["elastic", "stiff"] = "elastic",

@@ -1,49 +1,81 @@
-"""The pipeline report folder: figures, summary.json, time series as CSV and an index.html.
+"""The pipeline report folder: the verdicts, figures, summary.json, time series as CSV and an index.html.
 
-:func:`write_pipeline_report` reads a :class:`~biped_ocp.results.PipelineResult` (and, optionally,
-the verification residuals and an HTML fragment from the caller) and writes::
+:func:`write_pipeline_report` reads a :class:`~biped_ocp.results.PipelineResult` (with its
+:class:`~biped_ocp.results.Verification` and :class:`~biped_ocp.results.Verdicts`, and optionally an
+HTML fragment from the caller) and writes these files into ``out_dir``::
 
-    out_dir/
-      index.html                 self-contained page (inline CSS, images by relative path)
-      summary.json               metrics + status + integrator stats + metadata (+ verification)
-      timeseries_stiff.csv       step 1, one column per signal component, unit-suffixed headers
-      timeseries_computed.csv    step 2
-      timeseries_elastic.csv     step 3
-      timeseries_reference.csv   q_d, dq_d, ddq_d (and the human GRF for running)
-      timeseries_*.npz           the same trajectories, lossless (``Trajectory.load_npz``)
-      fig5.png                   combined Fig.-5-style figure
-      grf.png, angles_<group>.png, torque_voltage_<group>.png, filmstrip.png
-      animation.gif, animation_0.25x.gif   (when ``animation`` is true)
+    index.html                 self-contained page (inline CSS, images by relative path); it opens
+                               with the design verdict per joint, then the simulation status
+    summary.json               verdicts (every check with value and threshold), metrics, status,
+                               integrator stats, metadata, overrides (+ verification)
+    timeseries_stiff.csv       step 1, one column per signal component, unit-suffixed headers
+    timeseries_computed.csv    step 2
+    timeseries_elastic.csv     step 3
+    timeseries_reference.csv   q_d, dq_d, ddq_d (and the human GRF for running)
+    timeseries_*.npz           the same trajectories, lossless (``Trajectory.load_npz``)
+    fig5.png                   combined Fig.-5-style figure
+    grf.png, angles_<group>.png, torque_voltage_<group>.png, filmstrip.png
+    animation.gif, animation_0.25x.gif   (when ``animation`` is true)
 
-Everything is written into a hidden temporary sibling directory which replaces ``out_dir`` only
-when complete; on an exception the temporary directory is removed and an existing ``out_dir`` is
-left as it was, so nothing half-written is ever left looking like a result.
+Only these files are the report's own: anything else in ``out_dir`` (``sizing/`` written by
+``biped-ocp size``, a user's notes) is left alone. Everything is first written into a unique hidden
+temporary sibling directory; only when complete are the files moved into ``out_dir`` (with SIGINT and
+SIGTERM held back for those few renames), and own files of an earlier report that this one does not
+have (an animation from an earlier run) are removed. On an exception or a signal the temporary
+directory is removed and the previous report is left as it was.
 
-A failed result (``status == "failed"``) still gets a complete report, marked FAILED with the
-integrator's messages; its figures and metrics cover the part that was integrated, and a figure
-that cannot be drawn from the truncated record is listed with the reason instead.
+Figures and time series are drawn by :class:`ReportWriter` in worker processes (forked, at most
+one per CPU) while the caller goes on (verification, the tolerance re-run); :meth:`ReportWriter.finish`
+collects them and writes the page.
+
+A failed or implausible result still gets a complete report, marked as not a result, with the
+reason; its figures and metrics cover what was integrated, and a figure that cannot be drawn from a
+truncated record is listed with the reason instead.
 """
 
 from __future__ import annotations
 
 import html
 import json
+import multiprocessing
 import os
+import re
 import shutil
+import signal
 import tempfile
-import uuid
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
-from biped_ocp.metrics import json_ready, pipeline_metrics, summary_table
+from biped_ocp import progress
+from biped_ocp.metrics import PipelineMetrics, pipeline_metrics, summary_table
 from biped_ocp.report import figures
-from biped_ocp.results import PipelineResult, Trajectory
+from biped_ocp.results import (
+    CheckResult,
+    PipelineResult,
+    Trajectory,
+    Verdicts,
+    Verification,
+    write_json,
+)
 
 #: Format tag written into summary.json.
-SUMMARY_FORMAT = "biped_ocp.pipeline_report/1"
+SUMMARY_FORMAT = "biped_ocp.pipeline_report/2"
+
+#: Files a pipeline report owns (plus ``angles_<group>.png`` and ``torque_voltage_<group>.png``).
+OWN_FILES = frozenset({"index.html", "summary.json", "fig5.png", "grf.png", "filmstrip.png", "animation.gif",
+                       "animation_0.25x.gif"}
+                      | {f"timeseries_{s}.{ext}" for s in ("stiff", "computed", "elastic", "reference")
+                         for ext in ("csv", "npz")})
+_OWN_PATTERN = re.compile(r"^(angles|torque_voltage)_[A-Za-z0-9_]+\.png$")
+
+
+def is_own_file(name: str) -> bool:
+    """True for a file name a pipeline report writes (and may replace or remove)."""
+    return name in OWN_FILES or bool(_OWN_PATTERN.match(name))
+
 
 # unit suffix of each signal (column headers of the CSVs); base translations use the first entry
 _UNITS: dict[str, str | tuple[str, str]] = {
@@ -64,7 +96,11 @@ h1{font-size:1.5em;margin:18px 0 4px}h2{font-size:1.2em;border-bottom:1px solid 
 h3{font-size:1.0em;margin:16px 0 6px}
 .badge{display:inline-block;padding:2px 10px;border-radius:4px;font-weight:bold;color:#fff;font-size:.9em;
 vertical-align:middle}
-.ok{background:#2e7d32}.failed{background:#c62828}
+.ok,.feasible{background:#2e7d32}.failed,.implausible,.infeasible{background:#c62828}.not-assessed{background:#757575}
+.verdict{border:2px solid #999;padding:8px 12px;margin:10px 0;border-radius:4px}
+.verdict.feasible{border-color:#2e7d32;background:#eef7ee}.verdict.infeasible{border-color:#c62828;background:#fdecea}
+.verdict.not-assessed{border-color:#757575;background:#f2f2f2}.verdict .badge{margin-right:8px}
+table.checks td{text-align:left}tr.notcomparable td{background:#f2f2f2;color:#555}
 .banner{border:2px solid #c62828;background:#fdecea;padding:10px 14px;margin:12px 0;border-radius:4px}
 .banner b{color:#c62828}
 table{border-collapse:collapse;margin:6px 0 14px;font-size:.88em}
@@ -152,33 +188,13 @@ def _flatten(d: Any, prefix: str = "") -> list[tuple[str, Any]]:
     return [(prefix, d)]
 
 
-def _verification_html(verification: dict | None) -> str:
-    if not verification:
-        return '<p class="note">No verification residuals were supplied with this result.</p>'
-    residual_rows, other = [], []
-    for key, val in verification.items():
-        if isinstance(val, dict) and "max_abs" in val:
-            residual_rows.append((key, _num(val.get("max_abs")), _num(val.get("rms")), _num(val.get("scale")),
-                                  _num(val.get("max_rel")), val.get("unit", "")))
-        else:
-            other += _flatten(val, key)
-    parts = []
-    if residual_rows:
-        parts.append(_table(("residual", "max |r|", "RMS r", "scale", "max |r| / scale", "unit"), residual_rows))
-    if other:
-        rows = [(k, json.dumps(json_ready(v)) if isinstance(v, (list, tuple)) else _num(v, "{:.4g}"))
-                for k, v in other]
-        parts.append(_table(("item", "value"), rows))
-    return "\n".join(parts)
-
-
 def _stats_html(result: PipelineResult) -> str:
     rows = [(step, f"{s.wall_time_s:.3f}", s.steps, s.rhs_evaluations, "yes" if s.success else "NO", s.message or "")
             for step, s in result.stats.items()]
     md = result.metadata
-    settings = [("integrator", json.dumps(md.get("integrator"))), ("derivative filter", json.dumps(md.get("derivative_filter"))),
-                ("pipeline wall time [s]", _num(md.get("wall_time_s"), "{:.3f}")),
-                ("requested duration [s]", _num(md.get("duration_s"), "{:g}"))]
+    settings = [("integrator", json.dumps(md.integrator)), ("derivative filter", json.dumps(md.derivative_filter)),
+                ("pipeline wall time [s]", _num(md.wall_time_s, "{:.3f}")),
+                ("requested duration [s]", _num(md.duration_s, "{:g}"))]
     return (_table(("step", "wall time [s]", "steps", "RHS evaluations", "reached the end", "message"), rows)
             + _table(("setting", "value"), settings))
 
@@ -192,45 +208,168 @@ def _figure_html(name: str, caption: str, drawn: dict[str, str | None]) -> str:
     return f'<figure><img src="{_e(name)}" alt="{_e(caption)}"><figcaption>{_e(caption)}</figcaption></figure>'
 
 
-def _index_html(result: PipelineResult, metrics: dict[str, Any], drawn: dict[str, str | None],
-                extra_html: str, files: list[str]) -> str:
+def _check_rows(checks: tuple[CheckResult, ...]) -> list[tuple[str, ...]]:
+    def mark(c: CheckResult) -> str:
+        return "pass" if c.passed else ("not checked" if c.passed is None else "FAIL")
+
+    def val(x: float | None, unit: str) -> str:
+        if x is None:
+            return "-"
+        if unit == "m":
+            return f"{1e3 * x:.3g} mm"
+        return f"{x:.3g} {unit}".strip()
+
+    return [(c.name, mark(c), val(c.value, c.unit), val(c.threshold, c.unit), c.detail, c.setting) for c in checks]
+
+
+_STATUS_WORD = {"ok": "OK", "failed": "FAILED", "implausible": "IMPLAUSIBLE"}
+_DESIGN_WORD = {"feasible": "FEASIBLE", "infeasible": "INFEASIBLE", "not assessed": "NOT ASSESSED"}
+
+
+def verdict_lines(verdicts: Verdicts, supply_voltage_v: float) -> list[str]:
+    """The verdict block as plain text lines (the console prints the same as the report's top).
+
+    Parameters
+    ----------
+    verdicts : Verdicts
+    supply_voltage_v : float
+        Supply voltage [V].
+
+    Returns
+    -------
+    list of str
+    """
+    lines = []
+    if verdicts.status != "ok":
+        lines.append(f"NOT A RESULT: simulation {_STATUS_WORD[verdicts.status]}")
+        lines.append(f"  {verdicts.status_reason}")
+    lines.append(f"design verdict: {_DESIGN_WORD[verdicts.design]}" +
+                 ("" if verdicts.design != "not assessed" else f" ({verdicts.design_reason})"))
+    if verdicts.design == "infeasible":
+        lines.append(f"  {verdicts.design_reason}")
+    for j in verdicts.joints:
+        limit = (f"AT the {supply_voltage_v:g} V limit {j.time_at_voltage_limit_pct:4.1f} % of the time"
+                 if j.at_voltage_limit else f"below the {supply_voltage_v:g} V limit          ")
+        cur = (f", peak |I| {j.peak_current_a:.1f} A of {j.current_limit_a:g} A" if j.current_limit_a is not None
+               else f", peak |I| {j.peak_current_a:.1f} A")
+        margin = (f"{j.voltage_margin_v:+.2f} V" if j.binding == "voltage" else f"{j.current_margin_a:+.2f} A")
+        lines.append(f"  {j.joint:8s} {limit}; binding: {j.binding}, margin {margin} (peak |U_cmd| "
+                     f"{j.peak_voltage_cmd_v:.1f} V{cur}); tracking RMS {j.rms_tracking_error_deg:.1f} deg")
+    solver = "every step integrated to the end" if verdicts.plausibility and verdicts.plausibility[0].passed \
+        else "an integration stopped early"
+    failed = [c.name for c in verdicts.plausibility if c.passed is False]
+    lines.append(f"simulation status: {_STATUS_WORD[verdicts.status]} (solver: {solver}; plausibility checks "
+                 + (f"failed: {', '.join(failed)})" if failed else "passed)"))
+    return lines
+
+
+def _verdict_html(verdicts: Verdicts | None, metrics: PipelineMetrics) -> str:
+    if verdicts is None:
+        return '<p class="note">No verdicts were supplied with this result.</p>'
+    supply = metrics.supply_voltage_v
+    parts = []
+    if verdicts.status != "ok":
+        parts.append(f'<div class="banner"><b>NOT A RESULT: simulation {_STATUS_WORD[verdicts.status]}</b>. '
+                     f"{_e(verdicts.status_reason)}</div>")
+    cls = verdicts.design.replace(" ", "-")
+    why = _e(verdicts.design_reason) if verdicts.design != "feasible" else "every design check passed."
+    parts.append(f'<div class="verdict {cls}"><span class="badge {cls}">design {_DESIGN_WORD[verdicts.design]}'
+                 f"</span> {why}</div>")
+    rows = []
+    for j in verdicts.joints:
+        cur = "-" if j.current_limit_a is None else f"{j.current_margin_a:+.2f} A"
+        rows.append((j.joint, f"yes, {j.time_at_voltage_limit_pct:.1f} % of the time" if j.at_voltage_limit else "no",
+                     f"{j.peak_voltage_cmd_v:.2f}", f"{j.voltage_margin_v:+.2f} V", f"{j.peak_current_a:.1f}", cur,
+                     j.binding, f"{j.rms_tracking_error_deg:.2f}"))
+    parts.append(_table(("joint", f"at the {supply:g} V limit", "peak |U_cmd| [V]", "voltage margin",
+                         "peak |I| [A]", "current margin", "binding limit", "RMS tracking error [deg]"), rows,
+                        "verdict-joints"))
+    parts.append("<h3>Design checks</h3>" + _table(("check", "result", "value", "threshold", "detail", "setting"),
+                                                    _check_rows(verdicts.design_checks), "checks"))
+    st = verdicts.status
+    parts.append(f'<h3>Simulation status <span class="badge {st}">{_STATUS_WORD[st]}</span></h3>')
+    parts.append('<p class="note">Separate from the design verdict: did every integration reach the end (solver), '
+                 "and is what it produced physically possible and numerically trustworthy?</p>")
+    parts.append(_table(("check", "result", "value", "threshold", "detail", "setting"),
+                        _check_rows(verdicts.plausibility), "checks"))
+    return "\n".join(parts)
+
+
+def _verification_html(verification: Verification | None) -> str:
+    if verification is None or not (verification.residuals or verification.convergence):
+        return '<p class="note">No verification residuals were supplied with this result.</p>'
+    parts = []
+    if verification.residuals:
+        rows = [(k, _num(r.max_abs), _num(r.rms), _num(r.scale), _num(r.max_rel), r.unit)
+                for k, r in verification.residuals.items()]
+        parts.append(_table(("residual", "max |r|", "RMS r", "scale", "max |r| / scale", "unit"), rows))
+        if verification.note:
+            parts.append(f'<p class="note">{_e(verification.note)}</p>')
+    c = verification.convergence
+    if c is not None:
+        rows = [("tolerances rtol / atol", f"{c.rtol[0]:.3g} / {c.atol[0]:.3g} -> {c.rtol[1]:.3g} / {c.atol[1]:.3g}"),
+                ("status of the re-run", c.status_tight),
+                ("max change of peak |U| [V]", _num(c.max_peak_voltage_change_v, "{:.4g}")),
+                ("max change of peak GRF, elastic [BW]", _num(c.peak_grf_elastic_change_bw, "{:.4g}")),
+                ("max change of peak GRF, stiff [BW]", _num(c.peak_grf_stiff_change_bw, "{:.4g}")),
+                ("max change of RMS U [V]", _num(c.rms_voltage_change_v, "{:.4g}")),
+                ("max change of time at the voltage limit [pct. points]",
+                 _num(c.saturation_share_change_pct, "{:.4g}"))]
+        rows += [(f"change of peak |U|, {k} [V]", _num(v, "{:.4g}")) for k, v in c.peak_voltage_change_v.items()]
+        parts.append("<h3>Tolerance re-run</h3>" + _table(("item", "value"), rows))
+    return "\n".join(parts)
+
+
+def _index_html(result: PipelineResult, metrics: PipelineMetrics, verdicts: Verdicts | None,
+                verification: Verification | None, drawn: dict[str, str | None], extra_html: str,
+                files: list[str]) -> str:
     md = result.metadata
-    failed = result.status != "ok"
-    status = "FAILED" if failed else "OK"
+    status = verdicts.status if verdicts is not None else result.status
+    design = verdicts.design if verdicts is not None else "not assessed"
+    word = _STATUS_WORD.get(status, status.upper())
     title = f"{result.problem_name}: three-step pipeline report"
     el_end = float(result.elastic.time[-1]) if result.elastic.time.size else 0.0
-    parts = [f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>{_e(title)} ({status})</title>',
+    dcls = design.replace(" ", "-")
+    parts = [(f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>{_e(title)} '
+              f"(design {_DESIGN_WORD[design]}, simulation {word})</title>"),
              f"<style>{_CSS}</style></head><body>",
-             f'<h1>{_e(result.problem_name)} <span class="badge {"failed" if failed else "ok"}">{status}</span></h1>',
-             f"<p>{_e(md.get('description', ''))}</p>",
-             '<nav><a href="#summary">key figures</a><a href="#reproduction">reproduction</a>'
-             '<a href="#figures">figures</a><a href="#verification">verification</a>'
-             '<a href="#integrator">integrator</a><a href="#files">files</a></nav>']
-    if failed:
-        msgs = "".join(f"<li>{_e(m)}</li>" for m in md.get("messages", [])) or "<li>(no message)</li>"
+             (f'<h1>{_e(result.problem_name)} <span class="badge {dcls}">design {_DESIGN_WORD[design]}</span> '
+              f'<span class="badge {status}">simulation {word}</span></h1>'),
+             f"<p>{_e(md.description)}</p>",
+             ('<nav><a href="#verdict">verdict</a><a href="#summary">key figures</a>'
+              '<a href="#reproduction">reproduction</a><a href="#figures">figures</a>'
+              '<a href="#verification">verification</a><a href="#integrator">integrator</a>'
+              '<a href="#files">files</a></nav>'),
+             '<h2 id="verdict">Verdict</h2>', _verdict_html(verdicts, metrics)]
+    if result.status != "ok":
+        msgs = "".join(f"<li>{_e(m)}</li>" for m in md.messages) or "<li>(no message)</li>"
         parts.append(f'<div class="banner"><b>FAILED</b>: the pipeline did not integrate to the end. '
-                     f"The elastic robot reached t = {el_end:.4f} s of {_e(md.get('duration_s'))} s; "
+                     f"The elastic robot reached t = {el_end:.4f} s of {_e(md.duration_s)} s; "
                      f"figures and key figures cover the integrated part only and are not a result."
                      f"<ul>{msgs}</ul></div>")
     parts.append("<h2>Problem</h2>")
     parts.append(_table(("item", "value"), [
-        ("problem", result.problem_name), ("motion", md.get("motion", "")),
-        ("actuated joints", ", ".join(md.get("actuated", []))), ("mass [kg]", _num(md.get("mass_kg"), "{:.3f}")),
-        ("supply voltage [V]", _num(md.get("supply_voltage_v"), "{:g}")),
-        ("duration requested / integrated [s]", f"{_num(md.get('duration_s'), '{:g}')} / {el_end:.4f}"),
+        ("problem", result.problem_name), ("motion", md.motion),
+        ("actuated joints", ", ".join(md.actuated)), ("mass [kg]", _num(md.mass_kg, "{:.3f}")),
+        ("supply voltage [V]", _num(md.supply_voltage_v, "{:g}")),
+        ("duration requested / integrated [s]", f"{_num(md.duration_s, '{:g}')} / {el_end:.4f}"),
+        ("overrides", " ".join(md.overrides) or "none"),
     ]))
-    parts.append(f"<h3>Reference motion (provenance)</h3><pre>{_e(md.get('reference', ''))}</pre>")
+    parts.append(f"<h3>Reference motion (provenance)</h3><pre>{_e(md.reference)}</pre>")
 
     parts.append('<h2 id="summary">Key figures</h2>')
+    if status != "ok":
+        parts.append('<p class="missing">Not a result: the simulation is '
+                     f"{_e(word)}; the figures below only show what was simulated.</p>")
     parts.append('<p class="note">Elastic robot (step 3) unless stated; joint-side quantities are reflected '
                  "through the total ratio z = n_g n_p. BW = body weight "
-                 f"({metrics['body_weight_n']:.1f} N). Time at the voltage limit: share of the record with "
+                 f"({metrics.body_weight_n:.1f} N). Time at the voltage limit: share of the record with "
                  "|U_cmd| &ge; supply. GRF humps: local maxima with height and prominence &ge; "
-                 f"{100 * metrics['definitions']['hump_fraction_of_phase_peak']:.0f} % of their contact phase's "
+                 f"{100 * metrics.definitions['hump_fraction_of_phase_peak']:.0f} % of their contact phase's "
                  "peak, one figure per contact phase in time order.</p>")
-    if not metrics.get("motor_side_torque_available"):
+    if not metrics.motor_side_torque_available:
         parts.append('<p class="note">Motor-side torques need the total ratio and gear efficiency per joint '
-                     '(<code>metadata["actuators"]</code>); this result does not carry them, so torques are '
+                     "(<code>metadata.actuators</code>); this result does not carry them, so torques are "
                      "joint side.</p>")
     for tab in summary_table(metrics):
         parts.append(f"<h3>{_e(tab.title)}</h3>" + _table(tab.header, tab.rows))
@@ -243,7 +382,7 @@ def _index_html(result: PipelineResult, metrics: dict[str, Any], drawn: dict[str
     parts.append(_figure_html("fig5.png", "Fig. 5 style: GRF; per joint group the angles (q_d, q_el, θ, θ_c) and "
                                           "torques / voltage (τ_st, τ_el, τ_m, U with the supply limit).", drawn))
     parts.append(_figure_html("grf.png", "Vertical ground reaction force per foot [body weights].", drawn))
-    for g in figures.GROUPS:
+    for g in _groups(result):
         parts.append(f"<h3>{_e(g.capitalize())}</h3>")
         parts.append(_figure_html(f"angles_{g}.png", f"{g}: desired, joint, motor and computed motor angles [deg].",
                                   drawn))
@@ -255,7 +394,7 @@ def _index_html(result: PipelineResult, metrics: dict[str, Any], drawn: dict[str
     parts.append(_figure_html("animation_0.25x.gif", "Animation, 0.25x real time.", drawn))
 
     parts.append('<h2 id="verification">Verification</h2>')
-    parts.append(_verification_html(metrics.get("verification")))
+    parts.append(_verification_html(verification))
     parts.append('<h2 id="integrator">Integrator</h2>')
     parts.append(_stats_html(result))
     parts.append('<h2 id="files">Files</h2><ul>'
@@ -267,99 +406,272 @@ def _index_html(result: PipelineResult, metrics: dict[str, Any], drawn: dict[str
 # ------------------------------------------------------------------------------------------ writer
 
 
-def _draw(drawn: dict[str, str | None], out: Path, name: str, result: PipelineResult,
-          fn: Callable[[Path], Any]) -> None:
-    """Draw one figure; a failed result's figure may fail on its truncated record (recorded, not raised)."""
+def _groups(result: PipelineResult) -> tuple[str, ...]:
+    present = set(result.metadata.groups)
+    return tuple(g for g in figures.GROUPS if g in present)
+
+
+def _tasks(result: PipelineResult, animation: bool) -> list[tuple[str, tuple[str, ...]]]:
+    """(task, files it writes), the costliest first (they are handed to the workers in this order)."""
+    tasks: list[tuple[str, tuple[str, ...]]] = []
+    if animation:
+        tasks.append(("animation", ("animation_0.25x.gif", "animation.gif")))
+    tasks.append(("fig5", ("fig5.png",)))
+    for g in _groups(result):
+        tasks.append((f"torque_voltage:{g}", (f"torque_voltage_{g}.png",)))
+    tasks.append(("timeseries", tuple(f"timeseries_{s}.{e}" for s in ("stiff", "computed", "elastic", "reference")
+                                      for e in ("csv", "npz"))))
+    tasks.append(("grf", ("grf.png",)))
+    for g in _groups(result):
+        tasks.append((f"angles:{g}", (f"angles_{g}.png",)))
+    tasks.append(("filmstrip", ("filmstrip.png",)))
+    return tasks
+
+
+def _run_task(result: PipelineResult, folder: Path, task: str) -> None:
+    kind, _, group = task.partition(":")
+    if kind == "animation":
+        figures.stick_animations(result, {folder / "animation.gif": 1.0, folder / "animation_0.25x.gif": 0.25})
+    elif kind == "fig5":
+        figures.fig5_figure(result, folder / "fig5.png")
+    elif kind == "grf":
+        figures.grf_figure(result, folder / "grf.png")
+    elif kind == "angles":
+        figures.angle_figure(result, group, folder / f"angles_{group}.png")
+    elif kind == "torque_voltage":
+        figures.torque_voltage_figure(result, group, folder / f"torque_voltage_{group}.png")
+    elif kind == "filmstrip":
+        figures.filmstrip_figure(result, folder / "filmstrip.png")
+    elif kind == "timeseries":
+        for step, traj in (("stiff", result.stiff), ("computed", result.computed), ("elastic", result.elastic),
+                           ("reference", result.reference)):
+            write_timeseries_csv(traj, folder / f"timeseries_{step}.csv")
+            traj.save_npz(folder / f"timeseries_{step}.npz")  # lossless, for reloading with Trajectory.load_npz
+    else:  # pragma: no cover - the task list is built above
+        raise ValueError(task)
+
+
+#: The result and folder of the report being written, inherited by the forked workers.
+_JOB: dict[str, Any] = {}
+
+
+def _worker_init() -> None:
+    # Ctrl-C goes to the whole process group: the parent handles it and ends the workers
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _worker(task: str) -> str | None:
+    """Run one task in a worker; returns None or the error (``Type: message``)."""
     try:
-        fn(out / name)
-        drawn[name] = None
-    except Exception as exc:  # noqa: BLE001 - only for failed results, reported in the page
-        if result.success:
-            raise
-        drawn[name] = f"{type(exc).__name__}: {exc}"
-        (out / name).unlink(missing_ok=True)
+        _run_task(_JOB["result"], _JOB["folder"], task)
+        return None
+    except Exception as exc:  # noqa: BLE001 - returned to the parent, which decides
+        return f"{type(exc).__name__}: {exc}"
 
 
-def _replace_dir(tmp: Path, out_dir: Path) -> None:
-    """Move the finished ``tmp`` to ``out_dir``, replacing an existing one."""
-    if out_dir.exists():
-        old = out_dir.parent / f".{out_dir.name}.{uuid.uuid4().hex[:8]}.old"
-        out_dir.rename(old)
+def _n_workers(requested: int | None) -> int:
+    if requested is not None:
+        return max(0, requested)
+    if os.environ.get("BIPED_OCP_REPORT_WORKERS"):
+        return max(0, int(os.environ["BIPED_OCP_REPORT_WORKERS"]))
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cpus = os.cpu_count() or 1
+    return cpus if cpus > 1 and "fork" in multiprocessing.get_all_start_methods() else 0
+
+
+class ReportWriter:
+    """Writes a pipeline report: figures and time series start at once (worker processes), the page
+    when :meth:`finish` is given the verdicts.
+
+    Use as a context manager, or call :meth:`abort` on every path that does not reach :meth:`finish`::
+
+        with ReportWriter(result, out_dir, animation=True) as writer:
+            verification = ...                      # runs while the figures are drawn
+            writer.finish(verification, verdicts)
+
+    Parameters
+    ----------
+    result : PipelineResult
+    out_dir : Path
+        Report folder; only the report's own files in it are replaced (see :func:`is_own_file`).
+    animation : bool
+        Also write the stick-figure GIFs.
+    workers : int, optional
+        Worker processes (default: one per CPU available to this process, 0 on a single CPU or
+        where ``fork`` is not available; the environment variable ``BIPED_OCP_REPORT_WORKERS``
+        overrides). 0 draws everything in this process inside :meth:`finish`.
+    """
+
+    def __init__(self, result: PipelineResult, out_dir: str | Path, animation: bool = True,
+                 workers: int | None = None):
+        self.result = result
+        self.out_dir = Path(out_dir)
+        self.animation = animation
+        self.out_dir.parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.", suffix=".partial", dir=self.out_dir.parent))
+        os.chmod(self.tmp, 0o755)
+        self._tasks = _tasks(result, animation)
+        self._pool = None
+        self._pending: dict[str, Any] = {}
+        self._done = False
+        n = min(_n_workers(workers), len(self._tasks))
+        if n > 0:
+            _JOB.update(result=result, folder=self.tmp)
+            try:
+                self._pool = multiprocessing.get_context("fork").Pool(n, initializer=_worker_init)
+                self._pending = {task: self._pool.apply_async(_worker, (task,)) for task, _ in self._tasks}
+            except BaseException:
+                self.abort()
+                raise
+
+    def __enter__(self) -> ReportWriter:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if not self._done:
+            self.abort()
+
+    def abort(self) -> None:
+        """Stop the workers and remove the temporary folder (the previous report stays as it was)."""
+        self._done = True
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+        _JOB.clear()
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def _collect(self) -> dict[str, str | None]:
+        """Wait for every task; returns file -> None (drawn) or the reason it is missing."""
+        outcome: dict[str, str | None] = {}
+        for task, names in progress.track(self._tasks, "figures and time series"):
+            if task in self._pending:
+                err = self._pending[task].get()
+            else:
+                err = None
+                try:
+                    _run_task(self.result, self.tmp, task)
+                except Exception as exc:  # noqa: BLE001 - decided below
+                    err = f"{type(exc).__name__}: {exc}"
+            if err is not None and self.result.success:
+                raise RuntimeError(f"drawing {task} failed: {err}")
+            for name in names:
+                outcome[name] = err
+                if err is not None:
+                    (self.tmp / name).unlink(missing_ok=True)
+        if self._pool is not None:
+            self._pool.close()
+            self._pool.join()
+            self._pool = None
+        _JOB.clear()
+        return outcome
+
+    def finish(self, verification: Verification | None = None, verdicts: Verdicts | None = None,
+               metrics: PipelineMetrics | None = None, extra_html: str = "") -> Path:
+        """Wait for the figures, write summary.json and index.html, and install the report.
+
+        Parameters
+        ----------
+        verification : Verification, optional
+        verdicts : Verdicts, optional
+            The two verdicts (:func:`biped_ocp.verify.plausibility.assess`).
+        metrics : PipelineMetrics, optional
+            Default: computed from the result.
+        extra_html : str
+            HTML fragment for the "Reproduction of the paper" section (trusted, not escaped).
+
+        Returns
+        -------
+        Path
+            ``out_dir``.
+        """
         try:
-            tmp.rename(out_dir)
+            result = self.result
+            metrics = metrics or pipeline_metrics(result, verification)
+            drawn = self._collect()
+            with progress.stage("writing summary.json and index.html"):
+                files = sorted(n for n, err in drawn.items() if err is None and n.startswith("timeseries_"))
+                files += [n for n, err in drawn.items() if err is None and not n.startswith("timeseries_")]
+                summary = {
+                    "format": SUMMARY_FORMAT,
+                    "problem": result.problem_name,
+                    "status": verdicts.status if verdicts is not None else result.status,
+                    "design": verdicts.design if verdicts is not None else "not assessed",
+                    "solver_status": result.status,
+                    "verdicts": verdicts,
+                    "messages": list(result.metadata.messages),
+                    "overrides": list(result.metadata.overrides),
+                    "metrics": metrics,
+                    "stats": {k: asdict(v) for k, v in result.stats.items()},
+                    "metadata": result.metadata,
+                    "figures_not_drawn": {k: v for k, v in drawn.items() if v is not None},
+                }
+                files.insert(0, "summary.json")
+                write_json(self.tmp / "summary.json", summary)
+                (self.tmp / "index.html").write_text(
+                    _index_html(result, metrics, verdicts, verification, drawn, extra_html, files), encoding="utf-8")
+                _install(self.tmp, self.out_dir)
+            self._done = True
         except BaseException:
-            old.rename(out_dir)
+            self.abort()
             raise
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        tmp.rename(out_dir)
+        return self.out_dir
 
 
-def write_pipeline_report(result: PipelineResult, out_dir: Path, verification: dict | None = None,
-                          animation: bool = True, extra_html: str = "") -> Path:
-    """Write the report folder of a pipeline result.
+def _install(tmp: Path, out_dir: Path) -> None:
+    """Move the finished files of ``tmp`` into ``out_dir``, replacing only the report's own files.
+
+    SIGINT and SIGTERM are held back during the renames (delivered right after), so an interrupt
+    leaves either the previous report or the new one, never a mix.
+    """
+    blocked = {signal.SIGINT, signal.SIGTERM}
+    old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
+    try:
+        if not out_dir.exists():
+            tmp.rename(out_dir)
+            return
+        new = {p.name for p in tmp.iterdir()}
+        for name in sorted(new, key=lambda n: n == "index.html"):  # the page last
+            os.replace(tmp / name, out_dir / name)
+        for p in out_dir.iterdir():
+            if p.is_file() and is_own_file(p.name) and p.name not in new:
+                p.unlink()  # e.g. the animation of an earlier run with animation
+        shutil.rmtree(tmp, ignore_errors=True)
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
+
+
+def write_pipeline_report(result: PipelineResult, out_dir: Path, verification: Verification | None = None,
+                          animation: bool = True, extra_html: str = "", verdicts: Verdicts | None = None,
+                          workers: int | None = None) -> Path:
+    """Write the report folder of a pipeline result (see the module docstring).
 
     Parameters
     ----------
     result : PipelineResult
         Output of :func:`biped_ocp.pipeline.run.run_pipeline` (ok or failed).
     out_dir : Path
-        Report folder, e.g. ``reports/<problem file stem>``; replaced as a whole when complete.
-    verification : dict, optional
-        Residuals (:mod:`biped_ocp.verify`), stored verbatim in summary.json and tabulated.
+        Report folder, e.g. ``reports/<problem file stem>``; only the report's own files are replaced.
+    verification : Verification or dict, optional
+        Residuals and the tolerance re-run (a dict of :func:`biped_ocp.verify.verify_pipeline` is converted).
     animation : bool
         Also write the stick-figure GIFs (real time and 0.25x).
     extra_html : str
         HTML fragment inserted in the page's "Reproduction of the paper" section (trusted, not escaped).
+    verdicts : Verdicts, optional
+        The two verdicts; without them the page says so and summary.json's design is "not assessed".
+    workers : int, optional
+        See :class:`ReportWriter`.
 
     Returns
     -------
     Path
         ``out_dir``.
     """
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".partial", dir=out_dir.parent))
-    try:
-        os.chmod(tmp, 0o755)
-        metrics = pipeline_metrics(result, verification)
-        files = []
-        for step, traj in (("stiff", result.stiff), ("computed", result.computed), ("elastic", result.elastic),
-                           ("reference", result.reference)):
-            name = f"timeseries_{step}.csv"
-            write_timeseries_csv(traj, tmp / name)
-            files.append(name)
-            traj.save_npz(tmp / f"timeseries_{step}.npz")  # lossless, for reloading with Trajectory.load_npz
-            files.append(f"timeseries_{step}.npz")
-
-        drawn: dict[str, str | None] = {}
-        _draw(drawn, tmp, "fig5.png", result, lambda p: figures.fig5_figure(result, p))
-        _draw(drawn, tmp, "grf.png", result, lambda p: figures.grf_figure(result, p))
-        for g in figures.GROUPS:
-            _draw(drawn, tmp, f"angles_{g}.png", result, lambda p, g=g: figures.angle_figure(result, g, p))
-            _draw(drawn, tmp, f"torque_voltage_{g}.png", result,
-                  lambda p, g=g: figures.torque_voltage_figure(result, g, p))
-        _draw(drawn, tmp, "filmstrip.png", result, lambda p: figures.filmstrip_figure(result, p))
-        if animation:
-            _draw(drawn, tmp, "animation.gif", result, lambda p: figures.stick_animation(result, p, speed=1.0))
-            _draw(drawn, tmp, "animation_0.25x.gif", result, lambda p: figures.stick_animation(result, p, speed=0.25))
-        files += [n for n, err in drawn.items() if err is None]
-
-        summary = {
-            "format": SUMMARY_FORMAT,
-            "problem": result.problem_name,
-            "status": result.status,
-            "messages": list(result.metadata.get("messages", [])),
-            "metrics": metrics,
-            "stats": {k: asdict(v) for k, v in result.stats.items()},
-            "metadata": result.metadata,
-            "figures_not_drawn": {k: v for k, v in drawn.items() if v is not None},
-        }
-        files.insert(0, "summary.json")
-        (tmp / "summary.json").write_text(json.dumps(json_ready(summary), indent=2, allow_nan=False), encoding="utf-8")
-        (tmp / "index.html").write_text(_index_html(result, metrics, drawn, extra_html, files), encoding="utf-8")
-        _replace_dir(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return out_dir
+    if verification is not None and not isinstance(verification, Verification):
+        verification = Verification.from_dict(verification)
+    with ReportWriter(result, out_dir, animation=animation, workers=workers) as writer:
+        return writer.finish(verification, verdicts, extra_html=extra_html)

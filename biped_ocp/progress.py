@@ -1,0 +1,145 @@
+"""Progress output for long steps: tqdm on a terminal, plain time-stamped lines otherwise.
+
+The bottom layer (no imports from the package): any module may report what it is doing.
+
+>>> from biped_ocp import progress
+>>> with progress.stage("compiling step 3"):       # doctest: +SKIP
+...     build()
+>>> for item in progress.track(items, "drawing figures"):   # doctest: +SKIP
+...     draw(item)
+
+Nothing is printed until a front end calls :func:`enable` (the CLI does, on stderr); library users
+stay silent unless they enable it or install their own :func:`set_callback`. Output goes to
+stderr so that stdout keeps the command's result.
+
+Modes (:func:`enable` ``mode``): ``"auto"`` picks ``"bar"`` (tqdm bars and a live elapsed-time line)
+when the stream is a terminal and the ``CI`` environment variable is not set, else ``"plain"``
+(one line when a stage starts and one with its duration when it ends, no carriage returns).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
+from typing import IO, Literal, TypeVar
+
+T = TypeVar("T")
+Mode = Literal["auto", "bar", "plain", "off"]
+#: ``callback(event, name, elapsed_s)``; event is ``"start"``, ``"end"``, ``"fail"`` or ``"step"``.
+Callback = Callable[[str, str, float], None]
+
+_state: dict = {"mode": "off", "stream": None, "t0": time.perf_counter(), "depth": 0, "callback": None}
+
+
+def enable(mode: Mode = "auto", stream: IO[str] | None = None) -> None:
+    """Turn progress output on (or off with ``mode="off"``).
+
+    Parameters
+    ----------
+    mode : {"auto", "bar", "plain", "off"}
+        See the module docstring.
+    stream : file, optional
+        Default ``sys.stderr``.
+    """
+    stream = stream or sys.stderr
+    if mode == "auto":
+        tty = hasattr(stream, "isatty") and stream.isatty()
+        mode = "bar" if tty and not os.environ.get("CI") else "plain"
+    _state.update(mode=mode, stream=stream, t0=time.perf_counter(), depth=0)
+
+
+def disable() -> None:
+    """Turn progress output off."""
+    _state["mode"] = "off"
+
+
+def mode() -> str:
+    """The current mode (``"off"``, ``"bar"`` or ``"plain"``)."""
+    return _state["mode"]
+
+
+def set_callback(callback: Callback | None) -> None:
+    """Also call ``callback(event, name, elapsed_s)`` for every stage (e.g. a GUI or a batch log)."""
+    _state["callback"] = callback
+
+
+def _emit(event: str, name: str, elapsed: float) -> None:
+    cb = _state["callback"]
+    if cb is not None:
+        cb(event, name, elapsed)
+
+
+def _line(text: str) -> None:
+    stream = _state["stream"] or sys.stderr
+    stamp = time.perf_counter() - _state["t0"]
+    stream.write(f"[{stamp:6.1f} s] {'  ' * _state['depth']}{text}\n")
+    stream.flush()
+
+
+@contextmanager
+def stage(name: str) -> Iterator[None]:
+    """Report a step: its start, and its end with the elapsed time (or that it was interrupted).
+
+    Parameters
+    ----------
+    name : str
+        What is being done, e.g. ``"compiling step 3"`` or ``"pipeline step 1: stiff robot"``.
+    """
+    t = time.perf_counter()
+    _emit("start", name, 0.0)
+    m = _state["mode"]
+    if m != "off":
+        _line(f"{name} ...")
+    _state["depth"] += 1
+    try:
+        yield
+    except BaseException:
+        _state["depth"] -= 1
+        _emit("fail", name, time.perf_counter() - t)
+        if m != "off":
+            _line(f"{name}: stopped after {time.perf_counter() - t:.1f} s")
+        raise
+    _state["depth"] -= 1
+    dt = time.perf_counter() - t
+    _emit("end", name, dt)
+    if m != "off":
+        _line(f"{name}: done in {dt:.2f} s")
+
+
+def track(items: Iterable[T], name: str, total: int | None = None) -> Iterator[T]:
+    """Iterate over ``items`` with a progress bar (terminal) or one line per 10 % (plain).
+
+    Parameters
+    ----------
+    items : iterable
+    name : str
+        What each item is, e.g. ``"figures"``.
+    total : int, optional
+        Number of items (default ``len(items)`` when available).
+    """
+    if total is None and hasattr(items, "__len__"):
+        total = len(items)  # type: ignore[arg-type]
+    m = _state["mode"]
+    t = time.perf_counter()
+    _emit("start", name, 0.0)
+    if m == "bar":
+        from tqdm import tqdm  # only on a terminal
+
+        with tqdm(items, desc=("  " * _state["depth"]) + name, total=total, file=_state["stream"] or sys.stderr,
+                  leave=False, dynamic_ncols=True) as bar:
+            yield from bar
+        _line(f"{name}: {total if total is not None else ''} done in {time.perf_counter() - t:.2f} s")
+    else:
+        step = max(1, (total or 10) // 10)
+        k = 0
+        for k, item in enumerate(items, 1):
+            yield item
+            if m == "plain" and total and (k % step == 0 or k == total):
+                _line(f"{name}: {k} of {total}")
+            _emit("step", name, time.perf_counter() - t)
+        if m == "plain" and not total:
+            _line(f"{name}: {k} done in {time.perf_counter() - t:.2f} s")
+    _emit("end", name, time.perf_counter() - t)
