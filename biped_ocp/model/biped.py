@@ -23,6 +23,7 @@ from biped_ocp.model.robot import RobotModel, build_robot_model
 from biped_ocp.model.units import resolve_units
 
 if TYPE_CHECKING:  # pragma: no cover
+    from biped_ocp.catalog.drivers import DriverLimits
     from biped_ocp.model.plant import Plant
     from biped_ocp.spec.problem import Problem
 
@@ -46,11 +47,14 @@ class BipedModel:
     contact : HuntCrossleyContact
         Ground model.
     supply_voltage : float
-        Voltage limit [V].
+        Voltage limit at the motor terminals [V]: the supply less the driver's PWM headroom.
     biarticular : tuple of BiarticularSpring
         Passive springs (coordinate indices).
     joints : tuple of ActuatedJoint
         The joint map: group and leg of each actuated joint.
+    driver : DriverLimits or None
+        The motor driver's limits (:func:`biped_ocp.catalog.drivers.resolve_driver`); None: the
+        paper's model (full supply, no current limit).
     cache : BuildCache
         Where compiled simulators built for this model are kept (shared with other models only
         when the caller passes the same cache; keys are content hashes).
@@ -65,6 +69,7 @@ class BipedModel:
     supply_voltage: float
     biarticular: tuple[BiarticularSpring, ...] = ()
     joints: tuple["ActuatedJoint", ...] = ()
+    driver: "DriverLimits | None" = None
     cache: BuildCache = field(default_factory=BuildCache, compare=False, repr=False)
 
     # ------------------------------------------------------------------ layout
@@ -284,7 +289,8 @@ class BipedModel:
                  f"  contact points: {', '.join(r.contact_frames)}",
                  f"  contact: Hunt-Crossley k={self.contact.stiffness:.3g} N/m^{self.contact.exponent:g}, "
                  f"c={self.contact.damping:g} s/m, mu={self.contact.friction_coefficient:g}",
-                 f"  supply voltage {self.supply_voltage:g} V"]
+                 f"  supply voltage {self.supply_voltage:g} V"
+                 + (f"; driver {self.driver.describe()}" if self.driver is not None else "")]
         lo, hi = r.lower_limits, r.upper_limits
         for i, name in enumerate(self.actuated):
             u = self.units[i]
@@ -400,6 +406,12 @@ def build_biped(problem: "Problem", base_dir: str | Path | None = None, *, cache
             springs.append(BiarticularSpring(name=f"{s.name}_{leg}", joints=(ia, ib), lever_arms=s.lever_arms_m,
                                              rest_angles=tuple(math.radians(a) for a in s.rest_angles_deg),
                                              stiffness=s.stiffness_n_per_m, one_sided=s.one_sided))
+    driver = None
+    if p.actuators.driver is not None:
+        from biped_ocp.catalog.drivers import resolve_driver
+
+        driver = resolve_driver(p.actuators.driver, p.actuators.supply_voltage_v)
+    supply = driver.max_output_voltage if driver is not None else p.actuators.supply_voltage_v
     return BipedModel(robot=robot, dynamics=CasadiDynamics(robot.model), actuated=actuated, groups=groups,
-                      units=units, contact=contact, supply_voltage=p.actuators.supply_voltage_v,
-                      biarticular=tuple(springs), joints=jmap, cache=cache if cache is not None else BuildCache())
+                      units=units, contact=contact, supply_voltage=supply, biarticular=tuple(springs), joints=jmap,
+                      driver=driver, cache=cache if cache is not None else BuildCache())

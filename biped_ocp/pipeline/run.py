@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import time as _time
 
 import numpy as np
 
 from biped_ocp.model.biped import BipedModel, build_biped
-from biped_ocp.pipeline.steps import DriverLimits, computed_motor_signals, elastic_robot, stiff_robot
+from biped_ocp.pipeline.steps import ControllerLimits, computed_motor_signals, elastic_robot, stiff_robot
 from biped_ocp.reference import ReferenceMotion, hopping_reference, running_reference
 from biped_ocp.results import ActuatorInfo, PipelineResult, RunMetadata, Trajectory
 from biped_ocp.spec.loader import LoadedProblem
@@ -94,7 +95,7 @@ def output_grid(duration: float, step: float) -> np.ndarray:
 
 
 def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
-                 reference: ReferenceMotion | None = None, limits: DriverLimits | None = None) -> PipelineResult:
+                 reference: ReferenceMotion | None = None, limits: ControllerLimits | None = None) -> PipelineResult:
     """Steps 1-3 of the paper on the problem's robot, motion and actuators.
 
     Parameters
@@ -104,9 +105,10 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
         Reuse an already built model (its CasADi functions are cached).
     reference : ReferenceMotion, optional
         Override the problem's reference.
-    limits : DriverLimits, optional
+    limits : ControllerLimits, optional
         What step 3's controller may apply (supply voltage, driver current limit); default the
-        problem's supply and driver. ``DriverLimits(supply_voltage=math.inf)`` lifts the clip.
+        model's: the voltage at the motor (supply less the driver's PWM headroom) and the driver's
+        peak current when it has one. ``ControllerLimits(supply_voltage=math.inf)`` lifts the clip.
 
     Returns
     -------
@@ -121,6 +123,9 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
     tgrid = output_grid(settings.duration_s, settings.integrator.output_step_s)
     x0 = initial_state(loaded, biped, reference)
 
+    if limits is None:
+        peak = biped.driver.peak_current if biped.driver is not None else math.inf
+        limits = ControllerLimits(peak_current=np.full(biped.na, peak) if math.isfinite(peak) else None)
     stiff, res1 = stiff_robot(biped, reference, settings, x0, tgrid)
     computed = computed_motor_signals(biped, stiff, settings)
     lay = biped.plant("voltage").x

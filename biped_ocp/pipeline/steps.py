@@ -183,7 +183,7 @@ def elastic_layout(biped: BipedModel) -> Layout:
 
 
 @dataclass(frozen=True)
-class DriverLimits:
+class ControllerLimits:
     """What the motor driver lets the step-3 controller apply.
 
     Attributes
@@ -201,7 +201,7 @@ class DriverLimits:
 
 
 def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x0: np.ndarray,
-                  tgrid: np.ndarray, limits: DriverLimits | None = None) -> tuple[Trajectory, IntegrationResult]:
+                  tgrid: np.ndarray, limits: ControllerLimits | None = None) -> tuple[Trajectory, IntegrationResult]:
     """Step 3: the elastic plant driven by voltage-limited motor PD control.
 
     The controller computes the joint-side motor torque command
@@ -218,7 +218,7 @@ def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x
         with a driver current limit current_limited (0/1).
     IntegrationResult
     """
-    limits = limits or DriverLimits()
+    limits = limits or ControllerLimits()
     plant = biped.plant("voltage")
     lay = plant.x
     signals = np.hstack([computed["theta_c"], computed["dtheta_c"], computed["tau_mc"]])
