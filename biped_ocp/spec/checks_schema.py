@@ -31,26 +31,28 @@ class PlausibilityChecks(Frozen):
         A body point (skeleton point: joint origins, trunk, contact points) or the base below the
         ground by more than this many *reference penetrations* is implausible. The reference
         penetration is the static penetration of the whole body weight on one contact point,
-        ``(m g / k)^(1 / n)`` of the Hunt-Crossley law (1.3 mm on BioBiped1). Default 5: the shipped
-        problems' deepest point stays under 3 reference penetrations (their impacts reach 3-4 body
-        weights on two points); a start inside the ground or a collapse goes far beyond.
+        ``(m g / k)^(1 / n)`` of the Hunt-Crossley law (1.27 mm for the hopping problem's contact,
+        5.07 mm for running's). Default 5: the shipped problems' deepest point is 2.7 (hopping,
+        3.4 mm) and 2.8 (running, 14.1 mm) reference penetrations deep, at impacts; a start 0.5 m
+        inside the ground (400) or a leg folding through the floor (280) goes far beyond.
     joint_limit_margin_deg : float
         A joint beyond its hard limit (the robot file's range) by more than this [deg] is
-        implausible. Default 10 deg: the model's soft joint-range limit lets a joint press a few
-        degrees into its stop; 10 deg beyond it the leg is folding through itself.
+        implausible. Default 15 deg: the model's soft joint-range limit lets a joint press into its
+        stop (the shipped running problem's ankle: 8.2 deg at a touch-down); a collapsing knee goes
+        30-40 deg beyond -90 deg.
     tolerance_voltage_change_v : float
         The tolerance re-run (integrator tolerances / 100, ``biped-ocp run`` only) may change any
-        joint's peak |U| by at most this [V]. Default 0.5 V (the shipped problems: under 0.1 V).
+        joint's peak |U| by at most this [V]. Default 0.5 V (the shipped problems: at most 0.002 V).
     tolerance_grf_change_bw : float
         ... and any foot's peak vertical GRF by at most this [body weights]. Default 0.25 BW (the
-        shipped problems: under 0.05 BW; rtol 0.5 gives changes of 100 BW).
+        shipped problems: at most 0.0007 BW; rtol 0.5 changes it by 116 BW).
     tolerance_saturation_change_pct : float
         ... and any joint's share of time at the voltage limit by at most this [percentage points].
-        Default 2.
+        Default 2 (the shipped problems: at most 0.07; rtol 0.5: 4.2).
     """
 
     ground_penetration_factor: PositiveFloat = 5.0
-    joint_limit_margin_deg: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=180)] = 10.0
+    joint_limit_margin_deg: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=180)] = 15.0
     tolerance_voltage_change_v: PositiveFloat = 0.5
     tolerance_grf_change_bw: PositiveFloat = 0.25
     tolerance_saturation_change_pct: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=100)] = 2.0
@@ -63,8 +65,9 @@ class DesignChecks(Frozen):
     ----------
     max_rms_tracking_error_deg : float
         Largest RMS joint tracking error ``RMS(q_el - q_d)`` of any joint [deg]. Default 10 deg:
-        the shipped problems track within 1-4 deg RMS (the paper's "sufficiently well"); a knee
-        that cannot hold the robot or a collapse loses 20-40 deg.
+        the shipped problems track within 5.5 deg (hopping knee, at the voltage limit) and 2.1 deg
+        (running), the paper's "sufficiently well"; a knee motor of 20 ohm loses 12.6 deg, a
+        collapse 20-50 deg.
     max_time_at_voltage_limit_pct : float
         Largest share of time any joint's commanded voltage may sit at the supply [%]. Default
         20 %: the paper accepts its hopping knee, which is at the limit about 15 % of the time
@@ -75,17 +78,21 @@ class DesignChecks(Frozen):
         current limit of their own; the sizing screen checks currents against the catalog).
     min_stances_per_foot : int
         Every foot must be on the ground (vertical GRF above 1 % of body weight) in at least this
-        many contact phases of the elastic robot; hopping and running both need stance. Default 1.
+        many contact phases of the elastic robot; hopping and running both need stance. Default 1
+        (a start 1000 m up has none).
     max_peak_grf_bw : float
-        Largest vertical GRF of any foot, stiff or elastic robot [body weights]. Default 10 BW:
-        the shipped problems peak at 2-6 BW (human running 2.5-3 BW); 10 BW and more break a leg.
+        Largest vertical GRF of any foot of the elastic robot (the design; the stiff robot of step 1
+        is the idealization it is compared with) [body weights]. Default 15 BW: the shipped hopping
+        problem peaks at 1.9 BW; running at 10.4 BW in a heel-strike impact of a few milliseconds
+        (its stances peak near the human's 2.2 BW, see the reproduction table); the collapses of
+        issue 12 reach 17 BW and more.
     """
 
     max_rms_tracking_error_deg: PositiveFloat = 10.0
     max_time_at_voltage_limit_pct: _Pct = 20.0
     current_limit_a: PositiveFloat | None = None
     min_stances_per_foot: StrictInt = Field(default=1, ge=0)
-    max_peak_grf_bw: PositiveFloat = 10.0
+    max_peak_grf_bw: PositiveFloat = 15.0
 
 
 class Checks(Frozen):

@@ -22,8 +22,9 @@ Design verdict (``feasible`` / ``infeasible``; ``not assessed`` unless the statu
     ``tracking_error``         RMS(q_el - q_d) of every joint within ``max_rms_tracking_error_deg``;
     ``voltage_saturation``     share of time at the voltage limit within ``max_time_at_voltage_limit_pct``;
     ``current_limit``          peak |I| within ``current_limit_a`` (when set);
-    ``stance``                 every foot in at least ``min_stances_per_foot`` contact phases;
-    ``peak_grf``               peak vertical GRF within ``max_peak_grf_bw``.
+    ``stance``                 every foot of the elastic robot in at least ``min_stances_per_foot``
+                               contact phases;
+    ``peak_grf``               peak vertical GRF of the elastic robot within ``max_peak_grf_bw``.
 
 Everything is computed from the result types; nothing is simulated again.
 """
@@ -196,11 +197,8 @@ def _design_checks(metrics: PipelineMetrics, checks: Checks) -> list[CheckResult
                            "stances", f_min, (f"the {f_min} foot of the elastic robot is on the ground in {n_min} "
                                               f"contact phase(s); at least {dc.min_stances_per_foot} needed")
                            if f_min else "no feet", _D + "min_stances_per_foot"))
-    peaks = {}
-    for f, m in metrics.feet.items():
-        for src in ("stiff", "elastic"):
-            g = m.source(src)
-            peaks[f"{f} foot, {src} robot"] = g.peak_grf_z_bw if g.peak_grf_z_bw is not None else 0.0
+    peaks = {f"{f} foot": m.elastic.peak_grf_z_bw if m.elastic.peak_grf_z_bw is not None else 0.0
+             for f, m in metrics.feet.items()}
     j, v = _worst(peaks)
     out.append(CheckResult("peak_grf", v <= dc.max_peak_grf_bw, v, dc.max_peak_grf_bw, "BW", j,
                            f"peak vertical GRF {v:.1f} BW ({j}); allowed {dc.max_peak_grf_bw:g} BW",
