@@ -210,7 +210,7 @@ class DaskEngine:
                 by_key[fut.key] = spec
                 futures.append(fut)
             start = time.perf_counter()
-            for fut in as_completed(futures):
+            for fut in as_completed(futures, loop=client.loop):
                 spec = by_key[fut.key]
                 try:
                     outcome = fut.result()

@@ -101,8 +101,8 @@ def feasibility_maps(rows: Sequence[dict[str, Any]], folder: Path, max_units: in
     out = []
     for start in range(0, len(shown), UNITS_PER_FIGURE):
         part = shown[start:start + UNITS_PER_FIGURE]
-        fig, axes = plt.subplots(len(part), len(joints), figsize=(3.2 * len(joints), 1.9 * len(part) + 0.9),
-                                 squeeze=False)
+        fig, axes = plt.subplots(len(part), len(joints), figsize=(3.6 * len(joints), 1.7 * len(part) + 1.2),
+                                 squeeze=False, layout="constrained")
         for ui, unit in enumerate(part):
             for ji, group in enumerate(joints):
                 ax = axes[ui][ji]
@@ -124,14 +124,12 @@ def feasibility_maps(rows: Sequence[dict[str, Any]], folder: Path, max_units: in
                 if ui == len(part) - 1:
                     ax.set_xlabel("n_p [1]", fontsize=8)
                 if ji == 0:
-                    ax.set_ylabel(f"{unit}\nK [N m/rad]", fontsize=7)
-                if ui == 0:
-                    ax.set_title(group, fontsize=9)
+                    ax.set_ylabel("K [N m/rad]", fontsize=7)
+                ax.set_title(f"{group}: {unit}", fontsize=7)
         handles = [Patch(facecolor=colour[b], label=b) for b in limits]
         handles.append(Patch(facecolor="white", edgecolor="black", linewidth=2, label="feasible (outlined, opaque)"))
-        fig.legend(handles=handles, loc="lower center", ncol=min(4, len(handles)), fontsize=7, frameon=False)
-        fig.suptitle("Binding limit per design (cell text: margin = 1 - highest utilization)", fontsize=9)
-        fig.tight_layout(rect=(0, 0.9 / (1.9 * len(part) + 0.9) + 0.02, 1, 0.97))
+        fig.legend(handles=handles, loc="outside lower center", ncol=min(4, len(handles)), fontsize=7, frameon=False)
+        fig.suptitle("Binding limit per joint and design (cell text: margin = 1 - highest utilization)", fontsize=9)
         path = folder / f"feasibility_{start // UNITS_PER_FIGURE + 1}.png"
         fig.savefig(path, dpi=90)
         plt.close(fig)
@@ -172,8 +170,11 @@ def pareto_figure(rows: Sequence[dict[str, Any]], folder: Path) -> tuple[Path, s
 
 
 def rank(rows: Sequence[dict[str, Any]], objective: str) -> list[dict[str, Any]]:
-    """Feasible designs, best first by ``objective`` (``mass``, ``energy``, ``margin``), ties by margin."""
+    """Designs that ran, best first: the feasible ones by ``objective`` (``mass``, ``energy``,
+    ``margin``; ties by margin), then the infeasible ones closest to feasible (largest margin)."""
     ok = [r for r in rows if r["status"] == "ok" and r.get("feasible")]
+    near = sorted((r for r in rows if r["status"] == "ok" and not r.get("feasible")),
+                  key=lambda r: -(r.get("margin") if r.get("margin") is not None else -math.inf))
 
     def key(r: dict[str, Any]) -> tuple:
         m = -(r.get("margin") if r.get("margin") is not None else -math.inf)
@@ -182,7 +183,7 @@ def rank(rows: Sequence[dict[str, Any]], objective: str) -> list[dict[str, Any]]
         v = r.get("mass_kg" if objective == "mass" else "energy_j")
         return (v if v is not None else math.inf, m)
 
-    return sorted(ok, key=key)
+    return sorted(ok, key=key) + near
 
 
 def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, title: str, description: str = "",
@@ -256,18 +257,22 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
                  if par else "<p>No design has both a mass and an energy figure (explicit units have no catalog mass).</p>")
     ranked = rank(rows, objective)[:best]
     parts.append(f"<h2>Best designs by {e(objective)}</h2>")
+    if ranked and not ranked[0].get("feasible"):
+        parts.append("<p>No design is feasible; these are the closest (largest margin).</p>")
     if ranked:
         parts.append("<table><tr><th>#</th>" + "".join(f"<th>{e(p)}</th>" for p in params)
-                     + "<th>mass [kg]</th><th>energy [J]</th><th>margin</th><th>binding</th><th>report</th></tr>")
+                     + "<th>feasible</th><th>mass [kg]</th><th>energy [J]</th><th>margin</th><th>binding</th>"
+                     "<th>report</th></tr>")
         for i, r in enumerate(ranked, 1):
             link = links.get(r["id"])
             parts.append(f"<tr><td>{i}</td>" + "".join(f"<td>{e(_fmt(r['params'].get(p)))}</td>" for p in params)
-                         + f"<td>{_fmt(r.get('mass_kg'))}</td><td>{_fmt(r.get('energy_j'))}</td>"
+                         + f"<td>{_fmt(bool(r.get('feasible')))}</td>"
+                         f"<td>{_fmt(r.get('mass_kg'))}</td><td>{_fmt(r.get('energy_j'))}</td>"
                          f"<td>{_fmt(r.get('margin'))}</td><td>{e(_fmt(r.get('binding')))}</td>"
                          + (f"<td><a href='{e(link)}'>full report</a></td>" if link else "<td></td>") + "</tr>")
         parts.append("</table>")
     else:
-        parts.append("<p>No feasible design.</p>")
+        parts.append("<p>No design ran to its end.</p>")
     bad = [r for r in rows if r["status"] != "ok"]
     if bad:
         parts.append(f"<h2>Failed and timed-out jobs ({len(bad)})</h2><table><tr><th>#</th>"
