@@ -315,7 +315,8 @@ def _allowed(err: dict, root: type[BaseModel], loc: tuple) -> str:
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
         op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}[kind]
         bound = ctx.get("gt", ctx.get("ge", ctx.get("lt", ctx.get("le"))))
-        return f"allowed: a finite number {op} {bound}"
+        what = "an integer" if isinstance(err.get("input"), int) and isinstance(bound, int) else "a finite number"
+        return f"allowed: {what} {op} {bound}{_unit(loc)}"
     if kind == "finite_number":
         return "allowed: a finite number (not NaN or infinity)"
     if kind in _TYPE_WORDS:
@@ -325,6 +326,21 @@ def _allowed(err: dict, root: type[BaseModel], loc: tuple) -> str:
     if kind == "union_tag_invalid" or kind == "union_tag_not_found":
         return f"allowed: {ctx.get('expected_tags', 'one of the known kinds')} for the field {ctx.get('discriminator', '')}"
     return f"allowed: {err['msg'].replace('Value error, ', '')}"
+
+
+#: Units named by key suffixes (the schema's convention), for "allowed: ... >= 0.05 s".
+_UNITS = {"_s": "s", "_hz": "Hz", "_kg": "kg", "_m": "m", "_v": "V", "_a": "A", "_c": "C", "_deg": "deg",
+          "_ohm": "ohm", "_h": "H", "_rpm": "rpm", "_nm_per_rad": "N m/rad", "_kg_m2": "kg m^2",
+          "_m_per_s": "m/s", "_s_per_m": "s/m", "_n_per_m": "N/m", "_nm_per_a": "N m/A",
+          "_nm_s_per_rad": "N m s/rad", "_v_s_per_rad": "V s/rad", "_n_per_m_pow": "N/m^n"}
+
+
+def _unit(loc: tuple) -> str:
+    key = next((k for k in reversed(loc) if isinstance(k, str)), "")
+    for suffix, unit in sorted(_UNITS.items(), key=lambda kv: -len(kv[0])):
+        if key.endswith(suffix):
+            return f" {unit}"
+    return ""
 
 
 def _did_you_mean(key: Any, names: list[str]) -> str:
