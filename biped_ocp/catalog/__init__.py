@@ -26,7 +26,7 @@ a positive one is required, a duplicate key, an unknown key) raise
 
 The package, bottom to top: :mod:`.records` (the record types), :mod:`.parsers` (cells and MGDB
 CSVs), :mod:`.curated` (the curated YAML form), :mod:`.queries` (:class:`Catalog`), :mod:`.checks`
-(datasheet consistency) and :mod:`.loading` (files -> :class:`Catalog`). Every public name of the
+(datasheet consistency) and :mod:`.loading` (files -> :class:`Catalog`); :mod:`.drivers` holds the motor-driver table. Every public name of the
 former ``biped_ocp.catalog`` module is re-exported here.
 """
 
@@ -46,6 +46,13 @@ from biped_ocp.catalog.curated import (
     YAML_GEARHEAD_OTHER_KEYS,
     YAML_MOTOR_OTHER_KEYS,
     YAML_TOP_KEYS,
+)
+from biped_ocp.catalog.drivers import (
+    DriverLimits,
+    DriverRecord,
+    find_driver,
+    load_drivers,
+    resolve_driver,
 )
 from biped_ocp.catalog.loading import (
     load_catalog,
@@ -81,6 +88,11 @@ from biped_ocp.catalog.records import (
 )
 
 __all__ = [
+    "DriverLimits",
+    "DriverRecord",
+    "find_driver",
+    "load_drivers",
+    "resolve_driver",
     "CATALOG_FILES",
     "CURATED_COMPAT_FILE",
     "CURATED_FILE",

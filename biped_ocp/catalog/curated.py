@@ -4,8 +4,12 @@ that form): keys, provenance, order numbers, compatibility rules."""
 from __future__ import annotations
 
 import difflib
+import hashlib
+import json
 import math
+import os
 import re
+import tempfile
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
@@ -135,6 +139,10 @@ def _parse_yaml_cached(name: str, mtime_ns: int, size: int) -> tuple[Any, _YamlL
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise CatalogError(f"catalog file {path} cannot be read: {exc}.") from None
+    cached = _parsed_cache_path(text)
+    data = _read_parsed(cached)
+    if data is not None:
+        return data, _YamlLines(text)
     try:
         data = YAML(typ="safe", pure=True).load(text)
     except YAMLError as exc:
@@ -148,7 +156,40 @@ def _parse_yaml_cached(name: str, mtime_ns: int, size: int) -> tuple[Any, _YamlL
             f"catalog file {path}, line 1: the top level must be a mapping with keys such as "
             f"{', '.join(sorted(YAML_TOP_KEYS))}."
         )
+    _write_parsed(cached, data)
     return data, _YamlLines(text)
+
+
+def _parsed_cache_path(text: str) -> Path:
+    """Where the parse of a catalog YAML of this content is kept: ``$BIPED_OCP_CACHE`` (or
+    ``~/.cache/biped_ocp``) ``/catalog/<sha256 of the text>.json``. The pure-Python YAML parser takes
+    1-4 s on the 400 kB curated file; reading the JSON takes milliseconds."""
+    root = os.environ.get("BIPED_OCP_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "biped_ocp")
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
+    return Path(root) / "catalog" / f"yaml-{digest}.json"
+
+
+def _read_parsed(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _write_parsed(path: Path, data: Any) -> None:
+    """Keep the parse if JSON holds it exactly (plain mappings with string keys, lists, numbers, text);
+    written atomically, skipped where the cache folder is not writable."""
+    try:
+        encoded = json.dumps(data, allow_nan=True)
+        if json.loads(encoded) != data:
+            return
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".partial")
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(encoded)
+        os.replace(tmp, path)
+    except (OSError, TypeError, ValueError):
+        return
 
 
 def _unknown_key_error(path: Path, line: int | None, key: str, allowed: Iterable[str], what: str) -> CatalogError:

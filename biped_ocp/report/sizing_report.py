@@ -5,8 +5,9 @@ series of the short-listed units :class:`CandidateSignals`, and for ``biped-ocp 
 :class:`SizingOutcome` with its confirmations) and writes ``out_dir``::
 
     index.html              self-contained page (figures embedded), links to the CSVs
-    candidates.csv          every candidate, per joint, feasible first, ranked by the objective
-                            (candidates.csv.gz above 200 000 rows: the whole MGDB screen is 1.8 million)
+    candidates.csv          the feasible candidates, per joint, ranked by the objective
+    candidates_all.parquet  only when asked (``all_candidates=True``): every candidate (the whole MGDB
+                            screen is 1.8 million rows; candidates_all.csv.gz without pyarrow)
     units.csv               one motor-gear unit on all joints (best n_p per joint), ranked
     summary.json            counts, options, the short list
     torque_speed_<k>.png    torque-speed plane of short-listed unit k: continuous, intermittent and
@@ -36,7 +37,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter  # noqa: E402
 
-from biped_ocp.sizing.io import write_candidates_csv  # noqa: E402
+from biped_ocp.sizing.io import write_candidates_csv, write_candidates_table  # noqa: E402
 from biped_ocp.sizing.result import (  # noqa: E402
     CHECKS,
     SATURATION_SHARE,
@@ -48,8 +49,6 @@ from biped_ocp.sizing.result import (  # noqa: E402
 )
 
 RPM = 2.0 * math.pi / 60.0
-#: Candidate tables longer than this are written gzip-compressed (candidates.csv.gz).
-COMPRESS_ABOVE = 200_000
 #: Numeric columns of the report's candidate table (the full table: biped_ocp.sizing.save_sizing_result).
 REPORT_COLUMNS = (
     "n_p", "ratio", "mass", "feasible", "margin", *(f"util_{c}" for c in CHECKS),
@@ -68,6 +67,7 @@ class SizingReport:
     units_csv: Path
     summary_json: Path
     figures: tuple[Path, ...]
+    all_candidates: Path | None = None
 
 
 def write_sizing_report(
@@ -81,6 +81,7 @@ def write_sizing_report(
     top_n: int = 40,
     extra_html: str = "",
     extra_json: dict | None = None,
+    all_candidates: bool = False,
 ) -> SizingReport:
     """Write the sizing report of a screen.
 
@@ -105,6 +106,9 @@ def write_sizing_report(
         HTML inserted after the summary paragraph (e.g. confirmation by simulation).
     extra_json : dict, optional
         Entries added to summary.json.
+    all_candidates : bool
+        Also write every candidate (Parquet with pyarrow, else gzip CSV); by default only the feasible
+        candidates are written (the full MGDB table is 1.8 million rows, 80 MB as CSV).
 
     Returns
     -------
@@ -116,7 +120,8 @@ def write_sizing_report(
         shutil.rmtree(partial)
     partial.mkdir(parents=True)
     try:
-        report = _write_all(result, partial, units, shortlist, objective, title, top_n, extra_html, extra_json)
+        report = _write_all(result, partial, units, shortlist, objective, title, top_n, extra_html, extra_json,
+                            all_candidates)
     except BaseException:
         shutil.rmtree(partial, ignore_errors=True)
         raise
@@ -137,6 +142,7 @@ def _moved(report: SizingReport, old: Path, new: Path) -> SizingReport:
         units_csv=move(report.units_csv),
         summary_json=move(report.summary_json),
         figures=tuple(move(p) for p in report.figures),
+        all_candidates=move(report.all_candidates) if report.all_candidates is not None else None,
     )
 
 
@@ -150,10 +156,13 @@ def _write_all(
     top_n: int,
     extra_html: str = "",
     extra_json: dict | None = None,
+    all_candidates: bool = False,
 ) -> SizingReport:
-    order = np.concatenate([result.ranked(objective, joint) for joint in result.joints])
-    name = "candidates.csv.gz" if len(result) > COMPRESS_ABOVE else "candidates.csv"
-    candidates_csv = write_candidates_csv(result, out / name, order, digits=7, columns=REPORT_COLUMNS)
+    ranked = {joint: result.ranked(objective, joint) for joint in result.joints}
+    order = np.concatenate(list(ranked.values()))
+    feasible = order[result.table["feasible"][order]]
+    candidates_csv = write_candidates_csv(result, out / "candidates.csv", feasible, digits=7, columns=REPORT_COLUMNS)
+    everything = write_candidates_table(result, out / "candidates_all", order) if all_candidates else None
     units_csv = _write_units_csv(units, result.joints, out / "units.csv")
     figures: list[Path] = []
     for k, signals in enumerate(shortlist, start=1):
@@ -161,14 +170,14 @@ def _write_all(
         figures.append(plot_voltage_current(signals, units[k - 1], out / f"voltage_current_{k}.png"))
     if units:
         figures.append(plot_margins(result, units, out / "margins.png"))
-    summary = _summary(result, units, objective, len(shortlist))
+    summary = _summary(result, units, objective, len(shortlist), ranked)
     summary.update(extra_json or {})
     summary_json = out / "summary.json"
     summary_json.write_text(json.dumps(summary, indent=2, default=str), encoding="utf-8")
-    page = _html_page(result, units, order, figures, summary, title, top_n, extra_html)
+    page = _html_page(result, units, order, figures, summary, title, top_n, extra_html, everything)
     html_path = out / "index.html"
     html_path.write_text(page, encoding="utf-8")
-    return SizingReport(out, html_path, candidates_csv, units_csv, summary_json, tuple(figures))
+    return SizingReport(out, html_path, candidates_csv, units_csv, summary_json, tuple(figures), everything)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -188,11 +197,12 @@ def _write_units_csv(units: Sequence[UnitSummary], joints: Sequence[str], path: 
     return path
 
 
-def _summary(result: SizingResult, units: Sequence[UnitSummary], objective: Objective, n_short: int) -> dict:
+def _summary(result: SizingResult, units: Sequence[UnitSummary], objective: Objective, n_short: int,
+             ranked: dict[str, np.ndarray]) -> dict:
     per_joint = {}
     for joint in result.joints:
         rows = result.rows(joint)
-        best = result.ranked(objective, joint)[:1]
+        best = ranked[joint][:1]
         per_joint[joint] = {
             "candidates": int(rows.size),
             "feasible": int(result.table["feasible"][rows].sum()),
@@ -230,7 +240,8 @@ def plot_torque_speed(signals: Sequence[CandidateSignals], unit: UnitSummary, pa
     max. speed. Points: (omega(t), tau_m(t)) of every joint over the cycle.
     """
     lim = signals[0].limits
-    fig, ax = plt.subplots(figsize=(10.5, 6.0), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(10.5, 6.0))
+    fig.subplots_adjust(left=0.08, right=0.66, top=0.9, bottom=0.09)  # fixed margins: the legend sits right
     peak_speed = max(float(np.max(np.abs(s.motor_speed))) for s in signals)
     speed_max = lim["max_speed"] if math.isfinite(lim["max_speed"]) else peak_speed
     w = np.linspace(-1.15, 1.15, 400) * max(speed_max, peak_speed)
@@ -275,7 +286,8 @@ def _hlines(ax: plt.Axes, value: float, color: str, ls: str, label: str) -> None
 def plot_voltage_current(signals: Sequence[CandidateSignals], unit: UnitSummary, path: Path) -> Path:
     """Voltage and current of each joint over the cycle, with the supply and peak-current limits."""
     lim = signals[0].limits
-    fig, (ax_u, ax_i) = plt.subplots(2, 1, figsize=(10.0, 6.0), sharex=True, constrained_layout=True)
+    fig, (ax_u, ax_i) = plt.subplots(2, 1, figsize=(10.0, 6.0), sharex=True)
+    fig.subplots_adjust(left=0.08, right=0.74, top=0.9, bottom=0.09, hspace=0.12)
     for s, color in zip(signals, JOINT_COLORS):
         t = s.time - s.time[0]
         ax_u.plot(t, s.voltage, color=color, label=f"{s.joint} (n_p {s.n_p:g})")
@@ -306,8 +318,9 @@ def plot_margins(result: SizingResult, units: Sequence[UnitSummary], path: Path,
     Right: total mass against margin for every unit (feasible ones in colour)."""
     top = list(units[:n_units])
     util = np.array([[_unit_utilization(result, u, c) for c in CHECKS] for u in top])
-    fig, (ax_h, ax_s) = plt.subplots(1, 2, figsize=(13.0, 0.38 * len(top) + 2.6), constrained_layout=True,
-                                     gridspec_kw={"width_ratios": [1.5, 1.0]})
+    height = 0.38 * len(top) + 2.6
+    fig, (ax_h, ax_s) = plt.subplots(1, 2, figsize=(13.0, height), gridspec_kw={"width_ratios": [1.5, 1.0]})
+    fig.subplots_adjust(left=0.3, right=0.98, top=1 - 0.45 / height, bottom=0.75 / height, wspace=0.25)
     shown = np.where(np.isnan(util), np.nan, np.clip(util, 0.0, 2.0))
     image = ax_h.imshow(shown, cmap="RdYlGn_r", vmin=0.0, vmax=2.0, aspect="auto")
     for (i, j), value in np.ndenumerate(util):
@@ -319,8 +332,9 @@ def plot_margins(result: SizingResult, units: Sequence[UnitSummary], path: Path,
     mass = np.array([u.mass for u in units])
     margin = np.array([u.margin for u in units])
     feasible = np.array([u.feasible for u in units])
-    ax_s.scatter(mass[~feasible], margin[~feasible], s=6, color="0.7", label="not feasible")
-    ax_s.scatter(mass[feasible], margin[feasible], s=10, color="tab:green", label="feasible")
+    # markers of a line artist: one path for tens of thousands of units (scatter draws each as its own path)
+    ax_s.plot(mass[~feasible], margin[~feasible], ".", ms=2.5, color="0.7", label="not feasible", rasterized=True)
+    ax_s.plot(mass[feasible], margin[feasible], ".", ms=3.5, color="tab:green", label="feasible")
     ax_s.axhline(0.0, color="black", lw=0.8)
     finite = margin[np.isfinite(margin)]
     if finite.size:
@@ -413,9 +427,11 @@ def _html_page(
     title: str,
     top_n: int,
     extra_html: str = "",
+    everything: Path | None = None,
 ) -> str:
     opts = result.options
-    csv_name = "candidates.csv.gz" if len(result) > COMPRESS_ABOVE else "candidates.csv"
+    full = (f"<a href='{everything.name}'>{everything.name}</a> (every candidate), " if everything is not None
+            else "the table of every candidate is written on request (all_candidates), ")
     parts = [
         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",
         f"<h1>{html.escape(title)}</h1>",
@@ -425,7 +441,7 @@ def _html_page(
         f"efficiency model '{opts.efficiency_model}', no-load current {'on' if opts.include_no_load_current else 'off'}, "
         f"inductance {'on' if opts.include_inductance else 'off'}, ambient {opts.ambient_temperature:g} C.</p>",
         "<p>Utilization = demand / limit; margin = 1 - the largest utilization; the binding limit is the check with "
-        f"the largest utilization. Full tables: <a href='{csv_name}'>{csv_name}</a> (every candidate), "
+        f"the largest utilization. Tables: <a href='candidates.csv'>candidates.csv</a> (the feasible candidates), {full}"
         "<a href='units.csv'>units.csv</a>, <a href='summary.json'>summary.json</a>.</p>",
         extra_html,
         f"<h2>Motor-gear units (same unit on every joint, best n_p per joint), top {min(top_n, len(units))}</h2>",
@@ -479,7 +495,7 @@ def sizing_html(outcome: SizingOutcome) -> str:
 
 
 def write_sizing(outcome: SizingOutcome, out_dir: str | Path, title: str, shortlist_size: int = 3,
-                 objective: Objective = "mass") -> SizingReport:
+                 objective: Objective = "mass", all_candidates: bool = False) -> SizingReport:
     """Write the report of ``biped-ocp size`` (tables, figures of the first ``shortlist_size`` units of
     the outcome's short list, the problem's unit and the confirmations) to ``out_dir``."""
     shortlist = outcome.shortlist[:shortlist_size]
@@ -487,4 +503,4 @@ def write_sizing(outcome: SizingOutcome, out_dir: str | Path, title: str, shortl
     extra = {"problem_unit": pu.as_dict() if pu is not None else {},
              "confirmations": [c.as_dict() for c in outcome.confirmations]}
     return write_sizing_report(outcome.screen, out_dir, outcome.units, shortlist, objective=objective, title=title,
-                               extra_html=sizing_html(outcome), extra_json=extra)
+                               extra_html=sizing_html(outcome), extra_json=extra, all_candidates=all_candidates)

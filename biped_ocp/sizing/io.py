@@ -1,4 +1,4 @@
-"""Saving and loading sizing results (CSV + JSON, never pickle)."""
+"""Saving and loading sizing results (CSV, Parquet + JSON, never pickle)."""
 
 from __future__ import annotations
 
@@ -19,6 +19,7 @@ from biped_ocp.sizing.options import (
 from biped_ocp.sizing.result import (
     COLUMN_UNITS,
     CandidateSignals,
+    ColumnTable,
     SizingResult,
     _binding_names,
     _chunks,
@@ -67,6 +68,64 @@ def write_candidates_csv(
             handle.write("\n".join(lines) + "\n" if lines else "")
     return path
 
+
+
+def write_candidates_table(result: SizingResult, stem: str | Path, rows: np.ndarray | None = None) -> Path:
+    """Every numeric column of candidate ``rows`` (all by default, in that order), compactly.
+
+    Parquet (``<stem>.parquet``, full double precision; joint, motor, gearhead and binding as
+    dictionary-encoded strings; units in the field metadata) when pyarrow is installed (the
+    ``parquet`` extra), else gzip CSV (``<stem>.csv.gz``, 7 significant digits). The 1.8 million
+    rows of the MGDB screen take about 1 s and 0.1 GB as Parquet against 20 s and 1.7 GB as CSV.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    stem = Path(stem)
+    rows = np.arange(len(result)) if rows is None else np.asarray(rows)
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return write_candidates_csv(result, stem.with_name(stem.name + ".csv.gz"), rows, digits=7)
+    t = result.table[rows]
+    codes = _binding_codes(t)
+    labels = sorted(set(codes.tolist()))
+    arrays = {
+        "joint": pa.DictionaryArray.from_arrays(t["joint"].astype(np.int32), list(result.joints)),
+        "motor": pa.DictionaryArray.from_arrays(t["motor"].astype(np.int32), list(result.motors)),
+        "gearhead": pa.DictionaryArray.from_arrays(t["gearhead"].astype(np.int32), list(result.gearheads)),
+        "binding": pa.DictionaryArray.from_arrays(np.searchsorted(labels, codes).astype(np.int32),
+                                                  _binding_labels(labels)),
+    }
+    fields = [pa.field(name, arrays[name].type) for name in CSV_TEXT_COLUMNS]
+    for name in result.table.names:
+        if name in ("joint", "motor", "gearhead", "binding", "missing"):
+            continue
+        arrays[name] = pa.array(t[name])
+        fields.append(pa.field(name, arrays[name].type, metadata={"unit": COLUMN_UNITS.get(name, "1")}))
+    table = pa.Table.from_arrays([arrays[f.name] for f in fields], schema=pa.schema(fields))
+    path = stem.with_name(stem.name + ".parquet")
+    pq.write_table(table, path, compression="zstd")
+    return path
+
+
+def _binding_codes(t: ColumnTable) -> np.ndarray:
+    """One integer per row: the binding check index, or 1000 + the missing-data bit mask."""
+    return np.where(t["missing"] != 0, 1000 + t["missing"].astype(np.int32), t["binding"].astype(np.int32))
+
+
+def _binding_labels(codes: Sequence[int]) -> list[str]:
+    out = []
+    for code in codes:
+        if code >= 1000:
+            mask = code - 1000
+            out.append("missing data: " + "+".join(c for k, c in enumerate(CHECKS) if mask >> k & 1))
+        else:
+            out.append(CHECKS[code])
+    return out
 
 
 def save_sizing_result(result: SizingResult, directory: str | Path) -> tuple[Path, Path]:

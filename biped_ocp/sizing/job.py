@@ -13,11 +13,13 @@ against the step-3 result (which joints reach the voltage limit).
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import numpy as np
 
 from biped_ocp.catalog import Catalog, load_catalog
+from biped_ocp.catalog.drivers import DriverLimits, resolve_driver
 from biped_ocp.model.actuator import ActuationUnit, ElasticTransmission
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.units import gearhead_from_catalog, motor_from_catalog
@@ -54,11 +56,22 @@ def demands_from_pipeline(result: PipelineResult, biped: BipedModel, side: str =
     return out
 
 
+def driver_limits(loaded: LoadedProblem) -> DriverLimits:
+    """The problem's motor driver (``actuators.driver``) resolved against the driver table."""
+    a = loaded.problem.actuators
+    return resolve_driver(a.driver, a.supply_voltage_v)
+
+
 def sizing_options(loaded: LoadedProblem, paper_model: bool = False) -> SizingOptions:
-    """Screen settings from the problem (derivative filter as the pipeline's)."""
+    """Screen settings from the problem: the driver's output voltage and current limits (the smaller of
+    ``sizing.current_limit_a`` and the driver's peak current), the pipeline's derivative filter."""
     p = loaded.problem
     flt = DerivativeFilter(method="butterworth", cutoff_hz=p.pipeline.derivative_filter.cutoff_hz)
-    common = dict(supply_voltage=p.actuators.supply_voltage_v, current_limit=p.sizing.current_limit_a,
+    driver = driver_limits(loaded)
+    peaks = [x for x in (p.sizing.current_limit_a, driver.peak_current) if x is not None and math.isfinite(x)]
+    cont = driver.continuous_current
+    common = dict(supply_voltage=driver.max_output_voltage, current_limit=min(peaks) if peaks else None,
+                  continuous_current_limit=cont if math.isfinite(cont) else None,
                   ambient_temperature=p.sizing.ambient_temperature_c, derivative_filter=flt)
     if paper_model:
         return SizingOptions.paper(**common)

@@ -22,6 +22,7 @@ CHECKS: tuple[str, ...] = (
     "gearhead_input_speed",
     "gearhead_peak_torque",
     "gearhead_rms_torque",
+    "driver_continuous_current",
 )
 #: Checks a feasible candidate must have data for.
 MANDATORY_CHECKS: tuple[str, ...] = ("supply_voltage", "peak_current", "gearhead_peak_torque", "gearhead_rms_torque")
@@ -78,6 +79,9 @@ class SizingOptions:
     ----------
     supply_voltage : float
         Supply voltage U_supply [V] (BioBiped1: 24 V).
+    continuous_current_limit : float, optional
+        Continuous current rating of the motor driver [A], compared with the RMS current (check
+        ``driver_continuous_current``; skipped when None).
     current_limit : float, optional
         Peak current limit of the motor driver [A]; the catalog stall current is used when None
         (and the smaller of the two when given).
@@ -106,6 +110,7 @@ class SizingOptions:
 
     supply_voltage: float = 24.0
     current_limit: float | None = None
+    continuous_current_limit: float | None = None
     ambient_temperature: float = 25.0
     default_max_winding_temperature: float = 125.0
     efficiency_model: EfficiencyModel = "driving"
@@ -121,6 +126,8 @@ class SizingOptions:
             raise SizingError(f"supply_voltage must be > 0 [V], got {self.supply_voltage!r}")
         if self.current_limit is not None and not (self.current_limit > 0):
             raise SizingError(f"current_limit must be > 0 [A] or None, got {self.current_limit!r}")
+        if self.continuous_current_limit is not None and not (self.continuous_current_limit > 0):
+            raise SizingError(f"continuous_current_limit must be > 0 [A] or None, got {self.continuous_current_limit!r}")
         if self.efficiency_model not in ("driving", "both", "none"):
             raise SizingError(f"efficiency_model must be 'driving', 'both' or 'none', got {self.efficiency_model!r}")
         if self.chunk_size < 1 or self.workers < 0:

@@ -272,13 +272,12 @@ def summarize_units(result: SizingResult, objective: Objective = "mass", *, limi
         return []
     pair_id = t["motor"].astype(np.int64) * (len(result.gearheads) + 1) + t["gearhead"]
     per_joint = [_best_rows_per_pair(result, j, pair_id, objective) for j in range(len(result.joints))]
-    common = set(per_joint[0])
-    for best in per_joint[1:]:
-        common &= set(best)
-    pairs = np.array(sorted(common), dtype=np.int64)
+    pairs = per_joint[0][0]
+    for ids, _ in per_joint[1:]:
+        pairs = np.intersect1d(pairs, ids, assume_unique=True)
     if pairs.size == 0:
         return []
-    rows = np.array([[best[p] for p in pairs] for best in per_joint])  # (joints, units)
+    rows = np.array([best[np.searchsorted(ids, pairs)] for ids, best in per_joint])  # (joints, units)
     feasible = t["feasible"][rows].all(axis=0)
     mass = t["mass"][rows].sum(axis=0)
     energy = t["energy"][rows].sum(axis=0)
@@ -288,37 +287,42 @@ def summarize_units(result: SizingResult, objective: Objective = "mass", *, limi
     order = _rank_order(feasible, mass, energy, margin, objective)
     if limit is not None:
         order = order[:limit]
-    return [_unit(result, rows[:, u], bool(feasible[u]), mass[u], energy[u], margin[u], int(worst_joint[u])) for u in order]
+    return _units(result, rows[:, order], feasible[order], mass[order], energy[order], margin[order], worst_joint[order])
 
 
-def _best_rows_per_pair(result: SizingResult, joint: int, pair_id: np.ndarray, objective: Objective) -> dict[int, int]:
+def _best_rows_per_pair(result: SizingResult, joint: int, pair_id: np.ndarray, objective: Objective) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted pair ids of one joint and the best row of each."""
     t = result.table
     rows = np.flatnonzero(t["joint"] == joint)
-    sub = t[rows]
-    key = {"mass": -sub["margin"], "energy": sub["energy"], "margin": -sub["margin"]}[objective]
+    margin, feasible = t["margin"][rows], t["feasible"][rows]
+    key = t["energy"][rows] if objective == "energy" else -margin
     key = np.where(np.isnan(key), np.inf, key)
-    fallback = np.where(np.isnan(sub["margin"]), np.inf, -sub["margin"])
-    order = np.lexsort((fallback, key, ~sub["feasible"], pair_id[rows]))
+    fallback = np.where(np.isnan(margin), np.inf, -margin)
+    order = np.lexsort((fallback, key, ~feasible, pair_id[rows]))
     ids = pair_id[rows][order]
     first = np.r_[True, ids[1:] != ids[:-1]]
-    return dict(zip(ids[first].tolist(), rows[order][first].tolist()))
+    return ids[first], rows[order][first]
 
 
-def _unit(result: SizingResult, rows: np.ndarray, feasible: bool, mass: float, energy: float, margin: float, worst: int) -> UnitSummary:
+def _units(result: SizingResult, rows: np.ndarray, feasible: np.ndarray, mass: np.ndarray, energy: np.ndarray,
+           margin: np.ndarray, worst: np.ndarray) -> list[UnitSummary]:
+    """UnitSummary per column of ``rows`` (joints, units), built from whole columns at once."""
     t = result.table
-    first = t[int(rows[0])]
-    return UnitSummary(
-        motor=result.motors[int(first["motor"])],
-        gearhead=result.gearheads[int(first["gearhead"])],
-        feasible=feasible,
-        mass=float(mass),
-        energy=float(energy),
-        margin=float(margin),
-        binding=f"{result.joints[worst]}: {result.binding_name(int(rows[worst]))}",
-        n_p={name: float(t["n_p"][int(r)]) for name, r in zip(result.joints, rows)},
-        rows={name: int(r) for name, r in zip(result.joints, rows)},
-    )
-
+    n = rows.shape[1]
+    worst_rows = rows[worst, np.arange(n)]
+    binding = _binding_names(ColumnTable({"binding": t["binding"][worst_rows], "missing": t["missing"][worst_rows]}))
+    motors = np.asarray(result.motors, dtype=object)[t["motor"][rows[0]]].tolist()
+    gears = np.asarray(result.gearheads, dtype=object)[t["gearhead"][rows[0]]].tolist()
+    joints = result.joints
+    n_p = t["n_p"][rows].T.tolist()
+    row_lists = rows.T.tolist()
+    worst_names = [joints[w] for w in worst.tolist()]
+    return [
+        UnitSummary(motor=motors[k], gearhead=gears[k], feasible=f, mass=m, energy=e, margin=g,
+                    binding=f"{worst_names[k]}: {binding[k]}", n_p=dict(zip(joints, n_p[k])),
+                    rows=dict(zip(joints, row_lists[k])))
+        for k, (f, m, e, g) in enumerate(zip(feasible.tolist(), mass.tolist(), energy.tolist(), margin.tolist()))
+    ]
 
 
 @dataclass(frozen=True, eq=False)

@@ -27,14 +27,15 @@ Checks (utilization = demand / limit; feasible when every utilization <= 1; marg
 ========================  =====================================================  ==================
 check                      demand                                                limit
 ========================  =====================================================  ==================
-supply_voltage             peak |U|                                              supply voltage
-peak_current               peak |i|                                              stall current (or user limit)
+supply_voltage             peak |U|                                              driver output voltage
+peak_current               peak |i|                                              stall current (or driver peak)
 rms_torque                 RMS tau_m                                             nominal torque
 winding_temperature        periodic steady-state peak winding temperature rise   T_max - T_ambient
 motor_speed                peak |omega|                                          max. speed
 gearhead_input_speed       RMS |omega| (the rating is continuous)                max. cont. input speed
 gearhead_peak_torque       peak |tau| / n_p                                      max. intermittent torque
 gearhead_rms_torque        RMS tau / n_p                                         max. continuous torque
+driver_continuous_current  RMS i                                                 driver continuous rating
 ========================  =====================================================  ==================
 
 Checks whose limit the catalog lacks are skipped (utilization NaN). Voltage, current, gearhead
@@ -61,6 +62,7 @@ polynomial end fits.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -284,6 +286,7 @@ def _evaluate(c: _Candidates, d: PreparedDemand, blocks: dict[str, _Basis], gram
         "gearhead_input_speed": out["rms_motor_speed"] / g["max_speed"],
         "gearhead_peak_torque": out["gear_peak_torque"] / g["int"],
         "gearhead_rms_torque": out["gear_rms_torque"] / g["cont"],
+        "driver_continuous_current": out["rms_current"] / (options.continuous_current_limit or math.nan),
     }
     out.update({f"util_{name}": value for name, value in util.items()})
     return out
