@@ -155,3 +155,106 @@ def test_problem_with_user_catalog(tmp_path):
     assert "999001" in biped.units[0].motor.name, biped.units[0].motor.name
     assert biped.units[0].motor.torque_constant == pytest.approx(0.136)  # the user row's k_t
     assert "310007" in biped.units[1].motor.name  # knee keeps the shipped catalog's RE 30
+
+
+def _copy_problem(tmp_path: Path, name: str) -> Path:
+    text = (ROOT / "problems" / "biobiped1_hopping.yaml").read_text(encoding="utf-8")
+    text = text.replace("robot: robots/", f"robot: {ROOT / 'problems' / 'robots'}/")
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("name", ["my hopping.yaml", "Hüpfen über Stufen.yaml", "跳跃 2.yaml"])
+def test_problem_file_names_with_spaces_and_non_ascii(tmp_path, name, capsys):
+    from biped_ocp import api
+
+    path = _copy_problem(tmp_path, name)
+    loaded = load_problem(path)
+    assert loaded.problem.name == path.stem
+    assert api.report_dir(loaded).name == path.stem
+    with pytest.raises(SystemExit) as exc:
+        main(["validate", str(path)])
+    assert exc.value.code == 0, capsys.readouterr().err
+
+
+def test_default_name_of_a_stem_that_cannot_name_a_folder():
+    from biped_ocp.spec.loader import default_name
+
+    assert default_name(".hidden") == "hidden"
+    assert default_name("a\x01b") == "a_b"
+    assert default_name("x" * 300) == "x" * 120
+    assert default_name("...") == "problem"
+
+
+def test_override_sets_a_field_of_the_robot_file():
+    robot_file = ROOT / "problems" / "robots" / "biobiped1.yaml"
+    before = robot_file.read_text()
+    loaded = load_problem(ROOT / "problems" / "biobiped1_hopping.yaml", ["robot.links.0.mass_kg=5.5",
+                                                                         "robot.contacts.0.position_m.2=-0.07"])
+    robot = loaded.problem.robot
+    assert robot.links[0].mass_kg == 5.5 and robot.links[1].mass_kg == 0.9
+    assert robot.contacts[0].position_m == (-0.025, 0.0, -0.07)
+    assert robot_file.read_text() == before  # the file itself is untouched
+    assert load_problem(ROOT / "problems" / "biobiped1_hopping.yaml").problem.robot.links[0].mass_kg == 4.7
+
+
+def test_override_of_an_aliased_value_changes_one_place_only():
+    """hip's motor is ``&re30``, knee and ankle use ``*re30``: an override changes the knee only."""
+    loaded = load_problem(ROOT / "problems" / "biobiped1_hopping.yaml",
+                          ["actuators.joints.knee.motor.resistance_ohm=1.25"])
+    got = {g: a.motor.resistance_ohm for g, a in loaded.problem.actuators.joints.items()}
+    assert got == {"hip": 0.611, "knee": 1.25, "ankle": 0.611}
+
+
+def test_override_into_a_section_the_file_leaves_at_its_defaults():
+    from biped_ocp.spec.problem import Solver
+
+    loaded = load_problem(ROOT / "problems" / "biobiped1_hopping.yaml", ["solver.tol=1e-7"])
+    assert loaded.problem.solver.tol == 1e-7
+    assert loaded.problem.solver.max_iter == Solver().max_iter
+
+
+def test_override_error_names_the_override_and_the_section_line():
+    """A cross-field error of a section an override changed names the file line and the override."""
+    with pytest.raises(SpecError) as exc:
+        load_problem(ROOT / "problems" / "biobiped1_hopping.yaml", ["pipeline.integrator.output_step_s=0.1"])
+    msgs = exc.value.problems
+    assert msgs[0].startswith("command-line override 'pipeline.integrator.output_step_s=0.1': "
+                              "pipeline.integrator.output_step_s: value 0.1 s gives 15 samples"), msgs
+    assert re.match(r".*biobiped1_hopping\.yaml:\d+ \(with command-line override "
+                    r"'pipeline\.integrator\.output_step_s=0\.1'\): pipeline\.derivative_filter\.cutoff_hz: value 10 Hz",
+                    msgs[1]), msgs
+
+
+def test_new_fields_and_their_defaults():
+    from biped_ocp.reference import RUNNING_N_HARMONICS
+    from biped_ocp.spec.problem import RUNNING_HARMONICS, HoppingReference, Integrator, RunningReference
+
+    assert RunningReference().n_harmonics == RUNNING_HARMONICS == RUNNING_N_HARMONICS
+    assert HoppingReference().n_harmonics is None  # as many as the truncation rule needs
+    integ = Integrator()
+    assert integ.max_steps == 100_000 and integ.max_wall_time_s == 120.0
+
+
+def test_hopping_harmonic_count_matches_the_reference():
+    """The schema's harmonic count is the one hopping_reference builds (same truncation rule)."""
+    from biped_ocp.reference import hopping_reference
+    from biped_ocp.spec.problem import hopping_harmonics_needed, shortest_hopping_turnaround_s
+
+    for cycle, turnaround in ((0.32, 0.010), (0.32, 0.006), (0.5, 0.004), (0.2, shortest_hopping_turnaround_s(0.2))):
+        ref = hopping_reference(cycle_s=cycle, turnaround_s=turnaround)
+        assert ref.harmonics.size == hopping_harmonics_needed(cycle, turnaround), (cycle, turnaround)
+    assert hopping_harmonics_needed(0.2, shortest_hopping_turnaround_s(0.2)) == 300
+
+
+def test_robot_tree_checks_accept_the_shipped_robot_and_name_each_problem():
+    from biped_ocp.spec.robot_schema import tree_problems
+
+    robot = load_robot(ROOT / "problems" / "robots" / "biobiped1.yaml")
+    assert tree_problems(robot) == []
+    broken = robot.model_copy(update={"joints": [*robot.joints[:1], robot.joints[1].model_copy(update={
+        "child": "thigh_l"})] + list(robot.joints[2:])})  # knee_r's child is also hip_l's child
+    found = tree_problems(broken)
+    assert any(loc == ("joints", 3, "child") and "already the child of joint 'knee_r'" in msg for loc, msg in found), found
+    assert any(loc == ("links", 2, "name") and "'shank_r'" in msg and "not connected" in msg for loc, msg in found), found
