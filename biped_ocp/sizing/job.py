@@ -42,12 +42,27 @@ from biped_ocp.spec.loader import LoadedProblem
 #: 5 % of the supply (closer than the two models agree with each other); else "disagree".
 
 
-def demands_from_pipeline(result: PipelineResult, biped: BipedModel, side: str = "r") -> list[JointDemand]:
-    """Joint demands (q_st, tau_st of step 1) of one leg, one per actuator group."""
+def demand_joints(biped: BipedModel) -> dict[str, str]:
+    """Group -> the actuated joint whose demand stands for it: the first leg of the joint map.
+
+    "right" comes first when the feet are so named (the legs of the shipped motions are mirror
+    images or half a cycle apart, so one leg carries every demand); joints above no foot count as
+    their own leg.
+    """
+    legs = sorted({e.leg or "" for e in biped.joints}, key=lambda leg: (leg != "right", leg))
+    out: dict[str, str] = {}
+    for e in sorted(biped.joints, key=lambda e: legs.index(e.leg or "")):
+        out.setdefault(e.group, e.name)
+    return out
+
+
+def demands_from_pipeline(result: PipelineResult, biped: BipedModel) -> list[JointDemand]:
+    """Joint demands (q_st, tau_st of step 1) of one leg (:func:`demand_joints`), one per actuator group."""
     s = result.stiff
+    chosen = set(demand_joints(biped).values())
     out = []
     for i, (name, group) in enumerate(zip(biped.actuated, biped.groups)):
-        if not name.endswith(f"_{side}"):
+        if name not in chosen:
             continue
         k = biped.actuated_index[i]
         unit = biped.units[i]
@@ -148,9 +163,10 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
     res = screen(demands, catalog.subset([motor]), {g: [n_p[g]] for g in n_p}, options)
     step3 = _step3_summary(result, biped)
     rows = []
+    joint_of = demand_joints(biped)
     for d in demands:
         row = res.candidate(res.find(d.name, motor.key, gear.key, n_p[d.name]))
-        joint = f"{d.name}_r"
+        joint = joint_of[d.name]
         sat = step3.time_at_voltage_limit_pct[joint]
         util = row["util_supply_voltage"]
         step3_ratio = step3.peak_abs_voltage_cmd_v[joint] / options.supply_voltage
