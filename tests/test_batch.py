@@ -234,6 +234,13 @@ report: {{full_reports: 0}}
     csv_text = (tmp_path / "out" / "results.csv").read_text()
     assert csv_text.count("\n") == 5, csv_text
 
+    # --retry-failed re-runs the three failures (they fail again), never the job that ran to its end
+    again = run_sweep(sweep, BatchOptions(workers=2, out_dir=tmp_path / "out", retry_failed=True))
+    assert (again.skipped, again.ran) == (1, 3)
+    with Store(again.database) as store:
+        attempts = {r["status"]: r["attempts"] for r in store.rows()}
+    assert attempts == {"ok": 1, "failed": 2, "timeout": 2}, attempts
+
 
 def test_ocp_kind_fails_cleanly_without_an_ocp_solver(tmp_path):
     path = _write(tmp_path, f"""\

@@ -17,8 +17,8 @@ import typer
 from biped_ocp.cli.main import app
 
 
-class _Terminated(Exception):
-    """SIGTERM received."""
+class _Terminated(BaseException):
+    """SIGTERM received (a BaseException, like KeyboardInterrupt, so no job records it as its own failure)."""
 
 
 def _on_term(signum: int, frame: Any) -> None:
