@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 import math
 import shutil
 from collections.abc import Sequence
@@ -37,6 +36,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter  # noqa: E402
 
+from biped_ocp.results import write_json  # noqa: E402
 from biped_ocp.sizing.io import write_candidates_csv, write_candidates_table  # noqa: E402
 from biped_ocp.sizing.result import (  # noqa: E402
     CHECKS,
@@ -47,6 +47,7 @@ from biped_ocp.sizing.result import (  # noqa: E402
     SizingResult,
     UnitSummary,
 )
+from biped_ocp.sizing.supply import SupplyFigures  # noqa: E402
 
 RPM = 2.0 * math.pi / 60.0
 #: Numeric columns of the report's candidate table (the full table: biped_ocp.sizing.save_sizing_result).
@@ -172,8 +173,7 @@ def _write_all(
         figures.append(plot_margins(result, units, out / "margins.png"))
     summary = _summary(result, units, objective, len(shortlist), ranked)
     summary.update(extra_json or {})
-    summary_json = out / "summary.json"
-    summary_json.write_text(json.dumps(summary, indent=2, default=str), encoding="utf-8")
+    summary_json = write_json(out / "summary.json", summary)
     page = _html_page(result, units, order, figures, summary, title, top_n, extra_html, everything)
     html_path = out / "index.html"
     html_path.write_text(page, encoding="utf-8")
@@ -479,6 +479,11 @@ def sizing_html(outcome: SizingOutcome) -> str:
                          f"<td>{r.screen_margin:.2f}</td><td>{r.step3_peak_voltage_cmd_v:.1f}</td>"
                          f"<td>{r.step3_time_at_limit_pct:.1f}</td><td>{r.verdict}</td></tr>")
         parts.append("</table>")
+        parts.append(_limits_table("Every limit: screen vs step 3 (utilization = demand / limit; > 1 fails)",
+                                   {r.group: r.screen_utilization for r in pu.joints},
+                                   {r.group: r.step3_utilization for r in pu.joints}, pu.step3_margin, pu.step3_binding))
+        if pu.supply is not None:
+            parts.append(_supply_html(pu.supply, "the problem's unit in step 3"))
     if outcome.confirmations:
         parts.append("<h2>Best units confirmed by the full step-3 simulation</h2><table><tr><th>motor</th>"
                      "<th>gearhead</th><th>n_p</th><th>screen margin</th><th>screen binding</th><th>status</th>"
@@ -491,7 +496,45 @@ def sizing_html(outcome: SizingOutcome) -> str:
                          f"<td>{max(c.rms_tracking_error_deg.values()):.1f}</td>"
                          f"<td>{'yes' if c.confirmed else 'NO'}</td></tr>")
         parts.append("</table>")
+        for k, c in enumerate(outcome.confirmations, start=1):
+            parts.append(_limits_table(f"Unit {k}, {html.escape(c.motor)} + {html.escape(c.gearhead)}: every limit, "
+                                       "screen vs step 3", c.screen_utilization, c.step3_utilization, c.step3_margin,
+                                       c.step3_binding))
+            if c.supply is not None:
+                parts.append(_supply_html(c.supply, f"unit {k} in step 3"))
     return "\n".join(parts)
+
+
+def _limits_table(title: str, screen: dict, step3: dict, margin: float, binding: str) -> str:
+    """Per joint group and check: the screen's and step 3's utilization side by side."""
+    groups = list(screen) or list(step3)
+    head = "".join(f"<th colspan='2'>{html.escape(g)}</th>" for g in groups)
+    sub = "<th>screen</th><th>step 3</th>" * len(groups)
+    rows = [f"<h3>{title}</h3><p>Step 3: margin {_num(margin, 3)}, binding {html.escape(binding or '-')}. "
+            "The voltage fails in step 3 when the joint is at the limit more than "
+            f"{100 * SATURATION_SHARE:.1f} % of the time.</p>",
+            f"<table><tr><th rowspan='2'>check</th>{head}</tr><tr>{sub}</tr>"]
+    for check in CHECKS:
+        cells = []
+        for g in groups:
+            for value in (screen.get(g, {}).get(check, math.nan), step3.get(g, {}).get(check, math.nan)):
+                bad = " style='background:#fdd'" if value is not None and math.isfinite(value) and value > 1 else ""
+                cells.append(f"<td{bad}>{_num(value if value is not None else math.nan, 3)}</td>")
+        rows.append(f"<tr><td class='t'>{check}</td>{''.join(cells)}</tr>")
+    rows.append("</table>")
+    return "".join(rows)
+
+
+def _supply_html(s: SupplyFigures, what: str) -> str:
+    """Supply current, positive and regenerated energy, bus-voltage rise of one run."""
+    rise = (f"; with {1e6 * s.capacitance:.0f} uF on the bus and a supply that cannot sink current the "
+            f"capacitor takes up {s.absorbed_energy:.3g} J and the bus rises to {s.bus_voltage_peak:.2f} V "
+            f"(+{s.bus_voltage_rise:.2f} V)" if math.isfinite(s.capacitance) else "")
+    return (f"<p><b>Supply ({what}, all {len(s.joints)} motors on one {s.supply_voltage:g} V bus):</b> peak supply "
+            f"current {s.peak_supply_current:.2f} A drawn, {s.peak_regenerated_current:.2f} A returned; mean "
+            f"{s.mean_supply_current:.2f} A; energy drawn {s.positive_energy:.3g} J, regenerated "
+            f"{s.regenerated_energy:.3g} J (net {s.net_energy:.3g} J; each motor alone: drawn "
+            f"{sum(s.positive_energy_per_motor):.3g} J, regenerated {sum(s.regenerated_energy_per_motor):.3g} J){rise}.</p>")
 
 
 def write_sizing(outcome: SizingOutcome, out_dir: str | Path, title: str, shortlist_size: int = 3,

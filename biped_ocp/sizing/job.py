@@ -18,20 +18,29 @@ from typing import Any
 
 import numpy as np
 
+from biped_ocp import progress as _progress
 from biped_ocp.catalog import Catalog, load_catalog
 from biped_ocp.catalog.drivers import DriverLimits, resolve_driver
 from biped_ocp.model.actuator import ActuationUnit, ElasticTransmission
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.units import gearhead_from_catalog, motor_from_catalog
 from biped_ocp.results import PipelineResult
+from biped_ocp.sizing.confirm import (
+    screen_utilization,
+    step3_summary,
+    step3_utilization,
+    step3_verdict,
+    trajectory_supply,
+)
 from biped_ocp.sizing.demand import JointDemand
-from biped_ocp.sizing.options import DerivativeFilter, SizingOptions
+from biped_ocp.sizing.options import CHECKS, DerivativeFilter, SizingOptions
 from biped_ocp.sizing.result import (
     SATURATION_SHARE,
     Confirmation,
     JointVerdict,
     ProblemUnitCheck,
     SizingOutcome,
+    SizingResult,
     UnitSummary,
     summarize_units,
 )
@@ -106,36 +115,25 @@ def with_unit(biped: BipedModel, catalog: Catalog, motor: str, gearhead: str, n_
     return dataclasses.replace(biped, units=tuple(units))
 
 
-def _step3_summary(result: PipelineResult, biped: BipedModel, **unit: Any) -> Confirmation:
-    """Step-3 figures of a pipeline run; ``unit``: the remaining :class:`Confirmation` fields."""
-    e = result.elastic
-    idx = biped.actuated_index
-    err = np.degrees(np.sqrt(np.mean((e["q"][:, idx] - result.reference["q_d"]) ** 2, axis=0)))
-    share = e["saturated"].mean(axis=0)
-    return Confirmation(
-        status=result.status,
-        messages=list(result.metadata.get("messages", [])),
-        time_at_voltage_limit_pct=dict(zip(biped.actuated, (100 * share).tolist())),
-        peak_abs_voltage_cmd_v=dict(zip(biped.actuated, np.abs(e["voltage_cmd"]).max(axis=0).tolist())),
-        peak_abs_current_a=dict(zip(biped.actuated, np.abs(e["current"]).max(axis=0).tolist())),
-        rms_tracking_error_deg=dict(zip(biped.actuated, err.tolist())),
-        saturating_joints=[n for n, x in zip(biped.actuated, share) if x > SATURATION_SHARE],
-        **unit,
-    )
-
-
 def confirm_units(loaded: LoadedProblem, biped: BipedModel, catalog: Catalog, units: list[UnitSummary],
-                  count: int) -> list[Confirmation]:
-    """Re-simulate steps 2-3 with each of the first ``count`` feasible units on every joint."""
+                  count: int, screen_result: SizingResult) -> list[Confirmation]:
+    """Re-simulate steps 2-3 with each of the first ``count`` feasible units on every joint and check
+    every limit of the screen on the trajectory (:mod:`biped_ocp.sizing.confirm`)."""
     from biped_ocp.pipeline.run import run_pipeline
 
+    options = screen_result.options
     out = []
-    for unit in [u for u in units if u.feasible][:count]:
+    for unit in _progress.track([u for u in units if u.feasible][:count], "step-3 confirmation of the best units"):
         candidate = with_unit(biped, catalog, unit.motor, unit.gearhead, dict(unit.n_p))
         res = run_pipeline(loaded, candidate)
-        summary = _step3_summary(res, candidate, motor=unit.motor, gearhead=unit.gearhead, n_p=dict(unit.n_p),
-                                 screen_margin=unit.margin, screen_binding=unit.binding)
-        out.append(dataclasses.replace(summary, confirmed=res.status == "ok" and not summary.saturating_joints))
+        util = step3_utilization(res, candidate, catalog.motor(unit.motor), catalog.gearhead(unit.gearhead),
+                                 unit.n_p, options)
+        kept, margin, binding = step3_verdict(util)
+        out.append(step3_summary(res, candidate, motor=unit.motor, gearhead=unit.gearhead, n_p=dict(unit.n_p),
+                                 screen_margin=unit.margin, screen_binding=unit.binding,
+                                 confirmed=res.status == "ok" and kept,
+                                 screen_utilization=screen_utilization(screen_result, unit), step3_utilization=util,
+                                 step3_margin=margin, step3_binding=binding, supply=trajectory_supply(res, candidate)))
     return out
 
 
@@ -161,7 +159,8 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
     demands = demands_from_pipeline(result, biped)
     n_p = {g: acts[g].lever_ratio for g in acts}
     res = screen(demands, catalog.subset([motor]), {g: [n_p[g]] for g in n_p}, options)
-    step3 = _step3_summary(result, biped)
+    step3 = step3_summary(result, biped)
+    util3 = step3_utilization(result, biped, motor, gear, n_p, options)
     rows = []
     joint_of = demand_joints(biped)
     for d in demands:
@@ -180,14 +179,28 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
                                  screen_margin=row["margin"], screen_feasible=row["feasible"],
                                  step3_time_at_limit_pct=sat,
                                  step3_peak_voltage_cmd_v=step3.peak_abs_voltage_cmd_v[joint],
-                                 agree=agree, verdict=verdict))
+                                 agree=agree, verdict=verdict,
+                                 screen_utilization={c: _number(row[f"util_{c}"]) for c in CHECKS},
+                                 step3_utilization=util3[d.name]))
+    _, margin, binding = step3_verdict(util3)
     return ProblemUnitCheck(motor=motor.key, gearhead=gear.key, model="catalog keys" if keyed else
                             "Table I parameters screened as the catalog reference drive with the paper's model",
-                            joints=rows)
+                            joints=rows, step3_margin=margin, step3_binding=binding,
+                            supply=trajectory_supply(result, biped))
 
 
-def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult, progress: bool = False) -> SizingOutcome:
-    """Screen the catalog against the demands of ``result`` and confirm the best units."""
+def _number(value: Any) -> float:
+    """A candidate-row value as a float (the row holds None for NaN)."""
+    return math.nan if value is None else float(value)
+
+
+def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
+               progress: bool = False) -> SizingOutcome:
+    """Screen the catalog against the demands of ``result`` and confirm the best units.
+
+    ``progress``: a tqdm bar over the screen's candidates; the stages report through
+    :mod:`biped_ocp.progress` (silent unless a front end enabled it).
+    """
     p = loaded.problem
     catalog = load_catalog(loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
     scope = catalog
@@ -201,10 +214,14 @@ def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
                             f"catalog; allowed: {', '.join(families)}")
         scope = catalog.subset(chosen)
     demands = demands_from_pipeline(result, biped)
-    res = screen(demands, scope, p.sizing.lever_ratios, sizing_options(loaded), progress=progress)
-    units = summarize_units(res, p.sizing.objective)
-    confirmations = confirm_units(loaded, biped, catalog, units, p.sizing.confirm)
-    check = problem_unit_check(loaded, biped, result, catalog)
+    with _progress.stage(f"screen: {len(scope.pairs())} motor-gearhead pairs x {len(p.sizing.lever_ratios)} n_p x "
+                         f"{len(demands)} joints"):
+        res = screen(demands, scope, p.sizing.lever_ratios, sizing_options(loaded), progress=progress)
+    with _progress.stage(f"ranking {len(res)} candidates as unit types"):
+        units = summarize_units(res, p.sizing.objective)
+    confirmations = confirm_units(loaded, biped, catalog, units, p.sizing.confirm, res)
+    with _progress.stage("the problem's own unit: screen vs step 3"):
+        check = problem_unit_check(loaded, biped, result, catalog)
     options = res.options
     shortlist = [unit_signals(unit, demands, catalog, options) for unit in units[:p.sizing.shortlist]]
     return SizingOutcome(screen=res, units=units, confirmations=confirmations, problem_unit=check, demands=demands,

@@ -17,6 +17,7 @@ from biped_ocp.sizing.options import (
     SizingError,
     SizingOptions,
 )
+from biped_ocp.sizing.supply import SupplyFigures
 
 _VALUE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("peak_voltage", "V"),
@@ -432,7 +433,16 @@ class Confirmation(_Record):
     screen_binding : str
         The screen's binding limit (``joint: check``).
     confirmed : bool
-        Status ok and no joint saturating.
+        Status ok and every limit the screen checks kept on the step-3 trajectory
+        (:func:`biped_ocp.sizing.confirm.step3_verdict`).
+    screen_utilization, step3_utilization : dict
+        Joint group -> check -> utilization [1], by the screen and on the step-3 trajectory.
+    step3_margin : float
+        1 - the largest step-3 utilization [1].
+    step3_binding : str
+        ``group: check`` of the largest step-3 utilization.
+    supply : SupplyFigures or None
+        Supply current, positive and regenerated energy, bus-voltage rise of the step-3 run.
     """
 
     status: str
@@ -448,6 +458,11 @@ class Confirmation(_Record):
     screen_margin: float = math.nan
     screen_binding: str = ""
     confirmed: bool = False
+    screen_utilization: dict[str, dict[str, float]] = field(default_factory=dict)
+    step3_utilization: dict[str, dict[str, float]] = field(default_factory=dict)
+    step3_margin: float = math.nan
+    step3_binding: str = ""
+    supply: SupplyFigures | None = None
 
 
 @dataclass(frozen=True)
@@ -476,6 +491,8 @@ class JointVerdict(_Record):
     agree : bool
         The screen's voltage verdict equals step 3's.
     verdict : {"agree", "borderline", "disagree"}
+    screen_utilization, step3_utilization : dict
+        Check -> utilization [1] by the screen and on the step-3 trajectory (worst leg).
     """
 
     group: str
@@ -489,6 +506,8 @@ class JointVerdict(_Record):
     step3_peak_voltage_cmd_v: float
     agree: bool
     verdict: str
+    screen_utilization: dict[str, float] = field(default_factory=dict)
+    step3_utilization: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -502,12 +521,21 @@ class ProblemUnitCheck(_Record):
     model : str
         Which model the screen used (catalog keys, or Table I parameters as the reference drive).
     joints : list of JointVerdict
+    step3_margin : float
+        1 - the largest step-3 utilization over joints and checks [1].
+    step3_binding : str
+        ``group: check`` of that utilization.
+    supply : SupplyFigures or None
+        Supply-side figures of the problem's step 3.
     """
 
     motor: str
     gearhead: str
     model: str
     joints: list[JointVerdict]
+    step3_margin: float = math.nan
+    step3_binding: str = ""
+    supply: SupplyFigures | None = None
 
 
 @dataclass(frozen=True)
