@@ -88,7 +88,7 @@ def _stop(procs: list[subprocess.Popen]) -> None:
             p.kill()
 
 
-def _measure(label: str, sweep, jobs, workers: int, **options) -> dict:
+def _measure(label: str, sweep, jobs, slots: int, **options) -> dict:
     from biped_ocp.batch import BatchOptions, Store, run_sweep
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -103,7 +103,7 @@ def _measure(label: str, sweep, jobs, workers: int, **options) -> dict:
         rss[r["worker"]] = max(rss.get(r["worker"], 0.0), r["rss_mb"] or 0.0)
     return {"label": label, "jobs": len(rows), "ok": sum(r["status"] == "ok" for r in rows), "wall": wall,
             "per_min": 60 * len(rows) / wall, "own": statistics.mean(own),
-            "overhead": wall * workers / len(rows) - statistics.mean(own), "rss": sorted(rss.values())}
+            "overhead": wall * slots / len(rows) - statistics.mean(own), "rss": sorted(rss.values())}
 
 
 def main() -> None:
