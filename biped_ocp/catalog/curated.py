@@ -36,6 +36,7 @@ from biped_ocp.errors import CatalogError
 #: Curated YAML motor keys that duplicate an SI key above in other units or are documentation.
 YAML_MOTOR_OTHER_KEYS = frozenset(
     {
+        "overrides",
         "id", "kind", "family", "name", "order_number", "role", "no_load_speed_rpm", "nominal_speed_rpm",
         "speed_constant_rpm_per_v", "speed_torque_gradient_rpm_per_mnm", "max_speed_rpm", "diameter_m",
         "length_m", "provenance", "source", "confidence", "consistency_checks_pct", "consistency_flags",
@@ -58,6 +59,7 @@ YAML_GEARHEAD_KEYS: dict[str, tuple[str, Requirement, bool, str]] = {
 }
 YAML_GEARHEAD_OTHER_KEYS = frozenset(
     {
+        "overrides",
         "id", "kind", "family", "order_number", "reduction_absolute_fraction", "number_of_stages",
         "outer_diameter_m", "max_continuous_input_speed_rpm", "provenance", "source", "confidence", "type",
         "notes",
@@ -249,6 +251,7 @@ def _parse_yaml_motor(path: Path, lines: _YamlLines, index: int, entry: Any, ori
     if not key:
         raise _bad_value(_Where(str(path), lines.line("motors", index), "id", f"motors entry {index + 1}"), entry.get("id"), "a non-empty motor id")
     raw = _Raw("motor", key, locations={origin: f"{path.name}:{lines.line('motors', index)}"})
+    raw.overrides = _yaml_flag(path, lines, "motors", index, entry, key)
     source_tag = "source" if origin == "curated" else "user"
     for yaml_key, (name, need, required, unit) in YAML_MOTOR_KEYS.items():
         where = _Where(str(path), lines.line("motors", index, yaml_key), yaml_key, key)
@@ -266,6 +269,15 @@ def _parse_yaml_motor(path: Path, lines: _YamlLines, index: int, entry: Any, ori
     )
     raw.aliases.extend(numbers)
     return raw
+
+
+def _yaml_flag(path: Path, lines: _YamlLines, section: str, index: int, entry: Mapping[str, Any], key: str) -> bool:
+    """The entry's ``overrides: true`` (a user record replacing a shipped one of the same key or order number)."""
+    value = entry.get("overrides", False)
+    if not isinstance(value, bool):
+        raise _bad_value(_Where(str(path), lines.line(section, index, "overrides"), "overrides", key), value,
+                         "true or false")
+    return value
 
 
 def _set_texts(raw: _Raw, **texts: str) -> None:
@@ -294,6 +306,7 @@ def _parse_yaml_gearhead(path: Path, lines: _YamlLines, index: int, entry: Any, 
     if not key:
         raise _bad_value(_Where(str(path), lines.line("gearheads", index), "order_number", f"gearheads entry {index + 1}"), entry.get("order_number"), "a non-empty order number or id")
     raw = _Raw("gearhead", key, locations={origin: f"{path.name}:{lines.line('gearheads', index)}"})
+    raw.overrides = _yaml_flag(path, lines, "gearheads", index, entry, key)
     source_tag = "source" if origin == "curated" else "user"
     for yaml_key, (name, need, required, unit) in YAML_GEARHEAD_KEYS.items():
         where = _Where(str(path), lines.line("gearheads", index, yaml_key), yaml_key, key)

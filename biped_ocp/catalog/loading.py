@@ -401,6 +401,7 @@ def load_catalog_files(paths: Sequence[str | Path], *, include_default: bool = F
             _extend_parts(user, sub)
         else:
             _read_file(path, user, "user")
+    _check_user_records(user, parts)
     # user records first so that their values win when merged with shipped ones
     merged = _Parts(
         motors=user.motors + parts.motors,
@@ -415,6 +416,61 @@ def load_catalog_files(paths: Sequence[str | Path], *, include_default: bool = F
     if strict:
         _raise_user_findings(catalog)
     return catalog
+
+
+def _names(raw: _Raw) -> list[str]:
+    """Key and order numbers a record answers to (MGDB keys are ``MM_<order number>``)."""
+    names = [raw.key, *raw.aliases, str(raw.values.get("order_number", ""))]
+    out = []
+    for name in names:
+        name = name.strip()
+        for variant in (name, name[3:] if name.startswith("MM_") else ""):
+            if variant and variant not in out:
+                out.append(variant)
+    return out
+
+
+def _location(raw: _Raw) -> str:
+    return ", ".join(raw.locations.values())
+
+
+def _check_user_records(user: _Parts, shipped: _Parts) -> None:
+    """User records: no key or order number twice in the user files, and none of the shipped catalog's
+    unless the record says ``overrides: true`` (then its name carries where it came from, so that the
+    model summary names the user's record)."""
+    for kind, user_raws, shipped_raws in (("motor", user.motors, shipped.motors),
+                                          ("gearhead", user.gearheads, shipped.gearheads)):
+        seen: dict[str, _Raw] = {}
+        for raw in user_raws:
+            for name in _names(raw):
+                first = seen.get(name)
+                if first is not None and first is not raw:
+                    what = "key" if name in (raw.key, first.key) else "order number"
+                    raise CatalogError(
+                        f"catalog file row {_location(raw)}: {kind} {what} {name!r} is also the {what} of the "
+                        f"{kind} at {_location(first)}; allowed: each key and order number once in the user "
+                        "catalog files.")
+                seen.setdefault(name, raw)
+        if not shipped_raws:
+            continue
+        index: dict[str, _Raw] = {}
+        for raw in shipped_raws:
+            for name in _names(raw):
+                index.setdefault(name, raw)
+        for raw in user_raws:
+            hit = next(((n, index[n]) for n in _names(raw) if n in index), None)
+            if hit is None:
+                continue
+            name, ship = hit
+            if not raw.overrides:
+                raise CatalogError(
+                    f"catalog file row {_location(raw)}: {kind} {raw.key!r} has the key or order number {name!r} "
+                    f"of the shipped {kind} {ship.key!r} ({_location(ship)}), which it would silently replace; "
+                    f"allowed: a key and order number of its own, or 'overrides: true' on the entry (an "
+                    f"'overrides' column with 1 in a CSV) to replace the shipped record.")
+            label = str(raw.values.get("name") or ship.values.get("name") or raw.key)
+            raw.values["name"] = f"{label} [user record {_location(raw)}, replaces {ship.key}]"
+            raw.provenance["name"] = "user override"
 
 
 def _raise_user_findings(catalog: Catalog) -> None:

@@ -102,6 +102,8 @@ class _Raw:
     provenance: dict[str, str] = field(default_factory=dict)
     locations: dict[str, str] = field(default_factory=dict)
     aliases: list[str] = field(default_factory=list)
+    #: A user record that may replace a shipped one with the same key or order number.
+    overrides: bool = False
 
     def set(self, name: str, value: Any, prov: str) -> None:
         if value is None or (isinstance(value, float) and math.isnan(value)):
@@ -238,10 +240,23 @@ def _parse_mgdb_items(path: Path, rows: list[list[str]], origin: str, kind: str,
             raw.set(name, _parse_number(_cell(row, index, column), where, required=required, need=need, unit=unit), "MGDB")
         raw.values["order_number"] = _mgdb_order_number(row, index, key)
         raw.values["family"] = _mgdb_family(key)
+        if "overrides" in index:
+            raw.overrides = _parse_flag(_cell(row, index, "overrides"), _Where(str(path), line, "overrides", key))
         finish(raw, row, index, line, key)
         raw.aliases.append(raw.values["order_number"])
         out.append(raw)
     return out
+
+
+_TRUE, _FALSE = ("1", "true", "yes"), ("", "0", "false", "no")
+
+
+def _parse_flag(text: str, where: _Where) -> bool:
+    """An ``overrides`` cell: 1/true/yes or 0/false/no/empty."""
+    value = text.strip().casefold()
+    if value in _TRUE or value in _FALSE:
+        return value in _TRUE
+    raise _bad_value(where, text, "true/1/yes or false/0/no (or empty)")
 
 
 def _parse_mgdb_motors(path: Path, rows: list[list[str]], origin: str) -> list[_Raw]:
