@@ -304,7 +304,7 @@ _TYPE_WORDS = {
 def _allowed(err: dict, root: type[BaseModel], loc: tuple) -> str:
     kind = err["type"]
     ctx = err.get("ctx") or {}
-    if kind == "extra_forbidden":
+    if kind == "extra_forbidden" and loc:
         model = _model_at(root, loc[:-1])
         if model is not None:
             names = list(model.model_fields)
@@ -361,17 +361,36 @@ def _format_loc(loc: tuple) -> str:
 _TAGS = {"hopping", "running", "cylinder", "box"}
 
 
-def _clean_loc(loc: tuple, keep_tags: bool = False) -> tuple:
-    """Drop pydantic's union-member tags (``float``, ``MotorParameters``, ``hopping``...) from a location."""
+def _is_tag(key: Any, previous: Any, keep_tags: bool) -> bool:
+    """Whether a location element is one of pydantic's union-member tags rather than a key of the input."""
+    if key in _TAGS and previous in ("reference", "shape"):
+        return not keep_tags
+    return isinstance(key, str) and (key[:1].isupper() or key in ("str", "float", "int", "bool")
+                                     or "[" in key or key.startswith("function-"))
+
+
+def _clean_loc(loc: tuple, keep_tags: bool = False, data: Any = None) -> tuple:
+    """Drop pydantic's union-member tags (``float``, ``MotorParameters``, ``hopping``...) from a location.
+
+    With ``data`` (the validated input), an element that is a key or index of the input at its
+    place is always kept, whatever it looks like (a user's key ``Hip`` or ``a[``).
+    """
     out: list = []
+    cur = data
     for key in loc:
-        if not keep_tags and key in _TAGS and out and out[-1] in ("reference", "shape"):
+        present = False
+        if isinstance(cur, dict):
+            present = key in cur
+        elif isinstance(cur, list):
+            present = isinstance(key, int) and 0 <= key < len(cur)
+        if present:
+            out.append(key)
+            cur = cur[key]
             continue
-        if isinstance(key, str) and (key[:1].isupper() or key in ("str", "float", "int", "bool")):
-            continue
-        if isinstance(key, str) and ("[" in key or key.startswith("function-")):
+        if _is_tag(key, out[-1] if out else None, keep_tags):
             continue
         out.append(key)
+        cur = None
     return tuple(out)
 
 
@@ -433,6 +452,7 @@ def _errors_to_messages(exc: ValidationError, data: Any, path: Path, root: type[
     Errors at or below the location ``skip`` are left out.
     """
     source = _Source(path, data, dict(overrides or {}), override_prefix)
+    plain = _plain(data)
 
     def show(loc: tuple) -> str:
         return _format_loc(prefix + loc) if prefix else source.shown(loc)
@@ -441,7 +461,7 @@ def _errors_to_messages(exc: ValidationError, data: Any, path: Path, root: type[
     seen = set()
     for err in exc.errors(include_url=False):
         raw = tuple(err["loc"])
-        loc = _clean_loc(raw)
+        loc = _clean_loc(raw, data=plain)
         if skip is not None and loc[: len(skip)] == skip:
             continue
         kind = err["type"]
@@ -460,7 +480,7 @@ def _errors_to_messages(exc: ValidationError, data: Any, path: Path, root: type[
         if kind == "value_error":
             reason = err["msg"].replace("Value error, ", "")
         else:
-            reason = _allowed(err, root, _clean_loc(raw, keep_tags=True))
+            reason = _allowed(err, root, _clean_loc(raw, keep_tags=True, data=plain))
         messages.append(f"{source.where(loc)}: {show(loc)}:{value} {reason}")
     return messages
 
