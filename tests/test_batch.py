@@ -260,3 +260,22 @@ job: {{kind: ocp, timeout_s: 30}}
     else:
         assert out["status"] == "failed" and "job kind 'ocp' needs biped_ocp.ocp" in out["error"], out
     assert out["worker"] and out["wall_s"] >= 0
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+
+
+def test_cli_bad_sweep_file_and_bad_timeout_exit_2_without_traceback(tmp_path):
+    import subprocess
+    import sys
+
+    exe = str(Path(sys.executable).parent / "biped-ocp")
+    path = _write(tmp_path, f"base: {CATALOG_PROBLEM}\njob: {{kind: optimise}}\n")
+    bad = subprocess.run([exe, "batch", str(path), "--out", str(tmp_path / "o")], capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2, bad.stderr
+    assert f"error: {path}:2: job.kind: value 'optimise': allowed: 'screen', 'pipeline' or 'ocp'" in bad.stderr
+    assert "Traceback" not in bad.stderr and not (tmp_path / "o").exists()
+    zero = subprocess.run([exe, "batch", str(path), "--timeout", "0"], capture_output=True, text=True, timeout=120)
+    assert zero.returncode == 2 and "--timeout 0: allowed: a number of seconds > 0" in zero.stderr, zero.stderr

@@ -130,6 +130,32 @@ def test_kill_9_then_resume_records_every_job_once_and_equals_an_uninterrupted_r
     assert nothing.returncode == 0 and "10 already recorded, 0 to run" in nothing.stderr, nothing.stderr
 
 
+def test_sigterm_stops_with_code_143_and_leaves_no_worker_behind(sweep_file, tmp_path):
+    psutil = pytest.importorskip("psutil")
+    out = tmp_path / "terminated"
+    proc = subprocess.Popen([str(BIN / "biped-ocp"), "batch", str(sweep_file), "--workers", "2", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 300
+    children: list = []
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            children = psutil.Process(proc.pid).children(recursive=True)
+        except psutil.NoSuchProcess:
+            break
+        workers = [c for c in children if "multiprocessing" in " ".join(c.cmdline())]
+        if len(workers) >= 2 and (out / "batch.sqlite").exists() and len(_db_ids(out)) >= 1:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, f"the sweep ended before the signal: {proc.communicate()}"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert "interrupted" in err and "--resume" in err, err
+    assert not (out / "results.csv").exists()
+    gone, alive = psutil.wait_procs(children, timeout=10)
+    assert not alive, f"worker processes left running: {alive}"
+
+
 # --------------------------------------------------------------------------------------------
 # Dask
 
