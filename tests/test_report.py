@@ -310,7 +310,9 @@ def test_nothing_half_written_on_error(hop_result, tmp_path, monkeypatch):
         write_pipeline_report(hop_result, out, animation=False)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"], list(tmp_path.iterdir())
     assert [p.name for p in out.iterdir()] == ["marker.txt"], "the previous report must be left untouched"
-    monkeypatch.setattr(pipeline_report.figures, "fig5_figure", boom)
+    from biped_ocp.report import figures
+
+    monkeypatch.setattr(figures, "fig5_figure", boom)  # in the forked workers too
     with pytest.raises(RuntimeError):
         write_pipeline_report(hop_result, tmp_path / "new", animation=False)
     assert not (tmp_path / "new").exists()

@@ -74,17 +74,37 @@ def _root(version: Annotated[Optional[bool], typer.Option("--version", callback=
     """Trajectory optimization and actuator sizing for elastic legged robots."""
 
 
-def _register() -> None:
+#: Command groups whose module is imported only when the group is asked for (``biped-ocp catalog ...``)
+#: or for the full help: the catalog commands import the sizing package, and with it scipy.signal
+#: (1-2 s), which ``run`` does not need before its pipeline step.
+_LAZY_GROUPS = {"catalog": "catalog_cmd"}
+
+
+def _register(argv: list[str] | None = None) -> None:
+    """Import the command modules (each registers itself on ``app``).
+
+    ``argv`` (default ``sys.argv[1:]``) names the command; a lazy group's module is imported only
+    when that group is the command, or when no command is given (the help lists every command).
+    """
+    args = sys.argv[1:] if argv is None else argv
+    first = next((a for a in args if not a.startswith("-")), None)
+    if first in _LAZY_GROUPS:
+        __import__(f"biped_ocp.cli.{_LAZY_GROUPS[first]}")
+        return
     # imported here so that each command module registers itself on ``app``
     from biped_ocp.cli import (
         batch_cmd,  # noqa: F401
         problem_cmd,  # noqa: F401
     )
 
-    try:
-        from biped_ocp.cli import catalog_cmd  # noqa: F401
-    except ImportError:  # pragma: no cover - catalog commands not built yet
-        pass
+    if first is None or first not in app_command_names():
+        for module in _LAZY_GROUPS.values():
+            __import__(f"biped_ocp.cli.{module}")
+
+
+def app_command_names() -> set[str]:
+    """Names of the commands registered so far."""
+    return {c.name or (c.callback.__name__ if c.callback else "") for c in app.registered_commands}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -96,7 +116,7 @@ def main(argv: list[str] | None = None) -> None:
     progress.enable("auto")  # stderr: tqdm on a terminal, plain lines otherwise (CI, pipes)
     code = 0
     try:
-        _register()
+        _register(argv)
         rv = app(args=argv, standalone_mode=False)
         code = rv if isinstance(rv, int) else 0
     except Interrupted as exc:

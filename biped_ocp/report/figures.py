@@ -271,7 +271,8 @@ def draw_torque_voltage(ax: Axes, result: PipelineResult, group: str, legs: Sequ
                     label=f"τ_m motor (joint side), elastic{tag}")
         ax.plot(st.time, st.column("tau_st", j), color=_C["tau_st"], ls=ls, lw=1.3, label=f"τ_st joint, stiff{tag}")
         if el.time.size:
-            ax.plot(el.time, el.column("tau_el", j), color=_C["tau_el"], ls=ls, lw=1.3, label=f"τ_el joint, elastic{tag}")
+            ax.plot(el.time, el.column("tau_el", j), color=_C["tau_el"], ls=ls, lw=1.3,
+                    label=f"τ_el joint, elastic{tag}")
             ax_u.plot(el.time, el.column("voltage", j), color=_C["U"], ls=ls, lw=0.9, alpha=0.75,
                       label=f"U motor, elastic{tag}")
     for k, s in enumerate((supply, -supply)):
@@ -301,8 +302,9 @@ def _legend(ax: Axes, extra: Axes | None = None) -> None:
     if all(r >= 0 for r in rank):
         pairs = sorted(zip(rank, range(len(lab)), h, lab))
         h, lab = [p[2] for p in pairs], [p[3] for p in pairs]
-    ax.legend(h, lab, loc="upper left", bbox_to_anchor=(1.07 if extra is not None else 1.01, 1.0),
-              borderaxespad=0.0)
+    width_in = ax.get_position().width * ax.figure.get_size_inches()[0]
+    gap_in = 0.7 if extra is not None else 0.08  # room for the twin axis' tick labels and label
+    ax.legend(h, lab, loc="upper left", bbox_to_anchor=(1.0 + gap_in / width_in, 1.0), borderaxespad=0.0)
 
 
 def _time_axis(ax: Axes, result: PipelineResult) -> None:
@@ -311,12 +313,30 @@ def _time_axis(ax: Axes, result: PipelineResult) -> None:
 
 
 def _footer(fig: Figure, result: PipelineResult) -> None:
-    """Problem name and status as the figure's super-title (red when the result failed)."""
-    text = f"{result.problem_name}: status {result.status.upper()}"
+    """Problem name and how far the integration got, as the figure's super-title (red when it stopped early).
+
+    It names the solver's outcome only: whether the simulation is plausible and the design feasible
+    is decided afterwards from the whole result (the report's verdicts), so a figure never says "OK".
+    """
+    text = f"{result.problem_name}: integrated to the end (verdicts: see the report)"
     if result.status != "ok":
+        text = f"{result.problem_name}: integration FAILED"
         text += f"; elastic robot integrated to t = {result.elastic.time[-1]:.3f} s (dash-dot line)" \
             if result.elastic.time.size else "; elastic robot not integrated"
-    fig.suptitle(text, fontsize=8, color="k" if result.status == "ok" else "#b00000", x=0.01, ha="left")
+    fig.suptitle(text, fontsize=8, color="k" if result.status == "ok" else "#b00000", x=0.01, ha="left",
+                 y=1.0 - 0.06 / fig.get_size_inches()[1], va="top")
+
+
+#: Fixed margins [inches] instead of matplotlib's constrained layout, which draws every figure twice
+#: (half of the drawing time); the right margin holds the legends outside the axes.
+_MARGIN_LEFT_IN, _MARGIN_RIGHT_IN, _MARGIN_TOP_IN, _MARGIN_BOTTOM_IN = 0.75, 3.0, 0.62, 0.5
+
+
+def _fixed_layout(fig: Figure, hspace_in: float = 0.0, n_rows: int = 1) -> None:
+    w, h = fig.get_size_inches()
+    panel = (h - _MARGIN_TOP_IN - _MARGIN_BOTTOM_IN - hspace_in * (n_rows - 1)) / n_rows
+    fig.subplots_adjust(left=_MARGIN_LEFT_IN / w, right=1.0 - _MARGIN_RIGHT_IN / w, top=1.0 - _MARGIN_TOP_IN / h,
+                        bottom=_MARGIN_BOTTOM_IN / h, hspace=hspace_in / panel if n_rows > 1 else 0.2)
 
 
 # ------------------------------------------------------------------------------------------ figures
@@ -325,7 +345,8 @@ def _footer(fig: Figure, result: PipelineResult) -> None:
 def _single_panel(result: PipelineResult, path: Path, dpi: int, height: float, draw) -> Path:
     """One time-series panel (``draw(ax)`` may return a twin axis whose legend is merged)."""
     with rc_context(_STYLE):
-        fig = _new_figure(figsize=(10, height), layout="constrained")
+        fig = _new_figure(figsize=(10, height))
+        _fixed_layout(fig)
         ax = fig.subplots()
         twin = draw(ax)
         _time_axis(ax, result)
@@ -417,7 +438,8 @@ def fig5_figure(result: PipelineResult, path: Path, legs: Sequence[Leg] | None =
     """
     with rc_context(_STYLE):
         n = 1 + 2 * len(GROUPS)
-        fig = _new_figure(figsize=(11, 2.05 * n), layout="constrained")
+        fig = _new_figure(figsize=(11, 2.05 * n))
+        _fixed_layout(fig, hspace_in=0.45, n_rows=n)
         axes = fig.subplots(n, 1, sharex=True)
         draw_grf(axes[0], result)
         _legend(axes[0])

@@ -51,7 +51,6 @@ import numpy as np
 
 from biped_ocp import progress
 from biped_ocp.metrics import PipelineMetrics, pipeline_metrics, summary_table
-from biped_ocp.report import figures
 from biped_ocp.results import (
     CheckResult,
     PipelineResult,
@@ -406,9 +405,14 @@ def _index_html(result: PipelineResult, metrics: PipelineMetrics, verdicts: Verd
 # ------------------------------------------------------------------------------------------ writer
 
 
+#: Joint groups with their own figures, in this order (as :data:`biped_ocp.report.figures.GROUPS`;
+#: matplotlib is imported only where the figures are drawn, i.e. in the worker processes).
+_FIGURE_GROUPS = ("hip", "knee", "ankle")
+
+
 def _groups(result: PipelineResult) -> tuple[str, ...]:
     present = set(result.metadata.groups)
-    return tuple(g for g in figures.GROUPS if g in present)
+    return tuple(g for g in _FIGURE_GROUPS if g in present)
 
 
 def _tasks(result: PipelineResult, animation: bool) -> list[tuple[str, tuple[str, ...]]]:
@@ -429,6 +433,8 @@ def _tasks(result: PipelineResult, animation: bool) -> list[tuple[str, tuple[str
 
 
 def _run_task(result: PipelineResult, folder: Path, task: str) -> None:
+    from biped_ocp.report import figures  # matplotlib: in the worker that draws
+
     kind, _, group = task.partition(":")
     if kind == "animation":
         figures.stick_animations(result, {folder / "animation.gif": 1.0, folder / "animation_0.25x.gif": 0.25})
