@@ -33,6 +33,8 @@ from biped_ocp.sizing.confirm import (
     trajectory_supply,
 )
 from biped_ocp.sizing.demand import JointDemand
+from biped_ocp.sizing import sources
+from biped_ocp.sizing.sources import DemandSource, demand_joints
 from biped_ocp.sizing.options import CHECKS, DerivativeFilter, SizingOptions
 from biped_ocp.sizing.result import (
     SATURATION_SHARE,
@@ -51,33 +53,10 @@ from biped_ocp.spec.loader import LoadedProblem
 #: 5 % of the supply (closer than the two models agree with each other); else "disagree".
 
 
-def demand_joints(biped: BipedModel) -> dict[str, str]:
-    """Group -> the actuated joint whose demand stands for it: the first leg of the joint map.
-
-    "right" comes first when the feet are so named (the legs of the shipped motions are mirror
-    images or half a cycle apart, so one leg carries every demand); joints above no foot count as
-    their own leg.
-    """
-    legs = sorted({e.leg or "" for e in biped.joints}, key=lambda leg: (leg != "right", leg))
-    out: dict[str, str] = {}
-    for e in sorted(biped.joints, key=lambda e: legs.index(e.leg or "")):
-        out.setdefault(e.group, e.name)
-    return out
-
-
-def demands_from_pipeline(result: PipelineResult, biped: BipedModel) -> list[JointDemand]:
-    """Joint demands (q_st, tau_st of step 1) of one leg (:func:`demand_joints`), one per actuator group."""
-    s = result.stiff
-    chosen = set(demand_joints(biped).values())
-    out = []
-    for i, (name, group) in enumerate(zip(biped.actuated, biped.groups)):
-        if name not in chosen:
-            continue
-        k = biped.actuated_index[i]
-        unit = biped.units[i]
-        out.append(JointDemand(group, np.asarray(s.time), np.asarray(s["q"][:, k]), np.asarray(s["tau_st"][:, i]),
-                               stiffness=float(unit.transmission.stiffness), damping=float(unit.transmission.damping)))
-    return out
+def demands_from_pipeline(result: PipelineResult, biped: BipedModel, source: DemandSource = "stiff") -> list[JointDemand]:
+    """Joint demands of one leg (:func:`biped_ocp.sizing.sources.demand_joints`), one per actuator group:
+    step 1's q_st, tau_st (``stiff``) or step 3's q_el, tau_el (``elastic``)."""
+    return sources.demands(result, biped, source)
 
 
 def driver_limits(loaded: LoadedProblem) -> DriverLimits:
@@ -156,7 +135,7 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
             return None
         motor, gear = ref
         options = sizing_options(loaded, paper_model=True)
-    demands = demands_from_pipeline(result, biped)
+    demands = demands_from_pipeline(result, biped, loaded.problem.sizing.demand_source)
     n_p = {g: acts[g].lever_ratio for g in acts}
     res = screen(demands, catalog.subset([motor]), {g: [n_p[g]] for g in n_p}, options)
     step3 = step3_summary(result, biped)
@@ -213,7 +192,7 @@ def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
             raise UserError(f"sizing.motor_families {p.sizing.motor_families}: no motor of these families in the "
                             f"catalog; allowed: {', '.join(families)}")
         scope = catalog.subset(chosen)
-    demands = demands_from_pipeline(result, biped)
+    demands = demands_from_pipeline(result, biped, p.sizing.demand_source)
     with _progress.stage(f"screen: {len(scope.pairs())} motor-gearhead pairs x {len(p.sizing.lever_ratios)} n_p x "
                          f"{len(demands)} joints"):
         res = screen(demands, scope, p.sizing.lever_ratios, sizing_options(loaded), progress=progress)

@@ -1,0 +1,144 @@
+#!/usr/bin/env python
+"""Which demand source should the catalog screen use?  A measurement over the shipped problems.
+
+For each shipped problem (hopping and running of BioBiped1) and at least 20 catalog units (the
+best-ranked feasible units of a whole-catalog screen, a seeded random draw of other units, and the
+paper's RE 30 + GP 32 C), the screen's predicted utilization of each limit is set against what
+step 3 of the pipeline with that unit actually shows, run with the limits lifted (no voltage clip,
+no current limit), so that clipped units still give a truth:
+
+- peak voltage (utilization of the voltage limit: an error of 0.05 is 5 % of the supply),
+- peak current, RMS motor torque (thermal), gearhead peak output torque,
+
+each as screen - truth in units of the limit (positive: conservative, negative: optimistic), with
+the truth computed by :func:`biped_ocp.sizing.confirm.step3_utilization` (the screen's own
+definitions on the simulated signals). Sources:
+
+- ``stiff``: step 1's stiff robot (the paper's eqs. 4, 5, 1),
+- ``elastic``: step 3 of the problem's own unit (the reference unit's spring torque and joint angle).
+
+The screen's voltage may be conservative, never optimistic by more than 5 % of the supply: the
+default source is the one that keeps that on every unit and joint, with the smaller errors.
+
+Usage::
+
+    python -m benchmarks.study_demand_sources [--units 21] [--seed 2011] [--duration 1.5] [--csv out.csv]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from biped_ocp.catalog import load_catalog
+from biped_ocp.model.biped import build_biped
+from biped_ocp.pipeline.run import run_pipeline
+from biped_ocp.pipeline.steps import ControllerLimits
+from biped_ocp.sizing import screen, summarize_units
+from biped_ocp.sizing.confirm import step3_utilization
+from biped_ocp.sizing.job import sizing_options, with_unit
+from biped_ocp.sizing.sources import demands
+from biped_ocp.spec.loader import load_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = ("biobiped1_hopping", "biobiped1_running")
+CHECKS = ("supply_voltage", "peak_current", "rms_torque", "gearhead_peak_torque")
+SOURCES = ("stiff", "elastic")
+
+
+def _units(loaded, biped, result, catalog, options, n_units: int, seed: int):
+    """(motor key, gearhead key, n_p per group) of the units to study."""
+    res = screen(demands(result, biped, "stiff"), catalog, loaded.problem.sizing.lever_ratios, options)
+    units = summarize_units(res, "mass")
+    best = [u for u in units if u.feasible][: n_units // 2]
+    rng = np.random.default_rng(seed)
+    rest = [u for u in units if u not in best]
+    extra = [rest[i] for i in rng.choice(len(rest), size=min(len(rest), n_units - len(best) - 1), replace=False)]
+    chosen = [(u.motor, u.gearhead, dict(u.n_p)) for u in best + extra]
+    ref = catalog.reference_drive
+    if ref is not None:
+        n_p = {g: a.lever_ratio for g, a in loaded.problem.actuators.joints.items()}
+        chosen.append((ref[0].key, ref[1].key, n_p))
+    return chosen
+
+
+def study(name: str, n_units: int, seed: int, duration: float | None) -> list[dict]:
+    overrides = [f"pipeline.duration_s={duration}"] if duration else []
+    loaded = load_problem(ROOT / "problems" / f"{name}.yaml", overrides)
+    biped = build_biped(loaded.problem, loaded.base_dir)
+    result = run_pipeline(loaded, biped)
+    catalog = load_catalog()
+    options = sizing_options(loaded)
+    chosen = _units(loaded, biped, result, catalog, options, n_units, seed)
+    source_demands = {s: demands(result, biped, s) for s in SOURCES}
+    rows = []
+    for k, (motor, gearhead, n_p) in enumerate(chosen):
+        t0 = time.perf_counter()
+        candidate = with_unit(biped, catalog, motor, gearhead, n_p)
+        truth = run_pipeline(loaded, candidate, limits=ControllerLimits(supply_voltage=math.inf))
+        if truth.status != "ok":
+            print(f"  [{k + 1}/{len(chosen)}] {motor} + {gearhead}: step 3 failed ({truth.metadata}); skipped")
+            continue
+        m, g = catalog.motor(motor), catalog.gearhead(gearhead)
+        util_true = step3_utilization(truth, candidate, m, g, n_p, options)
+        for source in SOURCES:
+            res = screen(source_demands[source], catalog.subset([m]), {grp: [n_p[grp]] for grp in n_p}, options)
+            for group in n_p:
+                row = res.candidate(res.find(group, m.key, g.key, n_p[group]))
+                for check in CHECKS:
+                    pred, true = row.get(f"util_{check}"), util_true.get(group, {}).get(check)
+                    if pred is None or true is None or not (math.isfinite(pred) and math.isfinite(true)):
+                        continue
+                    rows.append({"problem": name, "motor": motor, "gearhead": gearhead, "group": group,
+                                 "n_p": n_p[group], "source": source, "check": check, "screen": pred, "step3": true,
+                                 "error": pred - true})
+        print(f"  [{k + 1}/{len(chosen)}] {motor} + {gearhead} (n_p {n_p}): {time.perf_counter() - t0:.1f} s")
+    return rows
+
+
+def summarize(rows: list[dict]) -> None:
+    print("\nscreen - step 3 (lifted limits), in units of each limit; + conservative, - optimistic")
+    print(f"{'source':8s} {'check':22s} {'n':>4s} {'median':>8s} {'mean':>8s} {'rms':>7s} {'most optim.':>12s} "
+          f"{'most cons.':>11s}")
+    for source in SOURCES:
+        for check in CHECKS:
+            e = [r["error"] for r in rows if r["source"] == source and r["check"] == check]
+            if not e:
+                continue
+            print(f"{source:8s} {check:22s} {len(e):4d} {statistics.median(e):8.3f} {statistics.fmean(e):8.3f} "
+                  f"{math.sqrt(statistics.fmean([x * x for x in e])):7.3f} {min(e):12.3f} {max(e):11.3f}")
+    for source in SOURCES:
+        v = [r for r in rows if r["source"] == source and r["check"] == "supply_voltage"]
+        bad = [r for r in v if r["error"] < -0.05]
+        print(f"{source}: voltage optimistic by more than 5 % of the supply on {len(bad)} of {len(v)} unit-joints"
+              + (f" (worst {min(r['error'] for r in bad):.3f}: {bad[0]['problem']} {bad[0]['motor']})" if bad else ""))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--units", type=int, default=21)
+    ap.add_argument("--seed", type=int, default=2011)
+    ap.add_argument("--duration", type=float, default=None, help="simulated time [s] (default the problem's)")
+    ap.add_argument("--csv", type=Path, default=None)
+    args = ap.parse_args()
+    rows = []
+    for name in PROBLEMS:
+        print(f"== {name}")
+        rows += study(name, args.units, args.seed, args.duration)
+    summarize(rows)
+    if args.csv:
+        with open(args.csv, "w", newline="", encoding="utf-8") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+        print(f"wrote {args.csv}")
+
+
+if __name__ == "__main__":
+    main()
