@@ -24,7 +24,10 @@ The package: :mod:`.series` (the result type and the Fourier fit), :mod:`.hoppin
 
 from biped_ocp.reference.gait import (
     GAIT_ANGLE_COLUMNS,
+    GAIT_KNEE_MIN_FLEXION_DEG,
+    GAIT_KNEE_WRONG_SIGN_SHARE,
     GAIT_MAX_ABS_ANGLE_DEG,
+    GAIT_MIN_RANGE_OF_MOTION_DEG,
     GAIT_MIN_SAMPLES,
     GAIT_PCT_COLUMN,
     GAIT_VGRF_COLUMN,
@@ -64,6 +67,9 @@ __all__ = [
     "RUNNING_CYCLE_S",
     "RUNNING_N_HARMONICS",
     "GAIT_ANGLE_COLUMNS",
+    "GAIT_KNEE_MIN_FLEXION_DEG",
+    "GAIT_KNEE_WRONG_SIGN_SHARE",
+    "GAIT_MIN_RANGE_OF_MOTION_DEG",
     "GAIT_MAX_ABS_ANGLE_DEG",
     "GAIT_MIN_SAMPLES",
     "GAIT_PCT_COLUMN",

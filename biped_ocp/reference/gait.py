@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +31,19 @@ GAIT_MAX_ABS_ANGLE_DEG = 180.0
 GAIT_VGRF_RANGE_BW: tuple[float, float] = (-0.1, 10.0)
 
 _PCT_TOL = 1e-6  # tolerance on the 0 % and 100 % end points of gait_cycle_pct
+#: Smallest plausible range of motion of the largest-moving joint over a gait cycle, deg. Human
+#: walking and running move the knee 60-110 deg and the hip 40-60 deg per cycle; the same data in
+#: radians span 1-2 "deg". Below this the file is refused as probably not in degrees.
+GAIT_MIN_RANGE_OF_MOTION_DEG = 10.0
+#: Knee flexion samples below this [deg] count as of the wrong sign: the human knee extends to about
+#: -5 deg (hyperextension) at most, so a column mostly below -5 deg uses the robot's convention
+#: (flexion negative) instead of the file's (flexion positive).
+GAIT_KNEE_MIN_FLEXION_DEG = -5.0
+#: Largest share of knee samples allowed below :data:`GAIT_KNEE_MIN_FLEXION_DEG`.
+GAIT_KNEE_WRONG_SIGN_SHARE = 0.5
+#: A decimal number as the gait form allows it: ASCII digits, optional sign, point and exponent
+#: (``float()`` alone also takes ``1_0.5`` as 10.5, ``nan``, ``inf`` and non-ASCII digits).
+_DECIMAL = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 
 
 @dataclass(frozen=True, eq=False)
@@ -245,6 +259,32 @@ def _check_values(path: Path, values: dict[str, NDArray[np.float64]], lines: NDA
                 what = "deg is not a plausible joint angle"
                 allowed = f"angles in degrees with |angle| <= {hi:g}"
             raise _data_error(path, f"line {lines[r]}, column {c!r}", f"value {values[c][r]:g} {what}", allowed)
+    _check_units_and_signs(path, values, lines)
+
+
+def _check_units_and_signs(path: Path, values: dict[str, NDArray[np.float64]], lines: NDArray[np.int64]) -> None:
+    """Degrees, not radians (range of motion), and knee flexion positive (the file's human convention)."""
+    spans = {c: float(np.ptp(values[c])) for c in GAIT_ANGLE_COLUMNS}
+    widest = max(spans, key=spans.__getitem__)
+    if spans[widest] < GAIT_MIN_RANGE_OF_MOTION_DEG:
+        lo, hi = int(np.argmin(values[widest])), int(np.argmax(values[widest]))
+        radians = all(float(np.max(np.abs(values[c]))) <= 2.0 * math.pi for c in GAIT_ANGLE_COLUMNS)
+        hint = (f"; the values look like radians ({spans[widest]:.3g} rad = {math.degrees(spans[widest]):.0f} deg)"
+                if radians else "")
+        raise _data_error(
+            path, f"lines {lines[min(lo, hi)]}-{lines[max(lo, hi)]}, column {widest!r}",
+            f"the joint that moves most spans only {spans[widest]:.3g} deg over the cycle{hint}",
+            f"angles in degrees (a gait cycle moves some joint by at least {GAIT_MIN_RANGE_OF_MOTION_DEG:g} deg; "
+            "convert radians with x 180/pi)")
+    knee = values[GAIT_ANGLE_COLUMNS[1]]
+    wrong = knee < GAIT_KNEE_MIN_FLEXION_DEG
+    if wrong.mean() > GAIT_KNEE_WRONG_SIGN_SHARE:
+        r = int(np.argmin(knee))
+        raise _data_error(
+            path, f"line {lines[r]}, column {GAIT_ANGLE_COLUMNS[1]!r}",
+            f"knee flexion is below {GAIT_KNEE_MIN_FLEXION_DEG:g} deg in {100 * wrong.mean():.0f} % of the samples "
+            f"(down to {knee[r]:g} deg): the column looks like the robot's convention (flexion negative)",
+            "knee flexion positive, as in the human convention of this form (negate the column)")
 
 
 def _short(text: str, n: int = 60) -> str:
@@ -259,6 +299,9 @@ def _parse_number(path: Path, line: int, column: str, text: str) -> float:
     except ValueError:
         shown = repr(_short(text)) if text else "an empty field"
         raise _data_error(path, where, f"value {shown} is not a number", allowed) from None
+    if not math.isnan(value) and not math.isinf(value) and not _DECIMAL.fullmatch(text):
+        raise _data_error(path, where, f"value {_short(text)!r} is not a plain decimal number (read loosely it "
+                          f"would be {value:g})", allowed + ": digits 0-9, an optional sign, point and exponent")
     if math.isnan(value):
         raise _data_error(path, where, f"value {text!r} is NaN (a missing sample)", allowed)
     if math.isinf(value):
