@@ -266,8 +266,11 @@ class Nlp:
         if self._solver is not None and self._solver_key == key:
             return self._solver
         start = _time.perf_counter()
+        # expand: the MX graph (mapped residual calls) becomes one SX graph before the derivatives
+        # are taken; the exact Hessian is then 20x cheaper per evaluation than through MX's map
+        # (0.022 s vs 0.48 s at 40 intervals of ocp_hopping), at the price of a longer set-up
         opts = {"ipopt.linear_solver": "mumps", "ipopt.hessian_approximation": "exact", "ipopt.print_level": 0,
-                "print_time": False, "ipopt.sb": "yes", "record_time": True}
+                "print_time": False, "ipopt.sb": "yes", "record_time": True, "expand": True}
         opts.update(options or {})
         nlp = {"x": self._w(), "f": self.objective_expr() / self.objective_scale, "g": self._g(), "p": self._p()}
         self._solver = ca.nlpsol("ocp", "ipopt", nlp, opts)
@@ -363,3 +366,43 @@ class Nlp:
                            iterations=int(st.get("iter_count", -1)),
                            objective=float(sol["f"]) * self.objective_scale, costs=costs, groups=tuple(reports),
                            values=self.evaluate(w), w=w, lam_g=lam_g, lam_x=lam_x, history=history, timing=timing)
+
+
+def elastic_copy(nlp: Nlp, penalty: float, start: SolveResult | None = None) -> tuple[Nlp, dict[str, str]]:
+    """The elastic form of ``nlp``: every inequality group gets one slack s >= 0 (in the group's scaled unit),
+    ``lb - s <= g <= ub + s``, and the objective ``penalty * sum(s)``; equality groups stay hard.
+
+    Returns the new Nlp and, per softened group, the name of its slack block.
+    """
+    e = Nlp()
+    e._blocks = [_Block(b.name, b.sym, b.shape, b.lb, b.ub, b.scale,
+                        (start.values[b.name] if start is not None else b.guess)) for b in nlp._blocks]
+    e._params = list(nlp._params)
+    e._costs = list(nlp._costs)
+    e.objective_scale = nlp.objective_scale
+    slacks = {}
+    for g in nlp._groups:
+        equality = np.all(g.lb == g.ub)
+        if equality:
+            e._groups.append(g)
+            continue
+        viol = 0.0
+        if start is not None:
+            viol = float(start.group(g.name).max_violation / np.max(g.scale))
+        s = e.variable(f"slack_{g.name}", (1, 1), lb=0.0, guess=viol)
+        slacks[g.name] = f"slack_{g.name}"
+        parts, lbs, ubs, scs = [], [], [], []
+        if np.any(np.isfinite(g.lb)):
+            parts.append(g.expr + s * ca.DM(g.scale))
+            lbs.append(g.lb)
+            ubs.append(np.full(g.lb.shape, np.inf))
+            scs.append(g.scale)
+        if np.any(np.isfinite(g.ub)):
+            parts.append(g.expr - s * ca.DM(g.scale))
+            lbs.append(np.full(g.ub.shape, -np.inf))
+            ubs.append(g.ub)
+            scs.append(g.scale)
+        e.constrain(g.name, ca.vertcat(*parts), lb=np.vstack(lbs), ub=np.vstack(ubs), scale=np.vstack(scs),
+                    labels=g.labels * len(parts), description=g.description + " (elastic)")
+        e.cost(f"penalty_{g.name}", s, penalty)
+    return e, slacks

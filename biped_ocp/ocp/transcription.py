@@ -149,6 +149,13 @@ class RadauCollocation:
         """Times of the control columns (interval starts) for numeric node times."""
         return np.asarray(node_t)[:-1]
 
+    def state_times(self, node_t: np.ndarray) -> np.ndarray:
+        """Times of the state columns for numeric node times."""
+        node_t = np.asarray(node_t, dtype=float)
+        h = np.diff(node_t)
+        stages = (node_t[:-1, None] + h[:, None] * self.tau[None, :]).ravel()
+        return np.concatenate([[node_t[0]], stages])
+
     def discretize(self, residual: ca.Function, x: ca.MX, u: ca.MX, h: ca.MX, p: ca.MX,
                    extra: dict[str, ca.MX] | None = None) -> Discretized:
         """Collocation equations of ``residual`` on the mesh of interval lengths ``h``.
@@ -228,6 +235,10 @@ class HermiteSimpson:
         out[0::2] = node_t
         out[1::2] = mid
         return out
+
+    def state_times(self, node_t: np.ndarray) -> np.ndarray:
+        """Times of the state columns (nodes and midpoints)."""
+        return self.control_times(node_t)
 
     def discretize(self, residual: ca.Function, x: ca.MX, u: ca.MX, h: ca.MX, p: ca.MX,
                    extra: dict[str, ca.MX] | None = None) -> Discretized:

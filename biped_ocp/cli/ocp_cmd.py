@@ -1,0 +1,62 @@
+"""``biped-ocp optimize``: solve a problem's OCP and write reports/<problem>/ocp/."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from biped_ocp.cli.main import app
+
+FileArg = Annotated[Path, typer.Argument(help="problem YAML file with an 'ocp' section", show_default=False)]
+Overrides = Annotated[Optional[list[str]], typer.Argument(help="key=value overrides, e.g. ocp.mesh.intervals=200",
+                                                            show_default=False)]
+
+
+@app.command()
+def optimize(file: FileArg, overrides: Overrides = None,
+             out: Annotated[Optional[Path], typer.Option(help="report folder (default reports/<file stem>/ocp)")] = None,
+             resimulate: Annotated[bool, typer.Option(help="re-simulate the optimum open loop")] = True) -> None:
+    """Solve the periodic optimal-control problem of FILE; exit 1 (one paragraph) if IPOPT fails."""
+    from biped_ocp import api
+
+    loaded = api.load(file, overrides or [])
+    spec = loaded.problem.ocp
+    if spec is None:
+        from biped_ocp.errors import UserError
+
+        raise UserError(f"{file}: the problem has no 'ocp' section; allowed: a problem with one "
+                        "(see problems/ocp_hopping.yaml)")
+    typer.echo(f"OCP {loaded.problem.name}: {spec.transcription.kind} (degree {spec.transcription.degree}), "
+               f"{spec.mesh.intervals} intervals, symmetry {spec.symmetry}, {len(spec.continuation)} continuation "
+               "stage(s) + final")
+    folder = out if out is not None else api.report_dir(loaded) / "ocp"
+    outcome = api.optimize(loaded, resimulate=resimulate, out_dir=folder)
+    for st in outcome.stages:
+        typer.echo(f"  stage contact {st.contact}: {st.status}, {st.iterations} iterations, objective "
+                   f"{st.objective:.6g}, {st.wall_time_s:.1f} s")
+    m = outcome.metrics
+    t = outcome.timing
+    typer.echo(f"set-up {t.get('setup_s', 0):.1f} s, solve {t.get('solve_s', 0):.1f} s, total {t.get('total_s', 0):.1f} s")
+    if outcome.success:
+        typer.echo(f"cycle {m['cycle_time_s'] * 1e3:.1f} ms, flight {m['flight_time_s'] * 1e3:.1f} ms, clearance at "
+                   f"mid-flight {m.get('clearance_mid_flight_m', float('nan')) * 100:.2f} cm, peak GRF "
+                   f"{m['peak_grf_bw']:.2f} BW")
+        typer.echo("peak |U| [V]: " + ", ".join(f"{j} {v:.2f}" for j, v in m["peak_voltage_v"].items()))
+        typer.echo("energy per cycle [J]: " + ", ".join(f"{k} {v:.4g}" for k, v in m["energy_j"].items()))
+        active = sorted((g for g in outcome.solve.groups if g.multiplier_sum > 0 and g.name != "defects"),
+                        key=lambda g: -g.multiplier_sum)[:5]
+        for g in active:
+            typer.echo(f"  active {g.name}: sum |lambda| {g.multiplier_sum:.4g} ({g.active} entries, largest at "
+                       f"{g.where_active})")
+        rs = outcome.resimulation
+        if rs is not None:
+            typer.echo(f"re-simulation (open loop, one cycle): joint error {rs.max_joint_error_deg:.3f} deg, base "
+                       f"{rs.max_base_error_m * 1e3:.2f} mm -> {'within' if rs.within_tolerance else 'OUTSIDE'} "
+                       f"tolerance ({rs.tolerances['joint_deg']:g} deg, {rs.tolerances['base_m'] * 1e3:g} mm)")
+    typer.echo(f"report: {folder / 'index.html'}")
+    if not outcome.success:
+        typer.echo(outcome.failure_paragraph(), err=True)
+        sys.exit(1)

@@ -1,0 +1,28 @@
+"""Elastic mode: name the constraint groups that make an OCP infeasible (one slack per group)."""
+
+from __future__ import annotations
+
+from biped_ocp.ocp.nlp import SolveResult, elastic_copy
+
+
+def solve_elastic(ocp, start: SolveResult) -> dict:
+    """Solve the elastic form of ``ocp`` from ``start``; slack [scaled group unit] per softened group.
+
+    Parameters
+    ----------
+    ocp : PeriodicOcp
+    start : SolveResult
+        The failed solve (its point starts the elastic one).
+
+    Returns
+    -------
+    dict
+        ``status``, ``iterations``, ``slack`` (group -> slack) and ``penalty``.
+    """
+    penalty = ocp.spec.elastic.penalty
+    nlp, slacks = elastic_copy(ocp.nlp, penalty, start)
+    s = ocp.spec.solver
+    res = nlp.solve({"ipopt.tol": s.tol, "ipopt.max_iter": s.max_iter, "ipopt.print_level": s.print_level,
+                     "ipopt.mu_strategy": "adaptive"})
+    return {"status": res.status, "iterations": res.iterations, "penalty": penalty,
+            "slack": {g: float(res.values[name].ravel()[0]) for g, name in slacks.items()}}

@@ -1,0 +1,366 @@
+"""Periodic optimal control of the elastic biped: hopping with a flight phase, or tracking a reference.
+
+The OCP reads like the math:
+
+- states x = (q, v, theta*, dtheta*) of the plant (or the mirrored half, see :mod:`.reduced`),
+  controls u = motor voltages, parameters p = the plant's parameter vector (an NLP parameter, so
+  contact continuation re-solves without rebuilding);
+- dynamics: the plant's implicit residual r(x, xdot, u, p) = 0 at the collocation points of the
+  chosen transcription (``Function.map`` over all points);
+- phases: with a minimum flight time, the cycle is a flight phase (duration T_f >= t_min, every
+  contact point above the ground) followed by a stance phase (duration T_s), both with uniform
+  meshes; t = 0 is lift-off (the phase anchor). Without one, a single phase anchored at t = 0 of
+  the reference;
+- periodicity x(T) = x(0); named, scaled constraint groups from the problem file; a weighted sum
+  of named cost terms.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+import casadi as ca
+import numpy as np
+
+from biped_ocp.model.biped import BipedModel
+from biped_ocp.model.contact import HuntCrossleyContact
+from biped_ocp.model.plant import Plant
+from biped_ocp.numeric import softplus
+from biped_ocp.ocp.nlp import Nlp, SolveResult
+from biped_ocp.ocp.reduced import ReducedPlant
+from biped_ocp.ocp.transcription import make_transcription
+from biped_ocp.spec.ocp import Ocp
+
+G = 9.81
+
+
+@dataclass(frozen=True)
+class GuardedContact(HuntCrossleyContact):
+    """The model's contact with the penetration kept above 1e-200 m.
+
+    The softplus penetration underflows to exactly 0 once the point is more than about 745
+    smoothing lengths above the ground (7.4 cm at the shipped 1e-4 m), and the second derivative
+    of ``k d^1.5`` is then 0.75 k d^-0.5 d'^2 = inf * 0 = NaN: IPOPT stops with
+    Invalid_Number_Detected. 1e-200 m changes the force by 2e6 * 1e-300 N and keeps every
+    derivative finite. (Workaround inside the OCP layer; the fix belongs in model/contact.py.)
+    """
+
+    def penetration(self, z):
+        """Smoothed penetration depth [m], at least 1e-200 m."""
+        return super().penetration(z) + 1e-200
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Numeric bounds of the groups that have one (None: group off), with where each came from.
+
+    Attributes
+    ----------
+    values : dict of str -> float or None
+    sources : dict of str -> str
+    """
+
+    values: dict
+    sources: dict
+
+
+def resolve_limits(spec: Ocp, biped: BipedModel, driver_current_a: float | None) -> Limits:
+    """Bounds of the groups from the problem file, else the model's data, else off (and why)."""
+    c = spec.constraints
+    vals, src = {}, {}
+    vals["voltage"] = c.voltage.limit_v or biped.supply_voltage
+    src["voltage"] = "ocp.constraints.voltage.limit_v" if c.voltage.limit_v else "actuators.supply_voltage_v"
+    nominal = [u.motor.nominal_current for u in biped.units]
+    vals["current_peak"] = c.current.peak_a or driver_current_a
+    src["current_peak"] = ("ocp.constraints.current.peak_a" if c.current.peak_a else
+                           "sizing.current_limit_a" if driver_current_a else "off: no driver peak current given")
+    vals["current_rms"] = c.current.continuous_a or (min(nominal) if all(n is not None for n in nominal) else None)
+    src["current_rms"] = ("ocp.constraints.current.continuous_a" if c.current.continuous_a else
+                          "motor nominal current" if vals["current_rms"] else "off: no motor nominal current")
+    speeds = [u.motor.max_speed for u in biped.units]
+    vals["motor_speed"] = (c.motor_speed.max_rpm * math.pi / 30 if c.motor_speed.max_rpm else
+                           (min(speeds) if all(s is not None for s in speeds) else None))
+    src["motor_speed"] = ("ocp.constraints.motor_speed.max_rpm" if c.motor_speed.max_rpm else
+                          "motor max speed" if vals["motor_speed"] else "off: no motor speed limit")
+    vals["gearhead_peak"] = c.gearhead_torque.peak_nm
+    vals["gearhead_rms"] = c.gearhead_torque.continuous_nm
+    src["gearhead_peak"] = "ocp.constraints.gearhead_torque.peak_nm" if vals["gearhead_peak"] else "off: not given"
+    src["gearhead_rms"] = "ocp.constraints.gearhead_torque.continuous_nm" if vals["gearhead_rms"] else "off: not given"
+    return Limits(vals, src)
+
+
+@dataclass
+class PeriodicOcp:
+    """The transcribed periodic OCP of a problem (built once, solved many times).
+
+    Parameters
+    ----------
+    biped : BipedModel
+    spec : Ocp
+        The problem's ``ocp`` section.
+    reference : ReferenceMotion, optional
+        Needed by tracking objectives and tolerances.
+    driver_current_a : float, optional
+        Driver peak current [A] (the sizing section's ``current_limit_a``).
+    """
+
+    biped: BipedModel
+    spec: Ocp
+    reference: object | None = None
+    driver_current_a: float | None = None
+    nlp: Nlp = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.plant = self.biped.plant("voltage")  # the model's plant: parameters, re-simulation
+        # the NLP's plant: the same equations with a guarded penetration (see GuardedContact)
+        guarded = GuardedContact(**{f.name: getattr(self.biped.contact, f.name) for f in fields(HuntCrossleyContact)})
+        self.nlp_plant = Plant(replace(self.biped, contact=guarded), "voltage")
+        self.view = ReducedPlant(self.nlp_plant, self.spec.symmetry == "mirror")
+        self.scheme = make_transcription(self.spec.transcription.kind, self.spec.transcription.degree)
+        self.limits = resolve_limits(self.spec, self.biped, self.driver_current_a)
+        self._build()
+
+    # ------------------------------------------------------------------ scaling
+    def _x_scale(self) -> np.ndarray:
+        out = []
+        for lab in self.view.x_labels:
+            block = lab.split("[")[0]
+            base = "base" in lab
+            out.append({"q": 0.1 if base else 0.5, "v": 1.0 if base else 5.0, "theta": 0.5, "dtheta": 5.0,
+                        "current": 5.0}[block])
+        return np.array(out)
+
+    def _r_scale(self) -> np.ndarray:
+        """Residual row scales: velocities [m/s, rad/s], generalized forces [N, N m], motor torques [N m]."""
+        w = self.biped.weight
+        out = []
+        for lab in self.view.x_labels:
+            block = lab.split("[")[0]
+            base = "base" in lab
+            out.append({"q": 1.0 if base else 5.0, "v": w if base else 10.0, "theta": 5.0, "dtheta": 10.0,
+                        "current": 1.0}[block])
+        return np.array(out)
+
+    # ------------------------------------------------------------------ building
+    def _build(self) -> None:
+        spec, view, scheme = self.spec, self.view, self.scheme
+        c = spec.constraints
+        nlp = Nlp()
+        self.nlp = nlp
+        n = spec.mesh.intervals
+        nx, nu = view.nx, view.nu
+        supply = self.limits.values["voltage"]
+        self.flight = c.flight_time.enabled
+        cyc = spec.cycle
+        t_guess = cyc.duration_s or 0.5 * (cyc.min_s + cyc.max_s)
+        if self.flight:
+            n_f = max(1, min(n - 1, int(round(n * spec.mesh.flight_share))))
+            n_s = n - n_f
+            t_f = nlp.variable("flight_duration", (1, 1), lb=0.0, ub=cyc.longest, scale=t_guess,
+                               guess=c.flight_time.min_s)
+            t_s = nlp.variable("stance_duration", (1, 1), lb=1e-3, ub=cyc.longest, scale=t_guess,
+                               guess=max(t_guess - c.flight_time.min_s, 1e-3))
+            h = ca.horzcat(ca.repmat(t_f / n_f, 1, n_f), ca.repmat(t_s / n_s, 1, n_s))
+            period = t_f + t_s
+            self.segments = (("flight", n_f), ("stance", n_s))
+        else:
+            n_f = 0
+            if cyc.duration_s is not None:
+                period = ca.MX(cyc.duration_s)
+            else:
+                period = nlp.variable("cycle_duration", (1, 1), lb=cyc.min_s, ub=cyc.max_s, scale=t_guess,
+                                      guess=t_guess)
+            h = ca.repmat(period / n, 1, n)
+            self.segments = (("cycle", n),)
+        self.n_flight = n_f
+        self.period = period
+        xs = self._x_scale()
+        self.x_scale = xs
+        x = nlp.variable("x", (nx, scheme.state_columns(n)), scale=xs)
+        u = nlp.variable("u", (nu, scheme.control_columns(n)), scale=supply)
+        extra = {k: nlp.variable(k, shape, scale=xs / t_guess * 10) for k, shape in scheme.extra_variables(nx, n).items()}
+        p = nlp.parameter("p", self.plant.p.size, self.plant.p_value())
+        self.p_sym = p
+        disc = scheme.discretize(view.residual, x, u, h, p, extra)
+        self.disc = disc
+        pts = disc.points
+        labels_x = view.x_labels
+        rs = self._r_scale()
+        for name, d in disc.defects.items():
+            nlp.constrain(f"defects_{name}" if name != "residual" else "defects", d, lb=0, ub=0,
+                          scale=rs if name == "residual" else xs, times=pts.t if name == "residual" else None,
+                          labels=labels_x, description="collocation equations of the plant's residual")
+        nlp.constrain("periodicity", disc.node_x[:, -1] - disc.node_x[:, :1], lb=0, ub=0, scale=xs, labels=labels_x,
+                      description="x(T) = x(0)")
+        if cyc.duration_s is None and self.flight:
+            nlp.constrain("cycle_time", period, lb=cyc.min_s, ub=cyc.max_s, scale=t_guess, labels=("T",),
+                          description="cycle time within bounds [s]", relax="both")
+        m = pts.count
+        outs = dict(zip([nm for nm in view.outputs.name_out()], view.outputs.map(m)(pts.x, pts.u, p)))
+        self.outs = outs
+        jn = view.joint_names
+        q_rows = [labels_x.index(f"q[{j}]") for j in jn]
+        th_rows = [labels_x.index(f"theta[{j}]") for j in jn]
+        z_row = next(i for i, lab in enumerate(labels_x) if lab.startswith("q[base_z"))
+        frames = [self.biped.robot.contact_frames[k] for k in view.contact_points]
+        ucols_t = self._control_times_expr(disc)
+        # ----------------------------------------------------------------- groups
+        if c.voltage.enabled:
+            nlp.constrain("voltage", u, lb=-supply, ub=supply, scale=supply, times=ucols_t, labels=jn,
+                          description=f"|U| <= {supply:g} V ({self.limits.sources['voltage']})", relax="both")
+        lim = self.limits.values
+        cur = outs["current"]
+        if c.current.enabled and lim["current_peak"]:
+            nlp.constrain("current_peak", cur, lb=-lim["current_peak"], ub=lim["current_peak"],
+                          scale=lim["current_peak"], times=pts.t, labels=jn, relax="both",
+                          description=f"|i| <= {lim['current_peak']:g} A ({self.limits.sources['current_peak']})")
+        if c.current.enabled and lim["current_rms"]:
+            ms = ca.sum2(ca.repmat(pts.w, len(jn), 1) * cur**2) / period
+            nlp.constrain("current_rms", ms, ub=lim["current_rms"] ** 2, scale=lim["current_rms"] ** 2, labels=jn,
+                          relax="upper", description=f"RMS i <= {lim['current_rms']:g} A (mean square [A^2])")
+        if c.motor_speed.enabled and lim["motor_speed"]:
+            nlp.constrain("motor_speed", outs["motor_speed"], lb=-lim["motor_speed"], ub=lim["motor_speed"],
+                          scale=lim["motor_speed"], times=pts.t, labels=jn, relax="both",
+                          description=f"|w_motor| <= {lim['motor_speed'] * 30 / math.pi:.0f} rpm")
+        n_p = ca.DM(self.plant.p_value()[self.plant.p["lever_ratio"]][view.joints])
+        tau_gear = outs["joint_motor_torque"] / ca.repmat(n_p, 1, m)
+        if c.gearhead_torque.enabled and lim["gearhead_peak"]:
+            nlp.constrain("gearhead_torque_peak", tau_gear, lb=-lim["gearhead_peak"], ub=lim["gearhead_peak"],
+                          scale=lim["gearhead_peak"], times=pts.t, labels=jn, relax="both",
+                          description=f"|gearhead output torque| <= {lim['gearhead_peak']:g} N m")
+        if c.gearhead_torque.enabled and lim["gearhead_rms"]:
+            ms = ca.sum2(ca.repmat(pts.w, len(jn), 1) * tau_gear**2) / period
+            nlp.constrain("gearhead_torque_rms", ms, ub=lim["gearhead_rms"] ** 2, scale=lim["gearhead_rms"] ** 2,
+                          labels=jn, relax="upper", description="RMS gearhead output torque [N^2 m^2]")
+        if c.joint_range.enabled:
+            rob = self.biped.robot
+            lo = np.array([rob.lower_limits[rob.q_index(j)] for j in jn]) + math.radians(c.joint_range.margin_deg)
+            hi = np.array([rob.upper_limits[rob.q_index(j)] for j in jn]) - math.radians(c.joint_range.margin_deg)
+            nlp.constrain("joint_range", pts.x[q_rows, :], lb=lo, ub=hi, scale=1.0, times=pts.t, labels=jn,
+                          relax="both", description="joint ranges of the robot file [rad]")
+        if c.spring_deflection.enabled:
+            dmax = math.radians(c.spring_deflection.max_deg)
+            nlp.constrain("spring_deflection", pts.x[th_rows, :] - pts.x[q_rows, :], lb=-dmax, ub=dmax, scale=dmax,
+                          times=pts.t, labels=jn, relax="both", description="|theta* - q| [rad]")
+        if c.friction_cone.enabled:
+            f = outs["contact_forces"]
+            mu = float(self.biped.contact.friction_coefficient)
+            w = self.biped.weight
+            cone = (mu * f[2::3, :]) ** 2 - f[0::3, :] ** 2
+            nlp.constrain("friction_cone", cone, lb=0.0, scale=w**2, times=pts.t, labels=frames,
+                          description="(mu F_n)^2 - F_t^2 >= 0 [N^2]")
+        zpos = outs["contact_positions"][2::3, :]
+        if self.flight:
+            in_flight = np.nonzero(pts.interval < n_f)[0]
+            nlp.constrain("flight_contact", zpos[:, list(in_flight)], lb=0.0, scale=0.01,
+                          times=pts.t[:, list(in_flight)], labels=frames,
+                          description="contact points above the ground during the flight phase [m]")
+            nlp.constrain("flight_time", t_f, lb=c.flight_time.min_s, scale=0.1, labels=("T_flight",),
+                          relax="lower", description=f"flight phase >= {c.flight_time.min_s * 1e3:g} ms [s]")
+            mid = disc.node_x[:, n_f // 2]
+            mid_out = dict(zip(view.outputs.name_out(), view.outputs(mid, u[:, 0], p)))
+            if c.clearance.enabled:
+                nlp.constrain("clearance", mid_out["contact_positions"][2::3], lb=c.clearance.min_m, scale=0.01,
+                              labels=frames, relax="lower",
+                              description=f"contact points >= {c.clearance.min_m * 100:g} cm above ground at mid-flight")
+            if c.apex_height.enabled:
+                nlp.constrain("apex_height", mid[z_row] - disc.node_x[z_row, 0], lb=c.apex_height.min_m, scale=0.01,
+                              labels=("base_z",), relax="lower", description="base rise from lift-off to mid-flight [m]")
+        if c.tracking_tolerance.enabled:
+            tol = math.radians(c.tracking_tolerance.tolerance_deg)
+            err = pts.x[q_rows, :] - self._q_ref(pts.t)
+            nlp.constrain("tracking_tolerance", err, lb=-tol, ub=tol, scale=tol, times=pts.t, labels=jn, relax="both",
+                          description=f"|q - q_ref| <= {c.tracking_tolerance.tolerance_deg:g} deg")
+        # ----------------------------------------------------------------- objective
+        ob = spec.objective
+        mult = ca.DM(view.multiplicity)
+        wrow = ca.repmat(pts.w, len(jn), 1)
+        res_ = ca.DM(self.plant.p_value()[self.plant.p["resistance"]][view.joints])
+        self.cost_exprs = {
+            "joule_losses": ca.sum1(mult * ca.sum2(wrow * ca.repmat(res_, 1, m) * cur**2)),
+            "positive_work": ca.sum1(mult * ca.sum2(wrow * softplus(outs["electrical_power"], ob.work_smoothing_w))),
+            "electrical_work": ca.sum1(mult * ca.sum2(wrow * outs["electrical_power"])),
+        }
+        if ob.joule_losses:
+            nlp.cost("joule_losses", self.cost_exprs["joule_losses"], ob.joule_losses)
+        if ob.positive_work:
+            nlp.cost("positive_work", self.cost_exprs["positive_work"], ob.positive_work)
+        if ob.peak_voltage:
+            s = nlp.variable("peak_voltage", (nu, 1), lb=0.0, scale=supply, guess=supply)
+            srep = ca.repmat(s, 1, int(u.shape[1]))
+            nlp.constrain("peak_voltage_epigraph", ca.vertcat(srep - u, srep + u), lb=0.0, scale=supply,
+                          times=ucols_t, labels=tuple(f"{j}{sg}" for sg in ("-U", "+U") for j in jn),
+                          description="epigraph s_j >= |U_j| [V]")
+            nlp.cost("peak_voltage", ca.sum1(mult * s), ob.peak_voltage)
+        if ob.tracking:
+            err = pts.x[q_rows, :] - self._q_ref(pts.t)
+            nlp.cost("tracking", ca.sum1(mult * ca.sum2(wrow * err**2)), ob.tracking)
+        if ob.smoothness:
+            du = (u - ca.horzcat(u[:, 1:], u[:, :1])) / supply
+            nlp.cost("smoothness", ca.sum1(mult * ca.sum2(du**2)), ob.smoothness)
+        self.q_rows, self.z_row = q_rows, z_row
+        self.ucols_t = ucols_t
+        self.x, self.u = x, u
+
+    def _control_times_expr(self, disc) -> ca.MX:
+        t = disc.node_t
+        if self.scheme.name == "radau":
+            return t[:, :-1]
+        mid = 0.5 * (t[:, :-1] + t[:, 1:])
+        cols = []
+        n = int(t.shape[1]) - 1
+        for k in range(n):
+            cols += [t[:, k], mid[:, k]]
+        cols.append(t[:, n])
+        return ca.horzcat(*cols)
+
+    def _q_ref(self, t: ca.MX) -> ca.MX:
+        if self.reference is None:
+            raise ValueError("a tracking term needs the problem's reference motion")
+        fun = self.reference.casadi_function
+        q = fun.map(int(t.shape[1]))(t)[0]
+        return q[list(self.view.joints), :]
+
+    # ------------------------------------------------------------------ guess and solving
+    def set_guess(self, guess: "Guess") -> None:
+        """Initial guess from sampled trajectories (see :mod:`biped_ocp.ocp.guess`)."""
+        for name, value in guess.blocks.items():
+            self.nlp.set_guess(name, value)
+
+    def set_contact(self, smoothing: float | None = None, friction_velocity: float | None = None,
+                    stiffness: float | None = None) -> np.ndarray:
+        """Contact parameters of the next solve (None: the model's); returns the parameter vector."""
+        pv = self.plant.p_value()
+        lay = self.plant.p
+        if smoothing is not None:
+            pv[lay["contact_smoothing"]] = smoothing
+        if friction_velocity is not None:
+            pv[lay["friction_velocity"]] = friction_velocity
+        if stiffness is not None:
+            pv[lay["contact_stiffness"]] = stiffness
+        self.nlp.set_parameter("p", pv)
+        return pv
+
+    def solve(self, warm: SolveResult | None = None, max_iter: int | None = None) -> SolveResult:
+        """One IPOPT solve with the problem's settings."""
+        s = self.spec.solver
+        opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol,
+                "ipopt.max_iter": max_iter or s.max_iter, "ipopt.print_level": s.print_level,
+                "ipopt.mu_strategy": "adaptive", "ipopt.nlp_scaling_method": "none"}
+        return self.nlp.solve(opts, warm=warm)
+
+    def evaluator(self) -> ca.Function:
+        """Function (w, p) -> node times, node states, control times, controls, point times, point states,
+        the outputs at the points (names of the plant's outputs) and the energy terms."""
+        d = self.disc
+        outs = [self.outs[k] for k in self.view.outputs.name_out()]
+        return self.nlp.function("ocp_solution", [d.node_t, d.node_x, self.ucols_t, self.u, d.points.t, d.points.x,
+                                                  *outs, *self.cost_exprs.values()])
+
+
+@dataclass(frozen=True)
+class Guess:
+    """Initial values of the decision blocks (physical units)."""
+
+    blocks: dict

@@ -1,0 +1,281 @@
+"""Solve a problem's OCP: initial guess, continuation, final solve, elastic diagnosis, re-simulation.
+
+:func:`solve_ocp` is the one entry point (``api.optimize`` and ``biped-ocp optimize`` call it).
+A solve that fails is an :class:`OcpOutcome` with ``success`` False, IPOPT's status and the most
+violated named groups; nothing is raised for it.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from biped_ocp.model.biped import BipedModel, build_biped
+from biped_ocp.ocp.guess import pipeline_guess
+from biped_ocp.ocp.nlp import SolveResult
+from biped_ocp.ocp.periodic import PeriodicOcp
+from biped_ocp.ocp.resim import Resimulation, resimulate
+from biped_ocp.pipeline.run import build_reference, run_pipeline
+from biped_ocp.results import PipelineResult, Trajectory
+from biped_ocp.spec.loader import LoadedProblem
+
+
+@dataclass(frozen=True)
+class StageReport:
+    """One solve of the continuation.
+
+    Attributes
+    ----------
+    contact : dict
+        Contact parameters of the stage.
+    status : str
+    iterations : int
+    objective : float
+    wall_time_s : float
+    """
+
+    contact: dict
+    status: str
+    iterations: int
+    objective: float
+    wall_time_s: float
+
+
+@dataclass(frozen=True)
+class OcpOutcome:
+    """Everything a solve produced.
+
+    Attributes
+    ----------
+    problem_name : str
+    success : bool
+        The final stage solved (IPOPT success) at the problem's contact.
+    solve : SolveResult
+        Final stage.
+    stages : tuple of StageReport
+    points : Trajectory
+        Full-robot signals at the collocation points (q, v, theta, dtheta, voltage, current,
+        motor_speed, joint_motor_torque, spring_torque, electrical_power, grf_z, contact_z).
+    nodes : Trajectory
+        States at the interval boundaries and the interval voltages.
+    metrics : dict
+        Cycle and flight time, clearance, peak voltage per joint, energies.
+    resimulation : Resimulation or None
+    elastic : dict or None
+        Slack of each group from the elastic problem (when the solve failed).
+    limits : dict
+        Bounds of the groups and where they came from.
+    guess : Trajectory
+        The initial guess's states at the nodes (for the report).
+    timing : dict
+    metadata : dict
+    """
+
+    problem_name: str
+    success: bool
+    solve: SolveResult
+    stages: tuple[StageReport, ...]
+    points: Trajectory
+    nodes: Trajectory
+    metrics: dict
+    resimulation: Resimulation | None
+    elastic: dict | None
+    limits: dict
+    timing: dict
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def status(self) -> str:
+        """IPOPT's status of the final stage."""
+        return self.solve.status
+
+    def failure_paragraph(self) -> str:
+        """One paragraph naming IPOPT's status and the violated groups with where."""
+        bad = self.solve.violated(1e-6)
+        groups = "; ".join(f"{g.name} (by {g.max_violation:.3g}, at {g.where})" for g in bad) or "none above 1e-6"
+        text = (f"The OCP {self.problem_name} did not solve: IPOPT returned {self.solve.status} after "
+                f"{self.solve.iterations} iterations. Most violated constraint groups at the returned point: {groups}.")
+        if self.elastic:
+            nz = [f"{k} (slack {v:.3g})" for k, v in self.elastic.get("slack", {}).items() if v > 1e-6]
+            text += (" The elastic problem (one penalized slack per group) "
+                     f"{'keeps nonzero slack on: ' + ', '.join(nz) if nz else 'needs no slack'}"
+                     f" (elastic solve: {self.elastic.get('status')}).")
+        return text
+
+
+def _contact_of(ocp: PeriodicOcp, p: np.ndarray) -> dict:
+    lay = ocp.plant.p
+    return {"smoothing_m": float(p[lay["contact_smoothing"]][0]),
+            "friction_velocity_m_per_s": float(p[lay["friction_velocity"]][0]),
+            "stiffness_n_per_m_pow": float(p[lay["contact_stiffness"]][0])}
+
+
+def extract(ocp: PeriodicOcp, res: SolveResult, p_value: np.ndarray) -> tuple[Trajectory, Trajectory, dict]:
+    """Full-robot trajectories and figures of a solution."""
+    view, plant, biped = ocp.view, ocp.plant, ocp.biped
+    fun = ocp.evaluator()
+    vals = fun(res.w, p_value)
+    names = view.outputs.name_out()
+    node_t, node_x, u_t, u, pt_t, pt_x = (np.asarray(v.full()) for v in vals[:6])
+    outs = {n: np.asarray(v.full()) for n, v in zip(names, vals[6:6 + len(names)])}
+    energies = {k: float(v) for k, v in zip(ocp.cost_exprs, vals[6 + len(names):])}
+    node_t, u_t, pt_t = node_t.ravel(), u_t.ravel(), pt_t.ravel()
+    xf_nodes = view.full_states(node_x).T
+    xf_pts = view.full_states(pt_x).T
+    uf = view.full_controls(u).T
+    # full outputs at the points (both legs) from the full plant on the expanded states
+    n_pts = len(pt_t)
+    u_pts = uf[ocp.disc.points.interval] if ocp.scheme.name == "radau" else uf
+    full = plant.outputs.map(n_pts)(xf_pts.T, u_pts.T, p_value)
+    fo = {n: np.asarray(v.full()).T for n, v in zip(plant.outputs.name_out(), full)}
+    lay = plant.x
+    act = biped.actuated
+    coords = biped.robot.coordinate_names
+    frames = biped.robot.contact_frames
+    sig = {"q": xf_pts[:, lay["q"]], "v": xf_pts[:, lay["v"]], "theta": xf_pts[:, lay["theta"]],
+           "dtheta": xf_pts[:, lay["dtheta"]], "voltage": fo["voltage"], "current": fo["current"],
+           "motor_speed": fo["motor_speed"], "joint_motor_torque": fo["joint_motor_torque"],
+           "spring_torque": fo["spring_torque"], "electrical_power": fo["electrical_power"],
+           "grf_z": fo["grf"][:, 2::3], "grf_x": fo["grf"][:, 0::3], "contact_z": fo["contact_positions"][:, 2::3]}
+    cols = {"q": coords, "v": coords, "grf_z": biped.feet, "grf_x": biped.feet, "contact_z": frames}
+    cols.update({k: act for k in ("theta", "dtheta", "voltage", "current", "motor_speed", "joint_motor_torque",
+                                  "spring_torque", "electrical_power")})
+    points = Trajectory(pt_t, sig, cols)
+    nodes = Trajectory(node_t, {"x": xf_nodes, "u": np.vstack([uf, uf[:1]]) if ocp.scheme.name == "radau" else uf},
+                       {"x": plant.x.labels, "u": act})
+    period = float(node_t[-1])
+    grf_tot = sig["grf_z"].sum(axis=1)
+    air = grf_tot < 1e-3 * biped.weight
+    # flight time: quadrature weights of the points in the air (resolution: one point spacing)
+    wts = np.diff(np.concatenate([[0.0], pt_t]))
+    flight = float(np.sum(wts[air]))
+    n_f = ocp.n_flight
+    mid = int(ocp.scheme.node_columns(ocp.spec.mesh.intervals)[n_f // 2]) if ocp.flight else None
+    metrics = {"cycle_time_s": period, "flight_time_s": flight,
+               "flight_phase_s": float(node_t[n_f]) if ocp.flight else 0.0,
+               "peak_voltage_v": {j: float(np.max(np.abs(uf[:, i]))) for i, j in enumerate(act)},
+               "peak_current_a": {j: float(np.max(np.abs(sig["current"][:, i]))) for i, j in enumerate(act)},
+               "peak_grf_bw": float(grf_tot.max() / biped.weight),
+               "energy_j": energies, "objective": res.objective,
+               "min_contact_height_in_flight_m": float(sig["contact_z"][air].min()) if air.any() else None,
+               "max_lowest_contact_height_m": float(sig["contact_z"].min(axis=1).max()),
+               "base_height_range_m": float(np.ptp(sig["q"][:, 0]))}
+    if mid is not None:
+        mid_out = ocp.view.outputs(node_x[:, n_f // 2], u[:, 0], p_value)
+        lowest = mid_out[list(names).index("contact_positions")].full().ravel()[2::3]
+        metrics["clearance_mid_flight_m"] = float(lowest.min())
+    return points, nodes, metrics
+
+
+def elastic_diagnosis(ocp: PeriodicOcp, warm: SolveResult) -> dict:
+    """Re-solve with one penalized slack per inequality group; the groups whose slack stays > 0."""
+    from biped_ocp.ocp.elastic import solve_elastic
+
+    return solve_elastic(ocp, warm)
+
+
+def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
+              pipeline_result: PipelineResult | None = None, resim: bool = True) -> OcpOutcome:
+    """Solve the problem's ``ocp`` section.
+
+    Parameters
+    ----------
+    loaded : LoadedProblem
+        Must have an ``ocp`` section.
+    biped : BipedModel, optional
+    pipeline_result : PipelineResult, optional
+        Reuse a pipeline run for the initial guess.
+    resim : bool
+        Re-simulate the optimum open loop.
+    """
+    from biped_ocp.errors import UserError
+
+    spec = loaded.problem.ocp
+    if spec is None:
+        raise UserError(f"{loaded.path}: the problem has no 'ocp' section; add one (see problems/ocp_hopping.yaml)")
+    t_start = _time.perf_counter()
+    biped = biped or build_biped(loaded.problem, loaded.base_dir)
+    reference = build_reference(loaded, biped)
+    timing = {}
+    t0 = _time.perf_counter()
+    if pipeline_result is None:
+        pipeline_result = run_pipeline(loaded, biped, reference)
+    timing["pipeline_s"] = _time.perf_counter() - t0
+    t0 = _time.perf_counter()
+    ocp = PeriodicOcp(biped, spec, reference, loaded.problem.sizing.current_limit_a)
+    timing["transcription_s"] = _time.perf_counter() - t0
+    ocp.set_guess(pipeline_guess(ocp, pipeline_result, loaded.problem.reference.cycle_s))
+    stages = []
+    warm = None
+    final_p = ocp.plant.p_value()
+    plan = list(spec.continuation) + [None]
+    res = None
+    for st in plan:
+        if st is None:
+            pv = ocp.set_contact()
+            max_iter = None
+        else:
+            pv = ocp.set_contact(st.contact_smoothing_m, st.friction_velocity_m_per_s, st.contact_stiffness_n_per_m_pow)
+            max_iter = st.max_iter
+        res = ocp.solve(warm, max_iter)
+        stages.append(StageReport(contact=_contact_of(ocp, pv), status=res.status, iterations=res.iterations,
+                                  objective=res.objective, wall_time_s=res.timing["solve"]))
+        if res.success or warm is None:
+            warm = res
+    timing["setup_s"] = ocp.nlp.setup_time
+    timing["solve_s"] = sum(s.wall_time_s for s in stages)
+    points, nodes, metrics = extract(ocp, res, final_p)
+    elastic = None
+    if not res.success and spec.elastic.enabled:
+        try:
+            elastic = elastic_diagnosis(ocp, res)
+        except ImportError:  # pragma: no cover
+            elastic = None
+    rs = None
+    if resim and res.success:
+        t0 = _time.perf_counter()
+        n = spec.mesh.intervals
+        u_int = nodes["u"][:n] if ocp.scheme.name == "radau" else nodes["u"][1::2]
+        r = spec.resimulation
+        rs = resimulate(ocp.plant, nodes.time, nodes["x"], u_int, final_p, r.joint_tolerance_deg, r.base_tolerance_m,
+                        r.rtol, r.atol)
+        timing["resimulation_s"] = _time.perf_counter() - t0
+    timing["total_s"] = _time.perf_counter() - t_start
+    meta = {"problem": loaded.problem.name, "transcription": spec.transcription.model_dump(),
+            "intervals": spec.mesh.intervals, "symmetry": spec.symmetry, "segments": [list(s) for s in ocp.segments],
+            "variables": int(ocp.nlp._w().numel()), "constraints": int(ocp.nlp._g().numel()),
+            "actuated": list(biped.actuated), "feet": list(biped.feet), "mass_kg": biped.mass,
+            "supply_voltage_v": biped.supply_voltage, "objective_weights": spec.objective.model_dump(),
+            "pipeline_peak_voltage_v": _pipeline_peaks(pipeline_result, biped, loaded.problem.reference.cycle_s,
+                                                       spec.settle_cycles),
+            "pipeline_tracking_error_deg": _pipeline_tracking(pipeline_result, biped, loaded.problem.reference.cycle_s,
+                                                              spec.settle_cycles)}
+    limits = {"values": ocp.limits.values, "sources": ocp.limits.sources}
+    return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=tuple(stages),
+                      points=points, nodes=nodes, metrics=metrics, resimulation=rs, elastic=elastic, limits=limits,
+                      timing=timing, metadata=meta)
+
+
+def _cycle_window(result: PipelineResult, cycle_s: float, settle: int) -> np.ndarray:
+    t = result.elastic.time
+    t0 = min(settle * cycle_s, max(t[-1] - cycle_s, 0.0))
+    t0 = math.floor(t0 / cycle_s + 1e-9) * cycle_s
+    return (t >= t0 - 1e-9) & (t <= t0 + cycle_s + 1e-9)
+
+
+def _pipeline_peaks(result: PipelineResult, biped: BipedModel, cycle_s: float, settle: int) -> dict:
+    """Peak |U| per joint of the pipeline's step 3 over the settled cycle [V] (the commanded, clipped voltage)."""
+    sel = _cycle_window(result, cycle_s, settle)
+    u = result.elastic["voltage"][sel]
+    return {j: float(np.max(np.abs(u[:, i]))) for i, j in enumerate(biped.actuated)}
+
+
+def _pipeline_tracking(result: PipelineResult, biped: BipedModel, cycle_s: float, settle: int) -> dict:
+    """Largest |q_el - q_d| per joint of step 3 over the settled cycle [deg]."""
+    sel = _cycle_window(result, cycle_s, settle)
+    q = result.elastic["q"][sel][:, biped.actuated_index]
+    qd = result.reference["q_d"][sel]
+    return {j: float(np.degrees(np.max(np.abs(q[:, i] - qd[:, i])))) for i, j in enumerate(biped.actuated)}

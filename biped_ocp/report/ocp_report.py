@@ -1,0 +1,175 @@
+"""Report of an OCP solve: ``<report dir>/ocp/`` with summary.json, trajectories, figures and index.html.
+
+Reads an :class:`biped_ocp.ocp.run.OcpOutcome` only. Files are written under temporary names and
+moved into place, so an interrupted write leaves no half-written file under a final name; the
+pipeline report's files in the parent folder are never touched.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    FigureCanvasAgg(fig)
+    tmp = path.with_name(path.name + ".part.png")
+    fig.savefig(tmp, dpi=100)
+    os.replace(tmp, path)
+    return path
+
+
+def _json(obj, path: Path) -> None:
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(json.dumps(obj, indent=2, default=_default), encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    return str(o)
+
+
+def summary_dict(outcome) -> dict:
+    """The machine-readable summary of an OCP outcome."""
+    s = outcome.solve
+    out = {"problem": outcome.problem_name, "success": outcome.success, "ipopt_status": s.status,
+           "iterations": s.iterations, "objective": s.objective, "costs": s.costs, "metrics": outcome.metrics,
+           "stages": [st.__dict__ for st in outcome.stages], "timing": {**outcome.timing, **s.timing},
+           "limits": outcome.limits, "metadata": outcome.metadata,
+           "groups": [g.to_dict() for g in s.groups], "violated": [g.name for g in s.violated(1e-6)],
+           "resimulation": outcome.resimulation.summary() if outcome.resimulation else None,
+           "elastic": outcome.elastic}
+    return out
+
+
+def _fig_lines(t, series: dict, ylabel: str, title: str, path: Path, hlines=()) -> Path:
+    fig = Figure(figsize=(8, 3.2))
+    ax = fig.add_subplot(111)
+    for label, y in series.items():
+        ax.plot(t, y, label=label, lw=1.2)
+    for y in hlines:
+        ax.axhline(y, color="k", ls="--", lw=0.8)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def write_ocp_report(outcome, out_dir: Path) -> Path:
+    """Write the OCP report folder; returns it."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    pts, nodes = outcome.points, outcome.nodes
+    act = pts.columns["voltage"]
+    supply = outcome.metadata.get("supply_voltage_v", 24.0)
+    figs = []
+    tu = nodes.time
+    u = nodes["u"]
+    step_t = tu if len(u) == len(tu) else tu[:len(u)]
+    figs.append(_fig_lines(step_t, {j: u[:, i] for i, j in enumerate(act)}, "voltage [V]",
+                           "Optimal motor voltages (held per interval)", out_dir / "voltage.png",
+                           hlines=(supply, -supply)))
+    figs.append(_fig_lines(pts.time, {j: np.degrees(pts["q"][:, pts.columns["q"].index(j)]) for j in act},
+                           "joint angle [deg]", "Joint angles", out_dir / "joint_angles.png"))
+    w = outcome.metadata.get("mass_kg", 1.0) * 9.81
+    figs.append(_fig_lines(pts.time, {f"{f} foot": pts["grf_z"][:, i] / w for i, f in enumerate(pts.columns["grf_z"])},
+                           "vertical GRF [BW]", "Ground reaction force", out_dir / "grf.png"))
+    figs.append(_fig_lines(pts.time, {c: pts["contact_z"][:, i] * 100 for i, c in enumerate(pts.columns["contact_z"])},
+                           "height [cm]", "Contact point heights", out_dir / "contact_heights.png", hlines=(0.0,)))
+    hist = outcome.solve.history
+    if hist.get("obj"):
+        fig = Figure(figsize=(8, 3.2))
+        ax = fig.add_subplot(111)
+        ax.semilogy(np.abs(hist["obj"]), label="|objective|")
+        ax.semilogy(hist["inf_pr"], label="primal infeasibility")
+        ax.semilogy(hist["inf_du"], label="dual infeasibility")
+        ax.set_xlabel("IPOPT iteration (final stage)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title("Convergence")
+        fig.tight_layout()
+        figs.append(_save(fig, out_dir / "convergence.png"))
+    rs = outcome.resimulation
+    if rs is not None:
+        names = list(pts.columns["q"])
+        fig = Figure(figsize=(8, 3.6))
+        ax = fig.add_subplot(111)
+        for j in act:
+            i = names.index(j)
+            line, = ax.plot(rs.time, np.degrees(rs.optimum[:, i]), lw=1.2, label=f"{j} OCP")
+            ax.plot(rs.time, np.degrees(rs.states[:, i]), ls="--", color=line.get_color(), lw=1.0, label=f"{j} sim")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("joint angle [deg]")
+        ax.set_title(f"Open-loop re-simulation (CVODES): max joint error {rs.max_joint_error_deg:.2f} deg, "
+                     f"base {rs.max_base_error_m * 1000:.1f} mm")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, ncol=4)
+        fig.tight_layout()
+        figs.append(_save(fig, out_dir / "resimulation.png"))
+    # data
+    tmp = out_dir / "trajectory.part.csv"
+    pts.to_csv(tmp)
+    os.replace(tmp, out_dir / "trajectory.csv")
+    tmp = out_dir / "trajectory.part.npz"
+    pts.save_npz(tmp)
+    os.replace(tmp, out_dir / "trajectory.npz")
+    tmp = out_dir / "nodes.part.npz"
+    nodes.save_npz(tmp)
+    os.replace(tmp, out_dir / "nodes.npz")
+    summary = summary_dict(outcome)
+    _json(summary, out_dir / "summary.json")
+    groups = sorted(outcome.solve.groups, key=lambda g: -g.multiplier_sum)
+    _json([g.to_dict() for g in groups], out_dir / "constraints.json")
+    # html
+    m = outcome.metrics
+    rows = "".join(f"<tr><td>{html.escape(g.name)}</td><td>{html.escape(g.description)}</td><td>{g.size}</td>"
+                   f"<td>{g.active}</td><td>{g.multiplier_sum:.4g}</td><td>{html.escape(g.where_active)}</td>"
+                   f"<td>{g.max_violation:.2e}</td></tr>" for g in groups)
+    pipe = outcome.metadata.get("pipeline_peak_voltage_v", {})
+    vrows = "".join(f"<tr><td>{html.escape(j)}</td><td>{m['peak_voltage_v'][j]:.2f}</td>"
+                    f"<td>{pipe.get(j, float('nan')):.2f}</td></tr>" for j in act)
+    stages = "".join(f"<tr><td>{html.escape(json.dumps(st.contact))}</td><td>{st.status}</td><td>{st.iterations}</td>"
+                     f"<td>{st.objective:.5g}</td><td>{st.wall_time_s:.1f}</td></tr>" for st in outcome.stages)
+    status = "solved" if outcome.success else "NOT solved"
+    para = "" if outcome.success else f"<p class='fail'>{html.escape(outcome.failure_paragraph())}</p>"
+    resim = (f"<p>Open-loop re-simulation over one cycle: max joint-angle error {rs.max_joint_error_deg:.3f} deg "
+             f"(tolerance {rs.tolerances['joint_deg']:g} deg), base height {rs.max_base_error_m * 1000:.2f} mm "
+             f"(tolerance {rs.tolerances['base_m'] * 1000:g} mm): "
+             f"{'within tolerance' if rs.within_tolerance else 'OUTSIDE tolerance'}.</p>") if rs else \
+        "<p>No re-simulation (the solve failed or it was switched off).</p>"
+    imgs = "".join(f"<p><img src='{p.name}' alt='{p.stem}'></p>" for p in figs)
+    energy = ", ".join(f"{k} {v:.4g} J" for k, v in m["energy_j"].items())
+    body = f"""<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(outcome.problem_name)}: OCP</title>
+<style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} td,th{{border:1px solid #ccc;padding:2px 6px}}
+table{{border-collapse:collapse}} .fail{{color:#a00}}</style></head><body>
+<h1>{html.escape(outcome.problem_name)}: optimal control ({status})</h1>{para}
+<p>IPOPT status <b>{html.escape(outcome.solve.status)}</b>, {outcome.solve.iterations} iterations (final stage),
+objective {outcome.solve.objective:.6g}; cycle {m['cycle_time_s'] * 1000:.1f} ms, flight (GRF below 0.1 % BW)
+{m['flight_time_s'] * 1000:.1f} ms, clearance at mid-flight {m.get('clearance_mid_flight_m', float('nan')) * 100:.2f} cm,
+peak GRF {m['peak_grf_bw']:.2f} BW; energies per cycle (both legs): {html.escape(energy)}.</p>
+<h2>Peak voltage per joint</h2><table><tr><th>joint</th><th>OCP [V]</th><th>pipeline step 3, settled cycle [V]</th></tr>{vrows}</table>
+<h2>Continuation</h2><table><tr><th>contact</th><th>status</th><th>iterations</th><th>objective</th><th>wall [s]</th></tr>{stages}</table>
+<h2>Constraint groups and multipliers</h2>
+<p>Sum of |multiplier|: objective decrease per unit relaxation of every bound of the group (group units).</p>
+<table><tr><th>group</th><th>what</th><th>size</th><th>active</th><th>sum |multiplier|</th><th>largest at</th><th>max violation</th></tr>{rows}</table>
+<h2>Re-simulation</h2>{resim}
+<h2>Figures</h2>{imgs}
+<p>Data: summary.json, constraints.json, trajectory.csv / trajectory.npz (collocation points), nodes.npz.</p>
+</body></html>"""
+    tmp = out_dir / "index.part.html"
+    tmp.write_text(body, encoding="utf-8")
+    os.replace(tmp, out_dir / "index.html")
+    return out_dir

@@ -1,0 +1,330 @@
+"""Schema of the ``ocp:`` section of a problem file: a periodic optimal-control problem.
+
+Transcription and mesh, cycle time, the named constraint groups (each switchable and bounded),
+the objective as a weighted sum of named terms, continuation on the contact model, the initial
+guess, re-simulation tolerances and IPOPT settings. Units are SI unless the key's suffix says
+otherwise (``*_deg``, ``*_rpm``, ``*_ms``).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import AllowInfNan, Field, Strict, model_validator
+
+from biped_ocp.spec.base import Frozen, NonNegativeFloat, PositiveFloat, StrictBool, StrictInt
+
+Share = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, lt=1)]
+
+
+class Transcription(Frozen):
+    """Direct-collocation scheme.
+
+    Attributes
+    ----------
+    kind : {"radau", "hermite_simpson"}
+        Radau IIA (L-stable, order 2 degree - 1) or separated Hermite-Simpson (order 4).
+    degree : int
+        Radau stages per interval (1 = implicit Euler); ignored by Hermite-Simpson.
+    """
+
+    kind: Literal["radau", "hermite_simpson"] = "radau"
+    degree: StrictInt = Field(default=3, ge=1, le=9)
+
+
+class Mesh(Frozen):
+    """Uniform mesh of each phase.
+
+    Attributes
+    ----------
+    intervals : int
+        Intervals per cycle (>= 2; the reflected motor time constant of ~3 ms wants >= 160 per 0.32 s).
+    flight_share : float
+        Share of the intervals given to the flight phase when a minimum flight time is asked for.
+    """
+
+    intervals: StrictInt = Field(default=160, ge=2, le=5000)
+    flight_share: Share = 0.5
+
+
+class Cycle(Frozen):
+    """Cycle duration: fixed (``duration_s``) or free within [min_s, max_s].
+
+    Attributes
+    ----------
+    duration_s : float, optional
+        Fixed cycle time [s].
+    min_s, max_s : float
+        Bounds of a free cycle time [s].
+    """
+
+    duration_s: PositiveFloat | None = None
+    min_s: PositiveFloat = 0.2
+    max_s: PositiveFloat = 1.0
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "Cycle":
+        if self.min_s > self.max_s:
+            raise ValueError(f"min_s = {self.min_s} > max_s = {self.max_s}; allowed: min_s <= max_s")
+        return self
+
+    @property
+    def longest(self) -> float:
+        """The longest cycle the bounds allow [s]."""
+        return self.duration_s if self.duration_s is not None else self.max_s
+
+
+class Group(Frozen):
+    """A constraint group that can be switched off."""
+
+    enabled: StrictBool = True
+
+
+class VoltageLimit(Group):
+    """|U| <= limit at every control point; default limit: the supply voltage."""
+
+    limit_v: PositiveFloat | None = None
+
+
+class CurrentLimit(Group):
+    """|i| <= peak at every collocation point and RMS(i) <= continuous over the cycle.
+
+    Defaults: peak from ``sizing.current_limit_a`` (the driver), continuous from the motor's
+    nominal current; a limit that has no source is off (the report says so).
+    """
+
+    enabled: StrictBool = False
+    peak_a: PositiveFloat | None = None
+    continuous_a: PositiveFloat | None = None
+
+
+class SpeedLimit(Group):
+    """|motor speed| <= max_rpm (default: the motor's maximum permissible speed, else off)."""
+
+    enabled: StrictBool = False
+    max_rpm: PositiveFloat | None = None
+
+
+class GearheadTorque(Group):
+    """|gearhead output torque| <= peak and its RMS <= continuous [N m]."""
+
+    enabled: StrictBool = False
+    peak_nm: PositiveFloat | None = None
+    continuous_nm: PositiveFloat | None = None
+
+
+class JointRange(Group):
+    """Joint angles within the robot's ranges shrunk by ``margin_deg``."""
+
+    margin_deg: NonNegativeFloat = 0.0
+
+
+class SpringDeflection(Group):
+    """|theta* - q| <= max_deg."""
+
+    enabled: StrictBool = False
+    max_deg: PositiveFloat = 30.0
+
+
+class FrictionCone(Group):
+    """|F_t| <= mu F_n at every contact point (the regularized friction keeps it; a check)."""
+
+    enabled: StrictBool = False
+
+
+class Clearance(Group):
+    """Lowest contact point at least ``min_m`` above the ground at mid-flight."""
+
+    min_m: PositiveFloat = 0.05
+
+
+class FlightTime(Group):
+    """A flight phase of at least ``min_s``: every contact point above the ground during it."""
+
+    min_s: PositiveFloat = 0.2
+
+
+class ApexHeight(Group):
+    """Base height at mid-flight at least ``min_m`` above its lowest value."""
+
+    enabled: StrictBool = False
+    min_m: PositiveFloat = 0.05
+
+
+class TrackingTolerance(Group):
+    """|q - q_ref(t)| <= tolerance_deg for every actuated joint at every collocation point."""
+
+    enabled: StrictBool = False
+    tolerance_deg: PositiveFloat = 5.0
+
+
+class Constraints(Frozen):
+    """The named constraint groups (collocation defects and periodicity are always on)."""
+
+    voltage: VoltageLimit = VoltageLimit()
+    current: CurrentLimit = CurrentLimit()
+    motor_speed: SpeedLimit = SpeedLimit()
+    gearhead_torque: GearheadTorque = GearheadTorque()
+    joint_range: JointRange = JointRange()
+    spring_deflection: SpringDeflection = SpringDeflection()
+    friction_cone: FrictionCone = FrictionCone()
+    clearance: Clearance = Clearance()
+    flight_time: FlightTime = FlightTime()
+    apex_height: ApexHeight = ApexHeight()
+    tracking_tolerance: TrackingTolerance = TrackingTolerance()
+
+
+class Objective(Frozen):
+    """Weights of the objective terms (a weighted sum; at least one weight > 0).
+
+    Attributes
+    ----------
+    joule_losses : float
+        Weight of sum_j int R i_j^2 dt over the cycle [1/J].
+    positive_work : float
+        Weight of the electrical work drawn from the supply, int softplus(U i) dt [1/J].
+    peak_voltage : float
+        Weight of the sum over actuator groups of the peak |U| (epigraph variables) [1/V].
+    tracking : float
+        Weight of int |q - q_ref|^2 dt [1/(rad^2 s)].
+    smoothness : float
+        Weight of sum (U_{k+1} - U_k)^2 / supply^2 [1].
+    work_smoothing_w : float
+        Width of the softplus that smooths max(U i, 0) [W].
+    """
+
+    joule_losses: NonNegativeFloat = 0.0
+    positive_work: NonNegativeFloat = 0.0
+    peak_voltage: NonNegativeFloat = 0.0
+    tracking: NonNegativeFloat = 0.0
+    smoothness: NonNegativeFloat = 0.0
+    work_smoothing_w: PositiveFloat = 1.0
+
+    @model_validator(mode="after")
+    def _something(self) -> "Objective":
+        terms = ("joule_losses", "positive_work", "peak_voltage", "tracking", "smoothness")
+        if all(getattr(self, t) == 0 for t in terms):
+            raise ValueError(f"all objective weights are zero; allowed: at least one of {', '.join(terms)} > 0")
+        return self
+
+
+class ContinuationStage(Frozen):
+    """One warm-started solve with a softer contact than the problem's (unset: the problem's value).
+
+    Attributes
+    ----------
+    contact_smoothing_m : float, optional
+        Penetration smoothing length [m].
+    friction_velocity_m_per_s : float, optional
+        Friction regularization speed [m/s].
+    contact_stiffness_n_per_m_pow : float, optional
+        Hunt-Crossley stiffness [N/m^n].
+    max_iter : int, optional
+        Iteration limit of this stage.
+    """
+
+    contact_smoothing_m: PositiveFloat | None = None
+    friction_velocity_m_per_s: PositiveFloat | None = None
+    contact_stiffness_n_per_m_pow: PositiveFloat | None = None
+    max_iter: StrictInt | None = Field(default=None, ge=1)
+
+
+class Elastic(Frozen):
+    """Elastic mode: one slack per constraint group, penalized, to name what makes a problem infeasible.
+
+    Attributes
+    ----------
+    enabled : bool
+        Solve the elastic problem after a failed solve.
+    penalty : float
+        Penalty per unit of scaled slack.
+    """
+
+    enabled: StrictBool = True
+    penalty: PositiveFloat = 100.0
+
+
+class OcpSolver(Frozen):
+    """IPOPT settings (MUMPS, exact Hessian).
+
+    Attributes
+    ----------
+    max_iter : int
+    tol : float
+    acceptable_tol : float
+    print_level : int
+    """
+
+    max_iter: StrictInt = Field(default=1000, ge=1)
+    tol: Annotated[float, Field(gt=0, lt=1)] = 1e-6
+    acceptable_tol: Annotated[float, Field(gt=0, lt=1)] = 1e-4
+    print_level: StrictInt = Field(default=0, ge=0, le=12)
+
+
+class Resimulation(Frozen):
+    """Open-loop re-simulation of the optimum with the forward simulator (CVODES).
+
+    Attributes
+    ----------
+    joint_tolerance_deg : float
+        Largest accepted joint-angle difference over one cycle [deg].
+    base_tolerance_m : float
+        Largest accepted base-height difference [m].
+    rtol, atol : float
+        Integrator tolerances.
+    """
+
+    joint_tolerance_deg: PositiveFloat = 2.0
+    base_tolerance_m: PositiveFloat = 0.01
+    rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
+    atol: Annotated[float, Field(gt=0, lt=1)] = 1e-10
+
+
+class Ocp(Frozen):
+    """A periodic optimal-control problem on the problem's robot, actuators and contact.
+
+    Attributes
+    ----------
+    transcription, mesh, cycle, constraints, objective, continuation, elastic, solver, resimulation
+        See the classes.
+    symmetry : {"mirror", "none"}
+        ``mirror``: synchronous hopping solved on one leg and the base (the left leg copies the
+        right); ``none``: both legs are decision variables.
+    anchor : {"liftoff", "reference"}
+        Phase anchor: t = 0 at the start of the flight phase, or at t = 0 of the reference cycle
+        (tracking problems; needs a fixed cycle).
+    initial_guess : {"pipeline", "reference"}
+        A settled cycle of the pipeline's step 3, or the reference motion with the robot standing.
+    settle_cycles : int
+        Cycles of the pipeline skipped before the one used as the guess.
+    """
+
+    transcription: Transcription = Transcription()
+    mesh: Mesh = Mesh()
+    cycle: Cycle = Cycle()
+    symmetry: Literal["mirror", "none"] = "mirror"
+    anchor: Literal["liftoff", "reference"] = "liftoff"
+    constraints: Constraints = Constraints()
+    objective: Objective
+    continuation: list[ContinuationStage] = Field(default_factory=list)
+    initial_guess: Literal["pipeline", "reference"] = "pipeline"
+    settle_cycles: StrictInt = Field(default=3, ge=0, le=50)
+    elastic: Elastic = Elastic()
+    solver: OcpSolver = OcpSolver()
+    resimulation: Resimulation = Resimulation()
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "Ocp":
+        c = self.constraints
+        if c.flight_time.enabled and c.flight_time.min_s >= self.cycle.longest:
+            raise ValueError(f"constraints.flight_time.min_s = {c.flight_time.min_s} s is not shorter than the "
+                             f"longest cycle {self.cycle.longest} s; allowed: a minimum flight time below the cycle")
+        if self.anchor == "reference" and self.cycle.duration_s is None:
+            raise ValueError("anchor 'reference' needs a fixed cycle; allowed: cycle.duration_s set")
+        if self.anchor == "reference" and c.flight_time.enabled:
+            raise ValueError("anchor 'reference' has no flight phase; allowed: constraints.flight_time.enabled false")
+        if self.objective.tracking > 0 and self.anchor != "reference":
+            raise ValueError("a tracking objective needs the reference's time: allowed: anchor 'reference'")
+        if c.tracking_tolerance.enabled and self.anchor != "reference":
+            raise ValueError("constraints.tracking_tolerance needs anchor 'reference'")
+        return self

@@ -1,0 +1,85 @@
+# Periodic two-legged hopping of BioBiped1 by trajectory optimization (issue 8; SPEC C4).
+# Robot, actuators (the paper's Table I units: RE 30 + GP 32 C, n_g = 66, n_p = 3, eta = 1),
+# springs, contact and the pipeline (whose settled cycle is the initial guess) as in
+# biobiped1_hopping.yaml. The OCP: flight >= 200 ms and toe/heel clearance >= 5 cm as on the real
+# robot (paper Sec. VI), |U| <= 24 V, minimum electrical energy per cycle (positive electrical work
+# drawn from the supply, plus a small Joule-loss term that keeps the optimum unique where the
+# work is zero), free cycle time in [0.25, 0.6] s, x(T) = x(0), t = 0 at lift-off (phase anchor).
+# Both legs move together: solved on the base and the right leg, the left leg mirrored.
+# Driver peak current, motor speed and gearhead torque limits: not given by the paper (off).
+description: "BioBiped1 periodic hopping OCP: flight >= 200 ms, clearance >= 5 cm, |U| <= 24 V, minimum electrical energy"
+robot: robots/biobiped1.yaml
+motion:
+  kind: hopping
+reference:
+  kind: hopping
+  q1_deg: {hip: 0.0, knee: -10.0, ankle: -35.0}
+  q2_deg: {hip: 20.0, knee: -50.0, ankle: 0.0}
+  cycle_s: 0.32
+  turnaround_s: 0.010
+actuators:
+  supply_voltage_v: 24.0
+  joints:
+    hip:
+      # Table I (paper's rounded datasheet values of maxon RE 30 310007 and GP 32 C 166940)
+      motor: &re30
+        name: "RE 30 60 W 24 V (310007), Table I"
+        torque_constant_nm_per_a: 0.026
+        back_emf_constant_v_s_per_rad: 0.026
+        resistance_ohm: 0.611
+        rotor_inertia_kg_m2: 3.3e-6
+        viscous_damping_nm_s_per_rad: 0.0
+      gearhead: &gp32
+        name: "GP 32 C 66:1 (166940), Table I"
+        ratio: 66.0
+        inertia_kg_m2: 7.0e-8
+        viscous_damping_nm_s_per_rad: 1.0e-5
+      lever_ratio: 3.0
+      stiffness_nm_per_rad: 260.0
+      damping_nm_s_per_rad: 0.05
+    knee:
+      motor: *re30
+      gearhead: *gp32
+      lever_ratio: 3.0
+      stiffness_nm_per_rad: 100.0
+      damping_nm_s_per_rad: 0.05
+    ankle:
+      motor: *re30
+      gearhead: *gp32
+      lever_ratio: 3.0
+      stiffness_nm_per_rad: 290.0
+      damping_nm_s_per_rad: 0.05
+contact:
+  stiffness_n_per_m_pow: 2.0e6
+  exponent: 1.5
+  damping_s_per_m: 3.0
+  friction_coefficient: 0.8
+  friction_velocity_m_per_s: 0.01
+pipeline:
+  duration_s: 1.5
+  stiff_pd:
+    kp: {hip: 200.0, knee: 60.0, ankle: 200.0}
+    kd: {hip: 50.0, knee: 13.0, ankle: 50.0}
+  motor_pd:
+    kp: {hip: 32.0, knee: 32.0, ankle: 32.0}
+    kd: {hip: 5.0, knee: 5.0, ankle: 5.0}
+  feedforward: true
+  derivative_filter: {cutoff_hz: 10.0}
+  integrator: {method: cvodes, rtol: 1.0e-5, atol: 1.0e-7, output_step_s: 0.001}
+ocp:
+  transcription: {kind: radau, degree: 3}
+  mesh: {intervals: 160, flight_share: 0.5}
+  cycle: {min_s: 0.25, max_s: 0.6}
+  symmetry: mirror
+  anchor: liftoff
+  constraints:
+    voltage: {enabled: true}
+    joint_range: {enabled: true}
+    flight_time: {enabled: true, min_s: 0.2}
+    clearance: {enabled: true, min_m: 0.05}
+  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  continuation:
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
+  initial_guess: pipeline
+  settle_cycles: 3
+  solver: {max_iter: 1000, tol: 1.0e-6}
