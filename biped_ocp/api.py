@@ -400,3 +400,20 @@ def batch(sweep: str | Path, workers: int | None = None, scheduler: str | None =
                            retry_failed=retry_failed, timeout_s=timeout_s,
                            out_dir=Path(out_dir) if out_dir is not None else None)
     return run_sweep(load_sweep(sweep), options, on_event=on_event)
+
+
+def optimize(loaded: LoadedProblem, biped: BipedModel | None = None, resimulate: bool = True,
+             out_dir: str | Path | None = None, write_report: bool = True):
+    """Solve the problem's periodic OCP (``ocp`` section) and write ``reports/<problem>/ocp/``.
+
+    Returns an :class:`biped_ocp.ocp.run.OcpOutcome`; a failed solve is an outcome with ``success``
+    False (IPOPT status, violated groups), not an exception. The report folder is ``out_dir`` or
+    ``report_dir(loaded) / "ocp"`` (the pipeline report's files are not touched).
+    """
+    from biped_ocp.ocp.run import solve_ocp
+    from biped_ocp.report.ocp_report import write_ocp_report
+
+    outcome = solve_ocp(loaded, biped or model(loaded), resim=resimulate)
+    if write_report:
+        write_ocp_report(outcome, Path(out_dir) if out_dir is not None else report_dir(loaded) / "ocp")
+    return outcome
