@@ -225,6 +225,32 @@ _STATUS_WORD = {"ok": "OK", "failed": "FAILED", "implausible": "IMPLAUSIBLE"}
 _DESIGN_WORD = {"feasible": "FEASIBLE", "infeasible": "INFEASIBLE", "not assessed": "NOT ASSESSED"}
 
 
+def limits_sentence(verdicts: Verdicts, supply_voltage_v: float) -> str:
+    """One sentence: which joints sit at the voltage (or current) limit and for how long, and the
+    smallest margin with its binding limit."""
+    at = [j for j in verdicts.joints if j.at_voltage_limit]
+    parts = []
+    if at:
+        parts.append(f"At the {supply_voltage_v:g} V limit: " + ", ".join(
+            f"{j.joint} {j.time_at_voltage_limit_pct:.1f} %" for j in at) + " of the time.")
+    else:
+        parts.append(f"No joint reaches the {supply_voltage_v:g} V limit.")
+    if verdicts.joints:
+        def rel(j):
+            v = j.voltage_margin_v / supply_voltage_v
+            if j.current_margin_a is not None and j.current_limit_a:
+                v = min(v, j.current_margin_a / j.current_limit_a)
+            return v
+
+        worst = min(verdicts.joints, key=rel)
+        margin = (f"{worst.voltage_margin_v:+.2f} V" if worst.binding == "voltage"
+                  else f"{worst.current_margin_a:+.2f} A")
+        parts.append(f"Smallest margin: {worst.joint}, {worst.binding} limit, {margin}"
+                     + (" (the command is clipped)" if worst.binding == "voltage" and worst.voltage_margin_v < 0
+                        else "") + ".")
+    return " ".join(parts)
+
+
 def verdict_lines(verdicts: Verdicts, supply_voltage_v: float) -> list[str]:
     """The verdict block as plain text lines (the console prints the same as the report's top).
 
@@ -246,14 +272,15 @@ def verdict_lines(verdicts: Verdicts, supply_voltage_v: float) -> list[str]:
                  ("" if verdicts.design != "not assessed" else f" ({verdicts.design_reason})"))
     if verdicts.design == "infeasible":
         lines.append(f"  {verdicts.design_reason}")
+    lines.append(f"  {limits_sentence(verdicts, supply_voltage_v)}")
     for j in verdicts.joints:
-        limit = (f"AT the {supply_voltage_v:g} V limit {j.time_at_voltage_limit_pct:4.1f} % of the time"
-                 if j.at_voltage_limit else f"below the {supply_voltage_v:g} V limit          ")
-        cur = (f", peak |I| {j.peak_current_a:.1f} A of {j.current_limit_a:g} A" if j.current_limit_a is not None
-               else f", peak |I| {j.peak_current_a:.1f} A")
+        limit = (f"AT the {supply_voltage_v:g} V limit {j.time_at_voltage_limit_pct:5.1f} % of the time"
+                 if j.at_voltage_limit else f"below the {supply_voltage_v:g} V limit")
+        cur = (f"peak |I| {j.peak_current_a:5.1f} A of {j.current_limit_a:g} A" if j.current_limit_a is not None
+               else f"peak |I| {j.peak_current_a:5.1f} A")
         margin = (f"{j.voltage_margin_v:+.2f} V" if j.binding == "voltage" else f"{j.current_margin_a:+.2f} A")
-        lines.append(f"  {j.joint:8s} {limit}; binding: {j.binding}, margin {margin} (peak |U_cmd| "
-                     f"{j.peak_voltage_cmd_v:.1f} V{cur}); tracking RMS {j.rms_tracking_error_deg:.1f} deg")
+        lines.append(f"  {j.joint:8s} {limit:38s} | binding {j.binding}, margin {margin:>8s} (peak |U_cmd| "
+                     f"{j.peak_voltage_cmd_v:5.1f} V) | {cur} | tracking RMS {j.rms_tracking_error_deg:4.1f} deg")
     solver = "every step integrated to the end" if verdicts.plausibility and verdicts.plausibility[0].passed \
         else "an integration stopped early"
     failed = [c.name for c in verdicts.plausibility if c.passed is False]
@@ -271,7 +298,8 @@ def _verdict_html(verdicts: Verdicts | None, metrics: PipelineMetrics) -> str:
         parts.append(f'<div class="banner"><b>NOT A RESULT: simulation {_STATUS_WORD[verdicts.status]}</b>. '
                      f"{_e(verdicts.status_reason)}</div>")
     cls = verdicts.design.replace(" ", "-")
-    why = _e(verdicts.design_reason) if verdicts.design != "feasible" else "every design check passed."
+    why = _e(verdicts.design_reason) if verdicts.design != "feasible" else "Every design check passed."
+    why += " " + _e(limits_sentence(verdicts, supply))
     parts.append(f'<div class="verdict {cls}"><span class="badge {cls}">design {_DESIGN_WORD[verdicts.design]}'
                  f"</span> {why}</div>")
     rows = []
@@ -280,7 +308,8 @@ def _verdict_html(verdicts: Verdicts | None, metrics: PipelineMetrics) -> str:
         rows.append((j.joint, f"yes, {j.time_at_voltage_limit_pct:.1f} % of the time" if j.at_voltage_limit else "no",
                      f"{j.peak_voltage_cmd_v:.2f}", f"{j.voltage_margin_v:+.2f} V", f"{j.peak_current_a:.1f}", cur,
                      j.binding, f"{j.rms_tracking_error_deg:.2f}"))
-    parts.append(_table(("joint", f"at the {supply:g} V limit", "peak |U_cmd| [V]", "voltage margin",
+    parts.append(_table(("joint", f"at the {supply:g} V limit", "peak |U_cmd| [V]",
+                         "voltage margin (supply - peak |U_cmd|; negative: clipped)",
                          "peak |I| [A]", "current margin", "binding limit", "RMS tracking error [deg]"), rows,
                         "verdict-joints"))
     parts.append("<h3>Design checks</h3>" + _table(("check", "result", "value", "threshold", "detail", "setting"),

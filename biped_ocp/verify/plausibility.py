@@ -56,7 +56,7 @@ def _finite_check(result: PipelineResult) -> CheckResult:
             a = np.asarray(arr, dtype=float)
             if a.size and not np.all(np.isfinite(a)):
                 bad.append(f"{step} {name}")
-    return CheckResult("finite_signals", not bad, float(len(bad)), 0.0, "signals", ", ".join(bad[:5]),
+    return CheckResult("finite_signals", not bad, float(len(bad)), 0.0, "non-finite signals", ", ".join(bad[:5]),
                        "no NaN or inf in the recorded signals" if not bad else
                        f"non-finite values in {', '.join(bad[:5])}{' ...' if len(bad) > 5 else ''}", "")
 
@@ -193,10 +193,10 @@ def _design_checks(metrics: PipelineMetrics, checks: Checks) -> list[CheckResult
     stances = {f: m.elastic.n_stances for f, m in metrics.feet.items()}
     f_min = min(stances, key=stances.get) if stances else ""
     n_min = stances.get(f_min, 0)
+    detail = (f"the {f_min} foot of the elastic robot is on the ground in {n_min} contact phase(s); at least "
+              f"{dc.min_stances_per_foot} needed") if f_min else "no feet"
     out.append(CheckResult("stance", n_min >= dc.min_stances_per_foot, float(n_min), float(dc.min_stances_per_foot),
-                           "stances", f_min, (f"the {f_min} foot of the elastic robot is on the ground in {n_min} "
-                                              f"contact phase(s); at least {dc.min_stances_per_foot} needed")
-                           if f_min else "no feet", _D + "min_stances_per_foot"))
+                           "contact phases", f_min, detail, _D + "min_stances_per_foot"))
     peaks = {f"{f} foot": m.elastic.peak_grf_z_bw if m.elastic.peak_grf_z_bw is not None else 0.0
              for f, m in metrics.feet.items()}
     j, v = _worst(peaks)
