@@ -33,8 +33,18 @@ if TYPE_CHECKING:  # heavy modules are imported by the verbs that need them
 
 
 def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> LoadedProblem:
-    """Load and validate a problem file (raises :class:`biped_ocp.errors.SpecError`)."""
-    return load_problem(path, overrides)
+    """Load and validate a problem file, including the build-time checks (catalog keys, driver, gait data).
+
+    Raises :class:`biped_ocp.errors.SpecError` listing every problem with file:line (or the
+    override), field, value and what is allowed. Nothing is compiled.
+    """
+    from biped_ocp.model.build_checks import build_problems
+
+    loaded = load_problem(path, overrides)
+    problems = build_problems(loaded.problem, loaded.base_dir)
+    if problems:
+        raise loaded.located(problems)
+    return loaded
 
 
 def validate(paths: list[str | Path]) -> dict[str, list[str]]:
@@ -44,7 +54,7 @@ def validate(paths: list[str | Path]) -> dict[str, list[str]]:
     out = {}
     for path in paths:
         try:
-            load_problem(path)
+            load(path)
             out[str(path)] = []
         except UserError as exc:
             out[str(path)] = getattr(exc, "problems", [str(exc)])
@@ -56,7 +66,7 @@ def model(loaded: LoadedProblem) -> BipedModel:
     from biped_ocp.model.biped import build_biped
 
     with progress.stage("building the model"):
-        return build_biped(loaded)
+        return build_biped(loaded.problem, loaded.base_dir)
 
 
 @dataclass(frozen=True)

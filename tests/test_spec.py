@@ -11,7 +11,8 @@ import pytest
 
 from biped_ocp.cli.main import main
 from biped_ocp.errors import SpecError
-from biped_ocp.spec.loader import load_problem, load_robot
+from biped_ocp.api import load as load_problem  # spec checks + the build-time checks (catalog, gait)
+from biped_ocp.spec.loader import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 BAD = ROOT / "tests" / "data" / "bad"

@@ -1,19 +1,19 @@
 """Cross-field checks of a validated problem: everything one field alone cannot tell.
 
+Checks that need the catalog or the reference data (catalog keys, gearhead fit, the driver model,
+building the reference motion from a gait file) are not here, since the spec layer imports nothing
+above it: they run when the model is built (:func:`biped_ocp.model.build_checks.build_problems`,
+also run by ``validate`` and every command through :func:`biped_ocp.api.load`) and come back as
+the same file:line errors through :meth:`biped_ocp.spec.loader.LoadedProblem.located`.
+
 Each check returns ``(field path, message)`` pairs; the loader adds file and line.
 
-Layering note: the reference check builds the reference motion with
-:mod:`biped_ocp.reference` and the catalog check resolves catalog keys with
-:mod:`biped_ocp.model.units`, exactly as ``run`` does, so that ``validate`` refuses what ``run``
-would. Both import layers above ``spec``; they are imported lazily here until those build-time
-checks move into model building (issue 7) and come back as the same field-path errors.
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from biped_ocp.errors import UserError
 from biped_ocp.spec.problem import HoppingReference, RunningReference
 
 if TYPE_CHECKING:
@@ -76,44 +76,6 @@ def _check_sampling(loaded: "LoadedProblem") -> Problem:
     return []
 
 
-def _group_ranges_deg(loaded: "LoadedProblem") -> list[tuple[float, float]]:
-    """Joint ranges of (hip, knee, ankle), as ``run`` passes them to the reference (pipeline.run)."""
-    ranges: dict[str, tuple[float, float]] = {}
-    for j in loaded.problem.robot.joints:
-        if j.group and j.range_deg is not None:
-            ranges.setdefault(j.group, tuple(j.range_deg))
-    return [ranges.get(g, (-180.0, 180.0)) for g in ("hip", "knee", "ankle")]
-
-
-def _build_reference(loaded: "LoadedProblem") -> Problem:
-    """Build the reference motion as ``run`` does; its refusals become field-path errors."""
-    try:
-        from biped_ocp.reference import hopping_reference, running_reference
-    except ImportError:  # pragma: no cover - while the reference package is being split
-        return []
-    ref = loaded.problem.reference
-    ranges = _group_ranges_deg(loaded)
-    try:
-        if isinstance(ref, HoppingReference):
-            hopping_reference([ref.q1_deg.get(g, 0.0) for g in ("hip", "knee", "ankle")],
-                              [ref.q2_deg.get(g, 0.0) for g in ("hip", "knee", "ankle")], ref.cycle_s,
-                              turnaround_s=ref.turnaround_s, n_harmonics=ref.n_harmonics, start_at=ref.start,
-                              joint_ranges_deg=ranges)
-        else:
-            running_reference(loaded.resolve(ref.file) if ref.file else None, ref.cycle_s,
-                              n_harmonics=ref.n_harmonics, clip_to_range=ref.clip_to_range, joint_ranges_deg=ranges)
-    except UserError as exc:  # a gait file that cannot be used
-        text = str(exc)
-        if "harmonic" in text:
-            text += f" (reference.n_harmonics is {ref.n_harmonics})"
-        field = ("reference", "file") if getattr(ref, "file", None) else ("reference",)
-        shown = f"value {ref.file!r}: " if getattr(ref, "file", None) else "the shipped gait cycle: "
-        return [(field, shown + text)]
-    except ValueError as exc:  # an argument the reference refuses (ranges too narrow for clipping...)
-        return [(("reference",), f"the reference motion cannot be built: {exc}")]
-    return []
-
-
 def _check_reference(loaded: "LoadedProblem") -> Problem:
     p = loaded.problem
     out: Problem = []
@@ -142,37 +104,10 @@ def _check_reference(loaded: "LoadedProblem") -> Problem:
         if not path.exists():
             out.append((("reference", "file"), f"value {ref.file!r}: reference file not found at {path}; "
                         "allowed: a CSV of the shipped gait form (relative to the problem file)"))
-    if not out:
-        out.extend(_build_reference(loaded))
     return out
 
 
-def _check_catalog_keys(loaded: "LoadedProblem") -> Problem:
-    p = loaded.problem
-    out: Problem = []
-    keyed = [(g, a) for g, a in p.actuators.joints.items() if isinstance(a.motor, str) or isinstance(a.gearhead, str)]
-    if not keyed:
-        return out
-    try:
-        from biped_ocp.model.units import resolve_units
-    except ImportError:  # pragma: no cover
-        return out
-    for g, act in keyed:
-        try:
-            resolve_units(act, catalog_path=loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
-        except UserError as exc:
-            text = str(exc)
-            if text.startswith("catalog file"):  # the catalog itself is unusable: say so once, at its key
-                out.append((("actuators", "catalog"), f"value {p.actuators.catalog!r}: {text}"))
-                break
-            field = "motor" if "motor" in text[:24].lower() else "gearhead"
-            value = getattr(act, field)
-            shown = repr(value) if isinstance(value, str) else "explicit parameters"
-            out.append((("actuators", "joints", g, field), f"value {shown}: {text}"))
-    return out
-
-
-CHECKS = (_check_robot, _check_groups, _check_sampling, _check_reference, _check_catalog_keys)
+CHECKS = (_check_robot, _check_groups, _check_sampling, _check_reference)
 
 
 def cross_field_problems(loaded: "LoadedProblem") -> Problem:

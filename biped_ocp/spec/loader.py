@@ -16,7 +16,7 @@ import copy
 import difflib
 import re
 import typing
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
@@ -67,6 +67,21 @@ class LoadedProblem:
     problem: Problem
     path: Path
     overrides: tuple[str, ...] = ()
+    locator: Any = field(default=None, compare=False, repr=False)
+
+    def located(self, problems: list[tuple[tuple, str]]) -> SpecError:
+        """Checks found after loading (at model build: catalog keys, gait files) as file:line errors.
+
+        Parameters
+        ----------
+        problems : list of (field path, message)
+            Field paths as the schema names them (``("actuators", "joints", "knee", "motor")``).
+        """
+        msgs = []
+        for loc, text in problems:
+            where = self.locator(loc) if self.locator is not None else str(self.path)
+            msgs.append(f"{where}: {_format_loc(loc)}: {text}")
+        return SpecError(msgs)
 
     @property
     def base_dir(self) -> Path:
@@ -812,16 +827,15 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
         raise SpecError(problems) from None
     if problems:
         raise SpecError(problems)
-    loaded = LoadedProblem(problem=problem, path=path, overrides=tuple(overrides))
+    source = _Source(path, data, override_locs)
+
+    def locate(loc: tuple) -> str:
+        if loc[:1] == ("robot",) and robot_source is not None:
+            return robot_source.where(loc[1:])
+        return source.where(loc)
+
+    loaded = LoadedProblem(problem=problem, path=path, overrides=tuple(overrides), locator=locate)
     cross = cross_field_problems(loaded)
     if cross:
-        source = _Source(path, data, override_locs)
-        msgs = []
-        for loc, text in cross:
-            if loc[:1] == ("robot",) and robot_source is not None:
-                where = robot_source.where(loc[1:])
-            else:
-                where = source.where(loc)
-            msgs.append(f"{where}: {_format_loc(loc)}: {text}")
-        raise SpecError(msgs)
+        raise loaded.located(cross)
     return loaded
