@@ -24,6 +24,8 @@ from __future__ import annotations
 import base64
 import html
 import math
+import multiprocessing
+import os
 import shutil
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -159,18 +161,25 @@ def _write_all(
     extra_json: dict | None = None,
     all_candidates: bool = False,
 ) -> SizingReport:
-    ranked = {joint: result.ranked(objective, joint) for joint in result.joints}
-    order = np.concatenate(list(ranked.values()))
-    feasible = order[result.table["feasible"][order]]
-    candidates_csv = write_candidates_csv(result, out / "candidates.csv", feasible, digits=7, columns=REPORT_COLUMNS)
-    everything = write_candidates_table(result, out / "candidates_all", order) if all_candidates else None
-    units_csv = _write_units_csv(units, result.joints, out / "units.csv")
-    figures: list[Path] = []
-    for k, signals in enumerate(shortlist, start=1):
-        figures.append(plot_torque_speed(signals, units[k - 1], out / f"torque_speed_{k}.png"))
-        figures.append(plot_voltage_current(signals, units[k - 1], out / f"voltage_current_{k}.png"))
-    if units:
-        figures.append(plot_margins(result, units, out / "margins.png"))
+    tasks = [(kind, k) for k in range(1, len(shortlist) + 1) for kind in ("torque_speed", "voltage_current")]
+    tasks += [("margins", 0)] if units else []
+    _FIGURE_JOB.update(result=result, units=units, shortlist=shortlist, out=out)
+    pool = _figure_pool(len(tasks))
+    try:
+        pending = [pool.apply_async(_draw, task) for task in tasks] if pool is not None else []
+        ranked = {joint: result.ranked(objective, joint) for joint in result.joints}
+        order = np.concatenate(list(ranked.values()))
+        feasible = order[result.table["feasible"][order]]
+        candidates_csv = write_candidates_csv(result, out / "candidates.csv", feasible, digits=7,
+                                              columns=REPORT_COLUMNS)
+        everything = write_candidates_table(result, out / "candidates_all", order) if all_candidates else None
+        units_csv = _write_units_csv(units, result.joints, out / "units.csv")
+        figures = [Path(job.get()) for job in pending] if pool is not None else [Path(_draw(*task)) for task in tasks]
+    finally:
+        if pool is not None:
+            pool.terminate()
+            pool.join()
+        _FIGURE_JOB.clear()
     summary = _summary(result, units, objective, len(shortlist), ranked)
     summary.update(extra_json or {})
     summary_json = write_json(out / "summary.json", summary)
@@ -178,6 +187,35 @@ def _write_all(
     html_path = out / "index.html"
     html_path.write_text(page, encoding="utf-8")
     return SizingReport(out, html_path, candidates_csv, units_csv, summary_json, tuple(figures), everything)
+
+
+#: What the figure workers draw from (set before the fork, so nothing is pickled but the task names).
+_FIGURE_JOB: dict = {}
+
+
+def _draw(kind: str, k: int) -> str:
+    """Draw one figure of :data:`_FIGURE_JOB` (in a worker process or here); returns its path."""
+    job = _FIGURE_JOB
+    out, units = job["out"], job["units"]
+    if kind == "torque_speed":
+        return str(plot_torque_speed(job["shortlist"][k - 1], units[k - 1], out / f"torque_speed_{k}.png"))
+    if kind == "voltage_current":
+        return str(plot_voltage_current(job["shortlist"][k - 1], units[k - 1], out / f"voltage_current_{k}.png"))
+    return str(plot_margins(job["result"], units, out / "margins.png"))
+
+
+def _figure_pool(n_tasks: int):
+    """Worker processes for the figures (they take most of the report's time): one per CPU available,
+    forked so that they share the screen's table; None on one CPU, without ``fork``, or with
+    ``BIPED_OCP_REPORT_WORKERS=0``."""
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cpus = os.cpu_count() or 1
+    n = int(os.environ.get("BIPED_OCP_REPORT_WORKERS", cpus))
+    if min(n, n_tasks) < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        return None
+    return multiprocessing.get_context("fork").Pool(min(n, n_tasks))
 
 
 # ---------------------------------------------------------------------------------------------
