@@ -107,7 +107,7 @@ def time_project(loaded, repeats: int) -> dict:
     first_s = time.perf_counter() - t0
     out = {"first_s": first_s, "result": first}
     for mode in ("fresh", "reused"):
-        biped = build_biped(loaded) if mode == "reused" else None
+        biped = build_biped(loaded.problem, loaded.base_dir) if mode == "reused" else None
         if biped is not None:
             run_pipeline(loaded, biped)  # warm-up: builds the simulators cached on this model
         walls, s1, s3 = [], [], []
@@ -214,7 +214,7 @@ def bench_motion(motion: str, args) -> None:
     integ = st.integrator
     print(f"\n=== {motion}: {args.duration:g} s of motion, rtol {integ.rtol:g}, atol {integ.atol:g}, "
           f"output step {integ.output_step_s * 1e3:g} ms ({MOTIONS[motion].relative_to(ROOT)}) ===")
-    biped = build_biped(loaded)
+    biped = build_biped(loaded.problem, loaded.base_dir)
 
     pj = time_project(loaded, args.repeats)
     pres = pj["result"]
@@ -323,7 +323,7 @@ def main(argv=None) -> int:
     if args.compare_methods:
         for motion in motions:
             loaded = load_problem(MOTIONS[motion])
-            biped = build_biped(loaded)
+            biped = build_biped(loaded.problem, loaded.base_dir)
             for method in ("BDF", "Radau"):
                 r = run_baseline(loaded, biped, method=method, duration=0.32)
                 print(f"  baseline {motion}, 0.32 s, {method}: {r.wall_time_s:.2f} s "

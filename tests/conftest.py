@@ -28,11 +28,11 @@ def running_loaded():
 def hopping_biped(hopping_loaded):
     from biped_ocp.model.biped import build_biped
 
-    return build_biped(hopping_loaded)
+    return build_biped(hopping_loaded.problem, hopping_loaded.base_dir)
 
 
 @pytest.fixture(scope="session")
 def running_biped(running_loaded):
     from biped_ocp.model.biped import build_biped
 
-    return build_biped(running_loaded)
+    return build_biped(running_loaded.problem, running_loaded.base_dir)

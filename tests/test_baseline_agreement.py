@@ -80,7 +80,7 @@ def _assert_close(name, base, proj):
 @pytest.mark.parametrize("motion", ["hopping", "running"])
 def test_baseline_rhs_equals_project_rhs(motion, request, monkeypatch):
     loaded = request.getfixturevalue(f"{motion}_loaded")
-    biped = build_biped(loaded)  # own instance: the stand-in simulator lands in its cache
+    biped = build_biped(loaded.problem, loaded.base_dir)  # own instance: the stand-in simulator lands in its cache
     monkeypatch.setenv("BIPED_OCP_NO_COMPILE", "1")  # the SX function itself; nothing to compile
     settings = loaded.problem.pipeline
     reference = build_reference(loaded, biped)

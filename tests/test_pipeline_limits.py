@@ -21,7 +21,7 @@ from conftest import PROBLEMS
 def test_driver_peak_current_is_enforced_by_the_controller():
     loaded = load_problem(PROBLEMS / "biobiped1_hopping.yaml",
                           ["actuators.driver.model=ESCON 50/5", "pipeline.duration_s=0.64"])
-    biped = build_biped(loaded)
+    biped = build_biped(loaded.problem, loaded.base_dir)
     assert biped.driver is not None and biped.driver.peak_current == 15.0
     result = run_pipeline(loaded, biped)
     assert result.success

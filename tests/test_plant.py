@@ -49,7 +49,8 @@ def _random_states(biped, plant, rng, n):
 @pytest.fixture(scope="module")
 def catalog_biped():
     """The catalog-unit problem: gearhead efficiency 0.7 (the efficiency law matters)."""
-    return build_biped(load_problem(PROBLEMS / "biobiped1_hopping_catalog.yaml"))
+    loaded = load_problem(PROBLEMS / "biobiped1_hopping_catalog.yaml")
+    return build_biped(loaded.problem, loaded.base_dir)
 
 
 @pytest.mark.parametrize("name", ["hopping_biped", "running_biped", "catalog_biped"])
@@ -139,7 +140,7 @@ def test_current_control_equals_voltage_control(hopping_biped):
 
 def test_inductance_adds_current_states(tmp_path):
     loaded = load_problem(PROBLEMS / "biobiped1_hopping.yaml", ["actuators.joints.knee.motor.inductance_h=1.2e-4"])
-    biped = build_biped(loaded)
+    biped = build_biped(loaded.problem, loaded.base_dir)
     plant = biped.plant("voltage")
     assert plant.x.block_size("current") == sum(1 for u in biped.units if u.motor.inductance > 0) > 0
     with pytest.raises(ValueError, match="inductance"):

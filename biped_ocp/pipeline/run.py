@@ -117,7 +117,7 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
     """
     start = _time.perf_counter()
     p = loaded.problem
-    biped = biped or build_biped(loaded)
+    biped = biped or build_biped(loaded.problem, loaded.base_dir)
     reference = reference or build_reference(loaded, biped)
     settings = p.pipeline
     tgrid = output_grid(settings.duration_s, settings.integrator.output_step_s)
