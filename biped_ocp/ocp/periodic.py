@@ -347,7 +347,7 @@ class PeriodicOcp:
         s = self.spec.solver
         opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol,
                 "ipopt.max_iter": max_iter or s.max_iter, "ipopt.print_level": s.print_level,
-                "ipopt.mu_strategy": "adaptive", "ipopt.nlp_scaling_method": "none"}
+                "ipopt.mu_strategy": s.mu_strategy}
         return self.nlp.solve(opts, warm=warm)
 
     def evaluator(self) -> ca.Function:

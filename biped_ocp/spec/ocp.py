@@ -12,7 +12,7 @@ from typing import Annotated, Literal
 
 from pydantic import AllowInfNan, Field, Strict, model_validator
 
-from biped_ocp.spec.base import Frozen, NonNegativeFloat, PositiveFloat, StrictBool, StrictInt
+from biped_ocp.spec.base import FieldProblems, Frozen, NonNegativeFloat, PositiveFloat, StrictBool, StrictInt
 
 Share = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, lt=1)]
 
@@ -65,7 +65,8 @@ class Cycle(Frozen):
     @model_validator(mode="after")
     def _ordered(self) -> "Cycle":
         if self.min_s > self.max_s:
-            raise ValueError(f"min_s = {self.min_s} > max_s = {self.max_s}; allowed: min_s <= max_s")
+            raise FieldProblems([(("min_s",), f"value {self.min_s}: larger than max_s = {self.max_s}; "
+                                  "allowed: min_s <= max_s")])
         return self
 
     @property
@@ -204,7 +205,8 @@ class Objective(Frozen):
     def _something(self) -> "Objective":
         terms = ("joule_losses", "positive_work", "peak_voltage", "tracking", "smoothness")
         if all(getattr(self, t) == 0 for t in terms):
-            raise ValueError(f"all objective weights are zero; allowed: at least one of {', '.join(terms)} > 0")
+            raise FieldProblems([((), f"all objective weights are zero; allowed: at least one of "
+                                  f"{', '.join(terms)} > 0")])
         return self
 
 
@@ -253,12 +255,15 @@ class OcpSolver(Frozen):
     tol : float
     acceptable_tol : float
     print_level : int
+    mu_strategy : {"monotone", "adaptive"}
+        IPOPT's barrier update.
     """
 
     max_iter: StrictInt = Field(default=1000, ge=1)
     tol: Annotated[float, Field(gt=0, lt=1)] = 1e-6
     acceptable_tol: Annotated[float, Field(gt=0, lt=1)] = 1e-4
     print_level: StrictInt = Field(default=0, ge=0, le=12)
+    mu_strategy: Literal["monotone", "adaptive"] = "monotone"
 
 
 class Resimulation(Frozen):
@@ -316,15 +321,22 @@ class Ocp(Frozen):
     @model_validator(mode="after")
     def _consistent(self) -> "Ocp":
         c = self.constraints
+        out = []
         if c.flight_time.enabled and c.flight_time.min_s >= self.cycle.longest:
-            raise ValueError(f"constraints.flight_time.min_s = {c.flight_time.min_s} s is not shorter than the "
-                             f"longest cycle {self.cycle.longest} s; allowed: a minimum flight time below the cycle")
+            out.append((("constraints", "flight_time", "min_s"),
+                        f"value {c.flight_time.min_s}: not shorter than the longest cycle {self.cycle.longest} s; "
+                        "allowed: a minimum flight time below the cycle (cycle.max_s or cycle.duration_s)"))
         if self.anchor == "reference" and self.cycle.duration_s is None:
-            raise ValueError("anchor 'reference' needs a fixed cycle; allowed: cycle.duration_s set")
+            out.append((("anchor",), "value 'reference' needs a fixed cycle; allowed: cycle.duration_s set"))
         if self.anchor == "reference" and c.flight_time.enabled:
-            raise ValueError("anchor 'reference' has no flight phase; allowed: constraints.flight_time.enabled false")
+            out.append((("constraints", "flight_time", "enabled"), "value true: anchor 'reference' has no flight "
+                        "phase; allowed: false"))
         if self.objective.tracking > 0 and self.anchor != "reference":
-            raise ValueError("a tracking objective needs the reference's time: allowed: anchor 'reference'")
+            out.append((("objective", "tracking"), f"value {self.objective.tracking}: a tracking term needs the "
+                        "reference's time; allowed: 0, or anchor 'reference'"))
         if c.tracking_tolerance.enabled and self.anchor != "reference":
-            raise ValueError("constraints.tracking_tolerance needs anchor 'reference'")
+            out.append((("constraints", "tracking_tolerance", "enabled"), "value true: needs anchor 'reference'; "
+                        "allowed: false, or anchor 'reference'"))
+        if out:
+            raise FieldProblems(out)
         return self

@@ -1,0 +1,70 @@
+"""OCP building blocks on the BioBiped1 plant: the mirrored half-robot, named groups, results."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from biped_ocp import api
+from biped_ocp.ocp.nlp import Nlp, elastic_copy
+from biped_ocp.ocp.reduced import ReducedPlant
+
+
+@pytest.fixture(scope="module")
+def hopping_biped():
+    loaded = api.load("problems/ocp_hopping.yaml")
+    return api.model(loaded)
+
+
+def test_mirrored_residual_equals_full_rows(hopping_biped):
+    """Synchronous hopping: the half-robot residual equals the full residual's kept rows, and the
+    dropped (left-leg) rows equal their right-leg twins (symmetry of the sagittal model), to 1e-12."""
+    plant = hopping_biped.plant("voltage")
+    view = ReducedPlant(plant, mirror=True)
+    assert view.nx == 14 and view.nu == 3 and view.joint_names == ("hip_r", "knee_r", "ankle_r")
+    rng = np.random.default_rng(8)
+    p = plant.p_value()
+    for _ in range(5):
+        x, xd, u = rng.normal(size=view.nx), rng.normal(size=view.nx), rng.normal(size=view.nu) * 10
+        x[0] = 0.7 + 0.05 * rng.normal()  # base height near the ground (contact active or not)
+        full = np.asarray(plant.residual(view.expand_x @ x, view.expand_x @ xd, view.expand_u @ u, p).full()).ravel()
+        half = np.asarray(view.residual(x, xd, u, p).full()).ravel()
+        scale = 1.0 + np.abs(full)
+        np.testing.assert_allclose(half, full[view.x_kept], rtol=0, atol=1e-12 * scale.max())
+        twin = view.expand_x @ half  # every full row from its representative
+        np.testing.assert_allclose(twin, full, rtol=0, atol=1e-9 * scale.max(),
+                                   err_msg="left-leg rows differ from the right-leg rows")
+    assert np.all(view.multiplicity == 2.0)
+
+
+def test_named_groups_report_violation_and_multipliers():
+    """min x^2 + y^2 s.t. x + y >= 2 (active, lambda = 2 at x = y = 1) and x <= 5 (inactive)."""
+    nlp = Nlp()
+    v = nlp.variable("v", (2, 1), scale=[1.0, 2.0])
+    nlp.constrain("sum", v[0] + v[1], lb=2.0, scale=2.0, relax="lower")
+    nlp.constrain("cap", v[0], ub=5.0)
+    nlp.cost("norm", ca.sumsqr(v))
+    res = nlp.solve({"ipopt.tol": 1e-10})
+    assert res.success and res.status == "Solve_Succeeded"
+    np.testing.assert_allclose(res.values["v"].ravel(), [1.0, 1.0], atol=1e-7)
+    # d f*/d lb = lambda = 2 (f* = lb^2 / 2), in physical units despite the scaling
+    assert abs(res.group("sum").multiplier_sum - 2.0) < 1e-6, res.group("sum")
+    assert res.group("cap").multiplier_sum < 1e-6
+
+
+def test_infeasible_is_a_result_and_elastic_names_the_group():
+    """x >= 3 and x <= 1 cannot both hold: IPOPT fails, the result names them, the elastic form keeps slack."""
+    nlp = Nlp()
+    x = nlp.variable("x", (1, 1))
+    nlp.constrain("low", x, lb=3.0, relax="lower")
+    nlp.constrain("high", x, ub=1.0, relax="upper")
+    nlp.cost("x2", x**2)
+    res = nlp.solve({"ipopt.max_iter": 200})
+    assert not res.success and res.status != "Solve_Succeeded"
+    assert {g.name for g in res.violated(1e-6)} & {"low", "high"}
+    e, slacks = elastic_copy(nlp, penalty=10.0, start=res)
+    out = e.solve({"ipopt.tol": 1e-9})
+    assert out.success
+    total = sum(float(out.values[s].ravel()[0]) for s in slacks.values())
+    assert abs(total - 2.0) < 1e-5, total  # the gap between the bounds

@@ -1,0 +1,54 @@
+"""The ``ocp:`` section of a problem file: shipped OCP problems validate, malformed ones get file:line errors, exit 2."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from biped_ocp.errors import SpecError
+from biped_ocp.spec.loader import load_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+BAD = ROOT / "tests" / "data" / "bad_ocp"
+SHIPPED = sorted((ROOT / "problems").glob("ocp_*.yaml"))
+
+# file -> (field path the message must name, fragment of what is allowed / why)
+CASES = {
+    "unknown_group.yaml": ("ocp.constraints.volatge", "did you mean 'voltage'"),
+    "negative_bound.yaml": ("ocp.constraints.clearance.min_m", "> 0"),
+    "zero_weights.yaml": ("ocp.objective", "all objective weights are zero"),
+    "flight_longer_than_cycle.yaml": ("ocp.constraints.flight_time.min_s", "not shorter than the longest cycle"),
+    "one_interval.yaml": ("ocp.mesh.intervals", ">= 2"),
+    "unknown_transcription.yaml": ("ocp.transcription.kind", "'radau' or 'hermite_simpson'"),
+    "inverted_cycle_bounds.yaml": ("ocp.cycle.min_s", "min_s <= max_s"),
+}
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
+def test_shipped_ocp_problems_validate(path):
+    loaded = load_problem(path)
+    assert loaded.problem.ocp is not None
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_malformed_ocp_message(name):
+    path = BAD / name
+    with pytest.raises(SpecError) as exc:
+        load_problem(path)
+    field, allowed = CASES[name]
+    hits = [m for m in exc.value.problems if field in m and allowed in m]
+    assert hits, f"no message names {field!r} and {allowed!r}:\n{exc.value}"
+    msg = hits[0]
+    assert re.match(rf"{re.escape(str(path))}:\d+: ", msg), f"no file:line: {msg}"
+    assert "\n" not in msg
+
+
+def test_cli_exit_2_on_malformed_ocp():
+    proc = subprocess.run([sys.executable, "-m", "biped_ocp", "optimize", str(BAD / "one_interval.yaml")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr and "ocp.mesh.intervals" in proc.stderr
