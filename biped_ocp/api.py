@@ -427,3 +427,38 @@ def optimize(loaded: LoadedProblem, biped: BipedModel | None = None, resimulate:
     if write_report:
         write_ocp_report(outcome, Path(out_dir) if out_dir is not None else report_dir(loaded) / "ocp")
     return outcome
+
+
+@dataclass(frozen=True)
+class CompareOutcome:
+    """Result of :func:`compare`: the pipeline run whose step 1 gave the demands, each unit's
+    :class:`~biped_ocp.sizing.outcome.UnitComparison`, and the report's index.html (None if not written)."""
+
+    result: PipelineResult
+    units: list[Any]
+    report: Path | None
+
+
+def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = None,
+            out_dir: str | Path | None = None, write: bool = True) -> CompareOutcome:
+    """Catalog units side by side on the problem's motion (``biped-ocp compare``).
+
+    ``units``: ``MOTOR+GEARHEAD`` (keys or order numbers), optionally ``@hip=8,knee=4,ankle=4``;
+    each is screened at its n_p (default: the screen's best), simulated by step 3 with that unit on
+    every joint and checked on every limit. The report goes to ``out_dir`` (default
+    ``<report folder>/compare``).
+    """
+    from biped_ocp.sizing.compare import compare_units
+
+    biped = biped or model(loaded)
+    result = simulate(loaded, biped)
+    with progress.stage(f"comparing {len(units)} units: screen and step 3 each"):
+        compared = compare_units(loaded, biped, result, units)
+    report = None
+    if write:
+        from biped_ocp.report.compare_report import write_compare_report
+
+        folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "compare"
+        with progress.stage(f"comparison report: {folder}"):
+            report = write_compare_report(compared, folder, title=f"{loaded.problem.name}: unit comparison")
+    return CompareOutcome(result=result, units=compared, report=report)

@@ -94,6 +94,7 @@ def _register(argv: list[str] | None = None) -> None:
     # imported here so that each command module registers itself on ``app``
     from biped_ocp.cli import (
         batch_cmd,  # noqa: F401
+        compare_cmd,  # noqa: F401
         ocp_cmd,  # noqa: F401
         problem_cmd,  # noqa: F401
     )

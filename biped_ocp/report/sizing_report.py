@@ -40,15 +40,8 @@ from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter  #
 
 from biped_ocp.results import write_json  # noqa: E402
 from biped_ocp.sizing.io import write_candidates_csv, write_candidates_table  # noqa: E402
-from biped_ocp.sizing.result import (  # noqa: E402
-    CHECKS,
-    SATURATION_SHARE,
-    CandidateSignals,
-    Objective,
-    SizingOutcome,
-    SizingResult,
-    UnitSummary,
-)
+from biped_ocp.sizing.outcome import SATURATION_SHARE, SizingOutcome  # noqa: E402
+from biped_ocp.sizing.result import CHECKS, CandidateSignals, Objective, SizingResult, UnitSummary  # noqa: E402
 from biped_ocp.sizing.supply import SupplyFigures  # noqa: E402
 
 RPM = 2.0 * math.pi / 60.0

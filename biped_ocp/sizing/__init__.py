@@ -4,12 +4,16 @@ The package, bottom to top:
 
 * :mod:`.options`: settings (:class:`SizingOptions`, :class:`DerivativeFilter`), names of the checks, errors;
 * :mod:`.demand`: joint demands and their preparation (theta_c*, filtered derivatives, basis signals);
-* :mod:`.result`: result types (candidate table, :class:`UnitSummary`, :class:`CandidateSignals`,
-  :class:`SizingOutcome`) and the ranking; the report reads only these (and :mod:`.io`);
+* :mod:`.supply`: bus current, positive and regenerated energy, bus-voltage rise of a trajectory;
+* :mod:`.result`: result types (candidate table, :class:`UnitSummary`, :class:`CandidateSignals`) and the
+  ranking; :mod:`.outcome`: :class:`SizingOutcome`, confirmations, :class:`UnitComparison`; the report
+  reads only these (and :mod:`.io`, :class:`~.supply.SupplyFigures`);
 * :mod:`.screening`: the vectorized screen over every motor x gearhead x n_p (:func:`screen`);
-* :mod:`.io`: CSV + JSON files of a screen;
+* :mod:`.io`: CSV, Parquet + JSON files of a screen;
 * :mod:`.preselect`: the paper's Sec. IV-B pre-selection;
-* :mod:`.job`: ``biped-ocp size`` (demands from the pipeline, screen, confirmation by step 3).
+* :mod:`.confirm`: every screen limit checked on a step-3 trajectory;
+* :mod:`.job`: ``biped-ocp size`` (demands from the pipeline, screen, confirmation by step 3);
+* :mod:`.compare`: catalog units side by side on one motion (``biped-ocp compare``).
 
 The names of the former ``biped_ocp.sizing`` module are re-exported here; :mod:`.job` and
 :mod:`.preselect` are imported from their modules (they need the model and pipeline, or are
@@ -39,16 +43,19 @@ from biped_ocp.sizing.options import (
     SizingError,
     SizingOptions,
 )
-from biped_ocp.sizing.result import (
-    COLUMN_UNITS,
+from biped_ocp.sizing.outcome import (
     SATURATION_SHARE,
-    TABLE_DTYPE,
-    CandidateSignals,
-    ColumnTable,
     Confirmation,
     JointVerdict,
     ProblemUnitCheck,
     SizingOutcome,
+    UnitComparison,
+)
+from biped_ocp.sizing.result import (
+    COLUMN_UNITS,
+    TABLE_DTYPE,
+    CandidateSignals,
+    ColumnTable,
     SizingResult,
     UnitSummary,
     empty_table,
@@ -90,6 +97,7 @@ __all__ = [
     "SizingOptions",
     "SizingOutcome",
     "SizingResult",
+    "UnitComparison",
     "UnitSummary",
     "candidate_signals",
     "empty_table",

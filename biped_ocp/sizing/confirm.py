@@ -36,7 +36,8 @@ from biped_ocp.catalog import Gearhead, Motor
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.results import PipelineResult
 from biped_ocp.sizing.options import CHECKS, SizingOptions
-from biped_ocp.sizing.result import SATURATION_SHARE, Confirmation, SizingResult, UnitSummary
+from biped_ocp.sizing.outcome import SATURATION_SHARE, Confirmation
+from biped_ocp.sizing.result import SizingResult, UnitSummary
 from biped_ocp.sizing.screening import _gear_arrays, _motor_arrays, _winding_temperature
 from biped_ocp.sizing.supply import DEFAULT_BUS_CAPACITANCE_F, SupplyFigures, supply_figures
 

@@ -16,8 +16,6 @@ import dataclasses
 import math
 from typing import Any
 
-import numpy as np
-
 from biped_ocp import progress as _progress
 from biped_ocp.catalog import Catalog, load_catalog
 from biped_ocp.catalog.drivers import DriverLimits, resolve_driver
@@ -25,6 +23,7 @@ from biped_ocp.model.actuator import ActuationUnit, ElasticTransmission
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.units import gearhead_from_catalog, motor_from_catalog
 from biped_ocp.results import PipelineResult
+from biped_ocp.sizing import sources
 from biped_ocp.sizing.confirm import (
     screen_utilization,
     step3_summary,
@@ -33,20 +32,11 @@ from biped_ocp.sizing.confirm import (
     trajectory_supply,
 )
 from biped_ocp.sizing.demand import JointDemand
-from biped_ocp.sizing import sources
-from biped_ocp.sizing.sources import DemandSource, demand_joints
 from biped_ocp.sizing.options import CHECKS, DerivativeFilter, SizingOptions
-from biped_ocp.sizing.result import (
-    SATURATION_SHARE,
-    Confirmation,
-    JointVerdict,
-    ProblemUnitCheck,
-    SizingOutcome,
-    SizingResult,
-    UnitSummary,
-    summarize_units,
-)
+from biped_ocp.sizing.outcome import SATURATION_SHARE, Confirmation, JointVerdict, ProblemUnitCheck, SizingOutcome
+from biped_ocp.sizing.result import SizingResult, UnitSummary, summarize_units
 from biped_ocp.sizing.screening import screen, unit_signals
+from biped_ocp.sizing.sources import DemandSource, demand_joints
 from biped_ocp.spec.loader import LoadedProblem
 
 #: Verdicts: "agree"; "borderline" when screen utilization and step-3 peak command are both within

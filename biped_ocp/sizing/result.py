@@ -1,12 +1,12 @@
-"""Result types of the sizing screen: the candidate table, ranked unit summaries, the time series of
-one candidate and the outcome of ``biped-ocp size`` (confirmations by simulation, the problem's own
-unit). Plain data only; the report imports this module and :mod:`biped_ocp.sizing.io`, nothing else of sizing."""
+"""Result types of the sizing screen: the candidate table, ranked unit summaries and the time series of
+one candidate. Plain data only; the report imports this module, :mod:`.outcome` (the outcome of
+``size`` and ``compare``), :mod:`.io` (the files) and the :class:`~.supply.SupplyFigures` type."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterator, Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -17,7 +17,6 @@ from biped_ocp.sizing.options import (
     SizingError,
     SizingOptions,
 )
-from biped_ocp.sizing.supply import SupplyFigures
 
 _VALUE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("peak_voltage", "V"),
@@ -374,197 +373,3 @@ def _binding_names(t: ColumnTable) -> np.ndarray:
     for i in np.flatnonzero(t["missing"] != 0):
         names[i] = "missing data: " + "+".join(c for k, c in enumerate(CHECKS) if int(t["missing"][i]) >> k & 1)
     return names
-
-
-
-
-# ---------------------------------------------------------------------------------------------
-# Outcome of ``biped-ocp size``: confirmations by simulation and the problem's own unit
-# ---------------------------------------------------------------------------------------------
-
-
-#: Share of the record at the voltage limit above which a step-3 joint counts as saturating [1].
-SATURATION_SHARE = 0.005
-
-
-class _Record:
-    """Read access by field name (``record["motor"]``) and conversion to a JSON-ready dict.
-
-    Item access keeps the string-keyed callers of the former ``dict`` results working; new code
-    uses the attributes.
-    """
-
-    def __getitem__(self, name: str) -> Any:
-        if name not in {f.name for f in fields(self)}:  # type: ignore[arg-type]
-            raise KeyError(name)
-        return getattr(self, name)
-
-    def as_dict(self) -> dict[str, Any]:
-        """Fields as a plain dict (nested records converted too)."""
-        return asdict(self)  # type: ignore[call-overload]
-
-
-@dataclass(frozen=True)
-class Confirmation(_Record):
-    """Step 2-3 re-simulation of one unit on every joint (the screen's candidate confirmed or not).
-
-    Attributes
-    ----------
-    status : str
-        Status of the pipeline run (``ok`` or why it stopped).
-    messages : list of str
-        The run's warnings.
-    time_at_voltage_limit_pct : dict of str to float
-        Per actuated joint, share of the record at the supply-voltage limit [%].
-    peak_abs_voltage_cmd_v : dict of str to float
-        Per joint, peak |commanded voltage| before clipping [V].
-    peak_abs_current_a : dict of str to float
-        Per joint, peak |current| [A].
-    rms_tracking_error_deg : dict of str to float
-        Per joint, RMS of q - q_d [deg].
-    saturating_joints : list of str
-        Joints at the voltage limit more than :data:`SATURATION_SHARE` of the time.
-    motor, gearhead : str
-        Catalog keys.
-    n_p : dict of str to float
-        Lever ratio per joint group [1].
-    screen_margin : float
-        The screen's margin of the unit [1].
-    screen_binding : str
-        The screen's binding limit (``joint: check``).
-    confirmed : bool
-        Status ok and every limit the screen checks kept on the step-3 trajectory
-        (:func:`biped_ocp.sizing.confirm.step3_verdict`).
-    screen_utilization, step3_utilization : dict
-        Joint group -> check -> utilization [1], by the screen and on the step-3 trajectory.
-    step3_margin : float
-        1 - the largest step-3 utilization [1].
-    step3_binding : str
-        ``group: check`` of the largest step-3 utilization.
-    supply : SupplyFigures or None
-        Supply current, positive and regenerated energy, bus-voltage rise of the step-3 run.
-    """
-
-    status: str
-    messages: list[str]
-    time_at_voltage_limit_pct: dict[str, float]
-    peak_abs_voltage_cmd_v: dict[str, float]
-    peak_abs_current_a: dict[str, float]
-    rms_tracking_error_deg: dict[str, float]
-    saturating_joints: list[str]
-    motor: str = ""
-    gearhead: str = ""
-    n_p: dict[str, float] = field(default_factory=dict)
-    screen_margin: float = math.nan
-    screen_binding: str = ""
-    confirmed: bool = False
-    screen_utilization: dict[str, dict[str, float]] = field(default_factory=dict)
-    step3_utilization: dict[str, dict[str, float]] = field(default_factory=dict)
-    step3_margin: float = math.nan
-    step3_binding: str = ""
-    supply: SupplyFigures | None = None
-
-
-@dataclass(frozen=True)
-class JointVerdict(_Record):
-    """Screen vs step 3 on one joint group of the problem's own unit.
-
-    Attributes
-    ----------
-    group : str
-        Joint group (``hip``, ``knee``, ...).
-    n_p : float
-        Lever ratio [1].
-    screen_peak_voltage_v : float
-        The screen's peak |U| [V].
-    screen_voltage_utilization : float
-        Peak |U| / supply voltage [1].
-    screen_binding : str
-        The screen's binding check.
-    screen_margin : float
-        1 - max utilization [1].
-    screen_feasible : bool
-    step3_time_at_limit_pct : float
-        Share of the step-3 record at the voltage limit (right leg) [%].
-    step3_peak_voltage_cmd_v : float
-        Step-3 peak |commanded voltage| [V].
-    agree : bool
-        The screen's voltage verdict equals step 3's.
-    verdict : {"agree", "borderline", "disagree"}
-    screen_utilization, step3_utilization : dict
-        Check -> utilization [1] by the screen and on the step-3 trajectory (worst leg).
-    """
-
-    group: str
-    n_p: float
-    screen_peak_voltage_v: float
-    screen_voltage_utilization: float
-    screen_binding: str
-    screen_margin: float
-    screen_feasible: bool
-    step3_time_at_limit_pct: float
-    step3_peak_voltage_cmd_v: float
-    agree: bool
-    verdict: str
-    screen_utilization: dict[str, float] = field(default_factory=dict)
-    step3_utilization: dict[str, float] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class ProblemUnitCheck(_Record):
-    """The problem's own unit screened at its n_p, per joint against step 3.
-
-    Attributes
-    ----------
-    motor, gearhead : str
-        Catalog keys screened.
-    model : str
-        Which model the screen used (catalog keys, or Table I parameters as the reference drive).
-    joints : list of JointVerdict
-    step3_margin : float
-        1 - the largest step-3 utilization over joints and checks [1].
-    step3_binding : str
-        ``group: check`` of that utilization.
-    supply : SupplyFigures or None
-        Supply-side figures of the problem's step 3.
-    """
-
-    motor: str
-    gearhead: str
-    model: str
-    joints: list[JointVerdict]
-    step3_margin: float = math.nan
-    step3_binding: str = ""
-    supply: SupplyFigures | None = None
-
-
-@dataclass(frozen=True)
-class SizingOutcome:
-    """Result of ``biped-ocp size``.
-
-    Attributes
-    ----------
-    screen : SizingResult
-        Every candidate.
-    units : list of UnitSummary
-        Ranked unit types (one unit on all joints).
-    confirmations : list of Confirmation
-        Step-3 re-simulations of the best units.
-    problem_unit : ProblemUnitCheck or None
-        Screen vs step-3 verdict for the problem's own unit (None: Table I parameters and no
-        catalog reference drive).
-    demands : list of JointDemand
-        The screened demands (right leg, one per joint group).
-    catalog : Catalog
-        The catalog screened (shipped or the problem's user catalog).
-    shortlist : list of list of CandidateSignals
-        Signals of the first units of :attr:`units` on every joint (for the report's figures).
-    """
-
-    screen: SizingResult
-    units: list[UnitSummary]
-    confirmations: list[Confirmation]
-    problem_unit: ProblemUnitCheck | None
-    demands: list[Any]
-    catalog: Any
-    shortlist: list[list[CandidateSignals]] = field(default_factory=list)

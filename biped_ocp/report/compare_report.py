@@ -1,0 +1,185 @@
+"""Side-by-side report of catalog units on one motion (``biped-ocp compare``).
+
+Reads :class:`biped_ocp.sizing.outcome.UnitComparison` results only and writes ``out_dir``::
+
+    index.html               the table below, per-limit utilization per joint (screen and step 3), figures
+    comparison.csv           one row per unit: mass, margins, binding limits, energy, supply figures,
+                             then every utilization as <group>:<check>:<screen|step3>
+    summary.json             the same, nested
+    torque_speed_<group>.png the units' motor torque-speed operating points (screen) with each voltage limit
+    traces_<group>.png       step-3 voltage and current of the group's right-leg joint for every unit
+
+The folder is written next to ``out_dir`` and moved into place when complete.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import math
+import shutil
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from biped_ocp.results import write_json  # noqa: E402
+from biped_ocp.sizing.outcome import UnitComparison  # noqa: E402
+from biped_ocp.sizing.result import CHECKS  # noqa: E402
+
+RPM = 2.0 * math.pi / 60.0
+COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:gray")
+
+
+def write_compare_report(units: Sequence[UnitComparison], out_dir: str | Path, title: str = "Unit comparison") -> Path:
+    """Write the comparison report; returns the path of index.html."""
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".partial", dir=out_dir.parent))
+    try:
+        groups = list(units[0].n_p) if units else []
+        figures = []
+        for g in groups:
+            figures.append(_torque_speed(units, g, tmp / f"torque_speed_{g}.png"))
+            figures.append(_traces(units, g, tmp / f"traces_{g}.png"))
+        _write_csv(units, groups, tmp / "comparison.csv")
+        write_json(tmp / "summary.json", {"title": title, "units": [u.as_dict() for u in units]})
+        (tmp / "index.html").write_text(_page(units, groups, figures, title), encoding="utf-8")
+        tmp.chmod(0o755)
+        if out_dir.exists():
+            shutil.rmtree(out_dir)
+        tmp.rename(out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out_dir / "index.html"
+
+
+def _scalar_columns(u: UnitComparison) -> dict[str, object]:
+    s = u.supply
+    return {
+        "unit": u.label, "motor": u.motor, "gearhead": u.gearhead,
+        "n_p": " ".join(f"{g}={v:g}" for g, v in u.n_p.items()), "mass [kg]": u.mass,
+        "screen margin [1]": u.screen_margin, "screen binding": u.screen_binding,
+        "step3 margin [1]": u.step3_margin, "step3 binding": u.step3_binding, "step3 status": u.status,
+        "confirmed": int(u.confirmed), "screen energy per leg [J]": u.screen_energy,
+        "max time at voltage limit [%]": max(u.time_at_voltage_limit_pct.values()),
+        "max RMS tracking error [deg]": max(u.rms_tracking_error_deg.values()),
+        "peak supply current [A]": s.peak_supply_current, "peak regenerated current [A]": s.peak_regenerated_current,
+        "energy drawn [J]": s.positive_energy, "energy regenerated [J]": s.regenerated_energy,
+        "bus voltage peak [V]": s.bus_voltage_peak, "bus capacitance [F]": s.capacitance,
+    }
+
+
+def _write_csv(units: Sequence[UnitComparison], groups: Sequence[str], path: Path) -> Path:
+    rows = []
+    for u in units:
+        row = _scalar_columns(u)
+        for g in groups:
+            for c in CHECKS:
+                row[f"{g}:{c}:screen"] = u.screen_utilization.get(g, {}).get(c, math.nan)
+                row[f"{g}:{c}:step3"] = u.step3_utilization.get(g, {}).get(c, math.nan)
+        rows.append(row)
+    with path.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]) if rows else ["unit"])
+        writer.writeheader()
+        writer.writerows({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()} for r in rows)
+    return path
+
+
+def _torque_speed(units: Sequence[UnitComparison], group: str, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(10.0, 5.5))
+    fig.subplots_adjust(left=0.09, right=0.6, top=0.9, bottom=0.1)
+    peak = 0.0
+    for u, color in zip(units, COLORS):
+        s = next((x for x in u.signals if x.joint == group), None)
+        if s is None:
+            continue
+        lim = s.limits
+        w = np.linspace(-1.1, 1.1, 200) * max(float(np.max(np.abs(s.motor_speed))), 1e-9)
+        for sign in (1.0, -1.0):
+            tau = lim["torque_constant"] * ((sign * lim["supply_voltage"] - lim["back_emf_constant"] * w)
+                                            / lim["resistance"] - lim["no_load_current"] * np.sign(w))
+            ax.plot(w / RPM, tau * 1e3, color=color, lw=1.0, ls="--")
+        ax.plot(s.motor_speed / RPM, s.motor_torque * 1e3, ".", ms=2.0, color=color, label=f"{u.label} (n_p {s.n_p:g})")
+        peak = max(peak, float(np.max(np.abs(s.motor_torque))) * 1e3)
+    if peak > 0:
+        ax.set_ylim(-1.6 * peak, 1.6 * peak)
+    ax.set_xlabel("motor speed [rpm]")
+    ax.set_ylabel("motor torque [mN m]")
+    ax.set_title(f"{group}: operating points of the screen; dashed: each unit's voltage limit", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _traces(units: Sequence[UnitComparison], group: str, path: Path) -> Path:
+    fig, (ax_u, ax_i) = plt.subplots(2, 1, figsize=(10.0, 5.5), sharex=True)
+    fig.subplots_adjust(left=0.09, right=0.64, top=0.9, bottom=0.1, hspace=0.12)
+    for u, color in zip(units, COLORS):
+        j = next((k for k, name in enumerate(u.joints) if name.startswith(group) and name.endswith("_r")),
+                 next((k for k, name in enumerate(u.joints) if name.startswith(group)), None))
+        if j is None or u.time.size == 0:
+            continue
+        ax_u.plot(u.time, u.voltage[:, j], color=color, lw=0.9, label=f"{u.label} ({u.joints[j]})")
+        ax_i.plot(u.time, u.current[:, j], color=color, lw=0.9)
+    ax_u.set_ylabel("voltage U [V]")
+    ax_i.set_ylabel("current i [A]")
+    ax_i.set_xlabel("time [s]")
+    ax_u.set_title(f"{group}: step-3 voltage and current", fontsize=9)
+    for ax in (ax_u, ax_i):
+        ax.grid(alpha=0.3)
+    ax_u.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _num(value: object, digits: int = 3) -> str:
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return str(value)
+    if isinstance(value, float):
+        return "-" if not math.isfinite(value) else f"{value:.{digits}g}"
+    return html.escape(str(value))
+
+
+def _page(units: Sequence[UnitComparison], groups: Sequence[str], figures: Sequence[Path], title: str) -> str:
+    style = ("body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse;font-size:12px;"
+             "margin-bottom:1em}th,td{border:1px solid #ccc;padding:2px 6px;text-align:right}th{background:#eee}"
+             "td.t{text-align:left}td.bad{background:#fdd}img{max-width:100%;border:1px solid #ddd;margin:.5em 0}")
+    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+             f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>",
+             "<p>Each unit on every joint, screened at its n_p (demand / limit; the screen uses the stiff robot's "
+             "joint torques) and simulated by step 3 of the pipeline with that unit, every limit checked on the "
+             "trajectory. Tables: <a href='comparison.csv'>comparison.csv</a>, <a href='summary.json'>summary.json</a>."
+             "</p>"]
+    cols = list(_scalar_columns(units[0])) if units else []
+    parts.append("<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in cols) + "</tr>")
+    for u in units:
+        parts.append("<tr>" + "".join(f"<td class='t'>{_num(v)}</td>" if isinstance(v, str) else f"<td>{_num(v)}</td>"
+                                      for v in _scalar_columns(u).values()) + "</tr>")
+    parts.append("</table>")
+    for g in groups:
+        parts.append(f"<h2>{html.escape(g)}: utilization per limit (screen / step 3)</h2><table><tr><th>check</th>"
+                     + "".join(f"<th colspan='2'>{html.escape(u.label)}</th>" for u in units) + "</tr>")
+        for c in CHECKS:
+            cells = []
+            for u in units:
+                for v in (u.screen_utilization.get(g, {}).get(c, math.nan), u.step3_utilization.get(g, {}).get(c, math.nan)):
+                    cls = " class='bad'" if math.isfinite(v) and v > 1 else ""
+                    cells.append(f"<td{cls}>{_num(v)}</td>")
+            parts.append(f"<tr><td class='t'>{c}</td>{''.join(cells)}</tr>")
+        parts.append("</table>")
+    for fig in figures:
+        data = base64.b64encode(fig.read_bytes()).decode("ascii")
+        parts.append(f"<img src='data:image/png;base64,{data}' alt='{html.escape(fig.name)}'>")
+    parts.append("</body></html>")
+    return "\n".join(parts)

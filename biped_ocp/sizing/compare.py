@@ -1,0 +1,133 @@
+"""Catalog units side by side on one motion (``biped-ocp compare PROBLEM UNIT [UNIT ...]``).
+
+A unit is ``MOTOR+GEARHEAD`` (catalog keys or order numbers), optionally with its lever ratios per
+joint group, ``MOTOR+GEARHEAD@hip=8,knee=4,ankle=4``; without them each group takes the screen's
+best n_p of the problem's ``sizing.lever_ratios`` (as ``biped-ocp size`` ranks them). Each unit is
+screened at its n_p, simulated by step 3 of the pipeline with that unit on every joint, and checked
+on every limit (:mod:`biped_ocp.sizing.confirm`); the supply-side figures come from
+:mod:`biped_ocp.sizing.supply`.
+
+>>> parse_unit("310007+166940@hip=3,knee=3,ankle=3")
+UnitSpec(motor='310007', gearhead='166940', n_p={'hip': 3.0, 'knee': 3.0, 'ankle': 3.0})
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from biped_ocp.catalog import Catalog, load_catalog
+from biped_ocp.model.biped import BipedModel
+from biped_ocp.results import PipelineResult
+from biped_ocp.sizing.confirm import (
+    screen_utilization,
+    step3_summary,
+    step3_utilization,
+    step3_verdict,
+    trajectory_supply,
+)
+from biped_ocp.sizing.job import demands_from_pipeline, sizing_options, with_unit
+from biped_ocp.sizing.options import SizingError
+from biped_ocp.sizing.outcome import UnitComparison
+from biped_ocp.sizing.result import summarize_units
+from biped_ocp.sizing.screening import screen, unit_signals
+from biped_ocp.spec.loader import LoadedProblem
+
+_UNIT = re.compile(r"^\s*(?P<motor>[^+@]+?)\s*\+\s*(?P<gear>[^+@]+?)\s*(?:@(?P<np>.*))?$")
+
+
+@dataclass(frozen=True)
+class UnitSpec:
+    """A unit as the user names it: motor and gearhead (key or order number), n_p per group or None."""
+
+    motor: str
+    gearhead: str
+    n_p: dict[str, float] | None = None
+
+
+def parse_unit(text: str) -> UnitSpec:
+    """``MOTOR+GEARHEAD[@group=n_p,...]`` -> :class:`UnitSpec`.
+
+    Raises
+    ------
+    SizingError
+        Text not of that form, or an n_p that is not a number > 0.
+    """
+    form = "MOTOR+GEARHEAD or MOTOR+GEARHEAD@hip=8,knee=4,ankle=4 (catalog keys or order numbers)"
+    match = _UNIT.match(str(text))
+    if match is None:
+        raise SizingError(f"unit {text!r}: not of the form {form}")
+    n_p = None
+    if match.group("np") is not None:
+        n_p = {}
+        for part in match.group("np").split(","):
+            group, sep, value = part.partition("=")
+            try:
+                number = float(value)
+            except ValueError:
+                number = math.nan
+            if not sep or not group.strip() or not (math.isfinite(number) and number > 0):
+                raise SizingError(f"unit {text!r}: n_p entry {part.strip()!r} is not group=number with a number > 0; "
+                                  f"allowed: {form}")
+            n_p[group.strip()] = number
+    return UnitSpec(match.group("motor").strip(), match.group("gear").strip(), n_p)
+
+
+def compare_units(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult, units: Sequence[str | UnitSpec],
+                  catalog: Catalog | None = None) -> list[UnitComparison]:
+    """Screen and simulate each unit on the problem's motion (demands: step 1 of ``result``).
+
+    Raises
+    ------
+    SizingError, CatalogError
+        A unit that cannot be parsed, an unknown key, a gearhead that does not fit the motor, or an
+        n_p for a group the robot does not have.
+    """
+    from biped_ocp.pipeline.run import run_pipeline
+
+    p = loaded.problem
+    catalog = catalog or load_catalog(loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
+    specs = [u if isinstance(u, UnitSpec) else parse_unit(u) for u in units]
+    if not specs:
+        raise SizingError("compare needs at least one unit (MOTOR+GEARHEAD)")
+    demands = demands_from_pipeline(result, biped)
+    groups = [d.name for d in demands]
+    options = sizing_options(loaded)
+    out = []
+    for spec in specs:
+        motor, gear = catalog.motor(spec.motor), catalog.gearhead(spec.gearhead)
+        catalog.require_fit(motor, gear)
+        if spec.n_p is not None:
+            unknown = sorted(set(spec.n_p) - set(groups))
+            missing = [g for g in groups if g not in spec.n_p]
+            if unknown or missing:
+                raise SizingError(f"unit {spec.motor}+{spec.gearhead}: n_p for {', '.join(unknown) or 'no group'} that "
+                                  f"the robot lacks, none for {', '.join(missing) or '-'}; allowed: one n_p for each "
+                                  f"of {', '.join(groups)}")
+            grid = {g: [spec.n_p[g]] for g in groups}
+        else:
+            grid = {g: list(p.sizing.lever_ratios) for g in groups}
+        res = screen(demands, catalog.subset([motor]), grid, options)
+        unit = next(u for u in summarize_units(res, p.sizing.objective) if u.gearhead == gear.key)
+        candidate = with_unit(biped, catalog, motor.key, gear.key, dict(unit.n_p))
+        run = run_pipeline(loaded, candidate)
+        util = step3_utilization(run, candidate, motor, gear, unit.n_p, options)
+        kept, margin, binding = step3_verdict(util)
+        summary = step3_summary(run, candidate)
+        e = run.elastic
+        out.append(UnitComparison(
+            label=f"{motor.key} + {gear.key}", motor=motor.key, gearhead=gear.key, n_p=dict(unit.n_p),
+            mass=float((motor.mass + gear.mass) * biped.na), screen_energy=unit.energy,
+            screen_utilization=screen_utilization(res, unit), step3_utilization=util, screen_margin=unit.margin,
+            step3_margin=margin, screen_binding=unit.binding, step3_binding=binding, status=run.status,
+            confirmed=run.status == "ok" and kept, time_at_voltage_limit_pct=summary.time_at_voltage_limit_pct,
+            rms_tracking_error_deg=summary.rms_tracking_error_deg, peak_abs_current_a=summary.peak_abs_current_a,
+            supply=trajectory_supply(run, candidate), joints=tuple(biped.actuated),
+            time=np.asarray(e.time), voltage=np.asarray(e["voltage"]), current=np.asarray(e["current"]),
+            signals=unit_signals(unit, demands, catalog, options),
+        ))
+    return out
