@@ -279,3 +279,19 @@ def test_cli_bad_sweep_file_and_bad_timeout_exit_2_without_traceback(tmp_path):
     assert "Traceback" not in bad.stderr and not (tmp_path / "o").exists()
     zero = subprocess.run([exe, "batch", str(path), "--timeout", "0"], capture_output=True, text=True, timeout=120)
     assert zero.returncode == 2 and "--timeout 0: allowed: a number of seconds > 0" in zero.stderr, zero.stderr
+
+
+@pytest.mark.slow
+def test_shipped_problem_files_screen_sweep_runs(tmp_path):
+    """The shipped screen sweep end to end (9 catalog screens of 1.8 million candidates each, about a minute)."""
+    sweep = load_sweep(PROBLEMS / "sweeps" / "problem_files_screen.yaml")
+    summary = run_sweep(sweep, BatchOptions(workers=2, out_dir=tmp_path / "screen"))
+    assert summary.counts == {"ok": 9}, summary.counts
+    with Store(summary.database) as store:
+        rows = store.rows()
+    # a higher supply voltage never removes a feasible unit: the voltage check is the only one it changes
+    by_problem: dict[str, dict[float, int]] = {}
+    for r in rows:
+        by_problem.setdefault(r["params"]["problem"], {})[r["params"]["supply_v"]] = r["figures"]["feasible_units"]
+    for problem, counts in by_problem.items():
+        assert counts[24.0] <= counts[36.0] <= counts[48.0], (problem, counts)

@@ -102,7 +102,7 @@ class Store:
         row = (spec.id, sweep, spec.index, spec.kind, json.dumps(spec.params, sort_keys=True), spec.problem_json,
                outcome["status"], None if outcome.get("feasible") is None else int(bool(outcome["feasible"])),
                outcome.get("margin"), outcome.get("binding"), outcome.get("mass_kg"), outcome.get("energy_j"),
-               json.dumps(outcome.get("figures", {}), sort_keys=True), outcome.get("error"), outcome.get("wall_s"),
+               json.dumps(outcome.get("figures", {})), outcome.get("error"), outcome.get("wall_s"),
                outcome.get("worker"), outcome.get("rss_mb"), time.time())
         with self._db:
             cur = self._db.execute(
