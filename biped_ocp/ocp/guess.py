@@ -109,3 +109,39 @@ def pipeline_guess(ocp: PeriodicOcp, result: PipelineResult, cycle_s: float) -> 
     if "peak_voltage" in [b.name for b in ocp.nlp._blocks]:
         blocks["peak_voltage"] = np.abs(blocks["u"]).max(axis=1) * 1.01 + 1e-3
     return Guess(blocks)
+
+
+def solution_guess(source: PeriodicOcp, result, p_value: np.ndarray, target: PeriodicOcp) -> Guess:
+    """Guess for ``target`` from a solution of ``source`` on another mesh (mesh continuation).
+
+    Both OCPs have the same phases; states are interpolated linearly in time at the target's
+    state columns, controls taken from the source interval containing each target control time,
+    phase durations and epigraph variables copied.
+    """
+    vals = source.evaluator()(result.w, p_value)
+    node_t = np.asarray(vals[0].full()).ravel()
+    x_src = result.values["x"]
+    u_src = result.values["u"]
+    ts = source.scheme.state_times(node_t)
+    tu = source.scheme.control_times(node_t)
+    blocks = {k: v for k, v in result.values.items()
+              if k in ("flight_duration", "stance_duration", "cycle_duration", "peak_voltage")}
+    # target node times at the same phase durations
+    spans = []
+    k = 0
+    for _, n in source.segments:
+        spans.append((node_t[k], node_t[k + n]))
+        k += n
+    nodes = [np.linspace(a, b, n + 1)[:-1] for (a, b), (_, n) in zip(spans, target.segments)]
+    t_nodes = np.concatenate(nodes + [[spans[-1][1]]])
+    ts_new = target.scheme.state_times(t_nodes)
+    tu_new = target.scheme.control_times(t_nodes)
+    blocks["x"] = np.vstack([np.interp(ts_new, ts, row) for row in x_src])
+    if source.scheme.name == "radau":
+        idx = np.clip(np.searchsorted(tu, tu_new, side="right") - 1, 0, u_src.shape[1] - 1)
+        blocks["u"] = u_src[:, idx]
+    else:
+        blocks["u"] = np.vstack([np.interp(tu_new, tu, row) for row in u_src])
+    if "xdot" in [b.name for b in target.nlp._blocks]:
+        blocks["xdot"] = np.gradient(blocks["x"], ts_new, axis=1)
+    return Guess(blocks)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from biped_ocp.model.biped import BipedModel, build_biped
-from biped_ocp.ocp.guess import pipeline_guess
+from biped_ocp.ocp.guess import pipeline_guess, solution_guess
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.resim import Resimulation, resimulate
@@ -104,6 +104,12 @@ class OcpOutcome:
                      f"{'keeps nonzero slack on: ' + ', '.join(nz) if nz else 'needs no slack'}"
                      f" (elastic solve: {self.elastic.get('status')}).")
         return text
+
+
+#: The transcribed OCP (and its IPOPT solver) of the last problem solved in this process, keyed by
+#: everything it embeds (robot, actuators, contact structure, the ocp section); a second solve of the
+#: same problem (another guess, another contact stage) skips the set-up.
+_BUILT: dict[str, PeriodicOcp] = {}
 
 
 def _contact_of(ocp: PeriodicOcp, p: np.ndarray) -> dict:
@@ -205,28 +211,55 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         pipeline_result = run_pipeline(loaded, biped, reference)
     timing["pipeline_s"] = _time.perf_counter() - t0
     t0 = _time.perf_counter()
-    ocp = PeriodicOcp(biped, spec, reference, loaded.problem.sizing.current_limit_a)
-    timing["transcription_s"] = _time.perf_counter() - t0
-    ocp.set_guess(pipeline_guess(ocp, pipeline_result, loaded.problem.reference.cycle_s))
-    stages = []
-    warm = None
-    final_p = ocp.plant.p_value()
+    key = loaded.problem.model_dump_json(exclude={"pipeline", "report", "description", "name", "sizing"}) + \
+        repr(loaded.problem.sizing.current_limit_a)
+    if not any(k.startswith(key) for k in _BUILT):
+        _BUILT.clear()  # the transcribed problems of one problem kept per process (solvers hold expanded graphs)
+    setup = {"s": 0.0, "reused": True}
+
+    def ocp_for(n: int) -> PeriodicOcp:
+        k = f"{key}|{n}"
+        if k not in _BUILT:
+            sp = spec if n == spec.mesh.intervals else spec.model_copy(
+                update={"mesh": spec.mesh.model_copy(update={"intervals": n})})
+            _BUILT[k] = PeriodicOcp(biped, sp, reference, loaded.problem.sizing.current_limit_a)
+            setup["reused"] = False
+        return _BUILT[k]
+
     plan = list(spec.continuation) + [None]
+    first = ocp_for(plan[0].intervals or spec.mesh.intervals if plan[0] is not None else spec.mesh.intervals)
+    first.set_guess(pipeline_guess(first, pipeline_result, loaded.problem.reference.cycle_s))
+    timing["transcription_s"] = _time.perf_counter() - t0
+    stages = []
+    warm, prev, prev_p = None, first, None
+    final_p = first.plant.p_value()
     res = None
+    built_before = set()
     for st in plan:
+        n = (st.intervals if st is not None and st.intervals else spec.mesh.intervals)
+        ocp = ocp_for(n)
+        if ocp is not prev:  # mesh continuation: interpolate the previous stage's solution
+            ocp.set_guess(solution_guess(prev, warm, prev_p, ocp))
+            warm = None
         if st is None:
             pv = ocp.set_contact()
             max_iter = None
         else:
             pv = ocp.set_contact(st.contact_smoothing_m, st.friction_velocity_m_per_s, st.contact_stiffness_n_per_m_pow)
             max_iter = st.max_iter
+        was_built = id(ocp) in built_before
         res = ocp.solve(warm, max_iter)
-        stages.append(StageReport(contact=_contact_of(ocp, pv), status=res.status, iterations=res.iterations,
-                                  objective=res.objective, wall_time_s=res.timing["solve"]))
+        if not was_built:
+            setup["s"] += ocp.nlp.setup_time
+            built_before.add(id(ocp))
+        stages.append(StageReport(contact={**_contact_of(ocp, pv), "intervals": n}, status=res.status,
+                                  iterations=res.iterations, objective=res.objective,
+                                  wall_time_s=res.timing["solve"] - (0.0 if was_built else 0.0)))
         if res.success or warm is None:
-            warm = res
-    timing["setup_s"] = ocp.nlp.setup_time
-    timing["solve_s"] = sum(s.wall_time_s for s in stages)
+            warm, prev, prev_p = res, ocp, pv
+    timing["setup_s"] = 0.0 if setup["reused"] else setup["s"]
+    timing["reused_solver"] = setup["reused"]
+    timing["solve_s"] = sum(s_.wall_time_s for s_ in stages)
     points, nodes, metrics = extract(ocp, res, final_p)
     elastic = None
     if not res.success and spec.elastic.enabled:

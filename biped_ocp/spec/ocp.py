@@ -223,12 +223,16 @@ class ContinuationStage(Frozen):
         Hunt-Crossley stiffness [N/m^n].
     max_iter : int, optional
         Iteration limit of this stage.
+    intervals : int, optional
+        Intervals of this stage's mesh (mesh continuation: a coarse solve interpolated onto the
+        next stage's mesh); default the problem's.
     """
 
     contact_smoothing_m: PositiveFloat | None = None
     friction_velocity_m_per_s: PositiveFloat | None = None
     contact_stiffness_n_per_m_pow: PositiveFloat | None = None
     max_iter: StrictInt | None = Field(default=None, ge=1)
+    intervals: StrictInt | None = Field(default=None, ge=2, le=5000)
 
 
 class Elastic(Frozen):
@@ -257,13 +261,16 @@ class OcpSolver(Frozen):
     print_level : int
     mu_strategy : {"monotone", "adaptive"}
         IPOPT's barrier update.
+    nlp_scaling : {"none", "gradient-based"}
+        IPOPT's own scaling on top of the problem's (variables and groups are scaled already).
     """
 
     max_iter: StrictInt = Field(default=1000, ge=1)
     tol: Annotated[float, Field(gt=0, lt=1)] = 1e-6
     acceptable_tol: Annotated[float, Field(gt=0, lt=1)] = 1e-4
     print_level: StrictInt = Field(default=0, ge=0, le=12)
-    mu_strategy: Literal["monotone", "adaptive"] = "monotone"
+    mu_strategy: Literal["monotone", "adaptive"] = "adaptive"
+    nlp_scaling: Literal["none", "gradient-based"] = "none"
 
 
 class Resimulation(Frozen):

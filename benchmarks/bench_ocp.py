@@ -1,0 +1,66 @@
+"""Benchmark of the hopping OCP (SPEC sec. 4: both legs, >= 160 intervals per 0.32 s cycle, target < 5 s).
+
+Solves ``problems/ocp_hopping.yaml`` from the pipeline-based initial guess (the pipeline's step 3
+run once; its time is printed separately), continuation stages included, twice in one process:
+the first call builds the transcription and IPOPT's derivative functions (the set-up); the second
+reuses them and is timed from the guess. Prints set-up time, iterations, time per iteration, time in
+function evaluations (IPOPT's t_wall_nlp_* statistics), wall time, peak memory (getrusage).
+
+Run: ``python -m benchmarks.bench_ocp [--intervals 160] [--symmetry mirror|none]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import time
+from pathlib import Path
+
+from biped_ocp import api
+from biped_ocp.ocp.run import solve_ocp
+from biped_ocp.pipeline.run import run_pipeline
+
+PROBLEM = Path(__file__).resolve().parents[1] / "problems" / "ocp_hopping.yaml"
+
+
+def _report(label: str, outcome) -> None:
+    s = outcome.solve
+    t = outcome.timing
+    its = sum(st.iterations for st in outcome.stages)
+    solve = t["solve_s"]
+    nlp = {k: v for k, v in s.timing.items() if k.startswith("t_wall_nlp")}
+    evals = sum(nlp.values())
+    print(f"{label}: status {s.status}, stages {[st.status for st in outcome.stages]}")
+    print(f"  set-up {t['setup_s']:.2f} s (transcription {t['transcription_s']:.2f} s), solve {solve:.2f} s over "
+          f"{its} iterations ({1e3 * solve / max(its, 1):.1f} ms/iteration), total {t['total_s']:.2f} s")
+    print(f"  final stage: {s.iterations} iterations, {s.timing['solve']:.2f} s, in function evaluations "
+          f"{evals:.2f} s (" + ", ".join(f"{k[11:]} {v:.2f}" for k, v in nlp.items()) + ")")
+    m = outcome.metrics
+    print(f"  objective {s.objective:.4f}, flight {m['flight_time_s'] * 1e3:.0f} ms, clearance "
+          f"{m.get('clearance_mid_flight_m', float('nan')) * 100:.2f} cm, peak U "
+          + ", ".join(f"{k} {v:.1f}" for k, v in m["peak_voltage_v"].items()))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--intervals", type=int, default=160)
+    ap.add_argument("--symmetry", choices=("mirror", "none"), default="none",
+                    help="none: both legs as decision variables (the SPEC target); mirror: one leg + base")
+    args = ap.parse_args()
+    loaded = api.load(PROBLEM, [f"ocp.mesh.intervals={args.intervals}", f"ocp.symmetry={args.symmetry}"])
+    biped = api.model(loaded)
+    t0 = time.perf_counter()
+    guess_source = run_pipeline(loaded, biped)
+    print(f"ocp_hopping, {args.intervals} intervals, symmetry {args.symmetry}; pipeline (initial guess) "
+          f"{time.perf_counter() - t0:.2f} s; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    first = solve_ocp(loaded, biped, guess_source, resim=False)
+    _report("first call (builds the transcription and derivatives)", first)
+    second = solve_ocp(loaded, biped, guess_source, resim=False)
+    _report("second call (from the pipeline guess, set-up reused)", second)
+    print(f"  variables {second.metadata['variables']}, constraints {second.metadata['constraints']}")
+    print(f"peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+
+
+if __name__ == "__main__":
+    main()

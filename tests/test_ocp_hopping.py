@@ -1,0 +1,54 @@
+"""The shipped OCP problems solved end to end (slow: minutes each on the 2-core machine).
+
+Tolerances: IPOPT success at tol 1e-6; the flight phase is a decision variable bounded below by
+the problem's 0.2 s and the clearance a bound at mid-flight, so both hold to IPOPT's constraint
+tolerance (1e-6 in scaled units: 1e-7 s, 1e-8 m); |U| <= 24 V likewise (1e-6 * 24 V). The
+re-simulation tolerance is the problem file's (ocp.resimulation).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from biped_ocp import api
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def hopping_outcome(tmp_path_factory):
+    loaded = api.load("problems/ocp_hopping.yaml")
+    return api.optimize(loaded, out_dir=tmp_path_factory.mktemp("ocp_hopping"))
+
+
+def test_hopping_solves_with_flight_clearance_and_voltage(hopping_outcome):
+    out = hopping_outcome
+    assert out.success, out.failure_paragraph()
+    m = out.metrics
+    assert m["flight_phase_s"] >= 0.2 - 1e-6, m
+    assert m["flight_time_s"] >= 0.2 - 2 * out.metrics["cycle_time_s"] / 160, m  # resolution: the point spacing
+    assert m["clearance_mid_flight_m"] >= 0.05 - 1e-6, m
+    assert max(m["peak_voltage_v"].values()) <= 24.0 * (1 + 1e-6), m["peak_voltage_v"]
+    # both legs are reported and equal (mirrored synchronous hopping)
+    pv = m["peak_voltage_v"]
+    assert abs(pv["knee_r"] - pv["knee_l"]) < 1e-9
+
+
+def test_hopping_resimulation_within_tolerance(hopping_outcome):
+    rs = hopping_outcome.resimulation
+    assert rs is not None and rs.success, rs
+    assert rs.within_tolerance, rs.summary()
+
+
+def test_min_voltage_below_pipeline(tmp_path):
+    loaded = api.load("problems/ocp_min_voltage_hopping.yaml")
+    out = api.optimize(loaded, out_dir=tmp_path)
+    assert out.success, out.failure_paragraph()
+    ocp_peaks = out.metrics["peak_voltage_v"]
+    pipe = out.metadata["pipeline_peak_voltage_v"]
+    tol = loaded.problem.ocp.constraints.tracking_tolerance.tolerance_deg
+    assert tol >= max(out.metadata["pipeline_tracking_error_deg"].values())
+    for j, v in ocp_peaks.items():
+        assert v <= pipe[j] + 1e-6, (j, v, pipe[j])
+    assert np.isfinite(list(ocp_peaks.values())).all()
