@@ -449,3 +449,19 @@ def test_the_unmutated_inputs_load(work):
     assert load_gait_csv(GAIT).pct.size == len(_GAIT_ROWS) - 1
     small = load_catalog(_catalog_dir(work, []))
     assert len(small.motors) == _N_ROWS and len(small.gearheads) == _N_ROWS
+
+
+@pytest.mark.xfail(raises=OverflowError, strict=True,
+                   reason="found by test_mutated_catalog_rows_slow: catalog/parsers.py converts a gearhead's 'stages' "
+                          "cell 'inf' with int() (OverflowError, not CatalogError); owned by the catalog package")
+def test_gearhead_stages_inf_is_a_user_error(work):
+    from biped_ocp.catalog import load_catalog
+
+    folder = _catalog_dir(work, [])
+    rows = (folder / "mgdb_maxon_gearboxes.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    cells = rows[1].split(",")
+    cells[header.index("stages")] = "inf"
+    (folder / "mgdb_maxon_gearboxes.csv").write_text("\n".join([rows[0], ",".join(cells), *rows[2:]]) + "\n")
+    with pytest.raises(UserError, match="stages"):
+        load_catalog(folder)

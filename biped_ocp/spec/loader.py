@@ -110,6 +110,7 @@ class _BoundedComposer(Composer):
 
     def __init__(self, loader: Any = None):
         super().__init__(loader=loader)
+        self.warn_double_anchors = False  # a reused anchor name is valid YAML (the later one counts)
         self._open: list[str | None] = []  # anchors of the collections being composed (None: no anchor)
         self._sizes: dict[str, int] = {}  # anchor -> values once expanded
         self._total = 0
@@ -161,7 +162,7 @@ def _locate_bad_scalar(text: str) -> int | None:
             if isinstance(event, ScalarEvent) and event.style is None:
                 try:
                     YAML(typ="rt").load(event.value)
-                except (ValueError, OverflowError, TypeError, YAMLError):
+                except Exception:  # noqa: BLE001 - whatever ruamel raises for it
                     return event.start_mark.line + 1
     except YAMLError:
         return None
@@ -178,8 +179,11 @@ def _parse_yaml(text: str, where: Callable[[int | None], str]) -> Any:
         mark = getattr(exc, "problem_mark", None)
         what = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise SpecError([f"{where(mark.line + 1 if mark is not None else None)}: not valid YAML: {what}"]) from None
-    except (ValueError, OverflowError, TypeError) as exc:  # a scalar the constructor rejects (a bad date...)
-        raise SpecError([f"{where(_locate_bad_scalar(text))}: not valid YAML: {exc}"]) from None
+    except SpecError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - ruamel's constructor on a scalar it cannot read (a bad date, "-_")
+        raise SpecError([f"{where(_locate_bad_scalar(text))}: not valid YAML: cannot read a value "
+                         f"({type(exc).__name__}: {exc})"]) from None
     except RecursionError:  # pragma: no cover - the depth bound above prevents it
         raise SpecError([f"{where(None)}: the YAML nests too deeply; allowed: at most {MAX_YAML_DEPTH} levels"]) from None
 
