@@ -465,3 +465,20 @@ def test_gearhead_stages_inf_is_a_user_error(work):
     (folder / "mgdb_maxon_gearboxes.csv").write_text("\n".join([rows[0], ",".join(cells), *rows[2:]]) + "\n")
     with pytest.raises(UserError, match="stages"):
         load_catalog(folder)
+
+
+@pytest.mark.xfail(raises=ZeroDivisionError, strict=True,
+                   reason="found by the catalog fuzz: catalog/loading.py _derive_motor divides by k_t * k_v, which "
+                          "underflows to 0 for k_t = 1e-170 (ZeroDivisionError, not CatalogError); owned by the "
+                          "catalog package")
+def test_tiny_torque_constant_is_a_user_error(work):
+    from biped_ocp.catalog import load_catalog
+
+    folder = _catalog_dir(work, [])
+    rows = (folder / "mgdb_maxon_motors.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    cells = rows[1].split(",")
+    cells[header.index("k_t")] = "1e-170"
+    (folder / "mgdb_maxon_motors.csv").write_text("\n".join([rows[0], ",".join(cells), *rows[2:]]) + "\n")
+    with pytest.raises(UserError, match="k_t"):
+        load_catalog(folder)
