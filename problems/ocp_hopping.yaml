@@ -78,7 +78,10 @@ ocp:
     flight_time: {enabled: true, min_s: 0.2}
     clearance: {enabled: true, min_m: 0.05}
   objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  # continuation: a 40-interval solve with a 10x softer contact, interpolated onto the 160-interval
+  # mesh, re-solved there, then the problem's own contact (each stage warm-started)
   continuation:
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
   initial_guess: pipeline
   settle_cycles: 3

@@ -79,7 +79,10 @@ ocp:
     clearance: {enabled: false}
     tracking_tolerance: {enabled: true, tolerance_deg: 11.0}
   objective: {peak_voltage: 1.0, joule_losses: 1.0e-3}
+  # continuation: a 40-interval solve with a 10x softer contact, interpolated onto the 160-interval
+  # mesh, re-solved there, then the problem's own contact (each stage warm-started)
   continuation:
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
   initial_guess: pipeline
   settle_cycles: 3

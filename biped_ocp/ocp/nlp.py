@@ -154,6 +154,7 @@ class Nlp:
     def __init__(self) -> None:
         self._blocks: list[_Block] = []
         self._groups: list[_Group] = []
+        self._bounds: list[tuple] = []  # (name, block, rows, times, labels, description)
         self._costs: list[tuple[str, ca.MX, float]] = []
         self._params: list[tuple[str, ca.MX, np.ndarray]] = []
         self.objective_scale = 1.0
@@ -208,6 +209,22 @@ class Nlp:
             raise ValueError(f"constraint group {name!r} defined twice")
         self._groups.append(_Group(name, expr, _full(lb, shape), _full(ub, shape), _full(scale, shape), times,
                                    tuple(labels) or tuple(str(i) for i in range(shape[0])), description, relax))
+        self._solver = None
+
+    def bound(self, name: str, block: str, lb=-np.inf, ub=np.inf, rows: list[int] | None = None,
+              times: ca.MX | None = None, labels: tuple[str, ...] = (), description: str = "") -> None:
+        """A named group of simple bounds on rows of a decision block (IPOPT keeps them strictly).
+
+        Reported like a constraint group; its multipliers are IPOPT's bound multipliers.
+        """
+        b = next(b for b in self._blocks if b.name == block)
+        rows = list(range(b.shape[0])) if rows is None else list(rows)
+        lo = _full(lb, (len(rows), b.shape[1]))
+        hi = _full(ub, (len(rows), b.shape[1]))
+        b.lb[rows] = np.maximum(b.lb[rows], lo)
+        b.ub[rows] = np.minimum(b.ub[rows], hi)
+        self._bounds.append((name, block, rows, times, tuple(labels) or tuple(str(r) for r in rows), description,
+                             lo, hi))
         self._solver = None
 
     def cost(self, name: str, expr: ca.MX, weight: float = 1.0) -> None:
@@ -278,7 +295,9 @@ class Nlp:
         w, p = self._w(), self._p()
         self._eval = ca.Function("nlp_eval", [w, p], [self._g(), *[e for _, e, _ in self._costs],
                                                       *[g.times if g.times is not None else ca.MX(1, 0)
-                                                        for g in self._groups]])
+                                                        for g in self._groups],
+                                                      *[bd[3] if bd[3] is not None else ca.MX(1, 0)
+                                                        for bd in self._bounds]])
         self.setup_time = _time.perf_counter() - start
         return self._solver
 
@@ -354,6 +373,33 @@ class Nlp:
                                        multiplier_sum=float(np.abs(lam).sum()),
                                        multiplier_max=float(np.abs(lam).max()) if n else 0.0,
                                        where_active=where(il) if n else ""))
+        offsets, k0 = {}, 0
+        for b in self._blocks:
+            offsets[b.name] = k0
+            k0 += b.shape[0] * b.shape[1]
+        values = self.evaluate(w)
+        btimes = times[len(self._groups):]
+        for bi, (name, block, rows, bt, labels, description, lo, hi) in enumerate(self._bounds):
+            b = next(b for b in self._blocks if b.name == block)
+            lam_all = lam_x[offsets[block]:offsets[block] + b.shape[0] * b.shape[1]].reshape(b.shape, order="F")
+            lam = lam_all[rows] / b.scale[rows] * lam_scale_f
+            val = values[block][rows]
+            viol = np.maximum(np.maximum(lo - val, val - hi), 0.0)
+            viol[~np.isfinite(viol)] = 0.0
+            t = btimes[bi].full().ravel() if btimes[bi] is not None and btimes[bi].numel() else None
+
+            def bwhere(idx, labels=labels, t=t) -> str:
+                lab = labels[idx[0]]
+                return f"{lab} at t = {t[idx[1]]:.4f} s" if t is not None and idx[1] < len(t) else lab
+
+            iv = np.unravel_index(int(np.argmax(viol)), viol.shape)
+            il = np.unravel_index(int(np.argmax(np.abs(lam))), lam.shape)
+            reports.append(GroupReport(name=name, description=description + " (variable bounds)", size=int(lam.size),
+                                       max_violation=float(viol.max()), where=bwhere(iv),
+                                       active=int(np.sum(np.abs(lam) > 1e-6 * max(biggest, float(np.abs(lam).max()))
+                                                         )) if np.abs(lam).max() > 0 else 0,
+                                       multiplier_sum=float(np.abs(lam).sum()), multiplier_max=float(np.abs(lam).max()),
+                                       where_active=bwhere(il)))
         it = st.get("iterations", {}) or {}
         history = {key: list(map(float, it.get(key, []))) for key in ("obj", "inf_pr", "inf_du")}
         if history["obj"]:
@@ -365,7 +411,7 @@ class Nlp:
         return SolveResult(status=status, success=bool(st.get("success", False)),
                            iterations=int(st.get("iter_count", -1)),
                            objective=float(sol["f"]) * self.objective_scale, costs=costs, groups=tuple(reports),
-                           values=self.evaluate(w), w=w, lam_g=lam_g, lam_x=lam_x, history=history, timing=timing)
+                           values=values, w=w, lam_g=lam_g, lam_x=lam_x, history=history, timing=timing)
 
 
 def elastic_copy(nlp: Nlp, penalty: float, start: SolveResult | None = None) -> tuple[Nlp, dict[str, str]]:

@@ -227,8 +227,8 @@ class PeriodicOcp:
         ucols_t = self._control_times_expr(disc)
         # ----------------------------------------------------------------- groups
         if c.voltage.enabled:
-            nlp.constrain("voltage", u, lb=-supply, ub=supply, scale=supply, times=ucols_t, labels=jn,
-                          description=f"|U| <= {supply:g} V ({self.limits.sources['voltage']})", relax="both")
+            nlp.bound("voltage", "u", lb=-supply, ub=supply, times=ucols_t, labels=jn,
+                      description=f"|U| <= {supply:g} V ({self.limits.sources['voltage']})")
         lim = self.limits.values
         cur = outs["current"]
         if c.current.enabled and lim["current_peak"]:
@@ -257,8 +257,9 @@ class PeriodicOcp:
             rob = self.biped.robot
             lo = np.array([rob.lower_limits[rob.q_index(j)] for j in jn]) + math.radians(c.joint_range.margin_deg)
             hi = np.array([rob.upper_limits[rob.q_index(j)] for j in jn]) - math.radians(c.joint_range.margin_deg)
-            nlp.constrain("joint_range", pts.x[q_rows, :], lb=lo, ub=hi, scale=1.0, times=pts.t, labels=jn,
-                          relax="both", description="joint ranges of the robot file [rad]")
+            state_t = pts.t if scheme.name == "hermite_simpson" else ca.horzcat(disc.node_t[:, :1], pts.t)
+            nlp.bound("joint_range", "x", lb=lo, ub=hi, rows=q_rows, times=state_t, labels=jn,
+                      description="joint ranges of the robot file [rad]")
         if c.spring_deflection.enabled:
             dmax = math.radians(c.spring_deflection.max_deg)
             nlp.constrain("spring_deflection", pts.x[th_rows, :] - pts.x[q_rows, :], lb=-dmax, ub=dmax, scale=dmax,
@@ -367,7 +368,7 @@ class PeriodicOcp:
         s = self.spec.solver
         opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol,
                 "ipopt.max_iter": max_iter or s.max_iter, "ipopt.print_level": s.print_level,
-                "ipopt.mu_strategy": s.mu_strategy, "ipopt.nlp_scaling_method": s.nlp_scaling}
+                "ipopt.mu_strategy": s.mu_strategy, "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand}
         return self.nlp.solve(opts, warm=warm)
 
     def evaluator(self) -> ca.Function:

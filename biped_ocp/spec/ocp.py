@@ -263,6 +263,8 @@ class OcpSolver(Frozen):
         IPOPT's barrier update.
     nlp_scaling : {"none", "gradient-based"}
         IPOPT's own scaling on top of the problem's (variables and groups are scaled already).
+    expand : bool
+        Expand the MX graph to SX before differentiating (20x cheaper Hessians, longer set-up).
     """
 
     max_iter: StrictInt = Field(default=1000, ge=1)
@@ -271,6 +273,7 @@ class OcpSolver(Frozen):
     print_level: StrictInt = Field(default=0, ge=0, le=12)
     mu_strategy: Literal["monotone", "adaptive"] = "adaptive"
     nlp_scaling: Literal["none", "gradient-based"] = "none"
+    expand: StrictBool = True
 
 
 class Resimulation(Frozen):
