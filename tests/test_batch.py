@@ -202,10 +202,11 @@ def test_pareto_front_of_a_known_point_set():
 
 def test_a_job_that_raises_and_one_that_overruns_are_recorded_and_the_rest_finishes(tmp_path):
     """Screen of the design's own unit: the Table I problem has explicit parameters (the job raises),
-    30 s of simulated motion cannot finish within a 3 s limit; the other designs complete."""
+    30 s of simulated motion cannot finish within a 10 s limit (0.32 s takes about 1-3 s); the other designs
+    complete."""
     path = _write(tmp_path, f"""\
 name: failing
-job: {{kind: screen, screen_scope: unit, timeout_s: 3}}
+job: {{kind: screen, screen_scope: unit, timeout_s: 10}}
 overrides: [report.animation=false]
 axes:
   - {{kind: problems, files: [{CATALOG_PROBLEM}, {TABLE_I_PROBLEM}]}}
@@ -223,8 +224,8 @@ report: {{full_reports: 0}}
     assert ok["status"] == "ok" and ok["error"] is None and set(ok["figures"]["joints"]) == {"hip", "knee", "ankle"}
     assert ok["figures"]["joints"]["knee"]["motor"] == "310007"
     timed_out = rows[(CATALOG_PROBLEM.name, 30.0)]
-    assert timed_out["status"] == "timeout" and "time limit of 3 s exceeded" in timed_out["error"], timed_out
-    assert timed_out["wall_s"] < 3 + 5 + 5, "ended by the cooperative limit or by the engine after its grace time"
+    assert timed_out["status"] == "timeout" and "time limit of 10 s exceeded" in timed_out["error"], timed_out
+    assert timed_out["wall_s"] < 10 + 5 + 5, "ended by the cooperative limit or by the engine after its grace time"
     for duration in (0.32, 30.0):
         failed = rows[(TABLE_I_PROBLEM.name, duration)]
         assert failed["status"] == "failed" and "screen_scope 'unit' needs catalog keys" in failed["error"], failed
@@ -295,3 +296,22 @@ def test_shipped_problem_files_screen_sweep_runs(tmp_path):
         by_problem.setdefault(r["params"]["problem"], {})[r["params"]["supply_v"]] = r["figures"]["feasible_units"]
     for problem, counts in by_problem.items():
         assert counts[24.0] <= counts[36.0] <= counts[48.0], (problem, counts)
+
+
+def test_each_compiled_code_is_warmed_once_before_the_fan_out(tmp_path):
+    """A motion axis changes the compiled code, a unit or n_p axis only its parameters: one warm-up job per
+    motion (the first here, the others as the engine's first phase), then everything else."""
+    from biped_ocp.batch.run import _phases, code_key
+
+    path = _write(tmp_path, f"""\
+base: {CATALOG_PROBLEM}
+axes:
+  - {{kind: values, name: cycle, field: reference.cycle_s, values: [0.32, 0.30]}}
+  - {{kind: units, motors: ["310007"], ratio_min: 60, ratio_max: 70}}
+  - {{kind: values, name: n_p, field: "actuators.joints.*.lever_ratio", values: [2.0, 3.0]}}
+""")
+    jobs = plan_jobs(load_sweep(path))
+    assert len({code_key(j) for j in jobs}) == 2
+    here, firsts, rest = _phases(jobs)
+    assert [j.params["cycle"] for j in here + firsts] == [0.32, 0.30]
+    assert len(rest) == len(jobs) - 2 and not {j.id for j in rest} & {j.id for j in here + firsts}

@@ -116,12 +116,16 @@ class LocalEngine:
             slot.process.join()
         slot.conn.close()
 
-    def run(self, specs: Sequence[JobSpec], on_result: OnResult) -> None:
-        """Run every job; ``on_result(spec, record)`` in this process as each finishes."""
-        pending = list(reversed(specs))
-        slots = [self._start() for _ in range(min(self.workers, len(specs)))]
+    def run(self, phases: Sequence[Sequence[JobSpec]], on_result: OnResult) -> None:
+        """Run every job, phase after phase (the same worker processes); ``on_result(spec, record)``
+        in this process as each finishes."""
+        queue = [list(reversed(p)) for p in phases if p]
+        pending = queue.pop(0) if queue else []
+        slots = [self._start() for _ in range(min(self.workers, max((len(p) for p in phases), default=0)))]
         try:
-            while pending or any(s.spec is not None for s in slots):
+            while pending or queue or any(s.spec is not None for s in slots):
+                if not pending and queue and all(s.spec is None for s in slots):
+                    pending = queue.pop(0)  # the previous phase is complete
                 for s in slots:
                     if s.ready and s.spec is None and pending:
                         s.spec, s.started = pending.pop(), time.perf_counter()
@@ -194,30 +198,39 @@ class DaskEngine:
         self.address = address
         self.connect_timeout_s = connect_timeout_s
 
-    def run(self, specs: Sequence[JobSpec], on_result: OnResult) -> None:
-        """Run every job on the cluster; ``on_result(spec, record)`` here as each finishes."""
-        from distributed import Client, as_completed
+    def run(self, phases: Sequence[Sequence[JobSpec]], on_result: OnResult) -> None:
+        """Run every job on the cluster, phase after phase; ``on_result(spec, record)`` here as each finishes."""
+        from distributed import Client
 
         try:
             client = Client(self.address, timeout=f"{self.connect_timeout_s}s", set_as_default=False)
         except (OSError, TimeoutError) as exc:
             raise UserError(f"--scheduler {self.address}: cannot reach the Dask scheduler ({exc})") from None
         try:
-            by_key = {}
-            futures = []
-            for spec in specs:
-                fut = client.submit(run_job, spec, key=f"biped-ocp-job-{spec.id}", pure=False)
-                by_key[fut.key] = spec
-                futures.append(fut)
-            start = time.perf_counter()
-            for fut in as_completed(futures, loop=client.loop):
-                spec = by_key[fut.key]
-                try:
-                    outcome = fut.result()
-                except Exception as exc:  # KilledWorker, a worker-side import error: recorded, the sweep goes on
-                    outcome = _failure(spec, "failed", f"{type(exc).__name__} on the Dask cluster: {exc}",
-                                       time.perf_counter() - start, "dask")
-                fut.release()
-                on_result(spec, outcome)
+            for specs in phases:
+                self._run_phase(client, specs, on_result)
         finally:
             client.close()
+
+    @staticmethod
+    def _run_phase(client: Any, specs: Sequence[JobSpec], on_result: OnResult) -> None:
+        from distributed import as_completed
+
+        if not specs:
+            return
+        by_key = {}
+        futures = []
+        for spec in specs:
+            fut = client.submit(run_job, spec, key=f"biped-ocp-job-{spec.id}", pure=False)
+            by_key[fut.key] = spec
+            futures.append(fut)
+        start = time.perf_counter()
+        for fut in as_completed(futures, loop=client.loop):
+            spec = by_key[fut.key]
+            try:
+                outcome = fut.result()
+            except Exception as exc:  # noqa: BLE001 - KilledWorker, a worker-side error: recorded, the sweep goes on
+                outcome = _failure(spec, "failed", f"{type(exc).__name__} on the Dask cluster: {exc}",
+                                   time.perf_counter() - start, "dask")
+            fut.release()
+            on_result(spec, outcome)

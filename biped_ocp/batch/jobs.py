@@ -43,7 +43,7 @@ class JobError(UserError):
 
 
 Check = Callable[[str], None]
-_trapezoid = getattr(np, "trapezoid", None) or np.trapz
+_trapezoid = getattr(np, "trapezoid", None) or np.trapz  # noqa: NPY201 - numpy < 2 has only trapz
 
 
 @contextmanager
@@ -127,7 +127,7 @@ def run_job(spec: JobSpec) -> dict[str, Any]:
             check("end")
     except JobTimeout as exc:
         out.update(status="timeout", error=_error_text(exc))
-    except Exception as exc:  # a failing design is a record, not a crash of the sweep
+    except Exception as exc:  # noqa: BLE001 - a failing design is a record, not a crash of the sweep
         out.update(status="failed", error=_error_text(exc))
     out["wall_s"] = time.perf_counter() - start
     out["worker"] = f"{socket.gethostname()}:{os.getpid()}"
@@ -220,7 +220,7 @@ def pipeline_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str
     ref = result.reference
     per_group: dict[str, dict[str, Any]] = {}
     power = np.zeros_like(t)
-    for j, (name, group) in enumerate(zip(biped.actuated, biped.groups)):
+    for j, group in enumerate(biped.groups):
         unit = biped.units[j]
         u_cmd = np.abs(e["voltage_cmd"][:, j])
         cur = np.asarray(e["current"][:, j])
@@ -263,9 +263,8 @@ def pipeline_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str
                          **{k: _num(row[k]) for k in ("peak_voltage_cmd_v", "peak_current_a", "rms_current_a",
                                                       "time_at_voltage_limit_pct", "rms_tracking_error_deg")}}
     margin, binding = _summarize_joints(joints)
-    if not ok:
-        binding = "simulation stopped early: " + "; ".join(result.metadata.get("messages", [])) if result.status != "ok" \
-            else binding
+    if result.status != "ok":
+        binding = "simulation stopped early: " + "; ".join(result.metadata.get("messages", []))
     energy = float(_trapezoid(power, t)) if len(t) > 1 else None
     figures = _select(spec.record, {
         "joints": {"joints": joints},
@@ -355,7 +354,8 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
     if p.sizing.motor_families:
         chosen = [m for fam in p.sizing.motor_families for m in catalog.filter_motors(family=fam)]
         if not chosen:
-            raise JobError(f"sizing.motor_families {p.sizing.motor_families}: no motor of these families in the catalog")
+            raise JobError(f"sizing.motor_families {p.sizing.motor_families}: no motor of these families in the "
+                           "catalog")
         scope = catalog.subset(chosen)
     res = screen(demands, scope, p.sizing.lever_ratios, options)
     check("screen")

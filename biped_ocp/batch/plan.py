@@ -225,7 +225,6 @@ def plan_jobs(sweep: LoadedSweep, timeout_s: float | None = None) -> list[JobSpe
     names = [_axis_name(a, i) for i, a in enumerate(s.axes)]
     if len(set(names)) != len(names):
         raise SpecError([f"{sweep.where(('axes',))}: axes: two axes share a name ({names}); give each a distinct name"])
-    problem_axis = next((i for i, a in enumerate(s.axes) if isinstance(a, ProblemsAxis)), None)
     jobs: list[JobSpec] = []
     seen: set[str] = set()
     errors: list[str] = []

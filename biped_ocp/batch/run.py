@@ -7,6 +7,8 @@ Output folder (default ``reports/<sweep name>/``): ``batch.sqlite`` (the records
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import time
 from dataclasses import dataclass, field
@@ -108,11 +110,32 @@ def _pending(jobs: list[JobSpec], store: Store, retry_failed: bool) -> list[JobS
     return [j for j in jobs if j.id not in done or (retry_failed and done[j.id] != "ok")]
 
 
-def _warm_set(todo: list[JobSpec]) -> list[JobSpec]:
+#: Problem sections that only change parameters of the compiled code, never the code itself
+#: (catalog units, n_p, stiffness and damping enter the plant as entries of its parameter vector).
+PARAMETER_SECTIONS = ("actuators", "sizing", "report", "description", "name", "solver", "checks")
+
+
+def code_key(spec: JobSpec) -> str:
+    """What decides which compiled code a job needs: its problem file and every section but the parameters.
+
+    A motion axis (hopping cycle, running speed, reference file) or a robot or contact change gives
+    a new key: new reference and simulator functions to compile (about 25 s each on the 2-core
+    machine; then cached on disk by content hash).
+    """
+    data = json.loads(spec.problem_json)
+    for k in PARAMETER_SECTIONS:
+        data.pop(k, None)
+    return hashlib.sha256(json.dumps([spec.kind, spec.problem_path, data], sort_keys=True).encode()).hexdigest()
+
+
+def _phases(todo: list[JobSpec]) -> tuple[list[JobSpec], list[JobSpec], list[JobSpec]]:
+    """(warm-up here, first job of every other code key, the rest): each compiled function is built once."""
     firsts: dict[str, JobSpec] = {}
     for j in todo:
-        firsts.setdefault(j.problem_path, j)
-    return list(firsts.values())
+        firsts.setdefault(code_key(j), j)
+    reps = list(firsts.values())
+    chosen = {j.id for j in reps}
+    return reps[:1], reps[1:], [j for j in todo if j.id not in chosen]
 
 
 def run_sweep(sweep: LoadedSweep, options: BatchOptions = BatchOptions(), on_event: Event | None = None,
@@ -167,12 +190,15 @@ def run_sweep(sweep: LoadedSweep, options: BatchOptions = BatchOptions(), on_eve
             summary.job_wall_s += outcome.get("wall_s") or 0.0
             emit("result", spec=spec, outcome=outcome, done=state["done"], todo=len(todo))
 
-        warm = _warm_set(todo) if options.warm and todo else []
-        for spec in warm:
-            on_result(spec, run_job(spec))
-        rest = [j for j in todo if j not in warm]
-        if rest:
-            engine.run(rest, on_result)
+        if options.warm and todo:
+            here, firsts, rest = _phases(todo)
+            for spec in here:
+                on_result(spec, run_job(spec))
+            phases = [firsts, rest]
+        else:
+            phases = [todo]
+        if any(phases):
+            engine.run([p for p in phases if p], on_result)
         rows = store.rows(j.id for j in jobs)
     for r in rows:
         summary.counts[r["status"]] = summary.counts.get(r["status"], 0) + 1

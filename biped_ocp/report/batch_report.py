@@ -21,7 +21,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
 
 #: Heat maps per figure (one row of joint maps per unit).
@@ -134,7 +133,8 @@ def feasibility_maps(rows: Sequence[dict[str, Any]], folder: Path, max_units: in
         fig.savefig(path, dpi=90)
         plt.close(fig)
         out.append((path, f"Feasibility maps, units {start + 1}-{start + len(part)} of {len(shown)}"
-                          + (f" (best {len(shown)} of {len(units)} units by margin)" if len(units) > len(shown) else "")))
+                          + (f" (best {len(shown)} of {len(units)} units by margin)" if len(units) > len(shown)
+                             else "")))
     return out
 
 
@@ -242,7 +242,8 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
     if summary:
         parts.append("<p>" + "; ".join(f"{e(str(k))}: {e(_fmt(v))}" for k, v in summary.items()) + "</p>")
     if files:
-        parts.append("<p>" + " | ".join(f"<a href='{e(href)}'>{e(label)}</a>" for label, href in files.items()) + "</p>")
+        parts.append("<p>" + " | ".join(f"<a href='{e(href)}'>{e(label)}</a>" for label, href in files.items())
+                     + "</p>")
     parts.append("<h2>Feasibility maps</h2>")
     if figs:
         parts.append("<p>One row per motor-gear unit, one map per joint: n_p across, spring stiffness K up; the colour "
@@ -254,7 +255,8 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
         parts.append("<p>No per-joint records to map.</p>")
     parts.append("<h2>Pareto front</h2>")
     parts.append(f"<figure><img src='figures/{e(par[0].name)}'><figcaption>{e(par[1])}</figcaption></figure>"
-                 if par else "<p>No design has both a mass and an energy figure (explicit units have no catalog mass).</p>")
+                 if par else "<p>No design has both a mass and an energy figure (explicit units have no catalog "
+                             "mass).</p>")
     ranked = rank(rows, objective)[:best]
     parts.append(f"<h2>Best designs by {e(objective)}</h2>")
     if ranked and not ranked[0].get("feasible"):

@@ -35,13 +35,21 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import AllowInfNan, BaseModel, Discriminator, Field, Strict, Tag, ValidationError, field_validator, \
-    model_validator
+from pydantic import (
+    BaseModel,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from biped_ocp.errors import SpecError
+from biped_ocp.spec.base import FiniteFloat, Frozen, PositiveFloat, StrictBool, StrictInt
 
 # the loader's YAML reading (line numbers) and message formatting are reused as they are
 from biped_ocp.spec.loader import _allowed, _format_loc, _line_of, _plain, _read_yaml, _short, load_problem
-from biped_ocp.errors import SpecError
-from biped_ocp.spec.base import FiniteFloat, Frozen, PositiveFloat, StrictBool, StrictInt
 from biped_ocp.spec.problem import Problem
 
 JobKind = Literal["screen", "pipeline", "ocp"]
@@ -368,7 +376,10 @@ def _field_error(path: str, problem: Problem | None) -> str | None:
                 close = difflib.get_close_matches(key, sorted(value), n=1)
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
                 return f"{key!r} is not a key of {here}{hint}; allowed: {', '.join(sorted(value))} or *"
-            value = (next(iter(value.values()), None) if key == "*" else value.get(key)) if isinstance(value, dict) else None
+            if isinstance(value, dict):
+                value = next(iter(value.values()), None) if key == "*" else value.get(key)
+            else:
+                value = None
             current = [typing.get_args(d)[1] for d in dicts]
         else:
             return f"{here} has no fields (it is a value); {path!r} goes too deep"
