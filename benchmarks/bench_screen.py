@@ -7,7 +7,7 @@ is screened against every maxon motor x compatible gearhead of the shipped catal
 n_p grid (1..10) for three joints.
 
 Prints the number of candidates, the wall time (median of 5 runs after a warm-up run), candidates
-per second, the CPU time of the process (all threads; the screen runs one thread per core) and the
+per second, the time to rank the unit types (summarize_units, median), the CPU time of the process (all threads; the screen runs one thread per core) and the
 load average (other processes on the machine inflate the wall time), and peak memory (resident set size from getrusage, and the traced Python/NumPy
 allocation peak of one extra run under tracemalloc).
 
@@ -76,7 +76,12 @@ def main() -> None:
     tracemalloc.stop()
 
     median = statistics.median(times)
-    units = summarize_units(result, "mass", limit=3)
+    rank_times = []
+    for _ in range(args.runs):
+        t0 = time.perf_counter()
+        all_units = summarize_units(result, "mass")
+        rank_times.append(time.perf_counter() - t0)
+    units = all_units[:3]
     print(f"catalog: {len(catalog.motors)} motors, {len(catalog.gearheads)} gearheads, {catalog.n_pairs} compatible pairs "
           f"(loaded in {load_s:.2f} s, not timed)")
     print(f"demand: 3 joints x {SAMPLES} samples, {FREQUENCY_HZ} Hz; n_p grid: {len(grid)} values")
@@ -85,6 +90,7 @@ def main() -> None:
           f"CPU time (all threads): median {statistics.median(cpu):.3f} s; {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.2f}")
     print(f"throughput: {len(result) / median:,.0f} candidates/s")
+    print(f"ranking: {len(all_units)} unit types (summarize_units) in median {statistics.median(rank_times):.3f} s")
     print(f"peak memory: {rss_mb:.0f} MB resident (getrusage), {traced_peak / 2**20:.0f} MB traced allocations (tracemalloc)")
     for k, u in enumerate(units, start=1):
         print(f"best unit {k}: {u.motor} + {u.gearhead}, {u.mass:.3f} kg, margin {u.margin:.3f}, n_p {u.n_p}")
