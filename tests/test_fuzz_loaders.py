@@ -3,7 +3,8 @@
 Inputs: random YAML text; the shipped problem and robot files mutated field by field (a value
 replaced by a random one, a key deleted or added, a line dropped or doubled) and with random
 ``key=value`` overrides; the shipped gait CSV and catalog CSV rows mutated cell by cell. Each is
-fed to the public loader (:func:`biped_ocp.spec.loader.load_problem`, :func:`load_robot`,
+fed to the public loader (:func:`biped_ocp.api.load`, i.e. :func:`biped_ocp.spec.loader.load_problem`
+plus the build-time checks of catalog keys and gait data that ``validate`` runs; :func:`load_robot`;
 :func:`biped_ocp.reference.load_gait_csv` and :func:`~biped_ocp.reference.running_reference`,
 :func:`biped_ocp.catalog.load_catalog`), which must either return or raise a
 :class:`biped_ocp.errors.UserError`.
@@ -24,8 +25,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from ruamel.yaml import YAML
 
+from biped_ocp.api import load as load_problem  # load_problem + the build-time checks validate runs
 from biped_ocp.errors import UserError
-from biped_ocp.spec.loader import load_problem, load_robot
+from biped_ocp.spec.loader import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted((ROOT / "problems").glob("*.yaml"))
