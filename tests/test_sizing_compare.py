@@ -17,6 +17,16 @@ from biped_ocp.sizing.compare import UnitSpec, parse_unit
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.fixture(autouse=True)
+def _progress_off():
+    """main() turns progress output on, bound to this test's captured stderr; turn it off again so
+    that later tests do not write to a closed stream."""
+    yield
+    from biped_ocp import progress
+
+    progress.disable()
+
+
 @pytest.mark.parametrize("text, spec", [
     ("310007+166940", UnitSpec("310007", "166940", None)),
     (" RE30_60W_24V_310007 + GP32C_166940 @hip=3, knee=3.5,ankle=2 ",
