@@ -72,6 +72,8 @@ FILE_CASES: dict[str, tuple[str, str, str | None, str]] = {
                                               "at most duration_s / 32"),
     "output_step_too_fine.yaml": ("output_step_too_fine.yaml", "pipeline.integrator.output_step_s", "1e-09",
                                   ">= 1e-05 s"),
+    "too_many_samples.yaml": ("too_many_samples.yaml", "pipeline.integrator.output_step_s", "1.5e+05 samples",
+                              "at least duration_s / 60000 = 2.5e-05 s"),
     "filter_above_nyquist.yaml": ("filter_above_nyquist.yaml", "pipeline.derivative_filter.cutoff_hz", "600 Hz",
                                   "at most 495 Hz"),
     "turnaround_too_short.yaml": ("turnaround_too_short.yaml", "reference.turnaround_s", "1e-06 s",

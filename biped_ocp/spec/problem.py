@@ -55,10 +55,11 @@ MAX_SEA_STIFFNESS_NM_PER_RAD = 3.0e5
 #: reflected motor time constant, about 3 ms) and 100x finer than the default 1 ms; a finer grid
 #: records nothing new. 1e-9 s asked for an 11 GiB allocation.
 MIN_OUTPUT_STEP_S = 1.0e-5
-#: Most output samples per simulation (duration / output step): each sample holds a few hundred
-#: numbers per trajectory (states, signals, skeleton points); 200 000 samples (e.g. 2 s at 1e-5 s,
-#: or the 60 s longest duration at 0.3 ms) keep a run in a few hundred MB.
-MAX_OUTPUT_SAMPLES = 200_000
+#: Most output samples per simulation (duration / output step). Measured on the hopping problem: a
+#: run holds about 10 kB per sample (stiff and elastic trajectories, signals, skeleton points;
+#: 0.5 s at 1e-5 s = 50 000 samples raised the peak memory by 500 MB). 60 000 keeps a run near
+#: 600 MB, below the 2 GB target, and admits the longest duration (60 s) at the default 1 ms step.
+MAX_OUTPUT_SAMPLES = 60_000
 #: Fewest output samples per simulation: step 2 differentiates theta_c after a zero-phase
 #: 4th-order Butterworth filter, whose forward-backward pass pads 15 samples at each end.
 MIN_OUTPUT_SAMPLES = 32
