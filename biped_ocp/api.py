@@ -16,7 +16,9 @@ Verbs: :func:`load`, :func:`validate`, :func:`model`, :func:`pipeline` (simulate
 
 from __future__ import annotations
 
+import functools
 import hashlib
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -102,9 +104,13 @@ def simulate(loaded: LoadedProblem, biped: BipedModel | None = None) -> Pipeline
         return run_pipeline(loaded, biped)
 
 
-def verify(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
-           convergence: bool = True) -> PipelineOutcome:
-    """Verification (residuals, optionally the tolerance re-run) and the two verdicts of a result."""
+def verify(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult, convergence: bool = True,
+           tolerance_rerun: Callable[[], dict] | None = None) -> PipelineOutcome:
+    """Verification (residuals, optionally the tolerance re-run) and the two verdicts of a result.
+
+    ``tolerance_rerun`` returns the re-run's figures (default: run it here); :func:`run` passes one
+    that waits for the re-run made in a report worker process.
+    """
     from biped_ocp.metrics import pipeline_metrics
     from biped_ocp.pipeline.tolerance import convergence_check
     from biped_ocp.verify import verify_pipeline
@@ -116,7 +122,7 @@ def verify(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
             data = verify_pipeline(biped, result)
     if convergence and result.success:
         with progress.stage("verification: tolerance re-run (tolerances / 100)"):
-            data["tolerance_convergence"] = convergence_check(loaded, biped, result)
+            data["tolerance_convergence"] = (tolerance_rerun or (lambda: convergence_check(loaded, biped, result)))()
     verification = Verification.from_dict(data)
     metrics = pipeline_metrics(result, verification)
     verdicts = assess(result, verification, metrics, loaded.problem.checks)
@@ -184,8 +190,8 @@ def run(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | P
         animation: bool | None = None, convergence: bool = True) -> RunOutcome:
     """The main job: pipeline, verification with the tolerance re-run, verdicts, report.
 
-    The report's figures and time series are drawn in worker processes while this process verifies
-    the result (on one CPU, one after the other).
+    The tolerance re-run and the report's figures and time series run in worker processes while
+    this process computes the residuals (on one CPU, one after the other).
 
     Parameters
     ----------
@@ -208,8 +214,14 @@ def run(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | P
     result = simulate(loaded, biped)
     out = Path(out_dir) if out_dir is not None else report_dir(loaded)
     anim = loaded.problem.report.animation if animation is None else animation
-    with ReportWriter(result, out, animation=anim) as writer:
-        outcome = verify(loaded, biped, result, convergence)
+    background = {}
+    if convergence and result.success:
+        from biped_ocp.pipeline.tolerance import convergence_check
+
+        background["tolerance"] = functools.partial(convergence_check, loaded, biped, result)
+    with ReportWriter(result, out, animation=anim, background=background) as writer:
+        outcome = verify(loaded, biped, result, convergence,
+                         tolerance_rerun=(lambda: writer.background_result("tolerance")) if background else None)
         with progress.stage(f"report: {out}"):
             path = writer.finish(outcome.verification, outcome.verdicts, outcome.metrics, _reproduction(outcome))
     return RunOutcome(outcome=outcome, report=path)

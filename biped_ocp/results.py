@@ -88,10 +88,9 @@ class Trajectory:
                     cols.append(arr[:, k])
         data = np.column_stack(cols)
         with open(path, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(header)
-            for row in data:
-                w.writerow([f"{x:.9g}" for x in row])
+            csv.writer(fh).writerow(header)
+            if data.size:  # one %-format per row (9 significant digits), as fast as numpy writes text
+                np.savetxt(fh, np.atleast_2d(data), fmt="%.9g", delimiter=",", newline="\r\n")
         return path
 
     def save_npz(self, path: Path) -> Path:

@@ -45,7 +45,7 @@ import signal
 import tempfile
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -435,7 +435,7 @@ def _index_html(result: PipelineResult, metrics: PipelineMetrics, verdicts: Verd
 
 
 #: Joint groups with their own figures, in this order (as :data:`biped_ocp.report.figures.GROUPS`;
-#: matplotlib is imported only where the figures are drawn, i.e. in the worker processes).
+#: matplotlib is imported only when a report is drawn, just before the workers are forked).
 _FIGURE_GROUPS = ("hip", "knee", "ankle")
 
 
@@ -496,6 +496,14 @@ def _worker_init() -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
+def _background(name: str) -> tuple[bool, Any]:
+    """Run one of the caller's background jobs in a worker: (True, value) or (False, error text)."""
+    try:
+        return True, _JOB["background"][name]()
+    except Exception as exc:  # noqa: BLE001 - returned to the parent, which raises it
+        return False, f"{type(exc).__name__}: {exc}"
+
+
 def _worker(task: str) -> str | None:
     """Run one task in a worker; returns None or the error (``Type: message``)."""
     try:
@@ -538,10 +546,14 @@ class ReportWriter:
         Worker processes (default: one per CPU available to this process, 0 on a single CPU or
         where ``fork`` is not available; the environment variable ``BIPED_OCP_REPORT_WORKERS``
         overrides). 0 draws everything in this process inside :meth:`finish`.
+    background : dict of str -> callable, optional
+        The caller's own jobs (e.g. the tolerance re-run) to run in the same workers before the
+        figures; fetch each value with :meth:`background_result`. The callables are not pickled
+        (the workers are forked), their return values are.
     """
 
     def __init__(self, result: PipelineResult, out_dir: str | Path, animation: bool = True,
-                 workers: int | None = None):
+                 workers: int | None = None, background: dict[str, Callable[[], Any]] | None = None):
         self.result = result
         self.out_dir = Path(out_dir)
         self.animation = animation
@@ -551,12 +563,17 @@ class ReportWriter:
         self._tasks = _tasks(result, animation)
         self._pool = None
         self._pending: dict[str, Any] = {}
+        self._background = dict(background or {})
+        self._bg_pending: dict[str, Any] = {}
         self._done = False
-        n = min(_n_workers(workers), len(self._tasks))
+        n = min(_n_workers(workers), len(self._tasks) + len(self._background))
         if n > 0:
-            _JOB.update(result=result, folder=self.tmp)
+            from biped_ocp.report import figures  # noqa: F401 - imported once here, not in every worker
+
+            _JOB.update(result=result, folder=self.tmp, background=self._background)
             try:
                 self._pool = multiprocessing.get_context("fork").Pool(n, initializer=_worker_init)
+                self._bg_pending = {name: self._pool.apply_async(_background, (name,)) for name in self._background}
                 self._pending = {task: self._pool.apply_async(_worker, (task,)) for task, _ in self._tasks}
             except BaseException:
                 self.abort()
@@ -578,6 +595,21 @@ class ReportWriter:
             self._pool = None
         _JOB.clear()
         shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def background_result(self, name: str) -> Any:
+        """The value of the background job ``name`` (waits for it; runs it here without workers).
+
+        Raises
+        ------
+        RuntimeError
+            If the job raised (its type and message are in the text).
+        """
+        if name in self._bg_pending:
+            ok, value = self._bg_pending.pop(name).get()
+            if not ok:
+                raise RuntimeError(f"background job {name} failed: {value}")
+            return value
+        return self._background[name]()
 
     def _collect(self) -> dict[str, str | None]:
         """Wait for every task; returns file -> None (drawn) or the reason it is missing."""
