@@ -27,6 +27,7 @@ import math
 import multiprocessing
 import os
 import shutil
+import signal
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -168,9 +169,11 @@ def _write_all(
         everything = write_candidates_table(result, out / "candidates_all", order) if all_candidates else None
         units_csv = _write_units_csv(units, result.joints, out / "units.csv")
         figures = [Path(job.get()) for job in pending] if pool is not None else [Path(_draw(*task)) for task in tasks]
+        if pool is not None:
+            pool.close()
     finally:
         if pool is not None:
-            pool.terminate()
+            pool.terminate()  # after close(): the workers have finished; on an error: stop them
             pool.join()
         _FIGURE_JOB.clear()
     summary = _summary(result, units, objective, len(shortlist), ranked)
@@ -208,7 +211,13 @@ def _figure_pool(n_tasks: int):
     n = int(os.environ.get("BIPED_OCP_REPORT_WORKERS", cpus))
     if min(n, n_tasks) < 2 or "fork" not in multiprocessing.get_all_start_methods():
         return None
-    return multiprocessing.get_context("fork").Pool(min(n, n_tasks))
+    return multiprocessing.get_context("fork").Pool(min(n, n_tasks), initializer=_worker_signals)
+
+
+def _worker_signals() -> None:
+    """Workers leave SIGINT to the parent and die quietly on SIGTERM (the CLI's handlers are inherited)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 # ---------------------------------------------------------------------------------------------
