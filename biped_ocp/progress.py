@@ -12,9 +12,10 @@ Nothing is printed until a front end calls :func:`enable` (the CLI does, on stde
 stay silent unless they enable it or install their own :func:`set_callback`. Output goes to
 stderr so that stdout keeps the command's result.
 
-Modes (:func:`enable` ``mode``): ``"auto"`` picks ``"bar"`` (tqdm bars and a live elapsed-time line)
-when the stream is a terminal and the ``CI`` environment variable is not set, else ``"plain"``
-(one line when a stage starts and one with its duration when it ends, no carriage returns).
+Modes (:func:`enable` ``mode``): ``"auto"`` picks ``"bar"`` when the stream is a terminal and the
+``CI`` environment variable is not set, else ``"plain"``. Both print one time-stamped line when a
+stage starts and one with its duration when it ends; :func:`track` shows a tqdm bar in ``"bar"``
+mode and a line per tenth of the items in ``"plain"`` mode (no carriage returns, for logs and CI).
 """
 
 from __future__ import annotations
@@ -96,11 +97,11 @@ def stage(name: str) -> Iterator[None]:
     _state["depth"] += 1
     try:
         yield
-    except BaseException:
+    except BaseException as exc:
         _state["depth"] -= 1
         _emit("fail", name, time.perf_counter() - t)
-        if m != "off":
-            _line(f"{name}: stopped after {time.perf_counter() - t:.1f} s")
+        if m != "off" and isinstance(exc, Exception):  # an interrupt gets its one line from the front end
+            _line(f"{name}: stopped after {time.perf_counter() - t:.1f} s ({type(exc).__name__})")
         raise
     _state["depth"] -= 1
     dt = time.perf_counter() - t
