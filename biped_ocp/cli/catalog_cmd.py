@@ -15,6 +15,7 @@ from typing import Annotated, Optional
 import typer
 
 from biped_ocp.catalog import (
+    FIELD_UNITS,
     Catalog,
     Gearhead,
     Motor,
@@ -117,7 +118,9 @@ def show(
     provenance = data.pop("provenance")
     for name, value in data.items():
         mark = f"   [{provenance[name]}]" if name in provenance else ""
-        typer.echo(f"{name:38} {value}{mark}")
+        unit = f" {FIELD_UNITS[name]}" if name in FIELD_UNITS and isinstance(value, (int, float)) else ""
+        rpm = f" ({value * 30 / math.pi:.5g} rpm)" if unit == " rad/s" and not isinstance(value, bool) else ""
+        typer.echo(f"{name:38} {value}{unit}{rpm}{mark}")
 
 
 @catalog_app.command("check")
