@@ -180,3 +180,17 @@ def preselect_cmd(
     for j in result.joints.values():
         typer.echo(f"{j.joint:8} {j.target_speed / RPM:>12.1f} {j.lever_ratio:>6.2f} {j.lever_ratio_rounded:>6d} "
                    f"{j.max_joint_speed / RPM:>17.1f} {j.continuous_torque:>17.2f} {j.peak_torque:>16.2f}")
+
+
+@catalog_app.command("drivers")
+def drivers_cmd() -> None:
+    """List the motor drivers of catalogs/maxon_drivers.yaml (use one with actuators.driver.model)."""
+    from biped_ocp.catalog.drivers import load_drivers
+
+    typer.echo(f"{'key':20} {'order no.':10} {'supply [V]':>11} {'U_max/U_s':>9} {'I_cont [A]':>10} {'I_peak [A]':>10} "
+               f"{'t_peak [s]':>10}  provenance")
+    for d in load_drivers():
+        lo, hi = d.supply_voltage_range
+        marks = sorted(set(d.provenance.values()))
+        typer.echo(f"{d.key:20} {d.order_number or '-':10} {f'{lo:g}-{hi:g}':>11} {d.max_output_voltage_fraction:>9.2f} "
+                   f"{d.continuous_current:>10g} {d.peak_current:>10g} {d.peak_current_duration:>10g}  {', '.join(marks)}")
