@@ -218,7 +218,7 @@ def _problem(work: Path, which: int, mutations: list, text_op: tuple | None, inl
         data = _mutate(data, *m)
     try:
         text = _dump(data)
-    except Exception:  # a value the dumper cannot write (e.g. a lone surrogate) is no input
+    except (TypeError, ValueError):  # a value JSON cannot write (a tuple key) is no input
         return
     if text_op is not None:
         text = _text_mutation(text, *text_op)
@@ -248,7 +248,7 @@ def _robot(work: Path, mutations: list, text_op: tuple | None) -> None:
         data = _mutate(data, *m)
     try:
         text = _dump(data)
-    except Exception:  # a value the dumper cannot write is no input
+    except (TypeError, ValueError):  # a value JSON cannot write is no input
         return
     if text_op is not None:
         text = _text_mutation(text, *text_op)
@@ -278,7 +278,7 @@ def _override_text(data: Any, choice: int, value: Any, raw: str | None) -> str:
         return f"{key}={raw}"
     try:
         return f"{key}={_dump(value).strip()}" if not isinstance(value, str) else f"{key}={value}"
-    except Exception:
+    except (TypeError, ValueError):
         return f"{key}="
 
 
@@ -391,7 +391,8 @@ _GEARS = _head("mgdb_maxon_gearboxes.csv")
 
 def _catalog_dir(work: Path, ops: list) -> Path:
     """A small catalog directory of the shipped layout whose MGDB rows are mutated by ``ops``."""
-    tables = {"mgdb_maxon_motors.csv": [list(r) for r in _MOTORS], "mgdb_maxon_gearboxes.csv": [list(r) for r in _GEARS]}
+    tables = {"mgdb_maxon_motors.csv": [list(r) for r in _MOTORS],
+              "mgdb_maxon_gearboxes.csv": [list(r) for r in _GEARS]}
     for choice, table, op, cell in ops:
         rows = tables[table]
         r = choice % len(rows)

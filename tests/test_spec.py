@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
+from biped_ocp.api import load as load_problem  # spec checks + the build-time checks (catalog, gait)
 from biped_ocp.cli.main import main
 from biped_ocp.errors import SpecError
-from biped_ocp.api import load as load_problem  # spec checks + the build-time checks (catalog, gait)
 from biped_ocp.spec.loader import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -224,7 +224,8 @@ def test_override_error_names_the_override_and_the_section_line():
     assert msgs[0].startswith("command-line override 'pipeline.integrator.output_step_s=0.1': "
                               "pipeline.integrator.output_step_s: value 0.1 s gives 15 samples"), msgs
     assert re.match(r".*biobiped1_hopping\.yaml:\d+ \(with command-line override "
-                    r"'pipeline\.integrator\.output_step_s=0\.1'\): pipeline\.derivative_filter\.cutoff_hz: value 10 Hz",
+                    r"'pipeline\.integrator\.output_step_s=0\.1'\): "
+                    r"pipeline\.derivative_filter\.cutoff_hz: value 10 Hz",
                     msgs[1]), msgs
 
 
@@ -257,5 +258,7 @@ def test_robot_tree_checks_accept_the_shipped_robot_and_name_each_problem():
     broken = robot.model_copy(update={"joints": [*robot.joints[:1], robot.joints[1].model_copy(update={
         "child": "thigh_l"})] + list(robot.joints[2:])})  # knee_r's child is also hip_l's child
     found = tree_problems(broken)
-    assert any(loc == ("joints", 3, "child") and "already the child of joint 'knee_r'" in msg for loc, msg in found), found
-    assert any(loc == ("links", 2, "name") and "'shank_r'" in msg and "not connected" in msg for loc, msg in found), found
+    assert any(loc == ("joints", 3, "child") and "already the child of joint 'knee_r'" in msg
+               for loc, msg in found), found
+    assert any(loc == ("links", 2, "name") and "'shank_r'" in msg and "not connected" in msg
+               for loc, msg in found), found

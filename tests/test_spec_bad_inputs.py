@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
+from biped_ocp.api import load as load_problem  # spec checks + the build-time checks (catalog, gait)
 from biped_ocp.cli.main import main
 from biped_ocp.errors import SpecError
-from biped_ocp.api import load as load_problem  # spec checks + the build-time checks (catalog, gait)
 
 ROOT = Path(__file__).resolve().parents[1]
 BAD = ROOT / "tests" / "data" / "bad"

@@ -24,8 +24,8 @@ from pydantic import BaseModel, ValidationError
 from pydantic_core import PydanticUndefined
 from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
-from ruamel.yaml.error import YAMLError
 from ruamel.yaml.composer import Composer
+from ruamel.yaml.error import YAMLError
 from ruamel.yaml.events import AliasEvent, ScalarEvent
 
 from biped_ocp.errors import SpecError
@@ -185,7 +185,8 @@ def _parse_yaml(text: str, where: Callable[[int | None], str]) -> Any:
         raise SpecError([f"{where(_locate_bad_scalar(text))}: not valid YAML: cannot read a value "
                          f"({type(exc).__name__}: {exc})"]) from None
     except RecursionError:  # pragma: no cover - the depth bound above prevents it
-        raise SpecError([f"{where(None)}: the YAML nests too deeply; allowed: at most {MAX_YAML_DEPTH} levels"]) from None
+        raise SpecError([f"{where(None)}: the YAML nests too deeply; allowed: at most {MAX_YAML_DEPTH} "
+                         "levels"]) from None
 
 
 def _read_yaml(path: Path) -> Any:
@@ -343,7 +344,8 @@ def _allowed(err: dict, root: type[BaseModel], loc: tuple) -> str:
     if kind == "literal_error":
         return f"allowed: {ctx.get('expected')}"
     if kind == "union_tag_invalid" or kind == "union_tag_not_found":
-        return f"allowed: {ctx.get('expected_tags', 'one of the known kinds')} for the field {ctx.get('discriminator', '')}"
+        tags = ctx.get("expected_tags", "one of the known kinds")
+        return f"allowed: {tags} for the field {ctx.get('discriminator', '')}"
     return f"allowed: {err['msg'].replace('Value error, ', '')}"
 
 
@@ -619,9 +621,10 @@ def _apply_override(data: Any, keys: tuple[str, ...], value: Any, text: str,
         here = path(loc)
         if isinstance(node, list):
             if not re.fullmatch(r"[0-9]+", key):
+                whole = f"{shown_prefix}{'.'.join(keys[:i])}=[...]"
                 raise _OverrideError(f"{here}: is a list of {len(node)} items, so {key!r} is not a field; allowed: "
                                      f"an index 0..{len(node) - 1}" if node else
-                                     f"{here}: is an empty list; allowed: give the whole list, {shown_prefix}{'.'.join(keys[:i])}=[...]")
+                                     f"{here}: is an empty list; allowed: give the whole list, {whole}")
             index = int(key)
             if index >= len(node):
                 allowed = f"an index 0..{len(node) - 1}" if node else "no index (the list is empty)"

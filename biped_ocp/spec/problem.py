@@ -12,8 +12,8 @@ from typing import Annotated, Literal
 from pydantic import AllowInfNan, Field, Strict, field_validator, model_validator
 
 from biped_ocp.spec.base import (
-    FiniteFloat,
     FieldProblems,
+    FiniteFloat,
     Frozen,
     NonNegativeFloat,
     PositiveFloat,
@@ -22,8 +22,8 @@ from biped_ocp.spec.base import (
 )
 from biped_ocp.spec.checks_schema import Checks
 from biped_ocp.spec.driver import Driver
-from biped_ocp.spec.robot_schema import RobotDescription
 from biped_ocp.spec.ocp import Ocp
+from biped_ocp.spec.robot_schema import RobotDescription
 
 MotionKind = Literal["hopping", "running"]
 SeaKind = Literal["bidirectional", "unidirectional"]
@@ -409,9 +409,9 @@ class Integrator(Frozen):
     output_step_s : float
         Sample period of the recorded signals [s], at least :data:`MIN_OUTPUT_STEP_S`.
     max_steps : int
-        Most integrator steps between two output chunks (SUNDIALS ``max_num_steps``); a
-        simulation that needs more stops with status failed and says so. The shipped problems
-        take a few hundred steps per chunk.
+        Most integrator steps in one integrator call (one chunk of up to 250 output samples;
+        SUNDIALS ``max_num_steps``); a simulation that needs more stops with status failed and
+        says so. The shipped problems take about 3000-5000 steps per 1.5 s simulation.
     max_wall_time_s : float
         Wall time after which a simulation stops with status failed [s]; default 120 s, about
         100x what a shipped problem takes (about 1 s).
@@ -462,7 +462,8 @@ class Pipeline(Frozen):
         out = []
         if n < MIN_OUTPUT_SAMPLES:
             out.append((where, f"value {step:g} s gives {n:.3g} samples over duration_s {self.duration_s:g} s; "
-                        f"allowed: at most duration_s / {MIN_OUTPUT_SAMPLES} = {self.duration_s / MIN_OUTPUT_SAMPLES:.3g} s "
+                        f"allowed: at most duration_s / {MIN_OUTPUT_SAMPLES} = "
+                        f"{self.duration_s / MIN_OUTPUT_SAMPLES:.3g} s "
                         f"(step 2 filters and differentiates the sampled signals and needs at least "
                         f"{MIN_OUTPUT_SAMPLES} samples)"))
         elif n > MAX_OUTPUT_SAMPLES:
