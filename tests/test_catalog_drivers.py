@@ -92,3 +92,18 @@ def test_screen_uses_driver_current_limits() -> None:
     plain = no_driver.candidate(no_driver.find("hip", motor.key, gear.key, 2.0))
     assert plain["util_driver_continuous_current"] is None  # no driver rating: the check is skipped (NaN)
     assert plain["util_peak_current"] == pytest.approx(i / motor.stall_current, rel=1e-12)
+
+
+def test_cli_lists_drivers(capsys: pytest.CaptureFixture[str]) -> None:
+    from biped_ocp import progress
+    from biped_ocp.cli.main import main
+
+    try:
+        main(["catalog", "drivers"])
+    except SystemExit as exc:
+        assert exc.code in (None, 0)
+    finally:
+        progress.disable()  # main() bound progress output to this test's captured stderr
+    out = capsys.readouterr().out
+    line = next(row for row in out.splitlines() if row.startswith("ESCON 50/5 "))
+    assert "409510" in line and "10-50" in line and " 15 " in line, line
