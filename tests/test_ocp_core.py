@@ -68,3 +68,24 @@ def test_infeasible_is_a_result_and_elastic_names_the_group():
     assert out.success
     total = sum(float(out.values[s].ravel()[0]) for s in slacks.values())
     assert abs(total - 2.0) < 1e-5, total  # the gap between the bounds
+
+
+def test_relax_matches_multiplier_prediction():
+    """min |v - 3|^2, v <= 1.5, x + y >= 2 (inactive): relaxing the box by 1e-3 changes f* by -6e-3 (+ O(1e-6)), as its multipliers predict within 1 %; relaxing the inactive group changes nothing."""
+    nlp = Nlp()
+    v = nlp.variable("v", (2, 1))
+    nlp.constrain("sum", v[0] + v[1], lb=2.0, relax="lower")
+    nlp.bound("box", "v", lb=-10.0, ub=1.5)  # active at x = y = 1.5 (lambda = 2 (3 - 1.5) each, from lam_x)
+    nlp.cost("norm", ca.sumsqr(v - 3.0))
+    res = nlp.solve({"ipopt.tol": 1e-12})
+    assert res.success
+    for name in ("sum", "box"):
+        lam = res.group(name).multiplier_sum
+        nlp.relax(name, 1e-3)
+        moved = nlp.solve({"ipopt.tol": 1e-12}, warm=res)
+        nlp.relax(name, -1e-3)
+        predicted, measured = -1e-3 * lam, moved.objective - res.objective
+        if lam < 1e-9:
+            assert abs(measured) < 1e-8, (name, measured)
+        else:
+            assert abs(measured / predicted - 1) < 1e-2, (name, predicted, measured)

@@ -56,6 +56,12 @@ def optimize(file: FileArg, overrides: Overrides = None,
             typer.echo(f"re-simulation (open loop, one cycle): joint error {rs.max_joint_error_deg:.3f} deg, base "
                        f"{rs.max_base_error_m * 1e3:.2f} mm -> {'within' if rs.within_tolerance else 'OUTSIDE'} "
                        f"tolerance ({rs.tolerances['joint_deg']:g} deg, {rs.tolerances['base_m'] * 1e3:g} mm)")
+        cl = outcome.closed_loop
+        if cl is not None:
+            typer.echo(f"closed loop ({cl.cycles} cycles, step-3 controller): joint error max {cl.max_joint_error_deg:.2f} "
+                       f"deg, RMS {cl.rms_joint_error_deg:.2f} deg, base {cl.max_base_error_m * 1e3:.1f} mm -> "
+                       f"{'within' if cl.within_tolerance else 'OUTSIDE'} tolerance ({cl.tolerances['joint_deg']:g} deg, "
+                       f"{cl.tolerances['base_m'] * 1e3:g} mm)")
     typer.echo(f"report: {folder / 'index.html'}")
     if not outcome.success:
         typer.echo(outcome.failure_paragraph(), err=True)

@@ -1,0 +1,22 @@
+"""Optimal control of the elastic biped (SPEC C3, C4): direct collocation on the plant's implicit residual.
+
+Modules
+-------
+transcription
+    Radau IIA (any degree) and Hermite-Simpson as objects; ``Function.map`` over the points.
+nlp
+    A scaled NLP of named blocks, named constraint / bound groups and named cost terms; IPOPT
+    (MUMPS, exact Hessian); :class:`SolveResult` with status, violated groups, multipliers.
+reduced
+    The plant on the base and one leg, mirrored, for synchronous hopping.
+periodic
+    The periodic hopping / tracking OCP of a problem's ``ocp`` section.
+guess
+    Initial guesses: a settled pipeline cycle; a solution on another mesh.
+elastic
+    One slack per group to name what makes a problem infeasible.
+resim
+    Open-loop re-simulation of an optimum with the forward simulator.
+run
+    :func:`solve_ocp`: guess, continuation, final solve, diagnosis, re-simulation.
+"""

@@ -246,6 +246,27 @@ class Nlp:
         if ub is not None:
             g.ub = _full(ub, shape)
 
+    def relax(self, name: str, delta: float) -> None:
+        """Move the active side(s) of a group's bounds outward by ``delta`` (physical; negative tightens back).
+
+        Constraint groups move the sides named by their ``relax`` setting; bound groups both sides.
+        """
+        for g in self._groups:
+            if g.name == name:
+                if g.relax in ("lower", "both"):
+                    g.lb = g.lb - delta
+                if g.relax in ("upper", "both"):
+                    g.ub = g.ub + delta
+                return
+        for bd in self._bounds:
+            if bd[0] == name:
+                b = next(b for b in self._blocks if b.name == bd[1])
+                rows = bd[2]
+                b.lb[rows] = b.lb[rows] - delta
+                b.ub[rows] = b.ub[rows] + delta
+                return
+        raise KeyError(name)
+
     def set_guess(self, name: str, value) -> None:
         """Initial guess of a block (physical units)."""
         b = next(b for b in self._blocks if b.name == name)

@@ -130,3 +130,103 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
                         max_base_error_m=be, max_error_by_label=by_label, success=ok,
                         within_tolerance=ok and je <= joint_tolerance_deg and be <= base_tolerance_m,
                         tolerances=tol, message=msg)
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """The pipeline's step-3 controller tracking the optimal motion over several cycles.
+
+    Attributes
+    ----------
+    time : ndarray
+        Output times [s] (the pipeline's output step).
+    q : ndarray (M, nq)
+        Simulated coordinates.
+    q_opt : ndarray (M, nq)
+        The optimum's coordinates repeated periodically.
+    max_joint_error_deg, rms_joint_error_deg : float
+        Over all actuated joints and cycles.
+    max_base_error_m : float
+    max_voltage_v : float
+        Largest |U| the controller commanded (after the supply clip).
+    cycles : int
+    success : bool
+    within_tolerance : bool
+    tolerances : dict
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    q_opt: np.ndarray
+    max_joint_error_deg: float
+    rms_joint_error_deg: float
+    max_base_error_m: float
+    max_voltage_v: float
+    cycles: int
+    success: bool
+    within_tolerance: bool
+    tolerances: dict
+
+    def summary(self) -> dict:
+        """JSON-ready figures."""
+        return {k: getattr(self, k) for k in ("max_joint_error_deg", "rms_joint_error_deg", "max_base_error_m",
+                                              "max_voltage_v", "cycles", "success", "within_tolerance",
+                                              "tolerances")}
+
+
+def closed_loop(biped, settings, node_t: np.ndarray, node_x: np.ndarray, point_t: np.ndarray,
+                tau_m_points: np.ndarray, cycles: int, joint_tolerance_deg: float,
+                base_tolerance_m: float) -> ClosedLoop:
+    """Step 3 of the pipeline (motor PD + feedforward, voltage from eq. 1, supply clip) on the optimum.
+
+    The optimum's reflected motor angles and rates (theta_c, dtheta_c) and joint-side motor torques
+    (feedforward tau_mc) are repeated ``cycles`` times on the pipeline's output grid; the robot
+    starts from the optimum's x(0).
+
+    Parameters
+    ----------
+    biped : BipedModel
+    settings : Pipeline
+        The problem's pipeline settings (gains, integrator, output step).
+    node_t, node_x : ndarray
+        Optimal boundary times [s] and full states.
+    point_t, tau_m_points : ndarray
+        Collocation-point times [s] and joint-side motor torques (M, na) [N m].
+    """
+    from biped_ocp.pipeline.steps import elastic_robot
+    from biped_ocp.results import Trajectory
+
+    period = float(node_t[-1])
+    dt = settings.integrator.output_step_s
+    n = int(round(cycles * period / dt))
+    t = np.arange(n + 1) * dt
+    phase = np.mod(t, period)
+    lay = biped.plant("voltage").x
+
+    def periodic(tk, yk):
+        tt = np.concatenate([tk - period, tk, tk + period])
+        yy = np.concatenate([yk, yk, yk])
+        return np.column_stack([np.interp(phase, tt, yy[:, i]) for i in range(yy.shape[1])])
+
+    theta_c = periodic(node_t, node_x[:, lay["theta"]])
+    dtheta_c = periodic(node_t, node_x[:, lay["dtheta"]])
+    tau_mc = periodic(point_t, tau_m_points)
+    q_opt = periodic(node_t, node_x[:, lay["q"]])
+    computed = Trajectory(t, {"theta_c": theta_c, "dtheta_c": dtheta_c, "tau_mc": tau_mc,
+                              "ddtheta_c": np.gradient(dtheta_c, dt, axis=0)},
+                          {k: biped.actuated for k in ("theta_c", "dtheta_c", "tau_mc", "ddtheta_c")})
+    traj, res = elastic_robot(biped, computed, settings, node_x[0].copy(), t)
+    m = len(traj.time)
+    q = traj["q"]
+    err = np.abs(q - q_opt[:m])
+    joints = [biped.robot.coordinate_names.index(j) for j in biped.actuated]
+    base = [i for i, c in enumerate(biped.robot.coordinate_names) if c.startswith("base")]
+    ok = bool(res.stats.success)
+    je = float(np.degrees(err[:, joints].max()))
+    rms = float(np.degrees(np.sqrt(np.mean(err[:, joints] ** 2))))
+    be = float(err[:, base].max()) if base else 0.0
+    tol = {"joint_deg": joint_tolerance_deg, "base_m": base_tolerance_m}
+    return ClosedLoop(time=traj.time, q=q, q_opt=q_opt[:m], max_joint_error_deg=je, rms_joint_error_deg=rms,
+                      max_base_error_m=be, max_voltage_v=float(np.abs(traj["voltage"]).max()), cycles=cycles,
+                      success=ok, within_tolerance=ok and je <= joint_tolerance_deg and be <= base_tolerance_m,
+                      tolerances=tol)

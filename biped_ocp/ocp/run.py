@@ -13,11 +13,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from biped_ocp import progress
 from biped_ocp.model.biped import BipedModel, build_biped
 from biped_ocp.ocp.guess import pipeline_guess, solution_guess
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
-from biped_ocp.ocp.resim import Resimulation, resimulate
+from biped_ocp.ocp.resim import ClosedLoop, Resimulation, closed_loop, resimulate
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult, Trajectory
 from biped_ocp.spec.loader import LoadedProblem
@@ -86,6 +87,7 @@ class OcpOutcome:
     limits: dict
     timing: dict
     metadata: dict = field(default_factory=dict)
+    closed_loop: ClosedLoop | None = None
 
     @property
     def status(self) -> str:
@@ -248,7 +250,10 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             pv = ocp.set_contact(st.contact_smoothing_m, st.friction_velocity_m_per_s, st.contact_stiffness_n_per_m_pow)
             max_iter = st.max_iter
         was_built = id(ocp) in built_before
-        res = ocp.solve(warm, max_iter)
+        label = "final" if st is None else f"continuation {len(stages) + 1}"
+        with progress.stage(f"OCP {label}: {n} intervals, contact smoothing {_contact_of(ocp, pv)['smoothing_m']:g} m"
+                            + ("" if was_built else " (building the NLP's derivatives)")):
+            res = ocp.solve(warm, max_iter)
         if not was_built:
             setup["s"] += ocp.nlp.setup_time
             built_before.add(id(ocp))
@@ -276,6 +281,15 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         rs = resimulate(ocp.plant, nodes.time, nodes["x"], u_int, final_p, r.joint_tolerance_deg, r.base_tolerance_m,
                         r.rtol, r.atol)
         timing["resimulation_s"] = _time.perf_counter() - t0
+    cl = None
+    if resim and res.success and spec.resimulation.closed_loop_cycles:
+        t0 = _time.perf_counter()
+        r = spec.resimulation
+        with progress.stage(f"closed-loop re-simulation over {r.closed_loop_cycles} cycles"):
+            cl = closed_loop(biped, loaded.problem.pipeline, nodes.time, nodes["x"], points.time,
+                             points["joint_motor_torque"], r.closed_loop_cycles, r.closed_loop_joint_tolerance_deg,
+                             r.closed_loop_base_tolerance_m)
+        timing["closed_loop_s"] = _time.perf_counter() - t0
     timing["total_s"] = _time.perf_counter() - t_start
     meta = {"problem": loaded.problem.name, "transcription": spec.transcription.model_dump(),
             "intervals": spec.mesh.intervals, "symmetry": spec.symmetry, "segments": [list(s) for s in ocp.segments],
@@ -289,7 +303,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     limits = {"values": ocp.limits.values, "sources": ocp.limits.sources}
     return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=tuple(stages),
                       points=points, nodes=nodes, metrics=metrics, resimulation=rs, elastic=elastic, limits=limits,
-                      timing=timing, metadata=meta)
+                      timing=timing, metadata=meta, closed_loop=cl)
 
 
 def _cycle_window(result: PipelineResult, cycle_s: float, settle: int) -> np.ndarray:
@@ -312,3 +326,27 @@ def _pipeline_tracking(result: PipelineResult, biped: BipedModel, cycle_s: float
     q = result.elastic["q"][sel][:, biped.actuated_index]
     qd = result.reference["q_d"][sel]
     return {j: float(np.degrees(np.max(np.abs(q[:, i] - qd[:, i])))) for i, j in enumerate(biped.actuated)}
+
+
+def multiplier_check(ocp: PeriodicOcp, res: SolveResult, group: str, delta: float) -> dict:
+    """Finite-difference check of a group's multipliers: relax its bounds by ``delta`` and re-solve.
+
+    The first-order prediction of the objective change is ``-delta * sum |lambda|`` (every bound
+    of the group moved outward by ``delta``, physical units). The problem is restored afterwards.
+
+    Returns
+    -------
+    dict
+        ``predicted``, ``measured`` objective changes, their ``ratio``, the re-solve's status.
+    """
+    g = res.group(group)
+    ocp.nlp.relax(group, delta)
+    try:
+        relaxed = ocp.solve(res)
+    finally:
+        ocp.nlp.relax(group, -delta)
+    predicted = -delta * g.multiplier_sum
+    measured = relaxed.objective - res.objective
+    return {"group": group, "delta": delta, "predicted": predicted, "measured": measured,
+            "ratio": measured / predicted if predicted else float("nan"), "status": relaxed.status,
+            "iterations": relaxed.iterations}

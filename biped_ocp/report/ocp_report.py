@@ -48,7 +48,8 @@ def summary_dict(outcome) -> dict:
            "limits": outcome.limits, "metadata": outcome.metadata,
            "groups": [g.to_dict() for g in s.groups], "violated": [g.name for g in s.violated(1e-6)],
            "resimulation": outcome.resimulation.summary() if outcome.resimulation else None,
-           "elastic": outcome.elastic}
+           "elastic": outcome.elastic,
+           "closed_loop": outcome.closed_loop.summary() if getattr(outcome, "closed_loop", None) else None}
     return out
 
 
@@ -150,6 +151,27 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
              f"(tolerance {rs.tolerances['base_m'] * 1000:g} mm): "
              f"{'within tolerance' if rs.within_tolerance else 'OUTSIDE tolerance'}.</p>") if rs else \
         "<p>No re-simulation (the solve failed or it was switched off).</p>"
+    cl = getattr(outcome, "closed_loop", None)
+    if cl is not None:
+        resim += (f"<p>Closed loop (the pipeline's step-3 motor PD with the optimum's motor torques as feedforward) "
+                  f"over {cl.cycles} cycles: max joint error {cl.max_joint_error_deg:.2f} deg (RMS "
+                  f"{cl.rms_joint_error_deg:.2f} deg; tolerance {cl.tolerances['joint_deg']:g} deg), base "
+                  f"{cl.max_base_error_m * 1000:.1f} mm (tolerance {cl.tolerances['base_m'] * 1000:g} mm), peak |U| "
+                  f"{cl.max_voltage_v:.2f} V: {'within tolerance' if cl.within_tolerance else 'OUTSIDE tolerance'}.</p>")
+        names = list(pts.columns["q"])
+        fig = Figure(figsize=(8, 3.6))
+        ax = fig.add_subplot(111)
+        for j in act[:3]:
+            i = names.index(j)
+            line, = ax.plot(cl.time, np.degrees(cl.q_opt[:, i]), lw=1.2, label=f"{j} OCP (repeated)")
+            ax.plot(cl.time, np.degrees(cl.q[:, i]), ls="--", color=line.get_color(), lw=1.0, label=f"{j} closed loop")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("joint angle [deg]")
+        ax.set_title(f"Closed-loop re-simulation, {cl.cycles} cycles")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, ncol=3)
+        fig.tight_layout()
+        figs.append(_save(fig, out_dir / "closed_loop.png"))
     imgs = "".join(f"<p><img src='{p.name}' alt='{p.stem}'></p>" for p in figs)
     energy = ", ".join(f"{k} {v:.4g} J" for k, v in m["energy_j"].items())
     body = f"""<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(outcome.problem_name)}: OCP</title>

@@ -287,12 +287,20 @@ class Resimulation(Frozen):
         Largest accepted base-height difference [m].
     rtol, atol : float
         Integrator tolerances.
+    closed_loop_cycles : int
+        Cycles of the closed-loop re-simulation (the pipeline's step-3 controller tracking the
+        optimum's motor angles with its motor torques as feedforward); 0 switches it off.
+    closed_loop_joint_tolerance_deg, closed_loop_base_tolerance_m : float
+        Accepted tracking errors of the closed loop [deg, m].
     """
 
     joint_tolerance_deg: PositiveFloat = 2.0
     base_tolerance_m: PositiveFloat = 0.01
     rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
     atol: Annotated[float, Field(gt=0, lt=1)] = 1e-10
+    closed_loop_cycles: StrictInt = Field(default=5, ge=0, le=50)
+    closed_loop_joint_tolerance_deg: PositiveFloat = 5.0
+    closed_loop_base_tolerance_m: PositiveFloat = 0.02
 
 
 class Ocp(Frozen):
