@@ -57,6 +57,7 @@ import scipy  # noqa: E402
 
 from benchmarks.baseline_scipy import DEFAULT_METHOD, run_baseline  # noqa: E402
 from biped_ocp.model.biped import build_biped  # noqa: E402
+from biped_ocp.model.cache import BuildCache  # noqa: E402
 from biped_ocp.pipeline.run import run_pipeline  # noqa: E402
 from biped_ocp.spec.loader import load_problem  # noqa: E402
 
@@ -99,21 +100,25 @@ def _median_range(xs: list[float]) -> str:
 
 
 def time_project(loaded, repeats: int) -> dict:
-    """``run_pipeline`` timings: ``repeats`` calls with a fresh model each (as one CLI run), and
-    ``repeats`` calls reusing one ``BipedModel`` (its simulators are cached on it), each after a
-    warm-up call; plus one fresh call under ``tracemalloc``."""
+    """``run_pipeline`` timings: ``repeats`` calls with a fresh model each, built with the process's
+    :class:`~biped_ocp.model.cache.BuildCache` (as a sizing run or a sweep builds its candidates), and
+    ``repeats`` calls reusing one ``BipedModel``, each after a warm-up call; plus one fresh call under
+    ``tracemalloc``. The first call (a new process: empty cache, compiled code loaded from disk or
+    compiled) is timed on its own."""
+    cache = BuildCache()
     t0 = time.perf_counter()
-    first = run_pipeline(loaded)
+    first = run_pipeline(loaded, build_biped(loaded.problem, loaded.base_dir, cache=cache))
     first_s = time.perf_counter() - t0
     out = {"first_s": first_s, "result": first}
     for mode in ("fresh", "reused"):
-        biped = build_biped(loaded.problem, loaded.base_dir) if mode == "reused" else None
+        biped = build_biped(loaded.problem, loaded.base_dir, cache=cache) if mode == "reused" else None
         if biped is not None:
-            run_pipeline(loaded, biped)  # warm-up: builds the simulators cached on this model
+            run_pipeline(loaded, biped)  # warm-up
         walls, s1, s3 = [], [], []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            result = run_pipeline(loaded, biped)
+            model = biped if biped is not None else build_biped(loaded.problem, loaded.base_dir, cache=cache)
+            result = run_pipeline(loaded, model)
             walls.append(time.perf_counter() - t0)
             s1.append(result.stats["stiff"].wall_time_s)
             s3.append(result.stats["elastic"].wall_time_s)

@@ -197,9 +197,12 @@ def test_no_state_leaks_between_models(hopping_loaded):
     a = build_biped(hopping_loaded.problem, hopping_loaded.base_dir, cache=shared)
     ref_a = build_reference(hopping_loaded, a)
     steps.stiff_robot(a, ref_a, settings, start(a), tgrid)
-    for key in list(shared._store):
-        if key[0] == "stiff":
-            shared.put(key, (StandIn(), shared._store[key][1]))
+    def stiff_entries():
+        return [k for k in shared._store if k[0] == "model" and k[2] == "stiff"]
+
+    assert len(stiff_entries()) == 1
+    for key in stiff_entries():
+        shared.put(key, (StandIn(), shared._store[key][1]))
     a2 = build_biped(hopping_loaded.problem, hopping_loaded.base_dir, cache=shared)  # same cache, same code
     with pytest.raises(RuntimeError, match="stand-in"):
         steps.stiff_robot(a2, ref_a, settings, start(a2), tgrid)
@@ -211,7 +214,8 @@ def test_no_state_leaks_between_models(hopping_loaded):
     one_leg = load_problem(PROBLEMS / "one_leg_hopping.yaml")
     c = build_biped(one_leg.problem, one_leg.base_dir, cache=shared)
     assert c.plant().x.size != a.plant().x.size
-    n_before = sum(1 for k in shared._store if k[0] == "stiff")
+    n_before = len(stiff_entries())
     traj, res = steps.stiff_robot(c, build_reference(one_leg, c), settings, start(c), tgrid)
     assert res.stats.success and traj["q"].shape == (len(tgrid), c.nq)
-    assert sum(1 for k in shared._store if k[0] == "stiff") == n_before + 1, "another structure: its own entry"
+    assert len(stiff_entries()) == n_before + 1, "another structure: its own entry"
+    assert c.fingerprint != a.fingerprint and a2.fingerprint == a.fingerprint

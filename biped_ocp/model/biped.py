@@ -128,7 +128,7 @@ class BipedModel:
     @cached_property
     def contact_points(self) -> ca.Function:
         """``p, dp, J = contact_points(q, v)`` for every contact frame."""
-        return self.dynamics.points_function(self.robot.contact_frames)
+        return self.memo(("contact_points",), lambda: self.dynamics.points_function(self.robot.contact_frames))
 
     def contact_expr(self, q, v, contact: HuntCrossleyContact | None = None):
         """Contact forces (3, nc) [N] and their generalized forces (nq,) as SX.
@@ -157,17 +157,35 @@ class BipedModel:
             cols.append(sum((forces[:, k] for k in idx), ca.SX.zeros(3)))
         return ca.vertcat(*cols)
 
-    def memo(self, key, build):
-        """What ``build()`` returned the first time this model was asked for ``key``.
+    @cached_property
+    def fingerprint(self) -> str:
+        """SHA-256 (24 hex digits) of everything the model's compiled expressions are built from.
 
-        A per-model memo (the model is immutable, so nothing in it can go stale) that spares
-        rebuilding and re-hashing symbolic expressions on every run; sharing between models goes
-        through :attr:`cache`, keyed by content.
+        The robot description and base axes (the Pinocchio tree, contact points, feet), the ground
+        and biarticular-spring parameters, and the structure of each unit (SEA kind, pull
+        direction, slack smoothing, whether its current is a state). Motor, gear and spring numbers
+        are not in it: they are inputs of the compiled code. Two models with equal fingerprints
+        have identical expressions.
         """
-        memo = self.__dict__.setdefault("_memo", {})
-        if key not in memo:
-            memo[key] = build()
-        return memo[key]
+        import hashlib
+        import json
+
+        structure = [(u.transmission.kind, u.transmission.pull_direction, u.transmission.slack_smoothing,
+                      u.motor.inductance > 0) for u in self.units]
+        content = json.dumps([self.robot.description.model_dump_json(), list(self.robot.base_axes),
+                              repr(self.contact), [repr(s) for s in self.biarticular], list(self.actuated),
+                              structure], sort_keys=True)
+        return hashlib.sha256(content.encode()).hexdigest()[:24]
+
+    def memo(self, key, build):
+        """What ``build()`` returned for ``key`` on this model or any model of the same :attr:`fingerprint`.
+
+        Kept in :attr:`cache` under ``(fingerprint, *key)``: models built with one cache (a sizing
+        run's candidate units, a sweep's designs) share simulators without rebuilding or
+        re-hashing their expressions; below this level the simulators themselves are keyed by
+        the hash of their serialized expressions.
+        """
+        return self.cache.get_or_build(("model", self.fingerprint, *key), build)
 
     def plant(self, control: str = "voltage") -> "Plant":
         """The elastic plant f(x, u, p) of this model (built once per control kind)."""
@@ -187,6 +205,20 @@ class BipedModel:
 
     @cached_property
     def skeleton(self) -> tuple[ca.Function, tuple[str, ...], tuple[tuple[int, int], ...]]:
+        """Points of a stick figure: every joint origin, the trunk top and the contact points.
+
+        Returns
+        -------
+        function : casadi.Function
+            ``P = f(q)`` with P of shape (3, n_points) [m].
+        names : tuple of str
+            Point names.
+        edges : tuple of (int, int)
+            Point index pairs to draw as lines.
+        """
+        return self.memo(("skeleton",), self._build_skeleton)
+
+    def _build_skeleton(self) -> tuple[ca.Function, tuple[str, ...], tuple[tuple[int, int], ...]]:
         """Points of a stick figure: every joint origin, the trunk top and the contact points.
 
         Returns
