@@ -502,7 +502,7 @@ def pipeline_metrics(result: PipelineResult, verification: Verification | None =
                            mean_flight_time_elastic_s=float(np.mean(ft["elastic"])) if ft["elastic"] else None)
     return PipelineMetrics(
         problem=result.problem_name,
-        status=result.status,
+        solver_status=result.status,
         duration_s=float(el.time[-1] - el.time[0]) if el.time.size else 0.0,
         duration_requested_s=md.duration_s,
         supply_voltage_v=float(md.supply_voltage_v),

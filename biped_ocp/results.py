@@ -601,7 +601,10 @@ class PipelineMetrics:
 
     Attributes
     ----------
-    problem, status : str
+    problem : str
+    solver_status : str
+        ``ok`` or ``failed``: did every integration reach the end (not the verdict on the
+        simulation, which is :class:`Verdicts`).
     duration_s : float
         Length of the elastic record [s].
     duration_requested_s : float
@@ -616,7 +619,7 @@ class PipelineMetrics:
     """
 
     problem: str
-    status: str
+    solver_status: str
     duration_s: float
     duration_requested_s: float | None
     supply_voltage_v: float
