@@ -262,3 +262,14 @@ def test_robot_tree_checks_accept_the_shipped_robot_and_name_each_problem():
                for loc, msg in found), found
     assert any(loc == ("links", 2, "name") and "'shank_r'" in msg and "not connected" in msg
                for loc, msg in found), found
+
+
+def test_error_inside_a_section_an_override_created_names_the_override(tmp_path):
+    """``motion.initial_speed_m_per_s=1`` on a file without ``motion:`` creates the section: its missing kind is the
+    override's doing, not a line of the file."""
+    text = _copy_problem(tmp_path, "p.yaml").read_text().replace("motion:\n  kind: hopping\n", "")
+    (tmp_path / "p.yaml").write_text(text)
+    with pytest.raises(SpecError) as exc:
+        load_problem(tmp_path / "p.yaml", ["motion.initial_speed_m_per_s=1.0"])
+    assert exc.value.problems == ["command-line override 'motion.initial_speed_m_per_s=1.0': motion.kind: this "
+                                  "required field is missing"], exc.value.problems

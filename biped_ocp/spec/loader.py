@@ -598,7 +598,10 @@ def _default_container(model: type[BaseModel], key: str) -> Any:
 
 def _apply_override(data: Any, keys: tuple[str, ...], value: Any, text: str,
                     root: type[BaseModel] = Problem, shown_prefix: str = "") -> tuple:
-    """Set ``keys`` in ``data`` to ``value``, following the schema; returns the location set.
+    """Set ``keys`` in ``data`` to ``value``, following the schema.
+
+    Returns the location the override is answerable for: the value set, or the outermost section
+    it had to create (errors inside that section name the override, not the file).
 
     A key must be a field of the schema model at its place (else "did you mean"); under a mapping
     of free keys (joint groups, gains) it must already exist; a list index must lie within the
@@ -612,6 +615,7 @@ def _apply_override(data: Any, keys: tuple[str, ...], value: Any, text: str,
     node = data
     types: list[Any] = [root]
     loc: list = []
+    created: tuple | None = None
 
     def path(upto: list) -> str:
         return shown_prefix + (_format_loc(tuple(upto)) if upto else "(top level)")
@@ -652,6 +656,7 @@ def _apply_override(data: Any, keys: tuple[str, ...], value: Any, text: str,
             if not last and key not in node:
                 default = _default_container(model, key)
                 node[key] = default if default is not None else CommentedMap()
+                created = created or tuple(loc) + (key,)
         elif mappings:
             if key not in node:
                 existing = [str(k) for k in node]
@@ -666,6 +671,7 @@ def _apply_override(data: Any, keys: tuple[str, ...], value: Any, text: str,
             child_types = []
             if not last and key not in node:
                 node[key] = CommentedMap()
+                created = created or tuple(loc) + (key,)
         loc.append(key)
         if last:
             node[key] = value
@@ -676,6 +682,7 @@ def _apply_override(data: Any, keys: tuple[str, ...], value: Any, text: str,
             if child is None and containers:
                 node[key] = child = CommentedMap() if not any(typing.get_origin(t) in (list, tuple)
                                                               for t in containers) else CommentedSeq()
+                created = created or tuple(loc)
             else:
                 shown = f"holds {_short(child)}" if child is not None else "is empty"
                 kind = ("; a catalog key cannot be changed field by field" if key in ("motor", "gearhead")
@@ -684,7 +691,7 @@ def _apply_override(data: Any, keys: tuple[str, ...], value: Any, text: str,
                                      f"replace the whole value, {shown_prefix}{'.'.join(keys[:i + 1])}=...")
         node = child
         types = child_types
-    return tuple(loc)
+    return created or tuple(loc)
 
 
 # --------------------------------------------------------------------------------------------
