@@ -307,7 +307,10 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
     ``screen_scope="catalog"``: every catalog motor (the problem's ``sizing.motor_families``, if
     given) x compatible gearhead x the problem's n_p grid, ranked by its ``sizing.objective``; the
     record is the best unit (one unit type on all joints). ``"unit"``: the design's own unit on
-    each joint at its n_p (the motors and gearheads must be catalog keys).
+    each joint at its n_p (the motors and gearheads must be catalog keys). ``mass_kg`` is the motor +
+    gearhead mass on every actuated joint of both legs (as for pipeline jobs); ``energy_j`` is the
+    screen's electrical energy per motion cycle of one leg (pipeline jobs: over the simulated time,
+    both legs).
     """
     p = loaded.problem
     acts = p.actuators.joints
@@ -325,6 +328,7 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
     result = run_pipeline(loaded, biped)
     check("pipeline")
     demands = demands_from_pipeline(result, biped)
+    legs = len(biped.actuated) / len(demands)  # the screen takes one leg; the unit is on every leg
     catalog = _catalog_of(loaded)
     options = sizing_options(loaded)
     if spec.screen_scope == "unit":
@@ -343,8 +347,8 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
                               "energy_j": _num(row["energy"]), "peak_voltage_v": _num(row["peak_voltage"]),
                               "peak_current_a": _num(row["peak_current"])}
         margin, binding = _summarize_joints(joints)
-        mass = sum(j["mass_kg"] for j in joints.values()) if all(j["mass_kg"] is not None for j in joints.values()) \
-            else None
+        known = all(j["mass_kg"] is not None for j in joints.values())
+        mass = legs * sum(j["mass_kg"] for j in joints.values()) if known else None
         energy = sum(j["energy_j"] or 0.0 for j in joints.values())
         figures = _select(spec.record, {"joints": {"joints": joints}})
         figures.update({"simulation_status": result.status})
@@ -374,7 +378,7 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
                     "best_unit": f"{best.motor}+{best.gearhead}" if best else None,
                     "simulation_status": result.status})
     return {"feasible": bool(best is not None and best.feasible), "margin": _num(best.margin) if best else None,
-            "binding": best.binding if best else None, "mass_kg": _num(best.mass) if best else None,
+            "binding": best.binding if best else None, "mass_kg": _num(legs * best.mass) if best else None,
             "energy_j": _num(best.energy) if best else None, "figures": figures}
 
 
