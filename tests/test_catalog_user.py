@@ -64,7 +64,8 @@ def test_override_replaces_the_shipped_record_and_says_so(tmp_path: Path) -> Non
 
 
 def test_override_flag_must_be_boolean(tmp_path: Path) -> None:
-    path = user_yaml(tmp_path / "mine.yaml", {"key": "MY_RE30", "order": "310007", "extra": "  overrides: yes please\n"})
+    bad_flag = {"key": "MY_RE30", "order": "310007", "extra": "  overrides: yes please\n"}
+    path = user_yaml(tmp_path / "mine.yaml", bad_flag)
     with pytest.raises(CatalogError, match="overrides"):
         load_catalog_files([path], include_default=True)
 

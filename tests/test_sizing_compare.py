@@ -55,7 +55,8 @@ def test_compare_command_writes_side_by_side_report(tmp_path: Path, capsys: pyte
     assert names == ["comparison.csv", "index.html", "summary.json", "torque_speed_ankle.png", "torque_speed_hip.png",
                      "torque_speed_knee.png", "traces_ankle.png", "traces_hip.png", "traces_knee.png"], names
     rows = list(csv.DictReader((out / "comparison.csv").open(encoding="utf-8")))
-    assert [r["unit"] for r in rows] == ["RE30_60W_24V_310007 + GP32C_166940", "EC4pole30_100W_24V_309756 + GP32HP_326664"]
+    assert [r["unit"] for r in rows] == ["RE30_60W_24V_310007 + GP32C_166940",
+                                         "EC4pole30_100W_24V_309756 + GP32HP_326664"]
     assert rows[0]["n_p"] == "hip=3 knee=3 ankle=3"  # given n_p kept
     units = json.loads((out / "summary.json").read_text())["units"]
     for u in units:

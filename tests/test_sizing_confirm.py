@@ -63,7 +63,8 @@ def test_step3_utilization_is_the_formulas_on_the_trajectory(hopping_run) -> Non
                     "motor_speed": w / motor.max_speed, "supply_voltage": u / options.supply_voltage,
                     "time_at_voltage_limit": e["saturated"][:, cols].mean(axis=0).max()}
         for check, value in expected.items():
-            assert util[group][check] == pytest.approx(value, rel=1e-12), f"{group} {check}: {util[group][check]} vs {value}"
+            got = util[group][check]
+            assert got == pytest.approx(value, rel=1e-12), f"{group} {check}: {got} vs {value}"
         assert math.isnan(util[group]["driver_continuous_current"])  # no driver rating in Table I
 
 

@@ -112,7 +112,8 @@ class DriverLimits:
             object.__setattr__(self, "max_output_voltage", (1.0 - self.pwm_headroom) * self.supply_voltage)
 
     def describe(self) -> str:
-        """One line for summaries, e.g. ``ESCON 50/5 (409510): 24 V supply, 23.5 V at the motor, 15 A peak, 5 A cont.``"""
+        """One line for summaries, e.g.
+        ``ESCON 50/5 (409510): 24 V supply, 23.52 V at the motor (PWM headroom 2 %), 15 A peak, 5 A continuous``."""
         name = f"{self.model} ({self.record.order_number})" if self.record and self.record.order_number else (
             self.model or "driver")
         peak = f"{self.peak_current:g} A peak" if math.isfinite(self.peak_current) else "no peak-current limit"

@@ -173,7 +173,8 @@ def _page(units: Sequence[UnitComparison], groups: Sequence[str], figures: Seque
         for c in CHECKS:
             cells = []
             for u in units:
-                for v in (u.screen_utilization.get(g, {}).get(c, math.nan), u.step3_utilization.get(g, {}).get(c, math.nan)):
+                screen_value = u.screen_utilization.get(g, {}).get(c, math.nan)
+                for v in (screen_value, u.step3_utilization.get(g, {}).get(c, math.nan)):
                     cls = " class='bad'" if math.isfinite(v) and v > 1 else ""
                     cells.append(f"<td{cls}>{_num(v)}</td>")
             parts.append(f"<tr><td class='t'>{c}</td>{''.join(cells)}</tr>")

@@ -79,7 +79,7 @@ def step3_utilization(result: PipelineResult, biped: BipedModel, motor: Motor, g
     glim = {k: float(v[0]) for k, v in g.items()}
     cont = options.continuous_current_limit or math.nan
     out: dict[str, dict[str, float]] = {}
-    for j, (name, group) in enumerate(zip(biped.actuated, biped.groups)):
+    for j, group in enumerate(biped.groups):
         u_cmd = np.asarray(e["voltage_cmd"][:, j], dtype=float)
         i = np.asarray(e["current"][:, j], dtype=float)
         w = np.asarray(e["motor_speed"][:, j], dtype=float)
@@ -93,7 +93,8 @@ def step3_utilization(result: PipelineResult, biped: BipedModel, motor: Motor, g
             "supply_voltage": float(np.max(np.abs(u_cmd))) / options.supply_voltage,
             "peak_current": float(np.max(np.abs(i))) / limit["current_limit"],
             "rms_torque": limit["k_t"] * rms_i / limit["nominal_torque"],
-            "winding_temperature": (temp - options.ambient_temperature) / (limit["t_max"] - options.ambient_temperature),
+            "winding_temperature": (temp - options.ambient_temperature)
+                                   / (limit["t_max"] - options.ambient_temperature),
             "motor_speed": float(np.max(np.abs(w))) / limit["max_speed"],
             "gearhead_input_speed": _rms(w, time) / glim["max_speed"],
             "gearhead_peak_torque": float(np.max(np.abs(tau))) / ratio / glim["int"],
