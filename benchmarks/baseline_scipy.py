@@ -29,10 +29,10 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
+from biped_ocp.model.actuator import EFFICIENCY_SWITCH_POWER_W
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.numeric import softplus
 from biped_ocp.pipeline.run import build_reference, initial_state, output_grid
-from biped_ocp.model.actuator import EFFICIENCY_SWITCH_POWER_W
 from biped_ocp.pipeline.steps import computed_motor_signals
 from biped_ocp.results import Trajectory
 

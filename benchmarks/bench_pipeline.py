@@ -254,7 +254,8 @@ def bench_motion(motion: str, args) -> None:
     p_s1, p_s3 = statistics.median(fresh["stiff"]), statistics.median(fresh["elastic"])
     ps, bs = pres.stats, bmed.stats
     w1, w2 = 40, 44
-    print(f"  {'':36s}{'project (CVODES, compiled C)':<{w1}s}{'baseline (solve_ivp ' + args.baseline_method + ', Pinocchio)':<{w2}s}")
+    baseline = f"baseline (solve_ivp {args.baseline_method}, Pinocchio)"
+    print(f"  {'':36s}{'project (CVODES, compiled C)':<{w1}s}{baseline:<{w2}s}")
 
     def line(label, a, b):
         print(f"  {label:36s}{a:<{w1}s}{b:<{w2}s}")

@@ -15,6 +15,7 @@ from biped_ocp.model.biped import build_biped
 from biped_ocp.pipeline.run import run_pipeline
 from biped_ocp.pipeline.steps import ControllerLimits
 from biped_ocp.spec.loader import load_problem
+
 from conftest import PROBLEMS
 
 

@@ -43,7 +43,8 @@ def efficiency_factor(motor_power, efficiency, backdrive_efficiency, width: floa
     Returns
     -------
     float, ndarray or casadi
-        ``s eta + (1 - s) / eta_back`` (evaluated as ``1/eta_back + s (eta - 1/eta_back)``) with ``s = (1 + tanh(P / width)) / 2``; exactly 1 when
+        ``s eta + (1 - s) / eta_back`` (evaluated as ``1/eta_back + s (eta - 1/eta_back)``) with
+        ``s = (1 + tanh(P / width)) / 2``; exactly 1 when
         eta = eta_back = 1.
     """
     s = 0.5 * (1.0 + tanh(motor_power / width))

@@ -395,7 +395,8 @@ def joint_map(description, actuated: tuple[str, ...]) -> tuple[ActuatedJoint, ..
     return tuple(entries)
 
 
-def build_biped(problem: "Problem", base_dir: str | Path | None = None, *, cache: BuildCache | None = None) -> BipedModel:
+def build_biped(problem: "Problem", base_dir: str | Path | None = None, *,
+                cache: BuildCache | None = None) -> BipedModel:
     """Build the biped model of a validated problem.
 
     Parameters

@@ -226,7 +226,8 @@ def to_urdf(robot: RobotModel) -> str:
                    f'ixz="{inertia[0, 2]:.17g}" iyy="{inertia[1, 1]:.17g}" iyz="{inertia[1, 2]:.17g}" '
                    f'izz="{inertia[2, 2]:.17g}"/></inertial></link>')
     if robot.base_axes:
-        out.append(f'  <joint name="base_fixed" type="fixed"><parent link="{parent}"/><child link={quoteattr(d.base_link)}/>'
+        out.append(f'  <joint name="base_fixed" type="fixed"><parent link="{parent}"/>'
+                   f'<child link={quoteattr(d.base_link)}/>'
                    '<origin xyz="0 0 0" rpy="0 0 0"/></joint>')
     for joint in d.joints:
         if joint.type == "revolute":
@@ -237,7 +238,8 @@ def to_urdf(robot: RobotModel) -> str:
         axis = axis / np.linalg.norm(axis)
         out.append(f'  <joint name={quoteattr(joint.name)} type="{joint.type}"><parent link={quoteattr(joint.parent)}/>'
                    f'<child link={quoteattr(joint.child)}/><origin xyz="{_xyz(joint.origin_m)}" rpy="0 0 0"/>'
-                   f'<axis xyz="{_xyz(axis)}"/><limit lower="{lo:.17g}" upper="{hi:.17g}" effort="1000" velocity="1000"/></joint>')
+                   f'<axis xyz="{_xyz(axis)}"/><limit lower="{lo:.17g}" upper="{hi:.17g}" effort="1000" '
+                   f'velocity="1000"/></joint>')
     out.append("</robot>")
     return "\n".join(out) + "\n"
 

@@ -38,7 +38,8 @@ def _reference_rows(biped: BipedModel) -> list[int]:
     unknown = sorted({e.group for e in biped.joints} - set(REFERENCE_GROUPS))
     if unknown:
         raise UserError(f"the reference motions define the joint groups {', '.join(REFERENCE_GROUPS)}; this robot's "
-                        f"actuated groups include {', '.join(unknown)}: allowed groups are {', '.join(REFERENCE_GROUPS)}")
+                        f"actuated groups include {', '.join(unknown)}: allowed groups are "
+                        f"{', '.join(REFERENCE_GROUPS)}")
     legs = sorted({e.leg for e in biped.joints if e.leg is not None}, key=lambda leg: (leg != "right", leg))
     if len(legs) > 2 or any(e.leg is None for e in biped.joints):
         raise UserError(f"the reference motions are for one or two legs whose actuated joints each lie above one foot; "

@@ -17,8 +17,8 @@ from scipy.signal import butter, filtfilt
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.cache import expression_key
 from biped_ocp.model.layout import Layout
-from biped_ocp.model.plant import CONTACT_PARAMETERS
 from biped_ocp.model.numeric import softplus
+from biped_ocp.model.plant import CONTACT_PARAMETERS
 from biped_ocp.pipeline.integrate import IntegrationResult, Simulator
 from biped_ocp.results import Trajectory
 from biped_ocp.spec.problem import Pipeline
@@ -94,7 +94,7 @@ def stiff_robot(biped: BipedModel, reference, settings: Pipeline, x0: np.ndarray
         Signals q, v, a [coordinates], tau_st [actuated joints], grf_x, grf_z [feet].
     IntegrationResult
     """
-    nq, na = biped.nq, biped.na
+    nq = biped.nq
     lay = Layout.of(q=nq, v=nq)
     dt, n_out = float(tgrid[1] - tgrid[0]), len(tgrid) - 1
     memo_key = ("stiff", _reference_content(reference), settings.integrator.model_dump_json(), dt, n_out)
@@ -284,7 +284,8 @@ def _elastic_functions(biped: BipedModel, times: np.ndarray, settings: Pipeline,
     if current_limited:  # keep the steady-state current within the driver's limit
         i_max = ca.SX.sym("peak_current", na)
         r = p_plant[plant.p["resistance"]]
-        emf = p_plant[plant.p["back_emf_constant"]] * p_plant[plant.p["gear_ratio"]] * p_plant[plant.p["lever_ratio"]] * dth
+        z = p_plant[plant.p["gear_ratio"]] * p_plant[plant.p["lever_ratio"]]
+        emf = p_plant[plant.p["back_emf_constant"]] * z * dth
         window = r * i_max
         u_drive = emf + ca.vertcat(*[smooth_clip(u_cmd[i] - emf[i], window[i], width) for i in range(na)])
         extra_params.append(i_max)
