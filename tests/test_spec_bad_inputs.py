@@ -81,7 +81,7 @@ FILE_CASES: dict[str, tuple[str, str, str | None, str]] = {
     "cycle_too_short.yaml": ("cycle_too_short.yaml", "reference.cycle_s", "0.001", ">= 0.05 s"),
     "turnaround_below_output_step.yaml": ("turnaround_below_output_step.yaml", "reference.turnaround_s",
                                           "0.003 s", "at least 0.004 s"),
-    "huge_gain.yaml": ("huge_gain.yaml", "pipeline.stiff_pd.kp.knee", "1000000000000.0", "<= 200000.0"),
+    "huge_gain.yaml": ("huge_gain.yaml", "pipeline.stiff_pd.kp.knee", "value 1e+12", "<= 200000.0"),
     "short_gait_file.yaml": ("short_gait_file.yaml", "reference.file", "'gait_21_rows.csv'",
                              "at least 25 samples"),
     "too_many_harmonics.yaml": ("too_many_harmonics.yaml", "reference.n_harmonics", "60", "an integer <= 49"),
@@ -106,7 +106,7 @@ OVERRIDE_CASES: dict[str, tuple[str, str, str]] = {
     "pipeline.integrator.output_step_s=2": ("pipeline.integrator.output_step_s", "value 2 s",
                                             "at most duration_s / 32"),
     "reference.turnaround_s=1e-6": ("reference.turnaround_s", "1e-06 s", "at least 0.00263 s"),
-    "pipeline.stiff_pd.kp.hip=1e12": ("pipeline.stiff_pd.kp.hip", "1000000000000.0", "<= 200000.0"),
+    "pipeline.stiff_pd.kp.hip=1e12": ("pipeline.stiff_pd.kp.hip", "value 1e+12", "<= 200000.0"),
     "description=&a [*a]": ("", "alias *a", "aliases of complete values"),
     "no_equals_sign": ("", "no_equals_sign", "expected key=value"),
 }

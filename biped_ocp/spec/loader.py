@@ -237,7 +237,10 @@ def _short(value: Any, limit: int = 60) -> str:
         return f"a mapping with keys {_clip(text, limit)}"
     if isinstance(value, (list, tuple)):
         return f"a list of {len(value)} items"
-    return _clip(repr(value), limit)
+    text = repr(value)
+    if isinstance(value, float) and len(text) > 10 and float(f"{value:g}") == value:
+        text = f"{value:g}"  # 1e+12, not 1000000000000.0
+    return _clip(text, limit)
 
 
 def _clip(text: str, limit: int) -> str:
