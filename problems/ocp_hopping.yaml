@@ -77,6 +77,10 @@ ocp:
     joint_range: {enabled: true}
     flight_time: {enabled: true, min_s: 0.2}
     clearance: {enabled: true, min_m: 0.05}
+    # without these two the optimizer shrinks stance to a 3 ms impulsive bounce between collocation
+    # points (234 BW peak GRF; the re-simulation misses it by 24 deg): measured, see the report
+    stance_time: {enabled: true, min_s: 0.08}
+    peak_grf: {enabled: true, max_bw: 6.0}
   objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
   # continuation: a 40-interval solve with a 10x softer contact, interpolated onto the 160-interval
   # mesh, re-solved there, then the problem's own contact (each stage warm-started)

@@ -271,6 +271,12 @@ class PeriodicOcp:
             cone = (mu * f[2::3, :]) ** 2 - f[0::3, :] ** 2
             nlp.constrain("friction_cone", cone, lb=0.0, scale=w**2, times=pts.t, labels=frames,
                           description="(mu F_n)^2 - F_t^2 >= 0 [N^2]")
+        if c.peak_grf.enabled:
+            w = self.biped.weight
+            fz = outs["grf"][2::3, :]
+            total = ca.sum1(ca.repmat(ca.DM(view.foot_multiplicity), 1, m) * fz)
+            nlp.constrain("peak_grf", total, ub=c.peak_grf.max_bw * w, scale=w, times=pts.t, labels=("total",),
+                          relax="upper", description=f"total vertical GRF <= {c.peak_grf.max_bw:g} BW [N]")
         zpos = outs["contact_positions"][2::3, :]
         if self.flight:
             in_flight = np.nonzero(pts.interval < n_f)[0]
@@ -279,6 +285,9 @@ class PeriodicOcp:
                           description="contact points above the ground during the flight phase [m]")
             nlp.constrain("flight_time", t_f, lb=c.flight_time.min_s, scale=0.1, labels=("T_flight",),
                           relax="lower", description=f"flight phase >= {c.flight_time.min_s * 1e3:g} ms [s]")
+            if c.stance_time.enabled:
+                nlp.constrain("stance_time", t_s, lb=c.stance_time.min_s, scale=0.1, labels=("T_stance",),
+                              relax="lower", description=f"stance phase >= {c.stance_time.min_s * 1e3:g} ms [s]")
             mid = disc.node_x[:, n_f // 2]
             mid_out = dict(zip(view.outputs.name_out(), view.outputs(mid, u[:, 0], p)))
             if c.clearance.enabled:

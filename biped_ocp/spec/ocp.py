@@ -145,6 +145,19 @@ class FlightTime(Group):
     min_s: PositiveFloat = 0.2
 
 
+class StanceTime(Group):
+    """A stance phase of at least ``min_s``: without it the optimizer shrinks stance to an impulsive
+    bounce that the collocation points do not resolve (peak GRF of hundreds of BW)."""
+
+    min_s: PositiveFloat = 0.08
+
+
+class PeakGrf(Group):
+    """Total vertical GRF at most ``max_bw`` body weights at every collocation point."""
+
+    max_bw: PositiveFloat = 6.0
+
+
 class ApexHeight(Group):
     """Base height at mid-flight at least ``min_m`` above its lowest value."""
 
@@ -171,6 +184,8 @@ class Constraints(Frozen):
     friction_cone: FrictionCone = FrictionCone()
     clearance: Clearance = Clearance()
     flight_time: FlightTime = FlightTime()
+    stance_time: StanceTime = StanceTime()
+    peak_grf: PeakGrf = PeakGrf()
     apex_height: ApexHeight = ApexHeight()
     tracking_tolerance: TrackingTolerance = TrackingTolerance()
 
@@ -340,6 +355,12 @@ class Ocp(Frozen):
     def _consistent(self) -> "Ocp":
         c = self.constraints
         out = []
+        if c.flight_time.enabled and c.stance_time.enabled and \
+                c.flight_time.min_s + c.stance_time.min_s > self.cycle.longest:
+            out.append((("constraints", "stance_time", "min_s"),
+                        f"value {c.stance_time.min_s}: with the minimum flight {c.flight_time.min_s} s longer than the "
+                        f"longest cycle {self.cycle.longest} s; allowed: flight_time.min_s + stance_time.min_s <= "
+                        "the cycle"))
         if c.flight_time.enabled and c.flight_time.min_s >= self.cycle.longest:
             out.append((("constraints", "flight_time", "min_s"),
                         f"value {c.flight_time.min_s}: not shorter than the longest cycle {self.cycle.longest} s; "
