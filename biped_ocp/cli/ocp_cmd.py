@@ -63,6 +63,10 @@ def optimize(file: FileArg, overrides: Overrides = None,
                        f"{'within' if cl.within_tolerance else 'OUTSIDE'} tolerance ({cl.tolerances['joint_deg']:g} deg, "
                        f"{cl.tolerances['base_m'] * 1e3:g} mm)")
     typer.echo(f"report: {folder / 'index.html'}")
-    if not outcome.success:
+    typer.echo(f"status {outcome.verdict}")
+    if outcome.verdict == "failed":
         typer.echo(outcome.failure_paragraph(), err=True)
+        sys.exit(1)
+    if outcome.verdict == "implausible":
+        typer.echo(outcome.implausible_paragraph(), err=True)
         sys.exit(1)

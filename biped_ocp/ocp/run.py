@@ -94,6 +94,33 @@ class OcpOutcome:
         """IPOPT's status of the final stage."""
         return self.solve.status
 
+    @property
+    def verdict(self) -> str:
+        """``ok``, ``failed`` (IPOPT did not solve) or ``implausible`` (solved, but a re-simulation
+        disagrees with the optimum beyond its stated tolerance)."""
+        if not self.success:
+            return "failed"
+        rs, cl = self.resimulation, self.closed_loop
+        if (rs is not None and not rs.within_tolerance) or (cl is not None and not cl.within_tolerance):
+            return "implausible"
+        return "ok"
+
+    def implausible_paragraph(self) -> str:
+        """Why the optimum is implausible (the re-simulations' errors against their tolerances)."""
+        parts = []
+        rs, cl = self.resimulation, self.closed_loop
+        if rs is not None and not rs.within_tolerance:
+            parts.append(f"the open-loop re-simulation of one cycle departs from the optimum by "
+                         f"{rs.max_joint_error_deg:.2f} deg (joints) and {rs.max_base_error_m * 1e3:.1f} mm (base), "
+                         f"beyond {rs.tolerances['joint_deg']:g} deg / {rs.tolerances['base_m'] * 1e3:g} mm")
+        if cl is not None and not cl.within_tolerance:
+            parts.append(f"the closed-loop re-simulation over {cl.cycles} cycles departs by {cl.max_joint_error_deg:.2f} "
+                         f"deg and {cl.max_base_error_m * 1e3:.1f} mm, beyond {cl.tolerances['joint_deg']:g} deg / "
+                         f"{cl.tolerances['base_m'] * 1e3:g} mm")
+        return (f"The OCP {self.problem_name} solved ({self.solve.status}) but the optimum is implausible: "
+                + "; ".join(parts) + ". The transcription does not resolve the motion it claims (refine the mesh, "
+                "bound the stance time or the peak GRF).")
+
     def failure_paragraph(self) -> str:
         """One paragraph naming IPOPT's status and the violated groups with where."""
         bad = self.solve.violated(1e-6)

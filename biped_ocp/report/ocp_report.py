@@ -42,7 +42,8 @@ def _default(o):
 def summary_dict(outcome) -> dict:
     """The machine-readable summary of an OCP outcome."""
     s = outcome.solve
-    out = {"problem": outcome.problem_name, "success": outcome.success, "ipopt_status": s.status,
+    out = {"problem": outcome.problem_name, "status": outcome.verdict, "success": outcome.success,
+           "ipopt_status": s.status,
            "iterations": s.iterations, "objective": s.objective, "costs": s.costs, "metrics": outcome.metrics,
            "stages": [st.__dict__ for st in outcome.stages], "timing": {**outcome.timing, **s.timing},
            "limits": outcome.limits, "metadata": outcome.metadata,
@@ -144,8 +145,9 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
                     f"<td>{pipe.get(j, float('nan')):.2f}</td></tr>" for j in act)
     stages = "".join(f"<tr><td>{html.escape(json.dumps(st.contact))}</td><td>{st.status}</td><td>{st.iterations}</td>"
                      f"<td>{st.objective:.5g}</td><td>{st.wall_time_s:.1f}</td></tr>" for st in outcome.stages)
-    status = "solved" if outcome.success else "NOT solved"
-    para = "" if outcome.success else f"<p class='fail'>{html.escape(outcome.failure_paragraph())}</p>"
+    status = {"ok": "solved", "failed": "NOT solved", "implausible": "solved, implausible"}[outcome.verdict]
+    para = ("" if outcome.verdict == "ok" else f"<p class='fail'>"
+            f"{html.escape(outcome.failure_paragraph() if outcome.verdict == 'failed' else outcome.implausible_paragraph())}</p>")
     resim = (f"<p>Open-loop re-simulation over one cycle: max joint-angle error {rs.max_joint_error_deg:.3f} deg "
              f"(tolerance {rs.tolerances['joint_deg']:g} deg), base height {rs.max_base_error_m * 1000:.2f} mm "
              f"(tolerance {rs.tolerances['base_m'] * 1000:g} mm): "
