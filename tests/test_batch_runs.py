@@ -130,7 +130,8 @@ def test_kill_9_then_resume_records_every_job_once_and_equals_an_uninterrupted_r
     assert nothing.returncode == 0 and "10 already recorded, 0 to run" in nothing.stderr, nothing.stderr
 
 
-def test_sigterm_stops_with_code_143_and_leaves_no_worker_behind(sweep_file, tmp_path):
+@pytest.mark.parametrize(("signum", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_sigterm_or_ctrl_c_stop_with_the_signal_code_and_leave_no_worker_behind(sweep_file, tmp_path, signum, code):
     psutil = pytest.importorskip("psutil")
     out = tmp_path / "terminated"
     proc = subprocess.Popen([str(BIN / "biped-ocp"), "batch", str(sweep_file), "--workers", "2", "--out", str(out)],
@@ -147,10 +148,10 @@ def test_sigterm_stops_with_code_143_and_leaves_no_worker_behind(sweep_file, tmp
             break
         time.sleep(0.05)
     assert proc.poll() is None, f"the sweep ended before the signal: {proc.communicate()}"
-    proc.send_signal(signal.SIGTERM)
+    proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 143, err
-    assert "interrupted" in err and "--resume" in err, err
+    assert proc.returncode == code, err
+    assert "--resume" in err and "Traceback" not in err, err
     assert not (out / "results.csv").exists()
     gone, alive = psutil.wait_procs(children, timeout=10)
     assert not alive, f"worker processes left running: {alive}"

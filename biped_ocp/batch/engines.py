@@ -21,6 +21,7 @@ from biped_ocp.batch.plan import JobSpec
 from biped_ocp.errors import UserError
 
 OnResult = Callable[[JobSpec, dict[str, Any]], None]
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 #: Extra time a local worker gets past a job's limit before the engine ends its process [s]
 #: (the job's own cooperative checks come first).
@@ -42,6 +43,7 @@ def _worker_main(conn: Connection) -> None:
     """Loop of a local worker process: receive a job, send its record back."""
     _die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the driving process handles Ctrl-C and ends the workers
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)  # blocked by the parent while it started us
     preload()
     try:
         conn.send("ready")
@@ -97,7 +99,13 @@ class LocalEngine:
     def _start(self) -> _Slot:
         parent, child = self._ctx.Pipe()
         proc = self._ctx.Process(target=_worker_main, args=(child,), daemon=True, name="biped-ocp-batch-worker")
-        proc.start()
+        # a Ctrl-C or SIGTERM in the middle of start() would leave the child half-initialized (and printing
+        # a traceback): hold them until the child has its start-up data; they are handled right after
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+        try:
+            proc.start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
         child.close()
         return _Slot(proc, parent)
 

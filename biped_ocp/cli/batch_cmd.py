@@ -1,12 +1,11 @@
 """``biped-ocp batch``: run a sweep file with progress; exit 0 (every job ran), 1 (some failed), 2 (bad input).
 
-Ctrl-C or SIGTERM stop the sweep with the signal's exit code (130, 143); every job finished by
-then is in the database, and ``--resume`` runs the rest.
+Ctrl-C or SIGTERM stop the sweep with the signal's exit code (130, 143, see :mod:`biped_ocp.cli.main`);
+every job finished by then is in the database, the workers are ended, and ``--resume`` runs the rest.
 """
 
 from __future__ import annotations
 
-import signal
 import sys
 import time
 from pathlib import Path
@@ -14,15 +13,7 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from biped_ocp.cli.main import app
-
-
-class _Terminated(BaseException):
-    """SIGTERM received (a BaseException, like KeyboardInterrupt, so no job records it as its own failure)."""
-
-
-def _on_term(signum: int, frame: Any) -> None:
-    raise _Terminated()
+from biped_ocp.cli.main import Interrupted, app
 
 
 class _Progress:
@@ -85,18 +76,14 @@ def batch(sweep: Annotated[Path, typer.Argument(help="sweep YAML file", show_def
         typer.echo(f"error: --timeout {timeout:g}: allowed: a number of seconds > 0", err=True)
         sys.exit(2)
     progress = _Progress(sys.stderr.isatty())
-    old = signal.signal(signal.SIGTERM, _on_term)
     try:
         summary = api.batch(sweep, workers=workers, scheduler=scheduler, resume=resume, retry_failed=retry_failed,
                             timeout_s=timeout, out_dir=out, on_event=progress)
-    except (KeyboardInterrupt, _Terminated) as exc:
+    except (KeyboardInterrupt, Interrupted):  # main() prints what stopped it and exits with the signal's code
         progress.close()
-        code = 143 if isinstance(exc, _Terminated) else 130
-        typer.echo("interrupted: every finished job is recorded; run again with --resume to finish the sweep",
+        typer.echo("every finished job is recorded; run the same command with --resume to finish the sweep",
                    err=True)
-        sys.exit(code)
-    finally:
-        signal.signal(signal.SIGTERM, old)
+        raise
     progress.close()
     c = summary.counts
     rate = 60 * summary.ran / summary.wall_s if summary.wall_s > 0 else 0.0
