@@ -8,7 +8,8 @@ Prints, as medians over ``--repeat`` fresh processes (after one warm-up run that
 code cache):
 
 * the wall time of ``biped-ocp run <problem>`` without and with the animation (``--no-animation`` /
-  ``--animation``), as the user sees it (process start to exit);
+  ``--animation``), as the user sees it (process start to exit), and its CPU time (user + system of
+  the process and its report workers), which depends less on what else the machine is doing;
 * the time until the command is ready to work (interpreter start and the imports of ``run``'s
   modules), measured in a separate fresh process;
 * the stages the command reports on stderr (model, pipeline, verification, tolerance re-run,
@@ -24,6 +25,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import resource
 import shutil
 import statistics
 import subprocess
@@ -51,19 +53,25 @@ def _env(source: Path | None) -> dict[str, str]:
     return env
 
 
-def _run_once(problem: Path, out: Path, animation: bool, env: dict[str, str]) -> tuple[float, dict[str, float], int]:
+def _cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def _run_once(problem: Path, out: Path, animation: bool,
+              env: dict[str, str]) -> tuple[float, float, dict[str, float], int]:
     cmd = [sys.executable, "-m", "biped_ocp", "run", str(problem), "--out", str(out),
            "--animation" if animation else "--no-animation"]
-    t = time.perf_counter()
+    t, c = time.perf_counter(), _cpu()
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=out.parent)
-    wall = time.perf_counter() - t
+    wall, cpu = time.perf_counter() - t, _cpu() - c
     stages: dict[str, float] = {}
     for line in proc.stderr.splitlines():
         m = _STAGE.match(line.strip())
         if m:
             name = re.sub(r"report: .*", "report", m["name"])
             stages[name] = stages.get(name, 0.0) + float(m["dt"])
-    return wall, stages, proc.returncode
+    return wall, cpu, stages, proc.returncode
 
 
 def _figure_costs(problem: Path) -> dict[str, float]:
@@ -101,29 +109,32 @@ def main(argv: list[str] | None = None) -> None:
         print(f"biped-ocp run {problem.name}: {args.repeat} fresh processes each (after a warm-up), "
               f"source {args.source or ROOT}; CPUs available {len(os.sched_getaffinity(0))}, "
               f"load average {os.getloadavg()[0]:.2f}")
-        _run_once(problem, tmp / "warm", True, env)
+        _run_once(problem, tmp / "warm", True, env)  # fills the compiled-code cache
         imports = []
         for _ in range(args.repeat):
             out = subprocess.run([sys.executable, "-c", _IMPORTS], capture_output=True, text=True, env=env, cwd=tmp)
             imports.append(float(out.stdout.strip().splitlines()[-1]) if out.returncode == 0 else float("nan"))
         rows = {}
         for anim in (False, True):
-            walls, per_stage, codes = [], {}, set()
+            walls, cpus, per_stage, codes = [], [], {}, set()
             for k in range(args.repeat):
-                wall, stages, rc = _run_once(problem, tmp / f"r{int(anim)}_{k}", anim, env)
+                wall, cpu, stages, rc = _run_once(problem, tmp / f"r{int(anim)}_{k}", anim, env)
                 walls.append(wall)
+                cpus.append(cpu)
                 codes.add(rc)
                 for name, dt in stages.items():
                     per_stage.setdefault(name, []).append(dt)
-            rows[anim] = (walls, per_stage, codes)
+            rows[anim] = (walls, cpus, per_stage, codes)
         print(f"\n{'':44}{'median':>9}{'min':>9}{'max':>9}")
         print(f"{'imports of run (fresh process) [s]':44}{statistics.median(imports):9.2f}{min(imports):9.2f}"
               f"{max(imports):9.2f}")
         for anim in (False, True):
-            walls, per_stage, codes = rows[anim]
+            walls, cpus, per_stage, codes = rows[anim]
             label = "with animation" if anim else "without animation"
-            print(f"{'run, ' + label + ' [s]':44}{statistics.median(walls):9.2f}{min(walls):9.2f}{max(walls):9.2f}"
-                  f"   exit codes {sorted(codes)}")
+            print(f"{'run, ' + label + ', wall [s]':44}{statistics.median(walls):9.2f}{min(walls):9.2f}"
+                  f"{max(walls):9.2f}   exit codes {sorted(codes)}")
+            print(f"{'  CPU time, process and workers [s]':44}{statistics.median(cpus):9.2f}{min(cpus):9.2f}"
+                  f"{max(cpus):9.2f}")
             for name, values in per_stage.items():
                 print(f"{'  stage: ' + name[:34]:44}{statistics.median(values):9.2f}{min(values):9.2f}"
                       f"{max(values):9.2f}")
