@@ -35,6 +35,16 @@ GOLDEN_HEADER = (
     "# Findings of biped_ocp.catalog.check_catalog on the shipped catalog (catalogs/).\n"
     "# Regenerate: BIPED_OCP_UPDATE_GOLDEN=1 pytest -q tests/test_catalog.py -k golden\n"
 )
+@pytest.fixture(autouse=True)
+def _progress_off():
+    """Commands run through main() turn progress output on, bound to that test's captured stderr, which
+    pytest closes afterwards: switch it off around every test of this file."""
+    from biped_ocp import progress
+
+    progress.disable()
+    yield
+    progress.disable()
+
 
 
 @pytest.fixture(scope="module")

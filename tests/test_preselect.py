@@ -24,6 +24,17 @@ from biped_ocp.sizing.preselect import (
 )
 
 
+@pytest.fixture(autouse=True)
+def _progress_off():
+    """Commands run through main() turn progress output on, bound to that test's captured stderr, which
+    pytest closes afterwards: switch it off around every test of this file."""
+    from biped_ocp import progress
+
+    progress.disable()
+    yield
+    progress.disable()
+
+
 @pytest.fixture(scope="module")
 def drive():
     return load_catalog().reference_drive

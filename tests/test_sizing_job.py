@@ -15,6 +15,17 @@ from biped_ocp.sizing.job import run_sizing
 from biped_ocp.spec.loader import load_problem
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(autouse=True)
+def _progress_off():
+    """Commands run through main() turn progress output on, bound to that test's captured stderr, which
+    pytest closes afterwards: switch it off around every test of this file."""
+    from biped_ocp import progress
+
+    progress.disable()
+    yield
+    progress.disable()
 FAST = ["sizing.motor_families=[RE]", "sizing.confirm=1", "sizing.lever_ratios=[1, 2, 3, 4, 6, 8]"]
 
 

@@ -26,7 +26,8 @@ a positive one is required, a duplicate key, an unknown key) raise
 
 The package, bottom to top: :mod:`.records` (the record types), :mod:`.parsers` (cells and MGDB
 CSVs), :mod:`.curated` (the curated YAML form), :mod:`.queries` (:class:`Catalog`), :mod:`.checks`
-(datasheet consistency) and :mod:`.loading` (files -> :class:`Catalog`); :mod:`.drivers` holds the motor-driver table. Every public name of the
+(datasheet consistency) and :mod:`.loading` (files -> :class:`Catalog`); :mod:`.drivers` holds the
+motor-driver table. Every public name of the
 former ``biped_ocp.catalog`` module is re-exported here.
 """
 

@@ -83,7 +83,9 @@ class Rule:
     check: Callable[[Any], Finding | None]
 
 
-def _relative(record: Motor | Gearhead, kind: str, field_name: str, rule: str, expected: float, lo: float, hi: float) -> Finding | None:
+def _relative(
+    record: Motor | Gearhead, kind: str, field_name: str, rule: str, expected: float, lo: float, hi: float
+) -> Finding | None:
     """Finding if found/expected - 1 lies outside [lo, hi]; skipped when data are missing/derived."""
     found = float(getattr(record, field_name))
     if not record.is_measured(field_name) or not (math.isfinite(expected) and expected > 0):
@@ -129,7 +131,9 @@ def _rule_stall_current(m: Motor) -> Finding | None:
     """Stall current = U / R; tolerance 3 % (two rounded factors, as for the stall torque)."""
     if not _known(m.nominal_voltage, m.resistance):
         return None
-    return _relative(m, "motor", "stall_current", "stall_current_vs_U_over_R", m.nominal_voltage / m.resistance, -0.03, 0.03)
+    return _relative(
+        m, "motor", "stall_current", "stall_current_vs_U_over_R", m.nominal_voltage / m.resistance, -0.03, 0.03
+    )
 
 
 def _rule_no_load_speed(m: Motor) -> Finding | None:
@@ -173,7 +177,9 @@ def _rule_mechanical_time_constant(m: Motor) -> Finding | None:
     if not _known(m.resistance, m.rotor_inertia, m.torque_constant, m.back_emf_constant):
         return None
     expected = m.resistance * m.rotor_inertia / (m.torque_constant * m.back_emf_constant)
-    return _relative(m, "motor", "mechanical_time_constant", "mechanical_time_constant_vs_R_Im_over_kt_ke", expected, -0.03, 0.03)
+    return _relative(
+        m, "motor", "mechanical_time_constant", "mechanical_time_constant_vs_R_Im_over_kt_ke", expected, -0.03, 0.03
+    )
 
 
 def _ordering(record: Motor | Gearhead, kind: str, low: str, high: str, rule: str) -> Finding | None:
@@ -185,9 +191,9 @@ def _ordering(record: Motor | Gearhead, kind: str, low: str, high: str, rule: st
 
 def _rule_currents(m: Motor) -> Finding | None:
     """No-load current < nominal current <= stall current (exact ordering, no tolerance)."""
-    return _ordering(m, "motor", "no_load_current", "nominal_current", "no_load_current_below_nominal_current") or _ordering(
-        m, "motor", "nominal_current", "stall_current", "nominal_current_below_stall_current"
-    )
+    return _ordering(
+        m, "motor", "no_load_current", "nominal_current", "no_load_current_below_nominal_current"
+    ) or _ordering(m, "motor", "nominal_current", "stall_current", "nominal_current_below_stall_current")
 
 
 def _rule_speeds(m: Motor) -> Finding | None:
@@ -199,12 +205,16 @@ def _rule_efficiency(g: Gearhead) -> Finding | None:
     """Efficiency in (0, 1] (positivity is enforced at load time)."""
     if g.efficiency <= 1.0:
         return None
-    return Finding("gearhead", g.key, "efficiency", "efficiency_at_most_1", 1.0, g.efficiency, "<= 1", g.origin("efficiency"))
+    return Finding(
+        "gearhead", g.key, "efficiency", "efficiency_at_most_1", 1.0, g.efficiency, "<= 1", g.origin("efficiency")
+    )
 
 
 def _rule_gear_torques(g: Gearhead) -> Finding | None:
     """Max. continuous output torque <= max. intermittent output torque (exact)."""
-    return _ordering(g, "gearhead", "max_continuous_torque", "max_intermittent_torque", "continuous_torque_at_most_intermittent")
+    return _ordering(
+        g, "gearhead", "max_continuous_torque", "max_intermittent_torque", "continuous_torque_at_most_intermittent"
+    )
 
 
 def _rule_gear_ratio(g: Gearhead) -> Finding | None:
@@ -248,7 +258,8 @@ def check_catalog(catalog: Catalog) -> list[Finding]:
     Motor rules: k_n k_t = 9549 (rpm/V x mN m/A, 2 %), stall torque = k_t U/R (3 %), stall current =
     U/R (3 %), no-load speed = (U - I_0 R) k_n (5 %), nominal torque = k_t (I_N - I_0) (3 %, iron-core
     +20 %), mechanical time constant = R I_m/(k_t k_e) (3 %), current and speed ordering. Gearhead
-    rules: efficiency <= 1, continuous <= intermittent torque, ratio >= 1, ratio = its exact fraction. A rule whose inputs are missing, or whose checked value was derived
+    rules: efficiency <= 1, continuous <= intermittent torque, ratio >= 1, ratio = its exact fraction. A rule
+    whose inputs are missing, or whose checked value was derived
     from the other fields, is skipped (not reported). See each rule's docstring for its tolerance.
 
     Parameters
@@ -268,5 +279,3 @@ def check_catalog(catalog: Catalog) -> list[Finding]:
 def format_findings(findings: Sequence[Finding]) -> str:
     """One line per finding (the text ``biped-ocp catalog check`` prints)."""
     return "\n".join(str(f) for f in findings)
-
-

@@ -37,10 +37,26 @@ from biped_ocp.errors import CatalogError
 YAML_MOTOR_OTHER_KEYS = frozenset(
     {
         "overrides",
-        "id", "kind", "family", "name", "order_number", "role", "no_load_speed_rpm", "nominal_speed_rpm",
-        "speed_constant_rpm_per_v", "speed_torque_gradient_rpm_per_mnm", "max_speed_rpm", "diameter_m",
-        "length_m", "provenance", "source", "confidence", "consistency_checks_pct", "consistency_flags",
-        "notes", "commutation",
+        "id",
+        "kind",
+        "family",
+        "name",
+        "order_number",
+        "role",
+        "no_load_speed_rpm",
+        "nominal_speed_rpm",
+        "speed_constant_rpm_per_v",
+        "speed_torque_gradient_rpm_per_mnm",
+        "max_speed_rpm",
+        "diameter_m",
+        "length_m",
+        "provenance",
+        "source",
+        "confidence",
+        "consistency_checks_pct",
+        "consistency_flags",
+        "notes",
+        "commutation",
     }
 )
 
@@ -60,8 +76,18 @@ YAML_GEARHEAD_KEYS: dict[str, tuple[str, Requirement, bool, str]] = {
 YAML_GEARHEAD_OTHER_KEYS = frozenset(
     {
         "overrides",
-        "id", "kind", "family", "order_number", "reduction_absolute_fraction", "number_of_stages",
-        "outer_diameter_m", "max_continuous_input_speed_rpm", "provenance", "source", "confidence", "type",
+        "id",
+        "kind",
+        "family",
+        "order_number",
+        "reduction_absolute_fraction",
+        "number_of_stages",
+        "outer_diameter_m",
+        "max_continuous_input_speed_rpm",
+        "provenance",
+        "source",
+        "confidence",
+        "type",
         "notes",
     }
 )
@@ -204,10 +230,14 @@ def _unknown_key_error(path: Path, line: int | None, key: str, allowed: Iterable
     )
 
 
-def _check_keys(path: Path, lines: _YamlLines, section: str, index: int, entry: Mapping[str, Any], allowed: frozenset[str]) -> None:
+def _check_keys(
+    path: Path, lines: _YamlLines, section: str, index: int, entry: Mapping[str, Any], allowed: frozenset[str]
+) -> None:
     for key in entry:
         if key not in allowed:
-            raise _unknown_key_error(path, lines.line(section, index, str(key)), str(key), allowed, f"{section} entry {index + 1}")
+            raise _unknown_key_error(
+                path, lines.line(section, index, str(key)), str(key), allowed, f"{section} entry {index + 1}"
+            )
 
 
 def _yaml_provenance(entry: Mapping[str, Any], yaml_key: str, fallback: str) -> str:
@@ -245,11 +275,17 @@ def _yaml_text(entry: Mapping[str, Any], key: str) -> str:
 
 def _parse_yaml_motor(path: Path, lines: _YamlLines, index: int, entry: Any, origin: str) -> _Raw:
     if not isinstance(entry, Mapping):
-        raise CatalogError(f"catalog file {path}, line {lines.line('motors', index)}: motors entry {index + 1} must be a mapping.")
+        raise CatalogError(
+            f"catalog file {path}, line {lines.line('motors', index)}: motors entry {index + 1} must be a mapping."
+        )
     _check_keys(path, lines, "motors", index, entry, frozenset(YAML_MOTOR_KEYS) | YAML_MOTOR_OTHER_KEYS)
     key = _yaml_text(entry, "id").strip()
     if not key:
-        raise _bad_value(_Where(str(path), lines.line("motors", index), "id", f"motors entry {index + 1}"), entry.get("id"), "a non-empty motor id")
+        raise _bad_value(
+            _Where(str(path), lines.line("motors", index), "id", f"motors entry {index + 1}"),
+            entry.get("id"),
+            "a non-empty motor id",
+        )
     raw = _Raw("motor", key, locations={origin: f"{path.name}:{lines.line('motors', index)}"})
     raw.overrides = _yaml_flag(path, lines, "motors", index, entry, key)
     source_tag = "source" if origin == "curated" else "user"
@@ -275,8 +311,9 @@ def _yaml_flag(path: Path, lines: _YamlLines, section: str, index: int, entry: M
     """The entry's ``overrides: true`` (a user record replacing a shipped one of the same key or order number)."""
     value = entry.get("overrides", False)
     if not isinstance(value, bool):
-        raise _bad_value(_Where(str(path), lines.line(section, index, "overrides"), "overrides", key), value,
-                         "true or false")
+        raise _bad_value(
+            _Where(str(path), lines.line(section, index, "overrides"), "overrides", key), value, "true or false"
+        )
     return value
 
 
@@ -298,13 +335,20 @@ def _compact_family(family: str) -> str:
 
 def _parse_yaml_gearhead(path: Path, lines: _YamlLines, index: int, entry: Any, origin: str) -> _Raw:
     if not isinstance(entry, Mapping):
-        raise CatalogError(f"catalog file {path}, line {lines.line('gearheads', index)}: gearheads entry {index + 1} must be a mapping.")
+        raise CatalogError(
+            f"catalog file {path}, line {lines.line('gearheads', index)}: "
+            f"gearheads entry {index + 1} must be a mapping."
+        )
     _check_keys(path, lines, "gearheads", index, entry, frozenset(YAML_GEARHEAD_KEYS) | YAML_GEARHEAD_OTHER_KEYS)
     order = _yaml_text(entry, "order_number").strip()
     family = _yaml_text(entry, "family")
     key = _yaml_text(entry, "id").strip() or (f"{_compact_family(family)}_{order}" if family else order)
     if not key:
-        raise _bad_value(_Where(str(path), lines.line("gearheads", index), "order_number", f"gearheads entry {index + 1}"), entry.get("order_number"), "a non-empty order number or id")
+        raise _bad_value(
+            _Where(str(path), lines.line("gearheads", index), "order_number", f"gearheads entry {index + 1}"),
+            entry.get("order_number"),
+            "a non-empty order number or id",
+        )
     raw = _Raw("gearhead", key, locations={origin: f"{path.name}:{lines.line('gearheads', index)}"})
     raw.overrides = _yaml_flag(path, lines, "gearheads", index, entry, key)
     source_tag = "source" if origin == "curated" else "user"
@@ -314,25 +358,50 @@ def _parse_yaml_gearhead(path: Path, lines: _YamlLines, index: int, entry: Any, 
         raw.set(name, value, _yaml_provenance(entry, yaml_key, source_tag))
     _set_ratio_fraction(raw, path, lines, index, entry, source_tag)
     if "ratio" not in raw.values and "ratio_nominal" not in raw.values:
-        raise _bad_value(_Where(str(path), lines.line("gearheads", index), "reduction_absolute", key), None, "a ratio > 0 in reduction_absolute, reduction_absolute_fraction or reduction_nominal")
-    stages = _parse_number(entry.get("number_of_stages"), _Where(str(path), lines.line("gearheads", index, "number_of_stages"), "number_of_stages", key), required=False, need="positive")
-    raw.set("stages", None if math.isnan(stages) else int(round(stages)), _yaml_provenance(entry, "number_of_stages", source_tag))
+        raise _bad_value(
+            _Where(str(path), lines.line("gearheads", index), "reduction_absolute", key),
+            None,
+            "a ratio > 0 in reduction_absolute, reduction_absolute_fraction or reduction_nominal",
+        )
+    stages = _parse_number(
+        entry.get("number_of_stages"),
+        _Where(str(path), lines.line("gearheads", index, "number_of_stages"), "number_of_stages", key),
+        required=False,
+        need="positive",
+    )
+    raw.set(
+        "stages",
+        None if math.isnan(stages) else int(round(stages)),
+        _yaml_provenance(entry, "number_of_stages", source_tag),
+    )
     _set_texts(raw, order_number=order, family=family, kind=_yaml_text(entry, "type"))
     raw.aliases.extend([order] if order and order != key else [])
     return raw
 
 
-def _set_ratio_fraction(raw: _Raw, path: Path, lines: _YamlLines, index: int, entry: Mapping[str, Any], tag: str) -> None:
+def _set_ratio_fraction(
+    raw: _Raw, path: Path, lines: _YamlLines, index: int, entry: Mapping[str, Any], tag: str
+) -> None:
     text = _yaml_text(entry, "reduction_absolute_fraction").strip()
     if not text:
         return
     try:
         value = Fraction(text)
     except (ValueError, ZeroDivisionError):
-        where = _Where(str(path), lines.line("gearheads", index, "reduction_absolute_fraction"), "reduction_absolute_fraction", raw.key)
+        where = _Where(
+            str(path),
+            lines.line("gearheads", index, "reduction_absolute_fraction"),
+            "reduction_absolute_fraction",
+            raw.key,
+        )
         raise _bad_value(where, text, "a fraction such as 16224/245 (> 0)") from None
     if value <= 0:
-        where = _Where(str(path), lines.line("gearheads", index, "reduction_absolute_fraction"), "reduction_absolute_fraction", raw.key)
+        where = _Where(
+            str(path),
+            lines.line("gearheads", index, "reduction_absolute_fraction"),
+            "reduction_absolute_fraction",
+            raw.key,
+        )
         raise _bad_value(where, text, "a fraction such as 16224/245 (> 0)")
     raw.values["ratio_fraction"] = text
     raw.provenance["ratio_fraction"] = _yaml_provenance(entry, "reduction_absolute", tag)
@@ -355,11 +424,17 @@ def _parse_yaml_compat(path: Path, lines: _YamlLines, data: Any) -> list[_Compat
         return []
     line = lines.line("compatibility")
     if not isinstance(data, Mapping):
-        raise CatalogError(f"catalog file {path}, line {line}: 'compatibility' must map motor keys to entries with {', '.join(sorted(YAML_COMPAT_KEYS))}.")
+        raise CatalogError(
+            f"catalog file {path}, line {line}: 'compatibility' must map motor keys to entries with "
+            f"{', '.join(sorted(YAML_COMPAT_KEYS))}."
+        )
     rules = []
     for motor, entry in data.items():
         if not isinstance(entry, Mapping):
-            raise CatalogError(f"catalog file {path}, line {line}: compatibility of {motor!r} must be a mapping with {', '.join(sorted(YAML_COMPAT_KEYS))}.")
+            raise CatalogError(
+                f"catalog file {path}, line {line}: compatibility of {motor!r} must be a mapping with "
+                f"{', '.join(sorted(YAML_COMPAT_KEYS))}."
+            )
         for key in entry:
             if key not in YAML_COMPAT_KEYS:
                 raise _unknown_key_error(path, line, str(key), YAML_COMPAT_KEYS, f"compatibility of {motor!r}")
@@ -374,5 +449,3 @@ def _parse_yaml_compat(path: Path, lines: _YamlLines, data: Any) -> list[_Compat
             )
         )
     return rules
-
-

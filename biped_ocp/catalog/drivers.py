@@ -30,12 +30,27 @@ from biped_ocp.spec.driver import Driver
 
 #: File name of the driver table in the catalog directory.
 DRIVERS_FILE = "maxon_drivers.yaml"
-_ENTRY_KEYS = frozenset({
-    "key", "name", "order_number", "supply_voltage_v", "max_output_voltage_fraction", "continuous_current_a",
-    "peak_current_a", "peak_current_duration_s", "pwm_frequency_hz", "provenance",
-})
-_NUMBERS = ("max_output_voltage_fraction", "continuous_current_a", "peak_current_a", "peak_current_duration_s",
-            "pwm_frequency_hz")
+_ENTRY_KEYS = frozenset(
+    {
+        "key",
+        "name",
+        "order_number",
+        "supply_voltage_v",
+        "max_output_voltage_fraction",
+        "continuous_current_a",
+        "peak_current_a",
+        "peak_current_duration_s",
+        "pwm_frequency_hz",
+        "provenance",
+    }
+)
+_NUMBERS = (
+    "max_output_voltage_fraction",
+    "continuous_current_a",
+    "peak_current_a",
+    "peak_current_duration_s",
+    "pwm_frequency_hz",
+)
 
 
 @dataclass(frozen=True)
@@ -114,13 +129,21 @@ class DriverLimits:
     def describe(self) -> str:
         """One line for summaries, e.g.
         ``ESCON 50/5 (409510): 24 V supply, 23.52 V at the motor (PWM headroom 2 %), 15 A peak, 5 A continuous``."""
-        name = f"{self.model} ({self.record.order_number})" if self.record and self.record.order_number else (
-            self.model or "driver")
+        name = (
+            f"{self.model} ({self.record.order_number})"
+            if self.record and self.record.order_number
+            else (self.model or "driver")
+        )
         peak = f"{self.peak_current:g} A peak" if math.isfinite(self.peak_current) else "no peak-current limit"
-        cont = f"{self.continuous_current:g} A continuous" if math.isfinite(self.continuous_current) else (
-            "continuous current unchecked")
-        return (f"{name}: {self.supply_voltage:g} V supply, {self.max_output_voltage:.4g} V at the motor "
-                f"(PWM headroom {100 * self.pwm_headroom:g} %), {peak}, {cont}")
+        cont = (
+            f"{self.continuous_current:g} A continuous"
+            if math.isfinite(self.continuous_current)
+            else ("continuous current unchecked")
+        )
+        return (
+            f"{name}: {self.supply_voltage:g} V supply, {self.max_output_voltage:.4g} V at the motor "
+            f"(PWM headroom {100 * self.pwm_headroom:g} %), {peak}, {cont}"
+        )
 
 
 def load_drivers(path: str | Path | None = None) -> tuple[DriverRecord, ...]:
@@ -153,8 +176,10 @@ def load_drivers(path: str | Path | None = None) -> tuple[DriverRecord, ...]:
         record = _record(path, line, entry)
         for name in (record.key.casefold(), record.order_number):
             if name and name in seen:
-                raise CatalogError(f"driver table {path}, line {line}: {name!r} duplicates the entry at {seen[name]}; "
-                                   "allowed: each key and order number once.")
+                raise CatalogError(
+                    f"driver table {path}, line {line}: {name!r} duplicates the entry at {seen[name]}; "
+                    "allowed: each key and order number once."
+                )
             if name:
                 seen[name] = record.location
         records.append(record)
@@ -177,21 +202,31 @@ def _record(path: Path, line: int, entry: Any) -> DriverRecord:
             raise CatalogError(f"{where}, {name}: value {value!r} is not a number > 0; allowed: a positive number.")
         values[name] = float(value)
     if values["max_output_voltage_fraction"] > 1.0:
-        raise CatalogError(f"{where}, max_output_voltage_fraction: value {values['max_output_voltage_fraction']} "
-                           "is above 1; allowed: a fraction in (0, 1].")
+        raise CatalogError(
+            f"{where}, max_output_voltage_fraction: value {values['max_output_voltage_fraction']} "
+            "is above 1; allowed: a fraction in (0, 1]."
+        )
     supply = entry.get("supply_voltage_v")
-    if (not isinstance(supply, Sequence) or len(supply) != 2 or not all(isinstance(v, (int, float)) for v in supply)
-            or not 0 < supply[0] <= supply[1]):
+    if (
+        not isinstance(supply, Sequence)
+        or len(supply) != 2
+        or not all(isinstance(v, (int, float)) for v in supply)
+        or not 0 < supply[0] <= supply[1]
+    ):
         raise CatalogError(f"{where}, supply_voltage_v: value {supply!r}; allowed: [min, max] with 0 < min <= max [V].")
     key = str(entry.get("key") or "").strip()
     if not key:
         raise CatalogError(f"{where}, key: missing; allowed: a short name such as 'ESCON 50/5'.")
     return DriverRecord(
-        key=key, name=str(entry.get("name", "")), order_number=str(entry.get("order_number") or "").strip(),
+        key=key,
+        name=str(entry.get("name", "")),
+        order_number=str(entry.get("order_number") or "").strip(),
         supply_voltage_range=(float(supply[0]), float(supply[1])),
         max_output_voltage_fraction=values["max_output_voltage_fraction"],
-        continuous_current=values["continuous_current_a"], peak_current=values["peak_current_a"],
-        peak_current_duration=values["peak_current_duration_s"], pwm_frequency=values["pwm_frequency_hz"],
+        continuous_current=values["continuous_current_a"],
+        peak_current=values["peak_current_a"],
+        peak_current_duration=values["peak_current_duration_s"],
+        pwm_frequency=values["pwm_frequency_hz"],
         provenance=MappingProxyType({str(k): str(v) for k, v in (entry.get("provenance") or {}).items()}),
         location=f"{path.name}:{line}",
     )
@@ -213,12 +248,14 @@ def find_driver(name: str, drivers: Sequence[DriverRecord] | None = None) -> Dri
     names = [d.key for d in drivers]
     close = difflib.get_close_matches(str(name), names, n=3, cutoff=0.5)
     hint = f" Close matches: {', '.join(close)}." if close else ""
-    raise CatalogError(f"unknown driver {name!r}: not a key or order number of {DRIVERS_FILE}.{hint} "
-                       f"Allowed: {', '.join(names)}.")
+    raise CatalogError(
+        f"unknown driver {name!r}: not a key or order number of {DRIVERS_FILE}.{hint} Allowed: {', '.join(names)}."
+    )
 
 
-def resolve_driver(driver: Driver | None, supply_voltage_v: float,
-                   drivers: Sequence[DriverRecord] | None = None) -> DriverLimits:
+def resolve_driver(
+    driver: Driver | None, supply_voltage_v: float, drivers: Sequence[DriverRecord] | None = None
+) -> DriverLimits:
     """Limits of a problem's ``actuators.driver`` (None: the paper's model, full supply, no driver limits).
 
     Parameters
@@ -241,12 +278,16 @@ def resolve_driver(driver: Driver | None, supply_voltage_v: float,
     if record is not None:
         lo, hi = record.supply_voltage_range
         if not lo <= supply <= hi:
-            raise CatalogError(f"actuators.driver: supply voltage {supply:g} V is outside the rated range of "
-                               f"{record.key} ({record.location}); allowed: {lo:g}-{hi:g} V.")
+            raise CatalogError(
+                f"actuators.driver: supply voltage {supply:g} V is outside the rated range of "
+                f"{record.key} ({record.location}); allowed: {lo:g}-{hi:g} V."
+            )
     if driver.pwm_headroom == "datasheet":
         if record is None:
-            raise CatalogError("actuators.driver.pwm_headroom: 'datasheet' needs a driver model from "
-                               f"{DRIVERS_FILE}; allowed: a number in [0, 0.5) or a model.")
+            raise CatalogError(
+                "actuators.driver.pwm_headroom: 'datasheet' needs a driver model from "
+                f"{DRIVERS_FILE}; allowed: a number in [0, 0.5) or a model."
+            )
         headroom = 1.0 - record.max_output_voltage_fraction
     else:
         headroom = float(driver.pwm_headroom)
@@ -257,8 +298,10 @@ def resolve_driver(driver: Driver | None, supply_voltage_v: float,
         return float(table) if table is not None else math.inf
 
     return DriverLimits(
-        supply_voltage=supply, pwm_headroom=headroom,
+        supply_voltage=supply,
+        pwm_headroom=headroom,
         peak_current=pick(driver.peak_current_a, record.peak_current if record else None),
         continuous_current=pick(driver.continuous_current_a, record.continuous_current if record else None),
-        model=record.key if record else "", record=record,
+        model=record.key if record else "",
+        record=record,
     )

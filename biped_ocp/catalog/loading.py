@@ -70,11 +70,15 @@ class _Parts:
 def _read_csv_file(path: Path, parts: _Parts, origin: str) -> None:
     rows = _read_csv(path)
     if not rows:
-        raise CatalogError(f"catalog file {path} is empty; an MGDB-format CSV has a header line (key,...) and one row per item.")
+        raise CatalogError(
+            f"catalog file {path} is empty; an MGDB-format CSV has a header line (key,...) and one row per item."
+        )
     header = [cell.strip() for cell in rows[0]]
     if header and header[0] == "key" and not any(any(c.strip() for c in row) for row in rows[1:]):
-        raise CatalogError(f"catalog file {path} has a header (line 1) but no rows; allowed: one row per motor or "
-                           "gearhead below the header.")
+        raise CatalogError(
+            f"catalog file {path} has a header (line 1) but no rows; allowed: one row per motor or "
+            "gearhead below the header."
+        )
     if header and header[0] == "key":
         if "k_t" in header:
             parts.motors += _parse_mgdb_motors(path, rows, origin)
@@ -99,7 +103,9 @@ def _read_yaml_file(path: Path, parts: _Parts, origin: str) -> None:
         if data.get(name) is not None and not isinstance(data[name], list):
             raise CatalogError(f"catalog file {path}, line {lines.line(name)}: '{name}' must be a list of entries.")
     parts.motors += [_parse_yaml_motor(path, lines, i, e, origin) for i, e in enumerate(data.get("motors") or [])]
-    parts.gearheads += [_parse_yaml_gearhead(path, lines, i, e, origin) for i, e in enumerate(data.get("gearheads") or [])]
+    parts.gearheads += [
+        _parse_yaml_gearhead(path, lines, i, e, origin) for i, e in enumerate(data.get("gearheads") or [])
+    ]
     parts.rules += _parse_yaml_compat(path, lines, data.get("compatibility"))
     if data.get("description"):
         parts.description.append(str(data["description"]))
@@ -117,9 +123,15 @@ def _read_file(path: Path, parts: _Parts, origin: str) -> None:
     elif suffix == ".csv":
         _read_csv_file(path, parts, origin)
     elif not path.exists():
-        raise CatalogError(f"catalog file {path} does not exist; give a catalog YAML (.yaml), an MGDB-format CSV (.csv) or a catalog directory.")
+        raise CatalogError(
+            f"catalog file {path} does not exist; give a catalog YAML (.yaml), an MGDB-format CSV (.csv) or a "
+            "catalog directory."
+        )
     else:
-        raise CatalogError(f"catalog file {path}: unknown file type {suffix!r}; allowed: .yaml, .yml (curated form), .csv (MGDB format), or a directory.")
+        raise CatalogError(
+            f"catalog file {path}: unknown file type {suffix!r}; allowed: .yaml, .yml (curated form), "
+            ".csv (MGDB format), or a directory."
+        )
 
 
 def _find_target(raw: _Raw, by_name: Mapping[str, _Raw]) -> _Raw | None:
@@ -191,10 +203,15 @@ def _derive_motor(raw: _Raw) -> None:
     put("nominal_torque", get("torque_constant") * (get("nominal_current") - get("no_load_current")), "k_t (I_N - I_0)")
     put(
         "nominal_speed",
-        get("no_load_speed") - get("resistance") * get("nominal_torque") / (get("torque_constant") * get("back_emf_constant")),
+        get("no_load_speed")
+        - get("resistance") * get("nominal_torque") / (get("torque_constant") * get("back_emf_constant")),
         "omega_0 - R tau_N / (k_t k_e)",
     )
-    put("mechanical_time_constant", get("resistance") * get("rotor_inertia") / (get("torque_constant") * get("back_emf_constant")), "R I_m / (k_t k_e)")
+    put(
+        "mechanical_time_constant",
+        get("resistance") * get("rotor_inertia") / (get("torque_constant") * get("back_emf_constant")),
+        "R I_m / (k_t k_e)",
+    )
 
 
 def _build_motor(raw: _Raw) -> Motor:
@@ -248,8 +265,6 @@ def _build_gearhead(raw: _Raw) -> Gearhead:
     )
 
 
-
-
 def _resolve_compat(parts: _Parts, motors: Sequence[Motor], gearheads: Sequence[Gearhead]) -> dict[str, list[str]]:
     motor_index, gear_index = _Index(motors, "motor"), _Index(gearheads, "gearhead")
     compat: dict[str, list[str]] = {m.key: [] for m in motors}
@@ -283,7 +298,9 @@ def _rule_gearheads(
     for family in rule.families:
         if family not in known_families:
             close = difflib.get_close_matches(family, sorted(known_families), n=3)
-            raise CatalogError(f"unknown gearhead family {family!r}" + (f"; close matches: {', '.join(close)}" if close else ""))
+            raise CatalogError(
+                f"unknown gearhead family {family!r}" + (f"; close matches: {', '.join(close)}" if close else "")
+            )
     out = [g.key for g in gearheads if g.family in rule.families]
     out += [gear_index.get(k).key for k in rule.gearheads]
     if rule.like:
@@ -328,7 +345,9 @@ def _directory_parts(directory: Path, shipped: bool) -> _Parts:
     for name in CATALOG_FILES:
         path = directory / name
         if not path.exists():
-            raise CatalogError(f"catalog file {path} does not exist; a catalog directory must hold {', '.join(CATALOG_FILES)}.")
+            raise CatalogError(
+                f"catalog file {path} does not exist; a catalog directory must hold {', '.join(CATALOG_FILES)}."
+            )
         _read_file(path, parts, _origin_of(path, shipped))
     return parts
 
@@ -438,8 +457,10 @@ def _check_user_records(user: _Parts, shipped: _Parts) -> None:
     """User records: no key or order number twice in the user files, and none of the shipped catalog's
     unless the record says ``overrides: true`` (then its name carries where it came from, so that the
     model summary names the user's record)."""
-    for kind, user_raws, shipped_raws in (("motor", user.motors, shipped.motors),
-                                          ("gearhead", user.gearheads, shipped.gearheads)):
+    for kind, user_raws, shipped_raws in (
+        ("motor", user.motors, shipped.motors),
+        ("gearhead", user.gearheads, shipped.gearheads),
+    ):
         seen: dict[str, _Raw] = {}
         for raw in user_raws:
             for name in _names(raw):
@@ -449,7 +470,8 @@ def _check_user_records(user: _Parts, shipped: _Parts) -> None:
                     raise CatalogError(
                         f"catalog file row {_location(raw)}: {kind} {what} {name!r} is also the {what} of the "
                         f"{kind} at {_location(first)}; allowed: each key and order number once in the user "
-                        "catalog files.")
+                        "catalog files."
+                    )
                 seen.setdefault(name, raw)
         if not shipped_raws:
             continue
@@ -467,7 +489,8 @@ def _check_user_records(user: _Parts, shipped: _Parts) -> None:
                     f"catalog file row {_location(raw)}: {kind} {raw.key!r} has the key or order number {name!r} "
                     f"of the shipped {kind} {ship.key!r} ({_location(ship)}), which it would silently replace; "
                     f"allowed: a key and order number of its own, or 'overrides: true' on the entry (an "
-                    f"'overrides' column with 1 in a CSV) to replace the shipped record.")
+                    f"'overrides' column with 1 in a CSV) to replace the shipped record."
+                )
             label = str(raw.values.get("name") or ship.values.get("name") or raw.key)
             raw.values["name"] = f"{label} [user record {_location(raw)}, replaces {ship.key}]"
             raw.provenance["name"] = "user override"
@@ -506,5 +529,3 @@ def load_catalog_path(path: str | Path | None) -> Catalog:
     if path.is_dir():
         return load_catalog(path)
     return load_catalog_files([path])
-
-

@@ -192,8 +192,7 @@ def _csv_key(path: Path, row: list[str], index: Mapping[str, int], line: int, se
         raise _bad_value(where, key, "a non-empty key")
     if key in seen:
         raise CatalogError(
-            f"{where.text()}: duplicate key {key!r} (first defined on line {seen[key]}); every row needs a "
-            "unique key."
+            f"{where.text()}: duplicate key {key!r} (first defined on line {seen[key]}); every row needs a unique key."
         )
     seen[key] = line
     return key
@@ -219,8 +218,15 @@ def _mgdb_order_number(row: list[str], index: Mapping[str, int], key: str) -> st
     return key[3:] if key.startswith("MM_") else key
 
 
-def _parse_mgdb_items(path: Path, rows: list[list[str]], origin: str, kind: str, columns: Mapping[str, tuple],
-                      required_columns: list[str], finish) -> list[_Raw]:
+def _parse_mgdb_items(
+    path: Path,
+    rows: list[list[str]],
+    origin: str,
+    kind: str,
+    columns: Mapping[str, tuple],
+    required_columns: list[str],
+    finish,
+) -> list[_Raw]:
     """Rows of an MGDB-format motor or gearhead CSV -> raw records (numbers, order number, family).
 
     ``finish(raw, row, index, line, key)`` adds the kind-specific fields.
@@ -237,7 +243,9 @@ def _parse_mgdb_items(path: Path, rows: list[list[str]], origin: str, kind: str,
             if column not in index:
                 continue
             where = _Where(str(path), line, column, key)
-            raw.set(name, _parse_number(_cell(row, index, column), where, required=required, need=need, unit=unit), "MGDB")
+            raw.set(
+                name, _parse_number(_cell(row, index, column), where, required=required, need=need, unit=unit), "MGDB"
+            )
         raw.values["order_number"] = _mgdb_order_number(row, index, key)
         raw.values["family"] = _mgdb_family(key)
         if "overrides" in index:
@@ -270,8 +278,9 @@ def _parse_mgdb_motors(path: Path, rows: list[list[str]], origin: str) -> list[_
 def _parse_mgdb_gearheads(path: Path, rows: list[list[str]], origin: str) -> list[_Raw]:
     def finish(raw: _Raw, row: list[str], index: Mapping[str, int], line: int, key: str) -> None:
         if "stages" in index:
-            stages = _parse_number(_cell(row, index, "stages"), _Where(str(path), line, "stages", key), required=False,
-                                   need="positive")
+            stages = _parse_number(
+                _cell(row, index, "stages"), _Where(str(path), line, "stages", key), required=False, need="positive"
+            )
             raw.set("stages", None if math.isnan(stages) else int(round(stages)), "MGDB")
         raw.values["kind"] = _cell(row, index, "type").strip()
 

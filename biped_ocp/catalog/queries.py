@@ -120,7 +120,11 @@ class Catalog:
             families = sorted({x.family or "(family unknown)" for x in self.compatible_gearheads(m)})
             raise CatalogError(
                 f"gearhead {g.key} ({g.family or 'family unknown'}) does not fit motor {m.key}; "
-                + (f"compatible families: {', '.join(families)}." if families else "no compatible gearhead is known for this motor.")
+                + (
+                    f"compatible families: {', '.join(families)}."
+                    if families
+                    else "no compatible gearhead is known for this motor."
+                )
             )
 
     def filter_motors(
@@ -169,7 +173,14 @@ class Catalog:
         gear_keys = {g for k in keys for g in self._compat[k]}
         gearheads = [g for g in self.gearheads if g.key in gear_keys]
         compat = {k: self._compat[k] for k in keys}
-        return Catalog(chosen, gearheads, compat, description=self.description, sources=self.sources, reference_drive=self._reference)
+        return Catalog(
+            chosen,
+            gearheads,
+            compat,
+            description=self.description,
+            sources=self.sources,
+            reference_drive=self._reference,
+        )
 
     @property
     def reference_drive(self) -> tuple[Motor, Gearhead] | None:
@@ -177,4 +188,3 @@ class Catalog:
         if self._reference is None:
             return None
         return self.motor(self._reference[0]), self.gearhead(self._reference[1])
-

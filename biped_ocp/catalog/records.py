@@ -250,17 +250,42 @@ def _is_measured(record: Motor | Gearhead, field_name: str) -> bool:
 
 
 #: SI unit of every numeric record field (for display; the values are stored in these units).
-FIELD_UNITS: Mapping[str, str] = MappingProxyType({
-    "nominal_voltage": "V", "torque_constant": "N m/A", "back_emf_constant": "V s/rad", "speed_constant": "rad/(V s)",
-    "resistance": "ohm", "inductance": "H", "rotor_inertia": "kg m^2", "no_load_speed": "rad/s",
-    "no_load_current": "A", "nominal_current": "A", "nominal_torque": "N m", "nominal_speed": "rad/s",
-    "stall_torque": "N m", "stall_current": "A", "max_speed": "rad/s", "thermal_resistance_winding_housing": "K/W",
-    "thermal_resistance_housing_ambient": "K/W", "thermal_time_constant_winding": "s",
-    "thermal_time_constant_motor": "s", "max_winding_temperature": "C", "mass": "kg", "viscous_damping": "N m s/rad",
-    "max_efficiency": "1", "mechanical_time_constant": "s", "ratio": "1", "ratio_nominal": "1", "inertia": "kg m^2",
-    "efficiency": "1", "max_continuous_torque": "N m", "max_intermittent_torque": "N m", "max_input_speed": "rad/s",
-    "backlash_deg": "deg",
-})
+FIELD_UNITS: Mapping[str, str] = MappingProxyType(
+    {
+        "nominal_voltage": "V",
+        "torque_constant": "N m/A",
+        "back_emf_constant": "V s/rad",
+        "speed_constant": "rad/(V s)",
+        "resistance": "ohm",
+        "inductance": "H",
+        "rotor_inertia": "kg m^2",
+        "no_load_speed": "rad/s",
+        "no_load_current": "A",
+        "nominal_current": "A",
+        "nominal_torque": "N m",
+        "nominal_speed": "rad/s",
+        "stall_torque": "N m",
+        "stall_current": "A",
+        "max_speed": "rad/s",
+        "thermal_resistance_winding_housing": "K/W",
+        "thermal_resistance_housing_ambient": "K/W",
+        "thermal_time_constant_winding": "s",
+        "thermal_time_constant_motor": "s",
+        "max_winding_temperature": "C",
+        "mass": "kg",
+        "viscous_damping": "N m s/rad",
+        "max_efficiency": "1",
+        "mechanical_time_constant": "s",
+        "ratio": "1",
+        "ratio_nominal": "1",
+        "inertia": "kg m^2",
+        "efficiency": "1",
+        "max_continuous_torque": "N m",
+        "max_intermittent_torque": "N m",
+        "max_input_speed": "rad/s",
+        "backlash_deg": "deg",
+    }
+)
 MOTOR_FLOAT_FIELDS = tuple(f.name for f in fields(Motor) if f.type == "float")
 GEARHEAD_FLOAT_FIELDS = tuple(f.name for f in fields(Gearhead) if f.type == "float")
 

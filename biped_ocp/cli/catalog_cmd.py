@@ -37,7 +37,9 @@ app.add_typer(catalog_app, name="catalog")
 
 CatalogOpt = Annotated[
     Optional[Path],
-    typer.Option("--catalog", help="catalog YAML (curated form), MGDB-format CSV or catalog directory; default: shipped"),
+    typer.Option(
+        "--catalog", help="catalog YAML (curated form), MGDB-format CSV or catalog directory; default: shipped"
+    ),
 ]
 
 
@@ -64,8 +66,10 @@ def list_motors(
         _list_gearheads(cat, family)
         return
     motors = cat.filter_motors(family=family, voltage=voltage, max_mass=max_mass, min_power=min_power)
-    typer.echo(f"{'key':34} {'family':9} {'order':16} {'U [V]':>6} {'k_t [mNm/A]':>11} {'R [ohm]':>8} "
-               f"{'mass [g]':>8} {'P_N [W]':>8} {'gearheads':>9}")
+    typer.echo(
+        f"{'key':34} {'family':9} {'order':16} {'U [V]':>6} {'k_t [mNm/A]':>11} {'R [ohm]':>8} "
+        f"{'mass [g]':>8} {'P_N [W]':>8} {'gearheads':>9}"
+    )
     for m in motors:
         typer.echo(
             f"{m.key:34} {m.family or '-':9} {m.order_number or '-':16} {_fmt(m.nominal_voltage):>6} "
@@ -77,8 +81,10 @@ def list_motors(
 
 def _list_gearheads(cat: Catalog, family: str | None) -> None:
     gears = [g for g in cat.gearheads if family is None or g.family.casefold() == family.strip().casefold()]
-    typer.echo(f"{'key':30} {'family':10} {'order':10} {'ratio':>9} {'stages':>6} {'eta':>5} {'cont [Nm]':>9} "
-               f"{'int [Nm]':>8} {'mass [g]':>8}")
+    typer.echo(
+        f"{'key':30} {'family':10} {'order':10} {'ratio':>9} {'stages':>6} {'eta':>5} {'cont [Nm]':>9} "
+        f"{'int [Nm]':>8} {'mass [g]':>8}"
+    )
     for g in gears:
         typer.echo(
             f"{g.key:30} {g.family or '-':10} {g.order_number:10} {_fmt(g.ratio):>9} {g.stages or '-':>6} "
@@ -135,7 +141,9 @@ def check(
         typer.echo(format_findings(findings))
     typer.echo(f"{len(findings)} finding(s) in {len(cat.motors)} motors and {len(cat.gearheads)} gearheads")
     if strict and findings:
-        raise CatalogError(f"{len(findings)} catalog row(s) break the consistency rules (listed above); --strict was given.")
+        raise CatalogError(
+            f"{len(findings)} catalog row(s) break the consistency rules (listed above); --strict was given."
+        )
 
 
 def _parse_speeds(items: list[str] | None) -> dict[str, float]:
@@ -156,11 +164,19 @@ def _parse_speeds(items: list[str] | None) -> dict[str, float]:
 
 @catalog_app.command("preselect")
 def preselect_cmd(
-    motor: Annotated[Optional[str], typer.Option(help="motor key or order number (default: the paper's RE 30 310007)")] = None,
-    gearhead: Annotated[Optional[str], typer.Option(help="gearhead key or order number (default: GP 32 C 166940)")] = None,
-    speed: Annotated[Optional[list[str]], typer.Option(help="target joint speed JOINT=RPM (repeat); default hip=16 knee=33 ankle=33")] = None,
+    motor: Annotated[
+        Optional[str], typer.Option(help="motor key or order number (default: the paper's RE 30 310007)")
+    ] = None,
+    gearhead: Annotated[
+        Optional[str], typer.Option(help="gearhead key or order number (default: GP 32 C 166940)")
+    ] = None,
+    speed: Annotated[
+        Optional[list[str]], typer.Option(help="target joint speed JOINT=RPM (repeat); default hip=16 knee=33 ankle=33")
+    ] = None,
     derating: Annotated[float, typer.Option(help="preventive derating of the no-load speed")] = PAPER_DERATING,
-    nominal_ratio: Annotated[bool, typer.Option("--nominal-ratio", help="use maxon's rounded ratio (66) instead of the exact one")] = False,
+    nominal_ratio: Annotated[
+        bool, typer.Option("--nominal-ratio", help="use maxon's rounded ratio (66) instead of the exact one")
+    ] = False,
     catalog: CatalogOpt = None,
 ) -> None:
     """Sec. IV-B pre-selection: derated motor speed and the lever ratio n_p for target joint speeds."""
@@ -172,14 +188,20 @@ def preselect_cmd(
     g = cat.gearhead(gearhead) if gearhead is not None else ref[1]  # type: ignore[index]
     cat.require_fit(m, g)
     result = preselect(m, g, _parse_speeds(speed), derating=derating, ratio="nominal" if nominal_ratio else "absolute")
-    typer.echo(f"motor {m.key}: no-load speed {result.no_load_speed / RPM:.0f} rpm, "
-               f"derated by {100 * derating:g} %: {result.derated_speed / RPM:.0f} rpm")
+    typer.echo(
+        f"motor {m.key}: no-load speed {result.no_load_speed / RPM:.0f} rpm, "
+        f"derated by {100 * derating:g} %: {result.derated_speed / RPM:.0f} rpm"
+    )
     typer.echo(f"gearhead {g.key}: n_g = {result.gear_ratio:.4g} ({result.ratio})")
-    typer.echo(f"{'joint':8} {'target [rpm]':>12} {'n_p':>6} {'n_p ~':>6} {'joint speed [rpm]':>17} "
-               f"{'cont. torque [Nm]':>17} {'peak torque [Nm]':>16}")
+    typer.echo(
+        f"{'joint':8} {'target [rpm]':>12} {'n_p':>6} {'n_p ~':>6} {'joint speed [rpm]':>17} "
+        f"{'cont. torque [Nm]':>17} {'peak torque [Nm]':>16}"
+    )
     for j in result.joints.values():
-        typer.echo(f"{j.joint:8} {j.target_speed / RPM:>12.1f} {j.lever_ratio:>6.2f} {j.lever_ratio_rounded:>6d} "
-                   f"{j.max_joint_speed / RPM:>17.1f} {j.continuous_torque:>17.2f} {j.peak_torque:>16.2f}")
+        typer.echo(
+            f"{j.joint:8} {j.target_speed / RPM:>12.1f} {j.lever_ratio:>6.2f} {j.lever_ratio_rounded:>6d} "
+            f"{j.max_joint_speed / RPM:>17.1f} {j.continuous_torque:>17.2f} {j.peak_torque:>16.2f}"
+        )
 
 
 @catalog_app.command("drivers")
@@ -187,10 +209,14 @@ def drivers_cmd() -> None:
     """List the motor drivers of catalogs/maxon_drivers.yaml (use one with actuators.driver.model)."""
     from biped_ocp.catalog.drivers import load_drivers
 
-    typer.echo(f"{'key':20} {'order no.':10} {'supply [V]':>11} {'U_max/U_s':>9} {'I_cont [A]':>10} {'I_peak [A]':>10} "
-               f"{'t_peak [s]':>10}  provenance")
+    typer.echo(
+        f"{'key':20} {'order no.':10} {'supply [V]':>11} {'U_max/U_s':>9} {'I_cont [A]':>10} {'I_peak [A]':>10} "
+        f"{'t_peak [s]':>10}  provenance"
+    )
     for d in load_drivers():
         lo, hi = d.supply_voltage_range
         marks = sorted(set(d.provenance.values()))
-        typer.echo(f"{d.key:20} {d.order_number or '-':10} {f'{lo:g}-{hi:g}':>11} {d.max_output_voltage_fraction:>9.2f} "
-                   f"{d.continuous_current:>10g} {d.peak_current:>10g} {d.peak_current_duration:>10g}  {', '.join(marks)}")
+        typer.echo(
+            f"{d.key:20} {d.order_number or '-':10} {f'{lo:g}-{hi:g}':>11} {d.max_output_voltage_fraction:>9.2f} "
+            f"{d.continuous_current:>10g} {d.peak_current:>10g} {d.peak_current_duration:>10g}  {', '.join(marks)}"
+        )

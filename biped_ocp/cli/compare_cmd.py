@@ -13,9 +13,14 @@ from biped_ocp.cli.main import app
 @app.command()
 def compare(
     file: Annotated[Path, typer.Argument(help="problem YAML file", show_default=False)],
-    units: Annotated[list[str], typer.Argument(
-        help="units MOTOR+GEARHEAD (catalog keys or order numbers), optionally @hip=8,knee=4,ankle=4 "
-             "(n_p per joint group; default the screen's best n_p)", show_default=False)],
+    units: Annotated[
+        list[str],
+        typer.Argument(
+            help="units MOTOR+GEARHEAD (catalog keys or order numbers), optionally @hip=8,knee=4,ankle=4 "
+            "(n_p per joint group; default the screen's best n_p)",
+            show_default=False,
+        ),
+    ],
     out: Annotated[Optional[Path], typer.Option(help="report folder (default <report folder>/compare)")] = None,
     overrides: Annotated[Optional[list[str]], typer.Option("--set", help="key=value override (repeatable)")] = None,
 ) -> None:
@@ -26,8 +31,10 @@ def compare(
     compared = api.compare(loaded, units, out_dir=out)
     for u in compared.units:
         n_p = ", ".join(f"{g} {v:g}" for g, v in u.n_p.items())
-        typer.echo(f"  {'ok ' if u.confirmed else 'NO '} {u.label} (n_p {n_p}): {u.mass:.2f} kg; screen margin "
-                   f"{u.screen_margin:.2f} ({u.screen_binding}); step 3 margin {u.step3_margin:.2f} "
-                   f"({u.step3_binding}); supply peak {u.supply.peak_supply_current:.1f} A, regenerated "
-                   f"{u.supply.regenerated_energy:.3g} J")
+        typer.echo(
+            f"  {'ok ' if u.confirmed else 'NO '} {u.label} (n_p {n_p}): {u.mass:.2f} kg; screen margin "
+            f"{u.screen_margin:.2f} ({u.screen_binding}); step 3 margin {u.step3_margin:.2f} "
+            f"({u.step3_binding}); supply peak {u.supply.peak_supply_current:.1f} A, regenerated "
+            f"{u.supply.regenerated_energy:.3g} J"
+        )
     typer.echo(f"report: {compared.report}")

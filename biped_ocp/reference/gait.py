@@ -84,8 +84,6 @@ class GaitCycle:
         return a[-1] - a[0]
 
 
-
-
 def _data_error(path: Path, where: str, problem: str, allowed: str) -> ReferenceDataError:
     where_text = f", {where}" if where else ""
     return ReferenceDataError(f"reference data file '{path}'{where_text}: {problem}. Allowed: {allowed}.")
@@ -269,22 +267,29 @@ def _check_units_and_signs(path: Path, values: dict[str, NDArray[np.float64]], l
     if spans[widest] < GAIT_MIN_RANGE_OF_MOTION_DEG:
         lo, hi = int(np.argmin(values[widest])), int(np.argmax(values[widest]))
         radians = all(float(np.max(np.abs(values[c]))) <= 2.0 * math.pi for c in GAIT_ANGLE_COLUMNS)
-        hint = (f"; the values look like radians ({spans[widest]:.3g} rad = {math.degrees(spans[widest]):.0f} deg)"
-                if radians else "")
+        hint = (
+            f"; the values look like radians ({spans[widest]:.3g} rad = {math.degrees(spans[widest]):.0f} deg)"
+            if radians
+            else ""
+        )
         raise _data_error(
-            path, f"lines {lines[min(lo, hi)]}-{lines[max(lo, hi)]}, column {widest!r}",
+            path,
+            f"lines {lines[min(lo, hi)]}-{lines[max(lo, hi)]}, column {widest!r}",
             f"the joint that moves most spans only {spans[widest]:.3g} deg over the cycle{hint}",
             f"angles in degrees (a gait cycle moves some joint by at least {GAIT_MIN_RANGE_OF_MOTION_DEG:g} deg; "
-            "convert radians with x 180/pi)")
+            "convert radians with x 180/pi)",
+        )
     knee = values[GAIT_ANGLE_COLUMNS[1]]
     wrong = knee < GAIT_KNEE_MIN_FLEXION_DEG
     if wrong.mean() > GAIT_KNEE_WRONG_SIGN_SHARE:
         r = int(np.argmin(knee))
         raise _data_error(
-            path, f"line {lines[r]}, column {GAIT_ANGLE_COLUMNS[1]!r}",
+            path,
+            f"line {lines[r]}, column {GAIT_ANGLE_COLUMNS[1]!r}",
             f"knee flexion is below {GAIT_KNEE_MIN_FLEXION_DEG:g} deg in {100 * wrong.mean():.0f} % of the samples "
             f"(down to {knee[r]:g} deg): the column looks like the robot's convention (flexion negative)",
-            "knee flexion positive, as in the human convention of this form (negate the column)")
+            "knee flexion positive, as in the human convention of this form (negate the column)",
+        )
 
 
 def _short(text: str, n: int = 60) -> str:
@@ -300,12 +305,14 @@ def _parse_number(path: Path, line: int, column: str, text: str) -> float:
         shown = repr(_short(text)) if text else "an empty field"
         raise _data_error(path, where, f"value {shown} is not a number", allowed) from None
     if not math.isnan(value) and not math.isinf(value) and not _DECIMAL.fullmatch(text):
-        raise _data_error(path, where, f"value {_short(text)!r} is not a plain decimal number (read loosely it "
-                          f"would be {value:g})", allowed + ": digits 0-9, an optional sign, point and exponent")
+        raise _data_error(
+            path,
+            where,
+            f"value {_short(text)!r} is not a plain decimal number (read loosely it would be {value:g})",
+            allowed + ": digits 0-9, an optional sign, point and exponent",
+        )
     if math.isnan(value):
         raise _data_error(path, where, f"value {text!r} is NaN (a missing sample)", allowed)
     if math.isinf(value):
         raise _data_error(path, where, f"value {text!r} is infinite", allowed)
     return value
-
-

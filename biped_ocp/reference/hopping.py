@@ -98,9 +98,7 @@ def hopping_reference(
     if not (math.isfinite(cycle_s) and cycle_s > 0.0):
         raise ValueError(f"cycle_s must be a positive number of seconds, got {cycle_s!r}")
     if not (math.isfinite(turnaround_s) and 0.0 < turnaround_s <= 0.5 * cycle_s):
-        raise ValueError(
-            f"turnaround_s must be in (0, cycle_s / 2] = (0, {0.5 * cycle_s:g}] s, got {turnaround_s!r}"
-        )
+        raise ValueError(f"turnaround_s must be in (0, cycle_s / 2] = (0, {0.5 * cycle_s:g}] s, got {turnaround_s!r}")
     if start_at not in ("q1", "q2"):
         raise ValueError(f"start_at must be 'q1' or 'q2', got {start_at!r}")
     ranges = _ranges_rad(joint_ranges_deg)
@@ -151,5 +149,3 @@ def hopping_reference(
     if excursions:
         description += " Leaves the joint ranges: " + "; ".join(str(e) for e in excursions) + "."
     return dataclasses.replace(ref, description=description)
-
-

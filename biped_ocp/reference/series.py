@@ -85,8 +85,6 @@ class RangeExcursion:
         )
 
 
-
-
 @dataclass(frozen=True, eq=False)
 class ReferenceMotion:
     """Desired joint trajectories q_d(t) of the six actuated joints as a truncated Fourier series.
@@ -225,9 +223,7 @@ class ReferenceMotion:
         terms = np.stack([a, b, kw * b, -kw * a, -(kw**2) * a, -(kw**2) * b], axis=-1)
         return _Plan(terms=terms, group=tuple(group), scale=tuple(scale))
 
-    def _kernel(
-        self, t: _Expr, cos: Callable[[_Expr], _Expr], sin: Callable[[_Expr], _Expr]
-    ) -> list[list[_Expr]]:
+    def _kernel(self, t: _Expr, cos: Callable[[_Expr], _Expr], sin: Callable[[_Expr], _Expr]) -> list[list[_Expr]]:
         """q, dq, ddq per joint (lists of 6) for NumPy arrays or CasADi scalars, same operations.
 
         cos(k omega t) and sin(k omega t) come from the angle-addition recurrence from one
@@ -428,7 +424,6 @@ def _soft_limit(x, dx, ddx, lower, upper, w: float):
     return y, dy_dx * dx, d2y_dx2 * dx * dx + dy_dx * ddx
 
 
-
 def _leg_vector(values: Sequence[float], what: str) -> NDArray[np.float64]:
     arr = np.asarray(values, dtype=np.float64)
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):
@@ -453,8 +448,6 @@ def _rpm(rad_s: NDArray[np.float64]) -> NDArray[np.float64]:
 def _join(values: ArrayLike, fmt: str) -> str:
     """'a/b/c' of the formatted values, for descriptions."""
     return "/".join(format(float(x), fmt) for x in np.asarray(values).reshape(-1))
-
-
 
 
 def _design_matrix(phase_pct: NDArray[np.float64], n_harmonics: int) -> NDArray[np.float64]:
@@ -497,5 +490,3 @@ def fit_fourier_series(
         raise ValueError(f"{p.size} samples are too few for {n_harmonics} harmonics (need {2 * n_harmonics + 1})")
     coeffs, *_ = np.linalg.lstsq(_design_matrix(p, int(n_harmonics)), y, rcond=None)
     return coeffs[0], coeffs[1::2].T.copy(), coeffs[2::2].T.copy()
-
-

@@ -64,16 +64,26 @@ def write_compare_report(units: Sequence[UnitComparison], out_dir: str | Path, t
 def _scalar_columns(u: UnitComparison) -> dict[str, object]:
     s = u.supply
     return {
-        "unit": u.label, "motor": u.motor, "gearhead": u.gearhead,
-        "n_p": " ".join(f"{g}={v:g}" for g, v in u.n_p.items()), "mass [kg]": u.mass,
-        "screen margin [1]": u.screen_margin, "screen binding": u.screen_binding,
-        "step3 margin [1]": u.step3_margin, "step3 binding": u.step3_binding, "step3 status": u.status,
-        "confirmed": int(u.confirmed), "screen energy per leg [J]": u.screen_energy,
+        "unit": u.label,
+        "motor": u.motor,
+        "gearhead": u.gearhead,
+        "n_p": " ".join(f"{g}={v:g}" for g, v in u.n_p.items()),
+        "mass [kg]": u.mass,
+        "screen margin [1]": u.screen_margin,
+        "screen binding": u.screen_binding,
+        "step3 margin [1]": u.step3_margin,
+        "step3 binding": u.step3_binding,
+        "step3 status": u.status,
+        "confirmed": int(u.confirmed),
+        "screen energy per leg [J]": u.screen_energy,
         "max time at voltage limit [%]": max(u.time_at_voltage_limit_pct.values()),
         "max RMS tracking error [deg]": max(u.rms_tracking_error_deg.values()),
-        "peak supply current [A]": s.peak_supply_current, "peak regenerated current [A]": s.peak_regenerated_current,
-        "energy drawn [J]": s.positive_energy, "energy regenerated [J]": s.regenerated_energy,
-        "bus voltage peak [V]": s.bus_voltage_peak, "bus capacitance [F]": s.capacitance,
+        "peak supply current [A]": s.peak_supply_current,
+        "peak regenerated current [A]": s.peak_regenerated_current,
+        "energy drawn [J]": s.positive_energy,
+        "energy regenerated [J]": s.regenerated_energy,
+        "bus voltage peak [V]": s.bus_voltage_peak,
+        "bus capacitance [F]": s.capacitance,
     }
 
 
@@ -104,8 +114,10 @@ def _torque_speed(units: Sequence[UnitComparison], group: str, path: Path) -> Pa
         lim = s.limits
         w = np.linspace(-1.1, 1.1, 200) * max(float(np.max(np.abs(s.motor_speed))), 1e-9)
         for sign in (1.0, -1.0):
-            tau = lim["torque_constant"] * ((sign * lim["supply_voltage"] - lim["back_emf_constant"] * w)
-                                            / lim["resistance"] - lim["no_load_current"] * np.sign(w))
+            tau = lim["torque_constant"] * (
+                (sign * lim["supply_voltage"] - lim["back_emf_constant"] * w) / lim["resistance"]
+                - lim["no_load_current"] * np.sign(w)
+            )
             ax.plot(w / RPM, tau * 1e3, color=color, lw=1.0, ls="--")
         ax.plot(s.motor_speed / RPM, s.motor_torque * 1e3, ".", ms=2.0, color=color, label=f"{u.label} (n_p {s.n_p:g})")
         peak = max(peak, float(np.max(np.abs(s.motor_torque))) * 1e3)
@@ -125,8 +137,10 @@ def _traces(units: Sequence[UnitComparison], group: str, path: Path) -> Path:
     fig, (ax_u, ax_i) = plt.subplots(2, 1, figsize=(10.0, 5.5), sharex=True)
     fig.subplots_adjust(left=0.09, right=0.64, top=0.9, bottom=0.1, hspace=0.12)
     for u, color in zip(units, COLORS):
-        j = next((k for k, name in enumerate(u.joints) if name.startswith(group) and name.endswith("_r")),
-                 next((k for k, name in enumerate(u.joints) if name.startswith(group)), None))
+        j = next(
+            (k for k, name in enumerate(u.joints) if name.startswith(group) and name.endswith("_r")),
+            next((k for k, name in enumerate(u.joints) if name.startswith(group)), None),
+        )
         if j is None or u.time.size == 0:
             continue
         ax_u.plot(u.time, u.voltage[:, j], color=color, lw=0.9, label=f"{u.label} ({u.joints[j]})")
@@ -152,24 +166,37 @@ def _num(value: object, digits: int = 3) -> str:
 
 
 def _page(units: Sequence[UnitComparison], groups: Sequence[str], figures: Sequence[Path], title: str) -> str:
-    style = ("body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse;font-size:12px;"
-             "margin-bottom:1em}th,td{border:1px solid #ccc;padding:2px 6px;text-align:right}th{background:#eee}"
-             "td.t{text-align:left}td.bad{background:#fdd}img{max-width:100%;border:1px solid #ddd;margin:.5em 0}")
-    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
-             f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>",
-             "<p>Each unit on every joint, screened at its n_p (demand / limit; the screen uses the stiff robot's "
-             "joint torques) and simulated by step 3 of the pipeline with that unit, every limit checked on the "
-             "trajectory. Tables: <a href='comparison.csv'>comparison.csv</a>, <a href='summary.json'>summary.json</a>."
-             "</p>"]
+    style = (
+        "body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse;font-size:12px;"
+        "margin-bottom:1em}th,td{border:1px solid #ccc;padding:2px 6px;text-align:right}th{background:#eee}"
+        "td.t{text-align:left}td.bad{background:#fdd}img{max-width:100%;border:1px solid #ddd;margin:.5em 0}"
+    )
+    parts = [
+        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+        f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>",
+        "<p>Each unit on every joint, screened at its n_p (demand / limit; the screen uses the stiff robot's "
+        "joint torques) and simulated by step 3 of the pipeline with that unit, every limit checked on the "
+        "trajectory. Tables: <a href='comparison.csv'>comparison.csv</a>, <a href='summary.json'>summary.json</a>."
+        "</p>",
+    ]
     cols = list(_scalar_columns(units[0])) if units else []
     parts.append("<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in cols) + "</tr>")
     for u in units:
-        parts.append("<tr>" + "".join(f"<td class='t'>{_num(v)}</td>" if isinstance(v, str) else f"<td>{_num(v)}</td>"
-                                      for v in _scalar_columns(u).values()) + "</tr>")
+        parts.append(
+            "<tr>"
+            + "".join(
+                f"<td class='t'>{_num(v)}</td>" if isinstance(v, str) else f"<td>{_num(v)}</td>"
+                for v in _scalar_columns(u).values()
+            )
+            + "</tr>"
+        )
     parts.append("</table>")
     for g in groups:
-        parts.append(f"<h2>{html.escape(g)}: utilization per limit (screen / step 3)</h2><table><tr><th>check</th>"
-                     + "".join(f"<th colspan='2'>{html.escape(u.label)}</th>" for u in units) + "</tr>")
+        parts.append(
+            f"<h2>{html.escape(g)}: utilization per limit (screen / step 3)</h2><table><tr><th>check</th>"
+            + "".join(f"<th colspan='2'>{html.escape(u.label)}</th>" for u in units)
+            + "</tr>"
+        )
         for c in CHECKS:
             cells = []
             for u in units:

@@ -48,8 +48,19 @@ from biped_ocp.sizing.supply import SupplyFigures  # noqa: E402
 RPM = 2.0 * math.pi / 60.0
 #: Numeric columns of the report's candidate table (the full table: biped_ocp.sizing.save_sizing_result).
 REPORT_COLUMNS = (
-    "n_p", "ratio", "mass", "feasible", "margin", *(f"util_{c}" for c in CHECKS),
-    "peak_voltage", "peak_current", "rms_torque", "winding_temperature", "peak_motor_speed", "energy", "joule_loss",
+    "n_p",
+    "ratio",
+    "mass",
+    "feasible",
+    "margin",
+    *(f"util_{c}" for c in CHECKS),
+    "peak_voltage",
+    "peak_current",
+    "rms_torque",
+    "winding_temperature",
+    "peak_motor_speed",
+    "energy",
+    "joule_loss",
 )
 JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
@@ -117,8 +128,9 @@ def write_sizing_report(
         shutil.rmtree(partial)
     partial.mkdir(parents=True)
     try:
-        report = _write_all(result, partial, units, shortlist, objective, title, top_n, extra_html, extra_json,
-                            all_candidates)
+        report = _write_all(
+            result, partial, units, shortlist, objective, title, top_n, extra_html, extra_json, all_candidates
+        )
     except BaseException:
         shutil.rmtree(partial, ignore_errors=True)
         raise
@@ -164,8 +176,9 @@ def _write_all(
         ranked = {joint: result.ranked(objective, joint) for joint in result.joints}
         order = np.concatenate(list(ranked.values()))
         feasible = order[result.table["feasible"][order]]
-        candidates_csv = write_candidates_csv(result, out / "candidates.csv", feasible, digits=7,
-                                              columns=REPORT_COLUMNS)
+        candidates_csv = write_candidates_csv(
+            result, out / "candidates.csv", feasible, digits=7, columns=REPORT_COLUMNS
+        )
         everything = write_candidates_table(result, out / "candidates_all", order) if all_candidates else None
         units_csv = _write_units_csv(units, result.joints, out / "units.csv")
         figures = [Path(job.get()) for job in pending] if pool is not None else [Path(_draw(*task)) for task in tasks]
@@ -230,15 +243,29 @@ def _write_units_csv(units: Sequence[UnitSummary], joints: Sequence[str], path: 
     header += [f"n_p {j}" for j in joints]
     lines = [",".join(header)]
     for rank, u in enumerate(units, start=1):
-        row = [str(rank), u.motor, u.gearhead, str(int(u.feasible)), repr(u.mass), repr(u.energy), repr(u.margin), f'"{u.binding}"']
+        row = [
+            str(rank),
+            u.motor,
+            u.gearhead,
+            str(int(u.feasible)),
+            repr(u.mass),
+            repr(u.energy),
+            repr(u.margin),
+            f'"{u.binding}"',
+        ]
         row += [repr(u.n_p[j]) for j in joints]
         lines.append(",".join(row))
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
 
 
-def _summary(result: SizingResult, units: Sequence[UnitSummary], objective: Objective, n_short: int,
-             ranked: dict[str, np.ndarray]) -> dict:
+def _summary(
+    result: SizingResult,
+    units: Sequence[UnitSummary],
+    objective: Objective,
+    n_short: int,
+    ranked: dict[str, np.ndarray],
+) -> dict:
     per_joint = {}
     for joint in result.joints:
         rows = result.rows(joint)
@@ -293,15 +320,29 @@ def plot_torque_speed(signals: Sequence[CandidateSignals], unit: UnitSummary, pa
     y = 1.4 * max(peak_torque, lim["nominal_torque"] if math.isfinite(lim["nominal_torque"]) else 0.0) * 1e3
     for value, color, ls, text in (
         (lim["nominal_torque"] * 1e3, "black", "--", "continuous (nominal)"),
-        (k_t * lim["current_limit"] * 1e3, "dimgray", ":", f"intermittent (k_t I_max, I_max {lim['current_limit']:.3g} A)"),
+        (
+            k_t * lim["current_limit"] * 1e3,
+            "dimgray",
+            ":",
+            f"intermittent (k_t I_max, I_max {lim['current_limit']:.3g} A)",
+        ),
     ):
         off = " - off scale" if math.isfinite(value) and value > y else ""
         _hlines(ax, value, color, ls, f"{text} {value:.4g} mN m{off}")
     if math.isfinite(lim["max_speed"]):
         for sign in (1, -1):
-            ax.axvline(sign * lim["max_speed"] / RPM, color="purple", ls="-.", lw=1.0, label="max. speed" if sign > 0 else None)
+            ax.axvline(
+                sign * lim["max_speed"] / RPM, color="purple", ls="-.", lw=1.0, label="max. speed" if sign > 0 else None
+            )
     for s, color in zip(signals, JOINT_COLORS):
-        ax.plot(s.motor_speed / RPM, s.motor_torque * 1e3, ".", ms=2.5, color=color, label=f"{s.joint} (n_p {s.n_p:g}, z {s.ratio:.4g})")
+        ax.plot(
+            s.motor_speed / RPM,
+            s.motor_torque * 1e3,
+            ".",
+            ms=2.5,
+            color=color,
+            label=f"{s.joint} (n_p {s.n_p:g}, z {s.ratio:.4g})",
+        )
     ax.set_ylim(-y, y)
     ax.set_xlim(w[0] / RPM, w[-1] / RPM)
     ax.axhline(0, color="0.8", lw=0.8)
@@ -336,9 +377,20 @@ def plot_voltage_current(signals: Sequence[CandidateSignals], unit: UnitSummary,
     i_lim = lim["current_limit"]
     off = " - off scale" if i_lim > 1.3 * peak_i else ""
     for sign in (1, -1):
-        ax_u.axhline(sign * lim["supply_voltage"], color="crimson", ls="--", lw=1.2,
-                     label=f"supply +/-{lim['supply_voltage']:g} V" if sign > 0 else None)
-        ax_i.axhline(sign * i_lim, color="dimgray", ls=":", lw=1.2, label=f"peak current limit {i_lim:.3g} A{off}" if sign > 0 else None)
+        ax_u.axhline(
+            sign * lim["supply_voltage"],
+            color="crimson",
+            ls="--",
+            lw=1.2,
+            label=f"supply +/-{lim['supply_voltage']:g} V" if sign > 0 else None,
+        )
+        ax_i.axhline(
+            sign * i_lim,
+            color="dimgray",
+            ls=":",
+            lw=1.2,
+            label=f"peak current limit {i_lim:.3g} A{off}" if sign > 0 else None,
+        )
     top = 1.15 * i_lim if not off else 1.3 * max(peak_i, 1e-9)
     ax_i.set_ylim(-top, top)
     ax_u.set_ylabel("voltage U [V]")
@@ -425,35 +477,75 @@ def _img(path: Path) -> str:
 
 
 def _units_table(units: Sequence[UnitSummary], joints: Sequence[str], top_n: int) -> str:
-    head = "".join(f"<th>{h}</th>" for h in ["#", "motor", "gearhead", "feasible", "mass [kg]", "energy [J]", "margin", "binding"])
+    head = "".join(
+        f"<th>{h}</th>" for h in ["#", "motor", "gearhead", "feasible", "mass [kg]", "energy [J]", "margin", "binding"]
+    )
     head += "".join(f"<th>n_p {html.escape(j)}</th>" for j in joints)
     rows = []
     for k, u in enumerate(units[:top_n], start=1):
         cls = "ok" if u.feasible else "no"
-        cells = [str(k), u.motor, u.gearhead, "yes" if u.feasible else "no", _num(u.mass), _num(u.energy), _num(u.margin, 3), u.binding]
+        cells = [
+            str(k),
+            u.motor,
+            u.gearhead,
+            "yes" if u.feasible else "no",
+            _num(u.mass),
+            _num(u.energy),
+            _num(u.margin, 3),
+            u.binding,
+        ]
         cells += [_num(u.n_p[j]) for j in joints]
-        rows.append(f'<tr class="{cls}">' + "".join(f'<td class="t">{html.escape(c)}</td>' if i in (1, 2, 7) else f"<td>{html.escape(c)}</td>" for i, c in enumerate(cells)) + "</tr>")
+        rows.append(
+            f'<tr class="{cls}">'
+            + "".join(
+                f'<td class="t">{html.escape(c)}</td>' if i in (1, 2, 7) else f"<td>{html.escape(c)}</td>"
+                for i, c in enumerate(cells)
+            )
+            + "</tr>"
+        )
     return f"<table><tr>{head}</tr>{''.join(rows)}</table>"
 
 
 _CANDIDATE_COLUMNS = (
-    ("n_p", 3), ("mass", 4), ("margin", 3), ("peak_voltage", 4), ("peak_current", 4), ("rms_torque", 4),
-    ("winding_temperature", 4), ("peak_motor_speed", 4), ("gear_peak_torque", 4), ("energy", 4),
+    ("n_p", 3),
+    ("mass", 4),
+    ("margin", 3),
+    ("peak_voltage", 4),
+    ("peak_current", 4),
+    ("rms_torque", 4),
+    ("winding_temperature", 4),
+    ("peak_motor_speed", 4),
+    ("gear_peak_torque", 4),
+    ("energy", 4),
 )
 
 
 def _candidates_table(result: SizingResult, rows: np.ndarray) -> str:
     head = ["motor", "gearhead", "feasible", "binding"] + [c for c, _ in _CANDIDATE_COLUMNS]
-    units = {"mass": "kg", "peak_voltage": "V", "peak_current": "A", "rms_torque": "N m", "winding_temperature": "C",
-             "peak_motor_speed": "rad/s", "gear_peak_torque": "N m", "energy": "J"}
+    units = {
+        "mass": "kg",
+        "peak_voltage": "V",
+        "peak_current": "A",
+        "rms_torque": "N m",
+        "winding_temperature": "C",
+        "peak_motor_speed": "rad/s",
+        "gear_peak_torque": "N m",
+        "energy": "J",
+    }
     th = "".join(f"<th>{html.escape(h)}{' [' + units[h] + ']' if h in units else ''}</th>" for h in head)
     out = []
     for row in rows:
         c = result.candidate(int(row))
         cls = "ok" if c["feasible"] else "no"
-        cells = [f'<td class="t">{html.escape(c["motor"])}</td>', f'<td class="t">{html.escape(c["gearhead"])}</td>',
-                 f'<td>{"yes" if c["feasible"] else "no"}</td>', f'<td class="t">{html.escape(c["binding"])}</td>']
-        cells += [f"<td>{_num(c[name] if isinstance(c[name], float) else math.nan, d)}</td>" for name, d in _CANDIDATE_COLUMNS]
+        cells = [
+            f'<td class="t">{html.escape(c["motor"])}</td>',
+            f'<td class="t">{html.escape(c["gearhead"])}</td>',
+            f"<td>{'yes' if c['feasible'] else 'no'}</td>",
+            f'<td class="t">{html.escape(c["binding"])}</td>',
+        ]
+        cells += [
+            f"<td>{_num(c[name] if isinstance(c[name], float) else math.nan, d)}</td>" for name, d in _CANDIDATE_COLUMNS
+        ]
         out.append(f'<tr class="{cls}">' + "".join(cells) + "</tr>")
     return f"<table><tr>{th}</tr>{''.join(out)}</table>"
 
@@ -470,18 +562,24 @@ def _html_page(
     everything: Path | None = None,
 ) -> str:
     opts = result.options
-    full = (f"<a href='{everything.name}'>{everything.name}</a> (every candidate), " if everything is not None
-            else "the table of every candidate is written on request (all_candidates), ")
+    full = (
+        f"<a href='{everything.name}'>{everything.name}</a> (every candidate), "
+        if everything is not None
+        else "the table of every candidate is written on request (all_candidates), "
+    )
     parts = [
-        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",
+        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+        f"<style>{_STYLE}</style></head><body>",
         f"<h1>{html.escape(title)}</h1>",
         f"<p>{len(result)} candidates (joint x motor x compatible gearhead x n_p), {result.n_feasible} feasible; "
         f"{summary['units']} motor-gear units on all joints, {summary['feasible_units']} feasible. "
         f"Ranking: feasible first, then by {html.escape(summary['objective'])}. Supply {opts.supply_voltage:g} V, "
-        f"efficiency model '{opts.efficiency_model}', no-load current {'on' if opts.include_no_load_current else 'off'}, "
+        f"efficiency model '{opts.efficiency_model}', "
+        f"no-load current {'on' if opts.include_no_load_current else 'off'}, "
         f"inductance {'on' if opts.include_inductance else 'off'}, ambient {opts.ambient_temperature:g} C.</p>",
         "<p>Utilization = demand / limit; margin = 1 - the largest utilization; the binding limit is the check with "
-        f"the largest utilization. Tables: <a href='candidates.csv'>candidates.csv</a> (the feasible candidates), {full}"
+        "the largest utilization. Tables: <a href='candidates.csv'>candidates.csv</a> (the feasible candidates), "
+        f"{full}"
         "<a href='units.csv'>units.csv</a>, <a href='summary.json'>summary.json</a>.</p>",
         extra_html,
         f"<h2>Motor-gear units (same unit on every joint, best n_p per joint), top {min(top_n, len(units))}</h2>",
@@ -507,39 +605,61 @@ def sizing_html(outcome: SizingOutcome) -> str:
     parts = []
     pu = outcome.problem_unit
     if pu is not None:
-        parts.append(f"<h2>The problem's unit: analytic screen vs. step-3 simulation</h2><p>{html.escape(pu.motor)} + "
-                     f"{html.escape(pu.gearhead)} ({html.escape(pu.model)}). A joint saturates in step 3 when it "
-                     f"is at the voltage limit more than {100 * SATURATION_SHARE:.1f} % of the time.</p>")
-        parts.append("<table><tr><th>joint</th><th>n_p</th><th>screen peak U [V]</th><th>voltage utilization</th>"
-                     "<th>binding limit</th><th>margin</th><th>step 3 peak U_cmd [V]</th><th>step 3 time at limit [%]</th>"
-                     "<th>verdicts</th></tr>")
+        parts.append(
+            f"<h2>The problem's unit: analytic screen vs. step-3 simulation</h2><p>{html.escape(pu.motor)} + "
+            f"{html.escape(pu.gearhead)} ({html.escape(pu.model)}). A joint saturates in step 3 when it "
+            f"is at the voltage limit more than {100 * SATURATION_SHARE:.1f} % of the time.</p>"
+        )
+        parts.append(
+            "<table><tr><th>joint</th><th>n_p</th><th>screen peak U [V]</th><th>voltage utilization</th>"
+            "<th>binding limit</th><th>margin</th><th>step 3 peak U_cmd [V]</th><th>step 3 time at limit [%]</th>"
+            "<th>verdicts</th></tr>"
+        )
         for r in pu.joints:
-            parts.append(f"<tr><td>{r.group}</td><td>{r.n_p:g}</td><td>{r.screen_peak_voltage_v:.1f}</td>"
-                         f"<td>{r.screen_voltage_utilization:.2f}</td><td>{html.escape(r.screen_binding)}</td>"
-                         f"<td>{r.screen_margin:.2f}</td><td>{r.step3_peak_voltage_cmd_v:.1f}</td>"
-                         f"<td>{r.step3_time_at_limit_pct:.1f}</td><td>{r.verdict}</td></tr>")
+            parts.append(
+                f"<tr><td>{r.group}</td><td>{r.n_p:g}</td><td>{r.screen_peak_voltage_v:.1f}</td>"
+                f"<td>{r.screen_voltage_utilization:.2f}</td><td>{html.escape(r.screen_binding)}</td>"
+                f"<td>{r.screen_margin:.2f}</td><td>{r.step3_peak_voltage_cmd_v:.1f}</td>"
+                f"<td>{r.step3_time_at_limit_pct:.1f}</td><td>{r.verdict}</td></tr>"
+            )
         parts.append("</table>")
-        parts.append(_limits_table("Every limit: screen vs step 3 (utilization = demand / limit; > 1 fails)",
-                                   {r.group: r.screen_utilization for r in pu.joints},
-                                   {r.group: r.step3_utilization for r in pu.joints}, pu.step3_margin, pu.step3_binding))
+        parts.append(
+            _limits_table(
+                "Every limit: screen vs step 3 (utilization = demand / limit; > 1 fails)",
+                {r.group: r.screen_utilization for r in pu.joints},
+                {r.group: r.step3_utilization for r in pu.joints},
+                pu.step3_margin,
+                pu.step3_binding,
+            )
+        )
         if pu.supply is not None:
             parts.append(_supply_html(pu.supply, "the problem's unit in step 3"))
     if outcome.confirmations:
-        parts.append("<h2>Best units confirmed by the full step-3 simulation</h2><table><tr><th>motor</th>"
-                     "<th>gearhead</th><th>n_p</th><th>screen margin</th><th>screen binding</th><th>status</th>"
-                     "<th>joints at the limit</th><th>max RMS tracking error [deg]</th><th>confirmed</th></tr>")
+        parts.append(
+            "<h2>Best units confirmed by the full step-3 simulation</h2><table><tr><th>motor</th>"
+            "<th>gearhead</th><th>n_p</th><th>screen margin</th><th>screen binding</th><th>status</th>"
+            "<th>joints at the limit</th><th>max RMS tracking error [deg]</th><th>confirmed</th></tr>"
+        )
         for c in outcome.confirmations:
             n_p = ", ".join(f"{k} {v:g}" for k, v in c.n_p.items())
-            parts.append(f"<tr><td>{html.escape(c.motor)}</td><td>{html.escape(c.gearhead)}</td><td>{n_p}</td>"
-                         f"<td>{c.screen_margin:.2f}</td><td>{html.escape(c.screen_binding)}</td>"
-                         f"<td>{c.status}</td><td>{', '.join(c.saturating_joints) or 'none'}</td>"
-                         f"<td>{max(c.rms_tracking_error_deg.values()):.1f}</td>"
-                         f"<td>{'yes' if c.confirmed else 'NO'}</td></tr>")
+            parts.append(
+                f"<tr><td>{html.escape(c.motor)}</td><td>{html.escape(c.gearhead)}</td><td>{n_p}</td>"
+                f"<td>{c.screen_margin:.2f}</td><td>{html.escape(c.screen_binding)}</td>"
+                f"<td>{c.status}</td><td>{', '.join(c.saturating_joints) or 'none'}</td>"
+                f"<td>{max(c.rms_tracking_error_deg.values()):.1f}</td>"
+                f"<td>{'yes' if c.confirmed else 'NO'}</td></tr>"
+            )
         parts.append("</table>")
         for k, c in enumerate(outcome.confirmations, start=1):
-            parts.append(_limits_table(f"Unit {k}, {html.escape(c.motor)} + {html.escape(c.gearhead)}: every limit, "
-                                       "screen vs step 3", c.screen_utilization, c.step3_utilization, c.step3_margin,
-                                       c.step3_binding))
+            parts.append(
+                _limits_table(
+                    f"Unit {k}, {html.escape(c.motor)} + {html.escape(c.gearhead)}: every limit, screen vs step 3",
+                    c.screen_utilization,
+                    c.step3_utilization,
+                    c.step3_margin,
+                    c.step3_binding,
+                )
+            )
             if c.supply is not None:
                 parts.append(_supply_html(c.supply, f"unit {k} in step 3"))
     return "\n".join(parts)
@@ -550,10 +670,12 @@ def _limits_table(title: str, screen: dict, step3: dict, margin: float, binding:
     groups = list(screen) or list(step3)
     head = "".join(f"<th colspan='2'>{html.escape(g)}</th>" for g in groups)
     sub = "<th>screen</th><th>step 3</th>" * len(groups)
-    rows = [f"<h3>{title}</h3><p>Step 3: margin {_num(margin, 3)}, binding {html.escape(binding or '-')}. "
-            "The voltage fails in step 3 when the joint is at the limit more than "
-            f"{100 * SATURATION_SHARE:.1f} % of the time.</p>",
-            f"<table><tr><th rowspan='2'>check</th>{head}</tr><tr>{sub}</tr>"]
+    rows = [
+        f"<h3>{title}</h3><p>Step 3: margin {_num(margin, 3)}, binding {html.escape(binding or '-')}. "
+        "The voltage fails in step 3 when the joint is at the limit more than "
+        f"{100 * SATURATION_SHARE:.1f} % of the time.</p>",
+        f"<table><tr><th rowspan='2'>check</th>{head}</tr><tr>{sub}</tr>",
+    ]
     for check in CHECKS:
         cells = []
         for g in groups:
@@ -567,23 +689,46 @@ def _limits_table(title: str, screen: dict, step3: dict, margin: float, binding:
 
 def _supply_html(s: SupplyFigures, what: str) -> str:
     """Supply current, positive and regenerated energy, bus-voltage rise of one run."""
-    rise = (f"; with {1e6 * s.capacitance:.0f} uF on the bus and a supply that cannot sink current the "
-            f"capacitor takes up {s.absorbed_energy:.3g} J and the bus rises to {s.bus_voltage_peak:.2f} V "
-            f"(+{s.bus_voltage_rise:.2f} V)" if math.isfinite(s.capacitance) else "")
-    return (f"<p><b>Supply ({what}, all {len(s.joints)} motors on one {s.supply_voltage:g} V bus):</b> peak supply "
-            f"current {s.peak_supply_current:.2f} A drawn, {s.peak_regenerated_current:.2f} A returned; mean "
-            f"{s.mean_supply_current:.2f} A; energy drawn {s.positive_energy:.3g} J, regenerated "
-            f"{s.regenerated_energy:.3g} J (net {s.net_energy:.3g} J; each motor alone: drawn "
-            f"{sum(s.positive_energy_per_motor):.3g} J, regenerated {sum(s.regenerated_energy_per_motor):.3g} J){rise}.</p>")
+    rise = (
+        f"; with {1e6 * s.capacitance:.0f} uF on the bus and a supply that cannot sink current the "
+        f"capacitor takes up {s.absorbed_energy:.3g} J and the bus rises to {s.bus_voltage_peak:.2f} V "
+        f"(+{s.bus_voltage_rise:.2f} V)"
+        if math.isfinite(s.capacitance)
+        else ""
+    )
+    return (
+        f"<p><b>Supply ({what}, all {len(s.joints)} motors on one {s.supply_voltage:g} V bus):</b> peak supply "
+        f"current {s.peak_supply_current:.2f} A drawn, {s.peak_regenerated_current:.2f} A returned; mean "
+        f"{s.mean_supply_current:.2f} A; energy drawn {s.positive_energy:.3g} J, regenerated "
+        f"{s.regenerated_energy:.3g} J (net {s.net_energy:.3g} J; each motor alone: drawn "
+        f"{sum(s.positive_energy_per_motor):.3g} J, regenerated {sum(s.regenerated_energy_per_motor):.3g} J){rise}.</p>"
+    )
 
 
-def write_sizing(outcome: SizingOutcome, out_dir: str | Path, title: str, shortlist_size: int = 3,
-                 objective: Objective = "mass", all_candidates: bool = False) -> SizingReport:
+def write_sizing(
+    outcome: SizingOutcome,
+    out_dir: str | Path,
+    title: str,
+    shortlist_size: int = 3,
+    objective: Objective = "mass",
+    all_candidates: bool = False,
+) -> SizingReport:
     """Write the report of ``biped-ocp size`` (tables, figures of the first ``shortlist_size`` units of
     the outcome's short list, the problem's unit and the confirmations) to ``out_dir``."""
     shortlist = outcome.shortlist[:shortlist_size]
     pu = outcome.problem_unit
-    extra = {"problem_unit": pu.as_dict() if pu is not None else {},
-             "confirmations": [c.as_dict() for c in outcome.confirmations]}
-    return write_sizing_report(outcome.screen, out_dir, outcome.units, shortlist, objective=objective, title=title,
-                               extra_html=sizing_html(outcome), extra_json=extra, all_candidates=all_candidates)
+    extra = {
+        "problem_unit": pu.as_dict() if pu is not None else {},
+        "confirmations": [c.as_dict() for c in outcome.confirmations],
+    }
+    return write_sizing_report(
+        outcome.screen,
+        out_dir,
+        outcome.units,
+        shortlist,
+        objective=objective,
+        title=title,
+        extra_html=sizing_html(outcome),
+        extra_json=extra,
+        all_candidates=all_candidates,
+    )

@@ -71,14 +71,20 @@ def parse_unit(text: str) -> UnitSpec:
             except ValueError:
                 number = math.nan
             if not sep or not group.strip() or not (math.isfinite(number) and number > 0):
-                raise SizingError(f"unit {text!r}: n_p entry {part.strip()!r} is not group=number with a number > 0; "
-                                  f"allowed: {form}")
+                raise SizingError(
+                    f"unit {text!r}: n_p entry {part.strip()!r} is not group=number with a number > 0; allowed: {form}"
+                )
             n_p[group.strip()] = number
     return UnitSpec(match.group("motor").strip(), match.group("gear").strip(), n_p)
 
 
-def compare_units(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult, units: Sequence[str | UnitSpec],
-                  catalog: Catalog | None = None) -> list[UnitComparison]:
+def compare_units(
+    loaded: LoadedProblem,
+    biped: BipedModel,
+    result: PipelineResult,
+    units: Sequence[str | UnitSpec],
+    catalog: Catalog | None = None,
+) -> list[UnitComparison]:
     """Screen and simulate each unit on the problem's motion (demands: step 1 of ``result``).
 
     Raises
@@ -105,9 +111,11 @@ def compare_units(loaded: LoadedProblem, biped: BipedModel, result: PipelineResu
             unknown = sorted(set(spec.n_p) - set(groups))
             missing = [g for g in groups if g not in spec.n_p]
             if unknown or missing:
-                raise SizingError(f"unit {spec.motor}+{spec.gearhead}: n_p for {', '.join(unknown) or 'no group'} that "
-                                  f"the robot lacks, none for {', '.join(missing) or '-'}; allowed: one n_p for each "
-                                  f"of {', '.join(groups)}")
+                raise SizingError(
+                    f"unit {spec.motor}+{spec.gearhead}: n_p for {', '.join(unknown) or 'no group'} that "
+                    f"the robot lacks, none for {', '.join(missing) or '-'}; allowed: one n_p for each "
+                    f"of {', '.join(groups)}"
+                )
             grid = {g: [spec.n_p[g]] for g in groups}
         else:
             grid = {g: list(p.sizing.lever_ratios) for g in groups}
@@ -119,15 +127,31 @@ def compare_units(loaded: LoadedProblem, biped: BipedModel, result: PipelineResu
         kept, margin, binding = step3_verdict(util)
         summary = step3_summary(run, candidate)
         e = run.elastic
-        out.append(UnitComparison(
-            label=f"{motor.key} + {gear.key}", motor=motor.key, gearhead=gear.key, n_p=dict(unit.n_p),
-            mass=float((motor.mass + gear.mass) * biped.na), screen_energy=unit.energy,
-            screen_utilization=screen_utilization(res, unit), step3_utilization=util, screen_margin=unit.margin,
-            step3_margin=margin, screen_binding=unit.binding, step3_binding=binding, status=run.status,
-            confirmed=run.status == "ok" and kept, time_at_voltage_limit_pct=summary.time_at_voltage_limit_pct,
-            rms_tracking_error_deg=summary.rms_tracking_error_deg, peak_abs_current_a=summary.peak_abs_current_a,
-            supply=trajectory_supply(run, candidate), joints=tuple(biped.actuated),
-            time=np.asarray(e.time), voltage=np.asarray(e["voltage"]), current=np.asarray(e["current"]),
-            signals=unit_signals(unit, demands, catalog, options),
-        ))
+        out.append(
+            UnitComparison(
+                label=f"{motor.key} + {gear.key}",
+                motor=motor.key,
+                gearhead=gear.key,
+                n_p=dict(unit.n_p),
+                mass=float((motor.mass + gear.mass) * biped.na),
+                screen_energy=unit.energy,
+                screen_utilization=screen_utilization(res, unit),
+                step3_utilization=util,
+                screen_margin=unit.margin,
+                step3_margin=margin,
+                screen_binding=unit.binding,
+                step3_binding=binding,
+                status=run.status,
+                confirmed=run.status == "ok" and kept,
+                time_at_voltage_limit_pct=summary.time_at_voltage_limit_pct,
+                rms_tracking_error_deg=summary.rms_tracking_error_deg,
+                peak_abs_current_a=summary.peak_abs_current_a,
+                supply=trajectory_supply(run, candidate),
+                joints=tuple(biped.actuated),
+                time=np.asarray(e.time),
+                voltage=np.asarray(e["voltage"]),
+                current=np.asarray(e["current"]),
+                signals=unit_signals(unit, demands, catalog, options),
+            )
+        )
     return out

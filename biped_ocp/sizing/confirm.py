@@ -49,8 +49,14 @@ def _rms(x: np.ndarray, time: np.ndarray) -> float:
     return float(np.sqrt(np.dot(dt, sq) / (time[-1] - time[0])))
 
 
-def step3_utilization(result: PipelineResult, biped: BipedModel, motor: Motor, gearhead: Gearhead,
-                      n_p: Mapping[str, float], options: SizingOptions) -> dict[str, dict[str, float]]:
+def step3_utilization(
+    result: PipelineResult,
+    biped: BipedModel,
+    motor: Motor,
+    gearhead: Gearhead,
+    n_p: Mapping[str, float],
+    options: SizingOptions,
+) -> dict[str, dict[str, float]]:
     """Utilization of every screen check on the step-3 trajectory, per joint group.
 
     Parameters
@@ -94,7 +100,7 @@ def step3_utilization(result: PipelineResult, biped: BipedModel, motor: Motor, g
             "peak_current": float(np.max(np.abs(i))) / limit["current_limit"],
             "rms_torque": limit["k_t"] * rms_i / limit["nominal_torque"],
             "winding_temperature": (temp - options.ambient_temperature)
-                                   / (limit["t_max"] - options.ambient_temperature),
+            / (limit["t_max"] - options.ambient_temperature),
             "motor_speed": float(np.max(np.abs(w))) / limit["max_speed"],
             "gearhead_input_speed": _rms(w, time) / glim["max_speed"],
             "gearhead_peak_torque": float(np.max(np.abs(tau))) / ratio / glim["int"],
@@ -135,14 +141,21 @@ def screen_utilization(result: SizingResult, unit: UnitSummary) -> dict[str, dic
     return {joint: {c: float(result.table[f"util_{c}"][row]) for c in CHECKS} for joint, row in unit.rows.items()}
 
 
-def trajectory_supply(result: PipelineResult, biped: BipedModel,
-                      capacitance: float = DEFAULT_BUS_CAPACITANCE_F) -> SupplyFigures:
+def trajectory_supply(
+    result: PipelineResult, biped: BipedModel, capacitance: float = DEFAULT_BUS_CAPACITANCE_F
+) -> SupplyFigures:
     """Supply-side figures of a run's step 3 (all motors on one supply of the driver's voltage)."""
     e = result.elastic
     driver = biped.driver
     supply = driver.supply_voltage if driver is not None else biped.supply_voltage
-    return supply_figures(np.asarray(e.time), np.asarray(e["voltage"]), np.asarray(e["current"]), supply,
-                          capacitance=capacitance, joints=tuple(biped.actuated))
+    return supply_figures(
+        np.asarray(e.time),
+        np.asarray(e["voltage"]),
+        np.asarray(e["current"]),
+        supply,
+        capacitance=capacitance,
+        joints=tuple(biped.actuated),
+    )
 
 
 def step3_summary(result: PipelineResult, biped: BipedModel, **unit: Any) -> Confirmation:

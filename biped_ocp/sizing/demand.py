@@ -75,18 +75,24 @@ class JointDemand:
             object.__setattr__(self, attr, _as_vector(attr, name, getattr(self, attr)))
         n = self.time_s.size
         if self.q.size != n or self.tau.size != n:
-            raise DemandError(f"joint demand {name!r}: time_s, q and tau need the same length, got {n}, {self.q.size}, {self.tau.size}.")
+            raise DemandError(
+                f"joint demand {name!r}: time_s, q and tau need the same length, "
+                f"got {n}, {self.q.size}, {self.tau.size}."
+            )
         if n < 8:
             raise DemandError(f"joint demand {name!r}: needs at least 8 samples, got {n}.")
         if not np.all(np.diff(self.time_s) > 0):
             raise DemandError(f"joint demand {name!r}: time_s must be strictly increasing.")
         if not (self.stiffness > 0):
-            raise DemandError(f"joint demand {name!r}: stiffness must be > 0 [N m/rad] (inf for rigid), got {self.stiffness!r}.")
+            raise DemandError(
+                f"joint demand {name!r}: stiffness must be > 0 [N m/rad] (inf for rigid), got {self.stiffness!r}."
+            )
         if not (math.isfinite(self.damping) and self.damping >= 0):
-            raise DemandError(f"joint demand {name!r}: damping must be a finite number >= 0 [N m s/rad], got {self.damping!r}.")
+            raise DemandError(
+                f"joint demand {name!r}: damping must be a finite number >= 0 [N m s/rad], got {self.damping!r}."
+            )
         if self.period_s is not None and not (math.isfinite(self.period_s) and self.period_s > 0):
             raise DemandError(f"joint demand {name!r}: period_s must be > 0 [s] or None, got {self.period_s!r}.")
-
 
 
 # ---------------------------------------------------------------------------------------------
@@ -185,7 +191,9 @@ def _spring_deflection(tau: np.ndarray, k: float, d_e: float, dt: float, periodi
     return np.concatenate(([tau[0] / k], out))
 
 
-def _derivatives(x: np.ndarray, dt: float, periodic: bool, flt: DerivativeFilter) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _derivatives(
+    x: np.ndarray, dt: float, periodic: bool, flt: DerivativeFilter
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Filtered signal and its first and second derivatives (zero phase)."""
     if flt.method == "savgol":
         return _savgol_derivatives(x, dt, periodic, flt)
@@ -193,7 +201,9 @@ def _derivatives(x: np.ndarray, dt: float, periodic: bool, flt: DerivativeFilter
         raise SizingError(f"unknown derivative filter {flt.method!r}; allowed: butterworth, savgol")
     nyquist = 0.5 / dt
     if not (0.0 < flt.cutoff_hz < nyquist):
-        raise SizingError(f"derivative filter cut-off {flt.cutoff_hz} Hz must lie in (0, {nyquist:g}) Hz (half the sampling rate)")
+        raise SizingError(
+            f"derivative filter cut-off {flt.cutoff_hz} Hz must lie in (0, {nyquist:g}) Hz (half the sampling rate)"
+        )
     if periodic:
         return _spectral_derivatives(x, dt, flt)
     b, a = signal.butter(flt.order, flt.cutoff_hz, fs=1.0 / dt)
@@ -218,7 +228,9 @@ def _spectral_derivatives(x: np.ndarray, dt: float, flt: DerivativeFilter) -> tu
     )
 
 
-def _savgol_derivatives(x: np.ndarray, dt: float, periodic: bool, flt: DerivativeFilter) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _savgol_derivatives(
+    x: np.ndarray, dt: float, periodic: bool, flt: DerivativeFilter
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     window = max(int(round(flt.savgol_window_s / dt)) | 1, flt.savgol_polyorder + 2 | 1)
     if window > x.size:
         raise SizingError(f"Savitzky-Golay window of {window} samples is longer than the demand ({x.size} samples)")
@@ -262,6 +274,6 @@ def prepare_demand(demand: JointDemand, options: SizingOptions | None = None) ->
     weights = np.full(t.size, dt) if periodic else np.full(t.size, dt) * np.r_[0.5, np.ones(t.size - 2), 0.5]
     for array in (t, q, tau, theta_c, dtheta, ddtheta, driving, basis, rate, weights):
         array.setflags(write=False)
-    return PreparedDemand(demand.name, t, periodic, duration, q, tau, theta_c, dtheta, ddtheta, driving, basis, rate, weights)
-
-
+    return PreparedDemand(
+        demand.name, t, periodic, duration, q, tau, theta_c, dtheta, ddtheta, driving, basis, rate, weights
+    )

@@ -69,7 +69,6 @@ def write_candidates_csv(
     return path
 
 
-
 def write_candidates_table(result: SizingResult, stem: str | Path, rows: np.ndarray | None = None) -> Path:
     """Every numeric column of candidate ``rows`` (all by default, in that order), compactly.
 
@@ -97,8 +96,9 @@ def write_candidates_table(result: SizingResult, stem: str | Path, rows: np.ndar
         "joint": pa.DictionaryArray.from_arrays(t["joint"].astype(np.int32), list(result.joints)),
         "motor": pa.DictionaryArray.from_arrays(t["motor"].astype(np.int32), list(result.motors)),
         "gearhead": pa.DictionaryArray.from_arrays(t["gearhead"].astype(np.int32), list(result.gearheads)),
-        "binding": pa.DictionaryArray.from_arrays(np.searchsorted(labels, codes).astype(np.int32),
-                                                  _binding_labels(labels)),
+        "binding": pa.DictionaryArray.from_arrays(
+            np.searchsorted(labels, codes).astype(np.int32), _binding_labels(labels)
+        ),
     }
     fields = [pa.field(name, arrays[name].type) for name in CSV_TEXT_COLUMNS]
     for name in result.table.names:
@@ -199,11 +199,34 @@ def write_signals_csv(signals: Sequence[CandidateSignals], path: str | Path) -> 
     path = Path(path)
     with path.open("w", newline="", encoding="utf-8") as handle:
         writer = csv.writer(handle)
-        writer.writerow(["joint", "motor", "gearhead", "n_p", "time [s]", "motor_speed [rad/s]", "motor_torque [N m]",
-                         "current [A]", "voltage [V]", "gear_output_torque [N m]"])
+        writer.writerow(
+            [
+                "joint",
+                "motor",
+                "gearhead",
+                "n_p",
+                "time [s]",
+                "motor_speed [rad/s]",
+                "motor_torque [N m]",
+                "current [A]",
+                "voltage [V]",
+                "gear_output_torque [N m]",
+            ]
+        )
         for s in signals:
             for k in range(s.time.size):
-                writer.writerow([s.joint, s.motor, s.gearhead, repr(s.n_p), repr(float(s.time[k])), repr(float(s.motor_speed[k])),
-                                 repr(float(s.motor_torque[k])), repr(float(s.current[k])), repr(float(s.voltage[k])),
-                                 repr(float(s.gear_output_torque[k]))])
+                writer.writerow(
+                    [
+                        s.joint,
+                        s.motor,
+                        s.gearhead,
+                        repr(s.n_p),
+                        repr(float(s.time[k])),
+                        repr(float(s.motor_speed[k])),
+                        repr(float(s.motor_torque[k])),
+                        repr(float(s.current[k])),
+                        repr(float(s.voltage[k])),
+                        repr(float(s.gear_output_torque[k])),
+                    ]
+                )
     return path

@@ -127,7 +127,9 @@ class SizingOptions:
         if self.current_limit is not None and not (self.current_limit > 0):
             raise SizingError(f"current_limit must be > 0 [A] or None, got {self.current_limit!r}")
         if self.continuous_current_limit is not None and not (self.continuous_current_limit > 0):
-            raise SizingError(f"continuous_current_limit must be > 0 [A] or None, got {self.continuous_current_limit!r}")
+            raise SizingError(
+                f"continuous_current_limit must be > 0 [A] or None, got {self.continuous_current_limit!r}"
+            )
         if self.efficiency_model not in ("driving", "both", "none"):
             raise SizingError(f"efficiency_model must be 'driving', 'both' or 'none', got {self.efficiency_model!r}")
         if self.chunk_size < 1 or self.workers < 0:
@@ -137,8 +139,8 @@ class SizingOptions:
     def paper(cls, **changes: Any) -> SizingOptions:
         """The paper's model: eqs. 1 and 5 without efficiency, friction or inductance; Table I's
         gearbox viscous damping 1e-5 N m s/rad on the motor side."""
-        base = dict(efficiency_model="none", include_no_load_current=False, include_inductance=False, added_damping=1e-5)
+        base = dict(
+            efficiency_model="none", include_no_load_current=False, include_inductance=False, added_damping=1e-5
+        )
         base.update(changes)
         return cls(**base)
-
-

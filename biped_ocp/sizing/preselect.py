@@ -234,7 +234,9 @@ def preselect(
     """
     omega = derated_speed(motor.no_load_speed, derating)
     n_g = gearhead.ratio_nominal if ratio == "nominal" and math.isfinite(gearhead.ratio_nominal) else gearhead.ratio
-    joints = {name: _joint_figures(name, float(speed), omega, n_g, motor, gearhead) for name, speed in speed_targets.items()}
+    joints = {
+        name: _joint_figures(name, float(speed), omega, n_g, motor, gearhead) for name, speed in speed_targets.items()
+    }
     return Preselection(
         motor_key=motor.key,
         gearhead_key=gearhead.key,
@@ -247,7 +249,9 @@ def preselect(
     )
 
 
-def _joint_figures(name: str, speed: float, omega: float, n_g: float, motor: Motor, gearhead: Gearhead) -> JointPreselection:
+def _joint_figures(
+    name: str, speed: float, omega: float, n_g: float, motor: Motor, gearhead: Gearhead
+) -> JointPreselection:
     n_p = required_lever_ratio(omega, n_g, speed)
     rounded = max(1, int(round(n_p)))
     eta = gearhead.efficiency

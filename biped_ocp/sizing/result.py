@@ -36,8 +36,18 @@ COLUMN_UNITS: dict[str, str] = {"n_p": "1", "ratio": "1", "mass": "kg", "margin"
 COLUMN_UNITS.update({f"util_{c}": "1" for c in CHECKS})
 
 TABLE_DTYPE = np.dtype(
-    [("joint", "i2"), ("motor", "i4"), ("gearhead", "i4"), ("n_p", "f8"), ("ratio", "f8"), ("mass", "f8"),
-     ("feasible", "?"), ("margin", "f8"), ("binding", "i1"), ("missing", "i2")]
+    [
+        ("joint", "i2"),
+        ("motor", "i4"),
+        ("gearhead", "i4"),
+        ("n_p", "f8"),
+        ("ratio", "f8"),
+        ("mass", "f8"),
+        ("feasible", "?"),
+        ("margin", "f8"),
+        ("binding", "i1"),
+        ("missing", "i2"),
+    ]
     + [(f"util_{c}", "f8") for c in CHECKS]
     + [(name, "f8") for name, _ in _VALUE_COLUMNS]
 )
@@ -85,7 +95,6 @@ class ColumnTable(Mapping[str, np.ndarray]):
 def empty_table(n: int) -> ColumnTable:
     """A table of :data:`TABLE_DTYPE` columns with ``n`` uninitialized rows."""
     return ColumnTable({name: np.empty(n, dtype=TABLE_DTYPE[name]) for name in TABLE_DTYPE.names})
-
 
 
 def _chunks(n: int, size: int) -> Iterator[slice]:
@@ -188,9 +197,12 @@ class SizingResult:
         return int(hit[0])
 
 
-def _rank_order(feasible: np.ndarray, mass: np.ndarray, energy: np.ndarray, margin: np.ndarray, objective: Objective) -> np.ndarray:
+def _rank_order(
+    feasible: np.ndarray, mass: np.ndarray, energy: np.ndarray, margin: np.ndarray, objective: Objective
+) -> np.ndarray:
     """Feasible first, ordered by ``objective``; then the infeasible ones, largest margin first
     (closest to feasible). Ties: margin, then energy. Unknown values sort last."""
+
     def last(x: np.ndarray) -> np.ndarray:
         return np.where(np.isnan(x), np.inf, x)
 
@@ -248,7 +260,9 @@ class UnitSummary:
     rows: Mapping[str, int]
 
 
-def summarize_units(result: SizingResult, objective: Objective = "mass", *, limit: int | None = None) -> list[UnitSummary]:
+def summarize_units(
+    result: SizingResult, objective: Objective = "mass", *, limit: int | None = None
+) -> list[UnitSummary]:
     """Rank motor-gear units as one choice for all joints (the paper's use: one unit type).
 
     For each (motor, gearhead) pair and joint the best n_p is taken: among feasible n_p the best by
@@ -287,10 +301,14 @@ def summarize_units(result: SizingResult, objective: Objective = "mass", *, limi
     order = _rank_order(feasible, mass, energy, margin, objective)
     if limit is not None:
         order = order[:limit]
-    return _units(result, rows[:, order], feasible[order], mass[order], energy[order], margin[order], worst_joint[order])
+    return _units(
+        result, rows[:, order], feasible[order], mass[order], energy[order], margin[order], worst_joint[order]
+    )
 
 
-def _best_rows_per_pair(result: SizingResult, joint: int, pair_id: np.ndarray, objective: Objective) -> tuple[np.ndarray, np.ndarray]:
+def _best_rows_per_pair(
+    result: SizingResult, joint: int, pair_id: np.ndarray, objective: Objective
+) -> tuple[np.ndarray, np.ndarray]:
     """Sorted pair ids of one joint and the best row of each."""
     t = result.table
     rows = np.flatnonzero(t["joint"] == joint)
@@ -304,8 +322,15 @@ def _best_rows_per_pair(result: SizingResult, joint: int, pair_id: np.ndarray, o
     return ids[first], rows[order][first]
 
 
-def _units(result: SizingResult, rows: np.ndarray, feasible: np.ndarray, mass: np.ndarray, energy: np.ndarray,
-           margin: np.ndarray, worst: np.ndarray) -> list[UnitSummary]:
+def _units(
+    result: SizingResult,
+    rows: np.ndarray,
+    feasible: np.ndarray,
+    mass: np.ndarray,
+    energy: np.ndarray,
+    margin: np.ndarray,
+    worst: np.ndarray,
+) -> list[UnitSummary]:
     """UnitSummary per column of ``rows`` (joints, units), built from whole columns at once."""
     t = result.table
     n = rows.shape[1]
@@ -318,9 +343,17 @@ def _units(result: SizingResult, rows: np.ndarray, feasible: np.ndarray, mass: n
     row_lists = rows.T.tolist()
     worst_names = [joints[w] for w in worst.tolist()]
     return [
-        UnitSummary(motor=motors[k], gearhead=gears[k], feasible=f, mass=m, energy=e, margin=g,
-                    binding=f"{worst_names[k]}: {binding[k]}", n_p=dict(zip(joints, n_p[k])),
-                    rows=dict(zip(joints, row_lists[k])))
+        UnitSummary(
+            motor=motors[k],
+            gearhead=gears[k],
+            feasible=f,
+            mass=m,
+            energy=e,
+            margin=g,
+            binding=f"{worst_names[k]}: {binding[k]}",
+            n_p=dict(zip(joints, n_p[k])),
+            rows=dict(zip(joints, row_lists[k])),
+        )
         for k, (f, m, e, g) in enumerate(zip(feasible.tolist(), mass.tolist(), energy.tolist(), margin.tolist()))
     ]
 
@@ -365,7 +398,6 @@ class CandidateSignals:
     voltage: np.ndarray
     gear_output_torque: np.ndarray
     limits: Mapping[str, float]
-
 
 
 def _binding_names(t: ColumnTable) -> np.ndarray:

@@ -237,10 +237,10 @@ def _quadratic(a: np.ndarray, gram: np.ndarray, b: np.ndarray) -> np.ndarray:
     return ((a @ gram) * b).sum(axis=1)
 
 
-
 # ---------------------------------------------------------------------------------------------
 # The screen
 # ---------------------------------------------------------------------------------------------
+
 
 def _joint_grid(n_p_grid: Sequence[float] | Mapping[str, Sequence[float]], joint: str) -> np.ndarray:
     if isinstance(n_p_grid, Mapping) and joint not in n_p_grid:
@@ -252,8 +252,9 @@ def _joint_grid(n_p_grid: Sequence[float] | Mapping[str, Sequence[float]], joint
     return grid
 
 
-
-def _evaluate(c: _Candidates, d: PreparedDemand, blocks: dict[str, _Basis], gram: np.ndarray, options: SizingOptions) -> dict[str, np.ndarray]:
+def _evaluate(
+    c: _Candidates, d: PreparedDemand, blocks: dict[str, _Basis], gram: np.ndarray, options: SizingOptions
+) -> dict[str, np.ndarray]:
     """Every value and utilization column for a block of candidates of one joint."""
     cur, torque, volt, induct = _coefficients(c, options)
     m, g, z = c.m, c.g, c.z
@@ -281,7 +282,8 @@ def _evaluate(c: _Candidates, d: PreparedDemand, blocks: dict[str, _Basis], gram
         "supply_voltage": out["peak_voltage"] / options.supply_voltage,
         "peak_current": out["peak_current"] / m["current_limit"],
         "rms_torque": out["rms_torque"] / m["nominal_torque"],
-        "winding_temperature": (out["winding_temperature"] - options.ambient_temperature) / (m["t_max"] - options.ambient_temperature),
+        "winding_temperature": (out["winding_temperature"] - options.ambient_temperature)
+        / (m["t_max"] - options.ambient_temperature),
         "motor_speed": out["peak_motor_speed"] / m["max_speed"],
         "gearhead_input_speed": out["rms_motor_speed"] / g["max_speed"],
         "gearhead_peak_torque": out["gear_peak_torque"] / g["int"],
@@ -292,7 +294,9 @@ def _evaluate(c: _Candidates, d: PreparedDemand, blocks: dict[str, _Basis], gram
     return out
 
 
-def _winding_temperature(m: dict[str, np.ndarray], power_25: np.ndarray, cycle: float, options: SizingOptions) -> np.ndarray:
+def _winding_temperature(
+    m: dict[str, np.ndarray], power_25: np.ndarray, cycle: float, options: SizingOptions
+) -> np.ndarray:
     """Periodic steady-state peak winding temperature [C] of the two-node model (see module doc)."""
     t_a = options.ambient_temperature
     rth = m["rth1"] + m["rth2"]
@@ -424,10 +428,14 @@ def _screen_joint(
 
     def run(part: slice) -> None:
         mi, gi = motor_idx[part], gear_idx[part]
-        cand = _Candidates(mi, gi, n_p[part], {k: v[mi] for k, v in motors.items()}, {k: v[gi] for k, v in gears.items()})
+        cand = _Candidates(
+            mi, gi, n_p[part], {k: v[mi] for k, v in motors.items()}, {k: v[gi] for k, v in gears.items()}
+        )
         cols = _evaluate(cand, d, blocks, gram, options)
         cols["feasible"], cols["margin"], cols["binding"], cols["missing"] = _verdict(cols)
-        cols.update(joint=joint, motor=mi, gearhead=gi, n_p=cand.n_p, ratio=cand.z, mass=cand.m["mass"] + cand.g["mass"])
+        cols.update(
+            joint=joint, motor=mi, gearhead=gi, n_p=cand.n_p, ratio=cand.z, mass=cand.m["mass"] + cand.g["mass"]
+        )
         for name, values in cols.items():
             out[name][part] = values
         if bar is not None:
@@ -455,7 +463,6 @@ def _demand_summary(d: PreparedDemand) -> dict[str, Any]:
         "peak_torque_nm": float(np.max(np.abs(d.tau))),
         "rms_torque_nm": d.rms(d.tau),
     }
-
 
 
 # ---------------------------------------------------------------------------------------------
@@ -530,5 +537,3 @@ def unit_signals(
     motor, gearhead = catalog.motor(unit.motor), catalog.gearhead(unit.gearhead)
     by_name = {d.name: d for d in demands}
     return [candidate_signals(by_name[j], motor, gearhead, n_p, options) for j, n_p in unit.n_p.items()]
-
-

@@ -133,9 +133,14 @@ def bus_voltage_peak(supply_voltage: float, energy: float, capacitance: float) -
     return math.sqrt(supply_voltage**2 + 2.0 * max(energy, 0.0) / capacitance)
 
 
-def supply_figures(time: np.ndarray, voltage: np.ndarray, current: np.ndarray, supply_voltage: float,
-                   capacitance: float | None = DEFAULT_BUS_CAPACITANCE_F,
-                   joints: Sequence[str] = ()) -> SupplyFigures:
+def supply_figures(
+    time: np.ndarray,
+    voltage: np.ndarray,
+    current: np.ndarray,
+    supply_voltage: float,
+    capacitance: float | None = DEFAULT_BUS_CAPACITANCE_F,
+    joints: Sequence[str] = (),
+) -> SupplyFigures:
     """Supply current, positive and regenerated energy and bus-voltage rise of a trajectory.
 
     Parameters
