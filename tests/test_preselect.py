@@ -119,3 +119,17 @@ def test_cli_preselect_gearhead_must_fit(capsys: pytest.CaptureFixture[str]) -> 
         main(["catalog", "preselect", "--motor", "310007", "--gearhead", "203115"])
     assert exc.value.code == 2
     assert "does not fit" in capsys.readouterr().err
+
+
+def test_problem_notes_table_i_and_hopping_speeds(drive) -> None:
+    from biped_ocp.sizing.preselect import problem_notes
+
+    motor, gear = drive
+    pre = preselect(motor, gear, TARGETS)
+    # Table I n_p (hip 3, knee 3, ankle 3) and the paper's hopping peak joint speeds (Sec. V-A: 21 / 42 / 37 rpm)
+    peaks = {"hip": 21.0 * RPM, "knee": 42.0 * RPM, "ankle": 37.0 * RPM}
+    notes = problem_notes(pre, {"hip": 3.0, "knee": 3.0, "ankle": 3.0}, peaks)
+    assert len(notes) == 4, notes  # hip n_p differs from ~7; every target is below the motion's peak speed
+    assert notes[0].startswith("hip: the problem's n_p 3 differs from the rule's 6.6") and "(~7)" in notes[0], notes
+    assert all("below the reference's peak joint speed" in n for n in notes[1:]), notes
+    assert problem_notes(pre, {"hip": 7.0, "knee": 3.0, "ankle": 3.0}, {"hip": 1.0, "knee": 1.0, "ankle": 1.0}) == []

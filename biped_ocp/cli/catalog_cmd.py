@@ -12,6 +12,7 @@ import math
 from pathlib import Path
 from typing import Annotated, Optional
 
+import numpy as np
 import typer
 
 from biped_ocp.catalog import (
@@ -27,7 +28,7 @@ from biped_ocp.catalog import (
 )
 from biped_ocp.cli.main import app
 from biped_ocp.errors import CatalogError, UserError
-from biped_ocp.sizing.preselect import PAPER_DERATING, PAPER_SPEED_TARGETS_RPM, RPM, preselect
+from biped_ocp.sizing.preselect import PAPER_DERATING, PAPER_SPEED_TARGETS_RPM, RPM, preselect, problem_notes
 
 catalog_app = typer.Typer(
     help="Query and check the maxon motor/gearhead catalog; Sec. IV-B motor pre-selection.",
@@ -178,6 +179,10 @@ def preselect_cmd(
         bool, typer.Option("--nominal-ratio", help="use maxon's rounded ratio (66) instead of the exact one")
     ] = False,
     catalog: CatalogOpt = None,
+    problem: Annotated[
+        Optional[Path],
+        typer.Option(help="also compare with this problem: its n_p per joint and its reference's peak joint speeds"),
+    ] = None,
 ) -> None:
     """Sec. IV-B pre-selection: derated motor speed and the lever ratio n_p for target joint speeds."""
     cat = load_catalog_path(catalog)
@@ -202,6 +207,26 @@ def preselect_cmd(
             f"{j.joint:8} {j.target_speed / RPM:>12.1f} {j.lever_ratio:>6.2f} {j.lever_ratio_rounded:>6d} "
             f"{j.max_joint_speed / RPM:>17.1f} {j.continuous_torque:>17.2f} {j.peak_torque:>16.2f}"
         )
+    if problem is not None:
+        n_p, peaks = _problem_speeds(problem)
+        notes = problem_notes(result, n_p, peaks)
+        typer.echo(f"problem {problem}: " + ("as the rule" if not notes else f"{len(notes)} note(s)"))
+        for note in notes:
+            typer.echo(f"  note: {note}")
+
+
+def _problem_speeds(path: Path) -> tuple[dict[str, float], dict[str, float]]:
+    """The problem's n_p per joint group and its reference's peak joint speed per group [rad/s]."""
+    from biped_ocp import api
+    from biped_ocp.pipeline.run import build_reference
+
+    loaded = api.load(path)
+    biped = api.model(loaded)
+    dq, _ = build_reference(loaded, biped).peak_rates()  # peak |dq/dt|, peak |d2q/dt2| per actuated joint
+    peaks: dict[str, float] = {}
+    for group, value in zip(biped.groups, np.asarray(dq, dtype=float)):
+        peaks[group] = max(peaks.get(group, 0.0), float(value))
+    return {g: a.lever_ratio for g, a in loaded.problem.actuators.joints.items()}, peaks
 
 
 @catalog_app.command("drivers")

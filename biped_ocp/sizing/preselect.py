@@ -267,3 +267,47 @@ def _joint_figures(
         peak_torque=peak,
         max_joint_speed=omega / (n_g * rounded),
     )
+
+
+def problem_notes(
+    pre: Preselection,
+    problem_n_p: Mapping[str, float],
+    reference_peak_speeds: Mapping[str, float] | None = None,
+) -> list[str]:
+    """What a problem does differently from the pre-selection rule, one sentence per finding.
+
+    * the problem's n_p differs from the rule's rounded n_p (Table I: n_p = 3 at the hip where
+      7048 rpm / 66 / 16 rpm gives 6.7 ~ 7), with the joint speed the problem's n_p reaches;
+    * a speed target below the reference motion's peak joint speed (the rule then picks an n_p too
+      large for the motion: the derated motor cannot follow the reference's fastest part).
+
+    Parameters
+    ----------
+    pre : Preselection
+    problem_n_p : Mapping[str, float]
+        The problem's lever ratio per joint group [1].
+    reference_peak_speeds : Mapping[str, float], optional
+        Peak |dq/dt| of the reference per joint group [rad/s] (the larger of the two legs).
+
+    Returns
+    -------
+    list of str
+    """
+    notes = []
+    for name, j in pre.joints.items():
+        n_p = problem_n_p.get(name)
+        if n_p is not None and not math.isclose(float(n_p), j.lever_ratio_rounded, rel_tol=1e-9):
+            reach = pre.derated_speed / (pre.gear_ratio * float(n_p))
+            notes.append(
+                f"{name}: the problem's n_p {float(n_p):g} differs from the rule's {j.lever_ratio:.2f} "
+                f"(~{j.lever_ratio_rounded}) for the {j.target_speed / RPM:.0f} rpm target; with n_p {float(n_p):g} "
+                f"the derated unit reaches {reach / RPM:.1f} rpm at the joint"
+            )
+        if reference_peak_speeds and name in reference_peak_speeds:
+            peak = float(reference_peak_speeds[name])
+            if peak > j.target_speed:
+                notes.append(
+                    f"{name}: the speed target {j.target_speed / RPM:.1f} rpm is below the reference's peak joint "
+                    f"speed {peak / RPM:.1f} rpm"
+                )
+    return notes
