@@ -11,10 +11,12 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import signal
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 from biped_ocp.batch.jobs import preload, run_job
 from biped_ocp.batch.plan import JobSpec
@@ -39,11 +41,33 @@ def _die_with_parent() -> None:
         pass
 
 
+@contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGINT/SIGTERM while a worker starts, then deliver them to the handlers in force.
+
+    A signal in the middle of ``Process.start()`` would leave the child without its start-up data
+    (it dies printing a traceback). Blocking the signal in this thread is not enough (the kernel
+    delivers it to any thread, e.g. a BLAS thread, and Python then runs the handler here), so the
+    handlers themselves are swapped. Only possible in the main thread; elsewhere nothing changes.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    old = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in _STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+        for s in dict.fromkeys(caught):
+            signal.raise_signal(s)
+
+
 def _worker_main(conn: Connection) -> None:
     """Loop of a local worker process: receive a job, send its record back."""
     _die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the driving process handles Ctrl-C and ends the workers
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)  # blocked by the parent while it started us
     preload()
     try:
         conn.send("ready")
@@ -99,13 +123,8 @@ class LocalEngine:
     def _start(self) -> _Slot:
         parent, child = self._ctx.Pipe()
         proc = self._ctx.Process(target=_worker_main, args=(child,), daemon=True, name="biped-ocp-batch-worker")
-        # a Ctrl-C or SIGTERM in the middle of start() would leave the child half-initialized (and printing
-        # a traceback): hold them until the child has its start-up data; they are handled right after
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
-        try:
+        with _signals_deferred():
             proc.start()
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
         child.close()
         return _Slot(proc, parent)
 
