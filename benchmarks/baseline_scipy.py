@@ -182,8 +182,15 @@ class PinocchioBiped:
         return forces, tau_ext
 
     def passive(self, q: np.ndarray) -> np.ndarray:
-        """Generalized forces of the biarticular springs (nq,)."""
+        """Generalized forces of the biarticular and monoarticular passive springs (nq,)."""
         tau = np.zeros(self.nq)
+        for m in self.biped.passive:
+            x = m.joint
+            if m.acts == "both":
+                tau[x] += -m.stiffness * (q[x] - m.rest_angle)
+            else:
+                sign = 1.0 if m.acts == "above_rest" else -1.0
+                tau[x] += -sign * softplus(m.stiffness * sign * (q[x] - m.rest_angle), m.smoothing)
         for s in self.biped.biarticular:
             ta, tb = s.torques(q[s.joints[0]], q[s.joints[1]])
             tau[s.joints[0]] += ta

@@ -43,3 +43,20 @@ def test_lifted_limits_let_the_voltage_exceed_the_supply(hopping_loaded, hopping
     assert np.abs(clipped.elastic["voltage"][:, knee]).max() <= hopping_biped.supply_voltage + 1e-9
     assert np.abs(lifted.elastic["voltage"][:, knee]).max() > hopping_biped.supply_voltage + 1.0
     assert not lifted.elastic["saturated"].any()
+
+
+def test_built_robot_u_sea_cables_only_pull():
+    """BioBiped1 as built: the knee and ankle cables pull one way only, the passive flexors do the rest."""
+    loaded = load_problem(PROBLEMS / "biobiped1_hopping_built.yaml", ["pipeline.duration_s=0.64"])
+    biped = build_biped(loaded.problem, loaded.base_dir)
+    assert len(biped.passive) == 4
+    result = run_pipeline(loaded, biped)
+    assert result.success
+    for i, unit in enumerate(biped.units):
+        tau = result.elastic["tau_el"][:, i]
+        if unit.transmission.kind == "unidirectional":
+            s = unit.transmission.pull_direction
+            assert np.all(s * tau >= 0.0), f"{biped.actuated[i]}: the cable pushed ({(s * tau).min():.3g} N m)"
+            assert np.all(s * result.computed["tau_unreachable"][:, i] <= 0.0)
+        else:
+            assert tau.min() < 0.0 < tau.max(), "the hip's b-SEA works both ways"

@@ -53,7 +53,14 @@ def catalog_biped():
     return build_biped(loaded.problem, loaded.base_dir)
 
 
-@pytest.mark.parametrize("name", ["hopping_biped", "running_biped", "catalog_biped"])
+@pytest.fixture(scope="module")
+def built_biped():
+    """BioBiped1 as built: u-SEA knee and ankle, passive monoarticular flexor springs."""
+    loaded = load_problem(PROBLEMS / "biobiped1_hopping_built.yaml")
+    return build_biped(loaded.problem, loaded.base_dir)
+
+
+@pytest.mark.parametrize("name", ["hopping_biped", "running_biped", "catalog_biped", "built_biped"])
 @pytest.mark.parametrize("sym", [ca.SX, ca.MX])
 def test_implicit_residual_vanishes_on_explicit_dynamics(name, sym, request):
     biped = request.getfixturevalue(name)
@@ -72,7 +79,7 @@ def test_implicit_residual_vanishes_on_explicit_dynamics(name, sym, request):
         assert err < 1e-10, f"{name} {sym.__name__}: residual block {block} = {err:.3g} (scaled)"
 
 
-@pytest.mark.parametrize("name", ["hopping_biped", "running_biped", "catalog_biped"])
+@pytest.mark.parametrize("name", ["hopping_biped", "running_biped", "catalog_biped", "built_biped"])
 def test_plant_equals_baseline_numpy_pinocchio(name, request, hopping_loaded):
     biped = request.getfixturevalue(name)
     plant = biped.plant("voltage")

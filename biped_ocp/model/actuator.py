@@ -307,3 +307,41 @@ class BiarticularSpring:
         """Joint torques [N m] (tau_a, tau_b) = -(r_a, r_b) * force."""
         f = self.force(q_a, q_b)
         return -self.lever_arms[0] * f, -self.lever_arms[1] * f
+
+
+@dataclass(frozen=True)
+class MonoarticularSpring:
+    """Passive spring across one joint (robot description ``passive_springs``).
+
+    Attributes
+    ----------
+    name : str
+    joint : int
+        Coordinate index of the joint.
+    stiffness : float
+        K [N m/rad].
+    rest_angle : float
+        q_rest [rad].
+    acts : {"both", "above_rest", "below_rest"}
+        ``both``: tau = -K (q - q_rest); ``above_rest``: -K max(0, q - q_rest);
+        ``below_rest``: K max(0, q_rest - q).
+    smoothing : float
+        Torque width [N m] of the smooth max of a one-sided spring (0: exact max, non-smooth); the
+        smooth torque exceeds the exact one by at most ``smoothing * log 2``.
+    """
+
+    name: str
+    joint: int
+    stiffness: float
+    rest_angle: float = 0.0
+    acts: Literal["both", "above_rest", "below_rest"] = "both"
+    smoothing: float = 0.01
+
+    def torque(self, q):
+        """Joint torque [N m] at joint angle ``q`` [rad]."""
+        if self.acts == "both":
+            return -self.stiffness * (q - self.rest_angle)
+        sign = 1.0 if self.acts == "above_rest" else -1.0
+        stretch = self.stiffness * sign * (q - self.rest_angle)
+        pulled = softplus(stretch, self.smoothing) if self.smoothing > 0 else fmax(stretch, 0.0)
+        return -sign * pulled

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from biped_ocp.model.actuator import ActuationUnit, BiarticularSpring
+from biped_ocp.model.actuator import ActuationUnit, BiarticularSpring, MonoarticularSpring
 from biped_ocp.model.cache import BuildCache
 from biped_ocp.model.contact import HuntCrossleyContact
 from biped_ocp.model.rigid_body import CasadiDynamics
@@ -52,6 +52,8 @@ class BipedModel:
         Passive springs (coordinate indices).
     joints : tuple of ActuatedJoint
         The joint map: group and leg of each actuated joint.
+    passive : tuple of MonoarticularSpring
+        Passive monoarticular springs of the robot (coordinate indices).
     driver : DriverLimits or None
         The motor driver's limits (:func:`biped_ocp.catalog.drivers.resolve_driver`); None: the
         paper's model (full supply, no current limit).
@@ -70,6 +72,7 @@ class BipedModel:
     biarticular: tuple[BiarticularSpring, ...] = ()
     joints: tuple["ActuatedJoint", ...] = ()
     driver: "DriverLimits | None" = None
+    passive: tuple[MonoarticularSpring, ...] = ()
     cache: BuildCache = field(default_factory=BuildCache, compare=False, repr=False)
 
     # ------------------------------------------------------------------ layout
@@ -173,8 +176,8 @@ class BipedModel:
         structure = [(u.transmission.kind, u.transmission.pull_direction, u.transmission.slack_smoothing,
                       u.motor.inductance > 0) for u in self.units]
         content = json.dumps([self.robot.description.model_dump_json(), list(self.robot.base_axes),
-                              repr(self.contact), [repr(s) for s in self.biarticular], list(self.actuated),
-                              structure], sort_keys=True)
+                              repr(self.contact), [repr(s) for s in self.biarticular],
+                              [repr(s) for s in self.passive], list(self.actuated), structure], sort_keys=True)
         return hashlib.sha256(content.encode()).hexdigest()[:24]
 
     def memo(self, key, build):
@@ -267,12 +270,17 @@ class BipedModel:
         fun = ca.Function("skeleton", [q], [ca.horzcat(*pts)], ["q"], ["points"])
         return fun, tuple(names), tuple(edges)
 
-    def passive_expr(self, q, stiffness=None):
-        """Generalized forces of the passive biarticular springs (nq,) as SX.
+    def passive_expr(self, q, stiffness=None, mono_stiffness=None):
+        """Generalized forces of the passive biarticular and monoarticular springs (nq,) as SX.
 
-        ``stiffness`` [N/m] per spring replaces the model's values (e.g. symbols of a plant's ``p``).
+        ``stiffness`` [N/m] per biarticular spring and ``mono_stiffness`` [N m/rad] per
+        monoarticular one replace the model's values (e.g. symbols of a plant's ``p``).
         """
         tau = ca.SX.zeros(self.nq)
+        for k, m in enumerate(self.passive):
+            if mono_stiffness is not None:
+                m = replace(m, stiffness=mono_stiffness[k])
+            tau[m.joint] += m.torque(q[m.joint])
         for k, s in enumerate(self.biarticular):
             if stiffness is not None:
                 s = replace(s, stiffness=stiffness[k])
@@ -338,6 +346,9 @@ class BipedModel:
                 f"{u.reflected_torque(m.stall_torque(self.supply_voltage)):.1f} N m")
         for s in self.biarticular:
             lines.append(f"  biarticular {s.name}: k={s.stiffness:g} N/m, arms {s.lever_arms} m")
+        for m in self.passive:
+            lines.append(f"  passive spring {m.name} at {r.coordinate_names[m.joint]}: K={m.stiffness:g} N m/rad, "
+                         f"rest {math.degrees(m.rest_angle):g} deg, acts {m.acts}")
         return "\n".join(lines)
 
 
@@ -445,6 +456,9 @@ def build_biped(problem: "Problem", base_dir: str | Path | None = None, *,
 
         driver = resolve_driver(p.actuators.driver, p.actuators.supply_voltage_v)
     supply = driver.max_output_voltage if driver is not None else p.actuators.supply_voltage_v
+    passive = tuple(MonoarticularSpring(name=sp.name, joint=robot.q_index(sp.joint), stiffness=sp.stiffness_nm_per_rad,
+                                        rest_angle=math.radians(sp.rest_angle_deg), acts=sp.acts)
+                    for sp in p.robot.passive_springs)
     return BipedModel(robot=robot, dynamics=CasadiDynamics(robot.model), actuated=actuated, groups=groups,
                       units=units, contact=contact, supply_voltage=supply, biarticular=tuple(springs), joints=jmap,
-                      driver=driver, cache=cache if cache is not None else BuildCache())
+                      driver=driver, passive=passive, cache=cache if cache is not None else BuildCache())

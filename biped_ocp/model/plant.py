@@ -113,8 +113,10 @@ class Plant:
         sizes = {name: biped.na for name, *_ in UNIT_PARAMETERS}
         sizes.update({name: 1 for name, *_ in CONTACT_PARAMETERS})
         sizes["biarticular_stiffness"] = len(springs)
+        sizes["passive_stiffness"] = len(biped.passive)
         members = {name: act for name, *_ in UNIT_PARAMETERS}
         members["biarticular_stiffness"] = springs
+        members["passive_stiffness"] = tuple(m.name for m in biped.passive)
         self.p = Layout.of(members, **sizes)
 
     # ------------------------------------------------------------------ parameters
@@ -143,6 +145,7 @@ class Plant:
             out[self.p[name]] = float(getattr(contact, attr))
         k_bi = [s.stiffness for s in self.biped.biarticular] if biarticular_stiffness is None else biarticular_stiffness
         out[self.p["biarticular_stiffness"]] = np.asarray(k_bi, dtype=float)
+        out[self.p["passive_stiffness"]] = [m.stiffness for m in self.biped.passive]
         return out
 
     def symbolic_units(self, p) -> tuple[tuple[ActuationUnit, ...], HuntCrossleyContact]:
@@ -171,6 +174,7 @@ class Plant:
         units, contact = self.symbolic_units(p)
         idx = [int(k) for k in b.actuated_index]
         k_bi = p[self.p["biarticular_stiffness"]]
+        k_mono = p[self.p["passive_stiffness"]]
         voltage, current, w_m, tau_motor, tau_star, dcur = [], [], [], [], [], []
         li = 0
         for i, unit in enumerate(units):
@@ -199,7 +203,7 @@ class Plant:
         d_star = ca.vertcat(*[u_.reflected_damping for u_ in units])
         tau_star = ca.vertcat(*tau_star)
         forces, tau_ext = b.contact_expr(q, v, contact)
-        generalized = ca.DM(b.selection) @ tau_s + tau_ext + b.passive_expr(q, k_bi)
+        generalized = ca.DM(b.selection) @ tau_s + tau_ext + b.passive_expr(q, k_bi, k_mono)
         voltage, current = ca.vertcat(*voltage), ca.vertcat(*current)
         positions, _, _ = b.contact_points(q, v)
         return {"q": q, "v": v, "theta": th, "dtheta": dth, "cur": cur, "units": units,

@@ -145,20 +145,35 @@ def filtered_derivatives(signal: np.ndarray, dt: float, cutoff_hz: float) -> tup
 def computed_motor_signals(biped: BipedModel, stiff: Trajectory, settings: Pipeline) -> Trajectory:
     """Step 2: theta_c (eq. 4), its filtered derivatives, and tau_mc (eq. 5), joint side.
 
+    For a unidirectional SEA (a cable that only pulls, direction s) the cable is asked for
+    ``tau_c = s max(0, s tau_st)`` instead of tau_st: where the stiff robot's actuator pushed, the
+    motor follows the joint (theta_c = q_st, the cable just slack) and the passive springs of the
+    robot (its flexors, which the stiff robot's dynamics already contain) must do the rest.
+
     Returns
     -------
     Trajectory
-        theta_c, dtheta_c, ddtheta_c, tau_mc (actuated joints), reflected to the joint side.
+        theta_c, dtheta_c, ddtheta_c, tau_mc (actuated joints), reflected to the joint side; with
+        u-SEAs also tau_unreachable = tau_st - tau_c [N m], the torque no cable could give.
     """
     q_st = stiff["q"][:, biped.actuated_index]
     tau_st = stiff["tau_st"]
-    theta_c = tau_st / biped.stiffness + q_st
+    # a u-SEA cable only pulls: it is asked for the pulling part of tau_st and left just slack
+    # (theta_c = q_st) where the stiff robot's actuator pushed; what it cannot give is recorded
+    tau_cable = tau_st.copy()
+    for i, unit in enumerate(biped.units):
+        if unit.transmission.kind == "unidirectional":
+            s = float(unit.transmission.pull_direction)
+            tau_cable[:, i] = s * np.maximum(s * tau_st[:, i], 0.0)
+    theta_c = tau_cable / biped.stiffness + q_st
     dt = float(stiff.time[1] - stiff.time[0])
     dtheta_c, ddtheta_c = filtered_derivatives(theta_c, dt, settings.derivative_filter.cutoff_hz)
-    tau_mc = biped.reflected_inertia * ddtheta_c + biped.reflected_damping * dtheta_c + tau_st
-    cols = {k: biped.actuated for k in ("theta_c", "dtheta_c", "ddtheta_c", "tau_mc")}
-    return Trajectory(stiff.time, {"theta_c": theta_c, "dtheta_c": dtheta_c, "ddtheta_c": ddtheta_c,
-                                   "tau_mc": tau_mc}, cols)
+    tau_mc = biped.reflected_inertia * ddtheta_c + biped.reflected_damping * dtheta_c + tau_cable
+    signals = {"theta_c": theta_c, "dtheta_c": dtheta_c, "ddtheta_c": ddtheta_c, "tau_mc": tau_mc}
+    if any(u.transmission.kind == "unidirectional" for u in biped.units):
+        signals["tau_unreachable"] = tau_st - tau_cable
+    cols = {k: biped.actuated for k in signals}
+    return Trajectory(stiff.time, signals, cols)
 
 
 # ---------------------------------------------------------------------------------------- step 3
@@ -293,9 +308,9 @@ def _elastic_functions(biped: BipedModel, times: np.ndarray, settings: Pipeline,
     u = smooth_clip(u_drive, us, width)
     xdot = plant.f(x, u, p_plant)
     outputs = dict(zip(plant.outputs.name_out(), plant.outputs(x, u, p_plant)))
-    # the ground and biarticular-spring parameters are compiled in as constants (one compilation per
+    # the ground and passive-spring parameters are compiled in as constants (one compilation per
     # ground model, as before the plant existed); motor, gear and SEA parameters stay inputs
-    fixed = [name for name, *_ in CONTACT_PARAMETERS] + ["biarticular_stiffness"]
+    fixed = [name for name, *_ in CONTACT_PARAMETERS] + ["biarticular_stiffness", "passive_stiffness"]
     p_fixed = ca.vertcat(*[p_plant[plant.p[name]] for name in fixed])
     p_fixed_value = ca.vertcat(*[plant.p_value()[plant.p[name]] for name in fixed])
     xdot = ca.substitute(xdot, p_fixed, p_fixed_value)

@@ -158,6 +158,34 @@ class ContactPoint(Frozen):
     foot: str
 
 
+class PassiveSpring(Frozen):
+    """A passive monoarticular spring across one joint (e.g. the flexor springs of BioBiped1's u-SEA joints).
+
+    The joint torque is ``-K (q - q_rest)`` (``acts: both``), or only where the spring is stretched:
+    ``acts: above_rest`` gives ``-K max(0, q - q_rest)`` (a spring pulling the joint back below its rest
+    angle, e.g. a knee flexor stretched by extension), ``acts: below_rest`` gives ``K max(0, q_rest - q)``.
+
+    Attributes
+    ----------
+    name : str
+        Spring name.
+    joint : str
+        The joint it spans (a revolute joint of the robot).
+    stiffness_nm_per_rad : float
+        K [N m/rad].
+    rest_angle_deg : float
+        q_rest [deg].
+    acts : {"both", "above_rest", "below_rest"}
+        Where the spring produces torque.
+    """
+
+    name: str = Field(min_length=1)
+    joint: str
+    stiffness_nm_per_rad: PositiveFloat
+    rest_angle_deg: FiniteFloat = 0.0
+    acts: Literal["both", "above_rest", "below_rest"] = "both"
+
+
 class RobotDescription(Frozen):
     """A tree of links and joints, rooted at the world by the base joints of the motion.
 
@@ -174,6 +202,8 @@ class RobotDescription(Frozen):
         Root link that the base joints move.
     links, joints, contacts : lists
         The bodies, the joints between them, and the ground contact points.
+    passive_springs : list of PassiveSpring
+        Passive monoarticular springs (none on the simulated BioBiped1 of the paper).
     """
 
     name: str
@@ -182,6 +212,7 @@ class RobotDescription(Frozen):
     links: list[Link] = Field(min_length=1)
     joints: list[Joint] = Field(default_factory=list)
     contacts: list[ContactPoint] = Field(default_factory=list)
+    passive_springs: list[PassiveSpring] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _tree(self) -> "RobotDescription":
@@ -289,4 +320,10 @@ def tree_problems(robot: RobotDescription) -> list[tuple[Loc, str]]:
     for i, c in enumerate(robot.contacts):
         if c.link not in known:
             out.append((("contacts", i, "link"), f"value {c.link!r} is not a link; allowed: one of {names}"))
+    revolute = [j.name for j in robot.joints if j.type == "revolute"]
+    for i, spring in enumerate(robot.passive_springs):
+        if spring.joint not in revolute:
+            out.append((("passive_springs", i, "joint"), f"value {spring.joint!r} is not a revolute joint of the "
+                        f"robot; allowed: one of {revolute}"))
+    out += _duplicates([sp.name for sp in robot.passive_springs], "passive spring", "passive_springs")
     return out

@@ -1,0 +1,64 @@
+# BioBiped1 as built (Radkhah & von Stryk, IROS 2011, Secs. II and VI): the simulated robot of
+# robots/biobiped1.yaml plus the passive monoarticular flexor springs of the knee and ankle, whose
+# extensors are unidirectional SEAs (a cable that only pulls; see problems/biobiped1_hopping_built.yaml).
+# The paper gives neither their stiffness nor their rest angles; chosen here to carry the flexion
+# torques of the paper's hopping motion that the extensor cables cannot give (step 1's knee torque
+# reaches -9 N m of flexion, the ankle's +2.6 N m of dorsiflexion):
+# - knee flexor: pulls the knee into flexion when it extends beyond -40 deg, 8 N m/rad
+#   (-4.2 N m at -10 deg);
+# - ankle dorsiflexor: pulls the foot up when it plantarflexes below -20 deg, 5 N m/rad
+#   (+1.3 N m at -35 deg).
+# Geometry, masses and contact points as the simulated robot:
+#
+# BioBiped1, sagittal model of Radkhah & von Stryk, IROS 2011, Fig. 3.
+# Frames: x forward, y left, z up. Zero position: legs straight down, feet flat.
+# All sagittal joints rotate about -y so that hip + = flexion (thigh forward),
+# knee 0 = straight and negative = flexion, ankle + = dorsiflexion (toes up).
+# Figures from the paper: trunk 150 mm wide x 270 mm high, 4.7 kg; thigh and shank 330 mm,
+# 0.9 kg each; foot 67 mm high x 100 mm long, 0.45 kg; total 9.2 kg; link cylinders of radius
+# 20-40 mm with uniform mass. Chosen here (the paper does not give them): trunk depth 100 mm
+# (box), thigh radius 30 mm, shank radius 25 mm, foot as a 20 mm-radius cylinder along x whose
+# sole lies 67 mm below the ankle; ankle 25 mm in front of the heel; hip joints 75 mm either
+# side of the trunk's mid-plane at the trunk's lower edge. The trunk tilt joint is fixed at zero.
+name: BioBiped1_built
+source: "Radkhah & von Stryk, IROS 2011, Fig. 3 (masses, lengths, joint ranges), Secs. II/VI (u-SEA knee and ankle with passive flexors); radii, contact geometry and flexor springs chosen"
+base_link: trunk
+links:
+  - name: trunk
+    mass_kg: 4.7
+    shape: {kind: box, size_m: [0.10, 0.15, 0.27], center_m: [0.0, 0.0, 0.135]}
+  - name: thigh_r
+    mass_kg: 0.9
+    shape: {kind: cylinder, radius_m: 0.030, length_m: 0.33, axis: [0, 0, 1], center_m: [0.0, 0.0, -0.165]}
+  - name: shank_r
+    mass_kg: 0.9
+    shape: {kind: cylinder, radius_m: 0.025, length_m: 0.33, axis: [0, 0, 1], center_m: [0.0, 0.0, -0.165]}
+  - name: foot_r
+    mass_kg: 0.45
+    shape: {kind: cylinder, radius_m: 0.020, length_m: 0.10, axis: [1, 0, 0], center_m: [0.025, 0.0, -0.047]}
+  - name: thigh_l
+    mass_kg: 0.9
+    shape: {kind: cylinder, radius_m: 0.030, length_m: 0.33, axis: [0, 0, 1], center_m: [0.0, 0.0, -0.165]}
+  - name: shank_l
+    mass_kg: 0.9
+    shape: {kind: cylinder, radius_m: 0.025, length_m: 0.33, axis: [0, 0, 1], center_m: [0.0, 0.0, -0.165]}
+  - name: foot_l
+    mass_kg: 0.45
+    shape: {kind: cylinder, radius_m: 0.020, length_m: 0.10, axis: [1, 0, 0], center_m: [0.025, 0.0, -0.047]}
+joints:
+  - {name: hip_r, type: revolute, parent: trunk, child: thigh_r, origin_m: [0.0, -0.075, 0.0], axis: [0, -1, 0], range_deg: [-10, 50], group: hip}
+  - {name: knee_r, type: revolute, parent: thigh_r, child: shank_r, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-90, 0], group: knee}
+  - {name: ankle_r, type: revolute, parent: shank_r, child: foot_r, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-60, 20], group: ankle}
+  - {name: hip_l, type: revolute, parent: trunk, child: thigh_l, origin_m: [0.0, 0.075, 0.0], axis: [0, -1, 0], range_deg: [-10, 50], group: hip}
+  - {name: knee_l, type: revolute, parent: thigh_l, child: shank_l, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-90, 0], group: knee}
+  - {name: ankle_l, type: revolute, parent: shank_l, child: foot_l, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-60, 20], group: ankle}
+contacts:
+  - {name: heel_r, link: foot_r, position_m: [-0.025, 0.0, -0.067], foot: right}
+  - {name: toe_r, link: foot_r, position_m: [0.075, 0.0, -0.067], foot: right}
+  - {name: heel_l, link: foot_l, position_m: [-0.025, 0.0, -0.067], foot: left}
+  - {name: toe_l, link: foot_l, position_m: [0.075, 0.0, -0.067], foot: left}
+passive_springs:
+  - {name: knee_flexor_r, joint: knee_r, stiffness_nm_per_rad: 8.0, rest_angle_deg: -40.0, acts: above_rest}
+  - {name: knee_flexor_l, joint: knee_l, stiffness_nm_per_rad: 8.0, rest_angle_deg: -40.0, acts: above_rest}
+  - {name: ankle_dorsiflexor_r, joint: ankle_r, stiffness_nm_per_rad: 5.0, rest_angle_deg: -20.0, acts: below_rest}
+  - {name: ankle_dorsiflexor_l, joint: ankle_l, stiffness_nm_per_rad: 5.0, rest_angle_deg: -20.0, acts: below_rest}
