@@ -69,10 +69,12 @@ def _voltage_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> li
                         "'sufficiently well' taken as an RMS error below 15 % of the joint's range of motion"))
         a = j["ankle"]
         rows.append(Row("Ankle: the voltage almost reaches, but does not touch the limit",
-                        f"ankle peak |U_cmd| {a.peak_abs_voltage_cmd_v:.1f} V ({100 * a.peak_abs_voltage_cmd_v / us:.0f} % "
+                        f"ankle peak |U_cmd| {a.peak_abs_voltage_cmd_v:.1f} V "
+                        f"({100 * a.peak_abs_voltage_cmd_v / us:.0f} % "
                         f"of supply), at the limit {a.time_at_voltage_limit_pct:.1f} % of the time",
                         0.85 * us <= a.peak_abs_voltage_cmd_v and a.time_at_voltage_limit_pct < 1.0,
-                        "'almost' taken as peak command within 85-100 % of the supply, under 1 % of the time at the limit"))
+                        "'almost' taken as peak command within 85-100 % of the supply, under 1 % of the time at the "
+                        "limit"))
         h = j["hip"]
         corr_hip = _corr(result, "hip_r", "voltage", "tau_m")
         corr_knee = _corr(result, "knee_r", "voltage", "tau_m")
@@ -81,7 +83,8 @@ def _voltage_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> li
                         f"{h.peak_abs_voltage_v:.1f} V; correlation of U with tau_m: hip {corr_hip:.2f}, knee "
                         f"{corr_knee:.2f}",
                         h.time_at_voltage_limit_pct == 0.0 and corr_hip > corr_knee,
-                        "a voltage that follows torque rather than speed means the hip works at high torque and low speed"))
+                        "a voltage that follows torque rather than speed means the hip works at high torque and low "
+                        "speed"))
     else:
         worst = max(m.joints.values(), key=lambda x: x.peak_abs_voltage_cmd_v)
         name = max(m.joints, key=lambda n: m.joints[n].peak_abs_voltage_cmd_v)
@@ -143,7 +146,8 @@ def _grf_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> list[R
         human = max(((f.human.peak_grf_z_bw if f.human is not None else None) or 0) for f in feet.values())
         main = _main_stance_peaks(result)
         rows.append(Row("Running: peak GRF approximately the human's, scaled to the robot's weight",
-                        f"peak GRF elastic {peak_el:.2f} BW, stiff {peak_st:.2f} BW, human {human:.2f} BW; peaks of the "
+                        f"peak GRF elastic {peak_el:.2f} BW, stiff {peak_st:.2f} BW, human {human:.2f} BW; "
+                        "peaks of the "
                         f"elastic stances longer than 0.15 s: {', '.join(f'{x:.1f}' for x in main)} BW",
                         abs(peak_el - human) <= 0.3 * human if human else None,
                         "'approximately' taken as within 30 %. The overall peak is a short impact when the swing heel "
@@ -224,7 +228,8 @@ def reproduction_html(result: PipelineResult, biped=None, metrics: PipelineMetri
     groups = tuple(result.metadata.groups) if hasattr(result.metadata, "groups") else tuple(result.metadata["groups"])
     if sorted(groups) != sorted(("hip", "knee", "ankle") * 2):
         return ("<p>The reproduction table sets the paper's Sec. V statements about BioBiped1 (hip, knee and ankle "
-                f"of two legs) against this run; it does not apply to this robot (actuated groups {', '.join(groups)}).</p>")
+                f"of two legs) against this run; it does not apply to this robot (actuated groups "
+                f"{', '.join(groups)}).</p>")
     rows = reproduction_rows(result, metrics, verdicts)
     intro = "<p>Each statement of the paper's Sec. V next to the figure measured here.</p>"
     if rows and not rows[0].comparable:

@@ -20,12 +20,27 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from biped_ocp.metrics import (GRAVITY, RAD_PER_S_TO_RPM, count_humps, pipeline_metrics, summary_table,
-                               time_fraction, time_rms)
+from biped_ocp.metrics import (
+    GRAVITY,
+    RAD_PER_S_TO_RPM,
+    count_humps,
+    pipeline_metrics,
+    summary_table,
+    time_fraction,
+    time_rms,
+)
 from biped_ocp.report import pipeline_report
 from biped_ocp.report.pipeline_report import write_pipeline_report
-from biped_ocp.results import (ActuatorInfo, PipelineResult, RunMetadata, StepStats, Trajectory, Verification,
-                               json_document, write_json)
+from biped_ocp.results import (
+    ActuatorInfo,
+    PipelineResult,
+    RunMetadata,
+    StepStats,
+    Trajectory,
+    Verification,
+    json_document,
+    write_json,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 

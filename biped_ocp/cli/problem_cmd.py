@@ -39,7 +39,8 @@ def validate(files: Annotated[list[Path], typer.Argument(help="problem YAML file
 
 @app.command()
 def model(file: FileArg, overrides: Overrides = None,
-          urdf: Annotated[Optional[Path], typer.Option(help="also write the robot as URDF to this path")] = None) -> None:
+          urdf: Annotated[Optional[Path], typer.Option(help="also write the robot as URDF to this path")] = None,
+          ) -> None:
     """Build the model of a problem and print its summary (DoF, masses, actuators, limits)."""
     from biped_ocp import api
     from biped_ocp.model.robot import write_urdf
