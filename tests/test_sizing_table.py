@@ -56,3 +56,15 @@ def test_report_writes_feasible_only_unless_asked(result, tmp_path: Path) -> Non
     full = write_sizing_report(res, tmp_path / "f", units, shortlist, all_candidates=True)
     assert full.all_candidates is not None and full.all_candidates.exists()
     assert full.all_candidates.name in (full.html.read_text())
+
+
+@pytest.mark.parametrize("objective", ["mass", "energy", "margin"])
+def test_ranked_head_is_the_start_of_ranked(result, objective: str) -> None:
+    res = result[0]
+    for joint in res.joints:
+        full = res.ranked(objective, joint)
+        n_feasible = int(res.table["feasible"][res.rows(joint)].sum())
+        for n in (0, 1, 5, 40, len(full) + 3):
+            head = res.ranked_head(objective, joint, n)
+            k = min(max(n, n_feasible), len(full))
+            np.testing.assert_array_equal(head, full[:k], err_msg=f"{objective} {joint} n={n}")

@@ -173,7 +173,9 @@ def _write_all(
     pool = _figure_pool(len(tasks))
     try:
         pending = [pool.apply_async(_draw, task) for task in tasks] if pool is not None else []
-        ranked = {joint: result.ranked(objective, joint) for joint in result.joints}
+        # the whole order only for the full table; else the feasible rows and the top_n shown per joint
+        rank = result.ranked if all_candidates else (lambda o, j: result.ranked_head(o, j, top_n))
+        ranked = {joint: rank(objective, joint) for joint in result.joints}
         order = np.concatenate(list(ranked.values()))
         feasible = order[result.table["feasible"][order]]
         candidates_csv = write_candidates_csv(

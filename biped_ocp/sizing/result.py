@@ -163,9 +163,32 @@ class SizingResult:
         electrical energy per cycle first, ties by margin; ``margin``: largest margin first.
         """
         rows = self.rows(joint)
-        t = self.table[rows]
-        order = _rank_order(t["feasible"], t["mass"], t["energy"], t["margin"], objective)
+        t = self.table
+        order = _rank_order(t["feasible"][rows], t["mass"][rows], t["energy"][rows], t["margin"][rows], objective)
         return rows[order]
+
+    def ranked_head(self, objective: Objective = "mass", joint: str | None = None, n: int = 0) -> np.ndarray:
+        """Every feasible row in :meth:`ranked` order, then the best infeasible ones up to ``n`` rows in all.
+
+        Equal to the start of :meth:`ranked` (``ranked()[:max(n, n_feasible)]``) without sorting the
+        infeasible rows that are not shown (most of a catalog screen).
+        """
+        rows = self.rows(joint)
+        t = self.table
+        feasible = t["feasible"][rows]
+        good = rows[feasible]
+        head = good[_rank_order(feasible[feasible], t["mass"][good], t["energy"][good], t["margin"][good], objective)]
+        need = n - head.size
+        if need <= 0:
+            return head
+        bad = rows[~feasible]
+        key = np.where(np.isnan(t["margin"][bad]), np.inf, -t["margin"][bad])
+        if need < bad.size:
+            cut = np.partition(key, need - 1)[need - 1]
+            bad, key = bad[key <= cut], key[key <= cut]  # ties at the cut stay in: the order below decides
+        energy = t["energy"][bad]
+        order = np.lexsort((np.where(np.isnan(energy), np.inf, energy), key))
+        return np.concatenate([head, bad[order][:need]])
 
     def candidate(self, row: int) -> dict[str, Any]:
         """One row as a plain dict with names (for display and JSON)."""
