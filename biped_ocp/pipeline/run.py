@@ -62,11 +62,12 @@ def build_reference(loaded: LoadedProblem, biped: BipedModel) -> ReferenceMotion
         full = hopping_reference([ref.q1_deg.get(g, defaults.q1_deg[g]) for g in REFERENCE_GROUPS],
                                  [ref.q2_deg.get(g, defaults.q2_deg[g]) for g in REFERENCE_GROUPS],
                                  ref.cycle_s, turnaround_s=ref.turnaround_s, start_at=ref.start,
-                                 n_harmonics=getattr(ref, "n_harmonics", None),
+                                 n_harmonics=ref.n_harmonics,
                                  joint_ranges_deg=ranges)
     else:
         path = loaded.resolve(ref.file) if ref.file else None
-        full = running_reference(path, ref.cycle_s, clip_to_range=ref.clip_to_range, joint_ranges_deg=ranges)
+        full = running_reference(path, ref.cycle_s, n_harmonics=ref.n_harmonics, clip_to_range=ref.clip_to_range,
+                                 joint_ranges_deg=ranges)
     if rows == list(range(len(full.joint_names))) and tuple(biped.actuated) == tuple(full.joint_names):
         return full
     return dataclasses.replace(full, mean=full.mean[rows], cos_coeffs=full.cos_coeffs[rows],

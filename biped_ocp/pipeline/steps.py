@@ -126,7 +126,7 @@ def filtered_derivatives(signal: np.ndarray, dt: float, cutoff_hz: float) -> tup
     dt : float
         Sample period [s].
     cutoff_hz : float
-        Filter cut-off [Hz]; capped just below the Nyquist frequency.
+        Filter cut-off [Hz], below the Nyquist frequency 1 / (2 dt).
 
     Returns
     -------
@@ -134,7 +134,10 @@ def filtered_derivatives(signal: np.ndarray, dt: float, cutoff_hz: float) -> tup
         d/dt and d^2/dt^2 of the filtered signal.
     """
     nyquist = 0.5 / dt
-    wn = min(cutoff_hz / nyquist, 0.99)
+    wn = cutoff_hz / nyquist  # below 0.99 (the schema refuses cut-offs at or above that)
+    if not 0.0 < wn < 1.0:
+        raise ValueError(f"derivative filter cut-off {cutoff_hz:g} Hz must lie below the Nyquist frequency "
+                         f"{nyquist:g} Hz of the {dt:g} s sampling")
     b, a = butter(4, wn)
     smooth = filtfilt(b, a, signal, axis=0, padtype="odd", padlen=min(3 * max(len(a), len(b)), len(signal) - 1))
     first = np.gradient(smooth, dt, axis=0, edge_order=2)

@@ -158,6 +158,11 @@ class ContactPoint(Frozen):
     foot: str
 
 
+#: Stiffest passive spring accepted [N m/rad]: as the SEA bound of the problem schema, 1000x the paper's
+#: springs (a stiffer spring makes the integration stall like a 1e12 gain).
+MAX_PASSIVE_STIFFNESS_NM_PER_RAD = 3.0e5
+
+
 class PassiveSpring(Frozen):
     """A passive monoarticular spring across one joint (e.g. the flexor springs of BioBiped1's u-SEA joints).
 
@@ -181,7 +186,8 @@ class PassiveSpring(Frozen):
 
     name: str = Field(min_length=1)
     joint: str
-    stiffness_nm_per_rad: PositiveFloat
+    stiffness_nm_per_rad: Annotated[float, Strict(), AllowInfNan(False),
+                                    Field(gt=0, le=MAX_PASSIVE_STIFFNESS_NM_PER_RAD)]
     rest_angle_deg: FiniteFloat = 0.0
     acts: Literal["both", "above_rest", "below_rest"] = "both"
 
