@@ -310,7 +310,7 @@ def plot_torque_speed(signals: Sequence[CandidateSignals], unit: UnitSummary, pa
     """
     lim = signals[0].limits
     fig, ax = plt.subplots(figsize=(10.5, 6.0))
-    fig.subplots_adjust(left=0.08, right=0.66, top=0.9, bottom=0.09)  # fixed margins: the legend sits right
+    fig.subplots_adjust(left=0.08, right=0.6, top=0.9, bottom=0.09)  # fixed margins: the legend sits right
     peak_speed = max(float(np.max(np.abs(s.motor_speed))) for s in signals)
     speed_max = lim["max_speed"] if math.isfinite(lim["max_speed"]) else peak_speed
     w = np.linspace(-1.15, 1.15, 400) * max(speed_max, peak_speed)
