@@ -45,6 +45,7 @@ def _report(label: str, outcome) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--intervals", type=int, default=160)
+    ap.add_argument("--calls", type=int, default=2, help="solves in one process (the first builds the set-up)")
     ap.add_argument("--symmetry", choices=("mirror", "none"), default="none",
                     help="none: both legs as decision variables (the SPEC target); mirror: one leg + base")
     args = ap.parse_args()
@@ -56,9 +57,11 @@ def main() -> None:
           f"{time.perf_counter() - t0:.2f} s; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     first = solve_ocp(loaded, biped, guess_source, resim=False)
     _report("first call (builds the transcription and derivatives)", first)
-    second = solve_ocp(loaded, biped, guess_source, resim=False)
-    _report("second call (from the pipeline guess, set-up reused)", second)
-    print(f"  variables {second.metadata['variables']}, constraints {second.metadata['constraints']}")
+    last = first
+    for k in range(1, args.calls):
+        last = solve_ocp(loaded, biped, guess_source, resim=False)
+        _report(f"call {k + 1} (from the pipeline guess, set-up reused)", last)
+    print(f"  variables {last.metadata['variables']}, constraints {last.metadata['constraints']}")
     print(f"peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
 

@@ -30,6 +30,7 @@ def test_hopping_solves_with_flight_clearance_and_voltage(hopping_outcome):
     assert m["flight_time_s"] >= 0.2 - 2 * out.metrics["cycle_time_s"] / 160, m  # resolution: the point spacing
     assert m["clearance_mid_flight_m"] >= 0.05 - 1e-6, m
     assert max(m["peak_voltage_v"].values()) <= 24.0 * (1 + 1e-6), m["peak_voltage_v"]
+    assert m["peak_grf_bw"] <= 6.0 * (1 + 1e-6), m["peak_grf_bw"]
     # both legs are reported and equal (mirrored synchronous hopping)
     pv = m["peak_voltage_v"]
     assert abs(pv["knee_r"] - pv["knee_l"]) < 1e-9
