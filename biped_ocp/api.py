@@ -474,3 +474,97 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
         with progress.stage(f"comparison report: {folder}"):
             report = write_compare_report(compared, folder, title=f"{loaded.problem.name}: unit comparison")
     return CompareOutcome(result=result, units=compared, report=report)
+
+
+# ------------------------------------------------------------------------------------------ sensitivity
+
+
+def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[float] = (5.0, 10.0, 20.0, 40.0),
+                turnarounds_ms: tuple[float, ...] | list[float] = (5.0, 10.0, 20.0, 50.0, 100.0),
+                biped: BipedModel | None = None, out_dir: str | Path | None = None, write: bool = True,
+                convergence: bool = False) -> Any:
+    """Sensitivity of the Sec. V verdicts to the derivative filter and the hopping turnaround.
+
+    Runs the pipeline with the problem as written, then once per cut-off and (hopping only) per
+    turnaround, one axis at a time with the other at the problem's value; a value equal to the
+    problem's is not run again. Each run is verified and judged like ``run`` (without the
+    tolerance re-run unless ``convergence``) and set against the paper by
+    :func:`biped_ocp.reproduction.reproduction_rows`. The report goes to ``out_dir`` (default
+    ``<report folder>/sensitivity``).
+
+    Cost: a cut-off only changes step 2 (step 3 takes theta_c as sampled parameters), so it reuses
+    the compiled simulators; each new turnaround changes the reference inside step 1's right-hand
+    side and compiles a new step-1 simulator (about 25 s on a 2-core machine, then kept in the
+    compiled-code cache). Each run's wall time is in the report.
+
+    Parameters
+    ----------
+    loaded : LoadedProblem
+    cutoffs_hz : sequence of float
+        Derivative-filter cut-offs [Hz].
+    turnarounds_ms : sequence of float
+        Turnarounds of the hopping profile [ms] (ignored for running).
+    biped : BipedModel, optional
+        Shared by every run (neither axis changes the model).
+    out_dir : str or Path, optional
+    write : bool
+        Write the report.
+    convergence : bool
+        Also make each run's tolerance re-run (doubles the cost).
+
+    Returns
+    -------
+    SensitivityOutcome
+    """
+    import time
+
+    from biped_ocp.report.sensitivity_report import (
+        AXES,
+        AXIS_TITLES,
+        SensitivityOutcome,
+        SensitivityStudy,
+        summarize_run,
+    )
+    from biped_ocp.spec.problem import HoppingReference
+
+    p = loaded.problem
+    hopping = isinstance(p.reference, HoppingReference)
+    base = {"cutoff": float(p.pipeline.derivative_filter.cutoff_hz)}
+    if hopping:
+        base["turnaround"] = float(p.reference.turnaround_s) * AXES["turnaround"][2]
+    plan: list[tuple[str, float]] = [("problem", base["cutoff"])]
+    plan += [("cutoff", float(v)) for v in dict.fromkeys(cutoffs_hz) if float(v) != base["cutoff"]]
+    if hopping:
+        plan += [("turnaround", float(v)) for v in dict.fromkeys(turnarounds_ms) if float(v) != base["turnaround"]]
+    t0 = time.perf_counter()
+    biped = biped or model(loaded)
+    build_s = time.perf_counter() - t0
+    runs = []
+    for k, (axis, value) in enumerate(plan, 1):
+        extra: tuple[str, ...] = ()
+        if axis in AXES:
+            key, _, factor = AXES[axis]
+            extra = (f"{key}={value / factor:g}",)
+        what = "problem as written" if axis == "problem" else f"{AXIS_TITLES[axis]} {value:g} {AXES[axis][1]}"
+        with progress.stage(f"sensitivity run {k} of {len(plan)}: {what}"):
+            t = time.perf_counter()
+            variant = load(loaded.path, [*loaded.overrides, *extra]) if extra else loaded
+            outcome = pipeline(variant, biped, convergence=convergence)
+            runs.append(summarize_run(axis, value, extra, outcome.result, outcome.metrics, outcome.verdicts,
+                                      time.perf_counter() - t + (build_s if k == 1 else 0.0)))
+    notes = (f"{p.pipeline.duration_s:g} s of {p.motion.kind} per run; "
+             + ("with" if convergence else "without") + " the tolerance re-run",
+             "a new cut-off reuses the compiled simulators (only step 2 changes); each new turnaround compiles a "
+             "new step-1 simulator (its reference is part of the right-hand side); the first run includes the "
+             "model build")
+    supply = outcome.result.metadata.supply_voltage_v
+    study = SensitivityStudy(problem=p.name, motion=p.motion.kind, supply_voltage_v=float(supply), base=base,
+                             overrides=tuple(loaded.overrides), runs=tuple(runs), notes=notes)
+    report = None
+    if write:
+        from biped_ocp.report.sensitivity_report import write_sensitivity_report
+
+        folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "sensitivity"
+        with progress.stage(f"sensitivity report: {folder}"):
+            report = write_sensitivity_report(study, folder)
+    return SensitivityOutcome(study=study, report=report)

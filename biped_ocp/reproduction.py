@@ -8,7 +8,9 @@ from a pipeline result only (via :func:`biped_ocp.metrics.pipeline_metrics`).
 from __future__ import annotations
 
 import html
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, replace
+from typing import Literal
 
 import numpy as np
 
@@ -32,6 +34,13 @@ class Row:
         Why they differ, or how the figure was obtained.
     comparable : bool
         False when the simulation is failed or implausible: the row then says "not comparable".
+    basis : {"construction", "tuned", "outcome"}
+        How the problem reproduces the statement: by construction (the reference is built to give
+        it, e.g. the peak reference speeds), with a tuned choice the paper does not give (named in
+        ``tuned``), or as an outcome of the simulation. Which choices a verdict hangs on was
+        measured with ``biped-ocp sensitivity`` (derivative-filter cut-off, hopping turnaround).
+    tuned : str
+        The construction or the tuned choice(s), e.g. "derivative filter 10 Hz".
     """
 
     statement: str
@@ -39,6 +48,8 @@ class Row:
     agrees: bool | None
     note: str = ""
     comparable: bool = True
+    basis: Literal["construction", "tuned", "outcome"] = "outcome"
+    tuned: str = ""
 
 
 def _side(metrics: PipelineMetrics, group: str, side: str = "r") -> JointMetrics:
@@ -51,6 +62,16 @@ def _corr(result: PipelineResult, joint: str, a: str, b: str) -> float:
     if np.std(x) == 0 or np.std(y) == 0:
         return 0.0
     return float(np.corrcoef(x, y)[0, 1])
+
+
+def _choice(result: PipelineResult, what: str) -> str:
+    """A choice the paper does not give, with the run's value: ``filter`` or ``turnaround``."""
+    md = result.metadata
+    if what == "filter":
+        cutoff = (md.derivative_filter or {}).get("cutoff_hz")
+        return f"derivative filter {cutoff:g} Hz" if cutoff is not None else "derivative filter"
+    found = re.search(r"turnaround ([0-9.eE+-]+) ms", md.reference or "")
+    return f"turnaround {found.group(1)} ms" if found else "turnaround of the profile"
 
 
 def _voltage_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> list[Row]:
@@ -66,7 +87,8 @@ def _voltage_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> li
                         f"tracking RMS error {k.rms_tracking_error_q_deg:.1f} deg (max "
                         f"{k.max_abs_tracking_error_q_deg:.1f} deg) over a {span:.0f} deg motion",
                         k.time_at_voltage_limit_pct > 0 and k.rms_tracking_error_q_deg < 0.15 * span,
-                        "'sufficiently well' taken as an RMS error below 15 % of the joint's range of motion"))
+                        "'sufficiently well' taken as an RMS error below 15 % of the joint's range of motion",
+                        basis="tuned", tuned=f"{_choice(result, 'turnaround')}, {_choice(result, 'filter')}"))
         a = j["ankle"]
         rows.append(Row("Ankle: the voltage almost reaches, but does not touch the limit",
                         f"ankle peak |U_cmd| {a.peak_abs_voltage_cmd_v:.1f} V "
@@ -74,7 +96,7 @@ def _voltage_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> li
                         f"of supply), at the limit {a.time_at_voltage_limit_pct:.1f} % of the time",
                         0.85 * us <= a.peak_abs_voltage_cmd_v and a.time_at_voltage_limit_pct < 1.0,
                         "'almost' taken as peak command within 85-100 % of the supply, under 1 % of the time at the "
-                        "limit"))
+                        "limit", basis="tuned", tuned=f"{_choice(result, 'filter')}, {_choice(result, 'turnaround')}"))
         h = j["hip"]
         corr_hip = _corr(result, "hip_r", "voltage", "tau_m")
         corr_knee = _corr(result, "knee_r", "voltage", "tau_m")
@@ -84,7 +106,7 @@ def _voltage_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> li
                         f"{corr_knee:.2f}",
                         h.time_at_voltage_limit_pct == 0.0 and corr_hip > corr_knee,
                         "a voltage that follows torque rather than speed means the hip works at high torque and low "
-                        "speed"))
+                        "speed", basis="tuned", tuned=_choice(result, "filter")))
     else:
         worst = max(m.joints.values(), key=lambda x: x.peak_abs_voltage_cmd_v)
         name = max(m.joints, key=lambda n: m.joints[n].peak_abs_voltage_cmd_v)
@@ -94,7 +116,8 @@ def _voltage_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> li
                         f"at the limit {max(x.time_at_voltage_limit_pct for x in m.joints.values()):.1f} %",
                         peak < 0.98 * us,
                         "'reaches' taken as a command above 98 % of the supply" if peak < us else
-                        "the command exceeds the supply and is clipped"))
+                        "the command exceeds the supply and is clipped",
+                        basis="tuned", tuned=_choice(result, "filter")))
         corr_hip = _corr(result, "hip_r", "voltage", "tau_m")
         rows.append(Row("Running: hip voltage and torque follow similar patterns (hip needs high torque)",
                         f"correlation of U with tau_m at the hip {corr_hip:.2f}; hip peak |tau_m| "
@@ -153,7 +176,7 @@ def _grf_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> list[R
                         "'approximately' taken as within 30 %. The overall peak is a short impact when the swing heel "
                         "strikes before the human's touch-down time (human angles on the robot's shorter legs lower "
                         "the hip late in stance) with the stance leg servoed nearly straight; the main stance humps "
-                        "are close to the human's."))
+                        "are close to the human's.", basis="tuned", tuned="contact model (see the problem file)"))
         rows.append(Row("Running: GRF not exactly single-humped, especially in the first steps",
                         f"humps per stance (elastic): {elastic}", any(h > 1 for h in elastic[:2]) if elastic else None,
                         ""))
@@ -196,7 +219,9 @@ def reproduction_rows(result: PipelineResult, metrics: PipelineMetrics | None = 
         rpm = np.abs(ref["dq_d"][:, :3]).max(axis=0) * 30 / np.pi
         rows.append(Row("Hopping reference: cycle 0.32 s; maximum joint speeds 21 / 42 / 37 rpm (hip / knee / ankle)",
                         f"reference maximum speeds {rpm[0]:.1f} / {rpm[1]:.1f} / {rpm[2]:.1f} rpm",
-                        bool(np.all(np.abs(rpm - np.array([21, 42, 37])) <= 1.0)), ""))
+                        bool(np.all(np.abs(rpm - np.array([21, 42, 37])) <= 1.0)), "", basis="construction",
+                        tuned=f"the profile's constant-speed ramps and {_choice(result, 'turnaround')} are chosen to "
+                              "give these speeds"))
     rows.extend(_voltage_rows(result, m, motion))
     rows.extend(_grf_rows(result, m, motion))
     rows.append(_torque_row(m))
@@ -204,7 +229,7 @@ def reproduction_rows(result: PipelineResult, metrics: PipelineMetrics | None = 
     if status != "ok":
         why = (f"the simulation is {status}" + (f": {verdicts.status_reason}" if verdicts is not None else
                                                 f": {'; '.join(result.metadata.messages)}"))
-        rows = [Row(r.statement, r.measured, None, f"not comparable: {why}", comparable=False) for r in rows]
+        rows = [replace(r, agrees=None, note=f"not comparable: {why}", comparable=False) for r in rows]
     return rows
 
 
@@ -214,11 +239,25 @@ def _verdict(r: Row) -> str:
     return "agrees" if r.agrees else ("n/a" if r.agrees is None else "differs")
 
 
+def row_verdict(r: Row) -> str:
+    """The verdict word of a row: ``agrees``, ``differs``, ``n/a`` or ``not comparable``."""
+    return _verdict(r)
+
+
+def row_label(r: Row) -> str:
+    """How the row is reproduced: "by construction (...)", "with a tuned choice (...)" or "as an outcome"."""
+    if r.basis == "construction":
+        return f"by construction ({r.tuned})" if r.tuned else "by construction"
+    if r.basis == "tuned":
+        return f"with a tuned choice ({r.tuned})" if r.tuned else "with a tuned choice"
+    return "as an outcome"
+
+
 def reproduction_markdown(rows: list[Row]) -> str:
     """Markdown table of the rows."""
-    lines = ["| paper (Sec. V) | measured by biped_ocp | verdict | note |", "|---|---|---|---|"]
+    lines = ["| paper (Sec. V) | measured by biped_ocp | verdict | reproduced how | note |", "|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r.statement} | {r.measured} | {_verdict(r)} | {r.note} |")
+        lines.append(f"| {r.statement} | {r.measured} | {_verdict(r)} | {row_label(r)} | {r.note} |")
     return "\n".join(lines)
 
 
@@ -237,5 +276,7 @@ def reproduction_html(result: PipelineResult, biped=None, metrics: PipelineMetri
                  "the figures are shown for diagnosis only.</p>")
     body = "".join(
         f"<tr class='{_verdict(r).replace(' ', '')}'><td>{html.escape(r.statement)}</td>"
-        f"<td>{html.escape(r.measured)}</td><td>{_verdict(r)}</td><td>{html.escape(r.note)}</td></tr>" for r in rows)
-    return intro + "<table><tr><th>paper</th><th>measured</th><th>verdict</th><th>note</th></tr>" + body + "</table>"
+        f"<td>{html.escape(r.measured)}</td><td>{_verdict(r)}</td><td>{html.escape(row_label(r))}</td>"
+        f"<td>{html.escape(r.note)}</td></tr>" for r in rows)
+    return (intro + "<table><tr><th>paper</th><th>measured</th><th>verdict</th><th>reproduced how</th><th>note</th>"
+            "</tr>" + body + "</table>")

@@ -97,6 +97,7 @@ def _register(argv: list[str] | None = None) -> None:
         compare_cmd,  # noqa: F401
         ocp_cmd,  # noqa: F401
         problem_cmd,  # noqa: F401
+        sensitivity_cmd,  # noqa: F401
     )
 
     if first is None or first not in app_command_names():

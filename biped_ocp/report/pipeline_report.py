@@ -658,6 +658,9 @@ class ReportWriter:
         try:
             result = self.result
             metrics = metrics or pipeline_metrics(result, verification)
+            if (self.out_dir / "sensitivity" / "index.html").is_file():  # written by `biped-ocp sensitivity`
+                extra_html += ('<p>How these verdicts depend on the derivative filter and the hopping turnaround: '
+                               '<a href="sensitivity/index.html">sensitivity study</a>.</p>')
             drawn = self._collect()
             with progress.stage("writing summary.json and index.html"):
                 files = sorted(n for n, err in drawn.items() if err is None and n.startswith("timeseries_"))
