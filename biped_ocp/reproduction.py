@@ -245,12 +245,20 @@ def row_verdict(r: Row) -> str:
 
 
 def row_label(r: Row) -> str:
-    """How the row is reproduced: "by construction (...)", "with a tuned choice (...)" or "as an outcome"."""
+    """How the row is reproduced: "reproduced by construction (...)", "reproduced with a tuned choice (...)"
+    or "reproduced (an outcome)"; a row that does not agree says "not reproduced" (with the tuned choice it
+    was meant to hang on) or "not comparable"."""
+    what = f" ({r.tuned})" if r.tuned else ""
+    if not r.comparable:
+        return "not comparable"
+    if r.agrees is not True:
+        return ("not decided" if r.agrees is None else "not reproduced") + (
+            f" (tuned choice: {r.tuned})" if r.basis == "tuned" and r.tuned else "")
     if r.basis == "construction":
-        return f"by construction ({r.tuned})" if r.tuned else "by construction"
+        return f"reproduced by construction{what}"
     if r.basis == "tuned":
-        return f"with a tuned choice ({r.tuned})" if r.tuned else "with a tuned choice"
-    return "as an outcome"
+        return f"reproduced with a tuned choice{what}"
+    return "reproduced (an outcome)"
 
 
 def reproduction_markdown(rows: list[Row]) -> str:

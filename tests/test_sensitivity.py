@@ -136,34 +136,47 @@ def test_cli(tmp_path, capsys):
 # ------------------------------------------------------------------------------------------ labels
 
 
+def _expected_label(r) -> str:
+    if r.agrees is not True:
+        return "not reproduced" + (f" (tuned choice: {r.tuned})" if r.basis == "tuned" else "")
+    return {"construction": f"reproduced by construction ({r.tuned})",
+            "tuned": f"reproduced with a tuned choice ({r.tuned})", "outcome": "reproduced (an outcome)"}[r.basis]
+
+
 def test_labels_hopping(study, hopping_biped):
     loaded, _, _ = study
     outcome = api.pipeline(loaded, hopping_biped, convergence=False)
     rows = reproduction_rows(outcome.result, outcome.metrics, outcome.verdicts)
     by = {r.statement.split(":")[0]: r for r in rows}
     assert by["Hopping reference"].basis == "construction"
-    assert "turnaround 10 ms" in row_label(by["Hopping reference"])
-    for joint in ("Knee", "Ankle", "Hip"):
-        assert by[joint].basis == "tuned", joint
-        assert "derivative filter 10 Hz" in row_label(by[joint]), row_label(by[joint])
-    assert "turnaround 10 ms" in row_label(by["Knee"]) and "turnaround 10 ms" in row_label(by["Ankle"])
-    assert by["Hopping GRF"].basis == "outcome" and row_label(by["Hopping GRF"]) == "as an outcome"
+    assert "turnaround 10 ms" in by["Hopping reference"].tuned
+    # the choices the sensitivity study shows these verdicts hang on (full table in the report)
+    assert by["Knee"].basis == by["Ankle"].basis == "tuned"
+    assert by["Knee"].tuned == "turnaround 10 ms, derivative filter 10 Hz"
+    assert by["Ankle"].tuned == "derivative filter 10 Hz, turnaround 10 ms"
+    assert (by["Hip"].basis, by["Hip"].tuned) == ("tuned", "derivative filter 10 Hz")
+    assert by["Hopping GRF"].basis == by["tau_st and tau_el should match well for almost all joints"].basis == "outcome"
+    for r in rows:
+        assert row_label(r) == _expected_label(r), (r.statement, row_label(r))
+    assert row_label(by["Hip"]) == "reproduced with a tuned choice (derivative filter 10 Hz)"  # agrees at 0.64 s
     md = reproduction_markdown(rows)
     assert "| reproduced how |" in md.splitlines()[0]
     for r in rows:
         assert f"| {row_label(r)} |" in md
     page = reproduction_html(outcome.result, hopping_biped, outcome.metrics, outcome.verdicts)
-    assert "<th>reproduced how</th>" in page and "with a tuned choice (derivative filter 10 Hz)" in page
+    assert "<th>reproduced how</th>" in page
+    assert "reproduced with a tuned choice (derivative filter 10 Hz)" in page
 
 
 def test_labels_running(running_loaded, running_biped):
     loaded = api.load(RUNNING, ["pipeline.duration_s=0.5"])
     outcome = api.pipeline(loaded, running_biped, convergence=False)
     rows = reproduction_rows(outcome.result, outcome.metrics, outcome.verdicts)
-    labels = {r.statement: row_label(r) for r in rows}
-    assert labels["Running: no joint violates, nor even reaches, the voltage limit"] == \
-        "with a tuned choice (derivative filter 20 Hz)"
-    assert labels["Running: peak GRF approximately the human's, scaled to the robot's weight"].startswith(
-        "with a tuned choice (contact model")
-    assert labels["tau_st and tau_el should match well for almost all joints"] == "as an outcome"
-    assert all(r.basis in ("construction", "tuned", "outcome") for r in rows)
+    by = {r.statement: r for r in rows}
+    voltage = by["Running: no joint violates, nor even reaches, the voltage limit"]
+    assert (voltage.basis, voltage.tuned) == ("tuned", "derivative filter 20 Hz")
+    grf = by["Running: peak GRF approximately the human's, scaled to the robot's weight"]
+    assert grf.basis == "tuned" and grf.tuned.startswith("contact model")
+    assert by["tau_st and tau_el should match well for almost all joints"].basis == "outcome"
+    for r in rows:
+        assert row_label(r) == _expected_label(r), (r.statement, row_label(r))

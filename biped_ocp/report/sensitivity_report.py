@@ -288,7 +288,11 @@ def _figures_table(study: SensitivityStudy, runs: list[SensitivityRun], axis: st
                        f"{j.rms_tracking_error_q_deg:.2f}"] if j else ["-"] * 3)
         cells += [f"{r.peak_grf_stiff_bw:.2f}", f"{r.peak_grf_elastic_bw:.2f}", f"{r.wall_time_s:.1f}"]
         body.append("<tr>" + "".join(f"<td>{_e(c)}</td>" for c in cells) + "</tr>")
-    return ("<table><tr>" + "".join(f"<th>{_e(h)}</th>" for h in head) + "</tr>" + "".join(body) + "</table>")
+    reasons = "".join(f"<li>{_e(_value(axis, r.value))}: {_e(r.status)}: {_e(r.status_reason)}</li>"
+                      for r in runs if r.status != "ok")
+    return ("<table><tr>" + "".join(f"<th>{_e(h)}</th>" for h in head) + "</tr>" + "".join(body) + "</table>"
+            + (f'<p class="note">Not a result (its verdicts are "not comparable"):</p><ul>{reasons}</ul>'
+               if reasons else ""))
 
 
 def sensitivity_html(study: SensitivityStudy) -> str:
@@ -319,7 +323,7 @@ def sensitivity_html(study: SensitivityStudy) -> str:
 
 def _csv_rows(study: SensitivityStudy) -> tuple[list[str], list[list[object]]]:
     statements = [s.statement for s in study.runs[0].statements] if study.runs else []
-    head = ["axis", "value", "unit", "overrides", "status", "design"]
+    head = ["axis", "value", "unit", "overrides", "status", "status_reason", "design"]
     for g in GROUPS:
         head += [f"{g}_time_at_voltage_limit_pct", f"{g}_peak_abs_voltage_cmd_v", f"{g}_rms_tracking_error_q_deg"]
     head += ["peak_grf_stiff_bw", "peak_grf_elastic_bw", "wall_time_s"]
@@ -327,7 +331,7 @@ def _csv_rows(study: SensitivityStudy) -> tuple[list[str], list[list[object]]]:
     out = []
     for r in study.runs:
         line: list[object] = [r.axis, r.value, AXES.get(r.axis, ("", "Hz", 1))[1], " ".join(r.overrides), r.status,
-                              r.design]
+                              r.status_reason, r.design]
         for g in GROUPS:
             j = r.joints.get(g)
             line += ([j.time_at_voltage_limit_pct, j.peak_abs_voltage_cmd_v, j.rms_tracking_error_q_deg] if j
