@@ -45,10 +45,11 @@ def enable(mode: Mode = "auto", stream: IO[str] | None = None) -> None:
     stream : file, optional
         Default ``sys.stderr``.
     """
-    stream = stream or sys.stderr
+    probe = stream or sys.stderr
     if mode == "auto":
-        tty = hasattr(stream, "isatty") and stream.isatty()
+        tty = hasattr(probe, "isatty") and probe.isatty()
         mode = "bar" if tty and not os.environ.get("CI") else "plain"
+    # None: whatever sys.stderr is when a line is written (it may be replaced, e.g. by a test runner)
     _state.update(mode=mode, stream=stream, t0=time.perf_counter(), depth=0)
 
 

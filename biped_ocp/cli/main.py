@@ -112,8 +112,7 @@ def app_command_names() -> set[str]:
 
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the console script; exits with the codes listed in the module docstring."""
-    signal.signal(signal.SIGINT, _on_signal)
-    signal.signal(signal.SIGTERM, _on_signal)
+    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     from biped_ocp import progress
 
     progress.enable("auto")  # stderr: tqdm on a terminal, plain lines otherwise (CI, pipes)
@@ -147,5 +146,9 @@ def main(argv: list[str] | None = None) -> None:
             code = exc.exit_code
         else:
             raise
+    finally:  # a call of main() in a Python process leaves no global state behind
+        progress.disable()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     sys.stdout.flush()
     sys.exit(code)
