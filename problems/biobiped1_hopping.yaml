@@ -6,6 +6,17 @@
 # - derivative filter: zero-phase 4th-order Butterworth at 10 Hz before differentiating theta_c
 #   (the paper does not give it; at 40 Hz the feedforward makes every joint saturate, see README);
 # - turnaround of the profile 10 ms: peak reference speeds 21.4 / 42.7 / 37.4 rpm.
+# Modelling choices of the controller and of the contact the paper does not state (measured on this
+# file, 1.5 s; see also `biped-ocp sensitivity`):
+# - back-EMF: step 3's controller inverts eq. (1) with the simulated motor speed (the state dtheta,
+#   as an encoder would measure it): U = R_a/k_t tau_cmd/(e z) + k_v z dtheta, not k_v z dtheta_c;
+# - only derivatives are filtered: dtheta_c and ddtheta_c come from the derivative filter, while the
+#   feedforward tau_mc = I* ddtheta_c + d* dtheta_c + tau_st (eq. 5) takes step 1's raw tau_st (its
+#   touch-down spikes included) and the P term kp (theta_c - theta) the raw theta_c of eq. (4);
+# - toe-only contact: q1 and q2 keep the sole pitched toe-down (hip + knee + ankle from -45 to -30 deg;
+#   measured sole pitch 32-45 deg stiff, 35-54 deg elastic), so the heel points stay at least 50.6 mm
+#   (stiff) / 55.4 mm (elastic) above the ground and all of the vertical impulse goes through the two
+#   toe points (heel force zero at every sample); the heel points are never used in hopping.
 description: "BioBiped1 hopping, 3.125 Hz, Table I settings, RE 30 310007 + GP 32 C 166940 (n_g = 66)"
 robot: robots/biobiped1.yaml
 motion:

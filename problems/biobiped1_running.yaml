@@ -28,6 +28,14 @@
 # at ~2 m/s and down at ~0.8 m/s, and the servoed legs take that impact: 10-11 BW per step next to
 # 1.6-2.6 BW stance humps (human 2.17 BW); the hips come within 0.05 V of 24 V at the re-landing.
 # No contact setting fixes this (a 2 cm-soft 5e4 N/m^1.5 floor still gives 5.6 BW).
+# Modelling choices of the controller the paper does not state (as in the hopping files):
+# - back-EMF: step 3's controller inverts eq. (1) with the simulated motor speed (the state dtheta,
+#   as an encoder would measure it): U = R_a/k_t tau_cmd/(e z) + k_v z dtheta, not k_v z dtheta_c;
+# - only derivatives are filtered: dtheta_c and ddtheta_c come from the derivative filter, while the
+#   feedforward tau_mc = I* ddtheta_c + d* dtheta_c + tau_st (eq. 5) takes step 1's raw tau_st (its
+#   impact spikes included) and the P term kp (theta_c - theta) the raw theta_c of eq. (4);
+# - contact at heel and toe: unlike hopping both points carry load (measured over 1.5 s, elastic
+#   robot: heel 31 / 36 %, toe 20 / 14 % of the vertical impulse, right / left foot).
 description: "BioBiped1 running from human data, 0.8621 s cycle, Table I settings"
 robot: robots/biobiped1.yaml
 motion:
