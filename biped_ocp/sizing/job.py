@@ -84,26 +84,94 @@ def with_unit(biped: BipedModel, catalog: Catalog, motor: str, gearhead: str, n_
     return dataclasses.replace(biped, units=tuple(units))
 
 
-def confirm_units(loaded: LoadedProblem, biped: BipedModel, catalog: Catalog, units: list[UnitSummary],
-                  count: int, screen_result: SizingResult) -> list[Confirmation]:
+def confirm_units(
+    loaded: LoadedProblem,
+    biped: BipedModel,
+    catalog: Catalog,
+    units: list[UnitSummary],
+    count: int,
+    screen_result: SizingResult,
+) -> list[Confirmation]:
     """Re-simulate steps 2-3 with each of the first ``count`` feasible units on every joint and check
-    every limit of the screen on the trajectory (:mod:`biped_ocp.sizing.confirm`)."""
+    every limit of the screen on the trajectory (:mod:`biped_ocp.sizing.confirm`).
+
+    The runs are independent: with more than one CPU they run in forked worker processes (one per
+    CPU, ``BIPED_OCP_SIZING_WORKERS`` overrides, 0 or 1: here), which inherit the compiled model.
+    """
+    chosen = [u for u in units if u.feasible][:count]
+    _CONFIRM_JOB.update(loaded=loaded, biped=biped, catalog=catalog, units=chosen, screen=screen_result)
+    pool = _confirm_pool(len(chosen))
+    try:
+        if pool is None:
+            out = [_confirm(k) for k in _progress.track(range(len(chosen)), "step-3 confirmation of the best units")]
+        else:
+            pending = [pool.apply_async(_confirm, (k,)) for k in range(len(chosen))]
+            out = [job.get() for job in _progress.track(pending, "step-3 confirmation of the best units")]
+            pool.close()
+    finally:
+        if pool is not None:
+            pool.terminate()
+            pool.join()
+        _CONFIRM_JOB.clear()
+    return out
+
+
+#: What the confirmation workers run from (set before the fork; only the unit's index is sent).
+_CONFIRM_JOB: dict = {}
+
+
+def _confirm(k: int) -> Confirmation:
+    """Step 2-3 run of unit ``k`` of :data:`_CONFIRM_JOB` and every limit checked on it."""
     from biped_ocp.pipeline.run import run_pipeline
 
-    options = screen_result.options
-    out = []
-    for unit in _progress.track([u for u in units if u.feasible][:count], "step-3 confirmation of the best units"):
-        candidate = with_unit(biped, catalog, unit.motor, unit.gearhead, dict(unit.n_p))
-        res = run_pipeline(loaded, candidate)
-        util = step3_utilization(res, candidate, catalog.motor(unit.motor), catalog.gearhead(unit.gearhead),
-                                 unit.n_p, options)
-        kept, margin, binding = step3_verdict(util)
-        out.append(step3_summary(res, candidate, motor=unit.motor, gearhead=unit.gearhead, n_p=dict(unit.n_p),
-                                 screen_margin=unit.margin, screen_binding=unit.binding,
-                                 confirmed=res.status == "ok" and kept,
-                                 screen_utilization=screen_utilization(screen_result, unit), step3_utilization=util,
-                                 step3_margin=margin, step3_binding=binding, supply=trajectory_supply(res, candidate)))
-    return out
+    job = _CONFIRM_JOB
+    loaded, catalog, unit, screen_result = job["loaded"], job["catalog"], job["units"][k], job["screen"]
+    candidate = with_unit(job["biped"], catalog, unit.motor, unit.gearhead, dict(unit.n_p))
+    res = run_pipeline(loaded, candidate)
+    util = step3_utilization(
+        res, candidate, catalog.motor(unit.motor), catalog.gearhead(unit.gearhead), unit.n_p, screen_result.options
+    )
+    kept, margin, binding = step3_verdict(util)
+    return step3_summary(
+        res,
+        candidate,
+        motor=unit.motor,
+        gearhead=unit.gearhead,
+        n_p=dict(unit.n_p),
+        screen_margin=unit.margin,
+        screen_binding=unit.binding,
+        confirmed=res.status == "ok" and kept,
+        screen_utilization=screen_utilization(screen_result, unit),
+        step3_utilization=util,
+        step3_margin=margin,
+        step3_binding=binding,
+        supply=trajectory_supply(res, candidate),
+    )
+
+
+def _confirm_pool(n_tasks: int):
+    """Forked workers for the confirmations, or None (one task, one CPU, no ``fork``, or the
+    environment variable ``BIPED_OCP_SIZING_WORKERS`` set to 0 or 1)."""
+    import multiprocessing
+    import os
+
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cpus = os.cpu_count() or 1
+    n = min(int(os.environ.get("BIPED_OCP_SIZING_WORKERS", cpus)), n_tasks)
+    if n < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        return None
+    return multiprocessing.get_context("fork").Pool(n, initializer=_worker_init)
+
+
+def _worker_init() -> None:
+    """Workers: quiet (the parent reports progress), SIGINT left to the parent, default SIGTERM."""
+    import signal
+
+    _progress.disable()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
