@@ -67,3 +67,19 @@ def test_unknown_family_is_a_user_error():
         main(["size", str(ROOT / "problems" / "biobiped1_hopping.yaml"), "sizing.motor_families=[XYZ]",
               "pipeline.duration_s=0.32"])
     assert exc.value.code == 2
+
+
+def test_confirmations_in_workers_equal_in_process(monkeypatch: pytest.MonkeyPatch) -> None:
+    from biped_ocp.sizing.job import confirm_units, summarize_units
+
+    loaded = load_problem(ROOT / "problems" / "biobiped1_hopping.yaml", [*FAST, "sizing.confirm=2"])
+    biped = build_biped(loaded)
+    result = run_pipeline(loaded, biped)
+    outcome = run_sizing(loaded, biped, result)
+    units = summarize_units(outcome.screen, loaded.problem.sizing.objective)
+    runs = {}
+    for workers in ("1", "2"):  # 1: in this process; 2: forked workers
+        monkeypatch.setenv("BIPED_OCP_SIZING_WORKERS", workers)
+        runs[workers] = [c.as_dict() for c in confirm_units(loaded, biped, outcome.catalog, units, 2, outcome.screen)]
+    assert len(runs["1"]) == 2
+    assert json.dumps(runs["1"], default=str) == json.dumps(runs["2"], default=str)  # NaN-safe, bit-equal text
