@@ -206,7 +206,7 @@ def pipeline_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str
     from biped_ocp.model.biped import build_biped
     from biped_ocp.pipeline.run import run_pipeline
 
-    biped = build_biped(loaded)
+    biped = build_biped(loaded.problem, loaded.base_dir)
     check("model")
     result = run_pipeline(loaded, biped)
     check("pipeline")
@@ -323,7 +323,7 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
     from biped_ocp.sizing import screen, summarize_units
 
     demands_from_pipeline, sizing_options = _sizing_functions()
-    biped = build_biped(loaded)
+    biped = build_biped(loaded.problem, loaded.base_dir)
     check("model")
     result = run_pipeline(loaded, biped)
     check("pipeline")
@@ -402,7 +402,7 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
                        "biped_ocp.ocp does not provide yet")
     from biped_ocp.model.biped import build_biped
 
-    biped = build_biped(loaded)
+    biped = build_biped(loaded.problem, loaded.base_dir)
     check("model")
     res = solve(loaded, biped)
     check("ocp")

@@ -11,6 +11,7 @@ module-level dictionary.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import shutil
@@ -36,6 +37,42 @@ def compiler() -> str | None:
     if os.environ.get("BIPED_OCP_NO_COMPILE", "") not in ("", "0"):
         return None
     return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+
+
+@contextlib.contextmanager
+def _compile_lock(path: Path):
+    """An exclusive advisory lock on ``path`` (POSIX ``flock``; no lock where unavailable)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    with open(path, "a+b") as fh:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+
+
+def _compile(dae: ca.Function, name: str, key: str, cc: str, lib: Path) -> str | None:
+    """Generate C for ``dae`` and its Jacobian and compile it to ``lib`` atomically; the error text or None."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cg = ca.CodeGenerator(f"{name}_{key}.c", {"with_header": False})
+        cg.add(dae)
+        cg.add(dae.jacobian())
+        cg.generate(tmp + os.sep)
+        src = Path(tmp) / f"{name}_{key}.c"
+        partial = lib.with_suffix(f".{os.getpid()}.tmp")
+        try:
+            subprocess.run([cc, "-O2", "-fPIC", "-shared", str(src), "-o", str(partial), "-lm"], check=True,
+                           capture_output=True, timeout=600)
+        except (subprocess.CalledProcessError, subprocess.TimeoutExpired, OSError) as exc:
+            detail = (getattr(exc, "stderr", b"") or b"").decode(errors="replace").strip().splitlines()
+            partial.unlink(missing_ok=True)
+            return (detail[-1] if detail else str(exc))[:160]
+        os.replace(partial, lib)  # atomic: a crash never leaves a half-written library
+    return None
 
 
 def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae",
@@ -69,22 +106,10 @@ def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae",
         return cache.get_or_build(("library", key), lambda: dae)
     lib = cache_dir() / f"{name}_{key}.so"
     if not lib.exists():
-        with tempfile.TemporaryDirectory() as tmp:
-            cg = ca.CodeGenerator(f"{name}_{key}.c", {"with_header": False})
-            cg.add(dae)
-            cg.add(dae.jacobian())
-            cg.generate(tmp + os.sep)
-            src = Path(tmp) / f"{name}_{key}.c"
-            partial = lib.with_suffix(f".{os.getpid()}.tmp")
-            try:
-                subprocess.run([cc, "-O2", "-fPIC", "-shared", str(src), "-o", str(partial), "-lm"], check=True,
-                               capture_output=True, timeout=600)
-            except (subprocess.CalledProcessError, subprocess.TimeoutExpired, OSError) as exc:
-                detail = getattr(exc, "stderr", b"") or b""
-                detail = detail.decode(errors="replace").strip().splitlines()[-1:] if detail else [str(exc)]
-                cache.warn_once(f"compiling {name} with {cc} failed ({detail[0][:160] if detail else exc}); "
-                                f"falling back to CasADi's interpreted SX function (3-5x slower). "
-                                f"Set BIPED_OCP_NO_COMPILE=1 to skip compilation.")
-                return dae
-            os.replace(partial, lib)  # atomic: a crash never leaves a half-written library
+        with _compile_lock(lib.with_suffix(".lock")):  # parallel workers: one compiles, the others wait
+            error = None if lib.exists() else _compile(dae, name, key, cc, lib)
+        if error is not None:
+            cache.warn_once(f"compiling {name} with {cc} failed ({error}); falling back to CasADi's interpreted "
+                            f"SX function (3-5x slower). Set BIPED_OCP_NO_COMPILE=1 to skip compilation.")
+            return dae
     return cache.get_or_build(("library", key), lambda: ca.external(name, str(lib)))
