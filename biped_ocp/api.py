@@ -482,13 +482,13 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
 def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[float] = (5.0, 10.0, 20.0, 40.0),
                 turnarounds_ms: tuple[float, ...] | list[float] = (5.0, 10.0, 20.0, 50.0, 100.0),
                 biped: BipedModel | None = None, out_dir: str | Path | None = None, write: bool = True,
-                convergence: bool = False) -> Any:
+                convergence: bool = True) -> Any:
     """Sensitivity of the Sec. V verdicts to the derivative filter and the hopping turnaround.
 
     Runs the pipeline with the problem as written, then once per cut-off and (hopping only) per
     turnaround, one axis at a time with the other at the problem's value; a value equal to the
-    problem's is not run again. Each run is verified and judged like ``run`` (without the
-    tolerance re-run unless ``convergence``) and set against the paper by
+    problem's is not run again. Each run is verified and judged like ``run`` (with the tolerance
+    re-run unless ``convergence`` is false) and set against the paper by
     :func:`biped_ocp.reproduction.reproduction_rows`. The report goes to ``out_dir`` (default
     ``<report folder>/sensitivity``).
 
@@ -510,7 +510,7 @@ def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[floa
     write : bool
         Write the report.
     convergence : bool
-        Also make each run's tolerance re-run (doubles the cost).
+        Make each run's tolerance re-run, as ``run`` does (about 1 s per 1.5 s hopping run).
 
     Returns
     -------
@@ -557,6 +557,8 @@ def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[floa
              "a new cut-off reuses the compiled simulators (only step 2 changes); each new turnaround compiles a "
              "new step-1 simulator (its reference is part of the right-hand side); the first run includes the "
              "model build")
+    if not hopping:
+        notes += ("no turnaround axis: the reference is not a hopping profile",)
     supply = outcome.result.metadata.supply_voltage_v
     study = SensitivityStudy(problem=p.name, motion=p.motion.kind, supply_voltage_v=float(supply), base=base,
                              overrides=tuple(loaded.overrides), runs=tuple(runs), notes=notes)

@@ -29,7 +29,7 @@ def study(tmp_path_factory, hopping_biped):
     (out / "notes.txt").write_text("a user's file", encoding="utf-8")
     loaded = api.load(HOPPING, SHORT)
     done = api.sensitivity(loaded, cutoffs_hz=(10.0, 40.0), turnarounds_ms=(10.0, 20.0), biped=hopping_biped,
-                           out_dir=out)
+                           out_dir=out, convergence=False)
     return loaded, done, out
 
 

@@ -30,12 +30,12 @@ def sensitivity(
     file: FileArg,
     overrides: Overrides = None,
     out: Annotated[Optional[Path], typer.Option(help="report folder (default <report folder>/sensitivity)")] = None,
-    cutoffs: Annotated[str, typer.Option(help="derivative-filter cut-offs [Hz], comma-separated")] = "5,10,20,40",
-    turnarounds: Annotated[str, typer.Option(help="turnarounds of the hopping profile [ms], comma-separated "
+    cutoffs: Annotated[str, typer.Option(help="derivative-filter cut-offs in Hz, comma-separated")] = "5,10,20,40",
+    turnarounds: Annotated[str, typer.Option(help="turnarounds of the hopping profile in ms, comma-separated "
                                                   "(hopping only; each new one compiles a step-1 simulator)")
                            ] = "5,10,20,50,100",
-    convergence: Annotated[bool, typer.Option(help="also make each run's tolerance re-run (doubles the cost)")
-                           ] = False,
+    convergence: Annotated[bool, typer.Option(help="make each run's tolerance re-run, as run does (its status "
+                                                  "checks need it)")] = True,
 ) -> None:
     """Run the pipeline over the derivative-filter cut-off and (hopping) the profile turnaround, one axis at a
     time around the problem's values, and write the verdict table of the paper's Sec. V statements."""
