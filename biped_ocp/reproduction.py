@@ -176,7 +176,7 @@ def _grf_rows(result: PipelineResult, m: PipelineMetrics, motion: str) -> list[R
                         "'approximately' taken as within 30 %. The overall peak is a short impact when the swing heel "
                         "strikes before the human's touch-down time (human angles on the robot's shorter legs lower "
                         "the hip late in stance) with the stance leg servoed nearly straight; the main stance humps "
-                        "are close to the human's.", basis="tuned", tuned="contact model (see the problem file)"))
+                        "are close to the human's.", basis="tuned", tuned="contact model of the problem file"))
         rows.append(Row("Running: GRF not exactly single-humped, especially in the first steps",
                         f"humps per stance (elastic): {elastic}", any(h > 1 for h in elastic[:2]) if elastic else None,
                         ""))

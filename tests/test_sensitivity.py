@@ -176,7 +176,29 @@ def test_labels_running(running_loaded, running_biped):
     voltage = by["Running: no joint violates, nor even reaches, the voltage limit"]
     assert (voltage.basis, voltage.tuned) == ("tuned", "derivative filter 20 Hz")
     grf = by["Running: peak GRF approximately the human's, scaled to the robot's weight"]
-    assert grf.basis == "tuned" and grf.tuned.startswith("contact model")
+    assert (grf.basis, grf.tuned) == ("tuned", "contact model of the problem file")
     assert by["tau_st and tau_el should match well for almost all joints"].basis == "outcome"
     for r in rows:
         assert row_label(r) == _expected_label(r), (r.statement, row_label(r))
+
+
+def test_dependence_with_runs_that_are_not_results():
+    """Synthetic study: a not-comparable run is named, not counted as a verdict."""
+    from biped_ocp.report.sensitivity_report import JointFigures, SensitivityRun, SensitivityStudy, StatementVerdict
+
+    def run(axis, value, verdicts):
+        return SensitivityRun(axis=axis, value=value, overrides=(), status="ok", status_reason="", design="feasible",
+                              joints={"hip": JointFigures(0.0, 20.0, 1.0)}, peak_grf_stiff_bw=2.0,
+                              peak_grf_elastic_bw=2.0, wall_time_s=1.0,
+                              statements=tuple(StatementVerdict(f"S{k}", v, "reproduced (an outcome)", "")
+                                               for k, v in enumerate(verdicts)))
+
+    s = SensitivityStudy(problem="p", motion="running", supply_voltage_v=24.0, base={"cutoff": 20.0}, overrides=(),
+                         runs=(run("problem", 20.0, ["agrees", "differs", "agrees"]),
+                               run("cutoff", 5.0, ["not comparable"] * 3),
+                               run("cutoff", 40.0, ["agrees", "agrees", "differs"])))
+    assert [r.value for r in s.axis_runs("cutoff")] == [5.0, 20.0, 40.0]
+    assert s.dependence("cutoff") == {"S0": "same (agrees); not comparable at 5 Hz",
+                                      "S1": "agrees at 40 Hz; not comparable at 5 Hz",
+                                      "S2": "agrees at 20 Hz; not comparable at 5 Hz"}
+    assert s.axis_runs("turnaround") == []

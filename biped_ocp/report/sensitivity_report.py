@@ -174,13 +174,17 @@ class SensitivityStudy:
         out = {}
         for k, s in enumerate(runs[0].statements if runs else ()):
             verdicts = [(r.value, r.statements[k].verdict) for r in runs if r.statements[k].verdict != "not comparable"]
+            missing = [f"{r.value:g}" for r in runs if r.statements[k].verdict == "not comparable"]
+            suffix = f"; not comparable at {', '.join(missing)} {unit}" if missing else ""
             kinds = {v for _, v in verdicts}
-            if len(kinds) <= 1:
-                out[s.statement] = f"same ({next(iter(kinds))})" if kinds else "not comparable"
+            if not kinds:
+                out[s.statement] = "not comparable"
+            elif len(kinds) == 1:
+                out[s.statement] = f"same ({next(iter(kinds))})" + suffix
             else:
                 agree = [f"{x:g}" for x, v in verdicts if v == "agrees"]
                 out[s.statement] = (f"agrees at {', '.join(agree)} {unit}" if agree else
-                                    "varies: " + ", ".join(f"{x:g} {unit} {v}" for x, v in verdicts))
+                                    "varies: " + ", ".join(f"{x:g} {unit} {v}" for x, v in verdicts)) + suffix
         return out
 
 
