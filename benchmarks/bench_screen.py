@@ -7,9 +7,10 @@ is screened against every maxon motor x compatible gearhead of the shipped catal
 n_p grid (1..10) for three joints.
 
 Prints the number of candidates, the wall time (median of 5 runs after a warm-up run), candidates
-per second, the time to rank the unit types (summarize_units, median), the CPU time of the process (all threads; the screen runs one thread per core) and the
-load average (other processes on the machine inflate the wall time), and peak memory (resident set size from getrusage, and the traced Python/NumPy
-allocation peak of one extra run under tracemalloc).
+per second, the time to rank the unit types (summarize_units, median), the CPU time of the process
+(all threads; the screen runs one thread per core) and the load average (other processes on the
+machine inflate the wall time), and peak memory (resident set size from getrusage, and the traced
+Python/NumPy allocation peak of one extra run under tracemalloc).
 
 Run: ``python -m benchmarks.bench_screen [--runs 5]``
 """

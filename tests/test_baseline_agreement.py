@@ -22,9 +22,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-from benchmarks.baseline_scipy import PinocchioBiped, run_baseline, smooth_clip_np  # noqa: E402
-
 import biped_ocp.pipeline.steps as steps  # noqa: E402
+from benchmarks.baseline_scipy import PinocchioBiped, run_baseline, smooth_clip_np  # noqa: E402
 from biped_ocp.model.biped import build_biped  # noqa: E402
 from biped_ocp.pipeline.run import build_reference, initial_state, output_grid  # noqa: E402
 from biped_ocp.results import Trajectory  # noqa: E402

@@ -255,8 +255,8 @@ def test_running_left_leg_is_right_leg_half_a_cycle_later(run: ReferenceMotion) 
     t = np.linspace(0.0, run.period_s, 301)
     right = run.evaluate(t + 0.5 * run.period_s)
     left = run.evaluate(t)
-    for r, l in zip(right, left):
-        np.testing.assert_allclose(l[:, 3:], r[:, :3], atol=1e-12 * max(1.0, np.max(np.abs(r))))
+    for r, lf in zip(right, left):
+        np.testing.assert_allclose(lf[:, 3:], r[:, :3], atol=1e-12 * max(1.0, np.max(np.abs(r))))
 
 
 def test_running_fit_reproduces_the_csv(run: ReferenceMotion, gait_table: dict[str, np.ndarray]) -> None:
