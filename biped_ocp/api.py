@@ -536,19 +536,21 @@ def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[floa
     plan += [("cutoff", float(v)) for v in dict.fromkeys(cutoffs_hz) if float(v) != base["cutoff"]]
     if hopping:
         plan += [("turnaround", float(v)) for v in dict.fromkeys(turnarounds_ms) if float(v) != base["turnaround"]]
-    t0 = time.perf_counter()
-    biped = biped or model(loaded)
-    build_s = time.perf_counter() - t0
-    runs = []
-    for k, (axis, value) in enumerate(plan, 1):
+    variants = []  # every variant is validated before the first run (a bad value fails at once)
+    for axis, value in plan:
         extra: tuple[str, ...] = ()
         if axis in AXES:
             key, _, factor = AXES[axis]
             extra = (f"{key}={value / factor:g}",)
+        variants.append((axis, value, extra, load(loaded.path, [*loaded.overrides, *extra]) if extra else loaded))
+    t0 = time.perf_counter()
+    biped = biped or model(loaded)
+    build_s = time.perf_counter() - t0
+    runs = []
+    for k, (axis, value, extra, variant) in enumerate(variants, 1):
         what = "problem as written" if axis == "problem" else f"{AXIS_TITLES[axis]} {value:g} {AXES[axis][1]}"
         with progress.stage(f"sensitivity run {k} of {len(plan)}: {what}"):
             t = time.perf_counter()
-            variant = load(loaded.path, [*loaded.overrides, *extra]) if extra else loaded
             outcome = pipeline(variant, biped, convergence=convergence)
             runs.append(summarize_run(axis, value, extra, outcome.result, outcome.metrics, outcome.verdicts,
                                       time.perf_counter() - t + (build_s if k == 1 else 0.0)))

@@ -131,6 +131,14 @@ def test_cli(tmp_path, capsys):
     assert exc.value.code == 2
     assert "--cutoffs 'ten'" in capsys.readouterr().err
     assert not (tmp_path / "bad").exists()
+    # every variant is validated before the first run: a turnaround the schema refuses fails at once
+    with pytest.raises(SystemExit) as exc:
+        main(["sensitivity", str(HOPPING), "--turnarounds", "10,150", "--out", str(tmp_path / "bad")])
+    progress.disable()
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "reference.turnaround_s=0.15" in err and "sensitivity run" not in err, err
+    assert not (tmp_path / "bad").exists()
 
 
 # ------------------------------------------------------------------------------------------ labels
