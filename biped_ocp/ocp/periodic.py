@@ -281,7 +281,7 @@ class PeriodicOcp:
         if self.flight:
             in_flight = np.nonzero(pts.interval < n_f)[0]
             nlp.constrain("flight_contact", zpos[:, list(in_flight)], lb=0.0, scale=0.01,
-                          times=pts.t[:, list(in_flight)], labels=frames,
+                          times=pts.t[:, list(in_flight)], labels=frames, relax="lower",
                           description="contact points above the ground during the flight phase [m]")
             nlp.constrain("flight_time", t_f, lb=c.flight_time.min_s, scale=0.1, labels=("T_flight",),
                           relax="lower", description=f"flight phase >= {c.flight_time.min_s * 1e3:g} ms [s]")
