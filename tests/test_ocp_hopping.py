@@ -53,3 +53,20 @@ def test_min_voltage_below_pipeline(tmp_path):
     for j, v in ocp_peaks.items():
         assert v <= pipe[j] + 1e-6, (j, v, pipe[j])
     assert np.isfinite(list(ocp_peaks.values())).all()
+
+
+def test_flight_time_multiplier_predicts_the_objective_change():
+    """40 intervals, soft contact (one solve, ~1 min): relaxing the minimum flight time by 0.1 ms changes
+    the objective by -0.1 ms * multiplier within 10 % (measured: ratio 0.998)."""
+    from biped_ocp.ocp.run import _BUILT, multiplier_check, solve_ocp
+
+    ov = ["ocp.mesh.intervals=40", "ocp.continuation=[]", "contact.smoothing_m=0.001",
+          "contact.friction_velocity_m_per_s=0.1"]
+    loaded = api.load("problems/ocp_hopping.yaml", ov)
+    out = solve_ocp(loaded, resim=False)
+    assert out.success, out.failure_paragraph()
+    assert out.solve.group("flight_time").multiplier_sum > 1.0  # active: J per s of flight
+    ocp = next(iter(_BUILT.values()))
+    check = multiplier_check(ocp, out.solve, "flight_time", 1e-4)
+    assert check["status"] == "Solve_Succeeded", check
+    assert abs(check["ratio"] - 1.0) < 0.1, check
