@@ -281,6 +281,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         with progress.stage(f"OCP {label}: {n} intervals, contact smoothing {_contact_of(ocp, pv)['smoothing_m']:g} m"
                             + ("" if was_built else " (building the NLP's derivatives)")):
             res = ocp.solve(warm, max_iter)
+        if res.status == "User_Requested_Stop":  # Ctrl-C / SIGTERM inside IPOPT: CasADi swallows it
+            raise KeyboardInterrupt
         if not was_built:
             setup["s"] += ocp.nlp.setup_time
             built_before.add(id(ocp))
