@@ -6,7 +6,13 @@
 # (hip / knee / ankle, measured with this file's pipeline settings). The pipeline's motion is then
 # nearly admissible, so the bound found must lie below the pipeline's peak commands (23.2 / 24.0 /
 # 23.6 V on that cycle, the knee clipped at the supply). A Joule-loss term of weight 1e-3 makes the
-# optimum unique below the peaks. Robot, actuators, contact and pipeline as in biobiped1_hopping.yaml.
+# optimum unique below the peaks. Robot, actuators and pipeline as in biobiped1_hopping.yaml.
+# Contact: 10x softer penetration smoothing (1e-3 m) and friction velocity (0.1 m/s) than the
+# shipped 1e-4 m / 0.01 m/s, for the pipeline (the comparison) and the OCP alike: at the shipped
+# values the final IPOPT stage had not converged after 2200 s (measured; the softer stage solves in
+# 19 iterations). Pipeline on this contact: peaks 23.0 / 24.0 / 23.7 V, tracking errors 4.3 / 10.2 /
+# 2.3 deg on the settled cycle. Closed-loop re-simulation tolerance 11 deg: the same controller's
+# own tracking error of the paper's reference is 10.2 deg.
 description: "Minimum peak voltage per joint tracking the paper's hopping reference within 11 deg (supply lifted)"
 robot: robots/biobiped1.yaml
 motion:
@@ -54,7 +60,8 @@ contact:
   exponent: 1.5
   damping_s_per_m: 3.0
   friction_coefficient: 0.8
-  friction_velocity_m_per_s: 0.01
+  friction_velocity_m_per_s: 0.1
+  smoothing_m: 1.0e-3
 pipeline:
   duration_s: 1.5
   stiff_pd:
@@ -79,11 +86,9 @@ ocp:
     clearance: {enabled: false}
     tracking_tolerance: {enabled: true, tolerance_deg: 11.0}
   objective: {peak_voltage: 1.0, joule_losses: 1.0e-3}
-  # continuation: a 40-interval solve with a 10x softer contact, interpolated onto the 160-interval
-  # mesh, re-solved there, then the problem's own contact (each stage warm-started)
   continuation:
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
+    - {intervals: 40}
   initial_guess: pipeline
   settle_cycles: 3
   solver: {max_iter: 1000, tol: 1.0e-6}
+  resimulation: {closed_loop_joint_tolerance_deg: 11.0}
