@@ -77,7 +77,10 @@ def _emit(event: str, name: str, elapsed: float) -> None:
 def _line(text: str) -> None:
     stream = _state["stream"] or sys.stderr
     stamp = time.perf_counter() - _state["t0"]
-    stream.write(f"[{stamp:6.1f} s] {'  ' * _state['depth']}{text}\n")
+    try:
+        stream.write(f"[{stamp:6.1f} s] {'  ' * _state['depth']}{text}\n")
+    except (ValueError, OSError):  # the stream went away (closed pipe, a test runner's capture): progress
+        _state["mode"] = "off"     # output must never break the work it reports on; stop reporting
     stream.flush()
 
 

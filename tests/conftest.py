@@ -36,3 +36,13 @@ def running_biped(running_loaded):
     from biped_ocp.model.biped import build_biped
 
     return build_biped(running_loaded.problem, running_loaded.base_dir)
+
+
+@pytest.fixture(autouse=True)
+def _progress_off_after_each_test():
+    """No test leaves progress output enabled for the next one (the CLI's main() enables it)."""
+    yield
+    from biped_ocp import progress
+
+    progress.disable()
+    progress.set_callback(None)

@@ -193,8 +193,28 @@ def _derive_motor(raw: _Raw) -> None:
             v[name] = value
             raw.provenance[name] = f"derived: {formula}"
 
+    class _Safe(float):
+        """A float whose division by zero gives NaN (a derived field then stays unknown)."""
+
+        def __truediv__(self, other):
+            return _Safe(float(self) / float(other)) if float(other) != 0.0 else _Safe(NAN)
+
+        def __rtruediv__(self, other):
+            return _Safe(float(other) / float(self)) if float(self) != 0.0 else _Safe(NAN)
+
+        def __mul__(self, other):
+            return _Safe(float(self) * float(other))
+
+        __rmul__ = __mul__
+
+        def __sub__(self, other):
+            return _Safe(float(self) - float(other))
+
+        def __rsub__(self, other):
+            return _Safe(float(other) - float(self))
+
     def get(name: str) -> float:
-        return float(v.get(name, NAN))
+        return _Safe(float(v.get(name, NAN)))
 
     put("back_emf_constant", get("torque_constant"), "k_e = k_t (SI)")
     put("speed_constant", 1.0 / get("back_emf_constant"), "k_n = 1 / k_e")

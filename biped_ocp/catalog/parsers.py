@@ -281,6 +281,8 @@ def _parse_mgdb_gearheads(path: Path, rows: list[list[str]], origin: str) -> lis
             stages = _parse_number(
                 _cell(row, index, "stages"), _Where(str(path), line, "stages", key), required=False, need="positive"
             )
+            if math.isinf(stages):
+                raise _bad_value(_Where(str(path), line, "stages", key), stages, "a finite number of stages (or empty)")
             raw.set("stages", None if math.isnan(stages) else int(round(stages)), "MGDB")
         raw.values["kind"] = _cell(row, index, "type").strip()
 
