@@ -231,6 +231,8 @@ class RunMetadata:
         of the ground-penetration check.
     overrides : tuple of str
         The ``key=value`` overrides the problem was loaded with.
+    legs : tuple of (str or None)
+        Leg (foot) of each actuated joint, from the model's joint map.
     """
 
     problem: str
@@ -253,6 +255,7 @@ class RunMetadata:
     joint_limits_rad: dict[str, tuple[float, float]] = field(default_factory=dict)
     reference_penetration_m: float | None = None
     overrides: tuple[str, ...] = ()
+    legs: tuple[str | None, ...] = ()
 
     def __getitem__(self, key: str) -> Any:
         """Transitional dict-style read access (``metadata["messages"]``); prefer attributes."""

@@ -161,6 +161,7 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
     meta = RunMetadata(
         problem=p.name, description=p.description, motion=p.motion.kind,
         actuated=tuple(biped.actuated), groups=tuple(biped.groups), feet=tuple(sorted(set(biped.robot.contact_feet))),
+        legs=tuple(e.leg for e in biped.joints),
         coordinates=tuple(names), mass_kg=biped.mass,
         supply_voltage_v=biped.supply_voltage, reference=reference.description,
         duration_s=settings.duration_s, integrator=settings.integrator.model_dump(),

@@ -37,7 +37,8 @@ from PIL import Image
 from biped_ocp.metrics import GRAVITY
 from biped_ocp.results import PipelineResult, Trajectory
 
-Leg = Literal["right", "left"]
+#: A leg: the foot (contact ``foot`` label) below the joint; "right" / "left" on BioBiped1.
+Leg = str
 Which = Literal["elastic", "stiff", "both"]
 
 GROUPS: tuple[str, ...] = ("hip", "knee", "ankle")
@@ -83,14 +84,15 @@ def _weight(result: PipelineResult) -> float:
 
 
 def joint_name(result: PipelineResult, group: str, leg: Leg) -> str:
-    """Actuated joint of ``group`` on ``leg`` (name ending ``_r`` / ``_l``).
+    """Actuated joint of ``group`` on ``leg`` (from the run's joint map, ``metadata.legs``).
 
     Parameters
     ----------
     result : PipelineResult
     group : str
         ``"hip"``, ``"knee"`` or ``"ankle"``.
-    leg : {"right", "left"}
+    leg : str
+        A foot name of the robot (``"right"`` / ``"left"`` on BioBiped1).
 
     Returns
     -------
@@ -101,15 +103,28 @@ def joint_name(result: PipelineResult, group: str, leg: Leg) -> str:
     KeyError
         If the robot has no such joint.
     """
-    suffix = "_" + leg[0]
-    for name, g in zip(result.metadata["actuated"], result.metadata["groups"]):
-        if g == group and name.endswith(suffix):
+    legs = tuple(result.metadata.get("legs", ()) or ())
+    if not legs:  # runs saved before the joint map: BioBiped1's _r / _l names
+        legs = tuple("right" if n.endswith("_r") else "left" if n.endswith("_l") else None
+                     for n in result.metadata["actuated"])
+    for name, g, lg in zip(result.metadata["actuated"], result.metadata["groups"], legs):
+        if g == group and lg == leg:
             return name
     raise KeyError(f"no actuated {group} joint on the {leg} leg in {result.metadata['actuated']}")
 
 
+def figure_groups(result: PipelineResult) -> tuple[str, ...]:
+    """The robot's actuated joint groups in the order of :data:`GROUPS`, then any others."""
+    present = list(dict.fromkeys(result.metadata["groups"]))
+    return tuple([g for g in GROUPS if g in present] + [g for g in present if g not in GROUPS])
+
+
 def default_legs(result: PipelineResult) -> tuple[Leg, ...]:
-    """``("right",)`` when both legs follow the same reference (hopping), else ``("right", "left")``."""
+    """``("right",)`` when both legs follow the same reference (hopping), else ``("right", "left")``;
+    a one-legged robot's only leg."""
+    legs = [lg for lg in dict.fromkeys(result.metadata.get("legs", ()) or ()) if lg]
+    if len(legs) == 1:
+        return (legs[0],)
     ref = result.reference
     try:
         diff = max(float(np.max(np.abs(ref.column("q_d", joint_name(result, g, "right"))
@@ -215,7 +230,7 @@ def draw_angles(ax: Axes, result: PipelineResult, group: str, legs: Sequence[Leg
     el, ref, comp = result.elastic, result.reference, result.computed
     for leg in legs:
         j = joint_name(result, group, leg)
-        ls = _LEG_STYLE[leg]
+        ls = _LEG_STYLE.get(leg, "-")
         tag = "" if len(legs) == 1 else f", {leg[0]}"
         ax.plot(ref.time, np.degrees(ref.column("q_d", j)), color=_C["q_d"], ls=":" if leg == "right" else (0, (1, 3)),
                 lw=1.6, label=f"q_d desired{tag}")
@@ -261,7 +276,7 @@ def draw_torque_voltage(ax: Axes, result: PipelineResult, group: str, legs: Sequ
     ax.patch.set_visible(False)
     for leg in legs:
         j = joint_name(result, group, leg)
-        ls = _LEG_STYLE[leg]
+        ls = _LEG_STYLE.get(leg, "-")
         tag = "" if len(legs) == 1 else f", {leg[0]}"
         if el.time.size and "saturated" in el.signals:
             for a, b in _intervals(el.time, el.column("saturated", j)):
@@ -437,13 +452,14 @@ def fig5_figure(result: PipelineResult, path: Path, legs: Sequence[Leg] | None =
     Path
     """
     with rc_context(_STYLE):
-        n = 1 + 2 * len(GROUPS)
+        groups = figure_groups(result)
+        n = 1 + 2 * len(groups)
         fig = _new_figure(figsize=(11, 2.05 * n))
         _fixed_layout(fig, hspace_in=0.45, n_rows=n)
         axes = fig.subplots(n, 1, sharex=True)
         draw_grf(axes[0], result)
         _legend(axes[0])
-        for k, g in enumerate(GROUPS):
+        for k, g in enumerate(groups):
             a_ang, a_tq = axes[1 + 2 * k], axes[2 + 2 * k]
             draw_angles(a_ang, result, g, legs)
             ax_u = draw_torque_voltage(a_tq, result, g, legs)
