@@ -184,11 +184,13 @@ def _write_all(
         everything = write_candidates_table(result, out / "candidates_all", order) if all_candidates else None
         units_csv = _write_units_csv(units, result.joints, out / "units.csv")
         figures = [Path(job.get()) for job in pending] if pool is not None else [Path(_draw(*task)) for task in tasks]
-        if pool is not None:
-            pool.close()
+        if pool is not None:  # done: let the workers exit (terminate() can hang joining its handler
+            pool.close()      # threads in a forked, multi-threaded parent)
+            pool.join()
+            pool = None
     finally:
-        if pool is not None:
-            pool.terminate()  # after close(): the workers have finished; on an error: stop them
+        if pool is not None:  # an error or an interrupt: stop the workers
+            pool.terminate()
             pool.join()
         _FIGURE_JOB.clear()
     summary = _summary(result, units, objective, len(shortlist), ranked)

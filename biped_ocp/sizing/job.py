@@ -107,9 +107,11 @@ def confirm_units(
         else:
             pending = [pool.apply_async(_confirm, (k,)) for k in range(len(chosen))]
             out = [job.get() for job in _progress.track(pending, "step-3 confirmation of the best units")]
-            pool.close()
+            pool.close()  # done: let the workers exit (terminate() can hang in a multi-threaded parent)
+            pool.join()
+            pool = None
     finally:
-        if pool is not None:
+        if pool is not None:  # an error or an interrupt: stop the workers
             pool.terminate()
             pool.join()
         _CONFIRM_JOB.clear()
