@@ -71,7 +71,8 @@ def test_infeasible_is_a_result_and_elastic_names_the_group():
 
 
 def test_relax_matches_multiplier_prediction():
-    """min |v - 3|^2, v <= 1.5, x + y >= 2 (inactive): relaxing the box by 1e-3 changes f* by -6e-3 (+ O(1e-6)), as its multipliers predict within 1 %; relaxing the inactive group changes nothing."""
+    """min |v - 3|^2, v <= 1.5, x + y >= 2 (inactive): relaxing the box by 1e-3 changes f* by -6e-3
+    (+ O(1e-6)), as its multipliers predict within 1 %; relaxing the inactive group changes nothing."""
     nlp = Nlp()
     v = nlp.variable("v", (2, 1))
     nlp.constrain("sum", v[0] + v[1], lb=2.0, relax="lower")

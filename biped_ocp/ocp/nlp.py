@@ -9,7 +9,7 @@ the most violated named groups with where, not an exception.
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -400,7 +400,7 @@ class Nlp:
             k0 += b.shape[0] * b.shape[1]
         values = self.evaluate(w)
         btimes = times[len(self._groups):]
-        for bi, (name, block, rows, bt, labels, description, lo, hi) in enumerate(self._bounds):
+        for bi, (name, block, rows, _bt, labels, description, lo, hi) in enumerate(self._bounds):
             b = next(b for b in self._blocks if b.name == block)
             lam_all = lam_x[offsets[block]:offsets[block] + b.shape[0] * b.shape[1]].reshape(b.shape, order="F")
             lam = lam_all[rows] / b.scale[rows] * lam_scale_f

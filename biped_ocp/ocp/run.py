@@ -155,7 +155,6 @@ def extract(ocp: PeriodicOcp, res: SolveResult, p_value: np.ndarray) -> tuple[Tr
     vals = fun(res.w, p_value)
     names = view.outputs.name_out()
     node_t, node_x, u_t, u, pt_t, pt_x = (np.asarray(v.full()) for v in vals[:6])
-    outs = {n: np.asarray(v.full()) for n, v in zip(names, vals[6:6 + len(names)])}
     energies = {k: float(v) for k, v in zip(ocp.cost_exprs, vals[6 + len(names):])}
     node_t, u_t, pt_t = node_t.ravel(), u_t.ravel(), pt_t.ravel()
     xf_nodes = view.full_states(node_x).T

@@ -188,7 +188,8 @@ peak GRF {m['peak_grf_bw']:.2f} BW; energies per cycle (both legs): {html.escape
 <h2>Continuation</h2><table><tr><th>contact</th><th>status</th><th>iterations</th><th>objective</th><th>wall [s]</th></tr>{stages}</table>
 <h2>Constraint groups and multipliers</h2>
 <p>Sum of |multiplier|: objective decrease per unit relaxation of every bound of the group (group units).</p>
-<table><tr><th>group</th><th>what</th><th>size</th><th>active</th><th>sum |multiplier|</th><th>largest at</th><th>max violation</th></tr>{rows}</table>
+<table><tr><th>group</th><th>what</th><th>size</th><th>active</th><th>sum |multiplier|</th><th>largest at</th>
+<th>max violation</th></tr>{rows}</table>
 <h2>Re-simulation</h2>{resim}
 <h2>Figures</h2>{imgs}
 <p>Data: summary.json, constraints.json, trajectory.csv / trajectory.npz (collocation points), nodes.npz.</p>
