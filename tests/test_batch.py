@@ -216,6 +216,11 @@ report: {{full_reports: 0}}
     sweep = load_sweep(path)
     jobs = plan_jobs(sweep)
     assert len(jobs) == 4
+    # compile the catalog problem's simulators first: with an empty compile cache (a fresh CI machine)
+    # the 20-50 s of gcc would otherwise count against the ok job's 10 s limit
+    from biped_ocp import api
+
+    api.pipeline(api.load(CATALOG_PROBLEM, ["pipeline.duration_s=0.32"]), convergence=False)
     summary = run_sweep(sweep, BatchOptions(workers=2, out_dir=tmp_path / "out"))
     with Store(summary.database) as store:
         rows = {(Path(r["params"]["problem"]).name, r["params"]["duration"]): r for r in store.rows()}
