@@ -222,17 +222,7 @@ class BipedModel:
         return self.memo(("skeleton",), self._build_skeleton)
 
     def _build_skeleton(self) -> tuple[ca.Function, tuple[str, ...], tuple[tuple[int, int], ...]]:
-        """Points of a stick figure: every joint origin, the trunk top and the contact points.
-
-        Returns
-        -------
-        function : casadi.Function
-            ``P = f(q)`` with P of shape (3, n_points) [m].
-        names : tuple of str
-            Point names.
-        edges : tuple of (int, int)
-            Point index pairs to draw as lines.
-        """
+        """Build :attr:`skeleton` (once per model fingerprint and cache)."""
         model = self.robot.model
         q = ca.SX.sym("q", self.nq)
         rots, poss = self.dynamics._world_poses(q)
