@@ -1,7 +1,7 @@
 """``biped-ocp catalog``: list, show, check the motor catalog and run the Sec. IV-B pre-selection.
 
-Argument parsing and printing only; the work is done by :mod:`biped_ocp.catalog` and
-:mod:`biped_ocp.sizing.preselect`. User mistakes raise :class:`biped_ocp.errors.CatalogError` /
+Argument parsing and printing only; the work is done by the ``catalog_*`` verbs of
+:mod:`biped_ocp.api` (the catalog package's formatting helpers print the records). User mistakes raise :class:`biped_ocp.errors.CatalogError` /
 :class:`biped_ocp.errors.UserError` (printed by ``main``, exit code 2).
 """
 
@@ -15,20 +15,15 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 
+from biped_ocp import api
 from biped_ocp.catalog import (
     FIELD_UNITS,
     Catalog,
-    Gearhead,
-    Motor,
-    check_catalog,
     format_findings,
-    gearhead_as_dict,
-    load_catalog_path,
-    motor_as_dict,
 )
 from biped_ocp.cli.main import app
 from biped_ocp.errors import CatalogError, UserError
-from biped_ocp.sizing.preselect import PAPER_DERATING, PAPER_SPEED_TARGETS_RPM, RPM, preselect, problem_notes
+from biped_ocp.sizing.preselect import PAPER_DERATING, PAPER_SPEED_TARGETS_RPM, RPM, problem_notes
 
 catalog_app = typer.Typer(
     help="Query and check the maxon motor/gearhead catalog; Sec. IV-B motor pre-selection.",
@@ -62,11 +57,11 @@ def list_motors(
     catalog: CatalogOpt = None,
 ) -> None:
     """List motors (or gearheads) matching the filters."""
-    cat = load_catalog_path(catalog)
+    cat = api.catalog_load(catalog)
     if gearheads:
         _list_gearheads(cat, family)
         return
-    motors = cat.filter_motors(family=family, voltage=voltage, max_mass=max_mass, min_power=min_power)
+    motors = api.catalog_list(cat, family=family, voltage_v=voltage, max_mass_kg=max_mass, min_power_w=min_power)
     typer.echo(
         f"{'key':34} {'family':9} {'order':16} {'U [V]':>6} {'k_t [mNm/A]':>11} {'R [ohm]':>8} "
         f"{'mass [g]':>8} {'P_N [W]':>8} {'gearheads':>9}"
@@ -95,16 +90,6 @@ def _list_gearheads(cat: Catalog, family: str | None) -> None:
     typer.echo(f"{len(gears)} of {len(cat.gearheads)} gearheads")
 
 
-def _find(cat: Catalog, key: str) -> Motor | Gearhead:
-    try:
-        return cat.motor(key)
-    except CatalogError as motor_error:
-        try:
-            return cat.gearhead(key)
-        except CatalogError:
-            raise motor_error from None
-
-
 @catalog_app.command("show")
 def show(
     key: Annotated[str, typer.Argument(help="motor or gearhead key or order number")],
@@ -112,13 +97,7 @@ def show(
     catalog: CatalogOpt = None,
 ) -> None:
     """Show every field of one motor or gearhead with its provenance."""
-    cat = load_catalog_path(catalog)
-    record = _find(cat, key)
-    data = motor_as_dict(record) if isinstance(record, Motor) else gearhead_as_dict(record)
-    if isinstance(record, Motor):
-        compatible = cat.compatible_gearheads(record)
-        data["compatible_gearheads"] = len(compatible)
-        data["compatible_families"] = sorted({g.family or "(unknown family)" for g in compatible})
+    data = api.catalog_show(key, api.catalog_load(catalog))
     if as_json:
         typer.echo(json.dumps(data, indent=2))
         return
@@ -136,8 +115,8 @@ def check(
     strict: Annotated[bool, typer.Option("--strict", help="exit 2 if any row breaks a rule")] = False,
 ) -> None:
     """Check every motor and gearhead against the datasheet consistency rules; list the rows that break them."""
-    cat = load_catalog_path(catalog)
-    findings = check_catalog(cat)
+    cat = api.catalog_load(catalog)
+    findings = api.catalog_check(cat)
     if findings:
         typer.echo(format_findings(findings))
     typer.echo(f"{len(findings)} finding(s) in {len(cat.motors)} motors and {len(cat.gearheads)} gearheads")
@@ -185,19 +164,14 @@ def preselect_cmd(
     ] = None,
 ) -> None:
     """Sec. IV-B pre-selection: derated motor speed and the lever ratio n_p for target joint speeds."""
-    cat = load_catalog_path(catalog)
-    ref = cat.reference_drive
-    if (motor is None or gearhead is None) and ref is None:
-        raise UserError("this catalog names no reference drive; give --motor and --gearhead.")
-    m = cat.motor(motor) if motor is not None else ref[0]  # type: ignore[index]
-    g = cat.gearhead(gearhead) if gearhead is not None else ref[1]  # type: ignore[index]
-    cat.require_fit(m, g)
-    result = preselect(m, g, _parse_speeds(speed), derating=derating, ratio="nominal" if nominal_ratio else "absolute")
+    cat = api.catalog_load(catalog)
+    result = api.catalog_preselect(motor, gearhead, _parse_speeds(speed), derating=derating,
+                                   nominal_ratio=nominal_ratio, catalog=cat)
     typer.echo(
-        f"motor {m.key}: no-load speed {result.no_load_speed / RPM:.0f} rpm, "
+        f"motor {result.motor_key}: no-load speed {result.no_load_speed / RPM:.0f} rpm, "
         f"derated by {100 * derating:g} %: {result.derated_speed / RPM:.0f} rpm"
     )
-    typer.echo(f"gearhead {g.key}: n_g = {result.gear_ratio:.4g} ({result.ratio})")
+    typer.echo(f"gearhead {result.gearhead_key}: n_g = {result.gear_ratio:.4g} ({result.ratio})")
     typer.echo(
         f"{'joint':8} {'target [rpm]':>12} {'n_p':>6} {'n_p ~':>6} {'joint speed [rpm]':>17} "
         f"{'cont. torque [Nm]':>17} {'peak torque [Nm]':>16}"
