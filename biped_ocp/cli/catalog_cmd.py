@@ -1,8 +1,9 @@
 """``biped-ocp catalog``: list, show, check the motor catalog and run the Sec. IV-B pre-selection.
 
 Argument parsing and printing only; the work is done by the ``catalog_*`` verbs of
-:mod:`biped_ocp.api` (the catalog package's formatting helpers print the records). User mistakes raise :class:`biped_ocp.errors.CatalogError` /
-:class:`biped_ocp.errors.UserError` (printed by ``main``, exit code 2).
+:mod:`biped_ocp.api` (the catalog package's formatting helpers print the records). User mistakes
+raise :class:`biped_ocp.errors.CatalogError` / :class:`biped_ocp.errors.UserError` (printed by
+``main``, exit code 2).
 """
 
 from __future__ import annotations
