@@ -462,11 +462,11 @@ def _tasks(result: PipelineResult, animation: bool) -> list[tuple[str, tuple[str
 
 
 def _run_task(result: PipelineResult, folder: Path, task: str) -> None:
-    from biped_ocp.report import figures  # matplotlib: in the worker that draws
+    from biped_ocp.report import figures, stick  # matplotlib: in the worker that draws
 
     kind, _, group = task.partition(":")
     if kind == "animation":
-        figures.stick_animations(result, {folder / "animation.gif": 1.0, folder / "animation_0.25x.gif": 0.25})
+        stick.stick_animations(result, {folder / "animation.gif": 1.0, folder / "animation_0.25x.gif": 0.25})
     elif kind == "fig5":
         figures.fig5_figure(result, folder / "fig5.png")
     elif kind == "grf":
@@ -476,7 +476,7 @@ def _run_task(result: PipelineResult, folder: Path, task: str) -> None:
     elif kind == "torque_voltage":
         figures.torque_voltage_figure(result, group, folder / f"torque_voltage_{group}.png")
     elif kind == "filmstrip":
-        figures.filmstrip_figure(result, folder / "filmstrip.png")
+        stick.filmstrip_figure(result, folder / "filmstrip.png")
     elif kind == "timeseries":
         for step, traj in (("stiff", result.stiff), ("computed", result.computed), ("elastic", result.elastic),
                            ("reference", result.reference)):
@@ -568,7 +568,7 @@ class ReportWriter:
         self._done = False
         n = min(_n_workers(workers), len(self._tasks) + len(self._background))
         if n > 0:
-            from biped_ocp.report import figures  # noqa: F401 - imported once here, not in every worker
+            from biped_ocp.report import figures, stick  # noqa: F401 - imported once here, not in every worker
 
             _JOB.update(result=result, folder=self.tmp, background=self._background)
             try:
