@@ -14,8 +14,8 @@ from pathlib import Path
 
 from biped_ocp.errors import UserError
 from biped_ocp.model.units import resolve_units
-from biped_ocp.reference import hopping_reference, running_reference
-from biped_ocp.spec.problem import HoppingReference, Problem
+from biped_ocp.reference.problem import problem_reference
+from biped_ocp.spec.problem import Problem
 
 FieldProblems = list[tuple[tuple, str]]
 
@@ -25,29 +25,11 @@ def _resolve(base_dir: Path, relative: str) -> Path:
     return p if p.is_absolute() else base_dir / p
 
 
-def _group_ranges_deg(problem: Problem) -> list[tuple[float, float]]:
-    """Joint ranges of (hip, knee, ankle), as ``run`` passes them to the reference (pipeline.run)."""
-    ranges: dict[str, tuple[float, float]] = {}
-    for j in problem.robot.joints:
-        if j.group and j.range_deg is not None:
-            ranges.setdefault(j.group, tuple(j.range_deg))
-    return [ranges.get(g, (-180.0, 180.0)) for g in ("hip", "knee", "ankle")]
-
-
 def reference_problems(problem: Problem, base_dir: Path) -> FieldProblems:
     """Build the reference motion as ``run`` does; its refusals become field-path errors."""
     ref = problem.reference
-    ranges = _group_ranges_deg(problem)
-    defaults = HoppingReference()
     try:
-        if isinstance(ref, HoppingReference):
-            hopping_reference([ref.q1_deg.get(g, defaults.q1_deg[g]) for g in ("hip", "knee", "ankle")],
-                              [ref.q2_deg.get(g, defaults.q2_deg[g]) for g in ("hip", "knee", "ankle")], ref.cycle_s,
-                              turnaround_s=ref.turnaround_s, n_harmonics=ref.n_harmonics, start_at=ref.start,
-                              joint_ranges_deg=ranges)
-        else:
-            running_reference(_resolve(base_dir, ref.file) if ref.file else None, ref.cycle_s,
-                              n_harmonics=ref.n_harmonics, clip_to_range=ref.clip_to_range, joint_ranges_deg=ranges)
+        problem_reference(problem, base_dir)
     except UserError as exc:  # a gait file that cannot be used
         text = str(exc)
         if "harmonic" in text:

@@ -10,21 +10,10 @@ import numpy as np
 
 from biped_ocp.model.biped import BipedModel, build_biped
 from biped_ocp.pipeline.steps import ControllerLimits, computed_motor_signals, elastic_robot, stiff_robot
-from biped_ocp.reference import ReferenceMotion, hopping_reference, running_reference
+from biped_ocp.reference import ReferenceMotion
+from biped_ocp.reference.problem import REFERENCE_GROUPS, problem_reference
 from biped_ocp.results import ActuatorInfo, PipelineResult, RunMetadata, Trajectory
 from biped_ocp.spec.loader import LoadedProblem
-from biped_ocp.spec.problem import HoppingReference
-
-#: Joint groups the shipped reference motions define (per leg, in this order).
-REFERENCE_GROUPS = ("hip", "knee", "ankle")
-
-
-def _group_ranges(loaded: LoadedProblem) -> list[tuple[float, float]]:
-    ranges = {}
-    for j in loaded.problem.robot.joints:
-        if j.group and j.range_deg is not None:
-            ranges.setdefault(j.group, tuple(j.range_deg))
-    return [ranges.get(g, (-180.0, 180.0)) for g in REFERENCE_GROUPS]
 
 
 def _reference_rows(biped: BipedModel) -> list[int]:
@@ -54,20 +43,8 @@ def _reference_rows(biped: BipedModel) -> list[int]:
 
 def build_reference(loaded: LoadedProblem, biped: BipedModel) -> ReferenceMotion:
     """Desired joint trajectories of the problem, in the biped's actuated-joint order (via its joint map)."""
-    ref = loaded.problem.reference
     rows = _reference_rows(biped)
-    ranges = _group_ranges(loaded)
-    if isinstance(ref, HoppingReference):
-        defaults = HoppingReference()
-        full = hopping_reference([ref.q1_deg.get(g, defaults.q1_deg[g]) for g in REFERENCE_GROUPS],
-                                 [ref.q2_deg.get(g, defaults.q2_deg[g]) for g in REFERENCE_GROUPS],
-                                 ref.cycle_s, turnaround_s=ref.turnaround_s, start_at=ref.start,
-                                 n_harmonics=ref.n_harmonics,
-                                 joint_ranges_deg=ranges)
-    else:
-        path = loaded.resolve(ref.file) if ref.file else None
-        full = running_reference(path, ref.cycle_s, n_harmonics=ref.n_harmonics, clip_to_range=ref.clip_to_range,
-                                 joint_ranges_deg=ranges)
+    full = problem_reference(loaded.problem, loaded.base_dir)
     if rows == list(range(len(full.joint_names))) and tuple(biped.actuated) == tuple(full.joint_names):
         return full
     return dataclasses.replace(full, mean=full.mean[rows], cos_coeffs=full.cos_coeffs[rows],
