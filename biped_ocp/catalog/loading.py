@@ -12,6 +12,8 @@ from functools import lru_cache
 from pathlib import Path
 from types import MappingProxyType
 
+import numpy as np
+
 from biped_ocp.catalog.checks import (
     Finding,
     check_catalog,
@@ -190,48 +192,30 @@ def _derive_motor(raw: _Raw) -> None:
 
     def put(name: str, value: float, formula: str) -> None:
         if name not in v and math.isfinite(value):
-            v[name] = value
+            v[name] = float(value)
             raw.provenance[name] = f"derived: {formula}"
 
-    class _Safe(float):
-        """A float whose division by zero gives NaN (a derived field then stays unknown)."""
+    def get(name: str) -> np.float64:
+        # NumPy floats: a division by zero gives inf or NaN (not an exception), and put() skips those
+        return np.float64(v.get(name, NAN))
 
-        def __truediv__(self, other):
-            return _Safe(float(self) / float(other)) if float(other) != 0.0 else _Safe(NAN)
-
-        def __rtruediv__(self, other):
-            return _Safe(float(other) / float(self)) if float(self) != 0.0 else _Safe(NAN)
-
-        def __mul__(self, other):
-            return _Safe(float(self) * float(other))
-
-        __rmul__ = __mul__
-
-        def __sub__(self, other):
-            return _Safe(float(self) - float(other))
-
-        def __rsub__(self, other):
-            return _Safe(float(other) - float(self))
-
-    def get(name: str) -> float:
-        return _Safe(float(v.get(name, NAN)))
-
-    put("back_emf_constant", get("torque_constant"), "k_e = k_t (SI)")
-    put("speed_constant", 1.0 / get("back_emf_constant"), "k_n = 1 / k_e")
-    put("stall_current", get("nominal_voltage") / get("resistance"), "U / R")
-    put("stall_torque", get("torque_constant") * get("nominal_voltage") / get("resistance"), "k_t U / R")
-    put("nominal_torque", get("torque_constant") * (get("nominal_current") - get("no_load_current")), "k_t (I_N - I_0)")
-    put(
-        "nominal_speed",
-        get("no_load_speed")
-        - get("resistance") * get("nominal_torque") / (get("torque_constant") * get("back_emf_constant")),
-        "omega_0 - R tau_N / (k_t k_e)",
-    )
-    put(
-        "mechanical_time_constant",
-        get("resistance") * get("rotor_inertia") / (get("torque_constant") * get("back_emf_constant")),
-        "R I_m / (k_t k_e)",
-    )
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        put("back_emf_constant", get("torque_constant"), "k_e = k_t (SI)")
+        put("speed_constant", 1.0 / get("back_emf_constant"), "k_n = 1 / k_e")
+        put("stall_current", get("nominal_voltage") / get("resistance"), "U / R")
+        put("stall_torque", get("torque_constant") * get("nominal_voltage") / get("resistance"), "k_t U / R")
+        put("nominal_torque", get("torque_constant") * (get("nominal_current") - get("no_load_current")), "k_t (I_N - I_0)")
+        put(
+            "nominal_speed",
+            get("no_load_speed")
+            - get("resistance") * get("nominal_torque") / (get("torque_constant") * get("back_emf_constant")),
+            "omega_0 - R tau_N / (k_t k_e)",
+        )
+        put(
+            "mechanical_time_constant",
+            get("resistance") * get("rotor_inertia") / (get("torque_constant") * get("back_emf_constant")),
+            "R I_m / (k_t k_e)",
+        )
 
 
 def _build_motor(raw: _Raw) -> Motor:
