@@ -119,7 +119,7 @@ class StepStats:
 
 
 @dataclass(frozen=True)
-class ActuatorInfo:
+class ActuatorInfo(_ItemAccess):
     """The unit of one actuated joint, as simulated (provenance for the report).
 
     Attributes
@@ -164,16 +164,9 @@ class ActuatorInfo:
     reflected_inertia_kg_m2: float = math.nan
     reflected_damping_nm_s_per_rad: float = math.nan
 
-    def __getitem__(self, key: str) -> Any:  # transitional read access for code written against the dict
-        return getattr(self, key)
-
-    def get(self, key: str, default: Any = None) -> Any:
-        """Attribute ``key`` or ``default`` (transitional dict-style access)."""
-        return getattr(self, key, default)
-
 
 @dataclass(frozen=True)
-class RunMetadata:
+class RunMetadata(_ItemAccess):
     """What a pipeline run simulated, with which settings, and where it came from.
 
     Attributes
@@ -241,17 +234,6 @@ class RunMetadata:
     reference_penetration_m: float | None = None
     overrides: tuple[str, ...] = ()
     legs: tuple[str | None, ...] = ()
-
-    def __getitem__(self, key: str) -> Any:
-        """Transitional dict-style read access (``metadata["messages"]``); prefer attributes."""
-        try:
-            return getattr(self, key)
-        except AttributeError:
-            raise KeyError(key) from None
-
-    def get(self, key: str, default: Any = None) -> Any:
-        """Attribute ``key`` or ``default`` (transitional dict-style access)."""
-        return getattr(self, key, default)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> RunMetadata:
