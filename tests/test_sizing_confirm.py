@@ -40,7 +40,7 @@ def test_verdict_rule() -> None:
 @pytest.fixture(scope="module")
 def hopping_run():
     loaded = load_problem(ROOT / "problems" / "biobiped1_hopping.yaml", ["pipeline.duration_s=0.64"])
-    biped = build_biped(loaded)
+    biped = build_biped(loaded.problem, loaded.base_dir)
     return loaded, biped, run_pipeline(loaded, biped)
 
 

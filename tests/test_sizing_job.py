@@ -33,7 +33,7 @@ FAST = ["sizing.motor_families=[RE]", "sizing.confirm=1", "sizing.lever_ratios=[
                                           ("biobiped1_running", {"agree", "borderline"})])
 def test_paper_unit_screen_agrees_with_step3(name, allowed):
     loaded = load_problem(ROOT / "problems" / f"{name}.yaml", FAST)
-    biped = build_biped(loaded)
+    biped = build_biped(loaded.problem, loaded.base_dir)
     result = run_pipeline(loaded, biped)
     assert result.status == "ok"
     outcome = run_sizing(loaded, biped, result)
@@ -73,7 +73,7 @@ def test_confirmations_in_workers_equal_in_process(monkeypatch: pytest.MonkeyPat
     from biped_ocp.sizing.job import confirm_units, summarize_units
 
     loaded = load_problem(ROOT / "problems" / "biobiped1_hopping.yaml", [*FAST, "sizing.confirm=2"])
-    biped = build_biped(loaded)
+    biped = build_biped(loaded.problem, loaded.base_dir)
     result = run_pipeline(loaded, biped)
     outcome = run_sizing(loaded, biped, result)
     units = summarize_units(outcome.screen, loaded.problem.sizing.objective)

@@ -152,7 +152,8 @@ def test_problem_with_user_catalog(tmp_path):
     old = 'hip: {motor: "310007", gearhead: "166940"'
     assert old in text
     (tmp_path / "p.yaml").write_text(text.replace(old, "hip: {motor: MY_EC1, gearhead: {ratio: 66.0}"))
-    biped = build_biped(load_problem(tmp_path / "p.yaml"))
+    loaded = load_problem(tmp_path / "p.yaml")
+    biped = build_biped(loaded.problem, loaded.base_dir)
     assert "999001" in biped.units[0].motor.name, biped.units[0].motor.name
     assert biped.units[0].motor.torque_constant == pytest.approx(0.136)  # the user row's k_t
     assert "310007" in biped.units[1].motor.name  # knee keeps the shipped catalog's RE 30

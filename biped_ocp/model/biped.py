@@ -396,23 +396,20 @@ def joint_map(description, actuated: tuple[str, ...]) -> tuple[ActuatedJoint, ..
     return tuple(entries)
 
 
-def build_biped(problem: "Problem", base_dir: str | Path | None = None, *,
-                cache: BuildCache | None = None) -> BipedModel:
+def build_biped(problem: "Problem", base_dir: str | Path, *, cache: BuildCache | None = None) -> BipedModel:
     """Build the biped model of a validated problem.
 
     Parameters
     ----------
     problem : Problem
-        The validated problem (a ``LoadedProblem`` is accepted too, for its problem and directory).
-    base_dir : path, optional
+        The validated problem.
+    base_dir : path
         Directory relative paths of the problem (user catalog) resolve against.
     cache : BuildCache, optional
         Where compiled simulators are kept; pass the same cache to models that should share them.
     """
-    if base_dir is None and hasattr(problem, "problem"):
-        problem, base_dir = problem.problem, problem.base_dir
     p = problem
-    base = Path(base_dir) if base_dir is not None else Path.cwd()
+    base = Path(base_dir)
     robot = build_robot_model(p.robot, p.motion.base_axes)
     group_of = {j.name: j.group for j in p.robot.joints}
     actuated = tuple(n for n in robot.joint_names if group_of.get(n))
