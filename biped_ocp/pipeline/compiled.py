@@ -12,7 +12,6 @@ module-level dictionary.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import os
 import shutil
 import subprocess
@@ -21,7 +20,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from biped_ocp.model.cache import BuildCache
+from biped_ocp.model.cache import BuildCache, expression_key
 
 
 def cache_dir() -> Path:
@@ -101,9 +100,12 @@ def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae",
     if cc is None:
         return dae
     cache = cache if cache is not None else BuildCache()
-    key = hashlib.sha256(dae.serialize().encode()).hexdigest()[:24]
-    if ("library", key) in cache:
-        return cache.get_or_build(("library", key), lambda: dae)
+    key = expression_key(dae)
+    return cache.get_or_build(("library", key), lambda: _load_or_compile(dae, name, key, cc, cache))
+
+
+def _load_or_compile(dae: ca.Function, name: str, key: str, cc: str, cache: BuildCache) -> ca.Function:
+    """The compiled library of ``dae`` from the disk cache (compiled first if needed), or ``dae`` itself."""
     lib = cache_dir() / f"{name}_{key}.so"
     if not lib.exists():
         with _compile_lock(lib.with_suffix(".lock")):  # parallel workers: one compiles, the others wait
@@ -112,4 +114,4 @@ def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae",
             cache.warn_once(f"compiling {name} with {cc} failed ({error}); falling back to CasADi's interpreted "
                             f"SX function (3-5x slower). Set BIPED_OCP_NO_COMPILE=1 to skip compilation.")
             return dae
-    return cache.get_or_build(("library", key), lambda: ca.external(name, str(lib)))
+    return ca.external(name, str(lib))
