@@ -272,7 +272,7 @@ def reproduction_markdown(rows: list[Row]) -> str:
 def reproduction_html(result: PipelineResult, biped=None, metrics: PipelineMetrics | None = None,
                       verdicts: Verdicts | None = None) -> str:
     """HTML section with the reproduction table (for the report's ``extra_html``)."""
-    groups = tuple(result.metadata.groups) if hasattr(result.metadata, "groups") else tuple(result.metadata["groups"])
+    groups = tuple(result.metadata.groups)
     if sorted(groups) != sorted(("hip", "knee", "ankle") * 2):
         return ("<p>The reproduction table sets the paper's Sec. V statements about BioBiped1 (hip, knee and ankle "
                 f"of two legs) against this run; it does not apply to this robot (actuated groups "

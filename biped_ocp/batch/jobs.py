@@ -100,8 +100,7 @@ def preload() -> None:
     import biped_ocp.model.biped  # noqa: F401
     import biped_ocp.pipeline.run  # noqa: F401
     import biped_ocp.sizing  # noqa: F401
-
-    _sizing_functions()
+    import biped_ocp.sizing.job  # noqa: F401
 
 
 def run_job(spec: JobSpec) -> dict[str, Any]:
@@ -293,14 +292,6 @@ def _select(groups: tuple[str, ...], available: dict[str, dict[str, Any]]) -> di
 # Screen jobs
 
 
-def _sizing_functions() -> tuple[Any, Any]:
-    try:
-        from biped_ocp.sizing.job import demands_from_pipeline, sizing_options
-    except ImportError:  # the module layout before the sizing package
-        from biped_ocp.sizing_job import demands_from_pipeline, sizing_options  # type: ignore[no-redef]
-    return demands_from_pipeline, sizing_options
-
-
 def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any]:
     """The analytic screen of a design's motion demands (step 1 of the pipeline).
 
@@ -321,13 +312,14 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
     from biped_ocp.model.biped import build_biped
     from biped_ocp.pipeline.run import run_pipeline
     from biped_ocp.sizing import screen, summarize_units
+    from biped_ocp.sizing.job import sizing_options
+    from biped_ocp.sizing.sources import demands as sizing_demands
 
-    demands_from_pipeline, sizing_options = _sizing_functions()
     biped = build_biped(loaded.problem, loaded.base_dir)
     check("model")
     result = run_pipeline(loaded, biped)
     check("pipeline")
-    demands = demands_from_pipeline(result, biped)
+    demands = sizing_demands(result, biped, p.sizing.demand_source)
     legs = len(biped.actuated) / len(demands)  # the screen takes one leg; the unit is on every leg
     catalog = _catalog_of(loaded)
     options = sizing_options(loaded)

@@ -24,12 +24,8 @@ from biped_ocp.results import Trajectory
 from biped_ocp.spec.problem import Pipeline
 
 
-def _feet(biped: BipedModel) -> tuple[str, ...]:
-    return biped.feet
-
-
 def _grf_signals(biped: BipedModel, feet_forces: np.ndarray) -> dict[str, np.ndarray]:
-    nf = len(_feet(biped))
+    nf = len(biped.feet)
     arr = feet_forces.reshape(-1, nf, 3)
     return {"grf_x": arr[:, :, 0], "grf_z": arr[:, :, 2]}
 
@@ -105,7 +101,7 @@ def stiff_robot(biped: BipedModel, reference, settings: Pipeline, x0: np.ndarray
     q_n, v_n = res.states[:, lay["q"]], res.states[:, lay["v"]]
     signals = {"q": q_n, "v": v_n, "a": a_n, "tau_st": tau_n, **_grf_signals(biped, feet_n)}
     cols = {"q": biped.robot.coordinate_names, "v": biped.robot.coordinate_names, "a": biped.robot.coordinate_names,
-            "tau_st": biped.actuated, "grf_x": _feet(biped), "grf_z": _feet(biped)}
+            "tau_st": biped.actuated, "grf_x": biped.feet, "grf_z": biped.feet}
     return Trajectory(res.time, signals, cols), res
 
 
@@ -268,7 +264,7 @@ def elastic_robot(biped: BipedModel, computed: Trajectory, settings: Pipeline, x
     cols.update({k: biped.actuated for k in ("theta", "dtheta", "ddtheta", "tau_el", "tau_m", "voltage", "voltage_cmd",
                                              "current", "motor_speed", "saturated", "theta_c_used", "dtheta_c_used",
                                              "tau_mc_used", "current_limited")})
-    cols.update({"grf_x": _feet(biped), "grf_z": _feet(biped)})
+    cols.update({"grf_x": biped.feet, "grf_z": biped.feet})
     return Trajectory(res.time, signals, cols), res
 
 

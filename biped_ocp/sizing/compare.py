@@ -23,6 +23,7 @@ import numpy as np
 from biped_ocp.catalog import Catalog, load_catalog
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.results import PipelineResult
+from biped_ocp.sizing import sources
 from biped_ocp.sizing.confirm import (
     screen_utilization,
     step3_summary,
@@ -30,7 +31,7 @@ from biped_ocp.sizing.confirm import (
     step3_verdict,
     trajectory_supply,
 )
-from biped_ocp.sizing.job import demands_from_pipeline, sizing_options, with_unit
+from biped_ocp.sizing.job import sizing_options, with_unit
 from biped_ocp.sizing.options import SizingError
 from biped_ocp.sizing.outcome import UnitComparison
 from biped_ocp.sizing.result import summarize_units
@@ -100,7 +101,7 @@ def compare_units(
     specs = [u if isinstance(u, UnitSpec) else parse_unit(u) for u in units]
     if not specs:
         raise SizingError("compare needs at least one unit (MOTOR+GEARHEAD)")
-    demands = demands_from_pipeline(result, biped)
+    demands = sources.demands(result, biped, p.sizing.demand_source)
     groups = [d.name for d in demands]
     options = sizing_options(loaded)
     out = []

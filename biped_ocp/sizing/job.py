@@ -31,22 +31,15 @@ from biped_ocp.sizing.confirm import (
     step3_verdict,
     trajectory_supply,
 )
-from biped_ocp.sizing.demand import JointDemand
 from biped_ocp.sizing.options import CHECKS, DerivativeFilter, SizingOptions
 from biped_ocp.sizing.outcome import SATURATION_SHARE, Confirmation, JointVerdict, ProblemUnitCheck, SizingOutcome
 from biped_ocp.sizing.result import SizingResult, UnitSummary, summarize_units
 from biped_ocp.sizing.screening import screen, unit_signals
-from biped_ocp.sizing.sources import DemandSource, demand_joints
+from biped_ocp.sizing.sources import demand_joints
 from biped_ocp.spec.loader import LoadedProblem
 
 #: Verdicts: "agree"; "borderline" when screen utilization and step-3 peak command are both within
 #: 5 % of the supply (closer than the two models agree with each other); else "disagree".
-
-
-def demands_from_pipeline(result: PipelineResult, biped: BipedModel, source: DemandSource = "stiff") -> list[JointDemand]:
-    """Joint demands of one leg (:func:`biped_ocp.sizing.sources.demand_joints`), one per actuator group:
-    step 1's q_st, tau_st (``stiff``) or step 3's q_el, tau_el (``elastic``)."""
-    return sources.demands(result, biped, source)
 
 
 def driver_limits(loaded: LoadedProblem) -> DriverLimits:
@@ -195,7 +188,7 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
             return None
         motor, gear = ref
         options = sizing_options(loaded, paper_model=True)
-    demands = demands_from_pipeline(result, biped, loaded.problem.sizing.demand_source)
+    demands = sources.demands(result, biped, loaded.problem.sizing.demand_source)
     n_p = {g: acts[g].lever_ratio for g in acts}
     res = screen(demands, catalog.subset([motor]), {g: [n_p[g]] for g in n_p}, options)
     step3 = step3_summary(result, biped)
@@ -252,7 +245,7 @@ def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
             raise UserError(f"sizing.motor_families {p.sizing.motor_families}: no motor of these families in the "
                             f"catalog; allowed: {', '.join(families)}")
         scope = catalog.subset(chosen)
-    demands = demands_from_pipeline(result, biped, p.sizing.demand_source)
+    demands = sources.demands(result, biped, p.sizing.demand_source)
     with _progress.stage(f"screen: {len(scope.pairs())} motor-gearhead pairs x {len(p.sizing.lever_ratios)} n_p x "
                          f"{len(demands)} joints"):
         res = screen(demands, scope, p.sizing.lever_ratios, sizing_options(loaded), progress=progress)
