@@ -237,16 +237,20 @@ class SizeOutcome:
     Attributes
     ----------
     result : PipelineResult
-        Step 1-3 of the problem as written (the demands come from step 1).
-    sizing : SizingOutcome
-        Screen, ranked units, confirmations, the problem's own unit.
+        Step 1-3 of the problem as written (the demands come from step 1 or step 3).
+    sizing : SizingOutcome or None
+        Screen, ranked units, confirmations, the problem's own unit; None when the demand
+        simulation is not a result (``verdicts.status`` not ok: nothing was screened).
     report : Path or None
         The sizing report's page (None when not written).
+    verdicts : Verdicts or None
+        Plausibility of the demand simulation (its checks without the tolerance re-run).
     """
 
     result: PipelineResult
-    sizing: SizingOutcome
+    sizing: SizingOutcome | None
     report: Path | None
+    verdicts: Verdicts | None = None
 
 
 def sizing_report_dir(loaded: LoadedProblem, root: str | Path | None = None) -> Path:
@@ -277,6 +281,9 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
 
     biped = biped or model(loaded)
     result = simulate(loaded, biped)
+    verdicts = verify(loaded, biped, result, convergence=False).verdicts
+    if verdicts.status != "ok":  # demands from an implausible or failed simulation are not demands
+        return SizeOutcome(result=result, sizing=None, report=None, verdicts=verdicts)
     with progress.stage("sizing: catalog screen and step-3 confirmations"):
         outcome = run_sizing(loaded, biped, result, progress=show_progress)
     report = None
@@ -288,7 +295,7 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
         with progress.stage(f"sizing report: {folder}"):
             report = write_sizing(outcome, folder, title=f"{p.name}: actuator sizing",
                                   shortlist_size=p.sizing.shortlist, objective=p.sizing.objective).html
-    return SizeOutcome(result=result, sizing=outcome, report=report)
+    return SizeOutcome(result=result, sizing=outcome, report=report, verdicts=verdicts)
 
 
 # ------------------------------------------------------------------------------------------ catalog

@@ -71,3 +71,15 @@ def test_run_after_size_keeps_the_sizing_report(tmp_path):
     assert (folder / "index.html").is_file() and (folder / "summary.json").is_file()
     after = {p: (folder / p).read_bytes() for p in sizing}
     assert after == before, "run changed or removed the sizing report"
+
+
+def test_size_refuses_demands_of_an_implausible_simulation(tmp_path, capsys):
+    """A start 0.5 m inside the ground: `size` says so (exit 1), screens nothing and writes no report."""
+    out = tmp_path / "sizing"
+    with pytest.raises(SystemExit) as exc:
+        main(["size", str(ROOT / "problems" / "biobiped1_hopping.yaml"), "motion.initial_clearance_m=-0.5",
+              "pipeline.duration_s=0.32", "--out", str(out)])
+    assert exc.value.code == 1
+    err = capsys.readouterr().err
+    assert "demand simulation is implausible" in err and "ground_penetration" in err and "Nothing was screened" in err
+    assert not out.exists()

@@ -125,18 +125,24 @@ def run(file: FileArg, overrides: Overrides = None, out: OutOpt = None, animatio
 @app.command()
 def size(file: FileArg, overrides: Overrides = None,
          out: Annotated[Optional[Path], typer.Option(help="report folder (default <report folder>/sizing)")] = None,
-         ) -> None:
-    """Screen every catalog motor x compatible gearhead x n_p against the motion's demands."""
+         ) -> int:
+    """Screen every catalog motor x compatible gearhead x n_p against the motion's demands.
+
+    Exits 1 (one paragraph on stderr) when the demand simulation is failed or implausible.
+    """
     from biped_ocp import api
 
     loaded = api.load(file, overrides or [])
     biped = api.model(loaded)
-    _echo(f"demands: step 1 of the pipeline on {loaded.problem.pipeline.duration_s:g} s of "
+    step = "step 1" if loaded.problem.sizing.demand_source == "stiff" else "step 3"
+    _echo(f"demands: {step} of the pipeline on {loaded.problem.pipeline.duration_s:g} s of "
           f"{loaded.problem.motion.kind}")
     sized = api.size(loaded, biped, out, show_progress=sys.stderr.isatty())
-    if not sized.result.success:
-        typer.echo(f"warning: the pipeline stopped early ({'; '.join(sized.result.metadata.messages)}); "
-                   "the demands cover the part simulated", err=True)
+    if sized.sizing is None:
+        v = sized.verdicts
+        typer.echo(f"error: the demand simulation is {v.status}: {v.status_reason} Nothing was screened and no "
+                   "sizing report was written.", err=True)
+        return 1
     outcome = sized.sizing
     res = outcome.screen
     _echo(f"screened {len(res)} candidates ({res.n_feasible} feasible); {sum(u.feasible for u in outcome.units)} of "
@@ -155,3 +161,4 @@ def size(file: FileArg, overrides: Overrides = None,
                   f"(binding {r.screen_binding}), step 3 peak U_cmd {r.step3_peak_voltage_cmd_v:.2f} V, at the "
                   f"limit {r.step3_time_at_limit_pct:.1f} % -> {r.verdict}")
     _echo(f"report: {sized.report}")
+    return 0
