@@ -320,3 +320,15 @@ axes:
     here, firsts, rest = _phases(jobs)
     assert [j.params["cycle"] for j in here + firsts] == [0.32, 0.30]
     assert len(rest) == len(jobs) - 2 and not {j.id for j in rest} & {j.id for j in here + firsts}
+
+
+def test_an_implausible_design_is_recorded_as_failed_not_as_a_result():
+    """A pipeline job's simulation is judged like `run`'s: a start 0.5 m inside the ground raises JobError."""
+    from biped_ocp import api
+    from biped_ocp.batch.jobs import JobError, _require_plausible
+    from biped_ocp.pipeline.run import run_pipeline
+
+    loaded = api.load(TABLE_I_PROBLEM, ["motion.initial_clearance_m=-0.5", "pipeline.duration_s=0.32"])
+    biped = api.model(loaded)
+    with pytest.raises(JobError, match="implausible.*ground_penetration"):
+        _require_plausible(loaded, biped, run_pipeline(loaded, biped))

@@ -192,6 +192,22 @@ def _summarize_joints(per_joint: dict[str, dict[str, Any]]) -> tuple[float | Non
     return worst, binding
 
 
+def _require_plausible(loaded: LoadedProblem, biped: Any, result: Any) -> None:
+    """Raise :class:`JobError` when the simulation is implausible (the checks of ``run`` without the
+    tolerance re-run): its figures are not a design's, the job is recorded as failed with the reason."""
+    from biped_ocp.metrics import pipeline_metrics
+    from biped_ocp.results import Verification
+    from biped_ocp.verify import verify_pipeline
+    from biped_ocp.verify.plausibility import assess
+
+    if result.status != "ok" or len(result.elastic.time) <= 2:
+        return  # a failed integration is recorded as such by the job itself
+    verification = Verification.from_dict(verify_pipeline(biped, result))
+    verdicts = assess(result, verification, pipeline_metrics(result, verification), loaded.problem.checks)
+    if verdicts.status == "implausible":
+        raise JobError(f"simulation implausible: {verdicts.status_reason}")
+
+
 def pipeline_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any]:
     """The three-step pipeline of a design; limits checked on the step-3 signals of every joint.
 
@@ -209,6 +225,8 @@ def pipeline_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str
     check("model")
     result = run_pipeline(loaded, biped)
     check("pipeline")
+    _require_plausible(loaded, biped, result)
+    check("plausibility")
     catalog = _catalog_of(loaded)
     e = result.elastic
     t = np.asarray(e.time)
