@@ -35,6 +35,20 @@ _EDGE_ALPHA = {"left": 0.55, "right": 1.0, "trunk": 0.8}
 _EDGE_ORDER = {"left": 0, "trunk": 1, "right": 2}  # left underneath, so overlapping legs both show
 
 
+def _leg_sides(edges: Sequence[tuple[int, int, str]]) -> list[str]:
+    """The legs drawn ("right", "left"), in legend order: a one-legged robot names only its leg."""
+    present = {side for _, _, side in edges}
+    return [side for side in ("right", "left") if side in present]
+
+
+def _legs_caption(edges: Sequence[tuple[int, int, str]]) -> str:
+    """Colour key of the legs drawn, e.g. "red: right leg, blue: left leg (drawn underneath)"."""
+    words = {"right": "red: right leg", "left": "blue: left leg"}
+    sides = _leg_sides(edges)
+    text = ", ".join(words[s] for s in sides)
+    return text + (" (drawn underneath)" if len(sides) == 2 else "")
+
+
 def _skeleton(traj: Trajectory, result: PipelineResult) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int, str]]]:
     names = traj.columns["skeleton_x"]
     edges = [(int(a), int(b)) for a, b in result.metadata["skeleton_edges"]]
@@ -191,8 +205,10 @@ def stick_animations(result: PipelineResult, outputs: dict[Path, float], which: 
                                    solid_capstyle="round")[0] for side in sides}
             seg = {side: np.array([(a, b) for a, b, sd in edges if sd == side], dtype=int) for side in sides}
             artists.append((ax, traj, sx, sz, bx, moving, ticks, lines, seg))
-        fig.legend(handles=[Line2D([], [], color=_C["right"], lw=2, label="right leg"),
-                            Line2D([], [], color=_C["left"], lw=4, alpha=0.55, label="left leg")],
+        drawn = {side for *_, lines, _seg in artists for side in lines}
+        handles = {"right": Line2D([], [], color=_C["right"], lw=2, label="right leg"),
+                   "left": Line2D([], [], color=_C["left"], lw=4, alpha=0.55, label="left leg")}
+        fig.legend(handles=[handles[s] for s in ("right", "left") if s in drawn],
                    loc="lower center", ncol=2, fontsize=7, frameon=False)
 
         # blitting by hand: the static background (axes, ground, legend) is rendered once, each frame
@@ -292,6 +308,9 @@ def filmstrip_figure(result: PipelineResult, path: Path, which: Literal["elastic
     bx = _base_x(traj)
     names = traj.columns["skeleton_x"]
     feet = list(traj.columns["grf_z"])
+    contact_points = list(range(list(names).index("trunk_top") + 1, len(names)))  # appended after the trunk top
+    foot_points = {foot: contact_points if len(feet) == 1 else
+                   [n for n in contact_points if names[n].endswith("_" + foot[0])] for foot in feet}
     thr = 0.01 * _weight(result)
     rel = sx[idx] - bx[idx, None]  # points relative to the trunk [m]
     spacing = float(np.max(rel.max(axis=1) - rel.min(axis=1))) + 0.08
@@ -314,10 +333,10 @@ def filmstrip_figure(result: PipelineResult, path: Path, which: Literal["elastic
                         lw=_EDGE_WIDTH[side] * 0.8, alpha=_EDGE_ALPHA[side], solid_capstyle="round")
             for foot in feet:
                 if traj.column("grf_z", foot)[i] > thr:
-                    tag = "_" + foot[0]
-                    pts = [n for n, nm in enumerate(names) if nm.endswith(tag) and ("toe" in nm or "heel" in nm)]
+                    pts = foot_points[foot]
                     if pts:
-                        ax.plot(float(np.mean(sx[i, pts])) + off, -0.03, marker="^", color=_C[foot], ms=6)
+                        colour = _C.get(foot, _C["trunk"])  # a foot not named right/left: the robot's grey
+                        ax.plot(float(np.mean(sx[i, pts])) + off, -0.03, marker="^", color=colour, ms=6)
             ax.text(k * spacing, zmax - 0.04, f"{t[i]:.3f} s", ha="center", fontsize=8)
         ax.axhline(0.0, color="#6b4f2a", lw=1.5)
         ax.set_xlim(x_lo, x_hi)
@@ -326,7 +345,7 @@ def filmstrip_figure(result: PipelineResult, path: Path, which: Literal["elastic
         ax.grid(False)
         ax.set_xticks([])
         ax.set_ylabel("z [m]")
-        ax.set_title(f"{which} robot over {span} ({cycle:.3f} s from t = {t0:.3f} s)\n"
-                     "red: right leg, blue: left leg (drawn underneath), ▲ foot in contact", fontsize=9)
+        key = ", ".join(filter(None, (_legs_caption(edges), "▲ foot in contact")))
+        ax.set_title(f"{which} robot over {span} ({cycle:.3f} s from t = {t0:.3f} s)\n{key}", fontsize=9)
         return _save(fig, path, dpi)
 
