@@ -172,7 +172,7 @@ def test_baseline_pipeline_agrees_with_project(hopping_loaded, hopping_biped):
     loaded = load_problem(hopping_loaded.path, ["pipeline.duration_s=0.32"])
     proj = run_pipeline(loaded, hopping_biped)
     base = run_baseline(loaded, hopping_biped)
-    assert proj.status == "ok", proj.metadata["messages"]
+    assert proj.status == "ok", proj.metadata.messages
     assert base.success, base.stats
     np.testing.assert_allclose(base.elastic.time, proj.elastic.time)
     du = np.abs(base.elastic["voltage"] - proj.elastic["voltage"])

@@ -27,7 +27,7 @@ def hopping_outcome():
 
 def test_pipeline_completes(hopping_outcome):
     res = hopping_outcome.result
-    assert res.status == "ok", res.metadata["messages"]
+    assert res.status == "ok", res.metadata.messages
     assert res.elastic.time[-1] == pytest.approx(1.5)
     assert np.all(np.isfinite(res.elastic["voltage"]))
 

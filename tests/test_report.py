@@ -231,7 +231,7 @@ class _Images(HTMLParser):
 
 
 def test_report_files(hop_report, hop_result):
-    assert hop_result.status == "ok", hop_result.metadata["messages"]
+    assert hop_result.status == "ok", hop_result.metadata.messages
     expected = ["index.html", "summary.json", "timeseries_stiff.csv", "timeseries_elastic.csv",
                 "timeseries_computed.csv", "timeseries_reference.csv", "fig5.png", "grf.png", "filmstrip.png",
                 "animation.gif", "animation_0.25x.gif"]

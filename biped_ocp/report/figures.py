@@ -78,7 +78,7 @@ _LEG_STYLE = {"right": "-", "left": "--"}
 
 
 def _weight(result: PipelineResult) -> float:
-    return float(result.metadata["mass_kg"]) * GRAVITY
+    return float(result.metadata.mass_kg) * GRAVITY
 
 
 def joint_name(result: PipelineResult, group: str, leg: Leg) -> str:
@@ -101,26 +101,26 @@ def joint_name(result: PipelineResult, group: str, leg: Leg) -> str:
     KeyError
         If the robot has no such joint.
     """
-    legs = tuple(result.metadata.get("legs", ()) or ())
+    legs = tuple(result.metadata.legs)
     if not legs:  # runs saved before the joint map: BioBiped1's _r / _l names
         legs = tuple("right" if n.endswith("_r") else "left" if n.endswith("_l") else None
-                     for n in result.metadata["actuated"])
-    for name, g, lg in zip(result.metadata["actuated"], result.metadata["groups"], legs):
+                     for n in result.metadata.actuated)
+    for name, g, lg in zip(result.metadata.actuated, result.metadata.groups, legs):
         if g == group and lg == leg:
             return name
-    raise KeyError(f"no actuated {group} joint on the {leg} leg in {result.metadata['actuated']}")
+    raise KeyError(f"no actuated {group} joint on the {leg} leg in {result.metadata.actuated}")
 
 
 def figure_groups(result: PipelineResult) -> tuple[str, ...]:
     """The robot's actuated joint groups in the order of :data:`GROUPS`, then any others."""
-    present = list(dict.fromkeys(result.metadata["groups"]))
+    present = list(dict.fromkeys(result.metadata.groups))
     return tuple([g for g in GROUPS if g in present] + [g for g in present if g not in GROUPS])
 
 
 def default_legs(result: PipelineResult) -> tuple[Leg, ...]:
     """``("right",)`` when both legs follow the same reference (hopping), else ``("right", "left")``;
     a one-legged robot's only leg."""
-    legs = [lg for lg in dict.fromkeys(result.metadata.get("legs", ()) or ()) if lg]
+    legs = [lg for lg in dict.fromkeys(result.metadata.legs) if lg]
     if len(legs) == 1:
         return (legs[0],)
     ref = result.reference
@@ -181,11 +181,11 @@ def draw_grf(ax: Axes, result: PipelineResult) -> None:
     ----------
     ax : Axes
     result : PipelineResult
-        Body weight from ``metadata["mass_kg"]`` [kg] and g = 9.81 m/s^2; the human GRF
+        Body weight from ``metadata.mass_kg`` [kg] and g = 9.81 m/s^2; the human GRF
         (``reference["human_grf_z_bw"]``) is already in body weights.
     """
     w = _weight(result)
-    feet = list(result.metadata["feet"])
+    feet = list(result.metadata.feet)
     feet.sort(key=lambda f: 0 if f == "right" else 1)
     ref = result.reference
     human = "human_grf_z_bw" in ref.signals
@@ -267,7 +267,7 @@ def draw_torque_voltage(ax: Axes, result: PipelineResult, group: str, legs: Sequ
     """
     legs = tuple(legs or default_legs(result))
     st, el = result.stiff, result.elastic
-    supply = float(result.metadata["supply_voltage_v"])
+    supply = float(result.metadata.supply_voltage_v)
     ax_u = ax.twinx()
     ax_u.grid(False)
     ax.set_zorder(ax_u.get_zorder() + 1)  # torques drawn over the voltage

@@ -51,7 +51,7 @@ def _legs_caption(edges: Sequence[tuple[int, int, str]]) -> str:
 
 def _skeleton(traj: Trajectory, result: PipelineResult) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int, str]]]:
     names = traj.columns["skeleton_x"]
-    edges = [(int(a), int(b)) for a, b in result.metadata["skeleton_edges"]]
+    edges = [(int(a), int(b)) for a, b in result.metadata.skeleton_edges]
     typed = sorted(((a, b, _edge_side(names, (a, b))) for a, b in edges), key=lambda e: _EDGE_ORDER[e[2]])
     return traj["skeleton_x"], traj["skeleton_z"], typed
 
