@@ -150,3 +150,55 @@ def test_block_slides_above_mu_m_g():
     t = np.linspace(0, 0.5, 201)
     slope = np.polyfit(t[100:], res.states[100:, 2], 1)[0]
     assert abs(slope - expected) < 0.01 * expected, f"acceleration {slope:.4f} vs {expected:.4f} m/s^2"
+
+
+def test_contact_hessian_finite_far_above_ground():
+    """The softplus penetration underflows to 0 above ~745 smoothing lengths (7.4 cm at 1e-4 m); without the
+    penetration floor the exact second derivative of k d^1.5 there is inf * 0 = NaN (what stopped IPOPT)."""
+    from biped_ocp.model.contact import PENETRATION_FLOOR_M
+
+    c = HuntCrossleyContact(stiffness=2e6, damping=3.0)
+    z, vz = ca.SX.sym("z"), ca.SX.sym("vz")
+    fn = c.normal_force(z, vz)
+    hess = ca.Function("h", [z, vz], [ca.hessian(fn, ca.vertcat(z, vz))[0]])
+    for height in (0.05, 0.08, 0.3, 1.0):
+        h = np.array(hess(height, -0.5))
+        assert np.all(np.isfinite(h)), f"Hessian at z = {height} m: {h}"
+    # the floor's force is below anything the model produces (k * floor^1.5)
+    assert float(ca.Function("f", [z, vz], [fn])(0.3, 0.0)) <= 2e6 * PENETRATION_FLOOR_M**1.5 * 1.01
+    # at a loaded point the floor changes nothing (1e-200 m against 1e-3 m is below one ulp)
+    from biped_ocp.numeric import softplus
+
+    for depth in (1e-6, 1e-4, 1e-3, 2e-2):
+        assert float(c.penetration(-depth)) == float(softplus(depth, c.smoothing))
+
+
+def test_damping_width_is_a_plant_parameter():
+    """The Hunt-Crossley factor's softplus width is p['contact_damping_width'] (default 0.01), so the OCP's
+    continuation can widen it without rebuilding; at the default the plant equals the contact model."""
+    from biped_ocp.model.plant import CONTACT_PARAMETERS
+
+    assert ("contact_damping_width", "damping_width", "1") in CONTACT_PARAMETERS
+    narrow = HuntCrossleyContact(stiffness=2e6, damping=3.0)
+    wide = HuntCrossleyContact(stiffness=2e6, damping=3.0, damping_width=0.1)
+    assert narrow.damping_width == 0.01
+    # at the switch-off speed vz = 1 / (1.5 c) the factor is w ln 2: 10x larger at the 10x width
+    vz = 1.0 / (1.5 * 3.0)
+    ratio = wide.normal_force(-1e-3, vz) / narrow.normal_force(-1e-3, vz)
+    assert ratio == pytest.approx(10.0, rel=1e-12), ratio
+    # far from the switch the width does not matter (error w exp(-1/w)-like, below 1e-12 relative)
+    assert wide.normal_force(-1e-3, -1.0) == pytest.approx(narrow.normal_force(-1e-3, -1.0), rel=1e-12)
+
+
+def test_smooth_cable_equals_max_within_its_bound():
+    """The OCP's smooth u-SEA cable (softplus of width w, ocp.periodic.smooth_cables) is above the exact max by
+    at most w ln 2 (at the kink) and by less than 1e-6 N m once |tau| > 12 w."""
+    w = 0.1
+    exact = ElasticTransmission(lever_ratio=3, stiffness=100.0, kind="unidirectional", pull_direction=-1)
+    smooth = ElasticTransmission(lever_ratio=3, stiffness=100.0, kind="unidirectional", pull_direction=-1,
+                                 slack_smoothing=w)
+    th = np.linspace(-0.2, 0.2, 40001)
+    err = smooth.torque(th, 0.0) - exact.torque(th, 0.0)  # pull_direction -1: torques <= 0
+    assert np.all(-err >= 0) and float(np.max(-err)) == pytest.approx(w * math.log(2.0), rel=1e-6)
+    far = np.abs(100.0 * th) > 12 * w
+    assert float(np.max(np.abs(err[far]))) < 1e-6

@@ -65,6 +65,7 @@ CONTACT_PARAMETERS: tuple[tuple[str, str, str], ...] = (
     ("friction_coefficient", "friction_coefficient", "1"),
     ("friction_velocity", "friction_velocity", "m/s"),
     ("contact_smoothing", "smoothing", "m"),
+    ("contact_damping_width", "damping_width", "1"),
 )
 
 #: Output names of :attr:`Plant.outputs` with their SI units.

@@ -18,13 +18,12 @@ The OCP reads like the math:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
 
 from biped_ocp.model.biped import BipedModel
-from biped_ocp.model.contact import HuntCrossleyContact
 from biped_ocp.model.plant import Plant
 from biped_ocp.numeric import softplus
 from biped_ocp.ocp.nlp import Nlp, SolveResult
@@ -35,39 +34,19 @@ from biped_ocp.spec.ocp import Ocp
 G = 9.81
 
 
-@dataclass(frozen=True)
-class GuardedContact(HuntCrossleyContact):
-    """The model's contact, made safe and continuable for the NLP (the fixes belong in model/contact.py).
+def smooth_cables(biped: BipedModel, width_nm: float) -> BipedModel:
+    """The model with every u-SEA cable's max(0, tau) replaced by ``softplus(tau, width_nm)`` (for the NLP).
 
-    - The softplus penetration underflows to exactly 0 once the point is more than about 745
-      smoothing lengths above the ground (7.4 cm at the shipped 1e-4 m), and the second derivative
-      of ``k d^1.5`` is then 0.75 k d^-0.5 d'^2 = inf * 0 = NaN: IPOPT stops with
-      Invalid_Number_Detected. Here the penetration is kept above 1e-200 m (the force changes by
-      2e6 * 1e-300 N; every derivative stays finite).
-    - The Hunt-Crossley factor ``softplus(1 - 1.5 c vz, 0.01)`` switches off within 0.002 m/s of
-      vz = 1 / (1.5 c) (0.22 m/s at c = 3 s/m), a kink IPOPT's Newton steps cannot cross. Its
-      width is scaled here with the penetration smoothing of the current continuation stage,
-      ``0.01 * smoothing / model_smoothing``: exactly the model's 0.01 at the problem's own
-      smoothing (the final stage), 10x wider at a 10x softer stage.
-
-    Attributes
-    ----------
-    model_smoothing : float
-        The problem's penetration smoothing [m] (the final stage's).
+    The simulators use the exact (non-smooth) max; an NLP with an exact Hessian needs the smooth
+    one. ``0 < softplus(x, w) - max(x, 0) <= w ln 2`` (at x = 0), falling off as ``w exp(-|x| / w)``:
+    at the default 0.1 N m the cable torque is at most 0.069 N m above the exact one, and below
+    1e-6 N m once the cable is slack (or taut) by more than 1.2 N m. A model without u-SEAs (or
+    whose cables are smooth already) is returned unchanged.
     """
-
-    model_smoothing: float = 1e-4
-    damping_width_power: float = 0.0
-
-    def penetration(self, z):
-        """Smoothed penetration depth [m], at least 1e-200 m."""
-        return super().penetration(z) + 1e-200
-
-    def normal_force(self, z, vz):
-        """Vertical force [N] on a point at height ``z`` [m] moving at ``vz`` [m/s]."""
-        d = self.penetration(z)
-        width = 0.01 * (self.smoothing / self.model_smoothing) ** self.damping_width_power
-        return self.stiffness * d**self.exponent * softplus(1.0 - 1.5 * self.damping * vz, width)
+    units = tuple(replace(u, transmission=replace(u.transmission, slack_smoothing=width_nm))
+                  if u.transmission.kind == "unidirectional" and u.transmission.slack_smoothing == 0 else u
+                  for u in biped.units)
+    return biped if units == biped.units else replace(biped, units=units)
 
 
 @dataclass(frozen=True)
@@ -132,10 +111,9 @@ class PeriodicOcp:
 
     def __post_init__(self) -> None:
         self.plant = self.biped.plant("voltage")  # the model's plant: parameters, re-simulation
-        # the NLP's plant: the same equations with a guarded penetration (see GuardedContact)
-        guarded = GuardedContact(**{f.name: getattr(self.biped.contact, f.name) for f in fields(HuntCrossleyContact)},
-                                 model_smoothing=self.biped.contact.smoothing)
-        self.nlp_plant = Plant(replace(self.biped, contact=guarded), "voltage")
+        # the NLP's plant: the same equations with smooth u-SEA cables (see smooth_cables)
+        smooth = smooth_cables(self.biped, self.spec.cable_smoothing_nm)
+        self.nlp_plant = self.plant if smooth is self.biped else Plant(smooth, "voltage")
         self.view = ReducedPlant(self.nlp_plant, self.spec.symmetry == "mirror")
         self.scheme = make_transcription(self.spec.transcription.kind, self.spec.transcription.degree)
         self.limits = resolve_limits(self.spec, self.biped, self.driver_current_a)
@@ -359,10 +337,12 @@ class PeriodicOcp:
             self.nlp.set_guess(name, value)
 
     def set_contact(self, smoothing: float | None = None, friction_velocity: float | None = None,
-                    stiffness: float | None = None) -> np.ndarray:
+                    stiffness: float | None = None, damping_width: float | None = None) -> np.ndarray:
         """Contact parameters of the next solve (None: the model's); returns the parameter vector."""
         pv = self.plant.p_value()
         lay = self.plant.p
+        if damping_width is not None:
+            pv[lay["contact_damping_width"]] = damping_width
         if smoothing is not None:
             pv[lay["contact_smoothing"]] = smoothing
         if friction_velocity is not None:

@@ -145,7 +145,8 @@ def _contact_of(ocp: PeriodicOcp, p: np.ndarray) -> dict:
     lay = ocp.plant.p
     return {"smoothing_m": float(p[lay["contact_smoothing"]][0]),
             "friction_velocity_m_per_s": float(p[lay["friction_velocity"]][0]),
-            "stiffness_n_per_m_pow": float(p[lay["contact_stiffness"]][0])}
+            "stiffness_n_per_m_pow": float(p[lay["contact_stiffness"]][0]),
+            "damping_width": float(p[lay["contact_damping_width"]][0])}
 
 
 def extract(ocp: PeriodicOcp, res: SolveResult, p_value: np.ndarray) -> tuple[Trajectory, Trajectory, dict]:
@@ -273,7 +274,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             pv = ocp.set_contact()
             max_iter = None
         else:
-            pv = ocp.set_contact(st.contact_smoothing_m, st.friction_velocity_m_per_s, st.contact_stiffness_n_per_m_pow)
+            pv = ocp.set_contact(st.contact_smoothing_m, st.friction_velocity_m_per_s, st.contact_stiffness_n_per_m_pow,
+                                 st.contact_damping_width)
             max_iter = st.max_iter
         was_built = id(ocp) in built_before
         label = "final" if st is None else f"continuation {len(stages) + 1}"

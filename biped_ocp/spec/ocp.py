@@ -236,6 +236,8 @@ class ContinuationStage(Frozen):
         Friction regularization speed [m/s].
     contact_stiffness_n_per_m_pow : float, optional
         Hunt-Crossley stiffness [N/m^n].
+    contact_damping_width : float, optional
+        Width of the softplus keeping the Hunt-Crossley damping factor positive [1] (model: 0.01).
     max_iter : int, optional
         Iteration limit of this stage.
     intervals : int, optional
@@ -246,6 +248,7 @@ class ContinuationStage(Frozen):
     contact_smoothing_m: PositiveFloat | None = None
     friction_velocity_m_per_s: PositiveFloat | None = None
     contact_stiffness_n_per_m_pow: PositiveFloat | None = None
+    contact_damping_width: PositiveFloat | None = None
     max_iter: StrictInt | None = Field(default=None, ge=1)
     intervals: StrictInt | None = Field(default=None, ge=2, le=5000)
 
@@ -335,6 +338,10 @@ class Ocp(Frozen):
         A settled cycle of the pipeline's step 3, or the reference motion with the robot standing.
     settle_cycles : int
         Cycles of the pipeline skipped before the one used as the guess.
+    cable_smoothing_nm : float
+        Width [N m] of the softplus that replaces a u-SEA cable's max(0, tau) in the NLP's plant
+        (the simulators keep the exact max); the smooth torque exceeds the exact one by at most
+        ``cable_smoothing_nm * ln 2``.
     """
 
     transcription: Transcription = Transcription()
@@ -347,6 +354,7 @@ class Ocp(Frozen):
     continuation: list[ContinuationStage] = Field(default_factory=list)
     initial_guess: Literal["pipeline", "reference"] = "pipeline"
     settle_cycles: StrictInt = Field(default=3, ge=0, le=50)
+    cable_smoothing_nm: PositiveFloat = 0.1
     elastic: Elastic = Elastic()
     solver: OcpSolver = OcpSolver()
     resimulation: Resimulation = Resimulation()
