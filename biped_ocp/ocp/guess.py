@@ -145,3 +145,187 @@ def solution_guess(source: PeriodicOcp, result, p_value: np.ndarray, target: Per
     if "xdot" in [b.name for b in target.nlp._blocks]:
         blocks["xdot"] = np.gradient(blocks["x"], ts_new, axis=1)
     return Guess(blocks)
+
+
+# ---------------------------------------------------------------------- running (half cycle, see running.py)
+def _running_blocks(ocp: PeriodicOcp, t_f: float, t_s: float, x_fun, u_fun) -> Guess:
+    """Guess blocks of a running OCP from state and voltage functions of the horizon time [s]."""
+    t_f, t_s = _fit_durations(ocp, t_f, t_s)
+    n_f, n_s = (n for _, n in ocp.segments)
+    node_t = np.concatenate([np.linspace(0.0, t_f, n_f + 1)[:-1], np.linspace(t_f, t_f + t_s, n_s + 1)])
+    ts = ocp.scheme.state_times(node_t)
+    tu = ocp.scheme.control_times(node_t)
+    view = ocp.view
+    blocks = {"flight_duration": t_f, "stance_duration": t_s, "x": x_fun(ts, t_f, t_s)[view.x_kept],
+              "u": u_fun(tu, t_f, t_s)[view.u_kept]}
+    names = [b.name for b in ocp.nlp._blocks]
+    if "xdot" in names:
+        blocks["xdot"] = np.gradient(blocks["x"], ts, axis=1)
+    if "peak_voltage" in names:
+        blocks["peak_voltage"] = np.abs(blocks["u"]).max(axis=1) * 1.01 + 1e-3
+    return Guess(blocks)
+
+
+def _fit_durations(ocp: PeriodicOcp, t_f: float, t_s: float) -> tuple[float, float]:
+    """Phase durations scaled so that the cycle 2 (t_f + t_s) lies within the problem's bounds."""
+    c = ocp.spec.constraints
+    t_f = max(t_f, c.flight_time.min_s * 1.05)
+    if c.stance_time.enabled:
+        t_s = max(t_s, c.stance_time.min_s * 1.05)
+    cyc = ocp.spec.cycle
+    lo, hi = (cyc.duration_s, cyc.duration_s) if cyc.duration_s else (cyc.min_s, cyc.max_s)
+    period = 2 * (t_f + t_s)
+    f = min(max(period, lo), hi) / period
+    return t_f * f, t_s * f
+
+
+def _voltage_for(ocp: PeriodicOcp, x: np.ndarray) -> np.ndarray:
+    """Voltages that hold the motor states' speeds against back-EMF and supply the springs' torques (no
+    acceleration): U = k_e w + R tau_spring / (z k_t), from the plant's outputs at zero voltage."""
+    plant = ocp.plant
+    p = plant.p_value()
+    m = x.shape[1]
+    outs = dict(zip(plant.outputs.name_out(), plant.outputs.map(m)(x, np.zeros((plant.u.size, m)), p)))
+    w = np.asarray(outs["motor_speed"].full())
+    tau = np.asarray(outs["spring_torque"].full())
+    lay = plant.p
+    ke, kt, r = (p[lay[k]][:, None] for k in ("back_emf_constant", "torque_constant", "resistance"))
+    z = (p[lay["gear_ratio"]] * p[lay["lever_ratio"]])[:, None]
+    supply = ocp.limits.values["voltage"]
+    return np.clip(ke * w + r * tau / (z * kt), -0.9 * supply, 0.9 * supply)
+
+
+def running_template_guess(ocp: PeriodicOcp, penetration_m: float = 0.004) -> Guess:
+    """A template running gait at the target speed, from the robot's kinematics alone.
+
+    The right leg's angles over the full cycle (stance on [t_f, T/2], swing until the next
+    touchdown at T + t_f): hip swept linearly from 25 deg (touchdown) to -8 deg (lift-off) in
+    stance and back along a half cosine in swing; knee -15 deg with a 20 deg (stance) or 70 deg
+    (swing) half-sine flexion; ankle -10 deg with a 15 deg dorsiflexion at mid-stance. The left leg
+    is the right half a cycle later. The base moves forward at the target speed; its height puts
+    the stance foot's lowest contact point ``penetration_m`` into the ground and follows a
+    ballistic arc in flight. Motor states equal the joints (springs undeflected); voltages from
+    :func:`_voltage_for`. The stance time is the time the foot's sweep under the hip takes at the
+    target speed; the flight time 1.5 x its minimum.
+    """
+    plant = ocp.plant
+    lab = plant.x.labels
+    act = ocp.biped.actuated
+    v_target = float(np.mean(ocp.spec.running.speed_bounds))
+    deg = np.radians
+
+    def leg(tau, t_f, t_s):
+        half = t_f + t_s
+        s = np.mod(tau - t_f, 2 * half)  # time since the right touchdown
+        st = s <= t_s
+        sig = np.where(st, s / t_s, (s - t_s) / (2 * half - t_s))
+        bump = np.sin(np.pi * sig)
+        hip = np.where(st, deg(25) + (deg(-8) - deg(25)) * sig, deg(-8) + deg(33) * (1 - np.cos(np.pi * sig)) / 2)
+        knee = deg(-15) - np.where(st, deg(20), deg(70)) * bump
+        ankle = deg(-10) + np.where(st, deg(15) * bump, 0.0)
+        return {"hip": hip, "knee": knee, "ankle": ankle}, st
+
+    def states(tau, t_f, t_s, with_v=True):
+        half = t_f + t_s
+        x = np.zeros((plant.x.size, len(tau)))
+        right, _ = leg(tau, t_f, t_s)
+        left, _ = leg(tau + half, t_f, t_s)
+        for j in act:
+            ang = (right if j.endswith("_r") else left)[j[:-2]]
+            x[lab.index(f"q[{j}]")] = ang
+            x[lab.index(f"theta[{j}]")] = ang
+        x[lab.index("q[base_x]")] = v_target * tau
+        # height: stance foot on the ground, a ballistic arc in flight
+        outs = dict(zip(plant.outputs.name_out(),
+                        plant.outputs.map(len(tau))(x, np.zeros((plant.u.size, len(tau))), plant.p_value())))
+        cz = np.asarray(outs["contact_positions"].full())[2::3]
+        right_pts = [k for k, f in enumerate(ocp.biped.robot.contact_frames) if f.endswith("_r")]
+        z_st = -cz[right_pts].min(axis=0) - penetration_m
+        in_st = tau >= t_f
+        z = z_st.copy()
+        if (~in_st).any() and in_st.any():
+            z0, z1 = z_st[-1], z_st[in_st][0]  # left lift-off (= the right's at T/2) and right touchdown
+            vz0 = (z1 - z0 + 0.5 * 9.81 * t_f**2) / t_f
+            tt = tau[~in_st]
+            z[~in_st] = z0 + vz0 * tt - 0.5 * 9.81 * tt**2
+        x[lab.index("q[base_z]")] = z
+        if with_v:
+            dt = 1e-4
+            fwd = states(tau + dt, t_f, t_s, False)
+            bwd = states(np.maximum(tau - dt, 0.0), t_f, t_s, False)
+            rate = (fwd - bwd) / (tau + dt - np.maximum(tau - dt, 0.0))
+            q = [i for i, n in enumerate(lab) if n.startswith("q[")]
+            th = [i for i, n in enumerate(lab) if n.startswith("theta[")]
+            x[[lab.index(n.replace("q[", "v[", 1)) for n in (lab[i] for i in q)]] = rate[q]
+            x[[lab.index(n.replace("theta[", "dtheta[", 1)) for n in (lab[i] for i in th)]] = rate[th]
+        return x
+
+    # stance duration: the right foot's sweep under the hip at the target speed
+    probe = np.linspace(0.2, 0.3, 2)
+    t_f0, t_s0 = 0.1, 0.2
+    xs = states(np.array([t_f0, t_f0 + t_s0]), t_f0, t_s0, False)
+    outs = dict(zip(plant.outputs.name_out(), plant.outputs.map(2)(xs, np.zeros((plant.u.size, 2)), plant.p_value())))
+    cx = np.asarray(outs["contact_positions"].full())[0::3]
+    right_pts = [k for k, f in enumerate(ocp.biped.robot.contact_frames) if f.endswith("_r")]
+    sweep = float(np.mean(cx[right_pts, 0] - cx[right_pts, 1])) + v_target * t_s0  # base moved v t_s0 meanwhile
+    t_s = max(sweep / v_target, float(probe[0]) * 0.5)
+    t_f = 1.5 * ocp.spec.constraints.flight_time.min_s
+
+    def xf(tau, a, b):
+        return states(np.asarray(tau, dtype=float), a, b)
+
+    def uf(tau, a, b):
+        return _voltage_for(ocp, xf(tau, a, b))
+
+    return _running_blocks(ocp, t_f, t_s, xf, uf)
+
+
+def running_pipeline_guess(ocp: PeriodicOcp, result: PipelineResult, cycle_s: float) -> Guess:
+    """Guess from the pipeline's running: the half cycle from a lift-off of the left foot after the
+    settling time, through the right foot's touchdown, to the right foot's lift-off, mapped onto the
+    flight and stance phases; the base's forward motion scaled to the target speed."""
+    e = result.elastic
+    plant = ocp.plant
+    t = e.time
+    full = np.zeros((len(t), plant.x.size))
+    for block in ("q", "v", "theta", "dtheta"):
+        full[:, plant.x[block]] = e[block]
+    feet = list(ocp.biped.feet)
+    on = e["grf_z"] > 0.01 * ocp.biped.weight
+    left, right = on[:, feet.index("left")], on[:, feet.index("right")]
+    k0 = int(np.searchsorted(t, ocp.spec.settle_cycles * cycle_s / 2))
+
+    def edge(mask, start, rising):
+        for k in range(max(start, 1), len(t)):
+            if mask[k] != mask[k - 1] and mask[k] == rising:
+                return k
+        raise ValueError("the pipeline's running has no such contact event after the settling time; "
+                         "use running.guess: template")
+
+    a = edge(left, k0, False)
+    b = edge(right, a, True)
+    c = edge(right, int(np.searchsorted(t, t[b] + 0.25 * cycle_s)), False)
+    t0, t1, t2 = t[a], t[b], t[c]
+    bx = plant.x.labels.index("q[base_x]")
+    vx = plant.x.labels.index("v[base_x]")
+    v_target = float(np.mean(ocp.spec.running.speed_bounds))
+
+    def mapped(tau, t_f, t_s):
+        src = np.where(tau <= t_f, t0 + tau / t_f * (t1 - t0), t1 + (tau - t_f) / t_s * (t2 - t1))
+        rate = np.where(tau <= t_f, (t1 - t0) / t_f, (t2 - t1) / t_s)
+        return src, rate
+
+    def xf(tau, t_f, t_s):
+        src, rate = mapped(np.asarray(tau, dtype=float), t_f, t_s)
+        x = np.vstack([np.interp(src, t, full[:, i]) for i in range(full.shape[1])])
+        vel = [i for i, n in enumerate(plant.x.labels) if n.startswith(("v[", "dtheta["))]
+        x[vel] *= rate[None, :]
+        stretch = v_target * (t_f + t_s) / (full[c, bx] - full[a, bx])
+        x[bx] = (x[bx] - full[a, bx]) * stretch
+        x[vx] *= stretch
+        return x
+
+    def uf(tau, t_f, t_s):
+        return _voltage_for(ocp, xf(tau, t_f, t_s))
+
+    return _running_blocks(ocp, t1 - t0, t2 - t1, xf, uf)

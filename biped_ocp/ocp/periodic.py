@@ -160,7 +160,7 @@ class PeriodicOcp:
             t_s = nlp.variable("stance_duration", (1, 1), lb=1e-3, ub=cyc.longest, scale=t_guess,
                                guess=max(t_guess - c.flight_time.min_s, 1e-3))
             h = ca.horzcat(ca.repmat(t_f / n_f, 1, n_f), ca.repmat(t_s / n_s, 1, n_s))
-            period = t_f + t_s
+            period = self._cycle_time(t_f + t_s)
             self.segments = (("flight", n_f), ("stance", n_s))
         else:
             n_f = 0
@@ -189,8 +189,7 @@ class PeriodicOcp:
             nlp.constrain(f"defects_{name}" if name != "residual" else "defects", d, lb=0, ub=0,
                           scale=rs if name == "residual" else xs, times=pts.t if name == "residual" else None,
                           labels=labels_x, description="collocation equations of the plant's residual")
-        nlp.constrain("periodicity", disc.node_x[:, -1] - disc.node_x[:, :1], lb=0, ub=0, scale=xs, labels=labels_x,
-                      description="x(T) = x(0)")
+        self._periodicity(nlp, disc, xs, labels_x)
         if cyc.duration_s is None and self.flight:
             nlp.constrain("cycle_time", period, lb=cyc.min_s, ub=cyc.max_s, scale=t_guess, labels=("T",),
                           description="cycle time within bounds [s]", relax="both")
@@ -214,7 +213,7 @@ class PeriodicOcp:
                           scale=lim["current_peak"], times=pts.t, labels=jn, relax="both",
                           description=f"|i| <= {lim['current_peak']:g} A ({self.limits.sources['current_peak']})")
         if c.current.enabled and lim["current_rms"]:
-            ms = ca.sum2(ca.repmat(pts.w, len(jn), 1) * cur**2) / period
+            ms = self._cycle_integral(cur**2) / period
             nlp.constrain("current_rms", ms, ub=lim["current_rms"] ** 2, scale=lim["current_rms"] ** 2, labels=jn,
                           relax="upper", description=f"RMS i <= {lim['current_rms']:g} A (mean square [A^2])")
         if c.motor_speed.enabled and lim["motor_speed"]:
@@ -228,7 +227,7 @@ class PeriodicOcp:
                           scale=lim["gearhead_peak"], times=pts.t, labels=jn, relax="both",
                           description=f"|gearhead output torque| <= {lim['gearhead_peak']:g} N m")
         if c.gearhead_torque.enabled and lim["gearhead_rms"]:
-            ms = ca.sum2(ca.repmat(pts.w, len(jn), 1) * tau_gear**2) / period
+            ms = self._cycle_integral(tau_gear**2) / period
             nlp.constrain("gearhead_torque_rms", ms, ub=lim["gearhead_rms"] ** 2, scale=lim["gearhead_rms"] ** 2,
                           labels=jn, relax="upper", description="RMS gearhead output torque [N^2 m^2]")
         if c.joint_range.enabled:
@@ -280,15 +279,16 @@ class PeriodicOcp:
             err = pts.x[q_rows, :] - self._q_ref(pts.t)
             nlp.constrain("tracking_tolerance", err, lb=-tol, ub=tol, scale=tol, times=pts.t, labels=jn, relax="both",
                           description=f"|q - q_ref| <= {c.tracking_tolerance.tolerance_deg:g} deg")
+        self._phase_constraints(nlp, outs, frames)
         # ----------------------------------------------------------------- objective
         ob = spec.objective
         mult = ca.DM(view.multiplicity)
         wrow = ca.repmat(pts.w, len(jn), 1)
         res_ = ca.DM(self.plant.p_value()[self.plant.p["resistance"]][view.joints])
         self.cost_exprs = {
-            "joule_losses": ca.sum1(mult * ca.sum2(wrow * ca.repmat(res_, 1, m) * cur**2)),
-            "positive_work": ca.sum1(mult * ca.sum2(wrow * softplus(outs["electrical_power"], ob.work_smoothing_w))),
-            "electrical_work": ca.sum1(mult * ca.sum2(wrow * outs["electrical_power"])),
+            "joule_losses": ca.sum1(mult * self._cycle_integral(ca.repmat(res_, 1, m) * cur**2)),
+            "positive_work": ca.sum1(mult * self._cycle_integral(softplus(outs["electrical_power"], ob.work_smoothing_w))),
+            "electrical_work": ca.sum1(mult * self._cycle_integral(outs["electrical_power"])),
         }
         if ob.joule_losses:
             nlp.cost("joule_losses", self.cost_exprs["joule_losses"], ob.joule_losses)
@@ -305,11 +305,32 @@ class PeriodicOcp:
             err = pts.x[q_rows, :] - self._q_ref(pts.t)
             nlp.cost("tracking", ca.sum1(mult * ca.sum2(wrow * err**2)), ob.tracking)
         if ob.smoothness:
-            du = (u - ca.horzcat(u[:, 1:], u[:, :1])) / supply
+            du = (u - ca.horzcat(u[:, 1:], self._wrap_controls(u[:, :1]))) / supply
             nlp.cost("smoothness", ca.sum1(mult * ca.sum2(du**2)), ob.smoothness)
         self.q_rows, self.z_row = q_rows, z_row
         self.ucols_t = ucols_t
         self.x, self.u = x, u
+
+    # ------------------------------------------------------------------ hooks (running.py overrides them)
+    def _cycle_time(self, horizon: ca.MX) -> ca.MX:
+        """The gait cycle [s] from the transcribed horizon (here the horizon is the whole cycle)."""
+        return horizon
+
+    def _periodicity(self, nlp: Nlp, disc, xs: np.ndarray, labels_x: tuple[str, ...]) -> None:
+        """The boundary condition that closes the cycle: x(T) = x(0)."""
+        nlp.constrain("periodicity", disc.node_x[:, -1] - disc.node_x[:, :1], lb=0, ub=0, scale=xs, labels=labels_x,
+                      description="x(T) = x(0)")
+
+    def _cycle_integral(self, f: ca.MX) -> ca.MX:
+        """(rows, 1) integrals over the cycle of integrands (rows, points) given per kept joint."""
+        return ca.sum2(ca.repmat(self.disc.points.w, int(f.shape[0]), 1) * f)
+
+    def _wrap_controls(self, u0: ca.MX) -> ca.MX:
+        """The controls after the horizon's end (the cycle's continuation of the first column)."""
+        return u0
+
+    def _phase_constraints(self, nlp: Nlp, outs: dict, frames: list) -> None:
+        """Constraint groups of a particular gait (none for hopping)."""
 
     def _control_times_expr(self, disc) -> ca.MX:
         t = disc.node_t

@@ -176,7 +176,7 @@ class ClosedLoop:
 
 def closed_loop(biped, settings, node_t: np.ndarray, node_x: np.ndarray, point_t: np.ndarray,
                 tau_m_points: np.ndarray, cycles: int, joint_tolerance_deg: float,
-                base_tolerance_m: float) -> ClosedLoop:
+                base_tolerance_m: float, advance: np.ndarray | None = None) -> ClosedLoop:
     """Step 3 of the pipeline (motor PD + feedforward, voltage from eq. 1, supply clip) on the optimum.
 
     The optimum's reflected motor angles and rates (theta_c, dtheta_c) and joint-side motor torques
@@ -192,6 +192,9 @@ def closed_loop(biped, settings, node_t: np.ndarray, node_x: np.ndarray, point_t
         Optimal boundary times [s] and full states.
     point_t, tau_m_points : ndarray
         Collocation-point times [s] and joint-side motor torques (M, na) [N m].
+    advance : ndarray (nq,), optional
+        Change of q over one cycle (running: the base's step; default none): the optimum repeated
+        is ``q(t mod T) + floor(t / T) advance``.
     """
     from biped_ocp.pipeline.steps import elastic_robot
     from biped_ocp.results import Trajectory
@@ -212,6 +215,8 @@ def closed_loop(biped, settings, node_t: np.ndarray, node_x: np.ndarray, point_t
     dtheta_c = periodic(node_t, node_x[:, lay["dtheta"]])
     tau_mc = periodic(point_t, tau_m_points)
     q_opt = periodic(node_t, node_x[:, lay["q"]])
+    if advance is not None:
+        q_opt = q_opt + np.floor(t / period + 1e-9)[:, None] * np.asarray(advance)[None, :]
     computed = Trajectory(t, {"theta_c": theta_c, "dtheta_c": dtheta_c, "tau_mc": tau_mc,
                               "ddtheta_c": np.gradient(dtheta_c, dt, axis=0)},
                           {k: biped.actuated for k in ("theta_c", "dtheta_c", "tau_mc", "ddtheta_c")})

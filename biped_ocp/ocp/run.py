@@ -15,10 +15,11 @@ import numpy as np
 
 from biped_ocp import progress
 from biped_ocp.model.biped import BipedModel, build_biped
-from biped_ocp.ocp.guess import pipeline_guess, solution_guess
+from biped_ocp.ocp.guess import solution_guess
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.resim import ClosedLoop, Resimulation, closed_loop, resimulate
+from biped_ocp.ocp.running import RunningOcp, initial_guess, ocp_class
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult, Trajectory
 from biped_ocp.spec.loader import LoadedProblem
@@ -164,6 +165,9 @@ def extract(ocp: PeriodicOcp, res: SolveResult, p_value: np.ndarray) -> tuple[Tr
     # full outputs at the points (both legs) from the full plant on the expanded states
     n_pts = len(pt_t)
     u_pts = uf[ocp.disc.points.interval] if ocp.scheme.name == "radau" else uf
+    if isinstance(ocp, RunningOcp):  # the full cycle from the half (legs swapped)
+        node_t, xf_nodes, uf, pt_t, xf_pts, u_pts = ocp.unroll(node_t, xf_nodes, uf, pt_t, xf_pts, u_pts, u_t)
+        n_pts = len(pt_t)
     full = plant.outputs.map(n_pts)(xf_pts.T, u_pts.T, p_value)
     fo = {n: np.asarray(v.full()).T for n, v in zip(plant.outputs.name_out(), full)}
     lay = plant.x
@@ -202,6 +206,8 @@ def extract(ocp: PeriodicOcp, res: SolveResult, p_value: np.ndarray) -> tuple[Tr
         mid_out = ocp.view.outputs(node_x[:, n_f // 2], u[:, 0], p_value)
         lowest = mid_out[list(names).index("contact_positions")].full().ravel()[2::3]
         metrics["clearance_mid_flight_m"] = float(lowest.min())
+    if isinstance(ocp, RunningOcp):
+        metrics.update(ocp.gait_metrics(points, nodes))
     return points, nodes, metrics
 
 
@@ -251,13 +257,13 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         if k not in _BUILT:
             sp = spec if n == spec.mesh.intervals else spec.model_copy(
                 update={"mesh": spec.mesh.model_copy(update={"intervals": n})})
-            _BUILT[k] = PeriodicOcp(biped, sp, reference, loaded.problem.sizing.current_limit_a)
+            _BUILT[k] = ocp_class(sp)(biped, sp, reference, loaded.problem.sizing.current_limit_a)
             setup["reused"] = False
         return _BUILT[k]
 
     plan = list(spec.continuation) + [None]
     first = ocp_for(plan[0].intervals or spec.mesh.intervals if plan[0] is not None else spec.mesh.intervals)
-    first.set_guess(pipeline_guess(first, pipeline_result, loaded.problem.reference.cycle_s))
+    first.set_guess(initial_guess(first, pipeline_result, loaded.problem.reference.cycle_s))
     timing["transcription_s"] = _time.perf_counter() - t0
     stages = []
     warm, prev, prev_p = None, first, None
@@ -306,7 +312,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     if resim and res.success:
         t0 = _time.perf_counter()
         n = spec.mesh.intervals
-        u_int = nodes["u"][:n] if ocp.scheme.name == "radau" else nodes["u"][1::2]
+        u_int = nodes["u"][:len(nodes.time) - 1] if ocp.scheme.name == "radau" else nodes["u"][1::2]
         r = spec.resimulation
         rs = resimulate(ocp.plant, nodes.time, nodes["x"], u_int, final_p, r.joint_tolerance_deg, r.base_tolerance_m,
                         r.rtol, r.atol)
@@ -318,7 +324,9 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         with progress.stage(f"closed-loop re-simulation over {r.closed_loop_cycles} cycles"):
             cl = closed_loop(biped, loaded.problem.pipeline, nodes.time, nodes["x"], points.time,
                              points["joint_motor_torque"], r.closed_loop_cycles, r.closed_loop_joint_tolerance_deg,
-                             r.closed_loop_base_tolerance_m)
+                             r.closed_loop_base_tolerance_m,
+                             advance=nodes["x"][-1, ocp.plant.x["q"]] - nodes["x"][0, ocp.plant.x["q"]]
+                             if isinstance(ocp, RunningOcp) else None)
         timing["closed_loop_s"] = _time.perf_counter() - t0
     timing["total_s"] = _time.perf_counter() - t_start
     meta = {"problem": loaded.problem.name, "transcription": spec.transcription.model_dump(),

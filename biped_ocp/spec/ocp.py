@@ -321,6 +321,55 @@ class Resimulation(Frozen):
     closed_loop_base_tolerance_m: PositiveFloat = 0.02
 
 
+class Running(Frozen):
+    """Periodic running at a target average speed, solved on half a cycle (legs swapped at T / 2).
+
+    The transcribed horizon is half a cycle: t = 0 at the lift-off of the left foot, a flight
+    phase, then the stance of the right foot up to its lift-off at T / 2, where
+    x(T / 2) = S x(0) with S swapping the left and right legs and the base advanced by
+    ``speed * T / 2``.
+
+    Attributes
+    ----------
+    speed_m_per_s : float, optional
+        Average forward speed [m/s] (an equality); or give ``min_speed_m_per_s`` and ``max_speed_m_per_s``.
+    min_speed_m_per_s, max_speed_m_per_s : float, optional
+        Bounds of the average forward speed [m/s].
+    swing_clearance_m : float
+        Lowest contact point of the swing foot at least this high during the stance phase [m] (0: off).
+    guess : {"template", "pipeline"}
+        Initial guess: a template gait at the target speed built from the robot's kinematics, or
+        the pipeline's running cycle (its lift-off to lift-off half cycle, time-mapped onto the phases).
+    """
+
+    speed_m_per_s: PositiveFloat | None = None
+    min_speed_m_per_s: PositiveFloat | None = None
+    max_speed_m_per_s: PositiveFloat | None = None
+    swing_clearance_m: NonNegativeFloat = 0.01
+    guess: Literal["template", "pipeline"] = "template"
+
+    @model_validator(mode="after")
+    def _speed(self) -> "Running":
+        lo, hi = self.min_speed_m_per_s, self.max_speed_m_per_s
+        if self.speed_m_per_s is None and (lo is None or hi is None):
+            raise FieldProblems([(("speed_m_per_s",), "missing; allowed: speed_m_per_s, or both "
+                                  "min_speed_m_per_s and max_speed_m_per_s")])
+        if self.speed_m_per_s is not None and (lo is not None or hi is not None):
+            raise FieldProblems([(("speed_m_per_s",), f"value {self.speed_m_per_s} given with speed bounds; allowed: "
+                                  "either speed_m_per_s or min/max_speed_m_per_s")])
+        if lo is not None and hi is not None and lo > hi:
+            raise FieldProblems([(("min_speed_m_per_s",), f"value {lo}: larger than max_speed_m_per_s = {hi}; "
+                                  "allowed: min_speed_m_per_s <= max_speed_m_per_s")])
+        return self
+
+    @property
+    def speed_bounds(self) -> tuple[float, float]:
+        """(lower, upper) average speed [m/s]."""
+        if self.speed_m_per_s is not None:
+            return self.speed_m_per_s, self.speed_m_per_s
+        return self.min_speed_m_per_s, self.max_speed_m_per_s
+
+
 class Ocp(Frozen):
     """A periodic optimal-control problem on the problem's robot, actuators and contact.
 
@@ -328,9 +377,12 @@ class Ocp(Frozen):
     ----------
     transcription, mesh, cycle, constraints, objective, continuation, elastic, solver, resimulation
         See the classes.
-    symmetry : {"mirror", "none"}
+    symmetry : {"mirror", "none", "half_cycle"}
         ``mirror``: synchronous hopping solved on one leg and the base (the left leg copies the
-        right); ``none``: both legs are decision variables.
+        right); ``none``: both legs are decision variables; ``half_cycle``: running, both legs on
+        half a cycle with the legs swapped at its end (needs ``running``).
+    running : Running, optional
+        Periodic running at a target speed (absent: hopping).
     anchor : {"liftoff", "reference"}
         Phase anchor: t = 0 at the start of the flight phase, or at t = 0 of the reference cycle
         (tracking problems; needs a fixed cycle).
@@ -347,7 +399,7 @@ class Ocp(Frozen):
     transcription: Transcription = Transcription()
     mesh: Mesh = Mesh()
     cycle: Cycle = Cycle()
-    symmetry: Literal["mirror", "none"] = "mirror"
+    symmetry: Literal["mirror", "none", "half_cycle"] = "mirror"
     anchor: Literal["liftoff", "reference"] = "liftoff"
     constraints: Constraints = Constraints()
     objective: Objective
@@ -358,6 +410,7 @@ class Ocp(Frozen):
     elastic: Elastic = Elastic()
     solver: OcpSolver = OcpSolver()
     resimulation: Resimulation = Resimulation()
+    running: Running | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> "Ocp":
@@ -384,6 +437,13 @@ class Ocp(Frozen):
         if c.tracking_tolerance.enabled and self.anchor != "reference":
             out.append((("constraints", "tracking_tolerance", "enabled"), "value true: needs anchor 'reference'; "
                         "allowed: false, or anchor 'reference'"))
+        if (self.running is not None) != (self.symmetry == "half_cycle"):
+            out.append((("symmetry",), f"value {self.symmetry!r}: "
+                        + ("running needs the half-cycle symmetry; allowed: 'half_cycle'" if self.running is not None
+                           else "'half_cycle' is for running; allowed: 'mirror' or 'none', or add a running section")))
+        if self.running is not None and not c.flight_time.enabled:
+            out.append((("constraints", "flight_time", "enabled"), "value false: running has a flight phase; "
+                        "allowed: true"))
         if out:
             raise FieldProblems(out)
         return self
