@@ -295,16 +295,17 @@ def running_pipeline_guess(ocp: PeriodicOcp, result: PipelineResult, cycle_s: fl
     left, right = on[:, feet.index("left")], on[:, feet.index("right")]
     k0 = int(np.searchsorted(t, ocp.spec.settle_cycles * cycle_s / 2))
 
-    def edge(mask, start, rising):
-        for k in range(max(start, 1), len(t)):
-            if mask[k] != mask[k - 1] and mask[k] == rising:
-                return k
-        raise ValueError("the pipeline's running has no such contact event after the settling time; "
-                         "use running.guess: template")
+    def edges(mask, rising):
+        return np.nonzero((mask[1:] != mask[:-1]) & (mask[1:] == rising))[0] + 1
 
-    a = edge(left, k0, False)
-    b = edge(right, a, True)
-    c = edge(right, int(np.searchsorted(t, t[b] + 0.25 * cycle_s)), False)
+    try:  # right touchdown b; the left's last lift-off before it; the right's last lift-off before the left lands
+        b = next(k for k in edges(right, True) if k >= k0)
+        a = max(k for k in edges(left, False) if k < b)
+        d = next(k for k in edges(left, True) if k > b)
+        c = max(k for k in edges(right, False) if k < d)
+    except (StopIteration, ValueError):
+        raise ValueError("the pipeline's running has no lift-off / touchdown sequence after the settling time; "
+                         "use running.guess: template") from None
     t0, t1, t2 = t[a], t[b], t[c]
     bx = plant.x.labels.index("q[base_x]")
     vx = plant.x.labels.index("v[base_x]")
