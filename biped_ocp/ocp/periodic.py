@@ -26,6 +26,7 @@ import numpy as np
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.plant import Plant
 from biped_ocp.numeric import softplus
+from biped_ocp.ocp.design import design_entries, design_parameters
 from biped_ocp.ocp.nlp import Nlp, SolveResult
 from biped_ocp.ocp.reduced import ReducedPlant
 from biped_ocp.ocp.transcription import make_transcription
@@ -180,6 +181,10 @@ class PeriodicOcp:
         extra = {k: nlp.variable(k, shape, scale=xs / t_guess * 10) for k, shape in scheme.extra_variables(nx, n).items()}
         p = nlp.parameter("p", self.plant.p.size, self.plant.p_value())
         self.p_sym = p
+        # co-design: the plant sees p with its design entries substituted by exp(log_design) (ocp/design.py)
+        self.design = design_entries(spec.design, self.plant, self.biped) if spec.design is not None else ()
+        p = design_parameters(nlp, p, self.design)
+        self.p_expr = p
         disc = scheme.discretize(view.residual, x, u, h, p, extra)
         self.disc = disc
         pts = disc.points
@@ -220,7 +225,7 @@ class PeriodicOcp:
             nlp.constrain("motor_speed", outs["motor_speed"], lb=-lim["motor_speed"], ub=lim["motor_speed"],
                           scale=lim["motor_speed"], times=pts.t, labels=jn, relax="both",
                           description=f"|w_motor| <= {lim['motor_speed'] * 30 / math.pi:.0f} rpm")
-        n_p = ca.DM(self.plant.p_value()[self.plant.p["lever_ratio"]][view.joints])
+        n_p = p[self.plant.p["lever_ratio"]][list(view.joints)]
         tau_gear = outs["joint_motor_torque"] / ca.repmat(n_p, 1, m)
         if c.gearhead_torque.enabled and lim["gearhead_peak"]:
             nlp.constrain("gearhead_torque_peak", tau_gear, lb=-lim["gearhead_peak"], ub=lim["gearhead_peak"],
@@ -284,7 +289,7 @@ class PeriodicOcp:
         ob = spec.objective
         mult = ca.DM(view.multiplicity)
         wrow = ca.repmat(pts.w, len(jn), 1)
-        res_ = ca.DM(self.plant.p_value()[self.plant.p["resistance"]][view.joints])
+        res_ = p[self.plant.p["resistance"]][list(view.joints)]
         self.cost_exprs = {
             "joule_losses": ca.sum1(mult * self._cycle_integral(ca.repmat(res_, 1, m) * cur**2)),
             "positive_work": ca.sum1(mult * self._cycle_integral(softplus(outs["electrical_power"], ob.work_smoothing_w))),

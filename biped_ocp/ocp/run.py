@@ -237,6 +237,10 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     spec = loaded.problem.ocp
     if spec is None:
         raise UserError(f"{loaded.path}: the problem has no 'ocp' section; add one (see problems/ocp_hopping.yaml)")
+    if spec.design is not None:  # co-design: start, free design, rounded re-solve (ocp/codesign.py)
+        from biped_ocp.ocp.codesign import solve_codesign
+
+        return solve_codesign(loaded, biped, pipeline_result, resim)
     t_start = _time.perf_counter()
     biped = biped or build_biped(loaded.problem, loaded.base_dir)
     reference = build_reference(loaded, biped)

@@ -70,6 +70,75 @@ def _fig_lines(t, series: dict, ylabel: str, title: str, path: Path, hlines=()) 
     return _save(fig, path)
 
 
+def codesign_html(codesign: dict | None) -> str:
+    """The co-design section (start / optimum / rounded per entry, multipliers, objectives), or ''."""
+    if not codesign:
+        return ""
+    e = html.escape
+
+    def num(v, fmt=".4g"):
+        return "" if v is None else format(float(v), fmt)
+
+    rows = "".join(f"<tr><td>{e(r['label'])} [{e(r['unit'])}]</td><td>{num(r['lower'])} .. {num(r['upper'])}</td>"
+                   f"<td>{num(r['start'])}</td><td>{num(r['optimum'])}</td><td>{num(r['rounded'])}</td>"
+                   f"<td>{e(r['at_bound'])}</td><td>{num(r['bound_multiplier'], '.3e')}</td>"
+                   f"<td>{num(r['sensitivity_dlog'], '.3e')}</td></tr>" for r in codesign["entries"])
+    solves = "".join(f"<tr><td>{e(r['solve'])}</td><td>{e(str(r['status']))}</td><td>{r['iterations']}</td>"
+                     f"<td>{num(r['objective'], '.6g')}</td><td>{num(r['wall_s'], '.1f')}</td>"
+                     f"<td>{r['variables']} / {r['constraints']}</td></tr>" for r in codesign["solves"])
+    ob = codesign["objective"]
+    fd = codesign.get("finite_difference")
+    fdp = (f"<p>Finite-difference check of d J / d log {e(fd['entry'])} (central, step {fd['step_log']:g} in log p, "
+           f"warm re-solves {e(', '.join(fd['status']))}): measured {fd['measured']:.4g}, predicted "
+           f"{fd['predicted']:.4g} (ratio {fd['ratio']:.3f}).</p>") if fd else ""
+    change = (f"{(ob['rounded'] if ob['rounded'] is not None else ob['optimum']) / ob['start'] - 1:+.1%}"
+              if ob["start"] else "")
+    return f"""<h2>Co-design of springs and lever ratios</h2>
+<p>Objective: start (the problem's K and n_p) {num(ob['start'], '.6g')}, co-design optimum {num(ob['optimum'], '.6g')},
+rounded n_p re-solved fixed {num(ob['rounded'], '.6g')} ({change} from the start). Available n_p:
+{e(str(codesign.get('lever_ratio_choices')))}.</p>
+<table><tr><th>parameter</th><th>bounds</th><th>start</th><th>optimum</th><th>rounded / fixed</th><th>at bound</th>
+<th>bound multiplier at the optimum [J per unit log bound; + upper]</th><th>d J / d log p at the rounded re-solve [J]</th></tr>
+{rows}</table>
+<p>Sensitivities: {e(codesign['sensitivity_method'])}.</p>{fdp}
+<table><tr><th>solve</th><th>IPOPT status</th><th>iterations</th><th>objective</th><th>wall [s]</th>
+<th>variables / constraints</th></tr>{solves}</table>"""
+
+
+def running_html(metrics: dict) -> str:
+    """The running gait's figures (step length, speed, flight time, peak vertical GRF), or '' for hopping."""
+    if "step_length_m" not in metrics:
+        return ""
+    feet = ", ".join(f"{html.escape(f)} {v:.2f}" for f, v in metrics["peak_vertical_grf_bw_by_foot"].items())
+    volts = ", ".join(f"{html.escape(j)} {v:.2f} V" for j, v in metrics["peak_voltage_v"].items())
+    return (f"<h2>Running gait</h2><p>Average forward speed {metrics['average_speed_m_per_s']:.3f} m/s, step length "
+            f"{metrics['step_length_m']:.3f} m, cycle {metrics['cycle_time_s'] * 1000:.1f} ms (two steps), flight "
+            f"per step {metrics['flight_time_per_step_s'] * 1000:.1f} ms (total vertical GRF below 0.1 % BW), peak "
+            f"vertical GRF {metrics['peak_vertical_grf_bw']:.2f} BW (by foot: {feet} BW); peak |U| per joint: "
+            f"{volts}. Solved on half a cycle (right-foot stance) and unrolled with the legs swapped.</p>")
+
+
+def _running_figure(pts, weight: float, path: Path) -> Path:
+    """Base height and forward speed over the cycle, flight (no vertical GRF) shaded."""
+    fig = Figure(figsize=(8, 3.6))
+    ax = fig.add_subplot(111)
+    names = list(pts.columns["q"])
+    t = pts.time
+    ax.plot(t, pts["q"][:, names.index("base_z")] * 100, label="base height [cm]")
+    ax2 = ax.twinx()
+    ax2.plot(t, pts["v"][:, names.index("base_x")], color="C1", label="forward speed [m/s]")
+    air = pts["grf_z"].sum(axis=1) < 1e-3 * weight
+    ax.fill_between(t, 0, 1, where=air, transform=ax.get_xaxis_transform(), color="0.85", label="flight")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("base height [cm]")
+    ax2.set_ylabel("forward speed [m/s]")
+    ax.set_title("Running: base height and forward speed (flight shaded)")
+    ax.grid(alpha=0.3)
+    fig.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def write_ocp_report(outcome, out_dir: Path) -> Path:
     """Write the OCP report folder; returns it."""
     out_dir = Path(out_dir)
@@ -190,6 +259,7 @@ peak GRF {m['peak_grf_bw']:.2f} BW; energies per cycle (both legs): {html.escape
 <p>Sum of |multiplier|: objective decrease per unit relaxation of every bound of the group (group units).</p>
 <table><tr><th>group</th><th>what</th><th>size</th><th>active</th><th>sum |multiplier|</th><th>largest at</th>
 <th>max violation</th></tr>{rows}</table>
+{codesign_html(outcome.metadata.get('codesign'))}
 <h2>Re-simulation</h2>{resim}
 <h2>Figures</h2>{imgs}
 <p>Data: summary.json, constraints.json, trajectory.csv / trajectory.npz (collocation points), nodes.npz.</p>

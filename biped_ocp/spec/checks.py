@@ -107,7 +107,14 @@ def _check_reference(loaded: "LoadedProblem") -> Problem:
     return out
 
 
-CHECKS = (_check_robot, _check_groups, _check_sampling, _check_reference)
+def _check_ocp_design(loaded: "LoadedProblem") -> Problem:
+    ocp = loaded.problem.ocp
+    if ocp is None or ocp.design is None:
+        return []
+    return [(("ocp", "design", *loc), msg) for loc, msg in ocp.design.group_problems(_groups(loaded))]
+
+
+CHECKS = (_check_robot, _check_groups, _check_sampling, _check_reference, _check_ocp_design)
 
 
 def cross_field_problems(loaded: "LoadedProblem") -> Problem:

@@ -370,6 +370,85 @@ class Running(Frozen):
         return self.min_speed_m_per_s, self.max_speed_m_per_s
 
 
+class DesignRange(Frozen):
+    """Bounds of one co-design parameter of one joint group (the NLP optimizes its logarithm).
+
+    Attributes
+    ----------
+    min, max : float
+        Bounds in the parameter's unit (> 0; ``min <= max``; equal bounds fix it).
+    """
+
+    min: PositiveFloat
+    max: PositiveFloat
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "DesignRange":
+        if self.min > self.max:
+            raise FieldProblems([(("min",), f"value {self.min}: larger than max = {self.max}; allowed: min <= max")])
+        return self
+
+
+class Design(Frozen):
+    """Co-design (SPEC C5): spring stiffness and lever ratio per joint group as NLP decision variables.
+
+    Each entry is a variable y with ``p = exp(y)`` substituted into the plant's parameter vector for
+    every actuated joint of the group (left and right share it), bounded by ``log(min) <= y <= log(max)``
+    and started at the problem's own value. After the solve the lever ratios are rounded to the
+    nearest (in log) of ``lever_ratio_choices`` and the OCP re-solved with them fixed.
+
+    Attributes
+    ----------
+    stiffness_nm_per_rad : dict of str -> DesignRange
+        Joint group -> bounds of the SEA spring stiffness K [N m/rad].
+    lever_ratio : dict of str -> DesignRange
+        Joint group -> bounds of the lever ratio n_p [1].
+    lever_ratio_choices : list of float
+        The available lever ratios [1] (rounding of the optimum; needed when ``lever_ratio`` is given).
+    resolve_rounded : bool
+        Re-solve with the rounded lever ratios fixed (the stiffness at its co-design optimum).
+    finite_difference_step : float
+        Step in log p of the central-difference check of the largest sensitivity at the rounded
+        re-solve (two warm re-solves; 0 switches it off).
+    """
+
+    stiffness_nm_per_rad: dict[str, DesignRange] = Field(default_factory=dict)
+    lever_ratio: dict[str, DesignRange] = Field(default_factory=dict)
+    lever_ratio_choices: list[PositiveFloat] = Field(default_factory=list)
+    resolve_rounded: StrictBool = True
+    finite_difference_step: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.5)] = 0.02
+
+    @model_validator(mode="after")
+    def _something(self) -> "Design":
+        out = []
+        if not self.stiffness_nm_per_rad and not self.lever_ratio:
+            out.append(((), "no co-design parameter; allowed: at least one group under stiffness_nm_per_rad "
+                        "or lever_ratio"))
+        if self.lever_ratio and not self.lever_ratio_choices:
+            out.append((("lever_ratio_choices",), "empty: the optimum's lever ratios are rounded to these; "
+                        "allowed: a list of available n_p, e.g. [1.0, 2.0, 3.0, 4.0]"))
+        for g, r in self.lever_ratio.items():
+            if self.lever_ratio_choices and not any(r.min <= c <= r.max for c in self.lever_ratio_choices):
+                out.append((("lever_ratio", g), f"bounds [{r.min}, {r.max}] contain none of lever_ratio_choices "
+                            f"{self.lever_ratio_choices}; allowed: bounds that contain an available n_p"))
+        if out:
+            raise FieldProblems(out)
+        return self
+
+    def group_problems(self, groups: list[str]) -> list[tuple[tuple, str]]:
+        """(field path, message) for every group name that is not one of the robot's ``groups``."""
+        import difflib
+
+        out = []
+        for kind in ("stiffness_nm_per_rad", "lever_ratio"):
+            for g in getattr(self, kind):
+                if g not in groups:
+                    close = difflib.get_close_matches(g, groups, n=1)
+                    hint = f" (did you mean {close[0]!r}?)" if close else ""
+                    out.append(((kind, g), f"{g!r} is not a joint group of the robot{hint}; allowed: {groups}"))
+        return out
+
+
 class Ocp(Frozen):
     """A periodic optimal-control problem on the problem's robot, actuators and contact.
 
@@ -377,6 +456,8 @@ class Ocp(Frozen):
     ----------
     transcription, mesh, cycle, constraints, objective, continuation, elastic, solver, resimulation
         See the classes.
+    design : Design, optional
+        Co-design of springs and lever ratios (absent: the problem's own, fixed).
     symmetry : {"mirror", "none", "half_cycle"}
         ``mirror``: synchronous hopping solved on one leg and the base (the left leg copies the
         right); ``none``: both legs are decision variables; ``half_cycle``: running, both legs on
@@ -410,6 +491,7 @@ class Ocp(Frozen):
     elastic: Elastic = Elastic()
     solver: OcpSolver = OcpSolver()
     resimulation: Resimulation = Resimulation()
+    design: Design | None = None
     running: Running | None = None
 
     @model_validator(mode="after")
