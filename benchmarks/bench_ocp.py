@@ -6,7 +6,9 @@ the first call builds the transcription and IPOPT's derivative functions (the se
 reuses them and is timed from the guess. Prints set-up time, iterations, time per iteration, time in
 function evaluations (IPOPT's t_wall_nlp_* statistics), wall time, peak memory (getrusage).
 
-Run: ``python -m benchmarks.bench_ocp [--intervals 160] [--symmetry mirror|none]``
+Run: ``python -m benchmarks.bench_ocp [--intervals 160] [--symmetry mirror|none]``; with ``--running`` the
+same for ``problems/ocp_running.yaml`` (half-cycle running at 2.0 m/s, from its template guess, its own
+mesh unless ``--intervals``; issue 9: target < 60 s after the first call).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from biped_ocp.ocp.run import solve_ocp
 from biped_ocp.pipeline.run import run_pipeline
 
 PROBLEM = Path(__file__).resolve().parents[1] / "problems" / "ocp_hopping.yaml"
+RUNNING = PROBLEM.with_name("ocp_running.yaml")
 
 
 def _report(label: str, outcome) -> None:
@@ -37,6 +40,9 @@ def _report(label: str, outcome) -> None:
     print(f"  final stage: {s.iterations} iterations, {s.timing['solve']:.2f} s, in function evaluations "
           f"{evals:.2f} s (" + ", ".join(f"{k[11:]} {v:.2f}" for k, v in nlp.items()) + ")")
     m = outcome.metrics
+    if "step_length_m" in m:
+        print(f"  running: speed {m['average_speed_m_per_s']:.3f} m/s, step {m['step_length_m']:.3f} m, flight per "
+              f"step {m['flight_time_per_step_s'] * 1e3:.1f} ms, peak GRF {m['peak_vertical_grf_bw']:.2f} BW")
     print(f"  objective {s.objective:.4f}, flight {m['flight_time_s'] * 1e3:.0f} ms, clearance "
           f"{m.get('clearance_mid_flight_m', float('nan')) * 100:.2f} cm, peak U "
           + ", ".join(f"{k} {v:.1f}" for k, v in m["peak_voltage_v"].items()))
@@ -44,16 +50,22 @@ def _report(label: str, outcome) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--intervals", type=int, default=160)
+    ap.add_argument("--intervals", type=int, default=None, help="default 160 (hopping), the file's (running)")
+    ap.add_argument("--running", action="store_true", help="problems/ocp_running.yaml (half-cycle running)")
     ap.add_argument("--calls", type=int, default=2, help="solves in one process (the first builds the set-up)")
     ap.add_argument("--symmetry", choices=("mirror", "none"), default="none",
                     help="none: both legs as decision variables (the SPEC target); mirror: one leg + base")
     args = ap.parse_args()
-    loaded = api.load(PROBLEM, [f"ocp.mesh.intervals={args.intervals}", f"ocp.symmetry={args.symmetry}"])
+    if args.running:
+        loaded = api.load(RUNNING, [f"ocp.mesh.intervals={args.intervals}"] if args.intervals else [])
+        args.intervals, args.symmetry = loaded.problem.ocp.mesh.intervals, loaded.problem.ocp.symmetry
+    else:
+        args.intervals = args.intervals or 160
+        loaded = api.load(PROBLEM, [f"ocp.mesh.intervals={args.intervals}", f"ocp.symmetry={args.symmetry}"])
     biped = api.model(loaded)
     t0 = time.perf_counter()
     guess_source = run_pipeline(loaded, biped)
-    print(f"ocp_hopping, {args.intervals} intervals, symmetry {args.symmetry}; pipeline (initial guess) "
+    print(f"{loaded.problem.name}, {args.intervals} intervals, symmetry {args.symmetry}; pipeline "
           f"{time.perf_counter() - t0:.2f} s; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     first = solve_ocp(loaded, biped, guess_source, resim=False)
     _report("first call (builds the transcription and derivatives)", first)

@@ -87,8 +87,11 @@ ocp:
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 4.0}
   objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  # continuation: a 30-interval solve with a 10x softer contact and friction (from the template guess),
+  # interpolated onto the 80-interval mesh and re-solved there, then the problem's own contact
   continuation:
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5, intervals: 30}
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5}
   initial_guess: pipeline
   settle_cycles: 1
   solver: {max_iter: 1500, tol: 1.0e-6}

@@ -139,6 +139,40 @@ def _running_figure(pts, weight: float, path: Path) -> Path:
     return _save(fig, path)
 
 
+def running_html(metrics: dict) -> str:
+    """The running gait's figures (step length, speed, flight time, peak vertical GRF), or '' for hopping."""
+    if "step_length_m" not in metrics:
+        return ""
+    feet = ", ".join(f"{html.escape(f)} {v:.2f}" for f, v in metrics["peak_vertical_grf_bw_by_foot"].items())
+    volts = ", ".join(f"{html.escape(j)} {v:.2f} V" for j, v in metrics["peak_voltage_v"].items())
+    return (f"<h2>Running gait</h2><p>Average forward speed {metrics['average_speed_m_per_s']:.3f} m/s, step length "
+            f"{metrics['step_length_m']:.3f} m, cycle {metrics['cycle_time_s'] * 1000:.1f} ms (two steps), flight "
+            f"per step {metrics['flight_time_per_step_s'] * 1000:.1f} ms (total vertical GRF below 0.1 % BW), peak "
+            f"vertical GRF {metrics['peak_vertical_grf_bw']:.2f} BW (by foot: {feet} BW); peak |U| per joint: "
+            f"{volts}. Solved on half a cycle (right-foot stance) and unrolled with the legs swapped.</p>")
+
+
+def _running_figure(pts, weight: float, path: Path) -> Path:
+    """Base height and forward speed over the cycle, flight (no vertical GRF) shaded."""
+    fig = Figure(figsize=(8, 3.6))
+    ax = fig.add_subplot(111)
+    names = list(pts.columns["q"])
+    t = pts.time
+    ax.plot(t, pts["q"][:, names.index("base_z")] * 100, label="base height [cm]")
+    ax2 = ax.twinx()
+    ax2.plot(t, pts["v"][:, names.index("base_x")], color="C1", label="forward speed [m/s]")
+    air = pts["grf_z"].sum(axis=1) < 1e-3 * weight
+    ax.fill_between(t, 0, 1, where=air, transform=ax.get_xaxis_transform(), color="0.85", label="flight")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("base height [cm]")
+    ax2.set_ylabel("forward speed [m/s]")
+    ax.set_title("Running: base height and forward speed (flight shaded)")
+    ax.grid(alpha=0.3)
+    fig.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def write_ocp_report(outcome, out_dir: Path) -> Path:
     """Write the OCP report folder; returns it."""
     out_dir = Path(out_dir)
@@ -160,6 +194,8 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
                            "vertical GRF [BW]", "Ground reaction force", out_dir / "grf.png"))
     figs.append(_fig_lines(pts.time, {c: pts["contact_z"][:, i] * 100 for i, c in enumerate(pts.columns["contact_z"])},
                            "height [cm]", "Contact point heights", out_dir / "contact_heights.png", hlines=(0.0,)))
+    if "step_length_m" in outcome.metrics:
+        figs.append(_running_figure(pts, w, out_dir / "running.png"))
     hist = outcome.solve.history
     if hist.get("obj"):
         fig = Figure(figsize=(8, 3.2))
@@ -253,6 +289,7 @@ table{{border-collapse:collapse}} .fail{{color:#a00}}</style></head><body>
 objective {outcome.solve.objective:.6g}; cycle {m['cycle_time_s'] * 1000:.1f} ms, flight (GRF below 0.1 % BW)
 {m['flight_time_s'] * 1000:.1f} ms, clearance at mid-flight {m.get('clearance_mid_flight_m', float('nan')) * 100:.2f} cm,
 peak GRF {m['peak_grf_bw']:.2f} BW; energies per cycle (both legs): {html.escape(energy)}.</p>
+{running_html(m)}
 <h2>Peak voltage per joint</h2><table><tr><th>joint</th><th>OCP [V]</th><th>pipeline step 3, settled cycle [V]</th></tr>{vrows}</table>
 <h2>Continuation</h2><table><tr><th>contact</th><th>status</th><th>iterations</th><th>objective</th><th>wall [s]</th></tr>{stages}</table>
 <h2>Constraint groups and multipliers</h2>
