@@ -248,23 +248,16 @@ report: {{full_reports: 0}}
     assert attempts == {"ok": 1, "failed": 2, "timeout": 2}, attempts
 
 
-def test_ocp_kind_fails_cleanly_without_an_ocp_solver(tmp_path):
+def test_ocp_kind_fails_cleanly_without_an_ocp_section(tmp_path):
+    """A problem without an ``ocp`` section cannot be an OCP job: recorded as failed with the reason (an OCP
+    sweep that solves is tests/test_ocp_core.py::test_batch_ocp_sweep_solves_and_records)."""
     path = _write(tmp_path, f"""\
 base: {CATALOG_PROBLEM}
 job: {{kind: ocp, timeout_s: 30}}
 """)
     [spec] = plan_jobs(load_sweep(path))
     out = run_job(spec)
-    try:
-        from biped_ocp import ocp
-
-        has_solver = hasattr(ocp, "run_ocp")
-    except ImportError:
-        has_solver = False
-    if has_solver:
-        assert out["status"] in ("ok", "failed", "timeout")
-    else:
-        assert out["status"] == "failed" and "job kind 'ocp' needs biped_ocp.ocp" in out["error"], out
+    assert out["status"] == "failed" and "job kind 'ocp' needs a problem with an 'ocp' section" in out["error"], out
     assert out["worker"] and out["wall_s"] >= 0
 
 

@@ -90,3 +90,42 @@ def test_relax_matches_multiplier_prediction():
             assert abs(measured) < 1e-8, (name, measured)
         else:
             assert abs(measured / predicted - 1) < 1e-2, (name, predicted, measured)
+
+
+def test_batch_ocp_sweep_solves_and_records(tmp_path):
+    """An OCP sweep runs (job kind ``ocp`` -> ocp.run.solve_ocp): the minimum-voltage OCP on 16 intervals,
+    no continuation, tracking tolerance 11 and 14 deg (a wider tolerance cannot need more voltage), plus one
+    job stopped at 3 iterations, recorded as a clean failure (status ok = the job ran; verdict failed)."""
+    from pathlib import Path
+
+    from biped_ocp.batch import BatchOptions, Store, run_sweep
+    from biped_ocp.spec.sweep import load_sweep
+
+    base = Path(__file__).resolve().parents[1] / "problems" / "ocp_min_voltage_hopping.yaml"
+    path = tmp_path / "ocp_sweep.yaml"
+    path.write_text(f"""\
+name: ocp_tiny
+base: {base}
+job: {{kind: ocp, timeout_s: 600}}
+overrides: [ocp.mesh.intervals=16, "ocp.continuation=[]", ocp.settle_cycles=1, pipeline.duration_s=0.7,
+            ocp.resimulation.closed_loop_cycles=0, ocp.elastic.enabled=false, report.animation=false]
+axes:
+  - {{kind: values, name: tol, field: ocp.constraints.tracking_tolerance.tolerance_deg, values: [11.0, 14.0]}}
+  - {{kind: values, name: iters, field: ocp.solver.max_iter, values: [3, 1000]}}
+report: {{full_reports: 0}}
+""", encoding="utf-8")
+    summary = run_sweep(load_sweep(path), BatchOptions(workers=1, out_dir=tmp_path / "out"))
+    with Store(summary.database) as store:
+        rows = {(r["params"]["tol"], r["params"]["iters"]): r for r in store.rows()}
+    assert len(rows) == 4 and all(r["status"] == "ok" for r in rows.values()), rows
+    stopped = rows[(11.0, 3)]
+    assert stopped["figures"]["verdict"] == "failed" and stopped["feasible"] is False, stopped
+    assert stopped["figures"]["ocp_status"] == "Maximum_Iterations_Exceeded", stopped
+    assert stopped["binding"].startswith("ocp: Maximum_Iterations_Exceeded"), stopped
+    solved = {tol: rows[(tol, 1000)] for tol in (11.0, 14.0)}
+    for tol, r in solved.items():
+        assert r["figures"]["ocp_status"] == "Solve_Succeeded" and r["feasible"] is True, (tol, r)
+        assert r["figures"]["iterations"] > 3 and r["binding"], r
+    # the objective is the sum of peak voltages (+1e-3 Joule): a looser tolerance cannot cost more
+    # (local optima: allow 1 % of the tighter one's objective)
+    assert solved[14.0]["figures"]["objective"] <= solved[11.0]["figures"]["objective"] * 1.01, solved

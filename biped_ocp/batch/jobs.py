@@ -332,12 +332,13 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
     from biped_ocp.sizing import screen, summarize_units
     from biped_ocp.sizing.job import sizing_options
     from biped_ocp.sizing.sources import demands as sizing_demands
+    from biped_ocp.sizing.sources import motor_tracking
 
     biped = build_biped(loaded.problem, loaded.base_dir)
     check("model")
     result = run_pipeline(loaded, biped)
     check("pipeline")
-    demands = sizing_demands(result, biped, p.sizing.demand_source)
+    demands = sizing_demands(result, biped, p.sizing.demand_source, motor_tracking(p.pipeline))
     legs = len(biped.actuated) / len(demands)  # the screen takes one leg; the unit is on every leg
     catalog = _catalog_of(loaded)
     options = sizing_options(loaded)
@@ -396,33 +397,56 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
 # OCP jobs
 
 
+#: Constraint groups that hold by construction (dynamics, periodicity): never named as a binding limit.
+_STRUCTURAL_GROUPS = ("defects", "periodicity")
+
+
 def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any]:
-    """The optimal-control problem of a design, through ``biped_ocp.ocp.run_ocp(loaded, biped)``.
+    """The optimal-control problem of a design (its ``ocp`` section) through :func:`biped_ocp.ocp.run.solve_ocp`.
 
-    Until :mod:`biped_ocp.ocp` provides it, the job fails with a message saying so (the sweep goes on).
+    Recorded: IPOPT's status and the verdict (``ok`` / ``failed`` / ``implausible``, see
+    :class:`~biped_ocp.ocp.run.OcpOutcome`), iterations over every stage, objective, energies [J],
+    peak voltage and current per joint, cycle and flight time, clearance, and the binding limit:
+    for a solved problem the inequality group with the largest multiplier sum (its cost per unit of
+    relaxation), for a failed one the most violated group. ``feasible`` is the verdict ``ok``;
+    ``energy_j`` the positive electrical work per cycle. The time limit is checked between the
+    continuation stages; in the main thread the job's SIGALRM also stops a running IPOPT solve
+    (IPOPT returns, the next check records the timeout).
     """
-    try:
-        from biped_ocp import ocp
-    except ImportError as exc:
-        raise JobError(f"job kind 'ocp' needs biped_ocp.ocp, which is not available in this installation ({exc})") \
-            from None
-    solve = getattr(ocp, "run_ocp", None)
-    if solve is None:
-        raise JobError("job kind 'ocp' needs biped_ocp.ocp.run_ocp(loaded, biped), which this version of "
-                       "biped_ocp.ocp does not provide yet")
     from biped_ocp.model.biped import build_biped
+    from biped_ocp.ocp.run import solve_ocp
 
+    if loaded.problem.ocp is None:
+        raise JobError(f"job kind 'ocp' needs a problem with an 'ocp' section; {loaded.path} has none")
     biped = build_biped(loaded.problem, loaded.base_dir)
     check("model")
-    res = solve(loaded, biped)
+    out = solve_ocp(loaded, biped, check=check)
     check("ocp")
-    status = str(getattr(res, "status", "unknown"))
-    figures = {"ocp_status": status}
-    for name in ("objective", "iterations", "wall_time_s"):
-        value = getattr(res, name, None)
-        if isinstance(value, (int, float)):
-            figures[name] = _num(value)
-    return {"feasible": status == "ok", "margin": None, "binding": None if status == "ok" else f"ocp: {status}",
+    res, m = out.solve, out.metrics
+    groups = [g for g in res.groups if not g.name.startswith(_STRUCTURAL_GROUPS)]
+    if out.success:
+        top = max(groups, key=lambda g: g.multiplier_sum, default=None)
+        binding = f"{top.name} (at {top.where_active}; multiplier sum {top.multiplier_sum:.3g})" \
+            if top is not None and top.active else None
+        if out.verdict != "ok":
+            binding = f"ocp: {out.verdict} (re-simulation beyond tolerance)"
+    else:
+        bad = res.violated(1e-6, top=1)
+        binding = f"ocp: {res.status}" + (f"; most violated {bad[0].name} at {bad[0].where}" if bad else "")
+    figures = {"ocp_status": res.status, "verdict": out.verdict, "objective": _num(res.objective),
+               "iterations": int(sum(st.iterations for st in out.stages)),
+               "stage_iterations": [int(st.iterations) for st in out.stages],
+               "solve_s": _num(out.timing.get("solve_s")), "setup_s": _num(out.timing.get("setup_s")),
+               "cycle_time_s": _num(m.get("cycle_time_s")), "flight_time_s": _num(m.get("flight_time_s")),
+               "clearance_mid_flight_m": _num(m.get("clearance_mid_flight_m")),
+               "peak_voltage_v": {k: _num(v) for k, v in m.get("peak_voltage_v", {}).items()},
+               "peak_current_a": {k: _num(v) for k, v in m.get("peak_current_a", {}).items()},
+               "energy_j": {k: _num(v) for k, v in m.get("energy_j", {}).items()},
+               "peak_grf_bw": _num(m.get("peak_grf_bw"))}
+    if out.elastic:
+        figures["elastic_slack"] = {k: _num(v) for k, v in out.elastic.get("slack", {}).items()}
+    return {"feasible": out.verdict == "ok", "margin": None, "binding": binding,
+            "energy_j": _num(m.get("energy_j", {}).get("positive_work")) if out.success else None,
             "figures": figures}
 
 

@@ -14,6 +14,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+#: IPOPT options of a warm start that uses the previous solve's multipliers (with a small ``mu_init``
+#: added by the caller): start from the given primal-dual point, pushed off the bounds by only 1e-9
+#: instead of IPOPT's 1e-2 default (which would undo most of the warm start).
+WARM_START_OPTIONS = {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
+                      "ipopt.warm_start_bound_frac": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9,
+                      "ipopt.warm_start_slack_bound_frac": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9}
+
 
 @dataclass
 class _Block:
@@ -160,6 +167,7 @@ class Nlp:
         self.objective_scale = 1.0
         self._solver = None
         self._solver_key = None
+        self._solvers: dict[str, ca.Function] = {}
         self.setup_time = 0.0
 
     # ------------------------------------------------------------------ building
@@ -299,9 +307,12 @@ class Nlp:
 
     # ------------------------------------------------------------------ solving
     def build(self, options: dict | None = None) -> ca.Function:
-        """Create (once per structure and options) the IPOPT solver."""
+        """Create (once per structure and options) the IPOPT solver; solvers of other options are kept."""
         key = repr(sorted((options or {}).items()))
-        if self._solver is not None and self._solver_key == key:
+        if self._solver is None:  # the structure changed: every cached solver is stale
+            self._solvers = {}
+        if key in self._solvers:
+            self._solver, self._solver_key = self._solvers[key], key
             return self._solver
         start = _time.perf_counter()
         # expand: the MX graph (mapped residual calls) becomes one SX graph before the derivatives
@@ -313,17 +324,34 @@ class Nlp:
         nlp = {"x": self._w(), "f": self.objective_expr() / self.objective_scale, "g": self._g(), "p": self._p()}
         self._solver = ca.nlpsol("ocp", "ipopt", nlp, opts)
         self._solver_key = key
+        self._solvers[key] = self._solver
         w, p = self._w(), self._p()
         self._eval = ca.Function("nlp_eval", [w, p], [self._g(), *[e for _, e, _ in self._costs],
                                                       *[g.times if g.times is not None else ca.MX(1, 0)
                                                         for g in self._groups],
                                                       *[bd[3] if bd[3] is not None else ca.MX(1, 0)
                                                         for bd in self._bounds]])
-        self.setup_time = _time.perf_counter() - start
+        self.setup_time += _time.perf_counter() - start  # every solver built so far
         return self._solver
 
-    def solve(self, options: dict | None = None, warm: SolveResult | None = None) -> SolveResult:
-        """Solve with IPOPT (MUMPS, exact Hessian); ``warm`` starts from a previous result."""
+    def solve(self, options: dict | None = None, warm: SolveResult | None = None,
+              warm_multipliers: dict | None = None) -> SolveResult:
+        """Solve with IPOPT (MUMPS, exact Hessian); ``warm`` starts from a previous result.
+
+        Parameters
+        ----------
+        options : dict, optional
+            nlpsol options (``ipopt.*``).
+        warm : SolveResult, optional
+            Start from its primal point and pass its multipliers (``lam_g0``, ``lam_x0``).
+        warm_multipliers : dict, optional
+            IPOPT options that make it use those multipliers (IPOPT ignores them unless
+            ``warm_start_init_point`` is ``yes``), e.g. :data:`WARM_START_OPTIONS` with a small
+            ``mu_init``; applied only when ``warm`` is given. A second solver is built for them
+            (the cold one is kept: both are cached by their options).
+        """
+        if warm is not None and warm_multipliers:
+            options = {**(options or {}), **warm_multipliers}
         solver = self.build(options)
         lbx = self._stack("lb") / self._stack("scale")
         ubx = self._stack("ub") / self._stack("scale")

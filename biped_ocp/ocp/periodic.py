@@ -27,7 +27,7 @@ from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.plant import Plant
 from biped_ocp.numeric import softplus
 from biped_ocp.ocp.design import design_entries, design_parameters
-from biped_ocp.ocp.nlp import Nlp, SolveResult
+from biped_ocp.ocp.nlp import WARM_START_OPTIONS, Nlp, SolveResult
 from biped_ocp.ocp.reduced import ReducedPlant
 from biped_ocp.ocp.transcription import make_transcription
 from biped_ocp.spec.ocp import Ocp
@@ -384,7 +384,10 @@ class PeriodicOcp:
         opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol,
                 "ipopt.max_iter": max_iter or s.max_iter, "ipopt.print_level": s.print_level,
                 "ipopt.mu_strategy": s.mu_strategy, "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand}
-        return self.nlp.solve(opts, warm=warm)
+        # with warm: IPOPT uses the previous multipliers only under warm_start_init_point (see OcpSolver)
+        ws = {**WARM_START_OPTIONS, "ipopt.mu_init": s.warm_start_mu_init, "ipopt.mu_strategy": "monotone"} \
+            if s.warm_start else None
+        return self.nlp.solve(opts, warm=warm, warm_multipliers=ws)
 
     def evaluator(self) -> ca.Function:
         """Function (w, p) -> node times, node states, control times, controls, point times, point states,

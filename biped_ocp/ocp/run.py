@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,6 +38,9 @@ class StageReport:
     iterations : int
     objective : float
     wall_time_s : float
+    start : str
+        Where the stage started: the initial guess, the previous mesh's solution interpolated, or
+        the previous stage warm (primal point only, or primal-dual with IPOPT's warm start).
     """
 
     contact: dict
@@ -44,6 +48,7 @@ class StageReport:
     iterations: int
     objective: float
     wall_time_s: float
+    start: str = ""
 
 
 @dataclass(frozen=True)
@@ -219,7 +224,8 @@ def elastic_diagnosis(ocp: PeriodicOcp, warm: SolveResult) -> dict:
 
 
 def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
-              pipeline_result: PipelineResult | None = None, resim: bool = True) -> OcpOutcome:
+              pipeline_result: PipelineResult | None = None, resim: bool = True,
+              check: Callable[[str], None] | None = None) -> OcpOutcome:
     """Solve the problem's ``ocp`` section.
 
     Parameters
@@ -231,6 +237,9 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         Reuse a pipeline run for the initial guess.
     resim : bool
         Re-simulate the optimum open loop.
+    check : callable, optional
+        Called with a stage name before each continuation stage and before the re-simulations
+        (a batch job's wall-time limit raises from it).
     """
     from biped_ocp.errors import UserError
 
@@ -275,10 +284,15 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     res = None
     built_before = set()
     for st in plan:
+        if check is not None:
+            check(f"OCP stage {len(stages) + 1}")
         n = (st.intervals if st is not None and st.intervals else spec.mesh.intervals)
         ocp = ocp_for(n)
+        start = "initial guess" if warm is None else (
+            "warm, primal-dual" if spec.solver.warm_start else "warm, primal only")
         if ocp is not prev:  # mesh continuation: interpolate the previous stage's solution
             ocp.set_guess(solution_guess(prev, warm, prev_p, ocp))
+            start = f"interpolated from {prev.spec.mesh.intervals} intervals"
             warm = None
         if st is None:
             pv = ocp.set_contact()
@@ -289,20 +303,20 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             max_iter = st.max_iter
         was_built = id(ocp) in built_before
         label = "final" if st is None else f"continuation {len(stages) + 1}"
+        built_s = ocp.nlp.setup_time  # grows by every solver built (a warm start builds its own once)
         with progress.stage(f"OCP {label}: {n} intervals, contact smoothing {_contact_of(ocp, pv)['smoothing_m']:g} m"
                             + ("" if was_built else " (building the NLP's derivatives)")):
             res = ocp.solve(warm, max_iter)
         if res.status == "User_Requested_Stop":  # Ctrl-C / SIGTERM inside IPOPT: CasADi swallows it
             raise KeyboardInterrupt
-        if not was_built:
-            setup["s"] += ocp.nlp.setup_time
-            built_before.add(id(ocp))
+        setup["s"] += ocp.nlp.setup_time - built_s
+        built_before.add(id(ocp))
         stages.append(StageReport(contact={**_contact_of(ocp, pv), "intervals": n}, status=res.status,
                                   iterations=res.iterations, objective=res.objective,
-                                  wall_time_s=res.timing["solve"] - (0.0 if was_built else 0.0)))
+                                  wall_time_s=res.timing["solve"], start=start))
         if res.success or warm is None:
             warm, prev, prev_p = res, ocp, pv
-    timing["setup_s"] = 0.0 if setup["reused"] else setup["s"]
+    timing["setup_s"] = setup["s"]
     timing["reused_solver"] = setup["reused"]
     timing["solve_s"] = sum(s_.wall_time_s for s_ in stages)
     points, nodes, metrics = extract(ocp, res, final_p)
@@ -313,6 +327,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         except ImportError:  # pragma: no cover
             elastic = None
     rs = None
+    if check is not None:
+        check("OCP re-simulation")
     if resim and res.success:
         t0 = _time.perf_counter()
         n = spec.mesh.intervals

@@ -283,6 +283,12 @@ class OcpSolver(Frozen):
         IPOPT's own scaling on top of the problem's (variables and groups are scaled already).
     expand : bool
         Expand the MX graph to SX before differentiating (20x cheaper Hessians, longer set-up).
+    warm_start : bool
+        A stage warm-started from the previous one on the same mesh starts IPOPT from its
+        primal-dual point (``warm_start_init_point``, monotone barrier from ``warm_start_mu_init``);
+        off: only the primal point is reused (IPOPT ignores given multipliers then).
+    warm_start_mu_init : float
+        Initial barrier parameter of a warm start.
     """
 
     max_iter: StrictInt = Field(default=1000, ge=1)
@@ -292,6 +298,8 @@ class OcpSolver(Frozen):
     mu_strategy: Literal["monotone", "adaptive"] = "adaptive"
     nlp_scaling: Literal["none", "gradient-based"] = "none"
     expand: StrictBool = True
+    warm_start: StrictBool = True
+    warm_start_mu_init: Annotated[float, Field(gt=0, lt=1)] = 1e-4
 
 
 class Resimulation(Frozen):
