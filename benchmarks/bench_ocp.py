@@ -48,11 +48,36 @@ def _report(label: str, outcome) -> None:
           + ", ".join(f"{k} {v:.1f}" for k, v in m["peak_voltage_v"].items()))
 
 
+def _compare_warm_start(loaded, biped, guess_source) -> None:
+    """The same continuation with and without IPOPT's primal-dual warm start, side by side (solve times
+    exclude the set-up; both are printed)."""
+    runs = {}
+    for flag in ("false", "true"):
+        variant = api.load(loaded.path, [*loaded.overrides, f"ocp.solver.warm_start={flag}"])
+        runs[flag] = out = solve_ocp(variant, biped, guess_source, resim=False)
+        _report(f"warm_start={flag}", out)
+        for st in out.stages:
+            print(f"    stage {st.contact['intervals']} intervals, smoothing {st.contact['smoothing_m']:g} m, "
+                  f"start {st.start}: {st.status}, {st.iterations} iterations, {st.wall_time_s:.1f} s")
+    off, on = runs["false"], runs["true"]
+    for k, (a, b) in enumerate(zip(off.stages, on.stages)):
+        print(f"stage {k + 1}: iterations {a.iterations} -> {b.iterations} (x{b.iterations / max(a.iterations, 1):.2f}),"
+              f" solve {a.wall_time_s:.1f} -> {b.wall_time_s:.1f} s (x{b.wall_time_s / max(a.wall_time_s, 1e-9):.2f})")
+    print(f"total solve {off.timing['solve_s']:.1f} -> {on.timing['solve_s']:.1f} s "
+          f"(x{on.timing['solve_s'] / off.timing['solve_s']:.2f}), set-up {off.timing['setup_s']:.1f} / "
+          f"{on.timing['setup_s']:.1f} s; objective {off.solve.objective:.5g} / {on.solve.objective:.5g}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--intervals", type=int, default=None, help="default 160 (hopping), the file's (running)")
     ap.add_argument("--running", action="store_true", help="problems/ocp_running.yaml (half-cycle running)")
+    ap.add_argument("--refine", action="store_true", help="then solve on 2N intervals from the N optimum and compare "
+                    "objective (tolerance 3 %%) and per-joint peak |U| (tolerance 1 V)")
     ap.add_argument("--calls", type=int, default=2, help="solves in one process (the first builds the set-up)")
+    ap.add_argument("--compare-warm-start", action="store_true",
+                    help="hopping: solve with ocp.solver.warm_start off, then on (one call each, same process); "
+                    "print iterations and solve time per stage and their ratios")
     ap.add_argument("--symmetry", choices=("mirror", "none"), default="none",
                     help="none: both legs as decision variables (the SPEC target); mirror: one leg + base")
     args = ap.parse_args()
@@ -65,6 +90,9 @@ def main() -> None:
     biped = api.model(loaded)
     t0 = time.perf_counter()
     guess_source = run_pipeline(loaded, biped)
+    if args.compare_warm_start:
+        _compare_warm_start(loaded, biped, guess_source)
+        return
     print(f"{loaded.problem.name}, {args.intervals} intervals, symmetry {args.symmetry}; pipeline "
           f"{time.perf_counter() - t0:.2f} s; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     first = solve_ocp(loaded, biped, guess_source, resim=False)
@@ -75,6 +103,43 @@ def main() -> None:
         _report(f"call {k + 1} (from the pipeline guess, set-up reused)", last)
     print(f"  variables {last.metadata['variables']}, constraints {last.metadata['constraints']}")
     print(f"peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    if args.refine:
+        _refine(loaded, biped, last)
+
+
+def _refine(loaded, biped, outcome, rel_objective: float = 0.03, volts: float = 1.0) -> None:
+    """Mesh refinement: the problem on 2N intervals, warm-started from the N optimum interpolated, at the
+    problem's contact; objective and per-joint peak |U| against the stated tolerances."""
+    from biped_ocp.ocp.guess import solution_guess
+    from biped_ocp.ocp.run import extract
+    from biped_ocp.ocp.running import ocp_class
+
+    spec = loaded.problem.ocp
+    n = spec.mesh.intervals
+    cur = loaded.problem.sizing.current_limit_a
+    src = ocp_class(spec)(biped, spec, None, cur)
+    fine = spec.model_copy(update={"mesh": spec.mesh.model_copy(update={"intervals": 2 * n})})
+    tgt = ocp_class(fine)(biped, fine, None, cur)
+    p = tgt.set_contact()
+    src.set_contact()
+    tgt.set_guess(solution_guess(src, outcome.solve, p, tgt))
+    t0 = time.perf_counter()
+    res = tgt.solve()
+    wall = time.perf_counter() - t0
+    _, _, m2 = extract(tgt, res, p)
+    m1 = outcome.metrics
+    d_obj = abs(res.objective - outcome.solve.objective) / abs(outcome.solve.objective)
+    d_u = {j: abs(m2["peak_voltage_v"][j] - m1["peak_voltage_v"][j]) for j in m1["peak_voltage_v"]}
+    ok = res.success and d_obj <= rel_objective and max(d_u.values()) <= volts
+    print(f"mesh refinement {n} -> {2 * n} intervals: {res.status}, {res.iterations} iterations, {wall:.1f} s "
+          f"(set-up included); objective {outcome.solve.objective:.5g} -> {res.objective:.5g} "
+          f"({100 * d_obj:.2f} %, tolerance {100 * rel_objective:g} %)")
+    print("  peak |U| " + ", ".join(f"{j} {m1['peak_voltage_v'][j]:.2f} -> {m2['peak_voltage_v'][j]:.2f} V"
+                                    for j in d_u) + f" (largest change {max(d_u.values()):.2f} V, tolerance {volts:g} V)")
+    for k in ("cycle_time_s", "step_length_m", "flight_time_per_step_s", "peak_vertical_grf_bw"):
+        if k in m1:
+            print(f"  {k}: {m1[k]:.4g} -> {m2[k]:.4g}")
+    print(f"  within tolerance: {ok}")
 
 
 if __name__ == "__main__":

@@ -62,9 +62,12 @@ pipeline:
   stiff_pd:
     kp: {hip: 200.0, knee: 60.0, ankle: 200.0}
     kd: {hip: 50.0, knee: 13.0, ankle: 50.0}
+  # the step-3 motor PD of the closed-loop re-simulation: ocp_hopping's gains. With
+  # biobiped1_running's kp 16 / kd 2 the closed loop tracked the optimum's first cycle within 0.8 deg
+  # but the error grew 2.5x per cycle (31 deg in the fifth); with these, 2.2 deg after five (measured)
   motor_pd:
-    kp: {hip: 16.0, knee: 16.0, ankle: 16.0}
-    kd: {hip: 2.0, knee: 2.0, ankle: 2.0}
+    kp: {hip: 32.0, knee: 32.0, ankle: 32.0}
+    kd: {hip: 5.0, knee: 5.0, ankle: 5.0}
   feedforward: true
   derivative_filter: {cutoff_hz: 20.0}
   integrator: {method: cvodes, rtol: 1.0e-5, atol: 1.0e-7, output_step_s: 0.001}
@@ -95,3 +98,7 @@ ocp:
   initial_guess: pipeline
   settle_cycles: 1
   solver: {max_iter: 1500, tol: 1.0e-6}
+  # closed loop: the step-3 controller servos the joints only, nothing regulates the forward speed, so
+  # the base's x drifts (27 mm over five cycles, 4 m, measured before this tolerance was set); the base
+  # height stayed within 3 mm. Joint tolerance as ocp_hopping's.
+  resimulation: {closed_loop_cycles: 5, closed_loop_joint_tolerance_deg: 5.0, closed_loop_base_tolerance_m: 0.05}

@@ -169,7 +169,8 @@ class RunningOcp(PeriodicOcp):
         return nt, xn, uu, pt, xp, up
 
     def gait_metrics(self, points, nodes) -> dict:
-        """Step length [m], average speed [m/s], flight time per step [s], peak vertical GRF [BW] over the cycle."""
+        """Step length [m], average speed [m/s], flight time per step [s], peak vertical GRF [BW] over the cycle,
+        and the base height's range [m] (the hopping metric of that name takes the first coordinate)."""
         t = points.time
         grf = points["grf_z"].sum(axis=1)
         w = np.diff(np.concatenate([[0.0], t]))
@@ -178,7 +179,9 @@ class RunningOcp(PeriodicOcp):
         x = nodes["x"]
         period = float(nodes.time[-1])
         step = float(x[-1, bx] - x[0, bx]) / 2
+        z = points["q"][:, self.biped.robot.coordinate_names.index("base_z")]
         return {"step_length_m": step, "average_speed_m_per_s": 2 * step / period,
+                "base_height_range_m": float(np.ptp(z)),
                 "flight_time_per_step_s": float(np.sum(w[air])) / 2,
                 "peak_vertical_grf_bw": float(grf.max() / self.biped.weight),
                 "peak_vertical_grf_bw_by_foot": {f: float(points["grf_z"][:, i].max() / self.biped.weight)
