@@ -98,6 +98,7 @@ def _register(argv: list[str] | None = None) -> None:
         ocp_cmd,  # noqa: F401
         problem_cmd,  # noqa: F401
         sensitivity_cmd,  # noqa: F401
+        shortlist_cmd,  # noqa: F401
     )
 
     if first is None or first not in app_command_names():

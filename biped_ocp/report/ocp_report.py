@@ -139,40 +139,6 @@ def _running_figure(pts, weight: float, path: Path) -> Path:
     return _save(fig, path)
 
 
-def running_html(metrics: dict) -> str:
-    """The running gait's figures (step length, speed, flight time, peak vertical GRF), or '' for hopping."""
-    if "step_length_m" not in metrics:
-        return ""
-    feet = ", ".join(f"{html.escape(f)} {v:.2f}" for f, v in metrics["peak_vertical_grf_bw_by_foot"].items())
-    volts = ", ".join(f"{html.escape(j)} {v:.2f} V" for j, v in metrics["peak_voltage_v"].items())
-    return (f"<h2>Running gait</h2><p>Average forward speed {metrics['average_speed_m_per_s']:.3f} m/s, step length "
-            f"{metrics['step_length_m']:.3f} m, cycle {metrics['cycle_time_s'] * 1000:.1f} ms (two steps), flight "
-            f"per step {metrics['flight_time_per_step_s'] * 1000:.1f} ms (total vertical GRF below 0.1 % BW), peak "
-            f"vertical GRF {metrics['peak_vertical_grf_bw']:.2f} BW (by foot: {feet} BW); peak |U| per joint: "
-            f"{volts}. Solved on half a cycle (right-foot stance) and unrolled with the legs swapped.</p>")
-
-
-def _running_figure(pts, weight: float, path: Path) -> Path:
-    """Base height and forward speed over the cycle, flight (no vertical GRF) shaded."""
-    fig = Figure(figsize=(8, 3.6))
-    ax = fig.add_subplot(111)
-    names = list(pts.columns["q"])
-    t = pts.time
-    ax.plot(t, pts["q"][:, names.index("base_z")] * 100, label="base height [cm]")
-    ax2 = ax.twinx()
-    ax2.plot(t, pts["v"][:, names.index("base_x")], color="C1", label="forward speed [m/s]")
-    air = pts["grf_z"].sum(axis=1) < 1e-3 * weight
-    ax.fill_between(t, 0, 1, where=air, transform=ax.get_xaxis_transform(), color="0.85", label="flight")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("base height [cm]")
-    ax2.set_ylabel("forward speed [m/s]")
-    ax.set_title("Running: base height and forward speed (flight shaded)")
-    ax.grid(alpha=0.3)
-    fig.legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
-    return _save(fig, path)
-
-
 def write_ocp_report(outcome, out_dir: Path) -> Path:
     """Write the OCP report folder; returns it."""
     out_dir = Path(out_dir)
@@ -301,6 +267,57 @@ peak GRF {m['peak_grf_bw']:.2f} BW; energies per cycle (both legs): {html.escape
 <h2>Figures</h2>{imgs}
 <p>Data: summary.json, constraints.json, trajectory.csv / trajectory.npz (collocation points), nodes.npz.</p>
 </body></html>"""
+    tmp = out_dir / "index.part.html"
+    tmp.write_text(body, encoding="utf-8")
+    os.replace(tmp, out_dir / "index.html")
+    return out_dir
+
+
+def write_shortlist_report(outcome, out_dir: Path) -> Path:
+    """The unit shortlist (screen rank vs OCP rank, objective, mass, warm / cold times): json, csv, html."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    data = outcome.to_dict()
+    _json(data, out_dir / "shortlist.json")
+    head = ["screen_rank", "ocp_rank", "mass_rank", "motor", "gearhead", "n_p", "mass_kg", "screen_margin",
+            "screen_binding", "status", "objective", "iterations", "wall_s", "peak_voltage_v", "cold_status",
+            "cold_iterations", "cold_objective", "cold_wall_s"]
+    lines = [",".join(head)]
+    for r in outcome.rows:
+        c = r.cold or {}
+        vals = [r.screen_rank, r.ocp_rank if r.ocp_rank is not None else "", r.mass_rank, r.motor, r.gearhead,
+                "/".join(f"{g}={v:g}" for g, v in r.n_p.items()), f"{r.mass_kg:.4f}", f"{r.screen_margin:.4f}",
+                r.screen_binding, r.status, f"{r.objective:.6g}", r.iterations, f"{r.wall_s:.2f}",
+                f"{r.peak_voltage_v:.3f}", c.get("status", ""), c.get("iterations", ""),
+                f"{c['objective']:.6g}" if c else "", f"{c['wall_s']:.2f}" if c else ""]
+        lines.append(",".join(f'"{v}"' if isinstance(v, str) and "," in v else str(v) for v in vals))
+    tmp = out_dir / "shortlist.part.csv"
+    tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    os.replace(tmp, out_dir / "shortlist.csv")
+    e = html.escape
+    def cold(r) -> str:
+        c = r.cold
+        return "" if not c else f"{e(str(c['status']))}, {c['iterations']} it, {c['wall_s']:.1f} s"
+
+    rows = "".join(
+        f"<tr><td>{r.screen_rank}</td><td>{r.ocp_rank if r.ocp_rank is not None else '-'}</td><td>{r.mass_rank}</td>"
+        f"<td>{e(r.motor)}</td><td>{e(r.gearhead)}</td><td>{e(', '.join(f'{g} {v:g}' for g, v in r.n_p.items()))}</td>"
+        f"<td>{r.mass_kg:.3f}</td><td>{r.screen_margin:.3f}</td><td>{e(r.status)}</td><td>{r.objective:.5g}</td>"
+        f"<td>{r.peak_voltage_v:.2f}</td><td>{r.iterations}</td><td>{r.wall_s:.1f}</td><td>{cold(r)}</td></tr>"
+        for r in outcome.rows)
+    b = outcome.base
+    body = f"""<!doctype html><html><head><meta charset='utf-8'><title>{e(outcome.problem_name)}: unit shortlist</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:auto}} td,th{{border:1px solid #ccc;padding:2px 6px}}
+table{{border-collapse:collapse}}</style></head><body>
+<h1>{e(outcome.problem_name)}: catalog units screened on the OCP optimum, confirmed by OCP</h1>
+<p>The problem's own unit (cold, pipeline guess + continuation): {e(b['status'])}, {b['iterations']} iterations,
+objective {b['objective']:.5g}, {b['wall_s']:.1f} s. Screen: {outcome.screened} candidates, {outcome.feasible_units}
+feasible unit types; the best {len(outcome.rows)} solved in screen order, each warm-started from the previous optimum.</p>
+<table><tr><th>screen rank</th><th>OCP rank (objective)</th><th>mass rank</th><th>motor</th><th>gearhead</th><th>n_p</th>
+<th>mass [kg]</th><th>screen margin</th><th>IPOPT status (warm)</th><th>objective</th><th>peak |U| [V]</th>
+<th>iterations (warm)</th><th>wall warm [s]</th><th>cold solve</th></tr>{rows}</table>
+<ul>{''.join(f'<li>{e(n)}</li>' for n in outcome.notes)}</ul>
+<p>Data: shortlist.json, shortlist.csv.</p></body></html>"""
     tmp = out_dir / "index.part.html"
     tmp.write_text(body, encoding="utf-8")
     os.replace(tmp, out_dir / "index.html")
