@@ -70,3 +70,29 @@ def test_flight_time_multiplier_predicts_the_objective_change():
     check = multiplier_check(ocp, out.solve, "flight_time", 1e-4)
     assert check["status"] == "Solve_Succeeded", check
     assert abs(check["ratio"] - 1.0) < 0.1, check
+
+
+#: Continuation of the 2N = 320 solve: the shipped problem's three stages (40 soft, 160 soft, 160 shipped
+#: contact), then the 320-interval mesh warm-started from the 160-interval solution interpolated
+#: (ocp.guess.solution_guess): a 320 solve from the pipeline guess may find another local optimum.
+REFINED = ["ocp.mesh.intervals=320",
+           "ocp.continuation=[{contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}, "
+           "{contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 160}, {intervals: 160}]"]
+
+
+def test_mesh_refinement_n_and_2n_agree(hopping_outcome, tmp_path):
+    """N = 160 and 2N = 320 intervals (Radau IIA degree 3) agree: objective within 2 %, peak |U| per joint
+    within 0.5 V (2 % of the 24 V supply). Tolerances stated before the run: the integrands are smooth
+    between contact events, but touch-down and lift-off sit between collocation points, so the error is
+    set by the contact transients rather than the scheme's order 5."""
+    loaded = api.load("problems/ocp_hopping.yaml", REFINED)
+    fine = api.optimize(loaded, out_dir=tmp_path / "refined", resimulate=False)
+    assert fine.success, fine.failure_paragraph()
+    coarse = hopping_outcome
+    assert [s.contact["intervals"] for s in fine.stages] == [40, 160, 160, 320]
+    # the 160-interval stage of the refined run is the shipped problem's final solve
+    assert fine.stages[2].objective == pytest.approx(coarse.solve.objective, rel=1e-6)
+    rel = abs(fine.solve.objective - coarse.solve.objective) / abs(coarse.solve.objective)
+    assert rel < 0.02, (fine.solve.objective, coarse.solve.objective)
+    for j, v in coarse.metrics["peak_voltage_v"].items():
+        assert abs(fine.metrics["peak_voltage_v"][j] - v) < 0.5, (j, v, fine.metrics["peak_voltage_v"][j])

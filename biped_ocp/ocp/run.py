@@ -41,6 +41,8 @@ class StageReport:
     start : str
         Where the stage started: the initial guess, the previous mesh's solution interpolated, or
         the previous stage warm (primal point only, or primal-dual with IPOPT's warm start).
+    peak_voltage_v : dict
+        Peak |U| per actuated joint of the solved model (both legs of a mirrored OCP equal) [V].
     """
 
     contact: dict
@@ -49,6 +51,7 @@ class StageReport:
     objective: float
     wall_time_s: float
     start: str = ""
+    peak_voltage_v: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -153,6 +156,12 @@ def _contact_of(ocp: PeriodicOcp, p: np.ndarray) -> dict:
             "friction_velocity_m_per_s": float(p[lay["friction_velocity"]][0]),
             "stiffness_n_per_m_pow": float(p[lay["contact_stiffness"]][0]),
             "damping_width": float(p[lay["contact_damping_width"]][0])}
+
+
+def _stage_peaks(ocp: PeriodicOcp, res: SolveResult) -> dict:
+    """Peak |U| per joint of the OCP's own (reduced) controls [V]."""
+    u = np.asarray(res.values.get("u", np.zeros((0, 0))))
+    return {j: float(np.max(np.abs(u[i]))) for i, j in enumerate(ocp.view.joint_names)} if u.size else {}
 
 
 def extract(ocp: PeriodicOcp, res: SolveResult, p_value: np.ndarray) -> tuple[Trajectory, Trajectory, dict]:
@@ -313,7 +322,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         built_before.add(id(ocp))
         stages.append(StageReport(contact={**_contact_of(ocp, pv), "intervals": n}, status=res.status,
                                   iterations=res.iterations, objective=res.objective,
-                                  wall_time_s=res.timing["solve"], start=start))
+                                  wall_time_s=res.timing["solve"], start=start,
+                                  peak_voltage_v=_stage_peaks(ocp, res)))
         if res.success or warm is None:
             warm, prev, prev_p = res, ocp, pv
     timing["setup_s"] = setup["s"]
