@@ -35,6 +35,7 @@ from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.resim import closed_loop, resimulate
 from biped_ocp.ocp.run import OcpOutcome, StageReport, _contact_of, extract, solve_ocp
+from biped_ocp.ocp.running import RunningOcp, ocp_class
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult
 from biped_ocp.spec.loader import LoadedProblem
@@ -89,7 +90,7 @@ def parameter_gradient(ocp: PeriodicOcp, res: SolveResult) -> np.ndarray:
 
 def _fixed_ocp(biped: BipedModel, loaded: LoadedProblem, reference) -> PeriodicOcp:
     spec = loaded.problem.ocp.model_copy(update={"design": None})
-    return PeriodicOcp(biped, spec, reference, loaded.problem.sizing.current_limit_a)
+    return ocp_class(spec)(biped, spec, reference, loaded.problem.sizing.current_limit_a)
 
 
 def _guess_from(ocp: PeriodicOcp, res: SolveResult) -> None:
@@ -118,22 +119,6 @@ def sensitivities(ocp: PeriodicOcp, res: SolveResult, entries: tuple[DesignEntry
     return {e.label: float(sum(pv[r] * grad[r] for r in e.rows)) for e in entries}
 
 
-def warm_solve(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:
-    """Re-solve from a neighbouring solution's primal and dual values with a small barrier parameter.
-
-    IPOPT ignores the given multipliers unless ``warm_start_init_point`` is set, and its default
-    initial barrier parameter (0.1) pushes the iterate far into the interior; a small ``mu_init``
-    keeps it near the given solution, so a small change of p finds the neighbouring optimum
-    rather than another local one.
-    """
-    s = ocp.spec.solver
-    opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol, "ipopt.max_iter": s.max_iter,
-            "ipopt.print_level": s.print_level, "ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-5,
-            "ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-8,
-            "ipopt.warm_start_mult_bound_push": 1e-8, "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand}
-    return ocp.nlp.solve(opts, warm=res)
-
-
 def finite_difference(ocp: PeriodicOcp, res: SolveResult, entry: DesignEntry, step: float) -> dict:
     """Central difference of J* in log p_e: warm re-solves at p_e * exp(+-step); the parameter is restored."""
     base = ocp.nlp.parameter_values.copy()
@@ -143,7 +128,7 @@ def finite_difference(ocp: PeriodicOcp, res: SolveResult, entry: DesignEntry, st
             pv = base.copy()
             pv[list(entry.rows)] *= math.exp(sign * step)
             ocp.nlp.set_parameter("p", pv)
-            out[sign] = warm_solve(ocp, res)
+            out[sign] = ocp.solve(res)  # primal-dual warm start (ocp.solver.warm_start)
     finally:
         ocp.nlp.set_parameter("p", base)
     ok = out[1].success and out[-1].success
@@ -180,7 +165,7 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None,
                 "setup_s": start.timing.get("setup_s", float("nan")), "variables": start.metadata["variables"],
                 "constraints": start.metadata["constraints"]}]
     # 2. the co-design NLP, warm-started from the start's optimum at the problem's contact
-    cd = PeriodicOcp(biped, spec, reference, loaded.problem.sizing.current_limit_a)
+    cd = ocp_class(spec)(biped, spec, reference, loaded.problem.sizing.current_limit_a)
     entries = cd.design
     _guess_from(cd, start.solve)
     pv = cd.set_contact()
@@ -267,8 +252,7 @@ def _finish(loaded: LoadedProblem, ocp: PeriodicOcp, res: SolveResult, biped: Bi
     rs = cl = None
     if resim and res.success:
         t0 = _time.perf_counter()
-        n = spec.mesh.intervals
-        u_int = nodes["u"][:n] if ocp.scheme.name == "radau" else nodes["u"][1::2]
+        u_int = nodes["u"][:len(nodes.time) - 1] if ocp.scheme.name == "radau" else nodes["u"][1::2]
         r = spec.resimulation
         rs = resimulate(ocp.plant, nodes.time, nodes["x"], u_int, p_value, r.joint_tolerance_deg, r.base_tolerance_m,
                         r.rtol, r.atol)
@@ -278,7 +262,9 @@ def _finish(loaded: LoadedProblem, ocp: PeriodicOcp, res: SolveResult, biped: Bi
             with progress.stage(f"closed-loop re-simulation over {r.closed_loop_cycles} cycles"):
                 cl = closed_loop(biped, loaded.problem.pipeline, nodes.time, nodes["x"], points.time,
                                  points["joint_motor_torque"], r.closed_loop_cycles, r.closed_loop_joint_tolerance_deg,
-                                 r.closed_loop_base_tolerance_m)
+                                 r.closed_loop_base_tolerance_m,
+                                 advance=nodes["x"][-1, ocp.plant.x["q"]] - nodes["x"][0, ocp.plant.x["q"]]
+                                 if isinstance(ocp, RunningOcp) else None)
             timing["closed_loop_s"] = _time.perf_counter() - t0
     meta = {"problem": loaded.problem.name, "transcription": spec.transcription.model_dump(),
             "intervals": spec.mesh.intervals, "symmetry": spec.symmetry, "segments": [list(s) for s in ocp.segments],

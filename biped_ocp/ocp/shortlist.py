@@ -31,10 +31,10 @@ import numpy as np
 from biped_ocp import progress
 from biped_ocp.catalog import Catalog, load_catalog
 from biped_ocp.model.biped import BipedModel, build_biped
-from biped_ocp.ocp.guess import pipeline_guess
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.run import extract
+from biped_ocp.ocp.running import initial_guess, ocp_class
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult, Trajectory
 from biped_ocp.sizing.job import sizing_options, with_unit
@@ -150,7 +150,7 @@ def cold_solve(ocp: PeriodicOcp, pipeline_result: PipelineResult, cycle_s: float
 
     Returns the final solve, the summed wall time [s] and the summed iterations.
     """
-    ocp.set_guess(pipeline_guess(ocp, pipeline_result, cycle_s))
+    ocp.set_guess(initial_guess(ocp, pipeline_result, cycle_s))
     lay = ocp.plant.p
     wall, iters, warm = 0.0, 0, None
     for st in list(ocp.spec.continuation) + [None]:
@@ -213,7 +213,7 @@ def ocp_shortlist(loaded: LoadedProblem, k: int = 10, intervals: int | None = No
     reference = build_reference(loaded, biped)
     if pipeline_result is None:
         pipeline_result = run_pipeline(loaded, biped, reference)
-    ocp = PeriodicOcp(biped, spec, reference, p.sizing.current_limit_a)
+    ocp = ocp_class(spec)(biped, spec, reference, p.sizing.current_limit_a)
     pv_own = ocp.plant.p_value()
     with progress.stage(f"OCP with the problem's own unit, cold ({n} intervals, continuation)"):
         base, wall, iters = cold_solve(ocp, pipeline_result, p.reference.cycle_s, pv_own)

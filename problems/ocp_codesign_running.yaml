@@ -1,0 +1,113 @@
+# Co-design of springs and lever ratios with the running gait (issue 9; SPEC C5).
+# The problem of ocp_running.yaml (BioBiped1 running at 2.0 m/s on half a cycle, legs swapped at
+# T/2, the paper's running units of Table I: n_p 2 / 1 / 2, springs 280 / 130 / 250 N m/rad,
+# flight >= 40 ms, peak vertical GRF <= 4 BW, |U| <= 24 V, minimum electrical energy) plus an
+# ocp.design section: K and n_p of each joint group (left and right share one value) are decision
+# variables of the same NLP, log-scaled, started at the paper's values, bounded as in
+# ocp_codesign_hopping.yaml (K 50..1000 N m/rad, n_p 1..10, available n_p the integers 1..10).
+# `biped-ocp optimize problems/ocp_codesign_running.yaml`: the start (ocp_running as is), the
+# co-design solve, the rounded re-solve, re-simulations, sensitivities.
+description: "BioBiped1 running OCP at 2.0 m/s with co-design of K and n_p per joint group: flight phase, peak GRF <= 4 BW, |U| <= 24 V, minimum electrical energy"
+robot: robots/biobiped1.yaml
+motion:
+  kind: running
+  initial_speed_m_per_s: 1.3
+  initial_clearance_m: 0.003
+reference:
+  kind: running
+  cycle_s: 0.8621
+  clip_to_range: true
+actuators:
+  supply_voltage_v: 24.0
+  joints:
+    hip:
+      motor: &re30
+        name: "RE 30 60 W 24 V (310007), Table I"
+        torque_constant_nm_per_a: 0.026
+        back_emf_constant_v_s_per_rad: 0.026
+        resistance_ohm: 0.611
+        rotor_inertia_kg_m2: 3.3e-6
+        viscous_damping_nm_s_per_rad: 0.0
+      gearhead: &gp32
+        name: "GP 32 C 66:1 (166940), Table I"
+        ratio: 66.0
+        inertia_kg_m2: 7.0e-8
+        viscous_damping_nm_s_per_rad: 1.0e-5
+      lever_ratio: 2.0
+      stiffness_nm_per_rad: 280.0
+      damping_nm_s_per_rad: 0.05
+    knee:
+      motor: *re30
+      gearhead: *gp32
+      lever_ratio: 1.0
+      stiffness_nm_per_rad: 130.0
+      damping_nm_s_per_rad: 0.05
+    ankle:
+      motor: *re30
+      gearhead: *gp32
+      lever_ratio: 2.0
+      stiffness_nm_per_rad: 250.0
+      damping_nm_s_per_rad: 0.05
+contact:
+  stiffness_n_per_m_pow: 2.5e5
+  exponent: 1.5
+  damping_s_per_m: 2.0
+  friction_coefficient: 0.8
+  friction_velocity_m_per_s: 0.2
+pipeline:
+  duration_s: 1.5
+  stiff_pd:
+    kp: {hip: 200.0, knee: 60.0, ankle: 200.0}
+    kd: {hip: 50.0, knee: 13.0, ankle: 50.0}
+  # the step-3 motor PD of the closed-loop re-simulation: ocp_hopping's gains. With
+  # biobiped1_running's kp 16 / kd 2 the closed loop tracked the optimum's first cycle within 0.8 deg
+  # but the error grew 2.5x per cycle (31 deg in the fifth); with these, 2.2 deg after five (measured)
+  motor_pd:
+    kp: {hip: 32.0, knee: 32.0, ankle: 32.0}
+    kd: {hip: 5.0, knee: 5.0, ankle: 5.0}
+  feedforward: true
+  derivative_filter: {cutoff_hz: 20.0}
+  integrator: {method: cvodes, rtol: 1.0e-5, atol: 1.0e-7, output_step_s: 0.001}
+ocp:
+  transcription: {kind: radau, degree: 3}
+  # intervals per half cycle
+  mesh: {intervals: 80, flight_share: 0.3}
+  cycle: {min_s: 0.4, max_s: 1.0}
+  symmetry: half_cycle
+  anchor: liftoff
+  running:
+    speed_m_per_s: 2.0
+    swing_clearance_m: 0.01
+    guess: template
+  constraints:
+    voltage: {enabled: true}
+    joint_range: {enabled: true}
+    flight_time: {enabled: true, min_s: 0.04}
+    clearance: {enabled: false}
+    stance_time: {enabled: true, min_s: 0.08}
+    peak_grf: {enabled: true, max_bw: 4.0}
+  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  # continuation: a 30-interval solve with a 10x softer contact and friction (from the template guess),
+  # interpolated onto the 80-interval mesh and re-solved there, then the problem's own contact
+  continuation:
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5, intervals: 30}
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5}
+  initial_guess: pipeline
+  settle_cycles: 1
+  solver: {max_iter: 1500, tol: 1.0e-6}
+  # closed loop: the step-3 controller servos the joints only, nothing regulates the forward speed, so
+  # the base's x drifts (27 mm over five cycles, 4 m, measured before this tolerance was set); the base
+  # height stayed within 3 mm. Joint tolerance as ocp_hopping's.
+  resimulation: {closed_loop_cycles: 5, closed_loop_joint_tolerance_deg: 5.0, closed_loop_base_tolerance_m: 0.05}
+  design:
+    stiffness_nm_per_rad:
+      hip: {min: 50.0, max: 1000.0}
+      knee: {min: 50.0, max: 1000.0}
+      ankle: {min: 50.0, max: 1000.0}
+    lever_ratio:
+      hip: {min: 1.0, max: 10.0}
+      knee: {min: 1.0, max: 10.0}
+      ankle: {min: 1.0, max: 10.0}
+    lever_ratio_choices: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
+    resolve_rounded: true
+    finite_difference_step: 0.02
