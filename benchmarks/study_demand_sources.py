@@ -14,11 +14,19 @@ each as screen - truth in units of the limit (positive: conservative, negative: 
 the truth computed by :func:`biped_ocp.sizing.confirm.step3_utilization` (the screen's own
 definitions on the simulated signals). Sources:
 
-- ``stiff``: step 1's stiff robot (the paper's eqs. 4, 5, 1),
-- ``elastic``: step 3 of the problem's own unit (the reference unit's spring torque and joint angle).
+- ``stiff/ideal``: step 1's stiff robot (the paper's eqs. 4, 5, 1), perfect tracking (the screen
+  before the controller-aware rows),
+- ``stiff``: the same demand with the step-3 controller's rows (:mod:`biped_ocp.sizing.tracking`),
+- ``elastic``: step 3 of the problem's own unit (the reference unit's spring torque and joint
+  angle), with the controller's rows.
 
-The screen's voltage may be conservative, never optimistic by more than 5 % of the supply: the
-default source is the one that keeps that on every unit and joint, with the smaller errors.
+Every screen here runs without a voltage reserve; the reserve is then measured on the voltage
+errors: the smallest fraction rho with (1 + rho) screen - step 3 >= -0.05 on every unit-joint of a
+calibration set, calibrated on one shipped motion and validated on the other, and both ways. Units
+"near feasibility" are those whose step-3 voltage utilization is at most 2 on every joint (beyond
+that no reserve changes a verdict: the screen calls them infeasible too).
+
+The screen's voltage may be conservative, never optimistic by more than 5 % of the supply.
 
 Usage::
 
@@ -29,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import math
 import statistics
 import time
@@ -43,13 +52,15 @@ from biped_ocp.pipeline.steps import ControllerLimits
 from biped_ocp.sizing import screen, summarize_units
 from biped_ocp.sizing.confirm import step3_utilization
 from biped_ocp.sizing.job import sizing_options, with_unit
-from biped_ocp.sizing.sources import demands
+from biped_ocp.sizing.sources import demands, motor_tracking
 from biped_ocp.spec.loader import load_problem
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ("biobiped1_hopping", "biobiped1_running")
 CHECKS = ("supply_voltage", "peak_current", "rms_torque", "gearhead_peak_torque")
-SOURCES = ("stiff", "elastic")
+SOURCES = ("stiff/ideal", "stiff", "elastic")
+#: Voltage errors below this (in units of the supply) count as optimistic beyond the bound.
+BOUND = -0.05
 
 
 def _units(loaded, biped, result, catalog, options, n_units: int, seed: int):
@@ -74,9 +85,11 @@ def study(name: str, n_units: int, seed: int, duration: float | None) -> list[di
     biped = build_biped(loaded.problem, loaded.base_dir)
     result = run_pipeline(loaded, biped)
     catalog = load_catalog()
-    options = sizing_options(loaded)
+    options = dataclasses.replace(sizing_options(loaded), voltage_reserve=0.0)
     chosen = _units(loaded, biped, result, catalog, options, n_units, seed)
-    source_demands = {s: demands(result, biped, s) for s in SOURCES}
+    tracking = motor_tracking(loaded.problem.pipeline)
+    source_demands = {s: demands(result, biped, s.split("/")[0], None if s.endswith("/ideal") else tracking)
+                      for s in SOURCES}
     rows = []
     for k, (motor, gearhead, n_p) in enumerate(chosen):
         t0 = time.perf_counter()
@@ -102,22 +115,64 @@ def study(name: str, n_units: int, seed: int, duration: float | None) -> list[di
     return rows
 
 
-def summarize(rows: list[dict]) -> None:
-    print("\nscreen - step 3 (lifted limits), in units of each limit; + conservative, - optimistic")
-    print(f"{'source':8s} {'check':22s} {'n':>4s} {'median':>8s} {'mean':>8s} {'rms':>7s} {'most optim.':>12s} "
-          f"{'most cons.':>11s}")
+def _table(rows: list[dict], title: str) -> None:
+    print(f"\n{title}")
+    print(f"{'source':12s} {'check':22s} {'n':>4s} {'median':>8s} {'mean':>8s} {'rms':>7s} {'most optim.':>12s} "
+          f"{'most cons.':>11s} {'< -0.05':>8s}")
     for source in SOURCES:
         for check in CHECKS:
             e = [r["error"] for r in rows if r["source"] == source and r["check"] == check]
             if not e:
                 continue
-            print(f"{source:8s} {check:22s} {len(e):4d} {statistics.median(e):8.3f} {statistics.fmean(e):8.3f} "
-                  f"{math.sqrt(statistics.fmean([x * x for x in e])):7.3f} {min(e):12.3f} {max(e):11.3f}")
+            print(f"{source:12s} {check:22s} {len(e):4d} {statistics.median(e):8.3f} {statistics.fmean(e):8.3f} "
+                  f"{math.sqrt(statistics.fmean([x * x for x in e])):7.3f} {min(e):12.3f} {max(e):11.3f} "
+                  f"{sum(x < BOUND for x in e):8d}")
+
+
+def near_feasibility(rows: list[dict]) -> list[dict]:
+    """Rows of units whose step-3 voltage utilization is at most 2 on every joint."""
+    worst: dict[tuple, float] = {}
+    for r in rows:
+        if r["check"] == "supply_voltage":
+            key = (r["problem"], r["motor"], r["gearhead"])
+            worst[key] = max(worst.get(key, 0.0), r["step3"])
+    return [r for r in rows if worst.get((r["problem"], r["motor"], r["gearhead"]), math.inf) <= 2.0]
+
+
+def reserve_needed(rows: list[dict]) -> float:
+    """Smallest rho >= 0 with (1 + rho) screen - step 3 >= BOUND on every voltage row."""
+    need = [(r["step3"] + BOUND - r["screen"]) / r["screen"] for r in rows if r["screen"] > 0]
+    return max([0.0, *need])
+
+
+def with_reserve(rows: list[dict], rho: float) -> list[float]:
+    return [(1.0 + rho) * r["screen"] - r["step3"] for r in rows]
+
+
+def summarize(rows: list[dict]) -> None:
+    _table(rows, "all units: screen - step 3 (lifted limits), in units of each limit; + conservative, - optimistic")
+    near = near_feasibility(rows)
+    _table(near, "units near feasibility (step-3 voltage utilization <= 2 on every joint):")
+    print("\nvoltage reserve rho (fraction of the predicted peak), near-feasible unit-joints, calibrate -> validate:")
+    for source in SOURCES:
+        volt = [r for r in near if r["source"] == source and r["check"] == "supply_voltage"]
+        for cal, val in ((PROBLEMS[0], PROBLEMS[1]), (PROBLEMS[1], PROBLEMS[0])):
+            rho = reserve_needed([r for r in volt if r["problem"] == cal])
+            e = with_reserve([r for r in volt if r["problem"] == val], rho)
+            e_cal = with_reserve([r for r in volt if r["problem"] == cal], rho)
+            print(f"  {source:12s} rho {rho:.3f} from {cal}: on {val} median {statistics.median(e):+.3f} worst "
+                  f"{min(e):+.3f}, {sum(x < BOUND for x in e)} of {len(e)} beyond -0.05 (on {cal}: median "
+                  f"{statistics.median(e_cal):+.3f})")
+        rho = reserve_needed(volt)
+        e = with_reserve(volt, rho)
+        print(f"  {source:12s} rho {rho:.3f} from both: median {statistics.median(e):+.3f}, most conservative "
+              f"{max(e):+.3f}")
     for source in SOURCES:
         v = [r for r in rows if r["source"] == source and r["check"] == "supply_voltage"]
-        bad = [r for r in v if r["error"] < -0.05]
+        bad = sorted((r for r in v if r["error"] < BOUND), key=lambda r: r["error"])
         print(f"{source}: voltage optimistic by more than 5 % of the supply on {len(bad)} of {len(v)} unit-joints"
-              + (f" (worst {min(r['error'] for r in bad):.3f}: {bad[0]['problem']} {bad[0]['motor']})" if bad else ""))
+              + (f" (worst {bad[0]['error']:.3f}: {bad[0]['problem']} {bad[0]['motor']} {bad[0]['group']})" if bad
+                 else ""))
 
 
 def main() -> None:

@@ -259,7 +259,7 @@ def sizing_report_dir(loaded: LoadedProblem, root: str | Path | None = None) -> 
 
 
 def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | Path | None = None,
-         write: bool = True, show_progress: bool = False) -> SizeOutcome:
+         write: bool = True, show_progress: bool = False, all_candidates: bool = False) -> SizeOutcome:
     """Screen every catalog motor x compatible gearhead x n_p against the motion's demands.
 
     Parameters
@@ -272,6 +272,9 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
         Write the sizing report.
     show_progress : bool
         Progress bar of the screen.
+    all_candidates : bool
+        Also write the full candidate table (``candidates_all.parquet`` with pyarrow, else
+        ``candidates_all.csv.gz``); default the feasible candidates only.
 
     Returns
     -------
@@ -294,7 +297,8 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
         p = loaded.problem
         with progress.stage(f"sizing report: {folder}"):
             report = write_sizing(outcome, folder, title=f"{p.name}: actuator sizing",
-                                  shortlist_size=p.sizing.shortlist, objective=p.sizing.objective).html
+                                  shortlist_size=p.sizing.shortlist, objective=p.sizing.objective,
+                                  all_candidates=all_candidates).html
     return SizeOutcome(result=result, sizing=outcome, report=report, verdicts=verdicts)
 
 

@@ -96,7 +96,7 @@ def test_static_torque_gives_tau_over_z_eta_kt(catalog: Catalog, drive) -> None:
     motor, gear = drive
     tau0 = 4.0
     demand = JointDemand("hip", TIME, np.full(N, 0.2), np.full(N, tau0), 260.0, 0.05, period_s=T)
-    for model, eta in (("driving", gear.efficiency), ("both", gear.efficiency), ("none", 1.0)):
+    for model, eta in (("plant", gear.efficiency), ("none", 1.0)):
         result = screen([demand], catalog, [2.0, 5.0], SizingOptions(efficiency_model=model))
         for n_p in (2.0, 5.0):
             row = result.candidate(result.find("hip", motor.key, gear.key, n_p))

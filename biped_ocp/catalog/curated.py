@@ -65,6 +65,7 @@ YAML_GEARHEAD_KEYS: dict[str, tuple[str, Requirement, bool, str]] = {
     "reduction_absolute": ("ratio", "positive", False, "1"),
     "reduction_nominal": ("ratio_nominal", "positive", False, "1"),
     "max_efficiency": ("efficiency", "fraction", True, "1"),
+    "backdrive_efficiency": ("backdrive_efficiency", "fraction", False, "1"),
     "max_continuous_torque_nm": ("max_continuous_torque", "positive", True, "N m"),
     "max_intermittent_torque_nm": ("max_intermittent_torque", "positive", True, "N m"),
     "mass_inertia_kg_m2": ("inertia", "nonnegative", True, "kg m^2"),

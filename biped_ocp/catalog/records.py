@@ -198,6 +198,13 @@ class Gearhead:
         Viscous damping at the input d_g [N m s/rad]; ``nan`` where unknown.
     backlash_deg : float
         Average backlash, no load [deg]; ``nan`` where unknown.
+    backdrive_efficiency : float
+        Efficiency eta_back (0, 1] [1] when the load drives the motor (the motor then needs eta_back
+        times the lossless torque); ``nan`` where not given, and then :attr:`back_efficiency` is
+        ``efficiency``: maxon datasheets give one "max. efficiency" figure per gearhead and no
+        separate back-driving value (maxon gearhead catalog pages, e.g. GP 32 C 166940), so the
+        plant (:class:`biped_ocp.model.actuator.Gearhead`) and the screen assume the same loss
+        both ways unless a curated or user catalog row gives ``backdrive_efficiency``.
     aliases, provenance, locations
         As for :class:`Motor`.
     """
@@ -218,9 +225,15 @@ class Gearhead:
     mass: float
     viscous_damping: float
     backlash_deg: float
+    backdrive_efficiency: float = math.nan
     aliases: tuple[str, ...] = ()
     provenance: Mapping[str, str] = field(default_factory=_frozen_map, compare=False, hash=False)
     locations: Mapping[str, str] = field(default_factory=_frozen_map, compare=False, hash=False)
+
+    @property
+    def back_efficiency(self) -> float:
+        """eta_back in use: :attr:`backdrive_efficiency`, or :attr:`efficiency` where not given."""
+        return self.efficiency if math.isnan(self.backdrive_efficiency) else self.backdrive_efficiency
 
     def origin(self, field_name: str) -> str:
         """``file:line`` of the row the value of ``field_name`` came from (``""`` if unknown)."""
@@ -284,6 +297,7 @@ FIELD_UNITS: Mapping[str, str] = MappingProxyType(
         "max_intermittent_torque": "N m",
         "max_input_speed": "rad/s",
         "backlash_deg": "deg",
+        "backdrive_efficiency": "1",
     }
 )
 MOTOR_FLOAT_FIELDS = tuple(f.name for f in fields(Motor) if f.type == "float")

@@ -125,6 +125,9 @@ def run(file: FileArg, overrides: Overrides = None, out: OutOpt = None, animatio
 @app.command()
 def size(file: FileArg, overrides: Overrides = None,
          out: Annotated[Optional[Path], typer.Option(help="report folder (default <report folder>/sizing)")] = None,
+         all_candidates: Annotated[bool, typer.Option(
+             "--all-candidates", help="also write every screened candidate (candidates_all.parquet with pyarrow, "
+                                      "else candidates_all.csv.gz); default the feasible ones only")] = False,
          ) -> int:
     """Screen every catalog motor x compatible gearhead x n_p against the motion's demands.
 
@@ -137,7 +140,7 @@ def size(file: FileArg, overrides: Overrides = None,
     step = "step 1" if loaded.problem.sizing.demand_source == "stiff" else "step 3"
     _echo(f"demands: {step} of the pipeline on {loaded.problem.pipeline.duration_s:g} s of "
           f"{loaded.problem.motion.kind}")
-    sized = api.size(loaded, biped, out, show_progress=sys.stderr.isatty())
+    sized = api.size(loaded, biped, out, show_progress=sys.stderr.isatty(), all_candidates=all_candidates)
     if sized.sizing is None:
         v = sized.verdicts
         typer.echo(f"error: the demand simulation is {v.status}: {v.status_reason} Nothing was screened and no "

@@ -24,7 +24,7 @@ def motor_from_parameters(p: MotorParameters) -> DCMotor:
 def gearhead_from_parameters(p: GearheadParameters) -> Gearhead:
     """Gearhead from explicit problem-file parameters."""
     return Gearhead(ratio=p.ratio, inertia=p.inertia_kg_m2, viscous_damping=p.viscous_damping_nm_s_per_rad,
-                    efficiency=p.efficiency, name=p.name)
+                    efficiency=p.efficiency, name=p.name, backdrive_efficiency=p.backdrive_efficiency)
 
 
 def motor_from_catalog(record) -> DCMotor:
@@ -43,6 +43,7 @@ def gearhead_from_catalog(record) -> Gearhead:
     eff = _nan_to_none(record.efficiency) or 1.0
     inertia = _nan_to_none(record.inertia) or 0.0
     return Gearhead(ratio=record.ratio, inertia=inertia, viscous_damping=damping, efficiency=eff,
+                    backdrive_efficiency=_nan_to_none(getattr(record, "backdrive_efficiency", None)),
                     name=f"{record.name} ({record.order_number})".strip() if hasattr(record, "name") else record.key)
 
 

@@ -1,11 +1,15 @@
 """Joint demands of a motion and their preparation for the screen: uniform grid, the joint-side motor
 angle theta_c* of the series elastic transmission (eqs. 2/4), its filtered derivatives and the
-joint-level basis signals (see :mod:`biped_ocp.sizing.screening`)."""
+joint-level basis signals (see :mod:`biped_ocp.sizing.screening`).
+
+A demand may carry the step-3 controller of its joint (:class:`MotorTracking`, the motor PD gains)
+and the same group's other legs (``more_legs``): the screen then predicts what that controller
+commands (:mod:`biped_ocp.sizing.tracking`) and takes the worst leg."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -35,6 +39,28 @@ def _as_vector(name: str, joint: str, value: Any) -> np.ndarray:
     return array
 
 
+@dataclass(frozen=True)
+class MotorTracking:
+    """The step-3 motor controller of a joint: PD on the joint-side motor angle (pipeline step 3).
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain [N m/rad] on theta_c - theta (joint side), >= 0.
+    kd : float
+        Derivative gain [N m s/rad] on dtheta_c - dtheta (joint side), >= 0.
+    """
+
+    kp: float
+    kd: float
+
+    def __post_init__(self) -> None:
+        for name in ("kp", "kd"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise DemandError(f"motor tracking gain {name} must be a finite number >= 0, got {value!r}.")
+
+
 @dataclass(frozen=True, eq=False)
 class JointDemand:
     """What a motion asks of one joint.
@@ -58,6 +84,12 @@ class JointDemand:
     period_s : float, optional
         Period [s] if the demand is one cycle of a periodic motion; the samples then cover one period,
         with or without the end point (a duplicate end point is dropped). ``None``: not periodic.
+    controller : MotorTracking, optional
+        The motor PD of step 3 on this joint; the screen then adds what that controller commands
+        beyond perfect tracking (:mod:`biped_ocp.sizing.tracking`). ``None``: perfect tracking.
+    more_legs : tuple of (q, tau)
+        Joint angle [rad] and torque [N m] of the group's other legs on the same times (the screen
+        checks the worst leg).
     """
 
     name: str
@@ -67,6 +99,8 @@ class JointDemand:
     stiffness: float
     damping: float
     period_s: float | None = None
+    controller: MotorTracking | None = None
+    more_legs: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
 
     def __post_init__(self) -> None:
         name = str(self.name)
@@ -93,6 +127,21 @@ class JointDemand:
             )
         if self.period_s is not None and not (math.isfinite(self.period_s) and self.period_s > 0):
             raise DemandError(f"joint demand {name!r}: period_s must be > 0 [s] or None, got {self.period_s!r}.")
+        legs = []
+        for k, leg in enumerate(self.more_legs):
+            q_k, tau_k = (_as_vector(f"more_legs[{k}].{a}", name, v) for a, v in zip(("q", "tau"), leg))
+            if q_k.size != n or tau_k.size != n:
+                raise DemandError(f"joint demand {name!r}: more_legs[{k}] needs {n} samples of q and tau, "
+                                  f"got {q_k.size}, {tau_k.size}.")
+            legs.append((q_k, tau_k))
+        object.__setattr__(self, "more_legs", tuple(legs))
+
+    def leg(self, k: int) -> JointDemand:
+        """Leg ``k`` (0: this demand's own q, tau) as a one-leg demand."""
+        if k == 0:
+            return replace(self, more_legs=())
+        q, tau = self.more_legs[k - 1]
+        return replace(self, q=q, tau=tau, more_legs=())
 
 
 # ---------------------------------------------------------------------------------------------
@@ -124,6 +173,16 @@ class PreparedDemand:
         Time derivatives of the basis rows (for L di/dt).
     weights : ndarray (N,)
         Quadrature weights [s] (rectangle rule if periodic, trapezoid otherwise).
+    legs : int
+        Number of legs L; ``basis``, ``basis_rate``, ``weights`` and the ``*_all`` arrays hold the
+        legs one after the other (L N samples), the other arrays the first leg only.
+    tau_all, dtheta_all, driving_all, residual_all : ndarray (L N,)
+        Torque [N m], filtered motor-side speed [rad/s], driving flags and the controller's angle
+        residual r = theta_c - lowpass(theta_c) [rad] with step 3's theta_c = q + tau / K (what
+        the P term sees beyond the filtered angle) of every leg.
+    controller : MotorTracking or None
+    stiffness, damping : float
+        K [N m/rad] and d_e [N m s/rad] of the transmission.
     """
 
     name: str
@@ -139,6 +198,14 @@ class PreparedDemand:
     basis: np.ndarray
     basis_rate: np.ndarray
     weights: np.ndarray
+    legs: int = 1
+    tau_all: np.ndarray | None = None
+    dtheta_all: np.ndarray | None = None
+    driving_all: np.ndarray | None = None
+    residual_all: np.ndarray | None = None
+    controller: MotorTracking | None = None
+    stiffness: float = math.inf
+    damping: float = 0.0
 
     @property
     def dt(self) -> float:
@@ -146,12 +213,22 @@ class PreparedDemand:
         return float(self.time[1] - self.time[0])
 
     def integral(self, values: np.ndarray) -> float:
-        """Integral over the demand of ``values`` sampled on :attr:`time`."""
-        return float(np.dot(self.weights, values))
+        """Integral over the demand of ``values`` sampled on :attr:`time` (first leg)."""
+        return float(np.dot(self.weights[: self.time.size], values))
 
     def rms(self, values: np.ndarray) -> float:
-        """Root mean square over the demand."""
+        """Root mean square over the demand (first leg)."""
         return math.sqrt(self.integral(np.asarray(values) ** 2) / self.duration)
+
+    def leg_slices(self) -> list[slice]:
+        """Sample ranges of each leg in the ``*_all`` arrays and the basis."""
+        n = self.time.size
+        return [slice(k * n, (k + 1) * n) for k in range(self.legs)]
+
+    def rms_worst(self, values_all: np.ndarray) -> float:
+        """Largest root mean square over the legs of an ``*_all`` signal."""
+        w = self.weights
+        return max(math.sqrt(float(np.dot(w[s], values_all[s] ** 2)) / self.duration) for s in self.leg_slices())
 
 
 def _uniform_grid(demand: JointDemand) -> tuple[np.ndarray, np.ndarray, np.ndarray, float | None]:
@@ -256,11 +333,13 @@ def prepare_demand(demand: JointDemand, options: SizingOptions | None = None) ->
     PreparedDemand
     """
     options = options or SizingOptions()
+    if demand.more_legs:
+        return _join_legs([prepare_demand(demand.leg(k), options) for k in range(1 + len(demand.more_legs))])
     t, q, tau, period = _uniform_grid(demand)
     periodic = period is not None
     dt = float(t[1] - t[0])
     theta_c = q + _spring_deflection(tau, demand.stiffness, demand.damping, dt, periodic)
-    _, dtheta, ddtheta = _derivatives(theta_c, dt, periodic, options.derivative_filter)
+    theta_f, dtheta, ddtheta = _derivatives(theta_c, dt, periodic, options.derivative_filter)
     still = np.abs(dtheta) < SPEED_FLOOR
     driving = (tau * dtheta >= 0.0) | still
     scale = 1e-3 * float(np.max(np.abs(dtheta)))
@@ -272,8 +351,27 @@ def prepare_demand(demand: JointDemand, options: SizingOptions | None = None) ->
         rate = np.zeros_like(basis)
     duration = float(period) if periodic else float(t[-1] - t[0])
     weights = np.full(t.size, dt) if periodic else np.full(t.size, dt) * np.r_[0.5, np.ones(t.size - 2), 0.5]
-    for array in (t, q, tau, theta_c, dtheta, ddtheta, driving, basis, rate, weights):
+    # the step-3 controller is fed theta_c = q + tau / K (eq. 4, pipeline step 2, no transmission damping)
+    theta_ctrl = q + (tau / demand.stiffness if math.isfinite(demand.stiffness) else 0.0)
+    residual = theta_ctrl - _derivatives(theta_ctrl, dt, periodic, options.derivative_filter)[0]
+    for array in (t, q, tau, theta_c, dtheta, ddtheta, driving, basis, rate, weights, residual):
         array.setflags(write=False)
     return PreparedDemand(
-        demand.name, t, periodic, duration, q, tau, theta_c, dtheta, ddtheta, driving, basis, rate, weights
+        demand.name, t, periodic, duration, q, tau, theta_c, dtheta, ddtheta, driving, basis, rate, weights,
+        legs=1, tau_all=tau, dtheta_all=dtheta, driving_all=driving, residual_all=residual,
+        controller=demand.controller, stiffness=float(demand.stiffness), damping=float(demand.damping),
     )
+
+
+def _join_legs(legs: list[PreparedDemand]) -> PreparedDemand:
+    """One prepared demand of several legs: the first leg's series, every leg's samples in turn."""
+    first = legs[0]
+
+    def cat(name: str, axis: int = 0) -> np.ndarray:
+        out = np.concatenate([getattr(leg, name) for leg in legs], axis=axis)
+        out.setflags(write=False)
+        return out
+
+    return replace(first, basis=cat("basis", 1), basis_rate=cat("basis_rate", 1), weights=cat("weights"),
+                   legs=len(legs), tau_all=cat("tau_all"), dtheta_all=cat("dtheta_all"),
+                   driving_all=cat("driving_all"), residual_all=cat("residual_all"))

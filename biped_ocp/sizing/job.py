@@ -31,7 +31,7 @@ from biped_ocp.sizing.confirm import (
     step3_verdict,
     trajectory_supply,
 )
-from biped_ocp.sizing.options import CHECKS, DerivativeFilter, SizingOptions
+from biped_ocp.sizing.options import CHECKS, VOLTAGE_RESERVE, DerivativeFilter, SizingOptions
 from biped_ocp.sizing.outcome import SATURATION_SHARE, Confirmation, JointVerdict, ProblemUnitCheck, SizingOutcome
 from biped_ocp.sizing.result import SizingResult, UnitSummary, summarize_units
 from biped_ocp.sizing.screening import screen, unit_signals
@@ -61,7 +61,8 @@ def sizing_options(loaded: LoadedProblem, paper_model: bool = False) -> SizingOp
                   ambient_temperature=p.sizing.ambient_temperature_c, derivative_filter=flt)
     if paper_model:
         return SizingOptions.paper(**common)
-    return SizingOptions(efficiency_model=p.sizing.efficiency_model, **common)
+    reserve = VOLTAGE_RESERVE if p.sizing.voltage_reserve is None else p.sizing.voltage_reserve
+    return SizingOptions(efficiency_model="plant", voltage_reserve=reserve, **common)
 
 
 def with_unit(biped: BipedModel, catalog: Catalog, motor: str, gearhead: str, n_p: dict[str, float]) -> BipedModel:
@@ -188,7 +189,8 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
             return None
         motor, gear = ref
         options = sizing_options(loaded, paper_model=True)
-    demands = sources.demands(result, biped, loaded.problem.sizing.demand_source)
+    demands = sources.demands(result, biped, loaded.problem.sizing.demand_source,
+                              sources.motor_tracking(loaded.problem.pipeline))
     n_p = {g: acts[g].lever_ratio for g in acts}
     res = screen(demands, catalog.subset([motor]), {g: [n_p[g]] for g in n_p}, options)
     step3 = step3_summary(result, biped)
@@ -245,7 +247,7 @@ def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
             raise UserError(f"sizing.motor_families {p.sizing.motor_families}: no motor of these families in the "
                             f"catalog; allowed: {', '.join(families)}")
         scope = catalog.subset(chosen)
-    demands = sources.demands(result, biped, p.sizing.demand_source)
+    demands = sources.demands(result, biped, p.sizing.demand_source, sources.motor_tracking(p.pipeline))
     with _progress.stage(f"screen: {len(scope.pairs())} motor-gearhead pairs x {len(p.sizing.lever_ratios)} n_p x "
                          f"{len(demands)} joints"):
         res = screen(demands, scope, p.sizing.lever_ratios, sizing_options(loaded), progress=progress)

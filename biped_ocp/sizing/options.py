@@ -8,7 +8,7 @@ from typing import Any, Literal
 
 from biped_ocp.errors import UserError
 
-EfficiencyModel = Literal["driving", "both", "none"]
+EfficiencyModel = Literal["plant", "none"]
 Objective = Literal["mass", "energy", "margin"]
 FilterMethod = Literal["butterworth", "savgol"]
 
@@ -30,6 +30,15 @@ MANDATORY_CHECKS: tuple[str, ...] = ("supply_voltage", "peak_current", "gearhead
 THERMAL_CHECKS: tuple[str, ...] = ("rms_torque", "winding_temperature")
 #: Joint-level basis signals; every motor-side signal is a linear combination of them.
 BASIS: tuple[str, ...] = ("ddtheta_c", "dtheta_c", "tau_driving", "tau_driven", "sign_omega")
+#: Reserve on the screen's predicted peak voltage (fraction of it) used by ``biped-ocp size`` unless
+#: the problem sets ``sizing.voltage_reserve``. Measured by ``python -m benchmarks.study_demand_sources
+#: --units 21`` (stiff demands with the step-3 controller's rows, 42 units, errors against step 3 with
+#: the limits lifted): the smallest reserve that keeps every near-feasible unit-joint of the running
+#: motion (36) at most 5 % of the supply optimistic is 0.034; validated on the held-out hopping motion
+#: (36 unit-joints): worst -0.018, none beyond -0.05. The other way round (0.003 from hopping) fails on
+#: running (5 of 36 beyond, worst -0.089), so the larger one is the default. With it no unit-joint of
+#: the 126 has a screen voltage utilization <= 1 where step 3 needs more than 1.05 of the supply.
+VOLTAGE_RESERVE = 0.034
 #: Temperature coefficient of copper resistance [1/K].
 COPPER_ALPHA = 0.0039
 #: Joint-side speeds below this [rad/s] count as standing still (direction of power flow and the
@@ -90,10 +99,18 @@ class SizingOptions:
     default_max_winding_temperature : float
         Max. winding temperature [C] where the catalog lacks it (MGDB rows): 125 C, the lowest value
         maxon gives for these families.
-    efficiency_model : {"driving", "both", "none"}
-        How the gearhead efficiency enters: 1/eta on the load torque while the motor drives and no
-        loss while driven back (``driving``, conservative), eta while driven back as well (``both``),
-        or not at all (``none``, as the paper's eq. 5).
+    efficiency_model : {"plant", "none"}
+        How the gearhead efficiency enters: ``plant`` (default), the plant's direction-dependent law
+        (:func:`biped_ocp.model.actuator.efficiency_factor`: the motor needs 1/eta times the
+        lossless torque while it drives the load and eta_back times it while the load drives it
+        back, eta_back = the catalog's ``backdrive_efficiency``, default eta), switched on the
+        spring-side power tau dtheta_c* so the screen stays one matrix product (the plant switches
+        on the motor's power, smoothed over 0.5 W); or ``none`` (no efficiency, the paper's eq. 5).
+        The former ``driving`` (no loss while driven back) is gone: it disagreed with the plant and
+        step 3 and made the voltage optimistic while driven back (R i then opposes k_v w).
+    voltage_reserve : float
+        Reserve on the predicted peak voltage, as a fraction of it: the voltage check uses
+        (1 + reserve) peak |U| / U_supply (default :data:`VOLTAGE_RESERVE`, measured; see there).
     include_no_load_current : bool
         Add I_0 sgn(omega) to the current (no-load friction of motor and brushes).
     include_inductance : bool
@@ -113,7 +130,8 @@ class SizingOptions:
     continuous_current_limit: float | None = None
     ambient_temperature: float = 25.0
     default_max_winding_temperature: float = 125.0
-    efficiency_model: EfficiencyModel = "driving"
+    efficiency_model: EfficiencyModel = "plant"
+    voltage_reserve: float = 0.0
     include_no_load_current: bool = True
     include_inductance: bool = False
     added_damping: float = 0.0
@@ -130,8 +148,10 @@ class SizingOptions:
             raise SizingError(
                 f"continuous_current_limit must be > 0 [A] or None, got {self.continuous_current_limit!r}"
             )
-        if self.efficiency_model not in ("driving", "both", "none"):
-            raise SizingError(f"efficiency_model must be 'driving', 'both' or 'none', got {self.efficiency_model!r}")
+        if self.efficiency_model not in ("plant", "none"):
+            raise SizingError(f"efficiency_model must be 'plant' or 'none', got {self.efficiency_model!r}")
+        if not (math.isfinite(self.voltage_reserve) and self.voltage_reserve >= 0):
+            raise SizingError(f"voltage_reserve must be a finite fraction >= 0, got {self.voltage_reserve!r}")
         if self.chunk_size < 1 or self.workers < 0:
             raise SizingError("chunk_size must be >= 1 and workers >= 0")
 

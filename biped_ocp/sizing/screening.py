@@ -88,6 +88,7 @@ from biped_ocp.sizing.result import (
     _chunks,
     empty_table,
 )
+from biped_ocp.sizing.tracking import bin_values, loop_bins, loop_rows
 
 # ---------------------------------------------------------------------------------------------
 # Catalog parameters as arrays
@@ -129,6 +130,7 @@ def _gear_arrays(gearheads: Sequence[Gearhead]) -> dict[str, np.ndarray]:
         "ratio": col("ratio"),
         "J": col("inertia"),
         "eta": col("efficiency"),
+        "eta_back": np.array([g.back_efficiency for g in gearheads], dtype=float),
         "d": np.nan_to_num(col("viscous_damping")),
         "cont": col("max_continuous_torque"),
         "int": col("max_intermittent_torque"),
@@ -152,22 +154,31 @@ class _Candidates:
         return self.g["ratio"] * self.n_p
 
 
-def _coefficients(c: _Candidates, options: SizingOptions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Basis coefficients (M, 5) of current i [A], shaft torque tau_m [N m], voltage U [V], and the
-    inductive voltage coefficients on the basis rates (M, 5)."""
+def _coefficients(
+    c: _Candidates, options: SizingOptions, aware: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Basis coefficients (M, K) of current i [A], shaft torque tau_m [N m], voltage U [V], and the
+    inductive voltage coefficients on the basis rates (M, K); K = 5 (:data:`BASIS`), 8 with the
+    controller's rows (:data:`biped_ocp.sizing.tracking.LOOP_ROWS`) when ``aware``."""
     m, g, z = c.m, c.g, c.z
     inertia = m["J"] + g["J"]
     damping = m["d"] + g["d"] + options.added_damping
     eta = g["eta"]
     one = np.ones_like(eta)
     f_drive = one if options.efficiency_model == "none" else 1.0 / eta
-    f_driven = eta if options.efficiency_model == "both" else one
-    torque = np.column_stack([inertia * z, damping * z, f_drive / z, f_driven / z, np.zeros_like(z)])
-    friction = m["I0"] if options.include_no_load_current else np.zeros_like(z)
+    f_driven = one if options.efficiency_model == "none" else g["eta_back"]
+    zero = np.zeros_like(z)
+    cols = [inertia * z, damping * z, f_drive / z, f_driven / z, zero]
+    if aware:
+        cols += [f_drive / z, f_driven / z, zero]
+    torque = np.column_stack(cols)
+    friction = m["I0"] if options.include_no_load_current else zero
     current = torque / m["k_t"][:, None]
     current[:, 4] = friction
     voltage = m["R"][:, None] * current
     voltage[:, 1] += m["k_e"] * z
+    if aware:
+        voltage[:, 7] += m["k_e"] * z  # back-EMF of the motor's speed beyond dtheta_c (measured speed)
     inductive = m["L"][:, None] * current if options.include_inductance else np.zeros_like(current)
     return current, torque, voltage, inductive
 
@@ -252,34 +263,76 @@ def _joint_grid(n_p_grid: Sequence[float] | Mapping[str, Sequence[float]], joint
     return grid
 
 
-def _evaluate(
-    c: _Candidates, d: PreparedDemand, blocks: dict[str, _Basis], gram: np.ndarray, options: SizingOptions
-) -> dict[str, np.ndarray]:
+@dataclass(frozen=True)
+class _Block:
+    """Basis of one group of candidates of a joint (one loop-parameter bin, or all without a
+    controller): peak-search bases, per-leg Gram matrices and the motor-side speed figures."""
+
+    basis: _Basis
+    extended: _Basis | None
+    grams: np.ndarray  # (L, K2, K2), K2 = 2 K (basis and rates)
+    speed_peak: float
+    speed_rms: float
+    aware: bool
+
+
+def _block(d: PreparedDemand, options: SizingOptions, loop: tuple[float, float] | None = None) -> _Block:
+    """The basis block of a joint, perfect tracking (``loop`` None) or with the controller's rows for
+    the loop parameters ``loop`` = (I* [kg m^2], d* + kd + d_e [N m s/rad])."""
+    rows, rate = d.basis, d.basis_rate
+    speed = d.dtheta_all
+    if loop is not None and d.controller is not None:
+        extra = loop_rows(d.residual_all, d.driving_all, d.legs, d.dt, d.periodic, loop[0], loop[1],
+                          d.controller.kp, d.controller.kd, d.stiffness)
+        rows = np.vstack([rows, extra])
+        if options.include_inductance:
+            rate = np.vstack([rate, np.gradient(extra, d.dt, axis=1)])
+        else:
+            rate = np.vstack([rate, np.zeros_like(extra)])
+        speed = speed + extra[2]
+    extended = np.vstack([rows, rate])
+    grams = np.stack([(extended[:, s] * d.weights[s]) @ extended[:, s].T for s in d.leg_slices()])
+    return _Block(
+        basis=_Basis.of(rows),
+        extended=_Basis.of(extended) if options.include_inductance else None,
+        grams=grams,
+        speed_peak=float(np.max(np.abs(speed))),
+        speed_rms=d.rms_worst(speed),
+        aware=rows.shape[0] > len(d.basis),
+    )
+
+
+def _worst_quadratic(a: np.ndarray, grams: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise max over the legs of a_m^T G_leg b_m."""
+    return np.max(np.stack([_quadratic(a, g, b) for g in grams]), axis=0)
+
+
+def _evaluate(c: _Candidates, d: PreparedDemand, block: _Block, options: SizingOptions) -> dict[str, np.ndarray]:
     """Every value and utilization column for a block of candidates of one joint."""
-    cur, torque, volt, induct = _coefficients(c, options)
+    cur, torque, volt, induct = _coefficients(c, options, block.aware)
     m, g, z = c.m, c.g, c.z
+    k = cur.shape[1]
+    g_k = block.grams[:, :k, :k]
     out: dict[str, np.ndarray] = {}
     if options.include_inductance:
         volt_ext, cur_ext = np.hstack([volt, induct]), np.hstack([cur, np.zeros_like(cur)])
-        out["peak_voltage"] = peak_abs(volt_ext, blocks["extended"])
-        out["energy"] = _quadratic(volt_ext, gram, cur_ext)
+        out["peak_voltage"] = peak_abs(volt_ext, block.extended)
+        out["energy"] = _worst_quadratic(volt_ext, block.grams, cur_ext)
     else:
-        out["peak_voltage"] = peak_abs(volt, blocks["basis"])
-        out["energy"] = _quadratic(volt, gram[:5, :5], cur)
-    out["peak_current"] = peak_abs(cur, blocks["basis"])
-    g5 = gram[:5, :5]
-    mean_i2 = _quadratic(cur, g5, cur) / d.duration
+        out["peak_voltage"] = peak_abs(volt, block.basis)
+        out["energy"] = _worst_quadratic(volt, g_k, cur)
+    out["peak_current"] = peak_abs(cur, block.basis)
+    mean_i2 = _worst_quadratic(cur, g_k, cur) / d.duration
     out["rms_current"] = np.sqrt(np.maximum(mean_i2, 0.0))
-    out["rms_torque"] = np.sqrt(np.maximum(_quadratic(torque, g5, torque), 0.0) / d.duration)
+    out["rms_torque"] = np.sqrt(np.maximum(_worst_quadratic(torque, g_k, torque), 0.0) / d.duration)
     out["joule_loss"] = m["R"] * mean_i2 * d.duration
-    speed_peak, speed_rms = float(np.max(np.abs(d.dtheta_c))), d.rms(d.dtheta_c)
-    out["peak_motor_speed"] = z * speed_peak
-    out["rms_motor_speed"] = z * speed_rms
-    out["gear_peak_torque"] = float(np.max(np.abs(d.tau))) / c.n_p
-    out["gear_rms_torque"] = d.rms(d.tau) / c.n_p
+    out["peak_motor_speed"] = z * block.speed_peak
+    out["rms_motor_speed"] = z * block.speed_rms
+    out["gear_peak_torque"] = float(np.max(np.abs(d.tau_all))) / c.n_p
+    out["gear_rms_torque"] = d.rms_worst(d.tau_all) / c.n_p
     out["winding_temperature"] = _winding_temperature(m, out["joule_loss"] / d.duration, d.duration, options)
     util = {
-        "supply_voltage": out["peak_voltage"] / options.supply_voltage,
+        "supply_voltage": out["peak_voltage"] * (1.0 + options.voltage_reserve) / options.supply_voltage,
         "peak_current": out["peak_current"] / m["current_limit"],
         "rms_torque": out["rms_torque"] / m["nominal_torque"],
         "winding_temperature": (out["winding_temperature"] - options.ambient_temperature)
@@ -405,6 +458,18 @@ def _progress_bar(total: int, enabled: bool) -> Any:
     return tqdm(total=total, unit="cand", desc="sizing screen")
 
 
+def _loop_parameters(
+    d: PreparedDemand, options: SizingOptions, motor_idx: np.ndarray, gear_idx: np.ndarray, n_p: np.ndarray,
+    motors: dict[str, np.ndarray], gears: dict[str, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray]:
+    """The step-3 motor loop's reflected inertia I* [kg m^2] and damping d* + kd + d_e [N m s/rad]."""
+    z2 = (gears["ratio"][gear_idx] * n_p) ** 2
+    inertia = z2 * (motors["J"][motor_idx] + gears["J"][gear_idx])
+    kd = d.controller.kd if d.controller is not None else 0.0
+    damping = z2 * (motors["d"][motor_idx] + gears["d"][gear_idx] + options.added_damping) + kd + d.damping
+    return inertia, damping
+
+
 def _screen_joint(
     out: dict[str, np.ndarray],
     joint: int,
@@ -416,39 +481,55 @@ def _screen_joint(
     options: SizingOptions,
     bar: Any,
 ) -> None:
-    """Fill ``out`` (column name -> contiguous array of this joint's rows), chunks in parallel."""
-    extended = np.vstack([d.basis, d.basis_rate])
-    blocks = {"basis": _Basis.of(d.basis)}
-    if options.include_inductance:
-        blocks["extended"] = _Basis.of(extended)
-    gram = (extended * d.weights) @ extended.T
+    """Fill ``out`` (column name -> contiguous array of this joint's rows), chunks in parallel.
+
+    With the joint's step-3 controller (``d.controller``) the candidates are evaluated bin by bin of
+    their motor-loop parameters (:mod:`biped_ocp.sizing.tracking`), each bin with its own basis."""
     motor_idx = np.repeat(pairs[:, 0], grid.size)
     gear_idx = np.repeat(pairs[:, 1], grid.size)
     n_p = np.tile(grid, len(pairs))
 
-    def run(part: slice) -> None:
-        mi, gi = motor_idx[part], gear_idx[part]
-        cand = _Candidates(
-            mi, gi, n_p[part], {k: v[mi] for k, v in motors.items()}, {k: v[gi] for k, v in gears.items()}
-        )
-        cols = _evaluate(cand, d, blocks, gram, options)
+    def candidates(rows: np.ndarray) -> _Candidates:
+        mi, gi = motor_idx[rows], gear_idx[rows]
+        return _Candidates(mi, gi, n_p[rows], {k: v[mi] for k, v in motors.items()}, {k: v[gi] for k, v in gears.items()})
+
+    everything = np.arange(motor_idx.size)
+    if d.controller is None:
+        tasks = [(None, everything[part]) for part in _chunks(motor_idx.size, options.chunk_size)]
+    else:
+        bins = loop_bins(*_loop_parameters(d, options, motor_idx, gear_idx, n_p, motors, gears))
+        order = np.lexsort((bins[:, 1], bins[:, 0]))
+        sorted_bins = bins[order]
+        starts = np.flatnonzero(np.r_[True, np.any(sorted_bins[1:] != sorted_bins[:-1], axis=1)])
+        stops = np.r_[starts[1:], order.size]
+        tasks = []
+        for a, b in zip(starts, stops):
+            loop = bin_values(sorted_bins[a])
+            tasks += [(loop, order[a + part.start:a + part.stop]) for part in _chunks(int(b - a), options.chunk_size)]
+    plain = _block(d, options) if d.controller is None else None
+
+    def run(task: tuple[tuple[float, float] | None, np.ndarray]) -> None:
+        loop, rows = task
+        block = plain if loop is None else _block(d, options, loop)
+        cand = candidates(rows)
+        cols = _evaluate(cand, d, block, options)
         cols["feasible"], cols["margin"], cols["binding"], cols["missing"] = _verdict(cols)
         cols.update(
-            joint=joint, motor=mi, gearhead=gi, n_p=cand.n_p, ratio=cand.z, mass=cand.m["mass"] + cand.g["mass"]
+            joint=joint, motor=cand.motor, gearhead=cand.gear, n_p=cand.n_p, ratio=cand.z,
+            mass=cand.m["mass"] + cand.g["mass"],
         )
         for name, values in cols.items():
-            out[name][part] = values
+            out[name][rows] = values
         if bar is not None:
-            bar.update(part.stop - part.start)
+            bar.update(rows.size)
 
-    parts = list(_chunks(motor_idx.size, options.chunk_size))
     workers = options.workers or os.cpu_count() or 1
-    if workers == 1 or len(parts) == 1:
-        for part in parts:
-            run(part)
+    if workers == 1 or len(tasks) == 1:
+        for task in tasks:
+            run(task)
         return
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        for done in pool.map(run, parts):  # numpy releases the GIL in the products and reductions
+        for done in pool.map(run, tasks):  # numpy releases the GIL in the products and reductions
             del done
 
 
@@ -459,9 +540,11 @@ def _demand_summary(d: PreparedDemand) -> dict[str, Any]:
         "duration_s": d.duration,
         "periodic": d.periodic,
         "peak_joint_speed_rad_per_s": float(np.max(np.abs(np.gradient(d.q, d.dt)))),
-        "peak_motor_side_speed_rad_per_s": float(np.max(np.abs(d.dtheta_c))),
-        "peak_torque_nm": float(np.max(np.abs(d.tau))),
-        "rms_torque_nm": d.rms(d.tau),
+        "legs": d.legs,
+        "peak_motor_side_speed_rad_per_s": float(np.max(np.abs(d.dtheta_all))),
+        "peak_torque_nm": float(np.max(np.abs(d.tau_all))),
+        "rms_torque_nm": d.rms_worst(d.tau_all),
+        "motor_tracking": None if d.controller is None else {"kp": d.controller.kp, "kd": d.controller.kd},
     }
 
 
@@ -495,9 +578,19 @@ def candidate_signals(
     d = demand if isinstance(demand, PreparedDemand) else prepare_demand(demand, options)
     m, g = _motor_arrays([motor], options), _gear_arrays([gearhead])
     cand = _Candidates(np.zeros(1, int), np.zeros(1, int), np.array([float(n_p)]), m, g)
-    cur, torque, volt, induct = _coefficients(cand, options)
+    loop = None
+    if d.controller is not None:  # the bin centre the screen uses for this candidate
+        zero = np.zeros(1, int)
+        loop = bin_values(loop_bins(*_loop_parameters(d, options, zero, zero, cand.n_p, m, g))[0])
+    block = _block(d, options, loop)
+    cur, torque, volt, induct = _coefficients(cand, options, block.aware)
     z = float(cand.z[0])
-    voltage = volt[0] @ d.basis + (induct[0] @ d.basis_rate if options.include_inductance else 0.0)
+    first = slice(0, d.time.size)
+    rows = block.basis.phi[:, first]
+    voltage = volt[0] @ rows
+    if options.include_inductance:
+        voltage = voltage + induct[0] @ block.extended.phi[rows.shape[0]:, first]
+    speed = d.dtheta_c + (rows[7] if block.aware else 0.0)
     limits = {
         "supply_voltage": options.supply_voltage,
         "torque_constant": motor.torque_constant,
@@ -518,9 +611,9 @@ def candidate_signals(
         n_p=float(n_p),
         ratio=z,
         time=d.time,
-        motor_speed=z * d.dtheta_c,
-        motor_torque=torque[0] @ d.basis,
-        current=cur[0] @ d.basis,
+        motor_speed=z * speed,
+        motor_torque=torque[0] @ rows,
+        current=cur[0] @ rows,
         voltage=voltage,
         gear_output_torque=d.tau / float(n_p),
         limits=limits,

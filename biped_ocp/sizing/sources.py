@@ -7,19 +7,25 @@
 - ``ocp``: an optimal motion (joint angles and spring torques of an OCP optimum), given as a
   trajectory with the same signal names.
 
-Each source gives one :class:`~biped_ocp.sizing.demand.JointDemand` per joint group, from the
-first leg of the joint map (:func:`demand_joints`).
+Each source gives one :class:`~biped_ocp.sizing.demand.JointDemand` per joint group: the first leg
+of the joint map (:func:`demand_joints`) as its own series, the group's other legs as ``more_legs``
+(the screen takes the worst leg: the two legs of the shipped running motion differ by up to 5 V in
+step 3 over its first 1.5 s, the hopping legs not at all), and, given the problem's motor PD
+(:func:`motor_tracking`), the step-3 controller of each joint, so the screen predicts what that
+controller commands (:mod:`biped_ocp.sizing.tracking`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Literal
 
 import numpy as np
 
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.results import PipelineResult, Trajectory
-from biped_ocp.sizing.demand import JointDemand
+from biped_ocp.sizing.demand import JointDemand, MotorTracking
+from biped_ocp.spec.problem import Pipeline
 
 DemandSource = Literal["stiff", "elastic", "ocp"]
 
@@ -42,9 +48,16 @@ def demand_joints(biped: BipedModel) -> dict[str, str]:
     return out
 
 
+def motor_tracking(pipeline: Pipeline) -> dict[str, MotorTracking]:
+    """Group -> the step-3 motor PD of the problem's pipeline settings (``pipeline.motor_pd``)."""
+    pd = pipeline.motor_pd
+    return {g: MotorTracking(kp=float(pd.kp[g]), kd=float(pd.kd[g])) for g in pd.kp}
+
+
 def demands_from_trajectory(traj: Trajectory, biped: BipedModel, torque: str,
-                            period_s: float | None = None) -> list[JointDemand]:
-    """Joint demands of one leg from a trajectory with ``q`` (all coordinates) and a joint torque signal.
+                            period_s: float | None = None,
+                            tracking: Mapping[str, MotorTracking] | None = None) -> list[JointDemand]:
+    """Joint demands per group from a trajectory with ``q`` (all coordinates) and a joint torque signal.
 
     Parameters
     ----------
@@ -56,25 +69,33 @@ def demands_from_trajectory(traj: Trajectory, biped: BipedModel, torque: str,
         Name of the joint torque signal (``tau_st``, ``tau_el``).
     period_s : float, optional
         Set when the trajectory is exactly one period of a periodic motion (an OCP cycle).
+    tracking : Mapping[str, MotorTracking], optional
+        The step-3 motor PD per group (:func:`motor_tracking`); None: perfect tracking.
     """
-    chosen = set(demand_joints(biped).values())
-    out = []
+    first = demand_joints(biped)
+    series: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
     for i, (name, group) in enumerate(zip(biped.actuated, biped.groups)):
-        if name not in chosen:
-            continue
         k = biped.actuated_index[i]
-        unit = biped.units[i]
-        out.append(JointDemand(group, np.asarray(traj.time), np.asarray(traj["q"][:, k]),
-                               np.asarray(traj[torque][:, i]), stiffness=float(unit.transmission.stiffness),
-                               damping=float(unit.transmission.damping), period_s=period_s))
+        leg = (np.asarray(traj["q"][:, k]), np.asarray(traj[torque][:, i]))
+        legs = series.setdefault(group, [])
+        legs.insert(0, leg) if name == first[group] else legs.append(leg)
+    out = []
+    for group, legs in series.items():
+        unit = biped.units[biped.groups.index(group)]
+        (q, tau), more = legs[0], tuple(legs[1:])
+        out.append(JointDemand(group, np.asarray(traj.time), q, tau, stiffness=float(unit.transmission.stiffness),
+                               damping=float(unit.transmission.damping), period_s=period_s,
+                               controller=(tracking or {}).get(group), more_legs=more))
     return out
 
 
-def demands(result: PipelineResult, biped: BipedModel, source: DemandSource = "stiff") -> list[JointDemand]:
-    """The screen's demands from a pipeline result: step 1 (``stiff``) or step 3 (``elastic``)."""
+def demands(result: PipelineResult, biped: BipedModel, source: DemandSource = "stiff",
+            tracking: Mapping[str, MotorTracking] | None = None) -> list[JointDemand]:
+    """The screen's demands from a pipeline result: step 1 (``stiff``) or step 3 (``elastic``);
+    ``tracking``: the step-3 motor PD per group (:func:`motor_tracking`), None for perfect tracking."""
     if source == "stiff":
-        return demands_from_trajectory(result.stiff, biped, "tau_st")
+        return demands_from_trajectory(result.stiff, biped, "tau_st", tracking=tracking)
     if source == "elastic":
-        return demands_from_trajectory(result.elastic, biped, "tau_el")
+        return demands_from_trajectory(result.elastic, biped, "tau_el", tracking=tracking)
     raise ValueError(f"demand source {source!r} needs an OCP optimum (use demands_from_trajectory with its "
                      f"trajectory); allowed here: 'stiff', 'elastic'")

@@ -245,6 +245,9 @@ class GearheadParameters(Frozen):
         d_g, input side [N m s/rad].
     efficiency : float
         Mechanical efficiency in (0, 1]; 1 keeps the paper's loss model (viscous only).
+    backdrive_efficiency : float, optional
+        Efficiency eta_back in (0, 1] while the load drives the motor; default ``efficiency``
+        (maxon datasheets give one figure).
     """
 
     name: str = "explicit gearhead"
@@ -252,6 +255,7 @@ class GearheadParameters(Frozen):
     inertia_kg_m2: NonNegativeFloat = 0.0
     viscous_damping_nm_s_per_rad: NonNegativeFloat = 0.0
     efficiency: Annotated[float, Field(gt=0, le=1)] = 1.0
+    backdrive_efficiency: Annotated[float, Field(gt=0, le=1)] | None = None
 
 
 class JointActuator(Frozen):
@@ -510,8 +514,14 @@ class Sizing(Frozen):
         n_p grid tried for every joint group [1].
     objective : {"mass", "energy", "margin"}
         Ranking of the candidates.
-    efficiency_model : {"driving", "both", "none"}
-        How gearhead efficiency enters the screen (see :class:`biped_ocp.sizing.SizingOptions`).
+    efficiency_model : {"plant"}
+        Removed option, kept so that old files get a clear error: the screen uses the plant's
+        direction-dependent gearhead efficiency law (as step 3 does; eta_back from the catalog's
+        ``backdrive_efficiency``, default eta). ``plant`` is accepted, ``driving``, ``both`` and
+        ``none`` are refused with that reason at their file:line.
+    voltage_reserve : float, optional
+        Reserve on the screen's predicted peak voltage, a fraction of it (default: the measured
+        :data:`biped_ocp.sizing.options.VOLTAGE_RESERVE`).
     motor_families : list of str
         Restrict the screen to these motor families (empty: all).
     current_limit_a : float, optional
@@ -538,13 +548,24 @@ class Sizing(Frozen):
 
     lever_ratios: list[PositiveFloat] = Field(default_factory=lambda: [float(n) for n in range(1, 11)], min_length=1)
     objective: Literal["mass", "energy", "margin"] = "mass"
-    efficiency_model: Literal["driving", "both", "none"] = "driving"
+    efficiency_model: str = "plant"
+    voltage_reserve: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=1)] | None = None
     motor_families: list[str] = Field(default_factory=list)
     current_limit_a: PositiveFloat | None = None
     ambient_temperature_c: Annotated[float, Strict(), AllowInfNan(False), Field(ge=-40, le=80)] = 25.0
     shortlist: StrictInt = Field(default=3, ge=0, le=10)
     confirm: StrictInt = Field(default=3, ge=0, le=10)
     demand_source: Literal["stiff", "elastic"] = "stiff"
+
+    @field_validator("efficiency_model")
+    @classmethod
+    def _efficiency_model_removed(cls, value: str) -> str:
+        if value != "plant":
+            raise ValueError(
+                f"sizing.efficiency_model {value!r} was removed: the screen now uses the plant's direction-dependent "
+                "gearhead efficiency (1/eta while the motor drives, eta_back while driven back, as step 3 does; "
+                "eta_back is the catalog's backdrive_efficiency, default eta); delete this line (allowed: 'plant')")
+        return value
 
 
 class Report(Frozen):

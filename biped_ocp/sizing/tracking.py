@@ -1,0 +1,129 @@
+"""What the step-3 controller commands beyond perfect tracking: the screen's controller-aware signals.
+
+Step 3 of the pipeline (:func:`biped_ocp.pipeline.steps.elastic_robot`) commands the joint-side motor
+torque ``tau_cmd = tau_mc + kp (theta_c - theta) + kd (dtheta_c_f - dtheta)`` with the feedforward
+``tau_mc = I* ddtheta_c_f + d* dtheta_c_f + tau`` (raw tau, derivatives of the low-passed theta_c),
+and inverts eq. (1) with the *measured* motor speed: ``U = R tau_cmd / (k_t z e) + k_v z dtheta``.
+The perfect-tracking screen assumes theta = lowpass(theta_c) =: theta_f. The motor cannot follow
+the part of theta_c the filter removes (the impact spikes of tau / K): with the joint on its
+demanded path and e = theta - theta_f, the motor equation (3) with this controller gives
+
+    I* e'' + (d* + kd + d_e) e' + (kp + K) e = (kp + K) r,   r = theta_c - theta_f,
+    e(0) = r(0), e'(0) = 0   (step 3 starts at the raw theta_c(0) with speed dtheta_c_f(0)),
+
+and the command then holds two more joint-side torques and one more speed:
+
+    tau_pd = kp (r - e) - kd e'     (the PD on what was not tracked, through R / (k_t z e) into U and i)
+    e'                              (the motor's speed beyond dtheta_c_f, through k_v z into U)
+
+Both are linear in per-candidate coefficients given the loop's two parameters (I*, d*), so the screen
+groups candidates into bins of (I*, d* + kd + d_e), 10 % wide on a log scale (the loop's natural
+frequency then within 5 %), and evaluates each bin's candidates with one matrix product over three
+more basis rows (:func:`loop_rows`). The rows are computed exactly for r held at its mean over each
+sample step (zero-order-hold discretization in closed form and ``scipy.signal.lfilter``), or in the
+frequency domain for a periodic demand.
+
+Provenance: the derivation above, checked against step 3 with the limits lifted by
+``python -m benchmarks.study_demand_sources`` (README "Sizing"): on the shipped hopping problem's
+paper unit, hip, the perfect-tracking voltage was 0.84 of the supply against 1.08 in step 3; with
+these rows 1.04. What it leaves out: the joint's own deviation from its demanded path (the robot's
+response to the spring torques), which is what the measured voltage reserve of
+:attr:`biped_ocp.sizing.SizingOptions.voltage_reserve` covers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import signal
+
+#: Width of the loop-parameter bins: ratio between neighbouring bin centres (log scale).
+BIN_RATIO = 1.1
+#: Damping floor [N m s/rad] of the loop (a loop without kd, d* and d_e is undamped).
+_DAMPING_FLOOR = 1e-9
+#: Names of the rows :func:`loop_rows` adds to the basis.
+LOOP_ROWS: tuple[str, ...] = ("tau_pd_driving", "tau_pd_driven", "de_dt")
+
+
+def loop_bins(inertia: np.ndarray, damping: np.ndarray) -> np.ndarray:
+    """Bin index pairs (M, 2) of the loop parameters: reflected inertia I* [kg m^2] and total damping
+    d* + kd + d_e [N m s/rad], rounded on a log scale of ratio :data:`BIN_RATIO`."""
+    scale = math.log(BIN_RATIO)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bi = np.round(np.log(np.maximum(inertia, 1e-300)) / scale)
+        bd = np.round(np.log(np.maximum(damping, _DAMPING_FLOOR)) / scale)
+    return np.column_stack([bi, bd]).astype(np.int64)
+
+
+def bin_values(bins: np.ndarray) -> tuple[float, float]:
+    """(I*, damping) at the centre of one bin index pair."""
+    return BIN_RATIO ** float(bins[0]), BIN_RATIO ** float(bins[1])
+
+
+def loop_response(residual: np.ndarray, dt: float, periodic: bool, inertia: float, damping: float,
+                  stiffness: float) -> tuple[np.ndarray, np.ndarray]:
+    """(e, e') of ``I* e'' + c e' + k e = k r`` for one leg's residual r [rad] sampled at ``dt`` [s].
+
+    ``stiffness`` is k = kp + K [N m/rad]. Periodic: the steady periodic solution (spectral); else
+    e(0) = r(0), e'(0) = 0 and r held over each step at its mean there (exact zero-order-hold
+    response of the step means; step 3 interpolates theta_c linearly).
+    """
+    if periodic:
+        w = 2.0 * np.pi * np.fft.rfftfreq(residual.size, dt)
+        gain = stiffness / (stiffness - inertia * w * w + 1j * w * damping)
+        spectrum = np.fft.rfft(residual) * gain
+        jw = 1j * w
+        if residual.size % 2 == 0:
+            jw[-1] = 0.0
+        return np.fft.irfft(spectrum, n=residual.size), np.fft.irfft(jw * spectrum, n=residual.size)
+    num_e, num_de, den = _zoh_filters(dt, inertia, damping, stiffness)
+    # x = (e - r(0), e'), x[0] = 0; over each step the input is held at the step's mean of r - r(0)
+    # (step 3 interpolates theta_c linearly between samples)
+    u = residual - residual[0]
+    u = np.append(0.5 * (u[:-1] + u[1:]), u[-1])
+    return signal.lfilter(num_e, den, u) + residual[0], signal.lfilter(num_de, den, u)
+
+
+def _zoh_filters(dt: float, inertia: float, damping: float, stiffness: float
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Numerators of e and e' and the common denominator (in z^-1) of the zero-order-hold
+    discretization of ``I* e'' + c e' + k e = k u``, in closed form (a 2 x 2 matrix exponential by
+    its eigenvalues; ``scipy.signal.cont2discrete`` gives the same, 100x slower for stiff loops)."""
+    a, b = stiffness / inertia, damping / inertia  # A = [[0, 1], [-a, -b]], B = [0, a]
+    half = -0.5 * b
+    root = np.sqrt(complex(0.25 * b * b - a))
+    l1, l2 = half + root, half - root
+    e1, e2 = np.exp(l1 * dt), np.exp(l2 * dt)
+    c0 = 0.5 * (e1 + e2)  # e^{half dt} cosh(root dt)
+    s0 = (e1 - e2) / (2.0 * root) if abs(root * dt) > 1e-8 else dt * np.exp(half * dt)  # e^{half dt} sinh/root
+    # e^{A dt} = e^{half dt} (cosh I + sinh/root (A - half I)), A - half I = [[-half, 1], [-a, -b - half]]
+    ad = np.real(np.array([[c0 - half * s0, s0], [-a * s0, c0 + (-b - half) * s0]]))
+    # B_d = A^{-1} (A_d - I) B with A^{-1} = [[-b, -1], [a, 0]] / a
+    col = (ad - np.eye(2)) @ np.array([0.0, a])
+    bd = np.array([-b * col[0] - col[1], a * col[0]]) / a
+    (p, q), (r, t) = ad
+    den = np.array([1.0, -(p + t), p * t - q * r])
+    num_e = np.array([0.0, bd[0], -t * bd[0] + q * bd[1]])
+    num_de = np.array([0.0, bd[1], r * bd[0] - p * bd[1]])
+    return num_e, num_de, den
+
+
+def loop_rows(residual_all: np.ndarray, driving_all: np.ndarray, legs: int, dt: float, periodic: bool,
+              inertia: float, damping: float, kp: float, kd: float, stiffness: float) -> np.ndarray:
+    """The three basis rows (:data:`LOOP_ROWS`, shape (3, L N)) of one loop-parameter bin.
+
+    ``tau_pd`` = kp (r - e) - kd e' [N m], split like the torque rows by the direction of the demand's
+    power flow (``driving_all``), and e' [rad/s], for every leg in turn.
+    """
+    n = residual_all.size // legs
+    rows = np.empty((3, residual_all.size))
+    for k in range(legs):
+        part = slice(k * n, (k + 1) * n)
+        r = residual_all[part]
+        e, de = loop_response(r, dt, periodic, inertia, damping, kp + stiffness)
+        tau_pd = kp * (r - e) - kd * de
+        rows[0, part] = np.where(driving_all[part], tau_pd, 0.0)
+        rows[1, part] = np.where(driving_all[part], 0.0, tau_pd)
+        rows[2, part] = de
+    return rows
