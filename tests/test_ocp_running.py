@@ -151,11 +151,13 @@ def test_cli_exit_2_on_malformed_running():
 
 @pytest.mark.slow
 def test_coarse_running_solves_at_target_speed_with_flight():
-    """20 intervals per half cycle, one soft-contact stage: IPOPT success, the average speed at 2.0 m/s, a
-    flight phase of at least the minimum, the unrolled cycle twice the horizon (minutes on 2 cores)."""
+    """20 intervals per half cycle, one soft-contact stage then the problem's contact: IPOPT success, the
+    average speed at 2.0 m/s, a flight phase of at least the minimum, peak GRF within its bound, the
+    unrolled cycle twice the horizon (minutes on 2 cores)."""
     from biped_ocp.ocp.run import solve_ocp
 
-    loaded = api.load(PROBLEM, ["ocp.mesh.intervals=20", "ocp.continuation=[]", "ocp.resimulation.closed_loop_cycles=0"])
+    loaded = api.load(PROBLEM, ["ocp.mesh.intervals=20", "ocp.resimulation.closed_loop_cycles=0",
+                                "ocp.continuation=[{contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5}]"])
     out = solve_ocp(loaded, resim=False)
     assert out.success, out.failure_paragraph()
     m = out.metrics
