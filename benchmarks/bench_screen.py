@@ -4,7 +4,11 @@ One synthetic but realistic hopping demand (3.125 Hz, 1000 samples per cycle, Bi
 magnitudes: peak joint speeds 21 / 42 / 37 rpm as reported in Sec. V-A, joint torques +/-20 (hip),
 +/-30 (knee), +/-25 N m (ankle) with a second harmonic, Table I springs and d_e = 0.05 N m s/rad)
 is screened against every maxon motor x compatible gearhead of the shipped catalog x a 10-value
-n_p grid (1..10) for three joints.
+n_p grid (1..10) for three joints. Each joint carries the step-3 motor PD of the hopping problem
+(kp 32 N m/rad, kd 5 N m s/rad, Table I), so the screen evaluates its controller-aware rows bin by
+bin of the motor loop (:mod:`biped_ocp.sizing.tracking`), as ``biped-ocp size`` does; ``--ideal``
+screens perfect tracking (no controller rows, one basis for all candidates; the screen before
+issue 11's controller-aware prediction).
 
 Prints the number of candidates, the wall time (median of 5 runs after a warm-up run), candidates
 per second, the time to rank the unit types (summarize_units, median), the CPU time of the process
@@ -12,7 +16,7 @@ per second, the time to rank the unit types (summarize_units, median), the CPU t
 machine inflate the wall time), and peak memory (resident set size from getrusage, and the traced
 Python/NumPy allocation peak of one extra run under tracemalloc).
 
-Run: ``python -m benchmarks.bench_screen [--runs 5]``
+Run: ``python -m benchmarks.bench_screen [--runs 5] [--ideal]``
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ import numpy as np
 
 from biped_ocp.catalog import load_catalog
 from biped_ocp.sizing import JointDemand, screen, summarize_units
+from biped_ocp.sizing.demand import MotorTracking
 
 FREQUENCY_HZ = 3.125
 SAMPLES = 1000
@@ -36,8 +41,12 @@ SAMPLES = 1000
 JOINTS = {"hip": (21.0, 20.0, 260.0, 0.3), "knee": (42.0, 30.0, 100.0, 0.5), "ankle": (37.0, 25.0, 290.0, 0.2)}
 
 
-def hopping_demand() -> list[JointDemand]:
-    """Three periodic joint demands of BioBiped1 hopping magnitude."""
+#: The hopping problem's step-3 motor PD (Table I: kp 32 N m/rad, kd 5 N m s/rad).
+TRACKING = MotorTracking(kp=32.0, kd=5.0)
+
+
+def hopping_demand(tracking: MotorTracking | None = TRACKING) -> list[JointDemand]:
+    """Three periodic joint demands of BioBiped1 hopping magnitude (with ``tracking`` as controller)."""
     period = 1.0 / FREQUENCY_HZ
     omega = 2.0 * math.pi * FREQUENCY_HZ
     t = np.arange(SAMPLES) * period / SAMPLES
@@ -46,19 +55,20 @@ def hopping_demand() -> list[JointDemand]:
         amplitude = speed_rpm * 2.0 * math.pi / 60.0 / omega
         q = amplitude * np.sin(omega * t)
         tau = torque / 1.25 * (np.sin(omega * t + phase) + 0.25 * np.sin(2.0 * omega * t + phase))
-        demands.append(JointDemand(name, t, q, tau, stiffness, 0.05, period_s=period))
+        demands.append(JointDemand(name, t, q, tau, stiffness, 0.05, period_s=period, controller=tracking))
     return demands
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5, help="timed runs (median reported)")
+    parser.add_argument("--ideal", action="store_true", help="perfect tracking (no controller rows)")
     args = parser.parse_args()
 
     t0 = time.perf_counter()
     catalog = load_catalog()
     load_s = time.perf_counter() - t0
-    demands = hopping_demand()
+    demands = hopping_demand(None if args.ideal else TRACKING)
     grid = np.arange(1.0, 11.0)
 
     result = screen(demands, catalog, grid)  # warm-up
@@ -85,7 +95,8 @@ def main() -> None:
     units = all_units[:3]
     print(f"catalog: {len(catalog.motors)} motors, {len(catalog.gearheads)} gearheads, {catalog.n_pairs} compatible pairs "
           f"(loaded in {load_s:.2f} s, not timed)")
-    print(f"demand: 3 joints x {SAMPLES} samples, {FREQUENCY_HZ} Hz; n_p grid: {len(grid)} values")
+    print(f"demand: 3 joints x {SAMPLES} samples, {FREQUENCY_HZ} Hz; n_p grid: {len(grid)} values; "
+          f"{'perfect tracking' if args.ideal else f'step-3 controller kp {TRACKING.kp:g}, kd {TRACKING.kd:g}'}")
     print(f"candidates: {len(result)} ({result.n_feasible} feasible)")
     print(f"wall time: median {median:.3f} s of {args.runs} runs (min {min(times):.3f} s, max {max(times):.3f} s); "
           f"CPU time (all threads): median {statistics.median(cpu):.3f} s; {os.cpu_count()} cores, "

@@ -202,3 +202,39 @@ def test_paper_unit_voltage_never_optimistic_beyond_bound() -> None:
     for group, value in n_p.items():
         pred = res.candidate(res.find(group, motor.key, gear.key, value))["util_supply_voltage"]
         assert pred - truth[group]["supply_voltage"] >= -0.05, (group, pred, truth[group]["supply_voltage"])
+
+
+def test_size_writes_the_full_table_only_when_asked(tmp_path: Path) -> None:
+    """``biped-ocp size --all-candidates`` adds every screened candidate (Parquet with pyarrow, else
+    csv.gz); without the flag only the feasible candidates are written."""
+    from biped_ocp import progress
+    from biped_ocp.cli.main import main
+
+    narrow = ["sizing.motor_families=[RE]", "sizing.confirm=0", "sizing.shortlist=1", "sizing.lever_ratios=[3.0]",
+              "pipeline.duration_s=0.32"]
+    problem = str(ROOT / "problems" / "biobiped1_hopping.yaml")
+    try:
+        for flag, out in (([], tmp_path / "default"), (["--all-candidates"], tmp_path / "all")):
+            with pytest.raises(SystemExit) as exc:
+                main(["size", problem, *narrow, "--out", str(out), *flag])
+            assert exc.value.code == 0
+            full = sorted(p.name for p in out.glob("candidates_all.*"))
+            if flag:
+                assert full and full[0] in ("candidates_all.parquet", "candidates_all.csv.gz"), full
+            else:
+                assert not full, full
+    finally:
+        progress.disable()
+    table = next((tmp_path / "all").glob("candidates_all.*"))
+    if table.suffix == ".parquet":
+        import pyarrow.parquet as pq
+
+        rows = pq.read_table(table).num_rows
+    else:
+        import gzip
+
+        with gzip.open(table, "rt") as fh:
+            rows = sum(1 for _ in fh) - 1
+    catalog = load_catalog()
+    re_pairs = len(catalog.subset(catalog.filter_motors(family="RE")).pairs())  # as run_sizing selects them
+    assert rows == 3 * re_pairs, (rows, re_pairs)  # 3 joints x 1 n_p x every RE motor-gearhead pair

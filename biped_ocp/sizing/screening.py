@@ -489,29 +489,30 @@ def _screen_joint(
     gear_idx = np.repeat(pairs[:, 1], grid.size)
     n_p = np.tile(grid, len(pairs))
 
-    def candidates(rows: np.ndarray) -> _Candidates:
-        mi, gi = motor_idx[rows], gear_idx[rows]
-        return _Candidates(mi, gi, n_p[rows], {k: v[mi] for k, v in motors.items()}, {k: v[gi] for k, v in gears.items()})
-
-    everything = np.arange(motor_idx.size)
     if d.controller is None:
-        tasks = [(None, everything[part]) for part in _chunks(motor_idx.size, options.chunk_size)]
-    else:
+        tasks = [(None, part) for part in _chunks(motor_idx.size, options.chunk_size)]
+        order = None
+    else:  # candidates sorted by loop bin; each task a contiguous range of that order
         bins = loop_bins(*_loop_parameters(d, options, motor_idx, gear_idx, n_p, motors, gears))
         order = np.lexsort((bins[:, 1], bins[:, 0]))
         sorted_bins = bins[order]
+        del bins
         starts = np.flatnonzero(np.r_[True, np.any(sorted_bins[1:] != sorted_bins[:-1], axis=1)])
         stops = np.r_[starts[1:], order.size]
         tasks = []
         for a, b in zip(starts, stops):
             loop = bin_values(sorted_bins[a])
-            tasks += [(loop, order[a + part.start:a + part.stop]) for part in _chunks(int(b - a), options.chunk_size)]
+            tasks += [(loop, slice(a + part.start, a + part.stop)) for part in _chunks(int(b - a), options.chunk_size)]
     plain = _block(d, options) if d.controller is None else None
+    staged: dict[str, np.ndarray] = {} if order is None else {k: np.empty_like(v) for k, v in out.items()}
+    target = out if order is None else staged
 
-    def run(task: tuple[tuple[float, float] | None, np.ndarray]) -> None:
-        loop, rows = task
+    def run(task: tuple[tuple[float, float] | None, slice]) -> None:
+        loop, part = task
+        rows = part if order is None else order[part]
         block = plain if loop is None else _block(d, options, loop)
-        cand = candidates(rows)
+        mi, gi = motor_idx[rows], gear_idx[rows]
+        cand = _Candidates(mi, gi, n_p[rows], {k: v[mi] for k, v in motors.items()}, {k: v[gi] for k, v in gears.items()})
         cols = _evaluate(cand, d, block, options)
         cols["feasible"], cols["margin"], cols["binding"], cols["missing"] = _verdict(cols)
         cols.update(
@@ -519,18 +520,23 @@ def _screen_joint(
             mass=cand.m["mass"] + cand.g["mass"],
         )
         for name, values in cols.items():
-            out[name][rows] = values
+            target[name][part] = values
         if bar is not None:
-            bar.update(rows.size)
+            bar.update(part.stop - part.start)
 
     workers = options.workers or os.cpu_count() or 1
     if workers == 1 or len(tasks) == 1:
         for task in tasks:
             run(task)
-        return
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        for done in pool.map(run, tasks):  # numpy releases the GIL in the products and reductions
-            del done
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            for done in pool.map(run, tasks):  # numpy releases the GIL in the products and reductions
+                del done
+    if order is not None:  # back to table order: a gather per column (sequential writes)
+        back = np.empty_like(order)
+        back[order] = np.arange(order.size)
+        for name in list(staged):
+            np.take(staged.pop(name), back, out=out[name])
 
 
 def _demand_summary(d: PreparedDemand) -> dict[str, Any]:

@@ -17,8 +17,8 @@ and the command then holds two more joint-side torques and one more speed:
     e'                              (the motor's speed beyond dtheta_c_f, through k_v z into U)
 
 Both are linear in per-candidate coefficients given the loop's two parameters (I*, d*), so the screen
-groups candidates into bins of (I*, d* + kd + d_e), 10 % wide on a log scale (the loop's natural
-frequency then within 5 %), and evaluates each bin's candidates with one matrix product over three
+groups candidates into bins of (I*, d* + kd + d_e), 20 % wide on a log scale (I* within 10 % of
+the bin's centre, the loop's natural frequency within 5 %), and evaluates each bin's candidates with one matrix product over three
 more basis rows (:func:`loop_rows`). The rows are computed exactly for r held at its mean over each
 sample step (zero-order-hold discretization in closed form and ``scipy.signal.lfilter``), or in the
 frequency domain for a periodic demand.
@@ -39,7 +39,7 @@ import numpy as np
 from scipy import signal
 
 #: Width of the loop-parameter bins: ratio between neighbouring bin centres (log scale).
-BIN_RATIO = 1.1
+BIN_RATIO = 1.2
 #: Damping floor [N m s/rad] of the loop (a loop without kd, d* and d_e is undamped).
 _DAMPING_FLOOR = 1e-9
 #: Names of the rows :func:`loop_rows` adds to the basis.
