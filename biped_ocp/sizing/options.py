@@ -34,10 +34,12 @@ BASIS: tuple[str, ...] = ("ddtheta_c", "dtheta_c", "tau_driving", "tau_driven", 
 #: the problem sets ``sizing.voltage_reserve``. Measured by ``python -m benchmarks.study_demand_sources
 #: --units 21`` (stiff demands with the step-3 controller's rows, 42 units, errors against step 3 with
 #: the limits lifted): the smallest reserve that keeps every near-feasible unit-joint of the running
-#: motion (36) at most 5 % of the supply optimistic is 0.034; validated on the held-out hopping motion
-#: (36 unit-joints): worst -0.018, none beyond -0.05. The other way round (0.003 from hopping) fails on
-#: running (5 of 36 beyond, worst -0.089), so the larger one is the default. With it no unit-joint of
-#: the 126 has a screen voltage utilization <= 1 where step 3 needs more than 1.05 of the supply.
+#: motion (36; units whose step-3 voltage utilization is <= 2 on every joint) at most 5 % of the
+#: supply optimistic is 0.034; validated on the held-out hopping motion (36 unit-joints): worst
+#: -0.043, none beyond -0.05. The other way round (0.027 from hopping) fails on running (3 of 36
+#: beyond, worst -0.059), so the larger one is the default. With it no unit-joint of the 126 has a
+#: screen voltage utilization <= 1 where step 3 needs more than 1.05 of the supply; the 22 still
+#: optimistic beyond 5 % are all screened at >= 1.03 of the supply (infeasible either way).
 VOLTAGE_RESERVE = 0.034
 #: Temperature coefficient of copper resistance [1/K].
 COPPER_ALPHA = 0.0039

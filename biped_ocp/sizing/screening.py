@@ -8,19 +8,29 @@ the paper's relations (Radkhah and von Stryk, IROS 2011, eqs. 1-5) over the whol
   solved for the joint-side motor angle theta_c* (eq. 4 for d_e = 0: theta_c* = q + tau / K);
 * total ratio z = n_g n_p; motor speed omega = z dtheta_c*, acceleration z ddtheta_c*;
 * motor torque (eq. 3/5 on the motor side):
-  tau_m = (I_m + I_g) z ddtheta_c* + (d_m + d_g) z dtheta_c* + f_eta tau / z, where f_eta = 1/eta
-  while the motor drives the load (tau dtheta_c* >= 0) and 1 (``efficiency_model="driving"``,
-  default), eta (``"both"``) or 1 (``"none"``, also 1 when driving) while the load drives back;
+  tau_m = (I_m + I_g) z ddtheta_c* + (d_m + d_g) z dtheta_c* + f_eta tau / z, with the plant's
+  direction-dependent gearhead law (:func:`biped_ocp.model.actuator.efficiency_factor`): f_eta = 1/eta
+  while the motor drives the load (tau dtheta_c* >= 0) and eta_back (the catalog's
+  ``backdrive_efficiency``, default eta) while the load drives it back (``efficiency_model="plant"``,
+  default; ``"none"``: 1, the paper's eq. 5). The plant switches on the motor's power (tanh over
+  0.5 W), the screen on the spring-side power, so that it stays one matrix product;
 * current i = tau_m / k_t (+ I_0 sgn(omega) with ``include_no_load_current``: the no-load current
   as Coulomb friction, regularized over 0.1 % of the peak speed);
-* voltage (eq. 1) U = R i + k_e omega (+ L di/dt with ``include_inductance``).
+* voltage (eq. 1) U = R i + k_e omega (+ L di/dt with ``include_inductance``), times
+  (1 + ``voltage_reserve``) in the voltage check;
+* with the joint's step-3 controller on the demand (``JointDemand.controller``): what that
+  controller commands beyond perfect tracking, the PD torque on the part of theta_c the motor cannot
+  follow and the back-EMF of the motor's extra speed (:mod:`biped_ocp.sizing.tracking`), in i, U,
+  tau_m and omega.
 
 Each signal is a linear combination of five joint-level basis signals (ddtheta_c*, dtheta_c*,
-tau while driving, tau while driven back, sgn(omega)) with per-candidate coefficients, so RMS values
-and cycle energies are exact quadratic forms of a 5x5 Gram matrix, and a peak is one matrix product
-(M x 5) @ (5 x N) searched in single precision with the value at the peak sample recomputed in
-double precision (:func:`peak_abs`). The whole MGDB catalog (60 000 pairs x 10 n_p x 3 joints,
-1.8 million candidates of 1000 samples) screens in seconds.
+tau while driving, tau while driven back, sgn(omega)), with the controller three more per bin of
+the motor loop's parameters (tau_pd while driving, while driven back, de/dt), with per-candidate
+coefficients, so RMS values and cycle energies are exact quadratic forms of a Gram matrix, and a
+peak is one matrix product (M x K) @ (K x N) searched in single precision with the value at the
+peak sample recomputed in double precision (:func:`peak_abs`). A demand of several legs is screened
+on all of them (peaks over every leg, RMS values of the worst leg). The whole MGDB catalog
+(60 000 pairs x 10 n_p x 3 joints, 1.8 million candidates of 1000 samples) screens in seconds.
 
 Checks (utilization = demand / limit; feasible when every utilization <= 1; margin = 1 - max):
 

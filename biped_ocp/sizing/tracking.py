@@ -23,12 +23,15 @@ more basis rows (:func:`loop_rows`). The rows are computed exactly for r held at
 sample step (zero-order-hold discretization in closed form and ``scipy.signal.lfilter``), or in the
 frequency domain for a periodic demand.
 
-Provenance: the derivation above, checked against step 3 with the limits lifted by
-``python -m benchmarks.study_demand_sources`` (README "Sizing"): on the shipped hopping problem's
-paper unit, hip, the perfect-tracking voltage was 0.84 of the supply against 1.08 in step 3; with
-these rows 1.04. What it leaves out: the joint's own deviation from its demanded path (the robot's
-response to the spring torques), which is what the measured voltage reserve of
-:attr:`biped_ocp.sizing.SizingOptions.voltage_reserve` covers.
+Provenance: the derivation above (the controller of :func:`biped_ocp.pipeline.steps.elastic_robot`
+and eq. 3), checked against step 3 with the limits lifted by ``python -m
+benchmarks.study_demand_sources --units 21`` (README "Sizing"): on the 72 near-feasible unit-joints
+of the two shipped motions the voltage error (screen - step 3, in units of the supply) went from
+median -0.026, worst -0.245 (21 beyond -0.05) with perfect tracking to median -0.001, worst -0.093
+(6 beyond); the paper's unit, hopping hip: 0.84 -> 1.04 of the supply against 1.08 in step 3. What
+it leaves out: the joint's own deviation from its demanded path (the robot's response to the
+spring torques, largest for lightly damped motor-spring loops), which the measured voltage reserve
+(:data:`biped_ocp.sizing.options.VOLTAGE_RESERVE`) covers.
 """
 
 from __future__ import annotations

@@ -536,14 +536,13 @@ class Sizing(Frozen):
         What the screen's demands are (:mod:`biped_ocp.sizing.sources`): ``stiff`` (default), step 1's
         stiff robot (the paper's eqs. 4, 5 and 1, rigid-joint impact spikes included); ``elastic``, the
         joint angles and spring torques of step 3 with the problem's own unit. Chosen by
-        ``python -m benchmarks.study_demand_sources`` (26 units near feasibility on the two shipped
-        motions, errors against step 3 with the limits lifted, in units of each limit): voltage
-        median -0.027 (stiff) / -0.037 (elastic), most optimistic -0.30 / -0.40; peak current median
-        -0.02 / -0.07; gearhead peak torque median +0.13 / +0.01 (relative +100 % / +4 %: the stiff
-        robot's impact spikes). The stiff source is the less optimistic on voltage and current, the
-        elastic one the accurate one on torque; neither keeps the voltage within 5 % of the supply
-        at n_p 8-10, where step 3's tracking controller needs more than perfect tracking: the
-        step-3 confirmation of the best units is what catches that.
+        ``python -m benchmarks.study_demand_sources --units 21`` (42 units on the two shipped motions,
+        errors against step 3 with the limits lifted, in units of each limit; 72 near-feasible
+        unit-joints, both sources with the step-3 controller's rows): voltage median -0.001 (stiff)
+        / -0.034 (elastic), most optimistic -0.09 / -0.39; peak current median -0.006 / -0.059;
+        gearhead peak torque median +0.30 / +0.003 (the stiff robot's impact spikes). The stiff
+        source is the one whose voltage a small measured reserve (``voltage_reserve``, 0.034) keeps
+        within 5 % of the supply; the elastic one is the accurate one on torque only.
     """
 
     lever_ratios: list[PositiveFloat] = Field(default_factory=lambda: [float(n) for n in range(1, 11)], min_length=1)
