@@ -280,7 +280,7 @@ class _Block:
 
     basis: _Basis
     extended: _Basis | None
-    grams: np.ndarray  # (L, K2, K2), K2 = 2 K (basis and rates)
+    grams: np.ndarray  # (L, K2, K2), K2 = 2 K (basis and rates) with inductance, else K
     speed_peak: float
     speed_rms: float
     aware: bool
@@ -300,7 +300,7 @@ def _block(d: PreparedDemand, options: SizingOptions, loop: tuple[float, float] 
         else:
             rate = np.vstack([rate, np.zeros_like(extra)])
         speed = speed + extra[2]
-    extended = np.vstack([rows, rate])
+    extended = np.vstack([rows, rate]) if options.include_inductance else rows
     grams = np.stack([(extended[:, s] * d.weights[s]) @ extended[:, s].T for s in d.leg_slices()])
     return _Block(
         basis=_Basis.of(rows),
@@ -514,7 +514,14 @@ def _screen_joint(
             loop = bin_values(sorted_bins[a])
             tasks += [(loop, slice(a + part.start, a + part.stop)) for part in _chunks(int(b - a), options.chunk_size)]
     plain = _block(d, options) if d.controller is None else None
-    staged: dict[str, np.ndarray] = {} if order is None else {k: np.empty_like(v) for k, v in out.items()}
+    index_columns = ("joint", "motor", "gearhead", "n_p", "ratio", "mass")  # the same whatever the bin
+    staged: dict[str, np.ndarray] = {}
+    if order is not None:
+        out["joint"][:] = joint
+        out["motor"][:], out["gearhead"][:], out["n_p"][:] = motor_idx, gear_idx, n_p
+        out["ratio"][:] = gears["ratio"][gear_idx] * n_p
+        out["mass"][:] = motors["mass"][motor_idx] + gears["mass"][gear_idx]
+        staged = {k: np.empty_like(v) for k, v in out.items() if k not in index_columns}
     target = out if order is None else staged
 
     def run(task: tuple[tuple[float, float] | None, slice]) -> None:
@@ -525,10 +532,11 @@ def _screen_joint(
         cand = _Candidates(mi, gi, n_p[rows], {k: v[mi] for k, v in motors.items()}, {k: v[gi] for k, v in gears.items()})
         cols = _evaluate(cand, d, block, options)
         cols["feasible"], cols["margin"], cols["binding"], cols["missing"] = _verdict(cols)
-        cols.update(
-            joint=joint, motor=cand.motor, gearhead=cand.gear, n_p=cand.n_p, ratio=cand.z,
-            mass=cand.m["mass"] + cand.g["mass"],
-        )
+        if order is None:
+            cols.update(
+                joint=joint, motor=cand.motor, gearhead=cand.gear, n_p=cand.n_p, ratio=cand.z,
+                mass=cand.m["mass"] + cand.g["mass"],
+            )
         for name, values in cols.items():
             target[name][part] = values
         if bar is not None:
@@ -546,7 +554,7 @@ def _screen_joint(
         back = np.empty_like(order)
         back[order] = np.arange(order.size)
         for name in list(staged):
-            np.take(staged.pop(name), back, out=out[name])
+            np.take(staged.pop(name), back, out=out[name], mode="clip")  # back is a permutation
 
 
 def _demand_summary(d: PreparedDemand) -> dict[str, Any]:

@@ -10,7 +10,8 @@
 Each source gives one :class:`~biped_ocp.sizing.demand.JointDemand` per joint group: the first leg
 of the joint map (:func:`demand_joints`) as its own series, the group's other legs as ``more_legs``
 (the screen takes the worst leg: the two legs of the shipped running motion differ by up to 5 V in
-step 3 over its first 1.5 s, the hopping legs not at all), and, given the problem's motor PD
+step 3 over its first 1.5 s; legs equal to within :data:`SAME_LEG_TOLERANCE`, as in hopping, count
+once), and, given the problem's motor PD
 (:func:`motor_tracking`), the step-3 controller of each joint, so the screen predicts what that
 controller commands (:mod:`biped_ocp.sizing.tracking`).
 """
@@ -82,11 +83,21 @@ def demands_from_trajectory(traj: Trajectory, biped: BipedModel, torque: str,
     out = []
     for group, legs in series.items():
         unit = biped.units[biped.groups.index(group)]
-        (q, tau), more = legs[0], tuple(legs[1:])
+        (q, tau), more = legs[0], tuple(leg for leg in legs[1:] if not _same_leg(legs[0], leg))
         out.append(JointDemand(group, np.asarray(traj.time), q, tau, stiffness=float(unit.transmission.stiffness),
                                damping=float(unit.transmission.damping), period_s=period_s,
                                controller=(tracking or {}).get(group), more_legs=more))
     return out
+
+
+#: Legs whose joint angle and torque agree within this fraction of their peaks are one demand (the
+#: two legs of the shipped hopping motion agree to 1e-10, the integrator's round-off; the screen's
+#: peak search is exact to about 1e-6 of the peak).
+SAME_LEG_TOLERANCE = 1e-6
+
+
+def _same_leg(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> bool:
+    return all(np.max(np.abs(x - y)) <= SAME_LEG_TOLERANCE * max(np.max(np.abs(x)), 1e-12) for x, y in zip(a, b))
 
 
 def demands(result: PipelineResult, biped: BipedModel, source: DemandSource = "stiff",
