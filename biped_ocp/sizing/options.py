@@ -112,7 +112,10 @@ class SizingOptions:
         step 3 and made the voltage optimistic while driven back (R i then opposes k_v w).
     voltage_reserve : float
         Reserve on the predicted peak voltage, as a fraction of it: the voltage check uses
-        (1 + reserve) peak |U| / U_supply (default :data:`VOLTAGE_RESERVE`, measured; see there).
+        (1 + reserve) peak |U| / U_supply. Default 0 (the bare formulas); ``biped-ocp size`` and
+        :func:`biped_ocp.sizing.job.sizing_options` use the measured :data:`VOLTAGE_RESERVE` (or the
+        problem's ``sizing.voltage_reserve``), which is calibrated for demands that carry their
+        step-3 controller.
     include_no_load_current : bool
         Add I_0 sgn(omega) to the current (no-load friction of motor and brushes).
     include_inductance : bool
