@@ -125,8 +125,10 @@ def main() -> None:
     _report("first call (builds the transcription and derivatives)", first)
     last = first
     for k in range(1, args.calls):
+        cpu = time.process_time()
         last = solve_ocp(loaded, biped, guess_source, resim=False)
-        _report(f"call {k + 1} (from the pipeline guess, set-up reused)", last)
+        _report(f"call {k + 1} (from the {'template' if args.running else 'pipeline'} guess, set-up reused)", last)
+        print(f"  process CPU time {time.process_time() - cpu:.1f} s (load average {os.getloadavg()[0]:.1f})")
     print(f"  variables {last.metadata['variables']}, constraints {last.metadata['constraints']}")
     print(f"peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
     if args.refine:
