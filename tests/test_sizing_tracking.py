@@ -238,3 +238,14 @@ def test_size_writes_the_full_table_only_when_asked(tmp_path: Path) -> None:
     catalog = load_catalog()
     re_pairs = len(catalog.subset(catalog.filter_motors(family="RE")).pairs())  # as run_sizing selects them
     assert rows == 3 * re_pairs, (rows, re_pairs)  # 3 joints x 1 n_p x every RE motor-gearhead pair
+
+
+def test_voltage_reserve_from_the_problem() -> None:
+    from biped_ocp.sizing.job import sizing_options
+    from biped_ocp.sizing.options import VOLTAGE_RESERVE
+    from biped_ocp.spec.loader import load_problem
+
+    problem = ROOT / "problems" / "biobiped1_hopping.yaml"
+    assert sizing_options(load_problem(problem)).voltage_reserve == VOLTAGE_RESERVE
+    assert sizing_options(load_problem(problem, ["sizing.voltage_reserve=0.1"])).voltage_reserve == 0.1
+    assert sizing_options(load_problem(problem)).efficiency_model == "plant"

@@ -416,7 +416,10 @@ def _html_page(
         f"<p>{len(result)} candidates (joint x motor x compatible gearhead x n_p), {result.n_feasible} feasible; "
         f"{summary['units']} motor-gear units on all joints, {summary['feasible_units']} feasible. "
         f"Ranking: feasible first, then by {html.escape(summary['objective'])}. Supply {opts.supply_voltage:g} V, "
-        f"efficiency model '{opts.efficiency_model}', "
+        f"efficiency model '{opts.efficiency_model}', voltage reserve {100 * opts.voltage_reserve:.1f} % of the "
+        f"predicted peak, voltage and current "
+        f"{'with' if any(d.get('motor_tracking') for d in result.demands) else 'without'} the step-3 controller's "
+        f"corrections (beyond perfect tracking), "
         f"no-load current {'on' if opts.include_no_load_current else 'off'}, "
         f"inductance {'on' if opts.include_inductance else 'off'}, ambient {opts.ambient_temperature:g} C.</p>",
         "<p>Utilization = demand / limit; margin = 1 - the largest utilization; the binding limit is the check with "
