@@ -249,3 +249,20 @@ def test_voltage_reserve_from_the_problem() -> None:
     assert sizing_options(load_problem(problem)).voltage_reserve == VOLTAGE_RESERVE
     assert sizing_options(load_problem(problem, ["sizing.voltage_reserve=0.1"])).voltage_reserve == 0.1
     assert sizing_options(load_problem(problem)).efficiency_model == "plant"
+
+
+def test_user_catalog_backdrive_efficiency_reaches_screen_and_plant(tmp_path: Path) -> None:
+    """A user gearhead row may give ``backdrive_efficiency``; without it eta_back = eta (maxon gives one figure)."""
+    from biped_ocp.model.units import gearhead_from_catalog
+
+    path = tmp_path / "mine.yaml"
+    path.write_text(
+        "gearheads:\n- id: MY_GP32\n  family: GP 32 C\n  order_number: '999777'\n  reduction_absolute: 66.0\n"
+        "  max_continuous_torque_nm: 4.5\n  max_intermittent_torque_nm: 6.0\n  max_efficiency: 0.7\n"
+        "  backdrive_efficiency: 0.5\n  mass_inertia_kg_m2: 7.0e-08\n  mass_kg: 0.2\n", encoding="utf-8")
+    mine = load_catalog(path).gearhead("MY_GP32")
+    assert (mine.efficiency, mine.back_efficiency) == (0.7, 0.5)
+    assert gearhead_from_catalog(mine).back_efficiency == 0.5
+    shipped = load_catalog().gearhead("166940")
+    assert math.isnan(shipped.backdrive_efficiency) and shipped.back_efficiency == shipped.efficiency
+    assert gearhead_from_catalog(shipped).back_efficiency == shipped.efficiency
