@@ -24,13 +24,14 @@ the paper's relations (Radkhah and von Stryk, IROS 2011, eqs. 1-5) over the whol
   tau_m and omega.
 
 Each signal is a linear combination of five joint-level basis signals (ddtheta_c*, dtheta_c*,
-tau while driving, tau while driven back, sgn(omega)), with the controller three more per bin of
-the motor loop's parameters (tau_pd while driving, while driven back, de/dt), with per-candidate
-coefficients, so RMS values and cycle energies are exact quadratic forms of a Gram matrix, and a
-peak is one matrix product (M x K) @ (K x N) searched in single precision with the value at the
-peak sample recomputed in double precision (:func:`peak_abs`). A demand of several legs is screened
-on all of them (peaks over every leg, RMS values of the worst leg). The whole MGDB catalog
-(60 000 pairs x 10 n_p x 3 joints, 1.8 million candidates of 1000 samples) screens in seconds.
+tau while driving, tau while driven back, sgn(omega)); with the controller, per bin of the motor
+loop's parameters, its PD torque tau_pd is added to the two torque rows (it has their coefficients)
+and de/dt is a sixth row. The coefficients are per candidate, so RMS values and cycle energies are
+exact quadratic forms of a Gram matrix, and a peak is one matrix product (M x K) @ (K x N) searched
+in single precision with the value at the peak sample recomputed in double precision
+(:func:`peak_abs`). A demand of several legs is screened on all of them (peaks over every leg, RMS
+values of the worst leg). The whole MGDB catalog (60 000 pairs x 10 n_p x 3 joints, 1.8 million
+candidates of 1000 samples) screens in seconds.
 
 Checks (utilization = demand / limit; feasible when every utilization <= 1; margin = 1 - max):
 
@@ -168,8 +169,9 @@ def _coefficients(
     c: _Candidates, options: SizingOptions, aware: bool = False
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Basis coefficients (M, K) of current i [A], shaft torque tau_m [N m], voltage U [V], and the
-    inductive voltage coefficients on the basis rates (M, K); K = 5 (:data:`BASIS`), 8 with the
-    controller's rows (:data:`biped_ocp.sizing.tracking.LOOP_ROWS`) when ``aware``."""
+    inductive voltage coefficients on the basis rates (M, K); K = 5 (:data:`BASIS`), 6 when ``aware``:
+    the controller's PD torques (:data:`biped_ocp.sizing.tracking.LOOP_ROWS`) are added to the
+    torque rows they share coefficients with, and its de/dt is the sixth row."""
     m, g, z = c.m, c.g, c.z
     inertia = m["J"] + g["J"]
     damping = m["d"] + g["d"] + options.added_damping
@@ -180,7 +182,7 @@ def _coefficients(
     zero = np.zeros_like(z)
     cols = [inertia * z, damping * z, f_drive / z, f_driven / z, zero]
     if aware:
-        cols += [f_drive / z, f_driven / z, zero]
+        cols.append(zero)
     torque = np.column_stack(cols)
     friction = m["I0"] if options.include_no_load_current else zero
     current = torque / m["k_t"][:, None]
@@ -188,7 +190,7 @@ def _coefficients(
     voltage = m["R"][:, None] * current
     voltage[:, 1] += m["k_e"] * z
     if aware:
-        voltage[:, 7] += m["k_e"] * z  # back-EMF of the motor's speed beyond dtheta_c (measured speed)
+        voltage[:, 5] += m["k_e"] * z  # back-EMF of the motor's speed beyond dtheta_c (measured speed)
     inductive = m["L"][:, None] * current if options.include_inductance else np.zeros_like(current)
     return current, torque, voltage, inductive
 
@@ -294,11 +296,13 @@ def _block(d: PreparedDemand, options: SizingOptions, loop: tuple[float, float] 
     if loop is not None and d.controller is not None:
         extra = loop_rows(d.residual_all, d.driving_all, d.legs, d.dt, d.periodic, loop[0], loop[1],
                           d.controller.kp, d.controller.kd, d.stiffness)
-        rows = np.vstack([rows, extra])
+        # tau_pd has the coefficients of tau (driving / driven): add it to those rows, e' is a new row
+        rows = np.vstack([rows[:2], rows[2:4] + extra[:2], rows[4:], extra[2:]])
         if options.include_inductance:
-            rate = np.vstack([rate, np.gradient(extra, d.dt, axis=1)])
+            extra_rate = np.gradient(extra, d.dt, axis=1)
+            rate = np.vstack([rate[:2], rate[2:4] + extra_rate[:2], rate[4:], extra_rate[2:]])
         else:
-            rate = np.vstack([rate, np.zeros_like(extra)])
+            rate = np.vstack([rate, np.zeros_like(extra[2:])])
         speed = speed + extra[2]
     extended = np.vstack([rows, rate]) if options.include_inductance else rows
     grams = np.stack([(extended[:, s] * d.weights[s]) @ extended[:, s].T for s in d.leg_slices()])
@@ -614,7 +618,7 @@ def candidate_signals(
     voltage = volt[0] @ rows
     if options.include_inductance:
         voltage = voltage + induct[0] @ block.extended.phi[rows.shape[0]:, first]
-    speed = d.dtheta_c + (rows[7] if block.aware else 0.0)
+    speed = d.dtheta_c + (rows[5] if block.aware else 0.0)
     limits = {
         "supply_voltage": options.supply_voltage,
         "torque_constant": motor.torque_constant,

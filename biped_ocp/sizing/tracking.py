@@ -18,9 +18,10 @@ and the command then holds two more joint-side torques and one more speed:
 
 Both are linear in per-candidate coefficients given the loop's two parameters (I*, d*), so the screen
 groups candidates into bins of (I*, d* + kd + d_e), 20 % wide on a log scale (I* within 10 % of
-the bin's centre, the loop's natural frequency within 5 %), and evaluates each bin's candidates with one matrix product over three
-more basis rows (:func:`loop_rows`). The rows are computed exactly for r held at its mean over each
-sample step (zero-order-hold discretization in closed form and ``scipy.signal.lfilter``), or in the
+the bin's centre, the loop's natural frequency within 5 %), and evaluates each bin's candidates
+with one matrix product: tau_pd goes into the basis's two torque rows (driving / driven back, same
+coefficients), e' is one more row (:func:`loop_rows`). The rows are computed exactly for r held at
+its mean over each sample step (zero-order-hold discretization in closed form and ``scipy.signal.lfilter``), or in the
 frequency domain for a periodic demand.
 
 Provenance: the derivation above (the controller of :func:`biped_ocp.pipeline.steps.elastic_robot`
