@@ -164,16 +164,20 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None,
                 "objective": start.solve.objective, "wall_s": start.timing.get("solve_s", float("nan")),
                 "setup_s": start.timing.get("setup_s", float("nan")), "variables": start.metadata["variables"],
                 "constraints": start.metadata["constraints"]}]
-    # 2. the co-design NLP, warm-started from the start's optimum at the problem's contact
+    # 2. the co-design NLP at the problem's contact, warm-started primal-dual from the start's optimum
+    #    on the same mesh (the same constraints; the design block inserted at the start's values with
+    #    zero bound multipliers): from a KKT point of the fixed problem IPOPT moves the design. (A
+    #    primal-only start from the start's optimum, or from a coarse co-design interpolated onto the
+    #    mesh, left IPOPT at its default barrier parameter 0.1 far from it: 1000 iterations, diverged,
+    #    at 160 and at 48 intervals.)
     cd = ocp_class(spec)(biped, spec, reference, loaded.problem.sizing.current_limit_a)
-    entries = cd.design
-    _guess_from(cd, start.solve)
     pv = cd.set_contact()
-    with progress.stage(f"co-design solve: {len(entries)} design variables "
-                        f"({', '.join(e.label for e in entries)}), building the NLP's derivatives"):
-        res_cd = cd.solve()
+    with progress.stage(f"co-design solve: {len(cd.design)} design variables "
+                        f"({', '.join(e.label for e in cd.design)}), building the NLP's derivatives"):
+        res_cd = cd.solve(_with_block(cd, start.solve))
     stages.append(_stage("co-design", cd, pv, res_cd))
     records.append(_solve_record("co-design (K and n_p free)", res_cd, cd))
+    entries = cd.design
     optimum = design_values(entries, res_cd.values[BLOCK])
     lam = dict(zip([e.label for e in entries], _block_multipliers(cd, res_cd)))
     # 3. rounded and fixed
@@ -193,7 +197,7 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None,
         _guess_from(fx, res_cd)
         pv = fx.set_contact()
         with progress.stage("re-solve with the rounded lever ratios fixed (building the NLP's derivatives)"):
-            res_fx = fx.solve()
+            res_fx = fx.solve(_without_block(cd, res_cd))
         stages.append(_stage("rounded, fixed", fx, pv, res_fx))
         records.append(_solve_record("rounded n_p, K at the optimum, fixed", res_fx, fx))
         final, final_res = fx, res_fx
@@ -222,6 +226,35 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None,
     return dataclasses.replace(outcome, stages=tuple(stages), metadata=meta,
                                success=outcome.success and res_cd.success and start.success,
                                timing={**outcome.timing, **timing})
+
+
+def _with_block(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:
+    """A solution of the fixed-design NLP as a warm start of the co-design NLP ``ocp`` on the same mesh:
+    the log design block inserted at its start values (zero bound multipliers)."""
+    k = 0
+    for b in ocp.nlp._blocks:
+        size = b.shape[0] * b.shape[1]
+        if b.name == BLOCK:
+            y0 = (b.guess / b.scale).ravel(order="F")
+            w = np.concatenate([res.w[:k], y0, res.w[k:]])
+            lam_x = np.concatenate([res.lam_x[:k], np.zeros(size), res.lam_x[k:]])
+            return dataclasses.replace(res, w=w, lam_x=lam_x)
+        k += size
+    return res
+
+
+def _without_block(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:
+    """A solution of the co-design NLP as a warm start of the same NLP without the design block
+    (its primal and bound-multiplier entries removed; the constraints are the same)."""
+    k = 0
+    for b in ocp.nlp._blocks:
+        size = b.shape[0] * b.shape[1]
+        if b.name == BLOCK:
+            keep = np.r_[0:k, k + size:len(res.w)]
+            values = {name: v for name, v in res.values.items() if name != BLOCK}
+            return dataclasses.replace(res, w=res.w[keep], lam_x=res.lam_x[keep], values=values)
+        k += size
+    return res
 
 
 def _at_bound(e: DesignEntry, value: float) -> str:
