@@ -167,7 +167,6 @@ class Nlp:
         self.objective_scale = 1.0
         self._solver = None
         self._solver_key = None
-        self._solvers: dict[str, ca.Function] = {}
         self.setup_time = 0.0
 
     # ------------------------------------------------------------------ building
@@ -307,13 +306,16 @@ class Nlp:
 
     # ------------------------------------------------------------------ solving
     def build(self, options: dict | None = None) -> ca.Function:
-        """Create (once per structure and options) the IPOPT solver; solvers of other options are kept."""
+        """Create (once per structure and options) the IPOPT solver.
+
+        Only the last solver is kept: a solver of other options (a warm start's) replaces it, since
+        each holds its own expanded graphs and derivatives (with the cold and the warm solver both
+        kept, plus the elastic one, `biped-ocp optimize` of the built robot peaked at 3.8 GB).
+        """
         key = repr(sorted((options or {}).items()))
-        if self._solver is None:  # the structure changed: every cached solver is stale
-            self._solvers = {}
-        if key in self._solvers:
-            self._solver, self._solver_key = self._solvers[key], key
+        if self._solver is not None and self._solver_key == key:
             return self._solver
+        self._solver = None  # release the previous solver before building the next
         start = _time.perf_counter()
         # expand: the MX graph (mapped residual calls) becomes one SX graph before the derivatives
         # are taken; the exact Hessian is then 20x cheaper per evaluation than through MX's map
@@ -324,7 +326,6 @@ class Nlp:
         nlp = {"x": self._w(), "f": self.objective_expr() / self.objective_scale, "g": self._g(), "p": self._p()}
         self._solver = ca.nlpsol("ocp", "ipopt", nlp, opts)
         self._solver_key = key
-        self._solvers[key] = self._solver
         w, p = self._w(), self._p()
         self._eval = ca.Function("nlp_eval", [w, p], [self._g(), *[e for _, e, _ in self._costs],
                                                       *[g.times if g.times is not None else ca.MX(1, 0)
@@ -347,8 +348,8 @@ class Nlp:
         warm_multipliers : dict, optional
             IPOPT options that make it use those multipliers (IPOPT ignores them unless
             ``warm_start_init_point`` is ``yes``), e.g. :data:`WARM_START_OPTIONS` with a small
-            ``mu_init``; applied only when ``warm`` is given. A second solver is built for them
-            (the cold one is kept: both are cached by their options).
+            ``mu_init``; applied only when ``warm`` is given (a solver of these options is built,
+            replacing the cold one).
         """
         if warm is not None and warm_multipliers:
             options = {**(options or {}), **warm_multipliers}

@@ -383,7 +383,8 @@ class PeriodicOcp:
         s = self.spec.solver
         opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol,
                 "ipopt.max_iter": max_iter or s.max_iter, "ipopt.print_level": s.print_level,
-                "ipopt.mu_strategy": s.mu_strategy, "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand}
+                "ipopt.mu_strategy": s.mu_strategy, "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand,
+                "ipopt.mumps_pivot_order": s.mumps_pivot_order}
         # with warm: IPOPT uses the previous multipliers only under warm_start_init_point (see OcpSolver)
         ws = {**WARM_START_OPTIONS, "ipopt.mu_init": s.warm_start_mu_init, "ipopt.mu_strategy": "monotone"} \
             if s.warm_start else None

@@ -289,6 +289,10 @@ class OcpSolver(Frozen):
         off: only the primal point is reused (IPOPT ignores given multipliers then).
     warm_start_mu_init : float
         Initial barrier parameter of a warm start.
+    mumps_pivot_order : int
+        MUMPS's fill-reducing ordering (IPOPT's ``mumps_pivot_order``: 0 AMD, 2 AMF, 3 SCOTCH, 4 PORD,
+        5 METIS, 6 QAMD, 7 automatic). Measured on the 40-interval soft hopping stage: 60 iterations
+        in 55-70 s with 7, 7.9 s with 0 (AMD), 11.6 s with 2, 77 s with 6.
     """
 
     max_iter: StrictInt = Field(default=1000, ge=1)
@@ -300,6 +304,7 @@ class OcpSolver(Frozen):
     expand: StrictBool = True
     warm_start: StrictBool = True
     warm_start_mu_init: Annotated[float, Field(gt=0, lt=1)] = 1e-4
+    mumps_pivot_order: Literal[0, 2, 3, 4, 5, 6, 7] = 7
 
 
 class Resimulation(Frozen):
