@@ -12,6 +12,9 @@
 # n_p for gearhead friction.
 # `biped-ocp optimize problems/ocp_codesign_hopping.yaml` runs: the start (ocp_hopping as is),
 # the co-design solve, the rounded re-solve, re-simulations, sensitivities.
+# Measured (2026-12-16, 160 intervals, loaded 2-core machine, 1311 s): start 19.46 J, co-design 502
+# iterations -> 2.107 J (K 1000 / 501 / 633 N m/rad, n_p 1 / 10 / 1, at bounds), rounded = optimum,
+# re-solve 8 iterations 2.107 J (-89 %); FD check of dJ/dlog n_p[knee] ratio 1.0002.
 description: "BioBiped1 hopping OCP with co-design of K and n_p per joint group: flight >= 200 ms, clearance >= 5 cm, |U| <= 24 V, minimum electrical energy"
 robot: robots/biobiped1.yaml
 motion:

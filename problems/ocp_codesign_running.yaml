@@ -7,6 +7,8 @@
 # ocp_codesign_hopping.yaml (K 50..1000 N m/rad, n_p 1..10, available n_p the integers 1..10).
 # `biped-ocp optimize problems/ocp_codesign_running.yaml`: the start (ocp_running as is), the
 # co-design solve, the rounded re-solve, re-simulations, sensitivities.
+# Measured (2026-12-16, 80 intervals, 845 s): start 16.84 J, co-design 313 iterations -> 8.13 J
+# (K 125 / 234 / 62 N m/rad, n_p 10 / 10 / 1.196), rounded n_p 10 / 10 / 1 re-solved: 8.31 J (-51 %).
 description: "BioBiped1 running OCP at 2.0 m/s with co-design of K and n_p per joint group: flight phase, peak GRF <= 4 BW, |U| <= 24 V, minimum electrical energy"
 robot: robots/biobiped1.yaml
 motion:
