@@ -68,26 +68,6 @@ def _compare_warm_start(loaded, biped, guess_source) -> None:
           f"{on.timing['setup_s']:.1f} s; objective {off.solve.objective:.5g} / {on.solve.objective:.5g}")
 
 
-def _compare_warm_start(loaded, biped, guess_source) -> None:
-    """The same continuation with and without IPOPT's primal-dual warm start, side by side (solve times
-    exclude the set-up; both are printed)."""
-    runs = {}
-    for flag in ("false", "true"):
-        variant = api.load(loaded.path, [*loaded.overrides, f"ocp.solver.warm_start={flag}"])
-        runs[flag] = out = solve_ocp(variant, biped, guess_source, resim=False)
-        _report(f"warm_start={flag}", out)
-        for st in out.stages:
-            print(f"    stage {st.contact['intervals']} intervals, smoothing {st.contact['smoothing_m']:g} m, "
-                  f"start {st.start}: {st.status}, {st.iterations} iterations, {st.wall_time_s:.1f} s")
-    off, on = runs["false"], runs["true"]
-    for k, (a, b) in enumerate(zip(off.stages, on.stages)):
-        print(f"stage {k + 1}: iterations {a.iterations} -> {b.iterations} (x{b.iterations / max(a.iterations, 1):.2f}),"
-              f" solve {a.wall_time_s:.1f} -> {b.wall_time_s:.1f} s (x{b.wall_time_s / max(a.wall_time_s, 1e-9):.2f})")
-    print(f"total solve {off.timing['solve_s']:.1f} -> {on.timing['solve_s']:.1f} s "
-          f"(x{on.timing['solve_s'] / off.timing['solve_s']:.2f}), set-up {off.timing['setup_s']:.1f} / "
-          f"{on.timing['setup_s']:.1f} s; objective {off.solve.objective:.5g} / {on.solve.objective:.5g}")
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--intervals", type=int, default=None, help="default 160 (hopping), the file's (running)")
@@ -95,9 +75,8 @@ def main() -> None:
     ap.add_argument("--refine", action="store_true", help="then solve on 2N intervals from the N optimum and compare "
                     "objective (tolerance 3 %%) and per-joint peak |U| (tolerance 1 V)")
     ap.add_argument("--calls", type=int, default=2, help="solves in one process (the first builds the set-up)")
-    ap.add_argument("--compare-warm-start", action="store_true",
-                    help="hopping: solve with ocp.solver.warm_start off, then on (one call each, same process); "
-                    "print iterations and solve time per stage and their ratios")
+    ap.add_argument("--mumps-pivot-order", type=int, default=None,
+                    help="hopping: ocp.solver.mumps_pivot_order (0 AMD: 8x faster MUMPS here; default the file's)")
     ap.add_argument("--compare-warm-start", action="store_true",
                     help="hopping: solve with ocp.solver.warm_start off, then on (one call each, same process); "
                     "print iterations and solve time per stage and their ratios")
@@ -109,13 +88,12 @@ def main() -> None:
         args.intervals, args.symmetry = loaded.problem.ocp.mesh.intervals, loaded.problem.ocp.symmetry
     else:
         args.intervals = args.intervals or 160
-        loaded = api.load(PROBLEM, [f"ocp.mesh.intervals={args.intervals}", f"ocp.symmetry={args.symmetry}"])
+        loaded = api.load(PROBLEM, [f"ocp.mesh.intervals={args.intervals}", f"ocp.symmetry={args.symmetry}"]
+                          + ([f"ocp.solver.mumps_pivot_order={args.mumps_pivot_order}"]
+                             if args.mumps_pivot_order is not None else []))
     biped = api.model(loaded)
     t0 = time.perf_counter()
     guess_source = run_pipeline(loaded, biped)
-    if args.compare_warm_start:
-        _compare_warm_start(loaded, biped, guess_source)
-        return
     if args.compare_warm_start:
         _compare_warm_start(loaded, biped, guess_source)
         return
