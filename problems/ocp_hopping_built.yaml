@@ -11,6 +11,9 @@
 # at most 0.069 N m above the exact torque, below 1e-6 N m beyond 1.2 N m of slack or pull); the
 # re-simulations use the exact max.
 # Driver peak current, motor speed and gearhead torque limits: not given by the paper (off).
+# Measured (`biped-ocp optimize problems/ocp_hopping_built.yaml`, see README): the 160-interval stage
+# on the 10x softer contact solves (objective 5.86, peak |U| 5.3 / 10.1 / 3.2 V); the final stage on
+# this file's contact stopped at 1000 iterations (max defect 1e-4), the elastic mode too: exit 1.
 description: "BioBiped1 as built (u-SEA knee/ankle, passive flexors) hopping OCP: flight >= 200 ms, clearance >= 5 cm, |U| <= 24 V, minimum electrical energy"
 robot: robots/biobiped1_built.yaml
 motion:
