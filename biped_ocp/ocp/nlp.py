@@ -335,6 +335,11 @@ class Nlp:
         self.setup_time += _time.perf_counter() - start  # every solver built so far
         return self._solver
 
+    def release(self) -> None:
+        """Drop the built solver (its expanded graphs and derivatives); the next solve builds it again."""
+        self._solver = None
+        self._solver_key = None
+
     def solve(self, options: dict | None = None, warm: SolveResult | None = None,
               warm_multipliers: dict | None = None) -> SolveResult:
         """Solve with IPOPT (MUMPS, exact Hessian); ``warm`` starts from a previous result.

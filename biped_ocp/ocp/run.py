@@ -333,6 +333,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     elastic = None
     if not res.success and spec.elastic.enabled:
         try:
+            ocp.nlp.release()  # the elastic problem builds its own solver: do not hold two at once
             elastic = elastic_diagnosis(ocp, res)
         except ImportError:  # pragma: no cover
             elastic = None
