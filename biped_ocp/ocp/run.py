@@ -215,7 +215,8 @@ def extract(ocp: PeriodicOcp, res: SolveResult, p_value: np.ndarray) -> tuple[Tr
                "energy_j": energies, "objective": res.objective,
                "min_contact_height_in_flight_m": float(sig["contact_z"][air].min()) if air.any() else None,
                "max_lowest_contact_height_m": float(sig["contact_z"].min(axis=1).max()),
-               "base_height_range_m": float(np.ptp(sig["q"][:, 0]))}
+               "base_height_range_m": float(np.ptp(sig["q"][:, coords.index("base_z")])) if "base_z" in coords
+               else None}
     if mid is not None:
         mid_out = ocp.view.outputs(node_x[:, n_f // 2], u[:, 0], p_value)
         lowest = mid_out[list(names).index("contact_positions")].full().ravel()[2::3]
