@@ -89,4 +89,7 @@ ocp:
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
   initial_guess: pipeline
   settle_cycles: 3
-  solver: {max_iter: 1000, tol: 1.0e-6}
+  # MUMPS with AMD ordering: IPOPT's automatic choice made each iteration about 8x slower here
+  # (measured: this file solves in 156 s wall with it, 7-8 min without; same status, another local
+  # optimum: 11.52 vs 12.13)
+  solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0}
