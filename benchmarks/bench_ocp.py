@@ -105,7 +105,8 @@ def main() -> None:
     for k in range(1, args.calls):
         cpu = time.process_time()
         last = solve_ocp(loaded, biped, guess_source, resim=False)
-        _report(f"call {k + 1} (from the {'template' if args.running else 'pipeline'} guess, set-up reused)", last)
+        guess = "template" if args.running else "pipeline"
+        _report(f"call {k + 1} (from the {guess} guess; set-up rebuilt: one solver is kept per NLP)", last)
         print(f"  process CPU time {time.process_time() - cpu:.1f} s (load average {os.getloadavg()[0]:.1f})")
     print(f"  variables {last.metadata['variables']}, constraints {last.metadata['constraints']}")
     print(f"peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
