@@ -33,9 +33,16 @@ from biped_ocp.model.biped import BipedModel, build_biped
 from biped_ocp.ocp.design import BLOCK, DesignEntry, design_values, round_lever_ratio
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
-from biped_ocp.ocp.resim import closed_loop, resimulate
-from biped_ocp.ocp.run import OcpOutcome, StageReport, _contact_of, extract, solve_ocp
-from biped_ocp.ocp.running import RunningOcp, ocp_class
+from biped_ocp.ocp.run import (
+    OcpOutcome,
+    StageReport,
+    _contact_of,
+    extract,
+    outcome_metadata,
+    resimulate_optimum,
+    solve_ocp,
+)
+from biped_ocp.ocp.running import ocp_class
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult
 from biped_ocp.spec.loader import LoadedProblem
@@ -279,31 +286,11 @@ def _block_multipliers(ocp: PeriodicOcp, res: SolveResult) -> np.ndarray:
 def _finish(loaded: LoadedProblem, ocp: PeriodicOcp, res: SolveResult, biped: BipedModel, resim: bool,
             timing: dict) -> OcpOutcome:
     """The outcome of a final solve: trajectories, metrics, re-simulations (as :func:`solve_ocp` makes them)."""
-    spec = ocp.spec
     p_value = physical_p(ocp, res)
     points, nodes, metrics = extract(ocp, res, p_value)
-    rs = cl = None
-    if resim and res.success:
-        t0 = _time.perf_counter()
-        u_int = nodes["u"][:len(nodes.time) - 1] if ocp.scheme.name == "radau" else nodes["u"][1::2]
-        r = spec.resimulation
-        rs = resimulate(ocp.plant, nodes.time, nodes["x"], u_int, p_value, r.joint_tolerance_deg, r.base_tolerance_m,
-                        r.rtol, r.atol)
-        timing["resimulation_s"] = _time.perf_counter() - t0
-        if r.closed_loop_cycles:
-            t0 = _time.perf_counter()
-            with progress.stage(f"closed-loop re-simulation over {r.closed_loop_cycles} cycles"):
-                cl = closed_loop(biped, loaded.problem.pipeline, nodes.time, nodes["x"], points.time,
-                                 points["joint_motor_torque"], r.closed_loop_cycles, r.closed_loop_joint_tolerance_deg,
-                                 r.closed_loop_base_tolerance_m,
-                                 advance=nodes["x"][-1, ocp.plant.x["q"]] - nodes["x"][0, ocp.plant.x["q"]]
-                                 if isinstance(ocp, RunningOcp) else None)
-            timing["closed_loop_s"] = _time.perf_counter() - t0
-    meta = {"problem": loaded.problem.name, "transcription": spec.transcription.model_dump(),
-            "intervals": spec.mesh.intervals, "symmetry": spec.symmetry, "segments": [list(s) for s in ocp.segments],
-            "variables": int(ocp.nlp._w().numel()), "constraints": int(ocp.nlp._g().numel()),
-            "actuated": list(biped.actuated), "feet": list(biped.feet), "mass_kg": biped.mass,
-            "supply_voltage_v": biped.supply_voltage, "objective_weights": spec.objective.model_dump()}
+    rs, cl = resimulate_optimum(ocp, biped, loaded, nodes, points, p_value, timing) if resim and res.success else \
+        (None, None)
+    meta = outcome_metadata(loaded, ocp, biped)
     limits = {"values": ocp.limits.values, "sources": ocp.limits.sources}
     return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=(), points=points,
                       nodes=nodes, metrics=metrics, resimulation=rs, elastic=None, limits=limits,

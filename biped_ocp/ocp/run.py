@@ -338,34 +338,12 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             elastic = elastic_diagnosis(ocp, res)
         except ImportError:  # pragma: no cover
             elastic = None
-    rs = None
     if check is not None:
         check("OCP re-simulation")
-    if resim and res.success:
-        t0 = _time.perf_counter()
-        n = spec.mesh.intervals
-        u_int = nodes["u"][:len(nodes.time) - 1] if ocp.scheme.name == "radau" else nodes["u"][1::2]
-        r = spec.resimulation
-        rs = resimulate(ocp.plant, nodes.time, nodes["x"], u_int, final_p, r.joint_tolerance_deg, r.base_tolerance_m,
-                        r.rtol, r.atol)
-        timing["resimulation_s"] = _time.perf_counter() - t0
-    cl = None
-    if resim and res.success and spec.resimulation.closed_loop_cycles:
-        t0 = _time.perf_counter()
-        r = spec.resimulation
-        with progress.stage(f"closed-loop re-simulation over {r.closed_loop_cycles} cycles"):
-            cl = closed_loop(biped, loaded.problem.pipeline, nodes.time, nodes["x"], points.time,
-                             points["joint_motor_torque"], r.closed_loop_cycles, r.closed_loop_joint_tolerance_deg,
-                             r.closed_loop_base_tolerance_m,
-                             advance=nodes["x"][-1, ocp.plant.x["q"]] - nodes["x"][0, ocp.plant.x["q"]]
-                             if isinstance(ocp, RunningOcp) else None)
-        timing["closed_loop_s"] = _time.perf_counter() - t0
+    rs, cl = resimulate_optimum(ocp, biped, loaded, nodes, points, final_p, timing) if resim and res.success else \
+        (None, None)
     timing["total_s"] = _time.perf_counter() - t_start
-    meta = {"problem": loaded.problem.name, "transcription": spec.transcription.model_dump(),
-            "intervals": spec.mesh.intervals, "symmetry": spec.symmetry, "segments": [list(s) for s in ocp.segments],
-            "variables": int(ocp.nlp._w().numel()), "constraints": int(ocp.nlp._g().numel()),
-            "actuated": list(biped.actuated), "feet": list(biped.feet), "mass_kg": biped.mass,
-            "supply_voltage_v": biped.supply_voltage, "objective_weights": spec.objective.model_dump(),
+    meta = {**outcome_metadata(loaded, ocp, biped),
             "pipeline_peak_voltage_v": _pipeline_peaks(pipeline_result, biped, loaded.problem.reference.cycle_s,
                                                        spec.settle_cycles),
             "pipeline_tracking_error_deg": _pipeline_tracking(pipeline_result, biped, loaded.problem.reference.cycle_s,
@@ -374,6 +352,42 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=tuple(stages),
                       points=points, nodes=nodes, metrics=metrics, resimulation=rs, elastic=elastic, limits=limits,
                       timing=timing, metadata=meta, closed_loop=cl)
+
+
+def resimulate_optimum(ocp: PeriodicOcp, biped: BipedModel, loaded: LoadedProblem, nodes: Trajectory,
+                       points: Trajectory, p_value: np.ndarray, timing: dict) -> tuple:
+    """Open-loop re-simulation of an optimum over one cycle and, if the problem asks, the closed loop.
+
+    Returns ``(open_loop, closed_loop)`` (the latter None without ``closed_loop_cycles``); the wall
+    times go into ``timing`` (``resimulation_s``, ``closed_loop_s``).
+    """
+    r = ocp.spec.resimulation
+    t0 = _time.perf_counter()
+    u_int = nodes["u"][:len(nodes.time) - 1] if ocp.scheme.name == "radau" else nodes["u"][1::2]
+    rs = resimulate(ocp.plant, nodes.time, nodes["x"], u_int, p_value, r.joint_tolerance_deg, r.base_tolerance_m,
+                    r.rtol, r.atol)
+    timing["resimulation_s"] = _time.perf_counter() - t0
+    cl = None
+    if r.closed_loop_cycles:
+        t0 = _time.perf_counter()
+        with progress.stage(f"closed-loop re-simulation over {r.closed_loop_cycles} cycles"):
+            cl = closed_loop(biped, loaded.problem.pipeline, nodes.time, nodes["x"], points.time,
+                             points["joint_motor_torque"], r.closed_loop_cycles, r.closed_loop_joint_tolerance_deg,
+                             r.closed_loop_base_tolerance_m,
+                             advance=nodes["x"][-1, ocp.plant.x["q"]] - nodes["x"][0, ocp.plant.x["q"]]
+                             if isinstance(ocp, RunningOcp) else None)
+        timing["closed_loop_s"] = _time.perf_counter() - t0
+    return rs, cl
+
+
+def outcome_metadata(loaded: LoadedProblem, ocp: PeriodicOcp, biped: BipedModel) -> dict:
+    """The metadata every OCP outcome carries: transcription, mesh, NLP size, robot, weights."""
+    spec = ocp.spec
+    return {"problem": loaded.problem.name, "transcription": spec.transcription.model_dump(),
+            "intervals": spec.mesh.intervals, "symmetry": spec.symmetry, "segments": [list(s) for s in ocp.segments],
+            "variables": int(ocp.nlp._w().numel()), "constraints": int(ocp.nlp._g().numel()),
+            "actuated": list(biped.actuated), "feet": list(biped.feet), "mass_kg": biped.mass,
+            "supply_voltage_v": biped.supply_voltage, "objective_weights": spec.objective.model_dump()}
 
 
 def _cycle_window(result: PipelineResult, cycle_s: float, settle: int) -> np.ndarray:
