@@ -18,8 +18,9 @@ import math
 
 import numpy as np
 
+from biped_ocp.model.plant import Plant
 from biped_ocp.ocp.periodic import Guess, PeriodicOcp
-from biped_ocp.results import PipelineResult
+from biped_ocp.results import PipelineResult, Trajectory
 
 
 def _liftoff_window(time: np.ndarray, grf: np.ndarray, start: float, weight: float) -> tuple[float, float]:
@@ -33,6 +34,18 @@ def _liftoff_window(time: np.ndarray, grf: np.ndarray, start: float, weight: flo
             if land.size:
                 return float(time[k]), float(time[k + land[0]] - time[k])
     return float(time[k0]), 0.0
+
+
+
+def plant_states(plant: Plant, elastic: Trajectory) -> np.ndarray:
+    """The plant's state x (samples x nx) along a step-3 trajectory: q, v, theta*, dtheta* and, with
+    inductance, the currents of the inductive joints."""
+    full = np.zeros((len(elastic.time), plant.x.size))
+    for block in ("q", "v", "theta", "dtheta"):
+        full[:, plant.x[block]] = elastic[block]
+    if plant.x.block_size("current"):
+        full[:, plant.x["current"]] = elastic["current"][:, list(np.nonzero(plant.inductive)[0])]
+    return full
 
 
 def pipeline_guess(ocp: PeriodicOcp, result: PipelineResult, cycle_s: float) -> Guess:
@@ -49,11 +62,7 @@ def pipeline_guess(ocp: PeriodicOcp, result: PipelineResult, cycle_s: float) -> 
     e = result.elastic
     plant = ocp.plant
     t = e.time
-    full = np.zeros((len(t), plant.x.size))
-    for block in ("q", "v", "theta", "dtheta"):
-        full[:, plant.x[block]] = e[block]
-    if plant.x.block_size("current"):
-        full[:, plant.x["current"]] = e["current"][:, list(np.nonzero(plant.inductive)[0])]
+    full = plant_states(plant, e)
     volts = e["voltage"]
     skip = ocp.spec.settle_cycles * cycle_s
     spec = ocp.spec
@@ -287,9 +296,7 @@ def running_pipeline_guess(ocp: PeriodicOcp, result: PipelineResult, cycle_s: fl
     e = result.elastic
     plant = ocp.plant
     t = e.time
-    full = np.zeros((len(t), plant.x.size))
-    for block in ("q", "v", "theta", "dtheta"):
-        full[:, plant.x[block]] = e[block]
+    full = plant_states(plant, e)
     feet = list(ocp.biped.feet)
     on = e["grf_z"] > 0.01 * ocp.biped.weight
     left, right = on[:, feet.index("left")], on[:, feet.index("right")]
