@@ -38,6 +38,21 @@ def running_biped(running_loaded):
     return build_biped(running_loaded.problem, running_loaded.base_dir)
 
 
+@pytest.fixture
+def located_problem():
+    """Check that a SpecError names ``field`` and ``allowed`` in one problem starting ``path:line: ``;
+    returns that message."""
+    import re
+
+    def check(error, path: Path, field: str, allowed: str) -> str:
+        hits = [m for m in error.problems if field in m and allowed in m]
+        assert hits, f"no message names {field!r} and {allowed!r}:\n{error}"
+        assert re.match(rf"{re.escape(str(path))}:\d+: ", hits[0]), f"no file:line: {hits[0]}"
+        return hits[0]
+
+    return check
+
+
 @pytest.fixture(autouse=True)
 def _progress_off_after_each_test():
     """No test leaves progress output enabled for the next one (the CLI's main() enables it)."""

@@ -4,7 +4,6 @@ the multiplier sensitivities, rounding, and (slow) the co-design and shortlist s
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -35,14 +34,11 @@ CASES = {
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_malformed_design_message(name):
+def test_malformed_design_message(name, located_problem):
     path = BAD / name
     with pytest.raises(SpecError) as exc:
         api.load(path, [])
-    field, allowed = CASES[name]
-    hits = [m for m in exc.value.problems if field in m and allowed in m]
-    assert hits, f"no message names {field!r} and {allowed!r}:\n{exc.value}"
-    assert re.match(rf"{re.escape(str(path))}:\d+: ", hits[0]), f"no file:line: {hits[0]}"
+    located_problem(exc.value, path, *CASES[name])
 
 
 @pytest.mark.parametrize("name", sorted(CASES))

@@ -3,7 +3,6 @@ spec's running fields, and (slow) a coarse solve at the target speed with a flig
 
 from __future__ import annotations
 
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -132,14 +131,11 @@ BAD_RUNNING = {
 
 
 @pytest.mark.parametrize("name", sorted(BAD_RUNNING))
-def test_malformed_running_file_line(name):
+def test_malformed_running_file_line(name, located_problem):
     path = BAD / name
     with pytest.raises(SpecError) as exc:
         load_problem(path)
-    field, allowed = BAD_RUNNING[name]
-    hits = [m for m in exc.value.problems if field in m and allowed in m]
-    assert hits, f"no message names {field!r} and {allowed!r}:\n{exc.value}"
-    assert re.match(rf"{re.escape(str(path))}:\d+: ", hits[0]), hits[0]
+    located_problem(exc.value, path, *BAD_RUNNING[name])
 
 
 def test_cli_exit_2_on_malformed_running():

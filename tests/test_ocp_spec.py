@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -35,15 +34,11 @@ def test_shipped_ocp_problems_validate(path):
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_malformed_ocp_message(name):
+def test_malformed_ocp_message(name, located_problem):
     path = BAD / name
     with pytest.raises(SpecError) as exc:
         load_problem(path)
-    field, allowed = CASES[name]
-    hits = [m for m in exc.value.problems if field in m and allowed in m]
-    assert hits, f"no message names {field!r} and {allowed!r}:\n{exc.value}"
-    msg = hits[0]
-    assert re.match(rf"{re.escape(str(path))}:\d+: ", msg), f"no file:line: {msg}"
+    msg = located_problem(exc.value, path, *CASES[name])
     assert "\n" not in msg
 
 
