@@ -6,7 +6,7 @@ the first call builds the transcription and IPOPT's derivative functions (the se
 reuses them and is timed from the guess. Prints set-up time, iterations, time per iteration, time in
 function evaluations (IPOPT's t_wall_nlp_* statistics), wall time, peak memory (getrusage).
 
-Run: ``python -m benchmarks.bench_ocp [--intervals 160] [--symmetry mirror|none]``; with ``--running`` the
+Run: ``python -m benchmarks.bench_ocp [--intervals 160] [--symmetry mirror|none] [key=value ...]``; with ``--running`` the
 same for ``problems/ocp_running.yaml`` (half-cycle running at 2.0 m/s, from its template guess, its own
 mesh unless ``--intervals``; issue 9: target < 60 s after the first call).
 """
@@ -39,6 +39,9 @@ def _report(label: str, outcome) -> None:
           f"{its} iterations ({1e3 * solve / max(its, 1):.1f} ms/iteration), total {t['total_s']:.2f} s")
     print(f"  final stage: {s.iterations} iterations, {s.timing['solve']:.2f} s, in function evaluations "
           f"{evals:.2f} s (" + ", ".join(f"{k[11:]} {v:.2f}" for k, v in nlp.items()) + ")")
+    for k, st in enumerate(outcome.stages):
+        print(f"    stage {k + 1}: {st.contact['intervals']} intervals, smoothing {st.contact['smoothing_m']:g} m, "
+              f"start {st.start}: {st.status}, {st.iterations} iterations, {st.wall_time_s:.1f} s")
     m = outcome.metrics
     if "step_length_m" in m:
         print(f"  running: speed {m['average_speed_m_per_s']:.3f} m/s, step {m['step_length_m']:.3f} m, flight per "
@@ -82,15 +85,17 @@ def main() -> None:
                     "print iterations and solve time per stage and their ratios")
     ap.add_argument("--symmetry", choices=("mirror", "none"), default="none",
                     help="none: both legs as decision variables (the SPEC target); mirror: one leg + base")
+    ap.add_argument("overrides", nargs="*", metavar="key=value", help="problem overrides, as for biped-ocp optimize")
     args = ap.parse_args()
     if args.running:
-        loaded = api.load(RUNNING, [f"ocp.mesh.intervals={args.intervals}"] if args.intervals else [])
+        loaded = api.load(RUNNING, ([f"ocp.mesh.intervals={args.intervals}"] if args.intervals else [])
+                          + args.overrides)
         args.intervals, args.symmetry = loaded.problem.ocp.mesh.intervals, loaded.problem.ocp.symmetry
     else:
         args.intervals = args.intervals or 160
         loaded = api.load(PROBLEM, [f"ocp.mesh.intervals={args.intervals}", f"ocp.symmetry={args.symmetry}"]
                           + ([f"ocp.solver.mumps_pivot_order={args.mumps_pivot_order}"]
-                             if args.mumps_pivot_order is not None else []))
+                             if args.mumps_pivot_order is not None else []) + args.overrides)
     biped = api.model(loaded)
     t0 = time.perf_counter()
     guess_source = run_pipeline(loaded, biped)
@@ -106,7 +111,7 @@ def main() -> None:
         cpu = time.process_time()
         last = solve_ocp(loaded, biped, guess_source, resim=False)
         guess = "template" if args.running else "pipeline"
-        _report(f"call {k + 1} (from the {guess} guess; set-up rebuilt: one solver is kept per NLP)", last)
+        _report(f"call {k + 1} (from the {guess} guess; the solvers of the first call reused)", last)
         print(f"  process CPU time {time.process_time() - cpu:.1f} s (load average {os.getloadavg()[0]:.1f})")
     print(f"  variables {last.metadata['variables']}, constraints {last.metadata['constraints']}")
     print(f"peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")

@@ -91,10 +91,11 @@ ocp:
     peak_grf: {enabled: true, max_bw: 4.0}
   objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
   # continuation: a 30-interval solve with a 10x softer contact and friction (from the template guess),
-  # interpolated onto the 80-interval mesh and re-solved there, then the problem's own contact
+  # interpolated onto the 80-interval mesh and solved there at the problem's own contact (monotone
+  # barrier from ocp.solver.mesh_start_mu_init). Measured: 387 + 55 iterations, 32 s of solve, J 16.837;
+  # with a soft 80-interval stage in between (the adaptive barrier) 387 + 199 + 110, 78 s, J 16.845
   continuation:
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5, intervals: 30}
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5}
   initial_guess: pipeline
   settle_cycles: 1
   # MUMPS with AMD ordering (IPOPT's automatic choice is 7): the same three stages in 84 s instead of 164 s

@@ -53,6 +53,30 @@ def test_named_groups_report_violation_and_multipliers():
     assert res.group("cap").multiplier_sum < 1e-6
 
 
+def test_solvers_of_other_options_share_the_derivatives():
+    """A second solver of the same NLP (another option set, as a warm start's) is handed the first
+    one's gradient, Jacobian and Hessian Functions instead of generating them again, finds the same
+    optimum, and both stay built; a structural change (a new group) drops them all."""
+    nlp = Nlp()
+    v = nlp.variable("v", (2, 1), guess=3.0)
+    nlp.constrain("sum", v[0] + v[1], lb=2.0, relax="lower")
+    nlp.cost("quartic", ca.sumsqr(v) + v[0] ** 4)
+    first = nlp.solve({"ipopt.tol": 1e-10})
+    shared = {opt: f for opt, (f, _) in nlp._derivatives.items()}
+    assert set(shared) == {"grad_f", "jac_g", "hess_lag"}
+    second = nlp.solve({"ipopt.tol": 1e-10, "ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-3})
+    assert first.success and second.success
+    np.testing.assert_allclose(second.values["v"], first.values["v"], atol=1e-8)
+    assert len(nlp._solvers) == 2
+    # the second solver runs the first one's Functions (CasADi hashes a Function by its internal object)
+    for opt, name in (("grad_f", "nlp_grad_f"), ("jac_g", "nlp_jac_g"), ("hess_lag", "nlp_hess_l")):
+        assert hash(nlp._solver.get_function(name)) == hash(shared[opt]), name
+    nlp.constrain("cap", v[0], ub=0.5, relax="upper")
+    assert nlp._solvers == {} and nlp._derivatives == {}
+    third = nlp.solve({"ipopt.tol": 1e-10})
+    assert third.values["v"][0, 0] <= 0.5 + 1e-8 and third.objective > first.objective
+
+
 def test_infeasible_is_a_result_and_elastic_names_the_group():
     """x >= 3 and x <= 1 cannot both hold: IPOPT fails, the result names them, the elastic form keeps slack."""
     nlp = Nlp()

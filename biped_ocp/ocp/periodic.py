@@ -378,13 +378,25 @@ class PeriodicOcp:
         self.nlp.set_parameter("p", pv)
         return pv
 
-    def solve(self, warm: SolveResult | None = None, max_iter: int | None = None) -> SolveResult:
-        """One IPOPT solve with the problem's settings."""
+    def solve(self, warm: SolveResult | None = None, max_iter: int | None = None,
+              interpolated: bool = False) -> SolveResult:
+        """One IPOPT solve with the problem's settings.
+
+        Parameters
+        ----------
+        warm : SolveResult, optional
+            The previous stage on this mesh (primal-dual warm start if the problem asks for it).
+        max_iter : int, optional
+        interpolated : bool
+            The guess is another mesh's solution: monotone barrier from ``mesh_start_mu_init``.
+        """
         s = self.spec.solver
         opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol,
                 "ipopt.max_iter": max_iter or s.max_iter, "ipopt.print_level": s.print_level,
                 "ipopt.mu_strategy": s.mu_strategy, "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand,
                 "ipopt.mumps_pivot_order": s.mumps_pivot_order}
+        if interpolated and warm is None and s.mesh_start_mu_init is not None:
+            opts.update({"ipopt.mu_strategy": "monotone", "ipopt.mu_init": s.mesh_start_mu_init})
         # with warm: IPOPT uses the previous multipliers only under warm_start_init_point (see OcpSolver)
         ws = {**WARM_START_OPTIONS, "ipopt.mu_init": s.warm_start_mu_init, "ipopt.mu_strategy": "monotone"} \
             if s.warm_start else None

@@ -300,7 +300,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         ocp = ocp_for(n)
         start = "initial guess" if warm is None else (
             "warm, primal-dual" if spec.solver.warm_start else "warm, primal only")
-        if ocp is not prev:  # mesh continuation: interpolate the previous stage's solution
+        interpolated = ocp is not prev
+        if interpolated:  # mesh continuation: interpolate the previous stage's solution
             ocp.set_guess(solution_guess(prev, warm, prev_p, ocp))
             start = f"interpolated from {prev.spec.mesh.intervals} intervals"
             warm = None
@@ -316,7 +317,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         built_s = ocp.nlp.setup_time  # grows by every solver built (a warm start builds its own once)
         with progress.stage(f"OCP {label}: {n} intervals, contact smoothing {_contact_of(ocp, pv)['smoothing_m']:g} m"
                             + ("" if was_built else " (building the NLP's derivatives)")):
-            res = ocp.solve(warm, max_iter)
+            res = ocp.solve(warm, max_iter, interpolated=interpolated)
         if res.status == "User_Requested_Stop":  # Ctrl-C / SIGTERM inside IPOPT: CasADi swallows it
             raise KeyboardInterrupt
         setup["s"] += ocp.nlp.setup_time - built_s
