@@ -136,7 +136,7 @@ def _refine(loaded, biped, outcome, rel_objective: float = 0.03, volts: float = 
     src.set_contact()
     tgt.set_guess(solution_guess(src, outcome.solve, p, tgt))
     t0 = time.perf_counter()
-    res = tgt.solve()
+    res = tgt.solve(interpolated=True)  # the problem's setting for a start from another mesh
     wall = time.perf_counter() - t0
     _, _, m2 = extract(tgt, res, p)
     m1 = outcome.metrics

@@ -100,7 +100,7 @@ ocp:
   settle_cycles: 1
   # MUMPS with AMD ordering (IPOPT's automatic choice is 7): the same three stages in 84 s instead of 164 s
   # of solve (696 vs 807 iterations, J 16.845 vs 16.839; measured at load 3-7)
-  solver: {max_iter: 1500, tol: 1.0e-6, mumps_pivot_order: 0}
+  solver: {max_iter: 1500, tol: 1.0e-6, mumps_pivot_order: 0, mesh_start_mu_init: 1.0e-3}
   # closed loop: the step-3 controller servos the joints only, nothing regulates the forward speed, so
   # the base's x drifts (27 mm over five cycles, 4 m, measured before this tolerance was set); the base
   # height stayed within 3 mm. Joint tolerance as ocp_hopping's.

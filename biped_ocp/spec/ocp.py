@@ -292,10 +292,13 @@ class OcpSolver(Frozen):
     mesh_start_mu_init : float or None
         A stage started from the previous stage's solution interpolated onto another mesh (a good
         primal point, no multipliers) runs IPOPT's monotone barrier from this value instead of the
-        adaptive one from IPOPT's default 0.1; None: the ``mu_strategy`` as for a cold start.
-        Measured on ocp_running, 30 -> 80 intervals at the soft contact: 199 iterations (31.5 s)
-        adaptive, 52 (8.4 s) from 1e-3 (same optimum, J 17.1154); straight onto the problem's
-        contact: 55 iterations (11.2 s) from 1e-3, 137 from 1e-2.
+        adaptive one from IPOPT's default 0.1; None (the default): the ``mu_strategy`` as for a
+        cold start. Measured on ocp_running, 30 -> 80 intervals at the soft contact: 199 iterations
+        (31.5 s) adaptive, 52 (8.4 s) from 1e-3 (same optimum, J 17.1154); straight onto the
+        problem's contact: 55 iterations (11.2 s) from 1e-3, 137 from 1e-2 (set in ocp_running.yaml).
+        On ocp_hopping, both legs, 40 -> 160 intervals, it did not pay: 153 iterations at the soft
+        contact, then 413 to IPOPT's acceptable level at the shipped one (289 s of solve against 226 s
+        without it); straight from 40 soft onto the shipped contact: not done after 16 min.
     mumps_pivot_order : int
         MUMPS's fill-reducing ordering (IPOPT's ``mumps_pivot_order``: 0 AMD, 2 AMF, 3 SCOTCH, 4 PORD,
         5 METIS, 6 QAMD, 7 automatic). Measured on the 40-interval soft hopping stage: 60 iterations
@@ -311,7 +314,7 @@ class OcpSolver(Frozen):
     expand: StrictBool = True
     warm_start: StrictBool = True
     warm_start_mu_init: Annotated[float, Field(gt=0, lt=1)] = 1e-4
-    mesh_start_mu_init: Annotated[float, Field(gt=0, lt=1)] | None = 1e-3
+    mesh_start_mu_init: Annotated[float, Field(gt=0, lt=1)] | None = None
     mumps_pivot_order: Literal[0, 2, 3, 4, 5, 6, 7] = 7
 
 
