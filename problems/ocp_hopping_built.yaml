@@ -94,11 +94,19 @@ ocp:
     peak_grf: {enabled: true, max_bw: 6.0}
   objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
   # continuation: a 40-interval solve with a 10x softer contact, interpolated onto the 160-interval
-  # mesh, re-solved there, then the problem's own contact (each stage warm-started)
+  # mesh, re-solved there, then a 3x softer contact, then the problem's own contact (each stage
+  # warm-started). Without the 3e-4 m stage the shipped-contact stage stopped at 1000 iterations;
+  # with it (measured, AMD ordering): 1000 (40 soft, not converged) + 444 + 82 + 63 iterations, the
+  # last three Solve_Succeeded, 282 s. The optimum is then rejected by the re-simulation (status
+  # implausible): in flight the knee and ankle cables sit within 0.5 N m of slack 93-96 % of the
+  # time, where the NLP's softplus cable (cable_smoothing_nm) still pulls and the exact one does not;
+  # with cable_smoothing_nm 0.02 the 160-interval soft stage did not finish in 13 min
   continuation:
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
+    - {contact_smoothing_m: 3.0e-4, friction_velocity_m_per_s: 0.03}
   initial_guess: pipeline
   settle_cycles: 3
   cable_smoothing_nm: 0.1
-  solver: {max_iter: 1000, tol: 1.0e-6}
+  # MUMPS with AMD ordering (8x faster per iteration than the automatic choice on ocp_hopping)
+  solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0}
