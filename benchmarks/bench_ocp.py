@@ -85,6 +85,10 @@ def main() -> None:
                     "print iterations and solve time per stage and their ratios")
     ap.add_argument("--symmetry", choices=("mirror", "none"), default="none",
                     help="none: both legs as decision variables (the SPEC target); mirror: one leg + base")
+    ap.add_argument("--refine-mu-init", type=float, default=None,
+                    help="the 2N solve's monotone barrier start (default: the problem's ocp.solver.mesh_start_mu_init)")
+    ap.add_argument("--refine-tolerances", type=float, nargs=2, default=(0.03, 1.0), metavar=("REL", "VOLTS"),
+                    help="objective (relative) and peak |U| [V] tolerances of --refine (default 0.03 1.0)")
     ap.add_argument("overrides", nargs="*", metavar="key=value", help="problem overrides, as for biped-ocp optimize")
     args = ap.parse_args()
     if args.running:
@@ -116,10 +120,11 @@ def main() -> None:
     print(f"  variables {last.metadata['variables']}, constraints {last.metadata['constraints']}")
     print(f"peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
     if args.refine:
-        _refine(loaded, biped, last)
+        _refine(loaded, biped, last, *args.refine_tolerances, mu_init=args.refine_mu_init)
 
 
-def _refine(loaded, biped, outcome, rel_objective: float = 0.03, volts: float = 1.0) -> None:
+def _refine(loaded, biped, outcome, rel_objective: float = 0.03, volts: float = 1.0,
+            mu_init: float | None = None) -> None:
     """Mesh refinement: the problem on 2N intervals, warm-started from the N optimum interpolated, at the
     problem's contact; objective and per-joint peak |U| against the stated tolerances."""
     from biped_ocp.ocp.guess import solution_guess
@@ -131,6 +136,8 @@ def _refine(loaded, biped, outcome, rel_objective: float = 0.03, volts: float = 
     cur = loaded.problem.sizing.current_limit_a
     src = ocp_class(spec)(biped, spec, None, cur)
     fine = spec.model_copy(update={"mesh": spec.mesh.model_copy(update={"intervals": 2 * n})})
+    if mu_init is not None:
+        fine = fine.model_copy(update={"solver": fine.solver.model_copy(update={"mesh_start_mu_init": mu_init})})
     tgt = ocp_class(fine)(biped, fine, None, cur)
     p = tgt.set_contact()
     src.set_contact()
