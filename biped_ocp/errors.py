@@ -1,6 +1,32 @@
-"""Exceptions for user mistakes: the CLI turns them into a message and exit code 2."""
+"""Exceptions for user mistakes (the CLI turns them into a message and exit code 2), and the
+interruption by a signal."""
 
 from __future__ import annotations
+
+import signal
+from typing import ClassVar
+
+
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM, raised in the main thread so that ``finally`` blocks clean up.
+
+    A BaseException of our own (not KeyboardInterrupt), so that nothing in between (click's own
+    Ctrl-C handling, a library's ``except KeyboardInterrupt``) swallows or reprints it. The CLI's
+    signal handler raises it and records the signal in :attr:`last_signal`: compiled code that
+    swallows the exception (IPOPT inside CasADi returns a status instead) can be told apart from a
+    failure by it.
+    """
+
+    last_signal: ClassVar[int | None] = None
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(signal.Signals(signum).name)
+
+    @property
+    def exit_code(self) -> int:
+        """128 + the signal number (130 for SIGINT, 143 for SIGTERM)."""
+        return 128 + self.signum
 
 
 class UserError(Exception):

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
@@ -148,3 +149,40 @@ def track(items: Iterable[T], name: str, total: int | None = None) -> Iterator[T
         if m == "plain" and not total:
             _line(f"{name}: {k} done in {time.perf_counter() - t:.2f} s")
     _emit("end", name, time.perf_counter() - t)
+
+
+@contextmanager
+def heartbeat(name: str, poll: Callable[[], str | None], every_s: float = 10.0) -> Iterator[None]:
+    """While the block runs (typically one long call into compiled code), print ``name: poll()``
+    every ``every_s`` seconds from a background thread (nothing when ``poll`` returns None or
+    progress is off).
+
+    Parameters
+    ----------
+    name : str
+        What is running, e.g. ``"IPOPT"``.
+    poll : callable
+        Returns the current state in a few words (e.g. ``"iteration 120, objective 12.3"``); it must
+        be cheap and must not raise.
+    every_s : float
+        Seconds between lines.
+    """
+    if _state["mode"] == "off":
+        yield
+        return
+    stop = threading.Event()
+    t = time.perf_counter()
+
+    def run() -> None:
+        while not stop.wait(every_s):
+            text = poll()
+            if text and not stop.is_set():
+                _line(f"{name}: {text} ({time.perf_counter() - t:.0f} s)")
+
+    thread = threading.Thread(target=run, name=f"heartbeat: {name}", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join(timeout=1.0)

@@ -77,6 +77,41 @@ def test_solvers_of_other_options_share_the_derivatives():
     assert third.values["v"][0, 0] <= 0.5 + 1e-8 and third.objective > first.objective
 
 
+def test_a_long_solve_reports_its_iterations(monkeypatch):
+    """With progress output on, a running IPOPT solve prints a line with its newest iteration every
+    HEARTBEAT_S seconds (read from IPOPT's own output file of that solver), and the same optimum as
+    without; the file goes with the solver."""
+    import io
+
+    from biped_ocp import progress
+    from biped_ocp.ocp import nlp as nlp_module
+
+    def chain() -> Nlp:
+        nlp = Nlp()
+        v = nlp.variable("v", (2000, 1), guess=0.5)
+        nlp.constrain("link", v[:-2] ** 2 + v[1:-1] - v[2:], lb=-0.5, ub=0.5)
+        nlp.cost("rosenbrock", ca.sum1(100 * (v[1:] - v[:-1] ** 2) ** 2 + (1 - v[:-1]) ** 2))
+        return nlp
+
+    quiet = chain().solve({"ipopt.max_iter": 400})
+    monkeypatch.setattr(nlp_module, "HEARTBEAT_S", 0.05)
+    out = io.StringIO()
+    progress.enable("plain", out)
+    try:
+        nlp = chain()
+        res = nlp.solve({"ipopt.max_iter": 400})
+    finally:
+        progress.disable()
+    lines = [ln for ln in out.getvalue().splitlines() if "IPOPT: iteration" in ln]
+    assert lines, out.getvalue()
+    assert "objective" in lines[-1] and "constraint violation" in lines[-1]
+    assert res.iterations == quiet.iterations and res.objective == pytest.approx(quiet.objective, rel=1e-9)
+    log = nlp._solver_log
+    assert log is not None and log.exists()
+    nlp.release()
+    assert not log.exists()
+
+
 def test_infeasible_is_a_result_and_elastic_names_the_group():
     """x >= 3 and x <= 1 cannot both hold: IPOPT fails, the result names them, the elastic form keeps slack."""
     nlp = Nlp()

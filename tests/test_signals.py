@@ -89,3 +89,33 @@ def test_signal_leaves_previous_report(tmp_path, previous_report, signum, when, 
     assert _tree(out) == before, "the earlier report was changed"
     leftovers = sorted(p.name for p in tmp_path.iterdir() if p.name != "rep")
     assert not leftovers, f"left beside the report: {leftovers}"
+
+
+RUNNING_OCP = ROOT / "problems" / "ocp_running.yaml"
+
+
+@pytest.mark.parametrize(("signum", "code", "says"), [(signal.SIGINT, 130, "interrupted (Ctrl-C)"),
+                                                      (signal.SIGTERM, 143, "terminated (SIGTERM)")])
+def test_signal_during_an_ipopt_solve_stops_the_optimization(tmp_path, signum, code, says):
+    """A signal while IPOPT runs (CasADi catches it in compiled code and returns a status) stops
+    `biped-ocp optimize` with the signal's exit code and one line, instead of going on with the next
+    continuation stage; no report is written."""
+    out = tmp_path / "ocp"
+    env = {k: v for k, v in os.environ.items() if k != "CI"}
+    cmd = [sys.executable, "-m", "biped_ocp", "optimize", str(RUNNING_OCP), "ocp.mesh.intervals=30",
+           "ocp.resimulation.closed_loop_cycles=0", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
+    assert proc.stderr is not None
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if "OCP continuation 1" in line and line.rstrip().endswith("..."):
+            break
+    time.sleep(8.0)  # past the derivative generation (about 5 s here), inside IPOPT's iterations
+    proc.send_signal(signum)
+    _, rest = proc.communicate(timeout=120)
+    stderr = "".join(seen) + rest
+    assert proc.returncode == code, stderr
+    assert says in stderr and "Traceback" not in stderr, stderr
+    assert "OCP final" not in stderr, stderr
+    assert not (out / "summary.json").exists()

@@ -21,7 +21,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from biped_ocp.errors import UserError
+from biped_ocp.errors import Interrupted, UserError
 
 app = typer.Typer(
     name="biped-ocp",
@@ -32,27 +32,11 @@ app = typer.Typer(
 )
 
 
-class Interrupted(BaseException):
-    """SIGINT or SIGTERM, raised in the main thread so that ``finally`` blocks clean up.
-
-    A BaseException of our own (not KeyboardInterrupt), so that nothing in between (click's own
-    Ctrl-C handling, a library's ``except KeyboardInterrupt``) swallows or reprints it.
-    """
-
-    def __init__(self, signum: int):
-        self.signum = signum
-        super().__init__(signal.Signals(signum).name)
-
-    @property
-    def exit_code(self) -> int:
-        """128 + the signal number (130 for SIGINT, 143 for SIGTERM)."""
-        return 128 + self.signum
-
-
 def _on_signal(signum: int, frame: object) -> None:
     # a second signal while cleaning up must not interrupt the cleanup
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    Interrupted.last_signal = signum
     raise Interrupted(signum)
 
 
@@ -149,6 +133,7 @@ def main(argv: list[str] | None = None) -> None:
             raise
     finally:  # a call of main() in a Python process leaves no global state behind
         progress.disable()
+        Interrupted.last_signal = None
         for signum, handler in previous.items():
             signal.signal(signum, handler)
     sys.stdout.flush()

@@ -8,11 +8,21 @@ the most violated named groups with where, not an exception.
 
 from __future__ import annotations
 
+import atexit
+import itertools
+import os
+import re
+import shutil
+import tempfile
 import time as _time
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
+
+from biped_ocp import progress
+from biped_ocp.errors import Interrupted
 
 #: IPOPT options of a warm start that uses the previous solve's multipliers (with a small ``mu_init``
 #: added by the caller): start from the given primal-dual point, pushed off the bounds by only 1e-9
@@ -142,6 +152,39 @@ class SolveResult:
     def group(self, name: str) -> GroupReport:
         """A group report by name."""
         return next(g for g in self.groups if g.name == name)
+
+
+#: Seconds between the progress lines of a running IPOPT solve (when progress output is on).
+HEARTBEAT_S = 10.0
+_LOG_DIR: list[Path] = []
+_LOG_COUNT = itertools.count()
+#: One line of IPOPT's iteration table: iteration (``r`` in restoration), objective, inf_pr, inf_du.
+_ITERATION = re.compile(rb"^\s*(\d+)r?\s+([-+0-9.eE]+)\s+([-+0-9.eE]+)\s+([-+0-9.eE]+)\s", re.M)
+
+
+def _new_iteration_log() -> Path:
+    """A fresh path for one solver's IPOPT output file, in a directory removed at exit."""
+    if not _LOG_DIR:
+        _LOG_DIR.append(Path(tempfile.mkdtemp(prefix="biped_ocp_ipopt_")))
+        atexit.register(shutil.rmtree, _LOG_DIR[0], True)
+    return _LOG_DIR[0] / f"solver_{next(_LOG_COUNT)}.log"
+
+
+def last_iteration(path: Path) -> str | None:
+    """The newest line of IPOPT's iteration table in its output file, in words (None: none yet)."""
+    try:
+        with open(path, "rb") as fh:
+            fh.seek(max(0, os.path.getsize(path) - 8192))
+            found = _ITERATION.findall(fh.read())
+    except OSError:
+        return None
+    if not found:
+        return None
+    try:
+        it, obj, inf_pr, inf_du = (float(v) for v in found[-1])
+    except ValueError:
+        return None
+    return f"iteration {it:.0f}, objective {obj:.5g}, constraint violation {inf_pr:.1e}, dual infeasibility {inf_du:.1e}"
 
 
 class Nlp:
@@ -307,7 +350,7 @@ class Nlp:
         return sum((w * e for _, e, w in self._costs), ca.MX(0))
 
     # ------------------------------------------------------------------ solving
-    def build(self, options: dict | None = None) -> ca.Function:
+    def build(self, options: dict | None = None, iteration_log: bool = False) -> ca.Function:
         """Create (once per structure and options) the IPOPT solver.
 
         The NLP's functions are expanded once and their derivatives (gradient, constraint Jacobian,
@@ -316,13 +359,17 @@ class Nlp:
         Functions, so it costs no new derivative generation (measured on ocp_running, 80 intervals:
         15.3 s for the first solver, 2.1 s for the next) and shares their memory. Solvers are kept
         per options, at most :attr:`max_solvers` (the oldest dropped first).
+
+        ``iteration_log``: IPOPT also writes its iteration table to a file of its own (read by
+        :func:`last_iteration` for the progress lines of a long solve; removed with the solver).
         """
         opts = {"ipopt.linear_solver": "mumps", "ipopt.hessian_approximation": "exact", "ipopt.print_level": 0,
                 "print_time": False, "ipopt.sb": "yes", "record_time": True, "expand": True}
         opts.update(options or {})
-        key = repr(sorted(opts.items(), key=lambda kv: kv[0]))
+        key = repr(sorted(opts.items(), key=lambda kv: kv[0])) + ("|iteration log" if iteration_log else "")
         if key in self._solvers:
             self._solver = self._solvers[key]
+            self._solver_log = self._logs.get(key)
             return self._solver
         start = _time.perf_counter()
         # expand: the MX graph (mapped residual calls) becomes one SX graph before the derivatives
@@ -338,12 +385,17 @@ class Nlp:
         approx = opts.get("ipopt.hessian_approximation", "exact")
         given = {opt: f for opt, (f, hess) in self._derivatives.items() if approx == "exact" or not hess}
         while len(self._solvers) >= self.max_solvers:
-            self._solvers.pop(next(iter(self._solvers)))
-        solver = ca.nlpsol("ocp", "ipopt", self._oracle[1], {**opts, **given})
+            self._drop(next(iter(self._solvers)))
+        log = {}
+        if iteration_log:
+            self._logs[key] = path = _new_iteration_log()
+            log = {"ipopt.output_file": str(path), "ipopt.file_print_level": 5}
+        solver = ca.nlpsol("ocp", "ipopt", self._oracle[1], {**opts, **given, **log})
         for opt, name in (("grad_f", "nlp_grad_f"), ("jac_g", "nlp_jac_g"), ("hess_lag", "nlp_hess_l")):
             if opt not in self._derivatives and solver.has_function(name):
                 self._derivatives[opt] = (solver.get_function(name), opt == "hess_lag")
         self._solvers[key] = self._solver = solver
+        self._solver_log = self._logs.get(key)
         if self._eval is None:
             w, p = self._w(), self._p()
             self._eval = ca.Function("nlp_eval", [w, p], [self._g(), *[e for _, e, _ in self._costs],
@@ -358,7 +410,17 @@ class Nlp:
         """Drop the built solvers and the derivative Functions; the next solve builds them again."""
         self._invalidate()
 
+    def _drop(self, key: str) -> None:
+        self._solvers.pop(key)
+        path = self._logs.pop(key, None)
+        if path is not None:
+            path.unlink(missing_ok=True)
+
     def _invalidate(self) -> None:
+        for key in list(getattr(self, "_solvers", {})):
+            self._drop(key)
+        self._logs: dict[str, Path] = {}
+        self._solver_log = None
         self._solver = None
         self._solvers = {}
         self._oracle = None
@@ -383,7 +445,8 @@ class Nlp:
         """
         if warm is not None and warm_multipliers:
             options = {**(options or {}), **warm_multipliers}
-        solver = self.build(options)
+        solver = self.build(options, iteration_log=progress.mode() != "off")
+        log = self._solver_log
         lbx = self._stack("lb") / self._stack("scale")
         ubx = self._stack("ub") / self._stack("scale")
         x0 = self._stack("guess") / self._stack("scale") if warm is None else warm.w
@@ -392,9 +455,13 @@ class Nlp:
         if warm is not None:
             kw.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
         start = _time.perf_counter()
-        sol = solver(**kw)
+        with progress.heartbeat("IPOPT", lambda: last_iteration(log) if log is not None else None, HEARTBEAT_S):
+            sol = solver(**kw)
         wall = _time.perf_counter() - start
         st = solver.stats()
+        if Interrupted.last_signal is not None and st.get("return_status") in (
+                "User_Requested_Stop", "NonIpopt_Exception_Thrown"):  # CasADi swallowed the CLI's signal
+            raise Interrupted(Interrupted.last_signal)
         return self._result(sol, st, wall)
 
     def evaluate(self, w: np.ndarray) -> dict[str, np.ndarray]:
