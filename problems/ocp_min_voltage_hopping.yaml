@@ -90,5 +90,7 @@ ocp:
     - {intervals: 40}
   initial_guess: pipeline
   settle_cycles: 3
-  solver: {max_iter: 1000, tol: 1.0e-6}
+  # MUMPS with AMD ordering (measured: the same optimum, 38.0443, 9.39 / 1.92 / 7.71 V, in 79 + 20
+  # iterations and 3.9 s of solve against 98 + 24 iterations and 5.2 s with the automatic choice)
+  solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0}
   resimulation: {closed_loop_joint_tolerance_deg: 11.0}
