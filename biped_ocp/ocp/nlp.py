@@ -208,6 +208,8 @@ class Nlp:
         self._costs: list[tuple[str, ca.MX, float]] = []
         self._params: list[tuple[str, ca.MX, np.ndarray]] = []
         self.objective_scale = 1.0
+        self._solvers: dict[str, ca.Function] = {}
+        self._logs: dict[str, Path] = {}  # IPOPT output file of each solver that writes one
         self._invalidate()
         self.setup_time = 0.0
 
@@ -417,12 +419,11 @@ class Nlp:
             path.unlink(missing_ok=True)
 
     def _invalidate(self) -> None:
-        for key in list(getattr(self, "_solvers", {})):
+        """Drop everything built from the structure (solvers, their logs, the oracle, derivatives)."""
+        for key in list(self._solvers):
             self._drop(key)
-        self._logs: dict[str, Path] = {}
         self._solver_log = None
         self._solver = None
-        self._solvers = {}
         self._oracle = None
         self._derivatives = {}
         self._eval = None
@@ -440,8 +441,8 @@ class Nlp:
         warm_multipliers : dict, optional
             IPOPT options that make it use those multipliers (IPOPT ignores them unless
             ``warm_start_init_point`` is ``yes``), e.g. :data:`WARM_START_OPTIONS` with a small
-            ``mu_init``; applied only when ``warm`` is given (a solver of these options is built,
-            replacing the cold one).
+            ``mu_init``; applied only when ``warm`` is given (a solver of these options is built
+            beside the cold one, from the same derivative Functions: see :meth:`build`).
         """
         if warm is not None and warm_multipliers:
             options = {**(options or {}), **warm_multipliers}

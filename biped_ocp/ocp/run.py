@@ -318,7 +318,9 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         with progress.stage(f"OCP {label}: {n} intervals, contact smoothing {_contact_of(ocp, pv)['smoothing_m']:g} m"
                             + ("" if was_built else " (building the NLP's derivatives)")):
             res = ocp.solve(warm, max_iter, interpolated=interpolated)
-        if res.status == "User_Requested_Stop":  # Ctrl-C / SIGTERM inside IPOPT: CasADi swallows it
+        # Ctrl-C inside IPOPT without the CLI's handler (library use): CasADi swallows it; under the
+        # CLI, Nlp.solve raises the recorded signal first
+        if res.status == "User_Requested_Stop":
             raise KeyboardInterrupt
         setup["s"] += ocp.nlp.setup_time - built_s
         built_before.add(id(ocp))
