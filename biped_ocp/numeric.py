@@ -38,7 +38,7 @@ def softplus(x, width: float):
     ----------
     x : float, ndarray or casadi
         Argument (same unit as ``width``).
-    width : float
+    width : float or casadi
         Smoothing length (> 0); the error against max(x, 0) is at most ``width * log 2``.
     """
     if is_symbolic(x):

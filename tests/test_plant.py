@@ -226,3 +226,34 @@ def test_no_state_leaks_between_models(hopping_loaded):
     assert res.stats.success and traj["q"].shape == (len(tgrid), c.nq)
     assert len(stiff_entries()) == n_before + 1, "another structure: its own entry"
     assert c.fingerprint != a.fingerprint and a2.fingerprint == a.fingerprint
+
+
+def test_cable_smoothing_scale_sharpens_smooth_cables_only(built_biped):
+    """p's cable_smoothing_scale multiplies the width of a smooth u-SEA cable (an OCP's continuation
+    stages sharpen the cables without a new NLP): the smooth plant at scale s equals the plant built
+    with width w s at scale 1 (1e-12: the same expression), and the exact plant ignores it."""
+    from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, Plant
+    from biped_ocp.ocp.periodic import smooth_cables
+
+    w, s = 0.1, 0.2
+    exact = built_biped.plant("voltage")
+    wide, sharp = Plant(smooth_cables(built_biped, w)), Plant(smooth_cables(built_biped, w * s))
+    xs, us = _random_states(built_biped, exact, np.random.default_rng(7), 20)
+    p = exact.p_value()
+    assert p[exact.p[CABLE_SMOOTHING_SCALE]][0] == 1.0
+    p_scaled = p.copy()
+    p_scaled[exact.p[CABLE_SMOOTHING_SCALE]] = s
+    for x, u in zip(xs, us):
+        scaled = np.asarray(wide.f(x, u, p_scaled)).ravel()
+        assert np.allclose(scaled, np.asarray(sharp.f(x, u, p)).ravel(), rtol=1e-12, atol=1e-12)
+        assert np.array_equal(np.asarray(exact.f(x, u, p_scaled)), np.asarray(exact.f(x, u, p)))
+    # at the kink (theta* = q, no speeds) a smooth cable carries w ln 2 times the scale
+    x = xs[0].copy()
+    x[exact.x["theta"]] = x[exact.x["q"]][list(built_biped.actuated_index)]
+    x[exact.x["dtheta"]], x[exact.x["v"]] = 0.0, 0.0
+    cables = [i for i, u in enumerate(built_biped.units) if u.transmission.kind == "unidirectional"]
+    assert cables
+    names = wide.outputs.name_out()
+    for q, scale in ((p, 1.0), (p_scaled, s)):
+        tau = np.asarray(wide.outputs(x, us[0], q)[names.index("spring_torque")]).ravel()
+        assert np.allclose(np.abs(tau[cables]), w * scale * np.log(2.0), rtol=1e-12)

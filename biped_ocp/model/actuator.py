@@ -172,8 +172,9 @@ class ElasticTransmission:
         A u-SEA cable only pulls: the torque is ``pull_direction * max(0, pull_direction * tau)``.
     pull_direction : {1, -1}
         Sign of the torque a u-SEA can exert.
-    slack_smoothing : float
-        Torque width [N m] of the smooth max of a u-SEA (0: exact max, non-smooth).
+    slack_smoothing : float or casadi.SX
+        Torque width [N m] of the smooth max of a u-SEA (0: exact max, non-smooth; symbolic in a
+        plant whose ``p`` scales it).
     """
 
     lever_ratio: float
@@ -197,7 +198,8 @@ class ElasticTransmission:
             return tau
         s = float(self.pull_direction)
         pulled = s * tau
-        slack = softplus(pulled, self.slack_smoothing) if self.slack_smoothing > 0 else fmax(pulled, 0.0)
+        exact = isinstance(self.slack_smoothing, (int, float)) and self.slack_smoothing <= 0
+        slack = fmax(pulled, 0.0) if exact else softplus(pulled, self.slack_smoothing)
         return s * slack
 
     def deflection(self, torque):

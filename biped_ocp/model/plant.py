@@ -68,6 +68,11 @@ CONTACT_PARAMETERS: tuple[tuple[str, str, str], ...] = (
     ("contact_damping_width", "damping_width", "1"),
 )
 
+#: Scalar block of ``p`` scaling the width of every smooth u-SEA cable (the model's
+#: ``slack_smoothing``; an exact cable ignores it) [1], default 1: an OCP's continuation stages
+#: sharpen the cables without rebuilding the NLP.
+CABLE_SMOOTHING_SCALE = "cable_smoothing_scale"
+
 #: Output names of :attr:`Plant.outputs` with their SI units.
 OUTPUTS: tuple[tuple[str, str], ...] = (
     ("spring_torque", "N m"), ("current", "A"), ("voltage", "V"), ("motor_speed", "rad/s"),
@@ -115,6 +120,7 @@ class Plant:
         sizes.update({name: 1 for name, *_ in CONTACT_PARAMETERS})
         sizes["biarticular_stiffness"] = len(springs)
         sizes["passive_stiffness"] = len(biped.passive)
+        sizes[CABLE_SMOOTHING_SCALE] = 1
         members = {name: act for name, *_ in UNIT_PARAMETERS}
         members["biarticular_stiffness"] = springs
         members["passive_stiffness"] = tuple(m.name for m in biped.passive)
@@ -147,19 +153,24 @@ class Plant:
         k_bi = [s.stiffness for s in self.biped.biarticular] if biarticular_stiffness is None else biarticular_stiffness
         out[self.p["biarticular_stiffness"]] = np.asarray(k_bi, dtype=float)
         out[self.p["passive_stiffness"]] = [m.stiffness for m in self.biped.passive]
+        out[self.p[CABLE_SMOOTHING_SCALE]] = 1.0
         return out
 
     def symbolic_units(self, p) -> tuple[tuple[ActuationUnit, ...], HuntCrossleyContact]:
         """Copies of the model's units and contact whose numbers are the entries of ``p`` (SX).
 
-        The structure (SEA kind, pull direction, slack smoothing) is the model's.
+        The structure (SEA kind, pull direction, whether a cable is smooth) is the model's; a smooth
+        cable's width is the model's times ``p``'s :data:`CABLE_SMOOTHING_SCALE`.
         """
         units = []
+        scale = p[self.p[CABLE_SMOOTHING_SCALE].start]
         for i, unit in enumerate(self.biped.units):
             parts = {"motor": {}, "gearhead": {}, "transmission": {}}
             for name, part, attr, _ in UNIT_PARAMETERS:
                 key = "backdrive_efficiency" if attr == "back_efficiency" else attr
                 parts[part][key] = p[self.p[name].start + i]
+            if unit.transmission.slack_smoothing > 0:
+                parts["transmission"]["slack_smoothing"] = unit.transmission.slack_smoothing * scale
             units.append(replace(unit, motor=replace(unit.motor, **parts["motor"]),
                                  gearhead=replace(unit.gearhead, **parts["gearhead"]),
                                  transmission=replace(unit.transmission, **parts["transmission"])))

@@ -24,7 +24,7 @@ import casadi as ca
 import numpy as np
 
 from biped_ocp.model.biped import BipedModel
-from biped_ocp.model.plant import Plant
+from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, Plant
 from biped_ocp.numeric import softplus
 from biped_ocp.ocp.design import design_entries, design_parameters
 from biped_ocp.ocp.nlp import WARM_START_OPTIONS, Nlp, SolveResult
@@ -363,10 +363,14 @@ class PeriodicOcp:
             self.nlp.set_guess(name, value)
 
     def set_contact(self, smoothing: float | None = None, friction_velocity: float | None = None,
-                    stiffness: float | None = None, damping_width: float | None = None) -> np.ndarray:
-        """Contact parameters of the next solve (None: the model's); returns the parameter vector."""
+                    stiffness: float | None = None, damping_width: float | None = None,
+                    cable_smoothing_nm: float | None = None) -> np.ndarray:
+        """Contact parameters of the next solve (None: the model's) and the u-SEA cables' width [N m]
+        (None: ``ocp.cable_smoothing_nm``); returns the parameter vector."""
         pv = self.plant.p_value()
         lay = self.plant.p
+        if cable_smoothing_nm is not None:
+            pv[lay[CABLE_SMOOTHING_SCALE]] = cable_smoothing_nm / self.spec.cable_smoothing_nm
         if damping_width is not None:
             pv[lay["contact_damping_width"]] = damping_width
         if smoothing is not None:

@@ -16,6 +16,7 @@ import numpy as np
 
 from biped_ocp import progress
 from biped_ocp.model.biped import BipedModel, build_biped
+from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE
 from biped_ocp.ocp.guess import solution_guess
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
@@ -152,10 +153,13 @@ _BUILT: dict[str, PeriodicOcp] = {}
 
 def _contact_of(ocp: PeriodicOcp, p: np.ndarray) -> dict:
     lay = ocp.plant.p
-    return {"smoothing_m": float(p[lay["contact_smoothing"]][0]),
-            "friction_velocity_m_per_s": float(p[lay["friction_velocity"]][0]),
-            "stiffness_n_per_m_pow": float(p[lay["contact_stiffness"]][0]),
-            "damping_width": float(p[lay["contact_damping_width"]][0])}
+    out = {"smoothing_m": float(p[lay["contact_smoothing"]][0]),
+           "friction_velocity_m_per_s": float(p[lay["friction_velocity"]][0]),
+           "stiffness_n_per_m_pow": float(p[lay["contact_stiffness"]][0]),
+           "damping_width": float(p[lay["contact_damping_width"]][0])}
+    if ocp.nlp_plant is not ocp.plant:  # smooth u-SEA cables
+        out["cable_smoothing_nm"] = float(p[lay[CABLE_SMOOTHING_SCALE]][0]) * ocp.spec.cable_smoothing_nm
+    return out
 
 
 def _stage_peaks(ocp: PeriodicOcp, res: SolveResult) -> dict:
@@ -310,12 +314,14 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             max_iter = None
         else:
             pv = ocp.set_contact(st.contact_smoothing_m, st.friction_velocity_m_per_s, st.contact_stiffness_n_per_m_pow,
-                                 st.contact_damping_width)
+                                 st.contact_damping_width, st.cable_smoothing_nm)
             max_iter = st.max_iter
         was_built = id(ocp) in built_before
         label = "final" if st is None else f"continuation {len(stages) + 1}"
         built_s = ocp.nlp.setup_time  # grows by every solver built (a warm start builds its own once)
-        with progress.stage(f"OCP {label}: {n} intervals, contact smoothing {_contact_of(ocp, pv)['smoothing_m']:g} m"
+        contact = _contact_of(ocp, pv)
+        cable = f", cable smoothing {contact['cable_smoothing_nm']:g} N m" if "cable_smoothing_nm" in contact else ""
+        with progress.stage(f"OCP {label}: {n} intervals, contact smoothing {contact['smoothing_m']:g} m{cable}"
                             + ("" if was_built else " (building the NLP's derivatives)")):
             res = ocp.solve(warm, max_iter, interpolated=interpolated)
         # Ctrl-C inside IPOPT without the CLI's handler (library use): CasADi swallows it; under the
@@ -324,7 +330,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             raise KeyboardInterrupt
         setup["s"] += ocp.nlp.setup_time - built_s
         built_before.add(id(ocp))
-        stages.append(StageReport(contact={**_contact_of(ocp, pv), "intervals": n}, status=res.status,
+        stages.append(StageReport(contact={**contact, "intervals": n}, status=res.status,
                                   iterations=res.iterations, objective=res.objective,
                                   wall_time_s=res.timing["solve"], start=start,
                                   peak_voltage_v=_stage_peaks(ocp, res)))

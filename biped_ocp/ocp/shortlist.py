@@ -31,6 +31,7 @@ import numpy as np
 from biped_ocp import progress
 from biped_ocp.catalog import Catalog, load_catalog
 from biped_ocp.model.biped import BipedModel, build_biped
+from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.run import extract
@@ -162,6 +163,8 @@ def cold_solve(ocp: PeriodicOcp, pipeline_result: PipelineResult, cycle_s: float
                                  ("contact_damping_width", getattr(st, "contact_damping_width", None))):
                 if value is not None and block in lay:
                     p[lay[block]] = value
+            if st.cable_smoothing_nm is not None:
+                p[lay[CABLE_SMOOTHING_SCALE]] = st.cable_smoothing_nm / ocp.spec.cable_smoothing_nm
         ocp.nlp.set_parameter("p", p)
         res = ocp.solve(warm, st.max_iter if st is not None else None)
         wall += res.timing["solve"]

@@ -238,6 +238,9 @@ class ContinuationStage(Frozen):
         Hunt-Crossley stiffness [N/m^n].
     contact_damping_width : float, optional
         Width of the softplus keeping the Hunt-Crossley damping factor positive [1] (model: 0.01).
+    cable_smoothing_nm : float, optional
+        Width [N m] of the u-SEA cables' softplus in this stage (default ``ocp.cable_smoothing_nm``):
+        a wide cable first, the problem's sharper one last.
     max_iter : int, optional
         Iteration limit of this stage.
     intervals : int, optional
@@ -249,6 +252,7 @@ class ContinuationStage(Frozen):
     friction_velocity_m_per_s: PositiveFloat | None = None
     contact_stiffness_n_per_m_pow: PositiveFloat | None = None
     contact_damping_width: PositiveFloat | None = None
+    cable_smoothing_nm: PositiveFloat | None = None
     max_iter: StrictInt | None = Field(default=None, ge=1)
     intervals: StrictInt | None = Field(default=None, ge=2, le=5000)
 
