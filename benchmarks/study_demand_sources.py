@@ -46,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from biped_ocp.catalog import load_catalog
+from biped_ocp.metrics import joint_metrics
 from biped_ocp.model.biped import build_biped
 from biped_ocp.pipeline.run import run_pipeline
 from biped_ocp.pipeline.steps import ControllerLimits
@@ -58,7 +59,7 @@ from biped_ocp.spec.loader import load_problem
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ("biobiped1_hopping", "biobiped1_running")
 CHECKS = ("supply_voltage", "peak_current", "rms_torque", "gearhead_peak_torque")
-SOURCES = ("stiff/ideal", "stiff", "elastic")
+SOURCES = ("stiff/ideal", "stiff", "stiff+dev", "elastic")
 #: Voltage errors below this (in units of the supply) count as optimistic beyond the bound.
 BOUND = -0.05
 
@@ -88,7 +89,8 @@ def study(name: str, n_units: int, seed: int, duration: float | None) -> list[di
     options = dataclasses.replace(sizing_options(loaded), voltage_reserve=0.0)
     chosen = _units(loaded, biped, result, catalog, options, n_units, seed)
     tracking = motor_tracking(loaded.problem.pipeline)
-    source_demands = {s: demands(result, biped, s.split("/")[0], None if s.endswith("/ideal") else tracking)
+    source_demands = {s: demands(result, biped, s.split("/")[0].split("+")[0],
+                                 None if s.endswith("/ideal") else tracking, deviation=s.endswith("+dev"))
                       for s in SOURCES}
     rows = []
     for k, (motor, gearhead, n_p) in enumerate(chosen):
@@ -100,6 +102,10 @@ def study(name: str, n_units: int, seed: int, duration: float | None) -> list[di
             continue
         m, g = catalog.motor(motor), catalog.gearhead(gearhead)
         util_true = step3_utilization(truth, candidate, m, g, n_p, options)
+        track: dict[str, float] = {}
+        for joint, group in zip(candidate.actuated, candidate.groups, strict=True):
+            err = joint_metrics(truth, joint).max_abs_tracking_error_q_deg
+            track[group] = max(track.get(group, 0.0), err)
         for source in SOURCES:
             res = screen(source_demands[source], catalog.subset([m]), {grp: [n_p[grp]] for grp in n_p}, options)
             for group in n_p:
@@ -110,7 +116,7 @@ def study(name: str, n_units: int, seed: int, duration: float | None) -> list[di
                         continue
                     rows.append({"problem": name, "motor": motor, "gearhead": gearhead, "group": group,
                                  "n_p": n_p[group], "source": source, "check": check, "screen": pred, "step3": true,
-                                 "error": pred - true})
+                                 "error": pred - true, "step3_tracking_deg": track.get(group, math.nan)})
         print(f"  [{k + 1}/{len(chosen)}] {motor} + {gearhead} (n_p {n_p}): {time.perf_counter() - t0:.1f} s")
     return rows
 

@@ -26,7 +26,8 @@ from scipy import signal
 from biped_ocp.catalog import load_catalog
 from biped_ocp.sizing import JointDemand, SizingOptions, candidate_signals, screen
 from biped_ocp.sizing.demand import MotorTracking, prepare_demand
-from biped_ocp.sizing.tracking import _zoh_filters, loop_response
+from biped_ocp.sizing.options import DemandError
+from biped_ocp.sizing.tracking import _zoh_filters, loop_response, loop_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 T, N = 0.32, 320
@@ -86,6 +87,29 @@ def test_periodic_response_is_the_transfer_function() -> None:
 def test_constant_residual_keeps_the_motor_on_it() -> None:
     e, de = loop_response(np.full(50, 0.3), 1e-3, False, 0.1, 5.0, 300.0)
     assert np.max(np.abs(e - 0.3)) < 1e-15 and np.max(np.abs(de)) < 1e-15
+
+
+def test_a_constant_joint_deviation_loads_the_spring() -> None:
+    """A joint held dq away from its path (no residual): the spring torque K dq pulls the motor to
+    e = K dq / (kp + K), the PD then commands tau_pd = -kp e (closed forms, 1e-12)."""
+    kp, kd, k, dq = 32.0, 5.0, 260.0, 0.05
+    n = 400
+    rows = loop_rows(np.zeros(n), np.ones(n, bool), 1, 1e-3, False, 0.1, 5.0 + kd, kp, kd, k,
+                     np.full(n, dq))
+    e = k * dq / (kp + k)
+    assert np.max(np.abs(rows[0, -50:] + kp * e)) < 1e-12 * kp * e  # settled: tau_pd = -kp e (driving row)
+    assert np.max(np.abs(rows[1])) == 0.0 and np.max(np.abs(rows[2, -50:])) < 1e-12
+
+
+def test_deviations_one_per_leg() -> None:
+    q = 0.3 * np.sin(2 * np.pi * TIME / T)
+    with pytest.raises(DemandError, match="2 deviations for 1 legs"):
+        JointDemand("hip", TIME, q, q, 260.0, 0.05, deviations=(q, q))
+    with pytest.raises(DemandError, match="every deviation needs 320 samples"):
+        JointDemand("hip", TIME, q, q, 260.0, 0.05, deviations=(q[:-1],))
+    two = JointDemand("hip", TIME, q, q, 260.0, 0.05, deviations=(0.5 * q, -0.5 * q), more_legs=((q, -q),))
+    assert np.array_equal(prepare_demand(two.leg(1)).deviation_all, -0.5 * q)
+    assert np.array_equal(prepare_demand(two).deviation_all, np.concatenate([0.5 * q, -0.5 * q]))
 
 
 def _smooth_demand(controller: MotorTracking | None) -> JointDemand:
@@ -176,15 +200,15 @@ def test_removed_efficiency_model_is_a_located_error(tmp_path: Path) -> None:
 
 
 def test_paper_unit_voltage_never_optimistic_beyond_bound() -> None:
-    """Issue 11: on the shipped hopping problem the screen's voltage (controller-aware, with the
-    default reserve) of the paper's unit is at most 5 % of the supply below step 3 with the limits
+    """Issue 11: on the shipped hopping problem the screen's voltage (controller-aware with the
+    joints' step-3 deviation, default reserve) of the paper's unit is at most 5 % of the supply below step 3 with the limits
     lifted, on every joint (it was 0.24 below at the hip with perfect tracking)."""
     from biped_ocp.model.biped import build_biped
     from biped_ocp.pipeline.run import run_pipeline
     from biped_ocp.pipeline.steps import ControllerLimits
     from biped_ocp.sizing.confirm import step3_utilization
     from biped_ocp.sizing.job import sizing_options, with_unit
-    from biped_ocp.sizing.sources import demands, motor_tracking
+    from biped_ocp.sizing.sources import problem_demands
     from biped_ocp.spec.loader import load_problem
 
     loaded = load_problem(ROOT / "problems" / "biobiped1_hopping.yaml")
@@ -197,7 +221,8 @@ def test_paper_unit_voltage_never_optimistic_beyond_bound() -> None:
     unit = with_unit(biped, catalog, motor.key, gear.key, n_p)
     truth = step3_utilization(run_pipeline(loaded, unit, limits=ControllerLimits(supply_voltage=math.inf)), unit,
                               motor, gear, n_p, options)
-    res = screen(demands(result, biped, "stiff", motor_tracking(loaded.problem.pipeline)), catalog.subset([motor]),
+    assert loaded.problem.sizing.joint_deviation  # the default: the joints' deviation in step 3
+    res = screen(problem_demands(result, biped, loaded.problem), catalog.subset([motor]),
                  {g: [v] for g, v in n_p.items()}, options)
     for group, value in n_p.items():
         pred = res.candidate(res.find(group, motor.key, gear.key, value))["util_supply_voltage"]

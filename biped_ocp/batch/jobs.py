@@ -331,14 +331,13 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
     from biped_ocp.pipeline.run import run_pipeline
     from biped_ocp.sizing import screen, summarize_units
     from biped_ocp.sizing.job import sizing_options
-    from biped_ocp.sizing.sources import demands as sizing_demands
-    from biped_ocp.sizing.sources import motor_tracking
+    from biped_ocp.sizing.sources import problem_demands
 
     biped = build_biped(loaded.problem, loaded.base_dir)
     check("model")
     result = run_pipeline(loaded, biped)
     check("pipeline")
-    demands = sizing_demands(result, biped, p.sizing.demand_source, motor_tracking(p.pipeline))
+    demands = problem_demands(result, biped, p)
     legs = len(biped.actuated) / len(demands)  # the screen takes one leg; the unit is on every leg
     catalog = _catalog_of(loaded)
     options = sizing_options(loaded)

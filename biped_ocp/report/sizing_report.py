@@ -409,6 +409,8 @@ def _html_page(
         if everything is not None
         else "the table of every candidate is written on request (all_candidates), "
     )
+    deviating = any(d.get("peak_joint_deviation_rad") is not None for d in result.demands)
+    deviation = ", joints deviating from their path as in step 3 of the problem's unit" if deviating else ""
     parts = [
         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
         f"<style>{_STYLE}</style></head><body>",
@@ -419,7 +421,8 @@ def _html_page(
         f"efficiency model '{opts.efficiency_model}', voltage reserve {100 * opts.voltage_reserve:.1f} % of the "
         f"predicted peak, voltage and current "
         f"{'with' if any(d.get('motor_tracking') for d in result.demands) else 'without'} the step-3 controller's "
-        f"corrections (beyond perfect tracking), "
+        f"corrections (beyond perfect tracking"
+        f"{deviation}), "
         f"no-load current {'on' if opts.include_no_load_current else 'off'}, "
         f"inductance {'on' if opts.include_inductance else 'off'}, ambient {opts.ambient_temperature:g} C.</p>",
         "<p>Utilization = demand / limit; margin = 1 - the largest utilization; the binding limit is the check with "

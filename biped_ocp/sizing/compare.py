@@ -101,7 +101,7 @@ def compare_units(
     specs = [u if isinstance(u, UnitSpec) else parse_unit(u) for u in units]
     if not specs:
         raise SizingError("compare needs at least one unit (MOTOR+GEARHEAD)")
-    demands = sources.demands(result, biped, p.sizing.demand_source, sources.motor_tracking(p.pipeline))
+    demands = sources.problem_demands(result, biped, p)
     groups = [d.name for d in demands]
     options = sizing_options(loaded)
     out = []

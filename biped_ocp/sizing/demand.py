@@ -90,6 +90,10 @@ class JointDemand:
     more_legs : tuple of (q, tau)
         Joint angle [rad] and torque [N m] of the group's other legs on the same times (the screen
         checks the worst leg).
+    deviations : tuple of ndarray
+        The joint's deviation from its demanded path in a step 3 [rad] (q_el - q), one per leg
+        (this demand's, then ``more_legs``'), on the same times; empty: the joint on its path. The
+        controller's rows then see the spring torque it adds (:mod:`biped_ocp.sizing.tracking`).
     """
 
     name: str
@@ -101,6 +105,7 @@ class JointDemand:
     period_s: float | None = None
     controller: MotorTracking | None = None
     more_legs: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
+    deviations: tuple[np.ndarray, ...] = ()
 
     def __post_init__(self) -> None:
         name = str(self.name)
@@ -135,13 +140,22 @@ class JointDemand:
                                   f"got {q_k.size}, {tau_k.size}.")
             legs.append((q_k, tau_k))
         object.__setattr__(self, "more_legs", tuple(legs))
+        if self.deviations:
+            if len(self.deviations) != 1 + len(legs):
+                raise DemandError(f"joint demand {name!r}: {len(self.deviations)} deviations for {1 + len(legs)} "
+                                  "legs; give one per leg or none.")
+            devs = tuple(_as_vector(f"deviations[{k}]", name, d) for k, d in enumerate(self.deviations))
+            if any(d.size != n for d in devs):
+                raise DemandError(f"joint demand {name!r}: every deviation needs {n} samples.")
+            object.__setattr__(self, "deviations", devs)
 
     def leg(self, k: int) -> JointDemand:
         """Leg ``k`` (0: this demand's own q, tau) as a one-leg demand."""
+        devs = (self.deviations[k],) if self.deviations else ()
         if k == 0:
-            return replace(self, more_legs=())
+            return replace(self, more_legs=(), deviations=devs)
         q, tau = self.more_legs[k - 1]
-        return replace(self, q=q, tau=tau, more_legs=())
+        return replace(self, q=q, tau=tau, more_legs=(), deviations=devs)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -180,6 +194,8 @@ class PreparedDemand:
         Torque [N m], filtered motor-side speed [rad/s], driving flags and the controller's angle
         residual r = theta_c - lowpass(theta_c) [rad] with step 3's theta_c = q + tau / K (what
         the P term sees beyond the filtered angle) of every leg.
+    deviation_all : ndarray (L N,) or None
+        The joint's deviation from its demanded path [rad] of every leg (None: on its path).
     controller : MotorTracking or None
     stiffness, damping : float
         K [N m/rad] and d_e [N m s/rad] of the transmission.
@@ -203,6 +219,7 @@ class PreparedDemand:
     dtheta_all: np.ndarray | None = None
     driving_all: np.ndarray | None = None
     residual_all: np.ndarray | None = None
+    deviation_all: np.ndarray | None = None
     controller: MotorTracking | None = None
     stiffness: float = math.inf
     damping: float = 0.0
@@ -336,6 +353,7 @@ def prepare_demand(demand: JointDemand, options: SizingOptions | None = None) ->
     if demand.more_legs:
         return _join_legs([prepare_demand(demand.leg(k), options) for k in range(1 + len(demand.more_legs))])
     t, q, tau, period = _uniform_grid(demand)
+    deviation = (_uniform_grid(replace(demand, tau=demand.deviations[0]))[2] if demand.deviations else None)
     periodic = period is not None
     dt = float(t[1] - t[0])
     theta_c = q + _spring_deflection(tau, demand.stiffness, demand.damping, dt, periodic)
@@ -356,10 +374,12 @@ def prepare_demand(demand: JointDemand, options: SizingOptions | None = None) ->
     residual = theta_ctrl - _derivatives(theta_ctrl, dt, periodic, options.derivative_filter)[0]
     for array in (t, q, tau, theta_c, dtheta, ddtheta, driving, basis, rate, weights, residual):
         array.setflags(write=False)
+    if deviation is not None:
+        deviation.setflags(write=False)
     return PreparedDemand(
         demand.name, t, periodic, duration, q, tau, theta_c, dtheta, ddtheta, driving, basis, rate, weights,
         legs=1, tau_all=tau, dtheta_all=dtheta, driving_all=driving, residual_all=residual,
-        controller=demand.controller, stiffness=float(demand.stiffness), damping=float(demand.damping),
+        deviation_all=deviation, controller=demand.controller, stiffness=float(demand.stiffness), damping=float(demand.damping),
     )
 
 
@@ -374,4 +394,5 @@ def _join_legs(legs: list[PreparedDemand]) -> PreparedDemand:
 
     return replace(first, basis=cat("basis", 1), basis_rate=cat("basis_rate", 1), weights=cat("weights"),
                    legs=len(legs), tau_all=cat("tau_all"), dtheta_all=cat("dtheta_all"),
-                   driving_all=cat("driving_all"), residual_all=cat("residual_all"))
+                   driving_all=cat("driving_all"), residual_all=cat("residual_all"),
+                   deviation_all=None if first.deviation_all is None else cat("deviation_all"))

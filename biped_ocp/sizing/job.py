@@ -189,8 +189,7 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
             return None
         motor, gear = ref
         options = sizing_options(loaded, paper_model=True)
-    demands = sources.demands(result, biped, loaded.problem.sizing.demand_source,
-                              sources.motor_tracking(loaded.problem.pipeline))
+    demands = sources.problem_demands(result, biped, loaded.problem)
     n_p = {g: acts[g].lever_ratio for g in acts}
     res = screen(demands, catalog.subset([motor]), {g: [n_p[g]] for g in n_p}, options)
     step3 = step3_summary(result, biped)
@@ -247,7 +246,7 @@ def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
             raise UserError(f"sizing.motor_families {p.sizing.motor_families}: no motor of these families in the "
                             f"catalog; allowed: {', '.join(families)}")
         scope = catalog.subset(chosen)
-    demands = sources.demands(result, biped, p.sizing.demand_source, sources.motor_tracking(p.pipeline))
+    demands = sources.problem_demands(result, biped, p)
     with _progress.stage(f"screen: {len(scope.pairs())} motor-gearhead pairs x {len(p.sizing.lever_ratios)} n_p x "
                          f"{len(demands)} joints"):
         res = screen(demands, scope, p.sizing.lever_ratios, sizing_options(loaded), progress=progress)

@@ -32,15 +32,17 @@ THERMAL_CHECKS: tuple[str, ...] = ("rms_torque", "winding_temperature")
 BASIS: tuple[str, ...] = ("ddtheta_c", "dtheta_c", "tau_driving", "tau_driven", "sign_omega")
 #: Reserve on the screen's predicted peak voltage (fraction of it) used by ``biped-ocp size`` unless
 #: the problem sets ``sizing.voltage_reserve``. Measured by ``python -m benchmarks.study_demand_sources
-#: --units 21`` (stiff demands with the step-3 controller's rows, 42 units, errors against step 3 with
-#: the limits lifted): the smallest reserve that keeps every near-feasible unit-joint of the running
-#: motion (36; units whose step-3 voltage utilization is <= 2 on every joint) at most 5 % of the
-#: supply optimistic is 0.034; validated on the held-out hopping motion (36 unit-joints): worst
-#: -0.043, none beyond -0.05. The other way round (0.027 from hopping) fails on running (3 of 36
-#: beyond, worst -0.059), so the larger one is the default. With it no unit-joint of the 126 has a
-#: screen voltage utilization <= 1 where step 3 needs more than 1.05 of the supply; the 22 still
-#: optimistic beyond 5 % are all screened at >= 1.03 of the supply (infeasible either way).
-VOLTAGE_RESERVE = 0.034
+#: --units 21`` (stiff demands with the step-3 controller's rows and the joints' step-3 deviation,
+#: the default ``sizing.joint_deviation``; 42 units, errors against step 3 with the limits lifted):
+#: the smallest reserve that keeps every near-feasible unit-joint of the running motion (36; units
+#: whose step-3 voltage utilization is <= 2 on every joint) at most 5 % of the supply optimistic is
+#: 0.008; validated on the held-out hopping motion (36 unit-joints): worst -0.008. The other way
+#: round (0.000 from hopping) leaves one running unit-joint at -0.057, so the larger one, rounded up
+#: to 1 %, is the default (worst near-feasible error -0.048). Without the deviation term the same
+#: study gave 0.034. With it no unit-joint of the 126 has a screen voltage utilization <= 1 where
+#: step 3 needs more than 1.05 of the supply, and the 21 still optimistic beyond 5 % are all
+#: screened at >= 1.97 of the supply, in units screened at >= 5.6 of it on some joint.
+VOLTAGE_RESERVE = 0.01
 #: Temperature coefficient of copper resistance [1/K].
 COPPER_ALPHA = 0.0039
 #: Joint-side speeds below this [rad/s] count as standing still (direction of power flow and the

@@ -295,7 +295,7 @@ def _block(d: PreparedDemand, options: SizingOptions, loop: tuple[float, float] 
     speed = d.dtheta_all
     if loop is not None and d.controller is not None:
         extra = loop_rows(d.residual_all, d.driving_all, d.legs, d.dt, d.periodic, loop[0], loop[1],
-                          d.controller.kp, d.controller.kd, d.stiffness)
+                          d.controller.kp, d.controller.kd, d.stiffness, d.deviation_all)
         # tau_pd has the coefficients of tau (driving / driven): add it to those rows, e' is a new row
         rows = np.vstack([rows[:2], rows[2:4] + extra[:2], rows[4:], extra[2:]])
         if options.include_inductance:
@@ -573,6 +573,7 @@ def _demand_summary(d: PreparedDemand) -> dict[str, Any]:
         "peak_torque_nm": float(np.max(np.abs(d.tau_all))),
         "rms_torque_nm": d.rms_worst(d.tau_all),
         "motor_tracking": None if d.controller is None else {"kp": d.controller.kp, "kd": d.controller.kd},
+        "peak_joint_deviation_rad": None if d.deviation_all is None else float(np.max(np.abs(d.deviation_all))),
     }
 
 

@@ -26,7 +26,7 @@ import numpy as np
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.results import PipelineResult, Trajectory
 from biped_ocp.sizing.demand import JointDemand, MotorTracking
-from biped_ocp.spec.problem import Pipeline
+from biped_ocp.spec.problem import Pipeline, Problem
 
 DemandSource = Literal["stiff", "elastic", "ocp"]
 
@@ -57,7 +57,8 @@ def motor_tracking(pipeline: Pipeline) -> dict[str, MotorTracking]:
 
 def demands_from_trajectory(traj: Trajectory, biped: BipedModel, torque: str,
                             period_s: float | None = None,
-                            tracking: Mapping[str, MotorTracking] | None = None) -> list[JointDemand]:
+                            tracking: Mapping[str, MotorTracking] | None = None,
+                            deviation: np.ndarray | None = None) -> list[JointDemand]:
     """Joint demands per group from a trajectory with ``q`` (all coordinates) and a joint torque signal.
 
     Parameters
@@ -72,22 +73,38 @@ def demands_from_trajectory(traj: Trajectory, biped: BipedModel, torque: str,
         Set when the trajectory is exactly one period of a periodic motion (an OCP cycle).
     tracking : Mapping[str, MotorTracking], optional
         The step-3 motor PD per group (:func:`motor_tracking`); None: perfect tracking.
+    deviation : ndarray (N, actuated joints), optional
+        Each joint's deviation from ``q`` in a step 3 [rad] (:func:`joint_deviation`).
     """
     first = demand_joints(biped)
-    series: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    series: dict[str, list[tuple[np.ndarray, ...]]] = {}
     for i, (name, group) in enumerate(zip(biped.actuated, biped.groups)):
         k = biped.actuated_index[i]
         leg = (np.asarray(traj["q"][:, k]), np.asarray(traj[torque][:, i]))
+        if deviation is not None:
+            leg += (np.asarray(deviation[:, i]),)
         legs = series.setdefault(group, [])
         legs.insert(0, leg) if name == first[group] else legs.append(leg)
     out = []
     for group, legs in series.items():
         unit = biped.units[biped.groups.index(group)]
-        (q, tau), more = legs[0], tuple(leg for leg in legs[1:] if not _same_leg(legs[0], leg))
-        out.append(JointDemand(group, np.asarray(traj.time), q, tau, stiffness=float(unit.transmission.stiffness),
+        kept = [legs[0], *(leg for leg in legs[1:] if not _same_leg(legs[0], leg))]
+        out.append(JointDemand(group, np.asarray(traj.time), kept[0][0], kept[0][1],
+                               stiffness=float(unit.transmission.stiffness),
                                damping=float(unit.transmission.damping), period_s=period_s,
-                               controller=(tracking or {}).get(group), more_legs=more))
+                               controller=(tracking or {}).get(group), more_legs=tuple(leg[:2] for leg in kept[1:]),
+                               deviations=tuple(leg[2] for leg in kept) if deviation is not None else ()))
     return out
+
+
+def joint_deviation(result: PipelineResult, biped: BipedModel) -> np.ndarray:
+    """q_el - q_st per actuated joint [rad] on step 1's times: how far step 3 of the problem's own
+    unit leaves the stiff robot's joint path (the elastic robot's response to its springs)."""
+    st, el = result.stiff, result.elastic
+    t = np.asarray(st.time)
+    idx = list(biped.actuated_index)
+    q_el = np.column_stack([np.interp(t, np.asarray(el.time), np.asarray(el["q"][:, k])) for k in idx])
+    return q_el - np.asarray(st["q"])[:, idx]
 
 
 #: Legs whose joint angle and torque agree within this fraction of their peaks are one demand (the
@@ -101,12 +118,23 @@ def _same_leg(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]
 
 
 def demands(result: PipelineResult, biped: BipedModel, source: DemandSource = "stiff",
-            tracking: Mapping[str, MotorTracking] | None = None) -> list[JointDemand]:
+            tracking: Mapping[str, MotorTracking] | None = None, deviation: bool = False) -> list[JointDemand]:
     """The screen's demands from a pipeline result: step 1 (``stiff``) or step 3 (``elastic``);
-    ``tracking``: the step-3 motor PD per group (:func:`motor_tracking`), None for perfect tracking."""
+    ``tracking``: the step-3 motor PD per group (:func:`motor_tracking`), None for perfect tracking;
+    ``deviation``: with the joints' deviation from step 1's path in step 3 (:func:`joint_deviation`;
+    stiff source with tracking only)."""
     if source == "stiff":
-        return demands_from_trajectory(result.stiff, biped, "tau_st", tracking=tracking)
+        dev = joint_deviation(result, biped) if deviation and tracking is not None else None
+        return demands_from_trajectory(result.stiff, biped, "tau_st", tracking=tracking, deviation=dev)
     if source == "elastic":
         return demands_from_trajectory(result.elastic, biped, "tau_el", tracking=tracking)
     raise ValueError(f"demand source {source!r} needs an OCP optimum (use demands_from_trajectory with its "
                      f"trajectory); allowed here: 'stiff', 'elastic'")
+
+
+def problem_demands(result: PipelineResult, biped: BipedModel, problem: Problem) -> list[JointDemand]:
+    """The screen's demands as the problem's sizing section asks: its ``demand_source``, the step-3
+    controller of its pipeline (:func:`motor_tracking`) and, with ``joint_deviation``, the joints'
+    deviation in step 3 of the problem's own unit (:func:`joint_deviation`)."""
+    s = problem.sizing
+    return demands(result, biped, s.demand_source, motor_tracking(problem.pipeline), deviation=s.joint_deviation)

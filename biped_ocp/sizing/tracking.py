@@ -8,8 +8,13 @@ The perfect-tracking screen assumes theta = lowpass(theta_c) =: theta_f. The mot
 the part of theta_c the filter removes (the impact spikes of tau / K): with the joint on its
 demanded path and e = theta - theta_f, the motor equation (3) with this controller gives
 
-    I* e'' + (d* + kd + d_e) e' + (kp + K) e = (kp + K) r,   r = theta_c - theta_f,
+    I* e'' + (d* + kd + d_e) e' + (kp + K) e = (kp + K) r + K dq,   r = theta_c - theta_f,
     e(0) = r(0), e'(0) = 0   (step 3 starts at the raw theta_c(0) with speed dtheta_c_f(0)),
+
+where dq = q - q_st is the joint's own deviation from its demanded path (the robot's response to
+its springs; zero when the joint stays on its path, else taken from step 3 of the problem's own unit,
+``sizing.joint_deviation``; the transmission damping's d_e dq' is left out, d_e = 0.05 N m s/rad
+against K of 100-300 N m/rad),
 
 and the command then holds two more joint-side torques and one more speed:
 
@@ -29,10 +34,13 @@ and eq. 3), checked against step 3 with the limits lifted by ``python -m
 benchmarks.study_demand_sources --units 21`` (README "Sizing"): on the 72 near-feasible unit-joints
 of the two shipped motions the voltage error (screen - step 3, in units of the supply) went from
 median -0.026, worst -0.245 (21 beyond -0.05) with perfect tracking to median -0.001, worst -0.093
-(6 beyond); the paper's unit, hopping hip: 0.84 -> 1.04 of the supply against 1.08 in step 3. What
-it leaves out: the joint's own deviation from its demanded path (the robot's response to the
-spring torques, largest for lightly damped motor-spring loops), which the measured voltage reserve
-(:data:`biped_ocp.sizing.options.VOLTAGE_RESERVE`) covers.
+(6 beyond); the paper's unit, hopping hip: 0.84 -> 1.04 of the supply against 1.08 in step 3. The
+deviation term dq (the reference unit's) took the median to +0.027 and the most optimistic to -0.057
+(1 beyond), and the unit-joints optimistic beyond 5 % of the supply over all 126 from 35 to 25 (all
+screened at >= 1.9 of the supply). What it leaves out: that another unit's joints deviate otherwise
+than the reference unit's (most for units far beyond the supply, whose failing joints move the whole
+robot), which the measured voltage reserve (:data:`biped_ocp.sizing.options.VOLTAGE_RESERVE`) covers
+near feasibility.
 """
 
 from __future__ import annotations
@@ -114,18 +122,22 @@ def _zoh_filters(dt: float, inertia: float, damping: float, stiffness: float
 
 
 def loop_rows(residual_all: np.ndarray, driving_all: np.ndarray, legs: int, dt: float, periodic: bool,
-              inertia: float, damping: float, kp: float, kd: float, stiffness: float) -> np.ndarray:
+              inertia: float, damping: float, kp: float, kd: float, stiffness: float,
+              deviation_all: np.ndarray | None = None) -> np.ndarray:
     """The three basis rows (:data:`LOOP_ROWS`, shape (3, L N)) of one loop-parameter bin.
 
     ``tau_pd`` = kp (r - e) - kd e' [N m], split like the torque rows by the direction of the demand's
-    power flow (``driving_all``), and e' [rad/s], for every leg in turn.
+    power flow (``driving_all``), and e' [rad/s], for every leg in turn. ``deviation_all``: the
+    joint's deviation dq from its demanded path [rad]; the loop is then driven by
+    (kp + K) r + K dq (the spring torque the deviation adds).
     """
     n = residual_all.size // legs
     rows = np.empty((3, residual_all.size))
     for k in range(legs):
         part = slice(k * n, (k + 1) * n)
         r = residual_all[part]
-        e, de = loop_response(r, dt, periodic, inertia, damping, kp + stiffness)
+        drive = r if deviation_all is None else r + stiffness / (kp + stiffness) * deviation_all[part]
+        e, de = loop_response(drive, dt, periodic, inertia, damping, kp + stiffness)
         tau_pd = kp * (r - e) - kd * de
         rows[0, part] = np.where(driving_all[part], tau_pd, 0.0)
         rows[1, part] = np.where(driving_all[part], 0.0, tau_pd)

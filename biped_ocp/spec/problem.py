@@ -541,8 +541,15 @@ class Sizing(Frozen):
         unit-joints, both sources with the step-3 controller's rows): voltage median -0.001 (stiff)
         / -0.034 (elastic), most optimistic -0.09 / -0.39; peak current median -0.006 / -0.059;
         gearhead peak torque median +0.30 / +0.003 (the stiff robot's impact spikes). The stiff
-        source is the one whose voltage a small measured reserve (``voltage_reserve``, 0.034) keeps
+        source is the one whose voltage a small measured reserve (``voltage_reserve``) keeps
         within 5 % of the supply; the elastic one is the accurate one on torque only.
+    joint_deviation : bool
+        With the stiff source and the step-3 controller: drive the screen's motor loop also by the
+        spring torque K (q_el - q_st) of the joints' deviation from step 1's path in step 3 of the
+        problem's own unit (:func:`biped_ocp.sizing.sources.joint_deviation`). Default on, chosen
+        by the same study: near-feasible voltage error without a reserve median +0.027, most
+        optimistic -0.057 (off: -0.001 / -0.093); with the measured reserve every unit-joint
+        optimistic by more than 5 % of the supply is screened at >= 1.97 of it (off: >= 1.03).
     """
 
     lever_ratios: list[PositiveFloat] = Field(default_factory=lambda: [float(n) for n in range(1, 11)], min_length=1)
@@ -555,6 +562,7 @@ class Sizing(Frozen):
     shortlist: StrictInt = Field(default=3, ge=0, le=10)
     confirm: StrictInt = Field(default=3, ge=0, le=10)
     demand_source: Literal["stiff", "elastic"] = "stiff"
+    joint_deviation: StrictBool = True
 
     @field_validator("efficiency_model")
     @classmethod
