@@ -26,7 +26,7 @@ from scipy import signal
 from biped_ocp.catalog import load_catalog
 from biped_ocp.sizing import JointDemand, SizingOptions, candidate_signals, screen
 from biped_ocp.sizing.demand import MotorTracking, prepare_demand
-from biped_ocp.sizing.options import DemandError
+from biped_ocp.sizing.options import SPEED_FLOOR, DemandError
 from biped_ocp.sizing.tracking import _zoh_filters, loop_response, loop_rows
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -94,11 +94,24 @@ def test_a_constant_joint_deviation_loads_the_spring() -> None:
     e = K dq / (kp + K), the PD then commands tau_pd = -kp e (closed forms, 1e-12)."""
     kp, kd, k, dq = 32.0, 5.0, 260.0, 0.05
     n = 400
-    rows = loop_rows(np.zeros(n), np.ones(n, bool), 1, 1e-3, False, 0.1, 5.0 + kd, kp, kd, k,
-                     np.full(n, dq))
+    zero = np.zeros(n)
+    rows = loop_rows(zero, zero, zero, zero, 1, 1e-3, False, 0.1, 5.0 + kd, kp, kd, k, deviation_all=np.full(n, dq))
     e = k * dq / (kp + k)
-    assert np.max(np.abs(rows[0, -50:] + kp * e)) < 1e-12 * kp * e  # settled: tau_pd = -kp e (driving row)
+    assert np.max(np.abs(rows[0, -50:] + kp * e)) < 1e-12 * kp * e  # settled: tau_pd = -kp e (a still motor drives)
     assert np.max(np.abs(rows[1])) == 0.0 and np.max(np.abs(rows[2, -50:])) < 1e-12
+
+
+def test_load_rows_switch_on_the_motors_power() -> None:
+    """The load tau + tau_pd is "driving" where the motor's predicted torque command times its
+    predicted speed (dtheta_c + e') is >= 0, as step 3 switches its efficiency law; a smooth demand
+    (no residual) switches exactly where tau dtheta_c changes sign."""
+    n = 400
+    t = np.arange(n) * 1e-3
+    tau, dth = 10.0 * np.sin(2 * np.pi * 5 * t), 3.0 * np.cos(2 * np.pi * 5 * t)
+    zero = np.zeros(n)
+    rows = loop_rows(zero, tau, dth, zero, 1, 1e-3, False, 0.1, 5.0, 32.0, 5.0, 260.0)  # d* = 5 - kd = 0
+    driving = (tau * dth >= 0) | (np.abs(dth) < SPEED_FLOOR)
+    assert np.array_equal(rows[0], np.where(driving, tau, 0.0)) and np.array_equal(rows[1], np.where(driving, 0, tau))
 
 
 def test_deviations_one_per_leg() -> None:
@@ -123,8 +136,11 @@ def test_controller_rows_vanish_on_a_smooth_demand(catalog, drive) -> None:
     motor tracks it, the PD adds almost nothing: the residual r is what the filter's gain
     1 / (1 + (f / f_c)^8) removes, 0.34 rad x (3.125 / 40)^8 = 4.8e-10 rad."""
     motor, gear = drive
-    plain = candidate_signals(_smooth_demand(None), motor, gear, 3.0)
-    aware = candidate_signals(_smooth_demand(MotorTracking(32.0, 5.0)), motor, gear, 3.0)
+    # one gearhead efficiency both ways: the load rows' switch (on the motor's predicted power with
+    # the controller, on the demand's power without) does not matter
+    rigid = SizingOptions(efficiency_model="none")
+    plain = candidate_signals(_smooth_demand(None), motor, gear, 3.0, rigid)
+    aware = candidate_signals(_smooth_demand(MotorTracking(32.0, 5.0)), motor, gear, 3.0, rigid)
     assert np.max(np.abs(prepare_demand(_smooth_demand(None)).residual_all)) < 5e-10
     assert np.max(np.abs(aware.voltage - plain.voltage)) < 1e-7  # V: kp r R / (k_t z) + k_v z r' ~ 1e-8
     assert np.max(np.abs(aware.current - plain.current)) < 1e-7

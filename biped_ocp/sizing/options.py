@@ -40,8 +40,8 @@ BASIS: tuple[str, ...] = ("ddtheta_c", "dtheta_c", "tau_driving", "tau_driven", 
 #: round (0.000 from hopping) leaves one running unit-joint at -0.057, so the larger one, rounded up
 #: to 1 %, is the default (worst near-feasible error -0.048). Without the deviation term the same
 #: study gave 0.034. With it no unit-joint of the 126 has a screen voltage utilization <= 1 where
-#: step 3 needs more than 1.05 of the supply, and the 21 still optimistic beyond 5 % are all
-#: screened at >= 1.97 of the supply, in units screened at >= 5.6 of it on some joint.
+#: step 3 needs more than 1.05 of the supply, and the 17 still optimistic beyond 5 % are all
+#: screened at >= 2.9 of the supply, in units screened at >= 5.6 of it on some joint.
 VOLTAGE_RESERVE = 0.01
 #: Temperature coefficient of copper resistance [1/K].
 COPPER_ALPHA = 0.0039

@@ -294,13 +294,14 @@ def _block(d: PreparedDemand, options: SizingOptions, loop: tuple[float, float] 
     rows, rate = d.basis, d.basis_rate
     speed = d.dtheta_all
     if loop is not None and d.controller is not None:
-        extra = loop_rows(d.residual_all, d.driving_all, d.legs, d.dt, d.periodic, loop[0], loop[1],
-                          d.controller.kp, d.controller.kd, d.stiffness, d.deviation_all)
-        # tau_pd has the coefficients of tau (driving / driven): add it to those rows, e' is a new row
-        rows = np.vstack([rows[:2], rows[2:4] + extra[:2], rows[4:], extra[2:]])
+        extra = loop_rows(d.residual_all, d.tau_all, d.dtheta_all, rows[0], d.legs, d.dt, d.periodic, loop[0],
+                          loop[1], d.controller.kp, d.controller.kd, d.stiffness, d.damping, d.deviation_all)
+        # the load tau + tau_pd, split by the motor's predicted power, replaces the demand's split tau
+        # rows (same coefficients); e' is a new row
+        rows = np.vstack([rows[:2], extra[:2], rows[4:], extra[2:]])
         if options.include_inductance:
             extra_rate = np.gradient(extra, d.dt, axis=1)
-            rate = np.vstack([rate[:2], rate[2:4] + extra_rate[:2], rate[4:], extra_rate[2:]])
+            rate = np.vstack([rate[:2], extra_rate[:2], rate[4:], extra_rate[2:]])
         else:
             rate = np.vstack([rate, np.zeros_like(extra[2:])])
         speed = speed + extra[2]

@@ -21,11 +21,17 @@ and the command then holds two more joint-side torques and one more speed:
     tau_pd = kp (r - e) - kd e'     (the PD on what was not tracked, through R / (k_t z e) into U and i)
     e'                              (the motor's speed beyond dtheta_c_f, through k_v z into U)
 
+The load tau + tau_pd is split into its driving and driven-back rows by the sign of the motor's
+predicted power, (I* ddtheta_c + d* dtheta_c + tau + tau_pd)(dtheta_c + e'), as step 3 switches its
+gearhead efficiency law on its torque command times the measured speed (a motor of low inertia
+crosses zero speed at another time than the demand's dtheta_c: there the current of a gearhead of
+efficiency eta jumps by 1/eta^2).
+
 Both are linear in per-candidate coefficients given the loop's two parameters (I*, d*), so the screen
 groups candidates into bins of (I*, d* + kd + d_e), 20 % wide on a log scale (I* within 10 % of
 the bin's centre, the loop's natural frequency within 5 %), and evaluates each bin's candidates
-with one matrix product: tau_pd goes into the basis's two torque rows (driving / driven back, same
-coefficients), e' is one more row (:func:`loop_rows`). The rows are computed exactly for r held at
+with one matrix product: the split load tau + tau_pd replaces the basis's two torque rows (driving
+/ driven back, same coefficients), e' is one more row (:func:`loop_rows`). The rows are computed exactly for r held at
 its mean over each sample step (zero-order-hold discretization in closed form and ``scipy.signal.lfilter``), or in the
 frequency domain for a periodic demand.
 
@@ -36,8 +42,11 @@ of the two shipped motions the voltage error (screen - step 3, in units of the s
 median -0.026, worst -0.245 (21 beyond -0.05) with perfect tracking to median -0.001, worst -0.093
 (6 beyond); the paper's unit, hopping hip: 0.84 -> 1.04 of the supply against 1.08 in step 3. The
 deviation term dq (the reference unit's) took the median to +0.027 and the most optimistic to -0.057
-(1 beyond), and the unit-joints optimistic beyond 5 % of the supply over all 126 from 35 to 25 (all
-screened at >= 1.9 of the supply). What it leaves out: that another unit's joints deviate otherwise
+(1 beyond), and the unit-joints optimistic beyond 5 % of the supply over all 126 from 35 to 25;
+switching the load rows' efficiency on the motor's predicted power (:func:`loop_rows`) instead of
+the demand's took the near-feasible peak-current error from worst -1.06 (13 beyond -0.05 of the
+limit) to -0.31 (4 beyond), and the voltage rows optimistic beyond 5 % over all 126 to 23 (17 with
+the 1 % reserve, all screened at >= 2.9 of the supply). What it leaves out: that another unit's joints deviate otherwise
 than the reference unit's (most for units far beyond the supply, whose failing joints move the whole
 robot), which the measured voltage reserve (:data:`biped_ocp.sizing.options.VOLTAGE_RESERVE`) covers
 near feasibility.
@@ -50,12 +59,14 @@ import math
 import numpy as np
 from scipy import signal
 
+from biped_ocp.sizing.options import SPEED_FLOOR
+
 #: Width of the loop-parameter bins: ratio between neighbouring bin centres (log scale).
 BIN_RATIO = 1.2
 #: Damping floor [N m s/rad] of the loop (a loop without kd, d* and d_e is undamped).
 _DAMPING_FLOOR = 1e-9
 #: Names of the rows :func:`loop_rows` adds to the basis.
-LOOP_ROWS: tuple[str, ...] = ("tau_pd_driving", "tau_pd_driven", "de_dt")
+LOOP_ROWS: tuple[str, ...] = ("load_driving", "load_driven", "de_dt")
 
 
 def loop_bins(inertia: np.ndarray, damping: np.ndarray) -> np.ndarray:
@@ -121,25 +132,34 @@ def _zoh_filters(dt: float, inertia: float, damping: float, stiffness: float
     return num_e, num_de, den
 
 
-def loop_rows(residual_all: np.ndarray, driving_all: np.ndarray, legs: int, dt: float, periodic: bool,
-              inertia: float, damping: float, kp: float, kd: float, stiffness: float,
+def loop_rows(residual_all: np.ndarray, tau_all: np.ndarray, dtheta_all: np.ndarray, ddtheta_all: np.ndarray,
+              legs: int, dt: float, periodic: bool, inertia: float, damping: float, kp: float, kd: float,
+              stiffness: float, transmission_damping: float = 0.0,
               deviation_all: np.ndarray | None = None) -> np.ndarray:
     """The three basis rows (:data:`LOOP_ROWS`, shape (3, L N)) of one loop-parameter bin.
 
-    ``tau_pd`` = kp (r - e) - kd e' [N m], split like the torque rows by the direction of the demand's
-    power flow (``driving_all``), and e' [rad/s], for every leg in turn. ``deviation_all``: the
-    joint's deviation dq from its demanded path [rad]; the loop is then driven by
-    (kp + K) r + K dq (the spring torque the deviation adds).
+    The load rows are tau + tau_pd with tau_pd = kp (r - e) - kd e' [N m], split by the direction
+    of the motor's power as step 3 switches its gearhead efficiency law (on the sign of its torque
+    command times the measured motor speed, :meth:`biped_ocp.model.plant.Plant.inverse_motor`):
+    driving where (I* ddtheta_c + d* dtheta_c + tau + tau_pd)(dtheta_c + e') >= 0 or the motor is
+    still (below :data:`~biped_ocp.sizing.options.SPEED_FLOOR`), with I* and d* = damping - kd - d_e
+    of the bin; the third row is e' [rad/s]; every leg in turn. ``deviation_all``: the joint's
+    deviation dq from its demanded path [rad]; the loop is then driven by (kp + K) r + K dq (the
+    spring torque the deviation adds).
     """
     n = residual_all.size // legs
     rows = np.empty((3, residual_all.size))
+    d_star = max(damping - kd - transmission_damping, 0.0)
     for k in range(legs):
         part = slice(k * n, (k + 1) * n)
         r = residual_all[part]
         drive = r if deviation_all is None else r + stiffness / (kp + stiffness) * deviation_all[part]
         e, de = loop_response(drive, dt, periodic, inertia, damping, kp + stiffness)
-        tau_pd = kp * (r - e) - kd * de
-        rows[0, part] = np.where(driving_all[part], tau_pd, 0.0)
-        rows[1, part] = np.where(driving_all[part], 0.0, tau_pd)
+        load = tau_all[part] + kp * (r - e) - kd * de
+        speed = dtheta_all[part] + de
+        command = inertia * ddtheta_all[part] + d_star * dtheta_all[part] + load
+        driving = (command * speed >= 0.0) | (np.abs(speed) < SPEED_FLOOR)
+        rows[0, part] = np.where(driving, load, 0.0)
+        rows[1, part] = np.where(driving, 0.0, load)
         rows[2, part] = de
     return rows
