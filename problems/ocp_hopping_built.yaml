@@ -11,9 +11,10 @@
 # at most 0.069 N m above the exact torque, below 1e-6 N m beyond 1.2 N m of slack or pull); the
 # re-simulations use the exact max.
 # Driver peak current, motor speed and gearhead torque limits: not given by the paper (off).
-# Measured (`biped-ocp optimize problems/ocp_hopping_built.yaml`, see README): the 160-interval stage
-# on the 10x softer contact solves (objective 5.86, peak |U| 5.3 / 10.1 / 3.2 V); the final stage on
-# this file's contact stopped at 1000 iterations (max defect 1e-4), the elastic mode too: exit 1.
+# Measured (`biped-ocp optimize problems/ocp_hopping_built.yaml`, see README): with the cables kept
+# taut (cable_tension >= 0.5 N m below) every stage solves (Solve_Succeeded, 79 s), both
+# re-simulations within tolerance: 22.1 (21.2 J positive work, 9.4 J Joule per cycle), peak |U|
+# 24.0 / 23.7 / 11.7 V, against the b-SEA robot's 11.5 (11.0 J, 5.2 J, 16.3 / 9.2 / 5.8 V).
 description: "BioBiped1 as built (u-SEA knee/ankle, passive flexors) hopping OCP: flight >= 200 ms, clearance >= 5 cm, |U| <= 24 V, minimum electrical energy"
 robot: robots/biobiped1_built.yaml
 motion:
@@ -92,15 +93,19 @@ ocp:
     # points (234 BW peak GRF; the re-simulation misses it by 24 deg): measured, see the report
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 6.0}
+    # every u-SEA cable pulls >= 0.5 N m all cycle (taut). Without it the optimum (objective 5.85)
+    # let the knee and ankle cables sit within 0.5 N m of slack 93-96 % of the flight, where the NLP's
+    # softplus cable (0.1 N m) still pulls and the exact one does not: the open-loop re-simulation
+    # missed it by 16.4 deg and the closed loop by 30 deg (status implausible). At 0.5 N m the smooth
+    # cable is exact to 7e-4 N m; at 1.5 N m (measured) the objective was 83.7 with every joint at
+    # 24 V and the closed loop drifted 19 deg over 5 cycles
+    cable_tension: {enabled: true, min_nm: 0.5}
   objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
   # continuation: a 40-interval solve with a 10x softer contact, interpolated onto the 160-interval
-  # mesh, re-solved there, then a 3x softer contact, then the problem's own contact (each stage
-  # warm-started). Without the 3e-4 m stage the shipped-contact stage stopped at 1000 iterations;
-  # with it (measured, AMD ordering): 1000 (40 soft, not converged) + 444 + 82 + 63 iterations, the
-  # last three Solve_Succeeded, 282 s. The optimum is then rejected by the re-simulation (status
-  # implausible): in flight the knee and ankle cables sit within 0.5 N m of slack 93-96 % of the
-  # time, where the NLP's softplus cable (cable_smoothing_nm) still pulls and the exact one does not;
-  # with cable_smoothing_nm 0.02 the 160-interval soft stage did not finish in 13 min
+  # mesh (monotone barrier from 1e-3, solver.mesh_start_mu_init), re-solved there, then a 3x softer
+  # contact, then the problem's own contact (each stage warm-started); measured with the cable
+  # tension: 484 + 81 + 86 + 21 iterations, all Solve_Succeeded. (Sharpening the cables instead,
+  # a stage at cable_smoothing_nm 0.03 after the 0.1 optimum, diverged: constraint violation 3.8.)
   continuation:
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
@@ -109,4 +114,4 @@ ocp:
   settle_cycles: 3
   cable_smoothing_nm: 0.1
   # MUMPS with AMD ordering (8x faster per iteration than the automatic choice on ocp_hopping)
-  solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0}
+  solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0, mesh_start_mu_init: 1.0e-3}

@@ -188,3 +188,22 @@ report: {{full_reports: 0}}
     # the objective is the sum of peak voltages (+1e-3 Joule): a looser tolerance cannot cost more
     # (local optima: allow 1 % of the tighter one's objective)
     assert solved[14.0]["figures"]["objective"] <= solved[11.0]["figures"]["objective"] * 1.01, solved
+
+
+def test_cable_tension_group_on_the_cables_only():
+    """ocp.constraints.cable_tension bounds the pull of every u-SEA cable (built robot: knee and
+    ankle, both legs mirrored: one of each) from below at every collocation point; on a robot
+    without cables it is a clear error, not a silent no-op."""
+    from biped_ocp.errors import UserError
+    from biped_ocp.ocp.periodic import PeriodicOcp
+
+    on = ["ocp.mesh.intervals=8", "ocp.constraints.cable_tension.enabled=true",
+          "ocp.constraints.cable_tension.min_nm=2.0"]
+    loaded = api.load("problems/ocp_hopping_built.yaml", on)
+    ocp = PeriodicOcp(api.model(loaded), loaded.problem.ocp)
+    group = next(g for g in ocp.nlp._groups if g.name == "cable_tension")
+    assert set(group.labels) == {"knee_r", "ankle_r"}, group.labels
+    assert np.all(np.asarray(group.lb) == 2.0) and np.all(np.isinf(np.asarray(group.ub)))
+    bsea = api.load("problems/ocp_hopping.yaml", on)
+    with pytest.raises(UserError, match="no u-SEA"):
+        PeriodicOcp(api.model(bsea), bsea.problem.ocp)

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field, replace
 import casadi as ca
 import numpy as np
 
+from biped_ocp.errors import UserError
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, Plant
 from biped_ocp.numeric import softplus
@@ -246,6 +247,17 @@ class PeriodicOcp:
             dmax = math.radians(c.spring_deflection.max_deg)
             nlp.constrain("spring_deflection", pts.x[th_rows, :] - pts.x[q_rows, :], lb=-dmax, ub=dmax, scale=dmax,
                           times=pts.t, labels=jn, relax="both", description="|theta* - q| [rad]")
+        if c.cable_tension.enabled:
+            kinds = [self.biped.units[k].transmission for k in view.joints]
+            cables = [i for i, tr in enumerate(kinds) if tr.kind == "unidirectional"]
+            if not cables:
+                raise UserError("ocp.constraints.cable_tension is enabled but the robot has no u-SEA (no "
+                                "unidirectional transmission): switch the group off or use a robot with cables")
+            pull = ca.DM([float(kinds[i].pull_direction) for i in cables])
+            tension = ca.repmat(pull, 1, m) * outs["spring_torque"][cables, :]
+            nlp.constrain("cable_tension", tension, lb=c.cable_tension.min_nm, scale=c.cable_tension.min_nm,
+                          times=pts.t, labels=[jn[i] for i in cables], relax="lower",
+                          description=f"u-SEA cable pull >= {c.cable_tension.min_nm:g} N m (taut all cycle)")
         if c.friction_cone.enabled:
             f = outs["contact_forces"]
             mu = float(self.biped.contact.friction_coefficient)

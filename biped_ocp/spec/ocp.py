@@ -127,6 +127,18 @@ class SpringDeflection(Group):
     max_deg: PositiveFloat = 30.0
 
 
+class CableTension(Group):
+    """Every u-SEA cable pulls at least ``min_nm`` [N m] at every collocation point (taut all cycle).
+
+    A slack cable leaves its joint to the passive springs: no controller can correct it there, and
+    near slack the NLP's smooth cable differs from the real one (``cable_smoothing_nm``). Needs a
+    robot with u-SEAs; pull above 12 ``cable_smoothing_nm`` makes the smooth cable exact to 1e-6 N m.
+    """
+
+    enabled: StrictBool = False
+    min_nm: PositiveFloat = 1.5
+
+
 class FrictionCone(Group):
     """|F_t| <= mu F_n at every contact point (the regularized friction keeps it; a check)."""
 
@@ -181,6 +193,7 @@ class Constraints(Frozen):
     gearhead_torque: GearheadTorque = GearheadTorque()
     joint_range: JointRange = JointRange()
     spring_deflection: SpringDeflection = SpringDeflection()
+    cable_tension: CableTension = CableTension()
     friction_cone: FrictionCone = FrictionCone()
     clearance: Clearance = Clearance()
     flight_time: FlightTime = FlightTime()
