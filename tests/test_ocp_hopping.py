@@ -91,7 +91,9 @@ def test_mesh_refinement_n_and_2n_agree(hopping_outcome, tmp_path):
     this test, whose fixture uses the default ordering): objective 11.5217 -> 11.2647 (2.2 %), peak |U|
     hip / knee / ankle 16.32 -> 17.37, 9.21 -> 10.21, 5.84 -> 5.93 V (1.06 V): outside both tolerances,
     hence xfail; the 320 solve moved the optimum (lower energy, higher peaks), a local-optimum effect
-    as much as a discretization one."""
+    as much as a discretization one. A finer stance mesh (flight_share 0.3) gave 2.80 % / 0.95 V. One
+    level up, 320 -> 640 (benchmarks/bench_ocp.py --intervals 320 --refine, 7.8 GB, 10 min: too heavy
+    for a test): 0.93 % / 0.49 V, within both."""
     loaded = api.load("problems/ocp_hopping.yaml", REFINED)
     fine = api.optimize(loaded, out_dir=tmp_path / "refined", resimulate=False)
     assert fine.success, fine.failure_paragraph()
