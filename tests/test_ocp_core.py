@@ -207,3 +207,26 @@ def test_cable_tension_group_on_the_cables_only():
     bsea = api.load("problems/ocp_hopping.yaml", on)
     with pytest.raises(UserError, match="no u-SEA"):
         PeriodicOcp(api.model(bsea), bsea.problem.ocp)
+
+
+def test_implausible_paragraph_names_the_cause():
+    """An implausible optimum's paragraph blames the transcription only when the open loop departs;
+    an open loop within tolerance with a drifting closed loop is the controller's (measured: the built
+    robot at 1.5 N m cable tension, open loop 0.040 deg, closed loop 19.3 deg over 5 cycles)."""
+    from types import SimpleNamespace
+
+    from biped_ocp.ocp.run import OcpOutcome
+
+    tol = {"joint_deg": 2.0, "base_m": 0.01}
+    good_open = SimpleNamespace(within_tolerance=True, max_joint_error_deg=0.04, max_base_error_m=1e-5, tolerances=tol)
+    bad_open = SimpleNamespace(within_tolerance=False, max_joint_error_deg=16.4, max_base_error_m=4e-3, tolerances=tol)
+    bad_closed = SimpleNamespace(within_tolerance=False, cycles=5, max_joint_error_deg=19.3, max_base_error_m=0.069,
+                                 tolerances={"joint_deg": 5.0, "base_m": 0.02})
+    base = dict(problem_name="p", solve=SimpleNamespace(status="Solve_Succeeded"))
+    controller = OcpOutcome.implausible_paragraph(SimpleNamespace(resimulation=good_open, closed_loop=bad_closed,
+                                                                  **base))
+    assert "19.30 deg" in controller and "beyond 5 deg / 20 mm" in controller
+    assert "open loop reproduces the optimum" in controller and "transcription does not resolve" not in controller
+    transcription = OcpOutcome.implausible_paragraph(SimpleNamespace(resimulation=bad_open, closed_loop=bad_closed,
+                                                                     **base))
+    assert "16.40 deg" in transcription and "transcription does not resolve" in transcription

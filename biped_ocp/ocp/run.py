@@ -127,9 +127,14 @@ class OcpOutcome:
             parts.append(f"the closed-loop re-simulation over {cl.cycles} cycles departs by {cl.max_joint_error_deg:.2f} "
                          f"deg and {cl.max_base_error_m * 1e3:.1f} mm, beyond {cl.tolerances['joint_deg']:g} deg / "
                          f"{cl.tolerances['base_m'] * 1e3:g} mm")
+        open_loop_bad = rs is not None and not rs.within_tolerance
+        cause = (" The transcription does not resolve the motion it claims (refine the mesh, bound the stance time "
+                 "or the peak GRF)." if open_loop_bad else
+                 " The open loop reproduces the optimum, so the transcription resolves it; the step-3 controller does "
+                 "not hold the motion over the cycles (a gait the feedback cannot stabilize, or no voltage left for "
+                 "the feedback: see the peak voltages).")
         return (f"The OCP {self.problem_name} solved ({self.solve.status}) but the optimum is implausible: "
-                + "; ".join(parts) + ". The transcription does not resolve the motion it claims (refine the mesh, "
-                "bound the stance time or the peak GRF).")
+                + "; ".join(parts) + "." + cause)
 
     def failure_paragraph(self) -> str:
         """One paragraph naming IPOPT's status and the violated groups with where."""
