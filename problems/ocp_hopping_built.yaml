@@ -14,7 +14,8 @@
 # Measured (`biped-ocp optimize problems/ocp_hopping_built.yaml`, see README): with the cables kept
 # taut (cable_tension >= 0.5 N m below) every stage solves (Solve_Succeeded, 79 s), both
 # re-simulations within tolerance: 22.1 (21.2 J positive work, 9.4 J Joule per cycle), peak |U|
-# 24.0 / 23.7 / 11.7 V, against the b-SEA robot's 11.5 (11.0 J, 5.2 J, 16.3 / 9.2 / 5.8 V).
+# 24.0 / 23.7 / 11.7 V, against the b-SEA robot's 6.56 on the same machine (6.3 J, 2.4 J, 13.3 /
+# 7.7 / 5.2 V; 11.5 on another machine, where IPOPT reached another local optimum).
 description: "BioBiped1 as built (u-SEA knee/ankle, passive flexors) hopping OCP: flight >= 200 ms, clearance >= 5 cm, |U| <= 24 V, minimum electrical energy"
 robot: robots/biobiped1_built.yaml
 motion:
