@@ -105,3 +105,19 @@ def test_mesh_refinement_n_and_2n_agree(hopping_outcome, tmp_path):
     assert rel < 0.02, (fine.solve.objective, coarse.solve.objective)
     for j, v in coarse.metrics["peak_voltage_v"].items():
         assert abs(fine.metrics["peak_voltage_v"][j] - v) < 0.5, (j, v, fine.metrics["peak_voltage_v"][j])
+
+
+def test_built_robot_hops_with_taut_cables(tmp_path):
+    """Issue 8, the built robot (u-SEA knee and ankle, cables kept taut at 0.5 N m): the real robot's
+    200 ms flight / 5 cm clearance hop solves with the paper's units within 24 V, and both
+    re-simulations (exact cables) agree within the file's tolerances (measured: open loop 0.042 deg,
+    closed loop 0.95 deg over five cycles; 85 s)."""
+    loaded = api.load("problems/ocp_hopping_built.yaml")
+    out = api.optimize(loaded, out_dir=tmp_path)
+    assert out.success, out.failure_paragraph()
+    assert out.verdict == "ok", out.implausible_paragraph()
+    m = out.metrics
+    assert m["flight_phase_s"] >= 0.2 - 1e-6 and m["clearance_mid_flight_m"] >= 0.05 - 1e-6, m
+    assert max(m["peak_voltage_v"].values()) <= 24.0 * (1 + 1e-6), m["peak_voltage_v"]
+    tension = out.solve.group("cable_tension")
+    assert tension.max_violation <= 1e-5, tension  # N m (IPOPT tol 1e-6 on the 0.5 N m scale)
