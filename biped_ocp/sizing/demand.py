@@ -353,7 +353,8 @@ def prepare_demand(demand: JointDemand, options: SizingOptions | None = None) ->
     if demand.more_legs:
         return _join_legs([prepare_demand(demand.leg(k), options) for k in range(1 + len(demand.more_legs))])
     t, q, tau, period = _uniform_grid(demand)
-    deviation = (_uniform_grid(replace(demand, tau=demand.deviations[0]))[2] if demand.deviations else None)
+    # the deviation on the same grid: resampled as the torque is (the demand with it in place of tau)
+    deviation = _uniform_grid(replace(demand, tau=demand.deviations[0]))[2] if demand.deviations else None
     periodic = period is not None
     dt = float(t[1] - t[0])
     theta_c = q + _spring_deflection(tau, demand.stiffness, demand.damping, dt, periodic)

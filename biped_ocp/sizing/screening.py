@@ -13,7 +13,9 @@ the paper's relations (Radkhah and von Stryk, IROS 2011, eqs. 1-5) over the whol
   while the motor drives the load (tau dtheta_c* >= 0) and eta_back (the catalog's
   ``backdrive_efficiency``, default eta) while the load drives it back (``efficiency_model="plant"``,
   default; ``"none"``: 1, the paper's eq. 5). The plant switches on the motor's power (tanh over
-  0.5 W), the screen on the spring-side power, so that it stays one matrix product;
+  0.5 W); the perfect-tracking screen on the demand's spring-side power, the controller-aware one
+  on the motor's predicted power per loop bin (:func:`biped_ocp.sizing.tracking.loop_rows`), so
+  that it stays one matrix product per bin;
 * current i = tau_m / k_t (+ I_0 sgn(omega) with ``include_no_load_current``: the no-load current
   as Coulomb friction, regularized over 0.1 % of the peak speed);
 * voltage (eq. 1) U = R i + k_e omega (+ L di/dt with ``include_inductance``), times
@@ -25,8 +27,8 @@ the paper's relations (Radkhah and von Stryk, IROS 2011, eqs. 1-5) over the whol
 
 Each signal is a linear combination of five joint-level basis signals (ddtheta_c*, dtheta_c*,
 tau while driving, tau while driven back, sgn(omega)); with the controller, per bin of the motor
-loop's parameters, its PD torque tau_pd is added to the two torque rows (it has their coefficients)
-and de/dt is a sixth row. The coefficients are per candidate, so RMS values and cycle energies are
+loop's parameters, the load tau + tau_pd (its PD torque added), split by that bin's predicted motor
+power, replaces the two torque rows (it has their coefficients) and de/dt is a sixth row. The coefficients are per candidate, so RMS values and cycle energies are
 exact quadratic forms of a Gram matrix, and a peak is one matrix product (M x K) @ (K x N) searched
 in single precision with the value at the peak sample recomputed in double precision
 (:func:`peak_abs`). A demand of several legs is screened on all of them (peaks over every leg, RMS
