@@ -25,15 +25,15 @@ the paper's relations (Radkhah and von Stryk, IROS 2011, eqs. 1-5) over the whol
   follow and the back-EMF of the motor's extra speed (:mod:`biped_ocp.sizing.tracking`), in i, U,
   tau_m and omega.
 
-Each signal is a linear combination of five joint-level basis signals (ddtheta_c*, dtheta_c*,
-tau while driving, tau while driven back, sgn(omega)); with the controller, per bin of the motor
-loop's parameters, the load tau + tau_pd (its PD torque added), split by that bin's predicted motor
-power, replaces the two torque rows (it has their coefficients) and de/dt is a sixth row. The coefficients are per candidate, so RMS values and cycle energies are
-exact quadratic forms of a Gram matrix, and a peak is one matrix product (M x K) @ (K x N) searched
-in single precision with the value at the peak sample recomputed in double precision
-(:func:`peak_abs`). A demand of several legs is screened on all of them (peaks over every leg, RMS
-values of the worst leg). The whole MGDB catalog (60 000 pairs x 10 n_p x 3 joints, 1.8 million
-candidates of 1000 samples) screens in seconds.
+Each signal is a linear combination of five joint-level basis signals (ddtheta_c*, dtheta_c*, tau
+while driving, tau while driven back, sgn(omega)); with the controller, per bin of the motor loop's
+parameters, the load tau + tau_pd (its PD torque added), split by that bin's predicted motor power,
+replaces the two torque rows (it has their coefficients) and de/dt is a sixth row. The coefficients
+are per candidate, so RMS values and cycle energies are exact quadratic forms of a Gram matrix, and
+a peak is one matrix product (M x K) @ (K x N) searched in single precision with the value at the
+peak sample recomputed in double precision (:func:`peak_abs`). A demand of several legs is screened
+on all of them (peaks over every leg, RMS values of the worst leg). The whole MGDB catalog (60 000
+pairs x 10 n_p x 3 joints, 1.8 million candidates of 1000 samples) screens in seconds.
 
 Checks (utilization = demand / limit; feasible when every utilization <= 1; margin = 1 - max):
 
