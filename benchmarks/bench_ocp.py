@@ -139,8 +139,8 @@ def _refine(loaded, biped, outcome, rel_objective: float = 0.03, volts: float = 
     if mu_init is not None:
         fine = fine.model_copy(update={"solver": fine.solver.model_copy(update={"mesh_start_mu_init": mu_init})})
     tgt = ocp_class(fine)(biped, fine, None, cur)
-    p = tgt.set_contact()
-    src.set_contact()
+    p = tgt.set_stage()
+    src.set_stage()
     tgt.set_guess(solution_guess(src, outcome.solve, p, tgt))
     t0 = time.perf_counter()
     res = tgt.solve(interpolated=True)  # the problem's setting for a start from another mesh

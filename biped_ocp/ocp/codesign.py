@@ -178,7 +178,7 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None,
     #    mesh, left IPOPT at its default barrier parameter 0.1 far from it: 1000 iterations, diverged,
     #    at 160 and at 48 intervals.)
     cd = ocp_class(spec)(biped, spec, reference, loaded.problem.sizing.current_limit_a)
-    pv = cd.set_contact()
+    pv = cd.set_stage()
     with progress.stage(f"co-design solve: {len(cd.design)} design variables "
                         f"({', '.join(e.label for e in cd.design)}), building the NLP's derivatives"):
         res_cd = cd.solve(_with_block(cd, start.solve))
@@ -202,7 +202,7 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None,
         final_biped = with_design(biped, fixed_values)
         fx = _fixed_ocp(final_biped, loaded, reference)
         _guess_from(fx, res_cd)
-        pv = fx.set_contact()
+        pv = fx.set_stage()
         with progress.stage("re-solve with the rounded lever ratios fixed (building the NLP's derivatives)"):
             res_fx = fx.solve(_without_block(cd, res_cd))
         stages.append(_stage("rounded, fixed", fx, pv, res_fx))

@@ -31,7 +31,7 @@ from biped_ocp.ocp.design import design_entries, design_parameters
 from biped_ocp.ocp.nlp import WARM_START_OPTIONS, Nlp, SolveResult
 from biped_ocp.ocp.reduced import ReducedPlant
 from biped_ocp.ocp.transcription import make_transcription
-from biped_ocp.spec.ocp import Ocp
+from biped_ocp.spec.ocp import ContinuationStage, Ocp
 
 G = 9.81
 
@@ -374,23 +374,21 @@ class PeriodicOcp:
         for name, value in guess.blocks.items():
             self.nlp.set_guess(name, value)
 
-    def set_contact(self, smoothing: float | None = None, friction_velocity: float | None = None,
-                    stiffness: float | None = None, damping_width: float | None = None,
-                    cable_smoothing_nm: float | None = None) -> np.ndarray:
-        """Contact parameters of the next solve (None: the model's) and the u-SEA cables' width [N m]
-        (None: ``ocp.cable_smoothing_nm``); returns the parameter vector."""
-        pv = self.plant.p_value()
+    def set_stage(self, stage: ContinuationStage | None = None, base: np.ndarray | None = None) -> np.ndarray:
+        """Plant parameters of the next solve: ``base`` (default the model's) with a continuation
+        stage's contact values and u-SEA cable width in place (None: the problem's own); sets and
+        returns the parameter vector."""
+        pv = (self.plant.p_value() if base is None else base).copy()
         lay = self.plant.p
-        if cable_smoothing_nm is not None:
-            pv[lay[CABLE_SMOOTHING_SCALE]] = cable_smoothing_nm / self.spec.cable_smoothing_nm
-        if damping_width is not None:
-            pv[lay["contact_damping_width"]] = damping_width
-        if smoothing is not None:
-            pv[lay["contact_smoothing"]] = smoothing
-        if friction_velocity is not None:
-            pv[lay["friction_velocity"]] = friction_velocity
-        if stiffness is not None:
-            pv[lay["contact_stiffness"]] = stiffness
+        if stage is not None:
+            for block, value in (("contact_smoothing", stage.contact_smoothing_m),
+                                 ("friction_velocity", stage.friction_velocity_m_per_s),
+                                 ("contact_stiffness", stage.contact_stiffness_n_per_m_pow),
+                                 ("contact_damping_width", stage.contact_damping_width)):
+                if value is not None:
+                    pv[lay[block]] = value
+            if stage.cable_smoothing_nm is not None:
+                pv[lay[CABLE_SMOOTHING_SCALE]] = stage.cable_smoothing_nm / self.spec.cable_smoothing_nm
         self.nlp.set_parameter("p", pv)
         return pv
 

@@ -314,13 +314,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             ocp.set_guess(solution_guess(prev, warm, prev_p, ocp))
             start = f"interpolated from {prev.spec.mesh.intervals} intervals"
             warm = None
-        if st is None:
-            pv = ocp.set_contact()
-            max_iter = None
-        else:
-            pv = ocp.set_contact(st.contact_smoothing_m, st.friction_velocity_m_per_s, st.contact_stiffness_n_per_m_pow,
-                                 st.contact_damping_width, st.cable_smoothing_nm)
-            max_iter = st.max_iter
+        pv = ocp.set_stage(st)
+        max_iter = None if st is None else st.max_iter
         was_built = id(ocp) in built_before
         label = "final" if st is None else f"continuation {len(stages) + 1}"
         built_s = ocp.nlp.setup_time  # grows by every solver built (a warm start builds its own once)

@@ -31,7 +31,6 @@ import numpy as np
 from biped_ocp import progress
 from biped_ocp.catalog import Catalog, load_catalog
 from biped_ocp.model.biped import BipedModel, build_biped
-from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.run import extract
@@ -152,20 +151,9 @@ def cold_solve(ocp: PeriodicOcp, pipeline_result: PipelineResult, cycle_s: float
     Returns the final solve, the summed wall time [s] and the summed iterations.
     """
     ocp.set_guess(initial_guess(ocp, pipeline_result, cycle_s))
-    lay = ocp.plant.p
     wall, iters, warm = 0.0, 0, None
     for st in list(ocp.spec.continuation) + [None]:
-        p = pv.copy()
-        if st is not None:
-            for block, value in (("contact_smoothing", st.contact_smoothing_m),
-                                 ("friction_velocity", st.friction_velocity_m_per_s),
-                                 ("contact_stiffness", st.contact_stiffness_n_per_m_pow),
-                                 ("contact_damping_width", getattr(st, "contact_damping_width", None))):
-                if value is not None and block in lay:
-                    p[lay[block]] = value
-            if st.cable_smoothing_nm is not None:
-                p[lay[CABLE_SMOOTHING_SCALE]] = st.cable_smoothing_nm / ocp.spec.cable_smoothing_nm
-        ocp.nlp.set_parameter("p", p)
+        ocp.set_stage(st, pv)
         res = ocp.solve(warm, st.max_iter if st is not None else None)
         wall += res.timing["solve"]
         iters += res.iterations

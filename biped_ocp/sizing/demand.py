@@ -190,8 +190,8 @@ class PreparedDemand:
     legs : int
         Number of legs L; ``basis``, ``basis_rate``, ``weights`` and the ``*_all`` arrays hold the
         legs one after the other (L N samples), the other arrays the first leg only.
-    tau_all, dtheta_all, driving_all, residual_all : ndarray (L N,)
-        Torque [N m], filtered motor-side speed [rad/s], driving flags and the controller's angle
+    tau_all, dtheta_all, residual_all : ndarray (L N,)
+        Torque [N m], filtered motor-side speed [rad/s] and the controller's angle
         residual r = theta_c - lowpass(theta_c) [rad] with step 3's theta_c = q + tau / K (what
         the P term sees beyond the filtered angle) of every leg.
     deviation_all : ndarray (L N,) or None
@@ -217,7 +217,6 @@ class PreparedDemand:
     legs: int = 1
     tau_all: np.ndarray | None = None
     dtheta_all: np.ndarray | None = None
-    driving_all: np.ndarray | None = None
     residual_all: np.ndarray | None = None
     deviation_all: np.ndarray | None = None
     controller: MotorTracking | None = None
@@ -379,7 +378,7 @@ def prepare_demand(demand: JointDemand, options: SizingOptions | None = None) ->
         deviation.setflags(write=False)
     return PreparedDemand(
         demand.name, t, periodic, duration, q, tau, theta_c, dtheta, ddtheta, driving, basis, rate, weights,
-        legs=1, tau_all=tau, dtheta_all=dtheta, driving_all=driving, residual_all=residual,
+        legs=1, tau_all=tau, dtheta_all=dtheta, residual_all=residual,
         deviation_all=deviation, controller=demand.controller, stiffness=float(demand.stiffness), damping=float(demand.damping),
     )
 
@@ -395,5 +394,5 @@ def _join_legs(legs: list[PreparedDemand]) -> PreparedDemand:
 
     return replace(first, basis=cat("basis", 1), basis_rate=cat("basis_rate", 1), weights=cat("weights"),
                    legs=len(legs), tau_all=cat("tau_all"), dtheta_all=cat("dtheta_all"),
-                   driving_all=cat("driving_all"), residual_all=cat("residual_all"),
+                   residual_all=cat("residual_all"),
                    deviation_all=None if first.deviation_all is None else cat("deviation_all"))
