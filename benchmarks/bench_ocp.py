@@ -6,6 +6,12 @@ the first call builds the transcription and IPOPT's derivative functions (the se
 reuses them and is timed from the guess. Prints set-up time, iterations, time per iteration, time in
 function evaluations (IPOPT's t_wall_nlp_* statistics), wall time, peak memory (getrusage).
 
+Both legs (the default, ``--symmetry none``): the file's continuation stages, and one more at the
+problem's own contact, are solved on the base and one leg mirrored (``ocp.continuation[k].symmetry``);
+the both-legs problem then starts from that solution with the left leg copied and the multipliers
+halved on every leg row, a KKT point of it (``Nlp.represented_warm_start``), so IPOPT only confirms
+it. ``--direct`` solves every stage on both legs (the baseline to compare with in the same run).
+
 Run: ``python -m benchmarks.bench_ocp [--intervals 160] [--symmetry mirror|none] [key=value ...]``; with ``--running`` the
 same for ``problems/ocp_running.yaml`` (half-cycle running at 2.0 m/s, from its template guess, its own
 mesh unless ``--intervals``; issue 9: target < 60 s after the first call).
@@ -14,6 +20,7 @@ mesh unless ``--intervals``; issue 9: target < 60 s after the first call).
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
 import time
@@ -71,6 +78,14 @@ def _compare_warm_start(loaded, biped, guess_source) -> None:
           f"{on.timing['setup_s']:.1f} s; objective {off.solve.objective:.5g} / {on.solve.objective:.5g}")
 
 
+def mirrored_stages(spec) -> str:
+    """Override of ``ocp.continuation``: the file's stages solved on one leg mirrored, and one more mirrored
+    at the problem's own contact; the both-legs problem then starts from that solution with its
+    multipliers (``ocp.continuation[k].symmetry``)."""
+    stages = [{**st.model_dump(exclude_none=True), "symmetry": "mirror"} for st in spec.continuation]
+    return "ocp.continuation=" + json.dumps(stages + [{"symmetry": "mirror"}])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--intervals", type=int, default=None, help="default 160 (hopping), the file's (running)")
@@ -89,6 +104,9 @@ def main() -> None:
                     help="the 2N solve's monotone barrier start (default: the problem's ocp.solver.mesh_start_mu_init)")
     ap.add_argument("--refine-tolerances", type=float, nargs=2, default=(0.03, 1.0), metavar=("REL", "VOLTS"),
                     help="objective (relative) and peak |U| [V] tolerances of --refine (default 0.03 1.0)")
+    ap.add_argument("--direct", action="store_true",
+                    help="--symmetry none: every continuation stage on both legs (the baseline); default: the file's "
+                    "stages and one more at the problem's contact solved mirrored, then both legs from that solution")
     ap.add_argument("overrides", nargs="*", metavar="key=value", help="problem overrides, as for biped-ocp optimize")
     args = ap.parse_args()
     if args.running:
@@ -100,6 +118,10 @@ def main() -> None:
         loaded = api.load(PROBLEM, [f"ocp.mesh.intervals={args.intervals}", f"ocp.symmetry={args.symmetry}"]
                           + ([f"ocp.solver.mumps_pivot_order={args.mumps_pivot_order}"]
                              if args.mumps_pivot_order is not None else []) + args.overrides)
+    if not args.running and args.symmetry == "none" and not args.direct:
+        loaded = api.load(loaded.path, [*loaded.overrides, mirrored_stages(loaded.problem.ocp)])
+    print("continuation: " + " -> ".join(json.dumps(st.model_dump(exclude_none=True)) for st in
+                                         loaded.problem.ocp.continuation) + f" -> final ({loaded.problem.ocp.symmetry})")
     biped = api.model(loaded)
     t0 = time.perf_counter()
     guess_source = run_pipeline(loaded, biped)

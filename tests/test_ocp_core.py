@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -230,3 +232,88 @@ def test_implausible_paragraph_names_the_cause():
     transcription = OcpOutcome.implausible_paragraph(SimpleNamespace(resimulation=bad_open, closed_loop=bad_closed,
                                                                      **base))
     assert "16.40 deg" in transcription and "transcription does not resolve" in transcription
+
+
+def _lagrangian_parts(nlp, w, lam_g, lam_x):
+    """Scaled objective gradient + J^T lam_g + lam_x, and the scaled constraint values, at ``w``."""
+    ws, ps = nlp._w(), nlp._p()
+    g = nlp._g()
+    f = nlp.objective_expr() / nlp.objective_scale
+    lag = f + ca.dot(ca.DM(lam_g), g) + ca.dot(ca.DM(lam_x), ws)
+    fun = ca.Function("kkt", [ws, ps], [ca.gradient(lag, ws), g])
+    grad, gv = fun(w, nlp.parameter_values)
+    return np.asarray(grad.full()).ravel(), np.asarray(gv.full()).ravel()
+
+
+def test_mirrored_solution_starts_both_legs_at_a_kkt_point(hopping_biped):
+    """A mirrored stage hands the both-legs problem its point with the left leg copied and its
+    multipliers halved on every leg row (Nlp.represented_warm_start). At any mirrored point and
+    multipliers, the both-legs constraint values are the mirrored ones copied, and the both-legs
+    Lagrangian gradient is the mirrored one spread the same way (base rows equal, each leg row
+    half), so a KKT point of the mirrored problem is one of the both-legs problem. Random point
+    and multipliers, 6 intervals, to 1e-9 of the largest entry."""
+    from biped_ocp.ocp.guess import solution_guess
+    from biped_ocp.ocp.nlp import SolveResult
+    from biped_ocp.ocp.periodic import PeriodicOcp
+    from biped_ocp.ocp.reduced import representative_label
+
+    loaded = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=6"])
+    half = PeriodicOcp(hopping_biped, loaded.problem.ocp)
+    both = PeriodicOcp(hopping_biped, loaded.problem.ocp.model_copy(update={"symmetry": "none"}))
+    rng = np.random.default_rng(3)
+    nh = half.nlp
+    w = nh._stack("guess") / nh._stack("scale") + 0.05 * rng.normal(size=nh._stack("guess").size)
+    lam_g = rng.normal(size=nh._gbounds()[0].size)
+    lam_x = rng.normal(size=w.size)
+    res = SolveResult(status="test", success=True, iterations=0, objective=0.0, costs={}, groups=(),
+                      values=nh.evaluate(w), w=w, lam_g=lam_g, lam_x=lam_x, history={}, timing={})
+    p = half.set_stage(None)
+    both.set_stage(None)
+    both.set_guess(solution_guess(half, res, p, both))
+    start = both.nlp.represented_warm_start(nh, res, representative_label)
+    assert start is not None and start.w.size > w.size
+    # the same mesh: the columns copied exactly (a control re-picked by its rounded time once took
+    # the previous interval's voltage: 4.4 scaled defect violation at a solved point)
+    np.testing.assert_array_equal(start.values["x"], half.view.expand_x @ res.values["x"])
+    np.testing.assert_array_equal(start.values["u"], half.view.expand_u @ res.values["u"])
+    grad_h, g_h = _lagrangian_parts(nh, w, lam_g, lam_x)
+    grad_b, g_b = _lagrangian_parts(both.nlp, start.w, start.lam_g, start.lam_x)
+
+    def spread(lam_g, lam_x):  # the transfer itself as a linear map of mirrored rows onto both legs
+        out = both.nlp.represented_warm_start(nh, replace(res, lam_g=lam_g, lam_x=lam_x), representative_label)
+        return out.lam_g, out.lam_x
+
+    share_g, share_x = spread(np.ones_like(lam_g), np.ones_like(lam_x))  # 1 on base rows, 1/2 on leg rows
+    assert set(np.round(share_g, 12)) == {0.5, 1.0} and set(np.round(share_x, 12)) == {0.5, 1.0}
+    copied_g = spread(g_h, lam_x)[0] / share_g
+    tol = 1e-9 * max(1.0, np.abs(g_h).max())
+    np.testing.assert_allclose(g_b, copied_g, rtol=0, atol=tol, err_msg="constraint values not the mirrored copies")
+    halved = spread(lam_g, grad_h)[1]
+    tol = 1e-9 * max(1.0, np.abs(grad_h).max())
+    np.testing.assert_allclose(grad_b, halved, rtol=0, atol=tol, err_msg="Lagrangian gradient not the mirrored one spread")
+
+
+def test_mesh_interpolation_keeps_each_interval_voltage(hopping_biped):
+    """40 -> 160 intervals at non-round phase durations: every fine interval takes the voltage of the
+    coarse interval that contains it, also where the two meshes' interval starts coincide (the
+    rebuilt node times round either way there)."""
+    from biped_ocp.ocp.guess import solution_guess
+    from biped_ocp.ocp.nlp import SolveResult
+    from biped_ocp.ocp.periodic import PeriodicOcp
+
+    spec = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=10"]).problem.ocp
+    coarse = PeriodicOcp(hopping_biped, spec)
+    fine = PeriodicOcp(hopping_biped, spec.model_copy(update={"mesh": spec.mesh.model_copy(update={"intervals": 40})}))
+    nlp = coarse.nlp
+    rng = np.random.default_rng(5)
+    for t_f in (0.2137, 0.2 + 1e-15, 0.3 / 7.0):
+        nlp.set_guess("flight_duration", t_f)
+        nlp.set_guess("stance_duration", 0.1 + t_f / 3.0)
+        nlp.set_guess("u", rng.normal(size=(3, 10)))
+        w = nlp._stack("guess") / nlp._stack("scale")
+        res = SolveResult(status="test", success=True, iterations=0, objective=0.0, costs={}, groups=(),
+                          values=nlp.evaluate(w), w=w, lam_g=np.zeros(0), lam_x=np.zeros(w.size), history={},
+                          timing={})
+        p = coarse.set_stage(None)
+        u_fine = solution_guess(coarse, res, p, fine).blocks["u"]
+        np.testing.assert_array_equal(u_fine, np.repeat(res.values["u"], 4, axis=1))

@@ -127,6 +127,7 @@ BAD_RUNNING = {
     "running_inverted_speed.yaml": ("ocp.running.min_speed_m_per_s", "min_speed_m_per_s <= max_speed_m_per_s"),
     "running_without_flight.yaml": ("ocp.constraints.flight_time.enabled", "running has a flight phase"),
     "running_no_speed.yaml": ("ocp.running.speed_m_per_s", "min_speed_m_per_s and max_speed_m_per_s"),
+    "running_mirrored_stage.yaml": ("ocp.continuation[0].symmetry", "every stage on the half cycle"),
 }
 
 

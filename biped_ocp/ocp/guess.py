@@ -129,12 +129,15 @@ def solution_guess(source: PeriodicOcp, result, p_value: np.ndarray, target: Per
     """
     vals = source.evaluator()(result.w, p_value)
     node_t = np.asarray(vals[0].full()).ravel()
-    x_src = result.values["x"]
-    u_src = result.values["u"]
+    # another symmetry (a mirrored stage before a both-legs one): through the full plant's state
+    x_src = (source.view.expand_x @ result.values["x"])[target.view.x_kept]
+    u_src = (source.view.expand_u @ result.values["u"])[target.view.u_kept]
     ts = source.scheme.state_times(node_t)
     tu = source.scheme.control_times(node_t)
-    blocks = {k: v for k, v in result.values.items()
-              if k in ("flight_duration", "stance_duration", "cycle_duration", "peak_voltage")}
+    blocks = {k: v for k, v in result.values.items() if k in ("flight_duration", "stance_duration", "cycle_duration")}
+    if "peak_voltage" in result.values:  # per kept joint: through the full plant's joints
+        full = source.view.expand_u @ np.asarray(result.values["peak_voltage"]).reshape(-1, 1)
+        blocks["peak_voltage"] = full[target.view.u_kept]
     # target node times at the same phase durations
     spans = []
     k = 0
@@ -145,12 +148,18 @@ def solution_guess(source: PeriodicOcp, result, p_value: np.ndarray, target: Per
     t_nodes = np.concatenate(nodes + [[spans[-1][1]]])
     ts_new = target.scheme.state_times(t_nodes)
     tu_new = target.scheme.control_times(t_nodes)
-    blocks["x"] = np.vstack([np.interp(ts_new, ts, row) for row in x_src])
-    if source.scheme.name == "radau":
-        idx = np.clip(np.searchsorted(tu, tu_new, side="right") - 1, 0, u_src.shape[1] - 1)
-        blocks["u"] = u_src[:, idx]
+    if list(source.segments) == list(target.segments) and source.scheme.name == target.scheme.name:
+        # the same mesh (another symmetry): the columns themselves, not re-interpolated (a control
+        # time rounded below its interval's start would pick the previous interval's voltage)
+        blocks["x"], blocks["u"] = x_src, u_src
     else:
-        blocks["u"] = np.vstack([np.interp(tu_new, tu, row) for row in u_src])
+        blocks["x"] = np.vstack([np.interp(ts_new, ts, row) for row in x_src])
+        if source.scheme.name == "radau":
+            slack = 1e-9 * max(float(node_t[-1] - node_t[0]), 1e-12)  # rounding of the rebuilt node times
+            idx = np.clip(np.searchsorted(tu, tu_new + slack, side="right") - 1, 0, u_src.shape[1] - 1)
+            blocks["u"] = u_src[:, idx]
+        else:
+            blocks["u"] = np.vstack([np.interp(tu_new, tu, row) for row in u_src])
     if "xdot" in [b.name for b in target.nlp._blocks]:
         blocks["xdot"] = np.gradient(blocks["x"], ts_new, axis=1)
     return Guess(blocks)

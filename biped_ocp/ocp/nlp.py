@@ -15,7 +15,8 @@ import re
 import shutil
 import tempfile
 import time as _time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import casadi as ca
@@ -41,6 +42,7 @@ class _Block:
     ub: np.ndarray
     scale: np.ndarray
     guess: np.ndarray
+    labels: tuple[str, ...] = ()  # one per row (empty: the row numbers)
 
 
 @dataclass
@@ -217,15 +219,17 @@ class Nlp:
     max_solvers = 3
 
     # ------------------------------------------------------------------ building
-    def variable(self, name: str, shape: tuple[int, int], lb=-np.inf, ub=np.inf, scale=1.0, guess=0.0) -> ca.MX:
+    def variable(self, name: str, shape: tuple[int, int], lb=-np.inf, ub=np.inf, scale=1.0, guess=0.0,
+                 labels: tuple[str, ...] = ()) -> ca.MX:
         """A decision block; returns its physical value (``scale * stored``).
 
         ``lb``, ``ub``, ``scale`` and ``guess`` broadcast to ``shape`` (a vector of length
-        ``shape[0]`` is taken per row).
+        ``shape[0]`` is taken per row); ``labels`` name the rows (default: their numbers).
         """
         sym = ca.MX.sym(name, *shape)
         sc = _full(scale, shape)
-        blk = _Block(name, sym, shape, _full(lb, shape), _full(ub, shape), sc, _full(guess, shape))
+        blk = _Block(name, sym, shape, _full(lb, shape), _full(ub, shape), sc, _full(guess, shape),
+                     tuple(labels) or tuple(str(i) for i in range(shape[0])))
         self._blocks.append(blk)
         self._invalidate()
         return sym * ca.DM(sc)
@@ -325,6 +329,75 @@ class Nlp:
         """Initial guess of a block (physical units)."""
         b = next(b for b in self._blocks if b.name == name)
         b.guess = _full(value, b.shape)
+
+    def represented_warm_start(self, source: "Nlp", result: SolveResult,
+                               representative: Callable[[str], str]) -> SolveResult | None:
+        """A primal-dual start for this NLP from a solution of a reduced copy of it (a mirrored problem).
+
+        ``source`` has the same groups, blocks and columns as this NLP, but only representative
+        rows: a row labelled ``l`` here is represented by the source's row ``representative(l)``
+        (the left leg's rows by the right leg's). The primal point is this NLP's current guess (the
+        source's solution expanded, see :func:`biped_ocp.ocp.guess.solution_guess`); each row's
+        multiplier is its representative's divided by the number of rows it represents. At a
+        symmetric point that is a KKT point of this NLP: with f(x) = F(E x), g = S G(E x) for the
+        reduced problem and the full problem invariant under the leg swap, the full stationarity
+        holds iff its symmetric part does, i.e. iff E^T (grad F + J^T lam) = 0, which the halved
+        multipliers make the reduced stationarity.
+
+        Returns None when the structures do not correspond (then start from the primal point only).
+        """
+        def spread(labels_t, labels_s, lam_s):
+            # the o-th row labelled l here <- the o-th source row labelled representative(l)
+            seen: dict[str, int] = {}
+            rows_s: dict[str, list[int]] = {}
+            for j, lab in enumerate(labels_s):
+                rows_s.setdefault(lab, []).append(j)
+            idx = []
+            for lab in labels_t:
+                o = seen[lab] = seen.get(lab, -1) + 1
+                cand = rows_s.get(representative(lab), [])
+                if o >= len(cand):
+                    return None
+                idx.append(cand[o])
+            count = np.bincount(idx, minlength=len(labels_s)).astype(float)
+            return lam_s[idx] / count[idx][:, None]
+
+        src_groups = {g.name: g for g in source._groups}
+        lam_g, k_s = [], {}
+        k = 0
+        for g in source._groups:
+            k_s[g.name] = k
+            k += g.lb.size
+        for g in self._groups:
+            gs = src_groups.get(g.name)
+            if gs is None or gs.lb.shape[1] != g.lb.shape[1]:
+                return None
+            k0 = k_s[g.name]
+            lam = result.lam_g[k0:k0 + gs.lb.size].reshape(gs.lb.shape, order="F") / gs.scale * source.objective_scale
+            lam_t = spread(g.labels, gs.labels, lam)
+            if lam_t is None or lam_t.shape != g.lb.shape:
+                return None
+            lam_g.append((lam_t * g.scale / self.objective_scale).ravel(order="F"))
+        src_blocks, k_b = {b.name: b for b in source._blocks}, {}
+        k = 0
+        for b in source._blocks:
+            k_b[b.name] = k
+            k += b.shape[0] * b.shape[1]
+        lam_x = []
+        for b in self._blocks:
+            bs = src_blocks.get(b.name)
+            if bs is None or bs.shape[1] != b.shape[1]:
+                return None
+            k0 = k_b[b.name]
+            lam = result.lam_x[k0:k0 + bs.shape[0] * bs.shape[1]].reshape(bs.shape, order="F") / bs.scale \
+                * source.objective_scale
+            lam_t = spread(b.labels, bs.labels, lam)
+            if lam_t is None:
+                return None
+            lam_x.append((lam_t * b.scale / self.objective_scale).ravel(order="F"))
+        w = self._stack("guess") / self._stack("scale")
+        return replace(result, w=w, lam_g=np.concatenate(lam_g) if lam_g else np.zeros(0),
+                       lam_x=np.concatenate(lam_x), values=self.evaluate(w))
 
     # ------------------------------------------------------------------ vectors
     def _w(self) -> ca.MX:

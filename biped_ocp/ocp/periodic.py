@@ -177,9 +177,10 @@ class PeriodicOcp:
         self.period = period
         xs = self._x_scale()
         self.x_scale = xs
-        x = nlp.variable("x", (nx, scheme.state_columns(n)), scale=xs)
-        u = nlp.variable("u", (nu, scheme.control_columns(n)), scale=supply)
-        extra = {k: nlp.variable(k, shape, scale=xs / t_guess * 10) for k, shape in scheme.extra_variables(nx, n).items()}
+        x = nlp.variable("x", (nx, scheme.state_columns(n)), scale=xs, labels=view.x_labels)
+        u = nlp.variable("u", (nu, scheme.control_columns(n)), scale=supply, labels=view.u_labels)
+        extra = {k: nlp.variable(k, shape, scale=xs / t_guess * 10, labels=view.x_labels)
+                 for k, shape in scheme.extra_variables(nx, n).items()}
         p = nlp.parameter("p", self.plant.p.size, self.plant.p_value())
         self.p_sym = p
         # co-design: the plant sees p with its design entries substituted by exp(log_design) (ocp/design.py)
@@ -312,7 +313,7 @@ class PeriodicOcp:
         if ob.positive_work:
             nlp.cost("positive_work", self.cost_exprs["positive_work"], ob.positive_work)
         if ob.peak_voltage:
-            s = nlp.variable("peak_voltage", (nu, 1), lb=0.0, scale=supply, guess=supply)
+            s = nlp.variable("peak_voltage", (nu, 1), lb=0.0, scale=supply, guess=supply, labels=view.u_labels)
             srep = ca.repmat(s, 1, int(u.shape[1]))
             nlp.constrain("peak_voltage_epigraph", ca.vertcat(srep - u, srep + u), lb=0.0, scale=supply,
                           times=ucols_t, labels=tuple(f"{j}{sg}" for sg in ("-U", "+U") for j in jn),

@@ -18,11 +18,13 @@ import numpy as np
 
 from biped_ocp.model.plant import OUTPUTS, Plant
 
-_LEFT = re.compile(r"_l(\]|$)")
+_LEFT = re.compile(r"_l\b")
 
 
-def _mirror(label: str) -> str:
-    return _LEFT.sub(r"_r\1", label)
+def representative_label(label: str) -> str:
+    """The right-leg label standing for a label of the left leg (``q[hip_l]`` -> ``q[hip_r]``,
+    ``toe_l`` -> ``toe_r``, ``hip_l+U`` -> ``hip_r+U``); other labels are their own."""
+    return _LEFT.sub("_r", label)
 
 
 def _expansion(labels: tuple[str, ...], mirror: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -30,7 +32,7 @@ def _expansion(labels: tuple[str, ...], mirror: bool) -> tuple[np.ndarray, np.nd
     if not mirror:
         n = len(labels)
         return np.eye(n), np.arange(n)
-    reps = [_mirror(lab) if _mirror(lab) in labels else lab for lab in labels]
+    reps = [representative_label(lab) if representative_label(lab) in labels else lab for lab in labels]
     kept = [i for i, lab in enumerate(labels) if reps[i] == lab]
     e = np.zeros((len(labels), len(kept)))
     for i, rep in enumerate(reps):
@@ -105,7 +107,7 @@ class ReducedPlant:
         act = self.plant.biped.actuated
         if not self.mirror:
             return np.arange(len(act))
-        return np.array([i for i, n in enumerate(act) if _mirror(n) == n or _mirror(n) not in act], dtype=int)
+        return np.array([i for i, n in enumerate(act) if representative_label(n) == n or representative_label(n) not in act], dtype=int)
 
     @cached_property
     def joint_names(self) -> tuple[str, ...]:
@@ -116,7 +118,7 @@ class ReducedPlant:
     def multiplicity(self) -> np.ndarray:
         """How many actuated joints each kept joint stands for (1 or 2)."""
         act = self.plant.biped.actuated
-        return np.array([sum(1 for m in act if (_mirror(m) if self.mirror else m) == act[i]) for i in self.joints],
+        return np.array([sum(1 for m in act if (representative_label(m) if self.mirror else m) == act[i]) for i in self.joints],
                         dtype=float)
 
     @cached_property
@@ -125,7 +127,8 @@ class ReducedPlant:
         frames = self.plant.biped.robot.contact_frames
         if not self.mirror:
             return np.arange(len(frames))
-        return np.array([k for k, f in enumerate(frames) if _mirror(f) == f or _mirror(f) not in frames], dtype=int)
+        return np.array([k for k, f in enumerate(frames)
+                         if representative_label(f) == f or representative_label(f) not in frames], dtype=int)
 
     @cached_property
     def feet(self) -> np.ndarray:

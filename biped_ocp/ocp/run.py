@@ -20,6 +20,7 @@ from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE
 from biped_ocp.ocp.guess import solution_guess
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
+from biped_ocp.ocp.reduced import representative_label
 from biped_ocp.ocp.resim import ClosedLoop, Resimulation, closed_loop, resimulate
 from biped_ocp.ocp.running import RunningOcp, initial_guess, ocp_class
 from biped_ocp.pipeline.run import build_reference, run_pipeline
@@ -284,17 +285,20 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         _BUILT.clear()  # the transcribed problems of one problem kept per process (solvers hold expanded graphs)
     setup = {"s": 0.0, "reused": True}
 
-    def ocp_for(n: int) -> PeriodicOcp:
-        k = f"{key}|{n}"
+    def ocp_for(st) -> PeriodicOcp:
+        """The transcribed problem of a stage (its mesh and symmetry; None: the problem's own)."""
+        n = st.intervals if st is not None and st.intervals else spec.mesh.intervals
+        sym = st.symmetry if st is not None and st.symmetry else spec.symmetry
+        k = f"{key}|{n}|{sym}"
         if k not in _BUILT:
-            sp = spec if n == spec.mesh.intervals else spec.model_copy(
-                update={"mesh": spec.mesh.model_copy(update={"intervals": n})})
+            sp = spec if (n, sym) == (spec.mesh.intervals, spec.symmetry) else spec.model_copy(
+                update={"mesh": spec.mesh.model_copy(update={"intervals": n}), "symmetry": sym})
             _BUILT[k] = ocp_class(sp)(biped, sp, reference, loaded.problem.sizing.current_limit_a)
             setup["reused"] = False
         return _BUILT[k]
 
     plan = list(spec.continuation) + [None]
-    first = ocp_for(plan[0].intervals or spec.mesh.intervals if plan[0] is not None else spec.mesh.intervals)
+    first = ocp_for(plan[0])
     first.set_guess(initial_guess(first, pipeline_result, loaded.problem.reference.cycle_s))
     timing["transcription_s"] = _time.perf_counter() - t0
     stages = []
@@ -305,15 +309,26 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     for st in plan:
         if check is not None:
             check(f"OCP stage {len(stages) + 1}")
-        n = (st.intervals if st is not None and st.intervals else spec.mesh.intervals)
-        ocp = ocp_for(n)
+        ocp = ocp_for(st)
+        n = ocp.spec.mesh.intervals
         start = "initial guess" if warm is None else (
             "warm, primal-dual" if spec.solver.warm_start else "warm, primal only")
         interpolated = ocp is not prev
-        if interpolated:  # mesh continuation: interpolate the previous stage's solution
+        if interpolated:  # mesh or symmetry continuation: interpolate the previous stage's solution
             ocp.set_guess(solution_guess(prev, warm, prev_p, ocp))
-            start = f"interpolated from {prev.spec.mesh.intervals} intervals"
-            warm = None
+            parts = [f"interpolated from {prev.spec.mesh.intervals} intervals"] \
+                if prev.spec.mesh.intervals != n else []
+            if prev.spec.symmetry != ocp.spec.symmetry:
+                parts.append("the mirrored solution, left leg copied" if prev.spec.symmetry == "mirror"
+                             else "the both-legs solution, right leg kept")
+            start = "; ".join(parts)
+            # same mesh, mirrored -> both legs: the multipliers carry over too (halved per leg row)
+            warm = ocp.nlp.represented_warm_start(prev.nlp, warm, representative_label) \
+                if prev.spec.mesh.intervals == n and (prev.spec.symmetry, ocp.spec.symmetry) == ("mirror", "none") \
+                and spec.solver.warm_start else None
+            if warm is not None:
+                start += ", with its multipliers"
+            interpolated = warm is None
         pv = ocp.set_stage(st)
         max_iter = None if st is None else st.max_iter
         was_built = id(ocp) in built_before
@@ -321,7 +336,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         built_s = ocp.nlp.setup_time  # grows by every solver built (a warm start builds its own once)
         contact = _contact_of(ocp, pv)
         cable = f", cable smoothing {contact['cable_smoothing_nm']:g} N m" if "cable_smoothing_nm" in contact else ""
-        with progress.stage(f"OCP {label}: {n} intervals, contact smoothing {contact['smoothing_m']:g} m{cable}"
+        legs = {"mirror": ", one leg mirrored", "none": ", both legs"}.get(ocp.spec.symmetry, "")
+        with progress.stage(f"OCP {label}: {n} intervals{legs}, contact smoothing {contact['smoothing_m']:g} m{cable}"
                             + ("" if was_built else " (building the NLP's derivatives)")):
             res = ocp.solve(warm, max_iter, interpolated=interpolated)
         # Ctrl-C inside IPOPT without the CLI's handler (library use): CasADi swallows it; under the
@@ -330,7 +346,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             raise KeyboardInterrupt
         setup["s"] += ocp.nlp.setup_time - built_s
         built_before.add(id(ocp))
-        stages.append(StageReport(contact={**contact, "intervals": n}, status=res.status,
+        stages.append(StageReport(contact={**contact, "intervals": n, "symmetry": ocp.spec.symmetry}, status=res.status,
                                   iterations=res.iterations, objective=res.objective,
                                   wall_time_s=res.timing["solve"], start=start,
                                   peak_voltage_v=_stage_peaks(ocp, res)))

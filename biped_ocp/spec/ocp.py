@@ -259,6 +259,11 @@ class ContinuationStage(Frozen):
     intervals : int, optional
         Intervals of this stage's mesh (mesh continuation: a coarse solve interpolated onto the
         next stage's mesh); default the problem's.
+    symmetry : {"mirror", "none"}, optional
+        Hopping: solve this stage on the base and one leg (``mirror``) or on both legs (``none``);
+        default the problem's ``symmetry``. Mirrored stages before a both-legs problem find the
+        synchronous hop at about half the cost per iteration; the next stage starts from their
+        solution with the left leg copied (a symmetric point of the both-legs problem).
     """
 
     contact_smoothing_m: PositiveFloat | None = None
@@ -268,6 +273,7 @@ class ContinuationStage(Frozen):
     cable_smoothing_nm: PositiveFloat | None = None
     max_iter: StrictInt | None = Field(default=None, ge=1)
     intervals: StrictInt | None = Field(default=None, ge=2, le=5000)
+    symmetry: Literal["mirror", "none"] | None = None
 
 
 class Elastic(Frozen):
@@ -315,7 +321,9 @@ class OcpSolver(Frozen):
         problem's contact: 55 iterations (11.2 s) from 1e-3, 137 from 1e-2 (set in ocp_running.yaml).
         On ocp_hopping, both legs, 40 -> 160 intervals, it did not pay: 153 iterations at the soft
         contact, then 413 to IPOPT's acceptable level at the shipped one (289 s of solve against 226 s
-        without it); straight from 40 soft onto the shipped contact: not done after 16 min.
+        without it); straight from 40 soft onto the shipped contact: not done after 16 min. Mirrored
+        (the shipped file, and the mirrored stages of the both-legs benchmark), on another machine:
+        68 + 29 iterations (12.2 s) from 1e-3 against 298 + 52 (40 s) adaptive (set in ocp_hopping.yaml).
     mumps_pivot_order : int
         MUMPS's fill-reducing ordering (IPOPT's ``mumps_pivot_order``: 0 AMD, 2 AMF, 3 SCOTCH, 4 PORD,
         5 METIS, 6 QAMD, 7 automatic). Measured on the 40-interval soft hopping stage: 60 iterations
@@ -564,6 +572,10 @@ class Ocp(Frozen):
             out.append((("symmetry",), f"value {self.symmetry!r}: "
                         + ("running needs the half-cycle symmetry; allowed: 'half_cycle'" if self.running is not None
                            else "'half_cycle' is for running; allowed: 'mirror' or 'none', or add a running section")))
+        for k, st in enumerate(self.continuation):
+            if st.symmetry is not None and self.symmetry == "half_cycle":
+                out.append((("continuation", k, "symmetry"), f"value {st.symmetry!r}: running solves every stage on "
+                            "the half cycle; allowed: unset"))
         if self.running is not None and not c.flight_time.enabled:
             out.append((("constraints", "flight_time", "enabled"), "value false: running has a flight phase; "
                         "allowed: true"))
