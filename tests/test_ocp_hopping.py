@@ -121,3 +121,23 @@ def test_built_robot_hops_with_taut_cables(tmp_path):
     assert max(m["peak_voltage_v"].values()) <= 24.0 * (1 + 1e-6), m["peak_voltage_v"]
     tension = out.solve.group("cable_tension")
     assert tension.max_violation <= 1e-5, tension  # N m (IPOPT tol 1e-6 on the 0.5 N m scale)
+
+
+def test_both_legs_confirm_the_mirrored_optimum():
+    """Both legs as decision variables after a mirrored stage on the same mesh (40 intervals, soft
+    contact): the both-legs solve starts from the mirrored optimum with its multipliers
+    (Nlp.represented_warm_start) and needs at most a few iterations; the objective is the mirrored
+    one and both legs move alike (measured at 160 intervals: 0 iterations, 6.5469 both)."""
+    from biped_ocp.ocp.run import solve_ocp
+
+    ov = ["ocp.mesh.intervals=40", "ocp.symmetry=none", "ocp.continuation=[{symmetry: mirror}]",
+          "contact.smoothing_m=0.001", "contact.friction_velocity_m_per_s=0.1"]
+    out = solve_ocp(api.load("problems/ocp_hopping.yaml", ov), resim=False)
+    mirrored, both = out.stages
+    assert mirrored.status == "Solve_Succeeded" and out.success, out.failure_paragraph()
+    assert both.contact["symmetry"] == "none" and "with its multipliers" in both.start, both.start
+    assert both.iterations <= 5, both
+    assert abs(both.objective - mirrored.objective) <= 1e-6 * abs(mirrored.objective)
+    u = out.metrics["peak_voltage_v"]
+    for j in ("hip", "knee", "ankle"):
+        assert abs(u[f"{j}_r"] - u[f"{j}_l"]) < 1e-6, u
