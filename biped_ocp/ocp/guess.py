@@ -121,11 +121,13 @@ def pipeline_guess(ocp: PeriodicOcp, result: PipelineResult, cycle_s: float) -> 
 
 
 def solution_guess(source: PeriodicOcp, result, p_value: np.ndarray, target: PeriodicOcp) -> Guess:
-    """Guess for ``target`` from a solution of ``source`` on another mesh (mesh continuation).
+    """Guess for ``target`` from a solution of ``source`` on another mesh or symmetry (continuation).
 
     Both OCPs have the same phases; states are interpolated linearly in time at the target's
     state columns, controls taken from the source interval containing each target control time,
-    phase durations and epigraph variables copied.
+    phase durations and epigraph variables copied; on the same mesh the columns are copied. A
+    mirrored source is expanded to both legs (the left leg copies the right) and a both-legs
+    source reduced to the base and the right leg, as the target's symmetry asks.
     """
     vals = source.evaluator()(result.w, p_value)
     node_t = np.asarray(vals[0].full()).ravel()

@@ -35,7 +35,7 @@ class StageReport:
     Attributes
     ----------
     contact : dict
-        Contact parameters of the stage.
+        Contact parameters of the stage, its mesh (``intervals``) and ``symmetry``.
     status : str
     iterations : int
     objective : float
