@@ -93,7 +93,7 @@ ocp:
   # (measured: this file solves in 156 s wall with it, 7-8 min without; same status, another local
   # optimum: 11.52 vs 12.13)
   # The 160-interval stage started from the 40-interval solution runs IPOPT's monotone barrier from
-  # 1e-3 (mesh_start_mu_init; measured on one machine: 68 + 29 iterations after the coarse stage
-  # instead of 298 + 52 with the adaptive barrier, solve 21.8 s instead of 48 s, objective 6.549
+  # 1e-3 (mesh_start_mu_init; measured on one machine: 46 + 28 iterations after the coarse stage
+  # instead of 298 + 52 with the adaptive barrier, solve 16.8 s instead of 48 s, objective 6.547
   # instead of 6.564; 1e-4 was slower, and so were a 20-interval or an extra 80-interval stage)
   solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0, mesh_start_mu_init: 1.0e-3}

@@ -362,42 +362,32 @@ class Nlp:
             count = np.bincount(idx, minlength=len(labels_s)).astype(float)
             return lam_s[idx] / count[idx][:, None]
 
-        src_groups = {g.name: g for g in source._groups}
-        lam_g, k_s = [], {}
-        k = 0
-        for g in source._groups:
-            k_s[g.name] = k
-            k += g.lb.size
-        for g in self._groups:
-            gs = src_groups.get(g.name)
-            if gs is None or gs.lb.shape[1] != g.lb.shape[1]:
-                return None
-            k0 = k_s[g.name]
-            lam = result.lam_g[k0:k0 + gs.lb.size].reshape(gs.lb.shape, order="F") / gs.scale * source.objective_scale
-            lam_t = spread(g.labels, gs.labels, lam)
-            if lam_t is None or lam_t.shape != g.lb.shape:
-                return None
-            lam_g.append((lam_t * g.scale / self.objective_scale).ravel(order="F"))
-        src_blocks, k_b = {b.name: b for b in source._blocks}, {}
-        k = 0
-        for b in source._blocks:
-            k_b[b.name] = k
-            k += b.shape[0] * b.shape[1]
-        lam_x = []
-        for b in self._blocks:
-            bs = src_blocks.get(b.name)
-            if bs is None or bs.shape[1] != b.shape[1]:
-                return None
-            k0 = k_b[b.name]
-            lam = result.lam_x[k0:k0 + bs.shape[0] * bs.shape[1]].reshape(bs.shape, order="F") / bs.scale \
-                * source.objective_scale
-            lam_t = spread(b.labels, bs.labels, lam)
-            if lam_t is None:
-                return None
-            lam_x.append((lam_t * b.scale / self.objective_scale).ravel(order="F"))
+        def carry(items, src_items, lam_all) -> np.ndarray | None:
+            # groups (lam_g) or blocks (lam_x): physical multipliers spread, then scaled for this NLP
+            start, k = {}, 0
+            for it in src_items:
+                start[it.name] = k
+                k += it.lb.size
+            src = {it.name: it for it in src_items}
+            out = []
+            for it in items:
+                its = src.get(it.name)
+                if its is None or its.lb.shape[1] != it.lb.shape[1]:
+                    return None
+                k0 = start[it.name]
+                lam = lam_all[k0:k0 + its.lb.size].reshape(its.lb.shape, order="F") / its.scale * source.objective_scale
+                lam_t = spread(it.labels, its.labels, lam)
+                if lam_t is None or lam_t.shape != it.lb.shape:
+                    return None
+                out.append((lam_t * it.scale / self.objective_scale).ravel(order="F"))
+            return np.concatenate(out) if out else np.zeros(0)
+
+        lam_g = carry(self._groups, source._groups, result.lam_g)
+        lam_x = carry(self._blocks, source._blocks, result.lam_x)
+        if lam_g is None or lam_x is None:
+            return None
         w = self._stack("guess") / self._stack("scale")
-        return replace(result, w=w, lam_g=np.concatenate(lam_g) if lam_g else np.zeros(0),
-                       lam_x=np.concatenate(lam_x), values=self.evaluate(w))
+        return replace(result, w=w, lam_g=lam_g, lam_x=lam_x, values=self.evaluate(w))
 
     # ------------------------------------------------------------------ vectors
     def _w(self) -> ca.MX:

@@ -27,17 +27,27 @@ def representative_label(label: str) -> str:
     return _LEFT.sub("_r", label)
 
 
+def _representatives(labels) -> list[str]:
+    """Each label's representative among ``labels`` (a left-leg label without a right twin is its own)."""
+    return [representative_label(lab) if representative_label(lab) in labels else lab for lab in labels]
+
+
+def _kept(labels, mirror: bool) -> np.ndarray:
+    """Indices of the entries a (mirrored) reduction keeps: those that represent themselves."""
+    if not mirror:
+        return np.arange(len(labels))
+    return np.array([i for i, rep in enumerate(_representatives(labels)) if rep == labels[i]], dtype=int)
+
+
 def _expansion(labels: tuple[str, ...], mirror: bool) -> tuple[np.ndarray, np.ndarray]:
     """(E, kept): ``full = E @ reduced``; ``kept`` the full indices of the reduced entries."""
+    kept = _kept(labels, mirror)
     if not mirror:
-        n = len(labels)
-        return np.eye(n), np.arange(n)
-    reps = [representative_label(lab) if representative_label(lab) in labels else lab for lab in labels]
-    kept = [i for i, lab in enumerate(labels) if reps[i] == lab]
+        return np.eye(len(labels)), kept
     e = np.zeros((len(labels), len(kept)))
-    for i, rep in enumerate(reps):
-        e[i, kept.index(labels.index(rep))] = 1.0
-    return e, np.array(kept, dtype=int)
+    for i, rep in enumerate(_representatives(labels)):
+        e[i, list(kept).index(labels.index(rep))] = 1.0
+    return e, kept
 
 
 @dataclass(frozen=True)
@@ -104,10 +114,7 @@ class ReducedPlant:
     @cached_property
     def joints(self) -> np.ndarray:
         """Indices (actuated order) of the kept actuated joints."""
-        act = self.plant.biped.actuated
-        if not self.mirror:
-            return np.arange(len(act))
-        return np.array([i for i, n in enumerate(act) if representative_label(n) == n or representative_label(n) not in act], dtype=int)
+        return _kept(self.plant.biped.actuated, self.mirror)
 
     @cached_property
     def joint_names(self) -> tuple[str, ...]:
@@ -118,17 +125,13 @@ class ReducedPlant:
     def multiplicity(self) -> np.ndarray:
         """How many actuated joints each kept joint stands for (1 or 2)."""
         act = self.plant.biped.actuated
-        return np.array([sum(1 for m in act if (representative_label(m) if self.mirror else m) == act[i]) for i in self.joints],
-                        dtype=float)
+        reps = _representatives(act) if self.mirror else list(act)
+        return np.array([reps.count(act[i]) for i in self.joints], dtype=float)
 
     @cached_property
     def contact_points(self) -> np.ndarray:
         """Indices of the kept contact points."""
-        frames = self.plant.biped.robot.contact_frames
-        if not self.mirror:
-            return np.arange(len(frames))
-        return np.array([k for k, f in enumerate(frames)
-                         if representative_label(f) == f or representative_label(f) not in frames], dtype=int)
+        return _kept(self.plant.biped.robot.contact_frames, self.mirror)
 
     @cached_property
     def feet(self) -> np.ndarray:

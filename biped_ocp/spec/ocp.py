@@ -322,8 +322,9 @@ class OcpSolver(Frozen):
         On ocp_hopping, both legs, 40 -> 160 intervals, it did not pay: 153 iterations at the soft
         contact, then 413 to IPOPT's acceptable level at the shipped one (289 s of solve against 226 s
         without it); straight from 40 soft onto the shipped contact: not done after 16 min. Mirrored
-        (the shipped file, and the mirrored stages of the both-legs benchmark), on another machine:
-        68 + 29 iterations (12.2 s) from 1e-3 against 298 + 52 (40 s) adaptive (set in ocp_hopping.yaml).
+        (the shipped file, and the mirrored stages of the both-legs benchmark), on the machine of
+        2026-12-21: 46 + 28 iterations (6.7 s) from 1e-3 against 298 + 52 (38 s) adaptive (set in
+        ocp_hopping.yaml).
     mumps_pivot_order : int
         MUMPS's fill-reducing ordering (IPOPT's ``mumps_pivot_order``: 0 AMD, 2 AMF, 3 SCOTCH, 4 PORD,
         5 METIS, 6 QAMD, 7 automatic). Measured on the 40-interval soft hopping stage: 60 iterations
