@@ -317,3 +317,42 @@ def test_mesh_interpolation_keeps_each_interval_voltage(hopping_biped):
         p = coarse.set_stage(None)
         u_fine = solution_guess(coarse, res, p, fine).blocks["u"]
         np.testing.assert_array_equal(u_fine, np.repeat(res.values["u"], 4, axis=1))
+
+
+def test_perturbed_guess_is_seeded_scaled_and_within_bounds():
+    """Nlp.perturb_guess: the same seed gives the same guess, another seed another; the noise has the
+    requested spread in units of each variable's scale; no entry leaves its bounds."""
+    def guesses(seed):
+        nlp = Nlp()
+        nlp.variable("a", (2, 400), lb=-1.0, ub=1.0, scale=2.0, guess=0.99)
+        nlp.variable("b", (1, 400), scale=50.0, guess=3.0)
+        nlp.perturb_guess(0.01, seed)
+        return {b.name: b.guess.copy() for b in nlp._blocks}
+
+    one, again, other = guesses(1), guesses(1), guesses(2)
+    assert all(np.array_equal(one[k], again[k]) for k in one)
+    assert not np.array_equal(one["b"], other["b"])
+    assert np.all(one["a"] <= 1.0) and np.all(one["a"] >= -1.0) and np.any(one["a"] == 1.0)
+    # unbounded block: (guess - 3) / 50 is N(0, 0.01^2) over 400 draws (std within 15 %)
+    assert abs(np.std((one["b"] - 3.0) / 50.0) / 0.01 - 1) < 0.15
+
+
+def test_multi_start_reports_the_best_continuation():
+    """``ocp.starts``: the continuation runs from the guess and from count - 1 perturbed copies; every
+    stage of every start is reported, those of exactly one start kept: the best successful final."""
+    from biped_ocp.ocp.run import solve_ocp
+
+    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
+        "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300}]", "ocp.settle_cycles=1",
+        "pipeline.duration_s=0.7", "ocp.starts.count=3", "ocp.starts.spread=0.05", "ocp.elastic.enabled=false"])
+    out = solve_ocp(loaded, resim=False)
+    assert len(out.stages) == 6, out.stages
+    runs = [out.stages[2 * k:2 * k + 2] for k in range(3)]
+    assert [r[0].start.endswith(f"seed {k})") for k, r in enumerate(runs)] == [False, True, True]
+    assert all(r[1].start.startswith("warm") for r in runs)
+    kept = [r for r in runs if r[0].kept]
+    assert len(kept) == 1 and all(st.kept == (r is kept[0]) for r in runs for st in r), out.stages
+    finals = [r[1] for r in runs if r[1].status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")]
+    assert finals and kept[0][1].objective == min(st.objective for st in finals) == out.solve.objective
+    assert len({(st.iterations, round(st.objective, 9)) for st in out.stages[::2]}) > 1, out.stages
+    assert out.success

@@ -25,6 +25,7 @@ CASES = {
     "unknown_transcription.yaml": ("ocp.transcription.kind", "'radau' or 'hermite_simpson'"),
     "inverted_cycle_bounds.yaml": ("ocp.cycle.min_s", "min_s <= max_s"),
     "mesh_start_mu.yaml": ("ocp.solver.mesh_start_mu_init", "< 1"),
+    "starts_zero.yaml": ("ocp.starts.count", ">= 1"),
 }
 
 

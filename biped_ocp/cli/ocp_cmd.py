@@ -36,7 +36,7 @@ def optimize(file: FileArg, overrides: Overrides = None,
     outcome = api.optimize(loaded, resimulate=resimulate, out_dir=folder)
     for st in outcome.stages:
         typer.echo(f"  stage contact {st.contact}: {st.status}, {st.iterations} iterations, objective "
-                   f"{st.objective:.6g}, {st.wall_time_s:.1f} s")
+                   f"{st.objective:.6g}, {st.wall_time_s:.1f} s" + ("" if st.kept else " (another start's; not reported)"))
     m = outcome.metrics
     t = outcome.timing
     typer.echo(f"set-up {t.get('setup_s', 0):.1f} s, solve {t.get('solve_s', 0):.1f} s, total {t.get('total_s', 0):.1f} s")

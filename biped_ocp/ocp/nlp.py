@@ -330,6 +330,13 @@ class Nlp:
         b = next(b for b in self._blocks if b.name == name)
         b.guess = _full(value, b.shape)
 
+    def perturb_guess(self, spread: float, seed: int) -> None:
+        """Add Gaussian noise to the current guess: standard deviation ``spread`` times each variable's
+        scale, drawn from a generator seeded with ``seed``, kept within the variable's bounds."""
+        rng = np.random.default_rng(seed)
+        for b in self._blocks:
+            b.guess = np.clip(b.guess + spread * b.scale * rng.standard_normal(b.shape), b.lb, b.ub)
+
     def represented_warm_start(self, source: "Nlp", result: SolveResult,
                                representative: Callable[[str], str]) -> SolveResult | None:
         """A primal-dual start for this NLP from a solution of a reduced copy of it (a mirrored problem).

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -45,6 +45,9 @@ class StageReport:
         the previous stage warm (primal point only, or primal-dual with IPOPT's warm start).
     peak_voltage_v : dict
         Peak |U| per actuated joint of the solved model (both legs of a mirrored OCP equal) [V].
+    kept : bool
+        The stage belongs to the continuation whose result is reported (False: another start of a
+        multi-start, ``ocp.starts``, that reached a worse optimum or failed).
     """
 
     contact: dict
@@ -54,6 +57,7 @@ class StageReport:
     wall_time_s: float
     start: str = ""
     peak_voltage_v: dict = field(default_factory=dict)
+    kept: bool = True
 
 
 @dataclass(frozen=True)
@@ -299,59 +303,76 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
 
     plan = list(spec.continuation) + [None]
     first = ocp_for(plan[0])
-    first.set_guess(initial_guess(first, pipeline_result, loaded.problem.reference.cycle_s))
+    guess = initial_guess(first, pipeline_result, loaded.problem.reference.cycle_s)
     timing["transcription_s"] = _time.perf_counter() - t0
-    stages = []
-    warm, prev, prev_p = None, first, None
     final_p = first.plant.p_value()
-    res = None
     built_before = set()
-    for st in plan:
-        if check is not None:
-            check(f"OCP stage {len(stages) + 1}")
-        ocp = ocp_for(st)
-        n = ocp.spec.mesh.intervals
-        start = "initial guess" if warm is None else (
-            "warm, primal-dual" if spec.solver.warm_start else "warm, primal only")
-        interpolated = ocp is not prev
-        if interpolated:  # mesh or symmetry continuation: interpolate the previous stage's solution
-            ocp.set_guess(solution_guess(prev, warm, prev_p, ocp))
-            parts = [f"interpolated from {prev.spec.mesh.intervals} intervals"] \
-                if prev.spec.mesh.intervals != n else []
-            if prev.spec.symmetry != ocp.spec.symmetry:
-                parts.append("the mirrored solution, left leg copied" if prev.spec.symmetry == "mirror"
-                             else "the both-legs solution, right leg kept")
-            start = "; ".join(parts)
-            # same mesh, mirrored -> both legs: the multipliers carry over too (halved per leg row)
-            warm = ocp.nlp.represented_warm_start(prev.nlp, warm, representative_label) \
-                if prev.spec.mesh.intervals == n and (prev.spec.symmetry, ocp.spec.symmetry) == ("mirror", "none") \
-                and spec.solver.warm_start else None
-            if warm is not None:
-                start += ", with its multipliers"
-            interpolated = warm is None
-        pv = ocp.set_stage(st)
-        max_iter = None if st is None else st.max_iter
-        was_built = id(ocp) in built_before
-        label = "final" if st is None else f"continuation {len(stages) + 1}"
-        built_s = ocp.nlp.setup_time  # grows by every solver built (a warm start builds its own once)
-        contact = _contact_of(ocp, pv)
-        cable = f", cable smoothing {contact['cable_smoothing_nm']:g} N m" if "cable_smoothing_nm" in contact else ""
-        legs = {"mirror": ", one leg mirrored", "none": ", both legs"}.get(ocp.spec.symmetry, "")
-        with progress.stage(f"OCP {label}: {n} intervals{legs}, contact smoothing {contact['smoothing_m']:g} m{cable}"
-                            + ("" if was_built else " (building the NLP's derivatives)")):
-            res = ocp.solve(warm, max_iter, interpolated=interpolated)
-        # Ctrl-C inside IPOPT without the CLI's handler (library use): CasADi swallows it; under the
-        # CLI, Nlp.solve raises the recorded signal first
-        if res.status == "User_Requested_Stop":
-            raise KeyboardInterrupt
-        setup["s"] += ocp.nlp.setup_time - built_s
-        built_before.add(id(ocp))
-        stages.append(StageReport(contact={**contact, "intervals": n, "symmetry": ocp.spec.symmetry}, status=res.status,
-                                  iterations=res.iterations, objective=res.objective,
-                                  wall_time_s=res.timing["solve"], start=start,
-                                  peak_voltage_v=_stage_peaks(ocp, res)))
-        if res.success or warm is None:
-            warm, prev, prev_p = res, ocp, pv
+    count = spec.starts.count
+
+    def run_plan(k: int) -> tuple[list[StageReport], SolveResult, PeriodicOcp]:
+        """The whole continuation from start k: the initial guess itself (k = 0), or perturbed with
+        the seed k (:meth:`Nlp.perturb_guess`, ``ocp.starts``)."""
+        first.set_guess(guess)
+        if k:
+            first.nlp.perturb_guess(spec.starts.spread, seed=k)
+        reports = []
+        warm, prev, prev_p, res = None, first, None, None
+        for st in plan:
+            if check is not None:
+                check(f"OCP stage {len(reports) + 1}" + (f" of start {k + 1}" if count > 1 else ""))
+            ocp = ocp_for(st)
+            n = ocp.spec.mesh.intervals
+            start = ("initial guess" if not k else
+                     f"initial guess perturbed ({spec.starts.spread:g} of each scale, seed {k})") if warm is None \
+                else ("warm, primal-dual" if spec.solver.warm_start else "warm, primal only")
+            interpolated = ocp is not prev
+            if interpolated:  # mesh or symmetry continuation: interpolate the previous stage's solution
+                ocp.set_guess(solution_guess(prev, warm, prev_p, ocp))
+                parts = [f"interpolated from {prev.spec.mesh.intervals} intervals"] \
+                    if prev.spec.mesh.intervals != n else []
+                if prev.spec.symmetry != ocp.spec.symmetry:
+                    parts.append("the mirrored solution, left leg copied" if prev.spec.symmetry == "mirror"
+                                 else "the both-legs solution, right leg kept")
+                start = "; ".join(parts)
+                # same mesh, mirrored -> both legs: the multipliers carry over too (halved per leg row)
+                warm = ocp.nlp.represented_warm_start(prev.nlp, warm, representative_label) \
+                    if prev.spec.mesh.intervals == n and (prev.spec.symmetry, ocp.spec.symmetry) == ("mirror", "none") \
+                    and spec.solver.warm_start else None
+                if warm is not None:
+                    start += ", with its multipliers"
+                interpolated = warm is None
+            pv = ocp.set_stage(st)
+            max_iter = None if st is None else st.max_iter
+            was_built = id(ocp) in built_before
+            label = "final" if st is None else f"continuation {len(reports) + 1}"
+            built_s = ocp.nlp.setup_time  # grows by every solver built (a warm start builds its own once)
+            contact = _contact_of(ocp, pv)
+            cable = f", cable smoothing {contact['cable_smoothing_nm']:g} N m" if "cable_smoothing_nm" in contact else ""
+            legs = {"mirror": ", one leg mirrored", "none": ", both legs"}.get(ocp.spec.symmetry, "")
+            of = f" (start {k + 1} of {count})" if count > 1 else ""
+            with progress.stage(f"OCP {label}{of}: {n} intervals{legs}, contact smoothing {contact['smoothing_m']:g} m"
+                                f"{cable}" + ("" if was_built else " (building the NLP's derivatives)")):
+                res = ocp.solve(warm, max_iter, interpolated=interpolated)
+            # Ctrl-C inside IPOPT without the CLI's handler (library use): CasADi swallows it; under the
+            # CLI, Nlp.solve raises the recorded signal first
+            if res.status == "User_Requested_Stop":
+                raise KeyboardInterrupt
+            setup["s"] += ocp.nlp.setup_time - built_s
+            built_before.add(id(ocp))
+            reports.append(StageReport(contact={**contact, "intervals": n, "symmetry": ocp.spec.symmetry},
+                                       status=res.status, iterations=res.iterations, objective=res.objective,
+                                       wall_time_s=res.timing["solve"], start=start,
+                                       peak_voltage_v=_stage_peaks(ocp, res)))
+            if res.success or warm is None:
+                warm, prev, prev_p = res, ocp, pv
+        return reports, res, ocp
+
+    runs = [run_plan(k) for k in range(count)]
+    # multi-start: the best successful final objective; none successful: the first start's result
+    solved = [r for r in runs if r[1].success and math.isfinite(r[1].objective)]
+    best = min(solved, key=lambda r: r[1].objective) if solved else runs[0]
+    _, res, ocp = best
+    stages = [st if r is best else replace(st, kept=False) for r in runs for st in r[0]]
     timing["setup_s"] = setup["s"]
     timing["reused_solver"] = setup["reused"]
     timing["solve_s"] = sum(s_.wall_time_s for s_ in stages)

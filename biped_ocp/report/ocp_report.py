@@ -215,7 +215,8 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
     vrows = "".join(f"<tr><td>{html.escape(j)}</td><td>{m['peak_voltage_v'][j]:.2f}</td>"
                     f"<td>{pipe.get(j, float('nan')):.2f}</td></tr>" for j in act)
     stages = "".join(f"<tr><td>{html.escape(json.dumps(st.contact))}</td><td>{st.status}</td><td>{st.iterations}</td>"
-                     f"<td>{st.objective:.5g}</td><td>{st.wall_time_s:.1f}</td><td>{html.escape(st.start)}</td></tr>"
+                     f"<td>{st.objective:.5g}</td><td>{st.wall_time_s:.1f}</td><td>{html.escape(st.start)}</td>"
+                     f"<td>{'yes' if st.kept else 'no: another start reached a better optimum'}</td></tr>"
                      for st in outcome.stages)
     status = {"ok": "solved", "failed": "NOT solved", "implausible": "solved, implausible"}[outcome.verdict]
     para = ("" if outcome.verdict == "ok" else f"<p class='fail'>"
@@ -259,7 +260,7 @@ peak GRF {m['peak_grf_bw']:.2f} BW; energies per cycle (both legs): {html.escape
 {running_html(m)}
 <h2>Peak voltage per joint</h2><table><tr><th>joint</th><th>OCP [V]</th><th>pipeline step 3, settled cycle [V]</th></tr>{vrows}</table>
 <h2>Continuation</h2><table><tr><th>contact</th><th>status</th><th>iterations</th><th>objective</th><th>wall [s]</th>
-<th>start</th></tr>{stages}</table>
+<th>start</th><th>reported</th></tr>{stages}</table>
 <h2>Constraint groups and multipliers</h2>
 <p>Sum of |multiplier|: objective decrease per unit relaxation of every bound of the group (group units).</p>
 <table><tr><th>group</th><th>what</th><th>size</th><th>active</th><th>sum |multiplier|</th><th>largest at</th>

@@ -499,12 +499,36 @@ class Design(Frozen):
         return out
 
 
+class Starts(Frozen):
+    """Multi-start: the whole continuation from several initial guesses, the best optimum reported.
+
+    The hopping OCP has many local optima, and IPOPT's path to one is chaotic: on ocp_hopping's
+    first stage (40 intervals, soft contact) guesses that differ by 1e-9 of each variable's scale
+    reach objectives from 8.2 to 78, and the best first-stage optimum need not survive the contact
+    sharpening (measured, README "Local optima"). ``count`` runs of the continuation are made, from
+    the guess itself and from ``count - 1`` copies of it perturbed by Gaussian noise of ``spread``
+    times each variable's scale (start k uses the seed k, so a run is repeatable on one machine);
+    the result is the best successful final stage (none successful: the first start's).
+
+    Attributes
+    ----------
+    count : int
+        Number of runs of the continuation (1: the guess only).
+    spread : float
+        Standard deviation of the perturbation, as a fraction of each decision variable's scale
+        (volts by the supply, times by the cycle, ...).
+    """
+
+    count: StrictInt = Field(default=1, ge=1, le=32)
+    spread: Annotated[float, Field(gt=0, le=0.5)] = 0.01
+
+
 class Ocp(Frozen):
     """A periodic optimal-control problem on the problem's robot, actuators and contact.
 
     Attributes
     ----------
-    transcription, mesh, cycle, constraints, objective, continuation, elastic, solver, resimulation
+    transcription, mesh, cycle, constraints, objective, continuation, starts, elastic, solver, resimulation
         See the classes.
     design : Design, optional
         Co-design of springs and lever ratios (absent: the problem's own, fixed).
@@ -535,6 +559,7 @@ class Ocp(Frozen):
     constraints: Constraints = Constraints()
     objective: Objective
     continuation: list[ContinuationStage] = Field(default_factory=list)
+    starts: Starts = Starts()
     initial_guess: Literal["pipeline", "reference"] = "pipeline"
     settle_cycles: StrictInt = Field(default=3, ge=0, le=50)
     cable_smoothing_nm: PositiveFloat = 0.1
