@@ -83,10 +83,15 @@ ocp:
     peak_grf: {enabled: true, max_bw: 6.0}
   objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
   # continuation: a 40-interval solve with a 10x softer contact, interpolated onto the 160-interval
-  # mesh, re-solved there, then the problem's own contact (each stage warm-started)
+  # mesh, re-solved there, then a 3x softer contact, then the problem's own (each stage warm-started).
+  # The 3x step (measured on the machine of 2026-12-23): straight from the 10x softer contact the
+  # final stage took 495 iterations (97 s) to objective 20.29; through it 67 + 121 iterations to 9.79.
+  # With ocp.starts.count=4 (README "Local optima") the four starts' finals were 20.29 / 11.52 /
+  # 24.39 / not converged without this stage and 9.79 / 11.52 / 16.66 / not converged with it.
   continuation:
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
+    - {contact_smoothing_m: 3.0e-4, friction_velocity_m_per_s: 0.03}
   initial_guess: pipeline
   settle_cycles: 3
   # MUMPS with AMD ordering: IPOPT's automatic choice made each iteration about 8x slower here
