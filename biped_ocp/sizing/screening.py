@@ -83,6 +83,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from biped_ocp.catalog import Catalog, Gearhead, Motor
 from biped_ocp.sizing.demand import JointDemand, PreparedDemand, prepare_demand
@@ -554,7 +555,10 @@ def _screen_joint(
         for task in tasks:
             run(task)
     else:
-        with ThreadPoolExecutor(max_workers=workers) as pool:
+        # one BLAS thread per worker: the workers' products with BLAS's own threads on top
+        # oversubscribe the cores (measured, python -m benchmarks.bench_screen on 2 cores: median
+        # 6.0 s with OpenBLAS's default threads, 3.5 s with one)
+        with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(max_workers=workers) as pool:
             for done in pool.map(run, tasks):  # numpy releases the GIL in the products and reductions
                 del done
     if order is not None:  # back to table order: a gather per column (sequential writes)
