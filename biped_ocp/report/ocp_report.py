@@ -216,7 +216,7 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
                     f"<td>{pipe.get(j, float('nan')):.2f}</td></tr>" for j in act)
     stages = "".join(f"<tr><td>{html.escape(json.dumps(st.contact))}</td><td>{st.status}</td><td>{st.iterations}</td>"
                      f"<td>{st.objective:.5g}</td><td>{st.wall_time_s:.1f}</td><td>{html.escape(st.start)}</td>"
-                     f"<td>{'yes' if st.kept else 'no: another start reached a better optimum'}</td></tr>"
+                     f"<td>{'yes' if st.kept else 'no: another start is reported'}</td></tr>"
                      for st in outcome.stages)
     status = {"ok": "solved", "failed": "NOT solved", "implausible": "solved, implausible"}[outcome.verdict]
     para = ("" if outcome.verdict == "ok" else f"<p class='fail'>"
