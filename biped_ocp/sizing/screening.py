@@ -551,16 +551,18 @@ def _screen_joint(
             bar.update(part.stop - part.start)
 
     workers = options.workers or os.cpu_count() or 1
-    if workers == 1 or len(tasks) == 1:
-        for task in tasks:
-            run(task)
-    else:
-        # one BLAS thread per worker: the workers' products with BLAS's own threads on top
-        # oversubscribe the cores (measured, python -m benchmarks.bench_screen on 2 cores: median
-        # 6.0 s with OpenBLAS's default threads, 3.5 s with one)
-        with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(max_workers=workers) as pool:
-            for done in pool.map(run, tasks):  # numpy releases the GIL in the products and reductions
-                del done
+    # one BLAS thread per worker: the products are small (a chunk of candidates x a few basis rows x
+    # the samples), and OpenBLAS's threads on them cost more than they share (measured, python -m
+    # benchmarks.bench_screen on 2 cores: 2 workers 6.0 s median with OpenBLAS's default threads,
+    # 3.7 s with one; 1 worker 41 s with them, see the README)
+    with threadpool_limits(limits=1, user_api="blas"):
+        if workers == 1 or len(tasks) == 1:
+            for task in tasks:
+                run(task)
+        else:
+            with ThreadPoolExecutor(max_workers=workers) as pool:
+                for done in pool.map(run, tasks):  # numpy releases the GIL in the products and reductions
+                    del done
     if order is not None:  # back to table order: a gather per column (sequential writes)
         back = np.empty_like(order)
         back[order] = np.arange(order.size)
