@@ -115,6 +115,13 @@ def stage(name: str) -> Iterator[None]:
         _line(f"{name}: done in {dt:.2f} s")
 
 
+def note(text: str) -> None:
+    """One time-stamped line about the step just done (a solver's outcome, say), at the current depth;
+    nothing when progress output is off."""
+    if _state["mode"] != "off":
+        _line(text)
+
+
 def track(items: Iterable[T], name: str, total: int | None = None) -> Iterator[T]:
     """Iterate over ``items`` with a progress bar (terminal) or one line per 10 % (plain).
 

@@ -21,6 +21,7 @@ def test_silent_by_default(capsys):
     progress.disable()
     with progress.stage("compiling step 3"):
         pass
+    progress.note("Solve_Succeeded")
     assert list(progress.track(range(3), "items")) == [0, 1, 2]
     assert capsys.readouterr() == ("", "")
 
@@ -58,3 +59,14 @@ def test_ci_forces_plain(monkeypatch):
     monkeypatch.delenv("CI")
     progress.enable("auto", Tty())
     assert progress.mode() == "bar"
+
+
+def test_a_note_is_one_line_at_the_current_depth():
+    stream = io.StringIO()
+    progress.enable("plain", stream)
+    with progress.stage("OCP final"):
+        progress.note("IPOPT running")
+    progress.note("  Solve_Succeeded, 12 iterations")
+    lines = stream.getvalue().splitlines()
+    assert re.match(r"^\[\s*\d+\.\d s\]   IPOPT running$", lines[1]), lines
+    assert re.match(r"^\[\s*\d+\.\d s\]   Solve_Succeeded, 12 iterations$", lines[3]), lines

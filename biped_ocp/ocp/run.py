@@ -357,6 +357,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             # CLI, Nlp.solve raises the recorded signal first
             if res.status == "User_Requested_Stop":
                 raise KeyboardInterrupt
+            progress.note(f"  {res.status}, {res.iterations} iterations, objective {res.objective:.6g}")
             setup["s"] += ocp.nlp.setup_time - built_s
             built_before.add(id(ocp))
             reports.append(StageReport(contact={**contact, "intervals": n, "symmetry": ocp.spec.symmetry},
@@ -372,6 +373,9 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     solved = [r for r in runs if r[1].success and math.isfinite(r[1].objective)]
     best = min(solved, key=lambda r: r[1].objective) if solved else runs[0]
     _, res, ocp = best
+    if count > 1:
+        finals = ", ".join(f"{r[1].objective:.6g}" if r[1].success else r[1].status for r in runs)
+        progress.note(f"multi-start: finals of the {count} starts {finals}; start {runs.index(best) + 1} reported")
     stages = [st if r is best else replace(st, kept=False) for r in runs for st in r[0]]
     timing["setup_s"] = setup["s"]
     timing["reused_solver"] = setup["reused"]
