@@ -554,7 +554,7 @@ def _screen_joint(
     # one BLAS thread per worker: the products are small (a chunk of candidates x a few basis rows x
     # the samples), and OpenBLAS's threads on them cost more than they share (measured, python -m
     # benchmarks.bench_screen on 2 cores: 2 workers 6.0 s median with OpenBLAS's default threads,
-    # 3.7 s with one; 1 worker 41 s with them, see the README)
+    # 3.7 s with one; 1 worker 6.5-7.9 s with them, 3.9-4.0 s with one)
     with threadpool_limits(limits=1, user_api="blas"):
         if workers == 1 or len(tasks) == 1:
             for task in tasks:
