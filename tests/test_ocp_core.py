@@ -339,8 +339,9 @@ def test_perturbed_guess_is_seeded_scaled_and_within_bounds():
 
 def test_multi_start_reports_the_best_continuation():
     """``ocp.starts``: the continuation runs from the guess and from count - 1 perturbed copies; every
-    stage of every start is reported, those of exactly one start kept: the best successful final."""
-    from biped_ocp.ocp.run import solve_ocp
+    stage of every start is reported, those of exactly one start kept: the best successful final; the
+    outcome's metadata lists the starts, and one line says which is reported."""
+    from biped_ocp.ocp.run import multi_start_line, solve_ocp
 
     loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
         "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300}]", "ocp.settle_cycles=1",
@@ -356,3 +357,8 @@ def test_multi_start_reports_the_best_continuation():
     assert finals and kept[0][1].objective == min(st.objective for st in finals) == out.solve.objective
     assert len({(st.iterations, round(st.objective, 9)) for st in out.stages[::2]}) > 1, out.stages
     assert out.success
+    starts = out.metadata["starts"]
+    assert [st["reported"] for st in starts] == [r[0].kept for r in runs]
+    assert [st["iterations"] for st in starts] == [r[0].iterations + r[1].iterations for r in runs]
+    line = multi_start_line(starts)
+    assert "(reported)" in line and line.count(",") >= 2 and "not a global one" in line

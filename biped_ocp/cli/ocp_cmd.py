@@ -37,6 +37,10 @@ def optimize(file: FileArg, overrides: Overrides = None,
     for st in outcome.stages:
         typer.echo(f"  stage contact {st.contact}: {st.status}, {st.iterations} iterations, objective "
                    f"{st.objective:.6g}, {st.wall_time_s:.1f} s" + ("" if st.kept else " (another start's; not reported)"))
+    if outcome.metadata.get("starts"):
+        from biped_ocp.ocp.run import multi_start_line
+
+        typer.echo(multi_start_line(outcome.metadata["starts"]))
     m = outcome.metrics
     t = outcome.timing
     typer.echo(f"set-up {t.get('setup_s', 0):.1f} s, solve {t.get('solve_s', 0):.1f} s, total {t.get('total_s', 0):.1f} s")

@@ -161,6 +161,14 @@ class OcpOutcome:
 _BUILT: dict[str, PeriodicOcp] = {}
 
 
+def multi_start_line(starts: list[dict]) -> str:
+    """One line on a multi-start (``metadata["starts"]``): each start's final and which is reported."""
+    finals = ", ".join((f"{st['objective']:.6g}" if st["success"] else st["status"])
+                       + (" (reported)" if st["reported"] else "") for st in starts)
+    return (f"multi-start: {len(starts)} runs of the continuation, finals {finals}; the result is the best of these "
+            "local optima, not a global one")
+
+
 def _contact_of(ocp: PeriodicOcp, p: np.ndarray) -> dict:
     lay = ocp.plant.p
     out = {"smoothing_m": float(p[lay["contact_smoothing"]][0]),
@@ -373,9 +381,11 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     solved = [r for r in runs if r[1].success and math.isfinite(r[1].objective)]
     best = min(solved, key=lambda r: r[1].objective) if solved else runs[0]
     _, res, ocp = best
-    if count > 1:
-        finals = ", ".join(f"{r[1].objective:.6g}" if r[1].success else r[1].status for r in runs)
-        progress.note(f"multi-start: finals of the {count} starts {finals}; start {runs.index(best) + 1} reported")
+    starts = [{"start": k + 1, "seed": k, "status": r[1].status, "objective": float(r[1].objective),
+               "success": bool(r[1].success), "iterations": int(sum(st.iterations for st in r[0])),
+               "reported": r is best} for k, r in enumerate(runs)] if count > 1 else None
+    if starts is not None:
+        progress.note(multi_start_line(starts))
     stages = [st if r is best else replace(st, kept=False) for r in runs for st in r[0]]
     timing["setup_s"] = setup["s"]
     timing["reused_solver"] = setup["reused"]
@@ -398,6 +408,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
                                                        spec.settle_cycles),
             "pipeline_tracking_error_deg": _pipeline_tracking(pipeline_result, biped, loaded.problem.reference.cycle_s,
                                                               spec.settle_cycles)}
+    if starts is not None:
+        meta["starts"] = starts
     limits = {"values": ocp.limits.values, "sources": ocp.limits.sources}
     return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=tuple(stages),
                       points=points, nodes=nodes, metrics=metrics, resimulation=rs, elastic=elastic, limits=limits,

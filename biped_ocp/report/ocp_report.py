@@ -219,6 +219,9 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
                      f"<td>{'yes' if st.kept else 'no: another start is reported'}</td></tr>"
                      for st in outcome.stages)
     status = {"ok": "solved", "failed": "NOT solved", "implausible": "solved, implausible"}[outcome.verdict]
+    multi = outcome.metadata.get("starts")
+    from biped_ocp.ocp.run import multi_start_line  # loaded already: the outcome came from it
+    starts = f"<p>{html.escape(multi_start_line(multi))} (ocp.starts; every start's stages below).</p>" if multi else ""
     para = ("" if outcome.verdict == "ok" else f"<p class='fail'>"
             f"{html.escape(outcome.failure_paragraph() if outcome.verdict == 'failed' else outcome.implausible_paragraph())}</p>")
     resim = (f"<p>Open-loop re-simulation over one cycle: max joint-angle error {rs.max_joint_error_deg:.3f} deg "
@@ -253,6 +256,7 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
 <style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} td,th{{border:1px solid #ccc;padding:2px 6px}}
 table{{border-collapse:collapse}} .fail{{color:#a00}}</style></head><body>
 <h1>{html.escape(outcome.problem_name)}: optimal control ({status})</h1>{para}
+{starts}
 <p>IPOPT status <b>{html.escape(outcome.solve.status)}</b>, {outcome.solve.iterations} iterations (final stage),
 objective {outcome.solve.objective:.6g}; cycle {m['cycle_time_s'] * 1000:.1f} ms, flight (GRF below 0.1 % BW)
 {m['flight_time_s'] * 1000:.1f} ms, clearance at mid-flight {m.get('clearance_mid_flight_m', float('nan')) * 100:.2f} cm,
