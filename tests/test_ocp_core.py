@@ -326,8 +326,13 @@ def test_perturbed_guess_is_seeded_scaled_and_within_bounds():
         nlp = Nlp()
         nlp.variable("a", (2, 400), lb=-1.0, ub=1.0, scale=2.0, guess=0.99)
         nlp.variable("b", (1, 400), scale=50.0, guess=3.0)
+        before = nlp.guesses()
         nlp.perturb_guess(0.01, seed)
-        return {b.name: b.guess.copy() for b in nlp._blocks}
+        after = nlp.guesses()
+        for name, value in before.items():  # taken back exactly (a multi-start's next start)
+            nlp.set_guess(name, value)
+        assert all(np.array_equal(nlp.guesses()[k], before[k]) for k in before)
+        return after
 
     one, again, other = guesses(1), guesses(1), guesses(2)
     assert all(np.array_equal(one[k], again[k]) for k in one)

@@ -330,6 +330,10 @@ class Nlp:
         b = next(b for b in self._blocks if b.name == name)
         b.guess = _full(value, b.shape)
 
+    def guesses(self) -> dict[str, np.ndarray]:
+        """The current guess of every block (copies, physical units; :meth:`set_guess` takes them back)."""
+        return {b.name: b.guess.copy() for b in self._blocks}
+
     def perturb_guess(self, spread: float, seed: int) -> None:
         """Add Gaussian noise to the current guess: standard deviation ``spread`` times each variable's
         scale, drawn from a generator seeded with ``seed``, kept within the variable's bounds."""

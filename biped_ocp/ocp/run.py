@@ -316,11 +316,14 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     final_p = first.plant.p_value()
     built_before = set()
     count = spec.starts.count
+    first.set_guess(guess)
+    start_guess = first.nlp.guesses()  # every block, also those the guess leaves at their defaults
 
     def run_plan(k: int) -> tuple[list[StageReport], SolveResult, PeriodicOcp]:
         """The whole continuation from start k: the initial guess itself (k = 0), or perturbed with
         the seed k (:meth:`Nlp.perturb_guess`, ``ocp.starts``)."""
-        first.set_guess(guess)
+        for name, value in start_guess.items():
+            first.nlp.set_guess(name, value)
         if k:
             first.nlp.perturb_guess(spec.starts.spread, seed=k)
         reports = []
