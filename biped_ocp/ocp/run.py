@@ -326,16 +326,16 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             first.nlp.set_guess(name, value)
         if k:
             first.nlp.perturb_guess(spec.starts.spread, seed=k)
+        origin = f"initial guess perturbed ({spec.starts.spread:g} of each scale, seed {k})" if k else "initial guess"
+        of = f" (start {k + 1} of {count})" if count > 1 else ""
         reports = []
         warm, prev, prev_p, res = None, first, None, None
         for st in plan:
             if check is not None:
-                check(f"OCP stage {len(reports) + 1}" + (f" of start {k + 1}" if count > 1 else ""))
+                check(f"OCP stage {len(reports) + 1}{of}")
             ocp = ocp_for(st)
             n = ocp.spec.mesh.intervals
-            start = ("initial guess" if not k else
-                     f"initial guess perturbed ({spec.starts.spread:g} of each scale, seed {k})") if warm is None \
-                else ("warm, primal-dual" if spec.solver.warm_start else "warm, primal only")
+            start = origin if warm is None else ("warm, primal-dual" if spec.solver.warm_start else "warm, primal only")
             interpolated = ocp is not prev
             if interpolated:  # mesh or symmetry continuation: interpolate the previous stage's solution
                 ocp.set_guess(solution_guess(prev, warm, prev_p, ocp))
@@ -360,7 +360,6 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             contact = _contact_of(ocp, pv)
             cable = f", cable smoothing {contact['cable_smoothing_nm']:g} N m" if "cable_smoothing_nm" in contact else ""
             legs = {"mirror": ", one leg mirrored", "none": ", both legs"}.get(ocp.spec.symmetry, "")
-            of = f" (start {k + 1} of {count})" if count > 1 else ""
             with progress.stage(f"OCP {label}{of}: {n} intervals{legs}, contact smoothing {contact['smoothing_m']:g} m"
                                 f"{cable}" + ("" if was_built else " (building the NLP's derivatives)")):
                 res = ocp.solve(warm, max_iter, interpolated=interpolated)
