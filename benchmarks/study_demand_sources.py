@@ -24,7 +24,10 @@ Every screen here runs without a voltage reserve; the reserve is then measured o
 errors: the smallest fraction rho with (1 + rho) screen - step 3 >= -0.05 on every unit-joint of a
 calibration set, calibrated on one shipped motion and validated on the other, and both ways. Units
 "near feasibility" are those whose step-3 voltage utilization is at most 2 on every joint (beyond
-that no reserve changes a verdict: the screen calls them infeasible too).
+that no reserve changes a verdict: the screen calls them infeasible too). Then the reserve's growth
+beyond the supply over all units, with the default reserve applied: the smallest g with
+u (1 + g max(0, u - 1)) - step 3 >= -0.05, u = (1 + reserve) screen, calibrated and validated the
+same way (it changes no utilization <= 1, so no verdict).
 
 The screen's voltage may be conservative, never optimistic by more than 5 % of the supply.
 
@@ -53,6 +56,7 @@ from biped_ocp.pipeline.steps import ControllerLimits
 from biped_ocp.sizing import screen, summarize_units
 from biped_ocp.sizing.confirm import step3_utilization
 from biped_ocp.sizing.job import sizing_options, with_unit
+from biped_ocp.sizing.options import VOLTAGE_RESERVE, VOLTAGE_RESERVE_GROWTH
 from biped_ocp.sizing.sources import demands, motor_tracking
 from biped_ocp.spec.loader import load_problem
 
@@ -86,7 +90,7 @@ def study(name: str, n_units: int, seed: int, duration: float | None) -> list[di
     biped = build_biped(loaded.problem, loaded.base_dir)
     result = run_pipeline(loaded, biped)
     catalog = load_catalog()
-    options = dataclasses.replace(sizing_options(loaded), voltage_reserve=0.0)
+    options = dataclasses.replace(sizing_options(loaded), voltage_reserve=0.0, voltage_reserve_growth=0.0)
     chosen = _units(loaded, biped, result, catalog, options, n_units, seed)
     tracking = motor_tracking(loaded.problem.pipeline)
     source_demands = {s: demands(result, biped, s.split("/")[0].split("+")[0],
@@ -155,6 +159,26 @@ def with_reserve(rows: list[dict], rho: float) -> list[float]:
     return [(1.0 + rho) * r["screen"] - r["step3"] for r in rows]
 
 
+def with_growth(rows: list[dict], rho: float, growth: float) -> list[float]:
+    """Voltage errors with the reserve rho and its growth beyond the supply."""
+    out = []
+    for r in rows:
+        u = (1.0 + rho) * r["screen"]
+        out.append(u * (1.0 + growth * max(0.0, u - 1.0)) - r["step3"])
+    return out
+
+
+def growth_needed(rows: list[dict], rho: float) -> float:
+    """Smallest growth g >= 0 with u (1 + g max(0, u - 1)) - step 3 >= BOUND on every voltage row
+    (inf when a row below the supply is optimistic beyond the bound: no growth reaches it)."""
+    need = 0.0
+    for r in rows:
+        u = (1.0 + rho) * r["screen"]
+        if r["step3"] + BOUND > u:
+            need = max(need, math.inf if u <= 1.0 else ((r["step3"] + BOUND) / u - 1.0) / (u - 1.0))
+    return need
+
+
 def summarize(rows: list[dict]) -> None:
     _table(rows, "all units: screen - step 3 (lifted limits), in units of each limit; + conservative, - optimistic")
     near = near_feasibility(rows)
@@ -173,6 +197,24 @@ def summarize(rows: list[dict]) -> None:
         e = with_reserve(volt, rho)
         print(f"  {source:12s} rho {rho:.3f} from both: median {statistics.median(e):+.3f}, most conservative "
               f"{max(e):+.3f}")
+    print(f"\ngrowth of the default reserve ({VOLTAGE_RESERVE:g}) beyond the supply, all unit-joints, "
+          f"calibrate -> validate (default growth {VOLTAGE_RESERVE_GROWTH:g}):")
+    for source in SOURCES:
+        volt = [r for r in rows if r["source"] == source and r["check"] == "supply_voltage"]
+        for cal, val in ((PROBLEMS[0], PROBLEMS[1]), (PROBLEMS[1], PROBLEMS[0])):
+            g = growth_needed([r for r in volt if r["problem"] == cal], VOLTAGE_RESERVE)
+            if math.isinf(g):
+                print(f"  {source:12s} no growth from {cal}: a unit-joint at or below the supply is optimistic beyond "
+                      "-0.05 there")
+                continue
+            e = with_growth([r for r in volt if r["problem"] == val], VOLTAGE_RESERVE, g)
+            print(f"  {source:12s} growth {g:.4f} from {cal}: on {val} {sum(x < BOUND for x in e)} of {len(e)} beyond "
+                  f"-0.05, worst {min(e):+.3f}")
+        e = with_growth(volt, VOLTAGE_RESERVE, VOLTAGE_RESERVE_GROWTH)
+        bad = [x for x in e if x < BOUND]
+        print(f"  {source:12s} with the defaults: {len(bad)} of {len(e)} beyond -0.05, worst {min(e):+.3f}, most "
+              f"conservative {max(e):+.3f}")
+    print("\nwithout reserve:")
     for source in SOURCES:
         v = [r for r in rows if r["source"] == source and r["check"] == "supply_voltage"]
         bad = sorted((r for r in v if r["error"] < BOUND), key=lambda r: r["error"])

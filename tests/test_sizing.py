@@ -336,3 +336,24 @@ def test_bad_grid_and_options_are_user_errors(catalog: Catalog) -> None:
         screen([sinusoid()], catalog, [0.0, 2.0])
     with pytest.raises(UserError, match="supply_voltage"):
         SizingOptions(supply_voltage=0.0)
+
+
+def test_voltage_reserve_growth_changes_only_utilizations_beyond_the_supply(catalog: Catalog, hopping_result) -> None:
+    """u (1 + g max(0, u - 1)) with u = (1 + reserve) peak |U| / U_supply: the same u up to the supply,
+    so the same feasible candidates, and exactly that factor beyond it."""
+    from biped_ocp.errors import UserError
+
+    demands, bare = hopping_result
+    grid = np.arange(1, 8, dtype=float)
+    reserve = screen(demands, catalog, grid, SizingOptions(voltage_reserve=0.01))
+    grown = screen(demands, catalog, grid, SizingOptions(voltage_reserve=0.01, voltage_reserve_growth=0.04))
+    u = reserve.table["util_supply_voltage"]
+    np.testing.assert_allclose(u, 1.01 * bare.table["util_supply_voltage"], rtol=1e-12)
+    beyond = u > 1.0
+    assert 0 < beyond.sum() < len(u), "the demand must put some candidates beyond the supply and some within"
+    np.testing.assert_array_equal(grown.table["util_supply_voltage"][~beyond], u[~beyond])
+    np.testing.assert_allclose(grown.table["util_supply_voltage"][beyond], u[beyond] * (1.0 + 0.04 * (u[beyond] - 1.0)),
+                               rtol=1e-12)
+    np.testing.assert_array_equal(grown.table["feasible"], reserve.table["feasible"])
+    with pytest.raises(UserError, match="voltage_reserve_growth"):
+        SizingOptions(voltage_reserve_growth=-0.1)

@@ -283,11 +283,13 @@ def test_size_writes_the_full_table_only_when_asked(tmp_path: Path) -> None:
 
 def test_voltage_reserve_from_the_problem() -> None:
     from biped_ocp.sizing.job import sizing_options
-    from biped_ocp.sizing.options import VOLTAGE_RESERVE
+    from biped_ocp.sizing.options import VOLTAGE_RESERVE, VOLTAGE_RESERVE_GROWTH
     from biped_ocp.spec.loader import load_problem
 
     problem = ROOT / "problems" / "biobiped1_hopping.yaml"
     assert sizing_options(load_problem(problem)).voltage_reserve == VOLTAGE_RESERVE
+    assert sizing_options(load_problem(problem)).voltage_reserve_growth == VOLTAGE_RESERVE_GROWTH
+    assert sizing_options(load_problem(problem, ["sizing.voltage_reserve_growth=0"])).voltage_reserve_growth == 0.0
     assert sizing_options(load_problem(problem, ["sizing.voltage_reserve=0.1"])).voltage_reserve == 0.1
     assert sizing_options(load_problem(problem)).efficiency_model == "plant"
 

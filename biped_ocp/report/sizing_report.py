@@ -409,6 +409,9 @@ def _html_page(
         if everything is not None
         else "the table of every candidate is written on request (all_candidates), "
     )
+    growth = (f" (beyond the supply the utilization u also times 1 + {opts.voltage_reserve_growth:g} (u - 1): an upper "
+              "estimate where the screen's controller model stops holding; no verdict changes)"
+              if opts.voltage_reserve_growth else "")
     deviating = any(d.get("peak_joint_deviation_rad") is not None for d in result.demands)
     deviation = ", joints deviating from their path as in step 3 of the problem's unit" if deviating else ""
     parts = [
@@ -419,7 +422,7 @@ def _html_page(
         f"{summary['units']} motor-gear units on all joints, {summary['feasible_units']} feasible. "
         f"Ranking: feasible first, then by {html.escape(summary['objective'])}. Supply {opts.supply_voltage:g} V, "
         f"efficiency model '{opts.efficiency_model}', voltage reserve {100 * opts.voltage_reserve:.1f} % of the "
-        f"predicted peak, voltage and current "
+        f"predicted peak{growth}, voltage and current "
         f"{'with' if any(d.get('motor_tracking') for d in result.demands) else 'without'} the step-3 controller's "
         f"corrections (beyond perfect tracking"
         f"{deviation}), "

@@ -31,7 +31,13 @@ from biped_ocp.sizing.confirm import (
     step3_verdict,
     trajectory_supply,
 )
-from biped_ocp.sizing.options import CHECKS, VOLTAGE_RESERVE, DerivativeFilter, SizingOptions
+from biped_ocp.sizing.options import (
+    CHECKS,
+    VOLTAGE_RESERVE,
+    VOLTAGE_RESERVE_GROWTH,
+    DerivativeFilter,
+    SizingOptions,
+)
 from biped_ocp.sizing.outcome import SATURATION_SHARE, Confirmation, JointVerdict, ProblemUnitCheck, SizingOutcome
 from biped_ocp.sizing.result import SizingResult, UnitSummary, summarize_units
 from biped_ocp.sizing.screening import screen, unit_signals
@@ -62,7 +68,8 @@ def sizing_options(loaded: LoadedProblem, paper_model: bool = False) -> SizingOp
     if paper_model:
         return SizingOptions.paper(**common)
     reserve = VOLTAGE_RESERVE if p.sizing.voltage_reserve is None else p.sizing.voltage_reserve
-    return SizingOptions(efficiency_model="plant", voltage_reserve=reserve, **common)
+    growth = VOLTAGE_RESERVE_GROWTH if p.sizing.voltage_reserve_growth is None else p.sizing.voltage_reserve_growth
+    return SizingOptions(efficiency_model="plant", voltage_reserve=reserve, voltage_reserve_growth=growth, **common)
 
 
 def with_unit(biped: BipedModel, catalog: Catalog, motor: str, gearhead: str, n_p: dict[str, float]) -> BipedModel:

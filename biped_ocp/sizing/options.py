@@ -43,6 +43,19 @@ BASIS: tuple[str, ...] = ("ddtheta_c", "dtheta_c", "tau_driving", "tau_driven", 
 #: step 3 needs more than 1.05 of the supply, and the 17 still optimistic beyond 5 % are all
 #: screened at >= 2.9 of the supply, in units screened at >= 5.6 of it on some joint.
 VOLTAGE_RESERVE = 0.01
+#: Growth of that reserve beyond the supply, used by ``biped-ocp size`` unless the problem sets
+#: ``sizing.voltage_reserve_growth``: the voltage check uses u (1 + growth max(0, u - 1)), u =
+#: (1 + reserve) peak |U| / U_supply, so it changes no utilization <= 1 and no verdict (a unit beyond
+#: the supply is infeasible either way) and keeps the screened voltage an upper estimate where the
+#: screen's linear model of the step-3 controller stops holding: at 3-60x the supply step 3 (limits
+#: lifted) departs from the demand by 4-12 deg and needs up to 35 % more than the screen's peak (a
+#: relative error that grows with the excess). Measured by the same study (machine of 2026-12-23,
+#: 126 unit-joints, the reserve above applied): the smallest growth that keeps every unit-joint of
+#: the running motion at most 5 % of the supply optimistic is 0.039, validated on the held-out hopping
+#: motion: 0 of 63 beyond, worst -0.011; calibrated on hopping it would be 0.014 and leave 4 running
+#: unit-joints beyond (worst -1.67), so the larger one, rounded up, is the default. It makes the
+#: screened voltage of a unit at 2 / 10 / 60x the supply 1.04 / 1.36 / 3.3x the bare estimate.
+VOLTAGE_RESERVE_GROWTH = 0.04
 #: Temperature coefficient of copper resistance [1/K].
 COPPER_ALPHA = 0.0039
 #: Joint-side speeds below this [rad/s] count as standing still (direction of power flow and the
@@ -118,6 +131,11 @@ class SizingOptions:
         :func:`biped_ocp.sizing.job.sizing_options` use the measured :data:`VOLTAGE_RESERVE` (or the
         problem's ``sizing.voltage_reserve``), which is calibrated for demands that carry their
         step-3 controller.
+    voltage_reserve_growth : float
+        Growth of the reserve beyond the supply [1 per unit of utilization]: the voltage check uses
+        u (1 + growth max(0, u - 1)) with u the utilization above (utilizations <= 1 unchanged).
+        Default 0; ``biped-ocp size`` uses the measured :data:`VOLTAGE_RESERVE_GROWTH` (or the
+        problem's ``sizing.voltage_reserve_growth``).
     include_no_load_current : bool
         Add I_0 sgn(omega) to the current (no-load friction of motor and brushes).
     include_inductance : bool
@@ -139,6 +157,7 @@ class SizingOptions:
     default_max_winding_temperature: float = 125.0
     efficiency_model: EfficiencyModel = "plant"
     voltage_reserve: float = 0.0
+    voltage_reserve_growth: float = 0.0
     include_no_load_current: bool = True
     include_inductance: bool = False
     added_damping: float = 0.0
@@ -159,6 +178,8 @@ class SizingOptions:
             raise SizingError(f"efficiency_model must be 'plant' or 'none', got {self.efficiency_model!r}")
         if not (math.isfinite(self.voltage_reserve) and self.voltage_reserve >= 0):
             raise SizingError(f"voltage_reserve must be a finite fraction >= 0, got {self.voltage_reserve!r}")
+        if not (math.isfinite(self.voltage_reserve_growth) and self.voltage_reserve_growth >= 0):
+            raise SizingError(f"voltage_reserve_growth must be finite and >= 0, got {self.voltage_reserve_growth!r}")
         if self.chunk_size < 1 or self.workers < 0:
             raise SizingError("chunk_size must be >= 1 and workers >= 0")
 

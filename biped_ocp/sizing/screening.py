@@ -19,7 +19,8 @@ the paper's relations (Radkhah and von Stryk, IROS 2011, eqs. 1-5) over the whol
 * current i = tau_m / k_t (+ I_0 sgn(omega) with ``include_no_load_current``: the no-load current
   as Coulomb friction, regularized over 0.1 % of the peak speed);
 * voltage (eq. 1) U = R i + k_e omega (+ L di/dt with ``include_inductance``), times
-  (1 + ``voltage_reserve``) in the voltage check;
+  (1 + ``voltage_reserve``) in the voltage check, that utilization u then times
+  1 + ``voltage_reserve_growth`` max(0, u - 1) (no change up to the supply);
 * with the joint's step-3 controller on the demand (``JointDemand.controller``): what that
   controller commands beyond perfect tracking, the PD torque on the part of theta_c the motor cannot
   follow and the back-EMF of the motor's extra speed (:mod:`biped_ocp.sizing.tracking`), in i, U,
@@ -349,8 +350,11 @@ def _evaluate(c: _Candidates, d: PreparedDemand, block: _Block, options: SizingO
     out["gear_peak_torque"] = float(np.max(np.abs(d.tau_all))) / c.n_p
     out["gear_rms_torque"] = d.rms_worst(d.tau_all) / c.n_p
     out["winding_temperature"] = _winding_temperature(m, out["joule_loss"] / d.duration, d.duration, options)
+    u_volt = out["peak_voltage"] * (1.0 + options.voltage_reserve) / options.supply_voltage
+    if options.voltage_reserve_growth:
+        u_volt = u_volt * (1.0 + options.voltage_reserve_growth * np.maximum(u_volt - 1.0, 0.0))
     util = {
-        "supply_voltage": out["peak_voltage"] * (1.0 + options.voltage_reserve) / options.supply_voltage,
+        "supply_voltage": u_volt,
         "peak_current": out["peak_current"] / m["current_limit"],
         "rms_torque": out["rms_torque"] / m["nominal_torque"],
         "winding_temperature": (out["winding_temperature"] - options.ambient_temperature)

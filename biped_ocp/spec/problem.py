@@ -522,6 +522,10 @@ class Sizing(Frozen):
     voltage_reserve : float, optional
         Reserve on the screen's predicted peak voltage, a fraction of it (default: the measured
         :data:`biped_ocp.sizing.options.VOLTAGE_RESERVE`).
+    voltage_reserve_growth : float, optional
+        Growth of that reserve beyond the supply: the voltage check uses u (1 + growth max(0, u - 1)),
+        u the utilization with the reserve, so nothing changes up to the supply (default: the measured
+        :data:`biped_ocp.sizing.options.VOLTAGE_RESERVE_GROWTH`; 0 turns it off).
     motor_families : list of str
         Restrict the screen to these motor families (empty: all).
     current_limit_a : float, optional
@@ -556,6 +560,7 @@ class Sizing(Frozen):
     objective: Literal["mass", "energy", "margin"] = "mass"
     efficiency_model: str = "plant"
     voltage_reserve: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=1)] | None = None
+    voltage_reserve_growth: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=1)] | None = None
     motor_families: list[str] = Field(default_factory=list)
     current_limit_a: PositiveFloat | None = None
     ambient_temperature_c: Annotated[float, Strict(), AllowInfNan(False), Field(ge=-40, le=80)] = 25.0
