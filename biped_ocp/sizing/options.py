@@ -40,8 +40,9 @@ BASIS: tuple[str, ...] = ("ddtheta_c", "dtheta_c", "tau_driving", "tau_driven", 
 #: round (0.000 from hopping) leaves one running unit-joint at -0.057, so the larger one, rounded up
 #: to 1 %, is the default (worst near-feasible error -0.048). Without the deviation term the same
 #: study gave 0.034. With it no unit-joint of the 126 has a screen voltage utilization <= 1 where
-#: step 3 needs more than 1.05 of the supply, and the 17 still optimistic beyond 5 % are all
-#: screened at >= 2.9 of the supply, in units screened at >= 5.6 of it on some joint.
+#: step 3 needs more than 1.05 of the supply; the 17 still optimistic beyond 5 % are all
+#: screened at >= 2.9 of the supply, in units screened at >= 5.6 of it on some joint, and the
+#: reserve's growth beyond the supply (:data:`VOLTAGE_RESERVE_GROWTH`) covers them.
 VOLTAGE_RESERVE = 0.01
 #: Growth of that reserve beyond the supply, used by ``biped-ocp size`` unless the problem sets
 #: ``sizing.voltage_reserve_growth``: the voltage check uses u (1 + growth max(0, u - 1)), u =

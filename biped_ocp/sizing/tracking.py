@@ -49,7 +49,8 @@ limit) to -0.31 (4 beyond), and the voltage rows optimistic beyond 5 % over all 
 the 1 % reserve, all screened at >= 2.9 of the supply). What it leaves out: that another unit's joints deviate otherwise
 than the reference unit's (most for units far beyond the supply, whose failing joints move the whole
 robot), which the measured voltage reserve (:data:`biped_ocp.sizing.options.VOLTAGE_RESERVE`) covers
-near feasibility.
+near feasibility and its growth beyond the supply (:data:`biped_ocp.sizing.options.VOLTAGE_RESERVE_GROWTH`)
+far from it.
 """
 
 from __future__ import annotations

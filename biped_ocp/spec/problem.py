@@ -553,7 +553,8 @@ class Sizing(Frozen):
         problem's own unit (:func:`biped_ocp.sizing.sources.joint_deviation`). Default on, chosen
         by the same study: near-feasible voltage error without a reserve median +0.027, most
         optimistic -0.057 (off: -0.001 / -0.093); with the measured reserve every unit-joint
-        optimistic by more than 5 % of the supply is screened at >= 2.9 of it (off: >= 1.03).
+        optimistic by more than 5 % of the supply is screened at >= 2.9 of it (off: >= 1.03), where
+        ``voltage_reserve_growth`` covers it.
     """
 
     lever_ratios: list[PositiveFloat] = Field(default_factory=lambda: [float(n) for n in range(1, 11)], min_length=1)
