@@ -59,6 +59,25 @@ def disable() -> None:
     _state["mode"] = "off"
 
 
+@contextmanager
+def tagged(tag: str) -> Iterator[None]:
+    """Lines printed in this process while the block runs start with ``tag |`` (a worker's job among
+    several printing at once: which start of a multi-start an IPOPT heartbeat belongs to)."""
+    before = _state.get("tag")
+    _state["tag"] = tag
+    try:
+        yield
+    finally:
+        _state["tag"] = before
+
+
+def lines_only() -> None:
+    """Bars become plain lines, other modes stay (forked workers that share the parent's terminal:
+    their bars would overwrite each other's)."""
+    if _state["mode"] == "bar":
+        _state["mode"] = "plain"
+
+
 def mode() -> str:
     """The current mode (``"off"``, ``"bar"`` or ``"plain"``)."""
     return _state["mode"]
@@ -79,7 +98,8 @@ def _line(text: str) -> None:
     stream = _state["stream"] or sys.stderr
     stamp = time.perf_counter() - _state["t0"]
     try:
-        stream.write(f"[{stamp:6.1f} s] {'  ' * _state['depth']}{text}\n")
+        tag = f"{_state['tag']} | " if _state.get("tag") else ""
+        stream.write(f"[{stamp:6.1f} s] {tag}{'  ' * _state['depth']}{text}\n")
     except (ValueError, OSError):  # the stream went away (closed pipe, a test runner's capture): progress
         _state["mode"] = "off"     # output must never break the work it reports on; stop reporting
     stream.flush()

@@ -70,3 +70,22 @@ def test_a_note_is_one_line_at_the_current_depth():
     lines = stream.getvalue().splitlines()
     assert re.match(r"^\[\s*\d+\.\d s\]   IPOPT running$", lines[1]), lines
     assert re.match(r"^\[\s*\d+\.\d s\]   Solve_Succeeded, 12 iterations$", lines[3]), lines
+
+
+def test_tagged_lines_and_lines_only():
+    """A worker's lines carry its job's tag while it runs it; bars become plain lines in a worker."""
+    stream = io.StringIO()
+    progress.enable("bar", stream)
+    progress.lines_only()
+    assert progress.mode() == "plain"
+    with progress.tagged("start 2 of 4"):
+        with progress.stage("OCP final"):
+            progress.note("IPOPT running")
+    progress.note("untagged")
+    lines = stream.getvalue().splitlines()
+    assert re.match(r"^\[\s*\d+\.\d s\] start 2 of 4 \| OCP final \.\.\.$", lines[0]), lines
+    assert re.match(r"^\[\s*\d+\.\d s\] start 2 of 4 \|   IPOPT running$", lines[1]), lines
+    assert re.match(r"^\[\s*\d+\.\d s\] untagged$", lines[3]), lines
+    progress.disable()
+    progress.lines_only()
+    assert progress.mode() == "off"

@@ -342,16 +342,26 @@ def test_perturbed_guess_is_seeded_scaled_and_within_bounds():
     assert abs(np.std((one["b"] - 3.0) / 50.0) / 0.01 - 1) < 0.15
 
 
-def test_multi_start_reports_the_best_continuation():
+def test_multi_start_reports_the_best_continuation(monkeypatch):
     """``ocp.starts``: the continuation runs from the guess and from count - 1 perturbed copies; every
     stage of every start is reported, those of exactly one start kept: the best successful final; the
-    outcome's metadata lists the starts, and one line says which is reported."""
-    from biped_ocp.ocp.run import multi_start_line, solve_ocp
+    outcome's metadata lists the starts, and one line says which is reported. The starts run in two
+    forked workers, and every stage of every start is the same as when they run one after another
+    here."""
+    from biped_ocp import workers
+    from biped_ocp.ocp.run import START_WORKERS_ENV, multi_start_line, solve_ocp
 
     loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
         "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300}]", "ocp.settle_cycles=1",
         "pipeline.duration_s=0.7", "ocp.starts.count=3", "ocp.starts.spread=0.05", "ocp.elastic.enabled=false"])
+    monkeypatch.setenv(START_WORKERS_ENV, "2")
+    assert workers.worker_count(3, START_WORKERS_ENV) == 2, "the test needs fork and a non-daemonic process"
     out = solve_ocp(loaded, resim=False)
+    monkeypatch.setenv(START_WORKERS_ENV, "1")
+    alone = solve_ocp(loaded, resim=False)
+    assert [(st.status, st.iterations, st.objective, st.start, st.kept) for st in out.stages] == \
+        [(st.status, st.iterations, st.objective, st.start, st.kept) for st in alone.stages]
+    np.testing.assert_array_equal(out.solve.w, alone.solve.w)
     assert len(out.stages) == 6, out.stages
     runs = [out.stages[2 * k:2 * k + 2] for k in range(3)]
     assert [r[0].start.endswith(f"seed {k})") for k, r in enumerate(runs)] == [False, True, True]

@@ -43,7 +43,9 @@ def optimize(file: FileArg, overrides: Overrides = None,
         typer.echo(multi_start_line(outcome.metadata["starts"]))
     m = outcome.metrics
     t = outcome.timing
-    typer.echo(f"set-up {t.get('setup_s', 0):.1f} s, solve {t.get('solve_s', 0):.1f} s, total {t.get('total_s', 0):.1f} s")
+    summed = f" (summed over the starts, {t['start_workers']} at a time)" if t.get("start_workers") else ""
+    typer.echo(f"set-up {t.get('setup_s', 0):.1f} s, solve {t.get('solve_s', 0):.1f} s{summed}, "
+               f"total {t.get('total_s', 0):.1f} s")
     if outcome.success:
         typer.echo(f"cycle {m['cycle_time_s'] * 1e3:.1f} ms, flight {m['flight_time_s'] * 1e3:.1f} ms, clearance at "
                    f"mid-flight {m.get('clearance_mid_flight_m', float('nan')) * 100:.2f} cm, peak GRF "

@@ -406,16 +406,27 @@ class PeriodicOcp:
             The guess is another mesh's solution: monotone barrier from ``mesh_start_mu_init``.
         """
         s = self.spec.solver
-        opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol,
-                "ipopt.max_iter": max_iter or s.max_iter, "ipopt.print_level": s.print_level,
-                "ipopt.mu_strategy": s.mu_strategy, "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand,
-                "ipopt.mumps_pivot_order": s.mumps_pivot_order}
-        if interpolated and warm is None and s.mesh_start_mu_init is not None:
-            opts.update({"ipopt.mu_strategy": "monotone", "ipopt.mu_init": s.mesh_start_mu_init})
+        opts = self._solver_options(max_iter, interpolated and warm is None)
         # with warm: IPOPT uses the previous multipliers only under warm_start_init_point (see OcpSolver)
         ws = {**WARM_START_OPTIONS, "ipopt.mu_init": s.warm_start_mu_init, "ipopt.mu_strategy": "monotone"} \
             if s.warm_start else None
         return self.nlp.solve(opts, warm=warm, warm_multipliers=ws)
+
+    def prepare(self, max_iter: int | None = None, interpolated: bool = False) -> None:
+        """Build the solver of a cold (or interpolated) :meth:`solve` without solving, with no
+        iteration log: the derivative Functions are then generated here, once, and forked workers
+        (a multi-start) inherit them."""
+        self.nlp.build(self._solver_options(max_iter, interpolated))
+
+    def _solver_options(self, max_iter: int | None, mesh_start: bool) -> dict:
+        s = self.spec.solver
+        opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol,
+                "ipopt.max_iter": max_iter or s.max_iter, "ipopt.print_level": s.print_level,
+                "ipopt.mu_strategy": s.mu_strategy, "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand,
+                "ipopt.mumps_pivot_order": s.mumps_pivot_order}
+        if mesh_start and s.mesh_start_mu_init is not None:
+            opts.update({"ipopt.mu_strategy": "monotone", "ipopt.mu_init": s.mesh_start_mu_init})
+        return opts
 
     def evaluator(self) -> ca.Function:
         """Function (w, p) -> node times, node states, control times, controls, point times, point states,

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from biped_ocp import progress
+from biped_ocp import progress, workers
 from biped_ocp.model.biped import BipedModel, build_biped
 from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE
 from biped_ocp.ocp.guess import solution_guess
@@ -159,6 +159,59 @@ class OcpOutcome:
 #: everything it embeds (robot, actuators, contact structure, the ocp section); a second solve of the
 #: same problem (another guess, another contact stage) skips the set-up.
 _BUILT: dict[str, PeriodicOcp] = {}
+#: Environment variable overriding the worker processes of a multi-start (default one per CPU, at
+#: most one per start; 0 or 1: the starts run one after another in this process).
+START_WORKERS_ENV = "BIPED_OCP_START_WORKERS"
+#: What the multi-start workers run (set before the fork; only the start's index is sent).
+_STARTS_JOB: dict = {}
+
+
+def _parallel_starts(run_plan, count: int, n_workers: int, plan: list, ocp_for, setup: dict,
+                     built_before: set) -> list[tuple[list[StageReport], SolveResult, PeriodicOcp]]:
+    """The starts of a multi-start in ``n_workers`` forked processes.
+
+    Every stage's NLP is transcribed and its derivative Functions generated here first (the set-up
+    that dominates a cold start), so that the workers inherit them; each worker then runs whole
+    continuations (:func:`solve_ocp`'s ``run_plan``) and sends back their stage reports and final
+    result. The final stage's problem is the same object for every start.
+    """
+    with progress.stage(f"multi-start: every stage's NLP built once for {n_workers} worker processes"):
+        prev = None
+        for st in plan:
+            ocp = ocp_for(st)
+            if id(ocp) not in built_before:
+                before = ocp.nlp.setup_time
+                ocp.prepare(None if st is None else st.max_iter, interpolated=prev is not None and ocp is not prev)
+                setup["s"] += ocp.nlp.setup_time - before
+                built_before.add(id(ocp))
+            prev = ocp
+    final = ocp_for(plan[-1])
+    _STARTS_JOB.update(run=run_plan, setup=setup, count=count)
+    pool = workers.forked_pool(count, START_WORKERS_ENV)  # plain progress lines of each start
+    failed = True
+    runs = []
+    try:
+        pending = [pool.apply_async(_run_start, (k,)) for k in range(count)]
+        for k, job in enumerate(progress.track(pending, f"multi-start: {count} starts in {n_workers} worker processes")):
+            reports, res, built_s = job.get()
+            setup["s"] += built_s
+            runs.append((reports, res, final))
+            progress.note(f"  start {k + 1} of {count}: {res.status}, {sum(st.iterations for st in reports)} "
+                          f"iterations in {len(reports)} stages, objective {res.objective:.6g}")
+        failed = False
+    finally:
+        workers.close(pool, failed)
+        _STARTS_JOB.clear()
+    return runs
+
+
+def _run_start(k: int) -> tuple[list[StageReport], SolveResult, float]:
+    """A worker's start ``k``: its stage reports, final result and the solver set-up it added [s]."""
+    setup = _STARTS_JOB["setup"]
+    before = setup["s"]
+    with progress.tagged(f"start {k + 1} of {_STARTS_JOB['count']}"):
+        reports, res, _ = _STARTS_JOB["run"](k)
+    return reports, res, setup["s"] - before
 
 
 def multi_start_line(starts: list[dict]) -> str:
@@ -378,7 +431,11 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
                 warm, prev, prev_p = res, ocp, pv
         return reports, res, ocp
 
-    runs = [run_plan(k) for k in range(count)]
+    n_workers = workers.worker_count(count, START_WORKERS_ENV) if count > 1 else 0
+    if n_workers:
+        runs = _parallel_starts(run_plan, count, n_workers, plan, ocp_for, setup, built_before)
+    else:
+        runs = [run_plan(k) for k in range(count)]
     # multi-start: the best successful final objective; none successful: the first start's result
     solved = [r for r in runs if r[1].success and math.isfinite(r[1].objective)]
     best = min(solved, key=lambda r: r[1].objective) if solved else runs[0]
@@ -391,7 +448,9 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     stages = [st if r is best else replace(st, kept=False) for r in runs for st in r[0]]
     timing["setup_s"] = setup["s"]
     timing["reused_solver"] = setup["reused"]
-    timing["solve_s"] = sum(s_.wall_time_s for s_ in stages)
+    timing["solve_s"] = sum(s_.wall_time_s for s_ in stages)  # summed over the starts, also those run in parallel
+    if n_workers:
+        timing["start_workers"] = n_workers
     points, nodes, metrics = extract(ocp, res, final_p)
     elastic = None
     if not res.success and spec.elastic.enabled:

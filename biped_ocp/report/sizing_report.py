@@ -24,10 +24,7 @@ from __future__ import annotations
 import base64
 import html
 import math
-import multiprocessing
-import os
 import shutil
-import signal
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -37,6 +34,7 @@ import matplotlib
 matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 
+from biped_ocp import workers  # noqa: E402
 from biped_ocp.report.sizing_figures import (  # noqa: E402  (re-exported)
     plot_margins,
     plot_torque_speed,
@@ -172,7 +170,8 @@ def _write_all(
     tasks = [(kind, k) for k in range(1, len(shortlist) + 1) for kind in ("torque_speed", "voltage_current")]
     tasks += [("margins", 0)] if units else []
     _FIGURE_JOB.update(result=result, units=units, shortlist=shortlist, out=out)
-    pool = _figure_pool(len(tasks))
+    pool = workers.forked_pool(len(tasks), "BIPED_OCP_REPORT_WORKERS")
+    failed = True
     try:
         pending = [pool.apply_async(_draw, task) for task in tasks] if pool is not None else []
         # the whole order only for the full table; else the feasible rows and the top_n shown per joint
@@ -186,14 +185,9 @@ def _write_all(
         everything = write_candidates_table(result, out / "candidates_all", order) if all_candidates else None
         units_csv = _write_units_csv(units, result.joints, out / "units.csv")
         figures = [Path(job.get()) for job in pending] if pool is not None else [Path(_draw(*task)) for task in tasks]
-        if pool is not None:  # done: let the workers exit (terminate() can hang joining its handler
-            pool.close()      # threads in a forked, multi-threaded parent)
-            pool.join()
-            pool = None
+        failed = False
     finally:
-        if pool is not None:  # an error or an interrupt: stop the workers
-            pool.terminate()
-            pool.join()
+        workers.close(pool, failed)
         _FIGURE_JOB.clear()
     summary = _summary(result, units, objective, len(shortlist), ranked)
     summary.update(extra_json or {})
@@ -217,26 +211,6 @@ def _draw(kind: str, k: int) -> str:
     if kind == "voltage_current":
         return str(plot_voltage_current(job["shortlist"][k - 1], units[k - 1], out / f"voltage_current_{k}.png"))
     return str(plot_margins(job["result"], units, out / "margins.png"))
-
-
-def _figure_pool(n_tasks: int):
-    """Worker processes for the figures (they take most of the report's time): one per CPU available,
-    forked so that they share the screen's table; None on one CPU, without ``fork``, or with
-    ``BIPED_OCP_REPORT_WORKERS=0``."""
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cpus = os.cpu_count() or 1
-    n = int(os.environ.get("BIPED_OCP_REPORT_WORKERS", cpus))
-    if min(n, n_tasks) < 2 or "fork" not in multiprocessing.get_all_start_methods():
-        return None
-    return multiprocessing.get_context("fork").Pool(min(n, n_tasks), initializer=_worker_signals)
-
-
-def _worker_signals() -> None:
-    """Workers leave SIGINT to the parent and die quietly on SIGTERM (the CLI's handlers are inherited)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 # ---------------------------------------------------------------------------------------------

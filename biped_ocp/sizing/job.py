@@ -17,6 +17,7 @@ import math
 from typing import Any
 
 from biped_ocp import progress as _progress
+from biped_ocp import workers
 from biped_ocp.catalog import Catalog, load_catalog
 from biped_ocp.catalog.drivers import DriverLimits, resolve_driver
 from biped_ocp.model.actuator import ActuationUnit, ElasticTransmission
@@ -101,20 +102,17 @@ def confirm_units(
     """
     chosen = [u for u in units if u.feasible][:count]
     _CONFIRM_JOB.update(loaded=loaded, biped=biped, catalog=catalog, units=chosen, screen=screen_result)
-    pool = _confirm_pool(len(chosen))
+    pool = workers.forked_pool(len(chosen), "BIPED_OCP_SIZING_WORKERS", quiet=True)
+    failed = True
     try:
         if pool is None:
             out = [_confirm(k) for k in _progress.track(range(len(chosen)), "step-3 confirmation of the best units")]
         else:
             pending = [pool.apply_async(_confirm, (k,)) for k in range(len(chosen))]
             out = [job.get() for job in _progress.track(pending, "step-3 confirmation of the best units")]
-            pool.close()  # done: let the workers exit (terminate() can hang in a multi-threaded parent)
-            pool.join()
-            pool = None
+        failed = False
     finally:
-        if pool is not None:  # an error or an interrupt: stop the workers
-            pool.terminate()
-            pool.join()
+        workers.close(pool, failed)
         _CONFIRM_JOB.clear()
     return out
 
@@ -150,31 +148,6 @@ def _confirm(k: int) -> Confirmation:
         step3_binding=binding,
         supply=trajectory_supply(res, candidate),
     )
-
-
-def _confirm_pool(n_tasks: int):
-    """Forked workers for the confirmations, or None (one task, one CPU, no ``fork``, or the
-    environment variable ``BIPED_OCP_SIZING_WORKERS`` set to 0 or 1)."""
-    import multiprocessing
-    import os
-
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cpus = os.cpu_count() or 1
-    n = min(int(os.environ.get("BIPED_OCP_SIZING_WORKERS", cpus)), n_tasks)
-    if n < 2 or "fork" not in multiprocessing.get_all_start_methods():
-        return None
-    return multiprocessing.get_context("fork").Pool(n, initializer=_worker_init)
-
-
-def _worker_init() -> None:
-    """Workers: quiet (the parent reports progress), SIGINT left to the parent, default SIGTERM."""
-    import signal
-
-    _progress.disable()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,

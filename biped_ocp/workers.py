@@ -1,0 +1,71 @@
+"""Forked worker processes for independent jobs of one command (step-3 confirmations, report figures,
+the starts of a multi-start OCP).
+
+The workers are forked, so they inherit what the parent built (compiled models, transcribed NLPs and
+their derivative Functions, the screen's table) without pickling it; only a job's index goes out and
+its result comes back. Every user of this module keeps the job's inputs in a module-level dict set
+before the fork.
+
+Workers leave SIGINT to the parent (Ctrl-C reaches the whole process group: the parent's handler
+ends the pool with ``terminate``) and die quietly on SIGTERM (the CLI's handlers are inherited).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from multiprocessing.pool import Pool
+
+from biped_ocp import progress
+
+
+def cpu_count() -> int:
+    """CPUs this process may run on (its affinity; ``os.cpu_count()`` where that is unknown)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def worker_count(n_tasks: int, env_var: str) -> int:
+    """Workers for ``n_tasks`` independent jobs: one per CPU (``env_var`` overrides), at most one per
+    job; 0 when fewer than two would run, without ``fork``, or inside a daemonic process (a batch
+    worker: it may not have children)."""
+    n = min(int(os.environ.get(env_var) or cpu_count()), n_tasks)
+    if n < 2 or "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon:
+        return 0
+    return n
+
+
+def forked_pool(n_tasks: int, env_var: str, quiet: bool = False) -> Pool | None:
+    """A forked pool for ``n_tasks`` jobs (see :func:`worker_count`), or None: run them here.
+
+    ``quiet``: the workers print no progress (the parent reports the jobs as they end); else they
+    print plain progress lines (no bars: they share the parent's terminal).
+    """
+    n = worker_count(n_tasks, env_var)
+    if n == 0:
+        return None
+    return multiprocessing.get_context("fork").Pool(n, initializer=_worker_init, initargs=(quiet,))
+
+
+def close(pool: Pool | None, failed: bool) -> None:
+    """End a pool: let its workers exit after their jobs (``failed`` False), or stop them at once
+    (an error or an interrupt; ``close`` + ``join`` then could wait for a long job)."""
+    if pool is None:
+        return
+    if failed:
+        pool.terminate()
+    else:  # done: let the workers exit (terminate() can hang joining its handler threads in a forked,
+        pool.close()  # multi-threaded parent)
+    pool.join()
+
+
+def _worker_init(quiet: bool) -> None:
+    if quiet:
+        progress.disable()
+    else:
+        progress.lines_only()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
