@@ -15,6 +15,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import threading
 from multiprocessing.pool import Pool
 
 from biped_ocp import progress
@@ -30,10 +31,12 @@ def cpu_count() -> int:
 
 def worker_count(n_tasks: int, env_var: str) -> int:
     """Workers for ``n_tasks`` independent jobs: one per CPU (``env_var`` overrides), at most one per
-    job; 0 when fewer than two would run, without ``fork``, or inside a daemonic process (a batch
-    worker: it may not have children)."""
+    job; 0 when fewer than two would run, without ``fork``, inside a daemonic process (a local batch
+    worker: it may not have children) or outside the main thread (a Dask worker's job: forking a
+    process whose other threads may hold locks can deadlock the child)."""
     n = min(int(os.environ.get(env_var) or cpu_count()), n_tasks)
-    if n < 2 or "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon:
+    if n < 2 or "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon \
+            or threading.current_thread() is not threading.main_thread():
         return 0
     return n
 
