@@ -36,3 +36,29 @@ def test_worker_count_and_a_pool(monkeypatch):
         failed = False
     finally:
         workers.close(pool, failed)
+
+
+def _log_folder(_: int) -> str:
+    from biped_ocp.ocp.nlp import _new_iteration_log
+
+    return str(_new_iteration_log().parent)
+
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="needs fork")
+def test_forked_workers_write_iteration_logs_of_their_own(monkeypatch):
+    """Two multi-start workers never share an IPOPT output file (they would share the parent's folder and
+    file counter), and a worker's folder is gone when it exits (pool workers skip ``atexit``)."""
+    from pathlib import Path
+
+    monkeypatch.setenv(ENV, "2")
+    parent = _log_folder(0)
+    pool = workers.forked_pool(2, ENV, quiet=True)
+    failed = True
+    try:
+        folders = [job.get(timeout=60) for job in [pool.apply_async(_log_folder, (k,)) for k in range(4)]]
+        failed = False
+    finally:
+        workers.close(pool, failed)
+    assert parent not in folders and 1 <= len(set(folders)) <= 2, (parent, folders)
+    assert not any(Path(f).exists() for f in folders), folders
+    assert Path(parent).exists()

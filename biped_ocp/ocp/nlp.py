@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import atexit
 import itertools
+import multiprocessing.util
 import os
 import re
 import shutil
@@ -158,18 +159,23 @@ class SolveResult:
 
 #: Seconds between the progress lines of a running IPOPT solve (when progress output is on).
 HEARTBEAT_S = 10.0
-_LOG_DIR: list[Path] = []
+_LOG_DIRS: dict[int, Path] = {}  # per process id: forked workers (a multi-start) get their own
 _LOG_COUNT = itertools.count()
 #: One line of IPOPT's iteration table: iteration (``r`` in restoration), objective, inf_pr, inf_du.
 _ITERATION = re.compile(rb"^\s*(\d+)r?\s+([-+0-9.eE]+)\s+([-+0-9.eE]+)\s+([-+0-9.eE]+)\s", re.M)
 
 
 def _new_iteration_log() -> Path:
-    """A fresh path for one solver's IPOPT output file, in a directory removed at exit."""
-    if not _LOG_DIR:
-        _LOG_DIR.append(Path(tempfile.mkdtemp(prefix="biped_ocp_ipopt_")))
-        atexit.register(shutil.rmtree, _LOG_DIR[0], True)
-    return _LOG_DIR[0] / f"solver_{next(_LOG_COUNT)}.log"
+    """A fresh path for one solver's IPOPT output file, in a directory of this process removed at its
+    exit (a forked worker's own directory, so that two workers never write one file: they would
+    share the parent's directory and file counter; a pool worker ends without running ``atexit``,
+    so its directory is removed by a multiprocessing finalizer)."""
+    folder = _LOG_DIRS.get(os.getpid())
+    if folder is None:
+        folder = _LOG_DIRS[os.getpid()] = Path(tempfile.mkdtemp(prefix="biped_ocp_ipopt_"))
+        atexit.register(shutil.rmtree, folder, True)
+        multiprocessing.util.Finalize(None, shutil.rmtree, args=(folder, True), exitpriority=0)
+    return folder / f"solver_{next(_LOG_COUNT)}.log"
 
 
 def last_iteration(path: Path) -> str | None:
@@ -481,6 +487,16 @@ class Nlp:
                                                             for bd in self._bounds]])
         self.setup_time += _time.perf_counter() - start  # every solver built so far
         return self._solver
+
+    def detach_logs(self) -> None:
+        """In a forked worker: forget the solvers that write an iteration log (their files are the
+        parent's, and another worker may write them too); a later solve builds its own, from the
+        same derivative Functions. The parent's files stay."""
+        for key in list(self._logs):
+            self._solvers.pop(key, None)
+            self._logs.pop(key)
+        self._solver = None
+        self._solver_log = None
 
     def release(self) -> None:
         """Drop the built solvers and the derivative Functions; the next solve builds them again."""

@@ -209,6 +209,8 @@ def _run_start(k: int) -> tuple[list[StageReport], SolveResult, float]:
     """A worker's start ``k``: its stage reports, final result and the solver set-up it added [s]."""
     setup = _STARTS_JOB["setup"]
     before = setup["s"]
+    for ocp in _BUILT.values():  # solvers of an earlier solve in the parent write the parent's log files
+        ocp.nlp.detach_logs()
     with progress.tagged(f"start {k + 1} of {_STARTS_JOB['count']}"):
         reports, res, _ = _STARTS_JOB["run"](k)
     return reports, res, setup["s"] - before
