@@ -377,3 +377,36 @@ def test_multi_start_reports_the_best_continuation(monkeypatch):
     assert [st["iterations"] for st in starts] == [r[0].iterations + r[1].iterations for r in runs]
     line = multi_start_line(starts)
     assert "(reported)" in line and line.count(",") >= 2 and "not a global one" in line
+
+
+def test_step_control_halves_a_contact_step_whose_objective_jumps():
+    """``ocp.step_control``: a warm stage whose objective rises by more than ``objective_rise`` over the
+    previous stage's is solved again after a stage halfway (geometric mean of the contact values) from
+    the previous point; the best successful attempt is the result, and the NLP is left at the stage's
+    own parameters. Here the final (1 mm smoothing) costs 1.8 % more than the 0.3 mm stage: with a 1 %
+    tolerance it is halved twice."""
+    from biped_ocp.ocp import run
+    from biped_ocp.ocp.run import solve_ocp
+
+    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
+        "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]",
+        "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false",
+        "ocp.step_control.objective_rise=0.01"])
+    out = solve_ocp(loaded, resim=False)
+    smoothing = [st.contact["smoothing_m"] for st in out.stages]
+    assert smoothing[:3] == pytest.approx([3e-4, 1e-3, (3e-4 * 1e-3) ** 0.5], rel=1e-12), out.stages
+    assert len(out.stages) == 6 and smoothing[3] == smoothing[5] == 1e-3, out.stages  # two halvings
+    assert smoothing[4] == pytest.approx((smoothing[2] * 1e-3) ** 0.5, rel=1e-12)  # from the accepted halfway
+    assert out.stages[2].start.startswith("warm; the step to final objective") and "halfway" in out.stages[2].start
+    assert out.stages[3].start == "warm, from the halfway stage (1)"
+    finals = [st.objective for st in out.stages if st.contact["smoothing_m"] == 1e-3 and st.status == "Solve_Succeeded"]
+    assert out.success and out.solve.objective == min(finals)
+    assert out.stages[1].objective > 1.01 * out.stages[0].objective  # the jump that started it
+    (ocp_final,) = run._BUILT.values()  # one mesh and symmetry: one transcribed problem
+    plant_p = next(value for name, _, value in ocp_final.nlp._params if name == "p")
+    assert float(plant_p[ocp_final.plant.p["contact_smoothing"]][0]) == 1e-3
+    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
+        "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]",
+        "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false",
+        "ocp.step_control.max_halvings=0"])
+    assert len(solve_ocp(loaded, resim=False).stages) == 2  # off

@@ -26,6 +26,7 @@ from biped_ocp.ocp.running import RunningOcp, initial_guess, ocp_class
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult, Trajectory
 from biped_ocp.spec.loader import LoadedProblem
+from biped_ocp.spec.ocp import ContinuationStage
 
 
 @dataclass(frozen=True)
@@ -235,6 +236,21 @@ def _contact_of(ocp: PeriodicOcp, p: np.ndarray) -> dict:
     return out
 
 
+#: Contact values of a stage report (:func:`_contact_of`) -> the ContinuationStage fields that set them.
+_STAGE_FIELDS = {"smoothing_m": "contact_smoothing_m", "friction_velocity_m_per_s": "friction_velocity_m_per_s",
+                 "stiffness_n_per_m_pow": "contact_stiffness_n_per_m_pow", "damping_width": "contact_damping_width",
+                 "cable_smoothing_nm": "cable_smoothing_nm"}
+
+
+def _midway(ocp: PeriodicOcp, p_from: np.ndarray, p_to: np.ndarray) -> ContinuationStage:
+    """The stage halfway between two plant parameter vectors of ``ocp``: each contact value (and the
+    u-SEA cable width) the geometric mean of the two, which halves the step in its logarithm (the
+    shipped continuations divide them by about 3 per stage)."""
+    a, b = _contact_of(ocp, p_from), _contact_of(ocp, p_to)
+    return ContinuationStage(**{field: math.sqrt(a[key] * b[key]) for key, field in _STAGE_FIELDS.items()
+                                if key in a})
+
+
 def _stage_peaks(ocp: PeriodicOcp, res: SolveResult) -> dict:
     """Peak |U| per joint of the OCP's own (reduced) controls [V]."""
     u = np.asarray(res.values.get("u", np.zeros((0, 0))))
@@ -374,6 +390,71 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     first.set_guess(guess)
     start_guess = first.nlp.guesses()  # every block, also those the guess leaves at their defaults
 
+    def solve_stage(ocp: PeriodicOcp, st, label: str, warm: SolveResult | None, interpolated: bool, start: str,
+                    reports: list[StageReport]) -> tuple[SolveResult, np.ndarray]:
+        """One stage solved, reported (progress and a StageReport); its result and plant parameters."""
+        pv = ocp.set_stage(st)
+        n = ocp.spec.mesh.intervals
+        was_built = id(ocp) in built_before
+        built_s = ocp.nlp.setup_time  # grows by every solver built (a warm start builds its own once)
+        contact = _contact_of(ocp, pv)
+        cable = f", cable smoothing {contact['cable_smoothing_nm']:g} N m" if "cable_smoothing_nm" in contact else ""
+        legs = {"mirror": ", one leg mirrored", "none": ", both legs"}.get(ocp.spec.symmetry, "")
+        with progress.stage(f"OCP {label}: {n} intervals{legs}, contact smoothing {contact['smoothing_m']:g} m"
+                            f"{cable}" + ("" if was_built else " (building the NLP's derivatives)")):
+            res = ocp.solve(warm, None if st is None else st.max_iter, interpolated=interpolated)
+        # Ctrl-C inside IPOPT without the CLI's handler (library use): CasADi swallows it; under the
+        # CLI, Nlp.solve raises the recorded signal first
+        if res.status == "User_Requested_Stop":
+            raise KeyboardInterrupt
+        progress.note(f"  {res.status}, {res.iterations} iterations, objective {res.objective:.6g}")
+        setup["s"] += ocp.nlp.setup_time - built_s
+        built_before.add(id(ocp))
+        reports.append(StageReport(contact={**contact, "intervals": n, "symmetry": ocp.spec.symmetry},
+                                   status=res.status, iterations=res.iterations, objective=res.objective,
+                                   wall_time_s=res.timing["solve"], start=start,
+                                   peak_voltage_v=_stage_peaks(ocp, res)))
+        return res, pv
+
+    control = spec.step_control
+
+    def jumped(res: SolveResult, base: SolveResult) -> bool:
+        """The stage failed, or its objective rose by more than ``objective_rise`` over ``base``'s."""
+        return not res.success or not math.isfinite(res.objective) or \
+            res.objective > base.objective + control.objective_rise * max(abs(base.objective), 1e-12)
+
+    def halve_steps(ocp: PeriodicOcp, st, label: str, warm: SolveResult, warm_p: np.ndarray, res: SolveResult,
+                    pv: np.ndarray, reports: list[StageReport]) -> tuple[SolveResult, np.ndarray]:
+        """Step control of one contact step from ``warm`` (plant parameters ``warm_p``) to stage ``st``:
+        while the step's result fails or jumps, solve a stage halfway (the geometric mean of the two
+        contact values) from the last accepted point and, where that one is accepted, the stage again
+        from it; at most ``max_halvings`` halfway stages (none where the two stages' parameters are
+        the same). The best successful attempt at ``st`` is the stage's result (none: the last one)."""
+        attempts = [(res, pv)]
+        base, base_p = warm, warm_p
+        for h in range(control.max_halvings):
+            if not jumped(res, base) or np.array_equal(base_p, pv):  # accepted, or no contact step to halve
+                break
+            if check is not None:
+                check(f"OCP stage {len(reports) + 1}{of_start[0]}")
+            mid = _midway(ocp, base_p, pv)
+            why = "failed" if not res.success else f"objective {res.objective:.6g} from {base.objective:.6g}"
+            m_res, m_p = solve_stage(ocp, mid, f"{label}, step halved ({h + 1}){of_start[0]}", base, False,
+                                     f"warm; the step to {label} {why}: halfway", reports)
+            if jumped(m_res, base):
+                break
+            base, base_p = m_res, m_p
+            if check is not None:
+                check(f"OCP stage {len(reports) + 1}{of_start[0]}")
+            res, pv = solve_stage(ocp, st, f"{label}{of_start[0]}", base, False,
+                                  f"warm, from the halfway stage ({h + 1})", reports)
+            attempts.append((res, pv))
+        ocp.set_stage(st)  # the stage's own parameters again (a halfway stage's may have been set last)
+        good = [a for a in attempts if a[0].success and math.isfinite(a[0].objective)]
+        return min(good, key=lambda a: a[0].objective) if good else attempts[-1]
+
+    of_start = [""]  # the "(start k of K)" suffix of the start being run
+
     def run_plan(k: int) -> tuple[list[StageReport], SolveResult, PeriodicOcp]:
         """The whole continuation from start k: the initial guess itself (k = 0), or perturbed with
         the seed k (:meth:`Nlp.perturb_guess`, ``ocp.starts``)."""
@@ -382,7 +463,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         if k:
             first.nlp.perturb_guess(spec.starts.spread, seed=k)
         origin = f"initial guess perturbed ({spec.starts.spread:g} of each scale, seed {k})" if k else "initial guess"
-        of = f" (start {k + 1} of {count})" if count > 1 else ""
+        of = of_start[0] = f" (start {k + 1} of {count})" if count > 1 else ""
         reports = []
         warm, prev, prev_p, res = None, first, None, None
         for st in plan:
@@ -407,28 +488,11 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
                 if warm is not None:
                     start += ", with its multipliers"
                 interpolated = warm is None
-            pv = ocp.set_stage(st)
-            max_iter = None if st is None else st.max_iter
-            was_built = id(ocp) in built_before
             label = "final" if st is None else f"continuation {len(reports) + 1}"
-            built_s = ocp.nlp.setup_time  # grows by every solver built (a warm start builds its own once)
-            contact = _contact_of(ocp, pv)
-            cable = f", cable smoothing {contact['cable_smoothing_nm']:g} N m" if "cable_smoothing_nm" in contact else ""
-            legs = {"mirror": ", one leg mirrored", "none": ", both legs"}.get(ocp.spec.symmetry, "")
-            with progress.stage(f"OCP {label}{of}: {n} intervals{legs}, contact smoothing {contact['smoothing_m']:g} m"
-                                f"{cable}" + ("" if was_built else " (building the NLP's derivatives)")):
-                res = ocp.solve(warm, max_iter, interpolated=interpolated)
-            # Ctrl-C inside IPOPT without the CLI's handler (library use): CasADi swallows it; under the
-            # CLI, Nlp.solve raises the recorded signal first
-            if res.status == "User_Requested_Stop":
-                raise KeyboardInterrupt
-            progress.note(f"  {res.status}, {res.iterations} iterations, objective {res.objective:.6g}")
-            setup["s"] += ocp.nlp.setup_time - built_s
-            built_before.add(id(ocp))
-            reports.append(StageReport(contact={**contact, "intervals": n, "symmetry": ocp.spec.symmetry},
-                                       status=res.status, iterations=res.iterations, objective=res.objective,
-                                       wall_time_s=res.timing["solve"], start=start,
-                                       peak_voltage_v=_stage_peaks(ocp, res)))
+            stepped = not interpolated and warm is not None and ocp is prev
+            res, pv = solve_stage(ocp, st, label + of, warm, interpolated, start, reports)
+            if stepped:  # a contact step on one mesh: halve it where it fails or jumps (ocp.step_control)
+                res, pv = halve_steps(ocp, st, label, warm, prev_p, res, pv, reports)
             if res.success or warm is None:
                 warm, prev, prev_p = res, ocp, pv
         return reports, res, ocp

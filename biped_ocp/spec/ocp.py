@@ -499,6 +499,29 @@ class Design(Frozen):
         return out
 
 
+class StepControl(Frozen):
+    """Step control of the contact continuation: a warm-started stage on the previous stage's mesh
+    that fails, or whose objective rises by more than ``objective_rise`` (a fraction of the previous
+    stage's), is solved again after a stage halfway (each contact value the geometric mean of the
+    two stages'), from the last accepted point; at most ``max_halvings`` halfway stages per stage,
+    the best successful attempt kept. Sharpening the contact changes an optimum by a few percent
+    (ocp_hopping: 9.94 -> 9.79, ocp_running: measured in the README); a rise of 2x or a failure
+    means IPOPT left the optimum's basin (measured on ocp_hopping's multi-start: 7.75 -> 16.7 in 682
+    iterations, 9.87 -> 65.8 in 553; README "Local optima"). Stages started from another mesh
+    or symmetry are not controlled.
+
+    Attributes
+    ----------
+    max_halvings : int
+        Halfway stages per stage (0: off).
+    objective_rise : float
+        Largest accepted rise of the objective over the previous stage's, as a fraction of it.
+    """
+
+    max_halvings: StrictInt = Field(default=2, ge=0, le=6)
+    objective_rise: Annotated[float, Field(gt=0, le=100)] = 0.25
+
+
 class Starts(Frozen):
     """Multi-start: the whole continuation from several initial guesses, the best optimum reported.
 
@@ -528,7 +551,8 @@ class Ocp(Frozen):
 
     Attributes
     ----------
-    transcription, mesh, cycle, constraints, objective, continuation, starts, elastic, solver, resimulation
+    transcription, mesh, cycle, constraints, objective, continuation, starts, step_control, elastic, solver,
+    resimulation
         See the classes.
     design : Design, optional
         Co-design of springs and lever ratios (absent: the problem's own, fixed).
@@ -560,6 +584,7 @@ class Ocp(Frozen):
     objective: Objective
     continuation: list[ContinuationStage] = Field(default_factory=list)
     starts: Starts = Starts()
+    step_control: StepControl = StepControl()
     initial_guess: Literal["pipeline", "reference"] = "pipeline"
     settle_cycles: StrictInt = Field(default=3, ge=0, le=50)
     cable_smoothing_nm: PositiveFloat = 0.1
