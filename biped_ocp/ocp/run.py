@@ -26,7 +26,7 @@ from biped_ocp.ocp.running import RunningOcp, initial_guess, ocp_class
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult, Trajectory
 from biped_ocp.spec.loader import LoadedProblem
-from biped_ocp.spec.ocp import ContinuationStage
+from biped_ocp.spec.ocp import ContinuationStage, StepControl
 
 
 @dataclass(frozen=True)
@@ -251,6 +251,44 @@ def _midway(ocp: PeriodicOcp, p_from: np.ndarray, p_to: np.ndarray) -> Continuat
                                 if key in a})
 
 
+def _jumped(res: SolveResult, base: SolveResult, control: StepControl) -> bool:
+    """A stage failed, or its objective rose by more than ``objective_rise`` over ``base``'s."""
+    return not res.success or not math.isfinite(res.objective) or \
+        res.objective > base.objective + control.objective_rise * max(abs(base.objective), 1e-12)
+
+
+def halve_contact_step(ocp: PeriodicOcp, st: ContinuationStage | None, warm: SolveResult, warm_p: np.ndarray,
+                       res: SolveResult, pv: np.ndarray, control: StepControl,
+                       attempt: Callable[[ContinuationStage | None, SolveResult, int, str],
+                                         tuple[SolveResult, np.ndarray]]) -> tuple[SolveResult, np.ndarray]:
+    """Step control (``ocp.step_control``) of one contact step on one mesh, from ``warm`` (plant
+    parameters ``warm_p``) to stage ``st``, whose first attempt gave ``res`` at parameters ``pv``.
+
+    While the step's result fails or jumps (:class:`~biped_ocp.spec.ocp.StepControl`), a stage
+    halfway (:func:`_midway`: each contact value the geometric mean of the two) is solved from the
+    last accepted point and, where that one is accepted, ``st`` again from it; at most
+    ``max_halvings`` halfway stages (none where the two parameter vectors are the same).
+    ``attempt(stage, warm, h, why)`` solves one of them (the halfway stage, or ``st`` itself) warm
+    from ``warm`` and returns its result and parameters (``h`` counts the halvings, ``why`` says
+    what the step did). Returns the best successful attempt at ``st`` (none: the last one); the NLP
+    may be left at a halfway stage's parameters: the caller sets ``st``'s again.
+    """
+    attempts = [(res, pv)]
+    base, base_p = warm, warm_p
+    for h in range(1, control.max_halvings + 1):
+        if not _jumped(res, base, control) or np.array_equal(base_p, pv):  # accepted, or no contact step
+            break
+        why = "failed" if not res.success else f"objective {res.objective:.6g} from {base.objective:.6g}"
+        m_res, m_p = attempt(_midway(ocp, base_p, pv), base, h, why)
+        if _jumped(m_res, base, control):
+            break
+        base, base_p = m_res, m_p
+        res, pv = attempt(st, base, h, why)
+        attempts.append((res, pv))
+    good = [a for a in attempts if a[0].success and math.isfinite(a[0].objective)]
+    return min(good, key=lambda a: a[0].objective) if good else attempts[-1]
+
+
 def _stage_peaks(ocp: PeriodicOcp, res: SolveResult) -> dict:
     """Peak |U| per joint of the OCP's own (reduced) controls [V]."""
     u = np.asarray(res.values.get("u", np.zeros((0, 0))))
@@ -416,42 +454,21 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
                                    peak_voltage_v=_stage_peaks(ocp, res)))
         return res, pv
 
-    control = spec.step_control
-
-    def jumped(res: SolveResult, base: SolveResult) -> bool:
-        """The stage failed, or its objective rose by more than ``objective_rise`` over ``base``'s."""
-        return not res.success or not math.isfinite(res.objective) or \
-            res.objective > base.objective + control.objective_rise * max(abs(base.objective), 1e-12)
-
     def halve_steps(ocp: PeriodicOcp, st, label: str, warm: SolveResult, warm_p: np.ndarray, res: SolveResult,
                     pv: np.ndarray, reports: list[StageReport]) -> tuple[SolveResult, np.ndarray]:
-        """Step control of one contact step from ``warm`` (plant parameters ``warm_p``) to stage ``st``:
-        while the step's result fails or jumps, solve a stage halfway (the geometric mean of the two
-        contact values) from the last accepted point and, where that one is accepted, the stage again
-        from it; at most ``max_halvings`` halfway stages (none where the two stages' parameters are
-        the same). The best successful attempt at ``st`` is the stage's result (none: the last one)."""
-        attempts = [(res, pv)]
-        base, base_p = warm, warm_p
-        for h in range(control.max_halvings):
-            if not jumped(res, base) or np.array_equal(base_p, pv):  # accepted, or no contact step to halve
-                break
+        """:func:`halve_contact_step` with each attempt reported (progress, StageReport)."""
+        def attempt(stage, base: SolveResult, h: int, why: str) -> tuple[SolveResult, np.ndarray]:
             if check is not None:
                 check(f"OCP stage {len(reports) + 1}{of_start[0]}")
-            mid = _midway(ocp, base_p, pv)
-            why = "failed" if not res.success else f"objective {res.objective:.6g} from {base.objective:.6g}"
-            m_res, m_p = solve_stage(ocp, mid, f"{label}, step halved ({h + 1}){of_start[0]}", base, False,
-                                     f"warm; the step to {label} {why}: halfway", reports)
-            if jumped(m_res, base):
-                break
-            base, base_p = m_res, m_p
-            if check is not None:
-                check(f"OCP stage {len(reports) + 1}{of_start[0]}")
-            res, pv = solve_stage(ocp, st, f"{label}{of_start[0]}", base, False,
-                                  f"warm, from the halfway stage ({h + 1})", reports)
-            attempts.append((res, pv))
-        ocp.set_stage(st)  # the stage's own parameters again (a halfway stage's may have been set last)
-        good = [a for a in attempts if a[0].success and math.isfinite(a[0].objective)]
-        return min(good, key=lambda a: a[0].objective) if good else attempts[-1]
+            if stage is st:
+                return solve_stage(ocp, st, f"{label}{of_start[0]}", base, False,
+                                   f"warm, from the halfway stage ({h})", reports)
+            return solve_stage(ocp, stage, f"{label}, step halved ({h}){of_start[0]}", base, False,
+                               f"warm; the step to {label} {why}: halfway", reports)
+
+        out = halve_contact_step(ocp, st, warm, warm_p, res, pv, spec.step_control, attempt)
+        ocp.set_stage(st)  # the stage's own parameters again
+        return out
 
     of_start = [""]  # the "(start k of K)" suffix of the start being run
 

@@ -33,7 +33,7 @@ from biped_ocp.catalog import Catalog, load_catalog
 from biped_ocp.model.biped import BipedModel, build_biped
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
-from biped_ocp.ocp.run import extract
+from biped_ocp.ocp.run import extract, halve_contact_step
 from biped_ocp.ocp.running import initial_guess, ocp_class
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult, Trajectory
@@ -146,20 +146,30 @@ def _record(res: SolveResult, wall: float, ocp: PeriodicOcp) -> dict:
 
 def cold_solve(ocp: PeriodicOcp, pipeline_result: PipelineResult, cycle_s: float, pv: np.ndarray) -> tuple[
         SolveResult, float, int]:
-    """From the pipeline's guess through the problem's contact continuation on this mesh, at parameters ``pv``.
+    """From the pipeline's guess through the problem's contact continuation on this mesh, at parameters ``pv``,
+    with the problem's step control.
 
     Returns the final solve, the summed wall time [s] and the summed iterations.
     """
     ocp.set_guess(initial_guess(ocp, pipeline_result, cycle_s))
-    wall, iters, warm = 0.0, 0, None
+    totals = {"wall": 0.0, "iterations": 0}
+
+    def attempt(stage, warm: SolveResult | None, *_) -> tuple[SolveResult, np.ndarray]:
+        p_stage = ocp.set_stage(stage, pv)
+        res = ocp.solve(warm, stage.max_iter if stage is not None else None)
+        totals["wall"] += res.timing["solve"]
+        totals["iterations"] += res.iterations
+        return res, p_stage
+
+    warm, warm_p = None, None
     for st in list(ocp.spec.continuation) + [None]:
-        ocp.set_stage(st, pv)
-        res = ocp.solve(warm, st.max_iter if st is not None else None)
-        wall += res.timing["solve"]
-        iters += res.iterations
+        res, p_stage = attempt(st, warm)
+        if warm is not None:  # a contact step on this mesh: step control (ocp.step_control)
+            res, p_stage = halve_contact_step(ocp, st, warm, warm_p, res, p_stage, ocp.spec.step_control, attempt)
+            ocp.set_stage(st, pv)
         if res.success or warm is None:
-            warm = res
-    return res, wall, iters
+            warm, warm_p = res, p_stage
+    return res, totals["wall"], totals["iterations"]
 
 
 def optimum_demands(ocp: PeriodicOcp, res: SolveResult, pv: np.ndarray, biped: BipedModel) -> list:
