@@ -410,3 +410,27 @@ def test_step_control_halves_a_contact_step_whose_objective_jumps():
         "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false",
         "ocp.step_control.max_halvings=0"])
     assert len(solve_ocp(loaded, resim=False).stages) == 2  # off
+
+
+def test_shortlist_cold_solve_uses_the_step_control():
+    """The ocp-shortlist's cold solve (one mesh, the problem's contact continuation) halves a jumping contact
+    step as solve_ocp does: the same attempts, the same final objective and iterations in total."""
+    from biped_ocp.ocp.run import solve_ocp
+    from biped_ocp.ocp.running import ocp_class
+    from biped_ocp.ocp.shortlist import cold_solve
+    from biped_ocp.pipeline.run import build_reference, run_pipeline
+
+    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
+        "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]",
+        "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false",
+        "ocp.step_control.objective_rise=0.01"])
+    biped = api.model(loaded)
+    reference = build_reference(loaded, biped)
+    pipeline_result = run_pipeline(loaded, biped, reference)
+    full = solve_ocp(loaded, biped, pipeline_result, resim=False)
+    assert len(full.stages) > 2  # halved
+    spec = loaded.problem.ocp
+    ocp = ocp_class(spec)(biped, spec, reference, loaded.problem.sizing.current_limit_a)
+    res, wall, iterations = cold_solve(ocp, pipeline_result, loaded.problem.reference.cycle_s, ocp.plant.p_value())
+    assert iterations == sum(st.iterations for st in full.stages)
+    assert res.objective == full.solve.objective and wall > 0
