@@ -19,6 +19,7 @@ import threading
 from multiprocessing.pool import Pool
 
 from biped_ocp import progress
+from biped_ocp.errors import UserError
 
 
 def cpu_count() -> int:
@@ -34,7 +35,12 @@ def worker_count(n_tasks: int, env_var: str) -> int:
     job; 0 when fewer than two would run, without ``fork``, inside a daemonic process (a local batch
     worker: it may not have children) or outside the main thread (a Dask worker's job: forking a
     process whose other threads may hold locks can deadlock the child)."""
-    n = min(int(os.environ.get(env_var) or cpu_count()), n_tasks)
+    value = os.environ.get(env_var) or str(cpu_count())
+    try:
+        n = min(int(value), n_tasks)
+    except ValueError:
+        raise UserError(f"environment variable {env_var}={value!r}: allowed: a whole number of worker processes "
+                        "(0 or 1: none)") from None
     if n < 2 or "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon \
             or threading.current_thread() is not threading.main_thread():
         return 0

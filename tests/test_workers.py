@@ -8,6 +8,7 @@ import threading
 import pytest
 
 from biped_ocp import workers
+from biped_ocp.errors import UserError
 
 ENV = "BIPED_OCP_TEST_WORKERS"
 
@@ -23,6 +24,9 @@ def test_worker_count_and_a_pool(monkeypatch):
     assert workers.worker_count(1, ENV) == 0  # one job: run it here
     monkeypatch.setenv(ENV, "1")
     assert workers.worker_count(5, ENV) == 0 and workers.forked_pool(5, ENV) is None
+    monkeypatch.setenv(ENV, "two")
+    with pytest.raises(UserError, match=f"{ENV}='two': allowed: a whole number"):
+        workers.worker_count(5, ENV)
     monkeypatch.setenv(ENV, "2")
     seen = []
     thread = threading.Thread(target=lambda: seen.append(workers.worker_count(5, ENV)))

@@ -193,11 +193,13 @@ def _parallel_starts(run_plan, count: int, n_workers: int, plan: list, ocp_for, 
     runs = []
     try:
         pending = [pool.apply_async(_run_start, (k,)) for k in range(count)]
-        for k, job in enumerate(progress.track(pending, f"multi-start: {count} starts in {n_workers} worker processes")):
+        # no bar here: the workers' lines would break it; a line per start as it is collected
+        progress.note(f"multi-start: {count} starts in {n_workers} worker processes")
+        for k, job in enumerate(pending):
             reports, res, built_s = job.get()
             setup["s"] += built_s
             runs.append((reports, res, final))
-            progress.note(f"  start {k + 1} of {count}: {res.status}, {sum(st.iterations for st in reports)} "
+            progress.note(f"  start {k + 1} of {count} done: {res.status}, {sum(st.iterations for st in reports)} "
                           f"iterations in {len(reports)} stages, objective {res.objective:.6g}")
         failed = False
     finally:
