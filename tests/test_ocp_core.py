@@ -399,6 +399,7 @@ def test_step_control_halves_a_contact_step_whose_objective_jumps():
     assert smoothing[4] == pytest.approx((smoothing[2] * 1e-3) ** 0.5, rel=1e-12)  # from the accepted halfway
     assert out.stages[2].start.startswith("warm; the step to final objective") and "halfway" in out.stages[2].start
     assert out.stages[3].start == "warm, from the halfway stage (1)"
+    assert run.stage_text(out.stages[2].contact).startswith("8 intervals, one leg mirrored; smoothing 0.548 mm, ")
     finals = [st.objective for st in out.stages if st.contact["smoothing_m"] == 1e-3 and st.status == "Solve_Succeeded"]
     assert out.success and out.solve.objective == min(finals)
     assert out.stages[1].objective > 1.01 * out.stages[0].objective  # the jump that started it
@@ -434,3 +435,49 @@ def test_shortlist_cold_solve_uses_the_step_control():
     res, wall, iterations = cold_solve(ocp, pipeline_result, loaded.problem.reference.cycle_s, ocp.plant.p_value())
     assert iterations == sum(st.iterations for st in full.stages)
     assert res.objective == full.solve.objective and wall > 0
+
+
+def test_step_control_logic_with_scripted_attempts():
+    """halve_contact_step on scripted outcomes (start 4 of the 4-start ocp_hopping run): the step fails, a
+    halfway stage is accepted, the step jumps from it, a second halfway is accepted, the step fails. An
+    intermediate stage then continues from the accepted halfway point; the final stage keeps its best
+    attempt at the problem's contact. The halfway stages are the geometric means, from the last
+    accepted point."""
+    from types import SimpleNamespace
+
+    from biped_ocp.ocp.run import halve_contact_step
+    from biped_ocp.spec.ocp import ContinuationStage, StepControl
+
+    plant = SimpleNamespace(p={"contact_smoothing": [0], "friction_velocity": [1], "contact_stiffness": [2],
+                               "contact_damping_width": [3]})
+    ocp = SimpleNamespace(plant=plant, nlp_plant=plant)
+    p_warm, p_target = np.array([1e-3, 0.1, 2e6, 0.01]), np.array([3e-4, 0.03, 2e6, 0.01])
+
+    def outcome(success, objective):
+        return SimpleNamespace(success=success, objective=objective)
+
+    for st in (ContinuationStage(contact_smoothing_m=3e-4, friction_velocity_m_per_s=0.03), None):
+        script = [outcome(True, 7.92), outcome(True, 10.35), outcome(True, 7.82), outcome(False, 5.8)]
+        seen = []
+
+        def attempt(stage, base, h, why, script=script, seen=seen, st=st):
+            seen.append((stage is st, h, base.objective, getattr(stage, "contact_smoothing_m", None)))
+            res = script.pop(0)
+            p = p_target if stage is st else np.array([stage.contact_smoothing_m, stage.friction_velocity_m_per_s,
+                                                       stage.contact_stiffness_n_per_m_pow,
+                                                       stage.contact_damping_width])
+            return res, p
+
+        warm = outcome(True, 8.197)
+        res, p = halve_contact_step(ocp, st, warm, p_warm, outcome(False, 2.6), p_target, StepControl(), attempt)
+        half1 = (1e-3 * 3e-4) ** 0.5
+        half2 = (half1 * 3e-4) ** 0.5
+        assert [s[:3] for s in seen] == [(False, 1, 8.197), (True, 1, 7.92), (False, 2, 7.92), (True, 2, 7.82)]
+        assert seen[0][3] == pytest.approx(half1) and seen[2][3] == pytest.approx(half2)
+        if st is None:  # the final: its best attempt at the problem's contact
+            assert res.objective == 10.35 and p is p_target
+        else:  # an intermediate stage: the accepted halfway point
+            assert res.objective == 7.82 and p[0] == pytest.approx(half2)
+    quiet = halve_contact_step(ocp, None, outcome(True, 8.0), p_warm, outcome(True, 9.9), p_target, StepControl(),
+                               lambda *a: pytest.fail("a rise of 24 % is accepted"))
+    assert quiet[0].objective == 9.9

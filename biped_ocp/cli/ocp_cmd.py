@@ -34,12 +34,14 @@ def optimize(file: FileArg, overrides: Overrides = None,
                "stage(s) + final")
     folder = out if out is not None else api.report_dir(loaded) / "ocp"
     outcome = api.optimize(loaded, resimulate=resimulate, out_dir=folder)
-    for st in outcome.stages:
-        typer.echo(f"  stage contact {st.contact}: {st.status}, {st.iterations} iterations, objective "
-                   f"{st.objective:.6g}, {st.wall_time_s:.1f} s" + ("" if st.kept else " (another start's; not reported)"))
-    if outcome.metadata.get("starts"):
-        from biped_ocp.ocp.run import multi_start_line
+    from biped_ocp.ocp.run import multi_start_line, stage_text
 
+    for st in outcome.stages:
+        step = f" ({st.start})" if "halfway" in st.start else ""  # a stage step control inserted
+        typer.echo(f"  stage {stage_text(st.contact)}: {st.status}, {st.iterations} iterations, objective "
+                   f"{st.objective:.6g}, {st.wall_time_s:.1f} s{step}"
+                   + ("" if st.kept else " (another start's; not reported)"))
+    if outcome.metadata.get("starts"):
         typer.echo(multi_start_line(outcome.metadata["starts"]))
     m = outcome.metrics
     t = outcome.timing

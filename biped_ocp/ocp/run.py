@@ -238,6 +238,21 @@ def _contact_of(ocp: PeriodicOcp, p: np.ndarray) -> dict:
     return out
 
 
+def stage_text(contact: dict) -> str:
+    """A stage report's ``contact`` in words: mesh, legs, and the contact values, e.g. ``160 intervals,
+    one leg mirrored; smoothing 0.1 mm, friction velocity 0.01 m/s, stiffness 2e+06 N/m^n, damping width
+    0.01`` (n the contact's exponent)."""
+    legs = {"mirror": ", one leg mirrored", "none": ", both legs", "half_cycle": ", half cycle"}.get(
+        contact.get("symmetry"), f", {contact['symmetry']}" if contact.get("symmetry") else "")
+    parts = [f"smoothing {contact['smoothing_m'] * 1e3:.3g} mm",
+             f"friction velocity {contact['friction_velocity_m_per_s']:.3g} m/s",
+             f"stiffness {contact['stiffness_n_per_m_pow']:.3g} N/m^n", f"damping width {contact['damping_width']:.3g}"]
+    if "cable_smoothing_nm" in contact:
+        parts.append(f"cable smoothing {contact['cable_smoothing_nm']:.3g} N m")
+    mesh = f"{contact['intervals']} intervals{legs}; " if "intervals" in contact else ""
+    return mesh + ", ".join(parts)
+
+
 #: Contact values of a stage report (:func:`_contact_of`) -> the ContinuationStage fields that set them.
 _STAGE_FIELDS = {"smoothing_m": "contact_smoothing_m", "friction_velocity_m_per_s": "friction_velocity_m_per_s",
                  "stiffness_n_per_m_pow": "contact_stiffness_n_per_m_pow", "damping_width": "contact_damping_width",
@@ -272,8 +287,11 @@ def halve_contact_step(ocp: PeriodicOcp, st: ContinuationStage | None, warm: Sol
     ``max_halvings`` halfway stages (none where the two parameter vectors are the same).
     ``attempt(stage, warm, h, why)`` solves one of them (the halfway stage, or ``st`` itself) warm
     from ``warm`` and returns its result and parameters (``h`` counts the halvings, ``why`` says
-    what the step did). Returns the best successful attempt at ``st`` (none: the last one); the NLP
-    may be left at a halfway stage's parameters: the caller sets ``st``'s again.
+    what the step did). Returns the best successful attempt at ``st`` (none: the last one), except
+    that an intermediate stage whose attempts all fail or jump from an accepted halfway point
+    returns that point (the next stage then steps from it, under its own step control; the final
+    stage always returns an attempt at the problem's contact). The NLP may be left at a halfway
+    stage's parameters: the caller sets ``st``'s again.
     """
     attempts = [(res, pv)]
     base, base_p = warm, warm_p
@@ -288,7 +306,10 @@ def halve_contact_step(ocp: PeriodicOcp, st: ContinuationStage | None, warm: Sol
         res, pv = attempt(st, base, h, why)
         attempts.append((res, pv))
     good = [a for a in attempts if a[0].success and math.isfinite(a[0].objective)]
-    return min(good, key=lambda a: a[0].objective) if good else attempts[-1]
+    best = min(good, key=lambda a: a[0].objective) if good else attempts[-1]
+    if st is not None and base is not warm and _jumped(best[0], base, control):
+        return base, base_p  # an accepted halfway point beats every attempt: the next stage steps from it
+    return best
 
 
 def _stage_peaks(ocp: PeriodicOcp, res: SolveResult) -> dict:

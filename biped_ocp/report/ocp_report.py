@@ -214,13 +214,14 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
     pipe = outcome.metadata.get("pipeline_peak_voltage_v", {})
     vrows = "".join(f"<tr><td>{html.escape(j)}</td><td>{m['peak_voltage_v'][j]:.2f}</td>"
                     f"<td>{pipe.get(j, float('nan')):.2f}</td></tr>" for j in act)
-    stages = "".join(f"<tr><td>{html.escape(json.dumps(st.contact))}</td><td>{st.status}</td><td>{st.iterations}</td>"
+    from biped_ocp.ocp.run import multi_start_line, stage_text  # loaded already: the outcome came from it
+
+    stages = "".join(f"<tr><td>{html.escape(stage_text(st.contact))}</td><td>{st.status}</td><td>{st.iterations}</td>"
                      f"<td>{st.objective:.5g}</td><td>{st.wall_time_s:.1f}</td><td>{html.escape(st.start)}</td>"
                      f"<td>{'yes' if st.kept else 'no: another start is reported'}</td></tr>"
                      for st in outcome.stages)
     status = {"ok": "solved", "failed": "NOT solved", "implausible": "solved, implausible"}[outcome.verdict]
     multi = outcome.metadata.get("starts")
-    from biped_ocp.ocp.run import multi_start_line  # loaded already: the outcome came from it
     starts = f"<p>{html.escape(multi_start_line(multi))} (ocp.starts; every start's stages below).</p>" if multi else ""
     para = ("" if outcome.verdict == "ok" else f"<p class='fail'>"
             f"{html.escape(outcome.failure_paragraph() if outcome.verdict == 'failed' else outcome.implausible_paragraph())}</p>")
@@ -263,7 +264,7 @@ objective {outcome.solve.objective:.6g}; cycle {m['cycle_time_s'] * 1000:.1f} ms
 peak GRF {m['peak_grf_bw']:.2f} BW; energies per cycle (both legs): {html.escape(energy)}.</p>
 {running_html(m)}
 <h2>Peak voltage per joint</h2><table><tr><th>joint</th><th>OCP [V]</th><th>pipeline step 3, settled cycle [V]</th></tr>{vrows}</table>
-<h2>Continuation</h2><table><tr><th>contact</th><th>status</th><th>iterations</th><th>objective</th><th>wall [s]</th>
+<h2>Continuation</h2><table><tr><th>stage (mesh; contact)</th><th>status</th><th>iterations</th><th>objective</th><th>wall [s]</th>
 <th>start</th><th>reported</th></tr>{stages}</table>
 <h2>Constraint groups and multipliers</h2>
 <p>Sum of |multiplier|: objective decrease per unit relaxation of every bound of the group (group units).</p>
