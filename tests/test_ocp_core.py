@@ -439,10 +439,9 @@ def test_shortlist_cold_solve_uses_the_step_control():
 
 def test_step_control_logic_with_scripted_attempts():
     """halve_contact_step on scripted outcomes (start 4 of the 4-start ocp_hopping run): the step fails, a
-    halfway stage is accepted, the step jumps from it, a second halfway is accepted, the step fails. An
-    intermediate stage then continues from the accepted halfway point; the final stage keeps its best
-    attempt at the problem's contact. The halfway stages are the geometric means, from the last
-    accepted point."""
+    halfway stage is accepted, the step jumps from it, a second halfway is accepted, the step fails. The
+    stage keeps its best successful attempt at its own contact (an intermediate stage and the final
+    alike). The halfway stages are the geometric means, from the last accepted point."""
     from types import SimpleNamespace
 
     from biped_ocp.ocp.run import halve_contact_step
@@ -474,10 +473,7 @@ def test_step_control_logic_with_scripted_attempts():
         half2 = (half1 * 3e-4) ** 0.5
         assert [s[:3] for s in seen] == [(False, 1, 8.197), (True, 1, 7.92), (False, 2, 7.92), (True, 2, 7.82)]
         assert seen[0][3] == pytest.approx(half1) and seen[2][3] == pytest.approx(half2)
-        if st is None:  # the final: its best attempt at the problem's contact
-            assert res.objective == 10.35 and p is p_target
-        else:  # an intermediate stage: the accepted halfway point
-            assert res.objective == 7.82 and p[0] == pytest.approx(half2)
+        assert res.objective == 10.35 and p is p_target
     quiet = halve_contact_step(ocp, None, outcome(True, 8.0), p_warm, outcome(True, 9.9), p_target, StepControl(),
                                lambda *a: pytest.fail("a rise of 24 % is accepted"))
     assert quiet[0].objective == 9.9

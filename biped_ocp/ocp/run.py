@@ -287,10 +287,10 @@ def halve_contact_step(ocp: PeriodicOcp, st: ContinuationStage | None, warm: Sol
     ``max_halvings`` halfway stages (none where the two parameter vectors are the same).
     ``attempt(stage, warm, h, why)`` solves one of them (the halfway stage, or ``st`` itself) warm
     from ``warm`` and returns its result and parameters (``h`` counts the halvings, ``why`` says
-    what the step did). Returns the best successful attempt at ``st`` (none: the last one), except
-    that an intermediate stage whose attempts all fail or jump from an accepted halfway point
-    returns that point (the next stage then steps from it, under its own step control; the final
-    stage always returns an attempt at the problem's contact). The NLP may be left at a halfway
+    what the step did). Returns the best successful attempt at ``st`` (none: the last one), also
+    where an accepted halfway point is better: continuing from that point instead was measured
+    worse (ocp_hopping's 4-start run, start 4: its final then failed after 1000 + 757 iterations,
+    10 min instead of 6.5, against 10.21 from the best attempt). The NLP may be left at a halfway
     stage's parameters: the caller sets ``st``'s again.
     """
     attempts = [(res, pv)]
@@ -306,10 +306,7 @@ def halve_contact_step(ocp: PeriodicOcp, st: ContinuationStage | None, warm: Sol
         res, pv = attempt(st, base, h, why)
         attempts.append((res, pv))
     good = [a for a in attempts if a[0].success and math.isfinite(a[0].objective)]
-    best = min(good, key=lambda a: a[0].objective) if good else attempts[-1]
-    if st is not None and base is not warm and _jumped(best[0], base, control):
-        return base, base_p  # an accepted halfway point beats every attempt: the next stage steps from it
-    return best
+    return min(good, key=lambda a: a[0].objective) if good else attempts[-1]
 
 
 def _stage_peaks(ocp: PeriodicOcp, res: SolveResult) -> dict:
