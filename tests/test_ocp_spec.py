@@ -26,6 +26,7 @@ CASES = {
     "inverted_cycle_bounds.yaml": ("ocp.cycle.min_s", "min_s <= max_s"),
     "mesh_start_mu.yaml": ("ocp.solver.mesh_start_mu_init", "< 1"),
     "starts_zero.yaml": ("ocp.starts.count", ">= 1"),
+    "step_control_zero_rise.yaml": ("ocp.step_control.objective_rise", "> 0"),
 }
 
 
