@@ -66,3 +66,23 @@ def test_forked_workers_write_iteration_logs_of_their_own(monkeypatch):
     assert parent not in folders and 1 <= len(set(folders)) <= 2, (parent, folders)
     assert not any(Path(f).exists() for f in folders), folders
     assert Path(parent).exists()
+
+
+def _count_in_child(queue) -> None:
+    import os
+
+    os.environ[ENV] = "2"
+    queue.put(workers.worker_count(5, ENV))
+
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="needs fork")
+def test_no_workers_inside_a_daemonic_process():
+    """A local batch worker is a daemonic process, which may not have children: its jobs run one after another."""
+    ctx = multiprocessing.get_context("fork")
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_count_in_child, args=(queue,), daemon=True)
+    proc.start()
+    try:
+        assert queue.get(timeout=60) == 0
+    finally:
+        proc.join(timeout=60)
