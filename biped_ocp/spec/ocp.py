@@ -505,7 +505,7 @@ class StepControl(Frozen):
     stage's), is solved again after a stage halfway (each contact value the geometric mean of the
     two stages'), from the last accepted point; at most ``max_halvings`` halfway stages per stage,
     the best successful attempt kept. Sharpening the contact changes an optimum by a few percent
-    (ocp_hopping: 9.94 -> 9.79, ocp_running: measured in the README); a rise of 2x or a failure
+    (ocp_hopping: 9.94 -> 9.79, ocp_hopping_built: 22.06 -> 22.04); a rise of 2x or a failure
     means IPOPT left the optimum's basin (measured on ocp_hopping's multi-start: 7.75 -> 16.7 in 682
     iterations, 9.87 -> 65.8 in 553; README "Local optima"). Stages started from another mesh
     or symmetry are not controlled.
