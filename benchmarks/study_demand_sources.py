@@ -155,12 +155,8 @@ def reserve_needed(rows: list[dict]) -> float:
     return max([0.0, *need])
 
 
-def with_reserve(rows: list[dict], rho: float) -> list[float]:
-    return [(1.0 + rho) * r["screen"] - r["step3"] for r in rows]
-
-
-def with_growth(rows: list[dict], rho: float, growth: float) -> list[float]:
-    """Voltage errors with the reserve rho and its growth beyond the supply."""
+def with_growth(rows: list[dict], rho: float, growth: float = 0.0) -> list[float]:
+    """Voltage errors with the reserve rho and its growth beyond the supply (none by default)."""
     out = []
     for r in rows:
         u = (1.0 + rho) * r["screen"]
@@ -188,13 +184,13 @@ def summarize(rows: list[dict]) -> None:
         volt = [r for r in near if r["source"] == source and r["check"] == "supply_voltage"]
         for cal, val in ((PROBLEMS[0], PROBLEMS[1]), (PROBLEMS[1], PROBLEMS[0])):
             rho = reserve_needed([r for r in volt if r["problem"] == cal])
-            e = with_reserve([r for r in volt if r["problem"] == val], rho)
-            e_cal = with_reserve([r for r in volt if r["problem"] == cal], rho)
+            e = with_growth([r for r in volt if r["problem"] == val], rho)
+            e_cal = with_growth([r for r in volt if r["problem"] == cal], rho)
             print(f"  {source:12s} rho {rho:.3f} from {cal}: on {val} median {statistics.median(e):+.3f} worst "
                   f"{min(e):+.3f}, {sum(x < BOUND for x in e)} of {len(e)} beyond -0.05 (on {cal}: median "
                   f"{statistics.median(e_cal):+.3f})")
         rho = reserve_needed(volt)
-        e = with_reserve(volt, rho)
+        e = with_growth(volt, rho)
         print(f"  {source:12s} rho {rho:.3f} from both: median {statistics.median(e):+.3f}, most conservative "
               f"{max(e):+.3f}")
     print(f"\ngrowth of the default reserve ({VOLTAGE_RESERVE:g}) beyond the supply, all unit-joints, "
