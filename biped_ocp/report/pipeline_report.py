@@ -47,7 +47,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from biped_ocp import progress
+from biped_ocp import progress, workers
 from biped_ocp.metrics import PipelineMetrics, pipeline_metrics
 from biped_ocp.report.pipeline_html import (  # noqa: F401  (limits_sentence, verdict_lines: re-exported)
     _groups,
@@ -207,10 +207,7 @@ def _n_workers(requested: int | None) -> int:
         return max(0, requested)
     if os.environ.get("BIPED_OCP_REPORT_WORKERS"):
         return max(0, int(os.environ["BIPED_OCP_REPORT_WORKERS"]))
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cpus = os.cpu_count() or 1
+    cpus = workers.cpu_count()
     return cpus if cpus > 1 and "fork" in multiprocessing.get_all_start_methods() else 0
 
 
