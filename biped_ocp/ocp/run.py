@@ -474,23 +474,22 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
                                    peak_voltage_v=_stage_peaks(ocp, res)))
         return res, pv
 
-    def halve_steps(ocp: PeriodicOcp, st, label: str, warm: SolveResult, warm_p: np.ndarray, res: SolveResult,
-                    pv: np.ndarray, reports: list[StageReport]) -> tuple[SolveResult, np.ndarray]:
-        """:func:`halve_contact_step` with each attempt reported (progress, StageReport)."""
+    def halve_steps(ocp: PeriodicOcp, st, label: str, of: str, warm: SolveResult, warm_p: np.ndarray,
+                    res: SolveResult, pv: np.ndarray, reports: list[StageReport]) -> tuple[SolveResult, np.ndarray]:
+        """:func:`halve_contact_step` with each attempt reported (progress, StageReport); ``of`` is the
+        start's "(start k of K)" suffix."""
         def attempt(stage, base: SolveResult, h: int, why: str) -> tuple[SolveResult, np.ndarray]:
             if check is not None:
-                check(f"OCP stage {len(reports) + 1}{of_start[0]}")
+                check(f"OCP stage {len(reports) + 1}{of}")
             if stage is st:
-                return solve_stage(ocp, st, f"{label}{of_start[0]}", base, False,
+                return solve_stage(ocp, st, f"{label}{of}", base, False,
                                    f"warm, from the halfway stage ({h})", reports)
-            return solve_stage(ocp, stage, f"{label}, step halved ({h}){of_start[0]}", base, False,
+            return solve_stage(ocp, stage, f"{label}, step halved ({h}){of}", base, False,
                                f"warm; the step to {label} {why}: halfway", reports)
 
         out = halve_contact_step(ocp, st, warm, warm_p, res, pv, spec.step_control, attempt)
         ocp.set_stage(st)  # the stage's own parameters again
         return out
-
-    of_start = [""]  # the "(start k of K)" suffix of the start being run
 
     def run_plan(k: int) -> tuple[list[StageReport], SolveResult, PeriodicOcp]:
         """The whole continuation from start k: the initial guess itself (k = 0), or perturbed with
@@ -500,7 +499,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         if k:
             first.nlp.perturb_guess(spec.starts.spread, seed=k)
         origin = f"initial guess perturbed ({spec.starts.spread:g} of each scale, seed {k})" if k else "initial guess"
-        of = of_start[0] = f" (start {k + 1} of {count})" if count > 1 else ""
+        of = f" (start {k + 1} of {count})" if count > 1 else ""
         reports = []
         warm, prev, prev_p, res = None, first, None, None
         for st in plan:
@@ -529,7 +528,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             stepped = not interpolated and warm is not None and ocp is prev
             res, pv = solve_stage(ocp, st, label + of, warm, interpolated, start, reports)
             if stepped:  # a contact step on one mesh: halve it where it fails or jumps (ocp.step_control)
-                res, pv = halve_steps(ocp, st, label, warm, prev_p, res, pv, reports)
+                res, pv = halve_steps(ocp, st, label, of, warm, prev_p, res, pv, reports)
             if res.success or warm is None:
                 warm, prev, prev_p = res, ocp, pv
         return reports, res, ocp
