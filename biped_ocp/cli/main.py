@@ -59,8 +59,8 @@ def _root(version: Annotated[Optional[bool], typer.Option("--version", callback=
 
 
 #: Command groups whose module is imported only when the group is asked for (``biped-ocp catalog ...``)
-#: or for the full help: the catalog commands import the sizing package, and with it scipy.signal
-#: (1-2 s), which ``run`` does not need before its pipeline step.
+#: or for the full help: the catalog commands import the sizing package and the catalog (about 0.5 s),
+#: which ``run`` does not need before its pipeline step.
 _LAZY_GROUPS = {"catalog": "catalog_cmd"}
 
 

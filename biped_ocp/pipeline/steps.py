@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.signal import butter, filtfilt
 
+from biped_ocp.filters import butter_lowpass, filtfilt
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.cache import expression_key
 from biped_ocp.model.layout import Layout
@@ -112,7 +112,7 @@ def filtered_derivatives(signal: np.ndarray, dt: float, cutoff_hz: float) -> tup
     """First and second time derivatives of sampled signals, low-pass filtered.
 
     A 4th-order Butterworth low-pass at ``cutoff_hz`` is applied forward and backward
-    (zero phase, scipy ``filtfilt`` with odd padding) to the signal, which is then differentiated
+    (zero phase, ``filtfilt`` with odd padding, :mod:`biped_ocp.filters`: scipy's numbers) to the signal, which is then differentiated
     by second-order central differences (``numpy.gradient``, one-sided at the ends).
 
     Parameters
@@ -134,8 +134,8 @@ def filtered_derivatives(signal: np.ndarray, dt: float, cutoff_hz: float) -> tup
     if not 0.0 < wn < 1.0:
         raise ValueError(f"derivative filter cut-off {cutoff_hz:g} Hz must lie below the Nyquist frequency "
                          f"{nyquist:g} Hz of the {dt:g} s sampling")
-    b, a = butter(4, wn)
-    smooth = filtfilt(b, a, signal, axis=0, padtype="odd", padlen=min(3 * max(len(a), len(b)), len(signal) - 1))
+    b, a = butter_lowpass(4, wn)
+    smooth = filtfilt(b, a, signal, axis=0, padlen=min(3 * max(len(a), len(b)), len(signal) - 1))
     first = np.gradient(smooth, dt, axis=0, edge_order=2)
     second = np.gradient(first, dt, axis=0, edge_order=2)
     return first, second

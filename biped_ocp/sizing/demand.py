@@ -13,8 +13,8 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
+from biped_ocp.filters import butter_lowpass, filtfilt, lfilter
 from biped_ocp.sizing.options import (
     SPEED_FLOOR,
     DemandError,
@@ -280,7 +280,7 @@ def _spring_deflection(tau: np.ndarray, k: float, d_e: float, dt: float, periodi
         return np.fft.irfft(np.fft.rfft(tau) / (k + 1j * omega * d_e), n=tau.size)
     # exact for tau held constant over each step, starting at the static deflection
     a = math.exp(-dt * k / d_e)
-    out, _ = signal.lfilter([(1.0 - a) / k], [1.0, -a], tau[:-1], zi=[a * tau[0] / k])
+    out, _ = lfilter([(1.0 - a) / k], [1.0, -a], tau[:-1], zi=np.array([a * tau[0] / k]))
     return np.concatenate(([tau[0] / k], out))
 
 
@@ -299,9 +299,9 @@ def _derivatives(
         )
     if periodic:
         return _spectral_derivatives(x, dt, flt)
-    b, a = signal.butter(flt.order, flt.cutoff_hz, fs=1.0 / dt)
+    b, a = butter_lowpass(flt.order, flt.cutoff_hz, fs=1.0 / dt)
     padlen = min(3 * max(len(a), len(b)), x.size - 1)
-    xf = signal.filtfilt(b, a, x, padtype="odd", padlen=padlen)
+    xf = filtfilt(b, a, x, padlen=padlen)
     dx = np.gradient(xf, dt, edge_order=2)
     return xf, dx, np.gradient(dx, dt, edge_order=2)
 
@@ -329,6 +329,8 @@ def _savgol_derivatives(
         raise SizingError(f"Savitzky-Golay window of {window} samples is longer than the demand ({x.size} samples)")
     mode = "wrap" if periodic else "interp"
     kw = dict(window_length=window, polyorder=flt.savgol_polyorder, delta=dt, mode=mode)
+    from scipy import signal  # here: importing scipy.signal costs about 1 s (biped_ocp.filters)
+
     return tuple(signal.savgol_filter(x, deriv=k, **kw) for k in (0, 1, 2))  # type: ignore[return-value]
 
 

@@ -58,7 +58,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import signal
 
 from biped_ocp.sizing.options import SPEED_FLOOR
 
@@ -106,6 +105,8 @@ def loop_response(residual: np.ndarray, dt: float, periodic: bool, inertia: floa
     # (step 3 interpolates theta_c linearly between samples)
     u = residual - residual[0]
     u = np.append(0.5 * (u[:-1] + u[1:]), u[-1])
+    from scipy import signal  # here, not at import: it costs about 1 s (biped_ocp.filters)
+
     return signal.lfilter(num_e, den, u) + residual[0], signal.lfilter(num_de, den, u)
 
 
