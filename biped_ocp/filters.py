@@ -141,6 +141,47 @@ def lfilter(b, a, x: np.ndarray, zi: np.ndarray | None = None, axis: int = 0
     return y, np.moveaxis(zf.reshape((order,) + xm.shape[1:]), 0, axis)
 
 
+def lfilter_many(b: np.ndarray, a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Many IIR filters of one order on one signal (or one signal each), from rest.
+
+    Row ``i`` of the result is ``scipy.signal.lfilter(b[i], a[i], x)`` (or ``x[i]``), bit for bit:
+    the same loop as :func:`lfilter`, each sample one vector operation across the filters (for the
+    sizing screen's motor loops, hundreds of loop-parameter bins on one demand).
+
+    Parameters
+    ----------
+    b, a : ndarray (m, nb), (m, na)
+        Coefficients of the m filters (a[:, 0] != 0).
+    x : ndarray (N,) or (m, N)
+
+    Returns
+    -------
+    ndarray (m, N)
+    """
+    b = np.atleast_2d(np.asarray(b, dtype=np.float64))
+    a = np.atleast_2d(np.asarray(a, dtype=np.float64))
+    if np.any(a[:, 0] == 0.0):
+        raise ValueError("the leading denominator coefficient a[0] must not be 0")
+    n = max(a.shape[1], b.shape[1])
+    b = np.pad(b, ((0, 0), (0, n - b.shape[1]))) / a[:, :1]
+    a = np.pad(a, ((0, 0), (0, n - a.shape[1]))) / a[:, :1]
+    m, order = b.shape[0], n - 1
+    xs = np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=np.float64), (m, np.shape(x)[-1])).T)
+    if order == 0:
+        return (xs * b[:, 0]).T
+    bt, at = np.ascontiguousarray(b.T), np.ascontiguousarray(a.T)  # (n, m): one row per coefficient
+    z = np.zeros((order, m))
+    y = np.empty_like(xs)
+    for k in range(xs.shape[0]):
+        xn = xs[k]
+        yn = z[0] + bt[0] * xn
+        for i in range(order - 1):
+            z[i] = z[i + 1] + xn * bt[i + 1] - yn * at[i + 1]
+        z[order - 1] = xn * bt[order] - yn * at[order]
+        y[k] = yn
+    return y.T
+
+
 def lfilter_zi(b, a) -> np.ndarray:
     """Initial state of the step response's steady state (``scipy.signal.lfilter_zi``)."""
     bn, an = (np.asarray(v) for v in _normalized(b, a))

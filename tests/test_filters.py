@@ -78,3 +78,18 @@ def test_bad_arguments_are_refused():
         filters.filtfilt(*signal.butter(4, 0.1), np.ones(10))
     with pytest.raises(ValueError, match="a\\[0\\]"):
         filters.lfilter([1.0], [0.0, 1.0], np.ones(5))
+
+
+def test_many_filters_at_once_are_scipys():
+    x = RNG.standard_normal(600).cumsum()
+    b = RNG.standard_normal((7, 3))
+    b[:, 0] = 0.0  # as the motor loop's numerators
+    a = np.column_stack([np.ones(7), RNG.uniform(-1.8, -1.2, 7), RNG.uniform(0.4, 0.8, 7)])
+    got = filters.lfilter_many(b, a, x)
+    assert got.shape == (7, 600)
+    for i in range(7):
+        assert np.array_equal(got[i], signal.lfilter(b[i], a[i], x)), i
+    xs = RNG.standard_normal((7, 600))
+    got = filters.lfilter_many(b[:, :2], 2.0 * a, xs)
+    for i in range(7):
+        assert np.array_equal(got[i], signal.lfilter(b[i, :2], 2.0 * a[i], xs[i])), i

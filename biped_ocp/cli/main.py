@@ -15,8 +15,11 @@ Exit codes
 
 from __future__ import annotations
 
+import atexit
+import os
 import signal
 import sys
+import threading
 from typing import Annotated, Optional
 
 import typer
@@ -138,3 +141,35 @@ def main(argv: list[str] | None = None) -> None:
             signal.signal(signum, handler)
     sys.stdout.flush()
     sys.exit(code)
+
+
+def console() -> None:
+    """The ``biped-ocp`` console script (and ``python -m biped_ocp``): :func:`main`, then a quick exit.
+
+    When the command is over, everything written and the standard streams flushed, the exit
+    handlers run (logging, the multiprocessing finalizers that remove the IPOPT log folders) and
+    the process ends with ``os._exit``: the interpreter's teardown of the cached CasADi Functions,
+    the catalog and the model is skipped (0.1 s after ``validate``, 0.35-0.4 s after ``size``,
+    measured). With a thread other than the main one still running it exits normally, so that
+    thread is joined as usual. An in-process call of :func:`main` (tests, notebooks) is unchanged.
+    """
+    try:
+        main()
+    except SystemExit as exc:
+        code = exc.code
+    else:  # pragma: no cover - main() always exits
+        code = 0
+    if not isinstance(code, int):  # sys.exit(message): Python prints it and exits 1
+        if code is not None:
+            print(code, file=sys.stderr)
+        code = 0 if code is None else 1
+    if any(t is not threading.main_thread() and t.is_alive() and not t.daemon for t in threading.enumerate()):
+        sys.exit(code)
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (biped-ocp ... | head): nothing left to say
+            pass
+    os._exit(code)
+

@@ -103,7 +103,7 @@ from biped_ocp.sizing.result import (
     _chunks,
     empty_table,
 )
-from biped_ocp.sizing.tracking import bin_values, loop_bins, loop_rows
+from biped_ocp.sizing.tracking import bin_values, loop_bins, loop_drives, loop_responses, loop_rows
 
 # ---------------------------------------------------------------------------------------------
 # Catalog parameters as arrays
@@ -292,14 +292,17 @@ class _Block:
     aware: bool
 
 
-def _block(d: PreparedDemand, options: SizingOptions, loop: tuple[float, float] | None = None) -> _Block:
+def _block(d: PreparedDemand, options: SizingOptions, loop: tuple[float, float] | None = None,
+           responses: Sequence[tuple[np.ndarray, np.ndarray]] | None = None) -> _Block:
     """The basis block of a joint, perfect tracking (``loop`` None) or with the controller's rows for
-    the loop parameters ``loop`` = (I* [kg m^2], d* + kd + d_e [N m s/rad])."""
+    the loop parameters ``loop`` = (I* [kg m^2], d* + kd + d_e [N m s/rad]); ``responses``: that
+    loop's (e, e') per leg if computed already (:func:`_loop_responses`)."""
     rows, rate = d.basis, d.basis_rate
     speed = d.dtheta_all
     if loop is not None and d.controller is not None:
         extra = loop_rows(d.residual_all, d.tau_all, d.dtheta_all, rows[0], d.legs, d.dt, d.periodic, loop[0],
-                          loop[1], d.controller.kp, d.controller.kd, d.stiffness, d.damping, d.deviation_all)
+                          loop[1], d.controller.kp, d.controller.kd, d.stiffness, d.damping, d.deviation_all,
+                          responses)
         # the load tau + tau_pd, split by the motor's predicted power, replaces the demand's split tau
         # rows (same coefficients); e' is a new row
         rows = np.vstack([rows[:2], extra[:2], rows[4:], extra[2:]])
@@ -521,10 +524,12 @@ def _screen_joint(
         del bins
         starts = np.flatnonzero(np.r_[True, np.any(sorted_bins[1:] != sorted_bins[:-1], axis=1)])
         stops = np.r_[starts[1:], order.size]
+        loops = [bin_values(sorted_bins[a]) for a in starts]
+        responses = _loop_responses(d, loops)
         tasks = []
-        for a, b in zip(starts, stops):
-            loop = bin_values(sorted_bins[a])
-            tasks += [(loop, slice(a + part.start, a + part.stop)) for part in _chunks(int(b - a), options.chunk_size)]
+        for i, (a, b) in enumerate(zip(starts, stops)):
+            tasks += [((loops[i], responses[i]), slice(a + part.start, a + part.stop))
+                      for part in _chunks(int(b - a), options.chunk_size)]
     plain = _block(d, options) if d.controller is None else None
     index_columns = ("joint", "motor", "gearhead", "n_p", "ratio", "mass")  # the same whatever the bin
     staged: dict[str, np.ndarray] = {}
@@ -536,10 +541,10 @@ def _screen_joint(
         staged = {k: np.empty_like(v) for k, v in out.items() if k not in index_columns}
     target = out if order is None else staged
 
-    def run(task: tuple[tuple[float, float] | None, slice]) -> None:
-        loop, part = task
+    def run(task: tuple[tuple[tuple[float, float], list] | None, slice]) -> None:
+        bin_loop, part = task
         rows = part if order is None else order[part]
-        block = plain if loop is None else _block(d, options, loop)
+        block = plain if bin_loop is None else _block(d, options, *bin_loop)
         mi, gi = motor_idx[rows], gear_idx[rows]
         cand = _Candidates(mi, gi, n_p[rows], {k: v[mi] for k, v in motors.items()}, {k: v[gi] for k, v in gears.items()})
         cols = _evaluate(cand, d, block, options)
@@ -572,6 +577,16 @@ def _screen_joint(
         back[order] = np.arange(order.size)
         for name in list(staged):
             np.take(staged.pop(name), back, out=out[name], mode="clip")  # back is a permutation
+
+
+def _loop_responses(d: PreparedDemand, loops: Sequence[tuple[float, float]]
+                    ) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+    """The motor loop's (e, e') of every bin ``loops`` (I*, damping) and leg of a joint, [bin][leg],
+    computed for all bins in one pass per leg (:func:`biped_ocp.sizing.tracking.loop_responses`)."""
+    c = d.controller
+    per_leg = [loop_responses(drive, d.dt, d.periodic, loops, c.kp + d.stiffness)
+               for drive in loop_drives(d.residual_all, d.legs, c.kp, d.stiffness, d.deviation_all)]
+    return [[(e[i], de[i]) for e, de in per_leg] for i in range(len(loops))]
 
 
 def _demand_summary(d: PreparedDemand) -> dict[str, Any]:

@@ -32,7 +32,8 @@ groups candidates into bins of (I*, d* + kd + d_e), 20 % wide on a log scale (I*
 the bin's centre, the loop's natural frequency within 5 %), and evaluates each bin's candidates
 with one matrix product: the split load tau + tau_pd replaces the basis's two torque rows (driving
 / driven back, same coefficients), e' is one more row (:func:`loop_rows`). The rows are computed exactly for r held at
-its mean over each sample step (zero-order-hold discretization in closed form and ``scipy.signal.lfilter``), or in the
+its mean over each sample step (zero-order-hold discretization in closed form, filtered as ``scipy.signal.lfilter``
+does, all bins of a joint in one pass: :func:`loop_responses`), or in the
 frequency domain for a periodic demand.
 
 Provenance: the derivation above (the controller of :func:`biped_ocp.pipeline.steps.elastic_robot`
@@ -56,9 +57,11 @@ far from it.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
+from biped_ocp.filters import lfilter_many
 from biped_ocp.sizing.options import SPEED_FLOOR
 
 #: Width of the loop-parameter bins: ratio between neighbouring bin centres (log scale).
@@ -92,22 +95,39 @@ def loop_response(residual: np.ndarray, dt: float, periodic: bool, inertia: floa
     e(0) = r(0), e'(0) = 0 and r held over each step at its mean there (exact zero-order-hold
     response of the step means; step 3 interpolates theta_c linearly).
     """
+    e, de = loop_responses(residual, dt, periodic, [(inertia, damping)], stiffness)
+    return e[0], de[0]
+
+
+def loop_responses(residual: np.ndarray, dt: float, periodic: bool, loops: Sequence[tuple[float, float]],
+                   stiffness: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`loop_response` for many loops (I* [kg m^2], c [N m s/rad]) at once: (e, e'), each (m, N).
+
+    Not periodic: one zero-order-hold filter pair per loop, all run in one pass over the samples
+    (:func:`biped_ocp.filters.lfilter_many`, scipy's ``lfilter`` numbers), so that the screen's few
+    hundred loop bins of a joint cost one filter pass instead of a filter call each.
+    """
     if periodic:
         w = 2.0 * np.pi * np.fft.rfftfreq(residual.size, dt)
-        gain = stiffness / (stiffness - inertia * w * w + 1j * w * damping)
-        spectrum = np.fft.rfft(residual) * gain
         jw = 1j * w
         if residual.size % 2 == 0:
             jw[-1] = 0.0
-        return np.fft.irfft(spectrum, n=residual.size), np.fft.irfft(jw * spectrum, n=residual.size)
-    num_e, num_de, den = _zoh_filters(dt, inertia, damping, stiffness)
+        base = np.fft.rfft(residual)
+        out_e, out_de = np.empty((len(loops), residual.size)), np.empty((len(loops), residual.size))
+        for i, (inertia, damping) in enumerate(loops):
+            spectrum = base * (stiffness / (stiffness - inertia * w * w + 1j * w * damping))
+            out_e[i] = np.fft.irfft(spectrum, n=residual.size)
+            out_de[i] = np.fft.irfft(jw * spectrum, n=residual.size)
+        return out_e, out_de
+    filters = [_zoh_filters(dt, inertia, damping, stiffness) for inertia, damping in loops]
+    nums = np.array([f[0] for f in filters] + [f[1] for f in filters])
+    dens = np.array([f[2] for f in filters] * 2)
     # x = (e - r(0), e'), x[0] = 0; over each step the input is held at the step's mean of r - r(0)
     # (step 3 interpolates theta_c linearly between samples)
     u = residual - residual[0]
     u = np.append(0.5 * (u[:-1] + u[1:]), u[-1])
-    from scipy import signal  # here, not at import: it costs about 1 s (biped_ocp.filters)
-
-    return signal.lfilter(num_e, den, u) + residual[0], signal.lfilter(num_de, den, u)
+    both = lfilter_many(nums, dens, u)
+    return both[: len(loops)] + residual[0], both[len(loops):]
 
 
 def _zoh_filters(dt: float, inertia: float, damping: float, stiffness: float
@@ -137,7 +157,8 @@ def _zoh_filters(dt: float, inertia: float, damping: float, stiffness: float
 def loop_rows(residual_all: np.ndarray, tau_all: np.ndarray, dtheta_all: np.ndarray, ddtheta_all: np.ndarray,
               legs: int, dt: float, periodic: bool, inertia: float, damping: float, kp: float, kd: float,
               stiffness: float, transmission_damping: float = 0.0,
-              deviation_all: np.ndarray | None = None) -> np.ndarray:
+              deviation_all: np.ndarray | None = None,
+              responses: Sequence[tuple[np.ndarray, np.ndarray]] | None = None) -> np.ndarray:
     """The three basis rows (:data:`LOOP_ROWS`, shape (3, L N)) of one loop-parameter bin.
 
     The load rows are tau + tau_pd with tau_pd = kp (r - e) - kd e' [N m], split by the direction
@@ -147,16 +168,20 @@ def loop_rows(residual_all: np.ndarray, tau_all: np.ndarray, dtheta_all: np.ndar
     still (below :data:`~biped_ocp.sizing.options.SPEED_FLOOR`), with I* and d* = damping - kd - d_e
     of the bin; the third row is e' [rad/s]; every leg in turn. ``deviation_all``: the joint's
     deviation dq from its demanded path [rad]; the loop is then driven by (kp + K) r + K dq (the
-    spring torque the deviation adds).
+    spring torque the deviation adds). ``responses``: the loop's (e, e') per leg, computed already
+    (:func:`loop_responses` on :func:`loop_drives`).
     """
     n = residual_all.size // legs
     rows = np.empty((3, residual_all.size))
     d_star = max(damping - kd - transmission_damping, 0.0)
+    drives = loop_drives(residual_all, legs, kp, stiffness, deviation_all) if responses is None else None
     for k in range(legs):
         part = slice(k * n, (k + 1) * n)
         r = residual_all[part]
-        drive = r if deviation_all is None else r + stiffness / (kp + stiffness) * deviation_all[part]
-        e, de = loop_response(drive, dt, periodic, inertia, damping, kp + stiffness)
+        if responses is None:
+            e, de = loop_response(drives[k], dt, periodic, inertia, damping, kp + stiffness)
+        else:
+            e, de = responses[k]
         load = tau_all[part] + kp * (r - e) - kd * de
         speed = dtheta_all[part] + de
         command = inertia * ddtheta_all[part] + d_star * dtheta_all[part] + load
@@ -165,3 +190,16 @@ def loop_rows(residual_all: np.ndarray, tau_all: np.ndarray, dtheta_all: np.ndar
         rows[1, part] = np.where(driving, 0.0, load)
         rows[2, part] = de
     return rows
+
+
+def loop_drives(residual_all: np.ndarray, legs: int, kp: float, stiffness: float,
+                deviation_all: np.ndarray | None = None) -> list[np.ndarray]:
+    """What drives the motor loop of each leg [rad]: the residual r, plus K / (kp + K) dq with the
+    joint's deviation dq (see :func:`loop_rows`)."""
+    n = residual_all.size // legs
+    out = []
+    for k in range(legs):
+        part = slice(k * n, (k + 1) * n)
+        r = residual_all[part]
+        out.append(r if deviation_all is None else r + stiffness / (kp + stiffness) * deviation_all[part])
+    return out
