@@ -83,3 +83,20 @@ def test_size_refuses_demands_of_an_implausible_simulation(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "demand simulation is implausible" in err and "ground_penetration" in err and "Nothing was screened" in err
     assert not out.exists()
+
+
+def test_console_script_exits_quickly_with_every_line_and_code(tmp_path):
+    """The console entry (``python -m biped_ocp``) ends with os._exit after the exit handlers: every
+    line of a long listing still arrives through a pipe, and the exit codes are main()'s."""
+    run = [sys.executable, "-m", "biped_ocp"]
+    listing = subprocess.run(run + ["catalog", "list"], capture_output=True, text=True, timeout=120)
+    assert listing.returncode == 0, listing.stderr
+    inproc = subprocess.run([sys.executable, "-c", "import sys\nfrom biped_ocp.cli.main import main\n"
+                             "sys.argv = ['biped-ocp', 'catalog', 'list']\nmain()"],
+                            capture_output=True, text=True, timeout=120)
+    assert inproc.returncode == 0 and listing.stdout == inproc.stdout and listing.stdout.count("\n") > 600
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("robot: {}\nnot_a_section: 1\n", encoding="utf-8")
+    refused = subprocess.run(run + ["validate", str(bad)], capture_output=True, text=True, timeout=120)
+    assert refused.returncode == 2 and "not_a_section" in refused.stderr
+    assert subprocess.run(run + ["--version"], capture_output=True, text=True, timeout=60).returncode == 0
