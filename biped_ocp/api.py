@@ -287,8 +287,11 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
     verdicts = verify(loaded, biped, result, convergence=False).verdicts
     if verdicts.status != "ok":  # demands from an implausible or failed simulation are not demands
         return SizeOutcome(result=result, sizing=None, report=None, verdicts=verdicts)
+    def import_writer() -> None:  # matplotlib and the report modules (0.4-0.8 s), while the workers confirm
+        import biped_ocp.report.sizing_report  # noqa: F401
+
     with progress.stage("sizing: catalog screen and step-3 confirmations"):
-        outcome = run_sizing(loaded, biped, result, progress=show_progress)
+        outcome = run_sizing(loaded, biped, result, progress=show_progress, meanwhile=import_writer if write else None)
     report = None
     if write:
         from biped_ocp.report.sizing_report import write_sizing

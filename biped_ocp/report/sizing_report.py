@@ -169,6 +169,9 @@ def _write_all(
 ) -> SizingReport:
     tasks = [(kind, k) for k in range(1, len(shortlist) + 1) for kind in ("torque_speed", "voltage_current")]
     tasks += [("margins", 0)] if units else []
+    # drawn in the order of their cost: the margins figure (60 000 units) takes as long as three of the
+    # others (0.7 s here); started last it would keep one worker busy after the other had finished
+    tasks = sorted(tasks, key=lambda task: task[0] != "margins")  # the page keeps its order below
     _FIGURE_JOB.update(result=result, units=units, shortlist=shortlist, out=out)
     pool = workers.forked_pool(len(tasks), "BIPED_OCP_REPORT_WORKERS")
     failed = True
@@ -184,7 +187,8 @@ def _write_all(
         )
         everything = write_candidates_table(result, out / "candidates_all", order) if all_candidates else None
         units_csv = _write_units_csv(units, result.joints, out / "units.csv")
-        figures = [Path(job.get()) for job in pending] if pool is not None else [Path(_draw(*task)) for task in tasks]
+        drawn = [Path(job.get()) for job in pending] if pool is not None else [Path(_draw(*task)) for task in tasks]
+        figures = [drawn[k] for k in sorted(range(len(tasks)), key=lambda k: tasks[k][0] == "margins")]
         failed = False
     finally:
         workers.close(pool, failed)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from typing import Any
 
 from biped_ocp import progress as _progress
@@ -100,21 +101,49 @@ def confirm_units(
     The runs are independent: with more than one CPU they run in forked worker processes (one per
     CPU, ``BIPED_OCP_SIZING_WORKERS`` overrides, 0 or 1: here), which inherit the compiled model.
     """
-    chosen = [u for u in units if u.feasible][:count]
-    _CONFIRM_JOB.update(loaded=loaded, biped=biped, catalog=catalog, units=chosen, screen=screen_result)
-    pool = workers.forked_pool(len(chosen), "BIPED_OCP_SIZING_WORKERS", quiet=True)
-    failed = True
-    try:
-        if pool is None:
-            out = [_confirm(k) for k in _progress.track(range(len(chosen)), "step-3 confirmation of the best units")]
-        else:
-            pending = [pool.apply_async(_confirm, (k,)) for k in range(len(chosen))]
-            out = [job.get() for job in _progress.track(pending, "step-3 confirmation of the best units")]
-        failed = False
-    finally:
-        workers.close(pool, failed)
-        _CONFIRM_JOB.clear()
-    return out
+    return Confirmations(loaded, biped, catalog, units, count, screen_result).collect()
+
+
+class Confirmations:
+    """:func:`confirm_units` in two halves: the worker processes start confirming at construction,
+    :meth:`collect` waits for them, so that the caller can work meanwhile (without workers,
+    :meth:`collect` runs them here). Use it as a context manager: leaving it early stops the workers.
+    """
+
+    def __init__(self, loaded: LoadedProblem, biped: BipedModel, catalog: Catalog, units: list[UnitSummary],
+                 count: int, screen_result: SizingResult) -> None:
+        chosen = [u for u in units if u.feasible][:count]
+        _CONFIRM_JOB.update(loaded=loaded, biped=biped, catalog=catalog, units=chosen, screen=screen_result)
+        self._count = len(chosen)
+        self._pool = workers.forked_pool(self._count, "BIPED_OCP_SIZING_WORKERS", quiet=True)
+        self._pending = [self._pool.apply_async(_confirm, (k,)) for k in range(self._count)] if self._pool else []
+        self._done = False
+
+    def collect(self) -> list[Confirmation]:
+        """The confirmations, in the units' order (progress: one line per confirmation)."""
+        failed = True
+        try:
+            label = "step-3 confirmation of the best units"
+            if self._pool is None:
+                out = [_confirm(k) for k in _progress.track(range(self._count), label)]
+            else:
+                out = [job.get() for job in _progress.track(self._pending, label)]
+            failed = False
+        finally:
+            self._close(failed)
+        return out
+
+    def _close(self, failed: bool) -> None:
+        if not self._done:
+            self._done = True
+            workers.close(self._pool, failed)
+            _CONFIRM_JOB.clear()
+
+    def __enter__(self) -> Confirmations:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._close(failed=exc[0] is not None)
 
 
 #: What the confirmation workers run from (set before the fork; only the unit's index is sent).
@@ -208,11 +237,12 @@ def _number(value: Any) -> float:
 
 
 def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
-               progress: bool = False) -> SizingOutcome:
+               progress: bool = False, meanwhile: Callable[[], object] | None = None) -> SizingOutcome:
     """Screen the catalog against the demands of ``result`` and confirm the best units.
 
     ``progress``: a tqdm bar over the screen's candidates; the stages report through
-    :mod:`biped_ocp.progress` (silent unless a front end enabled it).
+    :mod:`biped_ocp.progress` (silent unless a front end enabled it). ``meanwhile``: work of the
+    caller's to do here while the worker processes confirm (``size`` imports its report writer).
     """
     p = loaded.problem
     catalog = load_catalog(loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
@@ -232,10 +262,15 @@ def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
         res = screen(demands, scope, p.sizing.lever_ratios, sizing_options(loaded), progress=progress)
     with _progress.stage(f"ranking {len(res)} candidates as unit types"):
         units = summarize_units(res, p.sizing.objective)
-    confirmations = confirm_units(loaded, biped, catalog, units, p.sizing.confirm, res)
-    with _progress.stage("the problem's own unit: screen vs step 3"):
-        check = problem_unit_check(loaded, biped, result, catalog)
-    options = res.options
-    shortlist = [unit_signals(unit, demands, catalog, options) for unit in units[:p.sizing.shortlist]]
+    # the workers confirm the best units while this process checks the problem's unit and draws up
+    # the shortlist's signals (about 0.6 s of the 2-3 s the confirmations take on 2 CPUs)
+    with Confirmations(loaded, biped, catalog, units, p.sizing.confirm, res) as pending:
+        with _progress.stage("the problem's own unit: screen vs step 3"):
+            check = problem_unit_check(loaded, biped, result, catalog)
+        options = res.options
+        shortlist = [unit_signals(unit, demands, catalog, options) for unit in units[:p.sizing.shortlist]]
+        if meanwhile is not None:
+            meanwhile()
+        confirmations = pending.collect()
     return SizingOutcome(screen=res, units=units, confirmations=confirmations, problem_unit=check, demands=demands,
                          catalog=catalog, shortlist=shortlist)
