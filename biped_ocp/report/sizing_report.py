@@ -225,20 +225,20 @@ def _draw(kind: str, k: int) -> str:
 def _write_units_csv(units: Sequence[UnitSummary], joints: Sequence[str], path: Path) -> Path:
     header = ["rank", "motor", "gearhead", "feasible", "mass [kg]", "energy [J]", "margin [1]", "binding"]
     header += [f"n_p {j}" for j in joints]
+    # column by column (60 000 units: 0.1 s instead of 0.4 s row by row); floats as repr (round trip)
+    columns = [
+        map(str, range(1, len(units) + 1)),
+        (u.motor for u in units),
+        (u.gearhead for u in units),
+        ("1" if u.feasible else "0" for u in units),
+        map(repr, [u.mass for u in units]),
+        map(repr, [u.energy for u in units]),
+        map(repr, [u.margin for u in units]),
+        (f'"{u.binding}"' for u in units),
+    ]
+    columns += [map(repr, [u.n_p[j] for u in units]) for j in joints]
     lines = [",".join(header)]
-    for rank, u in enumerate(units, start=1):
-        row = [
-            str(rank),
-            u.motor,
-            u.gearhead,
-            str(int(u.feasible)),
-            repr(u.mass),
-            repr(u.energy),
-            repr(u.margin),
-            f'"{u.binding}"',
-        ]
-        row += [repr(u.n_p[j]) for j in joints]
-        lines.append(",".join(row))
+    lines += map(",".join, zip(*columns))
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
 

@@ -559,6 +559,14 @@ def _screen_joint(
         if bar is not None:
             bar.update(part.stop - part.start)
 
+    back = None
+    if order is not None:
+        back = np.empty_like(order)
+        back[order] = np.arange(order.size)
+
+    def unsort(name: str) -> None:  # back to table order: a gather per column (sequential writes)
+        np.take(staged.pop(name), back, out=out[name], mode="clip")  # back is a permutation
+
     workers = options.workers or os.cpu_count() or 1
     # one BLAS thread per worker: the products are small (a chunk of candidates x a few basis rows x
     # the samples), and OpenBLAS's threads on them cost more than they share (measured, python -m
@@ -568,15 +576,15 @@ def _screen_joint(
         if workers == 1 or len(tasks) == 1:
             for task in tasks:
                 run(task)
+            for name in list(staged):
+                unsort(name)
         else:
             with ThreadPoolExecutor(max_workers=workers) as pool:
                 for done in pool.map(run, tasks):  # numpy releases the GIL in the products and reductions
                     del done
-    if order is not None:  # back to table order: a gather per column (sequential writes)
-        back = np.empty_like(order)
-        back[order] = np.arange(order.size)
-        for name in list(staged):
-            np.take(staged.pop(name), back, out=out[name], mode="clip")  # back is a permutation
+                # and in the gathers (about 45 columns of 0.6 million rows: 0.5 s in one thread, 0.2 s in two)
+                for done in pool.map(unsort, list(staged)):
+                    del done
 
 
 def _loop_responses(d: PreparedDemand, loops: Sequence[tuple[float, float]]
