@@ -287,21 +287,32 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
     verdicts = verify(loaded, biped, result, convergence=False).verdicts
     if verdicts.status != "ok":  # demands from an implausible or failed simulation are not demands
         return SizeOutcome(result=result, sizing=None, report=None, verdicts=verdicts)
-    def import_writer() -> None:  # matplotlib and the report modules (0.4-0.8 s), while the workers confirm
-        import biped_ocp.report.sizing_report  # noqa: F401
+    p = loaded.problem
+    folder = Path(out_dir) if out_dir is not None else sizing_report_dir(loaded)
+    started: list = []
 
-    with progress.stage("sizing: catalog screen and step-3 confirmations"):
-        outcome = run_sizing(loaded, biped, result, progress=show_progress, meanwhile=import_writer if write else None)
-    report = None
-    if write:
-        from biped_ocp.report.sizing_report import write_sizing
+    def start_report(screen: Any, units: Any, shortlist: Any) -> None:
+        # while the workers confirm: the report's figures and tables need no confirmation
+        from biped_ocp.report.sizing_report import start_sizing
 
-        folder = Path(out_dir) if out_dir is not None else sizing_report_dir(loaded)
-        p = loaded.problem
-        with progress.stage(f"sizing report: {folder}"):
-            report = write_sizing(outcome, folder, title=f"{p.name}: actuator sizing",
-                                  shortlist_size=p.sizing.shortlist, objective=p.sizing.objective,
-                                  all_candidates=all_candidates).html
+        started.append(start_sizing(screen, units, shortlist, folder, p.sizing.shortlist, p.sizing.objective,
+                                    all_candidates))
+
+    try:
+        with progress.stage("sizing: catalog screen and step-3 confirmations"):
+            outcome = run_sizing(loaded, biped, result, progress=show_progress,
+                                 meanwhile=start_report if write else None)
+        report = None
+        if write:
+            from biped_ocp.report.sizing_report import write_sizing
+
+            with progress.stage(f"sizing report: {folder}"):
+                report = write_sizing(outcome, folder, title=f"{p.name}: actuator sizing",
+                                      shortlist_size=p.sizing.shortlist, objective=p.sizing.objective,
+                                      all_candidates=all_candidates, started=started[0] if started else None).html
+    finally:  # an error or Ctrl-C before the report was finished: its workers stop, its partial folder goes
+        for writer in started:
+            writer.__exit__(None, None, None)
     return SizeOutcome(result=result, sizing=outcome, report=report, verdicts=verdicts)
 
 

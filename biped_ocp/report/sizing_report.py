@@ -122,22 +122,106 @@ def write_sizing_report(
     -------
     SizingReport
     """
-    out_dir = Path(out_dir)
-    partial = out_dir.with_name(out_dir.name + ".partial")
-    if partial.exists():
-        shutil.rmtree(partial)
-    partial.mkdir(parents=True)
-    try:
-        report = _write_all(
-            result, partial, units, shortlist, objective, title, top_n, extra_html, extra_json, all_candidates
+    with SizingReportWriter(result, out_dir, units, shortlist, objective=objective, top_n=top_n,
+                            all_candidates=all_candidates) as writer:
+        return writer.finish(title, extra_html, extra_json)
+
+
+class SizingReportWriter:
+    """:func:`write_sizing_report` in two halves, so that the caller can work between them.
+
+    Construction starts drawing the figures (in forked worker processes when there are CPUs for
+    them, ``BIPED_OCP_REPORT_WORKERS``) and writes the tables into ``<out_dir>.partial``;
+    :meth:`finish` adds the summary and the page (which may report what was computed meanwhile,
+    e.g. the step-3 confirmations), waits for the figures and puts the folder in place of
+    ``out_dir``. Use it as a context manager: leaving it without :meth:`finish` (an error, Ctrl-C)
+    stops the workers and removes the partial folder; ``out_dir`` is left as it was.
+    """
+
+    def __init__(self, result: SizingResult, out_dir: str | Path, units: Sequence[UnitSummary],
+                 shortlist: Sequence[Sequence[CandidateSignals]], *, objective: Objective = "mass", top_n: int = 40,
+                 all_candidates: bool = False) -> None:
+        self.out_dir = Path(out_dir)
+        self._partial = self.out_dir.with_name(self.out_dir.name + ".partial")
+        self._result, self._units, self._shortlist = result, units, shortlist
+        self._objective, self._top_n = objective, top_n
+        self._pool = None
+        self._open = True
+        if self._partial.exists():
+            shutil.rmtree(self._partial)
+        self._partial.mkdir(parents=True)
+        try:
+            self._start(all_candidates)
+        except BaseException:
+            self._abort()
+            raise
+
+    def _start(self, all_candidates: bool) -> None:
+        result, units, out = self._result, self._units, self._partial
+        tasks = [(kind, k) for k in range(1, len(self._shortlist) + 1) for kind in ("torque_speed", "voltage_current")]
+        tasks += [("margins", 0)] if units else []
+        # drawn in the order of their cost: the margins figure (60 000 units) takes as long as three of
+        # the others (0.7 s here); started last it would keep one worker busy after the other had finished
+        self._tasks = sorted(tasks, key=lambda task: task[0] != "margins")  # the page keeps its order
+        _FIGURE_JOB.update(result=result, units=units, shortlist=self._shortlist, out=out)
+        self._pool = workers.forked_pool(len(self._tasks), "BIPED_OCP_REPORT_WORKERS")
+        self._pending = [self._pool.apply_async(_draw, task) for task in self._tasks] if self._pool else []
+        # the whole order only for the full table; else the feasible rows and the top_n shown per joint
+        rank = result.ranked if all_candidates else (lambda o, j: result.ranked_head(o, j, self._top_n))
+        self._ranked = {joint: rank(self._objective, joint) for joint in result.joints}
+        self._order = np.concatenate(list(self._ranked.values()))
+        feasible = self._order[result.table["feasible"][self._order]]
+        self._candidates_csv = write_candidates_csv(
+            result, out / "candidates.csv", feasible, digits=7, columns=REPORT_COLUMNS
         )
-    except BaseException:
-        shutil.rmtree(partial, ignore_errors=True)
-        raise
-    if out_dir.exists():
-        shutil.rmtree(out_dir)
-    partial.rename(out_dir)
-    return _moved(report, partial, out_dir)
+        self._everything = write_candidates_table(result, out / "candidates_all", self._order) \
+            if all_candidates else None
+        self._units_csv = _write_units_csv(units, result.joints, out / "units.csv")
+
+    def finish(self, title: str = "Actuator sizing", extra_html: str = "", extra_json: dict | None = None
+               ) -> SizingReport:
+        """Summary, page and figures; the folder replaces ``out_dir``. See :func:`write_sizing_report`."""
+        result, units, out = self._result, self._units, self._partial
+        try:
+            if self._pool is not None:
+                drawn = [Path(job.get()) for job in self._pending]
+            else:
+                drawn = [Path(_draw(*task)) for task in self._tasks]
+            workers.close(self._pool, failed=False)
+            self._pool = None
+            _FIGURE_JOB.clear()
+            figures = [drawn[k] for k in sorted(range(len(self._tasks)), key=lambda k: self._tasks[k][0] == "margins")]
+            summary = _summary(result, units, self._objective, len(self._shortlist), self._ranked)
+            summary.update(extra_json or {})
+            summary_json = write_json(out / "summary.json", summary)
+            page = _html_page(result, units, self._order, figures, summary, title, self._top_n, extra_html,
+                              self._everything)
+            html_path = out / "index.html"
+            html_path.write_text(page, encoding="utf-8")
+            report = SizingReport(out, html_path, self._candidates_csv, self._units_csv, summary_json,
+                                  tuple(figures), self._everything)
+        except BaseException:
+            self._abort()
+            raise
+        if self.out_dir.exists():
+            shutil.rmtree(self.out_dir)
+        self._partial.rename(self.out_dir)
+        self._open = False
+        return _moved(report, self._partial, self.out_dir)
+
+    def _abort(self) -> None:
+        if self._open:
+            self._open = False
+            workers.close(self._pool, failed=True)
+            self._pool = None
+            _FIGURE_JOB.clear()
+            shutil.rmtree(self._partial, ignore_errors=True)
+
+    def __enter__(self) -> SizingReportWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._abort()  # nothing left to do after finish()
 
 
 def _moved(report: SizingReport, old: Path, new: Path) -> SizingReport:
@@ -153,53 +237,6 @@ def _moved(report: SizingReport, old: Path, new: Path) -> SizingReport:
         figures=tuple(move(p) for p in report.figures),
         all_candidates=move(report.all_candidates) if report.all_candidates is not None else None,
     )
-
-
-def _write_all(
-    result: SizingResult,
-    out: Path,
-    units: Sequence[UnitSummary],
-    shortlist: Sequence[Sequence[CandidateSignals]],
-    objective: Objective,
-    title: str,
-    top_n: int,
-    extra_html: str = "",
-    extra_json: dict | None = None,
-    all_candidates: bool = False,
-) -> SizingReport:
-    tasks = [(kind, k) for k in range(1, len(shortlist) + 1) for kind in ("torque_speed", "voltage_current")]
-    tasks += [("margins", 0)] if units else []
-    # drawn in the order of their cost: the margins figure (60 000 units) takes as long as three of the
-    # others (0.7 s here); started last it would keep one worker busy after the other had finished
-    tasks = sorted(tasks, key=lambda task: task[0] != "margins")  # the page keeps its order below
-    _FIGURE_JOB.update(result=result, units=units, shortlist=shortlist, out=out)
-    pool = workers.forked_pool(len(tasks), "BIPED_OCP_REPORT_WORKERS")
-    failed = True
-    try:
-        pending = [pool.apply_async(_draw, task) for task in tasks] if pool is not None else []
-        # the whole order only for the full table; else the feasible rows and the top_n shown per joint
-        rank = result.ranked if all_candidates else (lambda o, j: result.ranked_head(o, j, top_n))
-        ranked = {joint: rank(objective, joint) for joint in result.joints}
-        order = np.concatenate(list(ranked.values()))
-        feasible = order[result.table["feasible"][order]]
-        candidates_csv = write_candidates_csv(
-            result, out / "candidates.csv", feasible, digits=7, columns=REPORT_COLUMNS
-        )
-        everything = write_candidates_table(result, out / "candidates_all", order) if all_candidates else None
-        units_csv = _write_units_csv(units, result.joints, out / "units.csv")
-        drawn = [Path(job.get()) for job in pending] if pool is not None else [Path(_draw(*task)) for task in tasks]
-        figures = [drawn[k] for k in sorted(range(len(tasks)), key=lambda k: tasks[k][0] == "margins")]
-        failed = False
-    finally:
-        workers.close(pool, failed)
-        _FIGURE_JOB.clear()
-    summary = _summary(result, units, objective, len(shortlist), ranked)
-    summary.update(extra_json or {})
-    summary_json = write_json(out / "summary.json", summary)
-    page = _html_page(result, units, order, figures, summary, title, top_n, extra_html, everything)
-    html_path = out / "index.html"
-    html_path.write_text(page, encoding="utf-8")
-    return SizingReport(out, html_path, candidates_csv, units_csv, summary_json, tuple(figures), everything)
 
 
 #: What the figure workers draw from (set before the fork, so nothing is pickled but the task names).
@@ -541,23 +578,29 @@ def write_sizing(
     shortlist_size: int = 3,
     objective: Objective = "mass",
     all_candidates: bool = False,
+    started: SizingReportWriter | None = None,
 ) -> SizingReport:
     """Write the report of ``biped-ocp size`` (tables, figures of the first ``shortlist_size`` units of
-    the outcome's short list, the problem's unit and the confirmations) to ``out_dir``."""
-    shortlist = outcome.shortlist[:shortlist_size]
+    the outcome's short list, the problem's unit and the confirmations) to ``out_dir``.
+
+    ``started``: the report's first half, begun by :func:`start_sizing` while the confirmations ran
+    (then ``out_dir``, ``shortlist_size``, ``objective`` and ``all_candidates`` are those it was begun with).
+    """
     pu = outcome.problem_unit
     extra = {
         "problem_unit": pu.as_dict() if pu is not None else {},
         "confirmations": [c.as_dict() for c in outcome.confirmations],
     }
-    return write_sizing_report(
-        outcome.screen,
-        out_dir,
-        outcome.units,
-        shortlist,
-        objective=objective,
-        title=title,
-        extra_html=sizing_html(outcome),
-        extra_json=extra,
-        all_candidates=all_candidates,
-    )
+    writer = started or start_sizing(outcome.screen, outcome.units, outcome.shortlist, out_dir, shortlist_size,
+                                     objective, all_candidates)
+    with writer:
+        return writer.finish(title, extra_html=sizing_html(outcome), extra_json=extra)
+
+
+def start_sizing(result: SizingResult, units: Sequence[UnitSummary], shortlist: Sequence[Sequence[CandidateSignals]],
+                 out_dir: str | Path, shortlist_size: int = 3, objective: Objective = "mass",
+                 all_candidates: bool = False) -> SizingReportWriter:
+    """The first half of :func:`write_sizing` (figures started, tables written), from what the screen
+    gave before the step-3 confirmations are in."""
+    return SizingReportWriter(result, out_dir, units, shortlist[:shortlist_size], objective=objective,
+                              all_candidates=all_candidates)

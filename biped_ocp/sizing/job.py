@@ -41,7 +41,7 @@ from biped_ocp.sizing.options import (
     SizingOptions,
 )
 from biped_ocp.sizing.outcome import SATURATION_SHARE, Confirmation, JointVerdict, ProblemUnitCheck, SizingOutcome
-from biped_ocp.sizing.result import SizingResult, UnitSummary, summarize_units
+from biped_ocp.sizing.result import CandidateSignals, SizingResult, UnitSummary, summarize_units
 from biped_ocp.sizing.screening import screen, unit_signals
 from biped_ocp.sizing.sources import demand_joints
 from biped_ocp.spec.loader import LoadedProblem
@@ -237,12 +237,15 @@ def _number(value: Any) -> float:
 
 
 def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
-               progress: bool = False, meanwhile: Callable[[], object] | None = None) -> SizingOutcome:
+               progress: bool = False,
+               meanwhile: Callable[[SizingResult, list[UnitSummary], list[list[CandidateSignals]]], object] | None = None,
+               ) -> SizingOutcome:
     """Screen the catalog against the demands of ``result`` and confirm the best units.
 
     ``progress``: a tqdm bar over the screen's candidates; the stages report through
-    :mod:`biped_ocp.progress` (silent unless a front end enabled it). ``meanwhile``: work of the
-    caller's to do here while the worker processes confirm (``size`` imports its report writer).
+    :mod:`biped_ocp.progress` (silent unless a front end enabled it). ``meanwhile(screen, units,
+    shortlist)``: the caller's work to do here while the worker processes confirm (``size`` starts
+    its report: the figures and tables need no confirmation).
     """
     p = loaded.problem
     catalog = load_catalog(loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
@@ -270,7 +273,7 @@ def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
         options = res.options
         shortlist = [unit_signals(unit, demands, catalog, options) for unit in units[:p.sizing.shortlist]]
         if meanwhile is not None:
-            meanwhile()
+            meanwhile(res, units, shortlist)
         confirmations = pending.collect()
     return SizingOutcome(screen=res, units=units, confirmations=confirmations, problem_unit=check, demands=demands,
                          catalog=catalog, shortlist=shortlist)
