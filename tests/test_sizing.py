@@ -304,6 +304,31 @@ def test_report_is_written_completely(tmp_path: Path, catalog: Catalog, hopping_
     assert not (tmp_path / "broken").exists() and not (tmp_path / "broken.partial").exists()
 
 
+def test_a_report_begun_and_abandoned_leaves_the_earlier_one(tmp_path: Path, catalog: Catalog, hopping_result) -> None:
+    """size begins its report while the confirmations run (SizingReportWriter); an error or Ctrl-C
+    before finish() stops the figure workers, removes the partial folder and keeps the earlier report."""
+    from biped_ocp.report.sizing_report import SizingReportWriter
+
+    demands, result = hopping_result
+    units = summarize_units(result)
+    shortlist = [unit_signals(u, demands, catalog) for u in units[:2]]
+    earlier = write_sizing_report(result, tmp_path / "sizing", units, shortlist[:1], title="earlier")
+    before = {p.name: p.read_bytes() for p in earlier.out_dir.iterdir()}
+    with pytest.raises(KeyboardInterrupt):
+        with SizingReportWriter(result, tmp_path / "sizing", units, shortlist) as writer:
+            assert (tmp_path / "sizing.partial" / "units.csv").exists()  # the tables are written at once
+            raise KeyboardInterrupt
+    assert not (tmp_path / "sizing.partial").exists()
+    assert {p.name: p.read_bytes() for p in earlier.out_dir.iterdir()} == before
+    # finished, it is the same report as in one go
+    with SizingReportWriter(result, tmp_path / "again", units, shortlist) as writer:
+        again = writer.finish("test")
+    once = write_sizing_report(result, tmp_path / "once", units, shortlist, title="test")
+    for name in ("candidates.csv", "units.csv", "summary.json"):
+        assert (again.out_dir / name).read_bytes() == (once.out_dir / name).read_bytes(), name
+    assert sorted(p.name for p in again.out_dir.iterdir()) == sorted(p.name for p in once.out_dir.iterdir())
+
+
 def test_missing_thermal_data_is_not_feasible(tmp_path: Path) -> None:
     from biped_ocp.catalog import load_catalog_files
 
