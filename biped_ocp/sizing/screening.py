@@ -221,10 +221,18 @@ class _Basis:
         return cls(phi, phi.astype(np.float32), np.ascontiguousarray(phi.T), np.abs(phi).max(axis=1))
 
 
-def _peak_chunk(n_samples: int, n_basis: int) -> int:
-    """Rows per product: small enough to stay in cache and under BLAS's multithreading threshold
-    (about 1e6 multiply-adds; threaded small products were seen to run 50x slower on a busy machine)."""
-    return int(max(8, min(128, 600_000 // max(1, n_samples * n_basis))))
+def _peak_chunk(n_samples: int, n_basis: int, budget: int = 600_000) -> int:
+    """Rows per product of ``budget`` multiply-adds at most. The default stays under BLAS's
+    multithreading threshold (about 1e6 multiply-adds; threaded small products were seen to run 50x
+    slower on a busy machine); the screen, whose products run with one BLAS thread, uses
+    :data:`_SCREEN_PRODUCT`."""
+    return int(max(8, min(1024, budget // max(1, n_samples * n_basis))))
+
+
+#: Multiply-adds per product in the screen (one BLAS thread, threadpoolctl): about 530 candidates x
+#: 6 basis rows x 1501 samples, 3.2 MB of float32 per thread. Measured on the hopping screen (2 cores,
+#: medians of 3): 66 rows (the 0.6 M default) 3.27 s, 133 rows 2.83 s, 266 rows 2.73 s, 532 rows 2.61 s.
+_SCREEN_PRODUCT = 4_800_000
 
 
 def peak_abs(coef: np.ndarray, basis: _Basis, chunk: int | None = None) -> np.ndarray:
@@ -336,14 +344,16 @@ def _evaluate(c: _Candidates, d: PreparedDemand, block: _Block, options: SizingO
     k = cur.shape[1]
     g_k = block.grams[:, :k, :k]
     out: dict[str, np.ndarray] = {}
+    n = block.basis.phi.shape[1]
     if options.include_inductance:
         volt_ext, cur_ext = np.hstack([volt, induct]), np.hstack([cur, np.zeros_like(cur)])
-        out["peak_voltage"] = peak_abs(volt_ext, block.extended)
+        out["peak_voltage"] = peak_abs(volt_ext, block.extended,
+                                       _peak_chunk(n, volt_ext.shape[1], _SCREEN_PRODUCT))
         out["energy"] = _worst_quadratic(volt_ext, block.grams, cur_ext)
     else:
-        out["peak_voltage"] = peak_abs(volt, block.basis)
+        out["peak_voltage"] = peak_abs(volt, block.basis, _peak_chunk(n, k, _SCREEN_PRODUCT))
         out["energy"] = _worst_quadratic(volt, g_k, cur)
-    out["peak_current"] = peak_abs(cur, block.basis)
+    out["peak_current"] = peak_abs(cur, block.basis, _peak_chunk(n, k, _SCREEN_PRODUCT))
     mean_i2 = _worst_quadratic(cur, g_k, cur) / d.duration
     out["rms_current"] = np.sqrt(np.maximum(mean_i2, 0.0))
     out["rms_torque"] = np.sqrt(np.maximum(_worst_quadratic(torque, g_k, torque), 0.0) / d.duration)
