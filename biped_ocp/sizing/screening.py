@@ -541,15 +541,11 @@ def _screen_joint(
             tasks += [((loops[i], responses[i]), slice(a + part.start, a + part.stop))
                       for part in _chunks(int(b - a), options.chunk_size)]
     plain = _block(d, options) if d.controller is None else None
-    index_columns = ("joint", "motor", "gearhead", "n_p", "ratio", "mass")  # the same whatever the bin
-    staged: dict[str, np.ndarray] = {}
-    if order is not None:
+    if order is not None:  # the columns that do not depend on the bin, in table order at once
         out["joint"][:] = joint
         out["motor"][:], out["gearhead"][:], out["n_p"][:] = motor_idx, gear_idx, n_p
         out["ratio"][:] = gears["ratio"][gear_idx] * n_p
         out["mass"][:] = motors["mass"][motor_idx] + gears["mass"][gear_idx]
-        staged = {k: np.empty_like(v) for k, v in out.items() if k not in index_columns}
-    target = out if order is None else staged
 
     def run(task: tuple[tuple[tuple[float, float], list] | None, slice]) -> None:
         bin_loop, part = task
@@ -564,18 +560,12 @@ def _screen_joint(
                 joint=joint, motor=cand.motor, gearhead=cand.gear, n_p=cand.n_p, ratio=cand.z,
                 mass=cand.m["mass"] + cand.g["mass"],
             )
+        # a bin's rows go straight to their places in table order (a scatter per column, in this
+        # thread: no staged copy of the joint's table and no gather afterwards)
         for name, values in cols.items():
-            target[name][part] = values
+            out[name][rows] = values
         if bar is not None:
             bar.update(part.stop - part.start)
-
-    back = None
-    if order is not None:
-        back = np.empty_like(order)
-        back[order] = np.arange(order.size)
-
-    def unsort(name: str) -> None:  # back to table order: a gather per column (sequential writes)
-        np.take(staged.pop(name), back, out=out[name], mode="clip")  # back is a permutation
 
     workers = options.workers or os.cpu_count() or 1
     # one BLAS thread per worker: the products are small (a chunk of candidates x a few basis rows x
@@ -586,14 +576,9 @@ def _screen_joint(
         if workers == 1 or len(tasks) == 1:
             for task in tasks:
                 run(task)
-            for name in list(staged):
-                unsort(name)
         else:
             with ThreadPoolExecutor(max_workers=workers) as pool:
                 for done in pool.map(run, tasks):  # numpy releases the GIL in the products and reductions
-                    del done
-                # and in the gathers (about 45 columns of 0.6 million rows: 0.5 s in one thread, 0.2 s in two)
-                for done in pool.map(unsort, list(staged)):
                     del done
 
 
