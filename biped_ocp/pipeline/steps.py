@@ -111,9 +111,9 @@ def stiff_robot(biped: BipedModel, reference, settings: Pipeline, x0: np.ndarray
 def filtered_derivatives(signal: np.ndarray, dt: float, cutoff_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """First and second time derivatives of sampled signals, low-pass filtered.
 
-    A 4th-order Butterworth low-pass at ``cutoff_hz`` is applied forward and backward
-    (zero phase, ``filtfilt`` with odd padding, :mod:`biped_ocp.filters`: scipy's numbers) to the signal, which is then differentiated
-    by second-order central differences (``numpy.gradient``, one-sided at the ends).
+    A 4th-order Butterworth low-pass at ``cutoff_hz`` is applied forward and backward (zero phase,
+    ``filtfilt`` with odd padding, :mod:`biped_ocp.filters`: scipy's numbers) to the signal, which is
+    then differentiated by second-order central differences (``numpy.gradient``, one-sided at the ends).
 
     Parameters
     ----------
