@@ -312,7 +312,7 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
                                       all_candidates=all_candidates, started=started[0] if started else None).html
     finally:  # an error or Ctrl-C before the report was finished: its workers stop, its partial folder goes
         for writer in started:
-            writer.__exit__(None, None, None)
+            writer.close()
     return SizeOutcome(result=result, sizing=outcome, report=report, verdicts=verdicts)
 
 

@@ -217,11 +217,16 @@ class SizingReportWriter:
             _FIGURE_JOB.clear()
             shutil.rmtree(self._partial, ignore_errors=True)
 
+    def close(self) -> None:
+        """Abandon the report if :meth:`finish` did not end it (stop the workers, remove the partial
+        folder); nothing to do after :meth:`finish`."""
+        self._abort()
+
     def __enter__(self) -> SizingReportWriter:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self._abort()  # nothing left to do after finish()
+        self.close()
 
 
 def _moved(report: SizingReport, old: Path, new: Path) -> SizingReport:
