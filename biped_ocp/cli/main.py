@@ -172,4 +172,3 @@ def console() -> None:
         except (OSError, ValueError):  # a closed pipe (biped-ocp ... | head): nothing left to say
             pass
     os._exit(code)
-
