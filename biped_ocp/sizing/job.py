@@ -271,7 +271,8 @@ def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
         with _progress.stage("the problem's own unit: screen vs step 3"):
             check = problem_unit_check(loaded, biped, result, catalog)
         options = res.options
-        shortlist = [unit_signals(unit, demands, catalog, options) for unit in units[:p.sizing.shortlist]]
+        with _progress.stage(f"signals of the {min(len(units), p.sizing.shortlist)} units of the shortlist"):
+            shortlist = [unit_signals(unit, demands, catalog, options) for unit in units[:p.sizing.shortlist]]
         if meanwhile is not None:
             meanwhile(res, units, shortlist)
         confirmations = pending.collect()
