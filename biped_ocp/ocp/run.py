@@ -238,12 +238,19 @@ def _contact_of(ocp: PeriodicOcp, p: np.ndarray) -> dict:
     return out
 
 
+def _legs_text(symmetry: str | None) -> str:
+    """``ocp.symmetry`` in words for the stage lines, e.g. ``", one leg mirrored"``."""
+    if not symmetry:
+        return ""
+    return {"mirror": ", one leg mirrored", "none": ", both legs", "half_cycle": ", half cycle"}.get(
+        symmetry, f", {symmetry}")
+
+
 def stage_text(contact: dict) -> str:
     """A stage report's ``contact`` in words: mesh, legs, and the contact values, e.g. ``160 intervals,
     one leg mirrored; smoothing 0.1 mm, friction velocity 0.01 m/s, stiffness 2e+06 N/m^n, damping width
     0.01`` (n the contact's exponent)."""
-    legs = {"mirror": ", one leg mirrored", "none": ", both legs", "half_cycle": ", half cycle"}.get(
-        contact.get("symmetry"), f", {contact['symmetry']}" if contact.get("symmetry") else "")
+    legs = _legs_text(contact.get("symmetry"))
     parts = [f"smoothing {contact['smoothing_m'] * 1e3:.3g} mm",
              f"friction velocity {contact['friction_velocity_m_per_s']:.3g} m/s",
              f"stiffness {contact['stiffness_n_per_m_pow']:.3g} N/m^n", f"damping width {contact['damping_width']:.3g}"]
@@ -457,7 +464,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         built_s = ocp.nlp.setup_time  # grows by every solver built (a warm start builds its own once)
         contact = _contact_of(ocp, pv)
         cable = f", cable smoothing {contact['cable_smoothing_nm']:g} N m" if "cable_smoothing_nm" in contact else ""
-        legs = {"mirror": ", one leg mirrored", "none": ", both legs"}.get(ocp.spec.symmetry, "")
+        legs = _legs_text(ocp.spec.symmetry)
         with progress.stage(f"OCP {label}: {n} intervals{legs}, contact smoothing {contact['smoothing_m']:g} m"
                             f"{cable}" + ("" if was_built else " (building the NLP's derivatives)")):
             res = ocp.solve(warm, None if st is None else st.max_iter, interpolated=interpolated)
