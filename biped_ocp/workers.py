@@ -30,17 +30,26 @@ def cpu_count() -> int:
         return os.cpu_count() or 1
 
 
+def requested_workers(env_var: str) -> int | None:
+    """The worker count that ``env_var`` asks for, None when it is unset or empty; a value that is
+    not a whole number is a :class:`~biped_ocp.errors.UserError` naming the variable."""
+    value = os.environ.get(env_var)
+    if not value:
+        return None
+    try:
+        return int(value)
+    except ValueError:
+        raise UserError(f"environment variable {env_var}={value!r}: allowed: a whole number of worker processes "
+                        "(0 or 1: none)") from None
+
+
 def worker_count(n_tasks: int, env_var: str) -> int:
     """Workers for ``n_tasks`` independent jobs: one per CPU (``env_var`` overrides), at most one per
     job; 0 when fewer than two would run, without ``fork``, inside a daemonic process (a local batch
     worker: it may not have children) or outside the main thread (a Dask worker's job: forking a
     process whose other threads may hold locks can deadlock the child)."""
-    value = os.environ.get(env_var) or str(cpu_count())
-    try:
-        n = min(int(value), n_tasks)
-    except ValueError:
-        raise UserError(f"environment variable {env_var}={value!r}: allowed: a whole number of worker processes "
-                        "(0 or 1: none)") from None
+    requested = requested_workers(env_var)
+    n = min(cpu_count() if requested is None else requested, n_tasks)
     if n < 2 or "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon \
             or threading.current_thread() is not threading.main_thread():
         return 0

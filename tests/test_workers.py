@@ -27,6 +27,15 @@ def test_worker_count_and_a_pool(monkeypatch):
     monkeypatch.setenv(ENV, "two")
     with pytest.raises(UserError, match=f"{ENV}='two': allowed: a whole number"):
         workers.worker_count(5, ENV)
+    # the pipeline report's own count reads its variable the same way (was a ValueError traceback)
+    from biped_ocp.report.pipeline_report import _n_workers
+
+    monkeypatch.setenv("BIPED_OCP_REPORT_WORKERS", "many")
+    with pytest.raises(UserError, match="BIPED_OCP_REPORT_WORKERS='many': allowed: a whole number"):
+        _n_workers(None)
+    monkeypatch.setenv("BIPED_OCP_REPORT_WORKERS", "1")
+    assert _n_workers(None) == 1
+    monkeypatch.delenv("BIPED_OCP_REPORT_WORKERS")
     monkeypatch.setenv(ENV, "2")
     seen = []
     thread = threading.Thread(target=lambda: seen.append(workers.worker_count(5, ENV)))

@@ -205,8 +205,9 @@ def _worker(task: str) -> str | None:
 def _n_workers(requested: int | None) -> int:
     if requested is not None:
         return max(0, requested)
-    if os.environ.get("BIPED_OCP_REPORT_WORKERS"):
-        return max(0, int(os.environ["BIPED_OCP_REPORT_WORKERS"]))
+    asked = workers.requested_workers("BIPED_OCP_REPORT_WORKERS")
+    if asked is not None:
+        return max(0, asked)
     cpus = workers.cpu_count()
     return cpus if cpus > 1 and "fork" in multiprocessing.get_all_start_methods() else 0
 
