@@ -56,7 +56,7 @@ from biped_ocp.pipeline.steps import ControllerLimits
 from biped_ocp.sizing import screen, summarize_units
 from biped_ocp.sizing.confirm import step3_utilization
 from biped_ocp.sizing.job import sizing_options, with_unit
-from biped_ocp.sizing.options import VOLTAGE_RESERVE, VOLTAGE_RESERVE_GROWTH
+from biped_ocp.sizing.options import VOLTAGE_RESERVE, VOLTAGE_RESERVE_GROWTH, voltage_utilization
 from biped_ocp.sizing.sources import demands, motor_tracking
 from biped_ocp.spec.loader import load_problem
 
@@ -157,11 +157,7 @@ def reserve_needed(rows: list[dict]) -> float:
 
 def with_growth(rows: list[dict], rho: float, growth: float = 0.0) -> list[float]:
     """Voltage errors with the reserve rho and its growth beyond the supply (none by default)."""
-    out = []
-    for r in rows:
-        u = (1.0 + rho) * r["screen"]
-        out.append(u * (1.0 + growth * max(0.0, u - 1.0)) - r["step3"])
-    return out
+    return [float(voltage_utilization(r["screen"], 1.0, rho, growth)) - r["step3"] for r in rows]
 
 
 def growth_needed(rows: list[dict], rho: float) -> float:
@@ -169,7 +165,7 @@ def growth_needed(rows: list[dict], rho: float) -> float:
     (inf when a row below the supply is optimistic beyond the bound: no growth reaches it)."""
     need = 0.0
     for r in rows:
-        u = (1.0 + rho) * r["screen"]
+        u = voltage_utilization(r["screen"], 1.0, rho, 0.0)
         if r["step3"] + BOUND > u:
             need = max(need, math.inf if u <= 1.0 else ((r["step3"] + BOUND) / u - 1.0) / (u - 1.0))
     return need

@@ -6,6 +6,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+import numpy as np
+
 from biped_ocp.errors import UserError
 
 EfficiencyModel = Literal["plant", "none"]
@@ -57,6 +59,17 @@ VOLTAGE_RESERVE = 0.01
 #: unit-joints beyond (worst -1.67), so the larger one, rounded up, is the default. It makes the
 #: screened voltage of a unit at 2 / 10 / 60x the supply 1.04 / 1.36 / 3.3x the bare estimate.
 VOLTAGE_RESERVE_GROWTH = 0.04
+
+
+def voltage_utilization(peak_voltage, supply_voltage: float, reserve: float, growth: float):
+    """The voltage check's utilization of a peak |U| [V] against the supply [V]: u = peak (1 +
+    ``reserve``) / supply, then u (1 + ``growth`` max(0, u - 1)) (unchanged up to the supply).
+    Works on floats and numpy arrays; the screen and the study that calibrates reserve and growth
+    (benchmarks/study_demand_sources.py) both use it."""
+    u = peak_voltage * (1.0 + reserve) / supply_voltage
+    if growth:
+        u = u * (1.0 + growth * np.maximum(u - 1.0, 0.0))
+    return u
 #: Temperature coefficient of copper resistance [1/K].
 COPPER_ALPHA = 0.0039
 #: Joint-side speeds below this [rad/s] count as standing still (direction of power flow and the

@@ -95,6 +95,7 @@ from biped_ocp.sizing.options import (
     THERMAL_CHECKS,
     SizingError,
     SizingOptions,
+    voltage_utilization,
 )
 from biped_ocp.sizing.result import (
     CandidateSignals,
@@ -363,9 +364,8 @@ def _evaluate(c: _Candidates, d: PreparedDemand, block: _Block, options: SizingO
     out["gear_peak_torque"] = float(np.max(np.abs(d.tau_all))) / c.n_p
     out["gear_rms_torque"] = d.rms_worst(d.tau_all) / c.n_p
     out["winding_temperature"] = _winding_temperature(m, out["joule_loss"] / d.duration, d.duration, options)
-    u_volt = out["peak_voltage"] * (1.0 + options.voltage_reserve) / options.supply_voltage
-    if options.voltage_reserve_growth:
-        u_volt = u_volt * (1.0 + options.voltage_reserve_growth * np.maximum(u_volt - 1.0, 0.0))
+    u_volt = voltage_utilization(out["peak_voltage"], options.supply_voltage, options.voltage_reserve,
+                                 options.voltage_reserve_growth)
     util = {
         "supply_voltage": u_volt,
         "peak_current": out["peak_current"] / m["current_limit"],
