@@ -25,6 +25,7 @@ import numpy as np
 
 from biped_ocp import progress
 from biped_ocp.errors import Interrupted
+from biped_ocp.model.cache import BuildCache
 
 #: IPOPT options of a warm start that uses the previous solve's multipliers (with a small ``mu_init``
 #: added by the caller): start from the given primal-dual point, pushed off the bounds by only 1e-9
@@ -63,6 +64,15 @@ def _full(value, shape) -> np.ndarray:
     return np.broadcast_to(np.asarray(value, dtype=float).reshape(
         (-1, 1) if np.ndim(value) == 1 and np.size(value) == shape[0] and shape[0] != 1 else np.shape(value)),
         shape).astype(float).copy()
+
+
+@dataclass
+class _PointFunction:
+    name: str
+    fun: ca.Function  # (z, p) -> rows: one SX Function evaluated at every point
+    z: ca.MX  # (nz, M) its inputs at the points: affine in the decision variables
+    p: ca.MX  # its parameter input (an expression of the NLP's parameters, or of the variables)
+    sym: ca.MX  # (rows, M) what the NLP's expressions use in place of its values
 
 
 @dataclass(frozen=True)
@@ -215,9 +225,12 @@ class Nlp:
         self._bounds: list[tuple] = []  # (name, block, rows, times, labels, description)
         self._costs: list[tuple[str, ca.MX, float]] = []
         self._params: list[tuple[str, ca.MX, np.ndarray]] = []
+        self._points: list[_PointFunction] = []
         self.objective_scale = 1.0
         self._solvers: dict[str, ca.Function] = {}
         self._logs: dict[str, Path] = {}  # IPOPT output file of each solver that writes one
+        self._build_cache = BuildCache()  # compiled per-point Hessians (loaded libraries)
+        self.point_derivatives_used: str | None = None
         self._invalidate()
         self.setup_time = 0.0
 
@@ -245,6 +258,40 @@ class Nlp:
         sym = ca.MX.sym(name, size)
         self._params.append((name, sym, np.asarray(value, dtype=float).reshape(size)))
         return sym
+
+    def point_function(self, name: str, fun: ca.Function, z: ca.MX, p: ca.MX) -> ca.MX:
+        """The values of ``fun(z_k, p)`` at M points, for the NLP's expressions to use.
+
+        Parameters
+        ----------
+        name : str
+        fun : casadi.Function
+            An SX Function ``(z, p) -> rows`` (column vectors).
+        z : casadi.MX
+            (nz, M) its inputs at the points, affine in the decision variables (states, their
+            unscaled collocation derivatives, controls, interval lengths, quadrature weights).
+        p : casadi.MX
+            Its parameter input.
+
+        Returns
+        -------
+        casadi.MX
+            (rows, M) stand-in for the values (each solver substitutes ``fun.map(M)(z, p)``). With the
+            solver option ``point_derivatives`` the exact Hessian of the Lagrangian is assembled
+            from one compiled per-point Hessian of ``fun`` (see :meth:`build`).
+        """
+        sym = ca.MX.sym(f"{name}_at_points", int(fun.size1_out(0)), int(z.shape[1]))
+        self._points.append(_PointFunction(name, fun, z, p, sym))
+        self._invalidate()
+        return sym
+
+    def _closed(self, exprs: list[ca.MX]) -> list[ca.MX]:
+        """``exprs`` with every point function's stand-in replaced by its mapped evaluation."""
+        if not self._points:
+            return list(exprs)
+        syms = [pf.sym for pf in self._points]
+        values = [pf.fun.map(int(pf.z.shape[1]))(pf.z, pf.p) for pf in self._points]
+        return list(ca.substitute(list(exprs), syms, values))
 
     def set_parameter(self, name: str, value) -> None:
         """Change a parameter's value for the next solve."""
@@ -413,8 +460,13 @@ class Nlp:
     def _stack(self, attr: str) -> np.ndarray:
         return np.concatenate([getattr(b, attr).ravel(order="F") for b in self._blocks])
 
-    def _g(self) -> ca.MX:
+    def _g_open(self) -> ca.MX:
+        """The scaled constraint groups, point values as their stand-ins (see :meth:`point_function`)."""
         return ca.vertcat(*[ca.vec(g.expr / ca.DM(g.scale)) for g in self._groups])
+
+    def _g(self) -> ca.MX:
+        """The scaled constraint groups as functions of the variables and parameters."""
+        return self._closed([self._g_open()])[0]
 
     def _gbounds(self) -> tuple[np.ndarray, np.ndarray]:
         lb = np.concatenate([(g.lb / g.scale).ravel(order="F") for g in self._groups]) if self._groups else np.zeros(0)
@@ -427,9 +479,12 @@ class Nlp:
     def _pval(self) -> np.ndarray:
         return np.concatenate([v for *_, v in self._params]) if self._params else np.zeros(0)
 
+    def _objective_open(self) -> ca.MX:
+        return sum((w * e for _, e, w in self._costs), ca.MX(0))
+
     def objective_expr(self) -> ca.MX:
         """Weighted sum of the cost terms (physical)."""
-        return sum((w * e for _, e, w in self._costs), ca.MX(0))
+        return self._closed([self._objective_open()])[0]
 
     # ------------------------------------------------------------------ solving
     def build(self, options: dict | None = None, iteration_log: bool = False) -> ca.Function:
@@ -458,12 +513,19 @@ class Nlp:
         # are taken; the exact Hessian is then 20x cheaper per evaluation than through MX's map
         # (0.022 s vs 0.48 s at 40 intervals of ocp_hopping), at the price of a longer set-up
         expand = bool(opts.pop("expand"))
-        if self._oracle is None or self._oracle[0] != expand:
+        structured = bool(opts.pop("point_derivatives", False))
+        if self._oracle is None or self._oracle[0] != (expand, structured):
             w, p = self._w(), self._p()
-            fg = ca.Function("nlp", [w, p], [self.objective_expr() / self.objective_scale, self._g()],
+            fg = ca.Function("nlp", [w, p], self._closed([self._objective_open() / self.objective_scale, self._g_open()]),
                              ["x", "p"], ["f", "g"])
-            self._oracle = (expand, fg.expand() if expand else fg)
+            self._oracle = ((expand, structured), fg.expand() if expand else fg)
             self._derivatives = {}
+            self.point_derivatives_used = None
+            if structured and self._points:
+                hess, why = self._point_hessian()
+                self.point_derivatives_used = why if hess is None else "yes"
+                if hess is not None:
+                    self._derivatives["hess_lag"] = (hess, True)
         approx = opts.get("ipopt.hessian_approximation", "exact")
         given = {opt: f for opt, (f, hess) in self._derivatives.items() if approx == "exact" or not hess}
         while len(self._solvers) >= self.max_solvers:
@@ -480,13 +542,102 @@ class Nlp:
         self._solver_log = self._logs.get(key)
         if self._eval is None:
             w, p = self._w(), self._p()
-            self._eval = ca.Function("nlp_eval", [w, p], [self._g(), *[e for _, e, _ in self._costs],
-                                                          *[g.times if g.times is not None else ca.MX(1, 0)
-                                                            for g in self._groups],
-                                                          *[bd[3] if bd[3] is not None else ca.MX(1, 0)
-                                                            for bd in self._bounds]])
+            self._eval = ca.Function("nlp_eval", [w, p], self._closed(
+                [self._g_open(), *[e for _, e, _ in self._costs],
+                 *[g.times if g.times is not None else ca.MX(1, 0) for g in self._groups],
+                 *[bd[3] if bd[3] is not None else ca.MX(1, 0) for bd in self._bounds]]))
         self.setup_time += _time.perf_counter() - start  # every solver built so far
         return self._solver
+
+    def _point_hessian(self) -> tuple[ca.Function | None, str]:
+        """The exact Hessian of the Lagrangian assembled from one compiled per-point Hessian per point
+        function; (None, why) when the NLP does not have the structure it needs.
+
+        Write the Lagrangian as L0(w, Y) with Y = F(z) at the points, z_k = A_k w + c_k. When L0 is
+        affine in Y with coefficients mu = dL0/dY that depend on neither w nor Y (every use of a
+        point value is a weighted sum of it, the weights being constants, parameters or
+        multipliers), the Hessian is
+
+            d2L/dw2 = d2L0/dw2 (Y held) + sum_k A_k^T (sum_i mu_ik d2F_i/dz2 (z_k)) A_k.
+
+        The first term is the SX Hessian of the small remainder; the second one compiled function
+        of (z, mu, p) mapped over the points and scattered into the global pattern by a constant
+        sparse matrix. It equals CasADi's Hessian of the expanded NLP to rounding (tests/test_ocp_core.py),
+        and replaces its evaluation (38 ms per iteration at 160 intervals of ocp_hopping, mirrored,
+        an SX function of 7.8 M instructions) and generation (most of the set-up).
+        """
+        from scipy import sparse
+
+        from biped_ocp.pipeline.compiled import compiled_function
+
+        w, p = self._w(), self._p()
+        nw = int(w.shape[0])
+        g = self._g_open()
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", int(g.shape[0]))
+        lag = lam_f * self._objective_open() / self.objective_scale + ca.dot(lam_g, g)
+        syms = [pf.sym for pf in self._points]
+        zeros = [ca.MX.zeros(*pf.sym.shape) for pf in self._points]
+        ins = [w, p, lam_f, lam_g, *syms]
+        mus = ca.Function("point_multipliers", ins, [ca.reshape(ca.jacobian(lag, ca.vec(pf.sym)), *pf.sym.shape)
+                                                     for pf in self._points]).expand()
+        for k, pf in enumerate(self._points):
+            if any(mus.sparsity_jac(i, k).nnz() for i in (0, *range(4, 4 + len(syms)))):
+                return None, (f"the NLP is not affine in the values of {pf.name!r} with constant weights "
+                              "(e.g. an RMS group divides by the cycle time)")
+            if ca.Function("p_of_w", [w, p], [pf.p]).sparsity_jac(0, 0).nnz():
+                return None, f"the parameters of {pf.name!r} depend on the decision variables (co-design)"
+        rest = ca.Function("lagrangian_rest", ins, [lag]).expand()
+        ws, ps = ca.SX.sym("w", nw), ca.SX.sym("p", int(p.shape[0]))
+        lfs, lgs = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", int(g.shape[0]))
+        lsx = rest(ws, ps, lfs, lgs, *[ca.SX.zeros(*pf.sym.shape) for pf in self._points])
+        rest_h = ca.Function("hessian_rest", [ws, ps, lfs, lgs], [ca.triu(ca.hessian(lsx, ws)[0])])
+        mu_val = mus(w, p, lam_f, lam_g, *zeros)
+        mu_val = mu_val if isinstance(mu_val, (list, tuple)) else [mu_val]
+        total = rest_h(w, p, lam_f, lam_g)
+        for pf, mu in zip(self._points, mu_val):
+            nz, m = int(pf.z.shape[0]), int(pf.z.shape[1])
+            jac = ca.Function("z_jacobian", [w], [ca.jacobian(ca.vec(pf.z), w)])
+            if jac.sparsity_jac(0, 0).nnz():
+                return None, f"the inputs of {pf.name!r} are not affine in the decision variables"
+            a = jac(np.zeros(nw))
+            ai, aj = a.sparsity().get_triplet()
+            amat = sparse.csr_matrix((np.array(a.nonzeros()), (ai, aj)), shape=(nz * m, nw))
+            amat.eliminate_zeros()  # a structural entry of value 0 (a product with a dense constant) is no dependence
+            zs, ms = ca.SX.sym("z", nz), ca.SX.sym("mu", int(pf.sym.shape[0]))
+            pps = ca.SX.sym("p", int(pf.p.shape[0]))
+            hz = ca.triu(ca.hessian(ca.dot(ms, pf.fun(zs, pps)), zs)[0])
+            li, lj = hz.sparsity().get_triplet()
+            hfun = compiled_function(ca.Function(f"{pf.name}_point_hessian", [zs, ms, pps],
+                                                 [ca.vertcat(*hz.nonzeros())]), self._build_cache)
+            nl = len(li)
+            keys: dict[tuple[int, int], int] = {}
+            rows, cols, coef = [], [], []
+            ip, ix, dv = amat.indptr, amat.indices, amat.data
+            for k in range(m):
+                for e, (la, lb) in enumerate(zip(li, lj)):
+                    ra, rb = k * nz + la, k * nz + lb
+                    for s_ in range(ip[ra], ip[ra + 1]):
+                        # H_ab (A_a^T A_b + A_b^T A_a) for a < b, H_aa A_a^T A_a (its upper triangle once)
+                        for t_ in range(s_ if la == lb else ip[rb], ip[rb + 1]):
+                            i, j = sorted((int(ix[s_]), int(ix[t_])))
+                            c = dv[s_] * dv[t_] * (2.0 if (la != lb and i == j) else 1.0)
+                            rows.append(keys.setdefault((i, j), len(keys)))
+                            cols.append(k * nl + e)
+                            coef.append(c)
+            order = sorted(keys, key=lambda ij: (ij[1], ij[0]))  # CasADi's column-major nonzero order
+            rank = np.empty(len(keys), dtype=int)
+            for r_, ij in enumerate(order):
+                rank[keys[ij]] = r_
+            smat = sparse.csc_matrix((coef, (rank[np.array(rows, dtype=int)], cols)), shape=(len(keys), nl * m))
+            smat.sum_duplicates()
+            sp_glob = ca.Sparsity.triplet(nw, nw, [ij[0] for ij in order], [ij[1] for ij in order])
+            sdm = ca.DM(ca.Sparsity(smat.shape[0], smat.shape[1], smat.indptr.tolist(), smat.indices.tolist()),
+                        smat.data)
+            values = hfun.map(m)(pf.z, mu, pf.p)
+            total = total + ca.MX(sp_glob, ca.mtimes(sdm, ca.vec(values)))
+        hess = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [total], ["x", "p", "lam_f", "lam_g"],
+                           ["triu_hess_gamma_x_x"])
+        return hess, "yes"
 
     def detach_logs(self) -> None:
         """In a forked worker: forget the solvers that write an iteration log (their files are the
@@ -566,7 +717,7 @@ class Nlp:
 
     def function(self, name: str, exprs: list[ca.MX]) -> ca.Function:
         """A Function of (stored w, parameters) -> ``exprs`` (to evaluate any expression at a solution)."""
-        return ca.Function(name, [self._w(), self._p()], exprs)
+        return ca.Function(name, [self._w(), self._p()], self._closed(exprs))
 
     @property
     def parameter_values(self) -> np.ndarray:
@@ -662,6 +813,7 @@ def elastic_copy(nlp: Nlp, penalty: float, start: SolveResult | None = None) -> 
     e._blocks = [_Block(b.name, b.sym, b.shape, b.lb, b.ub, b.scale,
                         (start.values[b.name] if start is not None else b.guess)) for b in nlp._blocks]
     e._params = list(nlp._params)
+    e._points = list(nlp._points)
     e._costs = list(nlp._costs)
     e.objective_scale = nlp.objective_scale
     slacks = {}

@@ -190,9 +190,18 @@ class PeriodicOcp:
         disc = scheme.discretize(view.residual, x, u, h, p, extra)
         self.disc = disc
         pts = disc.points
+        # everything the groups and costs take at the points, from one function of the point
+        # (residual, outputs, weighted integrands): see _point_function and Nlp.point_function
+        fun, rows = self._point_function()
+        at_pts = nlp.point_function("plant", fun, ca.vertcat(pts.x, pts.y, pts.u, pts.h, pts.w), p)
+
+        def at(name: str) -> ca.MX:
+            return at_pts[rows[name][0]:rows[name][1], :]
+
+        defects = {**disc.defects, "residual": at("residual")}
         labels_x = view.x_labels
         rs = self._r_scale()
-        for name, d in disc.defects.items():
+        for name, d in defects.items():
             nlp.constrain(f"defects_{name}" if name != "residual" else "defects", d, lb=0, ub=0,
                           scale=rs if name == "residual" else xs, times=pts.t if name == "residual" else None,
                           labels=labels_x, description="collocation equations of the plant's residual")
@@ -201,7 +210,7 @@ class PeriodicOcp:
             nlp.constrain("cycle_time", period, lb=cyc.min_s, ub=cyc.max_s, scale=t_guess, labels=("T",),
                           description="cycle time within bounds [s]", relax="both")
         m = pts.count
-        outs = dict(zip([nm for nm in view.outputs.name_out()], view.outputs.map(m)(pts.x, pts.u, p)))
+        outs = {nm: at(nm) for nm in view.outputs.name_out()}
         self.outs = outs
         jn = view.joint_names
         q_rows = [labels_x.index(f"q[{j}]") for j in jn]
@@ -260,11 +269,8 @@ class PeriodicOcp:
                           times=pts.t, labels=[jn[i] for i in cables], relax="lower",
                           description=f"u-SEA cable pull >= {c.cable_tension.min_nm:g} N m (taut all cycle)")
         if c.friction_cone.enabled:
-            f = outs["contact_forces"]
-            mu = float(self.biped.contact.friction_coefficient)
             w = self.biped.weight
-            cone = (mu * f[2::3, :]) ** 2 - f[0::3, :] ** 2
-            nlp.constrain("friction_cone", cone, lb=0.0, scale=w**2, times=pts.t, labels=frames,
+            nlp.constrain("friction_cone", at("friction_cone"), lb=0.0, scale=w**2, times=pts.t, labels=frames,
                           description="(mu F_n)^2 - F_t^2 >= 0 [N^2]")
         if c.peak_grf.enabled:
             w = self.biped.weight
@@ -302,12 +308,8 @@ class PeriodicOcp:
         ob = spec.objective
         mult = ca.DM(view.multiplicity)
         wrow = ca.repmat(pts.w, len(jn), 1)
-        res_ = p[self.plant.p["resistance"]][list(view.joints)]
-        self.cost_exprs = {
-            "joule_losses": ca.sum1(mult * self._cycle_integral(ca.repmat(res_, 1, m) * cur**2)),
-            "positive_work": ca.sum1(mult * self._cycle_integral(softplus(outs["electrical_power"], ob.work_smoothing_w))),
-            "electrical_work": ca.sum1(mult * self._cycle_integral(outs["electrical_power"])),
-        }
+        self.cost_exprs = {name: ca.sum1(mult * self._cycle_sum(at(f"weighted_{name}")))
+                           for name in ("joule_losses", "positive_work", "electrical_work")}
         if ob.joule_losses:
             nlp.cost("joule_losses", self.cost_exprs["joule_losses"], ob.joule_losses)
         if ob.positive_work:
@@ -341,7 +343,46 @@ class PeriodicOcp:
 
     def _cycle_integral(self, f: ca.MX) -> ca.MX:
         """(rows, 1) integrals over the cycle of integrands (rows, points) given per kept joint."""
-        return ca.sum2(ca.repmat(self.disc.points.w, int(f.shape[0]), 1) * f)
+        return self._cycle_sum(ca.repmat(self.disc.points.w, int(f.shape[0]), 1) * f)
+
+    def _cycle_sum(self, weighted: ca.MX) -> ca.MX:
+        """(rows, 1) integrals over the cycle from the quadrature-weighted values (rows, points) per kept joint."""
+        return ca.sum2(weighted)
+
+    def _point_function(self) -> tuple[ca.Function, dict[str, tuple[int, int]]]:
+        """The SX function of one point the groups and costs take their point values from, and its rows.
+
+        Input z = (x, y, u, h, w): the state, the collocation derivative y (xdot = y / h), the
+        voltages, the interval length h [s] and the quadrature weight w [s]; all affine in the
+        decision variables. Rows: ``residual`` (the plant's implicit residual at xdot = y / h),
+        every named output of the plant (``current``, ``contact_positions``, ...), the weighted
+        integrands of the energy terms (``weighted_joule_losses`` w R i^2 [J], ``weighted_positive_work``
+        w softplus(U i) [J], ``weighted_electrical_work`` w U i [J], per kept joint) and, when that
+        group is on, ``friction_cone`` (mu F_n)^2 - F_t^2 [N^2] per contact point.
+        """
+        view = self.view
+        x, y, u = ca.SX.sym("x", view.nx), ca.SX.sym("y", view.nx), ca.SX.sym("u", view.nu)
+        h, wq = ca.SX.sym("h"), ca.SX.sym("w")
+        p = ca.SX.sym("p", self.plant.p.size)
+        parts: list[tuple[str, ca.SX]] = [("residual", view.residual(x, y / h, u, p))]
+        outs = dict(zip(view.outputs.name_out(), view.outputs(x, u, p)))
+        parts += list(outs.items())
+        cur, power = outs["current"], outs["electrical_power"]
+        res_ = p[self.plant.p["resistance"]][list(view.joints)]
+        parts += [("weighted_joule_losses", wq * (res_ * cur**2)),
+                  ("weighted_positive_work", wq * softplus(power, self.spec.objective.work_smoothing_w)),
+                  ("weighted_electrical_work", wq * power)]
+        if self.spec.constraints.friction_cone.enabled:
+            f = outs["contact_forces"]
+            mu = float(self.biped.contact.friction_coefficient)
+            parts.append(("friction_cone", (mu * f[2::3]) ** 2 - f[0::3] ** 2))
+        rows, k = {}, 0
+        for name, e in parts:
+            rows[name] = (k, k + int(e.shape[0]))
+            k += int(e.shape[0])
+        fun = ca.Function("plant_at_point", [ca.vertcat(x, y, u, h, wq), p], [ca.vertcat(*[e for _, e in parts])],
+                          ["z", "p"], ["rows"])
+        return fun, rows
 
     def _wrap_controls(self, u0: ca.MX) -> ca.MX:
         """The controls after the horizon's end (the cycle's continuation of the first column)."""
@@ -423,7 +464,7 @@ class PeriodicOcp:
         opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol,
                 "ipopt.max_iter": max_iter or s.max_iter, "ipopt.print_level": s.print_level,
                 "ipopt.mu_strategy": s.mu_strategy, "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand,
-                "ipopt.mumps_pivot_order": s.mumps_pivot_order}
+                "ipopt.mumps_pivot_order": s.mumps_pivot_order, "point_derivatives": s.hessian == "per_point"}
         if mesh_start and s.mesh_start_mu_init is not None:
             opts.update({"ipopt.mu_strategy": "monotone", "ipopt.mu_init": s.mesh_start_mu_init})
         return opts

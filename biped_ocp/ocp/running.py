@@ -91,8 +91,8 @@ class RunningOcp(PeriodicOcp):
         nlp.constrain("periodicity", gap[rows, :], lb=0, ub=0, scale=xs[rows], labels=tuple(labels_x[i] for i in rows),
                       description="x(T/2) = S x(0): legs swapped after half a cycle (base x: average_speed)")
 
-    def _cycle_integral(self, f: ca.MX) -> ca.MX:
-        half = super()._cycle_integral(f)
+    def _cycle_sum(self, weighted: ca.MX) -> ca.MX:
+        half = super()._cycle_sum(weighted)
         return half + ca.DM(self.swap_joints) @ half
 
     def _wrap_controls(self, u0: ca.MX) -> ca.MX:

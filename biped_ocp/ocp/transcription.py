@@ -44,6 +44,11 @@ class Points:
         (1, M) quadrature weights [s]: ``sum(w * g)`` integrates g over the mesh.
     interval : ndarray of int
         (M,) interval of each point.
+    y, h : casadi.MX
+        (nx, M) and (1, M) with ``xdot = y / h``, both linear in the decision variables (Radau:
+        the collocation polynomial's derivative in the interval's unit time and the interval
+        length; Hermite-Simpson: the derivative variables and ones), for functions of the points
+        that need their inputs affine in the variables (:meth:`biped_ocp.ocp.nlp.Nlp.point_function`).
     """
 
     x: ca.MX
@@ -52,6 +57,8 @@ class Points:
     t: ca.MX
     w: ca.MX
     interval: np.ndarray
+    y: ca.MX
+    h: ca.MX
 
     @property
     def count(self) -> int:
@@ -188,7 +195,8 @@ class RadauCollocation:
         dmat = ca.DM(ca.Sparsity.triplet(m + 1, m, rows, cols), vals)
         h_rep = ca.repmat(h, d, 1)
         h_rep = ca.reshape(h_rep, 1, m)  # column k d + j -> h_k
-        xdot = (x @ dmat) / ca.repmat(h_rep, int(x.shape[0]), 1)
+        y = x @ dmat
+        xdot = y / ca.repmat(h_rep, int(x.shape[0]), 1)
         expand = ca.DM(np.kron(np.eye(n), np.ones((1, d))))
         u_pts = u @ expand
         node_t = _node_times(h)
@@ -196,7 +204,7 @@ class RadauCollocation:
         w_pts = h_rep * ca.DM(np.tile(quad, n)).T
         x_pts = x[:, 1:]
         r = residual.map(m)(x_pts, xdot, u_pts, p)
-        pts = Points(x=x_pts, xdot=xdot, u=u_pts, t=t_pts, w=w_pts, interval=np.repeat(np.arange(n), d))
+        pts = Points(x=x_pts, xdot=xdot, u=u_pts, t=t_pts, w=w_pts, interval=np.repeat(np.arange(n), d), y=y, h=h_rep)
         return Discretized(points=pts, defects={"residual": r}, node_x=x[:, self.node_columns(n)], node_t=node_t)
 
 
@@ -265,7 +273,7 @@ class HermiteSimpson:
             tmat[k + 1, 2 * k + 1] = 0.5
         tmat[n, 2 * n] = 1.0
         pts = Points(x=x, xdot=xd, u=u, t=node_t @ ca.DM(tmat), w=h @ ca.DM(wmat),
-                     interval=np.minimum(np.arange(2 * n + 1) // 2, n - 1))
+                     interval=np.minimum(np.arange(2 * n + 1) // 2, n - 1), y=xd, h=ca.MX.ones(1, 2 * n + 1))
         return Discretized(points=pts, defects={"residual": r, "simpson": simpson, "hermite": hermite},
                            node_x=x[:, self.node_columns(n)], node_t=node_t)
 

@@ -54,12 +54,12 @@ def _compile_lock(path: Path):
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
-def _compile(dae: ca.Function, name: str, key: str, cc: str, lib: Path) -> str | None:
-    """Generate C for ``dae`` and its Jacobian and compile it to ``lib`` atomically; the error text or None."""
+def _compile(functions: list[ca.Function], name: str, key: str, cc: str, lib: Path) -> str | None:
+    """Generate C for ``functions`` and compile it to ``lib`` atomically; the error text or None."""
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator(f"{name}_{key}.c", {"with_header": False})
-        cg.add(dae)
-        cg.add(dae.jacobian())
+        for fun in functions:
+            cg.add(fun)
         cg.generate(tmp + os.sep)
         src = Path(tmp) / f"{name}_{key}.c"
         partial = lib.with_suffix(f".{os.getpid()}.tmp")
@@ -101,17 +101,33 @@ def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae",
         return dae
     cache = cache if cache is not None else BuildCache()
     key = expression_key(dae)
-    return cache.get_or_build(("library", key), lambda: _load_or_compile(dae, name, key, cc, cache))
+    return cache.get_or_build(("library", key), lambda: _load_or_compile([dae, dae.jacobian()], name, key, cc, cache))
 
 
-def _load_or_compile(dae: ca.Function, name: str, key: str, cc: str, cache: BuildCache) -> ca.Function:
-    """The compiled library of ``dae`` from the disk cache (compiled first if needed), or ``dae`` itself."""
+def compiled_function(fun: ca.Function, cache: BuildCache | None = None) -> ca.Function:
+    """``fun`` (an SX Function) compiled to C and loaded from the disk cache, if possible; else ``fun``.
+
+    Only ``fun`` itself is compiled (not its derivatives): for functions that are evaluated, not
+    differentiated further (e.g. the OCP's per-point Hessians, :mod:`biped_ocp.ocp.nlp`).
+    """
+    cc = compiler()
+    if cc is None:
+        return fun
+    cache = cache if cache is not None else BuildCache()
+    name = fun.name()
+    key = expression_key(fun)
+    return cache.get_or_build(("library", key), lambda: _load_or_compile([fun], name, key, cc, cache))
+
+
+def _load_or_compile(functions: list[ca.Function], name: str, key: str, cc: str, cache: BuildCache) -> ca.Function:
+    """The compiled library of ``functions`` (the first is returned) from the disk cache (compiled first if
+    needed), or the first function itself."""
     lib = cache_dir() / f"{name}_{key}.so"
     if not lib.exists():
         with _compile_lock(lib.with_suffix(".lock")):  # parallel workers: one compiles, the others wait
-            error = None if lib.exists() else _compile(dae, name, key, cc, lib)
+            error = None if lib.exists() else _compile(functions, name, key, cc, lib)
         if error is not None:
             cache.warn_once(f"compiling {name} with {cc} failed ({error}); falling back to CasADi's interpreted "
                             f"SX function (3-5x slower). Set BIPED_OCP_NO_COMPILE=1 to skip compilation.")
-            return dae
+            return functions[0]
     return ca.external(name, str(lib))
