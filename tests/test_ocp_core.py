@@ -477,3 +477,63 @@ def test_step_control_logic_with_scripted_attempts():
     quiet = halve_contact_step(ocp, None, outcome(True, 8.0), p_warm, outcome(True, 9.9), p_target, StepControl(),
                                lambda *a: pytest.fail("a rise of 24 % is accepted"))
     assert quiet[0].objective == 9.9
+
+
+def _hessians(loaded, biped, seed: int):
+    """The expanded and the per-point Hessian of the Lagrangian of a problem's OCP at its (perturbed)
+    initial point with random multipliers, as dense arrays, and the per-point assembly's verdict."""
+    from biped_ocp.ocp.running import ocp_class
+    from biped_ocp.pipeline.run import build_reference
+
+    spec = loaded.problem.ocp
+    ocp = ocp_class(spec)(biped, spec, build_reference(loaded, biped), loaded.problem.sizing.current_limit_a)
+    nlp = ocp.nlp
+    rng = np.random.default_rng(seed)
+    w = nlp._stack("guess") / nlp._stack("scale") + 0.2 * rng.standard_normal(nlp._stack("scale").size)
+    lam = rng.standard_normal(int(nlp._g().shape[0]))
+    expanded = nlp.build(ocp._solver_options(None, False)).get_function("nlp_hess_l")
+    per_point, why = nlp._point_hessian()
+    dense = [None if f is None else np.asarray(ca.DM(f(w, nlp.parameter_values, 0.7, lam)).full())
+             for f in (expanded, per_point)]
+    patterns = [None if f is None else f.sparsity_out(0) for f in (expanded, per_point)]
+    return dense, patterns, why
+
+
+@pytest.mark.parametrize("overrides", [
+    ["ocp.symmetry=mirror"],  # the shipped hopping problem, 12 intervals
+    ["ocp.symmetry=none"],  # both legs
+    ["ocp.transcription.kind=hermite_simpson", "ocp.constraints.friction_cone.enabled=true"],
+    ["@ocp_min_voltage_hopping.yaml", "ocp.objective.tracking=1.0", "ocp.objective.smoothness=0.1",
+     "ocp.constraints.spring_deflection.enabled=true"],
+], ids=["mirrored", "both_legs", "hermite_simpson_cone", "min_voltage_more_terms"])
+def test_per_point_hessian_equals_the_expanded_one(overrides):
+    """ocp.solver.hessian=per_point: the Hessian of the Lagrangian assembled from the compiled
+    per-point Hessian (Nlp._point_hessian) has the expanded NLP's sparsity pattern and its values to
+    rounding (relative 1e-12 of the largest entry) at a perturbed point with random multipliers."""
+    name = overrides[0][1:] if overrides[0].startswith("@") else "ocp_hopping.yaml"
+    overrides = [o for o in overrides if not o.startswith("@")]
+    loaded = api.load(f"problems/{name}", ["ocp.mesh.intervals=12", *overrides])
+    (a, b), (pa, pb), why = _hessians(loaded, api.model(loaded), seed=3)
+    assert why == "yes"
+    assert pa == pb, "per-point pattern differs from the expanded one"
+    scale = np.abs(a).max()
+    assert scale > 0
+    np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * scale)
+
+
+def test_per_point_hessian_of_the_running_problem_equals_the_expanded_one():
+    """Half-cycle running (the cycle integrals add the leg-swapped half, RunningOcp._cycle_sum)."""
+    loaded = api.load("problems/ocp_running.yaml", ["ocp.mesh.intervals=10"])
+    (a, b), (pa, pb), why = _hessians(loaded, api.model(loaded), seed=4)
+    assert why == "yes" and pa == pb
+    np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())
+
+
+def test_per_point_hessian_falls_back_where_the_nlp_is_not_affine_in_the_point_values(hopping_biped):
+    """An RMS current group divides an integral of i^2 by the cycle time: no per-point assembly, and
+    the solver says why (Nlp.point_derivatives_used) and uses CasADi's expanded Hessian."""
+    loaded = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=6", "ocp.constraints.current.enabled=true",
+                                                   "ocp.constraints.current.continuous_a=4.0"])
+    (a, b), _, why = _hessians(loaded, hopping_biped, seed=5)
+    assert b is None and "not affine" in why
+    assert a is not None
