@@ -116,7 +116,7 @@ def _stage(what: str, ocp: PeriodicOcp, pv: np.ndarray, res: SolveResult) -> Sta
 def _solve_record(what: str, res: SolveResult, ocp: PeriodicOcp) -> dict:
     return {"solve": what, "status": res.status, "success": res.success, "iterations": res.iterations,
             "objective": res.objective, "wall_s": res.timing["solve"], "setup_s": ocp.nlp.setup_time,
-            "variables": int(ocp.nlp._w().numel()), "constraints": int(ocp.nlp._g().numel())}
+            "variables": int(ocp.nlp._w().numel()), "constraints": int(ocp.nlp._g_open().numel())}
 
 
 def sensitivities(ocp: PeriodicOcp, res: SolveResult, entries: tuple[DesignEntry, ...]) -> dict[str, float]:

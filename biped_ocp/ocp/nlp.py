@@ -609,28 +609,7 @@ class Nlp:
             li, lj = hz.sparsity().get_triplet()
             hfun = compiled_function(ca.Function(f"{pf.name}_point_hessian", [zs, ms, pps],
                                                  [ca.vertcat(*hz.nonzeros())]), self._build_cache)
-            nl = len(li)
-            keys: dict[tuple[int, int], int] = {}
-            rows, cols, coef = [], [], []
-            ip, ix, dv = amat.indptr, amat.indices, amat.data
-            for k in range(m):
-                for e, (la, lb) in enumerate(zip(li, lj)):
-                    ra, rb = k * nz + la, k * nz + lb
-                    for s_ in range(ip[ra], ip[ra + 1]):
-                        # H_ab (A_a^T A_b + A_b^T A_a) for a < b, H_aa A_a^T A_a (its upper triangle once)
-                        for t_ in range(s_ if la == lb else ip[rb], ip[rb + 1]):
-                            i, j = sorted((int(ix[s_]), int(ix[t_])))
-                            c = dv[s_] * dv[t_] * (2.0 if (la != lb and i == j) else 1.0)
-                            rows.append(keys.setdefault((i, j), len(keys)))
-                            cols.append(k * nl + e)
-                            coef.append(c)
-            order = sorted(keys, key=lambda ij: (ij[1], ij[0]))  # CasADi's column-major nonzero order
-            rank = np.empty(len(keys), dtype=int)
-            for r_, ij in enumerate(order):
-                rank[keys[ij]] = r_
-            smat = sparse.csc_matrix((coef, (rank[np.array(rows, dtype=int)], cols)), shape=(len(keys), nl * m))
-            smat.sum_duplicates()
-            sp_glob = ca.Sparsity.triplet(nw, nw, [ij[0] for ij in order], [ij[1] for ij in order])
+            smat, sp_glob = _scatter(amat, np.asarray(li), np.asarray(lj), nz, m, nw)
             sdm = ca.DM(ca.Sparsity(smat.shape[0], smat.shape[1], smat.indptr.tolist(), smat.indices.tolist()),
                         smat.data)
             values = hfun.map(m)(pf.z, mu, pf.p)
@@ -801,6 +780,37 @@ class Nlp:
                            iterations=int(st.get("iter_count", -1)),
                            objective=float(sol["f"]) * self.objective_scale, costs=costs, groups=tuple(reports),
                            values=values, w=w, lam_g=lam_g, lam_x=lam_x, history=history, timing=timing)
+
+
+
+def _scatter(amat, li: np.ndarray, lj: np.ndarray, nz: int, m: int, nw: int):
+    """The constant matrix S and the pattern of ``sum_k A_k^T H_k A_k`` (upper triangle) from the local
+    upper-triangle entries (li, lj) of every point's H_k: ``nonzeros = S @ vec(H values, one column per
+    point)``; ``amat`` (nz m, nw) CSR stacks the A_k. Each local entry (a, b) adds
+    H_ab (A_a^T A_b + A_b^T A_a) for a < b and H_aa A_a^T A_a for a = b (its upper triangle once)."""
+    from scipy import sparse
+
+    nl = len(li)
+    src = np.arange(m * nl)
+    ra = np.repeat(np.arange(m) * nz, nl) + np.tile(li, m)
+    rb = np.repeat(np.arange(m) * nz, nl) + np.tile(lj, m)
+    diag = np.tile(li == lj, m)
+    ip, ix, dv = amat.indptr, amat.indices, amat.data
+    na, nb = ip[ra + 1] - ip[ra], ip[rb + 1] - ip[rb]
+    count = na * nb
+    rep = np.repeat(np.arange(len(ra)), count)
+    offs = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+    sidx = ip[ra[rep]] + offs // nb[rep]
+    tidx = ip[rb[rep]] + offs % nb[rep]
+    keep = ~diag[rep] | (tidx >= sidx)
+    rep, sidx, tidx = rep[keep], sidx[keep], tidx[keep]
+    i, j = ix[sidx], ix[tidx]
+    lo, hi = np.minimum(i, j), np.maximum(i, j)
+    coef = dv[sidx] * dv[tidx] * np.where(~diag[rep] & (i == j), 2.0, 1.0)
+    keys, rank = np.unique(hi.astype(np.int64) * nw + lo, return_inverse=True)  # CasADi's column-major order
+    smat = sparse.csc_matrix((coef, (rank, src[rep])), shape=(len(keys), m * nl))
+    smat.sum_duplicates()
+    return smat, ca.Sparsity.triplet(nw, nw, (keys % nw).tolist(), (keys // nw).tolist())
 
 
 def elastic_copy(nlp: Nlp, penalty: float, start: SolveResult | None = None) -> tuple[Nlp, dict[str, str]]:

@@ -617,9 +617,11 @@ def outcome_metadata(loaded: LoadedProblem, ocp: PeriodicOcp, biped: BipedModel)
     spec = ocp.spec
     return {"problem": loaded.problem.name, "transcription": spec.transcription.model_dump(),
             "intervals": spec.mesh.intervals, "symmetry": spec.symmetry, "segments": [list(s) for s in ocp.segments],
-            "variables": int(ocp.nlp._w().numel()), "constraints": int(ocp.nlp._g().numel()),
+            "variables": int(ocp.nlp._w().numel()), "constraints": int(ocp.nlp._g_open().numel()),
             "actuated": list(biped.actuated), "feet": list(biped.feet), "mass_kg": biped.mass,
-            "supply_voltage_v": biped.supply_voltage, "objective_weights": spec.objective.model_dump()}
+            "supply_voltage_v": biped.supply_voltage, "objective_weights": spec.objective.model_dump(),
+            "hessian": spec.solver.hessian if ocp.nlp.point_derivatives_used in (None, "yes") else
+            f"expanded (per_point asked: {ocp.nlp.point_derivatives_used})"}
 
 
 def _cycle_window(result: PipelineResult, cycle_s: float, settle: int) -> np.ndarray:
