@@ -12,7 +12,8 @@ the both-legs problem then starts from that solution with the left leg copied an
 halved on every leg row, a KKT point of it (``Nlp.represented_warm_start``), so IPOPT only confirms
 it. ``--direct`` solves every stage on both legs (the baseline to compare with in the same run).
 
-Run: ``python -m benchmarks.bench_ocp [--intervals 160] [--symmetry mirror|none] [key=value ...]``; with ``--running`` the
+Run: ``python -m benchmarks.bench_ocp [--intervals 160] [--symmetry mirror|none] [--hessian per_point] [key=value ...]``;
+with ``--running`` the
 same for ``problems/ocp_running.yaml`` (half-cycle running at 2.0 m/s, from its template guess, its own
 mesh unless ``--intervals``; issue 9: target < 60 s after the first call).
 """
@@ -107,6 +108,9 @@ def main() -> None:
     ap.add_argument("--direct", action="store_true",
                     help="--symmetry none: every continuation stage on both legs (the baseline); default: the file's "
                     "stages and one more at the problem's contact solved mirrored, then both legs from that solution")
+    ap.add_argument("--hessian", choices=("expanded", "per_point"), default=None,
+                    help="ocp.solver.hessian (default the file's): per_point assembles the exact Hessian from a "
+                    "compiled per-point Hessian (same values to rounding; IPOPT's path may part later)")
     ap.add_argument("overrides", nargs="*", metavar="key=value", help="problem overrides, as for biped-ocp optimize")
     args = ap.parse_args()
     if args.running:
@@ -118,6 +122,8 @@ def main() -> None:
         loaded = api.load(PROBLEM, [f"ocp.mesh.intervals={args.intervals}", f"ocp.symmetry={args.symmetry}"]
                           + ([f"ocp.solver.mumps_pivot_order={args.mumps_pivot_order}"]
                              if args.mumps_pivot_order is not None else []) + args.overrides)
+    if args.hessian:
+        loaded = api.load(loaded.path, [*loaded.overrides, f"ocp.solver.hessian={args.hessian}"])
     if not args.running and args.symmetry == "none" and not args.direct:
         loaded = api.load(loaded.path, [*loaded.overrides, mirrored_stages(loaded.problem.ocp)])
     print("continuation: " + " -> ".join(json.dumps(st.model_dump(exclude_none=True)) for st in
@@ -139,7 +145,8 @@ def main() -> None:
         guess = "template" if args.running else "pipeline"
         _report(f"call {k + 1} (from the {guess} guess; the solvers of the first call reused)", last)
         print(f"  process CPU time {time.process_time() - cpu:.1f} s (load average {os.getloadavg()[0]:.1f})")
-    print(f"  variables {last.metadata['variables']}, constraints {last.metadata['constraints']}")
+    print(f"  variables {last.metadata['variables']}, constraints {last.metadata['constraints']}, Hessian "
+          f"{last.metadata['hessian']}")
     print(f"peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
     if args.refine:
         _refine(loaded, biped, last, *args.refine_tolerances, mu_init=args.refine_mu_init)

@@ -491,12 +491,20 @@ def _hessians(loaded, biped, seed: int):
     rng = np.random.default_rng(seed)
     w = nlp._stack("guess") / nlp._stack("scale") + 0.2 * rng.standard_normal(nlp._stack("scale").size)
     lam = rng.standard_normal(int(nlp._g().shape[0]))
-    expanded = nlp.build(ocp._solver_options(None, False)).get_function("nlp_hess_l")
+    solver = nlp.build(ocp._solver_options(None, False))
+    expanded, jac_expanded = solver.get_function("nlp_hess_l"), solver.get_function("nlp_jac_g")
     per_point, why = nlp._point_hessian()
+    jac_per_point = nlp._point_jacobian()
+    if jac_per_point is not None:  # the constraint Jacobian (and values) too
+        (ga, ja), (gb, jb) = jac_expanded(w, nlp.parameter_values), jac_per_point(w, nlp.parameter_values)
+        assert ja.sparsity() == jb.sparsity()
+        ja, jb = np.asarray(ca.DM(ja).full()), np.asarray(ca.DM(jb).full())
+        np.testing.assert_allclose(jb, ja, rtol=0, atol=1e-12 * np.abs(ja).max())
+        np.testing.assert_allclose(np.asarray(gb).ravel(), np.asarray(ga).ravel(), rtol=1e-12, atol=1e-9)
     dense = [None if f is None else np.asarray(ca.DM(f(w, nlp.parameter_values, 0.7, lam)).full())
              for f in (expanded, per_point)]
     patterns = [None if f is None else f.sparsity_out(0) for f in (expanded, per_point)]
-    return dense, patterns, why
+    return dense, patterns, why, jac_per_point is not None
 
 
 @pytest.mark.parametrize("overrides", [
@@ -509,12 +517,14 @@ def _hessians(loaded, biped, seed: int):
 def test_per_point_hessian_equals_the_expanded_one(overrides):
     """ocp.solver.hessian=per_point: the Hessian of the Lagrangian assembled from the compiled
     per-point Hessian (Nlp._point_hessian) has the expanded NLP's sparsity pattern and its values to
-    rounding (relative 1e-12 of the largest entry) at a perturbed point with random multipliers."""
+    rounding (relative 1e-12 of the largest entry) at a perturbed point with random multipliers; so
+    has the constraint Jacobian from the compiled per-point Jacobian (Nlp._point_jacobian), where the
+    groups weight the point values by constants (all cases here)."""
     name = overrides[0][1:] if overrides[0].startswith("@") else "ocp_hopping.yaml"
     overrides = [o for o in overrides if not o.startswith("@")]
     loaded = api.load(f"problems/{name}", ["ocp.mesh.intervals=12", *overrides])
-    (a, b), (pa, pb), why = _hessians(loaded, api.model(loaded), seed=3)
-    assert why == "yes"
+    (a, b), (pa, pb), why, jac = _hessians(loaded, api.model(loaded), seed=3)
+    assert why == "yes" and jac
     assert pa == pb, "per-point pattern differs from the expanded one"
     scale = np.abs(a).max()
     assert scale > 0
@@ -524,8 +534,8 @@ def test_per_point_hessian_equals_the_expanded_one(overrides):
 def test_per_point_hessian_of_the_running_problem_equals_the_expanded_one():
     """Half-cycle running (the cycle integrals add the leg-swapped half, RunningOcp._cycle_sum)."""
     loaded = api.load("problems/ocp_running.yaml", ["ocp.mesh.intervals=10"])
-    (a, b), (pa, pb), why = _hessians(loaded, api.model(loaded), seed=4)
-    assert why == "yes" and pa == pb
+    (a, b), (pa, pb), why, jac = _hessians(loaded, api.model(loaded), seed=4)
+    assert why == "yes" and jac and pa == pb
     np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())
 
 
@@ -534,6 +544,6 @@ def test_per_point_hessian_falls_back_where_the_nlp_is_not_affine_in_the_point_v
     the solver says why (Nlp.point_derivatives_used) and uses CasADi's expanded Hessian."""
     loaded = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=6", "ocp.constraints.current.enabled=true",
                                                    "ocp.constraints.current.continuous_a=4.0"])
-    (a, b), _, why = _hessians(loaded, hopping_biped, seed=5)
+    (a, b), _, why, _ = _hessians(loaded, hopping_biped, seed=5)
     assert b is None and "not affine" in why
     assert a is not None

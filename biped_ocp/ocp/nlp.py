@@ -526,6 +526,9 @@ class Nlp:
                 self.point_derivatives_used = why if hess is None else "yes"
                 if hess is not None:
                     self._derivatives["hess_lag"] = (hess, True)
+                    jac = self._point_jacobian()
+                    if jac is not None:
+                        self._derivatives["jac_g"] = (jac, False)
         approx = opts.get("ipopt.hessian_approximation", "exact")
         given = {opt: f for opt, (f, hess) in self._derivatives.items() if approx == "exact" or not hess}
         while len(self._solvers) >= self.max_solvers:
@@ -617,6 +620,61 @@ class Nlp:
         hess = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [total], ["x", "p", "lam_f", "lam_g"],
                            ["triu_hess_gamma_x_x"])
         return hess, "yes"
+
+    def _point_jacobian(self) -> ca.Function | None:
+        """The constraint Jacobian assembled from compiled per-point Jacobians (None: the groups weight
+        the point values by parameters, then CasADi's Jacobian of the expanded NLP is used).
+
+        With g = G(w, Y) = G0(w) + C vec(Y) and C constant (checked), dg/dw = dG0/dw (Y held, the SX
+        Jacobian of the remainder) + C blockdiag(dF/dz (z_k)) A: one compiled Jacobian of each point
+        function mapped over the points, scattered by a constant sparse matrix (C and A folded in).
+        """
+        from scipy import sparse
+
+        from biped_ocp.pipeline.compiled import compiled_function
+
+        w, p = self._w(), self._p()
+        nw = int(w.shape[0])
+        g = self._g_open()
+        ng = int(g.shape[0])
+        syms = [pf.sym for pf in self._points]
+        ins = [w, p, *syms]
+        cfun = ca.Function("point_weights", ins, [ca.jacobian(g, ca.vec(pf.sym)) for pf in self._points]).expand()
+        if any(cfun.sparsity_jac(i, k).nnz() for k in range(len(syms)) for i in range(len(ins))):
+            return None
+        zero_in = [np.zeros(nw), self._pval(), *[np.zeros(pf.sym.shape) for pf in self._points]]
+        cmats = cfun(*zero_in)
+        cmats = cmats if isinstance(cmats, (list, tuple)) else [cmats]
+        rest = ca.Function("constraints_rest", ins, [g]).expand()
+        ws, ps = ca.SX.sym("w", nw), ca.SX.sym("p", int(p.shape[0]))
+        gsx = rest(ws, ps, *[ca.SX.zeros(*pf.sym.shape) for pf in self._points])
+        total = ca.Function("jacobian_rest", [ws, ps], [ca.jacobian(gsx, ws)])(w, p)
+        for pf, cm in zip(self._points, cmats):
+            nz, m = int(pf.z.shape[0]), int(pf.z.shape[1])
+            a = ca.Function("z_jacobian", [w], [ca.jacobian(ca.vec(pf.z), w)])(np.zeros(nw))
+            ai, aj = a.sparsity().get_triplet()
+            amat = sparse.csr_matrix((np.array(a.nonzeros()), (ai, aj)), shape=(nz * m, nw))
+            amat.eliminate_zeros()
+            ci, cj = cm.sparsity().get_triplet()
+            cmat = sparse.csc_matrix((np.array(cm.nonzeros()), (ci, cj)), shape=(ng, int(pf.sym.numel())))
+            cmat.eliminate_zeros()
+            zs, pps = ca.SX.sym("z", nz), ca.SX.sym("p", int(pf.p.shape[0]))
+            jz = ca.jacobian(pf.fun(zs, pps), zs)
+            li, la = jz.sparsity().get_triplet()  # (row of F, entry of z)
+            jfun = compiled_function(ca.Function(f"{pf.name}_point_jacobian", [zs, pps], [ca.vertcat(*jz.nonzeros())]),
+                                     self._build_cache)
+            rows_f = int(pf.sym.shape[0])
+            smat, sp_glob = _jacobian_scatter(cmat, amat, np.asarray(li), np.asarray(la), rows_f, nz, m, ng, nw)
+            sdm = ca.DM(ca.Sparsity(smat.shape[0], smat.shape[1], smat.indptr.tolist(), smat.indices.tolist()),
+                        smat.data)
+            values = jfun.map(m)(pf.z, pf.p)
+            total = total + ca.MX(sp_glob, ca.mtimes(sdm, ca.vec(values)))
+        # the values too, from the compiled point functions (IPOPT takes g from the oracle; CasADi's
+        # signature of nlp_jac_g has it)
+        compiled = [compiled_function(pf.fun, self._build_cache).map(int(pf.z.shape[1]))(pf.z, pf.p)
+                    for pf in self._points]
+        g_closed = ca.substitute([g], syms, compiled)[0]
+        return ca.Function("nlp_jac_g", [w, p], [g_closed, total], ["x", "p"], ["g", "jac_g_x"])
 
     def detach_logs(self) -> None:
         """In a forked worker: forget the solvers that write an iteration log (their files are the
@@ -811,6 +869,32 @@ def _scatter(amat, li: np.ndarray, lj: np.ndarray, nz: int, m: int, nw: int):
     smat = sparse.csc_matrix((coef, (rank, src[rep])), shape=(len(keys), m * nl))
     smat.sum_duplicates()
     return smat, ca.Sparsity.triplet(nw, nw, (keys % nw).tolist(), (keys // nw).tolist())
+
+
+
+def _jacobian_scatter(cmat, amat, li: np.ndarray, la: np.ndarray, rows_f: int, nz: int, m: int, ng: int, nw: int):
+    """S and the pattern of ``C blockdiag(J_k) A`` from the local Jacobian entries (li, la) (row of F, entry of
+    z) of every point: ``nonzeros = S @ vec(J values, one column per point)``; ``cmat`` (ng, rows_f m) CSC,
+    ``amat`` (nz m, nw) CSR."""
+    from scipy import sparse
+
+    nl = len(li)
+    yc = np.repeat(np.arange(m) * rows_f, nl) + np.tile(li, m)  # column of C (the value's entry of vec Y)
+    zr = np.repeat(np.arange(m) * nz, nl) + np.tile(la, m)  # row of A (the entry of vec z)
+    src = np.arange(m * nl)
+    cp, cx, cv = cmat.indptr, cmat.indices, cmat.data
+    ap, ax, av = amat.indptr, amat.indices, amat.data
+    nc, na = cp[yc + 1] - cp[yc], ap[zr + 1] - ap[zr]
+    count = nc * na
+    rep = np.repeat(np.arange(len(yc)), count)
+    offs = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+    cidx = cp[yc[rep]] + offs // na[rep]
+    aidx = ap[zr[rep]] + offs % na[rep]
+    r, c = cx[cidx], ax[aidx]
+    keys, rank = np.unique(c.astype(np.int64) * ng + r, return_inverse=True)  # column-major
+    smat = sparse.csc_matrix((cv[cidx] * av[aidx], (rank, src[rep])), shape=(len(keys), m * nl))
+    smat.sum_duplicates()
+    return smat, ca.Sparsity.triplet(ng, nw, (keys % ng).tolist(), (keys // ng).tolist())
 
 
 def elastic_copy(nlp: Nlp, penalty: float, start: SolveResult | None = None) -> tuple[Nlp, dict[str, str]]:
