@@ -329,16 +329,20 @@ class OcpSolver(Frozen):
         MUMPS's fill-reducing ordering (IPOPT's ``mumps_pivot_order``: 0 AMD, 2 AMF, 3 SCOTCH, 4 PORD,
         5 METIS, 6 QAMD, 7 automatic). Measured on the 40-interval soft hopping stage: 60 iterations
         in 55-70 s with 7, 7.9 s with 0 (AMD), 11.6 s with 2, 77 s with 6.
-    hessian : {"expanded", "per_point"}
-        How the exact Hessian of the Lagrangian is computed. ``expanded``: CasADi's Hessian of the
-        whole NLP expanded to SX (at 160 intervals of ocp_hopping, mirrored, an interpreted function of
-        7.8 M instructions, 38-51 ms per evaluation, most of the set-up). ``per_point``: assembled from
-        one compiled Hessian of the plant's point function (residual, outputs, weighted integrands)
-        and the SX Hessian of the rest (:meth:`biped_ocp.ocp.nlp.Nlp.point_function`); the same
-        Hessian to rounding, so IPOPT's iterates agree at first and may part later (another local
-        optimum is possible). Problems whose groups are not affine in the point values with constant
-        weights (RMS current or gearhead torque groups, co-design) fall back to ``expanded`` and the
-        solve's summary says why. Needs a C compiler (else the per-point Hessian is interpreted).
+    hessian : {"per_point", "expanded"}
+        How the exact Hessian of the Lagrangian and the constraint Jacobian are computed.
+        ``per_point`` (default): assembled from one compiled Hessian (and Jacobian) of the plant's
+        point function (residual, outputs, weighted integrands) and the SX derivatives of the rest
+        (:meth:`biped_ocp.ocp.nlp.Nlp.point_function`); at 160 intervals of ocp_hopping, mirrored:
+        Hessian 4.3 ms instead of 38-51 ms per evaluation, Jacobian 6.8 ms instead of 28 ms (both
+        legs), set-up and memory about a third. ``expanded``: CasADi's derivatives of the whole NLP
+        expanded to SX (the Hessian an interpreted function of 7.8 M instructions). The same
+        derivatives to rounding, so IPOPT's iterates agree at first and may part later (another local
+        optimum is possible: compare optima, not paths). Problems whose groups are not affine in the
+        point values with constant weights (RMS current or gearhead torque groups, co-design) fall back
+        to ``expanded`` (the Jacobian alone also where a group weights point values by parameters,
+        e.g. the gearhead torque by n_p) and the summary's metadata says why. Needs a C compiler (else
+        the per-point functions are interpreted).
     """
 
     max_iter: StrictInt = Field(default=1000, ge=1)
@@ -352,7 +356,7 @@ class OcpSolver(Frozen):
     warm_start_mu_init: Annotated[float, Field(gt=0, lt=1)] = 1e-4
     mesh_start_mu_init: Annotated[float, Field(gt=0, lt=1)] | None = None
     mumps_pivot_order: Literal[0, 2, 3, 4, 5, 6, 7] = 7
-    hessian: Literal["expanded", "per_point"] = "expanded"
+    hessian: Literal["per_point", "expanded"] = "per_point"
 
 
 class Resimulation(Frozen):
