@@ -114,5 +114,9 @@ ocp:
   initial_guess: pipeline
   settle_cycles: 3
   cable_smoothing_nm: 0.1
-  # MUMPS with AMD ordering (8x faster per iteration than the automatic choice on ocp_hopping)
-  solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0, mesh_start_mu_init: 1.0e-3}
+  # MUMPS with AMD ordering (8x faster per iteration than the automatic choice on ocp_hopping).
+  # CasADi's derivatives of the expanded NLP (hessian: expanded), not the per-point ones: measured on
+  # the machine of 2026-12-24, the per-point path (the same derivatives to rounding) reached an optimum
+  # the step-3 controller cannot hold (closed loop 20.8 deg / 28.1 mm over five cycles: implausible);
+  # this one re-simulates within tolerance (open loop 0.053 deg, closed loop 1.11 deg / 2.9 mm), 81 s
+  solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0, mesh_start_mu_init: 1.0e-3, hessian: expanded}
