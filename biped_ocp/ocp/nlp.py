@@ -229,7 +229,7 @@ class Nlp:
         self.objective_scale = 1.0
         self._solvers: dict[str, ca.Function] = {}
         self._logs: dict[str, Path] = {}  # IPOPT output file of each solver that writes one
-        self._build_cache = BuildCache()  # compiled per-point Hessians (loaded libraries)
+        self._build_cache = BuildCache()  # compiled per-point functions and derivatives (loaded libraries)
         self.point_derivatives_used: str | None = None
         self._invalidate()
         self.setup_time = 0.0
@@ -277,8 +277,8 @@ class Nlp:
         -------
         casadi.MX
             (rows, M) stand-in for the values (each solver substitutes ``fun.map(M)(z, p)``). With the
-            solver option ``point_derivatives`` the exact Hessian of the Lagrangian is assembled
-            from one compiled per-point Hessian of ``fun`` (see :meth:`build`).
+            build option ``point_derivatives`` the exact Hessian of the Lagrangian and the constraint
+            Jacobian are assembled from compiled per-point derivatives of ``fun`` (see :meth:`build`).
         """
         sym = ca.MX.sym(f"{name}_at_points", int(fun.size1_out(0)), int(z.shape[1]))
         self._points.append(_PointFunction(name, fun, z, p, sym))
@@ -499,6 +499,13 @@ class Nlp:
 
         ``iteration_log``: IPOPT also writes its iteration table to a file of its own (read by
         :func:`last_iteration` for the progress lines of a long solve; removed with the solver).
+
+        The option ``point_derivatives`` (ours, not IPOPT's; default False): with point functions
+        declared, the exact Hessian of the Lagrangian and, where the groups weight the point values
+        by constants, the constraint Jacobian are assembled from compiled per-point derivatives
+        (:meth:`_point_hessian`, :meth:`_point_jacobian`); :attr:`point_derivatives_used` is then
+        ``"yes"`` or the reason it could not be done (CasADi's derivatives of the expanded NLP are
+        used instead).
         """
         opts = {"ipopt.linear_solver": "mumps", "ipopt.hessian_approximation": "exact", "ipopt.print_level": 0,
                 "print_time": False, "ipopt.sb": "yes", "record_time": True, "expand": True}
@@ -569,7 +576,6 @@ class Nlp:
         and replaces its evaluation (38 ms per iteration at 160 intervals of ocp_hopping, mirrored,
         an SX function of 7.8 M instructions) and generation (most of the set-up).
         """
-        from scipy import sparse
 
         from biped_ocp.pipeline.compiled import compiled_function
 
@@ -599,13 +605,9 @@ class Nlp:
         total = rest_h(w, p, lam_f, lam_g)
         for pf, mu in zip(self._points, mu_val):
             nz, m = int(pf.z.shape[0]), int(pf.z.shape[1])
-            jac = ca.Function("z_jacobian", [w], [ca.jacobian(ca.vec(pf.z), w)])
-            if jac.sparsity_jac(0, 0).nnz():
+            amat = _input_matrix(pf, w)
+            if amat is None:
                 return None, f"the inputs of {pf.name!r} are not affine in the decision variables"
-            a = jac(np.zeros(nw))
-            ai, aj = a.sparsity().get_triplet()
-            amat = sparse.csr_matrix((np.array(a.nonzeros()), (ai, aj)), shape=(nz * m, nw))
-            amat.eliminate_zeros()  # a structural entry of value 0 (a product with a dense constant) is no dependence
             zs, ms = ca.SX.sym("z", nz), ca.SX.sym("mu", int(pf.sym.shape[0]))
             pps = ca.SX.sym("p", int(pf.p.shape[0]))
             hz = ca.triu(ca.hessian(ca.dot(ms, pf.fun(zs, pps)), zs)[0])
@@ -651,10 +653,7 @@ class Nlp:
         total = ca.Function("jacobian_rest", [ws, ps], [ca.jacobian(gsx, ws)])(w, p)
         for pf, cm in zip(self._points, cmats):
             nz, m = int(pf.z.shape[0]), int(pf.z.shape[1])
-            a = ca.Function("z_jacobian", [w], [ca.jacobian(ca.vec(pf.z), w)])(np.zeros(nw))
-            ai, aj = a.sparsity().get_triplet()
-            amat = sparse.csr_matrix((np.array(a.nonzeros()), (ai, aj)), shape=(nz * m, nw))
-            amat.eliminate_zeros()
+            amat = _input_matrix(pf, w)  # affine (checked by _point_hessian, which runs first)
             ci, cj = cm.sparsity().get_triplet()
             cmat = sparse.csc_matrix((np.array(cm.nonzeros()), (ci, cj)), shape=(ng, int(pf.sym.numel())))
             cmat.eliminate_zeros()
@@ -839,6 +838,20 @@ class Nlp:
                            objective=float(sol["f"]) * self.objective_scale, costs=costs, groups=tuple(reports),
                            values=values, w=w, lam_g=lam_g, lam_x=lam_x, history=history, timing=timing)
 
+
+
+def _input_matrix(pf: _PointFunction, w: ca.MX):
+    """A (nz M, nw) CSR with vec(z) = A w + c for a point function's inputs z; None if z is not affine in w."""
+    from scipy import sparse
+
+    jac = ca.Function("z_jacobian", [w], [ca.jacobian(ca.vec(pf.z), w)])
+    if jac.sparsity_jac(0, 0).nnz():
+        return None
+    a = jac(np.zeros(int(w.shape[0])))
+    ai, aj = a.sparsity().get_triplet()
+    amat = sparse.csr_matrix((np.array(a.nonzeros()), (ai, aj)), shape=(int(pf.z.numel()), int(w.shape[0])))
+    amat.eliminate_zeros()  # a structural entry of value 0 (a product with a dense constant) is no dependence
+    return amat
 
 
 def _scatter(amat, li: np.ndarray, lj: np.ndarray, nz: int, m: int, nw: int):
