@@ -463,7 +463,8 @@ class PeriodicOcp:
         s = self.spec.solver
         opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol,
                 "ipopt.max_iter": max_iter or s.max_iter, "ipopt.print_level": s.print_level,
-                "ipopt.mu_strategy": s.mu_strategy, "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand,
+                "ipopt.mu_strategy": s.mu_strategy, "ipopt.mu_oracle": s.mu_oracle,
+                "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand,
                 "ipopt.mumps_pivot_order": s.mumps_pivot_order, "point_derivatives": s.hessian == "per_point"}
         if mesh_start and s.mesh_start_mu_init is not None:
             opts.update({"ipopt.mu_strategy": "monotone", "ipopt.mu_init": s.mesh_start_mu_init})

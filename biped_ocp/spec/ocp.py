@@ -302,6 +302,13 @@ class OcpSolver(Frozen):
     print_level : int
     mu_strategy : {"monotone", "adaptive"}
         IPOPT's barrier update.
+    mu_oracle : {"quality-function", "probing", "loqo"}
+        How IPOPT's adaptive barrier update picks the next barrier parameter (IPOPT's ``mu_oracle``;
+        used by cold starts with ``mu_strategy: adaptive``). Measured on the 40-interval soft hopping
+        stage alone (the pipeline guess and three starts perturbed by 1e-3 of each scale, machine of
+        2026-12-24): 1872 iterations in 39.4 s with quality-function, 1309 in 22.2 s with probing, 2039
+        in 33.2 s with loqo; but the whole ocp_hopping continuation with probing took 376 s (the first
+        stage 865 iterations, then two contact steps halved) against 38 s: not adopted.
     nlp_scaling : {"none", "gradient-based"}
         IPOPT's own scaling on top of the problem's (variables and groups are scaled already).
     expand : bool
@@ -350,6 +357,7 @@ class OcpSolver(Frozen):
     acceptable_tol: Annotated[float, Field(gt=0, lt=1)] = 1e-4
     print_level: StrictInt = Field(default=0, ge=0, le=12)
     mu_strategy: Literal["monotone", "adaptive"] = "adaptive"
+    mu_oracle: Literal["quality-function", "probing", "loqo"] = "quality-function"
     nlp_scaling: Literal["none", "gradient-based"] = "none"
     expand: StrictBool = True
     warm_start: StrictBool = True
