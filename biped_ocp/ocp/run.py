@@ -473,6 +473,9 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         if res.status == "User_Requested_Stop":
             raise KeyboardInterrupt
         progress.note(f"  {res.status}, {res.iterations} iterations, objective {res.objective:.6g}")
+        why = ocp.nlp.point_derivatives_used
+        if not was_built and why not in (None, "yes"):  # once per NLP: slower derivatives, and why
+            progress.note(f"  per-point derivatives not used: {why}; CasADi's derivatives of the expanded NLP instead")
         setup["s"] += ocp.nlp.setup_time - built_s
         built_before.add(id(ocp))
         reports.append(StageReport(contact={**contact, "intervals": n, "symmetry": ocp.spec.symmetry},
