@@ -559,6 +559,14 @@ class Nlp:
         self.setup_time += _time.perf_counter() - start  # every solver built so far
         return self._solver
 
+    def _input_matrices(self) -> dict:
+        """Per point function, the CSR matrix A with vec(z) = A w + c (None: z not affine in w); built
+        once per structure, for the per-point Hessian and Jacobian alike."""
+        if self._inputs is None:
+            w = self._w()
+            self._inputs = {pf.name: _input_matrix(pf, w) for pf in self._points}
+        return self._inputs
+
     def _point_hessian(self) -> tuple[ca.Function | None, str]:
         """The exact Hessian of the Lagrangian assembled from one compiled per-point Hessian per point
         function; (None, why) when the NLP does not have the structure it needs.
@@ -605,7 +613,7 @@ class Nlp:
         total = rest_h(w, p, lam_f, lam_g)
         for pf, mu in zip(self._points, mu_val):
             nz, m = int(pf.z.shape[0]), int(pf.z.shape[1])
-            amat = _input_matrix(pf, w)
+            amat = self._input_matrices()[pf.name]
             if amat is None:
                 return None, f"the inputs of {pf.name!r} are not affine in the decision variables"
             zs, ms = ca.SX.sym("z", nz), ca.SX.sym("mu", int(pf.sym.shape[0]))
@@ -653,7 +661,7 @@ class Nlp:
         total = ca.Function("jacobian_rest", [ws, ps], [ca.jacobian(gsx, ws)])(w, p)
         for pf, cm in zip(self._points, cmats):
             nz, m = int(pf.z.shape[0]), int(pf.z.shape[1])
-            amat = _input_matrix(pf, w)  # affine (checked by _point_hessian, which runs first)
+            amat = self._input_matrices()[pf.name]  # affine (checked by _point_hessian, which runs first)
             ci, cj = cm.sparsity().get_triplet()
             cmat = sparse.csc_matrix((np.array(cm.nonzeros()), (ci, cj)), shape=(ng, int(pf.sym.numel())))
             cmat.eliminate_zeros()
@@ -704,6 +712,7 @@ class Nlp:
         self._oracle = None
         self._derivatives = {}
         self._eval = None
+        self._inputs = None
 
     def solve(self, options: dict | None = None, warm: SolveResult | None = None,
               warm_multipliers: dict | None = None) -> SolveResult:
@@ -854,60 +863,56 @@ def _input_matrix(pf: _PointFunction, w: ca.MX):
     return amat
 
 
+def _entry_pairs(ip_a: np.ndarray, rows_a: np.ndarray, ip_b: np.ndarray, rows_b: np.ndarray):
+    """Every pair of stored entries (s of row ``rows_a[q]``, t of row ``rows_b[q]``) of two compressed
+    matrices (index pointers ``ip_a``, ``ip_b``), for every q at once: (q, s, t) as arrays."""
+    na, nb = ip_a[rows_a + 1] - ip_a[rows_a], ip_b[rows_b + 1] - ip_b[rows_b]
+    count = na * nb
+    q = np.repeat(np.arange(len(rows_a)), count)
+    offs = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+    return q, ip_a[rows_a[q]] + offs // nb[q], ip_b[rows_b[q]] + offs % nb[q]
+
+
+def _pattern_scatter(rows: np.ndarray, cols: np.ndarray, coef: np.ndarray, src: np.ndarray, shape: tuple[int, int],
+                     sources: int):
+    """S (nonzeros x sources) with ``nonzeros = S @ source values`` for contributions ``coef * value[src]`` to
+    entries (rows, cols) of a ``shape`` matrix, and that matrix's pattern (CasADi's column-major nonzero order)."""
+    from scipy import sparse
+
+    keys, rank = np.unique(cols.astype(np.int64) * shape[0] + rows, return_inverse=True)
+    smat = sparse.csc_matrix((coef, (rank, src)), shape=(len(keys), sources))
+    smat.sum_duplicates()
+    return smat, ca.Sparsity.triplet(*shape, (keys % shape[0]).tolist(), (keys // shape[0]).tolist())
+
+
 def _scatter(amat, li: np.ndarray, lj: np.ndarray, nz: int, m: int, nw: int):
     """The constant matrix S and the pattern of ``sum_k A_k^T H_k A_k`` (upper triangle) from the local
     upper-triangle entries (li, lj) of every point's H_k: ``nonzeros = S @ vec(H values, one column per
     point)``; ``amat`` (nz m, nw) CSR stacks the A_k. Each local entry (a, b) adds
     H_ab (A_a^T A_b + A_b^T A_a) for a < b and H_aa A_a^T A_a for a = b (its upper triangle once)."""
-    from scipy import sparse
-
     nl = len(li)
-    src = np.arange(m * nl)
     ra = np.repeat(np.arange(m) * nz, nl) + np.tile(li, m)
     rb = np.repeat(np.arange(m) * nz, nl) + np.tile(lj, m)
     diag = np.tile(li == lj, m)
-    ip, ix, dv = amat.indptr, amat.indices, amat.data
-    na, nb = ip[ra + 1] - ip[ra], ip[rb + 1] - ip[rb]
-    count = na * nb
-    rep = np.repeat(np.arange(len(ra)), count)
-    offs = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
-    sidx = ip[ra[rep]] + offs // nb[rep]
-    tidx = ip[rb[rep]] + offs % nb[rep]
+    ix, dv = amat.indices, amat.data
+    rep, sidx, tidx = _entry_pairs(amat.indptr, ra, amat.indptr, rb)
     keep = ~diag[rep] | (tidx >= sidx)
     rep, sidx, tidx = rep[keep], sidx[keep], tidx[keep]
     i, j = ix[sidx], ix[tidx]
-    lo, hi = np.minimum(i, j), np.maximum(i, j)
     coef = dv[sidx] * dv[tidx] * np.where(~diag[rep] & (i == j), 2.0, 1.0)
-    keys, rank = np.unique(hi.astype(np.int64) * nw + lo, return_inverse=True)  # CasADi's column-major order
-    smat = sparse.csc_matrix((coef, (rank, src[rep])), shape=(len(keys), m * nl))
-    smat.sum_duplicates()
-    return smat, ca.Sparsity.triplet(nw, nw, (keys % nw).tolist(), (keys // nw).tolist())
-
+    return _pattern_scatter(np.minimum(i, j), np.maximum(i, j), coef, rep, (nw, nw), m * nl)
 
 
 def _jacobian_scatter(cmat, amat, li: np.ndarray, la: np.ndarray, rows_f: int, nz: int, m: int, ng: int, nw: int):
     """S and the pattern of ``C blockdiag(J_k) A`` from the local Jacobian entries (li, la) (row of F, entry of
     z) of every point: ``nonzeros = S @ vec(J values, one column per point)``; ``cmat`` (ng, rows_f m) CSC,
     ``amat`` (nz m, nw) CSR."""
-    from scipy import sparse
-
     nl = len(li)
     yc = np.repeat(np.arange(m) * rows_f, nl) + np.tile(li, m)  # column of C (the value's entry of vec Y)
     zr = np.repeat(np.arange(m) * nz, nl) + np.tile(la, m)  # row of A (the entry of vec z)
-    src = np.arange(m * nl)
-    cp, cx, cv = cmat.indptr, cmat.indices, cmat.data
-    ap, ax, av = amat.indptr, amat.indices, amat.data
-    nc, na = cp[yc + 1] - cp[yc], ap[zr + 1] - ap[zr]
-    count = nc * na
-    rep = np.repeat(np.arange(len(yc)), count)
-    offs = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
-    cidx = cp[yc[rep]] + offs // na[rep]
-    aidx = ap[zr[rep]] + offs % na[rep]
-    r, c = cx[cidx], ax[aidx]
-    keys, rank = np.unique(c.astype(np.int64) * ng + r, return_inverse=True)  # column-major
-    smat = sparse.csc_matrix((cv[cidx] * av[aidx], (rank, src[rep])), shape=(len(keys), m * nl))
-    smat.sum_duplicates()
-    return smat, ca.Sparsity.triplet(ng, nw, (keys % ng).tolist(), (keys // ng).tolist())
+    rep, cidx, aidx = _entry_pairs(cmat.indptr, yc, amat.indptr, zr)
+    return _pattern_scatter(cmat.indices[cidx], amat.indices[aidx], cmat.data[cidx] * amat.data[aidx], rep,
+                            (ng, nw), m * nl)
 
 
 def elastic_copy(nlp: Nlp, penalty: float, start: SolveResult | None = None) -> tuple[Nlp, dict[str, str]]:
