@@ -459,7 +459,7 @@ def test_step_control_logic_with_scripted_attempts():
         script = [outcome(True, 7.92), outcome(True, 10.35), outcome(True, 7.82), outcome(False, 5.8)]
         seen = []
 
-        def attempt(stage, base, h, why, script=script, seen=seen, st=st):
+        def attempt(stage, base, h, why, cap, script=script, seen=seen, st=st):
             seen.append((stage is st, h, base.objective, getattr(stage, "contact_smoothing_m", None)))
             res = script.pop(0)
             p = p_target if stage is st else np.array([stage.contact_smoothing_m, stage.friction_velocity_m_per_s,
@@ -477,6 +477,63 @@ def test_step_control_logic_with_scripted_attempts():
     quiet = halve_contact_step(ocp, None, outcome(True, 8.0), p_warm, outcome(True, 9.9), p_target, StepControl(),
                                lambda *a: pytest.fail("a rise of 24 % is accepted"))
     assert quiet[0].objective == 9.9
+
+
+def test_step_control_iteration_cap_halves_early_and_rescues_with_the_full_limit():
+    """``ocp.step_control.max_iter``: an attempt at a contact step stopped by the cap counts as failed
+    and the step is halved (every attempt capped); where no attempt at the stage succeeded and one was
+    cut, the stage is solved once more, uncut, from the last accepted point. Without a cap (off, or the
+    stage's own limit lower) nothing changes."""
+    from types import SimpleNamespace
+
+    from biped_ocp.ocp.run import halve_contact_step, step_iteration_cap
+    from biped_ocp.spec.ocp import ContinuationStage, StepControl
+
+    assert step_iteration_cap(StepControl(), None, 1000) == 150
+    assert step_iteration_cap(StepControl(), 100, 1000) is None  # the stage's own limit is lower
+    assert step_iteration_cap(StepControl(), None, 120) is None  # so is the solver's
+    assert step_iteration_cap(StepControl(max_halvings=0), None, 1000) is None  # nothing to halve
+    assert step_iteration_cap(StepControl(max_iter=None), None, 1000) is None
+
+    plant = SimpleNamespace(p={"contact_smoothing": [0], "friction_velocity": [1], "contact_stiffness": [2],
+                               "contact_damping_width": [3]})
+    ocp = SimpleNamespace(plant=plant, nlp_plant=plant)
+    p_warm, p_target = np.array([1e-3, 0.1, 2e6, 0.01]), np.array([3e-4, 0.03, 2e6, 0.01])
+    st = ContinuationStage(contact_smoothing_m=3e-4, friction_velocity_m_per_s=0.03)
+
+    def outcome(success, objective, status="Solve_Succeeded"):
+        return SimpleNamespace(success=success, objective=objective, status=status)
+
+    cut = "Maximum_Iterations_Exceeded"
+
+    def run(script, control, cap):
+        seen = []
+
+        def attempt(stage, base, h, why, limit):
+            seen.append((stage is st, base.objective, limit, why))
+            res = script.pop(0)
+            return res, (p_target if stage is st else p_warm)
+
+        out = halve_contact_step(ocp, st, warm, p_warm, outcome(False, 9.0, cut), p_target, control, attempt, cap)
+        assert not script
+        return out, seen
+
+    warm = outcome(True, 8.2)
+    # cut, halfway accepted, cut again from it: the rescue from the halfway point has the full limit
+    (res, p), seen = run([outcome(True, 7.9), outcome(False, 8.0, cut), outcome(True, 8.1)],
+                         StepControl(max_halvings=1), 150)
+    assert [s[:3] for s in seen] == [(False, 8.2, 150), (True, 7.9, 150), (True, 7.9, None)]
+    assert seen[0][3] == "stopped at 150 iterations" and "within 150 iterations" in seen[2][3]
+    assert res.objective == 8.1 and p is p_target
+    # the halfway stage is cut too: the rescue from the previous stage's point
+    (res, _), seen = run([outcome(False, 7.0, cut), outcome(True, 8.4)], StepControl(), 150)
+    assert [s[:3] for s in seen] == [(False, 8.2, 150), (True, 8.2, None)] and res.objective == 8.4
+    # a halved step that succeeds within the cap: no rescue
+    (res, _), seen = run([outcome(True, 7.9), outcome(True, 8.0)], StepControl(), 150)
+    assert [s[2] for s in seen] == [150, 150] and res.objective == 8.0
+    # no cap (the failure was IPOPT's own limit): the step control as before, no rescue
+    (res, _), seen = run([outcome(True, 7.9), outcome(False, 8.0, cut)], StepControl(max_halvings=1), None)
+    assert [s[2] for s in seen] == [None, None] and not res.success
 
 
 def _hessians(loaded, biped, seed: int):

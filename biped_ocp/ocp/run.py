@@ -281,10 +281,25 @@ def _jumped(res: SolveResult, base: SolveResult, control: StepControl) -> bool:
         res.objective > base.objective + control.objective_rise * max(abs(base.objective), 1e-12)
 
 
+def step_iteration_cap(control: StepControl, own: int | None, default: int) -> int | None:
+    """The iteration limit of an attempt at a controlled contact step (``ocp.step_control.max_iter``)
+    where it is below the stage's own limit ``own`` (None: ``default``, the solver's) and a halving is
+    allowed; None: the attempt has the stage's own limit."""
+    if control.max_iter is None or control.max_halvings == 0:
+        return None
+    return control.max_iter if control.max_iter < (own if own is not None else default) else None
+
+
+def _cut(res: SolveResult, cap: int | None) -> bool:
+    """The attempt was stopped by the step control's iteration limit ``cap``."""
+    return cap is not None and res.status == "Maximum_Iterations_Exceeded"
+
+
 def halve_contact_step(ocp: PeriodicOcp, st: ContinuationStage | None, warm: SolveResult, warm_p: np.ndarray,
                        res: SolveResult, pv: np.ndarray, control: StepControl,
-                       attempt: Callable[[ContinuationStage | None, SolveResult, int, str],
-                                         tuple[SolveResult, np.ndarray]]) -> tuple[SolveResult, np.ndarray]:
+                       attempt: Callable[[ContinuationStage | None, SolveResult, int, str, int | None],
+                                         tuple[SolveResult, np.ndarray]],
+                       cap: int | None = None) -> tuple[SolveResult, np.ndarray]:
     """Step control (``ocp.step_control``) of one contact step on one mesh, from ``warm`` (plant
     parameters ``warm_p``) to stage ``st``, whose first attempt gave ``res`` at parameters ``pv``.
 
@@ -292,9 +307,12 @@ def halve_contact_step(ocp: PeriodicOcp, st: ContinuationStage | None, warm: Sol
     halfway (:func:`_midway`: each contact value the geometric mean of the two) is solved from the
     last accepted point and, where that one is accepted, ``st`` again from it; at most
     ``max_halvings`` halfway stages (none where the two parameter vectors are the same).
-    ``attempt(stage, warm, h, why)`` solves one of them (the halfway stage, or ``st`` itself) warm
-    from ``warm`` and returns its result and parameters (``h`` counts the halvings, ``why`` says
-    what the step did). Returns the best successful attempt at ``st`` (none: the last one), also
+    ``attempt(stage, warm, h, why, cap)`` solves one of them (the halfway stage, or ``st`` itself) warm
+    from ``warm`` with at most ``cap`` iterations (None: the stage's own limit) and returns its result
+    and parameters (``h`` counts the halvings, ``why`` says what the step did). ``cap`` is the limit the
+    first attempt had (:func:`step_iteration_cap`); every later attempt has it too, and where no
+    attempt at ``st`` succeeded and one was stopped by it, ``st`` is solved once more from the last
+    accepted point with its own limit. Returns the best successful attempt at ``st`` (none: the last one), also
     where an accepted halfway point is better: continuing from that point instead was measured
     worse (ocp_hopping's 4-start run, start 4: its final then failed after 1000 + 757 iterations,
     10 min instead of 6.5, against 10.21 from the best attempt). The NLP may be left at a halfway
@@ -302,17 +320,26 @@ def halve_contact_step(ocp: PeriodicOcp, st: ContinuationStage | None, warm: Sol
     """
     attempts = [(res, pv)]
     base, base_p = warm, warm_p
+    cut = _cut(res, cap)
+    h = 0
     for h in range(1, control.max_halvings + 1):
         if not _jumped(res, base, control) or np.array_equal(base_p, pv):  # accepted, or no contact step
             break
-        why = "failed" if not res.success else f"objective {res.objective:.6g} from {base.objective:.6g}"
-        m_res, m_p = attempt(_midway(ocp, base_p, pv), base, h, why)
+        why = f"stopped at {cap} iterations" if _cut(res, cap) else "failed" if not res.success else \
+            f"objective {res.objective:.6g} from {base.objective:.6g}"
+        m_res, m_p = attempt(_midway(ocp, base_p, pv), base, h, why, cap)
+        cut = cut or _cut(m_res, cap)
         if _jumped(m_res, base, control):
             break
         base, base_p = m_res, m_p
-        res, pv = attempt(st, base, h, why)
+        res, pv = attempt(st, base, h, why, cap)
+        cut = cut or _cut(res, cap)
         attempts.append((res, pv))
     good = [a for a in attempts if a[0].success and math.isfinite(a[0].objective)]
+    if not good and cut:  # the iteration limit may have cut a step that converges: once more, uncut
+        res, pv = attempt(st, base, h, f"not solved within {cap} iterations per attempt", None)
+        attempts.append((res, pv))
+        good = [a for a in attempts[-1:] if a[0].success and math.isfinite(a[0].objective)]
     return min(good, key=lambda a: a[0].objective) if good else attempts[-1]
 
 
@@ -456,8 +483,9 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     start_guess = first.nlp.guesses()  # every block, also those the guess leaves at their defaults
 
     def solve_stage(ocp: PeriodicOcp, st, label: str, warm: SolveResult | None, interpolated: bool, start: str,
-                    reports: list[StageReport]) -> tuple[SolveResult, np.ndarray]:
-        """One stage solved, reported (progress and a StageReport); its result and plant parameters."""
+                    reports: list[StageReport], cap: int | None = None) -> tuple[SolveResult, np.ndarray]:
+        """One stage solved, reported (progress and a StageReport); its result and plant parameters.
+        ``cap``: the step control's iteration limit of this attempt (None: the stage's own)."""
         pv = ocp.set_stage(st)
         n = ocp.spec.mesh.intervals
         was_built = id(ocp) in built_before
@@ -467,7 +495,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         legs = _legs_text(ocp.spec.symmetry)
         with progress.stage(f"OCP {label}: {n} intervals{legs}, contact smoothing {contact['smoothing_m']:g} m"
                             f"{cable}" + ("" if was_built else " (building the NLP's derivatives)")):
-            res = ocp.solve(warm, None if st is None else st.max_iter, interpolated=interpolated)
+            res = ocp.solve(warm, cap or (None if st is None else st.max_iter), interpolated=interpolated)
         # Ctrl-C inside IPOPT without the CLI's handler (library use): CasADi swallows it; under the
         # CLI, Nlp.solve raises the recorded signal first
         if res.status == "User_Requested_Stop":
@@ -488,16 +516,19 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
                     res: SolveResult, pv: np.ndarray, reports: list[StageReport]) -> tuple[SolveResult, np.ndarray]:
         """:func:`halve_contact_step` with each attempt reported (progress, StageReport); ``of`` is the
         start's "(start k of K)" suffix."""
-        def attempt(stage, base: SolveResult, h: int, why: str) -> tuple[SolveResult, np.ndarray]:
+        def attempt(stage, base: SolveResult, h: int, why: str, cap: int | None) -> tuple[SolveResult, np.ndarray]:
             if check is not None:
                 check(f"OCP stage {len(reports) + 1}{of}")
             if stage is st:
-                return solve_stage(ocp, st, f"{label}{of}", base, False,
-                                   f"warm, from the halfway stage ({h})", reports)
+                start = f"warm, from the halfway stage ({h})" if base is not warm else "warm"
+                if cap is None and first_cap is not None:  # the last attempt, without the step control's cap
+                    start += f"; {why}: its own iteration limit"
+                return solve_stage(ocp, st, f"{label}{of}", base, False, start, reports, cap)
             return solve_stage(ocp, stage, f"{label}, step halved ({h}){of}", base, False,
-                               f"warm; the step to {label} {why}: halfway", reports)
+                               f"warm; the step to {label} {why}: halfway", reports, cap)
 
-        out = halve_contact_step(ocp, st, warm, warm_p, res, pv, spec.step_control, attempt)
+        first_cap = step_iteration_cap(spec.step_control, None if st is None else st.max_iter, spec.solver.max_iter)
+        out = halve_contact_step(ocp, st, warm, warm_p, res, pv, spec.step_control, attempt, first_cap)
         ocp.set_stage(st)  # the stage's own parameters again
         return out
 
@@ -536,7 +567,9 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
                 interpolated = warm is None
             label = "final" if st is None else f"continuation {len(reports) + 1}"
             stepped = not interpolated and warm is not None and ocp is prev
-            res, pv = solve_stage(ocp, st, label + of, warm, interpolated, start, reports)
+            cap = step_iteration_cap(spec.step_control, None if st is None else st.max_iter,
+                                     spec.solver.max_iter) if stepped else None
+            res, pv = solve_stage(ocp, st, label + of, warm, interpolated, start, reports, cap)
             if stepped:  # a contact step on one mesh: halve it where it fails or jumps (ocp.step_control)
                 res, pv = halve_steps(ocp, st, label, of, warm, prev_p, res, pv, reports)
             if res.success or warm is None:

@@ -33,7 +33,7 @@ from biped_ocp.catalog import Catalog, load_catalog
 from biped_ocp.model.biped import BipedModel, build_biped
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
-from biped_ocp.ocp.run import extract, halve_contact_step
+from biped_ocp.ocp.run import extract, halve_contact_step, step_iteration_cap
 from biped_ocp.ocp.running import initial_guess, ocp_class
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult, Trajectory
@@ -154,18 +154,22 @@ def cold_solve(ocp: PeriodicOcp, pipeline_result: PipelineResult, cycle_s: float
     ocp.set_guess(initial_guess(ocp, pipeline_result, cycle_s))
     totals = {"wall": 0.0, "iterations": 0}
 
-    def attempt(stage, warm: SolveResult | None, *_) -> tuple[SolveResult, np.ndarray]:
+    def attempt(stage, warm: SolveResult | None, h: int = 0, why: str = "",
+                cap: int | None = None) -> tuple[SolveResult, np.ndarray]:
         p_stage = ocp.set_stage(stage, pv)
-        res = ocp.solve(warm, stage.max_iter if stage is not None else None)
+        res = ocp.solve(warm, cap or (stage.max_iter if stage is not None else None))
         totals["wall"] += res.timing["solve"]
         totals["iterations"] += res.iterations
         return res, p_stage
 
     warm, warm_p = None, None
+    control = ocp.spec.step_control
     for st in list(ocp.spec.continuation) + [None]:
-        res, p_stage = attempt(st, warm)
+        cap = step_iteration_cap(control, st.max_iter if st is not None else None, ocp.spec.solver.max_iter) \
+            if warm is not None else None
+        res, p_stage = attempt(st, warm, cap=cap)
         if warm is not None:  # a contact step on this mesh: step control (ocp.step_control)
-            res, p_stage = halve_contact_step(ocp, st, warm, warm_p, res, p_stage, ocp.spec.step_control, attempt)
+            res, p_stage = halve_contact_step(ocp, st, warm, warm_p, res, p_stage, control, attempt, cap)
             ocp.set_stage(st, pv)
         if res.success or warm is None:
             warm, warm_p = res, p_stage

@@ -539,10 +539,20 @@ class StepControl(Frozen):
         Halfway stages per stage (0: off).
     objective_rise : float
         Largest accepted rise of the objective over the previous stage's, as a fraction of it.
+    max_iter : int or None
+        Iteration limit of each attempt at a controlled stage (and of its halfway stages) where it is
+        below the stage's own limit (the stage's ``max_iter``, else ``ocp.solver.max_iter``): an
+        attempt stopped by it counts as failed and the step is halved. Where no attempt at the stage
+        succeeded and one was stopped by this limit, the stage is solved once more from the last
+        accepted point with its own limit, so a step that converges within that limit still does.
+        Successful contact steps of ocp_hopping took 18-121 iterations; the failures ran to 1000 (60-140 s
+        each at 160 intervals) or ended in another basin after 553-682 (measured, README "Local optima").
+        None: every attempt has the stage's own limit.
     """
 
     max_halvings: StrictInt = Field(default=2, ge=0, le=6)
     objective_rise: Annotated[float, Field(gt=0, le=100)] = 0.25
+    max_iter: StrictInt | None = Field(default=150, ge=1)
 
 
 class Starts(Frozen):
