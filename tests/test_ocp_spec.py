@@ -27,6 +27,7 @@ CASES = {
     "mesh_start_mu.yaml": ("ocp.solver.mesh_start_mu_init", "< 1"),
     "starts_zero.yaml": ("ocp.starts.count", ">= 1"),
     "step_control_zero_rise.yaml": ("ocp.step_control.objective_rise", "> 0"),
+    "step_control_zero_iter.yaml": ("ocp.step_control.max_iter", ">= 1"),
 }
 
 
