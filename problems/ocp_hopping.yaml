@@ -82,15 +82,21 @@ ocp:
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 6.0}
   objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
-  # continuation: a 40-interval solve with a 10x softer contact, interpolated onto the 160-interval
-  # mesh, re-solved there, then a 3x softer contact, then the problem's own (each stage warm-started).
-  # The 3x step (measured on the machine of 2026-12-23): straight from the 10x softer contact the
-  # final stage took 495 iterations (97 s) to objective 20.29; through it 67 + 121 iterations to 9.79.
-  # With ocp.starts.count=4 (README "Local optima") the four starts' finals were 20.29 / 11.52 /
-  # 24.39 / not converged without this stage and 9.79 / 11.52 / 16.66 / not converged with it.
+  # continuation: a 40-interval solve with a 30x softer contact (3 mm smoothing, friction velocity
+  # 0.3 m/s), sharpened on that mesh to 1 mm, 0.55 mm and 0.3 mm, interpolated onto the 160-interval
+  # mesh and re-solved there at 0.3 mm, then the problem's own contact (each stage warm-started).
+  # Measured on the machine of 2026-12-24 (README "Local optima"): the 40-interval stages took
+  # 73 + 53 + 31 + 17 iterations and the 160-interval ones 36 + 36, to 4.575; the previous file (a
+  # first stage at 1 mm, then 160 intervals at 1 / 0.3 / 0.1 mm) took 482 + 57 + 22 + 32 to 10.846.
+  # With ocp.starts.count=4 the finals were 4.575 / 5.151 / 6.573 / 4.575 against 10.846 / 5.511 /
+  # 11.525 / 7.594. Interpolating onto 160 intervals only at the problem's contact failed there
+  # (1000 iterations); a 3 mm first stage followed by the 160-interval mesh at 1 mm needed three
+  # halved contact steps at 160 intervals.
   continuation:
+    - {contact_smoothing_m: 3.0e-3, friction_velocity_m_per_s: 0.3, intervals: 40}
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
+    - {contact_smoothing_m: 5.5e-4, friction_velocity_m_per_s: 0.055, intervals: 40}
+    - {contact_smoothing_m: 3.0e-4, friction_velocity_m_per_s: 0.03, intervals: 40}
     - {contact_smoothing_m: 3.0e-4, friction_velocity_m_per_s: 0.03}
   initial_guess: pipeline
   settle_cycles: 3
