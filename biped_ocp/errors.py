@@ -1,5 +1,5 @@
-"""Exceptions for user mistakes (the CLI turns them into a message and exit code 2), and the
-interruption by a signal."""
+"""Exceptions for user mistakes (the CLI turns them into a message and exit code 2), a lost worker
+process (message, exit code 1), and the interruption by a signal."""
 
 from __future__ import annotations
 
@@ -53,3 +53,10 @@ class CatalogError(UserError):
 
 class ReferenceDataError(UserError):
     """A reference-motion file that is missing, empty or malformed."""
+
+
+class WorkerLost(UserError):
+    """A forked worker process died before returning its job (a signal: the out-of-memory killer, a
+    ``kill``). Not the user's mistake, but a complete message: the CLI prints it and exits 1."""
+
+    exit_code = 1

@@ -19,7 +19,7 @@ import threading
 from multiprocessing.pool import Pool
 
 from biped_ocp import progress
-from biped_ocp.errors import UserError
+from biped_ocp.errors import UserError, WorkerLost
 
 
 def cpu_count() -> int:
@@ -65,7 +65,29 @@ def forked_pool(n_tasks: int, env_var: str, quiet: bool = False) -> Pool | None:
     n = worker_count(n_tasks, env_var)
     if n == 0:
         return None
-    return multiprocessing.get_context("fork").Pool(n, initializer=_worker_init, initargs=(quiet,))
+    pool = multiprocessing.get_context("fork").Pool(n, initializer=_worker_init, initargs=(quiet,))
+    pool.biped_ocp_workers = list(pool._pool)  # the workers forked now: see result()
+    return pool
+
+
+def result(pool: Pool, job, env_var: str, poll_s: float = 0.5):
+    """``job.get()`` of a job of a :func:`forked_pool`, but a worker that died (a signal: the
+    out-of-memory killer, a ``kill``) raises :class:`~biped_ocp.errors.WorkerLost` instead of waiting
+    for ever: multiprocessing.Pool forks a replacement and drops the dead worker's job without a word.
+    The workers of such a pool exit only when it is closed, so any exit before is a loss; the
+    message names ``env_var``, the pool's worker count (fewer workers need less memory)."""
+    while True:
+        try:
+            return job.get(timeout=poll_s)
+        except multiprocessing.TimeoutError:
+            dead = [w for w in getattr(pool, "biped_ocp_workers", []) if w.exitcode is not None]
+            if dead:
+                code = dead[0].exitcode
+                how = f"killed by signal {-code} ({signal.Signals(-code).name})" if code < 0 and -code in \
+                    signal.valid_signals() else f"exit code {code}"
+                raise WorkerLost(f"a worker process (pid {dead[0].pid}) died, {how}, before returning its job: its "
+                                 f"result is lost (out of memory? {env_var}=1 runs the jobs one after another, "
+                                 "in one process)") from None
 
 
 def close(pool: Pool | None, failed: bool) -> None:

@@ -95,3 +95,30 @@ def test_no_workers_inside_a_daemonic_process():
         assert queue.get(timeout=60) == 0
     finally:
         proc.join(timeout=60)
+
+
+def _die_or_square(k: int) -> int:
+    import os
+    import signal as _signal
+
+    if k == 1:
+        os.kill(os.getpid(), _signal.SIGKILL)  # as the out-of-memory killer would
+    return k * k
+
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="needs fork")
+def test_a_killed_worker_is_an_error_not_a_hang(monkeypatch):
+    """multiprocessing.Pool replaces a killed worker and drops its job: ``job.get()`` would wait for
+    ever. ``workers.result`` raises WorkerLost (exit code 1, the signal and the variable named)."""
+    from biped_ocp.errors import WorkerLost
+
+    monkeypatch.setenv(ENV, "2")
+    pool = workers.forked_pool(3, ENV, quiet=True)
+    try:
+        jobs = [pool.apply_async(_die_or_square, (k,)) for k in range(3)]
+        assert workers.result(pool, jobs[0], ENV, poll_s=0.1) == 0
+        with pytest.raises(WorkerLost, match=rf"killed by signal 9 \(SIGKILL\).*{ENV}=1 runs the jobs") as err:
+            workers.result(pool, jobs[1], ENV, poll_s=0.1)
+        assert err.value.exit_code == 1
+    finally:
+        workers.close(pool, failed=True)

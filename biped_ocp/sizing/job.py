@@ -127,7 +127,8 @@ class Confirmations:
             if self._pool is None:
                 out = [_confirm(k) for k in _progress.track(range(self._count), label)]
             else:
-                out = [job.get() for job in _progress.track(self._pending, label)]
+                out = [workers.result(self._pool, job, "BIPED_OCP_SIZING_WORKERS")
+                       for job in _progress.track(self._pending, label)]
             failed = False
         finally:
             self._close(failed)
