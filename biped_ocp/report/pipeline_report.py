@@ -202,10 +202,14 @@ def _worker(task: str) -> str | None:
         return f"{type(exc).__name__}: {exc}"
 
 
+#: The environment variable of the report's worker count.
+_WORKERS_ENV = "BIPED_OCP_REPORT_WORKERS"
+
+
 def _n_workers(requested: int | None) -> int:
     if requested is not None:
         return max(0, requested)
-    asked = workers.requested_workers("BIPED_OCP_REPORT_WORKERS")
+    asked = workers.requested_workers(_WORKERS_ENV)
     if asked is not None:
         return max(0, asked)
     cpus = workers.cpu_count()
@@ -260,6 +264,7 @@ class ReportWriter:
             _JOB.update(result=result, folder=self.tmp, background=self._background)
             try:
                 self._pool = multiprocessing.get_context("fork").Pool(n, initializer=_worker_init)
+                self._pool.biped_ocp_workers = list(self._pool._pool)  # for workers.result
                 self._bg_pending = {name: self._pool.apply_async(_background, (name,)) for name in self._background}
                 self._pending = {task: self._pool.apply_async(_worker, (task,)) for task, _ in self._tasks}
             except BaseException:
@@ -292,7 +297,7 @@ class ReportWriter:
             If the job raised (its type and message are in the text).
         """
         if name in self._bg_pending:
-            ok, value = self._bg_pending.pop(name).get()
+            ok, value = workers.result(self._pool, self._bg_pending.pop(name), _WORKERS_ENV)
             if not ok:
                 raise RuntimeError(f"background job {name} failed: {value}")
             return value
@@ -303,7 +308,7 @@ class ReportWriter:
         outcome: dict[str, str | None] = {}
         for task, names in progress.track(self._tasks, "figures and time series"):
             if task in self._pending:
-                err = self._pending[task].get()
+                err = workers.result(self._pool, self._pending[task], _WORKERS_ENV)
             else:
                 err = None
                 try:
