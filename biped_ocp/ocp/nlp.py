@@ -584,7 +584,6 @@ class Nlp:
         and replaces its evaluation (38 ms per iteration at 160 intervals of ocp_hopping, mirrored,
         an SX function of 7.8 M instructions) and generation (most of the set-up).
         """
-
         from biped_ocp.pipeline.compiled import compiled_function
 
         w, p = self._w(), self._p()

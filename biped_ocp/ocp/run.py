@@ -513,9 +513,10 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         return res, pv
 
     def halve_steps(ocp: PeriodicOcp, st, label: str, of: str, warm: SolveResult, warm_p: np.ndarray,
-                    res: SolveResult, pv: np.ndarray, reports: list[StageReport]) -> tuple[SolveResult, np.ndarray]:
+                    res: SolveResult, pv: np.ndarray, reports: list[StageReport],
+                    first_cap: int | None) -> tuple[SolveResult, np.ndarray]:
         """:func:`halve_contact_step` with each attempt reported (progress, StageReport); ``of`` is the
-        start's "(start k of K)" suffix."""
+        start's "(start k of K)" suffix, ``first_cap`` the iteration cap the first attempt had."""
         def attempt(stage, base: SolveResult, h: int, why: str, cap: int | None) -> tuple[SolveResult, np.ndarray]:
             if check is not None:
                 check(f"OCP stage {len(reports) + 1}{of}")
@@ -527,7 +528,6 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             return solve_stage(ocp, stage, f"{label}, step halved ({h}){of}", base, False,
                                f"warm; the step to {label} {why}: halfway", reports, cap)
 
-        first_cap = step_iteration_cap(spec.step_control, None if st is None else st.max_iter, spec.solver.max_iter)
         out = halve_contact_step(ocp, st, warm, warm_p, res, pv, spec.step_control, attempt, first_cap)
         ocp.set_stage(st)  # the stage's own parameters again
         return out
@@ -571,7 +571,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
                                      spec.solver.max_iter) if stepped else None
             res, pv = solve_stage(ocp, st, label + of, warm, interpolated, start, reports, cap)
             if stepped:  # a contact step on one mesh: halve it where it fails or jumps (ocp.step_control)
-                res, pv = halve_steps(ocp, st, label, of, warm, prev_p, res, pv, reports)
+                res, pv = halve_steps(ocp, st, label, of, warm, prev_p, res, pv, reports, cap)
             if res.success or warm is None:
                 warm, prev, prev_p = res, ocp, pv
         return reports, res, ocp
