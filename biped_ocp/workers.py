@@ -65,15 +65,22 @@ def forked_pool(n_tasks: int, env_var: str, quiet: bool = False) -> Pool | None:
     n = worker_count(n_tasks, env_var)
     if n == 0:
         return None
-    pool = multiprocessing.get_context("fork").Pool(n, initializer=_worker_init, initargs=(quiet,))
-    pool.biped_ocp_workers = list(pool._pool)  # the workers forked now: see result()
+    return fork(n, _worker_init, (quiet,))
+
+
+def fork(n: int, initializer, initargs: tuple = ()) -> Pool:
+    """A pool of ``n`` forked workers whose jobs :func:`result` collects (it remembers the workers
+    forked now, to tell a lost one)."""
+    pool = multiprocessing.get_context("fork").Pool(n, initializer=initializer, initargs=initargs)
+    pool.biped_ocp_workers = list(pool._pool)
     return pool
 
 
 def result(pool: Pool, job, env_var: str, poll_s: float = 0.5):
-    """``job.get()`` of a job of a :func:`forked_pool`, but a worker that died (a signal: the
-    out-of-memory killer, a ``kill``) raises :class:`~biped_ocp.errors.WorkerLost` instead of waiting
-    for ever: multiprocessing.Pool forks a replacement and drops the dead worker's job without a word.
+    """``job.get()`` of a job of a :func:`forked_pool` (or :func:`fork`), but a worker that died (a
+    signal: the out-of-memory killer, a ``kill``) raises :class:`~biped_ocp.errors.WorkerLost` instead
+    of waiting for ever: multiprocessing.Pool forks a replacement and drops the dead worker's job
+    without a word.
     The workers of such a pool exit only when it is closed, so any exit before is a loss; the
     message names ``env_var``, the pool's worker count (fewer workers need less memory)."""
     while True:

@@ -62,6 +62,7 @@ from biped_ocp.results import (
     Verification,
     write_json,
 )
+from biped_ocp.workers import fork as fork_workers
 
 #: Format tag written into summary.json.
 SUMMARY_FORMAT = "biped_ocp.pipeline_report/2"
@@ -263,8 +264,7 @@ class ReportWriter:
 
             _JOB.update(result=result, folder=self.tmp, background=self._background)
             try:
-                self._pool = multiprocessing.get_context("fork").Pool(n, initializer=_worker_init)
-                self._pool.biped_ocp_workers = list(self._pool._pool)  # for workers.result
+                self._pool = fork_workers(n, _worker_init)  # (the argument `workers` hides the module here)
                 self._bg_pending = {name: self._pool.apply_async(_background, (name,)) for name in self._background}
                 self._pending = {task: self._pool.apply_async(_worker, (task,)) for task, _ in self._tasks}
             except BaseException:
