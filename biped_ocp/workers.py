@@ -109,10 +109,16 @@ def close(pool: Pool | None, failed: bool) -> None:
     pool.join()
 
 
+def leave_interrupts_to_parent() -> None:
+    """A worker's signal handlers: SIGINT ignored (Ctrl-C goes to the whole process group: the parent
+    handles it and ends the workers), SIGTERM ends the worker quietly (default action)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def _worker_init(quiet: bool) -> None:
     if quiet:
         progress.disable()
     else:
         progress.lines_only()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    leave_interrupts_to_parent()

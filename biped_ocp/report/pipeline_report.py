@@ -63,6 +63,7 @@ from biped_ocp.results import (
     write_json,
 )
 from biped_ocp.workers import fork as fork_workers
+from biped_ocp.workers import leave_interrupts_to_parent
 
 #: Format tag written into summary.json.
 SUMMARY_FORMAT = "biped_ocp.pipeline_report/2"
@@ -180,12 +181,6 @@ def _run_task(result: PipelineResult, folder: Path, task: str) -> None:
 _JOB: dict[str, Any] = {}
 
 
-def _worker_init() -> None:
-    # Ctrl-C goes to the whole process group: the parent handles it and ends the workers
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
 def _background(name: str) -> tuple[bool, Any]:
     """Run one of the caller's background jobs in a worker: (True, value) or (False, error text)."""
     try:
@@ -264,7 +259,7 @@ class ReportWriter:
 
             _JOB.update(result=result, folder=self.tmp, background=self._background)
             try:
-                self._pool = fork_workers(n, _worker_init)  # (the argument `workers` hides the module here)
+                self._pool = fork_workers(n, leave_interrupts_to_parent)  # (the argument `workers` hides the module here)
                 self._bg_pending = {name: self._pool.apply_async(_background, (name,)) for name in self._background}
                 self._pending = {task: self._pool.apply_async(_worker, (task,)) for task, _ in self._tasks}
             except BaseException:
