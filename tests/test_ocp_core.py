@@ -234,6 +234,36 @@ def test_implausible_paragraph_names_the_cause():
     assert "16.40 deg" in transcription and "transcription does not resolve" in transcription
 
 
+def test_an_optimum_not_re_simulated_is_unchecked_not_ok(tmp_path):
+    """``--no-resimulate``: the solve succeeds, but nothing checked that a simulation reproduces the
+    optimum (a 2-interval hopping mesh solves to an optimum that departs 103 mm in open loop: measured),
+    so the status is ``unchecked``, not ``ok``: first in the summary, in summary.json and the report's
+    title, with the paragraph of what is not checked; exit 0 (the user asked for it)."""
+    import json
+    import subprocess
+    import sys
+    from types import SimpleNamespace
+
+    from biped_ocp.ocp.run import OcpOutcome
+
+    good = SimpleNamespace(within_tolerance=True)
+    assert OcpOutcome.verdict.fget(SimpleNamespace(success=True, resimulation=None, closed_loop=None)) == "unchecked"
+    assert OcpOutcome.verdict.fget(SimpleNamespace(success=True, resimulation=good, closed_loop=None)) == "ok"
+    assert OcpOutcome.verdict.fget(SimpleNamespace(success=False, resimulation=None, closed_loop=None)) == "failed"
+    out = tmp_path / "ocp"
+    proc = subprocess.run([sys.executable, "-m", "biped_ocp", "optimize", "problems/ocp_min_voltage_hopping.yaml",
+                           "ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1",
+                           "pipeline.duration_s=0.7", "ocp.elastic.enabled=false", "--no-resimulate", "--out", str(out)],
+                          capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summary = [ln for ln in proc.stdout.splitlines() if not ln.startswith("[") and not ln.startswith("OCP ")]
+    assert summary[0] == "status unchecked: solved, not re-simulated (--no-resimulate; below)", summary
+    assert "its optimum was not re-simulated (--no-resimulate)" in proc.stderr, proc.stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "unchecked"
+    page = (out / "index.html").read_text()
+    assert "optimal control (solved, not re-simulated)" in page and "was not re-simulated" in page
+
+
 def _lagrangian_parts(nlp, w, lam_g, lam_x):
     """Scaled objective gradient + J^T lam_g + lam_x, and the scaled constraint values, at ``w``."""
     ws, ps = nlp._w(), nlp._p()

@@ -8,6 +8,8 @@ re-simulation tolerance is the problem file's (ocp.resimulation).
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -72,12 +74,16 @@ def test_flight_time_multiplier_predicts_the_objective_change():
     assert abs(check["ratio"] - 1.0) < 0.1, check
 
 
-#: Continuation of the 2N = 320 solve: the shipped problem's three stages (40 soft, 160 soft, 160 shipped
-#: contact), then the 320-interval mesh warm-started from the 160-interval solution interpolated
-#: (ocp.guess.solution_guess): a 320 solve from the pipeline guess may find another local optimum.
-REFINED = ["ocp.mesh.intervals=320",
-           "ocp.continuation=[{contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}, "
-           "{contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 160}, {intervals: 160}]"]
+def _refined_overrides() -> list[str]:
+    """The 2N = 320 problem: the shipped problem's own continuation stages (on their meshes), then one
+    more at its 160 intervals and the problem's contact (the shipped problem's final solve), then the 320-interval
+    mesh warm-started from that solution interpolated (ocp.guess.solution_guess): a 320 solve from
+    the pipeline guess may find another local optimum. Built from the shipped file, so that the two
+    cannot drift apart."""
+    ocp = api.load("problems/ocp_hopping.yaml").problem.ocp
+    n = ocp.mesh.intervals  # a shipped stage without a mesh of its own is on the problem's
+    stages = [{"intervals": n, **st.model_dump(exclude_none=True)} for st in ocp.continuation] + [{"intervals": n}]
+    return ["ocp.mesh.intervals=320", "ocp.continuation=" + json.dumps(stages)]
 
 
 @pytest.mark.xfail(reason="measured outside the stated tolerances (see the docstring)", strict=False)
@@ -94,13 +100,14 @@ def test_mesh_refinement_n_and_2n_agree(hopping_outcome, tmp_path):
     as much as a discretization one. A finer stance mesh (flight_share 0.3) gave 2.80 % / 0.95 V. One
     level up, 320 -> 640 (benchmarks/bench_ocp.py --intervals 320 --refine, 7.8 GB, 10 min: too heavy
     for a test): 0.93 % / 0.49 V, within both."""
-    loaded = api.load("problems/ocp_hopping.yaml", REFINED)
+    loaded = api.load("problems/ocp_hopping.yaml", _refined_overrides())
     fine = api.optimize(loaded, out_dir=tmp_path / "refined", resimulate=False)
     assert fine.success, fine.failure_paragraph()
     coarse = hopping_outcome
-    assert [s.contact["intervals"] for s in fine.stages] == [40, 160, 160, 320]
-    # the 160-interval stage of the refined run is the shipped problem's final solve
-    assert fine.stages[2].objective == pytest.approx(coarse.solve.objective, rel=1e-6)
+    meshes = [s.contact["intervals"] for s in fine.stages]
+    assert meshes[-1] == 320 and meshes[-2] == 160, meshes
+    # the last 160-interval stage of the refined run is the shipped problem's final solve
+    assert fine.stages[-2].objective == pytest.approx(coarse.solve.objective, rel=1e-6)
     rel = abs(fine.solve.objective - coarse.solve.objective) / abs(coarse.solve.objective)
     assert rel < 0.02, (fine.solve.objective, coarse.solve.objective)
     for j, v in coarse.metrics["peak_voltage_v"].items():

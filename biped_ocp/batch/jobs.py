@@ -427,8 +427,8 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
         top = max(groups, key=lambda g: g.multiplier_sum, default=None)
         binding = f"{top.name} (at {top.where_active}; multiplier sum {top.multiplier_sum:.3g})" \
             if top is not None and top.active else None
-        if out.verdict != "ok":
-            binding = f"ocp: {out.verdict} (re-simulation beyond tolerance)"
+        if out.verdict == "implausible":
+            binding = "ocp: implausible (re-simulation beyond tolerance)"
     else:
         bad = res.violated(1e-6, top=1)
         binding = f"ocp: {res.status}" + (f"; most violated {bad[0].name} at {bad[0].where}" if bad else "")

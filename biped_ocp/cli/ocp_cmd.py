@@ -15,10 +15,19 @@ Overrides = Annotated[Optional[list[str]], typer.Argument(help="key=value overri
                                                             show_default=False)]
 
 
+#: The first line of ``optimize``'s summary after ``status <verdict>:``.
+_VERDICT_GLOSS = {"ok": "solved, and the re-simulations reproduce the optimum within their tolerances",
+                  "failed": "IPOPT did not solve the problem (the reason below)",
+                  "implausible": "solved, but a re-simulation departs from the optimum (below)",
+                  "unchecked": "solved, not re-simulated (--no-resimulate; below)"}
+
+
 @app.command()
 def optimize(file: FileArg, overrides: Overrides = None,
              out: Annotated[Optional[Path], typer.Option(help="report folder (default reports/<file stem>/ocp)")] = None,
-             resimulate: Annotated[bool, typer.Option(help="re-simulate the optimum open loop")] = True) -> None:
+             resimulate: Annotated[bool, typer.Option(help="re-simulate the optimum (open loop over one cycle, closed "
+                                                      "loop over ocp.resimulation.closed_loop_cycles); without it "
+                                                      "the status is 'unchecked'")] = True) -> None:
     """Solve the periodic optimal-control problem of FILE; exit 1 (one paragraph) if IPOPT fails."""
     from biped_ocp import api
 
@@ -36,6 +45,7 @@ def optimize(file: FileArg, overrides: Overrides = None,
     outcome = api.optimize(loaded, resimulate=resimulate, out_dir=folder)
     from biped_ocp.ocp.run import multi_start_line, stage_text
 
+    typer.echo(f"status {outcome.verdict}: {_VERDICT_GLOSS[outcome.verdict]}")
     for st in outcome.stages:
         step = f" ({st.start})" if "halfway" in st.start else ""  # a stage step control inserted
         typer.echo(f"  stage {stage_text(st.contact)}: {st.status}, {st.iterations} iterations, objective "
@@ -49,9 +59,10 @@ def optimize(file: FileArg, overrides: Overrides = None,
     typer.echo(f"set-up {t.get('setup_s', 0):.1f} s, solve {t.get('solve_s', 0):.1f} s{summed}, "
                f"total {t.get('total_s', 0):.1f} s")
     if outcome.success:
+        clear = m.get("clearance_mid_flight_m")
+        clear = "not computed (no flight segment in the mesh)" if clear is None else f"{clear * 100:.2f} cm"
         typer.echo(f"cycle {m['cycle_time_s'] * 1e3:.1f} ms, flight {m['flight_time_s'] * 1e3:.1f} ms, clearance at "
-                   f"mid-flight {m.get('clearance_mid_flight_m', float('nan')) * 100:.2f} cm, peak GRF "
-                   f"{m['peak_grf_bw']:.2f} BW")
+                   f"mid-flight {clear}, peak GRF {m['peak_grf_bw']:.2f} BW")
         typer.echo("peak |U| [V]: " + ", ".join(f"{j} {v:.2f}" for j, v in m["peak_voltage_v"].items()))
         typer.echo("energy per cycle [J]: " + ", ".join(f"{k} {v:.4g}" for k, v in m["energy_j"].items()))
         active = sorted((g for g in outcome.solve.groups if g.multiplier_sum > 0 and g.name != "defects"),
@@ -71,7 +82,8 @@ def optimize(file: FileArg, overrides: Overrides = None,
                        f"{'within' if cl.within_tolerance else 'OUTSIDE'} tolerance ({cl.tolerances['joint_deg']:g} deg, "
                        f"{cl.tolerances['base_m'] * 1e3:g} mm)")
     typer.echo(f"report: {folder / 'index.html'}")
-    typer.echo(f"status {outcome.verdict}")
+    if outcome.verdict == "unchecked":
+        typer.echo(outcome.unchecked_paragraph(), err=True)
     if outcome.verdict == "failed":
         typer.echo(outcome.failure_paragraph(), err=True)
         sys.exit(1)

@@ -112,14 +112,22 @@ class OcpOutcome:
 
     @property
     def verdict(self) -> str:
-        """``ok``, ``failed`` (IPOPT did not solve) or ``implausible`` (solved, but a re-simulation
-        disagrees with the optimum beyond its stated tolerance)."""
+        """``ok`` (solved, and the re-simulations agree with the optimum within their tolerances),
+        ``failed`` (IPOPT did not solve), ``implausible`` (solved, but a re-simulation disagrees beyond
+        its stated tolerance) or ``unchecked`` (solved, not re-simulated: asked not to)."""
         if not self.success:
             return "failed"
         rs, cl = self.resimulation, self.closed_loop
         if (rs is not None and not rs.within_tolerance) or (cl is not None and not cl.within_tolerance):
             return "implausible"
-        return "ok"
+        return "unchecked" if rs is None else "ok"
+
+    def unchecked_paragraph(self) -> str:
+        """What an ``unchecked`` verdict does not say."""
+        return (f"The OCP {self.problem_name} solved ({self.solve.status}), but its optimum was not re-simulated "
+                "(--no-resimulate): whether the transcription resolves the motion it claims (open loop) and the "
+                "step-3 controller holds it (closed loop) is not checked; a coarse mesh can solve to an optimum "
+                "that no simulation reproduces. Run without --no-resimulate to check it.")
 
     def implausible_paragraph(self) -> str:
         """Why the optimum is implausible (the re-simulations' errors against their tolerances)."""

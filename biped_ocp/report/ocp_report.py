@@ -220,11 +220,13 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
                      f"<td>{st.objective:.5g}</td><td>{st.wall_time_s:.1f}</td><td>{html.escape(st.start)}</td>"
                      f"<td>{'yes' if st.kept else 'no: another start is reported'}</td></tr>"
                      for st in outcome.stages)
-    status = {"ok": "solved", "failed": "NOT solved", "implausible": "solved, implausible"}[outcome.verdict]
+    status = {"ok": "solved", "failed": "NOT solved", "implausible": "solved, implausible",
+              "unchecked": "solved, not re-simulated"}[outcome.verdict]
     multi = outcome.metadata.get("starts")
     starts = f"<p>{html.escape(multi_start_line(multi))} (ocp.starts; every start's stages below).</p>" if multi else ""
-    para = ("" if outcome.verdict == "ok" else f"<p class='fail'>"
-            f"{html.escape(outcome.failure_paragraph() if outcome.verdict == 'failed' else outcome.implausible_paragraph())}</p>")
+    para = {"ok": "", "failed": f"<p class='fail'>{html.escape(outcome.failure_paragraph())}</p>",
+            "implausible": f"<p class='fail'>{html.escape(outcome.implausible_paragraph())}</p>",
+            "unchecked": f"<p class='unchecked'>{html.escape(outcome.unchecked_paragraph())}</p>"}[outcome.verdict]
     resim = (f"<p>Open-loop re-simulation over one cycle: max joint-angle error {rs.max_joint_error_deg:.3f} deg "
              f"(tolerance {rs.tolerances['joint_deg']:g} deg), base height {rs.max_base_error_m * 1000:.2f} mm "
              f"(tolerance {rs.tolerances['base_m'] * 1000:g} mm): "
@@ -255,7 +257,7 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
     energy = ", ".join(f"{k} {v:.4g} J" for k, v in m["energy_j"].items())
     body = f"""<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(outcome.problem_name)}: OCP</title>
 <style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} td,th{{border:1px solid #ccc;padding:2px 6px}}
-table{{border-collapse:collapse}} .fail{{color:#a00}}</style></head><body>
+table{{border-collapse:collapse}} .fail{{color:#a00}} .unchecked{{color:#555}}</style></head><body>
 <h1>{html.escape(outcome.problem_name)}: optimal control ({status})</h1>{para}
 {starts}
 <p>IPOPT status <b>{html.escape(outcome.solve.status)}</b>, {outcome.solve.iterations} iterations (final stage),
