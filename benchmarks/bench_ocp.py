@@ -154,40 +154,24 @@ def main() -> None:
 
 def _refine(loaded, biped, outcome, rel_objective: float = 0.03, volts: float = 1.0,
             mu_init: float | None = None) -> None:
-    """Mesh refinement: the problem on 2N intervals, warm-started from the N optimum interpolated, at the
-    problem's contact; objective and per-joint peak |U| against the stated tolerances."""
-    from biped_ocp.ocp.guess import solution_guess
-    from biped_ocp.ocp.run import extract
-    from biped_ocp.ocp.running import ocp_class
+    """Mesh refinement (:func:`biped_ocp.ocp.run.refine_mesh`): the problem on 2N intervals from the N
+    optimum interpolated, at the problem's contact; objective and per-joint peak |U| against the stated
+    tolerances."""
+    from biped_ocp.ocp.run import refine_mesh
 
-    spec = loaded.problem.ocp
-    n = spec.mesh.intervals
-    cur = loaded.problem.sizing.current_limit_a
-    src = ocp_class(spec)(biped, spec, None, cur)
-    fine = spec.model_copy(update={"mesh": spec.mesh.model_copy(update={"intervals": 2 * n})})
-    if mu_init is not None:
-        fine = fine.model_copy(update={"solver": fine.solver.model_copy(update={"mesh_start_mu_init": mu_init})})
-    tgt = ocp_class(fine)(biped, fine, None, cur)
-    p = tgt.set_stage()
-    src.set_stage()
-    tgt.set_guess(solution_guess(src, outcome.solve, p, tgt))
-    t0 = time.perf_counter()
-    res = tgt.solve(interpolated=True)  # the problem's setting for a start from another mesh
-    wall = time.perf_counter() - t0
-    _, _, m2 = extract(tgt, res, p)
-    m1 = outcome.metrics
-    d_obj = abs(res.objective - outcome.solve.objective) / abs(outcome.solve.objective)
-    d_u = {j: abs(m2["peak_voltage_v"][j] - m1["peak_voltage_v"][j]) for j in m1["peak_voltage_v"]}
-    ok = res.success and d_obj <= rel_objective and max(d_u.values()) <= volts
-    print(f"mesh refinement {n} -> {2 * n} intervals: {res.status}, {res.iterations} iterations, {wall:.1f} s "
+    ref = refine_mesh(loaded, biped, outcome, mu_init=mu_init)
+    res, m1, m2 = ref.solve, outcome.metrics, ref.metrics
+    d_u = ref.peak_voltage_change_v
+    n, n2 = ref.intervals
+    print(f"mesh refinement {n} -> {n2} intervals: {res.status}, {res.iterations} iterations, {ref.wall_time_s:.1f} s "
           f"(set-up included); objective {outcome.solve.objective:.5g} -> {res.objective:.5g} "
-          f"({100 * d_obj:.2f} %, tolerance {100 * rel_objective:g} %)")
+          f"({100 * ref.objective_change:.2f} %, tolerance {100 * rel_objective:g} %)")
     print("  peak |U| " + ", ".join(f"{j} {m1['peak_voltage_v'][j]:.2f} -> {m2['peak_voltage_v'][j]:.2f} V"
                                     for j in d_u) + f" (largest change {max(d_u.values()):.2f} V, tolerance {volts:g} V)")
     for k in ("cycle_time_s", "step_length_m", "flight_time_per_step_s", "peak_vertical_grf_bw"):
         if k in m1:
             print(f"  {k}: {m1[k]:.4g} -> {m2[k]:.4g}")
-    print(f"  within tolerance: {ok}")
+    print(f"  within tolerance: {ref.within(rel_objective, volts)}")
 
 
 if __name__ == "__main__":

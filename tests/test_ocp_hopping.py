@@ -8,8 +8,6 @@ re-simulation tolerance is the problem file's (ocp.resimulation).
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
 
@@ -74,44 +72,28 @@ def test_flight_time_multiplier_predicts_the_objective_change():
     assert abs(check["ratio"] - 1.0) < 0.1, check
 
 
-def _refined_overrides() -> list[str]:
-    """The 2N = 320 problem: the shipped problem's own continuation stages (on their meshes), then one
-    more at its 160 intervals and the problem's contact (the shipped problem's final solve), then the 320-interval
-    mesh warm-started from that solution interpolated (ocp.guess.solution_guess): a 320 solve from
-    the pipeline guess may find another local optimum. Built from the shipped file, so that the two
-    cannot drift apart."""
-    ocp = api.load("problems/ocp_hopping.yaml").problem.ocp
-    n = ocp.mesh.intervals  # a shipped stage without a mesh of its own is on the problem's
-    stages = [{"intervals": n, **st.model_dump(exclude_none=True)} for st in ocp.continuation] + [{"intervals": n}]
-    return ["ocp.mesh.intervals=320", "ocp.continuation=" + json.dumps(stages)]
-
-
-@pytest.mark.xfail(reason="measured outside the stated tolerances (see the docstring)", strict=False)
-def test_mesh_refinement_n_and_2n_agree(hopping_outcome, tmp_path):
+@pytest.mark.xfail(reason="measured outside the stated peak-voltage tolerance (see the docstring)", strict=False)
+def test_mesh_refinement_n_and_2n_agree(hopping_outcome):
     """N = 160 and 2N = 320 intervals (Radau IIA degree 3) agree: objective within 2 %, peak |U| per joint
     within 0.5 V (2 % of the 24 V supply). Tolerances stated before the run: the integrands are smooth
     between contact events, but touch-down and lift-off sit between collocation points, so the error is
-    set by the contact transients rather than the scheme's order 5.
+    set by the contact transients rather than the scheme's order 5. The 320 mesh starts from the shipped
+    160-interval optimum interpolated, with a monotone barrier from 1e-5 (ocp.run.refine_mesh).
 
-    Measured from the CLI with the same continuation and ocp.solver.mumps_pivot_order=0 (not through
-    this test, whose fixture uses the default ordering): objective 11.5217 -> 11.2647 (2.2 %), peak |U|
-    hip / knee / ankle 16.32 -> 17.37, 9.21 -> 10.21, 5.84 -> 5.93 V (1.06 V): outside both tolerances,
-    hence xfail; the 320 solve moved the optimum (lower energy, higher peaks), a local-optimum effect
-    as much as a discretization one. A finer stance mesh (flight_share 0.3) gave 2.80 % / 0.95 V. One
-    level up, 320 -> 640 (benchmarks/bench_ocp.py --intervals 320 --refine, 7.8 GB, 10 min: too heavy
-    for a test): 0.93 % / 0.49 V, within both."""
-    loaded = api.load("problems/ocp_hopping.yaml", _refined_overrides())
-    fine = api.optimize(loaded, out_dir=tmp_path / "refined", resimulate=False)
-    assert fine.success, fine.failure_paragraph()
-    coarse = hopping_outcome
-    meshes = [s.contact["intervals"] for s in fine.stages]
-    assert meshes[-1] == 320 and meshes[-2] == 160, meshes
-    # the last 160-interval stage of the refined run is the shipped problem's final solve
-    assert fine.stages[-2].objective == pytest.approx(coarse.solve.objective, rel=1e-6)
-    rel = abs(fine.solve.objective - coarse.solve.objective) / abs(coarse.solve.objective)
-    assert rel < 0.02, (fine.solve.objective, coarse.solve.objective)
-    for j, v in coarse.metrics["peak_voltage_v"].items():
-        assert abs(fine.metrics["peak_voltage_v"][j] - v) < 0.5, (j, v, fine.metrics["peak_voltage_v"][j])
+    Measured (machine of 2026-12-24, `python -m benchmarks.bench_ocp --symmetry mirror --calls 1 --refine
+    --refine-mu-init 1e-5 --refine-tolerances 0.02 0.5`): Solved_To_Acceptable_Level in 130 iterations,
+    objective 4.5754 -> 4.5267 (1.06 %: within), peak |U| hip / knee / ankle 5.99 -> 7.18, 9.98 -> 10.56,
+    5.01 -> 4.73 V (1.20 V: outside), cycle 280 ms both, hence xfail. From 1e-3 (the problem's start from
+    another mesh) the 320 solve wandered off: 1000 iterations, 26.7. The previous optimum (11.52) refined
+    to 2.2 % / 1.06 V; one level up, 320 -> 640, it agreed within both (README)."""
+    from biped_ocp.ocp.run import refine_mesh
+
+    loaded = api.load("problems/ocp_hopping.yaml")
+    ref = refine_mesh(loaded, api.model(loaded), hopping_outcome, mu_init=1e-5)
+    assert ref.intervals == (160, 320)
+    assert ref.solve.success, ref.solve.status
+    assert ref.objective_change < 0.02, (ref.solve.objective, hopping_outcome.solve.objective)
+    assert max(ref.peak_voltage_change_v.values()) < 0.5, ref.peak_voltage_change_v
 
 
 def test_built_robot_hops_with_taut_cables(tmp_path):

@@ -690,6 +690,71 @@ def _pipeline_tracking(result: PipelineResult, biped: BipedModel, cycle_s: float
     return {j: float(np.degrees(np.max(np.abs(q[:, i] - qd[:, i])))) for i, j in enumerate(biped.actuated)}
 
 
+@dataclass(frozen=True)
+class MeshRefinement:
+    """The problem re-solved on a finer mesh from an optimum (:func:`refine_mesh`).
+
+    Attributes
+    ----------
+    intervals : tuple of int
+        Coarse and fine interval counts.
+    solve : SolveResult
+        The fine mesh's solve.
+    metrics : dict
+        Its figures (as :attr:`OcpOutcome.metrics`).
+    wall_time_s : float
+        Set-up and solve of the fine mesh [s].
+    objective_change : float
+        |J_fine - J_coarse| / |J_coarse| [1].
+    peak_voltage_change_v : dict of str -> float
+        |peak |U|_fine - peak |U|_coarse| per actuated joint [V].
+    """
+
+    intervals: tuple[int, int]
+    solve: SolveResult
+    metrics: dict
+    wall_time_s: float
+    objective_change: float
+    peak_voltage_change_v: dict
+
+    def within(self, rel_objective: float, volts: float) -> bool:
+        """Solved, and objective and every peak voltage within the tolerances."""
+        return self.solve.success and self.objective_change <= rel_objective and \
+            max(self.peak_voltage_change_v.values()) <= volts
+
+
+def refine_mesh(loaded: LoadedProblem, biped: BipedModel, outcome: OcpOutcome, factor: int = 2,
+                mu_init: float | None = None) -> MeshRefinement:
+    """The problem of ``outcome`` (solved on the problem's mesh, at its own contact) re-solved on
+    ``factor`` times the intervals, started from that optimum interpolated (:func:`solution_guess`)
+    with the problem's start from another mesh (a monotone barrier from ``mu_init``, default the
+    problem's ``ocp.solver.mesh_start_mu_init``).
+
+    A start close to an optimum wants a small ``mu_init``: measured on ocp_hopping (160 -> 320
+    intervals), 1e-3 wandered off (1000 iterations, objective 26.7 from 4.575) where 1e-5 converged in
+    130 iterations.
+    """
+    spec = loaded.problem.ocp
+    n = spec.mesh.intervals
+    cur = loaded.problem.sizing.current_limit_a
+    src = ocp_class(spec)(biped, spec, None, cur)
+    fine = spec.model_copy(update={"mesh": spec.mesh.model_copy(update={"intervals": factor * n})})
+    if mu_init is not None:
+        fine = fine.model_copy(update={"solver": fine.solver.model_copy(update={"mesh_start_mu_init": mu_init})})
+    t0 = _time.perf_counter()
+    tgt = ocp_class(fine)(biped, fine, None, cur)
+    p = tgt.set_stage()
+    src.set_stage()
+    tgt.set_guess(solution_guess(src, outcome.solve, p, tgt))
+    res = tgt.solve(interpolated=True)
+    wall = _time.perf_counter() - t0
+    _, _, metrics = extract(tgt, res, p)
+    coarse = outcome.metrics["peak_voltage_v"]
+    return MeshRefinement((n, factor * n), res, metrics, wall,
+                          abs(res.objective - outcome.solve.objective) / abs(outcome.solve.objective),
+                          {j: abs(metrics["peak_voltage_v"][j] - v) for j, v in coarse.items()})
+
+
 def multiplier_check(ocp: PeriodicOcp, res: SolveResult, group: str, delta: float) -> dict:
     """Finite-difference check of a group's multipliers: relax its bounds by ``delta`` and re-solve.
 
