@@ -455,8 +455,9 @@ def optimize(loaded: LoadedProblem, biped: BipedModel | None = None, resimulate:
     """Solve the problem's periodic OCP (``ocp`` section) and write ``reports/<problem>/ocp/``.
 
     Returns an :class:`biped_ocp.ocp.run.OcpOutcome`; a failed solve is an outcome with ``success``
-    False (IPOPT status, violated groups), not an exception. The report folder is ``out_dir`` or
-    ``report_dir(loaded) / "ocp"`` (the pipeline report's files are not touched).
+    False (IPOPT status, violated groups), not an exception; its ``verdict`` is ``ok`` only when the
+    re-simulations reproduce the optimum (``unchecked`` with ``resimulate`` False). The report folder
+    is ``out_dir`` or ``report_dir(loaded) / "ocp"`` (the pipeline report's files are not touched).
     """
     from biped_ocp.ocp.run import solve_ocp
     from biped_ocp.report.ocp_report import write_ocp_report

@@ -731,8 +731,8 @@ def refine_mesh(loaded: LoadedProblem, biped: BipedModel, outcome: OcpOutcome, f
     problem's ``ocp.solver.mesh_start_mu_init``).
 
     A start close to an optimum wants a small ``mu_init``: measured on ocp_hopping (160 -> 320
-    intervals), 1e-3 wandered off (1000 iterations, objective 26.7 from 4.575) where 1e-5 converged in
-    130 iterations.
+    intervals), 1e-3 wandered off (1000 iterations, objective 26.7 from 4.575) where 1e-5 reached IPOPT's
+    acceptable level in 130 iterations (4.527).
     """
     spec = loaded.problem.ocp
     n = spec.mesh.intervals
