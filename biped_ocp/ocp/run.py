@@ -175,6 +175,27 @@ START_WORKERS_ENV = "BIPED_OCP_START_WORKERS"
 _STARTS_JOB: dict = {}
 
 
+def _problem_key(loaded: LoadedProblem) -> str:
+    """What a transcribed problem embeds (robot, actuators, contact, the ocp section), as the prefix of
+    its key in :data:`_BUILT`."""
+    return loaded.problem.model_dump_json(exclude={"pipeline", "report", "description", "name", "sizing"}) + \
+        repr(loaded.problem.sizing.current_limit_a)
+
+
+def _transcribed(loaded: LoadedProblem, biped: BipedModel, reference, intervals: int,
+                 symmetry: str) -> tuple[PeriodicOcp, bool]:
+    """The problem's OCP on ``intervals`` with ``symmetry``, from :data:`_BUILT` or built and kept
+    there; and whether it was built now."""
+    spec = loaded.problem.ocp
+    k = f"{_problem_key(loaded)}|{intervals}|{symmetry}"
+    if k in _BUILT:
+        return _BUILT[k], False
+    sp = spec if (intervals, symmetry) == (spec.mesh.intervals, spec.symmetry) else spec.model_copy(
+        update={"mesh": spec.mesh.model_copy(update={"intervals": intervals}), "symmetry": symmetry})
+    _BUILT[k] = ocp_class(sp)(biped, sp, reference, loaded.problem.sizing.current_limit_a)
+    return _BUILT[k], True
+
+
 def _parallel_starts(run_plan, count: int, n_workers: int, plan: list, ocp_for, setup: dict,
                      built_before: set) -> list[tuple[list[StageReport], SolveResult, PeriodicOcp]]:
     """The starts of a multi-start in ``n_workers`` forked processes.
@@ -462,8 +483,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         pipeline_result = run_pipeline(loaded, biped, reference)
     timing["pipeline_s"] = _time.perf_counter() - t0
     t0 = _time.perf_counter()
-    key = loaded.problem.model_dump_json(exclude={"pipeline", "report", "description", "name", "sizing"}) + \
-        repr(loaded.problem.sizing.current_limit_a)
+    key = _problem_key(loaded)
     if not any(k.startswith(key) for k in _BUILT):
         _BUILT.clear()  # the transcribed problems of one problem kept per process (solvers hold expanded graphs)
     setup = {"s": 0.0, "reused": True}
@@ -472,13 +492,10 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         """The transcribed problem of a stage (its mesh and symmetry; None: the problem's own)."""
         n = st.intervals if st is not None and st.intervals else spec.mesh.intervals
         sym = st.symmetry if st is not None and st.symmetry else spec.symmetry
-        k = f"{key}|{n}|{sym}"
-        if k not in _BUILT:
-            sp = spec if (n, sym) == (spec.mesh.intervals, spec.symmetry) else spec.model_copy(
-                update={"mesh": spec.mesh.model_copy(update={"intervals": n}), "symmetry": sym})
-            _BUILT[k] = ocp_class(sp)(biped, sp, reference, loaded.problem.sizing.current_limit_a)
+        ocp, built = _transcribed(loaded, biped, reference, n, sym)
+        if built:
             setup["reused"] = False
-        return _BUILT[k]
+        return ocp
 
     plan = list(spec.continuation) + [None]
     first = ocp_for(plan[0])
@@ -736,13 +753,13 @@ def refine_mesh(loaded: LoadedProblem, biped: BipedModel, outcome: OcpOutcome, f
     """
     spec = loaded.problem.ocp
     n = spec.mesh.intervals
-    cur = loaded.problem.sizing.current_limit_a
-    src = ocp_class(spec)(biped, spec, None, cur)
+    reference = build_reference(loaded, biped)
+    src, _ = _transcribed(loaded, biped, reference, n, spec.symmetry)  # the one that solved it, if kept
     fine = spec.model_copy(update={"mesh": spec.mesh.model_copy(update={"intervals": factor * n})})
     if mu_init is not None:
         fine = fine.model_copy(update={"solver": fine.solver.model_copy(update={"mesh_start_mu_init": mu_init})})
     t0 = _time.perf_counter()
-    tgt = ocp_class(fine)(biped, fine, None, cur)
+    tgt = ocp_class(fine)(biped, fine, reference, loaded.problem.sizing.current_limit_a)
     p = tgt.set_stage()
     src.set_stage()
     tgt.set_guess(solution_guess(src, outcome.solve, p, tgt))
