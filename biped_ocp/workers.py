@@ -65,24 +65,25 @@ def forked_pool(n_tasks: int, env_var: str, quiet: bool = False) -> Pool | None:
     n = worker_count(n_tasks, env_var)
     if n == 0:
         return None
-    return fork(n, _worker_init, (quiet,))
+    return fork(n, env_var, _worker_init, (quiet,))
 
 
-def fork(n: int, initializer, initargs: tuple = ()) -> Pool:
+def fork(n: int, env_var: str, initializer, initargs: tuple = ()) -> Pool:
     """A pool of ``n`` forked workers whose jobs :func:`result` collects (it remembers the workers
-    forked now, to tell a lost one)."""
+    forked now, to tell a lost one, and ``env_var``, the variable of the worker count, to name it)."""
     pool = multiprocessing.get_context("fork").Pool(n, initializer=initializer, initargs=initargs)
     pool.biped_ocp_workers = list(pool._pool)
+    pool.biped_ocp_env_var = env_var
     return pool
 
 
-def result(pool: Pool, job, env_var: str, poll_s: float = 0.5):
+def result(pool: Pool, job, poll_s: float = 0.5):
     """``job.get()`` of a job of a :func:`forked_pool` (or :func:`fork`), but a worker that died (a
     signal: the out-of-memory killer, a ``kill``) raises :class:`~biped_ocp.errors.WorkerLost` instead
     of waiting for ever: multiprocessing.Pool forks a replacement and drops the dead worker's job
     without a word.
     The workers of such a pool exit only when it is closed, so any exit before is a loss; the
-    message names ``env_var``, the pool's worker count (fewer workers need less memory)."""
+    message names the pool's ``env_var``, its worker count (fewer workers need less memory)."""
     while True:
         try:
             return job.get(timeout=poll_s)
@@ -93,7 +94,7 @@ def result(pool: Pool, job, env_var: str, poll_s: float = 0.5):
                 how = f"killed by signal {-code} ({signal.Signals(-code).name})" if code < 0 and -code in \
                     signal.valid_signals() else f"exit code {code}"
                 raise WorkerLost(f"a worker process (pid {dead[0].pid}) died, {how}, before returning its job: its "
-                                 f"result is lost (out of memory? {env_var}=1 runs the jobs one after another, "
+                                 f"result is lost (out of memory? {pool.biped_ocp_env_var}=1 runs the jobs one after another, "
                                  "in one process)") from None
 
 

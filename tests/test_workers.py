@@ -116,9 +116,9 @@ def test_a_killed_worker_is_an_error_not_a_hang(monkeypatch):
     pool = workers.forked_pool(3, ENV, quiet=True)
     try:
         jobs = [pool.apply_async(_die_or_square, (k,)) for k in range(3)]
-        assert workers.result(pool, jobs[0], ENV, poll_s=0.1) == 0
+        assert workers.result(pool, jobs[0], poll_s=0.1) == 0
         with pytest.raises(WorkerLost, match=rf"killed by signal 9 \(SIGKILL\).*{ENV}=1 runs the jobs") as err:
-            workers.result(pool, jobs[1], ENV, poll_s=0.1)
+            workers.result(pool, jobs[1], poll_s=0.1)
         assert err.value.exit_code == 1
     finally:
         workers.close(pool, failed=True)

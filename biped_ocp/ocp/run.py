@@ -225,7 +225,7 @@ def _parallel_starts(run_plan, count: int, n_workers: int, plan: list, ocp_for, 
         # no bar here: the workers' lines would break it; a line per start as it is collected
         progress.note(f"multi-start: {count} starts in {n_workers} worker processes")
         for k, job in enumerate(pending):
-            reports, res, built_s = workers.result(pool, job, START_WORKERS_ENV)
+            reports, res, built_s = workers.result(pool, job)
             setup["s"] += built_s
             runs.append((reports, res, final))
             progress.note(f"  start {k + 1} of {count} done: {res.status}, {sum(st.iterations for st in reports)} "

@@ -259,7 +259,7 @@ class ReportWriter:
 
             _JOB.update(result=result, folder=self.tmp, background=self._background)
             try:
-                self._pool = fork_workers(n, leave_interrupts_to_parent)  # (the argument `workers` hides the module here)
+                self._pool = fork_workers(n, _WORKERS_ENV, leave_interrupts_to_parent)  # (the argument `workers` hides the module here)
                 self._bg_pending = {name: self._pool.apply_async(_background, (name,)) for name in self._background}
                 self._pending = {task: self._pool.apply_async(_worker, (task,)) for task, _ in self._tasks}
             except BaseException:
@@ -292,7 +292,7 @@ class ReportWriter:
             If the job raised (its type and message are in the text).
         """
         if name in self._bg_pending:
-            ok, value = workers.result(self._pool, self._bg_pending.pop(name), _WORKERS_ENV)
+            ok, value = workers.result(self._pool, self._bg_pending.pop(name))
             if not ok:
                 raise RuntimeError(f"background job {name} failed: {value}")
             return value
@@ -303,7 +303,7 @@ class ReportWriter:
         outcome: dict[str, str | None] = {}
         for task, names in progress.track(self._tasks, "figures and time series"):
             if task in self._pending:
-                err = workers.result(self._pool, self._pending[task], _WORKERS_ENV)
+                err = workers.result(self._pool, self._pending[task])
             else:
                 err = None
                 try:

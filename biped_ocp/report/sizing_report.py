@@ -184,7 +184,7 @@ class SizingReportWriter:
         result, units, out = self._result, self._units, self._partial
         try:
             if self._pool is not None:
-                drawn = [Path(workers.result(self._pool, job, "BIPED_OCP_REPORT_WORKERS")) for job in self._pending]
+                drawn = [Path(workers.result(self._pool, job)) for job in self._pending]
             else:
                 drawn = [Path(_draw(*task)) for task in self._tasks]
             workers.close(self._pool, failed=False)

@@ -127,7 +127,7 @@ class Confirmations:
             if self._pool is None:
                 out = [_confirm(k) for k in _progress.track(range(self._count), label)]
             else:
-                out = [workers.result(self._pool, job, "BIPED_OCP_SIZING_WORKERS")
+                out = [workers.result(self._pool, job)
                        for job in _progress.track(self._pending, label)]
             failed = False
         finally:
