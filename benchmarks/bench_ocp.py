@@ -48,8 +48,7 @@ def _report(label: str, outcome) -> None:
     print(f"  final stage: {s.iterations} iterations, {s.timing['solve']:.2f} s, in function evaluations "
           f"{evals:.2f} s (" + ", ".join(f"{k[11:]} {v:.2f}" for k, v in nlp.items()) + ")")
     for k, st in enumerate(outcome.stages):
-        print(f"    stage {k + 1}: {st.contact['intervals']} intervals, smoothing {st.contact['smoothing_m']:g} m, "
-              f"start {st.start}: {st.status}, {st.iterations} iterations, {st.wall_time_s:.1f} s")
+        print(f"    stage {k + 1}: {_stage_line(st)}")
     m = outcome.metrics
     if "step_length_m" in m:
         print(f"  running: speed {m['average_speed_m_per_s']:.3f} m/s, step {m['step_length_m']:.3f} m, flight per "
@@ -57,6 +56,13 @@ def _report(label: str, outcome) -> None:
     print(f"  objective {s.objective:.4f}, flight {m['flight_time_s'] * 1e3:.0f} ms, clearance "
           f"{m.get('clearance_mid_flight_m', float('nan')) * 100:.2f} cm, peak U "
           + ", ".join(f"{k} {v:.1f}" for k, v in m["peak_voltage_v"].items()))
+
+
+def _stage_line(st) -> str:
+    """A stage report in one line: mesh, scheme, contact smoothing, start, status, iterations, time."""
+    c = st.contact
+    return (f"{c['intervals']} intervals ({c.get('transcription')}), smoothing {c['smoothing_m']:g} m, start {st.start}: "
+            f"{st.status}, {st.iterations} iterations, {st.wall_time_s:.1f} s")
 
 
 def _compare_warm_start(loaded, biped, guess_source) -> None:
@@ -68,8 +74,7 @@ def _compare_warm_start(loaded, biped, guess_source) -> None:
         runs[flag] = out = solve_ocp(variant, biped, guess_source, resim=False)
         _report(f"warm_start={flag}", out)
         for st in out.stages:
-            print(f"    stage {st.contact['intervals']} intervals, smoothing {st.contact['smoothing_m']:g} m, "
-                  f"start {st.start}: {st.status}, {st.iterations} iterations, {st.wall_time_s:.1f} s")
+            print(f"    stage {_stage_line(st)}")
     off, on = runs["false"], runs["true"]
     for k, (a, b) in enumerate(zip(off.stages, on.stages)):
         print(f"stage {k + 1}: iterations {a.iterations} -> {b.iterations} (x{b.iterations / max(a.iterations, 1):.2f}),"
@@ -103,6 +108,8 @@ def main() -> None:
                     help="none: both legs as decision variables (the SPEC target); mirror: one leg + base")
     ap.add_argument("--refine-mu-init", type=float, default=None,
                     help="the 2N solve's monotone barrier start (default: the problem's ocp.solver.mesh_start_mu_init)")
+    ap.add_argument("--refine-levels", type=int, default=1,
+                    help="--refine: how many doublings (2: N -> 2N -> 4N, each against the one before)")
     ap.add_argument("--refine-tolerances", type=float, nargs=2, default=(0.03, 1.0), metavar=("REL", "VOLTS"),
                     help="objective (relative) and peak |U| [V] tolerances of --refine (default 0.03 1.0)")
     ap.add_argument("--direct", action="store_true",
@@ -149,29 +156,31 @@ def main() -> None:
           f"{last.metadata['hessian']}")
     print(f"peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
     if args.refine:
-        _refine(loaded, biped, last, *args.refine_tolerances, mu_init=args.refine_mu_init)
+        _refine(loaded, biped, last, *args.refine_tolerances, mu_init=args.refine_mu_init, levels=args.refine_levels)
 
 
 def _refine(loaded, biped, outcome, rel_objective: float = 0.03, volts: float = 1.0,
-            mu_init: float | None = None) -> None:
+            mu_init: float | None = None, levels: int = 1) -> None:
     """Mesh refinement (:func:`biped_ocp.ocp.run.refine_mesh`): the problem on 2N intervals from the N
-    optimum interpolated, at the problem's contact; objective and per-joint peak |U| against the stated
-    tolerances."""
+    optimum interpolated, at the problem's contact (``levels`` > 1: then 4N from the 2N optimum, ...);
+    objective and per-joint peak |U| of each level against the one before and the stated tolerances."""
     from biped_ocp.ocp.run import refine_mesh
 
-    ref = refine_mesh(loaded, biped, outcome, mu_init=mu_init)
-    res, m1, m2 = ref.solve, outcome.metrics, ref.metrics
-    d_u = ref.peak_voltage_change_v
-    n, n2 = ref.intervals
-    print(f"mesh refinement {n} -> {n2} intervals: {res.status}, {res.iterations} iterations, {ref.wall_time_s:.1f} s "
-          f"(set-up included); objective {outcome.solve.objective:.5g} -> {res.objective:.5g} "
-          f"({100 * ref.objective_change:.2f} %, tolerance {100 * rel_objective:g} %)")
-    print("  peak |U| " + ", ".join(f"{j} {m1['peak_voltage_v'][j]:.2f} -> {m2['peak_voltage_v'][j]:.2f} V"
-                                    for j in d_u) + f" (largest change {max(d_u.values()):.2f} V, tolerance {volts:g} V)")
-    for k in ("cycle_time_s", "step_length_m", "flight_time_per_step_s", "peak_vertical_grf_bw"):
-        if k in m1:
-            print(f"  {k}: {m1[k]:.4g} -> {m2[k]:.4g}")
-    print(f"  within tolerance: {ref.within(rel_objective, volts)}")
+    coarse = outcome.solve.objective, outcome.metrics
+    for ref in refine_mesh(loaded, biped, outcome, mu_init=mu_init, levels=levels):
+        res, (j1, m1), m2 = ref.solve, coarse, ref.metrics
+        d_u = ref.peak_voltage_change_v
+        n, n2 = ref.intervals
+        print(f"mesh refinement {n} -> {n2} intervals: {res.status}, {res.iterations} iterations, {ref.wall_time_s:.1f} s "
+              f"(set-up included); objective {j1:.5g} -> {res.objective:.5g} "
+              f"({100 * ref.objective_change:.2f} %, tolerance {100 * rel_objective:g} %)")
+        print("  peak |U| " + ", ".join(f"{j} {m1['peak_voltage_v'][j]:.2f} -> {m2['peak_voltage_v'][j]:.2f} V"
+                                        for j in d_u) + f" (largest change {max(d_u.values()):.2f} V, tolerance {volts:g} V)")
+        for k in ("cycle_time_s", "step_length_m", "flight_time_per_step_s", "peak_vertical_grf_bw"):
+            if k in m1:
+                print(f"  {k}: {m1[k]:.4g} -> {m2[k]:.4g}")
+        print(f"  within tolerance: {ref.within(rel_objective, volts)}")
+        coarse = res.objective, m2
 
 
 if __name__ == "__main__":

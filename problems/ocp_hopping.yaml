@@ -67,7 +67,7 @@ pipeline:
   derivative_filter: {cutoff_hz: 10.0}
   integrator: {method: cvodes, rtol: 1.0e-5, atol: 1.0e-7, output_step_s: 0.001}
 ocp:
-  transcription: {kind: radau, degree: 3}
+  transcription: {kind: radau, degree: 2}
   mesh: {intervals: 160, flight_share: 0.5}
   cycle: {min_s: 0.25, max_s: 0.6}
   symmetry: mirror
@@ -82,22 +82,25 @@ ocp:
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 6.0}
   objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  # The problem's mesh: 160 intervals of Radau IIA degree 2 (L-stable, order 3); the coarse
+  # continuation stages use degree 3, with which the 40-interval mesh resolves the contact steps
+  # (degree 2 there failed the 0.3 mm step: README "Local optima").
   # continuation: a 40-interval solve with a 30x softer contact (3 mm smoothing, friction velocity
-  # 0.3 m/s), sharpened on that mesh to 1 mm, 0.55 mm and 0.3 mm, interpolated onto the 160-interval
-  # mesh and re-solved there at 0.3 mm, then the problem's own contact (each stage warm-started).
-  # Measured on the machine of 2026-12-24 (README "Local optima"): the 40-interval stages took
-  # 73 + 53 + 31 + 17 iterations and the 160-interval ones 36 + 36, to 4.575; the previous file (a
-  # first stage at 1 mm, then 160 intervals at 1 / 0.3 / 0.1 mm) took 482 + 57 + 22 + 32 to 10.846.
-  # With ocp.starts.count=4 the finals were 4.575 / 5.151 / 6.573 / 4.575 against 10.846 / 5.511 /
-  # 11.525 / 7.594. Interpolating onto 160 intervals only at the problem's contact failed there
-  # (1000 iterations); a 3 mm first stage followed by the 160-interval mesh at 1 mm needed three
-  # halved contact steps at 160 intervals.
+  # 0.3 m/s), sharpened on that mesh to 1 mm, 0.55 mm, 0.3 mm and 0.173 mm, interpolated onto the
+  # 160-interval mesh and re-solved there at 0.173 mm, then the problem's own contact (each stage
+  # warm-started). Measured on the machine of 2026-12-24 (fourth session): 73 + 53 + 31 + 17 + 16
+  # iterations on 40 intervals and 27 + 14 on 160, to 4.568; the previous file (degree 3 throughout,
+  # the 160-interval mesh from 0.3 mm) took 73 + 53 + 31 + 17 and 36 + 36 at 96 ms per 160-interval
+  # iteration (here about 37 ms), to 4.575. With ocp.starts.count=4 the finals were 4.568 / 5.115 /
+  # 6.523 / 4.568 (43 s). Interpolating onto 160 intervals only at the problem's contact failed
+  # there for one of four starts (1000 iterations); 32 coarse intervals: 4.568 / 7.544 / 11.34 / 9.004.
   continuation:
-    - {contact_smoothing_m: 3.0e-3, friction_velocity_m_per_s: 0.3, intervals: 40}
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}
-    - {contact_smoothing_m: 5.5e-4, friction_velocity_m_per_s: 0.055, intervals: 40}
-    - {contact_smoothing_m: 3.0e-4, friction_velocity_m_per_s: 0.03, intervals: 40}
-    - {contact_smoothing_m: 3.0e-4, friction_velocity_m_per_s: 0.03}
+    - {contact_smoothing_m: 3.0e-3, friction_velocity_m_per_s: 0.3, intervals: 40, transcription: &radau3 {kind: radau, degree: 3}}
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40, transcription: *radau3}
+    - {contact_smoothing_m: 5.5e-4, friction_velocity_m_per_s: 0.055, intervals: 40, transcription: *radau3}
+    - {contact_smoothing_m: 3.0e-4, friction_velocity_m_per_s: 0.03, intervals: 40, transcription: *radau3}
+    - {contact_smoothing_m: 1.7320508e-4, friction_velocity_m_per_s: 0.017320508, intervals: 40, transcription: *radau3}
+    - {contact_smoothing_m: 1.7320508e-4, friction_velocity_m_per_s: 0.017320508}
   initial_guess: pipeline
   settle_cycles: 3
   # MUMPS with AMD ordering: IPOPT's automatic choice made each iteration about 8x slower here

@@ -50,16 +50,17 @@ def test_malformed_design_exit_2(name, capsys):
     assert CASES[name][0] in err, err
 
 
-def _ocp(path: Path, intervals: int) -> PeriodicOcp:
-    loaded = load_problem(path, [f"ocp.mesh.intervals={intervals}"])
+def _ocp(path: Path, intervals: int, *overrides: str) -> PeriodicOcp:
+    loaded = load_problem(path, [f"ocp.mesh.intervals={intervals}", *overrides])
     biped = api.model(loaded)
     return PeriodicOcp(biped, loaded.problem.ocp, build_reference(loaded, biped), loaded.problem.sizing.current_limit_a)
 
 
 def test_hopping_nlp_unchanged_without_design():
-    """ocp_hopping's NLP at 160 intervals (mirror) keeps its size (issue 8: 7216 variables, 7699
-    constraints); the co-design problem adds exactly the 6 log design variables and no constraint."""
-    plain = _ocp(HOPPING, 160)
+    """ocp_hopping's NLP at 160 intervals (mirror) with the co-design file's scheme (Radau IIA degree 3)
+    keeps its size (issue 8: 7216 variables, 7699 constraints); the co-design problem adds exactly the
+    6 log design variables and no constraint."""
+    plain = _ocp(HOPPING, 160, "ocp.transcription.degree=3")
     assert (int(plain.nlp._w().numel()), int(plain.nlp._g().numel())) == (7216, 7699)
     assert plain.design == ()
     cd = _ocp(CODESIGN, 160)

@@ -429,7 +429,8 @@ def test_step_control_halves_a_contact_step_whose_objective_jumps():
     assert smoothing[4] == pytest.approx((smoothing[2] * 1e-3) ** 0.5, rel=1e-12)  # from the accepted halfway
     assert out.stages[2].start.startswith("warm; the step to final objective") and "halfway" in out.stages[2].start
     assert out.stages[3].start == "warm, from the halfway stage (1)"
-    assert run.stage_text(out.stages[2].contact).startswith("8 intervals, one leg mirrored; smoothing 0.548 mm, ")
+    assert run.stage_text(out.stages[2].contact).startswith(
+        "8 intervals (Radau IIA degree 3), one leg mirrored; smoothing 0.548 mm, ")
     finals = [st.objective for st in out.stages if st.contact["smoothing_m"] == 1e-3 and st.status == "Solve_Succeeded"]
     assert out.success and out.solve.objective == min(finals)
     assert out.stages[1].objective > 1.01 * out.stages[0].objective  # the jump that started it
@@ -634,3 +635,61 @@ def test_per_point_hessian_falls_back_where_the_nlp_is_not_affine_in_the_point_v
     (a, b), _, why, _ = _hessians(loaded, hopping_biped, seed=5)
     assert b is None and "not affine" in why
     assert a is not None
+
+
+
+def test_another_degree_on_the_same_mesh_is_interpolated_not_copied(hopping_biped):
+    """Radau IIA degree 3 -> 2 on the same 8 intervals: the state columns differ in number and times,
+    so the guess interpolates in time (a state linear in time comes out exactly at the new columns)
+    instead of copying the columns as for another symmetry of the same scheme; the voltages, one per
+    interval on both, carry over unchanged."""
+    from biped_ocp.ocp.guess import solution_guess
+    from biped_ocp.ocp.nlp import SolveResult
+    from biped_ocp.ocp.periodic import PeriodicOcp
+    from biped_ocp.spec.ocp import Transcription
+
+    spec = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=8"]).problem.ocp
+    three, two = (PeriodicOcp(hopping_biped, spec.model_copy(update={"transcription": Transcription(degree=d)}))
+                  for d in (3, 2))
+    nlp = three.nlp
+    nlp.set_guess("flight_duration", 0.2137)
+    nlp.set_guess("stance_duration", 0.09)
+    w = nlp._stack("guess") / nlp._stack("scale")
+    vals = three.evaluator()(w, three.set_stage(None))
+    ts = three.scheme.state_times(np.asarray(vals[0].full()).ravel())
+    x = np.array(nlp.evaluate(w)["x"], dtype=float)
+    x[0] = 0.3 + 2.0 * ts  # one state row linear in time
+    nlp.set_guess("x", x)
+    nlp.set_guess("u", np.random.default_rng(7).normal(size=nlp.evaluate(w)["u"].shape))
+    w = nlp._stack("guess") / nlp._stack("scale")
+    res = SolveResult(status="test", success=True, iterations=0, objective=0.0, costs={}, groups=(),
+                      values=nlp.evaluate(w), w=w, lam_g=np.zeros(0), lam_x=np.zeros(w.size), history={}, timing={})
+    blocks = solution_guess(three, res, three.set_stage(None), two).blocks
+    assert blocks["x"].shape == (x.shape[0], 2 * 8 + 1) and x.shape[1] == 3 * 8 + 1
+    ts_two = two.scheme.state_times(np.concatenate([[ts[0]], ts[3::3]]))  # the same node times
+    np.testing.assert_allclose(blocks["x"][0], 0.3 + 2.0 * ts_two, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(blocks["u"], res.values["u"])
+
+
+def test_a_stage_of_its_own_transcription_before_the_problems():
+    """``ocp.continuation[k].transcription``: a stage solved with another collocation scheme than the
+    problem's (Radau IIA degree 3 before the problem's degree 2, on 8 intervals before the problem's 16,
+    and on the problem's own 8) is its own transcribed problem; the final starts from its solution interpolated
+    and solves; each stage is reported with its scheme."""
+    from biped_ocp.ocp.run import solve_ocp, stage_text
+
+    radau3 = "transcription: {kind: radau, degree: 3}"
+    base = ["ocp.transcription.degree=2", "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false"]
+    for n, stage, start in (
+            (16, f"{{max_iter: 300, intervals: 8, {radau3}}}", "interpolated from 8 intervals of Radau IIA degree 3"),
+            (8, f"{{max_iter: 300, {radau3}}}", "interpolated from Radau IIA degree 3")):
+        loaded = api.load("problems/ocp_min_voltage_hopping.yaml",
+                          [*base, f"ocp.mesh.intervals={n}", f"ocp.continuation=[{stage}]"])
+        out = solve_ocp(loaded, resim=False)
+        first, final = out.stages
+        assert first.status == "Solve_Succeeded" and out.success, out.failure_paragraph()
+        assert first.contact["transcription"] == "Radau IIA degree 3", first.contact
+        assert final.contact["transcription"] == "Radau IIA degree 2", final.contact
+        assert "intervals (Radau IIA degree 3)" in stage_text(first.contact)
+        assert final.start == start, final.start
+        assert final.iterations > 0

@@ -28,6 +28,7 @@ CASES = {
     "starts_zero.yaml": ("ocp.starts.count", ">= 1"),
     "step_control_zero_rise.yaml": ("ocp.step_control.objective_rise", "> 0"),
     "step_control_zero_iter.yaml": ("ocp.step_control.max_iter", ">= 1"),
+    "stage_transcription_degree_zero.yaml": ("ocp.continuation[0].transcription.degree", ">= 1"),
 }
 
 

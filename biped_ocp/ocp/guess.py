@@ -150,7 +150,7 @@ def solution_guess(source: PeriodicOcp, result, p_value: np.ndarray, target: Per
     t_nodes = np.concatenate(nodes + [[spans[-1][1]]])
     ts_new = target.scheme.state_times(t_nodes)
     tu_new = target.scheme.control_times(t_nodes)
-    if list(source.segments) == list(target.segments) and source.scheme.name == target.scheme.name:
+    if list(source.segments) == list(target.segments) and source.scheme == target.scheme:
         # the same mesh (another symmetry): the columns themselves, not re-interpolated (a control
         # time rounded below its interval's start would pick the previous interval's voltage)
         blocks["x"], blocks["u"] = x_src, u_src

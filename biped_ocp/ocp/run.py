@@ -36,7 +36,8 @@ class StageReport:
     Attributes
     ----------
     contact : dict
-        Contact parameters of the stage, its mesh (``intervals``) and ``symmetry``.
+        Contact parameters of the stage, its mesh (``intervals``), ``transcription`` (the scheme in
+        words) and ``symmetry``.
     status : str
     iterations : int
     objective : float
@@ -183,15 +184,18 @@ def _problem_key(loaded: LoadedProblem) -> str:
 
 
 def _transcribed(loaded: LoadedProblem, biped: BipedModel, reference, intervals: int,
-                 symmetry: str) -> tuple[PeriodicOcp, bool]:
-    """The problem's OCP on ``intervals`` with ``symmetry``, from :data:`_BUILT` or built and kept
-    there; and whether it was built now."""
+                 symmetry: str, transcription=None) -> tuple[PeriodicOcp, bool]:
+    """The problem's OCP on ``intervals`` with ``symmetry`` and ``transcription`` (None: the
+    problem's), from :data:`_BUILT` or built and kept there; and whether it was built now."""
     spec = loaded.problem.ocp
-    k = f"{_problem_key(loaded)}|{intervals}|{symmetry}"
+    transcription = transcription or spec.transcription
+    k = f"{_problem_key(loaded)}|{intervals}|{symmetry}|{transcription.kind}{transcription.degree}"
     if k in _BUILT:
         return _BUILT[k], False
-    sp = spec if (intervals, symmetry) == (spec.mesh.intervals, spec.symmetry) else spec.model_copy(
-        update={"mesh": spec.mesh.model_copy(update={"intervals": intervals}), "symmetry": symmetry})
+    own = (intervals, symmetry, transcription) == (spec.mesh.intervals, spec.symmetry, spec.transcription)
+    sp = spec if own else spec.model_copy(
+        update={"mesh": spec.mesh.model_copy(update={"intervals": intervals}), "symmetry": symmetry,
+                "transcription": transcription})
     _BUILT[k] = ocp_class(sp)(biped, sp, reference, loaded.problem.sizing.current_limit_a)
     return _BUILT[k], True
 
@@ -276,16 +280,17 @@ def _legs_text(symmetry: str | None) -> str:
 
 
 def stage_text(contact: dict) -> str:
-    """A stage report's ``contact`` in words: mesh, legs, and the contact values, e.g. ``160 intervals,
-    one leg mirrored; smoothing 0.1 mm, friction velocity 0.01 m/s, stiffness 2e+06 N/m^n, damping width
-    0.01`` (n the contact's exponent)."""
+    """A stage report's ``contact`` in words: mesh, scheme, legs, and the contact values, e.g. ``160
+    intervals (Radau IIA degree 2), one leg mirrored; smoothing 0.1 mm, friction velocity 0.01 m/s,
+    stiffness 2e+06 N/m^n, damping width 0.01`` (n the contact's exponent)."""
     legs = _legs_text(contact.get("symmetry"))
     parts = [f"smoothing {contact['smoothing_m'] * 1e3:.3g} mm",
              f"friction velocity {contact['friction_velocity_m_per_s']:.3g} m/s",
              f"stiffness {contact['stiffness_n_per_m_pow']:.3g} N/m^n", f"damping width {contact['damping_width']:.3g}"]
     if "cable_smoothing_nm" in contact:
         parts.append(f"cable smoothing {contact['cable_smoothing_nm']:.3g} N m")
-    mesh = f"{contact['intervals']} intervals{legs}; " if "intervals" in contact else ""
+    scheme = f" ({contact['transcription']})" if "transcription" in contact else ""
+    mesh = f"{contact['intervals']} intervals{scheme}{legs}; " if "intervals" in contact else ""
     return mesh + ", ".join(parts)
 
 
@@ -492,7 +497,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         """The transcribed problem of a stage (its mesh and symmetry; None: the problem's own)."""
         n = st.intervals if st is not None and st.intervals else spec.mesh.intervals
         sym = st.symmetry if st is not None and st.symmetry else spec.symmetry
-        ocp, built = _transcribed(loaded, biped, reference, n, sym)
+        ocp, built = _transcribed(loaded, biped, reference, n, sym, None if st is None else st.transcription)
         if built:
             setup["reused"] = False
         return ocp
@@ -518,7 +523,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         contact = _contact_of(ocp, pv)
         cable = f", cable smoothing {contact['cable_smoothing_nm']:g} N m" if "cable_smoothing_nm" in contact else ""
         legs = _legs_text(ocp.spec.symmetry)
-        with progress.stage(f"OCP {label}: {n} intervals{legs}, contact smoothing {contact['smoothing_m']:g} m"
+        with progress.stage(f"OCP {label}: {n} intervals ({ocp.scheme.label}){legs}, contact smoothing {contact['smoothing_m']:g} m"
                             f"{cable}" + ("" if was_built else " (building the NLP's derivatives)")):
             res = ocp.solve(warm, cap or (None if st is None else st.max_iter), interpolated=interpolated)
         # Ctrl-C inside IPOPT without the CLI's handler (library use): CasADi swallows it; under the
@@ -531,7 +536,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             progress.note(f"  per-point derivatives not used: {why}; CasADi's derivatives of the expanded NLP instead")
         setup["s"] += ocp.nlp.setup_time - built_s
         built_before.add(id(ocp))
-        reports.append(StageReport(contact={**contact, "intervals": n, "symmetry": ocp.spec.symmetry},
+        reports.append(StageReport(contact={**contact, "intervals": n, "transcription": ocp.scheme.label,
+                                            "symmetry": ocp.spec.symmetry},
                                    status=res.status, iterations=res.iterations, objective=res.objective,
                                    wall_time_s=res.timing["solve"], start=start,
                                    peak_voltage_v=_stage_peaks(ocp, res)))
@@ -577,8 +583,9 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             interpolated = ocp is not prev
             if interpolated:  # mesh or symmetry continuation: interpolate the previous stage's solution
                 ocp.set_guess(solution_guess(prev, warm, prev_p, ocp))
-                parts = [f"interpolated from {prev.spec.mesh.intervals} intervals"] \
-                    if prev.spec.mesh.intervals != n else []
+                was = ([f"{prev.spec.mesh.intervals} intervals"] if prev.spec.mesh.intervals != n else []) + \
+                    ([prev.scheme.label] if prev.scheme != ocp.scheme else [])
+                parts = ["interpolated from " + " of ".join(was)] if was else []
                 if prev.spec.symmetry != ocp.spec.symmetry:
                     parts.append("the mirrored solution, left leg copied" if prev.spec.symmetry == "mirror"
                                  else "the both-legs solution, right leg kept")
@@ -741,35 +748,47 @@ class MeshRefinement:
 
 
 def refine_mesh(loaded: LoadedProblem, biped: BipedModel, outcome: OcpOutcome, factor: int = 2,
-                mu_init: float | None = None) -> MeshRefinement:
+                mu_init: float | None = None, levels: int = 1) -> tuple[MeshRefinement, ...]:
     """The problem of ``outcome`` (solved on the problem's mesh, at its own contact) re-solved on
     ``factor`` times the intervals, started from that optimum interpolated (:func:`solution_guess`)
     with the problem's start from another mesh (a monotone barrier from ``mu_init``, default the
-    problem's ``ocp.solver.mesh_start_mu_init``).
+    problem's ``ocp.solver.mesh_start_mu_init``); ``levels`` > 1 refines each fine optimum again
+    (N, 2 N, 4 N, ...: each :class:`MeshRefinement` against the level before it).
 
     A start close to an optimum wants a small ``mu_init``: measured on ocp_hopping (160 -> 320
-    intervals), 1e-3 wandered off (1000 iterations, objective 26.7 from 4.575) where 1e-5 reached IPOPT's
-    acceptable level in 130 iterations (4.527).
+    intervals, Radau IIA degree 3), 1e-3 wandered off (1000 iterations, objective 26.7 from 4.575)
+    where 1e-5 reached IPOPT's acceptable level in 130 iterations (4.527).
     """
     spec = loaded.problem.ocp
     n = spec.mesh.intervals
     reference = build_reference(loaded, biped)
     src, _ = _transcribed(loaded, biped, reference, n, spec.symmetry)  # the one that solved it, if kept
-    fine = spec.model_copy(update={"mesh": spec.mesh.model_copy(update={"intervals": factor * n})})
-    if mu_init is not None:
-        fine = fine.model_copy(update={"solver": fine.solver.model_copy(update={"mesh_start_mu_init": mu_init})})
-    t0 = _time.perf_counter()
-    tgt = ocp_class(fine)(biped, fine, reference, loaded.problem.sizing.current_limit_a)
-    p = tgt.set_stage()
     src.set_stage()
-    tgt.set_guess(solution_guess(src, outcome.solve, p, tgt))
-    res = tgt.solve(interpolated=True)
-    wall = _time.perf_counter() - t0
-    _, _, metrics = extract(tgt, res, p)
-    coarse = outcome.metrics["peak_voltage_v"]
-    return MeshRefinement((n, factor * n), res, metrics, wall,
-                          abs(res.objective - outcome.solve.objective) / abs(outcome.solve.objective),
-                          {j: abs(metrics["peak_voltage_v"][j] - v) for j, v in coarse.items()})
+    kept = src
+    coarse_res, coarse_metrics = outcome.solve, outcome.metrics
+    out = []
+    for _ in range(levels):
+        fine = spec.model_copy(update={"mesh": spec.mesh.model_copy(update={"intervals": factor * n})})
+        if mu_init is not None:
+            fine = fine.model_copy(update={"solver": fine.solver.model_copy(update={"mesh_start_mu_init": mu_init})})
+        t0 = _time.perf_counter()
+        tgt = ocp_class(fine)(biped, fine, reference, loaded.problem.sizing.current_limit_a)
+        p = tgt.set_stage()
+        with progress.stage(f"mesh refinement: {n} -> {factor * n} intervals (building the NLP's derivatives)"):
+            tgt.set_guess(solution_guess(src, coarse_res, p, tgt))
+            res = tgt.solve(interpolated=True)
+        progress.note(f"  {res.status}, {res.iterations} iterations, objective {res.objective:.6g}")
+        _, _, metrics = extract(tgt, res, p)
+        coarse = coarse_metrics["peak_voltage_v"]
+        out.append(MeshRefinement((n, factor * n), res, metrics, _time.perf_counter() - t0,
+                                  abs(res.objective - coarse_res.objective) / abs(coarse_res.objective),
+                                  {j: abs(metrics["peak_voltage_v"][j] - v) for j, v in coarse.items()}))
+        if not res.success:
+            break
+        if src is not kept:
+            src.nlp.release()  # an intermediate level's solver (the problem's own stays kept)
+        src, coarse_res, coarse_metrics, n = tgt, res, metrics, factor * n
+    return tuple(out)
 
 
 def multiplier_check(ocp: PeriodicOcp, res: SolveResult, group: str, delta: float) -> dict:

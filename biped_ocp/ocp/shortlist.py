@@ -213,7 +213,8 @@ def ocp_shortlist(loaded: LoadedProblem, k: int = 10, intervals: int | None = No
     spec = p.ocp.model_copy(update={"design": None})
     n = intervals or spec.mesh.intervals
     spec = spec.model_copy(update={"mesh": spec.mesh.model_copy(update={"intervals": n}),
-                                   "continuation": [st.model_copy(update={"intervals": None, "symmetry": None})
+                                   "continuation": [st.model_copy(update={"intervals": None, "symmetry": None,
+                                                                          "transcription": None})
                                                     for st in spec.continuation]})
     biped = biped or build_biped(p, loaded.base_dir)
     reference = build_reference(loaded, biped)

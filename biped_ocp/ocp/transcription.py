@@ -116,6 +116,11 @@ class RadauCollocation:
             raise ValueError(f"Radau degree must be >= 1, got {self.degree}")
 
     @property
+    def label(self) -> str:
+        """The scheme in words, e.g. ``Radau IIA degree 3``."""
+        return f"Radau IIA degree {self.degree}"
+
+    @property
     def tau(self) -> np.ndarray:
         """Collocation points in (0, 1] (the last is 1)."""
         return np.array(ca.collocation_points(self.degree, "radau"))
@@ -218,6 +223,11 @@ class HermiteSimpson:
     """
 
     name: str = field(default="hermite_simpson", init=False)
+
+    @property
+    def label(self) -> str:
+        """The scheme in words."""
+        return "Hermite-Simpson"
 
     def state_columns(self, n: int) -> int:
         """Number of state columns for ``n`` intervals."""

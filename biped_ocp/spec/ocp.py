@@ -264,6 +264,9 @@ class ContinuationStage(Frozen):
         default the problem's ``symmetry``. Mirrored stages before a both-legs problem find the
         synchronous hop at about half the cost per iteration; the next stage starts from their
         solution with the left leg copied (a symmetric point of the both-legs problem).
+    transcription : Transcription, optional
+        This stage's collocation scheme (default the problem's ``ocp.transcription``): e.g. coarse
+        stages of a higher Radau degree before the problem's own on the fine mesh.
     """
 
     contact_smoothing_m: PositiveFloat | None = None
@@ -274,6 +277,7 @@ class ContinuationStage(Frozen):
     max_iter: StrictInt | None = Field(default=None, ge=1)
     intervals: StrictInt | None = Field(default=None, ge=2, le=5000)
     symmetry: Literal["mirror", "none"] | None = None
+    transcription: Transcription | None = None
 
 
 class Elastic(Frozen):
