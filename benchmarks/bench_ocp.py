@@ -45,8 +45,9 @@ def _report(label: str, outcome) -> None:
     print(f"{label}: status {s.status}, stages {[st.status for st in outcome.stages]}")
     print(f"  set-up {t['setup_s']:.2f} s (transcription {t['transcription_s']:.2f} s), solve {solve:.2f} s over "
           f"{its} iterations ({1e3 * solve / max(its, 1):.1f} ms/iteration), total {t['total_s']:.2f} s")
-    print(f"  final stage: {s.iterations} iterations, {s.timing['solve']:.2f} s, in function evaluations "
-          f"{evals:.2f} s (" + ", ".join(f"{k[11:]} {v:.2f}" for k, v in nlp.items()) + ")")
+    print(f"  in function evaluations {sum(st.function_eval_s for st in outcome.stages):.2f} s of the solve's "
+          f"{solve:.2f} s (every stage); final stage: {s.iterations} iterations, {s.timing['solve']:.2f} s, in function "
+          f"evaluations {evals:.2f} s (" + ", ".join(f"{k[11:]} {v:.2f}" for k, v in nlp.items()) + ")")
     for k, st in enumerate(outcome.stages):
         print(f"    stage {k + 1}: {_stage_line(st)}")
     m = outcome.metrics
@@ -62,7 +63,8 @@ def _stage_line(st) -> str:
     """A stage report in one line: mesh, scheme, contact smoothing, start, status, iterations, time."""
     c = st.contact
     return (f"{c['intervals']} intervals ({c.get('transcription')}), smoothing {c['smoothing_m']:g} m, start {st.start}: "
-            f"{st.status}, {st.iterations} iterations, {st.wall_time_s:.1f} s")
+            f"{st.status}, {st.iterations} iterations, {st.wall_time_s:.2f} s ({st.function_eval_s:.2f} s in function "
+            "evaluations" + (f", {1e3 * st.wall_time_s / st.iterations:.0f} ms per iteration)" if st.iterations else ")"))
 
 
 def _compare_warm_start(loaded, biped, guess_source) -> None:

@@ -36,11 +36,11 @@ from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.run import (
     OcpOutcome,
     StageReport,
-    _contact_of,
     extract,
     outcome_metadata,
     resimulate_optimum,
     solve_ocp,
+    stage_report,
 )
 from biped_ocp.ocp.running import ocp_class
 from biped_ocp.pipeline.run import build_reference, run_pipeline
@@ -108,9 +108,7 @@ def _guess_from(ocp: PeriodicOcp, res: SolveResult) -> None:
 
 
 def _stage(what: str, ocp: PeriodicOcp, pv: np.ndarray, res: SolveResult) -> StageReport:
-    return StageReport(contact={**_contact_of(ocp, pv), "intervals": ocp.spec.mesh.intervals, "solve": what},
-                       status=res.status, iterations=res.iterations, objective=res.objective,
-                       wall_time_s=res.timing["solve"])
+    return stage_report(ocp, pv, res, solve=what)
 
 
 def _solve_record(what: str, res: SolveResult, ocp: PeriodicOcp) -> dict:

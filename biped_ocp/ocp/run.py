@@ -50,6 +50,8 @@ class StageReport:
     kept : bool
         The stage belongs to the continuation whose result is reported (False: another start of a
         multi-start, ``ocp.starts``, that reached a worse optimum or failed).
+    function_eval_s : float
+        Of ``wall_time_s``, the time in the NLP's function evaluations (IPOPT's ``t_wall_nlp_*``) [s].
     """
 
     contact: dict
@@ -60,6 +62,7 @@ class StageReport:
     start: str = ""
     peak_voltage_v: dict = field(default_factory=dict)
     kept: bool = True
+    function_eval_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -377,6 +380,16 @@ def halve_contact_step(ocp: PeriodicOcp, st: ContinuationStage | None, warm: Sol
     return min(good, key=lambda a: a[0].objective) if good else attempts[-1]
 
 
+def stage_report(ocp: PeriodicOcp, pv: np.ndarray, res: SolveResult, start: str = "", **contact) -> StageReport:
+    """The :class:`StageReport` of a solve of ``ocp`` at plant parameters ``pv``: its contact values,
+    mesh and scheme (and the ``contact`` entries given), status, time and peak voltages."""
+    return StageReport(contact={**_contact_of(ocp, pv), "intervals": ocp.spec.mesh.intervals,
+                                "transcription": ocp.scheme.label, **contact},
+                       status=res.status, iterations=res.iterations, objective=res.objective,
+                       wall_time_s=res.timing["solve"], start=start, peak_voltage_v=_stage_peaks(ocp, res),
+                       function_eval_s=sum(v for k, v in res.timing.items() if k.startswith("t_wall_nlp")))
+
+
 def _stage_peaks(ocp: PeriodicOcp, res: SolveResult) -> dict:
     """Peak |U| per joint of the OCP's own (reduced) controls [V]."""
     u = np.asarray(res.values.get("u", np.zeros((0, 0))))
@@ -536,11 +549,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
             progress.note(f"  per-point derivatives not used: {why}; CasADi's derivatives of the expanded NLP instead")
         setup["s"] += ocp.nlp.setup_time - built_s
         built_before.add(id(ocp))
-        reports.append(StageReport(contact={**contact, "intervals": n, "transcription": ocp.scheme.label,
-                                            "symmetry": ocp.spec.symmetry},
-                                   status=res.status, iterations=res.iterations, objective=res.objective,
-                                   wall_time_s=res.timing["solve"], start=start,
-                                   peak_voltage_v=_stage_peaks(ocp, res)))
+        reports.append(stage_report(ocp, pv, res, start=start, symmetry=ocp.spec.symmetry))
         return res, pv
 
     def halve_steps(ocp: PeriodicOcp, st, label: str, of: str, warm: SolveResult, warm_p: np.ndarray,
