@@ -192,7 +192,8 @@ def _transcribed(loaded: LoadedProblem, biped: BipedModel, reference, intervals:
     problem's), from :data:`_BUILT` or built and kept there; and whether it was built now."""
     spec = loaded.problem.ocp
     transcription = transcription or spec.transcription
-    k = f"{_problem_key(loaded)}|{intervals}|{symmetry}|{transcription.kind}{transcription.degree}"
+    scheme = transcription.kind + (str(transcription.degree) if transcription.kind == "radau" else "")
+    k = f"{_problem_key(loaded)}|{intervals}|{symmetry}|{scheme}"
     if k in _BUILT:
         return _BUILT[k], False
     own = (intervals, symmetry, transcription) == (spec.mesh.intervals, spec.symmetry, spec.transcription)
@@ -601,8 +602,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
                 start = "; ".join(parts)
                 # same mesh, mirrored -> both legs: the multipliers carry over too (halved per leg row)
                 warm = ocp.nlp.represented_warm_start(prev.nlp, warm, representative_label) \
-                    if prev.spec.mesh.intervals == n and (prev.spec.symmetry, ocp.spec.symmetry) == ("mirror", "none") \
-                    and spec.solver.warm_start else None
+                    if prev.spec.mesh.intervals == n and prev.scheme == ocp.scheme \
+                    and (prev.spec.symmetry, ocp.spec.symmetry) == ("mirror", "none") and spec.solver.warm_start else None
                 if warm is not None:
                     start += ", with its multipliers"
                 interpolated = warm is None
@@ -783,7 +784,7 @@ def refine_mesh(loaded: LoadedProblem, biped: BipedModel, outcome: OcpOutcome, f
         t0 = _time.perf_counter()
         tgt = ocp_class(fine)(biped, fine, reference, loaded.problem.sizing.current_limit_a)
         p = tgt.set_stage()
-        with progress.stage(f"mesh refinement: {n} -> {factor * n} intervals (building the NLP's derivatives)"):
+        with progress.stage(f"mesh refinement: {n} -> {factor * n} intervals (its NLP built, then solved)"):
             tgt.set_guess(solution_guess(src, coarse_res, p, tgt))
             res = tgt.solve(interpolated=True)
         progress.note(f"  {res.status}, {res.iterations} iterations, objective {res.objective:.6g}")
