@@ -693,3 +693,16 @@ def test_a_stage_of_its_own_transcription_before_the_problems():
         assert "intervals (Radau IIA degree 3)" in stage_text(first.contact)
         assert final.start == start, final.start
         assert final.iterations > 0
+
+
+def test_a_hermite_simpson_optimum_gets_its_report(tmp_path):
+    """A problem transcribed with Hermite-Simpson (voltages at the nodes and the interval midpoints,
+    2 N + 1 of them against N + 1 node times) writes its whole report; the voltage figure puts each
+    value at its own time (the report once plotted them against the node times and raised)."""
+    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
+        "ocp.transcription.kind=hermite_simpson", "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300}]",
+        "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false"])
+    out = api.optimize(loaded, resimulate=False, out_dir=tmp_path)
+    assert out.success, out.failure_paragraph()
+    assert out.nodes["u"].shape[0] == 2 * (len(out.nodes.time) - 1) + 1
+    assert (tmp_path / "voltage.png").stat().st_size > 0 and (tmp_path / "index.html").exists()

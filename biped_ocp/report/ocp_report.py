@@ -149,10 +149,14 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
     figs = []
     tu = nodes.time
     u = nodes["u"]
-    step_t = tu if len(u) == len(tu) else tu[:len(u)]
-    figs.append(_fig_lines(step_t, {j: u[:, i] for i, j in enumerate(act)}, "voltage [V]",
-                           "Optimal motor voltages (held per interval)", out_dir / "voltage.png",
-                           hlines=(supply, -supply)))
+    if len(u) == 2 * len(tu) - 1:  # Hermite-Simpson: voltages at the nodes and the interval midpoints
+        step_t = np.empty(len(u))
+        step_t[0::2], step_t[1::2] = tu, 0.5 * (tu[:-1] + tu[1:])
+        title = "Optimal motor voltages (at the nodes and interval midpoints)"
+    else:  # Radau: one per interval, the last repeated at the cycle's end
+        step_t, title = tu[:len(u)], "Optimal motor voltages (held per interval)"
+    figs.append(_fig_lines(step_t, {j: u[:, i] for i, j in enumerate(act)}, "voltage [V]", title,
+                           out_dir / "voltage.png", hlines=(supply, -supply)))
     figs.append(_fig_lines(pts.time, {j: np.degrees(pts["q"][:, pts.columns["q"].index(j)]) for j in act},
                            "joint angle [deg]", "Joint angles", out_dir / "joint_angles.png"))
     w = outcome.metadata.get("mass_kg", 1.0) * 9.81
