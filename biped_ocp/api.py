@@ -451,18 +451,31 @@ def batch(sweep: str | Path, workers: int | None = None, scheduler: str | None =
 
 
 def optimize(loaded: LoadedProblem, biped: BipedModel | None = None, resimulate: bool = True,
-             out_dir: str | Path | None = None, write_report: bool = True):
+             out_dir: str | Path | None = None, write_report: bool = True, check_mesh: bool = False):
     """Solve the problem's periodic OCP (``ocp`` section) and write ``reports/<problem>/ocp/``.
 
     Returns an :class:`biped_ocp.ocp.run.OcpOutcome`; a failed solve is an outcome with ``success``
     False (IPOPT status, violated groups), not an exception; its ``verdict`` is ``ok`` only when the
     re-simulations reproduce the optimum (``unchecked`` with ``resimulate`` False). The report folder
     is ``out_dir`` or ``report_dir(loaded) / "ocp"`` (the pipeline report's files are not touched).
+    ``check_mesh``: a solved optimum is also re-solved on twice the intervals from itself
+    (:func:`biped_ocp.ocp.run.refine_mesh`), ``outcome.mesh_check``: how far its objective and peak
+    voltages are from mesh-converged (information; the verdict does not depend on it).
     """
-    from biped_ocp.ocp.run import solve_ocp
+    from dataclasses import replace
+
+    from biped_ocp.ocp.run import REFINE_MU_INIT, refine_mesh, solve_ocp
     from biped_ocp.report.ocp_report import write_ocp_report
 
-    outcome = solve_ocp(loaded, biped or model(loaded), resim=resimulate)
+    if check_mesh and loaded.problem.ocp is not None and loaded.problem.ocp.design is not None:
+        from biped_ocp.errors import UserError
+
+        raise UserError(f"{loaded.path}: --check-mesh re-solves the optimum of a fixed design; this problem has an "
+                        "'ocp.design' section (co-design): allowed only for a problem without one")
+    biped = biped or model(loaded)
+    outcome = solve_ocp(loaded, biped, resim=resimulate)
+    if check_mesh and outcome.success:
+        outcome = replace(outcome, mesh_check=refine_mesh(loaded, biped, outcome, mu_init=REFINE_MU_INIT)[0])
     if write_report:
         write_ocp_report(outcome, Path(out_dir) if out_dir is not None else report_dir(loaded) / "ocp")
     return outcome

@@ -706,3 +706,41 @@ def test_a_hermite_simpson_optimum_gets_its_report(tmp_path):
     assert out.success, out.failure_paragraph()
     assert out.nodes["u"].shape[0] == 2 * (len(out.nodes.time) - 1) + 1
     assert (tmp_path / "voltage.png").stat().st_size > 0 and (tmp_path / "index.html").exists()
+
+
+def test_check_mesh_re_solves_the_optimum_on_twice_the_intervals(tmp_path, capsys):
+    """``biped-ocp optimize --check-mesh``: the optimum is re-solved on 2N intervals from itself and the
+    objective and per-joint peak voltages of both meshes are printed, kept in summary.json and stated
+    in the report next to the peak-voltage table; the verdict is the solve's and re-simulations' own.
+    Without the flag the report says the peak voltages were not checked on a finer mesh. A co-design
+    problem is refused with a one-line error (exit 2) before anything is solved."""
+    import json
+
+    from biped_ocp.cli.main import main
+
+    def run(argv: list[str]) -> int:
+        with pytest.raises(SystemExit) as exc:
+            main(argv)
+        return exc.value.code
+
+    args = ["optimize", "problems/ocp_min_voltage_hopping.yaml", "ocp.mesh.intervals=8", "ocp.settle_cycles=1",
+            "pipeline.duration_s=0.7", "ocp.continuation=[{max_iter: 300}]", "--no-resimulate"]
+    assert run([*args, "--check-mesh", "--out", str(tmp_path / "checked")]) == 0
+    out = capsys.readouterr().out
+    line = next(ln for ln in out.splitlines() if ln.startswith("mesh check"))
+    assert line.startswith("mesh check (8 -> 16 intervals, from this optimum): Solve_Succeeded, objective "), line
+    summary = json.loads((tmp_path / "checked" / "summary.json").read_text())
+    check = summary["mesh_check"]
+    assert check["intervals"] == [8, 16] and check["success"] and summary["status"] == "unchecked"
+    for j, v in summary["metrics"]["peak_voltage_v"].items():
+        assert abs(abs(check["peak_voltage_v"][j] - v) - check["peak_voltage_change_v"][j]) < 1e-12
+        assert f"{j} {v:.2f} -> {check['peak_voltage_v'][j]:.2f} V" in line
+    assert abs(check["objective_change"] - abs(check["objective"] - summary["objective"]) / summary["objective"]) < 1e-12
+    assert "Mesh check (8 -&gt; 16 intervals" in (tmp_path / "checked" / "index.html").read_text()
+    assert run([*args, "--out", str(tmp_path / "plain")]) == 0
+    assert "mesh check" not in capsys.readouterr().out
+    assert json.loads((tmp_path / "plain" / "summary.json").read_text())["mesh_check"] is None
+    assert "not checked on a finer mesh" in (tmp_path / "plain" / "index.html").read_text()
+    code = run(["optimize", "problems/ocp_codesign_hopping.yaml", "--check-mesh", "--out", str(tmp_path / "cd")])
+    err = capsys.readouterr().err
+    assert code == 2 and "--check-mesh" in err and "ocp.design" in err, err

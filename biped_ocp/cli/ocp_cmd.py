@@ -27,7 +27,11 @@ def optimize(file: FileArg, overrides: Overrides = None,
              out: Annotated[Optional[Path], typer.Option(help="report folder (default reports/<file stem>/ocp)")] = None,
              resimulate: Annotated[bool, typer.Option(help="re-simulate the optimum (open loop over one cycle, closed "
                                                       "loop over ocp.resimulation.closed_loop_cycles); without it "
-                                                      "the status is 'unchecked'")] = True) -> None:
+                                                      "the status is 'unchecked'")] = True,
+             check_mesh: Annotated[bool, typer.Option(help="re-solve the optimum on twice the intervals, started "
+                                                      "from it, and print how far the objective and each peak "
+                                                      "voltage move (information: the status does not depend on "
+                                                      "it)")] = False) -> None:
     """Solve the periodic optimal-control problem of FILE; exit 1 (one paragraph) if IPOPT fails."""
     from biped_ocp import api
 
@@ -42,7 +46,7 @@ def optimize(file: FileArg, overrides: Overrides = None,
                f"{spec.mesh.intervals} intervals, symmetry {spec.symmetry}, {len(spec.continuation)} continuation "
                "stage(s) + final")
     folder = out if out is not None else api.report_dir(loaded) / "ocp"
-    outcome = api.optimize(loaded, resimulate=resimulate, out_dir=folder)
+    outcome = api.optimize(loaded, resimulate=resimulate, out_dir=folder, check_mesh=check_mesh)
     from biped_ocp.ocp.run import multi_start_line, stage_text
 
     typer.echo(f"status {outcome.verdict}: {_VERDICT_GLOSS[outcome.verdict]}")
@@ -81,6 +85,8 @@ def optimize(file: FileArg, overrides: Overrides = None,
                        f"deg, RMS {cl.rms_joint_error_deg:.2f} deg, base {cl.max_base_error_m * 1e3:.1f} mm -> "
                        f"{'within' if cl.within_tolerance else 'OUTSIDE'} tolerance ({cl.tolerances['joint_deg']:g} deg, "
                        f"{cl.tolerances['base_m'] * 1e3:g} mm)")
+        if outcome.mesh_check is not None:
+            typer.echo(outcome.mesh_check.line(outcome))
     typer.echo(f"report: {folder / 'index.html'}")
     if outcome.verdict == "unchecked":
         typer.echo(outcome.unchecked_paragraph(), err=True)

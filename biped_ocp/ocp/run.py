@@ -93,6 +93,10 @@ class OcpOutcome:
         The initial guess's states at the nodes (for the report).
     timing : dict
     metadata : dict
+    closed_loop : ClosedLoop or None
+    mesh_check : MeshRefinement or None
+        The optimum re-solved on twice the intervals (``api.optimize(check_mesh=True)``, ``biped-ocp
+        optimize --check-mesh``): how much the objective and each peak voltage move on a finer mesh.
     """
 
     problem_name: str
@@ -108,6 +112,7 @@ class OcpOutcome:
     timing: dict
     metadata: dict = field(default_factory=dict)
     closed_loop: ClosedLoop | None = None
+    mesh_check: MeshRefinement | None = None
 
     @property
     def status(self) -> str:
@@ -755,6 +760,30 @@ class MeshRefinement:
         """Solved, and objective and every peak voltage within the tolerances."""
         return self.solve.success and self.objective_change <= rel_objective and \
             max(self.peak_voltage_change_v.values()) <= volts
+
+    def summary(self) -> dict:
+        """Plain figures for summary.json: meshes, the fine solve's status, iterations, objective and
+        peak voltages, and the changes against the coarse mesh."""
+        return {"intervals": list(self.intervals), "status": self.solve.status, "success": self.solve.success,
+                "iterations": self.solve.iterations, "objective": self.solve.objective,
+                "objective_change": self.objective_change, "peak_voltage_v": self.metrics.get("peak_voltage_v"),
+                "peak_voltage_change_v": self.peak_voltage_change_v, "wall_time_s": self.wall_time_s}
+
+    def line(self, coarse: OcpOutcome) -> str:
+        """The check in one line against the ``coarse`` outcome it refined."""
+        n, n2 = self.intervals
+        head = f"mesh check ({n} -> {n2} intervals, from this optimum): {self.solve.status}"
+        if not self.solve.success:
+            return head + "; the finer mesh gives no figures"
+        u1, u2 = coarse.metrics["peak_voltage_v"], self.metrics["peak_voltage_v"]
+        volts = ", ".join(f"{j} {u1[j]:.2f} -> {u2[j]:.2f} V" for j in u1)
+        return (f"{head}, objective {coarse.solve.objective:.6g} -> {self.solve.objective:.6g} "
+                f"({100 * self.objective_change:.2f} %), peak |U| {volts}")
+
+
+#: Barrier start of a refinement from an optimum (:func:`refine_mesh`, ``--check-mesh``): measured on
+#: ocp_hopping, 160 -> 320 intervals, 1e-5 converged (44 iterations) where the problem's 1e-3 did not.
+REFINE_MU_INIT = 1e-5
 
 
 def refine_mesh(loaded: LoadedProblem, biped: BipedModel, outcome: OcpOutcome, factor: int = 2,

@@ -50,7 +50,8 @@ def summary_dict(outcome) -> dict:
            "groups": [g.to_dict() for g in s.groups], "violated": [g.name for g in s.violated(1e-6)],
            "resimulation": outcome.resimulation.summary() if outcome.resimulation else None,
            "elastic": outcome.elastic,
-           "closed_loop": outcome.closed_loop.summary() if getattr(outcome, "closed_loop", None) else None}
+           "closed_loop": outcome.closed_loop.summary() if getattr(outcome, "closed_loop", None) else None,
+           "mesh_check": outcome.mesh_check.summary() if getattr(outcome, "mesh_check", None) else None}
     return out
 
 
@@ -220,6 +221,15 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
                     f"<td>{pipe.get(j, float('nan')):.2f}</td></tr>" for j in act)
     from biped_ocp.ocp.run import multi_start_line, stage_text  # loaded already: the outcome came from it
 
+    clear = m.get("clearance_mid_flight_m")
+    clearance = "not computed (no flight segment in the mesh)" if clear is None else f"{clear * 100:.2f} cm"
+    check = getattr(outcome, "mesh_check", None)
+    mesh = (f"<p>{html.escape(check.line(outcome)[0].upper() + check.line(outcome)[1:])}. The peak voltages are "
+            "those at the collocation points of this mesh; where they move on the finer one, a sizing decision "
+            "should use the finer mesh.</p>") if check is not None else \
+        f"<p>Peak voltages at the collocation points of {outcome.metadata.get('intervals', 'the')} intervals, not checked " \
+        "on a finer mesh (<code>biped-ocp optimize --check-mesh</code> re-solves on twice the intervals).</p>"
+
     stages = "".join(f"<tr><td>{html.escape(stage_text(st.contact))}</td><td>{st.status}</td><td>{st.iterations}</td>"
                      f"<td>{st.objective:.5g}</td><td>{st.wall_time_s:.1f}</td><td>{html.escape(st.start)}</td>"
                      f"<td>{'yes' if st.kept else 'no: another start is reported'}</td></tr>"
@@ -266,10 +276,11 @@ table{{border-collapse:collapse}} .fail{{color:#a00}} .unchecked{{color:#555}}</
 {starts}
 <p>IPOPT status <b>{html.escape(outcome.solve.status)}</b>, {outcome.solve.iterations} iterations (final stage),
 objective {outcome.solve.objective:.6g}; cycle {m['cycle_time_s'] * 1000:.1f} ms, flight (GRF below 0.1 % BW)
-{m['flight_time_s'] * 1000:.1f} ms, clearance at mid-flight {m.get('clearance_mid_flight_m', float('nan')) * 100:.2f} cm,
+{m['flight_time_s'] * 1000:.1f} ms, clearance at mid-flight {clearance},
 peak GRF {m['peak_grf_bw']:.2f} BW; energies per cycle (both legs): {html.escape(energy)}.</p>
 {running_html(m)}
 <h2>Peak voltage per joint</h2><table><tr><th>joint</th><th>OCP [V]</th><th>pipeline step 3, settled cycle [V]</th></tr>{vrows}</table>
+{mesh}
 <h2>Continuation</h2><table><tr><th>stage (mesh; contact)</th><th>status</th><th>iterations</th><th>objective</th><th>wall [s]</th>
 <th>start</th><th>reported</th></tr>{stages}</table>
 <h2>Constraint groups and multipliers</h2>
