@@ -168,21 +168,18 @@ def _refine(loaded, biped, outcome, rel_objective: float = 0.03, volts: float = 
     objective and per-joint peak |U| of each level against the one before and the stated tolerances."""
     from biped_ocp.ocp.run import refine_mesh
 
-    coarse = outcome.solve.objective, outcome.metrics
+    m1 = outcome.metrics
     for ref in refine_mesh(loaded, biped, outcome, mu_init=mu_init, levels=levels):
-        res, (j1, m1), m2 = ref.solve, coarse, ref.metrics
-        d_u = ref.peak_voltage_change_v
-        n, n2 = ref.intervals
-        print(f"mesh refinement {n} -> {n2} intervals: {res.status}, {res.iterations} iterations, {ref.wall_time_s:.1f} s "
-              f"(set-up included); objective {j1:.5g} -> {res.objective:.5g} "
-              f"({100 * ref.objective_change:.2f} %, tolerance {100 * rel_objective:g} %)")
-        print("  peak |U| " + ", ".join(f"{j} {m1['peak_voltage_v'][j]:.2f} -> {m2['peak_voltage_v'][j]:.2f} V"
-                                        for j in d_u) + f" (largest change {max(d_u.values()):.2f} V, tolerance {volts:g} V)")
+        res, m2 = ref.solve, ref.metrics
+        print(f"{ref.line()}; {res.iterations} iterations, {ref.wall_time_s:.1f} s (set-up included)")
+        if res.success:
+            print(f"  objective change {100 * ref.objective_change:.2f} % (tolerance {100 * rel_objective:g} %), "
+                  f"largest peak |U| change {max(ref.peak_voltage_change_v.values()):.2f} V (tolerance {volts:g} V)")
         for k in ("cycle_time_s", "step_length_m", "flight_time_per_step_s", "peak_vertical_grf_bw"):
-            if k in m1:
+            if k in m1 and k in m2:
                 print(f"  {k}: {m1[k]:.4g} -> {m2[k]:.4g}")
         print(f"  within tolerance: {ref.within(rel_objective, volts)}")
-        coarse = res.objective, m2
+        m1 = m2
 
 
 if __name__ == "__main__":

@@ -86,7 +86,7 @@ def optimize(file: FileArg, overrides: Overrides = None,
                        f"{'within' if cl.within_tolerance else 'OUTSIDE'} tolerance ({cl.tolerances['joint_deg']:g} deg, "
                        f"{cl.tolerances['base_m'] * 1e3:g} mm)")
         if outcome.mesh_check is not None:
-            typer.echo(outcome.mesh_check.line(outcome))
+            typer.echo(outcome.mesh_check.line())
     typer.echo(f"report: {folder / 'index.html'}")
     if outcome.verdict == "unchecked":
         typer.echo(outcome.unchecked_paragraph(), err=True)

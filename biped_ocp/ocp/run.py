@@ -743,18 +743,29 @@ class MeshRefinement:
         Its figures (as :attr:`OcpOutcome.metrics`).
     wall_time_s : float
         Set-up and solve of the fine mesh [s].
-    objective_change : float
-        |J_fine - J_coarse| / |J_coarse| [1].
-    peak_voltage_change_v : dict of str -> float
-        |peak |U|_fine - peak |U|_coarse| per actuated joint [V].
+    coarse_objective : float
+        The refined optimum's objective.
+    coarse_peak_voltage_v : dict of str -> float
+        Its peak |U| per actuated joint [V].
     """
 
     intervals: tuple[int, int]
     solve: SolveResult
     metrics: dict
     wall_time_s: float
-    objective_change: float
-    peak_voltage_change_v: dict
+    coarse_objective: float
+    coarse_peak_voltage_v: dict
+
+    @property
+    def objective_change(self) -> float:
+        """|J_fine - J_coarse| / |J_coarse| [1]."""
+        return abs(self.solve.objective - self.coarse_objective) / abs(self.coarse_objective)
+
+    @property
+    def peak_voltage_change_v(self) -> dict:
+        """|peak |U|_fine - peak |U|_coarse| per actuated joint [V]."""
+        fine = self.metrics["peak_voltage_v"]
+        return {j: abs(fine[j] - v) for j, v in self.coarse_peak_voltage_v.items()}
 
     def within(self, rel_objective: float, volts: float) -> bool:
         """Solved, and objective and every peak voltage within the tolerances."""
@@ -769,15 +780,15 @@ class MeshRefinement:
                 "objective_change": self.objective_change, "peak_voltage_v": self.metrics.get("peak_voltage_v"),
                 "peak_voltage_change_v": self.peak_voltage_change_v, "wall_time_s": self.wall_time_s}
 
-    def line(self, coarse: OcpOutcome) -> str:
-        """The check in one line against the ``coarse`` outcome it refined."""
+    def line(self) -> str:
+        """The check in one line: both meshes' objectives and peak voltages."""
         n, n2 = self.intervals
         head = f"mesh check ({n} -> {n2} intervals, from this optimum): {self.solve.status}"
         if not self.solve.success:
             return head + "; the finer mesh gives no figures"
-        u1, u2 = coarse.metrics["peak_voltage_v"], self.metrics["peak_voltage_v"]
+        u1, u2 = self.coarse_peak_voltage_v, self.metrics["peak_voltage_v"]
         volts = ", ".join(f"{j} {u1[j]:.2f} -> {u2[j]:.2f} V" for j in u1)
-        return (f"{head}, objective {coarse.solve.objective:.6g} -> {self.solve.objective:.6g} "
+        return (f"{head}, objective {self.coarse_objective:.6g} -> {self.solve.objective:.6g} "
                 f"({100 * self.objective_change:.2f} %), peak |U| {volts}")
 
 
@@ -818,10 +829,8 @@ def refine_mesh(loaded: LoadedProblem, biped: BipedModel, outcome: OcpOutcome, f
             res = tgt.solve(interpolated=True)
         progress.note(f"  {res.status}, {res.iterations} iterations, objective {res.objective:.6g}")
         _, _, metrics = extract(tgt, res, p)
-        coarse = coarse_metrics["peak_voltage_v"]
-        out.append(MeshRefinement((n, factor * n), res, metrics, _time.perf_counter() - t0,
-                                  abs(res.objective - coarse_res.objective) / abs(coarse_res.objective),
-                                  {j: abs(metrics["peak_voltage_v"][j] - v) for j, v in coarse.items()}))
+        out.append(MeshRefinement((n, factor * n), res, metrics, _time.perf_counter() - t0, coarse_res.objective,
+                                  coarse_metrics["peak_voltage_v"]))
         if not res.success:
             break
         if src is not kept:

@@ -224,7 +224,8 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
     clear = m.get("clearance_mid_flight_m")
     clearance = "not computed (no flight segment in the mesh)" if clear is None else f"{clear * 100:.2f} cm"
     check = getattr(outcome, "mesh_check", None)
-    mesh = (f"<p>{html.escape(check.line(outcome)[0].upper() + check.line(outcome)[1:])}. The peak voltages are "
+    line = check.line() if check is not None else ""
+    mesh = (f"<p>{html.escape(line[:1].upper() + line[1:])}. The peak voltages are "
             "those at the collocation points of this mesh; where they move on the finer one, a sizing decision "
             "should use the finer mesh.</p>") if check is not None else \
         f"<p>Peak voltages at the collocation points of {outcome.metadata.get('intervals', 'the')} intervals, not checked " \
