@@ -39,30 +39,31 @@ def _report(label: str, outcome) -> None:
     s = outcome.solve
     t = outcome.timing
     its = sum(st.iterations for st in outcome.stages)
-    solve = t["solve_s"]
+    solve = t.solve_s
     nlp = {k: v for k, v in s.timing.items() if k.startswith("t_wall_nlp")}
     evals = sum(nlp.values())
     print(f"{label}: status {s.status}, stages {[st.status for st in outcome.stages]}")
-    print(f"  set-up {t['setup_s']:.2f} s (transcription {t['transcription_s']:.2f} s), solve {solve:.2f} s over "
-          f"{its} iterations ({1e3 * solve / max(its, 1):.1f} ms/iteration), total {t['total_s']:.2f} s")
+    print(f"  set-up {t.setup_s:.2f} s (transcription {t.transcription_s:.2f} s), solve {solve:.2f} s over "
+          f"{its} iterations ({1e3 * solve / max(its, 1):.1f} ms/iteration), total {t.total_s:.2f} s")
     print(f"  in function evaluations {sum(st.function_eval_s for st in outcome.stages):.2f} s of the solve's "
           f"{solve:.2f} s (every stage); final stage: {s.iterations} iterations, {s.timing['solve']:.2f} s, in function "
           f"evaluations {evals:.2f} s (" + ", ".join(f"{k[11:]} {v:.2f}" for k, v in nlp.items()) + ")")
     for k, st in enumerate(outcome.stages):
         print(f"    stage {k + 1}: {_stage_line(st)}")
     m = outcome.metrics
-    if "step_length_m" in m:
-        print(f"  running: speed {m['average_speed_m_per_s']:.3f} m/s, step {m['step_length_m']:.3f} m, flight per "
-              f"step {m['flight_time_per_step_s'] * 1e3:.1f} ms, peak GRF {m['peak_vertical_grf_bw']:.2f} BW")
-    print(f"  objective {s.objective:.4f}, flight {m['flight_time_s'] * 1e3:.0f} ms, clearance "
-          f"{m.get('clearance_mid_flight_m', float('nan')) * 100:.2f} cm, peak U "
-          + ", ".join(f"{k} {v:.1f}" for k, v in m["peak_voltage_v"].items()))
+    if m.gait is not None:
+        g = m.gait
+        print(f"  running: speed {g.average_speed_m_per_s:.3f} m/s, step {g.step_length_m:.3f} m, flight per "
+              f"step {g.flight_time_per_step_s * 1e3:.1f} ms, peak GRF {g.peak_vertical_grf_bw:.2f} BW")
+    clear = "none" if m.clearance_mid_flight_m is None else f"{m.clearance_mid_flight_m * 100:.2f} cm"
+    print(f"  objective {s.objective:.4f}, flight {m.flight_time_s * 1e3:.0f} ms, clearance {clear}, peak U "
+          + ", ".join(f"{k} {v:.1f}" for k, v in m.peak_voltage_v.items()))
 
 
 def _stage_line(st) -> str:
     """A stage report in one line: mesh, scheme, contact smoothing, start, status, iterations, time."""
-    c = st.contact
-    return (f"{c['intervals']} intervals ({c.get('transcription')}), smoothing {c['smoothing_m']:g} m, start {st.start}: "
+    c = st.setting
+    return (f"{c.intervals} intervals ({c.transcription}), smoothing {c.smoothing_m:g} m, start {st.start}: "
             f"{st.status}, {st.iterations} iterations, {st.wall_time_s:.2f} s ({st.function_eval_s:.2f} s in function "
             "evaluations" + (f", {1e3 * st.wall_time_s / st.iterations:.0f} ms per iteration)" if st.iterations else ")"))
 
@@ -81,9 +82,9 @@ def _compare_warm_start(loaded, biped, guess_source) -> None:
     for k, (a, b) in enumerate(zip(off.stages, on.stages)):
         print(f"stage {k + 1}: iterations {a.iterations} -> {b.iterations} (x{b.iterations / max(a.iterations, 1):.2f}),"
               f" solve {a.wall_time_s:.1f} -> {b.wall_time_s:.1f} s (x{b.wall_time_s / max(a.wall_time_s, 1e-9):.2f})")
-    print(f"total solve {off.timing['solve_s']:.1f} -> {on.timing['solve_s']:.1f} s "
-          f"(x{on.timing['solve_s'] / off.timing['solve_s']:.2f}), set-up {off.timing['setup_s']:.1f} / "
-          f"{on.timing['setup_s']:.1f} s; objective {off.solve.objective:.5g} / {on.solve.objective:.5g}")
+    print(f"total solve {off.timing.solve_s:.1f} -> {on.timing.solve_s:.1f} s "
+          f"(x{on.timing.solve_s / off.timing.solve_s:.2f}), set-up {off.timing.setup_s:.1f} / "
+          f"{on.timing.setup_s:.1f} s; objective {off.solve.objective:.5g} / {on.solve.objective:.5g}")
 
 
 def mirrored_stages(spec) -> str:
@@ -154,8 +155,8 @@ def main() -> None:
         guess = "template" if args.running else "pipeline"
         _report(f"call {k + 1} (from the {guess} guess; the solvers of the first call reused)", last)
         print(f"  process CPU time {time.process_time() - cpu:.1f} s (load average {os.getloadavg()[0]:.1f})")
-    print(f"  variables {last.metadata['variables']}, constraints {last.metadata['constraints']}, Hessian "
-          f"{last.metadata['hessian']}")
+    print(f"  variables {last.metadata.variables}, constraints {last.metadata.constraints}, Hessian "
+          f"{last.metadata.hessian}")
     print(f"peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
     if args.refine:
         _refine(loaded, biped, last, *args.refine_tolerances, mu_init=args.refine_mu_init, levels=args.refine_levels)
@@ -168,9 +169,9 @@ def _refine(loaded, biped, outcome, rel_objective: float = 0.03, volts: float = 
     objective and per-joint peak |U| of each level against the one before and the stated tolerances."""
     from biped_ocp.ocp.run import refine_mesh
 
-    m1 = outcome.metrics
+    m1 = outcome.metrics.to_dict()
     for ref in refine_mesh(loaded, biped, outcome, mu_init=mu_init, levels=levels):
-        res, m2 = ref.solve, ref.metrics
+        res, m2 = ref.solve, ref.metrics.to_dict()
         print(f"{ref.line()}; {res.iterations} iterations, {ref.wall_time_s:.1f} s (set-up included)")
         if res.success:
             print(f"  objective change {100 * ref.objective_change:.2f} % (tolerance {100 * rel_objective:g} %), "

@@ -454,7 +454,7 @@ def optimize(loaded: LoadedProblem, biped: BipedModel | None = None, resimulate:
              out_dir: str | Path | None = None, write_report: bool = True, check_mesh: bool = False):
     """Solve the problem's periodic OCP (``ocp`` section) and write ``reports/<problem>/ocp/``.
 
-    Returns an :class:`biped_ocp.ocp.run.OcpOutcome`; a failed solve is an outcome with ``success``
+    Returns an :class:`biped_ocp.ocp.outcome.OcpOutcome`; a failed solve is an outcome with ``success``
     False (IPOPT status, violated groups), not an exception; its ``verdict`` is ``ok`` only when the
     re-simulations reproduce the optimum (``unchecked`` with ``resimulate`` False). The report folder
     is ``out_dir`` or ``report_dir(loaded) / "ocp"`` (the pipeline report's files are not touched).

@@ -131,7 +131,7 @@ def test_codesign_hopping_coarse():
     the largest entry agrees with a central finite difference within 10 %."""
     loaded = api.load(CODESIGN, ["ocp.mesh.intervals=40", "ocp.resimulation.closed_loop_cycles=0"])
     out = api.optimize(loaded, write_report=False)
-    cd = out.metadata["codesign"]
+    cd = out.metadata.codesign
     assert out.success, out.status
     assert cd["objective"]["optimum"] < cd["objective"]["start"]
     assert cd["objective"]["rounded"] < cd["objective"]["start"]

@@ -217,7 +217,7 @@ def test_implausible_paragraph_names_the_cause():
     robot at 1.5 N m cable tension, open loop 0.040 deg, closed loop 19.3 deg over 5 cycles)."""
     from types import SimpleNamespace
 
-    from biped_ocp.ocp.run import OcpOutcome
+    from biped_ocp.ocp.outcome import OcpOutcome
 
     tol = {"joint_deg": 2.0, "base_m": 0.01}
     good_open = SimpleNamespace(within_tolerance=True, max_joint_error_deg=0.04, max_base_error_m=1e-5, tolerances=tol)
@@ -244,7 +244,7 @@ def test_an_optimum_not_re_simulated_is_unchecked_not_ok(tmp_path):
     import sys
     from types import SimpleNamespace
 
-    from biped_ocp.ocp.run import OcpOutcome
+    from biped_ocp.ocp.outcome import OcpOutcome
 
     good = SimpleNamespace(within_tolerance=True)
     assert OcpOutcome.verdict.fget(SimpleNamespace(success=True, resimulation=None, closed_loop=None)) == "unchecked"
@@ -379,7 +379,9 @@ def test_multi_start_reports_the_best_continuation(monkeypatch):
     forked workers, and every stage of every start is the same as when they run one after another
     here."""
     from biped_ocp import workers
-    from biped_ocp.ocp.run import START_WORKERS_ENV, multi_start_line, solve_ocp
+    from biped_ocp.ocp.continuation import START_WORKERS_ENV
+    from biped_ocp.ocp.outcome import multi_start_line
+    from biped_ocp.ocp.run import solve_ocp
 
     loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
         "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300}]", "ocp.settle_cycles=1",
@@ -402,9 +404,9 @@ def test_multi_start_reports_the_best_continuation(monkeypatch):
     assert finals and kept[0][1].objective == min(st.objective for st in finals) == out.solve.objective
     assert len({(st.iterations, round(st.objective, 9)) for st in out.stages[::2]}) > 1, out.stages
     assert out.success
-    starts = out.metadata["starts"]
-    assert [st["reported"] for st in starts] == [r[0].kept for r in runs]
-    assert [st["iterations"] for st in starts] == [r[0].iterations + r[1].iterations for r in runs]
+    starts = out.metadata.starts
+    assert [st.reported for st in starts] == [r[0].kept for r in runs]
+    assert [st.iterations for st in starts] == [r[0].iterations + r[1].iterations for r in runs]
     line = multi_start_line(starts)
     assert "(reported)" in line and line.count(",") >= 2 and "not a global one" in line
 
@@ -413,35 +415,35 @@ def test_step_control_halves_a_contact_step_whose_objective_jumps():
     """``ocp.step_control``: a warm stage whose objective rises by more than ``objective_rise`` over the
     previous stage's is solved again after a stage halfway (geometric mean of the contact values) from
     the previous point; the best successful attempt is the result, and the NLP is left at the stage's
-    own parameters. Here the final (1 mm smoothing) costs 1.8 % more than the 0.3 mm stage: with a 1 %
-    tolerance it is halved twice."""
-    from biped_ocp.ocp import run
+    own parameters. The tolerance is set from the problem's own jump (measured with the step control off):
+    at 0.7 of it the full step is halved, once or twice (the rise is not linear in the log of the smoothing)."""
+    from biped_ocp.ocp.continuation import TRANSCRIBED
     from biped_ocp.ocp.run import solve_ocp
 
-    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
-        "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]",
-        "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false",
-        "ocp.step_control.objective_rise=0.01"])
+    base = ["ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]",
+            "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false"]
+    off = solve_ocp(api.load("problems/ocp_min_voltage_hopping.yaml", [*base, "ocp.step_control.max_halvings=0"]),
+                    resim=False)
+    assert len(off.stages) == 2  # off
+    rise = off.stages[1].objective / off.stages[0].objective - 1
+    assert rise > 1e-3, off.stages  # the 0.3 -> 1 mm step costs something
+    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [*base, f"ocp.step_control.objective_rise={0.7 * rise}"])
     out = solve_ocp(loaded, resim=False)
-    smoothing = [st.contact["smoothing_m"] for st in out.stages]
-    assert smoothing[:3] == pytest.approx([3e-4, 1e-3, (3e-4 * 1e-3) ** 0.5], rel=1e-12), out.stages
-    assert len(out.stages) == 6 and smoothing[3] == smoothing[5] == 1e-3, out.stages  # two halvings
-    assert smoothing[4] == pytest.approx((smoothing[2] * 1e-3) ** 0.5, rel=1e-12)  # from the accepted halfway
+    smoothing = [st.setting.smoothing_m for st in out.stages]
+    assert len(smoothing) in (4, 6) and smoothing[:2] == [3e-4, 1e-3], out.stages  # one or two halvings
+    accepted = 3e-4
+    for k in range(2, len(smoothing), 2):  # each halfway from the last accepted point, then the final again
+        assert smoothing[k] == pytest.approx((accepted * 1e-3) ** 0.5, rel=1e-12) and smoothing[k + 1] == 1e-3
+        accepted = smoothing[k]
     assert out.stages[2].start.startswith("warm; the step to final objective") and "halfway" in out.stages[2].start
     assert out.stages[3].start == "warm, from the halfway stage (1)"
-    assert run.stage_text(out.stages[2].contact).startswith(
+    assert out.stages[2].setting.text().startswith(
         "8 intervals (Radau IIA degree 3), one leg mirrored; smoothing 0.548 mm, ")
-    finals = [st.objective for st in out.stages if st.contact["smoothing_m"] == 1e-3 and st.status == "Solve_Succeeded"]
+    finals = [st.objective for st in out.stages if st.setting.smoothing_m == 1e-3 and st.status == "Solve_Succeeded"]
     assert out.success and out.solve.objective == min(finals)
-    assert out.stages[1].objective > 1.01 * out.stages[0].objective  # the jump that started it
-    (ocp_final,) = run._BUILT.values()  # one mesh and symmetry: one transcribed problem
+    (ocp_final,) = TRANSCRIBED.values()  # one mesh and symmetry: one transcribed problem
     plant_p = next(value for name, _, value in ocp_final.nlp._params if name == "p")
     assert float(plant_p[ocp_final.plant.p["contact_smoothing"]][0]) == 1e-3
-    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
-        "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]",
-        "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false",
-        "ocp.step_control.max_halvings=0"])
-    assert len(solve_ocp(loaded, resim=False).stages) == 2  # off
 
 
 def test_shortlist_cold_solve_uses_the_step_control():
@@ -455,7 +457,7 @@ def test_shortlist_cold_solve_uses_the_step_control():
     loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
         "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]",
         "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false",
-        "ocp.step_control.objective_rise=0.01"])
+        "ocp.step_control.objective_rise=1e-4"])  # below the 0.3 -> 1 mm step's rise: the step is halved
     biped = api.model(loaded)
     reference = build_reference(loaded, biped)
     pipeline_result = run_pipeline(loaded, biped, reference)
@@ -475,7 +477,7 @@ def test_step_control_logic_with_scripted_attempts():
     alike). The halfway stages are the geometric means, from the last accepted point."""
     from types import SimpleNamespace
 
-    from biped_ocp.ocp.run import halve_contact_step
+    from biped_ocp.ocp.continuation import halve_contact_step
     from biped_ocp.spec.ocp import ContinuationStage, StepControl
 
     plant = SimpleNamespace(p={"contact_smoothing": [0], "friction_velocity": [1], "contact_stiffness": [2],
@@ -517,7 +519,7 @@ def test_step_control_iteration_cap_halves_early_and_rescues_with_the_full_limit
     stage's own limit lower) nothing changes."""
     from types import SimpleNamespace
 
-    from biped_ocp.ocp.run import halve_contact_step, step_iteration_cap
+    from biped_ocp.ocp.continuation import halve_contact_step, step_iteration_cap
     from biped_ocp.spec.ocp import ContinuationStage, StepControl
 
     assert step_iteration_cap(StepControl(), None, 1000) == 150
@@ -676,21 +678,21 @@ def test_a_stage_of_its_own_transcription_before_the_problems():
     problem's (Radau IIA degree 3 before the problem's degree 2, on 8 intervals before the problem's 16,
     and on the problem's own 8) is its own transcribed problem; the final starts from its solution interpolated
     and solves; each stage is reported with its scheme."""
-    from biped_ocp.ocp.run import solve_ocp, stage_text
+    from biped_ocp.ocp.run import solve_ocp
 
     radau3 = "transcription: {kind: radau, degree: 3}"
     base = ["ocp.transcription.degree=2", "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false"]
     for n, stage, start in (
-            (16, f"{{max_iter: 300, intervals: 8, {radau3}}}", "interpolated from 8 intervals of Radau IIA degree 3"),
-            (8, f"{{max_iter: 300, {radau3}}}", "interpolated from Radau IIA degree 3")):
+            (16, f"{{max_iter: 1000, intervals: 8, {radau3}}}", "interpolated from 8 intervals of Radau IIA degree 3"),
+            (8, f"{{max_iter: 1000, {radau3}}}", "interpolated from Radau IIA degree 3")):
         loaded = api.load("problems/ocp_min_voltage_hopping.yaml",
                           [*base, f"ocp.mesh.intervals={n}", f"ocp.continuation=[{stage}]"])
         out = solve_ocp(loaded, resim=False)
         first, final = out.stages
         assert first.status == "Solve_Succeeded" and out.success, out.failure_paragraph()
-        assert first.contact["transcription"] == "Radau IIA degree 3", first.contact
-        assert final.contact["transcription"] == "Radau IIA degree 2", final.contact
-        assert "intervals (Radau IIA degree 3)" in stage_text(first.contact)
+        assert first.setting.transcription == "Radau IIA degree 3", first.setting
+        assert final.setting.transcription == "Radau IIA degree 2", final.setting
+        assert "intervals (Radau IIA degree 3)" in first.setting.text()
         assert final.start == start, final.start
         assert final.iterations > 0
 

@@ -25,9 +25,9 @@ def hopping_outcome(tmp_path_factory):
 def test_hopping_solves_with_flight_clearance_and_voltage(hopping_outcome):
     out = hopping_outcome
     assert out.success, out.failure_paragraph()
-    m = out.metrics
+    m = out.metrics.to_dict()
     assert m["flight_phase_s"] >= 0.2 - 1e-6, m
-    assert m["flight_time_s"] >= 0.2 - 2 * out.metrics["cycle_time_s"] / 160, m  # resolution: the point spacing
+    assert m.flight_time_s >= 0.2 - 2 * out.metrics.cycle_time_s / 160, m  # resolution: the point spacing
     assert m["clearance_mid_flight_m"] >= 0.05 - 1e-6, m
     assert max(m["peak_voltage_v"].values()) <= 24.0 * (1 + 1e-6), m["peak_voltage_v"]
     assert m["peak_grf_bw"] <= 6.0 * (1 + 1e-6), m["peak_grf_bw"]
@@ -46,10 +46,10 @@ def test_min_voltage_below_pipeline(tmp_path):
     loaded = api.load("problems/ocp_min_voltage_hopping.yaml")
     out = api.optimize(loaded, out_dir=tmp_path)
     assert out.success, out.failure_paragraph()
-    ocp_peaks = out.metrics["peak_voltage_v"]
-    pipe = out.metadata["pipeline_peak_voltage_v"]
+    ocp_peaks = out.metrics.peak_voltage_v
+    pipe = out.metadata.pipeline_peak_voltage_v
     tol = loaded.problem.ocp.constraints.tracking_tolerance.tolerance_deg
-    assert tol >= max(out.metadata["pipeline_tracking_error_deg"].values())
+    assert tol >= max(out.metadata.pipeline_tracking_error_deg.values())
     for j, v in ocp_peaks.items():
         assert v <= pipe[j] + 1e-6, (j, v, pipe[j])
     assert np.isfinite(list(ocp_peaks.values())).all()
@@ -58,7 +58,8 @@ def test_min_voltage_below_pipeline(tmp_path):
 def test_flight_time_multiplier_predicts_the_objective_change():
     """40 intervals, soft contact (one solve, ~1 min): relaxing the minimum flight time by 0.1 ms changes
     the objective by -0.1 ms * multiplier within 10 % (measured: ratio 0.998)."""
-    from biped_ocp.ocp.run import _BUILT, multiplier_check, solve_ocp
+    from biped_ocp.ocp.continuation import TRANSCRIBED
+    from biped_ocp.ocp.run import multiplier_check, solve_ocp
 
     ov = ["ocp.mesh.intervals=40", "ocp.continuation=[]", "contact.smoothing_m=0.001",
           "contact.friction_velocity_m_per_s=0.1"]
@@ -66,7 +67,7 @@ def test_flight_time_multiplier_predicts_the_objective_change():
     out = solve_ocp(loaded, resim=False)
     assert out.success, out.failure_paragraph()
     assert out.solve.group("flight_time").multiplier_sum > 1.0  # active: J per s of flight
-    ocp = next(iter(_BUILT.values()))
+    ocp = next(iter(TRANSCRIBED.values()))
     check = multiplier_check(ocp, out.solve, "flight_time", 1e-4)
     assert check["status"] == "Solve_Succeeded", check
     assert abs(check["ratio"] - 1.0) < 0.1, check
@@ -108,7 +109,7 @@ def test_built_robot_hops_with_taut_cables(tmp_path):
     out = api.optimize(loaded, out_dir=tmp_path)
     assert out.success, out.failure_paragraph()
     assert out.verdict == "ok", out.implausible_paragraph()
-    m = out.metrics
+    m = out.metrics.to_dict()
     assert m["flight_phase_s"] >= 0.2 - 1e-6 and m["clearance_mid_flight_m"] >= 0.05 - 1e-6, m
     assert max(m["peak_voltage_v"].values()) <= 24.0 * (1 + 1e-6), m["peak_voltage_v"]
     tension = out.solve.group("cable_tension")
@@ -127,9 +128,9 @@ def test_both_legs_confirm_the_mirrored_optimum():
     out = solve_ocp(api.load("problems/ocp_hopping.yaml", ov), resim=False)
     mirrored, both = out.stages
     assert mirrored.status == "Solve_Succeeded" and out.success, out.failure_paragraph()
-    assert both.contact["symmetry"] == "none" and "with its multipliers" in both.start, both.start
+    assert both.setting.symmetry == "none" and "with its multipliers" in both.start, both.start
     assert both.iterations <= 5, both
     assert abs(both.objective - mirrored.objective) <= 1e-6 * abs(mirrored.objective)
-    u = out.metrics["peak_voltage_v"]
+    u = out.metrics.peak_voltage_v
     for j in ("hip", "knee", "ankle"):
         assert abs(u[f"{j}_r"] - u[f"{j}_l"]) < 1e-6, u

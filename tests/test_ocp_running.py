@@ -158,7 +158,7 @@ def test_coarse_running_solves_at_target_speed_with_flight():
                                 "ocp.continuation=[{contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5}]"])
     out = solve_ocp(loaded, resim=False)
     assert out.success, out.failure_paragraph()
-    m = out.metrics
+    m = out.metrics.to_dict()
     assert m["average_speed_m_per_s"] == pytest.approx(2.0, rel=1e-6)
     assert m["flight_phase_s"] >= loaded.problem.ocp.constraints.flight_time.min_s - 1e-9
     assert m["peak_vertical_grf_bw"] <= loaded.problem.ocp.constraints.peak_grf.max_bw * (1 + 1e-4)

@@ -404,7 +404,7 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
     """The optimal-control problem of a design (its ``ocp`` section) through :func:`biped_ocp.ocp.run.solve_ocp`.
 
     Recorded: IPOPT's status and the verdict (``ok`` / ``failed`` / ``implausible``, see
-    :class:`~biped_ocp.ocp.run.OcpOutcome`), iterations over every stage, objective, energies [J],
+    :class:`~biped_ocp.ocp.outcome.OcpOutcome`), iterations over every stage, objective, energies [J],
     peak voltage and current per joint, cycle and flight time, clearance, and the binding limit:
     for a solved problem the inequality group with the largest multiplier sum (its cost per unit of
     relaxation), for a failed one the most violated group. ``feasible`` is the verdict ``ok``;
@@ -435,17 +435,17 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
     figures = {"ocp_status": res.status, "verdict": out.verdict, "objective": _num(res.objective),
                "iterations": int(sum(st.iterations for st in out.stages)),
                "stage_iterations": [int(st.iterations) for st in out.stages],
-               "solve_s": _num(out.timing.get("solve_s")), "setup_s": _num(out.timing.get("setup_s")),
-               "cycle_time_s": _num(m.get("cycle_time_s")), "flight_time_s": _num(m.get("flight_time_s")),
-               "clearance_mid_flight_m": _num(m.get("clearance_mid_flight_m")),
-               "peak_voltage_v": {k: _num(v) for k, v in m.get("peak_voltage_v", {}).items()},
-               "peak_current_a": {k: _num(v) for k, v in m.get("peak_current_a", {}).items()},
-               "energy_j": {k: _num(v) for k, v in m.get("energy_j", {}).items()},
-               "peak_grf_bw": _num(m.get("peak_grf_bw"))}
-    if out.elastic:
-        figures["elastic_slack"] = {k: _num(v) for k, v in out.elastic.get("slack", {}).items()}
+               "solve_s": _num(out.timing.solve_s), "setup_s": _num(out.timing.setup_s),
+               "cycle_time_s": _num(m.cycle_time_s), "flight_time_s": _num(m.flight_time_s),
+               "clearance_mid_flight_m": _num(m.clearance_mid_flight_m),
+               "peak_voltage_v": {k: _num(v) for k, v in m.peak_voltage_v.items()},
+               "peak_current_a": {k: _num(v) for k, v in m.peak_current_a.items()},
+               "energy_j": {k: _num(v) for k, v in m.energy_j.items()},
+               "peak_grf_bw": _num(m.peak_grf_bw)}
+    if out.elastic is not None:
+        figures["elastic_slack"] = {k: _num(v) for k, v in out.elastic.slack.items()}
     return {"feasible": out.verdict == "ok", "margin": None, "binding": binding,
-            "energy_j": _num(m.get("energy_j", {}).get("positive_work")) if out.success else None,
+            "energy_j": _num(m.energy_j["positive_work"]) if out.success else None,
             "figures": figures}
 
 

@@ -47,28 +47,27 @@ def optimize(file: FileArg, overrides: Overrides = None,
                "stage(s) + final")
     folder = out if out is not None else api.report_dir(loaded) / "ocp"
     outcome = api.optimize(loaded, resimulate=resimulate, out_dir=folder, check_mesh=check_mesh)
-    from biped_ocp.ocp.run import multi_start_line, stage_text
+    from biped_ocp.ocp.outcome import multi_start_line
 
     typer.echo(f"status {outcome.verdict}: {_VERDICT_GLOSS[outcome.verdict]}")
     for st in outcome.stages:
         step = f" ({st.start})" if "halfway" in st.start else ""  # a stage step control inserted
-        typer.echo(f"  stage {stage_text(st.contact)}: {st.status}, {st.iterations} iterations, objective "
+        typer.echo(f"  stage {st.setting.text()}: {st.status}, {st.iterations} iterations, objective "
                    f"{st.objective:.6g}, {st.wall_time_s:.1f} s{step}"
                    + ("" if st.kept else " (another start's; not reported)"))
-    if outcome.metadata.get("starts"):
-        typer.echo(multi_start_line(outcome.metadata["starts"]))
+    if outcome.metadata.starts:
+        typer.echo(multi_start_line(outcome.metadata.starts))
     m = outcome.metrics
     t = outcome.timing
-    summed = f" (summed over the starts, {t['start_workers']} at a time)" if t.get("start_workers") else ""
-    typer.echo(f"set-up {t.get('setup_s', 0):.1f} s, solve {t.get('solve_s', 0):.1f} s{summed}, "
-               f"total {t.get('total_s', 0):.1f} s")
+    summed = f" (summed over the starts, {t.start_workers} at a time)" if t.start_workers else ""
+    typer.echo(f"set-up {t.setup_s:.1f} s, solve {t.solve_s:.1f} s{summed}, total {t.total_s:.1f} s")
     if outcome.success:
-        clear = m.get("clearance_mid_flight_m")
+        clear = m.clearance_mid_flight_m
         clear = "not computed (no flight segment in the mesh)" if clear is None else f"{clear * 100:.2f} cm"
-        typer.echo(f"cycle {m['cycle_time_s'] * 1e3:.1f} ms, flight {m['flight_time_s'] * 1e3:.1f} ms, clearance at "
-                   f"mid-flight {clear}, peak GRF {m['peak_grf_bw']:.2f} BW")
-        typer.echo("peak |U| [V]: " + ", ".join(f"{j} {v:.2f}" for j, v in m["peak_voltage_v"].items()))
-        typer.echo("energy per cycle [J]: " + ", ".join(f"{k} {v:.4g}" for k, v in m["energy_j"].items()))
+        typer.echo(f"cycle {m.cycle_time_s * 1e3:.1f} ms, flight {m.flight_time_s * 1e3:.1f} ms, clearance at "
+                   f"mid-flight {clear}, peak GRF {m.peak_grf_bw:.2f} BW")
+        typer.echo("peak |U| [V]: " + ", ".join(f"{j} {v:.2f}" for j, v in m.peak_voltage_v.items()))
+        typer.echo("energy per cycle [J]: " + ", ".join(f"{k} {v:.4g}" for k, v in m.energy_j.items()))
         active = sorted((g for g in outcome.solve.groups if g.multiplier_sum > 0 and g.name != "defects"),
                         key=lambda g: -g.multiplier_sum)[:5]
         for g in active:

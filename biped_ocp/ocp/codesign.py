@@ -30,19 +30,14 @@ import numpy as np
 
 from biped_ocp import progress
 from biped_ocp.model.biped import BipedModel, build_biped
+from biped_ocp.ocp.continuation import stage_report
 from biped_ocp.ocp.design import BLOCK, DesignEntry, design_values, round_lever_ratio
 from biped_ocp.ocp.nlp import SolveResult
+from biped_ocp.ocp.outcome import OcpOutcome, OcpTiming, StageReport
 from biped_ocp.ocp.periodic import PeriodicOcp
-from biped_ocp.ocp.run import (
-    OcpOutcome,
-    StageReport,
-    extract,
-    outcome_metadata,
-    resimulate_optimum,
-    solve_ocp,
-    stage_report,
-)
+from biped_ocp.ocp.run import outcome_metadata, resimulate_optimum, solve_ocp
 from biped_ocp.ocp.running import ocp_class
+from biped_ocp.ocp.solution import extract
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult
 from biped_ocp.spec.loader import LoadedProblem
@@ -156,19 +151,18 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None,
     t_start = _time.perf_counter()
     biped = biped or build_biped(loaded.problem, loaded.base_dir)
     reference = build_reference(loaded, biped)
-    timing: dict = {}
     t0 = _time.perf_counter()
     if pipeline_result is None:
         pipeline_result = run_pipeline(loaded, biped, reference)
-    timing["pipeline_s"] = _time.perf_counter() - t0
+    pipeline_s = _time.perf_counter() - t0
     # 1. the start: the problem's own design
     start = solve_ocp(without_design(loaded), biped, pipeline_result, resim=False)
     stages = list(start.stages)
     records = [{"solve": "start (the problem's K and n_p, full continuation)", "status": start.solve.status,
                 "success": start.success, "iterations": sum(s.iterations for s in start.stages),
-                "objective": start.solve.objective, "wall_s": start.timing.get("solve_s", float("nan")),
-                "setup_s": start.timing.get("setup_s", float("nan")), "variables": start.metadata["variables"],
-                "constraints": start.metadata["constraints"]}]
+                "objective": start.solve.objective, "wall_s": start.timing.solve_s,
+                "setup_s": start.timing.setup_s, "variables": start.metadata.variables,
+                "constraints": start.metadata.constraints}]
     # 2. the co-design NLP at the problem's contact, warm-started primal-dual from the start's optimum
     #    on the same mesh (the same constraints; the design block inserted at the start's values with
     #    zero bound multipliers): from a KKT point of the fixed problem IPOPT moves the design. (A
@@ -214,7 +208,7 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None,
                     fd = finite_difference(fx, res_fx, pick, design.finite_difference_step)
                 fd["predicted"] = sens[pick.label]
                 fd["ratio"] = fd["measured"] / fd["predicted"] if fd["predicted"] else float("nan")
-    outcome = _finish(loaded, final, final_res, final_biped, resim, timing)
+    outcome = _finish(loaded, final, final_res, final_biped, resim)
     table = [{"label": e.label, "kind": e.kind, "group": e.group, "unit": e.unit, "lower": e.lower, "upper": e.upper,
               "start": e.start, "optimum": optimum[e.label], "rounded": rounded[e.label],
               "bound_multiplier": lam[e.label], "at_bound": _at_bound(e, optimum[e.label]),
@@ -225,12 +219,14 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None,
                             "rounded": final_res.success if final is not cd else None},
                 "solves": records, "sensitivity_method": SENSITIVITY_METHOD, "finite_difference": fd,
                 "lever_ratio_choices": list(design.lever_ratio_choices),
-                "start_metrics": start.metrics, "optimum_metrics": extract(cd, res_cd, physical_p(cd, res_cd))[2]}
-    timing["total_s"] = _time.perf_counter() - t_start
-    meta = {**outcome.metadata, "codesign": codesign}
-    return dataclasses.replace(outcome, stages=tuple(stages), metadata=meta,
-                               success=outcome.success and res_cd.success and start.success,
-                               timing={**outcome.timing, **timing})
+                "start_metrics": start.metrics.to_dict(),
+                "optimum_metrics": extract(cd, res_cd, physical_p(cd, res_cd))[2].to_dict()}
+    total = dataclasses.replace(outcome.timing, total_s=_time.perf_counter() - t_start, pipeline_s=pipeline_s,
+                                setup_s=outcome.timing.setup_s + start.timing.setup_s + cd.nlp.setup_time,
+                                solve_s=sum(st.wall_time_s for st in stages))
+    return dataclasses.replace(outcome, stages=tuple(stages),
+                               metadata=dataclasses.replace(outcome.metadata, codesign=codesign),
+                               success=outcome.success and res_cd.success and start.success, timing=total)
 
 
 def _with_block(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:
@@ -281,16 +277,14 @@ def _block_multipliers(ocp: PeriodicOcp, res: SolveResult) -> np.ndarray:
     return np.zeros(0)
 
 
-def _finish(loaded: LoadedProblem, ocp: PeriodicOcp, res: SolveResult, biped: BipedModel, resim: bool,
-            timing: dict) -> OcpOutcome:
+def _finish(loaded: LoadedProblem, ocp: PeriodicOcp, res: SolveResult, biped: BipedModel, resim: bool) -> OcpOutcome:
     """The outcome of a final solve: trajectories, metrics, re-simulations (as :func:`solve_ocp` makes them)."""
     p_value = physical_p(ocp, res)
     points, nodes, metrics = extract(ocp, res, p_value)
-    rs, cl = resimulate_optimum(ocp, biped, loaded, nodes, points, p_value, timing) if resim and res.success else \
-        (None, None)
-    meta = outcome_metadata(loaded, ocp, biped)
-    limits = {"values": ocp.limits.values, "sources": ocp.limits.sources}
+    rs, cl, rs_s, cl_s = resimulate_optimum(ocp, biped, loaded, nodes, points, p_value) \
+        if resim and res.success else (None, None, None, None)
+    timing = OcpTiming(total_s=math.nan, pipeline_s=0.0, transcription_s=0.0, setup_s=ocp.nlp.setup_time,
+                       solve_s=res.timing["solve"], resimulation_s=rs_s, closed_loop_s=cl_s)
     return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=(), points=points,
-                      nodes=nodes, metrics=metrics, resimulation=rs, elastic=None, limits=limits,
-                      timing={**timing, "solve_s": res.timing["solve"], "setup_s": ocp.nlp.setup_time},
-                      metadata=meta, closed_loop=cl)
+                      nodes=nodes, metrics=metrics, resimulation=rs, elastic=None, limits=ocp.limits,
+                      timing=timing, metadata=outcome_metadata(loaded, ocp, biped), closed_loop=cl)

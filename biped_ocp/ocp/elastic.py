@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from biped_ocp.ocp.nlp import SolveResult, elastic_copy
+from biped_ocp.ocp.outcome import ElasticDiagnosis
 
 
-def solve_elastic(ocp, start: SolveResult) -> dict:
+def solve_elastic(ocp, start: SolveResult) -> ElasticDiagnosis:
     """Solve the elastic form of ``ocp`` from ``start``; slack [scaled group unit] per softened group.
 
     Parameters
@@ -16,13 +17,12 @@ def solve_elastic(ocp, start: SolveResult) -> dict:
 
     Returns
     -------
-    dict
-        ``status``, ``iterations``, ``slack`` (group -> slack) and ``penalty``.
+    ElasticDiagnosis
     """
     penalty = ocp.spec.elastic.penalty
     nlp, slacks = elastic_copy(ocp.nlp, penalty, start)
     s = ocp.spec.solver
     res = nlp.solve({"ipopt.tol": s.tol, "ipopt.max_iter": s.max_iter, "ipopt.print_level": s.print_level,
                      "ipopt.mu_strategy": "adaptive"})
-    return {"status": res.status, "iterations": res.iterations, "penalty": penalty,
-            "slack": {g: float(res.values[name].ravel()[0]) for g, name in slacks.items()}}
+    return ElasticDiagnosis(status=res.status, iterations=res.iterations, penalty=penalty,
+                            slack={g: float(res.values[name].ravel()[0]) for g, name in slacks.items()})

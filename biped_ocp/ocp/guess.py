@@ -156,12 +156,7 @@ def solution_guess(source: PeriodicOcp, result, p_value: np.ndarray, target: Per
         blocks["x"], blocks["u"] = x_src, u_src
     else:
         blocks["x"] = np.vstack([np.interp(ts_new, ts, row) for row in x_src])
-        if source.scheme.name == "radau":
-            slack = 1e-9 * max(float(node_t[-1] - node_t[0]), 1e-12)  # rounding of the rebuilt node times
-            idx = np.clip(np.searchsorted(tu, tu_new + slack, side="right") - 1, 0, u_src.shape[1] - 1)
-            blocks["u"] = u_src[:, idx]
-        else:
-            blocks["u"] = np.vstack([np.interp(tu_new, tu, row) for row in u_src])
+        blocks["u"] = source.scheme.resample_controls(tu, u_src, tu_new, float(node_t[-1] - node_t[0]))
     if "xdot" in [b.name for b in target.nlp._blocks]:
         blocks["xdot"] = np.gradient(blocks["x"], ts_new, axis=1)
     return Guess(blocks)

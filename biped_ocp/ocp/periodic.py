@@ -144,192 +144,252 @@ class PeriodicOcp:
 
     # ------------------------------------------------------------------ building
     def _build(self) -> None:
-        spec, view, scheme = self.spec, self.view, self.scheme
-        c = spec.constraints
-        nlp = Nlp()
-        self.nlp = nlp
-        n = spec.mesh.intervals
-        nx, nu = view.nx, view.nu
-        supply = self.limits.values["voltage"]
+        """Transcribe the problem: phases, decision variables, dynamics, every constraint group
+        (one builder each, in a fixed order: the NLP's rows follow it) and the costs."""
+        self.nlp = Nlp()
+        self._phases()
+        self._decision_variables()
+        self._dynamics()
+        for build in (self._voltage_group, self._current_groups, self._motor_speed_group, self._gearhead_groups,
+                      self._joint_range_group, self._spring_deflection_group, self._cable_tension_group,
+                      self._friction_cone_group, self._peak_grf_group, self._flight_groups,
+                      self._tracking_tolerance_group):
+            build()
+        self._phase_constraints(self.nlp, self.outs, self.frames)
+        self._costs()
+
+    def _phases(self) -> None:
+        """Flight then stance with free durations (a minimum flight time given), else one phase: the
+        interval lengths ``h``, the cycle time and the segments."""
+        spec, nlp = self.spec, self.nlp
+        c, cyc, n = spec.constraints, spec.cycle, spec.mesh.intervals
         self.flight = c.flight_time.enabled
-        cyc = spec.cycle
         t_guess = cyc.duration_s or 0.5 * (cyc.min_s + cyc.max_s)
+        self.t_guess = t_guess
+        self.t_f = self.t_s = None
         if self.flight:
             n_f = max(1, min(n - 1, int(round(n * spec.mesh.flight_share))))
             n_s = n - n_f
-            t_f = nlp.variable("flight_duration", (1, 1), lb=0.0, ub=cyc.longest, scale=t_guess,
-                               guess=c.flight_time.min_s)
-            t_s = nlp.variable("stance_duration", (1, 1), lb=1e-3, ub=cyc.longest, scale=t_guess,
-                               guess=max(t_guess - c.flight_time.min_s, 1e-3))
-            h = ca.horzcat(ca.repmat(t_f / n_f, 1, n_f), ca.repmat(t_s / n_s, 1, n_s))
-            period = self._cycle_time(t_f + t_s)
+            self.t_f = nlp.variable("flight_duration", (1, 1), lb=0.0, ub=cyc.longest, scale=t_guess,
+                                    guess=c.flight_time.min_s)
+            self.t_s = nlp.variable("stance_duration", (1, 1), lb=1e-3, ub=cyc.longest, scale=t_guess,
+                                    guess=max(t_guess - c.flight_time.min_s, 1e-3))
+            self.h = ca.horzcat(ca.repmat(self.t_f / n_f, 1, n_f), ca.repmat(self.t_s / n_s, 1, n_s))
+            self.period = self._cycle_time(self.t_f + self.t_s)
             self.segments = (("flight", n_f), ("stance", n_s))
         else:
             n_f = 0
             if cyc.duration_s is not None:
-                period = ca.MX(cyc.duration_s)
+                self.period = ca.MX(cyc.duration_s)
             else:
-                period = nlp.variable("cycle_duration", (1, 1), lb=cyc.min_s, ub=cyc.max_s, scale=t_guess,
-                                      guess=t_guess)
-            h = ca.repmat(period / n, 1, n)
+                self.period = nlp.variable("cycle_duration", (1, 1), lb=cyc.min_s, ub=cyc.max_s, scale=t_guess,
+                                           guess=t_guess)
+            self.h = ca.repmat(self.period / n, 1, n)
             self.segments = (("cycle", n),)
         self.n_flight = n_f
-        self.period = period
+
+    def _decision_variables(self) -> None:
+        """States, voltages, the scheme's extra columns and the plant parameter (with the co-design's
+        design entries substituted: ocp/design.py)."""
+        nlp, view, scheme, n = self.nlp, self.view, self.scheme, self.spec.mesh.intervals
+        self.supply = self.limits.values["voltage"]
         xs = self._x_scale()
         self.x_scale = xs
-        x = nlp.variable("x", (nx, scheme.state_columns(n)), scale=xs, labels=view.x_labels)
-        u = nlp.variable("u", (nu, scheme.control_columns(n)), scale=supply, labels=view.u_labels)
-        extra = {k: nlp.variable(k, shape, scale=xs / t_guess * 10, labels=view.x_labels)
-                 for k, shape in scheme.extra_variables(nx, n).items()}
-        p = nlp.parameter("p", self.plant.p.size, self.plant.p_value())
-        self.p_sym = p
-        # co-design: the plant sees p with its design entries substituted by exp(log_design) (ocp/design.py)
-        self.design = design_entries(spec.design, self.plant, self.biped) if spec.design is not None else ()
-        p = design_parameters(nlp, p, self.design)
-        self.p_expr = p
-        disc = scheme.discretize(view.residual, x, u, h, p, extra)
-        self.disc = disc
+        self.x = nlp.variable("x", (view.nx, scheme.state_columns(n)), scale=xs, labels=view.x_labels)
+        self.u = nlp.variable("u", (view.nu, scheme.control_columns(n)), scale=self.supply, labels=view.u_labels)
+        self.extra = {k: nlp.variable(k, shape, scale=xs / self.t_guess * 10, labels=view.x_labels)
+                      for k, shape in scheme.extra_variables(view.nx, n).items()}
+        self.p_sym = nlp.parameter("p", self.plant.p.size, self.plant.p_value())
+        self.design = design_entries(self.spec.design, self.plant, self.biped) if self.spec.design is not None else ()
+        self.p_expr = design_parameters(nlp, self.p_sym, self.design)
+
+    def _dynamics(self) -> None:
+        """The collocation equations and periodicity; the plant's values at every point (one function
+        of the point: see :meth:`_point_function`), and the row / label lookups the groups use."""
+        nlp, view, cyc = self.nlp, self.view, self.spec.cycle
+        self.disc = disc = self.scheme.discretize(view.residual, self.x, self.u, self.h, self.p_expr, self.extra)
         pts = disc.points
-        # everything the groups and costs take at the points, from one function of the point
-        # (residual, outputs, weighted integrands): see _point_function and Nlp.point_function
-        fun, rows = self._point_function()
-        at_pts = nlp.point_function("plant", fun, ca.vertcat(pts.x, pts.y, pts.u, pts.h, pts.w), p)
-
-        def at(name: str) -> ca.MX:
-            return at_pts[rows[name][0]:rows[name][1], :]
-
-        defects = {**disc.defects, "residual": at("residual")}
-        labels_x = view.x_labels
-        rs = self._r_scale()
-        for name, d in defects.items():
+        fun, self._rows = self._point_function()
+        self._at_pts = nlp.point_function("plant", fun, ca.vertcat(pts.x, pts.y, pts.u, pts.h, pts.w), self.p_expr)
+        labels_x, xs, rs = view.x_labels, self.x_scale, self._r_scale()
+        for name, d in {**disc.defects, "residual": self.at("residual")}.items():
             nlp.constrain(f"defects_{name}" if name != "residual" else "defects", d, lb=0, ub=0,
                           scale=rs if name == "residual" else xs, times=pts.t if name == "residual" else None,
                           labels=labels_x, description="collocation equations of the plant's residual")
         self._periodicity(nlp, disc, xs, labels_x)
         if cyc.duration_s is None and self.flight:
-            nlp.constrain("cycle_time", period, lb=cyc.min_s, ub=cyc.max_s, scale=t_guess, labels=("T",),
+            nlp.constrain("cycle_time", self.period, lb=cyc.min_s, ub=cyc.max_s, scale=self.t_guess, labels=("T",),
                           description="cycle time within bounds [s]", relax="both")
-        m = pts.count
-        outs = {nm: at(nm) for nm in view.outputs.name_out()}
-        self.outs = outs
-        jn = view.joint_names
-        q_rows = [labels_x.index(f"q[{j}]") for j in jn]
-        th_rows = [labels_x.index(f"theta[{j}]") for j in jn]
-        z_row = next(i for i, lab in enumerate(labels_x) if lab.startswith("q[base_z"))
-        frames = [self.biped.robot.contact_frames[k] for k in view.contact_points]
-        ucols_t = self._control_times_expr(disc)
-        # ----------------------------------------------------------------- groups
-        if c.voltage.enabled:
-            nlp.bound("voltage", "u", lb=-supply, ub=supply, times=ucols_t, labels=jn,
-                      description=f"|U| <= {supply:g} V ({self.limits.sources['voltage']})")
+        self.outs = {nm: self.at(nm) for nm in view.outputs.name_out()}
+        self.jn = view.joint_names
+        self.q_rows = [labels_x.index(f"q[{j}]") for j in self.jn]
+        self.th_rows = [labels_x.index(f"theta[{j}]") for j in self.jn]
+        self.z_row = next(i for i, lab in enumerate(labels_x) if lab.startswith("q[base_z"))
+        self.frames = [self.biped.robot.contact_frames[k] for k in view.contact_points]
+        self.ucols_t = self.scheme.control_times_expr(disc.node_t)
+
+    def at(self, name: str) -> ca.MX:
+        """The rows ``name`` of the plant's values at the points (see :meth:`_point_function`)."""
+        a, b = self._rows[name]
+        return self._at_pts[a:b, :]
+
+    # ------------------------------------------------------------------ constraint groups, one builder each
+    def _voltage_group(self) -> None:
+        if self.spec.constraints.voltage.enabled:
+            s = self.supply
+            self.nlp.bound("voltage", "u", lb=-s, ub=s, times=self.ucols_t, labels=self.jn,
+                           description=f"|U| <= {s:g} V ({self.limits.sources['voltage']})")
+
+    def _current_groups(self) -> None:
+        c, lim, src = self.spec.constraints.current, self.limits.values, self.limits.sources
+        cur, pts = self.outs["current"], self.disc.points
+        if c.enabled and lim["current_peak"]:
+            i_max = lim["current_peak"]
+            self.nlp.constrain("current_peak", cur, lb=-i_max, ub=i_max, scale=i_max, times=pts.t, labels=self.jn,
+                               relax="both", description=f"|i| <= {i_max:g} A ({src['current_peak']})")
+        if c.enabled and lim["current_rms"]:
+            i_rms = lim["current_rms"]
+            ms = self._cycle_integral(cur**2) / self.period
+            self.nlp.constrain("current_rms", ms, ub=i_rms**2, scale=i_rms**2, labels=self.jn, relax="upper",
+                               description=f"RMS i <= {i_rms:g} A (mean square [A^2])")
+
+    def _motor_speed_group(self) -> None:
+        w_max = self.limits.values["motor_speed"]
+        if self.spec.constraints.motor_speed.enabled and w_max:
+            self.nlp.constrain("motor_speed", self.outs["motor_speed"], lb=-w_max, ub=w_max, scale=w_max,
+                               times=self.disc.points.t, labels=self.jn, relax="both",
+                               description=f"|w_motor| <= {w_max * 30 / math.pi:.0f} rpm")
+
+    def _gearhead_groups(self) -> None:
         lim = self.limits.values
-        cur = outs["current"]
-        if c.current.enabled and lim["current_peak"]:
-            nlp.constrain("current_peak", cur, lb=-lim["current_peak"], ub=lim["current_peak"],
-                          scale=lim["current_peak"], times=pts.t, labels=jn, relax="both",
-                          description=f"|i| <= {lim['current_peak']:g} A ({self.limits.sources['current_peak']})")
-        if c.current.enabled and lim["current_rms"]:
-            ms = self._cycle_integral(cur**2) / period
-            nlp.constrain("current_rms", ms, ub=lim["current_rms"] ** 2, scale=lim["current_rms"] ** 2, labels=jn,
-                          relax="upper", description=f"RMS i <= {lim['current_rms']:g} A (mean square [A^2])")
-        if c.motor_speed.enabled and lim["motor_speed"]:
-            nlp.constrain("motor_speed", outs["motor_speed"], lb=-lim["motor_speed"], ub=lim["motor_speed"],
-                          scale=lim["motor_speed"], times=pts.t, labels=jn, relax="both",
-                          description=f"|w_motor| <= {lim['motor_speed'] * 30 / math.pi:.0f} rpm")
-        n_p = p[self.plant.p["lever_ratio"]][list(view.joints)]
-        tau_gear = outs["joint_motor_torque"] / ca.repmat(n_p, 1, m)
-        if c.gearhead_torque.enabled and lim["gearhead_peak"]:
-            nlp.constrain("gearhead_torque_peak", tau_gear, lb=-lim["gearhead_peak"], ub=lim["gearhead_peak"],
-                          scale=lim["gearhead_peak"], times=pts.t, labels=jn, relax="both",
-                          description=f"|gearhead output torque| <= {lim['gearhead_peak']:g} N m")
-        if c.gearhead_torque.enabled and lim["gearhead_rms"]:
-            ms = self._cycle_integral(tau_gear**2) / period
-            nlp.constrain("gearhead_torque_rms", ms, ub=lim["gearhead_rms"] ** 2, scale=lim["gearhead_rms"] ** 2,
-                          labels=jn, relax="upper", description="RMS gearhead output torque [N^2 m^2]")
-        if c.joint_range.enabled:
-            rob = self.biped.robot
-            lo = np.array([rob.lower_limits[rob.q_index(j)] for j in jn]) + math.radians(c.joint_range.margin_deg)
-            hi = np.array([rob.upper_limits[rob.q_index(j)] for j in jn]) - math.radians(c.joint_range.margin_deg)
-            state_t = pts.t if scheme.name == "hermite_simpson" else ca.horzcat(disc.node_t[:, :1], pts.t)
-            nlp.bound("joint_range", "x", lb=lo, ub=hi, rows=q_rows, times=state_t, labels=jn,
-                      description="joint ranges of the robot file [rad]")
-        if c.spring_deflection.enabled:
-            dmax = math.radians(c.spring_deflection.max_deg)
-            nlp.constrain("spring_deflection", pts.x[th_rows, :] - pts.x[q_rows, :], lb=-dmax, ub=dmax, scale=dmax,
-                          times=pts.t, labels=jn, relax="both", description="|theta* - q| [rad]")
-        if c.cable_tension.enabled:
-            kinds = [self.biped.units[k].transmission for k in view.joints]
-            cables = [i for i, tr in enumerate(kinds) if tr.kind == "unidirectional"]
-            if not cables:
-                raise UserError("ocp.constraints.cable_tension is enabled but the robot has no u-SEA (no "
-                                "unidirectional transmission): switch the group off or use a robot with cables")
-            pull = ca.DM([float(kinds[i].pull_direction) for i in cables])
-            tension = ca.repmat(pull, 1, m) * outs["spring_torque"][cables, :]
-            nlp.constrain("cable_tension", tension, lb=c.cable_tension.min_nm, scale=c.cable_tension.min_nm,
-                          times=pts.t, labels=[jn[i] for i in cables], relax="lower",
-                          description=f"u-SEA cable pull >= {c.cable_tension.min_nm:g} N m (taut all cycle)")
-        if c.friction_cone.enabled:
-            w = self.biped.weight
-            nlp.constrain("friction_cone", at("friction_cone"), lb=0.0, scale=w**2, times=pts.t, labels=frames,
-                          description="(mu F_n)^2 - F_t^2 >= 0 [N^2]")
-        if c.peak_grf.enabled:
-            w = self.biped.weight
-            fz = outs["grf"][2::3, :]
-            total = ca.sum1(ca.repmat(ca.DM(view.foot_multiplicity), 1, m) * fz)
-            nlp.constrain("peak_grf", total, ub=c.peak_grf.max_bw * w, scale=w, times=pts.t, labels=("total",),
-                          relax="upper", description=f"total vertical GRF <= {c.peak_grf.max_bw:g} BW [N]")
-        zpos = outs["contact_positions"][2::3, :]
-        if self.flight:
-            in_flight = np.nonzero(pts.interval < n_f)[0]
-            nlp.constrain("flight_contact", zpos[:, list(in_flight)], lb=0.0, scale=0.01,
-                          times=pts.t[:, list(in_flight)], labels=frames, relax="lower",
-                          description="contact points above the ground during the flight phase [m]")
-            nlp.constrain("flight_time", t_f, lb=c.flight_time.min_s, scale=0.1, labels=("T_flight",),
-                          relax="lower", description=f"flight phase >= {c.flight_time.min_s * 1e3:g} ms [s]")
-            if c.stance_time.enabled:
-                nlp.constrain("stance_time", t_s, lb=c.stance_time.min_s, scale=0.1, labels=("T_stance",),
-                              relax="lower", description=f"stance phase >= {c.stance_time.min_s * 1e3:g} ms [s]")
-            mid = disc.node_x[:, n_f // 2]
-            mid_out = dict(zip(view.outputs.name_out(), view.outputs(mid, u[:, 0], p)))
-            if c.clearance.enabled:
-                nlp.constrain("clearance", mid_out["contact_positions"][2::3], lb=c.clearance.min_m, scale=0.01,
-                              labels=frames, relax="lower",
-                              description=f"contact points >= {c.clearance.min_m * 100:g} cm above ground at mid-flight")
-            if c.apex_height.enabled:
-                nlp.constrain("apex_height", mid[z_row] - disc.node_x[z_row, 0], lb=c.apex_height.min_m, scale=0.01,
-                              labels=("base_z",), relax="lower", description="base rise from lift-off to mid-flight [m]")
-        if c.tracking_tolerance.enabled:
-            tol = math.radians(c.tracking_tolerance.tolerance_deg)
-            err = pts.x[q_rows, :] - self._q_ref(pts.t)
-            nlp.constrain("tracking_tolerance", err, lb=-tol, ub=tol, scale=tol, times=pts.t, labels=jn, relax="both",
-                          description=f"|q - q_ref| <= {c.tracking_tolerance.tolerance_deg:g} deg")
-        self._phase_constraints(nlp, outs, frames)
-        # ----------------------------------------------------------------- objective
-        ob = spec.objective
+        if not self.spec.constraints.gearhead_torque.enabled or not (lim["gearhead_peak"] or lim["gearhead_rms"]):
+            return
+        m = self.disc.points.count
+        n_p = self.p_expr[self.plant.p["lever_ratio"]][list(self.view.joints)]
+        tau_gear = self.outs["joint_motor_torque"] / ca.repmat(n_p, 1, m)
+        if lim["gearhead_peak"]:
+            t_max = lim["gearhead_peak"]
+            self.nlp.constrain("gearhead_torque_peak", tau_gear, lb=-t_max, ub=t_max, scale=t_max,
+                               times=self.disc.points.t, labels=self.jn, relax="both",
+                               description=f"|gearhead output torque| <= {t_max:g} N m")
+        if lim["gearhead_rms"]:
+            t_rms = lim["gearhead_rms"]
+            ms = self._cycle_integral(tau_gear**2) / self.period
+            self.nlp.constrain("gearhead_torque_rms", ms, ub=t_rms**2, scale=t_rms**2, labels=self.jn,
+                               relax="upper", description="RMS gearhead output torque [N^2 m^2]")
+
+    def _joint_range_group(self) -> None:
+        c = self.spec.constraints.joint_range
+        if c.enabled:
+            rob, jn = self.biped.robot, self.jn
+            lo = np.array([rob.lower_limits[rob.q_index(j)] for j in jn]) + math.radians(c.margin_deg)
+            hi = np.array([rob.upper_limits[rob.q_index(j)] for j in jn]) - math.radians(c.margin_deg)
+            self.nlp.bound("joint_range", "x", lb=lo, ub=hi, rows=self.q_rows,
+                           times=self.scheme.path_state_times(self.disc), labels=jn,
+                           description="joint ranges of the robot file [rad]")
+
+    def _spring_deflection_group(self) -> None:
+        c = self.spec.constraints.spring_deflection
+        if c.enabled:
+            dmax = math.radians(c.max_deg)
+            pts = self.disc.points
+            self.nlp.constrain("spring_deflection", pts.x[self.th_rows, :] - pts.x[self.q_rows, :], lb=-dmax,
+                               ub=dmax, scale=dmax, times=pts.t, labels=self.jn, relax="both",
+                               description="|theta* - q| [rad]")
+
+    def _cable_tension_group(self) -> None:
+        c = self.spec.constraints.cable_tension
+        if not c.enabled:
+            return
+        kinds = [self.biped.units[k].transmission for k in self.view.joints]
+        cables = [i for i, tr in enumerate(kinds) if tr.kind == "unidirectional"]
+        if not cables:
+            raise UserError("ocp.constraints.cable_tension is enabled but the robot has no u-SEA (no "
+                            "unidirectional transmission): switch the group off or use a robot with cables")
+        pts = self.disc.points
+        pull = ca.DM([float(kinds[i].pull_direction) for i in cables])
+        tension = ca.repmat(pull, 1, pts.count) * self.outs["spring_torque"][cables, :]
+        self.nlp.constrain("cable_tension", tension, lb=c.min_nm, scale=c.min_nm, times=pts.t,
+                           labels=[self.jn[i] for i in cables], relax="lower",
+                           description=f"u-SEA cable pull >= {c.min_nm:g} N m (taut all cycle)")
+
+    def _friction_cone_group(self) -> None:
+        if self.spec.constraints.friction_cone.enabled:
+            self.nlp.constrain("friction_cone", self.at("friction_cone"), lb=0.0, scale=self.biped.weight**2,
+                               times=self.disc.points.t, labels=self.frames,
+                               description="(mu F_n)^2 - F_t^2 >= 0 [N^2]")
+
+    def _peak_grf_group(self) -> None:
+        c = self.spec.constraints.peak_grf
+        if c.enabled:
+            w, pts = self.biped.weight, self.disc.points
+            fz = self.outs["grf"][2::3, :]
+            total = ca.sum1(ca.repmat(ca.DM(self.view.foot_multiplicity), 1, pts.count) * fz)
+            self.nlp.constrain("peak_grf", total, ub=c.max_bw * w, scale=w, times=pts.t, labels=("total",),
+                               relax="upper", description=f"total vertical GRF <= {c.max_bw:g} BW [N]")
+
+    def _flight_groups(self) -> None:
+        """The flight phase: contact points above the ground, its duration, the stance's, the clearance and
+        the apex height at mid-flight."""
+        if not self.flight:
+            return
+        c, nlp, disc, frames = self.spec.constraints, self.nlp, self.disc, self.frames
+        pts, n_f = disc.points, self.n_flight
+        zpos = self.outs["contact_positions"][2::3, :]
+        in_flight = list(np.nonzero(pts.interval < n_f)[0])
+        nlp.constrain("flight_contact", zpos[:, in_flight], lb=0.0, scale=0.01, times=pts.t[:, in_flight],
+                      labels=frames, relax="lower", description="contact points above the ground during the flight phase [m]")
+        nlp.constrain("flight_time", self.t_f, lb=c.flight_time.min_s, scale=0.1, labels=("T_flight",),
+                      relax="lower", description=f"flight phase >= {c.flight_time.min_s * 1e3:g} ms [s]")
+        if c.stance_time.enabled:
+            nlp.constrain("stance_time", self.t_s, lb=c.stance_time.min_s, scale=0.1, labels=("T_stance",),
+                          relax="lower", description=f"stance phase >= {c.stance_time.min_s * 1e3:g} ms [s]")
+        mid = disc.node_x[:, n_f // 2]
+        mid_out = dict(zip(self.view.outputs.name_out(), self.view.outputs(mid, self.u[:, 0], self.p_expr)))
+        if c.clearance.enabled:
+            nlp.constrain("clearance", mid_out["contact_positions"][2::3], lb=c.clearance.min_m, scale=0.01,
+                          labels=frames, relax="lower",
+                          description=f"contact points >= {c.clearance.min_m * 100:g} cm above ground at mid-flight")
+        if c.apex_height.enabled:
+            z = self.z_row
+            nlp.constrain("apex_height", mid[z] - disc.node_x[z, 0], lb=c.apex_height.min_m, scale=0.01,
+                          labels=("base_z",), relax="lower", description="base rise from lift-off to mid-flight [m]")
+
+    def _tracking_tolerance_group(self) -> None:
+        c = self.spec.constraints.tracking_tolerance
+        if c.enabled:
+            tol = math.radians(c.tolerance_deg)
+            pts = self.disc.points
+            err = pts.x[self.q_rows, :] - self._q_ref(pts.t)
+            self.nlp.constrain("tracking_tolerance", err, lb=-tol, ub=tol, scale=tol, times=pts.t, labels=self.jn,
+                               relax="both", description=f"|q - q_ref| <= {c.tolerance_deg:g} deg")
+
+    # ------------------------------------------------------------------ objective
+    def _costs(self) -> None:
+        """The weighted cost terms (and the peak-voltage epigraph variables)."""
+        ob, nlp, view, pts, u, jn = self.spec.objective, self.nlp, self.view, self.disc.points, self.u, self.jn
+        supply = self.supply
         mult = ca.DM(view.multiplicity)
-        wrow = ca.repmat(pts.w, len(jn), 1)
-        self.cost_exprs = {name: ca.sum1(mult * self._cycle_sum(at(f"weighted_{name}")))
+        self.cost_exprs = {name: ca.sum1(mult * self._cycle_sum(self.at(f"weighted_{name}")))
                            for name in ("joule_losses", "positive_work", "electrical_work")}
         if ob.joule_losses:
             nlp.cost("joule_losses", self.cost_exprs["joule_losses"], ob.joule_losses)
         if ob.positive_work:
             nlp.cost("positive_work", self.cost_exprs["positive_work"], ob.positive_work)
         if ob.peak_voltage:
-            s = nlp.variable("peak_voltage", (nu, 1), lb=0.0, scale=supply, guess=supply, labels=view.u_labels)
+            s = nlp.variable("peak_voltage", (view.nu, 1), lb=0.0, scale=supply, guess=supply, labels=view.u_labels)
             srep = ca.repmat(s, 1, int(u.shape[1]))
             nlp.constrain("peak_voltage_epigraph", ca.vertcat(srep - u, srep + u), lb=0.0, scale=supply,
-                          times=ucols_t, labels=tuple(f"{j}{sg}" for sg in ("-U", "+U") for j in jn),
+                          times=self.ucols_t, labels=tuple(f"{j}{sg}" for sg in ("-U", "+U") for j in jn),
                           description="epigraph s_j >= |U_j| [V]")
             nlp.cost("peak_voltage", ca.sum1(mult * s), ob.peak_voltage)
         if ob.tracking:
-            err = pts.x[q_rows, :] - self._q_ref(pts.t)
+            wrow = ca.repmat(pts.w, len(jn), 1)
+            err = pts.x[self.q_rows, :] - self._q_ref(pts.t)
             nlp.cost("tracking", ca.sum1(mult * ca.sum2(wrow * err**2)), ob.tracking)
         if ob.smoothness:
             du = (u - ca.horzcat(u[:, 1:], self._wrap_controls(u[:, :1]))) / supply
             nlp.cost("smoothness", ca.sum1(mult * ca.sum2(du**2)), ob.smoothness)
-        self.q_rows, self.z_row = q_rows, z_row
-        self.ucols_t = ucols_t
-        self.x, self.u = x, u
 
     # ------------------------------------------------------------------ hooks (running.py overrides them)
     def _cycle_time(self, horizon: ca.MX) -> ca.MX:
@@ -390,18 +450,6 @@ class PeriodicOcp:
 
     def _phase_constraints(self, nlp: Nlp, outs: dict, frames: list) -> None:
         """Constraint groups of a particular gait (none for hopping)."""
-
-    def _control_times_expr(self, disc) -> ca.MX:
-        t = disc.node_t
-        if self.scheme.name == "radau":
-            return t[:, :-1]
-        mid = 0.5 * (t[:, :-1] + t[:, 1:])
-        cols = []
-        n = int(t.shape[1]) - 1
-        for k in range(n):
-            cols += [t[:, k], mid[:, k]]
-        cols.append(t[:, n])
-        return ca.horzcat(*cols)
 
     def _q_ref(self, t: ca.MX) -> ca.MX:
         if self.reference is None:

@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 
 from biped_ocp.ocp.nlp import Nlp
+from biped_ocp.ocp.outcome import GaitMetrics
 from biped_ocp.ocp.periodic import PeriodicOcp
 
 _SIDE = re.compile(r"_([lr])(\]|$)")
@@ -168,9 +169,9 @@ class RunningOcp(PeriodicOcp):
         _, up = join(np.asarray(pt_t), u_pts, su, False)
         return nt, xn, uu, pt, xp, up
 
-    def gait_metrics(self, points, nodes) -> dict:
-        """Step length [m], average speed [m/s], flight time per step [s], peak vertical GRF [BW] over the cycle,
-        and the base height's range [m] (the hopping metric of that name takes the first coordinate)."""
+    def gait_metrics(self, points, nodes) -> tuple[GaitMetrics, float]:
+        """The gait's figures over the full cycle (step length, average speed, flight time per step,
+        peak vertical GRF) and the base height's range [m]."""
         t = points.time
         grf = points["grf_z"].sum(axis=1)
         w = np.diff(np.concatenate([[0.0], t]))
@@ -180,13 +181,13 @@ class RunningOcp(PeriodicOcp):
         period = float(nodes.time[-1])
         step = float(x[-1, bx] - x[0, bx]) / 2
         z = points["q"][:, self.biped.robot.coordinate_names.index("base_z")]
-        return {"step_length_m": step, "average_speed_m_per_s": 2 * step / period,
-                "base_height_range_m": float(np.ptp(z)),
-                "flight_time_per_step_s": float(np.sum(w[air])) / 2,
-                "peak_vertical_grf_bw": float(grf.max() / self.biped.weight),
-                "peak_vertical_grf_bw_by_foot": {f: float(points["grf_z"][:, i].max() / self.biped.weight)
-                                                 for i, f in enumerate(self.biped.feet)},
-                "stance_side_in_horizon": STANCE_SIDE}
+        gait = GaitMetrics(step_length_m=step, average_speed_m_per_s=2 * step / period,
+                           flight_time_per_step_s=float(np.sum(w[air])) / 2,
+                           peak_vertical_grf_bw=float(grf.max() / self.biped.weight),
+                           peak_vertical_grf_bw_by_foot={f: float(points["grf_z"][:, i].max() / self.biped.weight)
+                                                         for i, f in enumerate(self.biped.feet)},
+                           stance_side_in_horizon=STANCE_SIDE)
+        return gait, float(np.ptp(z))
 
 
 def ocp_class(spec) -> type[PeriodicOcp]:

@@ -31,10 +31,11 @@ import numpy as np
 from biped_ocp import progress
 from biped_ocp.catalog import Catalog, load_catalog
 from biped_ocp.model.biped import BipedModel, build_biped
+from biped_ocp.ocp.continuation import halve_contact_step, step_iteration_cap
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.periodic import PeriodicOcp
-from biped_ocp.ocp.run import extract, halve_contact_step, step_iteration_cap
 from biped_ocp.ocp.running import initial_guess, ocp_class
+from biped_ocp.ocp.solution import extract
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult, Trajectory
 from biped_ocp.sizing.job import sizing_options, with_unit
@@ -183,7 +184,7 @@ def optimum_demands(ocp: PeriodicOcp, res: SolveResult, pv: np.ndarray, biped: B
     q = np.vstack([points["q"][-1:], points["q"]])  # x(0) = x(T): the point at T stands for t = 0
     tau = np.vstack([points["spring_torque"][-1:], points["spring_torque"]])
     traj = Trajectory(t, {"q": q, "tau_el": tau}, {"q": points.columns["q"], "tau_el": points.columns["spring_torque"]})
-    return demands_from_trajectory(traj, biped, "tau_el", period_s=float(metrics["cycle_time_s"]))
+    return demands_from_trajectory(traj, biped, "tau_el", period_s=metrics.cycle_time_s)
 
 
 def _unit_parameters(ocp: PeriodicOcp, biped: BipedModel, catalog: Catalog, unit: UnitSummary) -> np.ndarray:

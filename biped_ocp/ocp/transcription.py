@@ -141,6 +141,38 @@ class RadauCollocation:
             quad[j] = np.polyint(basis)(1.0)
         return deriv, quad
 
+    @property
+    def key(self) -> str:
+        """A short identity of the scheme (its degree included), e.g. ``radau3``."""
+        return f"radau{self.degree}"
+
+    def control_times_expr(self, node_t: ca.MX) -> ca.MX:
+        """(1, control columns) times of the control columns from the symbolic node times (interval starts)."""
+        return node_t[:, :-1]
+
+    def path_state_times(self, disc: Discretized) -> ca.MX:
+        """Times of the state columns a path bound on the states covers (the initial node and every stage)."""
+        return ca.horzcat(disc.node_t[:, :1], disc.points.t)
+
+    def point_controls(self, u_cols: np.ndarray, interval: np.ndarray) -> np.ndarray:
+        """Controls at the points (rows in time) from the control columns (rows in time): the interval's."""
+        return u_cols[interval]
+
+    def node_controls(self, u_cols: np.ndarray) -> np.ndarray:
+        """Controls at the nodes (rows in time): each interval's at its start, the first again at the end."""
+        return np.vstack([u_cols, u_cols[:1]])
+
+    def interval_controls(self, node_u: np.ndarray) -> np.ndarray:
+        """The piecewise-constant input of a re-simulation per interval from :meth:`node_controls`."""
+        return node_u[:-1]
+
+    def resample_controls(self, t_src: np.ndarray, u_src: np.ndarray, t_new: np.ndarray, span: float) -> np.ndarray:
+        """This scheme's controls (rows per input, columns at ``t_src``) read at times ``t_new``: the value held
+        over the interval that contains each time (``span``: the horizon's length [s], for the rounding)."""
+        slack = 1e-9 * max(span, 1e-12)  # rounding of rebuilt node times
+        idx = np.clip(np.searchsorted(t_src, t_new + slack, side="right") - 1, 0, u_src.shape[1] - 1)
+        return u_src[:, idx]
+
     def state_columns(self, n: int) -> int:
         """Number of state columns for ``n`` intervals."""
         return n * self.degree + 1
@@ -228,6 +260,41 @@ class HermiteSimpson:
     def label(self) -> str:
         """The scheme in words."""
         return "Hermite-Simpson"
+
+    @property
+    def key(self) -> str:
+        """A short identity of the scheme."""
+        return "hermite_simpson"
+
+    def control_times_expr(self, node_t: ca.MX) -> ca.MX:
+        """(1, 2 N + 1) times of the control columns (nodes and midpoints) from the symbolic node times."""
+        n = int(node_t.shape[1]) - 1
+        mid = 0.5 * (node_t[:, :-1] + node_t[:, 1:])
+        cols = []
+        for k in range(n):
+            cols += [node_t[:, k], mid[:, k]]
+        cols.append(node_t[:, n])
+        return ca.horzcat(*cols)
+
+    def path_state_times(self, disc: Discretized) -> ca.MX:
+        """Times of the state columns a path bound on the states covers (every column is a point)."""
+        return disc.points.t
+
+    def point_controls(self, u_cols: np.ndarray, interval: np.ndarray) -> np.ndarray:
+        """Controls at the points: the control columns themselves."""
+        return u_cols
+
+    def node_controls(self, u_cols: np.ndarray) -> np.ndarray:
+        """Controls at the nodes and midpoints (the control columns themselves)."""
+        return u_cols
+
+    def interval_controls(self, node_u: np.ndarray) -> np.ndarray:
+        """The piecewise-constant input of a re-simulation per interval: the midpoint values."""
+        return node_u[1::2]
+
+    def resample_controls(self, t_src: np.ndarray, u_src: np.ndarray, t_new: np.ndarray, span: float) -> np.ndarray:
+        """This scheme's (piecewise-linear) controls read at times ``t_new``: linear interpolation."""
+        return np.vstack([np.interp(t_new, t_src, row) for row in u_src])
 
     def state_columns(self, n: int) -> int:
         """Number of state columns for ``n`` intervals."""

@@ -1,12 +1,13 @@
 """Report of an OCP solve: ``<report dir>/ocp/`` with summary.json, trajectories, figures and index.html.
 
-Reads an :class:`biped_ocp.ocp.run.OcpOutcome` only. Files are written under temporary names and
+Reads an :class:`biped_ocp.ocp.outcome.OcpOutcome` only. Files are written under temporary names and
 moved into place, so an interrupted write leaves no half-written file under a final name; the
 pipeline report's files in the parent folder are never touched.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import html
 import json
 import os
@@ -44,14 +45,15 @@ def summary_dict(outcome) -> dict:
     s = outcome.solve
     out = {"problem": outcome.problem_name, "status": outcome.verdict, "success": outcome.success,
            "ipopt_status": s.status,
-           "iterations": s.iterations, "objective": s.objective, "costs": s.costs, "metrics": outcome.metrics,
-           "stages": [st.__dict__ for st in outcome.stages], "timing": {**outcome.timing, **s.timing},
-           "limits": outcome.limits, "metadata": outcome.metadata,
+           "iterations": s.iterations, "objective": s.objective, "costs": s.costs, "metrics": outcome.metrics.to_dict(),
+           "stages": [st.to_dict() for st in outcome.stages], "timing": {**outcome.timing.to_dict(), **s.timing},
+           "limits": {"values": outcome.limits.values, "sources": outcome.limits.sources},
+           "metadata": outcome.metadata.to_dict(),
            "groups": [g.to_dict() for g in s.groups], "violated": [g.name for g in s.violated(1e-6)],
            "resimulation": outcome.resimulation.summary() if outcome.resimulation else None,
-           "elastic": outcome.elastic,
-           "closed_loop": outcome.closed_loop.summary() if getattr(outcome, "closed_loop", None) else None,
-           "mesh_check": outcome.mesh_check.summary() if getattr(outcome, "mesh_check", None) else None}
+           "elastic": dataclasses.asdict(outcome.elastic) if outcome.elastic is not None else None,
+           "closed_loop": outcome.closed_loop.summary() if outcome.closed_loop is not None else None,
+           "mesh_check": outcome.mesh_check.summary() if outcome.mesh_check is not None else None}
     return out
 
 
@@ -106,16 +108,17 @@ rounded n_p re-solved fixed {num(ob['rounded'], '.6g')} ({change} from the start
 <th>variables / constraints</th></tr>{solves}</table>"""
 
 
-def running_html(metrics: dict) -> str:
+def running_html(metrics) -> str:
     """The running gait's figures (step length, speed, flight time, peak vertical GRF), or '' for hopping."""
-    if "step_length_m" not in metrics:
+    gait = metrics.gait
+    if gait is None:
         return ""
-    feet = ", ".join(f"{html.escape(f)} {v:.2f}" for f, v in metrics["peak_vertical_grf_bw_by_foot"].items())
-    volts = ", ".join(f"{html.escape(j)} {v:.2f} V" for j, v in metrics["peak_voltage_v"].items())
-    return (f"<h2>Running gait</h2><p>Average forward speed {metrics['average_speed_m_per_s']:.3f} m/s, step length "
-            f"{metrics['step_length_m']:.3f} m, cycle {metrics['cycle_time_s'] * 1000:.1f} ms (two steps), flight "
-            f"per step {metrics['flight_time_per_step_s'] * 1000:.1f} ms (total vertical GRF below 0.1 % BW), peak "
-            f"vertical GRF {metrics['peak_vertical_grf_bw']:.2f} BW (by foot: {feet} BW); peak |U| per joint: "
+    feet = ", ".join(f"{html.escape(f)} {v:.2f}" for f, v in gait.peak_vertical_grf_bw_by_foot.items())
+    volts = ", ".join(f"{html.escape(j)} {v:.2f} V" for j, v in metrics.peak_voltage_v.items())
+    return (f"<h2>Running gait</h2><p>Average forward speed {gait.average_speed_m_per_s:.3f} m/s, step length "
+            f"{gait.step_length_m:.3f} m, cycle {metrics.cycle_time_s * 1000:.1f} ms (two steps), flight "
+            f"per step {gait.flight_time_per_step_s * 1000:.1f} ms (total vertical GRF below 0.1 % BW), peak "
+            f"vertical GRF {gait.peak_vertical_grf_bw:.2f} BW (by foot: {feet} BW); peak |U| per joint: "
             f"{volts}. Solved on half a cycle (right-foot stance) and unrolled with the legs swapped.</p>")
 
 
@@ -146,7 +149,7 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     pts, nodes = outcome.points, outcome.nodes
     act = pts.columns["voltage"]
-    supply = outcome.metadata.get("supply_voltage_v", 24.0)
+    supply = outcome.metadata.supply_voltage_v
     figs = []
     tu = nodes.time
     u = nodes["u"]
@@ -160,12 +163,12 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
                            out_dir / "voltage.png", hlines=(supply, -supply)))
     figs.append(_fig_lines(pts.time, {j: np.degrees(pts["q"][:, pts.columns["q"].index(j)]) for j in act},
                            "joint angle [deg]", "Joint angles", out_dir / "joint_angles.png"))
-    w = outcome.metadata.get("mass_kg", 1.0) * 9.81
+    w = outcome.metadata.mass_kg * 9.81
     figs.append(_fig_lines(pts.time, {f"{f} foot": pts["grf_z"][:, i] / w for i, f in enumerate(pts.columns["grf_z"])},
                            "vertical GRF [BW]", "Ground reaction force", out_dir / "grf.png"))
     figs.append(_fig_lines(pts.time, {c: pts["contact_z"][:, i] * 100 for i, c in enumerate(pts.columns["contact_z"])},
                            "height [cm]", "Contact point heights", out_dir / "contact_heights.png", hlines=(0.0,)))
-    if "step_length_m" in outcome.metrics:
+    if outcome.metrics.gait is not None:
         figs.append(_running_figure(pts, w, out_dir / "running.png"))
     hist = outcome.solve.history
     if hist.get("obj"):
@@ -216,28 +219,29 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
     rows = "".join(f"<tr><td>{html.escape(g.name)}</td><td>{html.escape(g.description)}</td><td>{g.size}</td>"
                    f"<td>{g.active}</td><td>{g.multiplier_sum:.4g}</td><td>{html.escape(g.where_active)}</td>"
                    f"<td>{g.max_violation:.2e}</td></tr>" for g in groups)
-    pipe = outcome.metadata.get("pipeline_peak_voltage_v", {})
-    vrows = "".join(f"<tr><td>{html.escape(j)}</td><td>{m['peak_voltage_v'][j]:.2f}</td>"
-                    f"<td>{pipe.get(j, float('nan')):.2f}</td></tr>" for j in act)
-    from biped_ocp.ocp.run import multi_start_line, stage_text  # loaded already: the outcome came from it
+    pipe = outcome.metadata.pipeline_peak_voltage_v
+    vrows = "".join(f"<tr><td>{html.escape(j)}</td><td>{m.peak_voltage_v[j]:.2f}</td>"
+                    f"<td>{pipe[j]:.2f}</td></tr>" if j in pipe else
+                    f"<tr><td>{html.escape(j)}</td><td>{m.peak_voltage_v[j]:.2f}</td><td>not run</td></tr>" for j in act)
+    from biped_ocp.ocp.outcome import multi_start_line  # loaded already: the outcome came from it
 
-    clear = m.get("clearance_mid_flight_m")
+    clear = m.clearance_mid_flight_m
     clearance = "not computed (no flight segment in the mesh)" if clear is None else f"{clear * 100:.2f} cm"
-    check = getattr(outcome, "mesh_check", None)
+    check = outcome.mesh_check
     line = check.line() if check is not None else ""
     mesh = (f"<p>{html.escape(line[:1].upper() + line[1:])}. The peak voltages are "
             "those at the collocation points of this mesh; where they move on the finer one, a sizing decision "
             "should use the finer mesh.</p>") if check is not None else \
-        f"<p>Peak voltages at the collocation points of {outcome.metadata.get('intervals', 'the')} intervals, not checked " \
+        f"<p>Peak voltages at the collocation points of {outcome.metadata.intervals} intervals, not checked " \
         "on a finer mesh (<code>biped-ocp optimize --check-mesh</code> re-solves on twice the intervals).</p>"
 
-    stages = "".join(f"<tr><td>{html.escape(stage_text(st.contact))}</td><td>{st.status}</td><td>{st.iterations}</td>"
+    stages = "".join(f"<tr><td>{html.escape(st.setting.text())}</td><td>{st.status}</td><td>{st.iterations}</td>"
                      f"<td>{st.objective:.5g}</td><td>{st.wall_time_s:.1f}</td><td>{html.escape(st.start)}</td>"
                      f"<td>{'yes' if st.kept else 'no: another start is reported'}</td></tr>"
                      for st in outcome.stages)
     status = {"ok": "solved", "failed": "NOT solved", "implausible": "solved, implausible",
               "unchecked": "solved, not re-simulated"}[outcome.verdict]
-    multi = outcome.metadata.get("starts")
+    multi = outcome.metadata.starts
     starts = f"<p>{html.escape(multi_start_line(multi))} (ocp.starts; every start's stages below).</p>" if multi else ""
     para = {"ok": "", "failed": f"<p class='fail'>{html.escape(outcome.failure_paragraph())}</p>",
             "implausible": f"<p class='fail'>{html.escape(outcome.implausible_paragraph())}</p>",
@@ -247,7 +251,7 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
              f"(tolerance {rs.tolerances['base_m'] * 1000:g} mm): "
              f"{'within tolerance' if rs.within_tolerance else 'OUTSIDE tolerance'}.</p>") if rs else \
         "<p>No re-simulation (the solve failed or it was switched off).</p>"
-    cl = getattr(outcome, "closed_loop", None)
+    cl = outcome.closed_loop
     if cl is not None:
         resim += (f"<p>Closed loop (the pipeline's step-3 motor PD with the optimum's motor torques as feedforward) "
                   f"over {cl.cycles} cycles: max joint error {cl.max_joint_error_deg:.2f} deg (RMS "
@@ -269,16 +273,16 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
         fig.tight_layout()
         figs.append(_save(fig, out_dir / "closed_loop.png"))
     imgs = "".join(f"<p><img src='{p.name}' alt='{p.stem}'></p>" for p in figs)
-    energy = ", ".join(f"{k} {v:.4g} J" for k, v in m["energy_j"].items())
+    energy = ", ".join(f"{k} {v:.4g} J" for k, v in m.energy_j.items())
     body = f"""<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(outcome.problem_name)}: OCP</title>
 <style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} td,th{{border:1px solid #ccc;padding:2px 6px}}
 table{{border-collapse:collapse}} .fail{{color:#a00}} .unchecked{{color:#555}}</style></head><body>
 <h1>{html.escape(outcome.problem_name)}: optimal control ({status})</h1>{para}
 {starts}
 <p>IPOPT status <b>{html.escape(outcome.solve.status)}</b>, {outcome.solve.iterations} iterations (final stage),
-objective {outcome.solve.objective:.6g}; cycle {m['cycle_time_s'] * 1000:.1f} ms, flight (GRF below 0.1 % BW)
-{m['flight_time_s'] * 1000:.1f} ms, clearance at mid-flight {clearance},
-peak GRF {m['peak_grf_bw']:.2f} BW; energies per cycle (both legs): {html.escape(energy)}.</p>
+objective {outcome.solve.objective:.6g}; cycle {m.cycle_time_s * 1000:.1f} ms, flight (GRF below 0.1 % BW)
+{m.flight_time_s * 1000:.1f} ms, clearance at mid-flight {clearance},
+peak GRF {m.peak_grf_bw:.2f} BW; energies per cycle (both legs): {html.escape(energy)}.</p>
 {running_html(m)}
 <h2>Peak voltage per joint</h2><table><tr><th>joint</th><th>OCP [V]</th><th>pipeline step 3, settled cycle [V]</th></tr>{vrows}</table>
 {mesh}
@@ -288,7 +292,7 @@ peak GRF {m['peak_grf_bw']:.2f} BW; energies per cycle (both legs): {html.escape
 <p>Sum of |multiplier|: objective decrease per unit relaxation of every bound of the group (group units).</p>
 <table><tr><th>group</th><th>what</th><th>size</th><th>active</th><th>sum |multiplier|</th><th>largest at</th>
 <th>max violation</th></tr>{rows}</table>
-{codesign_html(outcome.metadata.get('codesign'))}
+{codesign_html(outcome.metadata.codesign)}
 <h2>Re-simulation</h2>{resim}
 <h2>Figures</h2>{imgs}
 <p>Data: summary.json, constraints.json, trajectory.csv / trajectory.npz (collocation points), nodes.npz.</p>

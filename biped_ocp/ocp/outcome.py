@@ -1,0 +1,523 @@
+"""Typed results of an OCP solve: stages, starts, metrics, timing, metadata and the outcome itself.
+
+Everything downstream (the CLI, the reports, batch jobs, the benchmarks) reads these attributes;
+nothing reads a dictionary with a default. ``to_dict`` gives the JSON-ready form of summary.json.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from biped_ocp.ocp.nlp import SolveResult
+from biped_ocp.ocp.resim import ClosedLoop, Resimulation
+
+
+def _plain(obj) -> dict:
+    """A dataclass as a dict without its None entries."""
+    return {k: v for k, v in dataclasses.asdict(obj).items() if v is not None}
+
+
+_LEGS = {"mirror": ", one leg mirrored", "none": ", both legs", "half_cycle": ", half cycle"}
+
+
+@dataclass(frozen=True)
+class StageSetting:
+    """The problem one continuation stage solved: its mesh, scheme, legs and contact values.
+
+    Attributes
+    ----------
+    intervals : int
+    transcription : str
+        The scheme in words, e.g. ``Radau IIA degree 2``.
+    symmetry : str
+        ``mirror``, ``none`` or ``half_cycle`` (``ocp.symmetry``).
+    smoothing_m : float
+        Contact smoothing width [m].
+    friction_velocity_m_per_s : float
+        Regularized Coulomb friction's velocity scale [m/s].
+    stiffness_n_per_m_pow : float
+        Contact stiffness [N / m^n].
+    damping_width : float
+        Contact damping's smoothing width [1].
+    cable_smoothing_nm : float or None
+        u-SEA cable smoothing width [N m] (None: no u-SEA).
+    solve : str or None
+        The co-design's name of the solve (None: a stage of the continuation).
+    """
+
+    intervals: int
+    transcription: str
+    symmetry: str
+    smoothing_m: float
+    friction_velocity_m_per_s: float
+    stiffness_n_per_m_pow: float
+    damping_width: float
+    cable_smoothing_nm: float | None = None
+    solve: str | None = None
+
+    @property
+    def legs(self) -> str:
+        """The symmetry in words for the stage lines, e.g. ``", one leg mirrored"``."""
+        return _LEGS.get(self.symmetry, f", {self.symmetry}")
+
+    def text(self) -> str:
+        """In words, e.g. ``160 intervals (Radau IIA degree 2), one leg mirrored; smoothing 0.1 mm,
+        friction velocity 0.01 m/s, stiffness 2e+06 N/m^n, damping width 0.01``."""
+        legs = self.legs
+        parts = [f"smoothing {self.smoothing_m * 1e3:.3g} mm",
+                 f"friction velocity {self.friction_velocity_m_per_s:.3g} m/s",
+                 f"stiffness {self.stiffness_n_per_m_pow:.3g} N/m^n", f"damping width {self.damping_width:.3g}"]
+        if self.cable_smoothing_nm is not None:
+            parts.append(f"cable smoothing {self.cable_smoothing_nm:.3g} N m")
+        head = f"{self.solve}: " if self.solve else ""
+        return f"{head}{self.intervals} intervals ({self.transcription}){legs}; " + ", ".join(parts)
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return _plain(self)
+
+
+@dataclass(frozen=True)
+class StageReport:
+    """One solve of the continuation.
+
+    Attributes
+    ----------
+    setting : StageSetting
+        Mesh, scheme, legs and contact values of the stage.
+    status : str
+        IPOPT's return status.
+    iterations : int
+    objective : float
+    wall_time_s : float
+        Solve time [s].
+    start : str
+        Where the stage started: the initial guess, the previous mesh's solution interpolated, or
+        the previous stage warm (primal point only, or primal-dual with IPOPT's warm start).
+    peak_voltage_v : dict of str -> float
+        Peak |U| per actuated joint of the solved model (both legs of a mirrored OCP equal) [V].
+    kept : bool
+        The stage belongs to the continuation whose result is reported (False: another start of a
+        multi-start, ``ocp.starts``, that reached a worse optimum or failed).
+    function_eval_s : float
+        Of ``wall_time_s``, the time in the NLP's function evaluations (IPOPT's ``t_wall_nlp_*``) [s].
+    """
+
+    setting: StageSetting
+    status: str
+    iterations: int
+    objective: float
+    wall_time_s: float
+    start: str = ""
+    peak_voltage_v: dict = field(default_factory=dict)
+    kept: bool = True
+    function_eval_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (the setting's entries under ``contact``)."""
+        out = dataclasses.asdict(self)
+        out["contact"] = self.setting.to_dict()
+        del out["setting"]
+        return out
+
+
+@dataclass(frozen=True)
+class StartRecord:
+    """One start of a multi-start (``ocp.starts``).
+
+    Attributes
+    ----------
+    start : int
+        1-based.
+    seed : int
+        Seed of the guess perturbation (0: the initial guess itself).
+    status : str
+    objective : float
+    success : bool
+    iterations : int
+        Over every stage of the start.
+    reported : bool
+        This start's optimum is the outcome's.
+    """
+
+    start: int
+    seed: int
+    status: str
+    objective: float
+    success: bool
+    iterations: int
+    reported: bool
+
+
+def multi_start_line(starts: tuple[StartRecord, ...]) -> str:
+    """One line on a multi-start: each start's final and which is reported."""
+    finals = ", ".join((f"{st.objective:.6g}" if st.success else st.status) + (" (reported)" if st.reported else "")
+                       for st in starts)
+    return (f"multi-start: {len(starts)} runs of the continuation, finals {finals}; the result is the best of these "
+            "local optima, not a global one")
+
+
+@dataclass(frozen=True)
+class GaitMetrics:
+    """Figures of a running gait over the full cycle.
+
+    Attributes
+    ----------
+    step_length_m : float
+    average_speed_m_per_s : float
+    flight_time_per_step_s : float
+        Time with the total vertical GRF below 0.1 % of the weight, per step [s].
+    peak_vertical_grf_bw : float
+        Peak total vertical GRF [body weights].
+    peak_vertical_grf_bw_by_foot : dict of str -> float
+        [body weights].
+    stance_side_in_horizon : str
+        The leg on the ground in the transcribed half cycle's stance phase.
+    """
+
+    step_length_m: float
+    average_speed_m_per_s: float
+    flight_time_per_step_s: float
+    peak_vertical_grf_bw: float
+    peak_vertical_grf_bw_by_foot: dict
+    stance_side_in_horizon: str
+
+
+@dataclass(frozen=True)
+class OcpMetrics:
+    """Figures of an optimum (full robot, full cycle).
+
+    Attributes
+    ----------
+    cycle_time_s : float
+    flight_time_s : float
+        Time with the total vertical GRF below 0.1 % of the weight (resolution: one point spacing) [s].
+    flight_phase_s : float
+        Duration of the transcribed flight phase (0 without one) [s].
+    peak_voltage_v, peak_current_a : dict of str -> float
+        Per actuated joint, at the collocation points [V], [A].
+    peak_grf_bw : float
+        Peak total vertical GRF [body weights].
+    energy_j : dict of str -> float
+        Cost integrals per cycle, both legs [J].
+    objective : float
+    min_contact_height_in_flight_m : float or None
+        Lowest contact point while in the air (None: never in the air) [m].
+    max_lowest_contact_height_m : float
+        Highest the lowest contact point gets [m].
+    base_height_range_m : float or None
+        Peak-to-peak base height (None: no vertical base joint) [m].
+    clearance_mid_flight_m : float or None
+        Lowest contact point at the middle node of the flight phase (None: no flight phase) [m].
+    gait : GaitMetrics or None
+        Running only.
+    """
+
+    cycle_time_s: float
+    flight_time_s: float
+    flight_phase_s: float
+    peak_voltage_v: dict
+    peak_current_a: dict
+    peak_grf_bw: float
+    energy_j: dict
+    objective: float
+    min_contact_height_in_flight_m: float | None
+    max_lowest_contact_height_m: float
+    base_height_range_m: float | None
+    clearance_mid_flight_m: float | None = None
+    gait: GaitMetrics | None = None
+
+    def to_dict(self) -> dict:
+        """JSON-ready form: one flat dict (the gait's figures beside the others)."""
+        out = dataclasses.asdict(self)
+        gait = out.pop("gait")
+        return {**out, **(gait or {})}
+
+
+@dataclass(frozen=True)
+class OcpTiming:
+    """Wall times of a solve [s].
+
+    Attributes
+    ----------
+    total_s : float
+    pipeline_s : float
+        The pipeline run that gives the initial guess.
+    transcription_s : float
+        Transcribing the first stage and its guess.
+    setup_s : float
+        Building solvers and their derivative Functions (every stage, every start).
+    solve_s : float
+        IPOPT, summed over every stage and start (also those run in parallel).
+    reused_solver : bool
+        Every stage's solver came from an earlier solve in this process.
+    start_workers : int
+        Worker processes of a multi-start (0: the starts ran in this process).
+    resimulation_s, closed_loop_s : float or None
+        The open- and closed-loop re-simulations (None: not run).
+    """
+
+    total_s: float
+    pipeline_s: float
+    transcription_s: float
+    setup_s: float
+    solve_s: float
+    reused_solver: bool = False
+    start_workers: int = 0
+    resimulation_s: float | None = None
+    closed_loop_s: float | None = None
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return _plain(self)
+
+
+@dataclass(frozen=True)
+class ElasticDiagnosis:
+    """The elastic problem of a failed solve: one penalized slack per inequality group.
+
+    Attributes
+    ----------
+    status : str
+    iterations : int
+    penalty : float
+    slack : dict of str -> float
+        Slack per softened group [scaled group unit].
+    """
+
+    status: str
+    iterations: int
+    penalty: float
+    slack: dict
+
+    def nonzero(self, tol: float = 1e-6) -> dict:
+        """The groups whose slack exceeds ``tol``."""
+        return {k: v for k, v in self.slack.items() if v > tol}
+
+
+@dataclass(frozen=True)
+class OcpMetadata:
+    """What was solved.
+
+    Attributes
+    ----------
+    problem : str
+    transcription : dict
+        The final stage's ``ocp.transcription``.
+    intervals : int
+    symmetry : str
+    segments : list
+        Phases of the final mesh, ``[name, intervals]``.
+    variables, constraints : int
+        NLP size.
+    actuated, feet : list of str
+    mass_kg : float
+        Robot mass [kg].
+    supply_voltage_v : float
+    objective_weights : dict
+    hessian : str
+    pipeline_peak_voltage_v : dict of str -> float
+        Peak |U| of the pipeline's step 3 over its settled cycle [V].
+    pipeline_tracking_error_deg : dict of str -> float
+        Largest |q_el - q_d| of step 3 over its settled cycle [deg].
+    starts : tuple of StartRecord
+        Empty for a single start.
+    codesign : dict or None
+        The co-design's table (co-design problems only).
+    """
+
+    problem: str
+    transcription: dict
+    intervals: int
+    symmetry: str
+    segments: list
+    variables: int
+    constraints: int
+    actuated: list
+    feet: list
+    mass_kg: float
+    supply_voltage_v: float
+    objective_weights: dict
+    hessian: str
+    pipeline_peak_voltage_v: dict = field(default_factory=dict)
+    pipeline_tracking_error_deg: dict = field(default_factory=dict)
+    starts: tuple = ()
+    codesign: dict | None = None
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        out = _plain(self)
+        out["starts"] = [dataclasses.asdict(s) for s in self.starts]
+        return out
+
+
+@dataclass(frozen=True)
+class OcpOutcome:
+    """Everything a solve produced.
+
+    Attributes
+    ----------
+    problem_name : str
+    success : bool
+        The final stage solved (IPOPT success) at the problem's contact.
+    solve : SolveResult
+        Final stage.
+    stages : tuple of StageReport
+    points : Trajectory
+        Full-robot signals at the collocation points (q, v, theta, dtheta, voltage, current,
+        motor_speed, joint_motor_torque, spring_torque, electrical_power, grf_z, contact_z).
+    nodes : Trajectory
+        States at the interval boundaries and the voltages.
+    metrics : OcpMetrics
+    resimulation : Resimulation or None
+    elastic : ElasticDiagnosis or None
+        When the solve failed and the problem asks for the diagnosis.
+    limits : Limits
+        Bounds of the groups and where they came from.
+    timing : OcpTiming
+    metadata : OcpMetadata
+    closed_loop : ClosedLoop or None
+    mesh_check : MeshRefinement or None
+        The optimum re-solved on twice the intervals (``api.optimize(check_mesh=True)``).
+    """
+
+    problem_name: str
+    success: bool
+    solve: SolveResult
+    stages: tuple[StageReport, ...]
+    points: object
+    nodes: object
+    metrics: OcpMetrics
+    resimulation: Resimulation | None
+    elastic: ElasticDiagnosis | None
+    limits: object
+    timing: OcpTiming
+    metadata: OcpMetadata
+    closed_loop: ClosedLoop | None = None
+    mesh_check: MeshRefinement | None = None
+
+    @property
+    def status(self) -> str:
+        """IPOPT's status of the final stage."""
+        return self.solve.status
+
+    @property
+    def verdict(self) -> str:
+        """``ok`` (solved, and the re-simulations agree with the optimum within their tolerances),
+        ``failed`` (IPOPT did not solve), ``implausible`` (solved, but a re-simulation disagrees beyond
+        its stated tolerance) or ``unchecked`` (solved, not re-simulated: asked not to)."""
+        if not self.success:
+            return "failed"
+        rs, cl = self.resimulation, self.closed_loop
+        if (rs is not None and not rs.within_tolerance) or (cl is not None and not cl.within_tolerance):
+            return "implausible"
+        return "unchecked" if rs is None else "ok"
+
+    def unchecked_paragraph(self) -> str:
+        """What an ``unchecked`` verdict does not say."""
+        return (f"The OCP {self.problem_name} solved ({self.solve.status}), but its optimum was not re-simulated "
+                "(--no-resimulate): whether the transcription resolves the motion it claims (open loop) and the "
+                "step-3 controller holds it (closed loop) is not checked; a coarse mesh can solve to an optimum "
+                "that no simulation reproduces. Run without --no-resimulate to check it.")
+
+    def implausible_paragraph(self) -> str:
+        """Why the optimum is implausible (the re-simulations' errors against their tolerances)."""
+        parts = []
+        rs, cl = self.resimulation, self.closed_loop
+        if rs is not None and not rs.within_tolerance:
+            parts.append(f"the open-loop re-simulation of one cycle departs from the optimum by "
+                         f"{rs.max_joint_error_deg:.2f} deg (joints) and {rs.max_base_error_m * 1e3:.1f} mm (base), "
+                         f"beyond {rs.tolerances['joint_deg']:g} deg / {rs.tolerances['base_m'] * 1e3:g} mm")
+        if cl is not None and not cl.within_tolerance:
+            parts.append(f"the closed-loop re-simulation over {cl.cycles} cycles departs by {cl.max_joint_error_deg:.2f} "
+                         f"deg and {cl.max_base_error_m * 1e3:.1f} mm, beyond {cl.tolerances['joint_deg']:g} deg / "
+                         f"{cl.tolerances['base_m'] * 1e3:g} mm")
+        open_loop_bad = rs is not None and not rs.within_tolerance
+        cause = (" The transcription does not resolve the motion it claims (refine the mesh, bound the stance time "
+                 "or the peak GRF)." if open_loop_bad else
+                 " The open loop reproduces the optimum, so the transcription resolves it; the step-3 controller does "
+                 "not hold the motion over the cycles (a gait the feedback cannot stabilize, or no voltage left for "
+                 "the feedback: see the peak voltages).")
+        return (f"The OCP {self.problem_name} solved ({self.solve.status}) but the optimum is implausible: "
+                + "; ".join(parts) + "." + cause)
+
+    def failure_paragraph(self) -> str:
+        """One paragraph naming IPOPT's status and the violated groups with where."""
+        bad = self.solve.violated(1e-6)
+        groups = "; ".join(f"{g.name} (by {g.max_violation:.3g}, at {g.where})" for g in bad) or "none above 1e-6"
+        text = (f"The OCP {self.problem_name} did not solve: IPOPT returned {self.solve.status} after "
+                f"{self.solve.iterations} iterations. Most violated constraint groups at the returned point: {groups}.")
+        if self.elastic is not None:
+            nz = [f"{k} (slack {v:.3g})" for k, v in self.elastic.nonzero().items()]
+            text += (" The elastic problem (one penalized slack per group) "
+                     f"{'keeps nonzero slack on: ' + ', '.join(nz) if nz else 'needs no slack'}"
+                     f" (elastic solve: {self.elastic.status}).")
+        return text
+
+
+@dataclass(frozen=True)
+class MeshRefinement:
+    """The problem re-solved on a finer mesh from an optimum (:func:`biped_ocp.ocp.run.refine_mesh`).
+
+    Attributes
+    ----------
+    intervals : tuple of int
+        Coarse and fine interval counts.
+    solve : SolveResult
+        The fine mesh's solve.
+    metrics : OcpMetrics
+        Its figures.
+    wall_time_s : float
+        Set-up and solve of the fine mesh [s].
+    coarse_objective : float
+        The refined optimum's objective.
+    coarse_peak_voltage_v : dict of str -> float
+        Its peak |U| per actuated joint [V].
+    """
+
+    intervals: tuple[int, int]
+    solve: SolveResult
+    metrics: OcpMetrics | None
+    wall_time_s: float
+    coarse_objective: float
+    coarse_peak_voltage_v: dict
+
+    @property
+    def objective_change(self) -> float:
+        """|J_fine - J_coarse| / |J_coarse| [1]."""
+        return abs(self.solve.objective - self.coarse_objective) / abs(self.coarse_objective)
+
+    @property
+    def peak_voltage_change_v(self) -> dict:
+        """|peak |U|_fine - peak |U|_coarse| per actuated joint [V] (NaN where the fine mesh failed)."""
+        if self.metrics is None:
+            return {j: math.nan for j in self.coarse_peak_voltage_v}
+        fine = self.metrics.peak_voltage_v
+        return {j: abs(fine[j] - v) for j, v in self.coarse_peak_voltage_v.items()}
+
+    def within(self, rel_objective: float, volts: float) -> bool:
+        """Solved, and objective and every peak voltage within the tolerances."""
+        return self.solve.success and self.objective_change <= rel_objective and \
+            max(self.peak_voltage_change_v.values()) <= volts
+
+    def summary(self) -> dict:
+        """Plain figures for summary.json: meshes, the fine solve's status, iterations, objective and
+        peak voltages, and the changes against the coarse mesh."""
+        return {"intervals": list(self.intervals), "status": self.solve.status, "success": self.solve.success,
+                "iterations": self.solve.iterations, "objective": self.solve.objective,
+                "objective_change": self.objective_change,
+                "peak_voltage_v": self.metrics.peak_voltage_v if self.metrics is not None else None,
+                "peak_voltage_change_v": self.peak_voltage_change_v, "wall_time_s": self.wall_time_s}
+
+    def line(self) -> str:
+        """The check in one line: both meshes' objectives and peak voltages."""
+        n, n2 = self.intervals
+        head = f"mesh check ({n} -> {n2} intervals, from this optimum): {self.solve.status}"
+        if not self.solve.success or self.metrics is None:
+            return head + "; the finer mesh gives no figures"
+        u1, u2 = self.coarse_peak_voltage_v, self.metrics.peak_voltage_v
+        volts = ", ".join(f"{j} {u1[j]:.2f} -> {u2[j]:.2f} V" for j in u1)
+        return (f"{head}, objective {self.coarse_objective:.6g} -> {self.solve.objective:.6g} "
+                f"({100 * self.objective_change:.2f} %), peak |U| {volts}")
