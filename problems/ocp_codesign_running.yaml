@@ -88,7 +88,7 @@ ocp:
     clearance: {enabled: false}
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 4.0}
-  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  objective: {positive_work: 1.0, joule_losses: 0.1}
   # continuation: a 30-interval solve with a 10x softer contact and friction (from the template guess),
   # interpolated onto the 80-interval mesh and re-solved there, then the problem's own contact
   continuation:

@@ -81,7 +81,7 @@ ocp:
     # points (234 BW peak GRF; the re-simulation misses it by 24 deg): measured, see the report
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 6.0}
-  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  objective: {positive_work: 1.0, joule_losses: 0.1}
   # The problem's mesh: 160 intervals of Radau IIA degree 2 (L-stable, order 3); the coarse
   # continuation stages use degree 3, with which the 40-interval mesh resolves the contact steps
   # (degree 2 there failed the 0.3 mm step: README "Local optima").

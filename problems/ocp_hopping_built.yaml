@@ -101,7 +101,7 @@ ocp:
     # cable is exact to 7e-4 N m; at 1.5 N m (measured) the objective was 83.7 with every joint at
     # 24 V and the closed loop drifted 19 deg over 5 cycles
     cable_tension: {enabled: true, min_nm: 0.5}
-  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  objective: {positive_work: 1.0, joule_losses: 0.1}
   # continuation: a 40-interval solve with a 10x softer contact, interpolated onto the 160-interval
   # mesh (monotone barrier from 1e-3, solver.mesh_start_mu_init), re-solved there, then a 3x softer
   # contact, then the problem's own contact (each stage warm-started); measured with the cable

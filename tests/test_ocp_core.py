@@ -218,10 +218,14 @@ def test_implausible_paragraph_names_the_cause():
     from types import SimpleNamespace
 
     from biped_ocp.ocp.outcome import OcpOutcome
+    from biped_ocp.ocp.resim import Resimulation
 
-    tol = {"joint_deg": 2.0, "base_m": 0.01}
-    good_open = SimpleNamespace(within_tolerance=True, max_joint_error_deg=0.04, max_base_error_m=1e-5, tolerances=tol)
-    bad_open = SimpleNamespace(within_tolerance=False, max_joint_error_deg=16.4, max_base_error_m=4e-3, tolerances=tol)
+    tol = {"joint_deg": 2.0, "base_m": 0.01, "velocity": 0.1, "current": 0.1}
+    good_open = SimpleNamespace(within_tolerance=True, max_joint_error_deg=0.04, max_base_error_m=1e-5, tolerances=tol,
+                                velocity_error={"knee": 0.01}, current_error={"knee": 0.02})
+    bad_open = SimpleNamespace(within_tolerance=False, max_joint_error_deg=16.4, max_base_error_m=4e-3, tolerances=tol,
+                               velocity_error={"knee": 0.31}, current_error={"knee": 0.02})
+    bad_open.line = lambda: Resimulation.line(bad_open)
     bad_closed = SimpleNamespace(within_tolerance=False, cycles=5, max_joint_error_deg=19.3, max_base_error_m=0.069,
                                  tolerances={"joint_deg": 5.0, "base_m": 0.02})
     base = dict(problem_name="p", solve=SimpleNamespace(status="Solve_Succeeded"))
@@ -231,7 +235,8 @@ def test_implausible_paragraph_names_the_cause():
     assert "open loop reproduces the optimum" in controller and "transcription does not resolve" not in controller
     transcription = OcpOutcome.implausible_paragraph(SimpleNamespace(resimulation=bad_open, closed_loop=bad_closed,
                                                                      **base))
-    assert "16.40 deg" in transcription and "transcription does not resolve" in transcription
+    assert "16.400 deg" in transcription and "transcription does not resolve" in transcription
+    assert "velocity 31.0 % and current 2.0 % of their peaks -> OUTSIDE" in transcription, transcription
 
 
 def test_an_optimum_not_re_simulated_is_unchecked_not_ok(tmp_path):
@@ -380,7 +385,6 @@ def test_multi_start_reports_the_best_continuation(monkeypatch):
     here."""
     from biped_ocp import workers
     from biped_ocp.ocp.continuation import START_WORKERS_ENV
-    from biped_ocp.ocp.outcome import multi_start_line
     from biped_ocp.ocp.run import solve_ocp
 
     loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
@@ -407,8 +411,10 @@ def test_multi_start_reports_the_best_continuation(monkeypatch):
     starts = out.metadata.starts
     assert [st.reported for st in starts] == [r[0].kept for r in runs]
     assert [st.iterations for st in starts] == [r[0].iterations + r[1].iterations for r in runs]
-    line = multi_start_line(starts)
-    assert "(reported)" in line and line.count(",") >= 2 and "not a global one" in line
+    line = out.metadata.starts_line()
+    assert line.startswith("best found over 3 starts: ") and "not a certified global one" in line, line
+    assert line.count(",") >= 2 and f"{out.solve.objective:.6g}" in line, line
+    assert out.metadata.signature["packages"]["casadi"] and out.metadata.signature["cpu"]
 
 
 def test_step_control_halves_a_contact_step_whose_objective_jumps():

@@ -47,8 +47,6 @@ def optimize(file: FileArg, overrides: Overrides = None,
                "stage(s) + final")
     folder = out if out is not None else api.report_dir(loaded) / "ocp"
     outcome = api.optimize(loaded, resimulate=resimulate, out_dir=folder, check_mesh=check_mesh)
-    from biped_ocp.ocp.outcome import multi_start_line
-
     typer.echo(f"status {outcome.verdict}: {_VERDICT_GLOSS[outcome.verdict]}")
     for st in outcome.stages:
         step = f" ({st.start})" if "halfway" in st.start else ""  # a stage step control inserted
@@ -56,7 +54,7 @@ def optimize(file: FileArg, overrides: Overrides = None,
                    f"{st.objective:.6g}, {st.wall_time_s:.1f} s{step}"
                    + ("" if st.kept else " (another start's; not reported)"))
     if outcome.metadata.starts:
-        typer.echo(multi_start_line(outcome.metadata.starts))
+        typer.echo(outcome.metadata.starts_line())
     m = outcome.metrics
     t = outcome.timing
     summed = f" (summed over the starts, {t.start_workers} at a time)" if t.start_workers else ""
@@ -67,17 +65,21 @@ def optimize(file: FileArg, overrides: Overrides = None,
         typer.echo(f"cycle {m.cycle_time_s * 1e3:.1f} ms, flight {m.flight_time_s * 1e3:.1f} ms, clearance at "
                    f"mid-flight {clear}, peak GRF {m.peak_grf_bw:.2f} BW")
         typer.echo("peak |U| [V]: " + ", ".join(f"{j} {v:.2f}" for j, v in m.peak_voltage_v.items()))
-        typer.echo("energy per cycle [J]: " + ", ".join(f"{k} {v:.4g}" for k, v in m.energy_j.items()))
-        active = sorted((g for g in outcome.solve.groups if g.multiplier_sum > 0 and g.name != "defects"),
+        sim = outcome.resimulation.energy_j if outcome.resimulation is not None else {}
+        typer.echo("energy per cycle [J]: " + ", ".join(f"{k} {v:.4g}" + (f" (re-simulated {sim[k]:.4g})" if k in sim
+                                                                         else "") for k, v in m.energy_j.items()))
+        from biped_ocp.ocp.outcome import group_kind
+
+        active = sorted((g for g in outcome.solve.groups if g.multiplier_sum > 0 and group_kind(g.name) != "structure"),
                         key=lambda g: -g.multiplier_sum)[:5]
         for g in active:
-            typer.echo(f"  active {g.name}: sum |lambda| {g.multiplier_sum:.4g} ({g.active} entries, largest at "
-                       f"{g.where_active})")
+            typer.echo(f"  active {g.name} ({group_kind(g.name)}): sum |lambda| {g.multiplier_sum:.4g} ({g.active} "
+                       f"entries, largest at {g.where_active})")
+        if outcome.regularization_line():
+            typer.echo(outcome.regularization_line())
         rs = outcome.resimulation
         if rs is not None:
-            typer.echo(f"re-simulation (open loop, one cycle): joint error {rs.max_joint_error_deg:.3f} deg, base "
-                       f"{rs.max_base_error_m * 1e3:.2f} mm -> {'within' if rs.within_tolerance else 'OUTSIDE'} "
-                       f"tolerance ({rs.tolerances['joint_deg']:g} deg, {rs.tolerances['base_m'] * 1e3:g} mm)")
+            typer.echo(f"re-simulation (open loop, one cycle): {rs.line()}")
         cl = outcome.closed_loop
         if cl is not None:
             typer.echo(f"closed loop ({cl.cycles} cycles, step-3 controller): joint error max {cl.max_joint_error_deg:.2f} "
@@ -87,6 +89,8 @@ def optimize(file: FileArg, overrides: Overrides = None,
         if outcome.mesh_check is not None:
             typer.echo(outcome.mesh_check.line())
     typer.echo(f"report: {folder / 'index.html'}")
+    if outcome.starts_paragraph():
+        typer.echo(outcome.starts_paragraph(), err=True)
     if outcome.verdict == "unchecked":
         typer.echo(outcome.unchecked_paragraph(), err=True)
     if outcome.verdict == "failed":

@@ -157,6 +157,11 @@ def solution_guess(source: PeriodicOcp, result, p_value: np.ndarray, target: Per
     else:
         blocks["x"] = np.vstack([np.interp(ts_new, ts, row) for row in x_src])
         blocks["u"] = source.scheme.resample_controls(tu, u_src, tu_new, float(node_t[-1] - node_t[0]))
+    if "positive_power" in result.values and "positive_power" in [b.name for b in target.nlp._blocks]:
+        s_src = (source.view.expand_u @ result.values["positive_power"])[target.view.u_kept]
+        same = list(source.segments) == list(target.segments) and source.scheme == target.scheme
+        tp, tp_new = source.scheme.point_times(node_t), target.scheme.point_times(t_nodes)
+        blocks["positive_power"] = s_src if same else np.vstack([np.interp(tp_new, tp, row) for row in s_src])
     if "xdot" in [b.name for b in target.nlp._blocks]:
         blocks["xdot"] = np.gradient(blocks["x"], ts_new, axis=1)
     return Guess(blocks)

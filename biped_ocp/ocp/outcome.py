@@ -19,6 +19,26 @@ def _plain(obj) -> dict:
     return {k: v for k, v in dataclasses.asdict(obj).items() if v is not None}
 
 
+#: What each constraint group of the OCP stands for: a ``limit`` of the hardware or the physics, the
+#: ``task`` the problem asks for, a ``regularization`` bound that shapes the transcription but is no
+#: physical limit (an optimum it decides is the bound's, not the actuators'), or ``structure`` (the
+#: dynamics and the cycle's closure, which hold by construction).
+GROUP_KINDS = {
+    "voltage": "limit", "current_peak": "limit", "current_rms": "limit", "motor_speed": "limit",
+    "gearhead_torque_peak": "limit", "gearhead_torque_rms": "limit", "joint_range": "limit",
+    "spring_deflection": "limit", "cable_tension": "limit", "friction_cone": "limit", "peak_grf": "limit",
+    "flight_contact": "task", "flight_time": "task", "clearance": "task", "apex_height": "task",
+    "average_speed": "task", "tracking_tolerance": "task", "swing_clearance": "task",
+    "stance_time": "regularization", "cycle_time": "regularization", "peak_voltage_epigraph": "structure",
+    "positive_work_epigraph": "structure", "periodicity": "structure", "base_x_anchor": "structure",
+}
+
+
+def group_kind(name: str) -> str:
+    """:data:`GROUP_KINDS` of a group (the collocation defects are ``structure``)."""
+    return "structure" if name.startswith("defects") else GROUP_KINDS.get(name, "limit")
+
+
 _LEGS = {"mirror": ", one leg mirrored", "none": ", both legs", "half_cycle": ", half cycle"}
 
 
@@ -149,14 +169,6 @@ class StartRecord:
     success: bool
     iterations: int
     reported: bool
-
-
-def multi_start_line(starts: tuple[StartRecord, ...]) -> str:
-    """One line on a multi-start: each start's final and which is reported."""
-    finals = ", ".join((f"{st.objective:.6g}" if st.success else st.status) + (" (reported)" if st.reported else "")
-                       for st in starts)
-    return (f"multi-start: {len(starts)} runs of the continuation, finals {finals}; the result is the best of these "
-            "local optima, not a global one")
 
 
 @dataclass(frozen=True)
@@ -324,8 +336,12 @@ class OcpMetadata:
         Largest |q_el - q_d| of step 3 over its settled cycle [deg].
     starts : tuple of StartRecord
         Empty for a single start.
+    start_tolerance : float
+        A start within this fraction of the best final reached it (``ocp.starts.tolerance``).
     codesign : dict or None
         The co-design's table (co-design problems only).
+    signature : dict
+        Machine and library versions the optimum was computed with (:func:`biped_ocp.environment.signature`).
     """
 
     problem: str
@@ -344,13 +360,35 @@ class OcpMetadata:
     pipeline_peak_voltage_v: dict = field(default_factory=dict)
     pipeline_tracking_error_deg: dict = field(default_factory=dict)
     starts: tuple = ()
+    start_tolerance: float = 0.01
     codesign: dict | None = None
+    signature: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """JSON-ready form."""
         out = _plain(self)
         out["starts"] = [dataclasses.asdict(s) for s in self.starts]
         return out
+
+    def starts_line(self) -> str:
+        """How the optimum was found, in one line: the best over the starts, every start's final and how
+        many reached the best within the tolerance ('' for a single start)."""
+        if not self.starts:
+            return ""
+        best = next(s for s in self.starts if s.reported)
+        solved = [s for s in self.starts if s.success and math.isfinite(s.objective)]
+        near = [s for s in solved if abs(s.objective - best.objective) <= self.start_tolerance * abs(best.objective)]
+        finals = ", ".join(f"{s.objective:.6g}" if s.success else s.status for s in self.starts)
+        return (f"best found over {len(self.starts)} starts: {best.objective:.6g} (finals {finals}; {len(near)} of "
+                f"{len(self.starts)} within {100 * self.start_tolerance:g} % of the best): a local optimum, the best of "
+                "these starts, not a certified global one")
+
+    @property
+    def starts_agree(self) -> bool:
+        """Every start solved and reached the best within the tolerance (True for a single start)."""
+        best = [s for s in self.starts if s.reported]
+        return not best or all(s.success and abs(s.objective - best[0].objective) <=
+                               self.start_tolerance * abs(best[0].objective) for s in self.starts)
 
 
 @dataclass(frozen=True)
@@ -427,9 +465,7 @@ class OcpOutcome:
         parts = []
         rs, cl = self.resimulation, self.closed_loop
         if rs is not None and not rs.within_tolerance:
-            parts.append(f"the open-loop re-simulation of one cycle departs from the optimum by "
-                         f"{rs.max_joint_error_deg:.2f} deg (joints) and {rs.max_base_error_m * 1e3:.1f} mm (base), "
-                         f"beyond {rs.tolerances['joint_deg']:g} deg / {rs.tolerances['base_m'] * 1e3:g} mm")
+            parts.append(f"the open-loop re-simulation of one cycle departs from the optimum: {rs.line()}")
         if cl is not None and not cl.within_tolerance:
             parts.append(f"the closed-loop re-simulation over {cl.cycles} cycles departs by {cl.max_joint_error_deg:.2f} "
                          f"deg and {cl.max_base_error_m * 1e3:.1f} mm, beyond {cl.tolerances['joint_deg']:g} deg / "
@@ -442,6 +478,30 @@ class OcpOutcome:
                  "the feedback: see the peak voltages).")
         return (f"The OCP {self.problem_name} solved ({self.solve.status}) but the optimum is implausible: "
                 + "; ".join(parts) + "." + cause)
+
+    def deciding_groups(self, kind: str) -> list:
+        """The active groups of one :data:`GROUP_KINDS` kind at the optimum, largest multiplier sum first."""
+        return sorted((g for g in self.solve.groups if group_kind(g.name) == kind and g.active and g.multiplier_sum > 0),
+                      key=lambda g: -g.multiplier_sum)
+
+    def regularization_line(self) -> str:
+        """Where a bound that is no physical limit is active: that it decides the optimum, with its
+        multiplier ('' where none is active)."""
+        active = self.deciding_groups("regularization")
+        if not active:
+            return ""
+        parts = "; ".join(f"{g.name} ({g.description}; sum |multiplier| {g.multiplier_sum:.4g})" for g in active)
+        return ("a regularization bound, not a physical limit, decides the optimum: " + parts +
+                " (relaxing it lowers the objective by about the multiplier per unit)")
+
+    def starts_paragraph(self) -> str:
+        """Where the starts disagree beyond ``ocp.starts.tolerance``: what that means ('' where they agree)."""
+        meta = self.metadata
+        if meta.starts_agree:
+            return ""
+        return (f"The starts of {self.problem_name} disagree: {meta.starts_line()}. The problem has other local "
+                "optima on the continuation's way; the reported one is the best found, and more starts "
+                "(ocp.starts.count) may find a better one.")
 
     def failure_paragraph(self) -> str:
         """One paragraph naming IPOPT's status and the violated groups with where."""

@@ -26,7 +26,6 @@ import numpy as np
 from biped_ocp.errors import UserError
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, Plant
-from biped_ocp.numeric import softplus
 from biped_ocp.ocp.design import design_entries, design_parameters
 from biped_ocp.ocp.nlp import WARM_START_OPTIONS, Nlp, SolveResult
 from biped_ocp.ocp.reduced import ReducedPlant
@@ -375,7 +374,7 @@ class PeriodicOcp:
         if ob.joule_losses:
             nlp.cost("joule_losses", self.cost_exprs["joule_losses"], ob.joule_losses)
         if ob.positive_work:
-            nlp.cost("positive_work", self.cost_exprs["positive_work"], ob.positive_work)
+            nlp.cost("positive_work", self._positive_work_epigraph(), ob.positive_work)
         if ob.peak_voltage:
             s = nlp.variable("peak_voltage", (view.nu, 1), lb=0.0, scale=supply, guess=supply, labels=view.u_labels)
             srep = ca.repmat(s, 1, int(u.shape[1]))
@@ -390,6 +389,17 @@ class PeriodicOcp:
         if ob.smoothness:
             du = (u - ca.horzcat(u[:, 1:], self._wrap_controls(u[:, :1]))) / supply
             nlp.cost("smoothness", ca.sum1(mult * ca.sum2(du**2)), ob.smoothness)
+
+    def _positive_work_epigraph(self) -> ca.MX:
+        """The positive electrical work per cycle, exact: one variable s >= max(U i, 0) per kept joint and
+        point (bounds s >= 0, group s - U i >= 0), integrated; minimized, s = max(U i, 0) at the optimum [J]."""
+        nlp, view, pts = self.nlp, self.view, self.disc.points
+        scale = self.supply * 2.0  # W: about the power of a few amperes at the supply
+        s = nlp.variable("positive_power", (view.nu, pts.count), lb=0.0, scale=scale, guess=scale,
+                         labels=view.u_labels)
+        nlp.constrain("positive_work_epigraph", s - self.outs["electrical_power"], lb=0.0, scale=scale, times=pts.t,
+                      labels=self.jn, description="epigraph s_j >= U_j i_j at every point [W]")
+        return ca.sum1(ca.DM(view.multiplicity) * self._cycle_integral(s))
 
     # ------------------------------------------------------------------ hooks (running.py overrides them)
     def _cycle_time(self, horizon: ca.MX) -> ca.MX:
@@ -417,7 +427,8 @@ class PeriodicOcp:
         decision variables. Rows: ``residual`` (the plant's implicit residual at xdot = y / h),
         every named output of the plant (``current``, ``contact_positions``, ...), the weighted
         integrands of the energy terms (``weighted_joule_losses`` w R i^2 [J], ``weighted_positive_work``
-        w softplus(U i) [J], ``weighted_electrical_work`` w U i [J], per kept joint) and, when that
+        w max(U i, 0) [J] (for the figures: the objective's term is the epigraph of :meth:`_costs`),
+        ``weighted_electrical_work`` w U i [J], per kept joint) and, when that
         group is on, ``friction_cone`` (mu F_n)^2 - F_t^2 [N^2] per contact point.
         """
         view = self.view
@@ -430,7 +441,7 @@ class PeriodicOcp:
         cur, power = outs["current"], outs["electrical_power"]
         res_ = p[self.plant.p["resistance"]][list(view.joints)]
         parts += [("weighted_joule_losses", wq * (res_ * cur**2)),
-                  ("weighted_positive_work", wq * softplus(power, self.spec.objective.work_smoothing_w)),
+                  ("weighted_positive_work", wq * ca.fmax(power, 0)),
                   ("weighted_electrical_work", wq * power)]
         if self.spec.constraints.friction_cone.enabled:
             f = outs["contact_forces"]

@@ -6,12 +6,14 @@ residual the OCP used) integrated by CVODES (BDF, the pipeline's
 voltages held piecewise constant on each interval (exactly the Radau transcription's control;
 for Hermite-Simpson the midpoint value is held over the interval). The state differences at the
 interval boundaries are the result; they measure the transcription error and, over a cycle of
-an unstable hopping motion, its growth.
+an unstable hopping motion, its growth. Each interval is integrated in :data:`SUBSTEPS` output
+steps, so that the energies along the simulated motion are integrated (Simpson's rule) and compared
+with the optimum's; joint velocities and motor currents are compared at the interval boundaries.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -39,6 +41,14 @@ class Resimulation:
         Largest base-height difference [m].
     max_error_by_label : dict of str -> float
         Largest difference of every q entry [m or rad].
+    velocity_error : dict of str -> float
+        Per actuated joint, the largest |v_sim - v_opt| at the boundaries over the joint's peak |v_opt| [1].
+    current_error : dict of str -> float
+        Per actuated joint, the largest |i_sim - i_opt| at the boundaries (the interval's voltage) over the
+        joint's peak |i_opt| [1].
+    energy_j : dict of str -> float
+        Along the simulated motion over the cycle, every joint: ``positive_work`` int max(U i, 0) dt,
+        ``joule_losses`` int R i^2 dt, ``electrical_work`` int U i dt [J].
     success : bool
         The integrator reached the end of the cycle.
     within_tolerance : bool
@@ -58,13 +68,31 @@ class Resimulation:
     within_tolerance: bool
     tolerances: dict
     message: str = ""
+    velocity_error: dict = field(default_factory=dict)
+    current_error: dict = field(default_factory=dict)
+    energy_j: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
         """JSON-ready figures."""
         return {"max_joint_error_deg": self.max_joint_error_deg, "max_base_error_m": self.max_base_error_m,
-                "success": self.success, "within_tolerance": self.within_tolerance, "tolerances": self.tolerances,
-                "message": self.message, "max_error_by_label": self.max_error_by_label}
+                "velocity_error": self.velocity_error, "current_error": self.current_error,
+                "energy_j": self.energy_j, "success": self.success, "within_tolerance": self.within_tolerance,
+                "tolerances": self.tolerances, "message": self.message, "max_error_by_label": self.max_error_by_label}
 
+    def line(self) -> str:
+        """The comparison in one line: angles, base, velocities and currents against their tolerances."""
+        tol = self.tolerances
+        v, i = max(self.velocity_error.values(), default=0.0), max(self.current_error.values(), default=0.0)
+        return (f"joint error {self.max_joint_error_deg:.3f} deg, base {self.max_base_error_m * 1e3:.2f} mm, velocity "
+                f"{100 * v:.1f} % and current {100 * i:.1f} % of their peaks -> "
+                f"{'within' if self.within_tolerance else 'OUTSIDE'} tolerance ({tol['joint_deg']:g} deg, "
+                f"{tol['base_m'] * 1e3:g} mm, {100 * tol['velocity']:g} %, {100 * tol['current']:g} %)")
+
+
+#: Output steps per interval of the open-loop re-simulation, and Simpson's weights over them (the
+#: energies' quadrature on each interval).
+SUBSTEPS = 4
+_SIMPSON = np.array([1.0, 4.0, 2.0, 4.0, 1.0])
 
 _SIMS: dict = {}
 
@@ -83,7 +111,7 @@ def _simulator(plant: Plant, dt: float, settings: Integrator) -> Simulator:
 
 def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval: np.ndarray, p_value: np.ndarray,
                joint_tolerance_deg: float, base_tolerance_m: float, rtol: float = 1e-8,
-               atol: float = 1e-10) -> Resimulation:
+               atol: float = 1e-10, velocity_tolerance: float = 0.1, current_tolerance: float = 0.1) -> Resimulation:
     """Integrate the plant open loop with piecewise-constant voltages and compare with the optimum.
 
     Parameters
@@ -99,22 +127,27 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
         Plant parameters (the problem's contact, not a continuation stage's).
     joint_tolerance_deg, base_tolerance_m : float
         Tolerances that make ``within_tolerance``.
+    velocity_tolerance, current_tolerance : float
+        Largest velocity and current difference as a fraction of the joint's peak [1].
     """
     settings = Integrator(rtol=rtol, atol=atol)
     h = np.diff(node_t)
     sims: dict = {}
     states = np.full_like(node_x, np.nan)
     states[0] = node_x[0]
+    fine = np.full((SUBSTEPS * len(h) + 1, node_x.shape[1]), np.nan)
+    fine[0] = node_x[0]
     ok, msg = True, ""
     for k in range(len(h)):
         key = round(float(h[k]), 12)
         if key not in sims:
-            sims[key] = _simulator(plant, float(h[k]), settings)
-        out = sims[key].run(states[k], np.array([node_t[k], node_t[k] + h[k]]),
+            sims[key] = _simulator(plant, float(h[k]) / SUBSTEPS, settings)
+        out = sims[key].run(states[k], np.linspace(node_t[k], node_t[k] + h[k], SUBSTEPS + 1),
                             np.concatenate([u_interval[k], p_value]))
         if not out.stats.success:
             ok, msg = False, out.stats.message
             break
+        fine[SUBSTEPS * k + 1:SUBSTEPS * (k + 1) + 1] = out.states[1:]
         states[k + 1] = out.states[-1]
     lay = plant.x
     q_sim, q_opt = states[:, lay["q"]], node_x[:, lay["q"]]
@@ -125,11 +158,69 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
     base = [i for i, n in enumerate(names) if n.startswith("base")]
     je = float(np.degrees(np.nanmax(err[:, joints]))) if ok else float("inf")
     be = float(np.nanmax(err[:, base])) if ok and base else (0.0 if ok else float("inf"))
-    tol = {"joint_deg": joint_tolerance_deg, "base_m": base_tolerance_m, "rtol": rtol, "atol": atol}
+    tol = {"joint_deg": joint_tolerance_deg, "base_m": base_tolerance_m, "velocity": velocity_tolerance,
+           "current": current_tolerance, "rtol": rtol, "atol": atol}
+    verr, ierr, energy = _rate_errors(plant, states, node_x, u_interval, p_value, ok) + \
+        (_energies(plant, node_t, fine, u_interval, p_value) if ok else {},)
+    within = ok and je <= joint_tolerance_deg and be <= base_tolerance_m and \
+        max(verr.values(), default=0.0) <= velocity_tolerance and max(ierr.values(), default=0.0) <= current_tolerance
     return Resimulation(time=np.asarray(node_t), states=states, optimum=np.asarray(node_x), max_joint_error_deg=je,
-                        max_base_error_m=be, max_error_by_label=by_label, success=ok,
-                        within_tolerance=ok and je <= joint_tolerance_deg and be <= base_tolerance_m,
-                        tolerances=tol, message=msg)
+                        max_base_error_m=be, max_error_by_label=by_label, success=ok, within_tolerance=within,
+                        tolerances=tol, message=msg, velocity_error=verr, current_error=ierr, energy_j=energy)
+
+
+def _rate_errors(plant: Plant, states: np.ndarray, node_x: np.ndarray, u_interval: np.ndarray, p_value: np.ndarray,
+                 ok: bool) -> tuple[dict, dict]:
+    """Per actuated joint: the largest velocity and current difference at the interval boundaries, each
+    over the joint's peak on the optimum [1] (inf where the simulation did not reach the end)."""
+    act = plant.biped.actuated
+    if not ok:
+        return {j: float("inf") for j in act}, {j: float("inf") for j in act}
+    vidx = [plant.biped.robot.coordinate_names.index(j) for j in act]
+    v_sim, v_opt = states[:, plant.x["v"]][:, vidx], node_x[:, plant.x["v"]][:, vidx]
+    n = len(u_interval)
+    names = plant.outputs.name_out()
+    cur = names.index("current")
+    i_sim = np.asarray(plant.outputs.map(n)(states[:n].T, u_interval.T, p_value)[cur].full()).T
+    i_opt = np.asarray(plant.outputs.map(n)(node_x[:n].T, u_interval.T, p_value)[cur].full()).T
+
+    def rel(a, b):
+        return {j: float(np.max(np.abs(a[:, c] - b[:, c])) / max(np.max(np.abs(b[:, c])), 1e-12))
+                for c, j in enumerate(act)}
+
+    return rel(v_sim, v_opt), rel(i_sim, i_opt)
+
+
+def _energies(plant: Plant, node_t: np.ndarray, fine: np.ndarray, u_interval: np.ndarray,
+              p_value: np.ndarray) -> dict:
+    """The energy integrals along the simulated motion (Simpson's rule on each interval's output steps) [J]."""
+    n = len(u_interval)
+    u_fine = np.vstack([np.repeat(u_interval, SUBSTEPS, axis=0), u_interval[-1:]])
+    t_fine = np.concatenate([np.linspace(node_t[k], node_t[k + 1], SUBSTEPS + 1)[:-1] for k in range(n)]
+                            + [node_t[-1:]])
+    names = plant.outputs.name_out()
+    outs = plant.outputs.map(len(t_fine))(fine.T, u_fine.T, p_value)
+    power = np.asarray(outs[names.index("electrical_power")].full()).T
+    cur = np.asarray(outs[names.index("current")].full()).T
+    res = np.asarray(p_value)[plant.p["resistance"]]
+    # the interval's voltage on its closed end as well (the integrand is one-sided at each boundary)
+    left_p = np.asarray(plant.outputs.map(n)(fine[SUBSTEPS::SUBSTEPS].T, u_interval.T, p_value)
+                        [names.index("electrical_power")].full()).T
+    left_i = np.asarray(plant.outputs.map(n)(fine[SUBSTEPS::SUBSTEPS].T, u_interval.T, p_value)
+                        [names.index("current")].full()).T
+    terms = {"positive_work": np.maximum(power, 0.0), "joule_losses": res * cur**2, "electrical_work": power}
+    ends = {"positive_work": np.maximum(left_p, 0.0), "joule_losses": res * left_i**2, "electrical_work": left_p}
+    w = _SIMPSON
+    out = {}
+    for name, f in terms.items():
+        total = 0.0
+        for k in range(n):
+            seg = f[SUBSTEPS * k:SUBSTEPS * (k + 1) + 1].copy()
+            seg[-1] = ends[name][k]
+            hk = (t_fine[SUBSTEPS * (k + 1)] - t_fine[SUBSTEPS * k]) / SUBSTEPS
+            total += float(np.sum(w[:, None] * seg) * hk / 3.0)
+        out[name] = total
+    return out
 
 
 @dataclass(frozen=True)

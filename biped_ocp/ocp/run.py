@@ -15,6 +15,7 @@ from collections.abc import Callable
 import numpy as np
 
 from biped_ocp import progress
+from biped_ocp.environment import signature
 from biped_ocp.model.biped import BipedModel, build_biped
 from biped_ocp.ocp.continuation import TRANSCRIBED, Continuation, all_stages, best_run, start_records
 from biped_ocp.ocp.guess import solution_guess
@@ -76,10 +77,6 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     runs, n_workers = cont.run()
     best = best_run(runs)
     starts = start_records(runs, best)
-    if starts:
-        from biped_ocp.ocp.outcome import multi_start_line
-
-        progress.note(multi_start_line(starts))
     stages = all_stages(runs, best)
     res, ocp = best.result, best.ocp
     final_p = ocp.plant.p_value()
@@ -113,7 +110,8 @@ def resimulate_optimum(ocp: PeriodicOcp, biped: BipedModel, loaded: LoadedProble
     t0 = _time.perf_counter()
     with progress.stage("open-loop re-simulation of one cycle"):
         rs = resimulate(ocp.plant, nodes.time, nodes["x"], ocp.scheme.interval_controls(nodes["u"]), p_value,
-                        r.joint_tolerance_deg, r.base_tolerance_m, r.rtol, r.atol)
+                        r.joint_tolerance_deg, r.base_tolerance_m, r.rtol, r.atol, r.velocity_tolerance,
+                        r.current_tolerance)
     rs_s = _time.perf_counter() - t0
     cl, cl_s = None, None
     if r.closed_loop_cycles:
@@ -145,7 +143,8 @@ def outcome_metadata(loaded: LoadedProblem, ocp: PeriodicOcp, biped: BipedModel,
         mass_kg=biped.mass, supply_voltage_v=biped.supply_voltage, objective_weights=spec.objective.model_dump(),
         hessian=spec.solver.hessian if ocp.nlp.point_derivatives_used in (None, "yes") else
         f"expanded (per_point asked: {ocp.nlp.point_derivatives_used})",
-        pipeline_peak_voltage_v=pipe_u, pipeline_tracking_error_deg=pipe_e, starts=starts)
+        pipeline_peak_voltage_v=pipe_u, pipeline_tracking_error_deg=pipe_e, starts=starts,
+        start_tolerance=spec.starts.tolerance, signature=signature())
 
 
 def _cycle_window(result: PipelineResult, cycle_s: float, settle: int) -> np.ndarray:

@@ -166,6 +166,10 @@ class RadauCollocation:
         """The piecewise-constant input of a re-simulation per interval from :meth:`node_controls`."""
         return node_u[:-1]
 
+    def point_times(self, node_t: np.ndarray) -> np.ndarray:
+        """Times of the evaluation points (the stages of every interval) for numeric node times."""
+        return self.state_times(node_t)[1:]
+
     def resample_controls(self, t_src: np.ndarray, u_src: np.ndarray, t_new: np.ndarray, span: float) -> np.ndarray:
         """This scheme's controls (rows per input, columns at ``t_src``) read at times ``t_new``: the value held
         over the interval that contains each time (``span``: the horizon's length [s], for the rounding)."""
@@ -291,6 +295,10 @@ class HermiteSimpson:
     def interval_controls(self, node_u: np.ndarray) -> np.ndarray:
         """The piecewise-constant input of a re-simulation per interval: the midpoint values."""
         return node_u[1::2]
+
+    def point_times(self, node_t: np.ndarray) -> np.ndarray:
+        """Times of the evaluation points (every node and midpoint) for numeric node times."""
+        return self.state_times(node_t)
 
     def resample_controls(self, t_src: np.ndarray, u_src: np.ndarray, t_new: np.ndarray, span: float) -> np.ndarray:
         """This scheme's (piecewise-linear) controls read at times ``t_new``: linear interpolation."""

@@ -216,15 +216,16 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
     _json([g.to_dict() for g in groups], out_dir / "constraints.json")
     # html
     m = outcome.metrics
-    rows = "".join(f"<tr><td>{html.escape(g.name)}</td><td>{html.escape(g.description)}</td><td>{g.size}</td>"
+    from biped_ocp.ocp.outcome import group_kind  # loaded already: the outcome came from it
+
+    rows = "".join(f"<tr><td>{html.escape(g.name)}</td><td>{group_kind(g.name)}</td>"
+                   f"<td>{html.escape(g.description)}</td><td>{g.size}</td>"
                    f"<td>{g.active}</td><td>{g.multiplier_sum:.4g}</td><td>{html.escape(g.where_active)}</td>"
                    f"<td>{g.max_violation:.2e}</td></tr>" for g in groups)
     pipe = outcome.metadata.pipeline_peak_voltage_v
     vrows = "".join(f"<tr><td>{html.escape(j)}</td><td>{m.peak_voltage_v[j]:.2f}</td>"
                     f"<td>{pipe[j]:.2f}</td></tr>" if j in pipe else
                     f"<tr><td>{html.escape(j)}</td><td>{m.peak_voltage_v[j]:.2f}</td><td>not run</td></tr>" for j in act)
-    from biped_ocp.ocp.outcome import multi_start_line  # loaded already: the outcome came from it
-
     clear = m.clearance_mid_flight_m
     clearance = "not computed (no flight segment in the mesh)" if clear is None else f"{clear * 100:.2f} cm"
     check = outcome.mesh_check
@@ -241,15 +242,18 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
                      for st in outcome.stages)
     status = {"ok": "solved", "failed": "NOT solved", "implausible": "solved, implausible",
               "unchecked": "solved, not re-simulated"}[outcome.verdict]
-    multi = outcome.metadata.starts
-    starts = f"<p>{html.escape(multi_start_line(multi))} (ocp.starts; every start's stages below).</p>" if multi else ""
+    reg = outcome.regularization_line() if outcome.success else ""
+    regularization = f"<p class='unchecked'>{html.escape(reg[:1].upper() + reg[1:])}.</p>" if reg else ""
+    line = outcome.metadata.starts_line()
+    starts = f"<p>{html.escape(line[:1].upper() + line[1:])} (ocp.starts; every start's stages below).</p>" if line else ""
+    if outcome.starts_paragraph():
+        starts += f"<p class='unchecked'>{html.escape(outcome.starts_paragraph())}</p>"
     para = {"ok": "", "failed": f"<p class='fail'>{html.escape(outcome.failure_paragraph())}</p>",
             "implausible": f"<p class='fail'>{html.escape(outcome.implausible_paragraph())}</p>",
             "unchecked": f"<p class='unchecked'>{html.escape(outcome.unchecked_paragraph())}</p>"}[outcome.verdict]
-    resim = (f"<p>Open-loop re-simulation over one cycle: max joint-angle error {rs.max_joint_error_deg:.3f} deg "
-             f"(tolerance {rs.tolerances['joint_deg']:g} deg), base height {rs.max_base_error_m * 1000:.2f} mm "
-             f"(tolerance {rs.tolerances['base_m'] * 1000:g} mm): "
-             f"{'within tolerance' if rs.within_tolerance else 'OUTSIDE tolerance'}.</p>") if rs else \
+    resim = (f"<p>Open-loop re-simulation over one cycle: {html.escape(rs.line())}. Energies along the simulated "
+             "motion [J]: " + html.escape(", ".join(f"{k} {v:.4g} (optimum {m.energy_j[k]:.4g})"
+                                                   for k, v in rs.energy_j.items())) + ".</p>") if rs else \
         "<p>No re-simulation (the solve failed or it was switched off).</p>"
     cl = outcome.closed_loop
     if cl is not None:
@@ -289,8 +293,10 @@ peak GRF {m.peak_grf_bw:.2f} BW; energies per cycle (both legs): {html.escape(en
 <h2>Continuation</h2><table><tr><th>stage (mesh; contact)</th><th>status</th><th>iterations</th><th>objective</th><th>wall [s]</th>
 <th>start</th><th>reported</th></tr>{stages}</table>
 <h2>Constraint groups and multipliers</h2>
-<p>Sum of |multiplier|: objective decrease per unit relaxation of every bound of the group (group units).</p>
-<table><tr><th>group</th><th>what</th><th>size</th><th>active</th><th>sum |multiplier|</th><th>largest at</th>
+<p>Sum of |multiplier|: objective decrease per unit relaxation of every bound of the group (group units).
+Kind: a physical limit, the task asked for, a regularization bound (no physical limit: an optimum it decides is the
+bound's), or the structure of the transcription.</p>{regularization}
+<table><tr><th>group</th><th>kind</th><th>what</th><th>size</th><th>active</th><th>sum |multiplier|</th><th>largest at</th>
 <th>max violation</th></tr>{rows}</table>
 {codesign_html(outcome.metadata.codesign)}
 <h2>Re-simulation</h2>{resim}

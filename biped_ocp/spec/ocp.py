@@ -211,15 +211,14 @@ class Objective(Frozen):
     joule_losses : float
         Weight of sum_j int R i_j^2 dt over the cycle [1/J].
     positive_work : float
-        Weight of the electrical work drawn from the supply, int softplus(U i) dt [1/J].
+        Weight of the electrical work drawn from the supply, int max(U i, 0) dt [1/J]: exact, through
+        one epigraph variable per joint and point (s >= U i, s >= 0; at the optimum s = max(U i, 0)).
     peak_voltage : float
         Weight of the sum over actuator groups of the peak |U| (epigraph variables) [1/V].
     tracking : float
         Weight of int |q - q_ref|^2 dt [1/(rad^2 s)].
     smoothness : float
         Weight of sum (U_{k+1} - U_k)^2 / supply^2 [1].
-    work_smoothing_w : float
-        Width of the softplus that smooths max(U i, 0) [W].
     """
 
     joule_losses: NonNegativeFloat = 0.0
@@ -227,7 +226,6 @@ class Objective(Frozen):
     peak_voltage: NonNegativeFloat = 0.0
     tracking: NonNegativeFloat = 0.0
     smoothness: NonNegativeFloat = 0.0
-    work_smoothing_w: PositiveFloat = 1.0
 
     @model_validator(mode="after")
     def _something(self) -> "Objective":
@@ -391,6 +389,8 @@ class Resimulation(Frozen):
 
     joint_tolerance_deg: PositiveFloat = 2.0
     base_tolerance_m: PositiveFloat = 0.01
+    velocity_tolerance: Annotated[float, Field(gt=0, le=1)] = 0.1
+    current_tolerance: Annotated[float, Field(gt=0, le=1)] = 0.1
     rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
     atol: Annotated[float, Field(gt=0, lt=1)] = 1e-10
     closed_loop_cycles: StrictInt = Field(default=5, ge=0, le=50)
@@ -577,10 +577,15 @@ class Starts(Frozen):
     spread : float
         Standard deviation of the perturbation, as a fraction of each decision variable's scale
         (volts by the supply, times by the cycle, ...).
+    tolerance : float
+        A start whose final objective is within this fraction of the best one reached it; where
+        fewer than all solved starts did, the result says so (the problem has other local optima
+        on the way).
     """
 
     count: StrictInt = Field(default=1, ge=1, le=32)
     spread: Annotated[float, Field(gt=0, le=0.5)] = 0.01
+    tolerance: Annotated[float, Field(gt=0, le=1)] = 0.01
 
 
 class Ocp(Frozen):
