@@ -460,7 +460,7 @@ def optimize(loaded: LoadedProblem, biped: BipedModel | None = None, resimulate:
     is ``out_dir`` or ``report_dir(loaded) / "ocp"`` (the pipeline report's files are not touched).
     ``check_mesh``: a solved optimum is also re-solved on twice the intervals from itself
     (:func:`biped_ocp.ocp.run.refine_mesh`), ``outcome.mesh_check``: how far its objective and peak
-    voltages are from mesh-converged (information; the verdict does not depend on it).
+    voltages and currents are from mesh-converged: beyond ``ocp.mesh.check`` the verdict is ``implausible``.
     """
     from dataclasses import replace
 

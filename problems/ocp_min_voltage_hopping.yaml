@@ -1,19 +1,22 @@
-# Minimum per-joint peak voltage for the paper's hopping reference (issue 8; SPEC C3).
+# The lowest per-joint peak voltages found for motions near the paper's hopping reference. The value
+# is a local optimum of a non-convex problem (the best found, an upper bound on the true minimum for
+# this tracking band, not a lower bound on what any controller needs); the motion it finds need not
+# leave the ground, and a narrower band gives a higher value.
 # One periodic OCP on one 0.32 s cycle (fixed, t = 0 at the reference's t = 0), the supply bound
 # lifted: minimize the sum over the six joints of the peak |U| (epigraph variables) while every
 # actuated joint stays within 11 deg of the reference at every collocation point. 11 deg is no
 # tighter than the pipeline's own tracking error on its settled (4th) cycle: 5.1 / 10.5 / 2.5 deg
 # (hip / knee / ankle, measured with this file's pipeline settings). The pipeline's motion is then
-# nearly admissible, so the bound found must lie below the pipeline's peak commands (23.2 / 24.0 /
-# 23.6 V on that cycle, the knee clipped at the supply). A Joule-loss term of weight 1e-3 makes the
-# optimum unique below the peaks. Robot, actuators and pipeline as in biobiped1_hopping.yaml.
+# nearly admissible, so the value found should lie below the pipeline's peak commands (23.2 / 24.0 /
+# 23.6 V on that cycle, the knee clipped at the supply). A Joule-loss term of weight 1e-3 separates
+# optima of equal peaks. Robot, actuators and pipeline as in biobiped1_hopping.yaml.
 # Contact: 10x softer penetration smoothing (1e-3 m) and friction velocity (0.1 m/s) than the
 # shipped 1e-4 m / 0.01 m/s, for the pipeline (the comparison) and the OCP alike: at the shipped
 # values the final IPOPT stage had not converged after 2200 s (measured; the softer stage solves in
 # 19 iterations). Pipeline on this contact: peaks 23.0 / 24.0 / 23.7 V, tracking errors 4.3 / 10.2 /
 # 2.3 deg on the settled cycle. Closed-loop re-simulation tolerance 11 deg: the same controller's
 # own tracking error of the paper's reference is 10.2 deg.
-description: "Minimum peak voltage per joint tracking the paper's hopping reference within 11 deg (supply lifted)"
+description: "Lowest peak voltage per joint found (a local optimum) within 11 deg of the paper's hopping reference (supply lifted)"
 robot: robots/biobiped1.yaml
 motion:
   kind: hopping

@@ -29,9 +29,9 @@ def optimize(file: FileArg, overrides: Overrides = None,
                                                       "loop over ocp.resimulation.closed_loop_cycles); without it "
                                                       "the status is 'unchecked'")] = True,
              check_mesh: Annotated[bool, typer.Option(help="re-solve the optimum on twice the intervals, started "
-                                                      "from it, and print how far the objective and each peak "
-                                                      "voltage move (information: the status does not depend on "
-                                                      "it)")] = False) -> None:
+                                                      "from it: the status is 'implausible' where the objective or "
+                                                      "a peak voltage or current moves beyond ocp.mesh.check")]
+             = False) -> None:
     """Solve the periodic optimal-control problem of FILE; exit 1 (one paragraph) if IPOPT fails."""
     from biped_ocp import api
 

@@ -298,6 +298,19 @@ class Continuation:
                 at = _Stage(res, ocp, pv)
         return StartRun(tuple(reports), res, ocp)
 
+    def run_stored(self, values: dict, source: str) -> StartRun:
+        """The problem itself (the plan's last stage) from a stored optimum's decision blocks (those of this
+        NLP's names and shapes), with the start from another mesh's barrier (``ocp.solver.mesh_start_mu_init``)."""
+        ocp = self.ocp_for(None)
+        shapes = {b.name: b.shape for b in ocp.nlp._blocks}
+        for name, value in values.items():
+            if name in shapes and tuple(np.shape(value)) == tuple(shapes[name]):
+                ocp.nlp.set_guess(name, value)
+        reports: list[StageReport] = []
+        self._check("OCP stage from the stored optimum")
+        res, _ = self._solve(ocp, None, "final, from the nearest stored optimum", None, True, source, reports)
+        return StartRun(tuple(reports), res, ocp)
+
     def _step(self, at: _Stage, ocp: PeriodicOcp, st: ContinuationStage | None, origin: str, of: str,
               reports: list[StageReport]) -> tuple[SolveResult, np.ndarray, SolveResult | None]:
         """One stage of the plan from where the start is: entered (interpolated or warm), solved and,
@@ -450,13 +463,21 @@ def best_run(runs: list[StartRun]) -> StartRun:
     return min(solved, key=lambda r: r.result.objective) if solved else runs[0]
 
 
-def start_records(runs: list[StartRun], best: StartRun) -> tuple[StartRecord, ...]:
-    """One record per start (empty for a single start)."""
+def start_records(runs: list[StartRun], best: StartRun, count: int, spread: float,
+                  stored_source: str = "") -> tuple[StartRecord, ...]:
+    """One record per start (empty for a single start): the first ``count`` from the initial guess
+    (perturbed by ``spread`` with the seed k > 0), a further one from the stored optimum ``stored_source``."""
     if len(runs) < 2:
         return ()
-    return tuple(StartRecord(start=k + 1, seed=k, status=r.result.status, objective=float(r.result.objective),
-                             success=bool(r.result.success), iterations=int(sum(st.iterations for st in r.reports)),
-                             reported=r is best) for k, r in enumerate(runs))
+
+    def source(k: int) -> str:
+        return stored_source if k >= count else ("initial guess" if k == 0 else
+                                                 f"initial guess perturbed ({spread:g} of each scale, seed {k})")
+
+    return tuple(StartRecord(start=k + 1, seed=k if k < count else None, status=r.result.status,
+                             objective=float(r.result.objective), success=bool(r.result.success),
+                             iterations=int(sum(st.iterations for st in r.reports)), reported=r is best,
+                             source=source(k)) for k, r in enumerate(runs))
 
 
 def all_stages(runs: list[StartRun], best: StartRun) -> tuple[StageReport, ...]:

@@ -160,15 +160,18 @@ class StartRecord:
         Over every stage of the start.
     reported : bool
         This start's optimum is the outcome's.
+    source : str
+        Where it started: the initial guess, perturbed with the seed, or a stored optimum.
     """
 
     start: int
-    seed: int
+    seed: int | None
     status: str
     objective: float
     success: bool
     iterations: int
     reported: bool
+    source: str = "initial guess"
 
 
 @dataclass(frozen=True)
@@ -379,6 +382,9 @@ class OcpMetadata:
         solved = [s for s in self.starts if s.success and math.isfinite(s.objective)]
         near = [s for s in solved if abs(s.objective - best.objective) <= self.start_tolerance * abs(best.objective)]
         finals = ", ".join(f"{s.objective:.6g}" if s.success else s.status for s in self.starts)
+        stored = [s for s in self.starts if s.seed is None]
+        if stored:
+            finals += f"; the last from {stored[0].source}"
         return (f"best found over {len(self.starts)} starts: {best.objective:.6g} (finals {finals}; {len(near)} of "
                 f"{len(self.starts)} within {100 * self.start_tolerance:g} % of the best): a local optimum, the best of "
                 "these starts, not a certified global one")
@@ -451,6 +457,8 @@ class OcpOutcome:
         rs, cl = self.resimulation, self.closed_loop
         if (rs is not None and not rs.within_tolerance) or (cl is not None and not cl.within_tolerance):
             return "implausible"
+        if self.mesh_check is not None and self.mesh_check.holds is False:
+            return "implausible"
         return "unchecked" if rs is None else "ok"
 
     def unchecked_paragraph(self) -> str:
@@ -470,12 +478,17 @@ class OcpOutcome:
             parts.append(f"the closed-loop re-simulation over {cl.cycles} cycles departs by {cl.max_joint_error_deg:.2f} "
                          f"deg and {cl.max_base_error_m * 1e3:.1f} mm, beyond {cl.tolerances['joint_deg']:g} deg / "
                          f"{cl.tolerances['base_m'] * 1e3:g} mm")
+        if self.mesh_check is not None and self.mesh_check.holds is False:
+            parts.append(self.mesh_check.line())
         open_loop_bad = rs is not None and not rs.within_tolerance
+        closed_bad = cl is not None and not cl.within_tolerance
         cause = (" The transcription does not resolve the motion it claims (refine the mesh, bound the stance time "
                  "or the peak GRF)." if open_loop_bad else
                  " The open loop reproduces the optimum, so the transcription resolves it; the step-3 controller does "
                  "not hold the motion over the cycles (a gait the feedback cannot stabilize, or no voltage left for "
-                 "the feedback: see the peak voltages).")
+                 "the feedback: see the peak voltages)." if closed_bad else
+                 " The re-simulations reproduce it, but its figures move on twice the intervals beyond "
+                 "ocp.mesh.check: size with the finer mesh's figures, or refine the mesh (ocp.mesh.intervals).")
         return (f"The OCP {self.problem_name} solved ({self.solve.status}) but the optimum is implausible: "
                 + "; ".join(parts) + "." + cause)
 
@@ -535,6 +548,10 @@ class MeshRefinement:
         The refined optimum's objective.
     coarse_peak_voltage_v : dict of str -> float
         Its peak |U| per actuated joint [V].
+    coarse_peak_current_a : dict of str -> float
+        Its peak |i| per actuated joint [A].
+    tolerances : MeshCheck or None
+        What the check demands (``ocp.mesh.check``; None: figures only).
     """
 
     intervals: tuple[int, int]
@@ -543,6 +560,8 @@ class MeshRefinement:
     wall_time_s: float
     coarse_objective: float
     coarse_peak_voltage_v: dict
+    coarse_peak_current_a: dict = field(default_factory=dict)
+    tolerances: object = None
 
     @property
     def objective_change(self) -> float:
@@ -557,10 +576,33 @@ class MeshRefinement:
         fine = self.metrics.peak_voltage_v
         return {j: abs(fine[j] - v) for j, v in self.coarse_peak_voltage_v.items()}
 
+    @property
+    def peak_current_change_a(self) -> dict:
+        """|peak |i|_fine - peak |i|_coarse| per actuated joint [A] (NaN where the fine mesh failed)."""
+        if self.metrics is None:
+            return {j: math.nan for j in self.coarse_peak_current_a}
+        fine = self.metrics.peak_current_a
+        return {j: abs(fine[j] - v) for j, v in self.coarse_peak_current_a.items()}
+
     def within(self, rel_objective: float, volts: float) -> bool:
         """Solved, and objective and every peak voltage within the tolerances."""
         return self.solve.success and self.objective_change <= rel_objective and \
             max(self.peak_voltage_change_v.values()) <= volts
+
+    @property
+    def holds(self) -> bool | None:
+        """The check of ``ocp.mesh.check``: the fine mesh solved, the objective within its relative tolerance
+        and every peak voltage and current within max(relative x peak, absolute floor) (None: no tolerances)."""
+        tol = self.tolerances
+        if tol is None:
+            return None
+        if not self.solve.success or self.objective_change > tol.objective:
+            return False
+        volts = all(d <= max(tol.peak * self.coarse_peak_voltage_v[j], tol.voltage_v)
+                    for j, d in self.peak_voltage_change_v.items())
+        amps = all(d <= max(tol.peak * self.coarse_peak_current_a[j], tol.current_a)
+                   for j, d in self.peak_current_change_a.items())
+        return volts and amps
 
     def summary(self) -> dict:
         """Plain figures for summary.json: meshes, the fine solve's status, iterations, objective and
@@ -569,7 +611,10 @@ class MeshRefinement:
                 "iterations": self.solve.iterations, "objective": self.solve.objective,
                 "objective_change": self.objective_change,
                 "peak_voltage_v": self.metrics.peak_voltage_v if self.metrics is not None else None,
-                "peak_voltage_change_v": self.peak_voltage_change_v, "wall_time_s": self.wall_time_s}
+                "peak_voltage_change_v": self.peak_voltage_change_v,
+                "peak_current_change_a": self.peak_current_change_a, "holds": self.holds,
+                "tolerances": self.tolerances.model_dump() if self.tolerances is not None else None,
+                "wall_time_s": self.wall_time_s}
 
     def line(self) -> str:
         """The check in one line: both meshes' objectives and peak voltages."""
@@ -579,5 +624,9 @@ class MeshRefinement:
             return head + "; the finer mesh gives no figures"
         u1, u2 = self.coarse_peak_voltage_v, self.metrics.peak_voltage_v
         volts = ", ".join(f"{j} {u1[j]:.2f} -> {u2[j]:.2f} V" for j in u1)
+        i1, i2 = self.coarse_peak_current_a, self.metrics.peak_current_a
+        amps = ", ".join(f"{j} {i1[j]:.2f} -> {i2[j]:.2f} A" for j in i1)
+        verdict = "" if self.holds is None else ("; the check holds" if self.holds else
+                                                  "; the check FAILS (ocp.mesh.check): not mesh-converged")
         return (f"{head}, objective {self.coarse_objective:.6g} -> {self.solve.objective:.6g} "
-                f"({100 * self.objective_change:.2f} %), peak |U| {volts}")
+                f"({100 * self.objective_change:.2f} %), peak |U| {volts}, peak |i| {amps}{verdict}")

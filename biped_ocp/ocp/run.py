@@ -25,6 +25,7 @@ from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.resim import ClosedLoop, Resimulation, closed_loop, resimulate
 from biped_ocp.ocp.running import RunningOcp, ocp_class
 from biped_ocp.ocp.solution import extract
+from biped_ocp.ocp.store import OptimumStore
 from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.results import PipelineResult, Trajectory
 from biped_ocp.spec.loader import LoadedProblem
@@ -75,8 +76,14 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     cont = Continuation(loaded, biped, reference, pipeline_result, check)
     transcription_s = _time.perf_counter() - t0
     runs, n_workers = cont.run()
+    store = OptimumStore() if spec.starts.from_store else None
+    stored = store.nearest(loaded) if store is not None else None
+    if stored is not None:
+        runs.append(cont.run_stored(stored.values, stored.source()))
     best = best_run(runs)
-    starts = start_records(runs, best)
+    starts = start_records(runs, best, cont.count, spec.starts.spread, stored.source() if stored else "")
+    if store is not None and best.solved:
+        store.put(loaded, best.result)
     stages = all_stages(runs, best)
     res, ocp = best.result, best.ocp
     final_p = ocp.plant.p_value()
@@ -207,7 +214,7 @@ def refine_mesh(loaded: LoadedProblem, biped: BipedModel, outcome: OcpOutcome, f
         progress.note(f"  {res.status}, {res.iterations} iterations, objective {res.objective:.6g}")
         _, _, metrics = extract(tgt, res, p)
         out.append(MeshRefinement((n, factor * n), res, metrics, _time.perf_counter() - t0, coarse_res.objective,
-                                  coarse_metrics.peak_voltage_v))
+                                  coarse_metrics.peak_voltage_v, coarse_metrics.peak_current_a, spec.mesh.check))
         if not res.success:
             break
         if src is not kept:

@@ -32,6 +32,32 @@ class Transcription(Frozen):
     degree: StrictInt = Field(default=3, ge=1, le=9)
 
 
+class MeshCheck(Frozen):
+    """What ``biped-ocp optimize --check-mesh`` demands of an optimum re-solved on twice the intervals.
+
+    The check holds when the objective moves by at most ``objective`` (relative) and every joint's
+    peak voltage and peak current by at most ``peak`` (relative) or the absolute floor
+    (``voltage_v``, ``current_a``), whichever is larger. An optimum that fails it is not mesh-converged:
+    its status is then ``implausible``.
+
+    Attributes
+    ----------
+    objective : float
+        Relative change of the objective [1].
+    peak : float
+        Relative change of each peak voltage and current [1].
+    voltage_v : float
+        Absolute floor of a peak voltage's change [V].
+    current_a : float
+        Absolute floor of a peak current's change [A].
+    """
+
+    objective: Annotated[float, Field(gt=0, le=1)] = 0.02
+    peak: Annotated[float, Field(gt=0, le=1)] = 0.02
+    voltage_v: Annotated[float, Field(gt=0, le=24)] = 0.2
+    current_a: Annotated[float, Field(gt=0, le=100)] = 0.2
+
+
 class Mesh(Frozen):
     """Uniform mesh of each phase.
 
@@ -41,10 +67,13 @@ class Mesh(Frozen):
         Intervals per cycle (>= 2; the reflected motor time constant of ~3 ms wants >= 160 per 0.32 s).
     flight_share : float
         Share of the intervals given to the flight phase when a minimum flight time is asked for.
+    check : MeshCheck
+        Tolerances of the mesh check (``--check-mesh``).
     """
 
     intervals: StrictInt = Field(default=160, ge=2, le=5000)
     flight_share: Share = 0.5
+    check: MeshCheck = MeshCheck()
 
 
 class Cycle(Frozen):
@@ -581,11 +610,16 @@ class Starts(Frozen):
         A start whose final objective is within this fraction of the best one reached it; where
         fewer than all solved starts did, the result says so (the problem has other local optima
         on the way).
+    from_store : bool
+        Also start the final stage from the nearest stored optimum of a neighbouring problem (the
+        same NLP structure; see :mod:`biped_ocp.ocp.store`), beside the other starts, and store the
+        optimum found.
     """
 
     count: StrictInt = Field(default=1, ge=1, le=32)
     spread: Annotated[float, Field(gt=0, le=0.5)] = 0.01
     tolerance: Annotated[float, Field(gt=0, le=1)] = 0.01
+    from_store: bool = True
 
 
 class Ocp(Frozen):
