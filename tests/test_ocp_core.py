@@ -156,7 +156,9 @@ def test_relax_matches_multiplier_prediction():
 def test_batch_ocp_sweep_solves_and_records(tmp_path):
     """An OCP sweep runs (job kind ``ocp`` -> ocp.run.solve_ocp): the minimum-voltage OCP on 16 intervals,
     no continuation, tracking tolerance 11 and 14 deg (a wider tolerance cannot need more voltage), plus one
-    job stopped at 3 iterations, recorded as a clean failure (status ok = the job ran; verdict failed)."""
+    job stopped at 3 iterations, recorded as a clean failure (status ok = the job ran; verdict failed). A
+    16-interval mesh resolves the angles, not the velocities (64 % of a joint's peak in open loop: measured),
+    so this sweep of the batch's records lifts the velocity tolerance."""
     from pathlib import Path
 
     from biped_ocp.batch import BatchOptions, Store, run_sweep
@@ -169,7 +171,8 @@ name: ocp_tiny
 base: {base}
 job: {{kind: ocp, timeout_s: 600}}
 overrides: [ocp.mesh.intervals=16, "ocp.continuation=[]", ocp.settle_cycles=1, pipeline.duration_s=0.7,
-            ocp.resimulation.closed_loop_cycles=0, ocp.elastic.enabled=false, report.animation=false]
+            ocp.resimulation.closed_loop_cycles=0, ocp.elastic.enabled=false, report.animation=false,
+            ocp.resimulation.velocity_tolerance=1.0]
 axes:
   - {{kind: values, name: tol, field: ocp.constraints.tracking_tolerance.tolerance_deg, values: [11.0, 14.0]}}
   - {{kind: values, name: iters, field: ocp.solver.max_iter, values: [3, 1000]}}

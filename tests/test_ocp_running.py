@@ -46,11 +46,11 @@ def test_swap_is_an_involution_that_exchanges_legs():
 
 
 def test_hopping_nlp_unchanged_by_the_hooks():
-    """The hooks of PeriodicOcp keep ocp_hopping's NLP: 4976 variables / 5139 constraints (160 intervals,
-    mirror, Radau IIA degree 2; 7216 / 7699 with degree 3, as before the file changed scheme)."""
+    """The hooks of PeriodicOcp keep ocp_hopping's NLP: 5936 variables / 6099 constraints (160 intervals,
+    mirror, Radau IIA degree 2: 4976 / 5139 and the positive-work epigraph's 3 joints x 320 points)."""
     loaded = api.load(ROOT / "problems" / "ocp_hopping.yaml")
     ocp = PeriodicOcp(api.model(loaded), loaded.problem.ocp)
-    assert (int(ocp.nlp._w().numel()), int(ocp.nlp._g().numel())) == (4976, 5139)
+    assert (int(ocp.nlp._w().numel()), int(ocp.nlp._g().numel())) == (5936, 6099)
     assert "average_speed" not in ocp.nlp.group_names
 
 

@@ -73,7 +73,7 @@ ocp:
     # points (234 BW peak GRF; the re-simulation misses it by 24 deg): measured, see the report
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 6.0}
-  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  objective: {positive_work: 1.0, joule_losses: 0.1}
   # continuation: a 40-interval solve with a 10x softer contact, interpolated onto the 160-interval
   # mesh, re-solved there, then the problem's own contact (each stage warm-started)
   continuation:

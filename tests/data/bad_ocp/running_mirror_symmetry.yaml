@@ -87,7 +87,7 @@ ocp:
     clearance: {enabled: false}
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 4.0}
-  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  objective: {positive_work: 1.0, joule_losses: 0.1}
   continuation:
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5, intervals: 30}
   initial_guess: pipeline

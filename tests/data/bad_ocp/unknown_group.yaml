@@ -69,7 +69,7 @@ ocp:
     joint_range: {enabled: true}
     flight_time: {enabled: true, min_s: 0.2}
     clearance: {enabled: true, min_m: 0.05}
-  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  objective: {positive_work: 1.0, joule_losses: 0.1}
   continuation:
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
   initial_guess: pipeline
