@@ -20,11 +20,21 @@ name is importable from :mod:`biped_ocp.results`.
 from biped_ocp.results.jsonio import json_document, to_jsonable, write_json
 from biped_ocp.results.metrics import FlightMetrics, FootMetrics, GaitFigures, JointMetrics, PipelineMetrics
 from biped_ocp.results.trajectory import ActuatorInfo, PipelineResult, RunMetadata, StepStats, Trajectory
-from biped_ocp.results.verdicts import CheckResult, DesignStatus, JointLimitUse, SimulationStatus, Verdicts
+from biped_ocp.results.verdicts import (
+    CheckResult,
+    DesignStatus,
+    DesignVerdict,
+    JointLimitUse,
+    LimitStatus,
+    LimitUse,
+    SimulationStatus,
+    Verdicts,
+)
 from biped_ocp.results.verification import ConvergenceCheck, ResidualStat, Verification
 
 __all__ = [
-    "ActuatorInfo", "CheckResult", "ConvergenceCheck", "DesignStatus", "FlightMetrics", "FootMetrics", "GaitFigures",
+    "ActuatorInfo", "CheckResult", "ConvergenceCheck", "DesignStatus", "DesignVerdict", "LimitStatus",
+    "LimitUse", "FlightMetrics", "FootMetrics", "GaitFigures",
     "JointLimitUse", "JointMetrics", "PipelineMetrics", "PipelineResult", "ResidualStat", "RunMetadata",
     "SimulationStatus", "StepStats", "Trajectory", "Verdicts", "Verification", "json_document", "to_jsonable",
     "write_json",

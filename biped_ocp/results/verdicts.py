@@ -8,7 +8,9 @@ from typing import Literal
 # ------------------------------------------------------------------------------------------ verdicts
 
 SimulationStatus = Literal["ok", "failed", "implausible"]
-DesignStatus = Literal["feasible", "infeasible", "not assessed"]
+DesignStatus = Literal["feasible", "infeasible", "not rated", "not assessed"]
+#: How one limit came out: within its rating, beyond it, or without a rating (never a silent pass).
+LimitStatus = Literal["ok", "exceeded", "not rated"]
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,90 @@ class JointLimitUse:
 
 
 @dataclass(frozen=True)
+class LimitUse:
+    """One limit of a design on one trajectory (or one screen row): demand, rating, utilization.
+
+    Attributes
+    ----------
+    name : str
+        Limit name (:data:`biped_ocp.limits.LIMIT_NAMES`), e.g. ``gearhead_peak_torque``.
+    where : str
+        Joint group (the worse leg), or ``robot`` for limits of the whole robot.
+    demand : float
+        What the motion asks [unit] (NaN: not computed).
+    rating : float
+        What the unit may give [unit] (NaN: not rated).
+    unit : str
+        Unit of demand and rating.
+    utilization : float
+        demand / rating [1] (NaN: not rated); the limit holds when it is <= 1.
+    status : {"ok", "exceeded", "not rated"}
+    source : str
+        Where the rating comes from (catalog field, driver, problem-file path, default).
+    mandatory : bool
+        A feasible design needs this limit rated.
+    """
+
+    name: str
+    where: str
+    demand: float
+    rating: float
+    unit: str
+    utilization: float
+    status: LimitStatus
+    source: str
+    mandatory: bool = False
+
+
+@dataclass(frozen=True)
+class DesignVerdict:
+    """One verdict on a design: every limit, the binding one and the margin.
+
+    Attributes
+    ----------
+    status : {"feasible", "infeasible", "not rated", "not assessed"}
+        ``feasible``: every limit rated where mandatory and every utilization <= 1; ``infeasible``:
+        some utilization > 1; ``not rated``: none exceeded but a mandatory limit has no rating;
+        ``not assessed``: no trajectory to judge.
+    margin : float
+        1 - the largest utilization [1] (NaN when nothing is rated); never negative when feasible.
+    binding : str
+        ``where: name`` of the largest utilization.
+    limits : tuple of LimitUse
+    not_rated : tuple of str
+        ``where: name`` of every limit without a rating.
+    reason : str
+        One sentence for the reader (empty when feasible).
+    """
+
+    status: DesignStatus
+    margin: float
+    binding: str
+    limits: tuple[LimitUse, ...]
+    not_rated: tuple[str, ...] = ()
+    reason: str = ""
+
+    @property
+    def feasible(self) -> bool:
+        """True when the status is ``feasible``."""
+        return self.status == "feasible"
+
+    def utilization(self) -> dict[str, dict[str, float]]:
+        """where -> limit name -> utilization [1] (NaN: not rated)."""
+        out: dict[str, dict[str, float]] = {}
+        for row in self.limits:
+            out.setdefault(row.where, {})[row.name] = row.utilization
+        return out
+
+    def row(self, where: str, name: str) -> LimitUse:
+        """The row of limit ``name`` at ``where`` (KeyError if absent)."""
+        for r in self.limits:
+            if r.where == where and r.name == name:
+                return r
+        raise KeyError(f"{where}: {name}")
+
+
+@dataclass(frozen=True)
 class Verdicts:
     """The two verdicts on a simulation, each with its named checks.
 
@@ -102,6 +188,9 @@ class Verdicts:
     design_checks : tuple of CheckResult
     joints : tuple of JointLimitUse
         Per joint: at the limit or not, for how long, the binding limit and its margin.
+    limits : DesignVerdict or None
+        Every limit of the unit (:mod:`biped_ocp.limits`): the design verdict ``design`` is its
+        status when given.
     """
 
     status: SimulationStatus
@@ -111,6 +200,7 @@ class Verdicts:
     design_reason: str
     design_checks: tuple[CheckResult, ...]
     joints: tuple[JointLimitUse, ...] = ()
+    limits: DesignVerdict | None = None
 
     @property
     def comparable(self) -> bool:

@@ -23,6 +23,7 @@ from biped_ocp.spec.base import (
 from biped_ocp.spec.checks_schema import Checks
 from biped_ocp.spec.driver import Driver
 from biped_ocp.spec.ocp import Ocp
+from biped_ocp.spec.ratings import Ratings
 from biped_ocp.spec.robot_schema import RobotDescription
 
 MotionKind = Literal["hopping", "running"]
@@ -334,6 +335,8 @@ class Actuators(Frozen):
         Actuator per joint group (keys are the robot's joint ``group`` labels).
     biarticular : list
         Optional passive biarticular springs.
+    ratings : Ratings
+        Ratings the catalog does not hold (bus capacitance, spring deflection; :mod:`biped_ocp.spec.ratings`).
     """
 
     supply_voltage_v: PositiveFloat = 24.0
@@ -341,6 +344,7 @@ class Actuators(Frozen):
     driver: Driver | None = None  # motor driver: current limits, PWM headroom (biped_ocp.spec.driver)
     joints: dict[str, JointActuator]
     biarticular: list[BiarticularSpring] = Field(default_factory=list)
+    ratings: Ratings = Ratings()
 
 
 class Contact(Frozen):
