@@ -108,9 +108,14 @@ def verify(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult, con
            tolerance_rerun: Callable[[], dict] | None = None) -> PipelineOutcome:
     """Verification (residuals, optionally the tolerance re-run) and the two verdicts of a result.
 
+The design verdict is that of every limit of the unit (:func:`biped_ocp.limits.judge_pipeline`).
+
     ``tolerance_rerun`` returns the re-run's figures (default: run it here); :func:`run` passes one
     that waits for the re-run made in a report worker process.
     """
+    from biped_ocp.limits import judge_pipeline, problem_ratings
+    from biped_ocp.limits.problem import problem_catalog
+    from biped_ocp.limits.verdict import with_design
     from biped_ocp.metrics import pipeline_metrics
     from biped_ocp.pipeline.tolerance import convergence_check
     from biped_ocp.verify import verify_pipeline
@@ -125,7 +130,8 @@ def verify(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult, con
             data["tolerance_convergence"] = (tolerance_rerun or (lambda: convergence_check(loaded, biped, result)))()
     verification = Verification.from_dict(data)
     metrics = pipeline_metrics(result, verification)
-    verdicts = assess(result, verification, metrics, loaded.problem.checks)
+    verdicts = with_design(assess(result, verification, metrics, loaded.problem.checks),
+                           judge_pipeline(result, biped, problem_ratings(loaded, biped, problem_catalog(loaded))))
     return PipelineOutcome(result=result, verification=verification, biped=biped, verdicts=verdicts, metrics=metrics)
 
 

@@ -62,6 +62,17 @@ def sinusoid(name: str = "knee", a: float = 0.22, t0: float = 5.0, t1: float = 3
                        period_s=T)
 
 
+def hot_resistance(motor, mean_square_current: float, cycle_s: float, ambient_c: float = 25.0) -> float:
+    """R at the periodic steady-state peak winding temperature (closed form of the two-node model,
+    copper alpha; checked on its own in test_winding_temperature_closed_form): the screen's voltage."""
+    p25 = motor.resistance * mean_square_current
+    rth = motor.thermal_resistance
+    rise = rth * p25 * (1 + COPPER_ALPHA * (ambient_c - 25.0)) / (1 - COPPER_ALPHA * rth * p25)
+    hot = p25 * (1 + COPPER_ALPHA * (ambient_c + rise - 25.0))
+    ripple = motor.thermal_resistance_winding_housing * hot * cycle_s / motor.thermal_time_constant_winding
+    return motor.resistance * (1 + COPPER_ALPHA * (ambient_c + rise + ripple - 25.0))
+
+
 def test_sinusoid_closed_form(catalog: Catalog, drive) -> None:
     motor, gear = drive
     options = SizingOptions(efficiency_model="none", include_no_load_current=False)
@@ -74,7 +85,8 @@ def test_sinusoid_closed_form(catalog: Catalog, drive) -> None:
     tau = demand.tau
     tau_m = inertia * z * ddq + tau / z  # eq. (5), motor side, d_m = d_g = 0 (unknown in the catalog)
     current = tau_m / motor.torque_constant
-    voltage = motor.resistance * current + motor.back_emf_constant * z * dq  # eq. (1)
+    r_hot = hot_resistance(motor, float(np.mean(current**2)), T)
+    voltage = r_hot * current + motor.back_emf_constant * z * dq  # eq. (1), winding at its temperature
     for name, value, ref, rtol in [
         ("rms_current", row["rms_current"], math.sqrt(np.mean(current**2)), 3e-9),
         ("rms_torque", row["rms_torque"], math.sqrt(np.mean(tau_m**2)), 3e-9),
@@ -103,8 +115,9 @@ def test_static_torque_gives_tau_over_z_eta_kt(catalog: Catalog, drive) -> None:
             expected = tau0 / (gear.ratio * n_p * eta * motor.torque_constant)
             for name in ("peak_current", "rms_current"):
                 assert row[name] == pytest.approx(expected, rel=1e-12), f"{model} n_p={n_p} {name}: {row[name]} vs {expected}"
-            assert row["peak_voltage"] == pytest.approx(motor.resistance * expected, rel=1e-12)
-            assert row["energy"] == pytest.approx(motor.resistance * expected**2 * T, rel=1e-12)
+            r_hot = hot_resistance(motor, expected**2, T)
+            assert row["peak_voltage"] == pytest.approx(r_hot * expected, rel=1e-12)
+            assert row["energy"] == pytest.approx(r_hot * expected**2 * T, rel=1e-12)
 
 
 def test_winding_temperature_closed_form(catalog: Catalog, drive) -> None:
@@ -143,7 +156,8 @@ def test_inductance_adds_l_di_dt(catalog: Catalog, drive) -> None:
     q_a, tau = 0.22, demand.tau
     current = (inertia * z * -q_a * W**2 * np.sin(W * TIME) + tau / z) / motor.torque_constant
     di = (inertia * z * -q_a * W**3 * np.cos(W * TIME) + 30.0 * W * np.cos(W * TIME + 0.5) / z) / motor.torque_constant
-    voltage = motor.resistance * current + motor.back_emf_constant * z * q_a * W * np.cos(W * TIME) + motor.inductance * di
+    r_hot = hot_resistance(motor, float(np.mean(current**2)), T)
+    voltage = r_hot * current + motor.back_emf_constant * z * q_a * W * np.cos(W * TIME) + motor.inductance * di
     r = screen([demand], catalog, [2.0], with_l)
     row = r.candidate(r.find("knee", motor.key, gear.key, 2.0))
     assert row["peak_voltage"] == pytest.approx(np.max(np.abs(voltage)), rel=1e-6)

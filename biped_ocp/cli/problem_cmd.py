@@ -66,7 +66,7 @@ def _exit_code(outcome, require_feasible: bool) -> int:
     if v.status != "ok":
         typer.echo(f"error: simulation {v.status}: {v.status_reason}", err=True)
         return 1
-    if v.design == "infeasible" and require_feasible:
+    if v.design in ("infeasible", "not rated") and require_feasible:
         typer.echo(f"error: --require-feasible: {v.design_reason}", err=True)
         return 3
     return 0
@@ -100,7 +100,7 @@ OutOpt = Annotated[Optional[Path], typer.Option(help="report folder (default rep
                                                      "reports/<file stem>__<hash of the overrides>)")]
 AnimOpt = Annotated[Optional[bool], typer.Option(help="write the stick-figure GIFs (default: the problem's "
                                                       "report.animation)")]
-FeasibleOpt = Annotated[bool, typer.Option("--require-feasible", help="exit 3 when the design is infeasible")]
+FeasibleOpt = Annotated[bool, typer.Option("--require-feasible", help="exit 3 when the design is not feasible (infeasible or not rated)")]
 
 
 @app.command()

@@ -24,6 +24,17 @@ def _records(loaded: LoadedProblem, catalog: Catalog | None, group: str) -> tupl
     return motor, gear
 
 
+def problem_catalog(loaded: LoadedProblem) -> Catalog | None:
+    """The catalog the problem's unit keys refer to (None when every unit is given by parameters)."""
+    acts = loaded.problem.actuators.joints.values()
+    if not any(isinstance(a.motor, str) or isinstance(a.gearhead, str) for a in acts):
+        return None
+    from biped_ocp.catalog import load_catalog
+
+    p = loaded.problem
+    return load_catalog(loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
+
+
 def cycle_duration(loaded: LoadedProblem) -> float:
     """The motion's cycle [s]: a hopping reference's ``cycle_s``, else NaN (the record's duration is used)."""
     ref = loaded.problem.reference

@@ -17,7 +17,7 @@ import numpy as np
 
 from biped_ocp.limits.definitions import JOINT_LIMITS, LIMIT_NAMES, LIMITS, MANDATORY, ROBOT_LIMITS, TRACKING
 from biped_ocp.limits.ratings import JointRatings, Rating, RobotRatings
-from biped_ocp.results import DesignVerdict, LimitUse
+from biped_ocp.results import CheckResult, DesignVerdict, LimitUse, Verdicts
 
 _MANDATORY_NAMES = frozenset(n for group in MANDATORY for n in group)
 
@@ -146,3 +146,31 @@ def _missing_mandatory(rows: list[LimitUse]) -> list[str]:
 def not_assessed(reason: str) -> DesignVerdict:
     """The verdict when there is no trajectory to judge."""
     return DesignVerdict(status="not assessed", margin=math.nan, binding="", limits=(), reason=reason)
+
+
+def check_results(verdict: DesignVerdict) -> tuple[CheckResult, ...]:
+    """The verdict's rows as the report's named checks (passed None: not rated)."""
+    out = []
+    for r in verdict.limits:
+        lim = LIMITS[r.name]
+        passed = None if r.status == "not rated" else r.status == "ok"
+        util = "not rated" if passed is None else f"utilization {r.utilization:.3f}"
+        detail = f"{r.where}: {lim.title}, {lim.formula}; {util}"
+        out.append(CheckResult(r.name, passed, r.demand, None if passed is None else r.rating, r.unit, r.where,
+                               detail, r.source))
+    return tuple(out)
+
+
+def with_design(verdicts: Verdicts, verdict: DesignVerdict) -> Verdicts:
+    """``verdicts`` with the design verdict of the limits: status, reason and checks from ``verdict``
+    (a simulation that is not ``ok`` keeps ``not assessed``)."""
+    from dataclasses import replace
+
+    if verdicts.status != "ok":
+        return replace(verdicts, limits=verdict)
+    reason = ""
+    if verdict.status != "feasible":
+        reason = (f"The design is {verdict.status.upper()} for this motion (margin {verdict.margin:+.3f}, binding "
+                  f"{verdict.binding}): {verdict.reason}.")
+    return replace(verdicts, design=verdict.status, design_reason=reason, design_checks=check_results(verdict),
+                   limits=verdict)

@@ -118,7 +118,8 @@ def _check_rows(checks: tuple[CheckResult, ...]) -> list[tuple[str, ...]]:
 
 
 _STATUS_WORD = {"ok": "OK", "failed": "FAILED", "implausible": "IMPLAUSIBLE"}
-_DESIGN_WORD = {"feasible": "FEASIBLE", "infeasible": "INFEASIBLE", "not assessed": "NOT ASSESSED"}
+_DESIGN_WORD = {"feasible": "FEASIBLE", "infeasible": "INFEASIBLE", "not rated": "NOT RATED",
+                "not assessed": "NOT ASSESSED"}
 
 
 def limits_sentence(verdicts: Verdicts, supply_voltage_v: float) -> str:
@@ -166,8 +167,11 @@ def verdict_lines(verdicts: Verdicts, supply_voltage_v: float) -> list[str]:
         lines.append(f"  {verdicts.status_reason}")
     lines.append(f"design verdict: {_DESIGN_WORD[verdicts.design]}" +
                  ("" if verdicts.design != "not assessed" else f" ({verdicts.design_reason})"))
-    if verdicts.design == "infeasible":
+    if verdicts.design in ("infeasible", "not rated"):
         lines.append(f"  {verdicts.design_reason}")
+    if verdicts.limits is not None and verdicts.limits.status != "not assessed":
+        lines.append(f"  margin {verdicts.limits.margin:+.3f} (1 - the largest utilization), binding "
+                     f"{verdicts.limits.binding}; not rated: {len(verdicts.limits.not_rated)} limit(s)")
     lines.append(f"  {limits_sentence(verdicts, supply_voltage_v)}")
     for j in verdicts.joints:
         limit = (f"AT the {supply_voltage_v:g} V limit {j.time_at_voltage_limit_pct:5.1f} % of the time"
@@ -194,7 +198,10 @@ def _verdict_html(verdicts: Verdicts | None, metrics: PipelineMetrics) -> str:
         parts.append(f'<div class="banner"><b>NOT A RESULT: simulation {_STATUS_WORD[verdicts.status]}</b>. '
                      f"{_e(verdicts.status_reason)}</div>")
     cls = verdicts.design.replace(" ", "-")
-    why = _e(verdicts.design_reason) if verdicts.design != "feasible" else "Every design check passed."
+    why = _e(verdicts.design_reason) if verdicts.design != "feasible" else "Every limit holds."
+    if verdicts.limits is not None and verdicts.limits.status != "not assessed":
+        why += _e(f" Margin {verdicts.limits.margin:+.3f} (1 - the largest utilization), binding "
+                  f"{verdicts.limits.binding}.")
     why += " " + _e(limits_sentence(verdicts, supply))
     parts.append(f'<div class="verdict {cls}"><span class="badge {cls}">design {_DESIGN_WORD[verdicts.design]}'
                  f"</span> {why}</div>")
@@ -208,7 +215,8 @@ def _verdict_html(verdicts: Verdicts | None, metrics: PipelineMetrics) -> str:
                          "voltage margin (supply - peak |U_cmd|; negative: clipped)",
                          "peak |I| [A]", "current margin", "binding limit", "RMS tracking error [deg]"), rows,
                         "verdict-joints"))
-    parts.append("<h3>Design checks</h3>" + _table(("check", "result", "value", "threshold", "detail", "setting"),
+    parts.append("<h3>Limits and design checks</h3>" + _table(("limit", "result", "demand", "rating", "detail",
+                                                                "rating source"),
                                                     _check_rows(verdicts.design_checks), "checks"))
     st = verdicts.status
     parts.append(f'<h3>Simulation status <span class="badge {st}">{_STATUS_WORD[st]}</span></h3>')

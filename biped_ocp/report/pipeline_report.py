@@ -357,6 +357,8 @@ class ReportWriter:
                     "problem": result.problem_name,
                     "status": verdicts.status if verdicts is not None else result.status,
                     "design": verdicts.design if verdicts is not None else "not assessed",
+                    "design_margin": verdicts.limits.margin if verdicts is not None and verdicts.limits else None,
+                    "design_binding": verdicts.limits.binding if verdicts is not None and verdicts.limits else None,
                     "solver_status": result.status,
                     "verdicts": verdicts,
                     "messages": list(result.metadata.messages),

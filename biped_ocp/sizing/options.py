@@ -9,15 +9,19 @@ from typing import Any, Literal
 import numpy as np
 
 from biped_ocp.errors import UserError
+from biped_ocp.limits.definitions import MANDATORY as LIMITS_MANDATORY
+from biped_ocp.limits.thermal import COPPER_ALPHA  # noqa: F401 - the temperature coefficient of copper [1/K]
 
 EfficiencyModel = Literal["plant", "none"]
 Objective = Literal["mass", "energy", "margin"]
 FilterMethod = Literal["butterworth", "savgol"]
 
-#: Names of the checks, in the order of the utilization columns.
+#: Names of the checks, in the order of the utilization columns: the limits of
+#: :mod:`biped_ocp.limits` the screen predicts (same names and formulas).
 CHECKS: tuple[str, ...] = (
     "supply_voltage",
     "peak_current",
+    "driver_peak_current",
     "rms_torque",
     "winding_temperature",
     "motor_speed",
@@ -26,9 +30,9 @@ CHECKS: tuple[str, ...] = (
     "gearhead_rms_torque",
     "driver_continuous_current",
 )
-#: Checks a feasible candidate must have data for.
-MANDATORY_CHECKS: tuple[str, ...] = ("supply_voltage", "peak_current", "gearhead_peak_torque", "gearhead_rms_torque")
-#: At least one of these thermal checks must have data.
+#: A feasible candidate has data for at least one check of each of these groups (as every verdict).
+MANDATORY_GROUPS: tuple[tuple[str, ...], ...] = LIMITS_MANDATORY
+#: The thermal group of :data:`MANDATORY_GROUPS`.
 THERMAL_CHECKS: tuple[str, ...] = ("rms_torque", "winding_temperature")
 #: Joint-level basis signals; every motor-side signal is a linear combination of them.
 BASIS: tuple[str, ...] = ("ddtheta_c", "dtheta_c", "tau_driving", "tau_driven", "sign_omega")
@@ -70,8 +74,6 @@ def voltage_utilization(peak_voltage, supply_voltage: float, reserve: float, gro
     if growth:
         u = u * (1.0 + growth * np.maximum(u - 1.0, 0.0))
     return u
-#: Temperature coefficient of copper resistance [1/K].
-COPPER_ALPHA = 0.0039
 #: Joint-side speeds below this [rad/s] count as standing still (direction of power flow and the
 #: sign of the no-load friction are then taken as "driving" and 0; filter round-off is ~1e-15).
 SPEED_FLOOR = 1e-9
@@ -123,8 +125,8 @@ class SizingOptions:
         Continuous current rating of the motor driver [A], compared with the RMS current (check
         ``driver_continuous_current``; skipped when None).
     current_limit : float, optional
-        Peak current limit of the motor driver [A]; the catalog stall current is used when None
-        (and the smaller of the two when given).
+        Peak current limit of the motor driver [A] (check ``driver_peak_current``; skipped when
+        None); the motor's own peak is its catalog stall current (check ``peak_current``).
     ambient_temperature : float
         Ambient temperature [C].
     default_max_winding_temperature : float

@@ -36,13 +36,15 @@ peak sample recomputed in double precision (:func:`peak_abs`). A demand of sever
 on all of them (peaks over every leg, RMS values of the worst leg). The whole MGDB catalog (60 000
 pairs x 10 n_p x 3 joints, 1.8 million candidates of 1000 samples) screens in seconds.
 
-Checks (utilization = demand / limit; feasible when every utilization <= 1; margin = 1 - max):
+Checks: the limits of :mod:`biped_ocp.limits` that the screen predicts, with their names and
+ratings (utilization = demand / limit; feasible when every utilization <= 1; margin = 1 - max):
 
 ========================  =====================================================  ==================
 check                      demand                                                limit
 ========================  =====================================================  ==================
-supply_voltage             peak |U|                                              driver output voltage
-peak_current               peak |i|                                              stall current (or driver peak)
+supply_voltage             peak |U + (R(T_w) - R) i| (winding at its temperature) driver output voltage
+peak_current               peak |i|                                              stall current
+driver_peak_current        peak |i|                                              driver peak current
 rms_torque                 RMS tau_m                                             nominal torque
 winding_temperature        periodic steady-state peak winding temperature rise   T_max - T_ambient
 motor_speed                peak |omega|                                          max. speed
@@ -53,11 +55,11 @@ driver_continuous_current  RMS i                                                
 ========================  =====================================================  ==================
 
 Checks whose limit the catalog lacks are skipped (utilization NaN). Voltage, current, gearhead
-torques and at least one thermal check (RMS torque or winding temperature) are mandatory: a
-candidate that lacks one of them is not feasible ("missing data").
+torques and at least one thermal check (RMS torque or winding temperature) are mandatory
+(:data:`biped_ocp.limits.MANDATORY`): a candidate that lacks one of them is not feasible ("missing data").
 
 Thermal model: two nodes (winding, housing), R_th1 winding-housing, R_th2 housing-ambient, the
-winding resistance rising with temperature (copper, 0.39 %/K). The demand is taken as repeated back
+winding resistance rising with temperature (copper, 0.393 %/K; :mod:`biped_ocp.limits.thermal`). The demand is taken as repeated back
 to back (the motion's cycle). In periodic steady state the mean winding temperature rise is
 exactly R_th P_mean (solved with R(T)); the ripple within a cycle is bounded by
 R_th1 P_mean T_cycle / tau_w (the winding cannot store more than one cycle's losses), added where
@@ -88,11 +90,10 @@ from threadpoolctl import threadpool_limits
 
 from biped_ocp.catalog import Catalog, Gearhead, Motor
 from biped_ocp.sizing.demand import JointDemand, PreparedDemand, prepare_demand
+from biped_ocp.limits import thermal
 from biped_ocp.sizing.options import (
     CHECKS,
-    COPPER_ALPHA,
-    MANDATORY_CHECKS,
-    THERMAL_CHECKS,
+    MANDATORY_GROUPS,
     SizingError,
     SizingOptions,
     voltage_utilization,
@@ -116,8 +117,7 @@ def _motor_arrays(motors: Sequence[Motor], options: SizingOptions) -> dict[str, 
         return np.array([getattr(m, name) for m in motors], dtype=float)
 
     stall = col("stall_current")
-    if options.current_limit is not None:
-        stall = np.fmin(stall, options.current_limit)
+    limit = stall if options.current_limit is None else np.fmin(stall, options.current_limit)
     t_max = col("max_winding_temperature")
     return {
         "k_t": col("torque_constant"),
@@ -127,7 +127,8 @@ def _motor_arrays(motors: Sequence[Motor], options: SizingOptions) -> dict[str, 
         "J": col("rotor_inertia"),
         "d": np.nan_to_num(col("viscous_damping")),
         "I0": np.nan_to_num(col("no_load_current")),
-        "current_limit": stall,
+        "stall": stall,
+        "current_limit": limit,
         "nominal_torque": col("nominal_torque"),
         "max_speed": col("max_speed"),
         "rth1": col("thermal_resistance_winding_housing"),
@@ -339,13 +340,21 @@ def _worst_quadratic(a: np.ndarray, grams: np.ndarray, b: np.ndarray) -> np.ndar
 
 
 def _evaluate(c: _Candidates, d: PreparedDemand, block: _Block, options: SizingOptions) -> dict[str, np.ndarray]:
-    """Every value and utilization column for a block of candidates of one joint."""
+    """Every value and utilization column for a block of candidates of one joint (the limits of
+    :mod:`biped_ocp.limits` on the screen's signals: the voltage with the winding at its
+    steady-state temperature, R(T_w) - R added to the current's coefficient)."""
     cur, torque, volt, induct = _coefficients(c, options, block.aware)
     m, g, z = c.m, c.g, c.z
     k = cur.shape[1]
     g_k = block.grams[:, :k, :k]
     out: dict[str, np.ndarray] = {}
     n = block.basis.phi.shape[1]
+    mean_i2 = _worst_quadratic(cur, g_k, cur) / d.duration
+    out["winding_temperature"] = _winding_temperature(m, mean_i2, d.duration, options)
+    hot = np.where(np.isfinite(out["winding_temperature"]),
+                   thermal.resistance_at(m["R"], out["winding_temperature"]) - m["R"], 0.0)
+    hot = np.where(np.isnan(out["winding_temperature"]), 0.0, hot)  # no thermal data: the catalog's R
+    volt = volt + hot[:, None] * cur
     if options.include_inductance:
         volt_ext, cur_ext = np.hstack([volt, induct]), np.hstack([cur, np.zeros_like(cur)])
         out["peak_voltage"] = peak_abs(volt_ext, block.extended,
@@ -355,7 +364,6 @@ def _evaluate(c: _Candidates, d: PreparedDemand, block: _Block, options: SizingO
         out["peak_voltage"] = peak_abs(volt, block.basis, _peak_chunk(n, k, _SCREEN_PRODUCT))
         out["energy"] = _worst_quadratic(volt, g_k, cur)
     out["peak_current"] = peak_abs(cur, block.basis, _peak_chunk(n, k, _SCREEN_PRODUCT))
-    mean_i2 = _worst_quadratic(cur, g_k, cur) / d.duration
     out["rms_current"] = np.sqrt(np.maximum(mean_i2, 0.0))
     out["rms_torque"] = np.sqrt(np.maximum(_worst_quadratic(torque, g_k, torque), 0.0) / d.duration)
     out["joule_loss"] = m["R"] * mean_i2 * d.duration
@@ -363,12 +371,12 @@ def _evaluate(c: _Candidates, d: PreparedDemand, block: _Block, options: SizingO
     out["rms_motor_speed"] = z * block.speed_rms
     out["gear_peak_torque"] = float(np.max(np.abs(d.tau_all))) / c.n_p
     out["gear_rms_torque"] = d.rms_worst(d.tau_all) / c.n_p
-    out["winding_temperature"] = _winding_temperature(m, out["joule_loss"] / d.duration, d.duration, options)
     u_volt = voltage_utilization(out["peak_voltage"], options.supply_voltage, options.voltage_reserve,
                                  options.voltage_reserve_growth)
     util = {
         "supply_voltage": u_volt,
-        "peak_current": out["peak_current"] / m["current_limit"],
+        "peak_current": out["peak_current"] / m["stall"],
+        "driver_peak_current": out["peak_current"] / (options.current_limit or math.nan),
         "rms_torque": out["rms_torque"] / m["nominal_torque"],
         "winding_temperature": (out["winding_temperature"] - options.ambient_temperature)
         / (m["t_max"] - options.ambient_temperature),
@@ -383,32 +391,32 @@ def _evaluate(c: _Candidates, d: PreparedDemand, block: _Block, options: SizingO
 
 
 def _winding_temperature(
-    m: dict[str, np.ndarray], power_25: np.ndarray, cycle: float, options: SizingOptions
+    m: dict[str, np.ndarray], mean_square_current: np.ndarray, cycle: float, options: SizingOptions
 ) -> np.ndarray:
-    """Periodic steady-state peak winding temperature [C] of the two-node model (see module doc)."""
-    t_a = options.ambient_temperature
-    rth = m["rth1"] + m["rth2"]
-    x = COPPER_ALPHA * rth * power_25
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rise = np.where(x < 1.0, rth * power_25 * (1.0 + COPPER_ALPHA * (t_a - 25.0)) / (1.0 - x), np.inf)
-        rise = np.where(np.isnan(x), np.nan, rise)  # no thermal data: check skipped, not a runaway
-        hot_power = power_25 * (1.0 + COPPER_ALPHA * (t_a + rise - 25.0))
-        ripple = np.where(np.isfinite(m["tau_w"]), m["rth1"] * hot_power * cycle / m["tau_w"], 0.0)
-    return t_a + rise + ripple
+    """Periodic steady-state peak winding temperature [C] (:func:`biped_ocp.limits.thermal.peak_winding_temperature`);
+    NaN where the motor has no thermal resistances."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        rise = thermal.steady_rise(mean_square_current, m["R"], m["rth1"] + m["rth2"], options.ambient_temperature)
+        mean_c = options.ambient_temperature + rise
+        ripple = np.where(np.isfinite(m["tau_w"]) & np.isfinite(m["rth1"]),
+                          m["rth1"] * thermal.resistance_at(m["R"], mean_c) * mean_square_current * cycle / m["tau_w"],
+                          0.0)
+        peak = mean_c + ripple
+    return np.where(np.isnan(m["rth1"] + m["rth2"]), np.nan, peak)
 
 
 def _verdict(cols: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """feasible, margin (1 - max utilization), binding check index, missing-data bit mask."""
+    """feasible, margin (1 - max utilization), binding check index, missing-data bit mask (the rule of
+    :func:`biped_ocp.limits.design_verdict`: every check of a :data:`MANDATORY_GROUPS` group
+    without data marks the group missing)."""
     util = np.column_stack([cols[f"util_{c}"] for c in CHECKS])
     known = ~np.isnan(util)
     missing = np.zeros(util.shape[0], dtype=np.int16)
-    for i, name in enumerate(CHECKS):
-        if name in MANDATORY_CHECKS:
-            missing |= np.where(known[:, i], 0, 1 << i).astype(np.int16)
-    thermal = [CHECKS.index(c) for c in THERMAL_CHECKS]
-    no_thermal = ~known[:, thermal].any(axis=1)
-    for i in thermal:
-        missing |= np.where(no_thermal, 1 << i, 0).astype(np.int16)
+    for group in MANDATORY_GROUPS:
+        idx = [CHECKS.index(c) for c in group]
+        none = ~known[:, idx].any(axis=1)
+        for i in idx:
+            missing |= np.where(none, 1 << i, 0).astype(np.int16)
     filled = np.where(known, util, -np.inf)
     binding = np.argmax(filled, axis=1).astype(np.int8)
     worst = filled[np.arange(util.shape[0]), binding]
@@ -644,6 +652,11 @@ def candidate_signals(
         loop = bin_values(loop_bins(*_loop_parameters(d, options, zero, zero, cand.n_p, m, g))[0])
     block = _block(d, options, loop)
     cur, torque, volt, induct = _coefficients(cand, options, block.aware)
+    k = cur.shape[1]
+    mean_i2 = _worst_quadratic(cur, block.grams[:, :k, :k], cur) / d.duration
+    temperature = _winding_temperature(m, mean_i2, d.duration, options)
+    hot = thermal.resistance_at(m["R"], temperature) - m["R"] if np.all(np.isfinite(temperature)) else 0.0 * m["R"]
+    volt = volt + hot[:, None] * cur  # the winding at its steady-state temperature, as in the screen
     z = float(cand.z[0])
     first = slice(0, d.time.size)
     rows = block.basis.phi[:, first]
