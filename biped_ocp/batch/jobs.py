@@ -138,25 +138,9 @@ def run_job(spec: JobSpec) -> dict[str, Any]:
 # Pipeline jobs
 
 
-def _current_limits(loaded: LoadedProblem, biped: Any, catalog: Any) -> list[tuple[float | None, float | None]]:
-    """(peak, continuous) current limit per actuated joint [A]."""
-    p = loaded.problem
-    out = []
-    for group in biped.groups:
-        act = p.actuators.joints[group]
-        unit = biped.units[list(biped.groups).index(group)]
-        peak = p.sizing.current_limit_a
-        cont = unit.motor.nominal_current
-        if isinstance(act.motor, str) and catalog is not None:
-            rec = catalog.motor(act.motor)
-            peak = peak or _num(rec.stall_current)
-        peak = peak or p.actuators.supply_voltage_v / unit.motor.resistance
-        out.append((peak, cont))
-    return out
-
-
 def _actuator_mass(loaded: LoadedProblem, biped: Any, catalog: Any) -> float | None:
-    """Motor + gearhead mass over every actuated joint [kg] (None where a unit is not a catalog entry)."""
+    """Motor + gearhead mass over every actuated joint of the robot, both legs [kg] (None where a unit is
+    not a catalog entry)."""
     total = 0.0
     acts = loaded.problem.actuators.joints
     for group in biped.groups:
@@ -209,15 +193,17 @@ def _require_plausible(loaded: LoadedProblem, biped: Any, result: Any) -> None:
 
 
 def pipeline_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any]:
-    """The three-step pipeline of a design; limits checked on the step-3 signals of every joint.
+    """The three-step pipeline of a design, judged by every limit of its units (:mod:`biped_ocp.limits`,
+    the verdict ``run`` gives for the same trajectory).
 
-    Utilizations (demand / limit) per joint group, the worse leg: ``supply_voltage`` (peak
-    commanded voltage / supply), ``peak_current`` (peak |i| / the problem's current limit, else
-    the catalog stall current, else U_s / R), ``rms_current`` (RMS i / nominal current, where
-    known), ``motor_speed`` (peak |omega| / max. speed, where known). Margin = 1 - the largest;
-    feasible when the simulation finished and every utilization is <= 1. Energy: electrical
-    energy drawn, the integral of sum(max(U i, 0)) over the simulated time [J].
+    ``feasible``, ``margin`` (1 - the largest utilization) and ``binding`` (``group: limit``) are the
+    design verdict's; ``figures["joints"]`` holds every limit's utilization per joint group
+    (``util_<limit>``, None: not rated) with the step-3 peaks; ``figures["limits"]`` the robot's rows.
+    Energy: electrical energy drawn, the integral of sum(max(U i, 0)) over the simulated time [J].
+    ``mass_kg``: motor + gearhead of every actuated joint, both legs (``figures["mass"]`` adds per
+    joint and per leg).
     """
+    from biped_ocp.limits import judge_pipeline, problem_ratings
     from biped_ocp.model.biped import build_biped
     from biped_ocp.pipeline.run import run_pipeline
 
@@ -228,75 +214,45 @@ def pipeline_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str
     _require_plausible(loaded, biped, result)
     check("plausibility")
     catalog = _catalog_of(loaded)
+    verdict = judge_pipeline(result, biped, problem_ratings(loaded, biped, catalog))
     e = result.elastic
     t = np.asarray(e.time)
-    supply = float(biped.supply_voltage)
-    limits = _current_limits(loaded, biped, catalog)
-    ok = result.status == "ok" and len(t) > 1
-    idx = biped.actuated_index
-    ref = result.reference
-    per_group: dict[str, dict[str, Any]] = {}
-    power = np.zeros_like(t)
-    for j, group in enumerate(biped.groups):
-        unit = biped.units[j]
-        u_cmd = np.abs(e["voltage_cmd"][:, j])
-        cur = np.asarray(e["current"][:, j])
-        speed = np.abs(e["motor_speed"][:, j])
-        power += np.maximum(np.asarray(e["voltage"][:, j]) * cur, 0.0)
-        peak_lim, cont_lim = limits[j]
-        rms = float(np.sqrt(np.mean(cur ** 2))) if len(cur) else float("nan")
-        util = {
-            "supply_voltage": float(u_cmd.max()) / supply if len(u_cmd) else None,
-            "peak_current": float(np.abs(cur).max()) / peak_lim if len(cur) and peak_lim else None,
-            "rms_current": rms / cont_lim if cont_lim else None,
-            "motor_speed": float(speed.max()) / unit.motor.max_speed if unit.motor.max_speed and len(speed) else None,
-        }
-        err = float(np.degrees(np.sqrt(np.mean((e["q"][:, idx[j]] - ref["q_d"][:, j]) ** 2)))) if len(t) else None
-        row = {"util": util, "peak_voltage_cmd_v": float(u_cmd.max()) if len(u_cmd) else None,
-               "peak_current_a": float(np.abs(cur).max()) if len(cur) else None, "rms_current_a": _num(rms),
-               "time_at_voltage_limit_pct": float(100 * np.mean(e["saturated"][:, j])) if len(t) else None,
-               "rms_tracking_error_deg": err}
-        prev = per_group.get(group)
-        if prev is None:
-            per_group[group] = row
-        else:  # the worse leg
-            for k, v in row["util"].items():
-                if v is not None and (prev["util"][k] is None or v > prev["util"][k]):
-                    prev["util"][k] = v
-            for k in ("peak_voltage_cmd_v", "peak_current_a", "rms_current_a", "time_at_voltage_limit_pct",
-                      "rms_tracking_error_deg"):
-                if row[k] is not None and (prev[k] is None or row[k] > prev[k]):
-                    prev[k] = row[k]
+    power = np.sum(np.maximum(np.asarray(e["voltage"]) * np.asarray(e["current"]), 0.0), axis=1) if len(t) else t
+    util = verdict.utilization()
     joints = {}
-    for group, row in per_group.items():
-        known = {k: v for k, v in row["util"].items() if v is not None and math.isfinite(v)}
-        binding = max(known, key=known.get) if known else None
+    for group in dict.fromkeys(biped.groups):
         act = loaded.problem.actuators.joints[group]
         motor, gear = _unit_names(loaded, group)
+        legs = [k for k, g in enumerate(biped.groups) if g == group]
         joints[group] = {"motor": motor, "gearhead": gear, "n_p": act.lever_ratio, "k": act.stiffness_nm_per_rad,
-                         "margin": _num(1.0 - known[binding]) if binding else None, "binding": binding,
-                         "feasible": bool(ok and known and max(known.values()) <= 1.0),
-                         **{f"util_{k}": _num(v) for k, v in row["util"].items()},
-                         **{k: _num(row[k]) for k in ("peak_voltage_cmd_v", "peak_current_a", "rms_current_a",
-                                                      "time_at_voltage_limit_pct", "rms_tracking_error_deg")}}
-    margin, binding = _summarize_joints(joints)
+                         **{f"util_{k}": _num(v) for k, v in util.get(group, {}).items()},
+                         "peak_voltage_cmd_v": _num(np.abs(e["voltage_cmd"][:, legs]).max()) if len(t) else None,
+                         "peak_current_a": _num(np.abs(e["current"][:, legs]).max()) if len(t) else None,
+                         "time_at_voltage_limit_pct": _num(100 * np.mean(e["saturated"][:, legs], axis=0).max())
+                         if len(t) else None}
+    binding = verdict.binding
     if result.status != "ok":
         binding = "simulation stopped early: " + "; ".join(result.metadata.get("messages", []))
     energy = float(_trapezoid(power, t)) if len(t) > 1 else None
+    mass = _actuator_mass(loaded, biped, catalog)
     figures = _select(spec.record, {
-        "joints": {"joints": joints},
+        "joints": {"joints": joints, "limits": {f"{r.where}: {r.name}": _num(r.utilization) for r in verdict.limits
+                                                if r.where == "robot"},
+                   "not_rated": list(verdict.not_rated), "design": verdict.status},
         "peaks": {"peak_voltage_cmd_v": max((j["peak_voltage_cmd_v"] or 0.0) for j in joints.values()),
                   "peak_current_a": max((j["peak_current_a"] or 0.0) for j in joints.values())},
         "energy": {"energy_j": energy, "mean_power_w": energy / t[-1] if energy is not None and t[-1] > 0 else None},
-        "mass": {"actuator_mass_kg": _actuator_mass(loaded, biped, catalog), "robot_mass_kg": biped.mass},
-        "tracking": {"max_rms_tracking_error_deg": max((j["rms_tracking_error_deg"] or 0.0) for j in joints.values()),
+        "mass": {"actuator_mass_kg": mass, "actuator_mass_scope": "every actuated joint, both legs",
+                 "actuator_mass_per_leg_kg": _num(mass * len(joints) / biped.na) if mass is not None else None,
+                 "robot_mass_kg": biped.mass},
+        "tracking": {"max_rms_tracking_error_deg": max((_num(r.demand) or 0.0) for r in verdict.limits
+                                                       if r.name == "tracking_error") if verdict.limits else None,
                      "saturating_joints": [g for g, j in joints.items()
                                            if (j["time_at_voltage_limit_pct"] or 0) > 100 * SATURATION_SHARE]},
     })
     figures.update({"simulation_status": result.status, "simulated_s": float(t[-1]) if len(t) else 0.0})
-    return {"feasible": bool(ok and all(j["feasible"] for j in joints.values())), "margin": margin,
-            "binding": binding, "mass_kg": _actuator_mass(loaded, biped, catalog), "energy_j": _num(energy),
-            "figures": figures}
+    return {"feasible": verdict.feasible, "margin": _num(verdict.margin), "binding": binding, "mass_kg": mass,
+            "energy_j": _num(energy), "figures": figures}
 
 
 def _select(groups: tuple[str, ...], available: dict[str, dict[str, Any]]) -> dict[str, Any]:
@@ -361,7 +317,7 @@ def screen_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, 
         mass = legs * sum(j["mass_kg"] for j in joints.values()) if known else None
         energy = sum(j["energy_j"] or 0.0 for j in joints.values())
         figures = _select(spec.record, {"joints": {"joints": joints}})
-        figures.update({"simulation_status": result.status})
+        figures.update({"simulation_status": result.status, "actuator_mass_scope": "every actuated joint, both legs"})
         return {"feasible": all(j["feasible"] for j in joints.values()), "margin": margin, "binding": binding,
                 "mass_kg": mass, "energy_j": energy, "figures": figures}
     scope = catalog

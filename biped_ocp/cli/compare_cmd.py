@@ -32,8 +32,9 @@ def compare(
     for u in compared.units:
         n_p = ", ".join(f"{g} {v:g}" for g, v in u.n_p.items())
         typer.echo(
-            f"  {'ok ' if u.confirmed else 'NO '} {u.label} (n_p {n_p}): {u.mass:.2f} kg; screen margin "
-            f"{u.screen_margin:.2f} ({u.screen_binding}); step 3 margin {u.step3_margin:.2f} "
+            f"  {'ok ' if u.confirmed else 'NO '} {u.label} (n_p {n_p}): {u.mass_per_leg:.2f} kg per leg "
+            f"({u.mass:.2f} kg robot); screen margin {u.screen_margin:+.3f} ({u.screen_binding}); step 3 "
+            f"design {u.step3.status.upper() if u.step3 else '-'}, margin {u.step3_margin:+.3f} "
             f"({u.step3_binding}); supply peak {u.supply.peak_supply_current:.1f} A, regenerated "
             f"{u.supply.regenerated_energy:.3g} J"
         )

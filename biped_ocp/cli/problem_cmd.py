@@ -150,18 +150,23 @@ def size(file: FileArg, overrides: Overrides = None,
     res = outcome.screen
     _echo(f"screened {len(res)} candidates ({res.n_feasible} feasible); {sum(u.feasible for u in outcome.units)} of "
           f"{len(outcome.units)} unit types feasible on every joint")
+    legs = biped.na // max(1, len(set(biped.groups)))
     for u in outcome.units[:5]:
         n_p = ", ".join(f"{k} {v:g}" for k, v in u.n_p.items())
-        _echo(f"  {'ok ' if u.feasible else 'NO '} {u.motor} + {u.gearhead}: {u.mass:.2f} kg, margin {u.margin:.2f} "
-              f"(binding {u.binding}), n_p {n_p}")
+        _echo(f"  {'ok ' if u.feasible else 'NO '} {u.motor} + {u.gearhead}: {u.mass:.2f} kg per leg "
+              f"({legs * u.mass:.2f} kg robot), screen margin {u.margin:+.3f} (binding {u.binding}), n_p {n_p}")
     for c in outcome.confirmations:
-        _echo(f"  step-3 check {c.motor} + {c.gearhead}: {'confirmed' if c.confirmed else 'NOT confirmed'}"
-              f" (joints at the limit: {', '.join(c.saturating_joints) or 'none'})")
+        _echo(f"  step-3 check {c.motor} + {c.gearhead}: {'confirmed' if c.confirmed else 'NOT confirmed'}, margin "
+              f"{c.step3_margin:+.3f} (binding {c.step3_binding})")
     pu = outcome.problem_unit
     if pu:
+        v = pu.step3
+        if v is not None:
+            _echo(f"  problem unit, step 3 (the verdict of run): design {v.status.upper()}, margin {v.margin:+.3f}, "
+                  f"binding {v.binding}")
         for r in pu.joints:
-            _echo(f"  problem unit, {r.group}: screen voltage utilization {r.screen_voltage_utilization:.2f} "
-                  f"(binding {r.screen_binding}), step 3 peak U_cmd {r.step3_peak_voltage_cmd_v:.2f} V, at the "
-                  f"limit {r.step3_time_at_limit_pct:.1f} % -> {r.verdict}")
+            _echo(f"  problem unit, {r.group}: screen margin {r.screen_margin:+.3f} (binding {r.screen_binding}); "
+                  f"supply voltage utilization screen {r.screen_voltage_utilization:.3f}, step 3 "
+                  f"{r.step3_utilization.get('supply_voltage', float('nan')):.3f} -> {r.verdict}")
     _echo(f"report: {sized.report}")
     return 0

@@ -29,9 +29,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from biped_ocp.limits import LIMIT_NAMES  # noqa: E402
 from biped_ocp.results import write_json  # noqa: E402
 from biped_ocp.sizing.outcome import UnitComparison  # noqa: E402
-from biped_ocp.sizing.result import CHECKS  # noqa: E402
 
 RPM = 2.0 * math.pi / 60.0
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:gray")
@@ -68,7 +68,8 @@ def _scalar_columns(u: UnitComparison) -> dict[str, object]:
         "motor": u.motor,
         "gearhead": u.gearhead,
         "n_p": " ".join(f"{g}={v:g}" for g, v in u.n_p.items()),
-        "mass [kg]": u.mass,
+        "mass per leg [kg]": u.mass_per_leg,
+        "mass, robot [kg]": u.mass,
         "screen margin [1]": u.screen_margin,
         "screen binding": u.screen_binding,
         "step3 margin [1]": u.step3_margin,
@@ -92,7 +93,7 @@ def _write_csv(units: Sequence[UnitComparison], groups: Sequence[str], path: Pat
     for u in units:
         row = _scalar_columns(u)
         for g in groups:
-            for c in CHECKS:
+            for c in LIMIT_NAMES:
                 row[f"{g}:{c}:screen"] = u.screen_utilization.get(g, {}).get(c, math.nan)
                 row[f"{g}:{c}:step3"] = u.step3_utilization.get(g, {}).get(c, math.nan)
         rows.append(row)
@@ -197,7 +198,7 @@ def _page(units: Sequence[UnitComparison], groups: Sequence[str], figures: Seque
             + "".join(f"<th colspan='2'>{html.escape(u.label)}</th>" for u in units)
             + "</tr>"
         )
-        for c in CHECKS:
+        for c in LIMIT_NAMES:
             cells = []
             for u in units:
                 screen_value = u.screen_utilization.get(g, {}).get(c, math.nan)

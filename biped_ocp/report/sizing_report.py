@@ -35,6 +35,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 
 from biped_ocp import workers  # noqa: E402
+from biped_ocp.limits import LIMIT_NAMES
 from biped_ocp.report.sizing_figures import (  # noqa: E402  (re-exported)
     plot_margins,
     plot_torque_speed,
@@ -42,7 +43,7 @@ from biped_ocp.report.sizing_figures import (  # noqa: E402  (re-exported)
 )
 from biped_ocp.results import write_json  # noqa: E402
 from biped_ocp.sizing.io import write_candidates_csv, write_candidates_table  # noqa: E402
-from biped_ocp.sizing.outcome import SATURATION_SHARE, SizingOutcome  # noqa: E402
+from biped_ocp.sizing.outcome import SizingOutcome  # noqa: E402
 from biped_ocp.sizing.result import CHECKS, CandidateSignals, Objective, SizingResult, UnitSummary  # noqa: E402
 from biped_ocp.sizing.supply import SupplyFigures  # noqa: E402
 
@@ -265,7 +266,7 @@ def _draw(kind: str, k: int) -> str:
 
 
 def _write_units_csv(units: Sequence[UnitSummary], joints: Sequence[str], path: Path) -> Path:
-    header = ["rank", "motor", "gearhead", "feasible", "mass [kg]", "energy [J]", "margin [1]", "binding"]
+    header = ["rank", "motor", "gearhead", "feasible", "mass per leg [kg]", "energy [J]", "margin [1]", "binding"]
     header += [f"n_p {j}" for j in joints]
     # column by column (60 000 units: 0.1 s instead of 0.4 s row by row); floats as repr (round trip)
     columns = [
@@ -340,7 +341,8 @@ def _img(path: Path) -> str:
 
 def _units_table(units: Sequence[UnitSummary], joints: Sequence[str], top_n: int) -> str:
     head = "".join(
-        f"<th>{h}</th>" for h in ["#", "motor", "gearhead", "feasible", "mass [kg]", "energy [J]", "margin", "binding"]
+        f"<th>{h}</th>" for h in ["#", "motor", "gearhead", "feasible", "mass per leg [kg]", "energy [J]", "margin",
+                                   "binding"]
     )
     head += "".join(f"<th>n_p {html.escape(j)}</th>" for j in joints)
     rows = []
@@ -478,8 +480,9 @@ def sizing_html(outcome: SizingOutcome) -> str:
     if pu is not None:
         parts.append(
             f"<h2>The problem's unit: analytic screen vs. step-3 simulation</h2><p>{html.escape(pu.motor)} + "
-            f"{html.escape(pu.gearhead)} ({html.escape(pu.model)}). A joint saturates in step 3 when it "
-            f"is at the voltage limit more than {100 * SATURATION_SHARE:.1f} % of the time.</p>"
+            f"{html.escape(pu.gearhead)} ({html.escape(pu.model)}). Both judge the voltage by one rule: the voltage the motion needs, "
+            "with the winding at its steady-state temperature, within the supply at every point (step 3: its "
+            "controller's command before the clip).</p>"
         )
         parts.append(
             "<table><tr><th>joint</th><th>n_p</th><th>screen peak U [V]</th><th>voltage utilization</th>"
@@ -537,25 +540,30 @@ def sizing_html(outcome: SizingOutcome) -> str:
 
 
 def _limits_table(title: str, screen: dict, step3: dict, margin: float, binding: str) -> str:
-    """Per joint group and check: the screen's and step 3's utilization side by side."""
-    groups = list(screen) or list(step3)
-    head = "".join(f"<th colspan='2'>{html.escape(g)}</th>" for g in groups)
-    sub = "<th>screen</th><th>step 3</th>" * len(groups)
+    """Per joint group and limit (:data:`biped_ocp.limits.LIMIT_NAMES`): the screen's and step 3's
+    utilization side by side, with the difference (blank: the screen does not predict that limit)."""
+    groups = list(dict.fromkeys([*screen, *step3]))
+    head = "".join(f"<th colspan='3'>{html.escape(g)}</th>" for g in groups)
+    sub = "<th>screen</th><th>step 3</th><th>difference</th>" * len(groups)
     rows = [
-        f"<h3>{title}</h3><p>Step 3: margin {_num(margin, 3)}, binding {html.escape(binding or '-')}. "
-        "The voltage fails in step 3 when the joint is at the limit more than "
-        f"{100 * SATURATION_SHARE:.1f} % of the time.</p>",
-        f"<table><tr><th rowspan='2'>check</th>{head}</tr><tr>{sub}</tr>",
+        f"<h3>{title}</h3><p>Step 3: margin {_num(margin, 3)}, binding {html.escape(binding or '-')} (the verdict "
+        "<code>run</code> gives for the same trajectory; NaN: not rated or not predicted).</p>",
+        f"<table><tr><th rowspan='2'>limit</th>{head}</tr><tr>{sub}</tr>",
     ]
-    for check in CHECKS:
+    for check in LIMIT_NAMES:
         cells = []
         for g in groups:
-            for value in (screen.get(g, {}).get(check, math.nan), step3.get(g, {}).get(check, math.nan)):
-                bad = " style='background:#fdd'" if value is not None and math.isfinite(value) and value > 1 else ""
-                cells.append(f"<td{bad}>{_num(value if value is not None else math.nan, 3)}</td>")
+            a, b = (_finite(screen.get(g, {}).get(check)), _finite(step3.get(g, {}).get(check)))
+            for value in (a, b, a - b):
+                bad = " style='background:#fdd'" if value is not (a - b) and math.isfinite(value) and value > 1 else ""
+                cells.append(f"<td{bad}>{_num(value, 3)}</td>")
         rows.append(f"<tr><td class='t'>{check}</td>{''.join(cells)}</tr>")
     rows.append("</table>")
     return "".join(rows)
+
+
+def _finite(value: float | None) -> float:
+    return math.nan if value is None else float(value)
 
 
 def _supply_html(s: SupplyFigures, what: str) -> str:

@@ -27,7 +27,6 @@ from biped_ocp.sizing import sources
 from biped_ocp.sizing.confirm import (
     screen_utilization,
     step3_summary,
-    step3_utilization,
     step3_verdict,
     trajectory_supply,
 )
@@ -124,8 +123,7 @@ def compare_units(
         unit = next(u for u in summarize_units(res, p.sizing.objective) if u.gearhead == gear.key)
         candidate = with_unit(biped, catalog, motor.key, gear.key, dict(unit.n_p))
         run = run_pipeline(loaded, candidate)
-        util = step3_utilization(run, candidate, motor, gear, unit.n_p, options)
-        kept, margin, binding = step3_verdict(util)
+        verdict = step3_verdict(loaded, run, candidate, catalog, (motor, gear), unit.n_p)
         summary = step3_summary(run, candidate)
         e = run.elastic
         out.append(
@@ -135,15 +133,18 @@ def compare_units(
                 gearhead=gear.key,
                 n_p=dict(unit.n_p),
                 mass=float((motor.mass + gear.mass) * biped.na),
+                mass_per_joint=float(motor.mass + gear.mass),
+                mass_per_leg=float((motor.mass + gear.mass) * len(groups)),
                 screen_energy=unit.energy,
                 screen_utilization=screen_utilization(res, unit),
-                step3_utilization=util,
+                step3_utilization=verdict.utilization(),
                 screen_margin=unit.margin,
-                step3_margin=margin,
+                step3_margin=verdict.margin,
                 screen_binding=unit.binding,
-                step3_binding=binding,
+                step3_binding=verdict.binding,
                 status=run.status,
-                confirmed=run.status == "ok" and kept,
+                confirmed=run.status == "ok" and verdict.feasible,
+                step3=verdict,
                 time_at_voltage_limit_pct=summary.time_at_voltage_limit_pct,
                 rms_tracking_error_deg=summary.rms_tracking_error_deg,
                 peak_abs_current_a=summary.peak_abs_current_a,

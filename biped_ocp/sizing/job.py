@@ -29,7 +29,6 @@ from biped_ocp.sizing import sources
 from biped_ocp.sizing.confirm import (
     screen_utilization,
     step3_summary,
-    step3_utilization,
     step3_verdict,
     trajectory_supply,
 )
@@ -40,7 +39,7 @@ from biped_ocp.sizing.options import (
     DerivativeFilter,
     SizingOptions,
 )
-from biped_ocp.sizing.outcome import SATURATION_SHARE, Confirmation, JointVerdict, ProblemUnitCheck, SizingOutcome
+from biped_ocp.sizing.outcome import Confirmation, JointVerdict, ProblemUnitCheck, SizingOutcome
 from biped_ocp.sizing.result import CandidateSignals, SizingResult, UnitSummary, summarize_units
 from biped_ocp.sizing.screening import screen, unit_signals
 from biped_ocp.sizing.sources import demand_joints
@@ -159,10 +158,8 @@ def _confirm(k: int) -> Confirmation:
     loaded, catalog, unit, screen_result = job["loaded"], job["catalog"], job["units"][k], job["screen"]
     candidate = with_unit(job["biped"], catalog, unit.motor, unit.gearhead, dict(unit.n_p))
     res = run_pipeline(loaded, candidate)
-    util = step3_utilization(
-        res, candidate, catalog.motor(unit.motor), catalog.gearhead(unit.gearhead), unit.n_p, screen_result.options
-    )
-    kept, margin, binding = step3_verdict(util)
+    verdict = step3_verdict(loaded, res, candidate, catalog, (catalog.motor(unit.motor), catalog.gearhead(unit.gearhead)),
+                            unit.n_p)
     return step3_summary(
         res,
         candidate,
@@ -171,12 +168,13 @@ def _confirm(k: int) -> Confirmation:
         n_p=dict(unit.n_p),
         screen_margin=unit.margin,
         screen_binding=unit.binding,
-        confirmed=res.status == "ok" and kept,
+        confirmed=res.status == "ok" and verdict.feasible,
         screen_utilization=screen_utilization(screen_result, unit),
-        step3_utilization=util,
-        step3_margin=margin,
-        step3_binding=binding,
+        step3_utilization=verdict.utilization(),
+        step3_margin=verdict.margin,
+        step3_binding=verdict.binding,
         supply=trajectory_supply(res, candidate),
+        step3=verdict,
     )
 
 
@@ -203,7 +201,8 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
     n_p = {g: acts[g].lever_ratio for g in acts}
     res = screen(demands, catalog.subset([motor]), {g: [n_p[g]] for g in n_p}, options)
     step3 = step3_summary(result, biped)
-    util3 = step3_utilization(result, biped, motor, gear, n_p, options)
+    judged = step3_verdict(loaded, result, biped, catalog)  # the problem's own unit, as `run` judges it
+    util3 = judged.utilization()
     rows = []
     joint_of = demand_joints(biped)
     for d in demands:
@@ -211,9 +210,9 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
         joint = joint_of[d.name]
         sat = step3.time_at_voltage_limit_pct[joint]
         util = row["util_supply_voltage"]
-        step3_ratio = step3.peak_abs_voltage_cmd_v[joint] / options.supply_voltage
+        step3_ratio = util3[d.name]["supply_voltage"]
         screen_says = util > 1.0
-        agree = bool(screen_says == (sat > 100 * SATURATION_SHARE))
+        agree = bool(screen_says == (step3_ratio > 1.0))
         # both within 5 % of the limit: the two models differ by less than their own accuracy
         verdict = "agree" if agree else ("borderline" if abs(util - 1) < 0.05 and abs(step3_ratio - 1) < 0.05
                                          else "disagree")
@@ -225,11 +224,10 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
                                  agree=agree, verdict=verdict,
                                  screen_utilization={c: _number(row[f"util_{c}"]) for c in CHECKS},
                                  step3_utilization=util3[d.name]))
-    _, margin, binding = step3_verdict(util3)
     return ProblemUnitCheck(motor=motor.key, gearhead=gear.key, model="catalog keys" if keyed else
                             "Table I parameters screened as the catalog reference drive with the paper's model",
-                            joints=rows, step3_margin=margin, step3_binding=binding,
-                            supply=trajectory_supply(result, biped))
+                            joints=rows, step3_margin=judged.margin, step3_binding=judged.binding,
+                            supply=trajectory_supply(result, biped), step3=judged)
 
 
 def _number(value: Any) -> float:

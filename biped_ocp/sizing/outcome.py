@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from biped_ocp.results import DesignVerdict
 from biped_ocp.sizing.result import CandidateSignals, SizingResult, UnitSummary
 from biped_ocp.sizing.supply import SupplyFigures
 
@@ -77,6 +78,8 @@ class Confirmation(_Record):
         ``group: check`` of the largest step-3 utilization.
     supply : SupplyFigures or None
         Supply current, positive and regenerated energy, bus-voltage rise of the step-3 run.
+    step3 : DesignVerdict or None
+        The design verdict of the step-3 trajectory (:mod:`biped_ocp.limits`): every limit's row.
     """
 
     status: str
@@ -97,6 +100,7 @@ class Confirmation(_Record):
     step3_margin: float = math.nan
     step3_binding: str = ""
     supply: SupplyFigures | None = None
+    step3: DesignVerdict | None = None
 
 
 @dataclass(frozen=True)
@@ -161,6 +165,8 @@ class ProblemUnitCheck(_Record):
         ``group: check`` of that utilization.
     supply : SupplyFigures or None
         Supply-side figures of the problem's step 3.
+    step3 : DesignVerdict or None
+        The design verdict of the problem's step 3 (every limit; the same as ``run``'s).
     """
 
     motor: str
@@ -170,6 +176,7 @@ class ProblemUnitCheck(_Record):
     step3_margin: float = math.nan
     step3_binding: str = ""
     supply: SupplyFigures | None = None
+    step3: DesignVerdict | None = None
 
 
 @dataclass(frozen=True)
@@ -217,7 +224,9 @@ class UnitComparison(_Record):
     n_p : dict of str to float
         Lever ratio per joint group [1] (given or the screen's best).
     mass : float
-        Motor + gearhead mass of the units on every actuated joint [kg].
+        Motor + gearhead mass of the units on every actuated joint of the robot (both legs) [kg].
+    mass_per_joint, mass_per_leg : float
+        The same for one joint's unit and for the units of one leg [kg].
     screen_energy : float
         The screen's electrical energy over the demand, summed over the groups of one leg [J].
     screen_utilization, step3_utilization : dict
@@ -234,6 +243,8 @@ class UnitComparison(_Record):
         Per actuated joint, from step 3.
     supply : SupplyFigures
         Bus current, positive and regenerated energy, bus-voltage rise of the step-3 run.
+    step3 : DesignVerdict or None
+        The design verdict of the step-3 trajectory (every limit's row).
     time, voltage, current : ndarray
         Step-3 traces [s], [V] (N, joints), [A] (N, joints); not written to JSON.
     signals : list of CandidateSignals
@@ -258,6 +269,9 @@ class UnitComparison(_Record):
     rms_tracking_error_deg: dict[str, float]
     peak_abs_current_a: dict[str, float]
     supply: SupplyFigures
+    mass_per_joint: float = math.nan
+    mass_per_leg: float = math.nan
+    step3: DesignVerdict | None = None
     joints: tuple[str, ...] = ()
     time: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     voltage: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)

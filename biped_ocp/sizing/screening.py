@@ -89,8 +89,8 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from biped_ocp.catalog import Catalog, Gearhead, Motor
-from biped_ocp.sizing.demand import JointDemand, PreparedDemand, prepare_demand
 from biped_ocp.limits import thermal
+from biped_ocp.sizing.demand import JointDemand, PreparedDemand, prepare_demand
 from biped_ocp.sizing.options import (
     CHECKS,
     MANDATORY_GROUPS,
