@@ -60,7 +60,7 @@ def test_compare_command_writes_side_by_side_report(tmp_path: Path, capsys: pyte
     assert rows[0]["n_p"] == "hip=3 knee=3 ankle=3"  # given n_p kept
     units = json.loads((out / "summary.json").read_text())["units"]
     for u in units:
-        assert set(u["step3_utilization"]) == {"hip", "knee", "ankle"} and u["supply"]["peak_supply_current"] > 0
+        assert set(u["step3_utilization"]) == {"hip", "knee", "ankle", "robot"} and u["supply"]["peak_supply_current"] > 0
     # the paper's unit fails the screen on the gearhead's peak torque (the stiff robot's impact spikes)
     assert units[0]["screen_binding"] == "hip: gearhead_peak_torque" and units[0]["screen_margin"] < 0
     page = (out / "index.html").read_text()

@@ -39,8 +39,8 @@ def test_driver_limits_reach_the_screen(sized) -> None:
 def test_current_limit_binds_in_screen_and_step3(sized) -> None:
     _, biped, result, outcome = sized
     hip = next(r for r in outcome.problem_unit.joints if r.group == "hip")
-    assert hip.screen_utilization["peak_current"] > 0.95, hip.screen_utilization
-    assert hip.step3_utilization["peak_current"] == pytest.approx(1.0, abs=0.01), hip.step3_utilization
+    assert hip.screen_utilization["driver_peak_current"] > 0.95, hip.screen_utilization
+    assert hip.step3_utilization["driver_peak_current"] == pytest.approx(1.0, abs=0.01), hip.step3_utilization
     e = result.elastic
     hips = [j for j, g in enumerate(biped.groups) if g == "hip"]
     assert np.abs(e["current"][:, hips]).max() <= 15.0 * 1.01  # the controller's window, rounded like the clip

@@ -194,9 +194,15 @@ def test_worst_leg_counts(catalog, drive) -> None:
     for leg in (one, dataclasses.replace(one, tau=1.5 * tau)):
         alone = screen([leg], catalog.subset([motor]), [3.0])
         rows.append(alone.candidate(alone.find("hip", motor.key, gear.key, 3.0)))
-    for name in ("peak_current", "peak_voltage", "rms_current", "rms_torque", "gear_peak_torque", "gear_rms_torque"):
+    for name in ("peak_current", "rms_current", "rms_torque", "gear_peak_torque", "gear_rms_torque",
+                 "winding_temperature"):
         assert rows[0][name] == pytest.approx(max(rows[1][name], rows[2][name]), rel=1e-9), (name, rows[1][name],
                                                                                            rows[2][name])
+    # the voltage takes the hotter leg's winding resistance on every leg: an upper estimate of the legs alone,
+    # above them by at most the resistance difference times the peak current (R 0.611 ohm, alpha 0.00393 / K)
+    alone = max(rows[1]["peak_voltage"], rows[2]["peak_voltage"])
+    bound = 0.611 * 0.00393 * abs(rows[1]["winding_temperature"] - rows[2]["winding_temperature"]) * rows[0]["peak_current"]
+    assert alone - 1e-9 <= rows[0]["peak_voltage"] <= alone + bound + 1e-9, (rows[0]["peak_voltage"], alone, bound)
 
 
 def test_removed_efficiency_model_is_a_located_error(tmp_path: Path) -> None:
@@ -222,7 +228,7 @@ def test_paper_unit_voltage_never_optimistic_beyond_bound() -> None:
     from biped_ocp.model.biped import build_biped
     from biped_ocp.pipeline.run import run_pipeline
     from biped_ocp.pipeline.steps import ControllerLimits
-    from biped_ocp.sizing.confirm import step3_utilization
+    from biped_ocp.sizing.confirm import step3_verdict
     from biped_ocp.sizing.job import sizing_options, with_unit
     from biped_ocp.sizing.sources import problem_demands
     from biped_ocp.spec.loader import load_problem
@@ -235,8 +241,8 @@ def test_paper_unit_voltage_never_optimistic_beyond_bound() -> None:
     n_p = {g: a.lever_ratio for g, a in loaded.problem.actuators.joints.items()}
     options = sizing_options(loaded)
     unit = with_unit(biped, catalog, motor.key, gear.key, n_p)
-    truth = step3_utilization(run_pipeline(loaded, unit, limits=ControllerLimits(supply_voltage=math.inf)), unit,
-                              motor, gear, n_p, options)
+    lifted = run_pipeline(loaded, unit, limits=ControllerLimits(supply_voltage=math.inf))
+    truth = step3_verdict(loaded, lifted, unit, catalog, (motor, gear), n_p).utilization()
     assert loaded.problem.sizing.joint_deviation  # the default: the joints' deviation in step 3
     res = screen(problem_demands(result, biped, loaded.problem), catalog.subset([motor]),
                  {g: [v] for g, v in n_p.items()}, options)

@@ -201,7 +201,9 @@ def problem_unit_check(loaded: LoadedProblem, biped: BipedModel, result: Pipelin
     n_p = {g: acts[g].lever_ratio for g in acts}
     res = screen(demands, catalog.subset([motor]), {g: [n_p[g]] for g in n_p}, options)
     step3 = step3_summary(result, biped)
-    judged = step3_verdict(loaded, result, biped, catalog)  # the problem's own unit, as `run` judges it
+    # catalog keys: the problem's own ratings, the verdict `run` gives; Table I parameters: the ratings of
+    # the reference drive they were screened as
+    judged = step3_verdict(loaded, result, biped, catalog, None if keyed else (motor, gear), n_p)
     util3 = judged.utilization()
     rows = []
     joint_of = demand_joints(biped)

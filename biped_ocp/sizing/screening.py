@@ -33,7 +33,8 @@ replaces the two torque rows (it has their coefficients) and de/dt is a sixth ro
 are per candidate, so RMS values and cycle energies are exact quadratic forms of a Gram matrix, and
 a peak is one matrix product (M x K) @ (K x N) searched in single precision with the value at the
 peak sample recomputed in double precision (:func:`peak_abs`). A demand of several legs is screened
-on all of them (peaks over every leg, RMS values of the worst leg). The whole MGDB catalog (60 000
+on all of them (peaks over every leg, RMS values of the worst leg; the winding of the hottest leg sets the
+resistance of every leg in the voltage, an upper estimate). The whole MGDB catalog (60 000
 pairs x 10 n_p x 3 joints, 1.8 million candidates of 1000 samples) screens in seconds.
 
 Checks: the limits of :mod:`biped_ocp.limits` that the screen predicts, with their names and
