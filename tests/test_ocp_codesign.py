@@ -17,6 +17,7 @@ from biped_ocp.ocp.codesign import parameter_gradient, with_design
 from biped_ocp.ocp.design import BLOCK, round_lever_ratio
 from biped_ocp.ocp.nlp import Nlp
 from biped_ocp.ocp.periodic import PeriodicOcp
+from biped_ocp.ocp.ratings import problem_unit_ratings
 from biped_ocp.pipeline.run import build_reference
 from biped_ocp.spec.loader import SpecError, load_problem
 
@@ -53,7 +54,7 @@ def test_malformed_design_exit_2(name, capsys):
 def _ocp(path: Path, intervals: int, *overrides: str) -> PeriodicOcp:
     loaded = load_problem(path, [f"ocp.mesh.intervals={intervals}", *overrides])
     biped = api.model(loaded)
-    return PeriodicOcp(biped, loaded.problem.ocp, build_reference(loaded, biped), loaded.problem.sizing.current_limit_a)
+    return PeriodicOcp(biped, loaded.problem.ocp, build_reference(loaded, biped), problem_unit_ratings(loaded, biped))
 
 
 def test_hopping_nlp_unchanged_without_design():

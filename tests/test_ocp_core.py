@@ -10,6 +10,7 @@ import pytest
 
 from biped_ocp import api
 from biped_ocp.ocp.nlp import Nlp, elastic_copy
+from biped_ocp.ocp.ratings import problem_unit_ratings
 from biped_ocp.ocp.reduced import ReducedPlant
 
 
@@ -231,7 +232,7 @@ def test_implausible_paragraph_names_the_cause():
     bad_open.line = lambda: Resimulation.line(bad_open)
     bad_closed = SimpleNamespace(within_tolerance=False, cycles=5, max_joint_error_deg=19.3, max_base_error_m=0.069,
                                  tolerances={"joint_deg": 5.0, "base_m": 0.02})
-    base = dict(problem_name="p", solve=SimpleNamespace(status="Solve_Succeeded"))
+    base = dict(problem_name="p", solve=SimpleNamespace(status="Solve_Succeeded"), mesh_check=None)
     controller = OcpOutcome.implausible_paragraph(SimpleNamespace(resimulation=good_open, closed_loop=bad_closed,
                                                                   **base))
     assert "19.30 deg" in controller and "beyond 5 deg / 20 mm" in controller
@@ -255,9 +256,10 @@ def test_an_optimum_not_re_simulated_is_unchecked_not_ok(tmp_path):
     from biped_ocp.ocp.outcome import OcpOutcome
 
     good = SimpleNamespace(within_tolerance=True)
-    assert OcpOutcome.verdict.fget(SimpleNamespace(success=True, resimulation=None, closed_loop=None)) == "unchecked"
-    assert OcpOutcome.verdict.fget(SimpleNamespace(success=True, resimulation=good, closed_loop=None)) == "ok"
-    assert OcpOutcome.verdict.fget(SimpleNamespace(success=False, resimulation=None, closed_loop=None)) == "failed"
+    none = dict(closed_loop=None, mesh_check=None)
+    assert OcpOutcome.verdict.fget(SimpleNamespace(success=True, resimulation=None, **none)) == "unchecked"
+    assert OcpOutcome.verdict.fget(SimpleNamespace(success=True, resimulation=good, **none)) == "ok"
+    assert OcpOutcome.verdict.fget(SimpleNamespace(success=False, resimulation=None, **none)) == "failed"
     out = tmp_path / "ocp"
     proc = subprocess.run([sys.executable, "-m", "biped_ocp", "optimize", "problems/ocp_min_voltage_hopping.yaml",
                            "ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1",
@@ -392,7 +394,8 @@ def test_multi_start_reports_the_best_continuation(monkeypatch):
 
     loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
         "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300}]", "ocp.settle_cycles=1",
-        "pipeline.duration_s=0.7", "ocp.starts.count=3", "ocp.starts.spread=0.05", "ocp.elastic.enabled=false"])
+        "pipeline.duration_s=0.7", "ocp.starts.count=3", "ocp.starts.spread=0.05", "ocp.elastic.enabled=false",
+        "ocp.starts.from_store=false"])  # the second solve below would also start from the first's optimum
     monkeypatch.setenv(START_WORKERS_ENV, "2")
     assert workers.worker_count(3, START_WORKERS_ENV) == 2, "the test needs fork and a non-daemonic process"
     out = solve_ocp(loaded, resim=False)
@@ -430,7 +433,7 @@ def test_step_control_halves_a_contact_step_whose_objective_jumps():
     from biped_ocp.ocp.run import solve_ocp
 
     base = ["ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]",
-            "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false"]
+            "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false", "ocp.starts.from_store=false"]
     off = solve_ocp(api.load("problems/ocp_min_voltage_hopping.yaml", [*base, "ocp.step_control.max_halvings=0"]),
                     resim=False)
     assert len(off.stages) == 2  # off
@@ -473,7 +476,7 @@ def test_shortlist_cold_solve_uses_the_step_control():
     full = solve_ocp(loaded, biped, pipeline_result, resim=False)
     assert len(full.stages) > 2  # halved
     spec = loaded.problem.ocp
-    ocp = ocp_class(spec)(biped, spec, reference, loaded.problem.sizing.current_limit_a)
+    ocp = ocp_class(spec)(biped, spec, reference, problem_unit_ratings(loaded, biped))
     res, wall, iterations = cold_solve(ocp, pipeline_result, loaded.problem.reference.cycle_s, ocp.plant.p_value())
     assert iterations == sum(st.iterations for st in full.stages)
     assert res.objective == full.solve.objective and wall > 0
@@ -585,7 +588,7 @@ def _hessians(loaded, biped, seed: int):
     from biped_ocp.pipeline.run import build_reference
 
     spec = loaded.problem.ocp
-    ocp = ocp_class(spec)(biped, spec, build_reference(loaded, biped), loaded.problem.sizing.current_limit_a)
+    ocp = ocp_class(spec)(biped, spec, build_reference(loaded, biped), problem_unit_ratings(loaded, biped))
     nlp = ocp.nlp
     rng = np.random.default_rng(seed)
     w = nlp._stack("guess") / nlp._stack("scale") + 0.2 * rng.standard_normal(nlp._stack("scale").size)
@@ -611,7 +614,7 @@ def _hessians(loaded, biped, seed: int):
     ["ocp.symmetry=none"],  # both legs
     ["ocp.transcription.kind=hermite_simpson", "ocp.constraints.friction_cone.enabled=true"],
     ["@ocp_min_voltage_hopping.yaml", "ocp.objective.tracking=1.0", "ocp.objective.smoothness=0.1",
-     "ocp.constraints.spring_deflection.enabled=true"],
+     "actuators.ratings.max_spring_deflection_deg=30"],
 ], ids=["mirrored", "both_legs", "hermite_simpson_cone", "min_voltage_more_terms"])
 def test_per_point_hessian_equals_the_expanded_one(overrides):
     """ocp.solver.hessian=per_point: the Hessian of the Lagrangian assembled from the compiled
@@ -638,14 +641,26 @@ def test_per_point_hessian_of_the_running_problem_equals_the_expanded_one():
     np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())
 
 
-def test_per_point_hessian_falls_back_where_the_nlp_is_not_affine_in_the_point_values(hopping_biped):
-    """An RMS current group divides an integral of i^2 by the cycle time: no per-point assembly, and
-    the solver says why (Nlp.point_derivatives_used) and uses CasADi's expanded Hessian."""
-    loaded = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=6", "ocp.constraints.current.enabled=true",
-                                                   "ocp.constraints.current.continuous_a=4.0"])
-    (a, b), _, why, _ = _hessians(loaded, hopping_biped, seed=5)
-    assert b is None and "not affine" in why
+def test_per_point_hessian_falls_back_where_the_parameters_are_decision_variables():
+    """Co-design: the plant's parameters are expressions of the design variables, so no per-point
+    assembly; the solver says why (Nlp.point_derivatives_used) and uses CasADi's expanded Hessian."""
+    loaded = api.load("problems/ocp_codesign_hopping.yaml", ["ocp.mesh.intervals=6"])
+    (a, b), _, why, _ = _hessians(loaded, api.model(loaded), seed=5)
+    assert b is None and "co-design" in why, why
     assert a is not None
+
+
+def test_rating_groups_keep_the_per_point_derivatives():
+    """Every rating of a catalog unit imposed (RMS torque and currents, winding temperature, speeds, gearhead
+    torques, the hot-winding supply rule): each group is affine in the point values, so the per-point Hessian
+    and Jacobian equal the expanded ones as without them."""
+    units = [f"actuators.joints.{j}={{motor: '310007', gearhead: '166940', lever_ratio: 3.0, "
+             f"stiffness_nm_per_rad: {k}, damping_nm_s_per_rad: 0.05}}" for j, k in (("hip", 260.0), ("knee", 100.0),
+                                                                                   ("ankle", 290.0))]
+    loaded = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=12", *units])
+    (a, b), (pa, pb), why, jac = _hessians(loaded, api.model(loaded), seed=6)
+    assert why == "yes" and jac and pa == pb
+    np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())
 
 
 
@@ -721,10 +736,11 @@ def test_a_hermite_simpson_optimum_gets_its_report(tmp_path):
 
 def test_check_mesh_re_solves_the_optimum_on_twice_the_intervals(tmp_path, capsys):
     """``biped-ocp optimize --check-mesh``: the optimum is re-solved on 2N intervals from itself and the
-    objective and per-joint peak voltages of both meshes are printed, kept in summary.json and stated
-    in the report next to the peak-voltage table; the verdict is the solve's and re-simulations' own.
-    Without the flag the report says the peak voltages were not checked on a finer mesh. A co-design
-    problem is refused with a one-line error (exit 2) before anything is solved."""
+    objective and per-joint peak voltages and currents of both meshes are printed, kept in summary.json and
+    stated in the report next to the peak-voltage table. Within ocp.mesh.check (here loosened) the check
+    holds and the verdict is the solve's own; beyond it (the default tolerances, on 8 intervals) the verdict
+    is implausible, exit 1. Without the flag the report says the peak voltages were not checked on a finer
+    mesh. A co-design problem is refused with a one-line error (exit 2) before anything is solved."""
     import json
 
     from biped_ocp.cli.main import main
@@ -736,9 +752,16 @@ def test_check_mesh_re_solves_the_optimum_on_twice_the_intervals(tmp_path, capsy
 
     args = ["optimize", "problems/ocp_min_voltage_hopping.yaml", "ocp.mesh.intervals=8", "ocp.settle_cycles=1",
             "pipeline.duration_s=0.7", "ocp.continuation=[{max_iter: 300}]", "--no-resimulate"]
-    assert run([*args, "--check-mesh", "--out", str(tmp_path / "checked")]) == 0
+    assert run([*args, "--check-mesh", "--out", str(tmp_path / "strict")]) == 1
+    out = capsys.readouterr()
+    assert "the check FAILS (ocp.mesh.check): not mesh-converged" in out.out, out.out
+    assert "beyond ocp.mesh.check" in out.err, out.err
+    assert json.loads((tmp_path / "strict" / "summary.json").read_text())["status"] == "implausible"
+    loose = ["ocp.mesh.check={objective: 1.0, peak: 1.0, voltage_v: 24.0, current_a: 100.0}"]
+    assert run([*args, *loose, "--check-mesh", "--out", str(tmp_path / "checked")]) == 0
     out = capsys.readouterr().out
     line = next(ln for ln in out.splitlines() if ln.startswith("mesh check"))
+    assert line.endswith("; the check holds"), line
     assert line.startswith("mesh check (8 -> 16 intervals, from this optimum): Solve_Succeeded, objective "), line
     summary = json.loads((tmp_path / "checked" / "summary.json").read_text())
     check = summary["mesh_check"]

@@ -134,3 +134,46 @@ def test_both_legs_confirm_the_mirrored_optimum():
     u = out.metrics.peak_voltage_v
     for j in ("hip", "knee", "ankle"):
         assert abs(u[f"{j}_r"] - u[f"{j}_l"]) < 1e-6, u
+
+
+#: The scalar bounds of ocp_hopping a designer moves, by group, and the problem field that sets each.
+_BOUND_FIELDS = {"flight_time": "ocp.constraints.flight_time.min_s", "stance_time": "ocp.constraints.stance_time.min_s",
+                 "clearance": "ocp.constraints.clearance.min_m", "peak_grf": "ocp.constraints.peak_grf.max_bw"}
+
+
+def test_the_largest_multipliers_predict_one_percent_changes_from_the_cli(tmp_path, monkeypatch):
+    """The three bounds of the shipped hopping problem with the largest multipliers, each moved by +1 % and
+    -1 % through a CLI override and solved again from scratch (the problem's own starts and, as every solve,
+    the nearest stored optimum: here the unperturbed one): the objective changes by the multiplier times the
+    bound's change within 10 %. A lower bound b raised by db costs +lambda db; the peak-GRF bound is an upper
+    bound in body weights, its multiplier per newton (lambda W db)."""
+    import json
+    import subprocess
+    import sys
+
+    monkeypatch.setenv("BIPED_OCP_OPTIMA", str(tmp_path / "optima"))
+
+    def solve(*overrides: str) -> dict:
+        out = tmp_path / f"r{len(list(tmp_path.glob('r*')))}"
+        proc = subprocess.run([sys.executable, "-m", "biped_ocp", "optimize", "problems/ocp_hopping.yaml", *overrides,
+                               "--no-resimulate", "--out", str(out)], capture_output=True, text=True, timeout=1800,
+                              stdin=subprocess.DEVNULL)
+        assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+        return json.loads((out / "summary.json").read_text())
+
+    base = solve()
+    c = api.load("problems/ocp_hopping.yaml").problem.ocp.constraints
+    bounds = {"flight_time": c.flight_time.min_s, "stance_time": c.stance_time.min_s, "clearance": c.clearance.min_m,
+              "peak_grf": c.peak_grf.max_bw}
+    groups = sorted((g for g in base["groups"] if g["name"] in _BOUND_FIELDS), key=lambda g: -g["multiplier_sum"])[:3]
+    assert len(groups) == 3 and all(g["multiplier_sum"] > 0 for g in groups), groups
+    weight = base["metadata"]["mass_kg"] * 9.81
+    for g in groups:
+        b = bounds[g["name"]]
+        upper = g["name"] == "peak_grf"
+        for sign in (1, -1):
+            db = sign * 0.01 * b
+            moved = solve(f"{_BOUND_FIELDS[g['name']]}={b + db!r}")
+            measured = moved["objective"] - base["objective"]
+            predicted = (-1 if upper else 1) * g["multiplier_sum"] * (weight if upper else 1.0) * db
+            assert abs(measured / predicted - 1) < 0.1, (g["name"], sign, measured, predicted, moved["metadata"]["starts"])

@@ -88,6 +88,7 @@ def optimize(file: FileArg, overrides: Overrides = None,
                        f"{cl.tolerances['base_m'] * 1e3:g} mm)")
         if outcome.mesh_check is not None:
             typer.echo(outcome.mesh_check.line())
+        typer.echo(outcome.design_line())
     typer.echo(f"report: {folder / 'index.html'}")
     if outcome.starts_paragraph():
         typer.echo(outcome.starts_paragraph(), err=True)

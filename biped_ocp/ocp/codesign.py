@@ -32,9 +32,11 @@ from biped_ocp import progress
 from biped_ocp.model.biped import BipedModel, build_biped
 from biped_ocp.ocp.continuation import stage_report
 from biped_ocp.ocp.design import BLOCK, DesignEntry, design_values, round_lever_ratio
+from biped_ocp.ocp.judge import judge_optimum
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.outcome import OcpOutcome, OcpTiming, StageReport
 from biped_ocp.ocp.periodic import PeriodicOcp
+from biped_ocp.ocp.ratings import problem_unit_ratings
 from biped_ocp.ocp.run import outcome_metadata, resimulate_optimum, solve_ocp
 from biped_ocp.ocp.running import ocp_class
 from biped_ocp.ocp.solution import extract
@@ -92,7 +94,7 @@ def parameter_gradient(ocp: PeriodicOcp, res: SolveResult) -> np.ndarray:
 
 def _fixed_ocp(biped: BipedModel, loaded: LoadedProblem, reference) -> PeriodicOcp:
     spec = loaded.problem.ocp.model_copy(update={"design": None})
-    return ocp_class(spec)(biped, spec, reference, loaded.problem.sizing.current_limit_a)
+    return ocp_class(spec)(biped, spec, reference, problem_unit_ratings(loaded, biped))
 
 
 def _guess_from(ocp: PeriodicOcp, res: SolveResult) -> None:
@@ -169,7 +171,7 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None,
     #    primal-only start from the start's optimum, or from a coarse co-design interpolated onto the
     #    mesh, left IPOPT at its default barrier parameter 0.1 far from it: 1000 iterations, diverged,
     #    at 160 and at 48 intervals.)
-    cd = ocp_class(spec)(biped, spec, reference, loaded.problem.sizing.current_limit_a)
+    cd = ocp_class(spec)(biped, spec, reference, problem_unit_ratings(loaded, biped))
     pv = cd.set_stage()
     with progress.stage(f"co-design solve: {len(cd.design)} design variables "
                         f"({', '.join(e.label for e in cd.design)}), building the NLP's derivatives"):
@@ -287,4 +289,5 @@ def _finish(loaded: LoadedProblem, ocp: PeriodicOcp, res: SolveResult, biped: Bi
                        solve_s=res.timing["solve"], resimulation_s=rs_s, closed_loop_s=cl_s)
     return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=(), points=points,
                       nodes=nodes, metrics=metrics, resimulation=rs, elastic=None, limits=ocp.limits,
-                      timing=timing, metadata=outcome_metadata(loaded, ocp, biped), closed_loop=cl)
+                      timing=timing, metadata=outcome_metadata(loaded, ocp, biped), closed_loop=cl,
+                      design=judge_optimum(ocp.plant, rs, p_value, ocp.ratings))

@@ -23,6 +23,7 @@ from biped_ocp.ocp.guess import solution_guess
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.outcome import StageReport, StageSetting, StartRecord
 from biped_ocp.ocp.periodic import PeriodicOcp
+from biped_ocp.ocp.ratings import problem_unit_ratings
 from biped_ocp.ocp.reduced import representative_label
 from biped_ocp.ocp.running import initial_guess, ocp_class
 from biped_ocp.ocp.solution import stage_peaks
@@ -38,7 +39,7 @@ START_WORKERS_ENV = "BIPED_OCP_START_WORKERS"
 def problem_key(loaded: LoadedProblem) -> str:
     """What a transcribed problem embeds (robot, actuators, contact, the ocp section)."""
     return loaded.problem.model_dump_json(exclude={"pipeline", "report", "description", "name", "sizing"}) + \
-        repr(loaded.problem.sizing.current_limit_a)
+        repr((loaded.problem.sizing.current_limit_a, loaded.problem.sizing.ambient_temperature_c))
 
 
 class TranscribedProblems:
@@ -68,7 +69,7 @@ class TranscribedProblems:
         sp = spec if own else spec.model_copy(
             update={"mesh": spec.mesh.model_copy(update={"intervals": intervals}), "symmetry": symmetry,
                     "transcription": transcription})
-        self._store[k] = ocp_class(sp)(biped, sp, reference, loaded.problem.sizing.current_limit_a)
+        self._store[k] = ocp_class(sp)(biped, sp, reference, problem_unit_ratings(loaded, biped))
         return self._store[k], True
 
     def values(self) -> list[PeriodicOcp]:

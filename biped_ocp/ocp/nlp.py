@@ -632,7 +632,8 @@ class Nlp:
 
     def _point_jacobian(self) -> ca.Function | None:
         """The constraint Jacobian assembled from compiled per-point Jacobians (None: the groups weight
-        the point values by parameters, then CasADi's Jacobian of the expanded NLP is used).
+        the point values by parameters, or the point functions' parameters depend on the decision
+        variables; then CasADi's Jacobian of the expanded NLP is used).
 
         With g = G(w, Y) = G0(w) + C vec(Y) and C constant (checked), dg/dw = dG0/dw (Y held, the SX
         Jacobian of the remainder) + C blockdiag(dF/dz (z_k)) A: one compiled Jacobian of each point
@@ -651,6 +652,8 @@ class Nlp:
         cfun = ca.Function("point_weights", ins, [ca.jacobian(g, ca.vec(pf.sym)) for pf in self._points]).expand()
         if any(cfun.sparsity_jac(i, k).nnz() for k in range(len(syms)) for i in range(len(ins))):
             return None
+        if any(ca.Function("p_of_w", [w, p], [pf.p]).sparsity_jac(0, 0).nnz() for pf in self._points):
+            return None  # parameters that depend on the variables (co-design): their derivative is not assembled
         zero_in = [np.zeros(nw), self._pval(), *[np.zeros(pf.sym.shape) for pf in self._points]]
         cmats = cfun(*zero_in)
         cmats = cmats if isinstance(cmats, (list, tuple)) else [cmats]

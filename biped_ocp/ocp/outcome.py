@@ -29,7 +29,8 @@ GROUP_KINDS = {
     "spring_deflection": "limit", "cable_tension": "limit", "friction_cone": "limit", "peak_grf": "limit",
     "flight_contact": "task", "flight_time": "task", "clearance": "task", "apex_height": "task",
     "average_speed": "task", "tracking_tolerance": "task", "swing_clearance": "task",
-    "stance_time": "regularization", "cycle_time": "regularization", "peak_voltage_epigraph": "structure",
+    "stance_time": "regularization", "cycle_time": "regularization", "stance_contact": "regularization",
+    "peak_voltage_epigraph": "structure",
     "positive_work_epigraph": "structure", "periodicity": "structure", "base_x_anchor": "structure",
 }
 
@@ -425,6 +426,9 @@ class OcpOutcome:
     closed_loop : ClosedLoop or None
     mesh_check : MeshRefinement or None
         The optimum re-solved on twice the intervals (``api.optimize(check_mesh=True)``).
+    design : DesignVerdict or None
+        Every limit of the units on the open-loop re-simulation (:func:`biped_ocp.ocp.judge.judge_optimum`):
+        the same verdict as every other verb's (None: not re-simulated, or no ratings).
     """
 
     problem_name: str
@@ -441,6 +445,19 @@ class OcpOutcome:
     metadata: OcpMetadata
     closed_loop: ClosedLoop | None = None
     mesh_check: MeshRefinement | None = None
+    design: object = None
+
+    def design_line(self) -> str:
+        """The design verdict in one line: status, margin, binding limit and how many limits are not rated."""
+        d = self.design
+        if d is None:
+            return "design verdict: not assessed (" + ("no re-simulation" if self.resimulation is None else
+                                                       "no ratings for the units") + ")"
+        head = f"design verdict on the re-simulated cycle: {d.status.upper()}"
+        if math.isfinite(d.margin):
+            head += f", margin {d.margin:+.3f} (1 - the largest utilization), binding {d.binding}"
+        head += f"; not rated: {len(d.not_rated)} limit(s)"
+        return head + (f"; {d.reason}" if d.reason else "")
 
     @property
     def status(self) -> str:

@@ -24,10 +24,13 @@ import casadi as ca
 import numpy as np
 
 from biped_ocp.errors import UserError
+from biped_ocp.limits import UnitRatings
+from biped_ocp.limits.definitions import JOINT_LIMITS
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, Plant
 from biped_ocp.ocp.design import design_entries, design_parameters
 from biped_ocp.ocp.nlp import WARM_START_OPTIONS, Nlp, SolveResult
+from biped_ocp.ocp.ratings import SQUARED_SIGNALS, imposed_table, rating_groups
 from biped_ocp.ocp.reduced import ReducedPlant
 from biped_ocp.ocp.transcription import make_transcription
 from biped_ocp.spec.ocp import ContinuationStage, Ocp
@@ -52,41 +55,31 @@ def smooth_cables(biped: BipedModel, width_nm: float) -> BipedModel:
 
 @dataclass(frozen=True)
 class Limits:
-    """Numeric bounds of the groups that have one (None: group off), with where each came from.
+    """What bounds the OCP: the voltage bound, and every limit of the units, imposed or not and why.
 
     Attributes
     ----------
-    values : dict of str -> float or None
+    values : dict of str -> float
+        ``voltage``: the bound on |U| [V].
     sources : dict of str -> str
+        Where ``values`` come from.
+    imposed : dict of str -> str
+        ``"<group>: <limit>"`` -> the rating imposed with its source, "not rated: ..." or
+        "not imposed: ..." (:func:`biped_ocp.ocp.ratings.imposed_table`).
     """
 
     values: dict
     sources: dict
+    imposed: dict = field(default_factory=dict)
 
 
-def resolve_limits(spec: Ocp, biped: BipedModel, driver_current_a: float | None) -> Limits:
-    """Bounds of the groups from the problem file, else the model's data, else off (and why)."""
+def resolve_limits(spec: Ocp, biped: BipedModel, ratings: UnitRatings | None) -> Limits:
+    """The voltage bound (the problem file's, else the supply) and the table of the units' limits."""
     c = spec.constraints
-    vals, src = {}, {}
-    vals["voltage"] = c.voltage.limit_v or biped.supply_voltage
-    src["voltage"] = "ocp.constraints.voltage.limit_v" if c.voltage.limit_v else "actuators.supply_voltage_v"
-    nominal = [u.motor.nominal_current for u in biped.units]
-    vals["current_peak"] = c.current.peak_a or driver_current_a
-    src["current_peak"] = ("ocp.constraints.current.peak_a" if c.current.peak_a else
-                           "sizing.current_limit_a" if driver_current_a else "off: no driver peak current given")
-    vals["current_rms"] = c.current.continuous_a or (min(nominal) if all(n is not None for n in nominal) else None)
-    src["current_rms"] = ("ocp.constraints.current.continuous_a" if c.current.continuous_a else
-                          "motor nominal current" if vals["current_rms"] else "off: no motor nominal current")
-    speeds = [u.motor.max_speed for u in biped.units]
-    vals["motor_speed"] = (c.motor_speed.max_rpm * math.pi / 30 if c.motor_speed.max_rpm else
-                           (min(speeds) if all(s is not None for s in speeds) else None))
-    src["motor_speed"] = ("ocp.constraints.motor_speed.max_rpm" if c.motor_speed.max_rpm else
-                          "motor max speed" if vals["motor_speed"] else "off: no motor speed limit")
-    vals["gearhead_peak"] = c.gearhead_torque.peak_nm
-    vals["gearhead_rms"] = c.gearhead_torque.continuous_nm
-    src["gearhead_peak"] = "ocp.constraints.gearhead_torque.peak_nm" if vals["gearhead_peak"] else "off: not given"
-    src["gearhead_rms"] = "ocp.constraints.gearhead_torque.continuous_nm" if vals["gearhead_rms"] else "off: not given"
-    return Limits(vals, src)
+    vals = {"voltage": c.voltage.limit_v or biped.supply_voltage}
+    src = {"voltage": "ocp.constraints.voltage.limit_v" if c.voltage.limit_v else "actuators.supply_voltage_v"}
+    off = c.ratings.not_imposed if c.ratings.enabled else tuple(lim.name for lim in JOINT_LIMITS)
+    return Limits(vals, src, imposed_table(ratings, biped.groups, off))
 
 
 @dataclass
@@ -100,14 +93,15 @@ class PeriodicOcp:
         The problem's ``ocp`` section.
     reference : ReferenceMotion, optional
         Needed by tracking objectives and tolerances.
-    driver_current_a : float, optional
-        Driver peak current [A] (the sizing section's ``current_limit_a``).
+    ratings : UnitRatings, optional
+        The units' ratings (:func:`biped_ocp.limits.problem_ratings`): every rated limit is imposed
+        (``ocp.constraints.ratings``); None: none is.
     """
 
     biped: BipedModel
     spec: Ocp
     reference: object | None = None
-    driver_current_a: float | None = None
+    ratings: UnitRatings | None = None
     nlp: Nlp = field(init=False)
 
     def __post_init__(self) -> None:
@@ -117,7 +111,7 @@ class PeriodicOcp:
         self.nlp_plant = self.plant if smooth is self.biped else Plant(smooth, "voltage")
         self.view = ReducedPlant(self.nlp_plant, self.spec.symmetry == "mirror")
         self.scheme = make_transcription(self.spec.transcription.kind, self.spec.transcription.degree)
-        self.limits = resolve_limits(self.spec, self.biped, self.driver_current_a)
+        self.limits = resolve_limits(self.spec, self.biped, self.ratings)
         self._build()
 
     # ------------------------------------------------------------------ scaling
@@ -149,8 +143,7 @@ class PeriodicOcp:
         self._phases()
         self._decision_variables()
         self._dynamics()
-        for build in (self._voltage_group, self._current_groups, self._motor_speed_group, self._gearhead_groups,
-                      self._joint_range_group, self._spring_deflection_group, self._cable_tension_group,
+        for build in (self._voltage_group, self._rating_groups, self._joint_range_group, self._cable_tension_group,
                       self._friction_cone_group, self._peak_grf_group, self._flight_groups,
                       self._tracking_tolerance_group):
             build()
@@ -239,43 +232,16 @@ class PeriodicOcp:
             self.nlp.bound("voltage", "u", lb=-s, ub=s, times=self.ucols_t, labels=self.jn,
                            description=f"|U| <= {s:g} V ({self.limits.sources['voltage']})")
 
-    def _current_groups(self) -> None:
-        c, lim, src = self.spec.constraints.current, self.limits.values, self.limits.sources
-        cur, pts = self.outs["current"], self.disc.points
-        if c.enabled and lim["current_peak"]:
-            i_max = lim["current_peak"]
-            self.nlp.constrain("current_peak", cur, lb=-i_max, ub=i_max, scale=i_max, times=pts.t, labels=self.jn,
-                               relax="both", description=f"|i| <= {i_max:g} A ({src['current_peak']})")
-        if c.enabled and lim["current_rms"]:
-            i_rms = lim["current_rms"]
-            ms = self._cycle_integral(cur**2) / self.period
-            self.nlp.constrain("current_rms", ms, ub=i_rms**2, scale=i_rms**2, labels=self.jn, relax="upper",
-                               description=f"RMS i <= {i_rms:g} A (mean square [A^2])")
-
-    def _motor_speed_group(self) -> None:
-        w_max = self.limits.values["motor_speed"]
-        if self.spec.constraints.motor_speed.enabled and w_max:
-            self.nlp.constrain("motor_speed", self.outs["motor_speed"], lb=-w_max, ub=w_max, scale=w_max,
-                               times=self.disc.points.t, labels=self.jn, relax="both",
-                               description=f"|w_motor| <= {w_max * 30 / math.pi:.0f} rpm")
-
-    def _gearhead_groups(self) -> None:
-        lim = self.limits.values
-        if not self.spec.constraints.gearhead_torque.enabled or not (lim["gearhead_peak"] or lim["gearhead_rms"]):
+    def _rating_groups(self) -> None:
+        """Every limit the units rate, as :mod:`biped_ocp.ocp.ratings` forms it (``ocp.constraints.ratings``)."""
+        c = self.spec.constraints.ratings
+        if not c.enabled or self.ratings is None:
             return
-        m = self.disc.points.count
-        n_p = self.p_expr[self.plant.p["lever_ratio"]][list(self.view.joints)]
-        tau_gear = self.outs["joint_motor_torque"] / ca.repmat(n_p, 1, m)
-        if lim["gearhead_peak"]:
-            t_max = lim["gearhead_peak"]
-            self.nlp.constrain("gearhead_torque_peak", tau_gear, lb=-t_max, ub=t_max, scale=t_max,
-                               times=self.disc.points.t, labels=self.jn, relax="both",
-                               description=f"|gearhead output torque| <= {t_max:g} N m")
-        if lim["gearhead_rms"]:
-            t_rms = lim["gearhead_rms"]
-            ms = self._cycle_integral(tau_gear**2) / self.period
-            self.nlp.constrain("gearhead_torque_rms", ms, ub=t_rms**2, scale=t_rms**2, labels=self.jn,
-                               relax="upper", description="RMS gearhead output torque [N^2 m^2]")
+        pts = self.disc.points
+        for g in rating_groups(self, c.not_imposed):
+            self.nlp.constrain(g.name, g.expr, lb=np.array(g.lower), ub=np.array(g.upper), scale=np.array(g.scale),
+                               times=pts.t if g.pointwise else None, labels=g.joints, relax="both" if g.pointwise
+                               else "upper", description=g.description)
 
     def _joint_range_group(self) -> None:
         c = self.spec.constraints.joint_range
@@ -286,15 +252,6 @@ class PeriodicOcp:
             self.nlp.bound("joint_range", "x", lb=lo, ub=hi, rows=self.q_rows,
                            times=self.scheme.path_state_times(self.disc), labels=jn,
                            description="joint ranges of the robot file [rad]")
-
-    def _spring_deflection_group(self) -> None:
-        c = self.spec.constraints.spring_deflection
-        if c.enabled:
-            dmax = math.radians(c.max_deg)
-            pts = self.disc.points
-            self.nlp.constrain("spring_deflection", pts.x[self.th_rows, :] - pts.x[self.q_rows, :], lb=-dmax,
-                               ub=dmax, scale=dmax, times=pts.t, labels=self.jn, relax="both",
-                               description="|theta* - q| [rad]")
 
     def _cable_tension_group(self) -> None:
         c = self.spec.constraints.cable_tension
@@ -343,6 +300,14 @@ class PeriodicOcp:
         if c.stance_time.enabled:
             nlp.constrain("stance_time", self.t_s, lb=c.stance_time.min_s, scale=0.1, labels=("T_stance",),
                           relax="lower", description=f"stance phase >= {c.stance_time.min_s * 1e3:g} ms [s]")
+        if c.stance_contact.enabled:
+            w = self.biped.weight
+            stance = list(np.nonzero(pts.interval >= n_f)[0])
+            fz = self.outs["grf"][2::3, :]
+            total = ca.sum1(ca.repmat(ca.DM(self.view.foot_multiplicity), 1, pts.count) * fz)
+            nlp.constrain("stance_contact", total[:, stance], lb=c.stance_contact.min_bw * w, scale=w,
+                          times=pts.t[:, stance], labels=("total",), relax="lower",
+                          description=f"total vertical GRF >= {c.stance_contact.min_bw:g} BW in stance [N]")
         mid = disc.node_x[:, n_f // 2]
         mid_out = dict(zip(self.view.outputs.name_out(), self.view.outputs(mid, self.u[:, 0], self.p_expr)))
         if c.clearance.enabled:
@@ -443,6 +408,8 @@ class PeriodicOcp:
         parts += [("weighted_joule_losses", wq * (res_ * cur**2)),
                   ("weighted_positive_work", wq * ca.fmax(power, 0)),
                   ("weighted_electrical_work", wq * power)]
+        if self.spec.constraints.ratings.enabled and self.ratings is not None:  # the RMS limits' integrands
+            parts += [(f"weighted_{name}_sq", wq * outs[name] ** 2) for name in SQUARED_SIGNALS]
         if self.spec.constraints.friction_cone.enabled:
             f = outs["contact_forces"]
             mu = float(self.biped.contact.friction_coefficient)

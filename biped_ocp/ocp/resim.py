@@ -49,6 +49,12 @@ class Resimulation:
     energy_j : dict of str -> float
         Along the simulated motion over the cycle, every joint: ``positive_work`` int max(U i, 0) dt,
         ``joule_losses`` int R i^2 dt, ``electrical_work`` int U i dt [J].
+    fine_time : ndarray (SUBSTEPS N + 1,)
+        Output times of the simulated motion [s].
+    fine_states : ndarray (SUBSTEPS N + 1, nx)
+        Its states (NaN after a failure).
+    fine_voltage : ndarray (SUBSTEPS N + 1, nu)
+        The voltage applied there [V] (each interval's; the last again at the end).
     success : bool
         The integrator reached the end of the cycle.
     within_tolerance : bool
@@ -71,6 +77,9 @@ class Resimulation:
     velocity_error: dict = field(default_factory=dict)
     current_error: dict = field(default_factory=dict)
     energy_j: dict = field(default_factory=dict)
+    fine_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    fine_states: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    fine_voltage: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     def summary(self) -> dict:
         """JSON-ready figures."""
@@ -164,9 +173,14 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
         (_energies(plant, node_t, fine, u_interval, p_value) if ok else {},)
     within = ok and je <= joint_tolerance_deg and be <= base_tolerance_m and \
         max(verr.values(), default=0.0) <= velocity_tolerance and max(ierr.values(), default=0.0) <= current_tolerance
+    n = len(h)
+    fine_t = np.concatenate([np.linspace(node_t[k], node_t[k + 1], SUBSTEPS + 1)[:-1] for k in range(n)]
+                            + [np.asarray(node_t)[-1:]])
+    fine_u = np.vstack([np.repeat(u_interval, SUBSTEPS, axis=0), u_interval[-1:]])
     return Resimulation(time=np.asarray(node_t), states=states, optimum=np.asarray(node_x), max_joint_error_deg=je,
                         max_base_error_m=be, max_error_by_label=by_label, success=ok, within_tolerance=within,
-                        tolerances=tol, message=msg, velocity_error=verr, current_error=ierr, energy_j=energy)
+                        tolerances=tol, message=msg, velocity_error=verr, current_error=ierr, energy_j=energy,
+                        fine_time=fine_t, fine_states=fine, fine_voltage=fine_u)
 
 
 def _rate_errors(plant: Plant, states: np.ndarray, node_x: np.ndarray, u_interval: np.ndarray, p_value: np.ndarray,

@@ -19,9 +19,11 @@ from biped_ocp.environment import signature
 from biped_ocp.model.biped import BipedModel, build_biped
 from biped_ocp.ocp.continuation import TRANSCRIBED, Continuation, all_stages, best_run, start_records
 from biped_ocp.ocp.guess import solution_guess
+from biped_ocp.ocp.judge import judge_optimum
 from biped_ocp.ocp.nlp import SolveResult
 from biped_ocp.ocp.outcome import ElasticDiagnosis, MeshRefinement, OcpMetadata, OcpOutcome, OcpTiming
 from biped_ocp.ocp.periodic import PeriodicOcp
+from biped_ocp.ocp.ratings import problem_unit_ratings
 from biped_ocp.ocp.resim import ClosedLoop, Resimulation, closed_loop, resimulate
 from biped_ocp.ocp.running import RunningOcp, ocp_class
 from biped_ocp.ocp.solution import extract
@@ -96,13 +98,14 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         check("OCP re-simulation")
     rs, cl, rs_s, cl_s = resimulate_optimum(ocp, biped, loaded, nodes, points, final_p) \
         if resim and res.success else (None, None, None, None)
+    design = judge_optimum(ocp.plant, rs, final_p, ocp.ratings)
     timing = OcpTiming(total_s=_time.perf_counter() - t_start, pipeline_s=pipeline_s, transcription_s=transcription_s,
                        setup_s=cont.setup_s, solve_s=sum(st.wall_time_s for st in stages), reused_solver=cont.reused,
                        start_workers=n_workers, resimulation_s=rs_s, closed_loop_s=cl_s)
     meta = outcome_metadata(loaded, ocp, biped, pipeline_result, starts)
     return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=stages,
                       points=points, nodes=nodes, metrics=metrics, resimulation=rs, elastic=elastic,
-                      limits=ocp.limits, timing=timing, metadata=meta, closed_loop=cl)
+                      limits=ocp.limits, timing=timing, metadata=meta, closed_loop=cl, design=design)
 
 
 def resimulate_optimum(ocp: PeriodicOcp, biped: BipedModel, loaded: LoadedProblem, nodes: Trajectory,
@@ -206,7 +209,7 @@ def refine_mesh(loaded: LoadedProblem, biped: BipedModel, outcome: OcpOutcome, f
         if mu_init is not None:
             fine = fine.model_copy(update={"solver": fine.solver.model_copy(update={"mesh_start_mu_init": mu_init})})
         t0 = _time.perf_counter()
-        tgt = ocp_class(fine)(biped, fine, reference, loaded.problem.sizing.current_limit_a)
+        tgt = ocp_class(fine)(biped, fine, reference, problem_unit_ratings(loaded, biped))
         p = tgt.set_stage()
         with progress.stage(f"mesh refinement: {n} -> {factor * n} intervals (its NLP built, then solved)"):
             tgt.set_guess(solution_guess(src, coarse_res, p, tgt))

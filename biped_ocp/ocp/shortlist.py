@@ -221,7 +221,7 @@ def ocp_shortlist(loaded: LoadedProblem, k: int = 10, intervals: int | None = No
     reference = build_reference(loaded, biped)
     if pipeline_result is None:
         pipeline_result = run_pipeline(loaded, biped, reference)
-    ocp = ocp_class(spec)(biped, spec, reference, p.sizing.current_limit_a)
+    ocp = ocp_class(spec)(biped, spec, reference, None)  # one NLP for every unit: no unit's ratings imposed
     pv_own = ocp.plant.p_value()
     with progress.stage(f"OCP with the problem's own unit, cold ({n} intervals, continuation)"):
         base, wall, iters = cold_solve(ocp, pipeline_result, p.reference.cycle_s, pv_own)
@@ -268,8 +268,8 @@ def ocp_shortlist(loaded: LoadedProblem, k: int = 10, intervals: int | None = No
     notes = (f"every OCP on {n} intervals (the problem's mesh: {p.ocp.mesh.intervals})",
              "the unit enters through the plant's parameter vector: motor and gearhead blocks, the screen's n_p per "
              "group, the problem's springs; the catalog motors' inductance is not a state (the problem's plant has none)",
-             "constraint groups and limits as the problem's ocp section (the screen checks more: thermal, speed, "
-             "gearhead torque)",
+             "the units' ratings are not imposed on these OCPs (one NLP, the unit a parameter): the screen judges "
+             "them on the optimum's demands",
              f"screen objective {p.sizing.objective!r} over sizing.lever_ratios {list(p.sizing.lever_ratios)}")
     timing["total_s"] = _time.perf_counter() - t_start
     return ShortlistOutcome(p.name, n, base_rec, out_rows, len(result), len(feasible), notes, timing)

@@ -53,7 +53,9 @@ def summary_dict(outcome) -> dict:
            "resimulation": outcome.resimulation.summary() if outcome.resimulation else None,
            "elastic": dataclasses.asdict(outcome.elastic) if outcome.elastic is not None else None,
            "closed_loop": outcome.closed_loop.summary() if outcome.closed_loop is not None else None,
-           "mesh_check": outcome.mesh_check.summary() if outcome.mesh_check is not None else None}
+           "mesh_check": outcome.mesh_check.summary() if outcome.mesh_check is not None else None,
+           "design": dataclasses.asdict(outcome.design) if outcome.design is not None else None,
+           "limits_imposed": outcome.limits.imposed}
     return out
 
 
@@ -106,6 +108,22 @@ rounded n_p re-solved fixed {num(ob['rounded'], '.6g')} ({change} from the start
 <p>Sensitivities: {e(codesign['sensitivity_method'])}.</p>{fdp}
 <table><tr><th>solve</th><th>IPOPT status</th><th>iterations</th><th>objective</th><th>wall [s]</th>
 <th>variables / constraints</th></tr>{solves}</table>"""
+
+
+def _limits_html(outcome) -> str:
+    """The design verdict on the re-simulated cycle with every limit's row, and what the OCP imposed."""
+    e = html.escape
+    d = outcome.design
+    head = f"<p>{e(outcome.design_line()[:1].upper() + outcome.design_line()[1:])}.</p>"
+    rows = "" if d is None else "".join(
+        f"<tr><td>{e(r.where)}</td><td>{e(r.name)}</td><td>{r.demand:.4g}</td><td>{r.rating:.4g}</td>"
+        f"<td>{e(r.unit)}</td><td>{'' if r.utilization != r.utilization else format(r.utilization, '.3f')}</td>"
+        f"<td>{e(r.status)}</td><td>{e(r.source)}</td></tr>" for r in d.limits)
+    table = "" if d is None else ("<table><tr><th>where</th><th>limit</th><th>demand</th><th>rating</th><th>unit</th>"
+                                  f"<th>utilization</th><th>status</th><th>rating source</th></tr>{rows}</table>")
+    imposed = "".join(f"<tr><td>{e(k)}</td><td>{e(v)}</td></tr>" for k, v in outcome.limits.imposed.items())
+    return (head + table + "<p>Imposed on the OCP at the collocation points (ocp.constraints.ratings):</p>"
+            f"<table><tr><th>limit</th><th>rating imposed, or why not</th></tr>{imposed}</table>")
 
 
 def running_html(metrics) -> str:
@@ -300,6 +318,7 @@ bound's), or the structure of the transcription.</p>{regularization}
 <th>max violation</th></tr>{rows}</table>
 {codesign_html(outcome.metadata.codesign)}
 <h2>Re-simulation</h2>{resim}
+<h2>Limits of the units</h2>{_limits_html(outcome)}
 <h2>Figures</h2>{imgs}
 <p>Data: summary.json, constraints.json, trajectory.csv / trajectory.npz (collocation points), nodes.npz.</p>
 </body></html>"""

@@ -116,44 +116,25 @@ class VoltageLimit(Group):
     limit_v: PositiveFloat | None = None
 
 
-class CurrentLimit(Group):
-    """|i| <= peak at every collocation point and RMS(i) <= continuous over the cycle.
-
-    Defaults: peak from ``sizing.current_limit_a`` (the driver), continuous from the motor's
-    nominal current; a limit that has no source is off (the report says so).
-    """
-
-    enabled: StrictBool = False
-    peak_a: PositiveFloat | None = None
-    continuous_a: PositiveFloat | None = None
+#: The limits of a unit (the joint limits of :mod:`biped_ocp.limits`, by name) that a problem file can
+#: name: the OCP imposes each the unit rates unless ``ocp.constraints.ratings.not_imposed`` lists it.
+JointLimitName = Literal["supply_voltage", "peak_current", "driver_peak_current", "driver_continuous_current",
+                         "rms_torque", "winding_temperature", "motor_speed", "gearhead_input_speed",
+                         "gearhead_peak_torque", "gearhead_rms_torque", "spring_deflection"]
 
 
-class SpeedLimit(Group):
-    """|motor speed| <= max_rpm (default: the motor's maximum permissible speed, else off)."""
+class RatingsImposed(Group):
+    """Every limit the units rate imposed as a constraint group (the same formulas as the verdict of a
+    simulated trajectory); ``not_imposed`` names those switched off (the report says so beside each).
+    Ratings come from the catalog records of the units, the driver and ``actuators.ratings``."""
 
-    enabled: StrictBool = False
-    max_rpm: PositiveFloat | None = None
-
-
-class GearheadTorque(Group):
-    """|gearhead output torque| <= peak and its RMS <= continuous [N m]."""
-
-    enabled: StrictBool = False
-    peak_nm: PositiveFloat | None = None
-    continuous_nm: PositiveFloat | None = None
+    not_imposed: tuple[JointLimitName, ...] = ()
 
 
 class JointRange(Group):
     """Joint angles within the robot's ranges shrunk by ``margin_deg``."""
 
     margin_deg: NonNegativeFloat = 0.0
-
-
-class SpringDeflection(Group):
-    """|theta* - q| <= max_deg."""
-
-    enabled: StrictBool = False
-    max_deg: PositiveFloat = 30.0
 
 
 class CableTension(Group):
@@ -193,6 +174,16 @@ class StanceTime(Group):
     min_s: PositiveFloat = 0.08
 
 
+class StanceContact(Group):
+    """In the stance phase the total vertical GRF is at least ``min_bw`` body weights at every
+    collocation point: the robot touches down and lifts off at the phase boundaries, which are
+    mesh knots, instead of between collocation points inside the stance phase (where an event
+    costs the mesh its order of convergence)."""
+
+    enabled: StrictBool = False
+    min_bw: Annotated[float, Field(gt=0, le=1)] = 0.02
+
+
 class PeakGrf(Group):
     """Total vertical GRF at most ``max_bw`` body weights at every collocation point."""
 
@@ -217,16 +208,14 @@ class Constraints(Frozen):
     """The named constraint groups (collocation defects and periodicity are always on)."""
 
     voltage: VoltageLimit = VoltageLimit()
-    current: CurrentLimit = CurrentLimit()
-    motor_speed: SpeedLimit = SpeedLimit()
-    gearhead_torque: GearheadTorque = GearheadTorque()
+    ratings: RatingsImposed = RatingsImposed()
     joint_range: JointRange = JointRange()
-    spring_deflection: SpringDeflection = SpringDeflection()
     cable_tension: CableTension = CableTension()
     friction_cone: FrictionCone = FrictionCone()
     clearance: Clearance = Clearance()
     flight_time: FlightTime = FlightTime()
     stance_time: StanceTime = StanceTime()
+    stance_contact: StanceContact = StanceContact()
     peak_grf: PeakGrf = PeakGrf()
     apex_height: ApexHeight = ApexHeight()
     tracking_tolerance: TrackingTolerance = TrackingTolerance()
