@@ -1,0 +1,97 @@
+"""The units' ratings on the OCP: the same limits as the verdict of a simulated trajectory.
+
+References: the limits' own numeric definitions (biped_ocp.limits) evaluated on the NLP's point values;
+tolerances 1e-9 relative (the same formulas, rounding only)."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from biped_ocp import api
+from biped_ocp.limits import LIMITS, thermal
+from biped_ocp.ocp.continuation import TRANSCRIBED
+from biped_ocp.ocp.ratings import largest_mean_square_current
+from biped_ocp.pipeline.run import build_reference
+
+CATALOG_UNITS = [f"actuators.joints.{j}={{motor: '310007', gearhead: '166940', lever_ratio: 3.0, "
+                 f"stiffness_nm_per_rad: {k}, damping_nm_s_per_rad: 0.05}}"
+                 for j, k in (("hip", 260.0), ("knee", 100.0), ("ankle", 290.0))]
+
+
+@pytest.fixture(scope="module")
+def rated_ocp():
+    loaded = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=6", "ocp.continuation=[]", *CATALOG_UNITS])
+    biped = api.model(loaded)
+    ocp, _ = TRANSCRIBED.get(loaded, biped, build_reference(loaded, biped), 6, "mirror")
+    return ocp
+
+
+def _values(ocp, seed: int = 7):
+    """Every group's value and the point values at a perturbed guess."""
+    nlp = ocp.nlp
+    rng = np.random.default_rng(seed)
+    w = nlp._stack("guess") / nlp._stack("scale") + 0.05 * rng.standard_normal(nlp._stack("scale").size)
+    p = nlp.parameter_values
+    groups = {g.name: np.asarray(ca.DM(nlp.function(f"g_{g.name}", [g.expr])(w, p)).full()) for g in nlp._groups}
+    names = ("current", "motor_speed", "spring_torque")
+    pts = nlp.function("pts", [ocp.outs[n] for n in names] + [ocp.disc.points.w, ocp.period])(w, p)
+    vals = {n: np.asarray(ca.DM(v).full()) for n, v in zip((*names, "w", "period"), pts)}
+    return groups, vals
+
+
+def test_every_rated_limit_of_the_catalog_unit_is_imposed(rated_ocp):
+    """RE 30 310007 + GP 32 C 166940 rate supply voltage (with the winding's thermal data), stall current,
+    RMS torque, winding temperature, motor and gearhead input speed, gearhead peak and RMS torque; the
+    driver and the spring deflection are not rated (no driver, no actuators.ratings): not imposed, said."""
+    names = {g.name for g in rated_ocp.nlp._groups}
+    rated = {"supply_voltage", "peak_current", "rms_torque", "winding_temperature", "motor_speed",
+             "gearhead_input_speed", "gearhead_peak_torque", "gearhead_rms_torque"}
+    assert rated <= names, names
+    assert not {"driver_peak_current", "driver_continuous_current", "spring_deflection"} & names
+    imposed = rated_ocp.limits.imposed
+    assert imposed["knee: gearhead_peak_torque"].startswith("7.5 N m (catalog GP32C_166940.max_intermittent_torque")
+    assert imposed["knee: spring_deflection"].startswith("not rated"), imposed["knee: spring_deflection"]
+
+
+def test_the_groups_are_the_limits_definitions(rated_ocp):
+    """At a perturbed point: the gearhead peak group is spring torque / n_p (the definition's signal), the RMS
+    groups c^2 int x^2 - r^2 T with c from the definition, the winding group int i^2 - m_max T."""
+    ocp = rated_ocp
+    groups, v = _values(ocp)
+    r = ocp.ratings.joints["knee"]
+    k = list(ocp.view.joint_names).index("knee_r")
+    np.testing.assert_allclose(groups["gearhead_peak_torque"][k], v["spring_torque"][k] / r.n_p, rtol=1e-12)
+    integral = float(np.sum(v["w"] * v["current"][k] ** 2))
+    period = float(v["period"].ravel()[0])
+    kt, nominal = r.torque_constant, r["rms_torque"].value
+    assert groups["rms_torque"][k, 0] == pytest.approx(kt ** 2 * integral - nominal ** 2 * period, rel=1e-9)
+    m_max = largest_mean_square_current(r, ocp.spec.cycle.longest)
+    assert groups["winding_temperature"][k, 0] == pytest.approx(integral - m_max * period, rel=1e-9)
+    assert LIMITS["gearhead_peak_torque"].signal({"spring_torque": 2.0}, None, r) == pytest.approx(2.0 / r.n_p)
+
+
+def test_largest_mean_square_current_inverts_the_steady_state_formula(rated_ocp):
+    """The winding's rating as a mean square current: at m_max the periodic steady-state peak rise of
+    limits.thermal equals the rating (1e-9 K), below it is lower."""
+    r = rated_ocp.ratings.joints["hip"]
+    t = r.thermal
+    for cycle in (0.3, 0.6):
+        m = largest_mean_square_current(r, cycle)
+        rise = thermal.peak_winding_temperature(m, t.resistance_25, t.rth1, t.rth2, t.tau_w, t.ambient_c, cycle)
+        assert rise - t.ambient_c == pytest.approx(r["winding_temperature"].value, abs=1e-9)
+        lower = thermal.peak_winding_temperature(0.9 * m, t.resistance_25, t.rth1, t.rth2, t.tau_w, t.ambient_c, cycle)
+        assert lower - t.ambient_c < r["winding_temperature"].value
+    assert math.isfinite(m) and m > 0
+
+
+def test_a_limit_switched_off_is_not_imposed_and_said():
+    loaded = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=6", "ocp.continuation=[]", *CATALOG_UNITS,
+                                                   "ocp.constraints.ratings.not_imposed=[gearhead_rms_torque]"])
+    biped = api.model(loaded)
+    ocp, _ = TRANSCRIBED.get(loaded, biped, build_reference(loaded, biped), 6, "mirror")
+    assert "gearhead_rms_torque" not in {g.name for g in ocp.nlp._groups}
+    assert ocp.limits.imposed["hip: gearhead_rms_torque"] == "not imposed: ocp.constraints.ratings.not_imposed"
