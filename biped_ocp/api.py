@@ -154,6 +154,21 @@ def report_dir(loaded: LoadedProblem, root: str | Path | None = None) -> Path:
     return base / stem
 
 
+def check_output(folder: str | Path, kind: str) -> Path:
+    """Refuse an output folder before any work: one holding another command's report or files no report wrote.
+
+    ``kind`` is the report to be written (:data:`biped_ocp.report.staging.KINDS`); the writer checks
+    again when it writes. Raises :class:`biped_ocp.report.staging.OutputRefused` (exit 2).
+    """
+    from biped_ocp.report.staging import check_target
+
+    legacy = None
+    if kind == "pipeline":
+        from biped_ocp.report.pipeline_report import LEGACY as legacy
+    check_target(folder, kind, legacy)
+    return Path(folder)
+
+
 def _reproduction(outcome: PipelineOutcome) -> str:
     from biped_ocp.reproduction import reproduction_html
 
@@ -165,7 +180,7 @@ def write_pipeline_report(loaded: LoadedProblem, outcome: PipelineOutcome, out_d
     """Write the pipeline report folder (only its own files are replaced); returns its path."""
     from biped_ocp.report.pipeline_report import ReportWriter
 
-    out = Path(out_dir) if out_dir is not None else report_dir(loaded)
+    out = check_output(out_dir if out_dir is not None else report_dir(loaded), "pipeline")
     anim = loaded.problem.report.animation if animation is None else animation
     with progress.stage(f"report: {out}"), ReportWriter(outcome.result, out, animation=anim) as writer:
         return writer.finish(outcome.verification, outcome.verdicts, outcome.metrics, _reproduction(outcome))
@@ -210,9 +225,9 @@ def run(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | P
     """
     from biped_ocp.report.pipeline_report import ReportWriter
 
+    out = check_output(out_dir if out_dir is not None else report_dir(loaded), "pipeline")
     biped = biped or model(loaded)
     result = simulate(loaded, biped)
-    out = Path(out_dir) if out_dir is not None else report_dir(loaded)
     anim = loaded.problem.report.animation if animation is None else animation
     background = {}
     if convergence and result.success:
@@ -282,13 +297,15 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
     """
     from biped_ocp.sizing.job import run_sizing
 
+    folder = Path(out_dir) if out_dir is not None else sizing_report_dir(loaded)
+    if write:
+        check_output(folder, "sizing")
     biped = biped or model(loaded)
     result = simulate(loaded, biped)
     verdicts = verify(loaded, biped, result, convergence=False).verdicts
     if verdicts.status != "ok":  # demands from an implausible or failed simulation are not demands
         return SizeOutcome(result=result, sizing=None, report=None, verdicts=verdicts)
     p = loaded.problem
-    folder = Path(out_dir) if out_dir is not None else sizing_report_dir(loaded)
     started: list = []
 
     def start_report(screen: Any, units: Any, shortlist: Any) -> None:
@@ -472,12 +489,16 @@ def optimize(loaded: LoadedProblem, biped: BipedModel | None = None, resimulate:
 
         raise UserError(f"{loaded.path}: --check-mesh re-solves the optimum of a fixed design; this problem has an "
                         "'ocp.design' section (co-design): allowed only for a problem without one")
+    folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "ocp"
+    if write_report:
+        check_output(folder, "ocp")
     biped = biped or model(loaded)
     outcome = solve_ocp(loaded, biped, resim=resimulate)
     if check_mesh and outcome.success:
         outcome = replace(outcome, mesh_check=refine_mesh(loaded, biped, outcome, mu_init=REFINE_MU_INIT)[0])
     if write_report:
-        write_ocp_report(outcome, Path(out_dir) if out_dir is not None else report_dir(loaded) / "ocp")
+        with progress.stage(f"OCP report: {folder}"):
+            write_ocp_report(outcome, folder)
     return outcome
 
 
@@ -502,6 +523,9 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
     """
     from biped_ocp.sizing.compare import compare_units
 
+    folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "compare"
+    if write:
+        check_output(folder, "compare")
     biped = biped or model(loaded)
     result = simulate(loaded, biped)
     with progress.stage(f"comparing {len(units)} units: screen and step 3 each"):
@@ -510,7 +534,6 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
     if write:
         from biped_ocp.report.compare_report import write_compare_report
 
-        folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "compare"
         with progress.stage(f"comparison report: {folder}"):
             report = write_compare_report(compared, folder, title=f"{loaded.problem.name}: unit comparison")
     return CompareOutcome(result=result, units=compared, report=report)
@@ -568,6 +591,9 @@ def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[floa
     from biped_ocp.spec.problem import HoppingReference
 
     p = loaded.problem
+    folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "sensitivity"
+    if write:
+        check_output(folder, "sensitivity")
     hopping = isinstance(p.reference, HoppingReference)
     base = {"cutoff": float(p.pipeline.derivative_filter.cutoff_hz)}
     if hopping:
@@ -608,7 +634,6 @@ def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[floa
     if write:
         from biped_ocp.report.sensitivity_report import write_sensitivity_report
 
-        folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "sensitivity"
         with progress.stage(f"sensitivity report: {folder}"):
             report = write_sensitivity_report(study, folder)
     return SensitivityOutcome(study=study, report=report)
@@ -628,9 +653,12 @@ def ocp_shortlist(loaded: LoadedProblem, units: int = 10, intervals: int | None 
     if loaded.problem.ocp is None:
         raise UserError(f"{loaded.path}: the problem has no 'ocp' section; allowed: a problem with one "
                         "(see problems/ocp_hopping.yaml)")
+    folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "ocp_shortlist"
+    if write:
+        check_output(folder, "ocp_shortlist")
     outcome = _shortlist(loaded, units, intervals, cold, biped or model(loaded))
     if write:
         from biped_ocp.report.ocp_report import write_shortlist_report
 
-        write_shortlist_report(outcome, Path(out_dir) if out_dir is not None else report_dir(loaded) / "ocp_shortlist")
+        write_shortlist_report(outcome, folder)
     return outcome

@@ -199,6 +199,29 @@ class LocalEngine:
                 self._stop(s, kill=s.spec is not None)
 
 
+#: Address schemes of a Dask scheduler.
+SCHEMES = ("tcp", "tls", "ucx", "ws", "wss", "inproc")
+
+
+def check_address(address: str) -> None:
+    """Refuse what is not a scheduler address (``SCHEME://HOST:PORT`` or ``HOST:PORT``) before any job runs.
+
+    Raises
+    ------
+    UserError
+        Naming the address and the allowed forms.
+    """
+    scheme, sep, rest = address.strip().partition("://")
+    if not sep:
+        scheme, rest = "tcp", address.strip()
+    host, colon, port = rest.rstrip("/").rpartition(":")
+    ok = scheme in SCHEMES and (scheme == "inproc" or (colon and host and port.isdigit() and 0 < int(port) < 65536
+                                                      and not any(c in host for c in " /?#")))
+    if not ok:
+        raise UserError(f"--scheduler {address!r}: not a Dask scheduler address; allowed: tcp://HOST:PORT (or "
+                        f"HOST:PORT, or the schemes {', '.join(s + '://' for s in SCHEMES[1:])})")
+
+
 class DaskEngine:
     """A running Dask distributed scheduler (``tcp://host:port``): one task per job.
 
@@ -218,26 +241,47 @@ class DaskEngine:
     name = "dask"
 
     def __init__(self, address: str, connect_timeout_s: float = 20.0):
+        check_address(address)
         try:
             import distributed  # noqa: F401
         except ImportError:
             raise UserError("--scheduler needs Dask distributed: pip install 'biped_ocp[batch]'") from None
         self.address = address
         self.connect_timeout_s = connect_timeout_s
+        self._client: Any = None
+
+    def connect(self) -> None:
+        """Connect to the scheduler (before any job runs, so a wrong address fails at once).
+
+        Raises
+        ------
+        UserError
+            The scheduler cannot be reached within ``connect_timeout_s``.
+        """
+        from distributed import Client
+
+        if self._client is not None:
+            return
+        try:
+            self._client = Client(self.address, timeout=f"{self.connect_timeout_s}s", set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise UserError(f"--scheduler {self.address}: cannot reach the Dask scheduler ({exc}); start one "
+                            "(dask scheduler) or give its address, tcp://HOST:PORT") from None
+
+    def close(self) -> None:
+        """Close the connection to the scheduler (if any)."""
+        if self._client is not None:
+            self._client.close()
+            self._client = None
 
     def run(self, phases: Sequence[Sequence[JobSpec]], on_result: OnResult) -> None:
         """Run every job on the cluster, phase after phase; ``on_result(spec, record)`` here as each finishes."""
-        from distributed import Client
-
-        try:
-            client = Client(self.address, timeout=f"{self.connect_timeout_s}s", set_as_default=False)
-        except (OSError, TimeoutError) as exc:
-            raise UserError(f"--scheduler {self.address}: cannot reach the Dask scheduler ({exc})") from None
+        self.connect()
         try:
             for specs in phases:
-                self._run_phase(client, specs, on_result)
+                self._run_phase(self._client, specs, on_result)
         finally:
-            client.close()
+            self.close()
 
     @staticmethod
     def _run_phase(client: Any, specs: Sequence[JobSpec], on_result: OnResult) -> None:

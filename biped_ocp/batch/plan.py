@@ -13,6 +13,7 @@ import copy
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -21,6 +22,7 @@ from typing import Any
 from pydantic import ValidationError
 
 import biped_ocp
+from biped_ocp import progress
 from biped_ocp.catalog import CATALOG_FILES, load_catalog
 from biped_ocp.errors import SpecError, UserError
 from biped_ocp.paths import catalog_dir
@@ -194,10 +196,42 @@ def _set(data: dict, keys: tuple[str, ...], value: Any) -> None:
     node[keys[-1]] = value
 
 
+def _choices(sweep: LoadedSweep, pi: int, loaded: LoadedProblem) -> list[list[tuple[Any, list[Setting]]]]:
+    """Each axis's (shown value, settings) for problem file ``pi``."""
+    choices = []
+    for i, axis in enumerate(sweep.sweep.axes):
+        where = sweep.where(("axes", i))
+        if isinstance(axis, ProblemsAxis):
+            choices.append([(axis.files[pi], [])])
+        elif isinstance(axis, UnitsAxis):
+            choices.append(_unit_values(axis, loaded, where))
+        else:
+            choices.append(_field_values(axis, loaded.problem))
+    return choices
+
+
 def _axis_name(axis: Any, i: int) -> str:
     if getattr(axis, "name", None):
         return axis.name
     return axis.field[0].split(".")[-1] if hasattr(axis, "field") else f"axis{i}"
+
+
+#: Most designs a sweep may have (the product of its axes' values over its problem files).
+MAX_JOBS = 100_000
+#: From this many designs on, planning shows its progress (about 1 ms per design).
+PLAN_PROGRESS_FROM = 2_000
+
+
+def _check_size(sweep: LoadedSweep, names: list[str], choices: list[list[list]]) -> int:
+    """The number of designs; refused above :data:`MAX_JOBS` before any is planned."""
+    total = sum(math.prod(len(c) for c in per_problem) for per_problem in choices)
+    if total > MAX_JOBS:
+        sizes = " x ".join(f"{n} {len(c)}" for n, c in zip(names, choices[0]))
+        files = f" for each of {len(choices)} problem files" if len(choices) > 1 else ""
+        raise SpecError([f"{sweep.where(('axes',))}: axes: the sweep has {total:,} designs ({sizes}{files}); "
+                         f"allowed: at most {MAX_JOBS:,} per sweep: use fewer values per axis (step, num) or "
+                         "split it into several sweeps"])
+    return total
 
 
 def plan_jobs(sweep: LoadedSweep, timeout_s: float | None = None) -> list[JobSpec]:
@@ -228,18 +262,14 @@ def plan_jobs(sweep: LoadedSweep, timeout_s: float | None = None) -> list[JobSpe
     jobs: list[JobSpec] = []
     seen: set[str] = set()
     errors: list[str] = []
-    for pi, loaded in enumerate(sweep.problems):
+    all_choices = [_choices(sweep, pi, loaded) for pi, loaded in enumerate(sweep.problems)]
+    total = _check_size(sweep, names, all_choices)
+    for loaded, choices in zip(sweep.problems, all_choices):
         base = json.loads(loaded.problem.model_dump_json())
-        choices = []
-        for i, axis in enumerate(s.axes):
-            where = sweep.where(("axes", i))
-            if isinstance(axis, ProblemsAxis):
-                choices.append([(axis.files[pi], [])])
-            elif isinstance(axis, UnitsAxis):
-                choices.append(_unit_values(axis, loaded, where))
-            else:
-                choices.append(_field_values(axis, loaded.problem))
-        for combo in itertools.product(*choices):
+        combos: Any = itertools.product(*choices)
+        if total >= PLAN_PROGRESS_FROM:
+            combos = progress.track(combos, f"planning {loaded.path.name}", total=math.prod(len(c) for c in choices))
+        for combo in combos:
             data = copy.deepcopy(base)
             params = {}
             origin = {}

@@ -2,7 +2,10 @@
 
 Output folder (default ``reports/<sweep name>/``): ``batch.sqlite`` (the records),
 ``results.csv`` (and ``results.parquet`` with pyarrow), ``index.html`` with its figures, and
-``designs/<id>/`` full pipeline reports of the best designs.
+``designs/<id>/`` full pipeline reports of the best designs. The folder is the sweep's own
+(:func:`biped_ocp.report.staging.claim`, before any job runs): one holding another command's report
+or other files is refused. The results are written into a staging folder and moved in when complete
+(the database stays where it is).
 """
 
 from __future__ import annotations
@@ -21,10 +24,15 @@ from biped_ocp.batch.jobs import run_job
 from biped_ocp.batch.plan import JobSpec, plan_jobs
 from biped_ocp.batch.store import Store
 from biped_ocp.errors import UserError
+from biped_ocp.report.staging import MARKER, StagedReport, claim, read_owner
 from biped_ocp.spec.sweep import LoadedSweep
 
 #: Name of the database file in the output folder.
 DB_NAME = "batch.sqlite"
+#: The database and SQLite's files beside it: the folder's own, never staged or replaced.
+DB_FILES = (DB_NAME, f"{DB_NAME}-wal", f"{DB_NAME}-shm")
+#: What a sweep folder written before folders recorded their owner holds.
+_LEGACY_FILES = (*DB_FILES, "results.csv", "results.parquet", "index.html", "figures", "designs")
 
 Event = Callable[..., None]
 
@@ -165,15 +173,45 @@ def run_sweep(sweep: LoadedSweep, options: BatchOptions = BatchOptions(), on_eve
     """
     emit = on_event or (lambda kind, **info: None)
     start = time.perf_counter()
-    jobs = jobs if jobs is not None else plan_jobs(sweep, options.timeout_s)
+    engine = _engine(options)  # a bad --workers or --scheduler fails before the plan and before any job
     out = Path(options.out_dir) if options.out_dir is not None else Path("reports") / sweep.name
     db_path = out / DB_NAME
     resume = options.resume or options.retry_failed
     if db_path.exists() and not resume:
         raise UserError(f"{db_path} exists (a previous run of this sweep); continue it with --resume (and "
                         "--retry-failed to re-run its failed jobs), or choose another --out folder")
-    engine = DaskEngine(options.scheduler) if options.scheduler else \
-        LocalEngine(options.workers or os.cpu_count() or 1)
+    _claim(out)
+    jobs = jobs if jobs is not None else plan_jobs(sweep, options.timeout_s)
+    if isinstance(engine, DaskEngine):
+        engine.connect()
+    try:
+        return _drive(sweep, options, jobs, engine, out, emit, start)
+    finally:
+        if isinstance(engine, DaskEngine):
+            engine.close()
+
+
+def _engine(options: BatchOptions) -> LocalEngine | DaskEngine:
+    if options.scheduler:
+        return DaskEngine(options.scheduler)
+    return LocalEngine(options.workers if options.workers is not None else os.cpu_count() or 1)
+
+
+def _claim(out: Path) -> None:
+    """Make ``out`` the sweep's folder (refused if it holds another command's report or other files)."""
+    if read_owner(out) is None and (out / DB_NAME).is_file() and not (out / MARKER).exists():
+        # a sweep folder of an earlier release: its own entries are the known names
+        foreign = [p.name for p in out.iterdir() if p.name not in _LEGACY_FILES]
+        if not foreign:
+            claim(out, "batch", files=[p.name for p in out.iterdir()])
+            return
+    claim(out, "batch", files=[DB_NAME])
+
+
+def _drive(sweep: LoadedSweep, options: BatchOptions, jobs: list[JobSpec], engine: LocalEngine | DaskEngine,
+           out: Path, emit: Event, start: float) -> BatchSummary:
+    """Run the pending jobs of a claimed folder (see :func:`run_sweep`)."""
+    db_path = out / DB_NAME
     with Store(db_path) as store:
         store.set_meta(sweep=sweep.name, file=str(sweep.path), description=sweep.sweep.description,
                        jobs=len(jobs))
@@ -228,7 +266,7 @@ def _full_reports(sweep: LoadedSweep, rows: list[dict[str, Any]], out: Path, job
             continue
         folder = out / "designs" / r["id"][:16]
         result = run_pipeline(spec.loaded())
-        write_pipeline_report(result, folder, animation=False)
+        write_pipeline_report(result, folder, animation=False, command="batch")
         links[r["id"]] = f"designs/{r['id'][:16]}/index.html"
     return links
 
@@ -236,6 +274,14 @@ def _full_reports(sweep: LoadedSweep, rows: list[dict[str, Any]], out: Path, job
 def write_results(sweep: LoadedSweep, rows: list[dict[str, Any]], out: Path, summary: BatchSummary,
                   jobs: list[JobSpec]) -> dict[str, Path]:
     """CSV, Parquet (with pyarrow), the best designs' reports and the HTML report of the sweep's records."""
+    with StagedReport(out, "batch", keep=DB_FILES) as staged:
+        files = _write_results(sweep, rows, staged.folder, summary, jobs)
+        staged.commit()
+    return {k: out / p.relative_to(staged.folder) for k, p in files.items()}
+
+
+def _write_results(sweep: LoadedSweep, rows: list[dict[str, Any]], out: Path, summary: BatchSummary,
+                   jobs: list[JobSpec]) -> dict[str, Path]:
     from biped_ocp.report.batch_report import write_batch_report
 
     files: dict[str, Path] = {"csv": write_csv(rows, out / "results.csv")}

@@ -4,17 +4,34 @@ The ``jobs`` table has the identity as its primary key, so a job is recorded onc
 happens (a resumed sweep, a Dask task run twice after a lost worker). Rows are written only by
 the process that drives the sweep, in WAL mode with one transaction per job, so a kill -9 loses
 at most the jobs in flight, never a committed one and never half a row.
+
+An existing file is checked before anything is written to it (:class:`Store`): an SQLite file at
+all, not damaged (``PRAGMA quick_check``), this schema (``PRAGMA user_version`` and the ``jobs``
+columns). A file that fails is refused with :class:`StoreError` (exit 2) and left as it was. The
+driving process holds an exclusive lock on the file (``flock``) while it runs, so a second driver
+of the same store is refused instead of running the pending jobs a second time. A failed write (a
+full disk) is a :class:`StoreError` naming what is kept.
+
+Fault points (:mod:`biped_ocp.faults`): ``store.open`` (before the checks), ``store.locked`` (the
+lock taken) and ``store.record`` (before a record is written).
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
 import sqlite3
 import time
 from pathlib import Path
 from typing import Any, Iterable
 
+from biped_ocp import faults
 from biped_ocp.batch.plan import JobSpec
+from biped_ocp.errors import UserError
+
+#: Schema version, kept in ``PRAGMA user_version`` (0: a store of an earlier release with the same tables).
+SCHEMA_VERSION = 1
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS jobs (
@@ -45,27 +62,119 @@ CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY NOT NULL, value TEXT NOT N
 COLUMNS = ("id", "sweep", "idx", "kind", "params", "problem", "status", "feasible", "margin", "binding", "mass_kg",
            "energy_j", "figures", "error", "wall_s", "worker", "rss_mb", "attempts", "finished_at")
 
+_HEADER = b"SQLite format 3\x00"
+_WHAT_TO_DO = ("the file was not modified; keep it for inspection, and run the sweep into a new folder (--out), "
+               "or move the file away and run the sweep again without --resume")
+
+
+class StoreError(UserError):
+    """A batch store that cannot be used (damaged, foreign, another schema, in use) or written (exit 2)."""
+
+
+def _refuse(path: Path, why: str) -> StoreError:
+    return StoreError(f"{path}: {why}: {_WHAT_TO_DO}")
+
+
+def _check_header(path: Path) -> None:
+    """Refuse a file that is not an SQLite database (read without opening it as one)."""
+    with open(path, "rb") as fh:
+        head = fh.read(len(_HEADER))
+    if not head:
+        raise _refuse(path, "the file is empty (truncated?), not a batch store")
+    if head != _HEADER:
+        raise _refuse(path, "not an SQLite database (a foreign file), not a batch store")
+
+
+def _check_contents(db: sqlite3.Connection, path: Path) -> None:
+    """Refuse a damaged store, a foreign database and another schema; nothing is written."""
+    try:
+        problems = [r[0] for r in db.execute("PRAGMA quick_check").fetchall()]
+        if problems != ["ok"]:
+            raise _refuse(path, f"the database is damaged (integrity check: {'; '.join(problems[:3])})")
+        version = db.execute("PRAGMA user_version").fetchone()[0]
+        tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+        columns = [r[1] for r in db.execute("PRAGMA table_info(jobs)")] if "jobs" in tables else []
+    except sqlite3.DatabaseError as exc:
+        raise _refuse(path, f"the database is damaged or truncated ({exc})") from None
+    if version > SCHEMA_VERSION:
+        raise _refuse(path, f"written by a newer biped-ocp (store schema {version}; this version reads "
+                            f"{SCHEMA_VERSION}): use that version")
+    if not {"jobs", "meta"} <= tables:
+        raise _refuse(path, f"an SQLite database of something else (tables {sorted(tables) or 'none'}; a batch "
+                            "store has jobs and meta), not a batch store")
+    missing = [c for c in COLUMNS if c not in columns]
+    if missing:
+        raise _refuse(path, f"a store of an older or other schema (its jobs table has no column "
+                            f"{', '.join(missing)}); this version cannot resume it")
+
+
+def _write_failed(path: Path, exc: Exception, what: str) -> StoreError:
+    return StoreError(f"{path}: {what} failed ({exc}; a full disk?): every job recorded before is kept; free some "
+                      "space and run the same command with --resume to finish the sweep")
+
 
 class Store:
-    """The SQLite file of a sweep.
+    """The SQLite file of a sweep, checked at open and locked while open.
 
     Parameters
     ----------
     path : Path
         The database file (created with its folder if missing).
+
+    Raises
+    ------
+    StoreError
+        The file is not a batch store of this schema, is damaged, or another process has it open
+        as a store; the file is left as it was.
     """
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._db = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute("PRAGMA synchronous=NORMAL")
-        self._db.executescript(SCHEMA)
+        existed = self.path.exists()
+        faults.inject("store.open", self.path)
+        if existed:
+            _check_header(self.path)
+        self._lock = self._take_lock()
+        try:
+            faults.inject("store.locked", self.path)
+            self._db = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
+            try:
+                self._open(existed)
+            except BaseException:
+                self._db.close()
+                raise
+        except BaseException:
+            os.close(self._lock)
+            raise
+
+    def _take_lock(self) -> int:
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise StoreError(f"{self.path} is in use by another batch driver (a `biped-ocp batch` of this sweep is "
+                             "running): wait until it has finished, then run the command again (--resume runs "
+                             "what is left)") from None
+        return fd
+
+    def _open(self, existed: bool) -> None:
+        if existed:
+            _check_contents(self._db, self.path)
+        try:
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=NORMAL")
+            self._db.executescript(SCHEMA)
+            if self._db.execute("PRAGMA user_version").fetchone()[0] < SCHEMA_VERSION:
+                self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        except sqlite3.DatabaseError as exc:
+            raise _write_failed(self.path, exc, "opening the store") from None
 
     def close(self) -> None:
-        """Close the connection."""
+        """Close the connection and release the lock."""
         self._db.close()
+        os.close(self._lock)
 
     def __enter__(self) -> Store:
         return self
@@ -75,6 +184,12 @@ class Store:
 
     def set_meta(self, **values: Any) -> None:
         """Store sweep-level facts (name, file, version) as JSON."""
+        try:
+            self._set_meta(values)
+        except sqlite3.DatabaseError as exc:
+            raise _write_failed(self.path, exc, "writing the sweep's facts") from None
+
+    def _set_meta(self, values: dict[str, Any]) -> None:
         with self._db:
             for k, v in values.items():
                 self._db.execute("INSERT INTO meta(key, value) VALUES(?, ?) ON CONFLICT(key) DO UPDATE SET "
@@ -104,8 +219,16 @@ class Store:
                outcome.get("margin"), outcome.get("binding"), outcome.get("mass_kg"), outcome.get("energy_j"),
                json.dumps(outcome.get("figures", {})), outcome.get("error"), outcome.get("wall_s"),
                outcome.get("worker"), outcome.get("rss_mb"), time.time())
+        try:
+            faults.inject("store.record", self.path)
+            cur = self._insert(row)
+        except (sqlite3.DatabaseError, OSError) as exc:
+            raise _write_failed(self.path, exc, f"recording job {spec.index} ({spec.id[:12]})") from None
+        return cur.rowcount > 0
+
+    def _insert(self, row: tuple) -> sqlite3.Cursor:
         with self._db:
-            cur = self._db.execute(
+            return self._db.execute(
                 "INSERT INTO jobs(id, sweep, idx, kind, params, problem, status, feasible, margin, binding, mass_kg, "
                 "energy_j, figures, error, wall_s, worker, rss_mb, finished_at) "
                 "VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) "
@@ -115,7 +238,6 @@ class Store:
                 "figures = excluded.figures, error = excluded.error, wall_s = excluded.wall_s, "
                 "worker = excluded.worker, rss_mb = excluded.rss_mb, attempts = jobs.attempts + 1, "
                 "finished_at = excluded.finished_at WHERE jobs.status != 'ok'", row)
-        return cur.rowcount > 0
 
     def rows(self, ids: Iterable[str] | None = None) -> list[dict[str, Any]]:
         """Recorded jobs as dicts (``params`` and ``figures`` decoded), in sweep order."""

@@ -77,9 +77,9 @@ def _pipeline(file: Path, overrides: list[str] | None, out: Path | None, animati
     from biped_ocp import api
 
     loaded = api.load(file, overrides or [])
+    where = api.check_output(out if out is not None else api.report_dir(loaded), "pipeline")
     biped = api.model(loaded)
     _echo(biped.summary())
-    where = out if out is not None else api.report_dir(loaded)
     if out is None and loaded.overrides:
         _echo(f"overrides {' '.join(loaded.overrides)}: the report goes to {where} (not the problem's own folder)")
     run = api.run(loaded, biped, where, animation=animation, convergence=convergence)
@@ -136,6 +136,7 @@ def size(file: FileArg, overrides: Overrides = None,
     from biped_ocp import api
 
     loaded = api.load(file, overrides or [])
+    api.check_output(out if out is not None else api.sizing_report_dir(loaded), "sizing")
     biped = api.model(loaded)
     step = "step 1" if loaded.problem.sizing.demand_source == "stiff" else "step 3"
     _echo(f"demands: {step} of the pipeline on {loaded.problem.pipeline.duration_s:g} s of "

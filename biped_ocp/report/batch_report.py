@@ -10,9 +10,6 @@ from __future__ import annotations
 
 import html
 import math
-import os
-import shutil
-import tempfile
 from collections import defaultdict
 from pathlib import Path
 from typing import Any, Sequence
@@ -191,6 +188,9 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
                        files: dict[str, str] | None = None, summary: dict[str, Any] | None = None) -> Path:
     """Write ``index.html`` and its figures into ``out_dir`` (figures in ``out_dir/figures``).
 
+    ``out_dir`` is the staging folder of the sweep's results (:func:`biped_ocp.batch.run.write_results`
+    moves it into place), so the files are written directly.
+
     Parameters
     ----------
     rows : sequence of dict
@@ -214,17 +214,10 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
         The HTML file.
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    tmp_fig = Path(tempfile.mkdtemp(prefix=".figures.", dir=out))
-    figs = feasibility_maps(rows, tmp_fig)
-    par = pareto_figure(rows, tmp_fig)
     final_fig = out / "figures"
-    if final_fig.exists():
-        shutil.rmtree(final_fig)
-    os.replace(tmp_fig, final_fig)
-    figs = [(final_fig / p.name, c) for p, c in figs]
-    if par is not None:
-        par = (final_fig / par[0].name, par[1])
+    final_fig.mkdir(parents=True, exist_ok=True)
+    figs = feasibility_maps(rows, final_fig)
+    par = pareto_figure(rows, final_fig)
     links = links or {}
     counts = defaultdict(int)
     for r in rows:
@@ -285,7 +278,5 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
         parts.append("</table>")
     parts.append("</body></html>")
     path = out / "index.html"
-    tmp = out / f".index.html.{os.getpid()}.tmp"
-    tmp.write_text("\n".join(parts), encoding="utf-8")
-    os.replace(tmp, path)
+    path.write_text("\n".join(parts), encoding="utf-8")
     return path

@@ -9,7 +9,8 @@ Reads :class:`biped_ocp.sizing.outcome.UnitComparison` results only and writes `
     torque_speed_<group>.png the units' motor torque-speed operating points (screen) with each voltage limit
     traces_<group>.png       step-3 voltage and current of the group's right-leg joint for every unit
 
-The folder is written next to ``out_dir`` and moved into place when complete.
+The folder is written into a staging folder next to ``out_dir`` and moved into place when complete
+(:class:`~biped_ocp.report.staging.StagedReport`); the previous comparison stays as it was until then.
 """
 
 from __future__ import annotations
@@ -18,8 +19,6 @@ import base64
 import csv
 import html
 import math
-import shutil
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -29,6 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from biped_ocp.report.staging import StagedReport  # noqa: E402
 from biped_ocp.results import write_json  # noqa: E402
 from biped_ocp.sizing.outcome import UnitComparison  # noqa: E402
 from biped_ocp.sizing.result import CHECKS  # noqa: E402
@@ -40,9 +40,8 @@ COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:b
 def write_compare_report(units: Sequence[UnitComparison], out_dir: str | Path, title: str = "Unit comparison") -> Path:
     """Write the comparison report; returns the path of index.html."""
     out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".partial", dir=out_dir.parent))
-    try:
+    with StagedReport(out_dir, "compare") as staged:
+        tmp = staged.folder
         groups = list(units[0].n_p) if units else []
         figures = []
         for g in groups:
@@ -51,13 +50,7 @@ def write_compare_report(units: Sequence[UnitComparison], out_dir: str | Path, t
         _write_csv(units, groups, tmp / "comparison.csv")
         write_json(tmp / "summary.json", {"title": title, "units": [u.as_dict() for u in units]})
         (tmp / "index.html").write_text(_page(units, groups, figures, title), encoding="utf-8")
-        tmp.chmod(0o755)
-        if out_dir.exists():
-            shutil.rmtree(out_dir)
-        tmp.rename(out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        staged.commit()
     return out_dir / "index.html"
 
 

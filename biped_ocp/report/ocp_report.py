@@ -1,34 +1,32 @@
 """Report of an OCP solve: ``<report dir>/ocp/`` with summary.json, trajectories, figures and index.html.
 
-Reads an :class:`biped_ocp.ocp.run.OcpOutcome` only. Files are written under temporary names and
-moved into place, so an interrupted write leaves no half-written file under a final name; the
-pipeline report's files in the parent folder are never touched.
+Reads an :class:`biped_ocp.ocp.run.OcpOutcome` only. The whole folder is written into a staging
+folder next to it and moved into place when complete (:class:`~biped_ocp.report.staging.StagedReport`),
+so an interrupted or failed write leaves the previous report as it was; the pipeline report's files
+in the parent folder are never touched.
 """
 
 from __future__ import annotations
 
 import html
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from biped_ocp.report.staging import StagedReport
+
 
 def _save(fig: Figure, path: Path) -> Path:
     FigureCanvasAgg(fig)
-    tmp = path.with_name(path.name + ".part.png")
-    fig.savefig(tmp, dpi=100)
-    os.replace(tmp, path)
+    fig.savefig(path, dpi=100)
     return path
 
 
 def _json(obj, path: Path) -> None:
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(json.dumps(obj, indent=2, default=_default), encoding="utf-8")
-    os.replace(tmp, path)
+    path.write_text(json.dumps(obj, indent=2, default=_default), encoding="utf-8")
 
 
 def _default(o):
@@ -141,9 +139,14 @@ def _running_figure(pts, weight: float, path: Path) -> Path:
 
 
 def write_ocp_report(outcome, out_dir: Path) -> Path:
-    """Write the OCP report folder; returns it."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    """Write the OCP report folder (staged: the previous report stays until this one is complete); returns it."""
+    with StagedReport(out_dir, "ocp") as staged:
+        _ocp_files(outcome, staged.folder)
+        return staged.commit()
+
+
+def _ocp_files(outcome, out_dir: Path) -> None:
+    """Every file of the OCP report, into ``out_dir`` (the staging folder)."""
     pts, nodes = outcome.points, outcome.nodes
     act = pts.columns["voltage"]
     supply = outcome.metadata.get("supply_voltage_v", 24.0)
@@ -198,15 +201,9 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
         fig.tight_layout()
         figs.append(_save(fig, out_dir / "resimulation.png"))
     # data
-    tmp = out_dir / "trajectory.part.csv"
-    pts.to_csv(tmp)
-    os.replace(tmp, out_dir / "trajectory.csv")
-    tmp = out_dir / "trajectory.part.npz"
-    pts.save_npz(tmp)
-    os.replace(tmp, out_dir / "trajectory.npz")
-    tmp = out_dir / "nodes.part.npz"
-    nodes.save_npz(tmp)
-    os.replace(tmp, out_dir / "nodes.npz")
+    pts.to_csv(out_dir / "trajectory.csv")
+    pts.save_npz(out_dir / "trajectory.npz")
+    nodes.save_npz(out_dir / "nodes.npz")
     summary = summary_dict(outcome)
     _json(summary, out_dir / "summary.json")
     groups = sorted(outcome.solve.groups, key=lambda g: -g.multiplier_sum)
@@ -293,16 +290,18 @@ peak GRF {m['peak_grf_bw']:.2f} BW; energies per cycle (both legs): {html.escape
 <h2>Figures</h2>{imgs}
 <p>Data: summary.json, constraints.json, trajectory.csv / trajectory.npz (collocation points), nodes.npz.</p>
 </body></html>"""
-    tmp = out_dir / "index.part.html"
-    tmp.write_text(body, encoding="utf-8")
-    os.replace(tmp, out_dir / "index.html")
-    return out_dir
+    (out_dir / "index.html").write_text(body, encoding="utf-8")
 
 
 def write_shortlist_report(outcome, out_dir: Path) -> Path:
-    """The unit shortlist (screen rank vs OCP rank, objective, mass, warm / cold times): json, csv, html."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    """The unit shortlist (screen rank vs OCP rank, objective, mass, warm / cold times): json, csv, html (staged)."""
+    with StagedReport(out_dir, "ocp_shortlist") as staged:
+        _shortlist_files(outcome, staged.folder)
+        return staged.commit()
+
+
+def _shortlist_files(outcome, out_dir: Path) -> None:
+    """Every file of the shortlist report, into ``out_dir`` (the staging folder)."""
     data = outcome.to_dict()
     _json(data, out_dir / "shortlist.json")
     head = ["screen_rank", "ocp_rank", "mass_rank", "motor", "gearhead", "n_p", "mass_kg", "screen_margin",
@@ -317,9 +316,7 @@ def write_shortlist_report(outcome, out_dir: Path) -> Path:
                 f"{r.peak_voltage_v:.3f}", c.get("status", ""), c.get("iterations", ""),
                 f"{c['objective']:.6g}" if c else "", f"{c['wall_s']:.2f}" if c else ""]
         lines.append(",".join(f'"{v}"' if isinstance(v, str) and "," in v else str(v) for v in vals))
-    tmp = out_dir / "shortlist.part.csv"
-    tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    os.replace(tmp, out_dir / "shortlist.csv")
+    (out_dir / "shortlist.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
     e = html.escape
     def cold(r) -> str:
         c = r.cold
@@ -344,7 +341,4 @@ feasible unit types; the best {len(outcome.rows)} solved in screen order, each w
 <th>iterations (warm)</th><th>wall warm [s]</th><th>cold solve</th></tr>{rows}</table>
 <ul>{''.join(f'<li>{e(n)}</li>' for n in outcome.notes)}</ul>
 <p>Data: shortlist.json, shortlist.csv.</p></body></html>"""
-    tmp = out_dir / "index.part.html"
-    tmp.write_text(body, encoding="utf-8")
-    os.replace(tmp, out_dir / "index.html")
-    return out_dir
+    (out_dir / "index.html").write_text(body, encoding="utf-8")

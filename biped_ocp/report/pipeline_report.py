@@ -18,11 +18,12 @@ HTML fragment from the caller) and writes these files into ``out_dir``::
     animation.gif, animation_0.25x.gif   (when ``animation`` is true)
 
 Only these files are the report's own: anything else in ``out_dir`` (``sizing/`` written by
-``biped-ocp size``, a user's notes) is left alone. Everything is first written into a unique hidden
-temporary sibling directory; only when complete are the files moved into ``out_dir`` (with SIGINT and
-SIGTERM held back for those few renames), and own files of an earlier report that this one does not
-have (an animation from an earlier run) are removed. On an exception or a signal the temporary
-directory is removed and the previous report is left as it was.
+``biped-ocp size``, a user's notes) is left alone. Everything is first written into a staging folder
+next to ``out_dir`` (:class:`~biped_ocp.report.staging.StagedReport`); only when complete are the
+files moved into ``out_dir``, and own files of an earlier report that this one does not have (an
+animation from an earlier run) are removed. On an exception, a signal or a full disk the staging
+folder is removed and the previous report is left as it was; a folder holding another command's
+report is refused.
 
 Figures and time series are drawn by :class:`ReportWriter` in worker processes (forked, at most
 one per CPU) while the caller goes on (verification, the tolerance re-run); :meth:`ReportWriter.finish`
@@ -36,11 +37,7 @@ truncated record is listed with the reason instead.
 from __future__ import annotations
 
 import multiprocessing
-import os
 import re
-import shutil
-import signal
-import tempfile
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any, Callable
@@ -55,6 +52,7 @@ from biped_ocp.report.pipeline_html import (  # noqa: F401  (limits_sentence, ve
     limits_sentence,
     verdict_lines,
 )
+from biped_ocp.report.staging import StagedReport
 from biped_ocp.results import (
     PipelineResult,
     Trajectory,
@@ -79,6 +77,10 @@ _OWN_PATTERN = re.compile(r"^(angles|torque_voltage)_[A-Za-z0-9_]+\.png$")
 def is_own_file(name: str) -> bool:
     """True for a file name a pipeline report writes (and may replace or remove)."""
     return name in OWN_FILES or bool(_OWN_PATTERN.match(name))
+
+
+#: A pipeline report written before report folders recorded their owner.
+LEGACY = ("biped_ocp.pipeline_report/", is_own_file)
 
 
 # unit suffix of each signal (column headers of the CSVs); base translations use the first entry
@@ -194,6 +196,8 @@ def _worker(task: str) -> str | None:
     try:
         _run_task(_JOB["result"], _JOB["folder"], task)
         return None
+    except OSError as exc:  # a full disk, the file-size limit: raised by the parent as it is
+        return exc
     except Exception as exc:  # noqa: BLE001 - returned to the parent, which decides
         return f"{type(exc).__name__}: {exc}"
 
@@ -237,16 +241,23 @@ class ReportWriter:
         The caller's own jobs (e.g. the tolerance re-run) to run in the same workers before the
         figures; fetch each value with :meth:`background_result`. The callables are not pickled
         (the workers are forked), their return values are.
+    command : str
+        The command writing the report (recorded in the folder, see :mod:`biped_ocp.report.staging`).
+
+    Raises
+    ------
+    OutputRefused
+        ``out_dir`` holds another command's report or files no report wrote.
     """
 
     def __init__(self, result: PipelineResult, out_dir: str | Path, animation: bool = True,
-                 workers: int | None = None, background: dict[str, Callable[[], Any]] | None = None):
+                 workers: int | None = None, background: dict[str, Callable[[], Any]] | None = None,
+                 command: str = "run"):
         self.result = result
         self.out_dir = Path(out_dir)
         self.animation = animation
-        self.out_dir.parent.mkdir(parents=True, exist_ok=True)
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.", suffix=".partial", dir=self.out_dir.parent))
-        os.chmod(self.tmp, 0o755)
+        self._staged = StagedReport(self.out_dir, "pipeline", command, legacy=LEGACY)
+        self.tmp = self._staged.folder
         self._tasks = _tasks(result, animation)
         self._pool = None
         self._pending: dict[str, Any] = {}
@@ -281,7 +292,7 @@ class ReportWriter:
             self._pool.join()
             self._pool = None
         _JOB.clear()
-        shutil.rmtree(self.tmp, ignore_errors=True)
+        self._staged.abort()
 
     def background_result(self, name: str) -> Any:
         """The value of the background job ``name`` (waits for it; runs it here without workers).
@@ -308,8 +319,12 @@ class ReportWriter:
                 err = None
                 try:
                     _run_task(self.result, self.tmp, task)
+                except OSError:
+                    raise
                 except Exception as exc:  # noqa: BLE001 - decided below
                     err = f"{type(exc).__name__}: {exc}"
+            if isinstance(err, OSError):  # a full disk in a worker: no report at all
+                raise err
             if err is not None and self.result.success:
                 raise RuntimeError(f"drawing {task} failed: {err}")
             for name in names:
@@ -370,40 +385,20 @@ class ReportWriter:
                 write_json(self.tmp / "summary.json", summary)
                 (self.tmp / "index.html").write_text(
                     _index_html(result, metrics, verdicts, verification, drawn, extra_html, files), encoding="utf-8")
-                _install(self.tmp, self.out_dir)
+                self._staged.commit()
             self._done = True
+        except OSError as exc:  # a full disk, the file-size limit: said so
+            self.abort()
+            raise self._staged.error(exc) from None
         except BaseException:
             self.abort()
             raise
         return self.out_dir
 
 
-def _install(tmp: Path, out_dir: Path) -> None:
-    """Move the finished files of ``tmp`` into ``out_dir``, replacing only the report's own files.
-
-    SIGINT and SIGTERM are held back during the renames (delivered right after), so an interrupt
-    leaves either the previous report or the new one, never a mix.
-    """
-    blocked = {signal.SIGINT, signal.SIGTERM}
-    old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
-    try:
-        if not out_dir.exists():
-            tmp.rename(out_dir)
-            return
-        new = {p.name for p in tmp.iterdir()}
-        for name in sorted(new, key=lambda n: n == "index.html"):  # the page last
-            os.replace(tmp / name, out_dir / name)
-        for p in out_dir.iterdir():
-            if p.is_file() and is_own_file(p.name) and p.name not in new:
-                p.unlink()  # e.g. the animation of an earlier run with animation
-        shutil.rmtree(tmp, ignore_errors=True)
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
-
-
 def write_pipeline_report(result: PipelineResult, out_dir: Path, verification: Verification | None = None,
                           animation: bool = True, extra_html: str = "", verdicts: Verdicts | None = None,
-                          workers: int | None = None) -> Path:
+                          workers: int | None = None, command: str = "run") -> Path:
     """Write the report folder of a pipeline result (see the module docstring).
 
     Parameters
@@ -422,6 +417,8 @@ def write_pipeline_report(result: PipelineResult, out_dir: Path, verification: V
         The two verdicts; without them the page says so and summary.json's design is "not assessed".
     workers : int, optional
         See :class:`ReportWriter`.
+    command : str
+        The command writing it (recorded in the folder).
 
     Returns
     -------
@@ -430,5 +427,5 @@ def write_pipeline_report(result: PipelineResult, out_dir: Path, verification: V
     """
     if verification is not None and not isinstance(verification, Verification):
         verification = Verification.from_dict(verification)
-    with ReportWriter(result, out_dir, animation=animation, workers=workers) as writer:
+    with ReportWriter(result, out_dir, animation=animation, workers=workers, command=command) as writer:
         return writer.finish(verification, verdicts, extra_html=extra_html)

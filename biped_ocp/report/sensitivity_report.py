@@ -14,8 +14,8 @@ nothing is recomputed here) and writes the folder ``reports/<problem>/sensitivit
     summary.json      the study as data (format tag :data:`SUMMARY_FORMAT`)
 
 Only these three files are this report's own; the folder is the study's alone, so the pipeline,
-sizing, comparison and OCP reports next to it are never touched. Files are written to a hidden
-temporary sibling first and moved in when complete.
+sizing, comparison and OCP reports next to it are never touched. Files are written to a staging
+folder next to it first and moved in when complete (:class:`~biped_ocp.report.staging.StagedReport`).
 
 Per joint group the figures are the worse of the two legs (largest time at the limit, peak
 voltage and tracking error), so one asymmetric leg in running is not hidden.
@@ -25,13 +25,11 @@ from __future__ import annotations
 
 import csv
 import html
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from biped_ocp.metrics import PipelineMetrics
+from biped_ocp.report.staging import StagedReport
 from biped_ocp.reproduction import Row, reproduction_rows, row_label, row_verdict
 from biped_ocp.results import PipelineResult, Verdicts, write_json
 
@@ -349,12 +347,12 @@ def _csv_rows(study: SensitivityStudy) -> tuple[list[str], list[list[object]]]:
 def write_sensitivity_report(study: SensitivityStudy, out_dir: str | Path) -> Path:
     """Write index.html, sensitivity.csv and summary.json into ``out_dir``; returns index.html's path.
 
-    Only :data:`OWN_FILES` are replaced; the files are complete before they are moved in.
+    Staged (:class:`~biped_ocp.report.staging.StagedReport`): the files are complete before they
+    are moved in, and only an earlier sensitivity report's files are replaced.
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".sensitivity-", dir=out.parent))
-    try:
+    with StagedReport(out, "sensitivity", legacy=(SUMMARY_FORMAT, OWN_FILES.__contains__)) as staged:
+        tmp = staged.folder
         head, rows = _csv_rows(study)
         with open(tmp / "sensitivity.csv", "w", newline="", encoding="utf-8") as fh:
             writer = csv.writer(fh)
@@ -364,10 +362,7 @@ def write_sensitivity_report(study: SensitivityStudy, out_dir: str | Path) -> Pa
             "format": SUMMARY_FORMAT, "study": study,
             "dependence": {axis: study.dependence(axis) for axis in AXES if study.axis_runs(axis)}})
         (tmp / "index.html").write_text(sensitivity_html(study), encoding="utf-8")
-        for name in OWN_FILES[::-1]:  # the page last
-            os.replace(tmp / name, out / name)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        staged.commit()
     return out / "index.html"
 
 

@@ -15,8 +15,10 @@ series of the short-listed units :class:`CandidateSignals`, and for ``biped-ocp 
     voltage_current_<k>.png voltage and current over the cycle per joint
     margins.png             utilization of every check for the best units; mass vs margin of all units
 
-The folder is written next to ``out_dir`` first and moved into place when complete, so a failed
-run never leaves a half-written report behind.
+The folder is written into a staging folder next to ``out_dir`` first and moved into place when
+complete (:class:`~biped_ocp.report.staging.StagedReport`), so a failed or interrupted run never
+leaves a half-written report behind and the previous one stays as it was; a folder holding another
+command's report (a run report) is refused.
 """
 
 from __future__ import annotations
@@ -24,7 +26,6 @@ from __future__ import annotations
 import base64
 import html
 import math
-import shutil
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -40,6 +41,7 @@ from biped_ocp.report.sizing_figures import (  # noqa: E402  (re-exported)
     plot_torque_speed,
     plot_voltage_current,
 )
+from biped_ocp.report.staging import StagedReport  # noqa: E402
 from biped_ocp.results import write_json  # noqa: E402
 from biped_ocp.sizing.io import write_candidates_csv, write_candidates_table  # noqa: E402
 from biped_ocp.sizing.outcome import SATURATION_SHARE, SizingOutcome  # noqa: E402
@@ -98,7 +100,8 @@ def write_sizing_report(
     result : SizingResult
         The screen (:func:`biped_ocp.sizing.screen`).
     out_dir : path
-        Folder to write, e.g. ``reports/<problem>/sizing`` (replaced if it exists).
+        Folder to write, e.g. ``reports/<problem>/sizing`` (an earlier sizing report there is replaced;
+        a folder holding anything else is refused).
     units : sequence of UnitSummary
         Ranked units (:func:`biped_ocp.sizing.summarize_units`), best first.
     shortlist : sequence of sequence of CandidateSignals
@@ -131,7 +134,7 @@ class SizingReportWriter:
     """:func:`write_sizing_report` in two halves, so that the caller can work between them.
 
     Construction starts drawing the figures (in forked worker processes when there are CPUs for
-    them, ``BIPED_OCP_REPORT_WORKERS``) and writes the tables into ``<out_dir>.partial``;
+    them, ``BIPED_OCP_REPORT_WORKERS``) and writes the tables into a staging folder next to ``out_dir``;
     :meth:`finish` adds the summary and the page (which may report what was computed meanwhile,
     e.g. the step-3 confirmations), waits for the figures and puts the folder in place of
     ``out_dir``. Use it as a context manager: leaving it without :meth:`finish` (an error, Ctrl-C)
@@ -142,16 +145,17 @@ class SizingReportWriter:
                  shortlist: Sequence[Sequence[CandidateSignals]], *, objective: Objective = "mass", top_n: int = 40,
                  all_candidates: bool = False) -> None:
         self.out_dir = Path(out_dir)
-        self._partial = self.out_dir.with_name(self.out_dir.name + ".partial")
+        self._staged = StagedReport(self.out_dir, "sizing")
+        self._partial = self._staged.folder
         self._result, self._units, self._shortlist = result, units, shortlist
         self._objective, self._top_n = objective, top_n
         self._pool = None
         self._open = True
-        if self._partial.exists():
-            shutil.rmtree(self._partial)
-        self._partial.mkdir(parents=True)
         try:
             self._start(all_candidates)
+        except OSError as exc:  # a full disk, the file-size limit: said so
+            self._abort()
+            raise self._staged.error(exc) from None
         except BaseException:
             self._abort()
             raise
@@ -200,12 +204,13 @@ class SizingReportWriter:
             html_path.write_text(page, encoding="utf-8")
             report = SizingReport(out, html_path, self._candidates_csv, self._units_csv, summary_json,
                                   tuple(figures), self._everything)
+            self._staged.commit()
+        except OSError as exc:  # a full disk, the file-size limit: said so
+            self._abort()
+            raise self._staged.error(exc) from None
         except BaseException:
             self._abort()
             raise
-        if self.out_dir.exists():
-            shutil.rmtree(self.out_dir)
-        self._partial.rename(self.out_dir)
         self._open = False
         return _moved(report, self._partial, self.out_dir)
 
@@ -215,7 +220,7 @@ class SizingReportWriter:
             workers.close(self._pool, failed=True)
             self._pool = None
             _FIGURE_JOB.clear()
-            shutil.rmtree(self._partial, ignore_errors=True)
+            self._staged.abort()
 
     def close(self) -> None:
         """Abandon the report if :meth:`finish` did not end it (stop the workers, remove the partial
