@@ -312,9 +312,12 @@ def test_failed_result_report(hop_result, tmp_path):
 
 
 def test_nothing_half_written_on_error(hop_result, tmp_path, monkeypatch):
+    from biped_ocp.report.staging import MARKER, Owner, write_owner
+
     out = tmp_path / "rep"
     out.mkdir()
     (out / "marker.txt").write_text("previous report")
+    write_owner(out, Owner("pipeline", "run", ("marker.txt",)))  # an earlier pipeline report
 
     def boom(*args, **kwargs):
         raise RuntimeError("late failure")
@@ -324,7 +327,7 @@ def test_nothing_half_written_on_error(hop_result, tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="late failure"):
         write_pipeline_report(hop_result, out, animation=False)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"], list(tmp_path.iterdir())
-    assert [p.name for p in out.iterdir()] == ["marker.txt"], "the previous report must be left untouched"
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "marker.txt"], "the previous report must be left untouched"
     from biped_ocp.report import figures
 
     monkeypatch.setattr(figures, "fig5_figure", boom)  # in the forked workers too
@@ -370,14 +373,21 @@ def test_json_non_finite_rule(tmp_path):
 
 def test_report_replaces_only_its_own_files(hop_result, tmp_path):
     """Another command's output (sizing/), the user's files and unknown names survive a new report;
-    an own file the new report does not write (an earlier run's animation) is removed."""
+    an own file the new report does not write (an earlier run's animation) is removed. The earlier
+    report here is one written before folders recorded their owner (known by its summary.json)."""
+    from biped_ocp.report.staging import read_owner
+
     out = tmp_path / "biobiped1_hopping"
     (out / "sizing").mkdir(parents=True)
     (out / "sizing" / "index.html").write_text("sizing report")
     (out / "notes.txt").write_text("mine")
     (out / "animation.gif").write_bytes(b"GIF89a stale")
     (out / "fig5.png").write_bytes(b"stale")
+    (out / "summary.json").write_text('{"format": "biped_ocp.pipeline_report/2"}')
     write_pipeline_report(hop_result, out, animation=False)
+    owner = read_owner(out)
+    assert owner is not None and owner.kind == "pipeline" and "fig5.png" in owner.files
+    assert "notes.txt" not in owner.files and "sizing" not in owner.files
     assert (out / "sizing" / "index.html").read_text() == "sizing report"
     assert (out / "notes.txt").read_text() == "mine"
     assert not (out / "animation.gif").exists(), "stale animation of an earlier run left in the report"

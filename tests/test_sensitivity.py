@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from biped_ocp import api, progress
+from biped_ocp.report.staging import MARKER, Owner, is_staging_name, read_owner, write_owner
 from biped_ocp.reproduction import reproduction_html, reproduction_markdown, reproduction_rows, row_label, row_verdict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,7 +27,8 @@ SHORT = ["pipeline.duration_s=0.64"]
 def study(tmp_path_factory, hopping_biped):
     out = tmp_path_factory.mktemp("report") / "sensitivity"
     out.mkdir()
-    (out / "notes.txt").write_text("a user's file", encoding="utf-8")
+    (out / "notes.txt").write_text("a user's file", encoding="utf-8")  # beside an earlier study of this kind
+    write_owner(out, Owner("sensitivity", "sensitivity", ()))
     loaded = api.load(HOPPING, SHORT)
     done = api.sensitivity(loaded, cutoffs_hz=(10.0, 40.0), turnarounds_ms=(10.0, 20.0), biped=hopping_biped,
                            out_dir=out, convergence=False)
@@ -68,8 +70,10 @@ def test_report_files(study):
     _, done, out = study
     assert done.report == out / "index.html"
     assert (out / "notes.txt").read_text(encoding="utf-8") == "a user's file"  # not this report's file
-    assert sorted(p.name for p in out.iterdir()) == ["index.html", "notes.txt", "sensitivity.csv", "summary.json"]
-    assert not [p for p in out.parent.iterdir() if p.name.startswith(".sensitivity-")]  # no temporary left
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "index.html", "notes.txt", "sensitivity.csv",
+                                                     "summary.json"]
+    assert read_owner(out).files == ("index.html", "sensitivity.csv", "summary.json")
+    assert not [p for p in out.parent.iterdir() if is_staging_name(p.name)]  # no staging folder left
     with open(out / "sensitivity.csv", newline="", encoding="utf-8") as fh:
         lines = list(csv.DictReader(fh))
     assert [(x["axis"], float(x["value"])) for x in lines] == [("problem", 10.0), ("cutoff", 40.0),
@@ -107,6 +111,7 @@ def test_dependence_names_where_a_verdict_holds(study):
 def test_pipeline_report_links_the_study(tmp_path, hopping_biped):
     loaded = api.load(HOPPING, SHORT)
     (tmp_path / "sensitivity").mkdir()
+    write_owner(tmp_path / "sensitivity", Owner("sensitivity", "sensitivity", ("index.html",)))
     outcome = api.pipeline(loaded, hopping_biped, convergence=False)
     api.write_pipeline_report(loaded, outcome, tmp_path / "without", animation=False)
     assert "sensitivity/index.html" not in (tmp_path / "without" / "index.html").read_text(encoding="utf-8")

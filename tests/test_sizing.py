@@ -20,6 +20,7 @@ import pytest
 
 from biped_ocp.catalog import Catalog, load_catalog
 from biped_ocp.report.sizing_report import write_sizing_report
+from biped_ocp.report.staging import MARKER
 from biped_ocp.sizing import (
     CHECKS,
     COPPER_ALPHA,
@@ -292,7 +293,7 @@ def test_report_is_written_completely(tmp_path: Path, catalog: Catalog, hopping_
     shortlist = [unit_signals(u, demands, catalog) for u in units[:2]]
     report = write_sizing_report(result, tmp_path / "sizing", units, shortlist, title="test")
     names = sorted(p.name for p in report.out_dir.iterdir())
-    assert names == ["candidates.csv", "index.html", "margins.png", "summary.json", "torque_speed_1.png",
+    assert names == [MARKER, "candidates.csv", "index.html", "margins.png", "summary.json", "torque_speed_1.png",
                      "torque_speed_2.png", "units.csv", "voltage_current_1.png", "voltage_current_2.png"], names
     page = report.html.read_text()
     assert "href='candidates.csv'" in page and "data:image/png;base64," in page and units[0].motor in page
@@ -301,7 +302,7 @@ def test_report_is_written_completely(tmp_path: Path, catalog: Catalog, hopping_
     # a failing report leaves nothing behind
     with pytest.raises(IndexError):
         write_sizing_report(result, tmp_path / "broken", [], shortlist)
-    assert not (tmp_path / "broken").exists() and not (tmp_path / "broken.partial").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sizing"], "a staging folder was left"
 
 
 def test_a_report_begun_and_abandoned_leaves_the_earlier_one(tmp_path: Path, catalog: Catalog, hopping_result) -> None:
@@ -316,9 +317,10 @@ def test_a_report_begun_and_abandoned_leaves_the_earlier_one(tmp_path: Path, cat
     before = {p.name: p.read_bytes() for p in earlier.out_dir.iterdir()}
     with pytest.raises(KeyboardInterrupt):
         with SizingReportWriter(result, tmp_path / "sizing", units, shortlist) as writer:
-            assert (tmp_path / "sizing.partial" / "units.csv").exists()  # the tables are written at once
+            assert (writer._partial / "units.csv").exists()  # the tables are written at once
+            assert writer._partial.parent == tmp_path  # the staging folder is next to the report
             raise KeyboardInterrupt
-    assert not (tmp_path / "sizing.partial").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sizing"], "a staging folder was left"
     assert {p.name: p.read_bytes() for p in earlier.out_dir.iterdir()} == before
     # finished, it is the same report as in one go
     with SizingReportWriter(result, tmp_path / "again", units, shortlist) as writer:

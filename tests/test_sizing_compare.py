@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from biped_ocp.cli.main import main
+from biped_ocp.report.staging import MARKER
 from biped_ocp.sizing import SizingError
 from biped_ocp.sizing.compare import UnitSpec, parse_unit
 
@@ -52,7 +53,7 @@ def test_compare_command_writes_side_by_side_report(tmp_path: Path, capsys: pyte
         code = exc.code
     assert code in (None, 0), capsys.readouterr().err
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["comparison.csv", "index.html", "summary.json", "torque_speed_ankle.png", "torque_speed_hip.png",
+    assert names == [MARKER, "comparison.csv", "index.html", "summary.json", "torque_speed_ankle.png", "torque_speed_hip.png",
                      "torque_speed_knee.png", "traces_ankle.png", "traces_hip.png", "traces_knee.png"], names
     rows = list(csv.DictReader((out / "comparison.csv").open(encoding="utf-8")))
     assert [r["unit"] for r in rows] == ["RE30_60W_24V_310007 + GP32C_166940",

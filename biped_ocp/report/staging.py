@@ -228,6 +228,8 @@ def claim(target: str | Path, kind: str, command: str | None = None, files: Iter
     previous = check_target(target, kind)
     target.mkdir(parents=True, exist_ok=True)
     listed = set(previous.files) if previous is not None else set()
+    if previous is not None and set(files) <= listed and read_owner(target) is not None:
+        return previous  # already recorded: the folder is not touched
     owner = Owner(kind=kind, command=command or COMMANDS[kind], files=tuple(sorted(listed | set(files))))
     write_owner(target, owner)
     return owner
