@@ -162,10 +162,7 @@ def check_output(folder: str | Path, kind: str) -> Path:
     """
     from biped_ocp.report.staging import check_target
 
-    legacy = None
-    if kind == "pipeline":
-        from biped_ocp.report.pipeline_report import LEGACY as legacy
-    check_target(folder, kind, legacy)
+    check_target(folder, kind)
     return Path(folder)
 
 

@@ -399,3 +399,17 @@ axes:
     progress.set_callback(lambda *event: seen.append(event))
     assert len(plan.plan_jobs(load_sweep(path))) == 20
     assert any("planning biobiped1_hopping_catalog.yaml" in str(e) for e in seen), seen
+
+
+def test_reports_of_earlier_releases_are_recognized_by_their_own_names():
+    """A folder without the marker is an earlier report of a kind when its summary.json says so; its own
+    files are the names that kind's writer uses (so another command still refuses it, and the same
+    command replaces only those)."""
+    from biped_ocp.report.pipeline_report import OWN_FILES as PIPELINE_FILES
+    from biped_ocp.report.sensitivity_report import OWN_FILES as SENSITIVITY_FILES
+    from biped_ocp.report.staging import LEGACY
+
+    owns = LEGACY["pipeline"][1]
+    assert all(owns(n) for n in PIPELINE_FILES) and owns("angles_knee.png") and owns("torque_voltage_hip.png")
+    assert not owns("notes.txt") and not owns("sizing")
+    assert all(LEGACY["sensitivity"][1](n) for n in SENSITIVITY_FILES)

@@ -79,10 +79,6 @@ def is_own_file(name: str) -> bool:
     return name in OWN_FILES or bool(_OWN_PATTERN.match(name))
 
 
-#: A pipeline report written before report folders recorded their owner.
-LEGACY = ("biped_ocp.pipeline_report/", is_own_file)
-
-
 # unit suffix of each signal (column headers of the CSVs); base translations use the first entry
 _UNITS: dict[str, str | tuple[str, str]] = {
     "q": ("m", "rad"), "v": ("m_per_s", "rad_per_s"), "a": ("m_per_s2", "rad_per_s2"),
@@ -256,7 +252,7 @@ class ReportWriter:
         self.result = result
         self.out_dir = Path(out_dir)
         self.animation = animation
-        self._staged = StagedReport(self.out_dir, "pipeline", command, legacy=LEGACY)
+        self._staged = StagedReport(self.out_dir, "pipeline", command)
         self.tmp = self._staged.folder
         self._tasks = _tasks(result, animation)
         self._pool = None

@@ -351,7 +351,7 @@ def write_sensitivity_report(study: SensitivityStudy, out_dir: str | Path) -> Pa
     are moved in, and only an earlier sensitivity report's files are replaced.
     """
     out = Path(out_dir)
-    with StagedReport(out, "sensitivity", legacy=(SUMMARY_FORMAT, OWN_FILES.__contains__)) as staged:
+    with StagedReport(out, "sensitivity") as staged:
         tmp = staged.folder
         head, rows = _csv_rows(study)
         with open(tmp / "sensitivity.csv", "w", newline="", encoding="utf-8") as fh:

@@ -31,6 +31,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import re
 import shutil
 import signal
 import tempfile
@@ -72,10 +73,39 @@ _WRITE_ERRORS = {errno.ENOSPC: "no space left on device", errno.EFBIG: "file too
                  errno.EDQUOT: "disk quota exceeded", errno.EIO: "input/output error",
                  errno.EROFS: "read-only file system", errno.EACCES: "permission denied",
                  errno.EPERM: "operation not permitted"}
+#: What to do about it.
+_ADVICE = {errno.ENOSPC: "free some space and run the command again",
+           errno.EDQUOT: "free some space and run the command again",
+           errno.EFBIG: "raise the file-size limit (ulimit -f) and run the command again",
+           errno.EACCES: "choose an output folder you may write (--out)",
+           errno.EPERM: "choose an output folder you may write (--out)",
+           errno.EROFS: "choose an output folder you may write (--out)"}
 _STAGING_SUFFIXES = (".staging", ".old")
 
-#: A report written before folders carried :data:`MARKER`: (summary.json format prefix, own entry names).
-Legacy = tuple[str, Callable[[str], bool]]
+#: A report written before folders carried :data:`MARKER`: (summary.json format prefix or a test of its
+#: content, the report's own entry names).
+Legacy = tuple[str | Callable[[dict], bool], Callable[[str], bool]]
+
+
+def _names(pattern: str) -> Callable[[str], bool]:
+    return re.compile(pattern).fullmatch  # type: ignore[return-value]
+
+
+#: How each kind's reports of earlier releases (without :data:`MARKER`) are recognized.
+LEGACY: dict[str, Legacy] = {
+    "pipeline": ("biped_ocp.pipeline_report/",
+                 _names(r"index\.html|summary\.json|fig5\.png|grf\.png|filmstrip\.png|animation(_0\.25x)?\.gif|"
+                        r"timeseries_(stiff|computed|elastic|reference)\.(csv|npz)|"
+                        r"(angles|torque_voltage)_[A-Za-z0-9_]+\.png")),
+    "sensitivity": ("biped_ocp.sensitivity_report/", _names(r"index\.html|sensitivity\.csv|summary\.json")),
+    "sizing": (lambda s: {"objective", "candidates", "feasible", "shortlist", "options"} <= s.keys(),
+               _names(r"index\.html|summary\.json|candidates\.csv|candidates_all\.(parquet|csv\.gz)|units\.csv|"
+                      r"margins\.png|(torque_speed|voltage_current)_\d+\.png")),
+    "compare": (lambda s: set(s) == {"title", "units"},
+                _names(r"index\.html|summary\.json|comparison\.csv|(torque_speed|traces)_[A-Za-z0-9_]+\.png")),
+    "ocp": (lambda s: {"ipopt_status", "groups", "stages", "violated"} <= s.keys(),
+            _names(r"index\.html|summary\.json|constraints\.json|trajectory\.(csv|npz)|nodes\.npz|[a-z_]+\.png")),
+}
 
 
 class OutputRefused(UserError):
@@ -98,11 +128,14 @@ class Owner:
         The ``biped-ocp`` command that wrote it.
     files : tuple of str
         The entries (files and folders) of the folder it wrote.
+    source : str
+        Where that is recorded: :data:`MARKER`, or summary.json for a report of an earlier release.
     """
 
     kind: str
     command: str
     files: tuple[str, ...]
+    source: str = MARKER
 
 
 def read_owner(folder: str | Path) -> Owner | None:
@@ -144,16 +177,24 @@ def _is_report_folder(path: Path) -> bool:
 
 def _legacy_owner(target: Path, kind: str, legacy: Legacy | None) -> Owner | None:
     """An earlier report of this kind without a marker, recognized by its summary.json's format tag."""
+    legacy = legacy or LEGACY.get(kind)
     if legacy is None:
         return None
-    prefix, owns = legacy
+    test, owns = legacy
     try:
-        fmt = json.loads((target / "summary.json").read_text(encoding="utf-8")).get("format", "")
-    except (OSError, ValueError, AttributeError):
+        summary = json.loads((target / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
         return None
-    if not isinstance(fmt, str) or not fmt.startswith(prefix):
+    if not isinstance(summary, dict):
         return None
-    return Owner(kind=kind, command=COMMANDS[kind], files=tuple(p.name for p in target.iterdir() if owns(p.name)))
+    if isinstance(test, str):
+        fmt = summary.get("format", "")
+        if not isinstance(fmt, str) or not fmt.startswith(test):
+            return None
+    elif not test(summary):
+        return None
+    return Owner(kind=kind, command=COMMANDS[kind], files=tuple(p.name for p in target.iterdir() if owns(p.name)),
+                 source="summary.json")
 
 
 def _listing(names: list[str], shown: int = 4) -> str:
@@ -174,8 +215,9 @@ def check_target(target: str | Path, kind: str, legacy: Legacy | None = None) ->
         The output folder.
     kind : str
         One of :data:`KINDS`: what is to be written.
-    legacy : (str, callable), optional
-        How to recognize an earlier report of this kind written without a marker.
+    legacy : (str or callable, callable), optional
+        How to recognize an earlier report of this kind written without a marker (default
+        :data:`LEGACY` of the kind).
 
     Returns
     -------
@@ -193,13 +235,14 @@ def check_target(target: str | Path, kind: str, legacy: Legacy | None = None) ->
     if not target.is_dir():
         raise OutputRefused(f"{target} is a file, not a folder: {KINDS[kind]} needs a folder; choose another "
                             "output folder (--out)")
-    owner = read_owner(target) or _legacy_owner(target, kind, legacy)
+    owner = read_owner(target) or _legacy_owner(target, kind, legacy) or \
+        next(filter(None, (_legacy_owner(target, k, None) for k in LEGACY if k != kind)), None)
     if owner is not None:
         if owner.kind != kind:
             sub = f" (its own place under a run report is {target / SUBFOLDERS[kind]})" \
                 if owner.kind == "pipeline" and kind in SUBFOLDERS else ""
             raise OutputRefused(
-                f"{target} holds {KINDS[owner.kind]}, written by `biped-ocp {owner.command}` (its {MARKER}); "
+                f"{target} holds {KINDS[owner.kind]}, written by `biped-ocp {owner.command}` (its {owner.source}); "
                 f"this command writes {KINDS[kind]} and never replaces another command's output: choose another "
                 f"output folder (--out){sub}, or remove that report first")
         return owner
@@ -276,8 +319,9 @@ def write_error(exc: BaseException, target: Path, existed: bool, what: str) -> B
     at = f" ({exc.filename})" if exc.filename else ""
     state = (f"the previous report at {target} is unchanged" if existed
              else f"nothing was written ({target} did not exist before)")
+    advice = _ADVICE.get(exc.errno or 0, "run the command again once the cause is fixed")
     err = OutputWriteError(f"{reason} while writing {what} into {target}{at}: {state}, and nothing half-written "
-                           "was left; free some space (or raise the limit) and run the command again")
+                           f"was left; {advice}")
     err.errno = exc.errno  # type: ignore[attr-defined]
     return err
 
@@ -295,7 +339,7 @@ class StagedReport:
         The command writing it (default :data:`COMMANDS` of the kind).
     keep : iterable of str
         Own entries of the folder that are not staged and stay as they are (the batch database).
-    legacy : (str, callable), optional
+    legacy : (str or callable, callable), optional
         See :func:`check_target`.
 
     Attributes
