@@ -144,9 +144,8 @@ def _check_fault(proc, out: Path, before: dict[str, str], tmp_path: Path, stage:
 
 # the default run: every stage and every fault kind, on the cheapest verbs
 QUICK = [("run", "begin", "sigint"), ("run", "written", "sigterm"), ("run", "install", "sigterm"),
-         ("run", "install", "enospc"), ("run", "written", "efbig"),
-         ("optimize", "written", "sigterm"), ("optimize", "install", "enospc"),
-         ("size", "written", "sigint"), ("size", "install", "efbig")]
+         ("run", "install", "enospc"), ("optimize", "written", "sigterm"), ("optimize", "install", "efbig"),
+         ("size", "install", "enospc")]
 
 
 @pytest.mark.parametrize("verb, stage, kind", QUICK, ids=["-".join(c) for c in QUICK])
@@ -333,7 +332,9 @@ def test_a_failed_write_to_the_store_is_a_message(tmp_path):
     assert "disk I/O error; a full disk?" in last and "--resume" in last, last
 
 
-@pytest.mark.parametrize("stage, kind", [("begin", "sigint"), ("written", "sigterm"), ("install", "enospc")])
+@pytest.mark.parametrize("stage, kind", [("begin", "sigint"), ("install", "enospc"),
+                                         pytest.param("written", "sigterm", marks=pytest.mark.slow),
+                                         pytest.param("install", "efbig", marks=pytest.mark.slow)])
 def test_a_fault_while_writing_the_sweep_results(tmp_path, batch_folder, stage, kind):
     """--resume of a finished sweep writes its results again; a fault leaves the previous ones."""
     out = tmp_path / "out"
