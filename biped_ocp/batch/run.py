@@ -192,7 +192,7 @@ def run_sweep(sweep: LoadedSweep, options: BatchOptions = BatchOptions(), on_eve
 
 
 def _engine(options: BatchOptions) -> LocalEngine | DaskEngine:
-    if options.scheduler:
+    if options.scheduler is not None:  # an empty address is refused, not taken for "local"
         return DaskEngine(options.scheduler)
     return LocalEngine(options.workers if options.workers is not None else os.cpu_count() or 1)
 
