@@ -22,23 +22,35 @@ reference:
 actuators:
   supply_voltage_v: 24.0
   joints:
-    # maxon RE 30 60 W 24 V (310007) + GP 32 C 66:1 (166940) from the catalog, with their ratings
-    # (imposed on the OCP: ocp.constraints.ratings) and the gearhead's 70 % efficiency
+    # Table I (the paper's rounded datasheet values of maxon RE 30 310007 and GP 32 C 166940), without
+    # ratings: the units' limits are not rated here (the design verdict says so). With the catalog's
+    # records of the same units (70 % gearhead efficiency) the first stage diverged from the template
+    # guess (dual infeasibility 4.8e12 at iteration 104, measured).
     hip:
-      motor: "310007"
-      gearhead: "166940"
+      motor: &re30
+        name: "RE 30 60 W 24 V (310007), Table I"
+        torque_constant_nm_per_a: 0.026
+        back_emf_constant_v_s_per_rad: 0.026
+        resistance_ohm: 0.611
+        rotor_inertia_kg_m2: 3.3e-6
+        viscous_damping_nm_s_per_rad: 0.0
+      gearhead: &gp32
+        name: "GP 32 C 66:1 (166940), Table I"
+        ratio: 66.0
+        inertia_kg_m2: 7.0e-8
+        viscous_damping_nm_s_per_rad: 1.0e-5
       lever_ratio: 2.0
       stiffness_nm_per_rad: 280.0
       damping_nm_s_per_rad: 0.05
     knee:
-      motor: "310007"
-      gearhead: "166940"
+      motor: *re30
+      gearhead: *gp32
       lever_ratio: 1.0
       stiffness_nm_per_rad: 130.0
       damping_nm_s_per_rad: 0.05
     ankle:
-      motor: "310007"
-      gearhead: "166940"
+      motor: *re30
+      gearhead: *gp32
       lever_ratio: 2.0
       stiffness_nm_per_rad: 250.0
       damping_nm_s_per_rad: 0.05
