@@ -64,9 +64,9 @@ def _progress_off_after_each_test():
 
 
 @pytest.fixture(autouse=True)
-def _own_store_of_optima(tmp_path, monkeypatch):
+def _own_store_of_optima(tmp_path_factory, monkeypatch):
     """Every test starts with an empty store of optima of its own (a stored optimum is an extra start:
     a test's result must not depend on what earlier tests or runs stored); subprocesses inherit it."""
     from biped_ocp.ocp.store import STORE_ENV
 
-    monkeypatch.setenv(STORE_ENV, str(tmp_path / "optima"))
+    monkeypatch.setenv(STORE_ENV, str(tmp_path_factory.mktemp("optima")))

@@ -642,11 +642,12 @@ def test_per_point_hessian_of_the_running_problem_equals_the_expanded_one():
 
 
 def test_per_point_hessian_falls_back_where_the_parameters_are_decision_variables():
-    """Co-design: the plant's parameters are expressions of the design variables, so no per-point
-    assembly; the solver says why (Nlp.point_derivatives_used) and uses CasADi's expanded Hessian."""
+    """Co-design: the plant's parameters are expressions of the design variables (and so are the gearhead
+    groups' weights, 1 / n_p), so no per-point assembly; the solver says why (Nlp.point_derivatives_used)
+    and uses CasADi's expanded Hessian."""
     loaded = api.load("problems/ocp_codesign_hopping.yaml", ["ocp.mesh.intervals=6"])
     (a, b), _, why, _ = _hessians(loaded, api.model(loaded), seed=5)
-    assert b is None and "co-design" in why, why
+    assert b is None and ("co-design" in why or "not affine" in why), why
     assert a is not None
 
 

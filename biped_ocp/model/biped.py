@@ -420,6 +420,8 @@ def build_biped(problem: "Problem", base_dir: str | Path, *, cache: BuildCache |
         cat = Path(p.actuators.catalog).expanduser()
         catalog = cat if cat.is_absolute() else base / cat
     by_group = {g: resolve_units(a, catalog) for g, a in p.actuators.joints.items()}
+    if p.actuators.inductance == "neglected":
+        by_group = {g: replace(u, motor=replace(u.motor, inductance=0.0)) for g, u in by_group.items()}
     units = tuple(by_group[g] for g in groups)
     c = p.contact
     contact = HuntCrossleyContact(stiffness=c.stiffness_n_per_m_pow, exponent=c.exponent, damping=c.damping_s_per_m,

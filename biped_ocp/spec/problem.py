@@ -337,6 +337,10 @@ class Actuators(Frozen):
         Optional passive biarticular springs.
     ratings : Ratings
         Ratings the catalog does not hold (bus capacitance, spring deflection; :mod:`biped_ocp.spec.ratings`).
+    inductance : {"catalog", "neglected"}
+        The catalog motors' terminal inductance as a state of the plant (``catalog``), or neglected as in
+        the paper's eq. (1) (``neglected``: the armature current follows the voltage at once; an RE 30's
+        0.12 mH gives a 0.2 ms electrical time constant that a 2 ms collocation interval does not resolve).
     """
 
     supply_voltage_v: PositiveFloat = 24.0
@@ -345,6 +349,7 @@ class Actuators(Frozen):
     joints: dict[str, JointActuator]
     biarticular: list[BiarticularSpring] = Field(default_factory=list)
     ratings: Ratings = Ratings()
+    inductance: Literal["catalog", "neglected"] = "catalog"
 
 
 class Contact(Frozen):
