@@ -67,6 +67,17 @@ def initial_state(loaded: LoadedProblem, biped: BipedModel, reference: Reference
     return np.concatenate([q, v])
 
 
+def leg_length(biped: BipedModel) -> float | None:
+    """Vertical distance from the base to the lowest contact point, every joint at zero [m].
+
+    The robot files' zero position has the legs straight down, so this is the leg length; None
+    for a robot whose base does not move vertically.
+    """
+    if "z" not in biped.robot.base_axes:
+        return None
+    return float(biped.standing_height(np.zeros(biped.nq - biped.n_base), 0.0))
+
+
 def output_grid(duration: float, step: float) -> np.ndarray:
     """Output times 0, step, ..., duration [s]."""
     n = int(round(duration / step))
@@ -155,6 +166,7 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
         messages=tuple(m for m in (res1.stats.message, res3.stats.message) if m),
         joint_limits_rad={n: (float(lo[k]), float(hi[k])) for k, n in enumerate(names) if k >= biped.n_base},
         reference_penetration_m=float(biped.contact.static_penetration(biped.weight)),
+        leg_length_m=leg_length(biped),
         overrides=tuple(loaded.overrides),
     )
     return PipelineResult(problem_name=p.name, status="ok" if ok else "failed", stiff=stiff, computed=computed,

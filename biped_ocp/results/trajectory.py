@@ -207,6 +207,10 @@ class RunMetadata(_ItemAccess):
     reference_penetration_m : float, optional
         Static contact penetration of the whole body weight on one contact point [m], the scale
         of the ground-penetration check.
+    leg_length_m : float, optional
+        Vertical distance from the base to the lowest contact point with every joint at zero (the
+        legs straight down) [m]: the scale of the absolute ground-penetration floor and of the
+        base-height check.
     overrides : tuple of str
         The ``key=value`` overrides the problem was loaded with.
     legs : tuple of (str or None)
@@ -232,6 +236,7 @@ class RunMetadata(_ItemAccess):
     messages: tuple[str, ...] = ()
     joint_limits_rad: dict[str, tuple[float, float]] = field(default_factory=dict)
     reference_penetration_m: float | None = None
+    leg_length_m: float | None = None
     overrides: tuple[str, ...] = ()
     legs: tuple[str | None, ...] = ()
 

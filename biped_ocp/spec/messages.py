@@ -96,7 +96,7 @@ def _allowed(err: dict, root: type[BaseModel], loc: tuple) -> str:
         op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}[kind]
         bound = ctx.get("gt", ctx.get("ge", ctx.get("lt", ctx.get("le"))))
         what = "an integer" if isinstance(err.get("input"), int) and isinstance(bound, int) else "a finite number"
-        return f"allowed: {what} {op} {bound}{_unit(loc)}"
+        return f"allowed: {what} {op} {bound}{_unit(loc)}{_range_text(root, loc)}"
     if kind == "finite_number":
         return "allowed: a finite number (not NaN or infinity)"
     if kind in _TYPE_WORDS:
@@ -107,6 +107,62 @@ def _allowed(err: dict, root: type[BaseModel], loc: tuple) -> str:
         tags = ctx.get("expected_tags", "one of the known kinds")
         return f"allowed: {tags} for the field {ctx.get('discriminator', '')}"
     return f"allowed: {err['msg'].replace('Value error, ', '')}"
+
+
+_BOUND_OPS = (("gt", "<"), ("ge", "<="), ("lt", "<"), ("le", "<="))
+
+
+def _bounds_of(tp: Any) -> dict[str, Any]:
+    """The ``gt``/``ge``/``lt``/``le`` constraints of a (possibly Annotated or Optional) type."""
+    out: dict[str, Any] = {}
+    origin = typing.get_origin(tp)
+    if origin is typing.Annotated:
+        for meta in typing.get_args(tp)[1:]:
+            for item in [meta, *getattr(meta, "metadata", ())]:
+                for name, _ in _BOUND_OPS:
+                    if getattr(item, name, None) is not None:
+                        out[name] = getattr(item, name)
+        return out
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        for a in typing.get_args(tp):
+            out.update(_bounds_of(a))
+    return out
+
+
+def _field_bounds(root: type[BaseModel], loc: tuple) -> dict[str, Any]:
+    """Lower and upper bounds of the number at ``loc`` (empty when unknown)."""
+    if not loc:
+        return {}
+    key, parent = loc[-1], loc[:-1]
+    model = _model_at(root, parent)
+    if isinstance(key, str) and model is not None and key in model.model_fields:
+        info = model.model_fields[key]
+        bounds = _bounds_of(info.annotation)
+        for item in info.metadata:
+            for name, _ in _BOUND_OPS:
+                if getattr(item, name, None) is not None:
+                    bounds[name] = getattr(item, name)
+        return bounds
+    if len(parent) >= 1:  # an item of a dict or list field: the item type's bounds
+        model = _model_at(root, parent[:-1])
+        field = parent[-1]
+        if model is not None and isinstance(field, str) and field in model.model_fields:
+            ann = model.model_fields[field].annotation
+            for tp in _unwrap(ann):
+                args = typing.get_args(tp)
+                if typing.get_origin(tp) in (list, dict) and args:
+                    return _bounds_of(args[-1])
+    return {}
+
+
+def _range_text(root: type[BaseModel], loc: tuple) -> str:
+    """`` (range 0.01 <= x <= 100)`` when the field has both a lower and an upper bound."""
+    bounds = _field_bounds(root, loc)
+    lower = next(((bounds[k], op) for k, op in _BOUND_OPS[:2] if k in bounds), None)
+    upper = next(((bounds[k], op) for k, op in _BOUND_OPS[2:] if k in bounds), None)
+    if lower is None or upper is None:
+        return ""
+    return f" (range {lower[0]:g} {lower[1]} x {upper[1]} {upper[0]:g}{_unit(loc)})"
 
 
 #: Units named by key suffixes (the schema's convention), for "allowed: ... >= 0.05 s".
