@@ -489,6 +489,7 @@ class CompareOutcome:
     result: PipelineResult
     units: list[Any]
     report: Path | None
+    verdicts: Verdicts | None = None
 
 
 def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = None,
@@ -498,14 +499,19 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
     ``units``: ``MOTOR+GEARHEAD`` (keys or order numbers), optionally ``@hip=8,knee=4,ankle=4``;
     each is screened at its n_p (default: the screen's best), simulated by step 3 with that unit on
     every joint and checked on every limit. The report goes to ``out_dir`` (default
-    ``<report folder>/compare``).
+    ``<report folder>/compare``). As :func:`size`, nothing is compared (no units, no report) when
+    the demand simulation is failed or implausible: ``verdicts`` says why.
     """
-    from biped_ocp.sizing.compare import compare_units
+    from biped_ocp.sizing.compare import compare_units, parse_unit
 
+    specs = [parse_unit(u) for u in units]  # a mistyped unit is refused before anything is simulated
     biped = biped or model(loaded)
     result = simulate(loaded, biped)
+    verdicts = verify(loaded, biped, result, convergence=False).verdicts
+    if verdicts.status != "ok":  # demands from an implausible or failed simulation are not demands
+        return CompareOutcome(result=result, units=[], report=None, verdicts=verdicts)
     with progress.stage(f"comparing {len(units)} units: screen and step 3 each"):
-        compared = compare_units(loaded, biped, result, units)
+        compared = compare_units(loaded, biped, result, specs)
     report = None
     if write:
         from biped_ocp.report.compare_report import write_compare_report
@@ -513,7 +519,7 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
         folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "compare"
         with progress.stage(f"comparison report: {folder}"):
             report = write_compare_report(compared, folder, title=f"{loaded.problem.name}: unit comparison")
-    return CompareOutcome(result=result, units=compared, report=report)
+    return CompareOutcome(result=result, units=compared, report=report, verdicts=verdicts)
 
 
 # ------------------------------------------------------------------------------------------ sensitivity

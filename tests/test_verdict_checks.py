@@ -133,3 +133,63 @@ def test_current_limit_can_bind(hop):
     hip = next(j for j in v.joints if j.joint == "hip_r")
     assert hip.voltage_margin_v / 24.0 > 0.002, hip
     assert hip.binding == "current" and math.isclose(hip.current_margin_a, 0.002 * peak, rel_tol=1e-9), hip
+
+
+# ------------------------------------------------------------------ absolute floors and physical bounds
+
+
+def test_absolute_penetration_floor_whatever_the_factor(hop):
+    """30 mm deep is implausible even when the relative allowance (1000 x 1.27 mm) would take it."""
+    z = hop.elastic["skeleton_z"].copy()
+    z[700:, :] -= 0.03
+    deep = dataclasses.replace(hop, elastic=_with_signal(hop.elastic, "skeleton_z", z))
+    lax = Checks(plausibility=PlausibilityChecks(ground_penetration_factor=1000.0))
+    v = _verdicts(deep, checks=lax)
+    assert v.status == "implausible" and _failed(v) == {"ground_penetration"}, _failed(v)
+    c = next(c for c in v.plausibility if c.name == "ground_penetration")
+    assert math.isclose(c.threshold, 0.02) and "absolute floor" in c.detail and "2 cm" in v.status_reason
+
+
+def test_penetration_floor_scales_with_a_short_leg():
+    from biped_ocp.verify.plausibility import penetration_floor_m
+
+    assert math.isclose(penetration_floor_m(0.1), 0.01)  # a 10 cm leg: 1 cm
+    assert penetration_floor_m(0.727) == 0.02 and penetration_floor_m(None) == 0.02
+
+
+def test_base_far_above_the_robot(hop):
+    z = hop.elastic["skeleton_z"].copy()
+    base = hop.elastic.columns["skeleton_z"].index("base")
+    z[500, base] += 20.0  # 20 m up: 27 leg lengths
+    v = _verdicts(dataclasses.replace(hop, elastic=_with_signal(hop.elastic, "skeleton_z", z)))
+    assert v.status == "implausible" and _failed(v) == {"base_height"}, _failed(v)
+    assert "leg lengths" in v.status_reason
+
+
+@pytest.mark.parametrize("signal, factor, name", [("motor_speed", 10.0, "motor_speed"),
+                                                   ("current", 50.0, "motor_current")])
+def test_motor_beyond_its_physical_bounds(hop, signal, factor, name):
+    a = hop.elastic[signal].copy()
+    a[:, 0] *= factor
+    v = _verdicts(dataclasses.replace(hop, elastic=_with_signal(hop.elastic, signal, a)))
+    assert v.status == "implausible" and name in _failed(v), _failed(v)
+    assert hop.metadata.actuated[0] in v.status_reason
+
+
+def test_motor_giving_more_than_it_draws(hop):
+    """No voltage, yet mechanical power out at every instant: energy from nowhere."""
+    u = hop.elastic["voltage"].copy()
+    w = hop.elastic["motor_speed"].copy()
+    i = hop.elastic["current"]
+    u[:, 1] = 0.0
+    w[:, 1] = np.sign(i[:, 1]) * np.abs(w[:, 1])
+    el = _with_signal(_with_signal(hop.elastic, "voltage", u), "motor_speed", w)
+    v = _verdicts(dataclasses.replace(hop, elastic=el))
+    assert v.status == "implausible" and _failed(v) == {"motor_energy"}, _failed(v)
+
+
+def test_shipped_hopping_is_well_inside_the_physical_bounds(hop):
+    v = _verdicts(hop)
+    by = {c.name: c for c in v.plausibility}
+    assert by["motor_speed"].value < 1.1 and by["motor_current"].value < 0.5, (by["motor_speed"], by["motor_current"])
+    assert by["base_height"].value < 0.8 and by["motor_energy"].value < 0

@@ -81,7 +81,7 @@ def _check_range(value: float, raw: object, where: _Where, need: Requirement, un
     bad = (
         (need == "positive" and not value > 0.0)
         or (need == "nonnegative" and not value >= 0.0)
-        or (need == "fraction" and not value > 0.0)
+        or (need == "fraction" and not 0.0 < value <= 1.0)
     )
     if bad:
         raise _bad_value(where, raw, _ALLOWED[need], unit)

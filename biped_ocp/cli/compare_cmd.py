@@ -23,12 +23,20 @@ def compare(
     ],
     out: Annotated[Optional[Path], typer.Option(help="report folder (default <report folder>/compare)")] = None,
     overrides: Annotated[Optional[list[str]], typer.Option("--set", help="key=value override (repeatable)")] = None,
-) -> None:
-    """Screen and simulate catalog units on the problem's motion; write a side-by-side report and CSV."""
+) -> int:
+    """Screen and simulate catalog units on the problem's motion; write a side-by-side report and CSV.
+
+    Exits 1 (one paragraph on stderr) when the demand simulation is failed or implausible.
+    """
     from biped_ocp import api
 
     loaded = api.load(file, overrides or [])
     compared = api.compare(loaded, units, out_dir=out)
+    if compared.verdicts is not None and compared.verdicts.status != "ok":
+        v = compared.verdicts
+        typer.echo(f"error: the demand simulation is {v.status}: {v.status_reason} Nothing was compared and no "
+                   "comparison report was written.", err=True)
+        return 1
     for u in compared.units:
         n_p = ", ".join(f"{g} {v:g}" for g, v in u.n_p.items())
         typer.echo(
@@ -38,3 +46,4 @@ def compare(
             f"{u.supply.regenerated_energy:.3g} J"
         )
     typer.echo(f"report: {compared.report}")
+    return 0

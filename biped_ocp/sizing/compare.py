@@ -37,6 +37,8 @@ from biped_ocp.sizing.outcome import UnitComparison
 from biped_ocp.sizing.result import summarize_units
 from biped_ocp.sizing.screening import screen, unit_signals
 from biped_ocp.spec.loader import LoadedProblem
+from biped_ocp.spec.problem import LEVER_RATIO_RANGE
+from biped_ocp.verify.plausibility import simulation_status
 
 _UNIT = re.compile(r"^\s*(?P<motor>[^+@]+?)\s*\+\s*(?P<gear>[^+@]+?)\s*(?:@(?P<np>.*))?$")
 
@@ -71,9 +73,20 @@ def parse_unit(text: str) -> UnitSpec:
                 number = float(value)
             except ValueError:
                 number = math.nan
+            lo, hi = LEVER_RATIO_RANGE
             if not sep or not group.strip() or not (math.isfinite(number) and number > 0):
                 raise SizingError(
                     f"unit {text!r}: n_p entry {part.strip()!r} is not group=number with a number > 0; allowed: {form}"
+                )
+            if not lo <= number <= hi:
+                raise SizingError(
+                    f"unit {text!r}: n_p entry {part.strip()!r}: value {number:g} is outside the physical range of a "
+                    f"lever ratio; allowed: {lo:g} <= n_p <= {hi:g} (as actuators.joints.<group>.lever_ratio)"
+                )
+            if group.strip() in n_p:
+                raise SizingError(
+                    f"unit {text!r}: n_p entry {part.strip()!r} gives {group.strip()} a second n_p; allowed: one "
+                    f"n_p per joint group, {form}"
                 )
             n_p[group.strip()] = number
     return UnitSpec(match.group("motor").strip(), match.group("gear").strip(), n_p)
@@ -124,6 +137,7 @@ def compare_units(
         unit = next(u for u in summarize_units(res, p.sizing.objective) if u.gearhead == gear.key)
         candidate = with_unit(biped, catalog, motor.key, gear.key, dict(unit.n_p))
         run = run_pipeline(loaded, candidate)
+        status, _ = simulation_status(run, p.checks)
         util = step3_utilization(run, candidate, motor, gear, unit.n_p, options)
         kept, margin, binding = step3_verdict(util)
         summary = step3_summary(run, candidate)
@@ -142,8 +156,8 @@ def compare_units(
                 step3_margin=margin,
                 screen_binding=unit.binding,
                 step3_binding=binding,
-                status=run.status,
-                confirmed=run.status == "ok" and kept,
+                status=status,
+                confirmed=status == "ok" and kept,
                 time_at_voltage_limit_pct=summary.time_at_voltage_limit_pct,
                 rms_tracking_error_deg=summary.rms_tracking_error_deg,
                 peak_abs_current_a=summary.peak_abs_current_a,

@@ -158,14 +158,18 @@ def trajectory_supply(
     )
 
 
-def step3_summary(result: PipelineResult, biped: BipedModel, **unit: Any) -> Confirmation:
-    """Step-3 figures of a pipeline run; ``unit``: the remaining :class:`Confirmation` fields."""
+def step3_summary(result: PipelineResult, biped: BipedModel, status: str | None = None, **unit: Any) -> Confirmation:
+    """Step-3 figures of a pipeline run; ``unit``: the remaining :class:`Confirmation` fields.
+
+    ``status``: the run's simulation status (:func:`biped_ocp.verify.plausibility.simulation_status`);
+    default the integrator's (``ok`` / ``failed``).
+    """
     e = result.elastic
     idx = biped.actuated_index
     err = np.degrees(np.sqrt(np.mean((e["q"][:, idx] - result.reference["q_d"]) ** 2, axis=0)))
     share = e["saturated"].mean(axis=0)
     return Confirmation(
-        status=result.status,
+        status=status if status is not None else result.status,
         messages=list(result.metadata.get("messages", [])),
         time_at_voltage_limit_pct=dict(zip(biped.actuated, (100 * share).tolist())),
         peak_abs_voltage_cmd_v=dict(zip(biped.actuated, np.abs(e["voltage_cmd"]).max(axis=0).tolist())),

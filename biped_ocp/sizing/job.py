@@ -45,6 +45,7 @@ from biped_ocp.sizing.result import CandidateSignals, SizingResult, UnitSummary,
 from biped_ocp.sizing.screening import screen, unit_signals
 from biped_ocp.sizing.sources import demand_joints
 from biped_ocp.spec.loader import LoadedProblem
+from biped_ocp.verify.plausibility import simulation_status
 
 #: Verdicts: "agree"; "borderline" when screen utilization and step-3 peak command are both within
 #: 5 % of the supply (closer than the two models agree with each other); else "disagree".
@@ -159,6 +160,7 @@ def _confirm(k: int) -> Confirmation:
     loaded, catalog, unit, screen_result = job["loaded"], job["catalog"], job["units"][k], job["screen"]
     candidate = with_unit(job["biped"], catalog, unit.motor, unit.gearhead, dict(unit.n_p))
     res = run_pipeline(loaded, candidate)
+    status, _ = simulation_status(res, loaded.problem.checks)
     util = step3_utilization(
         res, candidate, catalog.motor(unit.motor), catalog.gearhead(unit.gearhead), unit.n_p, screen_result.options
     )
@@ -166,12 +168,13 @@ def _confirm(k: int) -> Confirmation:
     return step3_summary(
         res,
         candidate,
+        status=status,
         motor=unit.motor,
         gearhead=unit.gearhead,
         n_p=dict(unit.n_p),
         screen_margin=unit.margin,
         screen_binding=unit.binding,
-        confirmed=res.status == "ok" and kept,
+        confirmed=status == "ok" and kept,
         screen_utilization=screen_utilization(screen_result, unit),
         step3_utilization=util,
         step3_margin=margin,

@@ -17,9 +17,18 @@ from typing import Annotated
 
 from pydantic import AllowInfNan, Field, Strict
 
-from biped_ocp.spec.base import Frozen, PositiveFloat, StrictInt
+from biped_ocp.spec.base import Frozen, StrictInt
 
 _Pct = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=100)]
+#: Upper ends of the thresholds, each far beyond any use: 1000 reference penetrations (the
+#: absolute floor of the check binds long before); a 100 V change of a peak voltage or a 100 BW
+#: change of a peak force (the shipped problems change by 0.002 V and 0.0007 BW); a tracking error
+#: of 180 deg (half a turn); 1000 A (the largest servo drives); 1000 contact phases; 1000 BW.
+_Factor = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=1000.0)]
+_Volts = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=100.0)]
+_BodyWeights = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=1000.0)]
+_Degrees = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=180.0)]
+_Amperes = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=1000.0)]
 
 
 class PlausibilityChecks(Frozen):
@@ -51,10 +60,10 @@ class PlausibilityChecks(Frozen):
         Default 2 (the shipped problems: at most 0.07; rtol 0.5: 4.2).
     """
 
-    ground_penetration_factor: PositiveFloat = 5.0
+    ground_penetration_factor: _Factor = 5.0
     joint_limit_margin_deg: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=180)] = 15.0
-    tolerance_voltage_change_v: PositiveFloat = 0.5
-    tolerance_grf_change_bw: PositiveFloat = 0.25
+    tolerance_voltage_change_v: _Volts = 0.5
+    tolerance_grf_change_bw: _BodyWeights = 0.25
     tolerance_saturation_change_pct: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=100)] = 2.0
 
 
@@ -88,11 +97,11 @@ class DesignChecks(Frozen):
         issue 12 reach 17 BW and more.
     """
 
-    max_rms_tracking_error_deg: PositiveFloat = 10.0
+    max_rms_tracking_error_deg: _Degrees = 10.0
     max_time_at_voltage_limit_pct: _Pct = 20.0
-    current_limit_a: PositiveFloat | None = None
-    min_stances_per_foot: StrictInt = Field(default=1, ge=0)
-    max_peak_grf_bw: PositiveFloat = 15.0
+    current_limit_a: _Amperes | None = None
+    min_stances_per_foot: StrictInt = Field(default=1, ge=0, le=1000)
+    max_peak_grf_bw: _BodyWeights = 15.0
 
 
 class Checks(Frozen):

@@ -23,10 +23,16 @@ from typing import Annotated, Literal
 
 from pydantic import AllowInfNan, Field, Strict
 
-from biped_ocp.spec.base import Frozen, PositiveFloat
+from biped_ocp.spec.base import Frozen
 
 #: A share of the supply voltage the output stage cannot apply (PWM duty-cycle limit), 0..0.5.
 Headroom = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0.0, lt=0.5)]
+#: Driver supply [V]: 1 V to 400 V, the range of ``actuators.supply_voltage_v`` (maxon drivers run
+#: at 10-70 V; an industrial drive's DC link at 400 V).
+_Volts = Annotated[float, Strict(), AllowInfNan(False), Field(ge=1.0, le=400.0)]
+#: Driver current [A]: above 0, at most 1000 A (maxon's largest drivers give 50 A peak, industrial
+#: servo drives a few hundred).
+_Amperes = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0.0, le=1000.0)]
 
 
 class Driver(Frozen):
@@ -52,7 +58,7 @@ class Driver(Frozen):
     """
 
     model: str | None = None
-    supply_voltage_v: PositiveFloat | None = None
-    peak_current_a: PositiveFloat | None = None
-    continuous_current_a: PositiveFloat | None = None
+    supply_voltage_v: _Volts | None = None
+    peak_current_a: _Amperes | None = None
+    continuous_current_a: _Amperes | None = None
     pwm_headroom: Headroom | Literal["datasheet"] = 0.0

@@ -15,8 +15,6 @@ from biped_ocp.spec.base import (
     FieldProblems,
     FiniteFloat,
     Frozen,
-    NonNegativeFloat,
-    PositiveFloat,
     StrictBool,
     StrictInt,
 )
@@ -68,8 +66,97 @@ MIN_OUTPUT_SAMPLES = 32
 #: clamp a larger value silently.
 MAX_CUTOFF_FRACTION_OF_NYQUIST = 0.99
 
+#: Longest motion cycle [s]: a hop or stride of 10 s is slower than any gait a legged robot
+#: performs (BioBiped1 hops at 0.32 s, runs at 0.86 s).
+MAX_CYCLE_S = 10.0
+#: Physical ranges of the problem's parameters, from a 0.5 kg hopper to a 100 kg humanoid driven
+#: by geared DC motors; each states why. A value outside is a typo or a unit mistake, not a design.
+#: Lever (pulley) ratio n_p: a ratio of two radii on the robot's links, at most 1 cm against 1 m
+#: either way; BioBiped1 uses 3 (the screen's default grid 1-10).
+LEVER_RATIO_RANGE = (0.01, 100.0)
+#: Gearhead ratio n_g: 1 (direct drive) to 10 000 (maxon's largest multi-stage gearheads are
+#: near 6000:1); a ratio below 1 is a speed-up no gearhead of the catalog has.
+GEAR_RATIO_RANGE = (1.0, 1.0e4)
+#: Gearhead efficiency: at least 0.05 (a self-locking worm stage is about 0.3; below 5 % nothing
+#: moves), at most 1 (a gearhead cannot give more power than it gets).
+EFFICIENCY_RANGE = (0.05, 1.0)
+#: Torque constant k_t [N m/A] and back-EMF constant k_e [V s/rad] (one constant in SI): from
+#: 0.1 mN m/A (the smallest coreless motors, about 1 mN m/A) to 10 N m/A (large torque motors,
+#: about 1 N m/A).
+MOTOR_CONSTANT_RANGE = (1.0e-4, 10.0)
+#: How far k_t [N m/A] and k_e [V s/rad] may differ, relative: they are one constant in SI units
+#: (maxon's k_n k_t = 30000/pi rule, printed to 3 digits, so within 1 %); 5 % keeps rounded
+#: datasheet values and refuses a motor that gives more mechanical than electrical power.
+MOTOR_CONSTANT_MISMATCH = 0.05
+#: Terminal resistance [ohm]: 1 mohm (large low-voltage motors, about 0.03 ohm) to 1 kohm (small
+#: high-voltage windings, a few hundred ohm).
+RESISTANCE_RANGE_OHM = (1.0e-3, 1.0e3)
+#: Terminal inductance [H]: 0 (neglected, as the paper does) to 0.1 H (small motors: a few mH).
+MAX_INDUCTANCE_H = 0.1
+#: Rotor (and gearhead input) inertia [kg m^2]: 1e-10 (0.001 g cm^2, below the smallest maxon
+#: rotors) to 0.01 (above the largest flat motors, 0.3 g m^2).
+INERTIA_RANGE_KG_M2 = (1.0e-10, 1.0e-2)
+#: Largest motor- or gearhead-side viscous damping [N m s/rad]: maxon motors have about 1e-6;
+#: 0.1 would stall a large motor at a fraction of its no-load speed.
+MAX_MOTOR_DAMPING_NM_S_PER_RAD = 0.1
+#: Largest transmission damping d_e at the joint [N m s/rad]: 10x the largest PD kd of the
+#: shipped problems (50 N m s/rad; their cables have 0.05); more is a brake, not a cable.
+MAX_TRANSMISSION_DAMPING_NM_S_PER_RAD = 500.0
+#: Softest SEA spring [N m/rad]: 0.1 N m/rad turns by a radian under 0.1 N m, about the weight
+#: of a 0.5 kg hopper's foot on a 2 cm lever (BioBiped1's springs are 100-290 N m/rad).
+MIN_SEA_STIFFNESS_NM_PER_RAD = 0.1
+#: Supply voltage [V]: 1 V to 400 V (maxon motors are wound for 6-48 V; large humanoids run
+#: 48-100 V buses; 400 V is an industrial drive's DC link).
+SUPPLY_VOLTAGE_RANGE_V = (1.0, 400.0)
+#: Largest current [A] of a limit (motor, driver, screen): the biggest maxon drivers give 50 A
+#: peak, industrial servo drives a few hundred.
+MAX_CURRENT_A = 1000.0
+#: Largest motor speed [rpm] of a limit: maxon's fastest motors turn at 100 000 rpm.
+MAX_MOTOR_SPEED_RPM = 2.0e5
+#: Contact stiffness k of the Hunt-Crossley law [N/m^n]: from 1e3 (a gym mat: a 0.5 kg hopper
+#: sinks 3 cm into it at n = 1.5) to 1e12 (steel on steel); the shipped problems use 2e6.
+#: 1e-3 let the robot sink 1.27 km into the ground.
+CONTACT_STIFFNESS_RANGE = (1.0e3, 1.0e12)
+#: Largest Hunt-Crossley damping c [s/m]: the contact literature uses 0.1-5 s/m (the shipped
+#: problems 1-3); at 100 s/m an impact at 1 m/s multiplies the spring force by 150.
+MAX_CONTACT_DAMPING_S_PER_M = 100.0
+#: Friction regularization speed v_eps [m/s]: 0.01 mm/s (below it the friction law is as stiff
+#: as a rigid stick) to 1 m/s (beyond it the feet slide at running speed with no friction).
+FRICTION_VELOCITY_RANGE_M_PER_S = (1.0e-5, 1.0)
+#: Penetration smoothing length [m]: 1e-7 (a tenth of a micrometre) to 1 cm (the smoothing
+#: would be as deep as the largest plausible penetration).
+SMOOTHING_RANGE_M = (1.0e-7, 1.0e-2)
+#: Initial clearance of the lowest contact point [m]: 1 m into the ground (still simulated, so
+#: that the plausibility check reports it) to 10 m up (no robot drops from higher).
+INITIAL_CLEARANCE_RANGE_M = (-1.0, 10.0)
+#: Initial forward speed [m/s]: 15 m/s is faster than any legged robot or human sprinter (12 m/s).
+MAX_INITIAL_SPEED_M_PER_S = 15.0
+#: Derivative-filter cut-off [Hz]: at least 0.1 Hz, a tenth of the slowest motion cycle's
+#: frequency; a lower cut-off filters the motion itself away.
+MIN_CUTOFF_HZ = 0.1
+#: Smallest integrator tolerance: 1e-14 is a hundred times double precision; a tighter
+#: tolerance cannot be met.
+MIN_TOLERANCE = 1.0e-14
+#: Largest rounding of the voltage clip [V]: 10 V would blur a 24 V supply's limit.
+MAX_CLIP_SMOOTHING_V = 10.0
+#: Biarticular spring: lever arms at most 0.5 m (longer than a thigh's width by far), stiffness
+#: at most 1e7 N/m (a steel cable of 1 m; BioBiped1's are 1e3-1e4 N/m).
+MAX_BIARTICULAR_LEVER_M = 0.5
+MAX_BIARTICULAR_STIFFNESS_N_PER_M = 1.0e7
+#: Angles [deg] given in the problem file (rest angles): within one turn either way.
+MAX_ANGLE_DEG = 360.0
+
+
+def _ranged(lo: float | None = None, hi: float | None = None, *, gt: float | None = None) -> object:
+    """A strict finite float within [lo, hi] (or above ``gt``)."""
+    return Annotated[float, Strict(), AllowInfNan(False), Field(ge=lo, gt=gt, le=hi)]
+
+
 _Gain = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=MAX_GAIN)]
-_Cycle = Annotated[float, Strict(), AllowInfNan(False), Field(ge=MIN_CYCLE_S)]
+_Cycle = Annotated[float, Strict(), AllowInfNan(False), Field(ge=MIN_CYCLE_S, le=MAX_CYCLE_S)]
+_LeverRatio = _ranged(*LEVER_RATIO_RANGE)
+_Current = _ranged(gt=0, hi=MAX_CURRENT_A)
+_Angle = _ranged(-MAX_ANGLE_DEG, MAX_ANGLE_DEG)
 
 
 def _key_to_str(v: object) -> object:
@@ -93,8 +180,8 @@ class Motion(Frozen):
     """
 
     kind: MotionKind
-    initial_clearance_m: FiniteFloat | None = None
-    initial_speed_m_per_s: FiniteFloat = 0.0
+    initial_clearance_m: _ranged(*INITIAL_CLEARANCE_RANGE_M) | None = None
+    initial_speed_m_per_s: _ranged(-MAX_INITIAL_SPEED_M_PER_S, MAX_INITIAL_SPEED_M_PER_S) = 0.0
 
     @property
     def base_axes(self) -> tuple[str, ...]:
@@ -222,14 +309,25 @@ class MotorParameters(Frozen):
     """
 
     name: str = "explicit motor"
-    torque_constant_nm_per_a: PositiveFloat
-    back_emf_constant_v_s_per_rad: PositiveFloat
-    resistance_ohm: PositiveFloat
-    inductance_h: NonNegativeFloat = 0.0
-    rotor_inertia_kg_m2: PositiveFloat
-    viscous_damping_nm_s_per_rad: NonNegativeFloat = 0.0
-    nominal_current_a: PositiveFloat | None = None
-    max_speed_rpm: PositiveFloat | None = None
+    torque_constant_nm_per_a: _ranged(*MOTOR_CONSTANT_RANGE)
+    back_emf_constant_v_s_per_rad: _ranged(*MOTOR_CONSTANT_RANGE)
+    resistance_ohm: _ranged(*RESISTANCE_RANGE_OHM)
+    inductance_h: _ranged(0.0, MAX_INDUCTANCE_H) = 0.0
+    rotor_inertia_kg_m2: _ranged(*INERTIA_RANGE_KG_M2)
+    viscous_damping_nm_s_per_rad: _ranged(0.0, MAX_MOTOR_DAMPING_NM_S_PER_RAD) = 0.0
+    nominal_current_a: _Current | None = None
+    max_speed_rpm: _ranged(gt=0, hi=MAX_MOTOR_SPEED_RPM) | None = None
+
+    @model_validator(mode="after")
+    def _one_constant(self) -> "MotorParameters":
+        kt, ke = self.torque_constant_nm_per_a, self.back_emf_constant_v_s_per_rad
+        if abs(kt / ke - 1.0) > MOTOR_CONSTANT_MISMATCH:
+            raise FieldProblems([(("back_emf_constant_v_s_per_rad",),
+                                  f"value {ke:g} V s/rad differs from torque_constant_nm_per_a {kt:g} N m/A by "
+                                  f"{100 * abs(ke / kt - 1.0):.3g} %; allowed: within "
+                                  f"{100 * MOTOR_CONSTANT_MISMATCH:g} % of it (in SI units k_e and k_t are one "
+                                  "constant; otherwise the motor would give more mechanical power than it draws)")])
+        return self
 
 
 class GearheadParameters(Frozen):
@@ -251,11 +349,11 @@ class GearheadParameters(Frozen):
     """
 
     name: str = "explicit gearhead"
-    ratio: PositiveFloat
-    inertia_kg_m2: NonNegativeFloat = 0.0
-    viscous_damping_nm_s_per_rad: NonNegativeFloat = 0.0
-    efficiency: Annotated[float, Field(gt=0, le=1)] = 1.0
-    backdrive_efficiency: Annotated[float, Field(gt=0, le=1)] | None = None
+    ratio: _ranged(*GEAR_RATIO_RANGE)
+    inertia_kg_m2: _ranged(0.0, INERTIA_RANGE_KG_M2[1]) = 0.0
+    viscous_damping_nm_s_per_rad: _ranged(0.0, MAX_MOTOR_DAMPING_NM_S_PER_RAD) = 0.0
+    efficiency: _ranged(*EFFICIENCY_RANGE) = 1.0
+    backdrive_efficiency: _ranged(gt=0, hi=1.0) | None = None
 
 
 class JointActuator(Frozen):
@@ -281,9 +379,9 @@ class JointActuator(Frozen):
 
     motor: str | MotorParameters
     gearhead: str | GearheadParameters
-    lever_ratio: PositiveFloat
-    stiffness_nm_per_rad: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=MAX_SEA_STIFFNESS_NM_PER_RAD)]
-    damping_nm_s_per_rad: NonNegativeFloat = 0.05
+    lever_ratio: _LeverRatio
+    stiffness_nm_per_rad: _ranged(MIN_SEA_STIFFNESS_NM_PER_RAD, MAX_SEA_STIFFNESS_NM_PER_RAD)
+    damping_nm_s_per_rad: _ranged(0.0, MAX_TRANSMISSION_DAMPING_NM_S_PER_RAD) = 0.05
     sea: SeaKind = "bidirectional"
     pull_direction: Literal[1, -1] = 1
 
@@ -315,9 +413,10 @@ class BiarticularSpring(Frozen):
 
     name: str
     joints: tuple[str, str]
-    lever_arms_m: tuple[FiniteFloat, FiniteFloat]
-    rest_angles_deg: tuple[FiniteFloat, FiniteFloat] = (0.0, 0.0)
-    stiffness_n_per_m: PositiveFloat
+    lever_arms_m: tuple[_ranged(-MAX_BIARTICULAR_LEVER_M, MAX_BIARTICULAR_LEVER_M),
+                        _ranged(-MAX_BIARTICULAR_LEVER_M, MAX_BIARTICULAR_LEVER_M)]
+    rest_angles_deg: tuple[_Angle, _Angle] = (0.0, 0.0)
+    stiffness_n_per_m: _ranged(gt=0, hi=MAX_BIARTICULAR_STIFFNESS_N_PER_M)
     one_sided: StrictBool = True
 
 
@@ -336,7 +435,7 @@ class Actuators(Frozen):
         Optional passive biarticular springs.
     """
 
-    supply_voltage_v: PositiveFloat = 24.0
+    supply_voltage_v: _ranged(*SUPPLY_VOLTAGE_RANGE_V) = 24.0
     catalog: str | None = None
     driver: Driver | None = None  # motor driver: current limits, PWM headroom (biped_ocp.spec.driver)
     joints: dict[str, JointActuator]
@@ -366,12 +465,12 @@ class Contact(Frozen):
     """
 
     model: Literal["hunt_crossley"] = "hunt_crossley"
-    stiffness_n_per_m_pow: PositiveFloat = 2.0e6
-    exponent: Annotated[float, Field(ge=1.0, le=3.0)] = 1.5
-    damping_s_per_m: NonNegativeFloat = 1.0
+    stiffness_n_per_m_pow: _ranged(*CONTACT_STIFFNESS_RANGE) = 2.0e6
+    exponent: Annotated[float, Strict(), AllowInfNan(False), Field(ge=1.0, le=3.0)] = 1.5
+    damping_s_per_m: _ranged(0.0, MAX_CONTACT_DAMPING_S_PER_M) = 1.0
     friction_coefficient: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=3.0)] = 0.8
-    friction_velocity_m_per_s: PositiveFloat = 0.01
-    smoothing_m: PositiveFloat = 1.0e-4
+    friction_velocity_m_per_s: _ranged(*FRICTION_VELOCITY_RANGE_M_PER_S) = 0.01
+    smoothing_m: _ranged(*SMOOTHING_RANGE_M) = 1.0e-4
 
 
 class PDGains(Frozen):
@@ -398,7 +497,7 @@ class DerivativeFilter(Frozen):
         Cut-off of the zero-phase 4th-order Butterworth low-pass applied before differencing [Hz].
     """
 
-    cutoff_hz: PositiveFloat = 40.0
+    cutoff_hz: _ranged(MIN_CUTOFF_HZ) = 40.0
 
 
 class Integrator(Frozen):
@@ -422,8 +521,8 @@ class Integrator(Frozen):
     """
 
     method: Literal["cvodes", "idas"] = "cvodes"
-    rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-5
-    atol: Annotated[float, Field(gt=0, lt=1)] = 1e-7
+    rtol: Annotated[float, Strict(), AllowInfNan(False), Field(ge=MIN_TOLERANCE, lt=1)] = 1e-5
+    atol: Annotated[float, Strict(), AllowInfNan(False), Field(ge=MIN_TOLERANCE, lt=1)] = 1e-7
     output_step_s: Annotated[float, Strict(), AllowInfNan(False), Field(ge=MIN_OUTPUT_STEP_S)] = 1e-3
     max_steps: Annotated[int, Strict(), Field(ge=100, le=100_000_000)] = 100_000
     max_wall_time_s: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=86_400.0)] = 120.0
@@ -454,7 +553,7 @@ class Pipeline(Frozen):
     stiff_pd: PDGains
     motor_pd: PDGains
     feedforward: StrictBool = True
-    voltage_clip_smoothing_v: NonNegativeFloat = 0.05
+    voltage_clip_smoothing_v: _ranged(0.0, MAX_CLIP_SMOOTHING_V) = 0.05
     derivative_filter: DerivativeFilter = DerivativeFilter()
     integrator: Integrator = Integrator()
 
@@ -557,13 +656,13 @@ class Sizing(Frozen):
         ``voltage_reserve_growth`` covers it.
     """
 
-    lever_ratios: list[PositiveFloat] = Field(default_factory=lambda: [float(n) for n in range(1, 11)], min_length=1)
+    lever_ratios: list[_LeverRatio] = Field(default_factory=lambda: [float(n) for n in range(1, 11)], min_length=1)
     objective: Literal["mass", "energy", "margin"] = "mass"
     efficiency_model: str = "plant"
     voltage_reserve: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=1)] | None = None
     voltage_reserve_growth: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=1)] | None = None
     motor_families: list[str] = Field(default_factory=list)
-    current_limit_a: PositiveFloat | None = None
+    current_limit_a: _Current | None = None
     ambient_temperature_c: Annotated[float, Strict(), AllowInfNan(False), Field(ge=-40, le=80)] = 25.0
     shortlist: StrictInt = Field(default=3, ge=0, le=10)
     confirm: StrictInt = Field(default=3, ge=0, le=10)

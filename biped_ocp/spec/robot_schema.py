@@ -11,7 +11,7 @@ from typing import Annotated, Literal
 
 from pydantic import AllowInfNan, Field, Strict, field_validator, model_validator
 
-from biped_ocp.spec.base import FiniteFloat, Frozen, Loc, PositiveFloat, Vec3, raise_problems
+from biped_ocp.spec.base import Frozen, Loc, Vec3, raise_problems
 
 JointType = Literal["revolute", "prismatic"]
 
@@ -21,6 +21,17 @@ JointType = Literal["revolute", "prismatic"]
 #: sizes maxon units for (BioBiped1's trunk is 4.7 kg, full-size humanoids weigh 50-150 kg in all);
 #: a 1e6 kg trunk passed validation and broke the report's figures.
 LINK_MASS_RANGE_KG: tuple[float, float] = (1.0e-3, 500.0)
+#: Largest size or offset in a robot file [m]: 5 m is several times the longest leg of any legged
+#: robot this tool sizes units for (a 100 kg humanoid's leg is about 1 m); a larger number is a
+#: millimetre value written in metres.
+MAX_LENGTH_M = 5.0
+#: Joint limits [deg]: within one turn either way.
+MAX_JOINT_ANGLE_DEG = 360.0
+
+_Size = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=MAX_LENGTH_M)]
+_Coordinate = Annotated[float, Strict(), AllowInfNan(False), Field(ge=-MAX_LENGTH_M, le=MAX_LENGTH_M)]
+_Position = tuple[_Coordinate, _Coordinate, _Coordinate]
+_Angle = Annotated[float, Strict(), AllowInfNan(False), Field(ge=-MAX_JOINT_ANGLE_DEG, le=MAX_JOINT_ANGLE_DEG)]
 
 
 def _nonzero_axis(v: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -46,10 +57,10 @@ class Cylinder(Frozen):
     """
 
     kind: Literal["cylinder"] = "cylinder"
-    radius_m: PositiveFloat
-    length_m: PositiveFloat
+    radius_m: _Size
+    length_m: _Size
     axis: Vec3 = (0.0, 0.0, 1.0)
-    center_m: Vec3 = (0.0, 0.0, 0.0)
+    center_m: _Position = (0.0, 0.0, 0.0)
 
     _axis_nonzero = field_validator("axis")(_nonzero_axis)
 
@@ -66,8 +77,8 @@ class Box(Frozen):
     """
 
     kind: Literal["box"] = "box"
-    size_m: tuple[PositiveFloat, PositiveFloat, PositiveFloat]
-    center_m: Vec3 = (0.0, 0.0, 0.0)
+    size_m: tuple[_Size, _Size, _Size]
+    center_m: _Position = (0.0, 0.0, 0.0)
 
 
 class Link(Frozen):
@@ -117,10 +128,10 @@ class Joint(Frozen):
     type: JointType
     parent: str
     child: str
-    origin_m: Vec3 = (0.0, 0.0, 0.0)
+    origin_m: _Position = (0.0, 0.0, 0.0)
     axis: Vec3
-    range_deg: tuple[FiniteFloat, FiniteFloat] | None = None
-    range_m: tuple[FiniteFloat, FiniteFloat] | None = None
+    range_deg: tuple[_Angle, _Angle] | None = None
+    range_m: tuple[_Coordinate, _Coordinate] | None = None
     group: str | None = None
 
     _axis_nonzero = field_validator("axis")(_nonzero_axis)
@@ -154,7 +165,7 @@ class ContactPoint(Frozen):
 
     name: str
     link: str
-    position_m: Vec3
+    position_m: _Position
     foot: str
 
 
@@ -188,7 +199,7 @@ class PassiveSpring(Frozen):
     joint: str
     stiffness_nm_per_rad: Annotated[float, Strict(), AllowInfNan(False),
                                     Field(gt=0, le=MAX_PASSIVE_STIFFNESS_NM_PER_RAD)]
-    rest_angle_deg: FiniteFloat = 0.0
+    rest_angle_deg: _Angle = 0.0
     acts: Literal["both", "above_rest", "below_rest"] = "both"
 
 
