@@ -6,7 +6,9 @@ not physical; never "ok" and exit 0, never a traceback.
   1.27 km with status ok (the allowance was 5 static penetrations, which grow without bound),
   ``run`` then raised in the filmstrip and ``size`` and ``compare`` screened and ranked units on
   it with exit 0. Now k is refused below 1e3 N/m^n; at k = 1e3 (in range) the robot starts 127 mm
-  deep, beyond the absolute 2 cm floor: ``run``, ``size`` and ``compare`` exit 1.
+  deep, beyond the absolute 2 cm floor: ``run``, ``size`` and ``compare`` exit 1 (slow: a new
+  contact law recompiles step 1); so does a start 5 cm deep with an allowance of 1000 static
+  penetrations (default run).
 * n_p = 1e9 on the hip gave 5.9e9 A and 1.3e12 rpm with status ok; ``compare ...@hip=1e9`` the
   same. Now both are refused (exit 2) with the lever ratio's range.
 * a user catalog gearhead of efficiency 7.5 loaded and gave negative energies: refused (exit 2).
@@ -92,15 +94,12 @@ def test_user_gearhead_with_efficiency_above_one(tmp_path, capsys):
     assert "value '7.5'" in err and "a number in (0, 1]" in err, err
 
 
-@pytest.mark.parametrize("verb", ["run", "size", "compare"])
-def test_soft_ground_in_range_is_implausible(verb, tmp_path, capsys):
-    """k = 1e3 N/m^1.5 (the softest allowed): 127 mm deep at the start, beyond the 2 cm floor,
-    although 5 static penetrations (1 m) would allow it."""
-    soft = "contact.stiffness_n_per_m_pow=1e3"
+def _implausible(verb: str, overrides: list[str], tmp_path: Path, capsys) -> None:
     out = tmp_path / "r"
-    argv = {"run": ["run", str(HOPPING), soft, SHORT, "--no-animation", "--out", str(out)],
-            "size": ["size", str(HOPPING), soft, SHORT, "--out", str(out)],
-            "compare": ["compare", str(HOPPING), UNIT, "--set", soft, "--set", SHORT, "--out", str(out)]}[verb]
+    sets = [a for o in overrides for a in ("--set", o)]
+    argv = {"run": ["run", str(HOPPING), *overrides, SHORT, "--no-animation", "--out", str(out)],
+            "size": ["size", str(HOPPING), *overrides, SHORT, "--out", str(out)],
+            "compare": ["compare", str(HOPPING), UNIT, *sets, "--set", SHORT, "--out", str(out)]}[verb]
     code, stdout, err = _main(argv, capsys)
     errors = [line for line in err.splitlines() if line.startswith("error:")]
     assert code == 1 and len(errors) == 1, err
@@ -109,3 +108,20 @@ def test_soft_ground_in_range_is_implausible(verb, tmp_path, capsys):
         assert "NOT A RESULT: simulation IMPLAUSIBLE" in stdout
     else:
         assert not out.exists(), "a screen or comparison was written on an implausible demand simulation"
+
+
+@pytest.mark.parametrize("verb", ["run", "size", "compare"])
+def test_absolute_floor_whatever_the_factor(verb, tmp_path, capsys):
+    """A start 5 cm inside the ground with a relative allowance of 1000 static penetrations (1.27 m):
+    the 2 cm floor makes it implausible (no recompilation: only the initial state and a threshold change)."""
+    _implausible(verb, ["motion.initial_clearance_m=-0.05", "checks.plausibility.ground_penetration_factor=1000"],
+                 tmp_path, capsys)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("verb", ["run", "size", "compare"])
+def test_soft_ground_in_range_is_implausible(verb, tmp_path, capsys):
+    """k = 1e3 N/m^1.5 (the softest allowed): 127 mm deep at the start, beyond the 2 cm floor,
+    although 5 static penetrations (1 m) would allow it. Slow: a new contact law recompiles step 1
+    (about a minute)."""
+    _implausible(verb, ["contact.stiffness_n_per_m_pow=1e3"], tmp_path, capsys)
