@@ -150,8 +150,11 @@ def _field_bounds(root: type[BaseModel], loc: tuple) -> dict[str, Any]:
             ann = model.model_fields[field].annotation
             for tp in _unwrap(ann):
                 args = typing.get_args(tp)
-                if typing.get_origin(tp) in (list, dict) and args:
+                origin = typing.get_origin(tp)
+                if origin in (list, dict) and args:
                     return _bounds_of(args[-1])
+                if origin is tuple and args and isinstance(key, int):
+                    return _bounds_of(args[key] if key < len(args) and args[-1] is not Ellipsis else args[0])
     return {}
 
 
@@ -281,6 +284,19 @@ class _Source:
         return _format_loc(self.override_prefix + loc if self.override_at(loc) is not None else loc)
 
 
+def _union_member_locations(errors: list[dict], plain: Any) -> set[tuple]:
+    """Locations with an error further down (inside one member of a union such as ``str | MotorParameters``).
+
+    A wrong-type error at such a location is the other member's ("allowed: a string" for a
+    mapping of motor parameters with one bad field) and says nothing the deeper errors do not.
+    """
+    out: set[tuple] = set()
+    for err in errors:
+        loc = _clean_loc(tuple(err["loc"]), data=plain)
+        out.update(loc[:k] for k in range(len(loc)))
+    return out
+
+
 def _errors_to_messages(exc: ValidationError, data: Any, path: Path, root: type[BaseModel], prefix: tuple = (),
                         overrides: dict[tuple, str] | None = None, skip: tuple | None = None,
                         override_prefix: tuple = ()) -> list[str]:
@@ -296,12 +312,16 @@ def _errors_to_messages(exc: ValidationError, data: Any, path: Path, root: type[
 
     messages = []
     seen = set()
-    for err in exc.errors(include_url=False):
+    errors = exc.errors(include_url=False)
+    deeper = _union_member_locations(errors, plain)
+    for err in errors:
         raw = tuple(err["loc"])
         loc = _clean_loc(raw, data=plain)
         if skip is not None and loc[: len(skip)] == skip:
             continue
         kind = err["type"]
+        if kind in _TYPE_WORDS and loc in deeper:
+            continue  # the value has the other member's type of a union (a mapping for str | model): its errors say why
         located = (err.get("ctx") or {}).get("error")
         if kind == "value_error" and isinstance(located, FieldProblems):
             for sub, text in located.items:

@@ -143,6 +143,9 @@ MAX_CLIP_SMOOTHING_V = 10.0
 #: at most 1e7 N/m (a steel cable of 1 m; BioBiped1's are 1e3-1e4 N/m).
 MAX_BIARTICULAR_LEVER_M = 0.5
 MAX_BIARTICULAR_STIFFNESS_N_PER_M = 1.0e7
+#: Most IPOPT iterations: 100x the default 500; the shipped OCPs converge in a few hundred, and an
+#: iteration of a 160-interval mesh takes about 0.1 s, so 1e5 is already hours.
+MAX_SOLVER_ITERATIONS = 100_000
 #: Angles [deg] given in the problem file (rest angles): within one turn either way.
 MAX_ANGLE_DEG = 360.0
 
@@ -599,7 +602,7 @@ class Solver(Frozen):
         IPOPT verbosity (0-12).
     """
 
-    max_iter: StrictInt = Field(default=500, ge=1)
+    max_iter: StrictInt = Field(default=500, ge=1, le=MAX_SOLVER_ITERATIONS)
     tol: Annotated[float, Field(gt=0, lt=1)] = 1e-6
     print_level: StrictInt = Field(default=0, ge=0, le=12)
 
