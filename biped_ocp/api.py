@@ -492,6 +492,22 @@ class CompareOutcome:
     verdicts: Verdicts | None = None
 
 
+def _check_unit_groups(loaded: LoadedProblem, specs: list[Any]) -> None:
+    """Each unit with n_p gives one for every joint group of the problem and no other (before simulating)."""
+    from biped_ocp.sizing.options import SizingError
+
+    groups = list(loaded.problem.actuators.joints)
+    for spec in specs:
+        if spec.n_p is None:
+            continue
+        unknown = sorted(set(spec.n_p) - set(groups))
+        missing = [g for g in groups if g not in spec.n_p]
+        if unknown or missing:
+            raise SizingError(
+                f"unit {spec.motor}+{spec.gearhead}: n_p for {', '.join(unknown) or 'no group'} that the robot lacks, "
+                f"none for {', '.join(missing) or '-'}; allowed: one n_p for each of {', '.join(groups)}")
+
+
 def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = None,
             out_dir: str | Path | None = None, write: bool = True) -> CompareOutcome:
     """Catalog units side by side on the problem's motion (``biped-ocp compare``).
@@ -505,6 +521,7 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
     from biped_ocp.sizing.compare import compare_units, parse_unit
 
     specs = [parse_unit(u) for u in units]  # a mistyped unit is refused before anything is simulated
+    _check_unit_groups(loaded, specs)
     biped = biped or model(loaded)
     result = simulate(loaded, biped)
     verdicts = verify(loaded, biped, result, convergence=False).verdicts

@@ -48,6 +48,15 @@ def _fmt(value: float, scale: float = 1.0, digits: int = 4) -> str:
     return f"{value * scale:.{digits}g}"
 
 
+def _filter_value(option: str, value: float | None, unit: str, zero_ok: bool = False) -> None:
+    """A list filter must be a finite number > 0 (>= 0 with ``zero_ok``): a negative or NaN one matches nothing."""
+    if value is None:
+        return
+    if not (math.isfinite(value) and (value >= 0 if zero_ok else value > 0)):
+        raise UserError(f"{option}: value {value:g}: allowed: a finite number {'>=' if zero_ok else '>'} 0 {unit} "
+                        "(a negative, zero or NaN filter matches no motor)")
+
+
 @catalog_app.command("list")
 def list_motors(
     family: Annotated[Optional[str], typer.Option(help="family, e.g. RE, DCX, 'EC flat', EC-4pole")] = None,
@@ -58,6 +67,9 @@ def list_motors(
     catalog: CatalogOpt = None,
 ) -> None:
     """List motors (or gearheads) matching the filters."""
+    _filter_value("--voltage", voltage, "V")
+    _filter_value("--max-mass", max_mass, "kg")
+    _filter_value("--min-power", min_power, "W", zero_ok=True)
     cat = api.catalog_load(catalog)
     if gearheads:
         _list_gearheads(cat, family)

@@ -23,7 +23,14 @@ def _echo(text: str) -> None:
 def validate(files: Annotated[list[Path], typer.Argument(help="problem YAML files")]) -> None:
     """Validate problem files; prints every problem found and exits 2 if any file is invalid."""
     from biped_ocp import api
+    from biped_ocp.errors import UserError
 
+    overrides = [str(f) for f in files if "=" in str(f) and not f.exists()]
+    if overrides:
+        raise UserError(f"validate takes problem files only; {', '.join(repr(o) for o in overrides)} "
+                        f"{'is an override' if len(overrides) == 1 else 'are overrides'} (key=value): allowed: "
+                        "problem files here; overrides are checked by the verbs that take them, e.g. 'biped-ocp model "
+                        "FILE key=value', which validates and builds the model without simulating")
     bad = 0
     for path, problems in api.validate(files).items():
         if problems:
