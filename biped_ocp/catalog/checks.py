@@ -252,6 +252,57 @@ GEARHEAD_RULES: tuple[Rule, ...] = tuple(
 )
 
 
+#: Physical ranges of catalog values (SI), wide enough for any motor or gearhead a legged robot from
+#: 0.5 kg to 100 kg could use, narrow enough to catch a unit mistake (mN m/A written as N m/A, g as
+#: kg, percent as a fraction) or a typo. maxon's catalog spans k_t 0.5 mN m/A - 0.8 N m/A, R 0.03 -
+#: 400 ohm, rotor inertia 0.01 - 3000 g cm^2, 1 - 48 V, masses 2 g - 3 kg, ratios 3.5 - 6285,
+#: gearhead torques 0.01 - 120 N m. A user row outside its range is refused when it is loaded.
+MOTOR_RANGES: dict[str, tuple[float, float]] = {
+    "nominal_voltage": (0.5, 1000.0),          # V
+    "torque_constant": (1.0e-5, 100.0),        # N m/A
+    "back_emf_constant": (1.0e-5, 100.0),      # V s/rad
+    "resistance": (1.0e-4, 1.0e4),             # ohm
+    "inductance": (0.0, 1.0),                  # H
+    "rotor_inertia": (1.0e-12, 1.0),           # kg m^2
+    "mass": (1.0e-4, 100.0),                   # kg
+    "no_load_current": (0.0, 1.0e3),           # A
+    "nominal_current": (1.0e-5, 1.0e3),        # A
+    "stall_current": (1.0e-5, 1.0e5),          # A
+    "nominal_torque": (1.0e-7, 1.0e4),         # N m
+    "stall_torque": (1.0e-7, 1.0e5),           # N m
+    "no_load_speed": (1.0, 2.0e4),             # rad/s (about 190 000 rpm)
+    "nominal_speed": (0.0, 2.0e4),             # rad/s
+    "max_speed": (1.0, 2.0e4),                 # rad/s
+    "thermal_resistance_winding_housing": (1.0e-3, 1.0e3),  # K/W
+    "thermal_resistance_housing_ambient": (1.0e-3, 1.0e3),  # K/W
+}
+GEARHEAD_RANGES: dict[str, tuple[float, float]] = {
+    "ratio": (0.1, 1.0e5),                     # 1
+    "inertia": (0.0, 1.0),                     # kg m^2
+    "mass": (1.0e-4, 100.0),                   # kg
+    "max_continuous_torque": (1.0e-5, 1.0e5),  # N m
+    "max_intermittent_torque": (1.0e-5, 1.0e5),  # N m
+}
+
+
+def range_findings(record: Motor | Gearhead) -> list[Finding]:
+    """The values of ``record`` outside :data:`MOTOR_RANGES` / :data:`GEARHEAD_RANGES` (rule ``physical_range``).
+
+    Missing values (NaN) and "no limit" (inf for a speed or torque limit) are not findings.
+    """
+    kind = "motor" if isinstance(record, Motor) else "gearhead"
+    ranges = MOTOR_RANGES if kind == "motor" else GEARHEAD_RANGES
+    out = []
+    for name, (lo, hi) in ranges.items():
+        value = float(getattr(record, name, NAN))
+        if math.isnan(value) or (math.isinf(value) and value > 0 and name.startswith("max_")) or lo <= value <= hi:
+            continue
+        bound = lo if value < lo else hi
+        out.append(Finding(kind, record.key, name, "physical_range", bound, value, f"{lo:g} .. {hi:g} (SI)",
+                           record.origin(name)))
+    return out
+
+
 def check_catalog(catalog: Catalog) -> list[Finding]:
     """Every row of ``catalog`` that breaks a datasheet consistency rule.
 

@@ -17,6 +17,7 @@ import numpy as np
 from biped_ocp.catalog.checks import (
     Finding,
     check_catalog,
+    range_findings,
 )
 from biped_ocp.catalog.curated import (
     YAML_TOP_KEYS,
@@ -436,9 +437,23 @@ def load_catalog_files(paths: Sequence[str | Path], *, include_default: bool = F
         reference=user.reference or parts.reference,
     )
     catalog = _assemble(merged)
+    _raise_out_of_range(catalog)
     if strict:
         _raise_user_findings(catalog)
     return catalog
+
+
+def _raise_out_of_range(catalog: Catalog) -> None:
+    """A user row with a value outside its physical range is refused, strict or not."""
+    records = [r for r in list(catalog.motors) + list(catalog.gearheads) if "user" in r.locations]
+    findings = [f for r in records for f in range_findings(r)]
+    if findings:
+        raise CatalogError(
+            f"{len(findings)} catalog value(s) outside their physical range: "
+            + "; ".join(f"{f.kind} {f.key} [{f.row}] {f.field}: value {f.found:.6g}, allowed {f.tolerance}"
+                        for f in findings)
+            + ". A value this far out is a unit mistake or a typo; fix it in the file."
+        )
 
 
 def _names(raw: _Raw) -> list[str]:

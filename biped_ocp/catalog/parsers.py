@@ -160,7 +160,7 @@ MGDB_GEARHEAD_COLUMNS: dict[str, tuple[str, Requirement, bool, str]] = {
 
 def _read_csv(path: Path) -> list[list[str]]:
     try:
-        with path.open(newline="", encoding="utf-8") as handle:
+        with path.open(newline="", encoding="utf-8-sig") as handle:
             return [row for row in csv.reader(handle)]
     except FileNotFoundError:
         raise CatalogError(
