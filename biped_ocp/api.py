@@ -34,15 +34,21 @@ if TYPE_CHECKING:  # heavy modules are imported by the verbs that need them
     from biped_ocp.sizing import SizingOutcome
 
 
-def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> LoadedProblem:
+def load(path: str | Path, overrides: list[str] | tuple[str, ...] | None = ()) -> LoadedProblem:
     """Load and validate a problem file, including the build-time checks (catalog keys, driver, gait data).
 
-    Raises :class:`biped_ocp.errors.SpecError` listing every problem with file:line (or the
-    override), field, value and what is allowed. Nothing is compiled.
+    ``overrides``: ``key=value`` strings (None: none). Raises :class:`biped_ocp.errors.SpecError`
+    listing every problem with file:line (or the override), field, value and what is allowed;
+    a single string in place of the list is a :class:`~biped_ocp.errors.UserError` (its characters
+    would otherwise be read as overrides one by one). Nothing is compiled.
     """
+    from biped_ocp.errors import UserError
     from biped_ocp.model.build_checks import build_problems
 
-    loaded = load_problem(path, overrides)
+    if isinstance(overrides, (str, bytes)):
+        raise UserError(f"overrides {overrides!r}: a single string; allowed: a list of key=value strings, e.g. "
+                        f"[{overrides!r}]")
+    loaded = load_problem(path, list(overrides or ()))
     problems = build_problems(loaded.problem, loaded.base_dir)
     if problems:
         raise loaded.located(problems)
@@ -519,7 +525,10 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
     the demand simulation is failed or implausible: ``verdicts`` says why.
     """
     from biped_ocp.sizing.compare import compare_units, parse_unit
+    from biped_ocp.sizing.options import SizingError
 
+    if isinstance(units, str) or not units:
+        raise SizingError(f"compare needs a list of one or more units MOTOR+GEARHEAD, got {units!r}")
     specs = [parse_unit(u) for u in units]  # a mistyped unit is refused before anything is simulated
     _check_unit_groups(loaded, specs)
     biped = biped or model(loaded)
