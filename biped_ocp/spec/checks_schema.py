@@ -43,7 +43,10 @@ class PlausibilityChecks(Frozen):
         ``(m g / k)^(1 / n)`` of the Hunt-Crossley law (1.27 mm for the hopping problem's contact,
         5.07 mm for running's). Default 5: the shipped problems' deepest point is 2.7 (hopping,
         3.4 mm) and 2.8 (running, 14.1 mm) reference penetrations deep, at impacts; a start 0.5 m
-        inside the ground (400) or a leg folding through the floor (280) goes far beyond.
+        inside the ground (400) or a leg folding through the floor (280) goes far beyond. Whatever
+        the factor allows, a point deeper than 2 cm (or 10 % of a shorter leg's length) is
+        implausible (:func:`biped_ocp.verify.plausibility.penetration_floor_m`): the static
+        penetration grows without bound on a soft ground.
     joint_limit_margin_deg : float
         A joint beyond its hard limit (the robot file's range) by more than this [deg] is
         implausible. Default 15 deg: the model's soft joint-range limit lets a joint press into its

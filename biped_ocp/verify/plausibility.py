@@ -210,6 +210,21 @@ def _peak(a: np.ndarray) -> float:
     return float(np.max(np.abs(finite))) if finite.size else 0.0
 
 
+def _peak_time(t: np.ndarray, a: np.ndarray) -> float:
+    """Time of the largest finite |a| [s]."""
+    mag = np.where(np.isfinite(a), np.abs(a), -1.0)
+    return float(t[int(np.argmax(mag))]) if t.size == a.size and a.size else math.nan
+
+
+def _when(t: float) -> str:
+    """`` at t = 0.123 s`` (and why a peak at the start is there)."""
+    if not math.isfinite(t):
+        return ""
+    if t <= 0.0:
+        return " at t = 0 s (the elastic robot starts each motor at the speed step 2 computed for it)"
+    return f" at t = {t:.3f} s"
+
+
 def _trapezoid(t: np.ndarray, y: np.ndarray) -> float:
     if t.size < 2:
         return 0.0
@@ -223,20 +238,19 @@ def _unit_checks(result: PipelineResult) -> list[CheckResult]:
         return [CheckResult(n, None, None, None, "", "", "no motor signals or constants in the result; not checked", "")
                 for n in ("motor_speed", "motor_current", "motor_energy")]
     t = np.asarray(result.elastic.time, dtype=float)
-    speed = max(((m.joint, _peak(m.w) / (supply / m.ke)) for m in units), key=lambda x: x[1])
-    current = max(((m.joint, _peak(m.i) / (supply / m.r)) for m in units), key=lambda x: x[1])
+    speed = max(((m.joint, _peak(m.w) / (supply / m.ke), _peak_time(t, m.w)) for m in units), key=lambda x: x[1])
+    current = max(((m.joint, _peak(m.i) / (supply / m.r), _peak_time(t, m.i)) for m in units), key=lambda x: x[1])
     i_bound = 1.0 + MAX_SPEED_OVER_NO_LOAD
-    out = [
-        CheckResult("motor_speed", speed[1] <= MAX_SPEED_OVER_NO_LOAD, speed[1], MAX_SPEED_OVER_NO_LOAD,
-                    "x no-load speed", speed[0],
-                    f"fastest motor {speed[0]} at {speed[1]:.3g} x its no-load speed at the {supply:g} V supply "
-                    f"(U / k_e); allowed {MAX_SPEED_OVER_NO_LOAD:g} x, the most a spring or an impact can drive a "
-                    "motor back", ""),
-        CheckResult("motor_current", current[1] <= i_bound, current[1], i_bound, "x stall current", current[0],
-                    f"largest motor current {current[0]} at {current[1]:.3g} x its stall current at the {supply:g} V "
-                    f"supply (U / R); allowed {i_bound:g} x, the most the supply and a back-driven motor's EMF "
-                    "can drive", ""),
-    ]
+    speed_text = (f"fastest motor {speed[0]} at {speed[1]:.3g} x its no-load speed at the {supply:g} V supply "
+                  f"(U / k_e){_when(speed[2])}; allowed {MAX_SPEED_OVER_NO_LOAD:g} x, the most a spring or an "
+                  "impact can drive a motor back")
+    current_text = (f"largest motor current {current[0]} at {current[1]:.3g} x its stall current at the {supply:g} V "
+                    f"supply (U / R){_when(current[2])}; allowed {i_bound:g} x, the most the supply and a back-driven "
+                    "motor's EMF can drive")
+    out = [CheckResult("motor_speed", speed[1] <= MAX_SPEED_OVER_NO_LOAD, speed[1], MAX_SPEED_OVER_NO_LOAD,
+                       "x no-load speed", speed[0], speed_text, ""),
+           CheckResult("motor_current", current[1] <= i_bound, current[1], i_bound, "x stall current", current[0],
+                       current_text, "")]
     worst, excess, bound = "", -math.inf, 0.0
     for m in units:
         electrical = _trapezoid(t, m.u * m.i)
