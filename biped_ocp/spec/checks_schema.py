@@ -28,7 +28,7 @@ _Factor = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=1000.0)]
 _Volts = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=100.0)]
 _BodyWeights = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=1000.0)]
 _Degrees = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=180.0)]
-_Amperes = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=1000.0)]
+_Amperes = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0.01, le=1000.0)]  # 10 mA moves no leg
 
 
 class PlausibilityChecks(Frozen):

@@ -30,9 +30,9 @@ Headroom = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0.0, lt=0.5)]
 #: Driver supply [V]: 1 V to 400 V, the range of ``actuators.supply_voltage_v`` (maxon drivers run
 #: at 10-70 V; an industrial drive's DC link at 400 V).
 _Volts = Annotated[float, Strict(), AllowInfNan(False), Field(ge=1.0, le=400.0)]
-#: Driver current [A]: above 0, at most 1000 A (maxon's largest drivers give 50 A peak, industrial
-#: servo drives a few hundred).
-_Amperes = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0.0, le=1000.0)]
+#: Driver current [A]: 10 mA (the smallest maxon motors draw tens of mA; less moves no leg) to
+#: 1000 A (maxon's largest drivers give 50 A peak, industrial servo drives a few hundred).
+_Amperes = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0.01, le=1000.0)]
 
 
 class Driver(Frozen):

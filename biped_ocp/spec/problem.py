@@ -108,8 +108,10 @@ MIN_SEA_STIFFNESS_NM_PER_RAD = 0.1
 #: Supply voltage [V]: 1 V to 400 V (maxon motors are wound for 6-48 V; large humanoids run
 #: 48-100 V buses; 400 V is an industrial drive's DC link).
 SUPPLY_VOLTAGE_RANGE_V = (1.0, 400.0)
-#: Largest current [A] of a limit (motor, driver, screen): the biggest maxon drivers give 50 A
-#: peak, industrial servo drives a few hundred.
+#: Current [A] of a limit (motor, driver, screen): at least 10 mA (the smallest maxon motors draw
+#: tens of mA; less moves no leg), at most 1000 A (the biggest maxon drivers give 50 A peak,
+#: industrial servo drives a few hundred).
+MIN_CURRENT_A = 0.01
 MAX_CURRENT_A = 1000.0
 #: Largest motor speed [rpm] of a limit: maxon's fastest motors turn at 100 000 rpm.
 MAX_MOTOR_SPEED_RPM = 2.0e5
@@ -158,7 +160,7 @@ def _ranged(lo: float | None = None, hi: float | None = None, *, gt: float | Non
 _Gain = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=MAX_GAIN)]
 _Cycle = Annotated[float, Strict(), AllowInfNan(False), Field(ge=MIN_CYCLE_S, le=MAX_CYCLE_S)]
 _LeverRatio = _ranged(*LEVER_RATIO_RANGE)
-_Current = _ranged(gt=0, hi=MAX_CURRENT_A)
+_Current = _ranged(MIN_CURRENT_A, MAX_CURRENT_A)
 _Angle = _ranged(-MAX_ANGLE_DEG, MAX_ANGLE_DEG)
 
 
