@@ -125,3 +125,13 @@ def test_soft_ground_in_range_is_implausible(verb, tmp_path, capsys):
     although 5 static penetrations (1 m) would allow it. Slow: a new contact law recompiles step 1
     (about a minute)."""
     _implausible(verb, ["contact.stiffness_n_per_m_pow=1e3"], tmp_path, capsys)
+
+
+def test_compare_marks_an_implausible_step3_run(tmp_path, capsys):
+    """n_p = 100 on every joint (in range): step 3 starts each motor at 15 x its no-load speed
+    (step 2's speed times z = 6600); the unit is not confirmed, and the line says why."""
+    code, stdout, err = _main(["compare", str(HOPPING), "310007+166940@hip=100,knee=100,ankle=100", "--set", SHORT,
+                               "--out", str(tmp_path / "c")], capsys)
+    assert code == 0, err
+    line = next(m for m in stdout.splitlines() if "310007" in m)
+    assert line.startswith("  NO ") and "step-3 simulation IMPLAUSIBLE, not a result" in line, stdout

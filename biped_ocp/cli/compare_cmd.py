@@ -43,7 +43,8 @@ def compare(
             f"  {'ok ' if u.confirmed else 'NO '} {u.label} (n_p {n_p}): {u.mass:.2f} kg; screen margin "
             f"{u.screen_margin:.2f} ({u.screen_binding}); step 3 margin {u.step3_margin:.2f} "
             f"({u.step3_binding}); supply peak {u.supply.peak_supply_current:.1f} A, regenerated "
-            f"{u.supply.regenerated_energy:.3g} J"
+            f"{u.supply.regenerated_energy:.3g} J" + (f"; step-3 simulation {u.status.upper()}, not a result"
+                                                       if u.status != "ok" else "")
         )
     typer.echo(f"report: {compared.report}")
     return 0

@@ -163,7 +163,8 @@ def size(file: FileArg, overrides: Overrides = None,
               f"(binding {u.binding}), n_p {n_p}")
     for c in outcome.confirmations:
         _echo(f"  step-3 check {c.motor} + {c.gearhead}: {'confirmed' if c.confirmed else 'NOT confirmed'}"
-              f" (joints at the limit: {', '.join(c.saturating_joints) or 'none'})")
+              f" (joints at the limit: {', '.join(c.saturating_joints) or 'none'})"
+              + (f"; step-3 simulation {c.status.upper()}, not a result" if c.status != "ok" else ""))
     pu = outcome.problem_unit
     if pu:
         for r in pu.joints:
