@@ -157,3 +157,14 @@ def test_api_load_overrides_as_one_string():
 def test_api_compare_without_a_unit_list(hopping_loaded, units):
     with pytest.raises(UserError, match="compare needs a list of one or more units"):
         api.compare(hopping_loaded, units, write=False)
+
+
+@pytest.mark.parametrize("override, field, allowed", [
+    ("ocp.running.speed_m_per_s=20", "ocp.running.speed_m_per_s", "range 0 < x <= 15 m/s"),
+    ("ocp.cycle.max_s=1000", "ocp.cycle.max_s", "range 0.05 <= x <= 10 s"),
+    ("ocp.solver.max_iter=1000000000", "ocp.solver.max_iter", "range 1 <= x <= 100000"),
+])
+def test_ocp_setting_outside_its_range(override, field, allowed, capsys):
+    """20 m/s used to be accepted, and IPOPT then iterated for over 10 minutes."""
+    code, err = _main(["optimize", str(ROOT / "problems" / "ocp_running.yaml"), override], capsys)
+    assert code == 2 and f": {field}:" in err and allowed in err, err

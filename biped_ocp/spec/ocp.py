@@ -12,9 +12,33 @@ from typing import Annotated, Literal
 
 from pydantic import AllowInfNan, Field, Strict, model_validator
 
-from biped_ocp.spec.base import FieldProblems, Frozen, NonNegativeFloat, PositiveFloat, StrictBool, StrictInt
+from biped_ocp.spec.base import FieldProblems, Frozen, PositiveFloat, StrictBool, StrictInt
 
 Share = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, lt=1)]
+
+
+def _in(lo: float, hi: float, *, open_low: bool = False) -> object:
+    """A strict finite float in [lo, hi] ((lo, hi] with ``open_low``)."""
+    low = {"gt": lo} if open_low else {"ge": lo}
+    return Annotated[float, Strict(), AllowInfNan(False), Field(le=hi, **low)]
+
+
+#: Physical ranges of the OCP's settings (the problem schema's, see :mod:`biped_ocp.spec.problem`):
+#: a cycle of 0.05-10 s; 1-400 V; 10 mA - 1000 A; motor speeds up to 200 000 rpm; gearhead and joint
+#: torques up to 10 kN m; angles within half a turn; heights, clearances and tolerances of the base
+#: up to 1 m (a leg length); forces up to 1000 body weights; forward speeds up to 15 m/s (faster than
+#: any legged robot or sprinter; 20 m/s made IPOPT iterate for over 10 minutes); weights up to 1e6,
+#: penalties up to 1e12, and contact settings as in the problem's ``contact:`` section.
+_Cycle = _in(0.05, 10.0)
+_Volts = _in(1.0, 400.0)
+_Amperes = _in(0.01, 1000.0)
+_Rpm = _in(0.0, 2.0e5, open_low=True)
+_Torque = _in(0.0, 1.0e4, open_low=True)
+_Degrees = _in(0.0, 180.0, open_low=True)
+_Metres = _in(0.0, 1.0, open_low=True)
+_Seconds = _in(0.0, 10.0, open_low=True)
+_Weight = _in(0.0, 1.0e6)
+_Speed = _in(0.0, 15.0, open_low=True)
 
 
 class Transcription(Frozen):
@@ -58,9 +82,9 @@ class Cycle(Frozen):
         Bounds of a free cycle time [s].
     """
 
-    duration_s: PositiveFloat | None = None
-    min_s: PositiveFloat = 0.2
-    max_s: PositiveFloat = 1.0
+    duration_s: _Cycle | None = None
+    min_s: _Cycle = 0.2
+    max_s: _Cycle = 1.0
 
     @model_validator(mode="after")
     def _ordered(self) -> "Cycle":
@@ -84,7 +108,7 @@ class Group(Frozen):
 class VoltageLimit(Group):
     """|U| <= limit at every control point; default limit: the supply voltage."""
 
-    limit_v: PositiveFloat | None = None
+    limit_v: _Volts | None = None
 
 
 class CurrentLimit(Group):
@@ -95,36 +119,36 @@ class CurrentLimit(Group):
     """
 
     enabled: StrictBool = False
-    peak_a: PositiveFloat | None = None
-    continuous_a: PositiveFloat | None = None
+    peak_a: _Amperes | None = None
+    continuous_a: _Amperes | None = None
 
 
 class SpeedLimit(Group):
     """|motor speed| <= max_rpm (default: the motor's maximum permissible speed, else off)."""
 
     enabled: StrictBool = False
-    max_rpm: PositiveFloat | None = None
+    max_rpm: _Rpm | None = None
 
 
 class GearheadTorque(Group):
     """|gearhead output torque| <= peak and its RMS <= continuous [N m]."""
 
     enabled: StrictBool = False
-    peak_nm: PositiveFloat | None = None
-    continuous_nm: PositiveFloat | None = None
+    peak_nm: _Torque | None = None
+    continuous_nm: _Torque | None = None
 
 
 class JointRange(Group):
     """Joint angles within the robot's ranges shrunk by ``margin_deg``."""
 
-    margin_deg: NonNegativeFloat = 0.0
+    margin_deg: _in(0.0, 180.0) = 0.0
 
 
 class SpringDeflection(Group):
     """|theta* - q| <= max_deg."""
 
     enabled: StrictBool = False
-    max_deg: PositiveFloat = 30.0
+    max_deg: _Degrees = 30.0
 
 
 class CableTension(Group):
@@ -136,7 +160,7 @@ class CableTension(Group):
     """
 
     enabled: StrictBool = False
-    min_nm: PositiveFloat = 1.5
+    min_nm: _Torque = 1.5
 
 
 class FrictionCone(Group):
@@ -148,40 +172,40 @@ class FrictionCone(Group):
 class Clearance(Group):
     """Lowest contact point at least ``min_m`` above the ground at mid-flight."""
 
-    min_m: PositiveFloat = 0.05
+    min_m: _Metres = 0.05
 
 
 class FlightTime(Group):
     """A flight phase of at least ``min_s``: every contact point above the ground during it."""
 
-    min_s: PositiveFloat = 0.2
+    min_s: _Seconds = 0.2
 
 
 class StanceTime(Group):
     """A stance phase of at least ``min_s``: without it the optimizer shrinks stance to an impulsive
     bounce that the collocation points do not resolve (peak GRF of hundreds of BW)."""
 
-    min_s: PositiveFloat = 0.08
+    min_s: _Seconds = 0.08
 
 
 class PeakGrf(Group):
     """Total vertical GRF at most ``max_bw`` body weights at every collocation point."""
 
-    max_bw: PositiveFloat = 6.0
+    max_bw: _in(0.0, 1000.0, open_low=True) = 6.0
 
 
 class ApexHeight(Group):
     """Base height at mid-flight at least ``min_m`` above its lowest value."""
 
     enabled: StrictBool = False
-    min_m: PositiveFloat = 0.05
+    min_m: _Metres = 0.05
 
 
 class TrackingTolerance(Group):
     """|q - q_ref(t)| <= tolerance_deg for every actuated joint at every collocation point."""
 
     enabled: StrictBool = False
-    tolerance_deg: PositiveFloat = 5.0
+    tolerance_deg: _Degrees = 5.0
 
 
 class Constraints(Frozen):
@@ -222,12 +246,12 @@ class Objective(Frozen):
         Width of the softplus that smooths max(U i, 0) [W].
     """
 
-    joule_losses: NonNegativeFloat = 0.0
-    positive_work: NonNegativeFloat = 0.0
-    peak_voltage: NonNegativeFloat = 0.0
-    tracking: NonNegativeFloat = 0.0
-    smoothness: NonNegativeFloat = 0.0
-    work_smoothing_w: PositiveFloat = 1.0
+    joule_losses: _Weight = 0.0
+    positive_work: _Weight = 0.0
+    peak_voltage: _Weight = 0.0
+    tracking: _Weight = 0.0
+    smoothness: _Weight = 0.0
+    work_smoothing_w: _in(0.0, 1.0e4, open_low=True) = 1.0
 
     @model_validator(mode="after")
     def _something(self) -> "Objective":
@@ -269,12 +293,12 @@ class ContinuationStage(Frozen):
         stages of a higher Radau degree before the problem's own on the fine mesh.
     """
 
-    contact_smoothing_m: PositiveFloat | None = None
-    friction_velocity_m_per_s: PositiveFloat | None = None
-    contact_stiffness_n_per_m_pow: PositiveFloat | None = None
+    contact_smoothing_m: _in(1.0e-7, 1.0e-2) | None = None
+    friction_velocity_m_per_s: _in(1.0e-5, 1.0) | None = None
+    contact_stiffness_n_per_m_pow: _in(1.0e3, 1.0e12) | None = None
     contact_damping_width: PositiveFloat | None = None
     cable_smoothing_nm: PositiveFloat | None = None
-    max_iter: StrictInt | None = Field(default=None, ge=1)
+    max_iter: StrictInt | None = Field(default=None, ge=1, le=100_000)
     intervals: StrictInt | None = Field(default=None, ge=2, le=5000)
     symmetry: Literal["mirror", "none"] | None = None
     transcription: Transcription | None = None
@@ -292,7 +316,7 @@ class Elastic(Frozen):
     """
 
     enabled: StrictBool = True
-    penalty: PositiveFloat = 100.0
+    penalty: _in(0.0, 1.0e12, open_low=True) = 100.0
 
 
 class OcpSolver(Frozen):
@@ -356,7 +380,7 @@ class OcpSolver(Frozen):
         the per-point functions are interpreted).
     """
 
-    max_iter: StrictInt = Field(default=1000, ge=1)
+    max_iter: StrictInt = Field(default=1000, ge=1, le=100_000)
     tol: Annotated[float, Field(gt=0, lt=1)] = 1e-6
     acceptable_tol: Annotated[float, Field(gt=0, lt=1)] = 1e-4
     print_level: StrictInt = Field(default=0, ge=0, le=12)
@@ -389,13 +413,13 @@ class Resimulation(Frozen):
         Accepted tracking errors of the closed loop [deg, m].
     """
 
-    joint_tolerance_deg: PositiveFloat = 2.0
-    base_tolerance_m: PositiveFloat = 0.01
+    joint_tolerance_deg: _Degrees = 2.0
+    base_tolerance_m: _Metres = 0.01
     rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
     atol: Annotated[float, Field(gt=0, lt=1)] = 1e-10
     closed_loop_cycles: StrictInt = Field(default=5, ge=0, le=50)
-    closed_loop_joint_tolerance_deg: PositiveFloat = 5.0
-    closed_loop_base_tolerance_m: PositiveFloat = 0.02
+    closed_loop_joint_tolerance_deg: _Degrees = 5.0
+    closed_loop_base_tolerance_m: _Metres = 0.02
 
 
 class Running(Frozen):
@@ -419,10 +443,10 @@ class Running(Frozen):
         the pipeline's running cycle (its lift-off to lift-off half cycle, time-mapped onto the phases).
     """
 
-    speed_m_per_s: PositiveFloat | None = None
-    min_speed_m_per_s: PositiveFloat | None = None
-    max_speed_m_per_s: PositiveFloat | None = None
-    swing_clearance_m: NonNegativeFloat = 0.01
+    speed_m_per_s: _Speed | None = None
+    min_speed_m_per_s: _Speed | None = None
+    max_speed_m_per_s: _Speed | None = None
+    swing_clearance_m: _in(0.0, 1.0) = 0.01
     guess: Literal["template", "pipeline"] = "template"
 
     @model_validator(mode="after")
@@ -491,7 +515,7 @@ class Design(Frozen):
 
     stiffness_nm_per_rad: dict[str, DesignRange] = Field(default_factory=dict)
     lever_ratio: dict[str, DesignRange] = Field(default_factory=dict)
-    lever_ratio_choices: list[PositiveFloat] = Field(default_factory=list)
+    lever_ratio_choices: list[_in(0.01, 100.0)] = Field(default_factory=list)
     resolve_rounded: StrictBool = True
     finite_difference_step: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.5)] = 0.02
 
@@ -556,7 +580,7 @@ class StepControl(Frozen):
 
     max_halvings: StrictInt = Field(default=2, ge=0, le=6)
     objective_rise: Annotated[float, Field(gt=0, le=100)] = 0.25
-    max_iter: StrictInt | None = Field(default=150, ge=1)
+    max_iter: StrictInt | None = Field(default=150, ge=1, le=100_000)
 
 
 class Starts(Frozen):
