@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pytest
 
+from biped_ocp import api
 from biped_ocp.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -128,10 +129,22 @@ def test_soft_ground_in_range_is_implausible(verb, tmp_path, capsys):
 
 
 def test_compare_marks_an_implausible_step3_run(tmp_path, capsys):
-    """n_p = 100 on every joint (in range): step 3 starts each motor at 15 x its no-load speed
-    (step 2's speed times z = 6600); the unit is not confirmed, and the line says why."""
-    code, stdout, err = _main(["compare", str(HOPPING), "310007+166940@hip=100,knee=100,ankle=100", "--set", SHORT,
+    """n_p = 0.01 on every joint (in range): the knees fold through themselves (378 deg beyond the
+    limit) and the hip sinks 72 cm into the ground in step 3; the unit is not confirmed, and its
+    line says why (it used to read like any other unit that misses a limit)."""
+    code, stdout, err = _main(["compare", str(HOPPING), "310007+166940@hip=0.01,knee=0.01,ankle=0.01",
                                "--out", str(tmp_path / "c")], capsys)
     assert code == 0, err
     line = next(m for m in stdout.splitlines() if "310007" in m)
     assert line.startswith("  NO ") and "step-3 simulation IMPLAUSIBLE, not a result" in line, stdout
+
+
+def test_a_motor_starts_no_faster_than_its_no_load_speed(hopping_loaded):
+    """n_p = 100 on the hip asked step 3 to start the motor at 15 x its no-load speed (step 2's
+    speed times z = 6600), and the run was implausible from t = 0; the start is now limited to the
+    no-load speed at the supply, and the design gets its verdict (infeasible: the hip cannot keep up)."""
+    outcome = api.pipeline(api.load(HOPPING, [SHORT, "actuators.joints.hip.lever_ratio=100"]), convergence=False)
+    v = outcome.verdicts
+    assert v.status == "ok" and v.design == "infeasible" and "hip" in v.design_reason, (v.status_reason, v.design)
+    speed = next(c for c in v.plausibility if c.name == "motor_speed")
+    assert speed.value <= 3.0

@@ -78,6 +78,16 @@ def leg_length(biped: BipedModel) -> float | None:
     return float(biped.standing_height(np.zeros(biped.nq - biped.n_base), 0.0))
 
 
+def no_load_speeds(biped: BipedModel) -> np.ndarray:
+    """No-load speed of each unit at the supply, reflected to the joint: U / (k_e z) [rad/s].
+
+    The elastic robot starts each motor at step 2's computed speed, but no faster than this: a
+    unit whose ratio or spring asks for more at t = 0 could not be turning that fast (with n_p =
+    100 on BioBiped1's hip, 15 times its no-load speed).
+    """
+    return np.array([biped.supply_voltage / (u.motor.back_emf_constant * u.total_ratio) for u in biped.units])
+
+
 def output_grid(duration: float, step: float) -> np.ndarray:
     """Output times 0, step, ..., duration [s]."""
     n = int(round(duration / step))
@@ -123,7 +133,7 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
     x0e[lay["q"]] = x0[:biped.nq]
     x0e[lay["v"]] = x0[biped.nq:]
     x0e[lay["theta"]] = computed["theta_c"][0]
-    x0e[lay["dtheta"]] = computed["dtheta_c"][0]
+    x0e[lay["dtheta"]] = np.clip(computed["dtheta_c"][0], -(w0 := no_load_speeds(biped)), w0)
     if lay["current"].stop > lay["current"].start:
         x0e[lay["current"]] = [computed["tau_mc"][0, i] / u.reflected_torque(u.motor.torque_constant)
                                for i, u in enumerate(biped.units) if u.motor.inductance > 0]

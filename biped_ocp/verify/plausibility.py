@@ -217,12 +217,8 @@ def _peak_time(t: np.ndarray, a: np.ndarray) -> float:
 
 
 def _when(t: float) -> str:
-    """`` at t = 0.123 s`` (and why a peak at the start is there)."""
-    if not math.isfinite(t):
-        return ""
-    if t <= 0.0:
-        return " at t = 0 s (the elastic robot starts each motor at the speed step 2 computed for it)"
-    return f" at t = {t:.3f} s"
+    """`` at t = 0.123 s`` ("" when unknown)."""
+    return f" at t = {t:.3f} s" if math.isfinite(t) else ""
 
 
 def _trapezoid(t: np.ndarray, y: np.ndarray) -> float:
