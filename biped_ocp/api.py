@@ -34,15 +34,21 @@ if TYPE_CHECKING:  # heavy modules are imported by the verbs that need them
     from biped_ocp.sizing import SizingOutcome
 
 
-def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> LoadedProblem:
+def load(path: str | Path, overrides: list[str] | tuple[str, ...] | None = ()) -> LoadedProblem:
     """Load and validate a problem file, including the build-time checks (catalog keys, driver, gait data).
 
-    Raises :class:`biped_ocp.errors.SpecError` listing every problem with file:line (or the
-    override), field, value and what is allowed. Nothing is compiled.
+    ``overrides``: ``key=value`` strings (None: none). Raises :class:`biped_ocp.errors.SpecError`
+    listing every problem with file:line (or the override), field, value and what is allowed;
+    a single string in place of the list is a :class:`~biped_ocp.errors.UserError` (its characters
+    would otherwise be read as overrides one by one). Nothing is compiled.
     """
+    from biped_ocp.errors import UserError
     from biped_ocp.model.build_checks import build_problems
 
-    loaded = load_problem(path, overrides)
+    if isinstance(overrides, (str, bytes)):
+        raise UserError(f"overrides {overrides!r}: a single string; allowed: a list of key=value strings, e.g. "
+                        f"[{overrides!r}]")
+    loaded = load_problem(path, list(overrides or ()))
     problems = build_problems(loaded.problem, loaded.base_dir)
     if problems:
         raise loaded.located(problems)
@@ -513,6 +519,23 @@ class CompareOutcome:
     result: PipelineResult
     units: list[Any]
     report: Path | None
+    verdicts: Verdicts | None = None
+
+
+def _check_unit_groups(loaded: LoadedProblem, specs: list[Any]) -> None:
+    """Each unit with n_p gives one for every joint group of the problem and no other (before simulating)."""
+    from biped_ocp.sizing.options import SizingError
+
+    groups = list(loaded.problem.actuators.joints)
+    for spec in specs:
+        if spec.n_p is None:
+            continue
+        unknown = sorted(set(spec.n_p) - set(groups))
+        missing = [g for g in groups if g not in spec.n_p]
+        if unknown or missing:
+            raise SizingError(
+                f"unit {spec.motor}+{spec.gearhead}: n_p for {', '.join(unknown) or 'no group'} that the robot lacks, "
+                f"none for {', '.join(missing) or '-'}; allowed: one n_p for each of {', '.join(groups)}")
 
 
 def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = None,
@@ -522,24 +545,33 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
     ``units``: ``MOTOR+GEARHEAD`` (keys or order numbers), optionally ``@hip=8,knee=4,ankle=4``;
     each is screened at its n_p (default: the screen's best), simulated by step 3 with that unit on
     every joint and checked on every limit. The report goes to ``out_dir`` (default
-    ``<report folder>/compare``).
+    ``<report folder>/compare``). As :func:`size`, nothing is compared (no units, no report) when
+    the demand simulation is failed or implausible: ``verdicts`` says why.
     """
-    from biped_ocp.sizing.compare import compare_units
+    from biped_ocp.sizing.compare import compare_units, parse_unit
+    from biped_ocp.sizing.options import SizingError
 
+    if isinstance(units, str) or not units:
+        raise SizingError(f"compare needs a list of one or more units MOTOR+GEARHEAD, got {units!r}")
+    specs = [parse_unit(u) for u in units]  # a mistyped unit is refused before anything is simulated
+    _check_unit_groups(loaded, specs)
     folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "compare"
     if write:
         check_output(folder, "compare")
     biped = biped or model(loaded)
     result = simulate(loaded, biped)
+    verdicts = verify(loaded, biped, result, convergence=False).verdicts
+    if verdicts.status != "ok":  # demands from an implausible or failed simulation are not demands
+        return CompareOutcome(result=result, units=[], report=None, verdicts=verdicts)
     with progress.stage(f"comparing {len(units)} units: screen and step 3 each"):
-        compared = compare_units(loaded, biped, result, units)
+        compared = compare_units(loaded, biped, result, specs)
     report = None
     if write:
         from biped_ocp.report.compare_report import write_compare_report
 
         with progress.stage(f"comparison report: {folder}"):
             report = write_compare_report(compared, folder, title=f"{loaded.problem.name}: unit comparison")
-    return CompareOutcome(result=result, units=compared, report=report)
+    return CompareOutcome(result=result, units=compared, report=report, verdicts=verdicts)
 
 
 # ------------------------------------------------------------------------------------------ sensitivity

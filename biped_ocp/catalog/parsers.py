@@ -81,7 +81,7 @@ def _check_range(value: float, raw: object, where: _Where, need: Requirement, un
     bad = (
         (need == "positive" and not value > 0.0)
         or (need == "nonnegative" and not value >= 0.0)
-        or (need == "fraction" and not value > 0.0)
+        or (need == "fraction" and not 0.0 < value <= 1.0)
     )
     if bad:
         raise _bad_value(where, raw, _ALLOWED[need], unit)
@@ -160,7 +160,7 @@ MGDB_GEARHEAD_COLUMNS: dict[str, tuple[str, Requirement, bool, str]] = {
 
 def _read_csv(path: Path) -> list[list[str]]:
     try:
-        with path.open(newline="", encoding="utf-8") as handle:
+        with path.open(newline="", encoding="utf-8-sig") as handle:
             return [row for row in csv.reader(handle)]
     except FileNotFoundError:
         raise CatalogError(

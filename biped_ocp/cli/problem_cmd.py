@@ -23,7 +23,14 @@ def _echo(text: str) -> None:
 def validate(files: Annotated[list[Path], typer.Argument(help="problem YAML files")]) -> None:
     """Validate problem files; prints every problem found and exits 2 if any file is invalid."""
     from biped_ocp import api
+    from biped_ocp.errors import UserError
 
+    overrides = [str(f) for f in files if "=" in str(f) and not f.exists()]
+    if overrides:
+        raise UserError(f"validate takes problem files only; {', '.join(repr(o) for o in overrides)} "
+                        f"{'is an override' if len(overrides) == 1 else 'are overrides'} (key=value): allowed: "
+                        "problem files here; overrides are checked by the verbs that take them, e.g. 'biped-ocp model "
+                        "FILE key=value', which validates and builds the model without simulating")
     bad = 0
     for path, problems in api.validate(files).items():
         if problems:
@@ -158,7 +165,8 @@ def size(file: FileArg, overrides: Overrides = None,
               f"({legs * u.mass:.2f} kg robot), screen margin {u.margin:+.3f} (binding {u.binding}), n_p {n_p}")
     for c in outcome.confirmations:
         _echo(f"  step-3 check {c.motor} + {c.gearhead}: {'confirmed' if c.confirmed else 'NOT confirmed'}, margin "
-              f"{c.step3_margin:+.3f} (binding {c.step3_binding})")
+              f"{c.step3_margin:+.3f} (binding {c.step3_binding})"
+              + (f"; step-3 simulation {c.status.upper()}, not a result" if c.status != "ok" else ""))
     pu = outcome.problem_unit
     if pu:
         v = pu.step3

@@ -44,6 +44,7 @@ from biped_ocp.sizing.result import CandidateSignals, SizingResult, UnitSummary,
 from biped_ocp.sizing.screening import screen, unit_signals
 from biped_ocp.sizing.sources import demand_joints
 from biped_ocp.spec.loader import LoadedProblem
+from biped_ocp.verify.plausibility import simulation_status
 
 #: Verdicts: "agree"; "borderline" when screen utilization and step-3 peak command are both within
 #: 5 % of the supply (closer than the two models agree with each other); else "disagree".
@@ -158,17 +159,19 @@ def _confirm(k: int) -> Confirmation:
     loaded, catalog, unit, screen_result = job["loaded"], job["catalog"], job["units"][k], job["screen"]
     candidate = with_unit(job["biped"], catalog, unit.motor, unit.gearhead, dict(unit.n_p))
     res = run_pipeline(loaded, candidate)
+    status, _ = simulation_status(res, loaded.problem.checks)
     verdict = step3_verdict(loaded, res, candidate, catalog, (catalog.motor(unit.motor), catalog.gearhead(unit.gearhead)),
                             unit.n_p)
     return step3_summary(
         res,
         candidate,
+        status=status,
         motor=unit.motor,
         gearhead=unit.gearhead,
         n_p=dict(unit.n_p),
         screen_margin=unit.margin,
         screen_binding=unit.binding,
-        confirmed=res.status == "ok" and verdict.feasible,
+        confirmed=status == "ok" and verdict.feasible,
         screen_utilization=screen_utilization(screen_result, unit),
         step3_utilization=verdict.utilization(),
         step3_margin=verdict.margin,
