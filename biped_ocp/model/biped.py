@@ -321,6 +321,7 @@ class BipedModel:
                  f"c={self.contact.damping:g} s/m, mu={self.contact.friction_coefficient:g}",
                  f"  supply voltage {self.supply_voltage:g} V"
                  + (f"; driver {self.driver.describe()}" if self.driver is not None else "")]
+        lines += [f"  imported: {statement}" for statement in r.description.reduction]
         lo, hi = r.lower_limits, r.upper_limits
         for i, name in enumerate(self.actuated):
             u = self.units[i]

@@ -14,7 +14,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 import pinocchio as pin
 
-from biped_ocp.spec.robot_schema import Box, Cylinder, Link, RobotDescription
+from biped_ocp.spec.robot_schema import Box, Cylinder, Inertial, Joint, Link, RobotDescription
 
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
@@ -46,9 +46,17 @@ def link_inertia(link: Link) -> tuple[np.ndarray, np.ndarray]:
     elif isinstance(shape, Box):
         x, y, z = shape.size_m
         inertia = m / 12.0 * np.diag([y**2 + z**2, x**2 + z**2, x**2 + y**2])
+    elif isinstance(shape, Inertial):
+        ixx, ixy, ixz, iyy, iyz, izz = shape.inertia_kg_m2
+        inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]], dtype=float)
     else:  # pragma: no cover - schema guarantees the kinds
         raise TypeError(type(shape))
     return np.asarray(shape.center_m, dtype=float), inertia
+
+
+def joint_rotation(joint: Joint) -> np.ndarray:
+    """Rotation (3, 3) of a joint frame in its parent link frame (identity when the description has none)."""
+    return np.eye(3) if joint.origin_rotation is None else np.asarray(joint.origin_rotation, dtype=float)
 
 
 def _joint_model(kind: str, axis: np.ndarray) -> pin.JointModel:
@@ -175,7 +183,7 @@ def build_robot_model(description: RobotDescription, base_axes: tuple[str, ...] 
                 lo, hi = (math.radians(v) for v in (joint.range_deg or (-360.0, 360.0)))
             else:
                 lo, hi = joint.range_m or (-big, big)
-            placement = pin.SE3(np.eye(3), np.asarray(joint.origin_m, dtype=float))
+            placement = pin.SE3(joint_rotation(joint), np.asarray(joint.origin_m, dtype=float))
             jid = model.addJoint(link_joint[joint.parent], jm, placement, joint.name, np.array([big]),
                                  np.array([big]), np.array([lo]), np.array([hi]))
             link_joint[joint.child] = jid
@@ -202,10 +210,32 @@ def _xyz(v) -> str:
     return " ".join(f"{float(x):.17g}" for x in v)
 
 
+def _rpy(rotation: np.ndarray) -> str:
+    return _xyz(pin.rpy.matrixToRpy(rotation))
+
+
+def contact_frame_names(robot: RobotModel) -> dict[str, tuple[str, str]]:
+    """Contact point -> (URDF link, URDF fixed joint) names that :func:`to_urdf` writes for it.
+
+    The link is named after the point; a point whose name a link or joint of the robot already
+    has gets the suffix ``_contact``.
+    """
+    d = robot.description
+    taken = {link.name for link in d.links} | {j.name for j in d.joints} | {"world", "base_fixed"} \
+        | {f"base_{a}" for a in robot.base_axes} | {f"base_{a}_link" for a in robot.base_axes}
+    out = {}
+    for c in d.contacts:
+        link = c.name if c.name not in taken else f"{c.name}_contact"
+        out[c.name] = (link, f"{link}_fixed")
+    return out
+
+
 def to_urdf(robot: RobotModel) -> str:
     """URDF text of the model (base joints as prismatic joints between massless links).
 
-    Loading it with :func:`pinocchio.buildModelFromUrdf` gives the same mass matrix.
+    Each contact point is a massless link on a fixed joint (named by :func:`contact_frame_names`),
+    so that it is a frame of the model that :func:`pinocchio.buildModelFromUrdf` builds. Loading
+    the text gives the same mass matrix, RNEA and contact positions.
     """
     d = robot.description
     out = ['<?xml version="1.0"?>', f"<robot name={quoteattr(d.name)}>"]
@@ -237,9 +267,16 @@ def to_urdf(robot: RobotModel) -> str:
         axis = np.asarray(joint.axis, dtype=float)
         axis = axis / np.linalg.norm(axis)
         out.append(f'  <joint name={quoteattr(joint.name)} type="{joint.type}"><parent link={quoteattr(joint.parent)}/>'
-                   f'<child link={quoteattr(joint.child)}/><origin xyz="{_xyz(joint.origin_m)}" rpy="0 0 0"/>'
+                   f'<child link={quoteattr(joint.child)}/><origin xyz="{_xyz(joint.origin_m)}" '
+                   f'rpy="{_rpy(joint_rotation(joint))}"/>'
                    f'<axis xyz="{_xyz(axis)}"/><limit lower="{lo:.17g}" upper="{hi:.17g}" effort="1000" '
                    f'velocity="1000"/></joint>')
+    frames = contact_frame_names(robot)
+    for c in d.contacts:
+        link, joint_name = frames[c.name]
+        out.append(f'  <link name={quoteattr(link)}/>')
+        out.append(f'  <joint name={quoteattr(joint_name)} type="fixed"><parent link={quoteattr(c.link)}/>'
+                   f'<child link={quoteattr(link)}/><origin xyz="{_xyz(c.position_m)}" rpy="0 0 0"/></joint>')
     out.append("</robot>")
     return "\n".join(out) + "\n"
 

@@ -30,6 +30,8 @@ from biped_ocp.spec.messages import (  # noqa: F401  (re-exported: the sweep loa
 from biped_ocp.spec.overrides import _apply_override, _OverrideError, _unshare, parse_override  # noqa: F401
 from biped_ocp.spec.problem import MAX_NAME_BYTES, Problem, folder_name_problem
 from biped_ocp.spec.robot_schema import RobotDescription
+from biped_ocp.spec.urdf_loader import declaration_locator, load_urdf_robot, urdf_file_problem
+from biped_ocp.spec.urdf_schema import UrdfRobot, is_urdf_import
 from biped_ocp.spec.yaml_io import (  # noqa: F401  (re-exported)
     MAX_INT_DIGITS,
     MAX_YAML_BYTES,
@@ -106,14 +108,17 @@ def _load_robot(path: Path, overrides: list[tuple[str, tuple[str, ...], Any]] = 
     locs: dict[tuple, str] = {}
     if overrides:
         _unshare(data)
+    schema = UrdfRobot if is_urdf_import(data) else RobotDescription
     for text, keys, value in overrides:
         try:
-            locs[_apply_override(data, keys, value, text, RobotDescription, shown_prefix="robot.")] = text
+            locs[_apply_override(data, keys, value, text, schema, shown_prefix="robot.")] = text
         except _OverrideError as exc:
             problems.append(f"command-line override {text!r}: {exc.message}")
     source = _Source(path, data, locs, ("robot",))
     if problems:
         return None, problems, source
+    if schema is UrdfRobot:
+        return load_urdf_robot(data, path, locs)
     try:
         return RobotDescription.model_validate(_plain(data)), [], source
     except ValidationError as exc:
@@ -198,6 +203,13 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
         if isinstance(robot_ref, str):
             robot_file_overrides.append((text, keys[1:], value))
             continue
+        if is_urdf_import(robot_ref):
+            try:
+                loc = _apply_override(robot_ref, keys[1:], value, text, UrdfRobot, shown_prefix="robot.")
+                override_locs[("robot", *loc)] = text
+            except _OverrideError as exc:
+                problems.append(f"command-line override {text!r}: {exc.message}")
+            continue
         try:
             override_locs[_apply_override(data, keys, value, text)] = text
         except _OverrideError as exc:
@@ -205,8 +217,21 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
 
     plain = _plain(data)
     robot_source: _Source | None = None  # set when the robot comes from its own file
+    robot_where = None  # set for a robot imported from a URDF
     robot_failed = False
-    if isinstance(robot_ref, str):
+    if isinstance(robot_ref, str) and robot_ref.lower().endswith(".urdf"):
+        problems.append(urdf_file_problem(_Source(path, data, override_locs).where(("robot",)), robot_ref))
+        robot_failed = True
+    elif is_urdf_import(robot_ref):
+        inline = {loc[1:]: text for loc, text in override_locs.items() if loc[:1] == ("robot",)}
+        robot, robot_problems, decl_source = load_urdf_robot(robot_ref, path, inline, prefix=("robot",))
+        robot_where = declaration_locator(decl_source)
+        if robot is None:
+            problems.extend(robot_problems)
+            robot_failed = True
+        else:
+            plain["robot"] = robot
+    elif isinstance(robot_ref, str):
         robot_path = Path(robot_ref).expanduser()
         robot_path = robot_path if robot_path.is_absolute() else path.parent / robot_path
         if not robot_path.is_file():
@@ -217,6 +242,8 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
             robot_failed = True
         else:
             robot, robot_problems, robot_source = _load_robot(robot_path, robot_file_overrides)
+            if is_urdf_import(robot_source.data):
+                robot_where = declaration_locator(robot_source)
             if robot is None:
                 problems.extend(robot_problems)
                 robot_failed = True
@@ -238,6 +265,8 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
     source = _Source(path, data, override_locs)
 
     def locate(loc: tuple) -> str:
+        if loc[:1] == ("robot",) and robot_where is not None:
+            return robot_where(loc[1:])
         if loc[:1] == ("robot",) and robot_source is not None:
             return robot_source.where(loc[1:])
         return source.where(loc)

@@ -139,7 +139,7 @@ def _format_loc(loc: tuple) -> str:
     return "".join(parts) or "(top level)"
 
 
-_TAGS = {"hopping", "running", "cylinder", "box"}
+_TAGS = {"hopping", "running", "cylinder", "box", "inertial"}
 
 
 def _is_tag(key: Any, previous: Any, keep_tags: bool) -> bool:

@@ -70,6 +70,41 @@ class Box(Frozen):
     center_m: Vec3 = (0.0, 0.0, 0.0)
 
 
+class Inertial(Frozen):
+    """Explicit inertial parameters of a link, as a URDF ``<inertial>`` element gives them.
+
+    Attributes
+    ----------
+    center_m : tuple of 3 floats
+        Centre of mass in the link frame [m].
+    inertia_kg_m2 : tuple of 6 floats
+        ``(ixx, ixy, ixz, iyy, iyz, izz)`` about the centre of mass, link-frame axes [kg m^2]; the
+        tensor must be positive semi-definite.
+    """
+
+    kind: Literal["inertial"] = "inertial"
+    center_m: Vec3 = (0.0, 0.0, 0.0)
+    inertia_kg_m2: tuple[FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat]
+
+    @field_validator("inertia_kg_m2")
+    @classmethod
+    def _positive_semidefinite(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        ixx, ixy, ixz, iyy, iyz, izz = v
+        rows = ((ixx, ixy, ixz), (ixy, iyy, iyz), (ixz, iyz, izz))
+        minors = (ixx, ixx * iyy - ixy * ixy, _det3(rows))
+        scale = max(abs(x) for x in v) or 1.0
+        if ixx < -1e-12 * scale or iyy < -1e-12 * scale or izz < -1e-12 * scale or minors[1] < -1e-12 * scale**2 \
+                or minors[2] < -1e-12 * scale**3:
+            raise ValueError("the inertia tensor is not positive semi-definite")
+        return v
+
+
+def _det3(m: tuple[tuple[float, float, float], ...]) -> float:
+    """Determinant of a 3x3 matrix given by rows."""
+    (a, b, c), (d, e, f), (g, h, i) = m
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
 class Link(Frozen):
     """A rigid body with uniform mass distribution over ``shape``.
 
@@ -79,14 +114,14 @@ class Link(Frozen):
         Unique link name.
     mass_kg : float
         Mass [kg], within :data:`LINK_MASS_RANGE_KG` (1 g to 500 kg).
-    shape : Cylinder or Box
-        Geometry giving the centre of mass and the inertia tensor.
+    shape : Cylinder, Box or Inertial
+        Geometry giving the centre of mass and the inertia tensor (or both given explicitly).
     """
 
     name: str = Field(min_length=1)
     mass_kg: Annotated[float, Strict(), AllowInfNan(False),
                        Field(ge=LINK_MASS_RANGE_KG[0], le=LINK_MASS_RANGE_KG[1])]
-    shape: Annotated[Cylinder | Box, Field(discriminator="kind")]
+    shape: Annotated[Cylinder | Box | Inertial, Field(discriminator="kind")]
 
 
 class Joint(Frozen):
@@ -101,7 +136,10 @@ class Joint(Frozen):
     parent, child : str
         Link names (``parent`` may be ``"world"`` for base joints).
     origin_m : tuple of 3 floats
-        Position of the joint frame in the parent link frame [m] (no rotation offset).
+        Position of the joint frame in the parent link frame [m].
+    origin_rotation : 3 rows of 3 floats, optional
+        Rotation of the joint frame in the parent link frame (rows of the matrix; None: none).
+        Written by the URDF import for a joint whose frame is rotated.
     axis : tuple of 3 floats
         Joint axis in the joint frame (any direction; normalised on use).
     range_deg : (float, float), optional
@@ -118,12 +156,27 @@ class Joint(Frozen):
     parent: str
     child: str
     origin_m: Vec3 = (0.0, 0.0, 0.0)
+    origin_rotation: tuple[Vec3, Vec3, Vec3] | None = None
     axis: Vec3
     range_deg: tuple[FiniteFloat, FiniteFloat] | None = None
     range_m: tuple[FiniteFloat, FiniteFloat] | None = None
     group: str | None = None
 
     _axis_nonzero = field_validator("axis")(_nonzero_axis)
+
+    @field_validator("origin_rotation")
+    @classmethod
+    def _orthonormal(cls, rows: tuple | None) -> tuple | None:
+        if rows is None:
+            return rows
+        for i in range(3):
+            for j in range(3):
+                dot = sum(rows[i][k] * rows[j][k] for k in range(3))
+                if abs(dot - (1.0 if i == j else 0.0)) > 1e-9:
+                    raise ValueError("origin_rotation is not a rotation matrix (rows must be orthonormal)")
+        if _det3(rows) < 0:
+            raise ValueError("origin_rotation is a reflection (determinant -1), not a rotation")
+        return rows
 
     @model_validator(mode="after")
     def _range_fits_type(self) -> "Joint":
@@ -210,6 +263,9 @@ class RobotDescription(Frozen):
         The bodies, the joints between them, and the ground contact points.
     passive_springs : list of PassiveSpring
         Passive monoarticular springs (none on the simulated BioBiped1 of the paper).
+    reduction : list of str
+        How a robot imported from a URDF was reduced (joints locked, links merged, joints
+        converted), one statement each; empty for a robot written as YAML.
     """
 
     name: str
@@ -219,6 +275,7 @@ class RobotDescription(Frozen):
     joints: list[Joint] = Field(default_factory=list)
     contacts: list[ContactPoint] = Field(default_factory=list)
     passive_springs: list[PassiveSpring] = Field(default_factory=list)
+    reduction: list[str] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _tree(self) -> "RobotDescription":

@@ -1,0 +1,68 @@
+# Vertical hopping of ODRI's Bolt, a biped without ankles (hip abduction, hip and knee flexion per leg),
+# imported from its URDF (problems/robots/bolt/bolt.urdf, a copy of the file in the example-robot-data
+# package; licences in problems/robots/bolt/README.md) and reduced to the sagittal plane: both hip
+# abductions locked at 0 deg, hip and knee flexion kept, the feet (URDF links FL_FOOT, FR_FOOT) as the
+# contact points. Bolt's joints turn about +y: hip + = extension, knee + = flexion (the opposite signs of
+# BioBiped1's). The profile is the paper's hopping profile in those signs, on Table I units with springs
+# scaled to Bolt's 1.3 kg.
+description: "Bolt (ODRI) from its URDF, sagittal reduction, 3.125 Hz hopping profile, Table I units"
+robot:
+  urdf: robots/bolt/bolt.urdf
+  joints:
+    FL_HFE: {group: hip, leg: left}
+    FL_KFE: {group: knee, leg: left, range_deg: [0.0, 120.0]}
+    FR_HFE: {group: hip, leg: right}
+    FR_KFE: {group: knee, leg: right, range_deg: [0.0, 120.0]}
+  locked: {FL_HAA: 0.0, FR_HAA: 0.0}
+  contacts:
+    - {name: foot_l, frame: FL_FOOT, foot: left}
+    - {name: foot_r, frame: FR_FOOT, foot: right}
+motion:
+  kind: hopping
+reference:
+  kind: hopping
+  q1_deg: {hip: 0.0, knee: 10.0}
+  q2_deg: {hip: -20.0, knee: 50.0}
+  cycle_s: 0.32
+  turnaround_s: 0.010
+actuators:
+  supply_voltage_v: 24.0
+  joints:
+    hip:
+      motor: &re30
+        name: "RE 30 60 W 24 V (310007), Table I"
+        torque_constant_nm_per_a: 0.026
+        back_emf_constant_v_s_per_rad: 0.026
+        resistance_ohm: 0.611
+        rotor_inertia_kg_m2: 3.3e-6
+      gearhead: &gp32
+        name: "GP 32 C 66:1 (166940), Table I"
+        ratio: 66.0
+        inertia_kg_m2: 7.0e-8
+        viscous_damping_nm_s_per_rad: 1.0e-5
+      lever_ratio: 1.0
+      stiffness_nm_per_rad: 40.0
+      damping_nm_s_per_rad: 0.05
+    knee:
+      motor: *re30
+      gearhead: *gp32
+      lever_ratio: 1.0
+      stiffness_nm_per_rad: 20.0
+      damping_nm_s_per_rad: 0.05
+contact:
+  stiffness_n_per_m_pow: 2.0e6
+  exponent: 1.5
+  damping_s_per_m: 3.0
+  friction_coefficient: 0.8
+  friction_velocity_m_per_s: 0.01
+pipeline:
+  duration_s: 1.5
+  stiff_pd:
+    kp: {hip: 40.0, knee: 20.0}
+    kd: {hip: 4.0, knee: 2.0}
+  motor_pd:
+    kp: {hip: 32.0, knee: 32.0}
+    kd: {hip: 5.0, knee: 5.0}
+  feedforward: true
+  derivative_filter: {cutoff_hz: 10.0}
+  integrator: {method: cvodes, rtol: 1.0e-5, atol: 1.0e-7, output_step_s: 0.001}
