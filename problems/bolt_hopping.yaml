@@ -9,9 +9,9 @@ description: "Bolt (ODRI) from its URDF, sagittal reduction, 3.125 Hz hopping pr
 robot:
   urdf: robots/bolt/bolt.urdf
   joints:
-    FL_HFE: {group: hip, leg: left}
+    FL_HFE: {group: hip, leg: left, range_deg: [-90.0, 90.0]}
     FL_KFE: {group: knee, leg: left, range_deg: [0.0, 120.0]}
-    FR_HFE: {group: hip, leg: right}
+    FR_HFE: {group: hip, leg: right, range_deg: [-90.0, 90.0]}
     FR_KFE: {group: knee, leg: right, range_deg: [0.0, 120.0]}
   locked: {FL_HAA: 0.0, FR_HAA: 0.0}
   contacts:

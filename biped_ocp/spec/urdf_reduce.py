@@ -267,7 +267,7 @@ def lock_values(doc: UrdfDocument, decl: UrdfRobot, base: str, below: set[str]
     undeclared = []
     by_name = {j.name: j for j in doc.joints}
     for j in doc.joints:
-        if j.child not in below or j.type == "fixed" or j.name in decl.joints:
+        if j.child not in below or j.child == base or j.type == "fixed" or j.name in decl.joints:
             continue
         if j.type in ("floating", "planar"):
             out.append((("urdf",), f"joint {j.name!r} is {j.type} {_at(doc, j.line)} inside the tree below the base "
@@ -295,7 +295,8 @@ def lock_values(doc: UrdfDocument, decl: UrdfRobot, base: str, below: set[str]
         out.append((("joints",), f"the URDF {doc.path} has movable joints neither kept nor locked: {listed}; allowed: "
                     "each in robot.joints (kept) or robot.locked (held at an angle), or lock_others: true"))
     for j in doc.joints:
-        if j.child not in below or j.mimic is None or j.name in decl.joints or j.name in decl.locked:
+        if j.child not in below or j.child == base or j.mimic is None or j.name in decl.joints \
+                or j.name in decl.locked:
             continue
         master = by_name.get(j.mimic.joint)
         if master is None or master.name in decl.joints or master.name not in values:
