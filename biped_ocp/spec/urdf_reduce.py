@@ -301,7 +301,7 @@ def lock_values(doc: UrdfDocument, decl: UrdfRobot, base: str, below: set[str]
         master = by_name.get(j.mimic.joint)
         if master is None or master.name in decl.joints or master.name not in values:
             why = "is kept as a degree of freedom" if master is not None and master.name in decl.joints else \
-                "is not a locked joint of the URDF"
+                "is not locked" if master is not None else "is not a joint of the URDF"
             out.append((("urdf",), f"joint {j.name!r} mimics {j.mimic.joint!r}, which {why} {_at(doc, j.mimic.line)}; "
                         "the tool does not model coupled joints; allowed: lock the joint it mimics"))
             continue
