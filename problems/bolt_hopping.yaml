@@ -66,3 +66,27 @@ pipeline:
   feedforward: true
   derivative_filter: {cutoff_hz: 10.0}
   integrator: {method: cvodes, rtol: 1.0e-5, atol: 1.0e-7, output_step_s: 0.001}
+# optimize: both legs in the OCP (symmetry none: the optimizer's mirror pairs joints by _l/_r name
+# suffixes, and Bolt's are FL_/FR_ prefixes), a coarser mesh than problems/ocp_hopping.yaml
+ocp:
+  transcription: {kind: radau, degree: 2}
+  mesh: {intervals: 80, flight_share: 0.5}
+  cycle: {min_s: 0.25, max_s: 0.6}
+  symmetry: none
+  anchor: liftoff
+  constraints:
+    voltage: {enabled: true}
+    joint_range: {enabled: true}
+    flight_time: {enabled: true, min_s: 0.2}
+    clearance: {enabled: true, min_m: 0.05}
+    stance_time: {enabled: true, min_s: 0.08}
+    peak_grf: {enabled: true, max_bw: 6.0}
+  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  continuation:
+    - {contact_smoothing_m: 3.0e-3, friction_velocity_m_per_s: 0.3, intervals: 40}
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}
+    - {contact_smoothing_m: 3.0e-4, friction_velocity_m_per_s: 0.03, intervals: 40}
+    - {contact_smoothing_m: 1.7320508e-4, friction_velocity_m_per_s: 0.017320508}
+  initial_guess: pipeline
+  settle_cycles: 3
+  solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0, mesh_start_mu_init: 1.0e-3}
