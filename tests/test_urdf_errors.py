@@ -75,6 +75,8 @@ CASES = {
                                        "a URDF file alone does not say which joints are actuated"),
     "massless moving body": (('<mass value="0.8"/>', '<mass value="0.0"/>'), None, "kangaroo.urdf:27",
                              "body 'thigh_l' (links ['thigh_l']) has mass 0 kg"),
+    "contact named as a body": (None, ("{name: toe_r, frame: foot_r,", "{name: shank_r, frame: foot_r,"),
+                                "problem.yaml:16", "value 'shank_r' is also the name of a body or joint"),
     "schema: contact with frame and sphere": (None, ("frame: foot_r,", "frame: foot_r, sphere: foot_r,"),
                                               "problem.yaml:16", "give exactly one of frame"),
 }

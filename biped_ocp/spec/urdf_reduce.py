@@ -487,6 +487,15 @@ def _check_legs(red: _Reduction, contacts: list[ContactPoint]) -> None:
                                  f"{j.name!r} belong to {feet or 'no foot'}; allowed: the one foot below the joint"))
 
 
+def _check_contact_names(red: _Reduction, bodies: list[Link]) -> None:
+    """A contact point may not share its name with a body or a kept joint (the model's frames of those)."""
+    taken = {b.name for b in bodies} | {j.name for j in red.joints}
+    for k, c in enumerate(red.decl.contacts):
+        if c.name in taken:
+            red.problems.append((("contacts", k, "name"), f"value {c.name!r} is also the name of a body or joint of "
+                                 "the reduced robot; allowed: a name of its own (e.g. foot_l)"))
+
+
 def reduce_urdf(doc: UrdfDocument, decl: UrdfRobot) -> tuple[RobotDescription | None, Problems]:
     """Reduce a URDF to the robot description of the declaration's plane.
 
@@ -525,6 +534,7 @@ def reduce_urdf(doc: UrdfDocument, decl: UrdfRobot) -> tuple[RobotDescription | 
     contacts = _contacts(red)
     _check_planar(red, decl.plane)
     _check_legs(red, contacts)
+    _check_contact_names(red, bodies)
     if red.problems:
         return None, red.problems
     return RobotDescription(name=decl.name or doc.name, source=f"URDF {doc.path}", base_link=base, links=bodies,
