@@ -133,3 +133,18 @@ def test_cli_validate_exits_2_without_traceback(tmp_path):
                           timeout=120)
     assert proc.returncode == 2, proc.stderr
     assert "did you mean 'foot_r'?" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_overrides_of_an_inline_declaration_name_the_override():
+    bolt = ROOT / "problems" / "bolt_hopping.yaml"
+    with pytest.raises(SpecError) as err:
+        load_problem(bolt, ["robot.contacts.0.frame=FL_FOT"])
+    text = str(err.value)
+    assert text.startswith("command-line override 'robot.contacts.0.frame=FL_FOT': robot.contacts[0].frame: value "
+                           "'FL_FOT' is not a link or joint of"), text
+    assert "(did you mean 'FL_FOOT'?)" in text and "belong to no foot" not in text
+    with pytest.raises(SpecError) as err:
+        load_problem(bolt, ["robot.locked.FL_HAB=5.0"])
+    assert "(did you mean 'FL_HAA'?)" in str(err.value)
+    robot = load_problem(bolt, ["robot.locked.FL_HAA=0.0", "robot.lock_others=true"]).problem.robot
+    assert robot.joints[0].name == "FL_HFE"

@@ -533,7 +533,8 @@ def reduce_urdf(doc: UrdfDocument, decl: UrdfRobot) -> tuple[RobotDescription | 
     bodies = _bodies(red)
     contacts = _contacts(red)
     _check_planar(red, decl.plane)
-    _check_legs(red, contacts)
+    if len(contacts) == len(decl.contacts):  # a leg is checked against the feet only when every contact is known
+        _check_legs(red, contacts)
     _check_contact_names(red, bodies)
     if red.problems:
         return None, red.problems
