@@ -230,3 +230,16 @@ def test_imported_robot_written_as_yaml_is_the_same_description(tmp_path):
     with path.open("w") as fh:
         YAML().dump(robot.model_dump(mode="json"), fh)
     assert load_robot(path) == robot
+
+
+@pytest.mark.slow
+def test_bolt_runs_from_the_command_line(tmp_path):
+    """The pipeline on the imported robot (compiles its simulators on a cold cache: ~1 min)."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "biped_ocp", "run", str(BOLT), "pipeline.duration_s=0.64",
+                           "report.animation=false", "--out", str(tmp_path / "rep")], capture_output=True, text=True,
+                          timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    assert "simulation status: OK" in proc.stdout
