@@ -16,7 +16,7 @@ import pytest
 
 from biped_ocp.model.rigid_body import CasadiDynamics
 from biped_ocp.model.robot import build_robot_model, contact_frame_names, to_urdf
-from biped_ocp.model.urdf_import import compare_with_reference, pinocchio_reduced_model
+from biped_ocp.model.urdf_import import compare_with_reference, pinocchio_agreement, pinocchio_reduced_model
 from biped_ocp.spec.loader import load_problem, load_robot
 from biped_ocp.spec.robot_schema import RobotDescription
 from biped_ocp.spec.urdf_reduce import reduce_urdf, resolve_urdf_path
@@ -147,6 +147,15 @@ def test_kangaroo_matches_pinocchio_reduced_model():
     reference = pinocchio_reduced_model(DATA / "kangaroo.urdf", decl)
     agreement = compare_with_reference(robot, reference, {"toe_r": ("foot_r", np.array([0.09, 0.0, -0.05]))})
     assert agreement.worst() < 1e-12, agreement
+
+
+def test_loaded_problem_carries_the_import_for_the_pinocchio_check():
+    loaded = load_problem(KANGAROO)
+    decl, path = loaded.robot_import
+    assert path == DATA / "kangaroo.urdf" and "hip_l" in decl.joints
+    agreement = pinocchio_agreement(build_robot_model(loaded.problem.robot, ("z",)), decl, path)
+    assert agreement.worst() < 1e-12 and agreement.states == 20
+    assert load_problem(ROOT / "problems" / "one_leg_hopping.yaml").robot_import is None
 
 
 def test_kangaroo_sphere_contacts_are_the_lowest_points_at_zero():

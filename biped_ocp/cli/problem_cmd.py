@@ -48,6 +48,13 @@ def model(file: FileArg, overrides: Overrides = None,
     loaded = api.load(file, overrides or [])
     biped = api.model(loaded)
     _echo(biped.summary())
+    if loaded.robot_import is not None:
+        from biped_ocp.model.urdf_import import pinocchio_agreement
+
+        decl, path = loaded.robot_import
+        a = pinocchio_agreement(biped.robot, decl, path)
+        _echo(f"  imported: against Pinocchio's buildModelFromUrdf + buildReducedModel of {path} at {a.states} random "
+              f"states: max |dM| {a.mass_matrix:.1e}, |dRNEA| {a.rnea:.1e}, |dp contacts| {a.contacts:.1e}")
     if urdf is not None:
         write_urdf(biped.robot, urdf)
         _echo(f"wrote {urdf}")

@@ -144,3 +144,41 @@ def compare_with_reference(robot: RobotModel, reference: pin.Model, contact_fram
             err_p = max(err_p, float(np.max(np.abs(p - pr))))
         worst = np.maximum(worst, [np.max(np.abs(m - mr)), np.max(np.abs(tau - tau_ref)), err_p])
     return Agreement(mass_matrix=float(worst[0]), rnea=float(worst[1]), contacts=float(worst[2]), states=states)
+
+
+def _reference_points(reference: pin.Model, path: Path, decl: UrdfRobot) -> dict[str, tuple[str, np.ndarray]]:
+    """Contact point -> (frame of ``reference``, point in it [m]) as the declaration defines them."""
+    doc = read_urdf(path)
+    data = reference.createData()
+    pin.framesForwardKinematics(reference, data, pin.neutral(reference))
+    out = {}
+    for c in decl.contacts:
+        offset = np.asarray(c.offset_m, dtype=float)
+        if c.frame is not None:
+            out[c.name] = (c.frame, offset)
+            continue
+        sphere = doc.link(c.sphere).spheres[c.index]
+        rot = data.oMf[reference.getFrameId(c.sphere)].rotation
+        out[c.name] = (c.sphere, np.asarray(sphere.center) + rot.T @ np.array([0.0, 0.0, -sphere.radius]) + offset)
+    return out
+
+
+def pinocchio_agreement(robot: RobotModel, decl: UrdfRobot, path: str | Path, states: int = 20) -> Agreement:
+    """How closely an imported robot matches Pinocchio's reduced model of its URDF (fixed base, random states).
+
+    Parameters
+    ----------
+    robot : RobotModel
+        The imported robot's model (its base axes are ignored: it is rebuilt on a fixed base).
+    decl : UrdfRobot
+        The import declaration.
+    path : path
+        The URDF file.
+    states : int
+        Seeded random states compared.
+    """
+    from biped_ocp.model.robot import build_robot_model
+
+    fixed = build_robot_model(robot.description, ())
+    reference = pinocchio_reduced_model(path, decl)
+    return compare_with_reference(fixed, reference, _reference_points(reference, Path(path), decl), states=states)

@@ -30,7 +30,7 @@ from biped_ocp.spec.messages import (  # noqa: F401  (re-exported: the sweep loa
 from biped_ocp.spec.overrides import _apply_override, _OverrideError, _unshare, parse_override  # noqa: F401
 from biped_ocp.spec.problem import MAX_NAME_BYTES, Problem, folder_name_problem
 from biped_ocp.spec.robot_schema import RobotDescription
-from biped_ocp.spec.urdf_loader import declaration_locator, load_urdf_robot, urdf_file_problem
+from biped_ocp.spec.urdf_loader import declaration_locator, imported_urdf, load_urdf_robot, urdf_file_problem
 from biped_ocp.spec.urdf_schema import UrdfRobot, is_urdf_import
 from biped_ocp.spec.yaml_io import (  # noqa: F401  (re-exported)
     MAX_INT_DIGITS,
@@ -58,12 +58,16 @@ class LoadedProblem:
         The problem file.
     overrides : tuple of str
         The ``key=value`` overrides applied (``robot.*`` ones to the robot file's content).
+    robot_import : (UrdfRobot, Path) or None
+        The import declaration and URDF file of a robot read from a URDF (set by :func:`load_problem`).
     """
 
     problem: Problem
     path: Path
     overrides: tuple[str, ...] = ()
     locator: Any = field(default=None, compare=False, repr=False)
+    #: (declaration, URDF file) of a robot imported from a URDF, else None
+    robot_import: Any = field(default=None, compare=False, repr=False)
 
     def located(self, problems: list[tuple[tuple, str]]) -> SpecError:
         """Checks found after loading (at model build: catalog keys, gait files) as file:line errors.
@@ -218,6 +222,7 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
     plain = _plain(data)
     robot_source: _Source | None = None  # set when the robot comes from its own file
     robot_where = None  # set for a robot imported from a URDF
+    robot_import = None
     robot_failed = False
     if isinstance(robot_ref, str) and robot_ref.lower().endswith(".urdf"):
         problems.append(urdf_file_problem(_Source(path, data, override_locs).where(("robot",)), robot_ref))
@@ -226,6 +231,7 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
         inline = {loc[1:]: text for loc, text in override_locs.items() if loc[:1] == ("robot",)}
         robot, robot_problems, decl_source = load_urdf_robot(robot_ref, path, inline, prefix=("robot",))
         robot_where = declaration_locator(decl_source)
+        robot_import = imported_urdf(robot_ref, path) if robot is not None else None
         if robot is None:
             problems.extend(robot_problems)
             robot_failed = True
@@ -244,6 +250,7 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
             robot, robot_problems, robot_source = _load_robot(robot_path, robot_file_overrides)
             if is_urdf_import(robot_source.data):
                 robot_where = declaration_locator(robot_source)
+                robot_import = imported_urdf(robot_source.data, robot_path) if robot is not None else None
             if robot is None:
                 problems.extend(robot_problems)
                 robot_failed = True
@@ -271,7 +278,8 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
             return robot_source.where(loc[1:])
         return source.where(loc)
 
-    loaded = LoadedProblem(problem=problem, path=path, overrides=tuple(overrides), locator=locate)
+    loaded = LoadedProblem(problem=problem, path=path, overrides=tuple(overrides), locator=locate,
+                           robot_import=robot_import)
     cross = cross_field_problems(loaded)
     if cross:
         raise loaded.located(cross)

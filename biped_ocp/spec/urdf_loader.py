@@ -63,6 +63,16 @@ def load_urdf_robot(node: Any, file: Path, overrides: dict[tuple, str] | None = 
             "Value error, ", "")) for e in exc.errors(include_url=False)]), source
 
 
+def imported_urdf(node: Any, file: Path) -> tuple[UrdfRobot, Path] | None:
+    """The declaration and URDF file of a robot that :func:`load_urdf_robot` imported (None if it cannot be)."""
+    try:
+        decl = UrdfRobot.model_validate(_plain(node))
+    except ValidationError:
+        return None
+    path, _ = resolve_urdf_path(decl, file.parent)
+    return (decl, path) if path is not None else None
+
+
 def declaration_locator(source: _Source):
     """``where(loc)`` for checks that name fields of the imported description: the declaration's nearest key.
 
