@@ -113,9 +113,17 @@ def _share_dirs() -> list[Path]:
     return out
 
 
+def _expand(text: str) -> Path:
+    """``~`` and ``~user`` expanded where they can be (an unknown user's ``~name`` stays as written)."""
+    try:
+        return Path(text).expanduser()
+    except RuntimeError:
+        return Path(text)
+
+
 def package_search_dirs(decl: UrdfRobot, base_dir: Path) -> list[Path]:
     """Folders searched for ``package://NAME/...``, in order."""
-    dirs = [(base_dir / Path(d).expanduser()) for d in decl.package_dirs]
+    dirs = [base_dir / _expand(d) for d in decl.package_dirs]
     dirs += [Path(d) for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
     return dirs + _share_dirs()
 
@@ -139,7 +147,7 @@ def resolve_urdf_path(decl: UrdfRobot, base_dir: Path) -> tuple[Path | None, str
         return None, (f"value {text!r}: package {name!r} with {rest!r} was not found in any of the package folders "
                       f"({shown}); allowed: a package:// path found below robot.package_dirs, ROS_PACKAGE_PATH or "
                       "an installed package's share folder, or a path relative to the file")
-    path = Path(text[len("file://"):] if text.startswith("file://") else text).expanduser()
+    path = _expand(text[len("file://"):] if text.startswith("file://") else text)
     path = path if path.is_absolute() else base_dir / path
     if not path.is_file():
         what = "is a directory" if path.is_dir() else "not found"

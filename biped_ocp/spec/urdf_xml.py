@@ -293,10 +293,14 @@ def read_urdf(path: Path) -> UrdfDocument:
         unknown joint type, a duplicate name, a joint naming a link that does not exist, a link
         with two parents.
     """
-    size = path.stat().st_size
-    if size > MAX_URDF_BYTES:
-        raise SpecError([f"{path}: the URDF is {size} bytes; allowed: at most {MAX_URDF_BYTES} bytes"])
-    root = _parse_xml(path, path.read_bytes())
+    try:
+        size = path.stat().st_size
+        if size > MAX_URDF_BYTES:
+            raise SpecError([f"{path}: the URDF is {size} bytes; allowed: at most {MAX_URDF_BYTES} bytes"])
+        text = path.read_bytes()
+    except OSError as exc:
+        raise SpecError([f"{path}: the URDF cannot be read: {exc.strerror or exc}"]) from None
+    root = _parse_xml(path, text)
     if root.tag != "robot":
         raise SpecError([f"{path}:{root.line}: the root element is <{root.tag}>; allowed: <robot> (a URDF file)"])
     problems = _Problems(path)
