@@ -7,6 +7,7 @@ key words of the explanation.
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -148,3 +149,47 @@ def test_overrides_of_an_inline_declaration_name_the_override():
     assert "(did you mean 'FL_HAA'?)" in str(err.value)
     robot = load_problem(bolt, ["robot.locked.FL_HAA=0.0", "robot.lock_others=true"]).problem.robot
     assert robot.joints[0].name == "FL_HFE"
+
+
+_URDF_TEXT = (DATA / "kangaroo.urdf").read_text()
+_PROBLEM_TEXT = (DATA / "kangaroo_hopping.yaml").read_text()
+
+
+def test_mutated_urdf_is_a_user_error_or_a_robot(tmp_path):
+    """Random edits of the URDF (lines dropped or doubled, attribute values replaced): a SpecError or a robot."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    from biped_ocp.errors import UserError
+
+    lines = _URDF_TEXT.splitlines()
+    values = st.sampled_from(["", "0", "-1", "1e400", "nan", "1 2", "a b c", "world", "pelvis", "foot_r", "fixed",
+                              "floating", "planar", "continuous", "prismatic", "shoulder", "0 0 0", "0 1 0"])
+    counter = iter(range(10**9))
+
+    @settings(max_examples=int(os.environ.get("URDF_FUZZ_EXAMPLES", "100")), deadline=None, database=None, derandomize=True,
+              suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+    @given(st.lists(st.tuples(st.integers(0, len(lines) - 1), st.sampled_from(["drop", "double", "value"]), values),
+                    min_size=1, max_size=4))
+    def check(edits):
+        out = list(lines)
+        for index, op, value in edits:
+            index %= len(out)
+            if op == "drop":
+                del out[index]
+            elif op == "double":
+                out.insert(index, out[index])
+            else:
+                out[index] = re.sub(r'="[^"]*"', f'="{value}"', out[index], count=1)
+            if not out:
+                out = ["<robot/>"]
+        folder = tmp_path / str(next(counter))
+        folder.mkdir()
+        (folder / "kangaroo.urdf").write_text("\n".join(out))
+        (folder / "problem.yaml").write_text(_PROBLEM_TEXT)
+        try:
+            load_problem(folder / "problem.yaml")
+        except UserError as exc:
+            assert str(exc).strip()
+
+    check()
