@@ -19,6 +19,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from pydantic import ValidationError
+
 from biped_ocp.spec.base import Loc
 from biped_ocp.spec.messages import _did_you_mean
 from biped_ocp.spec.robot_schema import LINK_MASS_RANGE_KG, ContactPoint, Inertial, Joint, Link, RobotDescription
@@ -411,13 +413,18 @@ def _bodies(red: _Reduction) -> list[Link]:
         names = [lk.name for lk, _ in links]
         if len(names) > 1:
             red.statements.append(f"body {body}: links {', '.join(names)} merged (fixed and locked joints)")
+        where = _at(red.doc, red.doc.link(body).line)
         if mass < lo:
-            red.problems.append((("joints",), f"body {body!r} (links {names}) has mass {mass:g} kg "
-                                 f"{_at(red.doc, red.doc.link(body).line)}; allowed: at least {lo:g} kg per moving body "
-                                 "(lock the joint that carries it, or keep a joint below a link with mass)"))
-            mass = lo
-        out.append(Link(name=body, mass_kg=mass, shape=Inertial(center_m=com, inertia_kg_m2=(
-            i[0][0], i[0][1], i[0][2], i[1][1], i[1][2], i[2][2]))))
+            red.problems.append((("joints",), f"body {body!r} (links {names}) has mass {mass:g} kg {where}; allowed: "
+                                 f"at least {lo:g} kg per moving body (lock the joint that carries it, or keep a "
+                                 "joint below a link with mass)"))
+            continue
+        try:
+            out.append(Link(name=body, mass_kg=mass, shape=Inertial(center_m=com, inertia_kg_m2=(
+                i[0][0], i[0][1], i[0][2], i[1][1], i[1][2], i[2][2]))))
+        except ValidationError as exc:
+            why = "; ".join(e["msg"].replace("Value error, ", "") for e in exc.errors(include_url=False))
+            red.problems.append((("urdf",), f"body {body!r} (links {names}) {where}: {why}"))
     return out
 
 

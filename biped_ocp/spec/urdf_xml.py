@@ -182,6 +182,16 @@ def _origin(el: _Element, problems: _Problems, what: str) -> tuple[tuple, tuple]
     return xyz, rpy
 
 
+def _positive_semidefinite(inertia: tuple[float, ...]) -> bool:
+    """Whether ``(ixx, ixy, ixz, iyy, iyz, izz)`` is positive semi-definite (relative tolerance 1e-12)."""
+    ixx, ixy, ixz, iyy, iyz, izz = inertia
+    scale = max(abs(x) for x in inertia) or 1.0
+    tol = 1e-12
+    minors2 = (ixx * iyy - ixy * ixy, ixx * izz - ixz * ixz, iyy * izz - iyz * iyz)
+    det = ixx * (iyy * izz - iyz * iyz) - ixy * (ixy * izz - iyz * ixz) + ixz * (ixy * iyz - iyy * ixz)
+    return min(ixx, iyy, izz) >= -tol * scale and min(minors2) >= -tol * scale**2 and det >= -tol * scale**3
+
+
 def _read_link(el: _Element, problems: _Problems) -> UrdfLink | None:
     name = el.attrib.get("name")
     if not name:
@@ -205,6 +215,9 @@ def _read_link(el: _Element, problems: _Problems) -> UrdfLink | None:
         else:
             inertia = tuple((_floats(i, k, 1, (0.0,), problems, what) or (0.0,))[0]
                             for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
+            if not _positive_semidefinite(inertia):
+                problems.add(i.line, f"{what}: the inertia tensor {inertia} is not positive semi-definite; allowed: "
+                             "the inertia of a physical body (ixx, iyy, izz >= 0 and every principal minor >= 0)")
     spheres = []
     for col in el.all("collision"):
         geom = col.first("geometry")
