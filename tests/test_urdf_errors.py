@@ -31,7 +31,7 @@ CASES = {
                               "robot.contacts[3].frame: value 'fot_r' is not a link or joint of {urdf} "
                               "(did you mean 'foot_r'?)"),
     "sphere on a link without one": (None, ("sphere: foot_r, foot", "sphere: shank_r, foot"), "kangaroo.urdf:91",
-                                     "link 'shank_r' has no collision sphere"),
+                                     "link 'shank_r' has 0 collision sphere(s)"),
     "sphere index out of range": (None, ("index: 1, foot: left", "index: 2, foot: left"), "problem.yaml:14",
                                   "has 2 collision sphere(s)"),
     "movable joints left undeclared": (None, ("ankle_r: 10.0, shoulder: 20.0}", "ankle_r: 10.0}"), "problem.yaml:6",

@@ -428,41 +428,45 @@ def _bodies(red: _Reduction) -> list[Link]:
     return out
 
 
+def _sphere_point(red: _Reduction, k: int, link: UrdfLink, index: int) -> Vec | None:
+    """Lowest point [m, link frame] of collision sphere ``index`` at the zero configuration (None: a problem)."""
+    spheres = link.spheres
+    where = _at(red.doc, link.line)
+    if index >= len(spheres):
+        allowed = f"0 .. {len(spheres) - 1}" if spheres else "a link with <collision><geometry><sphere/></geometry>"
+        red.problems.append((("contacts", k, "index"), f"value {index}: link {link.name!r} has {len(spheres)} "
+                             f"collision sphere(s) {where}; allowed: {allowed}"))
+        return None
+    s = spheres[index]
+    return _add(s.center, _mv(_t(red.world[link.name].rot), (0.0, 0.0, -s.radius)))
+
+
 def _contacts(red: _Reduction) -> list[ContactPoint]:
     """The declared contact points on their bodies."""
     doc, out = red.doc, []
     links = {lk.name: lk for lk in doc.links}
     joint_child = {j.name: j.child for j in doc.joints}
-    frames = sorted(links) + sorted(joint_child)
     for k, c in enumerate(red.decl.contacts):
-        name = c.frame if c.frame is not None else c.sphere
-        link = name if name in links else joint_child.get(name) if c.frame is not None else None
         key = "frame" if c.frame is not None else "sphere"
+        name = getattr(c, key)
+        link = name if name in links else joint_child.get(name) if key == "frame" else None
         if link is None:
-            allowed = frames if c.frame is not None else sorted(lk.name for lk in doc.links if lk.spheres)
-            out_names = ", ".join(allowed[:12]) + (" ..." if len(allowed) > 12 else "")
-            red.problems.append((("contacts", k, key), f"value {name!r} is not a {'link or joint' if key == 'frame' else 'link'}"
-                                 f" of {doc.path}{_did_you_mean(name, allowed)}; allowed: one of {out_names}"))
+            allowed = sorted(links) + sorted(joint_child) if key == "frame" else \
+                sorted(lk.name for lk in doc.links if lk.spheres)
+            shown = ", ".join(allowed[:12]) + (" ..." if len(allowed) > 12 else "")
+            red.problems.append((("contacts", k, key), f"value {name!r} is not a "
+                                 f"{'link or joint' if key == 'frame' else 'link'} of {doc.path}"
+                                 f"{_did_you_mean(name, allowed)}; allowed: one of {shown}"))
             continue
         if link not in red.body_of:
             red.problems.append((("contacts", k, key), f"value {name!r} is above the base link; allowed: a frame "
                                  "of the robot below its base link"))
             continue
-        point = c.offset_m
-        if c.sphere is not None:
-            spheres = links[link].spheres
-            if c.index >= len(spheres):
-                red.problems.append((("contacts", k, "index"), f"value {c.index}: link {link!r} has {len(spheres)} "
-                                     f"collision sphere(s) {_at(doc, links[link].line)}; allowed: 0 .. "
-                                     f"{len(spheres) - 1}" if spheres else f"value {c.index}: link {link!r} has no "
-                                     f"collision sphere {_at(doc, links[link].line)}; allowed: a link with "
-                                     "<collision><geometry><sphere/></geometry></collision>"))
-                continue
-            s = spheres[c.index]
-            down = _mv(_t(red.world[link].rot), (0.0, 0.0, -s.radius))
-            point = _add(_add(s.center, down), c.offset_m)
-        out.append(ContactPoint(name=c.name, link=red.body_of[link], position_m=red.pose_in_body[link].apply(point),
-                                foot=c.foot))
+        point = (0.0, 0.0, 0.0) if key == "frame" else _sphere_point(red, k, links[link], c.index)
+        if point is None:
+            continue
+        out.append(ContactPoint(name=c.name, link=red.body_of[link],
+                                position_m=red.pose_in_body[link].apply(_add(point, c.offset_m)), foot=c.foot))
     return out
 
 
