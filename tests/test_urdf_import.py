@@ -252,3 +252,12 @@ def test_bolt_runs_from_the_command_line(tmp_path):
                           timeout=900)
     assert proc.returncode == 0, proc.stderr
     assert "simulation status: OK" in proc.stdout
+
+
+def test_export_of_rotated_joint_frames_reads_back(tmp_path):
+    """The hand-written robot's turned hip and knee frames survive export (rpy) and import to 1e-12."""
+    robot = build_robot_model(load_problem(KANGAROO).problem.robot, ("x", "z"))
+    path = tmp_path / "kangaroo_export.urdf"
+    path.write_text(to_urdf(robot))
+    back = build_robot_model(_import(_export_declaration(robot, path)), ("x", "z"))
+    assert max(_round_trip_errors(robot, back)) < 1e-12
