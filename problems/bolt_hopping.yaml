@@ -81,7 +81,7 @@ ocp:
     clearance: {enabled: true, min_m: 0.05}
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 6.0}
-  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
+  objective: {positive_work: 1.0, joule_losses: 0.1}
   continuation:
     - {contact_smoothing_m: 3.0e-3, friction_velocity_m_per_s: 0.3, intervals: 40}
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}
