@@ -193,3 +193,11 @@ def test_mutated_urdf_is_a_user_error_or_a_robot(tmp_path):
             assert str(exc).strip()
 
     check()
+
+
+def test_unknown_users_home_in_a_robot_path_is_a_user_error(tmp_path):
+    problem = (ROOT / "problems" / "one_leg_hopping.yaml").read_text()
+    (tmp_path / "p.yaml").write_text(problem.replace("robot: robots/one_leg_hopper.yaml",
+                                                     "robot: ~no_such_user_here/one_leg_hopper.yaml"))
+    with pytest.raises(SpecError, match="robot file not found"):
+        load_problem(tmp_path / "p.yaml")

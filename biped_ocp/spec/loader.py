@@ -31,6 +31,7 @@ from biped_ocp.spec.overrides import _apply_override, _OverrideError, _unshare, 
 from biped_ocp.spec.problem import MAX_NAME_BYTES, Problem, folder_name_problem
 from biped_ocp.spec.robot_schema import RobotDescription
 from biped_ocp.spec.urdf_loader import declaration_locator, imported_urdf, load_urdf_robot, urdf_file_problem
+from biped_ocp.spec.urdf_reduce import expand_user
 from biped_ocp.spec.urdf_schema import UrdfRobot, is_urdf_import
 from biped_ocp.spec.yaml_io import (  # noqa: F401  (re-exported)
     MAX_INT_DIGITS,
@@ -90,7 +91,7 @@ class LoadedProblem:
 
     def resolve(self, relative: str) -> Path:
         """Resolve a path written in the problem file."""
-        p = Path(relative).expanduser()
+        p = expand_user(relative)
         return p if p.is_absolute() else (self.base_dir / p)
 
 
@@ -238,7 +239,7 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
         else:
             plain["robot"] = robot
     elif isinstance(robot_ref, str):
-        robot_path = Path(robot_ref).expanduser()
+        robot_path = expand_user(robot_ref)
         robot_path = robot_path if robot_path.is_absolute() else path.parent / robot_path
         if not robot_path.is_file():
             what = "is a directory" if robot_path.is_dir() else "not found"

@@ -115,7 +115,7 @@ def _share_dirs() -> list[Path]:
     return out
 
 
-def _expand(text: str) -> Path:
+def expand_user(text: str) -> Path:
     """``~`` and ``~user`` expanded where they can be (an unknown user's ``~name`` stays as written)."""
     try:
         return Path(text).expanduser()
@@ -125,7 +125,7 @@ def _expand(text: str) -> Path:
 
 def package_search_dirs(decl: UrdfRobot, base_dir: Path) -> list[Path]:
     """Folders searched for ``package://NAME/...``, in order."""
-    dirs = [base_dir / _expand(d) for d in decl.package_dirs]
+    dirs = [base_dir / expand_user(d) for d in decl.package_dirs]
     dirs += [Path(d) for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
     return dirs + _share_dirs()
 
@@ -149,7 +149,7 @@ def resolve_urdf_path(decl: UrdfRobot, base_dir: Path) -> tuple[Path | None, str
         return None, (f"value {text!r}: package {name!r} with {rest!r} was not found in any of the package folders "
                       f"({shown}); allowed: a package:// path found below robot.package_dirs, ROS_PACKAGE_PATH or "
                       "an installed package's share folder, or a path relative to the file")
-    path = _expand(text[len("file://"):] if text.startswith("file://") else text)
+    path = expand_user(text[len("file://"):] if text.startswith("file://") else text)
     path = path if path.is_absolute() else base_dir / path
     if not path.is_file():
         what = "is a directory" if path.is_dir() else "not found"
