@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal
 
-from pydantic import AllowInfNan, Field, Strict, field_validator, model_validator
+from pydantic import AllowInfNan, Field, FiniteFloat, Strict, field_validator, model_validator
 
 from biped_ocp.spec.base import Frozen, Loc, Vec3, raise_problems
 
