@@ -103,7 +103,7 @@ def test_weak_knee_is_infeasible_exit_0(weak_knee):
     s = _summary(out)
     assert s["status"] == "ok" and s["design"] == "infeasible"
     failed = {c["name"]: c for c in s["verdicts"]["design_checks"] if c["passed"] is False}
-    assert {"tracking_error", "voltage_saturation"} <= set(failed), failed
+    assert {"tracking_error", "supply_voltage"} <= set(failed), failed
     assert failed["tracking_error"]["where"].startswith("knee"), failed["tracking_error"]
     assert failed["tracking_error"]["value"] > failed["tracking_error"]["threshold"]
     knee = next(j for j in s["verdicts"]["joints"] if j["joint"] == "knee_r")
