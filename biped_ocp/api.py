@@ -131,7 +131,8 @@ The design verdict is that of every limit of the unit (:func:`biped_ocp.limits.j
     verification = Verification.from_dict(data)
     metrics = pipeline_metrics(result, verification)
     verdicts = with_design(assess(result, verification, metrics, loaded.problem.checks),
-                           judge_pipeline(result, biped, problem_ratings(loaded, biped, problem_catalog(loaded))))
+                           judge_pipeline(result, biped, problem_ratings(loaded, biped, problem_catalog(loaded))),
+                           dict(zip(biped.actuated, biped.groups)))
     return PipelineOutcome(result=result, verification=verification, biped=biped, verdicts=verdicts, metrics=metrics)
 
 

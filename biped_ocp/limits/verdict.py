@@ -161,13 +161,22 @@ def check_results(verdict: DesignVerdict) -> tuple[CheckResult, ...]:
     return tuple(out)
 
 
-def with_design(verdicts: Verdicts, verdict: DesignVerdict) -> Verdicts:
+def with_design(verdicts: Verdicts, verdict: DesignVerdict, groups: Mapping[str, str] | None = None) -> Verdicts:
     """``verdicts`` with the design verdict of the limits: status, reason and checks from ``verdict``
-    (a simulation that is not ``ok`` keeps ``not assessed``)."""
+    (a simulation that is not ``ok`` keeps ``not assessed``); each joint's ``binding`` becomes the
+    limit of highest utilization of its group (``groups``: actuated joint -> joint group)."""
     from dataclasses import replace
 
     if verdicts.status != "ok":
         return replace(verdicts, limits=verdict)
+    if groups:
+        worst: dict[str, LimitUse] = {}
+        for r in verdict.limits:
+            if not math.isnan(r.utilization) and (r.where not in worst or r.utilization > worst[r.where].utilization):
+                worst[r.where] = r
+        joints = tuple(replace(j, binding=worst[groups[j.joint]].name) if groups.get(j.joint) in worst else j
+                       for j in verdicts.joints)
+        verdicts = replace(verdicts, joints=joints)
     reason = ""
     if verdict.status != "feasible":
         reason = (f"The design is {verdict.status.upper()} for this motion (margin {verdict.margin:+.3f}, binding "

@@ -124,7 +124,8 @@ _DESIGN_WORD = {"feasible": "FEASIBLE", "infeasible": "INFEASIBLE", "not rated":
 
 def limits_sentence(verdicts: Verdicts, supply_voltage_v: float) -> str:
     """One sentence: which joints sit at the voltage (or current) limit and for how long, and the
-    smallest margin with its binding limit."""
+    design's margin with its binding limit (:mod:`biped_ocp.limits`; without it the smallest voltage
+    or current margin)."""
     at = [j for j in verdicts.joints if j.at_voltage_limit]
     parts = []
     if at:
@@ -132,7 +133,11 @@ def limits_sentence(verdicts: Verdicts, supply_voltage_v: float) -> str:
             f"{j.joint} {j.time_at_voltage_limit_pct:.1f} %" for j in at) + " of the time.")
     else:
         parts.append(f"No joint reaches the {supply_voltage_v:g} V limit.")
-    if verdicts.joints:
+    lim = verdicts.limits
+    if lim is not None and lim.status != "not assessed":
+        parts.append(f"Margin {lim.margin:+.3f} (1 - the largest utilization), binding {lim.binding}; "
+                     f"{len(lim.not_rated)} limit(s) not rated.")
+    elif verdicts.joints:
         def rel(j):
             v = j.voltage_margin_v / supply_voltage_v
             if j.current_margin_a is not None and j.current_limit_a:
@@ -169,17 +174,17 @@ def verdict_lines(verdicts: Verdicts, supply_voltage_v: float) -> list[str]:
                  ("" if verdicts.design != "not assessed" else f" ({verdicts.design_reason})"))
     if verdicts.design in ("infeasible", "not rated"):
         lines.append(f"  {verdicts.design_reason}")
-    if verdicts.limits is not None and verdicts.limits.status != "not assessed":
-        lines.append(f"  margin {verdicts.limits.margin:+.3f} (1 - the largest utilization), binding "
-                     f"{verdicts.limits.binding}; not rated: {len(verdicts.limits.not_rated)} limit(s)")
     lines.append(f"  {limits_sentence(verdicts, supply_voltage_v)}")
     for j in verdicts.joints:
         limit = (f"AT the {supply_voltage_v:g} V limit {j.time_at_voltage_limit_pct:5.1f} % of the time"
                  if j.at_voltage_limit else f"below the {supply_voltage_v:g} V limit")
         cur = (f"peak |I| {j.peak_current_a:5.1f} A of {j.current_limit_a:g} A" if j.current_limit_a is not None
                else f"peak |I| {j.peak_current_a:5.1f} A")
-        margin = (f"{j.voltage_margin_v:+.2f} V" if j.binding == "voltage" else f"{j.current_margin_a:+.2f} A")
-        lines.append(f"  {j.joint:8s} {limit:38s} | binding {j.binding}, margin {margin:>8s} (peak |U_cmd| "
+        if j.binding == "current" and j.current_margin_a is not None:
+            margin = f"current margin {j.current_margin_a:+.2f} A"
+        else:
+            margin = f"voltage margin {j.voltage_margin_v:+.2f} V"
+        lines.append(f"  {j.joint:8s} {limit:38s} | binding {j.binding}, {margin} (peak |U_cmd| "
                      f"{j.peak_voltage_cmd_v:5.1f} V) | {cur} | tracking RMS {j.rms_tracking_error_deg:4.1f} deg")
     solver = "every step integrated to the end" if verdicts.plausibility and verdicts.plausibility[0].passed \
         else "an integration stopped early"
@@ -199,9 +204,6 @@ def _verdict_html(verdicts: Verdicts | None, metrics: PipelineMetrics) -> str:
                      f"{_e(verdicts.status_reason)}</div>")
     cls = verdicts.design.replace(" ", "-")
     why = _e(verdicts.design_reason) if verdicts.design != "feasible" else "Every limit holds."
-    if verdicts.limits is not None and verdicts.limits.status != "not assessed":
-        why += _e(f" Margin {verdicts.limits.margin:+.3f} (1 - the largest utilization), binding "
-                  f"{verdicts.limits.binding}.")
     why += " " + _e(limits_sentence(verdicts, supply))
     parts.append(f'<div class="verdict {cls}"><span class="badge {cls}">design {_DESIGN_WORD[verdicts.design]}'
                  f"</span> {why}</div>")
