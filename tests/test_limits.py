@@ -225,3 +225,41 @@ def test_winding_mean_against_two_node_network(hopping_current) -> None:
     swing = float(trace.max() - mean_sim)
     bound = rth1 * r25 * (1 + alpha * closed) * ms * (t[-1] - t[0]) / tau_w
     assert 0 <= swing <= bound, (swing, bound)
+
+
+def test_limits_on_the_plant_outputs_numeric_and_symbolic() -> None:
+    """The OCP's use: the plant's named outputs mapped over nodes, as CasADi expressions of the states and
+    controls and as numbers at the same states (seeded), give the same utilizations (1e-12)."""
+    from biped_ocp.limits import output_signals, problem_ratings
+    from biped_ocp.model.biped import build_biped
+    from biped_ocp.spec.loader import load_problem
+
+    loaded = load_problem(ROOT / "problems" / "biobiped1_hopping_catalog.yaml")
+    biped = build_biped(loaded.problem, loaded.base_dir)
+    plant = biped.plant()
+    ratings = problem_ratings(loaded, biped, load_catalog())
+    rng = np.random.default_rng(26)
+    n = 12
+    x_num = rng.normal(0.0, 0.1, (plant.x.size, n))
+    x_num[plant.x["dtheta"]] *= 30.0
+    u_num = rng.normal(0.0, 10.0, (plant.u.size, n))
+    p = plant.p_value()
+    mapped = plant.outputs.map(n)
+    x, u = ca.SX.sym("x", plant.x.size, n), ca.SX.sym("u", plant.u.size, n)
+    sym = dict(zip(plant.outputs.name_out(), mapped(x, u, ca.repmat(ca.DM(p), 1, n))))
+    num = {k: np.asarray(v) for k, v in zip(plant.outputs.name_out(), mapped(x_num, u_num, np.tile(p[:, None], n)))}
+    weights = trapezoid_weights(np.linspace(0.0, 0.32, n))
+    theta, q = plant.x["theta"], plant.x["q"]
+    idx = [int(k) for k in biped.actuated_index]
+    for j, group in enumerate(biped.groups):
+        r = ratings.joints[group]
+        s_sym = output_signals(sym, j, deflection=(x[theta.start + j, :] - x[q.start + idx[j], :]).T)
+        s_num = output_signals(num, j, deflection=x_num[theta.start + j, :] - x_num[q.start + idx[j], :])
+        for lim in JOINT_LIMITS:
+            value = float(lim.utilization(s_num, weights, r))
+            f = ca.Function("f", [x, u], [lim.utilization(s_sym, weights, r)])
+            got = float(f(x_num, u_num))
+            if math.isnan(value):
+                assert math.isnan(got), (group, lim.name)
+                continue
+            assert got == pytest.approx(value, rel=1e-12), (group, lim.name, got, value)

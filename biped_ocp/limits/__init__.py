@@ -29,12 +29,12 @@ from biped_ocp.limits.definitions import JOINT_LIMITS, LIMIT_NAMES, LIMITS, MAND
 from biped_ocp.limits.problem import problem_ratings
 from biped_ocp.limits.ratings import JointRatings, Rating, RobotRatings, UnitRatings, joint_ratings, robot_ratings
 from biped_ocp.limits.thermal import COPPER_ALPHA
-from biped_ocp.limits.trajectory import judge_pipeline, trajectory_uses
+from biped_ocp.limits.trajectory import judge, judge_pipeline, output_signals, trajectory_uses, with_cycle
 from biped_ocp.limits.verdict import design_verdict, joint_uses, not_assessed, robot_uses, worst_leg
 
 __all__ = [
     "COPPER_ALPHA", "JOINT_LIMITS", "LIMITS", "LIMIT_NAMES", "MANDATORY", "ROBOT_LIMITS", "TRACKING", "JointRatings",
     "Limit", "LimitConstraint", "Rating", "RobotRatings", "UnitRatings", "constraint", "design_verdict",
-    "joint_ratings", "joint_uses", "judge_pipeline", "not_assessed", "problem_ratings", "robot_ratings",
-    "robot_uses", "trajectory_uses", "worst_leg",
+    "joint_ratings", "joint_uses", "judge", "judge_pipeline", "not_assessed", "output_signals", "problem_ratings",
+    "robot_ratings", "robot_uses", "trajectory_uses", "with_cycle", "worst_leg",
 ]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -77,24 +77,47 @@ def robot_signals(result: PipelineResult, biped: "BipedModel") -> dict:
             "stances_per_foot": {f: len(contact_phases(grf[:, k], CONTACT_THRESHOLD_BW)) for k, f in enumerate(feet)}}
 
 
-def trajectory_uses(result: PipelineResult, biped: "BipedModel", ratings: UnitRatings) -> list[LimitUse]:
-    """Every limit on the elastic trajectory of ``result``: one row per joint group (worse leg) and limit,
-    then the robot's rows."""
-    time = np.asarray(result.elastic.time, dtype=float)
+def judge(time: np.ndarray, joints: Mapping[str, tuple[str, Mapping[str, np.ndarray]]], robot: Mapping,
+          ratings: UnitRatings) -> DesignVerdict:
+    """The design verdict of any trajectory given as signals (a pipeline run, a re-simulated optimum).
+
+    Parameters
+    ----------
+    time : ndarray (N,)
+        Sample times [s].
+    joints : Mapping[str, (str, Mapping[str, ndarray])]
+        Actuated joint -> (its joint group, its signals of :mod:`.definitions`).
+    robot : Mapping
+        The robot's signals (:func:`biped_ocp.limits.robot_uses`).
+    ratings : UnitRatings
+    """
+    return design_verdict(_uses(time, joints, robot, ratings))
+
+
+def _uses(time: np.ndarray, joints: Mapping[str, tuple[str, Mapping[str, np.ndarray]]], robot: Mapping,
+          ratings: UnitRatings) -> list[LimitUse]:
+    time = np.asarray(time, dtype=float)
     weights = ops.trapezoid_weights(time)
     duration = float(time[-1] - time[0]) if time.size > 1 else math.nan
     rows: list[LimitUse] = []
-    for signals, group in zip(joint_signals(result, biped).values(), biped.groups):
-        r = ratings.joints[group]
-        if not math.isfinite(r.thermal.cycle_s):
-            r = _with_cycle(r, duration)
-        rows += joint_uses(signals, weights, r, ratings.robot, where=group)
-    rows = worst_leg(rows)
-    return rows + robot_uses(robot_signals(result, biped), weights, ratings.robot)
+    for group, signals in joints.values():
+        rows += joint_uses(signals, weights, with_cycle(ratings.joints[group], duration), ratings.robot, where=group)
+    return worst_leg(rows) + robot_uses(robot, weights, ratings.robot)
 
 
-def _with_cycle(r: JointRatings, duration: float) -> JointRatings:
-    return replace(r, thermal=replace(r.thermal, cycle_s=duration))
+def trajectory_uses(result: PipelineResult, biped: "BipedModel", ratings: UnitRatings) -> list[LimitUse]:
+    """Every limit on the elastic trajectory of ``result``: one row per joint group (worse leg) and limit,
+    then the robot's rows."""
+    signals = joint_signals(result, biped)
+    joints = {name: (group, signals[name]) for name, group in zip(biped.actuated, biped.groups)}
+    return _uses(np.asarray(result.elastic.time), joints, robot_signals(result, biped), ratings)
+
+
+def with_cycle(r: JointRatings, cycle_s: float) -> JointRatings:
+    """``r`` with the motion's cycle ``cycle_s`` [s] for the winding's ripple, where it has none."""
+    if math.isfinite(r.thermal.cycle_s):
+        return r
+    return replace(r, thermal=replace(r.thermal, cycle_s=cycle_s))
 
 
 def judge_pipeline(result: PipelineResult, biped: "BipedModel", ratings: UnitRatings) -> DesignVerdict:
@@ -107,6 +130,18 @@ def judge_pipeline(result: PipelineResult, biped: "BipedModel", ratings: UnitRat
     return design_verdict(trajectory_uses(result, biped, ratings))
 
 
-def utilization_table(verdict: DesignVerdict) -> Mapping[str, Mapping[str, float]]:
-    """where -> limit -> utilization [1] of a verdict (the sizing tables' form)."""
-    return verdict.utilization()
+def output_signals(outputs: Mapping[str, Any], j: int, deflection: Any = None, tracking: Any = None) -> dict:
+    """One joint's signals from the plant's named outputs over N nodes (:attr:`biped_ocp.model.plant.Plant.outputs`
+    mapped: each output (na x N), a CasADi matrix or an ndarray), for :func:`biped_ocp.limits.constraint` and
+    :meth:`Limit.utilization`: ``voltage``, ``current``, ``motor_speed``, ``spring_torque`` of joint ``j``
+    (column j of the actuated joints), plus ``deflection`` (theta* - q) and ``tracking`` (q - q_d) when given
+    (N-vectors the caller forms from the states)."""
+    out = {}
+    for name in ("voltage", "current", "motor_speed", "spring_torque"):
+        x = outputs[name]
+        out[name] = x[j, :].T if ops.symbolic(x) else np.asarray(x, dtype=float)[j, :]
+    if deflection is not None:
+        out["deflection"] = deflection
+    if tracking is not None:
+        out["tracking"] = tracking
+    return out

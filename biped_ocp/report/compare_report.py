@@ -192,13 +192,15 @@ def _page(units: Sequence[UnitComparison], groups: Sequence[str], figures: Seque
             + "</tr>"
         )
     parts.append("</table>")
-    for g in groups:
+    for g in [*groups, "robot"]:
         parts.append(
             f"<h2>{html.escape(g)}: utilization per limit (screen / step 3)</h2><table><tr><th>check</th>"
             + "".join(f"<th colspan='2'>{html.escape(u.label)}</th>" for u in units)
             + "</tr>"
         )
         for c in LIMIT_NAMES:
+            if all(c not in u.screen_utilization.get(g, {}) and c not in u.step3_utilization.get(g, {}) for u in units):
+                continue  # not a limit of this group
             cells = []
             for u in units:
                 screen_value = u.screen_utilization.get(g, {}).get(c, math.nan)

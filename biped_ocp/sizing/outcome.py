@@ -68,8 +68,8 @@ class Confirmation(_Record):
     screen_binding : str
         The screen's binding limit (``joint: check``).
     confirmed : bool
-        Status ok and every limit the screen checks kept on the step-3 trajectory
-        (:func:`biped_ocp.sizing.confirm.step3_verdict`).
+        Status ok and the step-3 design verdict feasible (:func:`biped_ocp.sizing.confirm.step3_verdict`:
+        every limit of the unit, as ``run`` judges).
     screen_utilization, step3_utilization : dict
         Joint group -> check -> utilization [1], by the screen and on the step-3 trajectory.
     step3_margin : float
@@ -127,7 +127,7 @@ class JointVerdict(_Record):
     step3_peak_voltage_cmd_v : float
         Step-3 peak |commanded voltage| [V].
     agree : bool
-        The screen's voltage verdict equals step 3's.
+        The screen's voltage verdict (utilization > 1) equals step 3's.
     verdict : {"agree", "borderline", "disagree"}
     screen_utilization, step3_utilization : dict
         Check -> utilization [1] by the screen and on the step-3 trajectory (worst leg).
