@@ -11,8 +11,8 @@ no current limit), so that clipped units still give a truth:
 - peak current, RMS motor torque (thermal), gearhead peak output torque,
 
 each as screen - truth in units of the limit (positive: conservative, negative: optimistic), with
-the truth computed by :func:`biped_ocp.sizing.confirm.step3_utilization` (the screen's own
-definitions on the simulated signals). Sources:
+the truth computed by :func:`biped_ocp.sizing.confirm.step3_verdict` (the limits of
+:mod:`biped_ocp.limits` on the simulated signals). Sources:
 
 - ``stiff/ideal``: step 1's stiff robot (the paper's eqs. 4, 5, 1), perfect tracking (the screen
   before the controller-aware rows),
@@ -54,7 +54,7 @@ from biped_ocp.model.biped import build_biped
 from biped_ocp.pipeline.run import run_pipeline
 from biped_ocp.pipeline.steps import ControllerLimits
 from biped_ocp.sizing import screen, summarize_units
-from biped_ocp.sizing.confirm import step3_utilization
+from biped_ocp.sizing.confirm import step3_verdict
 from biped_ocp.sizing.job import sizing_options, with_unit
 from biped_ocp.sizing.options import VOLTAGE_RESERVE, VOLTAGE_RESERVE_GROWTH, voltage_utilization
 from biped_ocp.sizing.sources import demands, motor_tracking
@@ -105,7 +105,7 @@ def study(name: str, n_units: int, seed: int, duration: float | None) -> list[di
             print(f"  [{k + 1}/{len(chosen)}] {motor} + {gearhead}: step 3 failed ({truth.metadata}); skipped")
             continue
         m, g = catalog.motor(motor), catalog.gearhead(gearhead)
-        util_true = step3_utilization(truth, candidate, m, g, n_p, options)
+        util_true = step3_verdict(loaded, truth, candidate, catalog, (m, g), n_p).utilization()
         track: dict[str, float] = {}
         for joint, group in zip(candidate.actuated, candidate.groups, strict=True):
             err = joint_metrics(truth, joint).max_abs_tracking_error_q_deg

@@ -263,3 +263,26 @@ def test_limits_on_the_plant_outputs_numeric_and_symbolic() -> None:
                 assert math.isnan(got), (group, lim.name)
                 continue
             assert got == pytest.approx(value, rel=1e-12), (group, lim.name, got, value)
+
+
+def test_readme_table_lists_every_limit() -> None:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    table = text[text.index("| limit | demand / rating |"):]
+    table = table[:table.index("\n\n")]
+    named = {line.split("`")[1] for line in table.splitlines() if line.startswith("| `")}
+    assert named == set(LIMITS), sorted(set(LIMITS) ^ named)
+
+
+def test_fixed_resistance_rise_makes_the_voltage_rows_local(ratings) -> None:
+    """With ``resistance_rise`` given, each node's voltage row depends on that node only (a diagonal
+    Jacobian); computed, it couples every node through the winding's mean i^2."""
+    joint, _ = ratings
+    u, i = ca.SX.sym("u", N), ca.SX.sym("i", N)
+    local = constraint("supply_voltage", {"voltage": u, "current": i, "resistance_rise": 0.05}, WEIGHTS, joint)
+    coupled = constraint("supply_voltage", {"voltage": u, "current": i}, WEIGHTS, joint)
+    jac_local = ca.jacobian(local.expr, i).sparsity()
+    assert jac_local.nnz() == N and jac_local.is_diag()
+    assert ca.jacobian(coupled.expr, i).sparsity().nnz() == N * N
+    s = _signals(np.random.default_rng(5))
+    value = np.asarray(ca.Function("v", [u, i], [local.expr])(s["voltage"], s["current"])).ravel()
+    np.testing.assert_allclose(value, s["voltage"] + 0.05 * s["current"], rtol=1e-15)

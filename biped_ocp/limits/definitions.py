@@ -19,6 +19,8 @@ name               unit    what                                                 
 ``tracking``       rad     q - q_d                                                          state q
 =================  ======  ===============================================================  =================
 
+Optional: ``resistance_rise`` [ohm], R(T_w) - R given instead of computed (:func:`required_voltage`).
+
 The voltage rule: the voltage a motion needs must stay within the driver's output voltage at every
 point, |U(t) + (R(T_w) - R) i(t)| <= U_max, with R(T_w) the winding resistance at the periodic
 steady-state winding temperature (:mod:`.thermal`) and R the resistance the plant was simulated
@@ -118,8 +120,13 @@ def hot_resistance_rise(signals: Signals, weights: np.ndarray, r: JointRatings) 
 
 
 def required_voltage(signals: Signals, weights: np.ndarray, r: JointRatings) -> Any:
-    """U + (R(T_w) - R) i [V]: the voltage needed with the winding at its steady-state temperature."""
-    return signals["voltage"] + hot_resistance_rise(signals, weights, r) * signals["current"]
+    """U + (R(T_w) - R) i [V]: the voltage needed with the winding at its steady-state temperature.
+
+    A ``resistance_rise`` signal [ohm] (a number or an expression) replaces R(T_w) - R: an OCP may fix
+    it at the last iterate's value so that each node's row depends on that node only.
+    """
+    rise = signals["resistance_rise"] if "resistance_rise" in signals else hot_resistance_rise(signals, weights, r)
+    return signals["voltage"] + rise * signals["current"]
 
 
 def _column(name: str, scale: Callable[[JointRatings], float] | None = None):
