@@ -78,6 +78,8 @@ ocp:
   anchor: reference
   constraints:
     voltage: {enabled: false}
+    # the supply is what this problem measures: the units' other ratings stay imposed
+    ratings: {not_imposed: [supply_voltage]}
     joint_range: {enabled: true}
     flight_time: {enabled: false}
     clearance: {enabled: false}

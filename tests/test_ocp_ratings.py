@@ -95,3 +95,25 @@ def test_a_limit_switched_off_is_not_imposed_and_said():
     ocp, _ = TRANSCRIBED.get(loaded, biped, build_reference(loaded, biped), 6, "mirror")
     assert "gearhead_rms_torque" not in {g.name for g in ocp.nlp._groups}
     assert ocp.limits.imposed["hip: gearhead_rms_torque"] == "not imposed: ocp.constraints.ratings.not_imposed"
+
+
+def test_an_optimum_is_judged_by_the_one_verdict_on_its_re_simulation():
+    """A solved optimum (the minimum-voltage problem on 8 intervals; the closed loop off) gets the design verdict of biped_ocp.limits on its
+    open-loop re-simulation: the gearhead peak torque row is max |tau_s| / n_p along the simulated cycle (the
+    plant's spring torque at the re-simulation's output steps, computed here again), the rating the catalog's."""
+    from biped_ocp.ocp.run import solve_ocp
+
+    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
+        "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]", "ocp.settle_cycles=1",
+        "pipeline.duration_s=0.7", "ocp.resimulation.closed_loop_cycles=0", "ocp.elastic.enabled=false"])
+    out = solve_ocp(loaded)
+    assert out.success and out.resimulation is not None and out.design is not None, out.failure_paragraph()
+    rs, plant = out.resimulation, TRANSCRIBED.values()[0].plant
+    outs = plant.outputs.map(len(rs.fine_time))(rs.fine_states.T, rs.fine_voltage.T, plant.p_value())
+    tau = np.asarray(outs[plant.outputs.name_out().index("spring_torque")].full()).T
+    knee = [k for k, j in enumerate(plant.biped.actuated) if j.startswith("knee")]
+    row = out.design.row("knee", "gearhead_peak_torque")
+    assert row.demand == pytest.approx(np.max(np.abs(tau[:, knee])) / 3.0, rel=1e-9)
+    assert row.rating == 7.5 and row.source.startswith("catalog GP32C_166940")
+    assert out.design.status in ("feasible", "infeasible", "not rated") and out.design_line().startswith(
+        "design verdict on the re-simulated cycle: ")

@@ -13,7 +13,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from biped_ocp.limits import UnitRatings, design_verdict, joint_uses, ops, robot_uses, worst_leg
+from biped_ocp.limits import UnitRatings, design_verdict
+from biped_ocp.limits.trajectory import judge
 from biped_ocp.results import DesignVerdict
 
 #: Excess of a utilization over 1 between the collocation points that the verdict tolerates [1].
@@ -56,15 +57,9 @@ def judge_optimum(plant, resimulation, p_value: np.ndarray, ratings: UnitRatings
         return None
     time = resimulation.fine_time
     joints, robot = _signals(plant, time, resimulation.fine_states, resimulation.fine_voltage, p_value)
-    weights = ops.trapezoid_weights(time)
-    cycle = float(time[-1] - time[0])
-    rows = []
-    for signals, group in zip(joints.values(), plant.biped.groups):
-        r = ratings.joints[group]
-        r = replace(r, thermal=replace(r.thermal, cycle_s=cycle))
-        rows += joint_uses(signals, weights, r, where=group)
-    rows = worst_leg(rows) + robot_uses(robot, weights, ratings.robot)
-    verdict = design_verdict(rows)
+    verdict = judge(time, {name: (group, joints[name]) for name, group in zip(plant.biped.actuated, plant.biped.groups)},
+                    robot, ratings)
+    rows = list(verdict.limits)
     small = [r for r in rows if 1.0 < r.utilization <= 1.0 + BETWEEN_POINTS_ALLOWANCE]
     if verdict.status != "infeasible" or not small:
         return verdict

@@ -201,7 +201,7 @@ def _supply_group(signals: list, rows: list[int], joints: tuple) -> RatingGroup 
         t = r.thermal
         t_max = t.ambient_c + r["winding_temperature"].value
         rise = float(thermal.resistance_at(t.resistance_25, t_max)) - t.simulated_resistance
-        exprs.append(s["voltage"] + rise * s["current"])
+        exprs.append(lim.signal({**s, "resistance_rise": rise}, None, r))  # U + rise i
     rating = [signals[i][0]["supply_voltage"].value for i in hot]
     return RatingGroup(lim.name, ca.vertcat(*exprs), [-v for v in rating], rating, rating,
                        tuple(joints[i] for i in hot), True,
