@@ -539,6 +539,9 @@ class OcpOutcome:
         groups = "; ".join(f"{g.name} (by {g.max_violation:.3g}, at {g.where})" for g in bad) or "none above 1e-6"
         text = (f"The OCP {self.problem_name} did not solve: IPOPT returned {self.solve.status} after "
                 f"{self.solve.iterations} iterations. Most violated constraint groups at the returned point: {groups}.")
+        if self.solve.status == "Maximum_WallTime_Exceeded":
+            text += (" It was stopped by the wall-time limit (ocp.solver.max_wall_time_s), the backstop behind the "
+                     "iteration limit: this result depends on the machine's speed and is not reproducible.")
         if self.elastic is not None:
             nz = [f"{k} (slack {v:.3g})" for k, v in self.elastic.nonzero().items()]
             text += (" The elastic problem (one penalized slack per group) "

@@ -489,6 +489,7 @@ class PeriodicOcp:
         s = self.spec.solver
         opts = {"ipopt.tol": s.tol, "ipopt.acceptable_tol": s.acceptable_tol,
                 "ipopt.max_iter": max_iter or s.max_iter, "ipopt.print_level": s.print_level,
+                "ipopt.max_wall_time": s.max_wall_time_s,
                 "ipopt.mu_strategy": s.mu_strategy, "ipopt.mu_oracle": s.mu_oracle,
                 "ipopt.nlp_scaling_method": s.nlp_scaling, "expand": s.expand,
                 "ipopt.mumps_pivot_order": s.mumps_pivot_order, "point_derivatives": s.hessian == "per_point"}

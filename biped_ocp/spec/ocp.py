@@ -394,9 +394,14 @@ class OcpSolver(Frozen):
         to ``expanded`` (the Jacobian alone also where a group weights point values by parameters,
         e.g. the gearhead torque by n_p) and the summary's metadata says why. Needs a C compiler (else
         the per-point functions are interpreted).
+    max_wall_time_s : float
+        IPOPT's wall-time limit per solve [s] (``max_wall_time``): a backstop behind ``max_iter``, the
+        deterministic bound; a solve it stops says so and is not reproducible (it depends on the
+        machine's speed). IPOPT checks it between iterations.
     """
 
     max_iter: StrictInt = Field(default=1000, ge=1, le=100_000)
+    max_wall_time_s: Annotated[float, Field(gt=0, le=86400.0)] = 1800.0
     tol: Annotated[float, Field(gt=0, lt=1)] = 1e-6
     acceptable_tol: Annotated[float, Field(gt=0, lt=1)] = 1e-4
     print_level: StrictInt = Field(default=0, ge=0, le=12)
