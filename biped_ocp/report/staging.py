@@ -300,7 +300,8 @@ def held_signals() -> Iterator[None]:
             signal.raise_signal(s)
 
 
-def write_error(exc: BaseException, target: Path, existed: bool, what: str) -> BaseException:
+def write_error(exc: BaseException, target: Path, existed: bool, what: str,
+                staging: Path | None = None) -> BaseException:
     """``exc`` as the user should read it: an :class:`OSError` becomes an :class:`OutputWriteError`.
 
     Parameters
@@ -312,11 +313,18 @@ def write_error(exc: BaseException, target: Path, existed: bool, what: str) -> B
         Whether a previous report was there (the message says it is unchanged).
     what : str
         What was being written, e.g. "the OCP report".
+    staging : Path, optional
+        The staging folder (a file in it is named by its place in the report).
     """
     if not isinstance(exc, OSError) or isinstance(exc, UserError):
         return exc
     reason = _WRITE_ERRORS.get(exc.errno or 0) or (exc.strerror or str(exc)).lower()
-    at = f" ({exc.filename})" if exc.filename else ""
+    at = ""
+    if exc.filename and Path(exc.filename) != target:
+        name = Path(exc.filename)
+        if staging is not None and name.is_relative_to(staging):
+            name = name.relative_to(staging)
+        at = f" (at {name})" if str(name) != "." else ""
     state = (f"the previous report at {target} is unchanged" if existed
              else f"nothing was written ({target} did not exist before)")
     advice = _ADVICE.get(exc.errno or 0, "run the command again once the cause is fixed")
@@ -386,7 +394,7 @@ class StagedReport:
 
     def error(self, exc: BaseException) -> BaseException:
         """See :func:`write_error`."""
-        return write_error(exc, self.target, self.existed, self.what)
+        return write_error(exc, self.target, self.existed, self.what, getattr(self, "folder", None))
 
     def abort(self) -> None:
         """Remove the staging folder (the previous report stays as it was); nothing to do after :meth:`commit`."""
