@@ -436,3 +436,35 @@ def test_the_shortlist_writer_is_staged_too(tmp_path, monkeypatch):
     with pytest.raises(OutputWriteError, match=f"the previous report at {out} is unchanged"):
         write_shortlist_report(outcome, out)
     assert _tree(out) == before and sorted(p.name for p in tmp_path.iterdir()) == ["sl"]
+
+
+def test_an_edited_record_never_moves_files_outside_the_folder(tmp_path):
+    """A marker whose entries are paths (``../x``) is not taken as a record: the folder is refused."""
+    import json
+
+    from biped_ocp.report.staging import MARKER, OutputRefused, StagedReport
+
+    outside = tmp_path / "precious.txt"
+    outside.write_text("keep", encoding="utf-8")
+    rep = tmp_path / "rep"
+    rep.mkdir()
+    (rep / MARKER).write_text(json.dumps({"format": "biped_ocp.report_owner/1", "kind": "pipeline",
+                                          "command": "run", "files": ["../precious.txt"]}), encoding="utf-8")
+    with pytest.raises(OutputRefused, match="holds no biped-ocp report"):
+        StagedReport(rep, "pipeline")
+    assert outside.read_text(encoding="utf-8") == "keep"
+
+
+def test_the_current_folder_as_output_stages_beside_it(tmp_path, monkeypatch):
+    """``--out .``: the staging folder is a sibling of the folder, not inside it."""
+    from biped_ocp.report.staging import StagedReport
+
+    here = tmp_path / "here"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    with StagedReport(".", "ocp") as staged:
+        assert staged.folder.parent == tmp_path
+        (staged.folder / "index.html").write_text("new", encoding="utf-8")
+        staged.commit()
+    assert (here / "index.html").read_text(encoding="utf-8") == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["here"]

@@ -145,10 +145,23 @@ def read_owner(folder: str | Path) -> Owner | None:
         data = json.loads(path.read_text(encoding="utf-8"))
         if data.get("format") != MARKER_FORMAT or data.get("kind") not in KINDS:
             return None
-        return Owner(kind=data["kind"], command=str(data.get("command", "")),
-                     files=tuple(str(f) for f in data.get("files", ())))
+        files = tuple(str(f) for f in data.get("files", ()))
+        if not all(_plain_name(f) for f in files):  # a damaged or edited record: not ours to act on
+            return None
+        return Owner(kind=data["kind"], command=str(data.get("command", "")), files=files)
     except (OSError, ValueError, TypeError, AttributeError, KeyError):
         return None
+
+
+def _plain_name(name: str) -> bool:
+    """An entry directly in the folder (no path, not the marker itself)."""
+    return bool(name) and name not in (".", "..", MARKER) and "/" not in name and "\0" not in name
+
+
+def _folder(target: str | Path) -> Path:
+    """``target`` as a path with a name (``.`` and ``..`` resolved), so that its staging folder is a sibling."""
+    path = Path(target)
+    return path.resolve() if path.name in ("", "..") else path
 
 
 def write_owner(folder: str | Path, owner: Owner) -> Path:
@@ -229,7 +242,7 @@ def check_target(target: str | Path, kind: str, legacy: Legacy | None = None) ->
     OutputRefused
         The folder holds another kind of report, or files that no report wrote, or is a file.
     """
-    target = Path(target)
+    target = _folder(target)
     if not target.exists() and not target.is_symlink():
         return None
     if not target.is_dir():
@@ -267,7 +280,7 @@ def claim(target: str | Path, kind: str, command: str | None = None, files: Iter
     Owner
         As recorded.
     """
-    target = Path(target)
+    target = _folder(target)
     previous = check_target(target, kind)
     target.mkdir(parents=True, exist_ok=True)
     listed = set(previous.files) if previous is not None else set()
@@ -364,7 +377,7 @@ class StagedReport:
 
     def __init__(self, target: str | Path, kind: str, command: str | None = None, keep: Iterable[str] = (),
                  legacy: Legacy | None = None):
-        self.target = Path(target)
+        self.target = _folder(target)
         self.kind = kind
         self.command = command or COMMANDS[kind]
         self.keep = frozenset(keep)
