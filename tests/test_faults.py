@@ -28,7 +28,7 @@ from pathlib import Path
 
 import pytest
 
-from biped_ocp.report.staging import is_staging_name, read_owner
+from biped_ocp.report.staging import MARKER, is_staging_name, read_owner
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"
@@ -468,3 +468,40 @@ def test_the_current_folder_as_output_stages_beside_it(tmp_path, monkeypatch):
         staged.commit()
     assert (here / "index.html").read_text(encoding="utf-8") == "new"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["here"]
+
+
+def test_two_commands_finishing_one_report_take_turns(tmp_path, previous):
+    """A stops itself (SIGSTOP) halfway through moving its report in, holding the folder's lock; B
+    writes the same report meanwhile (stopped once it is complete, then continued towards the lock) and
+    moves it in only after A has finished: one complete report, B's, never a mix; both exit 0."""
+    out = tmp_path / "rep"
+    shutil.copytree(previous("run"), out)
+    (out / "notes.txt").write_text("mine", encoding="utf-8")
+    args, _, _ = VERBS["run"]
+    env = {k: v for k, v in os.environ.items() if k != "CI"}
+    cmd = [sys.executable, "-m", "biped_ocp", *args, "--out", str(out)]
+    first = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                             env={**env, "BIPED_OCP_FAULT": "pipeline.install:stop"}, stdin=subprocess.DEVNULL)
+    try:
+        _, status = os.waitpid(first.pid, os.WUNTRACED)
+        assert os.WIFSTOPPED(status), status
+        second = subprocess.Popen([*cmd, "description=second"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                  text=True, cwd=tmp_path, env={**env, "BIPED_OCP_FAULT": "pipeline.written:stop"},
+                                  stdin=subprocess.DEVNULL)
+        _, status = os.waitpid(second.pid, os.WUNTRACED)  # its report complete in its staging folder
+        assert os.WIFSTOPPED(status), status
+        os.kill(second.pid, signal.SIGCONT)  # on to the folder's lock, which A holds
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
+    _, err_first = first.communicate(timeout=300)
+    _, err_second = second.communicate(timeout=300)
+    assert first.returncode == 0, err_first[-3000:]
+    assert second.returncode == 0, err_second[-3000:]
+    owner = read_owner(out)
+    assert owner is not None and all((out / f).is_file() for f in owner.files)
+    assert sorted(p.name for p in out.iterdir()) == sorted([*owner.files, MARKER, "notes.txt"])
+    assert not _staging_left(tmp_path)
+    import json
+
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert summary["overrides"][-1] == "description=second", "B moved its report in before A had finished"

@@ -8,8 +8,9 @@ Every report writer writes its whole folder through a :class:`StagedReport`::
 
 The staging folder is a sibling of the target (``.<name>.<random>.staging``, same file system), so
 :meth:`StagedReport.commit` only renames: the previous report stays as it was until the new one
-is complete, and the few renames run with SIGINT and SIGTERM held back (delivered right after), so
-an interrupt leaves either the previous report or the new one, never a mix. On an error, a signal
+is complete, and the few renames run with SIGINT and SIGTERM held back (delivered right after) and
+under a lock of the parent folder, so an interrupt or a second command finishing the same report
+leaves either the previous report or a new one, never a mix. On an error, a signal
 or a partial disk (no space left, file too large) the staging folder is removed, the previous
 state is left untouched and a write error becomes an :class:`OutputWriteError` that says what
 happened and that the previous report is unchanged.
@@ -29,6 +30,7 @@ Fault points (:mod:`biped_ocp.faults`): ``<kind>.begin`` (staging folder made, n
 from __future__ import annotations
 
 import errno
+import fcntl
 import json
 import os
 import re
@@ -424,13 +426,14 @@ class StagedReport:
         """
         try:
             faults.inject(f"{self.kind}.written", self.folder)
-            previous = check_target(self.target, self.kind, self._legacy)  # it may have changed meanwhile
             new = sorted(p.name for p in self.folder.iterdir() if p.name != MARKER)
-            kept = {n for n in self.keep if (self.target / n).exists()}
-            write_owner(self.folder, Owner(self.kind, self.command, tuple(sorted(set(new) | kept))))
-            with held_signals():
-                _install(self.folder, self.target, set(previous.files) - self.keep if previous else set(), new,
-                         self.kind)
+            with _installing(self.target.parent):  # one report moved into this folder at a time
+                previous = check_target(self.target, self.kind, self._legacy)  # it may have changed meanwhile
+                kept = {n for n in self.keep if (self.target / n).exists()}
+                write_owner(self.folder, Owner(self.kind, self.command, tuple(sorted(set(new) | kept))))
+                with held_signals():
+                    _install(self.folder, self.target, set(previous.files) - self.keep if previous else set(), new,
+                             self.kind)
         except OSError as exc:  # a full disk, the file-size limit: said so
             self.abort()
             raise self.error(exc) from None
@@ -448,6 +451,19 @@ class StagedReport:
         self.abort()
         if isinstance(exc, OSError):
             raise self.error(exc) from None
+
+
+@contextmanager
+def _installing(parent: Path) -> Iterator[None]:
+    """An exclusive lock (``flock``) on the folder that holds the report while it is moved in: two commands
+    finishing the same report at once take turns instead of mixing their files (a signal still stops
+    the wait)."""
+    fd = os.open(parent, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 def _install(staging: Path, target: Path, old: set[str], new: list[str], kind: str) -> None:
