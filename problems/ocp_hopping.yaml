@@ -1,12 +1,12 @@
-# Periodic two-legged hopping of BioBiped1 by trajectory optimization (issue 8; SPEC C4).
-# Robot, actuators (the paper's Table I units: RE 30 + GP 32 C, n_g = 66, n_p = 3, eta = 1),
-# springs, contact and the pipeline (whose settled cycle is the initial guess) as in
-# biobiped1_hopping.yaml. The OCP: flight >= 200 ms and toe/heel clearance >= 5 cm as on the real
-# robot (paper Sec. VI), |U| <= 24 V, minimum electrical energy per cycle (positive electrical work
-# drawn from the supply, plus a small Joule-loss term that keeps the optimum unique where the
-# work is zero), free cycle time in [0.25, 0.6] s, x(T) = x(0), t = 0 at lift-off (phase anchor).
-# Both legs move together: solved on the base and the right leg, the left leg mirrored.
-# Driver peak current, motor speed and gearhead torque limits: not given by the paper (off).
+# Periodic two-legged hopping of BioBiped1 by trajectory optimization.
+# Robot, springs, contact and the pipeline (whose settled cycle is the initial guess) as in
+# biobiped1_hopping.yaml; the units are the catalog's records of the paper's RE 30 310007 + GP 32 C
+# 166940 (n_g 66.22, 70 % gearhead efficiency, the motor's inductance a state), n_p = 3, with their
+# ratings imposed (ocp.constraints.ratings). The OCP: flight >= 200 ms and toe/heel clearance >= 5 cm
+# as on the real robot (paper Sec. VI), |U| <= 24 V, minimum electrical energy per cycle (exact
+# positive electrical work drawn from the supply, plus a small Joule-loss term that keeps the optimum
+# unique where the work is zero), free cycle time in [0.25, 0.6] s, x(T) = x(0), t = 0 at lift-off
+# (phase anchor). Both legs move together: solved on the base and the right leg, the left mirrored.
 description: "BioBiped1 periodic hopping OCP: flight >= 200 ms, clearance >= 5 cm, |U| <= 24 V, minimum electrical energy"
 robot: robots/biobiped1.yaml
 motion:

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import pytest
 
-from biped_ocp.report.staging import is_staging_name, read_owner
+from biped_ocp.report.staging import MARKER, is_staging_name, read_owner
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"
@@ -414,3 +414,94 @@ def test_reports_of_earlier_releases_are_recognized_by_their_own_names():
     assert all(owns(n) for n in PIPELINE_FILES) and owns("angles_knee.png") and owns("torque_voltage_hip.png")
     assert not owns("notes.txt") and not owns("sizing")
     assert all(LEGACY["sensitivity"][1](n) for n in SENSITIVITY_FILES)
+
+
+def test_the_shortlist_writer_is_staged_too(tmp_path, monkeypatch):
+    """``ocp-shortlist`` solves an OCP per unit (minutes), so its writer is checked in this process with a
+    stand-in outcome: a second report replaces the first; ENOSPC while moving it in leaves the first."""
+    from types import SimpleNamespace as NS
+
+    from biped_ocp.report.ocp_report import write_shortlist_report
+    from biped_ocp.report.staging import OutputWriteError
+
+    row = NS(screen_rank=1, ocp_rank=1, mass_rank=1, motor="m", gearhead="g", n_p={"hip": 3.0}, mass_kg=1.0,
+             screen_margin=0.1, screen_binding="voltage", status="Solve_Succeeded", objective=1.0, iterations=3,
+             wall_s=1.0, peak_voltage_v=2.0, cold=None)
+    outcome = NS(to_dict=lambda: {"rows": 1}, rows=[row], problem_name="p", notes=["n"], screened=1, feasible_units=1,
+                 base={"status": "Solve_Succeeded", "iterations": 1, "objective": 1.0, "wall_s": 1.0})
+    out = write_shortlist_report(outcome, tmp_path / "sl")
+    assert read_owner(out).files == ("index.html", "shortlist.csv", "shortlist.json")
+    before = _tree(out)
+    monkeypatch.setenv("BIPED_OCP_FAULT", "ocp_shortlist.install:enospc")
+    with pytest.raises(OutputWriteError, match=f"the previous report at {out} is unchanged"):
+        write_shortlist_report(outcome, out)
+    assert _tree(out) == before and sorted(p.name for p in tmp_path.iterdir()) == ["sl"]
+
+
+def test_an_edited_record_never_moves_files_outside_the_folder(tmp_path):
+    """A marker whose entries are paths (``../x``) is not taken as a record: the folder is refused."""
+    import json
+
+    from biped_ocp.report.staging import MARKER, OutputRefused, StagedReport
+
+    outside = tmp_path / "precious.txt"
+    outside.write_text("keep", encoding="utf-8")
+    rep = tmp_path / "rep"
+    rep.mkdir()
+    (rep / MARKER).write_text(json.dumps({"format": "biped_ocp.report_owner/1", "kind": "pipeline",
+                                          "command": "run", "files": ["../precious.txt"]}), encoding="utf-8")
+    with pytest.raises(OutputRefused, match="holds no biped-ocp report"):
+        StagedReport(rep, "pipeline")
+    assert outside.read_text(encoding="utf-8") == "keep"
+
+
+def test_the_current_folder_as_output_stages_beside_it(tmp_path, monkeypatch):
+    """``--out .``: the staging folder is a sibling of the folder, not inside it."""
+    from biped_ocp.report.staging import StagedReport
+
+    here = tmp_path / "here"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    with StagedReport(".", "ocp") as staged:
+        assert staged.folder.parent == tmp_path
+        (staged.folder / "index.html").write_text("new", encoding="utf-8")
+        staged.commit()
+    assert (here / "index.html").read_text(encoding="utf-8") == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["here"]
+
+
+def test_two_commands_finishing_one_report_take_turns(tmp_path, previous):
+    """A stops itself (SIGSTOP) halfway through moving its report in, holding the folder's lock; B
+    writes the same report meanwhile (stopped once it is complete, then continued towards the lock) and
+    moves it in only after A has finished: one complete report, B's, never a mix; both exit 0."""
+    out = tmp_path / "rep"
+    shutil.copytree(previous("run"), out)
+    (out / "notes.txt").write_text("mine", encoding="utf-8")
+    args, _, _ = VERBS["run"]
+    env = {k: v for k, v in os.environ.items() if k != "CI"}
+    cmd = [sys.executable, "-m", "biped_ocp", *args, "--out", str(out)]
+    first = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                             env={**env, "BIPED_OCP_FAULT": "pipeline.install:stop"}, stdin=subprocess.DEVNULL)
+    try:
+        _, status = os.waitpid(first.pid, os.WUNTRACED)
+        assert os.WIFSTOPPED(status), status
+        second = subprocess.Popen([*cmd, "description=second"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                  text=True, cwd=tmp_path, env={**env, "BIPED_OCP_FAULT": "pipeline.written:stop"},
+                                  stdin=subprocess.DEVNULL)
+        _, status = os.waitpid(second.pid, os.WUNTRACED)  # its report complete in its staging folder
+        assert os.WIFSTOPPED(status), status
+        os.kill(second.pid, signal.SIGCONT)  # on to the folder's lock, which A holds
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
+    _, err_first = first.communicate(timeout=300)
+    _, err_second = second.communicate(timeout=300)
+    assert first.returncode == 0, err_first[-3000:]
+    assert second.returncode == 0, err_second[-3000:]
+    owner = read_owner(out)
+    assert owner is not None and all((out / f).is_file() for f in owner.files)
+    assert sorted(p.name for p in out.iterdir()) == sorted([*owner.files, MARKER, "notes.txt"])
+    assert not _staging_left(tmp_path)
+    import json
+
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert summary["overrides"][-1] == "description=second", "B moved its report in before A had finished"

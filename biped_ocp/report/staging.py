@@ -8,8 +8,9 @@ Every report writer writes its whole folder through a :class:`StagedReport`::
 
 The staging folder is a sibling of the target (``.<name>.<random>.staging``, same file system), so
 :meth:`StagedReport.commit` only renames: the previous report stays as it was until the new one
-is complete, and the few renames run with SIGINT and SIGTERM held back (delivered right after), so
-an interrupt leaves either the previous report or the new one, never a mix. On an error, a signal
+is complete, and the few renames run with SIGINT and SIGTERM held back (delivered right after) and
+under a lock of the parent folder, so an interrupt or a second command finishing the same report
+leaves either the previous report or a new one, never a mix. On an error, a signal
 or a partial disk (no space left, file too large) the staging folder is removed, the previous
 state is left untouched and a write error becomes an :class:`OutputWriteError` that says what
 happened and that the previous report is unchanged.
@@ -29,6 +30,7 @@ Fault points (:mod:`biped_ocp.faults`): ``<kind>.begin`` (staging folder made, n
 from __future__ import annotations
 
 import errno
+import fcntl
 import json
 import os
 import re
@@ -145,10 +147,23 @@ def read_owner(folder: str | Path) -> Owner | None:
         data = json.loads(path.read_text(encoding="utf-8"))
         if data.get("format") != MARKER_FORMAT or data.get("kind") not in KINDS:
             return None
-        return Owner(kind=data["kind"], command=str(data.get("command", "")),
-                     files=tuple(str(f) for f in data.get("files", ())))
+        files = tuple(str(f) for f in data.get("files", ()))
+        if not all(_plain_name(f) for f in files):  # a damaged or edited record: not ours to act on
+            return None
+        return Owner(kind=data["kind"], command=str(data.get("command", "")), files=files)
     except (OSError, ValueError, TypeError, AttributeError, KeyError):
         return None
+
+
+def _plain_name(name: str) -> bool:
+    """An entry directly in the folder (no path, not the marker itself)."""
+    return bool(name) and name not in (".", "..", MARKER) and "/" not in name and "\0" not in name
+
+
+def _folder(target: str | Path) -> Path:
+    """``target`` as a path with a name (``.`` and ``..`` resolved), so that its staging folder is a sibling."""
+    path = Path(target)
+    return path.resolve() if path.name in ("", "..") else path
 
 
 def write_owner(folder: str | Path, owner: Owner) -> Path:
@@ -229,7 +244,7 @@ def check_target(target: str | Path, kind: str, legacy: Legacy | None = None) ->
     OutputRefused
         The folder holds another kind of report, or files that no report wrote, or is a file.
     """
-    target = Path(target)
+    target = _folder(target)
     if not target.exists() and not target.is_symlink():
         return None
     if not target.is_dir():
@@ -267,7 +282,7 @@ def claim(target: str | Path, kind: str, command: str | None = None, files: Iter
     Owner
         As recorded.
     """
-    target = Path(target)
+    target = _folder(target)
     previous = check_target(target, kind)
     target.mkdir(parents=True, exist_ok=True)
     listed = set(previous.files) if previous is not None else set()
@@ -300,7 +315,8 @@ def held_signals() -> Iterator[None]:
             signal.raise_signal(s)
 
 
-def write_error(exc: BaseException, target: Path, existed: bool, what: str) -> BaseException:
+def write_error(exc: BaseException, target: Path, existed: bool, what: str,
+                staging: Path | None = None) -> BaseException:
     """``exc`` as the user should read it: an :class:`OSError` becomes an :class:`OutputWriteError`.
 
     Parameters
@@ -312,11 +328,18 @@ def write_error(exc: BaseException, target: Path, existed: bool, what: str) -> B
         Whether a previous report was there (the message says it is unchanged).
     what : str
         What was being written, e.g. "the OCP report".
+    staging : Path, optional
+        The staging folder (a file in it is named by its place in the report).
     """
     if not isinstance(exc, OSError) or isinstance(exc, UserError):
         return exc
     reason = _WRITE_ERRORS.get(exc.errno or 0) or (exc.strerror or str(exc)).lower()
-    at = f" ({exc.filename})" if exc.filename else ""
+    at = ""
+    if exc.filename and Path(exc.filename) != target:
+        name = Path(exc.filename)
+        if staging is not None and name.is_relative_to(staging):
+            name = name.relative_to(staging)
+        at = f" (at {name})" if str(name) != "." else ""
     state = (f"the previous report at {target} is unchanged" if existed
              else f"nothing was written ({target} did not exist before)")
     advice = _ADVICE.get(exc.errno or 0, "run the command again once the cause is fixed")
@@ -356,7 +379,7 @@ class StagedReport:
 
     def __init__(self, target: str | Path, kind: str, command: str | None = None, keep: Iterable[str] = (),
                  legacy: Legacy | None = None):
-        self.target = Path(target)
+        self.target = _folder(target)
         self.kind = kind
         self.command = command or COMMANDS[kind]
         self.keep = frozenset(keep)
@@ -386,7 +409,7 @@ class StagedReport:
 
     def error(self, exc: BaseException) -> BaseException:
         """See :func:`write_error`."""
-        return write_error(exc, self.target, self.existed, self.what)
+        return write_error(exc, self.target, self.existed, self.what, getattr(self, "folder", None))
 
     def abort(self) -> None:
         """Remove the staging folder (the previous report stays as it was); nothing to do after :meth:`commit`."""
@@ -403,13 +426,14 @@ class StagedReport:
         """
         try:
             faults.inject(f"{self.kind}.written", self.folder)
-            previous = check_target(self.target, self.kind, self._legacy)  # it may have changed meanwhile
             new = sorted(p.name for p in self.folder.iterdir() if p.name != MARKER)
-            kept = {n for n in self.keep if (self.target / n).exists()}
-            write_owner(self.folder, Owner(self.kind, self.command, tuple(sorted(set(new) | kept))))
-            with held_signals():
-                _install(self.folder, self.target, set(previous.files) - self.keep if previous else set(), new,
-                         self.kind)
+            with _installing(self.target.parent):  # one report moved into this folder at a time
+                previous = check_target(self.target, self.kind, self._legacy)  # it may have changed meanwhile
+                kept = {n for n in self.keep if (self.target / n).exists()}
+                write_owner(self.folder, Owner(self.kind, self.command, tuple(sorted(set(new) | kept))))
+                with held_signals():
+                    _install(self.folder, self.target, set(previous.files) - self.keep if previous else set(), new,
+                             self.kind)
         except OSError as exc:  # a full disk, the file-size limit: said so
             self.abort()
             raise self.error(exc) from None
@@ -427,6 +451,19 @@ class StagedReport:
         self.abort()
         if isinstance(exc, OSError):
             raise self.error(exc) from None
+
+
+@contextmanager
+def _installing(parent: Path) -> Iterator[None]:
+    """An exclusive lock (``flock``) on the folder that holds the report while it is moved in: two commands
+    finishing the same report at once take turns instead of mixing their files (a signal still stops
+    the wait)."""
+    fd = os.open(parent, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 def _install(staging: Path, target: Path, old: set[str], new: list[str], kind: str) -> None:
