@@ -3,9 +3,9 @@
 # package; licences in problems/robots/bolt/README.md) and reduced to the sagittal plane: both hip
 # abductions locked at 0 deg, hip and knee flexion kept, the feet (URDF links FL_FOOT, FR_FOOT) as the
 # contact points. Bolt's joints turn about +y: hip + = extension, knee + = flexion (the opposite signs of
-# BioBiped1's). The profile is the paper's hopping profile in those signs, on the paper's units (from the
-# catalog) with springs scaled to Bolt's 1.3 kg.
-description: "Bolt (ODRI) from its URDF, sagittal reduction, 3.125 Hz hopping profile, RE 30 + GP 32 C 66:1 units"
+# BioBiped1's). The profile is the paper's hopping profile in those signs, on Table I units with springs
+# scaled to Bolt's 1.3 kg.
+description: "Bolt (ODRI) from its URDF, sagittal reduction, 3.125 Hz hopping profile, Table I units"
 robot:
   urdf: robots/bolt/bolt.urdf
   joints:
@@ -28,9 +28,27 @@ reference:
 actuators:
   supply_voltage_v: 24.0
   joints:
-    # maxon RE 30 60 W 24 V (310007) + GP 32 C 66:1 (166940) from the catalog (with their ratings)
-    hip: {motor: "310007", gearhead: "166940", lever_ratio: 1.0, stiffness_nm_per_rad: 40.0, damping_nm_s_per_rad: 0.05}
-    knee: {motor: "310007", gearhead: "166940", lever_ratio: 1.0, stiffness_nm_per_rad: 20.0, damping_nm_s_per_rad: 0.05}
+    hip:
+      motor: &re30
+        name: "RE 30 60 W 24 V (310007), Table I"
+        torque_constant_nm_per_a: 0.026
+        back_emf_constant_v_s_per_rad: 0.026
+        resistance_ohm: 0.611
+        rotor_inertia_kg_m2: 3.3e-6
+      gearhead: &gp32
+        name: "GP 32 C 66:1 (166940), Table I"
+        ratio: 66.0
+        inertia_kg_m2: 7.0e-8
+        viscous_damping_nm_s_per_rad: 1.0e-5
+      lever_ratio: 1.0
+      stiffness_nm_per_rad: 40.0
+      damping_nm_s_per_rad: 0.05
+    knee:
+      motor: *re30
+      gearhead: *gp32
+      lever_ratio: 1.0
+      stiffness_nm_per_rad: 20.0
+      damping_nm_s_per_rad: 0.05
 contact:
   stiffness_n_per_m_pow: 2.0e6
   exponent: 1.5
