@@ -79,12 +79,11 @@ ocp:
   # continuation: a 40-interval solve with a 30x softer contact (3 mm smoothing, friction velocity
   # 0.3 m/s), sharpened on that mesh to 1 mm, 0.55 mm, 0.3 mm and 0.173 mm, interpolated onto the
   # 160-interval mesh and re-solved there at 0.173 mm, then the problem's own contact (each stage
-  # warm-started). Measured on the machine of 2026-12-24 (fourth session): 73 + 53 + 31 + 17 + 16
-  # iterations on 40 intervals and 27 + 14 on 160, to 4.568; the previous file (degree 3 throughout,
-  # the 160-interval mesh from 0.3 mm) took 73 + 53 + 31 + 17 and 36 + 36 at 96 ms per 160-interval
-  # iteration (here about 37 ms), to 4.575. With ocp.starts.count=4 the finals were 4.568 / 5.115 /
-  # 6.523 / 4.568 (43 s). Interpolating onto 160 intervals only at the problem's contact failed
-  # there for one of four starts (1000 iterations); 32 coarse intervals: 4.568 / 7.544 / 11.34 / 9.004.
+  # warm-started; a step that fails or jumps is halved by ocp.step_control). Measured with the catalog
+  # units and their ratings: the 1 mm step was halved twice and the 0.55 mm and final steps once
+  # (15 solves, 1487 iterations), to 4.41862 J (positive work 4.192 J, Joule 2.266 J), the same to the
+  # last digit on a second run; peak |U| 8.69 / 8.90 / 7.47 V, the hip's gearhead peak torque at its
+  # 7.5 N m rating.
   continuation:
     - {contact_smoothing_m: 3.0e-3, friction_velocity_m_per_s: 0.3, intervals: 40, transcription: &radau3 {kind: radau, degree: 3}}
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40, transcription: *radau3}
@@ -94,13 +93,8 @@ ocp:
     - {contact_smoothing_m: 1.7320508e-4, friction_velocity_m_per_s: 0.017320508}
   initial_guess: pipeline
   settle_cycles: 3
-  # MUMPS with AMD ordering: IPOPT's automatic choice made each iteration about 8x slower here
-  # (measured: this file solves in 156 s wall with it, 7-8 min without; same status, another local
-  # optimum: 11.52 vs 12.13)
-  # The 160-interval stage started from the 40-interval solution runs IPOPT's monotone barrier from
-  # 1e-3 (mesh_start_mu_init; measured on one machine: 46 + 28 iterations after the coarse stage
-  # instead of 298 + 52 with the adaptive barrier, solve 16.8 s instead of 48 s, objective 6.547
-  # instead of 6.564; 1e-4 was slower, and so were a 20-interval or an extra 80-interval stage)
+  # MUMPS with AMD ordering (IPOPT's automatic choice made each iteration about 8x slower here); the
+  # 160-interval stage started from the 40-interval solution runs IPOPT's monotone barrier from 1e-3
   solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0, mesh_start_mu_init: 1.0e-3}
   # the catalog motors' inductance is a state (a 0.2 ms electrical time constant): at 160 intervals the open-loop
   # re-simulation departs by 12.0 % of a joint's peak velocity and 11.1 % of its peak current, and the step-3
