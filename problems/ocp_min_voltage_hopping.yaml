@@ -28,6 +28,9 @@ reference:
   turnaround_s: 0.010
 actuators:
   supply_voltage_v: 24.0
+  # as the paper's eq. (1), which this problem's pipeline comparison follows (the catalog's 0.12 mH
+  # gives a 0.2 ms electrical time constant)
+  inductance: neglected
   joints:
     # maxon RE 30 60 W 24 V (310007) + GP 32 C 66:1 (166940) from the catalog, with their ratings
     # (imposed on the OCP: ocp.constraints.ratings) and the gearhead's 70 % efficiency

@@ -59,15 +59,15 @@ def _ocp(path: Path, intervals: int, *overrides: str) -> PeriodicOcp:
 
 def test_hopping_nlp_unchanged_without_design():
     """ocp_hopping's NLP at 160 intervals (mirror) with the co-design file's scheme (Radau IIA degree 3)
-    keeps its size (8656 variables, 9139 constraints: 7216 / 7699 for the dynamics, groups and costs, and
-    1440 of each for the positive-work epigraph, 3 joints x 480 points); the co-design problem adds exactly
-    the 6 log design variables and no constraint."""
+    keeps its size (10099 variables, 16354 constraints: the dynamics with the catalog motors' currents as
+    states, the groups with the units' ratings, the costs and the positive-work epigraph); the co-design
+    problem adds exactly the 6 log design variables and no constraint."""
     plain = _ocp(HOPPING, 160, "ocp.transcription.degree=3")
-    assert (int(plain.nlp._w().numel()), int(plain.nlp._g().numel())) == (8656, 9139)
+    assert (int(plain.nlp._w().numel()), int(plain.nlp._g().numel())) == (10099, 16354)
     assert plain.design == ()
     cd = _ocp(CODESIGN, 160)
-    assert int(cd.nlp._w().numel()) == 8656 + 6
-    assert int(cd.nlp._g().numel()) == 9139
+    assert int(cd.nlp._w().numel()) == 10099 + 6
+    assert int(cd.nlp._g().numel()) == 16354
 
 
 def test_design_substitution_sets_both_legs():

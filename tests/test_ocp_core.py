@@ -25,7 +25,8 @@ def test_mirrored_residual_equals_full_rows(hopping_biped):
     dropped (left-leg) rows equal their right-leg twins (symmetry of the sagittal model), to 1e-12."""
     plant = hopping_biped.plant("voltage")
     view = ReducedPlant(plant, mirror=True)
-    assert view.nx == 14 and view.nu == 3 and view.joint_names == ("hip_r", "knee_r", "ankle_r")
+    # base height, 3 joints: q, v, theta*, dtheta* and the catalog motors' 3 armature currents
+    assert view.nx == 17 and view.nu == 3 and view.joint_names == ("hip_r", "knee_r", "ankle_r")
     rng = np.random.default_rng(8)
     p = plant.p_value()
     for _ in range(5):

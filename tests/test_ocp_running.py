@@ -46,11 +46,12 @@ def test_swap_is_an_involution_that_exchanges_legs():
 
 
 def test_hopping_nlp_unchanged_by_the_hooks():
-    """The hooks of PeriodicOcp keep ocp_hopping's NLP: 5936 variables / 6099 constraints (160 intervals,
-    mirror, Radau IIA degree 2: 4976 / 5139 and the positive-work epigraph's 3 joints x 320 points)."""
+    """The hooks of PeriodicOcp keep ocp_hopping's NLP: 6899 variables / 7062 constraints (160 intervals,
+    mirror, Radau IIA degree 2, the catalog motors' currents as states, the units' ratings and the
+    positive-work epigraph); the hooks add nothing to it."""
     loaded = api.load(ROOT / "problems" / "ocp_hopping.yaml")
     ocp = PeriodicOcp(api.model(loaded), loaded.problem.ocp)
-    assert (int(ocp.nlp._w().numel()), int(ocp.nlp._g().numel())) == (5936, 6099)
+    assert (int(ocp.nlp._w().numel()), int(ocp.nlp._g().numel())) == (6899, 7062)
     assert "average_speed" not in ocp.nlp.group_names
 
 
