@@ -69,6 +69,24 @@ def validate(paths: list[str | Path]) -> dict[str, list[str]]:
     return out
 
 
+def json_schema(kind: str) -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of a ``problem``, ``robot`` or ``sweep`` file.
+
+    Structure, types, units and ranges; checks across fields are :func:`validate`'s. See
+    :func:`biped_ocp.spec.json_schema.json_schema`.
+    """
+    from biped_ocp.spec.json_schema import json_schema as _json_schema
+
+    return _json_schema(kind)
+
+
+def json_schema_text(kind: str) -> str:
+    """:func:`json_schema` as the text of a ``.schema.json`` file (what ``biped-ocp schema`` writes)."""
+    from biped_ocp.spec.json_schema import schema_text
+
+    return schema_text(kind)
+
+
 def model(loaded: LoadedProblem) -> BipedModel:
     """Build the biped model (Pinocchio tree, CasADi dynamics, actuators, contact)."""
     from biped_ocp.model.biped import build_biped

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/problem.schema.json
 # Synchronous two-legged hopping of BioBiped1 (Radkhah & von Stryk, IROS 2011, Sec. V-A, Table I).
 # Choices the paper does not give (documented here, checked by the tests and the report):
 # - hopping profile: a sigma-smoothed triangle wave between q1 and q2 (constant joint speed with

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/problem.schema.json
 # Synchronous two-legged hopping of BioBiped1 AS BUILT (paper Secs. II and VI): knee and ankle driven by
 # unidirectional SEAs (the extensor cable only pulls: knee extension +, ankle plantarflexion -), the
 # flexors passive springs (robots/biobiped1_built.yaml); the hip a bidirectional SEA as simulated.

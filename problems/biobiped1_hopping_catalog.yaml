@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/problem.schema.json
 # Synchronous two-legged hopping of BioBiped1 with the actuators taken from the maxon catalog by key
 # (instead of the paper's rounded Table I values); everything else as in biobiped1_hopping.yaml.
 # Choices the paper does not give (documented here, checked by the tests and the report):

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/problem.schema.json
 # Running of BioBiped1 from human mean joint angles (Radkhah & von Stryk, IROS 2011, Sec. V-B, Table I).
 # The paper's human data are not public: the reference is the BMC-RIC mean running cycle at
 # 2.5 m/s (Fukuchi, Duarte & Ferber, CC BY 4.0; shipped in biped_ocp/data/gait with attribution),

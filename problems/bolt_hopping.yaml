@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/problem.schema.json
 # Vertical hopping of ODRI's Bolt, a biped without ankles (hip abduction, hip and knee flexion per leg),
 # imported from its URDF (problems/robots/bolt/bolt.urdf, a copy of the file in the example-robot-data
 # package; licences in problems/robots/bolt/README.md) and reduced to the sagittal plane: both hip

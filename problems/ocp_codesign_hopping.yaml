@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/problem.schema.json
 # Co-design of springs and lever ratios with the hopping motion (issue 9; SPEC C5).
 # The problem of ocp_hopping.yaml (BioBiped1, the paper's Table I units, flight >= 200 ms,
 # clearance >= 5 cm, |U| <= 24 V, minimum electrical energy) plus an ocp.design section: the SEA

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/problem.schema.json
 # Periodic two-legged hopping of BioBiped1 by trajectory optimization.
 # Robot, springs, contact and the pipeline (whose settled cycle is the initial guess) as in
 # biobiped1_hopping.yaml; the units are the catalog's records of the paper's RE 30 310007 + GP 32 C

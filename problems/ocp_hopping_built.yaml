@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/problem.schema.json
 # Periodic two-legged hopping of BioBiped1 AS BUILT by trajectory optimization (issue 8; paper Secs. II, VI):
 # knee and ankle driven by unidirectional SEAs (the extensor cable only pulls: knee extension +,
 # ankle plantarflexion -) with passive monoarticular flexor springs (robots/biobiped1_built.yaml),

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/problem.schema.json
 # The lowest per-joint peak voltages found for motions near the paper's hopping reference. The value
 # is a local optimum of a non-convex problem (the best found, an upper bound on the true minimum for
 # this tracking band, not a lower bound on what any controller needs); the motion it finds need not

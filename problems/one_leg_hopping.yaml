@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/problem.schema.json
 # Vertical hopping of a one-legged hopper with hip and knee only (problems/robots/one_leg_hopper.yaml):
 # the paper's hopping profile (hip 0 -> 20 deg, knee -10 -> -50 deg, 0.32 s cycle) and Table I
 # units on both joints; contact and filter settings as problems/biobiped1_hopping.yaml.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/robot.schema.json
 # BioBiped1, sagittal model of Radkhah & von Stryk, IROS 2011, Fig. 3.
 # Frames: x forward, y left, z up. Zero position: legs straight down, feet flat.
 # All sagittal joints rotate about -y so that hip + = flexion (thigh forward),

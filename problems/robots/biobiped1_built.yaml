@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/robot.schema.json
 # BioBiped1 as built (Radkhah & von Stryk, IROS 2011, Secs. II and VI): the simulated robot of
 # robots/biobiped1.yaml plus the passive monoarticular flexor springs of the knee and ankle, whose
 # extensors are unidirectional SEAs (a cable that only pulls; see problems/biobiped1_hopping_built.yaml).

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/robot.schema.json
 # A one-legged vertical hopper with hip and knee only (no ankle): a test of the tool on a robot
 # whose actuated groups differ from BioBiped1's (hip, knee, ankle x 2).
 # Frames: x forward, y left, z up. Zero position: leg straight down. Joints rotate about -y

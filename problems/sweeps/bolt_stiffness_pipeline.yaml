@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/sweep.schema.json
 # Bolt imported from its URDF (problems/bolt_hopping.yaml): knee and hip spring stiffness, pipeline.
 description: "Bolt (URDF import) hopping: knee x hip SEA stiffness, three-step pipeline"
 base: ../bolt_hopping.yaml

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/sweep.schema.json
 # 516 designs of BioBiped1 hopping, each checked by the three-step pipeline (biped-ocp batch).
 # Units from the maxon catalog: RE 25 / RE 30 / RE 40 (24 V) with every compatible gearhead of
 # reduction 30..160 (43 motor-gear units; motor + gearhead mass 0.3 to 1.0 kg per joint, so the

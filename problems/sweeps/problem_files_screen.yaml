@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/sweep.schema.json
 # The shipped problem files, each screened against the whole maxon catalog (every motor x
 # compatible gearhead x n_p 1..10) at three supply voltages: which units could drive the motion.
 description: "Shipped problems x supply voltage: analytic catalog screen"
