@@ -173,3 +173,28 @@ def test_every_before_validator_has_its_shorthand_in_the_schema():
             if dec.info.mode in ("before", "wrap", "plain"):
                 missing.extend(f"{cls.__name__}.{f}" for f in dec.info.fields if (cls.__name__, f) not in SHORTHANDS)
     assert missing == [], f"add the shorthands these parse to SHORTHANDS in biped_ocp/spec/json_schema.py: {missing}"
+
+
+@pytest.mark.parametrize(("kind", "name", "old", "new"), [
+    ("problem", "biobiped1_hopping.yaml", "  duration_s: 1.5\n", "  duration_s: -1.5\n"),
+    ("robot", "robots/biobiped1.yaml", "    mass_kg: 4.7\n", "    mass_kg: -4.7\n"),
+    ("sweep", "sweeps/hopping_units_pipeline.yaml", "  kind: pipeline\n", "  kind: pipelin\n"),
+])
+def test_loader_errors_in_shipped_files_name_the_line_below_the_header(tmp_path, kind, name, old, new):
+    """The header line is a comment: the loader skips it and counts it in its file:line messages."""
+    from biped_ocp.errors import SpecError
+    from biped_ocp.spec.loader import load_problem, load_robot
+    from biped_ocp.spec.sweep import load_sweep
+
+    source = ROOT / "problems" / name
+    text = source.read_text(encoding="utf-8")
+    assert text.count(old) == 1
+    line = text[:text.index(old)].count("\n") + 1
+    text = text.replace("robot: robots/", f"robot: {ROOT / 'problems' / 'robots'}/")  # same line count
+    text = text.replace("base: ../", f"base: {ROOT / 'problems'}/")
+    path = tmp_path / source.name
+    path.write_text(text.replace(old, new), encoding="utf-8")
+    load = {"problem": load_problem, "robot": load_robot, "sweep": load_sweep}[kind]
+    with pytest.raises(SpecError) as exc:
+        load(path)
+    assert f"{path}:{line}:" in str(exc.value), (line, str(exc.value))
