@@ -125,6 +125,25 @@ def test_bad_robot_and_sweep_are_rejected(validators):
     bad_record = copy.deepcopy(sweep_data)
     bad_record["record"] = ["jionts"]
     assert _errors(validators["sweep"], bad_record)
+    no_equals = copy.deepcopy(sweep_data)
+    no_equals["overrides"] = ["pipeline.duration_s 0.64"]
+    assert _errors(validators["sweep"], no_equals)
+
+
+@pytest.mark.parametrize(("text", "ok"), [("pipeline.duration_s=0.64", True), ("description=a: b", True),
+                                          ("robot.links.0.mass_kg=", True), ("pipeline.duration_s", False),
+                                          ("=1", False), ("pipeline..duration_s=1", False), (" .x=1", False)])
+def test_override_pattern_is_the_loaders(text, ok, validators):
+    from biped_ocp.errors import SpecError
+    from biped_ocp.spec.overrides import parse_override
+
+    try:
+        parse_override(text)
+        parsed = True
+    except SpecError:
+        parsed = False
+    assert parsed == ok
+    assert (_errors(validators["sweep"], {"base": "p.yaml", "overrides": [text]}) == []) == ok
 
 
 def test_member_without_kind_is_refused_by_the_model_too():

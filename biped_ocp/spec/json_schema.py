@@ -51,6 +51,9 @@ SHORTHANDS: dict[tuple[str, str], dict[str, Any]] = {
     ("UnitsAxis", "gearheads"): _CATALOG_KEYS,
 }
 
+#: A ``key=value`` override as the loader parses it: a dotted field path with no empty part, ``=``, a value.
+OVERRIDE_PATTERN = r"^[^=.]*[^=.\s][^=.]*(\.[^=.]*[^=.\s][^=.]*)*="
+
 _SUMMARY = {
     "problem": "A biped_ocp problem file: the robot, the motion and its reference, the actuators, the "
                "simulation pipeline, the sizing, the optional trajectory optimization (ocp).",
@@ -239,7 +242,9 @@ def json_schema(kind: str) -> dict[str, Any]:
         raise UserError(f"schema kind {kind!r}: allowed: {', '.join(KINDS)}")
     if kind == "sweep":
         defs = _defs(Sweep)
-        return _document(kind, defs, defs.pop("Sweep"))
+        root = defs.pop("Sweep")
+        root["properties"]["overrides"]["items"]["pattern"] = OVERRIDE_PATTERN
+        return _document(kind, defs, root)
     if kind == "robot":
         defs = _merge(_defs(RobotDescription), _defs(UrdfRobot))
         return _document(kind, defs, {"anyOf": [{"$ref": "#/$defs/RobotDescription"}, {"$ref": "#/$defs/UrdfRobot"}]})
