@@ -96,8 +96,8 @@ class DesignChecks(Frozen):
         Largest vertical GRF of any foot of the elastic robot (the design; the stiff robot of step 1
         is the idealization it is compared with) [body weights]. Default 15 BW: the shipped hopping
         problem peaks at 1.9 BW; running at 10.4 BW in a heel-strike impact of a few milliseconds
-        (its stances peak near the human's 2.2 BW, see the reproduction table); the collapses of
-        issue 12 reach 17 BW and more.
+        (its stances peak near the human's 2.2 BW, see the reproduction table); collapsed gaits reach
+        17 BW and more.
     """
 
     max_rms_tracking_error_deg: _Degrees = 10.0

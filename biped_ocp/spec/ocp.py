@@ -514,7 +514,7 @@ class DesignRange(Frozen):
 
 
 class Design(Frozen):
-    """Co-design (SPEC C5): spring stiffness and lever ratio per joint group as NLP decision variables.
+    """Co-design: spring stiffness and lever ratio per joint group as NLP decision variables.
 
     Each entry is a variable y with ``p = exp(y)`` substituted into the plant's parameter vector for
     every actuated joint of the group (left and right share it), bounded by ``log(min) <= y <= log(max)``

@@ -435,6 +435,8 @@ class Actuators(Frozen):
         Supply (PWM) voltage limit [V]; 24 V on BioBiped1.
     catalog : str, optional
         Directory or file of a user catalog; default the shipped maxon catalog.
+    driver : Driver, optional
+        Motor driver: current limits and PWM headroom.
     joints : dict
         Actuator per joint group (keys are the robot's joint ``group`` labels).
     biarticular : list
@@ -757,6 +759,10 @@ class Problem(Frozen):
         The robot (a path to a robot file is resolved by the loader).
     motion, reference, actuators, contact, pipeline, solver, sizing, report
         See the respective classes.
+    checks : Checks
+        Thresholds of the simulation status and of the design verdict.
+    ocp : Ocp, optional
+        The optimal-control problem solved by ``biped-ocp optimize``.
     """
 
     name: str = ""
