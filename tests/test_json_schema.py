@@ -100,6 +100,7 @@ def _bad_problems() -> dict[str, tuple[dict, str]]:
     case("negative stiffness", "minimum")["actuators"]["joints"]["knee"]["stiffness_nm_per_rad"] = -5.0
     case("unknown reference kind", "kind")["reference"]["kind"] = "skipping"
     del case("missing required section", "actuators")["actuators"]
+    case("a URDF file as the robot file", "robot")["robot"] = "robots/bolt/bolt.URDF"
     return cases
 
 

@@ -204,10 +204,15 @@ def _add_shorthands(defs: dict[str, Any]) -> None:
 
 
 _ROBOT_FORMS = {"anyOf": [
-    {"type": "string", "description": "path to a robot YAML file, relative to the problem file"},
+    {"type": "string", "pattern": r"^(?![\s\S]*\.[uU][rR][dD][fF]$)",
+     "description": "path to a robot YAML file, relative to the problem file (a URDF is imported with a "
+                    "mapping: urdf, joints, contacts)"},
     {"$ref": "#/$defs/RobotDescription"},
     {"$ref": "#/$defs/UrdfRobot"},
 ]}
+
+_ROBOT_DESCRIPTION = ("The robot: a path to a robot YAML file (relative to the problem file), the robot written "
+                      "out (links, joints, contacts), or a robot imported from a URDF (a mapping with a urdf key).")
 
 
 def _document(kind: str, defs: dict[str, Any], root: dict[str, Any]) -> dict[str, Any]:
@@ -250,7 +255,7 @@ def json_schema(kind: str) -> dict[str, Any]:
         return _document(kind, defs, {"anyOf": [{"$ref": "#/$defs/RobotDescription"}, {"$ref": "#/$defs/UrdfRobot"}]})
     defs = _merge(_defs(Problem), _defs(RobotDescription), _defs(UrdfRobot))
     root = defs.pop("Problem")
-    root["properties"]["robot"] = {**_ROBOT_FORMS, "description": root["properties"]["robot"].get("description", "")}
+    root["properties"]["robot"] = {**_ROBOT_FORMS, "description": _ROBOT_DESCRIPTION}
     return _document(kind, defs, root)
 
 
