@@ -19,6 +19,7 @@ from __future__ import annotations
 import copy
 import json
 import re
+from collections.abc import Iterator
 from typing import Any
 
 from pydantic import BaseModel
@@ -115,8 +116,8 @@ def attribute_descriptions(model: type) -> tuple[str, dict[str, str]]:
     names: list[str] = []
     for line in lines + [""]:
         if line and not line[0].isspace():
-            names, _, kind = line.partition(" : ")
-            names = [n.strip() for n in names.split(",")]
+            head, _, kind = line.partition(" : ")
+            names = [n.strip() for n in head.split(",")]
             for name in names:
                 out[name] = f"({kind.strip()})" if kind.strip() else ""
         elif line.strip():
@@ -165,7 +166,7 @@ def _merge(*parts: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _walk(node: Any):
+def _walk(node: Any) -> Iterator[dict[str, Any]]:
     """Every mapping inside a schema, depth first."""
     if isinstance(node, dict):
         yield node
