@@ -11,7 +11,8 @@ PosixPath('reports/biobiped1_hopping__3f9c2a1b')
 Verbs: :func:`load`, :func:`validate`, :func:`model`, :func:`pipeline` (simulate + verify + verdicts),
 :func:`run` (the main job: pipeline, tolerance re-run, report), :func:`write_pipeline_report`,
 :func:`size` (catalog screen + sizing report), :func:`json_schema` (of problem, robot and sweep
-files), and the catalog queries :func:`catalog_load`, :func:`catalog_list`, :func:`catalog_show`, :func:`catalog_check`, :func:`catalog_preselect`.
+files), and the catalog queries :func:`catalog_load`, :func:`catalog_list`, :func:`catalog_show`,
+:func:`catalog_check`, :func:`catalog_preselect`.
 """
 
 from __future__ import annotations
