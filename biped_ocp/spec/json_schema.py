@@ -12,6 +12,10 @@ Three things pydantic's ``model_json_schema()`` alone does not say are added her
   single field path for a list of them), from :data:`SHORTHANDS`;
 - what the loader accepts in place of a model: a robot written as a path to a robot file or as a
   URDF import declaration, and the ``kind`` that every tagged union needs to pick its member.
+
+Where the two still differ, the loader decides: JSON has one number type, so ``2.0`` passes an
+integer field here while the loader asks for ``2``; and the few float fields without ``Strict``
+(``solver.tol``, the OCP's tolerances) also take numbers written as text in the loader.
 """
 
 from __future__ import annotations
