@@ -15,7 +15,7 @@ Three things pydantic's ``model_json_schema()`` alone does not say are added her
 
 Where the two still differ, the loader decides: JSON has one number type, so ``2.0`` passes an
 integer field here while the loader asks for ``2``; and the few float fields without ``Strict``
-(``solver.tol``, the OCP's tolerances) also take numbers written as text in the loader.
+(``solver.tol``, the OCP's mesh-check tolerances) also take numbers written as text in the loader.
 """
 
 from __future__ import annotations
