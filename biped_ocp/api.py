@@ -10,8 +10,9 @@ PosixPath('reports/biobiped1_hopping__3f9c2a1b')
 
 Verbs: :func:`load`, :func:`validate`, :func:`model`, :func:`pipeline` (simulate + verify + verdicts),
 :func:`run` (the main job: pipeline, tolerance re-run, report), :func:`write_pipeline_report`,
-:func:`size` (catalog screen + sizing report), and the catalog queries :func:`catalog_load`,
-:func:`catalog_list`, :func:`catalog_show`, :func:`catalog_check`, :func:`catalog_preselect`.
+:func:`size` (catalog screen + sizing report), :func:`json_schema` (of problem, robot and sweep
+files), and the catalog queries :func:`catalog_load`, :func:`catalog_list`, :func:`catalog_show`,
+:func:`catalog_check`, :func:`catalog_preselect`.
 """
 
 from __future__ import annotations
@@ -67,6 +68,24 @@ def validate(paths: list[str | Path]) -> dict[str, list[str]]:
         except UserError as exc:
             out[str(path)] = getattr(exc, "problems", [str(exc)])
     return out
+
+
+def json_schema(kind: str) -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of a ``problem``, ``robot`` or ``sweep`` file.
+
+    Structure, types, units and ranges; checks across fields are :func:`validate`'s. See
+    :func:`biped_ocp.spec.json_schema.json_schema`.
+    """
+    from biped_ocp.spec.json_schema import json_schema as _json_schema
+
+    return _json_schema(kind)
+
+
+def json_schema_text(kind: str) -> str:
+    """:func:`json_schema` as the text of a ``.schema.json`` file (what ``biped-ocp schema`` writes)."""
+    from biped_ocp.spec.json_schema import schema_text
+
+    return schema_text(kind)
 
 
 def model(loaded: LoadedProblem) -> BipedModel:
