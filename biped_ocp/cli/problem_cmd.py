@@ -162,7 +162,8 @@ def size(file: FileArg, overrides: Overrides = None,
     if pu:
         v = pu.step3
         if v is not None:
-            _echo(f"  problem unit, step 3 (the verdict of run): design {v.status.upper()}, margin {v.margin:+.3f}, "
+            how = "the verdict of run" if pu.model == "catalog keys" else "rated as the reference drive"
+            _echo(f"  problem unit, step 3 ({how}): design {v.status.upper()}, margin {v.margin:+.3f}, "
                   f"binding {v.binding}")
         for r in pu.joints:
             _echo(f"  problem unit, {r.group}: screen margin {r.screen_margin:+.3f} (binding {r.screen_binding}); "
