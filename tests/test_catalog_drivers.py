@@ -86,11 +86,13 @@ def test_screen_uses_driver_current_limits() -> None:
     result = screen([demand], catalog, [2.0], options)
     row = result.candidate(result.find("hip", motor.key, gear.key, 2.0))
     i = tau0 / (gear.ratio * 2.0 * gear.efficiency * motor.torque_constant)  # static: exact closed form
-    assert row["util_peak_current"] == pytest.approx(i / min(1.5, motor.stall_current), rel=1e-12), row
+    assert row["util_peak_current"] == pytest.approx(i / motor.stall_current, rel=1e-12), row  # the motor's own
+    assert row["util_driver_peak_current"] == pytest.approx(i / 1.5, rel=1e-12), row  # the driver's
     assert row["util_driver_continuous_current"] == pytest.approx(i / 1.0, rel=1e-12), row
     no_driver = screen([demand], catalog, [2.0], SizingOptions())
     plain = no_driver.candidate(no_driver.find("hip", motor.key, gear.key, 2.0))
     assert plain["util_driver_continuous_current"] is None  # no driver rating: the check is skipped (NaN)
+    assert plain["util_driver_peak_current"] is None
     assert plain["util_peak_current"] == pytest.approx(i / motor.stall_current, rel=1e-12)
 
 
