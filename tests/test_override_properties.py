@@ -101,10 +101,12 @@ def _check(ovs: list[str]) -> str:
     code = _exit_code(outcome, require_feasible=False)
     if code == 0:
         assert v.status == "ok"
-        assert v.design in ("feasible", "infeasible"), v.design
+        assert v.design in ("feasible", "infeasible", "not rated"), v.design
         if v.design == "infeasible":
             bad = [c.name for c in v.design_checks if c.passed is False]
             assert bad and all(name in v.design_reason for name in bad), v.design_reason
+        if v.design == "not rated":  # the units lack a mandatory rating: said, never passed
+            assert "no rating for" in v.design_reason, v.design_reason
         _physical_bounds_hold(outcome)
         return v.design
     assert code == 1 and v.status != "ok"

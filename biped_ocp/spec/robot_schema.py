@@ -25,8 +25,9 @@ LINK_MASS_RANGE_KG: tuple[float, float] = (1.0e-3, 500.0)
 #: robot this tool sizes units for (a 100 kg humanoid's leg is about 1 m); a larger number is a
 #: millimetre value written in metres.
 MAX_LENGTH_M = 5.0
-#: Joint limits [deg]: within one turn either way.
-MAX_JOINT_ANGLE_DEG = 360.0
+#: Joint limits [deg]: within two turns either way (URDF files write "no stop" as a few radians more
+#: than a turn, e.g. +-10 rad = +-573 deg; beyond that a number is a unit mistake).
+MAX_JOINT_ANGLE_DEG = 720.0
 
 _Size = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=MAX_LENGTH_M)]
 _Coordinate = Annotated[float, Strict(), AllowInfNan(False), Field(ge=-MAX_LENGTH_M, le=MAX_LENGTH_M)]
