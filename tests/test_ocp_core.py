@@ -405,19 +405,20 @@ def test_multi_start_reports_the_best_continuation(monkeypatch):
     assert [(st.status, st.iterations, st.objective, st.start, st.kept) for st in out.stages] == \
         [(st.status, st.iterations, st.objective, st.start, st.kept) for st in alone.stages]
     np.testing.assert_array_equal(out.solve.w, alone.solve.w)
-    assert len(out.stages) == 6, out.stages
-    runs = [out.stages[2 * k:2 * k + 2] for k in range(3)]
+    firsts = [k for k, st in enumerate(out.stages) if st.start.startswith("initial guess")]
+    runs = [out.stages[a:b] for a, b in zip(firsts, [*firsts[1:], len(out.stages)])]  # a start may halve a step
+    assert len(runs) == 3 and all(len(r) >= 2 for r in runs), out.stages
     assert [r[0].start.endswith(f"seed {k})") for k, r in enumerate(runs)] == [False, True, True]
-    assert all(r[1].start.startswith("warm") for r in runs)
+    assert all(r[-1].start.startswith("warm") for r in runs)
     kept = [r for r in runs if r[0].kept]
     assert len(kept) == 1 and all(st.kept == (r is kept[0]) for r in runs for st in r), out.stages
-    finals = [r[1] for r in runs if r[1].status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")]
-    assert finals and kept[0][1].objective == min(st.objective for st in finals) == out.solve.objective
-    assert len({(st.iterations, round(st.objective, 9)) for st in out.stages[::2]}) > 1, out.stages
+    finals = [r[-1] for r in runs if r[-1].status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")]
+    assert finals and kept[0][-1].objective == min(st.objective for st in finals) == out.solve.objective
+    assert len({(r[0].iterations, round(r[0].objective, 9)) for r in runs}) > 1, out.stages
     assert out.success
     starts = out.metadata.starts
     assert [st.reported for st in starts] == [r[0].kept for r in runs]
-    assert [st.iterations for st in starts] == [r[0].iterations + r[1].iterations for r in runs]
+    assert [st.iterations for st in starts] == [sum(st.iterations for st in r) for r in runs]
     line = out.metadata.starts_line()
     assert line.startswith("best found over 3 starts: ") and "not a certified global one" in line, line
     assert line.count(",") >= 2 and f"{out.solve.objective:.6g}" in line, line
