@@ -82,7 +82,7 @@ ocp:
   # 160-interval mesh and re-solved there at 0.173 mm, then the problem's own contact (each stage
   # warm-started; a step that fails or jumps is halved by ocp.step_control). Measured with the catalog
   # units and their ratings: the 1 mm step was halved twice and the 0.55 mm and final steps once
-  # (15 solves, 1487 iterations), to 4.41862 J (positive work 4.192 J, Joule 2.266 J), the same to the
+  # (15 solves, 1764 iterations), to 4.41862 J (positive work 4.192 J, Joule 2.266 J), the same to the
   # last digit on a second run; peak |U| 8.69 / 8.90 / 7.47 V, the hip's gearhead peak torque at its
   # 7.5 N m rating.
   continuation:
