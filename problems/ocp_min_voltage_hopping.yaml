@@ -79,8 +79,10 @@ ocp:
   anchor: reference
   constraints:
     voltage: {enabled: false}
-    # the supply is what this problem measures: the units' other ratings stay imposed
-    ratings: {not_imposed: [supply_voltage]}
+    # the voltage is what this problem measures, and the paper's motion exceeds the unit's other ratings
+    # (the pipeline's verdict: hip supply 1.21, RMS torque 1.10, gearhead peak 1.07; with them imposed no
+    # motion within the band was found): none imposed; the optimum is still judged by all of them
+    ratings: {enabled: false}
     joint_range: {enabled: true}
     flight_time: {enabled: false}
     clearance: {enabled: false}
