@@ -29,27 +29,35 @@ reference:
   turnaround_s: 0.010
 actuators:
   supply_voltage_v: 24.0
-  # as the paper's eq. (1), which this problem's pipeline comparison follows (the catalog's 0.12 mH
-  # gives a 0.2 ms electrical time constant)
-  inductance: neglected
   joints:
-    # maxon RE 30 60 W 24 V (310007) + GP 32 C 66:1 (166940) from the catalog, with their ratings
-    # (imposed on the OCP: ocp.constraints.ratings) and the gearhead's 70 % efficiency
     hip:
-      motor: "310007"
-      gearhead: "166940"
+      # Table I (the paper's rounded datasheet values of maxon RE 30 310007 and GP 32 C 166940), as the
+      # pipeline this problem is compared with; not rated (the catalog records made the 8-interval
+      # problem of the tests diverge: objective 4821 after 1000 iterations, measured)
+      motor: &re30
+        name: "RE 30 60 W 24 V (310007), Table I"
+        torque_constant_nm_per_a: 0.026
+        back_emf_constant_v_s_per_rad: 0.026
+        resistance_ohm: 0.611
+        rotor_inertia_kg_m2: 3.3e-6
+        viscous_damping_nm_s_per_rad: 0.0
+      gearhead: &gp32
+        name: "GP 32 C 66:1 (166940), Table I"
+        ratio: 66.0
+        inertia_kg_m2: 7.0e-8
+        viscous_damping_nm_s_per_rad: 1.0e-5
       lever_ratio: 3.0
       stiffness_nm_per_rad: 260.0
       damping_nm_s_per_rad: 0.05
     knee:
-      motor: "310007"
-      gearhead: "166940"
+      motor: *re30
+      gearhead: *gp32
       lever_ratio: 3.0
       stiffness_nm_per_rad: 100.0
       damping_nm_s_per_rad: 0.05
     ankle:
-      motor: "310007"
-      gearhead: "166940"
+      motor: *re30
+      gearhead: *gp32
       lever_ratio: 3.0
       stiffness_nm_per_rad: 290.0
       damping_nm_s_per_rad: 0.05
@@ -79,10 +87,6 @@ ocp:
   anchor: reference
   constraints:
     voltage: {enabled: false}
-    # the voltage is what this problem measures, and the paper's motion exceeds the unit's other ratings
-    # (the pipeline's verdict: hip supply 1.21, RMS torque 1.10, gearhead peak 1.07; with them imposed no
-    # motion within the band was found): none imposed; the optimum is still judged by all of them
-    ratings: {enabled: false}
     joint_range: {enabled: true}
     flight_time: {enabled: false}
     clearance: {enabled: false}

@@ -98,14 +98,16 @@ def test_a_limit_switched_off_is_not_imposed_and_said():
 
 
 def test_an_optimum_is_judged_by_the_one_verdict_on_its_re_simulation():
-    """A solved optimum (the minimum-voltage problem on 8 intervals; the closed loop off) gets the design verdict of biped_ocp.limits on its
+    """A solved optimum (the minimum-voltage problem on 8 intervals with the catalog units, their inductance
+    neglected; the closed loop off) gets the design verdict of biped_ocp.limits on its
     open-loop re-simulation: the gearhead peak torque row is max |tau_s| / n_p along the simulated cycle (the
     plant's spring torque at the re-simulation's output steps, computed here again), the rating the catalog's."""
     from biped_ocp.ocp.run import solve_ocp
 
     loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
         "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]", "ocp.settle_cycles=1",
-        "pipeline.duration_s=0.7", "ocp.resimulation.closed_loop_cycles=0", "ocp.elastic.enabled=false"])
+        "pipeline.duration_s=0.7", "ocp.resimulation.closed_loop_cycles=0", "ocp.elastic.enabled=false",
+        *CATALOG_UNITS, "actuators.inductance=neglected", "ocp.constraints.ratings.not_imposed=[supply_voltage]"])
     out = solve_ocp(loaded)
     assert out.success and out.resimulation is not None and out.design is not None, out.failure_paragraph()
     rs, plant = out.resimulation, TRANSCRIBED.values()[0].plant
