@@ -30,7 +30,7 @@ from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, Plant
 from biped_ocp.ocp.design import design_entries, design_parameters
 from biped_ocp.ocp.nlp import WARM_START_OPTIONS, Nlp, SolveResult
-from biped_ocp.ocp.ratings import SQUARED_SIGNALS, imposed_table, rating_groups
+from biped_ocp.ocp.ratings import SQUARED_SIGNALS, imposed_table, needs_squares, rating_groups
 from biped_ocp.ocp.reduced import ReducedPlant
 from biped_ocp.ocp.transcription import make_transcription
 from biped_ocp.spec.ocp import ContinuationStage, Ocp
@@ -408,8 +408,8 @@ class PeriodicOcp:
         parts += [("weighted_joule_losses", wq * (res_ * cur**2)),
                   ("weighted_positive_work", wq * ca.fmax(power, 0)),
                   ("weighted_electrical_work", wq * power)]
-        if self.spec.constraints.ratings.enabled and self.ratings is not None:  # the RMS limits' integrands
-            parts += [(f"weighted_{name}_sq", wq * outs[name] ** 2) for name in SQUARED_SIGNALS]
+        if needs_squares(self.ratings, self.spec.constraints.ratings, [self.biped.groups[k] for k in view.joints]):
+            parts += [(f"weighted_{name}_sq", wq * outs[name] ** 2) for name in SQUARED_SIGNALS]  # RMS integrands
         if self.spec.constraints.friction_cone.enabled:
             f = outs["contact_forces"]
             mu = float(self.biped.contact.friction_coefficient)

@@ -99,6 +99,15 @@ def imposed_table(ratings: UnitRatings | None, groups: tuple[str, ...], off: tup
 SQUARED_SIGNALS = ("current", "motor_speed", "spring_torque")
 
 
+def needs_squares(ratings: UnitRatings | None, spec, groups: list[str]) -> bool:
+    """Whether any RMS or winding limit is rated and imposed on ``groups`` (the point function then gives the
+    weighted squares; a problem without one keeps the point function it had without ratings)."""
+    if ratings is None or not spec.enabled:
+        return False
+    cycle = [lim.name for lim in JOINT_LIMITS if lim.kind != "peak" and lim.name not in spec.not_imposed]
+    return any(ratings.joints[g][name].rated for g in groups for name in cycle)
+
+
 def rating_groups(ocp, off: tuple[str, ...]) -> list[RatingGroup]:
     """The constraint groups of every rated, imposed joint limit of ``ocp`` (a transcribed PeriodicOcp)."""
     ratings: UnitRatings = ocp.ratings
@@ -112,7 +121,8 @@ def rating_groups(ocp, off: tuple[str, ...]) -> list[RatingGroup]:
                         {"voltage": pts.u[i, :], "current": outs["current"][i, :],
                          "motor_speed": outs["motor_speed"][i, :], "spring_torque": outs["spring_torque"][i, :],
                          "deflection": pts.x[ocp.th_rows[i], :] - pts.x[ocp.q_rows[i], :]}))
-    squares = {name: ocp._cycle_sum(ocp.at(f"weighted_{name}_sq")) for name in SQUARED_SIGNALS}
+    squares = ({name: ocp._cycle_sum(ocp.at(f"weighted_{name}_sq")) for name in SQUARED_SIGNALS}
+               if needs_squares(ratings, ocp.spec.constraints.ratings, groups) else {})
     longest = ocp.spec.cycle.duration_s or ocp.spec.cycle.longest
     out = []
     for lim in JOINT_LIMITS:
