@@ -112,7 +112,7 @@ axes:
     text = str(exc.value)
     # every joint gets the bad value; the message names the sweep line, the design and the field
     assert f"{path}:3: design {{'lever_ratio': -1.0}}: actuators.joints.hip.lever_ratio: value -1.0: allowed: a " \
-           "finite number > 0" in text, text
+           "finite number >= 0.01 (range 0.01 <= x <= 100)" in text, text
 
 
 def test_unit_axis_expands_compatible_gearheads_and_rejects_a_misfit(tmp_path):
