@@ -168,3 +168,10 @@ def test_ocp_setting_outside_its_range(override, field, allowed, capsys):
     """20 m/s used to be accepted, and IPOPT then iterated for over 10 minutes."""
     code, err = _main(["optimize", str(ROOT / "problems" / "ocp_running.yaml"), override], capsys)
     assert code == 2 and f": {field}:" in err and allowed in err, err
+
+
+def test_codesign_bounds_within_the_parameter_ranges(capsys):
+    """A co-design lever ratio up to 1000 (the schema's lever ratio is at most 100) used to be accepted."""
+    code, err = _main(["optimize", str(ROOT / "problems" / "ocp_codesign_hopping.yaml"),
+                       "ocp.design.lever_ratio.hip={min: 1.0, max: 1000}"], capsys)
+    assert code == 2 and "ocp.design.lever_ratio.hip.max: value 1000: allowed: 0.01 <= x <= 100" in err, err

@@ -12,7 +12,7 @@ from typing import Annotated, Literal
 
 from pydantic import AllowInfNan, Field, Strict, model_validator
 
-from biped_ocp.spec.base import FieldProblems, Frozen, PositiveFloat, StrictBool, StrictInt
+from biped_ocp.spec.base import FieldProblems, Frozen, StrictBool, StrictInt
 
 Share = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, lt=1)]
 
@@ -28,7 +28,9 @@ def _in(lo: float, hi: float, *, open_low: bool = False) -> object:
 #: torques up to 10 kN m; angles within half a turn; heights, clearances and tolerances of the base
 #: up to 1 m (a leg length); forces up to 1000 body weights; forward speeds up to 15 m/s (faster than
 #: any legged robot or sprinter; 20 m/s made IPOPT iterate for over 10 minutes); weights up to 1e6,
-#: penalties up to 1e12, and contact settings as in the problem's ``contact:`` section.
+#: penalties up to 1e12, and contact settings as in the problem's ``contact:`` section (the damping
+#: factor's softplus width at most 1, the model's 0.01 times 100); a u-SEA cable's softplus width at
+#: most 100 N m (BioBiped1's cables pull up to about 50 N m; the shipped OCPs use 0.1).
 _Cycle = _in(0.05, 10.0)
 _Volts = _in(1.0, 400.0)
 _Amperes = _in(0.01, 1000.0)
@@ -296,8 +298,8 @@ class ContinuationStage(Frozen):
     contact_smoothing_m: _in(1.0e-7, 1.0e-2) | None = None
     friction_velocity_m_per_s: _in(1.0e-5, 1.0) | None = None
     contact_stiffness_n_per_m_pow: _in(1.0e3, 1.0e12) | None = None
-    contact_damping_width: PositiveFloat | None = None
-    cable_smoothing_nm: PositiveFloat | None = None
+    contact_damping_width: _in(0.0, 1.0, open_low=True) | None = None
+    cable_smoothing_nm: _in(0.0, 100.0, open_low=True) | None = None
     max_iter: StrictInt | None = Field(default=None, ge=1, le=100_000)
     intervals: StrictInt | None = Field(default=None, ge=2, le=5000)
     symmetry: Literal["mirror", "none"] | None = None
@@ -480,8 +482,8 @@ class DesignRange(Frozen):
         Bounds in the parameter's unit (> 0; ``min <= max``; equal bounds fix it).
     """
 
-    min: PositiveFloat
-    max: PositiveFloat
+    min: _in(0.01, 3.0e5)  # the union of the lever-ratio and SEA-stiffness ranges; Design checks each
+    max: _in(0.01, 3.0e5)
 
     @model_validator(mode="after")
     def _ordered(self) -> "DesignRange":
@@ -528,6 +530,13 @@ class Design(Frozen):
         if self.lever_ratio and not self.lever_ratio_choices:
             out.append((("lever_ratio_choices",), "empty: the optimum's lever ratios are rounded to these; "
                         "allowed: a list of available n_p, e.g. [1.0, 2.0, 3.0, 4.0]"))
+        for kind, (lo, hi) in (("lever_ratio", (0.01, 100.0)), ("stiffness_nm_per_rad", (0.1, 3.0e5))):
+            for g, r in getattr(self, kind).items():  # the ranges of actuators.joints.<group>.<kind>
+                for end in ("min", "max"):
+                    value = getattr(r, end)
+                    if not lo <= value <= hi:
+                        out.append(((kind, g, end), f"value {value:g}: allowed: {lo:g} <= x <= {hi:g} (the range of "
+                                    f"actuators.joints.<group>.{kind})"))
         for g, r in self.lever_ratio.items():
             if self.lever_ratio_choices and not any(r.min <= c <= r.max for c in self.lever_ratio_choices):
                 out.append((("lever_ratio", g), f"bounds [{r.min}, {r.max}] contain none of lever_ratio_choices "
@@ -648,7 +657,7 @@ class Ocp(Frozen):
     step_control: StepControl = StepControl()
     initial_guess: Literal["pipeline", "reference"] = "pipeline"
     settle_cycles: StrictInt = Field(default=3, ge=0, le=50)
-    cable_smoothing_nm: PositiveFloat = 0.1
+    cable_smoothing_nm: _in(0.0, 100.0, open_low=True) = 0.1
     elastic: Elastic = Elastic()
     solver: OcpSolver = OcpSolver()
     resimulation: Resimulation = Resimulation()
