@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import html
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -57,11 +58,28 @@ def summary_dict(outcome) -> dict:
     return out
 
 
-def _fig_lines(t, series: dict, ylabel: str, title: str, path: Path, hlines=()) -> Path:
+_SIDE = re.compile(r"_([lr])(?=\b|_|$)")
+
+
+def _leg_style(label: str, colors: dict) -> dict:
+    """Line style of a series: one colour per joint or foot, the right leg wide and pale, the left dashed
+    over it (a mirrored optimum's legs coincide: both stay visible)."""
+    side = _SIDE.search(label)
+    key = _SIDE.sub("", label)
+    color = colors.setdefault(key, f"C{len(colors) % 10}")
+    if side is None:
+        return {"color": color, "lw": 1.2}
+    if side.group(1) == "r":  # wide and pale: a left leg on top of it stays visible
+        return {"color": color, "lw": 2.8, "alpha": 0.45}
+    return {"color": color, "ls": "--", "lw": 1.1}
+
+
+def _fig_lines(t, series: dict, ylabel: str, title: str, path: Path, hlines=(), drawstyle: str = "default") -> Path:
     fig = Figure(figsize=(8, 3.2))
     ax = fig.add_subplot(111)
+    colors: dict = {}
     for label, y in series.items():
-        ax.plot(t, y, label=label, lw=1.2)
+        ax.plot(t, y, label=label, drawstyle=drawstyle, **_leg_style(label, colors))
     for y in hlines:
         ax.axhline(y, color="k", ls="--", lw=0.8)
     ax.set_xlabel("time [s]")
@@ -177,11 +195,11 @@ def _ocp_files(outcome, out_dir: Path) -> None:
     if len(u) == 2 * len(tu) - 1:  # Hermite-Simpson: voltages at the nodes and the interval midpoints
         step_t = np.empty(len(u))
         step_t[0::2], step_t[1::2] = tu, 0.5 * (tu[:-1] + tu[1:])
-        title = "Optimal motor voltages (at the nodes and interval midpoints)"
+        title, held = "Optimal motor voltages (at the nodes and interval midpoints)", "default"
     else:  # Radau: one per interval, the last repeated at the cycle's end
-        step_t, title = tu[:len(u)], "Optimal motor voltages (held per interval)"
+        step_t, title, held = tu[:len(u)], "Optimal motor voltages (held per interval)", "steps-post"
     figs.append(_fig_lines(step_t, {j: u[:, i] for i, j in enumerate(act)}, "voltage [V]", title,
-                           out_dir / "voltage.png", hlines=(supply, -supply)))
+                           out_dir / "voltage.png", hlines=(supply, -supply), drawstyle=held))
     figs.append(_fig_lines(pts.time, {j: np.degrees(pts["q"][:, pts.columns["q"].index(j)]) for j in act},
                            "joint angle [deg]", "Joint angles", out_dir / "joint_angles.png"))
     w = outcome.metadata.mass_kg * 9.81
