@@ -1,4 +1,4 @@
-"""The three-step pipeline written "the obvious way", as the benchmark's baseline (SPEC section 4).
+"""The three-step pipeline written "the obvious way", as the benchmark's baseline.
 
 Same model, same control laws, same tolerances and output grid as :func:`biped_ocp.pipeline.run.run_pipeline`,
 but integrated with ``scipy.integrate.solve_ivp`` (an implicit method, Jacobian estimated by scipy's

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark: batch throughput of pipeline jobs per engine (SPEC section 4, "Batch").
+"""Benchmark: batch throughput of pipeline jobs per engine.
 
 One sweep of ``--jobs`` pipeline designs of the hopping problem (RE 30 + GP 32 A/C 66:1 units x
 n_p values; ``--duration`` s of motion each) is run:

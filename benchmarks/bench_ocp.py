@@ -1,4 +1,4 @@
-"""Benchmark of the hopping OCP (SPEC sec. 4: both legs, >= 160 intervals per 0.32 s cycle, target < 5 s).
+"""Benchmark of the hopping OCP (target: both legs, >= 160 intervals per 0.32 s cycle, target < 5 s).
 
 Solves ``problems/ocp_hopping.yaml`` from the pipeline-based initial guess (the pipeline's step 3
 run once; its time is printed separately), continuation stages included, twice in one process:
@@ -15,7 +15,7 @@ it. ``--direct`` solves every stage on both legs (the baseline to compare with i
 Run: ``python -m benchmarks.bench_ocp [--intervals 160] [--symmetry mirror|none] [--hessian per_point] [key=value ...]``;
 with ``--running`` the
 same for ``problems/ocp_running.yaml`` (half-cycle running at 2.0 m/s, from its template guess, its own
-mesh unless ``--intervals``; issue 9: target < 60 s after the first call).
+mesh unless ``--intervals``; target < 60 s after the first call).
 """
 
 from __future__ import annotations
@@ -108,7 +108,7 @@ def main() -> None:
                     help="hopping: solve with ocp.solver.warm_start off, then on (one call each, same process); "
                     "print iterations and solve time per stage and their ratios")
     ap.add_argument("--symmetry", choices=("mirror", "none"), default="none",
-                    help="none: both legs as decision variables (the SPEC target); mirror: one leg + base")
+                    help="none: both legs as decision variables (the target's setting); mirror: one leg + base")
     ap.add_argument("--refine-mu-init", type=float, default=None,
                     help="the 2N solve's monotone barrier start (default: the problem's ocp.solver.mesh_start_mu_init)")
     ap.add_argument("--refine-levels", type=int, default=1,

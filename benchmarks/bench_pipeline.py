@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark: the three-step pipeline against the same steps written the obvious way (SPEC section 4).
+"""Benchmark: the three-step pipeline against the same steps written the obvious way (target: at least 20x faster at the same accuracy).
 
 For each motion (problems/biobiped1_hopping.yaml, problems/biobiped1_running.yaml), in one process:
 
@@ -320,7 +320,7 @@ def main(argv=None) -> int:
     if args.repeats < 1:
         ap.error("--repeats must be >= 1")
     motions = ("hopping", "running") if args.motion == "both" else (args.motion,)
-    print("biped_ocp pipeline benchmark (SPEC section 4): project vs solve_ivp + Pinocchio baseline")
+    print("biped_ocp pipeline benchmark: project vs solve_ivp + Pinocchio baseline")
     print(f"  checkout {git_state()}")
     print(f"  Python {platform.python_version()}, CasADi {casadi.__version__}, Pinocchio {pinocchio.__version__}, "
           f"SciPy {scipy.__version__}, NumPy {np.__version__}; {os.cpu_count()} CPUs, "

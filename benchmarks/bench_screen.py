@@ -1,4 +1,4 @@
-"""Benchmark of the analytic sizing screen (SPEC sec. 4: the whole catalog in under 10 s).
+"""Benchmark of the analytic sizing screen (target: the whole catalog in under 10 s).
 
 One synthetic but realistic hopping demand (3.125 Hz, 1000 samples per cycle, BioBiped1
 magnitudes: peak joint speeds 21 / 42 / 37 rpm as reported in Sec. V-A, joint torques +/-20 (hip),
@@ -8,7 +8,7 @@ n_p grid (1..10) for three joints. Each joint carries the step-3 motor PD of the
 (kp 32 N m/rad, kd 5 N m s/rad, Table I), so the screen evaluates its controller-aware rows bin by
 bin of the motor loop (:mod:`biped_ocp.sizing.tracking`), as ``biped-ocp size`` does; ``--ideal``
 screens perfect tracking (no controller rows, one basis for all candidates; the screen before
-issue 11's controller-aware prediction).
+the controller-aware prediction).
 
 Prints the number of candidates, the wall time (median of 5 runs after a warm-up run), candidates
 per second, the time to rank the unit types (summarize_units, median), the CPU time of the process

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/problem.schema.json
-# Co-design of springs and lever ratios with the hopping motion (issue 9; SPEC C5).
+# Co-design of springs and lever ratios with the hopping motion.
 # The problem of ocp_hopping.yaml (BioBiped1, the paper's Table I units, flight >= 200 ms,
 # clearance >= 5 cm, |U| <= 24 V, minimum electrical energy) plus an ocp.design section: the SEA
 # spring stiffness K and the lever ratio n_p of each joint group (hip, knee, ankle; left and right

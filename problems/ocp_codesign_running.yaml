@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/problem.schema.json
-# Co-design of springs and lever ratios with the running gait (issue 9; SPEC C5).
+# Co-design of springs and lever ratios with the running gait.
 # The problem of ocp_running.yaml (BioBiped1 running at 2.0 m/s on half a cycle, legs swapped at
 # T/2, the paper's running units of Table I: n_p 2 / 1 / 2, springs 280 / 130 / 250 N m/rad,
 # flight >= 40 ms, peak vertical GRF <= 4 BW, |U| <= 24 V, minimum electrical energy) plus an

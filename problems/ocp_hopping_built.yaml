@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/problem.schema.json
-# Periodic two-legged hopping of BioBiped1 AS BUILT by trajectory optimization (issue 8; paper Secs. II, VI):
+# Periodic two-legged hopping of BioBiped1 AS BUILT by trajectory optimization (paper Secs. II, VI):
 # knee and ankle driven by unidirectional SEAs (the extensor cable only pulls: knee extension +,
 # ankle plantarflexion -) with passive monoarticular flexor springs (robots/biobiped1_built.yaml),
 # the hip a bidirectional SEA. The real robot hopped with 200 ms flight and 5 cm ground clearance:

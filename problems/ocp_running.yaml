@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../schemas/problem.schema.json
-# Periodic running of BioBiped1 at 2.0 m/s by trajectory optimization (issue 9; SPEC C4).
+# Periodic running of BioBiped1 at 2.0 m/s by trajectory optimization.
 # Robot, actuators (the paper's running units, Table I: RE 30 + GP 32 C, n_g = 66, n_p = 2 / 1 / 2,
 # eta = 1), springs 280 / 130 / 250 N m/rad and the human-foot contact as in biobiped1_running.yaml
 # (whose pipeline runs the paper's human angles at 1.3 m/s: the pipeline is run for the record, the

@@ -1,4 +1,4 @@
-"""Optimal control of the elastic biped (SPEC C3, C4): direct collocation on the plant's implicit residual.
+"""Optimal control of the elastic biped: direct collocation on the plant's implicit residual.
 
 Modules
 -------

@@ -1,4 +1,4 @@
-"""Co-design (SPEC C5): springs and lever ratios optimized with the motion, rounded, re-solved fixed.
+"""Co-design: springs and lever ratios optimized with the motion, rounded, re-solved fixed.
 
 :func:`solve_codesign` runs, for a problem with an ``ocp.design`` section:
 

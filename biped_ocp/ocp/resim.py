@@ -1,4 +1,4 @@
-"""Re-simulation of an optimum with the forward simulator (STYLE 9; dymos ``simulate()``).
+"""Re-simulation of an optimum with the forward simulator (as dymos' ``simulate()``).
 
 Open loop: the plant's explicit dynamics ``xdot = f(x, u, p)`` (mass-matrix solve, not the
 residual the OCP used) integrated by CVODES (BDF, the pipeline's

@@ -1,4 +1,4 @@
-"""Periodic running at a target average speed, transcribed on half a cycle (SPEC C4, issue 9).
+"""Periodic running at a target average speed, transcribed on half a cycle.
 
 A symmetric running gait repeats after half a cycle with the legs swapped. The OCP is transcribed
 on that half cycle only, with both legs as decision variables (symmetry ``half_cycle``):

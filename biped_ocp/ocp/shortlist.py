@@ -1,4 +1,4 @@
-"""Discrete unit choice (SPEC C5): the sizing screen's shortlist confirmed by warm-started OCPs.
+"""Discrete unit choice: the sizing screen's shortlist confirmed by warm-started OCPs.
 
 :func:`ocp_shortlist`:
 

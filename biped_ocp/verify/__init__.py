@@ -1,4 +1,4 @@
-"""Verification of simulated trajectories (SPEC C3): residuals of eqs. (1)-(5) and of the rigid-body
+"""Verification of simulated trajectories: residuals of eqs. (1)-(5) and of the rigid-body
 dynamics (:mod:`biped_ocp.verify.residuals`), and plausibility checks. The tolerance re-run is
 :func:`biped_ocp.pipeline.tolerance.convergence_check` (it needs the pipeline)."""
 

@@ -1,4 +1,4 @@
-"""Verification of simulated trajectories with the CasADi model (SPEC C3).
+"""Verification of simulated trajectories with the CasADi model .
 
 Residuals of the paper's eqs. (1)-(5), of the plant's implicit form and of the rigid-body
 dynamics, evaluated with CasADi functions of the model along the recorded step-1 and step-3
