@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from biped_ocp.limits.ops import trapezoid_weights
 from biped_ocp.results import (  # the figure types live with the other result types
     FlightMetrics,
     FootMetrics,
@@ -111,26 +112,9 @@ class SummaryTable:
 
 
 def time_weights(time: np.ndarray) -> np.ndarray:
-    """Trapezoidal quadrature weights of a sample grid.
-
-    Parameters
-    ----------
-    time : ndarray (N,)
-        Sample times [s], increasing.
-
-    Returns
-    -------
-    ndarray (N,)
-        Weights [s] with ``sum(w * f) = trapz(f, time)``; all ones for a single sample.
-    """
-    t = np.asarray(time, dtype=float)
-    if t.size < 2:
-        return np.ones(t.size)
-    dt = np.diff(t)
-    w = np.zeros(t.size)
-    w[:-1] += 0.5 * dt
-    w[1:] += 0.5 * dt
-    return w
+    """Trapezoidal quadrature weights [s] of sample times ``time`` [s]
+    (:func:`biped_ocp.limits.ops.trapezoid_weights`): ``sum(w * f) = trapz(f, time)``; ones for one sample."""
+    return trapezoid_weights(time)
 
 
 def time_rms(time: np.ndarray, signal: np.ndarray) -> float:

@@ -16,6 +16,8 @@ import multiprocessing
 import os
 import signal
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from multiprocessing.pool import Pool
 
 from biped_ocp import progress
@@ -123,3 +125,25 @@ def _worker_init(quiet: bool) -> None:
     else:
         progress.lines_only()
     leave_interrupts_to_parent()
+
+
+@contextmanager
+def held_signals() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back (their handlers run right after), in the main thread only.
+
+    The handlers are swapped rather than the signals blocked: the kernel may deliver a signal to
+    any thread (a BLAS thread), and Python then runs its handler in the main thread anyway.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    stop = (signal.SIGINT, signal.SIGTERM)
+    old = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in stop}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+        for s in dict.fromkeys(caught):
+            signal.raise_signal(s)

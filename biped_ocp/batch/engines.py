@@ -11,19 +11,17 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import signal
-import threading
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any, Callable, Sequence
 
 from biped_ocp.batch.jobs import preload, run_job
 from biped_ocp.batch.plan import JobSpec
 from biped_ocp.errors import UserError
+from biped_ocp.workers import held_signals
 
 OnResult = Callable[[JobSpec, dict[str, Any]], None]
-_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 #: Extra time a local worker gets past a job's limit before the engine ends its process [s]
 #: (the job's own cooperative checks come first).
@@ -39,29 +37,6 @@ def _die_with_parent() -> None:
         libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass
-
-
-@contextmanager
-def _signals_deferred() -> Iterator[None]:
-    """Hold SIGINT/SIGTERM while a worker starts, then deliver them to the handlers in force.
-
-    A signal in the middle of ``Process.start()`` would leave the child without its start-up data
-    (it dies printing a traceback). Blocking the signal in this thread is not enough (the kernel
-    delivers it to any thread, e.g. a BLAS thread, and Python then runs the handler here), so the
-    handlers themselves are swapped. Only possible in the main thread; elsewhere nothing changes.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[int] = []
-    old = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in _STOP_SIGNALS}
-    try:
-        yield
-    finally:
-        for s, handler in old.items():
-            signal.signal(s, handler)
-        for s in dict.fromkeys(caught):
-            signal.raise_signal(s)
 
 
 def _worker_main(conn: Connection) -> None:
@@ -123,7 +98,7 @@ class LocalEngine:
     def _start(self) -> _Slot:
         parent, child = self._ctx.Pipe()
         proc = self._ctx.Process(target=_worker_main, args=(child,), daemon=True, name="biped-ocp-batch-worker")
-        with _signals_deferred():
+        with held_signals():
             proc.start()
         child.close()
         return _Slot(proc, parent)

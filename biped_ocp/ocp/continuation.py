@@ -27,6 +27,7 @@ from biped_ocp.ocp.ratings import problem_unit_ratings
 from biped_ocp.ocp.reduced import representative_label
 from biped_ocp.ocp.running import initial_guess, ocp_class
 from biped_ocp.ocp.solution import stage_peaks
+from biped_ocp.ocp.transcription import make_transcription
 from biped_ocp.spec.loader import LoadedProblem
 from biped_ocp.spec.ocp import ContinuationStage, StepControl
 
@@ -61,7 +62,7 @@ class TranscribedProblems:
         problem's), kept or built now; and whether it was built now."""
         spec = loaded.problem.ocp
         transcription = transcription or spec.transcription
-        scheme = transcription.kind + (str(transcription.degree) if transcription.kind == "radau" else "")
+        scheme = make_transcription(transcription.kind, transcription.degree).key
         k = f"{problem_key(loaded)}|{intervals}|{symmetry}|{scheme}"
         if k in self._store:
             return self._store[k], False

@@ -218,10 +218,9 @@ def _energies(plant: Plant, node_t: np.ndarray, fine: np.ndarray, u_interval: np
     cur = np.asarray(outs[names.index("current")].full()).T
     res = np.asarray(p_value)[plant.p["resistance"]]
     # the interval's voltage on its closed end as well (the integrand is one-sided at each boundary)
-    left_p = np.asarray(plant.outputs.map(n)(fine[SUBSTEPS::SUBSTEPS].T, u_interval.T, p_value)
-                        [names.index("electrical_power")].full()).T
-    left_i = np.asarray(plant.outputs.map(n)(fine[SUBSTEPS::SUBSTEPS].T, u_interval.T, p_value)
-                        [names.index("current")].full()).T
+    ends_out = plant.outputs.map(n)(fine[SUBSTEPS::SUBSTEPS].T, u_interval.T, p_value)
+    left_p = np.asarray(ends_out[names.index("electrical_power")].full()).T
+    left_i = np.asarray(ends_out[names.index("current")].full()).T
     terms = {"positive_work": np.maximum(power, 0.0), "joule_losses": res * cur**2, "electrical_work": power}
     ends = {"positive_work": np.maximum(left_p, 0.0), "joule_losses": res * left_i**2, "electrical_work": left_p}
     w = _SIMPSON

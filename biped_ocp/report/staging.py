@@ -35,9 +35,7 @@ import json
 import os
 import re
 import shutil
-import signal
 import tempfile
-import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
@@ -46,6 +44,7 @@ from pathlib import Path
 
 from biped_ocp import faults
 from biped_ocp.errors import UserError
+from biped_ocp.workers import held_signals
 
 #: The ownership record in every report folder.
 MARKER = ".biped-ocp-report.json"
@@ -291,28 +290,6 @@ def claim(target: str | Path, kind: str, command: str | None = None, files: Iter
     owner = Owner(kind=kind, command=command or COMMANDS[kind], files=tuple(sorted(listed | set(files))))
     write_owner(target, owner)
     return owner
-
-
-@contextmanager
-def held_signals() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM back (their handlers run right after), in the main thread only.
-
-    The handlers are swapped rather than the signals blocked: the kernel may deliver a signal to
-    any thread (a BLAS thread), and Python then runs its handler in the main thread anyway.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[int] = []
-    stop = (signal.SIGINT, signal.SIGTERM)
-    old = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in stop}
-    try:
-        yield
-    finally:
-        for s, handler in old.items():
-            signal.signal(s, handler)
-        for s in dict.fromkeys(caught):
-            signal.raise_signal(s)
 
 
 def write_error(exc: BaseException, target: Path, existed: bool, what: str,
