@@ -184,8 +184,8 @@ def write_ocp_report(outcome, out_dir: Path) -> Path:
         return staged.commit()
 
 
-def _ocp_files(outcome, out_dir: Path) -> None:
-    """Every file of the OCP report, into ``out_dir`` (the staging folder)."""
+def _figures(outcome, out_dir: Path) -> list[Path]:
+    """The OCP report's figures, drawn into ``out_dir``, in page order."""
     pts, nodes = outcome.points, outcome.nodes
     act = pts.columns["voltage"]
     supply = outcome.metadata.supply_voltage_v
@@ -239,7 +239,29 @@ def _ocp_files(outcome, out_dir: Path) -> None:
         ax.legend(fontsize=6, ncol=4)
         fig.tight_layout()
         figs.append(_save(fig, out_dir / "resimulation.png"))
-    # data
+    cl = outcome.closed_loop
+    if cl is not None:
+        names = list(pts.columns["q"])
+        fig = Figure(figsize=(8, 3.6))
+        ax = fig.add_subplot(111)
+        for j in act[:3]:
+            i = names.index(j)
+            line, = ax.plot(cl.time, np.degrees(cl.q_opt[:, i]), lw=1.2, label=f"{j} OCP (repeated)")
+            ax.plot(cl.time, np.degrees(cl.q[:, i]), ls="--", color=line.get_color(), lw=1.0, label=f"{j} closed loop")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("joint angle [deg]")
+        ax.set_title(f"Closed-loop re-simulation, {cl.cycles} cycles")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, ncol=3)
+        fig.tight_layout()
+        figs.append(_save(fig, out_dir / "closed_loop.png"))
+    return figs
+
+
+def _ocp_files(outcome, out_dir: Path) -> None:
+    """Every file of the OCP report, into ``out_dir`` (the staging folder)."""
+    figs = _figures(outcome, out_dir)
+    pts, nodes = outcome.points, outcome.nodes
     pts.to_csv(out_dir / "trajectory.csv")
     pts.save_npz(out_dir / "trajectory.npz")
     nodes.save_npz(out_dir / "nodes.npz")
@@ -247,7 +269,13 @@ def _ocp_files(outcome, out_dir: Path) -> None:
     _json(summary, out_dir / "summary.json")
     groups = sorted(outcome.solve.groups, key=lambda g: -g.multiplier_sum)
     _json([g.to_dict() for g in groups], out_dir / "constraints.json")
-    # html
+    (out_dir / "index.html").write_text(_index_html(outcome, groups, figs), encoding="utf-8")
+
+
+def _index_html(outcome, groups: list, figs: list[Path]) -> str:
+    """The OCP report's page: status, figures of the optimum, stages, groups, limits, re-simulations."""
+    pts, rs = outcome.points, outcome.resimulation
+    act = pts.columns["voltage"]
     m = outcome.metrics
     from biped_ocp.ocp.outcome import group_kind  # loaded already: the outcome came from it
 
@@ -295,20 +323,6 @@ def _ocp_files(outcome, out_dir: Path) -> None:
                   f"{cl.rms_joint_error_deg:.2f} deg; tolerance {cl.tolerances['joint_deg']:g} deg), base "
                   f"{cl.max_base_error_m * 1000:.1f} mm (tolerance {cl.tolerances['base_m'] * 1000:g} mm), peak |U| "
                   f"{cl.max_voltage_v:.2f} V: {'within tolerance' if cl.within_tolerance else 'OUTSIDE tolerance'}.</p>")
-        names = list(pts.columns["q"])
-        fig = Figure(figsize=(8, 3.6))
-        ax = fig.add_subplot(111)
-        for j in act[:3]:
-            i = names.index(j)
-            line, = ax.plot(cl.time, np.degrees(cl.q_opt[:, i]), lw=1.2, label=f"{j} OCP (repeated)")
-            ax.plot(cl.time, np.degrees(cl.q[:, i]), ls="--", color=line.get_color(), lw=1.0, label=f"{j} closed loop")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("joint angle [deg]")
-        ax.set_title(f"Closed-loop re-simulation, {cl.cycles} cycles")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=6, ncol=3)
-        fig.tight_layout()
-        figs.append(_save(fig, out_dir / "closed_loop.png"))
     imgs = "".join(f"<p><img src='{p.name}' alt='{p.stem}'></p>" for p in figs)
     energy = ", ".join(f"{k} {v:.4g} J" for k, v in m.energy_j.items())
     body = f"""<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(outcome.problem_name)}: OCP</title>
@@ -337,7 +351,9 @@ bound's), or the structure of the transcription.</p>{regularization}
 <h2>Figures</h2>{imgs}
 <p>Data: summary.json, constraints.json, trajectory.csv / trajectory.npz (collocation points), nodes.npz.</p>
 </body></html>"""
-    (out_dir / "index.html").write_text(body, encoding="utf-8")
+    return body
+
+
 
 
 def write_shortlist_report(outcome, out_dir: Path) -> Path:
