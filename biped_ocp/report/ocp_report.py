@@ -324,11 +324,12 @@ def _index_html(outcome, groups: list, figs: list[Path]) -> str:
                   f"{cl.max_base_error_m * 1000:.1f} mm (tolerance {cl.tolerances['base_m'] * 1000:g} mm), peak |U| "
                   f"{cl.max_voltage_v:.2f} V: {'within tolerance' if cl.within_tolerance else 'OUTSIDE tolerance'}.</p>")
     imgs = "".join(f"<p><img src='{p.name}' alt='{p.stem}'></p>" for p in figs)
+    design_word = f"; design {outcome.design.status.upper()}" if outcome.design is not None else ""
     energy = ", ".join(f"{k} {v:.4g} J" for k, v in m.energy_j.items())
     body = f"""<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(outcome.problem_name)}: OCP</title>
 <style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} td,th{{border:1px solid #ccc;padding:2px 6px}}
 table{{border-collapse:collapse}} .fail{{color:#a00}} .unchecked{{color:#555}}</style></head><body>
-<h1>{html.escape(outcome.problem_name)}: optimal control ({status})</h1>{para}
+<h1>{html.escape(outcome.problem_name)}: optimal control ({status}){design_word}</h1>{para}
 {starts}
 <p>IPOPT status <b>{html.escape(outcome.solve.status)}</b>, {outcome.solve.iterations} iterations (final stage),
 objective {outcome.solve.objective:.6g}; cycle {m.cycle_time_s * 1000:.1f} ms, flight (GRF below 0.1 % BW)
