@@ -80,7 +80,7 @@ def test_design_substitution_sets_both_legs():
     fun = ca.Function("f", [blk.sym, ocp.nlp._p()], [ocp.p_expr])
     values = np.array([400.0, 150.0, 200.0, 5.0, 2.0, 7.0])
     p0 = ocp.plant.p_value()
-    got = np.asarray(fun(np.log(values), p0).full()).ravel()
+    got = np.asarray(fun(np.log(values), ocp.nlp.parameter_vector(p=p0)).full()).ravel()
     lay = ocp.plant.p
     biped = ocp.biped
     for e, v in zip(entries, values):

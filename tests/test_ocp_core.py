@@ -781,3 +781,18 @@ def test_check_mesh_re_solves_the_optimum_on_twice_the_intervals(tmp_path, capsy
     code = run(["optimize", "problems/ocp_codesign_hopping.yaml", "--check-mesh", "--out", str(tmp_path / "cd")])
     err = capsys.readouterr().err
     assert code == 2 and "--check-mesh" in err and "ocp.design" in err, err
+
+
+def test_a_fixed_cycle_with_a_flight_phase_is_imposed():
+    """ocp.cycle.duration_s with a flight phase (free flight and stance durations): their sum is the fixed
+    cycle (the group ``cycle_duration``, a task), not only bounded by it."""
+    from biped_ocp.ocp.continuation import TRANSCRIBED
+    from biped_ocp.pipeline.run import build_reference
+
+    loaded = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=6", "ocp.continuation=[]",
+                                                   "ocp.cycle={duration_s: 0.32}"])
+    biped = api.model(loaded)
+    ocp, _ = TRANSCRIBED.get(loaded, biped, build_reference(loaded, biped), 6, "mirror")
+    group = next(g for g in ocp.nlp._groups if g.name == "cycle_duration")
+    assert float(group.lb.ravel()[0]) == float(group.ub.ravel()[0]) == 0.32
+    assert "cycle_time" not in ocp.nlp.group_names

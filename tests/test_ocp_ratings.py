@@ -58,17 +58,20 @@ def test_every_rated_limit_of_the_catalog_unit_is_imposed(rated_ocp):
 
 
 def test_the_groups_are_the_limits_definitions(rated_ocp):
-    """At a perturbed point: the gearhead peak group is spring torque / n_p (the definition's signal), the RMS
-    groups c^2 int x^2 - r^2 T with c from the definition, the winding group int i^2 - m_max T."""
+    """At a perturbed point: the gearhead peak group is the spring torque bounded by n_p x the rating (the
+    definition's signal tau_s / n_p <= rating), the RMS groups int x^2 - (r / c)^2 T with c from the
+    definition (signal c x), the winding group int i^2 - m_max T."""
     ocp = rated_ocp
     groups, v = _values(ocp)
     r = ocp.ratings.joints["knee"]
     k = list(ocp.view.joint_names).index("knee_r")
-    np.testing.assert_allclose(groups["gearhead_peak_torque"][k], v["spring_torque"][k] / r.n_p, rtol=1e-12)
+    np.testing.assert_allclose(groups["gearhead_peak_torque"][k], v["spring_torque"][k], rtol=1e-12)
+    gear = next(g for g in ocp.nlp._groups if g.name == "gearhead_peak_torque")
+    np.testing.assert_allclose(gear.ub[k], r.n_p * r["gearhead_peak_torque"].value, rtol=1e-12)
     integral = float(np.sum(v["w"] * v["current"][k] ** 2))
     period = float(v["period"].ravel()[0])
     kt, nominal = r.torque_constant, r["rms_torque"].value
-    assert groups["rms_torque"][k, 0] == pytest.approx(kt ** 2 * integral - nominal ** 2 * period, rel=1e-9)
+    assert groups["rms_torque"][k, 0] == pytest.approx(integral - (nominal / kt) ** 2 * period, rel=1e-9)
     m_max = largest_mean_square_current(r, ocp.spec.cycle.longest)
     assert groups["winding_temperature"][k, 0] == pytest.approx(integral - m_max * period, rel=1e-9)
     assert LIMITS["gearhead_peak_torque"].signal({"spring_torque": 2.0}, None, r) == pytest.approx(2.0 / r.n_p)
@@ -105,9 +108,9 @@ def test_an_optimum_is_judged_by_the_one_verdict_on_its_re_simulation():
     from biped_ocp.ocp.run import solve_ocp
 
     loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
-        "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]", "ocp.settle_cycles=1",
+        "ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1",
         "pipeline.duration_s=0.7", "ocp.resimulation.closed_loop_cycles=0", "ocp.elastic.enabled=false",
-        *CATALOG_UNITS, "actuators.inductance=neglected", "ocp.constraints.ratings.not_imposed=[supply_voltage]"])
+        *CATALOG_UNITS, "actuators.inductance=neglected"])
     out = solve_ocp(loaded)
     assert out.success and out.resimulation is not None and out.design is not None, out.failure_paragraph()
     rs, plant = out.resimulation, TRANSCRIBED.values()[0].plant
@@ -119,3 +122,38 @@ def test_an_optimum_is_judged_by_the_one_verdict_on_its_re_simulation():
     assert row.rating == 7.5 and row.source.startswith("catalog GP32C_166940")
     assert out.design.status in ("feasible", "infeasible", "not rated") and out.design_line().startswith(
         "design verdict on the re-simulated cycle: ")
+
+
+def test_another_units_ratings_equal_a_fresh_build_for_it(rated_ocp):
+    """The unit is a parameter: the OCP built for RE 30 + GP 32 C 66:1 given RE 40 148867 + GP 42 C 12:1
+    203115 at n_p 4 (plant parameters and set_ratings) has every rating group's value and bounds of an
+    OCP built for that unit (reference: the fresh build; 1e-9 relative), without rebuilding."""
+    from biped_ocp.limits.problem import problem_catalog, problem_ratings
+    from biped_ocp.ocp.periodic import PeriodicOcp
+
+    other = [f"actuators.joints.{j}={{motor: '148867', gearhead: '203115', lever_ratio: 4.0, "
+             f"stiffness_nm_per_rad: {k}, damping_nm_s_per_rad: 0.05}}"
+             for j, k in (("hip", 260.0), ("knee", 100.0), ("ankle", 290.0))]
+    loaded = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=6", "ocp.continuation=[]", *other])
+    biped = api.model(loaded)
+    fresh = PeriodicOcp(
+        biped, loaded.problem.ocp, build_reference(loaded, biped),
+        problem_ratings(loaded, biped, problem_catalog(loaded)))
+    ocp = rated_ocp
+    saved = (ocp.ratings, ocp.nlp.parameter_value("p"))
+    try:
+        ocp.set_ratings(fresh.ratings)
+        ocp.set_stage(None, fresh.plant.p_value())
+        fresh.set_stage(None, fresh.plant.p_value())
+        mine, _ = _values(ocp)
+        theirs, _ = _values(fresh)
+        for g in ocp.rating_groups:
+            np.testing.assert_allclose(mine[g.name], theirs[g.name], rtol=1e-9, atol=1e-12, err_msg=g.name)
+            mg = next(x for x in ocp.nlp._groups if x.name == g.name)
+            fg = next(x for x in fresh.nlp._groups if x.name == g.name)
+            np.testing.assert_allclose(mg.lb, fg.lb, rtol=1e-12, err_msg=g.name)
+            np.testing.assert_allclose(mg.ub, fg.ub, rtol=1e-12, err_msg=g.name)
+        assert ocp.limits.imposed["knee: gearhead_peak_torque"].startswith("11.3 N m"), ocp.limits.imposed
+    finally:
+        ocp.set_ratings(saved[0])
+        ocp.nlp.set_parameter("p", saved[1])

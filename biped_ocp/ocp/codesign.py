@@ -117,13 +117,13 @@ def _solve_record(what: str, res: SolveResult, ocp: PeriodicOcp) -> dict:
 def sensitivities(ocp: PeriodicOcp, res: SolveResult, entries: tuple[DesignEntry, ...]) -> dict[str, float]:
     """d J* / d log p_e per design entry at a fixed-design solution (multipliers, envelope theorem)."""
     grad = parameter_gradient(ocp, res)
-    pv = ocp.nlp.parameter_values
+    pv = ocp.nlp.parameter_values  # the plant's parameters first (the NLP's first parameter)
     return {e.label: float(sum(pv[r] * grad[r] for r in e.rows)) for e in entries}
 
 
 def finite_difference(ocp: PeriodicOcp, res: SolveResult, entry: DesignEntry, step: float) -> dict:
     """Central difference of J* in log p_e: warm re-solves at p_e * exp(+-step); the parameter is restored."""
-    base = ocp.nlp.parameter_values.copy()
+    base = ocp.nlp.parameter_value("p")
     out = {}
     try:
         for sign in (1, -1):

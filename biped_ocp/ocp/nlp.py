@@ -768,8 +768,17 @@ class Nlp:
 
     @property
     def parameter_values(self) -> np.ndarray:
-        """Current parameter vector."""
+        """Current parameter vector (every parameter, stacked in the order they were added)."""
         return self._pval()
+
+    def parameter_value(self, name: str) -> np.ndarray:
+        """The current value of one parameter (a copy)."""
+        return next(v for n, _, v in self._params if n == name).copy()
+
+    def parameter_vector(self, **values) -> np.ndarray:
+        """The stacked parameter vector with the named parameters replaced by ``values``."""
+        return np.concatenate([np.asarray(values.get(n, v), dtype=float).reshape(sym.shape[0])
+                               for n, sym, v in self._params]) if self._params else np.zeros(0)
 
     def _result(self, sol: dict, st: dict, wall: float) -> SolveResult:
         w = sol["x"].full().ravel()

@@ -28,7 +28,7 @@ GROUP_KINDS = {
     "gearhead_torque_peak": "limit", "gearhead_torque_rms": "limit", "joint_range": "limit",
     "spring_deflection": "limit", "cable_tension": "limit", "friction_cone": "limit", "peak_grf": "limit",
     "flight_contact": "task", "flight_time": "task", "clearance": "task", "apex_height": "task",
-    "average_speed": "task", "tracking_tolerance": "task", "swing_clearance": "task",
+    "average_speed": "task", "tracking_tolerance": "task", "swing_clearance": "task", "cycle_duration": "task",
     "stance_time": "regularization", "cycle_time": "regularization", "stance_contact": "regularization",
     "peak_voltage_epigraph": "structure",
     "positive_work_epigraph": "structure", "periodicity": "structure", "base_x_anchor": "structure",

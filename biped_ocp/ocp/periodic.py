@@ -30,7 +30,7 @@ from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, Plant
 from biped_ocp.ocp.design import design_entries, design_parameters
 from biped_ocp.ocp.nlp import WARM_START_OPTIONS, Nlp, SolveResult
-from biped_ocp.ocp.ratings import SQUARED_SIGNALS, imposed_table, needs_squares, rating_groups
+from biped_ocp.ocp.ratings import SQUARED_SIGNALS, apply_ratings, imposed_table, needs_squares, rating_groups
 from biped_ocp.ocp.reduced import ReducedPlant
 from biped_ocp.ocp.transcription import make_transcription
 from biped_ocp.spec.ocp import ContinuationStage, Ocp
@@ -209,9 +209,12 @@ class PeriodicOcp:
                           scale=rs if name == "residual" else xs, times=pts.t if name == "residual" else None,
                           labels=labels_x, description="collocation equations of the plant's residual")
         self._periodicity(nlp, disc, xs, labels_x)
-        if cyc.duration_s is None and self.flight:
-            nlp.constrain("cycle_time", self.period, lb=cyc.min_s, ub=cyc.max_s, scale=self.t_guess, labels=("T",),
-                          description="cycle time within bounds [s]", relax="both")
+        if self.flight:  # the phases' durations are free: their sum is the cycle, fixed or within bounds
+            fixed = cyc.duration_s is not None
+            lo, hi = (cyc.duration_s, cyc.duration_s) if fixed else (cyc.min_s, cyc.max_s)
+            nlp.constrain("cycle_duration" if fixed else "cycle_time", self.period, lb=lo, ub=hi, scale=self.t_guess, labels=("T",),
+                          description=f"cycle time = {lo:g} s" if fixed else "cycle time within bounds [s]",
+                          relax="both")
         self.outs = {nm: self.at(nm) for nm in view.outputs.name_out()}
         self.jn = view.joint_names
         self.q_rows = [labels_x.index(f"q[{j}]") for j in self.jn]
@@ -235,10 +238,12 @@ class PeriodicOcp:
     def _rating_groups(self) -> None:
         """Every limit the units rate, as :mod:`biped_ocp.ocp.ratings` forms it (``ocp.constraints.ratings``)."""
         c = self.spec.constraints.ratings
+        self.rating_groups = []
         if not c.enabled or self.ratings is None:
             return
         pts = self.disc.points
-        for g in rating_groups(self, c.not_imposed):
+        self.rating_groups = rating_groups(self, c.not_imposed)
+        for g in self.rating_groups:
             self.nlp.constrain(g.name, g.expr, lb=np.array(g.lower), ub=np.array(g.upper), scale=np.array(g.scale),
                                times=pts.t if g.pointwise else None, labels=g.joints, relax="both" if g.pointwise
                                else "upper", description=g.description)
@@ -442,6 +447,18 @@ class PeriodicOcp:
         for name, value in guess.blocks.items():
             self.nlp.set_guess(name, value)
 
+    def set_ratings(self, ratings: UnitRatings) -> None:
+        """Impose another unit's ratings (the plant's unit parameters go through :meth:`set_stage`'s
+        ``base``): the rating groups' numbers change, the NLP is not rebuilt. A limit the new unit rates
+        that the OCP has no row for is listed "not imposed" in :attr:`limits` (judged after the
+        re-simulation like every limit)."""
+        if not self.rating_groups:
+            raise ValueError("this OCP imposes no ratings (ocp.constraints.ratings or the problem's units)")
+        missing = apply_ratings(self, ratings)
+        self.ratings = ratings
+        limits = resolve_limits(self.spec, self.biped, ratings)
+        self.limits = replace(limits, imposed={**limits.imposed, **missing})
+
     def set_stage(self, stage: ContinuationStage | None = None, base: np.ndarray | None = None) -> np.ndarray:
         """Plant parameters of the next solve: ``base`` (default the model's) with a continuation
         stage's contact values and u-SEA cable width in place (None: the problem's own); sets and
@@ -497,13 +514,14 @@ class PeriodicOcp:
             opts.update({"ipopt.mu_strategy": "monotone", "ipopt.mu_init": s.mesh_start_mu_init})
         return opts
 
-    def evaluator(self) -> ca.Function:
-        """Function (w, p) -> node times, node states, control times, controls, point times, point states,
-        the outputs at the points (names of the plant's outputs) and the energy terms."""
+    def evaluator(self):
+        """(w, plant parameters) -> node times, node states, control times, controls, point times, point
+        states, the outputs at the points (names of the plant's outputs) and the energy terms."""
         d = self.disc
         outs = [self.outs[k] for k in self.view.outputs.name_out()]
-        return self.nlp.function("ocp_solution", [d.node_t, d.node_x, self.ucols_t, self.u, d.points.t, d.points.x,
-                                                  *outs, *self.cost_exprs.values()])
+        fun = self.nlp.function("ocp_solution", [d.node_t, d.node_x, self.ucols_t, self.u, d.points.t, d.points.x,
+                                                 *outs, *self.cost_exprs.values()])
+        return lambda w, p_value: fun(w, self.nlp.parameter_vector(p=p_value))
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import casadi as ca
+import numpy as np
 
 from biped_ocp.limits import LIMITS, UnitRatings, thermal
 from biped_ocp.limits.definitions import JOINT_LIMITS
@@ -40,6 +41,10 @@ _OWN_FORM = ("supply_voltage", "winding_temperature")
 @dataclass(frozen=True)
 class RatingGroup:
     """One limit as the OCP's constraint group over the kept joints that rate it.
+
+    The unit-dependent numbers of the group (an RMS rating, the winding's largest mean square
+    current, the hot winding's resistance rise) are an NLP parameter and the peak ratings are the
+    bounds, so another unit's ratings change the group without rebuilding (:func:`apply_ratings`).
 
     Attributes
     ----------
@@ -55,6 +60,10 @@ class RatingGroup:
         Row labels.
     pointwise : bool
     description : str
+    rows : tuple of int
+        Kept-joint index of each row.
+    parameter : str or None
+        The NLP parameter holding the group's per-row numbers (None: the bounds are all).
     """
 
     name: str
@@ -65,6 +74,8 @@ class RatingGroup:
     joints: tuple
     pointwise: bool
     description: str
+    rows: tuple = ()
+    parameter: str | None = None
 
 
 def problem_unit_ratings(loaded, biped) -> UnitRatings:
@@ -108,64 +119,140 @@ def needs_squares(ratings: UnitRatings | None, spec, groups: list[str]) -> bool:
     return any(ratings.joints[g][name].rated for g in groups for name in cycle)
 
 
+def _unit_signals(ocp, ratings: UnitRatings) -> list[tuple]:
+    """(ratings, signals at the points) per kept joint; in a co-design the ratings' n_p is the design's
+    (symbolic)."""
+    pts, outs, view = ocp.disc.points, ocp.outs, ocp.view
+    joints = list(view.joints)
+    n_p = ocp.p_expr[ocp.plant.p["lever_ratio"]][joints]
+    out = []
+    for i, k in enumerate(joints):
+        r = ratings.joints[ocp.biped.groups[k]]
+        out.append((replace(r, n_p=n_p[i]) if ocp.design else r,
+                    {"voltage": pts.u[i, :], "current": outs["current"][i, :],
+                     "motor_speed": outs["motor_speed"][i, :], "spring_torque": outs["spring_torque"][i, :],
+                     "deflection": pts.x[ocp.th_rows[i], :] - pts.x[ocp.q_rows[i], :]}))
+    return out
+
+
+def _factor(lim, r) -> float:
+    """c of a limit whose signal is c x for its one plant output x (the definition at x = 1) [1]."""
+    (base,) = lim.inputs
+    return float(lim.signal({base: 1.0}, None, r))
+
+
+def _kept_ratings(ocp, ratings: UnitRatings) -> list:
+    """The numeric ratings of each kept joint."""
+    return [ratings.joints[ocp.biped.groups[k]] for k in ocp.view.joints]
+
+
+def _hot(r) -> bool:
+    """Whether the supply rule of a joint takes the hot winding (its thermal data and rating known)."""
+    return bool(r.thermal.known and r["winding_temperature"].rated)
+
+
+def _cycle_longest(ocp) -> float:
+    """The longest cycle the problem allows [s] (the winding ripple's upper estimate)."""
+    return ocp.spec.cycle.duration_s or ocp.spec.cycle.longest
+
+
+def group_numbers(ocp, name: str, rows: tuple, kept: list) -> tuple[list, list, list]:
+    """Bounds and parameter values of group ``name`` on ``rows`` for the numeric ratings ``kept``
+    (a row whose limit the unit does not rate is unbounded).
+
+    A peak or RMS limit whose signal is c x (c from the unit: 1 / n_p, k_t) bounds x by rating / c,
+    so that the NLP's weights of the point values stay constants; in a co-design (n_p a decision
+    variable) the group keeps c x and the bound is the rating.
+    """
+    lim, inf = LIMITS[name], ca.inf
+    lower, upper, values = [], [], []
+    for i in rows:
+        r = kept[i]
+        rated = r[name].rated and (name != "supply_voltage" or _hot(r))
+        if name == "supply_voltage":
+            v = r[name].value if rated else inf
+            lower.append(-v)
+            upper.append(v)
+            values.append(_resistance_rise(r) if rated else 0.0)
+            continue
+        if name == "winding_temperature":
+            lower.append(-inf)
+            upper.append(0.0 if rated else inf)
+            values.append(largest_mean_square_current(r, _cycle_longest(ocp)) if rated else 0.0)
+            continue
+        v = (r[name].value if ocp.design else r[name].value / abs(_factor(lim, r))) if rated else inf
+        if lim.kind == "peak":
+            lower.append(-v)
+            upper.append(v)
+        else:
+            lower.append(-inf)
+            upper.append(0.0 if rated else inf)
+            values.append(v if rated else 0.0)
+    return lower, upper, values
+
+
 def rating_groups(ocp, off: tuple[str, ...]) -> list[RatingGroup]:
     """The constraint groups of every rated, imposed joint limit of ``ocp`` (a transcribed PeriodicOcp)."""
     ratings: UnitRatings = ocp.ratings
-    pts, outs, view = ocp.disc.points, ocp.outs, ocp.view
-    groups = [ocp.biped.groups[k] for k in view.joints]
-    n_p = ocp.p_expr[ocp.plant.p["lever_ratio"]][list(view.joints)]
-    signals = []
-    for i, g in enumerate(groups):
-        r = ratings.joints[g]
-        signals.append((r if not ocp.design else replace(r, n_p=n_p[i]),
-                        {"voltage": pts.u[i, :], "current": outs["current"][i, :],
-                         "motor_speed": outs["motor_speed"][i, :], "spring_torque": outs["spring_torque"][i, :],
-                         "deflection": pts.x[ocp.th_rows[i], :] - pts.x[ocp.q_rows[i], :]}))
+    signals = _unit_signals(ocp, ratings)
+    kept = _kept_ratings(ocp, ratings)
+    groups = [ocp.biped.groups[k] for k in ocp.view.joints]
     squares = ({name: ocp._cycle_sum(ocp.at(f"weighted_{name}_sq")) for name in SQUARED_SIGNALS}
                if needs_squares(ratings, ocp.spec.constraints.ratings, groups) else {})
-    longest = ocp.spec.cycle.duration_s or ocp.spec.cycle.longest
+    names = ocp.view.joint_names
     out = []
     for lim in JOINT_LIMITS:
         if lim.name in off:
             continue
-        rows = [i for i, (r, _) in enumerate(signals) if r[lim.name].rated]
+        rows = tuple(i for i, r in enumerate(kept) if r[lim.name].rated
+                     and (lim.name != "supply_voltage" or _hot(r)))
         if not rows:
             continue
+        lower, upper, values = group_numbers(ocp, lim.name, rows, kept)
+        param = None
+        if lim.name == "supply_voltage" or lim.kind != "peak":
+            param = f"rating_{lim.name}"
+            sym = ocp.nlp.parameter(param, len(rows), values)
         if lim.name == "winding_temperature":
-            out.append(_winding_group(ocp, signals, rows, squares["current"], longest, view.joint_names))
+            expr, scale = _winding_expr(ocp, rows, squares["current"], sym), [m * ocp.t_guess for m in values]
         elif lim.name == "supply_voltage":
-            group = _supply_group(signals, rows, view.joint_names)
-            if group is not None:
-                out.append(group)
+            expr, scale = _supply_expr(signals, rows, sym), upper
         elif lim.kind == "peak":
-            out.append(_peak_group(lim.name, signals, rows, view.joint_names))
+            expr, scale = _peak_expr(ocp, lim, signals, rows), upper
         else:
-            out.append(_rms_group(ocp, lim.name, signals, rows, squares, view.joint_names))
+            expr, scale = _rms_expr(ocp, lim.name, signals, rows, squares, sym), [v ** 2 * ocp.t_guess for v in values]
+        out.append(RatingGroup(lim.name, expr, lower, upper, list(scale), tuple(names[i] for i in rows),
+                               lim.kind == "peak" or lim.name == "supply_voltage", _description(lim, values),
+                               rows, param))
     return out
 
 
-def _peak_group(name: str, signals: list, rows: list[int], joints: tuple) -> RatingGroup:
-    lim = LIMITS[name]
-    per_point = ca.vertcat(*[lim.signal(signals[i][1], None, signals[i][0]) for i in rows])
-    rating = [signals[i][0][name].value for i in rows]
-    return RatingGroup(name, per_point, [-v for v in rating], rating, rating, tuple(joints[i] for i in rows), True,
-                       f"{lim.title}: {lim.formula} <= 1 at every point")
+def _description(lim, values: list) -> str:
+    if lim.name == "winding_temperature":
+        return (f"{lim.title}: {lim.formula} <= 1 (as int i^2 dt <= m_max T; m_max "
+                + ", ".join(f"{m:.4g}" for m in values) + " A^2)")
+    if lim.name == "supply_voltage":
+        return f"{lim.title}: |U + (R(T_max) - R) i| / U_max <= 1 at every point (winding at its rated maximum)"
+    if lim.kind == "peak":
+        return f"{lim.title}: {lim.formula} <= 1 at every point"
+    return f"{lim.title}: {lim.formula} <= 1 over the cycle (int signal^2 dt - rating^2 T [{lim.unit}^2 s])"
 
 
-def _rms_group(ocp, name: str, signals: list, rows: list[int], squares: dict, joints: tuple) -> RatingGroup:
-    """c^2 int x^2 dt - rating^2 T <= 0 per joint, the limit's signal being c x (c from the definition at x = 1)."""
+def _peak_expr(ocp, lim, signals: list, rows: tuple) -> ca.MX:
+    """The limit's signal c x per joint at every point (a co-design), else x (bounded by rating / c)."""
+    if ocp.design:
+        return ca.vertcat(*[lim.signal(signals[i][1], None, signals[i][0]) for i in rows])
+    (base,) = lim.inputs
+    return ca.vertcat(*[signals[i][1][base] for i in rows])
+
+
+def _rms_expr(ocp, name: str, signals: list, rows: tuple, squares: dict, rating: ca.MX) -> ca.MX:
+    """c^2 int x^2 dt - rating^2 T per joint (a co-design), else int x^2 dt - (rating / c)^2 T, the limit's
+    signal being c x for its one plant output x (c from the definition at x = 1)."""
     lim = LIMITS[name]
     (base,) = lim.inputs
-    exprs, scale = [], []
-    for i in rows:
-        r = signals[i][0]
-        c = lim.signal({base: 1.0}, None, r)
-        rating = r[name].value
-        exprs.append(c ** 2 * squares[base][i] - rating ** 2 * ocp.period)
-        scale.append(rating ** 2 * ocp.t_guess)
-    return RatingGroup(name, ca.vertcat(*exprs), [-ca.inf] * len(rows), [0.0] * len(rows), scale,
-                       tuple(joints[i] for i in rows), False,
-                       f"{lim.title}: {lim.formula} <= 1 over the cycle (int signal^2 dt - rating^2 T [{lim.unit}^2 s])")
+    c = [lim.signal({base: 1.0}, None, signals[i][0]) ** 2 if ocp.design else 1.0 for i in rows]
+    return ca.vertcat(*[c[j] * squares[base][i] - rating[j] ** 2 * ocp.period for j, i in enumerate(rows)])
 
 
 def largest_mean_square_current(r, cycle_s: float) -> float:
@@ -188,31 +275,49 @@ def largest_mean_square_current(r, cycle_s: float) -> float:
     return lo
 
 
-def _winding_group(ocp, signals: list, rows: list[int], current_sq, cycle_s: float, joints: tuple) -> RatingGroup:
-    lim = LIMITS["winding_temperature"]
-    m_max = [largest_mean_square_current(signals[i][0], cycle_s) for i in rows]
-    expr = ca.vertcat(*[current_sq[i] - m * ocp.period for i, m in zip(rows, m_max)])
-    return RatingGroup(lim.name, expr, [-ca.inf] * len(rows), [0.0] * len(rows), [m * ocp.t_guess for m in m_max],
-                       tuple(joints[i] for i in rows), False,
-                       f"{lim.title}: {lim.formula} <= 1 (as int i^2 dt <= m_max T; m_max "
-                       + ", ".join(f"{m:.4g}" for m in m_max) + " A^2)")
+def _winding_expr(ocp, rows: tuple, current_sq, m_max: ca.MX) -> ca.MX:
+    """int i^2 dt - m_max T per joint."""
+    return ca.vertcat(*[current_sq[i] - m_max[j] * ocp.period for j, i in enumerate(rows)])
 
 
-def _supply_group(signals: list, rows: list[int], joints: tuple) -> RatingGroup | None:
-    """|U + (R(T_max) - R) i| <= U_max at every point, for the joints whose winding's thermal data are known
-    (None: none; the ``voltage`` group's bound on U is then the whole rule)."""
-    hot = [i for i in rows if signals[i][0].thermal.known and signals[i][0]["winding_temperature"].rated]
-    if not hot:
-        return None
+def _resistance_rise(r) -> float:
+    """R(T_max) - R of a joint's winding [ohm]: at its rated maximum temperature, against the plant's."""
+    t = r.thermal
+    t_max = t.ambient_c + r["winding_temperature"].value
+    return float(thermal.resistance_at(t.resistance_25, t_max)) - t.simulated_resistance
+
+
+def _supply_expr(signals: list, rows: tuple, rise: ca.MX) -> ca.MX:
+    """U + (R(T_max) - R) i per hot joint (bounded by +-U_max; with the ``voltage`` group's |U| <= U_max
+    this holds for every winding temperature up to T_max)."""
     lim = LIMITS["supply_voltage"]
-    exprs = []
-    for i in hot:
-        r, s = signals[i]
-        t = r.thermal
-        t_max = t.ambient_c + r["winding_temperature"].value
-        rise = float(thermal.resistance_at(t.resistance_25, t_max)) - t.simulated_resistance
-        exprs.append(lim.signal({**s, "resistance_rise": rise}, None, r))  # U + rise i
-    rating = [signals[i][0]["supply_voltage"].value for i in hot]
-    return RatingGroup(lim.name, ca.vertcat(*exprs), [-v for v in rating], rating, rating,
-                       tuple(joints[i] for i in hot), True,
-                       f"{lim.title}: |U + (R(T_max) - R) i| / U_max <= 1 at every point (winding at its rated maximum)")
+    return ca.vertcat(*[lim.signal({**signals[i][1], "resistance_rise": rise[j]}, None, signals[i][0])
+                        for j, i in enumerate(rows)])
+
+
+def apply_ratings(ocp, ratings: UnitRatings) -> dict[str, str]:
+    """Impose another unit's ratings on a built OCP (its rating groups' parameters and bounds; no rebuild).
+
+    Returns ``"<group>: <limit>"`` -> why a limit the new unit rates is not imposed: the NLP has no
+    row for it (the unit it was built for does not rate it there).
+    """
+    if ocp.design:
+        raise ValueError("a co-design OCP's units are its own (its lever ratios are decision variables)")
+    kept = _kept_ratings(ocp, ratings)
+    built = {}
+    for g in ocp.rating_groups:
+        lower, upper, values = group_numbers(ocp, g.name, g.rows, kept)
+        ocp.nlp.set_bounds(g.name, lb=np.array(lower), ub=np.array(upper))
+        if g.parameter is not None:
+            ocp.nlp.set_parameter(g.parameter, values)
+        built[g.name] = {ocp.biped.groups[ocp.view.joints[i]] for i in g.rows}
+    missing = {}
+    off = ocp.spec.constraints.ratings.not_imposed
+    for lim in JOINT_LIMITS:
+        for group in dict.fromkeys(ocp.biped.groups[k] for k in ocp.view.joints):
+            if lim.name in off or not ratings.joints[group][lim.name].rated:
+                continue
+            if group not in built.get(lim.name, ()):
+                missing[f"{group}: {lim.name}"] = ("not imposed: the OCP was built for a unit that does not rate it "
+                                                   "(judged after the re-simulation)")
+    return missing
