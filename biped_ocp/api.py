@@ -289,12 +289,16 @@ class SizeOutcome:
         The sizing report's page (None when not written).
     verdicts : Verdicts or None
         Plausibility of the demand simulation (its checks without the tolerance re-run).
+    optimized : UnitLoop or None
+        The OCP in the loop (``sizing.ocp``): the candidates with the motion re-optimized for each
+        (:mod:`biped_ocp.ocp.unit_loop`); None when not asked.
     """
 
     result: PipelineResult
     sizing: SizingOutcome | None
     report: Path | None
     verdicts: Verdicts | None = None
+    optimized: Any = None
 
 
 def sizing_report_dir(loaded: LoadedProblem, root: str | Path | None = None) -> Path:
@@ -349,6 +353,7 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
         with progress.stage("sizing: catalog screen and step-3 confirmations"):
             outcome = run_sizing(loaded, biped, result, progress=show_progress,
                                  meanwhile=start_report if write else None)
+        optimized = _units_optimized(loaded, biped, result, outcome) if p.sizing.ocp.enabled else None
         report = None
         if write:
             from biped_ocp.report.sizing_report import write_sizing
@@ -356,11 +361,21 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
             with progress.stage(f"sizing report: {folder}"):
                 report = write_sizing(outcome, folder, title=f"{p.name}: actuator sizing",
                                       shortlist_size=p.sizing.shortlist, objective=p.sizing.objective,
-                                      all_candidates=all_candidates, started=started[0] if started else None).html
+                                      all_candidates=all_candidates, started=started[0] if started else None,
+                                      ocp_loop=optimized).html
     finally:  # an error or Ctrl-C before the report was finished: its workers stop, its partial folder goes
         for writer in started:
             writer.close()
-    return SizeOutcome(result=result, sizing=outcome, report=report, verdicts=verdicts)
+    return SizeOutcome(result=result, sizing=outcome, report=report, verdicts=verdicts, optimized=optimized)
+
+
+def _units_optimized(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult, outcome: Any) -> Any:
+    """The OCP in the loop of sizing on the screen's units (the confirmed ones' step-3 verdicts reused)."""
+    from biped_ocp.ocp.unit_loop import optimize_units
+
+    fixed = {(c.motor, c.gearhead): c.step3 for c in outcome.confirmations if c.step3 is not None}
+    with progress.stage("sizing: the OCP in the loop (the motion re-optimized for each unit)"):
+        return optimize_units(loaded, biped, result, outcome.units, outcome.catalog, fixed)
 
 
 # ------------------------------------------------------------------------------------------ catalog

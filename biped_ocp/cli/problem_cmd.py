@@ -142,6 +142,9 @@ def size(file: FileArg, overrides: Overrides = None,
          all_candidates: Annotated[bool, typer.Option(
              "--all-candidates", help="also write every screened candidate (candidates_all.parquet with pyarrow, "
                                       "else candidates_all.csv.gz); default the feasible ones only")] = False,
+         ocp: Annotated[bool, typer.Option(
+             "--ocp", help="also re-optimize the problem's 'ocp' task for the screen's units (sizing.ocp: one unit "
+                           "per motor frame x gearhead family), each judged by the same limits")] = False,
          ) -> int:
     """Screen every catalog motor x compatible gearhead x n_p against the motion's demands.
 
@@ -149,7 +152,7 @@ def size(file: FileArg, overrides: Overrides = None,
     """
     from biped_ocp import api
 
-    loaded = api.load(file, overrides or [])
+    loaded = api.load(file, [*(overrides or []), *(["sizing.ocp.enabled=true"] if ocp else [])])
     api.check_output(out if out is not None else api.sizing_report_dir(loaded), "sizing")
     biped = api.model(loaded)
     step = "step 1" if loaded.problem.sizing.demand_source == "stiff" else "step 3"
@@ -185,5 +188,22 @@ def size(file: FileArg, overrides: Overrides = None,
             _echo(f"  problem unit, {r.group}: screen margin {r.screen_margin:+.3f} (binding {r.screen_binding}); "
                   f"supply voltage utilization screen {r.screen_voltage_utilization:.3f}, step 3 "
                   f"{r.step3_utilization.get('supply_voltage', float('nan')):.3f} -> {r.verdict}")
+    if sized.optimized is not None:
+        _echo_unit_loop(sized.optimized)
     _echo(f"report: {sized.report}")
     return 0
+
+
+def _echo_unit_loop(loop) -> None:
+    """The OCP in the loop on the console: per unit, the fixed and the optimized motion's verdicts."""
+    def word(v) -> str:
+        return "-" if v is None else f"{v.status.upper()} {v.margin:+.3f} ({v.binding})"
+
+    _echo(f"OCP in the loop: {len(loop.units)} units ({loop.candidates} passed the screen's margin), "
+          f"{loop.intervals} intervals, {loop.timing.get('total_s', float('nan')):.0f} s")
+    for u in loop.units:
+        opt = word(u.verdict) if u.verdict is not None else u.outcome
+        _echo(f"  {u.label}: fixed motion {word(u.fixed_verdict)}; optimized motion {opt}"
+              + (f", objective {u.objective:.4g}" if u.verdict is not None else f" ({u.why})"))
+    only = loop.only_optimized()
+    _echo("  feasible only with the optimized motion: " + (", ".join(u.label for u in only) or "none"))

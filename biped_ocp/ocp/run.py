@@ -109,9 +109,10 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
 
 
 def resimulate_optimum(ocp: PeriodicOcp, biped: BipedModel, loaded: LoadedProblem, nodes: Trajectory,
-                       points: Trajectory, p_value: np.ndarray
+                       points: Trajectory, p_value: np.ndarray, closed: bool = True
                        ) -> tuple[Resimulation, ClosedLoop | None, float, float | None]:
-    """Open-loop re-simulation of an optimum over one cycle and, if the problem asks, the closed loop.
+    """Open-loop re-simulation of an optimum over one cycle and, if the problem asks (and ``closed``),
+    the closed loop.
 
     Returns ``(open_loop, closed_loop, open_loop_s, closed_loop_s)``: the closed loop and its wall
     time None without ``closed_loop_cycles``.
@@ -124,7 +125,7 @@ def resimulate_optimum(ocp: PeriodicOcp, biped: BipedModel, loaded: LoadedProble
                         r.current_tolerance)
     rs_s = _time.perf_counter() - t0
     cl, cl_s = None, None
-    if r.closed_loop_cycles:
+    if r.closed_loop_cycles and closed:
         t0 = _time.perf_counter()
         with progress.stage(f"closed-loop re-simulation over {r.closed_loop_cycles} cycles"):
             cl = closed_loop(biped, loaded.problem.pipeline, nodes.time, nodes["x"], points.time,

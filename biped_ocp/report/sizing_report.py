@@ -597,22 +597,29 @@ def write_sizing(
     objective: Objective = "mass",
     all_candidates: bool = False,
     started: SizingReportWriter | None = None,
+    ocp_loop=None,
 ) -> SizingReport:
     """Write the report of ``biped-ocp size`` (tables, figures of the first ``shortlist_size`` units of
     the outcome's short list, the problem's unit and the confirmations) to ``out_dir``.
 
     ``started``: the report's first half, begun by :func:`start_sizing` while the confirmations ran
     (then ``out_dir``, ``shortlist_size``, ``objective`` and ``all_candidates`` are those it was begun with).
+    ``ocp_loop``: the OCP in the loop (:class:`biped_ocp.ocp.unit_loop.UnitLoop`), its section and entry.
     """
+    from biped_ocp.report.unit_loop_report import unit_loop_html
+
     pu = outcome.problem_unit
     extra = {
         "problem_unit": pu.as_dict() if pu is not None else {},
         "confirmations": [c.as_dict() for c in outcome.confirmations],
     }
+    if ocp_loop is not None:
+        extra["ocp_in_the_loop"] = ocp_loop.to_dict()
     writer = started or start_sizing(outcome.screen, outcome.units, outcome.shortlist, out_dir, shortlist_size,
                                      objective, all_candidates)
     with writer:
-        return writer.finish(title, extra_html=sizing_html(outcome), extra_json=extra)
+        html = sizing_html(outcome) + (unit_loop_html(ocp_loop) if ocp_loop is not None else "")
+        return writer.finish(title, extra_html=html, extra_json=extra)
 
 
 def start_sizing(result: SizingResult, units: Sequence[UnitSummary], shortlist: Sequence[Sequence[CandidateSignals]],

@@ -620,6 +620,30 @@ class Solver(Frozen):
     print_level: StrictInt = Field(default=0, ge=0, le=12)
 
 
+class SizingOcp(Frozen):
+    """The OCP in the loop of sizing (``biped-ocp size --ocp``): the screen's units, each with the
+    problem's ``ocp`` task re-optimized for it, its ratings imposed, re-simulated and judged by the one
+    design verdict (:mod:`biped_ocp.ocp.unit_loop`).
+
+    Attributes
+    ----------
+    enabled : bool
+        Run it (``size --ocp`` sets it); needs an ``ocp`` section.
+    units : int
+        Units re-optimized: the best unit type of each motor frame x gearhead family, in the screen's order.
+    screen_margin : float
+        Candidates are the unit types whose screen margin on the fixed motion is at least
+        -``screen_margin`` (near-feasible ones too: the optimized motion may need less) [1].
+    intervals : int, optional
+        Mesh of every OCP here (default the ``ocp`` section's).
+    """
+
+    enabled: StrictBool = False
+    units: StrictInt = Field(default=8, ge=1, le=64)
+    screen_margin: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=1)] = 0.1
+    intervals: StrictInt | None = Field(default=None, ge=4, le=2000)
+
+
 class Sizing(Frozen):
     """Catalog screen settings (``biped-ocp size``).
 
@@ -670,6 +694,8 @@ class Sizing(Frozen):
         optimistic -0.057 (off: -0.001 / -0.093); with the measured reserve every unit-joint
         optimistic by more than 5 % of the supply is screened at >= 2.9 of it (off: >= 1.03), where
         ``voltage_reserve_growth`` covers it.
+    ocp : SizingOcp
+        The OCP in the loop (``size --ocp``).
     """
 
     lever_ratios: list[_LeverRatio] = Field(default_factory=lambda: [float(n) for n in range(1, 11)], min_length=1)
@@ -684,6 +710,7 @@ class Sizing(Frozen):
     confirm: StrictInt = Field(default=3, ge=0, le=10)
     demand_source: Literal["stiff", "elastic"] = "stiff"
     joint_deviation: StrictBool = True
+    ocp: SizingOcp = SizingOcp()
 
     @field_validator("efficiency_model")
     @classmethod
@@ -780,3 +807,11 @@ class Problem(Frozen):
     _folder_name = field_validator("name")(_check_folder_name)
     checks: Checks = Checks()  # thresholds of the simulation status and design verdict
     ocp: Ocp | None = None  # optimal-control problem (biped-ocp optimize)
+
+    @model_validator(mode="after")
+    def _ocp_in_the_loop_needs_a_task(self) -> "Problem":
+        if self.sizing.ocp.enabled and self.ocp is None:
+            raise FieldProblems([(("sizing", "ocp", "enabled"), "value true: the OCP in the loop of sizing re-optimizes "
+                                  "the problem's 'ocp' task, and the problem has no 'ocp' section; allowed: add one "
+                                  "(see problems/biobiped1_hopping_sizing.yaml) or false")])
+        return self
