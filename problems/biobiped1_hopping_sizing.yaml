@@ -4,9 +4,10 @@
 # 310007 + GP 32 C 166940 at n_p 3, its inductance neglected here); the screen ranks the catalog on its
 # demands, step 3 confirms the best units. The OCP in the loop (sizing.ocp) then re-optimizes, for the
 # best unit of each motor frame x gearhead family within the screen's margin, the task the fixed motion
-# performs on the stiff robot (step 1, measured on this file: a 0.32 s cycle, a longest flight of 66 ms,
-# the lowest contact point 4.5 mm above the ground at mid-flight), with the unit's ratings imposed and
-# minimum electrical energy, and judges each optimum's re-simulation by the same limits as step 3.
+# performs on the stiff robot (step 1, measured on this file: a longest flight of 66 ms per 0.32 s cycle,
+# the lowest contact point 4.5 mm above the ground at mid-flight; the cycle is free in [0.25, 0.6] s:
+# with it fixed at 0.32 s the first stages diverged from the pipeline's guess, dual infeasibility 5e11
+# after 440 iterations, measured), with the unit's ratings imposed and minimum electrical energy, and judges each optimum's re-simulation by the same limits as step 3.
 # The regularizations of ocp_hopping (stance >= 80 ms, peak GRF <= 6 BW) keep stance from collapsing
 # into an impulsive bounce between collocation points; the report names them when they are active.
 description: "BioBiped1 hopping sized with the motion re-optimized per unit: the paper's hop (0.32 s cycle, flight >= 66 ms, clearance >= 4.5 mm), catalog units, their ratings imposed"
@@ -47,8 +48,8 @@ pipeline:
   integrator: {method: cvodes, rtol: 1.0e-5, atol: 1.0e-7, output_step_s: 0.001}
 ocp:
   transcription: {kind: radau, degree: 3}
-  mesh: {intervals: 80, flight_share: 0.25}
-  cycle: {duration_s: 0.32}
+  mesh: {intervals: 40, flight_share: 0.25}
+  cycle: {min_s: 0.25, max_s: 0.6}
   symmetry: mirror
   anchor: liftoff
   constraints:

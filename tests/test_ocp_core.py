@@ -187,11 +187,14 @@ report: {{full_reports: 0}}
     stopped = rows[(11.0, 3)]
     assert stopped["figures"]["verdict"] == "failed" and stopped["feasible"] is False, stopped
     assert stopped["figures"]["ocp_status"] == "Maximum_Iterations_Exceeded", stopped
-    assert stopped["binding"].startswith("ocp: Maximum_Iterations_Exceeded"), stopped
+    assert stopped["binding"].startswith("no feasible motion found (ocp: Maximum_Iterations_Exceeded"), stopped
+    assert stopped["margin"] is None and stopped["figures"]["design"] == "no feasible motion found"
     solved = {tol: rows[(tol, 1000)] for tol in (11.0, 14.0)}
     for tol, r in solved.items():
-        assert r["figures"]["ocp_status"] == "Solve_Succeeded" and r["feasible"] is True, (tol, r)
-        assert r["figures"]["iterations"] > 3 and r["binding"], r
+        assert r["figures"]["ocp_status"] == "Solve_Succeeded" and r["figures"]["verdict"] == "ok", (tol, r)
+        # Table I units: the design verdict says what is not rated (never feasible by default)
+        assert r["figures"]["design"] == "not rated" and r["feasible"] is False, (tol, r)
+        assert r["figures"]["iterations"] > 3 and r["binding"] and r["margin"] is not None, r
     # the objective is the sum of peak voltages (+1e-3 Joule): a looser tolerance cannot cost more
     # (local optima: allow 1 % of the tighter one's objective)
     assert solved[14.0]["figures"]["objective"] <= solved[11.0]["figures"]["objective"] * 1.01, solved

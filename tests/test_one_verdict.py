@@ -97,3 +97,47 @@ def test_screen_row_beside_step3(verbs) -> None:
             print(f"{j.group:6s} {name:26s} {a:8.3f}  {b:8.3f}  {a - b:+8.3f}")
         rated = [n for n in CHECKS if not math.isnan(j.step3_utilization.get(n, math.nan))]
         assert all(not math.isnan(j.screen_utilization[n]) for n in rated if n != "driver_continuous_current"), j
+
+
+OCP_PROBLEM = ROOT / "problems" / "ocp_min_voltage_hopping.yaml"
+OCP_TOY = ["ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
+           "ocp.resimulation.closed_loop_cycles=0", "ocp.elastic.enabled=false", "report.animation=false",
+           "actuators.inductance=neglected", "ocp.starts.from_store=false",
+           # 8 intervals resolve the angles, not the velocities and currents: lifted (the test is of the verdict)
+           "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
+           *[f"actuators.joints.{j}={{motor: '310007', gearhead: '166940', lever_ratio: 3.0, "
+             f"stiffness_nm_per_rad: {k}, damping_nm_s_per_rad: 0.05}}"
+             for j, k in (("hip", 260.0), ("knee", 100.0), ("ankle", 290.0))]]
+
+
+def test_optimize_and_a_batch_ocp_job_give_the_same_verdict(tmp_path) -> None:
+    """The same optimum (an 8-interval OCP on the catalog unit, its ratings imposed) judged by ``optimize``
+    (its re-simulation, the report's summary.json) and by a one-design ``batch`` OCP sweep: one design
+    status, binding limit and margin, to 1e-9; the rows are the limits of :mod:`biped_ocp.limits`."""
+    progress.disable()
+    loaded = api.load(OCP_PROBLEM, OCP_TOY)
+    out = api.optimize(loaded, out_dir=tmp_path / "ocp")
+    assert out.success and out.verdict == "ok" and out.design is not None, out.failure_paragraph()
+    v = out.design
+    assert {r.name for r in v.limits if r.where != "robot"} <= set(LIMIT_NAMES)
+    sweep = tmp_path / "one_ocp.yaml"
+    sweep.write_text(f"""\
+name: one_ocp
+base: {OCP_PROBLEM}
+overrides: [{", ".join(json.dumps(o) for o in OCP_TOY)}]
+job: {{kind: ocp, timeout_s: 600}}
+axes:
+  - {{kind: values, name: n_p, field: "actuators.joints.*.lever_ratio", values: [3.0]}}
+report: {{full_reports: 0}}
+""", encoding="utf-8")
+    summary = api.batch(sweep, workers=1, out_dir=tmp_path / "batch")
+    with sqlite3.connect(summary.database) as con:
+        feasible, margin, binding, figures = con.execute("SELECT feasible, margin, binding, figures FROM jobs").fetchone()
+    figures = json.loads(figures)
+    print(f"\noptimize: {v.status} {v.binding} {v.margin:+.12f}\nbatch:    {figures['design']} {binding} {margin:+.12f}")
+    assert figures["design"] == v.status and binding == v.binding and bool(feasible) == v.feasible
+    assert math.isclose(margin, v.margin, rel_tol=TOL, abs_tol=TOL), (margin, v.margin)
+    assert math.isclose(figures["objective"], out.solve.objective, rel_tol=TOL)
+    s = json.loads((tmp_path / "ocp" / "summary.json").read_text(encoding="utf-8"))
+    text = json.dumps(s)
+    assert v.binding in text and v.status in text

@@ -361,9 +361,12 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
 
     Recorded: IPOPT's status and the verdict (``ok`` / ``failed`` / ``implausible``, see
     :class:`~biped_ocp.ocp.outcome.OcpOutcome`), iterations over every stage, objective, energies [J],
-    peak voltage and current per joint, cycle and flight time, clearance, and the binding limit:
-    for a solved problem the inequality group with the largest multiplier sum (its cost per unit of
-    relaxation), for a failed one the most violated group. ``feasible`` is the verdict ``ok``;
+    peak voltage and current per joint, cycle and flight time, clearance. ``feasible``, ``margin`` and
+    ``binding`` are the design verdict of the optimum's re-simulation (:func:`biped_ocp.ocp.judge.judge_optimum`,
+    the same as ``optimize``'s and every other verb's): feasible when the solve is ok and every rated
+    limit holds; an OCP that did not solve or whose optimum is implausible is "no feasible motion
+    found" (margin None). ``figures["ocp_binding"]``: the inequality group with the largest multiplier
+    sum (its cost per unit of relaxation), or the most violated group of a failed solve.
     ``energy_j`` the positive electrical work per cycle. The time limit is checked between the
     continuation stages; in the main thread the job's SIGALRM also stops a running IPOPT solve
     (IPOPT returns, the next check records the timeout).
@@ -400,7 +403,12 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
                "peak_grf_bw": _num(m.peak_grf_bw)}
     if out.elastic is not None:
         figures["elastic_slack"] = {k: _num(v) for k, v in out.elastic.slack.items()}
-    return {"feasible": out.verdict == "ok", "margin": None, "binding": binding,
+    figures["ocp_binding"] = binding
+    design = out.design if out.verdict == "ok" else None
+    figures["design"] = design.status if design is not None else "no feasible motion found"
+    return {"feasible": design is not None and design.status == "feasible",
+            "margin": _num(design.margin) if design is not None else None,
+            "binding": design.binding if design is not None else f"no feasible motion found ({binding})",
             "energy_j": _num(m.energy_j["positive_work"]) if out.success else None,
             "figures": figures}
 
