@@ -157,3 +157,29 @@ def test_another_units_ratings_equal_a_fresh_build_for_it(rated_ocp):
     finally:
         ocp.set_ratings(saved[0])
         ocp.nlp.set_parameter("p", saved[1])
+
+
+def test_a_reused_nlp_gives_another_unit_the_optimum_of_a_fresh_build():
+    """The transcription store keys by the NLP's structure, not the unit's numbers: solving unit B on the NLP
+    built for unit A (plant parameters and ratings through use_unit) gives B's optimum of a fresh build, to
+    the last digit (the group scales do not depend on the unit; reference: the fresh build's solve)."""
+    from biped_ocp.ocp.run import solve_ocp
+
+    def units(motor: str, gear: str, n_p: float) -> list[str]:
+        return [f"actuators.joints.{j}={{motor: '{motor}', gearhead: '{gear}', lever_ratio: {n_p}, "
+                f"stiffness_nm_per_rad: {k}, damping_nm_s_per_rad: 0.05}}"
+                for j, k in (("hip", 260.0), ("knee", 100.0), ("ankle", 290.0))]
+
+    toy = ["ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
+           "ocp.resimulation.closed_loop_cycles=0", "ocp.elastic.enabled=false", "actuators.inductance=neglected",
+           "ocp.starts.from_store=false"]
+    a = api.load("problems/ocp_min_voltage_hopping.yaml", [*toy, *units("310007", "166940", 3.0)])
+    b = api.load("problems/ocp_min_voltage_hopping.yaml", [*toy, *units("148867", "203115", 4.0)])
+    TRANSCRIBED.clear()
+    fresh = solve_ocp(b, resim=False)
+    solve_ocp(a, resim=False)
+    assert len(TRANSCRIBED.values()) == 1  # one NLP: A's solve reused B's
+    reused = solve_ocp(b, resim=False)
+    assert fresh.solve.status == reused.solve.status and fresh.solve.iterations == reused.solve.iterations
+    assert reused.solve.objective == fresh.solve.objective, (reused.solve.objective, fresh.solve.objective)
+    assert reused.limits.imposed["knee: gearhead_peak_torque"].startswith("11.3 N m")

@@ -10,6 +10,7 @@ continuation are kept in a :class:`TranscribedProblems` store, so a second solve
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -37,10 +38,28 @@ START_WORKERS_ENV = "BIPED_OCP_START_WORKERS"
 
 
 # ---------------------------------------------------------------------- the store of transcribed problems
+#: Fields of an actuated joint that only set the plant's parameters (and the ratings' numbers): an NLP
+#: built for one unit serves another through PeriodicOcp.use_unit.
+_UNIT_FIELDS = {"motor", "gearhead", "lever_ratio", "stiffness_nm_per_rad", "damping_nm_s_per_rad"}
+
+
 def problem_key(loaded: LoadedProblem) -> str:
-    """What a transcribed problem embeds (robot, actuators, contact, the ocp section)."""
-    return loaded.problem.model_dump_json(exclude={"pipeline", "report", "description", "name", "sizing"}) + \
-        repr((loaded.problem.sizing.current_limit_a, loaded.problem.sizing.ambient_temperature_c))
+    """What a transcribed problem embeds (robot, actuators but their units' numbers, contact, the ocp
+    section); :func:`structure_key` adds what the units shape (the plant's states, the rated limits)."""
+    p = loaded.problem
+    data = json.loads(p.model_dump_json(exclude={"pipeline", "report", "description", "name", "sizing"}))
+    data["actuators"]["joints"] = {g: {k: v for k, v in j.items() if k not in _UNIT_FIELDS}
+                                   for g, j in data["actuators"]["joints"].items()}
+    return json.dumps(data, sort_keys=True) + repr((p.sizing.current_limit_a, p.sizing.ambient_temperature_c))
+
+
+def structure_key(loaded: LoadedProblem, biped: BipedModel, ratings) -> str:
+    """:func:`problem_key` and what the units shape in the NLP: the plant's states (a motor's inductance
+    may be one) and which limit is rated where (each a constraint row)."""
+    rated = () if ratings is None else tuple(
+        (g, name, bool(r[name].rated), bool(r.thermal.known)) for g, r in sorted(ratings.joints.items())
+        for name in r.ratings)
+    return f"{problem_key(loaded)}|{biped.plant('voltage').x.labels}|{rated}"
 
 
 class TranscribedProblems:
@@ -63,14 +82,17 @@ class TranscribedProblems:
         spec = loaded.problem.ocp
         transcription = transcription or spec.transcription
         scheme = make_transcription(transcription.kind, transcription.degree).key
-        k = f"{problem_key(loaded)}|{intervals}|{symmetry}|{scheme}"
-        if k in self._store:
-            return self._store[k], False
+        ratings = problem_unit_ratings(loaded, biped)
+        k = f"{structure_key(loaded, biped, ratings)}|{intervals}|{symmetry}|{scheme}"
+        if k in self._store:  # the same structure, maybe another unit: its parameters and ratings
+            ocp = self._store[k]
+            ocp.use_unit(biped, ratings)
+            return ocp, False
         own = (intervals, symmetry, transcription) == (spec.mesh.intervals, spec.symmetry, spec.transcription)
         sp = spec if own else spec.model_copy(
             update={"mesh": spec.mesh.model_copy(update={"intervals": intervals}), "symmetry": symmetry,
                     "transcription": transcription})
-        self._store[k] = ocp_class(sp)(biped, sp, reference, problem_unit_ratings(loaded, biped))
+        self._store[k] = ocp_class(sp)(biped, sp, reference, ratings)
         return self._store[k], True
 
     def values(self) -> list[PeriodicOcp]:

@@ -203,7 +203,7 @@ def _voltage_for(ocp: PeriodicOcp, x: np.ndarray) -> np.ndarray:
     """Voltages that hold the motor states' speeds against back-EMF and supply the springs' torques (no
     acceleration): U = k_e w + R tau_spring / (z k_t), from the plant's outputs at zero voltage."""
     plant = ocp.plant
-    p = plant.p_value()
+    p = ocp.unit_p
     m = x.shape[1]
     outs = dict(zip(plant.outputs.name_out(), plant.outputs.map(m)(x, np.zeros((plant.u.size, m)), p)))
     w = np.asarray(outs["motor_speed"].full())

@@ -112,6 +112,7 @@ class PeriodicOcp:
         self.view = ReducedPlant(self.nlp_plant, self.spec.symmetry == "mirror")
         self.scheme = make_transcription(self.spec.transcription.kind, self.spec.transcription.degree)
         self.limits = resolve_limits(self.spec, self.biped, self.ratings)
+        self.unit_p = self.plant.p_value()  # the plant's parameters of the unit the OCP stands for (use_unit)
         self._build()
 
     # ------------------------------------------------------------------ scaling
@@ -447,6 +448,17 @@ class PeriodicOcp:
         for name, value in guess.blocks.items():
             self.nlp.set_guess(name, value)
 
+    def use_unit(self, biped: BipedModel, ratings: UnitRatings | None) -> None:
+        """Stand for ``biped``'s units (the same robot and NLP structure, other motors, gearheads, lever
+        ratios or springs): their plant parameters (every later :meth:`set_stage`) and their ratings."""
+        self.unit_p = self.plant.p_value(units=biped.units)
+        if self.rating_groups and ratings is not None:
+            self.set_ratings(ratings)
+        else:
+            self.ratings = ratings
+            self.limits = resolve_limits(self.spec, self.biped, ratings)
+        self.set_stage(None)
+
     def set_ratings(self, ratings: UnitRatings) -> None:
         """Impose another unit's ratings (the plant's unit parameters go through :meth:`set_stage`'s
         ``base``): the rating groups' numbers change, the NLP is not rebuilt. A limit the new unit rates
@@ -460,10 +472,10 @@ class PeriodicOcp:
         self.limits = replace(limits, imposed={**limits.imposed, **missing})
 
     def set_stage(self, stage: ContinuationStage | None = None, base: np.ndarray | None = None) -> np.ndarray:
-        """Plant parameters of the next solve: ``base`` (default the model's) with a continuation
-        stage's contact values and u-SEA cable width in place (None: the problem's own); sets and
-        returns the parameter vector."""
-        pv = (self.plant.p_value() if base is None else base).copy()
+        """Plant parameters of the next solve: ``base`` (default the unit's, :attr:`unit_p`) with a
+        continuation stage's contact values and u-SEA cable width in place (None: the problem's own);
+        sets and returns the parameter vector."""
+        pv = (self.unit_p if base is None else base).copy()
         lay = self.plant.p
         if stage is not None:
             for block, value in (("contact_smoothing", stage.contact_smoothing_m),

@@ -214,17 +214,38 @@ def rating_groups(ocp, off: tuple[str, ...]) -> list[RatingGroup]:
             param = f"rating_{lim.name}"
             sym = ocp.nlp.parameter(param, len(rows), values)
         if lim.name == "winding_temperature":
-            expr, scale = _winding_expr(ocp, rows, squares["current"], sym), [m * ocp.t_guess for m in values]
+            expr = _winding_expr(ocp, rows, squares["current"], sym)
         elif lim.name == "supply_voltage":
-            expr, scale = _supply_expr(signals, rows, sym), upper
+            expr = _supply_expr(signals, rows, sym)
         elif lim.kind == "peak":
-            expr, scale = _peak_expr(ocp, lim, signals, rows), upper
+            expr = _peak_expr(ocp, lim, signals, rows)
         else:
-            expr, scale = _rms_expr(ocp, lim.name, signals, rows, squares, sym), [v ** 2 * ocp.t_guess for v in values]
+            expr = _rms_expr(ocp, lim.name, signals, rows, squares, sym)
+        scale = _scales(ocp, lim, upper, values)
         out.append(RatingGroup(lim.name, expr, lower, upper, list(scale), tuple(names[i] for i in rows),
                                lim.kind == "peak" or lim.name == "supply_voltage", _description(lim, values),
                                rows, param))
     return out
+
+
+#: Reference magnitude of each plant signal a rating group bounds (its scale for IPOPT, the same for
+#: every unit, so that an NLP reused for another unit solves the problem a fresh build would):
+#: current [A], motor speed [rad/s], spring torque [N m], spring deflection [rad].
+SIGNAL_SCALES = {"current": 5.0, "motor_speed": 500.0, "spring_torque": 10.0, "deflection": 0.5}
+
+
+def _scales(ocp, lim, upper: list, values: list) -> list:
+    """Row scales of a rating group: in a co-design (one unit, n_p a variable) the rating's own; else the
+    signal's reference magnitude (:data:`SIGNAL_SCALES`; the supply voltage for the supply rule), squared
+    times the cycle's guess for the cycle integrals."""
+    if lim.name == "supply_voltage":
+        return [float(ocp.supply)] * len(upper)
+    base = SIGNAL_SCALES[lim.inputs[0]] if lim.name != "winding_temperature" else SIGNAL_SCALES["current"]
+    if lim.kind == "peak":
+        return list(upper) if ocp.design else [base] * len(upper)
+    if ocp.design and lim.name != "winding_temperature":
+        return [v ** 2 * ocp.t_guess for v in values]
+    return [base ** 2 * ocp.t_guess] * len(upper)
 
 
 def _description(lim, values: list) -> str:
@@ -301,8 +322,6 @@ def apply_ratings(ocp, ratings: UnitRatings) -> dict[str, str]:
     Returns ``"<group>: <limit>"`` -> why a limit the new unit rates is not imposed: the NLP has no
     row for it (the unit it was built for does not rate it there).
     """
-    if ocp.design:
-        raise ValueError("a co-design OCP's units are its own (its lever ratios are decision variables)")
     kept = _kept_ratings(ocp, ratings)
     built = {}
     for g in ocp.rating_groups:

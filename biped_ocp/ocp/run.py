@@ -88,7 +88,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         store.put(loaded, best.result)
     stages = all_stages(runs, best)
     res, ocp = best.result, best.ocp
-    final_p = ocp.plant.p_value()
+    final_p = ocp.unit_p
     points, nodes, metrics = extract(ocp, res, final_p)
     elastic = None
     if not res.success and spec.elastic.enabled:

@@ -266,13 +266,9 @@ def _solve_unit(ocp: PeriodicOcp, unit: _Unit, first: SolveResult | None, pipeli
                 cycle_s: float) -> tuple[SolveResult, str, float, int]:
     """(solve, how it was started, wall time [s], iterations) of one unit: warm from ``first`` (the first
     unit's optimum) where there is one, cold (the problem's continuation) otherwise or if that fails."""
-    if ocp.rating_groups:
-        ocp.set_ratings(unit.ratings)
-    else:
-        ocp.ratings = unit.ratings
+    ocp.use_unit(unit.biped, unit.ratings)
     wall, iters, start = 0.0, 0, "cold"
     if first is not None:
-        ocp.set_stage(None, unit.p_value)
         res = ocp.solve(first)
         if res.success:
             return res, "warm", res.timing["solve"], res.iterations
