@@ -29,6 +29,8 @@ BIN = Path(sys.executable).parent
 #: Relative tolerance of "equal tables": the same compiled code on the same machine is deterministic;
 #: 1e-9 leaves room for a different summation order only.
 RTOL = 1e-9
+#: An OCP job's own timing figures (they measure the run, not the design).
+SOLVE_TIMES = ("fig.solve_s", "fig.setup_s")
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +53,8 @@ report: {{full_reports: 1}}
 
 def _table(folder: Path) -> list[dict[str, str]]:
     with (folder / "results.csv").open(newline="", encoding="utf-8") as fh:
-        rows = [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in csv.DictReader(fh)]
+        rows = [{k: v for k, v in r.items() if k not in TIMING_COLUMNS and k not in SOLVE_TIMES}
+                for r in csv.DictReader(fh)]
     return sorted(rows, key=lambda r: r["id"])
 
 
@@ -233,3 +236,66 @@ def test_killing_a_dask_worker_mid_sweep_loses_and_duplicates_nothing(reference,
         attempts = [a for (a,) in con.execute("SELECT attempts FROM jobs")]
     assert attempts == [1] * 10, attempts
     _assert_same_table(_table(out), _table(reference))
+
+
+OCP_TOY = ROOT / "problems" / "ocp_min_voltage_hopping.yaml"
+
+
+def _ocp_sweep(folder: Path) -> Path:
+    """Four OCP jobs (8-interval minimum-voltage toy on RE 30 + GP 32 A / GP 32 C 66:1 x n_p 3, 4, their
+    ratings imposed), each warm-started from the base design's cold optimum."""
+    path = folder / "ocp_warm.yaml"
+    path.write_text(f"""\
+name: ocp_warm
+base: {OCP_TOY}
+overrides: [ocp.mesh.intervals=8, "ocp.continuation=[]", ocp.settle_cycles=1, pipeline.duration_s=0.7,
+            ocp.resimulation.closed_loop_cycles=0, ocp.elastic.enabled=false, report.animation=false,
+            actuators.inductance=neglected, ocp.resimulation.velocity_tolerance=1.0,
+            ocp.resimulation.current_tolerance=1.0,
+            "actuators.joints.hip={{motor: '310007', gearhead: '166940', lever_ratio: 3.0, stiffness_nm_per_rad: 260.0}}",
+            "actuators.joints.knee={{motor: '310007', gearhead: '166940', lever_ratio: 3.0, stiffness_nm_per_rad: 100.0}}",
+            "actuators.joints.ankle={{motor: '310007', gearhead: '166940', lever_ratio: 3.0, stiffness_nm_per_rad: 290.0}}"]
+job: {{kind: ocp, timeout_s: 600, warm_start: base}}
+axes:
+  - {{kind: units, motors: ["310007"], ratio_min: 60, ratio_max: 70}}
+  - {{kind: values, name: n_p, field: "actuators.joints.*.lever_ratio", values: [3.0, 4.0]}}
+report: {{full_reports: 0}}
+""", encoding="utf-8")
+    return path
+
+
+@pytest.mark.slow
+def test_warm_started_ocp_sweep_is_the_same_on_one_two_workers_and_dask(tmp_path, dask_cluster):
+    """OCP jobs warm-started from a source fixed at planning (the base design's cold optimum, solved once
+    per worker process): the same records with one local worker, two, and the Dask cluster; each job says
+    where it started."""
+    sweep = _ocp_sweep(tmp_path)
+    specs = plan_jobs(load_sweep(sweep))
+    assert len(specs) == 4 and all(s.warm_json for s in specs)
+    one = run_sweep(load_sweep(sweep), BatchOptions(workers=1, out_dir=tmp_path / "one"))
+    two = run_sweep(load_sweep(sweep), BatchOptions(workers=2, out_dir=tmp_path / "two"))
+    assert one.counts == two.counts == {"ok": 4}, (one.counts, two.counts)
+    _assert_same_table(_table(tmp_path / "two"), _table(tmp_path / "one"))
+    address, _ = dask_cluster
+    result = subprocess.run([str(BIN / "biped-ocp"), "batch", str(sweep), "--scheduler", address, "--out",
+                             str(tmp_path / "dask")], capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, result.stderr
+    _assert_same_table(_table(tmp_path / "dask"), _table(tmp_path / "one"))
+    with sqlite3.connect(tmp_path / "one" / "batch.sqlite") as con:
+        import json
+
+        figures = [json.loads(f) for (f,) in con.execute("SELECT figures FROM jobs")]
+    assert all(f["start"].startswith("the sweep's base design") or "solved cold too" in f["start"] for f in figures)
+
+
+def test_the_warm_start_source_is_part_of_each_jobs_identity(tmp_path):
+    """job.warm_start: base gives every OCP job the base design as its source (in the job and in its id);
+    the same designs cold are other jobs."""
+    sweep = _ocp_sweep(tmp_path)
+    warm = plan_jobs(load_sweep(sweep))
+    cold_path = tmp_path / "cold.yaml"
+    cold_path.write_text(sweep.read_text(encoding="utf-8").replace(", warm_start: base", ""), encoding="utf-8")
+    cold = plan_jobs(load_sweep(cold_path))
+    assert [s.params for s in warm] == [s.params for s in cold]
+    assert all(s.warm_json for s in warm) and not any(s.warm_json for s in cold)
+    assert len({s.warm_json for s in warm}) == 1 and not {s.id for s in warm} & {s.id for s in cold}

@@ -19,6 +19,7 @@ import threading
 import time
 import traceback
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import numpy as np
@@ -378,7 +379,8 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
         raise JobError(f"job kind 'ocp' needs a problem with an 'ocp' section; {loaded.path} has none")
     biped = build_biped(loaded.problem, loaded.base_dir)
     check("model")
-    out = solve_ocp(loaded, biped, check=check)
+    warm = _warm_source(spec, check) if spec.warm_json else None
+    out = solve_ocp(loaded, biped, check=check, warm=warm)
     check("ocp")
     res, m = out.solve, out.metrics
     groups = [g for g in res.groups if not g.name.startswith(_STRUCTURAL_GROUPS)]
@@ -404,6 +406,9 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
     if out.elastic is not None:
         figures["elastic_slack"] = {k: _num(v) for k, v in out.elastic.slack.items()}
     figures["ocp_binding"] = binding
+    kept = next((st.source for st in out.metadata.starts if st.reported), None)
+    figures["start"] = "cold" if warm is None else (warm[1] if not out.metadata.starts else
+                                                     f"{kept} (the warm start failed: solved cold too)")
     design = out.design if out.verdict == "ok" else None
     figures["design"] = design.status if design is not None else "no feasible motion found"
     return {"feasible": design is not None and design.status == "feasible",
@@ -411,6 +416,32 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
             "binding": design.binding if design is not None else f"no feasible motion found ({binding})",
             "energy_j": _num(m.energy_j["positive_work"]) if out.success else None,
             "figures": figures}
+
+
+#: This process's cold optima of warm-start sources: problem JSON digest -> (decision blocks, source).
+_WARM_SOURCES: dict[str, tuple[dict, str]] = {}
+
+
+def _warm_source(spec: JobSpec, check: Check) -> tuple[dict, str]:
+    """The decision blocks of the sweep's base design, solved cold once per process (``job.warm_start``);
+    the same in every worker (the solve is deterministic), so the records do not depend on the worker."""
+    import hashlib
+
+    from biped_ocp.model.biped import build_biped
+    from biped_ocp.ocp.run import solve_ocp
+    from biped_ocp.spec.problem import Problem
+
+    key = hashlib.sha256(spec.warm_json.encode()).hexdigest()
+    if key not in _WARM_SOURCES:
+        problem = Problem.model_validate_json(spec.warm_json)
+        ocp = problem.ocp.model_copy(update={"starts": problem.ocp.starts.model_copy(update={"from_store": False})})
+        base = LoadedProblem(problem=problem.model_copy(update={"ocp": ocp}), path=Path(spec.problem_path))
+        out = solve_ocp(base, build_biped(base.problem, base.base_dir), resim=False, check=check)
+        if not out.success:
+            raise JobError(f"the sweep's warm-start source (its base design) did not solve: {out.solve.status}")
+        _WARM_SOURCES[key] = (dict(out.solve.values), f"the sweep's base design (cold optimum, objective "
+                                                      f"{out.solve.objective:.6g}, problem {key[:12]})")
+    return _WARM_SOURCES[key]
 
 
 _KINDS: dict[str, Callable[[LoadedProblem, JobSpec, Check], dict[str, Any]]] = {

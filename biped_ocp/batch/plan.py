@@ -56,6 +56,9 @@ class JobSpec:
         ``catalog`` or ``unit`` (screen jobs).
     record : tuple of str
         Figure groups to record.
+    warm_json : str
+        ``ocp`` jobs with ``job.warm_start: base``: the problem (JSON) whose cold optimum every such job
+        starts from (empty: cold).
     """
 
     id: str
@@ -67,6 +70,7 @@ class JobSpec:
     timeout_s: float = 300.0
     screen_scope: str = "catalog"
     record: tuple[str, ...] = ()
+    warm_json: str = ""
 
     def loaded(self) -> LoadedProblem:
         """The design as a :class:`LoadedProblem` (re-validated from its JSON, microseconds)."""
@@ -256,6 +260,7 @@ def plan_jobs(sweep: LoadedSweep, timeout_s: float | None = None) -> list[JobSpe
     s = sweep.sweep
     settings = {"screen_scope": s.job.screen_scope} if s.job.kind == "screen" else {}
     settings["record"] = sorted(s.record)
+    warm = s.job.kind == "ocp" and s.job.warm_start == "base"
     names = [_axis_name(a, i) for i, a in enumerate(s.axes)]
     if len(set(names)) != len(names):
         raise SpecError([f"{sweep.where(('axes',))}: axes: two axes share a name ({names}); give each a distinct name"])
@@ -266,6 +271,8 @@ def plan_jobs(sweep: LoadedSweep, timeout_s: float | None = None) -> list[JobSpe
     total = _check_size(sweep, names, all_choices)
     for loaded, choices in zip(sweep.problems, all_choices):
         base = json.loads(loaded.problem.model_dump_json())
+        warm_json = loaded.problem.model_dump_json() if warm else ""
+        job_settings = {**settings, "warm_from": hashlib.sha256(warm_json.encode()).hexdigest()} if warm else settings
         combos: Any = itertools.product(*choices)
         if total >= PLAN_PROGRESS_FROM:
             combos = progress.track(combos, f"planning {loaded.path.name}", total=math.prod(len(c) for c in choices))
@@ -303,14 +310,14 @@ def plan_jobs(sweep: LoadedSweep, timeout_s: float | None = None) -> list[JobSpe
                 if len(errors) >= 10:
                     break
                 continue
-            ident = job_identity(s.job.kind, settings, problem, design)
+            ident = job_identity(s.job.kind, job_settings, problem, design)
             if ident in seen:
                 continue
             seen.add(ident)
             jobs.append(JobSpec(id=ident, index=len(jobs), kind=s.job.kind, problem_path=str(design.path),
                                 problem_json=problem.model_dump_json(), params=params,
                                 timeout_s=float(timeout_s if timeout_s is not None else s.job.timeout_s),
-                                screen_scope=s.job.screen_scope, record=tuple(s.record)))
+                                screen_scope=s.job.screen_scope, record=tuple(s.record), warm_json=warm_json))
         if len(errors) >= 10:
             break
     if errors:

@@ -42,7 +42,8 @@ def elastic_diagnosis(ocp: PeriodicOcp, warm: SolveResult) -> ElasticDiagnosis:
 
 def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
               pipeline_result: PipelineResult | None = None, resim: bool = True,
-              check: Callable[[str], None] | None = None) -> OcpOutcome:
+              check: Callable[[str], None] | None = None,
+              warm: tuple[dict, str] | None = None) -> OcpOutcome:
     """Solve the problem's ``ocp`` section.
 
     Parameters
@@ -57,6 +58,10 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     check : callable, optional
         Called with a stage name before each continuation stage and before the re-simulations
         (a batch job's wall-time limit raises from it).
+    warm : (dict, str), optional
+        Another optimum's decision blocks and where they come from: the problem is solved from them
+        (its final stage only) and, where that fails, cold as well; the store of optima is not used,
+        so the answer depends on this source alone (a batch sweep's ``job.warm_start``).
     """
     from biped_ocp.errors import UserError
 
@@ -77,13 +82,17 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     t0 = _time.perf_counter()
     cont = Continuation(loaded, biped, reference, pipeline_result, check)
     transcription_s = _time.perf_counter() - t0
-    runs, n_workers = cont.run()
-    store = OptimumStore() if spec.starts.from_store else None
-    stored = store.nearest(loaded) if store is not None else None
-    if stored is not None:
-        runs.append(cont.run_stored(stored.values, stored.source()))
+    if warm is not None:
+        runs, n_workers, store, source = _warm_runs(cont, warm)
+    else:
+        runs, n_workers = cont.run()
+        store = OptimumStore() if spec.starts.from_store else None
+        stored = store.nearest(loaded) if store is not None else None
+        source = stored.source() if stored is not None else ""
+        if stored is not None:
+            runs.append(cont.run_stored(stored.values, source))
     best = best_run(runs)
-    starts = start_records(runs, best, cont.count, spec.starts.spread, stored.source() if stored else "")
+    starts = start_records(runs, best, cont.count, spec.starts.spread, source)
     if store is not None and best.solved:
         store.put(loaded, best.result)
     stages = all_stages(runs, best)
@@ -106,6 +115,15 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=stages,
                       points=points, nodes=nodes, metrics=metrics, resimulation=rs, elastic=elastic,
                       limits=ocp.limits, timing=timing, metadata=meta, closed_loop=cl, design=design)
+
+
+def _warm_runs(cont: Continuation, warm: tuple[dict, str]) -> tuple[list, int, None, str]:
+    """The start from ``warm`` and, where it fails, the cold starts before it (the records' order)."""
+    first = cont.run_stored(*warm)
+    if first.solved:
+        return [first], 1, None, warm[1]
+    runs, n_workers = cont.run()
+    return [*runs, first], n_workers, None, warm[1]
 
 
 def resimulate_optimum(ocp: PeriodicOcp, biped: BipedModel, loaded: LoadedProblem, nodes: Trajectory,

@@ -74,11 +74,18 @@ class JobSettings(Frozen):
     screen_scope : {"catalog", "unit"}
         For ``screen``: the whole catalog (restricted by the problem's ``sizing`` settings) or only
         the design's own units at their n_p (catalog keys needed).
+    warm_start : {"none", "base"}
+        For ``ocp``: ``base`` starts every design's OCP from the optimum of the sweep's base design
+        (each problem of ``base`` with the sweep's overrides, no axis), solved cold once per worker
+        process; the source is part of each job's identity, so every worker and engine gives the same
+        records. A design whose warm-started solve fails is solved cold as well (the record says so).
+        ``none``: every design cold (the problem's continuation).
     """
 
     kind: JobKind = "pipeline"
     timeout_s: PositiveFloat = 300.0
     screen_scope: Literal["catalog", "unit"] = "catalog"
+    warm_start: Literal["none", "base"] = "none"
 
 
 class MotorFilter(Frozen):
