@@ -542,22 +542,6 @@ class CompareOutcome:
     verdicts: Verdicts | None = None
 
 
-def _check_unit_groups(loaded: LoadedProblem, specs: list[Any]) -> None:
-    """Each unit with n_p gives one for every joint group of the problem and no other (before simulating)."""
-    from biped_ocp.sizing.options import SizingError
-
-    groups = list(loaded.problem.actuators.joints)
-    for spec in specs:
-        if spec.n_p is None:
-            continue
-        unknown = sorted(set(spec.n_p) - set(groups))
-        missing = [g for g in groups if g not in spec.n_p]
-        if unknown or missing:
-            raise SizingError(
-                f"unit {spec.motor}+{spec.gearhead}: n_p for {', '.join(unknown) or 'no group'} that the robot lacks, "
-                f"none for {', '.join(missing) or '-'}; allowed: one n_p for each of {', '.join(groups)}")
-
-
 def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = None,
             out_dir: str | Path | None = None, write: bool = True) -> CompareOutcome:
     """Catalog units side by side on the problem's motion (``biped-ocp compare``).
@@ -568,13 +552,13 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
     ``<report folder>/compare``). As :func:`size`, nothing is compared (no units, no report) when
     the demand simulation is failed or implausible: ``verdicts`` says why.
     """
-    from biped_ocp.sizing.compare import compare_units, parse_unit
+    from biped_ocp.sizing.compare import check_units, compare_units, problem_catalog
     from biped_ocp.sizing.options import SizingError
 
     if isinstance(units, str) or not units:
         raise SizingError(f"compare needs a list of one or more units MOTOR+GEARHEAD, got {units!r}")
-    specs = [parse_unit(u) for u in units]  # a mistyped unit is refused before anything is simulated
-    _check_unit_groups(loaded, specs)
+    catalog = problem_catalog(loaded)
+    specs = check_units(loaded, units, catalog)  # a mistyped or unknown unit is refused before any simulation
     folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "compare"
     if write:
         check_output(folder, "compare")
@@ -584,7 +568,7 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
     if verdicts.status != "ok":  # demands from an implausible or failed simulation are not demands
         return CompareOutcome(result=result, units=[], report=None, verdicts=verdicts)
     with progress.stage(f"comparing {len(units)} units: screen and step 3 each"):
-        compared = compare_units(loaded, biped, result, specs)
+        compared = compare_units(loaded, biped, result, specs, catalog)
     report = None
     if write:
         from biped_ocp.report.compare_report import write_compare_report

@@ -13,6 +13,7 @@ from typing import Annotated, Any, Optional
 
 import typer
 
+from biped_ocp.cli.grammar import example
 from biped_ocp.cli.main import Interrupted, app
 
 
@@ -60,7 +61,8 @@ class _Progress:
             self.bar = None
 
 
-@app.command()
+@app.command(epilog=example("biped-ocp batch problems/sweeps/problem_files_screen.yaml --workers 2",
+                            "biped-ocp batch problems/sweeps/problem_files_screen.yaml --resume"))
 def batch(sweep: Annotated[Path, typer.Argument(help="sweep YAML file", show_default=False)],
           workers: Annotated[Optional[int], typer.Option(help="local worker processes (default: every core)")] = None,
           scheduler: Annotated[Optional[str], typer.Option(help="Dask scheduler address, tcp://HOST:PORT")] = None,

@@ -22,6 +22,7 @@ from biped_ocp.catalog import (
     Catalog,
     format_findings,
 )
+from biped_ocp.cli.grammar import example
 from biped_ocp.cli.main import app
 from biped_ocp.errors import CatalogError, UserError
 from biped_ocp.sizing.preselect import PAPER_DERATING, PAPER_SPEED_TARGETS_RPM, RPM, problem_notes
@@ -57,7 +58,8 @@ def _filter_value(option: str, value: float | None, unit: str, zero_ok: bool = F
                         "(a negative, zero or NaN filter matches no motor)")
 
 
-@catalog_app.command("list")
+@catalog_app.command("list", epilog=example("biped-ocp catalog list --family RE --voltage 24",
+                                            "biped-ocp catalog list --gearheads --family 'GP 32 C'"))
 def list_motors(
     family: Annotated[Optional[str], typer.Option(help="family, e.g. RE, DCX, 'EC flat', EC-4pole")] = None,
     voltage: Annotated[Optional[float], typer.Option(help="nominal voltage [V]")] = None,
@@ -103,7 +105,7 @@ def _list_gearheads(cat: Catalog, family: str | None) -> None:
     typer.echo(f"{len(gears)} of {len(cat.gearheads)} gearheads")
 
 
-@catalog_app.command("show")
+@catalog_app.command("show", epilog=example("biped-ocp catalog show 310007"))
 def show(
     key: Annotated[str, typer.Argument(help="motor or gearhead key or order number")],
     as_json: Annotated[bool, typer.Option("--json", help="print as JSON")] = False,
@@ -122,7 +124,7 @@ def show(
         typer.echo(f"{name:38} {value}{unit}{rpm}{mark}")
 
 
-@catalog_app.command("check")
+@catalog_app.command("check", epilog=example("biped-ocp catalog check"))
 def check(
     catalog: CatalogOpt = None,
     strict: Annotated[bool, typer.Option("--strict", help="exit 2 if any row breaks a rule")] = False,
@@ -155,7 +157,7 @@ def _parse_speeds(items: list[str] | None) -> dict[str, float]:
     return speeds
 
 
-@catalog_app.command("preselect")
+@catalog_app.command("preselect", epilog=example("biped-ocp catalog preselect --speed hip=16 --speed knee=33 --speed ankle=33"))
 def preselect_cmd(
     motor: Annotated[
         Optional[str], typer.Option(help="motor key or order number (default: the paper's RE 30 310007)")
@@ -216,7 +218,7 @@ def _problem_speeds(path: Path) -> tuple[dict[str, float], dict[str, float]]:
     return {g: a.lever_ratio for g, a in loaded.problem.actuators.joints.items()}, peaks
 
 
-@catalog_app.command("drivers")
+@catalog_app.command("drivers", epilog=example("biped-ocp catalog drivers"))
 def drivers_cmd() -> None:
     """List the motor drivers of catalogs/maxon_drivers.yaml (use one with actuators.driver.model)."""
     from biped_ocp.catalog.drivers import load_drivers

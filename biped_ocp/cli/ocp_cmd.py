@@ -8,6 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from biped_ocp.cli.grammar import example
 from biped_ocp.cli.main import app
 
 FileArg = Annotated[Path, typer.Argument(help="problem YAML file with an 'ocp' section", show_default=False)]
@@ -22,7 +23,7 @@ _VERDICT_GLOSS = {"ok": "solved, and the re-simulations reproduce the optimum wi
                   "unchecked": "solved, not re-simulated (--no-resimulate; below)"}
 
 
-@app.command()
+@app.command(epilog=example("biped-ocp optimize problems/ocp_hopping.yaml ocp.mesh.intervals=80"))
 def optimize(file: FileArg, overrides: Overrides = None,
              out: Annotated[Optional[Path], typer.Option(help="report folder (default reports/<file stem>/ocp)")] = None,
              resimulate: Annotated[bool, typer.Option(help="re-simulate the optimum (open loop over one cycle, closed "

@@ -1,4 +1,4 @@
-"""Problem commands: validate, model, pipeline, run, size (each through :mod:`biped_ocp.api`)."""
+"""Problem commands: validate, model, run (and its alias pipeline), size (each through :mod:`biped_ocp.api`)."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from biped_ocp.cli.grammar import example
 from biped_ocp.cli.main import app
 
 FileArg = Annotated[Path, typer.Argument(help="problem YAML file", show_default=False)]
@@ -19,7 +20,7 @@ def _echo(text: str) -> None:
     typer.echo(text)
 
 
-@app.command()
+@app.command(epilog=example("biped-ocp validate problems/*.yaml"))
 def validate(files: Annotated[list[Path], typer.Argument(help="problem YAML files")]) -> None:
     """Validate problem files; prints every problem found and exits 2 if any file is invalid."""
     from biped_ocp import api
@@ -44,7 +45,7 @@ def validate(files: Annotated[list[Path], typer.Argument(help="problem YAML file
         sys.exit(2)
 
 
-@app.command()
+@app.command(epilog=example("biped-ocp model problems/biobiped1_hopping.yaml --urdf biobiped1.urdf"))
 def model(file: FileArg, overrides: Overrides = None,
           urdf: Annotated[Optional[Path], typer.Option(help="also write the robot as URDF to this path")] = None,
           ) -> None:
@@ -117,26 +118,31 @@ AnimOpt = Annotated[Optional[bool], typer.Option(help="write the stick-figure GI
 FeasibleOpt = Annotated[bool, typer.Option("--require-feasible", help="exit 3 when the design is not feasible (infeasible or not rated)")]
 
 
-@app.command()
-def pipeline(file: FileArg, overrides: Overrides = None, out: OutOpt = None, animation: AnimOpt = None,
-             convergence: Annotated[bool, typer.Option(help="re-run at 100x tighter tolerance and compare")] = True,
-             require_feasible: FeasibleOpt = False) -> int:
-    """Run the paper's three-step pipeline, verify it and write the report."""
-    return _pipeline(file, overrides, out, animation, convergence, require_feasible)
+ConvergenceOpt = Annotated[bool, typer.Option(help="re-run at 100x tighter tolerance and compare (the status "
+                                                    "checks need it)")]
+_RUN_EXAMPLE = "biped-ocp run problems/biobiped1_hopping.yaml pipeline.duration_s=0.64 --no-animation"
 
 
-@app.command()
+@app.command(epilog=example(_RUN_EXAMPLE))
 def run(file: FileArg, overrides: Overrides = None, out: OutOpt = None, animation: AnimOpt = None,
-        require_feasible: FeasibleOpt = False) -> int:
+        convergence: ConvergenceOpt = True, require_feasible: FeasibleOpt = False) -> int:
     """The main job: validate, build the model, run and verify the pipeline, give both verdicts, write the report.
 
     Exit 0 when the simulation is ok (an infeasible design is a valid result), 1 when it failed or is
     implausible, 3 with --require-feasible and an infeasible design.
     """
-    return _pipeline(file, overrides, out, animation, True, require_feasible)
+    return _pipeline(file, overrides, out, animation, convergence, require_feasible)
 
 
-@app.command()
+@app.command("pipeline", epilog=example(_RUN_EXAMPLE.replace(" run ", " pipeline ")))
+def pipeline(file: FileArg, overrides: Overrides = None, out: OutOpt = None, animation: AnimOpt = None,
+             convergence: ConvergenceOpt = True, require_feasible: FeasibleOpt = False) -> int:
+    """An alias of 'run': the same arguments, options, output and exit codes."""
+    return _pipeline(file, overrides, out, animation, convergence, require_feasible)
+
+
+@app.command(epilog=example("biped-ocp size problems/biobiped1_hopping.yaml sizing.motor_families=[RE] "
+                             "sizing.lever_ratios=[3.0]"))
 def size(file: FileArg, overrides: Overrides = None,
          out: Annotated[Optional[Path], typer.Option(help="report folder (default <report folder>/sizing)")] = None,
          all_candidates: Annotated[bool, typer.Option(

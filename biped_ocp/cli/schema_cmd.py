@@ -8,6 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from biped_ocp.cli.grammar import example
 from biped_ocp.cli.main import app
 
 
@@ -19,15 +20,13 @@ class SchemaKind(str, Enum):
     sweep = "sweep"
 
 
-@app.command()
+@app.command(epilog=example("biped-ocp schema problem --out schemas/problem.schema.json"))
 def schema(kind: Annotated[SchemaKind, typer.Argument(help="which file: problem, robot or sweep",
                                                       show_default=False)],
            out: Annotated[Optional[Path], typer.Option(help="write the schema to this file (default: print "
                                                        "it)")] = None) -> None:
     """Write the JSON Schema (draft 2020-12) of problem, robot or sweep files: structure, types, units
     and ranges (checks across fields stay with 'biped-ocp validate').
-
-    Example: biped-ocp schema problem --out schemas/problem.schema.json
 
     Editors using the YAML language server then complete and check a file whose first line is
     '# yaml-language-server: $schema=../schemas/problem.schema.json'.

@@ -7,6 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from biped_ocp.cli.grammar import example
 from biped_ocp.cli.main import app
 from biped_ocp.errors import UserError
 
@@ -25,7 +26,7 @@ def _values(text: str, option: str) -> list[float]:
     return values
 
 
-@app.command()
+@app.command(epilog=example("biped-ocp sensitivity problems/biobiped1_hopping.yaml --cutoffs 10,20 --turnarounds 20"))
 def sensitivity(
     file: FileArg,
     overrides: Overrides = None,

@@ -8,6 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from biped_ocp.cli.grammar import example
 from biped_ocp.cli.main import app
 
 FileArg = Annotated[Path, typer.Argument(help="problem YAML file with an 'ocp' section", show_default=False)]
@@ -15,7 +16,7 @@ Overrides = Annotated[Optional[list[str]], typer.Argument(help="key=value overri
                                                             show_default=False)]
 
 
-@app.command("ocp-shortlist")
+@app.command("ocp-shortlist", epilog=example("biped-ocp ocp-shortlist problems/ocp_hopping.yaml --units 3 --intervals 40"))
 def ocp_shortlist(file: FileArg, overrides: Overrides = None,
                   units: Annotated[int, typer.Option(min=1, help="feasible units of the screen to solve")] = 10,
                   intervals: Annotated[Optional[int], typer.Option(min=2, help="mesh of every OCP (default the "

@@ -91,6 +91,38 @@ def parse_unit(text: str) -> UnitSpec:
     return UnitSpec(match.group("motor").strip(), match.group("gear").strip(), n_p)
 
 
+def problem_catalog(loaded: LoadedProblem) -> Catalog:
+    """The catalog of the problem (``actuators.catalog``, default the shipped one)."""
+    p = loaded.problem
+    return load_catalog(loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
+
+
+def check_units(loaded: LoadedProblem, units: Sequence[str | UnitSpec], catalog: Catalog) -> list[UnitSpec]:
+    """Parse the units and check them against the catalog and the problem's joint groups (no simulation).
+
+    Raises
+    ------
+    SizingError, CatalogError
+        No unit, a unit that cannot be parsed, an unknown key, a gearhead that does not fit the
+        motor, or n_p not given for exactly the problem's joint groups.
+    """
+    specs = [u if isinstance(u, UnitSpec) else parse_unit(u) for u in units]
+    if not specs:
+        raise SizingError("compare needs at least one unit (MOTOR+GEARHEAD)")
+    groups = list(loaded.problem.actuators.joints)
+    for spec in specs:
+        catalog.require_fit(catalog.motor(spec.motor), catalog.gearhead(spec.gearhead))
+        if spec.n_p is None:
+            continue
+        unknown = sorted(set(spec.n_p) - set(groups))
+        missing = [g for g in groups if g not in spec.n_p]
+        if unknown or missing:
+            raise SizingError(
+                f"unit {spec.motor}+{spec.gearhead}: n_p for {', '.join(unknown) or 'no group'} that the robot "
+                f"lacks, none for {', '.join(missing) or '-'}; allowed: one n_p for each of {', '.join(groups)}")
+    return specs
+
+
 def compare_units(
     loaded: LoadedProblem,
     biped: BipedModel,
@@ -109,26 +141,15 @@ def compare_units(
     from biped_ocp.pipeline.run import run_pipeline
 
     p = loaded.problem
-    catalog = catalog or load_catalog(loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
-    specs = [u if isinstance(u, UnitSpec) else parse_unit(u) for u in units]
-    if not specs:
-        raise SizingError("compare needs at least one unit (MOTOR+GEARHEAD)")
+    catalog = catalog or problem_catalog(loaded)
+    specs = check_units(loaded, units, catalog)
     demands = sources.problem_demands(result, biped, p)
     groups = [d.name for d in demands]
     options = sizing_options(loaded)
     out = []
     for spec in specs:
         motor, gear = catalog.motor(spec.motor), catalog.gearhead(spec.gearhead)
-        catalog.require_fit(motor, gear)
         if spec.n_p is not None:
-            unknown = sorted(set(spec.n_p) - set(groups))
-            missing = [g for g in groups if g not in spec.n_p]
-            if unknown or missing:
-                raise SizingError(
-                    f"unit {spec.motor}+{spec.gearhead}: n_p for {', '.join(unknown) or 'no group'} that "
-                    f"the robot lacks, none for {', '.join(missing) or '-'}; allowed: one n_p for each "
-                    f"of {', '.join(groups)}"
-                )
             grid = {g: [spec.n_p[g]] for g in groups}
         else:
             grid = {g: list(p.sizing.lever_ratios) for g in groups}
