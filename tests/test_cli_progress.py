@@ -89,3 +89,65 @@ def test_tagged_lines_and_lines_only():
     progress.disable()
     progress.lines_only()
     assert progress.mode() == "off"
+
+
+def test_compilation_says_what_and_how_long(tmp_path, monkeypatch):
+    """A library not in the compile cache: one line naming the function, its size and an estimate; its
+    time is counted apart (BuildCache.compile_s) and kept for the next estimate; a cached one is silent."""
+    import casadi as ca
+
+    from biped_ocp.model.cache import BuildCache
+    from biped_ocp.pipeline import compiled
+
+    if compiled.compiler() is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("BIPED_OCP_CACHE", str(tmp_path))
+    x = ca.SX.sym("x", 3)
+    fun = ca.Function("elastic_robot", [x], [ca.sin(x) * ca.sumsqr(x)])
+    stream = io.StringIO()
+    progress.enable("plain", stream)
+    cache = BuildCache()
+    compiled.compiled_function(fun, cache)
+    text = stream.getvalue()
+    assert re.search(r"compiling the step-3 simulator \(elastic robot\) to C \(0\.\d MB, not in the compile cache: "
+                     r"a model or motion not run before; about \d+ s\) \.\.\.", text), text
+    assert "done in" in text and cache.compile_s > 0
+    times = compiled._timings()
+    assert times["elastic_robot"]["seconds"] > 0
+    rate = times["elastic_robot"]["seconds"] / times["elastic_robot"]["megabytes"]
+    assert compiled.estimate_s("elastic_robot", 2_000_000) == pytest.approx(2 * rate)
+    stream.truncate(0)
+    again = BuildCache()
+    compiled.compiled_function(fun, again)
+    assert "compiling" not in stream.getvalue() and again.compile_s == 0.0
+
+
+def test_long_integration_reports_its_progress(monkeypatch):
+    import casadi as ca
+    import numpy as np
+
+    from biped_ocp.pipeline import integrate
+    from biped_ocp.spec.problem import Integrator
+
+    monkeypatch.setenv("BIPED_OCP_NO_COMPILE", "1")
+    monkeypatch.setattr(integrate, "HEARTBEAT_S", 0.01)
+    stream = io.StringIO()
+    progress.enable("plain", stream)
+    x, t = ca.SX.sym("x", 2), ca.SX.sym("t")
+    fast = ca.vertcat(1000 * x[1], -1000 * x[0])  # about 480 periods at tight tolerances: some 0.3 s of work
+    sim = integrate.Simulator(x, t, fast, Integrator(rtol=1e-10, atol=1e-12), 1e-3, 3000, name="elastic_robot")
+    res = sim.run(np.array([1.0, 0.0]), np.arange(3001) * 1e-3)
+    assert res.stats.success
+    assert re.search(r"integrating with the step-3 simulator \(elastic robot\): t = \d\.\d{3} of 3\.000 s",
+                     stream.getvalue()), stream.getvalue()
+
+
+def test_pipeline_timing_separates_compilation_from_integration():
+    from biped_ocp.results import RunMetadata, StepStats
+    from biped_ocp.results.trajectory import PipelineResult
+
+    meta = RunMetadata(problem="p", actuated=(), groups=(), feet=(), mass_kg=1.0, supply_voltage_v=24.0,
+                       duration_s=1.0, wall_time_s=52.99, compile_time_s=50.0)
+    result = PipelineResult("p", "ok", None, None, None, None, {"stiff": StepStats(0.1), "elastic": StepStats(0.18)}, meta)
+    assert result.timing() == pytest.approx({"total": 52.99, "compiling": 50.0, "integrating": 0.28, "rest": 2.71})
+    assert result.timing_text() == "pipeline 52.99 s: compiling 50.00 s, integrating 0.28 s, other 2.71 s"

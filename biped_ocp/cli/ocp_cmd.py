@@ -59,7 +59,10 @@ def optimize(file: FileArg, overrides: Overrides = None,
     m = outcome.metrics
     t = outcome.timing
     summed = f" (summed over the starts, {t.start_workers} at a time)" if t.start_workers else ""
-    typer.echo(f"set-up {t.setup_s:.1f} s, solve {t.solve_s:.1f} s{summed}, total {t.total_s:.1f} s")
+    resim = "".join(f", {what} {v:.1f} s" for what, v in (("open-loop re-simulation", t.resimulation_s),
+                                                            ("closed loop", t.closed_loop_s)) if v is not None)
+    typer.echo(f"set-up {t.setup_s:.1f} s, solve {t.solve_s:.1f} s{summed}{resim}, total {t.total_s:.1f} s, of which "
+               f"compiling C code {t.compile_s:.1f} s")
     if outcome.success:
         clear = m.clearance_mid_flight_m
         clear = "not computed (no flight segment in the mesh)" if clear is None else f"{clear * 100:.2f} cm"

@@ -102,8 +102,8 @@ def _pipeline(file: Path, overrides: list[str] | None, out: Path | None, animati
     res = outcome.result
     st = res.stats
     _echo(f"solver: {res.status}: step 1 {st['stiff'].wall_time_s:.3f} s ({st['stiff'].steps} steps), "
-          f"step 3 {st['elastic'].wall_time_s:.3f} s ({st['elastic'].steps} steps), pipeline "
-          f"{res.metadata.wall_time_s:.3f} s")
+          f"step 3 {st['elastic'].wall_time_s:.3f} s ({st['elastic'].steps} steps) of integration; "
+          f"{res.timing_text()}")
     for msg in res.metadata.messages:
         typer.echo(f"warning: {msg}", err=True)
     _print_verdicts(outcome)

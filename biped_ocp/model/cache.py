@@ -38,6 +38,10 @@ class BuildCache:
     def __init__(self) -> None:
         self._store: dict[Hashable, Any] = {}
         self.warnings: set[str] = set()
+        #: Wall time spent generating and compiling C code for this cache's entries [s] (including
+        #: waiting for another process compiling the same library); a run's difference of it is its
+        #: compilation time, apart from its integration.
+        self.compile_s = 0.0
 
     def get_or_build(self, key: Hashable, build: Callable[[], Any]) -> Any:
         """The object stored under ``key``, built by ``build()`` the first time."""

@@ -73,6 +73,11 @@ class TranscribedProblems:
         self._store[k] = ocp_class(sp)(biped, sp, reference, problem_unit_ratings(loaded, biped))
         return self._store[k], True
 
+    def compile_s(self) -> float:
+        """C compilation time of every kept problem's per-point functions [s] (a difference of two calls
+        is what was compiled in between)."""
+        return sum(ocp.nlp.compile_s for ocp in self._store.values())
+
     def values(self) -> list[PeriodicOcp]:
         """Every kept OCP."""
         return list(self._store.values())

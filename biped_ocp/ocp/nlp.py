@@ -238,6 +238,12 @@ class Nlp:
     max_solvers = 3
 
     # ------------------------------------------------------------------ building
+
+    @property
+    def compile_s(self) -> float:
+        """Wall time spent compiling this NLP's per-point functions to C [s] (0 when they were cached)."""
+        return self._build_cache.compile_s
+
     def variable(self, name: str, shape: tuple[int, int], lb=-np.inf, ub=np.inf, scale=1.0, guess=0.0,
                  labels: tuple[str, ...] = ()) -> ca.MX:
         """A decision block; returns its physical value (``scale * stored``).

@@ -273,6 +273,9 @@ class OcpTiming:
         Worker processes of a multi-start (0: the starts ran in this process).
     resimulation_s, closed_loop_s : float or None
         The open- and closed-loop re-simulations (None: not run).
+    compile_s : float
+        Part of the total spent compiling C code (simulators and the NLPs' per-point functions not
+        in the compile cache) in this process.
     """
 
     total_s: float
@@ -284,6 +287,7 @@ class OcpTiming:
     start_workers: int = 0
     resimulation_s: float | None = None
     closed_loop_s: float | None = None
+    compile_s: float = 0.0
 
     def to_dict(self) -> dict:
         """JSON-ready form."""

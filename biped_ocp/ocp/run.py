@@ -69,6 +69,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         return solve_codesign(loaded, biped, pipeline_result, resim)
     t_start = _time.perf_counter()
     biped = biped or build_biped(loaded.problem, loaded.base_dir)
+    compiled_before = biped.cache.compile_s + TRANSCRIBED.compile_s()
     reference = build_reference(loaded, biped)
     t0 = _time.perf_counter()
     if pipeline_result is None:
@@ -101,7 +102,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     design = judge_optimum(ocp.plant, rs, final_p, ocp.ratings)
     timing = OcpTiming(total_s=_time.perf_counter() - t_start, pipeline_s=pipeline_s, transcription_s=transcription_s,
                        setup_s=cont.setup_s, solve_s=sum(st.wall_time_s for st in stages), reused_solver=cont.reused,
-                       start_workers=n_workers, resimulation_s=rs_s, closed_loop_s=cl_s)
+                       start_workers=n_workers, resimulation_s=rs_s, closed_loop_s=cl_s,
+                       compile_s=biped.cache.compile_s + TRANSCRIBED.compile_s() - compiled_before)
     meta = outcome_metadata(loaded, ocp, biped, pipeline_result, starts)
     return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=stages,
                       points=points, nodes=nodes, metrics=metrics, resimulation=rs, elastic=elastic,

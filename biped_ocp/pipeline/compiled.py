@@ -12,15 +12,27 @@ module-level dictionary.
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import shutil
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 import casadi as ca
 
+from biped_ocp import progress
 from biped_ocp.model.cache import BuildCache, expression_key
+
+#: What the compiled functions are, in the words of the progress lines (by the function's name).
+_LABELS = {"stiff_robot": "the step-1 simulator (stiff robot)",
+           "elastic_robot": "the step-3 simulator (elastic robot)",
+           "ocp_resim": "the OCP's open-loop re-simulator"}
+#: Compile rate assumed before any compilation was timed in the cache folder [s per MB of C]
+#: (gcc -O2 on a shared 2-core machine: about 10 s for the 0.7 MB of the biped's step-3 simulator).
+_DEFAULT_S_PER_MB = 13.0
+_TIMES_FILE = "compile_times.json"
 
 
 def cache_dir() -> Path:
@@ -54,6 +66,49 @@ def _compile_lock(path: Path):
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
+def label(name: str) -> str:
+    """The compiled function ``name`` in words (``elastic_robot`` -> ``the step-3 simulator (elastic robot)``)."""
+    if name in _LABELS:
+        return _LABELS[name]
+    base, _, what = name.rpartition("_point_")
+    return f"the OCP's per-point {what} of {base}" if base else name
+
+
+def _timings() -> dict[str, dict[str, float]]:
+    try:
+        data = json.loads((cache_dir() / _TIMES_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def estimate_s(name: str, c_bytes: int) -> float:
+    """Expected compile time of ``c_bytes`` of C for the function ``name`` [s]: at the rate of its last
+    compilation in the cache folder, else of any timed one, else :data:`_DEFAULT_S_PER_MB`."""
+    times = _timings()
+    rates = [t["seconds"] / t["megabytes"] for t in times.values()
+             if isinstance(t, dict) and t.get("megabytes", 0) > 0 and t.get("seconds", 0) > 0]
+    own = times.get(name)
+    if isinstance(own, dict) and own.get("megabytes", 0) > 0 and own.get("seconds", 0) > 0:
+        rate = own["seconds"] / own["megabytes"]
+    else:
+        rate = sorted(rates)[len(rates) // 2] if rates else _DEFAULT_S_PER_MB
+    return rate * c_bytes / 1e6
+
+
+def _record(name: str, c_bytes: int, seconds: float) -> None:
+    """Keep the compile time of ``name`` for the next estimate (best effort: a lost record only costs a guess)."""
+    times = _timings()
+    times[name] = {"seconds": round(seconds, 2), "megabytes": round(c_bytes / 1e6, 3)}
+    path = cache_dir() / _TIMES_FILE
+    partial = path.with_suffix(f".{os.getpid()}.tmp")
+    try:
+        partial.write_text(json.dumps(times, indent=1, sort_keys=True), encoding="utf-8")
+        os.replace(partial, path)
+    except OSError:
+        partial.unlink(missing_ok=True)
+
+
 def _compile(functions: list[ca.Function], name: str, key: str, cc: str, lib: Path) -> str | None:
     """Generate C for ``functions`` and compile it to ``lib`` atomically; the error text or None."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -62,15 +117,20 @@ def _compile(functions: list[ca.Function], name: str, key: str, cc: str, lib: Pa
             cg.add(fun)
         cg.generate(tmp + os.sep)
         src = Path(tmp) / f"{name}_{key}.c"
+        size = src.stat().st_size
         partial = lib.with_suffix(f".{os.getpid()}.tmp")
+        start = time.perf_counter()
         try:
-            subprocess.run([cc, "-O2", "-fPIC", "-shared", str(src), "-o", str(partial), "-lm"], check=True,
-                           capture_output=True, timeout=600)
+            with progress.stage(f"compiling {label(name)} to C ({size / 1e6:.1f} MB, not in the compile cache: "
+                                f"a model or motion not run before; about {estimate_s(name, size):.0f} s)"):
+                subprocess.run([cc, "-O2", "-fPIC", "-shared", str(src), "-o", str(partial), "-lm"], check=True,
+                               capture_output=True, timeout=600)
         except (subprocess.CalledProcessError, subprocess.TimeoutExpired, OSError) as exc:
             detail = (getattr(exc, "stderr", b"") or b"").decode(errors="replace").strip().splitlines()
             partial.unlink(missing_ok=True)
             return (detail[-1] if detail else str(exc))[:160]
         os.replace(partial, lib)  # atomic: a crash never leaves a half-written library
+    _record(name, size, time.perf_counter() - start)
     return None
 
 
@@ -124,8 +184,10 @@ def _load_or_compile(functions: list[ca.Function], name: str, key: str, cc: str,
     needed), or the first function itself."""
     lib = cache_dir() / f"{name}_{key}.so"
     if not lib.exists():
+        start = time.perf_counter()
         with _compile_lock(lib.with_suffix(".lock")):  # parallel workers: one compiles, the others wait
             error = None if lib.exists() else _compile(functions, name, key, cc, lib)
+        cache.compile_s += time.perf_counter() - start
         if error is not None:
             cache.warn_once(f"compiling {name} with {cc} failed ({error}); falling back to CasADi's interpreted "
                             f"SX function (3-5x slower). Set BIPED_OCP_NO_COMPILE=1 to skip compilation.")

@@ -13,8 +13,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from biped_ocp import progress
+from biped_ocp.pipeline.compiled import label
 from biped_ocp.results import StepStats
 from biped_ocp.spec.problem import Integrator
+
+#: Seconds between the progress lines of a long integration.
+HEARTBEAT_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -86,7 +91,7 @@ class Simulator:
         chunk = max(d for d in range(1, min(chunk, n_out) + 1) if n_out % d == 0)
         if chunk < 20 and n_out > 20:
             chunk = min(250, n_out)
-        self.chunk, self.dt, self.nx = chunk, dt, x.numel()
+        self.chunk, self.dt, self.nx, self.name = chunk, dt, x.numel(), name
         # time as tau + t0 so that one integrator serves every chunk
         t0 = ca.SX.sym("t0")
         tau = ca.SX.sym("tau")
@@ -106,31 +111,34 @@ class Simulator:
         steps = fevals = 0
         k = 0
         ok, msg = True, ""
-        while k < n - 1:
-            m = min(self.chunk, n - 1 - k)
-            if _time.perf_counter() - start > self.max_wall_time:
-                ok, msg = False, (f"stopped at t = {tgrid[k]:.4f} s: wall-time limit of {self.max_wall_time:g} s "
-                                  f"reached (integrator.max_wall_time_s)")
-                break
-            try:
-                out = self.fun(x0=xk, p=np.concatenate([[tgrid[k]], pv]))
-            except RuntimeError as exc:
-                last = str(exc).splitlines()[-1][:200]
-                if "mxstep" in str(exc).lower() or "too much work" in str(exc).lower():
-                    last = (f"more than {self.max_steps} integrator steps in one output chunk (integrator.max_steps); "
-                            f"the dynamics are too stiff or too fast for this problem ({last})")
-                ok, msg = False, f"integrator failed after t = {tgrid[k]:.4f} s: {last}"
-                break
-            xf = np.array(out["xf"]).T
-            if not np.all(np.isfinite(xf[:m])):
-                ok, msg = False, f"non-finite state after t = {tgrid[k]:.4f} s"
-                break
-            states[k + 1:k + 1 + m] = xf[:m]
-            st = self.fun.stats()
-            steps += int(st.get("nsteps", -1))
-            fevals += int(st.get("nfevals", -1))
-            xk = xf[m - 1]
-            k += m
+        # a line every few seconds of a long integration (a closed loop over cycles, a long motion)
+        with progress.heartbeat(f"integrating with {label(self.name)}",
+                                lambda: f"t = {tgrid[min(k, n - 1)]:.3f} of {tgrid[-1]:.3f} s", HEARTBEAT_S):
+            while k < n - 1:
+                m = min(self.chunk, n - 1 - k)
+                if _time.perf_counter() - start > self.max_wall_time:
+                    ok, msg = False, (f"stopped at t = {tgrid[k]:.4f} s: wall-time limit of "
+                                      f"{self.max_wall_time:g} s reached (integrator.max_wall_time_s)")
+                    break
+                try:
+                    out = self.fun(x0=xk, p=np.concatenate([[tgrid[k]], pv]))
+                except RuntimeError as exc:
+                    last = str(exc).splitlines()[-1][:200]
+                    if "mxstep" in str(exc).lower() or "too much work" in str(exc).lower():
+                        last = (f"more than {self.max_steps} integrator steps in one output chunk "
+                                f"(integrator.max_steps); the dynamics are too stiff or too fast for this problem ({last})")
+                    ok, msg = False, f"integrator failed after t = {tgrid[k]:.4f} s: {last}"
+                    break
+                xf = np.array(out["xf"]).T
+                if not np.all(np.isfinite(xf[:m])):
+                    ok, msg = False, f"non-finite state after t = {tgrid[k]:.4f} s"
+                    break
+                states[k + 1:k + 1 + m] = xf[:m]
+                st = self.fun.stats()
+                steps += int(st.get("nsteps", -1))
+                fevals += int(st.get("nfevals", -1))
+                xk = xf[m - 1]
+                k += m
         wall = _time.perf_counter() - start
         return IntegrationResult(time=tgrid[:k + 1], states=states[:k + 1],
                                  stats=StepStats(wall_time_s=wall, steps=steps, rhs_evaluations=fevals, success=ok,

@@ -118,6 +118,7 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
     start = _time.perf_counter()
     p = loaded.problem
     biped = biped or build_biped(loaded.problem, loaded.base_dir)
+    compiled_before = biped.cache.compile_s
     reference = reference or build_reference(loaded, biped)
     settings = p.pipeline
     tgrid = output_grid(settings.duration_s, settings.integrator.output_step_s)
@@ -164,7 +165,7 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
         supply_voltage_v=biped.supply_voltage, reference=reference.description,
         duration_s=settings.duration_s, integrator=settings.integrator.model_dump(),
         derivative_filter=settings.derivative_filter.model_dump(), wall_time_s=_time.perf_counter() - start,
-        skeleton_edges=tuple((int(a), int(b)) for a, b in edges),
+        compile_time_s=biped.cache.compile_s - compiled_before, skeleton_edges=tuple((int(a), int(b)) for a, b in edges),
         actuators={name: ActuatorInfo(
             group=g, motor=u.motor.name, gearhead=u.gearhead.name, gear_ratio=u.gearhead.ratio,
             lever_ratio=u.transmission.lever_ratio, total_ratio=u.total_ratio, efficiency=u.gearhead.efficiency,

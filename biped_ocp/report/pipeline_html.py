@@ -89,6 +89,10 @@ def _stats_html(result: PipelineResult) -> str:
     md = result.metadata
     settings = [("integrator", json.dumps(md.integrator)), ("derivative filter", json.dumps(md.derivative_filter)),
                 ("pipeline wall time [s]", _num(md.wall_time_s, "{:.3f}")),
+                *((f"of which {part} [s]", _num(result.timing()[key], "{:.3f}")) for key, part in
+                  (("compiling", "compiling C code (simulators not in the compile cache)"),
+                   ("integrating", "integrating (every step above)"),
+                   ("rest", "other work (models, filters, kinematics)"))),
                 ("requested duration [s]", _num(md.duration_s, "{:g}"))]
     return (_table(("step", "wall time [s]", "steps", "RHS evaluations", "reached the end", "message"), rows)
             + _table(("setting", "value"), settings))

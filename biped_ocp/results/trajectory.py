@@ -195,7 +195,10 @@ class RunMetadata(_ItemAccess):
     integrator, derivative_filter : dict
         The settings used (as in the problem file).
     wall_time_s : float
-        Wall-clock time of the pipeline [s].
+        Wall-clock time of the pipeline [s], compilation included.
+    compile_time_s : float
+        Part of ``wall_time_s`` spent generating and compiling C code for simulators not yet in the
+        compile cache [s] (0 on a warm cache); the integration's own time is in the steps' stats.
     skeleton_edges : tuple of (int, int)
         Stick-figure edges (indices into the ``skeleton_x`` columns).
     actuators : dict of str -> ActuatorInfo
@@ -231,6 +234,7 @@ class RunMetadata(_ItemAccess):
     integrator: dict[str, Any] = field(default_factory=dict)
     derivative_filter: dict[str, Any] = field(default_factory=dict)
     wall_time_s: float = 0.0
+    compile_time_s: float = 0.0
     skeleton_edges: tuple[tuple[int, int], ...] = ()
     actuators: dict[str, ActuatorInfo] = field(default_factory=dict)
     messages: tuple[str, ...] = ()
@@ -315,6 +319,22 @@ class PipelineResult:
     def success(self) -> bool:
         """True when every step integrated to the end."""
         return self.status == "ok"
+
+    def timing(self) -> dict[str, float]:
+        """The pipeline's wall time and its parts [s]: ``total``, ``compiling`` (C code of simulators not
+        yet in the compile cache), ``integrating`` (every step's integrator) and ``rest`` (models,
+        filters, kinematics)."""
+        total = float(self.metadata.wall_time_s)
+        compiling = float(self.metadata.compile_time_s)
+        integrating = float(sum(s.wall_time_s for s in self.stats.values()))
+        return {"total": total, "compiling": compiling, "integrating": integrating,
+                "rest": max(0.0, total - compiling - integrating)}
+
+    def timing_text(self) -> str:
+        """:meth:`timing` in words, e.g. ``pipeline 24.87 s: compiling 23.90 s, integrating 0.06 s, other 0.91 s``."""
+        t = self.timing()
+        return (f"pipeline {t['total']:.2f} s: compiling {t['compiling']:.2f} s, integrating {t['integrating']:.2f} s, "
+                f"other {t['rest']:.2f} s")
 
     def __post_init__(self) -> None:
         if isinstance(self.metadata, Mapping):  # results built by older code or loaded from JSON
