@@ -20,6 +20,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
 
+from biped_ocp.report import page  # noqa: E402
+
 #: Heat maps per figure (one row of joint maps per unit).
 UNITS_PER_FIGURE = 8
 _PALETTE = ["#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948", "#b07aa1", "#ff9da7", "#9c755f",
@@ -225,10 +227,8 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
     n_feasible = sum(1 for r in rows if r["status"] == "ok" and r.get("feasible"))
     params = list(dict.fromkeys(k for r in rows for k in r["params"]))
     e = html.escape
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{e(title)}</title><style>"
-             "body{font-family:sans-serif;max-width:1200px;margin:auto}table{border-collapse:collapse;font-size:13px}"
-             "td,th{border:1px solid #ccc;padding:2px 6px}img{max-width:100%}</style></head><body>",
-             f"<h1>{e(title)}</h1><p>{e(description)}</p>",
+    ranked = rank(rows, objective)[:best]
+    parts = [page.head(title), _banner(title, rows, counts, n_feasible, ranked, objective), f"<p>{e(description)}</p>",
              "<table><tr><th>designs</th><th>ran to the end</th><th>failed</th><th>timed out</th><th>feasible</th></tr>"
              f"<tr><td>{len(rows)}</td><td>{counts['ok']}</td><td>{counts['failed']}</td><td>{counts['timeout']}</td>"
              f"<td>{n_feasible}</td></tr></table>"]
@@ -250,7 +250,6 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
     parts.append(f"<figure><img src='figures/{e(par[0].name)}'><figcaption>{e(par[1])}</figcaption></figure>"
                  if par else "<p>No design has both a mass and an energy figure (explicit units have no catalog "
                              "mass).</p>")
-    ranked = rank(rows, objective)[:best]
     parts.append(f"<h2>Best designs by {e(objective)}</h2>")
     if ranked and not ranked[0].get("feasible"):
         parts.append("<p>No design is feasible; these are the closest (largest margin).</p>")
@@ -261,7 +260,7 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
         for i, r in enumerate(ranked, 1):
             link = links.get(r["id"])
             parts.append(f"<tr><td>{i}</td>" + "".join(f"<td>{e(_fmt(r['params'].get(p)))}</td>" for p in params)
-                         + f"<td>{_fmt(bool(r.get('feasible')))}</td>"
+                         + f"<td>{page.yes_no(r.get('feasible'))}</td>"
                          f"<td>{_fmt(r.get('mass_kg'))}</td><td>{_fmt(r.get('energy_j'))}</td>"
                          f"<td>{_fmt(r.get('margin'))}</td><td>{e(_fmt(r.get('binding')))}</td>"
                          + (f"<td><a href='{e(link)}'>full report</a></td>" if link else "<td></td>") + "</tr>")
@@ -276,7 +275,22 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
             parts.append(f"<tr><td>{r['idx']}</td>" + "".join(f"<td>{e(_fmt(r['params'].get(p)))}</td>" for p in params)
                          + f"<td>{r['status']}</td><td>{e(r.get('error') or '')}</td></tr>")
         parts.append("</table>")
-    parts.append("</body></html>")
+    parts.append(page.FOOT)
     path = out / "index.html"
-    path.write_text("\n".join(parts), encoding="utf-8")
+    path.write_text(page.finish("\n".join(parts)), encoding="utf-8")
     return path
+
+
+def _banner(title: str, rows: Sequence[dict[str, Any]], counts: dict[str, int], n_feasible: int,
+            ranked: Sequence[dict[str, Any]], objective: str) -> str:
+    """The verdict banner: jobs that ran, feasible designs, and the best design's margin and binding limit."""
+    bad = counts["failed"] + counts["timeout"]
+    level = "bad" if not n_feasible else ("mixed" if bad else "good")
+    head = (f"{n_feasible} of {len(rows)} designs feasible; {counts['ok']} ran to the end, {counts['failed']} failed, "
+            f"{counts['timeout']} timed out")
+    top = ranked[0] if ranked else None
+    detail = "" if top is None else (
+        f"Best by {objective}: " + ", ".join(f"{k}={_fmt(v)}" for k, v in top["params"].items())
+        + f": {'feasible' if top.get('feasible') else 'INFEASIBLE'}, margin {_fmt(top.get('margin'))}, binding "
+        f"{_fmt(top.get('binding'))}")
+    return page.banner(title, level, head, detail)

@@ -29,6 +29,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from biped_ocp.limits import LIMIT_NAMES  # noqa: E402
+from biped_ocp.report import page  # noqa: E402
 from biped_ocp.report.staging import StagedReport  # noqa: E402
 from biped_ocp.results import write_json  # noqa: E402
 from biped_ocp.sizing.outcome import UnitComparison  # noqa: E402
@@ -159,32 +160,43 @@ def _num(value: object, digits: int = 3) -> str:
     return html.escape(str(value))
 
 
+def _banner(units: Sequence[UnitComparison], title: str) -> str:
+    """The verdict banner: how many units step 3 confirms, each unit's design verdict and binding limit."""
+    good = sum(u.confirmed for u in units)
+    level = "good" if units and good == len(units) else ("bad" if good == 0 else "mixed")
+    detail = "; ".join(f"{u.label}: design {u.step3.status.upper() if u.step3 else 'NOT ASSESSED'}, margin "
+                       f"{u.step3_margin:+.3f}, binding {u.step3_binding}" for u in units)
+    return page.banner(title, level, f"{good} of {len(units)} units confirmed by step 3 (every limit holds on the "
+                       "simulated trajectory)", detail)
+
+
+def _summary_table(units: Sequence[UnitComparison]) -> str:
+    """One column per unit, one row per figure (a wide table of many units scrolls sideways)."""
+    columns = [_scalar_columns(u) for u in units]
+    names = list(columns[0]) if columns else []
+    rows = []
+    for name in names[1:]:
+        cells = []
+        for col in columns:
+            v = col[name]
+            text = page.yes_no(v) if name == "confirmed" else _num(v)
+            cells.append(f"<td class='t'>{text}</td>" if isinstance(v, str) else f"<td>{text}</td>")
+        rows.append(f"<tr><td class='t'>{html.escape(name)}</td>{''.join(cells)}</tr>")
+    head = "".join(f"<th>{html.escape(c['unit'])}</th>" for c in columns)
+    return f"<table><tr><th>unit</th>{head}</tr>{''.join(rows)}</table>"
+
+
 def _page(units: Sequence[UnitComparison], groups: Sequence[str], figures: Sequence[Path], title: str) -> str:
-    style = (
-        "body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse;font-size:12px;"
-        "margin-bottom:1em}th,td{border:1px solid #ccc;padding:2px 6px;text-align:right}th{background:#eee}"
-        "td.t{text-align:left}td.bad{background:#fdd}img{max-width:100%;border:1px solid #ddd;margin:.5em 0}"
-    )
     parts = [
-        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
-        f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>",
+        page.head(title),
+        _banner(units, title),
         "<p>Each unit on every joint, screened at its n_p (demand / limit; the screen uses the stiff robot's "
         "joint torques) and simulated by step 3 of the pipeline with that unit, every limit checked on the "
         "trajectory. Tables: <a href='comparison.csv'>comparison.csv</a>, <a href='summary.json'>summary.json</a>."
         "</p>",
+        "<h2>Units side by side</h2>",
+        _summary_table(units),
     ]
-    cols = list(_scalar_columns(units[0])) if units else []
-    parts.append("<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in cols) + "</tr>")
-    for u in units:
-        parts.append(
-            "<tr>"
-            + "".join(
-                f"<td class='t'>{_num(v)}</td>" if isinstance(v, str) else f"<td>{_num(v)}</td>"
-                for v in _scalar_columns(u).values()
-            )
-            + "</tr>"
-        )
-    parts.append("</table>")
     for g in [*groups, "robot"]:
         parts.append(
             f"<h2>{html.escape(g)}: utilization per limit (screen / step 3)</h2><table><tr><th>check</th>"
@@ -205,5 +217,5 @@ def _page(units: Sequence[UnitComparison], groups: Sequence[str], figures: Seque
     for fig in figures:
         data = base64.b64encode(fig.read_bytes()).decode("ascii")
         parts.append(f"<img src='data:image/png;base64,{data}' alt='{html.escape(fig.name)}'>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
+    parts.append(page.FOOT)
+    return page.finish("\n".join(parts))

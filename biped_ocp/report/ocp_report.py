@@ -18,6 +18,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from biped_ocp.report import page
 from biped_ocp.report.staging import StagedReport
 
 
@@ -326,10 +327,8 @@ def _index_html(outcome, groups: list, figs: list[Path]) -> str:
     imgs = "".join(f"<p><img src='{p.name}' alt='{p.stem}'></p>" for p in figs)
     design_word = f"; design {outcome.design.status.upper()}" if outcome.design is not None else ""
     energy = ", ".join(f"{k} {v:.4g} J" for k, v in m.energy_j.items())
-    body = f"""<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(outcome.problem_name)}: OCP</title>
-<style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} td,th{{border:1px solid #ccc;padding:2px 6px}}
-table{{border-collapse:collapse}} .fail{{color:#a00}} .unchecked{{color:#555}}</style></head><body>
-<h1>{html.escape(outcome.problem_name)}: optimal control ({status}){design_word}</h1>{para}
+    body = f"""{page.head(f"{outcome.problem_name}: optimal control ({status}){design_word}")}
+{_banner(outcome, status)}{para}
 {starts}
 <p>IPOPT status <b>{html.escape(outcome.solve.status)}</b>, {outcome.solve.iterations} iterations (final stage),
 objective {outcome.solve.objective:.6g}; cycle {m.cycle_time_s * 1000:.1f} ms, flight (GRF below 0.1 % BW)
@@ -351,8 +350,21 @@ bound's), or the structure of the transcription.</p>{regularization}
 <h2>Limits of the units</h2>{_limits_html(outcome)}
 <h2>Figures</h2>{imgs}
 <p>Data: summary.json, constraints.json, trajectory.csv / trajectory.npz (collocation points), nodes.npz.</p>
-</body></html>"""
-    return body
+{page.FOOT}"""
+    return page.finish(body)
+
+
+def _banner(outcome, status: str) -> str:
+    """The verdict banner of an OCP report: the solve's status and the design verdict with its binding limit."""
+    d = outcome.design
+    design = d.status if d is not None else "not assessed"
+    level = ("bad" if outcome.verdict in ("failed", "implausible") or design == "infeasible" else
+             "good" if outcome.verdict == "ok" and design == "feasible" else "neutral")
+    head = f"Optimum {status}; design {design.upper()}" + (f", margin {d.margin:+.3f}, binding {d.binding}"
+                                                           if d is not None and design != "not assessed" else "")
+    badges = ((outcome.verdict, f"OCP {status}"), (design.replace(" ", "-"), f"design {design.upper()}"))
+    return page.banner(f"{outcome.problem_name}: optimal control", level, head,
+                       outcome.design_line() if d is not None else "", badges)
 
 
 
@@ -393,10 +405,9 @@ def _shortlist_files(outcome, out_dir: Path) -> None:
         f"<td>{r.peak_voltage_v:.2f}</td><td>{r.iterations}</td><td>{r.wall_s:.1f}</td><td>{cold(r)}</td></tr>"
         for r in outcome.rows)
     b = outcome.base
-    body = f"""<!doctype html><html><head><meta charset='utf-8'><title>{e(outcome.problem_name)}: unit shortlist</title>
-<style>body{{font-family:sans-serif;max-width:1100px;margin:auto}} td,th{{border:1px solid #ccc;padding:2px 6px}}
-table{{border-collapse:collapse}}</style></head><body>
-<h1>{e(outcome.problem_name)}: catalog units screened on the OCP optimum, confirmed by OCP</h1>
+    title = f"{outcome.problem_name}: catalog units screened on the OCP optimum, confirmed by OCP"
+    body = f"""{page.head(title)}
+{_shortlist_banner(outcome, title)}
 <p>The problem's own unit (cold, pipeline guess + continuation): {e(b['status'])}, {b['iterations']} iterations,
 objective {b['objective']:.5g}, {b['wall_s']:.1f} s. Screen: {outcome.screened} candidates, {outcome.feasible_units}
 feasible unit types; the best {len(outcome.rows)} solved in screen order, each warm-started from the previous optimum.</p>
@@ -404,5 +415,19 @@ feasible unit types; the best {len(outcome.rows)} solved in screen order, each w
 <th>mass [kg]</th><th>screen margin</th><th>IPOPT status (warm)</th><th>objective</th><th>peak |U| [V]</th>
 <th>iterations (warm)</th><th>wall warm [s]</th><th>cold solve</th></tr>{rows}</table>
 <ul>{''.join(f'<li>{e(n)}</li>' for n in outcome.notes)}</ul>
-<p>Data: shortlist.json, shortlist.csv.</p></body></html>"""
-    (out_dir / "index.html").write_text(body, encoding="utf-8")
+<p>Data: shortlist.json, shortlist.csv.</p>{page.FOOT}"""
+    (out_dir / "index.html").write_text(page.finish(body), encoding="utf-8")
+
+
+def _shortlist_banner(outcome, title: str) -> str:
+    """The verdict banner of a shortlist: the own unit's solve and the best unit by the OCP's objective."""
+    b = outcome.base
+    solved = [r for r in outcome.rows if r.ocp_rank is not None]
+    best = min(solved, key=lambda r: r.ocp_rank) if solved else None
+    level = "bad" if not b["success"] or best is None else "good"
+    head = (f"The problem's own unit: {b['status']}; {len(solved)} of {len(outcome.rows)} units solved"
+            + (f"; best by objective {best.motor} + {best.gearhead} ({best.objective:.5g}, {best.mass_kg:.3f} kg)"
+               if best is not None else ""))
+    detail = "" if best is None else (f"Its screen on the optimum's demands: margin {best.screen_margin:+.3f}, "
+                                      f"binding {best.screen_binding} (the OCPs impose no unit's ratings).")
+    return page.banner(title, level, head, detail)

@@ -7,6 +7,7 @@ import json
 from typing import Any
 
 from biped_ocp.metrics import PipelineMetrics, summary_table
+from biped_ocp.report import page
 from biped_ocp.results import (
     CheckResult,
     PipelineResult,
@@ -23,34 +24,6 @@ def _groups(result: PipelineResult) -> tuple[str, ...]:
     present = set(result.metadata.groups)
     return tuple(g for g in _FIGURE_GROUPS if g in present)
 
-
-
-_CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;margin:0 auto;max-width:1180px;
-padding:0 18px 40px;color:#222;line-height:1.4}
-h1{font-size:1.5em;margin:18px 0 4px}h2{font-size:1.2em;border-bottom:1px solid #ccc;padding-bottom:3px;margin-top:28px}
-h3{font-size:1.0em;margin:16px 0 6px}
-.badge{display:inline-block;padding:2px 10px;border-radius:4px;font-weight:bold;color:#fff;font-size:.9em;
-vertical-align:middle}
-.ok,.feasible{background:#2e7d32}.failed,.implausible,.infeasible{background:#c62828}.not-assessed{background:#757575}
-.verdict{border:2px solid #999;padding:8px 12px;margin:10px 0;border-radius:4px}
-.verdict.feasible{border-color:#2e7d32;background:#eef7ee}.verdict.infeasible{border-color:#c62828;background:#fdecea}
-.verdict.not-assessed{border-color:#757575;background:#f2f2f2}.verdict .badge{margin-right:8px}
-table.checks td{text-align:left}tr.notcomparable td{background:#f2f2f2;color:#555}
-.banner{border:2px solid #c62828;background:#fdecea;padding:10px 14px;margin:12px 0;border-radius:4px}
-.banner b{color:#c62828}
-table{border-collapse:collapse;margin:6px 0 14px;font-size:.88em}
-th,td{border:1px solid #ccc;padding:3px 8px;text-align:right;vertical-align:top}
-th{background:#f2f2f2}td:first-child,th:first-child{text-align:left}
-tr:nth-child(even) td{background:#fafafa}
-pre{white-space:pre-wrap;background:#f7f7f7;border:1px solid #e2e2e2;padding:8px;font-size:.85em}
-figure{margin:10px 0 18px}figure img{max-width:100%;border:1px solid #ddd}
-figcaption{font-size:.85em;color:#555}
-.note{color:#666;font-size:.88em}.missing{color:#c62828}
-nav a{margin-right:12px}
-#reproduction-body td{text-align:left}
-tr.agrees td{background:#eef7ee}tr.differs td{background:#fff3e0}tr.fails td,tr.disagrees td{background:#fdecea}
-"""
 
 
 # ------------------------------------------------------------------------------------------ HTML pieces
@@ -268,11 +241,12 @@ def _index_html(result: PipelineResult, metrics: PipelineMetrics, verdicts: Verd
     title = f"{result.problem_name}: three-step pipeline report"
     el_end = float(result.elastic.time[-1]) if result.elastic.time.size else 0.0
     dcls = design.replace(" ", "-")
-    parts = [(f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>{_e(title)} '
-              f"(design {_DESIGN_WORD[design]}, simulation {word})</title>"),
-             f"<style>{_CSS}</style></head><body>",
-             (f'<h1>{_e(result.problem_name)} <span class="badge {dcls}">design {_DESIGN_WORD[design]}</span> '
-              f'<span class="badge {status}">simulation {word}</span></h1>'),
+    level = "good" if status == "ok" and design == "feasible" else (
+        "neutral" if status == "ok" and design in ("not rated", "not assessed") else "bad")
+    parts = [page.head(f"{title} (design {_DESIGN_WORD[design]}, simulation {word})"),
+             page.banner(title, level, _banner_headline(verdicts, status, design, word),
+                         limits_sentence(verdicts, md.supply_voltage_v) if verdicts is not None else "",
+                         ((dcls, f"design {_DESIGN_WORD[design]}"), (status, f"simulation {word}"))),
              f"<p>{_e(md.description)}</p>",
              ('<nav><a href="#verdict">verdict</a><a href="#summary">key figures</a>'
               '<a href="#reproduction">reproduction</a><a href="#figures">figures</a>'
@@ -337,7 +311,16 @@ def _index_html(result: PipelineResult, metrics: PipelineMetrics, verdicts: Verd
     parts.append(_stats_html(result))
     parts.append('<h2 id="files">Files</h2><ul>'
                  + "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in files) + "</ul>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
+    parts.append(page.FOOT)
+    return page.finish("\n".join(parts))
+
+
+def _banner_headline(verdicts: Verdicts | None, status: str, design: str, word: str) -> str:
+    """The banner's sentence: the design verdict and why, or why the simulation is not a result."""
+    if verdicts is None:
+        return "No verdicts were supplied with this result."
+    if status != "ok":
+        return f"Not a result: the simulation is {word}. {verdicts.status_reason}"
+    return verdicts.design_reason if design != "feasible" else "Every limit holds."
 
 

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from biped_ocp.metrics import PipelineMetrics
+from biped_ocp.report import page
 from biped_ocp.report.staging import StagedReport
 from biped_ocp.reproduction import Row, reproduction_rows, row_label, row_verdict
 from biped_ocp.results import PipelineResult, Verdicts, write_json
@@ -229,18 +230,6 @@ def summarize_run(axis: str, value: float, overrides: tuple[str, ...], result: P
 
 # ------------------------------------------------------------------------------------------ output
 
-_CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;margin:0 auto;max-width:1180px;
-padding:0 18px 40px;color:#222;line-height:1.4}
-h1{font-size:1.5em}h2{font-size:1.2em;border-bottom:1px solid #ccc;padding-bottom:3px;margin-top:28px}
-table{border-collapse:collapse;margin:6px 0 14px;font-size:.86em}
-th,td{border:1px solid #ccc;padding:3px 7px;text-align:right;vertical-align:top}
-th{background:#f2f2f2}td:first-child,th:first-child{text-align:left}
-td.agrees{background:#eef7ee}td.differs{background:#fff3e0}td.notcomparable,td.na{background:#f2f2f2;color:#555}
-td.own{font-weight:bold}.note{color:#666;font-size:.88em}
-"""
-
-
 def _e(x: object) -> str:
     return html.escape(str(x))
 
@@ -301,8 +290,7 @@ def sensitivity_html(study: SensitivityStudy) -> str:
     """The study's page."""
     title = f"{study.problem}: sensitivity of the Sec. V verdicts"
     own = study.runs[0] if study.runs else None
-    parts = [f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>{_e(title)}</title>'
-             f"<style>{_CSS}</style></head><body><h1>{_e(title)}</h1>",
+    parts = [page.head(title), _banner(study, title),
              "<p>The paper does not give its derivative filter or its hopping profile; the problem file chooses "
              "them. Each table sets the verdict of every Sec. V statement (as in the pipeline report's "
              "reproduction table: agrees / differs / n/a / not comparable) against one choice, the others held at "
@@ -319,8 +307,23 @@ def sensitivity_html(study: SensitivityStudy) -> str:
                                f"<td>{_e(s.measured)}</td></tr>" for s in own.statements) + "</table>")
     for axis in AXES:
         parts.append(_axis_html(study, axis))
-    parts.append("<p>Files: " + ", ".join(f'<a href="{f}">{f}</a>' for f in OWN_FILES[1:]) + "</p></body></html>")
-    return "\n".join(parts)
+    parts.append("<p>Files: " + ", ".join(f'<a href="{f}">{f}</a>' for f in OWN_FILES[1:]) + "</p>" + page.FOOT)
+    return page.finish("\n".join(parts))
+
+
+def _banner(study: SensitivityStudy, title: str) -> str:
+    """The verdict banner: the runs that are results, and how many Sec. V verdicts hold on every one of them."""
+    ok = [r for r in study.runs if r.status == "ok"]
+    own = study.runs[0] if study.runs else None
+    if own is None:
+        return page.banner(title, "neutral", "No run.")
+    steady = [k for k, s in enumerate(own.statements) if len({r.statements[k].verdict for r in ok}) == 1]
+    level = "bad" if len(ok) < len(study.runs) else ("good" if len(steady) == len(own.statements) else "mixed")
+    head = (f"{len(ok)} of {len(study.runs)} runs are results; {len(steady)} of {len(own.statements)} Sec. V verdicts "
+            "stay the same on every one")
+    detail = (f"The problem as written: simulation {own.status}, design {own.design}; "
+              + ", ".join(f"S{k + 1} {s.verdict}" for k, s in enumerate(own.statements)) + ".")
+    return page.banner(title, level, head, detail)
 
 
 def _csv_rows(study: SensitivityStudy) -> tuple[list[str], list[list[object]]]:

@@ -37,6 +37,7 @@ import numpy as np  # noqa: E402
 
 from biped_ocp import workers  # noqa: E402
 from biped_ocp.limits import LIMIT_NAMES
+from biped_ocp.report import page  # noqa: E402
 from biped_ocp.report.sizing_figures import (  # noqa: E402  (re-exported)
     plot_margins,
     plot_torque_speed,
@@ -183,8 +184,8 @@ class SizingReportWriter:
             if all_candidates else None
         self._units_csv = _write_units_csv(units, result.joints, out / "units.csv")
 
-    def finish(self, title: str = "Actuator sizing", extra_html: str = "", extra_json: dict | None = None
-               ) -> SizingReport:
+    def finish(self, title: str = "Actuator sizing", extra_html: str = "", extra_json: dict | None = None,
+               verdict: str = "") -> SizingReport:
         """Summary, page and figures; the folder replaces ``out_dir``. See :func:`write_sizing_report`."""
         result, units, out = self._result, self._units, self._partial
         try:
@@ -199,10 +200,10 @@ class SizingReportWriter:
             summary = _summary(result, units, self._objective, len(self._shortlist), self._ranked)
             summary.update(extra_json or {})
             summary_json = write_json(out / "summary.json", summary)
-            page = _html_page(result, units, self._order, figures, summary, title, self._top_n, extra_html,
-                              self._everything)
+            text = _html_page(result, units, self._order, figures, summary, title, self._top_n, extra_html,
+                              self._everything, verdict)
             html_path = out / "index.html"
-            html_path.write_text(page, encoding="utf-8")
+            html_path.write_text(text, encoding="utf-8")
             report = SizingReport(out, html_path, self._candidates_csv, self._units_csv, summary_json,
                                   tuple(figures), self._everything)
             self._staged.commit()
@@ -323,16 +324,6 @@ def _summary(
 # HTML
 # ---------------------------------------------------------------------------------------------
 
-_STYLE = """
-body { font-family: sans-serif; margin: 1.5em; color: #222; }
-table { border-collapse: collapse; font-size: 12px; margin-bottom: 1em; }
-th, td { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }
-th { background: #eee; } td.t { text-align: left; }
-tr.ok td { background: #eefaee; } tr.no td { background: #fff3f3; }
-img { max-width: 100%; border: 1px solid #ddd; margin: 0.5em 0; }
-"""
-
-
 def _num(value: float, digits: int = 4) -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"
@@ -429,6 +420,7 @@ def _html_page(
     top_n: int,
     extra_html: str = "",
     everything: Path | None = None,
+    verdict: str = "",
 ) -> str:
     opts = result.options
     full = (
@@ -442,9 +434,8 @@ def _html_page(
     deviating = any(d.get("peak_joint_deviation_rad") is not None for d in result.demands)
     deviation = ", joints deviating from their path as in step 3 of the problem's unit" if deviating else ""
     parts = [
-        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
-        f"<style>{_STYLE}</style></head><body>",
-        f"<h1>{html.escape(title)}</h1>",
+        page.head(title),
+        screen_banner(title, units, verdict),
         f"<p>{len(result)} candidates (joint x motor x compatible gearhead x n_p), {result.n_feasible} feasible; "
         f"{summary['units']} motor-gear units on all joints, {summary['feasible_units']} feasible. "
         f"Ranking: feasible first, then by {html.escape(summary['objective'])}. Supply {opts.supply_voltage:g} V, "
@@ -469,8 +460,36 @@ def _html_page(
         rows = order[result.table["joint"][order] == result.joints.index(joint)][:top_n]
         parts.append(f"<h2>Joint {html.escape(joint)}: top {rows.size} candidates</h2>")
         parts.append(_candidates_table(result, rows))
-    parts.append("</body></html>")
-    return "\n".join(parts)
+    parts.append(page.FOOT)
+    return page.finish("\n".join(parts))
+
+
+def screen_banner(title: str, units: Sequence[UnitSummary], step3: str = "") -> str:
+    """The verdict banner of a sizing report: feasible unit types, the best one's margin and binding
+    limit, then ``step3`` (what the step-3 simulations confirmed; empty: none ran)."""
+    feasible = sum(u.feasible for u in units)
+    best = units[0] if units else None
+    level = "bad" if not feasible else ("mixed" if "none confirmed" in step3 else "good")
+    head = f"{feasible} of {len(units)} motor-gear unit types feasible on every joint (screen)"
+    if best is not None:
+        head += (f"; best {best.motor} + {best.gearhead}: {'feasible' if best.feasible else 'INFEASIBLE'}, "
+                 f"margin {best.margin:+.3f}, binding {best.binding}")
+    return page.banner(title, level, head, step3)
+
+
+def step3_sentence(outcome: SizingOutcome) -> str:
+    """What step 3 said: confirmations of the best units, the problem's own unit's verdict."""
+    parts = []
+    c = outcome.confirmations
+    if c:
+        good = sum(x.confirmed for x in c)
+        parts.append(f"Step 3 confirms {good} of the {len(c)} best units" if good else
+                     f"Step 3: none confirmed of the {len(c)} best units")
+    pu = outcome.problem_unit
+    if pu is not None and pu.step3 is not None:
+        parts.append(f"the problem's unit {pu.motor} + {pu.gearhead}: design {pu.step3.status.upper()}, margin "
+                     f"{pu.step3.margin:+.3f}, binding {pu.step3.binding}")
+    return "; ".join(parts) + ("." if parts else "")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -526,7 +545,7 @@ def sizing_html(outcome: SizingOutcome) -> str:
                 f"<td>{c.screen_margin:.2f}</td><td>{html.escape(c.screen_binding)}</td>"
                 f"<td>{c.status}</td><td>{', '.join(c.saturating_joints) or 'none'}</td>"
                 f"<td>{max(c.rms_tracking_error_deg.values()):.1f}</td>"
-                f"<td>{'yes' if c.confirmed else 'NO'}</td></tr>"
+                f"<td>{'yes' if c.confirmed else 'no'}</td></tr>"
             )
         parts.append("</table>")
         for k, c in enumerate(outcome.confirmations, start=1):
@@ -612,7 +631,7 @@ def write_sizing(
     writer = started or start_sizing(outcome.screen, outcome.units, outcome.shortlist, out_dir, shortlist_size,
                                      objective, all_candidates)
     with writer:
-        return writer.finish(title, extra_html=sizing_html(outcome), extra_json=extra)
+        return writer.finish(title, extra_html=sizing_html(outcome), extra_json=extra, verdict=step3_sentence(outcome))
 
 
 def start_sizing(result: SizingResult, units: Sequence[UnitSummary], shortlist: Sequence[Sequence[CandidateSignals]],
