@@ -164,10 +164,17 @@ def _banner(units: Sequence[UnitComparison], title: str) -> str:
     """The verdict banner: how many units step 3 confirms, each unit's design verdict and binding limit."""
     good = sum(u.confirmed for u in units)
     level = "good" if units and good == len(units) else ("bad" if good == 0 else "mixed")
-    detail = "; ".join(f"{u.label}: design {u.step3.status.upper() if u.step3 else 'NOT ASSESSED'}, margin "
-                       f"{u.step3_margin:+.3f}, binding {u.step3_binding}" for u in units)
+    detail = "; ".join(f"{u.label} (n_p {', '.join(f'{g} {v:g}' for g, v in u.n_p.items())}): design "
+                       f"{u.step3.status.upper() if u.step3 else 'NOT ASSESSED'}, margin {u.step3_margin:+.3f}, "
+                       f"binding {u.step3_binding}" for u in units)
     return page.banner(title, level, f"{good} of {len(units)} units confirmed by step 3 (every limit holds on the "
                        "simulated trajectory)", detail)
+
+
+def _heading(u: UnitComparison) -> str:
+    """A unit's column heading: motor + gearhead and its n_p (two columns may differ in n_p only)."""
+    n_p = ", ".join(f"{g} {v:g}" for g, v in u.n_p.items())
+    return f"{html.escape(u.label)}<br><span class='note'>n_p {html.escape(n_p)}</span>"
 
 
 def _summary_table(units: Sequence[UnitComparison]) -> str:
@@ -182,7 +189,7 @@ def _summary_table(units: Sequence[UnitComparison]) -> str:
             text = page.yes_no(v) if name == "confirmed" else _num(v)
             cells.append(f"<td class='t'>{text}</td>" if isinstance(v, str) else f"<td>{text}</td>")
         rows.append(f"<tr><td class='t'>{html.escape(name)}</td>{''.join(cells)}</tr>")
-    head = "".join(f"<th>{html.escape(c['unit'])}</th>" for c in columns)
+    head = "".join(f"<th>{_heading(u)}</th>" for u in units)
     return f"<table><tr><th>unit</th>{head}</tr>{''.join(rows)}</table>"
 
 
@@ -199,9 +206,9 @@ def _page(units: Sequence[UnitComparison], groups: Sequence[str], figures: Seque
     ]
     for g in [*groups, "robot"]:
         parts.append(
-            f"<h2>{html.escape(g)}: utilization per limit (screen / step 3)</h2><table><tr><th>check</th>"
-            + "".join(f"<th colspan='2'>{html.escape(u.label)}</th>" for u in units)
-            + "</tr>"
+            f"<h2>{html.escape(g)}: utilization per limit (screen / step 3)</h2><table><tr><th rowspan='2'>limit</th>"
+            + "".join(f"<th colspan='2'>{_heading(u)}</th>" for u in units)
+            + "</tr><tr>" + "<th>screen</th><th>step 3</th>" * len(units) + "</tr>"
         )
         for c in LIMIT_NAMES:
             if all(c not in u.screen_utilization.get(g, {}) and c not in u.step3_utilization.get(g, {}) for u in units):

@@ -363,8 +363,10 @@ def _banner(outcome, status: str) -> str:
     head = f"Optimum {status}; design {design.upper()}" + (f", margin {d.margin:+.3f}, binding {d.binding}"
                                                            if d is not None and design != "not assessed" else "")
     badges = ((outcome.verdict, f"OCP {status}"), (design.replace(" ", "-"), f"design {design.upper()}"))
-    return page.banner(f"{outcome.problem_name}: optimal control", level, head,
-                       outcome.design_line() if d is not None else "", badges)
+    detail = "" if d is None else (
+        f"{len(d.not_rated)} limit(s) not rated (listed under Limits of the units)." if d.status == "not rated"
+        else d.reason)
+    return page.banner(f"{outcome.problem_name}: optimal control", level, head, detail.strip(), badges)
 
 
 
@@ -400,7 +402,7 @@ def _shortlist_files(outcome, out_dir: Path) -> None:
 
     rows = "".join(
         f"<tr><td>{r.screen_rank}</td><td>{r.ocp_rank if r.ocp_rank is not None else '-'}</td><td>{r.mass_rank}</td>"
-        f"<td>{e(r.motor)}</td><td>{e(r.gearhead)}</td><td>{e(', '.join(f'{g} {v:g}' for g, v in r.n_p.items()))}</td>"
+        f"<td>{e(r.motor)}</td><td>{e(r.gearhead)}</td><td class='t nowrap'>{e(', '.join(f'{g} {v:g}' for g, v in r.n_p.items()))}</td>"
         f"<td>{r.mass_kg:.3f}</td><td>{r.screen_margin:.3f}</td><td>{e(r.status)}</td><td>{r.objective:.5g}</td>"
         f"<td>{r.peak_voltage_v:.2f}</td><td>{r.iterations}</td><td>{r.wall_s:.1f}</td><td>{cold(r)}</td></tr>"
         for r in outcome.rows)

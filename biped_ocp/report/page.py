@@ -35,14 +35,14 @@ p.fail{color:#a00}p.unchecked{color:#555}
 .table-wrap{max-width:100%;overflow-x:auto;margin:6px 0 14px}
 table{border-collapse:collapse;font-size:.86em}
 th,td{border:1px solid #ccc;padding:3px 7px;text-align:right;vertical-align:top}
-th{background:#f2f2f2;font-weight:600}td:first-child,th:first-child,td.t{text-align:left}
+th{background:#f2f2f2;font-weight:600;text-align:left}td:first-child,td.t{text-align:left}
 td{overflow-wrap:normal}
 tr:nth-child(even) td{background:#fafafa}
-tr.ok td,tr.agrees td{background:#eef7ee}tr.no td,tr.fails td,tr.disagrees td,td.bad{background:#fdecea}
+tr.ok td,tr.agrees td{background:#eef7ee}tr.no td,tr.fails td,tr.disagrees td,tr td.bad{background:#fdecea}
 tr.differs td{background:#fff3e0}tr.notcomparable td{background:#f2f2f2;color:#555}
-td.agrees{background:#eef7ee}td.differs{background:#fff3e0}td.notcomparable,td.na{background:#f2f2f2;color:#555}
-td.own{font-weight:bold}
-table.checks td,#reproduction-body td{text-align:left}
+tr td.agrees{background:#eef7ee}tr td.differs{background:#fff3e0}
+tr td.notcomparable,tr td.na{background:#f2f2f2;color:#555}td.own{font-weight:bold}.nowrap{white-space:nowrap}
+table.checks td,table.checks th,#reproduction-body td{text-align:left}
 pre{white-space:pre-wrap;background:#f7f7f7;border:1px solid #e2e2e2;padding:8px;font-size:.85em}
 figure{margin:10px 0 18px}img{max-width:100%;border:1px solid #ddd}figure img{display:block}
 figcaption{font-size:.85em;color:#555}
@@ -58,12 +58,13 @@ _UNITS = {"pct": "%", "kg": "kg", "s": "s", "ms": "ms", "v": "V", "a": "A", "j":
           "m": "m", "mm": "mm", "bw": "BW", "nm": "N m", "rad": "rad", "hz": "Hz", "k": "K", "c": "C",
           "rpm": "rpm", "ohm": "ohm", "kgm2": "kg m^2"}
 #: Words that are abbreviations in column names.
-_WORDS = {"n": "n", "np": "n_p", "ng": "n_g", "rms": "RMS", "grf": "GRF", "ocp": "OCP", "id": "id", "u": "U",
+_WORDS = {"np": "n_p", "ng": "n_g", "rms": "RMS", "grf": "GRF", "ocp": "OCP", "id": "id", "u": "U",
           "i": "I", "cmd": "command", "pct": "%"}
 _SNAKE = re.compile(r"^[a-z][a-z0-9]*(_[a-z0-9]+)+$")
 _TABLE = re.compile(r"<table\b.*?</table>", re.S)
 _TH = re.compile(r"(<th\b[^>]*>)([^<]*)(</th>)")
 _BOOL_TD = re.compile(r"(<td\b[^>]*>)(True|False)(</td>)")
+_PLAIN_TD = re.compile(r"<td>(?![-+]?(?:\d|\.\d|nan|inf|-?</td>))")  # a cell that does not start with a number
 
 
 def head(title: str) -> str:
@@ -96,10 +97,11 @@ def banner(title: str, level: str, headline: str, detail: str = "", badges: tupl
 
 
 def words(name: str) -> str:
-    """A snake_case column name as a header in words: ``peak_abs_current_a`` -> ``peak abs current [A]``."""
-    if not _SNAKE.match(name):
+    """A snake_case column name as a header in words: ``peak_abs_current_a`` -> ``peak abs current [A]``
+    (``n_p`` and ``n_g``, the lever and gear ratios, stay as they are)."""
+    if not _SNAKE.match(name) or name in ("n_p", "n_g"):
         return name
-    parts = name.split("_")
+    parts = re.sub(r"(?<![a-z0-9])n_([pg])(?![a-z0-9])", r"n\1", name).split("_")
     unit = ""
     if len(parts) > 1 and parts[-1] in _UNITS:
         unit = f" [{_UNITS[parts.pop()]}]"
@@ -112,12 +114,14 @@ def yes_no(value: object) -> str:
 
 
 def finish(page: str) -> str:
-    """Every table in a sideways-scrolling container, snake_case headers in words, True / False as yes / no."""
+    """Every table in a sideways-scrolling container, snake_case headers in words, True / False as yes / no,
+    text cells aligned left and numbers right."""
     def header(match: re.Match) -> str:
         return match.group(1) + html.escape(words(html.unescape(match.group(2))), quote=False) + match.group(3)
 
     def table(match: re.Match) -> str:
         text = _BOOL_TD.sub(lambda m: m.group(1) + yes_no(m.group(2) == "True") + m.group(3), match.group(0))
+        text = _PLAIN_TD.sub('<td class="t">', text)  # text left, numbers right
         return f'<div class="table-wrap">{_TH.sub(header, text)}</div>'
 
     return _TABLE.sub(table, page)
