@@ -74,7 +74,8 @@ def optimize(file: FileArg, overrides: Overrides = None,
                                                                          else "") for k, v in m.energy_j.items()))
         from biped_ocp.ocp.outcome import group_kind
 
-        active = sorted((g for g in outcome.solve.groups if g.multiplier_sum > 0 and group_kind(g.name) != "structure"),
+        active = sorted((g for g in outcome.solve.groups  # groups with active entries (not a multiplier's round-off)
+                         if g.active and g.multiplier_sum > 0 and group_kind(g.name) != "structure"),
                         key=lambda g: -g.multiplier_sum)[:5]
         for g in active:
             typer.echo(f"  active {g.name} ({group_kind(g.name)}): sum |lambda| {g.multiplier_sum:.4g} ({g.active} "
