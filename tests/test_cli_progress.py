@@ -151,3 +151,28 @@ def test_pipeline_timing_separates_compilation_from_integration():
     result = PipelineResult("p", "ok", None, None, None, None, {"stiff": StepStats(0.1), "elastic": StepStats(0.18)}, meta)
     assert result.timing() == pytest.approx({"total": 52.99, "compiling": 50.0, "integrating": 0.28, "rest": 2.71})
     assert result.timing_text() == "pipeline 52.99 s: compiling 50.00 s, integrating 0.28 s, other 2.71 s"
+
+
+def test_waiting_for_another_compilation_is_said(tmp_path):
+    import fcntl
+
+    from biped_ocp.pipeline import compiled
+
+    lock = tmp_path / "x.lock"
+    stream = io.StringIO()
+    progress.enable("plain", stream)
+    with open(lock, "a+b") as other:
+        fcntl.flock(other.fileno(), fcntl.LOCK_EX)  # another process compiling (an open file description of its own)
+        import threading
+
+        release = threading.Timer(0.2, lambda: fcntl.flock(other.fileno(), fcntl.LOCK_UN))
+        release.start()
+        with compiled._compile_lock(lock, "the step-3 simulator (elastic robot)"):
+            pass
+        release.join()
+    assert "waiting for another process compiling the step-3 simulator (elastic robot) ..." in stream.getvalue()
+    stream.truncate(0)
+    stream.seek(0)
+    with compiled._compile_lock(lock, "x"):  # free: no line
+        pass
+    assert "waiting" not in stream.getvalue()

@@ -51,15 +51,20 @@ def compiler() -> str | None:
 
 
 @contextlib.contextmanager
-def _compile_lock(path: Path):
-    """An exclusive advisory lock on ``path`` (POSIX ``flock``; no lock where unavailable)."""
+def _compile_lock(path: Path, what: str = "it"):
+    """An exclusive advisory lock on ``path`` (POSIX ``flock``; no lock where unavailable); a progress
+    line while another process holds it (it is compiling ``what``)."""
     try:
         import fcntl
     except ImportError:  # pragma: no cover - not POSIX
         yield
         return
     with open(path, "a+b") as fh:
-        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            with progress.stage(f"waiting for another process compiling {what}"):
+                fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
         try:
             yield
         finally:
@@ -185,7 +190,7 @@ def _load_or_compile(functions: list[ca.Function], name: str, key: str, cc: str,
     lib = cache_dir() / f"{name}_{key}.so"
     if not lib.exists():
         start = time.perf_counter()
-        with _compile_lock(lib.with_suffix(".lock")):  # parallel workers: one compiles, the others wait
+        with _compile_lock(lib.with_suffix(".lock"), label(name)):  # parallel workers: one compiles, the others wait
             error = None if lib.exists() else _compile(functions, name, key, cc, lib)
         cache.compile_s += time.perf_counter() - start
         if error is not None:
