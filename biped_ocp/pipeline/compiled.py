@@ -75,6 +75,8 @@ def label(name: str) -> str:
     """The compiled function ``name`` in words (``elastic_robot`` -> ``the step-3 simulator (elastic robot)``)."""
     if name in _LABELS:
         return _LABELS[name]
+    if name.endswith("_at_point"):
+        return f"the OCP's {name[:-len('_at_point')]} function at its collocation points"
     base, _, what = name.rpartition("_point_")
     return f"the OCP's per-point {what} of {base}" if base else name
 
