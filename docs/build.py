@@ -56,6 +56,8 @@ EXAMPLES = {
 
 #: name -> (guide, schema file, the object whose fields are listed ("" the whole file), path prefix)
 REFERENCES = {
+    "problem": ("problem.md", "problem.schema.json", "", ""),
+    "robot": ("problem.md", "robot.schema.json", "", "robot."),
     "sizing": ("sizing.md", "problem.schema.json", "Sizing", "sizing."),
     "sweep": ("batch.md", "sweep.schema.json", "", ""),
     "ocp": ("optimize.md", "problem.schema.json", "Ocp", "ocp."),
@@ -144,6 +146,26 @@ def _describe(spec: dict) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
+def _refs(spec: object, listed: str = "") -> list[tuple[str, str]]:
+    """Every ``$ref`` inside a field's schema, with how its path goes on: ``""`` (the field itself),
+    ``"[]"`` (a list's entries) or ``".<name>"`` (a mapping's values)."""
+    if isinstance(spec, list):
+        return [r for s in spec for r in _refs(s, listed)]
+    if not isinstance(spec, dict):
+        return []
+    if "$ref" in spec:
+        return [(spec["$ref"], listed)]
+    found = []
+    for key, value in spec.items():
+        if key in ("anyOf", "oneOf", "allOf"):
+            found += _refs(value, listed)
+        elif key == "items":
+            found += _refs(value, "[]")
+        elif key == "additionalProperties":
+            found += _refs(value, ".<name>")
+    return list(dict.fromkeys(found))
+
+
 def _rows(schema: dict, model: dict, prefix: str, seen: tuple[str, ...] = ()) -> list[str]:
     rows, nested = [], []
     for field, spec in model.get("properties", {}).items():
@@ -151,15 +173,13 @@ def _rows(schema: dict, model: dict, prefix: str, seen: tuple[str, ...] = ()) ->
         shown = "" if default is None or isinstance(default, (dict, list)) and len(json.dumps(default)) > 40 \
             else f"`{json.dumps(default)}`"
         rows.append(f"| `{prefix}{field}` | {_type(spec)} | {shown} | {_range(spec)} | {_describe(spec)} |")
-        refs = [s["$ref"] for s in [spec, *spec.get("anyOf", []), *spec.get("items", {}).get("oneOf", [])]
-                if isinstance(s, dict) and "$ref" in s]
-        nested += [(field, r.rsplit("/", 1)[1], "items" in spec) for r in refs]
+        nested += [(field, ref.rsplit("/", 1)[1], listed) for ref, listed in _refs(spec)]
     for field, name, listed in nested:
         if name in seen:
             continue
         sub = schema["$defs"][name]
         kind = sub.get("properties", {}).get("kind", {}).get("const")
-        where = f"{prefix}{field}[kind={kind}]." if listed and kind else f"{prefix}{field}{'[].' if listed else '.'}"
+        where = f"{prefix}{field}[kind={kind}]." if listed == "[]" and kind else f"{prefix}{field}{listed}."
         rows += _rows(schema, sub, where, (*seen, name))
     return rows
 
