@@ -8,6 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from biped_ocp.cli.grammar import example
 from biped_ocp.cli.main import app
 
 FileArg = Annotated[Path, typer.Argument(help="problem YAML file with an 'ocp' section", show_default=False)]
@@ -22,7 +23,7 @@ _VERDICT_GLOSS = {"ok": "solved, and the re-simulations reproduce the optimum wi
                   "unchecked": "solved, not re-simulated (--no-resimulate; below)"}
 
 
-@app.command()
+@app.command(epilog=example("biped-ocp optimize problems/ocp_hopping.yaml ocp.mesh.intervals=80"))
 def optimize(file: FileArg, overrides: Overrides = None,
              out: Annotated[Optional[Path], typer.Option(help="report folder (default reports/<file stem>/ocp)")] = None,
              resimulate: Annotated[bool, typer.Option(help="re-simulate the optimum (open loop over one cycle, closed "
@@ -58,7 +59,10 @@ def optimize(file: FileArg, overrides: Overrides = None,
     m = outcome.metrics
     t = outcome.timing
     summed = f" (summed over the starts, {t.start_workers} at a time)" if t.start_workers else ""
-    typer.echo(f"set-up {t.setup_s:.1f} s, solve {t.solve_s:.1f} s{summed}, total {t.total_s:.1f} s")
+    resim = "".join(f", {what} {v:.1f} s" for what, v in (("open-loop re-simulation", t.resimulation_s),
+                                                            ("closed loop", t.closed_loop_s)) if v is not None)
+    typer.echo(f"set-up {t.setup_s:.1f} s, solve {t.solve_s:.1f} s{summed}{resim}, total {t.total_s:.1f} s, of which "
+               f"compiling C code {t.compile_s:.1f} s")
     if outcome.success:
         clear = m.clearance_mid_flight_m
         clear = "not computed (no flight segment in the mesh)" if clear is None else f"{clear * 100:.2f} cm"
@@ -70,7 +74,8 @@ def optimize(file: FileArg, overrides: Overrides = None,
                                                                          else "") for k, v in m.energy_j.items()))
         from biped_ocp.ocp.outcome import group_kind
 
-        active = sorted((g for g in outcome.solve.groups if g.multiplier_sum > 0 and group_kind(g.name) != "structure"),
+        active = sorted((g for g in outcome.solve.groups  # groups with active entries (not a multiplier's round-off)
+                         if g.active and g.multiplier_sum > 0 and group_kind(g.name) != "structure"),
                         key=lambda g: -g.multiplier_sum)[:5]
         for g in active:
             typer.echo(f"  active {g.name} ({group_kind(g.name)}): sum |lambda| {g.multiplier_sum:.4g} ({g.active} "
