@@ -20,35 +20,30 @@ import time
 from pathlib import Path
 
 from biped_ocp import api, progress
-from biped_ocp.ocp.shortlist import cold_solve
 from biped_ocp.ocp.unit_loop import optimize_units
-from biped_ocp.sizing.job import run_sizing, with_unit
+from biped_ocp.sizing.job import run_sizing
 
 PROBLEM = Path(__file__).resolve().parents[1] / "problems" / "biobiped1_hopping_sizing.yaml"
 
 
-def _cold_times(loaded, biped, result, loop, catalog, count: int) -> list[tuple[str, float, int, str]]:
-    """(unit, wall s, iterations, status) of ``count`` warm-started units solved again cold."""
-    from biped_ocp.limits.problem import problem_ratings
-    from biped_ocp.ocp.continuation import TRANSCRIBED
-    from biped_ocp.ocp.running import ocp_class
-    from biped_ocp.ocp.unit_loop import _loop_spec
-    from biped_ocp.pipeline.run import build_reference
+def _cold_times(loaded, result, loop, count: int) -> list[tuple[str, float, int, str]]:
+    """(unit, solve s, iterations, status) of ``count`` warm-started units solved again cold."""
+    from biped_ocp.ocp.unit_loop import _solve_unit
 
-    p = loaded.problem
-    spec = _loop_spec(p.ocp, loop.intervals)
-    out, ocp = [], None
+    out = []
     for u in [u for u in loop.units if u.start == "warm"][:count]:
-        n_p = {g: float(u.n_p[g]) for g in dict.fromkeys(biped.groups)}
-        model = with_unit(biped, catalog, u.motor, u.gearhead, n_p)
-        ratings = problem_ratings(loaded, model, catalog, (catalog.motor(u.motor), catalog.gearhead(u.gearhead)), n_p)
-        if ocp is None:
-            ocp = ocp_class(spec)(model, spec, build_reference(loaded, biped), ratings)
-        ocp.use_unit(model, ratings)
-        res, wall, iters = cold_solve(ocp, result, float(p.reference.cycle_s), ocp.unit_p)
-        out.append((u.label, wall, iters, res.status))
-    TRANSCRIBED.clear()
+        summary = next(s for s in loop_units(loaded, loop) if (s.motor, s.gearhead) == (u.motor, u.gearhead))
+        res, _ = _solve_unit(loaded, summary, loaded.problem.sizing.ocp.intervals, result, None)
+        out.append((u.label, res.timing.solve_s, int(sum(st.iterations for st in res.stages)), res.solve.status))
     return out
+
+
+def loop_units(loaded, loop):
+    """The loop's rows as the screen's unit summaries (motor, gearhead, n_p)."""
+    from biped_ocp.sizing.result import UnitSummary
+
+    return [UnitSummary(u.motor, u.gearhead, True, u.mass_per_leg_kg, 0.0, u.screen_margin, u.screen_binding,
+                        u.n_p, {}) for u in loop.units]
 
 
 def main() -> None:
@@ -77,7 +72,7 @@ def main() -> None:
         print(f"  {u.label:55s} {u.start:30s} {u.iterations:5d} it {u.wall_s:7.2f} s  {u.outcome}"
               + (f", {u.verdict.status} {u.verdict.margin:+.3f}" if u.verdict is not None else ""))
     warm = [u.wall_s for u in loop.units if u.start == "warm"]
-    cold = _cold_times(loaded, biped, result, loop, outcome.catalog, args.cold)
+    cold = _cold_times(loaded, result, loop, args.cold)
     for label, wall, iters, status in cold:
         print(f"  cold again: {label:55s} {iters:5d} it {wall:7.2f} s  {status}")
     first = loop.units[0].wall_s if loop.units else float("nan")

@@ -47,8 +47,11 @@ pipeline:
   derivative_filter: {cutoff_hz: 10.0}
   integrator: {method: cvodes, rtol: 1.0e-5, atol: 1.0e-7, output_step_s: 0.001}
 ocp:
-  transcription: {kind: radau, degree: 3}
-  mesh: {intervals: 40, flight_share: 0.25}
+  # as ocp_hopping: 160 intervals of Radau IIA degree 2, from a 40-interval degree-3 continuation that
+  # sharpens the contact (on 40 intervals alone every unit's re-simulation departed by 18-53 % of a
+  # joint's peak velocity, measured)
+  transcription: {kind: radau, degree: 2}
+  mesh: {intervals: 160, flight_share: 0.25}
   cycle: {min_s: 0.25, max_s: 0.6}
   symmetry: mirror
   anchor: liftoff
@@ -61,14 +64,16 @@ ocp:
     peak_grf: {enabled: true, max_bw: 6.0}
   objective: {positive_work: 1.0, joule_losses: 0.1}
   continuation:
-    - {contact_smoothing_m: 3.0e-3, friction_velocity_m_per_s: 0.3}
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
-    - {contact_smoothing_m: 5.5e-4, friction_velocity_m_per_s: 0.055}
-    - {contact_smoothing_m: 3.0e-4, friction_velocity_m_per_s: 0.03}
+    - {contact_smoothing_m: 3.0e-3, friction_velocity_m_per_s: 0.3, intervals: 40, transcription: &radau3 {kind: radau, degree: 3}}
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40, transcription: *radau3}
+    - {contact_smoothing_m: 5.5e-4, friction_velocity_m_per_s: 0.055, intervals: 40, transcription: *radau3}
+    - {contact_smoothing_m: 3.0e-4, friction_velocity_m_per_s: 0.03, intervals: 40, transcription: *radau3}
+    - {contact_smoothing_m: 1.7320508e-4, friction_velocity_m_per_s: 0.017320508, intervals: 40, transcription: *radau3}
     - {contact_smoothing_m: 1.7320508e-4, friction_velocity_m_per_s: 0.017320508}
   initial_guess: pipeline
   settle_cycles: 3
-  solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0}
+  solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0, mesh_start_mu_init: 1.0e-3}
+  resimulation: {velocity_tolerance: 0.15, current_tolerance: 0.15, closed_loop_cycles: 0}
 sizing:
   motor_families: [RE, EC-4pole, DCX]
   ocp: {units: 8, screen_margin: 0.1}

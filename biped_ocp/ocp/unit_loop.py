@@ -24,22 +24,15 @@ from __future__ import annotations
 import math
 import re
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from biped_ocp import progress
 from biped_ocp.catalog import Catalog
-from biped_ocp.limits.problem import problem_ratings
 from biped_ocp.model.biped import BipedModel
-from biped_ocp.ocp.judge import judge_optimum
-from biped_ocp.ocp.nlp import SolveResult
-from biped_ocp.ocp.periodic import PeriodicOcp
-from biped_ocp.ocp.running import ocp_class
-from biped_ocp.ocp.shortlist import cold_solve
-from biped_ocp.ocp.solution import extract
+from biped_ocp.ocp.outcome import OcpOutcome
 from biped_ocp.results import DesignVerdict, PipelineResult
-from biped_ocp.sizing.job import with_unit
 from biped_ocp.sizing.result import UnitSummary
 from biped_ocp.spec.loader import LoadedProblem
 
@@ -233,63 +226,32 @@ def ocp_task(spec) -> dict:
             "clearance_m": c.clearance.min_m if c.clearance.enabled else None}
 
 
-def _loop_spec(spec, intervals: int):
-    """The ``ocp`` section on one mesh of ``intervals`` (continuation stages on it too), no design."""
-    return spec.model_copy(update={
-        "design": None, "mesh": spec.mesh.model_copy(update={"intervals": intervals}),
-        "continuation": [st.model_copy(update={"intervals": None, "symmetry": None, "transcription": None})
-                         for st in spec.continuation]})
+def unit_problem(loaded: LoadedProblem, unit: UnitSummary, intervals: int | None = None) -> LoadedProblem:
+    """The problem with ``unit`` (catalog keys, its n_p per group) on every joint, the springs kept, no
+    co-design, the loop's mesh (``intervals``, default the problem's)."""
+    p = loaded.problem
+    joints = {g: j.model_copy(update={"motor": unit.motor, "gearhead": unit.gearhead,
+                                      "lever_ratio": float(unit.n_p[g])})
+              for g, j in p.actuators.joints.items()}
+    ocp = p.ocp.model_copy(update={"design": None})
+    if intervals is not None:
+        ocp = ocp.model_copy(update={"mesh": ocp.mesh.model_copy(update={"intervals": intervals})})
+    problem = p.model_copy(update={"actuators": p.actuators.model_copy(update={"joints": joints}), "ocp": ocp})
+    return replace(loaded, problem=problem)
 
 
-@dataclass
-class _Unit:
-    """A candidate's model, parameters and ratings."""
+def _solve_unit(loaded: LoadedProblem, unit: UnitSummary, intervals: int | None, pipeline_result: PipelineResult,
+                first: OcpOutcome | None) -> tuple[OcpOutcome, BipedModel]:
+    """The unit's OCP through :func:`biped_ocp.ocp.run.solve_ocp`, as ``optimize`` solves a problem: cold
+    (the problem's continuation and starts) for the first unit, from the first unit's optimum for the
+    others (and cold where that fails); re-simulated and judged there."""
+    from biped_ocp.model.biped import build_biped
+    from biped_ocp.ocp.run import solve_ocp
 
-    rank: int
-    summary: UnitSummary
-    biped: BipedModel
-    p_value: np.ndarray
-    ratings: object
-
-
-def _prepare(loaded: LoadedProblem, biped: BipedModel, catalog: Catalog, ranked: list, plant) -> list[_Unit]:
-    out = []
-    for rank, u in ranked:
-        n_p = {g: float(u.n_p[g]) for g in dict.fromkeys(biped.groups)}
-        model = with_unit(biped, catalog, u.motor, u.gearhead, n_p)
-        ratings = problem_ratings(loaded, model, catalog, (catalog.motor(u.motor), catalog.gearhead(u.gearhead)), n_p)
-        out.append(_Unit(rank, u, model, plant.p_value(units=model.units), ratings))
-    return out
-
-
-def _solve_unit(ocp: PeriodicOcp, unit: _Unit, first: SolveResult | None, pipeline_result: PipelineResult,
-                cycle_s: float) -> tuple[SolveResult, str, float, int]:
-    """(solve, how it was started, wall time [s], iterations) of one unit: warm from ``first`` (the first
-    unit's optimum) where there is one, cold (the problem's continuation) otherwise or if that fails."""
-    ocp.use_unit(unit.biped, unit.ratings)
-    wall, iters, start = 0.0, 0, "cold"
-    if first is not None:
-        res = ocp.solve(first)
-        if res.success:
-            return res, "warm", res.timing["solve"], res.iterations
-        wall, iters, start = res.timing["solve"], res.iterations, "cold after a failed warm start"
-    res, w, i = cold_solve(ocp, pipeline_result, cycle_s, unit.p_value)
-    return res, start, wall + w, iters + i
-
-
-def _judge(ocp: PeriodicOcp, loaded: LoadedProblem, unit: _Unit, res: SolveResult) -> tuple:
-    """(resimulation ok, verdict, peak |U|, why) of a unit's solve."""
-    from biped_ocp.ocp.run import resimulate_optimum
-
-    if not res.success:
-        return False, None, math.nan, f"the OCP did not solve ({res.status})"
-    points, nodes, _ = extract(ocp, res, unit.p_value)
-    peak = float(np.max(np.abs(points["voltage"])))
-    rs, _, _, _ = resimulate_optimum(ocp, unit.biped, loaded, nodes, points, unit.p_value, closed=False)
-    verdict = judge_optimum(ocp.plant, rs, unit.p_value, unit.ratings)
-    if not rs.within_tolerance:
-        return False, verdict, peak, "the optimum's open-loop re-simulation departs from it: " + rs.line()
-    return True, verdict, peak, ""
+    mine = unit_problem(loaded, unit, intervals)
+    biped = build_biped(mine.problem, mine.base_dir)
+    warm = None if first is None else (dict(first.solve.values), "the first unit's optimum")
+    return solve_ocp(mine, biped, pipeline_result, warm=warm), biped
 
 
 def optimize_units(loaded: LoadedProblem, biped: BipedModel, pipeline_result: PipelineResult,
@@ -302,7 +264,7 @@ def optimize_units(loaded: LoadedProblem, biped: BipedModel, pipeline_result: Pi
     loaded : LoadedProblem
         A problem with an ``ocp`` section and ``sizing.ocp``.
     biped : BipedModel
-        The problem's model (its plant's structure serves every unit).
+        The problem's model (the fixed-motion task's geometry).
     pipeline_result : PipelineResult
         The fixed motion (the cold start's guess and the fixed-motion task).
     units : list of UnitSummary
@@ -315,63 +277,66 @@ def optimize_units(loaded: LoadedProblem, biped: BipedModel, pipeline_result: Pi
     p = loaded.problem
     opts = p.sizing.ocp
     n = opts.intervals or p.ocp.mesh.intervals
-    spec = _loop_spec(p.ocp, n)
     cycle_s = float(p.reference.cycle_s)
     ranked = candidate_units(units, catalog, opts.units, opts.screen_margin)
     passed = sum(1 for u in units if u.margin >= -opts.screen_margin)
-    task, fixed_task = ocp_task(spec), fixed_motion_task(pipeline_result, biped, cycle_s)
-    notes = [f"every OCP on {n} intervals (the problem's mesh: {p.ocp.mesh.intervals}), its ratings imposed",
+    task, fixed_task = ocp_task(p.ocp), fixed_motion_task(pipeline_result, biped, cycle_s)
+    notes = [f"every unit's OCP as `optimize` solves the problem with that unit: the problem's continuation to "
+             f"{n} intervals, its ratings imposed, re-simulated and judged by the same limits",
              f"candidates: unit types with a screen margin >= {-opts.screen_margin:+g}, the best of each motor frame x "
              f"gearhead family ({passed} passed, {len(ranked)} kept)",
-             "the unit enters through the plant's parameters (motor, gearhead, the screen's n_p; the problem's "
-             "springs) and its ratings through the rating groups' parameters: one NLP for all"]
-    if not ranked:
-        return UnitLoop((), n, task, fixed_task, passed, (*notes, "no unit passed the screen within the margin"),
-                        {"total_s": _time.perf_counter() - t_start})
-    from biped_ocp.pipeline.run import build_reference
-
-    reference = build_reference(loaded, biped)
-    prepared = _prepare(loaded, biped, catalog, ranked, biped.plant("voltage"))
-    with progress.stage(f"OCP in the loop: building the NLP ({n} intervals) for {len(prepared)} units"):
-        ocp = ocp_class(spec)(prepared[0].biped, spec, reference, prepared[0].ratings)
-    if not ocp.rating_groups:
-        notes.append("no rating of the units is imposed (ocp.constraints.ratings is off): judged after the "
-                     "re-simulation only")
+             "the first unit solved cold; every other from the first unit's optimum on the same NLP (the unit "
+             "enters through the plant's parameters and the rating groups' numbers), cold as well where that fails"]
     rows, first = [], None
-    for k, unit in enumerate(prepared, 1):
-        label = f"{unit.summary.motor} + {unit.summary.gearhead}"
-        with progress.stage(f"unit {k}/{len(prepared)}: {label} ({'cold' if first is None else 'warm'})"):
-            res, start, wall, iters = _solve_unit(ocp, unit, first, pipeline_result, cycle_s)
-            ok, verdict, peak, why = _judge(ocp, loaded, unit, res)
-        if k == 1 and res.success:
-            first = res
-        known = (fixed or {}).get((unit.summary.motor, unit.summary.gearhead))
-        rows.append(_row(unit, catalog, known or _fixed_verdict(loaded, unit, catalog), res, start, wall, iters, ok,
-                         verdict, peak, why))
+    for k, (rank, unit) in enumerate(ranked, 1):
+        label = f"{unit.motor} + {unit.gearhead}"
+        with progress.stage(f"unit {k}/{len(ranked)}: {label} ({'cold' if first is None else 'warm'})"):
+            out, model = _solve_unit(loaded, unit, opts.intervals, pipeline_result, first)
+        if first is None and out.success:
+            first = out
+        known = (fixed or {}).get((unit.motor, unit.gearhead))
+        rows.append(_row(rank, unit, catalog, known or _fixed_verdict(loaded, unit, model, catalog), out))
     return UnitLoop(tuple(rows), n, task, fixed_task, passed, tuple(notes),
-                    {"total_s": _time.perf_counter() - t_start, "setup_s": ocp.nlp.setup_time})
+                    {"total_s": _time.perf_counter() - t_start})
 
 
-def _fixed_verdict(loaded: LoadedProblem, unit: _Unit, catalog: Catalog) -> DesignVerdict:
+def _fixed_verdict(loaded: LoadedProblem, unit: UnitSummary, model: BipedModel, catalog: Catalog) -> DesignVerdict:
     """The fixed motion's step-3 design verdict with the unit (as ``size`` confirms one)."""
     from biped_ocp.pipeline.run import run_pipeline
     from biped_ocp.sizing.confirm import step3_verdict
 
-    s = unit.summary
-    with progress.stage(f"step 3 of the fixed motion with {s.motor} + {s.gearhead}"):
-        res = run_pipeline(loaded, unit.biped)
-    return step3_verdict(loaded, res, unit.biped, catalog, (catalog.motor(s.motor), catalog.gearhead(s.gearhead)),
-                         s.n_p)
+    with progress.stage(f"step 3 of the fixed motion with {unit.motor} + {unit.gearhead}"):
+        res = run_pipeline(loaded, model)
+    return step3_verdict(loaded, res, model, catalog, (catalog.motor(unit.motor), catalog.gearhead(unit.gearhead)),
+                         unit.n_p)
 
 
-def _row(unit: _Unit, catalog: Catalog, fixed: DesignVerdict | None, res: SolveResult, start: str, wall: float,
-         iters: int, ok: bool, verdict: DesignVerdict | None, peak: float, why: str) -> OptimizedUnit:
-    s = unit.summary
-    found = res.success and ok
+def _start(out: OcpOutcome) -> str:
+    """How the reported optimum was started: cold, from the first unit's optimum, or cold after that failed."""
+    kept = next((st for st in out.metadata.starts if st.reported), None)
+    if kept is not None:
+        return "warm" if "first unit" in kept.source else "cold after a failed warm start"
+    return "warm" if any("first unit" in st.start for st in out.stages) else "cold"
+
+
+def _why(out: OcpOutcome) -> str:
+    if not out.success:
+        return f"the OCP did not solve ({out.solve.status})"
+    rs = out.resimulation
+    if rs is not None and not rs.within_tolerance:
+        return "the optimum's open-loop re-simulation departs from it: " + rs.line()
+    return f"the optimum is {out.verdict}" if out.verdict != "ok" else "no ratings to judge by"
+
+
+def _row(rank: int, s: UnitSummary, catalog: Catalog, fixed: DesignVerdict | None, out: OcpOutcome) -> OptimizedUnit:
+    found = out.verdict == "ok" and out.design is not None
+    peak = max(out.metrics.peak_voltage_v.values(), default=math.nan) if out.success else math.nan
     return OptimizedUnit(
         motor=s.motor, gearhead=s.gearhead, frame=motor_frame(s.motor), family=catalog.gearhead(s.gearhead).family,
-        n_p={g: float(v) for g, v in s.n_p.items()}, mass_per_leg_kg=float(s.mass), screen_rank=unit.rank,
+        n_p={g: float(v) for g, v in s.n_p.items()}, mass_per_leg_kg=float(s.mass), screen_rank=rank,
         screen_margin=float(s.margin), screen_binding=s.binding, fixed_verdict=fixed,
-        outcome=FOUND if found else NOT_FOUND, ocp_status=res.status, start=start, objective=float(res.objective),
-        iterations=int(iters), wall_s=float(wall), peak_voltage_v=peak, resimulation_ok=ok,
-        verdict=verdict if found else None, why=why)
+        outcome=FOUND if found else NOT_FOUND, ocp_status=out.solve.status, start=_start(out),
+        objective=float(out.solve.objective), iterations=int(sum(st.iterations for st in out.stages)),
+        wall_s=float(out.timing.solve_s), peak_voltage_v=float(peak),
+        resimulation_ok=out.resimulation is not None and out.resimulation.within_tolerance,
+        verdict=out.design if found else None, why="" if found else _why(out))
