@@ -406,12 +406,15 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
     if out.elastic is not None:
         figures["elastic_slack"] = {k: _num(v) for k, v in out.elastic.slack.items()}
     figures["ocp_binding"] = binding
+    if loaded.problem.ocp.objective.clearance > 0:
+        figures["maximized"] = "clearance"  # the highest hop found for the design (best found, not a bound)
     kept = next((st.source for st in out.metadata.starts if st.reported), None)
     figures["start"] = "cold" if warm is None else (warm[1] if not out.metadata.starts else
                                                      f"{kept} (the warm start failed: solved cold too)")
     design = out.design if out.verdict == "ok" else None
     figures["design"] = design.status if design is not None else "no feasible motion found"
     return {"feasible": design is not None and design.status == "feasible",
+            "mass_kg": _actuator_mass(loaded, biped, _catalog_of(loaded)),
             "margin": _num(design.margin) if design is not None else None,
             "binding": design.binding if design is not None else f"no feasible motion found ({binding})",
             "energy_j": _num(m.energy_j["positive_work"]) if out.success else None,

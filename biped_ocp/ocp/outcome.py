@@ -30,7 +30,7 @@ GROUP_KINDS = {
     "flight_contact": "task", "flight_time": "task", "clearance": "task", "apex_height": "task",
     "average_speed": "task", "tracking_tolerance": "task", "swing_clearance": "task", "cycle_duration": "task",
     "stance_time": "regularization", "cycle_time": "regularization", "stance_contact": "regularization",
-    "peak_voltage_epigraph": "structure",
+    "peak_voltage_epigraph": "structure", "clearance_epigraph": "structure",
     "positive_work_epigraph": "structure", "periodicity": "structure", "base_x_anchor": "structure",
 }
 

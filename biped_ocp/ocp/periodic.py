@@ -316,6 +316,7 @@ class PeriodicOcp:
                           description=f"total vertical GRF >= {c.stance_contact.min_bw:g} BW in stance [N]")
         mid = disc.node_x[:, n_f // 2]
         mid_out = dict(zip(self.view.outputs.name_out(), self.view.outputs(mid, self.u[:, 0], self.p_expr)))
+        self.mid_flight_z = mid_out["contact_positions"][2::3]
         if c.clearance.enabled:
             nlp.constrain("clearance", mid_out["contact_positions"][2::3], lb=c.clearance.min_m, scale=0.01,
                           labels=frames, relax="lower",
@@ -360,6 +361,18 @@ class PeriodicOcp:
         if ob.smoothness:
             du = (u - ca.horzcat(u[:, 1:], self._wrap_controls(u[:, :1]))) / supply
             nlp.cost("smoothness", ca.sum1(mult * ca.sum2(du**2)), ob.smoothness)
+        if ob.clearance:
+            nlp.cost("clearance", -self._clearance_epigraph(), ob.clearance)
+
+    def _clearance_epigraph(self) -> ca.MX:
+        """The clearance at mid-flight, exact: one variable h <= the height of every contact point at the
+        flight's middle node; maximized, h is the lowest one's height [m]."""
+        c = self.spec.constraints.clearance
+        h = self.nlp.variable("clearance_height", (1, 1), lb=0.0, scale=0.01,
+                              guess=c.min_m if c.enabled else 0.01, labels=("h",))
+        self.nlp.constrain("clearance_epigraph", self.mid_flight_z - h, lb=0.0, scale=0.01, labels=self.frames,
+                           description="epigraph h <= every contact point's height at mid-flight [m]")
+        return h
 
     def _positive_work_epigraph(self) -> ca.MX:
         """The positive electrical work per cycle, exact: one variable s >= max(U i, 0) per kept joint and

@@ -168,6 +168,34 @@ def pareto_figure(rows: Sequence[dict[str, Any]], folder: Path) -> tuple[Path, s
     return path, "Pareto fronts: actuator mass against energy (both minimized) and against margin (maximized)"
 
 
+def frontier_figure(rows: Sequence[dict[str, Any]], folder: Path) -> tuple[Path, str] | None:
+    """The task frontier of OCP jobs that maximize the clearance: per design, the highest hop found with the
+    motion optimized for it (feasible designs filled), against its actuator mass."""
+    pts = [r for r in rows if r["status"] == "ok" and (r.get("figures") or {}).get("maximized") == "clearance"
+           and r["figures"].get("clearance_mid_flight_m") is not None and r.get("mass_kg") is not None
+           and r["figures"].get("verdict") == "ok"]
+    if not pts:
+        return None
+    fig, ax = plt.subplots(figsize=(8, 4.6))
+    for ok, style in ((False, dict(facecolors="none", edgecolors="#999999")), (True, dict(c="#4e79a7"))):
+        sel = [r for r in pts if bool(r.get("feasible")) == ok]
+        ax.scatter([r["mass_kg"] for r in sel], [100 * r["figures"]["clearance_mid_flight_m"] for r in sel], s=22,
+                   label="every limit holds" if ok else "a limit exceeded on the re-simulation", **style)
+    for r in pts:
+        ax.annotate(" ".join(str(v) for v in r["params"].values())[:28], (r["mass_kg"],
+                    100 * r["figures"]["clearance_mid_flight_m"]), fontsize=6, alpha=0.7)
+    ax.set_xlabel("actuator mass, motors + gearheads, both legs [kg]")
+    ax.set_ylabel("highest clearance found at mid-flight [cm]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = folder / "frontier.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path, (f"Task frontier of {len(pts)} designs: the highest hop found with the motion optimized for each "
+                  "(the best found over its starts, not a bound), against its actuator mass")
+
+
 def rank(rows: Sequence[dict[str, Any]], objective: str) -> list[dict[str, Any]]:
     """Designs that ran, best first: the feasible ones by ``objective`` (``mass``, ``energy``,
     ``margin``; ties by margin), then the infeasible ones closest to feasible (largest margin)."""
@@ -250,6 +278,10 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
     parts.append(f"<figure><img src='figures/{e(par[0].name)}'><figcaption>{e(par[1])}</figcaption></figure>"
                  if par else "<p>No design has both a mass and an energy figure (explicit units have no catalog "
                              "mass).</p>")
+    front = frontier_figure(rows, final_fig)
+    if front is not None:
+        parts.append("<h2>Task frontier</h2>")
+        parts.append(f"<figure><img src='figures/{e(front[0].name)}'><figcaption>{e(front[1])}</figcaption></figure>")
     parts.append(f"<h2>Best designs by {e(objective)}</h2>")
     if ranked and not ranked[0].get("feasible"):
         parts.append("<p>No design is feasible; these are the closest (largest margin).</p>")

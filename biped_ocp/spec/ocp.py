@@ -263,6 +263,10 @@ class Objective(Frozen):
         Weight of int |q - q_ref|^2 dt [1/(rad^2 s)].
     smoothness : float
         Weight of sum (U_{k+1} - U_k)^2 / supply^2 [1].
+    clearance : float
+        Weight of the clearance at mid-flight (the lowest contact point's height, through one epigraph
+        variable), maximized: the objective gets -weight x clearance [1/m]. Needs the flight phase
+        (``constraints.flight_time``): the highest hop the units can do within their ratings.
     """
 
     joule_losses: _Weight = 0.0
@@ -270,10 +274,11 @@ class Objective(Frozen):
     peak_voltage: _Weight = 0.0
     tracking: _Weight = 0.0
     smoothness: _Weight = 0.0
+    clearance: _Weight = 0.0
 
     @model_validator(mode="after")
     def _something(self) -> "Objective":
-        terms = ("joule_losses", "positive_work", "peak_voltage", "tracking", "smoothness")
+        terms = ("joule_losses", "positive_work", "peak_voltage", "tracking", "smoothness", "clearance")
         if all(getattr(self, t) == 0 for t in terms):
             raise FieldProblems([((), f"all objective weights are zero; allowed: at least one of "
                                   f"{', '.join(terms)} > 0")])
@@ -716,6 +721,10 @@ class Ocp(Frozen):
         if self.anchor == "reference" and c.flight_time.enabled:
             out.append((("constraints", "flight_time", "enabled"), "value true: anchor 'reference' has no flight "
                         "phase; allowed: false"))
+        if self.objective.clearance > 0 and not c.flight_time.enabled:
+            out.append((("objective", "clearance"), f"value {self.objective.clearance}: the clearance is measured at "
+                        "mid-flight, and the problem has no flight phase; allowed: 0, or constraints.flight_time "
+                        "enabled"))
         if self.objective.tracking > 0 and self.anchor != "reference":
             out.append((("objective", "tracking"), f"value {self.objective.tracking}: a tracking term needs the "
                         "reference's time; allowed: 0, or anchor 'reference'"))
