@@ -132,6 +132,9 @@ def _type(spec: dict) -> str:
 
 
 def _range(spec: dict) -> str:
+    members = [s for s in spec.get("anyOf", []) if s.get("type") != "null"]
+    if len(members) == 1:  # an optional field: its bounds are its one non-null member's
+        spec = {**members[0], **spec}
     parts = []
     for key, word in (("minimum", ">="), ("exclusiveMinimum", ">"), ("maximum", "<="), ("exclusiveMaximum", "<"),
                       ("minItems", "items >="), ("maxItems", "items <=")):
