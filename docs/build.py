@@ -43,6 +43,13 @@ EXAMPLES = {
     "size": Example("sizing.md", ("size", "problems/biobiped1_hopping.yaml", "pipeline.duration_s=0.32",
                                   "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0]", "sizing.confirm=1",
                                   "sizing.shortlist=1", "--out", "report")),
+    "size_ocp": Example("sizing.md", ("size", "problems/biobiped1_hopping_sizing.yaml", "--ocp", "pipeline.duration_s=0.7",
+                                      "report.animation=false", "sizing.motor_families=[RE]",
+                                      "sizing.lever_ratios=[3.0, 4.0]", "sizing.confirm=1", "sizing.shortlist=1",
+                                      "sizing.ocp.units=2", "ocp.mesh.intervals=12", "ocp.continuation=[]",
+                                      "ocp.settle_cycles=1", "contact.smoothing_m=3.0e-3",
+                                      "contact.friction_velocity_m_per_s=0.3", "ocp.resimulation.velocity_tolerance=1.0",
+                                      "ocp.resimulation.current_tolerance=1.0", "--out", "report")),
     "compare": Example("compare.md", ("compare", "problems/biobiped1_hopping.yaml", "310007+166940",
                                       "148867+223089@hip=3,knee=3,ankle=3", "pipeline.duration_s=0.32",
                                       "--out", "report")),
@@ -59,6 +66,7 @@ REFERENCES = {
     "problem": ("problem.md", "problem.schema.json", "", ""),
     "robot": ("problem.md", "robot.schema.json", "", "robot."),
     "sizing": ("sizing.md", "problem.schema.json", "Sizing", "sizing."),
+    "sizing_ocp": ("sizing.md", "problem.schema.json", "SizingOcp", "sizing.ocp."),
     "sweep": ("batch.md", "sweep.schema.json", "", ""),
     "ocp": ("optimize.md", "problem.schema.json", "Ocp", "ocp."),
 }
@@ -132,6 +140,9 @@ def _type(spec: dict) -> str:
 
 
 def _range(spec: dict) -> str:
+    members = [s for s in spec.get("anyOf", []) if s.get("type") != "null"]
+    if len(members) == 1:  # an optional field: its bounds are its one non-null member's
+        spec = {**members[0], **spec}
     parts = []
     for key, word in (("minimum", ">="), ("exclusiveMinimum", ">"), ("maximum", "<="), ("exclusiveMaximum", "<"),
                       ("minItems", "items >="), ("maxItems", "items <=")):
