@@ -691,28 +691,3 @@ def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[floa
         with progress.stage(f"sensitivity report: {folder}"):
             report = write_sensitivity_report(study, folder)
     return SensitivityOutcome(study=study, report=report)
-
-
-def ocp_shortlist(loaded: LoadedProblem, units: int = 10, intervals: int | None = None, cold: int = 1,
-                  biped: BipedModel | None = None, out_dir: str | Path | None = None, write: bool = True):
-    """Discrete unit choice (``biped-ocp ocp-shortlist``): the sizing screen on the OCP optimum's demands,
-    then the OCP for each of the best ``units`` feasible catalog units, warm-started one from the other.
-
-    Returns a :class:`biped_ocp.ocp.shortlist.ShortlistOutcome`; writes ``<report folder>/ocp_shortlist``
-    (or ``out_dir``) with shortlist.json, shortlist.csv and index.html.
-    """
-    from biped_ocp.errors import UserError
-    from biped_ocp.ocp.shortlist import ocp_shortlist as _shortlist
-
-    if loaded.problem.ocp is None:
-        raise UserError(f"{loaded.path}: the problem has no 'ocp' section; allowed: a problem with one "
-                        "(see problems/ocp_hopping.yaml)")
-    folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "ocp_shortlist"
-    if write:
-        check_output(folder, "ocp_shortlist")
-    outcome = _shortlist(loaded, units, intervals, cold, biped or model(loaded))
-    if write:
-        from biped_ocp.report.ocp_report import write_shortlist_report
-
-        write_shortlist_report(outcome, folder)
-    return outcome

@@ -416,28 +416,6 @@ def test_reports_of_earlier_releases_are_recognized_by_their_own_names():
     assert all(LEGACY["sensitivity"][1](n) for n in SENSITIVITY_FILES)
 
 
-def test_the_shortlist_writer_is_staged_too(tmp_path, monkeypatch):
-    """``ocp-shortlist`` solves an OCP per unit (minutes), so its writer is checked in this process with a
-    stand-in outcome: a second report replaces the first; ENOSPC while moving it in leaves the first."""
-    from types import SimpleNamespace as NS
-
-    from biped_ocp.report.ocp_report import write_shortlist_report
-    from biped_ocp.report.staging import OutputWriteError
-
-    row = NS(screen_rank=1, ocp_rank=1, mass_rank=1, motor="m", gearhead="g", n_p={"hip": 3.0}, mass_kg=1.0,
-             screen_margin=0.1, screen_binding="voltage", status="Solve_Succeeded", objective=1.0, iterations=3,
-             wall_s=1.0, peak_voltage_v=2.0, cold=None)
-    outcome = NS(to_dict=lambda: {"rows": 1}, rows=[row], problem_name="p", notes=["n"], screened=1, feasible_units=1,
-                 base={"status": "Solve_Succeeded", "iterations": 1, "objective": 1.0, "wall_s": 1.0})
-    out = write_shortlist_report(outcome, tmp_path / "sl")
-    assert read_owner(out).files == ("index.html", "shortlist.csv", "shortlist.json")
-    before = _tree(out)
-    monkeypatch.setenv("BIPED_OCP_FAULT", "ocp_shortlist.install:enospc")
-    with pytest.raises(OutputWriteError, match=f"the previous report at {out} is unchanged"):
-        write_shortlist_report(outcome, out)
-    assert _tree(out) == before and sorted(p.name for p in tmp_path.iterdir()) == ["sl"]
-
-
 def test_an_edited_record_never_moves_files_outside_the_folder(tmp_path):
     """A marker whose entries are paths (``../x``) is not taken as a record: the folder is refused."""
     import json

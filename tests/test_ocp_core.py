@@ -463,30 +463,6 @@ def test_step_control_halves_a_contact_step_whose_objective_jumps():
     assert float(plant_p[ocp_final.plant.p["contact_smoothing"]][0]) == 1e-3
 
 
-def test_shortlist_cold_solve_uses_the_step_control():
-    """The ocp-shortlist's cold solve (one mesh, the problem's contact continuation) halves a jumping contact
-    step as solve_ocp does: the same attempts, the same final objective and iterations in total."""
-    from biped_ocp.ocp.run import solve_ocp
-    from biped_ocp.ocp.running import ocp_class
-    from biped_ocp.ocp.shortlist import cold_solve
-    from biped_ocp.pipeline.run import build_reference, run_pipeline
-
-    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
-        "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]",
-        "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false",
-        "ocp.step_control.objective_rise=1e-4"])  # below the 0.3 -> 1 mm step's rise: the step is halved
-    biped = api.model(loaded)
-    reference = build_reference(loaded, biped)
-    pipeline_result = run_pipeline(loaded, biped, reference)
-    full = solve_ocp(loaded, biped, pipeline_result, resim=False)
-    assert len(full.stages) > 2  # halved
-    spec = loaded.problem.ocp
-    ocp = ocp_class(spec)(biped, spec, reference, problem_unit_ratings(loaded, biped))
-    res, wall, iterations = cold_solve(ocp, pipeline_result, loaded.problem.reference.cycle_s, ocp.plant.p_value())
-    assert iterations == sum(st.iterations for st in full.stages)
-    assert res.objective == full.solve.objective and wall > 0
-
-
 def test_step_control_logic_with_scripted_attempts():
     """halve_contact_step on scripted outcomes (start 4 of the 4-start ocp_hopping run): the step fails, a
     halfway stage is accepted, the step jumps from it, a second halfway is accepted, the step fails. The
@@ -667,7 +643,6 @@ def test_rating_groups_keep_the_per_point_derivatives():
     (a, b), (pa, pb), why, jac = _hessians(loaded, api.model(loaded), seed=6)
     assert why == "yes" and jac and pa == pb
     np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())
-
 
 
 def test_another_degree_on_the_same_mesh_is_interpolated_not_copied(hopping_biped):

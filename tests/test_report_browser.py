@@ -25,6 +25,13 @@ WIDTH = 1280
 SHORT = "pipeline.duration_s=0.32"
 TINY_OCP = ["ocp.mesh.intervals=16", "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
             "ocp.elastic.enabled=false", "ocp.starts.from_store=false"]
+SIZING = PROBLEMS / "biobiped1_hopping_sizing.yaml"
+#: size --ocp on a coarse loop (12 intervals, soft contact, two units; as tests/test_unit_loop.py)
+SIZING_TOY = ["pipeline.duration_s=0.7", "report.animation=false", "ocp.mesh.intervals=12", "ocp.settle_cycles=1",
+              "ocp.continuation=[]", "contact.smoothing_m=3.0e-3", "contact.friction_velocity_m_per_s=0.3",
+              "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
+              "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0, 4.0]", "sizing.confirm=1",
+              "sizing.shortlist=1", "sizing.ocp.units=2", "sizing.ocp.screen_margin=1.0"]
 SWEEP = f"""\
 description: "two lever ratios, analytic screen of the problem's unit"
 base: {HOPPING}
@@ -49,8 +56,7 @@ def report_commands(out: Path) -> dict[str, list[str]]:
                     "--out", str(out / "compare")],
         "batch": ["batch", str(sweep), "--workers", "1", "--out", str(out / "batch")],
         "optimize": ["optimize", OCP, *TINY_OCP, "--out", str(out / "optimize")],
-        "ocp-shortlist": ["ocp-shortlist", OCP, *TINY_OCP, "--units", "2", "--cold", "0", "--intervals", "16",
-                          "--out", str(out / "ocp-shortlist")],
+        "size-ocp": ["size", str(SIZING), *SIZING_TOY, "--ocp", "--out", str(out / "size-ocp")],
         "sensitivity": ["sensitivity", HOPPING, SHORT, "--cutoffs", "10", "--turnarounds", "20", "--no-convergence",
                         "--out", str(out / "sensitivity")],
     }

@@ -71,7 +71,7 @@ def test_each_unit_is_optimized_with_its_own_ratings_and_judged(sized):
         assert row.rating == pytest.approx(catalog.gearhead(u.gearhead).max_intermittent_torque, rel=1e-12)
         assert u.verdict.margin == pytest.approx(1 - max(r.utilization for r in u.verdict.limits
                                                          if math.isfinite(r.utilization)), abs=1e-12)
-    assert loop.units[0].start == "cold" and loop.units[0].outcome == FOUND
+    assert loop.units[0].start.startswith("cold") and loop.units[0].outcome == FOUND
     assert all(u.start == "warm" for u in loop.units[1:])
     assert any(u.verdict is not None for u in loop.units)
 

@@ -5,11 +5,13 @@
 1. candidates (:func:`candidate_units`): the screen's unit types (one unit on every joint, each joint
    at its best n_p) whose screen margin is at least ``-sizing.ocp.screen_margin``, the best of each
    motor frame x gearhead family in the screen's order, the first ``sizing.ocp.units``;
-2. one NLP, built for the first candidate (its plant parameters and ratings); every other candidate
-   enters through the plant's parameter vector and :meth:`PeriodicOcp.set_ratings` (no rebuild);
-3. the first candidate solved cold (the pipeline's guess through the problem's continuation, on one
-   mesh), every other warm-started from that optimum (one source for all: a unit's result does not
-   depend on the order of the others), and cold where the warm start fails;
+2. each candidate's OCP solved as ``optimize`` solves the problem with that unit on every joint
+   (:func:`biped_ocp.ocp.run.solve_ocp`): the first cold (the pipeline's guess through the problem's
+   continuation and starts), every other from the first unit's optimum (one source for all: a unit's
+   result does not depend on the order of the others), and cold as well where that fails; the
+   transcription store keys by the NLP's structure, so every unit runs on the NLP built for the first
+   (its plant parameters and ratings change, :meth:`PeriodicOcp.use_unit`);
+3. (the fixed motion's step 3 with the unit, where ``size`` did not confirm it already);
 4. each optimum re-simulated open loop and judged by the one design verdict
    (:func:`biped_ocp.ocp.judge.judge_optimum`), as any simulated trajectory is.
 
@@ -292,10 +294,11 @@ def optimize_units(loaded: LoadedProblem, biped: BipedModel, pipeline_result: Pi
         label = f"{unit.motor} + {unit.gearhead}"
         with progress.stage(f"unit {k}/{len(ranked)}: {label} ({'cold' if first is None else 'warm'})"):
             out, model = _solve_unit(loaded, unit, opts.intervals, pipeline_result, first)
+        known = (fixed or {}).get((unit.motor, unit.gearhead))
+        rows.append(_row(rank, unit, catalog, known or _fixed_verdict(loaded, unit, model, catalog), out,
+                         warm=first is not None))
         if first is None and out.success:
             first = out
-        known = (fixed or {}).get((unit.motor, unit.gearhead))
-        rows.append(_row(rank, unit, catalog, known or _fixed_verdict(loaded, unit, model, catalog), out))
     return UnitLoop(tuple(rows), n, task, fixed_task, passed, tuple(notes),
                     {"total_s": _time.perf_counter() - t_start})
 
@@ -311,12 +314,15 @@ def _fixed_verdict(loaded: LoadedProblem, unit: UnitSummary, model: BipedModel, 
                          unit.n_p)
 
 
-def _start(out: OcpOutcome) -> str:
-    """How the reported optimum was started: cold, from the first unit's optimum, or cold after that failed."""
+def _start(out: OcpOutcome, warm: bool) -> str:
+    """How the reported optimum was started: cold (the problem's continuation; its stored neighbour, if
+    the store had one, solved beside it), from the first unit's optimum, or cold after that failed."""
     kept = next((st for st in out.metadata.starts if st.reported), None)
+    if not warm:
+        return "cold" if kept is None or kept.source.startswith("initial guess") else f"cold, best start: {kept.source}"
     if kept is not None:
         return "warm" if "first unit" in kept.source else "cold after a failed warm start"
-    return "warm" if any("first unit" in st.start for st in out.stages) else "cold"
+    return "warm"
 
 
 def _why(out: OcpOutcome) -> str:
@@ -328,14 +334,15 @@ def _why(out: OcpOutcome) -> str:
     return f"the optimum is {out.verdict}" if out.verdict != "ok" else "no ratings to judge by"
 
 
-def _row(rank: int, s: UnitSummary, catalog: Catalog, fixed: DesignVerdict | None, out: OcpOutcome) -> OptimizedUnit:
+def _row(rank: int, s: UnitSummary, catalog: Catalog, fixed: DesignVerdict | None, out: OcpOutcome,
+         warm: bool) -> OptimizedUnit:
     found = out.verdict == "ok" and out.design is not None
     peak = max(out.metrics.peak_voltage_v.values(), default=math.nan) if out.success else math.nan
     return OptimizedUnit(
         motor=s.motor, gearhead=s.gearhead, frame=motor_frame(s.motor), family=catalog.gearhead(s.gearhead).family,
         n_p={g: float(v) for g, v in s.n_p.items()}, mass_per_leg_kg=float(s.mass), screen_rank=rank,
         screen_margin=float(s.margin), screen_binding=s.binding, fixed_verdict=fixed,
-        outcome=FOUND if found else NOT_FOUND, ocp_status=out.solve.status, start=_start(out),
+        outcome=FOUND if found else NOT_FOUND, ocp_status=out.solve.status, start=_start(out, warm),
         objective=float(out.solve.objective), iterations=int(sum(st.iterations for st in out.stages)),
         wall_s=float(out.timing.solve_s), peak_voltage_v=float(peak),
         resimulation_ok=out.resimulation is not None and out.resimulation.within_tolerance,
