@@ -463,7 +463,7 @@ def catalog_preselect(motor: str | None = None, gearhead: str | None = None,
 
 def batch(sweep: str | Path, workers: int | None = None, scheduler: str | None = None, resume: bool = False,
           retry_failed: bool = False, timeout_s: float | None = None, out_dir: str | Path | None = None,
-          on_event: Any = None) -> Any:
+          on_event: Any = None, wait_s: float = 0.0) -> Any:
     """Run a sweep file (:mod:`biped_ocp.batch`): jobs in parallel, each recorded in SQLite as it finishes.
 
     Parameters
@@ -482,6 +482,8 @@ def batch(sweep: str | Path, workers: int | None = None, scheduler: str | None =
         Output folder (default ``reports/<sweep name>``).
     on_event : callable, optional
         Progress callback ``on_event(kind, **info)`` (see :func:`biped_ocp.batch.run_sweep`).
+    wait_s : float
+        Wait up to this long for another driver of the same store to finish [s] (0: refuse at once).
 
     Returns
     -------
@@ -492,7 +494,7 @@ def batch(sweep: str | Path, workers: int | None = None, scheduler: str | None =
 
     options = BatchOptions(workers=workers, scheduler=scheduler, resume=resume or retry_failed,
                            retry_failed=retry_failed, timeout_s=timeout_s,
-                           out_dir=Path(out_dir) if out_dir is not None else None)
+                           out_dir=Path(out_dir) if out_dir is not None else None, wait_s=wait_s)
     return run_sweep(load_sweep(sweep), options, on_event=on_event)
 
 

@@ -262,7 +262,8 @@ def _damage(db: Path, how: str) -> None:
         db.write_bytes(data[:len(data) // 2 + 100])
     elif how == "not sqlite":
         db.write_text("id,status\n1,ok\n", encoding="utf-8")
-    elif how == "empty":
+    elif how == "empty with its log":
+        db.with_name(db.name + "-wal").write_bytes(data[:4096])
         db.write_bytes(b"")
     else:
         db.unlink()
@@ -280,7 +281,8 @@ def _damage(db: Path, how: str) -> None:
 
 
 STORES = {"damaged": "the database is damaged", "truncated": "the database is damaged",
-          "not sqlite": "not an SQLite database (a foreign file)", "empty": "the file is empty (truncated?)",
+          "not sqlite": "not an SQLite database (a foreign file)",
+          "empty with its log": "the file is empty but its write-ahead log batch.sqlite-wal is not",
           "foreign": "an SQLite database of something else (tables ['photos']",
           "older schema": "a store of an older or other schema (its jobs table has no column kind, problem, status",
           "newer schema": "written by a newer biped-ocp (store schema 7"}
@@ -321,6 +323,79 @@ def test_a_second_driver_of_one_store_is_refused(tmp_path, batch_folder):
     _, err = first.communicate(timeout=300)
     assert first.returncode == 0, err[-3000:]
     assert "1 jobs, 1 already recorded, 0 to run" in err
+
+
+@pytest.mark.parametrize("resume", [False, True])
+def test_an_empty_store_is_a_new_one(tmp_path, batch_folder, resume):
+    """A 0-byte store (a driver killed as it created the file, before SQLite wrote a page) holds no
+    data: the sweep runs into it as into a new store, with or without --resume."""
+    out = tmp_path / "out"
+    out.mkdir()
+    shutil.copy(batch_folder / MARKER, out / MARKER)
+    (out / "batch.sqlite").write_bytes(b"")
+    proc = _cli(["batch", str(_sweep(tmp_path)), "--out", str(out), *(["--resume"] if resume else [])], tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "1 jobs, 0 already recorded, 1 to run" in proc.stderr, proc.stderr[-3000:]
+    with sqlite3.connect(out / "batch.sqlite") as con:
+        assert con.execute("SELECT status FROM jobs").fetchall() == [("ok",)]
+
+
+def _stopped_driver(tmp_path: Path, out: Path) -> subprocess.Popen:
+    """A driver of ``out``'s store that stopped itself (SIGSTOP) holding the store's lock."""
+    env = {k: v for k, v in os.environ.items() if k != "CI"}
+    env["BIPED_OCP_FAULT"] = "store.locked:stop"
+    first = subprocess.Popen([sys.executable, "-m", "biped_ocp", "batch", str(_sweep(tmp_path)), "--out", str(out),
+                              "--resume"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                             cwd=tmp_path, stdin=subprocess.DEVNULL)
+    _, status = os.waitpid(first.pid, os.WUNTRACED)
+    assert os.WIFSTOPPED(status), status
+    return first
+
+
+def test_a_second_driver_waits_at_most_its_wait(tmp_path, batch_folder):
+    """--wait 1 with the store held: the line says for whom it waits, then it is refused (exit 2)."""
+    out = tmp_path / "out"
+    shutil.copytree(batch_folder, out)
+    first = _stopped_driver(tmp_path, out)
+    try:
+        second = _cli(["batch", str(_sweep(tmp_path)), "--out", str(out), "--resume", "--wait", "1"], tmp_path)
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
+    first.communicate(timeout=300)
+    assert second.returncode == 2, second.stderr[-3000:]
+    assert f"waiting for the driver holding {out / 'batch.sqlite'} (pid {first.pid}) to finish, at most 1 s" \
+        in second.stderr, second.stderr[-3000:]
+    _one_paragraph(second, f"{out / 'batch.sqlite'} is in use by another batch driver after waiting 1 s")
+
+
+def test_a_second_driver_that_waits_runs_what_is_left(tmp_path, batch_folder):
+    """--wait 300: the second driver runs once the first has finished, and finds nothing left to run."""
+    out = tmp_path / "out"
+    shutil.copytree(batch_folder, out)
+    first = _stopped_driver(tmp_path, out)
+    env = {k: v for k, v in os.environ.items() if k not in ("CI", "BIPED_OCP_FAULT")}
+    second = subprocess.Popen([sys.executable, "-m", "biped_ocp", "batch", str(_sweep(tmp_path)), "--out", str(out),
+                               "--resume", "--wait", "300"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True, env=env, cwd=tmp_path, stdin=subprocess.DEVNULL)
+    try:
+        line = ""
+        while "waiting for the driver" not in line:  # the second driver is blocked on the lock now
+            line = second.stderr.readline()
+            assert line, "the second driver ended without waiting"
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
+    _, err = second.communicate(timeout=300)
+    first.communicate(timeout=300)
+    assert first.returncode == 0 and second.returncode == 0, err[-3000:]
+    assert "1 jobs, 1 already recorded, 0 to run" in err, err[-3000:]
+
+
+@pytest.mark.parametrize("wait", ["-1", "nan", "1e9"])
+def test_a_bad_wait_is_refused(tmp_path, wait):
+    proc = _cli(["batch", str(_sweep(tmp_path)), "--out", str(tmp_path / "out"), "--wait", wait], tmp_path)
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    _one_paragraph(proc, "allowed: 0 to 86400 seconds")
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_failed_write_to_the_store_is_a_message(tmp_path):

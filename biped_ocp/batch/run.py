@@ -22,7 +22,7 @@ from biped_ocp.batch.engines import DaskEngine, LocalEngine
 from biped_ocp.batch.export import write_csv, write_parquet
 from biped_ocp.batch.jobs import run_job
 from biped_ocp.batch.plan import JobSpec, plan_jobs
-from biped_ocp.batch.store import Store
+from biped_ocp.batch.store import Store, holds_data
 from biped_ocp.errors import UserError
 from biped_ocp.report.staging import MARKER, StagedReport, claim, read_owner
 from biped_ocp.spec.sweep import LoadedSweep
@@ -60,6 +60,8 @@ class BatchOptions:
         the compiled code is built once and the workers load it from the disk cache.
     report : bool
         Write the CSV/Parquet tables, the HTML report and the best designs' reports.
+    wait_s : float
+        How long to wait for another driver of the same store to finish [s] (0: refuse at once).
     """
 
     workers: int | None = None
@@ -70,6 +72,7 @@ class BatchOptions:
     out_dir: Path | None = None
     warm: bool = True
     report: bool = True
+    wait_s: float = 0.0
 
 
 @dataclass
@@ -177,7 +180,7 @@ def run_sweep(sweep: LoadedSweep, options: BatchOptions = BatchOptions(), on_eve
     out = Path(options.out_dir) if options.out_dir is not None else Path("reports") / sweep.name
     db_path = out / DB_NAME
     resume = options.resume or options.retry_failed
-    if db_path.exists() and not resume:
+    if holds_data(db_path) and not resume:
         raise UserError(f"{db_path} exists (a previous run of this sweep); continue it with --resume (and "
                         "--retry-failed to re-run its failed jobs), or choose another --out folder")
     _claim(out)
@@ -212,7 +215,7 @@ def _drive(sweep: LoadedSweep, options: BatchOptions, jobs: list[JobSpec], engin
            out: Path, emit: Event, start: float) -> BatchSummary:
     """Run the pending jobs of a claimed folder (see :func:`run_sweep`)."""
     db_path = out / DB_NAME
-    with Store(db_path) as store:
+    with Store(db_path, options.wait_s) as store:
         store.set_meta(sweep=sweep.name, file=str(sweep.path), description=sweep.sweep.description,
                        jobs=len(jobs))
         todo = _pending(jobs, store, options.retry_failed)

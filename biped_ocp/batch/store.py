@@ -5,11 +5,14 @@ happens (a resumed sweep, a Dask task run twice after a lost worker). Rows are w
 the process that drives the sweep, in WAL mode with one transaction per job, so a kill -9 loses
 at most the jobs in flight, never a committed one and never half a row.
 
-An existing file is checked before anything is written to it (:class:`Store`): an SQLite file at
+An existing file is checked before anything is written to it (:class:`Store`; a 0-byte file, left by
+a driver killed as it created the store, holds nothing and is used as a new one): an SQLite file at
 all, not damaged (``PRAGMA quick_check``), this schema (``PRAGMA user_version`` and the ``jobs``
 columns). A file that fails is refused with :class:`StoreError` (exit 2) and left as it was. The
 driving process holds an exclusive lock on the file (``flock``) while it runs, so a second driver
-of the same store is refused instead of running the pending jobs a second time. A failed write (a
+of the same store waits for it (at most ``wait_s``, the CLI's ``--wait``; default: not at all) and is
+then refused, instead of running the pending jobs a second time; one that gets the lock after the
+first finished runs only what is left. A failed write (a
 full disk) is a :class:`StoreError` naming what is kept.
 
 Fault points (:mod:`biped_ocp.faults`): ``store.open`` (before the checks), ``store.locked`` (the
@@ -26,7 +29,7 @@ import time
 from pathlib import Path
 from typing import Any, Iterable
 
-from biped_ocp import faults
+from biped_ocp import faults, progress
 from biped_ocp.batch.plan import JobSpec
 from biped_ocp.errors import UserError
 
@@ -62,6 +65,9 @@ CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY NOT NULL, value TEXT NOT N
 COLUMNS = ("id", "sweep", "idx", "kind", "params", "problem", "status", "feasible", "margin", "binding", "mass_kg",
            "energy_j", "figures", "error", "wall_s", "worker", "rss_mb", "attempts", "finished_at")
 
+#: Seconds between two tries at a store's lock while waiting for another driver (``wait_s``).
+LOCK_POLL_S = 0.5
+
 _HEADER = b"SQLite format 3\x00"
 _WHAT_TO_DO = ("the file was not modified; keep it for inspection, and run the sweep into a new folder (--out), "
                "or move the file away and run the sweep again without --resume")
@@ -73,6 +79,21 @@ class StoreError(UserError):
 
 def _refuse(path: Path, why: str) -> StoreError:
     return StoreError(f"{path}: {why}: {_WHAT_TO_DO}")
+
+
+def holds_data(path: Path) -> bool:
+    """The store file exists with content: a 0-byte file (a driver killed as it created the store, before
+    SQLite wrote its first page) holds no data and is used as a new store, unless its write-ahead log
+    (``<store>-wal``) holds what was written."""
+    if not path.exists():
+        return False
+    if path.is_file() and path.stat().st_size == 0:
+        wal = path.with_name(path.name + "-wal")
+        if wal.exists() and wal.stat().st_size > 0:
+            raise _refuse(path, f"the file is empty but its write-ahead log {wal.name} is not (a store whose "
+                                "writer was killed)")
+        return False
+    return True
 
 
 def _check_header(path: Path) -> None:
@@ -108,6 +129,21 @@ def _check_contents(db: sqlite3.Connection, path: Path) -> None:
                             f"{', '.join(missing)}); this version cannot resume it")
 
 
+def _holder(fd: int) -> str:
+    """Who holds the lock of the open file ``fd``, in words: "pid N" from Linux's /proc/locks, else "pid unknown"."""
+    try:
+        st = os.fstat(fd)
+        with open("/proc/locks", encoding="ascii") as fh:
+            for line in fh:
+                parts = line.split()
+                dev_ino = parts[5].split(":") if len(parts) > 5 else []
+                if "FLOCK" in parts[1:2] and len(dev_ino) == 3 and int(dev_ino[2]) == st.st_ino:
+                    return f"pid {parts[4]}"
+    except (OSError, ValueError, IndexError):
+        pass
+    return "pid unknown"
+
+
 def _write_failed(path: Path, exc: Exception, what: str) -> StoreError:
     return StoreError(f"{path}: {what} failed ({exc}; a full disk?): every job recorded before is kept; free some "
                       "space and run the same command with --resume to finish the sweep")
@@ -128,10 +164,11 @@ class Store:
         as a store; the file is left as it was.
     """
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, wait_s: float = 0.0):
         self.path = Path(path)
+        self.wait_s = float(wait_s)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        existed = self.path.exists()
+        existed = holds_data(self.path)
         faults.inject("store.open", self.path)
         if existed:
             _check_header(self.path)
@@ -149,15 +186,29 @@ class Store:
             raise
 
     def _take_lock(self) -> int:
+        """The store's lock, taken at once or within ``wait_s`` seconds (a line says whom it waits for)."""
         fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
-            raise StoreError(f"{self.path} is in use by another batch driver (a `biped-ocp batch` of this sweep is "
-                             "running): wait until it has finished, then run the command again (--resume runs "
-                             "what is left)") from None
-        return fd
+        deadline = time.monotonic() + self.wait_s
+        said = False
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                return fd
+            except BlockingIOError:
+                if time.monotonic() >= deadline:
+                    os.close(fd)
+                    raise self._in_use(said) from None
+            if not said:
+                progress.note(f"waiting for the driver holding {self.path} ({_holder(fd)}) to finish, at most "
+                              f"{self.wait_s:g} s (--wait)")
+                said = True
+            time.sleep(min(LOCK_POLL_S, max(0.0, deadline - time.monotonic())))
+
+    def _in_use(self, waited: bool) -> StoreError:
+        after = f" after waiting {self.wait_s:g} s" if waited else ""
+        return StoreError(f"{self.path} is in use by another batch driver{after} (a `biped-ocp batch` of this sweep "
+                          "is running): wait until it has finished, then run the command again (--resume runs what "
+                          "is left), or give --wait SECONDS to wait for it")
 
     def _open(self, existed: bool) -> None:
         if existed:

@@ -68,6 +68,8 @@ def batch(sweep: Annotated[Path, typer.Argument(help="sweep YAML file", show_def
           retry_failed: Annotated[bool, typer.Option(help="also re-run failed and timed-out jobs")] = False,
           timeout: Annotated[Optional[float], typer.Option(help="per-job wall-time limit [s]")] = None,
           out: Annotated[Optional[Path], typer.Option(help="output folder (default reports/<sweep name>)")] = None,
+          wait: Annotated[float, typer.Option(help="wait up to this long [s] for another driver of the same store "
+                                                   "to finish (default 0: refuse at once)")] = 0.0,
           ) -> None:
     """Run a sweep of designs in parallel, each recorded in SQLite as it finishes; report at the end."""
     from biped_ocp import api
@@ -75,10 +77,13 @@ def batch(sweep: Annotated[Path, typer.Argument(help="sweep YAML file", show_def
     if timeout is not None and not timeout > 0:
         typer.echo(f"error: --timeout {timeout:g}: allowed: a number of seconds > 0", err=True)
         sys.exit(2)
+    if not 0 <= wait <= 86400:
+        typer.echo(f"error: --wait {wait:g}: allowed: 0 to 86400 seconds", err=True)
+        sys.exit(2)
     progress = _Progress(sys.stderr.isatty())
     try:
         summary = api.batch(sweep, workers=workers, scheduler=scheduler, resume=resume, retry_failed=retry_failed,
-                            timeout_s=timeout, out_dir=out, on_event=progress)
+                            timeout_s=timeout, out_dir=out, on_event=progress, wait_s=wait)
     except (KeyboardInterrupt, Interrupted):  # main() prints what stopped it and exits with the signal's code
         progress.close()
         typer.echo("every finished job is recorded; run the same command with --resume to finish the sweep",

@@ -99,6 +99,26 @@ def app_command_names() -> set[str]:
     return {c.name or (c.callback.__name__ if c.callback else "") for c in app.registered_commands}
 
 
+def blank_argument(args: list[str]) -> str | None:
+    """What is wrong with the first empty or blank argument of ``args`` (None: there is none).
+
+    An empty path would mean the current folder (``--out ""`` would write a report into it, a
+    problem file ``""`` is the folder itself): no verb takes an empty value, so it is refused
+    before any work.
+    """
+    for i, arg in enumerate(args):
+        option, eq, value = arg.partition("=") if arg.startswith("--") else ("", "", arg)
+        if option and not eq:
+            continue
+        if value.strip():
+            continue
+        named = option or (args[i - 1] if i and args[i - 1].startswith("--") else "")
+        what = f"{named} {value!r}" if named else f"argument {i + 1} ({value!r})"
+        return (f"{what}: an empty value; allowed: a value that is not blank (an empty path would mean the "
+                f"current folder){'; or leave ' + named + ' out' if named else ''}")
+    return None
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the console script; exits with the codes listed in the module docstring."""
     previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -107,6 +127,9 @@ def main(argv: list[str] | None = None) -> None:
     progress.enable("auto")  # stderr: tqdm on a terminal, plain lines otherwise (CI, pipes)
     code = 0
     try:
+        blank = blank_argument(sys.argv[1:] if argv is None else argv)
+        if blank is not None:
+            raise UserError(blank)
         _register(argv)
         rv = app(args=argv, standalone_mode=False)
         code = rv if isinstance(rv, int) else 0

@@ -21,6 +21,7 @@ from biped_ocp.model.contact import HuntCrossleyContact
 from biped_ocp.model.rigid_body import CasadiDynamics
 from biped_ocp.model.robot import RobotModel, build_robot_model
 from biped_ocp.model.units import resolve_units
+from biped_ocp.spec.urdf_reduce import expand_user
 
 if TYPE_CHECKING:  # pragma: no cover
     from biped_ocp.catalog.drivers import DriverLimits
@@ -418,7 +419,7 @@ def build_biped(problem: "Problem", base_dir: str | Path, *, cache: BuildCache |
     groups = tuple(e.group for e in jmap)
     catalog = None
     if p.actuators.catalog:
-        cat = Path(p.actuators.catalog).expanduser()
+        cat = expand_user(p.actuators.catalog)
         catalog = cat if cat.is_absolute() else base / cat
     by_group = {g: resolve_units(a, catalog) for g, a in p.actuators.joints.items()}
     if p.actuators.inductance == "neglected":

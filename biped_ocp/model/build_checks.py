@@ -16,12 +16,13 @@ from biped_ocp.errors import UserError
 from biped_ocp.model.units import resolve_units
 from biped_ocp.reference.problem import problem_reference
 from biped_ocp.spec.problem import Problem
+from biped_ocp.spec.urdf_reduce import expand_user
 
 FieldProblems = list[tuple[tuple, str]]
 
 
 def _resolve(base_dir: Path, relative: str) -> Path:
-    p = Path(relative).expanduser()
+    p = expand_user(relative)
     return p if p.is_absolute() else base_dir / p
 
 

@@ -216,6 +216,20 @@ def _listing(names: list[str], shown: int = 4) -> str:
     return head + (f" and {len(names) - shown} more" if len(names) > shown else "")
 
 
+def _check_creatable(target: Path, kind: str) -> None:
+    """Refuse a missing output folder that cannot be made: its nearest existing parent is a file, or
+    a folder this process may not write (a read-only file system, no permission)."""
+    parent = target.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise OutputRefused(f"{target} cannot be made: {parent} is a file, not a folder; {KINDS[kind]} needs a "
+                            "folder: choose another output folder (--out)")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputRefused(f"{target} cannot be made: the folder {parent} is not writable (permission or a "
+                            "read-only file system): choose an output folder you may write (--out)")
+
+
 def check_target(target: str | Path, kind: str, legacy: Legacy | None = None) -> Owner | None:
     """Refuse an output folder this kind of report may not write; returns the earlier report's owner.
 
@@ -245,6 +259,7 @@ def check_target(target: str | Path, kind: str, legacy: Legacy | None = None) ->
     """
     target = _folder(target)
     if not target.exists() and not target.is_symlink():
+        _check_creatable(target, kind)
         return None
     if not target.is_dir():
         raise OutputRefused(f"{target} is a file, not a folder: {KINDS[kind]} needs a folder; choose another "

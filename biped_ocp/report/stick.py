@@ -313,11 +313,13 @@ def filmstrip_figure(result: PipelineResult, path: Path, which: Literal["elastic
                    [n for n in contact_points if names[n].endswith("_" + foot[0])] for foot in feet}
     thr = 0.01 * _weight(result)
     rel = sx[idx] - bx[idx, None]  # points relative to the trunk [m]
+    if not (np.all(np.isfinite(rel)) and np.all(np.isfinite(sz[idx]))):
+        return _no_filmstrip(path, which, "the body points' positions are not finite numbers", dpi)
     spacing = float(np.max(rel.max(axis=1) - rel.min(axis=1))) + 0.08
-    zmax = float(np.max(sz[idx])) + 0.12
+    z_lo = min(-0.07, float(np.min(sz[idx])) - 0.05)  # a robot in the ground (an implausible run) is drawn there
+    zmax = max(float(np.max(sz[idx])) + 0.12, z_lo + 0.2)
     x_lo = float(rel.min()) - 0.05
     x_hi = spacing * (n_snapshots - 1) + float(rel.max()) + 0.05
-    z_lo = -0.07
     ax_h = 2.4  # axes height [in]; the width follows from the equal aspect ratio
     ax_w = ax_h * (x_hi - x_lo) / (zmax - z_lo)
     if ax_w > 13.0:
@@ -346,6 +348,15 @@ def filmstrip_figure(result: PipelineResult, path: Path, which: Literal["elastic
         ax.set_xticks([])
         ax.set_ylabel("z [m]")
         key = ", ".join(filter(None, (_legs_caption(edges), "▲ foot in contact")))
-        ax.set_title(f"{which} robot over {span} ({cycle:.3f} s from t = {t0:.3f} s)\n{key}", fontsize=9)
+        below = ", the robot below the ground" if float(np.max(sz[idx])) < 0.0 else ""
+        ax.set_title(f"{which} robot over {span} ({cycle:.3f} s from t = {t0:.3f} s{below})\n{key}", fontsize=9)
+        return _save(fig, path, dpi)
+
+
+def _no_filmstrip(path: Path, which: str, why: str, dpi: int) -> Path:
+    """A filmstrip that says why it shows no robot (a record that cannot be drawn)."""
+    with rc_context(_STYLE):
+        fig = _new_figure(figsize=(6.0, 1.2))
+        fig.text(0.5, 0.5, f"no filmstrip of the {which} robot: {why}", ha="center", va="center", fontsize=9)
         return _save(fig, path, dpi)
 

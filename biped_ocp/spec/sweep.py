@@ -51,6 +51,7 @@ from biped_ocp.spec.base import FiniteFloat, Frozen, PositiveFloat, StrictBool, 
 # the loader's YAML reading (line numbers) and message formatting are reused as they are
 from biped_ocp.spec.loader import _allowed, _format_loc, _line_of, _plain, _read_yaml, _short, load_problem
 from biped_ocp.spec.problem import Problem
+from biped_ocp.spec.urdf_reduce import expand_user
 
 JobKind = Literal["screen", "pipeline", "ocp"]
 #: Figure groups a job can record (``feasible``, ``margin``, ``binding`` are always recorded).
@@ -479,7 +480,7 @@ def load_sweep(path: str | Path) -> LoadedSweep:
     msgs: list[str] = []
     loaded = []
     for loc, rel in files:
-        p = Path(rel).expanduser()
+        p = expand_user(rel)
         p = p if p.is_absolute() else path.parent / p
         if not p.exists():
             msgs.append(f"{path}:{lines.get(loc) or lines.get(loc[:1])}: {_format_loc(loc)}: value {rel!r}: problem "
