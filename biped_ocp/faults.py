@@ -13,11 +13,16 @@ by commas, e.g. ``BIPED_OCP_FAULT=ocp.written:sigterm``. When the code reaches a
     the :class:`sqlite3.OperationalError` SQLite raises on a failed write ("disk I/O error");
 ``stop``
     the process stops itself (SIGSTOP) until it is continued (SIGCONT): a test then knows the state
-    it is in (e.g. a batch driver holding its store's lock) without timing.
+    it is in (e.g. a batch driver holding its store's lock) without timing;
+``hang``
+    the process never goes on from that point (as an IPOPT iteration that does not end);
+``kill``
+    the process kills itself (SIGKILL), as the kernel's out-of-memory killer would.
 
 Without the variable :func:`inject` does nothing. The stages are listed where they are reached:
 ``<report kind>.begin``, ``.written`` and ``.install`` in :mod:`biped_ocp.report.staging`, ``store.open``,
-``store.locked`` and ``store.record`` in :mod:`biped_ocp.batch.store`.
+``store.locked`` and ``store.record`` in :mod:`biped_ocp.batch.store`, ``ocp.solve`` in
+:mod:`biped_ocp.ocp.backstop`.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from __future__ import annotations
 import errno
 import os
 import signal
+import time
 from pathlib import Path
 
 #: The environment variable read by :func:`inject`.
@@ -32,7 +38,7 @@ ENV = "BIPED_OCP_FAULT"
 
 _ERRNOS = {"enospc": errno.ENOSPC, "efbig": errno.EFBIG, "eio": errno.EIO}
 _SIGNALS = {"sigint": signal.SIGINT, "sigterm": signal.SIGTERM}
-KINDS = frozenset({*_ERRNOS, *_SIGNALS, "sqlite-io", "stop"})
+KINDS = frozenset({*_ERRNOS, *_SIGNALS, "sqlite-io", "stop", "hang", "kill"})
 
 
 def planned(stage: str) -> list[str]:
@@ -68,6 +74,11 @@ def inject(stage: str, path: str | Path | None = None) -> None:
             signal.raise_signal(_SIGNALS[kind])
         elif kind == "stop":
             os.kill(os.getpid(), signal.SIGSTOP)
+        elif kind == "kill":
+            os.kill(os.getpid(), signal.SIGKILL)
+        elif kind == "hang":
+            while True:
+                time.sleep(3600.0)
         elif kind == "sqlite-io":
             import sqlite3
 

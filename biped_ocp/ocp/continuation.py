@@ -20,7 +20,7 @@ from biped_ocp import progress, workers
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE
 from biped_ocp.ocp.guess import solution_guess
-from biped_ocp.ocp.nlp import SolveResult
+from biped_ocp.ocp.nlp import PROCESS_ENDED_STATUS, WALL_TIME_STATUS, SolveResult
 from biped_ocp.ocp.outcome import StageReport, StageSetting, StartRecord
 from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.ratings import problem_unit_ratings
@@ -30,6 +30,9 @@ from biped_ocp.ocp.solution import stage_peaks
 from biped_ocp.ocp.transcription import make_transcription
 from biped_ocp.spec.loader import LoadedProblem
 from biped_ocp.spec.ocp import ContinuationStage, StepControl
+
+#: Statuses that end a start's plan: the wall-time limit is spent, or the solver's process ended.
+UNSOLVED_STATUSES = (WALL_TIME_STATUS, PROCESS_ENDED_STATUS)
 
 #: Environment variable overriding the worker processes of a multi-start (default one per CPU, at
 #: most one per start; 0 or 1: the starts run one after another in this process).
@@ -296,6 +299,8 @@ class Continuation:
             self._check(f"OCP stage {len(reports) + 1}{of}")
             ocp = self.ocp_for(st)
             res, pv, warm = self._step(at, ocp, st, origin, of, reports)
+            if res.status in UNSOLVED_STATUSES:  # the wall-time limit spent (or the solver's process ended)
+                break
             if res.success or warm is None:  # a failed stage from a warm start: the next starts where this one did
                 at = _Stage(res, ocp, pv)
         return StartRun(tuple(reports), res, ocp)
@@ -329,7 +334,8 @@ class Continuation:
         cap = step_iteration_cap(self.spec.step_control, None if st is None else st.max_iter,
                                  self.spec.solver.max_iter) if stepped else None
         res, pv = self._solve(ocp, st, label + of, warm, interpolated, start, reports, cap)
-        if stepped:  # a contact step on one mesh: halve it where it fails or jumps (ocp.step_control)
+        if stepped and res.status not in UNSOLVED_STATUSES:  # a contact step on one mesh: halve it where it fails
+            # or jumps (ocp.step_control)
             res, pv = self._halve(ocp, st, label, of, warm, at.p, res, pv, reports, cap)
         return res, pv, warm
 

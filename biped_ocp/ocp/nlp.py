@@ -26,6 +26,7 @@ import numpy as np
 from biped_ocp import progress
 from biped_ocp.errors import Interrupted
 from biped_ocp.model.cache import BuildCache
+from biped_ocp.ocp.backstop import ChildEnded, WallTimeStop, bounded_call
 
 #: IPOPT options of a warm start that uses the previous solve's multipliers (with a small ``mu_init``
 #: added by the caller): start from the given primal-dual point, pushed off the bounds by only 1e-9
@@ -167,6 +168,14 @@ class SolveResult:
         return next(g for g in self.groups if g.name == name)
 
 
+#: IPOPT's status of a solve stopped by its wall-time limit (also given where the backstop ended it).
+WALL_TIME_STATUS = "Maximum_WallTime_Exceeded"
+#: The status of a solve whose process ended without an answer (killed, out of memory).
+PROCESS_ENDED_STATUS = "Solver_Process_Ended"
+#: ``SolveResult.timing`` key: the solve ran beyond its limit inside an iteration and its process was
+#: ended after this many seconds (:mod:`biped_ocp.ocp.backstop`).
+BACKSTOP_TIMING = "wall_time_backstop_s"
+
 #: Seconds between the progress lines of a running IPOPT solve (when progress output is on).
 HEARTBEAT_S = 10.0
 _LOG_DIRS: dict[int, Path] = {}  # per process id: forked workers (a multi-start) get their own
@@ -203,6 +212,24 @@ def last_iteration(path: Path) -> str | None:
     except ValueError:
         return None
     return f"iteration {it:.0f}, objective {obj:.5g}, constraint violation {inf_pr:.1e}, dual infeasibility {inf_du:.1e}"
+
+
+def _iterations_in(path: Path | None) -> int:
+    """The newest iteration number in IPOPT's output file (0: no file or none yet)."""
+    if path is None:
+        return 0
+    try:
+        with open(path, "rb") as fh:
+            found = _ITERATION.findall(fh.read())
+    except OSError:
+        return 0
+    return int(found[-1][0]) if found else 0
+
+
+def _call(solver: ca.Function, kw: dict) -> tuple[dict, dict]:
+    """One call of an nlpsol ``solver``: its answer (arrays) and statistics."""
+    sol = solver(**kw)
+    return {k: v.full() for k, v in sol.items()}, solver.stats()
 
 
 class Nlp:
@@ -744,14 +771,29 @@ class Nlp:
         if warm is not None:
             kw.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
         start = _time.perf_counter()
+        stopped = None
         with progress.heartbeat("IPOPT", lambda: last_iteration(log) if log is not None else None, HEARTBEAT_S):
-            sol = solver(**kw)
+            try:  # in a child process ended after the wall-time limit (IPOPT checks it between iterations only)
+                sol, st = bounded_call(lambda: _call(solver, kw), (options or {}).get("ipopt.max_wall_time"))
+            except (WallTimeStop, ChildEnded) as exc:
+                stopped = exc
+                sol, st = self._unsolved(kw, exc, log)
         wall = _time.perf_counter() - start
-        st = solver.stats()
         if Interrupted.last_signal is not None and st.get("return_status") in (
                 "User_Requested_Stop", "NonIpopt_Exception_Thrown"):  # CasADi swallowed the CLI's signal
             raise Interrupted(Interrupted.last_signal)
-        return self._result(sol, st, wall)
+        res = self._result({k: ca.DM(v) for k, v in sol.items()}, st, wall)
+        if isinstance(stopped, WallTimeStop):
+            res = replace(res, timing={**res.timing, BACKSTOP_TIMING: stopped.waited_s})
+        return res
+
+    def _unsolved(self, kw: dict, exc: Exception, log: Path | None) -> tuple[dict, dict]:
+        """The answer and statistics of a solve whose process was ended (:mod:`biped_ocp.ocp.backstop`):
+        its start point, no multipliers, the iterations IPOPT's output file shows."""
+        status = WALL_TIME_STATUS if isinstance(exc, WallTimeStop) else PROCESS_ENDED_STATUS
+        sol = {"x": np.asarray(kw["x0"], dtype=float), "lam_g": np.zeros(len(kw["lbg"])),
+               "lam_x": np.zeros(len(kw["lbx"])), "f": np.full((1, 1), np.nan)}
+        return sol, {"return_status": status, "success": False, "iter_count": _iterations_in(log)}
 
     def evaluate(self, w: np.ndarray) -> dict[str, np.ndarray]:
         """Decision blocks (physical) of a stored vector ``w``."""
@@ -917,28 +959,48 @@ def _jacobian_scatter(cmat, amat, li: np.ndarray, la: np.ndarray, rows_f: int, n
                             (ng, nw), m * nl)
 
 
+def _soft_bounds(e: Nlp, nlp: Nlp) -> list[_Group]:
+    """Each bound group of ``nlp`` as a constraint group on its rows, its bounds taken off ``e``'s blocks
+    (where the group set them: a variable's own tighter bound stays)."""
+    out = []
+    for name, block, rows, _times, labels, description, lo, hi in nlp._bounds:
+        b = next(b for b in e._blocks if b.name == block)
+        sub_lb, sub_ub = b.lb[rows], b.ub[rows]
+        sub_lb[sub_lb == lo] = -np.inf
+        sub_ub[sub_ub == hi] = np.inf
+        b.lb[rows], b.ub[rows] = sub_lb, sub_ub
+        expr = b.sym[rows, :] * ca.DM(b.scale[rows])
+        taken = name in nlp.group_names
+        out.append(_Group(f"{name}_bound" if taken else name, expr, lo, hi, b.scale[rows], None, labels,
+                          description + " (variable bounds)", "both"))
+    return out
+
+
 def elastic_copy(nlp: Nlp, penalty: float, start: SolveResult | None = None) -> tuple[Nlp, dict[str, str]]:
-    """The elastic form of ``nlp``: every inequality group gets one slack s >= 0 (in the group's scaled unit),
-    ``lb - s <= g <= ub + s``, and the objective ``penalty * sum(s)``; equality groups stay hard.
+    """The elastic form of ``nlp``: every inequality group and every bound group gets one slack s >= 0 (in
+    the group's scaled unit), ``lb - s <= g <= ub + s``, and the objective ``penalty * sum(s)``; equality
+    groups stay hard. A bound group (a voltage limit, the joint ranges) becomes a constraint group on its
+    rows, so that a bound no point can keep is named too.
 
     Returns the new Nlp and, per softened group, the name of its slack block.
     """
     e = Nlp()
-    e._blocks = [_Block(b.name, b.sym, b.shape, b.lb, b.ub, b.scale,
+    e._blocks = [_Block(b.name, b.sym, b.shape, b.lb.copy(), b.ub.copy(), b.scale,
                         (start.values[b.name] if start is not None else b.guess)) for b in nlp._blocks]
     e._params = list(nlp._params)
     e._points = list(nlp._points)
     e._costs = list(nlp._costs)
     e.objective_scale = nlp.objective_scale
     slacks = {}
-    for g in nlp._groups:
+    reported = {g.name: g for g in start.groups} if start is not None else {}
+    for g in [*nlp._groups, *_soft_bounds(e, nlp)]:
         equality = np.all(g.lb == g.ub)
         if equality:
             e._groups.append(g)
             continue
         viol = 0.0
-        if start is not None:
-            viol = float(start.group(g.name).max_violation / np.max(g.scale))
+        if g.name in reported:
+            viol = float(reported[g.name].max_violation / np.max(g.scale))
         s = e.variable(f"slack_{g.name}", (1, 1), lb=0.0, guess=viol)
         slacks[g.name] = f"slack_{g.name}"
         parts, lbs, ubs, scs = [], [], [], []

@@ -10,7 +10,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from biped_ocp.ocp.nlp import SolveResult
+from biped_ocp.ocp.nlp import BACKSTOP_TIMING, PROCESS_ENDED_STATUS, WALL_TIME_STATUS, SolveResult
 from biped_ocp.ocp.resim import ClosedLoop, Resimulation
 
 
@@ -537,13 +537,23 @@ class OcpOutcome:
         """One paragraph naming IPOPT's status and the violated groups with where."""
         bad = self.solve.violated(1e-6)
         groups = "; ".join(f"{g.name} (by {g.max_violation:.3g}, at {g.where})" for g in bad) or "none above 1e-6"
-        text = (f"The OCP {self.problem_name} did not solve: IPOPT returned {self.solve.status} after "
-                f"{self.solve.iterations} iterations. Most violated constraint groups at the returned point: {groups}.")
-        if self.solve.status == "Maximum_WallTime_Exceeded":
+        ended = self.solve.timing.get(BACKSTOP_TIMING)
+        how = (f"its IPOPT process was ended {ended:.1f} s after the start of the solve, inside an iteration "
+               f"({self.solve.iterations} done; IPOPT checks the limit between iterations only)" if ended is not None
+               else "its IPOPT process ended without an answer (killed by a signal, or out of memory)"
+               if self.solve.status == PROCESS_ENDED_STATUS else
+               f"IPOPT returned {self.solve.status} after {self.solve.iterations} iterations")
+        where = "the stage's start point" if ended is not None or self.solve.status == PROCESS_ENDED_STATUS else \
+            "the returned point"
+        text = (f"The OCP {self.problem_name} did not solve: {how}. Most violated constraint groups at {where}: "
+                f"{groups}.")
+        if self.solve.status == WALL_TIME_STATUS:
             text += (" It was stopped by the wall-time limit (ocp.solver.max_wall_time_s), the backstop behind the "
                      "iteration limit: this result depends on the machine's speed and is not reproducible.")
         if self.elastic is not None:
-            nz = [f"{k} (slack {v:.3g})" for k, v in self.elastic.nonzero().items()]
+            what = {g.name: g.description for g in self.solve.groups}
+            nz = [f"{k} ({what[k] + '; ' if what.get(k) else ''}slack {v:.3g})"
+                  for k, v in sorted(self.elastic.nonzero().items(), key=lambda kv: -kv[1])]
             text += (" The elastic problem (one penalized slack per group) "
                      f"{'keeps nonzero slack on: ' + ', '.join(nz) if nz else 'needs no slack'}"
                      f" (elastic solve: {self.elastic.status}).")

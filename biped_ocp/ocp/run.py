@@ -17,7 +17,14 @@ import numpy as np
 from biped_ocp import progress
 from biped_ocp.environment import signature
 from biped_ocp.model.biped import BipedModel, build_biped
-from biped_ocp.ocp.continuation import TRANSCRIBED, Continuation, all_stages, best_run, start_records
+from biped_ocp.ocp.continuation import (
+    TRANSCRIBED,
+    UNSOLVED_STATUSES,
+    Continuation,
+    all_stages,
+    best_run,
+    start_records,
+)
 from biped_ocp.ocp.guess import solution_guess
 from biped_ocp.ocp.judge import judge_optimum
 from biped_ocp.ocp.nlp import SolveResult
@@ -91,7 +98,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     final_p = ocp.plant.p_value()
     points, nodes, metrics = extract(ocp, res, final_p)
     elastic = None
-    if not res.success and spec.elastic.enabled:
+    # no diagnosis (one more solve of this size) once the wall-time limit is spent or the process ended
+    if not res.success and spec.elastic.enabled and res.status not in UNSOLVED_STATUSES:
         ocp.nlp.release()  # the elastic problem builds its own solver: do not hold two at once
         elastic = elastic_diagnosis(ocp, res)
     if check is not None:

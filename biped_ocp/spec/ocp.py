@@ -399,7 +399,9 @@ class OcpSolver(Frozen):
     max_wall_time_s : float
         IPOPT's wall-time limit per solve [s] (``max_wall_time``): a backstop behind ``max_iter``, the
         deterministic bound; a solve it stops says so and is not reproducible (it depends on the
-        machine's speed). IPOPT checks it between iterations.
+        machine's speed). IPOPT checks it between iterations; a solve still running 10 % of the limit
+        (at least 1 s) after it, inside one iteration, is ended (it runs in a child process) and
+        reported the same way. The elastic diagnosis has the same limit.
     """
 
     max_iter: StrictInt = Field(default=1000, ge=1, le=100_000)
