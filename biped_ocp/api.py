@@ -546,18 +546,16 @@ class CompareOutcome:
 
 def _check_unit_groups(loaded: LoadedProblem, specs: list[Any]) -> None:
     """Each unit with n_p gives one for every joint group of the problem and no other (before simulating)."""
+    from biped_ocp.sizing.compare import n_p_mismatch
     from biped_ocp.sizing.options import SizingError
 
     groups = list(loaded.problem.actuators.joints)
     for spec in specs:
         if spec.n_p is None:
             continue
-        unknown = sorted(set(spec.n_p) - set(groups))
-        missing = [g for g in groups if g not in spec.n_p]
-        if unknown or missing:
-            raise SizingError(
-                f"unit {spec.motor}+{spec.gearhead}: n_p for {', '.join(unknown) or 'no group'} that the robot lacks, "
-                f"none for {', '.join(missing) or '-'}; allowed: one n_p for each of {', '.join(groups)}")
+        why = n_p_mismatch(spec, groups)
+        if why:
+            raise SizingError(why)
 
 
 def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = None,

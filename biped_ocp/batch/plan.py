@@ -276,6 +276,11 @@ def plan_jobs(sweep: LoadedSweep, timeout_s: float | None = None) -> list[JobSpe
             for i, (shown, sets) in enumerate(combo):
                 params[names[i]] = shown
                 for keys, value in sets:
+                    if origin.get(keys, i) != i:  # two axes set one field: the later would silently win
+                        raise SpecError([f"{sweep.where(('axes', i))}: axes[{i}] ({names[i]}) sets "
+                                         f"{'.'.join(map(str, keys))}, which axes[{origin[keys]}] "
+                                         f"({names[origin[keys]]}) sets too; allowed: each field on one axis "
+                                         "(put the values of both on one axis)"])
                     _set(data, keys, value)
                     origin[keys] = i
             try:

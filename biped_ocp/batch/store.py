@@ -25,6 +25,7 @@ import fcntl
 import json
 import os
 import sqlite3
+import stat
 import time
 from pathlib import Path
 from typing import Any, Iterable
@@ -81,13 +82,23 @@ def _refuse(path: Path, why: str) -> StoreError:
     return StoreError(f"{path}: {why}: {_WHAT_TO_DO}")
 
 
+def _file_kind(path: Path) -> str:
+    """What a path that is not a regular file is, in words."""
+    mode = path.stat().st_mode
+    return ("a folder" if stat.S_ISDIR(mode) else "a named pipe (FIFO)" if stat.S_ISFIFO(mode) else
+            "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode) else
+            "not a regular file")
+
+
 def holds_data(path: Path) -> bool:
     """The store file exists with content: a 0-byte file (a driver killed as it created the store, before
     SQLite wrote its first page) holds no data and is used as a new store, unless its write-ahead log
     (``<store>-wal``) holds what was written."""
     if not path.exists():
         return False
-    if path.is_file() and path.stat().st_size == 0:
+    if not path.is_file():  # opening a named pipe would wait for a writer for ever
+        raise _refuse(path, f"{_file_kind(path)}, not a batch store file")
+    if path.stat().st_size == 0:
         wal = path.with_name(path.name + "-wal")
         if wal.exists() and wal.stat().st_size > 0:
             raise _refuse(path, f"the file is empty but its write-ahead log {wal.name} is not (a store whose "

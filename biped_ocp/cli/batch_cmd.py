@@ -73,9 +73,11 @@ def batch(sweep: Annotated[Path, typer.Argument(help="sweep YAML file", show_def
           ) -> None:
     """Run a sweep of designs in parallel, each recorded in SQLite as it finishes; report at the end."""
     from biped_ocp import api
+    from biped_ocp.spec.sweep import MAX_JOB_TIMEOUT_S
 
-    if timeout is not None and not timeout > 0:
-        typer.echo(f"error: --timeout {timeout:g}: allowed: a number of seconds > 0", err=True)
+    if timeout is not None and not 0 < timeout <= MAX_JOB_TIMEOUT_S:
+        typer.echo(f"error: --timeout {timeout:g}: allowed: a number of seconds > 0 and <= {MAX_JOB_TIMEOUT_S:g} "
+                   "(a week)", err=True)
         sys.exit(2)
     if not 0 <= wait <= 86400:
         typer.echo(f"error: --wait {wait:g}: allowed: 0 to 86400 seconds", err=True)

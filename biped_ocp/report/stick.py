@@ -348,8 +348,8 @@ def filmstrip_figure(result: PipelineResult, path: Path, which: Literal["elastic
         ax.set_xticks([])
         ax.set_ylabel("z [m]")
         key = ", ".join(filter(None, (_legs_caption(edges), "▲ foot in contact")))
-        below = ", the robot below the ground" if float(np.max(sz[idx])) < 0.0 else ""
-        ax.set_title(f"{which} robot over {span} ({cycle:.3f} s from t = {t0:.3f} s{below})\n{key}", fontsize=9)
+        below = " under the ground," if float(np.max(sz[idx])) < 0.0 else ""
+        ax.set_title(f"{which} robot{below} over {span} ({cycle:.3f} s from t = {t0:.3f} s)\n{key}", fontsize=9)
         return _save(fig, path, dpi)
 
 

@@ -91,6 +91,17 @@ def parse_unit(text: str) -> UnitSpec:
     return UnitSpec(match.group("motor").strip(), match.group("gear").strip(), n_p)
 
 
+def n_p_mismatch(spec: UnitSpec, groups: list[str]) -> str:
+    """What is wrong with a unit's n_p per joint group for a robot of ``groups`` ('' where nothing is)."""
+    unknown = sorted(set(spec.n_p or {}) - set(groups))
+    missing = [g for g in groups if g not in (spec.n_p or {})]
+    if not unknown and not missing:
+        return ""
+    parts = ([f"n_p for {', '.join(unknown)} that the robot lacks"] if unknown else []) + \
+        ([f"none for {', '.join(missing)}"] if missing else [])
+    return f"unit {spec.motor}+{spec.gearhead}: {', '.join(parts)}; allowed: one n_p for each of {', '.join(groups)}"
+
+
 def compare_units(
     loaded: LoadedProblem,
     biped: BipedModel,
@@ -121,14 +132,9 @@ def compare_units(
         motor, gear = catalog.motor(spec.motor), catalog.gearhead(spec.gearhead)
         catalog.require_fit(motor, gear)
         if spec.n_p is not None:
-            unknown = sorted(set(spec.n_p) - set(groups))
-            missing = [g for g in groups if g not in spec.n_p]
-            if unknown or missing:
-                raise SizingError(
-                    f"unit {spec.motor}+{spec.gearhead}: n_p for {', '.join(unknown) or 'no group'} that "
-                    f"the robot lacks, none for {', '.join(missing) or '-'}; allowed: one n_p for each "
-                    f"of {', '.join(groups)}"
-                )
+            why = n_p_mismatch(spec, groups)
+            if why:
+                raise SizingError(why)
             grid = {g: [spec.n_p[g]] for g in groups}
         else:
             grid = {g: list(p.sizing.lever_ratios) for g in groups}

@@ -156,6 +156,18 @@ def default_name(stem: str) -> str:
     return cleaned or "problem"
 
 
+def _repeated_overrides(parsed: list[tuple[str, tuple[str, ...], Any]]) -> list[str]:
+    """One message per field that two overrides set (the later would silently win)."""
+    first: dict[tuple[str, ...], str] = {}
+    out = []
+    for text, keys, _ in parsed:
+        if keys in first:
+            out.append(f"command-line override {text!r}: {'.'.join(keys)} is set twice (also by {first[keys]!r}); "
+                       "allowed: each field once")
+        first.setdefault(keys, text)
+    return out
+
+
 def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> LoadedProblem:
     """Load, override and validate a problem file, then run the cross-field checks.
 
@@ -190,6 +202,7 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
             parsed.append((text, *parse_override(text)))
         except SpecError as exc:
             problems.extend(exc.problems)
+    problems.extend(_repeated_overrides(parsed))
     override_locs: dict[tuple, str] = {}
     if parsed:
         _unshare(data)

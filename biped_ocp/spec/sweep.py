@@ -36,9 +36,11 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import (
+    AllowInfNan,
     BaseModel,
     Discriminator,
     Field,
+    Strict,
     Tag,
     ValidationError,
     field_validator,
@@ -54,6 +56,8 @@ from biped_ocp.spec.problem import Problem
 from biped_ocp.spec.urdf_reduce import expand_user
 
 JobKind = Literal["screen", "pipeline", "ocp"]
+#: Longest wall-time limit of one batch job [s]: a week (the job's timer cannot take an infinite one).
+MAX_JOB_TIMEOUT_S = 604_800.0
 #: Figure groups a job can record (``feasible``, ``margin``, ``binding`` are always recorded).
 FigureGroup = Literal["joints", "peaks", "energy", "mass", "tracking"]
 FIGURE_GROUPS: tuple[str, ...] = typing.get_args(FigureGroup)
@@ -71,14 +75,15 @@ class JobSettings(Frozen):
         signals; ``screen``: the analytic catalog screen of the design's step-1 demands;
         ``ocp``: the optimal-control problem (needs :mod:`biped_ocp.ocp`).
     timeout_s : float
-        Wall-time limit of one job [s] (the CLI's ``--timeout`` overrides it).
+        Wall-time limit of one job [s] (the CLI's ``--timeout`` overrides it); at most
+        :data:`MAX_JOB_TIMEOUT_S`.
     screen_scope : {"catalog", "unit"}
         For ``screen``: the whole catalog (restricted by the problem's ``sizing`` settings) or only
         the design's own units at their n_p (catalog keys needed).
     """
 
     kind: JobKind = "pipeline"
-    timeout_s: PositiveFloat = 300.0
+    timeout_s: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=MAX_JOB_TIMEOUT_S)] = 300.0
     screen_scope: Literal["catalog", "unit"] = "catalog"
 
 

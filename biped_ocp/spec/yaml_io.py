@@ -1,5 +1,7 @@
 """YAML reading with line numbers, bounded: nesting depth, alias expansion, file size and integer size.
 
+A plain number written with underscores (``1_0``, which the YAML reader takes as 10) is refused.
+
 Alias expansion (``&anchor`` / ``*alias``) beyond :data:`MAX_YAML_VALUES` values, nesting deeper than
 :data:`MAX_YAML_DEPTH` levels and files larger than :data:`MAX_YAML_BYTES` are refused with the file
 and line, before anything is expanded or recursed into. Also the small helpers every loader of
@@ -35,6 +37,8 @@ MAX_YAML_BYTES = 4 * 1024 * 1024
 MAX_INT_DIGITS = 4000
 
 _INT_RE = re.compile(r"[-+]?[0-9][0-9_]*")
+#: A plain number with digit-group underscores, which the YAML reader takes as a number (1_0 is 10).
+_UNDERSCORED_RE = re.compile(r"[-+]?[0-9][0-9_]*(\.[0-9_]*)?([eE][-+]?[0-9_]+)?")
 
 
 # --------------------------------------------------------------------------------------------
@@ -79,6 +83,9 @@ class _BoundedComposer(Composer):
             if event.style is None and len(value) > MAX_INT_DIGITS and _INT_RE.fullmatch(value):
                 raise SpecError([f"{self.where(line)}: an integer of {len(value)} digits; allowed: a number of at most "
                                  f"{MAX_INT_DIGITS} digits"])
+            if event.style is None and "_" in value and _UNDERSCORED_RE.fullmatch(value):
+                raise SpecError([f"{self.where(line)}: value {value!r}: a number with '_' in it (YAML reads 1_0 as "
+                                 "10); allowed: a plain number such as 10 or 0.5, or a quoted string"])
             self._count(1, line)
             if event.anchor is not None:
                 self._sizes[event.anchor] = 1
