@@ -575,6 +575,9 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
         raise SizingError(f"compare needs a list of one or more units MOTOR+GEARHEAD, got {units!r}")
     specs = [parse_unit(u) for u in units]  # a mistyped unit is refused before anything is simulated
     _check_unit_groups(loaded, specs)
+    twice = [u for k, u in enumerate(units) if specs[k] in specs[:k]]
+    if twice:
+        raise SizingError(f"unit {twice[0]!r} is given twice; allowed: each unit (motor, gearhead and n_p) once")
     folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "compare"
     if write:
         check_output(folder, "compare")

@@ -39,10 +39,13 @@ def requested_workers(env_var: str) -> int | None:
     if not value:
         return None
     try:
-        return int(value)
+        count = int(value)
     except ValueError:
+        count = -1
+    if count < 0:
         raise UserError(f"environment variable {env_var}={value!r}: allowed: a whole number of worker processes "
-                        "(0 or 1: none)") from None
+                        ">= 0 (0 or 1: none)") from None
+    return count
 
 
 def worker_count(n_tasks: int, env_var: str) -> int:

@@ -291,3 +291,77 @@ def test_an_empty_store_opens_as_a_new_one_through_the_api(tmp_path):
     with sqlite3.connect(db) as con:
         assert con.execute("PRAGMA user_version").fetchone()[0] >= 1
     assert db.stat().st_size > 0
+
+
+# ------------------------------------------------------------------------------------ round two
+
+
+def test_one_unit_twice_is_refused_before_simulating(capsys):
+    code, out, err = _main(["compare", HOPPING, UNIT, UNIT], capsys)
+    assert code == 2, err
+    assert _last(err) == f"error: unit {UNIT!r} is given twice; allowed: each unit (motor, gearhead and n_p) once"
+    assert "pipeline step" not in out + err
+
+
+@pytest.mark.parametrize("verb", ["model", "schema"])
+def test_a_file_that_is_not_ours_is_not_replaced(verb, tmp_path, capsys):
+    """``model --urdf my_problem.yaml`` and ``schema problem --out my_problem.yaml`` replaced the user's file."""
+    mine = tmp_path / "my_problem.yaml"
+    mine.write_text(Path(HOPPING).read_text(encoding="utf-8"), encoding="utf-8")
+    before = mine.read_bytes()
+    argv = ["model", HOPPING, "--urdf", str(mine)] if verb == "model" else ["schema", "problem", "--out", str(mine)]
+    code, _, err = _main(argv, capsys)
+    assert code == 2, err
+    what = "a URDF (no <robot> element at its start)" if verb == "model" else "a JSON Schema"
+    assert f"{mine} exists and is not {what}; biped-ocp never replaces a file it did not write" in _last(err), err
+    assert mine.read_bytes() == before
+
+
+def test_an_earlier_export_is_replaced(tmp_path, capsys):
+    target = tmp_path / "robot.urdf"
+    for _ in range(2):
+        code, out, err = _main(["model", str(PROBLEMS / "one_leg_hopping.yaml"), "--urdf", str(target)], capsys)
+        assert code == 0, err
+    assert target.read_text(encoding="utf-8").lstrip().startswith("<?xml")
+
+
+def test_a_negative_worker_count_is_refused(monkeypatch):
+    from biped_ocp import workers
+    from biped_ocp.errors import UserError
+
+    monkeypatch.setenv("BIPED_OCP_START_WORKERS", "-4")
+    with pytest.raises(UserError, match="BIPED_OCP_START_WORKERS='-4': allowed: a whole number of worker processes "
+                                        ">= 0"):
+        workers.worker_count(3, "BIPED_OCP_START_WORKERS")
+
+
+def test_a_cache_that_is_a_file_falls_back_with_a_warning(tmp_path, monkeypatch):
+    """``BIPED_OCP_CACHE=<a file>``: ``run`` exited 2 ("File exists"); the README says it falls back."""
+    import casadi as ca
+
+    from biped_ocp.model.cache import BuildCache
+    from biped_ocp.pipeline import compiled
+
+    if compiled.compiler() is None:
+        pytest.skip("no C compiler")
+    cache_file = tmp_path / "cache"
+    cache_file.write_text("not a folder", encoding="utf-8")
+    monkeypatch.setenv("BIPED_OCP_CACHE", str(cache_file))
+    x = ca.SX.sym("x")
+    fun = ca.Function("attack_square", [x], [x * x])
+    with pytest.warns(RuntimeWarning, match="the cache folder cannot be used: File exists"):
+        out = compiled.compiled_function(fun, BuildCache())
+    assert out is fun and float(out(3.0)) == 9.0
+
+
+def test_a_bounded_call_outside_the_main_thread_runs_here():
+    """A Dask worker's job runs in a thread: no fork there (the project's rule), the call runs in-process."""
+    import threading
+
+    from biped_ocp.ocp.backstop import bounded_call
+
+    seen = []
+    t = threading.Thread(target=lambda: seen.append(bounded_call(os.getpid, 60.0)))
+    t.start()
+    t.join(60)
+    assert seen == [os.getpid()]

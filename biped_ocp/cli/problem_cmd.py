@@ -53,6 +53,8 @@ def model(file: FileArg, overrides: Overrides = None,
     from biped_ocp.model.robot import write_urdf
 
     loaded = api.load(file, overrides or [])
+    if urdf is not None:
+        _check_urdf_target(urdf)
     biped = api.model(loaded)
     _echo(biped.summary())
     if loaded.robot_import is not None:
@@ -65,6 +67,26 @@ def model(file: FileArg, overrides: Overrides = None,
     if urdf is not None:
         write_urdf(biped.robot, urdf)
         _echo(f"wrote {urdf}")
+
+
+def _check_urdf_target(path: Path) -> None:
+    """Refuse ``--urdf`` onto an existing file that is no URDF (the problem file itself, a robot file):
+    biped-ocp never replaces a file it did not write."""
+    from biped_ocp.errors import UserError
+
+    if not path.exists():
+        return
+    if path.is_dir():
+        raise UserError(f"--urdf {path}: a folder; allowed: a file path (e.g. {path / 'robot.urdf'})")
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+    except OSError as exc:
+        raise UserError(f"--urdf {path}: cannot be read ({exc.strerror}); allowed: a new file or an earlier "
+                        "URDF export") from None
+    if b"<robot" not in head:
+        raise UserError(f"--urdf {path} exists and is not a URDF (no <robot> element at its start); biped-ocp never "
+                        "replaces a file it did not write: allowed: a new file or an earlier URDF export")
 
 
 def _print_verdicts(outcome) -> None:

@@ -19,6 +19,16 @@ class SchemaKind(str, Enum):
     sweep = "sweep"
 
 
+def _is_schema(path: Path) -> bool:
+    """``path`` holds a JSON Schema (an earlier one of this command), judged by its start."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+    except OSError:
+        return True  # the write says what is wrong
+    return head.lstrip().startswith(b"{") and b'"$schema"' in head
+
+
 @app.command()
 def schema(kind: Annotated[SchemaKind, typer.Argument(help="which file: problem, robot or sweep",
                                                       show_default=False)],
@@ -39,6 +49,9 @@ def schema(kind: Annotated[SchemaKind, typer.Argument(help="which file: problem,
     if out is None:
         typer.echo(text, nl=False)
         return
+    if out.is_file() and not _is_schema(out):
+        raise UserError(f"--out {out} exists and is not a JSON Schema; biped-ocp never replaces a file it did not "
+                        "write: allowed: a new file or an earlier schema file")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(text, encoding="utf-8")

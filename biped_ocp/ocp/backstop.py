@@ -9,8 +9,9 @@ here, bit for bit. The parent waits for the child's answer at most the limit plu
 child and raises :class:`WallTimeStop`. A signal to the parent (Ctrl-C, SIGTERM) ends the child
 too; the child ignores Ctrl-C of the terminal, the parent handles it.
 
-Without ``fork`` (or with :data:`ENABLED` False) the call runs in this process, bounded only by
-IPOPT's own check. Fault point (:mod:`biped_ocp.faults`): ``ocp.solve``, in the child just before
+Without ``fork``, outside the main thread (a Dask worker's job: forking a process whose other
+threads may hold locks can deadlock the child) or with :data:`ENABLED` False the call runs in this
+process, bounded only by IPOPT's own check. Fault point (:mod:`biped_ocp.faults`): ``ocp.solve``, in the child just before
 the call (``ocp.solve:hang`` makes the call never return, as an iteration that does not end).
 """
 
@@ -21,6 +22,7 @@ import os
 import pickle
 import select
 import signal
+import threading
 import time
 from collections.abc import Callable
 from typing import TypeVar
@@ -70,7 +72,8 @@ def bounded_call(call: Callable[[], T], limit_s: float | None) -> T:
     call : callable
         No arguments; returns a picklable value (its exceptions are raised here).
     limit_s : float or None
-        Wall-time limit [s]; None or not finite: ``call()`` in this process, unbounded.
+        Wall-time limit [s]; None or not finite: ``call()`` in this process, unbounded (also outside
+        the main thread).
 
     Raises
     ------
@@ -79,7 +82,8 @@ def bounded_call(call: Callable[[], T], limit_s: float | None) -> T:
     ChildEnded
         The child ended without an answer.
     """
-    if not ENABLED or limit_s is None or not math.isfinite(limit_s):
+    if not ENABLED or limit_s is None or not math.isfinite(limit_s) or \
+            threading.current_thread() is not threading.main_thread():
         return call()
     read_fd, write_fd = os.pipe()
     parent = os.getpid()

@@ -122,12 +122,16 @@ def compiled_function(fun: ca.Function, cache: BuildCache | None = None) -> ca.F
 def _load_or_compile(functions: list[ca.Function], name: str, key: str, cc: str, cache: BuildCache) -> ca.Function:
     """The compiled library of ``functions`` (the first is returned) from the disk cache (compiled first if
     needed), or the first function itself."""
-    lib = cache_dir() / f"{name}_{key}.so"
-    if not lib.exists():
-        with _compile_lock(lib.with_suffix(".lock")):  # parallel workers: one compiles, the others wait
-            error = None if lib.exists() else _compile(functions, name, key, cc, lib)
-        if error is not None:
-            cache.warn_once(f"compiling {name} with {cc} failed ({error}); falling back to CasADi's interpreted "
-                            f"SX function (3-5x slower). Set BIPED_OCP_NO_COMPILE=1 to skip compilation.")
-            return functions[0]
+    error = None
+    try:
+        lib = cache_dir() / f"{name}_{key}.so"
+        if not lib.exists():
+            with _compile_lock(lib.with_suffix(".lock")):  # parallel workers: one compiles, the others wait
+                error = None if lib.exists() else _compile(functions, name, key, cc, lib)
+    except OSError as exc:  # the cache folder cannot be made or written (a file in its place, no permission)
+        error = f"the cache folder cannot be used: {exc.strerror or exc}: {exc.filename}; BIPED_OCP_CACHE moves it"
+    if error is not None:
+        cache.warn_once(f"compiling {name} with {cc} failed ({error}); falling back to CasADi's interpreted "
+                        f"SX function (3-5x slower). Set BIPED_OCP_NO_COMPILE=1 to skip compilation.")
+        return functions[0]
     return ca.external(name, str(lib))
