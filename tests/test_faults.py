@@ -325,7 +325,7 @@ def test_a_second_driver_of_one_store_is_refused(tmp_path, batch_folder):
     assert "1 jobs, 1 already recorded, 0 to run" in err
 
 
-@pytest.mark.parametrize("resume", [False, True])
+@pytest.mark.parametrize("resume", [False, pytest.param(True, marks=pytest.mark.slow)])
 def test_an_empty_store_is_a_new_one(tmp_path, batch_folder, resume):
     """A 0-byte store (a driver killed as it created the file, before SQLite wrote a page) holds no
     data: the sweep runs into it as into a new store, with or without --resume."""
