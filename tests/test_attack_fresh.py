@@ -365,3 +365,21 @@ def test_a_bounded_call_outside_the_main_thread_runs_here():
     t.start()
     t.join(60)
     assert seen == [os.getpid()]
+
+
+def test_a_store_of_another_sweep_is_not_resumed(tmp_path, capsys):
+    """``--resume`` into another sweep's folder ran its job into that store, renamed the store's sweep and
+    replaced the other sweep's results table and report."""
+    from biped_ocp.batch.store import Store
+
+    out = _store_folder(tmp_path)
+    db = out / "batch.sqlite"
+    with Store(db) as store:
+        store.set_meta(sweep="hopping_units_pipeline", file=SWEEP, description="", jobs=516)
+    before = db.read_bytes()
+    code, _, err = _main(["batch", str(_sweep(tmp_path, ONE_AXIS)), "--out", str(out), "--resume"], capsys)
+    assert code == 2, err
+    assert _last(err) == (f"error: {db} holds the sweep 'hopping_units_pipeline' (from {SWEEP}), not 's': the file "
+                          "was not modified; resume that sweep with its own file, or run this one into another folder "
+                          "(--out)"), err
+    assert db.read_bytes() == before and "jobs, " not in err

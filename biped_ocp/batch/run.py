@@ -22,7 +22,7 @@ from biped_ocp.batch.engines import DaskEngine, LocalEngine
 from biped_ocp.batch.export import write_csv, write_parquet
 from biped_ocp.batch.jobs import run_job
 from biped_ocp.batch.plan import JobSpec, plan_jobs
-from biped_ocp.batch.store import Store, holds_data
+from biped_ocp.batch.store import Store, StoreError, holds_data
 from biped_ocp.errors import UserError
 from biped_ocp.report.staging import MARKER, StagedReport, claim, read_owner
 from biped_ocp.spec.sweep import LoadedSweep
@@ -211,11 +211,22 @@ def _claim(out: Path) -> None:
     claim(out, "batch", files=[DB_NAME])
 
 
+def _same_sweep(store: Store, sweep: LoadedSweep) -> None:
+    """Refuse a store another sweep wrote (its jobs, facts and report would be mixed with this one's)."""
+    facts = store.meta()
+    other = facts.get("sweep")
+    if other is not None and other != sweep.name:
+        raise StoreError(f"{store.path} holds the sweep {other!r} (from {facts.get('file', 'an unknown file')}), not "
+                         f"{sweep.name!r}: the file was not modified; resume that sweep with its own file, or run this "
+                         "one into another folder (--out)")
+
+
 def _drive(sweep: LoadedSweep, options: BatchOptions, jobs: list[JobSpec], engine: LocalEngine | DaskEngine,
            out: Path, emit: Event, start: float) -> BatchSummary:
     """Run the pending jobs of a claimed folder (see :func:`run_sweep`)."""
     db_path = out / DB_NAME
     with Store(db_path, options.wait_s) as store:
+        _same_sweep(store, sweep)
         store.set_meta(sweep=sweep.name, file=str(sweep.path), description=sweep.sweep.description,
                        jobs=len(jobs))
         todo = _pending(jobs, store, options.retry_failed)
