@@ -478,7 +478,7 @@ def catalog_preselect(motor: str | None = None, gearhead: str | None = None,
 
 def batch(sweep: str | Path, workers: int | None = None, scheduler: str | None = None, resume: bool = False,
           retry_failed: bool = False, timeout_s: float | None = None, out_dir: str | Path | None = None,
-          on_event: Any = None) -> Any:
+          on_event: Any = None, wait_s: float = 0.0) -> Any:
     """Run a sweep file (:mod:`biped_ocp.batch`): jobs in parallel, each recorded in SQLite as it finishes.
 
     Parameters
@@ -497,6 +497,8 @@ def batch(sweep: str | Path, workers: int | None = None, scheduler: str | None =
         Output folder (default ``reports/<sweep name>``).
     on_event : callable, optional
         Progress callback ``on_event(kind, **info)`` (see :func:`biped_ocp.batch.run_sweep`).
+    wait_s : float
+        Wait up to this long for another driver of the same store to finish [s] (0: refuse at once).
 
     Returns
     -------
@@ -507,7 +509,7 @@ def batch(sweep: str | Path, workers: int | None = None, scheduler: str | None =
 
     options = BatchOptions(workers=workers, scheduler=scheduler, resume=resume or retry_failed,
                            retry_failed=retry_failed, timeout_s=timeout_s,
-                           out_dir=Path(out_dir) if out_dir is not None else None)
+                           out_dir=Path(out_dir) if out_dir is not None else None, wait_s=wait_s)
     return run_sweep(load_sweep(sweep), options, on_event=on_event)
 
 
@@ -574,6 +576,9 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
         raise SizingError(f"compare needs a list of one or more units MOTOR+GEARHEAD, got {units!r}")
     catalog = problem_catalog(loaded)
     specs = check_units(loaded, units, catalog)  # a mistyped or unknown unit is refused before any simulation
+    twice = [u for k, u in enumerate(units) if specs[k] in specs[:k]]
+    if twice:
+        raise SizingError(f"unit {twice[0]!r} is given twice; allowed: each unit (motor, gearhead and n_p) once")
     folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "compare"
     if write:
         check_output(folder, "compare")

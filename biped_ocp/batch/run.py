@@ -22,7 +22,7 @@ from biped_ocp.batch.engines import DaskEngine, LocalEngine
 from biped_ocp.batch.export import write_csv, write_parquet
 from biped_ocp.batch.jobs import run_job
 from biped_ocp.batch.plan import JobSpec, plan_jobs
-from biped_ocp.batch.store import Store
+from biped_ocp.batch.store import Store, StoreError, holds_data
 from biped_ocp.errors import UserError
 from biped_ocp.report.staging import MARKER, StagedReport, claim, read_owner
 from biped_ocp.spec.sweep import LoadedSweep
@@ -60,6 +60,8 @@ class BatchOptions:
         the compiled code is built once and the workers load it from the disk cache.
     report : bool
         Write the CSV/Parquet tables, the HTML report and the best designs' reports.
+    wait_s : float
+        How long to wait for another driver of the same store to finish [s] (0: refuse at once).
     """
 
     workers: int | None = None
@@ -70,6 +72,7 @@ class BatchOptions:
     out_dir: Path | None = None
     warm: bool = True
     report: bool = True
+    wait_s: float = 0.0
 
 
 @dataclass
@@ -177,7 +180,7 @@ def run_sweep(sweep: LoadedSweep, options: BatchOptions = BatchOptions(), on_eve
     out = Path(options.out_dir) if options.out_dir is not None else Path("reports") / sweep.name
     db_path = out / DB_NAME
     resume = options.resume or options.retry_failed
-    if db_path.exists() and not resume:
+    if holds_data(db_path) and not resume:
         raise UserError(f"{db_path} exists (a previous run of this sweep); continue it with --resume (and "
                         "--retry-failed to re-run its failed jobs), or choose another --out folder")
     _claim(out)
@@ -208,11 +211,22 @@ def _claim(out: Path) -> None:
     claim(out, "batch", files=[DB_NAME])
 
 
+def _same_sweep(store: Store, sweep: LoadedSweep) -> None:
+    """Refuse a store another sweep wrote (its jobs, facts and report would be mixed with this one's)."""
+    facts = store.meta()
+    other = facts.get("sweep")
+    if other is not None and other != sweep.name:
+        raise StoreError(f"{store.path} holds the sweep {other!r} (from {facts.get('file', 'an unknown file')}), not "
+                         f"{sweep.name!r}: the file was not modified; resume that sweep with its own file, or run this "
+                         "one into another folder (--out)")
+
+
 def _drive(sweep: LoadedSweep, options: BatchOptions, jobs: list[JobSpec], engine: LocalEngine | DaskEngine,
            out: Path, emit: Event, start: float) -> BatchSummary:
     """Run the pending jobs of a claimed folder (see :func:`run_sweep`)."""
     db_path = out / DB_NAME
-    with Store(db_path) as store:
+    with Store(db_path, options.wait_s) as store:
+        _same_sweep(store, sweep)
         store.set_meta(sweep=sweep.name, file=str(sweep.path), description=sweep.sweep.description,
                        jobs=len(jobs))
         todo = _pending(jobs, store, options.retry_failed)

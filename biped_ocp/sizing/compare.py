@@ -91,6 +91,17 @@ def parse_unit(text: str) -> UnitSpec:
     return UnitSpec(match.group("motor").strip(), match.group("gear").strip(), n_p)
 
 
+def n_p_mismatch(spec: UnitSpec, groups: list[str]) -> str:
+    """What is wrong with a unit's n_p per joint group for a robot of ``groups`` ('' where nothing is)."""
+    unknown = sorted(set(spec.n_p or {}) - set(groups))
+    missing = [g for g in groups if g not in (spec.n_p or {})]
+    if not unknown and not missing:
+        return ""
+    parts = ([f"n_p for {', '.join(unknown)} that the robot lacks"] if unknown else []) + \
+        ([f"none for {', '.join(missing)}"] if missing else [])
+    return f"unit {spec.motor}+{spec.gearhead}: {', '.join(parts)}; allowed: one n_p for each of {', '.join(groups)}"
+
+
 def problem_catalog(loaded: LoadedProblem) -> Catalog:
     """The catalog of the problem (``actuators.catalog``, default the shipped one)."""
     p = loaded.problem
@@ -114,12 +125,9 @@ def check_units(loaded: LoadedProblem, units: Sequence[str | UnitSpec], catalog:
         catalog.require_fit(catalog.motor(spec.motor), catalog.gearhead(spec.gearhead))
         if spec.n_p is None:
             continue
-        unknown = sorted(set(spec.n_p) - set(groups))
-        missing = [g for g in groups if g not in spec.n_p]
-        if unknown or missing:
-            raise SizingError(
-                f"unit {spec.motor}+{spec.gearhead}: n_p for {', '.join(unknown) or 'no group'} that the robot "
-                f"lacks, none for {', '.join(missing) or '-'}; allowed: one n_p for each of {', '.join(groups)}")
+        why = n_p_mismatch(spec, groups)
+        if why:
+            raise SizingError(why)
     return specs
 
 
