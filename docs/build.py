@@ -85,6 +85,7 @@ def run_example(name: str) -> str:
     env = {k: v for k, v in os.environ.items() if k != "CI"}
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
     with tempfile.TemporaryDirectory() as tmp:
+        env["BIPED_OCP_OPTIMA"] = os.path.join(tmp, "optima")  # an empty store of optima: no extra start
         proc = subprocess.run([sys.executable, "-m", "biped_ocp", *args], capture_output=True, text=True, cwd=tmp,
                               env=env, timeout=900, stdin=subprocess.DEVNULL)
     if proc.returncode not in (0, 1, 3):

@@ -35,7 +35,6 @@ VERBS = {
     "compare": ["compare", HOPPING, UNIT],
     "sensitivity": ["sensitivity", HOPPING],
     "optimize": ["optimize", OCP],
-    "ocp-shortlist": ["ocp-shortlist", OCP],
     "batch": ["batch", SWEEP],
 }
 #: What a verb prints once it has started its work (none of it may appear before a refusal).

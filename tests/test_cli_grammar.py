@@ -21,7 +21,7 @@ UNIT = "310007+166940"
 
 def _verbs() -> list[list[str]]:
     _register([])  # every command module, the lazy catalog group included
-    verbs = [[c.name or c.callback.__name__] for c in app.registered_commands]
+    verbs = [[c.name or c.callback.__name__] for c in app.registered_commands if not c.hidden]
     for group in app.registered_groups:
         verbs += [[group.name, c.name or c.callback.__name__] for c in group.typer_instance.registered_commands]
     return verbs

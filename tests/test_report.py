@@ -407,7 +407,8 @@ def test_verdict_opens_the_page(hop_result, tmp_path):
     assert body.index('id="verdict"') < body.index('id="summary"') < body.index('id="reproduction"')
     assert "design FEASIBLE" in body and "simulation OK" in body
     for j in hop_result.metadata.actuated:
-        assert f"<td>{j}</td>" in body[:body.index('id="summary"')], f"{j} missing from the verdict table"
+        head = body[:body.index('id="summary"')]
+        assert f"<td>{j}</td>" in head or f'<td class="t">{j}</td>' in head, f"{j} missing from the verdict table"
     s = _strict_json(out / "summary.json")
     assert s["design"] == "feasible" and s["status"] == "ok" and s["solver_status"] == "ok"
     names = {c["name"] for c in s["verdicts"]["plausibility"]} | {c["name"] for c in s["verdicts"]["design_checks"]}

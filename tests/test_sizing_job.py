@@ -75,7 +75,8 @@ def test_unknown_family_is_a_user_error():
 def test_confirmations_in_workers_equal_in_process(monkeypatch: pytest.MonkeyPatch) -> None:
     from biped_ocp.sizing.job import confirm_units, summarize_units
 
-    loaded = load_problem(ROOT / "problems" / "biobiped1_hopping.yaml", [*FAST, "sizing.confirm=2"])
+    loaded = load_problem(ROOT / "problems" / "biobiped1_hopping.yaml",
+                          [*(o for o in FAST if not o.startswith("sizing.confirm=")), "sizing.confirm=2"])
     biped = build_biped(loaded.problem, loaded.base_dir)
     result = run_pipeline(loaded, biped)
     outcome = run_sizing(loaded, biped, result)

@@ -169,11 +169,13 @@ def group_numbers(ocp, name: str, rows: tuple, kept: list) -> tuple[list, list, 
     for i in rows:
         r = kept[i]
         rated = r[name].rated and (name != "supply_voltage" or _hot(r))
-        if name == "supply_voltage":
-            v = r[name].value if rated else inf
+        if name == "supply_voltage":  # |U + rise i| <= U_max as |U / rise + i| <= U_max / rise (rise > 0)
+            rise = _resistance_rise(r) if rated else 0.0
+            rated = rated and rise > 0.0
+            v = r[name].value / rise if rated else inf
             lower.append(-v)
             upper.append(v)
-            values.append(_resistance_rise(r) if rated else 0.0)
+            values.append(1.0 / rise if rated else 0.0)
             continue
         if name == "winding_temperature":
             lower.append(-inf)
@@ -228,6 +230,8 @@ def rating_groups(ocp, off: tuple[str, ...]) -> list[RatingGroup]:
     return out
 
 
+#: Scale of the supply rule's rows, U / (R(T_max) - R) + i [A] (the same for every unit).
+SUPPLY_RULE_SCALE = 50.0
 #: Reference magnitude of each plant signal a rating group bounds (its scale for IPOPT, the same for
 #: every unit, so that an NLP reused for another unit solves the problem a fresh build would):
 #: current [A], motor speed [rad/s], spring torque [N m], spring deflection [rad].
@@ -239,7 +243,7 @@ def _scales(ocp, lim, upper: list, values: list) -> list:
     signal's reference magnitude (:data:`SIGNAL_SCALES`; the supply voltage for the supply rule), squared
     times the cycle's guess for the cycle integrals."""
     if lim.name == "supply_voltage":
-        return [float(ocp.supply)] * len(upper)
+        return [SUPPLY_RULE_SCALE] * len(upper)
     base = SIGNAL_SCALES[lim.inputs[0]] if lim.name != "winding_temperature" else SIGNAL_SCALES["current"]
     if lim.kind == "peak":
         return list(upper) if ocp.design else [base] * len(upper)
@@ -253,7 +257,8 @@ def _description(lim, values: list) -> str:
         return (f"{lim.title}: {lim.formula} <= 1 (as int i^2 dt <= m_max T; m_max "
                 + ", ".join(f"{m:.4g}" for m in values) + " A^2)")
     if lim.name == "supply_voltage":
-        return f"{lim.title}: |U + (R(T_max) - R) i| / U_max <= 1 at every point (winding at its rated maximum)"
+        return (f"{lim.title}: |U + (R(T_max) - R) i| / U_max <= 1 at every point (winding at its rated maximum; "
+                "as |U / (R(T_max) - R) + i| <= U_max / (R(T_max) - R) [A])")
     if lim.kind == "peak":
         return f"{lim.title}: {lim.formula} <= 1 at every point"
     return f"{lim.title}: {lim.formula} <= 1 over the cycle (int signal^2 dt - rating^2 T [{lim.unit}^2 s])"
@@ -308,11 +313,12 @@ def _resistance_rise(r) -> float:
     return float(thermal.resistance_at(t.resistance_25, t_max)) - t.simulated_resistance
 
 
-def _supply_expr(signals: list, rows: tuple, rise: ca.MX) -> ca.MX:
-    """U + (R(T_max) - R) i per hot joint (bounded by +-U_max; with the ``voltage`` group's |U| <= U_max
-    this holds for every winding temperature up to T_max)."""
-    lim = LIMITS["supply_voltage"]
-    return ca.vertcat(*[lim.signal({**signals[i][1], "resistance_rise": rise[j]}, None, signals[i][0])
+def _supply_expr(signals: list, rows: tuple, inverse_rise: ca.MX) -> ca.MX:
+    """U / (R(T_max) - R) + i per hot joint: the definition's U + (R(T_max) - R) i divided by the rise (a
+    unit's parameter, so that it multiplies the control, never a point value of the plant: the NLP's
+    weights of those stay constants). Bounded by +-U_max / rise; with the ``voltage`` group's
+    |U| <= U_max the rule holds for every winding temperature up to T_max."""
+    return ca.vertcat(*[signals[i][1]["voltage"] * inverse_rise[j] + signals[i][1]["current"]
                         for j, i in enumerate(rows)])
 
 
