@@ -81,10 +81,10 @@ ocp:
   # 0.3 m/s), sharpened on that mesh to 1 mm, 0.55 mm, 0.3 mm and 0.173 mm, interpolated onto the
   # 160-interval mesh and re-solved there at 0.173 mm, then the problem's own contact (each stage
   # warm-started; a step that fails or jumps is halved by ocp.step_control). Measured with the catalog
-  # units and their ratings: the 1 mm step stopped at its iteration cap twice and was re-solved from
-  # halfway stages (11 solves, 1369 iterations), to 4.192697505868096 (positive work 3.991 J, Joule
-  # 2.012 J), the same to the last digit on a second run; peak |U| 8.27 / 8.62 / 8.61 V, the hip's
-  # gearhead peak torque at its 7.5 N m rating (design margin +0.0002).
+  # units and their ratings (9 solves, 1163 iterations, 100 s on 2 cores with the compile cache warm):
+  # 4.339412813444346 (positive work 4.141 J, Joule 1.983 J), the same to the last digit on a second
+  # run; peak |U| 8.21 / 10.13 / 8.60 V, the knee's gearhead peak torque at its 7.5 N m rating (exceeded
+  # between collocation points by less than 2 %, counted as held: design margin -0.00002).
   continuation:
     - {contact_smoothing_m: 3.0e-3, friction_velocity_m_per_s: 0.3, intervals: 40, transcription: &radau3 {kind: radau, degree: 3}}
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40, transcription: *radau3}
