@@ -129,7 +129,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
 
 def _warm_runs(cont: Continuation, warm: tuple[dict, str]) -> tuple[list, int, None, str]:
     """The start from ``warm`` and, where it fails, the cold starts before it (the records' order)."""
-    first = cont.run_stored(*warm)
+    first = cont.run_stored(*warm, label="the warm start")
     if first.solved:
         return [first], 1, None, warm[1]
     runs, n_workers = cont.run()
