@@ -285,7 +285,7 @@ def test_warm_started_ocp_sweep_is_the_same_on_one_two_workers_and_dask(tmp_path
         import json
 
         figures = [json.loads(f) for (f,) in con.execute("SELECT figures FROM jobs")]
-    assert all(f["start"].startswith("the sweep's base design") or "solved cold too" in f["start"] for f in figures)
+    assert all(f["start"].startswith("the sweep's base design") for f in figures)
 
 
 def test_the_warm_start_source_is_part_of_each_jobs_identity(tmp_path):

@@ -380,7 +380,7 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
     biped = build_biped(loaded.problem, loaded.base_dir)
     check("model")
     warm = _warm_source(spec, check) if spec.warm_json else None
-    out = solve_ocp(loaded, biped, check=check, warm=warm)
+    out = solve_ocp(loaded, biped, check=check, warm=warm, cold_fallback=False)
     check("ocp")
     res, m = out.solve, out.metrics
     groups = [g for g in res.groups if not g.name.startswith(_STRUCTURAL_GROUPS)]
@@ -408,9 +408,7 @@ def ocp_job(loaded: LoadedProblem, spec: JobSpec, check: Check) -> dict[str, Any
     figures["ocp_binding"] = binding
     if loaded.problem.ocp.objective.clearance > 0:
         figures["maximized"] = "clearance"  # the highest hop found for the design (best found, not a bound)
-    kept = next((st.source for st in out.metadata.starts if st.reported), None)
-    figures["start"] = "cold" if warm is None else (warm[1] if not out.metadata.starts else
-                                                     f"{kept} (the warm start failed: solved cold too)")
+    figures["start"] = "cold" if warm is None else warm[1]
     design = out.design if out.verdict == "ok" else None
     figures["design"] = design.status if design is not None else "no feasible motion found"
     return {"feasible": design is not None and design.status == "feasible",

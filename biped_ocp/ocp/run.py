@@ -50,7 +50,7 @@ def elastic_diagnosis(ocp: PeriodicOcp, warm: SolveResult) -> ElasticDiagnosis:
 def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
               pipeline_result: PipelineResult | None = None, resim: bool = True,
               check: Callable[[str], None] | None = None,
-              warm: tuple[dict, str] | None = None) -> OcpOutcome:
+              warm: tuple[dict, str] | None = None, cold_fallback: bool = True) -> OcpOutcome:
     """Solve the problem's ``ocp`` section.
 
     Parameters
@@ -69,6 +69,9 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         Another optimum's decision blocks and where they come from: the problem is solved from them
         (its final stage only) and, where that fails, cold as well; the store of optima is not used,
         so the answer depends on this source alone (a batch sweep's ``job.warm_start``).
+    cold_fallback : bool
+        With ``warm``: where the warm-started solve fails, solve cold as well (False: the failure is
+        the result, its cost bounded by the one solve).
     """
     from biped_ocp.errors import UserError
 
@@ -91,7 +94,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     cont = Continuation(loaded, biped, reference, pipeline_result, check)
     transcription_s = _time.perf_counter() - t0
     if warm is not None:
-        runs, n_workers, store, source = _warm_runs(cont, warm)
+        runs, n_workers, store, source = _warm_runs(cont, warm, cold_fallback)
     else:
         runs, n_workers = cont.run()
         store = OptimumStore() if spec.starts.from_store else None
@@ -127,10 +130,11 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
                       limits=ocp.limits, timing=timing, metadata=meta, closed_loop=cl, design=design)
 
 
-def _warm_runs(cont: Continuation, warm: tuple[dict, str]) -> tuple[list, int, None, str]:
-    """The start from ``warm`` and, where it fails, the cold starts before it (the records' order)."""
+def _warm_runs(cont: Continuation, warm: tuple[dict, str], cold_fallback: bool) -> tuple[list, int, None, str]:
+    """The start from ``warm`` and, where it fails (and ``cold_fallback``), the cold starts before it (the
+    records' order)."""
     first = cont.run_stored(*warm, label="the warm start")
-    if first.solved:
+    if first.solved or not cold_fallback:
         return [first], 1, None, warm[1]
     runs, n_workers = cont.run()
     return [*runs, first], n_workers, None, warm[1]

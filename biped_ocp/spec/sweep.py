@@ -84,7 +84,8 @@ class JobSettings(Frozen):
         For ``ocp``: ``base`` starts every design's OCP from the optimum of the sweep's base design
         (each problem of ``base`` with the sweep's overrides, no axis), solved cold once per worker
         process; the source is part of each job's identity, so every worker and engine gives the same
-        records. A design whose warm-started solve fails is solved cold as well (the record says so).
+        records. A design whose warm-started solve fails is recorded so (no feasible motion found from
+        that start; no cold solve, so a sweep's cost stays bounded).
         ``none``: every design cold (the problem's continuation).
     """
 

@@ -4,7 +4,8 @@
 # continuation and regularizations) maximizing the clearance at mid-flight, every rating of the unit
 # imposed; units RE 25 / RE 30 / RE 40 (24 V) with every compatible gearhead of reduction 40..120, at
 # n_p 3 on every joint. Every design starts from the base design's optimum (job.warm_start: base: the
-# paper's RE 30 + GP 32 C solved cold once per worker), so local and Dask runs give the same records.
+# paper's RE 30 + GP 32 C solved cold once per worker), so local and Dask runs give the same records; a
+# design whose solve from there fails within 400 iterations is "no feasible motion found" from that start.
 # The report draws the task frontier: the highest clearance found against the actuator mass (the best
 # found from that start, not a bound).
 description: "BioBiped1 hopping: the highest clearance found per catalog unit within its ratings (OCP)"
@@ -13,6 +14,7 @@ overrides:
   - report.animation=false
   - "ocp.objective={clearance: 1.0, joule_losses: 0.001}"
   - ocp.constraints.clearance.min_m=0.01
+  - ocp.solver.max_iter=400
 job:
   kind: ocp
   timeout_s: 1800
