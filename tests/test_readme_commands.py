@@ -67,8 +67,9 @@ EXCLUDED = {
 
 #: ``run`` on the shipped hopping problem, 0.32 s of motion (one hopping cycle), no animation
 SHORT = ["pipeline.duration_s=0.32", "--no-animation"]
-#: optimize on a coarse mesh, one settle cycle, no continuation and no closed-loop re-simulation
-TINY_OCP = ["ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
+#: optimize on a coarse mesh, one settle cycle, no continuation and no closed-loop re-simulation (with the
+#: number of mesh intervals: 8 for running and co-design; hopping solves on 16, fails on 8 and 12)
+TINY_OCP = ["ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
             "ocp.resimulation.closed_loop_cycles=0"]
 #: a 3 mm (30x softer) contact and the open-loop re-simulation's velocity and current tolerances lifted to
 #: 100 %: the coarse mesh does not resolve them (the test checks the command, not the mesh)
@@ -89,13 +90,14 @@ class Rule:
     appended; ``exit_code`` is what the README documents for the command as written, ``cheap_exit`` the
     cheap variant's when it differs (the reason in the rule's comment); ``replace`` swaps words of the
     command in both runs (a path into the checkout moved into the run's folder), ``cheap_replace`` in
-    the cheap variant only."""
+    the cheap variant only; ``cheap_says`` is text the cheap variant's stdout must contain."""
 
     exit_code: int = 0
     cheap: tuple[str, ...] | None = None
     cheap_exit: int | None = None
     replace: tuple[tuple[str, str], ...] = ()
     cheap_replace: tuple[tuple[str, str], ...] = ()
+    cheap_says: str = ""
 
 
 HOPPING = "biped-ocp run problems/biobiped1_hopping.yaml"
@@ -115,15 +117,17 @@ RULES: dict[str, Rule] = {
     "biped-ocp sensitivity problems/biobiped1_hopping.yaml": Rule(cheap=(
         "pipeline.duration_s=0.32", "--cutoffs", "10", "--turnarounds", "20", "--no-convergence",
         "--out", "sensitivity")),
-    "biped-ocp optimize problems/ocp_hopping.yaml": Rule(cheap=(*TINY_OCP, *SOFT_OCP, "--out", "optimize")),
+    "biped-ocp optimize problems/ocp_hopping.yaml": Rule(cheap=(
+        "ocp.mesh.intervals=16", *TINY_OCP, *SOFT_OCP, "--out", "optimize")),
     # solved, design "not rated" (Table I units): 0
     "biped-ocp optimize problems/ocp_running.yaml": Rule(cheap=(
-        *TINY_OCP, "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
+        "ocp.mesh.intervals=8", *TINY_OCP, "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
         "--out", "optimize")),
     # "do not converge from the tour's command" (Known limitations): exit 1, the cheap variant's too
     # (its IPOPT iterations capped: it still builds and runs both stages, the motion's and the co-design's)
     "biped-ocp optimize problems/ocp_codesign_hopping.yaml": Rule(exit_code=1, cheap=(
-        *TINY_OCP, *SOFT_OCP, "ocp.solver.max_iter=60", "--out", "optimize")),
+        "ocp.mesh.intervals=8", *TINY_OCP, *SOFT_OCP, "ocp.solver.max_iter=30", "--out", "optimize"),
+        cheap_says="stage co-design"),
     # the cheap variant: the same sweep file reduced to one unit, one n_p and two knee springs, 0.32 s each
     "biped-ocp batch problems/sweeps/hopping_units_pipeline.yaml --workers 2": Rule(
         cheap=("--out", "batch"), cheap_replace=(("problems/sweeps/hopping_units_pipeline.yaml", TINY_SWEEP),)),
@@ -200,6 +204,8 @@ def _run(command: str, folder: Path, cheap: bool, timeout: float) -> subprocess.
            f"{proc.stderr[-3000:]}"
     assert "Traceback (most recent call last)" not in proc.stdout + proc.stderr, said
     assert proc.returncode == expected, said
+    if cheap:
+        assert rule.cheap_says in proc.stdout, said
     return proc
 
 
