@@ -18,22 +18,22 @@ def _task(task: dict) -> str:
     return f"cycle {cyc}, flight {flight}, clearance at mid-flight {clear}"
 
 
-def _verdict(v: DesignVerdict | None, empty: str) -> str:
+def _verdict(v: DesignVerdict | None, empty: str, why: str = "") -> str:
     if v is None:
-        return f"<td colspan=2>{html.escape(empty)}</td>"
+        text = html.escape(empty) + (f"<br><small>{html.escape(why)}</small>" if why else "")
+        return f"<td class='t'>{text}</td>"
     word = "FEASIBLE" if v.status == "feasible" else v.status.upper()
-    return f"<td>{word}, margin {v.margin:+.3f}</td><td>{html.escape(str(v.binding))}</td>"
+    return f"<td class='t'>{word}, margin {v.margin:+.3f}<br><small>binding {html.escape(str(v.binding))}</small></td>"
 
 
 def _row(u: OptimizedUnit) -> str:
     n_p = ", ".join(f"{k} {v:g}" for k, v in u.n_p.items())
     objective = f"{u.objective:.4g}" if u.outcome == "motion found" and math.isfinite(u.objective) else "-"
-    why = f"<br><small>{html.escape(u.why)}</small>" if u.why else ""
-    return (f"<tr><td>{u.screen_rank}</td><td>{html.escape(u.label)}</td><td>{html.escape(n_p)}</td>"
-            f"<td>{u.mass_per_leg_kg:.3f}</td><td>{u.screen_margin:+.3f}</td>"
-            + _verdict(u.fixed_verdict, "not simulated")
-            + _verdict(u.verdict, u.outcome) + f"<td>{objective}</td><td>{html.escape(u.start)}, {u.iterations} "
-            f"iterations, {u.wall_s:.1f} s{why}</td></tr>")
+    return (f"<tr><td>{u.screen_rank}</td><td class='t'>{html.escape(u.motor)}<br>+ {html.escape(u.gearhead)}</td>"
+            f"<td class='t'>{html.escape(n_p)}</td><td>{u.mass_per_leg_kg:.3f}</td><td>{u.screen_margin:+.3f}</td>"
+            + _verdict(u.fixed_verdict, "not simulated") + _verdict(u.verdict, u.outcome, u.why)
+            + f"<td>{objective}</td><td class='t'>{html.escape(u.start)}<br><small>{u.iterations} iterations, "
+            f"{u.wall_s:.1f} s</small></td></tr>")
 
 
 def unit_loop_html(loop: UnitLoop) -> str:
@@ -43,8 +43,8 @@ def unit_loop_html(loop: UnitLoop) -> str:
              f"stiff robot): {_task(loop.fixed_task)}. Each unit's optimum is re-simulated and judged by the same "
              "limits as the fixed motion's step 3.</p>",
              "<div class='scroll'><table><tr><th>screen rank</th><th>unit</th><th>lever ratios</th>"
-             "<th>mass per leg [kg]</th><th>screen margin</th><th>fixed motion (step 3)</th><th>binding</th>"
-             "<th>optimized motion</th><th>binding</th><th>OCP objective</th><th>solve</th></tr>"]
+             "<th>mass per leg [kg]</th><th>screen margin</th><th>fixed motion (step 3)</th>"
+             "<th>optimized motion</th><th>OCP objective</th><th>solve</th></tr>"]
     parts += [_row(u) for u in loop.units]
     parts.append("</table></div>")
     only_opt, only_fixed = loop.only_optimized(), loop.only_fixed()
