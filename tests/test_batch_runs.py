@@ -241,7 +241,7 @@ def test_killing_a_dask_worker_mid_sweep_loses_and_duplicates_nothing(reference,
 OCP_TOY = ROOT / "problems" / "ocp_min_voltage_hopping.yaml"
 
 
-def _ocp_sweep(folder: Path) -> Path:
+def _ocp_sweep(folder: Path, n_p: str = "3.0, 4.0") -> Path:
     """Four OCP jobs (8-interval minimum-voltage toy on RE 30 + GP 32 A / GP 32 C 66:1 x n_p 3, 4, their
     ratings imposed), each warm-started from the base design's cold optimum."""
     path = folder / "ocp_warm.yaml"
@@ -258,7 +258,7 @@ overrides: [ocp.mesh.intervals=8, "ocp.continuation=[]", ocp.settle_cycles=1, pi
 job: {{kind: ocp, timeout_s: 600, warm_start: base}}
 axes:
   - {{kind: units, motors: ["310007"], ratio_min: 60, ratio_max: 70}}
-  - {{kind: values, name: n_p, field: "actuators.joints.*.lever_ratio", values: [3.0, 4.0]}}
+  - {{kind: values, name: n_p, field: "actuators.joints.*.lever_ratio", values: [{n_p}]}}
 report: {{full_reports: 0}}
 """, encoding="utf-8")
     return path
@@ -299,3 +299,37 @@ def test_the_warm_start_source_is_part_of_each_jobs_identity(tmp_path):
     assert [s.params for s in warm] == [s.params for s in cold]
     assert all(s.warm_json for s in warm) and not any(s.warm_json for s in cold)
     assert len({s.warm_json for s in warm}) == 1 and not {s.id for s in warm} & {s.id for s in cold}
+
+
+@pytest.mark.slow
+def test_kill_9_of_a_warm_started_ocp_sweep_then_resume_reruns_only_what_was_not_recorded(tmp_path):
+    """Six warm-started OCP jobs on 2 workers, the driver killed with SIGKILL once one is recorded: --resume
+    runs only the jobs not recorded (each worker solves the base design again: the source is part of the
+    plan, not of the process), and the table equals an uninterrupted run's."""
+    sweep = _ocp_sweep(tmp_path, "3.0, 3.5, 4.0")
+    whole = run_sweep(load_sweep(sweep), BatchOptions(workers=2, out_dir=tmp_path / "whole"))
+    assert whole.counts == {"ok": 6}, whole.counts
+    out = tmp_path / "killed"
+    cmd = [str(BIN / "biped-ocp"), "batch", str(sweep), "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline, recorded = time.monotonic() + 900, 0
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "batch.sqlite").exists():
+            try:
+                recorded = len(_db_ids(out))
+            except sqlite3.OperationalError:
+                recorded = 0
+            if recorded >= 1:
+                break
+        time.sleep(0.05)
+    assert proc.poll() is None, f"the sweep ended before it could be killed: {proc.communicate()}"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    before = _db_ids(out)
+    assert 1 <= len(before) < 6, before
+    resumed = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=900)
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{len(before)} already recorded, {6 - len(before)} to run" in resumed.stderr, resumed.stderr
+    after = _db_ids(out)
+    assert len(after) == len(set(after)) == 6 and set(before) <= set(after)
+    _assert_same_table(_table(out), _table(tmp_path / "whole"))
