@@ -76,6 +76,15 @@ def test_each_unit_is_optimized_with_its_own_ratings_and_judged(sized):
     assert any(u.verdict is not None for u in loop.units)
 
 
+def test_the_units_are_ranked_by_the_optimized_motion(sized):
+    """Feasible with the optimized motion first, then lightest (sizing.objective mass), ties in screen order."""
+    loop = sized[0].optimized
+    ranked = loop.ranked("mass")
+    assert sorted(ranked, key=lambda u: (not u.optimized_feasible, u.mass_per_leg_kg, u.screen_rank)) == ranked
+    by_margin = [u for u in loop.ranked("margin") if u.optimized_feasible]
+    assert [u.verdict.margin for u in by_margin] == sorted((u.verdict.margin for u in by_margin), reverse=True)
+
+
 def test_the_report_and_summary_carry_the_loop(sized):
     outcome, folder = sized
     summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
@@ -84,6 +93,8 @@ def test_the_report_and_summary_carry_the_loop(sized):
     assert summary["ocp_in_the_loop"]["fixed_task"]["flight_s"] > 0.03
     page = (folder / "index.html").read_text(encoding="utf-8")
     assert "The motion re-optimized for each unit" in page and "Feasible only with the optimized motion" in page
+    assert "Ranked by the optimized motion (mass" in page
+    assert summary["ocp_in_the_loop"]["ranked"] == [u.label for u in outcome.optimized.ranked("mass")]
 
 
 def test_without_an_ocp_section_the_loop_is_refused_at_load():

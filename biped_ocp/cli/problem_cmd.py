@@ -217,12 +217,12 @@ def size(file: FileArg, overrides: Overrides = None,
                   f"supply voltage utilization screen {r.screen_voltage_utilization:.3f}, step 3 "
                   f"{r.step3_utilization.get('supply_voltage', float('nan')):.3f} -> {r.verdict}")
     if sized.optimized is not None:
-        _echo_unit_loop(sized.optimized)
+        _echo_unit_loop(sized.optimized, loaded.problem.sizing.objective)
     _echo(f"report: {sized.report}")
     return 0
 
 
-def _echo_unit_loop(loop) -> None:
+def _echo_unit_loop(loop, objective: str) -> None:
     """The OCP in the loop on the console: per unit, the fixed and the optimized motion's verdicts."""
     def word(v) -> str:
         return "-" if v is None else f"{v.status.upper()} {v.margin:+.3f} ({v.binding})"
@@ -235,3 +235,6 @@ def _echo_unit_loop(loop) -> None:
               + (f", objective {u.objective:.4g}" if u.verdict is not None else f" ({u.why})"))
     only = loop.only_optimized()
     _echo("  feasible only with the optimized motion: " + (", ".join(u.label for u in only) or "none"))
+    best = next((u for u in loop.ranked(objective) if u.optimized_feasible), None)
+    _echo(f"  best by the optimized motion ({objective}): " + (best.label if best is not None else
+                                                                "none (no unit has a feasible optimized motion)"))

@@ -170,9 +170,20 @@ class UnitLoop:
         """Units feasible on the fixed motion (step 3) for which no feasible optimized motion was found."""
         return [u for u in self.units if u.fixed_feasible and not u.optimized_feasible]
 
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
+    def ranked(self, objective: str) -> list[OptimizedUnit]:
+        """The units by the optimized motion: those feasible on it first, then by ``objective`` (the
+        problem's ``sizing.objective``): ``mass`` lightest first, ``energy`` the lowest OCP objective
+        (the task's electrical energy), ``margin`` the largest margin; ties in the screen's order."""
+        def key(u: OptimizedUnit) -> tuple:
+            value = {"mass": u.mass_per_leg_kg, "energy": u.objective,
+                     "margin": -(u.verdict.margin if u.verdict is not None else -math.inf)}[objective]
+            return (not u.optimized_feasible, value, u.screen_rank)
+        return sorted(self.units, key=key)
+
+    def to_dict(self, objective: str = "mass") -> dict:
+        """JSON-ready form (``ranked``: the labels by the optimized motion and ``objective``)."""
         return {"intervals": self.intervals, "task": self.task, "fixed_task": self.fixed_task,
+                "ranked_by": objective, "ranked": [u.label for u in self.ranked(objective)],
                 "candidates": self.candidates, "units": [u.to_dict() for u in self.units],
                 "only_optimized": [u.label for u in self.only_optimized()],
                 "only_fixed": [u.label for u in self.only_fixed()], "notes": list(self.notes), "timing": self.timing}

@@ -633,11 +633,11 @@ def write_sizing(
         "confirmations": [c.as_dict() for c in outcome.confirmations],
     }
     if ocp_loop is not None:
-        extra["ocp_in_the_loop"] = ocp_loop.to_dict()
+        extra["ocp_in_the_loop"] = ocp_loop.to_dict(objective)
     writer = started or start_sizing(outcome.screen, outcome.units, outcome.shortlist, out_dir, shortlist_size,
                                      objective, all_candidates)
     with writer:
-        html = sizing_html(outcome) + (unit_loop_html(ocp_loop) if ocp_loop is not None else "")
+        html = sizing_html(outcome) + (unit_loop_html(ocp_loop, objective) if ocp_loop is not None else "")
         return writer.finish(title, extra_html=html, extra_json=extra, verdict=step3_sentence(outcome))
 
 

@@ -36,8 +36,9 @@ def _row(u: OptimizedUnit) -> str:
             f"{u.wall_s:.1f} s</small></td></tr>")
 
 
-def unit_loop_html(loop: UnitLoop) -> str:
-    """The section: the task of both sides, the table, the units one side alone makes feasible."""
+def unit_loop_html(loop: UnitLoop, objective: str = "mass") -> str:
+    """The section: the task of both sides, the ranking by the optimized motion, the table, the units one
+    side alone makes feasible."""
     parts = ["<h2>The motion re-optimized for each unit (the OCP in the loop)</h2>",
              f"<p>Asked of the OCP: {_task(loop.task)}; done by the fixed motion (step 1, the reference on the "
              f"stiff robot): {_task(loop.fixed_task)}. Each unit's optimum is re-simulated and judged by the same "
@@ -47,6 +48,10 @@ def unit_loop_html(loop: UnitLoop) -> str:
              "<th>optimized motion</th><th>OCP objective</th><th>solve</th></tr>"]
     parts += [_row(u) for u in loop.units]
     parts.append("</table></div>")
+    best = [u for u in loop.ranked(objective) if u.optimized_feasible]
+    parts.append(f"<p>Ranked by the optimized motion ({html.escape(objective)}, feasible units first): "
+                 + (", ".join(f"{k}. {html.escape(u.label)}" for k, u in enumerate(best, 1)) or
+                    "no unit has a feasible optimized motion") + ".</p>")
     only_opt, only_fixed = loop.only_optimized(), loop.only_fixed()
     parts.append("<p>Feasible only with the optimized motion: "
                  + (", ".join(html.escape(u.label) for u in only_opt) or "none") + ". Feasible only on the fixed "
