@@ -26,24 +26,16 @@ from biped_ocp.sizing.job import run_sizing
 PROBLEM = Path(__file__).resolve().parents[1] / "problems" / "biobiped1_hopping_sizing.yaml"
 
 
-def _cold_times(loaded, result, loop, count: int) -> list[tuple[str, float, int, str]]:
-    """(unit, solve s, iterations, status) of ``count`` warm-started units solved again cold."""
+def _cold_times(loaded, result, loop, units, count: int) -> list[tuple[str, float, int, str]]:
+    """(unit, solve s, iterations, status) of ``count`` warm-started units (screen ``units``) solved again cold."""
     from biped_ocp.ocp.unit_loop import _solve_unit
 
     out = []
     for u in [u for u in loop.units if u.start == "warm"][:count]:
-        summary = next(s for s in loop_units(loaded, loop) if (s.motor, s.gearhead) == (u.motor, u.gearhead))
+        summary = next(s for s in units if (s.motor, s.gearhead) == (u.motor, u.gearhead))
         res, _ = _solve_unit(loaded, summary, loaded.problem.sizing.ocp.intervals, result, None)
         out.append((u.label, res.timing.solve_s, int(sum(st.iterations for st in res.stages)), res.solve.status))
     return out
-
-
-def loop_units(loaded, loop):
-    """The loop's rows as the screen's unit summaries (motor, gearhead, n_p)."""
-    from biped_ocp.sizing.result import UnitSummary
-
-    return [UnitSummary(u.motor, u.gearhead, True, u.mass_per_leg_kg, 0.0, u.screen_margin, u.screen_binding,
-                        u.n_p, {}) for u in loop.units]
 
 
 def main() -> None:
@@ -72,7 +64,7 @@ def main() -> None:
         print(f"  {u.label:55s} {u.start:30s} {u.iterations:5d} it {u.wall_s:7.2f} s  {u.outcome}"
               + (f", {u.verdict.status} {u.verdict.margin:+.3f}" if u.verdict is not None else ""))
     warm = [u.wall_s for u in loop.units if u.start == "warm"]
-    cold = _cold_times(loaded, result, loop, args.cold)
+    cold = _cold_times(loaded, result, loop, outcome.units, args.cold)
     for label, wall, iters, status in cold:
         print(f"  cold again: {label:55s} {iters:5d} it {wall:7.2f} s  {status}")
     first = loop.units[0].wall_s if loop.units else float("nan")

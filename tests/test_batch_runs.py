@@ -95,25 +95,30 @@ def test_reference_run_writes_database_table_and_report(reference, sweep_file):
     assert len(_table(reference)) == 10
 
 
-def test_kill_9_then_resume_records_every_job_once_and_equals_an_uninterrupted_run(reference, sweep_file, tmp_path):
-    out = tmp_path / "killed"
-    cmd = [str(BIN / "biped-ocp"), "batch", str(sweep_file), "--workers", "2", "--out", str(out)]
+def _kill_9_once_recorded(cmd: list[str], out: Path, jobs: int, timeout_s: float) -> subprocess.Popen:
+    """Start the batch driver ``cmd`` and SIGKILL it as soon as ``jobs`` jobs are in its store (asserting it
+    was still running then); the ended process."""
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
-    db = out / "batch.sqlite"
-    deadline = time.monotonic() + 300
-    recorded = 0
+    deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline and proc.poll() is None:
-        if db.exists():
+        if (out / "batch.sqlite").exists():
             try:
                 recorded = len(_db_ids(out))
             except sqlite3.OperationalError:  # the table is being created
                 recorded = 0
-            if recorded >= 2:
+            if recorded >= jobs:
                 break
         time.sleep(0.05)
     assert proc.poll() is None, f"the sweep ended before it could be killed: {proc.communicate()}"
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
+    return proc
+
+
+def test_kill_9_then_resume_records_every_job_once_and_equals_an_uninterrupted_run(reference, sweep_file, tmp_path):
+    out = tmp_path / "killed"
+    cmd = [str(BIN / "biped-ocp"), "batch", str(sweep_file), "--workers", "2", "--out", str(out)]
+    proc = _kill_9_once_recorded(cmd, out, 2, 300)
     assert proc.returncode == -signal.SIGKILL
     before = _db_ids(out)
     assert 2 <= len(before) < 10, f"{len(before)} jobs recorded at the kill; the test needs a sweep in progress"
@@ -311,20 +316,7 @@ def test_kill_9_of_a_warm_started_ocp_sweep_then_resume_reruns_only_what_was_not
     assert whole.counts == {"ok": 6}, whole.counts
     out = tmp_path / "killed"
     cmd = [str(BIN / "biped-ocp"), "batch", str(sweep), "--workers", "2", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
-    deadline, recorded = time.monotonic() + 900, 0
-    while time.monotonic() < deadline and proc.poll() is None:
-        if (out / "batch.sqlite").exists():
-            try:
-                recorded = len(_db_ids(out))
-            except sqlite3.OperationalError:
-                recorded = 0
-            if recorded >= 1:
-                break
-        time.sleep(0.05)
-    assert proc.poll() is None, f"the sweep ended before it could be killed: {proc.communicate()}"
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait(timeout=30)
+    _kill_9_once_recorded(cmd, out, 1, 900)
     before = _db_ids(out)
     assert 1 <= len(before) < 6, before
     resumed = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=900)

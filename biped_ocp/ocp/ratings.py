@@ -34,9 +34,6 @@ import numpy as np
 from biped_ocp.limits import LIMITS, UnitRatings, thermal
 from biped_ocp.limits.definitions import JOINT_LIMITS
 
-#: Joint limits the OCP imposes through their own group kinds (the rest are ``peak`` or ``rms``).
-_OWN_FORM = ("supply_voltage", "winding_temperature")
-
 
 @dataclass(frozen=True)
 class RatingGroup:
