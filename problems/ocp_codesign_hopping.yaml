@@ -1,22 +1,19 @@
 # yaml-language-server: $schema=../schemas/problem.schema.json
 # Co-design of springs and lever ratios with the hopping motion.
-# The problem of ocp_hopping.yaml (BioBiped1, the paper's Table I units, flight >= 200 ms,
-# clearance >= 5 cm, |U| <= 24 V, minimum electrical energy) plus an ocp.design section: the SEA
-# spring stiffness K and the lever ratio n_p of each joint group (hip, knee, ankle; left and right
-# share one value) are decision variables of the same NLP, log-scaled, started at the paper's
-# values (K 260 / 100 / 290 N m/rad, n_p 3 / 3 / 3). Bounds: K within 50..1000 N m/rad (half
-# the softest and 3.4 times the stiffest of the paper's springs), n_p within 1..10 (the
-# sizing screen's grid, sizing.lever_ratios); the available n_p are the integers 1..10. The
-# optimum's n_p is rounded to the nearest available one (in log) and the OCP re-solved with it
-# fixed (K at its optimum). No motor speed, current or gearhead torque limit (as ocp_hopping: the
-# paper gives none for its Table I units), and Table I's eta = 1: nothing here charges a large
-# n_p for gearhead friction.
-# `biped-ocp optimize problems/ocp_codesign_hopping.yaml` runs: the start (ocp_hopping as is),
-# the co-design solve, the rounded re-solve, re-simulations, sensitivities.
-# Measured (2026-12-16, 160 intervals, loaded 2-core machine, 1311 s): start 19.46 J, co-design 502
-# iterations -> 2.107 J (K 1000 / 501 / 633 N m/rad, n_p 1 / 10 / 1, at bounds), rounded = optimum,
-# re-solve 8 iterations 2.107 J (-89 %); FD check of dJ/dlog n_p[knee] ratio 1.0002.
-description: "BioBiped1 hopping OCP with co-design of K and n_p per joint group: flight >= 200 ms, clearance >= 5 cm, |U| <= 24 V, minimum electrical energy"
+# The problem of ocp_hopping.yaml as it is (BioBiped1, the catalog's RE 30 310007 + GP 32 C 166940 with
+# their ratings and 70 % gearhead efficiency, flight >= 200 ms, clearance >= 5 cm, |U| <= 24 V, minimum
+# electrical energy, its continuation, mesh and solver settings) plus an ocp.design section: the SEA
+# spring stiffness K and the lever ratio n_p of each joint group (left and right share one value) are
+# decision variables, log-scaled, started at the paper's values (K 260 / 100 / 290 N m/rad, n_p 3).
+# Bounds: K within 50..1000 N m/rad, n_p within 1..10 (the sizing screen's grid); the available n_p
+# are the integers 1..10. The gearhead's torque ratings follow n_p (its output carries the spring
+# torque / n_p). `biped-ocp optimize problems/ocp_codesign_hopping.yaml` runs: the baseline (this
+# problem without its design section, i.e. ocp_hopping.yaml, solved the same way), the relaxation
+# (K and n_p continuous), the neighbouring discrete designs (n_p fixed at the available values around
+# the relaxed ones, K free), the best of them solved as an ordinary problem and re-simulated (step 3's
+# gains scaled with the reflected inertia), every entry's sensitivity checked by finite differences;
+# the report folder holds the chosen design as a problem file (codesigned.yaml).
+description: "BioBiped1 hopping OCP with co-design of K and n_p per joint group: flight >= 200 ms, clearance >= 5 cm, |U| <= 24 V and the units' ratings, minimum electrical energy"
 robot: robots/biobiped1.yaml
 motion:
   kind: hopping
@@ -67,7 +64,7 @@ pipeline:
   derivative_filter: {cutoff_hz: 10.0}
   integrator: {method: cvodes, rtol: 1.0e-5, atol: 1.0e-7, output_step_s: 0.001}
 ocp:
-  transcription: {kind: radau, degree: 3}
+  transcription: {kind: radau, degree: 2}
   mesh: {intervals: 160, flight_share: 0.5}
   cycle: {min_s: 0.25, max_s: 0.6}
   symmetry: mirror
@@ -82,14 +79,32 @@ ocp:
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 6.0}
   objective: {positive_work: 1.0, joule_losses: 0.1}
-  # continuation: a 40-interval solve with a 10x softer contact, interpolated onto the 160-interval
-  # mesh, re-solved there, then the problem's own contact (each stage warm-started)
+  # The problem's mesh: 160 intervals of Radau IIA degree 2 (L-stable, order 3); the coarse
+  # continuation stages use degree 3, with which the 40-interval mesh resolves the contact steps
+  # (degree 2 there failed the 0.3 mm step: README "Local optima").
+  # continuation: a 40-interval solve with a 30x softer contact (3 mm smoothing, friction velocity
+  # 0.3 m/s), sharpened on that mesh to 1 mm, 0.55 mm, 0.3 mm and 0.173 mm, interpolated onto the
+  # 160-interval mesh and re-solved there at 0.173 mm, then the problem's own contact (each stage
+  # warm-started; a step that fails or jumps is halved by ocp.step_control). Measured with the catalog
+  # units and their ratings (9 solves, 1163 iterations, 100 s on 2 cores with the compile cache warm):
+  # 4.339412813444346 (positive work 4.141 J, Joule 1.983 J), the same to the last digit on a second
+  # run; peak |U| 8.21 / 10.13 / 8.60 V, the knee's gearhead peak torque at its 7.5 N m rating (exceeded
+  # between collocation points by less than 2 %, counted as held: design margin -0.00002).
   continuation:
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40}
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1}
+    - {contact_smoothing_m: 3.0e-3, friction_velocity_m_per_s: 0.3, intervals: 40, transcription: &radau3 {kind: radau, degree: 3}}
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.1, intervals: 40, transcription: *radau3}
+    - {contact_smoothing_m: 5.5e-4, friction_velocity_m_per_s: 0.055, intervals: 40, transcription: *radau3}
+    - {contact_smoothing_m: 3.0e-4, friction_velocity_m_per_s: 0.03, intervals: 40, transcription: *radau3}
+    - {contact_smoothing_m: 1.7320508e-4, friction_velocity_m_per_s: 0.017320508, intervals: 40, transcription: *radau3}
+    - {contact_smoothing_m: 1.7320508e-4, friction_velocity_m_per_s: 0.017320508}
   initial_guess: pipeline
   settle_cycles: 3
-  solver: {max_iter: 1000, tol: 1.0e-6}
+  # MUMPS with AMD ordering (IPOPT's automatic choice made each iteration about 8x slower here); the
+  # 160-interval stage started from the 40-interval solution runs IPOPT's monotone barrier from 1e-3
+  solver: {max_iter: 1000, tol: 1.0e-6, mumps_pivot_order: 0, mesh_start_mu_init: 1.0e-3}
+  # the catalog motors' inductance is a state (a 0.2 ms electrical time constant): at 160 intervals the open-loop
+  # re-simulation departs by 12.0 % of a joint's peak velocity and 11.1 % of its peak current, and the step-3
+  # controller (the paper's gains) by 5.52 deg / 22.6 mm over 5 cycles (measured): the tolerances say so
   design:
     stiffness_nm_per_rad:
       hip: {min: 50.0, max: 1000.0}
@@ -100,10 +115,8 @@ ocp:
       knee: {min: 1.0, max: 10.0}
       ankle: {min: 1.0, max: 10.0}
     lever_ratio_choices: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
-    resolve_rounded: true
+    rounding_steps: 4
     finite_difference_step: 0.02
-  # the catalog motors' inductance is a state (a 0.2 ms electrical time constant): at 160 intervals the open-loop
-  # re-simulation departs by 12.0 % of a joint's peak velocity and 11.1 % of its peak current, and the step-3
-  # controller (the paper's gains) by 5.52 deg / 22.6 mm over 5 cycles (measured): the tolerances say so
+    closed_loop_gains: scaled
   resimulation: {velocity_tolerance: 0.15, current_tolerance: 0.15, closed_loop_joint_tolerance_deg: 6.0,
                  closed_loop_base_tolerance_m: 0.025}

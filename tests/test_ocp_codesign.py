@@ -1,5 +1,6 @@
-"""Co-design (issue 9, SPEC C5): the design section, the NLP's design-substituted plant parameters,
-the multiplier sensitivities, rounding, and (slow) the co-design and shortlist solves end to end."""
+"""Co-design: the design section, the NLP's design-substituted plant parameters, the discrete
+neighbours, the gains rule, the multiplier sensitivities and their check, and (slow) the co-design
+end to end."""
 
 from __future__ import annotations
 
@@ -57,17 +58,26 @@ def _ocp(path: Path, intervals: int, *overrides: str) -> PeriodicOcp:
     return PeriodicOcp(biped, loaded.problem.ocp, build_reference(loaded, biped), problem_unit_ratings(loaded, biped))
 
 
+def test_the_baseline_is_ocp_hopping_solved_the_same_way():
+    """The co-design file without its design section is ocp_hopping.yaml (the same problem, continuation,
+    mesh, starts and solver settings): the baseline is the paper's design solved the way the co-design is."""
+    from biped_ocp.ocp.codesign import without_design
+
+    base = without_design(load_problem(CODESIGN)).problem
+    hop = load_problem(HOPPING).problem
+    assert base.ocp == hop.ocp
+    for field in ("robot", "motion", "reference", "actuators", "contact", "pipeline"):
+        assert getattr(base, field) == getattr(hop, field), field
+
+
 def test_hopping_nlp_unchanged_without_design():
-    """ocp_hopping's NLP at 160 intervals (mirror) with the co-design file's scheme (Radau IIA degree 3)
-    keeps its size (10099 variables, 16354 constraints: the dynamics with the catalog motors' currents as
-    states, the groups with the units' ratings, the costs and the positive-work epigraph); the co-design
-    problem adds exactly the 6 log design variables and no constraint."""
-    plain = _ocp(HOPPING, 160, "ocp.transcription.degree=3")
-    assert (int(plain.nlp._w().numel()), int(plain.nlp._g().numel())) == (10099, 16354)
+    """ocp_hopping's NLP at 160 intervals (mirror); the co-design problem adds exactly the 6 log design
+    variables and no constraint (the gearhead ratings take tau_s / n_p from the point function)."""
+    plain = _ocp(HOPPING, 160)
     assert plain.design == ()
     cd = _ocp(CODESIGN, 160)
-    assert int(cd.nlp._w().numel()) == 10099 + 6
-    assert int(cd.nlp._g().numel()) == 16354
+    assert int(cd.nlp._w().numel()) == int(plain.nlp._w().numel()) + 6
+    assert int(cd.nlp._g().numel()) == int(plain.nlp._g().numel())
 
 
 def test_design_substitution_sets_both_legs():
@@ -128,17 +138,106 @@ def test_parameter_gradient_envelope_on_toy():
 
 @pytest.mark.slow
 def test_codesign_hopping_coarse():
-    """The co-design at 40 intervals: K and n_p move from the paper's values and the objective falls;
-    the rounded re-solve succeeds, re-simulates within tolerance, and the multiplier sensitivity of
-    the largest entry agrees with a central finite difference within 10 %."""
+    """The co-design at 40 intervals: the relaxation and a discrete design improve on the baseline, the
+    chosen design re-solves as an ordinary problem and re-simulates within tolerance, and every entry's
+    multiplier sensitivity agrees with its central finite difference (10 %, or both near zero)."""
     loaded = api.load(CODESIGN, ["ocp.mesh.intervals=40", "ocp.resimulation.closed_loop_cycles=0"])
     out = api.optimize(loaded, write_report=False)
     cd = out.metadata.codesign
     assert out.success, out.status
-    assert cd["objective"]["optimum"] < cd["objective"]["start"]
-    assert cd["objective"]["rounded"] < cd["objective"]["start"]
-    moved = [e for e in cd["entries"] if abs(math.log(e["optimum"] / e["start"])) > 0.05]
-    assert moved, cd["entries"]
-    fd = cd["finite_difference"]
-    assert fd["success"] and abs(fd["ratio"] - 1) < 0.1, fd
+    assert cd.relaxed_objective < cd.baseline_objective
+    assert cd.chosen is not None and cd.final_objective < cd.baseline_objective
+    moved = [e for e in cd.entries if abs(math.log(e.chosen / e.start)) > 0.05]
+    assert moved, cd.entries
+    assert cd.finite_differences and cd.sensitivity_agrees, [fd.line() for fd in cd.finite_differences]
     assert out.resimulation.within_tolerance
+
+
+def _entries():
+    from biped_ocp.ocp.design import DesignEntry
+
+    return (DesignEntry("stiffness", "hip", "K[hip]", "N m/rad", 50.0, 1000.0, 260.0, (0, 3)),
+            DesignEntry("lever_ratio", "hip", "n_p[hip]", "1", 1.0, 10.0, 3.0, (1, 4)),
+            DesignEntry("lever_ratio", "knee", "n_p[knee]", "1", 1.0, 10.0, 3.0, (2, 5)),
+            DesignEntry("lever_ratio", "ankle", "n_p[ankle]", "1", 1.0, 4.5, 3.0, (6, 7)))
+
+
+def test_discrete_neighbours_bracket_the_relaxed_lever_ratios():
+    """Per lever ratio the available values just below and above (one where it is available, the bounds
+    respected), every combination, the nearest in log first; springs are not rounded."""
+    from biped_ocp.ocp.design import discrete_neighbours
+
+    relaxed = {"K[hip]": 300.0, "n_p[hip]": 10.0, "n_p[knee]": 2.4, "n_p[ankle]": 4.4}
+    got = discrete_neighbours(_entries(), relaxed, [1.0, 2.0, 3.0, 4.0, 5.0, 10.0])
+    assert got[0] == {"n_p[hip]": 10.0, "n_p[knee]": 2.0, "n_p[ankle]": 4.0}
+    assert sorted(tuple(d.values()) for d in got) == [(10.0, 2.0, 4.0), (10.0, 3.0, 4.0)]  # 5 > the ankle's 4.5
+    assert all("K[hip]" not in d for d in got)
+
+
+def test_design_gains_keep_the_loop_frequency_and_damping():
+    """kp and kd scale with the reflected inertia I* = z^2 (I_m + I_g): sqrt(kp / I*) and
+    kd / (2 sqrt(kp I*)) are the problem's for every joint group."""
+    from biped_ocp.ocp.design import design_gains
+
+    loaded = load_problem(HOPPING)
+    biped = api.model(loaded)
+    new = with_design(biped, {("lever_ratio", "knee"): 7.0, ("lever_ratio", "hip"): 1.0})
+    pd, got = loaded.problem.pipeline.motor_pd, design_gains(loaded.problem.pipeline, biped, new).motor_pd
+    for g, old_u, new_u in zip(biped.groups, biped.units, new.units):
+        i0, i1 = old_u.reflected_inertia, new_u.reflected_inertia
+        assert math.isclose(math.sqrt(got.kp[g] / i1), math.sqrt(pd.kp[g] / i0), rel_tol=1e-12)
+        assert math.isclose(got.kd[g] / (2 * math.sqrt(got.kp[g] * i1)), pd.kd[g] / (2 * math.sqrt(pd.kp[g] * i0)),
+                            rel_tol=1e-12)
+    assert got.kp["knee"] > pd.kp["knee"] and got.kp["hip"] < pd.kp["hip"]
+
+
+def test_finite_difference_agreement_rule():
+    """Agreement within the relative tolerance, or both within the absolute floor (a stationary spring);
+    a failed re-solve never agrees."""
+    from biped_ocp.ocp.codesign_outcome import FiniteDifference
+
+    ok = ("Solve_Succeeded", "Solve_Succeeded")
+    assert FiniteDifference("n_p[knee]", 0.02, 1.05, 1.0, ok, (5, 5), 0.1, 1e-3).agrees
+    assert not FiniteDifference("n_p[knee]", 0.02, 1.2, 1.0, ok, (5, 5), 0.1, 1e-3).agrees
+    assert FiniteDifference("K[hip]", 0.02, 4e-4, -3e-4, ok, (5, 5), 0.1, 1e-3).agrees
+    assert not FiniteDifference("K[hip]", 0.02, 1.0, 1.0, ("Solve_Succeeded", "Maximum_Iterations_Exceeded"),
+                                (5, 1000), 0.1, 1e-3).agrees
+
+
+def test_codesigned_problem_file_round_trips(tmp_path):
+    """The chosen design as a problem file: it validates, has the design's K and n_p and gains, no
+    ocp.design section, and otherwise the co-design file's problem."""
+    from biped_ocp.ocp.codesign import design_problem, design_problem_yaml
+
+    loaded = load_problem(CODESIGN)
+    biped = api.model(loaded)
+    values = {("lever_ratio", "knee"): 7.0, ("stiffness", "hip"): 412.5}
+    design = design_problem(loaded, values, biped, with_design(biped, values))
+    path = tmp_path / "codesigned.yaml"
+    path.write_text(design_problem_yaml(design, loaded), encoding="utf-8")
+    back = load_problem(path).problem
+    assert back.ocp.design is None
+    assert back.actuators.joints["knee"].lever_ratio == 7.0
+    assert back.actuators.joints["hip"].stiffness_nm_per_rad == 412.5
+    assert back.pipeline == design.problem.pipeline and back.pipeline.motor_pd.kp["knee"] > 32.0
+    assert back.ocp == design.problem.ocp and back.contact == loaded.problem.contact
+
+
+CHEAP_CODESIGN = ["ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
+                  "ocp.resimulation.closed_loop_cycles=0", "contact.smoothing_m=3.0e-3",
+                  "contact.friction_velocity_m_per_s=0.3", "ocp.resimulation.velocity_tolerance=1.0",
+                  "ocp.resimulation.current_tolerance=1.0", "ocp.design.rounding_steps=2"]
+
+
+def test_a_disagreeing_sensitivity_check_is_not_ok(tmp_path, capsys):
+    """A finite-difference check held to 1e-9 relative cannot agree for the lever ratios: the verdict
+    is implausible, exit 1, with the paragraph naming the entries; the report holds the design's file."""
+    args = ["optimize", str(CODESIGN), *CHEAP_CODESIGN, "ocp.design.finite_difference_tolerance=1.0e-9",
+            "--out", str(tmp_path / "cd")]
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    out, err = capsys.readouterr()
+    assert exc.value.code == 1, out + err
+    assert "co-design is not confirmed" in err and "DISAGREES" in err, err
+    assert "sensitivity check" in out and "discrete design" in out
+    assert (tmp_path / "cd" / "codesigned.yaml").is_file()

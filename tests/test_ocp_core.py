@@ -622,14 +622,15 @@ def test_per_point_hessian_of_the_running_problem_equals_the_expanded_one():
     np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())
 
 
-def test_per_point_hessian_falls_back_where_the_parameters_are_decision_variables():
-    """Co-design: the plant's parameters are expressions of the design variables (and so are the gearhead
-    groups' weights, 1 / n_p), so no per-point assembly; the solver says why (Nlp.point_derivatives_used)
-    and uses CasADi's expanded Hessian."""
+def test_per_point_hessian_of_the_codesign_equals_the_expanded_one():
+    """Co-design: the log design is one more input of every point (design.with_design_inputs) and the
+    gearhead groups take their signal tau_s / n_p from the point function, so the per-point Hessian
+    and Jacobian are assembled as without a design, and equal the expanded NLP's (the design's rows
+    and columns included)."""
     loaded = api.load("problems/ocp_codesign_hopping.yaml", ["ocp.mesh.intervals=6"])
-    (a, b), _, why, _ = _hessians(loaded, api.model(loaded), seed=5)
-    assert b is None and ("co-design" in why or "not affine" in why), why
-    assert a is not None
+    (a, b), (pa, pb), why, jac = _hessians(loaded, api.model(loaded), seed=5)
+    assert why == "yes" and jac and pa == pb, why
+    np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())
 
 
 def test_rating_groups_keep_the_per_point_derivatives():

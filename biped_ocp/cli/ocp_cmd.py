@@ -94,6 +94,9 @@ def optimize(file: FileArg, overrides: Overrides = None,
         if outcome.mesh_check is not None:
             typer.echo(outcome.mesh_check.line())
         typer.echo(outcome.design_line())
+    if outcome.metadata.codesign is not None:
+        for line in outcome.metadata.codesign.lines():
+            typer.echo(line)
     typer.echo(f"report: {folder / 'index.html'}")
     if outcome.starts_paragraph():
         typer.echo(outcome.starts_paragraph(), err=True)

@@ -1,22 +1,25 @@
-"""Co-design: springs and lever ratios optimized with the motion, rounded, re-solved fixed.
+"""Co-design: springs and lever ratios optimized with the motion, a discrete design chosen, checked.
 
 :func:`solve_codesign` runs, for a problem with an ``ocp.design`` section:
 
-1. the **start**: the ordinary OCP with the problem's own springs and lever ratios (the paper's),
-   through the problem's continuation from the pipeline's guess (:func:`biped_ocp.ocp.run.solve_ocp`);
-2. the **co-design** NLP: the same transcription with one log variable per design entry
-   (:mod:`biped_ocp.ocp.design`; left and right joints of a group share it), warm-started from the
-   start's optimum (primal values; the design at the problem's values), at the problem's contact;
-3. the **rounded** re-solve: n_p rounded to the nearest available one (in log), K kept at the
-   co-design optimum, both fixed (entries of the plant's parameter vector again), warm-started from
-   the co-design optimum; re-simulated open and closed loop like every optimum.
-
-Sensitivities at the rounded re-solve: d J* / d log p_e for each design entry e, from the
-multipliers (envelope theorem: ``dJ*/dp = d/dp [f + lambda_g^T g](w*, lambda*, p)`` at IPOPT's
-primal-dual solution, the bounds on w not depending on p), summed over the joints of the group and
-multiplied by p_e; one entry is checked by a central finite difference of warm re-solves.
-At the co-design optimum the multipliers of the log bounds say which bounds hold the design back
-(objective decrease per unit of log bound relaxation).
+1. the **baseline**: the problem's own springs and lever ratios solved as an ordinary problem, with
+   the problem's continuation, starts and tolerances (:func:`biped_ocp.ocp.run.solve_ocp`): the
+   design the co-design is compared with, solved the same way;
+2. the **relaxation**: the same transcription with one log variable per design entry
+   (:mod:`biped_ocp.ocp.design`; left and right joints of a group share it), warm-started
+   primal-dual from the baseline's optimum at the problem's contact;
+3. the **discrete designs**: per lever ratio the available values just below and above the relaxed
+   one (:func:`~biped_ocp.ocp.design.discrete_neighbours`); each combination solved on the
+   co-design NLP with those lever ratios fixed and the springs free, reached from the relaxation in
+   ``rounding_steps`` steps of the lever ratios' bounds (each step warm-started from the last);
+4. the **chosen design** (the best discrete one) as an ordinary problem (K and n_p fixed, the
+   same NLP as the baseline's), warm-started from its discrete solve, re-simulated open and closed
+   loop (step 3's gains following the design: :data:`~biped_ocp.ocp.design.GAINS_RULE`) and
+   judged like every optimum; its problem file is part of the result;
+5. the **sensitivity check**: d J* / d log p_e of every entry from the multipliers at the chosen
+   design (envelope theorem, the rating bounds that scale with n_p included) against a central
+   finite difference of warm re-solves with the entry's value changed (its ratings with it). A
+   check that disagrees or a re-solve that fails makes the result implausible.
 """
 
 from __future__ import annotations
@@ -30,24 +33,40 @@ import numpy as np
 
 from biped_ocp import progress
 from biped_ocp.model.biped import BipedModel, build_biped
-from biped_ocp.ocp.continuation import stage_report
-from biped_ocp.ocp.design import BLOCK, DesignEntry, design_values, round_lever_ratio
-from biped_ocp.ocp.judge import judge_optimum
+from biped_ocp.ocp.codesign_outcome import (
+    CodesignOutcome,
+    CodesignSolve,
+    DesignValue,
+    DiscreteCandidate,
+    FiniteDifference,
+)
+from biped_ocp.ocp.continuation import TRANSCRIBED, stage_report
+from biped_ocp.ocp.design import (
+    BLOCK,
+    GAINS_RULE,
+    DesignEntry,
+    design_gains,
+    design_values,
+    discrete_neighbours,
+)
 from biped_ocp.ocp.nlp import SolveResult
-from biped_ocp.ocp.outcome import OcpOutcome, OcpTiming, StageReport
+from biped_ocp.ocp.outcome import OcpOutcome
 from biped_ocp.ocp.periodic import PeriodicOcp
-from biped_ocp.ocp.ratings import problem_unit_ratings
-from biped_ocp.ocp.run import outcome_metadata, resimulate_optimum, solve_ocp
+from biped_ocp.ocp.ratings import follows_n_p, problem_unit_ratings
+from biped_ocp.ocp.run import solve_ocp
 from biped_ocp.ocp.running import ocp_class
-from biped_ocp.ocp.solution import extract
-from biped_ocp.pipeline.run import build_reference, run_pipeline
-from biped_ocp.results import PipelineResult
+from biped_ocp.pipeline.run import build_reference
 from biped_ocp.spec.loader import LoadedProblem
 
 #: How the sensitivities are computed (said in the report).
-SENSITIVITY_METHOD = ("d J*/d log p from IPOPT's multipliers at the rounded re-solve (envelope theorem: the "
-                      "parameter gradient of the Lagrangian f + lambda_g^T g at the primal-dual solution), "
-                      "one entry checked by a central finite difference of warm-started re-solves")
+SENSITIVITY_METHOD = ("d J*/d log p from IPOPT's multipliers at the chosen design (envelope theorem: the parameter "
+                      "gradient of the Lagrangian f + lambda_g^T g at the primal-dual solution, plus the rating "
+                      "bounds that scale with n_p times their multipliers), each entry checked by a central finite "
+                      "difference of warm-started re-solves with the entry's value (and its ratings) changed")
+
+#: Where a finite difference and the multiplier sensitivity both are this small against the objective,
+#: they agree (a spring at its conditional optimum: both are zero up to the solver's tolerance) [1].
+FD_FLOOR = 1e-3
 
 
 def without_design(loaded: LoadedProblem) -> LoadedProblem:
@@ -71,18 +90,28 @@ def with_design(biped: BipedModel, values: dict[tuple[str, str], float]) -> Bipe
     return dataclasses.replace(biped, units=tuple(units))
 
 
-def physical_p(ocp: PeriodicOcp, res: SolveResult) -> np.ndarray:
-    """The plant parameter vector the NLP's solution stands for (design entries from ``log_design``)."""
-    fun = ocp.nlp.function("plant_p", [ocp.p_expr])
-    return np.asarray(fun(res.w, ocp.nlp.parameter_values).full()).ravel()
+def design_problem(loaded: LoadedProblem, values: dict[tuple[str, str], float],
+                   reference: BipedModel | None = None, design: BipedModel | None = None) -> LoadedProblem:
+    """The problem of a design: ``actuators.joints.<group>`` with the design's K and n_p, no
+    ``ocp.design`` section and, given both models, step 3's gains following the design
+    (:func:`~biped_ocp.ocp.design.design_gains`)."""
+    field = {"stiffness": "stiffness_nm_per_rad", "lever_ratio": "lever_ratio"}
+    p = without_design(loaded).problem
+    joints = dict(p.actuators.joints)
+    for (kind, group), v in values.items():
+        joints[group] = joints[group].model_copy(update={field[kind]: float(v)})
+    update = {"actuators": p.actuators.model_copy(update={"joints": joints})}
+    if reference is not None and design is not None:
+        update["pipeline"] = design_gains(p.pipeline, reference, design)
+    return dataclasses.replace(loaded, problem=p.model_copy(update=update))
 
 
 def parameter_gradient(ocp: PeriodicOcp, res: SolveResult) -> np.ndarray:
     """d J* / d p [objective unit per parameter unit] at a solution, from its multipliers.
 
-    The NLP's parameter is the plant's p (before design substitution, so entries set by design
-    variables have gradient 0). IPOPT solves min f / s subject to g (scaled groups); CasADi's
-    Lagrangian is f / s + lambda_g^T g, so dJ*/dp = df/dp + s lambda_g^T dg/dp.
+    The NLP's parameter vector (the plant's p first, then the rating groups' numbers). IPOPT solves
+    min f / s subject to g (scaled groups); CasADi's Lagrangian is f / s + lambda_g^T g, so
+    dJ*/dp = df/dp + s lambda_g^T dg/dp.
     """
     nlp = ocp.nlp
     w, p = nlp._w(), nlp._p()
@@ -92,143 +121,246 @@ def parameter_gradient(ocp: PeriodicOcp, res: SolveResult) -> np.ndarray:
     return np.asarray(fun(res.w, nlp.parameter_values, res.lam_g).full()).ravel()
 
 
-def _fixed_ocp(biped: BipedModel, loaded: LoadedProblem, reference) -> PeriodicOcp:
-    spec = loaded.problem.ocp.model_copy(update={"design": None})
-    return ocp_class(spec)(biped, spec, reference, problem_unit_ratings(loaded, biped))
-
-
-def _guess_from(ocp: PeriodicOcp, res: SolveResult) -> None:
-    names = {b.name for b in ocp.nlp._blocks}
-    for name, value in res.values.items():
-        if name in names and name != BLOCK:
-            ocp.nlp.set_guess(name, value)
-
-
-def _stage(what: str, ocp: PeriodicOcp, pv: np.ndarray, res: SolveResult) -> StageReport:
-    return stage_report(ocp, pv, res, solve=what)
-
-
-def _solve_record(what: str, res: SolveResult, ocp: PeriodicOcp) -> dict:
-    return {"solve": what, "status": res.status, "success": res.success, "iterations": res.iterations,
-            "objective": res.objective, "wall_s": res.timing["solve"], "setup_s": ocp.nlp.setup_time,
-            "variables": int(ocp.nlp._w().numel()), "constraints": int(ocp.nlp._g_open().numel())}
-
-
 def sensitivities(ocp: PeriodicOcp, res: SolveResult, entries: tuple[DesignEntry, ...]) -> dict[str, float]:
-    """d J* / d log p_e per design entry at a fixed-design solution (multipliers, envelope theorem)."""
+    """d J* / d log p_e per design entry at a fixed-design solution (multipliers, envelope theorem).
+
+    A lever ratio also scales the gearhead ratings' bounds on the spring torque (rating x n_p): the
+    RMS groups' parameters (their gradient times their value) and the peak groups' bounds (minus
+    their multipliers times the active bound) of the entry's joints are added.
+    """
     grad = parameter_gradient(ocp, res)
-    pv = ocp.nlp.parameter_values  # the plant's parameters first (the NLP's first parameter)
-    return {e.label: float(sum(pv[r] * grad[r] for r in e.rows)) for e in entries}
+    pv = ocp.nlp.parameter_values
+    slices = ocp.nlp.parameter_slices()
+    out = {}
+    for e in entries:
+        value = float(sum(pv[r] * grad[r] for r in e.rows))
+        if e.kind == "lever_ratio":
+            value += _lever_bound_terms(ocp, res, e, pv, grad, slices)
+        out[e.label] = value
+    return out
 
 
-def finite_difference(ocp: PeriodicOcp, res: SolveResult, entry: DesignEntry, step: float) -> dict:
-    """Central difference of J* in log p_e: warm re-solves at p_e * exp(+-step); the parameter is restored."""
-    base = ocp.nlp.parameter_value("p")
+def _lever_bound_terms(ocp: PeriodicOcp, res: SolveResult, e: DesignEntry, pv, grad, slices) -> float:
+    """The gearhead rating groups' share of d J* / d log n_p of entry ``e`` (bounds rating x n_p)."""
+    total = 0.0
+    for g in ocp.rating_groups:
+        if not follows_n_p(g.name):
+            continue
+        mine = [j for j, i in enumerate(g.rows) if ocp.biped.groups[ocp.view.joints[i]] == e.group]
+        if not mine:
+            continue
+        if g.parameter is not None:  # RMS: the parameter is rating x n_p
+            sl = slices[g.parameter]
+            total += float(sum(pv[sl][j] * grad[sl][j] for j in mine))
+        else:  # peak: -rating n_p <= x <= rating n_p; dJ*/d bound = -multiplier
+            lam, lb, ub = ocp.nlp.group_multipliers(res, g.name)
+            bound = np.where(lam > 0, ub, lb)
+            total += float(-np.sum((lam * np.where(np.isfinite(bound), bound, 0.0))[mine, :]))
+    return total
+
+
+def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None, pipeline_result=None,
+                   resim: bool = True) -> OcpOutcome:
+    """Co-design of the problem's ``ocp.design`` entries with the motion (see the module docstring).
+
+    Returns the outcome of the chosen design solved as an ordinary problem, re-simulated; its
+    ``metadata.codesign`` (:class:`~biped_ocp.ocp.codesign_outcome.CodesignOutcome`) holds the
+    baseline, the relaxation, the discrete designs tried, the sensitivities and their check. A failed
+    step is reported there (and in ``success`` / the verdict), not raised.
+    """
+    t_start = _time.perf_counter()
+    biped = biped or build_biped(loaded.problem, loaded.base_dir)
+    baseline = solve_ocp(without_design(loaded), biped, pipeline_result, resim=False)
+    solves = [CodesignSolve("baseline: the problem's own K and n_p, its continuation", baseline.solve.status,
+                            baseline.success, sum(s.iterations for s in baseline.stages), baseline.solve.objective,
+                            baseline.timing.solve_s)]
+    stages = list(baseline.stages)
+    cd, res_cd = _relaxation(loaded, biped, baseline, solves, stages)
+    entries = cd.design
+    relaxed = design_values(entries, res_cd.values[BLOCK])
+    design = loaded.problem.ocp.design
+    candidates, best = [], None
+    if design.resolve_rounded and res_cd.success:
+        for combo in discrete_neighbours(entries, relaxed, design.lever_ratio_choices):
+            cand, res_k = _discrete(cd, res_cd, relaxed, combo, design.rounding_steps, solves, stages)
+            candidates.append(cand)
+            if cand.success and (best is None or cand.objective < best[0].objective):
+                best = (cand, res_k)
+    if best is None:  # nothing discrete solved: the baseline is what there is to report
+        return _relaxation_only(loaded, baseline, entries, relaxed, res_cd, cd, candidates, solves, stages,
+                                t_start)
+    chosen, res_best = best
+    values = {(e.kind, e.group): (chosen.lever_ratios.get(e.label) or chosen.stiffness.get(e.label, relaxed[e.label]))
+              for e in entries}
+    final_biped = with_design(biped, values)
+    scaled = design.closed_loop_gains == "scaled"
+    final_loaded = design_problem(loaded, values, biped if scaled else None, final_biped if scaled else None)
+    warm = ({k: v for k, v in res_best.values.items() if k != BLOCK}, "the chosen discrete design's solve")
+    with progress.stage(f"the chosen design ({chosen.name()}) as an ordinary problem, warm-started"):
+        final = solve_ocp(final_loaded, final_biped, None, resim=resim, warm=warm, cold_fallback=False)
+    solves.append(CodesignSolve("the chosen design, fixed (an ordinary problem)", final.solve.status, final.success,
+                                final.solve.iterations, final.solve.objective, final.timing.solve_s))
+    stages.extend(final.stages)
+    sens, fds = _checks(final_loaded, final_biped, entries, final, design)
+    report = CodesignOutcome(
+        entries=_entry_values(entries, relaxed, values, cd, res_cd, sens), baseline_objective=baseline.solve.objective,
+        relaxed_objective=res_cd.objective, candidates=tuple(candidates), chosen=chosen,
+        fixed_objective=final.solve.objective if final.success else None, finite_differences=tuple(fds),
+        solves=tuple(solves), lever_ratio_choices=tuple(design.lever_ratio_choices),
+        gains_rule=GAINS_RULE if scaled else "the problem's step-3 gains, unchanged (ocp.design.closed_loop_gains)",
+        gains={"kp": dict(final_loaded.problem.pipeline.motor_pd.kp), "kd": dict(final_loaded.problem.pipeline.motor_pd.kd)},
+        sensitivity_method=SENSITIVITY_METHOD, problem_yaml=design_problem_yaml(final_loaded, loaded))
+    timing = dataclasses.replace(final.timing, total_s=_time.perf_counter() - t_start,
+                                 solve_s=sum(s.wall_s for s in solves))
+    return dataclasses.replace(final, problem_name=loaded.problem.name, stages=tuple(stages), timing=timing,
+                               metadata=dataclasses.replace(final.metadata, problem=loaded.problem.name,
+                                                            codesign=report),
+                               success=final.success and res_cd.success and baseline.success)
+
+
+def _relaxation(loaded, biped, baseline: OcpOutcome, solves: list, stages: list) -> tuple[PeriodicOcp, SolveResult]:
+    """The co-design NLP at the problem's contact, warm-started primal-dual from the baseline's optimum on
+    the same mesh (the design block inserted at the problem's values with zero bound multipliers: from a
+    KKT point of the fixed problem IPOPT moves the design)."""
+    spec = loaded.problem.ocp
+    cd = ocp_class(spec)(biped, spec, build_reference(loaded, biped), problem_unit_ratings(loaded, biped))
+    pv = cd.set_stage()
+    with progress.stage(f"co-design relaxation: {len(cd.design)} design variables "
+                        f"({', '.join(e.label for e in cd.design)}), building the NLP's derivatives"):
+        res = cd.solve(_with_block(cd, baseline.solve))
+    stages.append(stage_report(cd, pv, res, solve="co-design relaxation"))
+    solves.append(CodesignSolve("relaxation: K and n_p free within their bounds", res.status, res.success,
+                                res.iterations, res.objective, res.timing["solve"]))
+    return cd, res
+
+
+def _discrete(cd: PeriodicOcp, res_cd: SolveResult, relaxed: dict, combo: dict, steps: int, solves: list,
+              stages: list) -> tuple[DiscreteCandidate, SolveResult]:
+    """One discrete design on the co-design NLP: the lever ratios of ``combo`` reached from the relaxed
+    values in ``steps`` geometric steps of their bounds (warm-started each), the springs free."""
+    lb0, ub0 = cd.nlp.variable_bounds(BLOCK)
+    index = {e.label: k for k, e in enumerate(cd.design)}
+    warm, res, iterations, wall = res_cd, res_cd, 0, 0.0
+    name = DiscreteCandidate(combo, {}, math.nan, False, "", 0, 0.0).name()
+    try:
+        with progress.stage(f"discrete design {name}: the lever ratios fixed in {steps} steps, the springs free"):
+            for s in range(1, steps + 1):
+                lb, ub = lb0.copy(), ub0.copy()
+                for label, v in combo.items():
+                    y = math.log(relaxed[label]) + s / steps * (math.log(v) - math.log(relaxed[label]))
+                    lb[index[label]], ub[index[label]] = y, y
+                cd.nlp.set_variable_bounds(BLOCK, lb, ub)
+                res = cd.solve(warm)
+                iterations, wall = iterations + res.iterations, wall + res.timing["solve"]
+                if not res.success:
+                    break
+                warm = res
+    finally:
+        cd.nlp.set_variable_bounds(BLOCK, lb0, ub0)
+    stages.append(stage_report(cd, cd.nlp.parameter_value("p"), res, solve=f"discrete design {name}"))
+    solves.append(CodesignSolve(f"discrete design {name} (K free)", res.status, res.success, iterations,
+                                res.objective, wall))
+    got = design_values(cd.design, res.values[BLOCK])
+    stiffness = {e.label: got[e.label] for e in cd.design if e.kind == "stiffness"}
+    return DiscreteCandidate(dict(combo), stiffness, res.objective, res.success, res.status, iterations, wall), res
+
+
+def _checks(loaded: LoadedProblem, biped: BipedModel, entries: tuple, final: OcpOutcome, design
+            ) -> tuple[dict, list[FiniteDifference]]:
+    """Multiplier sensitivities at the chosen design and their finite-difference check, every entry."""
+    if not final.success:
+        return {}, []
+    ocp = _transcribed(loaded, biped)
+    sens = sensitivities(ocp, final.solve, entries)
+    step = design.finite_difference_step
+    if step <= 0:
+        return sens, []
+    fds = []
+    for e in entries:
+        with progress.stage(f"finite-difference check of d J / d log {e.label} (two warm re-solves)"):
+            fds.append(_finite_difference(loaded, biped, ocp, final.solve, e, step, sens[e.label],
+                                          design.finite_difference_tolerance))
+    return sens, fds
+
+
+def _transcribed(loaded: LoadedProblem, biped: BipedModel) -> PeriodicOcp:
+    """The final-mesh OCP of an ordinary problem as the last solve left it (its unit imposed)."""
+    spec = loaded.problem.ocp
+    ocp, _ = TRANSCRIBED.get(loaded, biped, build_reference(loaded, biped), spec.mesh.intervals, spec.symmetry)
+    return ocp
+
+
+def _finite_difference(loaded, biped, ocp: PeriodicOcp, res: SolveResult, e: DesignEntry, step: float,
+                       predicted: float, tolerance: float) -> FiniteDifference:
+    """Central difference of J* in log p_e: warm re-solves with the entry (and its ratings) at
+    p_e exp(+-step); the design is restored."""
+    value = next(getattr(u.transmission, e.kind) for g, u in zip(biped.groups, biped.units) if g == e.group)
     out = {}
     try:
         for sign in (1, -1):
-            pv = base.copy()
-            pv[list(entry.rows)] *= math.exp(sign * step)
-            ocp.nlp.set_parameter("p", pv)
-            out[sign] = ocp.solve(res)  # primal-dual warm start (ocp.solver.warm_start)
+            moved = with_design(biped, {(e.kind, e.group): value * math.exp(sign * step)})
+            ocp.use_unit(moved, problem_unit_ratings(_at_design(loaded, moved), moved))
+            out[sign] = ocp.solve(res)
     finally:
-        ocp.nlp.set_parameter("p", base)
-    ok = out[1].success and out[-1].success
-    return {"entry": entry.label, "step_log": step, "measured": (out[1].objective - out[-1].objective) / (2 * step),
-            "status": [out[1].status, out[-1].status], "iterations": [out[1].iterations, out[-1].iterations],
-            "success": ok}
+        ocp.use_unit(biped, problem_unit_ratings(loaded, biped))
+    measured = (out[1].objective - out[-1].objective) / (2 * step)
+    return FiniteDifference(e.label, step, float(measured), float(predicted), (out[1].status, out[-1].status),
+                            (out[1].iterations, out[-1].iterations), tolerance, FD_FLOOR * abs(res.objective))
 
 
-def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None,
-                   pipeline_result: PipelineResult | None = None, resim: bool = True) -> OcpOutcome:
-    """Co-design of the problem's ``ocp.design`` entries with the motion (see the module docstring).
+def _at_design(loaded: LoadedProblem, biped: BipedModel) -> LoadedProblem:
+    """``loaded`` with its actuators' K and n_p those of ``biped`` (the ratings follow n_p)."""
+    values = {}
+    for g, u in zip(biped.groups, biped.units):
+        values["stiffness", g] = u.transmission.stiffness
+        values["lever_ratio", g] = u.transmission.lever_ratio
+    return design_problem(loaded, values)
 
-    Returns the outcome of the rounded re-solve (the design one would build), re-simulated; its
-    ``metadata["codesign"]`` holds the start / optimum / rounded values of every entry, the bound
-    multipliers at the optimum, the sensitivities at the rounded re-solve, the objective of each
-    solve and their statistics. A failed step is reported there (and in ``success``), not raised.
-    """
-    spec = loaded.problem.ocp
-    design = spec.design
-    t_start = _time.perf_counter()
-    biped = biped or build_biped(loaded.problem, loaded.base_dir)
-    reference = build_reference(loaded, biped)
-    t0 = _time.perf_counter()
-    if pipeline_result is None:
-        pipeline_result = run_pipeline(loaded, biped, reference)
-    pipeline_s = _time.perf_counter() - t0
-    # 1. the start: the problem's own design
-    start = solve_ocp(without_design(loaded), biped, pipeline_result, resim=False)
-    stages = list(start.stages)
-    records = [{"solve": "start (the problem's K and n_p, full continuation)", "status": start.solve.status,
-                "success": start.success, "iterations": sum(s.iterations for s in start.stages),
-                "objective": start.solve.objective, "wall_s": start.timing.solve_s,
-                "setup_s": start.timing.setup_s, "variables": start.metadata.variables,
-                "constraints": start.metadata.constraints}]
-    # 2. the co-design NLP at the problem's contact, warm-started primal-dual from the start's optimum
-    #    on the same mesh (the same constraints; the design block inserted at the start's values with
-    #    zero bound multipliers): from a KKT point of the fixed problem IPOPT moves the design. (A
-    #    primal-only start from the start's optimum, or from a coarse co-design interpolated onto the
-    #    mesh, left IPOPT at its default barrier parameter 0.1 far from it: 1000 iterations, diverged,
-    #    at 160 and at 48 intervals.)
-    cd = ocp_class(spec)(biped, spec, reference, problem_unit_ratings(loaded, biped))
-    pv = cd.set_stage()
-    with progress.stage(f"co-design solve: {len(cd.design)} design variables "
-                        f"({', '.join(e.label for e in cd.design)}), building the NLP's derivatives"):
-        res_cd = cd.solve(_with_block(cd, start.solve))
-    stages.append(_stage("co-design", cd, pv, res_cd))
-    records.append(_solve_record("co-design (K and n_p free)", res_cd, cd))
-    entries = cd.design
-    optimum = design_values(entries, res_cd.values[BLOCK])
+
+def _entry_values(entries, relaxed: dict, chosen: dict, cd: PeriodicOcp, res_cd: SolveResult,
+                  sens: dict) -> tuple[DesignValue, ...]:
     lam = dict(zip([e.label for e in entries], _block_multipliers(cd, res_cd)))
-    # 3. rounded and fixed
-    fixed_values = {}
-    rounded = {}
+    out = []
     for e in entries:
-        v = optimum[e.label]
-        if e.kind == "lever_ratio":
-            v = round_lever_ratio(v, design.lever_ratio_choices)
-        rounded[e.label] = v
-        fixed_values[e.kind, e.group] = v
-    final, final_res, final_biped = cd, res_cd, biped
-    sens, fd = {}, None
-    if design.resolve_rounded and res_cd.success:
-        final_biped = with_design(biped, fixed_values)
-        fx = _fixed_ocp(final_biped, loaded, reference)
-        _guess_from(fx, res_cd)
-        pv = fx.set_stage()
-        with progress.stage("re-solve with the rounded lever ratios fixed (building the NLP's derivatives)"):
-            res_fx = fx.solve(_without_block(cd, res_cd))
-        stages.append(_stage("rounded, fixed", fx, pv, res_fx))
-        records.append(_solve_record("rounded n_p, K at the optimum, fixed", res_fx, fx))
-        final, final_res = fx, res_fx
-        if res_fx.success:
-            sens = sensitivities(fx, res_fx, entries)
-            if design.finite_difference_step > 0:
-                pick = max(entries, key=lambda e: abs(sens[e.label]))
-                with progress.stage(f"finite-difference check of d J / d log {pick.label}"):
-                    fd = finite_difference(fx, res_fx, pick, design.finite_difference_step)
-                fd["predicted"] = sens[pick.label]
-                fd["ratio"] = fd["measured"] / fd["predicted"] if fd["predicted"] else float("nan")
-    outcome = _finish(loaded, final, final_res, final_biped, resim)
-    table = [{"label": e.label, "kind": e.kind, "group": e.group, "unit": e.unit, "lower": e.lower, "upper": e.upper,
-              "start": e.start, "optimum": optimum[e.label], "rounded": rounded[e.label],
-              "bound_multiplier": lam[e.label], "at_bound": _at_bound(e, optimum[e.label]),
-              "sensitivity_dlog": sens.get(e.label)} for e in entries]
-    codesign = {"entries": table, "objective": {"start": start.solve.objective, "optimum": res_cd.objective,
-                                                "rounded": final_res.objective if final is not cd else None},
-                "success": {"start": start.success, "optimum": res_cd.success,
-                            "rounded": final_res.success if final is not cd else None},
-                "solves": records, "sensitivity_method": SENSITIVITY_METHOD, "finite_difference": fd,
-                "lever_ratio_choices": list(design.lever_ratio_choices),
-                "start_metrics": start.metrics.to_dict(),
-                "optimum_metrics": extract(cd, res_cd, physical_p(cd, res_cd))[2].to_dict()}
-    total = dataclasses.replace(outcome.timing, total_s=_time.perf_counter() - t_start, pipeline_s=pipeline_s,
-                                setup_s=outcome.timing.setup_s + start.timing.setup_s + cd.nlp.setup_time,
-                                solve_s=sum(st.wall_time_s for st in stages))
-    return dataclasses.replace(outcome, stages=tuple(stages),
-                               metadata=dataclasses.replace(outcome.metadata, codesign=codesign),
-                               success=outcome.success and res_cd.success and start.success, timing=total)
+        value = float(chosen.get((e.kind, e.group), relaxed[e.label]))
+        out.append(DesignValue(e.label, e.kind, e.group, e.unit, e.lower, e.upper, e.start, relaxed[e.label], value,
+                               _at_bound(e, value), float(lam[e.label]), sens.get(e.label)))
+    return tuple(out)
+
+
+def _relaxation_only(loaded, baseline, entries, relaxed, res_cd, cd, candidates, solves, stages, t_start) -> OcpOutcome:
+    """The outcome where no discrete design was solved (or none asked): the baseline's trajectories, the
+    relaxation's figures in the co-design record, success False unless the discrete step was switched off."""
+    asked = loaded.problem.ocp.design.resolve_rounded
+    report = CodesignOutcome(
+        entries=_entry_values(entries, relaxed, {}, cd, res_cd, {}), baseline_objective=baseline.solve.objective,
+        relaxed_objective=res_cd.objective, candidates=tuple(candidates), chosen=None, fixed_objective=None,
+        finite_differences=(), solves=tuple(solves), lever_ratio_choices=tuple(loaded.problem.ocp.design.lever_ratio_choices),
+        gains_rule="no closed loop of a changed design (no discrete design solved)", sensitivity_method=SENSITIVITY_METHOD)
+    timing = dataclasses.replace(baseline.timing, total_s=_time.perf_counter() - t_start,
+                                 solve_s=sum(s.wall_s for s in solves))
+    ok = baseline.success and res_cd.success and not asked
+    return dataclasses.replace(baseline, stages=tuple(stages), timing=timing, success=ok,
+                               solve=baseline.solve if ok or not res_cd.success else res_cd,
+                               metadata=dataclasses.replace(baseline.metadata, codesign=report))
+
+
+def design_problem_yaml(design: LoadedProblem, source: LoadedProblem) -> str:
+    """The chosen design as a problem file (YAML text): the source problem with the design's K and n_p,
+    step 3's gains and no ``ocp.design`` section; the robot file by its absolute path."""
+    import yaml
+
+    from biped_ocp.spec.yaml_io import _read_yaml
+
+    data = design.problem.model_dump(mode="json", exclude_unset=True)
+    raw = _read_yaml(source.path)
+    robot = raw.get("robot") if isinstance(raw, dict) else None
+    if isinstance(robot, str) and not any(o.startswith("robot.") for o in source.overrides):
+        data["robot"] = str((source.path.parent / robot).resolve())
+    head = (f"# The co-designed design of {source.path.name}: its problem with the chosen springs and lever ratios\n"
+            "# (actuators.joints), step 3's gains as the co-design used them, no ocp.design section.\n"
+            "# Solve it as an ordinary problem: biped-ocp optimize <this file>\n")
+    return head + yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 
 
 def _with_block(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:
@@ -242,20 +374,6 @@ def _with_block(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:
             w = np.concatenate([res.w[:k], y0, res.w[k:]])
             lam_x = np.concatenate([res.lam_x[:k], np.zeros(size), res.lam_x[k:]])
             return dataclasses.replace(res, w=w, lam_x=lam_x)
-        k += size
-    return res
-
-
-def _without_block(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:
-    """A solution of the co-design NLP as a warm start of the same NLP without the design block
-    (its primal and bound-multiplier entries removed; the constraints are the same)."""
-    k = 0
-    for b in ocp.nlp._blocks:
-        size = b.shape[0] * b.shape[1]
-        if b.name == BLOCK:
-            keep = np.r_[0:k, k + size:len(res.w)]
-            values = {name: v for name, v in res.values.items() if name != BLOCK}
-            return dataclasses.replace(res, w=res.w[keep], lam_x=res.lam_x[keep], values=values)
         k += size
     return res
 
@@ -277,17 +395,3 @@ def _block_multipliers(ocp: PeriodicOcp, res: SolveResult) -> np.ndarray:
             return res.lam_x[k:k + n] / b.scale.ravel(order="F") * ocp.nlp.objective_scale
         k += n
     return np.zeros(0)
-
-
-def _finish(loaded: LoadedProblem, ocp: PeriodicOcp, res: SolveResult, biped: BipedModel, resim: bool) -> OcpOutcome:
-    """The outcome of a final solve: trajectories, metrics, re-simulations (as :func:`solve_ocp` makes them)."""
-    p_value = physical_p(ocp, res)
-    points, nodes, metrics = extract(ocp, res, p_value)
-    rs, cl, rs_s, cl_s = resimulate_optimum(ocp, biped, loaded, nodes, points, p_value) \
-        if resim and res.success else (None, None, None, None)
-    timing = OcpTiming(total_s=math.nan, pipeline_s=0.0, transcription_s=0.0, setup_s=ocp.nlp.setup_time,
-                       solve_s=res.timing["solve"], resimulation_s=rs_s, closed_loop_s=cl_s)
-    return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=(), points=points,
-                      nodes=nodes, metrics=metrics, resimulation=rs, elastic=None, limits=ocp.limits,
-                      timing=timing, metadata=outcome_metadata(loaded, ocp, biped), closed_loop=cl,
-                      design=judge_optimum(ocp.plant, rs, p_value, ocp.ratings))

@@ -13,6 +13,7 @@ outputs, costs, the gearhead torque ``tau_m* / n_p``) follows the design.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -23,6 +24,7 @@ from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.plant import Plant
 from biped_ocp.ocp.nlp import Nlp
 from biped_ocp.spec.ocp import Design
+from biped_ocp.spec.problem import Pipeline
 
 #: Design kinds: spec field -> (plant parameter block, label, SI unit).
 KINDS: dict[str, tuple[str, str, str]] = {
@@ -80,17 +82,22 @@ def design_entries(design: Design, plant: Plant, biped: BipedModel) -> tuple[Des
     return tuple(out)
 
 
-def design_parameters(nlp: Nlp, p: ca.MX, entries: tuple[DesignEntry, ...]) -> ca.MX:
-    """The plant parameter expression: ``p`` with the design entries substituted by ``exp(y)``.
+def design_parameters(nlp: Nlp, p: ca.MX, entries: tuple[DesignEntry, ...]) -> tuple[ca.MX, ca.MX | None]:
+    """The plant parameter expression ``p`` with the design entries substituted by ``exp(y)``, and ``y``.
 
     Creates the block :data:`BLOCK` (one log variable per entry, bounded by the log bounds, guess
-    the log of the start) on ``nlp``; returns ``p`` unchanged when ``entries`` is empty.
+    the log of the start) on ``nlp``; returns ``(p, None)`` when ``entries`` is empty.
     """
     if not entries:
-        return p
+        return p, None
     lo = np.log([e.lower for e in entries])
     hi = np.log([e.upper for e in entries])
     y = nlp.variable(BLOCK, (len(entries), 1), lb=lo, ub=hi, scale=1.0, guess=np.log([e.start for e in entries]))
+    return substitute_design(p, y, entries), y
+
+
+def substitute_design(p, y, entries: tuple[DesignEntry, ...]):
+    """``p`` (column, MX or SX) with the rows of each entry replaced by ``exp(y_e)``."""
     n = int(p.shape[0])
     owner = {r: k for k, e in enumerate(entries) for r in e.rows}
     keep = ca.DM([0.0 if r in owner else 1.0 for r in range(n)])
@@ -98,6 +105,21 @@ def design_parameters(nlp: Nlp, p: ca.MX, entries: tuple[DesignEntry, ...]) -> c
     for r, k in owner.items():
         place[r, k] = 1.0
     return keep * p + ca.DM(place) @ ca.exp(y)
+
+
+def with_design_inputs(fun: ca.Function, entries: tuple[DesignEntry, ...]) -> ca.Function:
+    """The point function ``fun(z, p)`` as ``fun_d((z, y), p) = fun(z, p with the design exp(y))``.
+
+    The NLP's point functions need their inputs affine in the decision variables and their
+    parameter independent of them (for the per-point Hessian and Jacobian): the log design ``y``,
+    repeated at every point, is then one more input of each point, and the substitution happens
+    inside the compiled point function.
+    """
+    z = ca.SX.sym("z", int(fun.size1_in(0)))
+    y = ca.SX.sym("y", len(entries))
+    p = ca.SX.sym("p", int(fun.size1_in(1)))
+    out = fun(z, substitute_design(p, y, entries))
+    return ca.Function(f"{fun.name()}_with_design", [ca.vertcat(z, y), p], [out], ["z", "p"], ["rows"])
 
 
 def design_values(entries: tuple[DesignEntry, ...], log_values: np.ndarray) -> dict[str, float]:
@@ -109,3 +131,56 @@ def design_values(entries: tuple[DesignEntry, ...], log_values: np.ndarray) -> d
 def round_lever_ratio(value: float, choices: list[float]) -> float:
     """The available lever ratio nearest to ``value`` in log (a ratio 2.4 -> 2, 2.5 -> 3 of [2, 3])."""
     return float(min(choices, key=lambda c: (abs(math.log(c / value)), c)))
+
+
+def discrete_neighbours(entries: tuple[DesignEntry, ...], relaxed: dict[str, float],
+                        choices: list[float]) -> list[dict[str, float]]:
+    """The discrete lever-ratio designs around a relaxed optimum, nearest (in log) first.
+
+    Per lever-ratio entry, the available ratios within its bounds just below and just above the
+    relaxed value (one where the value is available to 1e-6); every combination of these.
+
+    Returns
+    -------
+    list of dict
+        Entry label -> n_p [1], for the lever-ratio entries only.
+    """
+    options = []
+    for e in entries:
+        if e.kind != "lever_ratio":
+            continue
+        v = relaxed[e.label]
+        allowed = sorted(c for c in choices if e.lower * (1 - 1e-9) <= c <= e.upper * (1 + 1e-9)) or [
+            round_lever_ratio(v, choices)]
+        exact = [c for c in allowed if abs(math.log(c / v)) < 1e-6]
+        below = [c for c in allowed if c <= v]
+        above = [c for c in allowed if c >= v]
+        near = exact or sorted({*(below[-1:]), *(above[:1])})
+        options.append([(e.label, c) for c in near])
+    combos = [dict(c) for c in itertools.product(*options)]
+    return sorted(combos, key=lambda d: sum(math.log(v / relaxed[k]) ** 2 for k, v in d.items()))
+
+
+#: The rule by which step 3's motor PD gains follow a changed design (said in the report).
+GAINS_RULE = ("step-3 motor PD gains scaled per joint by the reflected inertia I* = (n_g n_p)^2 (I_m + I_g) of the "
+              "design over the problem's own: kp and kd in proportion to I*, which keeps the motor loop's natural "
+              "frequency sqrt(kp / I*) and damping ratio kd / (2 sqrt(kp I*)) of the problem's gains")
+
+
+def design_gains(settings: Pipeline, reference: BipedModel, design: BipedModel) -> Pipeline:
+    """The pipeline settings with the motor PD gains of :data:`GAINS_RULE` for ``design``.
+
+    Parameters
+    ----------
+    settings : Pipeline
+        The problem's pipeline settings (gains tuned for ``reference``).
+    reference, design : BipedModel
+        The problem's own model and the changed design's (same joints and groups).
+    """
+    ratio: dict[str, float] = {}
+    for g, ref, new in zip(reference.groups, reference.units, design.units):
+        ratio[g] = new.reflected_inertia / ref.reflected_inertia
+    pd = settings.motor_pd
+    gains = pd.model_copy(update={"kp": {g: float(v) * ratio.get(g, 1.0) for g, v in pd.kp.items()},
+                                  "kd": {g: float(v) * ratio.get(g, 1.0) for g, v in pd.kd.items()}})
+    return settings.model_copy(update={"motor_pd": gains})

@@ -390,6 +390,40 @@ class Nlp:
         if ub is not None:
             g.ub = _full(ub, shape)
 
+    def set_variable_bounds(self, name: str, lb=None, ub=None) -> None:
+        """Change a decision block's bounds (physical, broadcast to its shape) without rebuilding."""
+        b = next(b for b in self._blocks if b.name == name)
+        if lb is not None:
+            b.lb = _full(lb, b.shape)
+        if ub is not None:
+            b.ub = _full(ub, b.shape)
+
+    def variable_bounds(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """A decision block's bounds (physical): copies of (lb, ub)."""
+        b = next(b for b in self._blocks if b.name == name)
+        return b.lb.copy(), b.ub.copy()
+
+    def parameter_slices(self) -> dict[str, slice]:
+        """Each named parameter's entries in the NLP's parameter vector."""
+        out, k = {}, 0
+        for name, sym, _ in self._params:
+            out[name] = slice(k, k + int(sym.shape[0]))
+            k += int(sym.shape[0])
+        return out
+
+    def group_multipliers(self, res: "SolveResult", name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A group's multipliers at a solution in objective units per physical unit of the constraint
+        (+: the upper bound active; d J* / d bound = -multiplier), and its bounds (lb, ub)."""
+        k = 0
+        for g in self._groups:
+            rows, cols = g.lb.shape
+            n = rows * cols
+            if g.name == name:
+                lam = res.lam_g[k:k + n].reshape((rows, cols), order="F") / g.scale * self.objective_scale
+                return lam, g.lb.copy(), g.ub.copy()
+            k += n
+        raise KeyError(name)
+
     def relax(self, name: str, delta: float) -> None:
         """Move the active side(s) of a group's bounds outward by ``delta`` (physical; negative tightens back).
 

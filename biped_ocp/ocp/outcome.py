@@ -10,6 +10,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+from biped_ocp.ocp.codesign_outcome import CodesignOutcome
 from biped_ocp.ocp.nlp import BACKSTOP_TIMING, PROCESS_ENDED_STATUS, WALL_TIME_STATUS, SolveResult
 from biped_ocp.ocp.resim import ClosedLoop, Resimulation
 
@@ -346,8 +347,8 @@ class OcpMetadata:
         Empty for a single start.
     start_tolerance : float
         A start within this fraction of the best final reached it (``ocp.starts.tolerance``).
-    codesign : dict or None
-        The co-design's table (co-design problems only).
+    codesign : CodesignOutcome or None
+        What the co-design found (co-design problems only).
     signature : dict
         Machine and library versions the optimum was computed with (:func:`biped_ocp.environment.signature`).
     """
@@ -369,13 +370,15 @@ class OcpMetadata:
     pipeline_tracking_error_deg: dict = field(default_factory=dict)
     starts: tuple = ()
     start_tolerance: float = 0.01
-    codesign: dict | None = None
+    codesign: CodesignOutcome | None = None
     signature: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """JSON-ready form."""
         out = _plain(self)
         out["starts"] = [dataclasses.asdict(s) for s in self.starts]
+        if self.codesign is not None:
+            out["codesign"] = self.codesign.to_dict()
         return out
 
     def starts_line(self) -> str:
@@ -475,6 +478,8 @@ class OcpOutcome:
         its stated tolerance) or ``unchecked`` (solved, not re-simulated: asked not to)."""
         if not self.success:
             return "failed"
+        if self.metadata.codesign is not None and not self.metadata.codesign.sensitivity_agrees:
+            return "implausible"
         rs, cl = self.resimulation, self.closed_loop
         if (rs is not None and not rs.within_tolerance) or (cl is not None and not cl.within_tolerance):
             return "implausible"
@@ -501,6 +506,10 @@ class OcpOutcome:
                          f"{cl.tolerances['base_m'] * 1e3:g} mm")
         if self.mesh_check is not None and self.mesh_check.holds is False:
             parts.append(self.mesh_check.line())
+        cd = self.metadata.codesign
+        if cd is not None and not cd.sensitivity_agrees and not parts:
+            return f"The OCP {self.problem_name} solved ({self.solve.status}) but its co-design is not confirmed. " + \
+                cd.disagreement_paragraph()
         open_loop_bad = rs is not None and not rs.within_tolerance
         closed_bad = cl is not None and not cl.within_tolerance
         cause = (" The transcription does not resolve the motion it claims (refine the mesh, bound the stance time "
@@ -539,6 +548,9 @@ class OcpOutcome:
 
     def failure_paragraph(self) -> str:
         """One paragraph naming IPOPT's status and the violated groups with where."""
+        cd = self.metadata.codesign
+        if cd is not None and cd.failure:
+            return f"The co-design of {self.problem_name} found no design: {cd.failure}."
         bad = self.solve.violated(1e-6)
         groups = "; ".join(f"{g.name} (by {g.max_violation:.3g}, at {g.where})" for g in bad) or "none above 1e-6"
         ended = self.solve.timing.get(BACKSTOP_TIMING)

@@ -28,9 +28,16 @@ from biped_ocp.limits import UnitRatings
 from biped_ocp.limits.definitions import JOINT_LIMITS
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, Plant
-from biped_ocp.ocp.design import design_entries, design_parameters
+from biped_ocp.ocp.design import design_entries, design_parameters, with_design_inputs
 from biped_ocp.ocp.nlp import WARM_START_OPTIONS, Nlp, SolveResult
-from biped_ocp.ocp.ratings import SQUARED_SIGNALS, apply_ratings, imposed_table, needs_squares, rating_groups
+from biped_ocp.ocp.ratings import (
+    SQUARED_SIGNALS,
+    apply_ratings,
+    design_signal_rows,
+    imposed_table,
+    needs_squares,
+    rating_groups,
+)
 from biped_ocp.ocp.reduced import ReducedPlant
 from biped_ocp.ocp.transcription import make_transcription
 from biped_ocp.spec.ocp import ContinuationStage, Ocp
@@ -194,7 +201,7 @@ class PeriodicOcp:
                       for k, shape in scheme.extra_variables(view.nx, n).items()}
         self.p_sym = nlp.parameter("p", self.plant.p.size, self.plant.p_value())
         self.design = design_entries(self.spec.design, self.plant, self.biped) if self.spec.design is not None else ()
-        self.p_expr = design_parameters(nlp, self.p_sym, self.design)
+        self.p_expr, self.design_y = design_parameters(nlp, self.p_sym, self.design)
 
     def _dynamics(self) -> None:
         """The collocation equations and periodicity; the plant's values at every point (one function
@@ -203,7 +210,10 @@ class PeriodicOcp:
         self.disc = disc = self.scheme.discretize(view.residual, self.x, self.u, self.h, self.p_expr, self.extra)
         pts = disc.points
         fun, self._rows = self._point_function()
-        self._at_pts = nlp.point_function("plant", fun, ca.vertcat(pts.x, pts.y, pts.u, pts.h, pts.w), self.p_expr)
+        z = ca.vertcat(pts.x, pts.y, pts.u, pts.h, pts.w)
+        if self.design:  # the log design as one more input of every point (see design.with_design_inputs)
+            fun, z = with_design_inputs(fun, self.design), ca.vertcat(z, ca.repmat(self.design_y, 1, pts.count))
+        self._at_pts = nlp.point_function("plant", fun, z, self.p_sym)
         labels_x, xs, rs = view.x_labels, self.x_scale, self._r_scale()
         for name, d in {**disc.defects, "residual": self.at("residual")}.items():
             nlp.constrain(f"defects_{name}" if name != "residual" else "defects", d, lb=0, ub=0,
@@ -429,6 +439,7 @@ class PeriodicOcp:
                   ("weighted_electrical_work", wq * power)]
         if needs_squares(self.ratings, self.spec.constraints.ratings, [self.biped.groups[k] for k in view.joints]):
             parts += [(f"weighted_{name}_sq", wq * outs[name] ** 2) for name in SQUARED_SIGNALS]  # RMS integrands
+        parts += design_signal_rows(self, outs, p, wq)
         if self.spec.constraints.friction_cone.enabled:
             f = outs["contact_forces"]
             mu = float(self.biped.contact.friction_coefficient)

@@ -158,8 +158,9 @@ def group_numbers(ocp, name: str, rows: tuple, kept: list) -> tuple[list, list, 
     (a row whose limit the unit does not rate is unbounded).
 
     A peak or RMS limit whose signal is c x (c from the unit: 1 / n_p, k_t) bounds x by rating / c,
-    so that the NLP's weights of the point values stay constants; in a co-design (n_p a decision
-    variable) the group keeps c x and the bound is the rating.
+    so that the NLP's weights of the point values stay constants. Where c follows a co-design's
+    variables (1 / n_p of a designed lever ratio), the point function gives the limit's signal c x
+    itself (:func:`design_signal_rows`) and the bound is the rating.
     """
     lim, inf = LIMITS[name], ca.inf
     lower, upper, values = [], [], []
@@ -179,7 +180,7 @@ def group_numbers(ocp, name: str, rows: tuple, kept: list) -> tuple[list, list, 
             upper.append(0.0 if rated else inf)
             values.append(largest_mean_square_current(r, _cycle_longest(ocp)) if rated else 0.0)
             continue
-        v = (r[name].value if ocp.design else r[name].value / abs(_factor(lim, r))) if rated else inf
+        v = (r[name].value if follows_design(ocp, lim) else r[name].value / abs(_factor(lim, r))) if rated else inf
         if lim.kind == "peak":
             lower.append(-v)
             upper.append(v)
@@ -236,15 +237,15 @@ SIGNAL_SCALES = {"current": 5.0, "motor_speed": 500.0, "spring_torque": 10.0, "d
 
 
 def _scales(ocp, lim, upper: list, values: list) -> list:
-    """Row scales of a rating group: in a co-design (one unit, n_p a variable) the rating's own; else the
+    """Row scales of a rating group: where the signal follows a co-design's n_p the rating's own; else the
     signal's reference magnitude (:data:`SIGNAL_SCALES`; the supply voltage for the supply rule), squared
     times the cycle's guess for the cycle integrals."""
     if lim.name == "supply_voltage":
         return [SUPPLY_RULE_SCALE] * len(upper)
     base = SIGNAL_SCALES[lim.inputs[0]] if lim.name != "winding_temperature" else SIGNAL_SCALES["current"]
     if lim.kind == "peak":
-        return list(upper) if ocp.design else [base] * len(upper)
-    if ocp.design and lim.name != "winding_temperature":
+        return list(upper) if follows_design(ocp, lim) else [base] * len(upper)
+    if follows_design(ocp, lim):
         return [v ** 2 * ocp.t_guess for v in values]
     return [base ** 2 * ocp.t_guess] * len(upper)
 
@@ -261,21 +262,58 @@ def _description(lim, values: list) -> str:
     return f"{lim.title}: {lim.formula} <= 1 over the cycle (int signal^2 dt - rating^2 T [{lim.unit}^2 s])"
 
 
+def follows_n_p(name: str) -> bool:
+    """Whether a limit's signal is the spring torque over n_p (the gearhead torques: their bound on the
+    spring torque is rating x n_p)."""
+    return LIMITS[name].inputs == ("spring_torque",)
+
+
+def follows_design(ocp, lim) -> bool:
+    """Whether the factor c of a limit's signal c x follows the co-design's variables (1 / n_p of a
+    designed lever ratio: the gearhead torques)."""
+    return bool(ocp.design) and follows_n_p(lim.name) and any(e.kind == "lever_ratio" for e in ocp.design)
+
+
+def design_signal_rows(ocp, outs: dict, p, wq) -> list[tuple[str, ca.SX]]:
+    """The rows a co-design's point function adds: per limit whose factor follows the design, its
+    signal c x at the point (``<limit>_signal``, per kept joint, c at the point's plant parameters
+    ``p``) and, for an RMS limit, its quadrature-weighted square (``weighted_<limit>_sq``)."""
+    if not ocp.design or ocp.ratings is None or not ocp.spec.constraints.ratings.enabled:
+        return []
+    joints = list(ocp.view.joints)
+    n_p = p[ocp.plant.p["lever_ratio"]]
+    out = []
+    for lim in JOINT_LIMITS:
+        if not follows_design(ocp, lim) or lim.name in ocp.spec.constraints.ratings.not_imposed:
+            continue
+        (base,) = lim.inputs
+        sig = ca.vertcat(*[lim.signal({base: outs[base][i]}, None,
+                                      replace(ocp.ratings.joints[ocp.biped.groups[k]], n_p=n_p[k]))
+                           for i, k in enumerate(joints)])
+        out.append((f"{lim.name}_signal", sig))
+        if lim.kind != "peak":
+            out.append((f"weighted_{lim.name}_sq", wq * sig**2))
+    return out
+
+
 def _peak_expr(ocp, lim, signals: list, rows: tuple) -> ca.MX:
-    """The limit's signal c x per joint at every point (a co-design), else x (bounded by rating / c)."""
-    if ocp.design:
-        return ca.vertcat(*[lim.signal(signals[i][1], None, signals[i][0]) for i in rows])
+    """x per joint at every point (bounded by rating / c); where c follows the design the signal c x
+    from the point function (bounded by the rating)."""
+    if follows_design(ocp, lim):
+        return ocp.at(f"{lim.name}_signal")[list(rows), :]
     (base,) = lim.inputs
     return ca.vertcat(*[signals[i][1][base] for i in rows])
 
 
 def _rms_expr(ocp, name: str, signals: list, rows: tuple, squares: dict, rating: ca.MX) -> ca.MX:
-    """c^2 int x^2 dt - rating^2 T per joint (a co-design), else int x^2 dt - (rating / c)^2 T, the limit's
-    signal being c x for its one plant output x (c from the definition at x = 1)."""
+    """int x^2 dt - (rating / c)^2 T per joint, the limit's signal being c x for its one plant output x
+    (c from the definition at x = 1); where c follows the design int (c x)^2 dt - rating^2 T."""
     lim = LIMITS[name]
     (base,) = lim.inputs
-    c = [lim.signal({base: 1.0}, None, signals[i][0]) ** 2 if ocp.design else 1.0 for i in rows]
-    return ca.vertcat(*[c[j] * squares[base][i] - rating[j] ** 2 * ocp.period for j, i in enumerate(rows)])
+    if follows_design(ocp, lim):
+        sq = ocp._cycle_sum(ocp.at(f"weighted_{name}_sq"))
+        return ca.vertcat(*[sq[i] - rating[j] ** 2 * ocp.period for j, i in enumerate(rows)])
+    return ca.vertcat(*[squares[base][i] - rating[j] ** 2 * ocp.period for j, i in enumerate(rows)])
 
 
 def largest_mean_square_current(r, cycle_s: float) -> float:

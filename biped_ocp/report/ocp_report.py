@@ -92,39 +92,54 @@ def _fig_lines(t, series: dict, ylabel: str, title: str, path: Path, hlines=(), 
     return _save(fig, path)
 
 
-def codesign_html(codesign: dict | None) -> str:
-    """The co-design section (start / optimum / rounded per entry, multipliers, objectives), or ''."""
-    if not codesign:
+def codesign_html(codesign) -> str:
+    """The co-design section: baseline, relaxation, discrete designs, the chosen one, active bounds and
+    the sensitivity check ('' without a co-design)."""
+    if codesign is None:
         return ""
     e = html.escape
 
     def num(v, fmt=".4g"):
         return "" if v is None else format(float(v), fmt)
 
-    rows = "".join(f"<tr><td>{e(r['label'])} [{e(r['unit'])}]</td><td>{num(r['lower'])} .. {num(r['upper'])}</td>"
-                   f"<td>{num(r['start'])}</td><td>{num(r['optimum'])}</td><td>{num(r['rounded'])}</td>"
-                   f"<td>{e(r['at_bound'])}</td><td>{num(r['bound_multiplier'], '.3e')}</td>"
-                   f"<td>{num(r['sensitivity_dlog'], '.3e')}</td></tr>" for r in codesign["entries"])
-    solves = "".join(f"<tr><td>{e(r['solve'])}</td><td>{e(str(r['status']))}</td><td>{r['iterations']}</td>"
-                     f"<td>{num(r['objective'], '.6g')}</td><td>{num(r['wall_s'], '.1f')}</td>"
-                     f"<td>{r['variables']} / {r['constraints']}</td></tr>" for r in codesign["solves"])
-    ob = codesign["objective"]
-    fd = codesign.get("finite_difference")
-    fdp = (f"<p>Finite-difference check of d J / d log {e(fd['entry'])} (central, step {fd['step_log']:g} in log p, "
-           f"warm re-solves {e(', '.join(fd['status']))}): measured {fd['measured']:.4g}, predicted "
-           f"{fd['predicted']:.4g} (ratio {fd['ratio']:.3f}).</p>") if fd else ""
-    change = (f"{(ob['rounded'] if ob['rounded'] is not None else ob['optimum']) / ob['start'] - 1:+.1%}"
-              if ob["start"] else "")
+    rows = "".join(f"<tr><td>{e(r.label)} [{e(r.unit)}]</td><td>{num(r.lower)} .. {num(r.upper)}</td>"
+                   f"<td>{num(r.start)}</td><td>{num(r.relaxed)}</td><td>{num(r.chosen)}</td>"
+                   f"<td>{e(r.at_bound) or 'no'}</td><td>{num(r.bound_multiplier, '.3e')}</td>"
+                   f"<td>{num(r.sensitivity, '.3e')}</td></tr>" for r in codesign.entries)
+    cands = "".join(f"<tr><td>{e(c.name())}</td><td>{e(', '.join(f'{k} {v:.4g}' for k, v in c.stiffness.items()))}</td>"
+                    f"<td>{e(c.status)}</td><td>{c.iterations}</td><td>{num(c.objective, '.6g')}</td>"
+                    f"<td>{num(c.wall_s, '.1f')}</td></tr>" for c in codesign.candidates)
+    solves = "".join(f"<tr><td>{e(r.what)}</td><td>{e(r.status)}</td><td>{r.iterations}</td>"
+                     f"<td>{num(r.objective, '.6g')}</td><td>{num(r.wall_s, '.1f')}</td></tr>" for r in codesign.solves)
+    fds = "".join(f"<tr><td>{e(fd.entry)}</td><td>{num(fd.predicted)}</td><td>{num(fd.measured)}</td>"
+                  f"<td>{e(', '.join(fd.statuses))}</td><td>{'yes' if fd.agrees else 'NO'}</td></tr>"
+                  for fd in codesign.finite_differences)
+    bounds = "".join(f"<li>{e(b.label)} at its {b.at_bound} bound: the bound, not the physics, decides it</li>"
+                     for b in codesign.at_bounds)
+    chosen = codesign.chosen.name() if codesign.chosen is not None else "none"
+    fd_step = codesign.finite_differences[0].step_log if codesign.finite_differences else None
     return f"""<h2>Co-design of springs and lever ratios</h2>
-<p>Objective: start (the problem's K and n_p) {num(ob['start'], '.6g')}, co-design optimum {num(ob['optimum'], '.6g')},
-rounded n_p re-solved fixed {num(ob['rounded'], '.6g')} ({change} from the start). Available n_p:
-{e(str(codesign.get('lever_ratio_choices')))}.</p>
-<table><tr><th>parameter</th><th>bounds</th><th>start</th><th>optimum</th><th>rounded / fixed</th><th>at bound</th>
-<th>bound multiplier at the optimum [J per unit log bound; + upper]</th><th>d J / d log p at the rounded re-solve [J]</th></tr>
+<p>Baseline (the problem's own K and n_p, solved with its continuation, starts and tolerances):
+{num(codesign.baseline_objective, '.6g')}; relaxed optimum (K and n_p continuous): {num(codesign.relaxed_objective, '.6g')};
+the reported discrete design ({e(chosen)}), solved as an ordinary problem: {num(codesign.final_objective, '.6g')}:
+{e(codesign.comparison())}. Available n_p:
+{e(', '.join(f'{c:g}' for c in codesign.lever_ratio_choices))}.
+The design as a problem file: <a href="codesigned.yaml">codesigned.yaml</a>.</p>
+{f'<ul>{bounds}</ul>' if bounds else ''}
+<table><tr><th>parameter</th><th>bounds</th><th>baseline</th><th>relaxed</th><th>reported</th><th>at a bound</th>
+<th>bound multiplier at the relaxation [objective per unit log bound; + upper]</th><th>d J / d log p at the reported design</th></tr>
 {rows}</table>
-<p>Sensitivities: {e(codesign['sensitivity_method'])}.</p>{fdp}
-<table><tr><th>solve</th><th>IPOPT status</th><th>iterations</th><th>objective</th><th>wall [s]</th>
-<th>variables / constraints</th></tr>{solves}</table>"""
+<h3>Discrete designs tried</h3>
+<table><tr><th>lever ratios</th><th>springs at their optimum [N m/rad]</th><th>IPOPT status</th><th>iterations</th>
+<th>objective</th><th>wall [s]</th></tr>{cands}</table>
+<h3>Sensitivity check</h3>
+<p>{e(codesign.sensitivity_method)}{f' (step {fd_step:g} in log p)' if fd_step else ''}; agreement: within
+{100 * codesign.finite_differences[0].tolerance if codesign.finite_differences else 0:g} % or both below
+0.1 % of the objective.</p>
+<table><tr><th>entry</th><th>multipliers</th><th>finite difference</th><th>re-solves</th><th>agrees</th></tr>{fds}</table>
+<p>Closed-loop re-simulation: {e(codesign.gains_rule)}; gains used: kp {e(str(codesign.gains.get('kp', {})))},
+kd {e(str(codesign.gains.get('kd', {})))}.</p>
+<table><tr><th>solve</th><th>IPOPT status</th><th>iterations</th><th>objective</th><th>wall [s]</th></tr>{solves}</table>"""
 
 
 def _limits_html(outcome) -> str:
@@ -271,6 +286,9 @@ def _ocp_files(outcome, out_dir: Path) -> None:
     groups = sorted(outcome.solve.groups, key=lambda g: -g.multiplier_sum)
     _json([g.to_dict() for g in groups], out_dir / "constraints.json")
     (out_dir / "index.html").write_text(_index_html(outcome, groups, figs), encoding="utf-8")
+    cd = outcome.metadata.codesign
+    if cd is not None and cd.problem_yaml:
+        (out_dir / "codesigned.yaml").write_text(cd.problem_yaml, encoding="utf-8")
 
 
 def _index_html(outcome, groups: list, figs: list[Path]) -> str:

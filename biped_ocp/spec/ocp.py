@@ -527,8 +527,11 @@ class Design(Frozen):
 
     Each entry is a variable y with ``p = exp(y)`` substituted into the plant's parameter vector for
     every actuated joint of the group (left and right share it), bounded by ``log(min) <= y <= log(max)``
-    and started at the problem's own value. After the solve the lever ratios are rounded to the
-    nearest (in log) of ``lever_ratio_choices`` and the OCP re-solved with them fixed.
+    and started at the problem's own value. After the continuous solve (the relaxation) each
+    neighbouring discrete design (per lever ratio the available values just below and above the
+    relaxed one) is solved with its lever ratios fixed and the springs free, reached from the
+    relaxation in ``rounding_steps`` steps of the lever ratios' bounds; the best one is re-solved as
+    an ordinary problem (K and n_p fixed), re-simulated and checked.
 
     Attributes
     ----------
@@ -539,17 +542,29 @@ class Design(Frozen):
     lever_ratio_choices : list of float
         The available lever ratios [1] (rounding of the optimum; needed when ``lever_ratio`` is given).
     resolve_rounded : bool
-        Re-solve with the rounded lever ratios fixed (the stiffness at its co-design optimum).
+        Solve the discrete designs and re-solve the best one fixed (false: report the relaxation).
+    rounding_steps : int
+        Steps from the relaxed lever ratios to a discrete design's (geometric in n_p) [1].
     finite_difference_step : float
-        Step in log p of the central-difference check of the largest sensitivity at the rounded
-        re-solve (two warm re-solves; 0 switches it off).
+        Step in log p of the central-difference check of every entry's sensitivity at the chosen
+        design (two warm re-solves per entry; 0 switches it off).
+    finite_difference_tolerance : float
+        Relative agreement the check asks of the finite difference and the multiplier sensitivity
+        (an entry where both are within 1e-3 of the objective agrees: a stationary spring) [1].
+    closed_loop_gains : str
+        ``scaled``: the step-3 motor PD gains of the closed-loop re-simulation follow the design
+        (kp and kd in proportion to the reflected inertia: the problem's loop frequency and damping);
+        ``problem``: the problem's gains as they are.
     """
 
     stiffness_nm_per_rad: dict[str, DesignRange] = Field(default_factory=dict)
     lever_ratio: dict[str, DesignRange] = Field(default_factory=dict)
     lever_ratio_choices: list[_in(0.01, 100.0)] = Field(default_factory=list)
     resolve_rounded: StrictBool = True
+    rounding_steps: Annotated[int, Strict(), Field(ge=1, le=20)] = 4
     finite_difference_step: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.5)] = 0.02
+    finite_difference_tolerance: Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, le=1.0)] = 0.1
+    closed_loop_gains: Literal["scaled", "problem"] = "scaled"
 
     @model_validator(mode="after")
     def _something(self) -> "Design":
