@@ -115,7 +115,7 @@ ocp:
       knee: {min: 1.0, max: 10.0}
       ankle: {min: 1.0, max: 10.0}
     lever_ratio_choices: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
-    rounding_steps: 4
+    rounding_steps: 2
     finite_difference_step: 0.02
     closed_loop_gains: scaled
   resimulation: {velocity_tolerance: 0.15, current_tolerance: 0.15, closed_loop_joint_tolerance_deg: 6.0,

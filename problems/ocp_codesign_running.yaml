@@ -1,15 +1,15 @@
 # yaml-language-server: $schema=../schemas/problem.schema.json
 # Co-design of springs and lever ratios with the running gait.
-# The problem of ocp_running.yaml (BioBiped1 running at 2.0 m/s on half a cycle, legs swapped at
-# T/2, the paper's running units of Table I: n_p 2 / 1 / 2, springs 280 / 130 / 250 N m/rad,
-# flight >= 40 ms, peak vertical GRF <= 4 BW, |U| <= 24 V, minimum electrical energy) plus an
-# ocp.design section: K and n_p of each joint group (left and right share one value) are decision
-# variables of the same NLP, log-scaled, started at the paper's values, bounded as in
+# The problem of ocp_running.yaml as it is (BioBiped1 running at 2.0 m/s on half a cycle, legs swapped
+# at T/2, the paper's running units of Table I: n_p 2 / 1 / 2, springs 280 / 130 / 250 N m/rad, flight
+# >= 40 ms, peak vertical GRF <= 4 BW, |U| <= 24 V, minimum electrical energy; its continuation, mesh
+# and solver settings) plus an ocp.design section: K and n_p of each joint group (left and right share
+# one value) are decision variables, log-scaled, started at the paper's values, bounded as in
 # ocp_codesign_hopping.yaml (K 50..1000 N m/rad, n_p 1..10, available n_p the integers 1..10).
-# `biped-ocp optimize problems/ocp_codesign_running.yaml`: the start (ocp_running as is), the
-# co-design solve, the rounded re-solve, re-simulations, sensitivities.
-# Measured (2026-12-16, 80 intervals, 845 s): start 16.84 J, co-design 313 iterations -> 8.13 J
-# (K 125 / 234 / 62 N m/rad, n_p 10 / 10 / 1.196), rounded n_p 10 / 10 / 1 re-solved: 8.31 J (-51 %).
+# `biped-ocp optimize problems/ocp_codesign_running.yaml`: the baseline (ocp_running.yaml solved the
+# same way), the relaxation, the neighbouring discrete designs, the best one solved as an ordinary
+# problem and re-simulated, every entry's sensitivity checked by finite differences. The Table I units
+# carry no ratings: the design verdict says "not rated".
 description: "BioBiped1 running OCP at 2.0 m/s with co-design of K and n_p per joint group: flight phase, peak GRF <= 4 BW, |U| <= 24 V, minimum electrical energy"
 robot: robots/biobiped1.yaml
 motion:
@@ -95,17 +95,19 @@ ocp:
     peak_grf: {enabled: true, max_bw: 4.0}
   objective: {positive_work: 1.0, joule_losses: 0.1}
   # continuation: a 30-interval solve with a 10x softer contact and friction (from the template guess),
-  # interpolated onto the 80-interval mesh and re-solved there, then the problem's own contact
+  # interpolated onto the 80-interval mesh and solved there at the problem's own contact (monotone
+  # barrier from ocp.solver.mesh_start_mu_init). Measured: 387 + 55 iterations, 32 s of solve, J 16.837;
+  # with a soft 80-interval stage in between (the adaptive barrier) 387 + 199 + 110, 78 s, J 16.845
   continuation:
     - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5, intervals: 30}
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5}
   initial_guess: pipeline
   settle_cycles: 1
-  solver: {max_iter: 1500, tol: 1.0e-6}
+  # MUMPS with AMD ordering (IPOPT's automatic choice is 7): the same three stages in 84 s instead of 164 s
+  # of solve (696 vs 807 iterations, J 16.845 vs 16.839; measured at load 3-7)
+  solver: {max_iter: 1500, tol: 1.0e-6, mumps_pivot_order: 0, mesh_start_mu_init: 1.0e-3}
   # closed loop: the step-3 controller servos the joints only, nothing regulates the forward speed, so
   # the base's x drifts (27 mm over five cycles, 4 m, measured before this tolerance was set); the base
   # height stayed within 3 mm. Joint tolerance as ocp_hopping's.
-  resimulation: {closed_loop_cycles: 5, closed_loop_joint_tolerance_deg: 5.0, closed_loop_base_tolerance_m: 0.05}
   design:
     stiffness_nm_per_rad:
       hip: {min: 50.0, max: 1000.0}
@@ -116,5 +118,7 @@ ocp:
       knee: {min: 1.0, max: 10.0}
       ankle: {min: 1.0, max: 10.0}
     lever_ratio_choices: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
-    resolve_rounded: true
+    rounding_steps: 2
     finite_difference_step: 0.02
+    closed_loop_gains: scaled
+  resimulation: {closed_loop_cycles: 5, closed_loop_joint_tolerance_deg: 5.0, closed_loop_base_tolerance_m: 0.05}

@@ -58,16 +58,19 @@ def _ocp(path: Path, intervals: int, *overrides: str) -> PeriodicOcp:
     return PeriodicOcp(biped, loaded.problem.ocp, build_reference(loaded, biped), problem_unit_ratings(loaded, biped))
 
 
-def test_the_baseline_is_ocp_hopping_solved_the_same_way():
-    """The co-design file without its design section is ocp_hopping.yaml (the same problem, continuation,
-    mesh, starts and solver settings): the baseline is the paper's design solved the way the co-design is."""
+@pytest.mark.parametrize("codesign, plain", [("ocp_codesign_hopping.yaml", "ocp_hopping.yaml"),
+                                              ("ocp_codesign_running.yaml", "ocp_running.yaml")])
+def test_the_baseline_is_the_plain_problem_solved_the_same_way(codesign, plain):
+    """Each co-design file without its design section is its plain OCP file (the same problem,
+    continuation, mesh, starts and solver settings): the baseline is the paper's design solved the way
+    the co-design is."""
     from biped_ocp.ocp.codesign import without_design
 
-    base = without_design(load_problem(CODESIGN)).problem
-    hop = load_problem(HOPPING).problem
-    assert base.ocp == hop.ocp
-    for field in ("robot", "motion", "reference", "actuators", "contact", "pipeline"):
-        assert getattr(base, field) == getattr(hop, field), field
+    base = without_design(load_problem(ROOT / "problems" / codesign)).problem
+    ref = load_problem(ROOT / "problems" / plain).problem
+    assert base.ocp == ref.ocp
+    for field in ("robot", "motion", "reference", "actuators", "contact", "pipeline", "checks"):
+        assert getattr(base, field) == getattr(ref, field), field
 
 
 def test_hopping_nlp_unchanged_without_design():

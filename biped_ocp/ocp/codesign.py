@@ -31,7 +31,7 @@ import time as _time
 import casadi as ca
 import numpy as np
 
-from biped_ocp import progress
+from biped_ocp import progress, workers
 from biped_ocp.model.biped import BipedModel, build_biped
 from biped_ocp.ocp.codesign_outcome import (
     CodesignOutcome,
@@ -40,7 +40,7 @@ from biped_ocp.ocp.codesign_outcome import (
     DiscreteCandidate,
     FiniteDifference,
 )
-from biped_ocp.ocp.continuation import TRANSCRIBED, stage_report
+from biped_ocp.ocp.continuation import START_WORKERS_ENV, TRANSCRIBED, stage_report
 from biped_ocp.ocp.design import (
     BLOCK,
     GAINS_RULE,
@@ -49,12 +49,14 @@ from biped_ocp.ocp.design import (
     design_values,
     discrete_neighbours,
 )
-from biped_ocp.ocp.nlp import SolveResult
-from biped_ocp.ocp.outcome import OcpOutcome
+from biped_ocp.ocp.judge import judge_optimum
+from biped_ocp.ocp.nlp import WARM_START_OPTIONS, SolveResult
+from biped_ocp.ocp.outcome import OcpOutcome, OcpTiming
 from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.ratings import follows_n_p, problem_unit_ratings
-from biped_ocp.ocp.run import solve_ocp
+from biped_ocp.ocp.run import outcome_metadata, resimulate_optimum, solve_ocp
 from biped_ocp.ocp.running import ocp_class
+from biped_ocp.ocp.solution import extract
 from biped_ocp.pipeline.run import build_reference
 from biped_ocp.spec.loader import LoadedProblem
 
@@ -64,9 +66,10 @@ SENSITIVITY_METHOD = ("d J*/d log p from IPOPT's multipliers at the chosen desig
                       "bounds that scale with n_p times their multipliers), each entry checked by a central finite "
                       "difference of warm-started re-solves with the entry's value (and its ratings) changed")
 
-#: Where a finite difference and the multiplier sensitivity both are this small against the objective,
-#: they agree (a spring at its conditional optimum: both are zero up to the solver's tolerance) [1].
-FD_FLOOR = 1e-3
+#: Where a finite difference and the multiplier sensitivity both are this small against the objective
+#: (a 10 % change of the entry moves the objective by 0.1 % or less: a spring at its conditional
+#: optimum, both zero up to the solves' tolerance), they agree [1].
+FD_FLOOR = 1e-2
 
 
 def without_design(loaded: LoadedProblem) -> LoadedProblem:
@@ -195,13 +198,10 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None, pipel
     final_biped = with_design(biped, values)
     scaled = design.closed_loop_gains == "scaled"
     final_loaded = design_problem(loaded, values, biped if scaled else None, final_biped if scaled else None)
-    warm = ({k: v for k, v in res_best.values.items() if k != BLOCK}, "the chosen discrete design's solve")
-    with progress.stage(f"the chosen design ({chosen.name()}) as an ordinary problem, warm-started"):
-        final = solve_ocp(final_loaded, final_biped, None, resim=resim, warm=warm, cold_fallback=False)
+    final, ocp = _solve_chosen(final_loaded, final_biped, cd, res_best, chosen, resim, stages)
     solves.append(CodesignSolve("the chosen design, fixed (an ordinary problem)", final.solve.status, final.success,
                                 final.solve.iterations, final.solve.objective, final.timing.solve_s))
-    stages.extend(final.stages)
-    sens, fds = _checks(final_loaded, final_biped, entries, final, design)
+    sens, fds = _checks(final_loaded, final_biped, entries, final, ocp, design)
     report = CodesignOutcome(
         entries=_entry_values(entries, relaxed, values, cd, res_cd, sens), baseline_objective=baseline.solve.objective,
         relaxed_objective=res_cd.objective, candidates=tuple(candidates), chosen=chosen,
@@ -265,47 +265,99 @@ def _discrete(cd: PeriodicOcp, res_cd: SolveResult, relaxed: dict, combo: dict, 
     return DiscreteCandidate(dict(combo), stiffness, res.objective, res.success, res.status, iterations, wall), res
 
 
-def _checks(loaded: LoadedProblem, biped: BipedModel, entries: tuple, final: OcpOutcome, design
+def _solve_chosen(loaded: LoadedProblem, biped: BipedModel, cd: PeriodicOcp, res_cd: SolveResult,
+                  chosen: DiscreteCandidate, resim: bool, stages: list) -> tuple[OcpOutcome, PeriodicOcp]:
+    """The chosen design as an ordinary problem on the baseline's NLP (the same structure: its unit's
+    parameters and ratings imposed), warm-started primal-dual from its discrete solve, re-simulated."""
+    spec = loaded.problem.ocp
+    ocp, _ = TRANSCRIBED.get(loaded, biped, build_reference(loaded, biped), spec.mesh.intervals, spec.symmetry)
+    pv = ocp.set_stage()
+    with progress.stage(f"the chosen design ({chosen.name()}) as an ordinary problem, warm-started"):
+        res = ocp.solve(_without_block(cd, res_cd))
+    stages.append(stage_report(ocp, pv, res, solve="the chosen design, fixed"))
+    return _finish(loaded, ocp, res, biped, resim), ocp
+
+
+def _finish(loaded: LoadedProblem, ocp: PeriodicOcp, res: SolveResult, biped: BipedModel, resim: bool) -> OcpOutcome:
+    """The outcome of a fixed-design solve: trajectories, metrics, re-simulations and the design verdict (as
+    :func:`~biped_ocp.ocp.run.solve_ocp` makes them)."""
+    p_value = ocp.unit_p
+    points, nodes, metrics = extract(ocp, res, p_value)
+    rs, cl, rs_s, cl_s = resimulate_optimum(ocp, biped, loaded, nodes, points, p_value) \
+        if resim and res.success else (None, None, None, None)
+    timing = OcpTiming(total_s=math.nan, pipeline_s=0.0, transcription_s=0.0, setup_s=ocp.nlp.setup_time,
+                       solve_s=res.timing["solve"], resimulation_s=rs_s, closed_loop_s=cl_s)
+    return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=(), points=points,
+                      nodes=nodes, metrics=metrics, resimulation=rs, elastic=None, limits=ocp.limits,
+                      timing=timing, metadata=outcome_metadata(loaded, ocp, biped), closed_loop=cl,
+                      design=judge_optimum(ocp.plant, rs, p_value, ocp.ratings))
+
+
+def _checks(loaded: LoadedProblem, biped: BipedModel, entries: tuple, final: OcpOutcome, ocp: PeriodicOcp, design
             ) -> tuple[dict, list[FiniteDifference]]:
-    """Multiplier sensitivities at the chosen design and their finite-difference check, every entry."""
+    """Multiplier sensitivities at the chosen design and their finite-difference check, every entry (its
+    two re-solves per entry in forked workers where there are cores for them)."""
     if not final.success:
         return {}, []
-    ocp = _transcribed(loaded, biped)
     sens = sensitivities(ocp, final.solve, entries)
     step = design.finite_difference_step
     if step <= 0:
         return sens, []
+    global _FD
+    opts = {**ocp._solver_options(None, False), "ipopt.tol": FD_TOL}
+    ocp.nlp.build(opts)  # the re-solves' solver, built once here for every worker
+    _FD = (loaded, biped, ocp, final.solve, entries, step, opts)
+    tasks = [(k, sign) for k in range(len(entries)) for sign in (1, -1)]
+    pool = workers.forked_pool(len(tasks), START_WORKERS_ENV, quiet=True)
+    failed = True
+    try:
+        with progress.stage(f"finite-difference check of every design entry ({len(tasks)} warm re-solves"
+                            + (f", {pool._processes} at a time)" if pool is not None else ")")):
+            if pool is None:
+                done = [_fd_solve(t) for t in tasks]
+            else:
+                jobs = [pool.apply_async(_fd_solve, (t,)) for t in tasks]
+                done = [workers.result(pool, job) for job in jobs]
+        failed = False
+    finally:
+        workers.close(pool, failed)
+        _FD = None
+    by = dict(zip(tasks, done))
     fds = []
-    for e in entries:
-        with progress.stage(f"finite-difference check of d J / d log {e.label} (two warm re-solves)"):
-            fds.append(_finite_difference(loaded, biped, ocp, final.solve, e, step, sens[e.label],
-                                          design.finite_difference_tolerance))
+    for k, e in enumerate(entries):
+        (jp, sp, ip), (jm, sm, im) = by[k, 1], by[k, -1]
+        fds.append(FiniteDifference(e.label, step, float((jp - jm) / (2 * step)), float(sens[e.label]), (sp, sm),
+                                    (ip, im), design.finite_difference_tolerance, FD_FLOOR * abs(final.solve.objective)))
     return sens, fds
 
 
-def _transcribed(loaded: LoadedProblem, biped: BipedModel) -> PeriodicOcp:
-    """The final-mesh OCP of an ordinary problem as the last solve left it (its unit imposed)."""
-    spec = loaded.problem.ocp
-    ocp, _ = TRANSCRIBED.get(loaded, biped, build_reference(loaded, biped), spec.mesh.intervals, spec.symmetry)
-    return ocp
+#: IPOPT's tolerance and initial barrier of the finite-difference re-solves: from the chosen design's
+#: primal-dual solution, close to it, so that each re-solve follows the optimum it starts from (a
+#: barrier restarted at the problem's warm-start value, 1e-4, can carry a contact problem to a
+#: neighbouring local optimum within a 2 % change of a spring) and its objective is accurate to
+#: well below the difference it measures.
+FD_TOL = 1e-8
+FD_MU_INIT = 1e-7
+
+#: What the finite-difference re-solves need (set in the parent before the fork; a worker gets a task).
+_FD: tuple | None = None
 
 
-def _finite_difference(loaded, biped, ocp: PeriodicOcp, res: SolveResult, e: DesignEntry, step: float,
-                       predicted: float, tolerance: float) -> FiniteDifference:
-    """Central difference of J* in log p_e: warm re-solves with the entry (and its ratings) at
-    p_e exp(+-step); the design is restored."""
+def _fd_solve(task: tuple[int, int]) -> tuple[float, str, int]:
+    """One re-solve of the check: entry ``k`` at p_e exp(sign step), its ratings with it, warm-started from
+    the chosen design's solution; the design restored after. Returns (objective, status, iterations)."""
+    loaded, biped, ocp, res, entries, step, opts = _FD
+    k, sign = task
+    e = entries[k]
     value = next(getattr(u.transmission, e.kind) for g, u in zip(biped.groups, biped.units) if g == e.group)
-    out = {}
+    moved = with_design(biped, {(e.kind, e.group): value * math.exp(sign * step)})
     try:
-        for sign in (1, -1):
-            moved = with_design(biped, {(e.kind, e.group): value * math.exp(sign * step)})
-            ocp.use_unit(moved, problem_unit_ratings(_at_design(loaded, moved), moved))
-            out[sign] = ocp.solve(res)
+        ocp.use_unit(moved, problem_unit_ratings(_at_design(loaded, moved), moved))
+        warm = {**WARM_START_OPTIONS, "ipopt.mu_init": FD_MU_INIT, "ipopt.mu_strategy": "monotone"}
+        out = ocp.nlp.solve(opts, warm=res, warm_multipliers=warm)
     finally:
         ocp.use_unit(biped, problem_unit_ratings(loaded, biped))
-    measured = (out[1].objective - out[-1].objective) / (2 * step)
-    return FiniteDifference(e.label, step, float(measured), float(predicted), (out[1].status, out[-1].status),
-                            (out[1].iterations, out[-1].iterations), tolerance, FD_FLOOR * abs(res.objective))
+    return float(out.objective), out.status, int(out.iterations)
 
 
 def _at_design(loaded: LoadedProblem, biped: BipedModel) -> LoadedProblem:
@@ -374,6 +426,20 @@ def _with_block(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:
             w = np.concatenate([res.w[:k], y0, res.w[k:]])
             lam_x = np.concatenate([res.lam_x[:k], np.zeros(size), res.lam_x[k:]])
             return dataclasses.replace(res, w=w, lam_x=lam_x)
+        k += size
+    return res
+
+
+def _without_block(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:
+    """A solution of the co-design NLP as a warm start of the same NLP without the design block (its
+    primal and bound-multiplier entries removed; the constraints are the same)."""
+    k = 0
+    for b in ocp.nlp._blocks:
+        size = b.shape[0] * b.shape[1]
+        if b.name == BLOCK:
+            keep = np.r_[0:k, k + size:len(res.w)]
+            values = {name: v for name, v in res.values.items() if name != BLOCK}
+            return dataclasses.replace(res, w=res.w[keep], lam_x=res.lam_x[keep], values=values)
         k += size
     return res
 

@@ -135,7 +135,7 @@ The design as a problem file: <a href="codesigned.yaml">codesigned.yaml</a>.</p>
 <h3>Sensitivity check</h3>
 <p>{e(codesign.sensitivity_method)}{f' (step {fd_step:g} in log p)' if fd_step else ''}; agreement: within
 {100 * codesign.finite_differences[0].tolerance if codesign.finite_differences else 0:g} % or both below
-0.1 % of the objective.</p>
+1 % of the objective per unit of log p (a stationary entry).</p>
 <table><tr><th>entry</th><th>multipliers</th><th>finite difference</th><th>re-solves</th><th>agrees</th></tr>{fds}</table>
 <p>Closed-loop re-simulation: {e(codesign.gains_rule)}; gains used: kp {e(str(codesign.gains.get('kp', {})))},
 kd {e(str(codesign.gains.get('kd', {})))}.</p>

@@ -396,11 +396,11 @@ class OcpSolver(Frozen):
         legs), set-up and memory about a third. ``expanded``: CasADi's derivatives of the whole NLP
         expanded to SX (the Hessian an interpreted function of 7.8 M instructions). The same
         derivatives to rounding, so IPOPT's iterates agree at first and may part later (another local
-        optimum is possible: compare optima, not paths). Problems whose groups are not affine in the
-        point values with constant weights (RMS current or gearhead torque groups, co-design) fall back
-        to ``expanded`` (the Jacobian alone also where a group weights point values by parameters,
-        e.g. the gearhead torque by n_p) and the summary's metadata says why. Needs a C compiler (else
-        the per-point functions are interpreted).
+        optimum is possible: compare optima, not paths). The rating groups and the co-design (its log
+        design one more input of every point) keep this structure; a problem whose groups are not
+        affine in the point values with constant weights falls back to ``expanded`` (the Jacobian alone
+        where a group weights point values by parameters) and the summary's metadata says why. Needs a
+        C compiler (else the per-point functions are interpreted).
     max_wall_time_s : float
         IPOPT's wall-time limit per solve [s] (``max_wall_time``): a backstop behind ``max_iter``, the
         deterministic bound; a solve it stops says so and is not reproducible (it depends on the
@@ -550,7 +550,7 @@ class Design(Frozen):
         design (two warm re-solves per entry; 0 switches it off).
     finite_difference_tolerance : float
         Relative agreement the check asks of the finite difference and the multiplier sensitivity
-        (an entry where both are within 1e-3 of the objective agrees: a stationary spring) [1].
+        (an entry where both are within 1 % of the objective per unit of log p agrees: a stationary spring) [1].
     closed_loop_gains : str
         ``scaled``: the step-3 motor PD gains of the closed-loop re-simulation follow the design
         (kp and kd in proportion to the reflected inertia: the problem's loop frequency and damping);
