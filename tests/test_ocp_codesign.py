@@ -220,6 +220,7 @@ def test_codesigned_problem_file_round_trips(tmp_path):
     path.write_text(design_problem_yaml(design, loaded), encoding="utf-8")
     back = load_problem(path).problem
     assert back.ocp.design is None
+    assert back.name == "ocp_codesign_hopping_codesigned"  # its own report folder
     assert back.actuators.joints["knee"].lever_ratio == 7.0
     assert back.actuators.joints["hip"].stiffness_nm_per_rad == 412.5
     assert back.pipeline == design.problem.pipeline and back.pipeline.motor_pd.kp["knee"] > 32.0

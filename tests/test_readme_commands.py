@@ -123,11 +123,11 @@ RULES: dict[str, Rule] = {
     "biped-ocp optimize problems/ocp_running.yaml": Rule(cheap=(
         "ocp.mesh.intervals=8", *TINY_OCP, "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
         "--out", "optimize")),
-    # "do not converge from the tour's command" (Known limitations): exit 1, the cheap variant's too
-    # (its IPOPT iterations capped: it still builds and runs both stages, the motion's and the co-design's)
-    "biped-ocp optimize problems/ocp_codesign_hopping.yaml": Rule(exit_code=1, cheap=(
-        "ocp.mesh.intervals=8", *TINY_OCP, *SOFT_OCP, "ocp.solver.max_iter=30", "--out", "optimize"),
-        cheap_says="stage co-design"),
+    # as written: the reported design's open-loop re-simulation departs beyond the file's current tolerance
+    # (Known limitations): exit 1; the cheap variant (8 intervals, tolerances lifted) solves every step: 0
+    "biped-ocp optimize problems/ocp_codesign_hopping.yaml": Rule(exit_code=1, cheap_exit=0, cheap=(
+        "ocp.mesh.intervals=8", *TINY_OCP, *SOFT_OCP, "--out", "optimize"),
+        cheap_says="co-design: baseline"),
     # the cheap variant: the same sweep file reduced to one unit, one n_p and two knee springs, 0.32 s each
     "biped-ocp batch problems/sweeps/hopping_units_pipeline.yaml --workers 2": Rule(
         cheap=("--out", "batch"), cheap_replace=(("problems/sweeps/hopping_units_pipeline.yaml", TINY_SWEEP),)),

@@ -405,6 +405,8 @@ def design_problem_yaml(design: LoadedProblem, source: LoadedProblem) -> str:
     from biped_ocp.spec.yaml_io import _read_yaml
 
     data = design.problem.model_dump(mode="json", exclude_unset=True)
+    data["name"] = f"{source.problem.name}_codesigned"  # its own report folder, not the co-design's
+    data["description"] = f"The co-designed design of {source.problem.name}: {source.problem.description}"
     raw = _read_yaml(source.path)
     robot = raw.get("robot") if isinstance(raw, dict) else None
     if isinstance(robot, str) and not any(o.startswith("robot.") for o in source.overrides):
