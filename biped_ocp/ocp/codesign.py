@@ -57,7 +57,8 @@ from biped_ocp.ocp.ratings import follows_n_p, problem_unit_ratings
 from biped_ocp.ocp.run import outcome_metadata, resimulate_optimum, solve_ocp
 from biped_ocp.ocp.running import ocp_class
 from biped_ocp.ocp.solution import extract
-from biped_ocp.pipeline.run import build_reference
+from biped_ocp.ocp.store import OptimumStore
+from biped_ocp.pipeline.run import build_reference, run_pipeline
 from biped_ocp.spec.loader import LoadedProblem
 
 #: How the sensitivities are computed (said in the report).
@@ -275,10 +276,15 @@ def _solve_chosen(loaded: LoadedProblem, biped: BipedModel, cd: PeriodicOcp, res
     with progress.stage(f"the chosen design ({chosen.name()}) as an ordinary problem, warm-started"):
         res = ocp.solve(_without_block(cd, res_cd))
     stages.append(stage_report(ocp, pv, res, solve="the chosen design, fixed"))
-    return _finish(loaded, ocp, res, biped, resim), ocp
+    if res.success and spec.starts.from_store:  # a later solve of the design's problem file starts from it too
+        OptimumStore().put(loaded, res)
+    with progress.stage("the paper's pipeline on the chosen design (its step-3 peaks beside the optimum's)"):
+        pipeline_result = run_pipeline(loaded, biped, build_reference(loaded, biped))
+    return _finish(loaded, ocp, res, biped, resim, pipeline_result), ocp
 
 
-def _finish(loaded: LoadedProblem, ocp: PeriodicOcp, res: SolveResult, biped: BipedModel, resim: bool) -> OcpOutcome:
+def _finish(loaded: LoadedProblem, ocp: PeriodicOcp, res: SolveResult, biped: BipedModel, resim: bool,
+            pipeline_result=None) -> OcpOutcome:
     """The outcome of a fixed-design solve: trajectories, metrics, re-simulations and the design verdict (as
     :func:`~biped_ocp.ocp.run.solve_ocp` makes them)."""
     p_value = ocp.unit_p
@@ -289,7 +295,7 @@ def _finish(loaded: LoadedProblem, ocp: PeriodicOcp, res: SolveResult, biped: Bi
                        solve_s=res.timing["solve"], resimulation_s=rs_s, closed_loop_s=cl_s)
     return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=(), points=points,
                       nodes=nodes, metrics=metrics, resimulation=rs, elastic=None, limits=ocp.limits,
-                      timing=timing, metadata=outcome_metadata(loaded, ocp, biped), closed_loop=cl,
+                      timing=timing, metadata=outcome_metadata(loaded, ocp, biped, pipeline_result), closed_loop=cl,
                       design=judge_optimum(ocp.plant, rs, p_value, ocp.ratings))
 
 

@@ -137,9 +137,15 @@ The design as a problem file: <a href="codesigned.yaml">codesigned.yaml</a>.</p>
 {100 * codesign.finite_differences[0].tolerance if codesign.finite_differences else 0:g} % or both below
 1 % of the objective per unit of log p (a stationary entry).</p>
 <table><tr><th>entry</th><th>multipliers</th><th>finite difference</th><th>re-solves</th><th>agrees</th></tr>{fds}</table>
-<p>Closed-loop re-simulation: {e(codesign.gains_rule)}; gains used: kp {e(str(codesign.gains.get('kp', {})))},
-kd {e(str(codesign.gains.get('kd', {})))}.</p>
+<p>Closed-loop re-simulation: {e(codesign.gains_rule)}; gains used: {e(_gains_text(codesign.gains))}.</p>
 <table><tr><th>solve</th><th>IPOPT status</th><th>iterations</th><th>objective</th><th>wall [s]</th></tr>{solves}</table>"""
+
+
+def _gains_text(gains: dict) -> str:
+    """``kp hip 355.6, knee 355.6, ankle 14.22 N m/rad; kd ... N m s/rad``."""
+    units = {"kp": "N m/rad", "kd": "N m s/rad"}
+    return "; ".join(f"{k} " + ", ".join(f"{g} {v:.4g}" for g, v in gains[k].items()) + f" {units[k]}"
+                     for k in ("kp", "kd") if k in gains)
 
 
 def _limits_html(outcome) -> str:
