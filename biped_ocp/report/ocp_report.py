@@ -138,7 +138,10 @@ The design as a problem file: <a href="codesigned.yaml">codesigned.yaml</a>.</p>
 1 % of the objective per unit of log p (a stationary entry).</p>
 <table><tr><th>entry</th><th>multipliers</th><th>finite difference</th><th>re-solves</th><th>agrees</th></tr>{fds}</table>
 <p>Closed-loop re-simulation: {e(codesign.gains_rule)}; gains used: {e(_gains_text(codesign.gains))}.</p>
-<table><tr><th>solve</th><th>IPOPT status</th><th>iterations</th><th>objective</th><th>wall [s]</th></tr>{solves}</table>"""
+<table><tr><th>solve</th><th>IPOPT status</th><th>iterations</th><th>objective</th><th>wall [s]</th></tr>{solves}</table>
+<p>Published co-design results beside this one (what is and is not comparable): the guide docs/codesign.md of
+biped_ocp, section "Beside published co-design results". The lever ratio changes no mass, inertia or friction of
+the robot here: a design at a large n_p is not charged for them.</p>"""
 
 
 def _gains_text(gains: dict) -> str:
