@@ -236,7 +236,8 @@ def test_implausible_paragraph_names_the_cause():
     bad_open.line = lambda: Resimulation.line(bad_open)
     bad_closed = SimpleNamespace(within_tolerance=False, cycles=5, max_joint_error_deg=19.3, max_base_error_m=0.069,
                                  tolerances={"joint_deg": 5.0, "base_m": 0.02})
-    base = dict(problem_name="p", solve=SimpleNamespace(status="Solve_Succeeded"), mesh_check=None)
+    base = dict(problem_name="p", solve=SimpleNamespace(status="Solve_Succeeded"), mesh_check=None,
+                metadata=SimpleNamespace(codesign=None))
     controller = OcpOutcome.implausible_paragraph(SimpleNamespace(resimulation=good_open, closed_loop=bad_closed,
                                                                   **base))
     assert "19.30 deg" in controller and "beyond 5 deg / 20 mm" in controller
@@ -260,7 +261,7 @@ def test_an_optimum_not_re_simulated_is_unchecked_not_ok(tmp_path):
     from biped_ocp.ocp.outcome import OcpOutcome
 
     good = SimpleNamespace(within_tolerance=True)
-    none = dict(closed_loop=None, mesh_check=None)
+    none = dict(closed_loop=None, mesh_check=None, metadata=SimpleNamespace(codesign=None))
     assert OcpOutcome.verdict.fget(SimpleNamespace(success=True, resimulation=None, **none)) == "unchecked"
     assert OcpOutcome.verdict.fget(SimpleNamespace(success=True, resimulation=good, **none)) == "ok"
     assert OcpOutcome.verdict.fget(SimpleNamespace(success=False, resimulation=None, **none)) == "failed"
