@@ -343,7 +343,7 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
 
     def start_report(screen: Any, units: Any, shortlist: Any) -> None:
         # while the workers confirm: the report's figures and tables need no confirmation
-        with progress.stage("sizing report: figures (in worker processes) and tables"):
+        with progress.stage("sizing report: tables and figures begun"):
             from biped_ocp.report.sizing_report import start_sizing
 
             started.append(start_sizing(screen, units, shortlist, folder, p.sizing.shortlist, p.sizing.objective,

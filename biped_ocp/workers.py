@@ -61,14 +61,22 @@ def worker_count(n_tasks: int, env_var: str) -> int:
     return n
 
 
-def forked_pool(n_tasks: int, env_var: str, quiet: bool = False) -> Pool | None:
+def only_thread() -> bool:
+    """Whether this process runs no other Python thread (a pool's handler threads, a heartbeat, a
+    Dask client): only then is a fork safe, since the child inherits the locks another thread held
+    at the fork (the child of a multi-threaded parent can deadlock in its first print or import)."""
+    return threading.active_count() == 1
+
+
+def forked_pool(n_tasks: int, env_var: str, quiet: bool = False, alone: bool = False) -> Pool | None:
     """A forked pool for ``n_tasks`` jobs (see :func:`worker_count`), or None: run them here.
 
     ``quiet``: the workers print no progress (the parent reports the jobs as they end); else they
-    print plain progress lines (no bars: they share the parent's terminal).
+    print plain progress lines (no bars: they share the parent's terminal). ``alone``: no pool either
+    while another thread runs (:func:`only_thread`), for jobs cheap enough to run here (figures).
     """
     n = worker_count(n_tasks, env_var)
-    if n == 0:
+    if n == 0 or (alone and not only_thread()):
         return None
     return fork(n, env_var, _worker_init, (quiet,))
 
@@ -103,16 +111,71 @@ def result(pool: Pool, job, poll_s: float = 0.5):
                                  "in one process)") from None
 
 
-def close(pool: Pool | None, failed: bool) -> None:
-    """End a pool: let its workers exit after their jobs (``failed`` False), or stop them at once
-    (an error or an interrupt; ``close`` + ``join`` then could wait for a long job)."""
+#: Seconds :func:`close` waits for a pool to end before it kills the workers still alive.
+CLOSE_TIMEOUT_S = 10.0
+#: Seconds :func:`close` waits for ``terminate`` of a pool whose workers it killed.
+_LOST_TIMEOUT_S = 2.0
+
+
+def close(pool: Pool | None, failed: bool, timeout_s: float = CLOSE_TIMEOUT_S) -> None:
+    """End a pool: let its workers exit after their jobs (``failed`` False, called once every job's
+    result is in), or stop them at once (an error or an interrupt; ``close`` + ``join`` then could
+    wait for a long job). Returns within about ``2 * timeout_s`` seconds whatever state the pool is in.
+
+    A worker that died before the pool was closed (a signal) may have held one of the pool's queue
+    locks, which then stays taken for ever: ``Pool.join`` waits for workers that never get their
+    stop sentinel and ``Pool.terminate`` for that lock. Such a pool is ended by killing its workers,
+    and every wait here is bounded: the ending runs in a daemon thread joined with ``timeout_s``
+    [s]; when it has not returned by then, the workers still alive are killed (SIGKILL) and the
+    pool's handler threads are left to the interpreter's exit (they are daemons).
+    """
     if pool is None:
         return
-    if failed:
-        pool.terminate()
-    else:  # done: let the workers exit (terminate() can hang joining its handler threads in a forked,
-        pool.close()  # multi-threaded parent)
-    pool.join()
+    if _lost(pool):  # its queues may be locked for ever: do not wait for the workers' exit
+        failed = True
+        _kill(pool)
+        timeout_s = min(timeout_s, _LOST_TIMEOUT_S)  # terminate() of a pool without workers returns at once or never
+    if _ended(pool, pool.terminate if failed else pool.close, timeout_s):
+        return
+    _kill(pool)
+    if not failed:  # terminate() too, so that the pool's exit handler does not wait at the interpreter's exit
+        _ended(pool, pool.terminate, timeout_s)
+
+
+def _lost(pool: Pool) -> bool:
+    """Whether a worker of a :func:`fork` pool exited before the pool was closed (they exit only then)."""
+    return any(w.exitcode is not None for w in getattr(pool, "biped_ocp_workers", []))
+
+
+def _kill(pool: Pool) -> None:
+    """SIGKILL every worker of ``pool`` still alive (those forked first and their replacements) and
+    reap them (a killed process exits at once; the wait is bounded all the same)."""
+    procs = {id(w): w for w in [*getattr(pool, "biped_ocp_workers", []), *getattr(pool, "_pool", [])]}
+    for w in procs.values():
+        if w.exitcode is None:
+            try:
+                w.kill()
+            except (OSError, ValueError):  # already reaped or closed
+                pass
+    for w in procs.values():
+        try:
+            w.join(timeout=1.0)
+        except (AssertionError, ValueError):  # not a child of this process (never started) or closed
+            pass
+
+
+def _ended(pool: Pool, first, timeout_s: float) -> bool:
+    """Run ``first()`` then ``pool.join()`` in a daemon thread; whether they returned within
+    ``timeout_s`` [s] (a thread left waiting on a lock held by a dead worker never keeps the
+    interpreter from exiting)."""
+    def end() -> None:
+        first()
+        pool.join()
+
+    ender = threading.Thread(target=end, name="ending a worker pool", daemon=True)
+    ender.start()
+    ender.join(timeout_s)
+    return not ender.is_alive()
 
 
 def leave_interrupts_to_parent() -> None:

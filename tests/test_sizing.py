@@ -398,3 +398,29 @@ def test_voltage_reserve_growth_changes_only_utilizations_beyond_the_supply(cata
     np.testing.assert_array_equal(grown.table["feasible"], reserve.table["feasible"])
     with pytest.raises(UserError, match="voltage_reserve_growth"):
         SizingOptions(voltage_reserve_growth=-0.1)
+
+
+def test_report_figures_while_another_thread_runs(tmp_path: Path, catalog: Catalog, hopping_result, monkeypatch) -> None:
+    """size begins its report while the confirmation pool's handler threads run: the figures are then
+    drawn in this process (a fork of a multi-threaded process can deadlock the child) and the report
+    is complete all the same."""
+    import threading
+
+    from biped_ocp.report.sizing_report import SizingReportWriter
+
+    monkeypatch.setenv("BIPED_OCP_REPORT_WORKERS", "2")
+    demands, result = hopping_result
+    units = summarize_units(result)
+    shortlist = [unit_signals(u, demands, catalog) for u in units[:1]]
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    try:
+        with SizingReportWriter(result, tmp_path / "sizing", units, shortlist) as writer:
+            assert writer._pool is None, "figure workers forked from a multi-threaded process"
+            report = writer.finish("test")
+    finally:
+        stop.set()
+        other.join()
+    assert sorted(p.name for p in report.figures) == ["margins.png", "torque_speed_1.png", "voltage_current_1.png"]
+    assert all(p.stat().st_size > 0 for p in report.figures)

@@ -122,3 +122,65 @@ def test_a_killed_worker_is_an_error_not_a_hang(monkeypatch):
         assert err.value.exit_code == 1
     finally:
         workers.close(pool, failed=True)
+
+
+def _wait_for_death(procs, timeout_s: float = 30.0) -> None:
+    import time
+
+    end = time.monotonic() + timeout_s
+    while any(p.exitcode is None for p in procs) and time.monotonic() < end:
+        time.sleep(0.05)
+
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="needs fork")
+@pytest.mark.parametrize("busy", [False, True], ids=["idle", "busy"])
+@pytest.mark.parametrize("failed", [False, True], ids=["done", "failed"])
+def test_close_returns_when_the_workers_were_killed(busy, failed):
+    """Workers killed with SIGKILL (the out-of-memory killer) may leave a queue lock of the pool taken:
+    Pool.join then waits for ever for workers that never get their stop sentinel and Pool.terminate for
+    the lock. workers.close must return all the same (bounded waits, then the workers are killed)."""
+    import os
+    import signal as _signal
+    import time
+
+    pool = workers.fork(2, ENV, workers.leave_interrupts_to_parent)
+    first = list(pool._pool)
+    try:
+        assert [job.get(timeout=60) for job in [pool.apply_async(_square, (k,)) for k in range(4)]] == [0, 1, 4, 9]
+        if busy:
+            [pool.apply_async(time.sleep, (60,)) for _ in range(2)]
+            time.sleep(0.5)
+        for w in first:
+            os.kill(w.pid, _signal.SIGKILL)
+        _wait_for_death(first)
+        time.sleep(0.3)  # the pool's handler forks replacements meanwhile
+        closer = threading.Thread(target=workers.close, args=(pool, failed), daemon=True)
+        closer.start()
+        closer.join(30.0)
+        assert not closer.is_alive(), "workers.close hung on a pool whose workers were killed"
+        assert not [p for p in multiprocessing.active_children() if p in pool._pool], "workers left alive"
+    finally:
+        for p in [*first, *pool._pool]:
+            if p.exitcode is None:
+                p.kill()
+
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="needs fork")
+def test_no_alone_pool_while_another_thread_runs(monkeypatch):
+    """Forking a multi-threaded process copies the locks the other threads hold: jobs asked to run
+    alone (the report figures) then run in this process; the other pools still fork."""
+    monkeypatch.setenv(ENV, "2")
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    try:
+        assert not workers.only_thread()
+        assert workers.forked_pool(3, ENV, quiet=True, alone=True) is None
+        pool = workers.forked_pool(3, ENV, quiet=True)
+        try:
+            assert pool.apply_async(_square, (3,)).get(timeout=60) == 9
+        finally:
+            workers.close(pool, failed=False)
+    finally:
+        stop.set()
+        other.join()

@@ -61,7 +61,7 @@ from biped_ocp.results import (
     write_json,
 )
 from biped_ocp.workers import fork as fork_workers
-from biped_ocp.workers import leave_interrupts_to_parent
+from biped_ocp.workers import leave_interrupts_to_parent, only_thread
 
 #: Format tag written into summary.json.
 SUMMARY_FORMAT = "biped_ocp.pipeline_report/2"
@@ -232,7 +232,8 @@ class ReportWriter:
     workers : int, optional
         Worker processes (default: one per CPU available to this process, 0 on a single CPU or
         where ``fork`` is not available; the environment variable ``BIPED_OCP_REPORT_WORKERS``
-        overrides). 0 draws everything in this process inside :meth:`finish`.
+        overrides). 0 draws everything in this process inside :meth:`finish`, and so does any
+        count while another thread runs in this process (forking it could deadlock a worker).
     background : dict of str -> callable, optional
         The caller's own jobs (e.g. the tolerance re-run) to run in the same workers before the
         figures; fetch each value with :meth:`background_result`. The callables are not pickled
@@ -261,7 +262,7 @@ class ReportWriter:
         self._bg_pending: dict[str, Any] = {}
         self._done = False
         n = min(_n_workers(workers), len(self._tasks) + len(self._background))
-        if n > 0:
+        if n > 0 and only_thread():  # while other threads run, everything is drawn here (a fork could deadlock)
             from biped_ocp.report import figures, stick  # noqa: F401 - imported once here, not in every worker
 
             _JOB.update(result=result, folder=self.tmp, background=self._background)
@@ -283,10 +284,8 @@ class ReportWriter:
     def abort(self) -> None:
         """Stop the workers and remove the temporary folder (the previous report stays as it was)."""
         self._done = True
-        if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
-            self._pool = None
+        workers.close(self._pool, failed=True)  # bounded, also when a worker died
+        self._pool = None
         _JOB.clear()
         self._staged.abort()
 
@@ -327,10 +326,8 @@ class ReportWriter:
                 outcome[name] = err
                 if err is not None:
                     (self.tmp / name).unlink(missing_ok=True)
-        if self._pool is not None:
-            self._pool.close()
-            self._pool.join()
-            self._pool = None
+        workers.close(self._pool, failed=False)
+        self._pool = None
         _JOB.clear()
         return outcome
 

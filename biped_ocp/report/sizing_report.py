@@ -136,7 +136,8 @@ class SizingReportWriter:
     """:func:`write_sizing_report` in two halves, so that the caller can work between them.
 
     Construction starts drawing the figures (in forked worker processes when there are CPUs for
-    them, ``BIPED_OCP_REPORT_WORKERS``) and writes the tables into a staging folder next to ``out_dir``;
+    them, ``BIPED_OCP_REPORT_WORKERS``, and no other thread runs in this process; else
+    :meth:`finish` draws them here) and writes the tables into a staging folder next to ``out_dir``;
     :meth:`finish` adds the summary and the page (which may report what was computed meanwhile,
     e.g. the step-3 confirmations), waits for the figures and puts the folder in place of
     ``out_dir``. Use it as a context manager: leaving it without :meth:`finish` (an error, Ctrl-C)
@@ -170,7 +171,9 @@ class SizingReportWriter:
         # the others (0.7 s here); started last it would keep one worker busy after the other had finished
         self._tasks = sorted(tasks, key=lambda task: task[0] != "margins")  # the page keeps its order
         _FIGURE_JOB.update(result=result, units=units, shortlist=self._shortlist, out=out)
-        self._pool = workers.forked_pool(len(self._tasks), "BIPED_OCP_REPORT_WORKERS")
+        # not forked while other threads run (size forks them while the confirmation pool's handler
+        # threads do): drawn here in finish() then, about 1.5 s more than in workers on 2 CPUs
+        self._pool = workers.forked_pool(len(self._tasks), "BIPED_OCP_REPORT_WORKERS", alone=True)
         self._pending = [self._pool.apply_async(_draw, task) for task in self._tasks] if self._pool else []
         # the whole order only for the full table; else the feasible rows and the top_n shown per joint
         rank = result.ranked if all_candidates else (lambda o, j: result.ranked_head(o, j, self._top_n))
