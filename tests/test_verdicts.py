@@ -121,3 +121,22 @@ def test_weak_knee_require_feasible_exits_3(weak_knee):
     errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and "--require-feasible" in errors[0] and "tracking_error" in errors[0], errors
     assert (out / "index.html").is_file(), "an infeasible design is a result: its report is written"
+
+
+def test_a_tiny_margin_is_printed_with_its_digits_and_a_held_one_with_its_allowance():
+    """An optimum held within the allowance between its collocation points has a margin of about -1.7e-5:
+    printed to three decimals it read "-0.000" beside FEASIBLE."""
+    import math
+
+    from biped_ocp.ocp.judge import BETWEEN_POINTS_ALLOWANCE, verdict_margin
+    from biped_ocp.results import DesignVerdict, margin_text
+
+    assert margin_text(0.105) == "+0.105" and margin_text(-0.079) == "-0.079" and margin_text(0.0) == "+0.000"
+    assert margin_text(-1.7e-5) == "-1.7e-05" and margin_text(3e-4) == "+0.0003"
+    assert margin_text(math.nan) == "+nan"
+    held = DesignVerdict("feasible", -1.7e-5, "knee: supply_voltage", ())
+    text = verdict_margin(held)
+    assert text == (f"-1.7e-05 (held within the {100 * BETWEEN_POINTS_ALLOWANCE:g} % allowance between the "
+                    "collocation points)"), text
+    assert verdict_margin(DesignVerdict("infeasible", -0.05, "knee: supply_voltage", ())) == "-0.050"
+    assert verdict_margin(DesignVerdict("feasible", 0.2, "knee: supply_voltage", ())) == "+0.200"

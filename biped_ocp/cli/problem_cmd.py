@@ -179,6 +179,7 @@ def size(file: FileArg, overrides: Overrides = None,
     Exits 1 (one paragraph on stderr) when the demand simulation is failed or implausible.
     """
     from biped_ocp import api
+    from biped_ocp.results import margin_text
 
     loaded = api.load(file, [*(overrides or []), *(["sizing.ocp.enabled=true"] if ocp else [])])
     api.check_output(out if out is not None else api.sizing_report_dir(loaded), "sizing")
@@ -210,7 +211,7 @@ def size(file: FileArg, overrides: Overrides = None,
         v = pu.step3
         if v is not None:
             how = "the verdict of run" if pu.model == "catalog keys" else "rated as the reference drive"
-            _echo(f"  problem unit, step 3 ({how}): design {v.status.upper()}, margin {v.margin:+.3f}, "
+            _echo(f"  problem unit, step 3 ({how}): design {v.status.upper()}, margin {margin_text(v.margin)}, "
                   f"binding {v.binding}")
         for r in pu.joints:
             _echo(f"  problem unit, {r.group}: screen margin {r.screen_margin:+.3f} (binding {r.screen_binding}); "
@@ -224,8 +225,10 @@ def size(file: FileArg, overrides: Overrides = None,
 
 def _echo_unit_loop(loop, objective: str) -> None:
     """The OCP in the loop on the console: per unit, the fixed and the optimized motion's verdicts."""
+    from biped_ocp.results import margin_text
+
     def word(v) -> str:
-        return "-" if v is None else f"{v.status.upper()} {v.margin:+.3f} ({v.binding})"
+        return "-" if v is None else f"{v.status.upper()} {margin_text(v.margin)} ({v.binding})"
 
     _echo(f"OCP in the loop: {len(loop.units)} units ({loop.candidates} passed the screen's margin), "
           f"{loop.intervals} intervals, {loop.timing.get('total_s', float('nan')):.0f} s")

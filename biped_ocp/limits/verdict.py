@@ -17,7 +17,7 @@ import numpy as np
 
 from biped_ocp.limits.definitions import JOINT_LIMITS, LIMIT_NAMES, LIMITS, MANDATORY, ROBOT_LIMITS, TRACKING
 from biped_ocp.limits.ratings import JointRatings, Rating, RobotRatings
-from biped_ocp.results import CheckResult, DesignVerdict, LimitUse, Verdicts
+from biped_ocp.results import CheckResult, DesignVerdict, LimitUse, Verdicts, margin_text
 
 _MANDATORY_NAMES = frozenset(n for group in MANDATORY for n in group)
 
@@ -179,7 +179,7 @@ def with_design(verdicts: Verdicts, verdict: DesignVerdict, groups: Mapping[str,
         verdicts = replace(verdicts, joints=joints)
     reason = ""
     if verdict.status != "feasible":
-        reason = (f"The design is {verdict.status.upper()} for this motion (margin {verdict.margin:+.3f}, binding "
+        reason = (f"The design is {verdict.status.upper()} for this motion (margin {margin_text(verdict.margin)}, binding "
                   f"{verdict.binding}): {verdict.reason}.")
     return replace(verdicts, design=verdict.status, design_reason=reason, design_checks=check_results(verdict),
                    limits=verdict)

@@ -15,12 +15,23 @@ import numpy as np
 
 from biped_ocp.limits import UnitRatings, design_verdict
 from biped_ocp.limits.trajectory import judge
-from biped_ocp.results import DesignVerdict
+from biped_ocp.results import DesignVerdict, margin_text
 
 #: Excess of a utilization over 1 between the collocation points that the verdict tolerates [1].
 BETWEEN_POINTS_ALLOWANCE = 0.02
 #: Standard gravity [m/s^2].
 GRAVITY = 9.81
+
+
+def verdict_margin(verdict: DesignVerdict) -> str:
+    """An optimum's verdict margin [1] as printed: :func:`~biped_ocp.results.margin_text`, and for a
+    negative margin the verdict counts as held, which allowance held it (else "feasible, margin
+    -1.7e-05" reads as a contradiction)."""
+    text = margin_text(verdict.margin)
+    if verdict.margin < 0 and verdict.status in ("feasible", "not rated"):
+        text += (f" (held within the {100 * BETWEEN_POINTS_ALLOWANCE:g} % allowance between the collocation "
+                 "points)")
+    return text
 
 
 def _signals(plant, time: np.ndarray, states: np.ndarray, voltage: np.ndarray, p_value: np.ndarray) -> tuple:

@@ -10,6 +10,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+from biped_ocp.ocp.judge import verdict_margin
 from biped_ocp.ocp.nlp import BACKSTOP_TIMING, PROCESS_ENDED_STATUS, WALL_TIME_STATUS, SolveResult
 from biped_ocp.ocp.resim import ClosedLoop, Resimulation
 
@@ -459,7 +460,7 @@ class OcpOutcome:
                                                        "no ratings for the units") + ")"
         head = f"design verdict on the re-simulated cycle: {d.status.upper()}"
         if math.isfinite(d.margin):
-            head += f", margin {d.margin:+.3f} (1 - the largest utilization), binding {d.binding}"
+            head += f", margin {verdict_margin(d)} (1 - the largest utilization), binding {d.binding}"
         head += f"; not rated: {len(d.not_rated)} limit(s)"
         return head + (f"; {d.reason}" if d.reason else "")
 

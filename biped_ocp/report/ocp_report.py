@@ -356,11 +356,13 @@ bound's), or the structure of the transcription.</p>{regularization}
 
 def _banner(outcome, status: str) -> str:
     """The verdict banner of an OCP report: the solve's status and the design verdict with its binding limit."""
+    from biped_ocp.ocp.judge import verdict_margin  # loaded already: the outcome came from it
+
     d = outcome.design
     design = d.status if d is not None else "not assessed"
     level = ("bad" if outcome.verdict in ("failed", "implausible") or design == "infeasible" else
              "good" if outcome.verdict == "ok" and design == "feasible" else "neutral")
-    head = f"Optimum {status}; design {design.upper()}" + (f", margin {d.margin:+.3f}, binding {d.binding}"
+    head = f"Optimum {status}; design {design.upper()}" + (f", margin {verdict_margin(d)}, binding {d.binding}"
                                                            if d is not None and design != "not assessed" else "")
     badges = ((outcome.verdict, f"OCP {status}"), (design.replace(" ", "-"), f"design {design.upper()}"))
     detail = "" if d is None else (

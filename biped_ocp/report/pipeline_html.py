@@ -13,6 +13,7 @@ from biped_ocp.results import (
     PipelineResult,
     Verdicts,
     Verification,
+    margin_text,
 )
 
 #: Joint groups with their own figures, in this order (as :data:`biped_ocp.report.figures.GROUPS`;
@@ -112,7 +113,7 @@ def limits_sentence(verdicts: Verdicts, supply_voltage_v: float) -> str:
         parts.append(f"No joint reaches the {supply_voltage_v:g} V limit.")
     lim = verdicts.limits
     if lim is not None and lim.status != "not assessed":
-        parts.append(f"Margin {lim.margin:+.3f} (1 - the largest utilization), binding {lim.binding}; "
+        parts.append(f"Margin {margin_text(lim.margin)} (1 - the largest utilization), binding {lim.binding}; "
                      f"{len(lim.not_rated)} limit(s) not rated.")
     elif verdicts.joints:
         def rel(j):

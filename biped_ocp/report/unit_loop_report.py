@@ -7,7 +7,7 @@ import html
 import math
 
 from biped_ocp.ocp.unit_loop import OptimizedUnit, UnitLoop
-from biped_ocp.results import DesignVerdict
+from biped_ocp.results import DesignVerdict, margin_text
 
 
 def _task(task: dict) -> str:
@@ -23,7 +23,7 @@ def _verdict(v: DesignVerdict | None, empty: str, why: str = "") -> str:
         text = html.escape(empty) + (f"<br><small>{html.escape(why)}</small>" if why else "")
         return f"<td class='t'>{text}</td>"
     word = "FEASIBLE" if v.status == "feasible" else v.status.upper()
-    return f"<td class='t'>{word}, margin {v.margin:+.3f}<br><small>binding {html.escape(str(v.binding))}</small></td>"
+    return f"<td class='t'>{word}, margin {margin_text(v.margin)}<br><small>binding {html.escape(str(v.binding))}</small></td>"
 
 
 def _row(u: OptimizedUnit) -> str:

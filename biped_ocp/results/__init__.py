@@ -29,6 +29,7 @@ from biped_ocp.results.verdicts import (
     LimitUse,
     SimulationStatus,
     Verdicts,
+    margin_text,
 )
 from biped_ocp.results.verification import ConvergenceCheck, ResidualStat, Verification
 
@@ -37,5 +38,5 @@ __all__ = [
     "LimitUse", "FlightMetrics", "FootMetrics", "GaitFigures",
     "JointLimitUse", "JointMetrics", "PipelineMetrics", "PipelineResult", "ResidualStat", "RunMetadata",
     "SimulationStatus", "StepStats", "Trajectory", "Verdicts", "Verification", "json_document", "to_jsonable",
-    "write_json",
+    "margin_text", "write_json",
 ]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -121,6 +122,14 @@ class LimitUse:
     mandatory: bool = False
 
 
+def margin_text(margin: float) -> str:
+    """A margin [1] as printed: signed, three decimals ("+0.105"); one that is not zero but rounds to
+    zero in two significant digits ("-1.7e-05"), so that a tiny excess never reads "-0.000"."""
+    if math.isfinite(margin) and margin != 0.0 and abs(margin) < 5e-4:
+        return f"{margin:+.2g}"
+    return f"{margin:+.3f}"
+
+
 @dataclass(frozen=True)
 class DesignVerdict:
     """One verdict on a design: every limit, the binding one and the margin.
@@ -132,7 +141,9 @@ class DesignVerdict:
         some utilization > 1; ``not rated``: none exceeded but a mandatory limit has no rating;
         ``not assessed``: no trajectory to judge.
     margin : float
-        1 - the largest utilization [1] (NaN when nothing is rated); never negative when feasible.
+        1 - the largest utilization [1] (NaN when nothing is rated); negative when feasible only for an
+        optimum whose small excess between its collocation points is held (:mod:`biped_ocp.ocp.judge`).
+        Printed with :func:`margin_text`.
     binding : str
         ``where: name`` of the largest utilization.
     limits : tuple of LimitUse
