@@ -73,3 +73,29 @@ def test_optimize_with_a_voltage_limit_too_low_names_it(tmp_path):
     assert "keeps nonzero slack on: " in last, last
     assert "voltage (|U| <= 1 V (ocp.constraints.voltage.limit_v) (variable bounds); slack" in last, last
     assert "(elastic solve: Solve_Succeeded)" in last, last
+
+
+def test_the_diagnosis_gives_each_slack_in_the_groups_physical_unit():
+    """A slack relaxes its group's rows by slack * scale: printed scaled (0.5 here), the gap of 1 m between
+    the bound and the constraint read as half of it."""
+    from biped_ocp.ocp.elastic import physical_slacks
+    from biped_ocp.ocp.outcome import ElasticDiagnosis
+
+    nlp = Nlp()
+    x = nlp.variable("x", (3, 1), scale=2.0)
+    nlp.bound("box", "x", lb=0.0, ub=1.0, description="0 <= x <= 1 [m]")
+    nlp.constrain("low", x[0], lb=2.0, relax="lower", description="x_0 >= 2")
+    nlp.cost("x2", ca.sumsqr(x))
+    res = nlp.solve({"ipopt.max_iter": 100})
+    e, slacks = elastic_copy(nlp, penalty=10.0, start=res)
+    out = e.solve({"ipopt.tol": 1e-9, "ipopt.max_iter": 200})
+    assert out.success, out.status
+    slack = {g: float(out.values[s].ravel()[0]) for g, s in slacks.items()}
+    physical, units = physical_slacks(e, slack)
+    assert units == {"box": "m", "low": ""}, units
+    # the relaxations in metres close the gap of 1 m between the bound and the constraint
+    assert abs(physical["box"] + physical["low"] - 1.0) < 1e-6, physical
+    assert abs(physical["box"] - 2.0 * slack["box"]) < 1e-12
+    d = ElasticDiagnosis("Solve_Succeeded", out.iterations, 10.0, slack, physical, units)
+    assert d.slack_text("box") == f"slack {physical['box']:.3g} m ({slack['box']:.3g} scaled)", d.slack_text("box")
+    assert d.slack_text("low").endswith(" in the group unit (" + f"{slack['low']:.3g}" + " scaled)")

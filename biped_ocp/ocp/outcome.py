@@ -305,13 +305,27 @@ class ElasticDiagnosis:
     iterations : int
     penalty : float
     slack : dict of str -> float
-        Slack per softened group [scaled group unit].
+        Slack per softened group [1] (scaled: the group's rows divided by their scales).
+    physical : dict of str -> float
+        The same slack as the largest relaxation of the group's limit [the group's physical unit].
+    units : dict of str -> str
+        That unit, as the group's description names it ("" when it does not).
     """
 
     status: str
     iterations: int
     penalty: float
     slack: dict
+    physical: dict = field(default_factory=dict)
+    units: dict = field(default_factory=dict)
+
+    def slack_text(self, group: str) -> str:
+        """The slack of ``group`` as printed: physical, with its unit, and the scaled value beside it."""
+        if group not in self.physical:
+            return f"slack {self.slack[group]:.3g} (scaled)"
+        unit = self.units.get(group, "")
+        return (f"slack {self.physical[group]:.3g}{' ' + unit if unit else ' in the group unit'} "
+                f"({self.slack[group]:.3g} scaled)")
 
     def nonzero(self, tol: float = 1e-6) -> dict:
         """The groups whose slack exceeds ``tol``."""
@@ -557,8 +571,8 @@ class OcpOutcome:
                      "iteration limit: this result depends on the machine's speed and is not reproducible.")
         if self.elastic is not None:
             what = {g.name: g.description for g in self.solve.groups}
-            nz = [f"{k} ({what[k] + '; ' if what.get(k) else ''}slack {v:.3g})"
-                  for k, v in sorted(self.elastic.nonzero().items(), key=lambda kv: -kv[1])]
+            nz = [f"{k} ({what[k] + '; ' if what.get(k) else ''}{self.elastic.slack_text(k)})"
+                  for k, _ in sorted(self.elastic.nonzero().items(), key=lambda kv: -kv[1])]
             text += (" The elastic problem (one penalized slack per group) "
                      f"{'keeps nonzero slack on: ' + ', '.join(nz) if nz else 'needs no slack'}"
                      f" (elastic solve: {self.elastic.status}).")
