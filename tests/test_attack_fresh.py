@@ -335,7 +335,8 @@ def test_a_negative_worker_count_is_refused(monkeypatch):
 
 
 def test_a_cache_that_is_a_file_falls_back_with_a_warning(tmp_path, monkeypatch):
-    """``BIPED_OCP_CACHE=<a file>``: ``run`` exited 2 ("File exists"); the README says it falls back."""
+    """``BIPED_OCP_CACHE=<a file>``: ``run`` exited 2 ("File exists"); the README says it falls back, with one
+    warning per process (it was one per function: tens for a model)."""
     import casadi as ca
 
     from biped_ocp.model.cache import BuildCache
@@ -346,11 +347,21 @@ def test_a_cache_that_is_a_file_falls_back_with_a_warning(tmp_path, monkeypatch)
     cache_file = tmp_path / "cache"
     cache_file.write_text("not a folder", encoding="utf-8")
     monkeypatch.setenv("BIPED_OCP_CACHE", str(cache_file))
+    monkeypatch.setattr(compiled, "_FAILURE_WARNED", [], raising=False)  # warned once per process: maybe already
     x = ca.SX.sym("x")
     fun = ca.Function("attack_square", [x], [x * x])
     with pytest.warns(RuntimeWarning, match="the cache folder cannot be used: File exists"):
         out = compiled.compiled_function(fun, BuildCache())
     assert out is fun and float(out(3.0)) == 9.0
+    # the next functions (of another model, with a cache of its own) fall back without another warning
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        others = [compiled.compiled_function(ca.Function(f"attack_cube_{k}", [x], [x ** 3]), BuildCache())
+                  for k in range(3)]
+    assert [float(f(2.0)) for f in others] == [8.0] * 3
+    assert not [w for w in caught if "failed" in str(w.message)], [str(w.message) for w in caught]
 
 
 def test_a_bounded_call_outside_the_main_thread_runs_here():

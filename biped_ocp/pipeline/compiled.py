@@ -171,6 +171,10 @@ def dae_function(t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, name: str = "dae",
     return cache.get_or_build(("library", key), lambda: _load_or_compile([dae, dae.jacobian()], name, key, cc, cache))
 
 
+#: The first function whose compilation failed in this process (empty: none yet); the warning is given once.
+_FAILURE_WARNED: list[str] = []
+
+
 def compiled_function(fun: ca.Function, cache: BuildCache | None = None) -> ca.Function:
     """``fun`` (an SX Function) compiled to C and loaded from the disk cache, if possible; else ``fun``.
 
@@ -200,7 +204,10 @@ def _load_or_compile(functions: list[ca.Function], name: str, key: str, cc: str,
     except OSError as exc:  # the cache folder cannot be made or written (a file in its place, no permission)
         error = f"the cache folder cannot be used: {exc.strerror or exc}: {exc.filename}; BIPED_OCP_CACHE moves it"
     if error is not None:
-        cache.warn_once(f"compiling {name} with {cc} failed ({error}); falling back to CasADi's interpreted "
-                        f"SX function (3-5x slower). Set BIPED_OCP_NO_COMPILE=1 to skip compilation.")
+        if not _FAILURE_WARNED:  # once per process: a model has tens of functions, all failing alike
+            _FAILURE_WARNED.append(name)
+            cache.warn_once(f"compiling {name} with {cc} failed ({error}); falling back to CasADi's interpreted "
+                            f"SX function (3-5x slower), and so for every function that fails to compile in this "
+                            f"process (not reported again). Set BIPED_OCP_NO_COMPILE=1 to skip compilation.")
         return functions[0]
     return ca.external(name, str(lib))
