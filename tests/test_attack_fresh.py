@@ -393,3 +393,18 @@ def test_a_store_of_another_sweep_is_not_resumed(tmp_path, capsys):
                           "was not modified; resume that sweep with its own file, or run this one into another folder "
                           "(--out)"), err
     assert db.read_bytes() == before and "jobs, " not in err
+
+
+def test_a_dangling_link_as_the_store_is_refused_and_nothing_is_created(tmp_path, capsys):
+    """batch.sqlite a symbolic link to a file that does not exist: the store was created at the link's
+    target, silently (a moved store would then be resumed as an empty new one elsewhere)."""
+    out = _store_folder(tmp_path)
+    target = tmp_path / "moved" / "batch.sqlite"
+    target.parent.mkdir()
+    db = out / "batch.sqlite"
+    db.symlink_to(target)
+    for resume in ([], ["--resume"]):
+        code, _, err = _main(["batch", str(_sweep(tmp_path, ONE_AXIS)), "--out", str(out), *resume], capsys)
+        assert code == 2, err
+        assert f"{db}: a symbolic link to {target}, which does not exist" in _last(err), err
+    assert not target.exists() and db.is_symlink()

@@ -93,7 +93,12 @@ def _file_kind(path: Path) -> str:
 def holds_data(path: Path) -> bool:
     """The store file exists with content: a 0-byte file (a driver killed as it created the store, before
     SQLite wrote its first page) holds no data and is used as a new store, unless its write-ahead log
-    (``<store>-wal``) holds what was written."""
+    (``<store>-wal``) holds what was written. A dangling symbolic link is refused: opening it would
+    create the store at the link's target, out of sight."""
+    if path.is_symlink() and not path.exists():
+        raise StoreError(f"{path}: a symbolic link to {os.readlink(path)}, which does not exist (a store moved or "
+                         "deleted?): nothing was created; point the link at the store, remove the link to start a "
+                         "new store there, or run the sweep into a new folder (--out)")
     if not path.exists():
         return False
     if not path.is_file():  # opening a named pipe would wait for a writer for ever
