@@ -408,3 +408,32 @@ def test_a_dangling_link_as_the_store_is_refused_and_nothing_is_created(tmp_path
         assert code == 2, err
         assert f"{db}: a symbolic link to {target}, which does not exist" in _last(err), err
     assert not target.exists() and db.is_symlink()
+
+
+def test_a_full_disk_under_the_store_of_optima_is_said_in_one_paragraph(tmp_path, monkeypatch):
+    """Storing an optimum on a full disk returned None without a word and left the temporary .npz cut
+    short in the store; the warning now names the folder, the reason and BIPED_OCP_OPTIMA."""
+    import errno
+    import types
+
+    import numpy as np
+
+    from biped_ocp import api
+    from biped_ocp.ocp import store as store_module
+
+    loaded = api.load(ROOT / "problems" / "ocp_hopping.yaml")
+    res = types.SimpleNamespace(values={"x": np.ones((3, 2))}, objective=1.0, status="Solve_Succeeded")
+    root = tmp_path / "optima"
+
+    def full(file, **arrays):
+        file.write(b"PK\x03\x04 half an archive")
+        raise OSError(errno.ENOSPC, "No space left on device", str(file.name))
+
+    with monkeypatch.context() as m, pytest.warns(RuntimeWarning) as caught:
+        m.setattr(store_module.np, "savez", full)
+        assert store_module.OptimumStore(root).put(loaded, res) is None
+    text = str(caught[0].message)
+    assert text.startswith(f"the store of optima {root} cannot be written: no space left on device ("), text
+    assert "BIPED_OCP_OPTIMA" in text and "the result of this solve is not affected" in text and "\n" not in text
+    assert list(root.iterdir()) == [], "a partial file was left in the store"
+    assert store_module.OptimumStore(root).put(loaded, res) is not None  # with space, it is stored

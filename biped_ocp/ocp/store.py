@@ -18,11 +18,13 @@ optimum is the best of all, so it is never worse than the cold starts alone, and
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import math
 import os
 import tempfile
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -97,6 +99,18 @@ class StoredOptimum:
                 f"{self.distance:.3g}: root mean square of the relative differences of the problems' numbers)")
 
 
+def write_failure(root: Path, exc: OSError) -> str:
+    """The paragraph that says the store of optima at ``root`` could not be written (``exc``) and what to do."""
+    reason = {errno.ENOSPC: "no space left on device", errno.EDQUOT: "disk quota exceeded",
+              errno.EROFS: "read-only file system", errno.EACCES: "permission denied"}.get(exc.errno) \
+        or exc.strerror or str(exc)
+    where = f" ({exc.filename})" if exc.filename else ""
+    return (f"the store of optima {root} cannot be written: {reason}{where}. This optimum is not stored, so a "
+            "neighbouring problem will not start from it; the result of this solve is not affected. Free some "
+            f"space there, or set {STORE_ENV} to a folder on another disk (ocp.starts.from_store: false turns "
+            "the store off).")
+
+
 class OptimumStore:
     """The optima of one store folder.
 
@@ -136,22 +150,30 @@ class OptimumStore:
 
     def put(self, loaded: LoadedProblem, res: SolveResult) -> Path | None:
         """Store a solved optimum of ``loaded`` (its blocks and what was solved); the file's path, or None
-        where the store cannot be written (a read-only or full disk: the solve's result is not affected)."""
+        where the store cannot be written (a read-only or full disk: the solve's result is not affected;
+        a ``RuntimeWarning`` of one paragraph names the folder, the reason and ``$BIPED_OCP_OPTIMA``, and
+        no partial file is left)."""
         digest, numbers = fingerprint(loaded)
         key = hashlib.sha256(json.dumps(numbers, sort_keys=True).encode()).hexdigest()[:12]
         base = self.root / f"{digest}-{key}"
+        parts: list[Path] = []
         try:
             self.root.mkdir(parents=True, exist_ok=True)
             with tempfile.NamedTemporaryFile(dir=self.root, suffix=".npz", delete=False) as f:
+                parts.append(Path(f.name))
                 np.savez(f, **{k: np.asarray(v) for k, v in res.values.items()})
             os.replace(f.name, base.with_suffix(".npz"))
             meta = {"problem": loaded.problem.name, "objective": res.objective, "status": res.status,
                     "numbers": numbers}
             tmp = base.with_suffix(".json.part")
+            parts.append(tmp)
             tmp.write_text(json.dumps(meta), encoding="utf-8")
             os.replace(tmp, base.with_suffix(".json"))
             self._prune(digest)
-        except OSError:
+        except OSError as exc:
+            for part in parts:  # a temporary file cut short by a full disk
+                part.unlink(missing_ok=True)
+            warnings.warn(write_failure(self.root, exc), RuntimeWarning, stacklevel=2)
             return None
         return base.with_suffix(".json")
 
