@@ -335,7 +335,8 @@ def test_a_negative_worker_count_is_refused(monkeypatch):
 
 
 def test_a_cache_that_is_a_file_falls_back_with_a_warning(tmp_path, monkeypatch):
-    """``BIPED_OCP_CACHE=<a file>``: ``run`` exited 2 ("File exists"); the README says it falls back."""
+    """``BIPED_OCP_CACHE=<a file>``: ``run`` exited 2 ("File exists"); the README says it falls back, with one
+    warning per process (it was one per function: tens for a model)."""
     import casadi as ca
 
     from biped_ocp.model.cache import BuildCache
@@ -346,11 +347,21 @@ def test_a_cache_that_is_a_file_falls_back_with_a_warning(tmp_path, monkeypatch)
     cache_file = tmp_path / "cache"
     cache_file.write_text("not a folder", encoding="utf-8")
     monkeypatch.setenv("BIPED_OCP_CACHE", str(cache_file))
+    monkeypatch.setattr(compiled, "_FAILURE_WARNED", [], raising=False)  # warned once per process: maybe already
     x = ca.SX.sym("x")
     fun = ca.Function("attack_square", [x], [x * x])
     with pytest.warns(RuntimeWarning, match="the cache folder cannot be used: File exists"):
         out = compiled.compiled_function(fun, BuildCache())
     assert out is fun and float(out(3.0)) == 9.0
+    # the next functions (of another model, with a cache of its own) fall back without another warning
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        others = [compiled.compiled_function(ca.Function(f"attack_cube_{k}", [x], [x ** 3]), BuildCache())
+                  for k in range(3)]
+    assert [float(f(2.0)) for f in others] == [8.0] * 3
+    assert not [w for w in caught if "failed" in str(w.message)], [str(w.message) for w in caught]
 
 
 def test_a_bounded_call_outside_the_main_thread_runs_here():
@@ -382,3 +393,47 @@ def test_a_store_of_another_sweep_is_not_resumed(tmp_path, capsys):
                           "was not modified; resume that sweep with its own file, or run this one into another folder "
                           "(--out)"), err
     assert db.read_bytes() == before and "jobs, " not in err
+
+
+def test_a_dangling_link_as_the_store_is_refused_and_nothing_is_created(tmp_path, capsys):
+    """batch.sqlite a symbolic link to a file that does not exist: the store was created at the link's
+    target, silently (a moved store would then be resumed as an empty new one elsewhere)."""
+    out = _store_folder(tmp_path)
+    target = tmp_path / "moved" / "batch.sqlite"
+    target.parent.mkdir()
+    db = out / "batch.sqlite"
+    db.symlink_to(target)
+    for resume in ([], ["--resume"]):
+        code, _, err = _main(["batch", str(_sweep(tmp_path, ONE_AXIS)), "--out", str(out), *resume], capsys)
+        assert code == 2, err
+        assert f"{db}: a symbolic link to {target}, which does not exist" in _last(err), err
+    assert not target.exists() and db.is_symlink()
+
+
+def test_a_full_disk_under_the_store_of_optima_is_said_in_one_paragraph(tmp_path, monkeypatch):
+    """Storing an optimum on a full disk returned None without a word and left the temporary .npz cut
+    short in the store; the warning now names the folder, the reason and BIPED_OCP_OPTIMA."""
+    import errno
+    import types
+
+    import numpy as np
+
+    from biped_ocp import api
+    from biped_ocp.ocp import store as store_module
+
+    loaded = api.load(ROOT / "problems" / "ocp_hopping.yaml")
+    res = types.SimpleNamespace(values={"x": np.ones((3, 2))}, objective=1.0, status="Solve_Succeeded")
+    root = tmp_path / "optima"
+
+    def full(file, **arrays):
+        file.write(b"PK\x03\x04 half an archive")
+        raise OSError(errno.ENOSPC, "No space left on device", str(file.name))
+
+    with monkeypatch.context() as m, pytest.warns(RuntimeWarning) as caught:
+        m.setattr(store_module.np, "savez", full)
+        assert store_module.OptimumStore(root).put(loaded, res) is None
+    text = str(caught[0].message)
+    assert text.startswith(f"the store of optima {root} cannot be written: no space left on device ("), text
+    assert "BIPED_OCP_OPTIMA" in text and "the result of this solve is not affected" in text and "\n" not in text
+    assert list(root.iterdir()) == [], "a partial file was left in the store"
+    assert store_module.OptimumStore(root).put(loaded, res) is not None  # with space, it is stored
