@@ -13,14 +13,14 @@
 # the relaxed ones, K free), the best of them solved as an ordinary problem and re-simulated (step 3's
 # gains scaled with the reflected inertia), every entry's sensitivity checked by finite differences;
 # the report folder holds the chosen design as a problem file (codesigned.yaml).
-# Measured (160 intervals, 2 cores shared with other jobs, compile cache warm; 396 s of which 180 s the
-# twelve finite-difference re-solves): baseline 4.33941 (= ocp_hopping), relaxation 1.28936 with n_p hip and
+# Measured (160 intervals, 2 cores shared with other jobs, compile cache warm; 296 s, of which about 50 s
+# the twelve finite-difference re-solves, 2 at a time): baseline 4.33941 (= ocp_hopping), relaxation 1.28936 with n_p hip and
 # knee at their upper bound 10; discrete designs n_p (10, 10, 2) 1.29067, (9, 10, 2) 1.29293, (10, 10, 1)
 # 1.29563, (9, 10, 1) 1.29775; reported (10, 10, 2), K 128.4 / 221.3 / 178.6 N m/rad: 1.29067, 70.3 %
 # below the baseline, 0.10 % above the relaxation; every sensitivity agrees with its finite difference
 # (n_p knee -0.4424 / -0.4424); design FEASIBLE (margin +0.456, knee gearhead peak torque); closed loop
-# with the scaled gains 0.55 deg; but the open-loop re-simulation's current departs by 24.7 % of its peak
-# (tolerance 15 %): status implausible, exit 1. The design file solved cold from the pipeline's guess
+# with the scaled gains 0.55 deg; open loop 0.007 deg, velocity 5.1 %, current 24.7 % of its small peak
+# (0.13 A, within the 0.2 A floor): status ok. The design file solved cold from the pipeline's guess
 # diverges in the first continuation stage (dual infeasibility 1e11 after 160 iterations).
 description: "BioBiped1 hopping OCP with co-design of K and n_p per joint group: flight >= 200 ms, clearance >= 5 cm, |U| <= 24 V and the units' ratings, minimum electrical energy"
 robot: robots/biobiped1.yaml

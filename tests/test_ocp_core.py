@@ -230,9 +230,9 @@ def test_implausible_paragraph_names_the_cause():
 
     tol = {"joint_deg": 2.0, "base_m": 0.01, "velocity": 0.1, "current": 0.1}
     good_open = SimpleNamespace(within_tolerance=True, max_joint_error_deg=0.04, max_base_error_m=1e-5, tolerances=tol,
-                                velocity_error={"knee": 0.01}, current_error={"knee": 0.02})
+                                velocity_error={"knee": 0.01}, current_error={"knee": 0.02}, current_error_a={"knee": 0.05})
     bad_open = SimpleNamespace(within_tolerance=False, max_joint_error_deg=16.4, max_base_error_m=4e-3, tolerances=tol,
-                               velocity_error={"knee": 0.31}, current_error={"knee": 0.02})
+                               velocity_error={"knee": 0.31}, current_error={"knee": 0.02}, current_error_a={"knee": 0.05})
     bad_open.line = lambda: Resimulation.line(bad_open)
     bad_closed = SimpleNamespace(within_tolerance=False, cycles=5, max_joint_error_deg=19.3, max_base_error_m=0.069,
                                  tolerances={"joint_deg": 5.0, "base_m": 0.02})
@@ -776,3 +776,14 @@ def test_a_fixed_cycle_with_a_flight_phase_is_imposed():
     group = next(g for g in ocp.nlp._groups if g.name == "cycle_duration")
     assert float(group.lb.ravel()[0]) == float(group.ub.ravel()[0]) == 0.32
     assert "cycle_time" not in ocp.nlp.group_names
+
+
+def test_a_current_difference_is_held_within_its_share_of_the_peak_or_the_absolute_floor():
+    """0.18 A off a 0.75 A peak (24 %) is within a 0.2 A floor though beyond 15 %; 0.3 A off a 1.2 A peak is
+    neither; a floor of 0 leaves the relative rule alone."""
+    from biped_ocp.ocp.resim import currents_held
+
+    assert currents_held({"hip": 0.24}, {"hip": 0.18}, 0.15, 0.2)
+    assert not currents_held({"hip": 0.25}, {"hip": 0.30}, 0.15, 0.2)
+    assert not currents_held({"hip": 0.24}, {"hip": 0.18}, 0.15, 0.0)
+    assert currents_held({"hip": 0.10, "knee": 0.5}, {"hip": 2.0, "knee": 0.1}, 0.15, 0.2)

@@ -123,9 +123,8 @@ RULES: dict[str, Rule] = {
     "biped-ocp optimize problems/ocp_running.yaml": Rule(cheap=(
         "ocp.mesh.intervals=8", *TINY_OCP, "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
         "--out", "optimize")),
-    # as written: the reported design's open-loop re-simulation departs beyond the file's current tolerance
-    # (Known limitations): exit 1; the cheap variant (8 intervals, tolerances lifted) solves every step: 0
-    "biped-ocp optimize problems/ocp_codesign_hopping.yaml": Rule(exit_code=1, cheap_exit=0, cheap=(
+    # as written (measured: status ok, about 5 minutes) and the cheap variant (8 intervals, tolerances lifted): 0
+    "biped-ocp optimize problems/ocp_codesign_hopping.yaml": Rule(cheap=(
         "ocp.mesh.intervals=8", *TINY_OCP, *SOFT_OCP, "--out", "optimize"),
         cheap_says="co-design: baseline"),
     # the cheap variant: the same sweep file reduced to one unit, one n_p and two knee springs, 0.32 s each

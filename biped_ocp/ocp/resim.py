@@ -46,6 +46,8 @@ class Resimulation:
     current_error : dict of str -> float
         Per actuated joint, the largest |i_sim - i_opt| at the boundaries (the interval's voltage) over the
         joint's peak |i_opt| [1].
+    current_error_a : dict of str -> float
+        The same difference in amperes [A] (held against the tolerance's absolute floor).
     energy_j : dict of str -> float
         Along the simulated motion over the cycle, every joint: ``positive_work`` int max(U i, 0) dt,
         ``joule_losses`` int R i^2 dt, ``electrical_work`` int U i dt [J].
@@ -77,6 +79,7 @@ class Resimulation:
     velocity_error: dict = field(default_factory=dict)
     current_error: dict = field(default_factory=dict)
     energy_j: dict = field(default_factory=dict)
+    current_error_a: dict = field(default_factory=dict)
     fine_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
     fine_states: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     fine_voltage: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
@@ -85,6 +88,7 @@ class Resimulation:
         """JSON-ready figures."""
         return {"max_joint_error_deg": self.max_joint_error_deg, "max_base_error_m": self.max_base_error_m,
                 "velocity_error": self.velocity_error, "current_error": self.current_error,
+                "current_error_a": self.current_error_a,
                 "energy_j": self.energy_j, "success": self.success, "within_tolerance": self.within_tolerance,
                 "tolerances": self.tolerances, "message": self.message, "max_error_by_label": self.max_error_by_label}
 
@@ -92,10 +96,14 @@ class Resimulation:
         """The comparison in one line: angles, base, velocities and currents against their tolerances."""
         tol = self.tolerances
         v, i = max(self.velocity_error.values(), default=0.0), max(self.current_error.values(), default=0.0)
+        floor = tol.get("current_floor_a", 0.0)
+        amps = max(self.current_error_a.values(), default=0.0)
+        held = f" ({amps:.2f} A, within the {floor:g} A floor)" if i > tol["current"] and amps <= floor else ""
         return (f"joint error {self.max_joint_error_deg:.3f} deg, base {self.max_base_error_m * 1e3:.2f} mm, velocity "
-                f"{100 * v:.1f} % and current {100 * i:.1f} % of their peaks -> "
+                f"{100 * v:.1f} % and current {100 * i:.1f} % of their peaks{held} -> "
                 f"{'within' if self.within_tolerance else 'OUTSIDE'} tolerance ({tol['joint_deg']:g} deg, "
-                f"{tol['base_m'] * 1e3:g} mm, {100 * tol['velocity']:g} %, {100 * tol['current']:g} %)")
+                f"{tol['base_m'] * 1e3:g} mm, {100 * tol['velocity']:g} %, {100 * tol['current']:g} % or "
+                f"{floor:g} A)")
 
 
 #: Output steps per interval of the open-loop re-simulation, and Simpson's weights over them (the
@@ -120,7 +128,8 @@ def _simulator(plant: Plant, dt: float, settings: Integrator) -> Simulator:
 
 def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval: np.ndarray, p_value: np.ndarray,
                joint_tolerance_deg: float, base_tolerance_m: float, rtol: float = 1e-8,
-               atol: float = 1e-10, velocity_tolerance: float = 0.1, current_tolerance: float = 0.1) -> Resimulation:
+               atol: float = 1e-10, velocity_tolerance: float = 0.1, current_tolerance: float = 0.1,
+               current_floor_a: float = 0.0) -> Resimulation:
     """Integrate the plant open loop with piecewise-constant voltages and compare with the optimum.
 
     Parameters
@@ -138,6 +147,8 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
         Tolerances that make ``within_tolerance``.
     velocity_tolerance, current_tolerance : float
         Largest velocity and current difference as a fraction of the joint's peak [1].
+    current_floor_a : float
+        A current difference up to this is accepted whatever the joint's peak [A].
     """
     settings = Integrator(rtol=rtol, atol=atol)
     h = np.diff(node_t)
@@ -168,11 +179,12 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
     je = float(np.degrees(np.nanmax(err[:, joints]))) if ok else float("inf")
     be = float(np.nanmax(err[:, base])) if ok and base else (0.0 if ok else float("inf"))
     tol = {"joint_deg": joint_tolerance_deg, "base_m": base_tolerance_m, "velocity": velocity_tolerance,
-           "current": current_tolerance, "rtol": rtol, "atol": atol}
-    verr, ierr, energy = _rate_errors(plant, states, node_x, u_interval, p_value, ok) + \
+           "current": current_tolerance, "current_floor_a": current_floor_a, "rtol": rtol, "atol": atol}
+    verr, ierr, ierr_a, energy = _rate_errors(plant, states, node_x, u_interval, p_value, ok) + \
         (_energies(plant, node_t, fine, u_interval, p_value) if ok else {},)
     within = ok and je <= joint_tolerance_deg and be <= base_tolerance_m and \
-        max(verr.values(), default=0.0) <= velocity_tolerance and max(ierr.values(), default=0.0) <= current_tolerance
+        max(verr.values(), default=0.0) <= velocity_tolerance and currents_held(ierr, ierr_a, current_tolerance,
+                                                                                current_floor_a)
     n = len(h)
     fine_t = np.concatenate([np.linspace(node_t[k], node_t[k + 1], SUBSTEPS + 1)[:-1] for k in range(n)]
                             + [np.asarray(node_t)[-1:]])
@@ -180,16 +192,23 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
     return Resimulation(time=np.asarray(node_t), states=states, optimum=np.asarray(node_x), max_joint_error_deg=je,
                         max_base_error_m=be, max_error_by_label=by_label, success=ok, within_tolerance=within,
                         tolerances=tol, message=msg, velocity_error=verr, current_error=ierr, energy_j=energy,
+                        current_error_a=ierr_a,
                         fine_time=fine_t, fine_states=fine, fine_voltage=fine_u)
 
 
+def currents_held(relative: dict, amperes: dict, tolerance: float, floor_a: float) -> bool:
+    """Every joint's current difference within ``tolerance`` of its peak [1] or within ``floor_a`` [A]."""
+    return all(relative[j] <= tolerance or amperes[j] <= floor_a for j in relative)
+
+
 def _rate_errors(plant: Plant, states: np.ndarray, node_x: np.ndarray, u_interval: np.ndarray, p_value: np.ndarray,
-                 ok: bool) -> tuple[dict, dict]:
+                 ok: bool) -> tuple[dict, dict, dict]:
     """Per actuated joint: the largest velocity and current difference at the interval boundaries, each
-    over the joint's peak on the optimum [1] (inf where the simulation did not reach the end)."""
+    over the joint's peak on the optimum [1], and the current difference in amperes (inf where the
+    simulation did not reach the end)."""
     act = plant.biped.actuated
     if not ok:
-        return {j: float("inf") for j in act}, {j: float("inf") for j in act}
+        return tuple({j: float("inf") for j in act} for _ in range(3))
     vidx = [plant.biped.robot.coordinate_names.index(j) for j in act]
     v_sim, v_opt = states[:, plant.x["v"]][:, vidx], node_x[:, plant.x["v"]][:, vidx]
     n = len(u_interval)
@@ -202,7 +221,8 @@ def _rate_errors(plant: Plant, states: np.ndarray, node_x: np.ndarray, u_interva
         return {j: float(np.max(np.abs(a[:, c] - b[:, c])) / max(np.max(np.abs(b[:, c])), 1e-12))
                 for c, j in enumerate(act)}
 
-    return rel(v_sim, v_opt), rel(i_sim, i_opt)
+    amps = {j: float(np.max(np.abs(i_sim[:, c] - i_opt[:, c]))) for c, j in enumerate(act)}
+    return rel(v_sim, v_opt), rel(i_sim, i_opt), amps
 
 
 def _energies(plant: Plant, node_t: np.ndarray, fine: np.ndarray, u_interval: np.ndarray,

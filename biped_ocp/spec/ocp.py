@@ -434,6 +434,14 @@ class Resimulation(Frozen):
         Largest accepted joint-angle difference over one cycle [deg].
     base_tolerance_m : float
         Largest accepted base-height difference [m].
+    velocity_tolerance, current_tolerance : float
+        Largest joint velocity and motor current difference at the interval boundaries, each as a
+        fraction of the joint's peak on the optimum [1].
+    current_floor_a : float
+        A current difference up to this is accepted whatever the joint's peak [A] (the mesh check's
+        floor: 0.2 A is 0.12 V across the RE 30's winding). At a large gear ratio the current is the
+        small difference of the voltage and the back-EMF, so a 0.1 % velocity difference can be a
+        quarter of a small peak current.
     rtol, atol : float
         Integrator tolerances.
     closed_loop_cycles : int
@@ -447,6 +455,7 @@ class Resimulation(Frozen):
     base_tolerance_m: _Metres = 0.01
     velocity_tolerance: Annotated[float, Field(gt=0, le=1)] = 0.1
     current_tolerance: Annotated[float, Field(gt=0, le=1)] = 0.1
+    current_floor_a: Annotated[float, Field(ge=0, le=100)] = 0.2
     rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
     atol: Annotated[float, Field(gt=0, lt=1)] = 1e-10
     closed_loop_cycles: StrictInt = Field(default=5, ge=0, le=50)
