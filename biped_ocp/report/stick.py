@@ -175,90 +175,114 @@ def stick_animations(result: PipelineResult, outputs: dict[Path, float], which: 
     list of Path
         In the order of ``outputs``.
     """
-    from PIL import ImageDraw
-
     trajs = [(n, t) for n, t in (("stiff", result.stiff), ("elastic", result.elastic))
              if (which == "both" or which == n) and t.time.size and "skeleton_x" in t.signals]
     if not trajs:
         raise ValueError(f"no {which} trajectory with stick-figure points to animate")
     t_end = max(float(t.time[-1]) for _, t in trajs)
-    zmax = max(float(np.max(t["skeleton_z"])) for _, t in trajs) + 0.14
-    weight = _weight(result)
-    half_width = 0.55
     with rc_context(_STYLE):
-        # fixed layout and fixed axis limits: the robot is drawn relative to the view centre, so no
-        # tick or layout recomputation per frame; one line per leg side (segments split by NaN)
-        fig = _new_figure(figsize=(3.2 * len(trajs), 3.6))
-        axes = fig.subplots(1, len(trajs), squeeze=False)
-        fig.subplots_adjust(left=0.17 if len(trajs) == 1 else 0.09, right=0.98, bottom=0.16, top=0.92, wspace=0.25)
-        artists = []
-        for ax, (name, traj) in zip(axes[0], trajs):
-            sx, sz, edges = _skeleton(traj, result)
-            bx = _base_x(traj)
-            moving = float(np.ptp(bx)) > 0.2
-            _setup_stick_axes(ax, f"{name} robot", (-half_width, half_width), zmax)
-            ax.set_xlabel("x - x_trunk [m]" if moving else "x [m]")
-            ax.axhline(0.0, color="#6b4f2a", lw=1.5)
-            ticks, = ax.plot([], [], color="#6b4f2a", lw=0.8, ls="none", marker="|", ms=6)
-            sides = [side for side in _EDGE_ORDER if any(e[2] == side for e in edges)]
-            lines = {side: ax.plot([], [], color=_C[side], lw=_EDGE_WIDTH[side], alpha=_EDGE_ALPHA[side],
-                                   solid_capstyle="round")[0] for side in sides}
-            seg = {side: np.array([(a, b) for a, b, sd in edges if sd == side], dtype=int) for side in sides}
-            artists.append((ax, traj, sx, sz, bx, moving, ticks, lines, seg))
-        drawn = {side for *_, lines, _seg in artists for side in lines}
-        handles = {"right": Line2D([], [], color=_C["right"], lw=2, label="right leg"),
-                   "left": Line2D([], [], color=_C["left"], lw=4, alpha=0.55, label="left leg")}
-        fig.legend(handles=[handles[s] for s in ("right", "left") if s in drawn],
-                   loc="lower center", ncol=2, fontsize=7, frameon=False)
-
-        # blitting by hand: the static background (axes, ground, legend) is rendered once, each frame
-        # only redraws the moving artists onto a copy of it; the labels are drawn by Pillow
-        fig.set_dpi(dpi)
-        canvas = fig.canvas
-        canvas.draw()
-        background = canvas.copy_from_bbox(fig.bbox)
-        height = int(canvas.get_width_height()[1])
-        font = _label_font(7.5 * dpi / 72.0)
-        label_at = [ax.transAxes.transform((0.03, 0.97)) for ax, *_ in artists]
-        cache: dict[tuple[int, ...], Any] = {}
-
-        def frame(t: float):
-            idx = tuple(min(int(np.searchsorted(traj.time, t)), traj.time.size - 1) for _, traj, *_ in artists)
-            if idx in cache:
-                return cache[idx]
-            canvas.restore_region(background)
-            texts = []
-            for i, (ax, traj, sx, sz, bx, moving, ticks, lines, seg) in zip(idx, artists):
-                cx = float(bx[i]) if moving else 0.0
-                xt = np.arange(np.floor((cx - half_width) * 10) / 10, cx + half_width, 0.1)
-                ticks.set_data(xt - cx, np.full_like(xt, -0.02))
-                for side, line in lines.items():
-                    ab = seg[side]
-                    xs = np.column_stack([sx[i, ab[:, 0]] - cx, sx[i, ab[:, 1]] - cx, np.full(len(ab), np.nan)])
-                    zs = np.column_stack([sz[i, ab[:, 0]], sz[i, ab[:, 1]], np.full(len(ab), np.nan)])
-                    line.set_data(xs.ravel(), zs.ravel())
-                stopped = " (stopped)" if t > traj.time[-1] + 1e-9 else ""
-                grf = " ".join(f"{f[0]} {g / weight:.1f}" for f, g in zip(traj.columns["grf_z"], traj["grf_z"][i]))
-                texts.append(f"t = {traj.time[i]:.2f} s{stopped}\nGRF [BW] {grf}")
-                for artist in (ticks, *lines.values()):
-                    ax.draw_artist(artist)
-            rgba = np.asarray(canvas.buffer_rgba())
-            im = Image.fromarray(rgba[..., :3].copy())
-            draw = ImageDraw.Draw(im)
-            for (x, y), text in zip(label_at, texts):
-                draw.multiline_text((float(x), height - float(y)), text, fill=(0, 0, 0), font=font, spacing=1)
-            cache[idx] = im
-            return im
-
+        fig, artists = _animation_figure(result, trajs)
+        frame, cache = _frame_renderer(fig, artists, dpi, _weight(result))
         sequences = []
         for path, speed in outputs.items():
             step = speed / fps
             if t_end / step > max_frames:
                 step = t_end / max_frames
             sequences.append((Path(path), [frame(float(t)) for t in np.arange(0.0, t_end + 1e-12, step)]))
-    first = next(iter(cache.values()))
-    palette = first.quantize(colors=48, method=Image.Quantize.MEDIANCUT)
-    quantized = {id(im): im.quantize(palette=palette, dither=Image.Dither.NONE) for im in cache.values()}
+    return _write_gifs(sequences, list(cache.values()), fps)
+
+
+#: Half the width of an animation's view [m] (the view follows a moving trunk).
+_HALF_WIDTH = 0.55
+
+
+def _animation_figure(result: PipelineResult, trajs: list) -> tuple:
+    """The animation's figure, one axes per robot, and per axes what a frame moves: (axes, trajectory,
+    skeleton x, z, trunk x, moving, ground ticks, one line per leg side, the side's segments).
+
+    Fixed layout and fixed axis limits: the robot is drawn relative to the view centre, so no tick or
+    layout recomputation per frame; one line per leg side (segments split by NaN).
+    """
+    zmax = max(float(np.max(t["skeleton_z"])) for _, t in trajs) + 0.14
+    fig = _new_figure(figsize=(3.2 * len(trajs), 3.6))
+    axes = fig.subplots(1, len(trajs), squeeze=False)
+    fig.subplots_adjust(left=0.17 if len(trajs) == 1 else 0.09, right=0.98, bottom=0.16, top=0.92, wspace=0.25)
+    artists = []
+    for ax, (name, traj) in zip(axes[0], trajs):
+        sx, sz, edges = _skeleton(traj, result)
+        bx = _base_x(traj)
+        moving = float(np.ptp(bx)) > 0.2
+        _setup_stick_axes(ax, f"{name} robot", (-_HALF_WIDTH, _HALF_WIDTH), zmax)
+        ax.set_xlabel("x - x_trunk [m]" if moving else "x [m]")
+        ax.axhline(0.0, color="#6b4f2a", lw=1.5)
+        ticks, = ax.plot([], [], color="#6b4f2a", lw=0.8, ls="none", marker="|", ms=6)
+        sides = [side for side in _EDGE_ORDER if any(e[2] == side for e in edges)]
+        lines = {side: ax.plot([], [], color=_C[side], lw=_EDGE_WIDTH[side], alpha=_EDGE_ALPHA[side],
+                               solid_capstyle="round")[0] for side in sides}
+        seg = {side: np.array([(a, b) for a, b, sd in edges if sd == side], dtype=int) for side in sides}
+        artists.append((ax, traj, sx, sz, bx, moving, ticks, lines, seg))
+    drawn = {side for *_, lines, _seg in artists for side in lines}
+    handles = {"right": Line2D([], [], color=_C["right"], lw=2, label="right leg"),
+               "left": Line2D([], [], color=_C["left"], lw=4, alpha=0.55, label="left leg")}
+    fig.legend(handles=[handles[s] for s in ("right", "left") if s in drawn],
+               loc="lower center", ncol=2, fontsize=7, frameon=False)
+    return fig, artists
+
+
+def _frame_renderer(fig, artists: list, dpi: int, weight: float) -> tuple:
+    """``frame(t)``, the image of the animation at time ``t`` [s], and the dict of the images rendered so
+    far (one per combination of record samples shown: a frame is rendered once however often it is shown).
+
+    Blitting by hand: the static background (axes, ground, legend) is rendered once, each frame only
+    redraws the moving artists onto a copy of it; the labels are drawn by Pillow.
+    """
+    from PIL import ImageDraw
+
+    fig.set_dpi(dpi)
+    canvas = fig.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    height = int(canvas.get_width_height()[1])
+    font = _label_font(7.5 * dpi / 72.0)
+    label_at = [ax.transAxes.transform((0.03, 0.97)) for ax, *_ in artists]
+    cache: dict[tuple[int, ...], Any] = {}
+
+    def frame(t: float):
+        idx = tuple(min(int(np.searchsorted(traj.time, t)), traj.time.size - 1) for _, traj, *_ in artists)
+        if idx in cache:
+            return cache[idx]
+        canvas.restore_region(background)
+        texts = []
+        for i, (ax, traj, sx, sz, bx, moving, ticks, lines, seg) in zip(idx, artists):
+            cx = float(bx[i]) if moving else 0.0
+            xt = np.arange(np.floor((cx - _HALF_WIDTH) * 10) / 10, cx + _HALF_WIDTH, 0.1)
+            ticks.set_data(xt - cx, np.full_like(xt, -0.02))
+            for side, line in lines.items():
+                ab = seg[side]
+                xs = np.column_stack([sx[i, ab[:, 0]] - cx, sx[i, ab[:, 1]] - cx, np.full(len(ab), np.nan)])
+                zs = np.column_stack([sz[i, ab[:, 0]], sz[i, ab[:, 1]], np.full(len(ab), np.nan)])
+                line.set_data(xs.ravel(), zs.ravel())
+            stopped = " (stopped)" if t > traj.time[-1] + 1e-9 else ""
+            grf = " ".join(f"{f[0]} {g / weight:.1f}" for f, g in zip(traj.columns["grf_z"], traj["grf_z"][i]))
+            texts.append(f"t = {traj.time[i]:.2f} s{stopped}\nGRF [BW] {grf}")
+            for artist in (ticks, *lines.values()):
+                ax.draw_artist(artist)
+        rgba = np.asarray(canvas.buffer_rgba())
+        im = Image.fromarray(rgba[..., :3].copy())
+        draw = ImageDraw.Draw(im)
+        for (x, y), text in zip(label_at, texts):
+            draw.multiline_text((float(x), height - float(y)), text, fill=(0, 0, 0), font=font, spacing=1)
+        cache[idx] = im
+        return im
+
+    return frame, cache
+
+
+def _write_gifs(sequences: list, rendered: list, fps: int) -> list[Path]:
+    """Write each (path, frames) of ``sequences`` as a GIF at ``fps`` [1/s], every frame quantized once to
+    one palette of 48 colours taken from the first rendered image (``rendered``: every distinct frame)."""
+    palette = rendered[0].quantize(colors=48, method=Image.Quantize.MEDIANCUT)
+    quantized = {id(im): im.quantize(palette=palette, dither=Image.Dither.NONE) for im in rendered}
     out = []
     for path, images in sequences:
         frames_p = [quantized[id(im)] for im in images]

@@ -196,6 +196,43 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
     path = Path(path)
     data = _read_yaml(path)
     problems: list[str] = []
+    parsed = _parsed_overrides(overrides, problems)
+    if parsed:
+        _unshare(data)
+    override_locs, robot_file_overrides = _apply_overrides(data, parsed, problems)
+    plain = _plain(data)
+    robot = _resolve_robot(path, data, override_locs, robot_file_overrides, plain, problems)
+    if not plain.get("name"):
+        plain["name"] = default_name(path.stem)
+    try:
+        problem = Problem.model_validate(plain)
+    except ValidationError as exc:
+        # if the robot file failed, its own problems are listed already; "robot is missing" would be noise
+        problems.extend(_errors_to_messages(exc, data, path, Problem, overrides=override_locs,
+                                            skip=("robot",) if robot.failed else None))
+        raise SpecError(problems) from None
+    if problems:
+        raise SpecError(problems)
+    source = _Source(path, data, override_locs)
+
+    def locate(loc: tuple) -> str:
+        if loc[:1] == ("robot",) and robot.where is not None:
+            return robot.where(loc[1:])
+        if loc[:1] == ("robot",) and robot.source is not None:
+            return robot.source.where(loc[1:])
+        return source.where(loc)
+
+    loaded = LoadedProblem(problem=problem, path=path, overrides=tuple(overrides), locator=locate,
+                           robot_import=robot.imported)
+    cross = cross_field_problems(loaded)
+    if cross:
+        raise loaded.located(cross)
+    return loaded
+
+
+def _parsed_overrides(overrides, problems: list[str]) -> list[tuple[str, tuple[str, ...], Any]]:
+    """The ``key=value`` overrides parsed as (text, keys, value); the malformed and the repeated ones are
+    added to ``problems``."""
     parsed = []
     for text in overrides:
         try:
@@ -203,52 +240,73 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
         except SpecError as exc:
             problems.extend(exc.problems)
     problems.extend(_repeated_overrides(parsed))
+    return parsed
+
+
+def _apply_overrides(data, parsed: list, problems: list[str]) -> tuple[dict[tuple, str], list]:
+    """Apply the overrides to the problem's YAML ``data``: the problem's own fields (and ``robot=<file>``)
+    first, then the ``robot.<field>`` ones, into an inline robot (or URDF import) of the problem.
+
+    Returns the override text by the location it set, and the ``robot.<field>`` overrides left for the
+    robot file the problem names, as (text, keys within the robot, value); a failed override is added
+    to ``problems``.
+    """
     override_locs: dict[tuple, str] = {}
-    if parsed:
-        _unshare(data)
-    into_robot = []
-    for text, keys, value in parsed:  # the problem's own fields (and robot=<file>) first
-        if keys[0] == "robot" and len(keys) > 1:
-            into_robot.append((text, keys, value))
-            continue
+
+    def apply(target, keys, value, text, *args, **kwargs) -> tuple | None:
         try:
-            override_locs[_apply_override(data, keys, value, text)] = text
+            return _apply_override(target, keys, value, text, *args, **kwargs)
         except _OverrideError as exc:
             problems.append(f"command-line override {text!r}: {exc.message}")
+            return None
+
+    into_robot = []
+    for text, keys, value in parsed:
+        if keys[0] == "robot" and len(keys) > 1:
+            into_robot.append((text, keys, value))
+        elif (loc := apply(data, keys, value, text)) is not None:
+            override_locs[loc] = text
     robot_ref = data.get("robot")
     robot_file_overrides = []
     for text, keys, value in into_robot:
         if isinstance(robot_ref, str):
             robot_file_overrides.append((text, keys[1:], value))
-            continue
-        if is_urdf_import(robot_ref):
-            try:
-                loc = _apply_override(robot_ref, keys[1:], value, text, UrdfRobot, shown_prefix="robot.")
+        elif is_urdf_import(robot_ref):
+            if (loc := apply(robot_ref, keys[1:], value, text, UrdfRobot, shown_prefix="robot.")) is not None:
                 override_locs[("robot", *loc)] = text
-            except _OverrideError as exc:
-                problems.append(f"command-line override {text!r}: {exc.message}")
-            continue
-        try:
-            override_locs[_apply_override(data, keys, value, text)] = text
-        except _OverrideError as exc:
-            problems.append(f"command-line override {text!r}: {exc.message}")
+        elif (loc := apply(data, keys, value, text)) is not None:
+            override_locs[loc] = text
+    return override_locs, robot_file_overrides
 
-    plain = _plain(data)
-    robot_source: _Source | None = None  # set when the robot comes from its own file
-    robot_where = None  # set for a robot imported from a URDF
-    robot_import = None
-    robot_failed = False
+
+@dataclass
+class _RobotOrigin:
+    """Where a problem's robot came from: its own file (``source``), a URDF import (``where`` locates
+    its fields, ``imported`` describes it), or inline (neither); ``failed``: it could not be loaded."""
+
+    source: _Source | None = None
+    where: Any = None
+    imported: Any = None
+    failed: bool = False
+
+
+def _resolve_robot(path: Path, data, override_locs: dict[tuple, str], robot_file_overrides: list, plain: dict,
+                   problems: list[str]) -> _RobotOrigin:
+    """Load the robot the problem names (a robot file, a URDF import) into ``plain["robot"]`` (removed when
+    it fails; its problems are added to ``problems``); an inline robot stays as it is."""
+    robot_ref = data.get("robot")
+    out = _RobotOrigin()
     if isinstance(robot_ref, str) and robot_ref.lower().endswith(".urdf"):
         problems.append(urdf_file_problem(_Source(path, data, override_locs).where(("robot",)), robot_ref))
-        robot_failed = True
+        out.failed = True
     elif is_urdf_import(robot_ref):
         inline = {loc[1:]: text for loc, text in override_locs.items() if loc[:1] == ("robot",)}
         robot, robot_problems, decl_source = load_urdf_robot(robot_ref, path, inline, prefix=("robot",))
-        robot_where = declaration_locator(decl_source)
-        robot_import = imported_urdf(robot_ref, path) if robot is not None else None
+        out.where = declaration_locator(decl_source)
+        out.imported = imported_urdf(robot_ref, path) if robot is not None else None
         if robot is None:
             problems.extend(robot_problems)
-            robot_failed = True
+            out.failed = True
         else:
             plain["robot"] = robot
     elif isinstance(robot_ref, str):
@@ -259,42 +317,17 @@ def load_problem(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
             problems.append(f"{_Source(path, data, override_locs).where(('robot',))}: robot: value {robot_ref!r}: "
                             f"robot file {what} at {robot_path}; allowed: a path (relative to the problem file) to a "
                             "robot YAML, or an inline mapping")
-            robot_failed = True
+            out.failed = True
         else:
-            robot, robot_problems, robot_source = _load_robot(robot_path, robot_file_overrides)
-            if is_urdf_import(robot_source.data):
-                robot_where = declaration_locator(robot_source)
-                robot_import = imported_urdf(robot_source.data, robot_path) if robot is not None else None
+            robot, robot_problems, out.source = _load_robot(robot_path, robot_file_overrides)
+            if is_urdf_import(out.source.data):
+                out.where = declaration_locator(out.source)
+                out.imported = imported_urdf(out.source.data, robot_path) if robot is not None else None
             if robot is None:
                 problems.extend(robot_problems)
-                robot_failed = True
+                out.failed = True
             else:
                 plain["robot"] = robot
-    if robot_failed:
+    if out.failed:
         plain.pop("robot", None)
-    if not plain.get("name"):
-        plain["name"] = default_name(path.stem)
-    try:
-        problem = Problem.model_validate(plain)
-    except ValidationError as exc:
-        # if the robot file failed, its own problems are listed already; "robot is missing" would be noise
-        problems.extend(_errors_to_messages(exc, data, path, Problem, overrides=override_locs,
-                                            skip=("robot",) if robot_failed else None))
-        raise SpecError(problems) from None
-    if problems:
-        raise SpecError(problems)
-    source = _Source(path, data, override_locs)
-
-    def locate(loc: tuple) -> str:
-        if loc[:1] == ("robot",) and robot_where is not None:
-            return robot_where(loc[1:])
-        if loc[:1] == ("robot",) and robot_source is not None:
-            return robot_source.where(loc[1:])
-        return source.where(loc)
-
-    loaded = LoadedProblem(problem=problem, path=path, overrides=tuple(overrides), locator=locate,
-                           robot_import=robot_import)
-    cross = cross_field_problems(loaded)
-    if cross:
-        raise loaded.located(cross)
-    return loaded
+    return out
