@@ -213,6 +213,65 @@ def rank(rows: Sequence[dict[str, Any]], objective: str) -> list[dict[str, Any]]
     return sorted(ok, key=key) + near
 
 
+def _figure_sections(figs: list, par: tuple | None, front: tuple | None) -> list[str]:
+    """The feasibility maps, the Pareto front and the task frontier (when drawn): HTML parts."""
+    e = html.escape
+    parts = ["<h2>Feasibility maps</h2>"]
+    if figs:
+        parts.append("<p>One row per motor-gear unit, one map per joint: n_p across, spring stiffness K up; the colour "
+                     "is the binding limit (the check with the highest utilization), feasible designs are opaque and "
+                     "outlined, the number is the margin. Where other axes vary too, a cell shows the best of its "
+                     "designs.</p>")
+        parts += [f"<figure><img src='figures/{e(p.name)}'><figcaption>{e(c)}</figcaption></figure>" for p, c in figs]
+    else:
+        parts.append("<p>No per-joint records to map.</p>")
+    parts.append("<h2>Pareto front</h2>")
+    parts.append(f"<figure><img src='figures/{e(par[0].name)}'><figcaption>{e(par[1])}</figcaption></figure>"
+                 if par else "<p>No design has both a mass and an energy figure (explicit units have no catalog "
+                             "mass).</p>")
+    if front is not None:
+        parts.append("<h2>Task frontier</h2>")
+        parts.append(f"<figure><img src='figures/{e(front[0].name)}'><figcaption>{e(front[1])}</figcaption></figure>")
+    return parts
+
+
+def _best_designs(ranked: list, params: list[str], links: dict[str, str], objective: str) -> list[str]:
+    """The table of the best designs by ``objective``, each linked to its full report: HTML parts."""
+    e = html.escape
+    parts = [f"<h2>Best designs by {e(objective)}</h2>"]
+    if ranked and not ranked[0].get("feasible"):
+        parts.append("<p>No design is feasible; these are the closest (largest margin).</p>")
+    if not ranked:
+        return [*parts, "<p>No design ran to its end.</p>"]
+    parts.append("<table><tr><th>#</th>" + "".join(f"<th>{e(p)}</th>" for p in params)
+                 + "<th>feasible</th><th>mass [kg]</th><th>energy [J]</th><th>margin</th><th>binding</th>"
+                 "<th>report</th></tr>")
+    for i, r in enumerate(ranked, 1):
+        link = links.get(r["id"])
+        parts.append(f"<tr><td>{i}</td>" + "".join(f"<td>{e(_fmt(r['params'].get(p)))}</td>" for p in params)
+                     + f"<td>{page.yes_no(r.get('feasible'))}</td>"
+                     f"<td>{_fmt(r.get('mass_kg'))}</td><td>{_fmt(r.get('energy_j'))}</td>"
+                     f"<td>{_fmt(r.get('margin'))}</td><td>{e(_fmt(r.get('binding')))}</td>"
+                     + (f"<td><a href='{e(link)}'>full report</a></td>" if link else "<td></td>") + "</tr>")
+    parts.append("</table>")
+    return parts
+
+
+def _failed_jobs(rows: Sequence[dict[str, Any]], params: list[str]) -> list[str]:
+    """The failed and timed-out jobs (the first 50) with their errors: HTML parts (none when all ran)."""
+    e = html.escape
+    bad = [r for r in rows if r["status"] != "ok"]
+    if not bad:
+        return []
+    parts = [f"<h2>Failed and timed-out jobs ({len(bad)})</h2><table><tr><th>#</th>"
+             + "".join(f"<th>{e(p)}</th>" for p in params) + "<th>status</th><th>error</th></tr>"]
+    for r in bad[:50]:
+        parts.append(f"<tr><td>{r['idx']}</td>" + "".join(f"<td>{e(_fmt(r['params'].get(p)))}</td>" for p in params)
+                     + f"<td>{r['status']}</td><td>{e(r.get('error') or '')}</td></tr>")
+    parts.append("</table>")
+    return parts
+
+
 def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, title: str, description: str = "",
                        objective: str = "mass", best: int = 10, links: dict[str, str] | None = None,
                        files: dict[str, str] | None = None, summary: dict[str, Any] | None = None) -> Path:
@@ -265,48 +324,9 @@ def write_batch_report(rows: Sequence[dict[str, Any]], out_dir: str | Path, titl
     if files:
         parts.append("<p>" + " | ".join(f"<a href='{e(href)}'>{e(label)}</a>" for label, href in files.items())
                      + "</p>")
-    parts.append("<h2>Feasibility maps</h2>")
-    if figs:
-        parts.append("<p>One row per motor-gear unit, one map per joint: n_p across, spring stiffness K up; the colour "
-                     "is the binding limit (the check with the highest utilization), feasible designs are opaque and "
-                     "outlined, the number is the margin. Where other axes vary too, a cell shows the best of its "
-                     "designs.</p>")
-        parts += [f"<figure><img src='figures/{e(p.name)}'><figcaption>{e(c)}</figcaption></figure>" for p, c in figs]
-    else:
-        parts.append("<p>No per-joint records to map.</p>")
-    parts.append("<h2>Pareto front</h2>")
-    parts.append(f"<figure><img src='figures/{e(par[0].name)}'><figcaption>{e(par[1])}</figcaption></figure>"
-                 if par else "<p>No design has both a mass and an energy figure (explicit units have no catalog "
-                             "mass).</p>")
-    front = frontier_figure(rows, final_fig)
-    if front is not None:
-        parts.append("<h2>Task frontier</h2>")
-        parts.append(f"<figure><img src='figures/{e(front[0].name)}'><figcaption>{e(front[1])}</figcaption></figure>")
-    parts.append(f"<h2>Best designs by {e(objective)}</h2>")
-    if ranked and not ranked[0].get("feasible"):
-        parts.append("<p>No design is feasible; these are the closest (largest margin).</p>")
-    if ranked:
-        parts.append("<table><tr><th>#</th>" + "".join(f"<th>{e(p)}</th>" for p in params)
-                     + "<th>feasible</th><th>mass [kg]</th><th>energy [J]</th><th>margin</th><th>binding</th>"
-                     "<th>report</th></tr>")
-        for i, r in enumerate(ranked, 1):
-            link = links.get(r["id"])
-            parts.append(f"<tr><td>{i}</td>" + "".join(f"<td>{e(_fmt(r['params'].get(p)))}</td>" for p in params)
-                         + f"<td>{page.yes_no(r.get('feasible'))}</td>"
-                         f"<td>{_fmt(r.get('mass_kg'))}</td><td>{_fmt(r.get('energy_j'))}</td>"
-                         f"<td>{_fmt(r.get('margin'))}</td><td>{e(_fmt(r.get('binding')))}</td>"
-                         + (f"<td><a href='{e(link)}'>full report</a></td>" if link else "<td></td>") + "</tr>")
-        parts.append("</table>")
-    else:
-        parts.append("<p>No design ran to its end.</p>")
-    bad = [r for r in rows if r["status"] != "ok"]
-    if bad:
-        parts.append(f"<h2>Failed and timed-out jobs ({len(bad)})</h2><table><tr><th>#</th>"
-                     + "".join(f"<th>{e(p)}</th>" for p in params) + "<th>status</th><th>error</th></tr>")
-        for r in bad[:50]:
-            parts.append(f"<tr><td>{r['idx']}</td>" + "".join(f"<td>{e(_fmt(r['params'].get(p)))}</td>" for p in params)
-                         + f"<td>{r['status']}</td><td>{e(r.get('error') or '')}</td></tr>")
-        parts.append("</table>")
+    parts += _figure_sections(figs, par, frontier_figure(rows, final_fig))
+    parts += _best_designs(ranked, params, links, objective)
+    parts += _failed_jobs(rows, params)
     parts.append(page.FOOT)
     path = out / "index.html"
     path.write_text(page.finish("\n".join(parts)), encoding="utf-8")
