@@ -76,6 +76,9 @@ class DCMotor:
         Max continuous current [A], for limits.
     max_speed : float or None
         Max permissible speed [rad/s].
+    mass : float or None
+        Motor mass [kg] (None: not known); carried by the link the unit is mounted on
+        (:mod:`biped_ocp.model.mounts`), never by the motor model itself.
     """
 
     torque_constant: float
@@ -87,6 +90,7 @@ class DCMotor:
     name: str = "motor"
     nominal_current: float | None = None
     max_speed: float | None = None
+    mass: float | None = None
 
     def current(self, torque):
         """Armature current [A] for motor torque [N m]."""
@@ -138,6 +142,8 @@ class Gearhead:
     backdrive_efficiency : float or None
         Efficiency when the load drives the motor (input torque = efficiency * output torque / n_g).
         None: equal to ``efficiency`` (maxon datasheets give one maximum efficiency figure).
+    mass : float or None
+        Gearhead mass [kg] (None: not known), as :attr:`DCMotor.mass`.
     """
 
     ratio: float
@@ -146,6 +152,7 @@ class Gearhead:
     efficiency: float = 1.0
     name: str = "gearhead"
     backdrive_efficiency: float | None = None
+    mass: float | None = None
 
     @property
     def back_efficiency(self) -> float:
@@ -226,6 +233,13 @@ class ActuationUnit:
     def total_ratio(self) -> float:
         """z = n_g * n_p."""
         return self.gearhead.ratio * self.transmission.lever_ratio
+
+    @property
+    def mass(self) -> float | None:
+        """Motor plus gearhead mass [kg]; None where either is not known."""
+        if self.motor.mass is None or self.gearhead.mass is None:
+            return None
+        return self.motor.mass + self.gearhead.mass
 
     @property
     def reflected_inertia(self) -> float:

@@ -18,6 +18,7 @@ import numpy as np
 from biped_ocp.model.actuator import ActuationUnit, BiarticularSpring, MonoarticularSpring
 from biped_ocp.model.cache import BuildCache
 from biped_ocp.model.contact import HuntCrossleyContact
+from biped_ocp.model.mounts import unit_masses
 from biped_ocp.model.rigid_body import CasadiDynamics
 from biped_ocp.model.robot import RobotModel, build_robot_model
 from biped_ocp.model.units import resolve_units
@@ -167,9 +168,10 @@ class BipedModel:
 
         The robot description and base axes (the Pinocchio tree, contact points, feet), the ground
         and biarticular-spring parameters, and the structure of each unit (SEA kind, pull
-        direction, slack smoothing, whether its current is a state). Motor, gear and spring numbers
-        are not in it: they are inputs of the compiled code. Two models with equal fingerprints
-        have identical expressions.
+        direction, slack smoothing, whether its current is a state), and the units' net masses on
+        their mount links (they change the links' inertias, which the expressions hold). Motor, gear
+        and spring numbers are not in it otherwise: they are inputs of the compiled code. Two models
+        with equal fingerprints have identical expressions.
         """
         import hashlib
         import json
@@ -178,8 +180,14 @@ class BipedModel:
                       u.motor.inductance > 0) for u in self.units]
         content = json.dumps([self.robot.description.model_dump_json(), list(self.robot.base_axes),
                               repr(self.contact), [repr(s) for s in self.biarticular],
-                              [repr(s) for s in self.passive], list(self.actuated), structure], sort_keys=True)
+                              [repr(s) for s in self.passive], list(self.actuated), structure]
+                             + self._mass_key(), sort_keys=True)
         return hashlib.sha256(content.encode()).hexdigest()[:24]
+
+    def _mass_key(self) -> list:
+        """The units' net masses by joint [kg] for :attr:`fingerprint` (nothing for a robot without mounts)."""
+        masses = self.robot.unit_masses
+        return [[(m.joint, m.net.hex()) for m in masses]] if masses else []
 
     def memo(self, key, build):
         """What ``build()`` returned for ``key`` on this model or any model of the same :attr:`fingerprint`.
@@ -311,12 +319,32 @@ class BipedModel:
         return self.robot.n_base
 
     # ------------------------------------------------------------------ summary
+    def _mass_lines(self) -> list[str]:
+        """The mounted units' masses and the links' masses with them (nothing for a robot without mounts)."""
+        r = self.robot
+        if not r.unit_masses:
+            return []
+        added = r.added_mass
+        file_total = r.description.total_mass_kg
+        lines = [f"  unit {m.describe()}" for m in r.unit_masses]
+        lines.append("  links with the units' net masses: " + ", ".join(
+            f"{name} {r.link_mass(name):.4g} kg ({dm:+.4g})" for name, dm in added.items())
+            + f"; robot {self.mass:.4g} kg ({self.mass - file_total:+.4g} kg on the robot file's {file_total:.4g})")
+        return lines
+
     def summary(self) -> str:
-        """Human-readable description: DoF, masses, actuators with reflected inertia and limits."""
+        """Human-readable description: DoF, masses, actuators with reflected inertia and limits.
+
+        For a robot with actuator mounts, one line per mounted unit (its mass, the included mass and
+        what it adds, or "mass not known: the link masses' own"), then each mount link's mass with its
+        units' net masses and the robot's total against the robot file's.
+        """
         r = self.robot
         lines = [f"robot {r.description.name}: {self.nq} DoF ({', '.join(r.coordinate_names)})",
-                 f"  total mass {self.mass:.3f} kg; links: " + ", ".join(
-                     f"{link.name} {link.mass_kg:g} kg" for link in r.description.links),
+                 f"  total mass {self.mass:.3f} kg; links{' in the robot file' if r.unit_masses else ''}: " + ", ".join(
+                     f"{link.name} {link.mass_kg:g} kg" for link in r.description.links)]
+        lines += self._mass_lines()
+        lines += [
                  f"  contact points: {', '.join(r.contact_frames)}",
                  f"  contact: Hunt-Crossley k={self.contact.stiffness:.3g} N/m^{self.contact.exponent:g}, "
                  f"c={self.contact.damping:g} s/m, mu={self.contact.friction_coefficient:g}",
@@ -401,6 +429,10 @@ def joint_map(description, actuated: tuple[str, ...]) -> tuple[ActuatedJoint, ..
 def build_biped(problem: "Problem", base_dir: str | Path, *, cache: BuildCache | None = None) -> BipedModel:
     """Build the biped model of a validated problem.
 
+    The links carry the net masses of the problem's units where the robot file mounts them
+    (:mod:`biped_ocp.model.mounts`): each mounted unit of known mass adds its mass less the
+    included mass at its mount; with the units the link masses hold, the model is the file's.
+
     Parameters
     ----------
     problem : Problem
@@ -412,11 +444,6 @@ def build_biped(problem: "Problem", base_dir: str | Path, *, cache: BuildCache |
     """
     p = problem
     base = Path(base_dir)
-    robot = build_robot_model(p.robot, p.motion.base_axes)
-    group_of = {j.name: j.group for j in p.robot.joints}
-    actuated = tuple(n for n in robot.joint_names if group_of.get(n))
-    jmap = joint_map(p.robot, actuated)
-    groups = tuple(e.group for e in jmap)
     catalog = None
     if p.actuators.catalog:
         cat = expand_user(p.actuators.catalog)
@@ -424,6 +451,12 @@ def build_biped(problem: "Problem", base_dir: str | Path, *, cache: BuildCache |
     by_group = {g: resolve_units(a, catalog) for g, a in p.actuators.joints.items()}
     if p.actuators.inductance == "neglected":
         by_group = {g: replace(u, motor=replace(u.motor, inductance=0.0)) for g, u in by_group.items()}
+    by_joint = {j.name: by_group[j.group] for j in p.robot.joints if j.group in by_group}
+    robot = build_robot_model(p.robot, p.motion.base_axes, unit_masses(p.robot, by_joint))
+    group_of = {j.name: j.group for j in p.robot.joints}
+    actuated = tuple(n for n in robot.joint_names if group_of.get(n))
+    jmap = joint_map(p.robot, actuated)
+    groups = tuple(e.group for e in jmap)
     units = tuple(by_group[g] for g in groups)
     c = p.contact
     contact = HuntCrossleyContact(stiffness=c.stiffness_n_per_m_pow, exponent=c.exponent, damping=c.damping_s_per_m,

@@ -13,6 +13,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from biped_ocp.errors import UserError
+from biped_ocp.model.mounts import unit_masses
+from biped_ocp.model.robot import body_inertia
 from biped_ocp.model.units import resolve_units
 from biped_ocp.reference.problem import problem_reference
 from biped_ocp.spec.problem import Problem
@@ -77,7 +79,28 @@ def driver_problems(problem: Problem) -> FieldProblems:
     return []
 
 
+def mount_problems(problem: Problem, base_dir: Path) -> FieldProblems:
+    """The links with their mounted units' net masses: each still a body (at least 1 g, a physical inertia)."""
+    robot, act = problem.robot, problem.actuators
+    if not any(j.actuator_mount is not None for j in robot.joints):
+        return []
+    catalog = _resolve(base_dir, act.catalog) if act.catalog else None
+    try:
+        by_group = {g: resolve_units(a, catalog_path=catalog) for g, a in act.joints.items()}
+    except UserError:  # catalog_problems says why
+        return []
+    masses = unit_masses(robot, {j.name: by_group[j.group] for j in robot.joints if j.group in by_group})
+    out: FieldProblems = []
+    for k, link in enumerate(robot.links):
+        try:
+            body_inertia(link, masses)
+        except UserError as exc:
+            out.append((("robot", "links", k, "mass_kg"), f"value {link.mass_kg:g} kg: {exc}"))
+    return out
+
+
 def build_problems(problem: Problem, base_dir: str | Path) -> FieldProblems:
     """Every build-time check of a validated problem (empty: the model can be built)."""
     base = Path(base_dir)
-    return reference_problems(problem, base) + catalog_problems(problem, base) + driver_problems(problem)
+    return (reference_problems(problem, base) + catalog_problems(problem, base) + driver_problems(problem)
+            + mount_problems(problem, base))

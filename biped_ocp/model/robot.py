@@ -1,19 +1,22 @@
 """Robot description -> Pinocchio model (and URDF), with the base joints of the motion.
 
 This module is the only place that builds Pinocchio models; :mod:`biped_ocp.model.rigid_body`
-turns the resulting tree into CasADi expressions.
+turns the resulting tree into CasADi expressions. A link carrying motor-gear units whose masses
+differ from the ones its mass holds gets the difference as point masses
+(:mod:`biped_ocp.model.mounts`); every other link is the robot file's.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import pinocchio as pin
 
+from biped_ocp.model.mounts import UnitMass, added_by_link, with_point_masses
 from biped_ocp.spec.robot_schema import Box, Cylinder, Inertial, Joint, Link, RobotDescription
 
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
@@ -54,6 +57,34 @@ def link_inertia(link: Link) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(shape.center_m, dtype=float), inertia
 
 
+def body_inertia(link: Link, masses: tuple[UnitMass, ...] = ()) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass [kg], centre of mass [m] and inertia about it [kg m^2] of a link with its units' net masses.
+
+    Parameters
+    ----------
+    link : Link
+        Link with mass and shape.
+    masses : tuple of UnitMass
+        The robot's unit masses; those on ``link`` with a non-zero net mass are added as point masses.
+
+    Returns
+    -------
+    mass, com, inertia
+        As :func:`link_inertia`, with the mass; the link's own values, unchanged, when no unit on it
+        adds or removes mass.
+
+    Raises
+    ------
+    biped_ocp.errors.SpecError
+        The net masses leave the link lighter than 1 g, or with an inertia no body has.
+    """
+    com, inertia = link_inertia(link)
+    points = [(m.net, np.asarray(m.position, dtype=float)) for m in masses if m.link == link.name and m.net != 0.0]
+    if not points:
+        return link.mass_kg, com, inertia
+    return with_point_masses(link.name, link.mass_kg, com, inertia, points)
+
+
 def joint_rotation(joint: Joint) -> np.ndarray:
     """Rotation (3, 3) of a joint frame in its parent link frame (identity when the description has none)."""
     return np.eye(3) if joint.origin_rotation is None else np.asarray(joint.origin_rotation, dtype=float)
@@ -86,6 +117,8 @@ class RobotModel:
         Operational frames of the contact points.
     contact_feet : tuple of str
         Foot label of each contact frame.
+    unit_masses : tuple of UnitMass
+        The mounted units' masses the links carry (empty: the robot file's link masses).
     """
 
     description: RobotDescription
@@ -94,6 +127,17 @@ class RobotModel:
     joint_names: tuple[str, ...]
     contact_frames: tuple[str, ...]
     contact_feet: tuple[str, ...]
+    unit_masses: tuple[UnitMass, ...] = field(default=())
+
+    @property
+    def added_mass(self) -> dict[str, float]:
+        """Net unit mass added to each link carrying a mounted unit [kg]."""
+        return added_by_link(self.unit_masses)
+
+    def link_mass(self, name: str) -> float:
+        """Mass of a link with its units' net masses [kg]."""
+        link = next(lk for lk in self.description.links if lk.name == name)
+        return link.mass_kg + self.added_mass.get(name, 0.0)
 
     @property
     def nq(self) -> int:
@@ -134,7 +178,8 @@ class RobotModel:
         return np.asarray(self.model.upperPositionLimit, dtype=float)
 
 
-def build_robot_model(description: RobotDescription, base_axes: tuple[str, ...] = ()) -> RobotModel:
+def build_robot_model(description: RobotDescription, base_axes: tuple[str, ...] = (),
+                      unit_masses: tuple[UnitMass, ...] = ()) -> RobotModel:
     """Build the Pinocchio model of a robot moved by translational base joints.
 
     Parameters
@@ -144,10 +189,18 @@ def build_robot_model(description: RobotDescription, base_axes: tuple[str, ...] 
     base_axes : tuple of {"x", "y", "z"}
         World-frame prismatic joints, in order, that carry the base link (empty: fixed base).
         Rotations of the base are held (e.g. the trunk pitch on a boom).
+    unit_masses : tuple of UnitMass
+        The mounted units' masses (:func:`biped_ocp.model.mounts.unit_masses`): each link gets its
+        units' net masses as point masses (:func:`body_inertia`). Empty: the file's link masses.
 
     Returns
     -------
     RobotModel
+
+    Raises
+    ------
+    biped_ocp.errors.SpecError
+        A link that the units' net masses leave lighter than 1 g or with an inertia no body has.
     """
     model = pin.Model()
     model.name = description.name
@@ -163,8 +216,8 @@ def build_robot_model(description: RobotDescription, base_axes: tuple[str, ...] 
     link_joint[description.base_link] = parent
 
     def add_inertia(joint_id: int, link: Link) -> None:
-        com, inertia = link_inertia(link)
-        model.appendBodyToJoint(joint_id, pin.Inertia(link.mass_kg, com, inertia), pin.SE3.Identity())
+        mass, com, inertia = body_inertia(link, unit_masses)
+        model.appendBodyToJoint(joint_id, pin.Inertia(mass, com, inertia), pin.SE3.Identity())
 
     add_inertia(parent, links[description.base_link])
     model.addFrame(pin.Frame(description.base_link, parent, 0, pin.SE3.Identity(), pin.FrameType.BODY))
@@ -203,7 +256,8 @@ def build_robot_model(description: RobotDescription, base_axes: tuple[str, ...] 
     # configuration order follows pinocchio's joint order
     ordered = [model.names[i] for i in range(1, model.njoints) if not model.names[i].startswith("base_")]
     return RobotModel(description=description, model=model, base_axes=tuple(base_axes),
-                      joint_names=tuple(ordered), contact_frames=tuple(frames), contact_feet=tuple(feet))
+                      joint_names=tuple(ordered), contact_frames=tuple(frames), contact_feet=tuple(feet),
+                      unit_masses=tuple(unit_masses))
 
 
 def _xyz(v) -> str:
@@ -250,9 +304,9 @@ def to_urdf(robot: RobotModel) -> str:
                    '<limit lower="-1000" upper="1000" effort="1000" velocity="1000"/></joint>')
         parent = name
     for link in d.links:
-        com, inertia = link_inertia(link)
+        mass, com, inertia = body_inertia(link, robot.unit_masses)
         out.append(f'  <link name={quoteattr(link.name)}><inertial><origin xyz="{_xyz(com)}" rpy="0 0 0"/>'
-                   f'<mass value="{link.mass_kg:.17g}"/><inertia ixx="{inertia[0, 0]:.17g}" ixy="{inertia[0, 1]:.17g}" '
+                   f'<mass value="{mass:.17g}"/><inertia ixx="{inertia[0, 0]:.17g}" ixy="{inertia[0, 1]:.17g}" '
                    f'ixz="{inertia[0, 2]:.17g}" iyy="{inertia[1, 1]:.17g}" iyz="{inertia[1, 2]:.17g}" '
                    f'izz="{inertia[2, 2]:.17g}"/></inertial></link>')
     if robot.base_axes:

@@ -18,13 +18,13 @@ def motor_from_parameters(p: MotorParameters) -> DCMotor:
     return DCMotor(torque_constant=p.torque_constant_nm_per_a, back_emf_constant=p.back_emf_constant_v_s_per_rad,
                    resistance=p.resistance_ohm, rotor_inertia=p.rotor_inertia_kg_m2, inductance=p.inductance_h,
                    viscous_damping=p.viscous_damping_nm_s_per_rad, name=p.name, nominal_current=p.nominal_current_a,
-                   max_speed=None if p.max_speed_rpm is None else p.max_speed_rpm * math.pi / 30.0)
+                   max_speed=None if p.max_speed_rpm is None else p.max_speed_rpm * math.pi / 30.0, mass=p.mass_kg)
 
 
 def gearhead_from_parameters(p: GearheadParameters) -> Gearhead:
     """Gearhead from explicit problem-file parameters."""
     return Gearhead(ratio=p.ratio, inertia=p.inertia_kg_m2, viscous_damping=p.viscous_damping_nm_s_per_rad,
-                    efficiency=p.efficiency, name=p.name, backdrive_efficiency=p.backdrive_efficiency)
+                    efficiency=p.efficiency, name=p.name, backdrive_efficiency=p.backdrive_efficiency, mass=p.mass_kg)
 
 
 def motor_from_catalog(record) -> DCMotor:
@@ -34,7 +34,8 @@ def motor_from_catalog(record) -> DCMotor:
     return DCMotor(torque_constant=record.torque_constant, back_emf_constant=record.back_emf_constant,
                    resistance=record.resistance, rotor_inertia=record.rotor_inertia, inductance=inductance,
                    viscous_damping=damping, name=f"{record.name} ({record.order_number})".strip(),
-                   nominal_current=_nan_to_none(record.nominal_current), max_speed=_nan_to_none(record.max_speed))
+                   nominal_current=_nan_to_none(record.nominal_current), max_speed=_nan_to_none(record.max_speed),
+                   mass=_nan_to_none(record.mass))
 
 
 def gearhead_from_catalog(record) -> Gearhead:
@@ -44,7 +45,8 @@ def gearhead_from_catalog(record) -> Gearhead:
     inertia = _nan_to_none(record.inertia) or 0.0
     return Gearhead(ratio=record.ratio, inertia=inertia, viscous_damping=damping, efficiency=eff,
                     backdrive_efficiency=_nan_to_none(getattr(record, "backdrive_efficiency", None)),
-                    name=f"{record.name} ({record.order_number})".strip() if hasattr(record, "name") else record.key)
+                    name=f"{record.name} ({record.order_number})".strip() if hasattr(record, "name") else record.key,
+                    mass=_nan_to_none(record.mass))
 
 
 def resolve_units(act: JointActuator, catalog_path: Path | None = None) -> ActuationUnit:

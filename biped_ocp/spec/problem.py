@@ -94,6 +94,9 @@ MOTOR_CONSTANT_MISMATCH = 0.05
 RESISTANCE_RANGE_OHM = (1.0e-3, 1.0e3)
 #: Terminal inductance [H]: 0 (neglected, as the paper does) to 0.1 H (small motors: a few mH).
 MAX_INDUCTANCE_H = 0.1
+#: Mass of a motor or a gearhead [kg]: above 0, at most 20 kg, over five times the heaviest motor (2.1 kg)
+#: and gearhead (3.7 kg) of the shipped maxon catalog; a heavier figure is grams written as kilograms.
+MAX_PART_MASS_KG = 20.0
 #: Rotor (and gearhead input) inertia [kg m^2]: 1e-10 (0.001 g cm^2, below the smallest maxon
 #: rotors) to 0.01 (above the largest flat motors, 0.3 g m^2).
 INERTIA_RANGE_KG_M2 = (1.0e-10, 1.0e-2)
@@ -312,6 +315,9 @@ class MotorParameters(Frozen):
         d_m, motor-side viscous friction [N m s/rad].
     nominal_current_a, max_speed_rpm : float, optional
         Limits for sizing checks.
+    mass_kg : float, optional
+        Motor mass [kg]; with the gearhead's, the unit mass a robot with actuator mounts carries
+        (:mod:`biped_ocp.model.mounts`). None: not known, the link masses' own.
     """
 
     name: str = "explicit motor"
@@ -323,6 +329,7 @@ class MotorParameters(Frozen):
     viscous_damping_nm_s_per_rad: _ranged(0.0, MAX_MOTOR_DAMPING_NM_S_PER_RAD) = 0.0
     nominal_current_a: _Current | None = None
     max_speed_rpm: _ranged(gt=0, hi=MAX_MOTOR_SPEED_RPM) | None = None
+    mass_kg: _ranged(gt=0, hi=MAX_PART_MASS_KG) | None = None
 
     @model_validator(mode="after")
     def _one_constant(self) -> "MotorParameters":
@@ -352,6 +359,8 @@ class GearheadParameters(Frozen):
     backdrive_efficiency : float, optional
         Efficiency eta_back in (0, 1] while the load drives the motor; default ``efficiency``
         (maxon datasheets give one figure).
+    mass_kg : float, optional
+        Gearhead mass [kg], as :attr:`MotorParameters.mass_kg`.
     """
 
     name: str = "explicit gearhead"
@@ -360,6 +369,7 @@ class GearheadParameters(Frozen):
     viscous_damping_nm_s_per_rad: _ranged(0.0, MAX_MOTOR_DAMPING_NM_S_PER_RAD) = 0.0
     efficiency: _ranged(*EFFICIENCY_RANGE) = 1.0
     backdrive_efficiency: _ranged(gt=0, hi=1.0) | None = None
+    mass_kg: _ranged(gt=0, hi=MAX_PART_MASS_KG) | None = None
 
 
 class JointActuator(Frozen):

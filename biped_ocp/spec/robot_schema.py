@@ -6,6 +6,7 @@ Lengths in metres, masses in kilograms, angles in degrees at this boundary (``*_
 
 from __future__ import annotations
 
+import difflib
 import math
 from typing import Annotated, Literal
 
@@ -136,6 +137,21 @@ class Link(Frozen):
     shape: Annotated[Cylinder | Box | Inertial, Field(discriminator="kind")]
 
 
+class ActuatorMount(Frozen):
+    """Where the motor-gear unit of an actuated joint sits on the robot.
+
+    Attributes
+    ----------
+    link : str
+        The link carrying the unit (e.g. the trunk for a hip unit).
+    position_m : tuple of 3 floats
+        Centre of mass of the unit in that link's frame [m].
+    """
+
+    link: str = Field(min_length=1)
+    position_m: _Position
+
+
 class Joint(Frozen):
     """A one-degree-of-freedom joint between ``parent`` and ``child`` links.
 
@@ -161,6 +177,9 @@ class Joint(Frozen):
     group : str, optional
         Actuator group (e.g. ``"knee"``): joints of one group share the actuator settings of the
         problem file. Joints without a group are passive.
+    actuator_mount : ActuatorMount, optional
+        Where this joint's motor-gear unit sits (an actuated joint only); with it, the problem's unit
+        mass replaces the :attr:`RobotDescription.included_actuator_mass_kg` the link masses hold.
     """
 
     name: str = Field(min_length=1)
@@ -173,6 +192,7 @@ class Joint(Frozen):
     range_deg: tuple[_Angle, _Angle] | None = None
     range_m: tuple[_Coordinate, _Coordinate] | None = None
     group: str | None = None
+    actuator_mount: ActuatorMount | None = None
 
     _axis_nonzero = field_validator("axis")(_nonzero_axis)
 
@@ -222,6 +242,9 @@ class ContactPoint(Frozen):
     position_m: _Position
     foot: str
 
+
+#: Mass of one motor-gear unit [kg]: from 0 up to the heaviest link accepted (a unit lies within its link).
+_UnitMass = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0.0, le=LINK_MASS_RANGE_KG[1])]
 
 #: Stiffest passive spring accepted [N m/rad]: as the SEA bound of the problem schema, 1000x the paper's
 #: springs (a stiffer spring makes the integration stall like a 1e12 gain).
@@ -278,6 +301,12 @@ class RobotDescription(Frozen):
     reduction : list of str
         How a robot imported from a URDF was reduced (joints locked, links merged, joints
         converted), one statement each; empty for a robot written as YAML.
+    included_actuator_mass_kg : dict of str to float
+        Mass of the motor-gear unit [kg] that the link masses already hold, per joint group or per
+        joint name (a joint's own entry before its group's), for every joint with an
+        ``actuator_mount``; at most :data:`LINK_MASS_RANGE_KG`'s upper bound. The units on one link
+        must weigh less than the link. Empty (no mounts): the link masses are the robot's whatever
+        the units.
     """
 
     name: str
@@ -288,6 +317,7 @@ class RobotDescription(Frozen):
     contacts: list[ContactPoint] = Field(default_factory=list)
     passive_springs: list[PassiveSpring] = Field(default_factory=list)
     reduction: list[str] = Field(default_factory=list)
+    included_actuator_mass_kg: dict[str, _UnitMass] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _tree(self) -> "RobotDescription":
@@ -401,4 +431,65 @@ def tree_problems(robot: RobotDescription) -> list[tuple[Loc, str]]:
             out.append((("passive_springs", i, "joint"), f"value {spring.joint!r} is not a revolute joint of the "
                         f"robot; allowed: one of {revolute}"))
     out += _duplicates([sp.name for sp in robot.passive_springs], "passive spring", "passive_springs")
+    return out + mount_problems(robot)
+
+
+def _hint(name: str, names: list[str]) -> str:
+    close = difflib.get_close_matches(name, names, n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def included_mass(robot: RobotDescription, joint: Joint) -> float | None:
+    """Unit mass [kg] the link masses hold for ``joint``: its own entry, else its group's, else None."""
+    table = robot.included_actuator_mass_kg
+    if joint.name in table:
+        return table[joint.name]
+    return table.get(joint.group) if joint.group is not None else None
+
+
+def mount_problems(robot: RobotDescription) -> list[tuple[Loc, str]]:
+    """Problems of the actuator mounts and included unit masses, each at its field path.
+
+    Checks: a mount sits on a known link of an actuated joint (one with a ``group``), and the joint
+    has an included mass; every ``included_actuator_mass_kg`` key names a joint or group with a
+    mount; the included masses on one link are less than the link's mass (it holds them).
+
+    Parameters
+    ----------
+    robot : RobotDescription
+        The description (field values already validated one by one).
+
+    Returns
+    -------
+    list of (field path, message)
+        Empty when the mounts are sound (and when there are none).
+    """
+    out: list[tuple[Loc, str]] = []
+    names = [link.name for link in robot.links]
+    mounted = [(i, j) for i, j in enumerate(robot.joints) if j.actuator_mount is not None]
+    held: dict[str, float] = {}
+    for i, j in mounted:
+        link = j.actuator_mount.link
+        if link not in names:
+            out.append((("joints", i, "actuator_mount", "link"), f"value {link!r} is not a link"
+                        f"{_hint(link, names)}; allowed: one of {names}"))
+        if j.group is None:
+            out.append((("joints", i, "actuator_mount"), f"joint {j.name!r} has no group, so no unit to mount; "
+                        "allowed: a mount on an actuated joint (one with a group)"))
+        m = included_mass(robot, j)
+        if m is None and j.group is not None:
+            out.append((("joints", i, "actuator_mount"), f"joint {j.name!r} has a mount but no "
+                        f"included_actuator_mass_kg entry; allowed: an entry for {j.name!r} or its group "
+                        f"{j.group!r} (the unit mass its link mass holds [kg], 0 if none)"))
+        held[link] = held.get(link, 0.0) + (m or 0.0)
+    keys = sorted({j.name for _, j in mounted} | {j.group for _, j in mounted if j.group is not None})
+    for key in robot.included_actuator_mass_kg:
+        if key not in keys:
+            out.append((("included_actuator_mass_kg", key), f"key {key!r} is not a joint or group with an "
+                        f"actuator_mount{_hint(key, keys)}; allowed: one of {keys}"))
+    for k, link in enumerate(robot.links):
+        if held.get(link.name, 0.0) >= link.mass_kg:
+            out.append((("links", k, "mass_kg"), f"value {link.mass_kg:g} kg: the units mounted on {link.name!r} "
+                        f"hold {held[link.name]:g} kg of it (included_actuator_mass_kg); allowed: a link mass "
+                        "above the included unit masses"))
     return out

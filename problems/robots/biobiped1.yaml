@@ -35,12 +35,23 @@ links:
     mass_kg: 0.45
     shape: {kind: cylinder, radius_m: 0.020, length_m: 0.10, axis: [1, 0, 0], center_m: [0.025, 0.0, -0.047]}
 joints:
-  - {name: hip_r, type: revolute, parent: trunk, child: thigh_r, origin_m: [0.0, -0.075, 0.0], axis: [0, -1, 0], range_deg: [-10, 50], group: hip}
-  - {name: knee_r, type: revolute, parent: thigh_r, child: shank_r, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-90, 0], group: knee}
-  - {name: ankle_r, type: revolute, parent: shank_r, child: foot_r, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-60, 20], group: ankle}
-  - {name: hip_l, type: revolute, parent: trunk, child: thigh_l, origin_m: [0.0, 0.075, 0.0], axis: [0, -1, 0], range_deg: [-10, 50], group: hip}
-  - {name: knee_l, type: revolute, parent: thigh_l, child: shank_l, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-90, 0], group: knee}
-  - {name: ankle_l, type: revolute, parent: shank_l, child: foot_l, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-60, 20], group: ankle}
+  - {name: hip_r, type: revolute, parent: trunk, child: thigh_r, origin_m: [0.0, -0.075, 0.0], axis: [0, -1, 0], range_deg: [-10, 50], group: hip, actuator_mount: {link: trunk, position_m: [0.0, -0.05, 0.05]}}
+  - {name: knee_r, type: revolute, parent: thigh_r, child: shank_r, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-90, 0], group: knee, actuator_mount: {link: thigh_r, position_m: [0.0, 0.0, -0.06]}}
+  - {name: ankle_r, type: revolute, parent: shank_r, child: foot_r, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-60, 20], group: ankle, actuator_mount: {link: shank_r, position_m: [0.0, 0.0, -0.06]}}
+  - {name: hip_l, type: revolute, parent: trunk, child: thigh_l, origin_m: [0.0, 0.075, 0.0], axis: [0, -1, 0], range_deg: [-10, 50], group: hip, actuator_mount: {link: trunk, position_m: [0.0, 0.05, 0.05]}}
+  - {name: knee_l, type: revolute, parent: thigh_l, child: shank_l, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-90, 0], group: knee, actuator_mount: {link: thigh_l, position_m: [0.0, 0.0, -0.06]}}
+  - {name: ankle_l, type: revolute, parent: shank_l, child: foot_l, origin_m: [0.0, 0.0, -0.33], axis: [0, -1, 0], range_deg: [-60, 20], group: ankle, actuator_mount: {link: shank_l, position_m: [0.0, 0.0, -0.06]}}
+# Motor-gear units: the link masses above are taken to hold the paper's units, a maxon RE 30 60 W 24 V
+# (310007) with a GP 32 C 66:1 (166940) on every joint (Table I). Their masses, from the shipped
+# catalog (catalogs/maxon_catalog.yaml): RE 30 310007 0.26 kg (source CN268214), GP 32 C 166940
+# 0.19 kg (source MGDB), 0.45 kg a unit; the trunk holds two (0.9 of its 4.7 kg), each thigh and
+# each shank one (0.45 of 0.9 kg), the feet none. Where they sit is chosen here, not taken from the
+# paper: the hip units in the trunk 50 mm above the hip axes and 50 mm either side of the mid-plane,
+# the knee units on the thigh axis 60 mm below the hip, the ankle units on the shank axis 60 mm below
+# the knee. A problem whose unit has a known mass adds its mass less these 0.45 kg at the mount
+# (biped_ocp.model.mounts); with the paper's units, or a unit of unknown mass, the model is the one
+# the link masses alone give.
+included_actuator_mass_kg: {hip: 0.45, knee: 0.45, ankle: 0.45}
 contacts:
   - {name: heel_r, link: foot_r, position_m: [-0.025, 0.0, -0.067], foot: right}
   - {name: toe_r, link: foot_r, position_m: [0.075, 0.0, -0.067], foot: right}
