@@ -147,8 +147,9 @@ def with_point_masses(link: str, mass: float, com: np.ndarray, inertia: np.ndarr
     moments = np.linalg.eigvalsh(0.5 * (out + out.T))
     tol = 1e-12 * max(float(np.max(np.abs(moments))), 1e-12)
     if moments[0] < -tol or moments[2] > moments[0] + moments[1] + tol:
+        shown = ", ".join(f"{x:.3g}" for x in moments)
         raise SpecError([f"link {link!r}: with the units' net masses {[round(m, 6) for m, _ in points]} kg its "
-                        f"principal moments of inertia are {moments.tolist()} kg m^2, not a body's; allowed: "
+                        f"principal moments of inertia are ({shown}) kg m^2, not a body's; allowed: "
                         "included masses and mounts that leave the link a body (mount the unit nearer the "
                         "link's centre of mass, or include less of its mass)"])
     return total, centre, out

@@ -42,7 +42,8 @@ START_WORKERS_ENV = "BIPED_OCP_START_WORKERS"
 
 # ---------------------------------------------------------------------- the store of transcribed problems
 #: Fields of an actuated joint that only set the plant's parameters (and the ratings' numbers): an NLP
-#: built for one unit serves another through PeriodicOcp.use_unit.
+#: built for one unit serves another through PeriodicOcp.use_unit, unless the robot mounts the units and
+#: their masses differ (the links' inertias are in the NLP: :func:`structure_key` holds them).
 _UNIT_FIELDS = {"motor", "gearhead", "lever_ratio", "stiffness_nm_per_rad", "damping_nm_s_per_rad"}
 
 
@@ -58,11 +59,14 @@ def problem_key(loaded: LoadedProblem) -> str:
 
 def structure_key(loaded: LoadedProblem, biped: BipedModel, ratings) -> str:
     """:func:`problem_key` and what the units shape in the NLP: the plant's states (a motor's inductance
-    may be one) and which limit is rated where (each a constraint row)."""
+    may be one), which limit is rated where (each a constraint row) and, on a robot with actuator
+    mounts, the units' net masses by joint (exact, as hex floats: they are in the links' inertias, so
+    units of other masses need their own NLP, units of equal mass share one)."""
     rated = () if ratings is None else tuple(
         (g, name, bool(r[name].rated), bool(r.thermal.known)) for g, r in sorted(ratings.joints.items())
         for name in r.ratings)
-    return f"{problem_key(loaded)}|{biped.plant('voltage').x.labels}|{rated}"
+    masses = tuple((m.joint, m.net.hex()) for m in biped.robot.unit_masses)
+    return f"{problem_key(loaded)}|{biped.plant('voltage').x.labels}|{rated}" + (f"|{masses}" if masses else "")
 
 
 class TranscribedProblems:
