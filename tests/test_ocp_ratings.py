@@ -5,6 +5,7 @@ tolerances 1e-9 relative (the same formulas, rounding only)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import casadi as ca
@@ -160,8 +161,8 @@ def test_another_units_ratings_equal_a_fresh_build_for_it(rated_ocp):
 
 
 def test_a_reused_nlp_gives_another_unit_the_optimum_of_a_fresh_build():
-    """The transcription store keys by the NLP's structure, not the unit's numbers: solving unit B on the NLP
-    built for unit A (plant parameters and ratings through use_unit) gives B's optimum of a fresh build, to
+    """The transcription store keys by the NLP's structure, not the unit's numbers (on a robot without actuator
+    mounts, where a unit's mass changes no link): solving unit B on the NLP built for unit A (plant parameters and ratings through use_unit) gives B's optimum of a fresh build, to
     the last digit (the group scales do not depend on the unit; reference: the fresh build's solve)."""
     from biped_ocp.ocp.run import solve_ocp
 
@@ -173,8 +174,14 @@ def test_a_reused_nlp_gives_another_unit_the_optimum_of_a_fresh_build():
     toy = ["ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
            "ocp.resimulation.closed_loop_cycles=0", "ocp.elastic.enabled=false", "actuators.inductance=neglected",
            "ocp.starts.from_store=false"]
-    a = api.load("problems/ocp_min_voltage_hopping.yaml", [*toy, *units("310007", "166940", 3.0)])
-    b = api.load("problems/ocp_min_voltage_hopping.yaml", [*toy, *units("148867", "203115", 4.0)])
+    def unmounted(loaded):  # a robot without actuator mounts: the units' masses would give B its own NLP
+        robot = loaded.problem.robot
+        joints = [j.model_copy(update={"actuator_mount": None}) for j in robot.joints]
+        robot = robot.model_copy(update={"joints": joints, "included_actuator_mass_kg": {}})
+        return dataclasses.replace(loaded, problem=loaded.problem.model_copy(update={"robot": robot}))
+
+    a = unmounted(api.load("problems/ocp_min_voltage_hopping.yaml", [*toy, *units("310007", "166940", 3.0)]))
+    b = unmounted(api.load("problems/ocp_min_voltage_hopping.yaml", [*toy, *units("148867", "203115", 4.0)]))
     TRANSCRIBED.clear()
     fresh = solve_ocp(b, resim=False)
     solve_ocp(a, resim=False)

@@ -298,8 +298,9 @@ def optimize_units(loaded: LoadedProblem, biped: BipedModel, pipeline_result: Pi
              f"{n} intervals, its ratings imposed, re-simulated and judged by the same limits",
              f"candidates: unit types with a screen margin >= {-opts.screen_margin:+g}, the best of each motor frame x "
              f"gearhead family ({passed} passed, {len(ranked)} kept)",
-             "the first unit solved cold; every other from the first unit's optimum on the same NLP (the unit "
-             "enters through the plant's parameters and the rating groups' numbers), cold as well where that fails"]
+             "the first unit solved cold; every other from the first unit's optimum, cold as well where that fails, "
+             "on the same NLP (the unit enters through the plant's parameters and the rating groups' numbers) unless "
+             "the robot mounts the units and their masses differ (then the links' inertias differ: an NLP of its own)"]
     rows, first = [], None
     for k, (rank, unit) in enumerate(ranked, 1):
         label = f"{unit.motor} + {unit.gearhead}"
