@@ -162,8 +162,9 @@ def test_another_units_ratings_equal_a_fresh_build_for_it(rated_ocp):
 
 def test_a_reused_nlp_gives_another_unit_the_optimum_of_a_fresh_build():
     """The transcription store keys by the NLP's structure, not the unit's numbers (on a robot without actuator
-    mounts, where a unit's mass changes no link): solving unit B on the NLP built for unit A (plant parameters and ratings through use_unit) gives B's optimum of a fresh build, to
-    the last digit (the group scales do not depend on the unit; reference: the fresh build's solve)."""
+    mounts, where a unit's mass changes no link): solving unit B on the NLP built for unit A (plant parameters
+    and ratings through use_unit) gives B's optimum of a fresh build, to the last digit (the group scales do
+    not depend on the unit; reference: the fresh build's solve)."""
     from biped_ocp.ocp.run import solve_ocp
 
     def units(motor: str, gear: str, n_p: float) -> list[str]:

@@ -326,7 +326,7 @@ class BipedModel:
             return []
         added = r.added_mass
         file_total = r.description.total_mass_kg
-        lines = [f"  unit {m.describe()}" for m in r.unit_masses]
+        lines = [f"  {m.describe()}" for m in r.unit_masses]
         lines.append("  links with the units' net masses: " + ", ".join(
             f"{name} {r.link_mass(name):.4g} kg ({dm:+.4g})" for name, dm in added.items())
             + f"; robot {self.mass:.4g} kg ({self.mass - file_total:+.4g} kg on the robot file's {file_total:.4g})")
