@@ -75,7 +75,13 @@ def sizing_options(loaded: LoadedProblem, paper_model: bool = False) -> SizingOp
 
 
 def with_unit(biped: BipedModel, catalog: Catalog, motor: str, gearhead: str, n_p: dict[str, float]) -> BipedModel:
-    """The biped with one catalog motor-gear unit on every joint, n_p per group, springs kept."""
+    """The biped with one catalog motor-gear unit on every joint, n_p per group, springs kept.
+
+    The robot model stays the problem's, so a robot whose link masses carry the units' masses
+    (``actuator_mount``) is refused: a candidate judged here on the problem's masses would get
+    another verdict than the same unit in ``run`` or ``optimize``.
+    """
+    refuse_unit_masses(biped)
     m = motor_from_catalog(catalog.motor(motor))
     g = gearhead_from_catalog(catalog.gearhead(gearhead))
     units = []
@@ -85,6 +91,19 @@ def with_unit(biped: BipedModel, catalog: Catalog, motor: str, gearhead: str, n_
                                                              damping=tr.damping, kind=tr.kind,
                                                              pull_direction=tr.pull_direction)))
     return dataclasses.replace(biped, units=tuple(units))
+
+
+def refuse_unit_masses(biped: BipedModel) -> None:
+    """Raise a :class:`~biped_ocp.errors.UserError` where the robot declares actuator mounts (see :func:`with_unit`)."""
+    from biped_ocp.errors import UserError
+
+    mounted = [j.name for j in biped.robot.description.joints if j.actuator_mount is not None]
+    if mounted:
+        raise UserError(f"robot {biped.robot.description.name}: joints {', '.join(mounted)} declare actuator_mount (the "
+                        "units' masses enter its dynamics); the sizing screen, size's confirmations, compare and unit "
+                        "sweeps judge candidate units on the problem's own link masses, so they refuse such a robot: "
+                        "size with a robot file without mounts (e.g. problems/robots/biobiped1.yaml), and run or "
+                        "optimize the chosen unit on the mounted robot")
 
 
 def confirm_units(
