@@ -57,6 +57,11 @@ def report_commands(out: Path) -> dict[str, list[str]]:
         "batch": ["batch", str(sweep), "--workers", "1", "--out", str(out / "batch")],
         "optimize": ["optimize", OCP, *TINY_OCP, "--out", str(out / "optimize")],
         "size-ocp": ["size", str(SIZING), *SIZING_TOY, "--ocp", "--out", str(out / "size-ocp")],
+        "codesign": ["optimize", str(PROBLEMS / "ocp_codesign_hopping.yaml"), "ocp.mesh.intervals=8", "ocp.continuation=[]",
+                     "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.resimulation.closed_loop_cycles=0",
+                     "contact.smoothing_m=3.0e-3", "contact.friction_velocity_m_per_s=0.3",
+                     "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
+                     "ocp.starts.from_store=false", "--out", str(out / "codesign")],
         "sensitivity": ["sensitivity", HOPPING, SHORT, "--cutoffs", "10", "--turnarounds", "20", "--no-convergence",
                         "--out", str(out / "sensitivity")],
     }
