@@ -215,7 +215,8 @@ def _voltage_for(ocp: PeriodicOcp, x: np.ndarray) -> np.ndarray:
     return np.clip(ke * w + r * tau / (z * kt), -0.9 * supply, 0.9 * supply)
 
 
-def running_template_guess(ocp: PeriodicOcp, penetration_m: float = 0.004) -> Guess:
+def running_template_guess(ocp: PeriodicOcp, penetration_m: float = 0.004, leg=None,
+                           timing: tuple[float, float] | None = None) -> Guess:
     """A template running gait at the target speed, from the robot's kinematics alone.
 
     The right leg's angles over the full cycle (stance on [t_f, T/2], swing until the next
@@ -227,6 +228,9 @@ def running_template_guess(ocp: PeriodicOcp, penetration_m: float = 0.004) -> Gu
     ballistic arc in flight. Motor states equal the joints (springs undeflected); voltages from
     :func:`_voltage_for`. The stance time is the time the foot's sweep under the hip takes at the
     target speed; the flight time 1.5 x its minimum.
+
+    ``leg``: another right-leg gait, ``leg(tau, t_f, t_s) -> ({group: angles [rad]}, in stance)``
+    (the retargeting's human angles); ``timing``: its (flight, stance) durations [s].
     """
     plant = ocp.plant
     lab = plant.x.labels
@@ -234,7 +238,7 @@ def running_template_guess(ocp: PeriodicOcp, penetration_m: float = 0.004) -> Gu
     v_target = float(np.mean(ocp.spec.running.speed_bounds))
     deg = np.radians
 
-    def leg(tau, t_f, t_s):
+    def template_leg(tau, t_f, t_s):
         half = t_f + t_s
         s = np.mod(tau - t_f, 2 * half)  # time since the right touchdown
         st = s <= t_s
@@ -244,6 +248,8 @@ def running_template_guess(ocp: PeriodicOcp, penetration_m: float = 0.004) -> Gu
         knee = deg(-15) - np.where(st, deg(20), deg(70)) * bump
         ankle = deg(-10) + np.where(st, deg(15) * bump, 0.0)
         return {"hip": hip, "knee": knee, "ankle": ankle}, st
+
+    leg = leg or template_leg
 
     def states(tau, t_f, t_s, with_v=True):
         half = t_f + t_s
@@ -280,6 +286,9 @@ def running_template_guess(ocp: PeriodicOcp, penetration_m: float = 0.004) -> Gu
             x[[lab.index(n.replace("theta[", "dtheta[", 1)) for n in (lab[i] for i in th)]] = rate[th]
         return x
 
+    if timing is not None:
+        return _running_blocks(ocp, *timing, lambda tau, a, b: states(np.asarray(tau, dtype=float), a, b),
+                               lambda tau, a, b: _voltage_for(ocp, states(np.asarray(tau, dtype=float), a, b)))
     # stance duration: the right foot's sweep under the hip at the target speed
     probe = np.linspace(0.2, 0.3, 2)
     t_f0, t_s0 = 0.1, 0.2

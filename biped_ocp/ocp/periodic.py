@@ -355,14 +355,19 @@ class PeriodicOcp:
                           description="epigraph s_j >= |U_j| [V]")
             nlp.cost("peak_voltage", ca.sum1(mult * s), ob.peak_voltage)
         if ob.tracking:
-            wrow = ca.repmat(pts.w, len(jn), 1)
-            err = pts.x[self.q_rows, :] - self._q_ref(pts.t)
-            nlp.cost("tracking", ca.sum1(mult * ca.sum2(wrow * err**2)), ob.tracking)
+            nlp.cost("tracking", self._tracking_cost(), ob.tracking)
         if ob.smoothness:
             du = (u - ca.horzcat(u[:, 1:], self._wrap_controls(u[:, :1]))) / supply
             nlp.cost("smoothness", ca.sum1(mult * ca.sum2(du**2)), ob.smoothness)
         if ob.clearance:
             nlp.cost("clearance", -self._clearance_epigraph(), ob.clearance)
+
+    def _tracking_cost(self) -> ca.MX:
+        """int |q - q_ref(t)|^2 dt over the cycle, summed over the actuated joints [rad^2 s]."""
+        pts = self.disc.points
+        wrow = ca.repmat(pts.w, len(self.jn), 1)
+        err = pts.x[self.q_rows, :] - self._q_ref(pts.t)
+        return ca.sum1(ca.DM(self.view.multiplicity) * ca.sum2(wrow * err**2))
 
     def _clearance_epigraph(self) -> ca.MX:
         """The clearance at mid-flight, exact: one variable h <= the height of every contact point at the

@@ -50,7 +50,8 @@ def elastic_diagnosis(ocp: PeriodicOcp, warm: SolveResult) -> ElasticDiagnosis:
 def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
               pipeline_result: PipelineResult | None = None, resim: bool = True,
               check: Callable[[str], None] | None = None,
-              warm: tuple[dict, str] | None = None, cold_fallback: bool = True) -> OcpOutcome:
+              warm: tuple[dict, str] | None = None, cold_fallback: bool = True,
+              with_pipeline: bool = True) -> OcpOutcome:
     """Solve the problem's ``ocp`` section.
 
     Parameters
@@ -72,6 +73,10 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     cold_fallback : bool
         With ``warm``: where the warm-started solve fails, solve cold as well (False: the failure is
         the result, its cost bounded by the one solve).
+    with_pipeline : bool
+        Run the pipeline on the problem's reference first (for the guess and the record) when
+        ``pipeline_result`` is not given; False: not at all (a guess that does not need it, e.g. the
+        retargeting's).
     """
     from biped_ocp.errors import UserError
 
@@ -87,7 +92,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     compiled_before = biped.cache.compile_s + TRANSCRIBED.compile_s()
     reference = build_reference(loaded, biped)
     t0 = _time.perf_counter()
-    if pipeline_result is None:
+    if pipeline_result is None and with_pipeline:
         pipeline_result = run_pipeline(loaded, biped, reference)
     pipeline_s = _time.perf_counter() - t0
     t0 = _time.perf_counter()

@@ -192,6 +192,10 @@ class RunningOcp(PeriodicOcp):
 
 def ocp_class(spec) -> type[PeriodicOcp]:
     """The OCP class of a problem's ``ocp`` section: running (a ``running`` section) or hopping."""
+    if spec.retarget is not None:
+        from biped_ocp.ocp.retarget import RetargetOcp
+
+        return RetargetOcp
     return RunningOcp if spec.running is not None else PeriodicOcp
 
 
@@ -203,4 +207,6 @@ def initial_guess(ocp: PeriodicOcp, pipeline_result, cycle_s: float):
         return pipeline_guess(ocp, pipeline_result, cycle_s)
     if ocp.spec.running.guess == "pipeline":
         return running_pipeline_guess(ocp, pipeline_result, cycle_s)
+    if hasattr(ocp, "human_guess"):  # the retargeting: the human's angles on the template gait
+        return ocp.human_guess()
     return running_template_guess(ocp)

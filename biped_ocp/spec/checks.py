@@ -109,9 +109,16 @@ def _check_reference(loaded: "LoadedProblem") -> Problem:
 
 def _check_ocp_design(loaded: "LoadedProblem") -> Problem:
     ocp = loaded.problem.ocp
-    if ocp is None or ocp.design is None:
+    if ocp is None:
         return []
-    return [(("ocp", "design", *loc), msg) for loc, msg in ocp.design.group_problems(_groups(loaded))]
+    out = [] if ocp.design is None else \
+        [(("ocp", "design", *loc), msg) for loc, msg in ocp.design.group_problems(_groups(loaded))]
+    if ocp.retarget is not None:
+        out += [(("ocp", "retarget", *loc), msg) for loc, msg in ocp.retarget.group_problems(_groups(loaded))]
+        if not isinstance(loaded.problem.reference, RunningReference):
+            out.append((("reference", "kind"), f"value {loaded.problem.reference.kind!r}: ocp.retarget retargets a "
+                        "gait file; allowed: 'running'"))
+    return out
 
 
 CHECKS = (_check_robot, _check_groups, _check_sampling, _check_reference, _check_ocp_design)

@@ -484,7 +484,7 @@ class Running(Frozen):
     @model_validator(mode="after")
     def _speed(self) -> "Running":
         lo, hi = self.min_speed_m_per_s, self.max_speed_m_per_s
-        if self.speed_m_per_s is None and (lo is None or hi is None):
+        if self.speed_m_per_s is None and (lo is None) != (hi is None):
             raise FieldProblems([(("speed_m_per_s",), "missing; allowed: speed_m_per_s, or both "
                                   "min_speed_m_per_s and max_speed_m_per_s")])
         if self.speed_m_per_s is not None and (lo is not None or hi is not None):
@@ -496,11 +496,79 @@ class Running(Frozen):
         return self
 
     @property
+    def speed_given(self) -> bool:
+        """A speed or both speed bounds are set (else the retargeting derives it: ``ocp.retarget``)."""
+        return self.speed_m_per_s is not None or self.min_speed_m_per_s is not None
+
+    @property
     def speed_bounds(self) -> tuple[float, float]:
         """(lower, upper) average speed [m/s]."""
         if self.speed_m_per_s is not None:
             return self.speed_m_per_s, self.speed_m_per_s
         return self.min_speed_m_per_s, self.max_speed_m_per_s
+
+
+class Retarget(Frozen):
+    """Retargeting of a human running cycle (the problem's ``reference.file``) onto the robot.
+
+    The OCP finds the periodic running motion of the robot (``running``: half cycle, legs swapped)
+    closest to the human's joint angles: the objective's ``tracking`` term becomes the weighted mean
+    square distance over the cycle, sum_g w_g mean_t (q_j - q_human,j)^2 [deg^2] over the joints j of
+    each group g, with the human cycle aligned by its events (the human's foot strike at the robot's
+    touch-down, its toe-off at the robot's lift-off, linear in time between them), so the robot may
+    keep its own flight and stance times. The task: the speed and cycle time below (both fixed), the
+    problem's flight, stance and peak-GRF groups and a bounded touch-down (``max_touchdown_speed_m_per_s``).
+
+    Attributes
+    ----------
+    human_speed_m_per_s : float
+        The human's running speed in the gait file [m/s].
+    scaling : {"same_cycle", "froude"}
+        ``same_cycle``: the robot runs at the human's speed and cycle time (``reference.cycle_s``);
+        ``froude``: at the human's Froude number, speed and cycle scaled by sqrt(L_robot / L_human)
+        (L_robot the robot's leg length, hip to sole when standing straight).
+    human_leg_length_m : float, optional
+        The human's leg length (greater trochanter to floor) [m]; needed by ``froude``.
+    toe_off_pct : float, optional
+        The human's toe-off [% of the cycle from foot strike]; default: where the file's vertical GRF
+        column falls to zero, else :data:`DEFAULT_TOE_OFF_PCT`.
+    weights : dict of str -> float
+        Joint group -> weight of its mean square distance [1/deg^2]; groups not named weigh 1.
+    max_touchdown_speed_m_per_s : float
+        Largest downward speed of any contact point of the landing foot at touch-down [m/s]
+        (constraint group ``touchdown_speed``).
+    """
+
+    human_speed_m_per_s: _Speed
+    scaling: Literal["same_cycle", "froude"] = "same_cycle"
+    human_leg_length_m: _in(0.2, 2.0) | None = None
+    toe_off_pct: _in(5.0, 49.0) | None = None
+    weights: dict[str, _Weight] = Field(default_factory=dict)
+    max_touchdown_speed_m_per_s: _in(0.0, 10.0, open_low=True) = 0.3
+
+    @model_validator(mode="after")
+    def _leg(self) -> "Retarget":
+        if self.scaling == "froude" and self.human_leg_length_m is None:
+            raise FieldProblems([(("human_leg_length_m",), "missing: the Froude scaling needs the human's leg "
+                                  "length; allowed: a length in m, or scaling 'same_cycle'")])
+        return self
+
+    def group_problems(self, groups: list[str]) -> list[tuple[tuple, str]]:
+        """(field path, message) for every weight whose group is not one of the robot's ``groups``."""
+        import difflib
+
+        out = []
+        for g in self.weights:
+            if g not in groups:
+                close = difflib.get_close_matches(g, groups, n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                out.append((("weights", g), f"{g!r} is not a joint group of the robot{hint}; allowed: {groups}"))
+        return out
+
+
+#: The human toe-off [% of the cycle] when neither ``ocp.retarget.toe_off_pct`` nor a vertical GRF column
+#: gives it: the BMC-RIC runners' duty factor at 2.5 m/s (38.2-40.5 %, see the shipped gait README).
+DEFAULT_TOE_OFF_PCT = 39.0
 
 
 class DesignRange(Frozen):
@@ -672,6 +740,9 @@ class Ocp(Frozen):
         half a cycle with the legs swapped at its end (needs ``running``).
     running : Running, optional
         Periodic running at a target speed (absent: hopping).
+    retarget : Retarget, optional
+        Retarget the reference's human running cycle onto the robot (needs ``running``; derives its
+        speed and the cycle time).
     anchor : {"liftoff", "reference"}
         Phase anchor: t = 0 at the start of the flight phase, or at t = 0 of the reference cycle
         (tracking problems; needs a fixed cycle).
@@ -703,6 +774,7 @@ class Ocp(Frozen):
     resimulation: Resimulation = Resimulation()
     design: Design | None = None
     running: Running | None = None
+    retarget: Retarget | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> "Ocp":
@@ -727,7 +799,8 @@ class Ocp(Frozen):
             out.append((("objective", "clearance"), f"value {self.objective.clearance}: the clearance is measured at "
                         "mid-flight, and the problem has no flight phase; allowed: 0, or constraints.flight_time "
                         "enabled"))
-        if self.objective.tracking > 0 and self.anchor != "reference":
+        out.extend(self._retarget_problems())
+        if self.objective.tracking > 0 and self.anchor != "reference" and self.retarget is None:
             out.append((("objective", "tracking"), f"value {self.objective.tracking}: a tracking term needs the "
                         "reference's time; allowed: 0, or anchor 'reference'"))
         if c.tracking_tolerance.enabled and self.anchor != "reference":
@@ -747,3 +820,24 @@ class Ocp(Frozen):
         if out:
             raise FieldProblems(out)
         return self
+
+    def _retarget_problems(self) -> list[tuple[tuple, str]]:
+        """The retargeting's needs: a running section whose speed it derives, no fixed cycle, a tracking weight."""
+        run, out = self.running, []
+        if self.retarget is None:
+            if run is not None and not run.speed_given:
+                out.append((("running", "speed_m_per_s"), "missing; allowed: speed_m_per_s, or both "
+                            "min_speed_m_per_s and max_speed_m_per_s (or an ocp.retarget section, which derives it)"))
+            return out
+        if run is None:
+            out.append((("retarget",), "retargeting finds a running motion; allowed: with an ocp.running section"))
+        elif run.speed_given:
+            out.append((("running", "speed_m_per_s"), "given with ocp.retarget, which derives the speed from "
+                        "retarget.human_speed_m_per_s and retarget.scaling; allowed: unset"))
+        if self.cycle.duration_s is not None:
+            out.append((("cycle", "duration_s"), f"value {self.cycle.duration_s}: ocp.retarget derives the cycle "
+                        "time from reference.cycle_s and retarget.scaling; allowed: unset"))
+        if self.objective.tracking <= 0:
+            out.append((("objective", "tracking"), f"value {self.objective.tracking}: the retargeting's objective "
+                        "is the distance to the human angles; allowed: a weight > 0"))
+        return out
