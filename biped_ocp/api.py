@@ -696,3 +696,173 @@ def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[floa
         with progress.stage(f"sensitivity report: {folder}"):
             report = write_sensitivity_report(study, folder)
     return SensitivityOutcome(study=study, report=report)
+
+
+# ------------------------------------------------------------------------------------------ retargeting
+
+
+@dataclass(frozen=True)
+class RetargetOutcome:
+    """What ``biped-ocp retarget`` produced (see :func:`retarget`).
+
+    Attributes
+    ----------
+    status : {"ok", "no motion found", "implausible"}
+        ``ok``: the OCP solved, its re-simulations reproduce it and the pipeline on the retargeted
+        reference is ok; ``no motion found``: no running motion within the task and the units' limits
+        (``reason`` names the binding constraint groups); ``implausible``: a re-simulation or the pipeline
+        is not a result.
+    reason : str
+        One paragraph (the figures for ``ok``).
+    source : Path
+        The human gait file.
+    task : biped_ocp.ocp.retarget.RetargetTask
+    ocp : biped_ocp.ocp.outcome.OcpOutcome
+    cycle : biped_ocp.ocp.retarget_gait.RetargetedCycle or None
+    gait : Path or None
+        The retargeted gait file (None when no motion was found).
+    pipeline : PipelineOutcome or None
+        The pipeline's run on the retargeted reference.
+    reproduction : list
+        Its reproduction table's rows (:mod:`biped_ocp.reproduction`).
+    reproduction_html : str
+    report : Path or None
+    wall_time_s : float
+        The retargeting's wall time (model, OCP, re-simulations; not the pipeline) [s].
+    pipeline_s : float
+    """
+
+    status: str
+    reason: str
+    source: Path
+    task: Any
+    ocp: Any
+    cycle: Any = None
+    gait: Path | None = None
+    pipeline: PipelineOutcome | None = None
+    reproduction: tuple = ()
+    reproduction_html: str = ""
+    report: Path | None = None
+    wall_time_s: float = 0.0
+    pipeline_s: float = 0.0
+
+    def pipeline_summary(self) -> dict:
+        """The pipeline's figures on the retargeted reference (step 3, the elastic robot)."""
+        from biped_ocp.reproduction import row_label, row_verdict
+
+        p = self.pipeline
+        m = p.metrics
+        peak = max((f.elastic.peak_grf_z_bw or 0.0) for f in m.feet.values())
+        humps = [h for f in m.feet.values() for h in f.elastic.humps_per_stance]
+        volts = max(j.peak_abs_voltage_cmd_v for j in m.joints.values())
+        line = (f"status {p.verdicts.status}, design {p.verdicts.design}; step 3: peak GRF {peak:.2f} BW, humps per "
+                f"stance {humps}, highest peak |U_cmd| {volts:.2f} V of {m.supply_voltage_v:g} V")
+        return {"status": p.verdicts.status, "design": p.verdicts.design, "peak_grf_bw": peak,
+                "humps_per_stance": humps, "peak_voltage_cmd_v": volts, "line": line,
+                "reproduction": [{"statement": r.statement, "measured": r.measured, "verdict": row_verdict(r),
+                                  "label": row_label(r)} for r in self.reproduction]}
+
+
+def _binding_groups(ocp_outcome: Any) -> str:
+    """The constraint groups a failed retargeting could not keep: the elastic diagnosis's, else the violated."""
+    what = {g.name: g.description for g in ocp_outcome.solve.groups}
+    if ocp_outcome.elastic is not None and ocp_outcome.elastic.nonzero():
+        named = sorted(ocp_outcome.elastic.nonzero().items(), key=lambda kv: -kv[1])
+        return "; ".join(f"{k} ({what.get(k, '')}, slack {v:.3g})" for k, v in named)
+    bad = ocp_outcome.solve.violated(1e-6)
+    return "; ".join(f"{g.name} ({g.description}, by {g.max_violation:.3g} at {g.where})" for g in bad) or \
+        f"none named (IPOPT: {ocp_outcome.solve.status})"
+
+
+def _pipeline_on(loaded: LoadedProblem, gait: Path, task: Any, out: Path) -> tuple[PipelineOutcome, Path]:
+    """The paper's pipeline on the retargeted gait file, at its cycle time and speed (``biped-ocp run``)."""
+    over = [*loaded.overrides, f"reference.file={gait.resolve()}", f"reference.cycle_s={task.cycle_s!r}",
+            "reference.clip_to_range=false", f"motion.initial_speed_m_per_s={task.speed_m_per_s!r}"]
+    replay = load(loaded.path, over)
+    done = run(replay, out_dir=out, animation=False)
+    return done.outcome, done.report
+
+
+def retarget(loaded: LoadedProblem, out_dir: str | Path | None = None, with_pipeline: bool = True) -> RetargetOutcome:
+    """Retarget the problem's human gait file onto its robot (``ocp.retarget``) and run the pipeline on it.
+
+    Solves the retargeting OCP (:mod:`biped_ocp.ocp.retarget`), writes the retargeted gait file of the
+    shipped form with its provenance (``<gait stem>_retargeted.csv`` and ``.meta.json``), the OCP report
+    (``ocp/``), the pipeline's run on the retargeted reference (``pipeline/``) and the page
+    (``index.html``, ``summary.json``) into ``out_dir`` (default ``report_dir(loaded) / "retarget"``).
+    No running motion within the task and limits is an outcome ``no motion found`` naming the binding
+    constraint groups, not an exception.
+    """
+    import time
+    from dataclasses import replace
+
+    from biped_ocp.ocp.retarget import resolve_retarget
+    from biped_ocp.ocp.run import solve_ocp
+    from biped_ocp.paths import DATA_DIR
+    from biped_ocp.pipeline.run import build_reference
+    from biped_ocp.report.ocp_report import write_ocp_report
+    from biped_ocp.report.retarget_report import write_retarget_page
+    from biped_ocp.report.staging import StagedReport
+
+    folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "retarget"
+    ref_file = loaded.problem.reference.file
+    source = loaded.resolve(ref_file) if ref_file else DATA_DIR / "gait" / "running_mean_cycle.csv"
+    stem = f"{source.stem}_retargeted"
+    subfolders = ("ocp", "pipeline")
+    with StagedReport(folder, "retarget", keep=subfolders) as staged:  # checks the folder before any work
+        t0 = time.perf_counter()
+        biped = model(loaded)
+        reference = build_reference(loaded, biped)
+        resolved, task = resolve_retarget(loaded, biped, reference)
+        outcome = solve_ocp(resolved, biped, resim=True, with_pipeline=False)
+        wall = time.perf_counter() - t0
+        write_ocp_report(outcome, folder / "ocp")
+        gait = cycle = None
+        if outcome.success:
+            cycle, gait = _write_retargeted(loaded, biped, reference, outcome, task, source, staged.folder, stem)
+        staged.commit()  # the gait file in place before the pipeline reads it
+    if not outcome.success:
+        rt = RetargetOutcome("no motion found", "no running motion within the ratings was found (" + task.line()
+                             + "); binding: " + _binding_groups(outcome), source, task, outcome, wall_time_s=wall)
+    else:
+        rt = _retargeted(loaded, outcome, task, source, folder, folder / gait.name, cycle, wall, with_pipeline)
+    own = (*subfolders, f"{stem}.csv", f"{stem}.meta.json")
+    with StagedReport(folder, "retarget", keep=own) as staged:
+        write_retarget_page(rt, staged.folder)
+        return replace(rt, report=staged.commit())
+
+
+def _write_retargeted(loaded, biped, reference, outcome, task, source, folder, stem):
+    """The retargeted cycle and its gait file (with provenance) written into ``folder``."""
+    from biped_ocp.ocp.retarget_gait import provenance, retargeted_cycle, write_gait
+
+    cycle = retargeted_cycle(task, reference, biped, outcome)
+    meta = provenance(source, task, cycle, outcome.metrics, loaded.problem.name, loaded.problem.robot.name)
+    return cycle, write_gait(folder, stem, cycle, meta)
+
+
+def _retargeted(loaded, outcome, task, source, folder, gait, cycle, wall, with_pipeline) -> RetargetOutcome:
+    """The outcome of a solved retargeting: the pipeline run on its gait file, the status."""
+    import time
+
+    from biped_ocp.reproduction import reproduction_html, reproduction_rows
+
+    pipe, rows, rows_html, pipe_s = None, (), "", 0.0
+    if with_pipeline:
+        t0 = time.perf_counter()
+        pipe, _ = _pipeline_on(loaded, gait, task, folder / "pipeline")
+        pipe_s = time.perf_counter() - t0
+        rows = tuple(reproduction_rows(pipe.result, pipe.metrics, pipe.verdicts))
+        rows_html = reproduction_html(pipe.result, pipe.biped, pipe.metrics, pipe.verdicts)
+    m = outcome.metrics
+    changes = ", ".join(f"{g} {c['rms']:.1f}" for g, c in cycle.changes_deg.items())
+    reason = (f"{m.gait.average_speed_m_per_s:.3f} m/s, cycle {m.cycle_time_s:.4f} s, flight "
+              f"{m.gait.flight_time_per_step_s * 1e3:.0f} ms per step, peak GRF {m.peak_grf_bw:.2f} BW; RMS distance to "
+              f"the human [deg]: {changes}")
+    bad = [] if outcome.verdict == "ok" else [f"the OCP's re-simulation: {outcome.verdict}"]
+    if pipe is not None and pipe.verdicts.status != "ok":
+        bad.append(f"the pipeline on it: {pipe.verdicts.status} ({pipe.verdicts.status_reason})")
+    status = "ok" if not bad else "implausible"
+    reason = reason if not bad else reason + "; not a result: " + "; ".join(bad)
+    return RetargetOutcome(status, reason, source, task, outcome, cycle, gait, pipe, rows, rows_html,
+                           wall_time_s=wall, pipeline_s=pipe_s)

@@ -60,10 +60,12 @@ KINDS = {
     "ocp_shortlist": "an OCP unit shortlist (biped-ocp ocp-shortlist)",
     "sensitivity": "a sensitivity study (biped-ocp sensitivity)",
     "batch": "a batch sweep folder (biped-ocp batch)",
+    "retarget": "a retargeting report (biped-ocp retarget)",
 }
 #: The command that usually writes each kind (recorded when the writer is not told).
 COMMANDS = {"pipeline": "run", "sizing": "size", "compare": "compare", "ocp": "optimize",
-            "ocp_shortlist": "ocp-shortlist", "sensitivity": "sensitivity", "batch": "batch"}
+            "ocp_shortlist": "ocp-shortlist", "sensitivity": "sensitivity", "batch": "batch",
+            "retarget": "retarget"}
 
 #: The subfolder of a run report each kind writes into by default.
 SUBFOLDERS = {"sizing": "sizing", "compare": "compare", "ocp": "ocp", "ocp_shortlist": "ocp_shortlist",
