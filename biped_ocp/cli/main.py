@@ -84,6 +84,7 @@ def _register(argv: list[str] | None = None) -> None:
         compare_cmd,  # noqa: F401
         ocp_cmd,  # noqa: F401
         problem_cmd,  # noqa: F401
+        retarget_cmd,  # noqa: F401
         schema_cmd,  # noqa: F401
         sensitivity_cmd,  # noqa: F401
         shortlist_cmd,  # noqa: F401

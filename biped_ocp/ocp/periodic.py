@@ -308,7 +308,7 @@ class PeriodicOcp:
                           relax="lower", description=f"stance phase >= {c.stance_time.min_s * 1e3:g} ms [s]")
         if c.stance_contact.enabled:
             w = self.biped.weight
-            stance = list(np.nonzero(pts.interval >= n_f)[0])
+            stance = self._stance_contact_points()
             fz = self.outs["grf"][2::3, :]
             total = ca.sum1(ca.repmat(ca.DM(self.view.foot_multiplicity), 1, pts.count) * fz)
             nlp.constrain("stance_contact", total[:, stance], lb=c.stance_contact.min_bw * w, scale=w,
@@ -338,7 +338,7 @@ class PeriodicOcp:
     # ------------------------------------------------------------------ objective
     def _costs(self) -> None:
         """The weighted cost terms (and the peak-voltage epigraph variables)."""
-        ob, nlp, view, pts, u, jn = self.spec.objective, self.nlp, self.view, self.disc.points, self.u, self.jn
+        ob, nlp, view, u, jn = self.spec.objective, self.nlp, self.view, self.u, self.jn
         supply = self.supply
         mult = ca.DM(view.multiplicity)
         self.cost_exprs = {name: ca.sum1(mult * self._cycle_sum(self.at(f"weighted_{name}")))
@@ -368,6 +368,10 @@ class PeriodicOcp:
         wrow = ca.repmat(pts.w, len(self.jn), 1)
         err = pts.x[self.q_rows, :] - self._q_ref(pts.t)
         return ca.sum1(ca.DM(self.view.multiplicity) * ca.sum2(wrow * err**2))
+
+    def _stance_contact_points(self) -> list[int]:
+        """The points at which ``stance_contact`` holds: every point of the stance phase."""
+        return list(np.nonzero(self.disc.points.interval >= self.n_flight)[0])
 
     def _clearance_epigraph(self) -> ca.MX:
         """The clearance at mid-flight, exact: one variable h <= the height of every contact point at the
