@@ -102,7 +102,7 @@ ocp:
     peak_grf: {enabled: true, max_bw: 4.0}
   objective: {tracking: 1.0, positive_work: 0.1, joule_losses: 0.01}
   continuation:
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5, intervals: 30}
+    - {intervals: 30}
   starts: {from_store: false}
   solver: {max_iter: 1500, tol: 1.0e-6, mumps_pivot_order: 0, mesh_start_mu_init: 1.0e-3, max_wall_time_s: 600.0}
   resimulation: {closed_loop_cycles: 5, closed_loop_joint_tolerance_deg: 5.0, closed_loop_base_tolerance_m: 0.05}
