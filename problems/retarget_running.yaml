@@ -11,7 +11,11 @@
 #   small electrical-energy term that makes the motor voltages well posed;
 # - the task: 2.1 m/s and 0.8621 s fixed (retarget.scaling same_cycle), a flight phase of at least
 #   40 ms, the landing foot's contact points descending at most 0.3 m/s at touch-down, peak vertical
-#   GRF <= 4 BW, |U| <= 24 V, the joint ranges, the swing foot >= 1 cm above the ground in stance.
+#   GRF <= 4 BW, |U| <= 24 V, the joint ranges, the swing foot >= 1 cm above the ground in stance,
+#   and the stance foot on the ground all through the stance phase (stance_contact: without it the
+#   30-interval optimum bounced, 245 ms of flight per step, measured; its 0.002 BW is a 0.1 mm
+#   penetration, reachable within the first collocation point at the touch-down bound: 0.02 BW
+#   needs 0.45 mm, more than 0.3 m/s allows on the 80-interval mesh).
 description: "BioBiped1 running retargeted from human joint angles: the periodic running closest to the gait file at the human's speed and cycle, touch-down <= 0.3 m/s, peak GRF <= 4 BW, |U| <= 24 V"
 robot: robots/biobiped1.yaml
 motion:

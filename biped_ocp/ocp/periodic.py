@@ -308,7 +308,7 @@ class PeriodicOcp:
                           relax="lower", description=f"stance phase >= {c.stance_time.min_s * 1e3:g} ms [s]")
         if c.stance_contact.enabled:
             w = self.biped.weight
-            stance = self._stance_contact_points()
+            stance = list(np.nonzero(pts.interval >= n_f)[0])
             fz = self.outs["grf"][2::3, :]
             total = ca.sum1(ca.repmat(ca.DM(self.view.foot_multiplicity), 1, pts.count) * fz)
             nlp.constrain("stance_contact", total[:, stance], lb=c.stance_contact.min_bw * w, scale=w,
@@ -368,10 +368,6 @@ class PeriodicOcp:
         wrow = ca.repmat(pts.w, len(self.jn), 1)
         err = pts.x[self.q_rows, :] - self._q_ref(pts.t)
         return ca.sum1(ca.DM(self.view.multiplicity) * ca.sum2(wrow * err**2))
-
-    def _stance_contact_points(self) -> list[int]:
-        """The points at which ``stance_contact`` holds: every point of the stance phase."""
-        return list(np.nonzero(self.disc.points.interval >= self.n_flight)[0])
 
     def _clearance_epigraph(self) -> ca.MX:
         """The clearance at mid-flight, exact: one variable h <= the height of every contact point at the

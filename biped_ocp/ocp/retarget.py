@@ -13,9 +13,9 @@ The running OCP (:class:`~.running.RunningOcp`: half a cycle, legs swapped at T 
   flight and stance times);
 - the constraint group ``touchdown_speed``: every contact point of the landing foot comes down at
   most ``max_touchdown_speed_m_per_s`` at the touch-down node (with ``peak_grf``: a bounded impact);
-- ``stance_contact`` (if enabled) holds from the stance's second interval to its last but one: the
-  foot lands in the first and lifts off in the last, so the robot's stance is the phase, not a bounce
-  inside it.
+- with ``stance_contact`` the robot's stance is the stance phase, not a bounce inside it (a small
+  ``min_bw``: at a sharp contact the support at the phase's first and last points needs a
+  penetration reached within a fraction of an interval, at a landing speed the touch-down bound allows).
 """
 
 from __future__ import annotations
@@ -198,15 +198,6 @@ class RetargetOcp(RunningOcp):
         return ca.dot(ca.DM(self.joint_weights()), per_joint)
 
     # ------------------------------------------------------------------ the touch-down
-    def _stance_contact_points(self) -> list[int]:
-        """The stance phase but its first and last interval: the foot lands within the first interval and
-        lifts off within the last (at a sharp contact, support at the phase boundaries' points would need
-        a sub-millimetre penetration reached within a fraction of an interval, faster than the bounded
-        touch-down allows)."""
-        iv = self.disc.points.interval
-        n = self.spec.mesh.intervals
-        return list(np.nonzero((iv > self.n_flight) & (iv < n - 1))[0])
-
     def _phase_constraints(self, nlp, outs: dict, frames: list) -> None:
         super()._phase_constraints(nlp, outs, frames)
         self._touchdown_group(nlp, frames)
