@@ -22,7 +22,8 @@ from biped_ocp.reference.gait import load_gait_csv
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEM = ROOT / "problems" / "retarget_running.yaml"
 GAIT = ROOT / "biped_ocp" / "data" / "gait"
-N = 12  # intervals per half cycle: a coarse, cheap retargeting (not mesh-resolved: re-simulations depart)
+N = 30  # intervals per half cycle: a coarse, cheap retargeting (not mesh-resolved: re-simulations depart;
+#        12 intervals end infeasible, stance_contact)
 COARSE = [f"ocp.mesh.intervals={N}", "ocp.continuation=[]", "ocp.resimulation.closed_loop_cycles=0"]
 
 
