@@ -5,6 +5,9 @@
 # are the shipped BMC-RIC mean cycle (the paper's data are not public), toe-off from its GRF column.
 # Robot, Table I units (no ratings: the design verdict is "not rated"), springs, contact and the
 # pipeline's settings as in ocp_running.yaml (the pipeline then replays the retargeted angles).
+# Measured (80 intervals; README "Known limitations"): solved, peak GRF at the 4 BW bound, 191 ms of
+# flight per step, RMS distance hip 8.1 / knee 7.2 / ankle 1.1 deg; the voltages at 24 V leave the
+# closed loop no headroom (status implausible), and the pipeline on the retargeted file lands at 13 BW.
 # The OCP: ocp_running's half-cycle running with
 # - the objective: the weighted mean square distance to the human angles over the cycle [deg^2],
 #   the human cycle aligned by its events (foot strike at touch-down, toe-off at lift-off), plus a
