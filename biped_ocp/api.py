@@ -776,8 +776,10 @@ def _binding_groups(ocp_outcome: Any) -> str:
 
 def _pipeline_on(loaded: LoadedProblem, gait: Path, task: Any, out: Path) -> tuple[PipelineOutcome, Path]:
     """The paper's pipeline on the retargeted gait file, at its cycle time and speed (``biped-ocp run``)."""
-    over = [*loaded.overrides, f"reference.file={gait.resolve()}", f"reference.cycle_s={task.cycle_s!r}",
-            "reference.clip_to_range=false", f"motion.initial_speed_m_per_s={task.speed_m_per_s!r}"]
+    own = {"reference.file": str(gait.resolve()), "reference.cycle_s": repr(task.cycle_s),
+           "reference.clip_to_range": "false", "motion.initial_speed_m_per_s": repr(task.speed_m_per_s)}
+    kept = [o for o in loaded.overrides if o.partition("=")[0].strip() not in own]
+    over = [*kept, *(f"{k}={v}" for k, v in own.items())]
     replay = load(loaded.path, over)
     done = run(replay, out_dir=out, animation=False)
     return done.outcome, done.report
