@@ -132,8 +132,9 @@ RULES: dict[str, Rule] = {
     "biped-ocp batch problems/sweeps/hopping_units_pipeline.yaml --workers 2": Rule(
         cheap=("--out", "batch"), cheap_replace=(("problems/sweeps/hopping_units_pipeline.yaml", TINY_SWEEP),)),
     # a coarse retargeting (30 intervals, no continuation, no closed loop, no pipeline), its open-loop
-    # re-simulation's tolerances lifted (the coarse mesh does not resolve it: the test checks the command)
-    "biped-ocp retarget biped_ocp/data/gait/running_mean_cycle.csv": Rule(cheap=(
+    # re-simulation's tolerances lifted (the coarse mesh does not resolve it: the test checks the command);
+    # as written the optimum's closed loop departs (README "Known limitations"): implausible, exit 1
+    "biped-ocp retarget biped_ocp/data/gait/running_mean_cycle.csv": Rule(exit_code=1, cheap_exit=0, cheap=(
         "ocp.mesh.intervals=30", "ocp.continuation=[]", "ocp.resimulation.closed_loop_cycles=0",
         "ocp.resimulation.joint_tolerance_deg=90", "ocp.resimulation.base_tolerance_m=1.0",
         "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0", "--no-pipeline",
