@@ -119,8 +119,9 @@ RULES: dict[str, Rule] = {
         "--out", "sensitivity")),
     "biped-ocp optimize problems/ocp_hopping.yaml": Rule(cheap=(
         "ocp.mesh.intervals=16", *TINY_OCP, *SOFT_OCP, "--out", "optimize")),
-    # solved, design "not rated" (Table I units): 0
-    "biped-ocp optimize problems/ocp_running.yaml": Rule(cheap=(
+    # as written: the final stage at its 1500-iteration cap (measured; README Known limitations): 1; the cheap
+    # variant solves, design "not rated" (Table I units): 0
+    "biped-ocp optimize problems/ocp_running.yaml": Rule(exit_code=1, cheap_exit=0, cheap=(
         "ocp.mesh.intervals=8", *TINY_OCP, "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
         "--out", "optimize")),
     # as written (measured: status ok, about 5 minutes) and the cheap variant (8 intervals, tolerances lifted): 0
