@@ -530,17 +530,13 @@ def optimize(loaded: LoadedProblem, biped: BipedModel | None = None, resimulate:
     from biped_ocp.ocp.run import REFINE_MU_INIT, refine_mesh, solve_ocp
     from biped_ocp.report.ocp_report import write_ocp_report
 
-    if check_mesh and loaded.problem.ocp is not None and loaded.problem.ocp.design is not None:
-        from biped_ocp.errors import UserError
-
-        raise UserError(f"{loaded.path}: --check-mesh re-solves the optimum of a fixed design; this problem has an "
-                        "'ocp.design' section (co-design): allowed only for a problem without one")
     folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "ocp"
     if write_report:
         check_output(folder, "ocp")
     biped = biped or model(loaded)
-    outcome = solve_ocp(loaded, biped, resim=resimulate)
-    if check_mesh and outcome.success:
+    codesign = loaded.problem.ocp is not None and loaded.problem.ocp.design is not None
+    outcome = solve_ocp(loaded, biped, resim=resimulate, check_mesh=check_mesh and codesign)
+    if check_mesh and outcome.success and not codesign:  # a co-design checks its chosen design's mesh itself
         outcome = replace(outcome, mesh_check=refine_mesh(loaded, biped, outcome, mu_init=REFINE_MU_INIT)[0])
     if write_report:
         with progress.stage(f"OCP report: {folder}"):

@@ -723,7 +723,7 @@ def test_check_mesh_re_solves_the_optimum_on_twice_the_intervals(tmp_path, capsy
     stated in the report next to the peak-voltage table. Within ocp.mesh.check (here loosened) the check
     holds and the verdict is the solve's own; beyond it (the default tolerances, on 8 intervals) the verdict
     is implausible, exit 1. Without the flag the report says the peak voltages were not checked on a finer
-    mesh. A co-design problem is refused with a one-line error (exit 2) before anything is solved."""
+    mesh."""
     import json
 
     from biped_ocp.cli.main import main
@@ -758,9 +758,27 @@ def test_check_mesh_re_solves_the_optimum_on_twice_the_intervals(tmp_path, capsy
     assert "mesh check" not in capsys.readouterr().out
     assert json.loads((tmp_path / "plain" / "summary.json").read_text())["mesh_check"] is None
     assert "not checked on a finer mesh" in (tmp_path / "plain" / "index.html").read_text()
-    code = run(["optimize", "problems/ocp_codesign_hopping.yaml", "--check-mesh", "--out", str(tmp_path / "cd")])
-    err = capsys.readouterr().err
-    assert code == 2 and "--check-mesh" in err and "ocp.design" in err, err
+
+
+
+def test_a_codesign_checks_its_chosen_design_on_twice_the_mesh(tmp_path, capsys):
+    """--check-mesh on a co-design problem: the chosen design's optimum re-solved on twice the intervals,
+    its mesh check in the summary (8 -> 16 intervals here)."""
+    import json
+
+    from biped_ocp.cli.main import main
+
+    cheap = ["ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
+             "ocp.resimulation.closed_loop_cycles=0", "contact.smoothing_m=3.0e-3", "contact.friction_velocity_m_per_s=0.3",
+             "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
+             "ocp.mesh.check={objective: 1.0, peak: 1.0}"]
+    with pytest.raises(SystemExit) as exc:
+        main(["optimize", "problems/ocp_codesign_hopping.yaml", *cheap, "--check-mesh", "--out", str(tmp_path / "cd")])
+    out = capsys.readouterr().out
+    summary = json.loads((tmp_path / "cd" / "summary.json").read_text())
+    assert summary["mesh_check"]["intervals"] == [8, 16], summary["mesh_check"]
+    assert "co-design: baseline" in out and "mesh check" in out, out
+    assert exc.value.code == (0 if summary["status"] == "ok" else 1)
 
 
 def test_a_fixed_cycle_with_a_flight_phase_is_imposed():

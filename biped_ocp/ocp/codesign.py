@@ -54,7 +54,7 @@ from biped_ocp.ocp.nlp import WARM_START_OPTIONS, SolveResult
 from biped_ocp.ocp.outcome import OcpOutcome, OcpTiming
 from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.ratings import follows_n_p, problem_unit_ratings
-from biped_ocp.ocp.run import outcome_metadata, resimulate_optimum, solve_ocp
+from biped_ocp.ocp.run import REFINE_MU_INIT, outcome_metadata, refine_mesh, resimulate_optimum, solve_ocp
 from biped_ocp.ocp.running import ocp_class
 from biped_ocp.ocp.solution import extract
 from biped_ocp.ocp.store import OptimumStore
@@ -164,13 +164,15 @@ def _lever_bound_terms(ocp: PeriodicOcp, res: SolveResult, e: DesignEntry, pv, g
 
 
 def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None, pipeline_result=None,
-                   resim: bool = True) -> OcpOutcome:
+                   resim: bool = True, check_mesh: bool = False) -> OcpOutcome:
     """Co-design of the problem's ``ocp.design`` entries with the motion (see the module docstring).
 
     Returns the outcome of the chosen design solved as an ordinary problem, re-simulated; its
     ``metadata.codesign`` (:class:`~biped_ocp.ocp.codesign_outcome.CodesignOutcome`) holds the
     baseline, the relaxation, the discrete designs tried, the sensitivities and their check. A failed
-    step is reported there (and in ``success`` / the verdict), not raised.
+    step is reported there (and in ``success`` / the verdict), not raised. ``check_mesh``: the chosen
+    design's optimum is also re-solved on twice the intervals (``outcome.mesh_check``, as ``--check-mesh``
+    checks an ordinary problem).
     """
     t_start = _time.perf_counter()
     biped = biped or build_biped(loaded.problem, loaded.base_dir)
@@ -202,6 +204,10 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None, pipel
     final, ocp = _solve_chosen(final_loaded, final_biped, cd, res_best, chosen, resim, stages)
     solves.append(CodesignSolve("the chosen design, fixed (an ordinary problem)", final.solve.status, final.success,
                                 final.solve.iterations, final.solve.objective, final.timing.solve_s))
+    if check_mesh and final.success:
+        final = dataclasses.replace(final, mesh_check=refine_mesh(final_loaded, final_biped, final,
+                                                                  mu_init=REFINE_MU_INIT)[0])
+        ocp.set_stage()  # the checks below re-solve the baseline's NLP at the problem's contact
     sens, fds = _checks(final_loaded, final_biped, entries, final, ocp, design)
     report = CodesignOutcome(
         entries=_entry_values(entries, relaxed, values, cd, res_cd, sens), baseline_objective=baseline.solve.objective,

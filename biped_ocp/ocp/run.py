@@ -51,7 +51,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
               pipeline_result: PipelineResult | None = None, resim: bool = True,
               check: Callable[[str], None] | None = None,
               warm: tuple[dict, str] | None = None, cold_fallback: bool = True,
-              with_pipeline: bool = True) -> OcpOutcome:
+              with_pipeline: bool = True, check_mesh: bool = False) -> OcpOutcome:
     """Solve the problem's ``ocp`` section.
 
     Parameters
@@ -77,6 +77,9 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         Run the pipeline on the problem's reference first (for the guess and the record) when
         ``pipeline_result`` is not given; False: not at all (a guess that does not need it, e.g. the
         retargeting's).
+    check_mesh : bool
+        A co-design only: its chosen design's optimum is also re-solved on twice the intervals
+        (:func:`refine_mesh`; a problem without a design is checked by the caller).
     """
     from biped_ocp.errors import UserError
 
@@ -86,7 +89,7 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     if spec.design is not None:  # co-design: start, free design, rounded re-solve (ocp/codesign.py)
         from biped_ocp.ocp.codesign import solve_codesign
 
-        return solve_codesign(loaded, biped, pipeline_result, resim)
+        return solve_codesign(loaded, biped, pipeline_result, resim, check_mesh)
     t_start = _time.perf_counter()
     biped = biped or build_biped(loaded.problem, loaded.base_dir)
     compiled_before = biped.cache.compile_s + TRANSCRIBED.compile_s()
