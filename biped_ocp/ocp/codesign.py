@@ -192,7 +192,11 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None, pipel
             candidates.append(cand)
             if cand.success and (best is None or cand.objective < best[0].objective):
                 best = (cand, res_k)
-    if best is None:  # nothing discrete solved: the baseline is what there is to report
+    elif res_cd.success:  # the relaxation's own (continuous) design is the one reported
+        best = (DiscreteCandidate({e.label: relaxed[e.label] for e in entries if e.kind == "lever_ratio"},
+                                  {e.label: relaxed[e.label] for e in entries if e.kind == "stiffness"},
+                                  res_cd.objective, True, res_cd.status, 0, 0.0), res_cd)
+    if best is None:  # the relaxation or every discrete design failed: no design to report
         return _relaxation_only(loaded, baseline, entries, relaxed, res_cd, cd, candidates, solves, stages,
                                 t_start)
     chosen, res_best = best
@@ -393,9 +397,8 @@ def _entry_values(entries, relaxed: dict, chosen: dict, cd: PeriodicOcp, res_cd:
 
 
 def _relaxation_only(loaded, baseline, entries, relaxed, res_cd, cd, candidates, solves, stages, t_start) -> OcpOutcome:
-    """The outcome where no discrete design was solved (or none asked): the baseline's trajectories, the
-    relaxation's figures in the co-design record, success False unless the discrete step was switched off."""
-    asked = loaded.problem.ocp.design.resolve_rounded
+    """The outcome where the relaxation or every discrete design failed: the baseline's trajectories, the
+    failed solves in the co-design record, success False."""
     report = CodesignOutcome(
         entries=_entry_values(entries, relaxed, {}, cd, res_cd, {}), baseline_objective=baseline.solve.objective,
         relaxed_objective=res_cd.objective, candidates=tuple(candidates), chosen=None, fixed_objective=None,
@@ -403,9 +406,8 @@ def _relaxation_only(loaded, baseline, entries, relaxed, res_cd, cd, candidates,
         gains_rule="no closed loop of a changed design (no discrete design solved)", sensitivity_method=SENSITIVITY_METHOD)
     timing = dataclasses.replace(baseline.timing, total_s=_time.perf_counter() - t_start,
                                  solve_s=sum(s.wall_s for s in solves))
-    ok = baseline.success and res_cd.success and not asked
-    return dataclasses.replace(baseline, stages=tuple(stages), timing=timing, success=ok,
-                               solve=baseline.solve if ok or not res_cd.success else res_cd,
+    return dataclasses.replace(baseline, stages=tuple(stages), timing=timing, success=False,
+                               solve=baseline.solve if res_cd.success else res_cd,
                                metadata=dataclasses.replace(baseline.metadata, codesign=report))
 
 

@@ -201,8 +201,11 @@ class CodesignOutcome:
     @property
     def failure(self) -> str:
         """Why the co-design has no design to report ('' where it has one)."""
-        if self.chosen is not None or not self.candidates:
+        if self.chosen is not None:
             return ""
+        if not self.candidates:
+            return "the relaxation did not solve (" + ", ".join(f"{s.what}: {s.status}" for s in self.solves
+                                                             if not s.success) + ")"
         return ("no discrete design solved: " + "; ".join(f"{c.name()} ended {c.status} after {c.iterations} "
                                                           "iterations" for c in self.candidates))
 

@@ -619,7 +619,8 @@ class Design(Frozen):
     lever_ratio_choices : list of float
         The available lever ratios [1] (rounding of the optimum; needed when ``lever_ratio`` is given).
     resolve_rounded : bool
-        Solve the discrete designs and re-solve the best one fixed (false: report the relaxation).
+        Solve the discrete designs and report the best one (false: report the relaxation's own,
+        continuous design); either is re-solved fixed, re-simulated and checked.
     rounding_steps : int
         Steps from the relaxed lever ratios to a discrete design's (geometric in n_p) [1].
     finite_difference_step : float
