@@ -141,9 +141,10 @@ _BOUND_FIELDS = {"flight_time": "ocp.constraints.flight_time.min_s", "stance_tim
                  "clearance": "ocp.constraints.clearance.min_m", "peak_grf": "ocp.constraints.peak_grf.max_bw"}
 
 
-@pytest.mark.xfail(strict=True, reason="measured: flight_time -1 % -> the cold continuation reaches another local "
-                   "optimum, 4.2361 (change -0.1825, 1.49x the multiplier's -0.1228); the start from the stored "
-                   "neighbour reached 4.2991 (-0.1195, 0.97x) and was not the best")
+@pytest.mark.xfail(strict=True, reason="measured (base 4.33941; flight_time multiplier 86.57, clearance 22.77, the "
+                   "third, stance_time, 4e-6: inactive): flight_time +1 % 1.08x and -1 % 0.95x the prediction, clearance "
+                   "+1 % 0.68x (each the stored neighbour's start, the best; the cold continuations of the perturbed "
+                   "problems ended at 5.77-6.76)")
 def test_the_largest_multipliers_predict_one_percent_changes_from_the_cli(tmp_path, monkeypatch):
     """The three bounds of the shipped hopping problem with the largest multipliers, each moved by +1 % and
     -1 % through a CLI override and solved again from scratch (the problem's own starts and, as every solve,
