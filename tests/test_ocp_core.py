@@ -805,3 +805,19 @@ def test_a_current_difference_is_held_within_its_share_of_the_peak_or_the_absolu
     assert not currents_held({"hip": 0.25}, {"hip": 0.30}, 0.15, 0.2)
     assert not currents_held({"hip": 0.24}, {"hip": 0.18}, 0.15, 0.0)
     assert currents_held({"hip": 0.10, "knee": 0.5}, {"hip": 2.0, "knee": 0.1}, 0.15, 0.2)
+
+
+def test_an_unsolved_mesh_check_says_so():
+    """The fine mesh did not solve from the optimum: the paragraph says its convergence is not shown (not that
+    its figures moved)."""
+    from types import SimpleNamespace
+
+    from biped_ocp.ocp.outcome import OcpOutcome
+
+    good = SimpleNamespace(within_tolerance=True)
+    failed = SimpleNamespace(holds=False, solve=SimpleNamespace(success=False),
+                             line=lambda: "mesh check (160 -> 320 intervals): Maximum_Iterations_Exceeded")
+    text = OcpOutcome.implausible_paragraph(SimpleNamespace(
+        resimulation=good, closed_loop=None, mesh_check=failed, problem_name="p",
+        solve=SimpleNamespace(status="Solve_Succeeded"), metadata=SimpleNamespace(codesign=None)))
+    assert "did not solve from it" in text and "figures move" not in text, text

@@ -532,8 +532,11 @@ class OcpOutcome:
                  " The open loop reproduces the optimum, so the transcription resolves it; the step-3 controller does "
                  "not hold the motion over the cycles (a gait the feedback cannot stabilize, or no voltage left for "
                  "the feedback: see the peak voltages)." if closed_bad else
-                 " The re-simulations reproduce it, but its figures move on twice the intervals beyond "
-                 "ocp.mesh.check: size with the finer mesh's figures, or refine the mesh (ocp.mesh.intervals).")
+                 (" The re-simulations reproduce it, but its figures move on twice the intervals beyond "
+                  "ocp.mesh.check: size with the finer mesh's figures, or refine the mesh (ocp.mesh.intervals)."
+                  if self.mesh_check is None or self.mesh_check.solve.success else
+                  " The re-simulations reproduce it, but the problem on twice the intervals did not solve from it: "
+                  "its mesh convergence is not shown (raise ocp.solver.max_iter, or refine the mesh)."))
         return (f"The OCP {self.problem_name} solved ({self.solve.status}) but the optimum is implausible: "
                 + "; ".join(parts) + "." + cause)
 
