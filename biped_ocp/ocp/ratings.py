@@ -116,20 +116,14 @@ def needs_squares(ratings: UnitRatings | None, spec, groups: list[str]) -> bool:
     return any(ratings.joints[g][name].rated for g in groups for name in cycle)
 
 
-def _unit_signals(ocp, ratings: UnitRatings) -> list[tuple]:
-    """(ratings, signals at the points) per kept joint; in a co-design the ratings' n_p is the design's
-    (symbolic)."""
-    pts, outs, view = ocp.disc.points, ocp.outs, ocp.view
-    joints = list(view.joints)
-    n_p = ocp.p_expr[ocp.plant.p["lever_ratio"]][joints]
-    out = []
-    for i, k in enumerate(joints):
-        r = ratings.joints[ocp.biped.groups[k]]
-        out.append((replace(r, n_p=n_p[i]) if ocp.design else r,
-                    {"voltage": pts.u[i, :], "current": outs["current"][i, :],
-                     "motor_speed": outs["motor_speed"][i, :], "spring_torque": outs["spring_torque"][i, :],
-                     "deflection": pts.x[ocp.th_rows[i], :] - pts.x[ocp.q_rows[i], :]}))
-    return out
+def _unit_signals(ocp) -> list[dict]:
+    """The limits' input signals at the points per kept joint (a co-design's n_p-dependent signals come
+    from the point function instead: :func:`design_signal_rows`)."""
+    pts, outs = ocp.disc.points, ocp.outs
+    return [{"voltage": pts.u[i, :], "current": outs["current"][i, :], "motor_speed": outs["motor_speed"][i, :],
+             "spring_torque": outs["spring_torque"][i, :],
+             "deflection": pts.x[ocp.th_rows[i], :] - pts.x[ocp.q_rows[i], :]}
+            for i in range(len(ocp.view.joints))]
 
 
 def _factor(lim, r) -> float:
@@ -194,7 +188,7 @@ def group_numbers(ocp, name: str, rows: tuple, kept: list) -> tuple[list, list, 
 def rating_groups(ocp, off: tuple[str, ...]) -> list[RatingGroup]:
     """The constraint groups of every rated, imposed joint limit of ``ocp`` (a transcribed PeriodicOcp)."""
     ratings: UnitRatings = ocp.ratings
-    signals = _unit_signals(ocp, ratings)
+    signals = _unit_signals(ocp)
     kept = _kept_ratings(ocp, ratings)
     groups = [ocp.biped.groups[k] for k in ocp.view.joints]
     squares = ({name: ocp._cycle_sum(ocp.at(f"weighted_{name}_sq")) for name in SQUARED_SIGNALS}
@@ -220,7 +214,7 @@ def rating_groups(ocp, off: tuple[str, ...]) -> list[RatingGroup]:
         elif lim.kind == "peak":
             expr = _peak_expr(ocp, lim, signals, rows)
         else:
-            expr = _rms_expr(ocp, lim.name, signals, rows, squares, sym)
+            expr = _rms_expr(ocp, lim.name, rows, squares, sym)
         scale = _scales(ocp, lim, upper, values)
         out.append(RatingGroup(lim.name, expr, lower, upper, list(scale), tuple(names[i] for i in rows),
                                lim.kind == "peak" or lim.name == "supply_voltage", _description(lim, values),
@@ -302,10 +296,10 @@ def _peak_expr(ocp, lim, signals: list, rows: tuple) -> ca.MX:
     if follows_design(ocp, lim):
         return ocp.at(f"{lim.name}_signal")[list(rows), :]
     (base,) = lim.inputs
-    return ca.vertcat(*[signals[i][1][base] for i in rows])
+    return ca.vertcat(*[signals[i][base] for i in rows])
 
 
-def _rms_expr(ocp, name: str, signals: list, rows: tuple, squares: dict, rating: ca.MX) -> ca.MX:
+def _rms_expr(ocp, name: str, rows: tuple, squares: dict, rating: ca.MX) -> ca.MX:
     """int x^2 dt - (rating / c)^2 T per joint, the limit's signal being c x for its one plant output x
     (c from the definition at x = 1); where c follows the design int (c x)^2 dt - rating^2 T."""
     lim = LIMITS[name]
@@ -353,7 +347,7 @@ def _supply_expr(signals: list, rows: tuple, inverse_rise: ca.MX) -> ca.MX:
     unit's parameter, so that it multiplies the control, never a point value of the plant: the NLP's
     weights of those stay constants). Bounded by +-U_max / rise; with the ``voltage`` group's
     |U| <= U_max the rule holds for every winding temperature up to T_max."""
-    return ca.vertcat(*[signals[i][1]["voltage"] * inverse_rise[j] + signals[i][1]["current"]
+    return ca.vertcat(*[signals[i]["voltage"] * inverse_rise[j] + signals[i]["current"]
                         for j, i in enumerate(rows)])
 
 
