@@ -200,8 +200,8 @@ def solve_codesign(loaded: LoadedProblem, biped: BipedModel | None = None, pipel
         return _relaxation_only(loaded, baseline, entries, relaxed, res_cd, cd, candidates, solves, stages,
                                 t_start)
     chosen, res_best = best
-    values = {(e.kind, e.group): (chosen.lever_ratios.get(e.label) or chosen.stiffness.get(e.label, relaxed[e.label]))
-              for e in entries}
+    picked = {**relaxed, **chosen.stiffness, **chosen.lever_ratios}  # every entry is in one of the last two
+    values = {(e.kind, e.group): picked[e.label] for e in entries}
     final_biped = with_design(biped, values)
     scaled = design.closed_loop_gains == "scaled"
     final_loaded = design_problem(loaded, values, biped if scaled else None, final_biped if scaled else None)
@@ -434,30 +434,21 @@ def design_problem_yaml(design: LoadedProblem, source: LoadedProblem) -> str:
 def _with_block(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:
     """A solution of the fixed-design NLP as a warm start of the co-design NLP ``ocp`` on the same mesh:
     the log design block inserted at its start values (zero bound multipliers)."""
-    k = 0
-    for b in ocp.nlp._blocks:
-        size = b.shape[0] * b.shape[1]
-        if b.name == BLOCK:
-            y0 = (b.guess / b.scale).ravel(order="F")
-            w = np.concatenate([res.w[:k], y0, res.w[k:]])
-            lam_x = np.concatenate([res.lam_x[:k], np.zeros(size), res.lam_x[k:]])
-            return dataclasses.replace(res, w=w, lam_x=lam_x)
-        k += size
-    return res
+    at = ocp.nlp.block_slice(BLOCK)
+    b = next(b for b in ocp.nlp._blocks if b.name == BLOCK)
+    y0 = (b.guess / b.scale).ravel(order="F")
+    w = np.concatenate([res.w[:at.start], y0, res.w[at.start:]])
+    lam_x = np.concatenate([res.lam_x[:at.start], np.zeros(len(y0)), res.lam_x[at.start:]])
+    return dataclasses.replace(res, w=w, lam_x=lam_x)
 
 
 def _without_block(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:
     """A solution of the co-design NLP as a warm start of the same NLP without the design block (its
     primal and bound-multiplier entries removed; the constraints are the same)."""
-    k = 0
-    for b in ocp.nlp._blocks:
-        size = b.shape[0] * b.shape[1]
-        if b.name == BLOCK:
-            keep = np.r_[0:k, k + size:len(res.w)]
-            values = {name: v for name, v in res.values.items() if name != BLOCK}
-            return dataclasses.replace(res, w=res.w[keep], lam_x=res.lam_x[keep], values=values)
-        k += size
-    return res
+    at = ocp.nlp.block_slice(BLOCK)
+    keep = np.r_[0:at.start, at.stop:len(res.w)]
+    values = {name: v for name, v in res.values.items() if name != BLOCK}
+    return dataclasses.replace(res, w=res.w[keep], lam_x=res.lam_x[keep], values=values)
 
 
 def _at_bound(e: DesignEntry, value: float) -> str:
@@ -470,10 +461,5 @@ def _at_bound(e: DesignEntry, value: float) -> str:
 
 def _block_multipliers(ocp: PeriodicOcp, res: SolveResult) -> np.ndarray:
     """Bound multipliers of the log design block [objective per unit of log bound] (+: upper bound active)."""
-    k = 0
-    for b in ocp.nlp._blocks:
-        n = b.shape[0] * b.shape[1]
-        if b.name == BLOCK:
-            return res.lam_x[k:k + n] / b.scale.ravel(order="F") * ocp.nlp.objective_scale
-        k += n
-    return np.zeros(0)
+    b = next(b for b in ocp.nlp._blocks if b.name == BLOCK)
+    return res.lam_x[ocp.nlp.block_slice(BLOCK)] / b.scale.ravel(order="F") * ocp.nlp.objective_scale

@@ -398,6 +398,16 @@ class Nlp:
         if ub is not None:
             b.ub = _full(ub, b.shape)
 
+    def block_slice(self, name: str) -> slice:
+        """A decision block's entries in the stored vector w (and in lam_x)."""
+        k = 0
+        for b in self._blocks:
+            n = b.shape[0] * b.shape[1]
+            if b.name == name:
+                return slice(k, k + n)
+            k += n
+        raise KeyError(name)
+
     def variable_bounds(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """A decision block's bounds (physical): copies of (lb, ub)."""
         b = next(b for b in self._blocks if b.name == name)
@@ -900,15 +910,11 @@ class Nlp:
                                        multiplier_sum=float(np.abs(lam).sum()),
                                        multiplier_max=float(np.abs(lam).max()) if n else 0.0,
                                        where_active=where(il) if n else ""))
-        offsets, k0 = {}, 0
-        for b in self._blocks:
-            offsets[b.name] = k0
-            k0 += b.shape[0] * b.shape[1]
         values = self.evaluate(w)
         btimes = times[len(self._groups):]
         for bi, (name, block, rows, _bt, labels, description, lo, hi) in enumerate(self._bounds):
             b = next(b for b in self._blocks if b.name == block)
-            lam_all = lam_x[offsets[block]:offsets[block] + b.shape[0] * b.shape[1]].reshape(b.shape, order="F")
+            lam_all = lam_x[self.block_slice(block)].reshape(b.shape, order="F")
             lam = lam_all[rows] / b.scale[rows] * lam_scale_f
             val = values[block][rows]
             viol = np.maximum(np.maximum(lo - val, val - hi), 0.0)
