@@ -525,19 +525,14 @@ def optimize(loaded: LoadedProblem, biped: BipedModel | None = None, resimulate:
     (:func:`biped_ocp.ocp.run.refine_mesh`), ``outcome.mesh_check``: how far its objective and peak
     voltages and currents are from mesh-converged: beyond ``ocp.mesh.check`` the verdict is ``implausible``.
     """
-    from dataclasses import replace
-
-    from biped_ocp.ocp.run import REFINE_MU_INIT, refine_mesh, solve_ocp
+    from biped_ocp.ocp.run import solve_ocp
     from biped_ocp.report.ocp_report import write_ocp_report
 
     folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "ocp"
     if write_report:
         check_output(folder, "ocp")
     biped = biped or model(loaded)
-    codesign = loaded.problem.ocp is not None and loaded.problem.ocp.design is not None
-    outcome = solve_ocp(loaded, biped, resim=resimulate, check_mesh=check_mesh and codesign)
-    if check_mesh and outcome.success and not codesign:  # a co-design checks its chosen design's mesh itself
-        outcome = replace(outcome, mesh_check=refine_mesh(loaded, biped, outcome, mu_init=REFINE_MU_INIT)[0])
+    outcome = solve_ocp(loaded, biped, resim=resimulate, check_mesh=check_mesh)
     if write_report:
         with progress.stage(f"OCP report: {folder}"):
             write_ocp_report(outcome, folder)

@@ -8,6 +8,7 @@ best, and re-simulates it. A solve that fails is an :class:`~biped_ocp.ocp.outco
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as _time
 from collections.abc import Callable
@@ -78,8 +79,8 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
         ``pipeline_result`` is not given; False: not at all (a guess that does not need it, e.g. the
         retargeting's).
     check_mesh : bool
-        A co-design only: its chosen design's optimum is also re-solved on twice the intervals
-        (:func:`refine_mesh`; a problem without a design is checked by the caller).
+        A solved optimum is also re-solved on twice the intervals (:func:`refine_mesh`: the outcome's
+        ``mesh_check``; a co-design checks its chosen design's).
     """
     from biped_ocp.errors import UserError
 
@@ -133,9 +134,12 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
                        start_workers=n_workers, resimulation_s=rs_s, closed_loop_s=cl_s,
                        compile_s=biped.cache.compile_s + TRANSCRIBED.compile_s() - compiled_before)
     meta = outcome_metadata(loaded, ocp, biped, pipeline_result, starts)
-    return OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=stages,
-                      points=points, nodes=nodes, metrics=metrics, resimulation=rs, elastic=elastic,
-                      limits=ocp.limits, timing=timing, metadata=meta, closed_loop=cl, design=design)
+    outcome = OcpOutcome(problem_name=loaded.problem.name, success=res.success, solve=res, stages=stages,
+                         points=points, nodes=nodes, metrics=metrics, resimulation=rs, elastic=elastic,
+                         limits=ocp.limits, timing=timing, metadata=meta, closed_loop=cl, design=design)
+    if check_mesh and outcome.success:
+        outcome = dataclasses.replace(outcome, mesh_check=refine_mesh(loaded, biped, outcome, mu_init=REFINE_MU_INIT)[0])
+    return outcome
 
 
 def _warm_runs(cont: Continuation, warm: tuple[dict, str], cold_fallback: bool) -> tuple[list, int, None, str]:
