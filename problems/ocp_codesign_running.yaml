@@ -93,7 +93,8 @@ ocp:
     clearance: {enabled: false}
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 4.0}
-  objective: {positive_work: 1.0, joule_losses: 0.1}
+  # the positive work smoothed as in ocp_running.yaml (its exact form did not converge there)
+  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
   # continuation: a 30-interval solve with a 10x softer contact and friction (from the template guess),
   # interpolated onto the 80-interval mesh and solved there at the problem's own contact (monotone
   # barrier from ocp.solver.mesh_start_mu_init). Measured: 387 + 55 iterations, 32 s of solve, J 16.837;

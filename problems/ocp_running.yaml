@@ -94,7 +94,11 @@ ocp:
     clearance: {enabled: false}
     stance_time: {enabled: true, min_s: 0.08}
     peak_grf: {enabled: true, max_bw: 4.0}
-  objective: {positive_work: 1.0, joule_losses: 0.1}
+  # the positive work smoothed (softplus, 1 W): with the exact epigraph form the final 80-interval stage
+  # did not converge (dual infeasibility stalled near 0.05 for 1500 iterations, IPOPT regularizing the
+  # Hessian at every step; widths 0.1 and 0.01 W neither within 5 minutes: measured). The outcome gives the
+  # exact integral beside the objective's term and the bound on their difference
+  objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
   # continuation: a 30-interval solve with a 10x softer contact and friction (from the template guess),
   # interpolated onto the 80-interval mesh and solved there at the problem's own contact (monotone
   # barrier from ocp.solver.mesh_start_mu_init). Measured: 387 + 55 iterations, 32 s of solve, J 16.837;

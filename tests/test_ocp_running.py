@@ -14,7 +14,7 @@ import pytest
 from biped_ocp import api
 from biped_ocp.errors import SpecError
 from biped_ocp.ocp.guess import running_template_guess
-from biped_ocp.ocp.periodic import PeriodicOcp
+from biped_ocp.ocp.periodic import SMOOTHED_WORK, PeriodicOcp
 from biped_ocp.ocp.running import RunningOcp, swap_label, swap_matrix
 from biped_ocp.spec.loader import load_problem
 
@@ -88,6 +88,25 @@ def test_cycle_integrals_count_both_halves(small):
     np.testing.assert_allclose(i1.ravel(), t, rtol=1e-12)
     mirror = ocp.swap_joints @ np.arange(nj)
     np.testing.assert_allclose(i2.ravel(), (np.arange(nj) + mirror) * t / 2, rtol=1e-12)
+
+
+def test_smoothed_positive_work_bounds_the_exact_one(small):
+    """ocp.objective.work_smoothing_w: the objective's positive work is int softplus(U i, width) dt (no
+    epigraph variables), between the exact integral and the exact one plus width ln 2 x joints x T, at
+    the template guess; without it the epigraph is back."""
+    ocp, _ = small
+    width = ocp.spec.objective.work_smoothing_w
+    assert width == 1.0 and "positive_power" not in [b.name for b in ocp.nlp._blocks]
+    smoothed, exact, period = _at_guess(ocp, [ocp.cost_exprs[SMOOTHED_WORK], ocp.cost_exprs["positive_work"],
+                                              ocp.period])
+    bound = width * np.log(2.0) * len(ocp.biped.actuated) * float(period.item())
+    assert 0.0 < float(smoothed.item()) - float(exact.item()) <= bound
+    cost = next(expr for name, expr, _ in ocp.nlp._costs if name == "positive_work")
+    np.testing.assert_allclose(_at_guess(ocp, [cost, ocp.period])[0], smoothed, rtol=1e-12)
+    exact_loaded = api.load(PROBLEM, [f"ocp.mesh.intervals={N}", "ocp.objective.work_smoothing_w=null"])
+    exact_ocp = RunningOcp(ocp.biped, exact_loaded.problem.ocp)
+    assert "positive_power" in [b.name for b in exact_ocp.nlp._blocks]
+    assert SMOOTHED_WORK not in exact_ocp.cost_exprs
 
 
 def test_template_guess_is_half_cycle_symmetric(small):

@@ -119,11 +119,12 @@ RULES: dict[str, Rule] = {
         "--out", "sensitivity")),
     "biped-ocp optimize problems/ocp_hopping.yaml": Rule(cheap=(
         "ocp.mesh.intervals=16", *TINY_OCP, *SOFT_OCP, "--out", "optimize")),
-    # as written: the final stage at its 1500-iteration cap (measured; README Known limitations): 1; the cheap
-    # variant solves, design "not rated" (Table I units): 0
-    "biped-ocp optimize problems/ocp_running.yaml": Rule(exit_code=1, cheap_exit=0, cheap=(
-        "ocp.mesh.intervals=8", *TINY_OCP, "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
-        "--out", "optimize")),
+    # as written (measured: status ok, under a minute) and the cheap variant (16 intervals: 8 do not
+    # resolve the re-simulation's joint angles), design "not rated" (Table I units): 0; both say the
+    # objective's positive work is smoothed
+    "biped-ocp optimize problems/ocp_running.yaml": Rule(cheap=(
+        "ocp.mesh.intervals=16", *TINY_OCP, "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
+        "--out", "optimize"), cheap_says="positive work smoothed in the objective"),
     # as written (measured: status ok, about 5 minutes) and the cheap variant (8 intervals, tolerances lifted): 0
     "biped-ocp optimize problems/ocp_codesign_hopping.yaml": Rule(cheap=(
         "ocp.mesh.intervals=8", *TINY_OCP, *SOFT_OCP, "--out", "optimize"),

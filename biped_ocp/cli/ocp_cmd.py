@@ -72,6 +72,8 @@ def optimize(file: FileArg, overrides: Overrides = None,
         sim = outcome.resimulation.energy_j if outcome.resimulation is not None else {}
         typer.echo("energy per cycle [J]: " + ", ".join(f"{k} {v:.4g}" + (f" (re-simulated {sim[k]:.4g})" if k in sim
                                                                          else "") for k, v in m.energy_j.items()))
+        if m.work_smoothing is not None:
+            typer.echo(m.work_smoothing.line())
         from biped_ocp.ocp.outcome import group_kind
 
         active = sorted((g for g in outcome.solve.groups  # groups with active entries (not a multiplier's round-off)

@@ -204,6 +204,38 @@ class GaitMetrics:
 
 
 @dataclass(frozen=True)
+class WorkSmoothing:
+    """The objective's positive work as a softplus of width ``width_w`` against the exact integral.
+
+    Attributes
+    ----------
+    width_w : float
+        ``ocp.objective.work_smoothing_w`` [W].
+    smoothed_j, exact_j : float
+        int softplus(U i, width) dt and int max(U i, 0) dt per cycle, both legs, at the collocation
+        points [J].
+    bound_j : float
+        The largest possible difference: width x ln 2 x (joints x cycle time) [J].
+    """
+
+    width_w: float
+    smoothed_j: float
+    exact_j: float
+    bound_j: float
+
+    @property
+    def excess_j(self) -> float:
+        """How much the objective's term exceeds the exact positive work [J]."""
+        return self.smoothed_j - self.exact_j
+
+    def line(self) -> str:
+        """One sentence for the console and the report."""
+        return (f"positive work smoothed in the objective (softplus, width {self.width_w:g} W): objective term "
+                f"{self.smoothed_j:.4g} J, exact {self.exact_j:.4g} J (+{self.excess_j:.3g} J, "
+                f"{100 * self.excess_j / max(abs(self.exact_j), 1e-12):.1f} %; at most {self.bound_j:.3g} J)")
+
+
+@dataclass(frozen=True)
 class OcpMetrics:
     """Figures of an optimum (full robot, full cycle).
 
@@ -231,6 +263,8 @@ class OcpMetrics:
         Lowest contact point at the middle node of the flight phase (None: no flight phase) [m].
     gait : GaitMetrics or None
         Running only.
+    work_smoothing : WorkSmoothing or None
+        The objective's smoothed positive work beside the exact one (None: the objective is exact).
     """
 
     cycle_time_s: float
@@ -246,6 +280,7 @@ class OcpMetrics:
     base_height_range_m: float | None
     clearance_mid_flight_m: float | None = None
     gait: GaitMetrics | None = None
+    work_smoothing: WorkSmoothing | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready form: one flat dict (the gait's figures beside the others)."""

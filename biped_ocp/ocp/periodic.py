@@ -28,6 +28,7 @@ from biped_ocp.limits import UnitRatings
 from biped_ocp.limits.definitions import JOINT_LIMITS
 from biped_ocp.model.biped import BipedModel
 from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, Plant
+from biped_ocp.numeric import softplus
 from biped_ocp.ocp.design import design_entries, design_parameters, with_design_inputs
 from biped_ocp.ocp.nlp import WARM_START_OPTIONS, Nlp, SolveResult
 from biped_ocp.ocp.ratings import (
@@ -43,6 +44,9 @@ from biped_ocp.ocp.transcription import make_transcription
 from biped_ocp.spec.ocp import ContinuationStage, Ocp
 
 G = 9.81
+#: The cost term of the smoothed positive work (``ocp.objective.work_smoothing_w``): the objective's
+#: int softplus(U i) dt, kept beside the exact ``positive_work`` integral [J].
+SMOOTHED_WORK = "positive_work_smoothed"
 
 
 def smooth_cables(biped: BipedModel, width_nm: float) -> BipedModel:
@@ -355,7 +359,10 @@ class PeriodicOcp:
                            for name in ("joule_losses", "positive_work", "electrical_work")}
         if ob.joule_losses:
             nlp.cost("joule_losses", self.cost_exprs["joule_losses"], ob.joule_losses)
-        if ob.positive_work:
+        if ob.positive_work and ob.work_smoothing_w is not None:
+            self.cost_exprs[SMOOTHED_WORK] = ca.sum1(mult * self._cycle_sum(self.at(f"weighted_{SMOOTHED_WORK}")))
+            nlp.cost("positive_work", self.cost_exprs[SMOOTHED_WORK], ob.positive_work)
+        elif ob.positive_work:
             nlp.cost("positive_work", self._positive_work_epigraph(), ob.positive_work)
         if ob.peak_voltage:
             s = nlp.variable("peak_voltage", (view.nu, 1), lb=0.0, scale=supply, guess=supply, labels=view.u_labels)
@@ -427,7 +434,8 @@ class PeriodicOcp:
         every named output of the plant (``current``, ``contact_positions``, ...), the weighted
         integrands of the energy terms (``weighted_joule_losses`` w R i^2 [J], ``weighted_positive_work``
         w max(U i, 0) [J] (for the figures: the objective's term is the epigraph of :meth:`_costs`),
-        ``weighted_electrical_work`` w U i [J], per kept joint) and, when that
+        ``weighted_electrical_work`` w U i [J], per kept joint; ``weighted_positive_work_smoothed``
+        w softplus(U i) [J] where ``ocp.objective.work_smoothing_w`` asks for it) and, when that
         group is on, ``friction_cone`` (mu F_n)^2 - F_t^2 [N^2] per contact point.
         """
         view = self.view
@@ -442,6 +450,9 @@ class PeriodicOcp:
         parts += [("weighted_joule_losses", wq * (res_ * cur**2)),
                   ("weighted_positive_work", wq * ca.fmax(power, 0)),
                   ("weighted_electrical_work", wq * power)]
+        width = self.spec.objective.work_smoothing_w
+        if self.spec.objective.positive_work and width is not None:
+            parts.append((f"weighted_{SMOOTHED_WORK}", wq * softplus(power, width)))
         if needs_squares(self.ratings, self.spec.constraints.ratings, [self.biped.groups[k] for k in view.joints]):
             parts += [(f"weighted_{name}_sq", wq * outs[name] ** 2) for name in SQUARED_SIGNALS]  # RMS integrands
         parts += design_signal_rows(self, outs, p, wq)

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
 from biped_ocp.ocp.nlp import SolveResult
-from biped_ocp.ocp.outcome import OcpMetrics
-from biped_ocp.ocp.periodic import PeriodicOcp
+from biped_ocp.ocp.outcome import OcpMetrics, WorkSmoothing
+from biped_ocp.ocp.periodic import SMOOTHED_WORK, PeriodicOcp
 from biped_ocp.ocp.running import RunningOcp
 from biped_ocp.results import Trajectory
 
@@ -30,6 +31,7 @@ def extract(ocp: PeriodicOcp, res: SolveResult, p_value: np.ndarray) -> tuple[Tr
     names = view.outputs.name_out()
     node_t, node_x, u_t, u, pt_t, pt_x = (np.asarray(v.full()) for v in vals[:6])
     energies = {k: float(v) for k, v in zip(ocp.cost_exprs, vals[6 + len(names):])}
+    smoothed = energies.pop(SMOOTHED_WORK, None)
     node_t, u_t, pt_t = node_t.ravel(), u_t.ravel(), pt_t.ravel()
     xf_nodes = view.full_states(node_x).T
     xf_pts = view.full_states(pt_x).T
@@ -40,6 +42,11 @@ def extract(ocp: PeriodicOcp, res: SolveResult, p_value: np.ndarray) -> tuple[Tr
     points = _point_signals(ocp, pt_t, xf_pts, u_pts, p_value)
     nodes = Trajectory(node_t, {"x": xf_nodes, "u": scheme.node_controls(uf)}, {"x": plant.x.labels, "u": biped.actuated})
     metrics = _metrics(ocp, res, points, nodes, uf, energies)
+    if smoothed is not None:
+        width = float(ocp.spec.objective.work_smoothing_w)
+        bound = width * math.log(2.0) * len(ocp.biped.actuated) * metrics.cycle_time_s
+        metrics = dataclasses.replace(metrics, work_smoothing=WorkSmoothing(width, smoothed, energies["positive_work"],
+                                                                            bound))
     if ocp.flight:
         n_f = ocp.n_flight
         mid_out = view.outputs(node_x[:, n_f // 2], u[:, 0], p_value)

@@ -354,6 +354,8 @@ def _index_html(outcome, groups: list, figs: list[Path]) -> str:
     imgs = "".join(f"<p><img src='{p.name}' alt='{p.stem}'></p>" for p in figs)
     design_word = f"; design {outcome.design.status.upper()}" if outcome.design is not None else ""
     energy = ", ".join(f"{k} {v:.4g} J" for k, v in m.energy_j.items())
+    smoothing = f"<p>{html.escape(m.work_smoothing.line()[:1].upper() + m.work_smoothing.line()[1:])}.</p>" \
+        if m.work_smoothing is not None else ""
     body = f"""{page.head(f"{outcome.problem_name}: optimal control ({status}){design_word}")}
 {_banner(outcome, status)}{para}
 {starts}
@@ -361,7 +363,7 @@ def _index_html(outcome, groups: list, figs: list[Path]) -> str:
 objective {outcome.solve.objective:.6g}; cycle {m.cycle_time_s * 1000:.1f} ms, flight (GRF below 0.1 % BW)
 {m.flight_time_s * 1000:.1f} ms, clearance at mid-flight {clearance},
 peak GRF {m.peak_grf_bw:.2f} BW; energies per cycle (both legs): {html.escape(energy)}.</p>
-{running_html(m)}
+{smoothing}{running_html(m)}
 <h2>Peak voltage per joint</h2><table><tr><th>joint</th><th>OCP [V]</th><th>pipeline step 3, settled cycle [V]</th></tr>{vrows}</table>
 {mesh}
 <h2>Continuation</h2><table><tr><th>stage (mesh; contact)</th><th>status</th><th>iterations</th><th>objective</th><th>wall [s]</th>

@@ -267,6 +267,13 @@ class Objective(Frozen):
         Weight of the clearance at mid-flight (the lowest contact point's height, through one epigraph
         variable), maximized: the objective gets -weight x clearance [1/m]. Needs the flight phase
         (``constraints.flight_time``): the highest hop the units can do within their ratings.
+    work_smoothing_w : float or None
+        None (the default): the positive work is exact (the epigraph above). A width [W]: the
+        objective's positive work is int softplus(U i, width) dt instead, a smooth upper bound on the
+        exact integral that exceeds it by at most width x ln 2 per joint and second of the cycle. For
+        problems whose exact form IPOPT does not converge on (an optimum with long stretches at
+        U i = 0, where both bounds of the epigraph are active); the figures stay exact: the outcome
+        gives the exact integral, the objective's smoothed term and the bound on their difference.
     """
 
     joule_losses: _Weight = 0.0
@@ -275,6 +282,7 @@ class Objective(Frozen):
     tracking: _Weight = 0.0
     smoothness: _Weight = 0.0
     clearance: _Weight = 0.0
+    work_smoothing_w: _in(0.0, 100.0, open_low=True) | None = None
 
     @model_validator(mode="after")
     def _something(self) -> "Objective":
