@@ -10,7 +10,8 @@ PosixPath('reports/biobiped1_hopping__3f9c2a1b')
 
 Verbs: :func:`load`, :func:`validate`, :func:`model`, :func:`pipeline` (simulate + verify + verdicts),
 :func:`run` (the main job: pipeline, tolerance re-run, report), :func:`write_pipeline_report`,
-:func:`size` (catalog screen + sizing report), :func:`json_schema` (of problem, robot and sweep
+:func:`size` (catalog screen + sizing report), :func:`pareto` (actuator mass against the task's energy),
+:func:`json_schema` (of problem, robot and sweep
 files), and the catalog queries :func:`catalog_load`, :func:`catalog_list`, :func:`catalog_show`,
 :func:`catalog_check`, :func:`catalog_preselect`.
 """
@@ -376,6 +377,73 @@ def _units_optimized(loaded: LoadedProblem, biped: BipedModel, result: PipelineR
     fixed = {(c.motor, c.gearhead): c.step3 for c in outcome.confirmations if c.step3 is not None}
     with progress.stage("sizing: the OCP in the loop (the motion re-optimized for each unit)"):
         return optimize_units(loaded, biped, result, outcome.units, outcome.catalog, fixed)
+
+
+# ------------------------------------------------------------------------------------------ pareto
+
+
+@dataclass(frozen=True)
+class ParetoOutcome:
+    """What ``biped-ocp pareto`` produced.
+
+    Attributes
+    ----------
+    result : PipelineResult
+        The fixed motion (steps 1-3 of the problem as written): the screen's demands and the cold start's guess.
+    front : ParetoFront or None
+        The points and their front (:mod:`biped_ocp.ocp.pareto`); None when the demand simulation is not a
+        result (``verdicts.status`` not ok: nothing was screened or solved).
+    report : Path or None
+        The report's index.html (None when not written).
+    verdicts : Verdicts
+        Plausibility of the demand simulation (its checks without the tolerance re-run).
+    """
+
+    result: PipelineResult
+    front: Any
+    report: Path | None
+    verdicts: Verdicts
+
+
+def pareto(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | Path | None = None,
+           write: bool = True) -> ParetoOutcome:
+    """The Pareto front of actuator mass against the task's energy (``biped-ocp pareto``).
+
+    The screen's unit types (``pareto``: how many, within which screen margin) each get the problem's
+    ``ocp`` task solved with that unit on every joint, its ratings imposed (with actuator mounts, its
+    mass in the dynamics), re-simulated and judged by the one design verdict; the front is the set of
+    feasible points no other beats on both mass and energy. The report goes to ``out_dir`` (default
+    ``<report folder>/pareto``).
+    """
+    from biped_ocp.errors import UserError
+    from biped_ocp.ocp.pareto import run_pareto
+    from biped_ocp.sizing.job import screen_unit_types
+
+    if loaded.problem.ocp is None:
+        raise UserError(f"{loaded.path}: the problem has no 'ocp' section, and the Pareto front re-optimizes its task "
+                        "for each unit; add one (see problems/pareto_hopping.yaml)")
+    folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "pareto"
+    if write:
+        check_output(folder, "pareto")
+    biped = biped or model(loaded)
+    result = simulate(loaded, biped)
+    verdicts = verify(loaded, biped, result, convergence=False).verdicts
+    if verdicts.status != "ok":  # demands from an implausible or failed simulation are not demands
+        return ParetoOutcome(result=result, front=None, report=None, verdicts=verdicts)
+    with progress.stage("pareto: catalog screen of the fixed motion (the shortlist)"):
+        screened, units, catalog, _ = screen_unit_types(loaded, biped, result)
+    with progress.stage("pareto: the task re-optimized for each unit"):
+        front = run_pareto(loaded, result, units, catalog, biped.na)
+    report = None
+    if write:
+        from biped_ocp.report.pareto_report import write_pareto_report
+
+        summary = {"problem": loaded.problem.name, "file": str(loaded.path), "overrides": list(loaded.overrides),
+                   "screened": len(screened), "unit_types": len(units)}
+        with progress.stage(f"Pareto report: {folder}"):
+            report = write_pareto_report(front, folder, f"{loaded.problem.name}: actuator mass against energy",
+                                         summary)
+    return ParetoOutcome(result=result, front=front, report=report, verdicts=verdicts)
 
 
 # ------------------------------------------------------------------------------------------ catalog

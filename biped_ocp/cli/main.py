@@ -83,6 +83,7 @@ def _register(argv: list[str] | None = None) -> None:
         batch_cmd,  # noqa: F401
         compare_cmd,  # noqa: F401
         ocp_cmd,  # noqa: F401
+        pareto_cmd,  # noqa: F401
         problem_cmd,  # noqa: F401
         retarget_cmd,  # noqa: F401
         schema_cmd,  # noqa: F401

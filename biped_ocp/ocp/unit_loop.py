@@ -253,17 +253,24 @@ def unit_problem(loaded: LoadedProblem, unit: UnitSummary, intervals: int | None
     return replace(loaded, problem=problem)
 
 
-def _solve_unit(loaded: LoadedProblem, unit: UnitSummary, intervals: int | None, pipeline_result: PipelineResult,
-                first: OcpOutcome | None) -> tuple[OcpOutcome, BipedModel]:
+#: How the loop names its warm start (the first unit's optimum).
+FIRST_UNIT = "the first unit's optimum"
+
+
+def solve_unit(loaded: LoadedProblem, unit: UnitSummary, intervals: int | None, pipeline_result: PipelineResult,
+               source: OcpOutcome | None, source_label: str = FIRST_UNIT) -> tuple[OcpOutcome, BipedModel]:
     """The unit's OCP through :func:`biped_ocp.ocp.run.solve_ocp`, as ``optimize`` solves a problem: cold
-    (the problem's continuation and starts) for the first unit, from the first unit's optimum for the
-    others (and cold where that fails); re-simulated and judged there."""
+    (the problem's continuation and starts) without ``source``, else from that optimum (``source_label``
+    names it) and cold where that fails; re-simulated and judged there.
+
+    The model is built from the problem with the unit on every joint (:func:`unit_problem`), so where the
+    robot file has actuator mounts the unit's mass enters its dynamics."""
     from biped_ocp.model.biped import build_biped
     from biped_ocp.ocp.run import solve_ocp
 
     mine = unit_problem(loaded, unit, intervals)
     biped = build_biped(mine.problem, mine.base_dir)
-    warm = None if first is None else (dict(first.solve.values), "the first unit's optimum")
+    warm = None if source is None else (dict(source.solve.values), source_label)
     return solve_ocp(mine, biped, pipeline_result, warm=warm), biped
 
 
@@ -304,10 +311,10 @@ def optimize_units(loaded: LoadedProblem, biped: BipedModel, pipeline_result: Pi
     for k, (rank, unit) in enumerate(ranked, 1):
         label = f"{unit.motor} + {unit.gearhead}"
         with progress.stage(f"unit {k}/{len(ranked)}: {label} ({'cold' if first is None else 'warm'})"):
-            out, model = _solve_unit(loaded, unit, opts.intervals, pipeline_result, first)
+            out, model = solve_unit(loaded, unit, opts.intervals, pipeline_result, first)
         known = (fixed or {}).get((unit.motor, unit.gearhead))
-        rows.append(_row(rank, unit, catalog, known or _fixed_verdict(loaded, unit, model, catalog), out,
-                         warm=first is not None))
+        rows.append(optimized_row(rank, unit, catalog, known or _fixed_verdict(loaded, unit, model, catalog), out,
+                                  warm=None if first is None else FIRST_UNIT))
         if first is None and out.success:
             first = out
     return UnitLoop(tuple(rows), n, task, fixed_task, passed, tuple(notes),
@@ -325,18 +332,20 @@ def _fixed_verdict(loaded: LoadedProblem, unit: UnitSummary, model: BipedModel, 
                          unit.n_p)
 
 
-def _start(out: OcpOutcome, warm: bool) -> str:
+def start_of(out: OcpOutcome, warm: str | None) -> str:
     """How the reported optimum was started: cold (the problem's continuation; its stored neighbour, if
-    the store had one, solved beside it), from the first unit's optimum, or cold after that failed."""
+    the store had one, solved beside it), from the optimum ``warm`` names (None: not warm-started), or
+    cold after that failed."""
     kept = next((st for st in out.metadata.starts if st.reported), None)
-    if not warm:
+    if warm is None:
         return "cold" if kept is None or kept.source.startswith("initial guess") else f"cold, best start: {kept.source}"
     if kept is not None:
-        return "warm" if "first unit" in kept.source else "cold after a failed warm start"
+        return "warm" if warm in kept.source else "cold after a failed warm start"
     return "warm"
 
 
 def _why(out: OcpOutcome) -> str:
+    """Why no motion was found in ``out``."""
     if not out.success:
         return f"the OCP did not solve ({out.solve.status})"
     rs = out.resimulation
@@ -345,15 +354,16 @@ def _why(out: OcpOutcome) -> str:
     return f"the optimum is {out.verdict}" if out.verdict != "ok" else "no ratings to judge by"
 
 
-def _row(rank: int, s: UnitSummary, catalog: Catalog, fixed: DesignVerdict | None, out: OcpOutcome,
-         warm: bool) -> OptimizedUnit:
+def optimized_row(rank: int, s: UnitSummary, catalog: Catalog, fixed: DesignVerdict | None, out: OcpOutcome,
+                  warm: str | None) -> OptimizedUnit:
+    """The unit's row from its outcome (``warm``: the label of its warm start, None: cold)."""
     found = out.verdict == "ok" and out.design is not None
     peak = max(out.metrics.peak_voltage_v.values(), default=math.nan) if out.success else math.nan
     return OptimizedUnit(
         motor=s.motor, gearhead=s.gearhead, frame=motor_frame(s.motor), family=catalog.gearhead(s.gearhead).family,
         n_p={g: float(v) for g, v in s.n_p.items()}, mass_per_leg_kg=float(s.mass), screen_rank=rank,
         screen_margin=float(s.margin), screen_binding=s.binding, fixed_verdict=fixed,
-        outcome=FOUND if found else NOT_FOUND, ocp_status=out.solve.status, start=_start(out, warm),
+        outcome=FOUND if found else NOT_FOUND, ocp_status=out.solve.status, start=start_of(out, warm),
         objective=float(out.solve.objective), iterations=int(sum(st.iterations for st in out.stages)),
         wall_s=float(out.timing.solve_s), peak_voltage_v=float(peak),
         resimulation_ok=out.resimulation is not None and out.resimulation.within_tolerance,

@@ -61,15 +61,16 @@ KINDS = {
     "sensitivity": "a sensitivity study (biped-ocp sensitivity)",
     "batch": "a batch sweep folder (biped-ocp batch)",
     "retarget": "a retargeting report (biped-ocp retarget)",
+    "pareto": "a Pareto front of actuator mass against energy (biped-ocp pareto)",
 }
 #: The command that usually writes each kind (recorded when the writer is not told).
 COMMANDS = {"pipeline": "run", "sizing": "size", "compare": "compare", "ocp": "optimize",
             "ocp_shortlist": "ocp-shortlist", "sensitivity": "sensitivity", "batch": "batch",
-            "retarget": "retarget"}
+            "retarget": "retarget", "pareto": "pareto"}
 
 #: The subfolder of a run report each kind writes into by default.
 SUBFOLDERS = {"sizing": "sizing", "compare": "compare", "ocp": "ocp", "ocp_shortlist": "ocp_shortlist",
-              "sensitivity": "sensitivity"}
+              "sensitivity": "sensitivity", "pareto": "pareto"}
 
 #: What a failed write was, by errno, as the message says it.
 _WRITE_ERRORS = {errno.ENOSPC: "no space left on device", errno.EFBIG: "file too large (the file-size limit)",

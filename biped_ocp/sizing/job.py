@@ -259,16 +259,23 @@ def _number(value: Any) -> float:
     return math.nan if value is None else float(value)
 
 
-def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
-               progress: bool = False,
-               meanwhile: Callable[[SizingResult, list[UnitSummary], list[list[CandidateSignals]]], object] | None = None,
-               ) -> SizingOutcome:
-    """Screen the catalog against the demands of ``result`` and confirm the best units.
+def screen_unit_types(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult, progress: bool = False
+                      ) -> tuple[SizingResult, list[UnitSummary], Catalog, list]:
+    """The catalog screen alone (no step-3 confirmation): every motor x compatible gearhead x n_p of the
+    problem's catalog (``sizing.motor_families``) against the demands of ``result``, ranked as unit types.
 
-    ``progress``: a tqdm bar over the screen's candidates; the stages report through
-    :mod:`biped_ocp.progress` (silent unless a front end enabled it). ``meanwhile(screen, units,
-    shortlist)``: the caller's work to do here while the worker processes confirm (``size`` starts
-    its report: the figures and tables need no confirmation).
+    The screen judges each candidate by its demands on the problem's own robot; nothing here swaps a
+    unit into the model, so a robot with actuator mounts is screened as well (the callers that simulate
+    a candidate on the problem's masses refuse it: :func:`with_unit`).
+
+    Returns
+    -------
+    screen : SizingResult
+    units : list of UnitSummary
+        The unit types, ranked by ``sizing.objective``.
+    catalog : Catalog
+        The problem's whole catalog.
+    demands : list of JointDemand
     """
     p = loaded.problem
     catalog = load_catalog(loaded.resolve(p.actuators.catalog) if p.actuators.catalog else None)
@@ -288,6 +295,22 @@ def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
         res = screen(demands, scope, p.sizing.lever_ratios, sizing_options(loaded), progress=progress)
     with _progress.stage(f"ranking {len(res)} candidates as unit types"):
         units = summarize_units(res, p.sizing.objective)
+    return res, units, catalog, demands
+
+
+def run_sizing(loaded: LoadedProblem, biped: BipedModel, result: PipelineResult,
+               progress: bool = False,
+               meanwhile: Callable[[SizingResult, list[UnitSummary], list[list[CandidateSignals]]], object] | None = None,
+               ) -> SizingOutcome:
+    """Screen the catalog against the demands of ``result`` and confirm the best units.
+
+    ``progress``: a tqdm bar over the screen's candidates; the stages report through
+    :mod:`biped_ocp.progress` (silent unless a front end enabled it). ``meanwhile(screen, units,
+    shortlist)``: the caller's work to do here while the worker processes confirm (``size`` starts
+    its report: the figures and tables need no confirmation).
+    """
+    p = loaded.problem
+    res, units, catalog, demands = screen_unit_types(loaded, biped, result, progress)
     # the workers confirm the best units while this process checks the problem's unit and draws up
     # the shortlist's signals (about 0.6 s of the 2-3 s the confirmations take on 2 CPUs)
     with Confirmations(loaded, biped, catalog, units, p.sizing.confirm, res) as pending:

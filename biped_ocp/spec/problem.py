@@ -654,6 +654,33 @@ class SizingOcp(Frozen):
     intervals: StrictInt | None = Field(default=None, ge=4, le=2000)
 
 
+class Pareto(Frozen):
+    """The Pareto front of actuator mass against the task's energy (``biped-ocp pareto``): catalog units
+    from the screen's shortlist, each with the problem's ``ocp`` task re-optimized for it, its ratings
+    imposed, re-simulated and judged by the one design verdict (:mod:`biped_ocp.ocp.pareto`).
+
+    Attributes
+    ----------
+    points : int
+        Units solved: the best unit type of each motor frame x gearhead family within the screen's
+        margin, spread evenly over the actuator mass (the lightest and the heaviest kept) when there are more.
+    screen_margin : float
+        Candidates are the unit types whose screen margin on the fixed motion is at least
+        -``screen_margin`` [1].
+    intervals : int, optional
+        Mesh of every OCP here (default the ``ocp`` section's).
+    energy : {"positive_work", "objective", "joule_losses", "electrical_work"}
+        The energy axis, per cycle, both legs [J]: ``positive_work`` the electrical work drawn from the
+        supply (int max(U i, 0) dt), ``objective`` the OCP's objective (its weighted sum), ``joule_losses``
+        int R i^2 dt, ``electrical_work`` int U i dt (regeneration counted), each at the optimum.
+    """
+
+    points: StrictInt = Field(default=8, ge=1, le=64)
+    screen_margin: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=1)] = 0.1
+    intervals: StrictInt | None = Field(default=None, ge=4, le=2000)
+    energy: Literal["positive_work", "objective", "joule_losses", "electrical_work"] = "positive_work"
+
+
 class Sizing(Frozen):
     """Catalog screen settings (``biped-ocp size``).
 
@@ -794,7 +821,7 @@ class Problem(Frozen):
         Free text.
     robot : RobotDescription
         The robot (a path to a robot file is resolved by the loader).
-    motion, reference, actuators, contact, pipeline, solver, sizing, report
+    motion, reference, actuators, contact, pipeline, solver, sizing, pareto, report
         See the respective classes.
     checks : Checks
         Thresholds of the simulation status and of the design verdict.
@@ -812,6 +839,7 @@ class Problem(Frozen):
     pipeline: Pipeline
     solver: Solver = Solver()
     sizing: Sizing = Sizing()
+    pareto: Pareto = Pareto()
     report: Report = Report()
 
     _folder_name = field_validator("name")(_check_folder_name)
