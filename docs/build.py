@@ -74,6 +74,7 @@ REFERENCES = {
     "sizing_ocp": ("sizing.md", "problem.schema.json", "SizingOcp", "sizing.ocp."),
     "sweep": ("batch.md", "sweep.schema.json", "", ""),
     "ocp": ("optimize.md", "problem.schema.json", "Ocp", "ocp."),
+    "pareto": ("pareto.md", "problem.schema.json", "Pareto", "pareto."),
 }
 
 _NUMBER = re.compile(r"[-+]?(?:\d[\d,]*\.?\d*|\.\d+)(?:e[-+]?\d+)?")

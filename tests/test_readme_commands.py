@@ -81,6 +81,12 @@ SIZING_TOY = ["pipeline.duration_s=0.7", "report.animation=false", "ocp.mesh.int
               "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
               "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0, 4.0]", "sizing.confirm=1",
               "sizing.shortlist=1", "sizing.ocp.units=2", "sizing.ocp.screen_margin=1.0"]
+#: pareto on a coarse front (16 intervals, soft contact, three RE units; as tests/test_pareto.py)
+PARETO_TOY = ["pipeline.duration_s=0.7", "ocp.mesh.intervals=16", "ocp.settle_cycles=1", "ocp.continuation=[]",
+              "contact.smoothing_m=3.0e-3", "contact.friction_velocity_m_per_s=0.3",
+              "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
+              "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0, 4.0]", "pareto.points=3",
+              "pareto.screen_margin=1.0"]
 TINY_SWEEP = "tiny_sweep.yaml"
 
 
@@ -113,6 +119,8 @@ RULES: dict[str, Rule] = {
         "pipeline.duration_s=0.32", "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0]", "sizing.confirm=1",
         "--out", "size")),
     "biped-ocp size problems/biobiped1_hopping_sizing.yaml --ocp": Rule(cheap=(*SIZING_TOY, "--out", "size-ocp")),
+    "biped-ocp pareto problems/pareto_hopping.yaml": Rule(cheap=(*PARETO_TOY, "--out", "pareto"),
+                                                            cheap_says="front: "),
     "biped-ocp compare problems/biobiped1_hopping.yaml 310007+166940@hip=3,knee=3,ankle=3 310007+166940": Rule(),
     "biped-ocp sensitivity problems/biobiped1_hopping.yaml": Rule(cheap=(
         "pipeline.duration_s=0.32", "--cutoffs", "10", "--turnarounds", "20", "--no-convergence",

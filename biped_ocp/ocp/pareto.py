@@ -75,6 +75,8 @@ class ParetoPoint:
         The point solved cold or the label of the point whose optimum started it.
     place : str
         :data:`FRONT`, :data:`DOMINATED`, :data:`INFEASIBLE` or :data:`~biped_ocp.ocp.unit_loop.NOT_FOUND`.
+    outcome : OcpOutcome or None
+        The point's OCP outcome (not in :meth:`to_dict`).
     """
 
     unit: OptimizedUnit
@@ -84,6 +86,7 @@ class ParetoPoint:
     objective: float
     source: str
     place: str = ""
+    outcome: OcpOutcome | None = field(default=None, repr=False, compare=False)
 
     @property
     def label(self) -> str:
@@ -108,7 +111,9 @@ class ParetoPoint:
     def to_dict(self) -> dict:
         """JSON-ready form."""
         return {"label": self.label, "mass_kg": self.mass_kg, "model_mass_kg": self.model_mass_kg,
-                "energy_j": self.energy_j, "objective": self.objective, "source": self.source, "place": self.place,
+                "energy_j": self.energy_j, "objective": self.objective,
+                "energies_j": dict(self.outcome.metrics.energy_j) if self.outcome is not None and self.outcome.success
+                else {}, "source": self.source, "place": self.place,
                 "valid": self.valid, "reason": self.reason,
                 "margin": self.unit.verdict.margin if self.unit.verdict is not None else None,
                 "unit": self.unit.to_dict()}
@@ -301,7 +306,7 @@ def _solve_point(loaded: LoadedProblem, ranked: tuple[int, UnitSummary], catalog
                   + (f", {energy} {_energy(out, energy):.4g} J" if out.success else f" ({row.why})"))
     return ParetoPoint(unit=row, mass_kg=mass_kg, model_mass_kg=float(model.mass), energy_j=_energy(out, energy),
                        objective=float(out.solve.objective) if out.success else math.nan,
-                       source="cold" if label is None else label)
+                       source="cold" if label is None else label, outcome=out)
 
 
 def _placed(points: list[ParetoPoint]) -> list[ParetoPoint]:
