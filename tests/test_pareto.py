@@ -50,8 +50,8 @@ def _unit(motor: str, gearhead: str, margin: float) -> UnitSummary:
 
 
 def test_points_are_spread_over_the_mass_one_per_frame_and_family():
-    """Of five kinds (one dropped as a second RE40 x GP 42 C, one beyond the margin), three points: the
-    lightest, the heaviest and the one in the middle of the mass order."""
+    """Of four kinds (a second RE40 x GP 42 C dropped, one beyond the margin), three points at places 0, 1.5
+    -> 2 (halves up) and 3 of the mass order: the lightest, the heaviest and one between."""
     catalog = api.catalog_load()
     units = [_unit("RE40_150W_24V_148867", "GP42C_203117", 0.3),
              _unit("EC4pole30_100W_24V_309756", "GP32HP_326664", 0.2),
@@ -62,7 +62,7 @@ def test_points_are_spread_over_the_mass_one_per_frame_and_family():
     chosen, kinds = select_points(units, catalog, count=3, margin=0.1, joints=6)
     masses = [6 * (catalog.motor(u.motor).mass + catalog.gearhead(u.gearhead).mass) for _, u in chosen]
     assert kinds == 4 and masses == sorted(masses)
-    assert [u.motor for _, u in chosen] == ["EC4pole30_100W_24V_309756", "RE40_150W_24V_148867", "RE65_250W_48V_353297"]
+    assert [u.motor for _, u in chosen] == ["EC4pole30_100W_24V_309756", "RE50_200W_24V_578296", "RE65_250W_48V_353297"]
 
 
 def test_warm_sources_are_fixed_before_any_solve():

@@ -207,7 +207,7 @@ def select_points(units: list[UnitSummary], catalog: Catalog, count: int, margin
         return kinds, len(kinds)
     if count == 1:
         return [kinds[0]], len(kinds)
-    picks = sorted({round(k * (len(kinds) - 1) / (count - 1)) for k in range(count)})
+    picks = sorted({math.floor(k * (len(kinds) - 1) / (count - 1) + 0.5) for k in range(count)})  # halves up
     return [kinds[i] for i in picks], len(kinds)
 
 
@@ -303,7 +303,8 @@ def _solve_point(loaded: LoadedProblem, ranked: tuple[int, UnitSummary], catalog
     row = optimized_row(rank, unit, catalog, None, out, warm=label)
     energy = loaded.problem.pareto.energy
     progress.note(f"  {row.outcome}" + (f", design {row.verdict.status}" if row.verdict is not None else "")
-                  + (f", {energy} {_energy(out, energy):.4g} J" if out.success else f" ({row.why})"))
+                  + (f", {energy} {_energy(out, energy):.4g} J" if out.success else "")
+                  + (f" ({row.why})" if row.why else ""))
     return ParetoPoint(unit=row, mass_kg=mass_kg, model_mass_kg=float(model.mass), energy_j=_energy(out, energy),
                        objective=float(out.solve.objective) if out.success else math.nan,
                        source="cold" if label is None else label, outcome=out)

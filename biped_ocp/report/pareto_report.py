@@ -68,9 +68,13 @@ def front_figure(front: ParetoFront, path: Path) -> Path:
     if len(on) > 1:
         ax.step([p.mass_kg for p in on], [p.energy_j for p in on], where="post", color="#2e7d32", lw=1.2, alpha=0.8)
     _off_front(ax, front, solved)
-    for p in front.points:
+    for k, p in enumerate(front.points):  # lightest first: alternate above and below against overlaps
         y = p.energy_j if math.isfinite(p.energy_j) else _floor(solved)
-        ax.annotate(p.label, (p.mass_kg, y), textcoords="offset points", xytext=(5, 4), fontsize=7, alpha=0.85)
+        ax.annotate(_short(p.unit), (p.mass_kg, y), textcoords="offset points",
+                    xytext=(6, 5 if k % 2 == 0 else -11), fontsize=7, alpha=0.85)
+    if front.points:  # room on the right for the heaviest point's label
+        lo, hi = min(p.mass_kg for p in front.points), max(p.mass_kg for p in front.points)
+        ax.set_xlim(lo - 0.05 * (hi - lo + 1.0), hi + 0.25 * (hi - lo + 1.0))
     ax.set_xlabel("actuator mass, motors + gearheads, both legs [kg]")
     ax.set_ylabel(f"{front.energy.replace('_', ' ')} per cycle, both legs [J]")
     ax.set_title(f"Actuator mass against the task's energy, the motion re-optimized per unit "
@@ -81,6 +85,13 @@ def front_figure(front: ParetoFront, path: Path) -> Path:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+def _short(u) -> str:
+    """A point's label in the figure: motor frame + gearhead family (the keys' parts where those are blank)."""
+    parts = u.motor.split("_")
+    motor = parts[1] if u.frame == "MM" and len(parts) > 1 else u.frame
+    return f"{motor} + {u.family or u.gearhead}"
 
 
 def _floor(solved: list[ParetoPoint]) -> float:
@@ -104,7 +115,7 @@ def _banner(front: ParetoFront, title: str) -> str:
     n, valid, on = len(front.points), len(front.valid), front.front
     level = "bad" if not valid else ("good" if valid == n else "mixed")
     if on:
-        ends = f"lightest {_short(on[0])}; cheapest {_short(min(on, key=lambda p: p.energy_j))}"
+        ends = f"lightest {_figures(on[0])}; cheapest {_figures(min(on, key=lambda p: p.energy_j))}"
     else:
         ends = "no unit has a feasible optimized motion"
     return page.banner(title, level, f"{len(on)} units on the front; {valid} of {n} points feasible with the motion "
@@ -112,7 +123,7 @@ def _banner(front: ParetoFront, title: str) -> str:
                        badges=(("good" if valid else "bad", f"{valid} / {n} feasible"),))
 
 
-def _short(p: ParetoPoint) -> str:
+def _figures(p: ParetoPoint) -> str:
     return f"{p.label} ({p.mass_kg:.3f} kg, {p.energy_j:.4g} J)"
 
 
@@ -140,8 +151,9 @@ def _page(front: ParetoFront, title: str, figure: Path) -> str:
              "and cheaper (or as light and cheaper, or lighter and as cheap). Tables: "
              "<a href='summary.json'>summary.json</a>.</p>",
              f"<figure><img src='data:image/png;base64,{data}' alt='front.png'><figcaption>Actuator mass against "
-             "energy per cycle; green: the front (a step line joins it), hollow: dominated, red crosses: "
-             "infeasible or no feasible motion found.</figcaption></figure>",
+             "energy per cycle, each point labelled by its motor frame and gearhead family; green: the front (a "
+             "step line joins it), hollow: dominated, red crosses: infeasible or no feasible motion found."
+             "</figcaption></figure>",
              "<h2>Points</h2><table><tr><th>place</th><th>unit</th><th>lever ratios</th><th>actuator mass [kg]</th>"
              "<th>robot mass in the model [kg]</th><th>energy [J]</th><th>design verdict (optimized motion)</th>"
              "<th>start</th><th>why not on the front's candidates</th></tr>",
