@@ -135,3 +135,18 @@ def test_unknown_key_is_refused_with_file_and_line(tmp_path, capsys):
     assert ex.value.code == 2
     assert f"bad.yaml:{line}" in err and "points" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_folder_of_other_files_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
+    """The report is never written into a folder it does not own (another command's report, a user's files)."""
+    def fail(*args, **kwargs):
+        raise AssertionError("work began before the output folder was checked")
+
+    monkeypatch.setattr(api, "simulate", fail)
+    folder = tmp_path / "notes"
+    folder.mkdir()
+    (folder / "mine.txt").write_text("a user's file", encoding="utf-8")
+    with pytest.raises(SystemExit) as ex:
+        main(["pareto", str(PROBLEM), "--out", str(folder)])
+    assert ex.value.code == 2 and "mine.txt" in capsys.readouterr().err
+    assert (folder / "mine.txt").read_text(encoding="utf-8") == "a user's file"
