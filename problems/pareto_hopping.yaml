@@ -9,9 +9,12 @@
 # ratings imposed (ocp.constraints.ratings), re-simulated open loop and judged by the one design verdict.
 # Mesh: ocp_hopping's (160 intervals of Radau IIA degree 2 after a 40-interval degree-3 contact
 # continuation), the motors' inductance neglected (a state with a 0.2 ms time constant is what makes
-# ocp_hopping a 100 s solve). Measured on 2 cores, the compile cache warm: 8 points in 229 s (the cold
-# point 68 s, each warm one 9-16 s, one 45 s); a first run compiles each unit's plant functions, about
-# 7 s a unit. Open-loop re-simulations of the 8 optima (measured): joint angles within 0.5-1.4 deg, base
+# ocp_hopping a 100 s solve). Measured on 2 cores, the compile cache warm: 8 points in 239 s (the cold
+# point 78 s, the warm ones 9-19 s, the two heaviest about 35 s and 70 s); a first run also compiles each
+# unit's plant functions, about 7 s a unit. The front found: the lightest unit alone (EC 4-pole 30 +
+# GP 32 HP, 2.52 kg, 8.06 J per cycle): with the units' masses in the dynamics every heavier unit's
+# hop costs more; the heaviest (RE 65 + GP 81 A, 26.4 kg) is infeasible (ankle RMS torque 1.035).
+# Open-loop re-simulations of the 8 optima (measured): joint angles within 0.5-1.4 deg, base
 # within 0.6-3.5 mm, but 33-49 % of a joint's peak velocity and 9-26 % of its peak current (the peaks at
 # touchdown, between the collocation points; at 80 intervals of degree 3 the angles departed by up to
 # 2.5 deg, at 40 the velocity by 75 %): the tolerances below (50 %, 30 %; ocp_hopping's 15 %, 15 %) let

@@ -114,12 +114,15 @@ def _banner(front: ParetoFront, title: str) -> str:
     """The verdict banner: how many points are valid and on the front, the front's ends."""
     n, valid, on = len(front.points), len(front.valid), front.front
     level = "bad" if not valid else ("good" if valid == n else "mixed")
-    if on:
-        ends = f"lightest {_figures(on[0])}; cheapest {_figures(min(on, key=lambda p: p.energy_j))}"
-    else:
+    cheapest = min(on, key=lambda p: p.energy_j) if on else None
+    if cheapest is None:
         ends = "no unit has a feasible optimized motion"
-    return page.banner(title, level, f"{len(on)} units on the front; {valid} of {n} points feasible with the motion "
-                       "re-optimized for them", ends,
+    elif cheapest is on[0]:
+        ends = f"the lightest feasible unit is also the cheapest: {_figures(cheapest)}"
+    else:
+        ends = f"lightest {_figures(on[0])}; cheapest {_figures(cheapest)}"
+    return page.banner(title, level, f"{len(on)} unit{'' if len(on) == 1 else 's'} on the front; {valid} of {n} "
+                       "points feasible with the motion re-optimized for them", ends,
                        badges=(("good" if valid else "bad", f"{valid} / {n} feasible"),))
 
 
