@@ -119,6 +119,7 @@ RULES: dict[str, Rule] = {
         "pipeline.duration_s=0.32", "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0]", "sizing.confirm=1",
         "--out", "size")),
     "biped-ocp size problems/biobiped1_hopping_sizing.yaml --ocp": Rule(cheap=(*SIZING_TOY, "--out", "size-ocp")),
+    # as written (measured: 8 points, 7 feasible, the lightest alone on the front, about 4 minutes): 0
     "biped-ocp pareto problems/pareto_hopping.yaml": Rule(cheap=(*PARETO_TOY, "--out", "pareto"),
                                                             cheap_says="front: "),
     "biped-ocp compare problems/biobiped1_hopping.yaml 310007+166940@hip=3,knee=3,ankle=3 310007+166940": Rule(),
