@@ -414,9 +414,7 @@ def _relaxation_only(loaded, baseline, entries, relaxed, res_cd, cd, candidates,
 def design_problem_yaml(design: LoadedProblem, source: LoadedProblem) -> str:
     """The chosen design as a problem file (YAML text): the source problem with the design's K and n_p,
     step 3's gains and no ``ocp.design`` section; the robot file by its absolute path."""
-    import yaml
-
-    from biped_ocp.spec.yaml_io import _read_yaml
+    from biped_ocp.spec.yaml_io import _read_yaml, dump_yaml
 
     data = design.problem.model_dump(mode="json", exclude_unset=True)
     data["name"] = f"{source.problem.name}_codesigned"  # its own report folder, not the co-design's
@@ -428,7 +426,7 @@ def design_problem_yaml(design: LoadedProblem, source: LoadedProblem) -> str:
     head = (f"# The co-designed design of {source.path.name}: its problem with the chosen springs and lever ratios\n"
             "# (actuators.joints), step 3's gains as the co-design used them, no ocp.design section.\n"
             "# Solve it as an ordinary problem: biped-ocp optimize <this file>\n")
-    return head + yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+    return head + dump_yaml(data)
 
 
 def _with_block(ocp: PeriodicOcp, res: SolveResult) -> SolveResult:

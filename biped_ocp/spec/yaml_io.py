@@ -10,6 +10,7 @@ the spec layer uses to name locations and values in its messages.
 
 from __future__ import annotations
 
+import io
 import re
 from pathlib import Path
 from typing import Any, Callable
@@ -206,3 +207,11 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def dump_yaml(data) -> str:
+    """Plain data (dicts, lists, numbers, strings) as block-style YAML text, keys in their order."""
+    yaml = YAML()  # round trip: keys in their insertion order
+    yaml.default_flow_style = False
+    yaml.allow_unicode = True
+    buf = io.StringIO()
+    yaml.dump(data, buf)
+    return buf.getvalue()
