@@ -93,6 +93,22 @@ def hopping_reference(
     ReferenceMotion
         Both legs identical; ``human_vgrf_bw`` returns None.
     """
+    q1, q2, ranges = _checked_arguments(q1_deg, q2_deg, cycle_s, turnaround_s, start_at, joint_ranges_deg)
+    omega = 2.0 * math.pi / cycle_s
+    sigma = 0.25 * turnaround_s
+    k = np.arange(1, 2 * _n_terms(omega, sigma, turnaround_s, n_harmonics), 2)
+    ref = _profile(q1 if start_at == "q1" else q2, 0.5 * (q1 + q2), k, omega, sigma, cycle_s, ranges)
+    description = _description(ref, q1, q2, start_at, cycle_s, turnaround_s, k.size)
+    excursions = ref.range_excursions
+    if excursions:
+        description += " Leaves the joint ranges: " + "; ".join(str(e) for e in excursions) + "."
+    return dataclasses.replace(ref, description=description)
+
+
+def _checked_arguments(q1_deg: Sequence[float], q2_deg: Sequence[float], cycle_s: float, turnaround_s: float,
+                       start_at: str, joint_ranges_deg: Sequence[tuple[float, float]],
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The postures q1, q2 [rad] and the joint ranges [rad], after checking every argument but the harmonics."""
     q1 = np.deg2rad(_leg_vector(q1_deg, "q1_deg"))
     q2 = np.deg2rad(_leg_vector(q2_deg, "q2_deg"))
     if not (math.isfinite(cycle_s) and cycle_s > 0.0):
@@ -101,10 +117,28 @@ def hopping_reference(
         raise ValueError(f"turnaround_s must be in (0, cycle_s / 2] = (0, {0.5 * cycle_s:g}] s, got {turnaround_s!r}")
     if start_at not in ("q1", "q2"):
         raise ValueError(f"start_at must be 'q1' or 'q2', got {start_at!r}")
-    ranges = _ranges_rad(joint_ranges_deg)
+    return q1, q2, _ranges_rad(joint_ranges_deg)
 
-    omega = 2.0 * math.pi / cycle_s
-    sigma = 0.25 * turnaround_s
+
+def _n_terms(omega: float, sigma: float, turnaround_s: float, n_harmonics: int | None) -> int:
+    """Number of odd harmonics: ``n_harmonics``, or (None) as many as the truncation rule needs.
+
+    Parameters
+    ----------
+    omega : float
+        Fundamental angular frequency, rad/s.
+    sigma : float
+        Standard deviation of the Gaussian kernel, s.
+    turnaround_s : float
+        Turnaround, s (for the message).
+    n_harmonics : int or None
+        The caller's choice.
+
+    Returns
+    -------
+    int
+        The number of odd harmonics 1, 3, ..., 2 n - 1.
+    """
     if n_harmonics is None:
         k_needed = math.sqrt(2.0 * math.log(1.0 / _HOPPING_TAIL)) / (omega * sigma)
         n_terms = int(math.ceil((k_needed + 1.0) / 2.0))
@@ -113,19 +147,20 @@ def hopping_reference(
                 f"turnaround_s = {turnaround_s:g} s needs {n_terms} harmonics (more than "
                 f"{_HOPPING_MAX_HARMONICS}); use a longer turnaround or set n_harmonics"
             )
-    else:
-        if int(n_harmonics) != n_harmonics or n_harmonics < 1:
-            raise ValueError(f"n_harmonics must be a positive integer or None, got {n_harmonics!r}")
-        n_terms = int(n_harmonics)
-    k = np.arange(1, 2 * n_terms, 2)
+        return n_terms
+    if int(n_harmonics) != n_harmonics or n_harmonics < 1:
+        raise ValueError(f"n_harmonics must be a positive integer or None, got {n_harmonics!r}")
+    return int(n_harmonics)
+
+
+def _profile(q_start: np.ndarray, mid: np.ndarray, k: np.ndarray, omega: float, sigma: float, cycle_s: float,
+             ranges: np.ndarray) -> ReferenceMotion:
+    """The smoothed triangle wave from ``q_start`` about ``mid`` [rad], both legs, without a description yet."""
     weights = 8.0 / (math.pi * k) ** 2 * np.exp(-0.5 * (k * omega * sigma) ** 2)
     g0 = float(np.sum(weights))
-    q_start = q1 if start_at == "q1" else q2
-    mid = 0.5 * (q1 + q2)
     half = np.concatenate([q_start - mid, q_start - mid])
     cos_coeffs = np.outer(half, weights / g0)
-
-    ref = ReferenceMotion(
+    return ReferenceMotion(
         name="hopping",
         period_s=float(cycle_s),
         mean=np.concatenate([mid, mid]),
@@ -135,17 +170,18 @@ def hopping_reference(
         description="",
         joint_ranges=ranges,
     )
+
+
+def _description(ref: ReferenceMotion, q1: np.ndarray, q2: np.ndarray, start_at: str, cycle_s: float,
+                 turnaround_s: float, n_odd: int) -> str:
+    """The hopping profile's parameters and peak rates, before any note on the joint ranges."""
     dq_max, ddq_max = ref.peak_rates()
-    description = (
+    return (
         "Hopping (computer generated, Radkhah & von Stryk 2011 Sec. V-A): both legs together "
         f"between q1 = ({_join(np.rad2deg(q1), '.3g')}) deg and q2 = ({_join(np.rad2deg(q2), '.3g')}) deg "
         f"(hip/knee/ankle), starting at {start_at}, cycle {cycle_s:g} s; profile: triangle wave "
         f"smoothed by a Gaussian kernel (turnaround {1e3 * turnaround_s:g} ms = 4 sigma), "
-        f"{k.size} odd harmonics, rescaled to reach q1 and q2 exactly; peak joint speed "
+        f"{n_odd} odd harmonics, rescaled to reach q1 and q2 exactly; peak joint speed "
         f"{_join(_rpm(dq_max[:3]), '.1f')} rpm, peak acceleration "
         f"{_join(ddq_max[:3], '.0f')} rad/s^2 (hip/knee/ankle)."
     )
-    excursions = ref.range_excursions
-    if excursions:
-        description += " Leaves the joint ranges: " + "; ".join(str(e) for e in excursions) + "."
-    return dataclasses.replace(ref, description=description)

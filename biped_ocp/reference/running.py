@@ -14,6 +14,7 @@ from biped_ocp.paths import DATA_DIR
 from biped_ocp.reference.gait import (
     _PCT_TOL,
     GAIT_PCT_COLUMN,
+    GaitCycle,
     _data_error,
     load_gait_csv,
 )
@@ -111,11 +112,25 @@ def running_reference(
     ReferenceDataError
         If the CSV is missing or malformed, or too sparse for the fit.
     """
+    n_harmonics, ranges = _checked_arguments(cycle_s, n_harmonics, clip_to_range, clip_width_deg, joint_ranges_deg)
+    path = Path(csv_path) if csv_path is not None else DEFAULT_RUNNING_CSV
+    gait = load_gait_csv(path)
+    in_cycle = gait.pct < 100.0 - _PCT_TOL
+    n_fit = int(np.count_nonzero(in_cycle))
+    _check_fit_samples(path, gait.pct[in_cycle], n_harmonics)
+    a0, a, b, max_err_in = _fit_cycle(gait, in_cycle, n_harmonics)
+    ref = _robot_motion(a0, a, b, n_harmonics, cycle_s, ranges, gait)
+    description = _description(path, gait, n_harmonics, n_fit, max_err_in, cycle_s, ref.vgrf_table is not None)
+    return _note_ranges(ref, description, clip_to_range, clip_width_deg)
+
+
+def _checked_arguments(cycle_s: float, n_harmonics: int, clip_to_range: bool, clip_width_deg: float,
+                       joint_ranges_deg: Sequence[tuple[float, float]]) -> tuple[int, np.ndarray]:
+    """The harmonics as an int and the joint ranges [rad], after checking the scalar arguments."""
     if not (math.isfinite(cycle_s) and cycle_s > 0.0):
         raise ValueError(f"cycle_s must be a positive number of seconds, got {cycle_s!r}")
     if int(n_harmonics) != n_harmonics or n_harmonics < 1:
         raise ValueError(f"n_harmonics must be a positive integer, got {n_harmonics!r}")
-    n_harmonics = int(n_harmonics)
     ranges = _ranges_rad(joint_ranges_deg)
     if clip_to_range:
         narrowest = float(np.min(np.rad2deg(ranges[:, 1] - ranges[:, 0])))
@@ -124,11 +139,11 @@ def running_reference(
                 f"clip_width_deg must be in (0, {0.25 * narrowest:g}] deg (a quarter of the narrowest "
                 f"range), got {clip_width_deg!r}"
             )
+    return int(n_harmonics), ranges
 
-    path = Path(csv_path) if csv_path is not None else DEFAULT_RUNNING_CSV
-    gait = load_gait_csv(path)
-    in_cycle = gait.pct < 100.0 - _PCT_TOL
-    pct_fit = gait.pct[in_cycle]
+
+def _check_fit_samples(path: Path, pct_fit: np.ndarray, n_harmonics: int) -> None:
+    """Refuse samples too few or too unevenly spread for an ``n_harmonics``-harmonic fit."""
     if pct_fit.size < 2 * n_harmonics + 1:
         raise _data_error(
             path,
@@ -145,13 +160,39 @@ def running_reference(
             f"(condition number {cond:.3g})",
             "samples spread over the whole cycle without large gaps, or fewer harmonics",
         )
+
+
+def _fit_cycle(gait: GaitCycle, in_cycle: np.ndarray,
+               n_harmonics: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Fourier fit of the human angles over the samples ``in_cycle``.
+
+    Parameters
+    ----------
+    gait : GaitCycle
+        The loaded cycle.
+    in_cycle : ndarray of bool
+        The samples below 100 %.
+    n_harmonics : int
+        Harmonics of the fit.
+
+    Returns
+    -------
+    a0, a, b : ndarray
+        Mean (3,), cosine and sine coefficients (3, n_harmonics) of the human angles, deg.
+    max_err_in : ndarray
+        Largest fit error per joint over the samples in the cycle, deg.
+    """
     human_deg = gait.angles_deg
-    a0, a, b = fit_fourier_series(pct_fit, human_deg[in_cycle], n_harmonics)
+    a0, a, b = fit_fourier_series(gait.pct[in_cycle], human_deg[in_cycle], n_harmonics)
     design = _design_matrix(gait.pct, n_harmonics)
     fitted_deg = a0 + design[:, 1::2] @ a.T + design[:, 2::2] @ b.T
     error_deg = np.abs(fitted_deg - human_deg)
-    max_err_in = error_deg[in_cycle].max(axis=0)
+    return a0, a, b, error_deg[in_cycle].max(axis=0)
 
+
+def _robot_motion(a0: np.ndarray, a: np.ndarray, b: np.ndarray, n_harmonics: int, cycle_s: float,
+                  ranges: np.ndarray, gait: GaitCycle) -> ReferenceMotion:
+    """Both robot legs from the human fit (left = right half a cycle later), without a description yet."""
     sign = _HUMAN_TO_ROBOT_SIGN
     k = np.arange(1, n_harmonics + 1)
     shift = (-1.0) ** k  # half a cycle later: cos/sin(k (w t + pi)) = (-1)^k cos/sin(k w t)
@@ -159,8 +200,7 @@ def running_reference(
     cos_r = np.deg2rad(sign[:, None] * a)
     sin_r = np.deg2rad(sign[:, None] * b)
     vgrf_table = (gait.pct / 100.0, gait.vgrf_bw) if gait.vgrf_bw is not None else None
-
-    ref = ReferenceMotion(
+    return ReferenceMotion(
         name="running",
         period_s=float(cycle_s),
         mean=mean,
@@ -171,16 +211,25 @@ def running_reference(
         joint_ranges=ranges,
         vgrf_table=vgrf_table,
     )
+
+
+def _description(path: Path, gait: GaitCycle, n_harmonics: int, n_fit: int, max_err_in: np.ndarray,
+                 cycle_s: float, with_vgrf: bool) -> str:
+    """The provenance and fit quality of the running reference, before any note on the joint ranges."""
     closure = gait.closure_mismatch_deg
-    description = (
+    return (
         f"Running from the human gait cycle '{path.name}' ({_provenance(path)}); mapping hip = "
         "+hip_flexion, knee = -knee_flexion, ankle = +ankle_dorsiflexion; "
-        f"{n_harmonics}-harmonic least-squares Fourier fit of the {pct_fit.size} samples below 100 % "
+        f"{n_harmonics}-harmonic least-squares Fourier fit of the {n_fit} samples below 100 % "
         f"(max error hip/knee/ankle {_join(max_err_in, '.2f')} deg; the cycle's "
         f"100 % minus 0 % mismatch {_join(closure, '+.2f')} deg); 0..100 % time-scaled to {cycle_s:g} s; right "
         "leg from the data (t = 0 at right foot strike), left leg half a cycle later"
-        + ("; human vertical GRF of one runner available." if vgrf_table is not None else ".")
+        + ("; human vertical GRF of one runner available." if with_vgrf else ".")
     )
+
+
+def _note_ranges(ref: ReferenceMotion, description: str, clip_to_range: bool, clip_width_deg: float) -> ReferenceMotion:
+    """``ref`` with its description completed by the range excursions, and smoothly limited if asked."""
     excursions = ref.range_excursions
     if not clip_to_range:
         if excursions:
