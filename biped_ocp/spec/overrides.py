@@ -126,24 +126,11 @@ def _apply_override(data: Any, keys: tuple[str, ...], value: Any, text: str,
     types: list[Any] = [root]
     loc: list = []
     created: tuple | None = None
-
-    def path(upto: list) -> str:
-        return shown_prefix + (_format_loc(tuple(upto)) if upto else "(top level)")
-
     for i, key in enumerate(keys):
         last = i == len(keys) - 1
-        here = path(loc)
+        here = _shown_path(shown_prefix, loc)
         if isinstance(node, list):
-            if not re.fullmatch(r"[0-9]+", key):
-                whole = f"{shown_prefix}{'.'.join(keys[:i])}=[...]"
-                raise _OverrideError(f"{here}: is a list of {len(node)} items, so {key!r} is not a field; allowed: "
-                                     f"an index 0..{len(node) - 1}" if node else
-                                     f"{here}: is an empty list; allowed: give the whole list, {whole}")
-            index = int(key)
-            if index >= len(node):
-                allowed = f"an index 0..{len(node) - 1}" if node else "no index (the list is empty)"
-                raise _OverrideError(f"{here}: index {index} is out of range, the list has {len(node)} items; "
-                                     f"allowed: {allowed}, or the whole list, {shown_prefix}{'.'.join(keys[:i])}=[...]")
+            index = _list_index(node, key, keys[:i], here, shown_prefix)
             types = [t for tp in types for t in _element_types(tp, index)]
             loc.append(index)
             if last:
@@ -154,53 +141,103 @@ def _apply_override(data: Any, keys: tuple[str, ...], value: Any, text: str,
         if not isinstance(node, dict):
             raise _OverrideError(f"{here}: holds {_short(node)}, which has no field {key!r}; allowed: replace the "
                                  f"whole value, {shown_prefix}{'.'.join(keys[:i])}=...")
-        models = _pick_models(types, node)
-        mappings = [tp for tp in types if typing.get_origin(tp) is dict]
-        if models:
-            fields = list(dict.fromkeys(f for m in models for f in m.model_fields))
-            if key not in fields:
-                raise _OverrideError(f"{path([*loc, key])}: unknown field{_did_you_mean(key, fields)}; allowed "
-                                     f"fields here: {', '.join(fields)}")
-            model = next(m for m in models if key in m.model_fields)
-            child_types = _unwrap(model.model_fields[key].annotation)
-            if not last and key not in node:
-                default = _default_container(model, key)
-                node[key] = default if default is not None else CommentedMap()
-                created = created or tuple(loc) + (key,)
-        elif mappings:
-            if key not in node:
-                existing = [str(k) for k in node]
-                allowed = f"one of {', '.join(existing)}" if existing else "no keys (the mapping is empty)"
-                raise _OverrideError(f"{path([*loc, key])}: no such key in the file{_did_you_mean(key, existing)}; "
-                                     f"allowed: {allowed} (to add or remove keys give the whole mapping, "
-                                     f"{shown_prefix}{'.'.join(keys[:i]) or key}={{...}})")
-            child_types = [t for tp in mappings for t in _element_types(tp, key)]
-        elif types:
-            raise _OverrideError(f"{here}: holds {_types_word(types)}, which has no field {key!r}")
-        else:  # beyond what the schema describes
-            child_types = []
-            if not last and key not in node:
-                node[key] = CommentedMap()
-                created = created or tuple(loc) + (key,)
+        child_types, made = _field_step(node, types, key, keys[:i], last, loc, here, shown_prefix)
+        created = created or made
         loc.append(key)
         if last:
             node[key] = value
             break
-        child = node[key]
-        if not isinstance(child, (dict, list)):
-            containers = [t for t in child_types if _is_model(t) or typing.get_origin(t) in (dict, list, tuple)]
-            if child is None and containers:
-                node[key] = child = CommentedMap() if not any(typing.get_origin(t) in (list, tuple)
-                                                              for t in containers) else CommentedSeq()
-                created = created or tuple(loc)
-            else:
-                shown = f"holds {_short(child)}" if child is not None else "is empty"
-                kind = ("; a catalog key cannot be changed field by field" if key in ("motor", "gearhead")
-                        and isinstance(child, str) else "")
-                raise _OverrideError(f"{path(loc)}: {shown}, which has no field {keys[i + 1]!r}{kind}; allowed: "
-                                     f"replace the whole value, {shown_prefix}{'.'.join(keys[:i + 1])}=...")
-        node = child
+        node, made = _container_child(node, key, child_types, keys[i + 1], keys[:i + 1], loc, shown_prefix)
+        created = created or made
         types = child_types
     return created or tuple(loc)
+
+
+def _shown_path(shown_prefix: str, upto: list) -> str:
+    """The location ``upto`` as the override's messages show it."""
+    return shown_prefix + (_format_loc(tuple(upto)) if upto else "(top level)")
+
+
+def _list_index(node: list, key: str, before: tuple[str, ...], here: str, shown_prefix: str) -> int:
+    """The list index ``key`` names (``before``: the keys leading to the list), checked against the list."""
+    if not re.fullmatch(r"[0-9]+", key):
+        whole = f"{shown_prefix}{'.'.join(before)}=[...]"
+        raise _OverrideError(f"{here}: is a list of {len(node)} items, so {key!r} is not a field; allowed: "
+                             f"an index 0..{len(node) - 1}" if node else
+                             f"{here}: is an empty list; allowed: give the whole list, {whole}")
+    index = int(key)
+    if index >= len(node):
+        allowed = f"an index 0..{len(node) - 1}" if node else "no index (the list is empty)"
+        raise _OverrideError(f"{here}: index {index} is out of range, the list has {len(node)} items; "
+                             f"allowed: {allowed}, or the whole list, {shown_prefix}{'.'.join(before)}=[...]")
+    return index
+
+
+def _field_step(node: dict, types: list[Any], key: str, before: tuple[str, ...], last: bool, loc: list, here: str,
+                shown_prefix: str) -> tuple[list[Any], tuple | None]:
+    """The schema types of field ``key`` of the mapping ``node`` at ``loc``, and the section created for it.
+
+    A schema model's field absent from the file is created with its default on the way down (or an
+    empty mapping); a free key of a mapping must exist already; beyond the schema any key goes.
+
+    Returns
+    -------
+    child_types : list
+        The types the value of ``key`` may have.
+    created : tuple or None
+        The location of the section created here, None if none was.
+    """
+    models = _pick_models(types, node)
+    mappings = [tp for tp in types if typing.get_origin(tp) is dict]
+    created: tuple | None = None
+    if models:
+        fields = list(dict.fromkeys(f for m in models for f in m.model_fields))
+        if key not in fields:
+            raise _OverrideError(f"{_shown_path(shown_prefix, [*loc, key])}: unknown field"
+                                 f"{_did_you_mean(key, fields)}; allowed fields here: {', '.join(fields)}")
+        model = next(m for m in models if key in m.model_fields)
+        child_types = _unwrap(model.model_fields[key].annotation)
+        if not last and key not in node:
+            default = _default_container(model, key)
+            node[key] = default if default is not None else CommentedMap()
+            created = tuple(loc) + (key,)
+    elif mappings:
+        if key not in node:
+            existing = [str(k) for k in node]
+            allowed = f"one of {', '.join(existing)}" if existing else "no keys (the mapping is empty)"
+            raise _OverrideError(f"{_shown_path(shown_prefix, [*loc, key])}: no such key in the file"
+                                 f"{_did_you_mean(key, existing)}; allowed: {allowed} (to add or remove keys give "
+                                 f"the whole mapping, {shown_prefix}{'.'.join(before) or key}={{...}})")
+        child_types = [t for tp in mappings for t in _element_types(tp, key)]
+    elif types:
+        raise _OverrideError(f"{here}: holds {_types_word(types)}, which has no field {key!r}")
+    else:  # beyond what the schema describes
+        child_types = []
+        if not last and key not in node:
+            node[key] = CommentedMap()
+            created = tuple(loc) + (key,)
+    return child_types, created
+
+
+def _container_child(node: dict, key: str, child_types: list[Any], next_key: str, upto: tuple[str, ...], loc: list,
+                     shown_prefix: str) -> tuple[Any, tuple | None]:
+    """The mapping or list under ``node[key]`` (at ``loc``) to descend into, and the section created for it.
+
+    An empty value the schema gives a container type becomes an empty one; any other value that is not
+    a container cannot hold ``next_key`` (``upto``: the keys up to ``key``).
+    """
+    child = node[key]
+    if isinstance(child, (dict, list)):
+        return child, None
+    containers = [t for t in child_types if _is_model(t) or typing.get_origin(t) in (dict, list, tuple)]
+    if child is None and containers:
+        node[key] = child = CommentedMap() if not any(typing.get_origin(t) in (list, tuple)
+                                                      for t in containers) else CommentedSeq()
+        return child, tuple(loc)
+    shown = f"holds {_short(child)}" if child is not None else "is empty"
+    kind = ("; a catalog key cannot be changed field by field" if key in ("motor", "gearhead")
+            and isinstance(child, str) else "")
+    raise _OverrideError(f"{_shown_path(shown_prefix, loc)}: {shown}, which has no field {next_key!r}{kind}; "
+                         f"allowed: replace the whole value, {shown_prefix}{'.'.join(upto)}=...")
 
 

@@ -368,6 +368,36 @@ def tree_problems(robot: RobotDescription) -> list[tuple[Loc, str]]:
     out += _duplicates([c.name for c in robot.contacts], "contact point", "contacts")
     if robot.base_link not in known:
         out.append((("base_link",), f"value {robot.base_link!r} is not a link; allowed: one of {names}"))
+    joint_out, parent_of, joint_of = _joint_problems(robot, names)
+    out += joint_out
+    if robot.base_link in known:
+        out += _connection_problems(robot, names, parent_of, joint_of)
+    for i, c in enumerate(robot.contacts):
+        if c.link not in known:
+            out.append((("contacts", i, "link"), f"value {c.link!r} is not a link; allowed: one of {names}"))
+    revolute = [j.name for j in robot.joints if j.type == "revolute"]
+    for i, spring in enumerate(robot.passive_springs):
+        if spring.joint not in revolute:
+            out.append((("passive_springs", i, "joint"), f"value {spring.joint!r} is not a revolute joint of the "
+                        f"robot; allowed: one of {revolute}"))
+    out += _duplicates([sp.name for sp in robot.passive_springs], "passive spring", "passive_springs")
+    return out + mount_problems(robot)
+
+
+def _joint_problems(robot: RobotDescription,
+                    names: list[str]) -> tuple[list[tuple[Loc, str]], dict[str, str], dict[str, int]]:
+    """Joints that name unknown links, make the base or an already attached link a child, or join a link to itself.
+
+    Returns
+    -------
+    problems : list of (field path, message)
+    parent_of : dict
+        Parent link of every link attached by a sound joint.
+    joint_of : dict
+        Index of that joint, per child link.
+    """
+    out: list[tuple[Loc, str]] = []
+    known = set(names)
     parent_of: dict[str, str] = {}
     joint_of: dict[str, int] = {}
     for i, j in enumerate(robot.joints):
@@ -387,51 +417,60 @@ def tree_problems(robot: RobotDescription) -> list[tuple[Loc, str]]:
         elif j.child in known:
             parent_of[j.child] = j.parent
             joint_of[j.child] = i
-    if robot.base_link in known:
-        children: dict[str, list[str]] = {}
-        for child, parent in parent_of.items():
-            children.setdefault(parent, []).append(child)
-        reached = {robot.base_link}
-        todo = [robot.base_link]
-        while todo:
-            for child in children.get(todo.pop(), []):
-                if child not in reached:
-                    reached.add(child)
-                    todo.append(child)
-        loops_seen: set[str] = set()
-        for n in names:
-            if n in reached or n in loops_seen:
-                continue
-            if n not in parent_of:
-                out.append((("links", names.index(n), "name"), f"value {n!r}: this link is not connected to the "
-                            f"base link {robot.base_link!r} by any joint; allowed: a link that is the child of a "
-                            "joint whose chain of parents reaches the base link"))
-                continue
-            path = [n]  # follow the parents; each link has at most one, so this ends at an orphan or in a loop
-            while path[-1] in parent_of and parent_of[path[-1]] not in path:
-                path.append(parent_of[path[-1]])
-            if path[-1] not in parent_of:
-                continue  # hangs below an unconnected link, which is reported itself
-            loop = path[path.index(parent_of[path[-1]]):]
-            if loops_seen.isdisjoint(loop):
-                loops_seen.update(loop)
-                first = min(loop, key=names.index)
-                chain = [first]
-                while len(chain) <= len(loop):
-                    chain.append(parent_of[chain[-1]])
-                out.append((("joints", joint_of[first], "parent"), f"value {parent_of[first]!r}: the joints form a "
-                            f"loop (child -> parent: {' -> '.join(chain)}) that never reaches the base link "
-                            f"{robot.base_link!r}; allowed: a tree rooted at the base link"))
-    for i, c in enumerate(robot.contacts):
-        if c.link not in known:
-            out.append((("contacts", i, "link"), f"value {c.link!r} is not a link; allowed: one of {names}"))
-    revolute = [j.name for j in robot.joints if j.type == "revolute"]
-    for i, spring in enumerate(robot.passive_springs):
-        if spring.joint not in revolute:
-            out.append((("passive_springs", i, "joint"), f"value {spring.joint!r} is not a revolute joint of the "
-                        f"robot; allowed: one of {revolute}"))
-    out += _duplicates([sp.name for sp in robot.passive_springs], "passive spring", "passive_springs")
-    return out + mount_problems(robot)
+    return out, parent_of, joint_of
+
+
+def _reached_from(base_link: str, parent_of: dict[str, str]) -> set[str]:
+    """The links whose chain of parents reaches ``base_link`` (itself included)."""
+    children: dict[str, list[str]] = {}
+    for child, parent in parent_of.items():
+        children.setdefault(parent, []).append(child)
+    reached = {base_link}
+    todo = [base_link]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            if child not in reached:
+                reached.add(child)
+                todo.append(child)
+    return reached
+
+
+def _connection_problems(robot: RobotDescription, names: list[str], parent_of: dict[str, str],
+                         joint_of: dict[str, int]) -> list[tuple[Loc, str]]:
+    """Links not connected to the base link: each unconnected link, and each loop of joints once."""
+    out: list[tuple[Loc, str]] = []
+    reached = _reached_from(robot.base_link, parent_of)
+    loops_seen: set[str] = set()
+    for n in names:
+        if n in reached or n in loops_seen:
+            continue
+        if n not in parent_of:
+            out.append((("links", names.index(n), "name"), f"value {n!r}: this link is not connected to the "
+                        f"base link {robot.base_link!r} by any joint; allowed: a link that is the child of a "
+                        "joint whose chain of parents reaches the base link"))
+            continue
+        path = [n]  # follow the parents; each link has at most one, so this ends at an orphan or in a loop
+        while path[-1] in parent_of and parent_of[path[-1]] not in path:
+            path.append(parent_of[path[-1]])
+        if path[-1] not in parent_of:
+            continue  # hangs below an unconnected link, which is reported itself
+        loop = path[path.index(parent_of[path[-1]]):]
+        if loops_seen.isdisjoint(loop):
+            loops_seen.update(loop)
+            out.append(_loop_problem(robot, names, loop, parent_of, joint_of))
+    return out
+
+
+def _loop_problem(robot: RobotDescription, names: list[str], loop: list[str], parent_of: dict[str, str],
+                  joint_of: dict[str, int]) -> tuple[Loc, str]:
+    """The problem of a loop of joints, at the parent of its first link in file order."""
+    first = min(loop, key=names.index)
+    chain = [first]
+    while len(chain) <= len(loop):
+        chain.append(parent_of[chain[-1]])
+    return (("joints", joint_of[first], "parent"), f"value {parent_of[first]!r}: the joints form a "
+            f"loop (child -> parent: {' -> '.join(chain)}) that never reaches the base link "
+            f"{robot.base_link!r}; allowed: a tree rooted at the base link")
 
 
 def _hint(name: str, names: list[str]) -> str:
