@@ -277,41 +277,18 @@ def plan_jobs(sweep: LoadedSweep, timeout_s: float | None = None) -> list[JobSpe
         if total >= PLAN_PROGRESS_FROM:
             combos = progress.track(combos, f"planning {loaded.path.name}", total=math.prod(len(c) for c in choices))
         for combo in combos:
-            data = copy.deepcopy(base)
-            params = {}
-            origin = {}
-            for i, (shown, sets) in enumerate(combo):
-                params[names[i]] = shown
-                for keys, value in sets:
-                    if origin.get(keys, i) != i:  # two axes set one field: the later would silently win
-                        raise SpecError([f"{sweep.where(('axes', i))}: axes[{i}] ({names[i]}) sets "
-                                         f"{'.'.join(map(str, keys))}, which axes[{origin[keys]}] "
-                                         f"({names[origin[keys]]}) sets too; allowed: each field on one axis "
-                                         "(put the values of both on one axis)"])
-                    _set(data, keys, value)
-                    origin[keys] = i
+            data, params, origin = _combo_data(sweep, base, combo, names)
             try:
                 problem = Problem.model_validate(data)
             except ValidationError as exc:
-                for err in exc.errors(include_url=False)[:3]:
-                    loc = tuple(k for k in err["loc"] if not (isinstance(k, str) and (k[:1].isupper() or k in
-                                                                                    ("str", "float", "int", "bool"))))
-                    axis_i = next((origin[k] for k in origin if loc[:len(k)] == k), None)
-                    where = sweep.where(("axes", axis_i)) if axis_i is not None else str(loaded.path)
-                    reason = err["msg"].replace("Value error, ", "") if err["type"] == "value_error" else \
-                        _allowed(err, Problem, loc)
-                    errors.append(f"{where}: design {params}: {_format_loc(loc)}: value {_short(err.get('input'))}: "
-                                  f"{reason}")
+                errors += _validation_errors(sweep, loaded, exc, origin, params)
                 if len(errors) >= 10:
                     break
                 continue
             design = LoadedProblem(problem=problem, path=loaded.path.resolve(), overrides=loaded.overrides)
             cross = cross_field_problems(design)
             if cross:
-                for loc, text in cross[:3]:
-                    axis_i = next((origin[k] for k in origin if tuple(loc)[:len(k)] == k), None)
-                    where = sweep.where(("axes", axis_i)) if axis_i is not None else str(loaded.path)
-                    errors.append(f"{where}: design {params}: {_format_loc(tuple(loc))}: {text}")
+                errors += _cross_field_errors(sweep, loaded, cross, origin, params)
                 if len(errors) >= 10:
                     break
                 continue
@@ -328,3 +305,63 @@ def plan_jobs(sweep: LoadedSweep, timeout_s: float | None = None) -> list[JobSpe
     if errors:
         raise SpecError(errors)
     return jobs
+
+
+def _combo_data(sweep: LoadedSweep, base: dict, combo: tuple, names: list[str]) -> tuple[dict, dict, dict]:
+    """One design's problem data: ``base`` with every axis's settings of ``combo`` applied.
+
+    Returns
+    -------
+    data : dict
+        The problem as plain data (a copy of ``base``).
+    params : dict
+        The design's value per axis name, as shown.
+    origin : dict
+        The index of the axis that set each field path.
+
+    Raises
+    ------
+    SpecError
+        Two axes set one field.
+    """
+    data = copy.deepcopy(base)
+    params = {}
+    origin: dict[tuple, int] = {}
+    for i, (shown, sets) in enumerate(combo):
+        params[names[i]] = shown
+        for keys, value in sets:
+            if origin.get(keys, i) != i:  # two axes set one field: the later would silently win
+                raise SpecError([f"{sweep.where(('axes', i))}: axes[{i}] ({names[i]}) sets "
+                                 f"{'.'.join(map(str, keys))}, which axes[{origin[keys]}] "
+                                 f"({names[origin[keys]]}) sets too; allowed: each field on one axis "
+                                 "(put the values of both on one axis)"])
+            _set(data, keys, value)
+            origin[keys] = i
+    return data, params, origin
+
+
+def _where(sweep: LoadedSweep, loaded: LoadedProblem, origin: dict, loc: tuple) -> str:
+    """The axis line that set the field at ``loc``, or the problem file where no axis did."""
+    axis_i = next((origin[k] for k in origin if loc[:len(k)] == k), None)
+    return sweep.where(("axes", axis_i)) if axis_i is not None else str(loaded.path)
+
+
+def _validation_errors(sweep: LoadedSweep, loaded: LoadedProblem, exc: ValidationError, origin: dict,
+                       params: dict) -> list[str]:
+    """The first three schema errors of a design, each at the axis line that set the field."""
+    errors = []
+    for err in exc.errors(include_url=False)[:3]:
+        loc = tuple(k for k in err["loc"] if not (isinstance(k, str) and (k[:1].isupper() or k in
+                                                                        ("str", "float", "int", "bool"))))
+        reason = err["msg"].replace("Value error, ", "") if err["type"] == "value_error" else \
+            _allowed(err, Problem, loc)
+        errors.append(f"{_where(sweep, loaded, origin, loc)}: design {params}: {_format_loc(loc)}: value "
+                      f"{_short(err.get('input'))}: {reason}")
+    return errors
+
+
+def _cross_field_errors(sweep: LoadedSweep, loaded: LoadedProblem, cross: list, origin: dict,
+                        params: dict) -> list[str]:
+    """The first three cross-field problems of a design, each at the axis line that set the field."""
+    return [f"{_where(sweep, loaded, origin, tuple(loc))}: design {params}: {_format_loc(tuple(loc))}: {text}"
+            for loc, text in cross[:3]]
