@@ -699,13 +699,7 @@ def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[floa
     """
     import time
 
-    from biped_ocp.report.sensitivity_report import (
-        AXES,
-        AXIS_TITLES,
-        SensitivityOutcome,
-        SensitivityStudy,
-        summarize_run,
-    )
+    from biped_ocp.report.sensitivity_report import SensitivityOutcome, SensitivityStudy
     from biped_ocp.spec.problem import HoppingReference
 
     p = loaded.problem
@@ -713,31 +707,12 @@ def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[floa
     if write:
         check_output(folder, "sensitivity")
     hopping = isinstance(p.reference, HoppingReference)
-    base = {"cutoff": float(p.pipeline.derivative_filter.cutoff_hz)}
-    if hopping:
-        base["turnaround"] = float(p.reference.turnaround_s) * AXES["turnaround"][2]
-    plan: list[tuple[str, float]] = [("problem", base["cutoff"])]
-    plan += [("cutoff", float(v)) for v in dict.fromkeys(cutoffs_hz) if float(v) != base["cutoff"]]
-    if hopping:
-        plan += [("turnaround", float(v)) for v in dict.fromkeys(turnarounds_ms) if float(v) != base["turnaround"]]
-    variants = []  # every variant is validated before the first run (a bad value fails at once)
-    for axis, value in plan:
-        extra: tuple[str, ...] = ()
-        if axis in AXES:
-            key, _, factor = AXES[axis]
-            extra = (f"{key}={value / factor:g}",)
-        variants.append((axis, value, extra, load(loaded.path, [*loaded.overrides, *extra]) if extra else loaded))
+    base, plan = _sensitivity_plan(loaded, cutoffs_hz, turnarounds_ms, hopping)
+    variants = _sensitivity_variants(loaded, plan)  # every variant is validated before the first run
     t0 = time.perf_counter()
     biped = biped or model(loaded)
     build_s = time.perf_counter() - t0
-    runs = []
-    for k, (axis, value, extra, variant) in enumerate(variants, 1):
-        what = "problem as written" if axis == "problem" else f"{AXIS_TITLES[axis]} {value:g} {AXES[axis][1]}"
-        with progress.stage(f"sensitivity run {k} of {len(plan)}: {what}"):
-            t = time.perf_counter()
-            outcome = pipeline(variant, biped, convergence=convergence)
-            runs.append(summarize_run(axis, value, extra, outcome.result, outcome.metrics, outcome.verdicts,
-                                      time.perf_counter() - t + (build_s if k == 1 else 0.0)))
+    runs, supply = _sensitivity_runs(variants, biped, convergence, build_s)
     notes = (f"{p.pipeline.duration_s:g} s of {p.motion.kind} per run; "
              + ("with" if convergence else "without") + " the tolerance re-run",
              "a new cut-off reuses the compiled simulators (only step 2 changes); each new turnaround compiles a "
@@ -745,7 +720,6 @@ def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[floa
              "model build")
     if not hopping:
         notes += ("no turnaround axis: the reference is not a hopping profile",)
-    supply = outcome.result.metadata.supply_voltage_v
     study = SensitivityStudy(problem=p.name, motion=p.motion.kind, supply_voltage_v=float(supply), base=base,
                              overrides=tuple(loaded.overrides), runs=tuple(runs), notes=notes)
     report = None
@@ -755,6 +729,91 @@ def sensitivity(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[floa
         with progress.stage(f"sensitivity report: {folder}"):
             report = write_sensitivity_report(study, folder)
     return SensitivityOutcome(study=study, report=report)
+
+
+def _sensitivity_plan(loaded: LoadedProblem, cutoffs_hz: tuple[float, ...] | list[float],
+                      turnarounds_ms: tuple[float, ...] | list[float],
+                      hopping: bool) -> tuple[dict[str, float], list[tuple[str, float]]]:
+    """The problem's value per axis, and the runs: the problem as written, then each other value of each axis.
+
+    Parameters
+    ----------
+    loaded : LoadedProblem
+    cutoffs_hz : sequence of float
+        Derivative-filter cut-offs [Hz].
+    turnarounds_ms : sequence of float
+        Turnarounds of the hopping profile [ms] (used only if ``hopping``).
+    hopping : bool
+        The reference is a hopping profile.
+
+    Returns
+    -------
+    base : dict
+        The problem's cut-off [Hz] and (hopping) turnaround [ms].
+    plan : list of (axis, value)
+        ``("problem", cut-off)`` first; a value equal to the problem's is left out.
+    """
+    from biped_ocp.report.sensitivity_report import AXES
+
+    p = loaded.problem
+    base = {"cutoff": float(p.pipeline.derivative_filter.cutoff_hz)}
+    if hopping:
+        base["turnaround"] = float(p.reference.turnaround_s) * AXES["turnaround"][2]
+    plan: list[tuple[str, float]] = [("problem", base["cutoff"])]
+    plan += [("cutoff", float(v)) for v in dict.fromkeys(cutoffs_hz) if float(v) != base["cutoff"]]
+    if hopping:
+        plan += [("turnaround", float(v)) for v in dict.fromkeys(turnarounds_ms) if float(v) != base["turnaround"]]
+    return base, plan
+
+
+def _sensitivity_variants(loaded: LoadedProblem,
+                          plan: list[tuple[str, float]]) -> list[tuple[str, float, tuple[str, ...], LoadedProblem]]:
+    """Each planned run as (axis, value, its override, the problem loaded with it); a bad value fails here."""
+    from biped_ocp.report.sensitivity_report import AXES
+
+    variants = []
+    for axis, value in plan:
+        extra: tuple[str, ...] = ()
+        if axis in AXES:
+            key, _, factor = AXES[axis]
+            extra = (f"{key}={value / factor:g}",)
+        variants.append((axis, value, extra, load(loaded.path, [*loaded.overrides, *extra]) if extra else loaded))
+    return variants
+
+
+def _sensitivity_runs(variants: list[tuple[str, float, tuple[str, ...], LoadedProblem]], biped: BipedModel,
+                      convergence: bool, build_s: float) -> tuple[list, float]:
+    """Run the pipeline on each variant; the runs' summaries and the supply voltage [V] of the last one.
+
+    Parameters
+    ----------
+    variants : list
+        From :func:`_sensitivity_variants`.
+    biped : BipedModel
+        Shared by every run.
+    convergence : bool
+        Make each run's tolerance re-run.
+    build_s : float
+        Time the model build took [s], added to the first run's wall time.
+
+    Returns
+    -------
+    runs : list of SensitivityRun
+    supply_voltage_v : float
+    """
+    import time
+
+    from biped_ocp.report.sensitivity_report import AXES, AXIS_TITLES, summarize_run
+
+    runs = []
+    for k, (axis, value, extra, variant) in enumerate(variants, 1):
+        what = "problem as written" if axis == "problem" else f"{AXIS_TITLES[axis]} {value:g} {AXES[axis][1]}"
+        with progress.stage(f"sensitivity run {k} of {len(variants)}: {what}"):
+            t = time.perf_counter()
+            outcome = pipeline(variant, biped, convergence=convergence)
+            runs.append(summarize_run(axis, value, extra, outcome.result, outcome.metrics, outcome.verdicts,
+                                      time.perf_counter() - t + (build_s if k == 1 else 0.0)))
+    return runs, outcome.result.metadata.supply_voltage_v
 
 
 # ------------------------------------------------------------------------------------------ retargeting
