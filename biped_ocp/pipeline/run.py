@@ -125,10 +125,44 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
     x0 = initial_state(loaded, biped, reference)
 
     if limits is None:
-        peak = biped.driver.peak_current if biped.driver is not None else math.inf
-        limits = ControllerLimits(peak_current=np.full(biped.na, peak) if math.isfinite(peak) else None)
+        limits = _default_limits(biped)
     stiff, res1 = stiff_robot(biped, reference, settings, x0, tgrid)
     computed = computed_motor_signals(biped, stiff, settings)
+    x0e = _elastic_initial_state(biped, x0, computed)
+    elastic, res3 = elastic_robot(biped, computed, settings, x0e, computed.time, limits)
+    reference_traj = _reference_trajectory(biped, reference, elastic.time)
+    _add_skeleton(biped, (stiff, elastic))
+    ok = res1.stats.success and res3.stats.success
+    meta = _run_metadata(loaded, biped, reference, messages=(res1.stats.message, res3.stats.message),
+                         wall_time_s=_time.perf_counter() - start, compile_time_s=biped.cache.compile_s - compiled_before)
+    return PipelineResult(problem_name=p.name, status="ok" if ok else "failed", stiff=stiff, computed=computed,
+                          elastic=elastic, reference=reference_traj, stats={"stiff": res1.stats, "elastic": res3.stats},
+                          metadata=meta)
+
+
+def _default_limits(biped: BipedModel) -> ControllerLimits:
+    """Step 3's limits by default: the model's supply, and the driver's peak current when it has one."""
+    peak = biped.driver.peak_current if biped.driver is not None else math.inf
+    return ControllerLimits(peak_current=np.full(biped.na, peak) if math.isfinite(peak) else None)
+
+
+def _elastic_initial_state(biped: BipedModel, x0: np.ndarray, computed: Trajectory) -> np.ndarray:
+    """Step 3's initial state: the stiff robot's, the motors at step 2's first sample (speeds within no-load).
+
+    Parameters
+    ----------
+    biped : BipedModel
+    x0 : ndarray
+        The stiff robot's initial state (q, v) [m, rad, m/s, rad/s].
+    computed : Trajectory
+        Step 2's computed motor signals.
+
+    Returns
+    -------
+    ndarray
+        The state of the voltage-driven plant, with currents (where a motor has inductance) that give
+        step 2's first motor torque.
+    """
     lay = biped.plant("voltage").x
     x0e = np.zeros(lay.size)
     x0e[lay["q"]] = x0[:biped.nq]
@@ -138,48 +172,82 @@ def run_pipeline(loaded: LoadedProblem, biped: BipedModel | None = None,
     if lay["current"].stop > lay["current"].start:
         x0e[lay["current"]] = [computed["tau_mc"][0, i] / u.reflected_torque(u.motor.torque_constant)
                                for i, u in enumerate(biped.units) if u.motor.inductance > 0]
-    elastic, res3 = elastic_robot(biped, computed, settings, x0e, computed.time, limits)
-    q_d, dq_d, ddq_d = reference.evaluate(elastic.time)
+    return x0e
+
+
+def _reference_trajectory(biped: BipedModel, reference: ReferenceMotion, time: np.ndarray) -> Trajectory:
+    """The reference's angles, rates and accelerations at ``time`` [s], and the human vertical GRF if it has one."""
+    q_d, dq_d, ddq_d = reference.evaluate(time)
     refs = {"q_d": q_d, "dq_d": dq_d, "ddq_d": ddq_d}
-    vgrf = reference.human_vgrf_bw(elastic.time)
+    vgrf = reference.human_vgrf_bw(time)
     cols = {k: biped.actuated for k in refs}
     if vgrf is not None:
         refs["human_grf_z_bw"] = np.asarray(vgrf)
         cols["human_grf_z_bw"] = ("right", "left") if np.ndim(vgrf) == 2 else ()
-    reference_traj = Trajectory(elastic.time, refs, cols)
-    skel, point_names, edges = biped.skeleton
-    for traj in (stiff, elastic):
+    return Trajectory(time, refs, cols)
+
+
+def _add_skeleton(biped: BipedModel, trajs: tuple[Trajectory, ...]) -> None:
+    """Add the skeleton points' x and z [m] per sample to each trajectory's signals."""
+    skel, point_names, _ = biped.skeleton
+    for traj in trajs:
         pts = np.array(skel.map(len(traj.time))(traj["q"].T)).reshape(3, -1, len(traj.time), order="F")
         traj.signals["skeleton_x"] = pts[0].T
         traj.signals["skeleton_z"] = pts[2].T
         traj.columns["skeleton_x"] = point_names
         traj.columns["skeleton_z"] = point_names
-    ok = res1.stats.success and res3.stats.success
+
+
+def _actuator_infos(biped: BipedModel) -> dict[str, ActuatorInfo]:
+    """Each actuated joint's unit as recorded in the metadata."""
+    return {name: ActuatorInfo(
+        group=g, motor=u.motor.name, gearhead=u.gearhead.name, gear_ratio=u.gearhead.ratio,
+        lever_ratio=u.transmission.lever_ratio, total_ratio=u.total_ratio, efficiency=u.gearhead.efficiency,
+        torque_constant_nm_per_a=u.motor.torque_constant, back_emf_constant_v_s_per_rad=u.motor.back_emf_constant,
+        resistance_ohm=u.motor.resistance, stiffness_nm_per_rad=u.transmission.stiffness,
+        sea=u.transmission.kind, reflected_inertia_kg_m2=u.reflected_inertia,
+        reflected_damping_nm_s_per_rad=u.reflected_damping)
+        for name, g, u in zip(biped.actuated, biped.groups, biped.units)}
+
+
+def _run_metadata(loaded: LoadedProblem, biped: BipedModel, reference: ReferenceMotion, messages: tuple[str, ...],
+                  wall_time_s: float, compile_time_s: float) -> RunMetadata:
+    """The run's metadata: problem, robot, units, settings and the integrators' messages.
+
+    Parameters
+    ----------
+    loaded : LoadedProblem
+    biped : BipedModel
+    reference : ReferenceMotion
+    messages : tuple of str
+        The integrators' messages (empty ones are left out).
+    wall_time_s : float
+        Wall time of the run, s.
+    compile_time_s : float
+        Time spent compiling C code during the run, s.
+
+    Returns
+    -------
+    RunMetadata
+    """
+    p = loaded.problem
+    settings = p.pipeline
+    _, _, edges = biped.skeleton
     names = biped.robot.coordinate_names
     lo, hi = biped.robot.lower_limits, biped.robot.upper_limits
-    meta = RunMetadata(
+    return RunMetadata(
         problem=p.name, description=p.description, motion=p.motion.kind,
         actuated=tuple(biped.actuated), groups=tuple(biped.groups), feet=tuple(sorted(set(biped.robot.contact_feet))),
         legs=tuple(e.leg for e in biped.joints),
         coordinates=tuple(names), mass_kg=biped.mass,
         supply_voltage_v=biped.supply_voltage, reference=reference.description,
         duration_s=settings.duration_s, integrator=settings.integrator.model_dump(),
-        derivative_filter=settings.derivative_filter.model_dump(), wall_time_s=_time.perf_counter() - start,
-        compile_time_s=biped.cache.compile_s - compiled_before, skeleton_edges=tuple((int(a), int(b)) for a, b in edges),
-        actuators={name: ActuatorInfo(
-            group=g, motor=u.motor.name, gearhead=u.gearhead.name, gear_ratio=u.gearhead.ratio,
-            lever_ratio=u.transmission.lever_ratio, total_ratio=u.total_ratio, efficiency=u.gearhead.efficiency,
-            torque_constant_nm_per_a=u.motor.torque_constant, back_emf_constant_v_s_per_rad=u.motor.back_emf_constant,
-            resistance_ohm=u.motor.resistance, stiffness_nm_per_rad=u.transmission.stiffness,
-            sea=u.transmission.kind, reflected_inertia_kg_m2=u.reflected_inertia,
-            reflected_damping_nm_s_per_rad=u.reflected_damping)
-            for name, g, u in zip(biped.actuated, biped.groups, biped.units)},
-        messages=tuple(m for m in (res1.stats.message, res3.stats.message) if m),
+        derivative_filter=settings.derivative_filter.model_dump(), wall_time_s=wall_time_s,
+        compile_time_s=compile_time_s, skeleton_edges=tuple((int(a), int(b)) for a, b in edges),
+        actuators=_actuator_infos(biped),
+        messages=tuple(m for m in messages if m),
         joint_limits_rad={n: (float(lo[k]), float(hi[k])) for k, n in enumerate(names) if k >= biped.n_base},
         reference_penetration_m=float(biped.contact.static_penetration(biped.weight)),
         leg_length_m=leg_length(biped),
         overrides=tuple(loaded.overrides),
     )
-    return PipelineResult(problem_name=p.name, status="ok" if ok else "failed", stiff=stiff, computed=computed,
-                          elastic=elastic, reference=reference_traj, stats={"stiff": res1.stats, "elastic": res3.stats},
-                          metadata=meta)
