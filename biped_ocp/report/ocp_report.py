@@ -302,8 +302,6 @@ def _ocp_files(outcome, out_dir: Path) -> None:
 
 def _index_html(outcome, groups: list, figs: list[Path]) -> str:
     """The OCP report's page: status, figures of the optimum, stages, groups, limits, re-simulations."""
-    pts, rs = outcome.points, outcome.resimulation
-    act = pts.columns["voltage"]
     m = outcome.metrics
     from biped_ocp.ocp.outcome import group_kind  # loaded already: the outcome came from it
 
@@ -311,20 +309,9 @@ def _index_html(outcome, groups: list, figs: list[Path]) -> str:
                    f"<td>{html.escape(g.description)}</td><td>{g.size}</td>"
                    f"<td>{g.active}</td><td>{g.multiplier_sum:.4g}</td><td>{html.escape(g.where_active)}</td>"
                    f"<td>{g.max_violation:.2e}</td></tr>" for g in groups)
-    pipe = outcome.metadata.pipeline_peak_voltage_v
-    vrows = "".join(f"<tr><td>{html.escape(j)}</td><td>{m.peak_voltage_v[j]:.2f}</td>"
-                    f"<td>{pipe[j]:.2f}</td></tr>" if j in pipe else
-                    f"<tr><td>{html.escape(j)}</td><td>{m.peak_voltage_v[j]:.2f}</td><td>not run</td></tr>" for j in act)
+    vrows, mesh = _voltage_rows(outcome), _mesh_html(outcome)
     clear = m.clearance_mid_flight_m
     clearance = "not computed (no flight segment in the mesh)" if clear is None else f"{clear * 100:.2f} cm"
-    check = outcome.mesh_check
-    line = check.line() if check is not None else ""
-    mesh = (f"<p>{html.escape(line[:1].upper() + line[1:])}. The peak voltages are "
-            "those at the collocation points of this mesh; where they move on the finer one, a sizing decision "
-            "should use the finer mesh.</p>") if check is not None else \
-        f"<p>Peak voltages at the collocation points of {outcome.metadata.intervals} intervals, not checked " \
-        "on a finer mesh (<code>biped-ocp optimize --check-mesh</code> re-solves on twice the intervals).</p>"
-
     stages = "".join(f"<tr><td>{html.escape(st.setting.text())}</td><td>{st.status}</td><td>{st.iterations}</td>"
                      f"<td>{st.objective:.5g}</td><td>{st.wall_time_s:.1f}</td><td>{html.escape(st.start)}</td>"
                      f"<td>{'yes' if st.kept else 'no: another start is reported'}</td></tr>"
@@ -333,24 +320,11 @@ def _index_html(outcome, groups: list, figs: list[Path]) -> str:
               "unchecked": "solved, not re-simulated"}[outcome.verdict]
     reg = outcome.regularization_line() if outcome.success else ""
     regularization = f"<p class='unchecked'>{html.escape(reg[:1].upper() + reg[1:])}.</p>" if reg else ""
-    line = outcome.metadata.starts_line()
-    starts = f"<p>{html.escape(line[:1].upper() + line[1:])} (ocp.starts; every start's stages below).</p>" if line else ""
-    if outcome.starts_paragraph():
-        starts += f"<p class='unchecked'>{html.escape(outcome.starts_paragraph())}</p>"
+    starts = _starts_html(outcome)
     para = {"ok": "", "failed": f"<p class='fail'>{html.escape(outcome.failure_paragraph())}</p>",
             "implausible": f"<p class='fail'>{html.escape(outcome.implausible_paragraph())}</p>",
             "unchecked": f"<p class='unchecked'>{html.escape(outcome.unchecked_paragraph())}</p>"}[outcome.verdict]
-    resim = (f"<p>Open-loop re-simulation over one cycle: {html.escape(rs.line())}. Energies along the simulated "
-             "motion [J]: " + html.escape(", ".join(f"{k} {v:.4g} (optimum {m.energy_j[k]:.4g})"
-                                                   for k, v in rs.energy_j.items())) + ".</p>") if rs else \
-        "<p>No re-simulation (the solve failed or it was switched off).</p>"
-    cl = outcome.closed_loop
-    if cl is not None:
-        resim += (f"<p>Closed loop (the pipeline's step-3 motor PD with the optimum's motor torques as feedforward) "
-                  f"over {cl.cycles} cycles: max joint error {cl.max_joint_error_deg:.2f} deg (RMS "
-                  f"{cl.rms_joint_error_deg:.2f} deg; tolerance {cl.tolerances['joint_deg']:g} deg), base "
-                  f"{cl.max_base_error_m * 1000:.1f} mm (tolerance {cl.tolerances['base_m'] * 1000:g} mm), peak |U| "
-                  f"{cl.max_voltage_v:.2f} V: {'within tolerance' if cl.within_tolerance else 'OUTSIDE tolerance'}.</p>")
+    resim = _resimulation_html(outcome)
     imgs = "".join(f"<p><img src='{p.name}' alt='{p.stem}'></p>" for p in figs)
     design_word = f"; design {outcome.design.status.upper()}" if outcome.design is not None else ""
     energy = ", ".join(f"{k} {v:.4g} J" for k, v in m.energy_j.items())
@@ -381,6 +355,53 @@ bound's), or the structure of the transcription.</p>{regularization}
 <p>Data: summary.json, constraints.json, trajectory.csv / trajectory.npz (collocation points), nodes.npz.</p>
 {page.FOOT}"""
     return page.finish(body)
+
+
+def _voltage_rows(outcome) -> str:
+    """The table rows of the peak voltage [V] per joint: the optimum's and the pipeline's settled cycle's."""
+    m = outcome.metrics
+    pipe = outcome.metadata.pipeline_peak_voltage_v
+    return "".join(f"<tr><td>{html.escape(j)}</td><td>{m.peak_voltage_v[j]:.2f}</td>"
+                   f"<td>{pipe[j]:.2f}</td></tr>" if j in pipe else
+                   f"<tr><td>{html.escape(j)}</td><td>{m.peak_voltage_v[j]:.2f}</td><td>not run</td></tr>"
+                   for j in outcome.points.columns["voltage"])
+
+
+def _mesh_html(outcome) -> str:
+    """What the mesh check found, or that the peak voltages were not checked on a finer mesh."""
+    check = outcome.mesh_check
+    line = check.line() if check is not None else ""
+    return (f"<p>{html.escape(line[:1].upper() + line[1:])}. The peak voltages are "
+            "those at the collocation points of this mesh; where they move on the finer one, a sizing decision "
+            "should use the finer mesh.</p>") if check is not None else \
+        f"<p>Peak voltages at the collocation points of {outcome.metadata.intervals} intervals, not checked " \
+        "on a finer mesh (<code>biped-ocp optimize --check-mesh</code> re-solves on twice the intervals).</p>"
+
+
+def _starts_html(outcome) -> str:
+    """The starts' line and, where some starts disagree, their paragraph."""
+    line = outcome.metadata.starts_line()
+    starts = f"<p>{html.escape(line[:1].upper() + line[1:])} (ocp.starts; every start's stages below).</p>" if line else ""
+    if outcome.starts_paragraph():
+        starts += f"<p class='unchecked'>{html.escape(outcome.starts_paragraph())}</p>"
+    return starts
+
+
+def _resimulation_html(outcome) -> str:
+    """The open-loop re-simulation's agreement and energies [J], and the closed loop's errors."""
+    rs, m = outcome.resimulation, outcome.metrics
+    resim = (f"<p>Open-loop re-simulation over one cycle: {html.escape(rs.line())}. Energies along the simulated "
+             "motion [J]: " + html.escape(", ".join(f"{k} {v:.4g} (optimum {m.energy_j[k]:.4g})"
+                                                   for k, v in rs.energy_j.items())) + ".</p>") if rs else \
+        "<p>No re-simulation (the solve failed or it was switched off).</p>"
+    cl = outcome.closed_loop
+    if cl is not None:
+        resim += (f"<p>Closed loop (the pipeline's step-3 motor PD with the optimum's motor torques as feedforward) "
+                  f"over {cl.cycles} cycles: max joint error {cl.max_joint_error_deg:.2f} deg (RMS "
+                  f"{cl.rms_joint_error_deg:.2f} deg; tolerance {cl.tolerances['joint_deg']:g} deg), base "
+                  f"{cl.max_base_error_m * 1000:.1f} mm (tolerance {cl.tolerances['base_m'] * 1000:g} mm), peak |U| "
+                  f"{cl.max_voltage_v:.2f} V: {'within tolerance' if cl.within_tolerance else 'OUTSIDE tolerance'}.</p>")
+    return resim
 
 
 def _banner(outcome, status: str) -> str:

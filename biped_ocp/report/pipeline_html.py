@@ -255,22 +255,49 @@ def _index_html(result: PipelineResult, metrics: PipelineMetrics, verdicts: Verd
               '<a href="#files">files</a></nav>'),
              '<h2 id="verdict">Verdict</h2>', _verdict_html(verdicts, metrics)]
     if result.status != "ok":
-        msgs = "".join(f"<li>{_e(m)}</li>" for m in md.messages) or "<li>(no message)</li>"
-        parts.append(f'<div class="banner"><b>FAILED</b>: the pipeline did not integrate to the end. '
-                     f"The elastic robot reached t = {el_end:.4f} s of {_e(md.duration_s)} s; "
-                     f"figures and key figures cover the integrated part only and are not a result."
-                     f"<ul>{msgs}</ul></div>")
-    parts.append("<h2>Problem</h2>")
-    parts.append(_table(("item", "value"), [
+        parts.append(_failure_html(result, el_end))
+    parts += _problem_html(result, el_end)
+    parts += _key_figures_html(metrics, status, word)
+
+    parts.append('<h2 id="reproduction">Reproduction of the paper</h2>')
+    parts.append('<div id="reproduction-body">' + (extra_html if extra_html.strip() else
+                 '<p class="note">No reproduction table was supplied with this report.</p>') + "</div>")
+    parts += _figures_section_html(result, drawn)
+    parts.append('<h2 id="verification">Verification</h2>')
+    parts.append(_verification_html(verification))
+    parts.append('<h2 id="integrator">Integrator</h2>')
+    parts.append(_stats_html(result))
+    parts.append('<h2 id="files">Files</h2><ul>'
+                 + "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in files) + "</ul>")
+    parts.append(page.FOOT)
+    return page.finish("\n".join(parts))
+
+
+def _failure_html(result: PipelineResult, el_end: float) -> str:
+    """The banner of a pipeline that did not integrate to the end (``el_end``: where it stopped, s)."""
+    md = result.metadata
+    msgs = "".join(f"<li>{_e(m)}</li>" for m in md.messages) or "<li>(no message)</li>"
+    return (f'<div class="banner"><b>FAILED</b>: the pipeline did not integrate to the end. '
+            f"The elastic robot reached t = {el_end:.4f} s of {_e(md.duration_s)} s; "
+            f"figures and key figures cover the integrated part only and are not a result."
+            f"<ul>{msgs}</ul></div>")
+
+
+def _problem_html(result: PipelineResult, el_end: float) -> list[str]:
+    """The problem section: what was run, and the reference motion's provenance."""
+    md = result.metadata
+    return ["<h2>Problem</h2>", _table(("item", "value"), [
         ("problem", result.problem_name), ("motion", md.motion),
         ("actuated joints", ", ".join(md.actuated)), ("mass [kg]", _num(md.mass_kg, "{:.3f}")),
         ("supply voltage [V]", _num(md.supply_voltage_v, "{:g}")),
         ("duration requested / integrated [s]", f"{_num(md.duration_s, '{:g}')} / {el_end:.4f}"),
         ("overrides", " ".join(md.overrides) or "none"),
-    ]))
-    parts.append(f"<h3>Reference motion (provenance)</h3><pre>{_e(md.reference)}</pre>")
+    ]), f"<h3>Reference motion (provenance)</h3><pre>{_e(md.reference)}</pre>"]
 
-    parts.append('<h2 id="summary">Key figures</h2>')
+
+def _key_figures_html(metrics: PipelineMetrics, status: str, word: str) -> list[str]:
+    """The key-figures section: its notes and the summary tables."""
+    parts = ['<h2 id="summary">Key figures</h2>']
     if status != "ok":
         parts.append('<p class="missing">Not a result: the simulation is '
                      f"{_e(word)}; the figures below only show what was simulated.</p>")
@@ -286,12 +313,12 @@ def _index_html(result: PipelineResult, metrics: PipelineMetrics, verdicts: Verd
                      "joint side.</p>")
     for tab in summary_table(metrics):
         parts.append(f"<h3>{_e(tab.title)}</h3>" + _table(tab.header, tab.rows))
+    return parts
 
-    parts.append('<h2 id="reproduction">Reproduction of the paper</h2>')
-    parts.append('<div id="reproduction-body">' + (extra_html if extra_html.strip() else
-                 '<p class="note">No reproduction table was supplied with this report.</p>') + "</div>")
 
-    parts.append('<h2 id="figures">Figures</h2>')
+def _figures_section_html(result: PipelineResult, drawn: dict[str, str | None]) -> list[str]:
+    """The figures section: Fig. 5, the GRF, per joint group its angles and torques, the stick figures."""
+    parts = ['<h2 id="figures">Figures</h2>']
     parts.append(_figure_html("fig5.png", "Fig. 5 style: GRF; per joint group the angles (q_d, q_el, θ, θ_c) and "
                                           "torques / voltage (τ_st, τ_el, τ_m, U with the supply limit).", drawn))
     parts.append(_figure_html("grf.png", "Vertical ground reaction force per foot [body weights].", drawn))
@@ -305,15 +332,7 @@ def _index_html(result: PipelineResult, metrics: PipelineMetrics, verdicts: Verd
     parts.append(_figure_html("filmstrip.png", "Snapshots over one cycle.", drawn))
     parts.append(_figure_html("animation.gif", "Animation, real time (stiff and elastic robot).", drawn))
     parts.append(_figure_html("animation_0.25x.gif", "Animation, 0.25x real time.", drawn))
-
-    parts.append('<h2 id="verification">Verification</h2>')
-    parts.append(_verification_html(verification))
-    parts.append('<h2 id="integrator">Integrator</h2>')
-    parts.append(_stats_html(result))
-    parts.append('<h2 id="files">Files</h2><ul>'
-                 + "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>' for f in files) + "</ul>")
-    parts.append(page.FOOT)
-    return page.finish("\n".join(parts))
+    return parts
 
 
 def _banner_headline(verdicts: Verdicts | None, status: str, design: str, word: str) -> str:

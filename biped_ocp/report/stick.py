@@ -7,7 +7,7 @@ with the colours and style of :mod:`biped_ocp.report.figures`.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal, Sequence
+from typing import Any, Callable, Literal, Sequence
 
 import numpy as np
 from matplotlib import rc_context
@@ -321,21 +321,10 @@ def filmstrip_figure(result: PipelineResult, path: Path, which: Literal["elastic
     if which == "elastic" and result.elastic.time.size < 2:
         traj, which = result.stiff, "stiff"
     t = traj.time
-    cycle = cycle_s or estimate_cycle(result)
-    span = "one cycle"
-    if cycle is None or cycle > float(t[-1] - t[0]):
-        cycle, span = float(t[-1] - t[0]), "the whole record"
-    t0 = float(t[-1]) - cycle
-    times = t0 + cycle * np.arange(n_snapshots) / n_snapshots
-    idx = np.minimum(np.searchsorted(t, times), t.size - 1)
+    cycle, span, t0, idx = _snapshot_times(traj, result, n_snapshots, cycle_s)
     sx, sz, edges = _skeleton(traj, result)
     bx = _base_x(traj)
-    names = traj.columns["skeleton_x"]
-    feet = list(traj.columns["grf_z"])
-    contact_points = list(range(list(names).index("trunk_top") + 1, len(names)))  # appended after the trunk top
-    foot_points = {foot: contact_points if len(feet) == 1 else
-                   [n for n in contact_points if names[n].endswith("_" + foot[0])] for foot in feet}
-    thr = 0.01 * _weight(result)
+    in_contact = _contact_marks(traj, result)
     rel = sx[idx] - bx[idx, None]  # points relative to the trunk [m]
     if not (np.all(np.isfinite(rel)) and np.all(np.isfinite(sz[idx]))):
         return _no_filmstrip(path, which, "the body points' positions are not finite numbers", dpi)
@@ -353,16 +342,7 @@ def filmstrip_figure(result: PipelineResult, path: Path, which: Literal["elastic
         fig = _new_figure(figsize=(fig_w, fig_h))
         ax = fig.add_axes((0.5 * (fig_w - ax_w + 0.45) / fig_w, 0.1 / fig_h, ax_w / fig_w, ax_h / fig_h))
         for k, i in enumerate(idx):
-            off = k * spacing - float(bx[i])
-            for a, b, side in edges:
-                ax.plot([sx[i, a] + off, sx[i, b] + off], [sz[i, a], sz[i, b]], color=_C[side],
-                        lw=_EDGE_WIDTH[side] * 0.8, alpha=_EDGE_ALPHA[side], solid_capstyle="round")
-            for foot in feet:
-                if traj.column("grf_z", foot)[i] > thr:
-                    pts = foot_points[foot]
-                    if pts:
-                        colour = _C.get(foot, _C["trunk"])  # a foot not named right/left: the robot's grey
-                        ax.plot(float(np.mean(sx[i, pts])) + off, -0.03, marker="^", color=colour, ms=6)
+            _draw_snapshot(ax, sx[i], sz[i], edges, k * spacing - float(bx[i]), in_contact(i))
             ax.text(k * spacing, zmax - 0.04, f"{t[i]:.3f} s", ha="center", fontsize=8)
         ax.axhline(0.0, color="#6b4f2a", lw=1.5)
         ax.set_xlim(x_lo, x_hi)
@@ -375,6 +355,69 @@ def filmstrip_figure(result: PipelineResult, path: Path, which: Literal["elastic
         below = " under the ground," if float(np.max(sz[idx])) < 0.0 else ""
         ax.set_title(f"{which} robot{below} over {span} ({cycle:.3f} s from t = {t0:.3f} s)\n{key}", fontsize=9)
         return _save(fig, path, dpi)
+
+
+def _snapshot_times(traj: Trajectory, result: PipelineResult, n_snapshots: int,
+                    cycle_s: float | None) -> tuple[float, str, float, np.ndarray]:
+    """The filmstrip's window and its snapshots: the last cycle, or the whole record if shorter.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The robot shown.
+    result : PipelineResult
+        For :func:`estimate_cycle`.
+    n_snapshots : int
+        Snapshots per window.
+    cycle_s : float or None
+        Cycle time [s]; None: estimated.
+
+    Returns
+    -------
+    cycle : float
+        Window length [s].
+    span : str
+        "one cycle" or "the whole record".
+    t0 : float
+        Window start [s].
+    idx : ndarray of int
+        Sample index of each snapshot.
+    """
+    t = traj.time
+    cycle = cycle_s or estimate_cycle(result)
+    span = "one cycle"
+    if cycle is None or cycle > float(t[-1] - t[0]):
+        cycle, span = float(t[-1] - t[0]), "the whole record"
+    t0 = float(t[-1]) - cycle
+    times = t0 + cycle * np.arange(n_snapshots) / n_snapshots
+    return cycle, span, t0, np.minimum(np.searchsorted(t, times), t.size - 1)
+
+
+def _contact_marks(traj: Trajectory, result: PipelineResult) -> Callable[[int], list[tuple[str, list[int]]]]:
+    """A function of a sample index: the contact-point indices of each foot in contact there (GRF > 1 % BW)."""
+    names = traj.columns["skeleton_x"]
+    feet = list(traj.columns["grf_z"])
+    contact_points = list(range(list(names).index("trunk_top") + 1, len(names)))  # appended after the trunk top
+    foot_points = {foot: contact_points if len(feet) == 1 else
+                   [n for n in contact_points if names[n].endswith("_" + foot[0])] for foot in feet}
+    thr = 0.01 * _weight(result)
+
+    def in_contact(i: int) -> list[tuple[str, list[int]]]:
+        return [(foot, foot_points[foot]) for foot in feet
+                if traj.column("grf_z", foot)[i] > thr and foot_points[foot]]
+
+    return in_contact
+
+
+def _draw_snapshot(ax: Axes, x: np.ndarray, z: np.ndarray, edges: list[tuple[int, int, str]], off: float,
+                   feet: list[tuple[str, list[int]]]) -> None:
+    """One stick figure, its points ``x``, ``z`` [m] shifted by ``off`` [m], with a mark under each foot in contact."""
+    for a, b, side in edges:
+        ax.plot([x[a] + off, x[b] + off], [z[a], z[b]], color=_C[side],
+                lw=_EDGE_WIDTH[side] * 0.8, alpha=_EDGE_ALPHA[side], solid_capstyle="round")
+    for foot, pts in feet:
+        colour = _C.get(foot, _C["trunk"])  # a foot not named right/left: the robot's grey
+        ax.plot(float(np.mean(x[pts])) + off, -0.03, marker="^", color=colour, ms=6)
 
 
 def _no_filmstrip(path: Path, which: str, why: str, dpi: int) -> Path:
