@@ -22,6 +22,7 @@ from biped_ocp.ocp.continuation import (
     TRANSCRIBED,
     UNSOLVED_STATUSES,
     Continuation,
+    StartRun,
     all_stages,
     best_run,
     start_records,
@@ -29,7 +30,15 @@ from biped_ocp.ocp.continuation import (
 from biped_ocp.ocp.guess import solution_guess
 from biped_ocp.ocp.judge import judge_optimum
 from biped_ocp.ocp.nlp import SolveResult
-from biped_ocp.ocp.outcome import ElasticDiagnosis, MeshRefinement, OcpMetadata, OcpOutcome, OcpTiming
+from biped_ocp.ocp.outcome import (
+    ElasticDiagnosis,
+    MeshRefinement,
+    OcpMetadata,
+    OcpOutcome,
+    OcpTiming,
+    StageReport,
+    StartRecord,
+)
 from biped_ocp.ocp.periodic import PeriodicOcp
 from biped_ocp.ocp.ratings import problem_unit_ratings
 from biped_ocp.ocp.resim import ClosedLoop, Resimulation, closed_loop, resimulate
@@ -102,28 +111,11 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     t0 = _time.perf_counter()
     cont = Continuation(loaded, biped, reference, pipeline_result, check)
     transcription_s = _time.perf_counter() - t0
-    if warm is not None:
-        runs, n_workers, store, source = _warm_runs(cont, warm, cold_fallback)
-    else:
-        runs, n_workers = cont.run()
-        store = OptimumStore() if spec.starts.from_store else None
-        stored = store.nearest(loaded) if store is not None else None
-        source = stored.source() if stored is not None else ""
-        if stored is not None:
-            runs.append(cont.run_stored(stored.values, source))
-    best = best_run(runs)
-    starts = start_records(runs, best, cont.count, spec.starts.spread, source)
-    if store is not None and best.solved:
-        store.put(loaded, best.result)
-    stages = all_stages(runs, best)
+    best, starts, stages, n_workers = _solve_starts(cont, loaded, warm, cold_fallback)
     res, ocp = best.result, best.ocp
     final_p = ocp.unit_p
     points, nodes, metrics = extract(ocp, res, final_p)
-    elastic = None
-    # no diagnosis (one more solve of this size) once the wall-time limit is spent or the process ended
-    if not res.success and spec.elastic.enabled and res.status not in UNSOLVED_STATUSES:
-        ocp.nlp.release()  # the elastic problem builds its own solver: do not hold two at once
-        elastic = elastic_diagnosis(ocp, res)
+    elastic = _elastic_if_unsolved(ocp, res, spec.elastic.enabled)
     if check is not None:
         check("OCP re-simulation")
     rs, cl, rs_s, cl_s = resimulate_optimum(ocp, biped, loaded, nodes, points, final_p) \
@@ -140,6 +132,62 @@ def solve_ocp(loaded: LoadedProblem, biped: BipedModel | None = None,
     if check_mesh and outcome.success:
         outcome = dataclasses.replace(outcome, mesh_check=refine_mesh(loaded, biped, outcome, mu_init=REFINE_MU_INIT)[0])
     return outcome
+
+
+def _solve_starts(cont: Continuation, loaded: LoadedProblem, warm: tuple[dict, str] | None,
+                  cold_fallback: bool) -> tuple[StartRun, tuple[StartRecord, ...], tuple[StageReport, ...], int]:
+    """Solve every start (from ``warm``, or cold and stored) and pick the best; a solved best goes to the store.
+
+    Returns
+    -------
+    best : StartRun
+        The start reported.
+    starts : tuple of StartRecord
+        Every start's record.
+    stages : tuple of StageReport
+        Every start's stages, the best's marked kept.
+    n_workers : int
+        Starts solved at a time.
+    """
+    runs, n_workers, store, source = _warm_runs(cont, warm, cold_fallback) if warm is not None else \
+        _cold_runs(cont, loaded)
+    best = best_run(runs)
+    starts = start_records(runs, best, cont.count, loaded.problem.ocp.starts.spread, source)
+    if store is not None and best.solved:
+        store.put(loaded, best.result)
+    return best, starts, all_stages(runs, best), n_workers
+
+
+def _cold_runs(cont: Continuation, loaded: LoadedProblem) -> tuple[list, int, OptimumStore | None, str]:
+    """The cold starts and, where the problem asks for it and the store has one, the nearest stored optimum.
+
+    Returns
+    -------
+    runs : list
+        One per start.
+    n_workers : int
+        Starts solved at a time.
+    store : OptimumStore or None
+        The store of optima, where the problem uses it.
+    source : str
+        Where the stored start came from ("" without one).
+    """
+    runs, n_workers = cont.run()
+    store = OptimumStore() if loaded.problem.ocp.starts.from_store else None
+    stored = store.nearest(loaded) if store is not None else None
+    source = stored.source() if stored is not None else ""
+    if stored is not None:
+        runs.append(cont.run_stored(stored.values, source))
+    return runs, n_workers, store, source
+
+
+def _elastic_if_unsolved(ocp: PeriodicOcp, res: SolveResult, enabled: bool) -> ElasticDiagnosis | None:
+    """The elastic diagnosis of a failed solve, where enabled and the solve ended on its own."""
+    # no diagnosis (one more solve of this size) once the wall-time limit is spent or the process ended
+    if not res.success and enabled and res.status not in UNSOLVED_STATUSES:
+        ocp.nlp.release()  # the elastic problem builds its own solver: do not hold two at once
+        return elastic_diagnosis(ocp, res)
+    return None
 
 
 def _warm_runs(cont: Continuation, warm: tuple[dict, str], cold_fallback: bool) -> tuple[list, int, None, str]:
