@@ -232,72 +232,16 @@ def running_template_guess(ocp: PeriodicOcp, penetration_m: float = 0.004, leg=N
     ``leg``: another right-leg gait, ``leg(tau, t_f, t_s) -> ({group: angles [rad]}, in stance)``
     (the retargeting's human angles); ``timing``: its (flight, stance) durations [s].
     """
-    plant = ocp.plant
-    lab = plant.x.labels
-    act = ocp.biped.actuated
     v_target = float(np.mean(ocp.spec.running.speed_bounds))
-    deg = np.radians
-
-    def template_leg(tau, t_f, t_s):
-        half = t_f + t_s
-        s = np.mod(tau - t_f, 2 * half)  # time since the right touchdown
-        st = s <= t_s
-        sig = np.where(st, s / t_s, (s - t_s) / (2 * half - t_s))
-        bump = np.sin(np.pi * sig)
-        hip = np.where(st, deg(25) + (deg(-8) - deg(25)) * sig, deg(-8) + deg(33) * (1 - np.cos(np.pi * sig)) / 2)
-        knee = deg(-15) - np.where(st, deg(20), deg(70)) * bump
-        ankle = deg(-10) + np.where(st, deg(15) * bump, 0.0)
-        return {"hip": hip, "knee": knee, "ankle": ankle}, st
-
-    leg = leg or template_leg
+    leg = leg or _template_leg
 
     def states(tau, t_f, t_s, with_v=True):
-        half = t_f + t_s
-        x = np.zeros((plant.x.size, len(tau)))
-        right, _ = leg(tau, t_f, t_s)
-        left, _ = leg(tau + half, t_f, t_s)
-        for j in act:
-            ang = (right if j.endswith("_r") else left)[j[:-2]]
-            x[lab.index(f"q[{j}]")] = ang
-            x[lab.index(f"theta[{j}]")] = ang
-        x[lab.index("q[base_x]")] = v_target * tau
-        # height: stance foot on the ground, a ballistic arc in flight
-        outs = dict(zip(plant.outputs.name_out(),
-                        plant.outputs.map(len(tau))(x, np.zeros((plant.u.size, len(tau))), plant.p_value())))
-        cz = np.asarray(outs["contact_positions"].full())[2::3]
-        right_pts = [k for k, f in enumerate(ocp.biped.robot.contact_frames) if f.endswith("_r")]
-        z_st = -cz[right_pts].min(axis=0) - penetration_m
-        in_st = tau >= t_f
-        z = z_st.copy()
-        if (~in_st).any() and in_st.any():
-            z0, z1 = z_st[-1], z_st[in_st][0]  # left lift-off (= the right's at T/2) and right touchdown
-            vz0 = (z1 - z0 + 0.5 * 9.81 * t_f**2) / t_f
-            tt = tau[~in_st]
-            z[~in_st] = z0 + vz0 * tt - 0.5 * 9.81 * tt**2
-        x[lab.index("q[base_z]")] = z
-        if with_v:
-            dt = 1e-4
-            fwd = states(tau + dt, t_f, t_s, False)
-            bwd = states(np.maximum(tau - dt, 0.0), t_f, t_s, False)
-            rate = (fwd - bwd) / (tau + dt - np.maximum(tau - dt, 0.0))
-            q = [i for i, n in enumerate(lab) if n.startswith("q[")]
-            th = [i for i, n in enumerate(lab) if n.startswith("theta[")]
-            x[[lab.index(n.replace("q[", "v[", 1)) for n in (lab[i] for i in q)]] = rate[q]
-            x[[lab.index(n.replace("theta[", "dtheta[", 1)) for n in (lab[i] for i in th)]] = rate[th]
-        return x
+        return _template_states(ocp, leg, v_target, penetration_m, tau, t_f, t_s, with_v)
 
     if timing is not None:
         return _running_blocks(ocp, *timing, lambda tau, a, b: states(np.asarray(tau, dtype=float), a, b),
                                lambda tau, a, b: _voltage_for(ocp, states(np.asarray(tau, dtype=float), a, b)))
-    # stance duration: the right foot's sweep under the hip at the target speed
-    probe = np.linspace(0.2, 0.3, 2)
-    t_f0, t_s0 = 0.1, 0.2
-    xs = states(np.array([t_f0, t_f0 + t_s0]), t_f0, t_s0, False)
-    outs = dict(zip(plant.outputs.name_out(), plant.outputs.map(2)(xs, np.zeros((plant.u.size, 2)), plant.p_value())))
-    cx = np.asarray(outs["contact_positions"].full())[0::3]
-    right_pts = [k for k, f in enumerate(ocp.biped.robot.contact_frames) if f.endswith("_r")]
-    sweep = float(np.mean(cx[right_pts, 0] - cx[right_pts, 1])) + v_target * t_s0  # base moved v t_s0 meanwhile
-    t_s = max(sweep / v_target, float(probe[0]) * 0.5)
+    t_s = _template_stance_time(ocp, states, v_target)
     t_f = 1.5 * ocp.spec.constraints.flight_time.min_s
 
     def xf(tau, a, b):
@@ -307,6 +251,114 @@ def running_template_guess(ocp: PeriodicOcp, penetration_m: float = 0.004, leg=N
         return _voltage_for(ocp, xf(tau, a, b))
 
     return _running_blocks(ocp, t_f, t_s, xf, uf)
+
+
+def _template_leg(tau: np.ndarray, t_f: float, t_s: float) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """The template's right-leg angles [rad] at the times ``tau`` [s] (flight ``t_f``, stance ``t_s`` [s]).
+
+    Returns
+    -------
+    angles : dict
+        Per joint group (hip, knee, ankle), the angles at ``tau``.
+    in_stance : ndarray of bool
+        The right foot is in stance.
+    """
+    deg = np.radians
+    half = t_f + t_s
+    s = np.mod(tau - t_f, 2 * half)  # time since the right touchdown
+    st = s <= t_s
+    sig = np.where(st, s / t_s, (s - t_s) / (2 * half - t_s))
+    bump = np.sin(np.pi * sig)
+    hip = np.where(st, deg(25) + (deg(-8) - deg(25)) * sig, deg(-8) + deg(33) * (1 - np.cos(np.pi * sig)) / 2)
+    knee = deg(-15) - np.where(st, deg(20), deg(70)) * bump
+    ankle = deg(-10) + np.where(st, deg(15) * bump, 0.0)
+    return {"hip": hip, "knee": knee, "ankle": ankle}, st
+
+
+def _template_states(ocp: PeriodicOcp, leg, v_target: float, penetration_m: float, tau: np.ndarray, t_f: float,
+                     t_s: float, with_v: bool = True) -> np.ndarray:
+    """The plant states of the gait ``leg`` at the times ``tau`` [s] (left leg half a cycle later).
+
+    Parameters
+    ----------
+    ocp : PeriodicOcp
+    leg : callable
+        ``leg(tau, t_f, t_s) -> ({group: angles [rad]}, in stance)``, the right leg.
+    v_target : float
+        Forward speed of the base [m/s].
+    penetration_m : float
+        Depth of the stance foot's lowest contact point in the ground [m].
+    tau : ndarray
+        Times [s].
+    t_f, t_s : float
+        Flight and stance durations [s].
+    with_v : bool
+        Also the velocities (central differences of the positions); False: they stay zero.
+
+    Returns
+    -------
+    ndarray
+        The states, one column per time; motors equal to the joints.
+    """
+    plant = ocp.plant
+    lab = plant.x.labels
+    half = t_f + t_s
+    x = np.zeros((plant.x.size, len(tau)))
+    right, _ = leg(tau, t_f, t_s)
+    left, _ = leg(tau + half, t_f, t_s)
+    for j in ocp.biped.actuated:
+        ang = (right if j.endswith("_r") else left)[j[:-2]]
+        x[lab.index(f"q[{j}]")] = ang
+        x[lab.index(f"theta[{j}]")] = ang
+    x[lab.index("q[base_x]")] = v_target * tau
+    x[lab.index("q[base_z]")] = _template_height(ocp, x, tau, t_f, penetration_m)
+    if with_v:
+        _set_rates(x, lab, tau, lambda tt: _template_states(ocp, leg, v_target, penetration_m, tt, t_f, t_s, False))
+    return x
+
+
+def _template_height(ocp: PeriodicOcp, x: np.ndarray, tau: np.ndarray, t_f: float,
+                     penetration_m: float) -> np.ndarray:
+    """The base height [m] at ``tau`` [s]: the stance foot ``penetration_m`` [m] in the ground, a ballistic arc in flight."""
+    plant = ocp.plant
+    outs = dict(zip(plant.outputs.name_out(),
+                    plant.outputs.map(len(tau))(x, np.zeros((plant.u.size, len(tau))), plant.p_value())))
+    cz = np.asarray(outs["contact_positions"].full())[2::3]
+    right_pts = [k for k, f in enumerate(ocp.biped.robot.contact_frames) if f.endswith("_r")]
+    z_st = -cz[right_pts].min(axis=0) - penetration_m
+    in_st = tau >= t_f
+    z = z_st.copy()
+    if (~in_st).any() and in_st.any():
+        z0, z1 = z_st[-1], z_st[in_st][0]  # left lift-off (= the right's at T/2) and right touchdown
+        vz0 = (z1 - z0 + 0.5 * 9.81 * t_f**2) / t_f
+        tt = tau[~in_st]
+        z[~in_st] = z0 + vz0 * tt - 0.5 * 9.81 * tt**2
+    return z
+
+
+def _set_rates(x: np.ndarray, lab, tau: np.ndarray, positions) -> None:
+    """Fill the joint and motor velocities of ``x`` with central differences (1e-4 s) of ``positions(tau)``."""
+    dt = 1e-4
+    fwd = positions(tau + dt)
+    bwd = positions(np.maximum(tau - dt, 0.0))
+    rate = (fwd - bwd) / (tau + dt - np.maximum(tau - dt, 0.0))
+    q = [i for i, n in enumerate(lab) if n.startswith("q[")]
+    th = [i for i, n in enumerate(lab) if n.startswith("theta[")]
+    x[[lab.index(n.replace("q[", "v[", 1)) for n in (lab[i] for i in q)]] = rate[q]
+    x[[lab.index(n.replace("theta[", "dtheta[", 1)) for n in (lab[i] for i in th)]] = rate[th]
+
+
+def _template_stance_time(ocp: PeriodicOcp, states, v_target: float) -> float:
+    """The stance time [s]: the right foot's sweep under the hip at ``v_target`` [m/s]."""
+    plant = ocp.plant
+    probe = np.linspace(0.2, 0.3, 2)
+    t_f0, t_s0 = 0.1, 0.2
+    xs = states(np.array([t_f0, t_f0 + t_s0]), t_f0, t_s0, False)
+    outs = dict(zip(plant.outputs.name_out(), plant.outputs.map(2)(xs, np.zeros((plant.u.size, 2)), plant.p_value())))
+    cx = np.asarray(outs["contact_positions"].full())[0::3]
+    right_pts = [k for k, f in enumerate(ocp.biped.robot.contact_frames) if f.endswith("_r")]
+    sweep = float(np.mean(cx[right_pts, 0] - cx[right_pts, 1])) + v_target * t_s0  # base moved v t_s0 meanwhile
+    return max(sweep / v_target, float(probe[0]) * 0.5)
 
 
 def running_pipeline_guess(ocp: PeriodicOcp, result: PipelineResult, cycle_s: float) -> Guess:
