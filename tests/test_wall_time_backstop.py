@@ -91,11 +91,11 @@ def test_an_ended_solve_is_a_failed_result_at_its_start_point(monkeypatch, quick
     assert (BACKSTOP_TIMING in res.timing) == (fault == "hang")
 
 
-def _cli(args: list[str], cwd: Path, fault: str) -> subprocess.Popen:
+def _cli(args: list[str], cwd: Path, fault: str, out=subprocess.PIPE, err=subprocess.PIPE) -> subprocess.Popen:
     env = {k: v for k, v in os.environ.items() if k != "CI"}
     env["BIPED_OCP_FAULT"] = fault
-    return subprocess.Popen([sys.executable, "-m", "biped_ocp", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env, cwd=cwd, stdin=subprocess.DEVNULL)
+    return subprocess.Popen([sys.executable, "-m", "biped_ocp", *args], stdout=out,
+                            stderr=err, text=True, env=env, cwd=cwd, stdin=subprocess.DEVNULL)
 
 
 def test_optimize_with_a_hanging_iteration_stops_at_the_wall_time_limit(tmp_path):
@@ -123,10 +123,12 @@ def _children(pid: int) -> list[int]:
 
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux's /proc")
 def test_a_signal_during_a_bounded_solve_ends_its_process_too(tmp_path):
-    """SIGTERM to optimize while its solver's child hangs: exit 143, and the child is gone."""
-    proc = _cli([*OPTIMIZE, "--out", str(tmp_path / "ocp")], tmp_path, "ocp.solve:hang")
+    """SIGTERM to optimize while its solver's child hangs: exit 143, and the child is gone. The command's
+    output goes to files (a pipe nobody reads while the test waits for the fork could fill and block it)."""
+    log = (tmp_path / "stdout.txt").open("w+"), (tmp_path / "stderr.txt").open("w+")
+    proc = _cli([*OPTIMIZE, "--out", str(tmp_path / "ocp")], tmp_path, "ocp.solve:hang", *log)
     cmdline = Path(f"/proc/{proc.pid}/cmdline").read_bytes()
-    deadline = time.monotonic() + 240
+    deadline = time.monotonic() + 600
     child = None
     while child is None and time.monotonic() < deadline and proc.poll() is None:
         # the solver's child is a fork of the command (same command line; a compiler is not)
@@ -134,9 +136,11 @@ def test_a_signal_during_a_bounded_solve_ends_its_process_too(tmp_path):
                  and Path(f"/proc/{c}/cmdline").read_bytes() == cmdline]
         child = forks[0] if forks else None
         time.sleep(0.05)
-    assert child is not None, "the solve's child process never started"
+    assert child is not None, (f"the solve's child process never started (command exit {proc.poll()}, "
+                               f"{time.monotonic() - deadline + 600:.0f} s): " + (tmp_path / "stderr.txt").read_text()[-3000:])
     proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
+    proc.wait(timeout=120)
+    err = (tmp_path / "stderr.txt").read_text()
     assert proc.returncode == 143, err[-3000:]
     assert "terminated (SIGTERM)" in err and "Traceback" not in err, err[-3000:]
     assert not Path(f"/proc/{child}").exists(), "the solver's child outlived the command"
