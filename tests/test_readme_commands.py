@@ -138,12 +138,6 @@ RULES: dict[str, Rule] = {
     "biped-ocp optimize problems/ocp_codesign_hopping.yaml": Rule(cheap=(
         "ocp.mesh.intervals=8", *TINY_OCP, *SOFT_OCP, "--out", "optimize"),
         cheap_says="co-design: baseline"),
-    # as written (measured: status ok, about 10 minutes) and the cheap variant (16 intervals, as
-    # ocp_running's, tolerances lifted): 0
-    "biped-ocp optimize problems/ocp_codesign_running.yaml": Rule(cheap=(
-        "ocp.mesh.intervals=16", *TINY_OCP, "ocp.resimulation.velocity_tolerance=1.0",
-        "ocp.resimulation.current_tolerance=1.0", "ocp.resimulation.base_tolerance_m=0.05", "--out", "optimize"),
-        cheap_says="co-design: baseline"),
     # the cheap variant: the same sweep file reduced to one unit, one n_p and two knee springs, 0.32 s each
     "biped-ocp batch problems/sweeps/hopping_units_pipeline.yaml --workers 2": Rule(
         cheap=("--out", "batch"), cheap_replace=(("problems/sweeps/hopping_units_pipeline.yaml", TINY_SWEEP),)),
