@@ -199,6 +199,19 @@ def check_output(folder: str | Path, kind: str) -> Path:
     return Path(folder)
 
 
+def _fixed_motion(loaded: LoadedProblem, biped: BipedModel | None, folder: Path, kind: str, write: bool
+                  ) -> tuple[BipedModel, PipelineResult, Verdicts]:
+    """What a verb that judges units by the fixed motion's demands (``size``, ``compare``, ``pareto``)
+    starts from: its output folder checked (``kind``, where it writes), the model, the pipeline run and
+    its verdicts (no tolerance re-run). Demands of a failed or implausible run are not demands: the
+    caller stops where ``verdicts.status`` is not ``ok``."""
+    if write:
+        check_output(folder, kind)
+    biped = biped or model(loaded)
+    result = simulate(loaded, biped)
+    return biped, result, verify(loaded, biped, result, convergence=False).verdicts
+
+
 def _reproduction(outcome: PipelineOutcome) -> str:
     from biped_ocp.reproduction import reproduction_html
 
@@ -332,12 +345,8 @@ def size(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str | 
     from biped_ocp.sizing.job import run_sizing
 
     folder = Path(out_dir) if out_dir is not None else sizing_report_dir(loaded)
-    if write:
-        check_output(folder, "sizing")
-    biped = biped or model(loaded)
-    result = simulate(loaded, biped)
-    verdicts = verify(loaded, biped, result, convergence=False).verdicts
-    if verdicts.status != "ok":  # demands from an implausible or failed simulation are not demands
+    biped, result, verdicts = _fixed_motion(loaded, biped, folder, "sizing", write)
+    if verdicts.status != "ok":
         return SizeOutcome(result=result, sizing=None, report=None, verdicts=verdicts)
     p = loaded.problem
     started: list = []
@@ -423,12 +432,8 @@ def pareto(loaded: LoadedProblem, biped: BipedModel | None = None, out_dir: str 
         raise UserError(f"{loaded.path}: the problem has no 'ocp' section, and the Pareto front re-optimizes its task "
                         "for each unit; add one (see problems/pareto_hopping.yaml)")
     folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "pareto"
-    if write:
-        check_output(folder, "pareto")
-    biped = biped or model(loaded)
-    result = simulate(loaded, biped)
-    verdicts = verify(loaded, biped, result, convergence=False).verdicts
-    if verdicts.status != "ok":  # demands from an implausible or failed simulation are not demands
+    biped, result, verdicts = _fixed_motion(loaded, biped, folder, "pareto", write)
+    if verdicts.status != "ok":
         return ParetoOutcome(result=result, front=None, report=None, verdicts=verdicts)
     with progress.stage("pareto: catalog screen of the fixed motion (the shortlist)"):
         screened, units, catalog, _ = screen_unit_types(loaded, biped, result)
@@ -639,12 +644,8 @@ def compare(loaded: LoadedProblem, units: list[str], biped: BipedModel | None = 
     if twice:
         raise SizingError(f"unit {twice[0]!r} is given twice; allowed: each unit (motor, gearhead and n_p) once")
     folder = Path(out_dir) if out_dir is not None else report_dir(loaded) / "compare"
-    if write:
-        check_output(folder, "compare")
-    biped = biped or model(loaded)
-    result = simulate(loaded, biped)
-    verdicts = verify(loaded, biped, result, convergence=False).verdicts
-    if verdicts.status != "ok":  # demands from an implausible or failed simulation are not demands
+    biped, result, verdicts = _fixed_motion(loaded, biped, folder, "compare", write)
+    if verdicts.status != "ok":
         return CompareOutcome(result=result, units=[], report=None, verdicts=verdicts)
     with progress.stage(f"comparing {len(units)} units: screen and step 3 each"):
         compared = compare_units(loaded, biped, result, specs, catalog)

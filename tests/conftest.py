@@ -8,6 +8,15 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"
+#: ``pareto`` on a coarse front: three RE units on 16 intervals of a 30x softer contact (3 mm smoothing,
+#: friction velocity 0.3 m/s), no continuation; the re-simulation's velocity and current tolerances
+#: lifted to 100 % (this mesh does not resolve them: the tests check the command, not the mesh), its
+#: angle and base tolerances the problem's
+PARETO_TOY = ["pipeline.duration_s=0.7", "ocp.mesh.intervals=16", "ocp.settle_cycles=1", "ocp.continuation=[]",
+              "contact.smoothing_m=3.0e-3", "contact.friction_velocity_m_per_s=0.3",
+              "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
+              "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0, 4.0]", "pareto.points=3",
+              "pareto.screen_margin=1.0"]
 
 
 @pytest.fixture(scope="session")

@@ -18,17 +18,12 @@ from biped_ocp.cli.main import main
 from biped_ocp.ocp.pareto import anchor_index, front_flags, select_points, solve_order, warm_sources
 from biped_ocp.sizing.result import UnitSummary
 
+from conftest import PARETO_TOY
+
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEM = ROOT / "problems" / "pareto_hopping.yaml"
 #: The robot file's link masses [kg] and the unit mass they include (6 joints x 0.45 kg).
 ROBOT_KG, INCLUDED_KG = 9.2, 6 * 0.45
-# A coarse front: three units on 16 intervals of a 30x softer contact (3 mm smoothing, friction velocity
-# 0.3 m/s), no continuation; the re-simulation's velocity and current tolerances lifted to 100 % (this mesh
-# does not resolve them: the test checks the command, not the mesh), its angle and base tolerances the problem's
-TOY = ["pipeline.duration_s=0.7", "ocp.mesh.intervals=16", "ocp.settle_cycles=1", "ocp.continuation=[]",
-       "contact.smoothing_m=3.0e-3", "contact.friction_velocity_m_per_s=0.3",
-       "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
-       "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0, 4.0]", "pareto.points=3", "pareto.screen_margin=1.0"]
 
 
 def test_the_front_is_the_non_dominated_set_ties_included():
@@ -81,7 +76,7 @@ def test_warm_sources_are_fixed_before_any_solve():
 def front_run(tmp_path_factory):
     progress.disable()
     out = tmp_path_factory.mktemp("pareto") / "front"
-    loaded = api.load(PROBLEM, TOY)
+    loaded = api.load(PROBLEM, PARETO_TOY)
     return api.pareto(loaded, out_dir=out), out
 
 
@@ -107,7 +102,7 @@ def test_cli_exit_code_summary_and_report(front_run, tmp_path, capsys):
     done, api_out = front_run
     out = tmp_path / "cli"
     with pytest.raises(SystemExit) as ex:
-        main(["pareto", str(PROBLEM), *TOY, "--out", str(out)])
+        main(["pareto", str(PROBLEM), *PARETO_TOY, "--out", str(out)])
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert ex.value.code == (0 if summary["valid"] else 1)
     assert {"energy_axis", "mass_axis", "points", "front", "valid", "intervals", "task"} <= summary.keys()

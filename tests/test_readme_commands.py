@@ -21,6 +21,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from conftest import PARETO_TOY
+
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 
@@ -81,12 +83,6 @@ SIZING_TOY = ["pipeline.duration_s=0.7", "report.animation=false", "ocp.mesh.int
               "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
               "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0, 4.0]", "sizing.confirm=1",
               "sizing.shortlist=1", "sizing.ocp.units=2", "sizing.ocp.screen_margin=1.0"]
-#: pareto on a coarse front (16 intervals, soft contact, three RE units; as tests/test_pareto.py)
-PARETO_TOY = ["pipeline.duration_s=0.7", "ocp.mesh.intervals=16", "ocp.settle_cycles=1", "ocp.continuation=[]",
-              "contact.smoothing_m=3.0e-3", "contact.friction_velocity_m_per_s=0.3",
-              "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
-              "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0, 4.0]", "pareto.points=3",
-              "pareto.screen_margin=1.0"]
 TINY_SWEEP = "tiny_sweep.yaml"
 
 

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import PARETO_TOY
+
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"
 HOPPING = str(PROBLEMS / "biobiped1_hopping.yaml")
@@ -32,12 +34,6 @@ SIZING_TOY = ["pipeline.duration_s=0.7", "report.animation=false", "ocp.mesh.int
               "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
               "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0, 4.0]", "sizing.confirm=1",
               "sizing.shortlist=1", "sizing.ocp.units=2", "sizing.ocp.screen_margin=1.0"]
-#: pareto on a coarse front (16 intervals, soft contact, three RE units; as tests/test_pareto.py)
-PARETO_TOY = ["pipeline.duration_s=0.7", "ocp.mesh.intervals=16", "ocp.settle_cycles=1", "ocp.continuation=[]",
-              "contact.smoothing_m=3.0e-3", "contact.friction_velocity_m_per_s=0.3",
-              "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
-              "sizing.motor_families=[RE]", "sizing.lever_ratios=[3.0, 4.0]", "pareto.points=3",
-              "pareto.screen_margin=1.0", "ocp.starts.from_store=false"]
 SWEEP = f"""\
 description: "two lever ratios, analytic screen of the problem's unit"
 base: {HOPPING}
@@ -68,7 +64,8 @@ def report_commands(out: Path) -> dict[str, list[str]]:
                      "contact.smoothing_m=3.0e-3", "contact.friction_velocity_m_per_s=0.3",
                      "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
                      "ocp.starts.from_store=false", "--out", str(out / "codesign")],
-        "pareto": ["pareto", str(PROBLEMS / "pareto_hopping.yaml"), *PARETO_TOY, "--out", str(out / "pareto")],
+        "pareto": ["pareto", str(PROBLEMS / "pareto_hopping.yaml"), *PARETO_TOY, "ocp.starts.from_store=false",
+                   "--out", str(out / "pareto")],
         "sensitivity": ["sensitivity", HOPPING, SHORT, "--cutoffs", "10", "--turnarounds", "20", "--no-convergence",
                         "--out", str(out / "sensitivity")],
     }

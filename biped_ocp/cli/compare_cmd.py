@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 import typer
 
 from biped_ocp.cli.grammar import example, split_units
-from biped_ocp.cli.main import app
+from biped_ocp.cli.main import app, demand_failed
 
 
 @app.command(epilog=example("biped-ocp compare problems/biobiped1_hopping_catalog.yaml 310007+166940 "
@@ -44,10 +44,7 @@ def compare(
     loaded = api.load(file, [*positional, *(overrides or [])])
     compared = api.compare(loaded, units, out_dir=out)
     if compared.verdicts is not None and compared.verdicts.status != "ok":
-        v = compared.verdicts
-        typer.echo(f"error: the demand simulation is {v.status}: {v.status_reason} Nothing was compared and no "
-                   "comparison report was written.", err=True)
-        return 1
+        return demand_failed(compared.verdicts, "Nothing was compared and no comparison report was written.")
     for u in compared.units:
         n_p = ", ".join(f"{g} {v:g}" for g, v in u.n_p.items())
         typer.echo(

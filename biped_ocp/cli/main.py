@@ -35,6 +35,13 @@ app = typer.Typer(
 )
 
 
+def demand_failed(verdicts, nothing: str) -> int:
+    """The error line of a verb that judges units by the fixed motion's demands when that motion's
+    simulation failed or is implausible (``nothing``: what was not done, a sentence); exit 1."""
+    typer.echo(f"error: the demand simulation is {verdicts.status}: {verdicts.status_reason} {nothing}", err=True)
+    return 1
+
+
 def _on_signal(signum: int, frame: object) -> None:
     # a second signal while cleaning up must not interrupt the cleanup
     signal.signal(signal.SIGINT, signal.SIG_IGN)

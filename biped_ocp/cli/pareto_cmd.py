@@ -14,7 +14,7 @@ from typing import Annotated, Optional
 import typer
 
 from biped_ocp.cli.grammar import example
-from biped_ocp.cli.main import app
+from biped_ocp.cli.main import app, demand_failed
 
 
 def _echo(text: str) -> None:
@@ -50,10 +50,7 @@ def pareto(
     api.check_output(out if out is not None else api.report_dir(loaded) / "pareto", "pareto")
     done = api.pareto(loaded, out_dir=out)
     if done.front is None:
-        v = done.verdicts
-        typer.echo(f"error: the demand simulation is {v.status}: {v.status_reason} Nothing was screened or solved and "
-                   "no Pareto report was written.", err=True)
-        return 1
+        return demand_failed(done.verdicts, "Nothing was screened or solved and no Pareto report was written.")
     front = done.front
     _echo(f"{len(front.points)} points ({front.kinds} motor frame x gearhead kinds, {front.candidates} unit types "
           f"within the screen's margin), {front.intervals} intervals, {front.timing.get('total_s', math.nan):.0f} s")

@@ -9,7 +9,7 @@ from typing import Annotated, Optional
 import typer
 
 from biped_ocp.cli.grammar import example
-from biped_ocp.cli.main import app
+from biped_ocp.cli.main import app, demand_failed
 
 FileArg = Annotated[Path, typer.Argument(help="problem YAML file", show_default=False)]
 Overrides = Annotated[Optional[list[str]], typer.Argument(help="key=value overrides, e.g. pipeline.duration_s=0.64",
@@ -189,10 +189,7 @@ def size(file: FileArg, overrides: Overrides = None,
           f"{loaded.problem.motion.kind}")
     sized = api.size(loaded, biped, out, show_progress=sys.stderr.isatty(), all_candidates=all_candidates)
     if sized.sizing is None:
-        v = sized.verdicts
-        typer.echo(f"error: the demand simulation is {v.status}: {v.status_reason} Nothing was screened and no "
-                   "sizing report was written.", err=True)
-        return 1
+        return demand_failed(sized.verdicts, "Nothing was screened and no sizing report was written.")
     outcome = sized.sizing
     res = outcome.screen
     _echo(f"screened {len(res)} candidates ({res.n_feasible} feasible); {sum(u.feasible for u in outcome.units)} of "

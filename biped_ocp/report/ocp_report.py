@@ -22,6 +22,11 @@ from biped_ocp.report import page
 from biped_ocp.report.staging import StagedReport
 
 
+def _capitalized(sentence: str) -> str:
+    """A console line as the start of a report sentence (its first letter upper case)."""
+    return sentence[:1].upper() + sentence[1:]
+
+
 def _save(fig: Figure, path: Path) -> Path:
     FigureCanvasAgg(fig)
     fig.savefig(path, dpi=100)
@@ -155,7 +160,7 @@ def _limits_html(outcome) -> str:
     """The design verdict on the re-simulated cycle with every limit's row, and what the OCP imposed."""
     e = html.escape
     d = outcome.design
-    head = f"<p>{e(outcome.design_line()[:1].upper() + outcome.design_line()[1:])}.</p>"
+    head = f"<p>{e(_capitalized(outcome.design_line()))}.</p>"
     rows = "" if d is None else "".join(
         f"<tr><td>{e(r.where)}</td><td>{e(r.name)}</td><td>{r.demand:.4g}</td><td>{r.rating:.4g}</td>"
         f"<td>{e(r.unit)}</td><td>{'' if r.utilization != r.utilization else format(r.utilization, '.3f')}</td>"
@@ -319,7 +324,7 @@ def _index_html(outcome, groups: list, figs: list[Path]) -> str:
     status = {"ok": "solved", "failed": "NOT solved", "implausible": "solved, implausible",
               "unchecked": "solved, not re-simulated"}[outcome.verdict]
     reg = outcome.regularization_line() if outcome.success else ""
-    regularization = f"<p class='unchecked'>{html.escape(reg[:1].upper() + reg[1:])}.</p>" if reg else ""
+    regularization = f"<p class='unchecked'>{html.escape(_capitalized(reg))}.</p>" if reg else ""
     starts = _starts_html(outcome)
     para = {"ok": "", "failed": f"<p class='fail'>{html.escape(outcome.failure_paragraph())}</p>",
             "implausible": f"<p class='fail'>{html.escape(outcome.implausible_paragraph())}</p>",
@@ -328,7 +333,7 @@ def _index_html(outcome, groups: list, figs: list[Path]) -> str:
     imgs = "".join(f"<p><img src='{p.name}' alt='{p.stem}'></p>" for p in figs)
     design_word = f"; design {outcome.design.status.upper()}" if outcome.design is not None else ""
     energy = ", ".join(f"{k} {v:.4g} J" for k, v in m.energy_j.items())
-    smoothing = f"<p>{html.escape(m.work_smoothing.line()[:1].upper() + m.work_smoothing.line()[1:])}.</p>" \
+    smoothing = f"<p>{html.escape(_capitalized(m.work_smoothing.line()))}.</p>" \
         if m.work_smoothing is not None else ""
     body = f"""{page.head(f"{outcome.problem_name}: optimal control ({status}){design_word}")}
 {_banner(outcome, status)}{para}
@@ -371,7 +376,7 @@ def _mesh_html(outcome) -> str:
     """What the mesh check found, or that the peak voltages were not checked on a finer mesh."""
     check = outcome.mesh_check
     line = check.line() if check is not None else ""
-    return (f"<p>{html.escape(line[:1].upper() + line[1:])}. The peak voltages are "
+    return (f"<p>{html.escape(_capitalized(line))}. The peak voltages are "
             "those at the collocation points of this mesh; where they move on the finer one, a sizing decision "
             "should use the finer mesh.</p>") if check is not None else \
         f"<p>Peak voltages at the collocation points of {outcome.metadata.intervals} intervals, not checked " \
@@ -381,7 +386,7 @@ def _mesh_html(outcome) -> str:
 def _starts_html(outcome) -> str:
     """The starts' line and, where some starts disagree, their paragraph."""
     line = outcome.metadata.starts_line()
-    starts = f"<p>{html.escape(line[:1].upper() + line[1:])} (ocp.starts; every start's stages below).</p>" if line else ""
+    starts = f"<p>{html.escape(_capitalized(line))} (ocp.starts; every start's stages below).</p>" if line else ""
     if outcome.starts_paragraph():
         starts += f"<p class='unchecked'>{html.escape(outcome.starts_paragraph())}</p>"
     return starts
