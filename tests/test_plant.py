@@ -257,3 +257,38 @@ def test_cable_smoothing_scale_sharpens_smooth_cables_only(built_biped):
     for q, scale in ((p, 1.0), (p_scaled, s)):
         tau = np.asarray(wide.outputs(x, us[0], q)[names.index("spring_torque")]).ravel()
         assert np.allclose(np.abs(tau[cables]), w * scale * np.log(2.0), rtol=1e-12)
+
+
+def test_efficiency_switch_width_is_a_parameter_of_both_directions(catalog_biped):
+    """p's efficiency_switch_power is the width [W] of the gearheads' motoring/back-driven switch in the
+    plant and in the controller's inverse model (an OCP's continuation stages widen it without a new
+    NLP): default the model's 0.5 W; at width w the joint-side motor torque is z tau_m times the
+    actuator module's efficiency_factor at w (1e-12), and a wider switch changes the torque only where
+    |P| is within a few widths of zero."""
+    from dataclasses import replace
+
+    from biped_ocp.model.actuator import EFFICIENCY_SWITCH_POWER_W
+    from biped_ocp.model.plant import EFFICIENCY_SWITCH
+
+    biped = replace(catalog_biped, units=tuple(replace(u, motor=replace(u.motor, inductance=0.0))
+                                               for u in catalog_biped.units))  # U = R i + k_v w
+    plant = biped.plant("voltage")
+    xs, us = _random_states(biped, plant, np.random.default_rng(5), 40)
+    p = plant.p_value()
+    assert p[plant.p[EFFICIENCY_SWITCH]][0] == EFFICIENCY_SWITCH_POWER_W == 0.5
+    names = plant.outputs.name_out()
+    for width in (EFFICIENCY_SWITCH_POWER_W, 20.0):
+        pw = p.copy()
+        pw[plant.p[EFFICIENCY_SWITCH]] = width
+        for x, u in zip(xs, us):
+            out = dict(zip(names, (np.array(o).ravel() for o in plant.outputs(x, u, pw))))
+            power = out["motor_torque"] * out["motor_speed"]
+            for i, unit in enumerate(biped.units):
+                g = unit.gearhead
+                expect = unit.total_ratio * out["motor_torque"][i] * efficiency_factor(
+                    power[i], g.efficiency, g.back_efficiency, width)
+                assert out["joint_motor_torque"][i] == pytest.approx(expect, rel=1e-12, abs=1e-12)
+            dth = x[plant.x["dtheta"]]
+            wide = np.array(plant.inverse_motor(out["joint_motor_torque"], dth, pw)).ravel()
+            far = np.abs(power) > 10.0 * width
+            np.testing.assert_allclose(wide[far], u[far], rtol=1e-6, atol=1e-6)

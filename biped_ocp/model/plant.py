@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Literal
 import casadi as ca
 import numpy as np
 
-from biped_ocp.model.actuator import ActuationUnit, efficiency_factor
+from biped_ocp.model.actuator import EFFICIENCY_SWITCH_POWER_W, ActuationUnit, efficiency_factor
 from biped_ocp.model.contact import HuntCrossleyContact
 from biped_ocp.model.layout import Layout
 
@@ -72,6 +72,13 @@ CONTACT_PARAMETERS: tuple[tuple[str, str, str], ...] = (
 #: ``slack_smoothing``; an exact cable ignores it) [1], default 1: an OCP's continuation stages
 #: sharpen the cables without rebuilding the NLP.
 CABLE_SMOOTHING_SCALE = "cable_smoothing_scale"
+
+#: Scalar block of ``p``: the width [W] of the smooth switch between a gearhead's motoring and
+#: back-driven efficiency (:func:`~biped_ocp.model.actuator.efficiency_factor`), default
+#: :data:`~biped_ocp.model.actuator.EFFICIENCY_SWITCH_POWER_W`; the same value in the simulation and
+#: the OCP. An OCP's continuation stages may widen it (a lossy gearhead's sharp switch makes the first
+#: iterations from a rough guess diverge) and end at the model's.
+EFFICIENCY_SWITCH = "efficiency_switch_power"
 
 #: Output names of :attr:`Plant.outputs` with their SI units.
 OUTPUTS: tuple[tuple[str, str], ...] = (
@@ -121,6 +128,7 @@ class Plant:
         sizes["biarticular_stiffness"] = len(springs)
         sizes["passive_stiffness"] = len(biped.passive)
         sizes[CABLE_SMOOTHING_SCALE] = 1
+        sizes[EFFICIENCY_SWITCH] = 1
         members = {name: act for name, *_ in UNIT_PARAMETERS}
         members["biarticular_stiffness"] = springs
         members["passive_stiffness"] = tuple(m.name for m in biped.passive)
@@ -154,6 +162,7 @@ class Plant:
         out[self.p["biarticular_stiffness"]] = np.asarray(k_bi, dtype=float)
         out[self.p["passive_stiffness"]] = [m.stiffness for m in self.biped.passive]
         out[self.p[CABLE_SMOOTHING_SCALE]] = 1.0
+        out[self.p[EFFICIENCY_SWITCH]] = EFFICIENCY_SWITCH_POWER_W
         return out
 
     def symbolic_units(self, p) -> tuple[tuple[ActuationUnit, ...], HuntCrossleyContact]:
@@ -187,6 +196,7 @@ class Plant:
         idx = [int(k) for k in b.actuated_index]
         k_bi = p[self.p["biarticular_stiffness"]]
         k_mono = p[self.p["passive_stiffness"]]
+        switch_w = p[self.p[EFFICIENCY_SWITCH].start]
         voltage, current, w_m, tau_motor, tau_star, dcur = [], [], [], [], [], []
         li = 0
         for i, unit in enumerate(units):
@@ -204,7 +214,7 @@ class Plant:
                 else:
                     ii = m.torque_from_voltage(ui, w) / m.torque_constant
             tm = m.torque_constant * ii
-            factor = efficiency_factor(tm * w, unit.gearhead.efficiency, unit.gearhead.backdrive_efficiency)
+            factor = efficiency_factor(tm * w, unit.gearhead.efficiency, unit.gearhead.backdrive_efficiency, switch_w)
             voltage.append(ui)
             current.append(ii)
             w_m.append(w)
@@ -284,11 +294,12 @@ class Plant:
         na = self.biped.na
         tau, dth, p = ca.SX.sym("tau_joint", na), ca.SX.sym("dtheta", na), ca.SX.sym("p", self.p.size)
         units, _ = self.symbolic_units(p)
+        switch_w = p[self.p[EFFICIENCY_SWITCH].start]
         out = []
         for i, unit in enumerate(units):
             z = unit.total_ratio
             g = unit.gearhead
-            factor = efficiency_factor(tau[i] * dth[i], g.efficiency, g.backdrive_efficiency)
+            factor = efficiency_factor(tau[i] * dth[i], g.efficiency, g.backdrive_efficiency, switch_w)
             out.append(unit.motor.voltage(tau[i] / (z * factor), z * dth[i]))
         return ca.Function("inverse_motor", [tau, dth, p], [ca.vertcat(*out)], ["tau_joint", "dtheta", "p"],
                            ["voltage"])

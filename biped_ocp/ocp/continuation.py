@@ -19,7 +19,7 @@ import numpy as np
 
 from biped_ocp import progress, workers
 from biped_ocp.model.biped import BipedModel
-from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE
+from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, EFFICIENCY_SWITCH
 from biped_ocp.ocp.guess import solution_guess
 from biped_ocp.ocp.nlp import PROCESS_ENDED_STATUS, WALL_TIME_STATUS, SolveResult
 from biped_ocp.ocp.outcome import StageReport, StageSetting, StartRecord
@@ -124,11 +124,12 @@ TRANSCRIBED = TranscribedProblems()
 #: Contact values of a stage (:func:`contact_values`) -> the ContinuationStage fields that set them.
 _STAGE_FIELDS = {"smoothing_m": "contact_smoothing_m", "friction_velocity_m_per_s": "friction_velocity_m_per_s",
                  "stiffness_n_per_m_pow": "contact_stiffness_n_per_m_pow", "damping_width": "contact_damping_width",
-                 "cable_smoothing_nm": "cable_smoothing_nm"}
+                 "cable_smoothing_nm": "cable_smoothing_nm", "efficiency_switch_w": "efficiency_switch_w"}
 
 
 def contact_values(ocp: PeriodicOcp, p: np.ndarray) -> dict:
-    """The contact values (and the u-SEA cable width, where the NLP smooths cables) of plant parameters ``p``."""
+    """The contact values (and the u-SEA cable width, where the NLP smooths cables, and the gearheads'
+    efficiency switch, where one is lossy) of plant parameters ``p``."""
     lay = ocp.plant.p
     out = {"smoothing_m": float(p[lay["contact_smoothing"]][0]),
            "friction_velocity_m_per_s": float(p[lay["friction_velocity"]][0]),
@@ -136,6 +137,8 @@ def contact_values(ocp: PeriodicOcp, p: np.ndarray) -> dict:
            "damping_width": float(p[lay["contact_damping_width"]][0])}
     if ocp.nlp_plant is not ocp.plant:  # smooth u-SEA cables
         out["cable_smoothing_nm"] = float(p[lay[CABLE_SMOOTHING_SCALE]][0]) * ocp.spec.cable_smoothing_nm
+    if any(u.gearhead.efficiency < 1.0 or u.gearhead.back_efficiency < 1.0 for u in ocp.biped.units):
+        out["efficiency_switch_w"] = float(p[lay[EFFICIENCY_SWITCH]][0])
     return out
 
 
@@ -155,16 +158,17 @@ def stage_report(ocp: PeriodicOcp, pv: np.ndarray, res: SolveResult, start: str 
 
 
 def _stage_line(ocp: PeriodicOcp, pv: np.ndarray) -> str:
-    """A stage's progress line: mesh, scheme, legs, contact smoothing (and cable smoothing)."""
+    """A stage's progress line: mesh, scheme, legs, contact smoothing (and cable smoothing, efficiency switch)."""
     s = stage_setting(ocp, pv)
     cable = f", cable smoothing {s.cable_smoothing_nm:g} N m" if s.cable_smoothing_nm is not None else ""
-    return f"{s.intervals} intervals ({s.transcription}){s.legs}, contact smoothing {s.smoothing_m:g} m{cable}"
+    switch = f", efficiency switch {s.efficiency_switch_w:g} W" if s.efficiency_switch_w is not None else ""
+    return f"{s.intervals} intervals ({s.transcription}){s.legs}, contact smoothing {s.smoothing_m:g} m{cable}{switch}"
 
 
 # ---------------------------------------------------------------------- step control of one contact step
 def _midway(ocp: PeriodicOcp, p_from: np.ndarray, p_to: np.ndarray) -> ContinuationStage:
     """The stage halfway between two plant parameter vectors of ``ocp``: each contact value (and the
-    u-SEA cable width) the geometric mean of the two, which halves the step in its logarithm."""
+    u-SEA cable width, the efficiency switch) the geometric mean of the two, which halves the step in its logarithm."""
     a, b = contact_values(ocp, p_from), contact_values(ocp, p_to)
     return ContinuationStage(**{f: math.sqrt(a[key] * b[key]) for key, f in _STAGE_FIELDS.items() if key in a})
 

@@ -66,6 +66,8 @@ class StageSetting:
         Contact damping's smoothing width [1].
     cable_smoothing_nm : float or None
         u-SEA cable smoothing width [N m] (None: no u-SEA).
+    efficiency_switch_w : float or None
+        Width of the gearheads' motoring/back-driven efficiency switch [W] (None: lossless gearheads).
     solve : str or None
         The co-design's name of the solve (None: a stage of the continuation).
     """
@@ -78,6 +80,7 @@ class StageSetting:
     stiffness_n_per_m_pow: float
     damping_width: float
     cable_smoothing_nm: float | None = None
+    efficiency_switch_w: float | None = None
     solve: str | None = None
 
     @property
@@ -94,6 +97,8 @@ class StageSetting:
                  f"stiffness {self.stiffness_n_per_m_pow:.3g} N/m^n", f"damping width {self.damping_width:.3g}"]
         if self.cable_smoothing_nm is not None:
             parts.append(f"cable smoothing {self.cable_smoothing_nm:.3g} N m")
+        if self.efficiency_switch_w is not None:
+            parts.append(f"efficiency switch {self.efficiency_switch_w:.3g} W")
         head = f"{self.solve}: " if self.solve else ""
         return f"{head}{self.intervals} intervals ({self.transcription}){legs}; " + ", ".join(parts)
 

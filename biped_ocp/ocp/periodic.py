@@ -27,7 +27,7 @@ from biped_ocp.errors import UserError
 from biped_ocp.limits import UnitRatings
 from biped_ocp.limits.definitions import JOINT_LIMITS
 from biped_ocp.model.biped import BipedModel
-from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, Plant
+from biped_ocp.model.plant import CABLE_SMOOTHING_SCALE, EFFICIENCY_SWITCH, Plant
 from biped_ocp.numeric import softplus
 from biped_ocp.ocp.design import design_entries, design_parameters, with_design_inputs
 from biped_ocp.ocp.nlp import WARM_START_OPTIONS, Nlp, SolveResult
@@ -513,7 +513,8 @@ class PeriodicOcp:
 
     def set_stage(self, stage: ContinuationStage | None = None, base: np.ndarray | None = None) -> np.ndarray:
         """Plant parameters of the next solve: ``base`` (default the unit's, :attr:`unit_p`) with a
-        continuation stage's contact values and u-SEA cable width in place (None: the problem's own);
+        continuation stage's contact values, u-SEA cable width and gearhead efficiency switch in place
+        (None: the problem's own);
         sets and returns the parameter vector."""
         pv = (self.unit_p if base is None else base).copy()
         lay = self.plant.p
@@ -526,6 +527,8 @@ class PeriodicOcp:
                     pv[lay[block]] = value
             if stage.cable_smoothing_nm is not None:
                 pv[lay[CABLE_SMOOTHING_SCALE]] = stage.cable_smoothing_nm / self.spec.cable_smoothing_nm
+            if stage.efficiency_switch_w is not None:
+                pv[lay[EFFICIENCY_SWITCH]] = stage.efficiency_switch_w
         self.nlp.set_parameter("p", pv)
         return pv
 

@@ -309,6 +309,10 @@ class ContinuationStage(Frozen):
     cable_smoothing_nm : float, optional
         Width [N m] of the u-SEA cables' softplus in this stage (default ``ocp.cable_smoothing_nm``):
         a wide cable first, the problem's sharper one last.
+    efficiency_switch_w : float, optional
+        Width [W] of the smooth switch between a lossy gearhead's motoring and back-driven
+        efficiency in this stage (default the model's 0.5 W, which the final solve and every
+        simulation use): a wide switch first where a rough guess makes the sharp one diverge.
     max_iter : int, optional
         Iteration limit of this stage.
     intervals : int, optional
@@ -329,6 +333,7 @@ class ContinuationStage(Frozen):
     contact_stiffness_n_per_m_pow: _in(1.0e3, 1.0e12) | None = None
     contact_damping_width: _in(0.0, 1.0, open_low=True) | None = None
     cable_smoothing_nm: _in(0.0, 100.0, open_low=True) | None = None
+    efficiency_switch_w: _in(0.0, 1000.0, open_low=True) | None = None
     max_iter: StrictInt | None = Field(default=None, ge=1, le=100_000)
     intervals: StrictInt | None = Field(default=None, ge=2, le=5000)
     symmetry: Literal["mirror", "none"] | None = None
