@@ -191,3 +191,30 @@ def test_a_reused_nlp_gives_another_unit_the_optimum_of_a_fresh_build():
     assert fresh.solve.status == reused.solve.status and fresh.solve.iterations == reused.solve.iterations
     assert reused.solve.objective == fresh.solve.objective, (reused.solve.objective, fresh.solve.objective)
     assert reused.limits.imposed["knee: gearhead_peak_torque"].startswith("11.3 N m")
+
+
+def test_a_stage_without_the_ratings_is_an_nlp_without_them_and_the_final_has_them():
+    """``ocp.continuation[].ratings: false``: the stage's NLP (the store of transcribed problems) has no
+    rating group and says so in its setting; the final solve's problem, on the same mesh, has every rating
+    group of the problem, and the two are different NLPs (the solution passes as a primal start)."""
+    from biped_ocp.ocp.continuation import TranscribedProblems, stage_setting
+    from biped_ocp.spec.ocp import ContinuationStage
+
+    loaded = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=6", "ocp.continuation=[]", *CATALOG_UNITS])
+    biped = api.model(loaded)
+    ref = build_reference(loaded, biped)
+    store = TranscribedProblems()
+    lifted, built = store.get(loaded, biped, ref, 6, "mirror", rated=False)
+    final, _ = store.get(loaded, biped, ref, 6, "mirror")
+    assert built and lifted is not final and store.get(loaded, biped, ref, 6, "mirror", rated=False) == (lifted, False)
+    assert not lifted.rating_groups and lifted.ratings_lifted
+    assert {g.name for g in final.rating_groups} >= {"gearhead_peak_torque", "winding_temperature"}
+    assert not final.ratings_lifted
+    pv = lifted.set_stage(None)
+    assert "without the ratings" in stage_setting(lifted, pv).text()
+    assert stage_setting(lifted, pv).efficiency_switch_w == 0.5
+    assert [b.name for b in lifted.nlp._blocks] == [b.name for b in final.nlp._blocks]
+    wide = final.set_stage(ContinuationStage(efficiency_switch_w=20.0))  # a stage's efficiency switch [W]
+    assert stage_setting(final, wide).efficiency_switch_w == 20.0 and "efficiency switch 20 W" in stage_setting(
+        final, wide).text()
+    assert stage_setting(final, final.set_stage(None)).efficiency_switch_w == 0.5

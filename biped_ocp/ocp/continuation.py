@@ -83,24 +83,32 @@ class TranscribedProblems:
             self._store.clear()
 
     def get(self, loaded: LoadedProblem, biped: BipedModel, reference, intervals: int, symmetry: str,
-            transcription=None) -> tuple[PeriodicOcp, bool]:
+            transcription=None, rated: bool = True) -> tuple[PeriodicOcp, bool]:
         """The problem's OCP on ``intervals`` with ``symmetry`` and ``transcription`` (None: the
-        problem's), kept or built now; and whether it was built now."""
+        problem's), without its rating groups where not ``rated`` (a continuation stage without the
+        ratings: an NLP of its own), kept or built now; and whether it was built now."""
         spec = loaded.problem.ocp
         transcription = transcription or spec.transcription
         scheme = make_transcription(transcription.kind, transcription.degree).key
         ratings = problem_unit_ratings(loaded, biped)
-        k = f"{structure_key(loaded, biped, ratings)}|{intervals}|{symmetry}|{scheme}"
+        lifted = not rated and spec.constraints.ratings.enabled and ratings is not None
+        k = f"{structure_key(loaded, biped, ratings)}|{intervals}|{symmetry}|{scheme}" + ("|unrated" if lifted else "")
         if k in self._store:  # the same structure, maybe another unit: its parameters and ratings
             ocp = self._store[k]
             ocp.use_unit(biped, ratings)
             return ocp, False
-        own = (intervals, symmetry, transcription) == (spec.mesh.intervals, spec.symmetry, spec.transcription)
-        sp = spec if own else spec.model_copy(
-            update={"mesh": spec.mesh.model_copy(update={"intervals": intervals}), "symmetry": symmetry,
-                    "transcription": transcription})
-        self._store[k] = ocp_class(sp)(biped, sp, reference, ratings)
-        return self._store[k], True
+        own = (intervals, symmetry, transcription, lifted) == (spec.mesh.intervals, spec.symmetry, spec.transcription,
+                                                               False)
+        update = {"mesh": spec.mesh.model_copy(update={"intervals": intervals}), "symmetry": symmetry,
+                  "transcription": transcription}
+        if lifted:
+            cons = spec.constraints
+            update["constraints"] = cons.model_copy(update={"ratings": cons.ratings.model_copy(update={"enabled": False})})
+        sp = spec if own else spec.model_copy(update=update)
+        ocp = ocp_class(sp)(biped, sp, reference, ratings)
+        ocp.ratings_lifted = lifted
+        self._store[k] = ocp
+        return ocp, True
 
     def compile_s(self) -> float:
         """C compilation time of every kept problem's per-point functions [s] (a difference of two calls
@@ -145,7 +153,7 @@ def contact_values(ocp: PeriodicOcp, p: np.ndarray) -> dict:
 def stage_setting(ocp: PeriodicOcp, pv: np.ndarray, solve: str | None = None) -> StageSetting:
     """The :class:`StageSetting` of ``ocp`` at plant parameters ``pv``."""
     return StageSetting(intervals=ocp.spec.mesh.intervals, transcription=ocp.scheme.label, symmetry=ocp.spec.symmetry,
-                        solve=solve, **contact_values(ocp, pv))
+                        solve=solve, ratings_lifted=ocp.ratings_lifted, **contact_values(ocp, pv))
 
 
 def stage_report(ocp: PeriodicOcp, pv: np.ndarray, res: SolveResult, start: str = "",
@@ -162,7 +170,9 @@ def _stage_line(ocp: PeriodicOcp, pv: np.ndarray) -> str:
     s = stage_setting(ocp, pv)
     cable = f", cable smoothing {s.cable_smoothing_nm:g} N m" if s.cable_smoothing_nm is not None else ""
     switch = f", efficiency switch {s.efficiency_switch_w:g} W" if s.efficiency_switch_w is not None else ""
-    return f"{s.intervals} intervals ({s.transcription}){s.legs}, contact smoothing {s.smoothing_m:g} m{cable}{switch}"
+    lifted = ", without the ratings" if s.ratings_lifted else ""
+    return (f"{s.intervals} intervals ({s.transcription}){s.legs}, contact smoothing {s.smoothing_m:g} m"
+            f"{cable}{switch}{lifted}")
 
 
 # ---------------------------------------------------------------------- step control of one contact step
@@ -305,7 +315,8 @@ class Continuation:
         n = st.intervals if st is not None and st.intervals else self.spec.mesh.intervals
         sym = st.symmetry if st is not None and st.symmetry else self.spec.symmetry
         ocp, built = self.store.get(self.loaded, self.biped, self.reference, n, sym,
-                                    None if st is None else st.transcription)
+                                    None if st is None else st.transcription,
+                                    rated=st is None or st.ratings is not False)
         self.reused = self.reused and not built
         return ocp
 

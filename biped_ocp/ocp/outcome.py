@@ -68,6 +68,8 @@ class StageSetting:
         u-SEA cable smoothing width [N m] (None: no u-SEA).
     efficiency_switch_w : float or None
         Width of the gearheads' motoring/back-driven efficiency switch [W] (None: lossless gearheads).
+    ratings_lifted : bool
+        The stage was solved without the units' rating groups (``ocp.continuation[].ratings: false``).
     solve : str or None
         The co-design's name of the solve (None: a stage of the continuation).
     """
@@ -81,6 +83,7 @@ class StageSetting:
     damping_width: float
     cable_smoothing_nm: float | None = None
     efficiency_switch_w: float | None = None
+    ratings_lifted: bool = False
     solve: str | None = None
 
     @property
@@ -99,6 +102,8 @@ class StageSetting:
             parts.append(f"cable smoothing {self.cable_smoothing_nm:.3g} N m")
         if self.efficiency_switch_w is not None:
             parts.append(f"efficiency switch {self.efficiency_switch_w:.3g} W")
+        if self.ratings_lifted:
+            parts.append("without the ratings")
         head = f"{self.solve}: " if self.solve else ""
         return f"{head}{self.intervals} intervals ({self.transcription}){legs}; " + ", ".join(parts)
 

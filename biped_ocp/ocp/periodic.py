@@ -124,6 +124,9 @@ class PeriodicOcp:
         self.scheme = make_transcription(self.spec.transcription.kind, self.spec.transcription.degree)
         self.limits = resolve_limits(self.spec, self.biped, self.ratings)
         self.unit_p = self.plant.p_value()  # the plant's parameters of the unit the OCP stands for (use_unit)
+        #: Built without the problem's rating groups for a continuation stage without the ratings
+        #: (set by the store of transcribed problems).
+        self.ratings_lifted = False
         self._build()
 
     # ------------------------------------------------------------------ scaling

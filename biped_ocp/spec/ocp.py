@@ -313,6 +313,11 @@ class ContinuationStage(Frozen):
         Width [W] of the smooth switch between a lossy gearhead's motoring and back-driven
         efficiency in this stage (default the model's 0.5 W, which the final solve and every
         simulation use): a wide switch first where a rough guess makes the sharp one diverge.
+    ratings : bool, optional
+        ``false``: this stage is solved on an NLP without the units' rating groups; the next stage, and
+        always the final solve, imposes them again (default: as the problem does), started from its
+        solution. An unrated optimum that holds every rating is the rated problem's too, and the
+        solve from it starts inside them.
     max_iter : int, optional
         Iteration limit of this stage.
     intervals : int, optional
@@ -334,6 +339,7 @@ class ContinuationStage(Frozen):
     contact_damping_width: _in(0.0, 1.0, open_low=True) | None = None
     cable_smoothing_nm: _in(0.0, 100.0, open_low=True) | None = None
     efficiency_switch_w: _in(0.0, 1000.0, open_low=True) | None = None
+    ratings: StrictBool | None = None
     max_iter: StrictInt | None = Field(default=None, ge=1, le=100_000)
     intervals: StrictInt | None = Field(default=None, ge=2, le=5000)
     symmetry: Literal["mirror", "none"] | None = None
