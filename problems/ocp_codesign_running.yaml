@@ -1,15 +1,15 @@
 # yaml-language-server: $schema=../schemas/problem.schema.json
 # Co-design of springs and lever ratios with the running gait.
 # The problem of ocp_running.yaml as it is (BioBiped1 running at 2.0 m/s on half a cycle, legs swapped
-# at T/2, the paper's running units of Table I: n_p 2 / 1 / 2, springs 280 / 130 / 250 N m/rad, flight
-# >= 40 ms, peak vertical GRF <= 4 BW, |U| <= 24 V, minimum electrical energy; its continuation, mesh
-# and solver settings) plus an ocp.design section: K and n_p of each joint group (left and right share
-# one value) are decision variables, log-scaled, started at the paper's values, bounded as in
-# ocp_codesign_hopping.yaml (K 50..1000 N m/rad, n_p 1..10, available n_p the integers 1..10).
+# at T/2, the catalog units RE 40 148867 + GP 42 C 203120 with their ratings imposed: n_p 2 / 1 / 2,
+# springs 280 / 130 / 250 N m/rad, flight >= 40 ms, peak vertical GRF <= 4 BW, |U| <= 24 V, minimum
+# electrical energy; its continuation, mesh and solver settings) plus an ocp.design section: K and n_p
+# of each joint group (left and right share one value) are decision variables, log-scaled, started at
+# the paper's values, bounded as in ocp_codesign_hopping.yaml (K 50..1000 N m/rad, n_p 1..10, available
+# n_p the integers 1..10); the gearhead torque ratings follow n_p (spring torque / n_p).
 # `biped-ocp optimize problems/ocp_codesign_running.yaml`: the baseline (ocp_running.yaml solved the
 # same way), the relaxation, the neighbouring discrete designs, the best one solved as an ordinary
-# problem and re-simulated, every entry's sensitivity checked by finite differences. The Table I units
-# carry no ratings: the design verdict says "not rated".
+# problem and re-simulated, every entry's sensitivity checked by finite differences.
 description: "BioBiped1 running OCP at 2.0 m/s with co-design of K and n_p per joint group: flight phase, peak GRF <= 4 BW, |U| <= 24 V, minimum electrical energy"
 robot: robots/biobiped1.yaml
 motion:
@@ -22,36 +22,26 @@ reference:
   clip_to_range: true
 actuators:
   supply_voltage_v: 24.0
+  # the motor's inductance neglected: its electrical time constant L / R = 82 uH / 0.299 ohm = 0.27 ms is a
+  # tenth of the 80-interval mesh's 2.6 ms; with it as a state the final stage crawled (dual infeasibility
+  # near 5e-3 after 700 iterations, stopped: measured)
+  inductance: neglected
   joints:
-    # Table I (the paper's rounded datasheet values of maxon RE 30 310007 and GP 32 C 166940), without
-    # ratings: the units' limits are not rated here (the design verdict says so). With the catalog's
-    # records of the same units (70 % gearhead efficiency) the first stage diverged from the template
-    # guess (dual infeasibility 4.8e12 at iteration 104, measured).
     hip:
-      motor: &re30
-        name: "RE 30 60 W 24 V (310007), Table I"
-        torque_constant_nm_per_a: 0.026
-        back_emf_constant_v_s_per_rad: 0.026
-        resistance_ohm: 0.611
-        rotor_inertia_kg_m2: 3.3e-6
-        viscous_damping_nm_s_per_rad: 0.0
-      gearhead: &gp32
-        name: "GP 32 C 66:1 (166940), Table I"
-        ratio: 66.0
-        inertia_kg_m2: 7.0e-8
-        viscous_damping_nm_s_per_rad: 1.0e-5
+      motor: "148867"
+      gearhead: "203120"
       lever_ratio: 2.0
       stiffness_nm_per_rad: 280.0
       damping_nm_s_per_rad: 0.05
     knee:
-      motor: *re30
-      gearhead: *gp32
+      motor: "148867"
+      gearhead: "203120"
       lever_ratio: 1.0
       stiffness_nm_per_rad: 130.0
       damping_nm_s_per_rad: 0.05
     ankle:
-      motor: *re30
-      gearhead: *gp32
+      motor: "148867"
+      gearhead: "203120"
       lever_ratio: 2.0
       stiffness_nm_per_rad: 250.0
       damping_nm_s_per_rad: 0.05
@@ -95,12 +85,15 @@ ocp:
     peak_grf: {enabled: true, max_bw: 4.0}
   # the positive work smoothed as in ocp_running.yaml (its exact form did not converge there)
   objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
-  # continuation: a 30-interval solve with a 10x softer contact and friction (from the template guess),
-  # interpolated onto the 80-interval mesh and solved there at the problem's own contact (monotone
-  # barrier from ocp.solver.mesh_start_mu_init). Measured: 387 + 55 iterations, 32 s of solve, J 16.837;
-  # with a soft 80-interval stage in between (the adaptive barrier) 387 + 199 + 110, 78 s, J 16.845
+  # continuation: (1) 30 intervals, a 10x softer contact and friction and the gearheads' efficiency switch
+  # 20 W wide, without the ratings (from the template guess); (2) the problem's 80 intervals, contact and
+  # 0.5 W switch, still without the ratings; the final solve imposes every rating, started from (2) with
+  # its multipliers. With the 0.5 W switch from the template guess the first stage diverged (dual
+  # infeasibility 1e11-1e13); with the ratings imposed in every stage the final one crawled (objective
+  # 28.3 and dual infeasibility 2e-2 after 570 iterations, stopped: measured)
   continuation:
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5, intervals: 30}
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5, intervals: 30, efficiency_switch_w: 20.0, ratings: false}
+    - {intervals: 80, ratings: false}
   initial_guess: pipeline
   settle_cycles: 1
   # MUMPS with AMD ordering (IPOPT's automatic choice is 7): the same three stages in 84 s instead of 164 s

@@ -1,16 +1,19 @@
 # yaml-language-server: $schema=../schemas/problem.schema.json
 # Periodic running of BioBiped1 at 2.0 m/s by trajectory optimization.
-# Robot, actuators (the paper's running units, Table I: RE 30 + GP 32 C, n_g = 66, n_p = 2 / 1 / 2,
-# eta = 1), springs 280 / 130 / 250 N m/rad and the human-foot contact as in biobiped1_running.yaml
-# (whose pipeline runs the paper's human angles at 1.3 m/s: the pipeline is run for the record, the
-# initial guess is the template gait, see running.guess).
+# Robot, lever ratios n_p = 2 / 1 / 2, springs 280 / 130 / 250 N m/rad and the human-foot contact as in
+# biobiped1_running.yaml (whose pipeline runs the paper's human angles at 1.3 m/s: the pipeline is run
+# for the record, the initial guess is the template gait, see running.guess). The units: maxon RE 40
+# 150 W 24 V (148867) + GP 42 C 43:1 (203120) from the catalog, with their ratings imposed
+# (ocp.constraints.ratings) and the gearhead's 72 % efficiency. The paper's running units (RE 30 310007 +
+# GP 32 C 166940, Table I) cannot run this task within their ratings: their catalog records' optimum
+# without the ratings needs 16.8 N m at the hip gearhead (7.5 N m intermittent) and is INFEASIBLE by
+# the design verdict (margin -1.25, measured).
 # The OCP: a symmetric running gait solved on half a cycle (t = 0 at the left foot's lift-off, a
 # flight phase of at least 40 ms, then the right foot's stance; at T/2 the legs swap and the base has
 # advanced by 2.0 m/s x T/2), free cycle time in [0.4, 1.0] s, |U| <= 24 V, joint ranges, peak
 # vertical GRF <= 4 BW (the pipeline's human angles give 10 BW heel impacts on these legs), swing
 # foot >= 1 cm above the ground during stance, minimum electrical energy (positive electrical work
 # from the supply plus a small Joule-loss term, as ocp_hopping).
-# Driver peak current, motor speed and gearhead torque limits: not given by the paper (off).
 description: "BioBiped1 periodic running OCP at 2.0 m/s: flight phase, peak GRF <= 4 BW, |U| <= 24 V, minimum electrical energy"
 robot: robots/biobiped1.yaml
 motion:
@@ -23,36 +26,26 @@ reference:
   clip_to_range: true
 actuators:
   supply_voltage_v: 24.0
+  # the motor's inductance neglected: its electrical time constant L / R = 82 uH / 0.299 ohm = 0.27 ms is a
+  # tenth of the 80-interval mesh's 2.6 ms; with it as a state the final stage crawled (dual infeasibility
+  # near 5e-3 after 700 iterations, stopped: measured)
+  inductance: neglected
   joints:
-    # Table I (the paper's rounded datasheet values of maxon RE 30 310007 and GP 32 C 166940), without
-    # ratings: the units' limits are not rated here (the design verdict says so). With the catalog's
-    # records of the same units (70 % gearhead efficiency) the first stage diverged from the template
-    # guess (dual infeasibility 4.8e12 at iteration 104, measured).
     hip:
-      motor: &re30
-        name: "RE 30 60 W 24 V (310007), Table I"
-        torque_constant_nm_per_a: 0.026
-        back_emf_constant_v_s_per_rad: 0.026
-        resistance_ohm: 0.611
-        rotor_inertia_kg_m2: 3.3e-6
-        viscous_damping_nm_s_per_rad: 0.0
-      gearhead: &gp32
-        name: "GP 32 C 66:1 (166940), Table I"
-        ratio: 66.0
-        inertia_kg_m2: 7.0e-8
-        viscous_damping_nm_s_per_rad: 1.0e-5
+      motor: "148867"
+      gearhead: "203120"
       lever_ratio: 2.0
       stiffness_nm_per_rad: 280.0
       damping_nm_s_per_rad: 0.05
     knee:
-      motor: *re30
-      gearhead: *gp32
+      motor: "148867"
+      gearhead: "203120"
       lever_ratio: 1.0
       stiffness_nm_per_rad: 130.0
       damping_nm_s_per_rad: 0.05
     ankle:
-      motor: *re30
-      gearhead: *gp32
+      motor: "148867"
+      gearhead: "203120"
       lever_ratio: 2.0
       stiffness_nm_per_rad: 250.0
       damping_nm_s_per_rad: 0.05
@@ -99,12 +92,15 @@ ocp:
   # Hessian at every step; widths 0.1 and 0.01 W neither within 5 minutes: measured). The outcome gives the
   # exact integral beside the objective's term and the bound on their difference
   objective: {positive_work: 1.0, joule_losses: 0.1, work_smoothing_w: 1.0}
-  # continuation: a 30-interval solve with a 10x softer contact and friction (from the template guess),
-  # interpolated onto the 80-interval mesh and solved there at the problem's own contact (monotone
-  # barrier from ocp.solver.mesh_start_mu_init). Measured: 387 + 55 iterations, 32 s of solve, J 16.837;
-  # with a soft 80-interval stage in between (the adaptive barrier) 387 + 199 + 110, 78 s, J 16.845
+  # continuation: (1) 30 intervals, a 10x softer contact and friction and the gearheads' efficiency switch
+  # 20 W wide, without the ratings (from the template guess); (2) the problem's 80 intervals, contact and
+  # 0.5 W switch, still without the ratings; the final solve imposes every rating, started from (2) with
+  # its multipliers. With the 0.5 W switch from the template guess the first stage diverged (dual
+  # infeasibility 1e11-1e13); with the ratings imposed in every stage the final one crawled (objective
+  # 28.3 and dual infeasibility 2e-2 after 570 iterations, stopped: measured)
   continuation:
-    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5, intervals: 30}
+    - {contact_smoothing_m: 1.0e-3, friction_velocity_m_per_s: 0.5, intervals: 30, efficiency_switch_w: 20.0, ratings: false}
+    - {intervals: 80, ratings: false}
   initial_guess: pipeline
   settle_cycles: 1
   # MUMPS with AMD ordering (IPOPT's automatic choice is 7): the same three stages in 84 s instead of 164 s

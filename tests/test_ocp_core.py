@@ -476,7 +476,7 @@ def test_step_control_logic_with_scripted_attempts():
 
     plant = SimpleNamespace(p={"contact_smoothing": [0], "friction_velocity": [1], "contact_stiffness": [2],
                                "contact_damping_width": [3]})
-    ocp = SimpleNamespace(plant=plant, nlp_plant=plant)
+    ocp = SimpleNamespace(plant=plant, nlp_plant=plant, biped=SimpleNamespace(units=()))  # lossless: no switch
     p_warm, p_target = np.array([1e-3, 0.1, 2e6, 0.01]), np.array([3e-4, 0.03, 2e6, 0.01])
 
     def outcome(success, objective):
@@ -524,7 +524,7 @@ def test_step_control_iteration_cap_halves_early_and_rescues_with_the_full_limit
 
     plant = SimpleNamespace(p={"contact_smoothing": [0], "friction_velocity": [1], "contact_stiffness": [2],
                                "contact_damping_width": [3]})
-    ocp = SimpleNamespace(plant=plant, nlp_plant=plant)
+    ocp = SimpleNamespace(plant=plant, nlp_plant=plant, biped=SimpleNamespace(units=()))  # lossless: no switch
     p_warm, p_target = np.array([1e-3, 0.1, 2e6, 0.01]), np.array([3e-4, 0.03, 2e6, 0.01])
     st = ContinuationStage(contact_smoothing_m=3e-4, friction_velocity_m_per_s=0.03)
 

@@ -389,7 +389,7 @@ class Continuation:
     def _enter(self, at: _Stage, ocp: PeriodicOcp) -> tuple[str, SolveResult | None]:
         """Start ``ocp`` (another mesh, scheme or symmetry) from the previous stage's solution
         interpolated; the start in words, and the warm start that carries the multipliers over where
-        they can (the same mesh and scheme, mirrored -> both legs), else None."""
+        they can (the same mesh and scheme: mirrored -> both legs, or without -> with the ratings), else None."""
         prev = at.ocp
         ocp.set_guess(solution_guess(prev, at.warm, at.p, ocp))
         n = ocp.spec.mesh.intervals
@@ -399,10 +399,17 @@ class Continuation:
         if prev.spec.symmetry != ocp.spec.symmetry:
             parts.append("the mirrored solution, left leg copied" if prev.spec.symmetry == "mirror"
                          else "the both-legs solution, right leg kept")
+        rated_now = prev.ratings_lifted and not ocp.ratings_lifted
+        if rated_now:
+            parts.append("the solution without the ratings")
         start = "; ".join(parts)
-        carries = prev.spec.mesh.intervals == n and prev.scheme == ocp.scheme and self.spec.solver.warm_start \
-            and (prev.spec.symmetry, ocp.spec.symmetry) == ("mirror", "none")
-        warm = ocp.nlp.represented_warm_start(prev.nlp, at.warm, representative_label) if carries else None
+        same = prev.spec.mesh.intervals == n and prev.scheme == ocp.scheme and self.spec.solver.warm_start
+        legs = (prev.spec.symmetry, ocp.spec.symmetry)
+        warm = None
+        if same and rated_now and legs[0] == legs[1]:  # the rating groups' multipliers start at zero
+            warm = ocp.nlp.represented_warm_start(prev.nlp, at.warm, lambda label: label, new_groups=True)
+        elif same and legs == ("mirror", "none"):
+            warm = ocp.nlp.represented_warm_start(prev.nlp, at.warm, representative_label)
         return (start + ", with its multipliers" if warm is not None else start), warm
 
     def _solve(self, ocp: PeriodicOcp, st: ContinuationStage | None, label: str, warm: SolveResult | None,

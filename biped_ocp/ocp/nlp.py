@@ -471,8 +471,8 @@ class Nlp:
         for b in self._blocks:
             b.guess = np.clip(b.guess + spread * b.scale * rng.standard_normal(b.shape), b.lb, b.ub)
 
-    def represented_warm_start(self, source: "Nlp", result: SolveResult,
-                               representative: Callable[[str], str]) -> SolveResult | None:
+    def represented_warm_start(self, source: "Nlp", result: SolveResult, representative: Callable[[str], str],
+                               new_groups: bool = False) -> SolveResult | None:
         """A primal-dual start for this NLP from a solution of a reduced copy of it (a mirrored problem).
 
         ``source`` has the same groups, blocks and columns as this NLP, but only representative
@@ -484,6 +484,10 @@ class Nlp:
         reduced problem and the full problem invariant under the leg swap, the full stationarity
         holds iff its symmetric part does, i.e. iff E^T (grad F + J^T lam) = 0, which the halved
         multipliers make the reduced stationarity.
+
+        With ``new_groups``, a group of this NLP that the source lacks starts with zero multipliers
+        (the source is this problem without those groups, e.g. a continuation stage without the
+        ratings: at a source optimum that holds them strictly, a KKT point of this NLP).
 
         Returns None when the structures do not correspond (then start from the primal point only).
         """
@@ -513,6 +517,9 @@ class Nlp:
             out = []
             for it in items:
                 its = src.get(it.name)
+                if its is None and new_groups and items is self._groups:
+                    out.append(np.zeros(it.lb.size))
+                    continue
                 if its is None or its.lb.shape[1] != it.lb.shape[1]:
                     return None
                 k0 = start[it.name]
