@@ -821,3 +821,34 @@ def test_an_unsolved_mesh_check_says_so():
         resimulation=good, closed_loop=None, mesh_check=failed, problem_name="p",
         solve=SimpleNamespace(status="Solve_Succeeded"), metadata=SimpleNamespace(codesign=None)))
     assert "did not solve from it" in text and "figures move" not in text, text
+
+
+def test_a_stored_optimum_starts_the_same_problem_with_its_multipliers():
+    """The store of optima keeps each optimum's multipliers (physical, by group and block): the same
+    problem solved again gets the stored start primal-dual, a KKT point IPOPT confirms in at most two
+    iterations at the stored objective (1e-9 relative), where the primal-only start needs its own barrier
+    path; the multipliers round-trip exactly (the stored file against the solve's)."""
+    from biped_ocp.ocp.run import solve_ocp
+    from biped_ocp.ocp.store import OptimumStore
+
+    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
+        "ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
+        "ocp.elastic.enabled=false"])
+    first = solve_ocp(loaded, resim=False)
+    assert first.success and len(first.stages) == 1, first.stages
+    stored = OptimumStore().nearest(loaded)
+    assert stored is not None and stored.distance == 0.0 and stored.multipliers
+    assert any(k.startswith("g:") for k in stored.multipliers) and any(k.startswith("x:") for k in stored.multipliers)
+    again = solve_ocp(loaded, resim=False)
+    from_store = again.stages[-1]
+    assert from_store.start.startswith("the stored optimum") and from_store.start.endswith(", with its multipliers")
+    assert from_store.iterations <= 2 and from_store.status == "Solve_Succeeded", again.stages
+    assert from_store.objective == pytest.approx(first.solve.objective, rel=1e-9)
+    np.testing.assert_allclose(again.solve.objective, first.solve.objective, rtol=1e-9)
+    from biped_ocp.ocp.continuation import TRANSCRIBED
+
+    ocp = next(o for o in TRANSCRIBED.values() if o.spec.mesh.intervals == 8)
+    lam = ocp.nlp.physical_multipliers(first.solve)
+    assert set(lam) == set(stored.multipliers)
+    for k, v in lam.items():
+        np.testing.assert_array_equal(stored.multipliers[k], v, err_msg=k)

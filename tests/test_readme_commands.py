@@ -124,8 +124,8 @@ RULES: dict[str, Rule] = {
         "--out", "sensitivity")),
     "biped-ocp optimize problems/ocp_hopping.yaml": Rule(cheap=(
         "ocp.mesh.intervals=16", *TINY_OCP, *SOFT_OCP, "--out", "optimize")),
-    # as written (measured: status ok, under a minute) and the cheap variant (16 intervals: 8 do not
-    # resolve the re-simulation's joint angles), design "not rated" (Table I units): 0; both say the
+    # as written (measured: status ok, 71 s, design feasible within the RE 40 + GP 42 C's ratings) and the
+    # cheap variant (16 intervals: 8 do not resolve the re-simulation's joint angles): 0; both say the
     # objective's positive work is smoothed
     "biped-ocp optimize problems/ocp_running.yaml": Rule(cheap=(
         "ocp.mesh.intervals=16", *TINY_OCP, "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",

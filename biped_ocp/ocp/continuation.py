@@ -351,18 +351,22 @@ class Continuation:
                 at = _Stage(res, ocp, pv)
         return StartRun(tuple(reports), res, ocp)
 
-    def run_stored(self, values: dict, source: str, label: str = "the nearest stored optimum") -> StartRun:
+    def run_stored(self, values: dict, source: str, label: str = "the nearest stored optimum",
+                   multipliers: dict | None = None) -> StartRun:
         """The problem itself (the plan's last stage) from another optimum's decision blocks (those of this
-        NLP's names and shapes; ``label`` names it in the progress lines), with the start from another
-        mesh's barrier (``ocp.solver.mesh_start_mu_init``)."""
+        NLP's names and shapes; ``label`` names it in the progress lines): primal-dual where its physical
+        ``multipliers`` fit this NLP (IPOPT's warm start), else with the start from another mesh's barrier
+        (``ocp.solver.mesh_start_mu_init``)."""
         ocp = self.ocp_for(None)
         shapes = {b.name: b.shape for b in ocp.nlp._blocks}
         for name, value in values.items():
             if name in shapes and tuple(np.shape(value)) == tuple(shapes[name]):
                 ocp.nlp.set_guess(name, value)
+        warm = ocp.nlp.multiplier_start(multipliers) if multipliers and self.spec.solver.warm_start else None
         reports: list[StageReport] = []
         self._check(f"OCP stage from {label}")
-        res, _ = self._solve(ocp, None, f"final, from {label}", None, True, source, reports)
+        start = source + (", with its multipliers" if warm is not None else "")
+        res, _ = self._solve(ocp, None, f"final, from {label}", warm, warm is None, start, reports)
         return StartRun(tuple(reports), res, ocp)
 
     def _step(self, at: _Stage, ocp: PeriodicOcp, st: ContinuationStage | None, origin: str, of: str,

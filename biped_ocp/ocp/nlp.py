@@ -434,6 +434,37 @@ class Nlp:
             k += n
         raise KeyError(name)
 
+    def physical_multipliers(self, res: "SolveResult") -> dict[str, np.ndarray]:
+        """Every group's and decision block's multipliers at a solution in objective units per physical
+        unit (``g:<group>``, ``x:<block>``): independent of the scaling, so that another NLP of the same
+        structure starts from them (:meth:`multiplier_start`)."""
+        out, k = {}, 0
+        for items, lam_all, prefix in ((self._groups, res.lam_g, "g:"), (self._blocks, res.lam_x, "x:")):
+            k = 0
+            for it in items:
+                shape = it.lb.shape
+                n = shape[0] * shape[1]
+                out[prefix + it.name] = lam_all[k:k + n].reshape(shape, order="F") / it.scale * self.objective_scale
+                k += n
+        return out
+
+    def multiplier_start(self, multipliers: dict[str, np.ndarray]) -> "SolveResult | None":
+        """A primal-dual start at the current guess with :meth:`physical_multipliers` of a solution of a
+        problem of the same structure (every group and block by name and shape); None where they do not
+        correspond (then start from the primal point only)."""
+        lam = {}
+        for items, prefix in ((self._groups, "g:"), (self._blocks, "x:")):
+            parts = []
+            for it in items:
+                m = multipliers.get(prefix + it.name)
+                if m is None or np.shape(m) != it.lb.shape:
+                    return None
+                parts.append((np.asarray(m) * it.scale / self.objective_scale).ravel(order="F"))
+            lam[prefix] = np.concatenate(parts) if parts else np.zeros(0)
+        w = self._stack("guess") / self._stack("scale")
+        return SolveResult(status="stored", success=True, iterations=0, objective=float("nan"), costs={}, groups=(),
+                           values=self.evaluate(w), w=w, lam_g=lam["g:"], lam_x=lam["x:"], history={}, timing={})
+
     def relax(self, name: str, delta: float) -> None:
         """Move the active side(s) of a group's bounds outward by ``delta`` (physical; negative tightens back).
 

@@ -154,7 +154,7 @@ def _solve_starts(cont: Continuation, loaded: LoadedProblem, warm: tuple[dict, s
     best = best_run(runs)
     starts = start_records(runs, best, cont.count, loaded.problem.ocp.starts.spread, source)
     if store is not None and best.solved:
-        store.put(loaded, best.result)
+        store.put(loaded, best.result, best.ocp.nlp.physical_multipliers(best.result))
     return best, starts, all_stages(runs, best), n_workers
 
 
@@ -177,7 +177,7 @@ def _cold_runs(cont: Continuation, loaded: LoadedProblem) -> tuple[list, int, Op
     stored = store.nearest(loaded) if store is not None else None
     source = stored.source() if stored is not None else ""
     if stored is not None:
-        runs.append(cont.run_stored(stored.values, source))
+        runs.append(cont.run_stored(stored.values, source, multipliers=stored.multipliers))
     return runs, n_workers, store, source
 
 

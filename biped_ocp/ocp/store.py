@@ -2,8 +2,9 @@
 nearest stored optimum as one more start.
 
 Where: ``$BIPED_OCP_OPTIMA`` or ``<cache>/optima`` (the cache is ``$BIPED_OCP_CACHE`` or
-``~/.cache/biped_ocp``), one ``.npz`` file per optimum (its decision blocks) beside a ``.json``
-file (what was solved).
+``~/.cache/biped_ocp``), one ``.npz`` file per optimum (its decision blocks and its multipliers) beside a ``.json``
+file (what was solved). A stored start whose problem has the same NLP structure starts from the
+optimum's multipliers too (primal-dual): at distance 0 it is a KKT point, which IPOPT confirms.
 
 What "nearest" means: two problems are neighbours when everything that shapes the NLP is equal
 (robot, actuators, contact, the ``ocp`` section's structure: mesh, scheme, symmetry, which groups and
@@ -25,7 +26,7 @@ import math
 import os
 import tempfile
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +38,8 @@ from biped_ocp.spec.loader import LoadedProblem
 STORE_ENV = "BIPED_OCP_OPTIMA"
 #: Stored optima kept per NLP structure (the oldest are removed beyond it).
 KEEP_PER_STRUCTURE = 32
+#: Prefix of the multipliers' arrays in an optimum's ``.npz`` file (after it: ``g:<group>`` or ``x:<block>``).
+MULTIPLIER_PREFIX = "lam:"
 
 
 def store_dir() -> Path:
@@ -86,12 +89,14 @@ def distance(a: dict[str, float], b: dict[str, float]) -> float:
 
 @dataclass(frozen=True)
 class StoredOptimum:
-    """A stored optimum: its decision blocks, objective, file and distance to the problem asked for."""
+    """A stored optimum: its decision blocks, objective, file and distance to the problem asked for, and
+    its multipliers (physical, ``Nlp.physical_multipliers``; empty for an optimum stored without them)."""
 
     values: dict
     objective: float
     path: Path
     distance: float
+    multipliers: dict = field(default_factory=dict)
 
     def source(self) -> str:
         """Where the start came from, in words."""
@@ -143,13 +148,17 @@ class OptimumStore:
         d, meta_path, meta = best
         try:
             with np.load(meta_path.with_suffix(".npz")) as data:
-                values = {k: data[k] for k in data.files}
+                arrays = {k: data[k] for k in data.files}
         except (OSError, ValueError):
             return None
-        return StoredOptimum(values=values, objective=float(meta["objective"]), path=meta_path, distance=d)
+        values = {k: v for k, v in arrays.items() if not k.startswith(MULTIPLIER_PREFIX)}
+        lam = {k[len(MULTIPLIER_PREFIX):]: v for k, v in arrays.items() if k.startswith(MULTIPLIER_PREFIX)}
+        return StoredOptimum(values=values, objective=float(meta["objective"]), path=meta_path, distance=d,
+                             multipliers=lam)
 
-    def put(self, loaded: LoadedProblem, res: SolveResult) -> Path | None:
-        """Store a solved optimum of ``loaded`` (its blocks and what was solved); the file's path, or None
+    def put(self, loaded: LoadedProblem, res: SolveResult, multipliers: dict | None = None) -> Path | None:
+        """Store a solved optimum of ``loaded`` (its blocks, its physical ``multipliers`` where given, and
+        what was solved); the file's path, or None
         where the store cannot be written (a read-only or full disk: the solve's result is not affected;
         a ``RuntimeWarning`` of one paragraph names the folder, the reason and ``$BIPED_OCP_OPTIMA``, and
         no partial file is left)."""
@@ -161,7 +170,9 @@ class OptimumStore:
             self.root.mkdir(parents=True, exist_ok=True)
             with tempfile.NamedTemporaryFile(dir=self.root, suffix=".npz", delete=False) as f:
                 parts.append(Path(f.name))
-                np.savez(f, **{k: np.asarray(v) for k, v in res.values.items()})
+                arrays = {k: np.asarray(v) for k, v in res.values.items()}
+                arrays.update({MULTIPLIER_PREFIX + k: np.asarray(v) for k, v in (multipliers or {}).items()})
+                np.savez(f, **arrays)
             os.replace(f.name, base.with_suffix(".npz"))
             meta = {"problem": loaded.problem.name, "objective": res.objective, "status": res.status,
                     "numbers": numbers}
