@@ -99,6 +99,11 @@ def test_a_limit_switched_off_is_not_imposed_and_said():
     ocp, _ = TRANSCRIBED.get(loaded, biped, build_reference(loaded, biped), 6, "mirror")
     assert "gearhead_rms_torque" not in {g.name for g in ocp.nlp._groups}
     assert ocp.limits.imposed["hip: gearhead_rms_torque"] == "not imposed: ocp.constraints.ratings.not_imposed"
+    off = api.load("problems/ocp_hopping.yaml", ["ocp.mesh.intervals=6", "ocp.continuation=[]", *CATALOG_UNITS,
+                                                "ocp.constraints.ratings.enabled=false"])
+    ocp, _ = TRANSCRIBED.get(off, api.model(off), build_reference(off, api.model(off)), 6, "mirror")
+    assert not ocp.rating_groups
+    assert ocp.limits.imposed["knee: gearhead_peak_torque"] == "not imposed: ocp.constraints.ratings.enabled is false"
 
 
 def test_an_optimum_is_judged_by_the_one_verdict_on_its_re_simulation():

@@ -89,8 +89,11 @@ def resolve_limits(spec: Ocp, biped: BipedModel, ratings: UnitRatings | None) ->
     c = spec.constraints
     vals = {"voltage": c.voltage.limit_v or biped.supply_voltage}
     src = {"voltage": "ocp.constraints.voltage.limit_v" if c.voltage.limit_v else "actuators.supply_voltage_v"}
-    off = c.ratings.not_imposed if c.ratings.enabled else tuple(lim.name for lim in JOINT_LIMITS)
-    return Limits(vals, src, imposed_table(ratings, biped.groups, off))
+    if c.ratings.enabled:
+        off, why = c.ratings.not_imposed, "ocp.constraints.ratings.not_imposed"
+    else:
+        off, why = tuple(lim.name for lim in JOINT_LIMITS), "ocp.constraints.ratings.enabled is false"
+    return Limits(vals, src, imposed_table(ratings, biped.groups, off, why))
 
 
 @dataclass

@@ -83,9 +83,10 @@ def problem_unit_ratings(loaded, biped) -> UnitRatings:
     return problem_ratings(loaded, biped, problem_catalog(loaded))
 
 
-def imposed_table(ratings: UnitRatings | None, groups: tuple[str, ...], off: tuple[str, ...]) -> dict[str, str]:
+def imposed_table(ratings: UnitRatings | None, groups: tuple[str, ...], off: tuple[str, ...],
+                  why_off: str = "ocp.constraints.ratings.not_imposed") -> dict[str, str]:
     """limit -> what the OCP does with it, per joint group: the rating and its source, "not rated: ..."
-    or "not imposed: ..." (switched off in the problem file)."""
+    or "not imposed: <why_off>" (switched off in the problem file)."""
     out = {}
     for lim in JOINT_LIMITS:
         for g in dict.fromkeys(groups):
@@ -95,7 +96,7 @@ def imposed_table(ratings: UnitRatings | None, groups: tuple[str, ...], off: tup
                 continue
             r = ratings.joints[g][lim.name]
             if lim.name in off:
-                out[key] = "not imposed: ocp.constraints.ratings.not_imposed"
+                out[key] = f"not imposed: {why_off}"
             elif not r.rated:
                 out[key] = r.source
             else:
