@@ -262,7 +262,8 @@ def test_cable_smoothing_scale_sharpens_smooth_cables_only(built_biped):
 def test_efficiency_switch_width_is_a_parameter_of_both_directions(catalog_biped):
     """p's efficiency_switch_power is the width [W] of the gearheads' motoring/back-driven switch in the
     plant and in the controller's inverse model (an OCP's continuation stages widen it without a new
-    NLP): default the model's 0.5 W; at width w the joint-side motor torque is z tau_m times the
+    NLP) where the model lets it vary (else the constant 0.5 W whatever p says): default the model's
+    0.5 W; at width w the joint-side motor torque is z tau_m times the
     actuator module's efficiency_factor at w (1e-12), and a wider switch changes the torque only where
     |P| is within a few widths of zero."""
     from dataclasses import replace
@@ -271,7 +272,9 @@ def test_efficiency_switch_width_is_a_parameter_of_both_directions(catalog_biped
     from biped_ocp.model.plant import EFFICIENCY_SWITCH
 
     biped = replace(catalog_biped, units=tuple(replace(u, motor=replace(u.motor, inductance=0.0))
-                                               for u in catalog_biped.units))  # U = R i + k_v w
+                                               for u in catalog_biped.units),  # U = R i + k_v w
+                    efficiency_switch_varies=True)  # as for a problem whose continuation widens the switch
+    fixed = replace(biped, efficiency_switch_varies=False).plant("voltage")
     plant = biped.plant("voltage")
     xs, us = _random_states(biped, plant, np.random.default_rng(5), 40)
     p = plant.p_value()
@@ -288,6 +291,9 @@ def test_efficiency_switch_width_is_a_parameter_of_both_directions(catalog_biped
                 expect = unit.total_ratio * out["motor_torque"][i] * efficiency_factor(
                     power[i], g.efficiency, g.back_efficiency, width)
                 assert out["joint_motor_torque"][i] == pytest.approx(expect, rel=1e-12, abs=1e-12)
+            fixed_out = np.array(fixed.outputs(x, u, pw)[names.index("joint_motor_torque")]).ravel()
+            np.testing.assert_allclose(fixed_out, np.array(plant.outputs(x, u, p)[names.index(
+                "joint_motor_torque")]).ravel(), rtol=1e-12, atol=1e-12)  # without it: the constant 0.5 W
             dth = x[plant.x["dtheta"]]
             wide = np.array(plant.inverse_motor(out["joint_motor_torque"], dth, pw)).ravel()
             far = np.abs(power) > 10.0 * width

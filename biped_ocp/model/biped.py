@@ -62,6 +62,11 @@ class BipedModel:
     cache : BuildCache
         Where compiled simulators built for this model are kept (shared with other models only
         when the caller passes the same cache; keys are content hashes).
+    efficiency_switch_varies : bool
+        The width of the gearheads' efficiency switch is read from the plant parameters (a problem
+        whose OCP continuation widens it in a stage); False: the model's constant, the same value,
+        in the expressions (their compiled code, and so the rounding of every simulation and solve,
+        then stays that of a model without the parameter).
     """
 
     robot: RobotModel
@@ -76,6 +81,7 @@ class BipedModel:
     driver: "DriverLimits | None" = None
     passive: tuple[MonoarticularSpring, ...] = ()
     cache: BuildCache = field(default_factory=BuildCache, compare=False, repr=False)
+    efficiency_switch_varies: bool = False
 
     # ------------------------------------------------------------------ layout
     @property
@@ -485,4 +491,6 @@ def build_biped(problem: "Problem", base_dir: str | Path, *, cache: BuildCache |
                     for sp in p.robot.passive_springs)
     return BipedModel(robot=robot, dynamics=CasadiDynamics(robot.model), actuated=actuated, groups=groups,
                       units=units, contact=contact, supply_voltage=supply, biarticular=tuple(springs), joints=jmap,
-                      driver=driver, passive=passive, cache=cache if cache is not None else BuildCache())
+                      driver=driver, passive=passive, cache=cache if cache is not None else BuildCache(),
+                      efficiency_switch_varies=p.ocp is not None and any(
+                          st.efficiency_switch_w is not None for st in p.ocp.continuation))

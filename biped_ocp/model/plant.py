@@ -77,7 +77,8 @@ CABLE_SMOOTHING_SCALE = "cable_smoothing_scale"
 #: back-driven efficiency (:func:`~biped_ocp.model.actuator.efficiency_factor`), default
 #: :data:`~biped_ocp.model.actuator.EFFICIENCY_SWITCH_POWER_W`; the same value in the simulation and
 #: the OCP. An OCP's continuation stages may widen it (a lossy gearhead's sharp switch makes the first
-#: iterations from a rough guess diverge) and end at the model's.
+#: iterations from a rough guess diverge) and end at the model's; the plant reads it only where the
+#: model says so (``BipedModel.efficiency_switch_varies``), else the constant.
 EFFICIENCY_SWITCH = "efficiency_switch_power"
 
 #: Output names of :attr:`Plant.outputs` with their SI units.
@@ -187,6 +188,11 @@ class Plant:
         return tuple(units), contact
 
     # ------------------------------------------------------------------ expressions
+    def _switch_width(self, p):
+        """The gearheads' efficiency switch width [W]: ``p``'s entry where the model lets it vary, else the
+        model's constant (the same number)."""
+        return p[self.p[EFFICIENCY_SWITCH].start] if self.biped.efficiency_switch_varies else EFFICIENCY_SWITCH_POWER_W
+
     def _terms(self, x, u, p) -> dict:
         """All intermediate SX expressions of the plant at (x, u, p)."""
         b = self.biped
@@ -196,7 +202,7 @@ class Plant:
         idx = [int(k) for k in b.actuated_index]
         k_bi = p[self.p["biarticular_stiffness"]]
         k_mono = p[self.p["passive_stiffness"]]
-        switch_w = p[self.p[EFFICIENCY_SWITCH].start]
+        switch_w = self._switch_width(p)
         voltage, current, w_m, tau_motor, tau_star, dcur = [], [], [], [], [], []
         li = 0
         for i, unit in enumerate(units):
@@ -294,7 +300,7 @@ class Plant:
         na = self.biped.na
         tau, dth, p = ca.SX.sym("tau_joint", na), ca.SX.sym("dtheta", na), ca.SX.sym("p", self.p.size)
         units, _ = self.symbolic_units(p)
-        switch_w = p[self.p[EFFICIENCY_SWITCH].start]
+        switch_w = self._switch_width(p)
         out = []
         for i, unit in enumerate(units):
             z = unit.total_ratio
