@@ -127,8 +127,11 @@ RULES: dict[str, Rule] = {
     # as written (measured: status ok, 71 s, design feasible within the RE 40 + GP 42 C's ratings) and the
     # cheap variant (16 intervals: 8 do not resolve the re-simulation's joint angles): 0; both say the
     # objective's positive work is smoothed
+    # (the cheap variant's one stage as the file's first: a wide efficiency switch, without the ratings;
+    # straight from the template guess at 0.5 W with the ratings it took 99 s, with it 29 s: measured)
     "biped-ocp optimize problems/ocp_running.yaml": Rule(cheap=(
-        "ocp.mesh.intervals=16", *TINY_OCP, "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
+        "ocp.mesh.intervals=16", "ocp.continuation=[{efficiency_switch_w: 20.0, ratings: false}]", *TINY_OCP[1:],
+        "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
         "--out", "optimize"), cheap_says="positive work smoothed in the objective"),
     # as written (measured: status ok, about 5 minutes) and the cheap variant (8 intervals, tolerances lifted): 0
     "biped-ocp optimize problems/ocp_codesign_hopping.yaml": Rule(cheap=(
