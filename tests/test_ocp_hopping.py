@@ -142,9 +142,10 @@ _BOUND_FIELDS = {"flight_time": "ocp.constraints.flight_time.min_s", "stance_tim
 
 
 @pytest.mark.xfail(strict=True, reason="measured (base 4.33941; flight_time multiplier 86.57, clearance 22.77, the "
-                   "third, stance_time, 4e-6: inactive): flight_time +1 % 1.08x and -1 % 0.95x the prediction, clearance "
-                   "+1 % 0.68x (each the stored neighbour's start, the best; the cold continuations of the perturbed "
-                   "problems ended at 5.77-6.76)")
+                   "third, stance_time, 4e-6: inactive, so its predicted change is about zero and the ratio cannot "
+                   "hold): flight_time +1 % 1.079x and -1 % 0.909x the prediction, clearance +1 % 1.020x and -1 % "
+                   "0.957x (each the stored neighbour's start with its multipliers, the best; the cold continuations "
+                   "of the perturbed problems ended at 4.41-6.76)")
 def test_the_largest_multipliers_predict_one_percent_changes_from_the_cli(tmp_path, monkeypatch):
     """The three bounds of the shipped hopping problem with the largest multipliers, each moved by +1 % and
     -1 % through a CLI override and solved again from scratch (the problem's own starts and, as every solve,
