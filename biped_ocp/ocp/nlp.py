@@ -421,31 +421,29 @@ class Nlp:
             k += int(sym.shape[0])
         return out
 
+    def _physical(self, items, lam_all: np.ndarray):
+        """(item, its multipliers in objective units per physical unit) for groups or blocks ``items``
+        and their part ``lam_all`` of a solution's scaled multipliers."""
+        k = 0
+        for it in items:
+            n = it.lb.size
+            yield it, lam_all[k:k + n].reshape(it.lb.shape, order="F") / it.scale * self.objective_scale
+            k += n
+
     def group_multipliers(self, res: "SolveResult", name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A group's multipliers at a solution in objective units per physical unit of the constraint
         (+: the upper bound active; d J* / d bound = -multiplier), and its bounds (lb, ub)."""
-        k = 0
-        for g in self._groups:
-            rows, cols = g.lb.shape
-            n = rows * cols
+        for g, lam in self._physical(self._groups, res.lam_g):
             if g.name == name:
-                lam = res.lam_g[k:k + n].reshape((rows, cols), order="F") / g.scale * self.objective_scale
                 return lam, g.lb.copy(), g.ub.copy()
-            k += n
         raise KeyError(name)
 
     def physical_multipliers(self, res: "SolveResult") -> dict[str, np.ndarray]:
         """Every group's and decision block's multipliers at a solution in objective units per physical
         unit (``g:<group>``, ``x:<block>``): independent of the scaling, so that another NLP of the same
         structure starts from them (:meth:`multiplier_start`)."""
-        out, k = {}, 0
-        for items, lam_all, prefix in ((self._groups, res.lam_g, "g:"), (self._blocks, res.lam_x, "x:")):
-            k = 0
-            for it in items:
-                shape = it.lb.shape
-                n = shape[0] * shape[1]
-                out[prefix + it.name] = lam_all[k:k + n].reshape(shape, order="F") / it.scale * self.objective_scale
-                k += n
+        out = {"g:" + g.name: lam for g, lam in self._physical(self._groups, res.lam_g)}
+        out.update({"x:" + b.name: lam for b, lam in self._physical(self._blocks, res.lam_x)})
         return out
 
     def multiplier_start(self, multipliers: dict[str, np.ndarray]) -> "SolveResult | None":
