@@ -243,7 +243,7 @@ def test_killing_a_dask_worker_mid_sweep_loses_and_duplicates_nothing(reference,
     _assert_same_table(_table(out), _table(reference))
 
 
-OCP_TOY = ROOT / "problems" / "ocp_min_voltage_hopping.yaml"
+OCP_TOY = ROOT / "tests" / "data" / "ocp_band_hopping.yaml"
 
 
 def _ocp_sweep(folder: Path, n_p: str = "3.0, 4.0") -> Path:

@@ -62,7 +62,7 @@ def test_optimize_with_a_voltage_limit_too_low_names_it(tmp_path):
     """1 V for hopping (the lowest limit the schema allows): exit 1, the paragraph names the voltage limit."""
     env = {k: v for k, v in os.environ.items() if k not in ("CI", "BIPED_OCP_FAULT")}
     proc = subprocess.run(
-        [sys.executable, "-m", "biped_ocp", "optimize", str(ROOT / "problems" / "ocp_min_voltage_hopping.yaml"),
+        [sys.executable, "-m", "biped_ocp", "optimize", str(ROOT / "tests" / "data" / "ocp_band_hopping.yaml"),
          "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300}]", "ocp.settle_cycles=1",
          "pipeline.duration_s=0.7", "ocp.constraints.voltage.enabled=true", "ocp.constraints.voltage.limit_v=1",
          "--no-resimulate", "--out", str(tmp_path / "ocp")],

@@ -38,7 +38,7 @@ CATALOG_PROBLEM = PROBLEMS / "biobiped1_hopping_catalog.yaml"
 #: The cheapest run of each verb (and its exit code without a fault).
 VERBS = {
     "run": (["run", str(HOPPING), "pipeline.duration_s=0.32", "--no-animation"], "pipeline", 0),
-    "optimize": (["optimize", str(PROBLEMS / "ocp_min_voltage_hopping.yaml"), "ocp.mesh.intervals=8",
+    "optimize": (["optimize", str(ROOT / "tests" / "data" / "ocp_band_hopping.yaml"), "ocp.mesh.intervals=8",
                   "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false",
                   "ocp.solver.max_iter=2", "--no-resimulate"], "ocp", 1),
     "size": (["size", str(HOPPING), "pipeline.duration_s=0.32", "sizing.motor_families=[RE]",

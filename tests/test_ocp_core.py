@@ -166,7 +166,7 @@ def test_batch_ocp_sweep_solves_and_records(tmp_path):
     from biped_ocp.batch import BatchOptions, Store, run_sweep
     from biped_ocp.spec.sweep import load_sweep
 
-    base = Path(__file__).resolve().parents[1] / "problems" / "ocp_min_voltage_hopping.yaml"
+    base = Path(__file__).resolve().parents[1] / "tests" / "data" / "ocp_band_hopping.yaml"
     path = tmp_path / "ocp_sweep.yaml"
     path.write_text(f"""\
 name: ocp_tiny
@@ -237,7 +237,7 @@ def test_implausible_paragraph_names_the_cause():
     bad_closed = SimpleNamespace(within_tolerance=False, cycles=5, max_joint_error_deg=19.3, max_base_error_m=0.069,
                                  tolerances={"joint_deg": 5.0, "base_m": 0.02})
     base = dict(problem_name="p", solve=SimpleNamespace(status="Solve_Succeeded"), mesh_check=None,
-                metadata=SimpleNamespace(codesign=None))
+                metadata=SimpleNamespace(codesign=None), unresolved_ratings=list)
     controller = OcpOutcome.implausible_paragraph(SimpleNamespace(resimulation=good_open, closed_loop=bad_closed,
                                                                   **base))
     assert "19.30 deg" in controller and "beyond 5 deg / 20 mm" in controller
@@ -261,12 +261,12 @@ def test_an_optimum_not_re_simulated_is_unchecked_not_ok(tmp_path):
     from biped_ocp.ocp.outcome import OcpOutcome
 
     good = SimpleNamespace(within_tolerance=True)
-    none = dict(closed_loop=None, mesh_check=None, metadata=SimpleNamespace(codesign=None))
+    none = dict(closed_loop=None, mesh_check=None, metadata=SimpleNamespace(codesign=None), unresolved_ratings=list)
     assert OcpOutcome.verdict.fget(SimpleNamespace(success=True, resimulation=None, **none)) == "unchecked"
     assert OcpOutcome.verdict.fget(SimpleNamespace(success=True, resimulation=good, **none)) == "ok"
     assert OcpOutcome.verdict.fget(SimpleNamespace(success=False, resimulation=None, **none)) == "failed"
     out = tmp_path / "ocp"
-    proc = subprocess.run([sys.executable, "-m", "biped_ocp", "optimize", "problems/ocp_min_voltage_hopping.yaml",
+    proc = subprocess.run([sys.executable, "-m", "biped_ocp", "optimize", "tests/data/ocp_band_hopping.yaml",
                            "ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1",
                            "pipeline.duration_s=0.7", "ocp.elastic.enabled=false", "--no-resimulate", "--out", str(out)],
                           capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
@@ -397,7 +397,7 @@ def test_multi_start_reports_the_best_continuation(monkeypatch):
     from biped_ocp.ocp.continuation import START_WORKERS_ENV
     from biped_ocp.ocp.run import solve_ocp
 
-    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
+    loaded = api.load("tests/data/ocp_band_hopping.yaml", [
         "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300}]", "ocp.settle_cycles=1",
         "pipeline.duration_s=0.7", "ocp.starts.count=3", "ocp.starts.spread=0.05", "ocp.elastic.enabled=false",
         "ocp.starts.from_store=false"])  # the second solve below would also start from the first's optimum
@@ -440,12 +440,12 @@ def test_step_control_halves_a_contact_step_whose_objective_jumps():
 
     base = ["ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300, contact_smoothing_m: 3.0e-4}]",
             "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false", "ocp.starts.from_store=false"]
-    off = solve_ocp(api.load("problems/ocp_min_voltage_hopping.yaml", [*base, "ocp.step_control.max_halvings=0"]),
+    off = solve_ocp(api.load("tests/data/ocp_band_hopping.yaml", [*base, "ocp.step_control.max_halvings=0"]),
                     resim=False)
     assert len(off.stages) == 2  # off
     rise = off.stages[1].objective / off.stages[0].objective - 1
     assert rise > 1e-3, off.stages  # the 0.3 -> 1 mm step costs something
-    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [*base, f"ocp.step_control.objective_rise={0.7 * rise}"])
+    loaded = api.load("tests/data/ocp_band_hopping.yaml", [*base, f"ocp.step_control.objective_rise={0.7 * rise}"])
     out = solve_ocp(loaded, resim=False)
     smoothing = [st.setting.smoothing_m for st in out.stages]
     assert len(smoothing) in (4, 6) and smoothing[:2] == [3e-4, 1e-3], out.stages  # one or two halvings
@@ -595,18 +595,18 @@ def _hessians(loaded, biped, seed: int):
     ["ocp.symmetry=mirror"],  # the shipped hopping problem, 12 intervals
     ["ocp.symmetry=none"],  # both legs
     ["ocp.transcription.kind=hermite_simpson", "ocp.constraints.friction_cone.enabled=true"],
-    ["@ocp_min_voltage_hopping.yaml", "ocp.objective.tracking=1.0", "ocp.objective.smoothness=0.1",
+    ["@tests/data/ocp_band_hopping.yaml", "ocp.objective.tracking=1.0", "ocp.objective.smoothness=0.1",
      "actuators.ratings.max_spring_deflection_deg=30"],
-], ids=["mirrored", "both_legs", "hermite_simpson_cone", "min_voltage_more_terms"])
+], ids=["mirrored", "both_legs", "hermite_simpson_cone", "band_more_terms"])
 def test_per_point_hessian_equals_the_expanded_one(overrides):
     """ocp.solver.hessian=per_point: the Hessian of the Lagrangian assembled from the compiled
     per-point Hessian (Nlp._point_hessian) has the expanded NLP's sparsity pattern and its values to
     rounding (relative 1e-12 of the largest entry) at a perturbed point with random multipliers; so
     has the constraint Jacobian from the compiled per-point Jacobian (Nlp._point_jacobian), where the
     groups weight the point values by constants (all cases here)."""
-    name = overrides[0][1:] if overrides[0].startswith("@") else "ocp_hopping.yaml"
+    path = overrides[0][1:] if overrides[0].startswith("@") else "problems/ocp_hopping.yaml"
     overrides = [o for o in overrides if not o.startswith("@")]
-    loaded = api.load(f"problems/{name}", ["ocp.mesh.intervals=12", *overrides])
+    loaded = api.load(path, ["ocp.mesh.intervals=12", *overrides])
     (a, b), (pa, pb), why, jac = _hessians(loaded, api.model(loaded), seed=3)
     assert why == "yes" and jac
     assert pa == pb, "per-point pattern differs from the expanded one"
@@ -692,7 +692,7 @@ def test_a_stage_of_its_own_transcription_before_the_problems():
     for n, stage, start in (
             (16, f"{{max_iter: 1000, intervals: 8, {radau3}}}", "interpolated from 8 intervals of Radau IIA degree 3"),
             (8, f"{{max_iter: 1000, {radau3}}}", "interpolated from Radau IIA degree 3")):
-        loaded = api.load("problems/ocp_min_voltage_hopping.yaml",
+        loaded = api.load("tests/data/ocp_band_hopping.yaml",
                           [*base, f"ocp.mesh.intervals={n}", f"ocp.continuation=[{stage}]"])
         out = solve_ocp(loaded, resim=False)
         first, final = out.stages
@@ -708,7 +708,7 @@ def test_a_hermite_simpson_optimum_gets_its_report(tmp_path):
     """A problem transcribed with Hermite-Simpson (voltages at the nodes and the interval midpoints,
     2 N + 1 of them against N + 1 node times) writes its whole report; the voltage figure puts each
     value at its own time (the report once plotted them against the node times and raised)."""
-    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
+    loaded = api.load("tests/data/ocp_band_hopping.yaml", [
         "ocp.transcription.kind=hermite_simpson", "ocp.mesh.intervals=8", "ocp.continuation=[{max_iter: 300}]",
         "ocp.settle_cycles=1", "pipeline.duration_s=0.7", "ocp.elastic.enabled=false"])
     out = api.optimize(loaded, resimulate=False, out_dir=tmp_path)
@@ -733,7 +733,7 @@ def test_check_mesh_re_solves_the_optimum_on_twice_the_intervals(tmp_path, capsy
             main(argv)
         return exc.value.code
 
-    args = ["optimize", "problems/ocp_min_voltage_hopping.yaml", "ocp.mesh.intervals=8", "ocp.settle_cycles=1",
+    args = ["optimize", "tests/data/ocp_band_hopping.yaml", "ocp.mesh.intervals=8", "ocp.settle_cycles=1",
             "pipeline.duration_s=0.7", "ocp.continuation=[{max_iter: 300}]", "--no-resimulate"]
     assert run([*args, "--check-mesh", "--out", str(tmp_path / "strict")]) == 1
     out = capsys.readouterr()
@@ -819,7 +819,7 @@ def test_an_unsolved_mesh_check_says_so():
                              line=lambda: "mesh check (160 -> 320 intervals): Maximum_Iterations_Exceeded")
     text = OcpOutcome.implausible_paragraph(SimpleNamespace(
         resimulation=good, closed_loop=None, mesh_check=failed, problem_name="p",
-        solve=SimpleNamespace(status="Solve_Succeeded"), metadata=SimpleNamespace(codesign=None)))
+        solve=SimpleNamespace(status="Solve_Succeeded"), metadata=SimpleNamespace(codesign=None), unresolved_ratings=list))
     assert "did not solve from it" in text and "figures move" not in text, text
 
 
@@ -831,7 +831,7 @@ def test_a_stored_optimum_starts_the_same_problem_with_its_multipliers():
     from biped_ocp.ocp.run import solve_ocp
     from biped_ocp.ocp.store import OptimumStore
 
-    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
+    loaded = api.load("tests/data/ocp_band_hopping.yaml", [
         "ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
         "ocp.elastic.enabled=false"])
     first = solve_ocp(loaded, resim=False)

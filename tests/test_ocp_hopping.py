@@ -136,22 +136,25 @@ def test_both_legs_confirm_the_mirrored_optimum():
         assert abs(u[f"{j}_r"] - u[f"{j}_l"]) < 1e-6, u
 
 
+#: A bound whose multiplier predicts an objective change below this share of the objective is inactive [1].
+INACTIVE_SHARE = 1e-4
+#: How far an inactive bound moved by 1 % may move the objective, relative (IPOPT's tolerance 1e-6 on the
+#: scaled NLP, and another start of the same problem, move it by up to about 1e-4, measured) [1].
+INACTIVE_TOLERANCE = 1e-3
+
 #: The scalar bounds of ocp_hopping a designer moves, by group, and the problem field that sets each.
 _BOUND_FIELDS = {"flight_time": "ocp.constraints.flight_time.min_s", "stance_time": "ocp.constraints.stance_time.min_s",
                  "clearance": "ocp.constraints.clearance.min_m", "peak_grf": "ocp.constraints.peak_grf.max_bw"}
 
 
-@pytest.mark.xfail(strict=True, reason="measured (base 4.33941; flight_time multiplier 86.57, clearance 22.77, the "
-                   "third, stance_time, 4e-6: inactive, so its predicted change is about zero and the ratio cannot "
-                   "hold): flight_time +1 % 1.079x and -1 % 0.909x the prediction, clearance +1 % 1.020x and -1 % "
-                   "0.957x (each the stored neighbour's start with its multipliers, the best; the cold continuations "
-                   "of the perturbed problems ended at 4.41-6.76)")
 def test_the_largest_multipliers_predict_one_percent_changes_from_the_cli(tmp_path, monkeypatch):
     """The three bounds of the shipped hopping problem with the largest multipliers, each moved by +1 % and
     -1 % through a CLI override and solved again from scratch (the problem's own starts and, as every solve,
     the nearest stored optimum: here the unperturbed one): the objective changes by the multiplier times the
     bound's change within 10 %. A lower bound b raised by db costs +lambda db; the peak-GRF bound is an upper
-    bound in body weights, its multiplier per newton (lambda W db)."""
+    bound in body weights, its multiplier per newton (lambda W db). A bound whose multiplier predicts a change
+    below :data:`INACTIVE_SHARE` of the objective is inactive: moved by 1 %, the objective stays within
+    :data:`INACTIVE_TOLERANCE` of itself (relative), the ratio being meaningless for a change of about zero."""
     import json
     import subprocess
     import sys
@@ -181,4 +184,9 @@ def test_the_largest_multipliers_predict_one_percent_changes_from_the_cli(tmp_pa
             moved = solve(f"{_BOUND_FIELDS[g['name']]}={b + db!r}")
             measured = moved["objective"] - base["objective"]
             predicted = (-1 if upper else 1) * g["multiplier_sum"] * (weight if upper else 1.0) * db
-            assert abs(measured / predicted - 1) < 0.1, (g["name"], sign, measured, predicted, moved["metadata"]["starts"])
+            print(f"\n{g['name']} {sign * 1:+d} %: measured {measured:+.6g}, predicted {predicted:+.6g}")
+            why = (g["name"], sign, measured, predicted, moved["metadata"]["starts"])
+            if abs(predicted) < INACTIVE_SHARE * abs(base["objective"]):
+                assert abs(measured) <= INACTIVE_TOLERANCE * abs(base["objective"]), why
+            else:
+                assert abs(measured / predicted - 1) < 0.1, why

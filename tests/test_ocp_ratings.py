@@ -104,20 +104,32 @@ def test_a_limit_switched_off_is_not_imposed_and_said():
     ocp, _ = TRANSCRIBED.get(off, api.model(off), build_reference(off, api.model(off)), 6, "mirror")
     assert not ocp.rating_groups
     assert ocp.limits.imposed["knee: gearhead_peak_torque"] == "not imposed: ocp.constraints.ratings.enabled is false"
+    # the supply voltage's hard form is still the voltage group's: said, as not in full
+    assert ocp.limits.imposed["knee: supply_voltage"] == (
+        "not imposed in full: |U| <= 24 V (actuators.supply_voltage_v, the voltage group), the hot winding's "
+        "resistance not (ocp.constraints.ratings.enabled is false)")
 
 
-def test_an_optimum_is_judged_by_the_one_verdict_on_its_re_simulation():
-    """A solved optimum (the minimum-voltage problem on 8 intervals with the catalog units, their inductance
-    neglected; the closed loop off) gets the design verdict of biped_ocp.limits on its
-    open-loop re-simulation: the gearhead peak torque row is max |tau_s| / n_p along the simulated cycle (the
-    plant's spring torque at the re-simulation's output steps, computed here again), the rating the catalog's."""
+@pytest.fixture(scope="module")
+def judged_optimum():
+    """The minimum-voltage problem on 8 intervals with the catalog units (their inductance neglected, the
+    closed loop off; the re-simulation's velocity and current tolerances lifted: 8 intervals resolve the
+    angles only), solved and judged."""
     from biped_ocp.ocp.run import solve_ocp
 
-    loaded = api.load("problems/ocp_min_voltage_hopping.yaml", [
+    loaded = api.load("tests/data/ocp_band_hopping.yaml", [
         "ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1",
         "pipeline.duration_s=0.7", "ocp.resimulation.closed_loop_cycles=0", "ocp.elastic.enabled=false",
+        "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
         *CATALOG_UNITS, "actuators.inductance=neglected"])
-    out = solve_ocp(loaded)
+    return solve_ocp(loaded)
+
+
+def test_an_optimum_is_judged_by_the_one_verdict_on_its_re_simulation(judged_optimum):
+    """A solved optimum gets the design verdict of biped_ocp.limits on its open-loop re-simulation: the
+    gearhead peak torque row is max |tau_s| / n_p along the simulated cycle (the plant's spring torque at
+    the re-simulation's output steps, computed here again), the rating the catalog's."""
+    out = judged_optimum
     assert out.success and out.resimulation is not None and out.design is not None, out.failure_paragraph()
     rs, plant = out.resimulation, TRANSCRIBED.values()[0].plant
     outs = plant.outputs.map(len(rs.fine_time))(rs.fine_states.T, rs.fine_voltage.T, plant.p_value())
@@ -128,6 +140,32 @@ def test_an_optimum_is_judged_by_the_one_verdict_on_its_re_simulation():
     assert row.rating == 7.5 and row.source.startswith("catalog GP32C_166940")
     assert out.design.status in ("feasible", "infeasible", "not rated") and out.design_line().startswith(
         "design verdict on the re-simulated cycle: ")
+
+
+def test_an_imposed_rating_the_re_simulation_exceeds_makes_the_optimum_implausible(judged_optimum):
+    """A limit the OCP held at its collocation points that the open-loop re-simulation exceeds by more than
+    the allowance between the points is a disagreement of optimum and simulation: verdict implausible, the
+    paragraph names the limit and the figure. Within the allowance, or a limit the OCP did not impose: the
+    optimum stands (the design verdict says what it says)."""
+    out = judged_optimum
+    assert out.success and out.resimulation.within_tolerance, out.failure_paragraph()
+    assert out.verdict == "implausible" and out.unresolved_ratings(), "8 intervals resolve no rating"
+    row = out.design.row("knee", "gearhead_peak_torque")
+    assert not out.limits.imposed["knee: gearhead_peak_torque"].startswith("not")
+
+    def judged(utilization: float, name: str = "gearhead_peak_torque"):
+        """The optimum with every row at most 0.9 of its rating but ``row``, renamed ``name``, at ``utilization``."""
+        rows = tuple(dataclasses.replace(r, name=name, utilization=utilization) if r is row else
+                     dataclasses.replace(r, utilization=min(r.utilization, 0.9)) for r in out.design.limits)
+        return dataclasses.replace(out, design=dataclasses.replace(out.design, limits=rows))
+
+    bad = judged(1.05)
+    assert bad.verdict == "implausible" and bad.unresolved_ratings()
+    text = bad.implausible_paragraph()
+    assert "knee gearhead_peak_torque 1.050" in text and "2 %" in text, text
+    assert judged(1.015).verdict == "ok"
+    assert out.limits.imposed["knee: driver_peak_current"].startswith("not rated")
+    assert judged(1.05, "driver_peak_current").verdict == "ok"
 
 
 def test_another_units_ratings_equal_a_fresh_build_for_it(rated_ocp):
@@ -186,8 +224,8 @@ def test_a_reused_nlp_gives_another_unit_the_optimum_of_a_fresh_build():
         robot = robot.model_copy(update={"joints": joints, "included_actuator_mass_kg": {}})
         return dataclasses.replace(loaded, problem=loaded.problem.model_copy(update={"robot": robot}))
 
-    a = unmounted(api.load("problems/ocp_min_voltage_hopping.yaml", [*toy, *units("310007", "166940", 3.0)]))
-    b = unmounted(api.load("problems/ocp_min_voltage_hopping.yaml", [*toy, *units("148867", "203115", 4.0)]))
+    a = unmounted(api.load("tests/data/ocp_band_hopping.yaml", [*toy, *units("310007", "166940", 3.0)]))
+    b = unmounted(api.load("tests/data/ocp_band_hopping.yaml", [*toy, *units("148867", "203115", 4.0)]))
     TRANSCRIBED.clear()
     fresh = solve_ocp(b, resim=False)
     solve_ocp(a, resim=False)

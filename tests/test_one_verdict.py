@@ -99,12 +99,14 @@ def test_screen_row_beside_step3(verbs) -> None:
         assert all(not math.isnan(j.screen_utilization[n]) for n in rated if n != "driver_continuous_current"), j
 
 
-OCP_PROBLEM = ROOT / "problems" / "ocp_min_voltage_hopping.yaml"
+OCP_PROBLEM = ROOT / "tests" / "data" / "ocp_band_hopping.yaml"
 OCP_TOY = ["ocp.mesh.intervals=8", "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
            "ocp.resimulation.closed_loop_cycles=0", "ocp.elastic.enabled=false", "report.animation=false",
            "actuators.inductance=neglected", "ocp.starts.from_store=false",
            # 8 intervals resolve the angles, not the velocities and currents: lifted (the test is of the verdict)
            "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
+           # and the ratings' (imposed at 8 points, exceeded between them: utilization up to 3.6, measured)
+           "ocp.resimulation.rating_tolerance=100",
            *[f"actuators.joints.{j}={{motor: '310007', gearhead: '166940', lever_ratio: 3.0, "
              f"stiffness_nm_per_rad: {k}, damping_nm_s_per_rad: 0.05}}"
              for j, k in (("hip", 260.0), ("knee", 100.0), ("ankle", 290.0))]]

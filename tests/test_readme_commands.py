@@ -132,7 +132,7 @@ RULES: dict[str, Rule] = {
     "biped-ocp optimize problems/ocp_running.yaml": Rule(cheap=(
         "ocp.mesh.intervals=16", "ocp.continuation=[{efficiency_switch_w: 20.0, ratings: false}]", *TINY_OCP[1:],
         "ocp.resimulation.velocity_tolerance=1.0", "ocp.resimulation.current_tolerance=1.0",
-        "--out", "optimize"), cheap_says="positive work smoothed in the objective"),
+        "ocp.resimulation.rating_tolerance=100", "--out", "optimize"), cheap_says="positive work smoothed in the objective"),
     # as written (measured: status ok, about 5 minutes) and the cheap variant (8 intervals, tolerances lifted): 0
     "biped-ocp optimize problems/ocp_codesign_hopping.yaml": Rule(cheap=(
         "ocp.mesh.intervals=8", *TINY_OCP, *SOFT_OCP, "--out", "optimize"),

@@ -21,7 +21,7 @@ from conftest import PARETO_TOY
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"
 HOPPING = str(PROBLEMS / "biobiped1_hopping.yaml")
-OCP = str(PROBLEMS / "ocp_min_voltage_hopping.yaml")
+OCP = str(ROOT / "tests" / "data" / "ocp_band_hopping.yaml")
 CHROMIUM = os.environ.get("BIPED_OCP_CHROMIUM", "/usr/bin/chromium")
 WIDTH = 1280
 SHORT = "pipeline.duration_s=0.32"

@@ -45,4 +45,4 @@ def test_a_lower_supply_cannot_hop_higher(highest):
 
 def test_the_clearance_objective_needs_a_flight_phase():
     with pytest.raises(SpecError, match="no flight phase"):
-        api.load("problems/ocp_min_voltage_hopping.yaml", ["ocp.objective={clearance: 1.0}"])
+        api.load("tests/data/ocp_band_hopping.yaml", ["ocp.objective={clearance: 1.0}"])

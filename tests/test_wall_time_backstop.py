@@ -25,7 +25,7 @@ from biped_ocp.ocp.nlp import BACKSTOP_TIMING, PROCESS_ENDED_STATUS, WALL_TIME_S
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The cheapest OCP of the CLI (one stage of 8 intervals); the fault makes its first solve hang.
-OPTIMIZE = ["optimize", str(ROOT / "problems" / "ocp_min_voltage_hopping.yaml"), "ocp.mesh.intervals=8",
+OPTIMIZE = ["optimize", str(ROOT / "tests" / "data" / "ocp_band_hopping.yaml"), "ocp.mesh.intervals=8",
             "ocp.continuation=[{max_iter: 300}]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7"]
 
 

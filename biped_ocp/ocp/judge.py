@@ -16,9 +16,8 @@ import numpy as np
 from biped_ocp.limits import UnitRatings, design_verdict
 from biped_ocp.limits.trajectory import judge
 from biped_ocp.results import DesignVerdict, margin_text
+from biped_ocp.results.verdicts import BETWEEN_POINTS_ALLOWANCE
 
-#: Excess of a utilization over 1 between the collocation points that the verdict tolerates [1].
-BETWEEN_POINTS_ALLOWANCE = 0.02
 #: Standard gravity [m/s^2].
 GRAVITY = 9.81
 

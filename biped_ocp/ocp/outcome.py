@@ -545,7 +545,21 @@ class OcpOutcome:
             return "implausible"
         if self.mesh_check is not None and self.mesh_check.holds is False:
             return "implausible"
+        if self.unresolved_ratings():
+            return "implausible"
         return "unchecked" if rs is None else "ok"
+
+    def unresolved_ratings(self) -> list:
+        """The design verdict's rows whose limit the OCP imposed at its collocation points and that its
+        open-loop re-simulation exceeds by more than ``ocp.resimulation.rating_tolerance``: the optimum and
+        its simulation disagree about that limit (the transcription does not resolve it)."""
+        if self.design is None:
+            return []
+        imposed = self.limits.imposed
+        tolerance = self.resimulation.tolerances["rating"]
+        return [r for r in self.design.limits
+                if r.utilization > 1.0 + tolerance
+                and not imposed.get(f"{r.where}: {r.name}", "not imposed").startswith(("not imposed", "not rated"))]
 
     def unchecked_paragraph(self) -> str:
         """What an ``unchecked`` verdict does not say."""
@@ -566,11 +580,17 @@ class OcpOutcome:
                          f"{cl.tolerances['base_m'] * 1e3:g} mm")
         if self.mesh_check is not None and self.mesh_check.holds is False:
             parts.append(self.mesh_check.line())
+        unresolved = self.unresolved_ratings()
+        if unresolved:
+            parts.append("the OCP held these limits within their ratings at its collocation points, but its "
+                         f"open-loop re-simulation exceeds them by more than the {100 * rs.tolerances['rating']:g} % "
+                         "allowed (ocp.resimulation.rating_tolerance; utilization): "
+                         + ", ".join(f"{r.where} {r.name} {r.utilization:.3f}" for r in unresolved))
         cd = self.metadata.codesign
         if cd is not None and not cd.sensitivity_agrees and not parts:
             return f"The OCP {self.problem_name} solved ({self.solve.status}) but its co-design is not confirmed. " + \
                 cd.disagreement_paragraph()
-        open_loop_bad = rs is not None and not rs.within_tolerance
+        open_loop_bad = (rs is not None and not rs.within_tolerance) or bool(unresolved)
         closed_bad = cl is not None and not cl.within_tolerance
         cause = (" The transcription does not resolve the motion it claims (refine the mesh, bound the stance time "
                  "or the peak GRF)." if open_loop_bad else

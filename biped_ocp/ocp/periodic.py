@@ -93,7 +93,12 @@ def resolve_limits(spec: Ocp, biped: BipedModel, ratings: UnitRatings | None) ->
         off, why = c.ratings.not_imposed, "ocp.constraints.ratings.not_imposed"
     else:
         off, why = tuple(lim.name for lim in JOINT_LIMITS), "ocp.constraints.ratings.enabled is false"
-    return Limits(vals, src, imposed_table(ratings, biped.groups, off, why))
+    table = imposed_table(ratings, biped.groups, off, why)
+    if c.voltage.enabled and ratings is not None and "supply_voltage" in off:
+        for g in dict.fromkeys(biped.groups):
+            table[f"{g}: supply_voltage"] = (f"not imposed in full: |U| <= {vals['voltage']:g} V ({src['voltage']}, the "
+                                             f"voltage group), the hot winding's resistance not ({why})")
+    return Limits(vals, src, table)
 
 
 @dataclass

@@ -20,6 +20,7 @@ import numpy as np
 
 from biped_ocp.model.plant import Plant
 from biped_ocp.pipeline.integrate import Simulator
+from biped_ocp.results.verdicts import BETWEEN_POINTS_ALLOWANCE
 from biped_ocp.spec.problem import Integrator
 
 
@@ -129,7 +130,7 @@ def _simulator(plant: Plant, dt: float, settings: Integrator) -> Simulator:
 def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval: np.ndarray, p_value: np.ndarray,
                joint_tolerance_deg: float, base_tolerance_m: float, rtol: float = 1e-8,
                atol: float = 1e-10, velocity_tolerance: float = 0.1, current_tolerance: float = 0.1,
-               current_floor_a: float = 0.0) -> Resimulation:
+               current_floor_a: float = 0.0, rating_tolerance: float = BETWEEN_POINTS_ALLOWANCE) -> Resimulation:
     """Integrate the plant open loop with piecewise-constant voltages and compare with the optimum.
 
     Parameters
@@ -149,6 +150,9 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
         Largest velocity and current difference as a fraction of the joint's peak [1].
     current_floor_a : float
         A current difference up to this is accepted whatever the joint's peak [A].
+    rating_tolerance : float
+        Kept in ``tolerances["rating"]`` for the optimum's judge (:meth:`OcpOutcome.unresolved_ratings`): the
+        largest excess over 1 of an imposed limit's utilization on this simulation [1].
     """
     settings = Integrator(rtol=rtol, atol=atol)
     h = np.diff(node_t)
@@ -179,7 +183,8 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
     je = float(np.degrees(np.nanmax(err[:, joints]))) if ok else float("inf")
     be = float(np.nanmax(err[:, base])) if ok and base else (0.0 if ok else float("inf"))
     tol = {"joint_deg": joint_tolerance_deg, "base_m": base_tolerance_m, "velocity": velocity_tolerance,
-           "current": current_tolerance, "current_floor_a": current_floor_a, "rtol": rtol, "atol": atol}
+           "current": current_tolerance, "current_floor_a": current_floor_a, "rtol": rtol, "atol": atol,
+           "rating": rating_tolerance}
     verr, ierr, ierr_a, energy = _rate_errors(plant, states, node_x, u_interval, p_value, ok) + \
         (_energies(plant, node_t, fine, u_interval, p_value) if ok else {},)
     within = ok and je <= joint_tolerance_deg and be <= base_tolerance_m and \

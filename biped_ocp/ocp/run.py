@@ -214,7 +214,7 @@ def resimulate_optimum(ocp: PeriodicOcp, biped: BipedModel, loaded: LoadedProble
     with progress.stage("open-loop re-simulation of one cycle"):
         rs = resimulate(ocp.plant, nodes.time, nodes["x"], ocp.scheme.interval_controls(nodes["u"]), p_value,
                         r.joint_tolerance_deg, r.base_tolerance_m, r.rtol, r.atol, r.velocity_tolerance,
-                        r.current_tolerance, r.current_floor_a)
+                        r.current_tolerance, r.current_floor_a, r.rating_tolerance)
     rs_s = _time.perf_counter() - t0
     cl, cl_s = None, None
     if r.closed_loop_cycles and closed:

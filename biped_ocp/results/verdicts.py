@@ -122,6 +122,11 @@ class LimitUse:
     mandatory: bool = False
 
 
+#: Excess of a utilization over 1 between the collocation points that an optimum's design verdict
+#: tolerates [1] (the OCP imposes its ratings at the points only; :mod:`biped_ocp.ocp.judge`).
+BETWEEN_POINTS_ALLOWANCE = 0.02
+
+
 def margin_text(margin: float) -> str:
     """A margin [1] as printed: signed, three decimals ("+0.105"); one that is not zero but rounds to
     zero in two significant digits ("-1.7e-05"), so that a tiny excess never reads "-0.000"."""

@@ -12,6 +12,7 @@ from typing import Annotated, Literal
 
 from pydantic import AllowInfNan, Field, Strict, model_validator
 
+from biped_ocp.results.verdicts import BETWEEN_POINTS_ALLOWANCE
 from biped_ocp.spec.base import FieldProblems, Frozen, StrictBool, StrictInt
 
 Share = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0, lt=1)]
@@ -468,6 +469,10 @@ class Resimulation(Frozen):
         optimum's motor angles with its motor torques as feedforward); 0 switches it off.
     closed_loop_joint_tolerance_deg, closed_loop_base_tolerance_m : float
         Accepted tracking errors of the closed loop [deg, m].
+    rating_tolerance : float
+        Largest excess over 1 of the utilization of a limit the OCP imposed at its collocation points, on the
+        open-loop re-simulation, before the optimum counts as implausible (optimum and simulation disagree
+        about the limit) [1]; the default is the design verdict's allowance between the collocation points.
     """
 
     joint_tolerance_deg: _Degrees = 2.0
@@ -480,6 +485,7 @@ class Resimulation(Frozen):
     closed_loop_cycles: StrictInt = Field(default=5, ge=0, le=50)
     closed_loop_joint_tolerance_deg: _Degrees = 5.0
     closed_loop_base_tolerance_m: _Metres = 0.02
+    rating_tolerance: Annotated[float, Field(ge=BETWEEN_POINTS_ALLOWANCE, le=100)] = BETWEEN_POINTS_ALLOWANCE
 
 
 class Running(Frozen):
