@@ -70,7 +70,8 @@ EXAMPLES = {
     "optimize": Example("optimize.md", ("optimize", "problems/ocp_min_voltage_hopping.yaml", "ocp.mesh.intervals=16",
                                         "ocp.continuation=[]", "ocp.settle_cycles=1", "pipeline.duration_s=0.7",
                                         "ocp.elastic.enabled=false", "ocp.starts.from_store=false",
-                                        "ocp.resimulation.velocity_tolerance=1.0", "--out", "report")),
+                                        "ocp.resimulation.velocity_tolerance=1.0",
+                                        "ocp.resimulation.rating_tolerance=100", "--out", "report")),
 }
 
 #: name -> (guide, schema file, the object whose fields are listed ("" the whole file), path prefix)

@@ -261,3 +261,25 @@ def test_a_stage_without_the_ratings_is_an_nlp_without_them_and_the_final_has_th
     assert stage_setting(final, wide).efficiency_switch_w == 20.0 and "efficiency switch 20 W" in stage_setting(
         final, wide).text()
     assert stage_setting(final, final.set_stage(None)).efficiency_switch_w == 0.5
+
+
+def test_the_judged_samples_hold_each_intervals_voltage_to_its_end(judged_optimum):
+    """The re-simulation's output samples run from each interval's start to its end with the interval's
+    voltage (every inner boundary twice), so that the verdict's trapezoidal integrals do not smear a
+    signal's jump at a voltage step (the current, the inductance neglected) across the boundary: the
+    trapezoidal integral of U^2 over the samples is the exact sum of U_k^2 h_k (1e-12). Measured on the
+    catalog minimum-voltage optimum at 160 intervals (0.5 W efficiency switch): the old samples (one per
+    boundary, with the next interval's voltage) put its hip RMS torque at 1.101 of the rating the OCP
+    held at its points, these at 1.036."""
+    from biped_ocp.limits import ops
+
+    rs = judged_optimum.resimulation
+    n = len(rs.time) - 1
+    t = rs.fine_time.reshape(n, -1)
+    np.testing.assert_array_equal(t[:, 0], rs.time[:-1])
+    np.testing.assert_array_equal(t[:, -1], rs.time[1:])
+    u = rs.fine_voltage.reshape(n, t.shape[1], -1)
+    assert (u == u[:, :1]).all() and not np.allclose(u[1:, 0], u[:-1, -1])
+    exact = np.sum(u[:, 0] ** 2 * np.diff(rs.time)[:, None], axis=0)
+    sampled = ops.trapezoid_weights(rs.fine_time) @ rs.fine_voltage**2
+    np.testing.assert_allclose(sampled, exact, rtol=1e-12)

@@ -298,3 +298,38 @@ def test_efficiency_switch_width_is_a_parameter_of_both_directions(catalog_biped
             wide = np.array(plant.inverse_motor(out["joint_motor_torque"], dth, pw)).ravel()
             far = np.abs(power) > 10.0 * width
             np.testing.assert_allclose(wide[far], u[far], rtol=1e-6, atol=1e-6)
+
+
+def test_the_problem_sets_the_efficiency_switch_width():
+    """``actuators.efficiency_switch_w``: the model's switch width [W] (default 0.5 W), the constant in the
+    plant's expressions (p's entry only where a continuation varies it) and p's default: the plant built
+    with a 5 W switch gives the joint-side motor torque of efficiency_factor at 5 W (1e-12) at random
+    states, and differs from the 0.5 W plant where |P| is within a few widths of zero."""
+    from biped_ocp.model.plant import EFFICIENCY_SWITCH
+
+    plants = {}
+    for width in (None, 5.0):
+        loaded = load_problem(PROBLEMS / "biobiped1_hopping_catalog.yaml",
+                              [] if width is None else [f"actuators.efficiency_switch_w={width}"])
+        biped = build_biped(loaded.problem, loaded.base_dir)
+        assert biped.efficiency_switch_w == (0.5 if width is None else width) and not biped.efficiency_switch_varies
+        plants[width] = biped.plant("voltage")
+    wide = plants[5.0]
+    p = wide.p_value()
+    assert p[wide.p[EFFICIENCY_SWITCH]][0] == 5.0
+    names = wide.outputs.name_out()
+    xs, us = _random_states(wide.biped, wide, np.random.default_rng(11), 30)
+    near = 0
+    for x, u in zip(xs, us):
+        out = dict(zip(names, (np.array(o).ravel() for o in wide.outputs(x, u, p))))
+        sharp = np.array(plants[None].outputs(x, u, plants[None].p_value())[names.index("joint_motor_torque")]).ravel()
+        power = out["motor_torque"] * out["motor_speed"]
+        for i, unit in enumerate(wide.biped.units):
+            g = unit.gearhead
+            expect = unit.total_ratio * out["motor_torque"][i] * efficiency_factor(
+                power[i], g.efficiency, g.back_efficiency, 5.0)
+            assert out["joint_motor_torque"][i] == pytest.approx(expect, rel=1e-12, abs=1e-12)
+        far = np.abs(power) > 50.0
+        np.testing.assert_allclose(out["joint_motor_torque"][far], sharp[far], rtol=1e-6, atol=1e-9)
+        near += int(np.sum(~far))
+    assert near > 0, "no state near zero power: the test shows nothing"

@@ -16,9 +16,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from biped_ocp.model.numeric import fmax, softplus, tanh
-
-#: Width [W] of the smooth switch between the motoring and back-driven efficiency of a gearhead.
-EFFICIENCY_SWITCH_POWER_W = 0.5
+from biped_ocp.spec.problem import EFFICIENCY_SWITCH_POWER_W
 
 
 def efficiency_factor(motor_power, efficiency, backdrive_efficiency, width: float = EFFICIENCY_SWITCH_POWER_W):

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from biped_ocp.model.actuator import ActuationUnit, BiarticularSpring, MonoarticularSpring
+from biped_ocp.model.actuator import EFFICIENCY_SWITCH_POWER_W, ActuationUnit, BiarticularSpring, MonoarticularSpring
 from biped_ocp.model.cache import BuildCache
 from biped_ocp.model.contact import HuntCrossleyContact
 from biped_ocp.model.mounts import unit_masses
@@ -62,6 +62,8 @@ class BipedModel:
     cache : BuildCache
         Where compiled simulators built for this model are kept (shared with other models only
         when the caller passes the same cache; keys are content hashes).
+    efficiency_switch_w : float
+        Width of the gearheads' efficiency switch [W] (``actuators.efficiency_switch_w``).
     efficiency_switch_varies : bool
         The width of the gearheads' efficiency switch is read from the plant parameters (a problem
         whose OCP continuation widens it in a stage); False: the model's constant, the same value,
@@ -81,6 +83,7 @@ class BipedModel:
     driver: "DriverLimits | None" = None
     passive: tuple[MonoarticularSpring, ...] = ()
     cache: BuildCache = field(default_factory=BuildCache, compare=False, repr=False)
+    efficiency_switch_w: float = EFFICIENCY_SWITCH_POWER_W
     efficiency_switch_varies: bool = False
 
     # ------------------------------------------------------------------ layout
@@ -492,5 +495,6 @@ def build_biped(problem: "Problem", base_dir: str | Path, *, cache: BuildCache |
     return BipedModel(robot=robot, dynamics=CasadiDynamics(robot.model), actuated=actuated, groups=groups,
                       units=units, contact=contact, supply_voltage=supply, biarticular=tuple(springs), joints=jmap,
                       driver=driver, passive=passive, cache=cache if cache is not None else BuildCache(),
+                      efficiency_switch_w=p.actuators.efficiency_switch_w,
                       efficiency_switch_varies=p.ocp is not None and any(
                           st.efficiency_switch_w is not None for st in p.ocp.continuation))

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Literal
 import casadi as ca
 import numpy as np
 
-from biped_ocp.model.actuator import EFFICIENCY_SWITCH_POWER_W, ActuationUnit, efficiency_factor
+from biped_ocp.model.actuator import ActuationUnit, efficiency_factor
 from biped_ocp.model.contact import HuntCrossleyContact
 from biped_ocp.model.layout import Layout
 
@@ -74,8 +74,8 @@ CONTACT_PARAMETERS: tuple[tuple[str, str, str], ...] = (
 CABLE_SMOOTHING_SCALE = "cable_smoothing_scale"
 
 #: Scalar block of ``p``: the width [W] of the smooth switch between a gearhead's motoring and
-#: back-driven efficiency (:func:`~biped_ocp.model.actuator.efficiency_factor`), default
-#: :data:`~biped_ocp.model.actuator.EFFICIENCY_SWITCH_POWER_W`; the same value in the simulation and
+#: back-driven efficiency (:func:`~biped_ocp.model.actuator.efficiency_factor`), default the model's
+#: ``actuators.efficiency_switch_w`` (``BipedModel.efficiency_switch_w``); the same value in the simulation and
 #: the OCP. An OCP's continuation stages may widen it (a lossy gearhead's sharp switch makes the first
 #: iterations from a rough guess diverge) and end at the model's; the plant reads it only where the
 #: model says so (``BipedModel.efficiency_switch_varies``), else the constant.
@@ -163,7 +163,7 @@ class Plant:
         out[self.p["biarticular_stiffness"]] = np.asarray(k_bi, dtype=float)
         out[self.p["passive_stiffness"]] = [m.stiffness for m in self.biped.passive]
         out[self.p[CABLE_SMOOTHING_SCALE]] = 1.0
-        out[self.p[EFFICIENCY_SWITCH]] = EFFICIENCY_SWITCH_POWER_W
+        out[self.p[EFFICIENCY_SWITCH]] = self.biped.efficiency_switch_w
         return out
 
     def symbolic_units(self, p) -> tuple[tuple[ActuationUnit, ...], HuntCrossleyContact]:
@@ -191,7 +191,7 @@ class Plant:
     def _switch_width(self, p):
         """The gearheads' efficiency switch width [W]: ``p``'s entry where the model lets it vary, else the
         model's constant (the same number)."""
-        return p[self.p[EFFICIENCY_SWITCH].start] if self.biped.efficiency_switch_varies else EFFICIENCY_SWITCH_POWER_W
+        return p[self.p[EFFICIENCY_SWITCH].start] if self.biped.efficiency_switch_varies else self.biped.efficiency_switch_w
 
     def _terms(self, x, u, p) -> dict:
         """All intermediate SX expressions of the plant at (x, u, p)."""

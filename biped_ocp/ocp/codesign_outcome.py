@@ -259,7 +259,8 @@ class CodesignOutcome:
                 + ", ".join(f"{c.name()} {c.objective:.5g}" if c.success else f"{c.name()} {c.status}"
                             for c in self.candidates) + ")")
         for e in self.at_bounds:
-            out.append(f"  {e.label} at its {e.at_bound} bound ({e.lower:g} .. {e.upper:g} {e.unit}) in the reported design: "
+            unit = "" if e.unit == "1" else f" {e.unit}"
+            out.append(f"  {e.label} at its {e.at_bound} bound ({e.lower:g} .. {e.upper:g}{unit}) in the reported design: "
                        "the bound, not the physics, decides it" + (f" (d J / d log {e.label} {e.sensitivity:.3g})"
                                                                   if e.sensitivity is not None else ""))
         for fd in self.finite_differences:

@@ -52,12 +52,15 @@ class Resimulation:
     energy_j : dict of str -> float
         Along the simulated motion over the cycle, every joint: ``positive_work`` int max(U i, 0) dt,
         ``joule_losses`` int R i^2 dt, ``electrical_work`` int U i dt [J].
-    fine_time : ndarray (SUBSTEPS N + 1,)
-        Output times of the simulated motion [s].
-    fine_states : ndarray (SUBSTEPS N + 1, nx)
+    fine_time : ndarray (N (SUBSTEPS + 1),)
+        Output times of the simulated motion [s], SUBSTEPS + 1 per interval from its start to its end:
+        every inner boundary twice, once with each interval's voltage, so that a signal that jumps
+        with the voltage (the current where the inductance is neglected) is sampled on both sides of
+        the jump and a trapezoidal integral over these samples does not smear it across the boundary.
+    fine_states : ndarray (N (SUBSTEPS + 1), nx)
         Its states (NaN after a failure).
-    fine_voltage : ndarray (SUBSTEPS N + 1, nu)
-        The voltage applied there [V] (each interval's; the last again at the end).
+    fine_voltage : ndarray (N (SUBSTEPS + 1), nu)
+        The voltage applied there [V] (the interval's).
     success : bool
         The integrator reached the end of the cycle.
     within_tolerance : bool
@@ -159,8 +162,7 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
     sims: dict = {}
     states = np.full_like(node_x, np.nan)
     states[0] = node_x[0]
-    fine = np.full((SUBSTEPS * len(h) + 1, node_x.shape[1]), np.nan)
-    fine[0] = node_x[0]
+    fine = np.full((len(h), SUBSTEPS + 1, node_x.shape[1]), np.nan)
     ok, msg = True, ""
     for k in range(len(h)):
         key = round(float(h[k]), 12)
@@ -171,7 +173,7 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
         if not out.stats.success:
             ok, msg = False, out.stats.message
             break
-        fine[SUBSTEPS * k + 1:SUBSTEPS * (k + 1) + 1] = out.states[1:]
+        fine[k] = out.states
         states[k + 1] = out.states[-1]
     lay = plant.x
     q_sim, q_opt = states[:, lay["q"]], node_x[:, lay["q"]]
@@ -190,15 +192,13 @@ def resimulate(plant: Plant, node_t: np.ndarray, node_x: np.ndarray, u_interval:
     within = ok and je <= joint_tolerance_deg and be <= base_tolerance_m and \
         max(verr.values(), default=0.0) <= velocity_tolerance and currents_held(ierr, ierr_a, current_tolerance,
                                                                                 current_floor_a)
-    n = len(h)
-    fine_t = np.concatenate([np.linspace(node_t[k], node_t[k + 1], SUBSTEPS + 1)[:-1] for k in range(n)]
-                            + [np.asarray(node_t)[-1:]])
-    fine_u = np.vstack([np.repeat(u_interval, SUBSTEPS, axis=0), u_interval[-1:]])
+    fine_t = np.concatenate([np.linspace(node_t[k], node_t[k + 1], SUBSTEPS + 1) for k in range(len(h))])
+    fine_u = np.repeat(u_interval, SUBSTEPS + 1, axis=0)
     return Resimulation(time=np.asarray(node_t), states=states, optimum=np.asarray(node_x), max_joint_error_deg=je,
                         max_base_error_m=be, max_error_by_label=by_label, success=ok, within_tolerance=within,
                         tolerances=tol, message=msg, velocity_error=verr, current_error=ierr, energy_j=energy,
                         current_error_a=ierr_a,
-                        fine_time=fine_t, fine_states=fine, fine_voltage=fine_u)
+                        fine_time=fine_t, fine_states=fine.reshape(-1, node_x.shape[1]), fine_voltage=fine_u)
 
 
 def currents_held(relative: dict, amperes: dict, tolerance: float, floor_a: float) -> bool:
@@ -232,33 +232,19 @@ def _rate_errors(plant: Plant, states: np.ndarray, node_x: np.ndarray, u_interva
 
 def _energies(plant: Plant, node_t: np.ndarray, fine: np.ndarray, u_interval: np.ndarray,
               p_value: np.ndarray) -> dict:
-    """The energy integrals along the simulated motion (Simpson's rule on each interval's output steps) [J]."""
-    n = len(u_interval)
-    u_fine = np.vstack([np.repeat(u_interval, SUBSTEPS, axis=0), u_interval[-1:]])
-    t_fine = np.concatenate([np.linspace(node_t[k], node_t[k + 1], SUBSTEPS + 1)[:-1] for k in range(n)]
-                            + [node_t[-1:]])
+    """The energy integrals along the simulated motion [J]: Simpson's rule on each interval's output steps
+    ``fine`` (N, SUBSTEPS + 1, nx), from its start to its end, all with the interval's voltage (the
+    integrand is one-sided at each boundary)."""
+    n, m, nx = fine.shape
     names = plant.outputs.name_out()
-    outs = plant.outputs.map(len(t_fine))(fine.T, u_fine.T, p_value)
-    power = np.asarray(outs[names.index("electrical_power")].full()).T
-    cur = np.asarray(outs[names.index("current")].full()).T
+    outs = plant.outputs.map(n * m)(fine.reshape(-1, nx).T, np.repeat(u_interval, m, axis=0).T, p_value)
+    power = np.asarray(outs[names.index("electrical_power")].full()).T.reshape(n, m, -1)
+    cur = np.asarray(outs[names.index("current")].full()).T.reshape(n, m, -1)
     res = np.asarray(p_value)[plant.p["resistance"]]
-    # the interval's voltage on its closed end as well (the integrand is one-sided at each boundary)
-    ends_out = plant.outputs.map(n)(fine[SUBSTEPS::SUBSTEPS].T, u_interval.T, p_value)
-    left_p = np.asarray(ends_out[names.index("electrical_power")].full()).T
-    left_i = np.asarray(ends_out[names.index("current")].full()).T
     terms = {"positive_work": np.maximum(power, 0.0), "joule_losses": res * cur**2, "electrical_work": power}
-    ends = {"positive_work": np.maximum(left_p, 0.0), "joule_losses": res * left_i**2, "electrical_work": left_p}
-    w = _SIMPSON
-    out = {}
-    for name, f in terms.items():
-        total = 0.0
-        for k in range(n):
-            seg = f[SUBSTEPS * k:SUBSTEPS * (k + 1) + 1].copy()
-            seg[-1] = ends[name][k]
-            hk = (t_fine[SUBSTEPS * (k + 1)] - t_fine[SUBSTEPS * k]) / SUBSTEPS
-            total += float(np.sum(w[:, None] * seg) * hk / 3.0)
-        out[name] = total
-    return out
+    h = np.diff(np.asarray(node_t, dtype=float)) / SUBSTEPS
+    return {name: sum(float(np.sum(_SIMPSON[:, None] * f[k]) * h[k] / 3.0) for k in range(n))
+            for name, f in terms.items()}
 
 
 @dataclass(frozen=True)

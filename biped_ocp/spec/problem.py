@@ -156,6 +156,11 @@ MAX_SOLVER_ITERATIONS = 100_000
 MAX_ANGLE_DEG = 360.0
 
 
+#: Default width [W] of the smooth switch between the motoring and back-driven efficiency of a gearhead
+#: (``actuators.efficiency_switch_w``).
+EFFICIENCY_SWITCH_POWER_W = 0.5
+
+
 def _ranged(lo: float | None = None, hi: float | None = None, *, gt: float | None = None) -> object:
     """A strict finite float within [lo, hi] (or above ``gt``)."""
     return Annotated[float, Strict(), AllowInfNan(False), Field(ge=lo, gt=gt, le=hi)]
@@ -457,6 +462,11 @@ class Actuators(Frozen):
         The catalog motors' terminal inductance as a state of the plant (``catalog``), or neglected as in
         the paper's eq. (1) (``neglected``: the armature current follows the voltage at once; an RE 30's
         0.12 mH gives a 0.2 ms electrical time constant that a 2 ms collocation interval does not resolve).
+    efficiency_switch_w : float
+        Width of the gearheads' smooth switch between the motoring and the back-driven efficiency, a tanh
+        of the motor's mechanical power [W] (:func:`biped_ocp.model.actuator.efficiency_factor`). The
+        switch is the law's one smoothing: its sign change inside a collocation interval is what a mesh
+        resolves last, so an OCP whose joints work near zero power may need a wider one (say so in the file).
     """
 
     supply_voltage_v: _ranged(*SUPPLY_VOLTAGE_RANGE_V) = 24.0
@@ -466,6 +476,7 @@ class Actuators(Frozen):
     biarticular: list[BiarticularSpring] = Field(default_factory=list)
     ratings: Ratings = Ratings()
     inductance: Literal["catalog", "neglected"] = "catalog"
+    efficiency_switch_w: _ranged(gt=0.0, hi=1000.0) = EFFICIENCY_SWITCH_POWER_W
 
 
 class Contact(Frozen):
