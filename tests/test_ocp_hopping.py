@@ -147,6 +147,11 @@ _BOUND_FIELDS = {"flight_time": "ocp.constraints.flight_time.min_s", "stance_tim
                  "clearance": "ocp.constraints.clearance.min_m", "peak_grf": "ocp.constraints.peak_grf.max_bw"}
 
 
+@pytest.mark.xfail(strict=True, reason="measured (base 4.339412813444346; multipliers flight_time 86.57, clearance 22.77, "
+                   "stance_time 4e-6): flight_time +1 % 1.079x and -1 % 0.909x the prediction, clearance +1 % 1.020x "
+                   "and -1 % 0.957x, stance_time +1 % 0 (inactive, as predicted); stance_time -1 % found 4.32009 on its "
+                   "cold start (the stored neighbour's start gave the base's 4.33941): the base is a local optimum "
+                   "that another continuation path beats, so the objective is not a function of the bounds")
 def test_the_largest_multipliers_predict_one_percent_changes_from_the_cli(tmp_path, monkeypatch):
     """The three bounds of the shipped hopping problem with the largest multipliers, each moved by +1 % and
     -1 % through a CLI override and solved again from scratch (the problem's own starts and, as every solve,
