@@ -13,7 +13,9 @@
 # point 78 s, the warm ones 9-19 s, the two heaviest about 35 s and 70 s); a first run also compiles each
 # unit's plant functions, about 7 s a unit. The front found: the lightest unit alone (EC 4-pole 30 +
 # GP 32 HP, 2.52 kg, 8.06 J per cycle): with the units' masses in the dynamics every heavier unit's
-# hop costs more; the heaviest (RE 65 + GP 81 A, 26.4 kg) is infeasible (ankle RMS torque 1.035).
+# hop costs more; the heaviest (RE 65 + GP 81 A, 26.4 kg) is feasible by a margin of +0.004 (ankle RMS
+# torque; measured again after the re-simulation's samples were made one-sided at the voltage steps:
+# 8 points in 334 s with the compile cache warm, the front the same unit, margin +0.454).
 # Open-loop re-simulations of the 8 optima (measured): joint angles within 0.5-1.4 deg, base
 # within 0.6-3.5 mm, but 33-49 % of a joint's peak velocity and 9-26 % of its peak current (the peaks at
 # touchdown, between the collocation points; at 80 intervals of degree 3 the angles departed by up to
