@@ -13,8 +13,8 @@ the paper's relations (Radkhah and von Stryk, IROS 2011, eqs. 1-5) over the whol
   while the motor drives the load (tau dtheta_c* >= 0) and eta_back (the catalog's
   ``backdrive_efficiency``, default eta) while the load drives it back (``efficiency_model="plant"``,
   default; ``"none"``: 1, the paper's eq. 5). The plant switches on the motor's power (tanh over
-  ``actuators.efficiency_switch_w``, 0.5 W by default); the perfect-tracking screen on the demand's spring-side power, the controller-aware one
-  on the motor's predicted power per loop bin (:func:`biped_ocp.sizing.tracking.loop_rows`), so
+  ``actuators.efficiency_switch_w``, 0.5 W by default); the perfect-tracking screen on the demand's
+  spring-side power, the controller-aware one on the motor's predicted power per loop bin (:func:`biped_ocp.sizing.tracking.loop_rows`), so
   that it stays one matrix product per bin;
 * current i = tau_m / k_t (+ I_0 sgn(omega) with ``include_no_load_current``: the no-load current
   as Coulomb friction, regularized over 0.1 % of the peak speed);
