@@ -943,7 +943,11 @@ def retarget(loaded: LoadedProblem, out_dir: str | Path | None = None, with_pipe
             cycle, gait = _write_retargeted(loaded, biped, reference, outcome, task, source, staged.folder, stem)
         staged.commit()  # the gait file in place before the pipeline reads it
     if not outcome.success:
-        rt = RetargetOutcome("no motion found", "no running motion within the ratings was found (" + task.line()
+        imposed = {key.split(": ", 1)[1] for key, what in outcome.limits.imposed.items() if not what.startswith("not")}
+        within = ("within the ratings" if imposed - {"supply_voltage"} else
+                  "within the supply voltage (no other rating imposed)" if imposed else
+                  "within the problem's constraints (no rating imposed)")
+        rt = RetargetOutcome("no motion found", f"no running motion {within} was found (" + task.line()
                              + "); binding: " + _binding_groups(outcome), source, task, outcome, wall_time_s=wall)
     else:
         rt = _retargeted(loaded, outcome, task, source, folder, folder / gait.name, cycle, wall, with_pipeline)

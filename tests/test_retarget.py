@@ -134,3 +134,13 @@ def test_the_shipped_retargeting_at_full_size(tmp_path):
     assert rt.ocp.metrics.peak_grf_bw <= 4.0 + 1e-3
     assert rt.ocp.metrics.gait.average_speed_m_per_s == pytest.approx(2.1, abs=1e-6)
     assert rt.pipeline is not None and rt.pipeline.verdicts.status == "ok"
+
+
+def test_no_motion_found_says_what_was_imposed(tmp_path):
+    """A retargeting that finds no motion (IPOPT stopped at 3 iterations) says within what: the shipped
+    file's Table I units carry no rating but the supply's, so not "within the ratings"."""
+    rt = api.retarget(api.load(PROBLEM, [*COARSE, "ocp.solver.max_iter=3", "ocp.elastic.enabled=false"]),
+                      out_dir=tmp_path / "r", with_pipeline=False)
+    assert rt.status == "no motion found", rt.reason
+    assert rt.reason.startswith("no running motion within the supply voltage (no other rating imposed) was found"), \
+        rt.reason
