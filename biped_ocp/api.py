@@ -943,7 +943,7 @@ def retarget(loaded: LoadedProblem, out_dir: str | Path | None = None, with_pipe
             cycle, gait = _write_retargeted(loaded, biped, reference, outcome, task, source, staged.folder, stem)
         staged.commit()  # the gait file in place before the pipeline reads it
     if not outcome.success:
-        imposed = {key.split(": ", 1)[1] for key, what in outcome.limits.imposed.items() if not what.startswith("not")}
+        imposed = outcome.limits.imposed_limits()
         within = ("within the ratings" if imposed - {"supply_voltage"} else
                   "within the supply voltage (no other rating imposed)" if imposed else
                   "within the problem's constraints (no rating imposed)")

@@ -556,12 +556,8 @@ class OcpOutcome:
         if self.design is None:
             return []
         tolerance = self.resimulation.tolerances["rating"]
-        return [r for r in self.design.limits if r.utilization > 1.0 + tolerance and self._imposed(r)]
-
-    def _imposed(self, row) -> bool:
-        """Whether the OCP imposed the limit of a design-verdict row (robot rows have no rating group)."""
-        what = self.limits.imposed.get(f"{row.where}: {row.name}")
-        return what is not None and not what.startswith(("not imposed", "not rated"))
+        return [r for r in self.design.limits
+                if r.utilization > 1.0 + tolerance and self.limits.imposes(f"{r.where}: {r.name}")]
 
     def unchecked_paragraph(self) -> str:
         """What an ``unchecked`` verdict does not say."""

@@ -83,6 +83,17 @@ class Limits:
     sources: dict
     imposed: dict = field(default_factory=dict)
 
+    def imposes(self, key: str) -> bool:
+        """Whether the OCP imposes the limit ``"<group>: <limit>"`` in full (False where its entry says
+        "not rated", "not imposed" or "not imposed in full", and for keys it has no entry for: the robot's
+        limits)."""
+        what = self.imposed.get(key)
+        return what is not None and not what.startswith(("not rated", "not imposed"))
+
+    def imposed_limits(self) -> set[str]:
+        """The names of the limits the OCP imposes in full on at least one joint group."""
+        return {key.split(": ", 1)[1] for key in self.imposed if self.imposes(key)}
+
 
 def resolve_limits(spec: Ocp, biped: BipedModel, ratings: UnitRatings | None) -> Limits:
     """The voltage bound (the problem file's, else the supply) and the table of the units' limits."""
